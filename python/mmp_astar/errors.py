@@ -1,0 +1,54 @@
+"""One exception tree for the whole package.
+
+``MMPError`` is the root. Input mistakes are also ``ValueError`` so that code
+catching the builtin keeps working; the CLI maps ``InputError`` to exit
+status 2 and every other ``MMPError`` to 1.
+"""
+
+from __future__ import annotations
+
+
+class MMPError(Exception):
+    """Root of every error this package raises on purpose."""
+
+
+class InputError(MMPError, ValueError):
+    """Bad user input: a malformed map file, a point outside the map, a bad flag value."""
+
+
+class ModelError(MMPError):
+    """A model stage (LLM or VLM) failed. The pipeline's failure policy catches these."""
+
+
+class EndpointError(ModelError):
+    """The HTTP endpoint could not be used: connection refused, bad status, bad body.
+
+    ``status`` is the HTTP status when there was a response (None otherwise);
+    ``retryable`` says whether repeating the same request may succeed.
+    The message never contains the API key.
+    """
+
+    def __init__(self, message: str, *, status: int | None = None, retryable: bool = False):
+        super().__init__(message)
+        self.status = status
+        self.retryable = retryable
+
+
+class EndpointTimeout(EndpointError):
+    """Connect or read timeout. Safe to retry: chat completions have no side effects."""
+
+
+class AuthError(EndpointError):
+    """401/403: the key is missing or refused. Names the key's variable, never the key."""
+
+
+class ModelOutputError(ModelError):
+    """The model answered, but nothing usable could be parsed from the answer."""
+
+
+class CacheError(MMPError):
+    """The response cache cannot be used (corrupt or locked file)."""
+
+
+class CacheMiss(CacheError):
+    """Replay-only mode and the request is not in the cache."""
