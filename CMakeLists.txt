@@ -46,7 +46,7 @@ find_package(Threads REQUIRED)
 target_link_libraries(mmp_core PUBLIC Threads::Threads)
 
 add_executable(mmp_plan cpp/apps/mmp_plan.cpp)
-target_link_libraries(mmp_plan PRIVATE mmp_core)
+target_link_libraries(mmp_plan PRIVATE mmp_core nlohmann_json::nlohmann_json)
 
 if(MMP_BUILD_PYTHON)
   set(PYBIND11_FINDPYTHON ON)

@@ -1,0 +1,149 @@
+// mmp_plan: plan one query with the native core, no Python needed.
+// Map + waypoints in, one JSON object out (SPEC section 9). Exit status 2
+// for bad input (one line on stderr naming it), 1 for other failures.
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "mmp/errors.hpp"
+#include "mmp/io.hpp"
+#include "mmp/result_json.hpp"
+#include "mmp/search.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: mmp_plan --map PATH [--map-index M] [--query-index N] [--start X,Y] [--goal X,Y]\n"
+    "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--weight W]\n"
+    "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
+    "                [--prefer-larger-g] [--skip-stale] [--switch-on-free-only] [--admissible-finish]\n"
+    "                [--indent N]\n"
+    "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
+    "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
+    "MMP-A* query/scene files (.json), MovingAI .map and .scen.\n";
+
+double parse_number(const std::string& text, const std::string& flag) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') throw mmp::InputError(flag + " '" + text + "' is not a number");
+  return v;
+}
+
+long long parse_index(const std::string& text, const std::string& flag) {
+  char* end = nullptr;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || v < 0) throw mmp::InputError(flag + " '" + text + "' is not a non-negative integer");
+  return v;
+}
+
+int run(int argc, char** argv) {
+  std::string map_path, start_text, goal_text, waypoints_text;
+  long long map_index = -1, query_index = -1;
+  int indent = -1;
+  mmp::SearchOptions options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw mmp::InputError(arg + " needs a value");
+      return argv[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      std::cout << kUsage;
+      return 0;
+    } else if (arg == "--map") map_path = value();
+    else if (arg == "--map-index") map_index = parse_index(value(), arg);
+    else if (arg == "--query-index") query_index = parse_index(value(), arg);
+    else if (arg == "--start") start_text = value();
+    else if (arg == "--goal") goal_text = value();
+    else if (arg == "--waypoints") waypoints_text = value();
+    else if (arg == "--alpha") options.alpha = parse_number(value(), arg);
+    else if (arg == "--weight") options.weight = parse_number(value(), arg);
+    else if (arg == "--heuristic") options.heuristic = mmp::parse_heuristic(value());
+    else if (arg == "--diagonal") options.diagonal = mmp::parse_diagonal(value());
+    else if (arg == "--prefer-larger-g") options.prefer_larger_g = true;
+    else if (arg == "--skip-stale") options.skip_stale = true;
+    else if (arg == "--switch-on-free-only") options.switch_on_free_only = true;
+    else if (arg == "--admissible-finish") options.admissible_finish = true;
+    else if (arg == "--indent") indent = static_cast<int>(parse_index(value(), arg));
+    else throw mmp::InputError("unknown option '" + arg + "' (see --help)");
+  }
+  if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");
+
+  std::vector<mmp::Scene> scenes = mmp::load_maps(map_path);
+  if (scenes.empty()) throw mmp::InputError(map_path + ": the file holds no map");
+  std::size_t scene_i = 0, query_i = 0;
+  if (map_index >= 0) {
+    if (static_cast<std::size_t>(map_index) >= scenes.size()) {
+      throw mmp::InputError("--map-index " + std::to_string(map_index) + " is out of range: " + map_path +
+                            " holds " + std::to_string(scenes.size()) + " maps");
+    }
+    scene_i = static_cast<std::size_t>(map_index);
+    query_i = query_index < 0 ? 0 : static_cast<std::size_t>(query_index);
+    if (query_index >= 0 && query_i >= scenes[scene_i].queries.size()) {
+      throw mmp::InputError("--query-index " + std::to_string(query_index) + " is out of range: map " +
+                            std::to_string(map_index) + " has " + std::to_string(scenes[scene_i].queries.size()) + " queries");
+    }
+  } else if (query_index >= 0) {
+    std::size_t remaining = static_cast<std::size_t>(query_index), total = 0;
+    bool located = false;
+    for (std::size_t s = 0; s < scenes.size(); ++s) {
+      total += scenes[s].queries.size();
+      if (!located && remaining < scenes[s].queries.size()) {
+        scene_i = s;
+        query_i = remaining;
+        located = true;
+      } else if (!located) {
+        remaining -= scenes[s].queries.size();
+      }
+    }
+    if (!located) {
+      throw mmp::InputError("--query-index " + std::to_string(query_index) + " is out of range: " + map_path +
+                            " holds " + std::to_string(total) + " queries");
+    }
+  }
+  const mmp::Scene& scene = scenes[scene_i];
+  const bool have_query = query_i < scene.queries.size();
+  if ((start_text.empty() || goal_text.empty()) && !have_query) {
+    throw mmp::InputError(map_path + " has no query: give --start X,Y and --goal X,Y");
+  }
+  const mmp::Cell start = start_text.empty() ? scene.queries[query_i].start : mmp::parse_point(start_text, "--start");
+  const mmp::Cell goal = goal_text.empty() ? scene.queries[query_i].goal : mmp::parse_point(goal_text, "--goal");
+  const std::vector<mmp::Cell> waypoints = mmp::parse_points(waypoints_text, "--waypoints");
+
+  const mmp::SearchResult result = mmp::search(scene.grid, start, goal, waypoints, options);
+  nlohmann::ordered_json out = nlohmann::ordered_json::parse(mmp::to_json(result));
+  out["map"] = scene.name;
+  out["width"] = scene.grid.width();
+  out["height"] = scene.grid.height();
+  out["start"] = {start.x(), start.y()};
+  out["goal"] = {goal.x(), goal.y()};
+  out["alpha"] = options.alpha;
+  out["weight"] = options.weight;
+  out["heuristic"] = mmp::to_string(options.heuristic);
+  out["diagonal"] = mmp::to_string(options.diagonal);
+  if (have_query && start_text.empty() && goal_text.empty() && !std::isnan(scene.queries[query_i].optimal_length)) {
+    out["optimal_length"] = scene.queries[query_i].optimal_length;
+  }
+  std::cout << out.dump(indent) << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const mmp::InputError& e) {
+    std::cerr << "mmp_plan: error: " << e.what() << std::endl;
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "mmp_plan: error: out of memory" << std::endl;
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "mmp_plan: error: " << e.what() << std::endl;
+    return 1;
+  }
+}

@@ -1,0 +1,66 @@
+#pragma once
+// Map and query loaders. Every loader validates what it reads and throws
+// InputError with one line naming the input and what is wrong.
+//
+// Formats (SPEC section 4):
+//  - LLM-A* environment list: [{id, range_x, range_y, horizontal_barriers,
+//    vertical_barriers, start_goal: [[start, goal, ...], ...]}, ...]
+//  - MMP-A* query file: {range_x, range_y, horizontal_barriers,
+//    vertical_barriers, start, goal, size?}; our scene format adds
+//    irregular_obstacles: [{type: polygon, vertices: [[x, y], ...]},
+//    {type: circle, center: [x, y], radius: r}, {type: mask, cells: [[x, y], ...]}]
+//  - MovingAI .map and .scen (its lengths assume Diagonal::NoCornerCut).
+// Barrier formats: W = range_x[1], H = range_y[1], border cells blocked.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "mmp/grid.hpp"
+#include "mmp/obstacles.hpp"
+
+namespace mmp {
+
+struct Query {
+  Cell start;
+  Cell goal;
+  double optimal_length = std::numeric_limits<double>::quiet_NaN();  // .scen only
+};
+
+struct Scene {
+  Grid grid;
+  std::string name;    // map id, file name, or "map_N" inside an environment list
+  std::string format;  // "llm-astar", "query", "scene", "movingai"
+  bool has_barriers = false;  // barrier lists describe the map (else only occupancy)
+  std::vector<Barrier> horizontal;  // [y, x_start, x_end]
+  std::vector<Barrier> vertical;    // [x, y_start, y_end]
+  std::vector<IrregularObstacle> irregular;
+  std::vector<Query> queries;
+};
+
+// From text; `source` names the input in error messages.
+std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source);
+Scene parse_query_json(const std::string& text, const std::string& source);
+Scene parse_movingai_map(const std::string& text, const std::string& source);
+struct ScenarioFile {
+  std::string map_name;  // as written in the .scen (first entry)
+  std::vector<Query> queries;
+  std::int32_t map_width = 0, map_height = 0;
+};
+ScenarioFile parse_movingai_scen(const std::string& text, const std::string& source);
+
+// Any JSON map: a list -> environment list; an object -> query/scene file.
+std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source);
+
+// Reads a whole file (size-limited), throwing InputError if it can't.
+std::string read_file(const std::string& path);
+
+// Loads by extension: .json, .map, .scen (the map named inside it, looked up
+// beside the .scen). Returns one scene per map in the file.
+std::vector<Scene> load_maps(const std::string& path);
+
+// Parses "X,Y" and "X,Y;X,Y;..." (for command-line flags).
+Cell parse_point(const std::string& text, const std::string& what);
+std::vector<Cell> parse_points(const std::string& text, const std::string& what);
+
+}  // namespace mmp

@@ -1,0 +1,119 @@
+#pragma once
+// The one search engine: A* (no waypoints), LLM-A* (waypoints, alpha = 1) and
+// MMP-A* (waypoints, alpha in (0, 1)).
+//
+//   f(s) = g(s) + (w * h(s, goal) + alpha^k * h(s, t_k))
+//
+// over the target list [start, w_1, ..., w_n, goal]. Reference mode (the
+// default options) follows the paper's Algorithm 1 and the authors' code
+// exactly, so that operation and storage counts are comparable with theirs:
+//  - the current target advances (k += 1) when a neighbour generated while
+//    expanding a node equals it and it is not the goal; the check comes before
+//    the closed/obstacle checks, and every OPEN entry is re-keyed at once;
+//  - neighbours in the order (-1,0) (-1,1) (0,1) (1,1) (1,0) (1,-1) (0,-1) (-1,-1);
+//  - OPEN ties broken by smaller x, then smaller y;
+//  - stale heap entries are popped, counted and re-scanned (their neighbours
+//    are generated again, which can advance the target), closed nodes are
+//    never reopened;
+//  - operations = heap pops, storage = start + distinct generated cells
+//    (blocked ones included).
+//
+// Memory: one 16-byte node per padded cell plus one byte of grid, reused
+// across queries (a node is fresh when its stamp differs from the query's).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mmp/grid.hpp"
+
+namespace mmp {
+
+enum class Heuristic { Euclidean, Octile, Manhattan };
+enum class Diagonal { Always, NoCornerCut, Never };
+
+Heuristic parse_heuristic(const std::string& name);  // throws InputError
+Diagonal parse_diagonal(const std::string& name);    // throws InputError
+const char* to_string(Heuristic h);
+const char* to_string(Diagonal d);
+
+struct SearchOptions {
+  double alpha = 1.0;                  // decay per waypoint reached, in (0, 1]
+  Heuristic heuristic = Heuristic::Euclidean;
+  Diagonal diagonal = Diagonal::Always;
+  double weight = 1.0;                 // w >= 1 on the goal term (weighted A*)
+  // Beyond reference mode (off by default; reported separately):
+  bool prefer_larger_g = false;        // f ties go to the deeper node first
+  bool skip_stale = false;             // stale pops are neither counted nor re-scanned
+  bool switch_on_free_only = false;    // only a collision-free generation advances the target
+  bool admissible_finish = false;      // no waypoint term once the target is the goal
+  bool record_sets = false;            // fill closed_cells / open_cells
+};
+
+struct TargetSwitch {
+  std::int64_t operation = 0;  // operations counted when the switch happened
+  Cell expanded;               // node being expanded
+  Cell reached;                // the waypoint generated
+  std::int32_t k = 0;          // decay step after the switch
+};
+
+struct SearchResult {
+  bool found = false;
+  std::vector<Cell> path;             // start .. goal, empty when not found
+  double length = 0.0;                // Euclidean length of the path
+  std::int64_t operations = 0;        // heap pops, stale ones included (paper's "operation")
+  std::int64_t storage = 0;           // start + distinct generated cells (paper's "storage")
+  std::int64_t expansions = 0;        // distinct closed cells (the goal included when found)
+  std::int64_t peak_open = 0;         // most distinct cells open at once
+  std::int64_t target_switches = 0;   // = final decay step k
+  std::vector<Cell> waypoints;        // the target list used: start, waypoints, goal
+  std::vector<Cell> dropped_waypoints;  // given waypoints on blocked cells
+  std::vector<TargetSwitch> switches;
+  std::vector<Cell> closed_cells;     // record_sets only
+  std::vector<Cell> open_cells;       // record_sets only
+  double wall_time_s = 0.0;
+};
+
+// Reusable search over one grid (keeps its node pool between queries).
+// Not thread-safe: use one Searcher per thread.
+class Searcher {
+ public:
+  explicit Searcher(const Grid& grid);
+  // Throws InputError for start/goal outside the map or blocked, waypoints
+  // outside the map, alpha outside (0, 1], weight < 1.
+  SearchResult search(const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
+                      const SearchOptions& options = {});
+
+ private:
+  struct Node {
+    double g;
+    std::uint32_t parent;  // padded index
+    std::uint32_t stamp;   // (query number << 2) | state
+  };
+  template <class Metric>
+  void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
+
+  const Grid& grid_;
+  std::vector<Node> nodes_;
+  std::uint32_t query_ = 0;
+};
+
+SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
+                    const std::vector<Cell>& waypoints = {}, const SearchOptions& options = {});
+
+struct QuerySpec {
+  Cell start;
+  Cell goal;
+  std::vector<Cell> waypoints;
+};
+
+// Plans every query on `threads` threads (0 = hardware concurrency), one
+// Searcher per thread; results in query order. Input errors are rethrown for
+// the first failing query.
+std::vector<SearchResult> search_batch(const Grid& grid, const std::vector<QuerySpec>& queries,
+                                       const SearchOptions& options, unsigned threads = 0);
+
+// Does the straight segment a -> b stay on free cells (supercover of the
+// segment: every cell it passes through, corner touches included)?
+bool segment_free(const Grid& grid, const Cell& a, const Cell& b);
+
+}  // namespace mmp

@@ -1,0 +1,393 @@
+#include "mmp/search.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <queue>
+#include <string>
+#include <thread>
+
+#include "mmp/errors.hpp"
+#include "mmp/limits.hpp"
+
+namespace mmp {
+
+Heuristic parse_heuristic(const std::string& name) {
+  if (name == "euclidean") return Heuristic::Euclidean;
+  if (name == "octile") return Heuristic::Octile;
+  if (name == "manhattan") return Heuristic::Manhattan;
+  throw InputError("heuristic '" + name + "' is not one of euclidean, octile, manhattan");
+}
+
+Diagonal parse_diagonal(const std::string& name) {
+  if (name == "always") return Diagonal::Always;
+  if (name == "no-corner-cut") return Diagonal::NoCornerCut;
+  if (name == "never") return Diagonal::Never;
+  throw InputError("diagonal policy '" + name + "' is not one of always, no-corner-cut, never");
+}
+
+const char* to_string(Heuristic h) {
+  switch (h) {
+    case Heuristic::Euclidean: return "euclidean";
+    case Heuristic::Octile: return "octile";
+    case Heuristic::Manhattan: return "manhattan";
+  }
+  return "?";
+}
+
+const char* to_string(Diagonal d) {
+  switch (d) {
+    case Diagonal::Always: return "always";
+    case Diagonal::NoCornerCut: return "no-corner-cut";
+    case Diagonal::Never: return "never";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr double kSqrt2 = 1.4142135623730951;  // == std::sqrt(2.0), == Python's math.hypot(1, 1)
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Distance metrics over integer offsets. dx*dx + dy*dy is exact in double for
+// any map we accept, so sqrt gives the correctly rounded Euclidean distance
+// (the same value as Python's math.hypot on these inputs).
+struct Euclidean {
+  static double dist(std::int64_t dx, std::int64_t dy) {
+    return std::sqrt(static_cast<double>(dx * dx + dy * dy));
+  }
+};
+struct Octile {
+  static double dist(std::int64_t dx, std::int64_t dy) {
+    const double a = static_cast<double>(std::llabs(dx)), b = static_cast<double>(std::llabs(dy));
+    return std::max(a, b) + (kSqrt2 - 1.0) * std::min(a, b);
+  }
+};
+struct Manhattan {
+  static double dist(std::int64_t dx, std::int64_t dy) {
+    return static_cast<double>(std::llabs(dx) + std::llabs(dy));
+  }
+};
+
+// Neighbour order of the reference implementation.
+constexpr int kDx[8] = {-1, -1, 0, 1, 1, 1, 0, -1};
+constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+constexpr int kCardinal[4] = {0, 2, 4, 6};
+
+struct Entry {
+  double f;
+  double tie;           // 0, or -g when deeper nodes win f ties
+  std::uint32_t order;  // x * H + y: smaller x, then smaller y, first
+  std::uint32_t cell;   // padded index
+};
+
+struct Later {
+  bool operator()(const Entry& a, const Entry& b) const {
+    if (a.f != b.f) return a.f > b.f;
+    if (a.tie != b.tie) return a.tie > b.tie;
+    return a.order > b.order;
+  }
+};
+
+// std::priority_queue with access to its container, for re-keying every
+// entry in O(n) when the target switches (same pops as eager re-keying).
+class OpenList : public std::priority_queue<Entry, std::vector<Entry>, Later> {
+ public:
+  std::vector<Entry>& entries() { return c; }
+  void reheap() { std::make_heap(c.begin(), c.end(), comp); }
+  void clear() { c.clear(); }
+};
+
+enum State : std::uint32_t { kGenerated = 1, kOpen = 2, kClosed = 3 };
+
+}  // namespace
+
+Searcher::Searcher(const Grid& grid) : grid_(grid) {}
+
+SearchResult Searcher::search(const Cell& start, const Cell& goal,
+                              const std::vector<Cell>& waypoints, const SearchOptions& options) {
+  const auto where = [this](const Cell& c) {
+    return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ")";
+  };
+  const std::string size = std::to_string(grid_.width()) + " x " + std::to_string(grid_.height());
+  if (grid_.cell_count() == 0) throw InputError("the map is empty");
+  if (!grid_.in_bounds(start)) throw InputError("start " + where(start) + " is outside the " + size + " map");
+  if (!grid_.in_bounds(goal)) throw InputError("goal " + where(goal) + " is outside the " + size + " map");
+  if (grid_.blocked(start)) throw InputError("start " + where(start) + " is on a blocked cell");
+  if (grid_.blocked(goal)) throw InputError("goal " + where(goal) + " is on a blocked cell");
+  if (!(options.alpha > 0.0 && options.alpha <= 1.0)) {
+    throw InputError("alpha " + std::to_string(options.alpha) + " is outside (0, 1]");
+  }
+  if (!(options.weight >= 1.0) || !std::isfinite(options.weight)) {
+    throw InputError("heuristic weight " + std::to_string(options.weight) + " must be a finite number >= 1");
+  }
+  if (static_cast<std::int64_t>(waypoints.size()) > limits::kMaxWaypoints) {
+    throw InputError("more than " + std::to_string(limits::kMaxWaypoints) + " waypoints");
+  }
+
+  SearchResult out;
+  out.waypoints.reserve(waypoints.size() + 2);
+  out.waypoints.push_back(start);
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const Cell& w = waypoints[i];
+    if (!grid_.in_bounds(w)) {
+      throw InputError("waypoint " + std::to_string(i + 1) + " " + where(w) + " is outside the " +
+                       size + " map");
+    }
+    // The paper's feasibility check: waypoints on obstacles are dropped.
+    if (grid_.blocked(w)) {
+      out.dropped_waypoints.push_back(w);
+    } else {
+      out.waypoints.push_back(w);
+    }
+  }
+  out.waypoints.push_back(goal);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  switch (options.heuristic) {
+    case Heuristic::Euclidean: run<Euclidean>(start, goal, options, out); break;
+    case Heuristic::Octile: run<Octile>(start, goal, options, out); break;
+    case Heuristic::Manhattan: run<Manhattan>(start, goal, options, out); break;
+  }
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+template <class Metric>
+void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt,
+                   SearchResult& out) {
+  const std::uint8_t* cells = grid_.padded();
+  const std::int32_t height = grid_.height();
+  const std::int32_t stride = grid_.stride();
+  if (nodes_.size() != grid_.padded_size()) nodes_.assign(grid_.padded_size(), Node{0.0, 0, 0});
+
+  // A fresh query number; nodes stamped with another number are untouched.
+  if (++query_ >= (1u << 30)) {
+    for (Node& n : nodes_) n.stamp = 0;
+    query_ = 1;
+  }
+  const std::uint32_t base = query_ << 2;
+  const auto state = [&](const Node& n) -> std::uint32_t {
+    return (n.stamp >> 2) == query_ ? (n.stamp & 3u) : 0u;
+  };
+
+  std::int32_t offsets[8];
+  double steps[8];
+  for (int d = 0; d < 8; ++d) {
+    offsets[d] = kDy[d] * stride + kDx[d];
+    steps[d] = (kDx[d] != 0 && kDy[d] != 0) ? kSqrt2 : 1.0;
+  }
+  const int* dirs = nullptr;
+  int ndirs = 8;
+  static constexpr int kAll[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  if (opt.diagonal == Diagonal::Never) {
+    dirs = kCardinal;
+    ndirs = 4;
+  } else {
+    dirs = kAll;
+  }
+  const bool corner_rule = opt.diagonal == Diagonal::NoCornerCut;
+
+  const auto& targets = out.waypoints;
+  const std::uint32_t goal_idx = grid_.index(goal.x(), goal.y());
+  std::size_t ti = 1;
+  Cell target = targets[ti];
+  std::uint32_t target_idx = grid_.index(target.x(), target.y());
+  std::int32_t k = 0;
+  const auto target_weight = [&]() {
+    if (opt.admissible_finish && target_idx == goal_idx) return 0.0;
+    return std::pow(opt.alpha, static_cast<double>(k));
+  };
+  double wk = target_weight();
+  const double w = opt.weight;
+  const std::int64_t gx = goal.x(), gy = goal.y();
+
+  // f = g + (w * h(goal) + alpha^k * h(target)), the bracket summed first as
+  // in the reference code (f ties are common; the order of sums decides them).
+  const auto fvalue = [&](std::int64_t x, std::int64_t y, double g) {
+    return g + (w * Metric::dist(x - gx, y - gy) + wk * Metric::dist(x - target.x(), y - target.y()));
+  };
+  const auto tie = [&](double g) { return opt.prefer_larger_g ? -g : 0.0; };
+  const auto order_of = [&](std::int64_t x, std::int64_t y) {
+    return static_cast<std::uint32_t>(x * height + y);
+  };
+
+  OpenList open;
+  std::int64_t open_count = 0;
+  const std::uint32_t start_idx = grid_.index(start.x(), start.y());
+  nodes_[start_idx] = Node{0.0, start_idx, base | kOpen};
+  out.storage = 1;
+  open_count = 1;
+  out.peak_open = 1;
+  open.push(Entry{fvalue(start.x(), start.y(), 0.0), tie(0.0), order_of(start.x(), start.y()), start_idx});
+
+  while (!open.empty()) {
+    const Entry top = open.top();
+    open.pop();
+    Node& cur = nodes_[top.cell];
+    if (state(cur) == kClosed) {
+      // Stale entry. The reference pops it, counts it, and scans its
+      // neighbours again (no g can improve, but the target check runs).
+      if (opt.skip_stale) continue;
+    } else {
+      cur.stamp = base | kClosed;
+      --open_count;
+      ++out.expansions;
+    }
+    ++out.operations;
+    if (top.cell == goal_idx) {
+      out.found = true;
+      break;
+    }
+    const std::int64_t px = top.order / height, py = top.order % height;
+    const double gcur = cur.g;
+    for (int j = 0; j < ndirs; ++j) {
+      const int d = dirs[j];
+      const std::uint32_t nidx = top.cell + offsets[d];
+      const std::uint8_t code = cells[nidx];
+      if (code == kOutside) continue;  // not part of the map: never generated
+      bool move_ok = code == kFree;
+      if (move_ok && corner_rule && kDx[d] != 0 && kDy[d] != 0) {
+        move_ok = cells[top.cell + kDx[d]] == kFree && cells[top.cell + kDy[d] * stride] == kFree;
+      }
+      if (nidx == target_idx && target_idx != goal_idx && (move_ok || !opt.switch_on_free_only)) {
+        ++ti;
+        ++k;
+        target = targets[ti];
+        target_idx = grid_.index(target.x(), target.y());
+        wk = target_weight();
+        out.switches.push_back(TargetSwitch{out.operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
+                                            Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
+        for (Entry& e : open.entries()) {
+          const double g = nodes_[e.cell].g;
+          e.f = fvalue(e.order / height, e.order % height, g);
+          e.tie = tie(g);
+        }
+        open.reheap();
+      }
+      Node& nb = nodes_[nidx];
+      const std::uint32_t st = state(nb);
+      if (st == 0) {
+        nb.stamp = base | kGenerated;
+        nb.g = kInf;
+        ++out.storage;
+      } else if (st == kClosed) {
+        continue;
+      }
+      if (!move_ok) continue;
+      const double ng = gcur + steps[d];
+      if (ng < nb.g) {
+        nb.g = ng;
+        nb.parent = top.cell;
+        if (st != kOpen) {
+          nb.stamp = base | kOpen;
+          if (++open_count > out.peak_open) out.peak_open = open_count;
+        }
+        const std::int64_t nx = px + kDx[d], ny = py + kDy[d];
+        open.push(Entry{fvalue(nx, ny, ng), tie(ng), order_of(nx, ny), nidx});
+      }
+    }
+  }
+  out.target_switches = k;
+
+  const auto cell_of = [&](std::uint32_t idx) {
+    return Cell(static_cast<std::int32_t>(idx % stride) - 1, static_cast<std::int32_t>(idx / stride) - 1);
+  };
+  if (out.found) {
+    for (std::uint32_t idx = goal_idx;; idx = nodes_[idx].parent) {
+      out.path.push_back(cell_of(idx));
+      if (idx == start_idx) break;
+    }
+    std::reverse(out.path.begin(), out.path.end());
+    for (std::size_t i = 1; i < out.path.size(); ++i) {
+      out.length += Euclidean::dist(out.path[i].x() - out.path[i - 1].x(),
+                                    out.path[i].y() - out.path[i - 1].y());
+    }
+  }
+  if (opt.record_sets) {
+    for (std::uint32_t idx = 0; idx < nodes_.size(); ++idx) {
+      const std::uint32_t st = state(nodes_[idx]);
+      if (st == kClosed) out.closed_cells.push_back(cell_of(idx));
+      if (st == kOpen) out.open_cells.push_back(cell_of(idx));
+    }
+  }
+}
+
+SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
+                    const std::vector<Cell>& waypoints, const SearchOptions& options) {
+  Searcher searcher(grid);
+  return searcher.search(start, goal, waypoints, options);
+}
+
+std::vector<SearchResult> search_batch(const Grid& grid, const std::vector<QuerySpec>& queries,
+                                       const SearchOptions& options, unsigned threads) {
+  std::vector<SearchResult> results(queries.size());
+  if (queries.empty()) return results;
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min<unsigned>(threads, static_cast<unsigned>(queries.size()));
+  std::atomic<std::size_t> next{0};
+  std::vector<std::exception_ptr> errors(queries.size());
+  const auto worker = [&]() {
+    Searcher searcher(grid);
+    for (std::size_t i = next++; i < queries.size(); i = next++) {
+      try {
+        results[i] = searcher.search(queries[i].start, queries[i].goal, queries[i].waypoints, options);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    if (!errors[i]) continue;
+    try {
+      std::rethrow_exception(errors[i]);
+    } catch (const InputError& e) {
+      throw InputError("query " + std::to_string(i) + ": " + e.what());
+    }
+  }
+  return results;
+}
+
+bool segment_free(const Grid& grid, const Cell& a, const Cell& b) {
+  if (!grid.in_bounds(a) || !grid.in_bounds(b)) return false;
+  // Walk the cells whose open squares the segment meets (cell boundaries at
+  // half-integers). Doubled coordinates keep every comparison in integers;
+  // passing exactly through a corner enters neither side cell, as a
+  // diagonal step does under Diagonal::Always.
+  std::int64_t x = a.x(), y = a.y();
+  const std::int64_t dx = b.x() - a.x(), dy = b.y() - a.y();
+  const std::int64_t sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+  const std::int64_t adx = std::llabs(dx), ady = std::llabs(dy);
+  if (grid.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y))) return false;
+  // Parameter of the next boundary crossing along each axis, as numerator over
+  // the common denominator 2*adx*ady: tx = (2i+1)*ady, ty = (2j+1)*adx.
+  std::int64_t ix = 0, iy = 0;
+  while (ix < adx || iy < ady) {
+    const std::int64_t tx = ix < adx ? (2 * ix + 1) * ady : std::numeric_limits<std::int64_t>::max();
+    const std::int64_t ty = iy < ady ? (2 * iy + 1) * adx : std::numeric_limits<std::int64_t>::max();
+    if (tx < ty) {
+      x += sx;
+      ++ix;
+    } else if (ty < tx) {
+      y += sy;
+      ++iy;
+    } else {
+      x += sx;
+      y += sy;
+      ++ix;
+      ++iy;
+    }
+    if (grid.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y))) return false;
+  }
+  return true;
+}
+
+}  // namespace mmp

@@ -1,0 +1,17 @@
+add_executable(mmp_core_tests
+  test_main.cpp
+  test_grid.cpp
+  test_obstacles.cpp
+  test_search.cpp
+  test_io.cpp)
+target_link_libraries(mmp_core_tests PRIVATE mmp_core doctest::doctest)
+target_compile_definitions(mmp_core_tests PRIVATE
+  MMP_DATASET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets"
+  MMP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+add_test(NAME mmp_core_tests COMMAND mmp_core_tests)
+
+# mmp_plan's contract: JSON on stdout, exit 2 with one line for bad input.
+add_test(NAME mmp_plan_dataset_query
+  COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets/llm_astar/environment_50_30.json --query-index 3)
+add_test(NAME mmp_plan_rejects_missing_map COMMAND mmp_plan --map /nonexistent/map.json)
+set_tests_properties(mmp_plan_rejects_missing_map PROPERTIES WILL_FAIL TRUE)

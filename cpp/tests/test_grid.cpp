@@ -1,0 +1,49 @@
+#include <doctest/doctest.h>
+
+#include "mmp/errors.hpp"
+#include "mmp/grid.hpp"
+
+using mmp::Cell;
+using mmp::Grid;
+
+TEST_CASE("grid: new cells are free, border blocking hits exactly the border") {
+  Grid g(5, 4);
+  CHECK(g.width() == 5);
+  CHECK(g.height() == 4);
+  CHECK(g.blocked_count() == 0);
+  g.block_border();
+  CHECK(g.blocked_count() == 2 * 5 + 2 * 4 - 4);
+  CHECK(g.blocked(0, 0));
+  CHECK(g.blocked(4, 3));
+  CHECK_FALSE(g.blocked(1, 1));
+  CHECK_FALSE(g.blocked(3, 2));
+}
+
+TEST_CASE("grid: out-of-range writes are clipped, in_bounds is exact") {
+  Grid g(3, 2);
+  g.set_blocked(-1, 0);
+  g.set_blocked(3, 0);
+  g.set_blocked(0, 2);
+  CHECK(g.blocked_count() == 0);
+  CHECK(g.in_bounds(Cell(2, 1)));
+  CHECK_FALSE(g.in_bounds(Cell(3, 1)));
+  CHECK_FALSE(g.in_bounds(Cell(0, -1)));
+}
+
+TEST_CASE("grid: from_mask honours the row stride and round-trips") {
+  const std::uint8_t data[] = {0, 1, 9, 9, 1, 0, 9, 9};  // 2 x 2 with stride 4
+  Grid g = Grid::from_mask(data, 2, 2, 4);
+  CHECK_FALSE(g.blocked(0, 0));
+  CHECK(g.blocked(1, 0));
+  CHECK(g.blocked(0, 1));
+  CHECK_FALSE(g.blocked(1, 1));
+  const auto mask = g.to_mask();
+  CHECK(mask == std::vector<std::uint8_t>{0, 1, 1, 0});
+}
+
+TEST_CASE("grid: bad sizes are input errors") {
+  CHECK_THROWS_AS(Grid(0, 5), mmp::InputError);
+  CHECK_THROWS_AS(Grid(5, -1), mmp::InputError);
+  CHECK_THROWS_AS(Grid(70000, 2), mmp::InputError);
+  CHECK_THROWS_AS(Grid(60000, 60000), mmp::InputError);
+}

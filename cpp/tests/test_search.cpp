@@ -1,0 +1,175 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "mmp/errors.hpp"
+#include "mmp/obstacles.hpp"
+#include "mmp/search.hpp"
+
+using mmp::Cell;
+using mmp::Grid;
+
+namespace {
+Grid bordered(int w, int h) {
+  Grid g(w, h);
+  g.block_border();
+  return g;
+}
+}  // namespace
+
+// The expected numbers in these cases were worked out by hand from the rules
+// in SPEC section 5 (traces in the comments), not taken from the code.
+
+TEST_CASE("reference A*: a 5 x 3 corridor") {
+  // Interior is the single row y = 1, x = 1..3. Expanding (1,1) generates its
+  // 8 neighbours (7 border cells + (2,1)); expanding (2,1) adds (3,2), (3,1),
+  // (3,0); popping the goal (3,1) ends the search: 3 pops, 1 + 8 + 3 = 12 cells.
+  Grid g = bordered(5, 3);
+  auto r = mmp::search(g, Cell(1, 1), Cell(3, 1));
+  CHECK(r.found);
+  CHECK(r.operations == 3);
+  CHECK(r.storage == 12);
+  CHECK(r.expansions == 3);
+  CHECK(r.length == doctest::Approx(2.0));
+  REQUIRE(r.path.size() == 3);
+  CHECK(r.path[1] == Cell(2, 1));
+  CHECK(r.target_switches == 0);
+}
+
+TEST_CASE("reference MMP-A*: the switch fires on generation, before the closed check") {
+  // 7 x 5 map, interior x 1..5, y 1..3. Start (1,2), goal (5,2), waypoint (3,1), alpha 0.5.
+  // Pop 1 (1,2): 8 neighbours generated, none is (3,1). Best f is (2,2): 1 + (3 + sqrt 2).
+  // Pop 2 (2,2): its 6th neighbour (3,1) is the target: k = 1, target = goal, OPEN re-keyed
+  // with f = g + 1.5 * h. Pop 3 (3,2) f = 5, pop 4 (4,2) f = 4.5, pop 5 the goal.
+  // Storage: 1 + 8 + 3 + 3 + 3 = 18.
+  Grid g = bordered(7, 5);
+  mmp::SearchOptions opt;
+  opt.alpha = 0.5;
+  auto r = mmp::search(g, Cell(1, 2), Cell(5, 2), {Cell(3, 1)}, opt);
+  CHECK(r.found);
+  CHECK(r.operations == 5);
+  CHECK(r.storage == 18);
+  CHECK(r.target_switches == 1);
+  REQUIRE(r.switches.size() == 1);
+  CHECK(r.switches[0].operation == 2);
+  CHECK(r.switches[0].expanded == Cell(2, 2));
+  CHECK(r.switches[0].reached == Cell(3, 1));
+  CHECK(r.switches[0].k == 1);
+  CHECK(r.length == doctest::Approx(4.0));
+  REQUIRE(r.waypoints.size() == 3);
+  CHECK(r.waypoints[1] == Cell(3, 1));
+}
+
+TEST_CASE("no waypoints: A*, LLM-A* and MMP-A* are the same search") {
+  Grid g = bordered(30, 20);
+  mmp::block_vertical(g, {15, 0, 14});
+  for (double alpha : {1.0, 0.7, 0.2}) {
+    mmp::SearchOptions opt;
+    opt.alpha = alpha;
+    auto a = mmp::search(g, Cell(3, 3), Cell(27, 4), {}, opt);
+    auto b = mmp::search(g, Cell(3, 3), Cell(27, 4));
+    CHECK(a.operations == b.operations);
+    CHECK(a.storage == b.storage);
+    CHECK(a.path == b.path);
+  }
+}
+
+TEST_CASE("waypoints on blocked cells are dropped, outside ones are errors") {
+  Grid g = bordered(12, 8);
+  mmp::block_vertical(g, {6, 0, 5});
+  auto r = mmp::search(g, Cell(2, 2), Cell(9, 2), {Cell(6, 3), Cell(6, 6)});
+  CHECK(r.found);
+  REQUIRE(r.dropped_waypoints.size() == 1);
+  CHECK(r.dropped_waypoints[0] == Cell(6, 3));
+  CHECK(r.waypoints.size() == 3);
+  CHECK_THROWS_AS(mmp::search(g, Cell(2, 2), Cell(9, 2), {Cell(12, 3)}), mmp::InputError);
+}
+
+TEST_CASE("bad queries are input errors") {
+  Grid g = bordered(10, 10);
+  CHECK_THROWS_AS(mmp::search(g, Cell(-1, 2), Cell(5, 5)), mmp::InputError);
+  CHECK_THROWS_AS(mmp::search(g, Cell(2, 2), Cell(10, 5)), mmp::InputError);
+  CHECK_THROWS_AS(mmp::search(g, Cell(0, 0), Cell(5, 5)), mmp::InputError);
+  mmp::SearchOptions opt;
+  for (double alpha : {0.0, -0.5, 1.5, std::nan("")}) {
+    opt.alpha = alpha;
+    CHECK_THROWS_AS(mmp::search(g, Cell(2, 2), Cell(5, 5), {}, opt), mmp::InputError);
+  }
+  opt.alpha = 1.0;
+  opt.weight = 0.5;
+  CHECK_THROWS_AS(mmp::search(g, Cell(2, 2), Cell(5, 5), {}, opt), mmp::InputError);
+}
+
+TEST_CASE("unreachable goal: found is false, no crash, search exhausts the region") {
+  Grid g = bordered(10, 10);
+  mmp::block_vertical(g, {5, 0, 9});
+  auto r = mmp::search(g, Cell(2, 2), Cell(8, 8));
+  CHECK_FALSE(r.found);
+  CHECK(r.path.empty());
+  CHECK(r.expansions == 4 * 8);  // every free cell left of the wall
+}
+
+TEST_CASE("diagonal policies") {
+  // Two blocked cells touching at a corner: (2,1) and (1,2). From (1,1) to (2,2)
+  // 'always' squeezes through (length sqrt 2); 'no-corner-cut' and 'never' can't.
+  Grid g(4, 4);
+  g.set_blocked(2, 1);
+  g.set_blocked(1, 2);
+  mmp::SearchOptions opt;
+  auto always = mmp::search(g, Cell(1, 1), Cell(2, 2), {}, opt);
+  CHECK(always.length == doctest::Approx(std::sqrt(2.0)));
+  opt.diagonal = mmp::Diagonal::NoCornerCut;
+  auto ncc = mmp::search(g, Cell(1, 1), Cell(2, 2), {}, opt);
+  CHECK(ncc.found);
+  CHECK(ncc.length > 2.0);
+  opt.diagonal = mmp::Diagonal::Never;
+  auto never = mmp::search(g, Cell(0, 0), Cell(3, 3), {}, opt);
+  CHECK(never.length == doctest::Approx(6.0));
+  for (std::size_t i = 1; i < never.path.size(); ++i) {
+    CHECK((never.path[i] - never.path[i - 1]).cwiseAbs().sum() == 1);
+  }
+}
+
+TEST_CASE("a Searcher reused across queries gives the same results as fresh ones") {
+  Grid g = bordered(40, 25);
+  mmp::block_horizontal(g, {12, 5, 30});
+  mmp::Searcher s(g);
+  for (int i = 0; i < 5; ++i) {
+    auto a = s.search(Cell(2 + i, 2), Cell(35, 20 - i), {});
+    auto b = mmp::search(g, Cell(2 + i, 2), Cell(35, 20 - i));
+    CHECK(a.operations == b.operations);
+    CHECK(a.storage == b.storage);
+    CHECK(a.path == b.path);
+  }
+}
+
+TEST_CASE("batch search equals one-by-one search, any thread count") {
+  Grid g = bordered(40, 25);
+  mmp::block_vertical(g, {20, 3, 24});
+  std::vector<mmp::QuerySpec> qs;
+  for (int i = 0; i < 12; ++i) qs.push_back({Cell(2 + i, 2 + i % 5), Cell(37, 22 - i), {Cell(20, 2)}});
+  mmp::SearchOptions opt;
+  opt.alpha = 0.7;
+  for (unsigned threads : {1u, 3u}) {
+    auto rs = mmp::search_batch(g, qs, opt, threads);
+    REQUIRE(rs.size() == qs.size());
+    for (std::size_t i = 0; i < qs.size(); ++i) {
+      auto one = mmp::search(g, qs[i].start, qs[i].goal, qs[i].waypoints, opt);
+      CHECK(rs[i].operations == one.operations);
+      CHECK(rs[i].path == one.path);
+    }
+  }
+  qs[5].start = Cell(0, 0);
+  CHECK_THROWS_AS(mmp::search_batch(g, qs, opt, 2), mmp::InputError);
+}
+
+TEST_CASE("segment_free: corner touches pass, edge crossings do not") {
+  Grid g(6, 6);
+  g.set_blocked(2, 1);
+  g.set_blocked(1, 2);
+  CHECK(mmp::segment_free(g, Cell(1, 1), Cell(2, 2)));  // exactly through the shared corner
+  CHECK(mmp::segment_free(g, Cell(0, 0), Cell(5, 5)));
+  CHECK_FALSE(mmp::segment_free(g, Cell(0, 1), Cell(3, 1)));
+  CHECK_FALSE(mmp::segment_free(g, Cell(0, 0), Cell(4, 2)));  // passes through (2,1)'s square
+  CHECK(mmp::segment_free(g, Cell(3, 0), Cell(3, 5)));
+}
