@@ -14,7 +14,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(MMP_BUILD_PYTHON "Build the pybind11 extension mmp_astar._core" ${SKBUILD})
+if(SKBUILD)
+  set(_mmp_python_default ON)
+else()
+  set(_mmp_python_default OFF)
+endif()
+option(MMP_BUILD_PYTHON "Build the pybind11 extension mmp_astar._core" ${_mmp_python_default})
 option(MMP_BUILD_TESTS "Build the C++ unit tests (ctest)" ON)
 option(MMP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -27,6 +32,9 @@ if(MMP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(MMP_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+endif()
 include(third_party/dependencies.cmake)
 
 # The core: one static library that the extension, mmp_plan and the tests link.
@@ -49,7 +57,6 @@ add_executable(mmp_plan cpp/apps/mmp_plan.cpp)
 target_link_libraries(mmp_plan PRIVATE mmp_core nlohmann_json::nlohmann_json)
 
 if(MMP_BUILD_PYTHON)
-  set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core MODULE cpp/bindings/core_module.cpp)
   target_link_libraries(_core PRIVATE mmp_core)

@@ -198,8 +198,11 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   Cell target = targets[ti];
   std::uint32_t target_idx = grid_.index(target.x(), target.y());
   std::int32_t k = 0;
+  // With no usable waypoint the target list is [start, goal] and the search
+  // is plain A* (no second goal term), as the reference A* baseline.
+  const bool guided = targets.size() > 2;
   const auto target_weight = [&]() {
-    if (opt.admissible_finish && target_idx == goal_idx) return 0.0;
+    if (!guided || (opt.admissible_finish && target_idx == goal_idx)) return 0.0;
     return std::pow(opt.alpha, static_cast<double>(k));
   };
   double wk = target_weight();

@@ -3,4 +3,32 @@
 The search runs in the native core (``mmp_astar._core``); this package adds
 map loading, the model stages (prompts, client, parsing, cache), rendering
 and the pipeline around it.
+
+    >>> import numpy as np, mmp_astar
+    >>> occ = np.zeros((31, 51), bool)          # [y, x], True = blocked
+    >>> r = mmp_astar.search(occ, (1, 1), (40, 20), waypoints=[(20, 5)], alpha=0.7)
+    >>> r.found, r.operations, r.storage
 """
+
+from __future__ import annotations
+
+from ._core import Grid, Searcher, SearchResult, TargetSwitch, segment_free
+from .errors import InputError, MMPError
+from .maps import Scene, load_map, load_maps
+from .search import search, search_batch
+
+__all__ = [
+    "Grid",
+    "InputError",
+    "MMPError",
+    "Scene",
+    "SearchResult",
+    "Searcher",
+    "TargetSwitch",
+    "load_map",
+    "load_maps",
+    "search",
+    "search_batch",
+    "segment_free",
+]
+__version__ = "0.1.0"

@@ -4,7 +4,8 @@
 //
 //   f(s) = g(s) + (w * h(s, goal) + alpha^k * h(s, t_k))
 //
-// over the target list [start, w_1, ..., w_n, goal]. Reference mode (the
+// over the target list [start, w_1, ..., w_n, goal]; with no usable waypoint
+// (n = 0) the waypoint term is absent and this is plain A*. Reference mode (the
 // default options) follows the paper's Algorithm 1 and the authors' code
 // exactly, so that operation and storage counts are comparable with theirs:
 //  - the current target advances (k += 1) when a neighbour generated while

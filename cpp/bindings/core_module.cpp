@@ -1,0 +1,284 @@
+// mmp_astar._core: a thin translation layer between Python and the C++ core.
+// It converts arguments (NumPy arrays, (x, y) pairs, option keywords) and
+// results, maps mmp::InputError to mmp_astar.errors.InputError, and releases
+// the GIL while searching. No planning logic lives here.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mmp/errors.hpp"
+#include "mmp/io.hpp"
+#include "mmp/obstacles.hpp"
+#include "mmp/result_json.hpp"
+#include "mmp/search.hpp"
+
+namespace py = pybind11;
+using mmp::Cell;
+
+namespace {
+
+using Point = std::pair<std::int64_t, std::int64_t>;
+
+Cell to_cell(const Point& p, const char* what) {
+  if (std::llabs(p.first) > 1000000000 || std::llabs(p.second) > 1000000000) {
+    throw mmp::InputError(std::string(what) + " coordinates are out of range");
+  }
+  return Cell(static_cast<std::int32_t>(p.first), static_cast<std::int32_t>(p.second));
+}
+
+std::vector<Cell> to_cells(const std::vector<Point>& ps, const char* what) {
+  std::vector<Cell> out;
+  out.reserve(ps.size());
+  for (const auto& p : ps) out.push_back(to_cell(p, what));
+  return out;
+}
+
+py::list to_list(const std::vector<Cell>& cells) {
+  py::list out;
+  for (const Cell& c : cells) out.append(py::make_tuple(c.x(), c.y()));
+  return out;
+}
+
+py::tuple to_tuple(const Cell& c) { return py::make_tuple(c.x(), c.y()); }
+
+template <class T>
+mmp::Grid grid_from_typed(const py::array& arr) {
+  const auto view = arr.unchecked<T, 2>();
+  mmp::Grid grid(view.shape(1), view.shape(0));
+  for (py::ssize_t y = 0; y < view.shape(0); ++y) {
+    for (py::ssize_t x = 0; x < view.shape(1); ++x) {
+      if (view(y, x) != T(0)) grid.set_blocked(x, y);
+    }
+  }
+  return grid;
+}
+
+// Occupancy array [y, x], nonzero (or NaN) = blocked. Bool and uint8 arrays
+// are read as they are; other numeric dtypes are compared with zero.
+mmp::Grid grid_from_array(const py::array& arr) {
+  if (arr.ndim() != 2) {
+    throw mmp::InputError("occupancy must be a 2-D array indexed [y, x], got " +
+                          std::to_string(arr.ndim()) + " dimensions");
+  }
+  const char kind = arr.dtype().kind();
+  const auto size = arr.dtype().itemsize();
+  if (kind == 'b') return grid_from_typed<bool>(arr);
+  if (kind == 'u' && size == 1) return grid_from_typed<std::uint8_t>(arr);
+  if (kind == 'i' || kind == 'u') return grid_from_typed<std::int64_t>(arr.attr("astype")("int64"));
+  if (kind == 'f') return grid_from_typed<double>(arr.attr("astype")("float64"));
+  throw mmp::InputError(std::string("occupancy dtype must be bool, integer or float, got '") +
+                        std::string(py::str(arr.dtype())) + "'");
+}
+
+py::array_t<bool> occupancy_of(const mmp::Grid& g) {
+  py::array_t<bool> out({static_cast<py::ssize_t>(g.height()), static_cast<py::ssize_t>(g.width())});
+  auto v = out.mutable_unchecked<2>();
+  for (std::int32_t y = 0; y < g.height(); ++y)
+    for (std::int32_t x = 0; x < g.width(); ++x) v(y, x) = g.blocked(x, y);
+  return out;
+}
+
+mmp::SearchOptions make_options(double alpha, const std::string& heuristic, const std::string& diagonal,
+                                double weight, bool prefer_larger_g, bool skip_stale,
+                                bool switch_on_free_only, bool admissible_finish, bool record_sets) {
+  mmp::SearchOptions o;
+  o.alpha = alpha;
+  o.heuristic = mmp::parse_heuristic(heuristic);
+  o.diagonal = mmp::parse_diagonal(diagonal);
+  o.weight = weight;
+  o.prefer_larger_g = prefer_larger_g;
+  o.skip_stale = skip_stale;
+  o.switch_on_free_only = switch_on_free_only;
+  o.admissible_finish = admissible_finish;
+  o.record_sets = record_sets;
+  return o;
+}
+
+py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
+  py::list out;
+  for (const auto& b : bs) out.append(py::make_tuple(b.line, b.from, b.to));
+  return out;
+}
+
+#define MMP_OPTION_ARGS                                                                          \
+  py::arg("alpha") = 1.0, py::arg("heuristic") = "euclidean", py::arg("diagonal") = "always",   \
+      py::arg("weight") = 1.0, py::arg("prefer_larger_g") = false, py::arg("skip_stale") = false, \
+      py::arg("switch_on_free_only") = false, py::arg("admissible_finish") = false,              \
+      py::arg("record_sets") = false
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "Native core of mmp_astar (grid, obstacles, search, loaders).";
+
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const mmp::InputError& e) {
+      py::object cls = py::module_::import("mmp_astar.errors").attr("InputError");
+      PyErr_SetString(cls.ptr(), e.what());
+    }
+  });
+
+  py::class_<mmp::Grid>(m, "Grid", "Occupancy grid; cell (x, y), x the column, y the row.")
+      .def(py::init([](const py::array& occupancy) { return grid_from_array(occupancy); }),
+           py::arg("occupancy"), "From a 2-D array [y, x], nonzero = blocked.")
+      .def_property_readonly("width", &mmp::Grid::width)
+      .def_property_readonly("height", &mmp::Grid::height)
+      .def_property_readonly("occupancy", &occupancy_of, "A bool array [y, x] (a copy).")
+      .def("blocked",
+           [](const mmp::Grid& g, std::int64_t x, std::int64_t y) {
+             if (!g.in_bounds(x, y)) throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");
+             return g.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y));
+           })
+      .def("__repr__", [](const mmp::Grid& g) {
+        return "<Grid " + std::to_string(g.width()) + " x " + std::to_string(g.height()) + ">";
+      });
+
+  py::class_<mmp::TargetSwitch>(m, "TargetSwitch")
+      .def_readonly("operation", &mmp::TargetSwitch::operation)
+      .def_property_readonly("expanded", [](const mmp::TargetSwitch& s) { return to_tuple(s.expanded); })
+      .def_property_readonly("reached", [](const mmp::TargetSwitch& s) { return to_tuple(s.reached); })
+      .def_readonly("k", &mmp::TargetSwitch::k);
+
+  py::class_<mmp::SearchResult>(m, "SearchResult", "The one result type of a search, with its metrics.")
+      .def_readonly("found", &mmp::SearchResult::found)
+      .def_property_readonly("path", [](const mmp::SearchResult& r) { return to_list(r.path); })
+      .def_readonly("length", &mmp::SearchResult::length)
+      .def_readonly("operations", &mmp::SearchResult::operations)
+      .def_readonly("storage", &mmp::SearchResult::storage)
+      .def_readonly("expansions", &mmp::SearchResult::expansions)
+      .def_readonly("peak_open", &mmp::SearchResult::peak_open)
+      .def_readonly("target_switches", &mmp::SearchResult::target_switches)
+      .def_property_readonly("waypoints", [](const mmp::SearchResult& r) { return to_list(r.waypoints); })
+      .def_property_readonly("dropped_waypoints", [](const mmp::SearchResult& r) { return to_list(r.dropped_waypoints); })
+      .def_readonly("switches", &mmp::SearchResult::switches)
+      .def_property_readonly("closed_cells", [](const mmp::SearchResult& r) { return to_list(r.closed_cells); })
+      .def_property_readonly("open_cells", [](const mmp::SearchResult& r) { return to_list(r.open_cells); })
+      .def_readonly("wall_time_s", &mmp::SearchResult::wall_time_s)
+      .def("to_json", [](const mmp::SearchResult& r) { return mmp::to_json(r); })
+      .def("__repr__", [](const mmp::SearchResult& r) {
+        return "<SearchResult found=" + std::string(r.found ? "True" : "False") +
+               " length=" + std::to_string(r.length) + " operations=" + std::to_string(r.operations) +
+               " storage=" + std::to_string(r.storage) + ">";
+      });
+
+  py::class_<mmp::Searcher>(m, "Searcher", "Reusable search on one grid (keeps the grid alive).")
+      .def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>())
+      .def(
+          "search",
+          [](mmp::Searcher& s, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
+             double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
+             bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
+             bool record_sets) {
+            const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
+                                          switch_on_free_only, admissible_finish, record_sets);
+            const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
+            const auto ws = to_cells(waypoints, "waypoint");
+            py::gil_scoped_release release;
+            return s.search(a, b, ws, opt);
+          },
+          py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only(),
+          MMP_OPTION_ARGS);
+
+  m.def(
+      "search_grid",
+      [](const mmp::Grid& grid, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
+         double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
+         bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
+         bool record_sets) {
+        const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
+                                      switch_on_free_only, admissible_finish, record_sets);
+        const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
+        const auto ws = to_cells(waypoints, "waypoint");
+        py::gil_scoped_release release;
+        return mmp::search(grid, a, b, ws, opt);
+      },
+      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
+      py::kw_only(), MMP_OPTION_ARGS);
+
+  m.def(
+      "search_batch",
+      [](const mmp::Grid& grid, const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries,
+         unsigned threads, double alpha, const std::string& heuristic, const std::string& diagonal,
+         double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
+         bool admissible_finish, bool record_sets) {
+        const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
+                                      switch_on_free_only, admissible_finish, record_sets);
+        std::vector<mmp::QuerySpec> specs;
+        specs.reserve(queries.size());
+        for (const auto& q : queries) {
+          specs.push_back({to_cell(std::get<0>(q), "start"), to_cell(std::get<1>(q), "goal"),
+                           to_cells(std::get<2>(q), "waypoint")});
+        }
+        py::gil_scoped_release release;
+        return mmp::search_batch(grid, specs, opt, threads);
+      },
+      py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0, MMP_OPTION_ARGS);
+
+  m.def(
+      "segment_free",
+      [](const mmp::Grid& grid, const Point& a, const Point& b) {
+        return mmp::segment_free(grid, to_cell(a, "segment start"), to_cell(b, "segment end"));
+      },
+      py::arg("grid"), py::arg("a"), py::arg("b"),
+      "True when the straight segment between two cell centres meets no blocked cell.");
+
+  py::class_<mmp::IrregularObstacle>(m, "IrregularObstacle")
+      .def_property_readonly("kind", [](const mmp::IrregularObstacle& o) { return std::string(mmp::kind_name(o.kind)); })
+      .def_property_readonly("vertices", [](const mmp::IrregularObstacle& o) {
+        py::list out;
+        for (const auto& v : o.vertices) out.append(py::make_tuple(v.x(), v.y()));
+        return out;
+      })
+      .def_property_readonly("center", [](const mmp::IrregularObstacle& o) { return py::make_tuple(o.center.x(), o.center.y()); })
+      .def_readonly("radius", &mmp::IrregularObstacle::radius)
+      .def_property_readonly("cells", [](const mmp::IrregularObstacle& o) { return to_list(o.cells); })
+      .def_property_readonly("skeleton_horizontal", [](const mmp::IrregularObstacle& o) {
+        return py::make_tuple(o.skeleton_horizontal.line, o.skeleton_horizontal.from, o.skeleton_horizontal.to);
+      })
+      .def_property_readonly("skeleton_vertical", [](const mmp::IrregularObstacle& o) {
+        return py::make_tuple(o.skeleton_vertical.line, o.skeleton_vertical.from, o.skeleton_vertical.to);
+      });
+
+  py::class_<mmp::Scene>(m, "Scene")
+      .def_readonly("grid", &mmp::Scene::grid)
+      .def_readonly("name", &mmp::Scene::name)
+      .def_readonly("format", &mmp::Scene::format)
+      .def_readonly("has_barriers", &mmp::Scene::has_barriers)
+      .def_property_readonly("horizontal_barriers", [](const mmp::Scene& s) { return barrier_list(s.horizontal); })
+      .def_property_readonly("vertical_barriers", [](const mmp::Scene& s) { return barrier_list(s.vertical); })
+      .def_readonly("irregular_obstacles", &mmp::Scene::irregular)
+      .def_property_readonly("queries", [](const mmp::Scene& s) {
+        py::list out;
+        for (const auto& q : s.queries) {
+          out.append(py::make_tuple(to_tuple(q.start), to_tuple(q.goal),
+                                    std::isnan(q.optimal_length) ? py::object(py::none()) : py::object(py::float_(q.optimal_length))));
+        }
+        return out;
+      });
+
+  m.def("load_maps", &mmp::load_maps, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
+        "Scenes in a .json, .map or .scen file.");
+  m.def("parse_json_maps", &mmp::parse_json_maps, py::arg("text"), py::arg("source") = "<string>");
+  m.def("parse_movingai_map", &mmp::parse_movingai_map, py::arg("text"), py::arg("source") = "<string>");
+  m.def(
+      "make_polygon",
+      [](const std::vector<std::pair<double, double>>& vertices, std::int32_t width, std::int32_t height) {
+        std::vector<Eigen::Vector2d> vs;
+        for (const auto& v : vertices) vs.emplace_back(v.first, v.second);
+        return mmp::make_polygon(std::move(vs), width, height);
+      },
+      py::arg("vertices"), py::arg("width"), py::arg("height"));
+  m.def(
+      "make_circle",
+      [](const std::pair<double, double>& c, double r, std::int32_t width, std::int32_t height) {
+        return mmp::make_circle(Eigen::Vector2d(c.first, c.second), r, width, height);
+      },
+      py::arg("center"), py::arg("radius"), py::arg("width"), py::arg("height"));
+}

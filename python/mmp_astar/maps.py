@@ -1,0 +1,188 @@
+"""Maps: the one loader registry and the Scene every later stage reads.
+
+A Scene is a map plus what is known about how it was described: barrier
+lists (LLM-A* and MMP-A* formats), irregular obstacles with their skeletons,
+or only an occupancy grid (MovingAI, images, NumPy). The native core parses
+JSON and MovingAI files; images and ROS map YAML are read here with Pillow.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
+
+import numpy as np
+
+from . import _core
+from .errors import InputError
+
+Point = Tuple[int, int]
+
+
+class Query(NamedTuple):
+    start: Point
+    goal: Point
+    optimal_length: Optional[float] = None  # MovingAI .scen only
+
+
+@dataclass
+class Scene:
+    """One map. ``occupancy`` is a bool array [y, x], True = blocked."""
+
+    name: str
+    format: str
+    grid: _core.Grid
+    horizontal_barriers: List[List[int]] = field(default_factory=list)  # [y, x_start, x_end]
+    vertical_barriers: List[List[int]] = field(default_factory=list)    # [x, y_start, y_end]
+    irregular_obstacles: list = field(default_factory=list)
+    queries: List[Query] = field(default_factory=list)
+    barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def width(self) -> int:
+        return self.grid.width
+
+    @property
+    def height(self) -> int:
+        return self.grid.height
+
+    @property
+    def occupancy(self) -> np.ndarray:
+        if "_occupancy" not in self.metadata:
+            self.metadata["_occupancy"] = self.grid.occupancy
+        return self.metadata["_occupancy"]
+
+    def query(self, index: int) -> Query:
+        if not 0 <= index < len(self.queries):
+            raise InputError(f"query index {index} is out of range: {self.name} has "
+                             f"{len(self.queries)} queries")
+        return self.queries[index]
+
+    @classmethod
+    def from_array(cls, occupancy, name: str = "array", fmt: str = "array") -> "Scene":
+        arr = np.asarray(occupancy)
+        return cls(name=name, format=fmt, grid=_core.Grid(arr))
+
+
+def _from_core(s) -> Scene:
+    return Scene(
+        name=s.name,
+        format=s.format,
+        grid=s.grid,
+        horizontal_barriers=[list(b) for b in s.horizontal_barriers],
+        vertical_barriers=[list(b) for b in s.vertical_barriers],
+        irregular_obstacles=list(s.irregular_obstacles),
+        queries=[Query(tuple(a), tuple(b), opt) for a, b, opt in s.queries],
+        barrier_source="barriers" if s.has_barriers else "occupancy",
+    )
+
+
+def _load_native(path: str, **_options) -> List[Scene]:
+    return [_from_core(s) for s in _core.load_maps(path)]
+
+
+def _image_occupancy(path: str, threshold: int) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as img:
+            gray = np.asarray(img.convert("L"))
+    except FileNotFoundError:
+        raise InputError(f"{path}: cannot read file (No such file or directory)") from None
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable image ({exc.__class__.__name__})") from None
+    return gray
+
+
+def _load_image(path: str, *, threshold: int = 128, **_options) -> List[Scene]:
+    """PNG/PGM/...: dark pixels (gray < threshold) are blocked."""
+    if not 0 < threshold <= 255:
+        raise InputError(f"image threshold {threshold} must be in 1..255")
+    gray = _image_occupancy(path, threshold)
+    return [Scene.from_array(gray < threshold, name=os.path.basename(path), fmt="image")]
+
+
+def _parse_flat_yaml(text: str, path: str) -> Dict[str, str]:
+    # ROS map_server files are flat "key: value" lines; no YAML library needed.
+    out: Dict[str, str] = {}
+    for number, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        if ":" not in line:
+            raise InputError(f"{path}: line {number} is not 'key: value'")
+        key, value = line.split(":", 1)
+        out[key.strip()] = value.strip().strip("'\"")
+    return out
+
+
+def _load_ros_yaml(path: str, **_options) -> List[Scene]:
+    """ROS map_server YAML + image: cells with occupancy probability above
+    occupied_thresh are blocked; unknown cells (between the thresholds) too,
+    since a planner must not route through them."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            meta = _parse_flat_yaml(fh.read(), path)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file") from None
+    if "image" not in meta:
+        raise InputError(f"{path}: missing key 'image'")
+
+    def number(key: str, default: float) -> float:
+        try:
+            return float(meta.get(key, default))
+        except ValueError:
+            raise InputError(f"{path}: {key} must be a number") from None
+
+    occupied = number("occupied_thresh", 0.65)
+    free = number("free_thresh", 0.196)
+    negate = meta.get("negate", "0").lower() in ("1", "true", "yes")
+    if not 0 <= free <= occupied <= 1:
+        raise InputError(f"{path}: need 0 <= free_thresh <= occupied_thresh <= 1")
+    image_path = os.path.join(os.path.dirname(path), meta["image"])
+    gray = _image_occupancy(image_path, 128).astype(np.float64)
+    p = gray / 255.0 if negate else (255.0 - gray) / 255.0
+    blocked = ~(p < free)  # occupied and unknown
+    scene = Scene.from_array(blocked, name=os.path.basename(path), fmt="ros")
+    scene.metadata.update(resolution=number("resolution", 1.0), origin=meta.get("origin"),
+                          image=image_path)
+    return [scene]
+
+
+# The one loader registry: extension -> loader.
+LOADERS: Dict[str, Callable[..., List[Scene]]] = {
+    ".json": _load_native,
+    ".map": _load_native,
+    ".scen": _load_native,
+    ".png": _load_image,
+    ".pgm": _load_image,
+    ".ppm": _load_image,
+    ".bmp": _load_image,
+    ".yaml": _load_ros_yaml,
+    ".yml": _load_ros_yaml,
+}
+
+
+def load_maps(path: str, **options) -> List[Scene]:
+    """Every map in a file (an LLM-A* environment list holds many)."""
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower()
+    loader = LOADERS.get(ext)
+    if loader is None:
+        known = ", ".join(sorted(LOADERS))
+        raise InputError(f"{path}: unsupported map format '{ext}' (known: {known})")
+    if os.path.isdir(path):
+        raise InputError(f"{path}: is a directory, not a map file")
+    return loader(path, **options)
+
+
+def load_map(path: str, index: int = 0, **options) -> Scene:
+    """One map from a file; ``index`` picks the map inside an environment list."""
+    scenes = load_maps(path, **options)
+    if not 0 <= index < len(scenes):
+        raise InputError(f"{path}: map index {index} is out of range ({len(scenes)} maps)")
+    return scenes[index]

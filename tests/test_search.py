@@ -1,0 +1,228 @@
+"""The native search against independent solvers and the SPEC rules."""
+
+import math
+import random
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+import mmp_astar
+from mmp_astar import InputError
+
+from reference_search import reference_search
+
+
+def dijkstra_length(occ, start, goal, diagonal):
+    """Shortest path length by scipy's Dijkstra over an explicit move graph."""
+    h, w = occ.shape
+    idx = lambda x, y: y * w + x
+    rows, cols, vals = [], [], []
+    for y in range(h):
+        for x in range(w):
+            if occ[y, x]:
+                continue
+            for dx, dy in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)]:
+                nx, ny = x + dx, y + dy
+                if not (0 <= nx < w and 0 <= ny < h) or occ[ny, nx]:
+                    continue
+                diag = dx != 0 and dy != 0
+                if diag and diagonal == "never":
+                    continue
+                if diag and diagonal == "no-corner-cut" and (occ[y, nx] or occ[ny, x]):
+                    continue
+                rows.append(idx(x, y))
+                cols.append(idx(nx, ny))
+                vals.append(math.sqrt(2) if diag else 1.0)
+    graph = sp.csr_matrix((vals, (rows, cols)), shape=(w * h, w * h))
+    dist = dijkstra(graph, indices=idx(*start))
+    return dist[idx(*goal)]
+
+
+@pytest.mark.parametrize("diagonal", ["always", "no-corner-cut", "never"])
+def test_astar_lengths_equal_dijkstra_on_random_grids(diagonal):
+    rng = np.random.default_rng(7)
+    heuristic = {"always": "euclidean", "no-corner-cut": "octile", "never": "manhattan"}[diagonal]
+    checked = unreachable = 0
+    for trial in range(60):
+        h, w = rng.integers(1, 25), rng.integers(1, 25)
+        occ = rng.random((h, w)) < rng.uniform(0.0, 0.45)
+        free = np.argwhere(~occ)
+        if len(free) < 2:
+            continue
+        (sy, sx), (gy, gx) = free[rng.choice(len(free), 2, replace=False)]
+        expected = dijkstra_length(occ, (sx, sy), (gx, gy), diagonal)
+        for heur in ("euclidean", heuristic):
+            r = mmp_astar.search(occ, (sx, sy), (gx, gy), diagonal=diagonal, heuristic=heur)
+            if math.isinf(expected):
+                assert not r.found
+                unreachable += 1
+                continue
+            assert r.found
+            assert r.length == pytest.approx(expected, abs=1e-9)
+            assert all(not occ[y, x] for x, y in r.path)
+            checked += 1
+    assert checked > 50 and unreachable > 0
+
+
+def test_forward_and_reverse_paths_have_equal_length():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        occ = rng.random((30, 40)) < 0.3
+        free = np.argwhere(~occ)
+        (sy, sx), (gy, gx) = free[rng.choice(len(free), 2, replace=False)]
+        a = mmp_astar.search(occ, (sx, sy), (gx, gy))
+        b = mmp_astar.search(occ, (gx, gy), (sx, sy))
+        assert a.found == b.found
+        if a.found:
+            assert a.length == pytest.approx(b.length, abs=1e-9)
+
+
+def test_one_by_n_grids():
+    row = np.zeros((1, 9), bool)
+    r = mmp_astar.search(row, (0, 0), (8, 0))
+    assert r.length == 8 and len(r.path) == 9
+    col = np.zeros((9, 1), bool)
+    assert mmp_astar.search(col, (0, 8), (0, 0)).length == 8
+    one = np.zeros((1, 1), bool)
+    r = mmp_astar.search(one, (0, 0), (0, 0))
+    assert r.found and r.path == [(0, 0)] and r.length == 0 and r.operations == 1
+
+
+def _blocked_set(scene):
+    occ = scene.occupancy
+    ys, xs = np.nonzero(occ)
+    return set(zip(xs.tolist(), ys.tolist()))
+
+
+def test_reference_counts_match_independent_implementation(dataset_path):
+    """Operations, storage, path and switch points equal the independent
+    re-implementation of SPEC section 5, query by query, for A*, LLM-A*
+    (alpha 1) and MMP-A* (alpha 0.7 and 0.3) with random waypoints."""
+    scenes = mmp_astar.load_maps(str(dataset_path))
+    rng = random.Random(11)
+    compared = with_switches = stale_seen = 0
+    for scene in scenes[::4]:  # 25 maps x 10 queries
+        blocked = _blocked_set(scene)
+        for q in scene.queries:
+            n = rng.randint(0, 5)
+            wps = [(rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2)) for _ in range(n)]
+            for alpha, waypoints in ((1.0, []), (1.0, wps), (0.7, wps), (0.3, wps)):
+                ref = reference_search(blocked, q.start, q.goal, waypoints, alpha)
+                got = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=waypoints, alpha=alpha)
+                assert got.found == ref["found"]
+                assert got.operations == ref["operations"], (scene.name, q, waypoints, alpha)
+                assert got.storage == ref["storage"]
+                assert got.path == ref["path"]
+                assert got.length == ref["length"]
+                assert got.target_switches == ref["k"]
+                assert [(s.operation, s.expanded, s.reached) for s in got.switches] == ref["switches"]
+                assert got.waypoints == ref["targets"]
+                compared += 1
+                with_switches += got.target_switches > 0
+                stale_seen += got.operations > got.expansions
+    assert compared == 1000
+    assert with_switches > 100 and stale_seen > 50  # the interesting rules were exercised
+
+
+def test_all_dataset_queries_solved_collision_free(dataset_path):
+    scenes = mmp_astar.load_maps(str(dataset_path))
+    total = 0
+    for scene in scenes:
+        occ = scene.occupancy
+        results = mmp_astar.search_batch(scene.grid, [(q.start, q.goal, ()) for q in scene.queries], threads=2)
+        for r in results:
+            total += 1
+            assert r.found
+            assert all(not occ[y, x] for x, y in r.path)
+            assert all(max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 for a, b in zip(r.path, r.path[1:]))
+    assert total == 1000
+
+
+def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
+    scene = mmp_astar.load_map(str(dataset_path), 10)
+    q = scene.queries[0]
+    astar = mmp_astar.search(scene.occupancy, q.start, q.goal)
+    for alpha in (1.0, 0.7, 0.1):
+        r = mmp_astar.search(scene.occupancy, q.start, q.goal, alpha=alpha)
+        assert (r.operations, r.storage, r.path) == (astar.operations, astar.storage, astar.path)
+
+
+def test_batch_equals_single_and_releases_gil_safely(dataset_path):
+    scene = mmp_astar.load_map(str(dataset_path), 5)
+    queries = [(q.start, q.goal, [(25, 15)]) for q in scene.queries]
+    batch = mmp_astar.search_batch(scene.occupancy, queries, threads=3, alpha=0.7)
+    for (s, g, w), r in zip(queries, batch):
+        one = mmp_astar.search(scene.occupancy, s, g, waypoints=w, alpha=0.7)
+        assert (r.operations, r.storage, r.path) == (one.operations, one.storage, one.path)
+
+
+def test_weighted_astar_bounds_and_options():
+    rng = np.random.default_rng(5)
+    occ = rng.random((60, 80)) < 0.25
+    occ[5, 5] = occ[55, 75] = False
+    base = mmp_astar.search(occ, (5, 5), (75, 55))
+    assert base.found
+    for w in (1.5, 2.0, 5.0):
+        r = mmp_astar.search(occ, (5, 5), (75, 55), weight=w)
+        assert r.found
+        assert base.length - 1e-9 <= r.length <= w * base.length + 1e-9
+    r = mmp_astar.search(occ, (5, 5), (75, 55), weight=3.0, skip_stale=True, prefer_larger_g=True)
+    assert r.operations == r.expansions  # no stale pops counted
+    # An admissible finish with the goal as the only target is plain A*.
+    fin = mmp_astar.search(occ, (5, 5), (75, 55), admissible_finish=True, alpha=0.5)
+    assert fin.length == pytest.approx(base.length)
+
+
+def test_record_sets_match_counts():
+    rng = np.random.default_rng(9)
+    occ = rng.random((40, 40)) < 0.2
+    occ[1, 1] = occ[38, 38] = False
+    r = mmp_astar.search(occ, (1, 1), (38, 38), waypoints=[(20, 5)], alpha=0.7, record_sets=True)
+    assert len(r.closed_cells) == r.expansions
+    assert len(set(r.closed_cells)) == r.expansions
+    assert not set(r.closed_cells) & set(r.open_cells)
+    assert len(r.closed_cells) + len(r.open_cells) <= r.storage
+
+
+@pytest.mark.parametrize("kwargs, needle", [
+    (dict(start=(-1, 0), goal=(3, 3)), "start"),
+    (dict(start=(0, 0), goal=(30, 3)), "goal"),
+    (dict(start=(1, 1), goal=(3, 3), alpha=0.0), "alpha"),
+    (dict(start=(1, 1), goal=(3, 3), alpha=1.5), "alpha"),
+    (dict(start=(1, 1), goal=(3, 3), heuristic="chebyshev"), "heuristic"),
+    (dict(start=(1, 1), goal=(3, 3), diagonal="sometimes"), "diagonal"),
+    (dict(start=(1, 1), goal=(3, 3), waypoints=[(99, 1)]), "waypoint"),
+    (dict(start=(1, 1), goal=(3, 3), weight=0.5), "weight"),
+    (dict(start=(2, 0), goal=(3, 3)), "blocked"),
+])
+def test_bad_input_is_a_clear_input_error(kwargs, needle):
+    occ = np.zeros((10, 10), bool)
+    occ[0, 2] = True
+    with pytest.raises(InputError, match=needle):
+        mmp_astar.search(occ, **kwargs)
+
+
+def test_bad_arrays():
+    with pytest.raises(InputError, match="2-D"):
+        mmp_astar.search(np.zeros((3, 3, 3), bool), (0, 0), (1, 1))
+    with pytest.raises(InputError, match="positive"):
+        mmp_astar.search(np.zeros((0, 5), bool), (0, 0), (1, 1))
+    with pytest.raises(InputError, match="dtype"):
+        mmp_astar.search(np.array([["a", "b"]]), (0, 0), (1, 0))
+    # Non-contiguous views and other dtypes work, nonzero = blocked.
+    big = np.zeros((20, 20), np.float32)
+    big[::2, 1] = 0.5
+    view = big[::2, ::2]
+    r = mmp_astar.search(big, (0, 0), (2, 0))
+    assert (1, 0) not in r.path
+    assert mmp_astar.search(view, (0, 0), (9, 9)).found
+
+
+def test_segment_free():
+    occ = np.zeros((6, 6), bool)
+    occ[1, 2] = occ[2, 1] = True
+    grid = mmp_astar.Grid(occ)
+    assert mmp_astar.segment_free(grid, (1, 1), (2, 2))
+    assert not mmp_astar.segment_free(grid, (0, 1), (3, 1))
