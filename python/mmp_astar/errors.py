@@ -52,3 +52,15 @@ class CacheError(MMPError):
 
 class CacheMiss(CacheError):
     """Replay-only mode and the request is not in the cache."""
+
+
+class EndpointBusy(EndpointError):
+    """HTTP 429 or 5xx: worth retrying. ``retry_after_s`` is the server's Retry-After, if it sent one."""
+
+    def __init__(self, message: str, *, status: int, retry_after_s: float | None = None):
+        super().__init__(message, status=status, retryable=True)
+        self.retry_after_s = retry_after_s
+
+
+class TemplateError(MMPError):
+    """A prompt template is missing or malformed (an installation problem, not user input)."""

@@ -1,0 +1,225 @@
+"""Parsing of LLM/VLM replies and waypoint validation (paper Sec. 3.3-3.4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mmp_astar.errors import InputError, ModelOutputError
+from mmp_astar.parsing import (
+    parse_llm_waypoints,
+    parse_vlm_selection,
+    round_half_away,
+    select_waypoints,
+    validate_waypoints,
+)
+
+# ----------------------------------------------------------------- LLM corpus
+
+# (reply, expected points, expected source)
+LLM_CORPUS = [
+    ("Generated Path: [[5, 5], [26, 9], [25, 23], [20, 20]]",
+     [(5, 5), (26, 9), (25, 23), (20, 20)], "generated_path"),
+    # chatty model, markdown bold marker, code fence with language tag
+    ("Sure! Here is a path that avoids the walls.\n\n**Generated Path:**\n```json\n"
+     "[[2, 3], [10, 4], [12, 20]]\n```\nLet me know if you need anything else.",
+     [(2, 3), (10, 4), (12, 20)], "generated_path"),
+    # tuples instead of lists, odd spacing, newlines inside the list
+    ("Generated Path: [ (1,1) ,( 4 , 9 ),\n (7,7)]", [(1, 1), (4, 9), (7, 7)], "generated_path"),
+    # bare sequence of pairs without outer brackets
+    ("Generated Path: [3, 3], [8, 1], [9, 9]", [(3, 3), (8, 1), (9, 9)], "generated_path"),
+    # the format line echoed first, the real answer last
+    ('Format: "Generated Path: [[x1, y1], [x2, y2], ...]".\nGenerated Path: [[0, 0], [4, 4]]',
+     [(0, 0), (4, 4)], "generated_path"),
+    # a revised answer: the last list wins
+    ("Generated Path: [[1, 1], [5, 5]]\nWait, [5, 5] is blocked.\nGenerated Path: [[1, 1], [6, 4], [9, 9]]",
+     [(1, 1), (6, 4), (9, 9)], "generated_path"),
+    # the last marker is unusable (ellipsis) -> the earlier good one
+    ("Generated Path: [[1, 2], [3, 4]]\nIn general: Generated Path: [[x1, y1], ...]",
+     [(1, 2), (3, 4)], "generated_path"),
+    # floats, rounded half away from zero
+    ("Generated Path: [[5.0, 5.0], [26.5, 9.49], [2.5, 23.51]]",
+     [(5, 5), (27, 9), (3, 24)], "generated_path"),
+    # lower case marker with '='
+    ("generated path = [[7, 8], [9, 10]]", [(7, 8), (9, 10)], "generated_path"),
+    # RePE without a final list: the Selected Point lines
+    ("-- First Iteration on [5, 5]\nThought: go right.\nSelected Point: [26, 9]\nEvaluation: ok\n"
+     "-- Second Iteration on [26, 9]\nSelected Point: (25, 23)\nSelected Point: [20, 20]",
+     [(26, 9), (25, 23), (20, 20)], "selected_points"),
+    # no marker at all, the path given as the last list of pairs
+    ("I would go [[1, 1], [2, 8], [9, 9]] which is short.", [(1, 1), (2, 8), (9, 9)], "last_list"),
+    # barrier lists echoed back before a real path
+    ("Horizontal Barriers: [[10, 0, 25], [15, 30, 50]]\nGenerated Path: [[5, 5], [26, 9], [20, 20]]",
+     [(5, 5), (26, 9), (20, 20)], "generated_path"),
+]
+
+
+@pytest.mark.parametrize("reply,points,source", LLM_CORPUS)
+def test_llm_corpus(reply, points, source):
+    parsed = parse_llm_waypoints(reply)
+    assert parsed.points == points
+    assert parsed.source == source
+    assert all(isinstance(v, int) for p in parsed.points for v in p)
+
+
+def test_rounded_flag():
+    assert parse_llm_waypoints("Generated Path: [[1.5, 2], [3, 4]]").rounded
+    assert not parse_llm_waypoints("Generated Path: [[1, 2], [3, 4]]").rounded
+
+
+LLM_FAILURES = [
+    "",
+    "   \n",
+    "I cannot find a path, the goal is enclosed.",
+    # triples are barrier lists, never waypoints
+    "Generated Path: [[10, 0, 25], [15, 30, 50]]",
+    "Horizontal Barriers: [[10, 0, 25], [15, 30, 50]]\nVertical Barriers: [[25, 10, 22]]",
+    # placeholders only
+    "Generated Path: [[x1, y1], [x2, y2], ...]",
+    # a mixed list is not a path either
+    "Generated Path: [[1, 2], [3, 4, 5]]",
+    # a single point is not a path (no marker, no Selected Point)
+    "Start Point: [5, 5]",
+]
+
+
+@pytest.mark.parametrize("reply", LLM_FAILURES)
+def test_llm_failures(reply):
+    with pytest.raises(ModelOutputError):
+        parse_llm_waypoints(reply)
+
+
+def test_round_half_away():
+    assert [round_half_away(v) for v in (0.5, 1.5, 2.5, -0.5, -2.5, 2.49, 2.51)] == [1, 2, 3, -1, -3, 2, 3]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 400), st.integers(0, 400)), min_size=1, max_size=12),
+       st.sampled_from(["[{x}, {y}]", "({x},{y})", "[ {x} ,{y} ]"]),
+       st.text(alphabet="abc .\n:", max_size=20))
+def test_llm_roundtrip(points, style, prose):
+    inner = ", ".join(style.format(x=x, y=y) for x, y in points)
+    reply = f"{prose}\nGenerated Path: [{inner}]\n{prose}"
+    assert parse_llm_waypoints(reply).points == points
+
+
+# ----------------------------------------------------------------- VLM corpus
+
+VLM_CORPUS = [
+    ('{"selected_waypoints": [2, 5], "final_reasoning": "open corridor"}', 5, [2, 5], "open corridor"),
+    ('Here is my answer:\n```json\n{"selected-waypoints": [3, 1], "final-reasoning": "x"}\n```', 4, [3, 1], "x"),
+    # out-of-range, goal id, zero, negative, bool, float, string and duplicates ignored; order kept
+    ('{"selected_waypoints": [4, 2, 4, 6, 0, -1, true, 2.0, "3", 1]}', 5, [4, 2, 1], None),
+    ('{"Selected Waypoints": []}', 3, [], None),
+    # nested one level
+    ('{"result": {"selected_waypoints": [1]}}', 2, [1], None),
+    # truncated JSON: the id list is still read
+    ('{"selected_waypoints": [1, 3], "final_reasoning": "the corridor on the le', 3, [1, 3], None),
+    # a JSON example in the prose before the real answer: the last object wins
+    ('Format {"selected_waypoints": [1, 2, 3]}. My answer: {"selected_waypoints": [2]}', 3, [2], None),
+]
+
+
+@pytest.mark.parametrize("reply,n,ids,reasoning", VLM_CORPUS)
+def test_vlm_corpus(reply, n, ids, reasoning):
+    sel = parse_vlm_selection(reply, n)
+    assert sel.ids == ids
+    assert sel.reasoning == reasoning
+
+
+def test_vlm_ignored_reported():
+    sel = parse_vlm_selection('{"selected_waypoints": [2, 2, 9, "a"]}', 3)
+    assert sel.ids == [2]
+    assert sel.ignored == [2, 9, "a"]
+
+
+@pytest.mark.parametrize("reply", [
+    "", "I keep waypoints 1 and 3.", '{"keep": [1, 2]}', '{"selected_waypoints": "all of them"}',
+])
+def test_vlm_failures(reply):
+    with pytest.raises(ModelOutputError):
+        parse_vlm_selection(reply, 3)
+
+
+def test_select_waypoints_order():
+    cands = [(1, 1), (2, 2), (3, 3)]
+    sel = parse_vlm_selection('{"selected_waypoints": [3, 1]}', 3)
+    assert select_waypoints(cands, sel) == [(3, 3), (1, 1)]
+
+
+# ----------------------------------------------------------------- validation
+
+
+def grid():
+    occ = np.zeros((10, 12), dtype=bool)  # height 10, width 12, indexed [y, x]
+    occ[0, :] = occ[-1, :] = True
+    occ[:, 0] = occ[:, -1] = True
+    occ[5, 2:9] = True  # horizontal wall y=5, x=2..8
+    return occ
+
+
+def test_validation_adds_endpoints_and_drops_bad_points():
+    occ = grid()
+    v = validate_waypoints([(4, 5), (9, 6), (20, 3), (9, 6), (9, 7)], occ, (3, 2), (3, 8))
+    assert v.targets == [(3, 2), (9, 6), (9, 7), (3, 8)]
+    assert v.waypoints == [(9, 6), (9, 7)]
+    assert v.added_start and v.added_goal
+    assert ((4, 5), "blocked") in v.dropped and ((20, 3), "outside") in v.dropped
+    assert v.usable
+
+
+def test_validation_keeps_given_endpoints_and_removes_inner_copies():
+    occ = grid()
+    v = validate_waypoints([(3, 2), (3, 2), (10, 4), (3, 8), (10, 7), (3, 8)], occ, (3, 2), (3, 8))
+    assert v.targets == [(3, 2), (10, 4), (10, 7), (3, 8)]
+    assert not v.added_start and not v.added_goal
+    assert ((3, 8), "endpoint") in v.dropped
+
+
+def test_validation_no_waypoints_is_not_usable():
+    occ = grid()
+    v = validate_waypoints([(4, 5), (-1, 3)], occ, (3, 2), (3, 8))
+    assert v.targets == [(3, 2), (3, 8)]
+    assert not v.usable
+
+
+def test_snap_radius():
+    occ = grid()
+    # (4, 5) is blocked; nearest free cells are (4, 4) and (4, 6) at distance 1 -> smaller y first
+    v = validate_waypoints([(4, 5)], occ, (3, 2), (3, 8), snap_radius=1)
+    assert v.waypoints == [(4, 4)]
+    assert v.snapped == [((4, 5), (4, 4))]
+    # (12, 3) is outside (width 12); within radius 2 the nearest free cell is (10, 3)
+    v = validate_waypoints([(12, 3)], occ, (3, 2), (3, 8), snap_radius=2)
+    assert v.waypoints == [(10, 3)]
+    # radius too small: dropped
+    v = validate_waypoints([(30, 3)], occ, (3, 2), (3, 8), snap_radius=2)
+    assert v.waypoints == [] and v.dropped == [((30, 3), "outside")]
+
+
+def test_snap_off_by_default_and_bad_input():
+    occ = grid()
+    assert validate_waypoints([(4, 5)], occ, (3, 2), (3, 8)).waypoints == []
+    with pytest.raises(InputError):
+        validate_waypoints([], occ, (4, 5), (3, 8))  # start blocked
+    with pytest.raises(InputError):
+        validate_waypoints([], occ, (3, 2), (12, 8))  # goal outside
+    with pytest.raises(InputError):
+        validate_waypoints([(1.5, 2)], occ, (3, 2), (3, 8))
+    with pytest.raises(InputError):
+        validate_waypoints([], occ, (3, 2), (3, 8), snap_radius=-1)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.integers(-3, 14), st.integers(-3, 12)), max_size=15), st.integers(0, 2))
+def test_validation_invariants(points, radius):
+    occ = grid()
+    s, g = (3, 2), (3, 8)
+    v = validate_waypoints(points, occ, s, g, snap_radius=radius)
+    assert v.targets[0] == s and v.targets[-1] == g
+    for x, y in v.targets:
+        assert 0 <= x < 12 and 0 <= y < 10 and not occ[y, x]
+    assert all(a != b for a, b in zip(v.targets, v.targets[1:]))
+    assert s not in v.waypoints and g not in v.waypoints
