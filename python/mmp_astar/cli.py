@@ -1,0 +1,323 @@
+"""The ``mmp`` command: plan, render (SPEC section 9).
+
+Exit status: 0 ok (a search that finds no path is ok), 2 bad input, 1 any
+other failure. Errors are one line on stderr; ``--debug`` adds the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import traceback
+from pathlib import Path
+from typing import List, Optional, Sequence, Tuple
+
+from .errors import InputError, MMPError
+
+Point = Tuple[int, int]
+
+
+# ------------------------------------------------------------------ helpers
+
+
+def parse_point(text: str, what: str) -> Point:
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return int(parts[0].strip()), int(parts[1].strip())
+    except ValueError:
+        raise InputError(f"{what} {text!r} must be X,Y with integer coordinates") from None
+
+
+def parse_points(text: str, what: str) -> List[Point]:
+    return [parse_point(part, f"{what} {i + 1}")
+            for i, part in enumerate(p for p in text.split(";") if p.strip())]
+
+
+def demo_scene_path() -> Path:
+    """The bundled demo scene: installed beside the package, or in the repo."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "examples" / "demo_scene.json",
+                      here.parent.parent / "examples" / "demo_scene.json"):
+        if candidate.exists():
+            return candidate
+    raise MMPError("the bundled demo scene is missing from this installation")
+
+
+def select_query(path: str, map_index: Optional[int], query_index: Optional[int],
+                 start: Optional[str], goal: Optional[str]):
+    """The scene and (start, goal) that the flags name. ``--query-index``
+    counts across all maps of an environment list unless ``--map-index``
+    picks one map (the same rule as ``mmp_plan``)."""
+    from .maps import load_maps
+
+    scenes = load_maps(path)
+    if not scenes:
+        raise InputError(f"{path}: the file holds no map")
+    scene_i, query_i = 0, 0
+    if map_index is not None:
+        if not 0 <= map_index < len(scenes):
+            raise InputError(f"--map-index {map_index} is out of range: {path} holds {len(scenes)} maps")
+        scene_i = map_index
+        if query_index is not None:
+            scenes[scene_i].query(query_index)  # range check with a clear message
+            query_i = query_index
+    elif query_index is not None:
+        remaining = query_index
+        for scene_i, s in enumerate(scenes):
+            if remaining < len(s.queries):
+                query_i = remaining
+                break
+            remaining -= len(s.queries)
+        else:
+            total = sum(len(s.queries) for s in scenes)
+            raise InputError(f"--query-index {query_index} is out of range: {path} holds {total} queries")
+    scene = scenes[scene_i]
+    has_query = query_i < len(scene.queries)
+    if (start is None or goal is None) and not has_query:
+        raise InputError(f"{path} has no query: give --start X,Y and --goal X,Y")
+    s = parse_point(start, "--start") if start is not None else scene.queries[query_i].start
+    g = parse_point(goal, "--goal") if goal is not None else scene.queries[query_i].goal
+    return scene, s, g
+
+
+def _write_image(img, path: str) -> None:
+    from .render import to_png_bytes
+
+    target = Path(path)
+    if target.suffix.lower() != ".png":
+        raise InputError(f"--out-image/--out {path!r}: only .png is written")
+    if target.parent and not target.parent.exists():
+        raise InputError(f"{path}: folder {str(target.parent)!r} does not exist")
+    tmp = target.with_name(target.name + ".tmp")
+    tmp.write_bytes(to_png_bytes(img))
+    os.replace(tmp, target)  # never leave a half-written picture
+
+
+# ------------------------------------------------------------------ plan
+
+
+def _endpoint(args, which: str):
+    from .pipeline import Endpoint
+
+    cache = args.cache
+    return Endpoint(base_url=getattr(args, f"{which}_base_url"), api_key_env=args.api_key_env,
+                    cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode)
+
+
+def _planners(args, methods: Sequence[str]):
+    from .pipeline import GivenWaypoints, Planner, make_llm_stage, make_vlm_stage
+
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
+    if getattr(args, "out_image", None) or getattr(args, "demo", False):
+        options["record_sets"] = True  # the picture shades closed and open cells
+    if args.waypoints is not None:
+        llm = GivenWaypoints(parse_points(args.waypoints, "--waypoints"))
+    elif any(m != "astar" for m in methods):
+        llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt,
+                             include_size=args.include_size)
+    else:
+        llm = None
+    vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size) if "mmp-astar" in methods else None
+    planners = {}
+    for m in methods:
+        alpha = None if m != "mmp-astar" else args.alpha
+        planners[m] = Planner(method=m, llm=llm, vlm=vlm, alpha=alpha, snap_radius=args.snap_radius, **options)
+    return planners
+
+
+def _fmt_points(points) -> str:
+    return "[" + ", ".join(f"({x}, {y})" for x, y in points) + "]"
+
+
+def _summary(scene, start, goal, results, primary: str) -> str:
+    lines = [f"map: {scene.name} ({scene.width} x {scene.height}, {scene.format}), "
+             f"start {start} -> goal {goal}"]
+    astar = results.get("astar")
+    header = f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9}"
+    if astar is not None and len(results) > 1:
+        header += f" {'ops vs A*':>9} {'storage vs A*':>13}"
+    lines.append(header)
+    for name, r in results.items():
+        s = r.search
+        row = (f"{name:<10} {'yes' if s.found else 'no':<5} {s.length:>8.2f} {s.operations:>10} "
+               f"{s.storage:>8} {r.guide_operations:>9}")
+        if astar is not None and len(results) > 1:
+            a = astar.search
+            row += f" {100.0 * s.operations / a.operations:>8.1f}% {100.0 * s.storage / a.storage:>12.1f}%"
+        lines.append(row)
+    r = results[primary]
+    if r.method != "astar":
+        lines.append(f"LLM ({r.llm}): {len(r.llm_waypoints)} waypoint(s) {_fmt_points(r.llm_waypoints)}")
+    if r.vlm_selected is not None:
+        lines.append(f"VLM ({r.vlm}): kept {len(r.vlm_selected)} {_fmt_points(r.vlm_selected)}")
+    if r.method != "astar":
+        lines.append(f"target list used ({r.method}, alpha {r.alpha:g}): {_fmt_points(r.waypoints)}")
+    fallbacks = sorted({f for res in results.values() for f in res.fallbacks})
+    lines.append("fallbacks: " + ("; ".join(fallbacks) if fallbacks else "none"))
+    for note in r.notes:
+        lines.append(f"note: {note}")
+    t = r.timings
+    lines.append("time: " + ", ".join(f"{k[:-2]} {1000 * v:.1f} ms" for k, v in t.items()))
+    return "\n".join(lines)
+
+
+def cmd_plan(args) -> int:
+    if args.demo:
+        if args.map is not None:
+            raise InputError("--demo and --map are exclusive")
+        path = str(demo_scene_path())
+        compare = True
+    else:
+        if args.map is None:
+            raise InputError("give --map PATH (or --demo)")
+        path = args.map
+        compare = args.compare
+    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal)
+    methods = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar"] if compare else [args.method]))
+    if compare and args.method not in methods:
+        methods.append(args.method)
+    planners = _planners(args, methods)
+    results = {m: p.plan(scene, start, goal) for m, p in planners.items()}
+    primary = results[args.method]
+
+    out_image = args.out_image
+    if out_image is None and args.demo:
+        out_image = "mmp-demo.png"
+    if out_image:
+        from .render import comparison_image, result_image
+
+        if len(results) > 1:
+            panels = [(f"{m} ({r.search.operations} ops)", r.search,
+                       [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected])
+                      for m, r in results.items()]
+            img = comparison_image(scene, start, goal, panels)
+        else:
+            dropped = [p for p in primary.llm_waypoints
+                       if primary.vlm_selected is not None and p not in primary.vlm_selected]
+            img = result_image(scene, start, goal, primary.search, title=args.method, discarded=dropped)
+        _write_image(img, out_image)
+
+    if args.json:
+        doc = primary.to_dict()
+        doc.update(map=scene.name, width=scene.width, height=scene.height, start=list(start), goal=list(goal))
+        if len(results) > 1:
+            doc["baselines"] = {m: {k: v for k, v in r.to_dict().items() if k != "path"}
+                                for m, r in results.items() if m != args.method}
+        if out_image:
+            doc["image"] = out_image
+        print(json.dumps(doc))
+    else:
+        print(_summary(scene, start, goal, results, args.method))
+        if out_image:
+            print(f"picture: {out_image}")
+    return 0
+
+
+# ------------------------------------------------------------------ render
+
+
+def cmd_render(args) -> int:
+    from .render import vlm_images
+
+    if args.size < 16 or args.size > 8192:
+        raise InputError(f"--size {args.size} must be within 16..8192")
+    scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal)
+    waypoints = parse_points(args.waypoints, "--waypoints") if args.waypoints else []
+    clean, marked = vlm_images(scene, start, goal, waypoints, size=args.size, ticks=args.ticks)
+    kind = args.kind or ("waypoints" if waypoints else "clean")
+    _write_image(marked if kind == "waypoints" else clean, args.out)
+    print(f"wrote {args.out} ({kind} image, {clean.width} x {clean.height} px)")
+    return 0
+
+
+# ------------------------------------------------------------------ parser
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit status 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_query_flags(p) -> None:
+    p.add_argument("--map", help="map file: LLM-A*/MMP-A* .json, MovingAI .map/.scen, .png/.pgm, ROS .yaml")
+    p.add_argument("--map-index", type=int, help="map inside an environment list (default 0)")
+    p.add_argument("--query-index", type=int, help="query in the file (counts across maps unless --map-index)")
+    p.add_argument("--start", help="X,Y (overrides the file's query)")
+    p.add_argument("--goal", help="X,Y (overrides the file's query)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="mmp", description="MMP-A*: LLM/VLM-guided A* path planning")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("plan", help="plan one query")
+    p.add_argument("--demo", action="store_true", help="plan the bundled demo scene (offline, no key)")
+    _add_query_flags(p)
+    p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
+    p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
+    p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.7)")
+    p.add_argument("--llm", default="coarse", help="coarse | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
+    p.add_argument("--vlm", default="clearance", help="clearance | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
+    p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
+    p.add_argument("--prompt", choices=["standard", "cot", "repe"], default="standard")
+    p.add_argument("--include-size", action="store_true", help="state the map size in the LLM prompt")
+    p.add_argument("--llm-base-url")
+    p.add_argument("--vlm-base-url")
+    p.add_argument("--api-key-env", help="environment variable holding the API key")
+    p.add_argument("--cache", default="off", help="response cache file, or off")
+    p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
+    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px")
+    p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
+    p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
+    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument("--out-image", help="write a picture (.png)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("render", help="draw what the VLM sees")
+    _add_query_flags(p)
+    p.add_argument("--waypoints", help='"X,Y;X,Y" candidate waypoints (numbered stars)')
+    p.add_argument("--kind", choices=["clean", "waypoints"], help="which of the two VLM images")
+    p.add_argument("--out", required=True, help="output .png")
+    p.add_argument("--size", type=int, default=768, help="long side in px")
+    p.add_argument("--ticks", action="store_true", help="coordinate ticks and a light grid")
+    p.set_defaults(func=cmd_render)
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as exc:
+        print(f"mmp: error: {exc}", file=sys.stderr)
+        if args.debug:
+            traceback.print_exc()
+        return 2
+    except MMPError as exc:
+        print(f"mmp: error: {exc}", file=sys.stderr)
+        if args.debug:
+            traceback.print_exc()
+        return 1
+    except KeyboardInterrupt:
+        print("mmp: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except Exception as exc:  # a bug: still one line unless --debug
+        print(f"mmp: internal error: {exc.__class__.__name__}: {exc} (rerun with --debug)", file=sys.stderr)
+        if args.debug:
+            traceback.print_exc()
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,409 @@
+"""The MMP-A* pipeline (paper Fig. 1, Algorithm 1): map -> barrier text ->
+LLM waypoints -> validation -> the two VLM images -> VLM selection -> search.
+
+Stages are small objects with one method each, so that a model endpoint, an
+offline stand-in or nothing at all can fill either slot:
+
+- LLM slot: ``propose(scene, start, goal) -> Proposal``
+- VLM slot: ``select(scene, start, goal, candidates) -> Selection``
+
+``make_llm_stage`` / ``make_vlm_stage`` build them from a spec string:
+``coarse`` / ``clearance`` (offline, deterministic), ``none``,
+``replay:PROVIDER:MODEL`` (answers only from the response cache) or
+``PROVIDER:MODEL`` (any OpenAI-compatible endpoint).
+
+Failure policy (recorded in ``PlanResult.fallbacks``, never silent): an LLM
+failure or no usable waypoint -> plain A*; a VLM failure -> keep every LLM
+waypoint. A replay-cache miss is an error, not a fallback.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, List, Optional, Sequence, Tuple
+
+from . import _core
+from .errors import InputError, ModelError
+
+Point = Tuple[int, int]
+
+METHODS = ("astar", "llm-astar", "mmp-astar")
+DEFAULT_ALPHA = 0.7  # the paper's text; the authors' code used 0.9
+
+
+@dataclass
+class Proposal:
+    """What the LLM slot proposed (before validation)."""
+
+    waypoints: List[Point]
+    reply: Optional[str] = None        # raw model text, if a model answered
+    latency_s: float = 0.0
+    usage: dict = field(default_factory=dict)
+    guide_operations: int = 0          # search work of an offline guide, counted
+    note: str = ""
+
+
+@dataclass
+class Selection:
+    """What the VLM slot kept: 1-based ids into the candidates, in its order."""
+
+    ids: List[int]
+    reply: Optional[str] = None
+    latency_s: float = 0.0
+    usage: dict = field(default_factory=dict)
+    note: str = ""
+
+
+@dataclass
+class PlanResult:
+    """One planned query: the search result plus what every stage did."""
+
+    method: str
+    search: Any                        # mmp_astar.SearchResult
+    alpha: float
+    llm: str
+    vlm: str
+    llm_waypoints: List[Point] = field(default_factory=list)    # validated LLM candidates
+    vlm_selected: Optional[List[Point]] = None                  # None when no VLM ran
+    fallbacks: List[str] = field(default_factory=list)
+    timings: dict = field(default_factory=dict)                 # seconds per stage
+    guide_operations: int = 0
+    replies: dict = field(default_factory=dict)
+    usage: dict = field(default_factory=dict)
+    notes: List[str] = field(default_factory=list)
+    dropped: list = field(default_factory=list)                 # (point, reason) from validation
+
+    @property
+    def waypoints(self) -> List[Point]:
+        """The target list the search used: start, waypoints, goal."""
+        return self.search.waypoints
+
+    def to_dict(self) -> dict:
+        s = self.search
+        return {
+            "method": self.method,
+            "found": s.found,
+            "path": [list(p) for p in s.path],
+            "length": s.length,
+            "operations": s.operations,
+            "storage": s.storage,
+            "expansions": s.expansions,
+            "peak_open": s.peak_open,
+            "target_switches": s.target_switches,
+            "waypoints": [list(p) for p in s.waypoints],
+            "llm_waypoints": [list(p) for p in self.llm_waypoints],
+            "vlm_selected": None if self.vlm_selected is None else [list(p) for p in self.vlm_selected],
+            "dropped_waypoints": [[list(p), why] for p, why in self.dropped]
+            + [[list(p), "blocked"] for p in s.dropped_waypoints],
+            "fallbacks": list(self.fallbacks),
+            "guide_operations": self.guide_operations,
+            "alpha": self.alpha,
+            "llm": self.llm,
+            "vlm": self.vlm,
+            "timings": dict(self.timings),
+            "usage": dict(self.usage),
+            "replies": dict(self.replies),
+            "notes": list(self.notes),
+        }
+
+
+# ----------------------------------------------------------------- LLM slot
+
+
+class NoLLM:
+    name = "none"
+
+    def propose(self, scene, start, goal) -> Proposal:
+        return Proposal([], note="no LLM")
+
+
+class GivenWaypoints:
+    """Waypoints given by the user (``--waypoints``) in the LLM slot."""
+
+    name = "given"
+
+    def __init__(self, waypoints: Sequence[Point]):
+        self.points = [tuple(p) for p in waypoints]
+
+    def propose(self, scene, start, goal) -> Proposal:
+        return Proposal(list(self.points), note="waypoints given by the user")
+
+
+class CoarseLLM:
+    """Offline LLM stand-in: waypoints from a search on a coarse abstraction."""
+
+    name = "coarse"
+
+    def __init__(self, **options):
+        from .offline import CoarseGuide
+
+        self.guide = CoarseGuide(**options)
+
+    def propose(self, scene, start, goal) -> Proposal:
+        t0 = time.perf_counter()
+        g = self.guide.propose(scene, start, goal)
+        return Proposal([tuple(p) for p in g.waypoints], latency_s=time.perf_counter() - t0,
+                        guide_operations=int(g.operations), note=g.note)
+
+
+class ModelLLM:
+    """An LLM behind an OpenAI-compatible endpoint."""
+
+    def __init__(self, client, *, prompt: str = "standard", include_size: bool = False,
+                 token_budget: Optional[int] = None, name: Optional[str] = None):
+        self.client = client
+        self.prompt = prompt
+        self.include_size = include_size
+        self.token_budget = token_budget
+        self.name = name or f"{client.provider}:{client.model}"
+
+    def propose(self, scene, start, goal) -> Proposal:
+        from .parsing import parse_llm_waypoints
+        from .prompts import render_llm_prompt
+
+        prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size,
+                                   token_budget=self.token_budget)
+        res = self.client.complete(prompt.text)
+        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
+                 "cached": res.cached}
+        try:
+            parsed = parse_llm_waypoints(res.text)
+        except ModelError as exc:
+            exc.reply = res.text  # keep the reply for the record
+            exc.latency_s = res.latency_s
+            raise
+        notes = list(prompt.barriers.notes) if getattr(prompt.barriers, "notes", None) else []
+        if parsed.rounded:
+            notes.append("non-integer coordinates rounded to cells")
+        return Proposal([tuple(p) for p in parsed.points], reply=res.text, latency_s=res.latency_s,
+                        usage=usage, note="; ".join(notes))
+
+
+# ----------------------------------------------------------------- VLM slot
+
+
+class NoVLM:
+    name = "none"
+
+    def select(self, scene, start, goal, candidates) -> Selection:
+        return Selection(list(range(1, len(candidates) + 1)), note="no VLM: all kept")
+
+
+class ClearanceVLM:
+    """Offline VLM stand-in: the paper's VLM rules measured on the grid."""
+
+    name = "clearance"
+
+    def __init__(self, **options):
+        from .offline import ClearanceFilter
+
+        self.filter = ClearanceFilter(**options)
+
+    def select(self, scene, start, goal, candidates) -> Selection:
+        t0 = time.perf_counter()
+        r = self.filter.select(scene, start, goal, list(candidates))
+        return Selection(list(r.selected_ids), latency_s=time.perf_counter() - t0, note=r.note)
+
+
+class ModelVLM:
+    """A vision-language model behind an OpenAI-compatible endpoint."""
+
+    def __init__(self, client, *, size: int = 768, name: Optional[str] = None):
+        self.client = client
+        self.size = size
+        self.name = name or f"{client.provider}:{client.model}"
+
+    def select(self, scene, start, goal, candidates) -> Selection:
+        from .parsing import parse_vlm_selection
+        from .prompts import render_vlm_prompt
+        from .render import to_png_bytes, vlm_images
+
+        clean, marked = vlm_images(scene, start, goal, candidates, size=self.size)
+        res = self.client.vlm_select(render_vlm_prompt(len(candidates)), to_png_bytes(clean),
+                                     to_png_bytes(marked))
+        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
+                 "cached": res.cached}
+        try:
+            sel = parse_vlm_selection(res.text, len(candidates))
+        except ModelError as exc:
+            exc.reply = res.text
+            exc.latency_s = res.latency_s
+            raise
+        note = f"ignored ids {sel.ignored}" if sel.ignored else ""
+        return Selection(list(sel.ids), reply=res.text, latency_s=res.latency_s, usage=usage, note=note)
+
+
+# ----------------------------------------------------------------- factories
+
+
+@dataclass
+class Endpoint:
+    """How to reach model endpoints: base URL override, key variable, cache."""
+
+    base_url: Optional[str] = None
+    api_key_env: Optional[str] = None
+    cache_path: Optional[str] = None   # None or "off": no cache
+    cache_mode: str = "rw"
+    settings: Any = None               # client.ClientSettings
+
+
+def _client(spec: str, endpoint: Endpoint, *, replay: bool):
+    from .cache import ResponseCache
+    from .client import PRESETS, ChatClient, ClientSettings, parse_model_spec
+
+    settings = endpoint.settings or ClientSettings()
+    cache = None
+    mode = "replay" if replay else endpoint.cache_mode
+    if endpoint.cache_path and endpoint.cache_path != "off":
+        cache = ResponseCache(endpoint.cache_path, mode=mode)
+    elif replay:
+        raise InputError("replay needs a response cache: give --cache PATH")
+    if replay:
+        # Answers come only from the cache: no key, no network.
+        ms = parse_model_spec(spec)
+        preset = PRESETS.get(ms.provider)
+        base = endpoint.base_url or (preset.base_url if preset else "http://127.0.0.1:9/v1")
+        return ChatClient(base_url=base, model=ms.model or "", provider=ms.provider, settings=settings,
+                          cache=cache)
+    return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
+                                settings=settings, cache=cache)
+
+
+def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):
+    """The client for ``PROVIDER:MODEL`` or ``replay:PROVIDER:MODEL``."""
+    replay = spec.startswith("replay:")
+    model_spec = spec[len("replay:"):] if replay else spec
+    if ":" not in model_spec:
+        raise InputError(f"{flag} {spec!r}: use {offline}, none, replay:PROVIDER:MODEL or PROVIDER:MODEL")
+    return _client(model_spec, endpoint, replay=replay)
+
+
+def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prompt: str = "standard",
+                   include_size: bool = False, token_budget: Optional[int] = None):
+    spec = (spec or "coarse").strip()
+    if spec == "coarse":
+        return CoarseLLM()
+    if spec == "none":
+        return NoLLM()
+    return ModelLLM(_model_client(spec, endpoint, "--llm", "coarse"), prompt=prompt,
+                    include_size=include_size, token_budget=token_budget, name=spec)
+
+
+def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768):
+    spec = (spec or "clearance").strip()
+    if spec == "clearance":
+        return ClearanceVLM()
+    if spec == "none":
+        return NoVLM()
+    return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)
+
+
+# ----------------------------------------------------------------- planner
+
+
+def _check_endpoint(scene, p, what: str) -> Point:
+    try:
+        x, y = int(p[0]), int(p[1])
+    except (TypeError, ValueError, IndexError):
+        raise InputError(f"{what} must be an (x, y) pair of integers, got {p!r}") from None
+    if not (0 <= x < scene.width and 0 <= y < scene.height):
+        raise InputError(f"{what} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
+    if scene.occupancy[y, x]:
+        raise InputError(f"{what} ({x}, {y}) is on a blocked cell")
+    return x, y
+
+
+class Planner:
+    """Plans queries with one method and one pair of stages.
+
+    >>> planner = Planner(method="mmp-astar")            # offline: coarse + clearance
+    >>> result = planner.plan(scene, (5, 5), (90, 50))   # doctest: +SKIP
+    """
+
+    def __init__(self, *, method: str = "mmp-astar", llm=None, vlm=None, alpha: Optional[float] = None,
+                 snap_radius: int = 0, **search_options):
+        if method not in METHODS:
+            raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
+        self.method = method
+        # Only the stages the method uses are built (a model stage may need a key).
+        self.llm = NoLLM() if method == "astar" else (
+            llm if llm is not None and not isinstance(llm, str) else make_llm_stage(llm))
+        self.vlm = NoVLM() if method != "mmp-astar" else (
+            vlm if vlm is not None and not isinstance(vlm, str) else make_vlm_stage(vlm))
+        if method == "llm-astar":
+            alpha = 1.0 if alpha is None else alpha
+            if alpha != 1.0:
+                raise InputError("llm-astar is alpha = 1; use mmp-astar for a decaying alpha")
+        self.alpha = DEFAULT_ALPHA if alpha is None else float(alpha)
+        if not 0.0 < self.alpha <= 1.0:
+            raise InputError(f"alpha {self.alpha} is outside (0, 1]")
+        if snap_radius < 0:
+            raise InputError("snap radius must be >= 0")
+        self.snap_radius = snap_radius
+        self.search_options = search_options
+
+    def plan(self, scene, start, goal) -> PlanResult:
+        from .parsing import validate_waypoints
+
+        start = _check_endpoint(scene, start, "start")
+        goal = _check_endpoint(scene, goal, "goal")
+        t_total = time.perf_counter()
+        uses_llm = self.method != "astar"
+        uses_vlm = self.method == "mmp-astar"
+        res = PlanResult(method=self.method, search=None, alpha=self.alpha if uses_llm else 1.0,
+                         llm=self.llm.name if uses_llm else "none", vlm=self.vlm.name if uses_vlm else "none")
+        waypoints: List[Point] = []
+
+        if uses_llm:
+            t0 = time.perf_counter()
+            try:
+                prop = self.llm.propose(scene, start, goal)
+            except ModelError as exc:
+                prop = None
+                res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> A*")
+                if getattr(exc, "reply", None) is not None:
+                    res.replies["llm"] = exc.reply
+            res.timings["llm_s"] = time.perf_counter() - t0
+            if prop is not None:
+                if prop.reply is not None:
+                    res.replies["llm"] = prop.reply
+                res.usage["llm"] = prop.usage
+                res.guide_operations = prop.guide_operations
+                if prop.note:
+                    res.notes.append(f"llm: {prop.note}")
+                v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)
+                res.dropped = [(tuple(p), why) for p, why in v.dropped]
+                res.llm_waypoints = [tuple(p) for p in v.waypoints]
+                if v.snapped:
+                    res.notes.append(f"snapped {len(v.snapped)} waypoint(s) to free cells")
+                if not v.usable:
+                    res.fallbacks.append("no usable LLM waypoints -> A*")
+            waypoints = list(res.llm_waypoints)
+
+        if uses_vlm and waypoints:
+            t0 = time.perf_counter()
+            try:
+                sel = self.vlm.select(scene, start, goal, waypoints)
+                kept = [waypoints[i - 1] for i in sel.ids if 1 <= i <= len(waypoints)]
+                if sel.reply is not None:
+                    res.replies["vlm"] = sel.reply
+                res.usage["vlm"] = sel.usage
+                if sel.note:
+                    res.notes.append(f"vlm: {sel.note}")
+                res.vlm_selected = kept
+                if not kept:
+                    res.fallbacks.append("vlm kept no waypoint -> A*")
+                waypoints = kept
+            except ModelError as exc:
+                res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
+                if getattr(exc, "reply", None) is not None:
+                    res.replies["vlm"] = exc.reply
+                res.vlm_selected = list(waypoints)
+            res.timings["vlm_s"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        res.search = _core.search_grid(scene.grid, start, goal, waypoints, alpha=res.alpha, **self.search_options)
+        res.timings["search_s"] = time.perf_counter() - t0
+        res.timings["total_s"] = time.perf_counter() - t_total
+        return res

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Sets up a fresh machine: system packages for the C++ tests, a virtual
+# environment in .venv, and the package itself built by `pip install .`.
+# Safe to run again; it only installs what is missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if [ ! -f /usr/include/doctest/doctest.h ]; then
+  # doctest (C++ unit tests). Debian package; needs root (CI and dev machines are).
+  if command -v apt-get >/dev/null 2>&1; then
+    SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq doctest-dev >/dev/null
+  else
+    echo "bootstrap: doctest not found and no apt-get; C++ tests will be skipped" >&2
+  fi
+fi
+
+PYTHON="${PYTHON:-python3}"
+if [ ! -x .venv/bin/python ]; then
+  "$PYTHON" -m venv .venv
+fi
+# Build requirements also go into the venv so that the plain CMake build (ctest)
+# finds the same Eigen and nlohmann-json as the wheel build.
+.venv/bin/python -m pip install -q --disable-pip-version-check \
+  "cmeel-eigen==3.4.1" "nlohmann-json==3.12.0" "pybind11==3.1.0"
+# The real user path: an isolated `pip install .` through scikit-build-core.
+.venv/bin/python -m pip install -q --disable-pip-version-check ".[test]"

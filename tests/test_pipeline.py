@@ -1,0 +1,219 @@
+"""The pipeline and the `mmp` command end to end, with a loopback model server
+standing in for the LLM and the VLM (no other network)."""
+
+import base64
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import mmp_astar
+from mmp_astar import cli
+from mmp_astar.pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
+
+from model_server import FakeModelServer, Reply, chat_reply, has_images
+
+REPO = Path(__file__).resolve().parents[1]
+DEMO = REPO / "examples" / "demo_scene.json"
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return mmp_astar.load_map(str(DEMO))
+
+
+def run_cli(*args, env=None):
+    """Run `python -m mmp_astar.cli` in a subprocess; returns (rc, stdout, stderr)."""
+    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=120)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def _png_from_data_url(url):
+    assert url.startswith("data:image/png;base64,")
+    return Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1])))
+
+
+def test_scripted_models_dictate_the_waypoints(demo):
+    start, goal, _ = demo.queries[0]
+    llm_text = ("Thought: go up the left corridor.\nGenerated Path: [[4, 55], [14, 12], [24, 50], "
+                "[40, 10], [20, 30], [95, 4]]")  # (20, 30) is on a wall: validation drops it
+    vlm_text = 'Here you go: {"selected_waypoints": [1, 3, 9], "final_reasoning": "1 and 3 are clear"}'
+
+    def responder(req):
+        return chat_reply(vlm_text if has_images(req) else llm_text)
+
+    with FakeModelServer(responder=responder) as server:
+        ep = Endpoint(base_url=server.base_url)
+        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:fake-llm", ep),
+                          vlm=make_vlm_stage("custom:fake-vlm", ep), alpha=0.7)
+        r = planner.plan(demo, start, goal)
+        requests = server.chat_requests
+    assert r.llm_waypoints == [(14, 12), (24, 50), (40, 10)]
+    assert [p for p, _ in r.dropped] == [(20, 30)]
+    assert r.vlm_selected == [(14, 12), (40, 10)]  # ids 1 and 3; 9 is out of range
+    assert r.waypoints == [start, (14, 12), (40, 10), goal]
+    assert r.fallbacks == []
+    assert r.search.found
+    assert r.replies["llm"] == llm_text and r.replies["vlm"] == vlm_text
+    # The VLM request carried the two pictures as PNG data URLs of the same size.
+    vlm_req = [q for q in requests if has_images(q)]
+    assert len(vlm_req) == 1
+    parts = vlm_req[0].json["messages"][-1]["content"]
+    images = [_png_from_data_url(p["image_url"]["url"]) for p in parts if p.get("type") == "image_url"]
+    assert len(images) == 2 and images[0].size == images[1].size
+    assert max(images[0].size) == 768
+    llm_req = [q for q in requests if not has_images(q)][0]
+    prompt = llm_req.json["messages"][-1]["content"]
+    assert "[4, 55]" in prompt and "[95, 4]" in prompt
+
+
+def test_garbage_llm_reply_falls_back_to_astar(demo):
+    start, goal, _ = demo.queries[0]
+    with FakeModelServer(responder=lambda req: chat_reply("I cannot help with paths, sorry.")) as server:
+        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:x", Endpoint(base_url=server.base_url)),
+                          vlm="none")
+        r = planner.plan(demo, start, goal)
+    astar = mmp_astar.search(demo.grid, start, goal)
+    assert any("llm failed" in f and "A*" in f for f in r.fallbacks)
+    assert r.waypoints == [start, goal]
+    assert (r.search.operations, r.search.storage) == (astar.operations, astar.storage)
+    assert r.replies["llm"].startswith("I cannot")
+
+
+def test_vlm_failure_keeps_all_llm_waypoints(demo):
+    start, goal, _ = demo.queries[0]
+
+    def responder(req):
+        if has_images(req):
+            return Reply(status=400, body={"error": {"message": "bad"}})
+        return chat_reply("Generated Path: [[14, 12], [40, 10]]")
+
+    with FakeModelServer(responder=responder) as server:
+        ep = Endpoint(base_url=server.base_url)
+        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:l", ep), vlm=make_vlm_stage("custom:v", ep))
+        r = planner.plan(demo, start, goal)
+    assert any("vlm failed" in f for f in r.fallbacks)
+    assert r.vlm_selected == [(14, 12), (40, 10)]
+    assert r.waypoints == [start, (14, 12), (40, 10), goal]
+
+
+def test_methods_and_alpha_rules(demo):
+    start, goal, _ = demo.queries[0]
+    given = mmp_astar.pipeline.GivenWaypoints([(14, 12), (40, 10)])
+    llm = Planner(method="llm-astar", llm=given).plan(demo, start, goal)
+    assert llm.alpha == 1.0 and llm.vlm_selected is None
+    direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=1.0)
+    assert llm.search.operations == direct.operations
+    a = Planner(method="astar").plan(demo, start, goal)
+    assert a.waypoints == [start, goal] and a.llm == "none"
+    with pytest.raises(mmp_astar.InputError, match="alpha"):
+        Planner(method="mmp-astar", llm=given, vlm="none", alpha=0.0)
+    with pytest.raises(mmp_astar.InputError, match="llm-astar"):
+        Planner(method="llm-astar", llm=given, alpha=0.5)
+    with pytest.raises(mmp_astar.InputError, match="blocked"):
+        Planner(method="astar").plan(demo, (0, 0), goal)
+
+
+def test_cli_plan_json_contract(tmp_path):
+    out = tmp_path / "plan.png"
+    rc, stdout, stderr = run_cli("plan", "--map", str(DEMO), "--waypoints", "14,12;40,10", "--vlm", "none",
+                                 "--json", "--out-image", str(out))
+    assert rc == 0, stderr
+    doc = json.loads(stdout)
+    for key in ("found", "path", "length", "operations", "storage", "expansions", "waypoints",
+                "llm_waypoints", "vlm_selected", "fallbacks", "timings"):
+        assert key in doc
+    assert doc["waypoints"] == [[4, 55], [14, 12], [40, 10], [95, 4]]
+    assert Image.open(out).size[0] > 0
+
+
+def test_cli_plan_on_llm_astar_file_movingai_and_png(tmp_path, dataset_path):
+    rc, stdout, stderr = run_cli("plan", "--map", str(dataset_path), "--start", "5,5", "--goal", "45,25",
+                                 "--llm", "none", "--vlm", "none", "--out-image", str(tmp_path / "a.png"))
+    assert rc == 0, stderr
+    assert "found" not in stderr and (tmp_path / "a.png").exists()
+    mapfile = tmp_path / "room.map"
+    mapfile.write_text("type octile\nheight 4\nwidth 6\nmap\n......\n.@@@@.\n......\n......\n")
+    rc, stdout, _ = run_cli("plan", "--map", str(mapfile), "--start", "0,0", "--goal", "5,0", "--method", "astar",
+                            "--json", "--diagonal", "no-corner-cut")
+    assert rc == 0 and json.loads(stdout)["length"] == pytest.approx(5.0)
+    img = np.full((20, 30), 255, np.uint8)
+    img[:15, 12] = 0
+    Image.fromarray(img).save(tmp_path / "map.png")
+    rc, stdout, _ = run_cli("plan", "--map", str(tmp_path / "map.png"), "--start", "2,2", "--goal", "25,2",
+                            "--method", "astar", "--json")
+    doc = json.loads(stdout)
+    assert rc == 0 and doc["found"] and all(p[0] != 12 or p[1] >= 15 for p in doc["path"])
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["plan", "--map", "/nonexistent.json"], "cannot read"),
+    (["plan", "--map", str(DEMO), "--start", "0,0", "--goal", "5,5"], "blocked"),
+    (["plan", "--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
+    (["plan", "--map", str(DEMO), "--start", "5;5", "--goal", "5,5"], "X,Y"),
+    (["plan", "--map", str(DEMO), "--alpha", "1.5", "--waypoints", "14,12"], "alpha"),
+    (["plan", "--map", str(DEMO), "--query-index", "7"], "out of range"),
+    (["plan", "--map", str(DEMO), "--llm", "nonsense"], "--llm"),
+    (["plan", "--map", str(DEMO), "--llm", "replay:openai:gpt-4o-mini"], "cache"),
+    (["plan", "--map", str(REPO / "README.md")], "unsupported"),
+    (["plan", "--bogus"], "unrecognized"),
+    (["render", "--map", str(DEMO), "--out", "x.jpg"], "png"),
+])
+def test_cli_bad_input_is_one_line_exit_2(args, needle):
+    rc, stdout, stderr = run_cli(*args)
+    assert rc == 2, (stdout, stderr)
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], stderr
+    assert "Traceback" not in stderr
+
+
+def test_cli_truncated_json_is_a_clear_error(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"range_x": [0, 10], "range_y": [0, ')
+    rc, _, stderr = run_cli("plan", "--map", str(bad), "--start", "1,1", "--goal", "3,3")
+    assert rc == 2 and "invalid JSON" in stderr and str(bad) in stderr
+
+
+def test_cli_unreachable_goal_is_not_an_error(tmp_path):
+    q = tmp_path / "q.json"
+    q.write_text(json.dumps({"range_x": [0, 12], "range_y": [0, 8], "horizontal_barriers": [],
+                             "vertical_barriers": [[6, 0, 7]], "start": [2, 2], "goal": [9, 5]}))
+    rc, stdout, stderr = run_cli("plan", "--map", str(q), "--method", "astar", "--json")
+    assert rc == 0, stderr
+    assert json.loads(stdout)["found"] is False
+
+
+def test_cli_render_writes_the_vlm_picture(tmp_path):
+    out = tmp_path / "vlm.png"
+    rc, stdout, stderr = run_cli("render", "--map", str(DEMO), "--waypoints", "14,12;40,10", "--out", str(out),
+                                 "--size", "400")
+    assert rc == 0, stderr
+    img = Image.open(out)
+    assert max(img.size) == 400
+
+
+def test_cli_replay_mode_answers_from_the_cache_only(tmp_path, demo):
+    cache = tmp_path / "cache.sqlite"
+    llm_text = "Generated Path: [[14, 12], [40, 10]]"
+    with FakeModelServer(responder=lambda req: chat_reply(llm_text)) as server:
+        rc, first, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "custom:m", "--llm-base-url",
+                                    server.base_url, "--vlm", "none", "--cache", str(cache), "--json")
+        assert rc == 0, stderr
+        served = len(server.chat_requests)
+    assert served == 1
+    # The server is gone; replay answers from the cache.
+    rc, again, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "replay:custom:m", "--llm-base-url",
+                                "http://127.0.0.1:9/v1", "--vlm", "none", "--cache", str(cache), "--json")
+    assert rc == 0, stderr
+    assert json.loads(again)["waypoints"] == json.loads(first)["waypoints"]
+    # A query that was never asked is a miss: an error, not a silent fallback.
+    rc, _, stderr = run_cli("plan", "--map", str(DEMO), "--start", "5,5", "--goal", "90,50", "--llm",
+                            "replay:custom:m", "--vlm", "none", "--cache", str(cache))
+    assert rc == 1 and "cache" in stderr.lower()
