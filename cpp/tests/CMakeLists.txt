@@ -11,7 +11,12 @@ target_compile_definitions(mmp_core_tests PRIVATE
 add_test(NAME mmp_core_tests COMMAND mmp_core_tests)
 
 # mmp_plan's contract: JSON on stdout, exit 2 with one line for bad input.
-add_test(NAME mmp_plan_dataset_query
-  COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets/llm_astar/environment_50_30.json --query-index 3)
+set(MMP_DATASET_FILE ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets/llm_astar/environment_50_30.json)
+if(EXISTS ${MMP_DATASET_FILE})
+  add_test(NAME mmp_plan_dataset_query COMMAND mmp_plan --map ${MMP_DATASET_FILE} --query-index 13 --waypoints "20,10" --alpha 0.7)
+  set_tests_properties(mmp_plan_dataset_query PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
+endif()
+add_test(NAME mmp_plan_demo_scene COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/demo_scene.json)
+set_tests_properties(mmp_plan_demo_scene PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
 add_test(NAME mmp_plan_rejects_missing_map COMMAND mmp_plan --map /nonexistent/map.json)
 set_tests_properties(mmp_plan_rejects_missing_map PROPERTIES WILL_FAIL TRUE)

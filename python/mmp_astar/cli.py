@@ -177,6 +177,10 @@ def cmd_plan(args) -> int:
         path = args.map
         compare = args.compare
     scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal)
+    # Bad coordinates are reported before any model stage is built.
+    from .pipeline import check_endpoint
+
+    start, goal = check_endpoint(scene, start, "start"), check_endpoint(scene, goal, "goal")
     methods = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar"] if compare else [args.method]))
     if compare and args.method not in methods:
         methods.append(args.method)

@@ -302,7 +302,8 @@ def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size
 # ----------------------------------------------------------------- planner
 
 
-def _check_endpoint(scene, p, what: str) -> Point:
+def check_endpoint(scene, p, what: str) -> Point:
+    """(x, y) inside the map and free, or InputError naming what is wrong."""
     try:
         x, y = int(p[0]), int(p[1])
     except (TypeError, ValueError, IndexError):
@@ -346,8 +347,8 @@ class Planner:
     def plan(self, scene, start, goal) -> PlanResult:
         from .parsing import validate_waypoints
 
-        start = _check_endpoint(scene, start, "start")
-        goal = _check_endpoint(scene, goal, "goal")
+        start = check_endpoint(scene, start, "start")
+        goal = check_endpoint(scene, goal, "goal")
         t_total = time.perf_counter()
         uses_llm = self.method != "astar"
         uses_vlm = self.method == "mmp-astar"
