@@ -10,6 +10,7 @@ import argparse
 import json
 import os
 import sys
+import time
 import traceback
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
@@ -238,6 +239,60 @@ def cmd_render(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ gen, bench
+
+
+def cmd_gen(args) -> int:
+    from .datasets import generate
+
+    summary = generate(args.kind, args.per_level, args.seed, args.out, force=args.force)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        groups = summary.get("groups", {})
+        total = sum(groups.values()) if isinstance(groups, dict) else summary.get("files", "?")
+        print(f"wrote {total} query files to {args.out} ({args.kind}, seed {args.seed})")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from . import bench
+    from .pipeline import Planner, make_llm_stage, make_vlm_stage
+
+    methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
+                                  sweep=args.alpha_sweep)
+    if not any(m.kind == "astar" for m in methods):
+        methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
+    out = bench.prepare_out_dir(args.out, args.force)
+    items = bench.load_dataset(args.dataset)
+    if args.limit is not None:
+        if args.limit < 1:
+            raise InputError("--limit must be >= 1")
+        items = items[: args.limit]
+    kinds = {m.kind for m in methods}
+    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
+    planner = None
+    if kinds - {"astar", "wastar"}:
+        if args.cache is None:
+            args.cache = str(out / "responses.sqlite") if ":" in (args.llm + args.vlm) else "off"
+        llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size)
+        vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size) if needs_vlm else None
+        planner = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=llm, vlm=vlm)
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
+    t0 = time.perf_counter()
+    rows = bench.run(items, methods, planner, workers=args.workers, search_options=options)
+    command = "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
+    written = bench.write_outputs(rows, out, title=f"Benchmark: {args.dataset}", command=command)
+    overall = {m: s["overall"] for m, s in written["summary"].items()}
+    print(f"{len(items)} queries x {len(methods)} methods in {time.perf_counter() - t0:.1f} s -> {out}")
+    print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'storage %':>9} {'length %':>8} {'valid %':>7} {'fail':>5}")
+    for m, s in overall.items():
+        print(f"{m:<16} {bench._pct(s['ops_geo']):>7} {bench._pct(s['ops_total_geo']):>11} "
+              f"{bench._pct(s['storage_geo']):>9} {bench._pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
+              f"{s['failures']:>5}")
+    return 0
+
+
 # ------------------------------------------------------------------ parser
 
 
@@ -291,6 +346,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=768, help="long side in px")
     p.add_argument("--ticks", action="store_true", help="coordinate ticks and a light grid")
     p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("gen", help="generate a dataset of query files")
+    p.add_argument("--kind", choices=["complexity", "scale", "irregular"], required=True)
+    p.add_argument("--per-level", type=int, required=True, help="queries per level")
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--out", required=True, help="output folder (must be empty unless --force)")
+    p.add_argument("--force", action="store_true")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_gen)
+
+    p = sub.add_parser("bench", help="run methods on a dataset and report the paper's metrics")
+    p.add_argument("--dataset", required=True, help="folder of query files, LLM-A* .json list, or MovingAI .scen")
+    p.add_argument("--methods", default="astar,llm-astar,mmp-astar",
+                   help="comma list: astar, llm-astar, mmp-astar[@A], wastar:W, llm-only, llm-vlm-only")
+    p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay (default 0.7)")
+    p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
+    p.add_argument("--llm", default="coarse")
+    p.add_argument("--vlm", default="clearance")
+    p.add_argument("--prompt", choices=["standard", "cot", "repe"], default="standard")
+    p.add_argument("--include-size", action="store_true")
+    p.add_argument("--llm-base-url")
+    p.add_argument("--vlm-base-url")
+    p.add_argument("--api-key-env")
+    p.add_argument("--cache", default=None, help="response cache (default OUT/responses.sqlite for model providers)")
+    p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
+    p.add_argument("--vlm-size", type=int, default=768)
+    p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
+    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--limit", type=int, help="only the first N queries")
+    p.add_argument("--out", required=True, help="output folder for report.md, results.csv, plots")
+    p.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

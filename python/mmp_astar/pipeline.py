@@ -73,6 +73,9 @@ class PlanResult:
     usage: dict = field(default_factory=dict)
     notes: List[str] = field(default_factory=list)
     dropped: list = field(default_factory=list)                 # (point, reason) from validation
+    start: Optional[Point] = None
+    goal: Optional[Point] = None
+    search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
 
     @property
     def waypoints(self) -> List[Point]:
@@ -345,15 +348,29 @@ class Planner:
         self.search_options = search_options
 
     def plan(self, scene, start, goal) -> PlanResult:
+        """Model stages, then the search with the waypoints they left."""
+        t_total = time.perf_counter()
+        res = self.guide(scene, start, goal)
+        t0 = time.perf_counter()
+        res.search = _core.search_grid(scene.grid, res.start, res.goal, res.search_waypoints, alpha=res.alpha,
+                                       **self.search_options)
+        res.timings["search_s"] = time.perf_counter() - t0
+        res.timings["total_s"] = time.perf_counter() - t_total
+        return res
+
+    def guide(self, scene, start, goal) -> PlanResult:
+        """The model stages only: a PlanResult whose ``search`` is still None and
+        whose ``search_waypoints`` are what the search will get (the benchmark
+        runs several searches on one guidance)."""
         from .parsing import validate_waypoints
 
         start = check_endpoint(scene, start, "start")
         goal = check_endpoint(scene, goal, "goal")
-        t_total = time.perf_counter()
         uses_llm = self.method != "astar"
         uses_vlm = self.method == "mmp-astar"
         res = PlanResult(method=self.method, search=None, alpha=self.alpha if uses_llm else 1.0,
-                         llm=self.llm.name if uses_llm else "none", vlm=self.vlm.name if uses_vlm else "none")
+                         llm=self.llm.name if uses_llm else "none", vlm=self.vlm.name if uses_vlm else "none",
+                         start=start, goal=goal)
         waypoints: List[Point] = []
 
         if uses_llm:
@@ -402,9 +419,5 @@ class Planner:
                     res.replies["vlm"] = exc.reply
                 res.vlm_selected = list(waypoints)
             res.timings["vlm_s"] = time.perf_counter() - t0
-
-        t0 = time.perf_counter()
-        res.search = _core.search_grid(scene.grid, start, goal, waypoints, alpha=res.alpha, **self.search_options)
-        res.timings["search_s"] = time.perf_counter() - t0
-        res.timings["total_s"] = time.perf_counter() - t_total
+        res.search_waypoints = waypoints
         return res

@@ -1,0 +1,444 @@
+"""The benchmark: run methods on a dataset and report the paper's metrics
+(Sec. 4.2; SPEC section 10).
+
+Per query, A* is the reference: ratio = method / A* x 100 for operations and
+storage; relative path length = method length / A* length x 100 over queries
+where both found a valid path; valid path ratio = share of queries with a
+collision-free path. Reported per group and overall as the geometric mean of
+per-query ratios (the paper's text) and as the arithmetic mean of group means
+(the authors' code). Failures are counted and shown, never dropped silently.
+This module is the one place where those numbers are computed.
+
+Methods: ``astar``, ``llm-astar`` (alpha 1), ``mmp-astar`` (decaying alpha;
+``mmp-astar@0.5`` fixes alpha), ``wastar:W`` (weighted A*, no model),
+``llm-only`` / ``llm-vlm-only`` (the straight polyline start -> waypoints ->
+goal, no search: the paper's Table 2 baselines). One LLM call and one VLM
+call per query serve every method, so methods see the same waypoints.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import re
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+
+from . import _core
+from .errors import InputError
+from .maps import Scene, load_maps
+
+Point = Tuple[int, int]
+
+CSV_COLUMNS = ["group", "query", "method", "alpha", "found", "valid", "length", "operations", "storage",
+               "expansions", "guide_operations", "waypoints", "search_ms", "model_ms", "fallbacks"]
+POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
+ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+
+
+# ------------------------------------------------------------------ dataset
+
+
+@dataclass
+class Item:
+    group: str
+    name: str
+    scene: Scene
+    start: Point
+    goal: Point
+
+
+def _natural_key(text: str):
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", text)]
+
+
+def load_dataset(path: str) -> List[Item]:
+    """Queries of a dataset: a folder of query files (groups = sub-folders),
+    an LLM-A* environment list, or a MovingAI .scen."""
+    root = Path(path)
+    items: List[Item] = []
+    if root.is_dir():
+        files = sorted((p for p in root.rglob("*.json") if p.name != "manifest.json"),
+                       key=lambda p: _natural_key(str(p.relative_to(root))))
+        if not files:
+            raise InputError(f"{path}: no .json query files in this folder")
+        for f in files:
+            rel = f.relative_to(root)
+            group = rel.parts[0] if len(rel.parts) > 1 else root.name
+            for scene in load_maps(str(f)):
+                for qi, q in enumerate(scene.queries):
+                    name = f.stem if len(scene.queries) == 1 else f"{f.stem}_q{qi}"
+                    items.append(Item(group, name, scene, q.start, q.goal))
+        return items
+    if not root.exists():
+        raise InputError(f"{path}: no such file or folder")
+    scenes = load_maps(str(root))
+    for si, scene in enumerate(scenes):
+        for qi, q in enumerate(scene.queries):
+            name = f"map{si}_q{qi}" if len(scenes) > 1 else f"q{qi}"
+            items.append(Item(root.stem, name, scene, q.start, q.goal))
+    if not items:
+        raise InputError(f"{path}: the dataset holds no query")
+    return items
+
+
+# ------------------------------------------------------------------ methods
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str           # as reported
+    kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
+    alpha: float = 1.0
+    weight: float = 1.0
+
+
+def parse_methods(text: str, *, alpha: float, sweep: bool) -> List[Method]:
+    methods: List[Method] = []
+    for raw in [m.strip() for m in text.split(",") if m.strip()]:
+        if raw == "astar":
+            methods.append(Method("astar", "astar"))
+        elif raw == "llm-astar":
+            methods.append(Method("llm-astar", "llm-astar", 1.0))
+        elif raw == "mmp-astar" and sweep:
+            methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a) for a in ALPHA_SWEEP)
+        elif raw.startswith("mmp-astar"):
+            a = alpha
+            if "@" in raw:
+                try:
+                    a = float(raw.split("@", 1)[1])
+                except ValueError:
+                    raise InputError(f"method {raw!r}: alpha after @ must be a number") from None
+            if not 0 < a <= 1:
+                raise InputError(f"method {raw!r}: alpha {a} is outside (0, 1]")
+            methods.append(Method(raw if "@" in raw else "mmp-astar", "mmp-astar", a))
+        elif raw.startswith("wastar"):
+            try:
+                w = float(raw.split(":", 1)[1])
+            except (IndexError, ValueError):
+                raise InputError(f"method {raw!r}: use wastar:W with a number W >= 1") from None
+            if not w >= 1:
+                raise InputError(f"method {raw!r}: the weight must be >= 1")
+            methods.append(Method(f"wastar:{w:g}", "wastar", 1.0, w))
+        elif raw in POLYLINE_METHODS:
+            methods.append(Method(raw, raw))
+        else:
+            raise InputError(f"unknown method {raw!r} (astar, llm-astar, mmp-astar[@A], wastar:W, "
+                             "llm-only, llm-vlm-only)")
+    if not methods:
+        raise InputError("--methods lists no method")
+    return list(dict.fromkeys(methods))
+
+
+def path_valid(scene: Scene, path: Sequence[Point], diagonal: str = "always") -> bool:
+    """A path is valid when every cell is free and every step is one legal move."""
+    if not path:
+        return False
+    occ = scene.occupancy
+    for (x0, y0), (x1, y1) in zip(path, path[1:]):
+        dx, dy = x1 - x0, y1 - y0
+        if max(abs(dx), abs(dy)) != 1:
+            return False
+        if dx and dy:
+            if diagonal == "never":
+                return False
+            if diagonal == "no-corner-cut" and (occ[y0, x1] or occ[y1, x0]):
+                return False
+    return all(not occ[y, x] for x, y in path)
+
+
+def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
+    """(valid, length) of the straight polyline through the points."""
+    length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:]))
+    valid = all(_core.segment_free(scene.grid, a, b) for a, b in zip(points, points[1:]))
+    return valid, length
+
+
+# ------------------------------------------------------------------ running
+
+
+def run_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
+    """Every method on one query; one guidance (LLM + VLM) shared by all."""
+    rows: List[dict] = []
+    needs_llm = any(m.kind not in ("astar", "wastar") for m in methods)
+    guidance = planner.guide(item.scene, item.start, item.goal) if needs_llm else None
+    model_ms = 0.0
+    if guidance is not None:
+        model_ms = 1000.0 * (guidance.timings.get("llm_s", 0.0) + guidance.timings.get("vlm_s", 0.0))
+    for m in methods:
+        row = {"group": item.group, "query": item.name, "method": m.name, "alpha": m.alpha,
+               "guide_operations": 0, "model_ms": 0.0, "fallbacks": ""}
+        if m.kind in POLYLINE_METHODS:
+            pts = guidance.llm_waypoints if m.kind == "llm-only" else (
+                guidance.search_waypoints if guidance.vlm_selected is not None else guidance.llm_waypoints)
+            valid, length = polyline(item.scene, [item.start, *pts, item.goal])
+            row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
+                       waypoints=len(pts), search_ms=0.0, guide_operations=guidance.guide_operations,
+                       model_ms=model_ms, fallbacks="; ".join(guidance.fallbacks))
+            rows.append(row)
+            continue
+        waypoints: List[Point] = []
+        options = dict(search_options)
+        if m.kind == "llm-astar":
+            waypoints = guidance.llm_waypoints
+        elif m.kind == "mmp-astar":
+            waypoints = guidance.search_waypoints
+        elif m.kind == "wastar":
+            options["weight"] = m.weight
+        alpha = m.alpha if m.kind == "mmp-astar" else 1.0
+        r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=alpha, **options)
+        row.update(found=r.found, valid=r.found and path_valid(item.scene, r.path, options.get("diagonal", "always")),
+                   length=r.length if r.found else "", operations=r.operations, storage=r.storage,
+                   expansions=r.expansions, waypoints=len(r.waypoints) - 2, search_ms=1000.0 * r.wall_time_s)
+        if m.kind in ("llm-astar", "mmp-astar"):
+            fb = [f for f in guidance.fallbacks if m.kind == "mmp-astar" or not f.startswith("vlm")]
+            row.update(guide_operations=guidance.guide_operations, fallbacks="; ".join(fb),
+                       model_ms=1000.0 * guidance.timings.get("llm_s", 0.0) if m.kind == "llm-astar" else model_ms)
+        rows.append(row)
+    return rows
+
+
+class _Progress:
+    """A one-line progress bar on a terminal; silent when stderr is piped."""
+
+    def __init__(self, total: int, stream=None):
+        self.total, self.done = total, 0
+        self.stream = stream or sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.lock = threading.Lock()
+
+    def step(self) -> None:
+        with self.lock:
+            self.done += 1
+            if self.enabled:
+                filled = int(30 * self.done / max(self.total, 1))
+                self.stream.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total}")
+                if self.done == self.total:
+                    self.stream.write("\n")
+                self.stream.flush()
+
+
+def run(items: Sequence[Item], methods: Sequence[Method], planner, *, workers: int = 1,
+        search_options: Optional[dict] = None) -> List[dict]:
+    """Rows for every (query, method), in dataset order."""
+    if workers < 1:
+        raise InputError("--workers must be >= 1")
+    options = dict(search_options or {})
+    progress = _Progress(len(items))
+
+    def one(item: Item) -> List[dict]:
+        rows = run_item(item, methods, planner, options)
+        progress.step()
+        return rows
+
+    if workers == 1:
+        chunks = [one(it) for it in items]
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            chunks = list(pool.map(one, items))
+    return [row for chunk in chunks for row in chunk]
+
+
+# ------------------------------------------------------------------ metrics
+
+
+def geometric_mean(values: Iterable[float]) -> Optional[float]:
+    vals = [v for v in values]
+    if not vals:
+        return None
+    if any(v <= 0 for v in vals):
+        raise ValueError("geometric mean needs positive values")
+    return math.exp(sum(math.log(v) for v in vals) / len(vals))
+
+
+def arithmetic_mean(values: Iterable[float]) -> Optional[float]:
+    vals = list(values)
+    return sum(vals) / len(vals) if vals else None
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], dict]]:
+    """method -> (group, query) -> {ops, storage, length, valid, failed} with the
+    ratios against A* on the same query (None where undefined)."""
+    astar = {(r["group"], r["query"]): r for r in rows if r["method"] == "astar"}
+    out: Dict[str, Dict[Tuple[str, str], dict]] = {}
+    for r in rows:
+        key = (r["group"], r["query"])
+        base = astar.get(key)
+        entry = {"valid": bool(r["valid"]), "failed": not r["valid"], "ops": None, "ops_total": None,
+                 "storage": None, "length": None, "search_ms": r["search_ms"], "model_ms": r["model_ms"]}
+        if base is not None:
+            if _is_num(r["operations"]) and base["operations"]:
+                entry["ops"] = 100.0 * r["operations"] / base["operations"]
+                entry["ops_total"] = 100.0 * (r["operations"] + r["guide_operations"]) / base["operations"]
+            if _is_num(r["storage"]) and base["storage"]:
+                entry["storage"] = 100.0 * r["storage"] / base["storage"]
+            if r["valid"] and base["valid"] and _is_num(r["length"]) and base["length"]:
+                entry["length"] = 100.0 * r["length"] / base["length"]
+            elif r["valid"] and base["valid"] and base["length"] == 0 and r["length"] == 0:
+                entry["length"] = 100.0
+        out.setdefault(r["method"], {})[key] = entry
+    return out
+
+
+def summarize(rows: Sequence[dict]) -> dict:
+    """{method: {group: stats, "overall": stats}} with both kinds of means."""
+    ratios = per_query_ratios(rows)
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    summary: dict = {}
+    for method, per_query in ratios.items():
+        by_group: dict = {}
+        for g in groups:
+            entries = [e for (gg, _), e in per_query.items() if gg == g]
+            if entries:
+                by_group[g] = _stats(entries)
+        overall = _stats(list(per_query.values()))
+        # The authors' code: arithmetic mean over groups of arithmetic group means.
+        for metric in ("ops", "storage", "length"):
+            means = [s[f"{metric}_mean"] for s in by_group.values() if s[f"{metric}_mean"] is not None]
+            overall[f"{metric}_mean_of_groups"] = arithmetic_mean(means)
+        by_group["overall"] = overall
+        summary[method] = by_group
+    return summary
+
+
+def _stats(entries: Sequence[dict]) -> dict:
+    out = {"queries": len(entries), "failures": sum(e["failed"] for e in entries),
+           "valid_ratio": 100.0 * sum(e["valid"] for e in entries) / len(entries)}
+    for metric in ("ops", "ops_total", "storage", "length"):
+        vals = [e[metric] for e in entries if e[metric] is not None]
+        out[f"{metric}_geo"] = geometric_mean(vals) if vals and all(v > 0 for v in vals) else None
+        out[f"{metric}_mean"] = arithmetic_mean(vals)
+        out[f"{metric}_n"] = len(vals)
+    out["search_ms"] = arithmetic_mean(e["search_ms"] for e in entries)
+    out["model_ms"] = arithmetic_mean(e["model_ms"] for e in entries)
+    return out
+
+
+# ------------------------------------------------------------------ report
+
+
+def _pct(v: Optional[float]) -> str:
+    return "n/a" if v is None else f"{v:.1f}"
+
+
+def report_markdown(summary: dict, *, title: str, command: str, machine: str) -> str:
+    methods = list(summary)
+    groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
+    lines = [f"# {title}", "", f"Command: `{command}`", "", f"Machine: {machine}", "",
+             "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
+             "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
+             "arithmetic mean of group means (the authors' code). `ops + guide` adds the search work of "
+             "offline guide providers (`coarse`). Relative path length counts queries where both A* and "
+             "the method found a valid path. Polyline baselines do no search: their operation and "
+             "storage ratios are n/a.", "",
+             "## Overall", "",
+             "| method | operation ratio (geo) | ops + guide (geo) | storage ratio (geo) | relative path length (geo) "
+             "| valid path ratio | failures | operation ratio (mean of groups) | storage ratio (mean of groups) "
+             "| search ms | model ms |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m in methods:
+        s = summary[m]["overall"]
+        lines.append(f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | {_pct(s['storage_geo'])} | "
+                     f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
+                     f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
+                     f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |")
+    for metric, label in (("ops_geo", "Operation ratio (geo)"), ("storage_geo", "Storage ratio (geo)"),
+                          ("length_geo", "Relative path length (geo)"), ("valid_ratio", "Valid path ratio")):
+        lines += ["", f"## {label} by group", "", "| method | " + " | ".join(groups) + " |",
+                  "|---|" + "---|" * len(groups)]
+        for m in methods:
+            cells = [_pct(summary[m][g][metric]) if g in summary[m] else "n/a" for g in groups]
+            lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(rows: Sequence[dict], path: Path) -> None:
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6f}" if isinstance(v, float) else v) for k, v in r.items() if k in CSV_COLUMNS})
+
+
+def write_plots(summary: dict, out: Path) -> List[str]:
+    """Operation/storage ratio by group and the alpha sweep, if matplotlib is installed."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    written = []
+    groups = [g for g in next(iter(summary.values())) if g != "overall"]
+    for metric, fname in (("ops_geo", "operation_ratio_by_group.png"), ("storage_geo", "storage_ratio_by_group.png")):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for m, by in summary.items():
+            ys = [by[g][metric] if g in by and by[g][metric] is not None else float("nan") for g in groups]
+            ax.plot(groups, ys, marker="o", label=m)
+        ax.axhline(100, color="gray", lw=0.8)
+        ax.set_ylabel(metric.replace("_geo", " ratio (%) vs A*"))
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / fname, dpi=100, metadata={"Software": None})
+        plt.close(fig)
+        written.append(fname)
+    sweep = sorted((float(m.split("@")[1]), by["overall"]) for m, by in summary.items() if m.startswith("mmp-astar@"))
+    if sweep:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        xs = [a for a, _ in sweep]
+        ax.bar(xs, [s["ops_geo"] or 0 for _, s in sweep], width=0.06, label="operation ratio")
+        ax2 = ax.twinx()
+        ax2.plot(xs, [s["length_geo"] or float("nan") for _, s in sweep], color="C1", marker="o",
+                 label="relative path length")
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("operation ratio (%)")
+        ax2.set_ylabel("relative path length (%)")
+        fig.tight_layout()
+        fig.savefig(out / "alpha_sweep.png", dpi=100, metadata={"Software": None})
+        plt.close(fig)
+        written.append("alpha_sweep.png")
+    return written
+
+
+def prepare_out_dir(path: str, force: bool) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {path}: exists and is not a folder")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise InputError(f"--out {path}: folder is not empty (use --force to overwrite its report files)")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def machine_note() -> str:
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {cpu}"
+
+
+def write_outputs(rows: List[dict], out: Path, *, title: str, command: str) -> dict:
+    summary = summarize(rows)
+    write_csv(rows, out / "results.csv")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
+    (out / "report.md").write_text(report_markdown(summary, title=title, command=command, machine=machine_note()))
+    plots = write_plots(summary, out)
+    return {"summary": summary, "plots": plots}

@@ -1,0 +1,111 @@
+"""Benchmark aggregation on hand-computed tables, and `mmp bench` end to end."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from mmp_astar import bench
+
+
+def row(group, query, method, ops, storage, length, valid, guide=0):
+    return {"group": group, "query": query, "method": method, "alpha": 1.0, "found": valid, "valid": valid,
+            "length": length, "operations": ops, "storage": storage, "expansions": ops, "guide_operations": guide,
+            "waypoints": 0, "search_ms": 1.0, "model_ms": 0.0, "fallbacks": ""}
+
+
+ROWS = [
+    row("A", "q1", "astar", 100, 200, 10.0, True), row("A", "q1", "m", 50, 100, 11.0, True, guide=50),
+    row("A", "q2", "astar", 100, 100, 20.0, True), row("A", "q2", "m", 200, 100, 20.0, True, guide=0),
+    row("B", "q3", "astar", 10, 10, 5.0, True), row("B", "q3", "m", 40, 20, "", False, guide=10),
+]
+
+
+def test_geometric_and_arithmetic_means_by_hand():
+    s = bench.summarize(ROWS)["m"]
+    # Per-query operation ratios 50, 200, 400 (%).
+    assert s["overall"]["ops_geo"] == pytest.approx((50 * 200 * 400) ** (1 / 3))
+    assert s["A"]["ops_geo"] == pytest.approx(100.0)
+    assert s["A"]["ops_mean"] == pytest.approx(125.0)
+    assert s["B"]["ops_mean"] == pytest.approx(400.0)
+    assert s["overall"]["ops_mean_of_groups"] == pytest.approx((125.0 + 400.0) / 2)
+    # With the guide's work: 100, 200, 500.
+    assert s["overall"]["ops_total_geo"] == pytest.approx((100 * 200 * 500) ** (1 / 3))
+    # Storage ratios 50, 100, 200.
+    assert s["overall"]["storage_geo"] == pytest.approx(100.0)
+    # Length only where both found a valid path: 110 and 100; q3 failed and is counted.
+    assert s["overall"]["length_geo"] == pytest.approx(math.sqrt(110 * 100))
+    assert s["overall"]["length_n"] == 2
+    assert s["overall"]["failures"] == 1 and s["overall"]["queries"] == 3
+    assert s["overall"]["valid_ratio"] == pytest.approx(200 / 3)
+    assert s["B"]["length_geo"] is None
+    a = bench.summarize(ROWS)["astar"]["overall"]
+    assert a["ops_geo"] == pytest.approx(100.0) and a["length_geo"] == pytest.approx(100.0)
+
+
+def test_report_shows_failures_and_na():
+    summary = bench.summarize(ROWS)
+    md = bench.report_markdown(summary, title="t", command="c", machine="m")
+    assert "| m | 158.7 |" in md
+    assert "1/3" in md
+    assert "n/a" in md  # group B has no length ratio
+
+
+def test_method_parsing():
+    ms = bench.parse_methods("astar,mmp-astar,wastar:2,llm-only", alpha=0.7, sweep=False)
+    assert [m.name for m in ms] == ["astar", "mmp-astar", "wastar:2", "llm-only"]
+    assert ms[1].alpha == 0.7 and ms[2].weight == 2.0
+    sweep = bench.parse_methods("mmp-astar", alpha=0.7, sweep=True)
+    assert [m.alpha for m in sweep] == list(bench.ALPHA_SWEEP)
+    for bad in ("dijkstra", "wastar:0.5", "wastar", "mmp-astar@2", ""):
+        with pytest.raises(ValueError):
+            bench.parse_methods(bad, alpha=0.7, sweep=False)
+
+
+def test_polyline_baseline(tmp_path):
+    import numpy as np
+    from mmp_astar.maps import Scene
+
+    occ = np.zeros((10, 10), bool)
+    occ[0:8, 5] = True
+    scene = Scene.from_array(occ)
+    assert bench.polyline(scene, [(1, 1), (8, 1)])[0] is False
+    valid, length = bench.polyline(scene, [(1, 1), (5, 9), (8, 1)])
+    assert valid and length == pytest.approx(math.hypot(4, 8) + math.hypot(3, 8))
+
+
+def _write_queries(root):
+    for level, wall_top in (("level_1", 10), ("level_2", 16)):
+        d = root / level
+        d.mkdir(parents=True)
+        for i, (s, g) in enumerate((([3, 3], [36, 20]), ([4, 20], [35, 4]))):
+            (d / f"query_{i}.json").write_text(json.dumps({
+                "range_x": [0, 40], "range_y": [0, 25], "horizontal_barriers": [[12, 5, 30]],
+                "vertical_barriers": [[20, 0, wall_top]], "start": s, "goal": g}))
+
+
+def test_mmp_bench_end_to_end(tmp_path):
+    data = tmp_path / "data"
+    _write_queries(data)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--methods",
+           "astar,llm-astar,mmp-astar,wastar:2,llm-only,llm-vlm-only", "--llm", "none", "--vlm", "none",
+           "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 * 6
+    for col in ("group", "query", "method", "found", "valid", "length", "operations", "storage", "expansions",
+                "guide_operations", "search_ms", "model_ms"):
+        assert col in rows[0]
+    assert {r["group"] for r in rows} == {"level_1", "level_2"}
+    md = (out / "report.md").read_text()
+    assert "level_1" in md and "Operation ratio" in md
+    # A non-empty output folder is refused without --force, and kept intact.
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "not empty" in proc.stderr
+    assert len(list(csv.DictReader(open(out / "results.csv")))) == 24
