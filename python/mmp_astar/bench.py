@@ -442,3 +442,40 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str) -> d
     (out / "report.md").write_text(report_markdown(summary, title=title, command=command, machine=machine_note()))
     plots = write_plots(summary, out)
     return {"summary": summary, "plots": plots}
+
+
+# ------------------------------------------------------------------ robustness (Proposition 3)
+
+ROBUSTNESS_KINDS = ("displaced", "deadend", "shuffled")
+ROBUSTNESS_RATES = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+
+def robustness(items: Sequence[Item], methods: Sequence[Method], *, kinds=ROBUSTNESS_KINDS,
+               rates=ROBUSTNESS_RATES, workers: int = 1, search_options: Optional[dict] = None) -> List[dict]:
+    """Summary rows (kind, rate, method, overall stats) with synthetic oracles in the LLM slot."""
+    from .oracles import OracleLLM
+    from .pipeline import NoVLM, Planner
+
+    table = []
+    for kind in kinds:
+        for rate in rates:
+            planner = Planner(method="llm-astar", llm=OracleLLM(kind, rate), vlm=NoVLM())
+            rows = run(items, methods, planner, workers=workers, search_options=search_options)
+            for method, by in summarize(rows).items():
+                table.append({"kind": kind, "rate": rate, "method": method, **by["overall"]})
+    return table
+
+
+def robustness_markdown(table: Sequence[dict], *, command: str, machine: str) -> str:
+    lines = ["# Robustness to waypoint errors (Proposition 3)", "", f"Command: `{command}`", "",
+             f"Machine: {machine}", "",
+             "Oracle waypoints are the corners of a taut optimal path, each corrupted with probability "
+             "`rate` (see `python/mmp_astar/oracles.py`). Ratios vs A* x 100, geometric means over queries.",
+             "", "| error | rate | method | operation ratio | storage ratio | relative path length | valid |",
+             "|---|---|---|---|---|---|---|"]
+    for t in table:
+        if t["method"] == "astar":
+            continue
+        lines.append(f"| {t['kind']} | {t['rate']:g} | {t['method']} | {_pct(t['ops_geo'])} | "
+                     f"{_pct(t['storage_geo'])} | {_pct(t['length_geo'])} | {t['valid_ratio']:.1f} |")
+    return "\n".join(lines) + "\n"

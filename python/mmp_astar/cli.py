@@ -280,8 +280,16 @@ def cmd_bench(args) -> int:
         planner = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=llm, vlm=vlm)
     options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
     t0 = time.perf_counter()
-    rows = bench.run(items, methods, planner, workers=args.workers, search_options=options)
     command = "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
+    if args.robustness:
+        table = bench.robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
+                                 workers=args.workers, search_options=options)
+        (out / "robustness.json").write_text(json.dumps(table, indent=1))
+        (out / "robustness.md").write_text(bench.robustness_markdown(table, command=command,
+                                                                     machine=bench.machine_note()))
+        print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
+        return 0
+    rows = bench.run(items, methods, planner, workers=args.workers, search_options=options)
     written = bench.write_outputs(rows, out, title=f"Benchmark: {args.dataset}", command=command)
     overall = {m: s["overall"] for m, s in written["summary"].items()}
     print(f"{len(items)} queries x {len(methods)} methods in {time.perf_counter() - t0:.1f} s -> {out}")
@@ -378,6 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--limit", type=int, help="only the first N queries")
     p.add_argument("--out", required=True, help="output folder for report.md, results.csv, plots")
     p.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    p.add_argument("--robustness", action="store_true",
+                   help="synthetic waypoint oracles with growing error (displaced, deadend, shuffled) in the LLM slot")
     p.set_defaults(func=cmd_bench)
     return parser
 

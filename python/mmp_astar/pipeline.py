@@ -9,6 +9,7 @@ offline stand-in or nothing at all can fill either slot:
 
 ``make_llm_stage`` / ``make_vlm_stage`` build them from a spec string:
 ``coarse`` / ``clearance`` (offline, deterministic), ``none``,
+``oracle:KIND:RATE`` (synthetic waypoints with controlled error, LLM slot only),
 ``replay:PROVIDER:MODEL`` (answers only from the response cache) or
 ``PROVIDER:MODEL`` (any OpenAI-compatible endpoint).
 
@@ -289,6 +290,10 @@ def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prom
         return CoarseLLM()
     if spec == "none":
         return NoLLM()
+    if spec.startswith("oracle:"):
+        from .oracles import parse_oracle_spec
+
+        return parse_oracle_spec(spec)
     return ModelLLM(_model_client(spec, endpoint, "--llm", "coarse"), prompt=prompt,
                     include_size=include_size, token_budget=token_budget, name=spec)
 
