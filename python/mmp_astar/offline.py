@@ -1,0 +1,764 @@
+"""Offline stand-ins for the two model stages: ``coarse`` (LLM) and ``clearance`` (VLM).
+
+Both are deterministic, need no network and no key, and work on the grid
+alone (SPEC section 8). They accept a Scene-like object (anything with an
+``occupancy`` bool array [y, x], True = blocked, and optionally a ``grid``)
+or a bare bool array, and raise ``InputError`` for a start or goal outside
+the map or on a blocked cell.
+
+``CoarseGuide`` (LLM stand-in)
+    Abstracts the map into blocks of ``block`` x ``block`` cells. A block
+    whose free cells fall apart into several pieces (a wall through it) gives
+    one abstract node per piece: the nodes are (block, component) pairs, the
+    components labelled with the search's own moves restricted to the block
+    (HPA*-style). Two nodes of neighbouring blocks are joined exactly when a
+    free cell of one is one legal move from a free cell of the other, so a
+    one-cell gap is kept and a wall splitting a block is never crossed:
+    the abstract graph is connected exactly where the grid is. Each node gets
+    a representative cell (the most open cell of the component, then the one
+    nearest its centroid) and each edge a portal (the most open crossing, then
+    the one nearest the middle of the shared border). An A* over the nodes
+    (edge cost = distance between representatives) gives the node route; its
+    cell route is start -> the portal cells of its edges -> goal
+    (``coarse_route``). Line-of-sight string pulling keeps only its turning
+    points; those closer than ``rep_clearance`` free cells to a wall are nudged
+    to the nearest open cell within ``block`` cells that keeps the chain of
+    free segments; points near the start or goal or nearly collinear are
+    dropped (only where their neighbours see each other), and the first
+    ``max_waypoints`` are emitted. With the defaults that is one waypoint:
+    the first corner the route must turn around.
+    ``operations`` = pops of the coarse A* (stale pops included) + straight-line
+    checks made while pulling, nudging and thinning the route (each counted as
+    one operation, though it walks the cells of the segment); ``storage`` = abstract
+    nodes generated; the one-off labelling of the map is in ``stats``.
+
+``ClearanceFilter`` (VLM stand-in)
+    Keeps a candidate when, measured on the grid, (1) its wall clearance is at
+    least ``min_clearance`` cells (exact Euclidean distance from the cell
+    centre to the nearest blocked cell centre or the map edge, minus one: the
+    number of free cells between the point and the wall; 0.0 next to a wall),
+    (2) it is not in a dead end, and (3) the straight segment from the previous
+    kept point (the start for the first one) is free (``segment_free``).
+
+    Dead end, precisely: take the square window of Chebyshev radius R
+    (``dead_end_radius``, default 6) around the candidate and the free cells
+    connected to it inside the window (the search's moves). Its exits are the
+    cells of that region with a legal move to a free cell outside the window.
+    The candidate is in a dead end when there is no exit, or when all exits
+    fit in a span of fewer than R cells (bounding box): the only way out is one
+    narrow mouth, so a route through the candidate must come back out the way
+    it went in (closed end of a corridor, a U pocket, a room with one door).
+    Open space by a wall or a corner, or a corridor open at both ends, has
+    exits on two or more sides of the window and passes. If the start or the
+    goal lies in the region, the pocket is where the query has to go and the
+    candidate passes. The test is local (what fits in the window), like a look
+    at the picture; cost: one flood of at most (2R + 1)^2 cells.
+
+Why few waypoints (the measurement behind the defaults)
+    MMP-A*'s waypoint term is ``alpha^k * |s - t_k|``: it is weakened by alpha
+    at every waypoint reached, and a waypoint the search never generates keeps
+    pulling toward itself. Many waypoints spend the pull on short hops and leave
+    little for the long run to the goal; a waypoint near a wall or in a pocket
+    is generated late or not at all. Only the decisive corners are worth
+    emitting. ``bench/bench_offline_guides.py`` measures it; see
+    ``MEASURED`` below for the figures the defaults come from.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+from typing import Dict, Iterable, List, Optional, Tuple
+
+import numpy as np
+
+from . import _core
+from .errors import InputError
+
+Point = Tuple[int, int]
+
+__all__ = [
+    "CoarseGuide",
+    "ClearanceFilter",
+    "GuideResult",
+    "SelectResult",
+    "clearance_at",
+    "MEASURED",
+]
+
+# Filled from bench/bench_offline_guides.py (see the module docstring).
+MEASURED = """
+Command: .venv/bin/python bench/bench_offline_guides.py [--sweep] [--unfiltered]
+MMP-A* alpha 0.7 with coarse + clearance vs A* (reference mode, Euclidean, 8 moves).
+Maps: the LLM-A* dataset (100 maps 51x31, 1000 queries); 30 generated 100x60 maps
+with 16 random barriers (300 queries, seed 1); 6 generated 200x120 maps with 40
+barriers (60 queries, seed 2). share = queries with fewer operations than A*;
+ratio = median MMP-A* ops / A* ops; +guide = median (MMP-A* ops + guide ops) / A* ops.
+
+Defaults (block 6, max_waypoints 1, rep_clearance 1; filter min_clearance 1, R 6):
+  dataset   share 0.893  ratio 0.335  +guide 0.606   (0.94 waypoints kept per query)
+  100x60    share 0.700  ratio 0.771  +guide 0.915   (0.85 kept)
+  200x120   share 0.733  ratio 0.720  +guide 0.821   (0.88 kept)
+  alpha 0.9 (the authors' code): dataset 0.898 / 0.316 / 0.566, 100x60 0.710 /
+  0.718 / 0.864, 200x120 0.750 / 0.667 / 0.776.
+Every path collision-free, same reachability as A*; path length within 1% of A*'s.
+
+What the sweep showed (block 3/4/6/8 x max_waypoints 1/2/3/all x clearance 1/2; run
+with a nudge radius of 2 x block, which buys ~0.02 share for ~5% more guide work):
+  * More waypoints is worse on big maps, as the decay predicts: all turning
+    points (max 99) give share 0.52-0.57 and ratio ~0.96-0.98 on 200x120, against
+    0.73-0.77 / 0.72-0.74 with one. 1 and 2 tie on 100x60 (0.70-0.74); 1 wins on
+    200x120 and costs the least guide work.
+  * Every turning point with no filter and no thinning (--unfiltered): dataset
+    share 0.92 (the waypoint next to the start just inflates the heuristic),
+    100x60 0.65, 200x120 0.50 (ratio 1.00).
+  * Clearance 2 rejects most corners on maps with 1-4 cell passages (share 0.61-0.68
+    on 100x60 against 0.70-0.74 with clearance 1).
+  * Emitting the last or the most off-line turning point instead of the first
+    fails the segment rule (not in sight of the start): share 0.10-0.40 on 100x60.
+  * Where MMP-A* loses, the pull toward a waypoint behind a wall drags the search
+    into an open pocket in front of it, and the re-keyed OPEN list keeps it there.
+"""
+
+_DIAGONALS = ("always", "no-corner-cut", "never")
+# (dx, dy) of the 8 compass directions, counter-clockwise from east.
+_COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
+
+
+@dataclass
+class GuideResult:
+    """What an LLM stage (or its stand-in) proposes.
+
+    ``waypoints`` excludes start and goal. ``operations`` and ``storage`` are
+    the guide's own search work (reported beside the main search's, never
+    hidden). ``coarse_route`` is the full coarse route (start, node
+    representatives, goal) before thinning; ``stats`` holds the other counts.
+    """
+
+    waypoints: List[Point]
+    operations: int
+    storage: int
+    note: str
+    coarse_route: List[Point] = field(default_factory=list)
+    stats: Dict[str, int] = field(default_factory=dict)
+
+
+@dataclass
+class SelectResult:
+    """What a VLM stage (or its stand-in) keeps: 1-based ids into the candidates, in order."""
+
+    selected_ids: List[int]
+    reasons: Dict[int, str]
+    note: str
+    clearances: Dict[int, float] = field(default_factory=dict)
+
+
+# ----------------------------------------------------------------- inputs ---
+
+def _occupancy_of(scene_or_occupancy) -> Tuple[np.ndarray, "_core.Grid"]:
+    """(bool array [y, x], native Grid) from a Scene-like object, a Grid or an array."""
+    obj = scene_or_occupancy
+    grid = None
+    if isinstance(obj, _core.Grid):
+        grid = obj
+        occ = obj.occupancy
+    elif hasattr(obj, "occupancy") and not isinstance(obj, np.ndarray):
+        occ = obj.occupancy
+        g = getattr(obj, "grid", None)
+        grid = g if isinstance(g, _core.Grid) else None
+    else:
+        occ = obj
+    try:
+        occ = np.asarray(occ)
+    except Exception as exc:  # pragma: no cover - exotic objects
+        raise InputError(f"the map is not an array: {exc}") from None
+    if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
+        raise InputError(f"the map must be a non-empty 2-D array [y, x], got shape {occ.shape}")
+    if occ.dtype != bool:
+        if not (np.issubdtype(occ.dtype, np.number) or occ.dtype == np.bool_):
+            raise InputError(f"the map must be a bool or numeric array, got dtype {occ.dtype}")
+        occ = occ != 0
+    occ = np.ascontiguousarray(occ, dtype=bool)
+    if grid is None or grid.width != occ.shape[1] or grid.height != occ.shape[0]:
+        grid = _core.Grid(occ)
+    return occ, grid
+
+
+def _as_point(p, what: str) -> Point:
+    try:
+        x, y = p
+        xi, yi = int(x), int(y)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be an (x, y) pair, got {p!r}") from None
+    if xi != x or yi != y:
+        raise InputError(f"{what} must have integer coordinates, got {p!r}")
+    return xi, yi
+
+
+def _check_free(occ: np.ndarray, p, what: str) -> Point:
+    x, y = _as_point(p, what)
+    h, w = occ.shape
+    if not (0 <= x < w and 0 <= y < h):
+        raise InputError(f"{what} ({x}, {y}) is outside the {w} x {h} map")
+    if occ[y, x]:
+        raise InputError(f"{what} ({x}, {y}) is on a blocked cell")
+    return x, y
+
+
+def _check_diagonal(diagonal: str) -> str:
+    if diagonal not in _DIAGONALS:
+        raise InputError(f"diagonal policy {diagonal!r} is not one of {', '.join(_DIAGONALS)}")
+    return diagonal
+
+
+# -------------------------------------------------------------- clearance ---
+
+def clearance_at(occupancy: np.ndarray, cell: Point) -> float:
+    """Free cells between ``cell`` and the nearest wall: exact Euclidean distance
+    from its centre to the nearest blocked cell centre (the map edge counts as a
+    wall just outside the map) minus one. 0.0 next to a wall, -1.0 on a blocked cell.
+    """
+    occ = np.asarray(occupancy, dtype=bool)
+    h, w = occ.shape
+    x, y = cell
+    if occ[y, x]:
+        return -1.0
+    best2 = float(min(x + 1, y + 1, w - x, h - y)) ** 2
+    r = int(math.ceil(math.sqrt(best2)))
+    # Only blocked cells inside the square of half-size r can be nearer than the edge.
+    y0, y1 = max(0, y - r), min(h, y + r + 1)
+    x0, x1 = max(0, x - r), min(w, x + r + 1)
+    ys, xs = np.nonzero(occ[y0:y1, x0:x1])
+    if ys.size:
+        d2 = (xs + x0 - x) ** 2 + (ys + y0 - y) ** 2
+        best2 = min(best2, float(d2.min()))
+    return math.sqrt(best2) - 1.0
+
+
+def _chebyshev_gap(occ: np.ndarray, cap: int) -> np.ndarray:
+    """Per cell: free cells between it and the nearest wall in Chebyshev distance
+    (map edge = wall), capped at ``cap``; -1 on blocked cells. A lower bound of
+    ``clearance_at`` (a Chebyshev gap >= r implies a Euclidean gap >= r).
+    """
+    h, w = occ.shape
+    pad = np.ones((h + 2, w + 2), dtype=bool)
+    pad[1:-1, 1:-1] = occ
+    gap = np.full((h, w), cap, dtype=np.int32)
+    gap[occ] = -1
+    reached = pad
+    for step in range(cap):
+        grown = reached.copy()
+        grown[1:, :] |= reached[:-1, :]
+        grown[:-1, :] |= reached[1:, :]
+        grown[:, 1:] |= grown[:, :-1].copy()
+        grown[:, :-1] |= grown[:, 1:].copy()
+        newly = grown[1:-1, 1:-1] & ~reached[1:-1, 1:-1]
+        gap[newly] = step
+        reached = grown
+    return gap
+
+
+# ---------------------------------------------------------- coarse guide ---
+
+class _Abstraction:
+    """(block, component) nodes of one map, their adjacency and representatives."""
+
+    def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int):
+        h, w = occ.shape
+        self.shape = (h, w)
+        self.block = block
+        free = ~occ
+        ys, xs = np.mgrid[0:h, 0:w]
+        bid = (ys // block) * ((w + block - 1) // block) + (xs // block)
+        moves = [(1, 0), (0, 1)]
+        if diagonal != "never":
+            moves += [(1, 1), (-1, 1)]
+        # pairs[i] = (mask over the "a" cell region, slices for a and b) for each forward move.
+        self._pairs = []
+        for dx, dy in moves:
+            ya = slice(0, h - dy)
+            yb = slice(dy, h)
+            if dx >= 0:
+                xa, xb = slice(0, w - dx), slice(dx, w)
+            else:
+                xa, xb = slice(-dx, w), slice(0, w + dx)
+            ok = free[ya, xa] & free[yb, xb]
+            if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
+                # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
+                ok = ok & free[ya, xb] & free[yb, xa]
+            self._pairs.append((ok, (ya, xa), (yb, xb)))
+
+        # Label components inside blocks: min-label propagation over legal moves
+        # that stay inside one block. Converges within block*block rounds.
+        big = np.iinfo(np.int64).max
+        lab = np.where(free, np.arange(h * w, dtype=np.int64).reshape(h, w), big)
+        inner = [(ok & (bid[a] == bid[b]), a, b) for ok, a, b in self._pairs]
+        rounds = 0
+        while True:
+            rounds += 1
+            changed = False
+            for ok, a, b in inner:
+                la, lb = lab[a], lab[b]
+                m = np.minimum(la, lb)
+                upd_a = ok & (m < la)
+                upd_b = ok & (m < lb)
+                if upd_a.any() or upd_b.any():
+                    changed = True
+                    la[upd_a] = m[upd_a]
+                    lb[upd_b] = m[upd_b]
+            if not changed:
+                break
+        self.labelling_rounds = rounds
+        roots, comp = np.unique(lab[free], return_inverse=True)
+        label = np.full((h, w), -1, dtype=np.int64)
+        label[free] = comp
+        self.label = label
+        n = len(roots)
+        self.n = n
+        self.cells_labelled = int(free.sum())
+
+        gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
+        self.gap_map = gap_map
+
+        # Edges between components of neighbouring blocks, each with a portal:
+        # one crossing (cell in the lower-numbered node, cell in the other),
+        # the most open crossing, then the one nearest the middle of the border.
+        cols = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
+        for ok, a, b in self._pairs:
+            la, lb = label[a], label[b]
+            m = ok & (la != lb)
+            if not m.any():
+                continue
+            la, lb = la[m], lb[m]
+            xa_, ya_, xb_, yb_ = xs[a][m], ys[a][m], xs[b][m], ys[b][m]
+            swap = la > lb
+            cols[0].append(np.where(swap, lb, la))
+            cols[1].append(np.where(swap, la, lb))
+            cols[2].append(np.where(swap, xb_, xa_))
+            cols[3].append(np.where(swap, yb_, ya_))
+            cols[4].append(np.where(swap, xa_, xb_))
+            cols[5].append(np.where(swap, ya_, yb_))
+            cols[6].append(np.minimum(gap_map[a][m], gap_map[b][m]))
+        adj: List[List[int]] = [[] for _ in range(n)]
+        self.portal: Dict[Tuple[int, int], Tuple[Point, Point]] = {}
+        if cols[0]:
+            lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
+            eid_keys, eid = np.unique(lo * n + hi, return_inverse=True)
+            cnt_e = np.bincount(eid).astype(float)
+            mx = (x_lo + x_hi) / 2.0
+            my = (y_lo + y_hi) / 2.0
+            cmx = np.bincount(eid, weights=mx) / cnt_e
+            cmy = np.bincount(eid, weights=my) / cnt_e
+            off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
+            order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg, eid))
+            first = np.ones(order.size, dtype=bool)
+            first[1:] = eid[order][1:] != eid[order][:-1]
+            for k in order[first].tolist():
+                u, v = int(lo[k]), int(hi[k])
+                adj[u].append(v)
+                adj[v].append(u)
+                self.portal[(u, v)] = ((int(x_lo[k]), int(y_lo[k])), (int(x_hi[k]), int(y_hi[k])))
+            self.n_edges = int(len(eid_keys))
+        else:
+            self.n_edges = 0
+        for lst in adj:
+            lst.sort()
+        self.adj = adj
+
+        # Representatives: the most open cell of the component (Chebyshev gap,
+        # capped), then the nearest to the component's centroid, then smaller y, x.
+        fy, fx = np.nonzero(free)
+        fl = label[fy, fx]
+        cnt = np.bincount(fl, minlength=n).astype(float)
+        cx = np.bincount(fl, weights=fx, minlength=n) / cnt
+        cy = np.bincount(fl, weights=fy, minlength=n) / cnt
+        gap = np.minimum(gap_map, rep_clearance)[fy, fx]
+        d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
+        order = np.lexsort((fx, fy, d2, -gap, fl))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = fl[order][1:] != fl[order][:-1]
+        pick = order[first]
+        self.rep = [(int(x), int(y)) for x, y in zip(fx[pick], fy[pick])]
+
+
+class CoarseGuide:
+    """LLM stand-in: waypoints from an A* over a (block, component) abstraction of the map.
+
+    ``block``: block side in cells. ``max_waypoints``: at most this many
+    waypoints (the first ones along the route). ``min_separation``: turning
+    points closer than this (cells, Euclidean) to the start or the goal are
+    dropped. ``min_turn_deg``: a turning point whose route turns by less
+    than this is dropped when the straight segment past it is free.
+    ``rep_clearance``: representatives prefer cells with this many free cells
+    to the nearest wall (match the clearance filter's ``min_clearance``).
+    ``diagonal``: the main search's move rule (always | no-corner-cut | never).
+    """
+
+    name = "coarse"
+
+    def __init__(self, block: int = 6, max_waypoints: int = 1, *, min_separation: float = 4.0,
+                 min_turn_deg: float = 20.0, rep_clearance: int = 1, diagonal: str = "always",
+                 cache_size: int = 8):
+        if int(block) != block or block < 1:
+            raise InputError(f"block must be a positive integer, got {block!r}")
+        if int(max_waypoints) != max_waypoints or max_waypoints < 0:
+            raise InputError(f"max_waypoints must be a non-negative integer, got {max_waypoints!r}")
+        if min_separation < 0 or not math.isfinite(min_separation):
+            raise InputError(f"min_separation must be >= 0, got {min_separation!r}")
+        if not 0 <= min_turn_deg <= 180:
+            raise InputError(f"min_turn_deg must be in [0, 180], got {min_turn_deg!r}")
+        if int(rep_clearance) != rep_clearance or rep_clearance < 0:
+            raise InputError(f"rep_clearance must be a non-negative integer, got {rep_clearance!r}")
+        self.block = int(block)
+        self.max_waypoints = int(max_waypoints)
+        self.min_separation = float(min_separation)
+        self.min_turn_deg = float(min_turn_deg)
+        self.rep_clearance = int(rep_clearance)
+        self.diagonal = _check_diagonal(diagonal)
+        self._cache: Dict[tuple, _Abstraction] = {}
+        self._cache_size = int(cache_size)
+
+    def __repr__(self) -> str:
+        return (f"CoarseGuide(block={self.block}, max_waypoints={self.max_waypoints}, "
+                f"min_separation={self.min_separation:g}, min_turn_deg={self.min_turn_deg:g}, "
+                f"rep_clearance={self.rep_clearance}, diagonal={self.diagonal!r})")
+
+    # The abstraction depends on the map only: reuse it across queries of one map.
+    def _abstraction(self, occ: np.ndarray) -> Tuple[_Abstraction, bool]:
+        key = (occ.shape, hash(occ.tobytes()), occ.tobytes())
+        ab = self._cache.get(key)
+        if ab is not None:
+            return ab, True
+        ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance)
+        if self._cache_size > 0:
+            if len(self._cache) >= self._cache_size:
+                self._cache.pop(next(iter(self._cache)))
+            self._cache[key] = ab
+        return ab, False
+
+    def propose(self, scene_or_occupancy, start, goal) -> GuideResult:
+        occ, grid = _occupancy_of(scene_or_occupancy)
+        start = _check_free(occ, start, "start")
+        goal = _check_free(occ, goal, "goal")
+        if start == goal:
+            return GuideResult([], 0, 0, "start equals goal: no waypoints needed", [start], {})
+        ab, cached = self._abstraction(occ)
+        stats = {"nodes": ab.n, "edges": ab.n_edges, "cells_labelled": ab.cells_labelled,
+                 "labelling_rounds": ab.labelling_rounds, "abstraction_cached": int(cached)}
+        s_node = int(ab.label[start[1], start[0]])
+        g_node = int(ab.label[goal[1], goal[0]])
+
+        route_nodes, pops, generated = self._coarse_astar(ab, s_node, g_node, start, goal)
+        stats["coarse_pops"] = pops
+        stats["coarse_generated"] = generated
+        if route_nodes is None:
+            return GuideResult([], pops, generated,
+                               f"goal unreachable from start on the coarse map (block {self.block}): "
+                               "no waypoints", [], stats)
+        # The cell route: start, the portal crossing of every abstract edge, goal.
+        route = [start]
+        for u, v in zip(route_nodes, route_nodes[1:]):
+            if u < v:
+                a, b = ab.portal[(u, v)]
+            else:
+                b, a = ab.portal[(v, u)]
+            route += [a, b]
+        route.append(goal)
+        route = [p for i, p in enumerate(route) if i == 0 or p != route[i - 1]]
+
+        checks = [0]
+
+        def free_seg(a: Point, b: Point) -> bool:
+            checks[0] += 1
+            return _core.segment_free(grid, a, b)
+
+        turns = self._string_pull(route, free_seg)
+        turns = self._nudge(ab, turns, free_seg)
+        waypoints = self._thin(turns, start, goal, free_seg)
+        stats["segment_checks"] = checks[0]
+        stats["turning_points"] = len(turns) - 2
+        ops = pops + checks[0]
+        note = (f"coarse route over {len(route_nodes)} of {ab.n} (block, component) nodes "
+                f"(block {self.block}); {len(turns) - 2} turning points, {len(waypoints)} kept "
+                f"(max {self.max_waypoints}); work: {pops} coarse pops + {checks[0]} line checks")
+        return GuideResult(waypoints, ops, generated, note, route, stats)
+
+    @staticmethod
+    def _coarse_astar(ab: _Abstraction, s: int, g: int, start: Point, goal: Point):
+        """A* over abstract nodes; returns (node route or None, pops, nodes generated)."""
+        def pos(n: int) -> Point:
+            if n == s:
+                return start
+            if n == g:
+                return goal
+            return ab.rep[n]
+
+        def dist(a: Point, b: Point) -> float:
+            return math.hypot(a[0] - b[0], a[1] - b[1])
+
+        gx = {s: 0.0}
+        parent = {s: -1}
+        closed = set()
+        heap = [(dist(start, goal), 0.0, s)]
+        pops = 0
+        while heap:
+            f, gc, n = heapq.heappop(heap)
+            pops += 1
+            if n in closed:
+                continue
+            closed.add(n)
+            if n == g:
+                out = [n]
+                while parent[out[-1]] != -1:
+                    out.append(parent[out[-1]])
+                return out[::-1], pops, len(gx)
+            pn = pos(n)
+            for m in ab.adj[n]:
+                if m in closed:
+                    continue
+                pm = pos(m)
+                ng = gc + dist(pn, pm)
+                if ng < gx.get(m, math.inf):
+                    gx[m] = ng
+                    parent[m] = n
+                    heapq.heappush(heap, (ng + dist(pm, goal), ng, m))
+        return None, pops, len(gx)
+
+    @staticmethod
+    def _string_pull(route: List[Point], free_seg) -> List[Point]:
+        """Turning points: from each kept point, go as far along the route as stays in sight."""
+        if len(route) <= 2:
+            return list(route)
+        kept = [route[0]]
+        i = 0
+        last = len(route) - 1
+        while i < last:
+            j = i + 1
+            while j < last and free_seg(route[i], route[j + 1]):
+                j += 1
+            kept.append(route[j])
+            i = j
+        return kept
+
+    def _thin(self, turns: List[Point], start: Point, goal: Point, free_seg) -> List[Point]:
+        """Drop turning points near start/goal or nearly straight, then keep the first M."""
+        pts = list(turns)
+
+        def far(p: Point) -> bool:
+            return (math.hypot(p[0] - start[0], p[1] - start[1]) >= self.min_separation
+                    and math.hypot(p[0] - goal[0], p[1] - goal[1]) >= self.min_separation)
+
+        # A point is dropped only when its neighbours see each other, so the
+        # kept points stay a chain of free straight segments.
+        changed = True
+        while changed and len(pts) > 2:
+            changed = False
+            for i in range(1, len(pts) - 1):
+                weak = (not far(pts[i])
+                        or _turn_deg(pts[i - 1], pts[i], pts[i + 1]) < self.min_turn_deg)
+                if weak and free_seg(pts[i - 1], pts[i + 1]):
+                    del pts[i]
+                    changed = True
+                    break
+        # The first ones: the filter's segment rule needs each kept point in
+        # sight of the previous one, and the decay makes the first pulls count most.
+        return pts[1:-1][: self.max_waypoints]
+
+
+    def _nudge(self, ab: _Abstraction, turns: List[Point], free_seg) -> List[Point]:
+        """Move turning points off the walls, keeping the chain of free segments.
+
+        Each inner turning point with fewer than ``rep_clearance`` free cells to
+        the wall moves to the nearest cell (within ``block`` cells) that has
+        them (Chebyshev gap, a lower bound of the filter's measure) and sees
+        both the previous (moved) point and the next one. If none exists, one
+        such cell that sees the point after next replaces this point and the
+        next (a turn around a thin wall end often needs two cell-centre corners
+        hugging the wall, or one corner further out). Otherwise the point stays.
+        """
+        if self.rep_clearance <= 0 or len(turns) <= 2:
+            return list(turns)
+        gap = ab.gap_map
+        need = self.rep_clearance
+        h, w = gap.shape
+        rad = self.block
+
+        def window(centre: Tuple[float, float]) -> List[Point]:
+            cx, cy = int(round(centre[0])), int(round(centre[1]))
+            y0, y1 = max(0, cy - rad), min(h, cy + rad + 1)
+            x0, x1 = max(0, cx - rad), min(w, cx + rad + 1)
+            ys, xs = np.nonzero(gap[y0:y1, x0:x1] >= need)
+            xs = xs + x0
+            ys = ys + y0
+            d2 = (xs - centre[0]) ** 2 + (ys - centre[1]) ** 2
+            order = np.lexsort((xs, ys, d2))
+            return [(int(xs[k]), int(ys[k])) for k in order]
+
+        pts = list(turns)
+        start, goal = pts[0], pts[-1]
+        out = [start]
+        i = 1
+        while i < len(pts) - 1:
+            p, prev, nxt = pts[i], out[-1], pts[i + 1]
+            if gap[p[1], p[0]] >= need and free_seg(prev, p):
+                out.append(p)
+                i += 1
+                continue
+            moved = None
+            for c in window(p):
+                if c not in (start, goal) and free_seg(prev, c) and free_seg(c, nxt):
+                    moved = c
+                    break
+            if moved is None and i + 2 < len(pts):
+                q, after = pts[i + 1], pts[i + 2]
+                for c in window(((p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0)):
+                    if c not in (start, goal) and free_seg(prev, c) and free_seg(c, after):
+                        moved = c
+                        i += 1  # c replaces p and q
+                        break
+            out.append(p if moved is None else moved)
+            i += 1
+        out.append(goal)
+        res = [out[0]]
+        for p in out[1:]:
+            if p != res[-1]:
+                res.append(p)
+        return res
+
+def _turn_deg(a: Point, b: Point, c: Point) -> float:
+    """How far the route a -> b -> c turns at b, in degrees (0 = straight on)."""
+    v1 = (b[0] - a[0], b[1] - a[1])
+    v2 = (c[0] - b[0], c[1] - b[1])
+    n1, n2 = math.hypot(*v1), math.hypot(*v2)
+    if n1 == 0 or n2 == 0:
+        return 0.0
+    cosang = max(-1.0, min(1.0, (v1[0] * v2[0] + v1[1] * v2[1]) / (n1 * n2)))
+    return math.degrees(math.acos(cosang))
+
+
+# ------------------------------------------------------- clearance filter ---
+
+class ClearanceFilter:
+    """VLM stand-in: keeps candidates with wall clearance, out of dead ends, in sight of the previous kept point.
+
+    ``min_clearance``: free cells required between a candidate and the
+    nearest wall (see ``clearance_at``). ``dead_end_radius``: ray length R
+    of the dead-end test (0 turns the test off). ``check_segments``: require
+    a free straight segment from the previous kept point (the start first).
+    """
+
+    name = "clearance"
+
+    def __init__(self, min_clearance: float = 1.0, *, dead_end_radius: int = 6,
+                 check_segments: bool = True, diagonal: str = "always"):
+        if not math.isfinite(min_clearance) or min_clearance < 0:
+            raise InputError(f"min_clearance must be >= 0, got {min_clearance!r}")
+        if int(dead_end_radius) != dead_end_radius or dead_end_radius < 0:
+            raise InputError(f"dead_end_radius must be a non-negative integer, got {dead_end_radius!r}")
+        self.min_clearance = float(min_clearance)
+        self.dead_end_radius = int(dead_end_radius)
+        self.check_segments = bool(check_segments)
+        self.diagonal = _check_diagonal(diagonal)
+
+    def __repr__(self) -> str:
+        return (f"ClearanceFilter(min_clearance={self.min_clearance:g}, "
+                f"dead_end_radius={self.dead_end_radius}, check_segments={self.check_segments})")
+
+    def select(self, scene_or_occupancy, start, goal, candidates: Iterable) -> SelectResult:
+        occ, grid = _occupancy_of(scene_or_occupancy)
+        start = _check_free(occ, start, "start")
+        goal = _check_free(occ, goal, "goal")
+        h, w = occ.shape
+        cands = list(candidates)
+        selected: List[int] = []
+        reasons: Dict[int, str] = {}
+        clearances: Dict[int, float] = {}
+        prev = start
+        for i, c in enumerate(cands, start=1):
+            try:
+                x, y = _as_point(c, "candidate")
+            except InputError:
+                reasons[i] = f"not an (x, y) cell: {c!r}"
+                continue
+            if not (0 <= x < w and 0 <= y < h):
+                reasons[i] = f"outside the {w} x {h} map"
+                continue
+            if occ[y, x]:
+                reasons[i] = "on a blocked cell"
+                clearances[i] = -1.0
+                continue
+            p = (x, y)
+            if p == start or p == goal:
+                reasons[i] = "is the start" if p == start else "is the goal"
+                continue
+            if p == prev:
+                reasons[i] = "repeats the previous kept point"
+                continue
+            cl = clearance_at(occ, p)
+            clearances[i] = cl
+            if cl < self.min_clearance:
+                reasons[i] = f"clearance {cl:.1f} < {self.min_clearance:g}"
+                continue
+            dead = self._dead_end(occ, p, start, goal)
+            if dead:
+                reasons[i] = dead
+                continue
+            if self.check_segments and not _core.segment_free(grid, prev, p):
+                reasons[i] = "segment to previous blocked"
+                continue
+            selected.append(i)
+            prev = p
+        note = (f"kept {len(selected)} of {len(cands)} candidates (clearance >= "
+                f"{self.min_clearance:g}, dead-end radius {self.dead_end_radius}, "
+                f"segments {'checked' if self.check_segments else 'not checked'})")
+        return SelectResult(selected, reasons, note, clearances)
+
+    def _dead_end(self, occ: np.ndarray, p: Point, start: Point, goal: Point) -> Optional[str]:
+        """A reason string when ``p`` is in a dead end (see the module docstring), else None."""
+        r = self.dead_end_radius
+        if r <= 0:
+            return None
+        h, w = occ.shape
+        x0, x1 = max(0, p[0] - r), min(w - 1, p[0] + r)
+        y0, y1 = max(0, p[1] - r), min(h - 1, p[1] + r)
+        diag = self.diagonal
+        moves = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+        if diag != "never":
+            moves += [(1, 1), (-1, 1), (1, -1), (-1, -1)]
+
+        def legal(a: Point, dx: int, dy: int) -> bool:
+            bx, by = a[0] + dx, a[1] + dy
+            if not (0 <= bx < w and 0 <= by < h) or occ[by, bx]:
+                return False
+            if dx and dy and diag == "no-corner-cut":
+                return not occ[a[1], bx] and not occ[by, a[0]]
+            return True
+
+        seen = {p}
+        todo = [p]
+        exits = []
+        while todo:
+            c = todo.pop()
+            if c == start or c == goal:
+                return None  # the pocket holds an end of the query: it is where we must go
+            is_exit = False
+            for dx, dy in moves:
+                if not legal(c, dx, dy):
+                    continue
+                n = (c[0] + dx, c[1] + dy)
+                if not (x0 <= n[0] <= x1 and y0 <= n[1] <= y1):
+                    is_exit = True
+                elif n not in seen:
+                    seen.add(n)
+                    todo.append(n)
+            if is_exit:
+                exits.append(c)
+        if not exits:
+            return f"dead end (enclosed: no way out within {r} cells)"
+        xs = [c[0] for c in exits]
+        ys = [c[1] for c in exits]
+        spread = max(max(xs) - min(xs), max(ys) - min(ys))
+        if spread < r:
+            return f"dead end (one way out, {spread + 1} cells wide, within {r} cells)"
+        return None
