@@ -249,9 +249,9 @@ def cmd_gen(args) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        groups = summary.get("groups", {})
-        total = sum(groups.values()) if isinstance(groups, dict) else summary.get("files", "?")
-        print(f"wrote {total} query files to {args.out} ({args.kind}, seed {args.seed})")
+        files = summary["files"]
+        per_group = ", ".join(f"{g} {n}" for g, n in files.items())
+        print(f"wrote {sum(files.values())} query files to {args.out} ({args.kind}, seed {args.seed}): {per_group}")
     return 0
 
 
