@@ -839,7 +839,7 @@ def generate(kind: str, per_level: int, seed: int, out_dir: Union[str, Path], *,
             raise InputError(f"{out}: exists and is not a folder; refusing to overwrite it")
         if any(out.iterdir()) and not force:
             raise InputError(f"{out}: folder is not empty; refusing to overwrite it "
-                             f"(use force to replace it)")
+                             f"(use --force to replace it)")
     return _write(out, kind, per_level, seed)
 
 
