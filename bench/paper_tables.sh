@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Reproduces the offline tables in docs/benchmarks.md: generated complexity,
+# scale and irregular sets, the LLM-A* dataset, the alpha sweep and the
+# robustness experiment, all with the offline providers (coarse + clearance).
+# Usage: bash bench/paper_tables.sh [OUT]   (default runs/paper; about a minute)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT="${1:-runs/paper}"
+MMP="${MMP:-.venv/bin/mmp}"
+rm -rf "$OUT"
+mkdir -p "$OUT"
+METHODS="astar,llm-astar,mmp-astar,wastar:1.5,wastar:2,llm-only,llm-vlm-only"
+for kind in complexity scale irregular; do
+  "$MMP" gen --kind "$kind" --per-level 20 --seed 0 --out "$OUT/data/$kind"
+  "$MMP" bench --dataset "$OUT/data/$kind" --methods "$METHODS" --workers 2 --out "$OUT/$kind"
+done
+"$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --methods "$METHODS" --workers 2 \
+  --out "$OUT/llm_astar"
+"$MMP" bench --dataset "$OUT/data/complexity" --methods astar,llm-astar,mmp-astar --alpha-sweep --workers 2 \
+  --out "$OUT/alpha_sweep"
+"$MMP" bench --dataset "$OUT/data/complexity" --robustness --workers 2 --out "$OUT/robustness"
+"$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --robustness --workers 2 \
+  --out "$OUT/robustness_llm_astar"
+echo "reports: $OUT/*/report.md, $OUT/robustness*/robustness.md"
