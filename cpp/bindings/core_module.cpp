@@ -67,6 +67,14 @@ mmp::Grid grid_from_array(const py::array& arr) {
   }
   const char kind = arr.dtype().kind();
   const auto size = arr.dtype().itemsize();
+  // Fast path for one-byte masks with contiguous rows (the usual C-order bool
+  // array): hand the buffer to Grid::from_mask, one pass with no per-cell
+  // bounds checks (per-cell set_blocked took ~55 ms on a 4096^2 map).
+  if ((kind == 'b' || (kind == 'u' && size == 1)) && arr.strides(1) == 1 &&
+      arr.strides(0) >= arr.shape(1)) {
+    return mmp::Grid::from_mask(static_cast<const std::uint8_t*>(arr.data()), arr.shape(1),
+                                arr.shape(0), arr.strides(0));
+  }
   if (kind == 'b') return grid_from_typed<bool>(arr);
   if (kind == 'u' && size == 1) return grid_from_typed<std::uint8_t>(arr);
   if (kind == 'i' || kind == 'u') return grid_from_typed<std::int64_t>(arr.attr("astype")("int64"));

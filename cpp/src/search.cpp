@@ -4,12 +4,15 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <new>
 #include <queue>
 #include <string>
 #include <thread>
+#include <type_traits>
 
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
@@ -78,28 +81,45 @@ constexpr int kDx[8] = {-1, -1, 0, 1, 1, 1, 0, -1};
 constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 constexpr int kCardinal[4] = {0, 2, 4, 6};
 
+// OPEN entries. Reference mode orders by (f, order), order = x * H + y, so
+// ties go to smaller x, then smaller y; prefer_larger_g puts -g between the
+// two. Two entry types keep the reference entry at 16 bytes.
 struct Entry {
   double f;
-  double tie;           // 0, or -g when deeper nodes win f ties
-  std::uint32_t order;  // x * H + y: smaller x, then smaller y, first
+  std::uint32_t order;  // x * H + y
   std::uint32_t cell;   // padded index
 };
-
-struct Later {
-  bool operator()(const Entry& a, const Entry& b) const {
-    if (a.f != b.f) return a.f > b.f;
-    if (a.tie != b.tie) return a.tie > b.tie;
-    return a.order > b.order;
-  }
+struct DeepEntry {
+  double f;
+  double tie;           // -g: deeper nodes win f ties
+  std::uint32_t order;
+  std::uint32_t cell;
 };
 
-// std::priority_queue with access to its container, for re-keying every
-// entry in O(n) when the target switches (same pops as eager re-keying).
-class OpenList : public std::priority_queue<Entry, std::vector<Entry>, Later> {
+// Bitwise & and | rather than && and ||: the outcome is data-dependent and
+// unpredictable, so this lets the compiler use flag arithmetic, not jumps.
+inline bool before(const Entry& a, const Entry& b) {
+  return (a.f < b.f) | ((a.f == b.f) & (a.order < b.order));
+}
+inline bool before(const DeepEntry& a, const DeepEntry& b) {
+  return (a.f < b.f) | ((a.f == b.f) & ((a.tie < b.tie) | ((a.tie == b.tie) & (a.order < b.order))));
+}
+
+// The design card's std::priority_queue, with access to its container for
+// re-keying every entry in O(n) when the target switches. `before` is a total
+// order on distinct cells, and equal keys can only be two entries of one
+// cell, which are interchangeable, so the pop sequence is that of any exact
+// priority queue (the reference's heapq included) and of eager re-keying.
+template <class E>
+struct Later {
+  bool operator()(const E& a, const E& b) const { return before(b, a); }
+};
+
+template <class E>
+class OpenList : public std::priority_queue<E, std::vector<E>, Later<E>> {
  public:
-  std::vector<Entry>& entries() { return c; }
-  void reheap() { std::make_heap(c.begin(), c.end(), comp); }
-  void clear() { c.clear(); }
+  std::vector<E>& entries() { return this->c; }
+  void reheap() { std::make_heap(this->c.begin(), this->c.end(), this->comp); }
 };
 
 enum State : std::uint32_t { kGenerated = 1, kOpen = 2, kClosed = 3 };
@@ -148,31 +168,51 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
   out.waypoints.push_back(goal);
 
   const auto t0 = std::chrono::steady_clock::now();
+  const bool deep = options.prefer_larger_g;
   switch (options.heuristic) {
-    case Heuristic::Euclidean: run<Euclidean>(start, goal, options, out); break;
-    case Heuristic::Octile: run<Octile>(start, goal, options, out); break;
-    case Heuristic::Manhattan: run<Manhattan>(start, goal, options, out); break;
+    case Heuristic::Euclidean:
+      deep ? run<Euclidean, true>(start, goal, options, out) : run<Euclidean, false>(start, goal, options, out);
+      break;
+    case Heuristic::Octile:
+      deep ? run<Octile, true>(start, goal, options, out) : run<Octile, false>(start, goal, options, out);
+      break;
+    case Heuristic::Manhattan:
+      deep ? run<Manhattan, true>(start, goal, options, out) : run<Manhattan, false>(start, goal, options, out);
+      break;
   }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
-template <class Metric>
+template <class Metric, bool kPreferDeep>
 void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt,
                    SearchResult& out) {
+  using OpenEntry = std::conditional_t<kPreferDeep, DeepEntry, Entry>;
   const std::uint8_t* cells = grid_.padded();
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
-  if (nodes_.size() != grid_.padded_size()) nodes_.assign(grid_.padded_size(), Node{0.0, 0, 0});
+  if (!nodes_ || node_count_ != grid_.padded_size()) {
+    // calloc, not std::vector::assign: a large calloc is fresh zero-filled
+    // mmap memory, so there is no clearing pass over 16 bytes/cell (268 MB on
+    // a 4096^2 map, before every search with a new Searcher) and pages of
+    // cells the search never generates are never made resident.
+    nodes_.reset(static_cast<Node*>(std::calloc(grid_.padded_size(), sizeof(Node))));
+    if (!nodes_) throw std::bad_alloc();
+    node_count_ = grid_.padded_size();
+    query_ = 0;
+  }
+  Node* const nodes = nodes_.get();
 
   // A fresh query number; nodes stamped with another number are untouched.
   if (++query_ >= (1u << 30)) {
-    for (Node& n : nodes_) n.stamp = 0;
+    for (std::size_t i = 0; i < node_count_; ++i) nodes[i].stamp = 0;
     query_ = 1;
   }
-  const std::uint32_t base = query_ << 2;
+  // A local copy: stores to node stamps could alias the member.
+  const std::uint32_t query = query_;
+  const std::uint32_t base = query << 2;
   const auto state = [&](const Node& n) -> std::uint32_t {
-    return (n.stamp >> 2) == query_ ? (n.stamp & 3u) : 0u;
+    return (n.stamp >> 2) == query ? (n.stamp & 3u) : 0u;
   };
 
   std::int32_t offsets[8];
@@ -211,37 +251,54 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
 
   // f = g + (w * h(goal) + alpha^k * h(target)), the bracket summed first as
   // in the reference code (f ties are common; the order of sums decides them).
+  // With wk == 0 (plain A*, or admissible_finish on the goal) the target term
+  // is exactly +0.0 and adding it changes no bit, so it is left out.
   const auto fvalue = [&](std::int64_t x, std::int64_t y, double g) {
-    return g + (w * Metric::dist(x - gx, y - gy) + wk * Metric::dist(x - target.x(), y - target.y()));
+    const double to_goal = w * Metric::dist(x - gx, y - gy);
+    if (wk == 0.0) return g + to_goal;
+    return g + (to_goal + wk * Metric::dist(x - target.x(), y - target.y()));
   };
-  const auto tie = [&](double g) { return opt.prefer_larger_g ? -g : 0.0; };
+  const auto entry = [](double f, double g, std::uint32_t order, std::uint32_t cell) {
+    if constexpr (kPreferDeep) {
+      return DeepEntry{f, -g, order, cell};
+    } else {
+      static_cast<void>(g);
+      return Entry{f, order, cell};
+    }
+  };
   const auto order_of = [&](std::int64_t x, std::int64_t y) {
     return static_cast<std::uint32_t>(x * height + y);
   };
 
-  OpenList open;
+  OpenList<OpenEntry> open;
   std::int64_t open_count = 0;
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
-  nodes_[start_idx] = Node{0.0, start_idx, base | kOpen};
+  nodes[start_idx] = Node{0.0, start_idx, base | kOpen};
   out.storage = 1;
   open_count = 1;
   out.peak_open = 1;
-  open.push(Entry{fvalue(start.x(), start.y(), 0.0), tie(0.0), order_of(start.x(), start.y()), start_idx});
+  open.push(entry(fvalue(start.x(), start.y(), 0.0), 0.0, order_of(start.x(), start.y()), start_idx));
 
   while (!open.empty()) {
-    const Entry top = open.top();
+    const OpenEntry top = open.top();
     open.pop();
-    Node& cur = nodes_[top.cell];
+    Node& cur = nodes[top.cell];
     if (state(cur) == kClosed) {
       // Stale entry. The reference pops it, counts it, and scans its
       // neighbours again (no g can improve, but the target check runs).
       if (opt.skip_stale) continue;
+      ++out.operations;
+      // That scan can change nothing else: the first expansion generated
+      // every neighbour and relaxed it to at most g + step, and g values only
+      // fall. So with no switch possible (the target is the goal) it is
+      // skipped; the counts and the result are the same.
+      if (target_idx == goal_idx) continue;
     } else {
       cur.stamp = base | kClosed;
       --open_count;
       ++out.expansions;
+      ++out.operations;
     }
-    ++out.operations;
     if (top.cell == goal_idx) {
       out.found = true;
       break;
@@ -265,14 +322,14 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         wk = target_weight();
         out.switches.push_back(TargetSwitch{out.operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
-        for (Entry& e : open.entries()) {
-          const double g = nodes_[e.cell].g;
+        for (OpenEntry& e : open.entries()) {
+          const double g = nodes[e.cell].g;
           e.f = fvalue(e.order / height, e.order % height, g);
-          e.tie = tie(g);
+          if constexpr (kPreferDeep) e.tie = -g;
         }
         open.reheap();
       }
-      Node& nb = nodes_[nidx];
+      Node& nb = nodes[nidx];
       const std::uint32_t st = state(nb);
       if (st == 0) {
         nb.stamp = base | kGenerated;
@@ -291,7 +348,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
           if (++open_count > out.peak_open) out.peak_open = open_count;
         }
         const std::int64_t nx = px + kDx[d], ny = py + kDy[d];
-        open.push(Entry{fvalue(nx, ny, ng), tie(ng), order_of(nx, ny), nidx});
+        open.push(entry(fvalue(nx, ny, ng), ng, order_of(nx, ny), nidx));
       }
     }
   }
@@ -301,7 +358,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     return Cell(static_cast<std::int32_t>(idx % stride) - 1, static_cast<std::int32_t>(idx / stride) - 1);
   };
   if (out.found) {
-    for (std::uint32_t idx = goal_idx;; idx = nodes_[idx].parent) {
+    for (std::uint32_t idx = goal_idx;; idx = nodes[idx].parent) {
       out.path.push_back(cell_of(idx));
       if (idx == start_idx) break;
     }
@@ -312,8 +369,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     }
   }
   if (opt.record_sets) {
-    for (std::uint32_t idx = 0; idx < nodes_.size(); ++idx) {
-      const std::uint32_t st = state(nodes_[idx]);
+    for (std::uint32_t idx = 0; idx < node_count_; ++idx) {
+      const std::uint32_t st = state(nodes[idx]);
       if (st == kClosed) out.closed_cells.push_back(cell_of(idx));
       if (st == kOpen) out.open_cells.push_back(cell_of(idx));
     }

@@ -21,7 +21,12 @@
 //
 // Memory: one 16-byte node per padded cell plus one byte of grid, reused
 // across queries (a node is fresh when its stamp differs from the query's).
+// The node pool is zero-filled on demand (calloc), so a search pays, in time
+// and resident memory, only for the pages of cells it generates.
+#include <cstddef>
 #include <cstdint>
+#include <cstdlib>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -90,11 +95,16 @@ class Searcher {
     std::uint32_t parent;  // padded index
     std::uint32_t stamp;   // (query number << 2) | state
   };
-  template <class Metric>
+  struct PoolFree {
+    void operator()(Node* nodes) const noexcept { std::free(nodes); }
+  };
+  // One loop per metric and tie rule, so neither is decided per node.
+  template <class Metric, bool kPreferDeep>
   void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
 
   const Grid& grid_;
-  std::vector<Node> nodes_;
+  std::unique_ptr<Node[], PoolFree> nodes_;  // calloc: grid_.padded_size() nodes, all-zero when fresh
+  std::size_t node_count_ = 0;
   std::uint32_t query_ = 0;
 };
 
