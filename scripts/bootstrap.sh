@@ -16,6 +16,15 @@ if [ ! -f /usr/include/doctest/doctest.h ]; then
   fi
 fi
 
+# clang + its runtime (libFuzzer, sanitizers) for the fuzz stage of
+# scripts/test.sh; optional: without it that stage is skipped. MMP_NO_CLANG=1
+# skips the install. (About 15-60 s on a fresh Debian machine.)
+if [ -z "${MMP_NO_CLANG:-}" ] && ! command -v clang++ >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
+  { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq clang libclang-rt-14-dev >/dev/null; } \
+    || echo "bootstrap: could not install clang; the fuzz stage will be skipped" >&2
+fi
+
 PYTHON="${PYTHON:-python3}"
 if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv

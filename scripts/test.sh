@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Sets up (scripts/bootstrap.sh) and runs every test: the C++ suite under
-# ctest and the Python suite under pytest. Fails if either fails.
+# ctest (plain, then under ASan + UBSan), a short libFuzzer run of every
+# harness (when clang is installed) and the Python suite under pytest. Fails
+# if any of them fails.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh || exit 1
@@ -10,6 +12,20 @@ echo "== ctest (C++ core) =="
 cmake -S . -B build/ctest -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
   && cmake --build build/ctest -j "$(nproc)" >/dev/null \
   && ctest --test-dir build/ctest --output-on-failure || status=1
+
+echo "== ctest under ASan + UBSan (build/asan, -DMMP_SANITIZE=ON) =="
+cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMMP_SANITIZE=ON \
+    -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
+  && cmake --build build/asan -j "$(nproc)" >/dev/null \
+  && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+     ctest --test-dir build/asan --output-on-failure || status=1
+
+echo "== fuzz (libFuzzer, ${MMP_FUZZ_SECONDS:-15} s per harness; scripts/fuzz.sh) =="
+if command -v clang++ >/dev/null 2>&1; then
+  bash scripts/fuzz.sh "${MMP_FUZZ_SECONDS:-15}" || status=1
+else
+  echo "fuzz: clang++ not installed; stage skipped"
+fi
 
 echo "== pytest (Python layer, against the installed package) =="
 .venv/bin/python -m pytest -q tests || status=1

@@ -127,7 +127,8 @@ int run(int argc, char** argv) {
   if (have_query && start_text.empty() && goal_text.empty() && !std::isnan(scene.queries[query_i].optimal_length)) {
     out["optimal_length"] = scene.queries[query_i].optimal_length;
   }
-  std::cout << out.dump(indent) << std::endl;
+  // Names come from files and paths: replace invalid UTF-8 rather than fail.
+  std::cout << out.dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << std::endl;
   return 0;
 }
 

@@ -29,27 +29,50 @@ json parse_json(const std::string& text, const std::string& source) {
     const auto pos = msg.find("parse error");
     if (pos != std::string::npos) msg = msg.substr(pos);
     fail(source, "invalid JSON (" + msg + ")");
+  } catch (const json::exception&) {
+    // Found by fuzz_llm_astar_env: a number too large for a double ("1e999")
+    // raises out_of_range.406, not parse_error, and escaped as a crash.
+    fail(source, "invalid JSON (a number is too large)");
   }
+}
+
+// A short printable form of a JSON value for error messages. json::dump
+// throws type_error.316 on a string with invalid UTF-8; the parser rejects
+// such strings today, but error paths must not depend on that.
+std::string brief(const json& v) {
+  std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
+  if (s.size() > 40) s = s.substr(0, 40) + "...";
+  return s;
 }
 
 // An integer-valued JSON number within +-1e9 (integral floats like 5.0 are accepted).
 std::int64_t as_int(const json& v, const std::string& source, const std::string& what) {
+  // is_number_integer() is also true for unsigned values, and get<int64_t>
+  // wraps those above INT64_MAX (18446744073709551615 read as -1): check
+  // unsigned first.
+  if (v.is_number_unsigned()) {
+    const std::uint64_t x = v.get<std::uint64_t>();
+    if (x > static_cast<std::uint64_t>(limits::kMaxCoordinate)) fail(source, what + " is out of range");
+    return static_cast<std::int64_t>(x);
+  }
   if (v.is_number_integer()) {
     const std::int64_t x = v.get<std::int64_t>();
-    if (x > 1000000000 || x < -1000000000) fail(source, what + " is out of range");
+    if (x > limits::kMaxCoordinate || x < -limits::kMaxCoordinate) fail(source, what + " is out of range");
     return x;
   }
-  if (v.is_number_unsigned()) fail(source, what + " is out of range");
   if (v.is_number_float()) {
     const double d = v.get<double>();
-    if (std::isfinite(d) && std::floor(d) == d && std::abs(d) <= 1e9) return static_cast<std::int64_t>(d);
-    fail(source, what + " must be an integer, got " + v.dump());
+    if (std::isfinite(d) && std::floor(d) == d) {
+      if (std::abs(d) <= static_cast<double>(limits::kMaxCoordinate)) return static_cast<std::int64_t>(d);
+      fail(source, what + " is out of range");
+    }
+    fail(source, what + " must be an integer, got " + brief(v));
   }
-  fail(source, what + " must be an integer, got " + v.dump().substr(0, 40));
+  fail(source, what + " must be an integer, got " + brief(v));
 }
 
 double as_double(const json& v, const std::string& source, const std::string& what) {
-  if (!v.is_number()) fail(source, what + " must be a number, got " + v.dump().substr(0, 40));
+  if (!v.is_number()) fail(source, what + " must be a number, got " + brief(v));
   const double d = v.get<double>();
   if (!std::isfinite(d)) fail(source, what + " must be finite");
   return d;
@@ -144,7 +167,11 @@ Scene barrier_scene(const json& obj, const std::string& source, const std::strin
   Scene scene;
   const std::int32_t width = range_end(obj, "range_x", source, where);
   const std::int32_t height = range_end(obj, "range_y", source, where);
-  scene.grid = Grid(width, height);
+  try {
+    scene.grid = Grid(width, height);
+  } catch (const InputError& e) {
+    fail(source, where + e.what());
+  }
   scene.grid.block_border();
   scene.has_barriers = true;
   const auto hb = obj.find("horizontal_barriers");
@@ -157,14 +184,22 @@ Scene barrier_scene(const json& obj, const std::string& source, const std::strin
   if (io != obj.end()) {
     if (!io->is_array()) fail(source, where + "irregular_obstacles must be a list");
     if (static_cast<std::int64_t>(io->size()) > limits::kMaxObstacles) fail(source, where + "too many irregular obstacles");
+    std::int64_t total_cells = 0;
     for (std::size_t i = 0; i < io->size(); ++i) {
       scene.irregular.push_back(as_obstacle((*io)[i], width, height, source,
                                             where + "irregular_obstacles[" + std::to_string(i) + "]"));
+      // Each obstacle keeps its rasterised cells: many map-sized shapes in a
+      // small file would otherwise need gigabytes.
+      total_cells += static_cast<std::int64_t>(scene.irregular.back().cells.size());
+      if (total_cells > limits::kMaxObstacleCells) {
+        fail(source, where + "irregular obstacles cover more than " +
+                         std::to_string(limits::kMaxObstacleCells) + " cells in all");
+      }
       block_obstacle(scene.grid, scene.irregular.back());
     }
   }
   const auto id = obj.find("id");
-  if (id != obj.end()) scene.name = id->is_string() ? id->get<std::string>() : id->dump();
+  if (id != obj.end()) scene.name = id->is_string() ? id->get<std::string>() : brief(*id);
   return scene;
 }
 
@@ -296,7 +331,11 @@ Scene parse_movingai_map(const std::string& text, const std::string& source) {
   if (i == lines.size()) fail(source, "missing 'map' line: not a MovingAI .map file");
   if (width <= 0 || height <= 0) fail(source, "header must give positive width and height");
   Scene scene;
-  scene.grid = Grid(width, height);
+  try {
+    scene.grid = Grid(width, height);
+  } catch (const InputError& e) {
+    fail(source, e.what());
+  }
   scene.format = "movingai";
   scene.name = base_name(source);
   for (std::int64_t y = 0; y < height; ++y) {
@@ -338,13 +377,26 @@ ScenarioFile parse_movingai_scen(const std::string& text, const std::string& sou
     if (out.map_name.empty()) out.map_name = f[1];
     const auto num = [&](int k, const char* what) { return parse_int_token(f[k], source, where + ": " + what); };
     const std::int64_t w = num(2, "map width"), h = num(3, "map height");
+    // Tokens of up to 10 digits exceed int32: range-check before narrowing
+    // (9999999999 or 4294967297 would otherwise wrap to another cell).
+    if (w <= 0 || h <= 0 || w > limits::kMaxSide || h > limits::kMaxSide) {
+      fail(source, where + ": map size " + std::to_string(w) + " x " + std::to_string(h) +
+                       " is not within 1.." + std::to_string(limits::kMaxSide));
+    }
+    const auto coord = [&](int k, const char* what) {
+      const std::int64_t v = num(k, what);
+      if (v < -limits::kMaxCoordinate || v > limits::kMaxCoordinate) {
+        fail(source, where + ": " + what + " " + std::to_string(v) + " is out of range");
+      }
+      return static_cast<std::int32_t>(v);
+    };
     if (out.map_width == 0) {
       out.map_width = static_cast<std::int32_t>(w);
       out.map_height = static_cast<std::int32_t>(h);
     }
     Query q;
-    q.start = Cell(static_cast<std::int32_t>(num(4, "start x")), static_cast<std::int32_t>(num(5, "start y")));
-    q.goal = Cell(static_cast<std::int32_t>(num(6, "goal x")), static_cast<std::int32_t>(num(7, "goal y")));
+    q.start = Cell(coord(4, "start x"), coord(5, "start y"));
+    q.goal = Cell(coord(6, "goal x"), coord(7, "goal y"));
     char* end = nullptr;
     errno = 0;
     q.optimal_length = std::strtod(f[8].c_str(), &end);

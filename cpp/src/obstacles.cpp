@@ -226,7 +226,7 @@ IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std:
 IrregularObstacle make_mask(const std::vector<Cell>& cells, std::int32_t width,
                             std::int32_t height) {
   if (cells.empty()) throw InputError("mask obstacle needs at least one cell");
-  if (static_cast<std::int64_t>(cells.size()) > limits::kMaxCells) {
+  if (static_cast<std::int64_t>(cells.size()) > limits::kMaxMaskCells) {
     throw InputError("mask obstacle has too many cells");
   }
   IrregularObstacle ob;

@@ -33,7 +33,7 @@ std::string to_json(const SearchResult& r, int indent) {
   }
   j["switches"] = switches;
   j["wall_time_s"] = r.wall_time_s;
-  return j.dump(indent);
+  return j.dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace mmp

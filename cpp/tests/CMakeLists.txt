@@ -3,7 +3,8 @@ add_executable(mmp_core_tests
   test_grid.cpp
   test_obstacles.cpp
   test_search.cpp
-  test_io.cpp)
+  test_io.cpp
+  test_limits.cpp)
 target_link_libraries(mmp_core_tests PRIVATE mmp_core doctest::doctest)
 target_compile_definitions(mmp_core_tests PRIVATE
   MMP_DATASET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets"

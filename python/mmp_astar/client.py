@@ -63,6 +63,7 @@ from typing import Any, Callable, Mapping, Optional, Sequence
 from urllib.parse import urlsplit
 
 import requests
+import urllib3
 
 from .cache import ResponseCache, request_key
 from .errors import AuthError, EndpointBusy, EndpointError, EndpointTimeout, InputError
@@ -164,6 +165,10 @@ class ClientSettings:
     max_retry_time_s: float = 300.0
     max_concurrency: int = 4
     max_response_bytes: int = 8 * 1024 * 1024
+    # Whole-try deadline (request sent to body read). read_timeout_s bounds
+    # each socket read only, so a server trickling a byte at a time would
+    # otherwise hold a call forever.
+    total_timeout_s: float = 300.0
 
     def __post_init__(self) -> None:
         if self.temperature is not None and not 0.0 <= self.temperature <= 2.0:
@@ -172,7 +177,7 @@ class ClientSettings:
             raise InputError(f"top_p must be in (0, 1], got {self.top_p}")
         if self.max_tokens is not None and self.max_tokens < 1:
             raise InputError(f"max_tokens must be >= 1, got {self.max_tokens}")
-        for name in ("connect_timeout_s", "read_timeout_s"):
+        for name in ("connect_timeout_s", "read_timeout_s", "total_timeout_s"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("backoff_base_s", "backoff_max_s", "max_retry_time_s"):
@@ -549,6 +554,7 @@ class ChatClient:
         with self._semaphore:
             with self._stats_lock:
                 self._stats["requests"] += 1
+            deadline = time.monotonic() + s.total_timeout_s
             try:
                 resp = self._session.post(
                     self.url,
@@ -570,7 +576,7 @@ class ChatClient:
             except requests.exceptions.RequestException as exc:
                 raise EndpointError(f"request to {where} failed: {type(exc).__name__}") from None
             try:
-                raw = self._read_capped(resp, where)
+                raw = self._read_capped(resp, where, deadline)
             finally:
                 resp.close()
 
@@ -599,18 +605,33 @@ class ChatClient:
                                retry_after_s=_retry_after_s(resp.headers.get("Retry-After")))
         raise EndpointError(f"{where} answered HTTP {status}{detail}", status=status)
 
-    def _read_capped(self, resp: requests.Response, where: str) -> bytes:
+    def _read_capped(self, resp: requests.Response, where: str, deadline: float) -> bytes:
+        """The body, at most ``max_response_bytes`` (decoded), read by ``deadline``."""
         cap = self.settings.max_response_bytes
+        total = self.settings.total_timeout_s
         chunks = []
         size = 0
+        # urllib3 >= 2: read1 returns after one socket read, so the deadline
+        # is checked however slowly the bytes come. (Older urllib3: chunks of
+        # iter_content, which a trickle can stretch; the deadline is then
+        # checked per chunk only.)
+        read1 = getattr(resp.raw, "read1", None)
+        pieces = iter(lambda: read1(65536, decode_content=True), b"") if read1 is not None else resp.iter_content(chunk_size=65536)
         try:
-            for chunk in resp.iter_content(chunk_size=65536):
+            for chunk in pieces:
+                if not chunk:
+                    break
                 size += len(chunk)
                 if size > cap:
                     raise EndpointError(f"response from {where} is larger than {cap} bytes")
                 chunks.append(chunk)
-        except requests.exceptions.RequestException as exc:
-            # A read timeout while streaming the body surfaces as ConnectionError.
+                if time.monotonic() > deadline:
+                    raise EndpointTimeout(
+                        f"response from {where} took longer than the {total:g} s total deadline",
+                        retryable=True)
+        except (requests.exceptions.RequestException, urllib3.exceptions.HTTPError, OSError) as exc:
+            # A read timeout while streaming the body surfaces as ConnectionError
+            # (requests) or ReadTimeoutError / ProtocolError (urllib3).
             raise EndpointTimeout(f"reading the response from {where} failed: {type(exc).__name__}",
                                   retryable=True) from None
         return b"".join(chunks)
@@ -635,7 +656,10 @@ class ChatClient:
         except (KeyError, IndexError, TypeError, AttributeError):
             raise EndpointError(f"response from {_safe_url(self.url)} has no choices[0].message") from None
         if isinstance(content, list):  # some servers return content parts
-            content = "".join(p.get("text", "") for p in content if isinstance(p, dict))
+            # Parts whose text is not a string (wrong-shape JSON) are skipped,
+            # not joined (that raised TypeError).
+            content = "".join(p["text"] for p in content
+                              if isinstance(p, dict) and isinstance(p.get("text"), str))
         if content is None:
             content = ""
         if not isinstance(content, str):

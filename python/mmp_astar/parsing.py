@@ -295,7 +295,10 @@ def parse_vlm_selection(text: str, num_waypoints: int) -> VLMSelection:
         if m is None:
             raise ModelOutputError("no selected_waypoints found in the VLM reply")
         raw_ids = [tok.strip() for tok in m.group(1).split(",") if tok.strip()]
-        raw_ids = [int(t) if re.fullmatch(r"[-+]?\d+", t) else t for t in raw_ids]
+        # At most 18 digits: int() refuses strings over 4300 digits with a
+        # plain ValueError (found by tests/test_properties.py); longer ones
+        # are kept as text and reported as ignored like any other non-id.
+        raw_ids = [int(t) if re.fullmatch(r"[-+]?\d{1,18}", t) else t for t in raw_ids]
 
     if isinstance(raw_ids, int) and not isinstance(raw_ids, bool):
         raw_ids = [raw_ids]
@@ -356,7 +359,7 @@ def _as_point(p: Any, what: str) -> Point:
         if isinstance(x, bool) or isinstance(y, bool) or int(x) != x or int(y) != y:
             raise ValueError
         return int(x), int(y)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: int(inf)
         raise InputError(f"{what} must be an (x, y) pair of integers, got {p!r}") from None
 
 

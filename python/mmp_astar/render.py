@@ -251,7 +251,7 @@ def _get(obj, name, default=None):
 def _check_cell(w: int, h: int, p, what: str) -> Cell:
     try:
         x, y = int(p[0]), int(p[1])
-    except (TypeError, ValueError, IndexError):
+    except (TypeError, ValueError, IndexError, KeyError, OverflowError):  # int(inf), {} ...
         raise InputError(f"render: {what} must be an (x, y) pair, got {p!r}") from None
     if not (0 <= x < w and 0 <= y < h):
         raise InputError(f"render: {what} {(x, y)} is outside the {w} x {h} map")

@@ -2,10 +2,35 @@
 // Explicit size limits, checked where input enters, so that no size
 // arithmetic downstream can overflow and no request can exhaust memory by
 // accident. The search needs about 17 bytes per cell (see search.hpp).
+//
+// Where each is enforced (cpp/tests/test_limits.cpp checks every one):
+//  - kMaxSide, kMaxCells: Grid's constructor (every loader and the bindings
+//    build a Grid), so W * H and the padded (W + 2) * (H + 2) fit in 32 bits;
+//  - kMaxGridBytes: the same place, for the bytes a search would need;
+//  - kMaxWaypoints: Searcher::search;
+//  - kMaxObstacles, kMaxObstacleCells: the scene loader (io.cpp);
+//  - kMaxPolygonVertices, kMaxMaskCells: make_polygon, make_mask;
+//  - kMaxBarriers: the barrier lists (io.cpp);
+//  - kMaxFileBytes: read_file.
+// Coordinates read from files are integers within +-kMaxCoordinate (or finite
+// doubles within +-kMaxCoordinate for shapes), so differences and squares of
+// them fit in int64 and double exactly.
+//
+// Fuzzing builds (-DMMP_FUZZ_LIMITS, cpp/fuzz/) use smaller limits so that one
+// input cannot take seconds; the checks are the same code.
 #include <cstdint>
 
 namespace mmp::limits {
 
+#if defined(MMP_FUZZ_LIMITS)
+inline constexpr std::int64_t kMaxSide = 1024;
+inline constexpr std::int64_t kMaxCells = std::int64_t{1} << 18;
+inline constexpr std::int64_t kMaxWaypoints = 256;
+inline constexpr std::int64_t kMaxObstacles = 64;
+inline constexpr std::int64_t kMaxPolygonVertices = 256;
+inline constexpr std::int64_t kMaxBarriers = 4096;
+inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 20;
+#else
 inline constexpr std::int64_t kMaxSide = 65536;            // cells per side
 inline constexpr std::int64_t kMaxCells = std::int64_t{1} << 27;  // 134M cells, ~2.3 GB to search
 inline constexpr std::int64_t kMaxWaypoints = 100000;
@@ -13,5 +38,19 @@ inline constexpr std::int64_t kMaxObstacles = 100000;
 inline constexpr std::int64_t kMaxPolygonVertices = 100000;
 inline constexpr std::int64_t kMaxBarriers = 10000000;
 inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 30;  // 1 GiB
+#endif
+// Bytes a search needs per cell: a 16-byte node and the grid byte.
+inline constexpr std::int64_t kBytesPerCell = 17;
+inline constexpr std::int64_t kMaxGridBytes = kMaxCells * kBytesPerCell;
+// All irregular obstacles of one scene together store at most this many
+// rasterised cells (8 bytes each: 128 MiB), so that a small file listing many
+// map-sized shapes cannot exhaust memory.
+#if defined(MMP_FUZZ_LIMITS)
+inline constexpr std::int64_t kMaxObstacleCells = kMaxCells;
+#else
+inline constexpr std::int64_t kMaxObstacleCells = std::int64_t{1} << 24;
+#endif
+inline constexpr std::int64_t kMaxMaskCells = kMaxCells;
+inline constexpr std::int64_t kMaxCoordinate = 1000000000;
 
 }  // namespace mmp::limits

@@ -1,0 +1,22 @@
+# libFuzzer harnesses (clang only; see scripts/fuzz.sh and docs/reliability.md).
+# The core is compiled again here with coverage instrumentation and ASan +
+# UBSan, and with the small fuzzing limits (MMP_FUZZ_LIMITS) so that one
+# input cannot take seconds.
+set(_mmp_fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer -g -O1)
+add_library(mmp_core_fuzz STATIC
+  ${PROJECT_SOURCE_DIR}/cpp/src/grid.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp)
+target_include_directories(mmp_core_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
+target_compile_definitions(mmp_core_fuzz PUBLIC MMP_FUZZ_LIMITS)
+target_compile_options(mmp_core_fuzz PUBLIC ${_mmp_fuzz_flags})
+target_link_libraries(mmp_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
+
+foreach(_h query_json llm_astar_env movingai_map movingai_scen search)
+  add_executable(fuzz_${_h} fuzz_${_h}.cpp)
+  target_link_libraries(fuzz_${_h} PRIVATE mmp_core_fuzz)
+  target_link_options(fuzz_${_h} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses (clang, -DMMP_FUZZ=ON) in build/fuzz and runs
+# each for N seconds (default 20) from a copy of its seed corpus in
+# cpp/fuzz/corpus/<harness>/. Fails if any harness finds a crash, leak, UB or
+# timeout; the reproducer is left in build/fuzz/artifacts/<harness>/.
+#
+#   scripts/fuzz.sh [SECONDS] [HARNESS...]      e.g. scripts/fuzz.sh 300 search
+#
+# Per-harness libFuzzer statistics (executions, coverage, features) go to
+# build/fuzz/logs/<harness>.log; a summary line per harness is printed.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+SECONDS_EACH="${1:-20}"
+shift || true
+HARNESSES=("$@")
+[ ${#HARNESSES[@]} -gt 0 ] || HARNESSES=(query_json llm_astar_env movingai_map movingai_scen search)
+CXX_CLANG="${CXX_CLANG:-$(command -v clang++ || true)}"
+if [ -z "$CXX_CLANG" ]; then
+  echo "fuzz: clang++ not found (apt-get install clang libclang-rt-14-dev)" >&2
+  exit 2
+fi
+PY="$PWD/.venv/bin/python"
+[ -x "$PY" ] || PY="$(command -v python3)"
+B=build/fuzz
+cmake -S . -B "$B" -DCMAKE_CXX_COMPILER="$CXX_CLANG" -DMMP_FUZZ=ON -DMMP_BUILD_TESTS=OFF \
+  -DMMP_BUILD_PYTHON=OFF -DPython_EXECUTABLE="$PY" >/dev/null || exit 1
+targets=()
+for h in "${HARNESSES[@]}"; do targets+=("fuzz_$h"); done
+cmake --build "$B" -j "$(nproc)" --target "${targets[@]}" >/dev/null || exit 1
+
+status=0
+mkdir -p "$B/logs"
+for h in "${HARNESSES[@]}"; do
+  work="$B/corpus/$h"; art="$B/artifacts/$h/"
+  mkdir -p "$work" "$art"
+  cp -n cpp/fuzz/corpus/"$h"/* "$work"/ 2>/dev/null || true
+  log="$B/logs/$h.log"
+  # rss 2 GB, 10 s per input; detect_leaks is on by default under ASan.
+  "$B/cpp/fuzz/fuzz_$h" "$work" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout=10 \
+    -max_len=4096 -seed="${MMP_FUZZ_SEED:-1}" -print_final_stats=1 -artifact_prefix="$art" >"$log" 2>&1
+  rc=$?
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$')
+  last=$(grep -E '^#[0-9]+' "$log" | tail -1)
+  cov=$(echo "$last" | grep -o 'cov: [0-9]*' | grep -o '[0-9]*$')
+  ft=$(echo "$last" | grep -o 'ft: [0-9]*' | grep -o '[0-9]*$')
+  crashes=$(ls "$art" 2>/dev/null | wc -l)
+  printf 'fuzz %-14s %4ss  execs=%s cov=%s ft=%s corpus=%s artifacts=%s rc=%s\n' \
+    "$h" "$SECONDS_EACH" "${execs:-?}" "${cov:-?}" "${ft:-?}" "$(ls "$work" | wc -l)" "$crashes" "$rc"
+  if [ "$rc" -ne 0 ]; then
+    status=1
+    grep -E 'ERROR|SUMMARY|check failed|runtime error' "$log" | head -5 >&2
+  fi
+done
+exit $status

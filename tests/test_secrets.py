@@ -1,0 +1,134 @@
+"""Secrets canary: the CLI, run end to end against a loopback fake model
+server with a canary API key in the variable named by --api-key-env, never
+writes the key anywhere: stdout, stderr (tracebacks with --debug included),
+log records, the response cache (sqlite file, -wal and -shm), result files and
+pictures. Each command is also run on failure paths (the server refusing the
+key or erroring and echoing it back, bad input), where leaks usually happen.
+
+To cover another subcommand (gen, bench), add a case that calls
+``run_cli_with_canary(...)`` and then ``assert_no_canary(...)``: see
+``test_plan_*`` below for the pattern."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from model_server import FakeModelServer, Reply, chat_reply, has_images
+
+ROOT = Path(__file__).resolve().parent.parent
+DEMO = ROOT / "examples" / "demo_scene.json"
+CANARY = "sk-canary-secrets-9b7e4d21-DO-NOT-LEAK"
+KEY_ENV = "MMP_CANARY_API_KEY"
+
+
+def answer_llm_and_vlm(request) -> Reply:
+    if has_images(request):
+        return chat_reply('{"selected_waypoints": [1, 2], "final_reasoning": "clear corridor"}')
+    return chat_reply("Generated Path: [[4, 55], [24, 50], [64, 10], [95, 4]]")
+
+
+def echo_key_401(request) -> Reply:
+    # A hostile server: refuses and echoes the Authorization header back.
+    return Reply(401, {"error": {"message": f"bad key {request.headers.get('Authorization')}"}})
+
+
+def run_cli_with_canary(args, *, cwd: Path, debug: bool = False, timeout: float = 60):
+    """Run ``python -m mmp_astar.cli [--debug] ARGS`` with the canary in the
+    environment (and in the environment only). Returns the CompletedProcess."""
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_API_KEY")}
+    env[KEY_ENV] = CANARY
+    env["PYTHONUNBUFFERED"] = "1"
+    env.pop("HTTP_PROXY", None), env.pop("HTTPS_PROXY", None)
+    cmd = [sys.executable, "-m", "mmp_astar.cli"] + (["--debug"] if debug else []) + [str(a) for a in args]
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, timeout=timeout)
+
+
+def assert_no_canary(proc, folder: Path) -> None:
+    """The canary appears in neither output stream nor in any file under ``folder``
+    (cache database and its -wal/-shm, results, pictures, logs), as text or bytes."""
+    needle = CANARY.encode()
+    assert needle not in proc.stdout, "canary in stdout"
+    assert needle not in proc.stderr, "canary in stderr"
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    for p in files:
+        assert needle not in p.read_bytes(), f"canary in {p.name}"
+    # the variable's name may appear; its value never
+
+
+def plan_args(server, tmp: Path, *extra):
+    return ["plan", "--map", DEMO, "--method", "mmp-astar",
+            "--llm", "custom:fake-llm", "--llm-base-url", server.base_url,
+            "--vlm", "custom:fake-vlm", "--vlm-base-url", server.base_url,
+            "--api-key-env", KEY_ENV, "--cache", tmp / "responses.sqlite", "--vlm-size", "128",
+            *extra]
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_plan_success_leaks_no_key(tmp_path, debug):
+    with FakeModelServer(responder=answer_llm_and_vlm) as server:
+        proc = run_cli_with_canary(plan_args(server, tmp_path, "--json", "--out-image", tmp_path / "plan.png"),
+                                   cwd=tmp_path, debug=debug)
+        sent = [r.headers.get("Authorization") for r in server.chat_requests]
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    assert sent and all(a == f"Bearer {CANARY}" for a in sent)  # the key was really used
+    doc = json.loads(proc.stdout)
+    assert doc["found"] is True
+    (tmp_path / "result.json").write_bytes(proc.stdout)  # the result file a user would keep
+    assert (tmp_path / "responses.sqlite").exists() and (tmp_path / "plan.png").exists()
+    assert_no_canary(proc, tmp_path)
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_plan_refused_key_echoed_back_leaks_nothing(tmp_path, debug):
+    with FakeModelServer(responder=echo_key_401) as server:
+        proc = run_cli_with_canary(plan_args(server, tmp_path), cwd=tmp_path, debug=debug)
+        assert server.chat_requests  # the request (with the key) reached the server
+    # a failed model stage may fall back (exit 0) or fail (exit 1); either way no key
+    assert proc.returncode in (0, 1), proc.stderr.decode(errors="replace")
+    out = proc.stdout + proc.stderr
+    assert KEY_ENV.encode() in out or b"fallback" in out or b"401" in out
+    assert_no_canary(proc, tmp_path)
+
+
+def echo_key_400(request) -> Reply:
+    # Not retryable (a server that is gone is retried with backoff for ~13 s,
+    # too slow here): the error text carries the key back.
+    return Reply(400, {"error": {"message": f"unsupported; you sent {request.headers.get('Authorization')}"}})
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_plan_error_body_echoing_key_leaks_nothing(tmp_path, debug):
+    with FakeModelServer(responder=echo_key_400) as server:
+        proc = run_cli_with_canary(plan_args(server, tmp_path, "--json"), cwd=tmp_path, debug=debug)
+        assert server.chat_requests
+    assert proc.returncode in (0, 1), proc.stderr.decode(errors="replace")
+    assert b"400" in proc.stdout + proc.stderr  # the failure is reported ...
+    assert_no_canary(proc, tmp_path)              # ... without the key
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_plan_bad_input_with_key_set_leaks_nothing(tmp_path, debug):
+    with FakeModelServer(responder=answer_llm_and_vlm) as server:
+        proc = run_cli_with_canary(plan_args(server, tmp_path, "--start", "999,999"), cwd=tmp_path, debug=debug)
+    assert proc.returncode == 2
+    assert_no_canary(proc, tmp_path)
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_render_leaks_no_key(tmp_path, debug):
+    proc = run_cli_with_canary(["render", "--map", DEMO, "--waypoints", "24,50;64,10", "--size", "64",
+                                "--out", tmp_path / "vlm.png"], cwd=tmp_path, debug=debug)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    assert (tmp_path / "vlm.png").exists()
+    assert_no_canary(proc, tmp_path)
+    # and on an error path (the output folder does not exist)
+    bad = run_cli_with_canary(["render", "--map", DEMO, "--out", tmp_path / "no" / "such" / "dir.png"],
+                              cwd=tmp_path, debug=debug)
+    assert bad.returncode != 0
+    assert_no_canary(bad, tmp_path)
