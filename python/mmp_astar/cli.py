@@ -102,10 +102,13 @@ def _write_image(img, path: str) -> None:
 
 
 def _endpoint(args, which: str):
+    from .config import provider_endpoint
     from .pipeline import Endpoint
 
     cache = args.cache
-    return Endpoint(base_url=getattr(args, f"{which}_base_url"), api_key_env=args.api_key_env,
+    base_url, key_env = provider_endpoint(args.settings, getattr(args, which))
+    return Endpoint(base_url=getattr(args, f"{which}_base_url") or base_url,
+                    api_key_env=args.api_key_env or key_env,
                     cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode)
 
 
@@ -320,6 +323,7 @@ def _add_query_flags(p) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="mmp", description="MMP-A*: LLM/VLM-guided A* path planning")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    parser.add_argument("--config", help="TOML settings file (default $MMP_CONFIG or ~/.config/mmp/config.toml)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="plan one query")
@@ -328,15 +332,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
     p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.7)")
-    p.add_argument("--llm", default="coarse", help="coarse | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
-    p.add_argument("--vlm", default="clearance", help="clearance | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
+    p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
+    p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
-    p.add_argument("--prompt", choices=["standard", "cot", "repe"], default="standard")
+    p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
     p.add_argument("--include-size", action="store_true", help="state the map size in the LLM prompt")
     p.add_argument("--llm-base-url")
     p.add_argument("--vlm-base-url")
     p.add_argument("--api-key-env", help="environment variable holding the API key")
-    p.add_argument("--cache", default="off", help="response cache file, or off")
+    p.add_argument("--cache", help="response cache file, or off (default off)")
     p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
     p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px")
     p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
@@ -370,9 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma list: astar, llm-astar, mmp-astar[@A], wastar:W, llm-only, llm-vlm-only")
     p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay (default 0.7)")
     p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
-    p.add_argument("--llm", default="coarse")
-    p.add_argument("--vlm", default="clearance")
-    p.add_argument("--prompt", choices=["standard", "cot", "repe"], default="standard")
+    p.add_argument("--llm", help="as for plan (default coarse)")
+    p.add_argument("--vlm", help="as for plan (default clearance)")
+    p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
     p.add_argument("--include-size", action="store_true")
     p.add_argument("--llm-base-url")
     p.add_argument("--vlm-base-url")
@@ -396,6 +400,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        from . import config
+
+        args.settings = config.load(args.config if args.config else config.default_path())
+        config.resolve(args, args.settings)
         return args.func(args)
     except InputError as exc:
         print(f"mmp: error: {exc}", file=sys.stderr)

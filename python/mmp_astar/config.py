@@ -1,0 +1,148 @@
+"""Settings of the ``mmp`` command: flags win over environment variables,
+which win over the TOML file, which wins over the built-in defaults.
+
+The file (``--config PATH``, else ``$MMP_CONFIG``, else
+``~/.config/mmp/config.toml`` when it exists)::
+
+    [defaults]
+    llm = "ollama:qwen2.5:7b"      # any --llm value
+    vlm = "clearance"
+    alpha = 0.7
+    prompt = "cot"
+    cache = "~/.cache/mmp/responses.sqlite"
+
+    [providers.lab]                 # --llm lab:MODEL
+    base_url = "http://127.0.0.1:9000/v1"
+    api_key_env = "LAB_API_KEY"     # the variable's name; keys never go in files
+
+Environment variables: MMP_LLM, MMP_VLM, MMP_ALPHA, MMP_PROMPT, MMP_CACHE.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Dict, Optional, Tuple
+
+from .errors import InputError
+
+# setting -> (environment variable, type, built-in default)
+SETTINGS: Dict[str, Tuple[str, type, Any]] = {
+    "llm": ("MMP_LLM", str, "coarse"),
+    "vlm": ("MMP_VLM", str, "clearance"),
+    "alpha": ("MMP_ALPHA", float, None),
+    "prompt": ("MMP_PROMPT", str, "standard"),
+    "cache": ("MMP_CACHE", str, None),
+}
+PROMPTS = ("standard", "cot", "repe")
+PROVIDER_KEYS = {"base_url", "api_key_env"}
+
+
+def default_path() -> Optional[Path]:
+    env = os.environ.get("MMP_CONFIG")
+    if env:
+        return Path(env)
+    home = Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config") / "mmp" / "config.toml"
+    return home if home.exists() else None
+
+
+def _toml_loads(text: str, path: Path) -> dict:
+    try:
+        import tomllib  # Python 3.11+
+    except ImportError:  # pragma: no cover - older Pythons
+        try:
+            import tomli as tomllib
+        except ImportError:
+            raise InputError(f"{path}: reading a TOML config needs Python 3.11+ or `pip install tomli`") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: invalid TOML ({exc})") from None
+
+
+def load(path: Optional[os.PathLike]) -> dict:
+    """The validated config file as {"defaults": {...}, "providers": {name: {...}}} ({} without a file)."""
+    if path is None:
+        return {"defaults": {}, "providers": {}}
+    path = Path(path).expanduser()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: config file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read config ({exc.__class__.__name__})") from None
+    doc = _toml_loads(text, path)
+    unknown = set(doc) - {"defaults", "providers"}
+    if unknown:
+        raise InputError(f"{path}: unknown section(s) {', '.join(sorted(unknown))} (expected defaults, providers)")
+    defaults = doc.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise InputError(f"{path}: [defaults] must be a table")
+    for key, value in defaults.items():
+        if key not in SETTINGS:
+            raise InputError(f"{path}: unknown setting defaults.{key} (known: {', '.join(SETTINGS)})")
+        _convert(value, key, f"{path}: defaults.{key}")
+    providers = doc.get("providers", {})
+    if not isinstance(providers, dict):
+        raise InputError(f"{path}: [providers] must hold tables like [providers.NAME]")
+    for name, table in providers.items():
+        if not isinstance(table, dict):
+            raise InputError(f"{path}: providers.{name} must be a table")
+        if "api_key" in table or "key" in table:
+            raise InputError(f"{path}: providers.{name}: API keys never go in files; name the environment "
+                             "variable with api_key_env")
+        extra = set(table) - PROVIDER_KEYS
+        if extra or "base_url" not in table:
+            raise InputError(f"{path}: providers.{name} needs base_url (and optionally api_key_env), "
+                             f"got {', '.join(sorted(table)) or 'nothing'}")
+        for k, v in table.items():
+            if not isinstance(v, str) or not v:
+                raise InputError(f"{path}: providers.{name}.{k} must be a non-empty string")
+    return {"defaults": dict(defaults), "providers": {k: dict(v) for k, v in providers.items()}}
+
+
+def _convert(value: Any, name: str, where: str) -> Any:
+    _, typ, _ = SETTINGS[name]
+    try:
+        if typ is float:
+            if isinstance(value, bool):
+                raise ValueError
+            out = float(value)
+        else:
+            if not isinstance(value, str):
+                raise ValueError
+            out = value
+    except (TypeError, ValueError):
+        raise InputError(f"{where} must be a {typ.__name__}, got {value!r}") from None
+    if name == "prompt" and out not in PROMPTS:
+        raise InputError(f"{where} must be one of {', '.join(PROMPTS)}, got {out!r}")
+    return out
+
+
+def resolve(args, config: dict) -> None:
+    """Fill every setting the flags left unset (None) from env, file, default."""
+    for name, (env, _, default) in SETTINGS.items():
+        if not hasattr(args, name) or getattr(args, name) is not None:
+            continue
+        if os.environ.get(env):
+            value = _convert(os.environ[env], name, f"environment variable {env}")
+        elif name in config["defaults"]:
+            value = config["defaults"][name]
+            value = _convert(value, name, f"config defaults.{name}")
+            if name == "cache" and value != "off":
+                value = str(Path(value).expanduser())
+        else:
+            value = default
+        setattr(args, name, value)
+
+
+def provider_endpoint(config: dict, spec: Optional[str]) -> Tuple[Optional[str], Optional[str]]:
+    """(base_url, api_key_env) of a provider defined in the config file, for
+    a spec ``PROVIDER:MODEL`` or ``replay:PROVIDER:MODEL``; (None, None) otherwise."""
+    if not spec or ":" not in spec:
+        return None, None
+    provider = spec.split(":", 2)[1] if spec.startswith("replay:") else spec.split(":", 1)[0]
+    table = config.get("providers", {}).get(provider)
+    if not table:
+        return None, None
+    return table["base_url"], table.get("api_key_env")
