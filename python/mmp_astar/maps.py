@@ -79,6 +79,14 @@ def _from_core(s) -> Scene:
     )
 
 
+def scene_from_json(text: str, source: str = "<string>") -> Scene:
+    """One scene from JSON text in the MMP-A* query / scene format."""
+    scenes = [_from_core(s) for s in _core.parse_json_maps(text, source)]
+    if len(scenes) != 1:
+        raise InputError(f"{source}: expected one map, found {len(scenes)}")
+    return scenes[0]
+
+
 def _load_native(path: str, **_options) -> List[Scene]:
     return [_from_core(s) for s in _core.load_maps(path)]
 
