@@ -132,3 +132,30 @@ def test_render_leaks_no_key(tmp_path, debug):
                               cwd=tmp_path, debug=debug)
     assert bad.returncode != 0
     assert_no_canary(bad, tmp_path)
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_bench_leaks_no_key(tmp_path, debug):
+    data = tmp_path / "data" / "level_1"
+    data.mkdir(parents=True)
+    doc = json.loads(DEMO.read_text())
+    (data / "query_1.json").write_text(json.dumps(doc))
+    out = tmp_path / "bench"
+    with FakeModelServer(responder=answer_llm_and_vlm) as server:
+        proc = run_cli_with_canary(["bench", "--dataset", tmp_path / "data", "--methods",
+                                    "astar,llm-astar,mmp-astar,llm-vlm-only", "--llm", "custom:fake-llm",
+                                    "--llm-base-url", server.base_url, "--vlm", "custom:fake-vlm",
+                                    "--vlm-base-url", server.base_url, "--api-key-env", KEY_ENV,
+                                    "--vlm-size", "128", "--out", out], cwd=tmp_path, debug=debug)
+        # The key did reach the server (so the test would notice a leak of a used key).
+        assert any(r.headers.get("Authorization") == f"Bearer {CANARY}" for r in server.chat_requests)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "results.csv").exists() and (out / "responses.sqlite").exists()
+    assert_no_canary(proc, tmp_path)
+
+
+def test_gen_leaks_no_key(tmp_path):
+    proc = run_cli_with_canary(["gen", "--kind", "complexity", "--per-level", "1", "--seed", "3", "--out",
+                                tmp_path / "gen"], cwd=tmp_path, debug=True)
+    assert proc.returncode == 0, proc.stderr
+    assert_no_canary(proc, tmp_path)
