@@ -60,21 +60,6 @@ bool segment_meets_open_cell(const Eigen::Vector2d& p0, const Eigen::Vector2d& p
   return lo < hi && lo < 1.0 && hi > 0.0;
 }
 
-// Point-in-polygon by the even-odd rule.
-bool contains(const std::vector<Eigen::Vector2d>& poly, double px, double py) {
-  bool inside = false;
-  const std::size_t n = poly.size();
-  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-    const auto& a = poly[i];
-    const auto& b = poly[j];
-    if ((a.y() > py) != (b.y() > py)) {
-      const double x = a.x() + (py - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
-      if (px < x) inside = !inside;
-    }
-  }
-  return inside;
-}
-
 // Sorted cells, centroid given: fills the skeleton (two unit-width segments
 // crossing at the centroid, spanning the blocked cells' extent).
 void finish(IrregularObstacle& ob, std::vector<std::uint8_t>& mark, std::int32_t x0,
@@ -172,21 +157,55 @@ IrregularObstacle make_polygon(std::vector<Eigen::Vector2d> vertices, std::int32
   std::vector<std::uint8_t> mark(static_cast<std::size_t>(win.w) * win.h, 0);
   // A cell's open square meets the polygon iff its centre is inside or an
   // edge passes through it (otherwise the square is wholly in or out).
+  // Centres: one scanline per row, crossings by the even-odd rule (an edge
+  // counts when exactly one end is above the row). Cost
+  // O(rows x vertices + area), not O(cells x vertices).
+  std::vector<double> xs;
   for (std::int32_t y = 0; y < win.h; ++y) {
-    for (std::int32_t x = 0; x < win.w; ++x) {
-      if (contains(ob.vertices, win.x0 + x, win.y0 + y)) mark[static_cast<std::size_t>(y) * win.w + x] = 1;
+    const double py = win.y0 + y;
+    xs.clear();
+    for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+      const auto& a = ob.vertices[i];
+      const auto& b = ob.vertices[j];
+      if ((a.y() > py) != (b.y() > py)) xs.push_back(a.x() + (py - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+    }
+    std::sort(xs.begin(), xs.end());
+    // Inside iff an odd number of crossings lie at or left of the centre:
+    // centres px with xs[k] <= px < xs[k + 1] for even k.
+    for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+      const double lo = std::max(std::ceil(xs[k]), static_cast<double>(win.x0));
+      const double hi = std::min(std::ceil(xs[k + 1]) - 1, static_cast<double>(win.x0 + win.w - 1));
+      for (double x = lo; x <= hi; ++x) {
+        mark[static_cast<std::size_t>(y) * win.w + static_cast<std::size_t>(x - win.x0)] = 1;
+      }
     }
   }
+  // Edges: per row band the edge crosses, only the cells around its x-span
+  // there are tested, so a long edge costs its length, not its bounding box.
   for (std::size_t i = 0; i < n; ++i) {
     const auto& a = ob.vertices[i];
     const auto& b = ob.vertices[(i + 1) % n];
-    const Window e = clip_window(std::min(a.x(), b.x()), std::min(a.y(), b.y()),
-                                 std::max(a.x(), b.x()), std::max(a.y(), b.y()), width, height);
-    for (std::int32_t y = e.y0; y < e.y0 + e.h; ++y) {
-      for (std::int32_t x = e.x0; x < e.x0 + e.w; ++x) {
-        if (x < win.x0 || y < win.y0 || x >= win.x0 + win.w || y >= win.y0 + win.h) continue;
-        auto& m = mark[static_cast<std::size_t>(y - win.y0) * win.w + (x - win.x0)];
-        if (!m && segment_meets_open_cell(a, b, x, y)) m = 1;
+    const double dy = b.y() - a.y(), dx = b.x() - a.x();
+    const double rlo = std::max(std::floor(std::min(a.y(), b.y()) + 0.5) - 1, static_cast<double>(win.y0));
+    const double rhi = std::min(std::ceil(std::max(a.y(), b.y()) - 0.5) + 1, static_cast<double>(win.y0 + win.h - 1));
+    for (double r = rlo; r <= rhi; ++r) {
+      double t0 = 0.0, t1 = 1.0;
+      if (dy != 0.0) {
+        double u0 = (r - 0.5 - a.y()) / dy, u1 = (r + 0.5 - a.y()) / dy;
+        if (u0 > u1) std::swap(u0, u1);
+        t0 = std::max(t0, u0);
+        t1 = std::min(t1, u1);
+        if (t0 > t1) continue;
+      } else if (std::abs(a.y() - r) > 0.5) {
+        continue;
+      }
+      const double xa = a.x() + t0 * dx, xb = a.x() + t1 * dx;
+      const double clo = std::max(std::floor(std::min(xa, xb) + 0.5) - 1, static_cast<double>(win.x0));
+      const double chi = std::min(std::ceil(std::max(xa, xb) - 0.5) + 1, static_cast<double>(win.x0 + win.w - 1));
+      const auto row = static_cast<std::size_t>(r - win.y0) * win.w;
+      for (double x = clo; x <= chi; ++x) {
+        auto& m = mark[row + static_cast<std::size_t>(x - win.x0)];
+        if (!m && segment_meets_open_cell(a, b, x, r)) m = 1;
       }
     }
   }

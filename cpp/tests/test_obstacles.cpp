@@ -91,3 +91,67 @@ TEST_CASE("mask: cells outside the map are clipped, skeleton crosses the centroi
   CHECK(m.skeleton_vertical.to == 3);
   CHECK_THROWS_AS(mmp::make_mask({Cell(-1, -1)}, 10, 10), mmp::InputError);
 }
+
+namespace {
+// The definition, cell by cell (slow on purpose): the open cell square meets
+// the polygon iff its centre is inside (even-odd) or an edge passes through it.
+bool ref_inside(const std::vector<Eigen::Vector2d>& p, double px, double py) {
+  bool in = false;
+  for (std::size_t i = 0, j = p.size() - 1; i < p.size(); j = i++) {
+    if ((p[i].y() > py) != (p[j].y() > py)) {
+      const double x = p[i].x() + (py - p[i].y()) * (p[j].x() - p[i].x()) / (p[j].y() - p[i].y());
+      if (px < x) in = !in;
+    }
+  }
+  return in;
+}
+bool ref_edge_meets(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double cx, double cy) {
+  double lo = -1e300, hi = 1e300;
+  for (int k = 0; k < 2; ++k) {
+    const double c = k == 0 ? cx : cy, d = b[k] - a[k];
+    if (d == 0) {
+      if (!(c - 0.5 < a[k] && a[k] < c + 0.5)) return false;
+      continue;
+    }
+    double t0 = (c - 0.5 - a[k]) / d, t1 = (c + 0.5 - a[k]) / d;
+    if (t0 > t1) std::swap(t0, t1);
+    lo = std::max(lo, t0);
+    hi = std::min(hi, t1);
+  }
+  return lo < hi && lo < 1 && hi > 0;
+}
+}  // namespace
+
+TEST_CASE("polygon: fast rasterisation equals the cell-by-cell definition on random polygons") {
+  std::uint64_t state = 12345;
+  const auto rnd = [&]() {  // xorshift, deterministic
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return static_cast<double>(state % 1000000) / 1000000.0;
+  };
+  int compared = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + static_cast<int>(rnd() * 10);
+    std::vector<Eigen::Vector2d> v;
+    for (int i = 0; i < n; ++i) v.emplace_back(-3 + 26 * rnd(), -3 + 26 * rnd());
+    if (trial % 5 == 0) v[1] = Eigen::Vector2d(std::round(v[1].x()) + 0.5, v[0].y());  // edges on boundaries too
+    mmp::IrregularObstacle ob;
+    try {
+      ob = mmp::make_polygon(v, 20, 20);
+    } catch (const mmp::InputError&) {
+      continue;  // covers no cell of the map
+    }
+    std::vector<Cell> expected;
+    for (int y = 0; y < 20; ++y) {
+      for (int x = 0; x < 20; ++x) {
+        bool hit = ref_inside(v, x, y);
+        for (int i = 0; i < n && !hit; ++i) hit = ref_edge_meets(v[i], v[(i + 1) % n], x, y);
+        if (hit) expected.push_back(Cell(x, y));
+      }
+    }
+    CHECK(ob.cells == expected);
+    ++compared;
+  }
+  CHECK(compared > 250);
+}
