@@ -30,49 +30,11 @@ import time
 import numpy as np
 
 import mmp_astar
+from mmp_astar.datasets import random_barrier_maps as barrier_maps
 from mmp_astar.offline import ClearanceFilter, CoarseGuide
 
 DATASET = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared",
                        "datasets", "llm_astar", "environment_50_30.json")
-
-
-def barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n_queries: int,
-                 seed: int):
-    """[(occupancy, [(start, goal), ...])]: bordered maps with random barriers and
-    random reachable queries whose ends are at least a third of the map's size apart."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < n_maps:
-        occ = np.zeros((height, width), dtype=bool)
-        occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
-        for _ in range(n_barriers):
-            if rng.random() < 0.5:
-                y = int(rng.integers(2, height - 2))
-                ln = int(rng.integers(width // 5, width * 3 // 5))
-                x0 = int(rng.integers(0, width - ln))
-                occ[y, x0:x0 + ln + 1] = True
-            else:
-                x = int(rng.integers(2, width - 2))
-                ln = int(rng.integers(height // 5, height * 3 // 5))
-                y0 = int(rng.integers(0, height - ln))
-                occ[y0:y0 + ln + 1, x] = True
-        free = np.argwhere(~occ)
-        queries = []
-        tries = 0
-        min_d = max(width, height) / 3
-        while len(queries) < n_queries and tries < 50 * n_queries:
-            tries += 1
-            a = free[rng.integers(len(free))]
-            b = free[rng.integers(len(free))]
-            s, g = (int(a[1]), int(a[0])), (int(b[1]), int(b[0]))
-            if np.hypot(s[0] - g[0], s[1] - g[1]) < min_d:
-                continue
-            if not mmp_astar.search(occ, s, g).found:
-                continue
-            queries.append((s, g))
-        if len(queries) == n_queries:
-            out.append((occ, queries))
-    return out
 
 
 def dataset_maps(path: str = DATASET):

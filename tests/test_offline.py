@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import mmp_astar
+from mmp_astar.datasets import random_barrier_maps as barrier_maps
 from mmp_astar.errors import InputError
 from mmp_astar.offline import (ClearanceFilter, CoarseGuide, GuideResult, SelectResult,
                                clearance_at)
@@ -15,37 +16,6 @@ def bordered(w, h):
     occ = np.zeros((h, w), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     return occ
-
-
-def barrier_maps(width, height, n_maps, n_barriers, n_queries, seed):
-    """Bordered maps with random one-cell barriers and reachable, far-apart queries."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < n_maps:
-        occ = bordered(width, height)
-        for _ in range(n_barriers):
-            if rng.random() < 0.5:
-                y = int(rng.integers(2, height - 2))
-                ln = int(rng.integers(width // 5, width * 3 // 5))
-                x0 = int(rng.integers(0, width - ln))
-                occ[y, x0:x0 + ln + 1] = True
-            else:
-                x = int(rng.integers(2, width - 2))
-                ln = int(rng.integers(height // 5, height * 3 // 5))
-                y0 = int(rng.integers(0, height - ln))
-                occ[y0:y0 + ln + 1, x] = True
-        free = np.argwhere(~occ)
-        queries, tries = [], 0
-        while len(queries) < n_queries and tries < 50 * n_queries:
-            tries += 1
-            a, b = free[rng.integers(len(free))], free[rng.integers(len(free))]
-            s, g = (int(a[1]), int(a[0])), (int(b[1]), int(b[0]))
-            if np.hypot(s[0] - g[0], s[1] - g[1]) >= max(width, height) / 3 and \
-                    mmp_astar.search(occ, s, g).found:
-                queries.append((s, g))
-        if len(queries) == n_queries:
-            out.append((occ, queries))
-    return out
 
 
 def legal_path(occ, path):
