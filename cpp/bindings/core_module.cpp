@@ -107,6 +107,20 @@ mmp::SearchOptions make_options(double alpha, const std::string& heuristic, cons
   return o;
 }
 
+// One search with Python's arguments converted; the GIL is released while
+// the core runs.
+mmp::SearchResult search_with(mmp::Searcher& s, const Point& start, const Point& goal,
+                              const std::vector<Point>& waypoints, double alpha, const std::string& heuristic,
+                              const std::string& diagonal, double weight, bool prefer_larger_g, bool skip_stale,
+                              bool switch_on_free_only, bool admissible_finish, bool record_sets) {
+  const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
+                                switch_on_free_only, admissible_finish, record_sets);
+  const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
+  const auto ws = to_cells(waypoints, "waypoint");
+  py::gil_scoped_release release;
+  return s.search(a, b, ws, opt);
+}
+
 py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
   py::list out;
   for (const auto& b : bs) out.append(py::make_tuple(b.line, b.from, b.to));
@@ -180,17 +194,7 @@ PYBIND11_MODULE(_core, m) {
       .def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>())
       .def(
           "search",
-          [](mmp::Searcher& s, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
-             double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
-             bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
-             bool record_sets) {
-            const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                          switch_on_free_only, admissible_finish, record_sets);
-            const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
-            const auto ws = to_cells(waypoints, "waypoint");
-            py::gil_scoped_release release;
-            return s.search(a, b, ws, opt);
-          },
+          &search_with,
           py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only(),
           MMP_OPTION_ARGS);
 
@@ -200,12 +204,9 @@ PYBIND11_MODULE(_core, m) {
          double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
          bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
          bool record_sets) {
-        const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                      switch_on_free_only, admissible_finish, record_sets);
-        const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
-        const auto ws = to_cells(waypoints, "waypoint");
-        py::gil_scoped_release release;
-        return mmp::search(grid, a, b, ws, opt);
+        mmp::Searcher searcher(grid);
+        return search_with(searcher, start, goal, waypoints, alpha, heuristic, diagonal, weight, prefer_larger_g,
+                           skip_stale, switch_on_free_only, admissible_finish, record_sets);
       },
       py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
       py::kw_only(), MMP_OPTION_ARGS);
