@@ -7,4 +7,3 @@ cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh
 mkdir -p out
 .venv/bin/mmp plan --demo --out-image out/demo.png "$@"
-echo "picture: out/demo.png"
