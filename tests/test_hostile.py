@@ -207,6 +207,26 @@ def test_trickling_server_hits_the_total_deadline(monkeypatch):
     no_canary(info.value)
 
 
+def test_server_trickling_headers_hits_the_total_deadline(monkeypatch):
+    # Header lines one byte every 50 ms: the body phase is never reached.
+    def trickle(conn, stats, stop):
+        conn.sendall(b"HTTP/1.1 200 OK\r\nX-Slow: ")
+        while not stop.is_set() and stats["sent"] < 200:  # gives up after ~10 s: a regression fails, not hangs
+            conn.sendall(b"a")
+            stats["sent"] += 1
+            time.sleep(0.05)
+
+    with RawServer(trickle) as srv:
+        client = client_for(srv.base_url, monkeypatch, total_timeout_s=1.0)
+        t0 = time.monotonic()
+        with pytest.raises(EndpointTimeout, match="total deadline") as info:
+            client.complete("q")
+        assert 0.9 < time.monotonic() - t0 < 3.0
+        assert srv.stats["sent"] >= 5
+    assert info.value.retryable
+    no_canary(info.value)
+
+
 def test_trickle_with_retries_stays_bounded(monkeypatch):
     def trickle(conn, stats, stop):
         conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 100000\r\n\r\n")

@@ -556,14 +556,10 @@ class ChatClient:
                 self._stats["requests"] += 1
             deadline = time.monotonic() + s.total_timeout_s
             try:
-                resp = self._session.post(
-                    self.url,
-                    json=body,
-                    headers=self._headers(),
-                    timeout=(s.connect_timeout_s, s.read_timeout_s),
-                    allow_redirects=False,  # never carry the key to another address
-                    stream=True,
-                )
+                resp = self._post_by(deadline, where, json=body, headers=self._headers(),
+                                     timeout=(s.connect_timeout_s, s.read_timeout_s),
+                                     allow_redirects=False,  # never carry the key to another address
+                                     stream=True)
             except requests.exceptions.ConnectTimeout:
                 raise EndpointTimeout(f"connect timeout ({s.connect_timeout_s:g} s) to {where}",
                                       retryable=True) from None
@@ -604,6 +600,34 @@ class ChatClient:
             raise EndpointBusy(f"{where} answered HTTP {status}{detail}", status=status,
                                retry_after_s=_retry_after_s(resp.headers.get("Retry-After")))
         raise EndpointError(f"{where} answered HTTP {status}{detail}", status=status)
+
+    def _post_by(self, deadline: float, where: str, **kwargs) -> requests.Response:
+        """``session.post`` until the response headers arrive, by ``deadline``.
+
+        requests reads the status line and headers itself, one socket read at
+        a time, so a server trickling header bytes never trips the read
+        timeout. The request runs in a daemon thread; past the deadline it is
+        abandoned (its socket closes when the server gives up or the process
+        ends) and the call fails like any other timeout.
+        """
+        box: dict = {}
+        done = threading.Event()
+
+        def send() -> None:
+            try:
+                box["response"] = self._session.post(self.url, **kwargs)
+            except BaseException as exc:  # handed to the caller below
+                box["error"] = exc
+            finally:
+                done.set()
+
+        threading.Thread(target=send, name="mmp-http", daemon=True).start()
+        if not done.wait(max(0.0, deadline - time.monotonic())):
+            raise EndpointTimeout(f"no response headers from {where} within the "
+                                  f"{self.settings.total_timeout_s:g} s total deadline", retryable=True)
+        if "error" in box:
+            raise box["error"]
+        return box["response"]
 
     def _read_capped(self, resp: requests.Response, where: str, deadline: float) -> bytes:
         """The body, at most ``max_response_bytes`` (decoded), read by ``deadline``."""
