@@ -32,6 +32,6 @@ fi
 # Build requirements also go into the venv so that the plain CMake build (ctest)
 # finds the same Eigen and nlohmann-json as the wheel build.
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "cmeel-eigen==3.4.1" "nlohmann-json==3.12.0" "pybind11==3.1.0"
+  "cmeel-eigen==3.4.1" "nlohmann-json==3.12.0" "pybind11==3.1.0" "scikit-build-core==1.2.0"
 # The real user path: an isolated `pip install .` through scikit-build-core.
 .venv/bin/python -m pip install -q --disable-pip-version-check ".[test]"

@@ -29,4 +29,30 @@ fi
 
 echo "== pytest (Python layer, against the installed package) =="
 .venv/bin/python -m pytest -q tests || status=1
+
+echo "== pytest against an ASan + UBSan build of the extension (build/asan-site) =="
+# The same package built with -DMMP_SANITIZE=ON into its own folder, put first
+# on PYTHONPATH; the sanitizer runtime (and libstdc++, so that ASan can
+# intercept C++ throws) is preloaded into Python. Leak checking is off: the
+# interpreter itself does not free everything at exit.
+if [ "${MMP_SKIP_ASAN_PYTEST:-}" = 1 ]; then
+  echo "skipped (MMP_SKIP_ASAN_PYTEST=1)"
+else
+  rm -rf build/asan-site
+  if .venv/bin/python -m pip install -q --disable-pip-version-check --no-build-isolation --no-deps \
+       --target build/asan-site . -Ccmake.define.MMP_SANITIZE=ON -Cbuild-dir=build/asan-py >/dev/null; then
+    PRELOAD="$(g++ -print-file-name=libasan.so):$(g++ -print-file-name=libstdc++.so)"
+    core=$(LD_PRELOAD="$PRELOAD" ASAN_OPTIONS=detect_leaks=0 PYTHONPATH="$PWD/build/asan-site" \
+           .venv/bin/python -c "import mmp_astar._core as c; print(c.__file__)")
+    case "$core" in
+      "$PWD"/build/asan-site/*)
+        LD_PRELOAD="$PRELOAD" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
+          UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 PYTHONPATH="$PWD/build/asan-site" \
+          .venv/bin/python -m pytest -q -p no:cacheprovider tests || status=1 ;;
+      *) echo "the sanitized extension did not load (got: $core)"; status=1 ;;
+    esac
+  else
+    echo "building the sanitized extension failed"; status=1
+  fi
+fi
 exit $status
