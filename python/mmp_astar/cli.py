@@ -266,12 +266,12 @@ def cmd_bench(args) -> int:
                                   sweep=args.alpha_sweep)
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
-    out = bench.prepare_out_dir(args.out, args.force)
     items = bench.load_dataset(args.dataset)
     if args.limit is not None:
         if args.limit < 1:
             raise InputError("--limit must be >= 1")
         items = items[: args.limit]
+    out = bench.prepare_out_dir(args.out, args.force)  # only once the input is known to be good
     kinds = {m.kind for m in methods}
     needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
     planner = None
