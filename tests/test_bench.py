@@ -109,3 +109,23 @@ def test_mmp_bench_end_to_end(tmp_path):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "not empty" in proc.stderr
     assert len(list(csv.DictReader(open(out / "results.csv")))) == 24
+
+
+def test_bench_on_a_movingai_scenario(tmp_path):
+    (tmp_path / "room.map").write_text("type octile\nheight 5\nwidth 8\nmap\n........\n.@@@@@@.\n........\n"
+                                       "..@@@@..\n........\n")
+    # Optimal no-corner-cut lengths by hand: (0,0)->(7,4) must go round both
+    # walls through a corner-safe diagonal: 9 straight + 1 diagonal; (0,2)->(7,0)
+    # has no usable diagonal past the walls' ends: 9 straight.
+    (tmp_path / "room.scen").write_text("version 1\n0\troom.map\t8\t5\t0\t0\t7\t4\t10.41421356\n"
+                                        "0\troom.map\t8\t5\t0\t2\t7\t0\t9\n")
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(tmp_path / "room.scen"),
+                           "--methods", "astar,wastar:2", "--diagonal", "no-corner-cut", "--heuristic", "octile",
+                           "--out", str(out)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    astar = [r for r in rows if r["method"] == "astar"]
+    assert len(astar) == 2 and all(r["valid"] == "True" for r in astar)
+    # A* reproduces the scenario's optimal lengths.
+    assert [round(float(r["length"]), 6) for r in astar] == [10.414214, 9.0]
