@@ -49,13 +49,13 @@ def demo_scene_path() -> Path:
 
 
 def select_query(path: str, map_index: Optional[int], query_index: Optional[int],
-                 start: Optional[str], goal: Optional[str]):
+                 start: Optional[str], goal: Optional[str], threshold: int = 128):
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the same rule as ``mmp_plan``)."""
     from .maps import load_maps
 
-    scenes = load_maps(path)
+    scenes = load_maps(path, threshold=threshold)
     if not scenes:
         raise InputError(f"{path}: the file holds no map")
     scene_i, query_i = 0, 0
@@ -180,7 +180,7 @@ def cmd_plan(args) -> int:
             raise InputError("give --map PATH (or --demo)")
         path = args.map
         compare = args.compare
-    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal)
+    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold)
     # Bad coordinates are reported before any model stage is built.
     from .pipeline import check_endpoint
 
@@ -233,7 +233,8 @@ def cmd_render(args) -> int:
 
     if args.size < 16 or args.size > 8192:
         raise InputError(f"--size {args.size} must be within 16..8192")
-    scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal)
+    scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal,
+                                      args.threshold)
     waypoints = parse_points(args.waypoints, "--waypoints") if args.waypoints else []
     clean, marked = vlm_images(scene, start, goal, waypoints, size=args.size, ticks=args.ticks)
     kind = args.kind or ("waypoints" if waypoints else "clean")
@@ -318,6 +319,8 @@ def _add_query_flags(p) -> None:
     p.add_argument("--query-index", type=int, help="query in the file (counts across maps unless --map-index)")
     p.add_argument("--start", help="X,Y (overrides the file's query)")
     p.add_argument("--goal", help="X,Y (overrides the file's query)")
+    p.add_argument("--threshold", type=int, default=128,
+                   help="images: pixels darker than this gray level (1..255) are blocked")
 
 
 def build_parser() -> argparse.ArgumentParser:
