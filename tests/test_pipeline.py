@@ -217,3 +217,26 @@ def test_cli_replay_mode_answers_from_the_cache_only(tmp_path, demo):
     rc, _, stderr = run_cli("plan", "--map", str(DEMO), "--start", "5,5", "--goal", "90,50", "--llm",
                             "replay:custom:m", "--vlm", "none", "--cache", str(cache))
     assert rc == 1 and "cache" in stderr.lower()
+
+
+def test_offline_mmp_beats_astar_on_most_generated_complexity_queries(tmp_path):
+    """coarse + clearance, alpha 0.7, on generated 100 x 60 complexity maps
+    (levels 1-5, up to ~12 barrier clusters): fewer operations than A* on the
+    large majority of queries (measured 0.93 with 20 per level, seed 0), every
+    path collision-free."""
+    from mmp_astar import bench
+    from mmp_astar.datasets import generate
+
+    generate("complexity", 6, 0, tmp_path / "c")
+    items = bench.load_dataset(str(tmp_path / "c"))
+    assert len(items) == 30 and {it.scene.width for it in items} == {101}
+    planner = Planner(method="mmp-astar", alpha=0.7)  # offline defaults
+    fewer = 0
+    for it in items:
+        r = planner.plan(it.scene, it.start, it.goal)
+        a = mmp_astar.search(it.scene.grid, it.start, it.goal)
+        assert r.search.found and bench.path_valid(it.scene, r.search.path)
+        fewer += r.search.operations < a.operations
+    share = fewer / len(items)
+    print(f"share of queries with fewer operations than A*: {share:.2f}")
+    assert share >= 0.8
