@@ -30,6 +30,7 @@ import time
 import numpy as np
 
 import mmp_astar
+from mmp_astar.bench import path_valid
 from mmp_astar.datasets import random_barrier_maps as barrier_maps
 from mmp_astar.offline import ClearanceFilter, CoarseGuide
 
@@ -48,15 +49,6 @@ MAP_SETS = {
 }
 
 
-def collision_free(occ: np.ndarray, path) -> bool:
-    for i, (x, y) in enumerate(path):
-        if occ[y, x]:
-            return False
-        if i and max(abs(x - path[i - 1][0]), abs(y - path[i - 1][1])) != 1:
-            return False
-    return True
-
-
 def evaluate(maps, guide, filt, alpha: float):
     rows = []
     for occ, queries in maps:
@@ -73,7 +65,7 @@ def evaluate(maps, guide, filt, alpha: float):
         for a, m, pr, w in zip(base, mm, props, kept):
             rows.append(dict(astar=a.operations, mmp=m.operations, guide=pr.operations,
                              emitted=len(pr.waypoints), kept=len(w), found=m.found == a.found,
-                             ok=(not m.found) or collision_free(occ, m.path),
+                             ok=(not m.found) or path_valid(occ, m.path),
                              len_ratio=(m.length / a.length) if a.found and a.length > 0 else 1.0))
     return rows
 

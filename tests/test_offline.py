@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import mmp_astar
+from mmp_astar.bench import path_valid
 from mmp_astar.datasets import random_barrier_maps as barrier_maps
 from mmp_astar.errors import InputError
 from mmp_astar.offline import (ClearanceFilter, CoarseGuide, GuideResult, SelectResult,
@@ -16,15 +17,6 @@ def bordered(w, h):
     occ = np.zeros((h, w), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     return occ
-
-
-def legal_path(occ, path):
-    for i, (x, y) in enumerate(path):
-        if occ[y, x]:
-            return False
-        if i and max(abs(x - path[i - 1][0]), abs(y - path[i - 1][1])) != 1:
-            return False
-    return True
 
 
 def run_pipeline(maps, guide, filt, alpha=0.7):
@@ -41,7 +33,7 @@ def run_pipeline(maps, guide, filt, alpha=0.7):
             m = mmp_astar.search(occ, s, g, waypoints=kept, alpha=alpha)
             assert m.found == a.found
             if m.found:
-                assert legal_path(occ, m.path)
+                assert path_valid(occ, m.path)
                 assert tuple(m.path[0]) == s and tuple(m.path[-1]) == g
             rows.append((a.operations, m.operations, pr.operations))
     share = sum(mo < ao for ao, mo, _ in rows) / len(rows)

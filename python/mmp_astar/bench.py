@@ -137,11 +137,12 @@ def parse_methods(text: str, *, alpha: float, sweep: bool) -> List[Method]:
     return list(dict.fromkeys(methods))
 
 
-def path_valid(scene: Scene, path: Sequence[Point], diagonal: str = "always") -> bool:
-    """A path is valid when every cell is free and every step is one legal move."""
+def path_valid(scene, path: Sequence[Point], diagonal: str = "always") -> bool:
+    """A path is valid when every cell is free and every step is one legal move.
+    ``scene`` is a Scene or a bool occupancy array [y, x]."""
     if not path:
         return False
-    occ = scene.occupancy
+    occ = getattr(scene, "occupancy", scene)
     for (x0, y0), (x1, y1) in zip(path, path[1:]):
         dx, dy = x1 - x0, y1 - y0
         if max(abs(dx), abs(dy)) != 1:
