@@ -164,6 +164,7 @@ def test_cli_plan_on_llm_astar_file_movingai_and_png(tmp_path, dataset_path):
     (["plan", "--map", str(DEMO), "--llm", "replay:openai:gpt-4o-mini"], "cache"),
     (["plan", "--map", str(REPO / "README.md")], "unsupported"),
     (["plan", "--bogus"], "unrecognized"),
+    (["plan", "--map", str(DEMO), "--waypoints", "14,12;500,5", "--vlm", "none"], "waypoint 2 (500, 5) is outside"),
     (["render", "--map", str(DEMO), "--out", "x.jpg"], "png"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(args, needle):

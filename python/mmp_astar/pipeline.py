@@ -131,6 +131,11 @@ class GivenWaypoints:
         self.points = [tuple(p) for p in waypoints]
 
     def propose(self, scene, start, goal) -> Proposal:
+        # A user's coordinates outside the map are a mistake to report, not
+        # model noise to drop (blocked ones are still dropped, as the search does).
+        for i, (x, y) in enumerate(self.points, 1):
+            if not (0 <= x < scene.width and 0 <= y < scene.height):
+                raise InputError(f"waypoint {i} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
         return Proposal(list(self.points), note="waypoints given by the user")
 
 
