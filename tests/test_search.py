@@ -204,6 +204,17 @@ def test_bad_input_is_a_clear_input_error(kwargs, needle):
         mmp_astar.search(occ, **kwargs)
 
 
+@pytest.mark.parametrize("start, needle", [((1.5, 2), "integer"), ((1,), "pair"), ("ab", "integer"),
+                                           ((True, 1), "integer"), (None, "pair")])
+def test_bad_points_are_input_errors(start, needle):
+    occ = np.zeros((5, 5), bool)
+    with pytest.raises(InputError, match=needle):
+        mmp_astar.search(occ, start, (3, 3))
+    with pytest.raises(InputError, match="waypoint 1"):
+        mmp_astar.search(occ, (0, 0), (3, 3), waypoints=[start])
+    assert mmp_astar.search(occ, (np.int64(1), np.int32(1)), (3, 3)).found
+
+
 def test_bad_arrays():
     with pytest.raises(InputError, match="2-D"):
         mmp_astar.search(np.zeros((3, 3, 3), bool), (0, 0), (1, 1))

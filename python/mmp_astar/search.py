@@ -14,9 +14,22 @@ from typing import Iterable, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
+from .errors import InputError
 
 Point = Tuple[int, int]
 GridLike = Union[np.ndarray, _core.Grid]
+
+
+def as_point(p, what: str) -> Point:
+    """(x, y) as two integers (Python or NumPy), or InputError naming ``what``."""
+    try:
+        x, y = p
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be an (x, y) pair, got {p!r}") from None
+    ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in (x, y))
+    if not ok:
+        raise InputError(f"{what} must have integer coordinates, got {p!r}")
+    return int(x), int(y)
 
 
 def as_grid(occupancy: GridLike) -> _core.Grid:
@@ -36,8 +49,8 @@ def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Iterabl
     outside (0, 1]; waypoints on blocked cells are dropped (see
     ``result.dropped_waypoints``).
     """
-    return _core.search_grid(as_grid(occupancy), tuple(start), tuple(goal),
-                             [tuple(w) for w in waypoints], alpha=alpha,
+    return _core.search_grid(as_grid(occupancy), as_point(start, "start"), as_point(goal, "goal"),
+                             [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints, 1)], alpha=alpha,
                              heuristic=heuristic, diagonal=diagonal, **options)
 
 
@@ -49,5 +62,7 @@ def search_batch(occupancy: GridLike,
     ``threads=0`` uses every core. Results come back in query order and equal
     what ``search`` gives one by one.
     """
-    prepared = [(tuple(s), tuple(g), [tuple(w) for w in ws]) for s, g, ws in queries]
+    prepared = [(as_point(s, f"query {q} start"), as_point(g, f"query {q} goal"),
+                 [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)])
+                for q, (s, g, ws) in enumerate(queries)]
     return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **options)
