@@ -272,6 +272,13 @@ PYBIND11_MODULE(_core, m) {
         return out;
       });
 
+  m.def(
+      "parse_point", [](const std::string& text, const std::string& what) { return to_tuple(mmp::parse_point(text, what)); },
+      py::arg("text"), py::arg("what"), "\"X,Y\" -> (x, y); InputError naming `what` otherwise.");
+  m.def(
+      "parse_points",
+      [](const std::string& text, const std::string& what) { return to_list(mmp::parse_points(text, what)); },
+      py::arg("text"), py::arg("what"), "\"X,Y;X,Y\" -> [(x, y), ...].");
   m.def("load_maps", &mmp::load_maps, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
         "Scenes in a .json, .map or .scen file.");
   m.def("parse_json_maps", &mmp::parse_json_maps, py::arg("text"), py::arg("source") = "<string>");

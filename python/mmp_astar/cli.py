@@ -24,18 +24,17 @@ Point = Tuple[int, int]
 
 
 def parse_point(text: str, what: str) -> Point:
-    parts = text.split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        return int(parts[0].strip()), int(parts[1].strip())
-    except ValueError:
-        raise InputError(f"{what} {text!r} must be X,Y with integer coordinates") from None
+    """``X,Y`` as on the command line (the same parser as ``mmp_plan``)."""
+    from ._core import parse_point as core_parse_point
+
+    return core_parse_point(text, what)
 
 
 def parse_points(text: str, what: str) -> List[Point]:
-    return [parse_point(part, f"{what} {i + 1}")
-            for i, part in enumerate(p for p in text.split(";") if p.strip())]
+    """``X,Y;X,Y;...`` (the same parser as ``mmp_plan``)."""
+    from ._core import parse_points as core_parse_points
+
+    return core_parse_points(text, what)
 
 
 def demo_scene_path() -> Path:
