@@ -39,6 +39,7 @@ class Scene:
     queries: List[Query] = field(default_factory=list)
     barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
     metadata: dict = field(default_factory=dict)
+    _occupancy: Optional[np.ndarray] = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def width(self) -> int:
@@ -50,9 +51,10 @@ class Scene:
 
     @property
     def occupancy(self) -> np.ndarray:
-        if "_occupancy" not in self.metadata:
-            self.metadata["_occupancy"] = self.grid.occupancy
-        return self.metadata["_occupancy"]
+        # Copied out of the native grid once; the grid never changes.
+        if self._occupancy is None:
+            self._occupancy = self.grid.occupancy
+        return self._occupancy
 
     def query(self, index: int) -> Query:
         if not 0 <= index < len(self.queries):
