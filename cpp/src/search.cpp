@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -83,27 +84,49 @@ constexpr int kCardinal[4] = {0, 2, 4, 6};
 
 // OPEN entries. Reference mode orders by (f, order), order = x * H + y, so
 // ties go to smaller x, then smaller y; prefer_larger_g puts -g between the
-// two. Two entry types keep the reference entry at 16 bytes.
+// two. Keys are unsigned integers: a non-negative double's bit pattern orders
+// like its value (f and g are never negative, never -0.0, never NaN), and
+// comparing integers lets the heap's sift use conditional moves, not jumps
+// (which child wins is data-dependent: a branch would mispredict half the
+// time). Two entry types keep the reference entry at 16 bytes.
+inline std::uint64_t key_bits(double v) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &v, sizeof bits);
+  return bits;
+}
+
 struct Entry {
-  double f;
-  std::uint32_t order;  // x * H + y
-  std::uint32_t cell;   // padded index
+  std::uint64_t f;           // key_bits(f)
+  std::uint64_t order_cell;  // order << 32 | padded index (one cell per order)
+  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
+  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
 };
 struct DeepEntry {
-  double f;
-  double tie;           // -g: deeper nodes win f ties
-  std::uint32_t order;
-  std::uint32_t cell;
+  std::uint64_t f;
+  std::uint64_t tie;         // ~key_bits(g): deeper nodes win f ties
+  std::uint64_t order_cell;
+  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
+  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
 };
 
-// Bitwise & and | rather than && and ||: the outcome is data-dependent and
-// unpredictable, so this lets the compiler use flag arithmetic, not jumps.
+#if defined(__SIZEOF_INT128__)
+__extension__ using Key128 = unsigned __int128;
 inline bool before(const Entry& a, const Entry& b) {
-  return (a.f < b.f) | ((a.f == b.f) & (a.order < b.order));
+  return ((Key128{a.f} << 64) | a.order_cell) < ((Key128{b.f} << 64) | b.order_cell);
 }
 inline bool before(const DeepEntry& a, const DeepEntry& b) {
-  return (a.f < b.f) | ((a.f == b.f) & ((a.tie < b.tie) | ((a.tie == b.tie) & (a.order < b.order))));
+  const Key128 ka = (Key128{a.f} << 64) | a.tie, kb = (Key128{b.f} << 64) | b.tie;
+  return (ka < kb) | ((ka == kb) & (a.order_cell < b.order_cell));
 }
+#else
+inline bool before(const Entry& a, const Entry& b) {
+  return (a.f < b.f) | ((a.f == b.f) & (a.order_cell < b.order_cell));
+}
+inline bool before(const DeepEntry& a, const DeepEntry& b) {
+  return (a.f < b.f) |
+         ((a.f == b.f) & ((a.tie < b.tie) | ((a.tie == b.tie) & (a.order_cell < b.order_cell))));
+}
+#endif
 
 // The design card's std::priority_queue, with access to its container for
 // re-keying every entry in O(n) when the target switches. `before` is a total
@@ -184,6 +207,27 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
   return out;
 }
 
+void Searcher::begin_query() {
+  const std::size_t n = grid_.padded_size();
+  if (!status_ || pool_cells_ != n) {
+    // calloc, not std::vector::assign: a large calloc is fresh zero-filled
+    // mmap memory, so there is no clearing pass before the first search and
+    // pages of cells the search never generates are never made resident.
+    status_.reset(static_cast<std::uint8_t*>(std::calloc(n, 1)));
+    g_.reset(static_cast<double*>(std::calloc(n, sizeof(double))));
+    if (!status_ || !g_) throw std::bad_alloc();
+    pool_cells_ = n;
+    epoch_ = 0;
+    dirty_begin_ = dirty_end_ = 0;
+  }
+  if (++epoch_ == 8) {
+    // Three epoch bits: every seventh query clears what the last seven touched.
+    std::fill(status_.get() + dirty_begin_, status_.get() + dirty_end_, std::uint8_t{0});
+    dirty_begin_ = dirty_end_ = 0;
+    epoch_ = 1;
+  }
+}
+
 template <class Metric, bool kPreferDeep>
 void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt,
                    SearchResult& out) {
@@ -191,29 +235,35 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   const std::uint8_t* cells = grid_.padded();
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
-  if (!nodes_ || node_count_ != grid_.padded_size()) {
-    // calloc, not std::vector::assign: a large calloc is fresh zero-filled
-    // mmap memory, so there is no clearing pass over 16 bytes/cell (268 MB on
-    // a 4096^2 map, before every search with a new Searcher) and pages of
-    // cells the search never generates are never made resident.
-    nodes_.reset(static_cast<Node*>(std::calloc(grid_.padded_size(), sizeof(Node))));
-    if (!nodes_) throw std::bad_alloc();
-    node_count_ = grid_.padded_size();
-    query_ = 0;
-  }
-  Node* const nodes = nodes_.get();
-
-  // A fresh query number; nodes stamped with another number are untouched.
-  if (++query_ >= (1u << 30)) {
-    for (std::size_t i = 0; i < node_count_; ++i) nodes[i].stamp = 0;
-    query_ = 1;
-  }
-  // A local copy: stores to node stamps could alias the member.
-  const std::uint32_t query = query_;
-  const std::uint32_t base = query << 2;
-  const auto state = [&](const Node& n) -> std::uint32_t {
-    return (n.stamp >> 2) == query ? (n.stamp & 3u) : 0u;
+  begin_query();
+  std::uint8_t* const status = status_.get();
+  double* const gs = g_.get();
+  // Local copies: stores through `status` could alias the members.
+  const std::uint32_t base = epoch_ << 5;
+  const auto state = [base](std::uint8_t s) -> std::uint32_t { return s >= base ? (s & 3u) : 0u; };
+  const auto mark = [base](std::uint32_t st, int parent_dir) {
+    return static_cast<std::uint8_t>(base | (static_cast<std::uint32_t>(parent_dir) << 2) | st);
   };
+  // Lowest and highest padded index marked as start or scanned: every cell
+  // this query marks is within one row and one column of them. Merged into
+  // the dirty range on every exit, exceptions included.
+  struct Touched {
+    Searcher& searcher;
+    std::size_t reach;
+    std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+    ~Touched() {
+      if (lo > hi) return;
+      const std::size_t begin = lo > reach ? lo - reach : 0;
+      const std::size_t end = std::min(searcher.pool_cells_, std::size_t{hi} + reach + 1);
+      if (searcher.dirty_begin_ == searcher.dirty_end_) {
+        searcher.dirty_begin_ = begin;
+        searcher.dirty_end_ = end;
+      } else {
+        searcher.dirty_begin_ = std::min(searcher.dirty_begin_, begin);
+        searcher.dirty_end_ = std::max(searcher.dirty_end_, end);
+      }
+    }
+  } touched{*this, static_cast<std::size_t>(stride) + 1};
 
   std::int32_t offsets[8];
   double steps[8];
@@ -260,10 +310,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   };
   const auto entry = [](double f, double g, std::uint32_t order, std::uint32_t cell) {
     if constexpr (kPreferDeep) {
-      return DeepEntry{f, -g, order, cell};
+      return DeepEntry{key_bits(f), ~key_bits(g), std::uint64_t{order} << 32 | cell};
     } else {
       static_cast<void>(g);
-      return Entry{f, order, cell};
+      return Entry{key_bits(f), std::uint64_t{order} << 32 | cell};
     }
   };
   const auto order_of = [&](std::int64_t x, std::int64_t y) {
@@ -273,7 +323,9 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   OpenList<OpenEntry> open;
   std::int64_t open_count = 0;
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
-  nodes[start_idx] = Node{0.0, start_idx, base | kOpen};
+  status[start_idx] = mark(kOpen, 0);  // the start has no parent; its direction is never read
+  touched.lo = touched.hi = start_idx;
+  gs[start_idx] = 0.0;
   out.storage = 1;
   open_count = 1;
   out.peak_open = 1;
@@ -282,7 +334,20 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   while (!open.empty()) {
     const OpenEntry top = open.top();
     open.pop();
-    Node& cur = nodes[top.cell];
+    if (!open.empty()) {
+      // The next pop is usually the new top: start loading its rows now, so
+      // they arrive while this node is expanded (OPEN jumps across the map,
+      // and a row above or below is a cache miss otherwise).
+      const std::uint32_t next = open.top().cell();
+      for (const std::uint32_t row : {next - stride, next, next + stride}) {
+        __builtin_prefetch(cells + row);
+        __builtin_prefetch(status + row);
+      }
+      __builtin_prefetch(gs + next);
+    }
+    touched.lo = std::min(touched.lo, top.cell());
+    touched.hi = std::max(touched.hi, top.cell());
+    std::uint8_t& cur = status[top.cell()];
     if (state(cur) == kClosed) {
       // Stale entry. The reference pops it, counts it, and scans its
       // neighbours again (no g can improve, but the target check runs).
@@ -294,25 +359,25 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       // skipped; the counts and the result are the same.
       if (target_idx == goal_idx) continue;
     } else {
-      cur.stamp = base | kClosed;
+      cur = static_cast<std::uint8_t>((cur & ~3u) | kClosed);  // keeps its parent direction
       --open_count;
       ++out.expansions;
       ++out.operations;
     }
-    if (top.cell == goal_idx) {
+    if (top.cell() == goal_idx) {
       out.found = true;
       break;
     }
-    const std::int64_t px = top.order / height, py = top.order % height;
-    const double gcur = cur.g;
+    const std::int64_t px = top.order() / height, py = top.order() % height;
+    const double gcur = gs[top.cell()];
     for (int j = 0; j < ndirs; ++j) {
       const int d = dirs[j];
-      const std::uint32_t nidx = top.cell + offsets[d];
+      const std::uint32_t nidx = top.cell() + offsets[d];
       const std::uint8_t code = cells[nidx];
       if (code == kOutside) continue;  // not part of the map: never generated
       bool move_ok = code == kFree;
       if (move_ok && corner_rule && kDx[d] != 0 && kDy[d] != 0) {
-        move_ok = cells[top.cell + kDx[d]] == kFree && cells[top.cell + kDy[d] * stride] == kFree;
+        move_ok = cells[top.cell() + kDx[d]] == kFree && cells[top.cell() + kDy[d] * stride] == kFree;
       }
       if (nidx == target_idx && target_idx != goal_idx && (move_ok || !opt.switch_on_free_only)) {
         ++ti;
@@ -323,28 +388,27 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         out.switches.push_back(TargetSwitch{out.operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
         for (OpenEntry& e : open.entries()) {
-          const double g = nodes[e.cell].g;
-          e.f = fvalue(e.order / height, e.order % height, g);
-          if constexpr (kPreferDeep) e.tie = -g;
+          const double g = gs[e.cell()];
+          e.f = key_bits(fvalue(e.order() / height, e.order() % height, g));
+          if constexpr (kPreferDeep) e.tie = ~key_bits(g);
         }
         open.reheap();
       }
-      Node& nb = nodes[nidx];
+      std::uint8_t& nb = status[nidx];
       const std::uint32_t st = state(nb);
-      if (st == 0) {
-        nb.stamp = base | kGenerated;
-        nb.g = kInf;
-        ++out.storage;
-      } else if (st == kClosed) {
+      if (st == kClosed) continue;
+      if (st == 0) ++out.storage;
+      if (!move_ok) {
+        if (st == 0) nb = mark(kGenerated, 0);
         continue;
       }
-      if (!move_ok) continue;
+      // A cell generated only as blocked (or as a corner-cut diagonal) has
+      // no g yet: it is infinite.
       const double ng = gcur + steps[d];
-      if (ng < nb.g) {
-        nb.g = ng;
-        nb.parent = top.cell;
+      if (st == kOpen ? ng < gs[nidx] : true) {
+        gs[nidx] = ng;
+        nb = mark(kOpen, d);
         if (st != kOpen) {
-          nb.stamp = base | kOpen;
           if (++open_count > out.peak_open) out.peak_open = open_count;
         }
         const std::int64_t nx = px + kDx[d], ny = py + kDy[d];
@@ -354,11 +418,12 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   }
   out.target_switches = k;
 
+
   const auto cell_of = [&](std::uint32_t idx) {
     return Cell(static_cast<std::int32_t>(idx % stride) - 1, static_cast<std::int32_t>(idx / stride) - 1);
   };
   if (out.found) {
-    for (std::uint32_t idx = goal_idx;; idx = nodes[idx].parent) {
+    for (std::uint32_t idx = goal_idx;; idx -= offsets[(status[idx] >> 2) & 7u]) {
       out.path.push_back(cell_of(idx));
       if (idx == start_idx) break;
     }
@@ -369,8 +434,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     }
   }
   if (opt.record_sets) {
-    for (std::uint32_t idx = 0; idx < node_count_; ++idx) {
-      const std::uint32_t st = state(nodes[idx]);
+    for (std::uint32_t idx = 0; idx < pool_cells_; ++idx) {
+      const std::uint32_t st = state(status[idx]);
       if (st == kClosed) out.closed_cells.push_back(cell_of(idx));
       if (st == kOpen) out.open_cells.push_back(cell_of(idx));
     }

@@ -131,15 +131,27 @@ TEST_CASE("diagonal policies") {
 }
 
 TEST_CASE("a Searcher reused across queries gives the same results as fresh ones") {
+  // More queries than the status byte has epochs (7), in far-apart corners of
+  // the map and with a start == goal query, so stale marks from several
+  // epochs back must be cleared correctly when the epoch wraps.
   Grid g = bordered(40, 25);
   mmp::block_horizontal(g, {12, 5, 30});
+  mmp::SearchOptions opt;
+  opt.record_sets = true;
   mmp::Searcher s(g);
-  for (int i = 0; i < 5; ++i) {
-    auto a = s.search(Cell(2 + i, 2), Cell(35, 20 - i), {});
-    auto b = mmp::search(g, Cell(2 + i, 2), Cell(35, 20 - i));
+  for (int i = 0; i < 24; ++i) {
+    Cell start(2 + i % 5, 2), goal(35, 20 - i % 7);
+    if (i % 3 == 1) goal = Cell(4 + i % 4, 3);    // a short query near the top
+    if (i % 3 == 2) start = Cell(36, 22 - i % 2);  // and one near the bottom
+    if (i == 10) goal = start;
+    CAPTURE(i);
+    auto a = s.search(start, goal, {}, opt);
+    auto b = mmp::search(g, start, goal, {}, opt);
     CHECK(a.operations == b.operations);
     CHECK(a.storage == b.storage);
     CHECK(a.path == b.path);
+    CHECK(a.closed_cells == b.closed_cells);
+    CHECK(a.open_cells == b.open_cells);
   }
 }
 

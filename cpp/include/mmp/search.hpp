@@ -19,10 +19,13 @@
 //  - operations = heap pops, storage = start + distinct generated cells
 //    (blocked ones included).
 //
-// Memory: one 16-byte node per padded cell plus one byte of grid, reused
-// across queries (a node is fresh when its stamp differs from the query's).
-// The node pool is zero-filled on demand (calloc), so a search pays, in time
-// and resident memory, only for the pages of cells it generates.
+// Memory per padded cell, reused across queries: one byte of grid, one status
+// byte (query epoch, state, parent direction) and one 8-byte g. The status
+// bytes are what the search reads for every neighbour (fresh? closed?), so
+// they are kept dense: 64 cells per cache line instead of 4 for a 16-byte
+// node. g is read only for free cells that are not closed. Both pools are
+// zero-filled on demand (calloc), so a search pays, in time and resident
+// memory, only for the pages of cells it generates.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -90,22 +93,24 @@ class Searcher {
                       const SearchOptions& options = {});
 
  private:
-  struct Node {
-    double g;
-    std::uint32_t parent;  // padded index
-    std::uint32_t stamp;   // (query number << 2) | state
-  };
   struct PoolFree {
-    void operator()(Node* nodes) const noexcept { std::free(nodes); }
+    void operator()(void* pool) const noexcept { std::free(pool); }
   };
   // One loop per metric and tie rule, so neither is decided per node.
   template <class Metric, bool kPreferDeep>
   void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
+  void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
 
   const Grid& grid_;
-  std::unique_ptr<Node[], PoolFree> nodes_;  // calloc: grid_.padded_size() nodes, all-zero when fresh
-  std::size_t node_count_ = 0;
-  std::uint32_t query_ = 0;
+  // status_[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
+  // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
+  std::unique_ptr<std::uint8_t[], PoolFree> status_;
+  std::unique_ptr<double[], PoolFree> g_;  // valid only where status_ says generated this epoch
+  std::size_t pool_cells_ = 0;
+  std::uint32_t epoch_ = 0;  // 1..7
+  // Padded index range whose status bytes may hold a non-zero epoch: cleared
+  // (only this range) when the epoch wraps.
+  std::size_t dirty_begin_ = 0, dirty_end_ = 0;
 };
 
 SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
