@@ -55,7 +55,6 @@ const char* to_string(Diagonal d) {
 namespace {
 
 constexpr double kSqrt2 = 1.4142135623730951;  // == std::sqrt(2.0), == Python's math.hypot(1, 1)
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Distance metrics over integer offsets. dx*dx + dy*dy is exact in double for
 // any map we accept, so sqrt gives the correctly rounded Euclidean distance
@@ -95,38 +94,49 @@ inline std::uint64_t key_bits(double v) {
   return bits;
 }
 
-struct Entry {
-  std::uint64_t f;           // key_bits(f)
-  std::uint64_t order_cell;  // order << 32 | padded index (one cell per order)
-  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
-  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
-};
-struct DeepEntry {
-  std::uint64_t f;
-  std::uint64_t tie;         // ~key_bits(g): deeper nodes win f ties
-  std::uint64_t order_cell;
-  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
-  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
-};
-
 #if defined(__SIZEOF_INT128__)
+// One 128-bit integer (f << 64 | order << 32 | cell): GCC keeps it in a
+// register pair through the heap's sift, where a two-field struct is spilled
+// and reloaded through a store-forwarding stall on every pop.
 __extension__ using Key128 = unsigned __int128;
-inline bool before(const Entry& a, const Entry& b) {
-  return ((Key128{a.f} << 64) | a.order_cell) < ((Key128{b.f} << 64) | b.order_cell);
-}
-inline bool before(const DeepEntry& a, const DeepEntry& b) {
-  const Key128 ka = (Key128{a.f} << 64) | a.tie, kb = (Key128{b.f} << 64) | b.tie;
-  return (ka < kb) | ((ka == kb) & (a.order_cell < b.order_cell));
-}
+struct Entry {
+  Key128 key;
+  Entry(std::uint64_t f, std::uint32_t order, std::uint32_t cell)
+      : key(Key128{f} << 64 | Key128{order} << 32 | cell) {}
+  std::uint32_t cell() const { return static_cast<std::uint32_t>(key); }
+  std::uint32_t order() const { return static_cast<std::uint32_t>(key >> 32); }
+  void set_f(std::uint64_t f) { key = Key128{f} << 64 | static_cast<std::uint64_t>(key); }
+};
+inline bool before(const Entry& a, const Entry& b) { return a.key < b.key; }
 #else
+struct Entry {
+  std::uint64_t f;
+  std::uint64_t order_cell;  // order << 32 | cell
+  Entry(std::uint64_t f_bits, std::uint32_t order, std::uint32_t cell)
+      : f(f_bits), order_cell(std::uint64_t{order} << 32 | cell) {}
+  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
+  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
+  void set_f(std::uint64_t f_bits) { f = f_bits; }
+};
 inline bool before(const Entry& a, const Entry& b) {
   return (a.f < b.f) | ((a.f == b.f) & (a.order_cell < b.order_cell));
 }
+#endif
+
+struct DeepEntry {
+  std::uint64_t f;
+  std::uint64_t tie;         // ~key_bits(g): deeper nodes win f ties
+  std::uint64_t order_cell;  // order << 32 | cell
+  DeepEntry(std::uint64_t f_bits, std::uint64_t tie_bits, std::uint32_t order, std::uint32_t cell)
+      : f(f_bits), tie(tie_bits), order_cell(std::uint64_t{order} << 32 | cell) {}
+  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
+  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
+  void set_f(std::uint64_t f_bits) { f = f_bits; }
+};
 inline bool before(const DeepEntry& a, const DeepEntry& b) {
   return (a.f < b.f) |
          ((a.f == b.f) & ((a.tie < b.tie) | ((a.tie == b.tie) & (a.order_cell < b.order_cell))));
 }
-#endif
 
 // The design card's std::priority_queue, with access to its container for
 // re-keying every entry in O(n) when the target switches. `before` is a total
@@ -153,7 +163,7 @@ Searcher::Searcher(const Grid& grid) : grid_(grid) {}
 
 SearchResult Searcher::search(const Cell& start, const Cell& goal,
                               const std::vector<Cell>& waypoints, const SearchOptions& options) {
-  const auto where = [this](const Cell& c) {
+  const auto where = [](const Cell& c) {
     return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ")";
   };
   const std::string size = std::to_string(grid_.width()) + " x " + std::to_string(grid_.height());
@@ -310,10 +320,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   };
   const auto entry = [](double f, double g, std::uint32_t order, std::uint32_t cell) {
     if constexpr (kPreferDeep) {
-      return DeepEntry{key_bits(f), ~key_bits(g), std::uint64_t{order} << 32 | cell};
+      return DeepEntry(key_bits(f), ~key_bits(g), order, cell);
     } else {
       static_cast<void>(g);
-      return Entry{key_bits(f), std::uint64_t{order} << 32 | cell};
+      return Entry(key_bits(f), order, cell);
     }
   };
   const auto order_of = [&](std::int64_t x, std::int64_t y) {
@@ -389,7 +399,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
         for (OpenEntry& e : open.entries()) {
           const double g = gs[e.cell()];
-          e.f = key_bits(fvalue(e.order() / height, e.order() % height, g));
+          e.set_f(key_bits(fvalue(e.order() / height, e.order() % height, g)));
           if constexpr (kPreferDeep) e.tie = ~key_bits(g);
         }
         open.reheap();
