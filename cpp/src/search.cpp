@@ -331,14 +331,17 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   };
 
   OpenList<OpenEntry> open;
-  std::int64_t open_count = 0;
+  // The counters live in locals, written to `out` once at the end: status
+  // bytes are stored through a uint8_t pointer, which may alias anything, so
+  // counters in `out` would be reloaded and stored around every such store.
+  std::int64_t open_count = 0, operations = 0, storage = 0, expansions = 0, peak_open = 0;
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
   status[start_idx] = mark(kOpen, 0);  // the start has no parent; its direction is never read
   touched.lo = touched.hi = start_idx;
   gs[start_idx] = 0.0;
-  out.storage = 1;
+  storage = 1;
   open_count = 1;
-  out.peak_open = 1;
+  peak_open = 1;
   open.push(entry(fvalue(start.x(), start.y(), 0.0), 0.0, order_of(start.x(), start.y()), start_idx));
 
   while (!open.empty()) {
@@ -362,7 +365,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       // Stale entry. The reference pops it, counts it, and scans its
       // neighbours again (no g can improve, but the target check runs).
       if (opt.skip_stale) continue;
-      ++out.operations;
+      ++operations;
       // That scan can change nothing else: the first expansion generated
       // every neighbour and relaxed it to at most g + step, and g values only
       // fall. So with no switch possible (the target is the goal) it is
@@ -371,8 +374,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     } else {
       cur = static_cast<std::uint8_t>((cur & ~3u) | kClosed);  // keeps its parent direction
       --open_count;
-      ++out.expansions;
-      ++out.operations;
+      ++expansions;
+      ++operations;
     }
     if (top.cell() == goal_idx) {
       out.found = true;
@@ -395,7 +398,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         target = targets[ti];
         target_idx = grid_.index(target.x(), target.y());
         wk = target_weight();
-        out.switches.push_back(TargetSwitch{out.operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
+        out.switches.push_back(TargetSwitch{operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
         for (OpenEntry& e : open.entries()) {
           const double g = gs[e.cell()];
@@ -407,7 +410,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       std::uint8_t& nb = status[nidx];
       const std::uint32_t st = state(nb);
       if (st == kClosed) continue;
-      if (st == 0) ++out.storage;
+      if (st == 0) ++storage;
       if (!move_ok) {
         if (st == 0) nb = mark(kGenerated, 0);
         continue;
@@ -419,13 +422,17 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         gs[nidx] = ng;
         nb = mark(kOpen, d);
         if (st != kOpen) {
-          if (++open_count > out.peak_open) out.peak_open = open_count;
+          if (++open_count > peak_open) peak_open = open_count;
         }
         const std::int64_t nx = px + kDx[d], ny = py + kDy[d];
         open.push(entry(fvalue(nx, ny, ng), ng, order_of(nx, ny), nidx));
       }
     }
   }
+  out.operations = operations;
+  out.storage = storage;
+  out.expansions = expansions;
+  out.peak_open = peak_open;
   out.target_switches = k;
 
 
