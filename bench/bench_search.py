@@ -15,7 +15,7 @@ cells: its cost callback only looks at the destination cell), which is our
 Every path is validated (legal steps, free cells, right end points) and its
 cost recomputed in double precision; the costs must agree to 1e-6 relative
 before any time is reported. Times are medians of N repeats in this process;
-peak memory is measured in a fresh child process per (configuration, solver)
+after all timing, peak memory is measured in a fresh child process per (configuration, solver)
 from the rise of VmHWM over VmRSS in /proc/self/status, after resetting the
 high-water mark (write "5" to /proc/self/clear_refs) once the map is loaded,
 so it counts what the call allocates and touches, C++ heaps included
@@ -242,7 +242,7 @@ def median_time(fn, repeats: int):
     return statistics.median(times), last
 
 
-def bench_one(m: dict, model, repeats: int, memory: bool) -> list[dict]:
+def bench_one(m: dict, model, repeats: int) -> list[dict]:
     name, diagonal, heuristic, peer = model
     occ, n = m["occ"], m["n"]
     start, goal = (0, 0), (n - 1, n - 1)
@@ -265,7 +265,6 @@ def bench_one(m: dict, model, repeats: int, memory: bool) -> list[dict]:
 
     t_peer, _ = median_time(lambda: run_solver(peer, peer_data, start, goal, diagonal, heuristic), repeats)
     t_grid, _ = median_time(lambda: mmp_astar.Grid(occ), repeats)
-    mem_peer = measure_memory(peer, m["file"], diagonal, heuristic) / (n * n) if memory else None
     rows = []
     for mode, options in MODES:
         core = []
@@ -281,12 +280,24 @@ def bench_one(m: dict, model, repeats: int, memory: bool) -> list[dict]:
             "heuristic": heuristic, "cost": costs[mode], "cost_peer": c_peer,
             "t_ours": t_ours, "t_core": statistics.median(core), "t_grid": t_grid, "t_peer": t_peer,
             "expansions": r.expansions, "operations": r.operations, "peak_open": r.peak_open,
+            "file": m["file"], "options": options,
         }
-        if memory:
-            row["mem_ours"] = measure_memory("ours", m["file"], diagonal, heuristic, options) / (n * n)
-            row["mem_peer"] = mem_peer
         rows.append(row)
     return rows
+
+
+def add_memory(rows: list[dict]) -> None:
+    """Peak memory per row, in child processes, after every timing: timings
+    taken between these children ran up to 1.4x slower on the 2-core machine
+    (docs/benchmarks.md), so no timed call runs after one."""
+    peer_cache = {}
+    for w in rows:
+        cells = w["n"] * w["n"]
+        key = (w["file"], w["peer"], w["diagonal"], w["heuristic"])
+        if key not in peer_cache:
+            peer_cache[key] = measure_memory(w["peer"], w["file"], w["diagonal"], w["heuristic"]) / cells
+        w["mem_peer"] = peer_cache[key]
+        w["mem_ours"] = measure_memory("ours", w["file"], w["diagonal"], w["heuristic"], w["options"]) / cells
 
 
 def fmt_table(rows: list[dict]) -> str:
@@ -366,10 +377,13 @@ def main(argv=None) -> int:
                 if model[3] == "tcod" and corner != "always":
                     raise SystemExit(f"tcod corner rule is {corner!r}; the benchmark assumes 'always'")
                 repeats = args.repeats or (3 if m["n"] > 2048 else 5)
-                for w in bench_one(m, model, repeats, not args.no_memory):
+                for w in bench_one(m, model, repeats):
                     rows.append(w)
                     print(f"# done {w['n']}^2 {w['map']} {w['model']} {w['mode']}: ours {w['t_ours'] * 1e3:.1f} ms, "
                           f"{w['peer']} {w['t_peer'] * 1e3:.1f} ms", flush=True)
+        if not args.no_memory:
+            print("# timing done; peak memory in fresh child processes", flush=True)
+            add_memory(rows)
     print()
     print(fmt_table(rows))
     print()
