@@ -1,0 +1,98 @@
+"""Search time of two builds of the core, side by side on the same maps.
+
+For a change to cpp/src/search.cpp: keep the old extension, rebuild, and
+time both on bench_search.py's maps (corner to corner, both move models,
+both tie modes). Each build runs in its own child process (two builds of one
+pybind11 module cannot share a process), alternating old/new `--rounds`
+times; a row reports the fastest core time (`result.wall_time_s`, fresh
+Searcher per call) over all rounds, so machine noise counts against neither.
+
+    cp .venv/lib/python3.11/site-packages/mmp_astar/_core*.so /tmp/old_core.so
+    # ... change and rebuild (pip install --no-build-isolation -e .) ...
+    .venv/bin/python bench/bench_core_ab.py --old /tmp/old_core.so            # new = installed
+    .venv/bin/python bench/bench_core_ab.py --old /tmp/old_core.so --sizes 1024
+
+scripts/ab_search.py checks that the two builds give identical results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+CONFIGS = [(diag, heur, deep) for diag, heur in (("never", "manhattan"), ("always", "octile"))
+           for deep in (False, True)]
+
+
+def child(so_path: str, files: list[str], repeats: int) -> None:
+    sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
+    from ab_search import load_core
+
+    core = load_core(so_path)
+    out = {}
+    for f in files:
+        occ = np.load(f)
+        n = occ.shape[0]
+        grid = core.Grid(occ)
+        for diag, heur, deep in CONFIGS:
+            best, exp = float("inf"), 0
+            for _ in range(repeats):
+                r = core.Searcher(grid).search((0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur,
+                                               prefer_larger_g=deep, skip_stale=deep)
+                best, exp = min(best, r.wall_time_s), r.expansions
+            out[f"{f}|{diag}|{heur}|{deep}"] = (best, exp)
+    print(json.dumps(out))
+
+
+def main() -> int:
+    if len(sys.argv) > 1 and sys.argv[1] == "--child":
+        child(sys.argv[2], sys.argv[4:], int(sys.argv[3]))
+        return 0
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--old", required=True, help="the old _core extension file")
+    ap.add_argument("--new", default="", help='the new one (default "": the installed mmp_astar._core)')
+    ap.add_argument("--sizes", type=int, nargs="+", default=[4096])
+    ap.add_argument("--rounds", type=int, default=2, help="old/new alternations (default 2)")
+    ap.add_argument("--repeats", type=int, default=3, help="searches per configuration per round")
+    ap.add_argument("--seed", type=int, default=2)
+    a = ap.parse_args()
+    sys.path.insert(0, HERE)
+    from bench_search import machine, maze_map, random_map
+
+    print(f"# {machine()}")
+    with tempfile.TemporaryDirectory(prefix="mmp_ab_") as tmp:
+        files, names = [], {}
+        for n in a.sizes:
+            for kind, occ in (("random 25%", random_map(n, 0.25, a.seed)[0]), ("maze", maze_map(n, a.seed))):
+                f = os.path.join(tmp, f"{kind.split()[0]}_{n}.npy")
+                np.save(f, occ)
+                files.append(f)
+                names[f] = f"{n}^2 {kind}"
+        best = {"old": {}, "new": {}}
+        for _ in range(a.rounds):
+            for which, so in (("old", a.old), ("new", a.new)):
+                res = subprocess.run([sys.executable, __file__, "--child", so, str(a.repeats)] + files,
+                                     check=True, capture_output=True, text=True).stdout
+                for key, (t, exp) in json.loads(res.strip().splitlines()[-1]).items():
+                    prev = best[which].get(key, (float("inf"), exp))
+                    best[which][key] = (min(prev[0], t), exp)
+        print("| map | model | mode | old ms | new ms | old/new | expansions | new M exp/s |")
+        print("|---|---|---|---|---|---|---|---|")
+        for key in best["old"]:
+            f, diag, heur, deep = key.split("|")
+            (to, eo), (tn, en) = best["old"][key], best["new"][key]
+            same = "" if eo == en else f" (old {eo:,})"
+            print(f"| {names[f]} | {diag}/{heur} | {'deep ties' if deep == 'True' else 'reference'} | "
+                  f"{to * 1e3:.1f} | {tn * 1e3:.1f} | {to / tn:.2f} | {en:,}{same} | {en / tn / 1e6:.2f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
