@@ -127,13 +127,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     mmp::Searcher searcher(grid);
     const mmp::SearchResult a = searcher.search(start, goal, waypoints, opt);
     check_result(grid, start, goal, opt, a);
-    // The node pool is reused across queries: a second run must agree.
+    // The status and g pools are reused across queries: a second run must agree.
     const mmp::SearchResult b = searcher.search(start, goal, waypoints, opt);
     MMP_FUZZ_CHECK(a.found == b.found && a.path == b.path && a.operations == b.operations &&
                    a.storage == b.storage && a.expansions == b.expansions);
     if (opt.record_sets) {
       MMP_FUZZ_CHECK(static_cast<std::int64_t>(a.closed_cells.size()) == a.expansions);
     }
+    // Past the status byte's 7 epochs (other queries in between), still the same.
+    for (int i = 0; i < 8; ++i) searcher.search(goal, start, waypoints, opt);
+    const mmp::SearchResult c = searcher.search(start, goal, waypoints, opt);
+    MMP_FUZZ_CHECK(a.found == c.found && a.path == c.path && a.operations == c.operations &&
+                   a.storage == c.storage && a.expansions == c.expansions &&
+                   a.closed_cells == c.closed_cells && a.open_cells == c.open_cells);
   } catch (const mmp::InputError&) {
   }
 

@@ -32,15 +32,15 @@ inline constexpr std::int64_t kMaxBarriers = 4096;
 inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 20;
 #else
 inline constexpr std::int64_t kMaxSide = 65536;            // cells per side
-inline constexpr std::int64_t kMaxCells = std::int64_t{1} << 27;  // 134M cells, ~2.3 GB to search
+inline constexpr std::int64_t kMaxCells = std::int64_t{1} << 27;  // 134M cells, ~1.3 GB to search
 inline constexpr std::int64_t kMaxWaypoints = 100000;
 inline constexpr std::int64_t kMaxObstacles = 100000;
 inline constexpr std::int64_t kMaxPolygonVertices = 100000;
 inline constexpr std::int64_t kMaxBarriers = 10000000;
 inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 30;  // 1 GiB
 #endif
-// Bytes a search needs per cell: a 16-byte node and the grid byte.
-inline constexpr std::int64_t kBytesPerCell = 17;
+// Bytes a search needs per cell at most: grid byte, status byte, 8-byte g.
+inline constexpr std::int64_t kBytesPerCell = 10;
 inline constexpr std::int64_t kMaxGridBytes = kMaxCells * kBytesPerCell;
 // All irregular obstacles of one scene together store at most this many
 // rasterised cells (8 bytes each: 128 MiB), so that a small file listing many

@@ -82,7 +82,7 @@ struct SearchResult {
   double wall_time_s = 0.0;
 };
 
-// Reusable search over one grid (keeps its node pool between queries).
+// Reusable search over one grid (keeps its status and g pools between queries).
 // Not thread-safe: use one Searcher per thread.
 class Searcher {
  public:
