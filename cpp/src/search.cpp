@@ -84,10 +84,8 @@ constexpr int kCardinal[4] = {0, 2, 4, 6};
 // OPEN entries. Reference mode orders by (f, order), order = x * H + y, so
 // ties go to smaller x, then smaller y; prefer_larger_g puts -g between the
 // two. Keys are unsigned integers: a non-negative double's bit pattern orders
-// like its value (f and g are never negative, never -0.0, never NaN), and
-// comparing integers lets the heap's sift use conditional moves, not jumps
-// (which child wins is data-dependent: a branch would mispredict half the
-// time). Two entry types keep the reference entry at 16 bytes.
+// like its value (f and g are never negative, never -0.0, never NaN). Two
+// entry types keep the reference entry at 16 bytes.
 inline std::uint64_t key_bits(double v) {
   std::uint64_t bits;
   std::memcpy(&bits, &v, sizeof bits);
@@ -95,29 +93,32 @@ inline std::uint64_t key_bits(double v) {
 }
 
 #if defined(__SIZEOF_INT128__)
-// One 128-bit integer (f << 64 | order << 32 | cell): GCC keeps it in a
-// register pair through the heap's sift, where a two-field struct is spilled
-// and reloaded through a store-forwarding stall on every pop.
-__extension__ using Key128 = unsigned __int128;
-struct Entry {
-  Key128 key;
-  Entry(std::uint64_t f, std::uint32_t order, std::uint32_t cell)
-      : key(Key128{f} << 64 | Key128{order} << 32 | cell) {}
-  std::uint32_t cell() const { return static_cast<std::uint32_t>(key); }
-  std::uint32_t order() const { return static_cast<std::uint32_t>(key >> 32); }
-  void set_f(std::uint64_t f) { key = Key128{f} << 64 | static_cast<std::uint64_t>(key); }
-};
-inline bool before(const Entry& a, const Entry& b) { return a.key < b.key; }
+// The reference entry is one 128-bit integer, f << 64 | order << 32 | cell.
+// As a scalar, GCC compiles the heap's choice between two children to
+// conditional moves (a branch there mispredicts about half the time) and
+// keeps entries in registers; as a two-field struct it branched, and spilled
+// and reloaded the moved entry through a store-forwarding stall on every pop.
+// The price: on heaps far larger than the caches, a branch let the CPU run
+// ahead into the next level; measured in docs/benchmarks.md.
+__extension__ using Entry = unsigned __int128;
+inline Entry make_entry(std::uint64_t f, std::uint32_t order, std::uint32_t cell) {
+  return Entry{f} << 64 | Entry{order} << 32 | cell;
+}
+inline std::uint32_t entry_cell(const Entry& e) { return static_cast<std::uint32_t>(e); }
+inline std::uint32_t entry_order(const Entry& e) { return static_cast<std::uint32_t>(e >> 32); }
+inline void entry_set_f(Entry& e, std::uint64_t f) { e = Entry{f} << 64 | static_cast<std::uint64_t>(e); }
+inline bool before(const Entry& a, const Entry& b) { return a < b; }
 #else
 struct Entry {
   std::uint64_t f;
   std::uint64_t order_cell;  // order << 32 | cell
-  Entry(std::uint64_t f_bits, std::uint32_t order, std::uint32_t cell)
-      : f(f_bits), order_cell(std::uint64_t{order} << 32 | cell) {}
-  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
-  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
-  void set_f(std::uint64_t f_bits) { f = f_bits; }
 };
+inline Entry make_entry(std::uint64_t f, std::uint32_t order, std::uint32_t cell) {
+  return Entry{f, std::uint64_t{order} << 32 | cell};
+}
+inline std::uint32_t entry_cell(const Entry& e) { return static_cast<std::uint32_t>(e.order_cell); }
+inline std::uint32_t entry_order(const Entry& e) { return static_cast<std::uint32_t>(e.order_cell >> 32); }
+inline void entry_set_f(Entry& e, std::uint64_t f) { e.f = f; }
 inline bool before(const Entry& a, const Entry& b) {
   return (a.f < b.f) | ((a.f == b.f) & (a.order_cell < b.order_cell));
 }
@@ -127,12 +128,13 @@ struct DeepEntry {
   std::uint64_t f;
   std::uint64_t tie;         // ~key_bits(g): deeper nodes win f ties
   std::uint64_t order_cell;  // order << 32 | cell
-  DeepEntry(std::uint64_t f_bits, std::uint64_t tie_bits, std::uint32_t order, std::uint32_t cell)
-      : f(f_bits), tie(tie_bits), order_cell(std::uint64_t{order} << 32 | cell) {}
-  std::uint32_t cell() const { return static_cast<std::uint32_t>(order_cell); }
-  std::uint32_t order() const { return static_cast<std::uint32_t>(order_cell >> 32); }
-  void set_f(std::uint64_t f_bits) { f = f_bits; }
 };
+inline DeepEntry make_entry(std::uint64_t f, std::uint64_t tie, std::uint32_t order, std::uint32_t cell) {
+  return DeepEntry{f, tie, std::uint64_t{order} << 32 | cell};
+}
+inline std::uint32_t entry_cell(const DeepEntry& e) { return static_cast<std::uint32_t>(e.order_cell); }
+inline std::uint32_t entry_order(const DeepEntry& e) { return static_cast<std::uint32_t>(e.order_cell >> 32); }
+inline void entry_set_f(DeepEntry& e, std::uint64_t f) { e.f = f; }
 inline bool before(const DeepEntry& a, const DeepEntry& b) {
   return (a.f < b.f) |
          ((a.f == b.f) & ((a.tie < b.tie) | ((a.tie == b.tie) & (a.order_cell < b.order_cell))));
@@ -320,10 +322,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   };
   const auto entry = [](double f, double g, std::uint32_t order, std::uint32_t cell) {
     if constexpr (kPreferDeep) {
-      return DeepEntry(key_bits(f), ~key_bits(g), order, cell);
+      return make_entry(key_bits(f), ~key_bits(g), order, cell);
     } else {
       static_cast<void>(g);
-      return Entry(key_bits(f), order, cell);
+      return make_entry(key_bits(f), order, cell);
     }
   };
   const auto order_of = [&](std::int64_t x, std::int64_t y) {
@@ -351,16 +353,16 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       // The next pop is usually the new top: start loading its rows now, so
       // they arrive while this node is expanded (OPEN jumps across the map,
       // and a row above or below is a cache miss otherwise).
-      const std::uint32_t next = open.top().cell();
+      const std::uint32_t next = entry_cell(open.top());
       for (const std::uint32_t row : {next - stride, next, next + stride}) {
         __builtin_prefetch(cells + row);
         __builtin_prefetch(status + row);
       }
       __builtin_prefetch(gs + next);
     }
-    touched.lo = std::min(touched.lo, top.cell());
-    touched.hi = std::max(touched.hi, top.cell());
-    std::uint8_t& cur = status[top.cell()];
+    touched.lo = std::min(touched.lo, entry_cell(top));
+    touched.hi = std::max(touched.hi, entry_cell(top));
+    std::uint8_t& cur = status[entry_cell(top)];
     if (state(cur) == kClosed) {
       // Stale entry. The reference pops it, counts it, and scans its
       // neighbours again (no g can improve, but the target check runs).
@@ -377,20 +379,20 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       ++expansions;
       ++operations;
     }
-    if (top.cell() == goal_idx) {
+    if (entry_cell(top) == goal_idx) {
       out.found = true;
       break;
     }
-    const std::int64_t px = top.order() / height, py = top.order() % height;
-    const double gcur = gs[top.cell()];
+    const std::int64_t px = entry_order(top) / height, py = entry_order(top) % height;
+    const double gcur = gs[entry_cell(top)];
     for (int j = 0; j < ndirs; ++j) {
       const int d = dirs[j];
-      const std::uint32_t nidx = top.cell() + offsets[d];
+      const std::uint32_t nidx = entry_cell(top) + offsets[d];
       const std::uint8_t code = cells[nidx];
       if (code == kOutside) continue;  // not part of the map: never generated
       bool move_ok = code == kFree;
       if (move_ok && corner_rule && kDx[d] != 0 && kDy[d] != 0) {
-        move_ok = cells[top.cell() + kDx[d]] == kFree && cells[top.cell() + kDy[d] * stride] == kFree;
+        move_ok = cells[entry_cell(top) + kDx[d]] == kFree && cells[entry_cell(top) + kDy[d] * stride] == kFree;
       }
       if (nidx == target_idx && target_idx != goal_idx && (move_ok || !opt.switch_on_free_only)) {
         ++ti;
@@ -401,8 +403,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         out.switches.push_back(TargetSwitch{operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
         for (OpenEntry& e : open.entries()) {
-          const double g = gs[e.cell()];
-          e.set_f(key_bits(fvalue(e.order() / height, e.order() % height, g)));
+          const double g = gs[entry_cell(e)];
+          entry_set_f(e, key_bits(fvalue(entry_order(e) / height, entry_order(e) % height, g)));
           if constexpr (kPreferDeep) e.tie = ~key_bits(g);
         }
         open.reheap();
