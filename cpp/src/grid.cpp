@@ -27,10 +27,15 @@ Grid::Grid(std::int64_t width, std::int64_t height) {
   check_size(width, height);
   width_ = static_cast<std::int32_t>(width);
   height_ = static_cast<std::int32_t>(height);
-  cells_.assign(static_cast<std::size_t>(width + 2) * static_cast<std::size_t>(height + 2),
-                kOutside);
-  for (std::int32_t y = 0; y < height_; ++y) {
-    std::fill_n(cells_.begin() + index(0, y), width_, kFree);
+  // One zero-filling pass (kFree == 0), then only the one-cell frame outside.
+  static_assert(kFree == 0, "the grid is zero-filled as free");
+  const std::size_t stride = static_cast<std::size_t>(width) + 2;
+  cells_.assign(stride * static_cast<std::size_t>(height + 2), kFree);
+  std::fill_n(cells_.begin(), stride, kOutside);
+  std::fill_n(cells_.end() - static_cast<std::ptrdiff_t>(stride), stride, kOutside);
+  for (std::size_t row = 1; row <= static_cast<std::size_t>(height_); ++row) {
+    cells_[row * stride] = kOutside;
+    cells_[row * stride + stride - 1] = kOutside;
   }
 }
 
@@ -38,10 +43,13 @@ Grid Grid::from_mask(const std::uint8_t* data, std::int64_t width, std::int64_t 
                      std::int64_t row_stride) {
   Grid grid(width, height);
   if (row_stride < width) throw InputError("mask row stride is smaller than its width");
-  for (std::int32_t y = 0; y < grid.height_; ++y) {
+  // Local bounds: the byte stores could alias grid.width_, which would stop
+  // the compiler from vectorising the row loop (it reloaded width per cell).
+  const std::int32_t w = grid.width_, h = grid.height_;
+  for (std::int32_t y = 0; y < h; ++y) {
     const std::uint8_t* row = data + y * row_stride;
     std::uint8_t* out = grid.cells_.data() + grid.index(0, y);
-    for (std::int32_t x = 0; x < grid.width_; ++x) out[x] = row[x] ? kBlocked : kFree;
+    for (std::int32_t x = 0; x < w; ++x) out[x] = row[x] != 0 ? kBlocked : kFree;
   }
   return grid;
 }
