@@ -73,37 +73,10 @@ int run(int argc, char** argv) {
   if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");
 
   std::vector<mmp::Scene> scenes = mmp::load_maps(map_path);
-  if (scenes.empty()) throw mmp::InputError(map_path + ": the file holds no map");
-  std::size_t scene_i = 0, query_i = 0;
-  if (map_index >= 0) {
-    if (static_cast<std::size_t>(map_index) >= scenes.size()) {
-      throw mmp::InputError("--map-index " + std::to_string(map_index) + " is out of range: " + map_path +
-                            " holds " + std::to_string(scenes.size()) + " maps");
-    }
-    scene_i = static_cast<std::size_t>(map_index);
-    query_i = query_index < 0 ? 0 : static_cast<std::size_t>(query_index);
-    if (query_index >= 0 && query_i >= scenes[scene_i].queries.size()) {
-      throw mmp::InputError("--query-index " + std::to_string(query_index) + " is out of range: map " +
-                            std::to_string(map_index) + " has " + std::to_string(scenes[scene_i].queries.size()) + " queries");
-    }
-  } else if (query_index >= 0) {
-    std::size_t remaining = static_cast<std::size_t>(query_index), total = 0;
-    bool located = false;
-    for (std::size_t s = 0; s < scenes.size(); ++s) {
-      total += scenes[s].queries.size();
-      if (!located && remaining < scenes[s].queries.size()) {
-        scene_i = s;
-        query_i = remaining;
-        located = true;
-      } else if (!located) {
-        remaining -= scenes[s].queries.size();
-      }
-    }
-    if (!located) {
-      throw mmp::InputError("--query-index " + std::to_string(query_index) + " is out of range: " + map_path +
-                            " holds " + std::to_string(total) + " queries");
-    }
-  }
+  std::vector<std::size_t> query_counts;
+  for (const mmp::Scene& s : scenes) query_counts.push_back(s.queries.size());
+  const mmp::QueryLocation at = mmp::locate_query(query_counts, map_index, query_index, map_path);
+  const std::size_t scene_i = at.scene, query_i = at.query;
   const mmp::Scene& scene = scenes[scene_i];
   const bool have_query = query_i < scene.queries.size();
   if ((start_text.empty() || goal_text.empty()) && !have_query) {

@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -279,6 +280,20 @@ PYBIND11_MODULE(_core, m) {
       "parse_points",
       [](const std::string& text, const std::string& what) { return to_list(mmp::parse_points(text, what)); },
       py::arg("text"), py::arg("what"), "\"X,Y;X,Y\" -> [(x, y), ...].");
+  m.def(
+      "locate_query",
+      [](const std::vector<std::size_t>& query_counts, std::optional<std::int64_t> map_index,
+         std::optional<std::int64_t> query_index, const std::string& source) {
+        // None = flag absent; a negative index given explicitly is an error, not "absent".
+        for (const auto& [flag, v] : {std::pair{"--map-index", map_index}, std::pair{"--query-index", query_index}}) {
+          if (v && *v < 0) throw mmp::InputError(std::string(flag) + " must be >= 0, got " + std::to_string(*v));
+        }
+        const mmp::QueryLocation at =
+            mmp::locate_query(query_counts, map_index.value_or(-1), query_index.value_or(-1), source);
+        return py::make_tuple(at.scene, at.query);
+      },
+      py::arg("query_counts"), py::arg("map_index"), py::arg("query_index"), py::arg("source"),
+      "(scene, query) named by --map-index / --query-index (None = absent), as mmp_plan reads them.");
   m.def("load_maps", &mmp::load_maps, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
         "Scenes in a .json, .map or .scen file.");
   m.def("parse_json_maps", &mmp::parse_json_maps, py::arg("text"), py::arg("source") = "<string>");

@@ -481,4 +481,39 @@ std::vector<Cell> parse_points(const std::string& text, const std::string& what)
   return out;
 }
 
+QueryLocation locate_query(const std::vector<std::size_t>& query_counts, std::int64_t map_index,
+                           std::int64_t query_index, const std::string& source) {
+  if (query_counts.empty()) throw InputError(source + ": the file holds no map");
+  QueryLocation at;
+  if (map_index >= 0) {
+    if (static_cast<std::uint64_t>(map_index) >= query_counts.size()) {
+      throw InputError("--map-index " + std::to_string(map_index) + " is out of range: " + source +
+                       " holds " + std::to_string(query_counts.size()) + " maps");
+    }
+    at.scene = static_cast<std::size_t>(map_index);
+    if (query_index >= 0) {
+      if (static_cast<std::uint64_t>(query_index) >= query_counts[at.scene]) {
+        throw InputError("--query-index " + std::to_string(query_index) + " is out of range: map " +
+                         std::to_string(map_index) + " of " + source + " has " +
+                         std::to_string(query_counts[at.scene]) + " queries");
+      }
+      at.query = static_cast<std::size_t>(query_index);
+    }
+    return at;
+  }
+  if (query_index < 0) return at;
+  std::uint64_t remaining = static_cast<std::uint64_t>(query_index), total = 0;
+  for (std::size_t s = 0; s < query_counts.size(); ++s) {
+    if (remaining < query_counts[s]) {
+      at.scene = s;
+      at.query = static_cast<std::size_t>(remaining);
+      return at;
+    }
+    remaining -= query_counts[s];
+    total += query_counts[s];
+  }
+  throw InputError("--query-index " + std::to_string(query_index) + " is out of range: " + source +
+                   " holds " + std::to_string(total) + " queries");
+}
+
 }  // namespace mmp

@@ -152,3 +152,22 @@ TEST_CASE("LLM-A* dataset: all 1000 queries solved with collision-free paths") {
   CHECK(queries == 1000);
   CHECK(solved == 1000);
 }
+
+TEST_CASE("locate_query: --query-index counts across maps unless --map-index picks one") {
+  const std::vector<std::size_t> counts = {3, 0, 2};  // queries per map
+  auto at = [&](std::int64_t m, std::int64_t q) {
+    const mmp::QueryLocation l = mmp::locate_query(counts, m, q, "f.json");
+    return std::pair<std::size_t, std::size_t>(l.scene, l.query);
+  };
+  using P = std::pair<std::size_t, std::size_t>;
+  CHECK(at(-1, -1) == P(0, 0));
+  CHECK(at(-1, 2) == P(0, 2));
+  CHECK(at(-1, 3) == P(2, 0));  // map 1 has none, so the 4th query is map 2's first
+  CHECK(at(-1, 4) == P(2, 1));
+  CHECK(at(2, 1) == P(2, 1));
+  CHECK(at(1, -1) == P(1, 0));  // a map with no query: the caller needs --start/--goal
+  CHECK_THROWS_WITH_AS(at(-1, 5), "--query-index 5 is out of range: f.json holds 5 queries", mmp::InputError);
+  CHECK_THROWS_WITH_AS(at(3, -1), "--map-index 3 is out of range: f.json holds 3 maps", mmp::InputError);
+  CHECK_THROWS_WITH_AS(at(1, 0), "--query-index 0 is out of range: map 1 of f.json has 0 queries", mmp::InputError);
+  CHECK_THROWS_AS(mmp::locate_query({}, -1, -1, "f.json"), mmp::InputError);
+}

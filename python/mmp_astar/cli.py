@@ -51,30 +51,12 @@ def select_query(path: str, map_index: Optional[int], query_index: Optional[int]
                  start: Optional[str], goal: Optional[str], threshold: int = 128):
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
-    picks one map (the same rule as ``mmp_plan``)."""
+    picks one map (the core's locate_query, which mmp_plan uses too)."""
+    from ._core import locate_query
     from .maps import load_maps
 
     scenes = load_maps(path, threshold=threshold)
-    if not scenes:
-        raise InputError(f"{path}: the file holds no map")
-    scene_i, query_i = 0, 0
-    if map_index is not None:
-        if not 0 <= map_index < len(scenes):
-            raise InputError(f"--map-index {map_index} is out of range: {path} holds {len(scenes)} maps")
-        scene_i = map_index
-        if query_index is not None:
-            scenes[scene_i].query(query_index)  # range check with a clear message
-            query_i = query_index
-    elif query_index is not None:
-        remaining = query_index
-        for scene_i, s in enumerate(scenes):
-            if remaining < len(s.queries):
-                query_i = remaining
-                break
-            remaining -= len(s.queries)
-        else:
-            total = sum(len(s.queries) for s in scenes)
-            raise InputError(f"--query-index {query_index} is out of range: {path} holds {total} queries")
+    scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, path)
     scene = scenes[scene_i]
     has_query = query_i < len(scene.queries)
     if (start is None or goal is None) and not has_query:

@@ -11,6 +11,7 @@
 //    {type: circle, center: [x, y], radius: r}, {type: mask, cells: [[x, y], ...]}]
 //  - MovingAI .map and .scen (its lengths assume Diagonal::NoCornerCut).
 // Barrier formats: W = range_x[1], H = range_y[1], border cells blocked.
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -58,6 +59,19 @@ std::string read_file(const std::string& path);
 // Loads by extension: .json, .map, .scen (the map named inside it, looked up
 // beside the .scen). Returns one scene per map in the file.
 std::vector<Scene> load_maps(const std::string& path);
+
+// Which scene and which of its queries the flags --map-index M and
+// --query-index N name, given each scene's query count (-1 = flag absent):
+// N counts across all scenes unless M picks one; neither = scene 0, query 0
+// (which need not exist: the caller then needs --start and --goal). Throws
+// InputError naming `source` when M or N is out of range. Shared by mmp_plan
+// and `mmp plan`, so both read the flags alike.
+struct QueryLocation {
+  std::size_t scene = 0;
+  std::size_t query = 0;
+};
+QueryLocation locate_query(const std::vector<std::size_t>& query_counts, std::int64_t map_index,
+                           std::int64_t query_index, const std::string& source);
 
 // Parses "X,Y" and "X,Y;X,Y;..." (for command-line flags).
 Cell parse_point(const std::string& text, const std::string& what);
