@@ -175,6 +175,29 @@ def test_weighted_astar_bounds_and_options():
     assert fin.length == pytest.approx(base.length)
 
 
+@pytest.mark.parametrize("start,goal", [((0, 0), (29, 19)), ((25, 3), (2, 17)), ((3, 18), (27, 0)),
+                                        ((29, 19), (0, 0))])
+def test_prefer_larger_g_walks_straight_through_f_ties(start, goal):
+    # 4-connected, Manhattan heuristic, empty map: g and h are integers, so
+    # every cell of every monotone path has exactly f = C*, and each expanded
+    # one has a deeper neighbour with that f. Deeper-first tie-breaking then
+    # expands exactly one cell per path step, whatever order it gives among
+    # equal depths. (With sqrt(2) steps, rounding in g + h decides most f
+    # "ties" before g does, so no such count holds there.)
+    occ = np.zeros((20, 30), dtype=bool)
+    deep = mmp_astar.search(occ, start, goal, diagonal="never", heuristic="manhattan",
+                            prefer_larger_g=True, skip_stale=True)
+    steps = abs(goal[0] - start[0]) + abs(goal[1] - start[1])
+    assert deep.found and len(deep.path) == steps + 1
+    assert deep.expansions == steps + 1
+    # The reference rule (smaller x first) sweeps f = C* cells unless the
+    # goal lies toward smaller x.
+    ref = mmp_astar.search(occ, start, goal, diagonal="never", heuristic="manhattan")
+    assert ref.length == deep.length
+    if goal[0] > start[0]:
+        assert ref.expansions > 3 * deep.expansions
+
+
 def test_record_sets_match_counts():
     rng = np.random.default_rng(9)
     occ = rng.random((40, 40)) < 0.2

@@ -14,6 +14,7 @@
 #include <string>
 #include <thread>
 #include <type_traits>
+#include <utility>
 
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
@@ -81,73 +82,72 @@ constexpr int kDx[8] = {-1, -1, 0, 1, 1, 1, 0, -1};
 constexpr int kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
 constexpr int kCardinal[4] = {0, 2, 4, 6};
 
-// OPEN entries. Reference mode orders by (f, order), order = x * H + y, so
-// ties go to smaller x, then smaller y; prefer_larger_g puts -g between the
-// two. Keys are unsigned integers: a non-negative double's bit pattern orders
-// like its value (f and g are never negative, never -0.0, never NaN). Two
-// entry types keep the reference entry at 16 bytes.
+// OPEN entries: (f, tie, cell) in 16 bytes, compared as unsigned integers: a non-negative
+// double's bit pattern orders like its value (f and g are never negative,
+// never -0.0, never NaN).
+//  - reference mode: tie = order = x * H + y, so f ties go to smaller x,
+//    then smaller y (SPEC section 5);
+//  - prefer_larger_g: tie = ~float(g) bits, so f ties go to the
+//    larger g, compared in single precision (rounding is monotone, so a
+//    larger g never loses; g values within float precision of each other
+//    tie), then to the smaller padded index (smaller y, then smaller x).
+//    A 64-bit g would make the entry 24 bytes and its three-part compare
+//    branchy; this is a tie-breaking rule beyond reference mode, which needs
+//    no particular order among equal keys.
 inline std::uint64_t key_bits(double v) {
   std::uint64_t bits;
   std::memcpy(&bits, &v, sizeof bits);
   return bits;
 }
+inline std::uint32_t deeper_first(double g) {
+  const float gf = static_cast<float>(g);
+  std::uint32_t bits;
+  std::memcpy(&bits, &gf, sizeof bits);
+  return ~bits;
+}
 
 #if defined(__SIZEOF_INT128__)
-// The reference entry is one 128-bit integer, f << 64 | order << 32 | cell.
-// As a scalar, GCC compiles the heap's choice between two children to
-// conditional moves (a branch there mispredicts about half the time) and
-// keeps entries in registers; as a two-field struct it branched, and spilled
-// and reloaded the moved entry through a store-forwarding stall on every pop.
-// The price: on heaps far larger than the caches, a branch let the CPU run
-// ahead into the next level; measured in docs/benchmarks.md.
-__extension__ using Entry = unsigned __int128;
-inline Entry make_entry(std::uint64_t f, std::uint32_t order, std::uint32_t cell) {
-  return Entry{f} << 64 | Entry{order} << 32 | cell;
+// Each entry is one 128-bit integer, f << 64 | tie << 32 | cell. As a
+// scalar, GCC compiles the heap's choice between two children to conditional
+// moves (a branch there mispredicts about half the time) and keeps entries
+// in registers; as a struct it branched, and spilled and reloaded the moved
+// entry through a store-forwarding stall on every pop. The price: on heaps
+// far larger than the caches, a branch let the CPU run ahead into the next
+// level; measured in docs/benchmarks.md.
+__extension__ using Key128 = unsigned __int128;
+inline Key128 pack(std::uint64_t f, std::uint32_t tie, std::uint32_t cell) {
+  return Key128{f} << 64 | Key128{tie} << 32 | cell;
 }
-inline std::uint32_t entry_cell(const Entry& e) { return static_cast<std::uint32_t>(e); }
-inline std::uint32_t entry_order(const Entry& e) { return static_cast<std::uint32_t>(e >> 32); }
-inline void entry_set_f(Entry& e, std::uint64_t f) { e = Entry{f} << 64 | static_cast<std::uint64_t>(e); }
-inline bool before(const Entry& a, const Entry& b) { return a < b; }
+inline std::uint64_t key_f(Key128 k) { return static_cast<std::uint64_t>(k >> 64); }
+inline std::uint32_t key_tie(Key128 k) { return static_cast<std::uint32_t>(k >> 32); }
+inline std::uint32_t key_cell(Key128 k) { return static_cast<std::uint32_t>(k); }
+inline bool key_before(Key128 a, Key128 b) { return a < b; }
 #else
-struct Entry {
+struct Key128 {
   std::uint64_t f;
-  std::uint64_t order_cell;  // order << 32 | cell
+  std::uint64_t tie_cell;  // tie << 32 | cell
 };
-inline Entry make_entry(std::uint64_t f, std::uint32_t order, std::uint32_t cell) {
-  return Entry{f, std::uint64_t{order} << 32 | cell};
+inline Key128 pack(std::uint64_t f, std::uint32_t tie, std::uint32_t cell) {
+  return Key128{f, std::uint64_t{tie} << 32 | cell};
 }
-inline std::uint32_t entry_cell(const Entry& e) { return static_cast<std::uint32_t>(e.order_cell); }
-inline std::uint32_t entry_order(const Entry& e) { return static_cast<std::uint32_t>(e.order_cell >> 32); }
-inline void entry_set_f(Entry& e, std::uint64_t f) { e.f = f; }
-inline bool before(const Entry& a, const Entry& b) {
-  return (a.f < b.f) | ((a.f == b.f) & (a.order_cell < b.order_cell));
+inline std::uint64_t key_f(Key128 k) { return k.f; }
+inline std::uint32_t key_tie(Key128 k) { return static_cast<std::uint32_t>(k.tie_cell >> 32); }
+inline std::uint32_t key_cell(Key128 k) { return static_cast<std::uint32_t>(k.tie_cell); }
+inline bool key_before(Key128 a, Key128 b) {
+  return (a.f < b.f) | ((a.f == b.f) & (a.tie_cell < b.tie_cell));
 }
 #endif
-
-struct DeepEntry {
-  std::uint64_t f;
-  std::uint64_t tie;         // ~key_bits(g): deeper nodes win f ties
-  std::uint64_t order_cell;  // order << 32 | cell
-};
-inline DeepEntry make_entry(std::uint64_t f, std::uint64_t tie, std::uint32_t order, std::uint32_t cell) {
-  return DeepEntry{f, tie, std::uint64_t{order} << 32 | cell};
-}
-inline std::uint32_t entry_cell(const DeepEntry& e) { return static_cast<std::uint32_t>(e.order_cell); }
-inline std::uint32_t entry_order(const DeepEntry& e) { return static_cast<std::uint32_t>(e.order_cell >> 32); }
-inline void entry_set_f(DeepEntry& e, std::uint64_t f) { e.f = f; }
-inline bool before(const DeepEntry& a, const DeepEntry& b) {
-  return (a.f < b.f) |
-         ((a.f == b.f) & ((a.tie < b.tie) | ((a.tie == b.tie) & (a.order_cell < b.order_cell))));
-}
+// One entry type for both rules: tie = order (reference) or deeper_first(g).
+using Entry = Key128;
 
 // The design card's std::priority_queue, with access to its container for
-// re-keying every entry in O(n) when the target switches. `before` is a total
+// re-keying every entry in O(n) when the target switches. `key_before` is a total
 // order on distinct cells, and equal keys can only be two entries of one
 // cell, which are interchangeable, so the pop sequence is that of any exact
 // priority queue (the reference's heapq included) and of eager re-keying.
 template <class E>
 struct Later {
-  bool operator()(const E& a, const E& b) const { return before(b, a); }
+  bool operator()(const E& a, const E& b) const { return key_before(b, a); }
 };
 
 template <class E>
@@ -243,7 +243,6 @@ void Searcher::begin_query() {
 template <class Metric, bool kPreferDeep>
 void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt,
                    SearchResult& out) {
-  using OpenEntry = std::conditional_t<kPreferDeep, DeepEntry, Entry>;
   const std::uint8_t* cells = grid_.padded();
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
@@ -322,17 +321,28 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   };
   const auto entry = [](double f, double g, std::uint32_t order, std::uint32_t cell) {
     if constexpr (kPreferDeep) {
-      return make_entry(key_bits(f), ~key_bits(g), order, cell);
+      static_cast<void>(order);
+      return pack(key_bits(f), deeper_first(g), cell);
     } else {
       static_cast<void>(g);
-      return make_entry(key_bits(f), order, cell);
+      return pack(key_bits(f), order, cell);
+    }
+  };
+  // (x, y) of an entry's cell: from the order key, or from the padded index.
+  const auto coords = [height, stride](const Entry& e) {
+    if constexpr (kPreferDeep) {
+      const std::uint32_t c = key_cell(e);
+      return std::pair<std::int64_t, std::int64_t>(c % stride - 1, c / stride - 1);
+    } else {
+      const std::uint32_t o = key_tie(e);
+      return std::pair<std::int64_t, std::int64_t>(o / height, o % height);
     }
   };
   const auto order_of = [&](std::int64_t x, std::int64_t y) {
     return static_cast<std::uint32_t>(x * height + y);
   };
 
-  OpenList<OpenEntry> open;
+  OpenList<Entry> open;
   // The counters live in locals, written to `out` once at the end: status
   // bytes are stored through a uint8_t pointer, which may alias anything, so
   // counters in `out` would be reloaded and stored around every such store.
@@ -347,22 +357,22 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   open.push(entry(fvalue(start.x(), start.y(), 0.0), 0.0, order_of(start.x(), start.y()), start_idx));
 
   while (!open.empty()) {
-    const OpenEntry top = open.top();
+    const Entry top = open.top();
     open.pop();
     if (!open.empty()) {
       // The next pop is usually the new top: start loading its rows now, so
       // they arrive while this node is expanded (OPEN jumps across the map,
       // and a row above or below is a cache miss otherwise).
-      const std::uint32_t next = entry_cell(open.top());
+      const std::uint32_t next = key_cell(open.top());
       for (const std::uint32_t row : {next - stride, next, next + stride}) {
         __builtin_prefetch(cells + row);
         __builtin_prefetch(status + row);
       }
       __builtin_prefetch(gs + next);
     }
-    touched.lo = std::min(touched.lo, entry_cell(top));
-    touched.hi = std::max(touched.hi, entry_cell(top));
-    std::uint8_t& cur = status[entry_cell(top)];
+    touched.lo = std::min(touched.lo, key_cell(top));
+    touched.hi = std::max(touched.hi, key_cell(top));
+    std::uint8_t& cur = status[key_cell(top)];
     if (state(cur) == kClosed) {
       // Stale entry. The reference pops it, counts it, and scans its
       // neighbours again (no g can improve, but the target check runs).
@@ -379,20 +389,20 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       ++expansions;
       ++operations;
     }
-    if (entry_cell(top) == goal_idx) {
+    if (key_cell(top) == goal_idx) {
       out.found = true;
       break;
     }
-    const std::int64_t px = entry_order(top) / height, py = entry_order(top) % height;
-    const double gcur = gs[entry_cell(top)];
+    const auto [px, py] = coords(top);
+    const double gcur = gs[key_cell(top)];
     for (int j = 0; j < ndirs; ++j) {
       const int d = dirs[j];
-      const std::uint32_t nidx = entry_cell(top) + offsets[d];
+      const std::uint32_t nidx = key_cell(top) + offsets[d];
       const std::uint8_t code = cells[nidx];
       if (code == kOutside) continue;  // not part of the map: never generated
       bool move_ok = code == kFree;
       if (move_ok && corner_rule && kDx[d] != 0 && kDy[d] != 0) {
-        move_ok = cells[entry_cell(top) + kDx[d]] == kFree && cells[entry_cell(top) + kDy[d] * stride] == kFree;
+        move_ok = cells[key_cell(top) + kDx[d]] == kFree && cells[key_cell(top) + kDy[d] * stride] == kFree;
       }
       if (nidx == target_idx && target_idx != goal_idx && (move_ok || !opt.switch_on_free_only)) {
         ++ti;
@@ -402,10 +412,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         wk = target_weight();
         out.switches.push_back(TargetSwitch{operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
-        for (OpenEntry& e : open.entries()) {
-          const double g = gs[entry_cell(e)];
-          entry_set_f(e, key_bits(fvalue(entry_order(e) / height, entry_order(e) % height, g)));
-          if constexpr (kPreferDeep) e.tie = ~key_bits(g);
+        for (Entry& e : open.entries()) {
+          const double g = gs[key_cell(e)];
+          const auto [ex, ey] = coords(e);
+          e = pack(key_bits(fvalue(ex, ey, g)), kPreferDeep ? deeper_first(g) : key_tie(e), key_cell(e));
         }
         open.reheap();
       }

@@ -51,7 +51,8 @@ struct SearchOptions {
   Diagonal diagonal = Diagonal::Always;
   double weight = 1.0;                 // w >= 1 on the goal term (weighted A*)
   // Beyond reference mode (off by default; reported separately):
-  bool prefer_larger_g = false;        // f ties go to the deeper node first
+  bool prefer_larger_g = false;        // f ties go to the larger g (compared in single
+                                       // precision), then to the smaller y, then x
   bool skip_stale = false;             // stale pops are neither counted nor re-scanned
   bool switch_on_free_only = false;    // only a collision-free generation advances the target
   bool admissible_finish = false;      // no waypoint term once the target is the goal
