@@ -356,9 +356,23 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   peak_open = 1;
   open.push(entry(fvalue(start.x(), start.y(), 0.0), 0.0, order_of(start.x(), start.y()), start_idx));
 
-  while (!open.empty()) {
-    const Entry top = open.top();
-    open.pop();
+  // Bypass: the best entry an expansion creates is not pushed when it is
+  // before OPEN's top; it is then the next pop, taken straight from here
+  // (along corridors and f-tie chains, most pops are). Any exact priority
+  // queue pops the minimum of its keys, so the pop sequence is unchanged; the
+  // heap just holds one entry fewer and skips a push and a sift-down.
+  bool have_next = false;
+  Entry next_entry{};
+
+  while (have_next || !open.empty()) {
+    Entry top;
+    if (have_next) {
+      top = next_entry;
+      have_next = false;
+    } else {
+      top = open.top();
+      open.pop();
+    }
     if (!open.empty()) {
       // The next pop is usually the new top: start loading its rows now, so
       // they arrive while this node is expanded (OPEN jumps across the map,
@@ -395,6 +409,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     }
     const auto [px, py] = coords(top);
     const double gcur = gs[key_cell(top)];
+    bool have_best = false;  // the best entry this expansion created, not yet pushed
+    Entry best{};
     for (int j = 0; j < ndirs; ++j) {
       const int d = dirs[j];
       const std::uint32_t nidx = key_cell(top) + offsets[d];
@@ -412,6 +428,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         wk = target_weight();
         out.switches.push_back(TargetSwitch{operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
                                             Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
+        if (have_best) {  // every entry is re-keyed: it must be in OPEN
+          open.push(best);
+          have_best = false;
+        }
         for (Entry& e : open.entries()) {
           const double g = gs[key_cell(e)];
           const auto [ex, ey] = coords(e);
@@ -437,7 +457,24 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
           if (++open_count > peak_open) peak_open = open_count;
         }
         const std::int64_t nx = px + kDx[d], ny = py + kDy[d];
-        open.push(entry(fvalue(nx, ny, ng), ng, order_of(nx, ny), nidx));
+        const Entry e = entry(fvalue(nx, ny, ng), ng, order_of(nx, ny), nidx);
+        if (!have_best) {
+          best = e;
+          have_best = true;
+        } else if (key_before(e, best)) {
+          open.push(best);
+          best = e;
+        } else {
+          open.push(e);
+        }
+      }
+    }
+    if (have_best) {
+      if (open.empty() || key_before(best, open.top())) {
+        next_entry = best;
+        have_next = true;
+      } else {
+        open.push(best);
       }
     }
   }
