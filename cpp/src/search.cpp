@@ -204,16 +204,13 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
 
   const auto t0 = std::chrono::steady_clock::now();
   const bool deep = options.prefer_larger_g;
+  // 4-connected steps all cost 1, so g is an exact integer: kept as int32 it
+  // halves the g pool's memory traffic, and converts to the same double.
+  const bool unit = options.diagonal == Diagonal::Never;
   switch (options.heuristic) {
-    case Heuristic::Euclidean:
-      deep ? run<Euclidean, true>(start, goal, options, out) : run<Euclidean, false>(start, goal, options, out);
-      break;
-    case Heuristic::Octile:
-      deep ? run<Octile, true>(start, goal, options, out) : run<Octile, false>(start, goal, options, out);
-      break;
-    case Heuristic::Manhattan:
-      deep ? run<Manhattan, true>(start, goal, options, out) : run<Manhattan, false>(start, goal, options, out);
-      break;
+    case Heuristic::Euclidean: dispatch<Euclidean>(deep, unit, start, goal, options, out); break;
+    case Heuristic::Octile: dispatch<Octile>(deep, unit, start, goal, options, out); break;
+    case Heuristic::Manhattan: dispatch<Manhattan>(deep, unit, start, goal, options, out); break;
   }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
@@ -226,7 +223,7 @@ void Searcher::begin_query() {
     // mmap memory, so there is no clearing pass before the first search and
     // pages of cells the search never generates are never made resident.
     status_.reset(static_cast<std::uint8_t*>(std::calloc(n, 1)));
-    g_.reset(static_cast<double*>(std::calloc(n, sizeof(double))));
+    g_.reset(static_cast<unsigned char*>(std::calloc(n, sizeof(double))));
     if (!status_ || !g_) throw std::bad_alloc();
     pool_cells_ = n;
     epoch_ = 0;
@@ -240,7 +237,17 @@ void Searcher::begin_query() {
   }
 }
 
-template <class Metric, bool kPreferDeep>
+template <class Metric>
+void Searcher::dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& opt,
+                        SearchResult& out) {
+  if (deep) {
+    unit ? run<Metric, true, std::int32_t>(start, goal, opt, out) : run<Metric, true, double>(start, goal, opt, out);
+  } else {
+    unit ? run<Metric, false, std::int32_t>(start, goal, opt, out) : run<Metric, false, double>(start, goal, opt, out);
+  }
+}
+
+template <class Metric, bool kPreferDeep, class G>
 void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt,
                    SearchResult& out) {
   const std::uint8_t* cells = grid_.padded();
@@ -248,7 +255,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   const std::int32_t stride = grid_.stride();
   begin_query();
   std::uint8_t* const status = status_.get();
-  double* const gs = g_.get();
+  G* const gs = reinterpret_cast<G*>(g_.get());
   // Local copies: stores through `status` could alias the members.
   const std::uint32_t base = epoch_ << 5;
   const auto state = [base](std::uint8_t s) -> std::uint32_t { return s >= base ? (s & 3u) : 0u; };
@@ -350,7 +357,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
   status[start_idx] = mark(kOpen, 0);  // the start has no parent; its direction is never read
   touched.lo = touched.hi = start_idx;
-  gs[start_idx] = 0.0;
+  gs[start_idx] = G{0};
   storage = 1;
   open_count = 1;
   peak_open = 1;
@@ -408,7 +415,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       break;
     }
     const auto [px, py] = coords(top);
-    const double gcur = gs[key_cell(top)];
+    const G gcur = gs[key_cell(top)];
     bool have_best = false;  // the best entry this expansion created, not yet pushed
     Entry best{};
     for (int j = 0; j < ndirs; ++j) {
@@ -433,7 +440,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
           have_best = false;
         }
         for (Entry& e : open.entries()) {
-          const double g = gs[key_cell(e)];
+          const double g = static_cast<double>(gs[key_cell(e)]);
           const auto [ex, ey] = coords(e);
           e = pack(key_bits(fvalue(ex, ey, g)), kPreferDeep ? deeper_first(g) : key_tie(e), key_cell(e));
         }
@@ -449,7 +456,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       }
       // A cell generated only as blocked (or as a corner-cut diagonal) has
       // no g yet: it is infinite.
-      const double ng = gcur + steps[d];
+      const G ng = gcur + static_cast<G>(steps[d]);
       if (st == kOpen ? ng < gs[nidx] : true) {
         gs[nidx] = ng;
         nb = mark(kOpen, d);

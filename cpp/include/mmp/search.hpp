@@ -20,7 +20,8 @@
 //    (blocked ones included).
 //
 // Memory per padded cell, reused across queries: one byte of grid, one status
-// byte (query epoch, state, parent direction) and one 8-byte g. The status
+// byte (query epoch, state, parent direction) and one g (a double; an exact
+// int32 in the first half of that slot when every step costs 1). The status
 // bytes are what the search reads for every neighbour (fresh? closed?), so
 // they are kept dense: 64 cells per cache line instead of 4 for a 16-byte
 // node. g is read only for free cells that are not closed. Both pools are
@@ -97,8 +98,12 @@ class Searcher {
   struct PoolFree {
     void operator()(void* pool) const noexcept { std::free(pool); }
   };
-  // One loop per metric and tie rule, so neither is decided per node.
-  template <class Metric, bool kPreferDeep>
+  // One loop per metric, tie rule and g type (int32 when every step costs 1,
+  // else double), so none of them is decided per node.
+  template <class Metric>
+  void dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& options,
+                SearchResult& out);
+  template <class Metric, bool kPreferDeep, class G>
   void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
   void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
 
@@ -106,7 +111,9 @@ class Searcher {
   // status_[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
   // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
   std::unique_ptr<std::uint8_t[], PoolFree> status_;
-  std::unique_ptr<double[], PoolFree> g_;  // valid only where status_ says generated this epoch
+  // g per cell, as double or int32 (raw storage for 8 bytes a cell); valid
+  // only where status_ says generated this epoch.
+  std::unique_ptr<unsigned char[], PoolFree> g_;
   std::size_t pool_cells_ = 0;
   std::uint32_t epoch_ = 0;  // 1..7
   // Padded index range whose status bytes may hold a non-zero epoch: cleared
