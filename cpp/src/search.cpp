@@ -491,7 +491,6 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   out.peak_open = peak_open;
   out.target_switches = k;
 
-
   const auto cell_of = [&](std::uint32_t idx) {
     return Cell(static_cast<std::int32_t>(idx % stride) - 1, static_cast<std::int32_t>(idx / stride) - 1);
   };
