@@ -5,6 +5,7 @@ import base64
 import io
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -160,6 +161,9 @@ def test_cli_plan_on_llm_astar_file_movingai_and_png(tmp_path, dataset_path):
     (["plan", "--map", str(DEMO), "--start", "5;5", "--goal", "5,5"], "X,Y"),
     (["plan", "--map", str(DEMO), "--alpha", "1.5", "--waypoints", "14,12"], "alpha"),
     (["plan", "--map", str(DEMO), "--query-index", "7"], "out of range"),
+    (["plan", "--map", str(DEMO), "--query-index", "99999999999999999999"], "too large"),
+    (["plan", "--map", str(DEMO), "--map-index", "-1"], "not a non-negative integer"),
+    (["plan", "--map", str(DEMO), "--map-index", "1"], "--map-index 1 is out of range"),
     (["plan", "--map", str(DEMO), "--llm", "nonsense"], "--llm"),
     (["plan", "--map", str(DEMO), "--llm", "replay:openai:gpt-4o-mini"], "cache"),
     (["plan", "--map", str(REPO / "README.md")], "unsupported"),
@@ -173,6 +177,40 @@ def test_cli_bad_input_is_one_line_exit_2(args, needle):
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], stderr
     assert "Traceback" not in stderr
+
+
+MMP_PLAN = shutil.which("mmp_plan", path=os.path.dirname(sys.executable)) or shutil.which("mmp_plan")
+
+
+@pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
+@pytest.mark.parametrize("args, needle", [
+    (["--map", "/nonexistent.json"], "cannot read"),
+    (["--map", str(DEMO), "--query-index", "7"], "out of range"),
+    (["--map", str(DEMO), "--query-index", "99999999999999999999"], "too large"),
+    (["--map", str(DEMO), "--map-index", "-1"], "not a non-negative integer"),
+    (["--map", str(DEMO), "--map-index", "1"], "--map-index 1 is out of range"),
+    (["--map", str(DEMO), "--alpha", "0"], "alpha"),
+    (["--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
+    (["--bogus"], "unknown option"),
+])
+def test_mmp_plan_bad_input_is_one_line_exit_2(args, needle):
+    proc = subprocess.run([MMP_PLAN, *args], capture_output=True, text=True, timeout=60)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and proc.stdout == "", proc.stderr
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+
+
+def test_both_front_ends_pick_the_same_query_across_maps():
+    # --query-index counts across the maps of an environment list in both.
+    dataset = REPO.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
+    if MMP_PLAN is None or not dataset.exists():
+        pytest.skip("needs mmp_plan and the LLM-A* dataset")
+    plan = json.loads(subprocess.run([MMP_PLAN, "--map", str(dataset), "--query-index", "13"],
+                                     capture_output=True, text=True, timeout=60, check=True).stdout)
+    rc, stdout, _ = run_cli("plan", "--map", str(dataset), "--query-index", "13", "--method", "astar", "--json")
+    mine = json.loads(stdout)
+    assert rc == 0 and mine["start"] == plan["start"] and mine["goal"] == plan["goal"]
+    assert mine["operations"] == plan["operations"] and mine["map"] == plan["map"]
 
 
 def test_cli_truncated_json_is_a_clear_error(tmp_path):

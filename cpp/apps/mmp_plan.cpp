@@ -1,6 +1,7 @@
 // mmp_plan: plan one query with the native core, no Python needed.
 // Map + waypoints in, one JSON object out (SPEC section 9). Exit status 2
 // for bad input (one line on stderr naming it), 1 for other failures.
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -34,8 +35,10 @@ double parse_number(const std::string& text, const std::string& flag) {
 
 long long parse_index(const std::string& text, const std::string& flag) {
   char* end = nullptr;
+  errno = 0;
   const long long v = std::strtoll(text.c_str(), &end, 10);
   if (text.empty() || *end != '\0' || v < 0) throw mmp::InputError(flag + " '" + text + "' is not a non-negative integer");
+  if (errno == ERANGE) throw mmp::InputError(flag + " '" + text + "' is too large");
   return v;
 }
 

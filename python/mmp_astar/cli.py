@@ -47,6 +47,21 @@ def demo_scene_path() -> Path:
     raise MMPError("the bundled demo scene is missing from this installation")
 
 
+def _index(text: str) -> int:
+    """An argparse type for --map-index / --query-index: the same range as
+    mmp_plan (a non-negative 64-bit integer), so a huge value is a one-line
+    error, not an overflow in the core's binding."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a non-negative integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a non-negative integer")
+    if value >= 2 ** 63:
+        raise argparse.ArgumentTypeError(f"'{text}' is too large")
+    return value
+
+
 def select_query(path: str, map_index: Optional[int], query_index: Optional[int],
                  start: Optional[str], goal: Optional[str], threshold: int = 128):
     """The scene and (start, goal) that the flags name. ``--query-index``
@@ -296,8 +311,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _add_query_flags(p) -> None:
     p.add_argument("--map", help="map file: LLM-A*/MMP-A* .json, MovingAI .map/.scen, .png/.pgm, ROS .yaml")
-    p.add_argument("--map-index", type=int, help="map inside an environment list (default 0)")
-    p.add_argument("--query-index", type=int, help="query in the file (counts across maps unless --map-index)")
+    p.add_argument("--map-index", type=_index, help="map inside an environment list (default 0)")
+    p.add_argument("--query-index", type=_index, help="query in the file (counts across maps unless --map-index)")
     p.add_argument("--start", help="X,Y (overrides the file's query)")
     p.add_argument("--goal", help="X,Y (overrides the file's query)")
     p.add_argument("--threshold", type=int, default=128,
