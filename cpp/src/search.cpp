@@ -8,12 +8,10 @@
 #include <cstring>
 #include <exception>
 #include <limits>
-#include <mutex>
 #include <new>
 #include <queue>
 #include <string>
 #include <thread>
-#include <type_traits>
 #include <utility>
 
 #include "mmp/errors.hpp"
@@ -118,7 +116,6 @@ __extension__ using Key128 = unsigned __int128;
 inline Key128 pack(std::uint64_t f, std::uint32_t tie, std::uint32_t cell) {
   return Key128{f} << 64 | Key128{tie} << 32 | cell;
 }
-inline std::uint64_t key_f(Key128 k) { return static_cast<std::uint64_t>(k >> 64); }
 inline std::uint32_t key_tie(Key128 k) { return static_cast<std::uint32_t>(k >> 32); }
 inline std::uint32_t key_cell(Key128 k) { return static_cast<std::uint32_t>(k); }
 inline bool key_before(Key128 a, Key128 b) { return a < b; }
@@ -130,7 +127,6 @@ struct Key128 {
 inline Key128 pack(std::uint64_t f, std::uint32_t tie, std::uint32_t cell) {
   return Key128{f, std::uint64_t{tie} << 32 | cell};
 }
-inline std::uint64_t key_f(Key128 k) { return k.f; }
 inline std::uint32_t key_tie(Key128 k) { return static_cast<std::uint32_t>(k.tie_cell >> 32); }
 inline std::uint32_t key_cell(Key128 k) { return static_cast<std::uint32_t>(k.tie_cell); }
 inline bool key_before(Key128 a, Key128 b) {
@@ -336,7 +332,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     }
   };
   // (x, y) of an entry's cell: from the order key, or from the padded index.
-  const auto coords = [height, stride](const Entry& e) {
+  const auto coords = [&](const Entry& e) {
     if constexpr (kPreferDeep) {
       const std::uint32_t c = key_cell(e);
       return std::pair<std::int64_t, std::int64_t>(c % stride - 1, c / stride - 1);
