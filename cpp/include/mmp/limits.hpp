@@ -1,7 +1,7 @@
 #pragma once
 // Explicit size limits, checked where input enters, so that no size
 // arithmetic downstream can overflow and no request can exhaust memory by
-// accident. The search needs about 17 bytes per cell (see search.hpp).
+// accident. The search needs at most 10 bytes per cell (see search.hpp).
 //
 // Where each is enforced (cpp/tests/test_limits.cpp checks every one):
 //  - kMaxSide, kMaxCells: Grid's constructor (every loader and the bindings
