@@ -7,7 +7,9 @@ pybind11 module cannot share a process), alternating old/new `--rounds`
 times; a row reports the fastest core time (`result.wall_time_s`, a fresh
 Searcher per call, or with --reuse one Searcher per configuration whose pools
 a first search has touched) over all rounds, so machine noise counts against
-neither. The same build run with and without --reuse shows what the first
+neither. A last row per random map times 3000 short seeded queries (at most
+15 cells apart) on one reused Searcher, wall time in Python, the case where
+clearing the pools between queries would dominate. The same build run with and without --reuse shows what the first
 touch of fresh pools costs.
 
     cp .venv/lib/python3.11/site-packages/mmp_astar/_core*.so /tmp/old_core.so
@@ -26,6 +28,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -56,7 +59,37 @@ def child(so_path: str, files: list[str], repeats: int, reuse: bool) -> None:
                                     prefer_larger_g=deep, skip_stale=deep)
                 best, exp = min(best, r.wall_time_s), r.expansions
             out[f"{f}|{diag}|{heur}|{deep}"] = (best, exp)
+        # Many short queries on one Searcher: what reusing its pools costs
+        # (the status epochs wrap every 7 queries and clear what was marked).
+        if "random" in os.path.basename(f):
+            queries = short_queries(occ, 3000)
+            searcher = core.Searcher(grid)
+            best, exp = float("inf"), 0
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                exp = sum(searcher.search(s, g, [], diagonal="never", heuristic="manhattan").expansions
+                          for s, g in queries)
+                best = min(best, time.perf_counter() - t0)
+            out[f"{f}|short|3000 x 4-conn|reused"] = (best, exp)
     print(json.dumps(out))
+
+
+def short_queries(occ: np.ndarray, count: int, seed: int = 0) -> list:
+    """Seeded queries at most 15 cells apart on each axis, start and goal in
+    the component of (0, 0) (a goal walled off would search the whole map)."""
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(~occ)
+    n_y, n_x = occ.shape
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        x, y = (int(v) for v in rng.integers(0, (n_x, n_y)))
+        dx, dy = (int(v) for v in rng.integers(-15, 16, 2))
+        gx, gy = min(max(x + dx, 0), n_x - 1), min(max(y + dy, 0), n_y - 1)
+        if labels[y, x] == labels[gy, gx] == labels[0, 0]:
+            out.append(((x, y), (gx, gy)))
+    return out
 
 
 def main() -> int:
@@ -100,7 +133,8 @@ def main() -> int:
             f, diag, heur, deep = key.split("|")
             (to, eo), (tn, en) = best["old"][key], best["new"][key]
             same = "" if eo == en else f" (old {eo:,})"
-            print(f"| {names[f]} | {diag}/{heur} | {'deep ties' if deep == 'True' else 'reference'} | "
+            mode = {"True": "deep ties", "False": "reference"}.get(deep, deep)
+            print(f"| {names[f]} | {diag}/{heur} | {mode} | "
                   f"{to * 1e3:.1f} | {tn * 1e3:.1f} | {to / tn:.2f} | {en:,}{same} | {en / tn / 1e6:.2f} |")
     return 0
 

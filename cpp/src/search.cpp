@@ -223,12 +223,19 @@ void Searcher::begin_query() {
     if (!status_ || !g_) throw std::bad_alloc();
     pool_cells_ = n;
     epoch_ = 0;
-    dirty_begin_ = dirty_end_ = 0;
+    dirty_count_ = 0;
   }
   if (++epoch_ == 8) {
-    // Three epoch bits: every seventh query clears what the last seven touched.
-    std::fill(status_.get() + dirty_begin_, status_.get() + dirty_end_, std::uint8_t{0});
-    dirty_begin_ = dirty_end_ = 0;
+    // Three epoch bits: every eighth query clears what the last seven marked.
+    const std::size_t stride = static_cast<std::size_t>(grid_.stride());
+    for (std::size_t i = 0; i < dirty_count_; ++i) {
+      const DirtyBox& b = dirty_[i];
+      for (std::int32_t y = b.y0; y <= b.y1; ++y) {
+        std::uint8_t* row = status_.get() + static_cast<std::size_t>(y) * stride;
+        std::fill(row + b.x0, row + b.x1 + 1, std::uint8_t{0});
+      }
+    }
+    dirty_count_ = 0;
     epoch_ = 1;
   }
 }
@@ -258,26 +265,27 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   const auto mark = [base](std::uint32_t st, int parent_dir) {
     return static_cast<std::uint8_t>(base | (static_cast<std::uint32_t>(parent_dir) << 2) | st);
   };
-  // Lowest and highest padded index marked as start or scanned: every cell
-  // this query marks is within one row and one column of them. Merged into
-  // the dirty range on every exit, exceptions included.
+  // Bounding box of the start and every scanned cell: each cell this query
+  // marks is within one row and one column of it. Recorded on every exit,
+  // exceptions included, so the next clear finds every mark.
   struct Touched {
     Searcher& searcher;
-    std::size_t reach;
-    std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
-    ~Touched() {
-      if (lo > hi) return;
-      const std::size_t begin = lo > reach ? lo - reach : 0;
-      const std::size_t end = std::min(searcher.pool_cells_, std::size_t{hi} + reach + 1);
-      if (searcher.dirty_begin_ == searcher.dirty_end_) {
-        searcher.dirty_begin_ = begin;
-        searcher.dirty_end_ = end;
-      } else {
-        searcher.dirty_begin_ = std::min(searcher.dirty_begin_, begin);
-        searcher.dirty_end_ = std::max(searcher.dirty_end_, end);
-      }
+    std::int64_t x0 = std::numeric_limits<std::int64_t>::max(), y0 = x0, x1 = -1, y1 = -1;
+    void add(std::int64_t x, std::int64_t y) {
+      x0 = std::min(x0, x);
+      y0 = std::min(y0, y);
+      x1 = std::max(x1, x);
+      y1 = std::max(y1, y);
     }
-  } touched{*this, static_cast<std::size_t>(stride) + 1};
+    ~Touched() {
+      if (x1 < 0) return;
+      // Padded coordinates are x + 1, y + 1; one more each way for the
+      // neighbours. That stays inside the padded grid.
+      searcher.dirty_[searcher.dirty_count_++] = DirtyBox{
+          static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
+          static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
+    }
+  } touched{*this};
 
   std::int32_t offsets[8];
   double steps[8];
@@ -352,7 +360,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   std::int64_t open_count = 0, operations = 0, storage = 0, expansions = 0, peak_open = 0;
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
   status[start_idx] = mark(kOpen, 0);  // the start has no parent; its direction is never read
-  touched.lo = touched.hi = start_idx;
+  touched.add(start.x(), start.y());
   gs[start_idx] = G{0};
   storage = 1;
   open_count = 1;
@@ -387,8 +395,6 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       }
       __builtin_prefetch(gs + next);
     }
-    touched.lo = std::min(touched.lo, key_cell(top));
-    touched.hi = std::max(touched.hi, key_cell(top));
     std::uint8_t& cur = status[key_cell(top)];
     if (state(cur) == kClosed) {
       // Stale entry. The reference pops it, counts it, and scans its
@@ -411,6 +417,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       break;
     }
     const auto [px, py] = coords(top);
+    touched.add(px, py);
     const G gcur = gs[key_cell(top)];
     bool have_best = false;  // the best entry this expansion created, not yet pushed
     Entry best{};

@@ -27,6 +27,7 @@
 // node. g is read only for free cells that are not closed. Both pools are
 // zero-filled on demand (calloc), so a search pays, in time and resident
 // memory, only for the pages of cells it generates.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -116,9 +117,14 @@ class Searcher {
   std::unique_ptr<unsigned char[], PoolFree> g_;
   std::size_t pool_cells_ = 0;
   std::uint32_t epoch_ = 0;  // 1..7
-  // Padded index range whose status bytes may hold a non-zero epoch: cleared
-  // (only this range) when the epoch wraps.
-  std::size_t dirty_begin_ = 0, dirty_end_ = 0;
+  // Padded bounding box (inclusive) of the status bytes one query may have
+  // marked; one per query since the last clear, cleared box by box when the
+  // epoch wraps, so many small queries on a big map clear little.
+  struct DirtyBox {
+    std::int32_t x0, y0, x1, y1;
+  };
+  std::array<DirtyBox, 7> dirty_{};
+  std::size_t dirty_count_ = 0;
 };
 
 SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
