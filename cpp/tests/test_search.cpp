@@ -15,6 +15,12 @@ Grid bordered(int w, int h) {
   g.block_border();
   return g;
 }
+// Two searches of one query agree in what they found and what it cost.
+void check_same_search(const mmp::SearchResult& a, const mmp::SearchResult& b) {
+  CHECK(a.operations == b.operations);
+  CHECK(a.storage == b.storage);
+  CHECK(a.path == b.path);
+}
 }  // namespace
 
 // The expected numbers in these cases were worked out by hand from the rules
@@ -68,9 +74,7 @@ TEST_CASE("no waypoints: A*, LLM-A* and MMP-A* are the same search") {
     opt.alpha = alpha;
     auto a = mmp::search(g, Cell(3, 3), Cell(27, 4), {}, opt);
     auto b = mmp::search(g, Cell(3, 3), Cell(27, 4));
-    CHECK(a.operations == b.operations);
-    CHECK(a.storage == b.storage);
-    CHECK(a.path == b.path);
+    check_same_search(a, b);
   }
 }
 
@@ -147,9 +151,7 @@ TEST_CASE("a Searcher reused across queries gives the same results as fresh ones
     CAPTURE(i);
     auto a = s.search(start, goal, {}, opt);
     auto b = mmp::search(g, start, goal, {}, opt);
-    CHECK(a.operations == b.operations);
-    CHECK(a.storage == b.storage);
-    CHECK(a.path == b.path);
+    check_same_search(a, b);
     CHECK(a.closed_cells == b.closed_cells);
     CHECK(a.open_cells == b.open_cells);
   }
