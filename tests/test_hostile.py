@@ -184,6 +184,20 @@ def test_wrong_shape_json_is_endpoint_error_or_text(monkeypatch, body):
         assert result.finish_reason is None or isinstance(result.finish_reason, str)
 
 
+def assert_total_deadline_ends(trickle, monkeypatch):
+    """A 1 s whole-request deadline ends a call to a server that trickles
+    bytes (at least 5 sent) well inside each socket read timeout."""
+    with RawServer(trickle) as srv:
+        client = client_for(srv.base_url, monkeypatch, total_timeout_s=1.0)
+        t0 = time.monotonic()
+        with pytest.raises(EndpointTimeout, match="total deadline") as info:
+            client.complete("q")
+        assert 0.9 < time.monotonic() - t0 < 3.0
+        assert srv.stats["sent"] >= 5  # it really was trickling
+    assert info.value.retryable
+    no_canary(info.value)
+
+
 def test_trickling_server_hits_the_total_deadline(monkeypatch):
     # One byte every 50 ms: each socket read succeeds well inside the 2 s read
     # timeout, so only a whole-request deadline can end the call.
@@ -195,16 +209,7 @@ def test_trickling_server_hits_the_total_deadline(monkeypatch):
             stats["sent"] += 1
             time.sleep(0.05)
 
-    with RawServer(trickle) as srv:
-        client = client_for(srv.base_url, monkeypatch, total_timeout_s=1.0)
-        t0 = time.monotonic()
-        with pytest.raises(EndpointTimeout, match="total deadline") as info:
-            client.complete("q")
-        elapsed = time.monotonic() - t0
-        assert 0.9 < elapsed < 3.0
-        assert srv.stats["sent"] >= 5  # it really was trickling
-    assert info.value.retryable
-    no_canary(info.value)
+    assert_total_deadline_ends(trickle, monkeypatch)
 
 
 def test_server_trickling_headers_hits_the_total_deadline(monkeypatch):
@@ -216,15 +221,7 @@ def test_server_trickling_headers_hits_the_total_deadline(monkeypatch):
             stats["sent"] += 1
             time.sleep(0.05)
 
-    with RawServer(trickle) as srv:
-        client = client_for(srv.base_url, monkeypatch, total_timeout_s=1.0)
-        t0 = time.monotonic()
-        with pytest.raises(EndpointTimeout, match="total deadline") as info:
-            client.complete("q")
-        assert 0.9 < time.monotonic() - t0 < 3.0
-        assert srv.stats["sent"] >= 5
-    assert info.value.retryable
-    no_canary(info.value)
+    assert_total_deadline_ends(trickle, monkeypatch)
 
 
 def test_trickle_with_retries_stays_bounded(monkeypatch):
