@@ -14,7 +14,10 @@ cells: its cost callback only looks at the destination cell), which is our
 
 Every path is validated (legal steps, free cells, right end points) and its
 cost recomputed in double precision; the costs must agree to 1e-6 relative
-before any time is reported. Times are medians of N repeats in this process;
+before any time is reported. Times are medians of N repeats in this process:
+"call" is a repeated call (its search pools come from the pool cache, as for
+any user calling again on a map of the same shape), "cold call" one with the
+cache emptied first (fresh pools, as for a first call);
 after all timing, peak memory is measured in a fresh child process per (configuration, solver)
 from the rise of VmHWM over VmRSS in /proc/self/status, after resetting the
 high-water mark (write "5" to /proc/self/clear_refs) once the map is loaded,
@@ -275,10 +278,19 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
             return res
 
         t_ours, r = median_time(ours_call, repeats)
+
+        def cold_call():
+            # The first search on this map shape: no pools in the cache.
+            mmp_astar.set_pool_cache_limit(mmp_astar.set_pool_cache_limit(0))
+            t0 = time.perf_counter()
+            ours_call()
+            return time.perf_counter() - t0
+
+        t_cold = statistics.median(cold_call() for _ in range(repeats))
         row = {
             "n": n, "map": m["kind"], "model": name, "mode": mode, "peer": peer, "diagonal": diagonal,
             "heuristic": heuristic, "cost": costs[mode], "cost_peer": c_peer,
-            "t_ours": t_ours, "t_core": statistics.median(core), "t_grid": t_grid, "t_peer": t_peer,
+            "t_ours": t_ours, "t_cold": t_cold, "t_core": statistics.median(core), "t_grid": t_grid, "t_peer": t_peer,
             "expansions": r.expansions, "operations": r.operations, "peak_open": r.peak_open,
             "file": m["file"], "options": options,
         }
@@ -301,8 +313,9 @@ def add_memory(rows: list[dict]) -> None:
 
 
 def fmt_table(rows: list[dict]) -> str:
-    head = ("| size | map | model (ours vs peer) | ours mode | path cost | ours call ms | ours core ms "
-            "| grid conv ms | peer ms | peer/ours (call) | peer/ours (core) | expansions "
+    head = ("| size | map | model (ours vs peer) | ours mode | path cost | ours call ms | ours cold call ms "
+            "| ours core ms | grid conv ms | peer ms | peer/ours (call) | peer/ours (cold call) "
+            "| peer/ours (core) | expansions "
             "| M exp/s core | M exp/s call | peak B/cell ours | peak B/cell peer |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for w in rows:
@@ -310,9 +323,9 @@ def fmt_table(rows: list[dict]) -> str:
         mem_p = f"{w['mem_peer']:.1f}" if "mem_peer" in w else "-"
         lines.append(
             f"| {w['n']}^2 | {w['map']} | {w['model']} {w['diagonal']}/{w['heuristic']} vs {w['peer']} | {w['mode']} "
-            f"| {w['cost']:.4f} | {w['t_ours'] * 1e3:.1f} | {w['t_core'] * 1e3:.1f} "
+            f"| {w['cost']:.4f} | {w['t_ours'] * 1e3:.1f} | {w['t_cold'] * 1e3:.1f} | {w['t_core'] * 1e3:.1f} "
             f"| {w['t_grid'] * 1e3:.1f} | {w['t_peer'] * 1e3:.1f} | {w['t_peer'] / w['t_ours']:.2f} "
-            f"| {w['t_peer'] / w['t_core']:.2f} | {w['expansions']:,} "
+            f"| {w['t_peer'] / w['t_cold']:.2f} | {w['t_peer'] / w['t_core']:.2f} | {w['expansions']:,} "
             f"| {w['expansions'] / w['t_core'] / 1e6:.2f} | {w['expansions'] / w['t_ours'] / 1e6:.2f} "
             f"| {mem_o} | {mem_p} |"
         )

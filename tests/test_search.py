@@ -209,6 +209,39 @@ def test_record_sets_match_counts():
     assert len(r.closed_cells) + len(r.open_cells) <= r.storage
 
 
+def test_pool_cache_gives_fresh_results_and_can_be_turned_off():
+    # Calls alternate between two maps of one shape, so each call's pools were
+    # marked by the other map's searches; more calls than the status byte's 7
+    # epochs. Every field must equal a search on fresh pools (cache off).
+    rng = np.random.default_rng(4)
+    maps = [rng.random((20, 30)) < 0.25 for _ in range(2)]
+    queries = []
+    for i in range(40):
+        occ = maps[i % 2]
+        free = np.argwhere(~occ)
+        (sy, sx), (gy, gx) = free[rng.integers(len(free), size=2)]
+        queries.append((occ, (int(sx), int(sy)), (int(gx), int(gy)), dict(
+            diagonal=["always", "never", "no-corner-cut"][i % 3], prefer_larger_g=bool(i % 4 == 1),
+            waypoints=[(15, 10)] if i % 5 == 0 else [], alpha=0.6)))
+
+    def fields(r):
+        return (r.found, r.path, r.operations, r.storage, r.expansions, r.peak_open,
+                sorted(r.closed_cells), sorted(r.open_cells))
+
+    limit = mmp_astar.set_pool_cache_limit(0)  # empty it (earlier tests' shapes) ...
+    mmp_astar.set_pool_cache_limit(limit)  # ... and turn it back on
+    cached = [fields(mmp_astar.search(occ, s, g, record_sets=True, **kw)) for occ, s, g, kw in queries]
+    assert mmp_astar.pool_cache_bytes() == 22 * 32 * 9  # one set kept: padded cells x 9 bytes
+    mmp_astar.set_pool_cache_limit(0)
+    try:
+        assert mmp_astar.pool_cache_bytes() == 0
+        fresh = [fields(mmp_astar.search(occ, s, g, record_sets=True, **kw)) for occ, s, g, kw in queries]
+        assert mmp_astar.pool_cache_bytes() == 0
+    finally:
+        mmp_astar.set_pool_cache_limit(limit)
+    assert cached == fresh
+
+
 @pytest.mark.parametrize("kwargs, needle", [
     (dict(start=(-1, 0), goal=(3, 3)), "start"),
     (dict(start=(0, 0), goal=(30, 3)), "goal"),

@@ -231,6 +231,12 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0, MMP_OPTION_ARGS);
 
+  m.def("set_pool_cache_limit", &mmp::set_pool_cache_limit, py::arg("nbytes"),
+        "Bytes of search pools kept for the next search on a map of the same shape "
+        "(0 frees them and keeps none); returns the previous limit.");
+  m.def("pool_cache_bytes", &mmp::pool_cache_bytes, "Bytes of search pools the cache holds now.");
+  m.attr("DEFAULT_POOL_CACHE_BYTES") = mmp::kDefaultPoolCacheBytes;
+
   m.def(
       "segment_free",
       [](const mmp::Grid& grid, const Point& a, const Point& b) {

@@ -124,9 +124,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (auto& p : waypoints) p = mmp::Cell(in.coord(w), in.coord(h));
 
   try {
+    // Its pools may come from the cache, marked by an earlier input's map of
+    // this shape: the result must equal one on fresh pools.
     mmp::Searcher searcher(grid);
     const mmp::SearchResult a = searcher.search(start, goal, waypoints, opt);
     check_result(grid, start, goal, opt, a);
+    {
+      const std::size_t limit = mmp::set_pool_cache_limit(0);  // `searcher` keeps its pools
+      const mmp::SearchResult fresh = mmp::search(grid, start, goal, waypoints, opt);
+      mmp::set_pool_cache_limit(limit);
+      MMP_FUZZ_CHECK(a.found == fresh.found && a.path == fresh.path && a.operations == fresh.operations &&
+                     a.storage == fresh.storage && a.expansions == fresh.expansions &&
+                     a.closed_cells == fresh.closed_cells && a.open_cells == fresh.open_cells);
+    }
     // The status and g pools are reused across queries: a second run must agree.
     const mmp::SearchResult b = searcher.search(start, goal, waypoints, opt);
     MMP_FUZZ_CHECK(a.found == b.found && a.path == b.path && a.operations == b.operations &&

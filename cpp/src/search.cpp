@@ -7,7 +7,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <iterator>
 #include <limits>
+#include <mutex>
 #include <new>
 #include <queue>
 #include <string>
@@ -157,7 +159,85 @@ enum State : std::uint32_t { kGenerated = 1, kOpen = 2, kClosed = 3 };
 
 }  // namespace
 
+namespace {
+
+// The pool cache: most recent pools last. Never destroyed, so a Searcher that
+// outlives static destruction (one held by Python at exit) can still return
+// its pools; what it holds at exit stays reachable.
+class PoolCache {
+ public:
+  static PoolCache& instance() {
+    static PoolCache* cache = new PoolCache;
+    return *cache;
+  }
+
+  // The most recent pools made for this shape, or empty ones.
+  SearchPools take(std::size_t cells, std::int32_t stride) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = kept_.rbegin(); it != kept_.rend(); ++it) {
+      if (it->cells == cells && it->stride == stride) {
+        SearchPools pools = std::move(*it);
+        kept_.erase(std::next(it).base());
+        held_ -= pools.bytes();
+        return pools;
+      }
+    }
+    return {};
+  }
+
+  void give(SearchPools pools) {
+    if (!pools.status) return;
+    std::vector<SearchPools> dropped;  // freed outside the lock
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (pools.bytes() > limit_) {
+        dropped.push_back(std::move(pools));
+      } else {
+        held_ += pools.bytes();
+        kept_.push_back(std::move(pools));
+        evict_to(limit_, dropped);
+      }
+    }
+  }
+
+  std::size_t set_limit(std::size_t bytes) {
+    std::vector<SearchPools> dropped;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::size_t old = limit_;
+    limit_ = bytes;
+    evict_to(limit_, dropped);
+    return old;
+  }
+
+  std::size_t held() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return held_;
+  }
+
+ private:
+  void evict_to(std::size_t limit, std::vector<SearchPools>& dropped) {
+    std::size_t oldest = 0;
+    while (held_ > limit) {
+      held_ -= kept_[oldest].bytes();
+      dropped.push_back(std::move(kept_[oldest++]));
+    }
+    kept_.erase(kept_.begin(), kept_.begin() + static_cast<std::ptrdiff_t>(oldest));
+  }
+
+  std::mutex mutex_;
+  std::vector<SearchPools> kept_;
+  std::size_t held_ = 0;
+  std::size_t limit_ = kDefaultPoolCacheBytes;
+};
+
+}  // namespace
+
+std::size_t set_pool_cache_limit(std::size_t bytes) { return PoolCache::instance().set_limit(bytes); }
+std::size_t pool_cache_bytes() { return PoolCache::instance().held(); }
+
 Searcher::Searcher(const Grid& grid) : grid_(grid) {}
+
+Searcher::~Searcher() { PoolCache::instance().give(std::move(pools_)); }
 
 SearchResult Searcher::search(const Cell& start, const Cell& goal,
                               const std::vector<Cell>& waypoints, const SearchOptions& options) {
@@ -214,29 +294,33 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
 
 void Searcher::begin_query() {
   const std::size_t n = grid_.padded_size();
-  if (!status_ || pool_cells_ != n) {
+  if (!pools_.status || pools_.cells != n) {
+    pools_ = PoolCache::instance().take(n, grid_.stride());
+  }
+  if (!pools_.status) {
     // calloc, not std::vector::assign: a large calloc is fresh zero-filled
     // mmap memory, so there is no clearing pass before the first search and
     // pages of cells the search never generates are never made resident.
-    status_.reset(static_cast<std::uint8_t*>(std::calloc(n, 1)));
-    g_.reset(static_cast<unsigned char*>(std::calloc(n, sizeof(double))));
-    if (!status_ || !g_) throw std::bad_alloc();
-    pool_cells_ = n;
-    epoch_ = 0;
-    dirty_count_ = 0;
+    pools_.status.reset(static_cast<std::uint8_t*>(std::calloc(n, 1)));
+    pools_.g.reset(static_cast<unsigned char*>(std::calloc(n, sizeof(double))));
+    if (!pools_.status || !pools_.g) throw std::bad_alloc();
+    pools_.cells = n;
+    pools_.stride = grid_.stride();
+    pools_.epoch = 0;
+    pools_.dirty_count = 0;
   }
-  if (++epoch_ == 8) {
+  if (++pools_.epoch == 8) {
     // Three epoch bits: every eighth query clears what the last seven marked.
-    const std::size_t stride = static_cast<std::size_t>(grid_.stride());
-    for (std::size_t i = 0; i < dirty_count_; ++i) {
-      const DirtyBox& b = dirty_[i];
+    const std::size_t stride = static_cast<std::size_t>(pools_.stride);
+    for (std::size_t i = 0; i < pools_.dirty_count; ++i) {
+      const SearchPools::DirtyBox& b = pools_.dirty[i];
       for (std::int32_t y = b.y0; y <= b.y1; ++y) {
-        std::uint8_t* row = status_.get() + static_cast<std::size_t>(y) * stride;
+        std::uint8_t* row = pools_.status.get() + static_cast<std::size_t>(y) * stride;
         std::fill(row + b.x0, row + b.x1 + 1, std::uint8_t{0});
       }
     }
-    dirty_count_ = 0;
-    epoch_ = 1;
+    pools_.dirty_count = 0;
+    pools_.epoch = 1;
   }
 }
 
@@ -257,10 +341,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
   begin_query();
-  std::uint8_t* const status = status_.get();
-  G* const gs = reinterpret_cast<G*>(g_.get());
+  std::uint8_t* const status = pools_.status.get();
+  G* const gs = reinterpret_cast<G*>(pools_.g.get());
   // Local copies: stores through `status` could alias the members.
-  const std::uint32_t base = epoch_ << 5;
+  const std::uint32_t base = pools_.epoch << 5;
   const auto state = [base](std::uint8_t s) -> std::uint32_t { return s >= base ? (s & 3u) : 0u; };
   const auto mark = [base](std::uint32_t st, int parent_dir) {
     return static_cast<std::uint8_t>(base | (static_cast<std::uint32_t>(parent_dir) << 2) | st);
@@ -269,7 +353,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   // marks is within one row and one column of it. Recorded on every exit,
   // exceptions included, so the next clear finds every mark.
   struct Touched {
-    Searcher& searcher;
+    SearchPools& pools;
     std::int64_t x0 = std::numeric_limits<std::int64_t>::max(), y0 = x0, x1 = -1, y1 = -1;
     void add(std::int64_t x, std::int64_t y) {
       x0 = std::min(x0, x);
@@ -281,11 +365,11 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       if (x1 < 0) return;
       // Padded coordinates are x + 1, y + 1; one more each way for the
       // neighbours. That stays inside the padded grid.
-      searcher.dirty_[searcher.dirty_count_++] = DirtyBox{
+      pools.dirty[pools.dirty_count++] = SearchPools::DirtyBox{
           static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
           static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
     }
-  } touched{*this};
+  } touched{pools_};
 
   std::int32_t offsets[8];
   double steps[8];
@@ -509,7 +593,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     }
   }
   if (opt.record_sets) {
-    for (std::uint32_t idx = 0; idx < pool_cells_; ++idx) {
+    for (std::uint32_t idx = 0; idx < pools_.cells; ++idx) {
       const std::uint32_t st = state(status[idx]);
       if (st == kClosed) out.closed_cells.push_back(cell_of(idx));
       if (st == kOpen) out.open_cells.push_back(cell_of(idx));

@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "mmp/errors.hpp"
 #include "mmp/obstacles.hpp"
@@ -155,6 +157,79 @@ TEST_CASE("a Searcher reused across queries gives the same results as fresh ones
     CHECK(a.closed_cells == b.closed_cells);
     CHECK(a.open_cells == b.open_cells);
   }
+}
+
+TEST_CASE("a Searcher takes the pools a finished one left on a same-shaped map") {
+  // Six Searchers in turn on two maps of one shape, four queries each: the
+  // pools pass from one to the next with their marks, and the epoch wraps
+  // three times, clearing boxes that earlier Searchers (on the other map)
+  // recorded. Every result must equal a search on fresh pools.
+  Grid a = bordered(40, 25), b = bordered(40, 25);
+  mmp::block_horizontal(a, {12, 5, 30});
+  mmp::block_vertical(b, {20, 3, 24});
+  mmp::SearchOptions opt;
+  opt.record_sets = true;
+  const auto query = [](int i) {
+    Cell start(2 + i % 5, 2), goal(35, 20 - i % 7);
+    if (i % 3 == 1) goal = Cell(4 + i % 4, 3);
+    if (i % 3 == 2) start = Cell(36, 22 - i % 2);
+    return std::make_pair(start, goal);
+  };
+  const std::size_t limit = mmp::set_pool_cache_limit(0);  // off: fresh pools every time
+  std::vector<mmp::SearchResult> fresh;
+  for (int i = 0; i < 24; ++i) {
+    const auto [start, goal] = query(i);
+    fresh.push_back(mmp::search((i / 4) % 2 ? b : a, start, goal, {}, opt));
+  }
+  CHECK(mmp::pool_cache_bytes() == 0);
+
+  mmp::set_pool_cache_limit(mmp::kDefaultPoolCacheBytes);
+  const std::size_t one_set = 42 * 27 * 9;  // padded cells x (status byte + 8-byte g)
+  for (int r = 0; r < 6; ++r) {
+    {
+      mmp::Searcher s(r % 2 ? b : a);
+      for (int i = 4 * r; i < 4 * r + 4; ++i) {
+        const auto [start, goal] = query(i);
+        CAPTURE(i);
+        const auto got = s.search(start, goal, {}, opt);
+        if (r > 0) CHECK(mmp::pool_cache_bytes() == 0);  // taken from the cache
+        check_same_search(got, fresh[static_cast<std::size_t>(i)]);
+        CHECK(got.closed_cells == fresh[static_cast<std::size_t>(i)].closed_cells);
+        CHECK(got.open_cells == fresh[static_cast<std::size_t>(i)].open_cells);
+      }
+    }
+    CHECK(mmp::pool_cache_bytes() == one_set);  // given back
+  }
+
+  {
+    // Same padded cell count, other stride: the boxes would mean other cells.
+    Grid transposed = bordered(25, 40);
+    mmp::set_pool_cache_limit(one_set);  // and its own pools will not fit beside them
+    mmp::Searcher s(transposed);
+    s.search(Cell(2, 2), Cell(20, 35), {}, opt);
+    CHECK(mmp::pool_cache_bytes() == one_set);
+  }
+  CHECK(mmp::pool_cache_bytes() == one_set);  // the newest fit: the old ones went
+  mmp::set_pool_cache_limit(mmp::kDefaultPoolCacheBytes);
+  // Another shape does not take them; both are kept, then the limit drops the older.
+  {
+    Grid wider = bordered(41, 25);
+    mmp::Searcher s(wider);
+    s.search(Cell(2, 2), Cell(38, 22), {}, opt);
+    CHECK(mmp::pool_cache_bytes() == one_set);
+  }
+  const std::size_t wider_set = 43 * 27 * 9;
+  CHECK(mmp::pool_cache_bytes() == one_set + wider_set);
+  CHECK(mmp::set_pool_cache_limit(wider_set) == mmp::kDefaultPoolCacheBytes);
+  CHECK(mmp::pool_cache_bytes() == wider_set);
+  mmp::set_pool_cache_limit(one_set - 1);
+  CHECK(mmp::pool_cache_bytes() == 0);
+  {
+    mmp::Searcher s(a);  // too big for the limit: freed, not kept
+    s.search(Cell(2, 2), Cell(35, 20), {}, opt);
+  }
+  CHECK(mmp::pool_cache_bytes() == 0);
+  mmp::set_pool_cache_limit(limit);
 }
 
 TEST_CASE("batch search equals one-by-one search, any thread count") {

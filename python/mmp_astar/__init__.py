@@ -12,7 +12,7 @@ and the pipeline around it.
 
 from __future__ import annotations
 
-from ._core import Grid, Searcher, SearchResult, TargetSwitch, segment_free
+from ._core import Grid, Searcher, SearchResult, TargetSwitch, pool_cache_bytes, segment_free, set_pool_cache_limit
 from .errors import InputError, MMPError
 from .maps import Scene, load_map, load_maps
 from .search import search, search_batch
@@ -27,8 +27,10 @@ __all__ = [
     "TargetSwitch",
     "load_map",
     "load_maps",
+    "pool_cache_bytes",
     "search",
     "search_batch",
     "segment_free",
+    "set_pool_cache_limit",
 ]
 __version__ = "0.1.0"

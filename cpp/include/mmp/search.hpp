@@ -26,7 +26,9 @@
 // they are kept dense: 64 cells per cache line instead of 4 for a 16-byte
 // node. g is read only for free cells that are not closed. Both pools are
 // zero-filled on demand (calloc), so a search pays, in time and resident
-// memory, only for the pages of cells it generates.
+// memory, only for the pages of cells it generates. A finished Searcher
+// leaves its pools in a bounded process-wide cache (see
+// set_pool_cache_limit) for the next Searcher on a map of the same shape.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -85,20 +87,60 @@ struct SearchResult {
   double wall_time_s = 0.0;
 };
 
-// Reusable search over one grid (keeps its status and g pools between queries).
+// The per-cell memory of searches on one map shape, and what reusing it
+// needs: the query epoch and the boxes marked since the last clear.
+struct SearchPools {
+  struct Free {
+    void operator()(void* pool) const noexcept { std::free(pool); }
+  };
+  // Padded bounding box (inclusive) of the status bytes one query may have marked.
+  struct DirtyBox {
+    std::int32_t x0, y0, x1, y1;
+  };
+  // status[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
+  // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
+  std::unique_ptr<std::uint8_t[], Free> status;
+  // g per cell, as double or int32 (raw storage for 8 bytes a cell); valid
+  // only where status says generated this epoch.
+  std::unique_ptr<unsigned char[], Free> g;
+  std::size_t cells = 0;    // padded cells of the shape they were made for
+  std::int32_t stride = 0;  // its row stride: the boxes are in its coordinates
+  std::uint32_t epoch = 0;  // of the last query, 0..7
+  // One box per query since the last clear, cleared box by box when the
+  // epoch wraps, so many small queries on a big map clear little.
+  std::array<DirtyBox, 7> dirty{};
+  std::size_t dirty_count = 0;
+
+  std::size_t bytes() const { return cells * (1 + sizeof(double)); }
+};
+
+// The cache of pools left by finished Searchers. A new Searcher takes the
+// most recent pools of its map's shape (padded size and stride) and goes on
+// from their epoch, so repeated searches on same-sized maps skip the page
+// faults of fresh memory (on a 4096^2 map, a corner-to-corner search on
+// fresh pools takes about a third longer). The cache keeps at most `bytes`
+// of pool capacity (9 bytes a padded cell), dropping the oldest pools first;
+// 0 frees everything and keeps nothing. Thread-safe. Returns the previous
+// limit; the default is kDefaultPoolCacheBytes.
+inline constexpr std::size_t kDefaultPoolCacheBytes = std::size_t{512} << 20;
+std::size_t set_pool_cache_limit(std::size_t bytes);
+std::size_t pool_cache_bytes();  // capacity held by the cache now
+
+// Reusable search over one grid (keeps its status and g pools between
+// queries, and leaves them to the pool cache when destroyed).
 // Not thread-safe: use one Searcher per thread.
 class Searcher {
  public:
   explicit Searcher(const Grid& grid);
+  ~Searcher();
+  Searcher(const Searcher&) = delete;
+  Searcher& operator=(const Searcher&) = delete;
   // Throws InputError for start/goal outside the map or blocked, waypoints
   // outside the map, alpha outside (0, 1], weight < 1.
   SearchResult search(const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
                       const SearchOptions& options = {});
 
  private:
-  struct PoolFree {
-    void operator()(void* pool) const noexcept { std::free(pool); }
-  };
   // One loop per metric, tie rule and g type (int32 when every step costs 1,
   // else double), so none of them is decided per node.
   template <class Metric>
@@ -109,22 +151,7 @@ class Searcher {
   void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
 
   const Grid& grid_;
-  // status_[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
-  // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
-  std::unique_ptr<std::uint8_t[], PoolFree> status_;
-  // g per cell, as double or int32 (raw storage for 8 bytes a cell); valid
-  // only where status_ says generated this epoch.
-  std::unique_ptr<unsigned char[], PoolFree> g_;
-  std::size_t pool_cells_ = 0;
-  std::uint32_t epoch_ = 0;  // 1..7
-  // Padded bounding box (inclusive) of the status bytes one query may have
-  // marked; one per query since the last clear, cleared box by box when the
-  // epoch wraps, so many small queries on a big map clear little.
-  struct DirtyBox {
-    std::int32_t x0, y0, x1, y1;
-  };
-  std::array<DirtyBox, 7> dirty_{};
-  std::size_t dirty_count_ = 0;
+  SearchPools pools_;  // empty until the first query
 };
 
 SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
