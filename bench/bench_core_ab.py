@@ -4,13 +4,16 @@ For a change to cpp/src/search.cpp: keep the old extension, rebuild, and
 time both on bench_search.py's maps (corner to corner, both move models,
 both tie modes). Each build runs in its own child process (two builds of one
 pybind11 module cannot share a process), alternating old/new `--rounds`
-times; a row reports the fastest core time (`result.wall_time_s`, a fresh
-Searcher per call, or with --reuse one Searcher per configuration whose pools
-a first search has touched) over all rounds, so machine noise counts against
-neither. A last row per random map times 3000 short seeded queries (at most
+times; a row reports the fastest core time (`result.wall_time_s`) over all
+rounds, so machine noise counts against neither. By default each search has
+a new Searcher, as `mmp_astar.search` does (with builds that have the pool
+cache, its pools come from the previous Searcher); with --cold the pool
+cache is emptied before each one (fresh pools: what a first call pays); with
+--reuse one Searcher per configuration, whose pools a first search has
+touched. A last row per random map times 3000 short seeded queries (at most
 15 cells apart) on one reused Searcher, wall time in Python, the case where
-clearing the pools between queries would dominate. The same build run with and without --reuse shows what the first
-touch of fresh pools costs.
+clearing the pools between queries would dominate. The same build run with
+--cold and with --reuse shows what the first touch of fresh pools costs.
 
     cp .venv/lib/python3.11/site-packages/mmp_astar/_core*.so /tmp/old_core.so
     # ... change and rebuild (pip install --no-build-isolation -e .) ...
@@ -37,7 +40,7 @@ CONFIGS = [(diag, heur, deep) for diag, heur in (("never", "manhattan"), ("alway
            for deep in (False, True)]
 
 
-def child(so_path: str, files: list[str], repeats: int, reuse: bool) -> None:
+def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
     sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
     from ab_search import load_core
 
@@ -49,11 +52,14 @@ def child(so_path: str, files: list[str], repeats: int, reuse: bool) -> None:
         grid = core.Grid(occ)
         for diag, heur, deep in CONFIGS:
             best, exp = float("inf"), 0
+            reuse = mode == "reuse"
             kept = core.Searcher(grid)
             if reuse:  # first touch of its pools outside the timing
                 kept.search((0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur,
                             prefer_larger_g=deep, skip_stale=deep)
             for _ in range(repeats):
+                if mode == "cold" and hasattr(core, "set_pool_cache_limit"):
+                    core.set_pool_cache_limit(core.set_pool_cache_limit(0))
                 searcher = kept if reuse else core.Searcher(grid)
                 r = searcher.search((0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur,
                                     prefer_larger_g=deep, skip_stale=deep)
@@ -94,7 +100,7 @@ def short_queries(occ: np.ndarray, count: int, seed: int = 0) -> list:
 
 def main() -> int:
     if len(sys.argv) > 1 and sys.argv[1] == "--child":
-        child(sys.argv[2], sys.argv[5:], int(sys.argv[3]), sys.argv[4] == "reuse")
+        child(sys.argv[2], sys.argv[5:], int(sys.argv[3]), sys.argv[4])
         return 0
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old", required=True, help="the old _core extension file")
@@ -103,8 +109,11 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=2, help="old/new alternations (default 2)")
     ap.add_argument("--repeats", type=int, default=3, help="searches per configuration per round")
     ap.add_argument("--seed", type=int, default=2)
-    ap.add_argument("--reuse", action="store_true",
-                    help="time a Searcher reused across queries (pools already touched), not a fresh one")
+    how = ap.add_mutually_exclusive_group()
+    how.add_argument("--reuse", action="store_true",
+                     help="time a Searcher reused across queries (pools already touched), not a new one")
+    how.add_argument("--cold", action="store_true",
+                     help="empty the pool cache before each new Searcher (fresh pools)")
     a = ap.parse_args()
     sys.path.insert(0, HERE)
     from bench_search import machine, maze_map, random_map
@@ -122,7 +131,7 @@ def main() -> int:
         for _ in range(a.rounds):
             for which, so in (("old", a.old), ("new", a.new)):
                 res = subprocess.run([sys.executable, __file__, "--child", so, str(a.repeats),
-                                      "reuse" if a.reuse else "fresh"] + files,
+                                      "reuse" if a.reuse else "cold" if a.cold else "new"] + files,
                                      check=True, capture_output=True, text=True).stdout
                 for key, (t, exp) in json.loads(res.strip().splitlines()[-1]).items():
                     prev = best[which].get(key, (float("inf"), exp))
