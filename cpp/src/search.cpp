@@ -157,10 +157,6 @@ class OpenList : public std::priority_queue<E, std::vector<E>, Later<E>> {
 
 enum State : std::uint32_t { kGenerated = 1, kOpen = 2, kClosed = 3 };
 
-}  // namespace
-
-namespace {
-
 // The pool cache: most recent pools last. Never destroyed, so a Searcher that
 // outlives static destruction (one held by Python at exit) can still return
 // its pools; what it holds at exit stays reachable.
