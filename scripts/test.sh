@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets up (scripts/bootstrap.sh) and runs every test: the C++ suite under
-# ctest (plain, then under ASan + UBSan), a short libFuzzer run of every
+# ctest (plain, under ASan + UBSan, under TSan), a short libFuzzer run of every
 # harness (when clang is installed) and the Python suite under pytest. Fails
 # if any of them fails.
 set -uo pipefail
@@ -19,6 +19,12 @@ cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMMP_SANITIZE=ON \
   && cmake --build build/asan -j "$(nproc)" >/dev/null \
   && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
      ctest --test-dir build/asan --output-on-failure || status=1
+
+echo "== ctest under ThreadSanitizer (build/tsan, -DMMP_TSAN=ON) =="
+cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMMP_TSAN=ON \
+    -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
+  && cmake --build build/tsan -j "$(nproc)" >/dev/null \
+  && TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build/tsan --output-on-failure || status=1
 
 echo "== fuzz (libFuzzer, ${MMP_FUZZ_SECONDS:-15} s per harness; scripts/fuzz.sh) =="
 if command -v clang++ >/dev/null 2>&1; then

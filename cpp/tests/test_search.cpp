@@ -248,6 +248,13 @@ TEST_CASE("batch search equals one-by-one search, any thread count") {
       CHECK(rs[i].path == one.path);
     }
   }
+  // Many threads handing pools to and from the cache at once, round after
+  // round (run under ThreadSanitizer too: no reports).
+  const auto first = mmp::search_batch(g, qs, opt, 1);
+  for (int round = 0; round < 20; ++round) {
+    const auto rs = mmp::search_batch(g, qs, opt, 8);
+    for (std::size_t i = 0; i < qs.size(); ++i) check_same_search(rs[i], first[i]);
+  }
   qs[5].start = Cell(0, 0);
   CHECK_THROWS_AS(mmp::search_batch(g, qs, opt, 2), mmp::InputError);
 }
