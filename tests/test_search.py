@@ -242,6 +242,14 @@ def test_pool_cache_gives_fresh_results_and_can_be_turned_off():
     assert cached == fresh
 
 
+@pytest.mark.parametrize("bad", [-1, 1.5, "1024", None, True])
+def test_pool_cache_limit_rejects_non_byte_counts(bad):
+    limit = mmp_astar.set_pool_cache_limit(12345)
+    with pytest.raises(InputError, match="pool cache limit"):
+        mmp_astar.set_pool_cache_limit(bad)
+    assert mmp_astar.set_pool_cache_limit(limit) == 12345  # unchanged by the refusal
+
+
 @pytest.mark.parametrize("kwargs, needle", [
     (dict(start=(-1, 0), goal=(3, 3)), "start"),
     (dict(start=(0, 0), goal=(30, 3)), "goal"),

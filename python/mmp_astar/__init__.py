@@ -12,10 +12,10 @@ and the pipeline around it.
 
 from __future__ import annotations
 
-from ._core import Grid, Searcher, SearchResult, TargetSwitch, pool_cache_bytes, segment_free, set_pool_cache_limit
+from ._core import Grid, Searcher, SearchResult, TargetSwitch, segment_free
 from .errors import InputError, MMPError
 from .maps import Scene, load_map, load_maps
-from .search import search, search_batch
+from .search import pool_cache_bytes, search, search_batch, set_pool_cache_limit
 
 __all__ = [
     "Grid",

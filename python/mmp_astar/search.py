@@ -66,3 +66,21 @@ def search_batch(occupancy: GridLike,
                  [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)])
                 for q, (s, g, ws) in enumerate(queries)]
     return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **options)
+
+
+def set_pool_cache_limit(nbytes: int) -> int:
+    """Keep at most ``nbytes`` of finished searches' pools for the next search
+    on a map of the same shape (0: keep none, and free what is kept).
+
+    Every search needs a status byte and an 8-byte g per cell; reusing them
+    saves the page faults of fresh memory on repeated calls. Returns the
+    previous limit (the default is ``_core.DEFAULT_POOL_CACHE_BYTES``, 512 MiB).
+    """
+    if isinstance(nbytes, bool) or not isinstance(nbytes, (int, np.integer)) or nbytes < 0:
+        raise InputError(f"pool cache limit must be a whole number of bytes >= 0, got {nbytes!r}")
+    return _core.set_pool_cache_limit(min(int(nbytes), 2**63 - 1))
+
+
+def pool_cache_bytes() -> int:
+    """Bytes of search pools the cache holds now."""
+    return _core.pool_cache_bytes()
