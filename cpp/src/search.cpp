@@ -1,6 +1,7 @@
 #include "mmp/search.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -157,6 +158,37 @@ class OpenList : public std::priority_queue<E, std::vector<E>, Later<E>> {
 
 enum State : std::uint32_t { kGenerated = 1, kOpen = 2, kClosed = 3 };
 
+}  // namespace
+
+// The per-cell memory of searches on one map shape, and what reusing it
+// needs: the query epoch and the boxes marked since the last clear.
+struct SearchPools {
+  struct Free {
+    void operator()(void* pool) const noexcept { std::free(pool); }
+  };
+  // Padded bounding box (inclusive) of the status bytes one query may have marked.
+  struct DirtyBox {
+    std::int32_t x0, y0, x1, y1;
+  };
+  // status[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
+  // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
+  std::unique_ptr<std::uint8_t[], Free> status;
+  // g per cell, as double or int32 (raw storage for 8 bytes a cell); valid
+  // only where status says generated this epoch.
+  std::unique_ptr<unsigned char[], Free> g;
+  std::size_t cells = 0;    // padded cells of the shape they were made for
+  std::int32_t stride = 0;  // its row stride: the boxes are in its coordinates
+  std::uint32_t epoch = 0;  // of the last query, 0..7
+  // One box per query since the last clear, cleared box by box when the
+  // epoch wraps, so many small queries on a big map clear little.
+  std::array<DirtyBox, 7> dirty{};
+  std::size_t dirty_count = 0;
+
+  std::size_t bytes() const { return cells * (1 + sizeof(double)); }
+};
+
+namespace {
+
 // The pool cache: most recent pools last. Never destroyed, so a Searcher that
 // outlives static destruction (one held by Python at exit) can still return
 // its pools; what it holds at exit stays reachable.
@@ -167,29 +199,31 @@ class PoolCache {
     return *cache;
   }
 
-  // The most recent pools made for this shape, or empty ones.
-  SearchPools take(std::size_t cells, std::int32_t stride) {
+  using Pools = std::unique_ptr<SearchPools>;
+
+  // The most recent pools made for this shape, or none.
+  Pools take(std::size_t cells, std::int32_t stride) {
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto it = kept_.rbegin(); it != kept_.rend(); ++it) {
-      if (it->cells == cells && it->stride == stride) {
-        SearchPools pools = std::move(*it);
+      if ((*it)->cells == cells && (*it)->stride == stride) {
+        Pools pools = std::move(*it);
         kept_.erase(std::next(it).base());
-        held_ -= pools.bytes();
+        held_ -= pools->bytes();
         return pools;
       }
     }
-    return {};
+    return nullptr;
   }
 
-  void give(SearchPools pools) {
-    if (!pools.status) return;
-    std::vector<SearchPools> dropped;  // freed outside the lock
+  void give(Pools pools) {
+    if (!pools) return;
+    std::vector<Pools> dropped;  // freed outside the lock
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (pools.bytes() > limit_) {
+      if (pools->bytes() > limit_) {
         dropped.push_back(std::move(pools));
       } else {
-        held_ += pools.bytes();
+        held_ += pools->bytes();
         kept_.push_back(std::move(pools));
         evict_to(limit_, dropped);
       }
@@ -197,7 +231,7 @@ class PoolCache {
   }
 
   std::size_t set_limit(std::size_t bytes) {
-    std::vector<SearchPools> dropped;
+    std::vector<Pools> dropped;
     std::lock_guard<std::mutex> lock(mutex_);
     const std::size_t old = limit_;
     limit_ = bytes;
@@ -211,17 +245,17 @@ class PoolCache {
   }
 
  private:
-  void evict_to(std::size_t limit, std::vector<SearchPools>& dropped) {
+  void evict_to(std::size_t limit, std::vector<Pools>& dropped) {
     std::size_t oldest = 0;
     while (held_ > limit) {
-      held_ -= kept_[oldest].bytes();
+      held_ -= kept_[oldest]->bytes();
       dropped.push_back(std::move(kept_[oldest++]));
     }
     kept_.erase(kept_.begin(), kept_.begin() + static_cast<std::ptrdiff_t>(oldest));
   }
 
   std::mutex mutex_;
-  std::vector<SearchPools> kept_;
+  std::vector<Pools> kept_;
   std::size_t held_ = 0;
   std::size_t limit_ = kDefaultPoolCacheBytes;
 };
@@ -290,33 +324,32 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
 
 void Searcher::begin_query() {
   const std::size_t n = grid_.padded_size();
-  if (!pools_.status || pools_.cells != n) {
-    pools_ = PoolCache::instance().take(n, grid_.stride());
-  }
-  if (!pools_.status) {
+  if (!pools_ || pools_->cells != n) pools_ = PoolCache::instance().take(n, grid_.stride());
+  if (!pools_) {
     // calloc, not std::vector::assign: a large calloc is fresh zero-filled
     // mmap memory, so there is no clearing pass before the first search and
     // pages of cells the search never generates are never made resident.
-    pools_.status.reset(static_cast<std::uint8_t*>(std::calloc(n, 1)));
-    pools_.g.reset(static_cast<unsigned char*>(std::calloc(n, sizeof(double))));
-    if (!pools_.status || !pools_.g) throw std::bad_alloc();
-    pools_.cells = n;
-    pools_.stride = grid_.stride();
-    pools_.epoch = 0;
-    pools_.dirty_count = 0;
+    auto fresh = std::make_unique<SearchPools>();
+    fresh->status.reset(static_cast<std::uint8_t*>(std::calloc(n, 1)));
+    fresh->g.reset(static_cast<unsigned char*>(std::calloc(n, sizeof(double))));
+    if (!fresh->status || !fresh->g) throw std::bad_alloc();
+    fresh->cells = n;
+    fresh->stride = grid_.stride();
+    pools_ = std::move(fresh);
   }
-  if (++pools_.epoch == 8) {
+  SearchPools& pools = *pools_;
+  if (++pools.epoch == 8) {
     // Three epoch bits: every eighth query clears what the last seven marked.
-    const std::size_t stride = static_cast<std::size_t>(pools_.stride);
-    for (std::size_t i = 0; i < pools_.dirty_count; ++i) {
-      const SearchPools::DirtyBox& b = pools_.dirty[i];
+    const std::size_t stride = static_cast<std::size_t>(pools.stride);
+    for (std::size_t i = 0; i < pools.dirty_count; ++i) {
+      const SearchPools::DirtyBox& b = pools.dirty[i];
       for (std::int32_t y = b.y0; y <= b.y1; ++y) {
-        std::uint8_t* row = pools_.status.get() + static_cast<std::size_t>(y) * stride;
+        std::uint8_t* row = pools.status.get() + static_cast<std::size_t>(y) * stride;
         std::fill(row + b.x0, row + b.x1 + 1, std::uint8_t{0});
       }
     }
-    pools_.dirty_count = 0;
-    pools_.epoch = 1;
+    pools.dirty_count = 0;
+    pools.epoch = 1;
   }
 }
 
@@ -337,10 +370,11 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
   begin_query();
-  std::uint8_t* const status = pools_.status.get();
-  G* const gs = reinterpret_cast<G*>(pools_.g.get());
+  SearchPools& pools = *pools_;
+  std::uint8_t* const status = pools.status.get();
+  G* const gs = reinterpret_cast<G*>(pools.g.get());
   // Local copies: stores through `status` could alias the members.
-  const std::uint32_t base = pools_.epoch << 5;
+  const std::uint32_t base = pools.epoch << 5;
   const auto state = [base](std::uint8_t s) -> std::uint32_t { return s >= base ? (s & 3u) : 0u; };
   const auto mark = [base](std::uint32_t st, int parent_dir) {
     return static_cast<std::uint8_t>(base | (static_cast<std::uint32_t>(parent_dir) << 2) | st);
@@ -365,7 +399,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
           static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
           static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
     }
-  } touched{pools_};
+  } touched{pools};
 
   std::int32_t offsets[8];
   double steps[8];
@@ -589,7 +623,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     }
   }
   if (opt.record_sets) {
-    for (std::uint32_t idx = 0; idx < pools_.cells; ++idx) {
+    for (std::uint32_t idx = 0; idx < pools.cells; ++idx) {
       const std::uint32_t st = state(status[idx]);
       if (st == kClosed) out.closed_cells.push_back(cell_of(idx));
       if (st == kOpen) out.open_cells.push_back(cell_of(idx));

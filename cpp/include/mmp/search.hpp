@@ -29,10 +29,8 @@
 // memory, only for the pages of cells it generates. A finished Searcher
 // leaves its pools in a bounded process-wide cache (see
 // set_pool_cache_limit) for the next Searcher on a map of the same shape.
-#include <array>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -87,32 +85,8 @@ struct SearchResult {
   double wall_time_s = 0.0;
 };
 
-// The per-cell memory of searches on one map shape, and what reusing it
-// needs: the query epoch and the boxes marked since the last clear.
-struct SearchPools {
-  struct Free {
-    void operator()(void* pool) const noexcept { std::free(pool); }
-  };
-  // Padded bounding box (inclusive) of the status bytes one query may have marked.
-  struct DirtyBox {
-    std::int32_t x0, y0, x1, y1;
-  };
-  // status[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
-  // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
-  std::unique_ptr<std::uint8_t[], Free> status;
-  // g per cell, as double or int32 (raw storage for 8 bytes a cell); valid
-  // only where status says generated this epoch.
-  std::unique_ptr<unsigned char[], Free> g;
-  std::size_t cells = 0;    // padded cells of the shape they were made for
-  std::int32_t stride = 0;  // its row stride: the boxes are in its coordinates
-  std::uint32_t epoch = 0;  // of the last query, 0..7
-  // One box per query since the last clear, cleared box by box when the
-  // epoch wraps, so many small queries on a big map clear little.
-  std::array<DirtyBox, 7> dirty{};
-  std::size_t dirty_count = 0;
-
-  std::size_t bytes() const { return cells * (1 + sizeof(double)); }
-};
+// The per-cell memory of searches on one map shape (search.cpp).
+struct SearchPools;
 
 // The cache of pools left by finished Searchers. A new Searcher takes the
 // most recent pools of its map's shape (padded size and stride) and goes on
@@ -151,7 +125,7 @@ class Searcher {
   void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
 
   const Grid& grid_;
-  SearchPools pools_;  // empty until the first query
+  std::unique_ptr<SearchPools> pools_;  // none until the first query
 };
 
 SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
