@@ -14,7 +14,8 @@ cells: its cost callback only looks at the destination cell), which is our
 
 Every path is validated (legal steps, free cells, right end points) and its
 cost recomputed in double precision; the costs must agree to 1e-6 relative
-before any time is reported. Times are medians of N repeats in this process:
+before any time is reported. Times are medians of N interleaved rounds in
+this process (each round times the peer, then each of our modes):
 "call" is a repeated call (its search pools come from the pool cache, as for
 any user calling again on a map of the same shape), "cold call" one with the
 cache emptied first (fresh pools, as for a first call);
@@ -236,13 +237,11 @@ def measure_memory(solver: str, file: str, diagonal: str, heuristic: str, option
 
 # --------------------------------------------------------------------------- timing
 
-def median_time(fn, repeats: int):
-    times, last = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        last = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), last
+def timed(fn):
+    """(seconds, fn())"""
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
 
 
 def bench_one(m: dict, model, repeats: int) -> list[dict]:
@@ -266,35 +265,39 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
                                  f"ours {c_ours!r}, {peer} {c_peer!r}")
         costs[mode] = c_ours
 
-    t_peer, _ = median_time(lambda: run_solver(peer, peer_data, start, goal, diagonal, heuristic), repeats)
-    t_grid, _ = median_time(lambda: mmp_astar.Grid(occ), repeats)
+    # Interleaved rounds: each times the peer, the grid conversion, and per
+    # mode one repeated call (pools from the cache) and one cold call (cache
+    # emptied first), so a drift in this machine's speed hits every column
+    # alike. Medians over the rounds.
+    def empty_pool_cache():
+        mmp_astar.set_pool_cache_limit(mmp_astar.set_pool_cache_limit(0))
+
+    t_peer, t_grid = [], []
+    t_ours = {mode: [] for mode, _ in MODES}
+    t_cold = {mode: [] for mode, _ in MODES}
+    t_core = {mode: [] for mode, _ in MODES}
+    last = {}
+    for _ in range(repeats):
+        t_peer.append(timed(lambda: run_solver(peer, peer_data, start, goal, diagonal, heuristic))[0])
+        t_grid.append(timed(lambda: mmp_astar.Grid(occ))[0])
+        for mode, options in MODES:
+            t, (_, last[mode]) = timed(lambda: run_solver("ours", occ, start, goal, diagonal, heuristic, options))
+            t_ours[mode].append(t)
+            t_core[mode].append(last[mode].wall_time_s)
+            empty_pool_cache()
+            t_cold[mode].append(timed(lambda: run_solver("ours", occ, start, goal, diagonal, heuristic, options))[0])
+    med = statistics.median
     rows = []
     for mode, options in MODES:
-        core = []
-
-        def ours_call():
-            _, res = run_solver("ours", occ, start, goal, diagonal, heuristic, options)
-            core.append(res.wall_time_s)
-            return res
-
-        t_ours, r = median_time(ours_call, repeats)
-
-        def cold_call():
-            # The first search on this map shape: no pools in the cache.
-            mmp_astar.set_pool_cache_limit(mmp_astar.set_pool_cache_limit(0))
-            t0 = time.perf_counter()
-            ours_call()
-            return time.perf_counter() - t0
-
-        t_cold = statistics.median(cold_call() for _ in range(repeats))
-        row = {
+        r = last[mode]
+        rows.append({
             "n": n, "map": m["kind"], "model": name, "mode": mode, "peer": peer, "diagonal": diagonal,
             "heuristic": heuristic, "cost": costs[mode], "cost_peer": c_peer,
-            "t_ours": t_ours, "t_cold": t_cold, "t_core": statistics.median(core), "t_grid": t_grid, "t_peer": t_peer,
+            "t_ours": med(t_ours[mode]), "t_cold": med(t_cold[mode]), "t_core": med(t_core[mode]),
+            "t_grid": med(t_grid), "t_peer": med(t_peer),
             "expansions": r.expansions, "operations": r.operations, "peak_open": r.peak_open,
             "file": m["file"], "options": options,
-        }
-        rows.append(row)
+        })
     return rows
 
 
@@ -365,7 +368,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1024, 4096], help="map sides (default 1024 4096)")
     ap.add_argument("--quick", action="store_true", help="one small size (256^2)")
-    ap.add_argument("--repeats", type=int, default=0, help="timed repeats (default 5, 3 for sides > 2048)")
+    ap.add_argument("--repeats", type=int, default=5, help="interleaved timing rounds (default 5)")
     ap.add_argument("--density", type=float, default=0.25, help="random obstacle density (default 0.25)")
     ap.add_argument("--seed", type=int, default=2, help="map seed (default 2)")
     ap.add_argument("--no-memory", action="store_true", help="skip the per-configuration memory children")
@@ -389,7 +392,7 @@ def main(argv=None) -> int:
             for model in MODELS:
                 if model[3] == "tcod" and corner != "always":
                     raise SystemExit(f"tcod corner rule is {corner!r}; the benchmark assumes 'always'")
-                repeats = args.repeats or (3 if m["n"] > 2048 else 5)
+                repeats = args.repeats
                 for w in bench_one(m, model, repeats):
                     rows.append(w)
                     print(f"# done {w['n']}^2 {w['map']} {w['model']} {w['mode']}: ours {w['t_ours'] * 1e3:.1f} ms, "
@@ -400,7 +403,7 @@ def main(argv=None) -> int:
     print()
     print(fmt_table(rows))
     print()
-    print(f"# medians of N repeats (N = {args.repeats or '5, 3 for sides > 2048'}); path costs agree to "
+    print(f"# medians of {args.repeats} interleaved rounds; path costs agree to "
           f"{REL_TOL:g} relative in every row; total {time.perf_counter() - t_start:.0f} s")
     return 0
 
