@@ -16,9 +16,11 @@ Every path is validated (legal steps, free cells, right end points) and its
 cost recomputed in double precision; the costs must agree to 1e-6 relative
 before any time is reported. Times are medians of N interleaved rounds in
 this process (each round times the peer, then each of our modes):
-"call" is a repeated call (its search pools come from the pool cache, as for
-any user calling again on a map of the same shape), "cold call" one with the
-cache emptied first (fresh pools, as for a first call);
+"call" is a repeated call on the bool array (its search pools come from the
+pool cache, as for any user calling again on a map of the same shape),
+"cold call" one with the cache emptied first (fresh pools, as for a first
+call), "Grid call" a repeated call on a Grid built once outside the timing,
+as the peers' own input arrays are;
 after all timing, peak memory is measured in a fresh child process per (configuration, solver)
 from the rise of VmHWM over VmRSS in /proc/self/status, after resetting the
 high-water mark (write "5" to /proc/self/clear_refs) once the map is loaded,
@@ -128,7 +130,8 @@ def build_maps(sizes: list[int], density: float, seed: int, workdir: str) -> lis
 # --------------------------------------------------------------------------- solvers
 # Each returns (path as an (k, 2) int array of (x, y), start to goal; our
 # SearchResult or None). Peer inputs (their own array types) are prepared
-# once, outside the timed call; ours converts the bool array inside the call.
+# once, outside the timed call; ours takes the bool array and converts it
+# inside the call, or (the "Grid call" column) a Grid prepared once.
 
 def prepare(solver: str, occ: np.ndarray):
     if solver == "pyastar2d":
@@ -272,8 +275,10 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
     def empty_pool_cache():
         mmp_astar.set_pool_cache_limit(mmp_astar.set_pool_cache_limit(0))
 
+    grid = mmp_astar.Grid(occ)  # our own input type, prepared once like the peers' inputs
     t_peer, t_grid = [], []
     t_ours = {mode: [] for mode, _ in MODES}
+    t_prepared = {mode: [] for mode, _ in MODES}
     t_cold = {mode: [] for mode, _ in MODES}
     t_core = {mode: [] for mode, _ in MODES}
     last = {}
@@ -284,6 +289,8 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
             t, (_, last[mode]) = timed(lambda: run_solver("ours", occ, start, goal, diagonal, heuristic, options))
             t_ours[mode].append(t)
             t_core[mode].append(last[mode].wall_time_s)
+            t_prepared[mode].append(
+                timed(lambda: run_solver("ours", grid, start, goal, diagonal, heuristic, options))[0])
             empty_pool_cache()
             t_cold[mode].append(timed(lambda: run_solver("ours", occ, start, goal, diagonal, heuristic, options))[0])
     med = statistics.median
@@ -294,6 +301,7 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
             "n": n, "map": m["kind"], "model": name, "mode": mode, "peer": peer, "diagonal": diagonal,
             "heuristic": heuristic, "cost": costs[mode], "cost_peer": c_peer,
             "t_ours": med(t_ours[mode]), "t_cold": med(t_cold[mode]), "t_core": med(t_core[mode]),
+            "t_prepared": med(t_prepared[mode]),
             "t_grid": med(t_grid), "t_peer": med(t_peer),
             "expansions": r.expansions, "operations": r.operations, "peak_open": r.peak_open,
             "file": m["file"], "options": options,
@@ -317,8 +325,8 @@ def add_memory(rows: list[dict]) -> None:
 
 def fmt_table(rows: list[dict]) -> str:
     head = ("| size | map | model (ours vs peer) | ours mode | path cost | ours call ms | ours cold call ms "
-            "| ours core ms | grid conv ms | peer ms | peer/ours (call) | peer/ours (cold call) "
-            "| peer/ours (core) | expansions "
+            "| ours Grid call ms | ours core ms | grid conv ms | peer ms | peer/ours (call) "
+            "| peer/ours (cold call) | peer/ours (Grid call) | peer/ours (core) | expansions "
             "| M exp/s core | M exp/s call | peak B/cell ours | peak B/cell peer |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for w in rows:
@@ -326,9 +334,10 @@ def fmt_table(rows: list[dict]) -> str:
         mem_p = f"{w['mem_peer']:.1f}" if "mem_peer" in w else "-"
         lines.append(
             f"| {w['n']}^2 | {w['map']} | {w['model']} {w['diagonal']}/{w['heuristic']} vs {w['peer']} | {w['mode']} "
-            f"| {w['cost']:.4f} | {w['t_ours'] * 1e3:.1f} | {w['t_cold'] * 1e3:.1f} | {w['t_core'] * 1e3:.1f} "
-            f"| {w['t_grid'] * 1e3:.1f} | {w['t_peer'] * 1e3:.1f} | {w['t_peer'] / w['t_ours']:.2f} "
-            f"| {w['t_peer'] / w['t_cold']:.2f} | {w['t_peer'] / w['t_core']:.2f} | {w['expansions']:,} "
+            f"| {w['cost']:.4f} | {w['t_ours'] * 1e3:.1f} | {w['t_cold'] * 1e3:.1f} | {w['t_prepared'] * 1e3:.1f} "
+            f"| {w['t_core'] * 1e3:.1f} | {w['t_grid'] * 1e3:.1f} | {w['t_peer'] * 1e3:.1f} "
+            f"| {w['t_peer'] / w['t_ours']:.2f} | {w['t_peer'] / w['t_cold']:.2f} "
+            f"| {w['t_peer'] / w['t_prepared']:.2f} | {w['t_peer'] / w['t_core']:.2f} | {w['expansions']:,} "
             f"| {w['expansions'] / w['t_core'] / 1e6:.2f} | {w['expansions'] / w['t_ours'] / 1e6:.2f} "
             f"| {mem_o} | {mem_p} |"
         )
