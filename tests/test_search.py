@@ -295,6 +295,39 @@ def test_bad_arrays():
     assert mmp_astar.search(view, (0, 0), (9, 9)).found
 
 
+def test_occupancy_view_is_the_grid_in_place():
+    rng = np.random.default_rng(12)
+    occ = rng.random((30, 40)) < 0.2
+    occ[2, 2] = occ[27, 37] = occ[0, 0] = False
+    grid = mmp_astar.Grid(occ)
+    view = grid.occupancy_view()
+    assert view.shape == occ.shape and view.dtype == bool and view.flags.writeable
+    assert np.array_equal(view, occ)
+    assert np.shares_memory(view, grid.occupancy_view())   # one buffer: the grid's
+    assert not np.shares_memory(view, grid.occupancy)       # the property is a copy
+
+    kept = mmp_astar.Searcher(grid)                          # made before the write
+    before = mmp_astar.search(grid, (2, 2), (37, 27), heuristic="octile")
+    assert before.found
+    x, y = before.path[len(before.path) // 2]
+    view[y, x] = True                                        # block a cell on the path
+    occ2 = occ.copy()
+    occ2[y, x] = True
+    expected = mmp_astar.search(occ2, (2, 2), (37, 27), heuristic="octile")
+    for r in (mmp_astar.search(grid, (2, 2), (37, 27), heuristic="octile"),
+              kept.search((2, 2), (37, 27), heuristic="octile")):
+        assert (x, y) not in r.path
+        assert (r.path, r.operations, r.storage) == (expected.path, expected.operations, expected.storage)
+    assert np.array_equal(grid.occupancy, occ2)
+
+    view[0, 0] = 7                                           # bool dtype: stored as 1 (blocked)
+    assert grid.blocked(0, 0) and view.view(np.uint8)[0, 0] == 1
+    with pytest.raises(IndexError):
+        view[30, 0]                                          # the frame is not part of the view
+    del grid, kept
+    assert view.sum() == occ2.sum() + 1                      # the view keeps the grid alive
+
+
 def test_segment_free():
     occ = np.zeros((6, 6), bool)
     occ[1, 2] = occ[2, 1] = True

@@ -154,6 +154,18 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("width", &mmp::Grid::width)
       .def_property_readonly("height", &mmp::Grid::height)
       .def_property_readonly("occupancy", &occupancy_of, "A bool array [y, x] (a copy).")
+      .def(
+          "occupancy_view",
+          [](py::object self) {
+            auto& g = self.cast<mmp::Grid&>();
+            const auto stride = static_cast<py::ssize_t>(g.stride());
+            // bool dtype: NumPy stores only 0 (kFree) or 1 (kBlocked) through it.
+            return py::array(py::dtype::of<bool>(),
+                             {static_cast<py::ssize_t>(g.height()), static_cast<py::ssize_t>(g.width())},
+                             {stride, py::ssize_t{1}}, g.padded_mutable() + stride + 1, self);
+          },
+          "A writable bool array [y, x] over the grid's own cells (no copy; it keeps the grid "
+          "alive): writes change the map for the next search. Not while a search on it runs.")
       .def("blocked",
            [](const mmp::Grid& g, std::int64_t x, std::int64_t y) {
              if (!g.in_bounds(x, y)) throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");

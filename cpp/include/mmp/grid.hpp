@@ -52,6 +52,9 @@ class Grid {
     return static_cast<std::uint32_t>((y + 1) * static_cast<std::int64_t>(stride()) + (x + 1));
   }
   const std::uint8_t* padded() const { return cells_.data(); }
+  // The same cells, writable in place (the binding's zero-copy NumPy view):
+  // inside the frame only kFree or kBlocked may be written.
+  std::uint8_t* padded_mutable() { return cells_.data(); }
   std::size_t padded_size() const { return cells_.size(); }
 
   // Row-major W x H copy, 1 = blocked.
