@@ -91,8 +91,8 @@ struct SearchPools;
 // The cache of pools left by finished Searchers. A new Searcher takes the
 // most recent pools of its map's shape (padded size and stride) and goes on
 // from their epoch, so repeated searches on same-sized maps skip the page
-// faults of fresh memory (on a 4096^2 map, a corner-to-corner search on
-// fresh pools takes about a third longer). The cache keeps at most `bytes`
+// faults of fresh memory (docs/benchmarks.md: a corner-to-corner call on the
+// 4096^2 random map, 57 ms on fresh pools, 49 ms on cached). The cache keeps at most `bytes`
 // of pool capacity (9 bytes a padded cell), dropping the oldest pools first;
 // 0 frees everything and keeps nothing. Thread-safe. Returns the previous
 // limit; the default is kDefaultPoolCacheBytes.
