@@ -94,3 +94,13 @@ if(MMP_FUZZ)
     message(WARNING "MMP_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++): fuzz targets are not built")
   endif()
 endif()
+
+# A sketch for a design decision (bench/bucket_queue_sketch.cpp), not part of the product.
+option(MMP_BUILD_BENCH "Build bench/bucket_queue_sketch" OFF)
+if(MMP_BUILD_BENCH)
+  add_executable(bucket_queue_sketch bench/bucket_queue_sketch.cpp)
+  target_link_libraries(bucket_queue_sketch PRIVATE mmp_core)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(bucket_queue_sketch PRIVATE -Wall -Wextra -Wpedantic)
+  endif()
+endif()
