@@ -76,3 +76,17 @@ def test_numpy_scene_and_environment_index(dataset_path):
     assert load_map(str(dataset_path), 42).name == env[42].name
     with pytest.raises(InputError, match="out of range"):
         load_map(str(dataset_path), 100)
+
+
+def test_scene_occupancy_is_a_read_only_view_of_the_grid():
+    occ = np.zeros((6, 9), bool)
+    occ[3, 2:7] = True
+    scene = Scene.from_array(occ)
+    first = scene.occupancy
+    assert np.array_equal(first, occ) and not first.flags.writeable
+    with pytest.raises(ValueError):
+        first[0, 0] = True                       # read-only: the scene's map is not edited by accident
+    scene.grid.occupancy_view()[0, 0] = True     # an edit in place, through the grid
+    assert scene.occupancy[0, 0] and first[0, 0]  # every view shows it, no stale copy
+    with pytest.raises(InputError, match="blocked"):
+        mmp_astar.search(scene.grid, (8, 5), (0, 0))  # and so does the search

@@ -39,7 +39,6 @@ class Scene:
     queries: List[Query] = field(default_factory=list)
     barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
     metadata: dict = field(default_factory=dict)
-    _occupancy: Optional[np.ndarray] = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def width(self) -> int:
@@ -51,10 +50,12 @@ class Scene:
 
     @property
     def occupancy(self) -> np.ndarray:
-        # Copied out of the native grid once; the grid never changes.
-        if self._occupancy is None:
-            self._occupancy = self.grid.occupancy
-        return self._occupancy
+        """The grid as a read-only bool array [y, x]: a view of the native
+        cells, not a copy, so it shows the map as it is now (the grid can be
+        written in place through ``grid.occupancy_view()``)."""
+        view = self.grid.occupancy_view()
+        view.flags.writeable = False
+        return view
 
     def query(self, index: int) -> Query:
         if not 0 <= index < len(self.queries):
