@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "mmp/errors.hpp"
+#include "mmp/limits.hpp"
 #include "mmp/search.hpp"
 
 namespace {
@@ -121,6 +123,8 @@ class BucketSearch {
 
 }  // namespace
 
+int run(const std::vector<std::uint8_t>& mask, std::int64_t n, int repeats);
+
 int main(int argc, char** argv) {
   if (argc != 4) {
     std::fprintf(stderr, "usage: bucket_queue_sketch MAP.raw SIDE REPEATS  (raw: SIDE*SIDE bytes, nonzero = blocked)\n");
@@ -128,13 +132,31 @@ int main(int argc, char** argv) {
   }
   const std::int64_t n = std::atoll(argv[2]);
   const int repeats = std::atoi(argv[3]);
+  if (n <= 0 || n > mmp::limits::kMaxSide || repeats <= 0 || repeats > 1000) {
+    std::fprintf(stderr, "bucket_queue_sketch: SIDE must be 1..%lld and REPEATS 1..1000\n",
+                 static_cast<long long>(mmp::limits::kMaxSide));
+    return 2;
+  }
   std::ifstream in(argv[1], std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "bucket_queue_sketch: cannot read %s\n", argv[1]);
+    return 2;
+  }
   std::vector<std::uint8_t> mask((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (n <= 0 || repeats <= 0 || static_cast<std::int64_t>(mask.size()) != n * n) {
+  if (static_cast<std::int64_t>(mask.size()) != n * n) {
     std::fprintf(stderr, "bucket_queue_sketch: %s is not a %lld x %lld byte map\n", argv[1],
                  static_cast<long long>(n), static_cast<long long>(n));
     return 2;
   }
+  try {
+    return run(mask, n, repeats);
+  } catch (const mmp::InputError& e) {  // e.g. a map over the core's cell limit
+    std::fprintf(stderr, "bucket_queue_sketch: %s\n", e.what());
+    return 2;
+  }
+}
+
+int run(const std::vector<std::uint8_t>& mask, std::int64_t n, int repeats) {
   const mmp::Grid grid = mmp::Grid::from_mask(mask.data(), n, n, n);
   const mmp::Cell start(0, 0), goal(static_cast<std::int32_t>(n - 1), static_cast<std::int32_t>(n - 1));
   mmp::SearchOptions opt;
