@@ -45,6 +45,7 @@ def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
     from ab_search import load_core
 
     core = load_core(so_path)
+    reuse = mode == "reuse"
     out = {}
     for f in files:
         occ = np.load(f)
@@ -52,7 +53,6 @@ def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
         grid = core.Grid(occ)
         for diag, heur, deep in CONFIGS:
             best, exp = float("inf"), 0
-            reuse = mode == "reuse"
             kept = core.Searcher(grid)
             if reuse:  # first touch of its pools outside the timing
                 kept.search((0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur,

@@ -93,6 +93,12 @@ void check_result(const mmp::Grid& grid, const mmp::Cell& start, const mmp::Cell
   MMP_FUZZ_CHECK(std::abs(length - r.length) < 1e-6 * (1 + length));
 }
 
+// Two runs of one query found the same path at the same cost.
+bool same_counts(const mmp::SearchResult& a, const mmp::SearchResult& b) {
+  return a.found == b.found && a.path == b.path && a.operations == b.operations && a.storage == b.storage &&
+         a.expansions == b.expansions;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -133,23 +139,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const std::size_t limit = mmp::set_pool_cache_limit(0);  // `searcher` keeps its pools
       const mmp::SearchResult fresh = mmp::search(grid, start, goal, waypoints, opt);
       mmp::set_pool_cache_limit(limit);
-      MMP_FUZZ_CHECK(a.found == fresh.found && a.path == fresh.path && a.operations == fresh.operations &&
-                     a.storage == fresh.storage && a.expansions == fresh.expansions &&
-                     a.closed_cells == fresh.closed_cells && a.open_cells == fresh.open_cells);
+      MMP_FUZZ_CHECK(same_counts(a, fresh) && a.closed_cells == fresh.closed_cells &&
+                     a.open_cells == fresh.open_cells);
     }
     // The status and g pools are reused across queries: a second run must agree.
     const mmp::SearchResult b = searcher.search(start, goal, waypoints, opt);
-    MMP_FUZZ_CHECK(a.found == b.found && a.path == b.path && a.operations == b.operations &&
-                   a.storage == b.storage && a.expansions == b.expansions);
+    MMP_FUZZ_CHECK(same_counts(a, b));
     if (opt.record_sets) {
       MMP_FUZZ_CHECK(static_cast<std::int64_t>(a.closed_cells.size()) == a.expansions);
     }
     // Past the status byte's 7 epochs (other queries in between), still the same.
     for (int i = 0; i < 8; ++i) searcher.search(goal, start, waypoints, opt);
     const mmp::SearchResult c = searcher.search(start, goal, waypoints, opt);
-    MMP_FUZZ_CHECK(a.found == c.found && a.path == c.path && a.operations == c.operations &&
-                   a.storage == c.storage && a.expansions == c.expansions &&
-                   a.closed_cells == c.closed_cells && a.open_cells == c.open_cells);
+    MMP_FUZZ_CHECK(same_counts(a, c) && a.closed_cells == c.closed_cells && a.open_cells == c.open_cells);
   } catch (const mmp::InputError&) {
   }
 

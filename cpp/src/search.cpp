@@ -225,7 +225,7 @@ class PoolCache {
       } else {
         held_ += pools->bytes();
         kept_.push_back(std::move(pools));
-        evict_to(limit_, dropped);
+        evict_to(dropped);
       }
     }
   }
@@ -235,7 +235,7 @@ class PoolCache {
     std::lock_guard<std::mutex> lock(mutex_);
     const std::size_t old = limit_;
     limit_ = bytes;
-    evict_to(limit_, dropped);
+    evict_to(dropped);
     return old;
   }
 
@@ -245,9 +245,10 @@ class PoolCache {
   }
 
  private:
-  void evict_to(std::size_t limit, std::vector<Pools>& dropped) {
+  // Drops the oldest pools until the rest fit the limit.
+  void evict_to(std::vector<Pools>& dropped) {
     std::size_t oldest = 0;
-    while (held_ > limit) {
+    while (held_ > limit_) {
       held_ -= kept_[oldest]->bytes();
       dropped.push_back(std::move(kept_[oldest++]));
     }

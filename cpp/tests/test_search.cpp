@@ -17,6 +17,14 @@ Grid bordered(int w, int h) {
   g.block_border();
   return g;
 }
+// Query i of a sequence spread over a 40 x 25 map: most go corner to corner,
+// every third is a short one near the top, every third starts near the bottom.
+std::pair<Cell, Cell> spread_query(int i) {
+  Cell start(2 + i % 5, 2), goal(35, 20 - i % 7);
+  if (i % 3 == 1) goal = Cell(4 + i % 4, 3);
+  if (i % 3 == 2) start = Cell(36, 22 - i % 2);
+  return {start, goal};
+}
 // Two searches of one query agree in what they found and what it cost.
 void check_same_search(const mmp::SearchResult& a, const mmp::SearchResult& b) {
   CHECK(a.operations == b.operations);
@@ -146,9 +154,7 @@ TEST_CASE("a Searcher reused across queries gives the same results as fresh ones
   opt.record_sets = true;
   mmp::Searcher s(g);
   for (int i = 0; i < 24; ++i) {
-    Cell start(2 + i % 5, 2), goal(35, 20 - i % 7);
-    if (i % 3 == 1) goal = Cell(4 + i % 4, 3);    // a short query near the top
-    if (i % 3 == 2) start = Cell(36, 22 - i % 2);  // and one near the bottom
+    auto [start, goal] = spread_query(i);
     if (i == 10) goal = start;
     CAPTURE(i);
     auto a = s.search(start, goal, {}, opt);
@@ -169,16 +175,10 @@ TEST_CASE("a Searcher takes the pools a finished one left on a same-shaped map")
   mmp::block_vertical(b, {20, 3, 24});
   mmp::SearchOptions opt;
   opt.record_sets = true;
-  const auto query = [](int i) {
-    Cell start(2 + i % 5, 2), goal(35, 20 - i % 7);
-    if (i % 3 == 1) goal = Cell(4 + i % 4, 3);
-    if (i % 3 == 2) start = Cell(36, 22 - i % 2);
-    return std::make_pair(start, goal);
-  };
   const std::size_t limit = mmp::set_pool_cache_limit(0);  // off: fresh pools every time
   std::vector<mmp::SearchResult> fresh;
   for (int i = 0; i < 24; ++i) {
-    const auto [start, goal] = query(i);
+    const auto [start, goal] = spread_query(i);
     fresh.push_back(mmp::search((i / 4) % 2 ? b : a, start, goal, {}, opt));
   }
   CHECK(mmp::pool_cache_bytes() == 0);
@@ -189,7 +189,7 @@ TEST_CASE("a Searcher takes the pools a finished one left on a same-shaped map")
     {
       mmp::Searcher s(r % 2 ? b : a);
       for (int i = 4 * r; i < 4 * r + 4; ++i) {
-        const auto [start, goal] = query(i);
+        const auto [start, goal] = spread_query(i);
         CAPTURE(i);
         const auto got = s.search(start, goal, {}, opt);
         if (r > 0) CHECK(mmp::pool_cache_bytes() == 0);  // taken from the cache

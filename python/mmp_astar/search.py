@@ -81,6 +81,4 @@ def set_pool_cache_limit(nbytes: int) -> int:
     return _core.set_pool_cache_limit(min(int(nbytes), 2**63 - 1))
 
 
-def pool_cache_bytes() -> int:
-    """Bytes of search pools the cache holds now."""
-    return _core.pool_cache_bytes()
+pool_cache_bytes = _core.pool_cache_bytes  # bytes of search pools the cache holds now
