@@ -87,11 +87,9 @@ def _write_image(img, path: str) -> None:
     target = Path(path)
     if target.suffix.lower() != ".png":
         raise InputError(f"--out-image/--out {path!r}: only .png is written")
-    if target.parent and not target.parent.exists():
-        raise InputError(f"{path}: folder {str(target.parent)!r} does not exist")
-    tmp = target.with_name(target.name + ".tmp")
-    tmp.write_bytes(to_png_bytes(img))
-    os.replace(tmp, target)  # never leave a half-written picture
+    from .files import atomic_write_bytes
+
+    atomic_write_bytes(target, to_png_bytes(img))  # private temp file + atomic replace
 
 
 # ------------------------------------------------------------------ plan
