@@ -34,4 +34,4 @@ fi
 .venv/bin/python -m pip install -q --disable-pip-version-check \
   "cmeel-eigen==3.4.1" "nlohmann-json==3.12.0" "pybind11==3.1.0" "scikit-build-core==1.2.0"
 # The real user path: an isolated `pip install .` through scikit-build-core.
-.venv/bin/python -m pip install -q --disable-pip-version-check ".[test]"
+.venv/bin/python -m pip install -q --disable-pip-version-check ".[test,dask]"

@@ -37,8 +37,8 @@ from .maps import Scene, load_maps
 
 Point = Tuple[int, int]
 
-CSV_COLUMNS = ["group", "query", "method", "alpha", "found", "valid", "length", "operations", "storage",
-               "expansions", "guide_operations", "waypoints", "search_ms", "model_ms", "fallbacks"]
+CSV_COLUMNS = ["qid", "group", "query", "method", "alpha", "found", "valid", "length", "operations", "storage",
+               "expansions", "guide_operations", "waypoints", "search_ms", "model_ms", "fallbacks", "error", "reason"]
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
@@ -48,44 +48,97 @@ ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
 @dataclass
 class Item:
+    """One query of a dataset. ``problem`` is (reason, message) when the query
+    cannot be planned (its file is unreadable or malformed, its start or goal
+    is blocked or outside the map): it becomes an error row, not a search."""
+
     group: str
     name: str
-    scene: Scene
-    start: Point
-    goal: Point
+    scene: Optional[Scene]
+    start: Optional[Point]
+    goal: Optional[Point]
+    qid: str = ""                       # unique in the dataset; what --resume matches
+    index: int = 0                      # position in the dataset (report order)
+    problem: Optional[Tuple[str, str]] = None
 
 
 def _natural_key(text: str):
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", text)]
 
 
+# Files a dataset folder may hold that are not queries: gen's manifest and
+# the files a benchmark writes into its --out (which may sit inside a dataset).
+NOT_QUERIES = {"manifest.json", "run.json", "summary.json", "robustness.json"}
+
+
+def _query_files(root: Path) -> List[Path]:
+    """The .json query files under a folder: hidden files and folders, and
+    benchmark output folders (they hold a run.json) left out."""
+    files = []
+    for p in root.rglob("*.json"):
+        rel = p.relative_to(root)
+        if any(part.startswith(".") for part in rel.parts) or p.name in NOT_QUERIES:
+            continue
+        if any((root.joinpath(*rel.parts[:i]) / "run.json").is_file() for i in range(1, len(rel.parts))):
+            continue
+        files.append(p)
+    return sorted(files, key=lambda p: _natural_key(str(p.relative_to(root))))
+
+
+def endpoint_problem(scene: Scene, p: Point, what: str) -> Optional[Tuple[str, str]]:
+    """(reason, message) when a start or goal cannot be planned from, else None."""
+    x, y = p
+    if not (0 <= x < scene.width and 0 <= y < scene.height):
+        return (f"{what} outside the map", f"{what} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
+    if scene.occupancy[y, x]:
+        return (f"{what} blocked", f"{what} ({x}, {y}) is on a blocked cell")
+    return None
+
+
 def load_dataset(path: str) -> List[Item]:
     """Queries of a dataset: a folder of query files (groups = sub-folders),
-    an LLM-A* environment list, or a MovingAI .scen."""
+    an LLM-A* environment list, or a MovingAI .scen. In a folder, a file
+    that cannot be read is one Item with a problem; so is every query whose
+    start or goal is blocked or outside the map."""
     root = Path(path)
     items: List[Item] = []
     if root.is_dir():
-        files = sorted((p for p in root.rglob("*.json") if p.name != "manifest.json"),
-                       key=lambda p: _natural_key(str(p.relative_to(root))))
+        files = _query_files(root)
         if not files:
             raise InputError(f"{path}: no .json query files in this folder")
         for f in files:
             rel = f.relative_to(root)
             group = rel.parts[0] if len(rel.parts) > 1 else root.name
-            for scene in load_maps(str(f)):
-                for qi, q in enumerate(scene.queries):
-                    name = f.stem if len(scene.queries) == 1 else f"{f.stem}_q{qi}"
-                    items.append(Item(group, name, scene, q.start, q.goal))
-        return items
-    if not root.exists():
-        raise InputError(f"{path}: no such file or folder")
-    scenes = load_maps(str(root))
-    for si, scene in enumerate(scenes):
-        for qi, q in enumerate(scene.queries):
-            name = f"map{si}_q{qi}" if len(scenes) > 1 else f"q{qi}"
-            items.append(Item(root.stem, name, scene, q.start, q.goal))
-    if not items:
-        raise InputError(f"{path}: the dataset holds no query")
+            base = rel.with_suffix("").as_posix()
+            try:
+                scenes = load_maps(str(f))
+            except InputError as exc:
+                unreadable = "cannot read" in str(exc)
+                items.append(Item(group, f.stem, None, None, None, qid=base, problem=(
+                    "unreadable file" if unreadable else "malformed file", str(exc))))
+                continue
+            queries = [(scene, q) for scene in scenes for q in scene.queries]
+            if not queries:
+                items.append(Item(group, f.stem, None, None, None, qid=base,
+                                  problem=("malformed file", f"{rel.as_posix()}: holds no query")))
+            for qi, (scene, q) in enumerate(queries):
+                one = len(queries) == 1
+                items.append(Item(group, f.stem if one else f"{f.stem}_q{qi}", scene, q.start, q.goal,
+                                  qid=base if one else f"{base}#{qi}"))
+    else:
+        if not root.exists():
+            raise InputError(f"{path}: no such file or folder")
+        scenes = load_maps(str(root))
+        for si, scene in enumerate(scenes):
+            for qi, q in enumerate(scene.queries):
+                name = f"map{si}_q{qi}" if len(scenes) > 1 else f"q{qi}"
+                items.append(Item(root.stem, name, scene, q.start, q.goal, qid=name))
+    if not any(it.scene is not None for it in items):
+        raise InputError(f"{path}: the dataset holds no query that can be read")
+    for i, it in enumerate(items):
+        it.index = i
+        if it.problem is None:
+            it.problem = endpoint_problem(it.scene, it.start, "start") or endpoint_problem(it.scene, it.goal, "goal")
     return items
 
 
@@ -206,38 +259,15 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
     return rows
 
 
-class _Progress:
-    """A one-line progress bar on a terminal; silent when stderr is piped."""
-
-    def __init__(self, total: int, stream=None):
-        self.total, self.done = total, 0
-        self.stream = stream or sys.stderr
-        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.lock = threading.Lock()
-
-    def step(self) -> None:
-        with self.lock:
-            self.done += 1
-            if self.enabled:
-                filled = int(30 * self.done / max(self.total, 1))
-                self.stream.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {self.done}/{self.total}")
-                if self.done == self.total:
-                    self.stream.write("\n")
-                self.stream.flush()
-
-
 def run(items: Sequence[Item], methods: Sequence[Method], planner, *, workers: int = 1,
         search_options: Optional[dict] = None) -> List[dict]:
     """Rows for every (query, method), in dataset order."""
     if workers < 1:
         raise InputError("--workers must be >= 1")
     options = dict(search_options or {})
-    progress = _Progress(len(items))
 
     def one(item: Item) -> List[dict]:
-        rows = run_item(item, methods, planner, options)
-        progress.step()
-        return rows
+        return run_item(item, methods, planner, options)
 
     if workers == 1:
         chunks = [one(it) for it in items]
@@ -365,11 +395,27 @@ def report_markdown(summary: dict, *, title: str, command: str, machine: str) ->
 
 
 def write_csv(rows: Sequence[dict], path: Path) -> None:
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6f}" if isinstance(v, float) else v) for k, v in r.items() if k in CSV_COLUMNS})
+    import io
+
+    from .files import atomic_write_text
+
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.6f}" if isinstance(v, float) else ("" if v is None else v))
+                    for k, v in r.items() if k in CSV_COLUMNS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def _save_figure(fig, path: Path) -> None:
+    import io
+
+    from .files import atomic_write_bytes
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def write_plots(summary: dict, out: Path) -> List[str]:
@@ -392,7 +438,7 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         ax.set_ylabel(metric.replace("_geo", " ratio (%) vs A*"))
         ax.legend(fontsize=7)
         fig.tight_layout()
-        fig.savefig(out / fname, dpi=100, metadata={"Software": None})
+        _save_figure(fig, out / fname)
         plt.close(fig)
         written.append(fname)
     sweep = sorted((float(m.split("@")[1]), by["overall"]) for m, by in summary.items() if m.startswith("mmp-astar@"))
@@ -407,20 +453,66 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         ax.set_ylabel("operation ratio (%)")
         ax2.set_ylabel("relative path length (%)")
         fig.tight_layout()
-        fig.savefig(out / "alpha_sweep.png", dpi=100, metadata={"Software": None})
+        _save_figure(fig, out / "alpha_sweep.png")
         plt.close(fig)
         written.append("alpha_sweep.png")
     return written
 
 
-def prepare_out_dir(path: str, force: bool) -> Path:
-    out = Path(path)
+# What `mmp bench` writes into --out (and so all that --force replaces); the
+# response cache is kept: its replies were paid for.
+BENCH_OUTPUTS = ("results.jsonl", "run.json", "report.md", "results.csv", "summary.json",
+                 "operation_ratio_by_group.png", "storage_ratio_by_group.png", "alpha_sweep.png",
+                 "robustness.json", "robustness.md")
+
+
+def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> Tuple[Path, bool]:
+    """The --out folder, and whether this call created it. A folder that holds
+    anything needs --resume (to continue the run in it) or --force (to replace
+    this command's own files in it; nothing else there is touched)."""
+    out = Path(path).expanduser()
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {path}: exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not force:
-        raise InputError(f"--out {path}: folder is not empty (use --force to overwrite its report files)")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    if resume:
+        if not (out / "run.json").is_file():
+            raise InputError(f"--resume: {path} holds no run to resume (no run.json)")
+        return out, False
+    if out.exists() and any(out.iterdir()):
+        if not force:
+            hint = "--resume to continue the run in it, or " if (out / "run.json").exists() else ""
+            raise InputError(f"--out {path}: folder is not empty (use {hint}--force to replace the report files)")
+        for name in BENCH_OUTPUTS:
+            try:
+                (out / name).unlink()
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                raise InputError(f"--out {path}: cannot replace {name} ({exc.strerror})") from None
+        return out, False
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {path}: cannot create the folder ({exc.strerror})") from None
+    return out, created
+
+
+def dataset_fingerprint(path: str) -> str:
+    """SHA-256 over a dataset's query files (relative path and bytes): a resumed
+    run must read the same queries."""
+    import hashlib
+
+    root = Path(path)
+    h = hashlib.sha256()
+    files = _query_files(root) if root.is_dir() else [root]
+    for f in files:
+        h.update(str(f.relative_to(root) if root.is_dir() else f.name).encode("utf-8", "surrogateescape") + b"\0")
+        try:
+            h.update(f.read_bytes())
+        except OSError:
+            h.update(b"<unreadable>")
+        h.update(b"\0")
+    return h.hexdigest()
 
 
 def machine_note() -> str:
@@ -436,12 +528,41 @@ def machine_note() -> str:
     return f"{os.cpu_count()} cores, {cpu}"
 
 
-def write_outputs(rows: List[dict], out: Path, *, title: str, command: str) -> dict:
-    summary = summarize(rows)
+def skipped_markdown(error_rows: Sequence[dict], total: int, limit: int = 50) -> str:
+    """The report's section on queries that gave no result: a count per reason, then each one."""
+    if not error_rows:
+        return ""
+    counts: Dict[str, int] = {}
+    for r in error_rows:
+        counts[r["reason"]] = counts.get(r["reason"], 0) + 1
+    lines = ["", "## Skipped queries", "",
+             f"{len(error_rows)} of {total} queries gave no result and are left out of every table above.", "",
+             "| reason | queries |", "|---|---|"]
+    lines += [f"| {reason} | {n} |" for reason, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))]
+    lines += ["", "| query | reason | error |", "|---|---|---|"]
+    for r in error_rows[:limit]:
+        lines.append(f"| {r['qid']} | {r['reason']} | {str(r['error']).replace('|', '/')} |")
+    if len(error_rows) > limit:
+        lines.append(f"| ... | | {len(error_rows) - limit} more in results.jsonl |")
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note: str = "") -> dict:
+    """report.md, results.csv, summary.json and the plots, all from the rows of
+    the results stream (``error`` rows are the skipped queries)."""
+    from .files import atomic_write_text
+
+    results = [r for r in rows if not r.get("error")]
+    errors = [r for r in rows if r.get("error")]
+    summary = summarize(results) if results else {}
     write_csv(rows, out / "results.csv")
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
-    (out / "report.md").write_text(report_markdown(summary, title=title, command=command, machine=machine_note()))
-    plots = write_plots(summary, out)
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, sort_keys=True))
+    queries = len({r["qid"] for r in rows}) if rows and "qid" in rows[0] else len(rows)
+    md = report_markdown(summary, title=title, command=command, machine=machine_note())
+    if note:
+        md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
+    atomic_write_text(out / "report.md", md + skipped_markdown(errors, queries))
+    plots = write_plots(summary, out) if summary else []
     return {"summary": summary, "plots": plots}
 
 

@@ -253,49 +253,178 @@ def cmd_gen(args) -> int:
     return 0
 
 
+# Settings that shape a benchmark's rows: a resumed run must have the same.
+# (Executor, workers, scheduler, concurrency and the cache path may change.)
+RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "include_size", "llm_base_url",
+                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "limit")
+
+
+def _planner_spec(args, methods):
+    """The model stages of a bench run as data (runner.PlannerSpec); None if no method uses one."""
+    from .client import ClientSettings
+    from .config import provider_endpoint
+    from .runner import PlannerSpec
+
+    kinds = {m.kind for m in methods}
+    if not kinds - {"astar", "wastar"}:
+        return None
+    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
+    _, llm_key = provider_endpoint(args.settings, args.llm)
+    _, vlm_key = provider_endpoint(args.settings, args.vlm)
+    llm_url, _ = provider_endpoint(args.settings, args.llm)
+    vlm_url, _ = provider_endpoint(args.settings, args.vlm)
+    concurrency = args.max_concurrency
+    settings = ClientSettings(max_concurrency=concurrency or ClientSettings().max_concurrency)
+    return PlannerSpec(llm=args.llm or "coarse", vlm=(args.vlm or "clearance") if needs_vlm else None,
+                       prompt=args.prompt or "standard", include_size=args.include_size, vlm_size=args.vlm_size,
+                       llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
+                       llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
+                       cache_mode=args.cache_mode, client_settings=settings,
+                       cluster_concurrency=concurrency if args.executor == "dask" else None)
+
+
+def _bench_command() -> str:
+    return "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
+
+
+def _print_overall(summary: dict) -> None:
+    from . import bench
+
+    print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'storage %':>9} {'length %':>8} {'valid %':>7} {'fail':>5}")
+    for m, by in summary.items():
+        s = by["overall"]
+        print(f"{m:<16} {bench._pct(s['ops_geo']):>7} {bench._pct(s['ops_total_geo']):>11} "
+              f"{bench._pct(s['storage_geo']):>9} {bench._pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
+              f"{s['failures']:>5}")
+
+
 def cmd_bench(args) -> int:
     from . import bench
-    from .pipeline import Planner, make_llm_stage, make_vlm_stage
 
+    if args.workers < 1:
+        raise InputError("--workers must be >= 1")
+    if args.max_concurrency is not None and args.max_concurrency < 1:
+        raise InputError("--max-concurrency must be >= 1")
+    if args.limit is not None and args.limit < 1:
+        raise InputError("--limit must be >= 1")
+    if args.scheduler and args.executor != "dask":
+        raise InputError("--scheduler needs --executor dask")
     methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
                                   sweep=args.alpha_sweep)
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
+    if args.executor == "dask":
+        from .executors import _import_distributed
+
+        _import_distributed()  # a one-line error naming the extra, before anything is written
     items = bench.load_dataset(args.dataset)
     if args.limit is not None:
-        if args.limit < 1:
-            raise InputError("--limit must be >= 1")
         items = items[: args.limit]
-    out = bench.prepare_out_dir(args.out, args.force)  # only once the input is known to be good
-    kinds = {m.kind for m in methods}
-    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
-    planner = None
-    if kinds - {"astar", "wastar"}:
-        if args.cache is None:
-            args.cache = str(out / "responses.sqlite") if ":" in (args.llm + args.vlm) else "off"
-        llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size)
-        vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size) if needs_vlm else None
-        planner = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=llm, vlm=vlm)
+    spec = _planner_spec(args, methods)
     options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
-    t0 = time.perf_counter()
-    command = "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
     if args.robustness:
-        table = bench.robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
-                                 workers=args.workers, search_options=options)
-        (out / "robustness.json").write_text(json.dumps(table, indent=1))
-        (out / "robustness.md").write_text(bench.robustness_markdown(table, command=command,
-                                                                     machine=bench.machine_note()))
-        print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
-        return 0
-    rows = bench.run(items, methods, planner, workers=args.workers, search_options=options)
-    written = bench.write_outputs(rows, out, title=f"Benchmark: {args.dataset}", command=command)
-    overall = {m: s["overall"] for m, s in written["summary"].items()}
-    print(f"{len(items)} queries x {len(methods)} methods in {time.perf_counter() - t0:.1f} s -> {out}")
-    print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'storage %':>9} {'length %':>8} {'valid %':>7} {'fail':>5}")
-    for m, s in overall.items():
-        print(f"{m:<16} {bench._pct(s['ops_geo']):>7} {bench._pct(s['ops_total_geo']):>11} "
-              f"{bench._pct(s['storage_geo']):>9} {bench._pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
-              f"{s['failures']:>5}")
+        return _bench_robustness(args, items, methods, options)
+    out, created = bench.prepare_out_dir(args.out, force=args.force, resume=args.resume)
+    try:
+        return _bench_run(args, items, methods, spec, options, out)
+    except (InputError, MMPError):
+        if created and not (out / "results.jsonl").exists():
+            _remove_empty_run(out)  # a run that failed before it began leaves no folder behind
+        raise
+
+
+def _remove_empty_run(out: Path) -> None:
+    for name in ("run.json", "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm"):
+        try:
+            (out / name).unlink()
+        except OSError:
+            pass
+    try:
+        out.rmdir()
+    except OSError:
+        pass
+
+
+def _bench_run(args, items, methods, spec, options, out: Path) -> int:
+    from . import bench
+    from .cache import ResponseCache
+    from .executors import DaskExecutor, ThreadExecutor
+    from .runner import build_planner, prefetcher, run_benchmark
+
+    cache_path = args.cache
+    if cache_path is None:
+        cache_path = str(out / "responses.sqlite") if spec is not None and spec.uses_models else "off"
+    cache_path = None if cache_path == "off" else cache_path
+    if args.executor == "dask":
+        # The driver's cache is the one writer; workers get the replies they may use with their task.
+        cache = ResponseCache(cache_path, mode="rw" if args.cache_mode == "rw" else "replay") if cache_path else None
+        if spec is not None and spec.uses_models and spec.cache_mode == "replay" and cache is None:
+            raise InputError("replay needs a response cache: give --cache PATH")
+        replies_for = prefetcher(spec, cache) if cache is not None and spec is not None and spec.uses_models else None
+        executor = DaskExecutor(args.workers, args.scheduler, replies_for=replies_for)
+    else:
+        cache = None
+        planner = build_planner(spec, cache_path=cache_path) if spec is not None else None
+        executor = ThreadExecutor(args.workers, planner)
+    settings = {k: getattr(args, k) for k in RUN_SETTINGS}
+    settings.update(methods=[m.name for m in methods], dataset=bench.dataset_fingerprint(args.dataset),
+                    queries=len(items))
+    info = {"command": _bench_command(), "dataset_path": str(Path(args.dataset).resolve()),
+            "methods": len(methods), "title": f"Benchmark: {args.dataset}", "executor": args.executor}
+    try:
+        outcome = run_benchmark(items, methods, planner_spec=spec, search_options=options, out=out,
+                                settings=settings, info=info, executor=executor, resume=args.resume,
+                                strict=args.strict, cache=cache)
+    finally:
+        if cache is not None:
+            cache.close()
+    written = bench.write_outputs(outcome.rows, out, title=info["title"], command=info["command"])
+    errors = sum(1 for r in outcome.rows if r.get("error"))
+    print(f"{outcome.total} queries x {len(methods)} methods in {outcome.seconds:.1f} s -> {out}"
+          + (f" ({outcome.carried} from the earlier session)" if outcome.carried else ""))
+    if written["summary"]:
+        _print_overall(written["summary"])
+    print(f"mmp bench: {outcome.total - errors} of {outcome.total} queries ran, {errors} skipped"
+          + (" (reasons in report.md)" if errors else ""), file=sys.stderr)
+    return 0
+
+
+def _bench_robustness(args, items, methods, options) -> int:
+    from . import bench
+    from .files import atomic_write_text
+
+    items = [it for it in items if not it.problem]
+    out, _ = bench.prepare_out_dir(args.out, force=args.force)
+    t0 = time.perf_counter()
+    table = bench.robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
+                             workers=args.workers, search_options=options)
+    atomic_write_text(out / "robustness.json", json.dumps(table, indent=1))
+    atomic_write_text(out / "robustness.md", bench.robustness_markdown(table, command=_bench_command(),
+                                                                       machine=bench.machine_note()))
+    print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    """Rebuild report.md, results.csv, summary.json and the plots from OUT/results.jsonl."""
+    from . import bench
+    from .results import RESULTS_FILE, read_run, read_stream
+
+    out = Path(args.out).expanduser()
+    if not out.is_dir():
+        raise InputError(f"{args.out}: no such folder")
+    run = read_run(out)
+    state = read_stream(out / RESULTS_FILE, rows_per_query=run.get("methods"))
+    rows = sorted(state.rows, key=lambda r: r["index"])
+    total = run["settings"].get("queries")
+    done = len(state.done)
+    note = "" if total is None or done >= total else (
+        f"Partial run: {done} of {total} queries finished (continue it with --resume).")
+    written = bench.write_outputs(rows, out, title=run.get("title", "Benchmark"), command=run.get("command", ""),
+                                  note=note)
+    print(f"{done} of {total} queries in {out / RESULTS_FILE} -> {out / 'report.md'}")
+    if written["summary"]:
+        _print_overall(written["summary"])
     return 0
 
 
@@ -383,19 +512,70 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vlm-size", type=int, default=768)
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
-    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--workers", type=int, default=1,
+                   help="threads, or worker processes of a local Dask cluster (default 1)")
+    p.add_argument("--executor", choices=["threads", "dask"], default="threads",
+                   help="where queries run: a thread pool here (default) or a Dask cluster (pip install .[dask])")
+    p.add_argument("--scheduler", default=os.environ.get("MMP_DASK_SCHEDULER") or None,
+                   help="tcp://HOST:PORT of a running Dask scheduler (default $MMP_DASK_SCHEDULER; "
+                        "none: a LocalCluster of --workers processes)")
+    p.add_argument("--max-concurrency", type=int, default=None,
+                   help="model calls in flight per endpoint (across the whole cluster with dask)")
     p.add_argument("--limit", type=int, help="only the first N queries")
-    p.add_argument("--out", required=True, help="output folder for report.md, results.csv, plots")
-    p.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    p.add_argument("--out", required=True, help="output folder for results.jsonl, report.md, results.csv, plots")
+    p.add_argument("--force", action="store_true",
+                   help="start over in a non-empty --out (replaces only bench's own files; keeps the reply cache)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in --out: skip finished queries (the settings must be the same)")
+    p.add_argument("--strict", action="store_true",
+                   help="stop at the first query that cannot be planned (exit 2) instead of reporting it")
     p.add_argument("--robustness", action="store_true",
                    help="synthetic waypoint oracles with growing error (displaced, deadend, shuffled) in the LLM slot")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("report", help="rebuild a benchmark's report from OUT/results.jsonl (also a partial run)")
+    p.add_argument("out", help="the --out folder of a bench run")
+    p.set_defaults(func=cmd_report)
     return parser
+
+
+class Interrupted(BaseException):
+    """SIGTERM: ends the command as Ctrl-C does (exit 143 instead of 130)."""
+
+    exit_status = 143
+
+
+def _on_sigterm(signum, frame):
+    raise Interrupted()
+
+
+def _exit_now(status: int):
+    # Threads still waiting on a model call would hold a normal exit until
+    # their timeout; every finished row is already on disk, so leave now.
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    finally:
+        os._exit(status)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    import signal
+    import threading
+
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _run(parser, args)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(parser, args) -> int:
     try:
         from . import config
 
@@ -412,9 +592,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.debug:
             traceback.print_exc()
         return 1
-    except KeyboardInterrupt:
-        print("mmp: interrupted", file=sys.stderr)
-        return 130
+    except (KeyboardInterrupt, Interrupted) as exc:
+        status = exc.exit_status if isinstance(exc, Interrupted) else 130
+        out = getattr(args, "out", None)
+        if args.command == "bench" and out and (Path(out) / "results.jsonl").exists():
+            print(f"mmp: interrupted; every finished query is in {Path(out) / 'results.jsonl'}; "
+                  f"continue with the same command and --resume", file=sys.stderr)
+        else:
+            print("mmp: interrupted", file=sys.stderr)
+        _exit_now(status)
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

@@ -343,6 +343,7 @@ class ChatClient:
         cache: Optional[ResponseCache] = None,
         session: Optional[requests.Session] = None,
         sleep: Callable[[float], None] = time.sleep,
+        limiter: Any = None,
     ) -> None:
         if not isinstance(model, str) or not model:
             raise InputError(f"a model name is needed for provider {provider!r} (use {provider}:MODEL)")
@@ -373,7 +374,10 @@ class ChatClient:
             # Local servers never need a proxy, and an HTTP(S)_PROXY from the
             # environment would otherwise capture loopback traffic.
             self._session.trust_env = False
-        self._semaphore = threading.BoundedSemaphore(settings.max_concurrency)
+        # What bounds the requests in flight: this client's own semaphore, or a
+        # limiter shared wider (a context manager; a cluster-wide
+        # distributed.Semaphore per endpoint on Dask, SPEC section 13).
+        self._semaphore = limiter if limiter is not None else threading.BoundedSemaphore(settings.max_concurrency)
         self._stats_lock = threading.Lock()
         self._stats = {"calls": 0, "requests": 0, "retries": 0, "cache_hits": 0,
                        "prompt_tokens": 0, "completion_tokens": 0, "latency_s": 0.0}
@@ -390,6 +394,7 @@ class ChatClient:
         settings: ClientSettings = ClientSettings(),
         cache: Optional[ResponseCache] = None,
         session: Optional[requests.Session] = None,
+        limiter: Any = None,
     ) -> "ChatClient":
         """A client from ``PROVIDER:MODEL``; ``base_url``/``api_key_env`` override the preset.
 
@@ -414,6 +419,7 @@ class ChatClient:
             settings=settings,
             cache=cache,
             session=session,
+            limiter=limiter,
         )
 
     def __repr__(self) -> str:

@@ -68,6 +68,46 @@ class Scene:
         arr = np.asarray(occupancy)
         return cls(name=name, format=fmt, grid=_core.Grid(arr))
 
+    def __reduce__(self):
+        # A Scene travels to other processes (Dask workers, SPEC section 13) as
+        # plain data: the occupancy bit-packed, irregular obstacles as
+        # ObstacleShape snapshots; the native Grid is rebuilt on arrival.
+        occ = np.asarray(self.occupancy, dtype=bool)
+        state = dict(name=self.name, format=self.format, shape=occ.shape, bits=np.packbits(occ).tobytes(),
+                     horizontal_barriers=self.horizontal_barriers, vertical_barriers=self.vertical_barriers,
+                     irregular_obstacles=[ObstacleShape.of(o) for o in self.irregular_obstacles],
+                     queries=self.queries, barrier_source=self.barrier_source, metadata=self.metadata)
+        return (_scene_from_state, (state,))
+
+
+@dataclass(frozen=True)
+class ObstacleShape:
+    """An irregular obstacle as plain data, with the attributes of the core's
+    IrregularObstacle that the prompt and the pictures read."""
+
+    kind: str
+    vertices: list
+    center: tuple
+    radius: float
+    cells: list
+    skeleton_horizontal: list
+    skeleton_vertical: list
+
+    @classmethod
+    def of(cls, ob) -> "ObstacleShape":
+        if isinstance(ob, cls):
+            return ob
+        return cls(kind=ob.kind, vertices=[tuple(v) for v in ob.vertices], center=tuple(ob.center),
+                   radius=float(ob.radius), cells=[tuple(c) for c in ob.cells],
+                   skeleton_horizontal=list(ob.skeleton_horizontal), skeleton_vertical=list(ob.skeleton_vertical))
+
+
+def _scene_from_state(state: dict) -> Scene:
+    shape = tuple(state.pop("shape"))
+    bits = np.frombuffer(state.pop("bits"), dtype=np.uint8)
+    occ = np.unpackbits(bits, count=shape[0] * shape[1]).reshape(shape).astype(bool)
+    return Scene(grid=_core.Grid(occ), **state)
+
 
 def _from_core(s) -> Scene:
     return Scene(

@@ -255,6 +255,10 @@ class Endpoint:
     cache_path: Optional[str] = None   # None or "off": no cache
     cache_mode: str = "rw"
     settings: Any = None               # client.ClientSettings
+    # Instead of opening cache_path: a cache object with get/put and
+    # in_mode(mode) (a Dask task's replies, runner.TaskCache).
+    cache: Any = None
+    limiter: Any = None                # bounds requests in flight (see ChatClient)
 
 
 def _client(spec: str, endpoint: Endpoint, *, replay: bool):
@@ -264,7 +268,9 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool):
     settings = endpoint.settings or ClientSettings()
     cache = None
     mode = "replay" if replay else endpoint.cache_mode
-    if endpoint.cache_path and endpoint.cache_path != "off":
+    if endpoint.cache is not None:
+        cache = endpoint.cache.in_mode(mode)
+    elif endpoint.cache_path and endpoint.cache_path != "off":
         cache = ResponseCache(endpoint.cache_path, mode=mode)
     elif replay:
         raise InputError("replay needs a response cache: give --cache PATH")
@@ -276,7 +282,7 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool):
         return ChatClient(base_url=base, model=ms.model or "", provider=ms.provider, settings=settings,
                           cache=cache)
     return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
-                                settings=settings, cache=cache)
+                                settings=settings, cache=cache, limiter=endpoint.limiter)
 
 
 def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):

@@ -1,0 +1,158 @@
+"""Where a benchmark's query tasks run (SPEC section 13).
+
+- :class:`ThreadExecutor` (``--executor threads``, the default): a thread pool
+  in this process sharing one Planner (the searches release the GIL; model
+  calls wait on the network).
+- :class:`DaskExecutor` (``--executor dask``): a Dask distributed cluster, a
+  ``LocalCluster`` of worker processes when no scheduler address is given.
+  Dask is an optional extra (``pip install .[dask]``), imported only here.
+
+Both run tasks through ``runner.run_task`` and yield ``QueryResult``s as they
+complete, in any order, with a bounded number of tasks in flight so that a
+run of any size holds only a window of scenes in memory.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import uuid
+from typing import Callable, Dict, Iterable, Iterator, Optional
+
+from .errors import InputError, MMPError
+from .runner import QueryResult, QueryTask, error_row, run_task
+
+DASK_MISSING = "--executor dask needs Dask: pip install 'mmp-astar[dask]' (or: pip install 'dask[distributed]')"
+
+
+class ThreadExecutor:
+    def __init__(self, workers: int, planner=None):
+        if workers < 1:
+            raise InputError("--workers must be >= 1")
+        self.workers = workers
+        self.planner = planner
+        self._pool: Optional[cf.ThreadPoolExecutor] = None
+
+    def run(self, tasks: Iterable[QueryTask]) -> Iterator[QueryResult]:
+        if self.workers == 1:
+            for task in tasks:
+                yield run_task(task, self.planner)
+            return
+        self._pool = cf.ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="mmp-query")
+        window = 2 * self.workers
+        pending: set = set()
+        it = iter(tasks)
+        try:
+            while True:
+                while len(pending) < window:
+                    task = next(it, None)
+                    if task is None:
+                        break
+                    pending.add(self._pool.submit(run_task, task, self.planner))
+                if not pending:
+                    return
+                done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    yield fut.result()  # run_task turns every query's failure into a row
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            # An interrupted run does not wait for queries in flight: they are
+            # not in results.jsonl yet, and a resumed run does them again.
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise InputError(DASK_MISSING) from None
+    return distributed
+
+
+def cluster_limiter(name: str, max_leases: int):
+    """A cluster-wide bound on calls in flight to one endpoint: a named
+    ``distributed.Semaphore`` (a context manager), for a ChatClient's limiter."""
+    distributed = _import_distributed()
+    return distributed.Semaphore(max_leases=max_leases, name=name)
+
+
+class DaskExecutor:
+    """Tasks on a Dask cluster. ``scheduler``: ``tcp://HOST:PORT`` of a running
+    cluster; None starts a LocalCluster of ``workers`` processes (one thread each).
+    ``replies_for``: gives a task the cached replies it may replay (the driver
+    holds the cache; workers need no shared disk)."""
+
+    def __init__(self, workers: int, scheduler: Optional[str] = None,
+                 replies_for: Optional[Callable[[QueryTask], Dict]] = None):
+        if workers < 1:
+            raise InputError("--workers must be >= 1")
+        distributed = _import_distributed()
+        self._distributed = distributed
+        self.replies_for = replies_for
+        self.cluster = None
+        try:
+            if scheduler:
+                self.client = distributed.Client(scheduler, timeout="20s", set_as_default=False)
+            else:
+                self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                        dashboard_address=None, silence_logs=40)
+                self.client = distributed.Client(self.cluster, set_as_default=False)
+        except OSError as exc:
+            raise MMPError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
+        self.window = max(8, 4 * max(1, sum(self.client.nthreads().values()) or workers))
+
+    def run(self, tasks: Iterable[QueryTask]) -> Iterator[QueryResult]:
+        distributed = self._distributed
+        owner: Dict = {}
+        it = iter(tasks)
+        queue = None
+
+        def submit_next():
+            task = next(it, None)
+            if task is None:
+                return None
+            if self.replies_for is not None:
+                task.replies = self.replies_for(task)
+            # pure=False: a query rerun (a resumed run) is a new task, never a stale result.
+            fut = self.client.submit(run_task, task, key=f"mmp-query-{task.index}-{uuid.uuid4().hex[:8]}",
+                                     pure=False)
+            owner[fut.key] = task
+            if queue is not None:
+                queue.add(fut)
+            return fut
+
+        try:
+            first = [f for f in (submit_next() for _ in range(self.window)) if f is not None]
+            if not first:
+                return
+            queue = distributed.as_completed(first, loop=self.client.loop)
+            for fut in queue:
+                task = owner.pop(fut.key)
+                try:
+                    result = fut.result()
+                except distributed.KilledWorker as exc:
+                    result = QueryResult(task.qid, [error_row(task.qid, task.index, task.group, task.name,
+                                                              "worker died", f"workers kept dying on it ({exc})")])
+                except Exception as exc:  # noqa: BLE001 - reported on the query's row
+                    result = QueryResult(task.qid, [error_row(task.qid, task.index, task.group, task.name,
+                                                              "internal error", f"{exc.__class__.__name__}: {exc}")])
+                fut.release()
+                submit_next()
+                yield result
+        finally:
+            self.close()  # futures still queued are released with the client
+
+    def close(self) -> None:
+        try:
+            self.client.close(timeout=10)
+        except Exception:  # noqa: BLE001 - closing is best effort
+            pass
+        if self.cluster is not None:
+            try:
+                self.cluster.close(timeout=10)
+            except Exception:  # noqa: BLE001
+                pass
+            self.cluster = None

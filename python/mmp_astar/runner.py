@@ -1,0 +1,312 @@
+"""Running a benchmark at scale (SPEC section 13): one task per query, results
+streamed to ``OUT/results.jsonl`` as queries finish, on a thread pool or a
+Dask cluster (``executors.py``).
+
+A :class:`QueryTask` carries everything a worker needs and nothing secret: the
+scene (pickled as plain data), the query, the methods, the search options,
+the model stages as spec strings (:class:`PlannerSpec`: provider, model, base
+URL and the *name* of the key's variable, never the key) and, on a cluster,
+the cached replies the query may use. A :class:`QueryResult` carries the
+query's rows and the replies the worker got from an endpoint, which the
+driver stores in its SQLite cache: the driver is the cache's one writer.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+from .bench import Item, Method, run_item
+from .cache import CachedResponse
+from .errors import CacheMiss, InputError, MMPError
+
+Point = Tuple[int, int]
+
+
+# ------------------------------------------------------------------ model stages as data
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """The model stages of a run, as strings and numbers a worker can rebuild them from."""
+
+    llm: str
+    vlm: Optional[str]                 # None: the methods need no VLM
+    prompt: str = "standard"
+    include_size: bool = False
+    vlm_size: int = 768
+    llm_base_url: Optional[str] = None
+    vlm_base_url: Optional[str] = None
+    llm_key_env: Optional[str] = None  # the variable's name; each worker reads its own environment
+    vlm_key_env: Optional[str] = None
+    cache_mode: str = "rw"
+    client_settings: Any = None        # client.ClientSettings (numbers only)
+    cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
+
+    @property
+    def uses_models(self) -> bool:
+        """True when a stage calls an endpoint (or replays one from the cache)."""
+        return any(s is not None and ":" in s and not s.startswith("oracle:") for s in (self.llm, self.vlm))
+
+
+def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Any = None):
+    """The Planner the spec describes, with its clients on ``cache_path`` (SQLite)
+    or on the ``cache`` object (a task's replies)."""
+    from .pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
+
+    def endpoint(which: str) -> Endpoint:
+        spec_text = getattr(spec, which)
+        base_url = getattr(spec, f"{which}_base_url")
+        limiter = None
+        if spec.cluster_concurrency and spec_text and ":" in spec_text and not spec_text.startswith("replay:"):
+            from .executors import cluster_limiter
+
+            limiter = cluster_limiter(_endpoint_name(spec_text, base_url), spec.cluster_concurrency)
+        return Endpoint(base_url=base_url, api_key_env=getattr(spec, f"{which}_key_env"),
+                        cache_path=cache_path, cache_mode=spec.cache_mode, settings=spec.client_settings,
+                        cache=cache, limiter=limiter)
+
+    llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size)
+    vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size) if spec.vlm is not None else None
+    return Planner(method="mmp-astar" if vlm is not None else "llm-astar", llm=llm, vlm=vlm)
+
+
+def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
+    """The endpoint a stage talks to (its URL, no secret in it): one limit per endpoint."""
+    from .client import PRESETS, _safe_url, parse_model_spec
+
+    provider = parse_model_spec(spec_text).provider
+    preset = PRESETS.get(provider)
+    url = base_url or (preset.base_url if preset else provider)
+    return "mmp-endpoint:" + _safe_url(url.rstrip("/"))
+
+
+# ------------------------------------------------------------------ caches a task carries
+
+
+class TaskCache:
+    """The cache a task's clients use on a worker: the replies the driver handed
+    over, and a record of the replies the endpoints gave (``new``), which travel
+    back with the result. Same get/put contract as cache.ResponseCache."""
+
+    def __init__(self, replies: Dict[str, Any], mode: str = "rw", new: Optional[list] = None):
+        self.replies = replies
+        self.mode = mode
+        self.new: List[Tuple[str, Any, Optional[str]]] = [] if new is None else new
+
+    def in_mode(self, mode: str) -> "TaskCache":
+        return TaskCache(self.replies, mode, self.new)
+
+    def get(self, key: str) -> Optional[CachedResponse]:
+        if key in self.replies:
+            return CachedResponse(self.replies[key], 0.0)
+        if self.mode == "replay":
+            raise CacheMiss(f"request {key[:16]}... is not in the replay cache")
+        return None
+
+    def put(self, key: str, response: Any, *, model: Optional[str] = None) -> None:
+        if self.mode == "rw":
+            self.replies[key] = response
+            self.new.append((key, response, model))
+
+
+class _PrefetchStop(Exception):
+    """The prefetch reached a request the cache does not hold: stop there
+    (deliberately not an MMPError, so no failure policy swallows it)."""
+
+
+class PrefetchCache:
+    """Runs in the driver: records the cached replies a query's model stages ask
+    for, and stops at the first one the cache does not hold (no request is
+    ever sent from here)."""
+
+    def __init__(self, cache):
+        self.cache = cache
+        self.hits: Dict[str, Any] = {}
+
+    def in_mode(self, mode: str) -> "PrefetchCache":
+        return self
+
+    def get(self, key: str) -> Optional[CachedResponse]:
+        try:
+            hit = self.cache.get(key)
+        except CacheMiss:
+            raise _PrefetchStop() from None
+        if hit is None:
+            raise _PrefetchStop()
+        self.hits[key] = hit.response
+        return hit
+
+    def put(self, key: str, response: Any, *, model: Optional[str] = None) -> None:
+        raise _PrefetchStop()
+
+
+def prefetcher(spec: PlannerSpec, cache) -> Callable[["QueryTask"], Dict[str, Any]]:
+    """A function giving, for a task, the cached replies its model stages will ask for:
+    the stages run here against the cache alone, as far as it holds answers."""
+    recorder = PrefetchCache(cache)
+    planner = build_planner(spec, cache=recorder)
+
+    def replies_for(task: "QueryTask") -> Dict[str, Any]:
+        recorder.hits = {}
+        try:
+            planner.guide(task.scene, task.start, task.goal)
+        except (_PrefetchStop, MMPError):
+            pass
+        return dict(recorder.hits)
+
+    return replies_for
+
+
+# ------------------------------------------------------------------ tasks
+
+
+@dataclass
+class QueryTask:
+    """One query and everything needed to run every method on it."""
+
+    qid: str
+    index: int
+    group: str
+    name: str
+    scene: Any                         # maps.Scene (pickles as plain data)
+    start: Point
+    goal: Point
+    methods: Tuple[Method, ...]
+    search_options: dict
+    planner: Optional[PlannerSpec]     # None: the methods use no model stage
+    replies: Dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, item: Item, methods: Sequence[Method], search_options: dict,
+           planner: Optional[PlannerSpec]) -> "QueryTask":
+        return cls(item.qid, item.index, item.group, item.name, item.scene, item.start, item.goal,
+                   tuple(methods), dict(search_options), planner)
+
+
+@dataclass
+class QueryResult:
+    qid: str
+    rows: List[dict]
+    new_replies: List[Tuple[str, Any, Optional[str]]] = field(default_factory=list)
+
+
+def error_row(qid: str, index: int, group: str, name: str, reason: str, message: str) -> dict:
+    """The one row of a query that could not be run; the message is one line."""
+    line = " ".join(str(message).split())
+    return {"qid": qid, "index": index, "group": group, "query": name, "method": None,
+            "error": line[:500], "reason": reason}
+
+
+def run_task(task: QueryTask, planner=None) -> QueryResult:
+    """Every method on one query. ``planner``: a shared in-process Planner
+    (threads); without it the planner is built here from ``task.planner``
+    on a TaskCache holding ``task.replies`` (a Dask worker)."""
+    cache = None
+    try:
+        if planner is None and task.planner is not None:
+            cache = TaskCache(dict(task.replies), task.planner.cache_mode)
+            planner = build_planner(task.planner, cache=cache)
+        item = Item(task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index)
+        rows = run_item(item, task.methods, planner, task.search_options)
+        for r in rows:
+            r.update(qid=task.qid, index=task.index)
+    except CacheMiss as exc:
+        rows = [error_row(task.qid, task.index, task.group, task.name, "replay cache miss", str(exc))]
+    except MMPError as exc:
+        rows = [error_row(task.qid, task.index, task.group, task.name, "error", f"{exc}")]
+    except Exception as exc:  # a bug: reported on its row, the run goes on
+        rows = [error_row(task.qid, task.index, task.group, task.name, "internal error",
+                          f"{exc.__class__.__name__}: {exc}")]
+    return QueryResult(task.qid, rows, cache.new if cache is not None else [])
+
+
+# ------------------------------------------------------------------ the run loop
+
+
+@dataclass
+class RunOutcome:
+    rows: List[dict]          # every row of the run so far, in dataset order
+    total: int                # queries in the dataset (after --limit)
+    carried: int              # queries finished by an earlier session (--resume)
+    finished: int             # queries finished in this session
+    seconds: float
+
+
+def _progress(total: int, initial: int):
+    """A tqdm bar on stderr (done/total, rate, ETA), only on a terminal."""
+    import sys
+
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="query", file=sys.stderr, dynamic_ncols=True,
+                disable=not sys.stderr.isatty(), leave=False)
+
+
+def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_spec: Optional[PlannerSpec],
+                  search_options: dict, out, settings: dict, info: dict, executor, resume: bool = False,
+                  strict: bool = False, cache=None) -> RunOutcome:
+    """Run every query not yet in ``OUT/results.jsonl`` and stream its rows there.
+
+    ``settings``: what shapes the rows (compared on --resume, stored in
+    run.json with ``info``). ``cache``: the driver's ResponseCache, where the
+    replies that come back from workers are stored (Dask). Raises InputError
+    under ``strict`` at the first query that cannot be planned.
+    """
+    from pathlib import Path
+
+    from .results import (RESULTS_FILE, ResultsWriter, is_final, read_run, read_stream, settings_difference,
+                          write_run)
+
+    out = Path(out)
+    t0 = time.perf_counter()
+    if strict:
+        bad = next((it for it in items if it.problem), None)
+        if bad is not None:
+            raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
+    kept: List[dict] = []
+    if resume:
+        before = read_run(out)["settings"]
+        diff = settings_difference(before, settings)
+        if diff is not None:
+            raise InputError(f"--resume: {out} holds a run with other settings ({diff}); "
+                             "use the same settings, or another --out")
+        state = read_stream(out / RESULTS_FILE, rows_per_query=len(methods))
+        kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
+    write_run(out, settings, info)
+    done = {r["qid"] for r in kept}
+    writer = ResultsWriter(out / RESULTS_FILE, keep=kept)
+    rows = list(kept)
+    finished = 0
+    bar = _progress(len(items), len(done))
+    try:
+        for it in items:
+            if it.problem and it.qid not in done:
+                row = error_row(it.qid, it.index, it.group, it.name, *it.problem)
+                writer.write_query([row])
+                rows.append(row)
+                finished += 1
+                bar.update(1)
+        tasks = (QueryTask.of(it, methods, search_options, planner_spec)
+                 for it in items if not it.problem and it.qid not in done)
+        failures = sum(1 for r in rows if r.get("error"))
+        for result in executor.run(tasks):
+            if cache is not None:
+                for key, response, model in result.new_replies:
+                    cache.put(key, response, model=model)   # before the rows: never a paid reply lost
+            writer.write_query(result.rows)
+            rows.extend(result.rows)
+            finished += 1
+            bad_rows = [r for r in result.rows if r.get("error")]
+            if bad_rows:
+                failures += 1
+                bar.set_postfix(failed=failures, refresh=False)
+                if strict:
+                    raise MMPError(f"--strict: {result.qid}: {bad_rows[0]['error']}")
+            bar.update(1)
+    finally:
+        bar.close()
+        writer.close()
+    rows.sort(key=lambda r: r["index"])  # stable: a query's rows stay in method order
+    return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0)
