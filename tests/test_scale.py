@@ -317,7 +317,7 @@ def test_the_key_never_travels(tmp_path, dataset):
     assert not any(p.decode() in proc.stdout + proc.stderr for p in pieces)
     # What Dask would send and bring back: the tasks and results, pickled.
     from mmp_astar import bench
-    from mmp_astar.runner import PlannerSpec, QueryTask, TaskCache, run_task
+    from mmp_astar.runner import PlannerSpec, QueryTask, run_task
 
     os.environ["MMP_CANARY_KEY"] = CANARY
     try:
@@ -334,7 +334,6 @@ def test_the_key_never_travels(tmp_path, dataset):
     finally:
         del os.environ["MMP_CANARY_KEY"]
     assert not any(p in blob for p in pieces)
-    assert isinstance(TaskCache({}).in_mode("replay"), TaskCache)
 
 
 def test_max_concurrency_is_cluster_wide(tmp_path, dataset):

@@ -13,6 +13,7 @@ driver stores in its SQLite cache: the driver is the cache's one writer.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
@@ -86,29 +87,56 @@ def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
 
 
 class TaskCache:
-    """The cache a task's clients use on a worker: the replies the driver handed
-    over, and a record of the replies the endpoints gave (``new``), which travel
-    back with the result. Same get/put contract as cache.ResponseCache."""
+    """The cache a worker's clients use: per task (per thread, since a worker
+    may run several tasks at once on one planner) the replies the driver handed
+    over, and a record of the replies the endpoints gave, which travel back with
+    the result. Same get/put contract as cache.ResponseCache."""
 
-    def __init__(self, replies: Dict[str, Any], mode: str = "rw", new: Optional[list] = None):
-        self.replies = replies
+    def __init__(self, mode: str = "rw", local: Optional[threading.local] = None):
         self.mode = mode
-        self.new: List[Tuple[str, Any, Optional[str]]] = [] if new is None else new
+        self._local = local if local is not None else threading.local()
+
+    def bind(self, replies: Dict[str, Any]) -> None:
+        """Start a task on this thread with these cached replies."""
+        self._local.replies = dict(replies)
+        self._local.new = []
+
+    @property
+    def new(self) -> List[Tuple[str, Any, Optional[str]]]:
+        return getattr(self._local, "new", [])
 
     def in_mode(self, mode: str) -> "TaskCache":
-        return TaskCache(self.replies, mode, self.new)
+        return TaskCache(mode, self._local)
 
     def get(self, key: str) -> Optional[CachedResponse]:
-        if key in self.replies:
-            return CachedResponse(self.replies[key], 0.0)
+        replies = getattr(self._local, "replies", {})
+        if key in replies:
+            return CachedResponse(replies[key], 0.0)
         if self.mode == "replay":
             raise CacheMiss(f"request {key[:16]}... is not in the replay cache")
         return None
 
     def put(self, key: str, response: Any, *, model: Optional[str] = None) -> None:
         if self.mode == "rw":
-            self.replies[key] = response
-            self.new.append((key, response, model))
+            self._local.replies[key] = response
+            self._local.new.append((key, response, model))
+
+
+# A worker process keeps one planner per spec: building the stages costs
+# more than many searches (the offline guide's per-map abstraction lives
+# in its planner), and a Dask worker runs many tasks of one run.
+_worker_planners: Dict[str, Tuple[Any, TaskCache]] = {}
+_worker_lock = threading.Lock()
+
+
+def _worker_planner(spec: PlannerSpec):
+    key = repr(spec)
+    with _worker_lock:
+        entry = _worker_planners.get(key)
+        if entry is None:
+            cache = TaskCache(spec.cache_mode)
+            entry = _worker_planners[key] = (build_planner(spec, cache=cache), cache)
+        return entry
 
 
 class _PrefetchStop(Exception):
@@ -206,8 +234,8 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
     cache = None
     try:
         if planner is None and task.planner is not None:
-            cache = TaskCache(dict(task.replies), task.planner.cache_mode)
-            planner = build_planner(task.planner, cache=cache)
+            planner, cache = _worker_planner(task.planner)
+            cache.bind(task.replies)
         item = Item(task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index)
         rows = run_item(item, task.methods, planner, task.search_options)
         for r in rows:
@@ -219,7 +247,7 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
     except Exception as exc:  # a bug: reported on its row, the run goes on
         rows = [error_row(task.qid, task.index, task.group, task.name, "internal error",
                           f"{exc.__class__.__name__}: {exc}")]
-    return QueryResult(task.qid, rows, cache.new if cache is not None else [])
+    return QueryResult(task.qid, rows, list(cache.new) if cache is not None else [])
 
 
 # ------------------------------------------------------------------ the run loop
