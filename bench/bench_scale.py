@@ -94,9 +94,34 @@ def part_b(tmp: Path, queries: int, latency: float) -> None:
                   f"{n / run:.1f} | {ideal:.0f} | {n / run / ideal:.0%} |")
 
 
+def part_tokens(tmp: Path) -> None:
+    """Prompt sizes from our real templates (prompts.estimate_tokens, which errs high)."""
+    from mmp_astar import bench as mbench
+    from mmp_astar.prompts import estimate_tokens, render_llm_prompt, render_vlm_prompt
+
+    sets = {}
+    for kind in ("complexity", "scale"):
+        mmp("gen", "--kind", kind, "--per-level", 4, "--seed", 1, "--out", tmp / f"t-{kind}")
+        sets[f"generated {kind}"] = mbench.load_dataset(str(tmp / f"t-{kind}"))
+    llm_astar = HERE.parent.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
+    if llm_astar.exists():
+        sets["LLM-A* 51 x 31"] = mbench.load_dataset(str(llm_astar))[:200]
+    print("\n(tokens) LLM prompt tokens per query (estimate), mean / max")
+    print("| set | queries | standard | cot | repe | VLM text prompt |")
+    print("|---|---|---|---|---|---|")
+    for name, items in sets.items():
+        items = [it for it in items if not it.problem]
+        cells = []
+        for variant in ("standard", "cot", "repe"):
+            toks = [estimate_tokens(render_llm_prompt(variant, it.scene, it.start, it.goal).text) for it in items]
+            cells.append(f"{sum(toks) / len(toks):.0f} / {max(toks)}")
+        vlm = estimate_tokens(render_vlm_prompt(4))
+        print(f"| {name} | {len(items)} | " + " | ".join(cells) + f" | {vlm} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--part", choices=["a", "b", "both"], default="both")
+    ap.add_argument("--part", choices=["a", "b", "tokens", "both"], default="both")
     ap.add_argument("--per-level", type=int, default=60, help="(a) queries per scale level (5 levels)")
     ap.add_argument("--model-queries", type=int, default=200, help="(b) queries")
     ap.add_argument("--latency", type=float, default=0.2, help="(b) seconds before each model reply")
@@ -107,6 +132,8 @@ def main() -> None:
             part_a(Path(tmp), args.per_level)
         if args.part in ("b", "both"):
             part_b(Path(tmp), args.model_queries, args.latency)
+        if args.part in ("tokens", "both"):
+            part_tokens(Path(tmp))
 
 
 if __name__ == "__main__":
