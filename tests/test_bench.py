@@ -103,6 +103,12 @@ def test_mmp_bench_end_to_end(tmp_path):
                 "guide_operations", "search_ms", "model_ms"):
         assert col in rows[0]
     assert {r["group"] for r in rows} == {"level_1", "level_2"}
+    # With no LLM every guided method falls back to A*, and says so in its row.
+    for r in rows:
+        if r["method"] in ("llm-astar", "mmp-astar"):
+            assert r["fallbacks"] == "no usable LLM waypoints -> A*", r
+        elif r["method"] == "astar":
+            assert r["fallbacks"] == ""
     md = (out / "report.md").read_text()
     assert "level_1" in md and "Operation ratio" in md
     # A non-empty output folder is refused without --force, and kept intact.
@@ -129,3 +135,44 @@ def test_bench_on_a_movingai_scenario(tmp_path):
     assert len(astar) == 2 and all(r["valid"] == "True" for r in astar)
     # A* reproduces the scenario's optimal lengths.
     assert [round(float(r["length"]), 6) for r in astar] == [10.414214, 9.0]
+
+
+def test_bench_values_against_an_independent_solver(tmp_path):
+    """A* rows carry the optimal length (networkx Dijkstra on the same grid);
+    weighted A* stays within its bound; the guided rows use the offline
+    guide's waypoints and still find valid paths no shorter than optimal."""
+    import networkx as nx
+    import numpy as np
+    from mmp_astar.maps import load_maps
+
+    data = tmp_path / "data"
+    _write_queries(data)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--methods",
+                           "astar,llm-astar,mmp-astar,wastar:2", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    by = {(r["qid"], r["method"]): r for r in rows}
+    for f in sorted(data.rglob("*.json")):
+        qid = f.relative_to(data).with_suffix("").as_posix()
+        scene = load_maps(str(f))[0]
+        occ = np.asarray(scene.occupancy)
+        g = nx.Graph()
+        h, w = occ.shape
+        for y in range(h):
+            for x in range(w):
+                if occ[y, x]:
+                    continue
+                for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+                    u, v = x + dx, y + dy
+                    if 0 <= u < w and 0 <= v < h and not occ[v, u]:
+                        g.add_edge((x, y), (u, v), weight=math.hypot(dx, dy))
+        q = scene.queries[0]
+        optimal = nx.dijkstra_path_length(g, q.start, q.goal)
+        assert float(by[(qid, "astar")]["length"]) == pytest.approx(optimal, abs=1e-6)
+        assert optimal - 1e-6 <= float(by[(qid, "wastar:2")]["length"]) <= 2 * optimal + 1e-6
+        for m in ("llm-astar", "mmp-astar"):
+            r = by[(qid, m)]
+            assert r["valid"] == "True" and float(r["length"]) >= optimal - 1e-6
+            assert int(r["guide_operations"]) > 0      # the coarse guide's work is counted
