@@ -40,7 +40,8 @@ echo "== pytest against an ASan + UBSan build of the extension (build/asan-site)
 # The same package built with -DMMP_SANITIZE=ON into its own folder, put first
 # on PYTHONPATH; the sanitizer runtime (and libstdc++, so that ASan can
 # intercept C++ throws) is preloaded into Python. Leak checking is off: the
-# interpreter itself does not free everything at exit.
+# interpreter itself does not free everything at exit. The cluster tests
+# (Dask processes, orchestration only) run once, in the plain stage above.
 if [ "${MMP_SKIP_ASAN_PYTEST:-}" = 1 ]; then
   echo "skipped (MMP_SKIP_ASAN_PYTEST=1)"
 else
@@ -54,7 +55,7 @@ else
       "$PWD"/build/asan-site/*)
         LD_PRELOAD="$PRELOAD" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
           UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 PYTHONPATH="$PWD/build/asan-site" \
-          .venv/bin/python -m pytest -q -p no:cacheprovider tests || status=1 ;;
+          .venv/bin/python -m pytest -q -p no:cacheprovider -m "not cluster" tests || status=1 ;;
       *) echo "the sanitized extension did not load (got: $core)"; status=1 ;;
     esac
   else

@@ -16,9 +16,12 @@ from pathlib import Path
 
 import pytest
 
-from model_server import FakeModelServer, Reply, chat_reply, has_images
+from model_server import FakeModelServer, chat_reply, has_images
 
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
+
+# Orchestration in many processes: not rerun under the sanitized extension (scripts/test.sh).
+pytestmark = pytest.mark.cluster
 
 TIMING = ("search_ms", "model_ms")
 CANARY = "sk-canary-7f3a9c1e5b2d4086aa17"

@@ -23,9 +23,6 @@ import json
 import math
 import os
 import re
-import sys
-import threading
-import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path

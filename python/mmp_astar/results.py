@@ -45,7 +45,6 @@ class StreamState:
     rows: List[dict] = field(default_factory=list)
     done: Dict[str, List[dict]] = field(default_factory=dict)   # qid -> its rows
     torn: bool = False            # the last line was cut by a kill
-    valid_bytes: int = 0          # length of the well-formed prefix
 
 
 def read_stream(path: Path, rows_per_query: Optional[int] = None) -> StreamState:
@@ -77,7 +76,6 @@ def read_stream(path: Path, rows_per_query: Optional[int] = None) -> StreamState
         except (ValueError, KeyError, TypeError):
             raise InputError(f"{path}: line {number} is not a result row") from None
         by_qid.setdefault(qid, []).append(row)
-        state.valid_bytes = offset
     for qid, rows in by_qid.items():
         complete = any(r.get("error") for r in rows) or rows_per_query is None or len(rows) >= rows_per_query
         if complete:

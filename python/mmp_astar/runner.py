@@ -319,6 +319,7 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         tasks = (QueryTask.of(it, methods, search_options, planner_spec)
                  for it in items if not it.problem and it.qid not in done)
         failures = sum(1 for r in rows if r.get("error"))
+        bar.set_postfix(failed=failures, refresh=False)
         for result in executor.run(tasks):
             if cache is not None:
                 for key, response, model in result.new_replies:
