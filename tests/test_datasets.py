@@ -1,6 +1,7 @@
 """The dataset generator (mmp gen): complexity, scale and irregular sets."""
 
 import json
+import os
 import math
 import statistics
 from collections import deque
@@ -381,8 +382,51 @@ def test_refuses_non_empty_out_dir_without_force(tmp_path):
         D.generate("complexity", 1, 0, out)
     assert mine.read_text() == "mine" and _files(out) == ["notes.txt"]
     D.generate("complexity", 1, 0, out, force=True)
-    assert not mine.exists() and (out / "manifest.json").exists()
+    assert mine.read_text() == "mine" and (out / "manifest.json").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["data"]  # no temp folders left
+
+
+def test_force_in_a_project_folder_replaces_only_what_gen_writes(tmp_path):
+    """Issue 15 item 1: `mmp gen --out . --force` in a project folder used to
+    delete the whole folder, the project included."""
+    import subprocess
+    import sys
+
+    project = tmp_path / "project"
+    (project / "src").mkdir(parents=True)
+    (project / "src" / "code.py").write_text("print('mine')\n")
+    (project / "README.md").write_text("mine\n")
+    (project / "level_1").mkdir()
+    (project / "level_1" / "my_notes.txt").write_text("mine\n")
+    env = dict(os.environ, PYTHONPATH=str(Path(D.__file__).resolve().parents[1]))
+    cmd = [sys.executable, "-m", "mmp_astar.cli", "gen", "--kind", "complexity", "--per-level", "3",
+           "--seed", "1", "--out", ".", "--force"]
+    done = subprocess.run(cmd, cwd=project, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert (project / "src" / "code.py").read_text() == "print('mine')\n"
+    assert (project / "README.md").read_text() == "mine\n"
+    assert (project / "level_1" / "my_notes.txt").read_text() == "mine\n"
+    assert sorted(p.name for p in (project / "level_1").iterdir()) == [
+        "my_notes.txt", "query_1.json", "query_2.json", "query_3.json"]
+    # Fewer per level, then another kind: gen's old query files go, nothing else does.
+    D.generate("complexity", 1, 1, project, force=True)
+    assert sorted(p.name for p in (project / "level_2").iterdir()) == ["query_1.json"]
+    D.generate("scale", 1, 1, project, force=True)
+    assert not (project / "level_2").exists()
+    assert sorted(p.name for p in (project / "level_1").iterdir()) == ["my_notes.txt"]
+    assert json.loads((project / "manifest.json").read_text())["kind"] == "scale"
+    assert (project / "src" / "code.py").exists() and (project / "README.md").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["project"]  # no temp folders left
+
+
+def test_force_refuses_a_file_where_a_group_folder_goes(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "level_3").write_text("mine")
+    with pytest.raises(InputError, match="level_3.*not a folder"):
+        D.generate("complexity", 1, 0, out, force=True)
+    assert _files(out) == ["level_3"] and (out / "level_3").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
 def test_empty_out_dir_and_file_out_dir(tmp_path):
@@ -411,15 +455,18 @@ def test_bad_arguments(tmp_path, kind, per_level, seed):
 
 
 def test_crash_while_writing_leaves_nothing(tmp_path, monkeypatch):
-    calls = {"n": 0}
+    from mmp_astar import files as F
 
-    def flaky_open(*args, **kwargs):
+    calls = {"n": 0}
+    real = F.atomic_write_text
+
+    def flaky_write(path, text):
         calls["n"] += 1
         if calls["n"] == 7:
             raise OSError("disk full")
-        return open(*args, **kwargs)
+        return real(path, text)
 
-    monkeypatch.setattr(D, "open", flaky_open, raising=False)
+    monkeypatch.setattr(F, "atomic_write_text", flaky_write)
     with pytest.raises(OSError, match="disk full"):
         D.generate("complexity", 2, 0, tmp_path / "out")
     assert list(tmp_path.iterdir()) == []
@@ -427,8 +474,7 @@ def test_crash_while_writing_leaves_nothing(tmp_path, monkeypatch):
 
 def test_failed_rename_keeps_the_old_folder(tmp_path, monkeypatch):
     out = tmp_path / "out"
-    D.generate("complexity", 1, 0, out)
-    before = {rel: (out / rel).read_bytes() for rel in _files(out)}
+    out.mkdir()
     real = D.os.rename
 
     def rename(src, dst):
@@ -438,11 +484,33 @@ def test_failed_rename_keeps_the_old_folder(tmp_path, monkeypatch):
 
     monkeypatch.setattr(D.os, "rename", rename)
     with pytest.raises(OSError, match="rename failed"):
+        D.generate("complexity", 2, 1, out)
+    monkeypatch.undo()
+    assert out.is_dir() and _files(out) == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_failed_merge_keeps_the_users_files_and_no_temp_folder(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    D.generate("complexity", 1, 0, out)
+    (out / "notes.txt").write_text("mine")
+    real = D.os.replace
+    calls = {"n": 0}
+
+    def replace(src, dst):
+        if Path(dst).parent.parent == out:  # a query file moved into out/<group>/
+            calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError("replace failed")
+        return real(src, dst)
+
+    monkeypatch.setattr(D.os, "replace", replace)
+    with pytest.raises(OSError, match="replace failed"):
         D.generate("complexity", 2, 1, out, force=True)
     monkeypatch.undo()
-    assert {rel: (out / rel).read_bytes() for rel in _files(out)} == before
-    leftovers = [p.name for p in tmp_path.iterdir() if p.name != "out"]
-    assert leftovers == [] or all(not any(Path(tmp_path, n).rglob("*.json")) for n in leftovers)
+    assert (out / "notes.txt").read_text() == "mine"
+    assert not (out / "manifest.json").exists()  # an incomplete dataset is not marked complete
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
 # ------------------------------------------------------------------ difficulty

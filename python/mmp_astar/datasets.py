@@ -72,6 +72,7 @@ import json
 import math
 import os
 import random
+import re
 import shutil
 import tempfile
 from collections import deque
@@ -829,8 +830,10 @@ def generate(kind: str, per_level: int, seed: int, out_dir: Union[str, Path], *,
     30 x 50 .. 240 x 400) or "irregular" (level_1..level_5 with irregular
     obstacles); ``per_level`` start/goal pairs (one query file each) per group.
     Refuses (InputError) an ``out_dir`` that is a file, or a non-empty folder
-    unless ``force`` (which replaces it). Everything is written to a temporary
-    sibling folder first and renamed into place. Returns the manifest.
+    unless ``force``. ``force`` replaces only what gen writes (the group
+    folders' ``query_<M>.json`` files and ``manifest.json``); every other file
+    in ``out_dir`` is left alone. Everything is written to a temporary sibling
+    folder first and moved into place. Returns the manifest.
     """
     _check_args(kind, per_level, seed)
     out = Path(out_dir)
@@ -839,7 +842,7 @@ def generate(kind: str, per_level: int, seed: int, out_dir: Union[str, Path], *,
             raise InputError(f"{out}: exists and is not a folder; refusing to overwrite it")
         if any(out.iterdir()) and not force:
             raise InputError(f"{out}: folder is not empty; refusing to overwrite it "
-                             f"(use --force to replace it)")
+                             f"(use --force to replace the dataset files in it)")
     return _write(out, kind, per_level, seed)
 
 
@@ -858,7 +861,57 @@ def _manifest(kind: str, per_level: int, seed: int, groups) -> dict:
     }
 
 
+_QUERY_FILE = re.compile(r"query_[0-9]+\.json")
+
+
+def _previous_groups(target: Path) -> List[str]:
+    """Group folders named by a manifest that gen wrote earlier into ``target``."""
+    try:
+        old = json.loads((target / "manifest.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return []
+    if not isinstance(old, dict) or old.get("generator") != "mmp_astar.datasets":
+        return []
+    names = old.get("files") if isinstance(old.get("files"), dict) else {}
+    # Only plain names of one path component: a crafted manifest must not reach outside.
+    return [n for n in names if isinstance(n, str) and re.fullmatch(r"[a-z]+_[0-9]+", n)]
+
+
+def _merge_into(tmp: Path, target: Path, groups) -> None:
+    """Move gen's files from ``tmp`` into the non-empty ``target``; remove the
+    query files of gen's group folders that this run does not write (from a
+    run with more per level, or of another kind), nothing else."""
+    for name in groups:
+        if (target / name).exists() and not (target / name).is_dir():
+            raise InputError(f"{target / name}: exists and is not a folder; refusing to overwrite it")
+    stale_groups = [g for g in _previous_groups(target) if g not in groups]
+    if (target / "manifest.json").is_file():
+        os.unlink(target / "manifest.json")  # no manifest while the files are mixed
+    for name, (_, files) in groups.items():
+        dest = target / name
+        if not dest.exists():
+            os.rename(tmp / name, dest)
+            continue
+        written = {fname for fname, _ in files}
+        for fname in sorted(written):
+            os.replace(tmp / name / fname, dest / fname)
+        for old in dest.iterdir():
+            if _QUERY_FILE.fullmatch(old.name) and old.name not in written and old.is_file():
+                old.unlink()
+    for name in stale_groups:
+        d = target / name
+        if d.is_dir() and not d.is_symlink():
+            for old in d.iterdir():
+                if _QUERY_FILE.fullmatch(old.name) and old.is_file():
+                    old.unlink()
+            if not any(d.iterdir()):
+                d.rmdir()
+    os.replace(tmp / "manifest.json", target / "manifest.json")  # last: it marks a complete dataset
+
+
 def _write(out: Path, kind: str, per_level: int, seed: int) -> dict:
+    from .files import atomic_write_text, fsync_dir
+
     target = out.resolve()
     parent = target.parent
     if parent == target:
@@ -872,26 +925,28 @@ def _write(out: Path, kind: str, per_level: int, seed: int) -> dict:
             d = tmp / name
             d.mkdir()
             for fname, text in files:
-                with open(d / fname, "w", encoding="utf-8", newline="\n") as fh:
-                    fh.write(text)
-        with open(tmp / "manifest.json", "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(_dump(manifest))
+                atomic_write_text(d / fname, text)
+        atomic_write_text(tmp / "manifest.json", _dump(manifest))
         os.chmod(tmp, 0o755)
-        if target.exists():
-            # Empty, or non-empty with force: move it aside, then swap.
+        if target.exists() and any(target.iterdir()):
+            _merge_into(tmp, target, groups)
+        elif target.exists():
+            # Empty: move it aside, then swap (an empty folder holds nothing to lose).
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=str(parent)))
-            os.rename(target, old / "x")
             try:
-                os.rename(tmp, target)
-            except OSError:
-                os.rename(old / "x", target)
-                raise
-            shutil.rmtree(old, ignore_errors=True)
+                os.rename(target, old / "x")
+                try:
+                    os.rename(tmp, target)
+                except OSError:
+                    os.rename(old / "x", target)
+                    raise
+            finally:
+                shutil.rmtree(old, ignore_errors=True)
         else:
             os.rename(tmp, target)
-    except BaseException:
+        fsync_dir(target)
+    finally:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return manifest
 
 
