@@ -90,3 +90,97 @@ def test_scene_occupancy_is_a_read_only_view_of_the_grid():
     assert scene.occupancy[0, 0] and first[0, 0]  # every view shows it, no stale copy
     with pytest.raises(InputError, match="blocked"):
         mmp_astar.search(scene.grid, (8, 5), (0, 0))  # and so does the search
+
+
+# ------------------------------------------------------------------ 16-bit images, huge headers, FIFOs
+
+
+def _png_bytes(width: int, height: int, bit_depth: int, color_type: int, raw: bytes) -> bytes:
+    """A PNG written by hand (the PNG spec, not Pillow's writer): filter 0 rows."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, bit_depth, color_type, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
+            + chunk(b"IEND", b""))
+
+
+def _gray16_png(values: np.ndarray) -> bytes:
+    h, w = values.shape
+    rows = b"".join(b"\x00" + values[y].astype(">u2").tobytes() for y in range(h))
+    return _png_bytes(w, h, 16, 0, rows)
+
+
+def test_16_bit_png_and_pgm_are_read_at_full_depth(tmp_path):
+    """Issue 15 item 2: convert('L') clipped 16-bit pixels, so a wall of 1000 /
+    65535 (1.5 % gray: black to the eye) read as white and paths went through it."""
+    values = np.full((5, 7), 65535, np.uint16)
+    values[:, 3] = 1000                  # a dark wall across the map
+    values[0, 0] = 32896                 # exactly 128 / 255 of full scale: free at threshold 128
+    values[0, 1] = 32895                 # just below: blocked
+    (tmp_path / "m16.png").write_bytes(_gray16_png(values))
+    expected = values.astype(np.int64) * 255 < 128 * 65535   # gray / maxval < threshold / 255
+    s = load_map(str(tmp_path / "m16.png"))
+    assert s.occupancy.tolist() == expected.tolist()
+    assert not mmp_astar.search(s.occupancy, (0, 2), (6, 2)).found  # the wall holds
+
+    # PGM with a maxval of 1000 (2 bytes per sample, big-endian, netpbm spec).
+    pgm_vals = np.full((3, 4), 1000, np.uint16)
+    pgm_vals[1, 2] = 100                 # 10 % gray: blocked
+    pgm_vals[2, 0] = 600                 # 60 %: free
+    (tmp_path / "m16.pgm").write_bytes(b"P5\n4 3\n1000\n" + pgm_vals.astype(">u2").tobytes())
+    p = load_map(str(tmp_path / "m16.pgm"))
+    assert p.occupancy.tolist() == (pgm_vals.astype(np.int64) * 255 < 128 * 1000).tolist()
+
+
+def test_ros_yaml_with_a_16_bit_image(tmp_path):
+    values = np.array([[65535, 1000, 0, 65535]], np.uint16)  # free, occupied, occupied, free
+    (tmp_path / "room.png").write_bytes(_gray16_png(values))
+    (tmp_path / "room.yaml").write_text("image: room.png\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    assert load_map(str(tmp_path / "room.yaml")).occupancy.tolist() == [[False, True, True, False]]
+
+
+def _run_cli(*args, timeout=60):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, PYTHONPATH=str(Path(mmp_astar.__file__).resolve().parents[1]))
+    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True,
+                          text=True, timeout=timeout, env=env)
+
+
+@pytest.mark.parametrize("width, height", [(100000, 100000), (12000, 12000), (70000, 1)])
+def test_huge_image_header_is_one_line_exit_2(tmp_path, width, height):
+    """A header of 10^5 x 10^5 raised DecompressionBombError (exit 1), and one
+    of 12000 x 12000 added Pillow's DecompressionBombWarning to stderr."""
+    (tmp_path / "big.png").write_bytes(_png_bytes(width, height, 8, 0, b"\x00"))
+    done = _run_cli("plan", "--map", str(tmp_path / "big.png"), "--start", "0,0", "--goal", "1,1",
+                    "--method", "astar")
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("\n") == 1 and "over the map limits" in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize("name", ["fifo.json", "fifo.png", "fifo.map"])
+def test_fifo_as_map_is_refused_not_a_hang(tmp_path, name):
+    import os
+
+    os.mkfifo(tmp_path / name)
+    done = _run_cli("plan", "--map", str(tmp_path / name), "--start", "0,0", "--goal", "1,1", timeout=30)
+    assert done.returncode == 2 and "not a regular file" in done.stderr, done.stderr
+    assert done.stderr.count("\n") == 1
+
+
+def test_fifo_as_ros_image_is_refused_not_a_hang(tmp_path):
+    import os
+
+    os.mkfifo(tmp_path / "room.pgm")
+    (tmp_path / "room.yaml").write_text("image: room.pgm\n")
+    done = _run_cli("plan", "--map", str(tmp_path / "room.yaml"), "--start", "0,0", "--goal", "1,1",
+                    timeout=30)
+    assert done.returncode == 2 and "not a regular file" in done.stderr, done.stderr

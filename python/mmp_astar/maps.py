@@ -94,21 +94,71 @@ def _load_native(path: str, **_options) -> List[Scene]:
     return [_from_core(s) for s in _core.load_maps(path)]
 
 
-def _image_occupancy(path: str, threshold: int) -> np.ndarray:
-    from PIL import Image, UnidentifiedImageError
+# The core's limits (cpp/include/mmp/limits.hpp), checked on the image header
+# before any pixel is decoded: a small file can declare a huge image.
+_MAX_SIDE = 65536
+_MAX_CELLS = 1 << 27
+
+# Pillow's modes for one-channel images deeper than 8 bits (16-bit PNG and
+# PGM; Pillow scales a PGM maxval to 0..65535): read at full depth, since
+# ``convert("L")`` clips them (a wall of 1000 / 65535 would read as white).
+_DEEP_GRAY_MODES = ("I", "I;16", "I;16B", "I;16L", "I;16N")
+
+
+def _check_regular_file(path: str) -> None:
+    """A FIFO or a device would block the read forever, a folder is no map."""
+    import stat
 
     try:
-        with Image.open(path) as img:
-            gray = np.asarray(img.convert("L"))
+        mode = os.stat(path).st_mode
     except FileNotFoundError:
         raise InputError(f"{path}: cannot read file (No such file or directory)") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read file ({exc.strerror})") from None
+    if stat.S_ISDIR(mode):
+        raise InputError(f"{path}: is a directory, not a map file")
+    if not stat.S_ISREG(mode):
+        raise InputError(f"{path}: not a regular file")
+
+
+def _image_occupancy(path: str, threshold: int) -> np.ndarray:
+    """Gray levels [y, x] on the 0..255 scale (uint8, or float64 for 16-bit images)."""
+    import warnings
+
+    from PIL import Image, UnidentifiedImageError
+
+    _check_regular_file(path)
+    try:
+        with warnings.catch_warnings():
+            # The size is checked below; Pillow's own warning would add lines to stderr.
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as img:
+                w, h = img.size
+                if w > _MAX_SIDE or h > _MAX_SIDE or w * h > _MAX_CELLS:
+                    raise InputError(f"{path}: image of {w} x {h} pixels is over the map limits "
+                                     f"({_MAX_SIDE} per side, {_MAX_CELLS} cells)")
+                if img.mode in _DEEP_GRAY_MODES:
+                    raw = np.asarray(img).astype(np.int64)
+                    if raw.size and (raw.min() < 0 or raw.max() > 65535):
+                        raise InputError(f"{path}: {img.mode} image with values outside 0..65535 "
+                                         f"is not a map this reader understands")
+                    return raw / 257.0  # 65535 / 255: the same scale as 8-bit gray
+                if img.mode == "F" or img.mode.startswith("I;") or img.mode == "I":
+                    raise InputError(f"{path}: image mode {img.mode} is not supported for maps")
+                gray = np.asarray(img.convert("L"))
+    except InputError:
+        raise
+    except Image.DecompressionBombError:
+        raise InputError(f"{path}: image is over the map limits ({_MAX_SIDE} per side, "
+                         f"{_MAX_CELLS} cells)") from None
     except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise InputError(f"{path}: not a readable image ({exc.__class__.__name__})") from None
     return gray
 
 
 def _load_image(path: str, *, threshold: int = 128, **_options) -> List[Scene]:
-    """PNG/PGM/...: dark pixels (gray < threshold) are blocked."""
+    """PNG/PGM/...: dark pixels (gray < threshold, on the 0..255 scale at any
+    bit depth) are blocked."""
     if not 0 < threshold <= 255:
         raise InputError(f"image threshold {threshold} must be in 1..255")
     gray = _image_occupancy(path, threshold)
@@ -186,8 +236,7 @@ def load_maps(path: str, **options) -> List[Scene]:
     if loader is None:
         known = ", ".join(sorted(LOADERS))
         raise InputError(f"{path}: unsupported map format '{ext}' (known: {known})")
-    if os.path.isdir(path):
-        raise InputError(f"{path}: is a directory, not a map file")
+    _check_regular_file(path)
     return loader(path, **options)
 
 
