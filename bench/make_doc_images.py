@@ -19,6 +19,7 @@ import numpy as np
 
 import mmp_astar
 from mmp_astar import render
+from mmp_astar.files import atomic_write_bytes
 from mmp_astar.maps import scene_from_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -44,8 +45,7 @@ def main(out_dir):
 
     def save(img, name):
         data = render.to_png_bytes(img)
-        with open(os.path.join(out_dir, name), "wb") as f:
-            f.write(data)
+        atomic_write_bytes(os.path.join(out_dir, name), data)
         print(f"{name}: {img.width} x {img.height}, {len(data) // 1024} KB")
 
     # 51 x 31 map from the LLM-A* dataset (or a copy of its map 0).

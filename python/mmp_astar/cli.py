@@ -282,9 +282,11 @@ def cmd_bench(args) -> int:
     if args.robustness:
         table = bench.robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
                                  workers=args.workers, search_options=options)
-        (out / "robustness.json").write_text(json.dumps(table, indent=1))
-        (out / "robustness.md").write_text(bench.robustness_markdown(table, command=command,
-                                                                     machine=bench.machine_note()))
+        from .files import atomic_write_text
+
+        atomic_write_text(out / "robustness.json", json.dumps(table, indent=1))
+        atomic_write_text(out / "robustness.md", bench.robustness_markdown(table, command=command,
+                                                                           machine=bench.machine_note()))
         print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
         return 0
     rows = bench.run(items, methods, planner, workers=args.workers, search_options=options)

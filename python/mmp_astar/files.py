@@ -19,6 +19,11 @@ from .errors import InputError
 
 PathLike = Union[str, "os.PathLike[str]"]
 
+# Read once at import: setting and restoring the umask around each write would
+# open a window in which another thread's new files get mode 0666.
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 
 def _check_target(target: Path) -> None:
     parent = target.parent
@@ -42,11 +47,10 @@ def atomic_write_bytes(path: PathLike, data: bytes) -> None:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
+            # mkstemp makes the file 0600; outputs get the usual mode under the umask
+            # (set on the open file, not by name: the name could be swapped meanwhile).
+            os.fchmod(fh.fileno(), 0o666 & ~_UMASK)
             os.fsync(fh.fileno())
-        # mkstemp makes the file 0600; outputs get the usual mode under the umask.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
     except BaseException as exc:
         try:
