@@ -56,6 +56,7 @@ import json
 import logging
 import os
 import random
+import re
 import threading
 import time
 from dataclasses import dataclass, field
@@ -233,16 +234,39 @@ class ChatResult:
     response: Any = field(default=None, repr=False)
 
 
-class _Secret:
-    """Holds the API key so that printing the holder never shows it."""
+# A key fragment this long or longer is scrubbed wherever it appears: a body
+# cut short (by the server or by us) may hold only the key's start.
+_MIN_KEY_FRAGMENT = 8
 
-    __slots__ = ("_value",)
+
+def _key_pattern(key: str) -> "re.Pattern[str]":
+    """Every prefix of ``key`` of at least _MIN_KEY_FRAGMENT characters (the whole
+    key when it is shorter), with any whitespace between its characters (a
+    server may wrap or split an echoed key)."""
+    chars = [re.escape(c) for c in key]
+    head = min(len(chars), _MIN_KEY_FRAGMENT)
+    pattern = r"\s*".join(chars[:head])
+    tail = ""
+    for c in reversed(chars[head:]):  # nested optional groups: longest prefix wins
+        tail = f"(?:\\s*{c}{tail})?"
+    return re.compile(pattern + tail)
+
+
+class _Secret:
+    """Holds the API key (and the pattern that scrubs it) so that printing the
+    holder never shows it."""
+
+    __slots__ = ("_value", "_pattern")
 
     def __init__(self, value: str) -> None:
         self._value = value
+        self._pattern = _key_pattern(value)
 
     def reveal(self) -> str:
         return self._value
+
+    def scrub(self, text: str) -> str:
+        return self._pattern.sub("<redacted>", text)
 
     def __repr__(self) -> str:
         return "<secret>"
@@ -482,12 +506,13 @@ class ChatClient:
         if self.cache is not None:
             hit = self.cache.get(key)  # replay mode raises CacheMiss here, before any network
             if hit is not None:
-                text, finish = self._extract(hit.response)
+                response = self._clean(hit.response)  # a row stored before scrubbing existed
+                text, finish = self._extract(response)
                 with self._stats_lock:
                     self._stats["calls"] += 1
                     self._stats["cache_hits"] += 1
-                return ChatResult(text, self.model, Usage.from_response(hit.response), 0.0, 0, True,
-                                  finish, response_format is not None, hit.response)
+                return ChatResult(text, self.model, Usage.from_response(response), 0.0, 0, True,
+                                  finish, response_format is not None, response)
 
         body = {"model": self.model, "messages": messages, **params}
         t0 = time.monotonic()
@@ -512,8 +537,43 @@ class ChatClient:
 
     def _scrub(self, text: str) -> str:
         if self._key is not None and self._key.reveal():
-            text = text.replace(self._key.reveal(), "<redacted>")
+            text = self._key.scrub(text)
         return text
+
+    def _clean(self, response: Any) -> Any:
+        """The decoded response with every string made safe to show and store:
+        the key (and fragments of it) scrubbed, lone surrogates (a JSON
+        ``"\\ud800"``, which UTF-8 cannot encode) replaced. Iterative: the
+        depth is whatever the server sent."""
+        def fix(text: str) -> str:
+            try:
+                text.encode("utf-8")
+            except UnicodeEncodeError:
+                text = text.encode("utf-8", "surrogatepass").decode("utf-8", "replace")
+            return self._scrub(text)
+
+        if isinstance(response, str):
+            return fix(response)
+        if not isinstance(response, (dict, list)):
+            return response
+        root: Any = {} if isinstance(response, dict) else []
+        todo = [(response, root)]
+        while todo:
+            src, dst = todo.pop()
+            items = src.items() if isinstance(src, dict) else enumerate(src)
+            for k, v in items:
+                if isinstance(v, (dict, list)):
+                    new: Any = {} if isinstance(v, dict) else []
+                    todo.append((v, new))
+                elif isinstance(v, str):
+                    new = fix(v)
+                else:
+                    new = v
+                if isinstance(dst, dict):
+                    dst[fix(k) if isinstance(k, str) else k] = new
+                else:
+                    dst.append(new)
+        return root
 
     def _headers(self) -> dict:
         headers = {"Content-Type": "application/json", "Accept": "application/json"}
@@ -528,10 +588,13 @@ class ChatClient:
         while True:
             attempt += 1
             try:
-                return self._post_once(body), attempt
+                return self._post_once(body, deadline), attempt
             except EndpointError as exc:
                 if not exc.retryable or attempt > s.max_retries:
                     raise
+                if time.monotonic() >= deadline:
+                    raise EndpointTimeout(f"{exc} (giving up: the {s.max_retry_time_s:g} s budget of "
+                                          "the whole call is spent)", status=exc.status) from None
                 wait = getattr(exc, "retry_after_s", None)
                 if wait is None:
                     cap = min(s.backoff_max_s, s.backoff_base_s * (2 ** (attempt - 1)))
@@ -548,16 +611,20 @@ class ChatClient:
                     self._stats["retries"] += 1
                 self._sleep(wait)
 
-    def _post_once(self, body: dict) -> Any:
+    def _post_once(self, body: dict, call_deadline: Optional[float] = None) -> Any:
         s = self.settings
         where = _safe_url(self.url)
         with self._semaphore:
             with self._stats_lock:
                 self._stats["requests"] += 1
+            # One try ends by its own deadline and by the whole call's (tries and waits).
             deadline = time.monotonic() + s.total_timeout_s
+            if call_deadline is not None:
+                deadline = min(deadline, call_deadline)
+            left = max(0.001, deadline - time.monotonic())
             try:
                 resp = self._post_by(deadline, where, json=body, headers=self._headers(),
-                                     timeout=(s.connect_timeout_s, s.read_timeout_s),
+                                     timeout=(min(s.connect_timeout_s, left), min(s.read_timeout_s, left)),
                                      allow_redirects=False,  # never carry the key to another address
                                      stream=True)
             except requests.exceptions.ConnectTimeout:
@@ -579,9 +646,12 @@ class ChatClient:
         status = resp.status_code
         if status == 200:
             try:
-                return json.loads(raw.decode("utf-8"))
+                return self._clean(json.loads(raw.decode("utf-8")))
             except (UnicodeDecodeError, ValueError):
                 raise EndpointError(f"{where} answered 200 with a body that is not JSON", status=status) from None
+            except RecursionError:  # e.g. "[[[[..." 100 000 deep
+                raise EndpointError(f"{where} answered 200 with JSON nested too deeply",
+                                    status=status) from None
         detail = self._error_detail(raw)
         if 300 <= status < 400:
             target = urlsplit(resp.headers.get("Location", "")).hostname or "?"
@@ -623,8 +693,9 @@ class ChatClient:
 
         threading.Thread(target=send, name="mmp-http", daemon=True).start()
         if not done.wait(max(0.0, deadline - time.monotonic())):
-            raise EndpointTimeout(f"no response headers from {where} within the "
-                                  f"{self.settings.total_timeout_s:g} s total deadline", retryable=True)
+            raise EndpointTimeout(f"no response headers from {where} by the total deadline "
+                                  f"({self.settings.total_timeout_s:g} s a try, "
+                                  f"{self.settings.max_retry_time_s:g} s the whole call)", retryable=True)
         if "error" in box:
             raise box["error"]
         return box["response"]
@@ -667,10 +738,12 @@ class ChatClient:
             msg = body.get("error", body) if isinstance(body, dict) else body
             if isinstance(msg, dict):
                 msg = msg.get("message", msg)
-            text = str(msg)
-        except (UnicodeDecodeError, ValueError):
-            text = raw[:300].decode("utf-8", "replace")
-        text = self._scrub(" ".join(text.split()))[:300]
+            text = msg if isinstance(msg, str) else json.dumps(msg, ensure_ascii=False)[:4096]
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            text = raw[:4096].decode("utf-8", "replace")
+        # Scrub first, then cut: a cut could leave a key fragment the scrubber misses.
+        text = self._scrub(" ".join(self._scrub(text).split()))
+        text = text.encode("utf-8", "replace").decode("utf-8")[:300]
         return f": {text}" if text else ""
 
     def _extract(self, response: Any) -> tuple[str, Optional[str]]:

@@ -239,7 +239,7 @@ def _json_objects(text: str) -> list:
     while i >= 0:
         try:
             obj, end = decoder.raw_decode(text, i)
-        except ValueError:
+        except (ValueError, RecursionError):  # RecursionError: "{"a": [[[[..." nested 100 000 deep
             i = text.find("{", i + 1)
             continue
         if isinstance(obj, dict):
