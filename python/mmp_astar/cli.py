@@ -101,9 +101,17 @@ def _endpoint(args, which: str):
 
     cache = args.cache
     base_url, key_env = provider_endpoint(args.settings, getattr(args, which))
+    settings = None
+    if args.timeout is not None:  # the whole call, tries and waits, ends by --timeout
+        from .client import ClientSettings
+
+        t = args.timeout
+        settings = ClientSettings(max_retry_time_s=t, total_timeout_s=min(300.0, t),
+                                  read_timeout_s=min(120.0, t), connect_timeout_s=min(10.0, t))
     return Endpoint(base_url=getattr(args, f"{which}_base_url") or base_url,
                     api_key_env=args.api_key_env or key_env,
-                    cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode)
+                    cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode,
+                    settings=settings)
 
 
 def _planners(args, methods: Sequence[str]):
@@ -163,7 +171,19 @@ def _summary(scene, start, goal, results, primary: str) -> str:
     return "\n".join(lines)
 
 
+def _check_model_options(args) -> None:
+    """Options of the model stages, checked before any model is called (a bad
+    one must not cost a paid call first)."""
+    import math
+
+    if not 16 <= args.vlm_size <= 4096:
+        raise InputError(f"--vlm-size {args.vlm_size} must be within 16..4096")
+    if args.timeout is not None and not (math.isfinite(args.timeout) and 0 < args.timeout <= 86400):
+        raise InputError(f"--timeout {args.timeout:g} must be > 0 and at most 86400 seconds")
+
+
 def cmd_plan(args) -> int:
+    _check_model_options(args)
     if args.demo:
         if args.map is not None:
             raise InputError("--demo and --map are exclusive")
@@ -183,7 +203,12 @@ def cmd_plan(args) -> int:
     if compare and args.method not in methods:
         methods.append(args.method)
     planners = _planners(args, methods)
-    results = {m: p.plan(scene, start, goal) for m, p in planners.items()}
+    # One guidance serves every method (one LLM and one VLM call, as in bench).
+    from .pipeline import for_method
+
+    lead = next(planners[m] for m in ("mmp-astar", "llm-astar", "astar") if m in planners)
+    guidance = lead.guide(scene, start, goal)
+    results = {m: p.finish(scene, for_method(guidance, m, p.alpha)) for m, p in planners.items()}
     primary = results[args.method]
 
     out_image = args.out_image
@@ -256,6 +281,8 @@ def cmd_gen(args) -> int:
 def cmd_bench(args) -> int:
     from . import bench
     from .pipeline import Planner, make_llm_stage, make_vlm_stage
+
+    _check_model_options(args)
 
     methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
                                   sweep=args.alpha_sweep)
@@ -341,7 +368,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--api-key-env", help="environment variable holding the API key")
     p.add_argument("--cache", help="response cache file, or off (default off)")
     p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
-    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px")
+    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
+    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
     p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
@@ -382,7 +410,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--api-key-env")
     p.add_argument("--cache", default=None, help="response cache (default OUT/responses.sqlite for model providers)")
     p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
-    p.add_argument("--vlm-size", type=int, default=768)
+    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
+    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
     p.add_argument("--workers", type=int, default=1)

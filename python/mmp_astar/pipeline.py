@@ -359,13 +359,15 @@ class Planner:
 
     def plan(self, scene, start, goal) -> PlanResult:
         """Model stages, then the search with the waypoints they left."""
-        t_total = time.perf_counter()
-        res = self.guide(scene, start, goal)
+        return self.finish(scene, self.guide(scene, start, goal))
+
+    def finish(self, scene, res: PlanResult) -> PlanResult:
+        """The search on a guidance from ``guide`` (or ``for_method``)."""
         t0 = time.perf_counter()
         res.search = _core.search_grid(scene.grid, res.start, res.goal, res.search_waypoints, alpha=res.alpha,
                                        **self.search_options)
         res.timings["search_s"] = time.perf_counter() - t0
-        res.timings["total_s"] = time.perf_counter() - t_total
+        res.timings["total_s"] = sum(res.timings.get(k, 0.0) for k in ("llm_s", "vlm_s", "search_s"))
         return res
 
     def guide(self, scene, start, goal) -> PlanResult:
@@ -431,3 +433,30 @@ class Planner:
             res.timings["vlm_s"] = time.perf_counter() - t0
         res.search_waypoints = waypoints
         return res
+
+
+def for_method(guidance: PlanResult, method: str, alpha: float = 1.0) -> PlanResult:
+    """One guidance (from an mmp-astar or llm-astar planner's ``guide``) as
+    another method sees it, so that comparing methods on one query costs one
+    LLM call and one VLM call, as in the benchmark: llm-astar keeps the LLM
+    waypoints and drops what the VLM did; astar keeps nothing."""
+    from dataclasses import replace
+
+    if method not in METHODS:
+        raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
+    if method == "astar":
+        return PlanResult(method="astar", search=None, alpha=1.0, llm="none", vlm="none",
+                          start=guidance.start, goal=guidance.goal)
+    if method == "mmp-astar":
+        if guidance.method != "mmp-astar":
+            raise InputError("an mmp-astar result needs the guidance of an mmp-astar planner")
+        return replace(guidance, alpha=alpha, fallbacks=list(guidance.fallbacks), timings=dict(guidance.timings),
+                       replies=dict(guidance.replies), usage=dict(guidance.usage), notes=list(guidance.notes),
+                       search_waypoints=list(guidance.search_waypoints))
+    timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
+    return replace(guidance, method="llm-astar", alpha=1.0, vlm="none", vlm_selected=None,
+                   fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
+                   timings=timings, replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
+                   usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
+                   notes=[n for n in guidance.notes if not n.startswith("vlm:")],
+                   search_waypoints=list(guidance.llm_waypoints))
