@@ -103,7 +103,23 @@ def _endpoint(args, which: str):
     base_url, key_env = provider_endpoint(args.settings, getattr(args, which))
     return Endpoint(base_url=getattr(args, f"{which}_base_url") or base_url,
                     api_key_env=args.api_key_env or key_env,
-                    cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode)
+                    cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode,
+                    settings=_client_settings(args))
+
+
+def _client_settings(args):
+    """Request settings from the flags: --timeout bounds the whole call (tries
+    and waits); --max-concurrency the requests in flight per endpoint."""
+    from .client import ClientSettings
+
+    fields = {}
+    t = getattr(args, "timeout", None)
+    if t is not None:
+        fields.update(max_retry_time_s=t, total_timeout_s=min(300.0, t), read_timeout_s=min(120.0, t),
+                      connect_timeout_s=min(10.0, t))
+    if getattr(args, "max_concurrency", None):
+        fields.update(max_concurrency=args.max_concurrency)
+    return ClientSettings(**fields) if fields else None
 
 
 def _planners(args, methods: Sequence[str]):
@@ -163,7 +179,19 @@ def _summary(scene, start, goal, results, primary: str) -> str:
     return "\n".join(lines)
 
 
+def _check_model_options(args) -> None:
+    """Options of the model stages, checked before any model is called (a bad
+    one must not cost a paid call first)."""
+    import math
+
+    if not 16 <= args.vlm_size <= 4096:
+        raise InputError(f"--vlm-size {args.vlm_size} must be within 16..4096")
+    if args.timeout is not None and not (math.isfinite(args.timeout) and 0 < args.timeout <= 86400):
+        raise InputError(f"--timeout {args.timeout:g} must be > 0 and at most 86400 seconds")
+
+
 def cmd_plan(args) -> int:
+    _check_model_options(args)
     if args.demo:
         if args.map is not None:
             raise InputError("--demo and --map are exclusive")
@@ -183,7 +211,12 @@ def cmd_plan(args) -> int:
     if compare and args.method not in methods:
         methods.append(args.method)
     planners = _planners(args, methods)
-    results = {m: p.plan(scene, start, goal) for m, p in planners.items()}
+    # One guidance serves every method (one LLM and one VLM call, as in bench).
+    from .pipeline import for_method
+
+    lead = next(planners[m] for m in ("mmp-astar", "llm-astar", "astar") if m in planners)
+    guidance = lead.guide(scene, start, goal)
+    results = {m: p.finish(scene, for_method(guidance, m, p.alpha)) for m, p in planners.items()}
     primary = results[args.method]
 
     out_image = args.out_image
@@ -274,7 +307,7 @@ def _planner_spec(args, methods):
     llm_url, _ = provider_endpoint(args.settings, args.llm)
     vlm_url, _ = provider_endpoint(args.settings, args.vlm)
     concurrency = args.max_concurrency
-    settings = ClientSettings(max_concurrency=concurrency or ClientSettings().max_concurrency)
+    settings = _client_settings(args) or ClientSettings()
     return PlannerSpec(llm=args.llm or "coarse", vlm=(args.vlm or "clearance") if needs_vlm else None,
                        prompt=args.prompt or "standard", include_size=args.include_size, vlm_size=args.vlm_size,
                        llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
@@ -301,6 +334,7 @@ def _print_overall(summary: dict) -> None:
 def cmd_bench(args) -> int:
     from . import bench
 
+    _check_model_options(args)
     if args.workers < 1:
         raise InputError("--workers must be >= 1")
     if args.max_concurrency is not None and args.max_concurrency < 1:
@@ -468,7 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--api-key-env", help="environment variable holding the API key")
     p.add_argument("--cache", help="response cache file, or off (default off)")
     p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
-    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px")
+    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
+    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
     p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
@@ -509,7 +544,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--api-key-env")
     p.add_argument("--cache", default=None, help="response cache (default OUT/responses.sqlite for model providers)")
     p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
-    p.add_argument("--vlm-size", type=int, default=768)
+    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
+    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
     p.add_argument("--workers", type=int, default=1,
