@@ -52,7 +52,8 @@ add_library(mmp_core STATIC
   cpp/src/obstacles.cpp
   cpp/src/search.cpp
   cpp/src/io.cpp
-  cpp/src/result_json.cpp)
+  cpp/src/result_json.cpp
+  cpp/src/compat.cpp)
 target_include_directories(mmp_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
 target_link_libraries(mmp_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)

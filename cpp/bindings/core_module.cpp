@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
 #include "mmp/obstacles.hpp"
@@ -94,7 +95,8 @@ py::array_t<bool> occupancy_of(const mmp::Grid& g) {
 
 mmp::SearchOptions make_options(double alpha, const std::string& heuristic, const std::string& diagonal,
                                 double weight, bool prefer_larger_g, bool skip_stale,
-                                bool switch_on_free_only, bool admissible_finish, bool record_sets) {
+                                bool switch_on_free_only, bool admissible_finish, bool record_sets,
+                                const std::string& compat) {
   mmp::SearchOptions o;
   o.alpha = alpha;
   o.heuristic = mmp::parse_heuristic(heuristic);
@@ -105,6 +107,7 @@ mmp::SearchOptions make_options(double alpha, const std::string& heuristic, cons
   o.switch_on_free_only = switch_on_free_only;
   o.admissible_finish = admissible_finish;
   o.record_sets = record_sets;
+  o.compat = mmp::parse_compat(compat);
   return o;
 }
 
@@ -113,9 +116,10 @@ mmp::SearchOptions make_options(double alpha, const std::string& heuristic, cons
 mmp::SearchResult search_with(mmp::Searcher& s, const Point& start, const Point& goal,
                               const std::vector<Point>& waypoints, double alpha, const std::string& heuristic,
                               const std::string& diagonal, double weight, bool prefer_larger_g, bool skip_stale,
-                              bool switch_on_free_only, bool admissible_finish, bool record_sets) {
+                              bool switch_on_free_only, bool admissible_finish, bool record_sets,
+                              const std::string& compat) {
   const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                switch_on_free_only, admissible_finish, record_sets);
+                                switch_on_free_only, admissible_finish, record_sets, compat);
   const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
   const auto ws = to_cells(waypoints, "waypoint");
   py::gil_scoped_release release;
@@ -132,7 +136,7 @@ py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
   py::arg("alpha") = 1.0, py::arg("heuristic") = "euclidean", py::arg("diagonal") = "always",   \
       py::arg("weight") = 1.0, py::arg("prefer_larger_g") = false, py::arg("skip_stale") = false, \
       py::arg("switch_on_free_only") = false, py::arg("admissible_finish") = false,              \
-      py::arg("record_sets") = false
+      py::arg("record_sets") = false, py::arg("compat") = "off"
 
 }  // namespace
 
@@ -191,7 +195,10 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("peak_open", &mmp::SearchResult::peak_open)
       .def_readonly("target_switches", &mmp::SearchResult::target_switches)
       .def_property_readonly("waypoints", [](const mmp::SearchResult& r) { return to_list(r.waypoints); })
-      .def_property_readonly("dropped_waypoints", [](const mmp::SearchResult& r) { return to_list(r.dropped_waypoints); })
+      .def_property(
+          "dropped_waypoints", [](const mmp::SearchResult& r) { return to_list(r.dropped_waypoints); },
+          // Compat mode: the search drops nothing, so the Python search() records the filter's drops.
+          [](mmp::SearchResult& r, const std::vector<Point>& cells) { r.dropped_waypoints = to_cells(cells, "waypoint"); })
       .def_readonly("switches", &mmp::SearchResult::switches)
       .def_property_readonly("closed_cells", [](const mmp::SearchResult& r) { return to_list(r.closed_cells); })
       .def_property_readonly("open_cells", [](const mmp::SearchResult& r) { return to_list(r.open_cells); })
@@ -216,10 +223,10 @@ PYBIND11_MODULE(_core, m) {
       [](const mmp::Grid& grid, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
          double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
          bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
-         bool record_sets) {
+         bool record_sets, const std::string& compat) {
         mmp::Searcher searcher(grid);
         return search_with(searcher, start, goal, waypoints, alpha, heuristic, diagonal, weight, prefer_larger_g,
-                           skip_stale, switch_on_free_only, admissible_finish, record_sets);
+                           skip_stale, switch_on_free_only, admissible_finish, record_sets, compat);
       },
       py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
       py::kw_only(), MMP_OPTION_ARGS);
@@ -229,9 +236,9 @@ PYBIND11_MODULE(_core, m) {
       [](const mmp::Grid& grid, const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries,
          unsigned threads, double alpha, const std::string& heuristic, const std::string& diagonal,
          double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
-         bool admissible_finish, bool record_sets) {
+         bool admissible_finish, bool record_sets, const std::string& compat) {
         const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                      switch_on_free_only, admissible_finish, record_sets);
+                                      switch_on_free_only, admissible_finish, record_sets, compat);
         std::vector<mmp::QuerySpec> specs;
         specs.reserve(queries.size());
         for (const auto& q : queries) {
@@ -279,6 +286,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("name", &mmp::Scene::name)
       .def_readonly("format", &mmp::Scene::format)
       .def_readonly("has_barriers", &mmp::Scene::has_barriers)
+      .def_property_readonly("compat", [](const mmp::Scene& s) { return std::string(mmp::to_string(s.compat)); })
       .def_property_readonly("horizontal_barriers", [](const mmp::Scene& s) { return barrier_list(s.horizontal); })
       .def_property_readonly("vertical_barriers", [](const mmp::Scene& s) { return barrier_list(s.vertical); })
       .def_readonly("irregular_obstacles", &mmp::Scene::irregular)
@@ -312,9 +320,42 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("query_counts"), py::arg("map_index"), py::arg("query_index"), py::arg("source"),
       "(scene, query) named by --map-index / --query-index (None = absent), as mmp_plan reads them.");
-  m.def("load_maps", &mmp::load_maps, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
-        "Scenes in a .json, .map or .scen file.");
-  m.def("parse_json_maps", &mmp::parse_json_maps, py::arg("text"), py::arg("source") = "<string>");
+  m.def(
+      "load_maps",
+      [](const std::string& path, const std::string& compat) {
+        const mmp::Compat c = mmp::parse_compat(compat);
+        py::gil_scoped_release release;
+        return mmp::load_maps(path, c);
+      },
+      py::arg("path"), py::arg("compat") = "off",
+      "Scenes in a .json, .map or .scen file (compat llm-astar: zero-length barriers off the grid).");
+  m.def(
+      "parse_json_maps",
+      [](const std::string& text, const std::string& source, const std::string& compat) {
+        return mmp::parse_json_maps(text, source, mmp::parse_compat(compat));
+      },
+      py::arg("text"), py::arg("source") = "<string>", py::arg("compat") = "off");
+  m.def(
+      "parse_compat", [](const std::string& name) { return std::string(mmp::to_string(mmp::parse_compat(name))); },
+      py::arg("name"), "The compat mode's name (off, llm-astar); InputError for any other.");
+  m.def(
+      "llm_astar_waypoints",
+      [](const mmp::Grid& grid, const std::vector<std::tuple<std::int32_t, std::int32_t, std::int32_t>>& horizontal,
+         const std::vector<std::tuple<std::int32_t, std::int32_t, std::int32_t>>& vertical, const Point& start,
+         const Point& goal, const std::vector<Point>& waypoints) {
+        const auto barriers = [](const auto& list) {
+          std::vector<mmp::Barrier> out;
+          for (const auto& [line, from, to] : list) out.push_back(mmp::Barrier{line, from, to});
+          return out;
+        };
+        const mmp::CompatWaypoints f =
+            mmp::llm_astar_waypoints(grid, barriers(horizontal), barriers(vertical), to_cell(start, "start"),
+                                     to_cell(goal, "goal"), to_cells(waypoints, "waypoint"));
+        return py::make_tuple(to_list(f.waypoints), to_list(f.dropped));
+      },
+      py::arg("grid"), py::arg("horizontal_barriers"), py::arg("vertical_barriers"), py::arg("start"),
+      py::arg("goal"), py::arg("waypoints"),
+      "Compat llm-astar rule 2: (waypoints kept between start and goal, dropped) as the published code filters them.");
   m.def("parse_movingai_map", &mmp::parse_movingai_map, py::arg("text"), py::arg("source") = "<string>");
   m.def(
       "make_polygon",

@@ -162,7 +162,7 @@ IrregularObstacle as_obstacle(const json& v, std::int32_t width, std::int32_t he
 }
 
 // The common part of all barrier formats: size, border, barriers, obstacles.
-Scene barrier_scene(const json& obj, const std::string& source, const std::string& where) {
+Scene barrier_scene(const json& obj, const std::string& source, const std::string& where, Compat compat) {
   if (!obj.is_object()) fail(source, where + "a map must be a JSON object");
   Scene scene;
   const std::int32_t width = range_end(obj, "range_x", source, where);
@@ -178,8 +178,16 @@ Scene barrier_scene(const json& obj, const std::string& source, const std::strin
   if (hb != obj.end()) scene.horizontal = as_barriers(*hb, source, where + "horizontal_barriers");
   const auto vb = obj.find("vertical_barriers");
   if (vb != obj.end()) scene.vertical = as_barriers(*vb, source, where + "vertical_barriers");
-  for (const Barrier& b : scene.horizontal) block_horizontal(scene.grid, b);
-  for (const Barrier& b : scene.vertical) block_vertical(scene.grid, b);
+  scene.compat = compat;
+  // Compat rule 1: the published code never blocks anything for a barrier
+  // whose ends coincide.
+  const auto present = [&](const Barrier& b) { return compat != Compat::LlmAstar || b.from != b.to; };
+  for (const Barrier& b : scene.horizontal) {
+    if (present(b)) block_horizontal(scene.grid, b);
+  }
+  for (const Barrier& b : scene.vertical) {
+    if (present(b)) block_vertical(scene.grid, b);
+  }
   const auto io = obj.find("irregular_obstacles");
   if (io != obj.end()) {
     if (!io->is_array()) fail(source, where + "irregular_obstacles must be a list");
@@ -263,14 +271,15 @@ std::int64_t parse_int_token(const std::string& token, const std::string& source
 
 }  // namespace
 
-std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source) {
+std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source,
+                                                Compat compat) {
   const json doc = parse_json(text, source);
   if (!doc.is_array()) fail(source, "an environment list must be a JSON list of maps");
   std::vector<Scene> scenes;
   scenes.reserve(doc.size());
   for (std::size_t i = 0; i < doc.size(); ++i) {
     const std::string where = "map " + std::to_string(i) + ": ";
-    Scene scene = barrier_scene(doc[i], source, where);
+    Scene scene = barrier_scene(doc[i], source, where, compat);
     if (scene.name.empty()) scene.name = "map_" + std::to_string(i);
     scene.format = "llm-astar";
     add_start_goal_list(doc[i], scene, source, where);
@@ -279,10 +288,10 @@ std::vector<Scene> parse_llm_astar_environments(const std::string& text, const s
   return scenes;
 }
 
-Scene parse_query_json(const std::string& text, const std::string& source) {
+Scene parse_query_json(const std::string& text, const std::string& source, Compat compat) {
   const json doc = parse_json(text, source);
   if (!doc.is_object()) fail(source, "a query file must be a JSON object");
-  Scene scene = barrier_scene(doc, source, "");
+  Scene scene = barrier_scene(doc, source, "", compat);
   scene.format = scene.irregular.empty() ? "query" : "scene";
   if (scene.name.empty()) scene.name = base_name(source);
   const auto s = doc.find("start");
@@ -298,12 +307,12 @@ Scene parse_query_json(const std::string& text, const std::string& source) {
   return scene;
 }
 
-std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source) {
+std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source, Compat compat) {
   // Peek at the first non-space character to choose the format.
   const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '[') return parse_llm_astar_environments(text, source);
+  if (first != std::string::npos && text[first] == '[') return parse_llm_astar_environments(text, source, compat);
   std::vector<Scene> one;
-  one.push_back(parse_query_json(text, source));
+  one.push_back(parse_query_json(text, source, compat));
   return one;
 }
 
@@ -422,12 +431,13 @@ std::string read_file(const std::string& path) {
   return text;
 }
 
-std::vector<Scene> load_maps(const std::string& path) {
+std::vector<Scene> load_maps(const std::string& path, Compat compat) {
   const std::string ext = lower_extension(path);
-  if (ext == ".json") return parse_json_maps(read_file(path), path);
+  if (ext == ".json") return parse_json_maps(read_file(path), path, compat);
   if (ext == ".map") {
     std::vector<Scene> one;
     one.push_back(parse_movingai_map(read_file(path), path));
+    one.back().compat = compat;  // no barriers: the mode changes nothing but is recorded
     return one;
   }
   if (ext == ".scen") {
@@ -441,6 +451,7 @@ std::vector<Scene> load_maps(const std::string& path) {
                      std::to_string(scene.grid.height()));
     }
     scene.queries = scen.queries;
+    scene.compat = compat;
     std::vector<Scene> one;
     one.push_back(std::move(scene));
     return one;

@@ -300,8 +300,9 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
       throw InputError("waypoint " + std::to_string(i + 1) + " " + where(w) + " is outside the " +
                        size + " map");
     }
-    // The paper's feasibility check: waypoints on obstacles are dropped.
-    if (grid_.blocked(w)) {
+    // The paper's feasibility check: waypoints on obstacles are dropped
+    // (in compat mode the caller's filter has decided).
+    if (options.compat == Compat::Off && grid_.blocked(w)) {
       out.dropped_waypoints.push_back(w);
     } else {
       out.waypoints.push_back(w);
@@ -426,8 +427,9 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   std::uint32_t target_idx = grid_.index(target.x(), target.y());
   std::int32_t k = 0;
   // With no usable waypoint the target list is [start, goal] and the search
-  // is plain A* (no second goal term), as the reference A* baseline.
-  const bool guided = targets.size() > 2;
+  // is plain A* (no second goal term), as the reference A* baseline; the
+  // published LLM-A* keeps the goal as its target then (compat rule 3).
+  const bool guided = targets.size() > 2 || opt.compat == Compat::LlmAstar;
   const auto target_weight = [&]() {
     if (!guided || (opt.admissible_finish && target_idx == goal_idx)) return 0.0;
     return std::pow(opt.alpha, static_cast<double>(k));

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "mmp/compat.hpp"
 #include "mmp/grid.hpp"
 #include "mmp/obstacles.hpp"
 
@@ -33,15 +34,21 @@ struct Scene {
   std::string name;    // map id, file name, or "map_N" inside an environment list
   std::string format;  // "llm-astar", "query", "scene", "movingai"
   bool has_barriers = false;  // barrier lists describe the map (else only occupancy)
-  std::vector<Barrier> horizontal;  // [y, x_start, x_end]
-  std::vector<Barrier> vertical;    // [x, y_start, y_end]
+  Compat compat = Compat::Off;  // the mode the map was loaded in (compat.hpp, rule 1)
+  // [y, x_start, x_end] and [x, y_start, y_end] as the file gives them (the
+  // text the LLM reads), zero-length ones too even where compat leaves them
+  // off the grid.
+  std::vector<Barrier> horizontal;
+  std::vector<Barrier> vertical;
   std::vector<IrregularObstacle> irregular;
   std::vector<Query> queries;
 };
 
-// From text; `source` names the input in error messages.
-std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source);
-Scene parse_query_json(const std::string& text, const std::string& source);
+// From text; `source` names the input in error messages. Compat::LlmAstar
+// leaves zero-length barriers off the grid (compat.hpp, rule 1).
+std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source,
+                                                Compat compat = Compat::Off);
+Scene parse_query_json(const std::string& text, const std::string& source, Compat compat = Compat::Off);
 Scene parse_movingai_map(const std::string& text, const std::string& source);
 struct ScenarioFile {
   std::string map_name;  // as written in the .scen (first entry)
@@ -51,14 +58,15 @@ struct ScenarioFile {
 ScenarioFile parse_movingai_scen(const std::string& text, const std::string& source);
 
 // Any JSON map: a list -> environment list; an object -> query/scene file.
-std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source);
+std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source,
+                                   Compat compat = Compat::Off);
 
 // Reads a whole file (size-limited), throwing InputError if it can't.
 std::string read_file(const std::string& path);
 
 // Loads by extension: .json, .map, .scen (the map named inside it, looked up
 // beside the .scen). Returns one scene per map in the file.
-std::vector<Scene> load_maps(const std::string& path);
+std::vector<Scene> load_maps(const std::string& path, Compat compat = Compat::Off);
 
 // Which scene and which of its queries the flags --map-index M and
 // --query-index N name, given each scene's query count (-1 = flag absent):

@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "mmp/compat.hpp"
 #include "mmp/grid.hpp"
 
 namespace mmp {
@@ -59,6 +60,12 @@ struct SearchOptions {
   bool switch_on_free_only = false;    // only a collision-free generation advances the target
   bool admissible_finish = false;      // no waypoint term once the target is the goal
   bool record_sets = false;            // fill closed_cells / open_cells
+  // Compat::LlmAstar (compat.hpp): the search of the published LLM-A* (also
+  // for MMP-A*). The waypoints are taken as given, none dropped (filter them
+  // first with llm_astar_waypoints), and with none the goal stays the target:
+  // f = g + 2h. Plain A* is searched with Compat::Off in either mode, as the
+  // published A* is a class of its own with f = g + h.
+  Compat compat = Compat::Off;
 };
 
 struct TargetSwitch {
@@ -78,7 +85,7 @@ struct SearchResult {
   std::int64_t peak_open = 0;         // most distinct cells open at once
   std::int64_t target_switches = 0;   // = final decay step k
   std::vector<Cell> waypoints;        // the target list used: start, waypoints, goal
-  std::vector<Cell> dropped_waypoints;  // given waypoints on blocked cells
+  std::vector<Cell> dropped_waypoints;  // given waypoints on blocked cells (compat: the filter's)
   std::vector<TargetSwitch> switches;
   std::vector<Cell> closed_cells;     // record_sets only
   std::vector<Cell> open_cells;       // record_sets only
