@@ -38,6 +38,7 @@ class Scene:
     irregular_obstacles: list = field(default_factory=list)
     queries: List[Query] = field(default_factory=list)
     barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
+    compat: str = "off"  # the mode it was loaded in ("llm-astar": zero-length barriers left off the grid)
     metadata: dict = field(default_factory=dict)
 
     @property
@@ -79,19 +80,20 @@ def _from_core(s) -> Scene:
         irregular_obstacles=list(s.irregular_obstacles),
         queries=[Query(tuple(a), tuple(b), opt) for a, b, opt in s.queries],
         barrier_source="barriers" if s.has_barriers else "occupancy",
+        compat=s.compat,
     )
 
 
-def scene_from_json(text: str, source: str = "<string>") -> Scene:
+def scene_from_json(text: str, source: str = "<string>", compat: Optional[str] = None) -> Scene:
     """One scene from JSON text in the MMP-A* query / scene format."""
-    scenes = [_from_core(s) for s in _core.parse_json_maps(text, source)]
+    scenes = [_from_core(s) for s in _core.parse_json_maps(text, source, compat or "off")]
     if len(scenes) != 1:
         raise InputError(f"{source}: expected one map, found {len(scenes)}")
     return scenes[0]
 
 
-def _load_native(path: str, **_options) -> List[Scene]:
-    return [_from_core(s) for s in _core.load_maps(path)]
+def _load_native(path: str, *, compat: str = "off", **_options) -> List[Scene]:
+    return [_from_core(s) for s in _core.load_maps(path, compat)]
 
 
 def _image_occupancy(path: str, threshold: int) -> np.ndarray:
@@ -178,9 +180,16 @@ LOADERS: Dict[str, Callable[..., List[Scene]]] = {
 }
 
 
-def load_maps(path: str, **options) -> List[Scene]:
-    """Every map in a file (an LLM-A* environment list holds many)."""
+def load_maps(path: str, *, compat: Optional[str] = None, **options) -> List[Scene]:
+    """Every map in a file (an LLM-A* environment list holds many).
+
+    ``compat="llm-astar"`` loads barrier maps as the published LLM-A* code
+    reads them: zero-length barriers block nothing (SPEC sections 3 and 5).
+    The barrier lists stay as the file gives them; ``Scene.compat`` records
+    the mode.
+    """
     path = os.fspath(path)
+    compat = _core.parse_compat(compat or "off")
     ext = os.path.splitext(path)[1].lower()
     loader = LOADERS.get(ext)
     if loader is None:
@@ -188,7 +197,10 @@ def load_maps(path: str, **options) -> List[Scene]:
         raise InputError(f"{path}: unsupported map format '{ext}' (known: {known})")
     if os.path.isdir(path):
         raise InputError(f"{path}: is a directory, not a map file")
-    return loader(path, **options)
+    scenes = loader(path, compat=compat, **options)
+    for scene in scenes:  # images and ROS maps have no barriers: the mode is only recorded
+        scene.compat = compat
+    return scenes
 
 
 def load_map(path: str, index: int = 0, **options) -> Scene:

@@ -4,12 +4,13 @@ Options (keywords, reference mode by default; SPEC section 5):
 ``alpha`` decay in (0, 1] (1 = LLM-A*), ``heuristic`` euclidean|octile|manhattan,
 ``diagonal`` always|no-corner-cut|never, ``weight`` >= 1 on the goal term,
 ``prefer_larger_g``, ``skip_stale``, ``switch_on_free_only``,
-``admissible_finish``, ``record_sets`` (fill closed_cells / open_cells).
+``admissible_finish``, ``record_sets`` (fill closed_cells / open_cells),
+``compat`` "off" | "llm-astar" (the published code's quirks, SPEC section 5).
 """
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence, Tuple, Union
+from typing import Iterable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -33,25 +34,66 @@ def as_point(p, what: str) -> Point:
 
 
 def as_grid(occupancy: GridLike) -> _core.Grid:
-    """A native Grid from a bool array [y, x] (True = blocked), or the Grid itself."""
+    """A native Grid from a bool array [y, x] (True = blocked), the Grid
+    itself, or a Scene's grid."""
     if isinstance(occupancy, _core.Grid):
         return occupancy
+    if isinstance(getattr(occupancy, "grid", None), _core.Grid):
+        return occupancy.grid
     return _core.Grid(np.asarray(occupancy))
 
 
-def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Iterable[Point] = (),
+def llm_astar_waypoints(occupancy, start: Point, goal: Point,
+                        waypoints: Iterable[Point]) -> Tuple[List[Point], List[Point]]:
+    """Compat llm-astar rule 2: (kept, dropped) as the published LLM-A* code
+    filters model waypoints. Kept are the waypoints between start and goal of
+    its target list (a waypoint on a barrier's end cell stays; duplicates stay).
+    A Scene's barrier lists give its obstacle set; for an array or Grid it is
+    the blocked cells."""
+    return _core.llm_astar_waypoints(as_grid(occupancy), getattr(occupancy, "horizontal_barriers", []),
+                                     getattr(occupancy, "vertical_barriers", []), as_point(start, "start"),
+                                     as_point(goal, "goal"), list(waypoints))
+
+
+def check_compat(occupancy, compat: Optional[str]) -> str:
+    """The compat mode's name; InputError when a barrier Scene was loaded in
+    another mode (its grid would then mix the two map models)."""
+    compat = _core.parse_compat(compat or "off")
+    loaded = getattr(occupancy, "compat", compat)
+    if getattr(occupancy, "barrier_source", "") == "barriers" and loaded != compat:
+        raise InputError(f"{getattr(occupancy, 'name', 'the map')} was loaded with compat {loaded!r}, "
+                         f"searched with compat {compat!r}: load it with compat={compat!r}")
+    return compat
+
+
+def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Optional[Iterable[Point]] = None,
            alpha: float = 1.0, heuristic: str = "euclidean", diagonal: str = "always",
-           **options) -> _core.SearchResult:
+           compat: Optional[str] = None, **options) -> _core.SearchResult:
     """Plan one query. No waypoints = A*; waypoints with alpha 1 = LLM-A*; alpha < 1 = MMP-A*.
 
-    The array is the map: no border is added. Raises InputError for a start
-    or goal outside the map or blocked, waypoints outside the map, alpha
-    outside (0, 1]; waypoints on blocked cells are dropped (see
-    ``result.dropped_waypoints``).
+    ``occupancy`` is a bool array [y, x] (the array is the map: no border is
+    added), a Grid, or a Scene. Raises InputError for a start or goal outside
+    the map or blocked, waypoints outside the map, alpha outside (0, 1];
+    waypoints on blocked cells are dropped (see ``result.dropped_waypoints``).
+
+    ``compat="llm-astar"``: a waypoint list, even an empty one, makes this the
+    published LLM-A* (or MMP-A*): the waypoints are filtered as that code does
+    (``llm_astar_waypoints``; its drops are ``result.dropped_waypoints``) and
+    with none left the goal stays the target, f = g + 2h. ``waypoints=None``
+    is A* in either mode.
     """
-    return _core.search_grid(as_grid(occupancy), as_point(start, "start"), as_point(goal, "goal"),
-                             [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints, 1)], alpha=alpha,
-                             heuristic=heuristic, diagonal=diagonal, **options)
+    compat = check_compat(occupancy, compat)
+    s, g = as_point(start, "start"), as_point(goal, "goal")
+    points = [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints or (), 1)]
+    grid = as_grid(occupancy)
+    if compat == "off" or waypoints is None:
+        return _core.search_grid(grid, s, g, points, alpha=alpha, heuristic=heuristic, diagonal=diagonal,
+                                 **options)
+    kept, dropped = llm_astar_waypoints(occupancy, s, g, points)
+    result = _core.search_grid(grid, s, g, kept, alpha=alpha, heuristic=heuristic, diagonal=diagonal,
+                               compat=compat, **options)
+    result.dropped_waypoints = dropped
+    return result
 
 
 def search_batch(occupancy: GridLike,
@@ -60,12 +102,21 @@ def search_batch(occupancy: GridLike,
     """Plan many (start, goal, waypoints) queries on one map on a thread pool.
 
     ``threads=0`` uses every core. Results come back in query order and equal
-    what ``search`` gives one by one.
+    what ``search`` gives one by one (with ``compat="llm-astar"`` every query
+    is a guided one, as ``search`` with a waypoint list).
     """
+    compat = check_compat(occupancy, options.pop("compat", None))
     prepared = [(as_point(s, f"query {q} start"), as_point(g, f"query {q} goal"),
                  [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)])
                 for q, (s, g, ws) in enumerate(queries)]
-    return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **options)
+    if compat == "off":
+        return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **options)
+    filtered = [(s, g, llm_astar_waypoints(occupancy, s, g, ws)) for s, g, ws in prepared]
+    results = _core.search_batch(as_grid(occupancy), [(s, g, kept) for s, g, (kept, _) in filtered],
+                                 threads=threads, compat=compat, **options)
+    for r, (_, _, (_, dropped)) in zip(results, filtered):
+        r.dropped_waypoints = dropped
+    return results
 
 
 def set_pool_cache_limit(nbytes: int) -> int:
