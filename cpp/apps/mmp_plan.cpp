@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
 #include "mmp/result_json.hpp"
@@ -21,10 +22,12 @@ const char* kUsage =
     "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--weight W]\n"
     "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
     "                [--prefer-larger-g] [--skip-stale] [--switch-on-free-only] [--admissible-finish]\n"
-    "                [--indent N]\n"
+    "                [--compat off|llm-astar] [--indent N]\n"
     "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
     "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
-    "MMP-A* query/scene files (.json), MovingAI .map and .scen.\n";
+    "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
+    "published LLM-A* code (SPEC section 5): zero-length barriers absent, its waypoint filter, and\n"
+    "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n";
 
 double parse_number(const std::string& text, const std::string& flag) {
   char* end = nullptr;
@@ -44,6 +47,8 @@ long long parse_index(const std::string& text, const std::string& flag) {
 
 int run(int argc, char** argv) {
   std::string map_path, start_text, goal_text, waypoints_text;
+  bool waypoints_given = false;  // compat: --waypoints (even empty) makes it LLM-A* / MMP-A*
+  mmp::Compat compat = mmp::Compat::Off;
   long long map_index = -1, query_index = -1;
   int indent = -1;
   mmp::SearchOptions options;
@@ -61,7 +66,10 @@ int run(int argc, char** argv) {
     else if (arg == "--query-index") query_index = parse_index(value(), arg);
     else if (arg == "--start") start_text = value();
     else if (arg == "--goal") goal_text = value();
-    else if (arg == "--waypoints") waypoints_text = value();
+    else if (arg == "--waypoints") {
+      waypoints_text = value();
+      waypoints_given = true;
+    } else if (arg == "--compat") compat = mmp::parse_compat(value());
     else if (arg == "--alpha") options.alpha = parse_number(value(), arg);
     else if (arg == "--weight") options.weight = parse_number(value(), arg);
     else if (arg == "--heuristic") options.heuristic = mmp::parse_heuristic(value());
@@ -75,7 +83,7 @@ int run(int argc, char** argv) {
   }
   if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");
 
-  std::vector<mmp::Scene> scenes = mmp::load_maps(map_path);
+  std::vector<mmp::Scene> scenes = mmp::load_maps(map_path, compat);
   std::vector<std::size_t> query_counts;
   for (const mmp::Scene& s : scenes) query_counts.push_back(s.queries.size());
   const mmp::QueryLocation at = mmp::locate_query(query_counts, map_index, query_index, map_path);
@@ -87,9 +95,17 @@ int run(int argc, char** argv) {
   }
   const mmp::Cell start = start_text.empty() ? scene.queries[query_i].start : mmp::parse_point(start_text, "--start");
   const mmp::Cell goal = goal_text.empty() ? scene.queries[query_i].goal : mmp::parse_point(goal_text, "--goal");
-  const std::vector<mmp::Cell> waypoints = mmp::parse_points(waypoints_text, "--waypoints");
+  std::vector<mmp::Cell> waypoints = mmp::parse_points(waypoints_text, "--waypoints");
+  std::vector<mmp::Cell> compat_dropped;
+  if (compat == mmp::Compat::LlmAstar && waypoints_given) {
+    mmp::CompatWaypoints f = mmp::llm_astar_waypoints(scene.grid, scene.horizontal, scene.vertical, start, goal, waypoints);
+    waypoints = std::move(f.waypoints);
+    compat_dropped = std::move(f.dropped);
+    options.compat = compat;
+  }
 
-  const mmp::SearchResult result = mmp::search(scene.grid, start, goal, waypoints, options);
+  mmp::SearchResult result = mmp::search(scene.grid, start, goal, waypoints, options);
+  if (options.compat != mmp::Compat::Off) result.dropped_waypoints = compat_dropped;
   nlohmann::ordered_json out = nlohmann::ordered_json::parse(mmp::to_json(result));
   out["map"] = scene.name;
   out["width"] = scene.grid.width();
@@ -100,6 +116,7 @@ int run(int argc, char** argv) {
   out["weight"] = options.weight;
   out["heuristic"] = mmp::to_string(options.heuristic);
   out["diagonal"] = mmp::to_string(options.diagonal);
+  out["compat"] = mmp::to_string(compat);
   if (have_query && start_text.empty() && goal_text.empty() && !std::isnan(scene.queries[query_i].optimal_length)) {
     out["optimal_length"] = scene.queries[query_i].optimal_length;
   }
