@@ -206,3 +206,80 @@ def test_batch_equals_single_in_compat_mode(tmp_path):
         one = mmp_astar.search(scene, s, g, waypoints=ws, compat="llm-astar")
         assert (b.operations, b.storage, b.waypoints, b.dropped_waypoints) == (
             one.operations, one.storage, one.waypoints, one.dropped_waypoints)
+
+
+# ---------------------------------------------------------------- the flags, and the mode in every output
+
+
+def run_mmp(*args):
+    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True,
+                          timeout=120)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def mmp_plan_binary():
+    for candidate in (os.environ.get("MMP_PLAN"), REPO / "build" / "dev" / "mmp_plan"):
+        if candidate and Path(candidate).is_file():
+            return str(candidate)
+    pytest.skip("mmp_plan is not built in build/dev (or named by $MMP_PLAN)")
+
+
+def test_mmp_plan_compat_flag(tmp_path):
+    binary = mmp_plan_binary()
+    path = end_cell_map(tmp_path)
+
+    def plan(*extra):
+        proc = subprocess.run([binary, "--map", path, *extra], capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout)
+
+    off = plan("--waypoints", "2,3")
+    assert off["compat"] == "off" and (off["operations"], off["storage"]) == (2, 9)
+    on = plan("--waypoints", "2,3", "--compat", "llm-astar")
+    assert on["compat"] == "llm-astar" and (on["operations"], on["storage"]) == (3, 12)
+    assert on["waypoints"] == [[4, 2], [2, 3], [3, 1]]
+    # An empty --waypoints is LLM-A* with nothing left: f = g + 2h; no flag is A*.
+    corner = corner_map(tmp_path)
+    empty = subprocess.run([binary, "--map", corner, "--waypoints", "1,1", "--compat", "llm-astar"],
+                           capture_output=True, text=True, timeout=60)
+    doc = json.loads(empty.stdout)
+    assert (doc["storage"], doc["dropped_waypoints"]) == (14, [[1, 1]])
+    astar = json.loads(subprocess.run([binary, "--map", corner, "--compat", "llm-astar"], capture_output=True,
+                                      text=True, timeout=60).stdout)
+    assert astar["storage"] == 12
+    bad = subprocess.run([binary, "--map", path, "--compat", "LLM-A*"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "compat mode 'LLM-A*'" in bad.stderr
+
+
+def test_mmp_plan_cli_compat_json(tmp_path):
+    path = write_map(tmp_path, "point", 5, 3, horizontal=[[1, 2, 2]], start=(1, 1), goal=(3, 1))
+    rc, out, err = run_mmp("plan", "--map", path, "--method", "astar", "--json")
+    assert rc == 0, err
+    doc = json.loads(out)
+    assert doc["compat"] == "off" and doc["found"] is False
+    rc, out, err = run_mmp("plan", "--map", path, "--method", "astar", "--compat", "llm-astar", "--json")
+    doc = json.loads(out)
+    assert doc["compat"] == "llm-astar" and (doc["found"], doc["operations"], doc["storage"]) == (True, 3, 12)
+    # LLM-A* with a waypoint the filter drops: the goal stays the target.
+    rc, out, err = run_mmp("plan", "--map", end_cell_map(tmp_path), "--method", "llm-astar", "--waypoints", "2,3",
+                           "--compat", "llm-astar", "--json")
+    doc = json.loads(out)
+    assert rc == 0 and doc["waypoints"] == [[4, 2], [2, 3], [3, 1]] and doc["operations"] == 3
+
+
+def test_mmp_bench_records_the_mode(tmp_path):
+    folder = tmp_path / "data" / "level_1"
+    folder.mkdir(parents=True)
+    write_map(folder, "query_0", 5, 3, horizontal=[[1, 2, 2]], start=(1, 1), goal=(3, 1))
+    for mode in ("off", "llm-astar"):
+        out = tmp_path / f"out-{mode}"
+        rc, _, err = run_mmp("bench", "--dataset", str(tmp_path / "data"), "--methods", "astar", "--compat", mode,
+                             "--out", str(out))
+        assert rc == 0, err
+        import csv
+
+        with open(out / "results.csv") as fh:
+            rows = list(csv.DictReader(fh))
+        assert [r["compat"] for r in rows] == [mode]
+        assert rows[0]["found"] == ("True" if mode == "llm-astar" else "False")
+        assert f"Compat mode: {mode}" in (out / "report.md").read_text()

@@ -37,7 +37,7 @@ from .maps import Scene, load_maps
 
 Point = Tuple[int, int]
 
-CSV_COLUMNS = ["group", "query", "method", "alpha", "found", "valid", "length", "operations", "storage",
+CSV_COLUMNS = ["group", "query", "method", "alpha", "compat", "found", "valid", "length", "operations", "storage",
                "expansions", "guide_operations", "waypoints", "search_ms", "model_ms", "fallbacks"]
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -59,9 +59,10 @@ def _natural_key(text: str):
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", text)]
 
 
-def load_dataset(path: str) -> List[Item]:
+def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
     """Queries of a dataset: a folder of query files (groups = sub-folders),
-    an LLM-A* environment list, or a MovingAI .scen."""
+    an LLM-A* environment list, or a MovingAI .scen (``compat``: as for
+    ``maps.load_maps``)."""
     root = Path(path)
     items: List[Item] = []
     if root.is_dir():
@@ -72,14 +73,14 @@ def load_dataset(path: str) -> List[Item]:
         for f in files:
             rel = f.relative_to(root)
             group = rel.parts[0] if len(rel.parts) > 1 else root.name
-            for scene in load_maps(str(f)):
+            for scene in load_maps(str(f), compat=compat):
                 for qi, q in enumerate(scene.queries):
                     name = f.stem if len(scene.queries) == 1 else f"{f.stem}_q{qi}"
                     items.append(Item(group, name, scene, q.start, q.goal))
         return items
     if not root.exists():
         raise InputError(f"{path}: no such file or folder")
-    scenes = load_maps(str(root))
+    scenes = load_maps(str(root), compat=compat)
     for si, scene in enumerate(scenes):
         for qi, q in enumerate(scene.queries):
             name = f"map{si}_q{qi}" if len(scenes) > 1 else f"q{qi}"
@@ -175,6 +176,7 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
         model_ms = 1000.0 * (guidance.timings.get("llm_s", 0.0) + guidance.timings.get("vlm_s", 0.0))
     for m in methods:
         row = {"group": item.group, "query": item.name, "method": m.name, "alpha": m.alpha,
+               "compat": search_options.get("compat") or "off",
                "guide_operations": 0, "model_ms": 0.0, "fallbacks": ""}
         if m.kind in POLYLINE_METHODS:
             pts = guidance.llm_waypoints if m.kind == "llm-only" else (
@@ -193,6 +195,8 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
             waypoints = guidance.search_waypoints
         elif m.kind == "wastar":
             options["weight"] = m.weight
+        if m.kind in ("astar", "wastar"):
+            options.pop("compat", None)  # compat changes LLM-A* / MMP-A* only; A* is A*
         alpha = m.alpha if m.kind == "mmp-astar" else 1.0
         r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=alpha, **options)
         row.update(found=r.found, valid=r.found and path_valid(item.scene, r.path, options.get("diagonal", "always")),
@@ -333,10 +337,11 @@ def _pct(v: Optional[float]) -> str:
     return "n/a" if v is None else f"{v:.1f}"
 
 
-def report_markdown(summary: dict, *, title: str, command: str, machine: str) -> str:
+def report_markdown(summary: dict, *, title: str, command: str, machine: str, compat: str = "off") -> str:
     methods = list(summary)
     groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
     lines = [f"# {title}", "", f"Command: `{command}`", "", f"Machine: {machine}", "",
+             f"Compat mode: {compat} (SPEC section 5; off = our one cell model)", "",
              "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
              "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
              "arithmetic mean of group means (the authors' code). `ops + guide` adds the search work of "
@@ -440,7 +445,9 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str) -> d
     summary = summarize(rows)
     write_csv(rows, out / "results.csv")
     (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
-    (out / "report.md").write_text(report_markdown(summary, title=title, command=command, machine=machine_note()))
+    compat = ", ".join(sorted({r.get("compat") or "off" for r in rows})) or "off"
+    (out / "report.md").write_text(report_markdown(summary, title=title, command=command, machine=machine_note(),
+                                                   compat=compat))
     plots = write_plots(summary, out)
     return {"summary": summary, "plots": plots}
 
@@ -460,7 +467,8 @@ def robustness(items: Sequence[Item], methods: Sequence[Method], *, kinds=ROBUST
     table = []
     for kind in kinds:
         for rate in rates:
-            planner = Planner(method="llm-astar", llm=OracleLLM(kind, rate), vlm=NoVLM())
+            planner = Planner(method="llm-astar", llm=OracleLLM(kind, rate), vlm=NoVLM(),
+                              compat=(search_options or {}).get("compat"))
             rows = run(items, methods, planner, workers=workers, search_options=search_options)
             for method, by in summarize(rows).items():
                 table.append({"kind": kind, "rate": rate, "method": method, **by["overall"]})

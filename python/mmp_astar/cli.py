@@ -63,14 +63,14 @@ def _index(text: str) -> int:
 
 
 def select_query(path: str, map_index: Optional[int], query_index: Optional[int],
-                 start: Optional[str], goal: Optional[str], threshold: int = 128):
+                 start: Optional[str], goal: Optional[str], threshold: int = 128, compat: Optional[str] = None):
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the core's locate_query, which mmp_plan uses too)."""
     from ._core import locate_query
     from .maps import load_maps
 
-    scenes = load_maps(path, threshold=threshold)
+    scenes = load_maps(path, threshold=threshold, compat=compat)
     scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, path)
     scene = scenes[scene_i]
     has_query = query_i < len(scene.queries)
@@ -123,7 +123,8 @@ def _planners(args, methods: Sequence[str]):
     planners = {}
     for m in methods:
         alpha = None if m != "mmp-astar" else args.alpha
-        planners[m] = Planner(method=m, llm=llm, vlm=vlm, alpha=alpha, snap_radius=args.snap_radius, **options)
+        planners[m] = Planner(method=m, llm=llm, vlm=vlm, alpha=alpha, snap_radius=args.snap_radius,
+                              compat=args.compat, **options)
     return planners
 
 
@@ -133,7 +134,7 @@ def _fmt_points(points) -> str:
 
 def _summary(scene, start, goal, results, primary: str) -> str:
     lines = [f"map: {scene.name} ({scene.width} x {scene.height}, {scene.format}), "
-             f"start {start} -> goal {goal}"]
+             f"start {start} -> goal {goal}" + (f", compat {scene.compat}" if scene.compat != "off" else "")]
     astar = results.get("astar")
     header = f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9}"
     if astar is not None and len(results) > 1:
@@ -174,7 +175,8 @@ def cmd_plan(args) -> int:
             raise InputError("give --map PATH (or --demo)")
         path = args.map
         compare = args.compare
-    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold)
+    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold,
+                                      args.compat)
     # Bad coordinates are reported before any model stage is built.
     from .pipeline import check_endpoint
 
@@ -261,7 +263,7 @@ def cmd_bench(args) -> int:
                                   sweep=args.alpha_sweep)
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
-    items = bench.load_dataset(args.dataset)
+    items = bench.load_dataset(args.dataset, compat=args.compat)
     if args.limit is not None:
         if args.limit < 1:
             raise InputError("--limit must be >= 1")
@@ -275,8 +277,8 @@ def cmd_bench(args) -> int:
             args.cache = str(out / "responses.sqlite") if ":" in (args.llm + args.vlm) else "off"
         llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size)
         vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size) if needs_vlm else None
-        planner = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=llm, vlm=vlm)
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
+        planner = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=llm, vlm=vlm, compat=args.compat)
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat)
     t0 = time.perf_counter()
     command = "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
     if args.robustness:
@@ -300,6 +302,10 @@ def cmd_bench(args) -> int:
 
 
 # ------------------------------------------------------------------ parser
+
+
+COMPAT_HELP = ("llm-astar: reproduce the published LLM-A* code (zero-length barriers absent, its waypoint "
+               "filter, f = g + 2h when no waypoint is left; SPEC section 5). Default off")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -343,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument("--out-image", help="write a picture (.png)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
@@ -383,6 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vlm-size", type=int, default=768)
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--limit", type=int, help="only the first N queries")
     p.add_argument("--out", required=True, help="output folder for report.md, results.csv, plots")

@@ -14,8 +14,13 @@ offline stand-in or nothing at all can fill either slot:
 ``PROVIDER:MODEL`` (any OpenAI-compatible endpoint).
 
 Failure policy (recorded in ``PlanResult.fallbacks``, never silent): an LLM
-failure or no usable waypoint -> plain A*; a VLM failure -> keep every LLM
+failure or no usable waypoint -> plain A* (compat llm-astar: the goal stays the
+target, f = g + 2h, as in the published code); a VLM failure -> keep every LLM
 waypoint. A replay-cache miss is an error, not a fallback.
+
+``Planner(compat="llm-astar")`` filters LLM waypoints as the published LLM-A*
+code does (``search.llm_astar_waypoints``) instead of ``validate_waypoints``;
+the scene must be loaded in the same mode (SPEC section 5).
 """
 
 from __future__ import annotations
@@ -77,6 +82,7 @@ class PlanResult:
     start: Optional[Point] = None
     goal: Optional[Point] = None
     search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
+    compat: str = "off"                                          # SPEC section 5
 
     @property
     def waypoints(self) -> List[Point]:
@@ -103,6 +109,7 @@ class PlanResult:
             "fallbacks": list(self.fallbacks),
             "guide_operations": self.guide_operations,
             "alpha": self.alpha,
+            "compat": self.compat,
             "llm": self.llm,
             "vlm": self.vlm,
             "timings": dict(self.timings),
@@ -336,7 +343,7 @@ class Planner:
     """
 
     def __init__(self, *, method: str = "mmp-astar", llm=None, vlm=None, alpha: Optional[float] = None,
-                 snap_radius: int = 0, **search_options):
+                 snap_radius: int = 0, compat: Optional[str] = None, **search_options):
         if method not in METHODS:
             raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
         self.method = method
@@ -355,6 +362,9 @@ class Planner:
         if snap_radius < 0:
             raise InputError("snap radius must be >= 0")
         self.snap_radius = snap_radius
+        self.compat = _core.parse_compat(compat or "off")
+        if self.compat != "off" and snap_radius:
+            raise InputError("snapping waypoints is not part of compat mode llm-astar")
         self.search_options = search_options
 
     def plan(self, scene, start, goal) -> PlanResult:
@@ -362,8 +372,10 @@ class Planner:
         t_total = time.perf_counter()
         res = self.guide(scene, start, goal)
         t0 = time.perf_counter()
+        # Compat mode searches LLM-A* / MMP-A* as the published LLM-A*; A* is A* in both.
+        compat = self.compat if self.method != "astar" else "off"
         res.search = _core.search_grid(scene.grid, res.start, res.goal, res.search_waypoints, alpha=res.alpha,
-                                       **self.search_options)
+                                       compat=compat, **self.search_options)
         res.timings["search_s"] = time.perf_counter() - t0
         res.timings["total_s"] = time.perf_counter() - t_total
         return res
@@ -373,15 +385,18 @@ class Planner:
         whose ``search_waypoints`` are what the search will get (the benchmark
         runs several searches on one guidance)."""
         from .parsing import validate_waypoints
+        from .search import check_compat, llm_astar_waypoints
 
+        check_compat(scene, self.compat)
         start = check_endpoint(scene, start, "start")
         goal = check_endpoint(scene, goal, "goal")
         uses_llm = self.method != "astar"
         uses_vlm = self.method == "mmp-astar"
         res = PlanResult(method=self.method, search=None, alpha=self.alpha if uses_llm else 1.0,
                          llm=self.llm.name if uses_llm else "none", vlm=self.vlm.name if uses_vlm else "none",
-                         start=start, goal=goal)
+                         start=start, goal=goal, compat=self.compat)
         waypoints: List[Point] = []
+        without = "A*" if self.compat == "off" else "goal as target (compat llm-astar)"
 
         if uses_llm:
             t0 = time.perf_counter()
@@ -389,7 +404,7 @@ class Planner:
                 prop = self.llm.propose(scene, start, goal)
             except ModelError as exc:
                 prop = None
-                res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> A*")
+                res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
                 if getattr(exc, "reply", None) is not None:
                     res.replies["llm"] = exc.reply
             res.timings["llm_s"] = time.perf_counter() - t0
@@ -400,13 +415,18 @@ class Planner:
                 res.guide_operations = prop.guide_operations
                 if prop.note:
                     res.notes.append(f"llm: {prop.note}")
-                v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)
-                res.dropped = [(tuple(p), why) for p, why in v.dropped]
-                res.llm_waypoints = [tuple(p) for p in v.waypoints]
-                if v.snapped:
-                    res.notes.append(f"snapped {len(v.snapped)} waypoint(s) to free cells")
-                if not v.usable:
-                    res.fallbacks.append("no usable LLM waypoints -> A*")
+                if self.compat == "off":
+                    v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)
+                    res.dropped = [(tuple(p), why) for p, why in v.dropped]
+                    res.llm_waypoints = [tuple(p) for p in v.waypoints]
+                    if v.snapped:
+                        res.notes.append(f"snapped {len(v.snapped)} waypoint(s) to free cells")
+                else:
+                    kept, dropped = llm_astar_waypoints(scene, start, goal, prop.waypoints)
+                    res.dropped = [(tuple(p), "llm-astar filter") for p in dropped]
+                    res.llm_waypoints = [tuple(p) for p in kept]
+                if not res.llm_waypoints:
+                    res.fallbacks.append(f"no usable LLM waypoints -> {without}")
             waypoints = list(res.llm_waypoints)
 
         if uses_vlm and waypoints:
@@ -421,7 +441,7 @@ class Planner:
                     res.notes.append(f"vlm: {sel.note}")
                 res.vlm_selected = kept
                 if not kept:
-                    res.fallbacks.append("vlm kept no waypoint -> A*")
+                    res.fallbacks.append(f"vlm kept no waypoint -> {without}")
                 waypoints = kept
             except ModelError as exc:
                 res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")

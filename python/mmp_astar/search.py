@@ -52,7 +52,8 @@ def llm_astar_waypoints(occupancy, start: Point, goal: Point,
     the blocked cells."""
     return _core.llm_astar_waypoints(as_grid(occupancy), getattr(occupancy, "horizontal_barriers", []),
                                      getattr(occupancy, "vertical_barriers", []), as_point(start, "start"),
-                                     as_point(goal, "goal"), list(waypoints))
+                                     as_point(goal, "goal"),
+                                     [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints, 1)])
 
 
 def check_compat(occupancy, compat: Optional[str]) -> str:
