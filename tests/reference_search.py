@@ -13,19 +13,28 @@ import math
 MOTIONS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 
-def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
+def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=False):
     """blocked: set of (x, y) cells (the map's border included); the map is
-    assumed closed by its border so neighbours never leave it."""
+    assumed closed by its border so neighbours never leave it.
+
+    compat=True is the published LLM-A* (SPEC section 5, compat llm-astar):
+    ``waypoints`` is the full target list that ``llm_astar_targets`` builds,
+    used as it is, and the goal term is doubled even when it holds no waypoint."""
     start, goal = tuple(start), tuple(goal)
-    targets = [start] + [tuple(w) for w in waypoints if tuple(w) not in blocked] + [goal]
+    if compat:
+        targets = [tuple(w) for w in waypoints]
+        assert targets[0] == start and targets[-1] == goal
+    else:
+        targets = [start] + [tuple(w) for w in waypoints if tuple(w) not in blocked] + [goal]
     state = {"i": 1, "k": 0}
 
     def target():
         return targets[state["i"]]
 
     # The authors' A* is a separate class with f = g + h; their LLM-A* with
-    # waypoints adds alpha^k * |s - t|, the goal being the last target.
-    guided = len(targets) > 2
+    # waypoints adds alpha^k * |s - t|, the goal being the last target (and
+    # with none, the only one: f = g + 2h).
+    guided = len(targets) > 2 or compat
 
     def f_value(s, g):
         if not guided:
@@ -76,3 +85,45 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
     length = sum(math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) for a, b in zip(path, path[1:]))
     return {"found": found, "operations": pops, "storage": len(g), "path": path,
             "length": length, "switches": switches, "k": state["k"], "targets": targets}
+
+
+# ------------------------------------------------------------------ compat llm-astar, from the raw JSON
+
+
+def _border(width, height):
+    cells = {(x, y) for x in range(width) for y in (0, height - 1)}
+    return cells | {(x, y) for x in (0, width - 1) for y in range(height)}
+
+
+def llm_astar_blocked(env):
+    """Blocked cells of a map as compat rule 1 reads it: the border and every
+    barrier cell, both ends included, except barriers of zero length."""
+    width, height = env["range_x"][1], env["range_y"][1]
+    blocked = _border(width, height)
+    for y, a, b in env["horizontal_barriers"]:
+        if a != b:
+            blocked |= {(x, y) for x in range(min(a, b), max(a, b) + 1)}
+    for x, a, b in env["vertical_barriers"]:
+        if a != b:
+            blocked |= {(x, y) for y in range(min(a, b), max(a, b) + 1)}
+    return {(x, y) for x, y in blocked if 0 <= x < width and 0 <= y < height}
+
+
+def llm_astar_targets(env, start, goal, nodes):
+    """The target list compat rule 2 builds from model waypoints: drop nodes in
+    the obstacle set (border + barrier cells with the end excluded) or outside
+    1 < x < W-2, 1 < y < H-2; keep the rest as given; start first unless it is
+    already first, goal last unless it is already last."""
+    width, height = env["range_x"][1], env["range_y"][1]
+    obstacles = _border(width, height)
+    for y, a, b in env["horizontal_barriers"]:
+        obstacles |= {(x, y) for x in range(a, b)}
+    for x, a, b in env["vertical_barriers"]:
+        obstacles |= {(x, y) for y in range(a, b)}
+    targets = [tuple(n) for n in nodes
+               if tuple(n) not in obstacles and 1 < n[0] < width - 2 and 1 < n[1] < height - 2]
+    if not targets or targets[0] != tuple(start):
+        targets.insert(0, tuple(start))
+    if targets[-1] != tuple(goal):
+        targets.append(tuple(goal))
+    return targets

@@ -5,6 +5,7 @@ the comments), next to what the default cell model gives on the same map."""
 import json
 import math
 import os
+import random
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +15,8 @@ import pytest
 import mmp_astar
 from mmp_astar import InputError
 from mmp_astar.search import llm_astar_waypoints
+
+from reference_search import llm_astar_blocked, llm_astar_targets, reference_search
 
 REPO = Path(__file__).resolve().parents[1]
 SQRT2 = math.sqrt(2)
@@ -283,3 +286,73 @@ def test_mmp_bench_records_the_mode(tmp_path):
         assert [r["compat"] for r in rows] == [mode]
         assert rows[0]["found"] == ("True" if mode == "llm-astar" else "False")
         assert f"Compat mode: {mode}" in (out / "report.md").read_text()
+
+
+# ---------------------------------------------------------------- the 1000 LLM-A* queries
+
+
+def fixed_waypoints(rng, env, start, goal):
+    """0-4 model waypoints, drawn so that every rule 2 case occurs: barrier end
+    cells, the first and last free columns and rows, zero-length barrier cells,
+    random cells (some blocked), duplicates and copies of start or goal."""
+    width, height = env["range_x"][1], env["range_y"][1]
+    ends = [(b, y) for y, a, b in env["horizontal_barriers"]] + [(x, b) for x, a, b in env["vertical_barriers"]]
+    points = [(a, y) for y, a, b in env["horizontal_barriers"] if a == b]
+    points += [(x, a) for x, a, b in env["vertical_barriers"] if a == b]
+    out = []
+    for _ in range(rng.choice([0, 1, 2, 3, 4])):
+        kind = rng.random()
+        if kind < 0.4 or (kind < 0.85 and not ends):
+            out.append((rng.randint(1, width - 2), rng.randint(1, height - 2)))
+        elif kind < 0.65:
+            out.append(rng.choice(ends))
+        elif kind < 0.85:
+            edge = rng.choice([(1, None), (width - 2, None), (None, 1), (None, height - 2)])
+            out.append((edge[0] if edge[0] is not None else rng.randint(2, width - 3),
+                        edge[1] if edge[1] is not None else rng.randint(2, height - 3)))
+        elif kind < 0.9 and points:
+            out.append(rng.choice(points))
+        else:
+            out.append(rng.choice([start, goal] + out) if out else start)
+    return out
+
+
+def test_llm_astar_dataset_in_compat_mode_matches_the_reference(dataset_path, dataset_raw):
+    """All 1000 queries, A*, LLM-A* and MMP-A* at alpha 0.7 and 0.9, with fixed
+    waypoints: operations, storage, length, path, target list and switches equal
+    tests/reference_search.py with the compat rules built from the raw JSON."""
+    scenes = mmp_astar.load_maps(str(dataset_path), compat="llm-astar")
+    default = mmp_astar.load_maps(str(dataset_path))
+    rng = random.Random(13)
+    compared = 0
+    seen = dict(end_cell_target=0, edge_dropped=0, nothing_left=0, zero_length_matters=0, switches=0)
+    for env, scene, plain in zip(dataset_raw, scenes, default):
+        blocked = llm_astar_blocked(env)
+        assert blocked == {(x, y) for y, x in zip(*scene.occupancy.nonzero())}
+        width, height = scene.width, scene.height
+        for q in scene.queries:
+            nodes = fixed_waypoints(rng, env, q.start, q.goal)
+            ref = reference_search(blocked, q.start, q.goal)
+            got = mmp_astar.search(scene, q.start, q.goal, compat="llm-astar")
+            assert (got.operations, got.storage, got.length, got.path) == (
+                ref["operations"], ref["storage"], ref["length"], ref["path"]), (scene.name, q)
+            base = mmp_astar.search(plain, q.start, q.goal)
+            seen["zero_length_matters"] += (base.operations, base.storage) != (got.operations, got.storage)
+            compared += 1
+            targets = llm_astar_targets(env, q.start, q.goal, nodes)
+            for alpha in (1.0, 0.7, 0.9):
+                ref = reference_search(blocked, q.start, q.goal, targets, alpha, compat=True)
+                got = mmp_astar.search(scene, q.start, q.goal, waypoints=nodes, alpha=alpha, compat="llm-astar")
+                assert (got.operations, got.storage, got.length, got.path) == (
+                    ref["operations"], ref["storage"], ref["length"], ref["path"]), (scene.name, q, nodes, alpha)
+                assert got.waypoints == targets
+                assert [(s.operation, s.expanded, s.reached) for s in got.switches] == ref["switches"]
+                compared += 1
+            inner = targets[1:-1]
+            seen["end_cell_target"] += any(w in blocked for w in inner)
+            seen["edge_dropped"] += any(w[0] in (1, width - 2) or w[1] in (1, height - 2) for w in nodes)
+            seen["nothing_left"] += not inner
+            seen["switches"] += got.target_switches > 0
+    assert compared == 4000
+    # Every rule was exercised on the dataset, not only on the hand-built maps.
+    assert all(v >= 20 for v in seen.values()), seen
