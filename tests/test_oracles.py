@@ -41,3 +41,18 @@ def test_oracle_spec_errors():
     for bad in ("oracle:nope:0.5", "oracle:deadend", "oracle:deadend:x", "oracle:deadend:1.5"):
         with pytest.raises(mmp_astar.InputError):
             parse_oracle_spec(bad)
+
+
+def test_an_oracle_does_not_know_the_pipeline_that_calls_it():
+    # The stage types live in mmp_astar.stages, below both: proposing must not
+    # import the pipeline (they imported each other before).
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np, mmp_astar\n"
+            "from mmp_astar.oracles import OracleLLM\n"
+            "scene = mmp_astar.Scene.from_array(np.zeros((12, 12), bool))\n"
+            "p = OracleLLM('displaced', 0.5).propose(scene, (1, 1), (10, 9))\n"
+            "print(type(p).__module__, 'mmp_astar.pipeline' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
+    assert out.split() == ["mmp_astar.stages", "False"]

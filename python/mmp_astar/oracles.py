@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _core
 from .errors import InputError
+from .stages import Proposal
 
 Point = Tuple[int, int]
 KINDS = ("exact", "displaced", "deadend", "shuffled")
@@ -66,9 +67,7 @@ class OracleLLM:
         key = f"{self.seed}|{scene.name}|{start}|{goal}|{self.kind}|{self.rate}".encode()
         return random.Random(zlib.crc32(key))
 
-    def propose(self, scene, start, goal):
-        from .pipeline import Proposal
-
+    def propose(self, scene, start, goal) -> Proposal:
         r = _core.search_grid(scene.grid, tuple(start), tuple(goal), [])
         if not r.found:
             return Proposal([], note="oracle: goal unreachable, no waypoints")

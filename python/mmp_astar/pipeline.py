@@ -31,34 +31,12 @@ from typing import Any, List, Optional, Sequence, Tuple
 
 from . import _core
 from .errors import InputError, ModelError
+from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
 
 Point = Tuple[int, int]
 
 METHODS = ("astar", "llm-astar", "mmp-astar")
 DEFAULT_ALPHA = 0.7  # the paper's text; the authors' code used 0.9
-
-
-@dataclass
-class Proposal:
-    """What the LLM slot proposed (before validation)."""
-
-    waypoints: List[Point]
-    reply: Optional[str] = None        # raw model text, if a model answered
-    latency_s: float = 0.0
-    usage: dict = field(default_factory=dict)
-    guide_operations: int = 0          # search work of an offline guide, counted
-    note: str = ""
-
-
-@dataclass
-class Selection:
-    """What the VLM slot kept: 1-based ids into the candidates, in its order."""
-
-    ids: List[int]
-    reply: Optional[str] = None
-    latency_s: float = 0.0
-    usage: dict = field(default_factory=dict)
-    note: str = ""
 
 
 @dataclass

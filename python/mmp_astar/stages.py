@@ -1,0 +1,39 @@
+"""What the two model slots hand on: the types every stage returns.
+
+They sit below the pipeline that calls the stages and below the stages
+themselves (models, offline stand-ins, oracles), so that a stage needs to
+know nothing of the pipeline.
+
+- LLM slot: ``propose(scene, start, goal) -> Proposal``
+- VLM slot: ``select(scene, start, goal, candidates) -> Selection``
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import List, Optional, Tuple
+
+Point = Tuple[int, int]
+
+
+@dataclass
+class Proposal:
+    """What the LLM slot proposed (before validation)."""
+
+    waypoints: List[Point]
+    reply: Optional[str] = None        # raw model text, if a model answered
+    latency_s: float = 0.0
+    usage: dict = field(default_factory=dict)
+    guide_operations: int = 0          # search work of an offline guide, counted
+    note: str = ""
+
+
+@dataclass
+class Selection:
+    """What the VLM slot kept: 1-based ids into the candidates, in its order."""
+
+    ids: List[int]
+    reply: Optional[str] = None
+    latency_s: float = 0.0
+    usage: dict = field(default_factory=dict)
+    note: str = ""
