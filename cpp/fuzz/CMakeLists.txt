@@ -9,7 +9,8 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp
-  ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp)
+  ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/compat.cpp)
 target_include_directories(mmp_core_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
 target_compile_definitions(mmp_core_fuzz PUBLIC MMP_FUZZ_LIMITS)
 target_compile_options(mmp_core_fuzz PUBLIC ${_mmp_fuzz_flags})

@@ -123,11 +123,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   opt.record_sets = flags2 & 1;
   opt.alpha = in.unit(0.0, 1.0);
   opt.weight = (flags2 & 2) ? in.unit(1.0, 3.0) : 1.0;
+  // Compat mode: blocked waypoints stay targets, and the goal is one with none.
+  opt.compat = (flags2 & 4) ? mmp::Compat::LlmAstar : mmp::Compat::Off;
 
   const mmp::Cell start(in.coord(w), in.coord(h));
   const mmp::Cell goal(in.coord(w), in.coord(h));
   std::vector<mmp::Cell> waypoints(in.u8() % 17);
   for (auto& p : waypoints) p = mmp::Cell(in.coord(w), in.coord(h));
+
+  // The compat filter on any cells: kept ones lie inside the strict interior.
+  for (const mmp::Cell& k : mmp::llm_astar_waypoints(grid, {}, {}, start, goal, waypoints).waypoints) {
+    MMP_FUZZ_CHECK(k.x() > 1 && k.x() < w - 2 && k.y() > 1 && k.y() < h - 2 && !grid.blocked(k));
+  }
 
   try {
     // Its pools may come from the cache, marked by an earlier input's map of
