@@ -63,14 +63,14 @@ def _index(text: str) -> int:
 
 
 def select_query(path: str, map_index: Optional[int], query_index: Optional[int],
-                 start: Optional[str], goal: Optional[str], threshold: int = 128):
+                 start: Optional[str], goal: Optional[str], threshold: int = 128, compat: Optional[str] = None):
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the core's locate_query, which mmp_plan uses too)."""
     from ._core import locate_query
     from .maps import load_maps
 
-    scenes = load_maps(path, threshold=threshold)
+    scenes = load_maps(path, threshold=threshold, compat=compat)
     scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, path)
     scene = scenes[scene_i]
     has_query = query_i < len(scene.queries)
@@ -139,7 +139,8 @@ def _planners(args, methods: Sequence[str]):
     planners = {}
     for m in methods:
         alpha = None if m != "mmp-astar" else args.alpha
-        planners[m] = Planner(method=m, llm=llm, vlm=vlm, alpha=alpha, snap_radius=args.snap_radius, **options)
+        planners[m] = Planner(method=m, llm=llm, vlm=vlm, alpha=alpha, snap_radius=args.snap_radius,
+                              compat=args.compat, **options)
     return planners
 
 
@@ -149,7 +150,7 @@ def _fmt_points(points) -> str:
 
 def _summary(scene, start, goal, results, primary: str) -> str:
     lines = [f"map: {scene.name} ({scene.width} x {scene.height}, {scene.format}), "
-             f"start {start} -> goal {goal}"]
+             f"start {start} -> goal {goal}" + (f", compat {scene.compat}" if scene.compat != "off" else "")]
     astar = results.get("astar")
     header = f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9}"
     if astar is not None and len(results) > 1:
@@ -202,7 +203,8 @@ def cmd_plan(args) -> int:
             raise InputError("give --map PATH (or --demo)")
         path = args.map
         compare = args.compare
-    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold)
+    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold,
+                                      args.compat)
     # Bad coordinates are reported before any model stage is built.
     from .pipeline import check_endpoint
 
@@ -289,7 +291,7 @@ def cmd_gen(args) -> int:
 # Settings that shape a benchmark's rows: a resumed run must have the same.
 # (Executor, workers, scheduler, concurrency and the cache path may change.)
 RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "include_size", "llm_base_url",
-                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "limit")
+                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "compat", "limit")
 
 
 def _planner_spec(args, methods):
@@ -312,7 +314,7 @@ def _planner_spec(args, methods):
                        prompt=args.prompt or "standard", include_size=args.include_size, vlm_size=args.vlm_size,
                        llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
                        llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
-                       cache_mode=args.cache_mode, client_settings=settings,
+                       cache_mode=args.cache_mode, client_settings=settings, compat=args.compat,
                        cluster_concurrency=concurrency if args.executor == "dask" else None)
 
 
@@ -351,11 +353,11 @@ def cmd_bench(args) -> int:
         from .executors import _import_distributed
 
         _import_distributed()  # a one-line error naming the extra, before anything is written
-    items = bench.load_dataset(args.dataset)
+    items = bench.load_dataset(args.dataset, compat=args.compat)
     if args.limit is not None:
         items = items[: args.limit]
     spec = _planner_spec(args, methods)
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat)
     if args.robustness:
         return _bench_robustness(args, items, methods, options)
     out, created = bench.prepare_out_dir(args.out, force=args.force, resume=args.resume)
@@ -465,6 +467,10 @@ def cmd_report(args) -> int:
 # ------------------------------------------------------------------ parser
 
 
+COMPAT_HELP = ("llm-astar: reproduce the published LLM-A* code (zero-length barriers absent, its waypoint "
+               "filter, f = g + 2h when no waypoint is left; SPEC section 5). Default off")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -507,6 +513,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument("--out-image", help="write a picture (.png)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
@@ -548,6 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument("--workers", type=int, default=1,
                    help="threads, or worker processes of a local Dask cluster (default 1)")
     p.add_argument("--executor", choices=["threads", "dask"], default="threads",

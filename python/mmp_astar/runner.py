@@ -44,6 +44,7 @@ class PlannerSpec:
     cache_mode: str = "rw"
     client_settings: Any = None        # client.ClientSettings (numbers only)
     cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
+    compat: Optional[str] = None       # "llm-astar": the published code's waypoint filter (SPEC section 5)
 
     @property
     def uses_models(self) -> bool:
@@ -70,7 +71,7 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
 
     llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size)
     vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size) if spec.vlm is not None else None
-    return Planner(method="mmp-astar" if vlm is not None else "llm-astar", llm=llm, vlm=vlm)
+    return Planner(method="mmp-astar" if vlm is not None else "llm-astar", llm=llm, vlm=vlm, compat=spec.compat)
 
 
 def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
