@@ -105,6 +105,129 @@ def test_llm_roundtrip(points, style, prose):
     assert parse_llm_waypoints(reply).points == points
 
 
+# ------------------------------------------------- cut-off replies (token limit)
+
+# (reply, expected points): the reply ends inside the list, as when the
+# endpoint stops at max_tokens (finish_reason "length").
+TRUNCATED = [
+    # the example: every point complete, only the closing bracket missing
+    ("Generated Path: [[5, 5], [26, 9], [25, 23], [20, 20]", [(5, 5), (26, 9), (25, 23), (20, 20)]),
+    # cut inside a pair: "[25, 2" may be "[25, 23]", so it is left out
+    ("Generated Path: [[5, 5], [26, 9], [25, 2", [(5, 5), (26, 9)]),
+    ("Generated Path: [[5, 5], [26, 9], [25", [(5, 5), (26, 9)]),
+    ("Generated Path: [[5, 5], [26, 9],\n", [(5, 5), (26, 9)]),
+    # one complete point after the marker is still an answer
+    ("Thought: go left.\nGenerated Path: [[5, 5], [2", [(5, 5)]),
+    # bare sequence of pairs, cut
+    ("Generated Path: [5, 5], [26, 9], [25, 2", [(5, 5), (26, 9)]),
+    # no marker (the standard prompt ends with "Generated Path:"), cut
+    ("[[96, 50], [60, 30], [41, 2", [(96, 50), (60, 30)]),
+]
+
+
+@pytest.mark.parametrize("reply,points", TRUNCATED)
+def test_cut_off_reply_keeps_its_complete_points(reply, points):
+    parsed = parse_llm_waypoints(reply, finish_reason="length")
+    assert parsed.points == points
+    assert parsed.truncated
+
+
+def test_closed_list_is_not_truncated():
+    assert not parse_llm_waypoints("Generated Path: [[5, 5], [26, 9]]").truncated
+
+
+@pytest.mark.parametrize("reply", [
+    "Horizontal Barriers: [[14, 1, 32], [22, 10",   # cut barrier triples are still no path
+    "Generated Path: [[5, 5",                       # no complete point
+    "[[96, 50], [6",                                # a bare list needs two complete points
+    "Generated Path: [[5, 5], [26, 9], and then",   # words inside the list: not a cut, just no list
+])
+def test_cut_off_reply_without_complete_points_fails(reply):
+    with pytest.raises(ModelOutputError):
+        parse_llm_waypoints(reply, finish_reason="length")
+
+
+def test_error_says_the_reply_was_cut():
+    with pytest.raises(ModelOutputError, match="cut at the token limit"):
+        parse_llm_waypoints("Generated Path: [[5, 5", finish_reason="length")
+    with pytest.raises(ModelOutputError) as info:
+        parse_llm_waypoints("Generated Path: [[5, 5", finish_reason="stop")
+    assert "token limit" not in str(info.value)
+
+
+# ------------------------------------------------ several candidate paths in one reply
+
+START, GOAL = (96, 50), (5, 10)
+
+
+def test_prefers_this_querys_path_over_an_invented_next_example():
+    # A few-shot completion model answers, then writes a new example of its own.
+    reply = ("[[96, 50], [60, 30], [5, 10]]\n\nStart Point: [3, 3]\nGoal Point: [40, 25]\n"
+             "Horizontal Barriers: [[10, 1, 20]]\nVertical Barriers: [[30, 2, 28]]\n"
+             "Generated Path: [[3, 3], [31, 1], [40, 25]]")
+    parsed = parse_llm_waypoints(reply, start=START, goal=GOAL)
+    assert parsed.points == [(96, 50), (60, 30), (5, 10)]
+    assert parsed.rejected == [([(3, 3), (31, 1), (40, 25)],
+                                "starts not at this query's start and ends not at its goal")]
+    # Without the query's ends the old rule stands: a marked path wins.
+    assert parse_llm_waypoints(reply).points == [(3, 3), (31, 1), (40, 25)]
+
+
+def test_last_of_the_paths_that_touch_the_query_wins():
+    reply = ("Generated Path: [[96, 50], [70, 20], [5, 10]]\nWait, [70, 20] is blocked.\n"
+             "Generated Path: [[96, 50], [60, 45], [5, 10]]\n"
+             "For comparison: Generated Path: [[1, 1], [2, 2], [3, 3]]")
+    parsed = parse_llm_waypoints(reply, start=START, goal=GOAL)
+    assert parsed.points == [(96, 50), (60, 45), (5, 10)]
+    # the earlier revision is superseded, not refused; the stray one is reported
+    assert [p for p, _ in parsed.rejected] == [[(1, 1), (2, 2), (3, 3)]]
+
+
+def test_a_path_that_only_ends_at_the_goal_counts():
+    reply = "Generated Path: [[60, 45], [30, 20], [5, 10]]\nGenerated Path: [[7, 7], [8, 8]]"
+    assert parse_llm_waypoints(reply, start=START, goal=GOAL).points == [(60, 45), (30, 20), (5, 10)]
+
+
+def test_a_complete_path_beats_a_later_cut_off_one():
+    reply = "Generated Path: [[96, 50], [60, 45], [5, 10]]\nOr shorter: Generated Path: [[96, 50], [5"
+    parsed = parse_llm_waypoints(reply, start=START, goal=GOAL, finish_reason="length")
+    assert parsed.points == [(96, 50), (60, 45), (5, 10)] and not parsed.truncated
+
+
+def test_no_path_touches_the_query_takes_the_last():
+    # Inner waypoints only (validation adds start and goal): still an answer.
+    reply = "Generated Path: [[50, 40], [20, 20]]\nGenerated Path: [[50, 30], [20, 15]]"
+    parsed = parse_llm_waypoints(reply, start=START, goal=GOAL)
+    assert parsed.points == [(50, 30), (20, 15)] and parsed.rejected == []
+
+
+def test_lists_given_as_prompt_lists_are_refused():
+    demo = [(5, 15), (10, 23), (40, 23), (45, 16)]
+    lists = [("demonstration 2 path", demo)]
+    reply = "Generated Path: [[5, 15], [10, 23], [40, 23], [45, 16]]"
+    with pytest.raises(ModelOutputError, match=r"refused \[\[5, 15\], .*demonstration 2 path"):
+        parse_llm_waypoints(reply, start=START, goal=GOAL, prompt_lists=lists)
+    # a cut-off echo is refused too (a prefix of the demonstration) ...
+    with pytest.raises(ModelOutputError, match="cut off"):
+        parse_llm_waypoints("Generated Path: [[5, 15], [10, 23], [4", prompt_lists=lists)
+    # ... and an echo never hides a real answer after it
+    parsed = parse_llm_waypoints(reply + "\nGenerated Path: [[60, 45], [5, 10]]", start=START, goal=GOAL,
+                                 prompt_lists=lists)
+    assert parsed.points == [(60, 45), (5, 10)]
+    assert parsed.rejected == [(demo, "echo of the prompt (demonstration 2 path)")]
+
+
+def test_a_path_between_another_querys_ends_is_refused():
+    queries = [("demonstration 2", (5, 15), (45, 16))]
+    reply = "Generated Path: [[5, 15], [12, 30], [45, 16]]"  # not the demonstration's path, but its ends
+    with pytest.raises(ModelOutputError, match="start and goal of demonstration 2"):
+        parse_llm_waypoints(reply, start=START, goal=GOAL, other_queries=queries)
+    # asked that very query, the same reply is the answer
+    parsed = parse_llm_waypoints(reply, start=(5, 15), goal=(45, 16), other_queries=queries,
+                                 prompt_lists=[("demonstration 2 path", [(5, 15), (12, 30), (45, 16)])])
+    assert parsed.points == [(5, 15), (12, 30), (45, 16)]
+
+
 # ----------------------------------------------------------------- VLM corpus
 
 VLM_CORPUS = [

@@ -3,10 +3,13 @@
 Three steps of the MMP-A* model stages (paper, Sec. 3.3-3.4):
 
 * :func:`parse_llm_waypoints` reads the LLM's coarse waypoints from its reply:
-  the last ``[[x, y], ...]`` list after ``Generated Path:``; failing that the
-  RePE ``Selected Point: [x, y]`` lines; failing that the last list of pairs
-  anywhere in the reply. Lists of triples (a weak model echoing the barrier
-  lists back) are never taken as waypoints.
+  a ``[[x, y], ...]`` list after ``Generated Path:``; failing that the RePE
+  ``Selected Point: [x, y]`` lines; failing that a list of pairs anywhere in
+  the reply, the last one that starts at the query's start or ends at its
+  goal. A list cut off by the token limit keeps its complete points. Lists of
+  triples (barrier lists), lists the prompt itself holds (a small model
+  echoing our demonstrations) and paths between a demonstration's start and
+  goal are never taken as waypoints; refused lists are reported.
 * :func:`parse_vlm_selection` reads the VLM's JSON verdict
   ``{"selected_waypoints": [ids], "final_reasoning": "..."}`` and
   :func:`select_waypoints` applies it to the candidates.
@@ -53,15 +56,22 @@ __all__ = [
 class ParsedWaypoints:
     """Waypoints read from an LLM reply.
 
-    ``source`` says which rule found them: ``"generated_path"`` (the list after
-    the last usable ``Generated Path:``), ``"selected_points"`` (RePE lines) or
-    ``"last_list"`` (the last list of pairs anywhere). ``rounded`` is True when
+    ``source`` says which rule found them: ``"generated_path"`` (a list after
+    ``Generated Path:``), ``"selected_points"`` (RePE lines) or
+    ``"last_list"`` (a list of pairs anywhere). ``rounded`` is True when
     some coordinate was a non-integer and was rounded to the nearest cell.
+    ``truncated`` is True when the list was cut off (the reply ends inside
+    it) and only its complete points were kept. ``rejected`` holds
+    ``(points, reason)`` for each candidate list in the reply that was not
+    taken for a reason worth reporting (an echo of the prompt, another
+    query's path, a path that does not touch this query's start or goal).
     """
 
     points: list
     source: str
     rounded: bool = False
+    truncated: bool = False
+    rejected: list = field(default_factory=list)
 
 
 def round_half_away(value: float) -> int:
@@ -76,7 +86,12 @@ def round_half_away(value: float) -> int:
 _FENCE = re.compile(r"```[A-Za-z0-9_+-]*")
 _MARKER = re.compile(r"generated[\s_*-]*path\s*\**\s*[:=]?", re.IGNORECASE)
 _SELECTED = re.compile(r"selected[\s_*-]*point\s*\**\s*[:=]?", re.IGNORECASE)
+# Where one worked example (or a fresh attempt) begins: RePE's Selected Point
+# lines are grouped by these, so an echoed demonstration's points are not
+# joined to the answer's.
+_SECTION = re.compile(r"start[\s_*-]*point\s*\**\s*[:=]|first\s+iteration", re.IGNORECASE)
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_MORE_PAIRS = re.compile(r"[\s,]*\[")
 
 
 def _normalise(text: str) -> str:
@@ -86,11 +101,14 @@ def _normalise(text: str) -> str:
     return text.replace("(", "[").replace(")", "]")
 
 
-def _parse_list(text: str, pos: int) -> tuple[Optional[list], int]:
+def _parse_list(text: str, pos: int) -> tuple[Optional[list], int, bool]:
     """Parse a nested list of numbers starting at ``text[pos] == '['``.
 
-    Returns (value, end) or (None, pos) when the text there is not a clean
-    list (an ellipsis, words, unbalanced brackets).
+    Returns ``(value, end, cut)``. ``(None, pos, False)`` when the text there
+    is not a clean list (an ellipsis, words, unbalanced brackets). When the
+    text ends inside the list (a reply cut at the token limit), ``cut`` is
+    True and ``value`` holds the outer list's *complete* items only: a pair
+    still open at the end, like ``[25, 2``, may be missing digits.
     """
     stack: list[list] = []
     i = pos
@@ -102,10 +120,10 @@ def _parse_list(text: str, pos: int) -> tuple[Optional[list], int]:
             i += 1
         elif c == "]":
             if not stack:
-                return None, pos
+                return None, pos, False
             done = stack.pop()
             if not stack:
-                return done, i + 1
+                return done, i + 1, False
             stack[-1].append(done)
             i += 1
         elif c in ", \t\r\n":
@@ -113,47 +131,54 @@ def _parse_list(text: str, pos: int) -> tuple[Optional[list], int]:
         else:
             m = _NUMBER.match(text, i)
             if not m or not stack:
-                return None, pos
+                return None, pos, False
             stack[-1].append(float(m.group()))
             i = m.end()
-    return None, pos
+    if not stack:
+        return None, pos, False
+    return [v for v in stack[0] if isinstance(v, list)], n, True
 
 
 def _is_pair(item: Any) -> bool:
     return isinstance(item, list) and len(item) == 2 and all(isinstance(v, float) for v in item)
 
 
-def _pairs_at(text: str, pos: int) -> Optional[list]:
+def _pairs_at(text: str, pos: int) -> tuple[Optional[list], int, int, bool]:
     """The list of (x, y) pairs that starts at the first '[' at or after ``pos``.
 
-    Accepts ``[[x, y], ...]`` and a bare sequence ``[x, y], [x, y], ...``.
-    Returns None for anything else, notably lists of triples.
+    Accepts ``[[x, y], ...]`` and a bare sequence ``[x, y], [x, y], ...``,
+    also cut off at the end of the text. Returns ``(pairs, start, end, cut)``;
+    ``pairs`` is None for anything else, notably lists of triples.
     """
     start = text.find("[", pos)
     if start < 0:
-        return None
+        return None, pos, pos, False
     # Only look a short way past the marker: the list should follow it.
     if text[pos:start].strip(" \t\r\n*:=-") != "":
-        return None
-    value, end = _parse_list(text, start)
+        return None, pos, pos, False
+    value, end, cut = _parse_list(text, start)
     if value is None:
-        return None
+        return None, pos, pos, False
     if value and all(_is_pair(item) for item in value):
-        return value
-    if _is_pair(value):
+        return value, start, end, cut
+    if _is_pair(value) and not cut:
         # A bare sequence of pairs: keep reading ", [x, y]" after this one.
         pairs = [value]
         while True:
-            m = re.compile(r"[\s,]*\[").match(text, end)
+            m = _MORE_PAIRS.match(text, end)
             if not m:
                 break
-            nxt, nend = _parse_list(text, m.end() - 1)
+            nxt, nend, ncut = _parse_list(text, m.end() - 1)
+            if ncut:
+                cut = True  # the reply ends inside the next pair
+                end = len(text)
+                break
             if not _is_pair(nxt):
                 break
             pairs.append(nxt)
             end = nend
-        return pairs
-    return None
+        return pairs, start, end, cut
+    return None, pos, pos, False
 
 
 def _to_cells(pairs: Iterable[Sequence[float]]) -> tuple[list, bool]:
@@ -168,47 +193,155 @@ def _to_cells(pairs: Iterable[Sequence[float]]) -> tuple[list, bool]:
     return cells, rounded
 
 
-def parse_llm_waypoints(text: str) -> ParsedWaypoints:
+@dataclass
+class _Candidate:
+    points: list
+    source: str
+    pos: int
+    rounded: bool
+    cut: bool
+
+
+# Rule order when nothing else decides: a marked path beats RePE lines beats a bare list.
+_RULE_RANK = {"last_list": 0, "selected_points": 1, "generated_path": 2}
+
+
+def _candidates(norm: str) -> list:
+    """Every list of (x, y) pairs in the (normalised) reply that could be the answer, in reply order."""
+    found = []
+    spans = []
+    # 1. Each "Generated Path:" followed by a (possibly cut off) list of pairs.
+    for m in _MARKER.finditer(norm):
+        pairs, start, end, cut = _pairs_at(norm, m.end())
+        if pairs:
+            cells, rounded = _to_cells(pairs)
+            spans.append((start, end))
+            if cells:
+                found.append(_Candidate(cells, "generated_path", start, rounded, cut))
+
+    # 2. RePE "Selected Point: [x, y]" lines, one group per worked example or attempt.
+    cuts = [m.start() for m in _SECTION.finditer(norm)]
+    groups: dict = {}
+    for m in _SELECTED.finditer(norm):
+        pairs, start, _, cut = _pairs_at(norm, m.end())
+        if pairs and len(pairs) == 1 and not cut:
+            section = sum(1 for c in cuts if c < m.start())
+            groups.setdefault(section, []).append((pairs[0], start))
+    for items in groups.values():
+        cells, rounded = _to_cells([p for p, _ in items])
+        if cells:
+            found.append(_Candidate(cells, "selected_points", items[-1][1], rounded, False))
+
+    # 3. Lists of at least two pairs anywhere else (left to right; a clean
+    #    list of another shape, such as barrier triples, is skipped whole).
+    i = norm.find("[")
+    while i >= 0:
+        if any(a <= i < b for a, b in spans):
+            i = norm.find("[", i + 1)
+            continue
+        value, end, cut = _parse_list(norm, i)
+        if value is not None and len(value) >= 2 and all(_is_pair(v) for v in value):
+            cells, rounded = _to_cells(value)
+            if len(cells) >= 2:
+                found.append(_Candidate(cells, "last_list", i, rounded, cut))
+        if cut:
+            break  # everything after i lies inside this unclosed list
+        i = norm.find("[", end if value is not None else i + 1)
+    found.sort(key=lambda c: c.pos)
+    return found
+
+
+def _as_cells(points: Iterable[Sequence[Any]]) -> list:
+    return [tuple(int(v) for v in p) for p in points]
+
+
+def _prompt_echo(cand: _Candidate, prompt_lists: Sequence[tuple]) -> Optional[str]:
+    """Which list of the prompt the candidate repeats (a cut-off echo: a prefix of it), or None."""
+    for name, points in prompt_lists:
+        if cand.points == points or (cand.cut and cand.points == points[: len(cand.points)]):
+            return f"echo of the prompt ({name}{', cut off' if cand.cut else ''})"
+    return None
+
+
+def _describe(points: list, reason: str) -> str:
+    shown = ", ".join(f"[{x}, {y}]" for x, y in points[:6]) + (", ..." if len(points) > 6 else "")
+    return f"[{shown}] ({reason})"
+
+
+def parse_llm_waypoints(
+    text: str,
+    *,
+    start: Optional[Sequence[int]] = None,
+    goal: Optional[Sequence[int]] = None,
+    prompt_lists: Iterable[tuple] = (),
+    other_queries: Iterable[tuple] = (),
+    finish_reason: Optional[str] = None,
+) -> ParsedWaypoints:
     """Read the waypoints of an LLM reply.
 
-    Raises ModelOutputError when no list of (x, y) pairs can be found.
+    Every list of (x, y) pairs in the reply is a candidate: after
+    ``Generated Path:``, a group of RePE ``Selected Point:`` lines, or a
+    bare list of at least two pairs. A list cut off by the end of the reply
+    counts with its complete points. Candidates are refused when they
+    repeat a list the prompt itself holds (``prompt_lists``: ``(name,
+    points)``, e.g. a demonstration's path or the barrier lists; a cut-off
+    one when it is a prefix of such a list) or when their two ends are
+    another query's start and goal (``other_queries``: ``(name, start,
+    goal)``, e.g. the demonstrations), unless those are this query's.
+
+    Of the rest, the one taken is the last one that starts at ``start`` or
+    ends at ``goal``; failing that, the last of any. Between rules, a
+    ``Generated Path:`` list beats Selected Point lines beats a bare list,
+    and a complete list beats a cut-off one.
+
+    ``finish_reason`` (the endpoint's, e.g. ``"length"``) only makes the
+    error message say the reply was cut. Raises ModelOutputError when no
+    candidate is left; the message lists the refused ones.
     """
     if not isinstance(text, str) or not text.strip():
         raise ModelOutputError("the LLM reply is empty")
-    norm = _normalise(text)
+    s = tuple(int(v) for v in start) if start is not None else None
+    g = tuple(int(v) for v in goal) if goal is not None else None
+    lists = [(str(name), _as_cells(points)) for name, points in prompt_lists]
+    # A prompt list that runs from this query's start to its goal (the query
+    # is one of the demonstrations) may well be the right answer.
+    lists = [(name, points) for name, points in lists if points and (points[0], points[-1]) != (s, g)]
+    ends = {}
+    for name, qs, qg in other_queries:
+        key = (tuple(int(v) for v in qs), tuple(int(v) for v in qg))
+        if key != (s, g):  # a demonstration with this very query's ends is no other query
+            ends.setdefault(key, str(name))
 
-    # 1. The last "Generated Path:" followed by a clean list of pairs. Earlier
-    #    markers are tried when the last one is unusable (e.g. the model
-    #    repeating the format line "[[x1, y1], [x2, y2], ...]").
-    for m in reversed(list(_MARKER.finditer(norm))):
-        pairs = _pairs_at(norm, m.end())
-        if pairs:
-            cells, rounded = _to_cells(pairs)
-            if cells:
-                return ParsedWaypoints(cells, "generated_path", rounded)
+    refused: list = []  # (position in the reply, points, reason)
+    kept: list = []
+    for cand in _candidates(_normalise(text)):
+        reason = _prompt_echo(cand, lists)
+        if reason is None and (cand.points[0], cand.points[-1]) in ends:
+            reason = f"runs between the start and goal of {ends[(cand.points[0], cand.points[-1])]}, not this query's"
+        if reason is None:
+            kept.append(cand)
+        else:
+            refused.append((cand.pos, cand.points, reason))
 
-    # 2. RePE "Selected Point: [x, y]" lines, in order.
-    selected = []
-    for m in _SELECTED.finditer(norm):
-        pairs = _pairs_at(norm, m.end())
-        if pairs and len(pairs) == 1:
-            selected.append(pairs[0])
-    if selected:
-        cells, rounded = _to_cells(selected)
-        if cells:
-            return ParsedWaypoints(cells, "selected_points", rounded)
+    def touches(c: _Candidate) -> bool:
+        return (s is not None and c.points[0] == s) or (g is not None and c.points[-1] == g)
 
-    # 3. The last list of at least two pairs anywhere in the reply.
-    for pos in reversed([i for i, c in enumerate(norm) if c == "["]):
-        if pos > 0 and norm[pos - 1] == "[":
-            continue  # inner bracket of a nested list; its outer one is tried too
-        value, _ = _parse_list(norm, pos)
-        if value and len(value) >= 2 and all(_is_pair(v) for v in value):
-            cells, rounded = _to_cells(value)
-            if cells:
-                return ParsedWaypoints(cells, "last_list", rounded)
+    best = max(kept, key=lambda c: (touches(c), _RULE_RANK[c.source], not c.cut, c.pos), default=None)
+    if best is not None and touches(best):
+        refused += [(c.pos, c.points, "starts not at this query's start and ends not at its goal")
+                    for c in kept if not touches(c)]
+    rejected = [(points, reason) for _, points, reason in sorted(refused, key=lambda r: r[0])]
 
-    raise ModelOutputError("no waypoint list [[x, y], ...] found in the LLM reply")
+    if best is None:
+        msg = "no waypoint list [[x, y], ...] found in the LLM reply"
+        if rejected:
+            shown = "; ".join(_describe(p, why) for p, why in rejected[:3])
+            more = f"; and {len(rejected) - 3} more" if len(rejected) > 3 else ""
+            msg = f"no usable waypoint list in the LLM reply: refused {shown}{more}"
+        if finish_reason == "length":
+            msg += " (the reply was cut at the token limit)"
+        raise ModelOutputError(msg)
+    return ParsedWaypoints(best.points, best.source, best.rounded, best.cut, rejected)
 
 
 # --------------------------------------------------------------------------- VLM
