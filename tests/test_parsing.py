@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -15,6 +17,7 @@ from mmp_astar.parsing import (
     select_waypoints,
     validate_waypoints,
 )
+from mmp_astar.prompts import LLM_VARIANTS, render_llm_prompt
 
 # ----------------------------------------------------------------- LLM corpus
 
@@ -226,6 +229,96 @@ def test_a_path_between_another_querys_ends_is_refused():
     parsed = parse_llm_waypoints(reply, start=(5, 15), goal=(45, 16), other_queries=queries,
                                  prompt_lists=[("demonstration 2 path", [(5, 15), (12, 30), (45, 16)])])
     assert parsed.points == [(5, 15), (12, 30), (45, 16)]
+
+
+# ------------------------------------------- replies that echo our real prompts
+
+# The query of issue 13: a 101 x 61 map, start (96, 50), goal (5, 10).
+QUERY_HB, QUERY_VB = [[30, 10, 90]], [[50, 5, 29]]
+ANSWER = [(96, 50), (60, 31), (5, 10)]
+
+
+def query_prompt(variant):
+    occ = np.zeros((61, 101), dtype=bool)
+    occ[0, :] = occ[-1, :] = True
+    occ[:, 0] = occ[:, -1] = True
+    occ[30, 10:91] = True
+    occ[5:30, 50] = True
+    scene = SimpleNamespace(width=101, height=61, occupancy=occ, horizontal_barriers=QUERY_HB,
+                            vertical_barriers=QUERY_VB, irregular_obstacles=[], barrier_source="barriers")
+    return render_llm_prompt(variant, scene, START, GOAL)
+
+
+def parse_for(prompt, reply, **kw):
+    return parse_llm_waypoints(reply, start=START, goal=GOAL, prompt_lists=prompt.prompt_lists,
+                               other_queries=prompt.other_queries, **kw)
+
+
+# What a model that answers the query writes after the prompt's last line.
+ANSWER_TAIL = {
+    "standard": " [[96, 50], [60, 31], [5, 10]]",
+    "cot": " The straight line from [96, 50] to [5, 10] runs into the horizontal barrier at y=30.\n"
+           "Generated Path: [[96, 50], [60, 31], [5, 10]]",
+    "repe": "\nThought: The straight line is blocked by the horizontal barrier at y=30.\n"
+            "Selected Point: [60, 31]\nEvaluation: The segment is free.\n-- Second Iteration on [60, 31]\n"
+            "Thought: The straight line to the goal crosses no barrier.\nSelected Point: [5, 10]\n"
+            "Evaluation: The goal is reached.\nGenerated Path: [[96, 50], [60, 31], [5, 10]]",
+}
+
+
+@pytest.mark.parametrize("variant", list(LLM_VARIANTS))
+def test_echoed_prompt_then_answer_takes_the_answer_and_reports_the_echo(variant):
+    prompt = query_prompt(variant)
+    demos = prompt.demonstrations
+    assert len(demos) == (5 if variant == "standard" else 3)
+    parsed = parse_for(prompt, prompt.text + ANSWER_TAIL[variant])
+    assert parsed.points == ANSWER
+    refused_paths = [p for p, why in parsed.rejected if "path)" in why]
+    assert refused_paths == [list(d.path) for d in demos]
+    if variant == "repe":  # each worked example's Selected Point lines are refused as one group
+        assert [p for p, why in parsed.rejected if "selected points" in why] == [d.selected for d in demos]
+
+
+@pytest.mark.parametrize("variant", list(LLM_VARIANTS))
+def test_prompt_echoed_alone_is_no_answer(variant):
+    prompt = query_prompt(variant)
+    with pytest.raises(ModelOutputError, match=r"refused .*echo of the prompt \(demonstration 1 path\)"):
+        parse_for(prompt, prompt.text)
+
+
+@pytest.mark.parametrize("variant", list(LLM_VARIANTS))
+def test_echo_from_the_second_example_cut_at_the_token_limit(variant):
+    """Issue 13: the model repeated our examples from the second one on and was cut
+    off; the second example's path [[5, 15], [10, 23], [40, 23], [45, 16]] was taken."""
+    prompt = query_prompt(variant)
+    text = prompt.text
+    begin = text.index("Start Point: [5, 15]")
+    cut = text.index("Start Point: [22, 12]") + 60
+    with pytest.raises(ModelOutputError) as info:
+        parse_for(prompt, text[begin:cut], finish_reason="length")
+    msg = str(info.value)
+    assert "[[5, 15], [10, 23], [40, 23], [45, 16]] (echo of the prompt (demonstration 2 path))" in msg
+    assert "cut at the token limit" in msg
+
+
+def test_repe_echo_then_cut_answer_takes_the_querys_selected_points():
+    prompt = query_prompt("repe")
+    tail = ANSWER_TAIL["repe"]
+    reply = prompt.text + tail[: tail.index("Generated Path")]  # cut before the final path
+    parsed = parse_for(prompt, reply, finish_reason="length")
+    assert parsed.source == "selected_points"
+    assert parsed.points == [(60, 31), (5, 10)]
+
+
+@pytest.mark.parametrize("variant", list(LLM_VARIANTS))
+def test_reworded_example_between_its_own_ends_is_refused(variant):
+    prompt = query_prompt(variant)
+    reply = prompt.text.replace("Generated Path: [[5, 15], [10, 23], [40, 23], [45, 16]]",
+                                "Generated Path: [[5, 15], [10, 24], [40, 24], [45, 16]]")
+    with pytest.raises(ModelOutputError) as info:
+        parse_for(prompt, reply)
+    assert ([(5, 15), (10, 24), (40, 24), (45, 16)],
+            "runs between the start and goal of demonstration 2, not this query's") in info.value.rejected
 
 
 # ----------------------------------------------------------------- VLM corpus

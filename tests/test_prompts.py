@@ -19,6 +19,7 @@ from mmp_astar.parsing import parse_llm_waypoints
 from mmp_astar.prompts import (
     LLM_VARIANTS,
     barrier_text,
+    demonstrations,
     estimate_tokens,
     extract_runs,
     load_template,
@@ -218,6 +219,27 @@ def test_demo_counts_and_shared_maps():
     for d in repe:  # the RePE iterations select exactly the path's points
         selected = [tuple(json.loads(p)) for p in re.findall(r"Selected Point: (\[.*?\])", d["between"])]
         assert selected == d["waypoints"][1:]
+
+
+@pytest.mark.parametrize("variant", list(LLM_VARIANTS))
+def test_demonstrations_handed_to_the_parser_match_the_template(variant):
+    """prompts.demonstrations against this file's own reading of the template (DEMO above)."""
+    expected = demos(variant)
+    got = demonstrations(variant)
+    assert [(d.start, d.goal, d.horizontal, d.vertical, d.path) for d in got] == \
+        [(e["start"], e["goal"], e["horizontal"], e["vertical"], e["waypoints"]) for e in expected]
+    for d, e in zip(got, expected):
+        selected = [tuple(json.loads(p)) for p in re.findall(r"Selected Point: (\[.*?\])", e["between"])]
+        assert d.selected == selected
+    scene = scene_from_barriers([[20, 3, 40]], [[30, 2, 19]])
+    prompt = render_llm_prompt(variant, scene, (2, 2), (45, 25))
+    assert prompt.demonstrations == got
+    names = dict(prompt.prompt_lists)
+    assert names["the horizontal barriers"] == [[20, 3, 40]] and names["the vertical barriers"] == [[30, 2, 19]]
+    for i, d in enumerate(got, 1):
+        assert names[f"demonstration {i} path"] == d.path
+        assert f"{list(d.path)}".replace("(", "[").replace(")", "]") in prompt.text  # it is in the text
+    assert prompt.other_queries == [(f"demonstration {i}", d.start, d.goal) for i, d in enumerate(got, 1)]
 
 
 def test_line_cells_are_octile_paths():

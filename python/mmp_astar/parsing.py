@@ -296,7 +296,8 @@ def parse_llm_waypoints(
 
     ``finish_reason`` (the endpoint's, e.g. ``"length"``) only makes the
     error message say the reply was cut. Raises ModelOutputError when no
-    candidate is left; the message lists the refused ones.
+    candidate is left; its message names the first refused lists and its
+    ``rejected`` attribute holds them all.
     """
     if not isinstance(text, str) or not text.strip():
         raise ModelOutputError("the LLM reply is empty")
@@ -340,7 +341,9 @@ def parse_llm_waypoints(
             msg = f"no usable waypoint list in the LLM reply: refused {shown}{more}"
         if finish_reason == "length":
             msg += " (the reply was cut at the token limit)"
-        raise ModelOutputError(msg)
+        err = ModelOutputError(msg)
+        err.rejected = rejected  # the whole list; the message shows the first few
+        raise err
     return ParsedWaypoints(best.points, best.source, best.rounded, best.cut, rejected)
 
 

@@ -47,6 +47,8 @@ __all__ = [
     "estimate_tokens",
     "format_point",
     "format_barriers",
+    "Demonstration",
+    "demonstrations",
     "LLMPrompt",
     "render_llm_prompt",
     "render_vlm_prompt",
@@ -329,16 +331,106 @@ def barrier_text(scene: Any, *, token_budget: Optional[int] = None, include_bord
                        merged, dropped, uncovered, notes)
 
 
+# -------------------------------------------------------------- demonstrations
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One worked example of an LLM template: its query, barrier lists and answer.
+
+    ``path`` is the example's ``Generated Path`` (start and goal included);
+    ``selected`` its RePE ``Selected Point`` values in order (empty for the
+    other variants). Points are ``(x, y)`` tuples, barriers ``[a, b, c]`` lists.
+    """
+
+    start: tuple
+    goal: tuple
+    horizontal: list
+    vertical: list
+    path: list
+    selected: list = field(default_factory=list)
+
+
+_DEMO_FIELDS = {
+    "start": re.compile(r"^Start Point: (\[.*\])$", re.M),
+    "goal": re.compile(r"^Goal Point: (\[.*\])$", re.M),
+    "horizontal": re.compile(r"^Horizontal Barriers: (\[.*\])$", re.M),
+    "vertical": re.compile(r"^Vertical Barriers: (\[.*\])$", re.M),
+    "path": re.compile(r"^Generated Path: (\[.*\])$", re.M),
+}
+_DEMO_SELECTED = re.compile(r"^Selected Point: (\[.*\])$", re.M)
+
+
+def demonstrations(variant: str) -> tuple:
+    """The worked examples of the ``variant`` template, read from the template file.
+
+    A block (text between blank lines) is an example when it states a start,
+    a goal, both barrier lists and a generated path as numbers; the query
+    block with its placeholders is not. Reading them from the file keeps
+    them right when someone edits a template.
+    """
+    return _demonstrations_in(load_template(variant), variant)
+
+
+def _demonstrations_in(template: str, variant: str) -> tuple:
+    out = []
+    for block in re.split(r"\n\s*\n", template):
+        values = {}
+        for name, rx in _DEMO_FIELDS.items():
+            m = rx.search(block)
+            try:
+                values[name] = json.loads(m.group(1)) if m else None
+            except ValueError:
+                values[name] = None
+        if any(v is None for v in values.values()):
+            continue
+        try:
+            selected = [tuple(int(v) for v in json.loads(m.group(1))) for m in _DEMO_SELECTED.finditer(block)]
+            out.append(Demonstration(tuple(int(v) for v in values["start"]), tuple(int(v) for v in values["goal"]),
+                                     [[int(v) for v in b] for b in values["horizontal"]],
+                                     [[int(v) for v in b] for b in values["vertical"]],
+                                     [tuple(int(v) for v in p) for p in values["path"]], selected))
+        except (TypeError, ValueError):
+            raise TemplateError(f"template {variant!r} has a worked example that is not numbers: "
+                                f"{block.splitlines()[0]!r}") from None
+    return tuple(out)
+
+
 # -------------------------------------------------------------------- rendering
 
 
 @dataclass(frozen=True)
 class LLMPrompt:
-    """A rendered LLM prompt and the barrier text that went into it."""
+    """A rendered LLM prompt, the barrier text that went into it and its worked examples.
+
+    :attr:`prompt_lists` and :attr:`other_queries` say what of the prompt a
+    model may echo back, for :func:`mmp_astar.parsing.parse_llm_waypoints`.
+    """
 
     text: str
     variant: str
     barriers: BarrierText
+    demonstrations: tuple = ()
+
+    @property
+    def prompt_lists(self) -> list:
+        """``(name, points)`` for every list of points in the prompt: each example's
+        path, RePE selected points and barrier lists, and this query's barrier lists."""
+        out = []
+        for i, d in enumerate(self.demonstrations, 1):
+            out.append((f"demonstration {i} path", list(d.path)))
+            if d.selected:
+                out.append((f"demonstration {i} selected points", list(d.selected)))
+            out.append((f"demonstration {i} horizontal barriers", d.horizontal))
+            out.append((f"demonstration {i} vertical barriers", d.vertical))
+        out.append(("the horizontal barriers", self.barriers.horizontal))
+        out.append(("the vertical barriers", self.barriers.vertical))
+        return [(name, points) for name, points in out if points]
+
+    @property
+    def other_queries(self) -> list:
+        """``(name, start, goal)`` of each worked example: queries other than the one asked."""
+        return [(f"demonstration {i}", d.start, d.goal) for i, d in enumerate(self.demonstrations, 1)]
 
 
 def render_llm_prompt(
@@ -369,7 +461,7 @@ def render_llm_prompt(
         width=width,
         height=height,
     )
-    return LLMPrompt(text, variant, bt)
+    return LLMPrompt(text, variant, bt, _demonstrations_in(template, variant))
 
 
 def render_vlm_prompt(num_waypoints: int) -> str:
