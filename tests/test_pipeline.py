@@ -88,6 +88,43 @@ def test_garbage_llm_reply_falls_back_to_astar(demo):
     assert r.replies["llm"].startswith("I cannot")
 
 
+def test_model_echoing_the_prompt_and_cut_off(demo):
+    """Issue 13: a small model repeats our few-shot prompt, then starts the answer
+    and hits the token limit. The worked examples are refused and reported, the
+    answer's complete points are taken, the cut is noted."""
+    start, goal, _ = demo.queries[0]
+    answer = f" [[{start[0]}, {start[1]}], [14, 12], [40, 10], [9"
+
+    def responder(req):
+        prompt = req.json["messages"][-1]["content"]
+        return chat_reply(prompt + answer, finish_reason="length")
+
+    with FakeModelServer(responder=responder) as server:
+        planner = Planner(method="llm-astar", llm=make_llm_stage("custom:echo", Endpoint(base_url=server.base_url)))
+        r = planner.plan(demo, start, goal)
+    assert r.llm_waypoints == [(14, 12), (40, 10)]
+    assert r.waypoints == [start, (14, 12), (40, 10), goal]
+    assert r.fallbacks == []
+    out = r.to_dict()
+    refused = [(tuple(p), why) for p, why in out["dropped_waypoints"]]
+    # the second worked example, the list the parser took in the issue, point by point
+    assert [p for p, why in refused if "demonstration 2 path" in why] == [(5, 15), (10, 23), (40, 23), (45, 16)]
+    assert len({why for _, why in refused if "echo of the prompt" in why}) == 5  # the five paths of standard
+    assert out["usage"]["llm"]["finish_reason"] == "length"
+    assert any("reply cut at the token limit" in n for n in out["notes"])
+
+
+def test_model_echoing_only_the_prompt_falls_back_to_astar(demo):
+    start, goal, _ = demo.queries[0]
+    with FakeModelServer(responder=lambda req: chat_reply(req.json["messages"][-1]["content"])) as server:
+        planner = Planner(method="llm-astar", llm=make_llm_stage("custom:echo", Endpoint(base_url=server.base_url)))
+        r = planner.plan(demo, start, goal)
+    assert r.waypoints == [start, goal]
+    [fallback] = r.fallbacks
+    assert fallback.startswith("llm failed (ModelOutputError: no usable waypoint list in the LLM reply: refused [[6, 6]")
+    assert "echo of the prompt (demonstration 1 path)" in fallback and fallback.endswith("-> A*")
+
+
 def test_vlm_failure_keeps_all_llm_waypoints(demo):
     start, goal, _ = demo.queries[0]
 

@@ -43,6 +43,7 @@ class Proposal:
     usage: dict = field(default_factory=dict)
     guide_operations: int = 0          # search work of an offline guide, counted
     note: str = ""
+    rejected: list = field(default_factory=list)  # (point, reason): reply lists the parser refused
 
 
 @dataclass
@@ -175,18 +176,25 @@ class ModelLLM:
                                    token_budget=self.token_budget)
         res = self.client.complete(prompt.text)
         usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
-                 "cached": res.cached}
+                 "cached": res.cached, "finish_reason": res.finish_reason}
         try:
-            parsed = parse_llm_waypoints(res.text)
+            # What the prompt showed (worked examples, barrier lists) is never the answer.
+            parsed = parse_llm_waypoints(res.text, start=start, goal=goal, prompt_lists=prompt.prompt_lists,
+                                         other_queries=prompt.other_queries, finish_reason=res.finish_reason)
         except ModelError as exc:
             exc.reply = res.text  # keep the reply for the record
             exc.latency_s = res.latency_s
             raise
         notes = list(prompt.barriers.notes) if getattr(prompt.barriers, "notes", None) else []
+        if res.finish_reason == "length":
+            notes.append("reply cut at the token limit")
+        if parsed.truncated:
+            notes.append("the path list was cut off; its complete points were kept")
         if parsed.rounded:
             notes.append("non-integer coordinates rounded to cells")
+        rejected = [(tuple(p), f"reply list refused: {why}") for points, why in parsed.rejected for p in points]
         return Proposal([tuple(p) for p in parsed.points], reply=res.text, latency_s=res.latency_s,
-                        usage=usage, note="; ".join(notes))
+                        usage=usage, note="; ".join(notes), rejected=rejected)
 
 
 # ----------------------------------------------------------------- VLM slot
@@ -401,7 +409,7 @@ class Planner:
                 if prop.note:
                     res.notes.append(f"llm: {prop.note}")
                 v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)
-                res.dropped = [(tuple(p), why) for p, why in v.dropped]
+                res.dropped = list(prop.rejected) + [(tuple(p), why) for p, why in v.dropped]
                 res.llm_waypoints = [tuple(p) for p in v.waypoints]
                 if v.snapped:
                     res.notes.append(f"snapped {len(v.snapped)} waypoint(s) to free cells")
