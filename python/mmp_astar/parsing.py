@@ -90,6 +90,9 @@ _SELECTED = re.compile(r"selected[\s_*-]*point\s*\**\s*[:=]?", re.IGNORECASE)
 # lines are grouped by these, so an echoed demonstration's points are not
 # joined to the answer's.
 _SECTION = re.compile(r"start[\s_*-]*point\s*\**\s*[:=]|first\s+iteration", re.IGNORECASE)
+# The query heading of a worked example: "Start Point: [x, y]" then "Goal Point: [x, y]".
+_START_HEAD = re.compile(r"start[\s_*-]*point\s*\**\s*[:=]", re.IGNORECASE)
+_GOAL_HEAD = re.compile(r"goal[\s_*-]*point\s*\**\s*[:=]", re.IGNORECASE)
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _MORE_PAIRS = re.compile(r"[\s,]*\[")
 
@@ -251,6 +254,36 @@ def _candidates(norm: str) -> list:
     return found
 
 
+def _headings(norm: str) -> list:
+    """``(position, start, goal)`` of each "Start Point: ... Goal Point: ..." heading in the reply.
+
+    ``start``/``goal`` are cells or None where the heading gives no point.
+    A reply that echoes the prompt repeats the worked examples under their
+    own headings; what follows such a heading answers that example.
+    """
+    out = []
+    starts = list(_START_HEAD.finditer(norm))
+    for k, m in enumerate(starts):
+        nxt = starts[k + 1].start() if k + 1 < len(starts) else len(norm)
+        point = _pairs_at(norm, m.end())[0]
+        s = _to_cells(point)[0] if point and len(point) == 1 else []
+        g_m = _GOAL_HEAD.search(norm, m.end(), nxt)
+        gpoint = _pairs_at(norm, g_m.end())[0] if g_m else None
+        g = _to_cells(gpoint)[0] if gpoint and len(gpoint) == 1 else []
+        out.append((m.start(), s[0] if s else None, g[0] if g else None))
+    return out
+
+
+def _heading_of(headings: list, pos: int) -> Optional[tuple]:
+    """The heading the text at ``pos`` stands under, or None before the first."""
+    found = None
+    for where, s, g in headings:
+        if where > pos:
+            break
+        found = (s, g)
+    return found
+
+
 def _as_cells(points: Iterable[Sequence[Any]]) -> list:
     return [tuple(int(v) for v in p) for p in points]
 
@@ -285,9 +318,12 @@ def parse_llm_waypoints(
     counts with its complete points. Candidates are refused when they
     repeat a list the prompt itself holds (``prompt_lists``: ``(name,
     points)``, e.g. a demonstration's path or the barrier lists; a cut-off
-    one when it is a prefix of such a list) or when their two ends are
+    one when it is a prefix of such a list), when their two ends are
     another query's start and goal (``other_queries``: ``(name, start,
-    goal)``, e.g. the demonstrations), unless those are this query's.
+    goal)``, e.g. the demonstrations), unless those are this query's, and
+    when they stand under a ``Start Point: ... Goal Point: ...`` heading
+    that names another query's start or goal and neither of this query's
+    (a small model re-writing a worked example with changed numbers).
 
     Of the rest, the one taken is the last one that starts at ``start`` or
     ends at ``goal``; failing that, the last of any. Between rules, a
@@ -313,12 +349,27 @@ def parse_llm_waypoints(
         if key != (s, g):  # a demonstration with this very query's ends is no other query
             ends.setdefault(key, str(name))
 
+    def other_heading(heading: Optional[tuple]) -> Optional[str]:
+        """The other query a heading names (its start or its goal), unless it names this query's."""
+        if heading is None or (s is not None and heading[0] == s) or (g is not None and heading[1] == g):
+            return None
+        for (qs, qg), name in ends.items():
+            if heading[0] == qs or heading[1] == qg:
+                return name
+        return None
+
+    norm = _normalise(text)
+    headings = _headings(norm) if ends else []
     refused: list = []  # (position in the reply, points, reason)
     kept: list = []
-    for cand in _candidates(_normalise(text)):
+    for cand in _candidates(norm):
         reason = _prompt_echo(cand, lists)
         if reason is None and (cand.points[0], cand.points[-1]) in ends:
             reason = f"runs between the start and goal of {ends[(cand.points[0], cand.points[-1])]}, not this query's"
+        if reason is None:
+            other = other_heading(_heading_of(headings, cand.pos))
+            if other is not None:
+                reason = f"written under the Start Point / Goal Point of {other}, not this query's"
         if reason is None:
             kept.append(cand)
         else:
