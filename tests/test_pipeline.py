@@ -123,6 +123,7 @@ def test_model_echoing_only_the_prompt_falls_back_to_astar(demo):
     [fallback] = r.fallbacks
     assert fallback.startswith("llm failed (ModelOutputError: no usable waypoint list in the LLM reply: refused [[6, 6]")
     assert "echo of the prompt (demonstration 1 path)" in fallback and fallback.endswith("-> A*")
+    assert r.usage["llm"]["finish_reason"] == "stop"  # the failed call's usage is kept too
 
 
 def test_vlm_failure_keeps_all_llm_waypoints(demo):

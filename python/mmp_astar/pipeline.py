@@ -184,6 +184,7 @@ class ModelLLM:
         except ModelError as exc:
             exc.reply = res.text  # keep the reply for the record
             exc.latency_s = res.latency_s
+            exc.usage = usage
             raise
         notes = list(prompt.barriers.notes) if getattr(prompt.barriers, "notes", None) else []
         if res.finish_reason == "length":
@@ -400,6 +401,8 @@ class Planner:
                 res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> A*")
                 if getattr(exc, "reply", None) is not None:
                     res.replies["llm"] = exc.reply
+                if getattr(exc, "usage", None):
+                    res.usage["llm"] = exc.usage
             res.timings["llm_s"] = time.perf_counter() - t0
             if prop is not None:
                 if prop.reply is not None:
