@@ -160,18 +160,26 @@ class ModelLLM:
                                    token_budget=self.token_budget)
         res = self.client.complete(prompt.text)
         usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
-                 "cached": res.cached}
+                 "cached": res.cached, "finish_reason": res.finish_reason}
         try:
-            parsed = parse_llm_waypoints(res.text)
+            # What the prompt showed (worked examples, barrier lists) is never the answer.
+            parsed = parse_llm_waypoints(res.text, start=start, goal=goal, prompt_lists=prompt.prompt_lists,
+                                         other_queries=prompt.other_queries, finish_reason=res.finish_reason)
         except ModelError as exc:
             exc.reply = res.text  # keep the reply for the record
             exc.latency_s = res.latency_s
+            exc.usage = usage
             raise
         notes = list(prompt.barriers.notes) if getattr(prompt.barriers, "notes", None) else []
+        if res.finish_reason == "length":
+            notes.append("reply cut at the token limit")
+        if parsed.truncated:
+            notes.append("the path list was cut off; its complete points were kept")
         if parsed.rounded:
             notes.append("non-integer coordinates rounded to cells")
+        rejected = [(tuple(p), f"reply list refused: {why}") for points, why in parsed.rejected for p in points]
         return Proposal([tuple(p) for p in parsed.points], reply=res.text, latency_s=res.latency_s,
-                        usage=usage, note="; ".join(notes))
+                        usage=usage, note="; ".join(notes), rejected=rejected)
 
 
 # ----------------------------------------------------------------- VLM slot
@@ -393,6 +401,8 @@ class Planner:
                 res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
                 if getattr(exc, "reply", None) is not None:
                     res.replies["llm"] = exc.reply
+                if getattr(exc, "usage", None):
+                    res.usage["llm"] = exc.usage
             res.timings["llm_s"] = time.perf_counter() - t0
             if prop is not None:
                 if prop.reply is not None:
@@ -403,13 +413,13 @@ class Planner:
                     res.notes.append(f"llm: {prop.note}")
                 if self.compat == "off":
                     v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)
-                    res.dropped = [(tuple(p), why) for p, why in v.dropped]
+                    res.dropped = list(prop.rejected) + [(tuple(p), why) for p, why in v.dropped]
                     res.llm_waypoints = [tuple(p) for p in v.waypoints]
                     if v.snapped:
                         res.notes.append(f"snapped {len(v.snapped)} waypoint(s) to free cells")
                 else:
                     kept, dropped = llm_astar_waypoints(scene, start, goal, prop.waypoints)
-                    res.dropped = [(tuple(p), "llm-astar filter") for p in dropped]
+                    res.dropped = list(prop.rejected) + [(tuple(p), "llm-astar filter") for p in dropped]
                     res.llm_waypoints = [tuple(p) for p in kept]
                 if not res.llm_waypoints:
                     res.fallbacks.append(f"no usable LLM waypoints -> {without}")

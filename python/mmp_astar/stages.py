@@ -26,6 +26,7 @@ class Proposal:
     usage: dict = field(default_factory=dict)
     guide_operations: int = 0          # search work of an offline guide, counted
     note: str = ""
+    rejected: list = field(default_factory=list)  # (point, reason): reply lists the parser refused
 
 
 @dataclass
