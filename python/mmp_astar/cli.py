@@ -345,6 +345,8 @@ def cmd_bench(args) -> int:
         raise InputError("--limit must be >= 1")
     if args.scheduler and args.executor != "dask":
         raise InputError("--scheduler needs --executor dask")
+    if args.executor == "dask" and not args.scheduler:
+        args.scheduler = os.environ.get("MMP_DASK_SCHEDULER") or None
     methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
                                   sweep=args.alpha_sweep)
     if not any(m.kind == "astar" for m in methods):
@@ -560,7 +562,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="threads, or worker processes of a local Dask cluster (default 1)")
     p.add_argument("--executor", choices=["threads", "dask"], default="threads",
                    help="where queries run: a thread pool here (default) or a Dask cluster (pip install .[dask])")
-    p.add_argument("--scheduler", default=os.environ.get("MMP_DASK_SCHEDULER") or None,
+    p.add_argument("--scheduler", default=None,
                    help="tcp://HOST:PORT of a running Dask scheduler (default $MMP_DASK_SCHEDULER; "
                         "none: a LocalCluster of --workers processes)")
     p.add_argument("--max-concurrency", type=int, default=None,
