@@ -292,7 +292,7 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
         with distributed.Client(address, timeout="30s") as c:
             c.wait_for_workers(1, timeout=60)
         dask = mmp("bench", "--dataset", dataset, "--cache", cache, *replay, "--out", tmp_path / "rd",
-                   "--executor", "dask", "--scheduler", address)
+                   "--executor", "dask", "--scheduler", address, "--max-concurrency", 2)
         assert dask.returncode == 0, dask.stderr
     finally:
         for p in (worker, scheduler):

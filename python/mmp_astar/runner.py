@@ -174,8 +174,11 @@ class PrefetchCache:
 def prefetcher(spec: PlannerSpec, cache) -> Callable[["QueryTask"], Dict[str, Any]]:
     """A function giving, for a task, the cached replies its model stages will ask for:
     the stages run here against the cache alone, as far as it holds answers."""
+    from dataclasses import replace
+
     recorder = PrefetchCache(cache)
-    planner = build_planner(spec, cache=recorder)
+    # No request leaves the driver, so its stages need no cluster-wide limiter.
+    planner = build_planner(replace(spec, cluster_concurrency=None), cache=recorder)
 
     def replies_for(task: "QueryTask") -> Dict[str, Any]:
         recorder.hits = {}
