@@ -24,6 +24,7 @@ VLM failure -> keep all LLM waypoints).
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import re
@@ -228,7 +229,7 @@ def _candidates(norm: str) -> list:
     for m in _SELECTED.finditer(norm):
         pairs, start, _, cut = _pairs_at(norm, m.end())
         if pairs and len(pairs) == 1 and not cut:
-            section = sum(1 for c in cuts if c < m.start())
+            section = bisect.bisect_left(cuts, m.start())
             groups.setdefault(section, []).append((pairs[0], start))
     for items in groups.values():
         cells, rounded = _to_cells([p for p, _ in items])
@@ -238,9 +239,12 @@ def _candidates(norm: str) -> list:
     # 3. Lists of at least two pairs anywhere else (left to right; a clean
     #    list of another shape, such as barrier triples, is skipped whole).
     i = norm.find("[")
+    k = 0  # spans are in reply order and do not overlap; the scan only moves right
     while i >= 0:
-        if any(a <= i < b for a, b in spans):
-            i = norm.find("[", i + 1)
+        while k < len(spans) and spans[k][1] <= i:
+            k += 1
+        if k < len(spans) and spans[k][0] <= i:
+            i = norm.find("[", spans[k][1])
             continue
         value, end, cut = _parse_list(norm, i)
         if value is not None and len(value) >= 2 and all(_is_pair(v) for v in value):
@@ -272,16 +276,6 @@ def _headings(norm: str) -> list:
         g = _to_cells(gpoint)[0] if gpoint and len(gpoint) == 1 else []
         out.append((m.start(), s[0] if s else None, g[0] if g else None))
     return out
-
-
-def _heading_of(headings: list, pos: int) -> Optional[tuple]:
-    """The heading the text at ``pos`` stands under, or None before the first."""
-    found = None
-    for where, s, g in headings:
-        if where > pos:
-            break
-        found = (s, g)
-    return found
 
 
 def _as_cells(points: Iterable[Sequence[Any]]) -> list:
@@ -360,6 +354,7 @@ def parse_llm_waypoints(
 
     norm = _normalise(text)
     headings = _headings(norm) if ends else []
+    heading_at = [where for where, _, _ in headings]
     refused: list = []  # (position in the reply, points, reason)
     kept: list = []
     for cand in _candidates(norm):
@@ -367,7 +362,8 @@ def parse_llm_waypoints(
         if reason is None and (cand.points[0], cand.points[-1]) in ends:
             reason = f"runs between the start and goal of {ends[(cand.points[0], cand.points[-1])]}, not this query's"
         if reason is None:
-            other = other_heading(_heading_of(headings, cand.pos))
+            k = bisect.bisect_right(heading_at, cand.pos)  # the heading the candidate stands under
+            other = other_heading(headings[k - 1][1:] if k else None)
             if other is not None:
                 reason = f"written under the Start Point / Goal Point of {other}, not this query's"
         if reason is None:
