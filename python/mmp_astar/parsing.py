@@ -2,14 +2,15 @@
 
 Three steps of the MMP-A* model stages (paper, Sec. 3.3-3.4):
 
-* :func:`parse_llm_waypoints` reads the LLM's coarse waypoints from its reply:
-  a ``[[x, y], ...]`` list after ``Generated Path:``; failing that the RePE
-  ``Selected Point: [x, y]`` lines; failing that a list of pairs anywhere in
-  the reply, the last one that starts at the query's start or ends at its
-  goal. A list cut off by the token limit keeps its complete points. Lists of
-  triples (barrier lists), lists the prompt itself holds (a small model
-  echoing our demonstrations) and paths between a demonstration's start and
-  goal are never taken as waypoints; refused lists are reported.
+* :func:`parse_llm_waypoints` reads the LLM's coarse waypoints from its reply.
+  Candidates are the ``[[x, y], ...]`` lists after ``Generated Path:``, the
+  RePE ``Selected Point: [x, y]`` lines and any other list of pairs; the last
+  one that starts at the query's start or ends at its goal is taken (markers
+  first), and a list cut off by the token limit keeps its complete points.
+  Lists of triples (barrier lists), lists the prompt itself holds, paths
+  between a worked example's start and goal and lists written under a worked
+  example's heading (a small model echoing our few-shot prompt) are never
+  taken; the refused ones are reported.
 * :func:`parse_vlm_selection` reads the VLM's JSON verdict
   ``{"selected_waypoints": [ids], "final_reasoning": "..."}`` and
   :func:`select_waypoints` applies it to the candidates.
