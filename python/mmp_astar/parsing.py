@@ -2,14 +2,15 @@
 
 Three steps of the MMP-A* model stages (paper, Sec. 3.3-3.4):
 
-* :func:`parse_llm_waypoints` reads the LLM's coarse waypoints from its reply:
-  a ``[[x, y], ...]`` list after ``Generated Path:``; failing that the RePE
-  ``Selected Point: [x, y]`` lines; failing that a list of pairs anywhere in
-  the reply, the last one that starts at the query's start or ends at its
-  goal. A list cut off by the token limit keeps its complete points. Lists of
-  triples (barrier lists), lists the prompt itself holds (a small model
-  echoing our demonstrations) and paths between a demonstration's start and
-  goal are never taken as waypoints; refused lists are reported.
+* :func:`parse_llm_waypoints` reads the LLM's coarse waypoints from its reply.
+  Candidates are the ``[[x, y], ...]`` lists after ``Generated Path:``, the
+  RePE ``Selected Point: [x, y]`` lines and any other list of pairs; the last
+  one that starts at the query's start or ends at its goal is taken (markers
+  first), and a list cut off by the token limit keeps its complete points.
+  Lists of triples (barrier lists), lists the prompt itself holds, paths
+  between a worked example's start and goal and lists written under a worked
+  example's heading (a small model echoing our few-shot prompt) are never
+  taken; the refused ones are reported.
 * :func:`parse_vlm_selection` reads the VLM's JSON verdict
   ``{"selected_waypoints": [ids], "final_reasoning": "..."}`` and
   :func:`select_waypoints` applies it to the candidates.
@@ -24,6 +25,7 @@ VLM failure -> keep all LLM waypoints).
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import re
@@ -228,7 +230,7 @@ def _candidates(norm: str) -> list:
     for m in _SELECTED.finditer(norm):
         pairs, start, _, cut = _pairs_at(norm, m.end())
         if pairs and len(pairs) == 1 and not cut:
-            section = sum(1 for c in cuts if c < m.start())
+            section = bisect.bisect_left(cuts, m.start())
             groups.setdefault(section, []).append((pairs[0], start))
     for items in groups.values():
         cells, rounded = _to_cells([p for p, _ in items])
@@ -238,9 +240,12 @@ def _candidates(norm: str) -> list:
     # 3. Lists of at least two pairs anywhere else (left to right; a clean
     #    list of another shape, such as barrier triples, is skipped whole).
     i = norm.find("[")
+    k = 0  # spans are in reply order and do not overlap; the scan only moves right
     while i >= 0:
-        if any(a <= i < b for a, b in spans):
-            i = norm.find("[", i + 1)
+        while k < len(spans) and spans[k][1] <= i:
+            k += 1
+        if k < len(spans) and spans[k][0] <= i:
+            i = norm.find("[", spans[k][1])
             continue
         value, end, cut = _parse_list(norm, i)
         if value is not None and len(value) >= 2 and all(_is_pair(v) for v in value):
@@ -272,16 +277,6 @@ def _headings(norm: str) -> list:
         g = _to_cells(gpoint)[0] if gpoint and len(gpoint) == 1 else []
         out.append((m.start(), s[0] if s else None, g[0] if g else None))
     return out
-
-
-def _heading_of(headings: list, pos: int) -> Optional[tuple]:
-    """The heading the text at ``pos`` stands under, or None before the first."""
-    found = None
-    for where, s, g in headings:
-        if where > pos:
-            break
-        found = (s, g)
-    return found
 
 
 def _as_cells(points: Iterable[Sequence[Any]]) -> list:
@@ -360,6 +355,7 @@ def parse_llm_waypoints(
 
     norm = _normalise(text)
     headings = _headings(norm) if ends else []
+    heading_at = [where for where, _, _ in headings]
     refused: list = []  # (position in the reply, points, reason)
     kept: list = []
     for cand in _candidates(norm):
@@ -367,7 +363,8 @@ def parse_llm_waypoints(
         if reason is None and (cand.points[0], cand.points[-1]) in ends:
             reason = f"runs between the start and goal of {ends[(cand.points[0], cand.points[-1])]}, not this query's"
         if reason is None:
-            other = other_heading(_heading_of(headings, cand.pos))
+            k = bisect.bisect_right(heading_at, cand.pos)  # the heading the candidate stands under
+            other = other_heading(headings[k - 1][1:] if k else None)
             if other is not None:
                 reason = f"written under the Start Point / Goal Point of {other}, not this query's"
         if reason is None:
