@@ -11,6 +11,10 @@ DATASET = REPO.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30
 @pytest.fixture(scope="session")
 def dataset_path():
     if not DATASET.exists():
+        # In CI the dataset is part of the set-up: a silent skip there would hide
+        # every test that reads it.
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail(f"LLM-A* dataset not found at {DATASET} (CI={os.environ['CI']}: a skip is a failure)")
         pytest.skip(f"LLM-A* dataset not found at {DATASET}")
     return DATASET
 

@@ -13,9 +13,18 @@ import math
 MOTIONS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 
-def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
+def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, diagonal="always",
+                     switch_on_free_only=False, admissible_finish=False):
     """blocked: set of (x, y) cells (the map's border included); the map is
-    assumed closed by its border so neighbours never leave it."""
+    assumed closed by its border so neighbours never leave it.
+
+    Options beyond the authors' code, from their one-line definitions in the
+    core's SearchOptions: ``diagonal="no-corner-cut"`` (a diagonal step needs
+    both cells beside it free; otherwise the cell is generated like a blocked
+    one), ``switch_on_free_only`` (only a collision-free step onto the target
+    advances it) and ``admissible_finish`` (no waypoint term once the target
+    is the goal)."""
+    assert diagonal in ("always", "no-corner-cut")
     start, goal = tuple(start), tuple(goal)
     targets = [start] + [tuple(w) for w in waypoints if tuple(w) not in blocked] + [goal]
     state = {"i": 1, "k": 0}
@@ -31,6 +40,8 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
         if not guided:
             return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
         t = target()
+        if admissible_finish and t == goal:
+            return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
         h = math.hypot(goal[0] - s[0], goal[1] - s[1])
         ht = math.hypot(t[0] - s[0], t[1] - s[1])
         return g[s] + (h + alpha ** state["k"] * ht)
@@ -51,7 +62,10 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
             break
         for dx, dy in MOTIONS:
             n = (s[0] + dx, s[1] + dy)
-            if n == target() and target() != goal:
+            free_step = n not in blocked
+            if free_step and diagonal == "no-corner-cut" and dx and dy:
+                free_step = (s[0] + dx, s[1]) not in blocked and (s[0], s[1] + dy) not in blocked
+            if n == target() and target() != goal and (free_step or not switch_on_free_only):
                 state["i"] += 1
                 state["k"] += 1
                 switches.append((pops, s, n))
@@ -61,7 +75,7 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
                 continue
             if n not in g:
                 g[n] = math.inf
-            step = math.inf if n in blocked else math.hypot(dx, dy)
+            step = math.hypot(dx, dy) if free_step else math.inf
             new_cost = g[s] + step
             if new_cost < g[n]:
                 g[n] = new_cost

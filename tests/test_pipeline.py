@@ -200,11 +200,11 @@ def test_mmp_plan_bad_input_is_one_line_exit_2(args, needle):
     assert len(lines) == 1 and needle in lines[0], proc.stderr
 
 
-def test_both_front_ends_pick_the_same_query_across_maps():
+def test_both_front_ends_pick_the_same_query_across_maps(dataset_path):
     # --query-index counts across the maps of an environment list in both.
-    dataset = REPO.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
-    if MMP_PLAN is None or not dataset.exists():
-        pytest.skip("needs mmp_plan and the LLM-A* dataset")
+    dataset = dataset_path  # the fixture: a missing dataset fails under CI=true
+    if MMP_PLAN is None:
+        pytest.skip("needs mmp_plan")
     plan = json.loads(subprocess.run([MMP_PLAN, "--map", str(dataset), "--query-index", "13"],
                                      capture_output=True, text=True, timeout=60, check=True).stdout)
     rc, stdout, _ = run_cli("plan", "--map", str(dataset), "--query-index", "13", "--method", "astar", "--json")

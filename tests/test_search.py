@@ -141,12 +141,79 @@ def test_all_dataset_queries_solved_collision_free(dataset_path):
 
 
 def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
+    """With waypoints (without them alpha cannot matter): alpha 1 is LLM-A*
+    (the independent reference at alpha 1, and the llm-astar planner), and a
+    decaying alpha gives another search on some queries."""
+    from mmp_astar.pipeline import GivenWaypoints, Planner
+
     scene = mmp_astar.load_map(str(dataset_path), 10)
-    q = scene.queries[0]
-    astar = mmp_astar.search(scene.occupancy, q.start, q.goal)
-    for alpha in (1.0, 0.7, 0.1):
-        r = mmp_astar.search(scene.occupancy, q.start, q.goal, alpha=alpha)
-        assert (r.operations, r.storage, r.path) == (astar.operations, astar.storage, astar.path)
+    blocked = _blocked_set(scene)
+    rng = random.Random(3)
+    differs = 0
+    for q in scene.queries:
+        free = [(x, y) for x in range(1, scene.width - 1) for y in range(1, scene.height - 1)
+                if (x, y) not in blocked]
+        wps = rng.sample(free, 3)
+        one = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=1.0)
+        ref = reference_search(blocked, q.start, q.goal, wps, 1.0)
+        assert (one.operations, one.storage, one.path) == (ref["operations"], ref["storage"], ref["path"])
+        llm = Planner(method="llm-astar", llm=GivenWaypoints(wps)).plan(scene, q.start, q.goal)
+        mmp1 = Planner(method="mmp-astar", llm=GivenWaypoints(wps), vlm="none", alpha=1.0).plan(scene, q.start,
+                                                                                                q.goal)
+        assert (llm.search.operations, llm.search.path) == (one.operations, one.path)
+        assert (mmp1.search.operations, mmp1.search.path) == (one.operations, one.path)
+        decayed = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7)
+        differs += decayed.operations != one.operations
+        astar = mmp_astar.search(scene.occupancy, q.start, q.goal)
+        for alpha in (1.0, 0.7, 0.1):  # no waypoints: every alpha is plain A*
+            r = mmp_astar.search(scene.occupancy, q.start, q.goal, alpha=alpha)
+            assert (r.operations, r.storage, r.path) == (astar.operations, astar.storage, astar.path)
+    assert differs >= 3, differs
+
+
+def _bordered_random_map(rng, w=32, h=22, density=0.22):
+    occ = rng.random((h, w)) < density
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    return occ
+
+
+@pytest.mark.parametrize("diagonal", ["always", "no-corner-cut"])
+@pytest.mark.parametrize("option", ["admissible_finish", "switch_on_free_only"])
+def test_search_options_with_waypoints_match_the_reference(diagonal, option):
+    """admissible_finish and switch_on_free_only change the search only with
+    waypoints (and switch_on_free_only only where a waypoint is reached by a
+    corner-cut diagonal): compared with the independent reference, option on
+    and off, on random maps and waypoints; the option must make a difference
+    on some queries, or the comparison would prove nothing."""
+    rng = np.random.default_rng(17)
+    prng = random.Random(17)
+    compared = changed = 0
+    for _ in range(40):
+        occ = _bordered_random_map(rng)
+        blocked = {(int(x), int(y)) for y, x in zip(*np.nonzero(occ))}
+        free = sorted({(x, y) for x in range(occ.shape[1]) for y in range(occ.shape[0])} - blocked)
+        for _ in range(6):
+            start, goal = prng.sample(free, 2)
+            wps = prng.sample(free, prng.randint(1, 4))
+            alpha = prng.choice([1.0, 0.7, 0.3])
+            outcomes = []
+            for on in (False, True):
+                ref = reference_search(blocked, start, goal, wps, alpha, diagonal=diagonal, **{option: on})
+                got = mmp_astar.search(occ, start, goal, waypoints=wps, alpha=alpha, diagonal=diagonal,
+                                       **{option: on})
+                assert got.found == ref["found"]
+                assert (got.operations, got.storage) == (ref["operations"], ref["storage"]), (start, goal, wps)
+                assert got.path == ref["path"]
+                assert got.target_switches == ref["k"]
+                outcomes.append((ref["operations"], ref["storage"], tuple(ref["path"]), ref["k"]))
+                compared += 1
+            changed += outcomes[0] != outcomes[1]
+    assert compared == 480
+    if option == "switch_on_free_only" and diagonal == "always":
+        assert changed == 0  # every step onto a free target is collision-free
+    else:
+        print(f"{option} ({diagonal}) changed {changed} of 240 queries")
+        assert changed >= 10, changed
 
 
 def test_batch_equals_single_and_releases_gil_safely(dataset_path):

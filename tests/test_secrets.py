@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "examples" / "demo_scene.json"
 CANARY = "sk-canary-secrets-9b7e4d21-DO-NOT-LEAK"
 KEY_ENV = "MMP_CANARY_API_KEY"
+PACKAGE_ROOT = Path(__import__("mmp_astar").__file__).resolve().parents[1]
 
 
 def answer_llm_and_vlm(request) -> Reply:
@@ -43,6 +44,9 @@ def run_cli_with_canary(args, *, cwd: Path, debug: bool = False, timeout: float 
     environment (and in the environment only). Returns the CompletedProcess."""
     env = {k: v for k, v in os.environ.items() if not k.endswith("_API_KEY")}
     env[KEY_ENV] = CANARY
+    # The package under test, wherever the subprocess runs (a relative PYTHONPATH
+    # would pick up an installed copy once cwd is the test's folder).
+    env["PYTHONPATH"] = os.pathsep.join([str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     env["PYTHONUNBUFFERED"] = "1"
     env.pop("HTTP_PROXY", None), env.pop("HTTPS_PROXY", None)
     cmd = [sys.executable, "-m", "mmp_astar.cli"] + (["--debug"] if debug else []) + [str(a) for a in args]
@@ -87,12 +91,14 @@ def test_plan_success_leaks_no_key(tmp_path, debug):
 @pytest.mark.parametrize("debug", [False, True])
 def test_plan_refused_key_echoed_back_leaks_nothing(tmp_path, debug):
     with FakeModelServer(responder=echo_key_401) as server:
-        proc = run_cli_with_canary(plan_args(server, tmp_path), cwd=tmp_path, debug=debug)
-        assert server.chat_requests  # the request (with the key) reached the server
-    # a failed model stage may fall back (exit 0) or fail (exit 1); either way no key
-    assert proc.returncode in (0, 1), proc.stderr.decode(errors="replace")
-    out = proc.stdout + proc.stderr
-    assert KEY_ENV.encode() in out or b"fallback" in out or b"401" in out
+        proc = run_cli_with_canary(plan_args(server, tmp_path, "--json"), cwd=tmp_path, debug=debug)
+        assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
+    # The failure policy: a refused key is an LLM failure -> plain A*, named in fallbacks.
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    doc = json.loads(proc.stdout)
+    assert doc["waypoints"] == [doc["start"], doc["goal"]]
+    [fallback] = doc["fallbacks"]
+    assert fallback.startswith("llm failed (AuthError") and "HTTP 401" in fallback and KEY_ENV in fallback
     assert_no_canary(proc, tmp_path)
 
 
@@ -106,10 +112,11 @@ def echo_key_400(request) -> Reply:
 def test_plan_error_body_echoing_key_leaks_nothing(tmp_path, debug):
     with FakeModelServer(responder=echo_key_400) as server:
         proc = run_cli_with_canary(plan_args(server, tmp_path, "--json"), cwd=tmp_path, debug=debug)
-        assert server.chat_requests
-    assert proc.returncode in (0, 1), proc.stderr.decode(errors="replace")
-    assert b"400" in proc.stdout + proc.stderr  # the failure is reported ...
-    assert_no_canary(proc, tmp_path)              # ... without the key
+        assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    [fallback] = json.loads(proc.stdout)["fallbacks"]
+    assert "HTTP 400" in fallback and "<redacted>" in fallback  # the failure is reported ...
+    assert_no_canary(proc, tmp_path)                            # ... without the key
 
 
 @pytest.mark.parametrize("debug", [False, True])
@@ -118,20 +125,6 @@ def test_plan_bad_input_with_key_set_leaks_nothing(tmp_path, debug):
         proc = run_cli_with_canary(plan_args(server, tmp_path, "--start", "999,999"), cwd=tmp_path, debug=debug)
     assert proc.returncode == 2
     assert_no_canary(proc, tmp_path)
-
-
-@pytest.mark.parametrize("debug", [False, True])
-def test_render_leaks_no_key(tmp_path, debug):
-    proc = run_cli_with_canary(["render", "--map", DEMO, "--waypoints", "24,50;64,10", "--size", "64",
-                                "--out", tmp_path / "vlm.png"], cwd=tmp_path, debug=debug)
-    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
-    assert (tmp_path / "vlm.png").exists()
-    assert_no_canary(proc, tmp_path)
-    # and on an error path (the output folder does not exist)
-    bad = run_cli_with_canary(["render", "--map", DEMO, "--out", tmp_path / "no" / "such" / "dir.png"],
-                              cwd=tmp_path, debug=debug)
-    assert bad.returncode != 0
-    assert_no_canary(bad, tmp_path)
 
 
 @pytest.mark.parametrize("debug", [False, True])
@@ -154,8 +147,20 @@ def test_bench_leaks_no_key(tmp_path, debug):
     assert_no_canary(proc, tmp_path)
 
 
-def test_gen_leaks_no_key(tmp_path):
-    proc = run_cli_with_canary(["gen", "--kind", "complexity", "--per-level", "1", "--seed", "3", "--out",
-                                tmp_path / "gen"], cwd=tmp_path, debug=True)
+def test_bench_refused_key_echoed_back_leaks_nothing(tmp_path):
+    """bench writes fallbacks to results.csv and report.md: a refusal that
+    echoes the key must reach neither. (render and gen never read a key, so
+    a canary test of them could not fail.)"""
+    data = tmp_path / "data" / "level_1"
+    data.mkdir(parents=True)
+    (data / "query_1.json").write_text(DEMO.read_text())
+    out = tmp_path / "bench"
+    with FakeModelServer(responder=echo_key_401) as server:
+        proc = run_cli_with_canary(["bench", "--dataset", tmp_path / "data", "--methods", "astar,llm-astar",
+                                    "--llm", "custom:fake-llm", "--llm-base-url", server.base_url,
+                                    "--api-key-env", KEY_ENV, "--out", out], cwd=tmp_path, debug=True)
+        assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
     assert proc.returncode == 0, proc.stderr
+    results = (out / "results.csv").read_text()
+    assert "AuthError" in results and "HTTP 401" in results
     assert_no_canary(proc, tmp_path)

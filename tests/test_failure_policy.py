@@ -1,0 +1,111 @@
+"""The failure policy (SPEC section 6), one case each, against a real model
+server on 127.0.0.1: what the result holds when a stage fails, checked
+against an independent plain A* (the core with no waypoints) and the
+waypoints the stage should have left. A replay-cache miss is an error."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import mmp_astar
+from mmp_astar.cache import ResponseCache
+from mmp_astar.client import ClientSettings
+from mmp_astar.errors import CacheMiss
+from mmp_astar.pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
+from model_server import FakeModelServer, Reply, chat_reply, has_images
+
+DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
+QUICK = ClientSettings(connect_timeout_s=1.0, read_timeout_s=1.0, total_timeout_s=1.0, max_retries=0,
+                       max_retry_time_s=1.5)
+LLM_OK = "Generated Path: [[4, 55], [14, 12], [40, 10], [95, 4]]"
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return mmp_astar.load_map(str(DEMO))
+
+
+def plan(demo, responder, *, vlm=True, settings=QUICK, script=()):
+    start, goal, _ = demo.queries[0]
+    with FakeModelServer(list(script), responder=responder) as server:
+        ep = Endpoint(base_url=server.base_url, settings=settings)
+        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:l", ep),
+                          vlm=make_vlm_stage("custom:v", ep, size=64) if vlm else "none", alpha=0.7)
+        result = planner.plan(demo, start, goal)
+        requests = server.chat_requests
+    return result, requests
+
+
+def assert_plain_astar(demo, r):
+    start, goal, _ = demo.queries[0]
+    a = mmp_astar.search(demo.grid, start, goal)
+    assert r.waypoints == [start, goal]
+    assert (r.search.operations, r.search.storage, r.search.path) == (a.operations, a.storage, a.path)
+
+
+def test_no_usable_llm_waypoint_is_plain_astar(demo):
+    # Every point is on a wall or outside the map: validation drops them all.
+    blocked = [(x, y) for y in range(demo.height) for x in range(demo.width) if demo.occupancy[y, x]][:3]
+    text = "Generated Path: " + str([list(p) for p in blocked] + [[500, 500], [-3, 2]])
+    r, reqs = plan(demo, lambda q: chat_reply(text), vlm=True)
+    assert r.fallbacks == ["no usable LLM waypoints -> A*"]
+    assert r.llm_waypoints == [] and len(r.dropped) == 5
+    assert not any(has_images(q) for q in reqs)  # no VLM call for nothing to judge
+    assert_plain_astar(demo, r)
+
+
+def test_vlm_keeping_nothing_is_plain_astar(demo):
+    def answer(q):
+        return chat_reply('{"selected_waypoints": [], "final_reasoning": "all bad"}' if has_images(q) else LLM_OK)
+
+    r, _ = plan(demo, answer)
+    assert r.fallbacks == ["vlm kept no waypoint -> A*"]
+    assert r.llm_waypoints == [(14, 12), (40, 10)] and r.vlm_selected == []
+    assert_plain_astar(demo, r)
+
+
+@pytest.mark.parametrize("reply, error", [
+    (Reply(404, {"error": {"message": "no such model"}}), "EndpointError"),
+    (Reply(401, {"error": {"message": "bad key"}}), "AuthError"),
+    (Reply(200, b"{}", delay_s=10), "EndpointTimeout"),
+    (Reply(200, b"<html>not json</html>"), "EndpointError"),
+])
+def test_llm_endpoint_failures_are_plain_astar(demo, reply, error):
+    r, reqs = plan(demo, lambda q: reply)
+    [fallback] = r.fallbacks
+    assert fallback.startswith(f"llm failed ({error}:") and fallback.endswith("-> A*"), fallback
+    assert r.llm_waypoints == [] and r.vlm_selected is None
+    assert len(reqs) == 1  # no VLM call after a failed LLM
+    assert_plain_astar(demo, r)
+
+
+@pytest.mark.parametrize("vlm_reply", [
+    "I like waypoint three best.",                       # no selection at all
+    '{"selected_waypoints": "all of them"}',              # wrong type
+])
+def test_garbage_vlm_reply_keeps_every_llm_waypoint(demo, vlm_reply):
+    def answer(q):
+        return chat_reply(vlm_reply if has_images(q) else LLM_OK)
+
+    r, _ = plan(demo, answer)
+    [fallback] = r.fallbacks
+    assert fallback.startswith("vlm failed (ModelOutputError:") and fallback.endswith("all LLM waypoints kept")
+    assert r.vlm_selected == [(14, 12), (40, 10)]
+    start, goal, _ = demo.queries[0]
+    direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=0.7)
+    assert r.waypoints == [start, (14, 12), (40, 10), goal]
+    assert (r.search.operations, r.search.path) == (direct.operations, direct.path)
+    assert r.replies["vlm"] == vlm_reply
+
+
+def test_vlm_replay_miss_is_an_error_not_a_fallback(demo, tmp_path):
+    cache = tmp_path / "c.sqlite"
+    ResponseCache(str(cache), mode="rw")  # an empty cache file
+    start, goal, _ = demo.queries[0]
+    ep = Endpoint(cache_path=str(cache), settings=QUICK)
+    planner = Planner(method="mmp-astar", llm=mmp_astar.pipeline.GivenWaypoints([(14, 12), (40, 10)]),
+                      vlm=make_vlm_stage("replay:custom:v", ep, size=64))
+    with pytest.raises(CacheMiss):
+        planner.plan(demo, start, goal)
