@@ -30,7 +30,7 @@ def test_render_does_not_follow_a_link_planted_at_the_old_tmp_name(tmp_path):
     victim = tmp_path / "victim.txt"
     victim.write_text("precious\n")
     (out / "p.png.tmp").symlink_to(victim)
-    done = _cli("render", "--map", str(DEMO), "--out", str(out / "p.png"), "--size", "64")
+    done = _cli("render", "--map", str(DEMO), "--out", str(out / "p.png"), "--size", "128")
     assert done.returncode == 0, done.stderr
     assert victim.read_text() == "precious\n"
     assert (out / "p.png.tmp").is_symlink() and os.readlink(out / "p.png.tmp") == str(victim)
@@ -104,7 +104,7 @@ def test_bad_out_paths_are_one_line_exit_2(tmp_path, where, needle):
     (tmp_path / "a_dir.png").mkdir()
     out = {"folder": tmp_path / "a_dir.png", "under_file": tmp_path / "a_file" / "p.png",
            "missing": tmp_path / "nope" / "p.png"}[where]
-    done = _cli("render", "--map", str(DEMO), "--out", str(out), "--size", "64")
+    done = _cli("render", "--map", str(DEMO), "--out", str(out), "--size", "128")
     assert done.returncode == 2 and needle in done.stderr, done.stderr
     assert done.stderr.count("\n") == 1
 
@@ -115,7 +115,7 @@ def test_unwritable_out_folder_is_one_line_exit_2(tmp_path):
     ro.mkdir()
     ro.chmod(0o500)
     try:
-        done = _cli("render", "--map", str(DEMO), "--out", str(ro / "p.png"), "--size", "64")
+        done = _cli("render", "--map", str(DEMO), "--out", str(ro / "p.png"), "--size", "128")
     finally:
         ro.chmod(0o700)
     assert done.returncode == 2 and "cannot write" in done.stderr, done.stderr

@@ -144,7 +144,12 @@ PYBIND11_MODULE(_core, m) {
       if (p) std::rethrow_exception(p);
     } catch (const mmp::InputError& e) {
       py::object cls = py::module_::import("mmp_astar.errors").attr("InputError");
-      PyErr_SetString(cls.ptr(), e.what());
+      // A message may quote bytes of the input that are not UTF-8 (PyErr_SetString
+      // would then raise UnicodeDecodeError instead): decode them with replacement.
+      const std::string what = e.what();
+      py::object msg = py::reinterpret_steal<py::object>(
+          PyUnicode_DecodeUTF8(what.data(), static_cast<Py_ssize_t>(what.size()), "replace"));
+      PyErr_SetObject(cls.ptr(), msg.ptr());
     }
   });
 

@@ -23,6 +23,13 @@ Point = Tuple[int, int]
 # ------------------------------------------------------------------ helpers
 
 
+def one_line(text: str, limit: int = 400) -> str:
+    """``text`` safe for one terminal line: control characters (newlines, ANSI
+    escapes from a file or map name) shown escaped, at most ``limit`` characters."""
+    out = "".join(c if c.isprintable() else ascii(c)[1:-1] for c in str(text)[: 4 * limit])
+    return out if len(out) <= limit else out[: limit - 3] + "..."
+
+
 def parse_point(text: str, what: str) -> Point:
     """``X,Y`` as on the command line (the same parser as ``mmp_plan``)."""
     from ._core import parse_point as core_parse_point
@@ -140,7 +147,7 @@ def _fmt_points(points) -> str:
 
 
 def _summary(scene, start, goal, results, primary: str) -> str:
-    lines = [f"map: {scene.name} ({scene.width} x {scene.height}, {scene.format}), "
+    lines = [f"map: {one_line(scene.name)} ({scene.width} x {scene.height}, {scene.format}), "
              f"start {start} -> goal {goal}"]
     astar = results.get("astar")
     header = f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9}"
@@ -162,10 +169,10 @@ def _summary(scene, start, goal, results, primary: str) -> str:
         lines.append(f"VLM ({r.vlm}): kept {len(r.vlm_selected)} {_fmt_points(r.vlm_selected)}")
     if r.method != "astar":
         lines.append(f"target list used ({r.method}, alpha {r.alpha:g}): {_fmt_points(r.waypoints)}")
-    fallbacks = sorted({f for res in results.values() for f in res.fallbacks})
+    fallbacks = sorted({one_line(f) for res in results.values() for f in res.fallbacks})
     lines.append("fallbacks: " + ("; ".join(fallbacks) if fallbacks else "none"))
     for note in r.notes:
-        lines.append(f"note: {note}")
+        lines.append(f"note: {one_line(note)}")
     t = r.timings
     lines.append("time: " + ", ".join(f"{k[:-2]} {1000 * v:.1f} ms" for k, v in t.items()))
     return "\n".join(lines)
@@ -240,7 +247,7 @@ def cmd_plan(args) -> int:
     else:
         print(_summary(scene, start, goal, results, args.method))
         if out_image:
-            print(f"picture: {out_image}")
+            print(f"picture: {one_line(out_image)}")
     return 0
 
 
@@ -255,10 +262,16 @@ def cmd_render(args) -> int:
     scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal,
                                       args.threshold)
     waypoints = parse_points(args.waypoints, "--waypoints") if args.waypoints else []
+    from .render import vlm_layout
+
+    canvas = vlm_layout(scene, size=args.size, ticks=args.ticks).canvas
+    if max(canvas) > args.size:  # one pixel per cell at least: cells are never merged (render.py)
+        raise InputError(f"--size {args.size}: the {scene.width} x {scene.height} map needs {max(canvas)} px "
+                         f"at one pixel per cell; give a larger --size (at most 8192)")
     clean, marked = vlm_images(scene, start, goal, waypoints, size=args.size, ticks=args.ticks)
     kind = args.kind or ("waypoints" if waypoints else "clean")
     _write_image(marked if kind == "waypoints" else clean, args.out)
-    print(f"wrote {args.out} ({kind} image, {clean.width} x {clean.height} px)")
+    print(f"wrote {one_line(args.out)} ({kind} image, {clean.width} x {clean.height} px)")
     return 0
 
 
@@ -274,7 +287,8 @@ def cmd_gen(args) -> int:
     else:
         files = summary["files"]
         per_group = ", ".join(f"{g} {n}" for g, n in files.items())
-        print(f"wrote {sum(files.values())} query files to {args.out} ({args.kind}, seed {args.seed}): {per_group}")
+        print(f"wrote {sum(files.values())} query files to {one_line(args.out)} ({args.kind}, seed {args.seed}): "
+              f"{per_group}")
     return 0
 
 
@@ -430,16 +444,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         from . import config
 
-        args.settings = config.load(args.config if args.config else config.default_path())
+        # Only plan and bench read settings: a broken config file must not stop gen or render.
+        uses_settings = args.command in ("plan", "bench")
+        path = (args.config if args.config else config.default_path()) if uses_settings else None
+        args.settings = config.load(path)
         config.resolve(args, args.settings)
         return args.func(args)
     except InputError as exc:
-        print(f"mmp: error: {exc}", file=sys.stderr)
+        print(f"mmp: error: {one_line(exc, 2000)}", file=sys.stderr)
         if args.debug:
             traceback.print_exc()
         return 2
     except MMPError as exc:
-        print(f"mmp: error: {exc}", file=sys.stderr)
+        print(f"mmp: error: {one_line(exc, 2000)}", file=sys.stderr)
         if args.debug:
             traceback.print_exc()
         return 1
@@ -451,7 +468,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug: still one line unless --debug
-        print(f"mmp: internal error: {exc.__class__.__name__}: {exc} (rerun with --debug)", file=sys.stderr)
+        print(f"mmp: internal error: {exc.__class__.__name__}: {one_line(exc, 2000)} (rerun with --debug)",
+              file=sys.stderr)
         if args.debug:
             traceback.print_exc()
         return 1

@@ -289,7 +289,10 @@ def _safe_url(url: str) -> str:
     """The URL without user info, query or fragment, for messages (a key may hide there)."""
     parts = urlsplit(url)
     host = parts.hostname or ""
-    port = f":{parts.port}" if parts.port else ""
+    try:
+        port = f":{parts.port}" if parts.port else ""
+    except ValueError:  # not a port number: shown as given
+        port = ":" + parts.netloc.rpartition(":")[2]
     return f"{parts.scheme}://{host}{port}{parts.path}"
 
 
@@ -375,6 +378,15 @@ class ChatClient:
             raise InputError(f"base URL must be http(s)://host[:port]/path, got {_safe_url(base_url or '')!r}")
         if parts.username or parts.password:
             raise InputError("base URL must not contain a user name or password; use api_key_env")
+        try:
+            port = parts.port
+        except ValueError:
+            port = -1
+        if port is not None and not 1 <= port <= 65535:
+            raise InputError(f"base URL {_safe_url(base_url)!r}: the port is not a number in 1..65535") from None
+        if parts.query or parts.fragment:
+            # "/chat/completions" would be appended to the query, not the path.
+            raise InputError(f"base URL {_safe_url(base_url)!r} must not have a query (?...) or fragment (#...)")
         self.base_url = base_url.rstrip("/")
         self.url = self.base_url + "/chat/completions"
         self.model = model
@@ -385,6 +397,10 @@ class ChatClient:
         self._sleep = sleep
 
         key = os.environ.get(api_key_env, "").strip() if api_key_env else ""
+        if key and not all(" " < c <= "~" for c in key):
+            # The key travels in an HTTP header: printable ASCII only (requests
+            # would fail mid-call with UnicodeEncodeError). The key is not quoted.
+            raise InputError(f"the API key in {api_key_env} has characters other than printable ASCII")
         if key_required and not key:
             raise AuthError(
                 f"provider {provider!r} needs an API key: set the environment variable "

@@ -64,7 +64,10 @@ def load(path: Optional[os.PathLike]) -> dict:
     """The validated config file as {"defaults": {...}, "providers": {name: {...}}} ({} without a file)."""
     if path is None:
         return {"defaults": {}, "providers": {}}
-    path = Path(path).expanduser()
+    try:
+        path = Path(path).expanduser()
+    except RuntimeError:  # "~nosuchuser/...": no such home folder
+        raise InputError(f"config path {str(path)!r}: cannot expand '~' (no such user or no home folder)") from None
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -130,7 +133,11 @@ def resolve(args, config: dict) -> None:
             value = config["defaults"][name]
             value = _convert(value, name, f"config defaults.{name}")
             if name == "cache" and value != "off":
-                value = str(Path(value).expanduser())
+                try:
+                    value = str(Path(value).expanduser())
+                except RuntimeError:
+                    raise InputError(f"config defaults.cache {value!r}: cannot expand '~' "
+                                     "(no such user or no home folder)") from None
         else:
             value = default
         setattr(args, name, value)

@@ -46,6 +46,11 @@ class ModelOutputError(ModelError):
     """The model answered, but nothing usable could be parsed from the answer."""
 
 
+class PromptTooLarge(ModelError):
+    """The prompt would be over the token budget: the model is not called
+    (a paid endpoint would bill it). The failure policy then plans with A*."""
+
+
 class CacheError(MMPError):
     """The response cache cannot be used (corrupt or locked file)."""
 

@@ -8,6 +8,7 @@ JSON and MovingAI files; images and ROS map YAML are read here with Pillow.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
@@ -165,11 +166,27 @@ def _load_image(path: str, *, threshold: int = 128, **_options) -> List[Scene]:
     return [Scene.from_array(gray < threshold, name=os.path.basename(path), fmt="image")]
 
 
+def _strip_yaml_comment(line: str) -> str:
+    """The line without its comment: as in YAML, '#' starts one only at the
+    line's start or after whitespace, outside quotes ("image: my#map.png" is a
+    file name)."""
+    quote = None
+    for i, c in enumerate(line):
+        if quote:
+            if c == quote:
+                quote = None
+        elif c in "'\"":
+            quote = c
+        elif c == "#" and (i == 0 or line[i - 1] in " \t"):
+            return line[:i]
+    return line
+
+
 def _parse_flat_yaml(text: str, path: str) -> Dict[str, str]:
     # ROS map_server files are flat "key: value" lines; no YAML library needed.
     out: Dict[str, str] = {}
     for number, raw in enumerate(text.splitlines(), 1):
-        line = raw.split("#", 1)[0].strip()
+        line = _strip_yaml_comment(raw).strip()
         if not line:
             continue
         if ":" not in line:
@@ -201,15 +218,21 @@ def _load_ros_yaml(path: str, **_options) -> List[Scene]:
 
     occupied = number("occupied_thresh", 0.65)
     free = number("free_thresh", 0.196)
-    negate = meta.get("negate", "0").lower() in ("1", "true", "yes")
+    negate_text = meta.get("negate", "0").lower()
+    if negate_text not in ("0", "1", "true", "false", "yes", "no"):
+        raise InputError(f"{path}: negate must be 0 or 1 (or true/false), got {meta['negate']!r}")
+    negate = negate_text in ("1", "true", "yes")
     if not 0 <= free <= occupied <= 1:
         raise InputError(f"{path}: need 0 <= free_thresh <= occupied_thresh <= 1")
+    resolution = number("resolution", 1.0)
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise InputError(f"{path}: resolution must be a finite number > 0, got {meta.get('resolution')!r}")
     image_path = os.path.join(os.path.dirname(path), meta["image"])
     gray = _image_occupancy(image_path, 128).astype(np.float64)
     p = gray / 255.0 if negate else (255.0 - gray) / 255.0
     blocked = ~(p < free)  # occupied and unknown
     scene = Scene.from_array(blocked, name=os.path.basename(path), fmt="ros")
-    scene.metadata.update(resolution=number("resolution", 1.0), origin=meta.get("origin"),
+    scene.metadata.update(resolution=resolution, origin=meta.get("origin"),
                           image=image_path)
     return [scene]
 

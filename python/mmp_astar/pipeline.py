@@ -156,23 +156,37 @@ class CoarseLLM:
                         guide_operations=int(g.operations), note=g.note)
 
 
+# The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
+# LLM: the barrier text of a 1000 x 1000 random map is about a million, which a
+# paid endpoint would bill before refusing it. The paper's largest maps (240 x
+# 400) need a few thousand.
+MAX_PROMPT_TOKENS = 32000
+
+
 class ModelLLM:
     """An LLM behind an OpenAI-compatible endpoint."""
 
     def __init__(self, client, *, prompt: str = "standard", include_size: bool = False,
-                 token_budget: Optional[int] = None, name: Optional[str] = None):
+                 token_budget: Optional[int] = None, name: Optional[str] = None,
+                 max_prompt_tokens: int = MAX_PROMPT_TOKENS):
         self.client = client
         self.prompt = prompt
         self.include_size = include_size
         self.token_budget = token_budget
+        self.max_prompt_tokens = max_prompt_tokens
         self.name = name or f"{client.provider}:{client.model}"
 
     def propose(self, scene, start, goal) -> Proposal:
+        from .errors import PromptTooLarge
         from .parsing import parse_llm_waypoints
-        from .prompts import render_llm_prompt
+        from .prompts import estimate_tokens, render_llm_prompt
 
         prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size,
                                    token_budget=self.token_budget)
+        tokens = estimate_tokens(prompt.text)
+        if tokens > self.max_prompt_tokens:
+            raise PromptTooLarge(f"the prompt is about {tokens} tokens, over the budget of "
+                                 f"{self.max_prompt_tokens}; the LLM was not called")
         res = self.client.complete(prompt.text)
         usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
                  "cached": res.cached}
