@@ -419,6 +419,14 @@ def test_force_in_a_project_folder_replaces_only_what_gen_writes(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["project"]  # no temp folders left
 
 
+@pytest.mark.parametrize("below", ["sub", "sub/deeper"])
+def test_out_dir_under_a_file_is_an_input_error(tmp_path, below):
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(InputError, match="cannot create the dataset folder"):
+        D.generate("complexity", 1, 0, tmp_path / "afile" / below)
+    assert (tmp_path / "afile").read_text() == "x"
+
+
 def test_force_refuses_a_file_where_a_group_folder_goes(tmp_path):
     out = tmp_path / "out"
     out.mkdir()

@@ -918,8 +918,11 @@ def _write(out: Path, kind: str, per_level: int, seed: int) -> dict:
         raise InputError(f"{out}: refusing to write a dataset over the file-system root")
     groups = build(kind, per_level, seed)  # before touching the disk: a bad seed leaves nothing
     manifest = _manifest(kind, per_level, seed, groups)
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=str(parent)))
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=str(parent)))
+    except OSError as exc:  # a file on the way, no permission, read-only file system
+        raise InputError(f"{out}: cannot create the dataset folder here ({exc.strerror})") from None
     try:
         for name, (_, files) in groups.items():
             d = tmp / name
