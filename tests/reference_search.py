@@ -13,13 +13,22 @@ import math
 MOTIONS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 
-def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=False):
+def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=False, diagonal="always",
+                     switch_on_free_only=False, admissible_finish=False):
     """blocked: set of (x, y) cells (the map's border included); the map is
     assumed closed by its border so neighbours never leave it.
+
+    Options beyond the authors' code, from their one-line definitions in the
+    core's SearchOptions: ``diagonal="no-corner-cut"`` (a diagonal step needs
+    both cells beside it free; otherwise the cell is generated like a blocked
+    one), ``switch_on_free_only`` (only a collision-free step onto the target
+    advances it) and ``admissible_finish`` (no waypoint term once the target
+    is the goal).
 
     compat=True is the published LLM-A* (SPEC section 5, compat llm-astar):
     ``waypoints`` is the full target list that ``llm_astar_targets`` builds,
     used as it is, and the goal term is doubled even when it holds no waypoint."""
+    assert diagonal in ("always", "no-corner-cut")
     start, goal = tuple(start), tuple(goal)
     if compat:
         targets = [tuple(w) for w in waypoints]
@@ -40,6 +49,8 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=Fa
         if not guided:
             return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
         t = target()
+        if admissible_finish and t == goal:
+            return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
         h = math.hypot(goal[0] - s[0], goal[1] - s[1])
         ht = math.hypot(t[0] - s[0], t[1] - s[1])
         return g[s] + (h + alpha ** state["k"] * ht)
@@ -60,7 +71,10 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=Fa
             break
         for dx, dy in MOTIONS:
             n = (s[0] + dx, s[1] + dy)
-            if n == target() and target() != goal:
+            free_step = n not in blocked
+            if free_step and diagonal == "no-corner-cut" and dx and dy:
+                free_step = (s[0] + dx, s[1]) not in blocked and (s[0], s[1] + dy) not in blocked
+            if n == target() and target() != goal and (free_step or not switch_on_free_only):
                 state["i"] += 1
                 state["k"] += 1
                 switches.append((pops, s, n))
@@ -70,7 +84,7 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=Fa
                 continue
             if n not in g:
                 g[n] = math.inf
-            step = math.inf if n in blocked else math.hypot(dx, dy)
+            step = math.hypot(dx, dy) if free_step else math.inf
             new_cost = g[s] + step
             if new_cost < g[n]:
                 g[n] = new_cost
