@@ -18,7 +18,10 @@ import pytest
 
 from model_server import FakeModelServer, chat_reply, has_images
 
-distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
+if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+    import distributed  # in CI the dask extra is part of the set-up: a skip would hide every test here
+else:
+    distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
 
 # Orchestration in many processes: not rerun under the sanitized extension (scripts/test.sh).
 pytestmark = pytest.mark.cluster
