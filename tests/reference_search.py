@@ -13,9 +13,11 @@ import math
 MOTIONS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 
-def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
+def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None):
     """blocked: set of (x, y) cells (the map's border included); the map is
-    assumed closed by its border so neighbours never leave it."""
+    assumed closed by its border so neighbours never leave it. ``weights``:
+    a function (k, targets) -> weight of the waypoint term, for decay
+    schedules other than the paper's alpha**k."""
     start, goal = tuple(start), tuple(goal)
     targets = [start] + [tuple(w) for w in waypoints if tuple(w) not in blocked] + [goal]
     state = {"i": 1, "k": 0}
@@ -33,7 +35,8 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0):
         t = target()
         h = math.hypot(goal[0] - s[0], goal[1] - s[1])
         ht = math.hypot(t[0] - s[0], t[1] - s[1])
-        return g[s] + (h + alpha ** state["k"] * ht)
+        wk = alpha ** state["k"] if weights is None else weights(state["k"], targets)
+        return g[s] + (h + wk * ht)
 
     g = {start: 0.0}
     parent = {start: start}

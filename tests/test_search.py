@@ -126,6 +126,77 @@ def test_reference_counts_match_independent_implementation(dataset_path):
     assert with_switches > 100 and stale_seen > 50  # the interesting rules were exercised
 
 
+def _schedule_weight(decay, alpha):
+    """The decay schedules of SPEC/search.hpp written out again, independently:
+    (k, targets) -> weight of the waypoint term while targets[k + 1] is the target."""
+    def weight(k, targets):
+        n = len(targets) - 2
+        legs = [math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) for a, b in zip(targets, targets[1:])]
+        if decay == "per-switch":
+            e = k
+        elif decay == "normalised" or sum(legs) == 0:
+            e = k / n
+        else:  # progress: share of the guide polyline passed
+            e = sum(legs[:k]) / sum(legs)
+        return alpha ** e
+    return weight
+
+
+def test_waypoint_weights_by_hand():
+    # Targets (0,0) -> (3,4) -> (3,10) -> (9,10): legs 5, 6, 6 (total 17), n = 2.
+    targets = [(0, 0), (3, 4), (3, 10), (9, 10)]
+    got = {d: mmp_astar._core.waypoint_weights(d, 0.5, targets) for d in ("per-switch", "normalised", "progress")}
+    assert got["per-switch"] == [1.0, 0.5, 0.25]
+    assert got["normalised"] == pytest.approx([1.0, 0.5 ** 0.5, 0.5])
+    assert got["progress"] == pytest.approx([1.0, 0.5 ** (5 / 17), 0.5 ** (11 / 17)])
+    # One waypoint: normalised is per-switch; a zero-length guide falls back to k / n.
+    assert mmp_astar._core.waypoint_weights("normalised", 0.7, [(0, 0), (2, 0), (5, 0)]) == [1.0, 0.7]
+    assert mmp_astar._core.waypoint_weights("progress", 0.5, [(1, 1), (1, 1), (1, 1)]) == [1.0, 0.5]
+    with pytest.raises(InputError, match="decay schedule 'linear'"):
+        mmp_astar.search(np.zeros((5, 5), bool), (0, 0), (4, 4), waypoints=[(2, 2)], decay="linear")
+
+
+@pytest.mark.parametrize("decay", ["normalised", "progress"])
+def test_decay_schedules_match_independent_implementation(dataset_path, decay):
+    """Each schedule's search equals the plain re-implementation fed the
+    schedule's weights, query by query; and the schedule changes the search."""
+    scenes = mmp_astar.load_maps(str(dataset_path))
+    rng = random.Random(12)
+    compared = differs = 0
+    for scene in scenes[1::5]:  # 20 maps x 10 queries
+        blocked = _blocked_set(scene)
+        for q in scene.queries:
+            wps = [(rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2))
+                   for _ in range(rng.randint(2, 5))]
+            ref = reference_search(blocked, q.start, q.goal, wps, 0.7, weights=_schedule_weight(decay, 0.7))
+            got = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7, decay=decay)
+            assert (got.found, got.operations, got.storage, got.path) == (
+                ref["found"], ref["operations"], ref["storage"], ref["path"]), (scene.name, q, wps)
+            assert [(s.operation, s.expanded, s.reached) for s in got.switches] == ref["switches"]
+            per_switch = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7)
+            differs += per_switch.operations != got.operations
+            compared += 1
+    assert compared == 200
+    assert differs > 20
+
+
+def test_fast_mode_is_the_deep_ties_bundle():
+    # 4-connected, Manhattan, empty map: every monotone cell has f = C*; the
+    # deep-ties rule expands one cell per step, the reference rule sweeps.
+    occ = np.zeros((20, 30), dtype=bool)
+    kw = dict(diagonal="never", heuristic="manhattan")
+    fast = mmp_astar.search(occ, (0, 0), (29, 19), mode="fast", **kw)
+    assert fast.found and fast.expansions == 29 + 19 + 1
+    assert fast.operations == fast.expansions  # stale pops skipped
+    ref = mmp_astar.search(occ, (0, 0), (29, 19), **kw)
+    assert ref.length == fast.length and ref.expansions > 3 * fast.expansions
+    assert mmp_astar.search(occ, (0, 0), (29, 19), mode="reference", **kw).expansions == ref.expansions
+    batch = mmp_astar.search_batch(occ, [((0, 0), (29, 19), [])], mode="fast", **kw)
+    assert batch[0].expansions == fast.expansions
+    with pytest.raises(InputError, match="search mode 'quick'"):
+        mmp_astar.search(occ, (0, 0), (5, 5), mode="quick")
+
+
 def test_all_dataset_queries_solved_collision_free(dataset_path):
     scenes = mmp_astar.load_maps(str(dataset_path))
     total = 0

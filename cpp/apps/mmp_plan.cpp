@@ -18,9 +18,11 @@ namespace {
 
 const char* kUsage =
     "usage: mmp_plan --map PATH [--map-index M] [--query-index N] [--start X,Y] [--goal X,Y]\n"
-    "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--weight W]\n"
+    "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--decay per-switch|normalised|progress]\n"
+    "                [--weight W]\n"
     "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
-    "                [--prefer-larger-g] [--skip-stale] [--switch-on-free-only] [--admissible-finish]\n"
+    "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
+    "                [--switch-on-free-only] [--admissible-finish]\n"
     "                [--indent N]\n"
     "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
     "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
@@ -63,9 +65,11 @@ int run(int argc, char** argv) {
     else if (arg == "--goal") goal_text = value();
     else if (arg == "--waypoints") waypoints_text = value();
     else if (arg == "--alpha") options.alpha = parse_number(value(), arg);
+    else if (arg == "--decay") options.decay = mmp::parse_decay(value());
     else if (arg == "--weight") options.weight = parse_number(value(), arg);
     else if (arg == "--heuristic") options.heuristic = mmp::parse_heuristic(value());
     else if (arg == "--diagonal") options.diagonal = mmp::parse_diagonal(value());
+    else if (arg == "--mode") mmp::apply_mode(value(), options);  // fast = --prefer-larger-g --skip-stale
     else if (arg == "--prefer-larger-g") options.prefer_larger_g = true;
     else if (arg == "--skip-stale") options.skip_stale = true;
     else if (arg == "--switch-on-free-only") options.switch_on_free_only = true;
@@ -97,6 +101,7 @@ int run(int argc, char** argv) {
   out["start"] = {start.x(), start.y()};
   out["goal"] = {goal.x(), goal.y()};
   out["alpha"] = options.alpha;
+  out["decay"] = mmp::to_string(options.decay);
   out["weight"] = options.weight;
   out["heuristic"] = mmp::to_string(options.heuristic);
   out["diagonal"] = mmp::to_string(options.diagonal);

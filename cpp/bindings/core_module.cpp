@@ -94,8 +94,10 @@ py::array_t<bool> occupancy_of(const mmp::Grid& g) {
 
 mmp::SearchOptions make_options(double alpha, const std::string& heuristic, const std::string& diagonal,
                                 double weight, bool prefer_larger_g, bool skip_stale,
-                                bool switch_on_free_only, bool admissible_finish, bool record_sets) {
+                                bool switch_on_free_only, bool admissible_finish, bool record_sets,
+                                const std::string& decay) {
   mmp::SearchOptions o;
+  o.decay = mmp::parse_decay(decay);
   o.alpha = alpha;
   o.heuristic = mmp::parse_heuristic(heuristic);
   o.diagonal = mmp::parse_diagonal(diagonal);
@@ -113,9 +115,10 @@ mmp::SearchOptions make_options(double alpha, const std::string& heuristic, cons
 mmp::SearchResult search_with(mmp::Searcher& s, const Point& start, const Point& goal,
                               const std::vector<Point>& waypoints, double alpha, const std::string& heuristic,
                               const std::string& diagonal, double weight, bool prefer_larger_g, bool skip_stale,
-                              bool switch_on_free_only, bool admissible_finish, bool record_sets) {
+                              bool switch_on_free_only, bool admissible_finish, bool record_sets,
+                              const std::string& decay) {
   const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                switch_on_free_only, admissible_finish, record_sets);
+                                switch_on_free_only, admissible_finish, record_sets, decay);
   const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
   const auto ws = to_cells(waypoints, "waypoint");
   py::gil_scoped_release release;
@@ -132,7 +135,7 @@ py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
   py::arg("alpha") = 1.0, py::arg("heuristic") = "euclidean", py::arg("diagonal") = "always",   \
       py::arg("weight") = 1.0, py::arg("prefer_larger_g") = false, py::arg("skip_stale") = false, \
       py::arg("switch_on_free_only") = false, py::arg("admissible_finish") = false,              \
-      py::arg("record_sets") = false
+      py::arg("record_sets") = false, py::arg("decay") = "per-switch"
 
 }  // namespace
 
@@ -216,10 +219,10 @@ PYBIND11_MODULE(_core, m) {
       [](const mmp::Grid& grid, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
          double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
          bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
-         bool record_sets) {
+         bool record_sets, const std::string& decay) {
         mmp::Searcher searcher(grid);
         return search_with(searcher, start, goal, waypoints, alpha, heuristic, diagonal, weight, prefer_larger_g,
-                           skip_stale, switch_on_free_only, admissible_finish, record_sets);
+                           skip_stale, switch_on_free_only, admissible_finish, record_sets, decay);
       },
       py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
       py::kw_only(), MMP_OPTION_ARGS);
@@ -229,9 +232,9 @@ PYBIND11_MODULE(_core, m) {
       [](const mmp::Grid& grid, const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries,
          unsigned threads, double alpha, const std::string& heuristic, const std::string& diagonal,
          double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
-         bool admissible_finish, bool record_sets) {
+         bool admissible_finish, bool record_sets, const std::string& decay) {
         const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                      switch_on_free_only, admissible_finish, record_sets);
+                                      switch_on_free_only, admissible_finish, record_sets, decay);
         std::vector<mmp::QuerySpec> specs;
         specs.reserve(queries.size());
         for (const auto& q : queries) {
@@ -243,6 +246,24 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0, MMP_OPTION_ARGS);
 
+  m.def(
+      "waypoint_weights",
+      [](const std::string& decay, double alpha, const std::vector<Point>& targets) {
+        return mmp::waypoint_weights(mmp::parse_decay(decay), alpha, to_cells(targets, "target"));
+      },
+      py::arg("decay"), py::arg("alpha"), py::arg("targets"),
+      "Weights of the waypoint term per decay step k for the target list [start, w_1 .. w_n, goal].");
+  m.def(
+      "mode_options",
+      [](const std::string& name) {
+        mmp::SearchOptions o;
+        mmp::apply_mode(name, o);
+        py::dict out;
+        out["prefer_larger_g"] = o.prefer_larger_g;
+        out["skip_stale"] = o.skip_stale;
+        return out;
+      },
+      py::arg("name"), "The option keywords a search mode stands for.");
   m.def("set_pool_cache_limit", &mmp::set_pool_cache_limit, py::arg("nbytes"),
         "Bytes of search pools kept for the next search on a map of the same shape "
         "(0 frees them and keeps none); returns the previous limit.");

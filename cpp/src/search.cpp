@@ -36,6 +36,22 @@ Diagonal parse_diagonal(const std::string& name) {
   throw InputError("diagonal policy '" + name + "' is not one of always, no-corner-cut, never");
 }
 
+Decay parse_decay(const std::string& name) {
+  if (name == "per-switch") return Decay::PerSwitch;
+  if (name == "normalised" || name == "normalized") return Decay::Normalised;
+  if (name == "progress") return Decay::Progress;
+  throw InputError("decay schedule '" + name + "' is not one of per-switch, normalised, progress");
+}
+
+const char* to_string(Decay d) {
+  switch (d) {
+    case Decay::PerSwitch: return "per-switch";
+    case Decay::Normalised: return "normalised";
+    case Decay::Progress: return "progress";
+  }
+  return "?";
+}
+
 const char* to_string(Heuristic h) {
   switch (h) {
     case Heuristic::Euclidean: return "euclidean";
@@ -52,6 +68,16 @@ const char* to_string(Diagonal d) {
     case Diagonal::Never: return "never";
   }
   return "?";
+}
+
+void apply_mode(const std::string& name, SearchOptions& options) {
+  if (name == "reference") return;
+  if (name == "fast") {
+    options.prefer_larger_g = true;
+    options.skip_stale = true;
+    return;
+  }
+  throw InputError("search mode '" + name + "' is not one of reference, fast");
 }
 
 namespace {
@@ -159,6 +185,29 @@ class OpenList : public std::priority_queue<E, std::vector<E>, Later<E>> {
 enum State : std::uint32_t { kGenerated = 1, kOpen = 2, kClosed = 3 };
 
 }  // namespace
+
+std::vector<double> waypoint_weights(Decay decay, double alpha, const std::vector<Cell>& targets) {
+  const std::size_t n = targets.size() < 2 ? 0 : targets.size() - 2;
+  std::vector<double> legs;  // legs[i] = |t_i t_i+1|
+  double total = 0.0;
+  for (std::size_t i = 0; i + 1 < targets.size(); ++i) {
+    legs.push_back(Euclidean::dist(targets[i + 1].x() - targets[i].x(), targets[i + 1].y() - targets[i].y()));
+    total += legs.back();
+  }
+  std::vector<double> out(n + 1);
+  double passed = 0.0;
+  for (std::size_t k = 0; k <= n; ++k) {
+    if (k > 0) passed += legs[k - 1];
+    double e = static_cast<double>(k);  // PerSwitch: the exponent std::pow always got
+    if (decay == Decay::Normalised || (decay == Decay::Progress && !(total > 0.0))) {
+      e = n == 0 ? 0.0 : static_cast<double>(k) / static_cast<double>(n);
+    } else if (decay == Decay::Progress) {
+      e = passed / total;
+    }
+    out[k] = std::pow(alpha, e);
+  }
+  return out;
+}
 
 // The per-cell memory of searches on one map shape, and what reusing it
 // needs: the query epoch and the boxes marked since the last clear.
@@ -428,9 +477,10 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   // With no usable waypoint the target list is [start, goal] and the search
   // is plain A* (no second goal term), as the reference A* baseline.
   const bool guided = targets.size() > 2;
+  const std::vector<double> weights = guided ? waypoint_weights(opt.decay, opt.alpha, targets) : std::vector<double>{};
   const auto target_weight = [&]() {
     if (!guided || (opt.admissible_finish && target_idx == goal_idx)) return 0.0;
-    return std::pow(opt.alpha, static_cast<double>(k));
+    return weights[static_cast<std::size_t>(k)];
   };
   double wk = target_weight();
   const double w = opt.weight;

@@ -76,6 +76,41 @@ TEST_CASE("reference MMP-A*: the switch fires on generation, before the closed c
   CHECK(r.waypoints[1] == Cell(3, 1));
 }
 
+TEST_CASE("decay schedules: weights per decay step, worked by hand") {
+  // Targets (0,0) (3,4) (3,10) (9,10): legs 5, 6, 6, total 17; two waypoints.
+  const std::vector<Cell> t{Cell(0, 0), Cell(3, 4), Cell(3, 10), Cell(9, 10)};
+  const auto per = mmp::waypoint_weights(mmp::Decay::PerSwitch, 0.5, t);
+  const auto norm = mmp::waypoint_weights(mmp::Decay::Normalised, 0.5, t);
+  const auto prog = mmp::waypoint_weights(mmp::Decay::Progress, 0.5, t);
+  REQUIRE(per.size() == 3);
+  CHECK(per[0] == 1.0);
+  CHECK(per[1] == 0.5);
+  CHECK(per[2] == 0.25);
+  CHECK(norm[1] == doctest::Approx(0.7071067811865476));
+  CHECK(norm[2] == doctest::Approx(0.5));
+  CHECK(prog[1] == doctest::Approx(std::pow(0.5, 5.0 / 17.0)));
+  CHECK(prog[2] == doctest::Approx(std::pow(0.5, 11.0 / 17.0)));
+  CHECK(mmp::parse_decay("normalized") == mmp::Decay::Normalised);
+  CHECK_THROWS_AS(mmp::parse_decay("linear"), mmp::InputError);
+  // With one waypoint (the corridor query above) normalised is per-switch.
+  Grid g = bordered(7, 5);
+  mmp::SearchOptions opt;
+  opt.alpha = 0.5;
+  const auto a = mmp::search(g, Cell(1, 2), Cell(5, 2), {Cell(3, 1)}, opt);
+  opt.decay = mmp::Decay::Normalised;
+  check_same_search(a, mmp::search(g, Cell(1, 2), Cell(5, 2), {Cell(3, 1)}, opt));
+}
+
+TEST_CASE("search modes: fast is the deep-ties bundle") {
+  mmp::SearchOptions o;
+  mmp::apply_mode("reference", o);
+  CHECK(!o.prefer_larger_g);
+  mmp::apply_mode("fast", o);
+  CHECK(o.prefer_larger_g);
+  CHECK(o.skip_stale);
+  CHECK_THROWS_AS(mmp::apply_mode("turbo", o), mmp::InputError);
+}
+
 TEST_CASE("no waypoints: A*, LLM-A* and MMP-A* are the same search") {
   Grid g = bordered(30, 20);
   mmp::block_vertical(g, {15, 0, 14});

@@ -1,10 +1,18 @@
 """The Python entry to the native search: arrays or grids in, SearchResult out.
 
 Options (keywords, reference mode by default; SPEC section 5):
-``alpha`` decay in (0, 1] (1 = LLM-A*), ``heuristic`` euclidean|octile|manhattan,
+``alpha`` decay in (0, 1] (1 = LLM-A*), ``decay`` per-switch (default, the
+paper's alpha^k) | normalised (alpha^(k/n)) | progress (alpha^(share of the
+guide's length passed)), ``heuristic`` euclidean|octile|manhattan,
 ``diagonal`` always|no-corner-cut|never, ``weight`` >= 1 on the goal term,
 ``prefer_larger_g``, ``skip_stale``, ``switch_on_free_only``,
 ``admissible_finish``, ``record_sets`` (fill closed_cells / open_cells).
+
+``mode`` names a bundle of those: ``"reference"`` (default: the paper's
+rules, counts comparable with its tables) or ``"fast"`` (``prefer_larger_g``
+and ``skip_stale``: the same path cost, far fewer expansions where f ties
+abound, e.g. open 4-connected maps; counts no longer the paper's). An option
+given explicitly beside ``mode`` wins over the mode's setting.
 """
 
 from __future__ import annotations
@@ -39,9 +47,15 @@ def as_grid(occupancy: GridLike) -> _core.Grid:
     return _core.Grid(np.asarray(occupancy))
 
 
+def _with_mode(mode: str, options: dict) -> dict:
+    if not isinstance(mode, str):
+        raise InputError(f"search mode must be a string (reference or fast), got {mode!r}")
+    return {**_core.mode_options(mode), **options}
+
+
 def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Iterable[Point] = (),
            alpha: float = 1.0, heuristic: str = "euclidean", diagonal: str = "always",
-           **options) -> _core.SearchResult:
+           mode: str = "reference", **options) -> _core.SearchResult:
     """Plan one query. No waypoints = A*; waypoints with alpha 1 = LLM-A*; alpha < 1 = MMP-A*.
 
     The array is the map: no border is added. Raises InputError for a start
@@ -49,6 +63,7 @@ def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Iterabl
     outside (0, 1]; waypoints on blocked cells are dropped (see
     ``result.dropped_waypoints``).
     """
+    options = _with_mode(mode, options)
     return _core.search_grid(as_grid(occupancy), as_point(start, "start"), as_point(goal, "goal"),
                              [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints, 1)], alpha=alpha,
                              heuristic=heuristic, diagonal=diagonal, **options)
@@ -56,7 +71,7 @@ def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Iterabl
 
 def search_batch(occupancy: GridLike,
                  queries: Sequence[Tuple[Point, Point, Iterable[Point]]], *,
-                 threads: int = 0, **options) -> list:
+                 threads: int = 0, mode: str = "reference", **options) -> list:
     """Plan many (start, goal, waypoints) queries on one map on a thread pool.
 
     ``threads=0`` uses every core. Results come back in query order and equal
@@ -65,7 +80,7 @@ def search_batch(occupancy: GridLike,
     prepared = [(as_point(s, f"query {q} start"), as_point(g, f"query {q} goal"),
                  [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)])
                 for q, (s, g, ws) in enumerate(queries)]
-    return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **options)
+    return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **_with_mode(mode, options))
 
 
 def set_pool_cache_limit(nbytes: int) -> int:

@@ -41,14 +41,20 @@ namespace mmp {
 
 enum class Heuristic { Euclidean, Octile, Manhattan };
 enum class Diagonal { Always, NoCornerCut, Never };
+// How the waypoint term's weight falls as targets are reached (see
+// waypoint_weights). PerSwitch is the paper's alpha^k and the default.
+enum class Decay { PerSwitch, Normalised, Progress };
 
 Heuristic parse_heuristic(const std::string& name);  // throws InputError
 Diagonal parse_diagonal(const std::string& name);    // throws InputError
+Decay parse_decay(const std::string& name);          // throws InputError
 const char* to_string(Heuristic h);
 const char* to_string(Diagonal d);
+const char* to_string(Decay d);
 
 struct SearchOptions {
-  double alpha = 1.0;                  // decay per waypoint reached, in (0, 1]
+  double alpha = 1.0;                  // decay factor, in (0, 1]
+  Decay decay = Decay::PerSwitch;      // how alpha is applied as waypoints are reached
   Heuristic heuristic = Heuristic::Euclidean;
   Diagonal diagonal = Diagonal::Always;
   double weight = 1.0;                 // w >= 1 on the goal term (weighted A*)
@@ -60,6 +66,24 @@ struct SearchOptions {
   bool admissible_finish = false;      // no waypoint term once the target is the goal
   bool record_sets = false;            // fill closed_cells / open_cells
 };
+
+// The weight of the waypoint term, alpha^e_k, while targets[k + 1] is the
+// current target (k = 0 .. n, n = targets.size() - 2 waypoints; k = n is the
+// goal leg), for a target list [start, w_1 .. w_n, goal]:
+//   PerSwitch   e_k = k               (the paper: each waypoint reached decays by alpha)
+//   Normalised  e_k = k / n           (the whole list decays by alpha, however many waypoints)
+//   Progress    e_k = |t_0 .. t_k| / |t_0 .. t_n+1|  (the share of the guide polyline's
+//               Euclidean length already passed; k / n if that length is 0)
+// Every weight is in (0, 1], w_0 = 1, and the goal leg keeps alpha^e_n:
+// alpha^n, alpha and at least alpha respectively (docs/benchmarks.md).
+std::vector<double> waypoint_weights(Decay decay, double alpha, const std::vector<Cell>& targets);
+
+// Search modes: one name for a bundle of the options above. "reference"
+// (the default) changes nothing; "fast" sets prefer_larger_g and skip_stale
+// (the classical deep-ties rule: same path cost, far fewer expansions where
+// f ties abound, counts no longer comparable with the paper's).
+// Throws InputError for another name.
+void apply_mode(const std::string& name, SearchOptions& options);
 
 struct TargetSwitch {
   std::int64_t operation = 0;  // operations counted when the switch happened
