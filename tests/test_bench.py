@@ -129,3 +129,83 @@ def test_bench_on_a_movingai_scenario(tmp_path):
     assert len(astar) == 2 and all(r["valid"] == "True" for r in astar)
     # A* reproduces the scenario's optimal lengths.
     assert [round(float(r["length"]), 6) for r in astar] == [10.414214, 9.0]
+
+
+def test_method_sweeps_schedules_and_guide_counts():
+    ms = bench.parse_methods("wastar:1.1:1.5,mmp-astar@0.5:0.7/progress/wp4,mmp-astar/normalised", alpha=0.7,
+                             sweep=False)
+    assert [m.name for m in ms] == ["wastar:1.1", "wastar:1.5", "mmp-astar@0.5/progress/wp4",
+                                    "mmp-astar@0.7/progress/wp4", "mmp-astar@0.7/normalised"]
+    assert [m.weight for m in ms[:2]] == [1.1, 1.5]
+    assert (ms[2].alpha, ms[2].decay, ms[2].guide_waypoints) == (0.5, "progress", 4)
+    assert (ms[4].decay, ms[4].guide_waypoints) == ("normalised", None)
+    assert bench.parse_methods("mmp-astar/wpall", alpha=0.7, sweep=False)[0].guide_waypoints == bench.ALL_WAYPOINTS
+    # --decay names the schedule of rows that name none, and the name says so.
+    d = bench.parse_methods("mmp-astar,mmp-astar@0.9/per-switch", alpha=0.7, sweep=False, decay="progress")
+    assert [(m.name, m.decay) for m in d] == [("mmp-astar@0.7/progress", "progress"),
+                                              ("mmp-astar@0.9/per-switch", "per-switch")]
+    pareto = bench.parse_methods("", alpha=0.7, sweep=False, pareto=True)
+    weights = {m.weight for m in pareto if m.kind == "wastar"}
+    assert {1.1, 1.2, 1.5, 2.0, 3.0} <= weights
+    assert {m.decay for m in pareto if m.kind == "mmp-astar"} == set(bench.DECAYS)
+    assert {"astar", "llm-astar"} <= {m.kind for m in pareto}
+    assert bench.guide_settings(ms) == [4, None]
+    for bad in ("mmp-astar/linear", "mmp-astar/wp0", "wastar:1.1:0.5", "mmp-astar@0.5:x", "mmp-astarx"):
+        with pytest.raises(ValueError):
+            bench.parse_methods(bad, alpha=0.7, sweep=False)
+
+
+def test_pareto_front_by_hand():
+    from mmp_astar import pareto
+
+    def s(ops, length, storage=50.0):
+        return {"overall": {"ops_total_geo": ops, "length_geo": length, "storage_geo": storage}}
+
+    summary = {"astar": s(100.0, 100.0, 100.0), "wastar:1.5": s(40.0, 101.0), "mmp-astar": s(50.0, 101.0, 30.0),
+               "wastar:2": s(30.0, 103.0), "mmp-astar@0.5": s(45.0, 100.5), "llm-only": {"overall": {
+                   "ops_total_geo": None, "length_geo": 99.0, "storage_geo": None}}}
+    dom = pareto.front(summary)
+    assert dom["mmp-astar"] == ["wastar:1.5", "mmp-astar@0.5"]  # 40 <= 50 at the same length; 45 and shorter
+    assert dom["wastar:1.5"] == [] and dom["wastar:2"] == [] and dom["mmp-astar@0.5"] == []
+    assert dom["astar"] == []                            # the only 100 % path
+    assert "llm-only" not in dom                         # no search, no effort
+    assert pareto.best_wastar_against(summary, "mmp-astar") == "wastar:1.5"
+    assert pareto.best_wastar_against(summary, "mmp-astar@0.5") is None
+    # By storage mmp-astar (30) is on the front.
+    assert pareto.front(summary, "storage")["mmp-astar"] == []
+    md = pareto.markdown(summary)
+    assert "| mmp-astar | 50.0 | 101.00 | no | wastar:1.5, mmp-astar@0.5 |" in md
+    assert "| mmp-astar@0.5 | 45.0 | 100.50 | yes | - |" in md
+
+
+def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
+    """Every query on one map reuses the map's coarse abstraction; its build work
+    is reported per map (column guide_build_operations), beside the per-query work."""
+    import numpy as np
+    import mmp_astar
+
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(dataset_path), "--limit", "20",
+           "--methods", "astar,mmp-astar,mmp-astar@0.7/normalised/wpall", "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    scenes = mmp_astar.load_maps(str(dataset_path))[:2]  # 10 queries each
+    for r in rows:
+        free = int(np.count_nonzero(~scenes[int(r["query"].split("_")[0][3:])].occupancy))
+        build = int(r["guide_build_operations"])
+        if r["method"] == "astar":
+            assert build == 0 and r["decay"] == ""
+        else:
+            assert free < build < free + 4 * free // 36 + 200  # a cell each, an edge each (block 6)
+            assert int(r["guide_operations"]) > 0
+    assert {r["decay"] for r in rows if r["method"] != "astar"} == {"per-switch", "normalised"}
+    md = (out / "report.md").read_text()
+    assert "guide build per map" in md and "## Pareto front" in md
+    # The guide builds one abstraction per map, however many queries.
+    from mmp_astar.offline import CoarseGuide
+
+    guide = CoarseGuide()
+    cached = [guide.propose(scenes[0], q.start, q.goal).stats["abstraction_cached"] for q in scenes[0].queries]
+    assert cached == [0] + [1] * 9

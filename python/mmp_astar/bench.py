@@ -10,7 +10,11 @@ per-query ratios (the paper's text) and as the arithmetic mean of group means
 This module is the one place where those numbers are computed.
 
 Methods: ``astar``, ``llm-astar`` (alpha 1), ``mmp-astar`` (decaying alpha;
-``mmp-astar@0.5`` fixes alpha), ``wastar:W`` (weighted A*, no model),
+``mmp-astar@0.5`` fixes alpha, ``mmp-astar@0.7/progress`` the decay schedule,
+``mmp-astar@0.7/normalised/wp4`` also the coarse guide's waypoint count: wpN
+or wpall), ``wastar:W`` (weighted A*, no model); a value list sweeps
+(``wastar:1.1:1.5:2``, ``mmp-astar@0.5:0.7/progress``; ``--pareto`` is
+``PARETO_METHODS``),
 ``llm-only`` / ``llm-vlm-only`` (the straight polyline start -> waypoints ->
 goal, no search: the paper's Table 2 baselines). One LLM call and one VLM
 call per query serve every method, so methods see the same waypoints.
@@ -37,10 +41,20 @@ from .maps import Scene, load_maps
 
 Point = Tuple[int, int]
 
-CSV_COLUMNS = ["group", "query", "method", "alpha", "found", "valid", "length", "operations", "storage",
-               "expansions", "guide_operations", "waypoints", "search_ms", "model_ms", "fallbacks"]
+CSV_COLUMNS = ["group", "query", "method", "alpha", "decay", "found", "valid", "length", "operations", "storage",
+               "expansions", "guide_operations", "guide_build_operations", "waypoints", "search_ms", "model_ms",
+               "fallbacks"]
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+DECAYS = ("per-switch", "normalised", "progress")
+ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds
+# The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
+# schedule and the coarse guide's waypoint count, LLM-A*, A*.
+PARETO_METHODS = ("astar,llm-astar,wastar:1.1:1.2:1.3:1.5:1.7:2:3,mmp-astar,mmp-astar@0.5:0.9,"
+                  "mmp-astar@0.7/per-switch/wp2,mmp-astar@0.7/per-switch/wp4,mmp-astar@0.7/per-switch/wpall,"
+                  "mmp-astar@0.5:0.7:0.9/normalised/wp2,mmp-astar@0.5:0.7:0.9/normalised/wp4,"
+                  "mmp-astar@0.5:0.7:0.9/normalised/wpall,mmp-astar@0.5:0.7:0.9/progress/wp2,"
+                  "mmp-astar@0.5:0.7:0.9/progress/wp4,mmp-astar@0.5:0.7:0.9/progress/wpall")
 
 
 # ------------------------------------------------------------------ dataset
@@ -98,9 +112,51 @@ class Method:
     kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
     alpha: float = 1.0
     weight: float = 1.0
+    decay: str = "per-switch"              # mmp-astar's decay schedule (SearchOptions.decay)
+    guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
 
 
-def parse_methods(text: str, *, alpha: float, sweep: bool) -> List[Method]:
+def _sweep_values(raw: str, text: str, what: str) -> List[float]:
+    try:
+        return [float(v) for v in text.split(":")]
+    except ValueError:
+        raise InputError(f"method {raw!r}: {what} must be numbers (a sweep: A:B:C)") from None
+
+
+def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
+    """``mmp-astar[@A[:A2..]][/DECAY][/wpN|/wpall]``; ``decay`` where no DECAY is named."""
+    head, *mods = raw.split("/")
+    alphas = _sweep_values(raw, head.split("@", 1)[1], "alpha") if "@" in head else [alpha]
+    if head.split("@", 1)[0] != "mmp-astar":
+        raise InputError(f"unknown method {raw!r}")
+    if decay not in DECAYS:
+        raise InputError(f"decay schedule {decay!r} is not one of {', '.join(DECAYS)}")
+    wps = None
+    if decay != "per-switch" and not any(m in DECAYS or m == "normalized" for m in mods):
+        mods.insert(0, decay)  # the name says which schedule ran
+    for mod in mods:
+        if mod in DECAYS or mod == "normalized":
+            decay = "normalised" if mod == "normalized" else mod
+        elif mod == "wpall":
+            wps = ALL_WAYPOINTS
+        elif mod.startswith("wp") and mod[2:].isdigit() and int(mod[2:]) >= 1:
+            wps = int(mod[2:])
+        else:
+            raise InputError(f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
+                             "nor a waypoint count (wpN, wpall)")
+    out = []
+    for a in alphas:
+        if not 0 < a <= 1:
+            raise InputError(f"method {raw!r}: alpha {a:g} is outside (0, 1]")
+        name = "mmp-astar" if "@" not in head and not mods else "/".join([f"mmp-astar@{a:g}", *mods])
+        out.append(Method(name, "mmp-astar", a, decay=decay, guide_waypoints=wps))
+    return out
+
+
+def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
+                  decay: str = "per-switch") -> List[Method]:
+    if pareto:
+        text = ",".join(t for t in (PARETO_METHODS, text) if t)
     methods: List[Method] = []
     for raw in [m.strip() for m in text.split(",") if m.strip()]:
         if raw == "astar":
@@ -110,31 +166,28 @@ def parse_methods(text: str, *, alpha: float, sweep: bool) -> List[Method]:
         elif raw == "mmp-astar" and sweep:
             methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):
-            a = alpha
-            if "@" in raw:
-                try:
-                    a = float(raw.split("@", 1)[1])
-                except ValueError:
-                    raise InputError(f"method {raw!r}: alpha after @ must be a number") from None
-            if not 0 < a <= 1:
-                raise InputError(f"method {raw!r}: alpha {a} is outside (0, 1]")
-            methods.append(Method(raw if "@" in raw else "mmp-astar", "mmp-astar", a))
+            methods.extend(_mmp_methods(raw, alpha, decay))
         elif raw.startswith("wastar"):
-            try:
-                w = float(raw.split(":", 1)[1])
-            except (IndexError, ValueError):
-                raise InputError(f"method {raw!r}: use wastar:W with a number W >= 1") from None
-            if not w >= 1:
-                raise InputError(f"method {raw!r}: the weight must be >= 1")
-            methods.append(Method(f"wastar:{w:g}", "wastar", 1.0, w))
+            if ":" not in raw:
+                raise InputError(f"method {raw!r}: use wastar:W with a number W >= 1")
+            for w in _sweep_values(raw, raw.split(":", 1)[1], "the weight"):
+                if not w >= 1:
+                    raise InputError(f"method {raw!r}: the weight must be >= 1")
+                methods.append(Method(f"wastar:{w:g}", "wastar", 1.0, w))
         elif raw in POLYLINE_METHODS:
             methods.append(Method(raw, raw))
         else:
-            raise InputError(f"unknown method {raw!r} (astar, llm-astar, mmp-astar[@A], wastar:W, "
+            raise InputError(f"unknown method {raw!r} (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
                              "llm-only, llm-vlm-only)")
     if not methods:
         raise InputError("--methods lists no method")
     return list(dict.fromkeys(methods))
+
+
+def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
+    """The distinct coarse-guide waypoint counts the methods need (None = the
+    guide's default): one guidance per count and query."""
+    return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in ("astar", "wastar")))
 
 
 def path_valid(scene, path: Sequence[Point], diagonal: str = "always") -> bool:
@@ -166,16 +219,24 @@ def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
 
 
 def run_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
-    """Every method on one query; one guidance (LLM + VLM) shared by all."""
+    """Every method on one query; one guidance (LLM + VLM) shared by all
+    methods of one guide setting. ``planner``: a Planner, or a dict
+    {guide_waypoints: Planner} (see ``guide_settings``)."""
     rows: List[dict] = []
-    needs_llm = any(m.kind not in ("astar", "wastar") for m in methods)
-    guidance = planner.guide(item.scene, item.start, item.goal) if needs_llm else None
-    model_ms = 0.0
-    if guidance is not None:
-        model_ms = 1000.0 * (guidance.timings.get("llm_s", 0.0) + guidance.timings.get("vlm_s", 0.0))
+    planners = planner if isinstance(planner, dict) else {None: planner}
+    guidances = {}
+    for key in guide_settings(methods):
+        guidances[key] = planners[key].guide(item.scene, item.start, item.goal)
     for m in methods:
+        guidance = guidances.get(m.guide_waypoints)
+        model_ms = 0.0
+        if guidance is not None:
+            model_ms = 1000.0 * (guidance.timings.get("llm_s", 0.0) + guidance.timings.get("vlm_s", 0.0))
         row = {"group": item.group, "query": item.name, "method": m.name, "alpha": m.alpha,
-               "guide_operations": 0, "model_ms": 0.0, "fallbacks": ""}
+               "decay": m.decay if m.kind == "mmp-astar" else "", "guide_operations": 0,
+               "guide_build_operations": 0, "model_ms": 0.0, "fallbacks": ""}
+        if guidance is not None:
+            row["guide_build_operations"] = guidance.guide_build_operations
         if m.kind in POLYLINE_METHODS:
             pts = guidance.llm_waypoints if m.kind == "llm-only" else (
                 guidance.search_waypoints if guidance.vlm_selected is not None else guidance.llm_waypoints)
@@ -191,6 +252,7 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
             waypoints = guidance.llm_waypoints
         elif m.kind == "mmp-astar":
             waypoints = guidance.search_waypoints
+            options["decay"] = m.decay
         elif m.kind == "wastar":
             options["weight"] = m.weight
         alpha = m.alpha if m.kind == "mmp-astar" else 1.0
@@ -202,6 +264,8 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
             fb = [f for f in guidance.fallbacks if m.kind == "mmp-astar" or not f.startswith("vlm")]
             row.update(guide_operations=guidance.guide_operations, fallbacks="; ".join(fb),
                        model_ms=1000.0 * guidance.timings.get("llm_s", 0.0) if m.kind == "llm-astar" else model_ms)
+        else:
+            row["guide_build_operations"] = 0
         rows.append(row)
     return rows
 
@@ -277,11 +341,14 @@ def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], di
         key = (r["group"], r["query"])
         base = astar.get(key)
         entry = {"valid": bool(r["valid"]), "failed": not r["valid"], "ops": None, "ops_total": None,
-                 "storage": None, "length": None, "search_ms": r["search_ms"], "model_ms": r["model_ms"]}
+                 "build": None, "storage": None, "length": None, "search_ms": r["search_ms"],
+                 "model_ms": r["model_ms"]}
         if base is not None:
             if _is_num(r["operations"]) and base["operations"]:
                 entry["ops"] = 100.0 * r["operations"] / base["operations"]
                 entry["ops_total"] = 100.0 * (r["operations"] + r["guide_operations"]) / base["operations"]
+                # The map's one-off guide build, against one A* search on it (paid once per map).
+                entry["build"] = 100.0 * (r.get("guide_build_operations") or 0) / base["operations"]
             if _is_num(r["storage"]) and base["storage"]:
                 entry["storage"] = 100.0 * r["storage"] / base["storage"]
             if r["valid"] and base["valid"] and _is_num(r["length"]) and base["length"]:
@@ -316,8 +383,8 @@ def summarize(rows: Sequence[dict]) -> dict:
 def _stats(entries: Sequence[dict]) -> dict:
     out = {"queries": len(entries), "failures": sum(e["failed"] for e in entries),
            "valid_ratio": 100.0 * sum(e["valid"] for e in entries) / len(entries)}
-    for metric in ("ops", "ops_total", "storage", "length"):
-        vals = [e[metric] for e in entries if e[metric] is not None]
+    for metric in ("ops", "ops_total", "storage", "length", "build"):
+        vals = [e[metric] for e in entries if e.get(metric) is not None]
         out[f"{metric}_geo"] = geometric_mean(vals) if vals and all(v > 0 for v in vals) else None
         out[f"{metric}_mean"] = arithmetic_mean(vals)
         out[f"{metric}_n"] = len(vals)
@@ -339,18 +406,23 @@ def report_markdown(summary: dict, *, title: str, command: str, machine: str) ->
     lines = [f"# {title}", "", f"Command: `{command}`", "", f"Machine: {machine}", "",
              "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
              "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
-             "arithmetic mean of group means (the authors' code). `ops + guide` adds the search work of "
-             "offline guide providers (`coarse`). Relative path length counts queries where both A* and "
+             "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "
+             "of offline guide providers (`coarse`); `guide build per map` is the one-off work of building "
+             "the guide's map abstraction (reused by every query on that map), as % of one A* search on "
+             "the map (column `guide_build_operations` of results.csv). Relative path length counts queries where both A* and "
              "the method found a valid path. Polyline baselines do no search: their operation and "
              "storage ratios are n/a.", "",
              "## Overall", "",
-             "| method | operation ratio (geo) | ops + guide (geo) | storage ratio (geo) | relative path length (geo) "
+             "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | storage ratio (geo) "
+             "| relative path length (geo) "
              "| valid path ratio | failures | operation ratio (mean of groups) | storage ratio (mean of groups) "
              "| search ms | model ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in methods:
         s = summary[m]["overall"]
-        lines.append(f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | {_pct(s['storage_geo'])} | "
+        build = s.get("build_mean")
+        lines.append(f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | "
+                     f"{'-' if not build else _pct(build)} | {_pct(s['storage_geo'])} | "
                      f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
                      f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
                      f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |")
@@ -361,6 +433,9 @@ def report_markdown(summary: dict, *, title: str, command: str, machine: str) ->
         for m in methods:
             cells = [_pct(summary[m][g][metric]) if g in summary[m] else "n/a" for g in groups]
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    from .pareto import markdown as pareto_markdown
+
+    lines += ["", pareto_markdown(summary).rstrip("\n")]
     return "\n".join(lines) + "\n"
 
 
@@ -442,6 +517,9 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str) -> d
     (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
     (out / "report.md").write_text(report_markdown(summary, title=title, command=command, machine=machine_note()))
     plots = write_plots(summary, out)
+    from .pareto import write_plots as pareto_plots
+
+    plots += pareto_plots(summary, out)
     return {"summary": summary, "plots": plots}
 
 

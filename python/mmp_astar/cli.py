@@ -109,7 +109,7 @@ def _endpoint(args, which: str):
 def _planners(args, methods: Sequence[str]):
     from .pipeline import GivenWaypoints, Planner, make_llm_stage, make_vlm_stage
 
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, decay=args.decay)
     if getattr(args, "out_image", None) or getattr(args, "demo", False):
         options["record_sets"] = True  # the picture shades closed and open cells
     if args.waypoints is not None:
@@ -258,7 +258,7 @@ def cmd_bench(args) -> int:
     from .pipeline import Planner, make_llm_stage, make_vlm_stage
 
     methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
-                                  sweep=args.alpha_sweep)
+                                  sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
     items = bench.load_dataset(args.dataset)
@@ -275,7 +275,18 @@ def cmd_bench(args) -> int:
             args.cache = str(out / "responses.sqlite") if ":" in (args.llm + args.vlm) else "off"
         llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size)
         vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size) if needs_vlm else None
-        planner = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=llm, vlm=vlm)
+        # One guidance per coarse-guide waypoint count the methods ask for (wpN).
+        planner = {}
+        for count in bench.guide_settings(methods):
+            stage = llm
+            if count is not None:
+                from .pipeline import CoarseLLM
+
+                if not isinstance(llm, CoarseLLM):
+                    raise InputError("methods with /wpN or /wpall set the coarse guide's waypoint count: "
+                                     "they need --llm coarse")
+                stage = CoarseLLM(llm.guide, max_waypoints=count)
+            planner[count] = Planner(method="mmp-astar" if needs_vlm else "llm-astar", llm=stage, vlm=vlm)
     options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
     t0 = time.perf_counter()
     command = "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
@@ -329,6 +340,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
     p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.7)")
+    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default="per-switch",
+                   help="how alpha decays as waypoints are reached (default per-switch, the paper's alpha^k)")
     p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
@@ -368,9 +381,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="run methods on a dataset and report the paper's metrics")
     p.add_argument("--dataset", required=True, help="folder of query files, LLM-A* .json list, or MovingAI .scen")
     p.add_argument("--methods", default="astar,llm-astar,mmp-astar",
-                   help="comma list: astar, llm-astar, mmp-astar[@A], wastar:W, llm-only, llm-vlm-only")
+                   help="comma list: astar, llm-astar, mmp-astar[@A][/SCHEDULE][/wpN|/wpall], wastar:W, "
+                        "llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
     p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay (default 0.7)")
     p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
+    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default="per-switch",
+                   help="decay schedule of mmp-astar rows that name none (mmp-astar@A/SCHEDULE names one)")
+    p.add_argument("--pareto", action="store_true",
+                   help="add the Pareto preset: weighted A* over w, mmp-astar over alpha, schedule and waypoint count")
     p.add_argument("--llm", help="as for plan (default coarse)")
     p.add_argument("--vlm", help="as for plan (default clearance)")
     p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")

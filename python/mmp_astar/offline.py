@@ -142,6 +142,7 @@ class GuideResult:
     note: str
     coarse_route: List[Point] = field(default_factory=list)
     stats: Dict[str, int] = field(default_factory=dict)
+    build_operations: int = 0  # the map's abstraction, built once and reused (see CoarseGuide)
 
 
 @dataclass
@@ -365,6 +366,10 @@ class _Abstraction:
         for lst in adj:
             lst.sort()
         self.adj = adj
+        # Build work, counted as a search counts it: one operation per free
+        # cell labelled (a flood fill pops each once) and one per abstract edge
+        # given its portal. Paid once per map, reused by every query on it.
+        self.build_operations = self.cells_labelled + self.n_edges
 
         # Representatives: the most open cell of the component (Chebyshev gap,
         # capped), then the nearest to the component's centroid, then smaller y, x.
@@ -399,7 +404,7 @@ class CoarseGuide:
 
     def __init__(self, block: int = 6, max_waypoints: int = 1, *, min_separation: float = 4.0,
                  min_turn_deg: float = 20.0, rep_clearance: int = 1, diagonal: str = "always",
-                 cache_size: int = 8):
+                 cache_size: int = 8, nudge_tries: int = 1):
         if int(block) != block or block < 1:
             raise InputError(f"block must be a positive integer, got {block!r}")
         if int(max_waypoints) != max_waypoints or max_waypoints < 0:
@@ -415,6 +420,9 @@ class CoarseGuide:
         self.min_separation = float(min_separation)
         self.min_turn_deg = float(min_turn_deg)
         self.rep_clearance = int(rep_clearance)
+        if int(nudge_tries) != nudge_tries or nudge_tries < 1:
+            raise InputError(f"nudge_tries must be a positive integer, got {nudge_tries!r}")
+        self.nudge_tries = int(nudge_tries)
         self.diagonal = _check_diagonal(diagonal)
         self._cache: Dict[tuple, _Abstraction] = {}
         self._cache_size = int(cache_size)
@@ -437,12 +445,16 @@ class CoarseGuide:
             self._cache[key] = ab
         return ab, False
 
-    def propose(self, scene_or_occupancy, start, goal) -> GuideResult:
+    def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> GuideResult:
+        """Waypoints for one query (``max_waypoints`` overrides the guide's own)."""
         occ, grid = _occupancy_of(scene_or_occupancy)
         start = _check_free(occ, start, "start")
         goal = _check_free(occ, goal, "goal")
         if start == goal:
             return GuideResult([], 0, 0, "start equals goal: no waypoints needed", [start], {})
+        limit = self.max_waypoints if max_waypoints is None else int(max_waypoints)
+        if limit < 0:
+            raise InputError(f"max_waypoints must be >= 0, got {max_waypoints!r}")
         ab, cached = self._abstraction(occ)
         stats = {"nodes": ab.n, "edges": ab.n_edges, "cells_labelled": ab.cells_labelled,
                  "labelling_rounds": ab.labelling_rounds, "abstraction_cached": int(cached)}
@@ -455,7 +467,7 @@ class CoarseGuide:
         if route_nodes is None:
             return GuideResult([], pops, generated,
                                f"goal unreachable from start on the coarse map (block {self.block}): "
-                               "no waypoints", [], stats)
+                               "no waypoints", [], stats, ab.build_operations)
         # The cell route: start, the portal crossing of every abstract edge, goal.
         route = [start]
         for u, v in zip(route_nodes, route_nodes[1:]):
@@ -474,15 +486,19 @@ class CoarseGuide:
             return _core.segment_free(grid, a, b)
 
         turns = self._string_pull(route, free_seg)
-        turns = self._nudge(ab, turns, free_seg)
-        waypoints = self._thin(turns, start, goal, free_seg)
+        # Only the turning points that can be emitted are worth nudging (the
+        # nudge's line checks were ~80% of the guide's per-query work); one
+        # spare, since thinning may drop the first.
+        turns = self._nudge(ab, turns, free_seg, limit=limit + 1)
+        waypoints = self._thin(turns, start, goal, free_seg)[:limit]
         stats["segment_checks"] = checks[0]
         stats["turning_points"] = len(turns) - 2
         ops = pops + checks[0]
         note = (f"coarse route over {len(route_nodes)} of {ab.n} (block, component) nodes "
                 f"(block {self.block}); {len(turns) - 2} turning points, {len(waypoints)} kept "
-                f"(max {self.max_waypoints}); work: {pops} coarse pops + {checks[0]} line checks")
-        return GuideResult(waypoints, ops, generated, note, route, stats)
+                f"(max {limit}); work: {pops} coarse pops + {checks[0]} line checks"
+                f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}")
+        return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
 
     @staticmethod
     def _coarse_astar(ab: _Abstraction, s: int, g: int, start: Point, goal: Point):
@@ -561,18 +577,20 @@ class CoarseGuide:
                     del pts[i]
                     changed = True
                     break
-        # The first ones: the filter's segment rule needs each kept point in
-        # sight of the previous one, and the decay makes the first pulls count most.
-        return pts[1:-1][: self.max_waypoints]
+        # The caller keeps the first ones: the filter's segment rule needs each
+        # kept point in sight of the previous one, and the decay makes the
+        # first pulls count most.
+        return pts[1:-1]
 
 
-    def _nudge(self, ab: _Abstraction, turns: List[Point], free_seg) -> List[Point]:
+    def _nudge(self, ab: _Abstraction, turns: List[Point], free_seg, limit: int = 1 << 30) -> List[Point]:
         """Move turning points off the walls, keeping the chain of free segments.
 
         Each inner turning point with fewer than ``rep_clearance`` free cells to
         the wall moves to the nearest cell (within ``block`` cells) that has
         them (Chebyshev gap, a lower bound of the filter's measure) and sees
-        both the previous (moved) point and the next one. If none exists, one
+        both the previous (moved) point and the next one; only the first
+        ``limit`` inner points are moved, the rest kept. If none exists, one
         such cell that sees the point after next replaces this point and the
         next (a turn around a thin wall end often needs two cell-centre corners
         hugging the wall, or one corner further out). Otherwise the point stays.
@@ -592,7 +610,7 @@ class CoarseGuide:
             xs = xs + x0
             ys = ys + y0
             d2 = (xs - centre[0]) ** 2 + (ys - centre[1]) ** 2
-            order = np.lexsort((xs, ys, d2))
+            order = np.lexsort((xs, ys, d2))[: self.nudge_tries]
             return [(int(xs[k]), int(ys[k])) for k in order]
 
         pts = list(turns)
@@ -601,6 +619,10 @@ class CoarseGuide:
         i = 1
         while i < len(pts) - 1:
             p, prev, nxt = pts[i], out[-1], pts[i + 1]
+            if len(out) > limit:  # past the first `limit` inner points: kept as they are
+                out.append(p)
+                i += 1
+                continue
             if gap[p[1], p[0]] >= need and free_seg(prev, p):
                 out.append(p)
                 i += 1

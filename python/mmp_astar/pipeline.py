@@ -42,6 +42,7 @@ class Proposal:
     latency_s: float = 0.0
     usage: dict = field(default_factory=dict)
     guide_operations: int = 0          # search work of an offline guide, counted
+    guide_build_operations: int = 0    # its one-off work on this map (reused by every query on it)
     note: str = ""
 
 
@@ -70,6 +71,7 @@ class PlanResult:
     fallbacks: List[str] = field(default_factory=list)
     timings: dict = field(default_factory=dict)                 # seconds per stage
     guide_operations: int = 0
+    guide_build_operations: int = 0                             # the guide's per-map build, paid once
     replies: dict = field(default_factory=dict)
     usage: dict = field(default_factory=dict)
     notes: List[str] = field(default_factory=list)
@@ -102,6 +104,7 @@ class PlanResult:
             + [[list(p), "blocked"] for p in s.dropped_waypoints],
             "fallbacks": list(self.fallbacks),
             "guide_operations": self.guide_operations,
+            "guide_build_operations": self.guide_build_operations,
             "alpha": self.alpha,
             "llm": self.llm,
             "vlm": self.vlm,
@@ -140,20 +143,25 @@ class GivenWaypoints:
 
 
 class CoarseLLM:
-    """Offline LLM stand-in: waypoints from a search on a coarse abstraction."""
+    """Offline LLM stand-in: waypoints from a search on a coarse abstraction.
+
+    ``guide`` shares one CoarseGuide (and its per-map abstractions) between
+    stages; ``max_waypoints`` overrides the guide's waypoint count."""
 
     name = "coarse"
 
-    def __init__(self, **options):
+    def __init__(self, guide=None, *, max_waypoints: Optional[int] = None, **options):
         from .offline import CoarseGuide
 
-        self.guide = CoarseGuide(**options)
+        self.guide = guide if guide is not None else CoarseGuide(**options)
+        self.max_waypoints = max_waypoints
 
     def propose(self, scene, start, goal) -> Proposal:
         t0 = time.perf_counter()
-        g = self.guide.propose(scene, start, goal)
+        g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
         return Proposal([tuple(p) for p in g.waypoints], latency_s=time.perf_counter() - t0,
-                        guide_operations=int(g.operations), note=g.note)
+                        guide_operations=int(g.operations), guide_build_operations=int(g.build_operations),
+                        note=g.note)
 
 
 class ModelLLM:
@@ -398,6 +406,7 @@ class Planner:
                     res.replies["llm"] = prop.reply
                 res.usage["llm"] = prop.usage
                 res.guide_operations = prop.guide_operations
+                res.guide_build_operations = prop.guide_build_operations
                 if prop.note:
                     res.notes.append(f"llm: {prop.note}")
                 v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)

@@ -1,0 +1,130 @@
+"""The Pareto view of a benchmark: search effort against path length.
+
+Works on the summary dict that ``bench.summarize`` builds from one results
+stream (``{method: {group: stats, "overall": stats}}``), so a report rebuilt
+from the same rows gives the same front. Each method is one point per
+effort measure, both coordinates lower-is-better geometric means of
+per-query ratios against A*:
+
+- ``ops + guide``: the main search's operations plus the guide's per-query
+  work (``ops_total_geo``), against relative path length (``length_geo``);
+- ``storage``: the storage ratio (``storage_geo``) against the same length.
+
+A method is dominated when another has an effort no higher and a path no
+longer, one of the two strictly. The one-off guide build per map is not in
+either coordinate (it is paid once per map and reported beside them).
+Methods without a search (the polyline baselines) have no effort and are
+left out.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+from .files import atomic_write_bytes
+
+EFFORTS = {"ops": ("ops_total_geo", "ops + guide"), "storage": ("storage_geo", "storage")}
+
+
+def points(summary: dict, effort: str = "ops") -> Dict[str, Tuple[float, float]]:
+    """method -> (effort, relative path length) for the methods that have both."""
+    key = EFFORTS[effort][0]
+    out = {}
+    for method, by_group in summary.items():
+        s = by_group.get("overall", {})
+        if s.get(key) is not None and s.get("length_geo") is not None:
+            out[method] = (float(s[key]), float(s["length_geo"]))
+    return out
+
+
+def dominates(a: Tuple[float, float], b: Tuple[float, float]) -> bool:
+    """Is ``a`` at least as good as ``b`` in both coordinates and better in one?"""
+    return a[0] <= b[0] and a[1] <= b[1] and (a[0] < b[0] or a[1] < b[1])
+
+
+def front(summary: dict, effort: str = "ops") -> Dict[str, List[str]]:
+    """method -> the methods that dominate it (empty: on the Pareto front)."""
+    pts = points(summary, effort)
+    return {m: [o for o in pts if o != m and dominates(pts[o], p)] for m, p in pts.items()}
+
+
+def best_wastar_against(summary: dict, method: str, effort: str = "ops") -> Optional[str]:
+    """The weighted-A* row that dominates ``method`` with the least effort, if any."""
+    pts = points(summary, effort)
+    if method not in pts:
+        return None
+    rivals = [o for o in front(summary, effort)[method] if o.startswith("wastar:")]
+    return min(rivals, key=lambda o: pts[o][0]) if rivals else None
+
+
+def markdown(summary: dict) -> str:
+    """The report's Pareto section: per effort measure, every method's point,
+    whether it is on the front, and what dominates it."""
+    lines = ["## Pareto front: effort against path length", "",
+             "Each method is a point (effort, relative path length), both geometric means of per-query "
+             "ratios vs A* (lower is better). A row is dominated when another row has an effort no higher "
+             "and a path no longer (one of them strictly). `ops + guide` counts the guide's per-query work; "
+             "the one-off guide build per map is reported in the overall table, not here."]
+    for effort, (_, label) in EFFORTS.items():
+        pts = points(summary, effort)
+        if not pts:
+            continue
+        dom = front(summary, effort)
+        lines += ["", f"### {label} vs relative path length", "",
+                  f"| method | {label} | relative path length | on the front | dominated by |", "|---|---|---|---|---|"]
+        for m, (x, y) in sorted(pts.items(), key=lambda kv: (kv[1][0], kv[1][1])):
+            by = dom[m]
+            shown = ", ".join(sorted(by, key=lambda o: pts[o][0])[:4]) + (f" (+{len(by) - 4})" if len(by) > 4 else "")
+            lines.append(f"| {m} | {x:.1f} | {y:.2f} | {'yes' if not by else 'no'} | {shown or '-'} |")
+    pts = points(summary, "ops")
+    wastar = {m: p for m, p in pts.items() if m.startswith("wastar:")}
+    guided = [m for m in pts if m.startswith("mmp-astar")]
+    if wastar and guided:
+        lines += ["", "### Guided rows against weighted A* (ops + guide)", "",
+                  "| method | ops + guide | path | dominated by a weighted A* | cheapest weighted A* with a path no longer |",
+                  "|---|---|---|---|---|"]
+        for m in guided:
+            x, y = pts[m]
+            rival = best_wastar_against(summary, m)
+            no_longer = [w for w, p in wastar.items() if p[1] <= y]
+            cheapest = min(no_longer, key=lambda w: wastar[w][0]) if no_longer else None
+            c = "-" if cheapest is None else f"{cheapest} ({wastar[cheapest][0]:.1f}, {wastar[cheapest][1]:.2f})"
+            lines.append(f"| {m} | {x:.1f} | {y:.2f} | {rival or 'no'} | {c} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_plots(summary: dict, out) -> List[str]:
+    """pareto_ops.png and pareto_storage.png (front marked), if matplotlib is installed."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    written = []
+    for effort, (_, label) in EFFORTS.items():
+        pts = points(summary, effort)
+        if not pts:
+            continue
+        dom = front(summary, effort)
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for m, (x, y) in pts.items():
+            colour = "C0" if m.startswith("wastar") else "C3" if m.startswith("mmp-astar") else "C2"
+            ax.scatter([x], [y], color=colour, marker="o" if not dom[m] else "x", s=30)
+            ax.annotate(m, (x, y), fontsize=6, xytext=(3, 3), textcoords="offset points")
+        on = sorted(p for m, p in pts.items() if not dom[m])
+        ax.plot([p[0] for p in on], [p[1] for p in on], color="gray", lw=0.8, ls="--", label="Pareto front")
+        ax.set_xlabel(f"{label} (% of A*, geometric mean)")
+        ax.set_ylabel("relative path length (% of A*)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fname = f"pareto_{effort}.png"
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+        atomic_write_bytes(Path(out) / fname, buf.getvalue())
+        plt.close(fig)
+        written.append(fname)
+    return written
