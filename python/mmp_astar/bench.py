@@ -163,6 +163,9 @@ def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
             methods.append(Method("astar", "astar"))
         elif raw == "llm-astar":
             methods.append(Method("llm-astar", "llm-astar", 1.0))
+        elif raw.startswith("llm-astar/wp"):
+            wps = _mmp_methods("mmp-astar/" + raw.split("/", 1)[1], 1.0, "per-switch")[0].guide_waypoints
+            methods.append(Method(raw, "llm-astar", 1.0, guide_waypoints=wps))
         elif raw == "mmp-astar" and sweep:
             methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):
