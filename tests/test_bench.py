@@ -186,7 +186,7 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
 
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(dataset_path), "--limit", "20",
-           "--methods", "astar,mmp-astar,mmp-astar@0.7/normalised/wpall", "--out", str(out)]
+           "--methods", "astar,mmp-astar,mmp-astar@0.7/per-switch/wp1", "--out", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:

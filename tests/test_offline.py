@@ -54,7 +54,8 @@ def test_waypoints_are_free_cells_and_work_is_reported(dataset_path):
             assert isinstance(r, GuideResult)
             assert r.operations > 0 and r.storage > 0
             assert r.stats["coarse_pops"] > 0 and r.operations >= r.stats["coarse_pops"]
-            assert len(r.waypoints) <= guide.max_waypoints
+            assert guide.max_waypoints is None  # the default: every turning point
+            assert len(r.waypoints) <= r.stats["turning_points"]
             assert r.note
             for x, y in r.waypoints:
                 assert isinstance(x, int) and isinstance(y, int)
@@ -178,7 +179,7 @@ def test_random_maps_never_crash_and_match_reachability():
 def test_tiny_maps(occ, start, goal):
     r = CoarseGuide().propose(occ, start, goal)
     assert r.waypoints == []
-    s = ClearanceFilter().select(occ, start, goal, [(5 if occ.shape[1] > 1 else 0,
+    s = ClearanceFilter(min_clearance=1).select(occ, start, goal, [(5 if occ.shape[1] > 1 else 0,
                                                       5 if occ.shape[0] > 1 else 0)])
     assert s.selected_ids == [] and 1 in s.reasons
 
@@ -264,7 +265,7 @@ def test_filter_rejects_dead_end_pocket():
 def test_filter_rejects_blocked_segment_to_previous_kept():
     occ = bordered(30, 30)
     occ[1:20, 15] = True  # wall from the top, open below y = 20
-    f = ClearanceFilter(min_clearance=1)
+    f = ClearanceFilter(min_clearance=1, check_segments=True)
     # 1: fine; 2: behind the wall as seen from 1; 3: below the wall end, seen from 1.
     r = f.select(occ, (3, 3), (26, 3), [(7, 10), (22, 8), (15, 24)])
     assert r.selected_ids == [1, 3]

@@ -47,14 +47,14 @@ CSV_COLUMNS = ["group", "query", "method", "alpha", "decay", "found", "valid", "
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 DECAYS = ("per-switch", "normalised", "progress")
-ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds
+ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
 # The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
 # schedule and the coarse guide's waypoint count, LLM-A*, A*.
-PARETO_METHODS = ("astar,llm-astar,wastar:1.1:1.2:1.3:1.5:1.7:2:3,mmp-astar,mmp-astar@0.5:0.9,"
-                  "mmp-astar@0.7/per-switch/wp2,mmp-astar@0.7/per-switch/wp4,mmp-astar@0.7/per-switch/wpall,"
-                  "mmp-astar@0.5:0.7:0.9/normalised/wp2,mmp-astar@0.5:0.7:0.9/normalised/wp4,"
-                  "mmp-astar@0.5:0.7:0.9/normalised/wpall,mmp-astar@0.5:0.7:0.9/progress/wp2,"
-                  "mmp-astar@0.5:0.7:0.9/progress/wp4,mmp-astar@0.5:0.7:0.9/progress/wpall")
+PARETO_METHODS = ("astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.5:1.7:2:3,mmp-astar,"
+                  "mmp-astar@0.3:0.5:0.9:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
+                  "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.7/normalised/wp1,mmp-astar@0.7/normalised/wp2,"
+                  "mmp-astar@0.7/normalised/wp4,mmp-astar@0.7/per-switch/wp1,mmp-astar@0.7/per-switch/wp2,"
+                  "mmp-astar@0.7/per-switch/wp4")
 
 
 # ------------------------------------------------------------------ dataset
@@ -112,7 +112,7 @@ class Method:
     kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
     alpha: float = 1.0
     weight: float = 1.0
-    decay: str = "per-switch"              # mmp-astar's decay schedule (SearchOptions.decay)
+    decay: str = "normalised"              # mmp-astar's decay schedule (pipeline.DEFAULT_DECAY)
     guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
 
 
@@ -132,7 +132,9 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     if decay not in DECAYS:
         raise InputError(f"decay schedule {decay!r} is not one of {', '.join(DECAYS)}")
     wps = None
-    if decay != "per-switch" and not any(m in DECAYS or m == "normalized" for m in mods):
+    from .pipeline import DEFAULT_DECAY
+
+    if decay != DEFAULT_DECAY and not any(m in DECAYS or m == "normalized" for m in mods):
         mods.insert(0, decay)  # the name says which schedule ran
     for mod in mods:
         if mod in DECAYS or mod == "normalized":
@@ -154,7 +156,10 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
 
 
 def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
-                  decay: str = "per-switch") -> List[Method]:
+                  decay: Optional[str] = None) -> List[Method]:
+    from .pipeline import DEFAULT_DECAY
+
+    decay = DEFAULT_DECAY if decay is None else decay
     if pareto:
         text = ",".join(t for t in (PARETO_METHODS, text) if t)
     methods: List[Method] = []
@@ -167,7 +172,7 @@ def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
             wps = _mmp_methods("mmp-astar/" + raw.split("/", 1)[1], 1.0, "per-switch")[0].guide_waypoints
             methods.append(Method(raw, "llm-astar", 1.0, guide_waypoints=wps))
         elif raw == "mmp-astar" and sweep:
-            methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a) for a in ALPHA_SWEEP)
+            methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):
             methods.extend(_mmp_methods(raw, alpha, decay))
         elif raw.startswith("wastar"):

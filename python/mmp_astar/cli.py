@@ -340,8 +340,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
     p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.7)")
-    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default="per-switch",
-                   help="how alpha decays as waypoints are reached (default per-switch, the paper's alpha^k)")
+    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
+                   help="how alpha decays as waypoints are reached (default normalised, alpha^(k/n); "
+                        "per-switch is the paper's alpha^k)")
     p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
@@ -385,8 +386,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
     p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay (default 0.7)")
     p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
-    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default="per-switch",
-                   help="decay schedule of mmp-astar rows that name none (mmp-astar@A/SCHEDULE names one)")
+    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
+                   help="decay schedule of mmp-astar rows that name none (default normalised; "
+                        "mmp-astar@A/SCHEDULE names one)")
     p.add_argument("--pareto", action="store_true",
                    help="add the Pareto preset: weighted A* over w, mmp-astar over alpha, schedule and waypoint count")
     p.add_argument("--llm", help="as for plan (default coarse)")

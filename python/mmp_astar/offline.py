@@ -122,6 +122,7 @@ with a nudge radius of 2 x block, which buys ~0.02 share for ~5% more guide work
 """
 
 _DIAGONALS = ("always", "no-corner-cut", "never")
+_ALL = 1 << 30  # max_waypoints None: every turning point
 # (dx, dy) of the 8 compass directions, counter-clockwise from east.
 _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
 
@@ -402,13 +403,13 @@ class CoarseGuide:
 
     name = "coarse"
 
-    def __init__(self, block: int = 6, max_waypoints: int = 1, *, min_separation: float = 4.0,
-                 min_turn_deg: float = 20.0, rep_clearance: int = 1, diagonal: str = "always",
+    def __init__(self, block: int = 6, max_waypoints: Optional[int] = None, *, min_separation: float = 4.0,
+                 min_turn_deg: float = 20.0, rep_clearance: int = 0, diagonal: str = "always",
                  cache_size: int = 8, nudge_tries: int = 1):
         if int(block) != block or block < 1:
             raise InputError(f"block must be a positive integer, got {block!r}")
-        if int(max_waypoints) != max_waypoints or max_waypoints < 0:
-            raise InputError(f"max_waypoints must be a non-negative integer, got {max_waypoints!r}")
+        if max_waypoints is not None and (int(max_waypoints) != max_waypoints or max_waypoints < 0):
+            raise InputError(f"max_waypoints must be a non-negative integer or None (all), got {max_waypoints!r}")
         if min_separation < 0 or not math.isfinite(min_separation):
             raise InputError(f"min_separation must be >= 0, got {min_separation!r}")
         if not 0 <= min_turn_deg <= 180:
@@ -416,7 +417,7 @@ class CoarseGuide:
         if int(rep_clearance) != rep_clearance or rep_clearance < 0:
             raise InputError(f"rep_clearance must be a non-negative integer, got {rep_clearance!r}")
         self.block = int(block)
-        self.max_waypoints = int(max_waypoints)
+        self.max_waypoints = None if max_waypoints is None else int(max_waypoints)
         self.min_separation = float(min_separation)
         self.min_turn_deg = float(min_turn_deg)
         self.rep_clearance = int(rep_clearance)
@@ -453,11 +454,20 @@ class CoarseGuide:
         if start == goal:
             return GuideResult([], 0, 0, "start equals goal: no waypoints needed", [start], {})
         limit = self.max_waypoints if max_waypoints is None else int(max_waypoints)
+        if limit is None:
+            limit = _ALL
         if limit < 0:
             raise InputError(f"max_waypoints must be >= 0, got {max_waypoints!r}")
         ab, cached = self._abstraction(occ)
         stats = {"nodes": ab.n, "edges": ab.n_edges, "cells_labelled": ab.cells_labelled,
                  "labelling_rounds": ab.labelling_rounds, "abstraction_cached": int(cached)}
+        # In sight of each other: the route is the straight segment, nothing to
+        # turn around. One line check instead of a coarse search and a pull
+        # (on open queries, where A* itself is cheap, that work was most of the cost).
+        if _core.segment_free(grid, start, goal):
+            stats["segment_checks"] = 1
+            return GuideResult([], 1, 0, "goal in sight of the start: no waypoints needed", [start, goal], stats,
+                               ab.build_operations)
         s_node = int(ab.label[start[1], start[0]])
         g_node = int(ab.label[goal[1], goal[0]])
 
@@ -496,7 +506,7 @@ class CoarseGuide:
         ops = pops + checks[0]
         note = (f"coarse route over {len(route_nodes)} of {ab.n} (block, component) nodes "
                 f"(block {self.block}); {len(turns) - 2} turning points, {len(waypoints)} kept "
-                f"(max {limit}); work: {pops} coarse pops + {checks[0]} line checks"
+                f"(max {'all' if limit >= _ALL else limit}); work: {pops} coarse pops + {checks[0]} line checks"
                 f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}")
         return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
 
@@ -672,8 +682,8 @@ class ClearanceFilter:
 
     name = "clearance"
 
-    def __init__(self, min_clearance: float = 1.0, *, dead_end_radius: int = 6,
-                 check_segments: bool = True, diagonal: str = "always"):
+    def __init__(self, min_clearance: float = 0.0, *, dead_end_radius: int = 6,
+                 check_segments: bool = False, diagonal: str = "always"):
         if not math.isfinite(min_clearance) or min_clearance < 0:
             raise InputError(f"min_clearance must be >= 0, got {min_clearance!r}")
         if int(dead_end_radius) != dead_end_radius or dead_end_radius < 0:

@@ -31,6 +31,11 @@ Point = Tuple[int, int]
 
 METHODS = ("astar", "llm-astar", "mmp-astar")
 DEFAULT_ALPHA = 0.7  # the paper's text; the authors' code used 0.9
+# MMP-A*'s decay schedule in the pipeline: alpha^(k/n), so however many
+# waypoints the guide hands over, the whole list decays by alpha (the core's
+# default stays the paper's per-switch alpha^k; docs/benchmarks.md has the
+# measurement behind this choice).
+DEFAULT_DECAY = "normalised"
 
 
 @dataclass
@@ -363,6 +368,8 @@ class Planner:
         if snap_radius < 0:
             raise InputError("snap radius must be >= 0")
         self.snap_radius = snap_radius
+        if search_options.get("decay") is None:
+            search_options["decay"] = DEFAULT_DECAY if method == "mmp-astar" else "per-switch"
         self.search_options = search_options
 
     def plan(self, scene, start, goal) -> PlanResult:
