@@ -464,7 +464,8 @@ class CoarseGuide:
         # In sight of each other: the route is the straight segment, nothing to
         # turn around. One line check instead of a coarse search and a pull
         # (on open queries, where A* itself is cheap, that work was most of the cost).
-        if _core.segment_free(grid, start, goal):
+        # segment_free lets a line pass a corner, as only the 'always' move rule does.
+        if self.diagonal == "always" and _core.segment_free(grid, start, goal):
             stats["segment_checks"] = 1
             return GuideResult([], 1, 0, "goal in sight of the start: no waypoints needed", [start, goal], stats,
                                ab.build_operations)
