@@ -52,7 +52,11 @@ def test_waypoints_are_free_cells_and_work_is_reported(dataset_path):
         for q in sc.queries[:3]:
             r = guide.propose(sc, q.start, q.goal)
             assert isinstance(r, GuideResult)
-            assert r.operations > 0 and r.storage > 0
+            assert r.operations > 0
+            if "in sight" in r.note:  # one line check, no coarse search
+                assert r.operations == 1 and r.waypoints == [] and mmp_astar.segment_free(sc.grid, q.start, q.goal)
+                continue
+            assert r.storage > 0
             assert r.stats["coarse_pops"] > 0 and r.operations >= r.stats["coarse_pops"]
             assert guide.max_waypoints is None  # the default: every turning point
             assert len(r.waypoints) <= r.stats["turning_points"]
