@@ -191,21 +191,26 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
+    from mmp_astar.offline import CoarseGuide
+
     scenes = mmp_astar.load_maps(str(dataset_path))[:2]  # 10 queries each
     for r in rows:
-        free = int(np.count_nonzero(~scenes[int(r["query"].split("_")[0][3:])].occupancy))
+        scene = scenes[int(r["query"].split("_")[0][3:])]
+        free = int(np.count_nonzero(~scene.occupancy))
         build = int(r["guide_build_operations"])
         if r["method"] == "astar":
             assert build == 0 and r["decay"] == ""
-        else:
-            assert free < build < free + 4 * free // 36 + 200  # a cell each, an edge each (block 6)
-            assert int(r["guide_operations"]) > 0
+            continue
+        q = scene.queries[0]
+        plain = CoarseGuide(route_table=False).propose(scene, q.start, q.goal)
+        assert free < plain.build_operations < free + 4 * free // 36 + 200  # a cell each, an edge each
+        # The route table adds a Dijkstra from every node: at least one pop per node.
+        assert build >= plain.build_operations + plain.stats["nodes"]
+        assert int(r["guide_operations"]) > 0
     assert {r["decay"] for r in rows if r["method"] != "astar"} == {"per-switch", "normalised"}
     md = (out / "report.md").read_text()
     assert "guide build per map" in md and "## Pareto front" in md
     # The guide builds one abstraction per map, however many queries.
-    from mmp_astar.offline import CoarseGuide
-
     guide = CoarseGuide()
     cached = [guide.propose(scenes[0], q.start, q.goal).stats["abstraction_cached"] for q in scenes[0].queries]
     assert cached == [0] + [1] * 9

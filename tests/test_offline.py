@@ -1,5 +1,6 @@
 """The offline stand-ins: ``coarse`` (LLM) and ``clearance`` (VLM)."""
 
+import math
 import statistics
 
 import numpy as np
@@ -311,3 +312,31 @@ def test_mmp_with_offline_guides_beats_astar_on_100x60_barrier_maps():
           f"ops ratio {ratio:.3f}, with guide work {ratio_g:.3f}")
     assert share >= 0.6
     assert ratio < 1.0
+
+
+def test_route_table_gives_shortest_coarse_routes(dataset_path):
+    """The per-map route table against networkx's Dijkstra on the same abstract graph."""
+    import networkx as nx
+    from mmp_astar.offline import _Abstraction
+
+    sc = mmp_astar.load_maps(str(dataset_path))[3]
+    ab = _Abstraction(sc.occupancy, 6, "always", 0, route_table=True)
+    graph = nx.Graph()
+    for u, vs in enumerate(ab.adj):
+        for v in vs:
+            graph.add_edge(u, v, weight=math.hypot(ab.rep[u][0] - ab.rep[v][0], ab.rep[u][1] - ab.rep[v][1]))
+    lengths = dict(nx.all_pairs_dijkstra_path_length(graph))
+    checked = 0
+    for s in range(ab.n):
+        for g in range(0, ab.n, 3):
+            route, ops, _ = CoarseGuide._table_route(ab, s, g)
+            if g not in lengths.get(s, {}):
+                assert route is None
+                continue
+            assert route[0] == s and route[-1] == g and ops == len(route)
+            assert all(b in ab.adj[a] for a, b in zip(route, route[1:]))
+            got = sum(math.hypot(ab.rep[a][0] - ab.rep[b][0], ab.rep[a][1] - ab.rep[b][1]) for a, b in zip(route, route[1:]))
+            assert got == pytest.approx(lengths[s][g])
+            checked += 1
+    assert checked > 500
+    assert ab.build_operations > _Abstraction(sc.occupancy, 6, "always", 0, route_table=False).build_operations

@@ -257,7 +257,9 @@ def cmd_bench(args) -> int:
     from . import bench
     from .pipeline import Planner, make_llm_stage, make_vlm_stage
 
-    methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
+    from .pipeline import DEFAULT_ALPHA
+
+    methods = bench.parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
                                   sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
@@ -339,7 +341,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_query_flags(p)
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
-    p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.7)")
+    p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.9)")
     p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
                    help="how alpha decays as waypoints are reached (default normalised, alpha^(k/n); "
                         "per-switch is the paper's alpha^k)")
@@ -384,7 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", default="astar,llm-astar,mmp-astar",
                    help="comma list: astar, llm-astar, mmp-astar[@A][/SCHEDULE][/wpN|/wpall], wastar:W, "
                         "llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
-    p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay (default 0.7)")
+    p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay factor (default 0.9)")
     p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
     p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
                    help="decay schedule of mmp-astar rows that name none (default normalised; "

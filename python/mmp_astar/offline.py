@@ -123,6 +123,9 @@ with a nudge radius of 2 x block, which buys ~0.02 share for ~5% more guide work
 
 _DIAGONALS = ("always", "no-corner-cut", "never")
 _ALL = 1 << 30  # max_waypoints None: every turning point
+# The all-pairs coarse route table (n x n int32) is built for maps with at most
+# this many abstract nodes (4 MiB); bigger maps search the coarse graph per query.
+ROUTE_TABLE_MAX_NODES = 1024
 # (dx, dy) of the 8 compass directions, counter-clockwise from east.
 _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
 
@@ -266,7 +269,7 @@ def _chebyshev_gap(occ: np.ndarray, cap: int) -> np.ndarray:
 class _Abstraction:
     """(block, component) nodes of one map, their adjacency and representatives."""
 
-    def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int):
+    def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int, route_table: bool = True):
         h, w = occ.shape
         self.shape = (h, w)
         self.block = block
@@ -386,6 +389,39 @@ class _Abstraction:
         first[1:] = fl[order][1:] != fl[order][:-1]
         pick = order[first]
         self.rep = [(int(x), int(y)) for x, y in zip(fx[pick], fy[pick])]
+        self.route_table = None
+        if route_table and n <= ROUTE_TABLE_MAX_NODES:
+            self.route_table, table_pops = self._all_pairs_routes()
+            self.build_operations += table_pops
+
+    def _all_pairs_routes(self) -> Tuple[np.ndarray, int]:
+        """toward[g, u] = the next node from u on a shortest coarse route to g
+        (-1: unreachable; edge cost = distance between representatives), by a
+        Dijkstra from every node; returns the table and the pops it took."""
+        n, rep = self.n, self.rep
+        weighted = [[(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in self.adj[u]]
+                    for u in range(n)]
+        toward = np.full((n, n), -1, dtype=np.int32)
+        pops = 0
+        for g in range(n):
+            dist = {g: 0.0}
+            row = toward[g]
+            row[g] = g
+            heap = [(0.0, g)]
+            done = set()
+            while heap:
+                d, u = heapq.heappop(heap)
+                pops += 1
+                if u in done:
+                    continue
+                done.add(u)
+                for v, w in weighted[u]:
+                    nd = d + w
+                    if nd < dist.get(v, math.inf):
+                        dist[v] = nd
+                        row[v] = u  # from v, step to u on the way to g
+                        heapq.heappush(heap, (nd, v))
+        return toward, pops
 
 
 class CoarseGuide:
@@ -405,7 +441,7 @@ class CoarseGuide:
 
     def __init__(self, block: int = 6, max_waypoints: Optional[int] = None, *, min_separation: float = 4.0,
                  min_turn_deg: float = 20.0, rep_clearance: int = 0, diagonal: str = "always",
-                 cache_size: int = 8, nudge_tries: int = 1):
+                 cache_size: int = 8, nudge_tries: int = 1, route_table: bool = True):
         if int(block) != block or block < 1:
             raise InputError(f"block must be a positive integer, got {block!r}")
         if max_waypoints is not None and (int(max_waypoints) != max_waypoints or max_waypoints < 0):
@@ -424,6 +460,7 @@ class CoarseGuide:
         if int(nudge_tries) != nudge_tries or nudge_tries < 1:
             raise InputError(f"nudge_tries must be a positive integer, got {nudge_tries!r}")
         self.nudge_tries = int(nudge_tries)
+        self.route_table = bool(route_table)
         self.diagonal = _check_diagonal(diagonal)
         self._cache: Dict[tuple, _Abstraction] = {}
         self._cache_size = int(cache_size)
@@ -439,7 +476,7 @@ class CoarseGuide:
         ab = self._cache.get(key)
         if ab is not None:
             return ab, True
-        ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance)
+        ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, self.route_table)
         if self._cache_size > 0:
             if len(self._cache) >= self._cache_size:
                 self._cache.pop(next(iter(self._cache)))
@@ -472,7 +509,10 @@ class CoarseGuide:
         s_node = int(ab.label[start[1], start[0]])
         g_node = int(ab.label[goal[1], goal[0]])
 
-        route_nodes, pops, generated = self._coarse_astar(ab, s_node, g_node, start, goal)
+        if ab.route_table is not None:
+            route_nodes, pops, generated = self._table_route(ab, s_node, g_node)
+        else:
+            route_nodes, pops, generated = self._coarse_astar(ab, s_node, g_node, start, goal)
         stats["coarse_pops"] = pops
         stats["coarse_generated"] = generated
         if route_nodes is None:
@@ -510,6 +550,18 @@ class CoarseGuide:
                 f"(max {'all' if limit >= _ALL else limit}); work: {pops} coarse pops + {checks[0]} line checks"
                 f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}")
         return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
+
+    @staticmethod
+    def _table_route(ab: _Abstraction, s: int, g: int):
+        """The node route from the map's route table: one operation per table
+        entry read (the search behind it was paid once, in the map's build)."""
+        toward = ab.route_table[g]
+        if toward[s] < 0:
+            return None, 1, 0
+        route = [s]
+        while route[-1] != g:
+            route.append(int(toward[route[-1]]))
+        return route, len(route), len(route)
 
     @staticmethod
     def _coarse_astar(ab: _Abstraction, s: int, g: int, start: Point, goal: Point):

@@ -30,7 +30,10 @@ from .errors import InputError, ModelError
 Point = Tuple[int, int]
 
 METHODS = ("astar", "llm-astar", "mmp-astar")
-DEFAULT_ALPHA = 0.7  # the paper's text; the authors' code used 0.9
+# The authors' code's alpha (the paper's text says 0.7): with the normalised
+# schedule and every turning point of the coarse guide, 0.9 is the setting on
+# the weighted-A* Pareto front on all three measured sets (docs/benchmarks.md).
+DEFAULT_ALPHA = 0.9
 # MMP-A*'s decay schedule in the pipeline: alpha^(k/n), so however many
 # waypoints the guide hands over, the whole list decays by alpha (the core's
 # default stays the paper's per-switch alpha^k; docs/benchmarks.md has the
