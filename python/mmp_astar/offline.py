@@ -17,28 +17,38 @@ the map or on a blocked cell.
     the abstract graph is connected exactly where the grid is. Each node gets
     a representative cell (the most open cell of the component, then the one
     nearest its centroid) and each edge a portal (the most open crossing, then
-    the one nearest the middle of the shared border). An A* over the nodes
-    (edge cost = distance between representatives) gives the node route; its
-    cell route is start -> the portal cells of its edges -> goal
-    (``coarse_route``). Line-of-sight string pulling keeps only its turning
-    points; those closer than ``rep_clearance`` free cells to a wall are nudged
-    to the nearest open cell within ``block`` cells that keeps the chain of
-    free segments; points near the start or goal or nearly collinear are
-    dropped (only where their neighbours see each other), and the first
-    ``max_waypoints`` are emitted. With the defaults that is one waypoint:
-    the first corner the route must turn around.
-    ``operations`` = pops of the coarse A* (stale pops included) + straight-line
-    checks made while pulling, nudging and thinning the route (each counted as
-    one operation, though it walks the cells of the segment); ``storage`` = abstract
-    nodes generated; the one-off labelling of the map is in ``stats``.
+    the one nearest the middle of the shared border). The node route comes
+    from a route table built once per map (a Dijkstra from every node, edge
+    cost = distance between representatives; maps of at most
+    ``ROUTE_TABLE_MAX_NODES`` nodes) or, on bigger maps, from an A* over the
+    nodes per query; its cell route is start -> the portal cells of its
+    edges -> goal (``coarse_route``). Line-of-sight string pulling keeps only
+    its turning points; those closer than ``rep_clearance`` free cells to a
+    wall (default 0: none) are nudged to the nearest open cell within
+    ``block`` cells that keeps the chain of free segments; points near the
+    start or goal or nearly collinear are dropped (only where their
+    neighbours see each other), and the first ``max_waypoints`` are emitted
+    (default: all). A goal in straight sight of the start costs one line
+    check and gives no waypoint.
+    ``operations`` (per query) = coarse A* pops (stale pops included) or
+    route-table entries read + straight-line checks made while pulling,
+    nudging and thinning the route (each counted as one operation, though it
+    walks the cells of the segment); ``storage`` = abstract nodes generated.
+    ``build_operations`` (once per map, reused by every query on it while the
+    map stays in the guide's cache) = one per free cell labelled + one per
+    abstract edge + the route table's Dijkstra pops.
+    Memory: about 20 bytes per cell at the peak of the build (int32 labels,
+    int8 clearance, strip-sized temporaries), 10 held afterwards
+    (``bench/bench_guide_memory.py``).
 
 ``ClearanceFilter`` (VLM stand-in)
     Keeps a candidate when, measured on the grid, (1) its wall clearance is at
-    least ``min_clearance`` cells (exact Euclidean distance from the cell
+    least ``min_clearance`` cells (default 0: any free cell; exact Euclidean distance from the cell
     centre to the nearest blocked cell centre or the map edge, minus one: the
     number of free cells between the point and the wall; 0.0 next to a wall),
-    (2) it is not in a dead end, and (3) the straight segment from the previous
-    kept point (the start for the first one) is free (``segment_free``).
+    (2) it is not in a dead end, and (3) with ``check_segments`` (default off)
+    the straight segment from the previous kept point (the start for the
+    first one) is free (``segment_free``).
 
     Dead end, precisely: take the square window of Chebyshev radius R
     (``dead_end_radius``, default 6) around the candidate and the free cells
@@ -54,18 +64,27 @@ the map or on a blocked cell.
     candidate passes. The test is local (what fits in the window), like a look
     at the picture; cost: one flood of at most (2R + 1)^2 cells.
 
-Why few waypoints (the measurement behind the defaults)
-    MMP-A*'s waypoint term is ``alpha^k * |s - t_k|``: it is weakened by alpha
-    at every waypoint reached, and a waypoint the search never generates keeps
-    pulling toward itself. Many waypoints spend the pull on short hops and leave
-    little for the long run to the goal; a waypoint near a wall or in a pocket
-    is generated late or not at all. Only the decisive corners are worth
-    emitting. ``bench/bench_offline_guides.py`` measures it; see
-    ``MEASURED`` below for the figures the defaults come from.
+Why every turning point, unfiltered (the measurement behind the defaults)
+    Under the paper's per-switch weight ``alpha^k`` every waypoint reached
+    weakens the pull by alpha, so many waypoints leave little for the run to
+    the goal: with that schedule the guide used to emit one waypoint only.
+    The pipeline's MMP-A* now uses the normalised schedule ``alpha^(k/n)``
+    (the whole list decays by alpha, however many waypoints), and then every
+    turning point pays: on the LLM-A* dataset and generated complexity and
+    scale sets, all turning points beat 1, 2 and 4 in operations at about the
+    same path length. The clearance filter's wall-clearance and straight-sight
+    rules rejected exactly the corners a taut route turns around (and, once
+    one was rejected, every later one, out of sight of the last kept point);
+    with them on, the guided search needed 20-77% more operations + guide
+    work. So both default off (min_clearance 0, check_segments False); its
+    dead-end test stays. docs/benchmarks.md ("Guidance
+    against weighted A*") has the runs; ``MEASURED`` below is the earlier,
+    one-waypoint measurement (per-switch schedule), kept for the record.
 """
 
 from __future__ import annotations
 
+import hashlib
 import heapq
 import math
 from dataclasses import dataclass, field
@@ -87,7 +106,9 @@ __all__ = [
     "MEASURED",
 ]
 
-# Filled from bench/bench_offline_guides.py (see the module docstring).
+# Filled from bench/bench_offline_guides.py before the decay schedules existed
+# (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
+# checked); the current defaults are measured in docs/benchmarks.md.
 MEASURED = """
 Command: .venv/bin/python bench/bench_offline_guides.py [--sweep] [--unfiltered]
 MMP-A* alpha 0.7 with coarse + clearance vs A* (reference mode, Euclidean, 8 moves).
@@ -126,6 +147,22 @@ _ALL = 1 << 30  # max_waypoints None: every turning point
 # The all-pairs coarse route table (n x n int32) is built for maps with at most
 # this many abstract nodes (4 MiB); bigger maps search the coarse graph per query.
 ROUTE_TABLE_MAX_NODES = 1024
+# Peak bytes per map cell of building the abstraction, rounded up from the
+# measured ~20 (bench/bench_guide_memory.py): a map that needs more than the
+# memory available is refused before the build starts.
+GUIDE_BYTES_PER_CELL = 24
+
+
+def _available_memory() -> Optional[int]:
+    """Bytes of memory available now (Linux MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
 # (dx, dy) of the 8 compass directions, counter-clockwise from east.
 _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
 
@@ -249,7 +286,7 @@ def _chebyshev_gap(occ: np.ndarray, cap: int) -> np.ndarray:
     h, w = occ.shape
     pad = np.ones((h + 2, w + 2), dtype=bool)
     pad[1:-1, 1:-1] = occ
-    gap = np.full((h, w), cap, dtype=np.int32)
+    gap = np.full((h, w), cap, dtype=np.int8)  # cap <= 100 (CoarseGuide checks rep_clearance)
     gap[occ] = -1
     reached = pad
     for step in range(cap):
@@ -266,6 +303,62 @@ def _chebyshev_gap(occ: np.ndarray, cap: int) -> np.ndarray:
 
 # ---------------------------------------------------------- coarse guide ---
 
+class _Adjacency:
+    """Neighbour lists of the abstract graph in CSR form (int32 arrays, not
+    Python lists: a few bytes per edge instead of ~100). ``adj[u]`` is the
+    sorted list of u's neighbours."""
+
+    def __init__(self, n: int, lo: np.ndarray, hi: np.ndarray):
+        src = np.concatenate([lo, hi]).astype(np.int32)
+        dst = np.concatenate([hi, lo]).astype(np.int32)
+        order = np.lexsort((dst, src))
+        self.indices = dst[order]
+        self.indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(src, minlength=n), out=self.indptr[1:])
+
+    def __len__(self) -> int:
+        return self.indptr.size - 1
+
+    def __getitem__(self, u: int) -> List[int]:
+        return self.indices[self.indptr[u]:self.indptr[u + 1]].tolist()
+
+    def __iter__(self):
+        return (self[u] for u in range(len(self)))
+
+
+class _Portals:
+    """portal[(u, v)] (u < v): the crossing ((x, y) in u, (x, y) in v), looked up
+    in a sorted int64 key array."""
+
+    def __init__(self, n: int, lo: np.ndarray, hi: np.ndarray, xy: np.ndarray):
+        keys = lo.astype(np.int64) * max(n, 1) + hi
+        order = np.argsort(keys, kind="stable")
+        self.n = max(n, 1)
+        self.keys = keys[order]
+        self.xy = xy[order].astype(np.int32)
+
+    def __getitem__(self, uv: Tuple[int, int]) -> Tuple[Point, Point]:
+        key = int(uv[0]) * self.n + int(uv[1])
+        i = int(np.searchsorted(self.keys, key))
+        if i >= self.keys.size or self.keys[i] != key:
+            raise KeyError(uv)
+        x0, y0, x1, y1 = (int(v) for v in self.xy[i])
+        return (x0, y0), (x1, y1)
+
+
+class _Points:
+    """An (n, 2) int32 array read as (x, y) tuples."""
+
+    def __init__(self, xy: np.ndarray):
+        self.xy = xy
+
+    def __len__(self) -> int:
+        return self.xy.shape[0]
+
+    def __getitem__(self, i: int) -> Point:
+        return int(self.xy[i, 0]), int(self.xy[i, 1])
+
+
 class _Abstraction:
     """(block, component) nodes of one map, their adjacency and representatives."""
 
@@ -274,13 +367,19 @@ class _Abstraction:
         self.shape = (h, w)
         self.block = block
         free = ~occ
-        ys, xs = np.mgrid[0:h, 0:w]
-        bid = (ys // block) * ((w + block - 1) // block) + (xs // block)
+        # Memory: every per-cell array here is 1 or 4 bytes, and the per-cell
+        # work on crossings and representatives runs in strips of block rows
+        # (a component never leaves its block, so a strip holds whole nodes,
+        # and every crossing of one edge has its upper cell in one strip).
+        bw = (w + block - 1) // block
+        row_block = (np.arange(h, dtype=np.int32) // block) * bw
+        col_block = np.arange(w, dtype=np.int32) // block
         moves = [(1, 0), (0, 1)]
         if diagonal != "never":
             moves += [(1, 1), (-1, 1)]
-        # pairs[i] = (mask over the "a" cell region, slices for a and b) for each forward move.
-        self._pairs = []
+        # pairs[i] = (slices for the "a" and "b" cells, dx, dy) for each forward move;
+        # legal(i, r0, r1) = which a cells of rows r0..r1-1 have that move.
+        pairs = []
         for dx, dy in moves:
             ya = slice(0, h - dy)
             yb = slice(dy, h)
@@ -288,40 +387,74 @@ class _Abstraction:
                 xa, xb = slice(0, w - dx), slice(dx, w)
             else:
                 xa, xb = slice(-dx, w), slice(0, w + dx)
-            ok = free[ya, xa] & free[yb, xb]
+            pairs.append(((ya, xa), (yb, xb), dx, dy))
+
+        def legal(i: int, r0: int, r1: int) -> np.ndarray:
+            (_, xa), (_, xb), dx, dy = pairs[i]
+            ok = free[r0:r1, xa] & free[r0 + dy:r1 + dy, xb]
             if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
                 # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
-                ok = ok & free[ya, xb] & free[yb, xa]
-            self._pairs.append((ok, (ya, xa), (yb, xb)))
+                ok &= free[r0:r1, xb] & free[r0 + dy:r1 + dy, xa]
+            return ok
 
         # Label components inside blocks: min-label propagation over legal moves
-        # that stay inside one block. Converges within block*block rounds.
-        big = np.iinfo(np.int64).max
-        lab = np.where(free, np.arange(h * w, dtype=np.int64).reshape(h, w), big)
-        inner = [(ok & (bid[a] == bid[b]), a, b) for ok, a, b in self._pairs]
-        rounds = 0
-        while True:
-            rounds += 1
-            changed = False
-            for ok, a, b in inner:
-                la, lb = lab[a], lab[b]
-                m = np.minimum(la, lb)
-                upd_a = ok & (m < la)
-                upd_b = ok & (m < lb)
-                if upd_a.any() or upd_b.any():
-                    changed = True
-                    la[upd_a] = m[upd_a]
-                    lb[upd_b] = m[upd_b]
-            if not changed:
-                break
+        # that stay inside one block. Converges within block*block rounds. A
+        # strip of whole block rows holds whole components, so each strip is
+        # labelled on its own (strip-sized temporaries).
+        strip = block * max(1, (1 << 16) // max(1, w * block))  # rows per strip: ~64k cells
+        big = np.iinfo(np.int32).max
+
+        def label_strip(y0: int, y1: int, first_id: int) -> Tuple[np.ndarray, int, int]:
+            """(ids of rows y0..y1-1, -1 on blocked cells; components found; rounds)."""
+            hs = y1 - y0
+            lab = np.arange(y0 * w, y1 * w, dtype=np.int32).reshape(hs, w)
+            blocked = occ[y0:y1]
+            lab[blocked] = big
+            inner = []
+            for i, ((_, xa), (_, xb), dx, dy) in enumerate(pairs):
+                if hs - dy <= 0:
+                    continue
+                ok = legal(i, y0, y1 - dy)
+                ok &= (row_block[y0:y1 - dy] == row_block[y0 + dy:y1])[:, None]
+                ok &= (col_block[xa] == col_block[xb])[None, :]
+                inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
+            rounds = 0
+            while True:
+                rounds += 1
+                changed = False
+                for ok, a, b in inner:
+                    la, lb = lab[a], lab[b]
+                    m = np.minimum(la, lb)
+                    upd_a = ok & (m < la)
+                    upd_b = ok & (m < lb)
+                    if upd_a.any() or upd_b.any():
+                        changed = True
+                        la[upd_a] = m[upd_a]
+                        lb[upd_b] = m[upd_b]
+                if not changed:
+                    break
+            # A component's label is its smallest cell index (its root); number
+            # the roots in index order (what np.unique's inverse gave, without its sort).
+            is_root = lab.ravel() == np.arange(y0 * w, y1 * w, dtype=np.int32)
+            rank = np.cumsum(is_root, dtype=np.int32)
+            rank += first_id - 1
+            lab[blocked] = y0 * w
+            lab -= y0 * w
+            ids = rank[lab]
+            ids[blocked] = -1
+            return ids, int(np.count_nonzero(is_root)), rounds
+
+        label = np.empty((h, w), dtype=np.int32)
+        n = rounds = 0
+        for y0 in range(0, h, strip):
+            y1 = min(h, y0 + strip)
+            label[y0:y1], found, r = label_strip(y0, y1, n)
+            n += found
+            rounds = max(rounds, r)
         self.labelling_rounds = rounds
-        roots, comp = np.unique(lab[free], return_inverse=True)
-        label = np.full((h, w), -1, dtype=np.int64)
-        label[free] = comp
         self.label = label
-        n = len(roots)
         self.n = n
-        self.cells_labelled = int(free.sum())
+        self.cells_labelled = int(np.count_nonzero(free))
 
         gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
         self.gap_map = gap_map
@@ -329,47 +462,66 @@ class _Abstraction:
         # Edges between components of neighbouring blocks, each with a portal:
         # one crossing (cell in the lower-numbered node, cell in the other),
         # the most open crossing, then the one nearest the middle of the border.
-        cols = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
-        for ok, a, b in self._pairs:
-            la, lb = label[a], label[b]
-            m = ok & (la != lb)
-            if not m.any():
-                continue
-            la, lb = la[m], lb[m]
-            xa_, ya_, xb_, yb_ = xs[a][m], ys[a][m], xs[b][m], ys[b][m]
-            swap = la > lb
-            cols[0].append(np.where(swap, lb, la))
-            cols[1].append(np.where(swap, la, lb))
-            cols[2].append(np.where(swap, xb_, xa_))
-            cols[3].append(np.where(swap, yb_, ya_))
-            cols[4].append(np.where(swap, xa_, xb_))
-            cols[5].append(np.where(swap, ya_, yb_))
-            cols[6].append(np.minimum(gap_map[a][m], gap_map[b][m]))
-        adj: List[List[int]] = [[] for _ in range(n)]
-        self.portal: Dict[Tuple[int, int], Tuple[Point, Point]] = {}
-        if cols[0]:
+        def edges_of_strip(y0: int, y1: int):
+            """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
+            cols = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
+            for i, (a, b, dx, dy) in enumerate(pairs):
+                r1 = min(y1, h - dy)
+                if r1 <= y0:
+                    continue
+                xa = a[1]
+                okc = legal(i, y0, r1)
+                la = label[y0:r1, xa]
+                lb = label[y0 + dy:r1 + dy, b[1]]
+                m = okc & (la != lb)
+                if not m.any():
+                    continue
+                ry, rx = np.nonzero(m)
+                la, lb = la[m], lb[m]
+                ya_ = (ry + y0).astype(np.int32)
+                xa_ = (rx + xa.start).astype(np.int32)
+                yb_, xb_ = ya_ + dy, xa_ + dx
+                swap = la > lb
+                cols[0].append(np.where(swap, lb, la))
+                cols[1].append(np.where(swap, la, lb))
+                cols[2].append(np.where(swap, xb_, xa_))
+                cols[3].append(np.where(swap, yb_, ya_))
+                cols[4].append(np.where(swap, xa_, xb_))
+                cols[5].append(np.where(swap, ya_, yb_))
+                cols[6].append(np.minimum(gap_map[ya_, xa_], gap_map[yb_, xb_]))
+            if not cols[0]:
+                return None
             lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
-            eid_keys, eid = np.unique(lo * n + hi, return_inverse=True)
+            eid_keys, eid = np.unique(lo.astype(np.int64) * n + hi, return_inverse=True)
             cnt_e = np.bincount(eid).astype(float)
             mx = (x_lo + x_hi) / 2.0
             my = (y_lo + y_hi) / 2.0
             cmx = np.bincount(eid, weights=mx) / cnt_e
             cmy = np.bincount(eid, weights=my) / cnt_e
             off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
-            order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg, eid))
+            order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg.astype(np.int32), eid))
             first = np.ones(order.size, dtype=bool)
             first[1:] = eid[order][1:] != eid[order][:-1]
-            for k in order[first].tolist():
-                u, v = int(lo[k]), int(hi[k])
-                adj[u].append(v)
-                adj[v].append(u)
-                self.portal[(u, v)] = ((int(x_lo[k]), int(y_lo[k])), (int(x_hi[k]), int(y_hi[k])))
-            self.n_edges = int(len(eid_keys))
+            k = order[first]
+            return lo[k], hi[k], np.stack([x_lo[k], y_lo[k], x_hi[k], y_hi[k]], axis=1)
+
+        edge_lo, edge_hi, portals = [], [], []
+        for y0 in range(0, h, strip):
+            found = edges_of_strip(y0, min(h, y0 + strip))
+            if found is not None:
+                edge_lo.append(found[0])
+                edge_hi.append(found[1])
+                portals.append(found[2])
+        if edge_lo:
+            e_lo, e_hi = np.concatenate(edge_lo), np.concatenate(edge_hi)
+            e_portal = np.concatenate(portals)
         else:
-            self.n_edges = 0
-        for lst in adj:
-            lst.sort()
-        self.adj = adj
+            e_lo = e_hi = np.zeros(0, dtype=np.int32)
+            e_portal = np.zeros((0, 4), dtype=np.int32)
+        self.n_edges = int(e_lo.size)
+        self.adj = _Adjacency(n, e_lo, e_hi)
+        self.portal = _Portals(n, e_lo, e_hi, e_portal)
+        del e_lo, e_hi, e_portal, edge_lo, edge_hi, portals
         # Build work, counted as a search counts it: one operation per free
         # cell labelled (a flood fill pops each once) and one per abstract edge
         # given its portal. Paid once per map, reused by every query on it.
@@ -377,18 +529,31 @@ class _Abstraction:
 
         # Representatives: the most open cell of the component (Chebyshev gap,
         # capped), then the nearest to the component's centroid, then smaller y, x.
-        fy, fx = np.nonzero(free)
-        fl = label[fy, fx]
-        cnt = np.bincount(fl, minlength=n).astype(float)
-        cx = np.bincount(fl, weights=fx, minlength=n) / cnt
-        cy = np.bincount(fl, weights=fy, minlength=n) / cnt
-        gap = np.minimum(gap_map, rep_clearance)[fy, fx]
-        d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
-        order = np.lexsort((fx, fy, d2, -gap, fl))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = fl[order][1:] != fl[order][:-1]
-        pick = order[first]
-        self.rep = [(int(x), int(y)) for x, y in zip(fx[pick], fy[pick])]
+        rep_xy = np.zeros((n, 2), dtype=np.int32)
+
+        def reps_of_strip(y0: int, y1: int) -> None:
+            fy, fx = np.nonzero(free[y0:y1])
+            if fy.size == 0:
+                return
+            fy += y0
+            fl = label[fy, fx]
+            base = int(fl.min())
+            fl -= base
+            cnt = np.bincount(fl).astype(float)
+            cx = np.bincount(fl, weights=fx) / np.maximum(cnt, 1)
+            cy = np.bincount(fl, weights=fy) / np.maximum(cnt, 1)
+            gap = np.minimum(gap_map[fy, fx], rep_clearance).astype(np.int32)
+            d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
+            order = np.lexsort((fx, fy, d2, -gap, fl))
+            first = np.ones(order.size, dtype=bool)
+            first[1:] = fl[order][1:] != fl[order][:-1]
+            pick = order[first]
+            rep_xy[fl[pick] + base, 0] = fx[pick]
+            rep_xy[fl[pick] + base, 1] = fy[pick]
+
+        for y0 in range(0, h, strip):
+            reps_of_strip(y0, min(h, y0 + strip))
+        self.rep = _Points(rep_xy)
         self.route_table = None
         if route_table and n <= ROUTE_TABLE_MAX_NODES:
             self.route_table, table_pops = self._all_pairs_routes()
@@ -435,13 +600,16 @@ class CoarseGuide:
     ``rep_clearance``: representatives prefer cells with this many free cells
     to the nearest wall (match the clearance filter's ``min_clearance``).
     ``diagonal``: the main search's move rule (always | no-corner-cut | never).
+    ``memory_limit``: bytes the map's build may take (default: the memory
+    available now); a bigger map is an InputError before any work.
     """
 
     name = "coarse"
 
     def __init__(self, block: int = 6, max_waypoints: Optional[int] = None, *, min_separation: float = 4.0,
                  min_turn_deg: float = 20.0, rep_clearance: int = 0, diagonal: str = "always",
-                 cache_size: int = 8, nudge_tries: int = 1, route_table: bool = True):
+                 cache_size: int = 8, nudge_tries: int = 1, route_table: bool = True,
+                 memory_limit: Optional[int] = None):
         if int(block) != block or block < 1:
             raise InputError(f"block must be a positive integer, got {block!r}")
         if max_waypoints is not None and (int(max_waypoints) != max_waypoints or max_waypoints < 0):
@@ -450,8 +618,8 @@ class CoarseGuide:
             raise InputError(f"min_separation must be >= 0, got {min_separation!r}")
         if not 0 <= min_turn_deg <= 180:
             raise InputError(f"min_turn_deg must be in [0, 180], got {min_turn_deg!r}")
-        if int(rep_clearance) != rep_clearance or rep_clearance < 0:
-            raise InputError(f"rep_clearance must be a non-negative integer, got {rep_clearance!r}")
+        if int(rep_clearance) != rep_clearance or not 0 <= rep_clearance <= 100:
+            raise InputError(f"rep_clearance must be an integer in 0..100, got {rep_clearance!r}")
         self.block = int(block)
         self.max_waypoints = None if max_waypoints is None else int(max_waypoints)
         self.min_separation = float(min_separation)
@@ -461,6 +629,7 @@ class CoarseGuide:
             raise InputError(f"nudge_tries must be a positive integer, got {nudge_tries!r}")
         self.nudge_tries = int(nudge_tries)
         self.route_table = bool(route_table)
+        self.memory_limit = memory_limit  # bytes; None = what the machine has available now
         self.diagonal = _check_diagonal(diagonal)
         self._cache: Dict[tuple, _Abstraction] = {}
         self._cache_size = int(cache_size)
@@ -471,11 +640,26 @@ class CoarseGuide:
                 f"rep_clearance={self.rep_clearance}, diagonal={self.diagonal!r})")
 
     # The abstraction depends on the map only: reuse it across queries of one map.
+    def _check_memory(self, occ: np.ndarray) -> None:
+        limit = self.memory_limit if self.memory_limit is not None else _available_memory()
+        need = occ.size * GUIDE_BYTES_PER_CELL
+        if limit is not None and need > limit:
+            h, w = occ.shape
+            def size(b: float) -> str:
+                return f"{b / 2**30:.1f} GiB" if b >= 2**30 else f"{b / 2**20:.1f} MiB"
+
+            raise InputError(f"the coarse guide needs about {size(need)} for this {w} x {h} map "
+                             f"({GUIDE_BYTES_PER_CELL} bytes a cell), more than the {size(limit)} "
+                             "available: use --llm none or a model provider")
+
     def _abstraction(self, occ: np.ndarray) -> Tuple[_Abstraction, bool]:
-        key = (occ.shape, hash(occ.tobytes()), occ.tobytes())
+        # A digest of the cells read in place (the map's bytes as a key were two
+        # copies of the map); 32 bytes of BLAKE2b make a collision negligible.
+        key = (occ.shape, hashlib.blake2b(memoryview(occ).cast("B"), digest_size=32).digest())
         ab = self._cache.get(key)
         if ab is not None:
             return ab, True
+        self._check_memory(occ)
         ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, self.route_table)
         if self._cache_size > 0:
             if len(self._cache) >= self._cache_size:

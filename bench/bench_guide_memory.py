@@ -1,0 +1,89 @@
+"""Peak memory per cell of each stage on one big map: the core's search, the
+coarse guide (LLM stand-in) and the clearance filter (VLM stand-in).
+
+Each stage runs in a fresh child process: load the map (a seeded barrier map
+built in the child), read VmRSS, reset the high-water mark (write 5 to
+/proc/self/clear_refs), run the stage once, and report (VmHWM - VmRSS) / cells.
+Linux only (it reads /proc/self/status).
+
+    .venv/bin/python bench/bench_guide_memory.py               # 2000 x 2000
+    .venv/bin/python bench/bench_guide_memory.py --side 1000 --stages guide
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+STAGES = ("search", "guide", "filter")
+
+
+def _status_kib(field: str) -> int:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    raise RuntimeError(f"{field} not in /proc/self/status")
+
+
+def child(stage: str, side: int) -> dict:
+    import numpy as np
+
+    import mmp_astar
+    from mmp_astar.offline import ClearanceFilter, CoarseGuide
+
+    rng = np.random.default_rng(3)
+    occ = np.zeros((side, side), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    for _ in range(side // 4):  # one-cell barriers, a fifth to three fifths of the side
+        ln = int(rng.integers(side // 5, side * 3 // 5))
+        a, b = int(rng.integers(2, side - 2)), int(rng.integers(0, side - ln))
+        if rng.random() < 0.5:
+            occ[a, b:b + ln] = True
+        else:
+            occ[b:b + ln, a] = True
+    start, goal = (2, 2), (side - 3, side - 3)
+    occ[2, 2] = occ[side - 3, side - 3] = False
+    grid = mmp_astar.Grid(occ)
+    base = _status_kib("VmRSS")
+    with open("/proc/self/clear_refs", "w") as fh:
+        fh.write("5")
+    if stage == "search":
+        r = mmp_astar.search(grid, start, goal)
+        note = f"found {r.found}, {r.operations} operations"
+    elif stage == "guide":
+        g = CoarseGuide().propose(occ, start, goal)
+        note = f"{len(g.waypoints)} waypoints, {g.operations} operations, build {g.build_operations}"
+    else:
+        cands = [(side // 3, side // 3), (side // 2, side // 2), (2 * side // 3, side // 3)]
+        s = ClearanceFilter().select(occ, start, goal, cands)
+        note = f"kept {s.selected_ids}"
+    peak = _status_kib("VmHWM")
+    return {"stage": stage, "side": side, "bytes_per_cell": 1024.0 * (peak - base) / (side * side), "note": note}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--side", type=int, default=2000)
+    ap.add_argument("--stages", default=",".join(STAGES))
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        print(json.dumps(child(args.child, args.side)))
+        return 0
+    for stage in args.stages.split(","):
+        out = subprocess.run([sys.executable, __file__, "--child", stage, "--side", str(args.side)],
+                             capture_output=True, text=True, env=os.environ)
+        if out.returncode != 0:
+            print(f"{stage}: failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
+            continue
+        r = json.loads(out.stdout)
+        print(f"{r['stage']:<7} {r['side']} x {r['side']}: {r['bytes_per_cell']:7.1f} B/cell peak  ({r['note']})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
