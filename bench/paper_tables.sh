@@ -2,7 +2,7 @@
 # Reproduces the offline tables in docs/benchmarks.md: generated complexity,
 # scale and irregular sets, the LLM-A* dataset, the alpha sweep and the
 # robustness experiment, all with the offline providers (coarse + clearance).
-# Usage: bash bench/paper_tables.sh [OUT]   (default runs/paper; about a minute)
+# Usage: bash bench/paper_tables.sh [OUT]   (default runs/paper; a few minutes)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-runs/paper}"
@@ -21,4 +21,11 @@ done
 "$MMP" bench --dataset "$OUT/data/complexity" --robustness --workers 2 --out "$OUT/robustness"
 "$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --robustness --workers 2 \
   --out "$OUT/robustness_llm_astar"
+# Guidance against weighted A*: the Pareto preset (weighted A* over w, MMP-A*
+# over alpha, decay schedule and the coarse guide's waypoint count).
+for kind in complexity scale; do
+  "$MMP" bench --dataset "$OUT/data/$kind" --pareto --workers 2 --out "$OUT/pareto_$kind"
+done
+"$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --pareto --workers 2 \
+  --out "$OUT/pareto_llm_astar"
 echo "reports: $OUT/*/report.md, $OUT/robustness*/robustness.md"

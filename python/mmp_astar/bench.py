@@ -50,11 +50,11 @@ DECAYS = ("per-switch", "normalised", "progress")
 ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
 # The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
 # schedule and the coarse guide's waypoint count, LLM-A*, A*.
-PARETO_METHODS = ("astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.5:1.7:2:3,mmp-astar,"
-                  "mmp-astar@0.3:0.5:0.7:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
-                  "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.7/normalised/wp1,mmp-astar@0.7/normalised/wp2,"
-                  "mmp-astar@0.7/normalised/wp4,mmp-astar@0.7/per-switch/wp1,mmp-astar@0.7/per-switch/wp2,"
-                  "mmp-astar@0.7/per-switch/wp4")
+PARETO_METHODS = ("astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
+                  "mmp-astar,mmp-astar@0.5:0.7:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
+                  "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
+                  "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
+                  "mmp-astar@0.9/per-switch/wp4")
 
 
 # ------------------------------------------------------------------ dataset

@@ -18,10 +18,10 @@ the map or on a blocked cell.
     a representative cell (the most open cell of the component, then the one
     nearest its centroid) and each edge a portal (the most open crossing, then
     the one nearest the middle of the shared border). The node route comes
-    from a route table built once per map (a Dijkstra from every node, edge
-    cost = distance between representatives; maps of at most
-    ``ROUTE_TABLE_MAX_NODES`` nodes) or, on bigger maps, from an A* over the
-    nodes per query; its cell route is start -> the portal cells of its
+    from an A* over the nodes (edge cost = distance between representatives)
+    on a map's first query, and from a route table on later ones (built on
+    the second distinct query to the same map, once: a Dijkstra from every node; maps
+    of at most ``ROUTE_TABLE_MAX_NODES`` nodes, bigger ones keep the A*); its cell route is start -> the portal cells of its
     edges -> goal (``coarse_route``). Line-of-sight string pulling keeps only
     its turning points; those closer than ``rep_clearance`` free cells to a
     wall (default 0: none) are nudged to the nearest open cell within
@@ -35,8 +35,9 @@ the map or on a blocked cell.
     nudging and thinning the route (each counted as one operation, though it
     walks the cells of the segment); ``storage`` = abstract nodes generated.
     ``build_operations`` (once per map, reused by every query on it while the
-    map stays in the guide's cache) = one per free cell labelled + one per
-    abstract edge + the route table's Dijkstra pops.
+    map stays in the guide's cache; what has been built so far) = one per
+    free cell labelled + one per abstract edge (first query) + the route
+    table's Dijkstra pops (from the second query).
     Memory: about 20 bytes per cell at the peak of the build (int32 labels,
     int8 clearance, strip-sized temporaries), 10 held afterwards
     (``bench/bench_guide_memory.py``).
@@ -555,7 +556,14 @@ class _Abstraction:
             reps_of_strip(y0, min(h, y0 + strip))
         self.rep = _Points(rep_xy)
         self.route_table = None
-        if route_table and n <= ROUTE_TABLE_MAX_NODES:
+        self.first_query: Optional[Tuple[Point, Point]] = None
+        if route_table:
+            self.add_route_table()
+
+    def add_route_table(self) -> None:
+        """Build the all-pairs route table (maps of at most ROUTE_TABLE_MAX_NODES
+        nodes); its pops join the map's build work."""
+        if self.route_table is None and self.n <= ROUTE_TABLE_MAX_NODES:
             self.route_table, table_pops = self._all_pairs_routes()
             self.build_operations += table_pops
 
@@ -660,7 +668,7 @@ class CoarseGuide:
         if ab is not None:
             return ab, True
         self._check_memory(occ)
-        ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, self.route_table)
+        ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, route_table=False)
         if self._cache_size > 0:
             if len(self._cache) >= self._cache_size:
                 self._cache.pop(next(iter(self._cache)))
@@ -680,6 +688,12 @@ class CoarseGuide:
         if limit < 0:
             raise InputError(f"max_waypoints must be >= 0, got {max_waypoints!r}")
         ab, cached = self._abstraction(occ)
+        if not cached:
+            ab.first_query = (start, goal)
+        elif self.route_table and (start, goal) != ab.first_query:
+            # A map planned on again: from now on its coarse routes come from
+            # the table (built once; a map planned on once never pays for it).
+            ab.add_route_table()
         stats = {"nodes": ab.n, "edges": ab.n_edges, "cells_labelled": ab.cells_labelled,
                  "labelling_rounds": ab.labelling_rounds, "abstraction_cached": int(cached)}
         # In sight of each other: the route is the straight segment, nothing to
