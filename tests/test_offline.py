@@ -351,17 +351,15 @@ def test_a_map_too_big_for_the_memory_is_refused_up_front():
     assert CoarseGuide(memory_limit=8 << 20).propose(occ, (1, 1), (390, 290)).note
 
 
-def test_route_table_is_built_on_a_maps_second_query_only(dataset_path):
+def test_route_table_is_built_once_per_map(dataset_path):
     sc = mmp_astar.load_maps(str(dataset_path))[5]
-    q0, q1, q2 = sc.queries[:3]
+    q0, q1 = sc.queries[:2]
     guide = CoarseGuide()
     first = guide.propose(sc, q0.start, q0.goal)
-    again = guide.propose(sc, q0.start, q0.goal)  # the same query (another method's guidance)
-    assert first.build_operations == again.build_operations  # no table for one query
     second = guide.propose(sc, q1.start, q1.goal)
-    third = guide.propose(sc, q2.start, q2.goal)
-    assert second.build_operations > first.build_operations + first.stats["nodes"]  # the table, once
-    assert third.build_operations == second.build_operations
+    plain = CoarseGuide(route_table=False).propose(sc, q1.start, q1.goal)
+    assert first.build_operations == second.build_operations  # built once, with the abstraction
+    assert second.build_operations > plain.build_operations + plain.stats["nodes"]
+    assert (first.stats["abstraction_cached"], second.stats["abstraction_cached"]) == (0, 1)
     # Table routes are read, not searched: one operation per node of the route.
-    plain = CoarseGuide(route_table=False).propose(sc, q2.start, q2.goal)
-    assert third.stats["coarse_pops"] <= plain.stats["coarse_pops"]
+    assert second.stats["coarse_pops"] <= plain.stats["coarse_pops"]

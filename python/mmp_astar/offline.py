@@ -18,10 +18,12 @@ the map or on a blocked cell.
     a representative cell (the most open cell of the component, then the one
     nearest its centroid) and each edge a portal (the most open crossing, then
     the one nearest the middle of the shared border). The node route comes
-    from an A* over the nodes (edge cost = distance between representatives)
-    on a map's first query, and from a route table on later ones (built on
-    the second distinct query to the same map, once: a Dijkstra from every node; maps
-    of at most ``ROUTE_TABLE_MAX_NODES`` nodes, bigger ones keep the A*); its cell route is start -> the portal cells of its
+    from a route table built with the abstraction, once per map (a Dijkstra
+    from every node, edge cost = distance between representatives; maps of
+    at most ``ROUTE_TABLE_MAX_NODES`` nodes; ``route_table=False`` or a
+    bigger map: an A* over the nodes per query). Built eagerly, not on a
+    map's second query, so that the routes and counts do not depend on the
+    order in which threads reach a map; its cell route is start -> the portal cells of its
     edges -> goal (``coarse_route``). Line-of-sight string pulling keeps only
     its turning points; those closer than ``rep_clearance`` free cells to a
     wall (default 0: none) are nudged to the nearest open cell within
@@ -35,9 +37,8 @@ the map or on a blocked cell.
     nudging and thinning the route (each counted as one operation, though it
     walks the cells of the segment); ``storage`` = abstract nodes generated.
     ``build_operations`` (once per map, reused by every query on it while the
-    map stays in the guide's cache; what has been built so far) = one per
-    free cell labelled + one per abstract edge (first query) + the route
-    table's Dijkstra pops (from the second query).
+    map stays in the guide's cache) = one per free cell labelled + one per
+    abstract edge + the route table's Dijkstra pops.
     Memory: about 20 bytes per cell at the peak of the build (int32 labels,
     int8 clearance, strip-sized temporaries), 10 held afterwards
     (``bench/bench_guide_memory.py``).
@@ -88,6 +89,7 @@ from __future__ import annotations
 import hashlib
 import heapq
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Dict, Iterable, List, Optional, Tuple
 
@@ -556,16 +558,18 @@ class _Abstraction:
             reps_of_strip(y0, min(h, y0 + strip))
         self.rep = _Points(rep_xy)
         self.route_table = None
-        self.first_query: Optional[Tuple[Point, Point]] = None
+        self._lock = threading.Lock()
         if route_table:
             self.add_route_table()
 
     def add_route_table(self) -> None:
         """Build the all-pairs route table (maps of at most ROUTE_TABLE_MAX_NODES
         nodes); its pops join the map's build work."""
-        if self.route_table is None and self.n <= ROUTE_TABLE_MAX_NODES:
-            self.route_table, table_pops = self._all_pairs_routes()
-            self.build_operations += table_pops
+        with self._lock:  # the bench's worker threads share one guide and its maps
+            if self.route_table is None and self.n <= ROUTE_TABLE_MAX_NODES:
+                table, table_pops = self._all_pairs_routes()
+                self.build_operations += table_pops
+                self.route_table = table
 
     def _all_pairs_routes(self) -> Tuple[np.ndarray, int]:
         """toward[g, u] = the next node from u on a shortest coarse route to g
@@ -640,6 +644,7 @@ class CoarseGuide:
         self.memory_limit = memory_limit  # bytes; None = what the machine has available now
         self.diagonal = _check_diagonal(diagonal)
         self._cache: Dict[tuple, _Abstraction] = {}
+        self._cache_lock = threading.Lock()
         self._cache_size = int(cache_size)
 
     def __repr__(self) -> str:
@@ -664,16 +669,17 @@ class CoarseGuide:
         # A digest of the cells read in place (the map's bytes as a key were two
         # copies of the map); 32 bytes of BLAKE2b make a collision negligible.
         key = (occ.shape, hashlib.blake2b(memoryview(occ).cast("B"), digest_size=32).digest())
-        ab = self._cache.get(key)
-        if ab is not None:
-            return ab, True
-        self._check_memory(occ)
-        ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, route_table=False)
-        if self._cache_size > 0:
-            if len(self._cache) >= self._cache_size:
-                self._cache.pop(next(iter(self._cache)))
-            self._cache[key] = ab
-        return ab, False
+        with self._cache_lock:  # threads sharing this guide build each map once
+            ab = self._cache.get(key)
+            if ab is not None:
+                return ab, True
+            self._check_memory(occ)
+            ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, self.route_table)
+            if self._cache_size > 0:
+                if len(self._cache) >= self._cache_size:
+                    self._cache.pop(next(iter(self._cache)))
+                self._cache[key] = ab
+            return ab, False
 
     def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> GuideResult:
         """Waypoints for one query (``max_waypoints`` overrides the guide's own)."""
@@ -688,12 +694,6 @@ class CoarseGuide:
         if limit < 0:
             raise InputError(f"max_waypoints must be >= 0, got {max_waypoints!r}")
         ab, cached = self._abstraction(occ)
-        if not cached:
-            ab.first_query = (start, goal)
-        elif self.route_table and (start, goal) != ab.first_query:
-            # A map planned on again: from now on its coarse routes come from
-            # the table (built once; a map planned on once never pays for it).
-            ab.add_route_table()
         stats = {"nodes": ab.n, "edges": ab.n_edges, "cells_labelled": ab.cells_labelled,
                  "labelling_rounds": ab.labelling_rounds, "abstraction_cached": int(cached)}
         # In sight of each other: the route is the straight segment, nothing to
