@@ -743,9 +743,10 @@ class CoarseGuide:
         stats["segment_checks"] = checks[0]
         stats["turning_points"] = len(turns) - 2
         ops = pops + checks[0]
+        route_work = "route-table reads" if ab.route_table is not None else "coarse pops"
         note = (f"coarse route over {len(route_nodes)} of {ab.n} (block, component) nodes "
                 f"(block {self.block}); {len(turns) - 2} turning points, {len(waypoints)} kept "
-                f"(max {'all' if limit >= _ALL else limit}); work: {pops} coarse pops + {checks[0]} line checks"
+                f"(max {'all' if limit >= _ALL else limit}); work: {pops} {route_work} + {checks[0]} line checks"
                 f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}")
         return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
 
