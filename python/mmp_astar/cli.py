@@ -255,9 +255,7 @@ def cmd_gen(args) -> int:
 
 def cmd_bench(args) -> int:
     from . import bench
-    from .pipeline import Planner, make_llm_stage, make_vlm_stage
-
-    from .pipeline import DEFAULT_ALPHA
+    from .pipeline import DEFAULT_ALPHA, CoarseLLM, Planner, make_llm_stage, make_vlm_stage
 
     methods = bench.parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
                                   sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
@@ -282,8 +280,6 @@ def cmd_bench(args) -> int:
         for count in bench.guide_settings(methods):
             stage = llm
             if count is not None:
-                from .pipeline import CoarseLLM
-
                 if not isinstance(llm, CoarseLLM):
                     raise InputError("methods with /wpN or /wpall set the coarse guide's waypoint count: "
                                      "they need --llm coarse")
