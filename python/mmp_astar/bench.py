@@ -38,6 +38,7 @@ from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 from . import _core
 from .errors import InputError
 from .maps import Scene, load_maps
+from .pipeline import DEFAULT_DECAY
 
 Point = Tuple[int, int]
 
@@ -112,7 +113,7 @@ class Method:
     kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
     alpha: float = 1.0
     weight: float = 1.0
-    decay: str = "normalised"              # mmp-astar's decay schedule (pipeline.DEFAULT_DECAY)
+    decay: str = DEFAULT_DECAY             # mmp-astar's decay schedule
     guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
 
 
@@ -132,8 +133,6 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     if decay not in DECAYS:
         raise InputError(f"decay schedule {decay!r} is not one of {', '.join(DECAYS)}")
     wps = None
-    from .pipeline import DEFAULT_DECAY
-
     if decay != DEFAULT_DECAY and not any(m in DECAYS or m == "normalized" for m in mods):
         mods.insert(0, decay)  # the name says which schedule ran
     for mod in mods:
@@ -157,8 +156,6 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
 
 def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
                   decay: Optional[str] = None) -> List[Method]:
-    from .pipeline import DEFAULT_DECAY
-
     decay = DEFAULT_DECAY if decay is None else decay
     if pareto:
         text = ",".join(t for t in (PARETO_METHODS, text) if t)
