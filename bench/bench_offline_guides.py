@@ -49,7 +49,7 @@ MAP_SETS = {
 }
 
 
-def evaluate(maps, guide, filt, alpha: float):
+def evaluate(maps, guide, filt, alpha: float, decay: str = "per-switch"):
     rows = []
     for occ, queries in maps:
         grid = mmp_astar.Grid(occ)
@@ -61,7 +61,7 @@ def evaluate(maps, guide, filt, alpha: float):
             wps = pr.waypoints if sel is None else [pr.waypoints[i - 1] for i in sel.selected_ids]
             props.append(pr)
             kept.append(wps)
-        mm = mmp_astar.search_batch(grid, [(s, g, w) for (s, g), w in zip(queries, kept)], alpha=alpha)
+        mm = mmp_astar.search_batch(grid, [(s, g, w) for (s, g), w in zip(queries, kept)], alpha=alpha, decay=decay)
         for a, m, pr, w in zip(base, mm, props, kept):
             rows.append(dict(astar=a.operations, mmp=m.operations, guide=pr.operations,
                              emitted=len(pr.waypoints), kept=len(w), found=m.found == a.found,
@@ -93,6 +93,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sets", default="dataset,100x60,200x120")
     ap.add_argument("--alpha", type=float, default=0.7)
+    ap.add_argument("--decay", default="per-switch", help="per-switch | normalised | progress")
     ap.add_argument("--sweep", action="store_true",
                     help="sweep block x max_waypoints x min_clearance x min_separation")
     ap.add_argument("--blocks", default="3,4,6,8")
@@ -125,7 +126,7 @@ def main(argv=None) -> int:
         label = label.replace(", diagonal='always'", "") + (f" | {filt!r}" if filt else " | no filter")
         for name, maps in sets.items():
             t = time.perf_counter()
-            s = summarize(evaluate(maps, guide, filt, args.alpha))
+            s = summarize(evaluate(maps, guide, filt, args.alpha, args.decay))
             print(f"[{name:>7}] " + fmt("", s) + f"  ({time.perf_counter() - t:.1f}s)  {label}")
             sys.stdout.flush()
     return 0
