@@ -13,8 +13,8 @@ import math
 MOTIONS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 
-def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=False, diagonal="always",
-                     switch_on_free_only=False, admissible_finish=False):
+def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None, *, compat=False,
+                     diagonal="always", switch_on_free_only=False, admissible_finish=False):
     """blocked: set of (x, y) cells (the map's border included); the map is
     assumed closed by its border so neighbours never leave it.
 
@@ -23,7 +23,8 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=Fa
     both cells beside it free; otherwise the cell is generated like a blocked
     one), ``switch_on_free_only`` (only a collision-free step onto the target
     advances it) and ``admissible_finish`` (no waypoint term once the target
-    is the goal).
+    is the goal). ``weights``: a function (k, targets) -> weight of the
+    waypoint term, for decay schedules other than the paper's alpha**k.
 
     compat=True is the published LLM-A* (SPEC section 5, compat llm-astar):
     ``waypoints`` is the full target list that ``llm_astar_targets`` builds,
@@ -53,7 +54,8 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, *, compat=Fa
             return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
         h = math.hypot(goal[0] - s[0], goal[1] - s[1])
         ht = math.hypot(t[0] - s[0], t[1] - s[1])
-        return g[s] + (h + alpha ** state["k"] * ht)
+        wk = alpha ** state["k"] if weights is None else weights(state["k"], targets)
+        return g[s] + (h + wk * ht)
 
     g = {start: 0.0}
     parent = {start: start}

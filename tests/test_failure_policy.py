@@ -13,7 +13,7 @@ import mmp_astar
 from mmp_astar.cache import ResponseCache
 from mmp_astar.client import ClientSettings
 from mmp_astar.errors import CacheMiss
-from mmp_astar.pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
+from mmp_astar.pipeline import DEFAULT_DECAY, Endpoint, Planner, make_llm_stage, make_vlm_stage
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
@@ -94,7 +94,8 @@ def test_garbage_vlm_reply_keeps_every_llm_waypoint(demo, vlm_reply):
     assert fallback.startswith("vlm failed (ModelOutputError:") and fallback.endswith("all LLM waypoints kept")
     assert r.vlm_selected == [(14, 12), (40, 10)]
     start, goal, _ = demo.queries[0]
-    direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=0.7)
+    direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=0.7,
+                              decay=DEFAULT_DECAY)
     assert r.waypoints == [start, (14, 12), (40, 10), goal]
     assert (r.search.operations, r.search.path) == (direct.operations, direct.path)
     assert r.replies["vlm"] == vlm_reply

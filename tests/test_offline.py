@@ -1,5 +1,6 @@
 """The offline stand-ins: ``coarse`` (LLM) and ``clearance`` (VLM)."""
 
+import math
 import statistics
 
 import numpy as np
@@ -52,9 +53,14 @@ def test_waypoints_are_free_cells_and_work_is_reported(dataset_path):
         for q in sc.queries[:3]:
             r = guide.propose(sc, q.start, q.goal)
             assert isinstance(r, GuideResult)
-            assert r.operations > 0 and r.storage > 0
+            assert r.operations > 0
+            if "in sight" in r.note:  # one line check, no coarse search
+                assert r.operations == 1 and r.waypoints == [] and mmp_astar.segment_free(sc.grid, q.start, q.goal)
+                continue
+            assert r.storage > 0
             assert r.stats["coarse_pops"] > 0 and r.operations >= r.stats["coarse_pops"]
-            assert len(r.waypoints) <= guide.max_waypoints
+            assert guide.max_waypoints is None  # the default: every turning point
+            assert len(r.waypoints) <= r.stats["turning_points"]
             assert r.note
             for x, y in r.waypoints:
                 assert isinstance(x, int) and isinstance(y, int)
@@ -178,7 +184,7 @@ def test_random_maps_never_crash_and_match_reachability():
 def test_tiny_maps(occ, start, goal):
     r = CoarseGuide().propose(occ, start, goal)
     assert r.waypoints == []
-    s = ClearanceFilter().select(occ, start, goal, [(5 if occ.shape[1] > 1 else 0,
+    s = ClearanceFilter(min_clearance=1).select(occ, start, goal, [(5 if occ.shape[1] > 1 else 0,
                                                       5 if occ.shape[0] > 1 else 0)])
     assert s.selected_ids == [] and 1 in s.reasons
 
@@ -264,7 +270,7 @@ def test_filter_rejects_dead_end_pocket():
 def test_filter_rejects_blocked_segment_to_previous_kept():
     occ = bordered(30, 30)
     occ[1:20, 15] = True  # wall from the top, open below y = 20
-    f = ClearanceFilter(min_clearance=1)
+    f = ClearanceFilter(min_clearance=1, check_segments=True)
     # 1: fine; 2: behind the wall as seen from 1; 3: below the wall end, seen from 1.
     r = f.select(occ, (3, 3), (26, 3), [(7, 10), (22, 8), (15, 24)])
     assert r.selected_ids == [1, 3]
@@ -306,3 +312,54 @@ def test_mmp_with_offline_guides_beats_astar_on_100x60_barrier_maps():
           f"ops ratio {ratio:.3f}, with guide work {ratio_g:.3f}")
     assert share >= 0.6
     assert ratio < 1.0
+
+
+def test_route_table_gives_shortest_coarse_routes(dataset_path):
+    """The per-map route table against networkx's Dijkstra on the same abstract graph."""
+    import networkx as nx
+    from mmp_astar.offline import _Abstraction
+
+    sc = mmp_astar.load_maps(str(dataset_path))[3]
+    ab = _Abstraction(sc.occupancy, 6, "always", 0, route_table=True)
+    graph = nx.Graph()
+    for u, vs in enumerate(ab.adj):
+        for v in vs:
+            graph.add_edge(u, v, weight=math.hypot(ab.rep[u][0] - ab.rep[v][0], ab.rep[u][1] - ab.rep[v][1]))
+    lengths = dict(nx.all_pairs_dijkstra_path_length(graph))
+    checked = 0
+    for s in range(ab.n):
+        for g in range(0, ab.n, 3):
+            route, ops, _ = CoarseGuide._table_route(ab, s, g)
+            if g not in lengths.get(s, {}):
+                assert route is None
+                continue
+            assert route[0] == s and route[-1] == g and ops == len(route)
+            assert all(b in ab.adj[a] for a, b in zip(route, route[1:]))
+            got = sum(math.hypot(ab.rep[a][0] - ab.rep[b][0], ab.rep[a][1] - ab.rep[b][1]) for a, b in zip(route, route[1:]))
+            assert got == pytest.approx(lengths[s][g])
+            checked += 1
+    assert checked > 500
+    assert ab.build_operations > _Abstraction(sc.occupancy, 6, "always", 0, route_table=False).build_operations
+
+
+def test_a_map_too_big_for_the_memory_is_refused_up_front():
+    occ = np.zeros((300, 400), dtype=bool)
+    # 120,000 cells x 24 bytes = 2.7 MiB needed; 1 MiB allowed.
+    with pytest.raises(InputError, match=r"coarse guide needs about 2\.7 MiB for this 400 x 300 map "
+                                         r"\(24 bytes a cell\), more than the 1\.0 MiB available"):
+        CoarseGuide(memory_limit=1 << 20).propose(occ, (1, 1), (390, 290))
+    assert CoarseGuide(memory_limit=8 << 20).propose(occ, (1, 1), (390, 290)).note
+
+
+def test_route_table_is_built_once_per_map(dataset_path):
+    sc = mmp_astar.load_maps(str(dataset_path))[5]
+    q0, q1 = sc.queries[:2]
+    guide = CoarseGuide()
+    first = guide.propose(sc, q0.start, q0.goal)
+    second = guide.propose(sc, q1.start, q1.goal)
+    plain = CoarseGuide(route_table=False).propose(sc, q1.start, q1.goal)
+    assert first.build_operations == second.build_operations  # built once, with the abstraction
+    assert second.build_operations > plain.build_operations + plain.stats["nodes"]
+    assert (first.stats["abstraction_cached"], second.stats["abstraction_cached"]) == (0, 1)
+    # Table routes are read, not searched: one operation per node of the route.
+    assert second.stats["coarse_pops"] <= plain.stats["coarse_pops"]

@@ -132,7 +132,7 @@ def _client_settings(args):
 def _planners(args, methods: Sequence[str]):
     from .pipeline import GivenWaypoints, Planner, make_llm_stage, make_vlm_stage
 
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal)
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, decay=args.decay)
     if getattr(args, "out_image", None) or getattr(args, "demo", False):
         options["record_sets"] = True  # the picture shades closed and open cells
     if args.waypoints is not None:
@@ -305,13 +305,14 @@ def cmd_gen(args) -> int:
 # Settings that shape a benchmark's rows: a resumed run must have the same.
 # (Executor, workers, scheduler, concurrency and the cache path may change.)
 RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "include_size", "llm_base_url",
-                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "compat", "limit")
+                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "compat", "decay", "pareto", "limit")
 
 
 def _planner_spec(args, methods):
     """The model stages of a bench run as data (runner.PlannerSpec); None if no method uses one."""
     from .client import ClientSettings
     from .config import provider_endpoint
+    from . import bench
     from .runner import PlannerSpec
 
     kinds = {m.kind for m in methods}
@@ -329,6 +330,7 @@ def _planner_spec(args, methods):
                        llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
                        llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
                        cache_mode=args.cache_mode, client_settings=settings, compat=args.compat,
+                       guide_waypoints=tuple(bench.guide_settings(methods)),
                        cluster_concurrency=concurrency if args.executor == "dask" else None)
 
 
@@ -361,8 +363,10 @@ def cmd_bench(args) -> int:
         raise InputError("--scheduler needs --executor dask")
     if args.executor == "dask" and not args.scheduler:
         args.scheduler = os.environ.get("MMP_DASK_SCHEDULER") or None
-    methods = bench.parse_methods(args.methods, alpha=0.7 if args.alpha is None else args.alpha,
-                                  sweep=args.alpha_sweep)
+    from .pipeline import DEFAULT_ALPHA
+
+    methods = bench.parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
+                                  sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
     if args.executor == "dask":
@@ -513,7 +517,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_query_flags(p)
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
-    p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.7)")
+    p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.9)")
+    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
+                   help="how alpha decays as waypoints are reached (default normalised, alpha^(k/n); "
+                        "per-switch is the paper's alpha^k)")
     p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
@@ -555,9 +562,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="run methods on a dataset and report the paper's metrics")
     p.add_argument("--dataset", required=True, help="folder of query files, LLM-A* .json list, or MovingAI .scen")
     p.add_argument("--methods", default="astar,llm-astar,mmp-astar",
-                   help="comma list: astar, llm-astar, mmp-astar[@A], wastar:W, llm-only, llm-vlm-only")
-    p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay (default 0.7)")
+                   help="comma list: astar, llm-astar, mmp-astar[@A][/SCHEDULE][/wpN|/wpall], wastar:W, "
+                        "llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
+    p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay factor (default 0.9)")
     p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
+    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
+                   help="decay schedule of mmp-astar rows that name none (default normalised; "
+                        "mmp-astar@A/SCHEDULE names one)")
+    p.add_argument("--pareto", action="store_true",
+                   help="add the Pareto preset: weighted A* over w, mmp-astar over alpha, schedule and waypoint count")
     p.add_argument("--llm", help="as for plan (default coarse)")
     p.add_argument("--vlm", help="as for plan (default clearance)")
     p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")

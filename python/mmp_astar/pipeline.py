@@ -36,7 +36,15 @@ from .stages import Proposal, Selection  # noqa: F401  (the slots' return types;
 Point = Tuple[int, int]
 
 METHODS = ("astar", "llm-astar", "mmp-astar")
-DEFAULT_ALPHA = 0.7  # the paper's text; the authors' code used 0.9
+# The authors' code's alpha (the paper's text says 0.7): with the normalised
+# schedule and every turning point of the coarse guide, 0.9 is the setting on
+# the weighted-A* Pareto front on all three measured sets (docs/benchmarks.md).
+DEFAULT_ALPHA = 0.9
+# MMP-A*'s decay schedule in the pipeline: alpha^(k/n), so however many
+# waypoints the guide hands over, the whole list decays by alpha (the core's
+# default stays the paper's per-switch alpha^k; docs/benchmarks.md has the
+# measurement behind this choice).
+DEFAULT_DECAY = "normalised"
 
 
 @dataclass
@@ -53,6 +61,7 @@ class PlanResult:
     fallbacks: List[str] = field(default_factory=list)
     timings: dict = field(default_factory=dict)                 # seconds per stage
     guide_operations: int = 0
+    guide_build_operations: int = 0                             # the guide's per-map build, paid once
     replies: dict = field(default_factory=dict)
     usage: dict = field(default_factory=dict)
     notes: List[str] = field(default_factory=list)
@@ -86,6 +95,7 @@ class PlanResult:
             + [[list(p), "blocked"] for p in s.dropped_waypoints],
             "fallbacks": list(self.fallbacks),
             "guide_operations": self.guide_operations,
+            "guide_build_operations": self.guide_build_operations,
             "alpha": self.alpha,
             "compat": self.compat,
             "llm": self.llm,
@@ -125,20 +135,25 @@ class GivenWaypoints:
 
 
 class CoarseLLM:
-    """Offline LLM stand-in: waypoints from a search on a coarse abstraction."""
+    """Offline LLM stand-in: waypoints from a search on a coarse abstraction.
+
+    ``guide`` shares one CoarseGuide (and its per-map abstractions) between
+    stages; ``max_waypoints`` overrides the guide's waypoint count."""
 
     name = "coarse"
 
-    def __init__(self, **options):
+    def __init__(self, guide=None, *, max_waypoints: Optional[int] = None, **options):
         from .offline import CoarseGuide
 
-        self.guide = CoarseGuide(**options)
+        self.guide = guide if guide is not None else CoarseGuide(**options)
+        self.max_waypoints = max_waypoints
 
     def propose(self, scene, start, goal) -> Proposal:
         t0 = time.perf_counter()
-        g = self.guide.propose(scene, start, goal)
+        g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
         return Proposal([tuple(p) for p in g.waypoints], latency_s=time.perf_counter() - t0,
-                        guide_operations=int(g.operations), note=g.note)
+                        guide_operations=int(g.operations), guide_build_operations=int(g.build_operations),
+                        note=g.note)
 
 
 # The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
@@ -371,6 +386,8 @@ class Planner:
         self.compat = _core.parse_compat(compat or "off")
         if self.compat != "off" and snap_radius:
             raise InputError("snapping waypoints is not part of compat mode llm-astar")
+        if search_options.get("decay") is None:
+            search_options["decay"] = DEFAULT_DECAY if method == "mmp-astar" else "per-switch"
         self.search_options = search_options
 
     def plan(self, scene, start, goal) -> PlanResult:
@@ -423,6 +440,7 @@ class Planner:
                     res.replies["llm"] = prop.reply
                 res.usage["llm"] = prop.usage
                 res.guide_operations = prop.guide_operations
+                res.guide_build_operations = prop.guide_build_operations
                 if prop.note:
                     res.notes.append(f"llm: {prop.note}")
                 if self.compat == "off":

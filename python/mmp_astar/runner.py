@@ -45,6 +45,9 @@ class PlannerSpec:
     client_settings: Any = None        # client.ClientSettings (numbers only)
     cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
     compat: Optional[str] = None       # "llm-astar": the published code's waypoint filter (SPEC section 5)
+    # The coarse guide's waypoint counts the methods ask for (None: its default);
+    # one guidance per count and query (bench.guide_settings).
+    guide_waypoints: Tuple[Optional[int], ...] = (None,)
 
     @property
     def uses_models(self) -> bool:
@@ -69,9 +72,23 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
                         cache_path=cache_path, cache_mode=spec.cache_mode, settings=spec.client_settings,
                         cache=cache, limiter=limiter)
 
+    from .pipeline import CoarseLLM
+
     llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size)
     vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size) if spec.vlm is not None else None
-    return Planner(method="mmp-astar" if vlm is not None else "llm-astar", llm=llm, vlm=vlm, compat=spec.compat)
+    method = "mmp-astar" if vlm is not None else "llm-astar"
+    if tuple(spec.guide_waypoints) == (None,):
+        return Planner(method=method, llm=llm, vlm=vlm, compat=spec.compat)
+    planners = {}
+    for count in spec.guide_waypoints:
+        stage = llm
+        if count is not None:
+            if not isinstance(llm, CoarseLLM):
+                raise InputError("methods with /wpN or /wpall set the coarse guide's waypoint count: "
+                                 "they need --llm coarse")
+            stage = CoarseLLM(llm.guide, max_waypoints=count)  # one guide: its per-map build is shared
+        planners[count] = Planner(method=method, llm=stage, vlm=vlm, compat=spec.compat)
+    return planners
 
 
 def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
@@ -180,12 +197,15 @@ def prefetcher(spec: PlannerSpec, cache) -> Callable[["QueryTask"], Dict[str, An
     # No request leaves the driver, so its stages need no cluster-wide limiter.
     planner = build_planner(replace(spec, cluster_concurrency=None), cache=recorder)
 
+    planners = list(planner.values()) if isinstance(planner, dict) else [planner]
+
     def replies_for(task: "QueryTask") -> Dict[str, Any]:
         recorder.hits = {}
-        try:
-            planner.guide(task.scene, task.start, task.goal)
-        except (_PrefetchStop, MMPError):
-            pass
+        for p in planners:
+            try:
+                p.guide(task.scene, task.start, task.goal)
+            except (_PrefetchStop, MMPError):
+                pass
         return dict(recorder.hits)
 
     return replies_for

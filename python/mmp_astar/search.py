@@ -1,11 +1,19 @@
 """The Python entry to the native search: arrays or grids in, SearchResult out.
 
 Options (keywords, reference mode by default; SPEC section 5):
-``alpha`` decay in (0, 1] (1 = LLM-A*), ``heuristic`` euclidean|octile|manhattan,
+``alpha`` decay in (0, 1] (1 = LLM-A*), ``decay`` per-switch (default, the
+paper's alpha^k) | normalised (alpha^(k/n)) | progress (alpha^(share of the
+guide's length passed)), ``heuristic`` euclidean|octile|manhattan,
 ``diagonal`` always|no-corner-cut|never, ``weight`` >= 1 on the goal term,
 ``prefer_larger_g``, ``skip_stale``, ``switch_on_free_only``,
 ``admissible_finish``, ``record_sets`` (fill closed_cells / open_cells),
 ``compat`` "off" | "llm-astar" (the published code's quirks, SPEC section 5).
+
+``mode`` names a bundle of those: ``"reference"`` (default: the paper's
+rules, counts comparable with its tables) or ``"fast"`` (``prefer_larger_g``
+and ``skip_stale``: the same path cost, far fewer expansions where f ties
+abound, e.g. open 4-connected maps; counts no longer the paper's). An option
+given explicitly beside ``mode`` wins over the mode's setting.
 """
 
 from __future__ import annotations
@@ -67,9 +75,15 @@ def check_compat(occupancy, compat: Optional[str]) -> str:
     return compat
 
 
+def _with_mode(mode: str, options: dict) -> dict:
+    if not isinstance(mode, str):
+        raise InputError(f"search mode must be a string (reference or fast), got {mode!r}")
+    return {**_core.mode_options(mode), **options}
+
+
 def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Optional[Iterable[Point]] = None,
            alpha: float = 1.0, heuristic: str = "euclidean", diagonal: str = "always",
-           compat: Optional[str] = None, **options) -> _core.SearchResult:
+           compat: Optional[str] = None, mode: str = "reference", **options) -> _core.SearchResult:
     """Plan one query. No waypoints = A*; waypoints with alpha 1 = LLM-A*; alpha < 1 = MMP-A*.
 
     ``occupancy`` is a bool array [y, x] (the array is the map: no border is
@@ -84,6 +98,7 @@ def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Optiona
     is A* in either mode.
     """
     compat = check_compat(occupancy, compat)
+    options = _with_mode(mode, options)
     s, g = as_point(start, "start"), as_point(goal, "goal")
     points = [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints or (), 1)]
     grid = as_grid(occupancy)
@@ -99,7 +114,7 @@ def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Optiona
 
 def search_batch(occupancy: GridLike,
                  queries: Sequence[Tuple[Point, Point, Iterable[Point]]], *,
-                 threads: int = 0, **options) -> list:
+                 threads: int = 0, mode: str = "reference", **options) -> list:
     """Plan many (start, goal, waypoints) queries on one map on a thread pool.
 
     ``threads=0`` uses every core. Results come back in query order and equal
@@ -111,10 +126,10 @@ def search_batch(occupancy: GridLike,
                  [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)])
                 for q, (s, g, ws) in enumerate(queries)]
     if compat == "off":
-        return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **options)
+        return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **_with_mode(mode, options))
     filtered = [(s, g, llm_astar_waypoints(occupancy, s, g, ws)) for s, g, ws in prepared]
     results = _core.search_batch(as_grid(occupancy), [(s, g, kept) for s, g, (kept, _) in filtered],
-                                 threads=threads, compat=compat, **options)
+                                 threads=threads, compat=compat, **_with_mode(mode, options))
     for r, (_, _, (_, dropped)) in zip(results, filtered):
         r.dropped_waypoints = dropped
     return results

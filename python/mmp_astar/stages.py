@@ -25,6 +25,7 @@ class Proposal:
     latency_s: float = 0.0
     usage: dict = field(default_factory=dict)
     guide_operations: int = 0          # search work of an offline guide, counted
+    guide_build_operations: int = 0    # its one-off work on this map (reused by every query on it)
     note: str = ""
     rejected: list = field(default_factory=list)  # (point, reason): reply lists the parser refused
 
