@@ -261,3 +261,24 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
     guide = CoarseGuide()
     cached = [guide.propose(scenes[0], q.start, q.goal).stats["abstraction_cached"] for q in scenes[0].queries]
     assert cached == [0] + [1] * 9
+
+
+def test_robustness_table(tmp_path):
+    """--robustness: one row per (error kind, rate, method); with no error
+    (rate 0) the three kinds hand over the same oracle waypoints, so their
+    rows agree; every path stays valid whatever the error."""
+    data = tmp_path / "data"
+    _write_queries(data)
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--robustness",
+                           "--workers", "2", "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    table = json.loads((out / "robustness.json").read_text())
+    assert len(table) == 3 * 5 * 3
+    assert {(t["kind"], t["rate"]) for t in table} == {(k, r) for k in ("displaced", "deadend", "shuffled")
+                                                      for r in (0.0, 0.25, 0.5, 0.75, 1.0)}
+    at_zero = {t["kind"]: (t["ops_geo"], t["storage_geo"], t["length_geo"]) for t in table
+               if t["rate"] == 0.0 and t["method"] == "llm-astar"}
+    assert len(set(at_zero.values())) == 1, at_zero
+    assert all(t["valid_ratio"] == 100.0 for t in table)
+    assert "| displaced | 0.25 | llm-astar |" in (out / "robustness.md").read_text()

@@ -27,7 +27,6 @@ import json
 import math
 import os
 import re
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
@@ -327,24 +326,6 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
             row["guide_build_operations"] = 0
         rows.append(row)
     return rows
-
-
-def run(items: Sequence[Item], methods: Sequence[Method], planner, *, workers: int = 1,
-        search_options: Optional[dict] = None) -> List[dict]:
-    """Rows for every (query, method), in dataset order."""
-    if workers < 1:
-        raise InputError("--workers must be >= 1")
-    options = dict(search_options or {})
-
-    def one(item: Item) -> List[dict]:
-        return run_item(item, methods, planner, options)
-
-    if workers == 1:
-        chunks = [one(it) for it in items]
-    else:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            chunks = list(pool.map(one, items))
-    return [row for chunk in chunks for row in chunk]
 
 
 # ------------------------------------------------------------------ metrics
@@ -654,27 +635,6 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note
 
 
 # ------------------------------------------------------------------ robustness (Proposition 3)
-
-ROBUSTNESS_KINDS = ("displaced", "deadend", "shuffled")
-ROBUSTNESS_RATES = (0.0, 0.25, 0.5, 0.75, 1.0)
-
-
-def robustness(items: Sequence[Item], methods: Sequence[Method], *, kinds=ROBUSTNESS_KINDS,
-               rates=ROBUSTNESS_RATES, workers: int = 1, search_options: Optional[dict] = None) -> List[dict]:
-    """Summary rows (kind, rate, method, overall stats) with synthetic oracles in the LLM slot."""
-    from .oracles import OracleLLM
-    from .pipeline import NoVLM, Planner
-
-    table = []
-    for kind in kinds:
-        for rate in rates:
-            planner = Planner(method="llm-astar", llm=OracleLLM(kind, rate), vlm=NoVLM(),
-                              compat=(search_options or {}).get("compat"))
-            rows = run(items, methods, planner, workers=workers, search_options=search_options)
-            for method, by in summarize(rows).items():
-                table.append({"kind": kind, "rate": rate, "method": method, **by["overall"]})
-    return table
-
 
 def robustness_markdown(table: Sequence[dict], *, command: str, machine: str) -> str:
     lines = ["# Robustness to waypoint errors (Proposition 3)", "", f"Command: `{command}`", "",

@@ -452,7 +452,9 @@ def _bench_robustness(args, items, methods, options) -> int:
     items = [it for it in items if not it.problem]
     out, _ = bench.prepare_out_dir(args.out, force=args.force)
     t0 = time.perf_counter()
-    table = bench.robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
+    from .runner import robustness
+
+    table = robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
                              workers=args.workers, search_options=options)
     atomic_write_text(out / "robustness.json", json.dumps(table, indent=1))
     atomic_write_text(out / "robustness.md", bench.robustness_markdown(table, command=_bench_command(),
