@@ -282,3 +282,19 @@ def test_robustness_table(tmp_path):
     assert len(set(at_zero.values())) == 1, at_zero
     assert all(t["valid_ratio"] == 100.0 for t in table)
     assert "| displaced | 0.25 | llm-astar |" in (out / "robustness.md").read_text()
+
+
+def test_all_work_shares_the_map_build_among_the_runs_queries_on_it():
+    def r(q, method, ops, guide, build, mp):
+        d = row("A", q, method, ops, 100, 10.0, True, guide=guide)
+        d.update(qid=q, map=mp, guide_build_operations=build)
+        return d
+
+    rows = [r("q1", "astar", 100, 0, 0, "m1"), r("q1", "m", 50, 10, 100, "m1"),
+            r("q2", "astar", 100, 0, 0, "m1"), r("q2", "m", 50, 10, 100, "m1"),
+            r("q3", "astar", 100, 0, 0, "m2"), r("q3", "m", 20, 0, 40, "m2")]
+    s = bench.summarize(rows)["m"]["overall"]
+    # m1's build of 100 is shared by its two queries: 50 + 10 + 50; m2 has one query: 20 + 40.
+    assert s["ops_all_geo"] == pytest.approx((110 * 110 * 60) ** (1 / 3))
+    assert s["ops_total_geo"] == pytest.approx((60 * 60 * 20) ** (1 / 3))
+    assert bench.summarize(rows)["astar"]["overall"]["ops_all_geo"] == pytest.approx(100.0)

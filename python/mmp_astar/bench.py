@@ -38,7 +38,7 @@ from .pipeline import DEFAULT_DECAY
 
 Point = Tuple[int, int]
 
-CSV_COLUMNS = ["qid", "group", "query", "method", "alpha", "decay", "compat", "found", "valid", "length",
+CSV_COLUMNS = ["qid", "group", "query", "map", "method", "alpha", "decay", "compat", "found", "valid", "length",
                "operations", "storage", "expansions", "guide_operations", "guide_build_operations", "waypoints",
                "search_ms", "model_ms", "fallbacks", "error", "reason"]
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
@@ -70,6 +70,7 @@ class Item:
     goal: Optional[Point]
     qid: str = ""                       # unique in the dataset; what --resume matches
     index: int = 0                      # position in the dataset (report order)
+    map_id: str = ""                    # the queries of one map share its guide's one-off build
     problem: Optional[Tuple[str, str]] = None
 
 
@@ -135,8 +136,9 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
                                   problem=("malformed file", f"{rel.as_posix()}: holds no query")))
             for qi, (scene, q) in enumerate(queries):
                 one = len(queries) == 1
+                map_id = base if len(scenes) == 1 else f"{base}@{scenes.index(scene)}"
                 items.append(Item(group, f.stem if one else f"{f.stem}_q{qi}", scene, q.start, q.goal,
-                                  qid=base if one else f"{base}#{qi}"))
+                                  qid=base if one else f"{base}#{qi}", map_id=map_id))
     else:
         if not root.exists():
             raise InputError(f"{path}: no such file or folder")
@@ -144,7 +146,7 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
         for si, scene in enumerate(scenes):
             for qi, q in enumerate(scene.queries):
                 name = f"map{si}_q{qi}" if len(scenes) > 1 else f"q{qi}"
-                items.append(Item(root.stem, name, scene, q.start, q.goal, qid=name))
+                items.append(Item(root.stem, name, scene, q.start, q.goal, qid=name, map_id=f"map{si}"))
     if not any(it.scene is not None for it in items):
         raise InputError(f"{path}: the dataset holds no query that can be read")
     for i, it in enumerate(items):
@@ -287,7 +289,7 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
         model_ms = 0.0
         if guidance is not None:
             model_ms = 1000.0 * (guidance.timings.get("llm_s", 0.0) + guidance.timings.get("vlm_s", 0.0))
-        row = {"group": item.group, "query": item.name, "method": m.name, "alpha": m.alpha,
+        row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
                "compat": search_options.get("compat") or "off",
                "decay": m.decay if m.kind == "mmp-astar" else "", "guide_operations": 0,
                "guide_build_operations": 0, "model_ms": 0.0, "fallbacks": ""}
@@ -352,20 +354,33 @@ def _is_num(v) -> bool:
 def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], dict]]:
     """method -> (group, query) -> {ops, storage, length, valid, failed} with the
     ratios against A* on the same query (None where undefined)."""
-    astar = {(r["group"], r["query"]): r for r in rows if r["method"] == "astar"}
+    def key_of(r):
+        return (r["group"], r.get("qid") or r["query"])
+
+    astar = {key_of(r): r for r in rows if r["method"] == "astar"}
+    # Queries of this run on each map, per method: what a guide's one-off map
+    # build is shared by in this run (ops_all).
+    per_map: Dict[tuple, int] = {}
+    for r in rows:
+        m = (r["method"], r.get("map") or key_of(r))
+        per_map[m] = per_map.get(m, 0) + 1
     out: Dict[str, Dict[Tuple[str, str], dict]] = {}
     for r in rows:
-        key = (r["group"], r["query"])
+        key = key_of(r)
         base = astar.get(key)
         entry = {"valid": bool(r["valid"]), "failed": not r["valid"], "ops": None, "ops_total": None,
-                 "build": None, "storage": None, "length": None, "search_ms": r["search_ms"],
+                 "ops_all": None, "build": None, "storage": None, "length": None, "search_ms": r["search_ms"],
                  "model_ms": r["model_ms"]}
         if base is not None:
             if _is_num(r["operations"]) and base["operations"]:
                 entry["ops"] = 100.0 * r["operations"] / base["operations"]
                 entry["ops_total"] = 100.0 * (r["operations"] + r["guide_operations"]) / base["operations"]
                 # The map's one-off guide build, against one A* search on it (paid once per map).
-                entry["build"] = 100.0 * (r.get("guide_build_operations") or 0) / base["operations"]
+                build = r.get("guide_build_operations") or 0
+                entry["build"] = 100.0 * build / base["operations"]
+                # Everything this run spent on the query: the build shared by its queries on the map.
+                shared = build / per_map[(r["method"], r.get("map") or key)]
+                entry["ops_all"] = 100.0 * (r["operations"] + r["guide_operations"] + shared) / base["operations"]
             if _is_num(r["storage"]) and base["storage"]:
                 entry["storage"] = 100.0 * r["storage"] / base["storage"]
             if r["valid"] and base["valid"] and _is_num(r["length"]) and base["length"]:
@@ -400,7 +415,7 @@ def summarize(rows: Sequence[dict]) -> dict:
 def _stats(entries: Sequence[dict]) -> dict:
     out = {"queries": len(entries), "failures": sum(e["failed"] for e in entries),
            "valid_ratio": 100.0 * sum(e["valid"] for e in entries) / len(entries)}
-    for metric in ("ops", "ops_total", "storage", "length", "build"):
+    for metric in ("ops", "ops_total", "ops_all", "storage", "length", "build"):
         vals = [e[metric] for e in entries if e.get(metric) is not None]
         out[f"{metric}_geo"] = geometric_mean(vals) if vals and all(v > 0 for v in vals) else None
         out[f"{metric}_mean"] = arithmetic_mean(vals)
@@ -427,20 +442,22 @@ def report_markdown(summary: dict, *, title: str, command: str, machine: str, co
              "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "
              "of offline guide providers (`coarse`); `guide build per map` is the one-off work of building "
              "the guide's map abstraction (reused by every query on that map), as % of one A* search on "
-             "the map (column `guide_build_operations` of results.csv). Relative path length counts queries where both A* and "
+             "the map (column `guide_build_operations` of results.csv); `all work` adds to ops + guide that build "
+             "shared by this run's queries on the map (what this run really spent per query). "
+             "Relative path length counts queries where both A* and "
              "the method found a valid path. Polyline baselines do no search: their operation and "
              "storage ratios are n/a.", "",
              "## Overall", "",
-             "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | storage ratio (geo) "
-             "| relative path length (geo) "
+             "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | all work (geo) "
+             "| storage ratio (geo) | relative path length (geo) "
              "| valid path ratio | failures | operation ratio (mean of groups) | storage ratio (mean of groups) "
              "| search ms | model ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in methods:
         s = summary[m]["overall"]
         build = s.get("build_mean")
         lines.append(f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | "
-                     f"{'-' if not build else _pct(build)} | {_pct(s['storage_geo'])} | "
+                     f"{'-' if not build else _pct(build)} | {_pct(s.get('ops_all_geo'))} | {_pct(s['storage_geo'])} | "
                      f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
                      f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
                      f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |")

@@ -341,10 +341,12 @@ def _bench_command() -> str:
 def _print_overall(summary: dict) -> None:
     from . import bench
 
-    print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'storage %':>9} {'length %':>8} {'valid %':>7} {'fail':>5}")
+    print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'all work %':>10} {'storage %':>9} {'length %':>8} "
+          f"{'valid %':>7} {'fail':>5}")
     for m, by in summary.items():
         s = by["overall"]
         print(f"{m:<16} {bench._pct(s['ops_geo']):>7} {bench._pct(s['ops_total_geo']):>11} "
+              f"{bench._pct(s.get('ops_all_geo')):>10} "
               f"{bench._pct(s['storage_geo']):>9} {bench._pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
               f"{s['failures']:>5}")
 

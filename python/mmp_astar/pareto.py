@@ -10,9 +10,12 @@ per-query ratios against A*:
   work (``ops_total_geo``), against relative path length (``length_geo``);
 - ``storage``: the storage ratio (``storage_geo``) against the same length.
 
+- ``all work``: ops + guide plus the guide's one-off build per map divided
+  by this run's queries on that map (``ops_all_geo``): the front for a user
+  who plans as many queries per map as the dataset has.
+
 A method is dominated when another has an effort no higher and a path no
-longer, one of the two strictly. The one-off guide build per map is not in
-either coordinate (it is paid once per map and reported beside them).
+longer, one of the two strictly.
 Methods without a search (the polyline baselines) have no effort and are
 left out.
 """
@@ -25,7 +28,10 @@ from typing import Dict, List, Optional, Tuple
 
 from .files import atomic_write_bytes
 
-EFFORTS = {"ops": ("ops_total_geo", "ops + guide"), "storage": ("storage_geo", "storage")}
+EFFORTS = {"ops": ("ops_total_geo", "ops + guide"), "storage": ("storage_geo", "storage"),
+           # ops + guide + the guide's one-off map build shared by this run's queries on the map:
+           # what this run really spent (a map planned on once pays its whole build).
+           "all": ("ops_all_geo", "all work")}
 
 
 def points(summary: dict, effort: str = "ops") -> Dict[str, Tuple[float, float]]:
@@ -65,8 +71,9 @@ def markdown(summary: dict) -> str:
     lines = ["## Pareto front: effort against path length", "",
              "Each method is a point (effort, relative path length), both geometric means of per-query "
              "ratios vs A* (lower is better). A row is dominated when another row has an effort no higher "
-             "and a path no longer (one of them strictly). `ops + guide` counts the guide's per-query work; "
-             "the one-off guide build per map is reported in the overall table, not here."]
+             "and a path no longer (one of them strictly). `ops + guide` counts the guide's per-query work "
+             "(a map reused for many queries); `all work` adds the guide's one-off map build shared by this "
+             "run's queries on the map (a map planned on as often as in this dataset)."]
     for effort, (_, label) in EFFORTS.items():
         pts = points(summary, effort)
         if not pts:

@@ -229,12 +229,13 @@ class QueryTask:
     search_options: dict
     planner: Optional[PlannerSpec]     # None: the methods use no model stage
     replies: Dict[str, Any] = field(default_factory=dict)
+    map_id: str = ""
 
     @classmethod
     def of(cls, item: Item, methods: Sequence[Method], search_options: dict,
            planner: Optional[PlannerSpec]) -> "QueryTask":
         return cls(item.qid, item.index, item.group, item.name, item.scene, item.start, item.goal,
-                   tuple(methods), dict(search_options), planner)
+                   tuple(methods), dict(search_options), planner, map_id=item.map_id)
 
 
 @dataclass
@@ -260,7 +261,8 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         if planner is None and task.planner is not None:
             planner, cache = _worker_planner(task.planner)
             cache.bind(task.replies)
-        item = Item(task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index)
+        item = Item(task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index,
+                    map_id=task.map_id)
         rows = run_item(item, task.methods, planner, task.search_options)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
