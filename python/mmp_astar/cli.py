@@ -159,14 +159,16 @@ def _summary(scene, start, goal, results, primary: str) -> str:
     lines = [f"map: {one_line(scene.name)} ({scene.width} x {scene.height}, {scene.format}), "
              f"start {start} -> goal {goal}" + (f", compat {scene.compat}" if scene.compat != "off" else "")]
     astar = results.get("astar")
-    header = f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9}"
+    # "map build": the offline guide's one-off work on this map, which this one query pays in full.
+    header = (f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9} "
+              f"{'map build':>9}")
     if astar is not None and len(results) > 1:
         header += f" {'ops vs A*':>9} {'storage vs A*':>13}"
     lines.append(header)
     for name, r in results.items():
         s = r.search
         row = (f"{name:<10} {'yes' if s.found else 'no':<5} {s.length:>8.2f} {s.operations:>10} "
-               f"{s.storage:>8} {r.guide_operations:>9}")
+               f"{s.storage:>8} {r.guide_operations:>9} {r.guide_build_operations:>9}")
         if astar is not None and len(results) > 1:
             a = astar.search
             row += f" {100.0 * s.operations / a.operations:>8.1f}% {100.0 * s.storage / a.storage:>12.1f}%"
