@@ -90,7 +90,7 @@ def part_b(tmp: Path, queries: int, latency: float) -> None:
                                           dashboard_address=None, silence_logs=40) as cluster:
                 wall, run = mmp(*flags, "--out", tmp / f"b-dask-{c}", "--executor", "dask", "--scheduler",
                                 cluster.scheduler_address, "--max-concurrency", c)
-            print(f"| dask (2 processes x {max(1, c // 2)} threads) | {c} | {wall:.2f} | {run:.2f} | "
+            print(f"| dask (2 processes x {max(1, c // 2)} thread{'s' if c > 2 else ''}) | {c} | {wall:.2f} | {run:.2f} | "
                   f"{n / run:.1f} | {ideal:.0f} | {n / run / ideal:.0%} |")
 
 
