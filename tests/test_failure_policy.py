@@ -109,3 +109,57 @@ def test_vlm_replay_miss_is_an_error_not_a_fallback(demo, tmp_path):
                       vlm=make_vlm_stage("replay:custom:v", ep, size=64))
     with pytest.raises(CacheMiss):
         planner.plan(demo, start, goal)
+
+
+def _nearest_free(demo, p, r):
+    best = None
+    for y in range(demo.height):
+        for x in range(demo.width):
+            if not demo.occupancy[y, x] and max(abs(x - p[0]), abs(y - p[1])) <= r:
+                key = ((x - p[0]) ** 2 + (y - p[1]) ** 2, x, y)
+                best = key if best is None or key < best else best
+    return best[1:]
+
+
+def test_the_record_of_a_guided_plan(demo):
+    """What a result says about its stages: names, timings, usage, notes, and
+    the snap radius reaching the validation (mutants in Planner.guide that
+    the fallback tests do not see)."""
+    start, goal, _ = demo.queries[0]
+    wall = next((x, y) for y in range(5, demo.height - 5) for x in range(5, demo.width - 5)
+                if demo.occupancy[y, x] and not demo.occupancy[y, x + 1])
+    snapped_to = _nearest_free(demo, wall, 2)
+    text = f"Generated Path: [[14, 12], [{wall[0]}, {wall[1]}], [40, 10]]"
+
+    def answer(q):
+        return chat_reply('{"selected_waypoints": [1, 2, 3], "final_reasoning": "ok"}' if has_images(q) else text)
+
+    with FakeModelServer(responder=answer) as server:
+        ep = Endpoint(base_url=server.base_url, settings=QUICK)
+        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:l", ep),
+                          vlm=make_vlm_stage("custom:v", ep, size=64), alpha=0.7, snap_radius=2)
+        r = planner.plan(demo, start, goal)
+    assert (r.method, r.llm, r.vlm, r.alpha) == ("mmp-astar", "custom:l", "custom:v", 0.7)
+    assert r.llm_waypoints == [(14, 12), snapped_to, (40, 10)]
+    assert "snapped 1 waypoint(s) to free cells" in r.notes
+    assert set(r.timings) == {"llm_s", "vlm_s", "search_s", "total_s"}
+    assert all(0.0 <= t < 60.0 for t in r.timings.values())
+    assert r.timings["total_s"] == pytest.approx(r.timings["llm_s"] + r.timings["vlm_s"] + r.timings["search_s"])
+    want = {"prompt_tokens": 11, "completion_tokens": 7, "cached": False}
+    assert r.usage == {"llm": want, "vlm": want}
+    assert r.guide_operations == 0 and r.fallbacks == []
+    coarse = Planner(method="llm-astar").plan(demo, start, goal)
+    assert coarse.llm == "coarse" and coarse.vlm == "none" and coarse.guide_operations > 0
+    astar = Planner(method="astar").plan(demo, start, goal)
+    assert (astar.method, astar.llm, astar.vlm, astar.alpha) == ("astar", "none", "none", 1.0)
+    assert set(astar.timings) == {"search_s", "total_s"}
+
+
+@pytest.mark.parametrize("which", ["start", "goal"])
+def test_bad_endpoints_are_named(demo, which):
+    start, goal, _ = demo.queries[0]
+    wall = next((x, y) for y in range(demo.height) for x in range(demo.width) if demo.occupancy[y, x])
+    args = (wall, goal) if which == "start" else (start, wall)
+    with pytest.raises(mmp_astar.InputError) as info:
+        Planner(method="astar").plan(demo, *args)
+    assert str(info.value) == f"{which} ({wall[0]}, {wall[1]}) is on a blocked cell"

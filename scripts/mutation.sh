@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Mutation testing, a developer tool (not run in CI): mutmut mutates the
+# Python layer's failure policy, parsers, metrics and client one small change
+# at a time and reruns the tests that reach the changed function; a mutant
+# that no test kills ("survived") marks code whose behaviour no test pins.
+#
+#   scripts/mutation.sh [FILE.py ...]     default: pipeline.py parsing.py bench.py client.py
+#
+# mutmut needs its own environment (it is no dependency of the package):
+#   python3 -m venv /work/venv-mutmut && /work/venv-mutmut/bin/pip install mutmut
+#   plus the test dependencies (numpy, pillow, requests, pytest, hypothesis, scipy, networkx),
+#   e.g. a .pth file pointing at the project's .venv site-packages; then
+#   MMP_MUTMUT=/work/venv-mutmut/bin/mutmut scripts/mutation.sh parsing.py
+# The native extension must be built and copied into python/mmp_astar/ first.
+# Work happens in build/mutation/ (a copy: the tree is never mutated in place).
+# MMP_MUTMUT_JOBS sets the parallel children (default 2). Subprocess-based tests
+# (the CLI run as `python -m mmp_astar.cli`) do not count as reaching a
+# function, so mutants covered only by them are run against no test and
+# reported as "no tests" rather than survived.
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+MUTMUT=${MMP_MUTMUT:-mutmut}
+JOBS=${MMP_MUTMUT_JOBS:-2}
+WORK=$ROOT/build/mutation
+if [ "$#" -gt 0 ]; then FILES=("$@"); else FILES=(pipeline.py parsing.py bench.py client.py); fi
+
+command -v "$MUTMUT" >/dev/null || { echo "mutation.sh: $MUTMUT not found (set MMP_MUTMUT)" >&2; exit 2; }
+ls "$ROOT"/python/mmp_astar/_core*.so >/dev/null 2>&1 || { echo "mutation.sh: build the native extension first" >&2; exit 2; }
+for f in "${FILES[@]}"; do
+  [ -f "$ROOT/python/mmp_astar/$f" ] || { echo "mutation.sh: no python/mmp_astar/$f" >&2; exit 2; }
+done
+
+rm -rf "$WORK"
+mkdir -p "$WORK/src"
+cp -r "$ROOT/python/mmp_astar" "$WORK/src/"
+find "$WORK/src" -name __pycache__ -prune -exec rm -rf {} +
+cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/bench" "$WORK/"
+{
+  echo "[mutmut]"
+  echo "source_paths = src"
+  echo "only_mutate ="
+  for f in "${FILES[@]}"; do echo "    src/mmp_astar/$f"; done
+  echo "also_copy ="
+  echo "    examples"
+  echo "    prompts"
+  echo "    scripts"
+  echo "    bench"
+} > "$WORK/setup.cfg"
+
+cd "$WORK"
+"$MUTMUT" run --max-children "$JOBS" || true
+"$MUTMUT" results --all true > results.txt 2>&1 || "$MUTMUT" results > results.txt 2>&1 || true
+# Score per file: killed / (killed + survived), from mutmut's per-mutant status.
+python3 - "${FILES[@]}" <<'PY'
+import collections, re, sys
+counts = collections.defaultdict(collections.Counter)
+for line in open("results.txt", encoding="utf-8", errors="replace"):
+    m = re.match(r"\s*mmp_astar\.(\w+)\.\S+:\s*(\w[\w ]*)", line)
+    if m:
+        counts[m.group(1) + ".py"][m.group(2).strip()] += 1
+for f in sys.argv[1:]:
+    c = counts.get(f, collections.Counter())
+    killed, survived = c["killed"], c["survived"]
+    rest = ", ".join(f"{k} {v}" for k, v in sorted(c.items()) if k not in ("killed", "survived"))
+    score = f"{100.0 * killed / (killed + survived):.1f}%" if killed + survived else "n/a"
+    print(f"{f}: score {score} (killed {killed}, survived {survived}{', ' + rest if rest else ''})")
+PY
+echo "details: $WORK/results.txt (mutmut show NAME in $WORK for a mutant's diff)"
