@@ -147,7 +147,7 @@ def test_the_record_of_a_guided_plan(demo):
     assert all(0.0 <= t < 60.0 for t in r.timings.values())
     assert r.timings["total_s"] == pytest.approx(r.timings["llm_s"] + r.timings["vlm_s"] + r.timings["search_s"])
     want = {"prompt_tokens": 11, "completion_tokens": 7, "cached": False}
-    assert r.usage == {"llm": want, "vlm": want}
+    assert r.usage == {"llm": {**want, "finish_reason": "stop"}, "vlm": want}
     assert r.guide_operations == 0 and r.fallbacks == []
     coarse = Planner(method="llm-astar").plan(demo, start, goal)
     assert coarse.llm == "coarse" and coarse.vlm == "none" and coarse.guide_operations > 0
