@@ -298,3 +298,14 @@ def test_all_work_shares_the_map_build_among_the_runs_queries_on_it():
     assert s["ops_all_geo"] == pytest.approx((110 * 110 * 60) ** (1 / 3))
     assert s["ops_total_geo"] == pytest.approx((60 * 60 * 20) ** (1 / 3))
     assert bench.summarize(rows)["astar"]["overall"]["ops_all_geo"] == pytest.approx(100.0)
+
+
+def test_bench_out_that_cannot_be_a_folder_is_one_line(tmp_path):
+    data = tmp_path / "data"
+    _write_queries(data)
+    (tmp_path / "afile").write_text("mine")
+    for out in (tmp_path / "afile", tmp_path / "afile" / "x"):
+        proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--out",
+                               str(out)], capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert (tmp_path / "afile").read_text() == "mine"
