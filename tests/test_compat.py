@@ -6,6 +6,7 @@ import json
 import math
 import os
 import random
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -221,10 +222,15 @@ def run_mmp(*args):
 
 
 def mmp_plan_binary():
-    for candidate in (os.environ.get("MMP_PLAN"), REPO / "build" / "dev" / "mmp_plan"):
+    """$MMP_PLAN, the one installed beside this Python (pip install . puts it
+    there; what CI tests), or a development build in build/dev."""
+    installed = shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
+    for candidate in (os.environ.get("MMP_PLAN"), installed, REPO / "build" / "dev" / "mmp_plan"):
         if candidate and Path(candidate).is_file():
             return str(candidate)
-    pytest.skip("mmp_plan is not built in build/dev (or named by $MMP_PLAN)")
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail("mmp_plan is not installed beside this Python (CI: a skip is a failure)")
+    pytest.skip("mmp_plan is not installed beside this Python, built in build/dev or named by $MMP_PLAN")
 
 
 def test_mmp_plan_compat_flag(tmp_path):
