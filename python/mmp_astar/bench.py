@@ -543,6 +543,7 @@ def write_plots(summary: dict, out: Path) -> List[str]:
 # response cache is kept: its replies were paid for.
 BENCH_OUTPUTS = ("results.jsonl", "run.json", "report.md", "results.csv", "summary.json",
                  "operation_ratio_by_group.png", "storage_ratio_by_group.png", "alpha_sweep.png",
+                 "pareto_ops.png", "pareto_storage.png", "pareto_all.png",
                  "robustness.json", "robustness.md")
 
 

@@ -312,19 +312,17 @@ RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "incl
 
 def _planner_spec(args, methods):
     """The model stages of a bench run as data (runner.PlannerSpec); None if no method uses one."""
+    from . import bench
     from .client import ClientSettings
     from .config import provider_endpoint
-    from . import bench
     from .runner import PlannerSpec
 
     kinds = {m.kind for m in methods}
     if not kinds - {"astar", "wastar"}:
         return None
     needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
-    _, llm_key = provider_endpoint(args.settings, args.llm)
-    _, vlm_key = provider_endpoint(args.settings, args.vlm)
-    llm_url, _ = provider_endpoint(args.settings, args.llm)
-    vlm_url, _ = provider_endpoint(args.settings, args.vlm)
+    llm_url, llm_key = provider_endpoint(args.settings, args.llm)
+    vlm_url, vlm_key = provider_endpoint(args.settings, args.vlm)
     concurrency = args.max_concurrency
     settings = _client_settings(args) or ClientSettings()
     return PlannerSpec(llm=args.llm or "coarse", vlm=(args.vlm or "clearance") if needs_vlm else None,
