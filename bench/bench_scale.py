@@ -21,7 +21,6 @@ Every figure is the wall time of one `mmp bench` process as a user runs it
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import subprocess

@@ -372,9 +372,9 @@ def cmd_bench(args) -> int:
     if not any(m.kind == "astar" for m in methods):
         methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
     if args.executor == "dask":
-        from .executors import _import_distributed
+        from .executors import import_distributed
 
-        _import_distributed()  # a one-line error naming the extra, before anything is written
+        import_distributed()  # a one-line error naming the extra, before anything is written
     items = bench.load_dataset(args.dataset, compat=args.compat)
     if args.limit is not None:
         items = items[: args.limit]

@@ -64,7 +64,8 @@ class ThreadExecutor:
             self._pool = None
 
 
-def _import_distributed():
+def import_distributed():
+    """The distributed package, or InputError saying how to install the extra."""
     try:
         import distributed
     except ImportError:
@@ -75,7 +76,7 @@ def _import_distributed():
 def cluster_limiter(name: str, max_leases: int):
     """A cluster-wide bound on calls in flight to one endpoint: a named
     ``distributed.Semaphore`` (a context manager), for a ChatClient's limiter."""
-    distributed = _import_distributed()
+    distributed = import_distributed()
     return distributed.Semaphore(max_leases=max_leases, name=name)
 
 
@@ -89,7 +90,7 @@ class DaskExecutor:
                  replies_for: Optional[Callable[[QueryTask], Dict]] = None):
         if workers < 1:
             raise InputError("--workers must be >= 1")
-        distributed = _import_distributed()
+        distributed = import_distributed()
         self._distributed = distributed
         self.replies_for = replies_for
         self.cluster = None
