@@ -247,12 +247,25 @@ def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
     return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in ("astar", "wastar")))
 
 
-def path_valid(scene, path: Sequence[Point], diagonal: str = "always") -> bool:
-    """A path is valid when every cell is free and every step is one legal move.
-    ``scene`` is a Scene or a bool occupancy array [y, x]."""
+def path_valid(scene, path: Sequence[Point], diagonal: str = "always",
+               start: Optional[Point] = None, goal: Optional[Point] = None) -> bool:
+    """A path is valid when it runs from ``start`` to ``goal`` (where given),
+    every cell is on the map and free, and every step is one legal move under
+    ``diagonal``. ``scene`` is a Scene or a bool occupancy array [y, x]. This
+    is the benchmark's own check of the search's answer, so it reads nothing
+    the search computed but the path."""
+    if diagonal not in ("always", "never", "no-corner-cut"):
+        raise InputError(f"diagonal rule {diagonal!r} is not always, never or no-corner-cut")
     if not path:
         return False
+    path = [(int(x), int(y)) for x, y in path]
+    if (start is not None and path[0] != tuple(start)) or (goal is not None and path[-1] != tuple(goal)):
+        return False
     occ = getattr(scene, "occupancy", scene)
+    height, width = occ.shape
+    # Bounds first: numpy reads occ[y, -1] as the last column, not as an error.
+    if not all(0 <= x < width and 0 <= y < height for x, y in path):
+        return False
     for (x0, y0), (x1, y1) in zip(path, path[1:]):
         dx, dy = x1 - x0, y1 - y0
         if max(abs(dx), abs(dy)) != 1:
@@ -317,7 +330,8 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
             options.pop("compat", None)  # compat changes LLM-A* / MMP-A* only; A* is A*
         alpha = m.alpha if m.kind == "mmp-astar" else 1.0
         r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=alpha, **options)
-        row.update(found=r.found, valid=r.found and path_valid(item.scene, r.path, options.get("diagonal", "always")),
+        row.update(found=r.found, valid=r.found and path_valid(item.scene, r.path, options.get("diagonal", "always"),
+                                                        item.start, item.goal),
                    length=r.length if r.found else "", operations=r.operations, storage=r.storage,
                    expansions=r.expansions, waypoints=len(r.waypoints) - 2, search_ms=1000.0 * r.wall_time_s)
         if m.kind in ("llm-astar", "mmp-astar"):
