@@ -13,7 +13,8 @@
 #   MMP_MUTMUT=/work/venv-mutmut/bin/mutmut scripts/mutation.sh parsing.py
 # The native extension must be built and copied into python/mmp_astar/ first.
 # Work happens in build/mutation/ (a copy: the tree is never mutated in place).
-# MMP_MUTMUT_JOBS sets the parallel children (default 2). Subprocess-based tests
+# MMP_MUTMUT_JOBS sets the parallel children (default 2); MMP_MUTATION_WORK
+# another work folder, so that two files can be run side by side. Subprocess-based tests
 # (the CLI run as `python -m mmp_astar.cli`) do not count as reaching a
 # function, so mutants covered only by them are run against no test and
 # reported as "no tests" rather than survived.
@@ -22,7 +23,7 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 MUTMUT=${MMP_MUTMUT:-mutmut}
 JOBS=${MMP_MUTMUT_JOBS:-2}
-WORK=$ROOT/build/mutation
+WORK=${MMP_MUTATION_WORK:-$ROOT/build/mutation}
 if [ "$#" -gt 0 ]; then FILES=("$@"); else FILES=(pipeline.py parsing.py bench.py client.py); fi
 
 command -v "$MUTMUT" >/dev/null || { echo "mutation.sh: $MUTMUT not found (set MMP_MUTMUT)" >&2; exit 2; }
