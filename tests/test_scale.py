@@ -35,9 +35,16 @@ def mmp(*args, timeout=180, env=None, **kw):
                           timeout=timeout, env=env, **kw)
 
 
+def _interruptible():
+    # A process started with SIGINT ignored (a background job, mutmut's
+    # children) passes that on, and Python then keeps ignoring Ctrl-C; the
+    # run under test is started as a terminal would start it.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_mmp(*args, env=None):
     return subprocess.Popen([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_interruptible)
 
 
 def rows_of(out):
