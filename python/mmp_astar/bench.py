@@ -89,6 +89,8 @@ def _query_files(root: Path) -> List[Path]:
     files = []
     for p in root.rglob("*.json"):
         rel = p.relative_to(root)
+        if p.is_dir():  # a folder named x.json: its files are found on their own
+            continue
         if any(part.startswith(".") for part in rel.parts) or p.name in NOT_QUERIES:
             continue
         if any((root.joinpath(*rel.parts[:i]) / "run.json").is_file() for i in range(1, len(rel.parts))):
@@ -130,13 +132,13 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
                 items.append(Item(group, f.stem, None, None, None, qid=base, problem=(
                     "unreadable file" if unreadable else "malformed file", str(exc))))
                 continue
-            queries = [(scene, q) for scene in scenes for q in scene.queries]
+            queries = [(si, scene, q) for si, scene in enumerate(scenes) for q in scene.queries]
             if not queries:
                 items.append(Item(group, f.stem, None, None, None, qid=base,
                                   problem=("malformed file", f"{rel.as_posix()}: holds no query")))
-            for qi, (scene, q) in enumerate(queries):
+            for qi, (si, scene, q) in enumerate(queries):
                 one = len(queries) == 1
-                map_id = base if len(scenes) == 1 else f"{base}@{scenes.index(scene)}"
+                map_id = base if len(scenes) == 1 else f"{base}@{si}"
                 items.append(Item(group, f.stem if one else f"{f.stem}_q{qi}", scene, q.start, q.goal,
                                   qid=base if one else f"{base}#{qi}", map_id=map_id))
     else:
