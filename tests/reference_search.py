@@ -103,6 +103,22 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None
             "length": length, "switches": switches, "k": state["k"], "targets": targets}
 
 
+def schedule_weight(decay, alpha):
+    """The decay schedules of SPEC/search.hpp written out again, independently:
+    (k, targets) -> weight of the waypoint term while targets[k + 1] is the target."""
+    def weight(k, targets):
+        n = len(targets) - 2
+        legs = [math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) for a, b in zip(targets, targets[1:])]
+        if decay == "per-switch":
+            e = k
+        elif decay == "normalised" or sum(legs) == 0:
+            e = k / n
+        else:  # progress: share of the guide polyline passed
+            e = sum(legs[:k]) / sum(legs)
+        return alpha ** e
+    return weight
+
+
 # ------------------------------------------------------------------ compat llm-astar, from the raw JSON
 
 

@@ -11,7 +11,7 @@ from scipy.sparse.csgraph import dijkstra
 import mmp_astar
 from mmp_astar import InputError
 
-from reference_search import reference_search
+from reference_search import reference_search, schedule_weight
 
 
 def dijkstra_length(occ, start, goal, diagonal):
@@ -126,22 +126,6 @@ def test_reference_counts_match_independent_implementation(dataset_path):
     assert with_switches > 100 and stale_seen > 50  # the interesting rules were exercised
 
 
-def _schedule_weight(decay, alpha):
-    """The decay schedules of SPEC/search.hpp written out again, independently:
-    (k, targets) -> weight of the waypoint term while targets[k + 1] is the target."""
-    def weight(k, targets):
-        n = len(targets) - 2
-        legs = [math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) for a, b in zip(targets, targets[1:])]
-        if decay == "per-switch":
-            e = k
-        elif decay == "normalised" or sum(legs) == 0:
-            e = k / n
-        else:  # progress: share of the guide polyline passed
-            e = sum(legs[:k]) / sum(legs)
-        return alpha ** e
-    return weight
-
-
 def test_waypoint_weights_by_hand():
     # Targets (0,0) -> (3,4) -> (3,10) -> (9,10): legs 5, 6, 6 (total 17), n = 2.
     targets = [(0, 0), (3, 4), (3, 10), (9, 10)]
@@ -168,7 +152,7 @@ def test_decay_schedules_match_independent_implementation(dataset_path, decay):
         for q in scene.queries:
             wps = [(rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2))
                    for _ in range(rng.randint(2, 5))]
-            ref = reference_search(blocked, q.start, q.goal, wps, 0.7, weights=_schedule_weight(decay, 0.7))
+            ref = reference_search(blocked, q.start, q.goal, wps, 0.7, weights=schedule_weight(decay, 0.7))
             got = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7, decay=decay)
             assert (got.found, got.operations, got.storage, got.path) == (
                 ref["found"], ref["operations"], ref["storage"], ref["path"]), (scene.name, q, wps)

@@ -1,0 +1,164 @@
+"""One query, every method: what each row of results.jsonl says (SPEC section 10).
+
+``bench.run_item`` turns one guidance (the model stages' answer) into one row
+per method. The guidance is written out here by hand, so the test knows which
+waypoints each method must search with; every row is then checked field by
+field against the plain re-implementation in ``reference_search.py`` (counts,
+path length), the straight-line geometry of the polyline baselines, and the
+bookkeeping rules: which fallbacks and which model time a method carries,
+which guide work it is charged.
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mmp_astar import _core, bench, load_maps
+from mmp_astar.pipeline import PlanResult
+from reference_search import reference_search, schedule_weight
+
+START, GOAL = (2, 2), (17, 9)
+LLM_WPS = [(5, 10), (10, 10), (12, 2)]    # all free; (5, 10) -> (10, 10) runs through the gap
+KEPT = [(5, 10), (12, 2)]                 # what the VLM kept
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    path = tmp_path_factory.mktemp("map") / "wall.json"
+    # 20 x 12 (border walled), a wall at x = 9 from y = 0 to 8: the gap is y = 9, 10.
+    path.write_text(json.dumps({"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [],
+                                "vertical_barriers": [[9, 0, 8]], "start": list(START), "goal": list(GOAL)}))
+    return load_maps(str(path))[0]
+
+
+def blocked_of(scene):
+    ys, xs = np.nonzero(scene.occupancy)
+    return set(zip(xs.tolist(), ys.tolist()))
+
+
+def guidance(vlm_selected=KEPT, fallbacks=("llm: dropped 1 of 4 candidates", "vlm: kept 2 of 3")):
+    return PlanResult(method="mmp-astar", search=None, alpha=0.7, llm="llm-model", vlm="vlm-model",
+                      llm_waypoints=list(LLM_WPS), vlm_selected=vlm_selected,
+                      search_waypoints=list(KEPT if vlm_selected is not None else LLM_WPS),
+                      fallbacks=list(fallbacks), timings={"llm_s": 0.25, "vlm_s": 0.5},
+                      guide_operations=17, guide_build_operations=1000)
+
+
+class HandGuide:
+    """The model stages' answer, given; records what run_item asked."""
+
+    def __init__(self, answer):
+        self.answer, self.calls = answer, []
+
+    def guide(self, scene, start, goal):
+        self.calls.append((start, goal))
+        return self.answer
+
+
+def item_of(scene):
+    return bench.Item("g", "q", scene, START, GOAL, qid="g/q", map_id="g/map")
+
+
+def polyline_length(points):
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:]))
+
+
+def test_every_row_of_one_query(scene):
+    methods = bench.parse_methods("astar,llm-astar,mmp-astar@0.5/per-switch,mmp-astar@0.5,wastar:1.5,"
+                                  "llm-only,llm-vlm-only", alpha=0.7, sweep=False)
+    planner = HandGuide(guidance())
+    rows = {r["method"]: r for r in bench.run_item(item_of(scene), methods, planner, {"diagonal": "always"})}
+    assert planner.calls == [(START, GOAL)]  # one guidance serves every method
+    assert list(rows) == ["astar", "llm-astar", "mmp-astar@0.5/per-switch", "mmp-astar@0.5", "wastar:1.5",
+                          "llm-only", "llm-vlm-only"]
+    blocked = blocked_of(scene)
+    common = {"group": "g", "query": "q", "map": "g/map", "compat": "off"}
+
+    searched = {
+        "astar": (reference_search(blocked, START, GOAL), 1.0, "", [], 0, 0, 0.0, ""),
+        "llm-astar": (reference_search(blocked, START, GOAL, LLM_WPS, 1.0), 1.0, "", LLM_WPS, 17, 1000, 250.0,
+                      "llm: dropped 1 of 4 candidates"),
+        "mmp-astar@0.5/per-switch": (reference_search(blocked, START, GOAL, KEPT, 0.5), 0.5, "per-switch", KEPT,
+                                     17, 1000, 750.0, "llm: dropped 1 of 4 candidates; vlm: kept 2 of 3"),
+        "mmp-astar@0.5": (reference_search(blocked, START, GOAL, KEPT, 0.5,
+                                           weights=schedule_weight("normalised", 0.5)),
+                          0.5, "normalised", KEPT, 17, 1000, 750.0,
+                          "llm: dropped 1 of 4 candidates; vlm: kept 2 of 3"),
+    }
+    for name, (ref, alpha, decay, wps, gops, build, model_ms, fallbacks) in searched.items():
+        row = rows[name]
+        assert {k: row[k] for k in common} == common, name
+        assert (row["found"], row["valid"], row["operations"], row["storage"], row["waypoints"]) == (
+            True, True, ref["operations"], ref["storage"], len(wps)), name
+        assert row["length"] == pytest.approx(ref["length"]), name
+        assert (row["alpha"], row["decay"], row["guide_operations"], row["guide_build_operations"],
+                row["model_ms"], row["fallbacks"]) == (alpha, decay, gops, build, model_ms, fallbacks), name
+        assert row["expansions"] <= row["operations"] and row["search_ms"] >= 0.0
+    # The methods are not all one search: guidance changes the counts here.
+    assert len({rows[m]["operations"] for m in searched}) >= 3
+
+    wastar = rows["wastar:1.5"]
+    direct = _core.search_grid(scene.grid, START, GOAL, [], alpha=1.0, diagonal="always", weight=1.5)
+    assert (wastar["operations"], wastar["storage"], wastar["length"]) == (direct.operations, direct.storage,
+                                                                            direct.length)
+    assert wastar["operations"] != rows["astar"]["operations"]
+    assert (wastar["alpha"], wastar["decay"], wastar["guide_operations"], wastar["guide_build_operations"],
+            wastar["model_ms"], wastar["fallbacks"], wastar["waypoints"]) == (1.0, "", 0, 0, 0.0, "", 0)
+
+    # Polyline baselines: straight segments start -> waypoints -> goal, no search.
+    llm_only, both = rows["llm-only"], rows["llm-vlm-only"]
+    for row, pts in ((llm_only, LLM_WPS), (both, KEPT)):
+        line = [START, *pts, GOAL]
+        valid = all(_core.segment_free(scene.grid, a, b) for a, b in zip(line, line[1:]))
+        assert (row["found"], row["valid"], row["waypoints"], row["operations"], row["storage"],
+                row["expansions"], row["search_ms"]) == (valid, valid, len(pts), "", "", "", 0.0)
+        assert row["length"] == pytest.approx(polyline_length(line))
+        assert (row["guide_operations"], row["guide_build_operations"], row["model_ms"], row["fallbacks"]) == (
+            17, 1000, 750.0, "llm: dropped 1 of 4 candidates; vlm: kept 2 of 3")
+    assert llm_only["valid"] is True   # through the gap at y = 10
+    assert both["valid"] is False      # (5, 10) -> (12, 2) crosses the wall at x = 9
+
+
+def test_without_a_vlm_the_vlm_polyline_is_the_llms(scene):
+    methods = bench.parse_methods("llm-only,llm-vlm-only,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
+    rows = bench.run_item(item_of(scene), methods, HandGuide(guidance(vlm_selected=None, fallbacks=())),
+                          {"diagonal": "always"})
+    assert rows[0]["length"] == rows[1]["length"] == pytest.approx(polyline_length([START, *LLM_WPS, GOAL]))
+    ref = reference_search(blocked_of(scene), START, GOAL, LLM_WPS, 0.5)
+    assert (rows[2]["operations"], rows[2]["waypoints"], rows[2]["fallbacks"]) == (ref["operations"], 3, "")
+
+
+def test_each_guide_setting_gets_its_own_guidance(scene):
+    methods = bench.parse_methods("astar,llm-astar,llm-astar/wp2,mmp-astar/per-switch/wp2", alpha=0.5, sweep=False)
+    default, two = HandGuide(guidance()), HandGuide(guidance(vlm_selected=[(12, 2)]))
+    two.answer.search_waypoints = [(12, 2)]
+    rows = bench.run_item(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
+    assert len(default.calls) == len(two.calls) == 1
+    blocked = blocked_of(scene)
+    assert rows[1]["operations"] == reference_search(blocked, START, GOAL, LLM_WPS, 1.0)["operations"]
+    assert rows[2]["operations"] == rows[1]["operations"]  # same LLM answer in both settings here
+    assert rows[3]["operations"] == reference_search(blocked, START, GOAL, [(12, 2)], 0.5)["operations"]
+    assert rows[3]["waypoints"] == 1
+
+
+def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_search(scene):
+    # (9, 4) is on the wall: the target list drops it (SPEC section 5).
+    answer = guidance()
+    answer.search_waypoints = [(9, 4), (12, 2)]
+    methods = bench.parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
+    rows = bench.run_item(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
+    blocked = blocked_of(scene)
+    ref = reference_search(blocked, START, GOAL, [(12, 2)], 0.5, diagonal="no-corner-cut")
+    assert (rows[1]["operations"], rows[1]["waypoints"], rows[1]["valid"]) == (ref["operations"], 1, True)
+    plain = reference_search(blocked, START, GOAL, diagonal="no-corner-cut")
+    assert (rows[0]["operations"], rows[0]["length"]) == (plain["operations"], pytest.approx(plain["length"]))
+
+
+def test_compat_is_recorded_and_left_out_of_plain_a_star(scene):
+    methods = bench.parse_methods("astar,wastar:2", alpha=0.7, sweep=False)
+    with_compat = bench.run_item(item_of(scene), methods, HandGuide(guidance()),
+                                 {"diagonal": "always", "compat": "llm-astar"})
+    without = bench.run_item(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
+    assert [r["compat"] for r in with_compat] == ["llm-astar", "llm-astar"]
+    assert [r["operations"] for r in with_compat] == [r["operations"] for r in without]
