@@ -149,10 +149,8 @@ class CoarseLLM:
         self.max_waypoints = max_waypoints
 
     def propose(self, scene, start, goal) -> Proposal:
-        t0 = time.perf_counter()
         g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
-        return Proposal([tuple(p) for p in g.waypoints], latency_s=time.perf_counter() - t0,
-                        guide_operations=int(g.operations), guide_build_operations=int(g.build_operations),
+        return Proposal([tuple(p) for p in g.waypoints], guide_operations=int(g.operations), guide_build_operations=int(g.build_operations),
                         note=g.note)
 
 
@@ -196,7 +194,6 @@ class ModelLLM:
                                          other_queries=prompt.other_queries, finish_reason=res.finish_reason)
         except ModelError as exc:
             exc.reply = res.text  # keep the reply for the record
-            exc.latency_s = res.latency_s
             exc.usage = usage
             raise
         notes = list(prompt.barriers.notes) if getattr(prompt.barriers, "notes", None) else []
@@ -207,8 +204,8 @@ class ModelLLM:
         if parsed.rounded:
             notes.append("non-integer coordinates rounded to cells")
         rejected = [(tuple(p), f"reply list refused: {why}") for points, why in parsed.rejected for p in points]
-        return Proposal([tuple(p) for p in parsed.points], reply=res.text, latency_s=res.latency_s,
-                        usage=usage, note="; ".join(notes), rejected=rejected)
+        return Proposal([tuple(p) for p in parsed.points], reply=res.text, usage=usage,
+                        note="; ".join(notes), rejected=rejected)
 
 
 # ----------------------------------------------------------------- VLM slot
@@ -232,9 +229,8 @@ class ClearanceVLM:
         self.filter = ClearanceFilter(**options)
 
     def select(self, scene, start, goal, candidates) -> Selection:
-        t0 = time.perf_counter()
         r = self.filter.select(scene, start, goal, list(candidates))
-        return Selection(list(r.selected_ids), latency_s=time.perf_counter() - t0, note=r.note)
+        return Selection(list(r.selected_ids), note=r.note)
 
 
 class ModelVLM:
@@ -259,10 +255,10 @@ class ModelVLM:
             sel = parse_vlm_selection(res.text, len(candidates))
         except ModelError as exc:
             exc.reply = res.text
-            exc.latency_s = res.latency_s
+            exc.usage = usage  # a refused reply was still paid for
             raise
         note = f"ignored ids {sel.ignored}" if sel.ignored else ""
-        return Selection(list(sel.ids), reply=res.text, latency_s=res.latency_s, usage=usage, note=note)
+        return Selection(list(sel.ids), reply=res.text, usage=usage, note=note)
 
 
 # ----------------------------------------------------------------- factories
@@ -475,6 +471,8 @@ class Planner:
                 res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
                 if getattr(exc, "reply", None) is not None:
                     res.replies["vlm"] = exc.reply
+                if getattr(exc, "usage", None):
+                    res.usage["vlm"] = exc.usage
                 res.vlm_selected = list(waypoints)
             res.timings["vlm_s"] = time.perf_counter() - t0
         res.search_waypoints = waypoints

@@ -22,7 +22,6 @@ class Proposal:
 
     waypoints: List[Point]
     reply: Optional[str] = None        # raw model text, if a model answered
-    latency_s: float = 0.0
     usage: dict = field(default_factory=dict)
     guide_operations: int = 0          # search work of an offline guide, counted
     guide_build_operations: int = 0    # its one-off work on this map (reused by every query on it)
@@ -36,6 +35,5 @@ class Selection:
 
     ids: List[int]
     reply: Optional[str] = None
-    latency_s: float = 0.0
     usage: dict = field(default_factory=dict)
     note: str = ""
