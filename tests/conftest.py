@@ -23,3 +23,19 @@ def dataset_path():
 def dataset_raw(dataset_path):
     with open(dataset_path) as fh:
         return json.load(fh)
+
+
+WALL_START, WALL_GOAL = (2, 2), (17, 9)
+
+
+@pytest.fixture(scope="session")
+def wall_scene(tmp_path_factory):
+    """20 x 12 (the border walled), a wall at x = 9 from y = 0 to 8, so the
+    only way through is the gap at y = 9, 10; one query (2, 2) -> (17, 9)."""
+    from mmp_astar import load_maps
+
+    path = tmp_path_factory.mktemp("wall") / "wall.json"
+    path.write_text(json.dumps({"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [],
+                                "vertical_barriers": [[9, 0, 8]], "start": list(WALL_START),
+                                "goal": list(WALL_GOAL)}))
+    return load_maps(str(path))[0]

@@ -103,6 +103,12 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None
             "length": length, "switches": switches, "k": state["k"], "targets": targets}
 
 
+def blocked_cells(scene):
+    """A Scene's blocked cells as the set of (x, y) the reference reads."""
+    ys, xs = scene.occupancy.nonzero()
+    return set(zip(xs.tolist(), ys.tolist()))
+
+
 def schedule_weight(decay, alpha):
     """The decay schedules of SPEC/search.hpp written out again, independently:
     (k, targets) -> weight of the waypoint term while targets[k + 1] is the target."""

@@ -15,7 +15,6 @@ import pytest
 from PIL import Image
 
 import mmp_astar
-from mmp_astar import cli
 from mmp_astar.pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images

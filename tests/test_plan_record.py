@@ -9,7 +9,6 @@ the compat wiring of ``Planner.finish`` and the offline stages' bookkeeping.
 """
 import json
 
-import numpy as np
 import pytest
 
 from mmp_astar import load_maps
@@ -18,23 +17,14 @@ from mmp_astar.offline import CoarseGuide
 from mmp_astar.pipeline import (ClearanceVLM, CoarseLLM, GivenWaypoints, NoLLM, NoVLM, PlanResult, Planner,
                                 for_method)
 from mmp_astar.stages import Proposal, Selection
-from reference_search import reference_search, schedule_weight
+from reference_search import blocked_cells, reference_search, schedule_weight
 
 START, GOAL = (2, 2), (17, 9)
 
 
-@pytest.fixture(scope="module")
-def scene(tmp_path_factory):
-    path = tmp_path_factory.mktemp("map") / "wall.json"
-    # 20 x 12 (border walled), a wall at x = 9 from y = 0 to 8: the gap is y = 9, 10.
-    path.write_text(json.dumps({"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [],
-                                "vertical_barriers": [[9, 0, 8]], "start": list(START), "goal": list(GOAL)}))
-    return load_maps(str(path))[0]
-
-
-def blocked_of(scene):
-    ys, xs = np.nonzero(scene.occupancy)
-    return set(zip(xs.tolist(), ys.tolist()))
+@pytest.fixture
+def scene(wall_scene):
+    return wall_scene
 
 
 class HandLLM:
@@ -75,7 +65,7 @@ def test_the_record_of_a_guided_plan_field_by_field(scene):
     # the three left and kept its ids 3 and 1 in its order (7 is no candidate).
     assert vlm.seen == [[(5, 10), (10, 10), (12, 2)]]
     kept = [(12, 2), (5, 10)]
-    ref = reference_search(blocked_of(scene), START, GOAL, kept, 0.5)
+    ref = reference_search(blocked_cells(scene), START, GOAL, kept, 0.5)
     doc = r.to_dict()
     s = r.search
     assert doc == {
@@ -194,7 +184,7 @@ def test_compat_reaches_the_search_of_guided_methods_only(scene, tmp_path):
         ref = reference_search(blocked, START, GOAL, [START, *r.llm_waypoints, GOAL], 1.0, compat=True)
         assert (r.compat, r.search.operations, r.search.storage) == ("llm-astar", ref["operations"], ref["storage"])
     off = Planner(method="llm-astar", llm=HandLLM(Proposal([]))).plan(scene, START, GOAL)
-    assert off.search.operations == reference_search(blocked_of(scene), START, GOAL)["operations"]
+    assert off.search.operations == reference_search(blocked_cells(scene), START, GOAL)["operations"]
     assert off.search.operations != r.search.operations  # compat's doubled goal term changes the search
 
 
@@ -217,7 +207,7 @@ def test_for_method_astar_keeps_nothing_of_the_guidance(scene):
     assert a == PlanResult(method="astar", search=None, alpha=1.0, llm="none", vlm="none", start=START, goal=GOAL,
                            compat="off")
     finished = Planner(method="astar").finish(scene, a)
-    assert finished.search.operations == reference_search(blocked_of(scene), START, GOAL)["operations"]
+    assert finished.search.operations == reference_search(blocked_cells(scene), START, GOAL)["operations"]
 
 
 def test_for_method_llm_astar_drops_what_the_vlm_did(scene):
@@ -230,7 +220,7 @@ def test_for_method_llm_astar_drops_what_the_vlm_did(scene):
     assert set(llm.timings) == {"llm_s"} and llm.timings["llm_s"] == g.timings["llm_s"]
     assert (llm.replies, llm.usage, llm.notes) == ({"llm": "llm says"}, {"llm": {"prompt_tokens": 9}}, ["llm: n"])
     Planner(method="llm-astar", llm=NoLLM()).finish(scene, llm)
-    ref = reference_search(blocked_of(scene), START, GOAL, [(5, 10), (12, 2)], 1.0)
+    ref = reference_search(blocked_cells(scene), START, GOAL, [(5, 10), (12, 2)], 1.0)
     assert llm.search.operations == ref["operations"]
     # The guidance itself is untouched.
     assert g.vlm_selected == [(12, 2)] and len(g.fallbacks) == 2 and "vlm" in g.replies
@@ -248,7 +238,7 @@ def test_for_method_mmp_astar_is_a_copy_at_another_alpha(scene):
     assert g.search_waypoints == [(12, 2)]
     m = for_method(g, "mmp-astar", alpha=0.25)
     planner.finish(scene, m)
-    ref = reference_search(blocked_of(scene), START, GOAL, [(12, 2)], 0.25,
+    ref = reference_search(blocked_cells(scene), START, GOAL, [(12, 2)], 0.25,
                            weights=schedule_weight("normalised", 0.25))
     assert m.search.operations == ref["operations"]
 

@@ -8,33 +8,22 @@ path length), the straight-line geometry of the polyline baselines, and the
 bookkeeping rules: which fallbacks and which model time a method carries,
 which guide work it is charged.
 """
-import json
 import math
 
-import numpy as np
 import pytest
 
-from mmp_astar import _core, bench, load_maps
+from mmp_astar import _core, bench
 from mmp_astar.pipeline import PlanResult
-from reference_search import reference_search, schedule_weight
+from reference_search import blocked_cells, reference_search, schedule_weight
 
 START, GOAL = (2, 2), (17, 9)
 LLM_WPS = [(5, 10), (10, 10), (12, 2)]    # all free; (5, 10) -> (10, 10) runs through the gap
 KEPT = [(5, 10), (12, 2)]                 # what the VLM kept
 
 
-@pytest.fixture(scope="module")
-def scene(tmp_path_factory):
-    path = tmp_path_factory.mktemp("map") / "wall.json"
-    # 20 x 12 (border walled), a wall at x = 9 from y = 0 to 8: the gap is y = 9, 10.
-    path.write_text(json.dumps({"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [],
-                                "vertical_barriers": [[9, 0, 8]], "start": list(START), "goal": list(GOAL)}))
-    return load_maps(str(path))[0]
-
-
-def blocked_of(scene):
-    ys, xs = np.nonzero(scene.occupancy)
-    return set(zip(xs.tolist(), ys.tolist()))
+@pytest.fixture
+def scene(wall_scene):
+    return wall_scene
 
 
 def guidance(vlm_selected=KEPT, fallbacks=("llm: dropped 1 of 4 candidates", "vlm: kept 2 of 3")):
@@ -72,7 +61,7 @@ def test_every_row_of_one_query(scene):
     assert planner.calls == [(START, GOAL)]  # one guidance serves every method
     assert list(rows) == ["astar", "llm-astar", "mmp-astar@0.5/per-switch", "mmp-astar@0.5", "wastar:1.5",
                           "llm-only", "llm-vlm-only"]
-    blocked = blocked_of(scene)
+    blocked = blocked_cells(scene)
     common = {"group": "g", "query": "q", "map": "g/map", "compat": "off"}
 
     searched = {
@@ -125,7 +114,7 @@ def test_without_a_vlm_the_vlm_polyline_is_the_llms(scene):
     rows = bench.run_item(item_of(scene), methods, HandGuide(guidance(vlm_selected=None, fallbacks=())),
                           {"diagonal": "always"})
     assert rows[0]["length"] == rows[1]["length"] == pytest.approx(polyline_length([START, *LLM_WPS, GOAL]))
-    ref = reference_search(blocked_of(scene), START, GOAL, LLM_WPS, 0.5)
+    ref = reference_search(blocked_cells(scene), START, GOAL, LLM_WPS, 0.5)
     assert (rows[2]["operations"], rows[2]["waypoints"], rows[2]["fallbacks"]) == (ref["operations"], 3, "")
 
 
@@ -135,7 +124,7 @@ def test_each_guide_setting_gets_its_own_guidance(scene):
     two.answer.search_waypoints = [(12, 2)]
     rows = bench.run_item(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
     assert len(default.calls) == len(two.calls) == 1
-    blocked = blocked_of(scene)
+    blocked = blocked_cells(scene)
     assert rows[1]["operations"] == reference_search(blocked, START, GOAL, LLM_WPS, 1.0)["operations"]
     assert rows[2]["operations"] == rows[1]["operations"]  # same LLM answer in both settings here
     assert rows[3]["operations"] == reference_search(blocked, START, GOAL, [(12, 2)], 0.5)["operations"]
@@ -148,7 +137,7 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
     answer.search_waypoints = [(9, 4), (12, 2)]
     methods = bench.parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
     rows = bench.run_item(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
-    blocked = blocked_of(scene)
+    blocked = blocked_cells(scene)
     ref = reference_search(blocked, START, GOAL, [(12, 2)], 0.5, diagonal="no-corner-cut")
     assert (rows[1]["operations"], rows[1]["waypoints"], rows[1]["valid"]) == (ref["operations"], 1, True)
     plain = reference_search(blocked, START, GOAL, diagonal="no-corner-cut")

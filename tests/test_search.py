@@ -11,7 +11,7 @@ from scipy.sparse.csgraph import dijkstra
 import mmp_astar
 from mmp_astar import InputError
 
-from reference_search import reference_search, schedule_weight
+from reference_search import blocked_cells, reference_search, schedule_weight
 
 
 def dijkstra_length(occ, start, goal, diagonal):
@@ -90,12 +90,6 @@ def test_one_by_n_grids():
     assert r.found and r.path == [(0, 0)] and r.length == 0 and r.operations == 1
 
 
-def _blocked_set(scene):
-    occ = scene.occupancy
-    ys, xs = np.nonzero(occ)
-    return set(zip(xs.tolist(), ys.tolist()))
-
-
 def test_reference_counts_match_independent_implementation(dataset_path):
     """Operations, storage, path and switch points equal the independent
     re-implementation of SPEC section 5, query by query, for A*, LLM-A*
@@ -104,7 +98,7 @@ def test_reference_counts_match_independent_implementation(dataset_path):
     rng = random.Random(11)
     compared = with_switches = stale_seen = 0
     for scene in scenes[::4]:  # 25 maps x 10 queries
-        blocked = _blocked_set(scene)
+        blocked = blocked_cells(scene)
         for q in scene.queries:
             n = rng.randint(0, 5)
             wps = [(rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2)) for _ in range(n)]
@@ -148,7 +142,7 @@ def test_decay_schedules_match_independent_implementation(dataset_path, decay):
     rng = random.Random(12)
     compared = differs = 0
     for scene in scenes[1::5]:  # 20 maps x 10 queries
-        blocked = _blocked_set(scene)
+        blocked = blocked_cells(scene)
         for q in scene.queries:
             wps = [(rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2))
                    for _ in range(rng.randint(2, 5))]
@@ -202,7 +196,7 @@ def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
     from mmp_astar.pipeline import GivenWaypoints, Planner
 
     scene = mmp_astar.load_map(str(dataset_path), 10)
-    blocked = _blocked_set(scene)
+    blocked = blocked_cells(scene)
     rng = random.Random(3)
     differs = 0
     for q in scene.queries:
