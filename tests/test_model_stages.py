@@ -1,0 +1,108 @@
+"""What the model stages send and keep, seen from a real HTTP server on loopback.
+
+The LLM stage must send the prompt the options ask for (map size, token
+budget); the VLM stage the two pictures of SPEC section 7 (the clean map and
+the map with the numbered candidates) and the prompt for that many
+candidates, at the size asked for. What they keep of the reply (the ids, the
+notes, the usage) is checked against what the server was made to answer.
+"""
+import base64
+import io
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from mmp_astar.errors import InputError
+from mmp_astar.pipeline import Endpoint, ModelLLM, ModelVLM, make_llm_stage, make_vlm_stage
+from mmp_astar.prompts import render_llm_prompt, render_vlm_prompt
+from mmp_astar.render import to_png_bytes, vlm_images
+from model_server import FakeModelServer, chat_reply
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+START, GOAL = (2, 2), (17, 9)
+CANDIDATES = [(5, 10), (10, 10), (12, 2)]
+
+
+def images_of(request):
+    parts = request.json["messages"][-1]["content"]
+    urls = [p["image_url"]["url"] for p in parts if p.get("type") == "image_url"]
+    return [base64.b64decode(u.split(",", 1)[1]) for u in urls]
+
+
+def text_of(request):
+    content = request.json["messages"][-1]["content"]
+    if isinstance(content, str):
+        return content
+    return "".join(p["text"] for p in content if p.get("type") == "text")
+
+
+def test_the_vlm_is_shown_both_pictures_and_told_how_many_candidates(wall_scene):
+    with FakeModelServer(responder=lambda req: chat_reply('{"selected_waypoints": [3, 9, 1]}', prompt_tokens=40,
+                                                          completion_tokens=3)) as server:
+        stage = make_vlm_stage("custom:vlm-model", Endpoint(base_url=server.base_url), size=256)
+        sel = stage.select(wall_scene, START, GOAL, CANDIDATES)
+        [req] = server.chat_requests
+    clean, marked = vlm_images(wall_scene, START, GOAL, CANDIDATES, size=256)
+    assert images_of(req) == [to_png_bytes(clean), to_png_bytes(marked)]
+    assert to_png_bytes(clean) != to_png_bytes(marked)  # the candidates are drawn on the second
+    assert max(Image.open(io.BytesIO(images_of(req)[0])).size) == 256
+    assert text_of(req) == render_vlm_prompt(3)
+    # Id 9 is no candidate (4 would be the goal): ignored and noted; the order is the VLM's.
+    assert sel.ids == [3, 1]
+    assert sel.note == "ignored ids [9]"
+    assert sel.reply == '{"selected_waypoints": [3, 9, 1]}'
+    assert sel.usage == {"prompt_tokens": 40, "completion_tokens": 3, "cached": False}
+    assert stage.name == "custom:vlm-model" and stage.size == 256
+
+
+def test_a_clean_vlm_reply_leaves_no_note(wall_scene):
+    with FakeModelServer(responder=lambda req: chat_reply('{"selected_waypoints": [2]}')) as server:
+        sel = ModelVLM(make_vlm_stage("custom:m", Endpoint(base_url=server.base_url)).client).select(
+            wall_scene, START, GOAL, CANDIDATES)
+    assert (sel.ids, sel.note) == ([2], "")
+
+
+def test_the_llm_prompt_follows_the_stage_options(wall_scene):
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        endpoint = Endpoint(base_url=server.base_url)
+        plain = make_llm_stage("custom:llm-model", endpoint)
+        sized = make_llm_stage("custom:llm-model", endpoint, include_size=True)
+        plain.propose(wall_scene, START, GOAL)
+        p = sized.propose(wall_scene, START, GOAL)
+        sent_plain, sent_sized = (text_of(r) for r in server.chat_requests)
+    assert sent_plain == render_llm_prompt("standard", wall_scene, START, GOAL).text
+    assert sent_sized == render_llm_prompt("standard", wall_scene, START, GOAL, include_size=True).text
+    assert sent_sized != sent_plain
+    assert (plain.name, p.waypoints, p.reply) == ("custom:llm-model", [(5, 10), (12, 2)], "[[5, 10], [12, 2]]")
+
+
+def test_a_token_budget_reaches_the_prompt():
+    from mmp_astar import load_maps
+
+    demo = load_maps(str(EXAMPLES / "demo_scene.json"))[0]  # 15 barriers: a small budget cuts some
+    start, goal = demo.queries[0].start, demo.queries[0].goal
+    budget = 40
+    expected = render_llm_prompt("standard", demo, start, goal, token_budget=budget)
+    assert expected.text != render_llm_prompt("standard", demo, start, goal).text  # the budget bites here
+    with FakeModelServer(responder=lambda req: chat_reply("[[30, 30], [60, 20]]")) as server:
+        stage = make_llm_stage("custom:m", Endpoint(base_url=server.base_url), token_budget=budget)
+        p = stage.propose(demo, start, goal)
+        [req] = server.chat_requests
+    assert text_of(req) == expected.text
+    assert p.note == "; ".join(expected.barriers.notes) and "token budget of 40" in p.note
+
+
+@pytest.mark.parametrize("maker,flag,offline", [(make_llm_stage, "--llm", "coarse"),
+                                                (make_vlm_stage, "--vlm", "clearance")])
+def test_a_model_name_without_provider_names_the_flag(maker, flag, offline):
+    with pytest.raises(InputError) as err:
+        maker("gpt-4o")
+    assert str(err.value) == (f"{flag} 'gpt-4o': use {offline}, none, replay:PROVIDER:MODEL or PROVIDER:MODEL")
+
+
+def test_stage_names_default_to_provider_and_model():
+    with FakeModelServer() as server:
+        client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
+        assert ModelLLM(client).name == ModelVLM(client).name == f"{client.provider}:{client.model}"
+        assert ModelLLM(client, name="mine").name == "mine"
