@@ -14,7 +14,8 @@
 # The native extension must be built and copied into python/mmp_astar/ first.
 # Work happens in build/mutation/ (a copy: the tree is never mutated in place).
 # MMP_MUTMUT_JOBS sets the parallel children (default 2); MMP_MUTATION_WORK
-# another work folder, so that two files can be run side by side. Subprocess-based tests
+# another work folder, so that two files can be run side by side; MMP_MUTANTS
+# a subset of mutants (names or globs, see below). Subprocess-based tests
 # (the CLI run as `python -m mmp_astar.cli`) do not count as reaching a
 # function, so mutants covered only by them are run against no test and
 # reported as "no tests" rather than survived.
@@ -42,6 +43,12 @@ cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/benc
   echo "source_paths = src"
   echo "only_mutate ="
   for f in "${FILES[@]}"; do echo "    src/mmp_astar/$f"; done
+  # The cluster tests start Dask clusters and subprocesses per test (seconds
+  # each); they check the runner, which no file here is, and rerunning them
+  # for every mutant made one file take hours.
+  echo "pytest_add_cli_args ="
+  echo "    -m"
+  echo "    not cluster"
   echo "also_copy ="
   echo "    examples"
   echo "    prompts"
@@ -50,7 +57,10 @@ cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/benc
 } > "$WORK/setup.cfg"
 
 cd "$WORK"
-"$MUTMUT" run --max-children "$JOBS" || true
+# MMP_MUTANTS: mutant names or globs (e.g. 'mmp_astar.pipeline.x*Planner*guide*')
+# to run only those, as after new tests aimed at one function's survivors.
+# shellcheck disable=SC2086
+"$MUTMUT" run --max-children "$JOBS" ${MMP_MUTANTS:-} || true
 "$MUTMUT" results --all true > results.txt 2>&1 || "$MUTMUT" results > results.txt 2>&1 || true
 # Score per file: killed / (killed + survived), from mutmut's per-mutant status.
 python3 - "${FILES[@]}" <<'PY'
