@@ -196,7 +196,7 @@ class ModelLLM:
             exc.reply = res.text  # keep the reply for the record
             exc.usage = usage
             raise
-        notes = list(prompt.barriers.notes) if getattr(prompt.barriers, "notes", None) else []
+        notes = list(prompt.barriers.notes)
         if res.finish_reason == "length":
             notes.append("reply cut at the token limit")
         if parsed.truncated:
@@ -413,9 +413,9 @@ class Planner:
         goal = check_endpoint(scene, goal, "goal")
         uses_llm = self.method != "astar"
         uses_vlm = self.method == "mmp-astar"
+        # The stages a method does not use are NoLLM / NoVLM (named "none").
         res = PlanResult(method=self.method, search=None, alpha=self.alpha if uses_llm else 1.0,
-                         llm=self.llm.name if uses_llm else "none", vlm=self.vlm.name if uses_vlm else "none",
-                         start=start, goal=goal, compat=self.compat)
+                         llm=self.llm.name, vlm=self.vlm.name, start=start, goal=goal, compat=self.compat)
         waypoints: List[Point] = []
         without = "A*" if self.compat == "off" else "goal as target (compat llm-astar)"
 

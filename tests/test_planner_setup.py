@@ -1,0 +1,276 @@
+"""Building a planner: which stages a method gets, which options it refuses,
+and how a model spec becomes a client (key variable, cache, replay, limiter).
+
+Every refusal is checked by its exact one-line message; every wiring by its
+effect on a real HTTP server on loopback (the requests it sees, or does not).
+Also here: what the LLM stage notes about a reply (cut, rounded, over budget)
+and which of several lists in a reply it takes (SPEC section 6).
+"""
+import threading
+
+import pytest
+
+from mmp_astar.errors import CacheMiss, InputError, ModelOutputError, PromptTooLarge
+from mmp_astar.pipeline import (DEFAULT_ALPHA, ClearanceVLM, CoarseLLM, Endpoint, ModelLLM, ModelVLM, NoLLM,
+                                NoVLM, Planner, check_endpoint, for_method, make_llm_stage, make_vlm_stage)
+from mmp_astar.prompts import estimate_tokens, render_llm_prompt
+from model_server import FakeModelServer, chat_reply
+
+START, GOAL = (2, 2), (17, 9)
+
+
+# ------------------------------------------------------------------ stages and options
+
+
+def test_each_method_gets_the_stages_it_uses():
+    astar = Planner(method="astar", llm="custom:never-built", vlm="custom:never-built")
+    assert (type(astar.llm), type(astar.vlm), astar.alpha) == (NoLLM, NoVLM, DEFAULT_ALPHA)
+    llm = Planner(method="llm-astar", vlm="custom:never-built")
+    assert (type(llm.llm), type(llm.vlm), llm.alpha) == (CoarseLLM, NoVLM, 1.0)
+    mmp = Planner()  # the default method, offline stages
+    assert (mmp.method, type(mmp.llm), type(mmp.vlm), mmp.alpha) == ("mmp-astar", CoarseLLM, ClearanceVLM, 0.9)
+    named = Planner(method="mmp-astar", llm="none", vlm="none")
+    assert (type(named.llm), type(named.vlm)) == (NoLLM, NoVLM)
+    # Decay: the paper's per-switch for LLM-A* (alpha 1: it cannot matter), normalised for MMP-A*.
+    assert [Planner(method=m).search_options["decay"] for m in ("astar", "llm-astar", "mmp-astar")] == [
+        "per-switch", "per-switch", "normalised"]
+    assert Planner(method="mmp-astar", decay="progress").search_options["decay"] == "progress"
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"method": "dijkstra"}, "method 'dijkstra' is not one of astar, llm-astar, mmp-astar"),
+    ({"method": "llm-astar", "alpha": 0.5}, "llm-astar is alpha = 1; use mmp-astar for a decaying alpha"),
+    ({"alpha": 0.0}, "alpha 0.0 is outside (0, 1]"),
+    ({"alpha": 1.5}, "alpha 1.5 is outside (0, 1]"),
+    ({"snap_radius": -1}, "snap radius must be >= 0"),
+    ({"compat": "llm-astar", "snap_radius": 2}, "snapping waypoints is not part of compat mode llm-astar"),
+])
+def test_refused_planner_options(kwargs, message):
+    with pytest.raises(InputError) as err:
+        Planner(**kwargs)
+    assert str(err.value) == message
+
+
+def test_alpha_one_is_accepted():
+    assert Planner(alpha=1.0).alpha == 1.0 and Planner(method="llm-astar", alpha=1.0).alpha == 1.0
+
+
+@pytest.mark.parametrize("point,message", [
+    ((20, 5), "start (20, 5) is outside the 20 x 12 map"),
+    ((5, 12), "start (5, 12) is outside the 20 x 12 map"),
+    ((-1, 5), "start (-1, 5) is outside the 20 x 12 map"),
+    ((5, -1), "start (5, -1) is outside the 20 x 12 map"),
+    ((9, 3), "start (9, 3) is on a blocked cell"),
+    ((1,), "start must be an (x, y) pair of integers, got (1,)"),
+    ("ab", "start must be an (x, y) pair of integers, got 'ab'"),
+])
+def test_endpoints_are_checked_with_one_line(wall_scene, point, message):
+    with pytest.raises(InputError) as err:
+        check_endpoint(wall_scene, point, "start")
+    assert str(err.value) == message
+
+
+def test_endpoints_on_the_last_row_and_column():
+    import numpy as np
+
+    from mmp_astar.maps import Scene
+
+    scene = Scene.from_array(np.zeros((4, 6), bool))  # no border added: every cell free
+    assert check_endpoint(scene, (5, 3), "goal") == (5, 3)
+    assert check_endpoint(scene, (0, 0), "goal") == (0, 0)
+    assert check_endpoint(scene, ("5", 3.0), "goal") == (5, 3)
+
+
+def test_astar_reports_no_stages_and_its_total_is_its_search(wall_scene):
+    r = Planner(method="astar").plan(wall_scene, START, GOAL)
+    assert (r.llm, r.vlm, r.alpha) == ("none", "none", 1.0)
+    assert set(r.timings) == {"search_s", "total_s"} and r.timings["total_s"] == r.timings["search_s"]
+
+
+def test_a_compat_planner_refuses_a_map_loaded_without_compat(wall_scene):
+    with pytest.raises(InputError) as err:
+        Planner(method="llm-astar", compat="llm-astar").plan(wall_scene, START, GOAL)
+    assert str(err.value) == ("wall.json was loaded with compat 'off', searched with compat 'llm-astar': "
+                              "load it with compat='llm-astar'")
+
+
+def test_compat_fallbacks_and_filter_are_named(tmp_path):
+    import json
+
+    from mmp_astar import load_maps
+    from mmp_astar.stages import Proposal
+
+    path = tmp_path / "wall.json"
+    path.write_text(json.dumps({"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [],
+                                "vertical_barriers": [[9, 0, 8]], "start": list(START), "goal": list(GOAL)}))
+    scene = load_maps(str(path), compat="llm-astar")[0]
+
+    class Given:
+        name = "given"
+
+        def __init__(self, points):
+            self.points = points
+
+        def propose(self, scene, start, goal):
+            if self.points is None:
+                raise ModelOutputError("no usable waypoint list in the LLM reply")
+            return Proposal(self.points)
+
+    failed = Planner(method="llm-astar", llm=Given(None), compat="llm-astar").plan(scene, START, GOAL)
+    assert failed.fallbacks == ["llm failed (ModelOutputError: no usable waypoint list in the LLM reply) "
+                                "-> goal as target (compat llm-astar)"]
+    # The published code's filter drops points on a barrier or off the map.
+    # (5, 10) is free but outside its strict interior 1 < y < H - 2 (SPEC section 5).
+    r = Planner(method="llm-astar", llm=Given([(5, 9), (9, 4), (40, 40), (5, 10)]), compat="llm-astar").plan(
+        scene, START, GOAL)
+    assert r.llm_waypoints == [(5, 9)]
+    assert r.dropped == [((9, 4), "llm-astar filter"), ((40, 40), "llm-astar filter"), ((5, 10), "llm-astar filter")]
+    empty = Planner(method="llm-astar", llm=Given([(9, 4)]), compat="llm-astar").plan(scene, START, GOAL)
+    assert empty.fallbacks == ["no usable LLM waypoints -> goal as target (compat llm-astar)"]
+
+
+def test_documented_defaults():
+    with FakeModelServer() as server:
+        client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
+        llm, vlm = ModelLLM(client), ModelVLM(client)
+        assert (llm.prompt, llm.include_size, llm.token_budget, vlm.size) == ("standard", False, None, 768)
+    import inspect
+    assert inspect.signature(for_method).parameters["alpha"].default == 1.0
+
+
+# ------------------------------------------------------------------ specs to clients
+
+
+def test_spec_names_pick_the_stage():
+    assert type(make_llm_stage(None)) is CoarseLLM and type(make_llm_stage(" none ")) is NoLLM
+    assert type(make_vlm_stage(None)) is ClearanceVLM and type(make_vlm_stage("none")) is NoVLM
+    oracle = make_llm_stage("oracle:exact:1")
+    assert type(oracle).__module__ == "mmp_astar.oracles"
+    with pytest.raises(InputError):
+        make_llm_stage("oracle:nonsense")
+
+
+def test_a_prompt_variant_reaches_the_model(wall_scene):
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        stage = make_llm_stage("custom:m", Endpoint(base_url=server.base_url), prompt="cot")
+        stage.propose(wall_scene, START, GOAL)
+        [req] = server.chat_requests
+    assert req.json["messages"][-1]["content"] == render_llm_prompt("cot", wall_scene, START, GOAL).text
+    assert (stage.name, stage.client.provider, stage.client.model) == ("custom:m", "custom", "m")
+
+
+def test_the_key_comes_from_the_named_variable(wall_scene, monkeypatch):
+    monkeypatch.setenv("MMP_TEST_KEY", "sk-test-0123456789abcdef")
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, api_key_env="MMP_TEST_KEY")).propose(
+            wall_scene, START, GOAL)
+        [req] = server.chat_requests
+    assert req.headers.get("Authorization") == "Bearer sk-test-0123456789abcdef"
+
+
+def test_a_cache_answers_the_second_call_and_replay_reads_it_only(wall_scene, tmp_path):
+    cache = str(tmp_path / "replies.sqlite")
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        endpoint = Endpoint(base_url=server.base_url, cache_path=cache)
+        first = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
+        again = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
+        assert len(server.chat_requests) == 1 and (first.usage["cached"], again.usage["cached"]) == (False, True)
+        replayed = make_llm_stage("replay:custom:m", Endpoint(cache_path=cache)).propose(wall_scene, START, GOAL)
+        assert len(server.chat_requests) == 1
+        assert replayed.waypoints == first.waypoints and replayed.usage["cached"] is True
+        # cache "off" is no cache: every call reaches the server.
+        off = Endpoint(base_url=server.base_url, cache_path="off")
+        make_llm_stage("custom:m", off).propose(wall_scene, START, GOAL)
+        make_llm_stage("custom:m", off).propose(wall_scene, START, GOAL)
+        assert len(server.chat_requests) == 3
+    # Replay of a query the cache never saw: a miss, never a request.
+    with pytest.raises(CacheMiss):
+        make_llm_stage("replay:custom:m", Endpoint(cache_path=cache)).propose(wall_scene, (3, 3), GOAL)
+    replay = make_llm_stage("replay:custom:m", Endpoint(cache_path=cache))
+    assert (replay.client.provider, replay.client.model, replay.name) == ("custom", "m", "replay:custom:m")
+    with pytest.raises(InputError) as err:
+        make_llm_stage("replay:custom:m", Endpoint())
+    assert str(err.value) == "replay needs a response cache: give --cache PATH"
+
+
+def test_replay_of_a_known_provider_keeps_its_name_and_needs_no_key(tmp_path, monkeypatch):
+    from mmp_astar.cache import ResponseCache
+
+    monkeypatch.delenv("OPENAI_API_KEY", raising=False)
+    ResponseCache(str(tmp_path / "c.sqlite")).close()
+    stage = make_llm_stage("replay:openai:gpt-4o", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
+    assert (stage.client.provider, stage.client.model) == ("openai", "gpt-4o")
+    # Replay names the endpoint the replies came from (no request goes there).
+    assert stage.client.base_url == "https://api.openai.com/v1"
+    bare = make_llm_stage("replay:my-server:m", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
+    assert bare.client.base_url == "http://127.0.0.1:9/v1"  # unknown provider: a port nothing answers on
+
+
+def test_a_shared_limiter_bounds_the_stage(wall_scene):
+    class CountingLimiter:
+        def __init__(self):
+            self.entered, self._lock = 0, threading.Lock()
+
+        def __enter__(self):
+            with self._lock:
+                self.entered += 1
+
+        def __exit__(self, *exc):
+            return False
+
+    limiter = CountingLimiter()
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, limiter=limiter)).propose(
+            wall_scene, START, GOAL)
+    assert limiter.entered == 1
+
+
+# ------------------------------------------------------------------ what the LLM stage notes
+
+
+def llm_reply(wall_scene, text, finish_reason="stop", **stage_options):
+    with FakeModelServer(responder=lambda req: chat_reply(text, finish_reason=finish_reason)) as server:
+        stage = make_llm_stage("custom:m", Endpoint(base_url=server.base_url), **stage_options)
+        return stage.propose(wall_scene, START, GOAL), server.chat_requests
+
+
+def test_a_cut_reply_keeps_its_complete_points_and_says_so(wall_scene):
+    p, _ = llm_reply(wall_scene, "[[5, 10], [12, 2], [1", finish_reason="length")
+    assert p.waypoints == [(5, 10), (12, 2)]
+    assert p.note == "reply cut at the token limit; the path list was cut off; its complete points were kept"
+    assert p.usage["finish_reason"] == "length"
+
+
+def test_rounded_coordinates_are_noted(wall_scene):
+    p, _ = llm_reply(wall_scene, "[[5.4, 9.6], [12, 2]]")
+    assert (p.waypoints, p.note) == ([(5, 10), (12, 2)], "non-integer coordinates rounded to cells")
+
+
+def test_of_several_lists_the_last_that_joins_this_querys_start_or_goal_is_taken(wall_scene):
+    # A starts at the start, B ends at the goal, C touches neither: B, the last that joins.
+    p, _ = llm_reply(wall_scene, "A [[2, 2], [5, 10]] B [[12, 2], [17, 9]] C [[3, 3], [4, 4]]")
+    assert p.waypoints == [(12, 2), (17, 9)]
+    # B ends at the goal, A starts at the start and comes later: A.
+    p, _ = llm_reply(wall_scene, "B [[12, 2], [17, 9]] A [[2, 2], [5, 10]] C [[3, 3], [4, 4]]")
+    assert p.waypoints == [(2, 2), (5, 10)]
+
+
+def test_a_new_path_for_a_worked_example_is_not_the_answer(wall_scene):
+    # Demonstration 1 of the standard prompt runs (6, 6) -> (44, 24); a reply
+    # that answers it anew (a path the prompt never showed) answers the wrong query.
+    text = "Start Point: [6, 6]\nGoal Point: [44, 24]\nGenerated Path: [[6, 6], [20, 20], [44, 24]]"
+    with pytest.raises(ModelOutputError):
+        llm_reply(wall_scene, text)
+
+
+def test_the_prompt_budget_is_a_ceiling_not_a_floor(wall_scene):
+    tokens = estimate_tokens(render_llm_prompt("standard", wall_scene, START, GOAL).text)
+    p, sent = llm_reply(wall_scene, "[[5, 10], [12, 2]]")
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
+        assert ModelLLM(client, max_prompt_tokens=tokens).propose(wall_scene, START, GOAL).waypoints
+        with pytest.raises(PromptTooLarge) as err:
+            ModelLLM(client, max_prompt_tokens=tokens - 1).propose(wall_scene, START, GOAL)
+        assert len(server.chat_requests) == 1  # the refused prompt was never sent
+    assert str(err.value) == (f"the prompt is about {tokens} tokens, over the budget of {tokens - 1}; "
+                              "the LLM was not called")
