@@ -145,3 +145,35 @@ def test_image_parts_carry_png_only():
 def test_retry_after_as_a_date_counts_from_now():
     when = email.utils.formatdate(time.time() + 30, usegmt=True)
     assert 25 <= _retry_after_s(when) <= 31
+
+
+# ------------------------------------------------------------------ reply shapes
+
+
+def reply_text(monkeypatch, body):
+    with FakeModelServer([Reply(200, body)]) as server:
+        client = client_for(server, monkeypatch)
+        url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
+        try:
+            return client.complete("hi").text, url
+        except EndpointError as exc:
+            return exc, url
+
+
+def test_content_parts_are_joined_skipping_what_is_not_text(monkeypatch):
+    parts = [{"type": "text", "text": "a"}, {"type": "text", "text": 5}, "loose", {"text": "b"}]
+    text, _ = reply_text(monkeypatch, {"choices": [{"message": {"content": parts}}]})
+    assert text == "ab"
+    text, _ = reply_text(monkeypatch, {"choices": [{"message": {"content": None}}]})
+    assert text == ""
+
+
+@pytest.mark.parametrize("body,problem", [
+    ({"choices": []}, "has no choices[0].message"),
+    ({"result": "ok"}, "has no choices[0].message"),
+    ({"choices": [{"message": "hello"}]}, "has no choices[0].message"),
+    ({"choices": [{"message": {"content": 42}}]}, "has non-text content"),
+])
+def test_replies_of_the_wrong_shape_name_the_endpoint(monkeypatch, body, problem):
+    err, url = reply_text(monkeypatch, body)
+    assert isinstance(err, EndpointError) and str(err) == f"response from {url} {problem}"
