@@ -97,6 +97,7 @@ _START_HEAD = re.compile(r"start[\s_*-]*point\s*\**\s*[:=]", re.IGNORECASE)
 _GOAL_HEAD = re.compile(r"goal[\s_*-]*point\s*\**\s*[:=]", re.IGNORECASE)
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _MORE_PAIRS = re.compile(r"[\s,]*\[")
+_LIST_LEAD = re.compile(r"[ \t\r\n*:=-]*\[")  # what may stand between a marker and its list
 
 
 def _normalise(text: str) -> str:
@@ -115,17 +116,17 @@ def _parse_list(text: str, pos: int) -> tuple[Optional[list], int, bool]:
     True and ``value`` holds the outer list's *complete* items only: a pair
     still open at the end, like ``[25, 2``, may be missing digits.
     """
+    if not text.startswith("[", pos):
+        return None, pos, False
     stack: list[list] = []
     i = pos
     n = len(text)
-    while i < n:
+    while i < n:  # the stack holds the open lists; it is never empty inside the loop
         c = text[i]
         if c == "[":
             stack.append([])
             i += 1
         elif c == "]":
-            if not stack:
-                return None, pos, False
             done = stack.pop()
             if not stack:
                 return done, i + 1, False
@@ -135,12 +136,10 @@ def _parse_list(text: str, pos: int) -> tuple[Optional[list], int, bool]:
             i += 1
         else:
             m = _NUMBER.match(text, i)
-            if not m or not stack:
+            if not m:
                 return None, pos, False
             stack[-1].append(float(m.group()))
             i = m.end()
-    if not stack:
-        return None, pos, False
     return [v for v in stack[0] if isinstance(v, list)], n, True
 
 
@@ -148,22 +147,21 @@ def _is_pair(item: Any) -> bool:
     return isinstance(item, list) and len(item) == 2 and all(isinstance(v, float) for v in item)
 
 
-def _pairs_at(text: str, pos: int) -> tuple[Optional[list], int, int, bool]:
+def _pairs_at(text: str, pos: int) -> Optional[tuple[list, int, int, bool]]:
     """The list of (x, y) pairs that starts at the first '[' at or after ``pos``.
 
     Accepts ``[[x, y], ...]`` and a bare sequence ``[x, y], [x, y], ...``,
-    also cut off at the end of the text. Returns ``(pairs, start, end, cut)``;
-    ``pairs`` is None for anything else, notably lists of triples.
+    also cut off at the end of the text. Returns ``(pairs, start, end, cut)``,
+    or None for anything else, notably lists of triples.
     """
-    start = text.find("[", pos)
-    if start < 0:
-        return None, pos, pos, False
     # Only look a short way past the marker: the list should follow it.
-    if text[pos:start].strip(" \t\r\n*:=-") != "":
-        return None, pos, pos, False
+    lead = _LIST_LEAD.match(text, pos)
+    if lead is None:
+        return None
+    start = lead.end() - 1
     value, end, cut = _parse_list(text, start)
     if value is None:
-        return None, pos, pos, False
+        return None
     if value and all(_is_pair(item) for item in value):
         return value, start, end, cut
     if _is_pair(value) and not cut:
@@ -183,7 +181,7 @@ def _pairs_at(text: str, pos: int) -> tuple[Optional[list], int, int, bool]:
             pairs.append(nxt)
             end = nend
         return pairs, start, end, cut
-    return None, pos, pos, False
+    return None
 
 
 def _to_cells(pairs: Iterable[Sequence[float]]) -> tuple[list, bool]:
@@ -217,7 +215,7 @@ def _candidates(norm: str) -> list:
     spans = []
     # 1. Each "Generated Path:" followed by a (possibly cut off) list of pairs.
     for m in _MARKER.finditer(norm):
-        pairs, start, end, cut = _pairs_at(norm, m.end())
+        pairs, start, end, cut = _pairs_at(norm, m.end()) or (None, 0, 0, False)
         if pairs:
             cells, rounded = _to_cells(pairs)
             spans.append((start, end))
@@ -228,7 +226,7 @@ def _candidates(norm: str) -> list:
     cuts = [m.start() for m in _SECTION.finditer(norm)]
     groups: dict = {}
     for m in _SELECTED.finditer(norm):
-        pairs, start, _, cut = _pairs_at(norm, m.end())
+        pairs, start, _, cut = _pairs_at(norm, m.end()) or (None, 0, 0, False)
         if pairs and len(pairs) == 1 and not cut:
             section = bisect.bisect_left(cuts, m.start())
             groups.setdefault(section, []).append((pairs[0], start))
@@ -270,10 +268,10 @@ def _headings(norm: str) -> list:
     starts = list(_START_HEAD.finditer(norm))
     for k, m in enumerate(starts):
         nxt = starts[k + 1].start() if k + 1 < len(starts) else len(norm)
-        point = _pairs_at(norm, m.end())[0]
+        point = (_pairs_at(norm, m.end()) or [None])[0]
         s = _to_cells(point)[0] if point and len(point) == 1 else []
         g_m = _GOAL_HEAD.search(norm, m.end(), nxt)
-        gpoint = _pairs_at(norm, g_m.end())[0] if g_m else None
+        gpoint = (_pairs_at(norm, g_m.end()) or [None])[0] if g_m else None
         g = _to_cells(gpoint)[0] if gpoint and len(gpoint) == 1 else []
         out.append((m.start(), s[0] if s else None, g[0] if g else None))
     return out
@@ -551,18 +549,13 @@ def _nearest_free(occ: np.ndarray, p: Point, radius: int) -> Optional[Point]:
     """The free cell nearest to p (Euclidean) within Chebyshev radius, ties by smaller x then y."""
     h, w = occ.shape
     x, y = p
-    x0, x1 = max(0, x - radius), min(w - 1, x + radius)
-    y0, y1 = max(0, y - radius), min(h - 1, y + radius)
-    if x0 > x1 or y0 > y1:
+    free = [((cx - x) ** 2 + (cy - y) ** 2, cx, cy)
+            for cx in range(max(0, x - radius), min(w - 1, x + radius) + 1)
+            for cy in range(max(0, y - radius), min(h - 1, y + radius) + 1) if not occ[cy, cx]]
+    if not free:
         return None
-    best = None
-    for cx in range(x0, x1 + 1):
-        for cy in range(y0, y1 + 1):
-            if not occ[cy, cx]:
-                key = ((cx - x) ** 2 + (cy - y) ** 2, cx, cy)
-                if best is None or key < best:
-                    best = key
-    return None if best is None else (best[1], best[2])
+    _, cx, cy = min(free)
+    return cx, cy
 
 
 def validate_waypoints(
@@ -614,7 +607,7 @@ def validate_waypoints(
         if inside and not occ[y, x]:
             kept.append(p)
             continue
-        cell = _nearest_free(occ, p, snap_radius) if snap_radius > 0 else None
+        cell = _nearest_free(occ, p, snap_radius)  # radius 0: the cell itself, which is not free
         if cell is None or cell == s or cell == g:
             dropped.append((p, "blocked" if inside else "outside"))
         else:
