@@ -79,3 +79,8 @@ def test_without_other_queries_headings_are_not_read():
         parse(text)
     assert str(err.value) == ("no usable waypoint list in the LLM reply: refused [[6, 6], [20, 20], [30, 30]] "
                               f"({under('demonstration 1')})")
+
+
+def test_a_heading_naming_this_querys_goal_is_this_querys():
+    text = "Start Point: [6, 6]\nGoal Point: [17, 9]\nGenerated Path: [[6, 6], [12, 2], [17, 9]]\n"
+    assert parse(text).points == [(6, 6), (12, 2), (17, 9)]

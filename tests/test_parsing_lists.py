@@ -90,3 +90,18 @@ def test_snapping_goes_to_the_nearest_free_cell_and_radius_zero_snaps_nothing():
     assert far.waypoints == [] and far.dropped == [((9, 9), "outside")]
     edge = validate_waypoints([(5, 2)], occ, start, goal, snap_radius=1)
     assert edge.waypoints == [(4, 2)]
+
+
+def test_a_bracket_that_opens_no_clean_list_is_stepped_over_by_one():
+    assert parse_llm_waypoints("[x[[1, 2], [3, 4]]").points == [(1, 2), (3, 4)]
+
+
+@pytest.mark.parametrize("n,tail", [(3, ""), (4, "; and 1 more"), (5, "; and 2 more")])
+def test_the_error_names_the_first_three_refused_lists(n, tail):
+    lists = [[(i, 0), (i, 1)] for i in range(1, n + 1)]
+    text = " ".join(str([list(p) for p in points]) for points in lists)
+    with pytest.raises(ModelOutputError) as err:
+        parse_llm_waypoints(text, prompt_lists=[(f"list {i}", points) for i, points in enumerate(lists, 1)])
+    shown = "; ".join(f"[[{i}, 0], [{i}, 1]] (echo of the prompt (list {i}))" for i in range(1, 4))
+    assert str(err.value) == f"no usable waypoint list in the LLM reply: refused {shown}{tail}"
+    assert len(err.value.rejected) == n

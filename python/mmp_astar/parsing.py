@@ -352,7 +352,7 @@ def parse_llm_waypoints(
         return None
 
     norm = _normalise(text)
-    headings = _headings(norm) if ends else []
+    headings = _headings(norm)
     heading_at = [where for where, _, _ in headings]
     refused: list = []  # (position in the reply, points, reason)
     kept: list = []
@@ -377,7 +377,7 @@ def parse_llm_waypoints(
     if best is not None and touches(best):
         refused += [(c.pos, c.points, "starts not at this query's start and ends not at its goal")
                     for c in kept if not touches(c)]
-    rejected = [(points, reason) for _, points, reason in sorted(refused, key=lambda r: r[0])]
+    rejected = [(points, reason) for _, points, reason in sorted(refused)]  # positions are distinct
 
     if best is None:
         msg = "no waypoint list [[x, y], ...] found in the LLM reply"
