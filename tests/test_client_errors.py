@@ -177,3 +177,25 @@ def test_content_parts_are_joined_skipping_what_is_not_text(monkeypatch):
 def test_replies_of_the_wrong_shape_name_the_endpoint(monkeypatch, body, problem):
     err, url = reply_text(monkeypatch, body)
     assert isinstance(err, EndpointError) and str(err) == f"response from {url} {problem}"
+
+
+def test_a_json_list_as_the_reply_is_a_wrong_shape_not_a_crash(monkeypatch):
+    err, url = reply_text(monkeypatch, ["choices", {"message": "x"}])
+    assert isinstance(err, EndpointError) and str(err) == f"response from {url} has no choices[0].message"
+
+
+def test_the_reply_cap_is_exact(monkeypatch):
+    body = json.dumps(chat_reply("x" * 2000).body).encode()  # the cap is at least 1024 bytes
+    for cap, ok in ((len(body), True), (len(body) - 1, False)):
+        settings = ClientSettings(connect_timeout_s=2.0, read_timeout_s=2.0, max_retries=0,
+                                  max_retry_time_s=5.0, max_response_bytes=cap)
+        monkeypatch.setenv("MMP_TEST_KEY", KEY)
+        with FakeModelServer([Reply(200, body)]) as server:
+            client = ChatClient(base_url=server.base_url, model="m", api_key_env="MMP_TEST_KEY", settings=settings)
+            url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
+            if ok:
+                assert client.complete("hi").text == "x" * 2000
+            else:
+                with pytest.raises(EndpointError) as err:
+                    client.complete("hi")
+                assert str(err.value) == f"response from {url} is larger than {cap} bytes"

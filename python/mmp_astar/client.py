@@ -592,7 +592,7 @@ class ChatClient:
                 else:
                     new = v
                 if isinstance(dst, dict):
-                    dst[fix(k) if isinstance(k, str) else k] = new
+                    dst[fix(k)] = new  # JSON object keys are strings
                 else:
                     dst.append(new)
         return root
@@ -783,5 +783,5 @@ class ChatClient:
             content = ""
         if not isinstance(content, str):
             raise EndpointError(f"response from {_safe_url(self.url)} has non-text content")
-        finish = choice.get("finish_reason") if isinstance(choice, dict) else None
+        finish = choice.get("finish_reason")  # choice is a JSON object: choice["message"] was read
         return content, finish if isinstance(finish, str) else None
