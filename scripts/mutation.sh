@@ -66,15 +66,22 @@ cd "$WORK"
 python3 - "${FILES[@]}" <<'PY'
 import collections, re, sys
 counts = collections.defaultdict(collections.Counter)
+alive = collections.defaultdict(collections.Counter)  # survivors per function
 for line in open("results.txt", encoding="utf-8", errors="replace"):
-    m = re.match(r"\s*mmp_astar\.(\w+)\.\S+:\s*(\w[\w ]*)", line)
+    m = re.match(r"\s*mmp_astar\.(\w+)\.(\S+?)__mutmut_\d+:\s*(\w[\w ]*)", line)
     if m:
-        counts[m.group(1) + ".py"][m.group(2).strip()] += 1
+        counts[m.group(1) + ".py"][m.group(3).strip()] += 1
+        if m.group(3).strip() == "survived":
+            name = m.group(2)  # mutmut's x_function or x\u01c1Class\u01c1method
+            name = name[2:].replace("\u01c1", ".") if name.startswith("x\u01c1") else name[2:]
+            alive[m.group(1) + ".py"][name] += 1
 for f in sys.argv[1:]:
     c = counts.get(f, collections.Counter())
     killed, survived = c["killed"], c["survived"]
     rest = ", ".join(f"{k} {v}" for k, v in sorted(c.items()) if k not in ("killed", "survived"))
     score = f"{100.0 * killed / (killed + survived):.1f}%" if killed + survived else "n/a"
     print(f"{f}: score {score} (killed {killed}, survived {survived}{', ' + rest if rest else ''})")
+    for name, n in alive[f].most_common():
+        print(f"    {n:4d} survived in {name}")
 PY
 echo "details: $WORK/results.txt (mutmut show NAME in $WORK for a mutant's diff)"
