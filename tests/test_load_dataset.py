@@ -145,3 +145,23 @@ def test_the_root_folders_own_run_json_does_not_hide_its_queries(dataset):
     # hold one (a dataset that a bench --out was written next to).
     assert (dataset / "run.json").is_file()
     assert len(bench.load_dataset(str(dataset))) == 14
+
+
+def test_endpoints_on_a_map_without_a_border():
+    import numpy as np
+
+    from mmp_astar.maps import Scene
+
+    scene = Scene.from_array(np.zeros((3, 4), bool))  # an array map has no border: every cell can be an end
+    assert [bench.endpoint_problem(scene, p, "start") for p in [(0, 0), (3, 2), (0, 2), (3, 0)]] == [None] * 4
+    assert bench.endpoint_problem(scene, (4, 0), "goal") == ("goal outside the map",
+                                                             "goal (4, 0) is outside the 4 x 3 map")
+
+
+def test_compat_reaches_every_loader(dataset, tmp_path):
+    folder = bench.load_dataset(str(dataset), compat="llm-astar")
+    assert {it.scene.compat for it in folder if it.scene is not None} == {"llm-astar"}
+    assert {it.scene.compat for it in bench.load_dataset(str(dataset)) if it.scene is not None} == {"off"}
+    f = tmp_path / "envs.json"
+    write(f, [env_map(((1, 1), (2, 2)))])
+    assert [it.scene.compat for it in bench.load_dataset(str(f), compat="llm-astar")] == ["llm-astar"]

@@ -86,13 +86,22 @@ REFUSED = [
     ("mmp-astar@1.5", "method 'mmp-astar@1.5': alpha 1.5 is outside (0, 1]"),
     ("mmp-astar@0.5:0", "method 'mmp-astar@0.5:0': alpha 0 is outside (0, 1]"),
     ("mmp-astar@0.5@0.3", "method 'mmp-astar@0.5@0.3': alpha must be numbers (a sweep: A:B:C)"),
+    ("mmp-astar@", "method 'mmp-astar@': alpha must be numbers (a sweep: A:B:C)"),
+    ("mmpastar@0.5", "unknown method 'mmpastar@0.5' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+                     "llm-only, llm-vlm-only)"),
+    ("mmp-astarx@0.5", "unknown method 'mmp-astarx@0.5'"),
     ("mmp-astar@x", "method 'mmp-astar@x': alpha must be numbers (a sweep: A:B:C)"),
     ("mmp-astar/wp0", "method 'mmp-astar/wp0': 'wp0' is neither a decay schedule "
                       "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)"),
     ("mmp-astar/fast", "method 'mmp-astar/fast': 'fast' is neither a decay schedule "
                        "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)"),
-    ("llm-astar/wpx", "method 'mmp-astar/wpx': 'wpx' is neither a decay schedule "
-                      "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)"),
+    ("llm-astar/wpx", "method 'llm-astar/wpx': llm-astar takes one waypoint count (llm-astar/wpN, "
+                      "llm-astar/wpall) and no decay schedule (it is alpha 1)"),
+    # LLM-A* is alpha 1: a decay schedule would change nothing, so naming one is a mistake.
+    ("llm-astar/wp2/per-switch", "method 'llm-astar/wp2/per-switch': llm-astar takes one waypoint count "
+                                 "(llm-astar/wpN, llm-astar/wpall) and no decay schedule (it is alpha 1)"),
+    ("llm-astar/", "method 'llm-astar/': llm-astar takes one waypoint count (llm-astar/wpN, "
+                   "llm-astar/wpall) and no decay schedule (it is alpha 1)"),
     ("wastar", "method 'wastar': use wastar:W with a number W >= 1"),
     ("wastar:0.5", "method 'wastar:0.5': the weight must be >= 1"),
     ("wastar:nan", "method 'wastar:nan': the weight must be >= 1"),
@@ -147,6 +156,7 @@ def test_a_free_path_of_single_steps_is_valid_under_every_rule():
     ([(0, 2), (-1, 2)], "off the map on the left (numpy would read the last column)"),
     ([(3, 2), (4, 2)], "off the map on the right"),
     ([(0, 0), (0, -1)], "off the map at the top (numpy would read the last row)"),
+    ([(0, 1), (0, 2), (0, 3)], "off the map at the bottom"),
 ])
 def test_paths_that_are_not_paths(path, why):
     for rule in ("always", "never", "no-corner-cut"):

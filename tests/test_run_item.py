@@ -41,7 +41,7 @@ class HandGuide:
         self.answer, self.calls = answer, []
 
     def guide(self, scene, start, goal):
-        self.calls.append((start, goal))
+        self.calls.append((scene.name, start, goal))
         return self.answer
 
 
@@ -58,7 +58,7 @@ def test_every_row_of_one_query(scene):
                                   "llm-only,llm-vlm-only", alpha=0.7, sweep=False)
     planner = HandGuide(guidance())
     rows = {r["method"]: r for r in bench.run_item(item_of(scene), methods, planner, {"diagonal": "always"})}
-    assert planner.calls == [(START, GOAL)]  # one guidance serves every method
+    assert planner.calls == [("wall.json", START, GOAL)]  # one guidance serves every method
     assert list(rows) == ["astar", "llm-astar", "mmp-astar@0.5/per-switch", "mmp-astar@0.5", "wastar:1.5",
                           "llm-only", "llm-vlm-only"]
     blocked = blocked_cells(scene)
@@ -151,3 +151,57 @@ def test_compat_is_recorded_and_left_out_of_plain_a_star(scene):
     without = bench.run_item(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
     assert [r["compat"] for r in with_compat] == ["llm-astar", "llm-astar"]
     assert [r["operations"] for r in with_compat] == [r["operations"] for r in without]
+
+
+def test_a_wrong_answer_from_the_search_is_reported_invalid(scene, monkeypatch):
+    """path_valid is the benchmark's own check: a search that returned a path
+    through a wall, short of the goal, from elsewhere, or one that cuts a
+    corner the diagonal rule forbids, is caught. The search is replaced by
+    one that returns a given path with its true counts."""
+    real = _core.search_grid
+    true_path = real(scene.grid, START, GOAL, [], alpha=1.0, diagonal="always").path
+    along_y2 = [(x, 2) for x in range(2, 18)] + [(17, y) for y in range(3, 10)]     # through (9, 2): the wall
+    corner = [(2 + i, 2 + i) for i in range(7)] + [(9, 9)] + [(x, 9) for x in range(10, 18)]  # (8, 8) -> (9, 9)
+    cases = [("the true path", true_path, "always", True),
+             ("through the wall", along_y2, "always", False),
+             ("short of the goal", true_path[:-1], "always", False),
+             ("from elsewhere", true_path[1:], "always", False),
+             ("a corner cut, allowed", corner, "always", True),
+             ("a corner cut, forbidden", corner, "no-corner-cut", False)]
+    for why, path, diagonal, valid in cases:
+        def fake(grid, start, goal, waypoints, **options):
+            r = real(grid, start, goal, waypoints, **options)
+            fields = {k: getattr(r, k) for k in ("found", "length", "operations", "storage", "expansions",
+                                                 "waypoints")}
+            return type("Result", (), {**fields, "path": path, "wall_time_s": 0.5})()
+        monkeypatch.setattr(bench._core, "search_grid", fake)
+        [row] = bench.run_item(item_of(scene), bench.parse_methods("astar", alpha=0.7, sweep=False), None,
+                               {"diagonal": diagonal})
+        assert (row["found"], row["valid"], row["search_ms"]) == (True, valid, 500.0), why
+
+
+def test_an_unreachable_goal(tmp_path):
+    import json
+
+    from mmp_astar import load_maps
+
+    path = tmp_path / "boxed.json"
+    # The goal (6, 6) is boxed in by four barriers.
+    path.write_text(json.dumps({"range_x": [0, 10], "range_y": [0, 10], "start": [1, 1], "goal": [6, 6],
+                                "horizontal_barriers": [[5, 5, 7], [7, 5, 7]], "vertical_barriers": [[5, 5, 7],
+                                                                                                     [7, 5, 7]]}))
+    boxed = load_maps(str(path))[0]
+    item = bench.Item("g", "q", boxed, (1, 1), (6, 6), qid="g/q", map_id="m")
+    [row] = bench.run_item(item, bench.parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": "always"})
+    assert (row["found"], row["valid"], row["length"], row["waypoints"]) == (False, False, "", 0)
+    assert row["operations"] == reference_search(blocked_cells(boxed), (1, 1), (6, 6))["operations"]
+
+
+@pytest.mark.parametrize("timings,llm_ms,mmp_ms", [({"llm_s": 0.25}, 250.0, 250.0), ({}, 0.0, 0.0),
+                                                    ({"vlm_s": 0.5}, 0.0, 500.0)])
+def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
+    answer = guidance()
+    answer.timings = dict(timings)
+    rows = bench.run_item(item_of(scene), bench.parse_methods("llm-astar,mmp-astar,llm-only", alpha=0.7,
+                                                              sweep=False), HandGuide(answer), {"diagonal": "always"})
+    assert [r["model_ms"] for r in rows] == [llm_ms, mmp_ms, mmp_ms]

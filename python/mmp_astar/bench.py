@@ -178,12 +178,22 @@ def _sweep_values(raw: str, text: str, what: str) -> List[float]:
         raise InputError(f"method {raw!r}: {what} must be numbers (a sweep: A:B:C)") from None
 
 
+def _waypoint_count(mod: str) -> Optional[int]:
+    """``wpN`` (N >= 1) or ``wpall`` as the coarse guide's waypoint count, else None."""
+    if mod == "wpall":
+        return ALL_WAYPOINTS
+    if mod.startswith("wp") and mod[2:].isdigit() and int(mod[2:]) >= 1:
+        return int(mod[2:])
+    return None
+
+
 def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     """``mmp-astar[@A[:A2..]][/DECAY][/wpN|/wpall]``; ``decay`` where no DECAY is named."""
     head, *mods = raw.split("/")
-    alphas = _sweep_values(raw, head.split("@", 1)[1], "alpha") if "@" in head else [alpha]
-    if head.split("@", 1)[0] != "mmp-astar":
+    base, at, alpha_text = head.partition("@")
+    if base != "mmp-astar":
         raise InputError(f"unknown method {raw!r}")
+    alphas = _sweep_values(raw, alpha_text, "alpha") if at else [alpha]
     if decay not in DECAYS:
         raise InputError(f"decay schedule {decay!r} is not one of {', '.join(DECAYS)}")
     wps = None
@@ -192,10 +202,8 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     for mod in mods:
         if mod in DECAYS or mod == "normalized":
             decay = "normalised" if mod == "normalized" else mod
-        elif mod == "wpall":
-            wps = ALL_WAYPOINTS
-        elif mod.startswith("wp") and mod[2:].isdigit() and int(mod[2:]) >= 1:
-            wps = int(mod[2:])
+        elif _waypoint_count(mod) is not None:
+            wps = _waypoint_count(mod)
         else:
             raise InputError(f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
                              "nor a waypoint count (wpN, wpall)")
@@ -203,7 +211,7 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     for a in alphas:
         if not 0 < a <= 1:
             raise InputError(f"method {raw!r}: alpha {a:g} is outside (0, 1]")
-        name = "mmp-astar" if "@" not in head and not mods else "/".join([f"mmp-astar@{a:g}", *mods])
+        name = "mmp-astar" if not at and not mods else "/".join([f"mmp-astar@{a:g}", *mods])
         out.append(Method(name, "mmp-astar", a, decay=decay, guide_waypoints=wps))
     return out
 
@@ -218,10 +226,13 @@ def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
         if raw == "astar":
             methods.append(Method("astar", "astar"))
         elif raw == "llm-astar":
-            methods.append(Method("llm-astar", "llm-astar", 1.0))
-        elif raw.startswith("llm-astar/wp"):
-            wps = _mmp_methods("mmp-astar/" + raw.split("/", 1)[1], 1.0, "per-switch")[0].guide_waypoints
-            methods.append(Method(raw, "llm-astar", 1.0, guide_waypoints=wps))
+            methods.append(Method("llm-astar", "llm-astar"))
+        elif raw.startswith("llm-astar/"):
+            counts = [_waypoint_count(mod) for mod in raw.split("/")[1:]]
+            if len(counts) != 1 or counts[0] is None:
+                raise InputError(f"method {raw!r}: llm-astar takes one waypoint count (llm-astar/wpN, "
+                                 "llm-astar/wpall) and no decay schedule (it is alpha 1)")
+            methods.append(Method(raw, "llm-astar", guide_waypoints=counts[0]))
         elif raw == "mmp-astar" and sweep:
             methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):
@@ -300,23 +311,26 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
     for key in guide_settings(methods):
         guidances[key] = planners[key].guide(item.scene, item.start, item.goal)
     for m in methods:
-        guidance = guidances.get(m.guide_waypoints)
-        model_ms = 0.0
-        if guidance is not None:
-            model_ms = 1000.0 * (guidance.timings.get("llm_s", 0.0) + guidance.timings.get("vlm_s", 0.0))
+        guidance = None if m.kind in ("astar", "wastar") else guidances[m.guide_waypoints]
         row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
                "compat": search_options.get("compat") or "off",
-               "decay": m.decay if m.kind == "mmp-astar" else "", "guide_operations": 0,
-               "guide_build_operations": 0, "model_ms": 0.0, "fallbacks": ""}
-        if guidance is not None:
-            row["guide_build_operations"] = guidance.guide_build_operations
+               "decay": m.decay if m.kind == "mmp-astar" else ""}
+        if guidance is None:  # A*, weighted A*: no model stage, no guide work
+            row.update(guide_operations=0, guide_build_operations=0, model_ms=0.0, fallbacks="")
+        else:
+            # What the stages cost and said; LLM-A* never sees the VLM.
+            llm_only = m.kind == "llm-astar"
+            llm_s, vlm_s = guidance.timings.get("llm_s", 0.0), guidance.timings.get("vlm_s", 0.0)
+            row.update(guide_operations=guidance.guide_operations,
+                       guide_build_operations=guidance.guide_build_operations,
+                       model_ms=1000.0 * (llm_s if llm_only else llm_s + vlm_s),
+                       fallbacks="; ".join(f for f in guidance.fallbacks if not (llm_only and f.startswith("vlm"))))
         if m.kind in POLYLINE_METHODS:
-            pts = guidance.llm_waypoints if m.kind == "llm-only" else (
-                guidance.search_waypoints if guidance.vlm_selected is not None else guidance.llm_waypoints)
+            # Without a VLM, search_waypoints are the LLM's (the VLM slot kept all).
+            pts = guidance.llm_waypoints if m.kind == "llm-only" else guidance.search_waypoints
             valid, length = polyline(item.scene, [item.start, *pts, item.goal])
             row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
-                       waypoints=len(pts), search_ms=0.0, guide_operations=guidance.guide_operations,
-                       model_ms=model_ms, fallbacks="; ".join(guidance.fallbacks))
+                       waypoints=len(pts), search_ms=0.0)
             rows.append(row)
             continue
         waypoints: List[Point] = []
@@ -330,18 +344,12 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
             options["weight"] = m.weight
         if m.kind in ("astar", "wastar"):
             options.pop("compat", None)  # compat changes LLM-A* / MMP-A* only; A* is A*
-        alpha = m.alpha if m.kind == "mmp-astar" else 1.0
-        r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=alpha, **options)
-        row.update(found=r.found, valid=r.found and path_valid(item.scene, r.path, options.get("diagonal", "always"),
-                                                        item.start, item.goal),
-                   length=r.length if r.found else "", operations=r.operations, storage=r.storage,
-                   expansions=r.expansions, waypoints=len(r.waypoints) - 2, search_ms=1000.0 * r.wall_time_s)
-        if m.kind in ("llm-astar", "mmp-astar"):
-            fb = [f for f in guidance.fallbacks if m.kind == "mmp-astar" or not f.startswith("vlm")]
-            row.update(guide_operations=guidance.guide_operations, fallbacks="; ".join(fb),
-                       model_ms=1000.0 * guidance.timings.get("llm_s", 0.0) if m.kind == "llm-astar" else model_ms)
-        else:
-            row["guide_build_operations"] = 0
+        r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=m.alpha, **options)
+        # The benchmark's own check of the answer, independent of the search.
+        valid = r.found and path_valid(item.scene, r.path, options.get("diagonal", "always"), item.start, item.goal)
+        row.update(found=r.found, valid=valid, length=r.length if r.found else "", operations=r.operations,
+                   storage=r.storage, expansions=r.expansions, waypoints=len(r.waypoints) - 2,
+                   search_ms=1000.0 * r.wall_time_s)
         rows.append(row)
     return rows
 
