@@ -105,3 +105,19 @@ def test_the_error_names_the_first_three_refused_lists(n, tail):
     shown = "; ".join(f"[[{i}, 0], [{i}, 1]] (echo of the prompt (list {i}))" for i in range(1, 4))
     assert str(err.value) == f"no usable waypoint list in the LLM reply: refused {shown}{tail}"
     assert len(err.value.rejected) == n
+
+
+@pytest.mark.parametrize("text,rounded", [("[[5.4, 10], [12, 2]]", True), ("[[5, 10], [12, 2.5]]", True),
+                                          ("[[5, 10], [12.0, 2]]", False), ("[[5, 10], [12, 2]]", False)])
+def test_rounding_is_noticed_in_either_coordinate(text, rounded):
+    assert parse_llm_waypoints(text).rounded is rounded
+
+
+def test_a_vlm_reply_in_a_code_fence_with_prose_around():
+    text = 'Here:\n```json\n{"selected_waypoints": [2, 1], "final_reasoning": "clear"}\n```\nDone.'
+    sel = parse_vlm_selection(text, 3)
+    assert (sel.ids, sel.reasoning, sel.ignored) == ([2, 1], "clear", [])
+    # The object cut after its list: no JSON decodes, the loose reading takes the list.
+    assert parse_vlm_selection('```json\n{"selected_waypoints": [3, 1], "final_rea', 3).ids == [3, 1]
+    with pytest.raises(ModelOutputError):  # cut inside the list: which ids were meant is unknown
+        parse_vlm_selection('```json\n{"selected_waypoints": [3, 1', 3)

@@ -116,8 +116,7 @@ def _parse_list(text: str, pos: int) -> tuple[Optional[list], int, bool]:
     True and ``value`` holds the outer list's *complete* items only: a pair
     still open at the end, like ``[25, 2``, may be missing digits.
     """
-    if not text.startswith("[", pos):
-        return None, pos, False
+    assert text.startswith("[", pos), "callers start at a '['"
     stack: list[list] = []
     i = pos
     n = len(text)
@@ -185,15 +184,10 @@ def _pairs_at(text: str, pos: int) -> Optional[tuple[list, int, int, bool]]:
 
 
 def _to_cells(pairs: Iterable[Sequence[float]]) -> tuple[list, bool]:
-    cells = []
-    rounded = False
-    for x, y in pairs:
-        if not (math.isfinite(x) and math.isfinite(y)):
-            continue
-        cx, cy = round_half_away(x), round_half_away(y)
-        rounded = rounded or cx != x or cy != y
-        cells.append((cx, cy))
-    return cells, rounded
+    """(cells, whether any coordinate was rounded); pairs with inf or nan are left out."""
+    finite = [(x, y) for x, y in pairs if math.isfinite(x) and math.isfinite(y)]
+    cells = [(round_half_away(x), round_half_away(y)) for x, y in finite]
+    return cells, any(c != p for c, p in zip(cells, finite))
 
 
 @dataclass
@@ -215,8 +209,9 @@ def _candidates(norm: str) -> list:
     spans = []
     # 1. Each "Generated Path:" followed by a (possibly cut off) list of pairs.
     for m in _MARKER.finditer(norm):
-        pairs, start, end, cut = _pairs_at(norm, m.end()) or (None, 0, 0, False)
-        if pairs:
+        at = _pairs_at(norm, m.end())
+        if at is not None:
+            pairs, start, end, cut = at
             cells, rounded = _to_cells(pairs)
             spans.append((start, end))
             if cells:
@@ -226,8 +221,9 @@ def _candidates(norm: str) -> list:
     cuts = [m.start() for m in _SECTION.finditer(norm)]
     groups: dict = {}
     for m in _SELECTED.finditer(norm):
-        pairs, start, _, cut = _pairs_at(norm, m.end()) or (None, 0, 0, False)
-        if pairs and len(pairs) == 1 and not cut:
+        at = _pairs_at(norm, m.end())
+        if at is not None and len(at[0]) == 1 and not at[3]:  # one complete pair
+            pairs, start = at[0], at[1]
             section = bisect.bisect_left(cuts, m.start())
             groups.setdefault(section, []).append((pairs[0], start))
     for items in groups.values():
@@ -461,9 +457,9 @@ def parse_vlm_selection(text: str, num_waypoints: int) -> VLMSelection:
         raise InputError(f"num_waypoints must be >= 0, got {num_waypoints}")
     if not isinstance(text, str) or not text.strip():
         raise ModelOutputError("the VLM reply is empty")
-    clean = _FENCE.sub(" ", text)
-
-    raw_ids: Any = None
+    # Code fences need no stripping: the JSON decoder starts at each '{' and
+    # the loose reading looks only at the key and its brackets.
+    clean = text
     reasoning: Any = None
     for obj in reversed(_json_objects(clean)):
         hit = _find_selection(obj)
@@ -576,7 +572,7 @@ def validate_waypoints(
     duplicates are removed. Raises InputError when start or goal is outside
     the map or blocked.
     """
-    occ = np.asarray(occupancy, dtype=bool)
+    occ = np.asarray(occupancy, dtype=bool)  # pragma: no mutate (any dtype reads alike: only truth is used)
     if occ.ndim != 2:
         raise InputError(f"occupancy must be a 2-D array, got shape {occ.shape}")
     if snap_radius < 0:
