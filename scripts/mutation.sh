@@ -46,6 +46,10 @@ cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/benc
   # The cluster tests start Dask clusters and subprocesses per test (seconds
   # each); they check the runner, which no file here is, and rerunning them
   # for every mutant made one file take hours.
+  # A mutant that loops forever is stopped after 5x the covering tests' own
+  # time (mutmut's default, 15x, spent most of parsing.py's run on a handful
+  # of such loops); it counts as a timeout, not as a kill or a survivor.
+  echo "timeout_multiplier = 5"
   echo "pytest_add_cli_args ="
   echo "    -m"
   echo "    not cluster"
