@@ -106,3 +106,23 @@ def test_stage_names_default_to_provider_and_model():
         client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
         assert ModelLLM(client).name == ModelVLM(client).name == f"{client.provider}:{client.model}"
         assert ModelLLM(client, name="mine").name == "mine"
+
+
+def test_a_refused_vlm_reply_still_counts_its_tokens(wall_scene):
+    from mmp_astar.pipeline import Planner
+    from mmp_astar.stages import Proposal
+
+    class Given:
+        name = "given"
+
+        def propose(self, scene, start, goal):
+            return Proposal(list(CANDIDATES))
+
+    with FakeModelServer(responder=lambda req: chat_reply("I like the second picture", prompt_tokens=300,
+                                                          completion_tokens=9)) as server:
+        vlm = make_vlm_stage("custom:v", Endpoint(base_url=server.base_url))
+        r = Planner(method="mmp-astar", llm=Given(), vlm=vlm).plan(wall_scene, START, GOAL)
+    assert r.fallbacks == ["vlm failed (ModelOutputError: no selected_waypoints found in the VLM reply) "
+                           "-> all LLM waypoints kept"]
+    assert r.usage["vlm"] == {"prompt_tokens": 300, "completion_tokens": 9, "cached": False}
+    assert r.replies["vlm"] == "I like the second picture" and r.search_waypoints == CANDIDATES

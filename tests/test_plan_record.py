@@ -243,6 +243,13 @@ def test_for_method_mmp_astar_is_a_copy_at_another_alpha(scene):
     assert m.search.operations == ref["operations"]
 
 
+def test_for_method_keeps_the_guidances_alpha_and_compat(scene):
+    _, g = mmp_guidance(scene)
+    assert for_method(g, "mmp-astar").alpha == g.alpha == 0.5
+    g.compat = "llm-astar"
+    assert for_method(g, "astar").compat == for_method(g, "llm-astar").compat == "llm-astar"
+
+
 def test_for_method_refuses_what_the_guidance_cannot_give(scene):
     _, g = mmp_guidance(scene)
     with pytest.raises(InputError) as err:

@@ -12,7 +12,7 @@ import pytest
 
 from mmp_astar.errors import CacheMiss, InputError, ModelOutputError, PromptTooLarge
 from mmp_astar.pipeline import (DEFAULT_ALPHA, ClearanceVLM, CoarseLLM, Endpoint, ModelLLM, ModelVLM, NoLLM,
-                                NoVLM, Planner, check_endpoint, for_method, make_llm_stage, make_vlm_stage)
+                                NoVLM, Planner, check_endpoint, make_llm_stage, make_vlm_stage)
 from mmp_astar.prompts import estimate_tokens, render_llm_prompt
 from model_server import FakeModelServer, chat_reply
 
@@ -134,8 +134,6 @@ def test_documented_defaults():
         client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
         llm, vlm = ModelLLM(client), ModelVLM(client)
         assert (llm.prompt, llm.include_size, llm.token_budget, vlm.size) == ("standard", False, None, 768)
-    import inspect
-    assert inspect.signature(for_method).parameters["alpha"].default == 1.0
 
 
 # ------------------------------------------------------------------ specs to clients
@@ -274,3 +272,45 @@ def test_the_prompt_budget_is_a_ceiling_not_a_floor(wall_scene):
         assert len(server.chat_requests) == 1  # the refused prompt was never sent
     assert str(err.value) == (f"the prompt is about {tokens} tokens, over the budget of {tokens - 1}; "
                               "the LLM was not called")
+
+
+def test_a_reply_cut_at_the_token_limit_says_so_when_it_holds_no_list(wall_scene):
+    with pytest.raises(ModelOutputError) as err:
+        llm_reply(wall_scene, "Let me think about the barriers first", finish_reason="length")
+    assert str(err.value) == ("no waypoint list [[x, y], ...] found in the LLM reply "
+                              "(the reply was cut at the token limit)")
+
+
+def test_a_tasks_cache_answers_in_its_mode(wall_scene):
+    """A Dask task's clients use runner.TaskCache (Endpoint.cache): new replies
+    are recorded to travel back; replay answers from the handed-over replies only."""
+    from mmp_astar.runner import TaskCache
+
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        task = TaskCache()
+        task.bind({})
+        first = make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache=task)).propose(
+            wall_scene, START, GOAL)
+        assert len(server.chat_requests) == 1 and len(task.new) == 1
+        handed = TaskCache()
+        handed.bind({key: response for key, response, _ in task.new})
+        again = make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache=handed)).propose(
+            wall_scene, START, GOAL)
+        assert len(server.chat_requests) == 1 and again.waypoints == first.waypoints
+        with pytest.raises(CacheMiss):
+            make_llm_stage("replay:custom:m", Endpoint(cache=handed)).propose(wall_scene, (3, 3), GOAL)
+
+
+def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
+    from mmp_astar.client import ClientSettings
+
+    cache, warm = str(tmp_path / "c.sqlite"), ClientSettings(temperature=0.5)
+    with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
+        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache_path=cache, settings=warm)).propose(
+            wall_scene, START, GOAL)
+    assert make_llm_stage("replay:custom:m", Endpoint(cache_path=cache, settings=warm)).propose(
+        wall_scene, START, GOAL).waypoints == [(5, 10), (12, 2)]
+    with pytest.raises(CacheMiss):  # the reply was sampled at another temperature
+        make_llm_stage("replay:custom:m", Endpoint(cache_path=cache)).propose(wall_scene, START, GOAL)
+    replay_vlm = make_vlm_stage("replay:custom:v", Endpoint(cache_path=cache))
+    assert (replay_vlm.name, replay_vlm.client.model) == ("replay:custom:v", "v")

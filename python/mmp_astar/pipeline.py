@@ -297,8 +297,7 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool):
         ms = parse_model_spec(spec)
         preset = PRESETS.get(ms.provider)
         base = endpoint.base_url or (preset.base_url if preset else "http://127.0.0.1:9/v1")
-        return ChatClient(base_url=base, model=ms.model or "", provider=ms.provider, settings=settings,
-                          cache=cache)
+        return ChatClient(base_url=base, model=ms.model, provider=ms.provider, settings=settings, cache=cache)
     return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
                                 settings=settings, cache=cache, limiter=endpoint.limiter)
 
@@ -479,11 +478,12 @@ class Planner:
         return res
 
 
-def for_method(guidance: PlanResult, method: str, alpha: float = 1.0) -> PlanResult:
+def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None) -> PlanResult:
     """One guidance (from an mmp-astar or llm-astar planner's ``guide``) as
     another method sees it, so that comparing methods on one query costs one
     LLM call and one VLM call, as in the benchmark: llm-astar keeps the LLM
-    waypoints and drops what the VLM did; astar keeps nothing."""
+    waypoints and drops what the VLM did; astar keeps nothing. ``alpha``:
+    mmp-astar's (the guidance's own when None); the others are alpha 1."""
     from dataclasses import replace
 
     if method not in METHODS:
@@ -494,7 +494,8 @@ def for_method(guidance: PlanResult, method: str, alpha: float = 1.0) -> PlanRes
     if method == "mmp-astar":
         if guidance.method != "mmp-astar":
             raise InputError("an mmp-astar result needs the guidance of an mmp-astar planner")
-        return replace(guidance, alpha=alpha, fallbacks=list(guidance.fallbacks), timings=dict(guidance.timings),
+        return replace(guidance, alpha=guidance.alpha if alpha is None else alpha,
+                       fallbacks=list(guidance.fallbacks), timings=dict(guidance.timings),
                        replies=dict(guidance.replies), usage=dict(guidance.usage), notes=list(guidance.notes),
                        search_waypoints=list(guidance.search_waypoints))
     timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
