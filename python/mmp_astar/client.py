@@ -319,7 +319,7 @@ def image_part(png: bytes) -> dict:
     """A chat ``image_url`` content part carrying ``png`` as a base64 data URL."""
     if not isinstance(png, (bytes, bytearray)) or not bytes(png).startswith(_PNG_SIGNATURE):
         raise InputError("VLM images must be PNG bytes")
-    data = base64.b64encode(bytes(png)).decode("ascii")
+    data = base64.b64encode(bytes(png)).decode()  # base64 is ASCII, a subset of the default UTF-8
     return {"type": "image_url", "image_url": {"url": f"data:image/png;base64,{data}"}}
 
 
@@ -422,7 +422,7 @@ class ChatClient:
         self._stats = {"calls": 0, "requests": 0, "retries": 0, "cache_hits": 0,
                        "prompt_tokens": 0, "completion_tokens": 0, "latency_s": 0.0}
         # None until known; False once the endpoint rejected the JSON-schema response format.
-        self._schema_ok: Optional[bool] = None
+        self._schema_refused = False  # the endpoint answered 400/422 to response_format once
 
     @classmethod
     def from_spec(
@@ -499,17 +499,15 @@ class ChatClient:
         strict JSON), and later calls on this client skip it.
         """
         messages = vlm_messages(prompt, clean_png, candidates_png)
-        if self._schema_ok is not False:
+        if not self._schema_refused:
             try:
-                result = self.chat(messages, response_format=VLM_RESPONSE_SCHEMA)
-                self._schema_ok = True
-                return result
+                return self.chat(messages, response_format=VLM_RESPONSE_SCHEMA)
             except EndpointError as exc:
                 if exc.status not in (400, 422):
                     raise
                 log.info("endpoint %s rejected response_format (HTTP %s); retrying without it",
                          _safe_url(self.url), exc.status)
-                self._schema_ok = False
+                self._schema_refused = True
         return self.chat(messages)
 
     def chat(self, messages: Sequence[Mapping[str, Any]], *, response_format: Optional[Mapping[str, Any]] = None) -> ChatResult:
@@ -569,9 +567,9 @@ class ChatClient:
         depth is whatever the server sent."""
         def fix(text: str) -> str:
             try:
-                text.encode("utf-8")
+                text.encode()
             except UnicodeEncodeError:
-                text = text.encode("utf-8", "surrogatepass").decode("utf-8", "replace")
+                text = text.encode(errors="surrogatepass").decode(errors="replace")
             return self._scrub(text)
 
         if isinstance(response, str):
@@ -668,7 +666,7 @@ class ChatClient:
         status = resp.status_code
         if status == 200:
             try:
-                return self._clean(json.loads(raw.decode("utf-8")))
+                return self._clean(json.loads(raw.decode()))
             except (UnicodeDecodeError, ValueError):
                 raise EndpointError(f"{where} answered 200 with a body that is not JSON", status=status) from None
             except RecursionError:  # e.g. "[[[[..." 100 000 deep
@@ -756,16 +754,16 @@ class ChatClient:
     def _error_detail(self, raw: bytes) -> str:
         """A short excerpt of an error body, with the key scrubbed in case the server echoes it."""
         try:
-            body = json.loads(raw.decode("utf-8"))
+            body = json.loads(raw.decode())
             msg = body.get("error", body) if isinstance(body, dict) else body
             if isinstance(msg, dict):
                 msg = msg.get("message", msg)
             text = msg if isinstance(msg, str) else json.dumps(msg, ensure_ascii=False)[:4096]
         except (UnicodeDecodeError, ValueError, RecursionError):
-            text = raw[:4096].decode("utf-8", "replace")
+            text = raw[:4096].decode(errors="replace")
         # Scrub first, then cut: a cut could leave a key fragment the scrubber misses.
         text = self._scrub(" ".join(self._scrub(text).split()))
-        text = text.encode("utf-8", "replace").decode("utf-8")[:300]
+        text = text.encode(errors="replace").decode()[:300]
         return f": {text}" if text else ""
 
     def _extract(self, response: Any) -> tuple[str, Optional[str]]:
