@@ -94,6 +94,8 @@ def test_snapping_goes_to_the_nearest_free_cell_and_radius_zero_snaps_nothing():
 
 def test_a_bracket_that_opens_no_clean_list_is_stepped_over_by_one():
     assert parse_llm_waypoints("[x[[1, 2], [3, 4]]").points == [(1, 2), (3, 4)]
+    # The clean list starts one character after the unclean one.
+    assert parse_llm_waypoints("[[[1, 2], [3, 4]]x]").points == [(1, 2), (3, 4)]
 
 
 @pytest.mark.parametrize("n,tail", [(3, ""), (4, "; and 1 more"), (5, "; and 2 more")])

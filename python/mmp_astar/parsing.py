@@ -116,7 +116,7 @@ def _parse_list(text: str, pos: int) -> tuple[Optional[list], int, bool]:
     True and ``value`` holds the outer list's *complete* items only: a pair
     still open at the end, like ``[25, 2``, may be missing digits.
     """
-    assert text.startswith("[", pos), "callers start at a '['"
+    assert text.startswith("[", pos)  # every caller starts at a "["
     stack: list[list] = []
     i = pos
     n = len(text)
@@ -222,8 +222,10 @@ def _candidates(norm: str) -> list:
     groups: dict = {}
     for m in _SELECTED.finditer(norm):
         at = _pairs_at(norm, m.end())
-        if at is not None and len(at[0]) == 1 and not at[3]:  # one complete pair
-            pairs, start = at[0], at[1]
+        if at is None:
+            continue
+        pairs, start, _, cut = at
+        if len(pairs) == 1 and not cut:  # one complete pair
             section = bisect.bisect_left(cuts, m.start())
             groups.setdefault(section, []).append((pairs[0], start))
     for items in groups.values():
