@@ -123,3 +123,9 @@ def test_a_vlm_reply_in_a_code_fence_with_prose_around():
     assert parse_vlm_selection('```json\n{"selected_waypoints": [3, 1], "final_rea', 3).ids == [3, 1]
     with pytest.raises(ModelOutputError):  # cut inside the list: which ids were meant is unknown
         parse_vlm_selection('```json\n{"selected_waypoints": [3, 1', 3)
+
+
+def test_a_selected_point_line_holds_one_point():
+    # A line with two pairs is no RePE point (nor a list of pairs); the group keeps the others.
+    p = parse_llm_waypoints("Selected Point: [5, 10], [7, 7]\nSelected Point: [12, 2]\n")
+    assert (p.points, p.source) == ([(12, 2)], "selected_points")
