@@ -734,8 +734,6 @@ class ChatClient:
         pieces = iter(lambda: read1(65536, decode_content=True), b"") if read1 is not None else resp.iter_content(chunk_size=65536)
         try:
             for chunk in pieces:
-                if not chunk:
-                    break
                 size += len(chunk)
                 if size > cap:
                     raise EndpointError(f"response from {where} is larger than {cap} bytes")

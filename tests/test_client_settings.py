@@ -1,0 +1,108 @@
+"""Client settings, request headers and the two ways a call gives up, exactly.
+
+Every setting is refused outside its range with a one-line message and
+accepted on its edge; what the client sends is read off a loopback server;
+the retry budget's and a broken body's errors are checked by their text,
+status and retry flag, against real servers (one of them a raw socket that
+closes in the middle of a body).
+"""
+import socket
+import threading
+
+import pytest
+
+from mmp_astar.client import ChatClient, ClientSettings
+from mmp_astar.errors import EndpointError, EndpointTimeout, InputError
+from model_server import FakeModelServer, Reply, chat_reply
+
+KEY = "sk-canary-9e1f3a7c5b2d4860"
+
+
+@pytest.mark.parametrize("field,value,message", [
+    ("temperature", 2.5, "temperature must be in [0, 2], got 2.5"),
+    ("temperature", -0.1, "temperature must be in [0, 2], got -0.1"),
+    ("top_p", 0.0, "top_p must be in (0, 1], got 0.0"),
+    ("top_p", 1.5, "top_p must be in (0, 1], got 1.5"),
+    ("max_tokens", 0, "max_tokens must be >= 1, got 0"),
+    ("connect_timeout_s", 0.0, "connect_timeout_s must be > 0, got 0.0"),
+    ("read_timeout_s", -1.0, "read_timeout_s must be > 0, got -1.0"),
+    ("total_timeout_s", 0.0, "total_timeout_s must be > 0, got 0.0"),
+    ("backoff_base_s", -0.5, "backoff_base_s must be >= 0, got -0.5"),
+    ("backoff_max_s", -1.0, "backoff_max_s must be >= 0, got -1.0"),
+    ("max_retry_time_s", -1.0, "max_retry_time_s must be >= 0, got -1.0"),
+    ("max_retries", -1, "max_retries must be >= 0, got -1"),
+    ("max_concurrency", 0, "max_concurrency must be >= 1, got 0"),
+    ("max_response_bytes", 1023, "max_response_bytes must be >= 1024, got 1023"),
+])
+def test_settings_out_of_range_are_refused(field, value, message):
+    with pytest.raises(InputError) as err:
+        ClientSettings(**{field: value})
+    assert str(err.value) == message
+
+
+def test_settings_on_their_edges_are_accepted():
+    edge = ClientSettings(temperature=2.0, top_p=1.0, max_tokens=1, backoff_base_s=0.0, backoff_max_s=0.0,
+                          max_retry_time_s=0.0, max_retries=0, max_concurrency=1, max_response_bytes=1024)
+    assert (edge.temperature, edge.top_p, edge.max_tokens, edge.max_concurrency) == (2.0, 1.0, 1, 1)
+    assert ClientSettings(temperature=0.0, top_p=None, max_tokens=None).max_tokens is None
+
+
+def client(server, monkeypatch, **settings):
+    monkeypatch.setenv("MMP_TEST_KEY", KEY)
+    base = dict(connect_timeout_s=2.0, read_timeout_s=2.0, max_retries=0, backoff_base_s=0.0, backoff_max_s=0.0)
+    return ChatClient(base_url=server.base_url if hasattr(server, "base_url") else server, model="m",
+                      api_key_env="MMP_TEST_KEY", settings=ClientSettings(**{**base, **settings}))
+
+
+def test_what_a_request_carries(monkeypatch):
+    with FakeModelServer([chat_reply("ok"), chat_reply("ok")]) as server:
+        c = client(server, monkeypatch)
+        c.complete("hello", system="be brief")
+        c.complete("again")
+        first, second = server.chat_requests
+    assert first.headers["Content-Type"] == "application/json" and first.headers["Accept"] == "application/json"
+    assert first.headers["Authorization"] == f"Bearer {KEY}"
+    assert first.json["messages"] == [{"role": "system", "content": "be brief"}, {"role": "user", "content": "hello"}]
+    assert second.json["messages"] == [{"role": "user", "content": "again"}]
+
+
+def test_a_spent_retry_budget_is_named_in_the_error(monkeypatch):
+    # Each answer takes 0.5 s; the whole call may take 0.2 s: the first try is
+    # cut at the budget, and no second one is started.
+    with FakeModelServer(responder=lambda req: Reply(503, {"error": "busy"}, delay_s=0.5)) as server:
+        c = client(server, monkeypatch, max_retries=3, max_retry_time_s=0.2)
+        with pytest.raises(EndpointTimeout) as err:
+            c.complete("hi")
+        url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
+        assert len(server.chat_requests) == 1
+    assert str(err.value) == (f"no response headers from {url} by the total deadline (300 s a try, 0.2 s the "
+                              "whole call) (giving up: the 0.2 s budget of the whole call is spent)")
+    assert err.value.retryable is False
+
+
+def test_a_body_cut_by_the_server_is_a_retryable_read_failure(monkeypatch):
+    """A raw socket server: headers promising 1000 bytes, 20 sent, then close."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(4)
+    port = listener.getsockname()[1]
+
+    def serve():
+        for _ in range(2):
+            conn, _ = listener.accept()
+            conn.recv(65536)
+            conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n"
+                         b'{"choices": [{"mess')
+            conn.close()
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    try:
+        c = client(f"http://127.0.0.1:{port}/v1", monkeypatch, max_retries=1, max_retry_time_s=5.0)
+        with pytest.raises(EndpointError) as err:
+            c.complete("hi")
+    finally:
+        listener.close()
+    url = f"http://127.0.0.1:{port}/v1/chat/completions"
+    assert str(err.value).startswith(f"reading the response from {url} failed: ")
+    assert err.value.retryable is True and c.stats["requests"] == 2  # retried once, as a transient failure
