@@ -566,8 +566,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="run methods on a dataset and report the paper's metrics")
     p.add_argument("--dataset", required=True, help="folder of query files, LLM-A* .json list, or MovingAI .scen")
     p.add_argument("--methods", default="astar,llm-astar,mmp-astar",
-                   help="comma list: astar, llm-astar, mmp-astar[@A][/SCHEDULE][/wpN|/wpall], wastar:W, "
-                        "llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
+                   help="comma list: astar, llm-astar[/wpN|/wpall], mmp-astar[@A][/SCHEDULE][/wpN|/wpall], "
+                        "wastar:W, llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
     p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay factor (default 0.9)")
     p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
     p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
