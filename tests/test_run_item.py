@@ -205,3 +205,9 @@ def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
     rows = bench.run_item(item_of(scene), bench.parse_methods("llm-astar,mmp-astar,llm-only", alpha=0.7,
                                                               sweep=False), HandGuide(answer), {"diagonal": "always"})
     assert [r["model_ms"] for r in rows] == [llm_ms, mmp_ms, mmp_ms]
+
+
+def test_without_a_diagonal_option_the_search_and_the_check_both_allow_diagonals(scene):
+    [row] = bench.run_item(item_of(scene), bench.parse_methods("astar", alpha=0.7, sweep=False), None, {})
+    ref = reference_search(blocked_cells(scene), START, GOAL)
+    assert (row["valid"], row["operations"], row["length"]) == (True, ref["operations"], pytest.approx(ref["length"]))
