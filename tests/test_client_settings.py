@@ -104,5 +104,53 @@ def test_a_body_cut_by_the_server_is_a_retryable_read_failure(monkeypatch):
     finally:
         listener.close()
     url = f"http://127.0.0.1:{port}/v1/chat/completions"
-    assert str(err.value).startswith(f"reading the response from {url} failed: ")
+    assert str(err.value) == f"reading the response from {url} failed: ProtocolError"
     assert err.value.retryable is True and c.stats["requests"] == 2  # retried once, as a transient failure
+
+
+@pytest.mark.parametrize("draw,waits", [("top", [1.0, 2.0, 4.0]), ("bottom", [0.5, 1.0, 2.0])])
+def test_backoff_doubles_with_equal_jitter(monkeypatch, caplog, draw, waits):
+    """Wait before retry k (k = 1, 2, ...): cap = min(backoff_max, base * 2**(k-1)),
+    drawn uniformly from [cap / 2, cap]; here the draw is pinned to either end."""
+    import logging
+
+    from mmp_astar import client as client_module
+
+    monkeypatch.setattr(client_module.random, "uniform", lambda a, b: b if draw == "top" else a)
+    monkeypatch.setenv("MMP_TEST_KEY", KEY)
+    slept = []
+    with FakeModelServer([Reply(503, {"error": "busy"})] * 3 + [chat_reply("ok")]) as server:
+        c = ChatClient(base_url=server.base_url, model="m", api_key_env="MMP_TEST_KEY", sleep=slept.append,
+                       settings=ClientSettings(max_retries=3, backoff_base_s=1.0, backoff_max_s=30.0,
+                                               max_retry_time_s=60.0))
+        with caplog.at_level(logging.WARNING, logger="mmp_astar.client"):
+            assert c.complete("hi").text == "ok"
+        url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
+    assert slept == waits
+    assert [r.getMessage() for r in caplog.records] == [
+        f"request to {url} failed ({url} answered HTTP 503: busy); retry {k}/3 in {w:.2f} s"
+        for k, w in enumerate(waits, 1)]
+
+
+def test_a_wait_past_the_budget_gives_up_before_sleeping(monkeypatch):
+    monkeypatch.setenv("MMP_TEST_KEY", KEY)
+    slept = []
+    with FakeModelServer([Reply(503, {"error": "busy"})]) as server:
+        c = ChatClient(base_url=server.base_url, model="m", api_key_env="MMP_TEST_KEY", sleep=slept.append,
+                       settings=ClientSettings(max_retries=3, backoff_base_s=20.0, backoff_max_s=30.0,
+                                               max_retry_time_s=5.0))
+        with pytest.raises(EndpointError) as err:
+            c.complete("hi")
+        url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
+    assert slept == [] and len(server.chat_requests) == 1
+    text = str(err.value)
+    assert text.startswith(f"{url} answered HTTP 503: busy (giving up: waiting ")
+    assert text.endswith(" s more would pass the 5 s retry budget)")
+    assert 10.0 <= float(text.split("waiting ")[1].split(" s")[0]) <= 20.0
+    assert (err.value.status, err.value.retryable) == (503, True)  # another session may try again
+
+
+def test_a_large_reply_read_in_many_pieces_is_whole(monkeypatch):
+    content = "".join(f"{i:06d}," for i in range(40_000))  # 280 kB: several reads of 64 KiB
+    with FakeModelServer([chat_reply(content)]) as server:
+        assert client(server, monkeypatch).complete("hi").text == content

@@ -596,7 +596,7 @@ class ChatClient:
         return root
 
     def _headers(self) -> dict:
-        headers = {"Content-Type": "application/json", "Accept": "application/json"}
+        headers = {"Accept": "application/json"}  # requests sets Content-Type for json= bodies
         if self._key is not None:
             headers["Authorization"] = "Bearer " + self._key.reveal()
         return headers
