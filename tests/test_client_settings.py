@@ -126,7 +126,7 @@ def test_backoff_doubles_with_equal_jitter(monkeypatch, caplog, draw, waits):
         with caplog.at_level(logging.WARNING, logger="mmp_astar.client"):
             assert c.complete("hi").text == "ok"
         url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
-    assert slept == waits
+    assert slept == waits and c.stats["retries"] == 3 and c.stats["requests"] == 4
     assert [r.getMessage() for r in caplog.records] == [
         f"request to {url} failed ({url} answered HTTP 503: busy); retry {k}/3 in {w:.2f} s"
         for k, w in enumerate(waits, 1)]
@@ -154,3 +154,16 @@ def test_a_large_reply_read_in_many_pieces_is_whole(monkeypatch):
     content = "".join(f"{i:06d}," for i in range(40_000))  # 280 kB: several reads of 64 KiB
     with FakeModelServer([chat_reply(content)]) as server:
         assert client(server, monkeypatch).complete("hi").text == content
+
+
+@pytest.mark.parametrize("url,shown", [
+    ("https://user:secret@api.example/v1/chat/completions?key=sk-1#frag", "https://api.example/v1/chat/completions"),
+    ("http://127.0.0.1:8080/v1", "http://127.0.0.1:8080/v1"),
+    ("http://127.0.0.1:99999/v1", "http://127.0.0.1:99999/v1"),   # not a port: shown as given
+    ("http://[::1]:8000/v1", "http://[::1]:8000/v1"),
+    ("file:///tmp/x", "file:///tmp/x"),                            # no host
+])
+def test_urls_in_messages_lose_user_query_and_fragment(url, shown):
+    from mmp_astar.client import _safe_url
+
+    assert _safe_url(url) == shown

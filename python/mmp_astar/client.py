@@ -289,6 +289,8 @@ def _safe_url(url: str) -> str:
     """The URL without user info, query or fragment, for messages (a key may hide there)."""
     parts = urlsplit(url)
     host = parts.hostname or ""
+    if ":" in host:  # an IPv6 address keeps its brackets
+        host = f"[{host}]"
     try:
         port = f":{parts.port}" if parts.port else ""
     except ValueError:  # not a port number: shown as given
