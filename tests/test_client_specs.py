@@ -124,3 +124,18 @@ def test_the_key_is_scrubbed_everywhere_in_a_reply(monkeypatch):
 def test_usage_is_read_only_from_an_object():
     assert Usage.from_response({"usage": {"prompt_tokens": 3, "completion_tokens": True}}) == Usage(3, None, None)
     assert Usage.from_response(["usage"]) == Usage() == Usage.from_response({"usage": [1, 2]})
+
+
+def test_a_cache_hit_is_a_full_result_and_counted(monkeypatch, tmp_path):
+    monkeypatch.setenv("MMP_TEST_KEY", KEY)
+    with FakeModelServer([chat_reply("hello", prompt_tokens=5, completion_tokens=2)]) as server, \
+            ResponseCache(str(tmp_path / "c.sqlite")) as cache:
+        c = ChatClient(base_url=server.base_url, model="m1", api_key_env="MMP_TEST_KEY", settings=FAST, cache=cache)
+        miss, hit = c.complete("hi"), c.complete("hi")
+        stats = c.stats
+    assert (miss.cached, miss.attempts, miss.latency_s > 0) == (False, 1, True)
+    assert (hit.text, hit.model, hit.usage, hit.latency_s, hit.attempts, hit.cached, hit.finish_reason,
+            hit.response_format) == ("hello", "m1", Usage(5, 2, 7), 0.0, 0, True, "stop", False)
+    assert hit.response == miss.response and hit.response["choices"][0]["message"]["content"] == "hello"
+    assert (stats["calls"], stats["cache_hits"], stats["requests"]) == (2, 1, 1)
+    assert (stats["prompt_tokens"], stats["completion_tokens"]) == (5, 2)  # a hit costs no tokens
