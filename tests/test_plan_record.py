@@ -11,7 +11,6 @@ import json
 
 import pytest
 
-from mmp_astar import load_maps
 from mmp_astar.errors import InputError, ModelOutputError
 from mmp_astar.offline import CoarseGuide
 from mmp_astar.pipeline import (ClearanceVLM, CoarseLLM, GivenWaypoints, NoLLM, NoVLM, PlanResult, Planner,
@@ -165,14 +164,12 @@ def test_offline_stages_report_their_guides_work(scene):
     assert NoLLM().propose(scene, START, GOAL) == Proposal([], note="no LLM")
 
 
-def test_compat_reaches_the_search_of_guided_methods_only(scene, tmp_path):
+def test_compat_reaches_the_search_of_guided_methods_only(scene, wall_scene_compat):
+    from conftest import WALL_ENV
     from reference_search import llm_astar_blocked
 
-    env = {"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [], "vertical_barriers": [[9, 0, 8]],
-           "start": list(START), "goal": list(GOAL)}
-    (tmp_path / "wall.json").write_text(json.dumps(env))
-    compat_scene = load_maps(str(tmp_path / "wall.json"), compat="llm-astar")[0]
-    blocked = llm_astar_blocked(env)
+    compat_scene = wall_scene_compat
+    blocked = llm_astar_blocked(WALL_ENV)
     wps = [(5, 10), (12, 2)]
     plain = Planner(method="astar", llm=HandLLM(Proposal(wps))).plan(scene, START, GOAL)
     compat = Planner(method="astar", compat="llm-astar").plan(compat_scene, START, GOAL)

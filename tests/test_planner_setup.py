@@ -94,16 +94,10 @@ def test_a_compat_planner_refuses_a_map_loaded_without_compat(wall_scene):
                               "load it with compat='llm-astar'")
 
 
-def test_compat_fallbacks_and_filter_are_named(tmp_path):
-    import json
-
-    from mmp_astar import load_maps
+def test_compat_fallbacks_and_filter_are_named(wall_scene_compat):
     from mmp_astar.stages import Proposal
 
-    path = tmp_path / "wall.json"
-    path.write_text(json.dumps({"range_x": [0, 20], "range_y": [0, 12], "horizontal_barriers": [],
-                                "vertical_barriers": [[9, 0, 8]], "start": list(START), "goal": list(GOAL)}))
-    scene = load_maps(str(path), compat="llm-astar")[0]
+    scene = wall_scene_compat
 
     class Given:
         name = "given"

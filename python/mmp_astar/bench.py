@@ -35,6 +35,7 @@ from . import _core
 from .errors import InputError
 from .maps import Scene, load_maps
 from .pipeline import DEFAULT_DECAY
+from .search import DIAGONALS
 
 Point = Tuple[int, int]
 
@@ -200,10 +201,11 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     if decay != DEFAULT_DECAY and not any(m in DECAYS or m == "normalized" for m in mods):
         mods.insert(0, decay)  # the name says which schedule ran
     for mod in mods:
+        count = _waypoint_count(mod)
         if mod in DECAYS or mod == "normalized":
             decay = "normalised" if mod == "normalized" else mod
-        elif _waypoint_count(mod) is not None:
-            wps = _waypoint_count(mod)
+        elif count is not None:
+            wps = count
         else:
             raise InputError(f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
                              "nor a waypoint count (wpN, wpall)")
@@ -267,8 +269,8 @@ def path_valid(scene, path: Sequence[Point], diagonal: str = "always",
     ``diagonal``. ``scene`` is a Scene or a bool occupancy array [y, x]. This
     is the benchmark's own check of the search's answer, so it reads nothing
     the search computed but the path."""
-    if diagonal not in ("always", "never", "no-corner-cut"):
-        raise InputError(f"diagonal rule {diagonal!r} is not always, never or no-corner-cut")
+    if diagonal not in DIAGONALS:
+        raise InputError(f"diagonal rule {diagonal!r} is not one of {', '.join(DIAGONALS)}")
     if not path:
         return False
     path = [(int(x), int(y)) for x, y in path]

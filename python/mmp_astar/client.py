@@ -423,8 +423,8 @@ class ChatClient:
         self._stats_lock = threading.Lock()
         self._stats = {"calls": 0, "requests": 0, "retries": 0, "cache_hits": 0,
                        "prompt_tokens": 0, "completion_tokens": 0, "latency_s": 0.0}
-        # None until known; False once the endpoint rejected the JSON-schema response format.
-        self._schema_refused = False  # the endpoint answered 400/422 to response_format once
+        # True once the endpoint answered 400/422 to the JSON-schema response format.
+        self._schema_refused = False
 
     @classmethod
     def from_spec(

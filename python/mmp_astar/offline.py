@@ -97,6 +97,7 @@ import numpy as np
 
 from . import _core
 from .errors import InputError
+from .search import DIAGONALS as _DIAGONALS
 
 Point = Tuple[int, int]
 
@@ -145,7 +146,6 @@ with a nudge radius of 2 x block, which buys ~0.02 share for ~5% more guide work
     into an open pocket in front of it, and the re-keyed OPEN list keeps it there.
 """
 
-_DIAGONALS = ("always", "no-corner-cut", "never")
 _ALL = 1 << 30  # max_waypoints None: every turning point
 # The all-pairs coarse route table (n x n int32) is built for maps with at most
 # this many abstract nodes (4 MiB); bigger maps search the coarse graph per query.

@@ -266,13 +266,16 @@ def _headings(norm: str) -> list:
     starts = list(_START_HEAD.finditer(norm))
     for k, m in enumerate(starts):
         nxt = starts[k + 1].start() if k + 1 < len(starts) else len(norm)
-        point = (_pairs_at(norm, m.end()) or [None])[0]
-        s = _to_cells(point)[0] if point and len(point) == 1 else []
         g_m = _GOAL_HEAD.search(norm, m.end(), nxt)
-        gpoint = (_pairs_at(norm, g_m.end()) or [None])[0] if g_m else None
-        g = _to_cells(gpoint)[0] if gpoint and len(gpoint) == 1 else []
-        out.append((m.start(), s[0] if s else None, g[0] if g else None))
+        out.append((m.start(), _point_at(norm, m.end()), _point_at(norm, g_m.end()) if g_m else None))
     return out
+
+
+def _point_at(norm: str, pos: int) -> Optional[tuple]:
+    """The one (x, y) cell a heading gives at ``pos``, or None (no list, several pairs, inf/nan)."""
+    at = _pairs_at(norm, pos)
+    cells = _to_cells(at[0])[0] if at is not None and len(at[0]) == 1 else []
+    return cells[0] if cells else None
 
 
 def _as_cells(points: Iterable[Sequence[Any]]) -> list:
@@ -461,16 +464,15 @@ def parse_vlm_selection(text: str, num_waypoints: int) -> VLMSelection:
         raise ModelOutputError("the VLM reply is empty")
     # Code fences need no stripping: the JSON decoder starts at each '{' and
     # the loose reading looks only at the key and its brackets.
-    clean = text
     reasoning: Any = None
-    for obj in reversed(_json_objects(clean)):
+    for obj in reversed(_json_objects(text)):
         hit = _find_selection(obj)
         if hit is not None:
             raw_ids, reasoning = hit
             break
     else:
         m = None
-        for m in _LOOSE.finditer(clean):
+        for m in _LOOSE.finditer(text):
             pass
         if m is None:
             raise ModelOutputError("no selected_waypoints found in the VLM reply")

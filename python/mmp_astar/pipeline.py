@@ -150,8 +150,8 @@ class CoarseLLM:
 
     def propose(self, scene, start, goal) -> Proposal:
         g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
-        return Proposal([tuple(p) for p in g.waypoints], guide_operations=int(g.operations), guide_build_operations=int(g.build_operations),
-                        note=g.note)
+        return Proposal([tuple(p) for p in g.waypoints], guide_operations=int(g.operations),
+                        guide_build_operations=int(g.build_operations), note=g.note)
 
 
 # The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
@@ -425,10 +425,7 @@ class Planner:
             except ModelError as exc:
                 prop = None
                 res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
-                if getattr(exc, "reply", None) is not None:
-                    res.replies["llm"] = exc.reply
-                if getattr(exc, "usage", None):
-                    res.usage["llm"] = exc.usage
+                _keep_failed_reply(res, "llm", exc)
             res.timings["llm_s"] = time.perf_counter() - t0
             if prop is not None:
                 if prop.reply is not None:
@@ -468,14 +465,20 @@ class Planner:
                 waypoints = kept
             except ModelError as exc:
                 res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
-                if getattr(exc, "reply", None) is not None:
-                    res.replies["vlm"] = exc.reply
-                if getattr(exc, "usage", None):
-                    res.usage["vlm"] = exc.usage
+                _keep_failed_reply(res, "vlm", exc)
                 res.vlm_selected = list(waypoints)
             res.timings["vlm_s"] = time.perf_counter() - t0
         res.search_waypoints = waypoints
         return res
+
+
+def _keep_failed_reply(res: PlanResult, stage: str, exc: Exception) -> None:
+    """A refused or failed stage's reply and token usage stay in the record
+    (the reply explains the fallback; the tokens were paid for)."""
+    if getattr(exc, "reply", None) is not None:
+        res.replies[stage] = exc.reply
+    if getattr(exc, "usage", None):
+        res.usage[stage] = exc.usage
 
 
 def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None) -> PlanResult:

@@ -25,6 +25,9 @@ import numpy as np
 from . import _core
 from .errors import InputError
 
+# The core's diagonal-move rules (SearchOptions::diagonal).
+DIAGONALS = ("always", "no-corner-cut", "never")
+
 Point = Tuple[int, int]
 GridLike = Union[np.ndarray, _core.Grid]
 
