@@ -33,8 +33,18 @@ for f in "${FILES[@]}"; do
   [ -f "$ROOT/python/mmp_astar/$f" ] || { echo "mutation.sh: no python/mmp_astar/$f" >&2; exit 2; }
 done
 
+# The work folder is replaced whole, so only one this script made (it holds
+# the marker) or an empty or missing one: MMP_MUTATION_WORK=$HOME must not
+# delete a home folder.
+MARKER=.mmp-mutation-work
+made_here() { [ -e "$WORK/$MARKER" ] || grep -qs '^\[mutmut\]' "$WORK/setup.cfg"; }  # marker, or an older run's layout
+if [ -e "$WORK" ] && ! made_here && [ -n "$(ls -A "$WORK" 2>/dev/null)" ]; then
+  echo "mutation.sh: $WORK is not empty and was not made by this script; pick another MMP_MUTATION_WORK" >&2
+  exit 2
+fi
 rm -rf "$WORK"
 mkdir -p "$WORK/src"
+touch "$WORK/$MARKER"
 cp -r "$ROOT/python/mmp_astar" "$WORK/src/"
 find "$WORK/src" -name __pycache__ -prune -exec rm -rf {} +
 cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/bench" "$WORK/"
