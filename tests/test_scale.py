@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from model_server import FakeModelServer, chat_reply, has_images
+from run_helpers import mmp, queries_done, rows_of, start_mmp, wait_for
 
 if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
     import distributed  # in CI the dask extra is part of the set-up: a skip would hide every test here
@@ -30,46 +31,9 @@ TIMING = ("search_ms", "model_ms")
 CANARY = "sk-canary-7f3a9c1e5b2d4086aa17"
 
 
-def mmp(*args, timeout=180, env=None, **kw):
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, env=env, **kw)
-
-
-def _interruptible():
-    # A process started with SIGINT ignored (a background job, mutmut's
-    # children) passes that on, and Python then keeps ignoring Ctrl-C; the
-    # run under test is started as a terminal would start it.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
-def start_mmp(*args, env=None):
-    return subprocess.Popen([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_interruptible)
-
-
-def rows_of(out):
-    return [json.loads(line) for line in (Path(out) / "results.jsonl").read_text().splitlines() if line.strip()]
-
-
 def canonical(rows):
     """Rows without their timings, in a fixed order: what must match between runs."""
     return sorted(json.dumps({k: v for k, v in r.items() if k not in TIMING}, sort_keys=True) for r in rows)
-
-
-def queries_done(out):
-    path = Path(out) / "results.jsonl"
-    if not path.exists():
-        return 0
-    return len({json.loads(line)["qid"] for line in path.read_text().splitlines() if line.endswith("}")})
-
-
-def wait_for(predicate, timeout=60.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 @pytest.fixture(scope="module")

@@ -29,7 +29,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
 from . import _core
 from .errors import InputError
@@ -573,35 +573,70 @@ BENCH_OUTPUTS = ("results.jsonl", "run.json", "report.md", "results.csv", "summa
                  "robustness.json", "robustness.md")
 
 
-def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> Tuple[Path, bool]:
-    """The --out folder, and whether this call created it. A folder that holds
-    anything needs --resume (to continue the run in it) or --force (to replace
-    this command's own files in it; nothing else there is touched)."""
+@dataclass
+class OutDir:
+    """A benchmark's --out folder, locked for this command (results.OutLock)."""
+
+    path: Path
+    created: bool      # this command made the folder
+    fresh: bool        # it held nothing before this command (made, or empty)
+    lock: Any          # results.OutLock; release() when the command ends
+
+
+def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> OutDir:
+    """The --out folder, locked before anything in it is read or changed. A
+    folder that holds anything needs --resume (to continue the run in it) or
+    --force (to replace this command's own files in it; nothing else there is
+    touched). A lock file left by a killed command counts as nothing."""
+    from .results import LOCK_FILE, RUN_FILE, OutLock
+
+    if resume and force:
+        raise InputError("--resume and --force are exclusive: --resume continues the run in --out, "
+                         "--force starts it over")
     out = Path(path).expanduser()
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {path}: exists and is not a folder")
     if resume:
-        if not (out / "run.json").is_file():
+        if not out.is_dir():
+            raise InputError(f"--resume: {path} holds no run to resume (no such folder)")
+        lock = OutLock(out, "bench --resume")
+        if not os.path.lexists(out / RUN_FILE):
+            lock.release()
             raise InputError(f"--resume: {path} holds no run to resume (no run.json)")
-        return out, False
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            hint = "--resume to continue the run in it, or " if (out / "run.json").exists() else ""
-            raise InputError(f"--out {path}: folder is not empty (use {hint}--force to replace the report files)")
-        for name in BENCH_OUTPUTS:
-            try:
-                (out / name).unlink()
-            except FileNotFoundError:
-                pass
-            except OSError as exc:
-                raise InputError(f"--out {path}: cannot replace {name} ({exc.strerror})") from None
-        return out, False
+        return OutDir(out, False, False, lock)
     created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"--out {path}: cannot create the folder ({exc.strerror})") from None
-    return out, created
+    lock = OutLock(out, "bench")
+    try:
+        others = [p.name for p in out.iterdir() if p.name != LOCK_FILE]
+        if others and not force:
+            hint = "--resume to continue the run in it, or " if RUN_FILE in others else ""
+            raise InputError(f"--out {path}: folder is not empty (use {hint}--force to replace the report files)")
+        for name in BENCH_OUTPUTS if others else ():
+            try:
+                (out / name).unlink()   # a link planted at the name is removed, never followed
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                raise InputError(f"--out {path}: cannot replace {name} ({exc.strerror})") from None
+    except BaseException:
+        lock.release()
+        raise
+    return OutDir(out, created, not others, lock)
+
+
+def check_apart(out: str, dataset: str) -> None:
+    """Refuse an --out inside the dataset (its files would be read as queries
+    by later runs, or a group replaced) and a dataset inside --out."""
+    o = Path(out).expanduser().resolve()
+    d = Path(dataset).expanduser().resolve()
+    if o == d or d in o.parents:
+        raise InputError(f"--out {out} is inside the dataset {dataset}: choose a folder outside it")
+    if o in d.parents:
+        raise InputError(f"--dataset {dataset} is inside --out {out}: choose an --out outside the dataset")
 
 
 def dataset_fingerprint(path: str) -> str:
@@ -654,6 +689,16 @@ def skipped_markdown(error_rows: Sequence[dict], total: int, limit: int = 50) ->
     return "\n".join(lines) + "\n"
 
 
+def _finite(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
 def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note: str = "") -> dict:
     """report.md, results.csv, summary.json and the plots, all from the rows of
     the results stream (``error`` rows are the skipped queries)."""
@@ -663,7 +708,8 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note
     errors = [r for r in rows if r.get("error")]
     summary = summarize(results) if results else {}
     write_csv(rows, out / "results.csv")
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, sort_keys=True))
+    # Strict JSON: a value no row can make finite is null, never a bare NaN.
+    atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1, sort_keys=True, allow_nan=False))
     queries = len({r["qid"] for r in rows}) if rows and "qid" in rows[0] else len(rows)
     compat = ", ".join(sorted({r.get("compat") or "off" for r in results})) or "off"
     md = report_markdown(summary, title=title, command=command, machine=machine_note(), compat=compat)

@@ -198,6 +198,8 @@ def _check_model_options(args) -> None:
         raise InputError(f"--vlm-size {args.vlm_size} must be within 16..4096")
     if args.timeout is not None and not (math.isfinite(args.timeout) and 0 < args.timeout <= 86400):
         raise InputError(f"--timeout {args.timeout:g} must be > 0 and at most 86400 seconds")
+    if args.alpha is not None and not 0 < args.alpha <= 1:   # NaN fails this too
+        raise InputError(f"--alpha {args.alpha:g} must be within (0, 1]")
 
 
 def cmd_plan(args) -> int:
@@ -351,6 +353,11 @@ def _print_overall(summary: dict) -> None:
               f"{s['failures']:>5}")
 
 
+def _dropped_note(notes: Sequence[str], where: str) -> str:
+    """One sentence for rows a reader left out (results.StreamState.notes)."""
+    return f"Left out of {where}: {', '.join(notes)}." if notes else ""
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -382,25 +389,33 @@ def cmd_bench(args) -> int:
     options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat)
     if args.robustness:
         return _bench_robustness(args, items, methods, options)
-    out, created = bench.prepare_out_dir(args.out, force=args.force, resume=args.resume)
+    bench.check_apart(args.out, args.dataset)
+    folder = bench.prepare_out_dir(args.out, force=args.force, resume=args.resume)
     try:
-        return _bench_run(args, items, methods, spec, options, out)
-    except (InputError, MMPError):
-        if created and not (out / "results.jsonl").exists():
-            _remove_empty_run(out)  # a run that failed before it began leaves no folder behind
+        return _bench_run(args, items, methods, spec, options, folder.path)
+    except BaseException:
+        # A run that failed or was interrupted before its first query leaves
+        # nothing behind, so the same command can simply be run again.
+        if folder.fresh and not os.path.lexists(folder.path / "results.jsonl"):
+            _remove_empty_run(folder)
         raise
+    finally:
+        folder.lock.release()
 
 
-def _remove_empty_run(out: Path) -> None:
-    for name in ("run.json", "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm"):
+def _remove_empty_run(folder) -> None:
+    from .results import LOCK_FILE
+
+    for name in ("run.json", "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm", LOCK_FILE):
         try:
-            (out / name).unlink()
+            (folder.path / name).unlink()
         except OSError:
             pass
-    try:
-        out.rmdir()
-    except OSError:
-        pass
+    if folder.created:
+        try:
+            folder.path.rmdir()
+        except OSError:
+            pass
 
 
 def _bench_run(args, items, methods, spec, options, out: Path) -> int:
@@ -413,6 +428,12 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
     if cache_path is None:
         cache_path = str(out / "responses.sqlite") if spec is not None and spec.uses_models else "off"
     cache_path = None if cache_path == "off" else cache_path
+    if cache_path is not None and Path(cache_path).parent.resolve() == out.resolve():
+        # SQLite opens its files by name, following links: none may be planted in OUT.
+        from .files import refuse_link
+
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            refuse_link(cache_path + suffix, "the response cache")
     if args.executor == "dask":
         # The driver's cache is the one writer; workers get the replies they may use with their task.
         cache = ResponseCache(cache_path, mode="rw" if args.cache_mode == "rw" else "replay") if cache_path else None
@@ -428,6 +449,7 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
     settings.update(methods=[m.name for m in methods], dataset=bench.dataset_fingerprint(args.dataset),
                     queries=len(items))
     info = {"command": _bench_command(), "dataset_path": str(Path(args.dataset).resolve()),
+            "qids": [it.qid for it in items],
             "methods": len(methods), "title": f"Benchmark: {args.dataset}", "executor": args.executor}
     try:
         outcome = run_benchmark(items, methods, planner_spec=spec, search_options=options, out=out,
@@ -436,7 +458,10 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
     finally:
         if cache is not None:
             cache.close()
-    written = bench.write_outputs(outcome.rows, out, title=info["title"], command=info["command"])
+    note = _dropped_note(outcome.dropped, "the earlier session's rows")
+    written = bench.write_outputs(outcome.rows, out, title=info["title"], command=info["command"], note=note)
+    if note:
+        print(f"mmp bench: {note}", file=sys.stderr)
     errors = sum(1 for r in outcome.rows if r.get("error"))
     print(f"{outcome.total} queries x {len(methods)} methods in {outcome.seconds:.1f} s -> {out}"
           + (f" ({outcome.carried} from the earlier session)" if outcome.carried else ""))
@@ -452,15 +477,18 @@ def _bench_robustness(args, items, methods, options) -> int:
     from .files import atomic_write_text
 
     items = [it for it in items if not it.problem]
-    out, _ = bench.prepare_out_dir(args.out, force=args.force)
+    bench.check_apart(args.out, args.dataset)
+    folder = bench.prepare_out_dir(args.out, force=args.force)
+    out = folder.path
     t0 = time.perf_counter()
     from .runner import robustness
 
-    table = robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
-                             workers=args.workers, search_options=options)
-    atomic_write_text(out / "robustness.json", json.dumps(table, indent=1))
-    atomic_write_text(out / "robustness.md", bench.robustness_markdown(table, command=_bench_command(),
-                                                                       machine=bench.machine_note()))
+    with folder.lock:
+        table = robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
+                           workers=args.workers, search_options=options)
+        atomic_write_text(out / "robustness.json", json.dumps(bench._finite(table), indent=1, allow_nan=False))
+        atomic_write_text(out / "robustness.md", bench.robustness_markdown(table, command=_bench_command(),
+                                                                           machine=bench.machine_note()))
     print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
     return 0
 
@@ -468,20 +496,27 @@ def _bench_robustness(args, items, methods, options) -> int:
 def cmd_report(args) -> int:
     """Rebuild report.md, results.csv, summary.json and the plots from OUT/results.jsonl."""
     from . import bench
-    from .results import RESULTS_FILE, read_run, read_stream
+    from .results import RESULTS_FILE, OutLock, read_run, read_stream
 
     out = Path(args.out).expanduser()
     if not out.is_dir():
         raise InputError(f"{args.out}: no such folder")
-    run = read_run(out)
-    state = read_stream(out / RESULTS_FILE, rows_per_query=run.get("methods"))
-    rows = sorted(state.rows, key=lambda r: r["index"])
-    total = run["settings"].get("queries")
-    done = len(state.done)
-    note = "" if total is None or done >= total else (
-        f"Partial run: {done} of {total} queries finished (continue it with --resume).")
-    written = bench.write_outputs(rows, out, title=run.get("title", "Benchmark"), command=run.get("command", ""),
-                                  note=note)
+    with OutLock(out, "report"):
+        run = read_run(out)
+        qids = run.get("qids")
+        state = read_stream(out / RESULTS_FILE, methods=run["settings"].get("methods"), qids=qids)
+        order = {q: i for i, q in enumerate(qids)} if qids is not None else None
+        rows = sorted(state.rows, key=lambda r: order[r["qid"]] if order is not None else r["index"])
+        total = run["settings"].get("queries")
+        done = len(state.done)
+        notes = [] if total is None or done >= total else [
+            f"Partial run: {done} of {total} queries finished (continue it with --resume)."]
+        dropped = _dropped_note(state.notes(), RESULTS_FILE)
+        if dropped:
+            notes.append(dropped)
+            print(f"mmp report: {dropped}", file=sys.stderr)
+        written = bench.write_outputs(rows, out, title=run.get("title", "Benchmark"),
+                                      command=run.get("command", ""), note=" ".join(notes))
     print(f"{done} of {total} queries in {out / RESULTS_FILE} -> {out / 'report.md'}")
     if written["summary"]:
         _print_overall(written["summary"])

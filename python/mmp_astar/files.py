@@ -10,7 +10,9 @@ failure the temporary file is removed and the target is left as it was.
 
 from __future__ import annotations
 
+import errno
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Union
@@ -79,3 +81,82 @@ def fsync_dir(path: PathLike) -> None:
         pass
     finally:
         os.close(fd)
+
+
+def _open_no_link(path: Path, flags: int, what: str) -> int:
+    """``os.open`` that refuses a symbolic link (a planted link must not send
+    a read or a write outside the folder) and anything but a regular file
+    (a FIFO or a device would block or never end). ``O_NONBLOCK`` keeps the
+    open itself from blocking on a FIFO; it is cleared for regular files."""
+    try:
+        fd = os.open(str(path), flags | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise InputError(f"{path}: is a symbolic link; {what} is never read or written through a link") from None
+        raise
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{path}: is not a regular file; {what} must be one")
+        os.set_blocking(fd, True)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def open_regular(path: PathLike, *, limit: int, what: str):
+    """A binary file object reading a regular file of at most ``limit`` bytes;
+    None when it does not exist. A link, a FIFO, a device or a larger file is
+    an InputError (``what`` names the file's role in the message)."""
+    target = Path(path)
+    try:
+        fd = _open_no_link(target, os.O_RDONLY, what)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise InputError(f"{target}: cannot read ({exc.strerror})") from None
+    size = os.fstat(fd).st_size
+    if size > limit:
+        os.close(fd)
+        raise InputError(f"{target}: {size} bytes is over the {limit} bytes {what} may hold")
+    return os.fdopen(fd, "rb")
+
+
+def read_regular_file(path: PathLike, *, limit: int, what: str) -> "bytes | None":
+    """The bytes of ``open_regular``'s file; None when it does not exist."""
+    fh = open_regular(path, limit=limit, what=what)
+    if fh is None:
+        return None
+    with fh:
+        data = fh.read(limit + 1)
+    if len(data) > limit:  # grew while being read
+        raise InputError(f"{path}: over the {limit} bytes {what} may hold")
+    return data
+
+
+def open_append(path: PathLike, *, what: str):
+    """A binary file object appending to a regular file (created if missing),
+    never through a link."""
+    target = Path(path)
+    try:
+        fd = _open_no_link(target, os.O_WRONLY | os.O_APPEND | os.O_CREAT, what)
+    except OSError as exc:
+        raise InputError(f"{target}: cannot write ({exc.strerror})") from None
+    return os.fdopen(fd, "ab")
+
+
+def refuse_link(path: PathLike, what: str) -> None:
+    """InputError when ``path`` is a symbolic link (dangling or not) or exists
+    and is not a regular file: for files a library opens by name (SQLite)."""
+    target = Path(path)
+    try:
+        st = os.lstat(target)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise InputError(f"{target}: cannot use ({exc.strerror})") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise InputError(f"{target}: is a symbolic link; {what} is never read or written through a link")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{target}: is not a regular file; {what} must be one")

@@ -13,18 +13,28 @@
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, Iterable, List, Optional
+from typing import Dict, Iterable, List, Optional, Sequence
 
-from .errors import InputError
-from .files import atomic_write_text, fsync_dir
+from .errors import InputError, MMPError
+from .files import _open_no_link, atomic_write_text, fsync_dir, open_append, open_regular, read_regular_file
 
 RESULTS_FILE = "results.jsonl"
 RUN_FILE = "run.json"
+LOCK_FILE = ".mmp.lock"
 RUN_VERSION = 1
+
+# A row is a few hundred bytes: 1 GiB is millions of rows, far more than a
+# run on one machine makes, and well inside the memory the rows take once read.
+STREAM_LIMIT = 1 << 30
+LINE_LIMIT = 1 << 20          # one row; an error message is cut at 500 characters
+RUN_FILE_LIMIT = 64 << 20     # settings plus the dataset's query ids
 
 # Reasons of rows that say a query cannot be planned at all: a property of
 # the dataset, so a resumed run does not try them again. Every other error
@@ -38,6 +48,116 @@ def is_final(row: dict) -> bool:
     return not row.get("error") or row.get("reason") in INPUT_REASONS
 
 
+# ------------------------------------------------------------------ the folder lock
+
+
+class OutLock:
+    """An exclusive lock on a run's folder for one command (bench, its
+    --resume, report), so that two commands never write one results stream.
+
+    ``flock`` on ``OUT/.mmp.lock``: the kernel releases it when the holder
+    ends, however it ends, so a killed run leaves no lock to clear by hand
+    (the file stays; an unheld file is no lock). The file holds the holder's
+    pid for the refusal message."""
+
+    def __init__(self, out: Path, command: str):
+        self.path = Path(out) / LOCK_FILE
+        try:
+            fd = _open_no_link(self.path, os.O_RDWR | os.O_CREAT, "the run's lock file")
+        except OSError as exc:
+            raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            holder = os.pread(fd, 200, 0).decode("ascii", "replace").strip() or "another process"
+            os.close(fd)
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                raise InputError(f"{out}: in use by another mmp command ({holder}); wait for it to end "
+                                 "or use another --out") from None
+            raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()}, mmp {command}\n".encode("ascii", "replace"), 0)
+        self._fd: Optional[int] = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)   # closing the last descriptor releases the flock
+            self._fd = None
+
+    def __enter__(self) -> "OutLock":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+# ------------------------------------------------------------------ rows
+
+
+def _refuse_constant(name: str):
+    raise ValueError(f"{name} is not a number a row may hold")
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):   # 1e999 reads as inf
+        raise ValueError(f"{text} is not a finite number")
+    return value
+
+
+_NUM = (int, float)
+_COUNT_LIMIT = 1 << 63
+# Field -> (types, required in a result row). Every row needs qid, index,
+# group, query and method; an error row also error and reason.
+_RESULT_FIELDS = {
+    "map": (str, False), "alpha": (_NUM, False), "compat": (str, False), "decay": (str, False),
+    "guide_operations": (int, True), "guide_build_operations": (int, False), "model_ms": (_NUM, True),
+    "fallbacks": (str, False), "found": (bool, True), "valid": (bool, True), "length": ((*_NUM, str), True),
+    "operations": ((int, str), True), "storage": ((int, str), True), "expansions": ((int, str), False),
+    "waypoints": (int, False), "search_ms": (_NUM, True),
+}
+
+
+def _type_ok(value, types) -> bool:
+    if isinstance(value, bool):           # JSON true is not a count
+        return types is bool or (isinstance(types, tuple) and bool in types)
+    if not isinstance(value, types):
+        return False
+    if isinstance(value, str):
+        return types is str or value == ""  # a number field holds a number or "" (not measured)
+    if isinstance(value, (int, float)):
+        return 0 <= value < _COUNT_LIMIT or (types is _NUM and abs(value) < _COUNT_LIMIT)
+    return True
+
+
+def check_row(row, where: str) -> dict:
+    """``row`` when it has the fields and types of a result or error row, else
+    InputError naming ``where`` (file and line) and the field."""
+    if not isinstance(row, dict):
+        raise InputError(f"{where}: not a result row (a JSON object expected)")
+
+    def need(name, types):
+        if name not in row:
+            raise InputError(f"{where}: not a result row (no {name!r})")
+        if not _type_ok(row[name], types):
+            raise InputError(f"{where}: not a result row ({name!r} is {json.dumps(row[name])[:40]})")
+
+    for name in ("qid", "group", "query"):
+        need(name, str)
+    need("index", int)
+    if row.get("error"):
+        need("error", str)
+        need("reason", str)
+        if row.get("method") is not None:
+            need("method", str)
+        return row
+    need("method", str)
+    for name, (types, required) in _RESULT_FIELDS.items():
+        if required or name in row:
+            need(name, types)
+    return row
+
+
 @dataclass
 class StreamState:
     """What results.jsonl holds: complete queries' rows, in file order."""
@@ -45,42 +165,92 @@ class StreamState:
     rows: List[dict] = field(default_factory=list)
     done: Dict[str, List[dict]] = field(default_factory=dict)   # qid -> its rows
     torn: bool = False            # the last line was cut by a kill
+    dropped: Dict[str, int] = field(default_factory=dict)      # why -> rows left out
+
+    def notes(self) -> List[str]:
+        """One phrase per kind of row left out, for report.md and the console."""
+        return [f"{n} {why}" for why, n in self.dropped.items() if n]
 
 
-def read_stream(path: Path, rows_per_query: Optional[int] = None) -> StreamState:
+def _lines(path: Path):
+    """(number, bytes) of each complete line, then (number, None) for a torn
+    last line; reads a regular file only, at most STREAM_LIMIT bytes."""
+    fh = open_regular(path, limit=STREAM_LIMIT, what="a results stream")
+    if fh is None:
+        return
+    with fh:
+        number, total = 0, 0
+        while True:
+            line = fh.readline(LINE_LIMIT + 1)
+            if not line:
+                return
+            number += 1
+            total += len(line)
+            if total > STREAM_LIMIT:
+                raise InputError(f"{path}: over the {STREAM_LIMIT} bytes a results stream may hold")
+            if len(line) > LINE_LIMIT:
+                raise InputError(f"{path}: line {number} is over {LINE_LIMIT} bytes, not a result row")
+            if not line.endswith(b"\n"):      # no newline: a write cut by a kill
+                yield number, None if line.strip() else b""
+                return
+            yield number, line
+
+
+def read_stream(path: Path, methods: Optional[Sequence[str]] = None,
+                qids: Optional[Sequence[str]] = None) -> StreamState:
     """Rows of every complete query in ``path`` (missing file: nothing).
 
-    A query is complete when it has an error row, or ``rows_per_query`` rows
-    (when given). An incomplete trailing query or a torn last line is left out.
+    ``methods``: the run's method names; a query is complete when it has an
+    error row or a row of every one of them (without ``methods``, every query
+    is). ``qids``: the run's queries. A row of a method or query not in the
+    run, and a second row for one (query, method), are left out and counted
+    in ``dropped``; an incomplete query and a torn last line are left out.
+    A line that is not a result row is an InputError naming it.
     """
     state = StreamState()
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        return state
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
-    by_qid: Dict[str, List[dict]] = {}
-    offset = 0
-    for number, line in enumerate(data.split(b"\n"), 1):
-        end = offset + len(line) + 1
-        if end > len(data):             # no newline: a write cut by a kill
-            state.torn = bool(line.strip())
+    known_q = None if qids is None else set(qids)
+    known_m = None if methods is None else set(methods)
+    dropped = {"duplicate rows": 0, "rows of queries not in the dataset": 0, "rows of methods not in the run": 0}
+    by_qid: Dict[str, Dict[Optional[str], dict]] = {}
+    for number, line in _lines(Path(path)):
+        if line is None:
+            state.torn = True
             break
-        offset = end
         if not line.strip():
             continue
+        where = f"{path}: line {number}"
         try:
-            row = json.loads(line)
-            qid = row["qid"]
-        except (ValueError, KeyError, TypeError):
-            raise InputError(f"{path}: line {number} is not a result row") from None
-        by_qid.setdefault(qid, []).append(row)
+            row = json.loads(line, parse_constant=_refuse_constant, parse_float=_finite_float)
+        except RecursionError:
+            raise InputError(f"{where} is nested too deeply to be a result row") from None
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise InputError(f"{where} is not a result row ({str(exc).splitlines()[0][:80]})") from None
+        check_row(row, where)
+        if known_q is not None and row["qid"] not in known_q:
+            dropped["rows of queries not in the dataset"] += 1
+            continue
+        if known_m is not None and row["method"] is not None and row["method"] not in known_m:
+            dropped["rows of methods not in the run"] += 1
+            continue
+        rows = by_qid.setdefault(row["qid"], {})
+        if row["method"] in rows:
+            dropped["duplicate rows"] += 1
+            continue
+        rows[row["method"]] = row
     for qid, rows in by_qid.items():
-        complete = any(r.get("error") for r in rows) or rows_per_query is None or len(rows) >= rows_per_query
-        if complete:
-            state.done[qid] = rows
-            state.rows.extend(rows)
+        results = [r for m, r in rows.items() if m is not None and not r.get("error")]
+        errors = [r for r in rows.values() if r.get("error")]
+        if known_m is None or {r["method"] for r in results} == known_m:
+            chosen = results if results else errors[:1]
+            dropped["duplicate rows"] += len(rows) - len(chosen)   # an error row beside a whole result
+        elif errors:
+            chosen = errors[:1]
+            dropped["duplicate rows"] += len(rows) - 1
+        else:
+            continue
+        state.done[qid] = chosen
+        state.rows.extend(chosen)
+    state.dropped = {k: v for k, v in dropped.items() if v}
     return state
 
 
@@ -89,24 +259,31 @@ class ResultsWriter:
 
     def __init__(self, path: Path, keep: Iterable[dict] = ()):
         """Open for appending. ``keep``: rows a resumed run carries over; the
-        file is rewritten to hold exactly them first (dropping a torn line or
-        an incomplete query), atomically."""
+        file is rewritten to hold exactly them first (dropping a torn line, an
+        incomplete query or rows left out on reading), atomically."""
         self.path = Path(path)
         keep = list(keep)
-        if keep or self.path.exists():
+        if keep or os.path.lexists(self.path):   # lexists: a dangling link is replaced, not followed
             atomic_write_text(self.path, "".join(_line(r) for r in keep))
-        self._fh = open(self.path, "ab")
+        self._fh = open_append(self.path, what="the results stream")
         fsync_dir(self.path.parent)
 
     def write_query(self, rows: Iterable[dict]) -> None:
         """All rows of one query in one write; on disk before this returns."""
         data = "".join(_line(r) for r in rows).encode("utf-8")
-        self._fh.write(data)
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        try:
+            self._fh.write(data)
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:
+            raise MMPError(f"{self.path}: cannot write ({exc.strerror or exc}); every query before this one "
+                           "is kept: make room, then run the same command with --resume") from None
 
     def close(self) -> None:
-        self._fh.close()
+        try:
+            self._fh.close()
+        except OSError:
+            pass   # the failed write was reported; what is on disk is read back on --resume
 
 
 def _line(row: dict) -> str:
@@ -118,19 +295,38 @@ def _line(row: dict) -> str:
 
 def write_run(out: Path, settings: dict, info: dict) -> None:
     doc = {"version": RUN_VERSION, "settings": settings, **info}
-    atomic_write_text(out / RUN_FILE, json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    atomic_write_text(out / RUN_FILE, json.dumps(doc, indent=1, sort_keys=True, allow_nan=False) + "\n")
+
+
+# Fields of run.json the readers use, and their types.
+_RUN_FIELDS = {"methods": int, "title": str, "command": str, "qids": list, "executor": str}
 
 
 def read_run(out: Path) -> dict:
-    path = out / RUN_FILE
+    """run.json of ``out``, checked: a regular file of this version whose
+    fields have the types the readers expect."""
+    path = Path(out) / RUN_FILE
+    data = read_regular_file(path, limit=RUN_FILE_LIMIT, what="a run file")
+    if data is None:
+        raise InputError(f"{out}: no {RUN_FILE} here, so there is no run to resume or report")
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{out}: no {RUN_FILE} here, so there is no run to resume or report") from None
-    except (OSError, ValueError, UnicodeDecodeError):
+        doc = json.loads(data.decode("utf-8"), parse_constant=_refuse_constant, parse_float=_finite_float)
+    except (ValueError, UnicodeDecodeError, RecursionError):
         raise InputError(f"{path}: not a readable run file") from None
     if not isinstance(doc, dict) or doc.get("version") != RUN_VERSION or not isinstance(doc.get("settings"), dict):
         raise InputError(f"{path}: not a run file of this version (version {RUN_VERSION} expected)")
+    for name, kind in _RUN_FIELDS.items():
+        if name in doc and (not isinstance(doc[name], kind) or isinstance(doc[name], bool)):
+            raise InputError(f"{path}: {name!r} is not a{'n' if kind is int else ''} {kind.__name__}")
+    settings = doc["settings"]
+    methods = settings.get("methods")
+    if methods is not None and not (isinstance(methods, list) and methods and all(isinstance(m, str) for m in methods)):
+        raise InputError(f"{path}: settings 'methods' is not a list of method names")
+    if "qids" in doc and not all(isinstance(q, str) for q in doc["qids"]):
+        raise InputError(f"{path}: 'qids' is not a list of query ids")
+    queries = settings.get("queries")
+    if queries is not None and (not isinstance(queries, int) or isinstance(queries, bool) or queries < 0):
+        raise InputError(f"{path}: settings 'queries' is not a count")
     return doc
 
 

@@ -286,6 +286,7 @@ class RunOutcome:
     carried: int              # queries finished by an earlier session (--resume)
     finished: int             # queries finished in this session
     seconds: float
+    dropped: List[str] = field(default_factory=list)   # rows of the earlier session left out, and why
 
 
 def _progress(total: int, initial: int):
@@ -320,14 +321,19 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         if bad is not None:
             raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
     kept: List[dict] = []
+    dropped: List[str] = []
     if resume:
         before = read_run(out)["settings"]
         diff = settings_difference(before, settings)
         if diff is not None:
             raise InputError(f"--resume: {out} holds a run with other settings ({diff}); "
                              "use the same settings, or another --out")
-        state = read_stream(out / RESULTS_FILE, rows_per_query=len(methods))
+        state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
         kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
+        dropped = state.notes()
+        position = {it.qid: it.index for it in items}
+        for r in kept:
+            r["index"] = position[r["qid"]]   # the dataset's order, whatever the stream says
     write_run(out, settings, info)
     done = {r["qid"] for r in kept}
     writer = ResultsWriter(out / RESULTS_FILE, keep=kept)
@@ -364,7 +370,7 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         bar.close()
         writer.close()
     rows.sort(key=lambda r: r["index"])  # stable: a query's rows stay in method order
-    return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0)
+    return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0, dropped)
 
 
 # ------------------------------------------------------------------ robustness (Proposition 3)
