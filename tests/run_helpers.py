@@ -5,8 +5,11 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
+
+from model_server import FakeModelServer, chat_reply, has_images
 
 
 def mmp(*args, timeout=180, env=None, **kw):
@@ -44,3 +47,46 @@ def wait_for(predicate, timeout=60.0):
             return True
         time.sleep(0.02)
     return False
+
+
+class SlowModel:
+    """A loopback model server: every LLM reply is one fixed waypoint after
+    ``delay_s``; VLM requests keep candidate 1. Counts requests in flight."""
+
+    def __init__(self, delay_s=0.0):
+        self.delay_s = delay_s
+        self.lock = threading.Lock()
+        self.in_flight = 0
+        self.max_in_flight = 0
+        self.auth = []
+        self.server = FakeModelServer(responder=self.respond)
+
+    def respond(self, req):
+        with self.lock:
+            self.in_flight += 1
+            self.max_in_flight = max(self.max_in_flight, self.in_flight)
+            self.auth.append(req.headers.get("Authorization"))
+        try:
+            time.sleep(self.delay_s)
+        finally:
+            with self.lock:
+                self.in_flight -= 1
+        if has_images(req):
+            return chat_reply(json.dumps({"selected_waypoints": [1], "final_reasoning": "ok"}))
+        return chat_reply("Generated Path: [[50, 30]]")
+
+    def __enter__(self):
+        self.server.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.server.stop()
+
+
+def model_flags(server, *, vlm=False):
+    flags = ["--llm", "custom:fake", "--llm-base-url", server.base_url]
+    if vlm:
+        flags += ["--vlm", "custom:fake", "--vlm-base-url", server.base_url]
+    else:
+        flags += ["--vlm", "clearance"]
+    return flags

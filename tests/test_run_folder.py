@@ -12,8 +12,7 @@ import time
 
 import pytest
 
-from model_server import FakeModelServer, chat_reply
-from run_helpers import mmp, queries_done, rows_of, start_mmp, wait_for
+from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
 
 OUT_FILES = ("results.jsonl", "run.json")
 
@@ -52,34 +51,12 @@ def run_copy(tmp_path, finished):
     return out
 
 
-class SlowModel:
-    """A loopback model server answering every LLM call with one waypoint after ``delay_s``."""
-
-    def __init__(self, delay_s):
-        self.delay_s = delay_s
-        self.server = FakeModelServer(responder=self.respond)
-
-    def respond(self, req):
-        time.sleep(self.delay_s)
-        return chat_reply("Generated Path: [[50, 30]]")
-
-    def flags(self):
-        return ["--llm", "custom:fake", "--llm-base-url", self.server.base_url, "--vlm", "clearance"]
-
-    def __enter__(self):
-        self.server.start()
-        return self
-
-    def __exit__(self, *exc):
-        self.server.stop()
-
-
 # ------------------------------------------------------------------ 1. one command per folder
 
 
 def test_a_second_run_on_a_busy_folder_is_refused_and_the_first_loses_nothing(tmp_path, dataset):
     with SlowModel(delay_s=0.2) as model:
-        flags = ["bench", "--dataset", dataset, *model.flags(), "--out", tmp_path / "out"]
+        flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--out", tmp_path / "out"]
         first = start_mmp(*flags)
         assert wait_for(lambda: queries_done(tmp_path / "out") >= 1), first.stderr.read() if first.poll() else ""
         second = mmp(*flags, "--resume")
@@ -98,7 +75,7 @@ def test_a_second_run_on_a_busy_folder_is_refused_and_the_first_loses_nothing(tm
 
 def test_the_lock_of_a_killed_run_is_recovered(tmp_path, dataset):
     with SlowModel(delay_s=0.2) as model:
-        flags = ["bench", "--dataset", dataset, *model.flags(), "--out", tmp_path / "out"]
+        flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--out", tmp_path / "out"]
         proc = start_mmp(*flags)
         assert wait_for(lambda: queries_done(tmp_path / "out") >= 2)
         proc.send_signal(signal.SIGKILL)
@@ -152,11 +129,11 @@ def test_a_linked_response_cache_in_out_is_refused(tmp_path, run_copy, dataset):
     outside = tmp_path / "elsewhere.sqlite"
     os.symlink(outside, run_copy / "responses.sqlite")
     with SlowModel(delay_s=0) as model:
-        proc = mmp("bench", "--dataset", dataset, *model.flags(), "--out", tmp_path / "m")
+        proc = mmp("bench", "--dataset", dataset, *model_flags(model.server), "--out", tmp_path / "m")
         assert proc.returncode == 0, proc.stderr
         for name in OUT_FILES:   # the model run's own files, then a link planted at its cache
             (run_copy / name).write_bytes((tmp_path / "m" / name).read_bytes())
-        proc = mmp("bench", "--dataset", dataset, *model.flags(), "--out", run_copy, "--resume")
+        proc = mmp("bench", "--dataset", dataset, *model_flags(model.server), "--out", run_copy, "--resume")
     assert "responses.sqlite: is a symbolic link" in one_line_error(proc)
     assert not outside.exists()
 

@@ -10,14 +10,11 @@ import pickle
 import signal
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import pytest
 
-from model_server import FakeModelServer, chat_reply, has_images
-from run_helpers import mmp, queries_done, rows_of, start_mmp, wait_for
+from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
 
 if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
     import distributed  # in CI the dask extra is part of the set-up: a skip would hide every test here
@@ -43,49 +40,6 @@ def dataset(tmp_path_factory):
     proc = mmp("gen", "--kind", "complexity", "--per-level", 2, "--seed", 3, "--out", root)
     assert proc.returncode == 0, proc.stderr
     return root
-
-
-class SlowModel:
-    """A loopback model server: every LLM reply is one fixed waypoint after
-    ``delay_s``; VLM requests keep candidate 1. Counts requests in flight."""
-
-    def __init__(self, delay_s=0.0):
-        self.delay_s = delay_s
-        self.lock = threading.Lock()
-        self.in_flight = 0
-        self.max_in_flight = 0
-        self.auth = []
-        self.server = FakeModelServer(responder=self.respond)
-
-    def respond(self, req):
-        with self.lock:
-            self.in_flight += 1
-            self.max_in_flight = max(self.max_in_flight, self.in_flight)
-            self.auth.append(req.headers.get("Authorization"))
-        try:
-            time.sleep(self.delay_s)
-        finally:
-            with self.lock:
-                self.in_flight -= 1
-        if has_images(req):
-            return chat_reply(json.dumps({"selected_waypoints": [1], "final_reasoning": "ok"}))
-        return chat_reply("Generated Path: [[50, 30]]")
-
-    def __enter__(self):
-        self.server.start()
-        return self
-
-    def __exit__(self, *exc):
-        self.server.stop()
-
-
-def model_flags(server, *, vlm=False):
-    flags = ["--llm", "custom:fake", "--llm-base-url", server.base_url]
-    if vlm:
-        flags += ["--vlm", "custom:fake", "--vlm-base-url", server.base_url]
-    else:
-        flags += ["--vlm", "clearance"]
-    return flags
 
 
 # ------------------------------------------------------------------ bad queries
