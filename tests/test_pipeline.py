@@ -216,7 +216,9 @@ def test_cli_bad_input_is_one_line_exit_2(args, needle):
     assert "Traceback" not in stderr
 
 
-MMP_PLAN = shutil.which("mmp_plan", path=os.path.dirname(sys.executable)) or shutil.which("mmp_plan")
+# $MMP_PLAN first: a development build (cmake --build build/...) is tested before installing.
+MMP_PLAN = (os.environ.get("MMP_PLAN") or shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
+            or shutil.which("mmp_plan"))
 
 
 @pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
@@ -229,12 +231,24 @@ MMP_PLAN = shutil.which("mmp_plan", path=os.path.dirname(sys.executable)) or shu
     (["--map", str(DEMO), "--alpha", "0"], "alpha"),
     (["--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
     (["--bogus"], "unknown option"),
+    # nlohmann's indent buffer cannot take any width (23622 crashed), and 2^31 wrapped to negative.
+    (["--map", str(DEMO), "--indent", "23622"], "--indent '23622' is out of range 0..16"),
+    (["--map", str(DEMO), "--indent", "2147483648"], "--indent '2147483648' is out of range 0..16"),
+    (["--map", str(DEMO), "--indent", "-2"], "--indent '-2' is not a non-negative integer"),
 ])
 def test_mmp_plan_bad_input_is_one_line_exit_2(args, needle):
     proc = subprocess.run([MMP_PLAN, *args], capture_output=True, text=True, timeout=60)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and proc.stdout == "", proc.stderr
     assert len(lines) == 1 and needle in lines[0], proc.stderr
+
+
+@pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
+def test_mmp_plan_indents_up_to_its_bound():
+    proc = subprocess.run([MMP_PLAN, "--map", str(DEMO), "--indent", "16"], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert '\n                "found": true' in proc.stdout and json.loads(proc.stdout)["found"] is True
 
 
 def test_both_front_ends_pick_the_same_query_across_maps(dataset_path):

@@ -12,6 +12,7 @@
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
+#include "mmp/limits.hpp"
 #include "mmp/result_json.hpp"
 #include "mmp/search.hpp"
 
@@ -24,7 +25,7 @@ const char* kUsage =
     "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
     "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
     "                [--switch-on-free-only] [--admissible-finish]\n"
-    "                [--compat off|llm-astar] [--indent N]\n"
+    "                [--compat off|llm-astar] [--indent N (0..16)]\n"
     "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
     "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
     "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
@@ -82,7 +83,15 @@ int run(int argc, char** argv) {
     else if (arg == "--skip-stale") options.skip_stale = true;
     else if (arg == "--switch-on-free-only") options.switch_on_free_only = true;
     else if (arg == "--admissible-finish") options.admissible_finish = true;
-    else if (arg == "--indent") indent = static_cast<int>(parse_index(value(), arg));
+    else if (arg == "--indent") {
+      const std::string text = value();
+      const long long n = parse_index(text, arg);
+      // Checked before the cast: a value past INT_MAX would wrap.
+      if (n > mmp::limits::kMaxIndent) {
+        throw mmp::InputError(arg + " '" + text + "' is out of range 0.." + std::to_string(mmp::limits::kMaxIndent));
+      }
+      indent = static_cast<int>(n);
+    }
     else throw mmp::InputError("unknown option '" + arg + "' (see --help)");
   }
   if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");

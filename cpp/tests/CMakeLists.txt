@@ -22,3 +22,11 @@ add_test(NAME mmp_plan_demo_scene COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_
 set_tests_properties(mmp_plan_demo_scene PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
 add_test(NAME mmp_plan_rejects_missing_map COMMAND mmp_plan --map /nonexistent/map.json)
 set_tests_properties(mmp_plan_rejects_missing_map PROPERTIES WILL_FAIL TRUE)
+# --indent is bounded (limits::kMaxIndent): 23622 crashed nlohmann's dump and
+# 2^31 wrapped to a negative int. The message, not just a failure, is checked.
+add_test(NAME mmp_plan_rejects_large_indent COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/demo_scene.json --indent 23622)
+set_tests_properties(mmp_plan_rejects_large_indent PROPERTIES PASS_REGULAR_EXPRESSION "--indent '23622' is out of range 0\\.\\.16")
+add_test(NAME mmp_plan_rejects_wrapping_indent COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/demo_scene.json --indent 2147483648)
+set_tests_properties(mmp_plan_rejects_wrapping_indent PROPERTIES PASS_REGULAR_EXPRESSION "--indent '2147483648' is out of range 0\\.\\.16")
+add_test(NAME mmp_plan_largest_indent COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/demo_scene.json --indent 16)
+set_tests_properties(mmp_plan_largest_indent PROPERTIES PASS_REGULAR_EXPRESSION "\n                \"found\": true")

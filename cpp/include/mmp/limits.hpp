@@ -11,7 +11,9 @@
 //  - kMaxObstacles, kMaxObstacleCells: the scene loader (io.cpp);
 //  - kMaxPolygonVertices, kMaxMaskCells: make_polygon, make_mask;
 //  - kMaxBarriers: the barrier lists (io.cpp);
-//  - kMaxFileBytes: read_file.
+//  - kMaxFileBytes: read_file;
+//  - kMaxIndent: mmp_plan's --indent (cpp/apps/mmp_plan.cpp; tested by ctest
+//    mmp_plan_rejects_large_indent and tests/test_pipeline.py).
 // Coordinates read from files are integers within +-kMaxCoordinate (or finite
 // doubles within +-kMaxCoordinate for shapes), so differences and squares of
 // them fit in int64 and double exactly.
@@ -52,5 +54,9 @@ inline constexpr std::int64_t kMaxObstacleCells = std::int64_t{1} << 24;
 #endif
 inline constexpr std::int64_t kMaxMaskCells = kMaxCells;
 inline constexpr std::int64_t kMaxCoordinate = 1000000000;
+// mmp_plan --indent: JSON indentation in spaces. nlohmann's dump keeps an
+// indent buffer that a huge width overruns (--indent 23622 crashed), and a
+// value past INT_MAX wrapped to a negative int; 16 is plenty to read.
+inline constexpr std::int64_t kMaxIndent = 16;
 
 }  // namespace mmp::limits
