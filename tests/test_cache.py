@@ -3,26 +3,50 @@
 from __future__ import annotations
 
 import multiprocessing
+import os
 import sqlite3
 import threading
 
 import pytest
 
-from mmp_astar.cache import ResponseCache, request_key
+from mmp_astar.cache import ResponseCache, endpoint_identity, request_key
 from mmp_astar.errors import CacheError, CacheMiss, InputError
 
 MSGS = [{"role": "user", "content": "Start Point: [1, 1]"}]
 
 
+URL = "http://127.0.0.1:8000/v1"
+
+
 def test_key_is_canonical_and_content_sensitive():
-    k = request_key("m", MSGS, {"temperature": 0.0, "max_tokens": 10})
+    k = request_key("m", MSGS, {"temperature": 0.0, "max_tokens": 10}, base_url=URL)
     assert len(k) == 64
-    assert k == request_key("m", [dict(reversed(list(MSGS[0].items())))], {"max_tokens": 10, "temperature": 0.0})
-    assert k == request_key("m", MSGS, {"temperature": 0.0, "max_tokens": 10, "seed": None})
-    assert k != request_key("m2", MSGS, {"temperature": 0.0, "max_tokens": 10})
-    assert k != request_key("m", MSGS, {"temperature": 0.5, "max_tokens": 10})
+    assert k == request_key("m", [dict(reversed(list(MSGS[0].items())))], {"max_tokens": 10, "temperature": 0.0},
+                            base_url=URL)
+    assert k == request_key("m", MSGS, {"temperature": 0.0, "max_tokens": 10, "seed": None}, base_url=URL)
+    assert k != request_key("m2", MSGS, {"temperature": 0.0, "max_tokens": 10}, base_url=URL)
+    assert k != request_key("m", MSGS, {"temperature": 0.5, "max_tokens": 10}, base_url=URL)
     assert k != request_key("m", [{"role": "user", "content": "Start Point: [1, 2]"}],
-                            {"temperature": 0.0, "max_tokens": 10})
+                            {"temperature": 0.0, "max_tokens": 10}, base_url=URL)
+
+
+def test_key_names_the_endpoint_by_its_normalised_base_url():
+    def key(url):
+        return request_key("m", MSGS, {"temperature": 0.0}, base_url=url)
+
+    # One endpoint, several spellings: scheme and host case, default port, trailing slash.
+    same = ["http://127.0.0.1:8000/v1", "HTTP://127.0.0.1:8000/v1/", "http://127.0.0.1:8000/v1//"]
+    assert len({key(u) for u in same}) == 1
+    assert key("https://API.example.com/v1") == key("https://api.example.com:443/v1")
+    assert key("http://Example.com/v1") == key("http://example.com:80/v1/")
+    # Another endpoint is another key: host, port, scheme, path (path case kept).
+    others = ["http://127.0.0.1:8000/v1", "http://127.0.0.2:8000/v1", "http://127.0.0.1:8001/v1",
+              "https://127.0.0.1:8000/v1", "http://127.0.0.1:8000/v2", "http://127.0.0.1:8000/V1",
+              "http://[::1]:8000/v1"]
+    assert len({key(u) for u in others}) == len(others)
+    # Never part of the identity: credentials, query, fragment (a secret may hide there).
+    assert endpoint_identity("http://user:sk-secret@Host:8000/v1/?key=sk-secret#frag") == "http://host:8000/v1"
+    assert endpoint_identity("http://[::1]:8000/v1") == "http://[::1]:8000/v1"
 
 
 def test_rw_roundtrip_and_persistence(tmp_path):
@@ -145,3 +169,75 @@ def test_processes_share_one_cache(tmp_path):
     with ResponseCache(path, "replay") as cache:
         assert len(cache) == 150
         assert cache.get("2-49").response == {"tag": 2, "i": 49}
+
+
+def _schema_1_file(path):
+    """A cache as the previous version wrote it (its schema, its key scheme)."""
+    conn = sqlite3.connect(path)
+    conn.execute("CREATE TABLE mmp_cache_meta (name TEXT PRIMARY KEY, value TEXT)")
+    conn.execute("INSERT INTO mmp_cache_meta VALUES ('schema', '1')")
+    conn.execute("CREATE TABLE responses (key TEXT PRIMARY KEY, model TEXT, response TEXT NOT NULL, "
+                 "created REAL NOT NULL)")
+    conn.execute("INSERT INTO responses VALUES ('k', 'm', '{\"choices\": []}', 1.0)")
+    conn.commit()
+    conn.close()
+
+
+@pytest.mark.parametrize("mode", ["rw", "replay"])
+def test_a_cache_of_the_old_key_scheme_is_refused_in_one_line(tmp_path, mode):
+    path = tmp_path / "old.sqlite"
+    _schema_1_file(path)
+    before = path.read_bytes()
+    with pytest.raises(CacheError) as err:
+        ResponseCache(path, mode)
+    msg = str(err.value)
+    assert "\n" not in msg and str(path) in msg
+    assert "older" in msg and "did not include the endpoint" in msg
+    assert path.read_bytes() == before  # left as it was
+
+
+def test_a_new_cache_has_the_new_schema(tmp_path):
+    ResponseCache(tmp_path / "n.sqlite", "rw").close()
+    conn = sqlite3.connect(tmp_path / "n.sqlite")
+    assert conn.execute("SELECT value FROM mmp_cache_meta WHERE name='schema'").fetchone() == ("2",)
+    conn.close()
+
+
+# (file name, the file an unquoted SQLite URI opened instead)
+@pytest.mark.parametrize("name, decoy", [("c#o.sqlite", "c"), ("c?o.sqlite", "c"),
+                                         ("c%41.sqlite", "cA.sqlite"), ("100%.sqlite", None)])
+def test_replay_opens_the_exact_file_whatever_its_name(tmp_path, name, decoy):
+    with ResponseCache(tmp_path / name, "rw") as cache:
+        cache.put("k", {"from": "the named file"})
+    if decoy is not None:
+        with ResponseCache(tmp_path / decoy, "rw") as other:
+            other.put("k", {"from": "another file"})
+    with ResponseCache(tmp_path / name, "replay") as replay:
+        assert replay.get("k").response == {"from": "the named file"}
+        assert len(replay) == 1
+
+
+def test_a_full_cache_reports_disk_full_not_the_failed_rollback(tmp_path):
+    # max_page_count makes SQLite itself answer SQLITE_FULL, which rolls the
+    # transaction back on its own; a second ROLLBACK hid the error.
+    with ResponseCache(tmp_path / "full.sqlite", "rw") as cache:
+        cache.put("small", {"a": 1})
+        conn = cache._connection()
+        pages = conn.execute("PRAGMA page_count").fetchone()[0]
+        conn.execute(f"PRAGMA max_page_count = {pages}")
+        with pytest.raises(CacheError) as err:
+            cache.put("big", {"a": "x" * 50_000})
+        assert "database or disk is full" in str(err.value) and "rollback" not in str(err.value)
+        assert not conn.in_transaction
+        assert cache.get("small").response == {"a": 1} and cache.get("big") is None
+        cache.put("small2", {"b": 2})  # still usable for what fits
+        assert cache.get("small2").response == {"b": 2}
+
+
+@pytest.mark.parametrize("mode", ["rw", "replay"])
+def test_a_cache_path_that_is_not_a_regular_file_is_refused(tmp_path, mode):
+    for path in ("/dev/null", str(tmp_path)):
+        with pytest.raises(InputError) as err:
+            ResponseCache(path, mode)
+        assert str(err.value).startswith(f"cache path {path} is not a regular file")
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")

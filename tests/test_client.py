@@ -344,16 +344,17 @@ def test_cache_rw_and_replay(server, monkeypatch, tmp_path):
         assert not first.cached and second.cached
         assert second.text == first.text and second.usage == first.usage
         assert len(server.chat_requests) == 1
-    # replay: served with no server at all; a miss is an error before any request
+    # replay: served from the cache alone; a miss is an error before any request
     with ResponseCache(path, "replay") as cache:
-        client = ChatClient(base_url="http://127.0.0.1:9/v1", model="fake-model", settings=FAST, cache=cache)
+        client = ChatClient(base_url=server.base_url + "/", model="fake-model", settings=FAST, cache=cache)
         assert client.complete("q").text == "Generated Path: [[1, 1], [2, 2]]"
         with pytest.raises(CacheMiss):
             client.complete("another prompt")
-    # the key does not depend on the endpoint
-    with ResponseCache(path, "rw") as cache:
-        client = ChatClient(base_url="http://localhost:9/other/v1", model="fake-model", settings=FAST, cache=cache)
-        assert client.complete("q").cached
+        # the key names the endpoint: the same model name elsewhere is not this reply
+        for other in ("http://localhost:9/other/v1", server.base_url.replace("/v1", "/v2")):
+            with pytest.raises(CacheMiss):
+                ChatClient(base_url=other, model="fake-model", settings=FAST, cache=cache).complete("q")
+    assert len(server.chat_requests) == 1
 
 
 # ----------------------------------------------------------------- the key never leaks

@@ -105,7 +105,7 @@ def test_vlm_replay_miss_is_an_error_not_a_fallback(demo, tmp_path):
     cache = tmp_path / "c.sqlite"
     ResponseCache(str(cache), mode="rw")  # an empty cache file
     start, goal, _ = demo.queries[0]
-    ep = Endpoint(cache_path=str(cache), settings=QUICK)
+    ep = Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(cache), settings=QUICK)
     planner = Planner(method="mmp-astar", llm=mmp_astar.pipeline.GivenWaypoints([(14, 12), (40, 10)]),
                       vlm=make_vlm_stage("replay:custom:v", ep, size=64))
     with pytest.raises(CacheMiss):

@@ -296,16 +296,21 @@ def test_cli_replay_mode_answers_from_the_cache_only(tmp_path, demo):
         rc, first, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "custom:m", "--llm-base-url",
                                     server.base_url, "--vlm", "none", "--cache", str(cache), "--json")
         assert rc == 0, stderr
-        served = len(server.chat_requests)
+        served, url = len(server.chat_requests), server.base_url
     assert served == 1
-    # The server is gone; replay answers from the cache.
+    # The server is gone; replay answers from the cache. It names the endpoint
+    # the replies came from: the key includes it, another URL is another model.
     rc, again, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "replay:custom:m", "--llm-base-url",
-                                "http://127.0.0.1:9/v1", "--vlm", "none", "--cache", str(cache), "--json")
+                                url, "--vlm", "none", "--cache", str(cache), "--json")
     assert rc == 0, stderr
     assert json.loads(again)["waypoints"] == json.loads(first)["waypoints"]
+    rc, _, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "replay:custom:m", "--llm-base-url",
+                            "http://127.0.0.1:9/v1", "--vlm", "none", "--cache", str(cache), "--json")
+    assert rc == 1 and "not in replay cache" in stderr, stderr
     # A query that was never asked is a miss: an error, not a silent fallback.
     rc, _, stderr = run_cli("plan", "--map", str(DEMO), "--start", "5,5", "--goal", "90,50", "--llm",
-                            "replay:custom:m", "--vlm", "none", "--cache", str(cache))
+                            "replay:custom:m", "--llm-base-url", url, "--vlm", "none",
+                            "--cache", str(cache))
     assert rc == 1 and "cache" in stderr.lower()
 
 

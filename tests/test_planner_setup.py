@@ -163,11 +163,12 @@ def test_the_key_comes_from_the_named_variable(wall_scene, monkeypatch):
 def test_a_cache_answers_the_second_call_and_replay_reads_it_only(wall_scene, tmp_path):
     cache = str(tmp_path / "replies.sqlite")
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        endpoint = Endpoint(base_url=server.base_url, cache_path=cache)
+        endpoint = recorded = Endpoint(base_url=server.base_url, cache_path=cache)
         first = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
         again = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1 and (first.usage["cached"], again.usage["cached"]) == (False, True)
-        replayed = make_llm_stage("replay:custom:m", Endpoint(cache_path=cache)).propose(wall_scene, START, GOAL)
+        replayed = make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache_path=cache)).propose(
+            wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1
         assert replayed.waypoints == first.waypoints and replayed.usage["cached"] is True
         # cache "off" is no cache: every call reaches the server.
@@ -177,8 +178,8 @@ def test_a_cache_answers_the_second_call_and_replay_reads_it_only(wall_scene, tm
         assert len(server.chat_requests) == 3
     # Replay of a query the cache never saw: a miss, never a request.
     with pytest.raises(CacheMiss):
-        make_llm_stage("replay:custom:m", Endpoint(cache_path=cache)).propose(wall_scene, (3, 3), GOAL)
-    replay = make_llm_stage("replay:custom:m", Endpoint(cache_path=cache))
+        make_llm_stage("replay:custom:m", recorded).propose(wall_scene, (3, 3), GOAL)
+    replay = make_llm_stage("replay:custom:m", recorded)
     assert (replay.client.provider, replay.client.model, replay.name) == ("custom", "m", "replay:custom:m")
     with pytest.raises(InputError) as err:
         make_llm_stage("replay:custom:m", Endpoint())
@@ -194,8 +195,13 @@ def test_replay_of_a_known_provider_keeps_its_name_and_needs_no_key(tmp_path, mo
     assert (stage.client.provider, stage.client.model) == ("openai", "gpt-4o")
     # Replay names the endpoint the replies came from (no request goes there).
     assert stage.client.base_url == "https://api.openai.com/v1"
-    bare = make_llm_stage("replay:my-server:m", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
-    assert bare.client.base_url == "http://127.0.0.1:9/v1"  # unknown provider: a port nothing answers on
+    # An unknown provider has no base URL to name, and the endpoint is part of every key.
+    with pytest.raises(InputError) as err:
+        make_llm_stage("replay:my-server:m", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
+    assert str(err.value) == ("--llm replay:my-server:m: provider 'my-server' has no preset base URL; give the one "
+                              "its replies were recorded from (--llm-base-url URL): cache keys include the endpoint")
+    with pytest.raises(InputError, match="--vlm-base-url"):
+        make_vlm_stage("replay:my-server:v", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
 
 
 def test_a_shared_limiter_bounds_the_stage(wall_scene):
@@ -292,7 +298,8 @@ def test_a_tasks_cache_answers_in_its_mode(wall_scene):
             wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1 and again.waypoints == first.waypoints
         with pytest.raises(CacheMiss):
-            make_llm_stage("replay:custom:m", Endpoint(cache=handed)).propose(wall_scene, (3, 3), GOAL)
+            make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache=handed)).propose(
+                wall_scene, (3, 3), GOAL)
 
 
 def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
@@ -302,9 +309,10 @@ def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
         make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache_path=cache, settings=warm)).propose(
             wall_scene, START, GOAL)
-    assert make_llm_stage("replay:custom:m", Endpoint(cache_path=cache, settings=warm)).propose(
+        url = server.base_url
+    assert make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache, settings=warm)).propose(
         wall_scene, START, GOAL).waypoints == [(5, 10), (12, 2)]
     with pytest.raises(CacheMiss):  # the reply was sampled at another temperature
-        make_llm_stage("replay:custom:m", Endpoint(cache_path=cache)).propose(wall_scene, START, GOAL)
-    replay_vlm = make_vlm_stage("replay:custom:v", Endpoint(cache_path=cache))
+        make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache)).propose(wall_scene, START, GOAL)
+    replay_vlm = make_vlm_stage("replay:custom:v", Endpoint(base_url=url, cache_path=cache))
     assert (replay_vlm.name, replay_vlm.client.model) == ("replay:custom:v", "v")

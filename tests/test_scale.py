@@ -280,8 +280,11 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
         flags = ["bench", "--dataset", dataset, "--cache", cache, "--vlm-base-url", model.server.base_url]
         rw = mmp(*flags, *model_flags(model.server, vlm=True), "--out", tmp_path / "rw")
         assert rw.returncode == 0, rw.stderr
-    # The server is gone: replay answers from the cache only.
-    replay = ["--llm", "replay:custom:fake", "--vlm", "replay:custom:fake"]
+        url = model.server.base_url
+    # The server is gone: replay answers from the cache only. It names the
+    # endpoint the replies came from (part of every key, in driver and workers).
+    replay = ["--llm", "replay:custom:fake", "--llm-base-url", url, "--vlm", "replay:custom:fake",
+              "--vlm-base-url", url]
     threads = mmp("bench", "--dataset", dataset, "--cache", cache, *replay, "--out", tmp_path / "rt")
     assert threads.returncode == 0, threads.stderr
     elsewhere = tmp_path / "elsewhere"

@@ -2,15 +2,18 @@
 
 Benchmarks call the same models with the same prompts many times; the cache
 makes such runs resumable and reproducible offline. The key is the SHA-256 of
-the canonical JSON of the endpoint-independent request content (model,
-messages, sampling parameters): the base URL, headers and API key are not part
-of it, so the same request to a mirror hits the same row, and no secret can
-end up in the file. The value is the endpoint's response JSON and the time it
-was stored.
+the canonical JSON of the request content (model, messages, sampling
+parameters) and of the endpoint's identity, its normalised base URL (scheme,
+host, port, path): the same model name behind another server (another
+quantisation, another provider behind ``custom:``) is another row. Headers and
+the API key are not part of it, so no secret can end up in the file. The value
+is the endpoint's response JSON and the time it was stored. Files of schema 1
+(keys without the endpoint) are refused, not read with the wrong keys.
 
 Modes: ``"off"`` (no file is touched), ``"rw"`` (read and write) and
 ``"replay"`` (read only; a miss raises :class:`~mmp_astar.errors.CacheMiss`,
-so no request goes to the network).
+so no request goes to the network). A replay cache on read-only media (no
+``-shm`` file can be made beside it) is opened as immutable.
 
 Concurrency: one SQLite connection per thread, WAL journal, one short
 ``BEGIN IMMEDIATE`` transaction per write, and a busy timeout so that several
@@ -26,27 +29,53 @@ import hashlib
 import json
 import os
 import sqlite3
+import stat
 import threading
 import time
 from dataclasses import dataclass
 from typing import Any, Mapping, Optional
+from urllib.parse import quote, urlsplit
 
 from .errors import CacheError, CacheMiss, InputError
 
-__all__ = ["CACHE_MODES", "CachedResponse", "ResponseCache", "request_key"]
+__all__ = ["CACHE_MODES", "CachedResponse", "ResponseCache", "endpoint_identity", "request_key"]
 
 CACHE_MODES = ("off", "rw", "replay")
-_SCHEMA_VERSION = "1"
+# 2: the key includes the endpoint (endpoint_identity). Schema 1 keys did not.
+_SCHEMA_VERSION = "2"
+_DEFAULT_PORTS = {"http": 80, "https": 443}
 
 
-def request_key(model: str, messages: Any, params: Mapping[str, Any]) -> str:
-    """SHA-256 hex digest of the canonical JSON of (model, messages, params).
+def endpoint_identity(base_url: str) -> str:
+    """The endpoint part of a cache key: ``scheme://host[:port]/path`` of ``base_url``.
+
+    Scheme and host lower-cased, the scheme's default port left out, the path
+    without its trailing slash. User name, password, query and fragment are
+    dropped (a secret may hide there; ChatClient refuses them anyway).
+    """
+    parts = urlsplit(base_url.strip())
+    scheme = parts.scheme.lower()
+    host = (parts.hostname or "").lower()
+    if ":" in host:  # IPv6: keep the brackets, so the port stays unambiguous
+        host = f"[{host}]"
+    try:
+        port = parts.port
+    except ValueError:
+        raise InputError("base URL has a port that is not a number in 0..65535") from None
+    netloc = host if port is None or port == _DEFAULT_PORTS.get(scheme) else f"{host}:{port}"
+    return f"{scheme}://{netloc}{parts.path.rstrip('/')}"
+
+
+def request_key(model: str, messages: Any, params: Mapping[str, Any], *, base_url: str) -> str:
+    """SHA-256 hex digest of the canonical JSON of (endpoint, model, messages, params).
 
     Canonical: sorted keys, no insignificant whitespace, UTF-8. ``params`` holds
     the sampling settings and response format; parameters set to None are
-    left out, so "not given" and "None" hash alike.
+    left out, so "not given" and "None" hash alike. ``base_url`` enters as
+    :func:`endpoint_identity`, so spellings of one endpoint share keys.
     """
     content = {
+        "endpoint": endpoint_identity(base_url),
         "model": model,
         "messages": messages,
         "params": {k: v for k, v in params.items() if v is not None},
@@ -101,6 +130,11 @@ class ResponseCache:
         self._closed = False
         if mode == "replay" and not os.path.exists(self.path):
             raise CacheError(f"replay cache {self.path} does not exist")
+        if mode != "off" and os.path.exists(self.path) and not stat.S_ISREG(os.stat(self.path).st_mode):
+            # /dev/null, a folder, a FIFO: SQLite would fail later with a misleading
+            # message (on /dev/null: "cannot rollback - no transaction is active").
+            raise InputError(f"cache path {self.path} is not a regular file: give the path of a cache "
+                             "file (it is created when it does not exist)")
         if mode != "off":
             self._connection()  # open now so a bad file is reported up front
 
@@ -115,22 +149,11 @@ class ResponseCache:
         conn = getattr(self._local, "conn", None)
         if conn is not None:
             return conn
+        if self.mode == "replay":
+            conn = self._open_replay()
+        else:
+            conn = self._open(self.path, uri=False)
         try:
-            if self.mode == "replay":
-                uri = "file:" + os.path.abspath(self.path) + "?mode=ro"
-                conn = sqlite3.connect(
-                    uri, uri=True, timeout=self._busy_timeout_s,
-                    isolation_level=None, check_same_thread=False,
-                )
-            else:
-                conn = sqlite3.connect(
-                    self.path, timeout=self._busy_timeout_s,
-                    isolation_level=None, check_same_thread=False,
-                )
-        except sqlite3.Error as exc:
-            raise CacheError(f"cannot open cache {self.path}: {exc}") from None
-        try:
-            conn.execute(f"PRAGMA busy_timeout = {int(self._busy_timeout_s * 1000)}")
             self._check_or_create(conn)
         except CacheError:
             conn.close()
@@ -151,6 +174,44 @@ class ResponseCache:
             self._all.append(conn)
         return conn
 
+    def _open(self, target: str, *, uri: bool) -> sqlite3.Connection:
+        try:
+            conn = sqlite3.connect(target, uri=uri, timeout=self._busy_timeout_s,
+                                   isolation_level=None, check_same_thread=False)
+            conn.execute(f"PRAGMA busy_timeout = {int(self._busy_timeout_s * 1000)}")
+        except sqlite3.Error as exc:
+            raise CacheError(f"cannot open cache {self.path}: {exc}") from None
+        return conn
+
+    def _open_replay(self) -> sqlite3.Connection:
+        """A read-only connection. The path is percent-quoted into the URI: a
+        raw ``?``, ``#`` or ``%`` would end or change the file name (``c#o.sqlite``
+        opened ``c``)."""
+        path = os.path.abspath(self.path)
+        base = "file:" + quote(path)
+        conn = self._open(base + "?mode=ro", uri=True)
+        try:
+            # A WAL file is opened lazily: the first read is what fails when
+            # no -shm can be created beside it.
+            conn.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchall()
+            return conn
+        except sqlite3.Error as exc:
+            read_only_media = (isinstance(exc, sqlite3.OperationalError) and "unable to open" in str(exc)
+                               and not os.access(os.path.dirname(path), os.W_OK))
+            if not read_only_media:
+                return conn  # a corrupt or locked file: _check_or_create reports it
+            wal = path + "-wal"
+            if os.path.exists(wal) and os.path.getsize(wal) > 0:
+                conn.close()
+                # immutable=1 would skip the replies still in the write-ahead log.
+                raise CacheError(
+                    f"replay cache {self.path} is on read-only media with an unmerged write-ahead "
+                    f"log ({wal}): copy both files to writable media and replay from there") from None
+            conn.close()
+        # Read-only folder: SQLite documents immutable=1 for media that cannot
+        # change; no locks and no -shm are then needed.
+        return self._open(base + "?mode=ro&immutable=1", uri=True)
+
     def _check_or_create(self, conn: sqlite3.Connection) -> None:
         # Reading the schema fails on a corrupt file before anything is written.
         tables = {row[0] for row in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
@@ -161,6 +222,12 @@ class ResponseCache:
             )
         if "mmp_cache_meta" in tables:
             row = conn.execute("SELECT value FROM mmp_cache_meta WHERE name='schema'").fetchone()
+            if row is not None and row[0] == "1":
+                raise CacheError(
+                    f"cache {self.path} was written by an older mmp-astar (schema 1) whose keys did not "
+                    "include the endpoint, so its replies cannot be matched to a server: move it aside "
+                    "or choose another cache path"
+                )
             if row is None or row[0] != _SCHEMA_VERSION:
                 raise CacheError(
                     f"cache {self.path} has schema {row[0] if row else 'unknown'!s}, "
@@ -203,7 +270,13 @@ class ResponseCache:
                 conn.execute("COMMIT")
                 return
             except sqlite3.Error as exc:
-                conn.execute("ROLLBACK")
+                # SQLite rolls back by itself on some errors (SQLITE_FULL among
+                # them); a ROLLBACK then fails and would hide the real error.
+                if conn.in_transaction:
+                    try:
+                        conn.execute("ROLLBACK")
+                    except sqlite3.Error:
+                        pass
                 raise CacheError(f"cache {self.path} write failed: {exc}") from None
 
     # -- public API ------------------------------------------------------

@@ -524,7 +524,9 @@ class ChatClient:
         }
         params = {k: v for k, v in params.items() if v is not None}
         messages = [dict(m) for m in messages]
-        key = request_key(self.model, messages, params) if self.cache is not None else None
+        # The endpoint is part of the key: one model name on two servers is two
+        # models. A replay client names the base URL the replies came from.
+        key = request_key(self.model, messages, params, base_url=self.base_url) if self.cache is not None else None
         if self.cache is not None:
             hit = self.cache.get(key)  # replay mode raises CacheMiss here, before any network
             if hit is not None:

@@ -279,7 +279,7 @@ class Endpoint:
     limiter: Any = None                # bounds requests in flight (see ChatClient)
 
 
-def _client(spec: str, endpoint: Endpoint, *, replay: bool):
+def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm"):
     from .cache import ResponseCache
     from .client import PRESETS, ChatClient, ClientSettings, parse_model_spec
 
@@ -294,9 +294,15 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool):
         raise InputError("replay needs a response cache: give --cache PATH")
     if replay:
         # Answers come only from the cache: no key, no network.
+        # The base URL is still named: it is part of every cache key, so replay
+        # finds the replies recorded from that endpoint and no other.
         ms = parse_model_spec(spec)
         preset = PRESETS.get(ms.provider)
-        base = endpoint.base_url or (preset.base_url if preset else "http://127.0.0.1:9/v1")
+        base = endpoint.base_url or (preset.base_url if preset else None)
+        if base is None:
+            raise InputError(
+                f"{flag} replay:{spec}: provider {ms.provider!r} has no preset base URL; give the one its "
+                f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint")
         return ChatClient(base_url=base, model=ms.model, provider=ms.provider, settings=settings, cache=cache)
     return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
                                 settings=settings, cache=cache, limiter=endpoint.limiter)
@@ -308,7 +314,7 @@ def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):
     model_spec = spec[len("replay:"):] if replay else spec
     if ":" not in model_spec:
         raise InputError(f"{flag} {spec!r}: use {offline}, none, replay:PROVIDER:MODEL or PROVIDER:MODEL")
-    return _client(model_spec, endpoint, replay=replay)
+    return _client(model_spec, endpoint, replay=replay, flag=flag)
 
 
 def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prompt: str = "standard",
