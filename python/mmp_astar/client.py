@@ -67,7 +67,7 @@ import requests
 import urllib3
 
 from .cache import ResponseCache, request_key
-from .errors import AuthError, EndpointBusy, EndpointError, EndpointTimeout, InputError
+from .errors import AuthError, CacheError, EndpointBusy, EndpointError, EndpointTimeout, InputError
 
 __all__ = [
     "PRESETS",
@@ -531,7 +531,7 @@ class ChatClient:
             hit = self.cache.get(key)  # replay mode raises CacheMiss here, before any network
             if hit is not None:
                 response = self._clean(hit.response)  # a row stored before scrubbing existed
-                text, finish = self._extract(response)
+                text, finish = self._extract(response, cached_key=key)
                 with self._stats_lock:
                     self._stats["calls"] += 1
                     self._stats["cache_hits"] += 1
@@ -545,7 +545,13 @@ class ChatClient:
         text, finish = self._extract(response)
         usage = Usage.from_response(response)
         if self.cache is not None:
-            self.cache.put(key, response, model=self.model)
+            try:
+                self.cache.put(key, response, model=self.model)
+            except CacheError as exc:
+                # The reply is paid for and good: use it. Failing the call here
+                # would lose it (and a retry would pay again).
+                log.warning("the cache could not store the reply to request %s... (it is used, not "
+                            "stored): %s", key[:16], " ".join(str(exc).split()))
         with self._stats_lock:
             st = self._stats
             st["calls"] += 1
@@ -768,12 +774,21 @@ class ChatClient:
         text = text.encode(errors="replace").decode()[:300]
         return f": {text}" if text else ""
 
-    def _extract(self, response: Any) -> tuple[str, Optional[str]]:
+    def _extract(self, response: Any, cached_key: Optional[str] = None) -> tuple[str, Optional[str]]:
+        """Text and finish reason of a reply. ``cached_key``: the reply came from
+        the cache under this key, so a bad shape is the cache entry's fault, and
+        the message says which entry, not the server."""
+        if cached_key is None:
+            source, damaged = f"response from {_safe_url(self.url)}", ""
+        else:
+            where = getattr(self.cache, "path", None) or "the response cache"
+            source = f"cached reply {cached_key[:16]}... in {where}"
+            damaged = " (the cache entry is damaged; delete it or use another cache)"
         try:
             choice = response["choices"][0]
             content = choice["message"].get("content")
         except (KeyError, IndexError, TypeError, AttributeError):
-            raise EndpointError(f"response from {_safe_url(self.url)} has no choices[0].message") from None
+            raise EndpointError(f"{source} has no choices[0].message{damaged}") from None
         if isinstance(content, list):  # some servers return content parts
             # Parts whose text is not a string (wrong-shape JSON) are skipped,
             # not joined (that raised TypeError).
@@ -782,6 +797,6 @@ class ChatClient:
         if content is None:
             content = ""
         if not isinstance(content, str):
-            raise EndpointError(f"response from {_safe_url(self.url)} has non-text content")
+            raise EndpointError(f"{source} has non-text content{damaged}")
         finish = choice.get("finish_reason")  # choice is a JSON object: choice["message"] was read
         return content, finish if isinstance(finish, str) else None

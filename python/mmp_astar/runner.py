@@ -174,6 +174,11 @@ class PrefetchCache:
     def in_mode(self, mode: str) -> "PrefetchCache":
         return self
 
+    @property
+    def path(self) -> Optional[str]:
+        """The driver's cache file, named in messages about its entries."""
+        return getattr(self.cache, "path", None)
+
     def get(self, key: str) -> Optional[CachedResponse]:
         try:
             hit = self.cache.get(key)
