@@ -152,3 +152,33 @@ def test_a_cache_path_that_is_not_a_file_is_refused_before_any_request(tmp_path,
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.count("\n") == 1, proc.stderr
     assert proc.stderr.startswith(f"mmp: error: cache path {path} is not a regular file"), proc.stderr
+
+
+def test_read_only_media_with_an_unmerged_log_is_refused_not_half_read(tmp_path):
+    """immutable=1 reads the main file only; replies still in a -wal beside it
+    would be silent misses, so that case is one line naming the log."""
+    import shutil
+    import sqlite3
+
+    from mmp_astar.cache import ResponseCache
+    from mmp_astar.errors import CacheError
+
+    live, folder = tmp_path / "live", tmp_path / "media"
+    live.mkdir()
+    folder.mkdir()
+    ResponseCache(live / "cache.sqlite", "rw").close()
+    writer = sqlite3.connect(live / "cache.sqlite", isolation_level=None)
+    writer.execute("PRAGMA wal_autocheckpoint = 0")  # the row stays in the -wal while this is open
+    writer.execute("INSERT INTO responses VALUES ('k', 'm', '{}', 1.0)")
+    try:
+        for name in ("cache.sqlite", "cache.sqlite-wal"):  # copied mid-run, without the -shm
+            shutil.copy(live / name, folder / name)
+    finally:
+        writer.close()
+    assert (folder / "cache.sqlite-wal").stat().st_size > 0
+    with read_only_view(folder) as media:
+        with pytest.raises(CacheError) as err:
+            ResponseCache(media / "cache.sqlite", "replay")
+    assert str(err.value) == (f"replay cache {media / 'cache.sqlite'} is on read-only media with an unmerged "
+                              f"write-ahead log ({media / 'cache.sqlite-wal'}): copy both files to writable "
+                              "media and replay from there")
