@@ -47,6 +47,18 @@ ACCEPTED = [
                           Method("wastar:2", "wastar", 1.0, 2.0, "normalised", None)]),
     ("llm-only", {}, [Method("llm-only", "llm-only", 1.0, 1.0, "normalised", None)]),
     ("llm-vlm-only", {}, [Method("llm-vlm-only", "llm-vlm-only", 1.0, 1.0, "normalised", None)]),
+    # Names carry the full value (shortest round trip): {:g} gave these pairs one name (issue 19, item 6).
+    ("mmp-astar@0.1:0.10000001", {}, [Method("mmp-astar@0.1", "mmp-astar", 0.1),
+                                      Method("mmp-astar@0.10000001", "mmp-astar", 0.10000001)]),
+    ("wastar:1.0000001:1.0000002", {}, [Method("wastar:1.0000001", "wastar", 1.0, 1.0000001),
+                                        Method("wastar:1.0000002", "wastar", 1.0, 1.0000002)]),
+    ("wastar:1234567.5", {}, [Method("wastar:1234567.5", "wastar", 1.0, 1234567.5)]),
+    ("mmp-astar@1e-7", {}, [Method("mmp-astar@1e-07", "mmp-astar", 1e-7)]),
+    # Ordinary values keep their short names; one value spelt two ways is one method.
+    ("mmp-astar@0.5:1.0,mmp-astar@.5,wastar:1.5:2.0:3", {},
+     [Method("mmp-astar@0.5", "mmp-astar", 0.5), Method("mmp-astar@1", "mmp-astar", 1.0),
+      Method("wastar:1.5", "wastar", 1.0, 1.5), Method("wastar:2", "wastar", 1.0, 2.0),
+      Method("wastar:3", "wastar", 1.0, 3.0)]),
     # Spaces around names and empty items are ignored; a repeat is listed once.
     (" astar , ,astar,wastar:2,wastar:2.0", {},
      [Method("astar", "astar"), Method("wastar:2", "wastar", 1.0, 2.0)]),
@@ -64,6 +76,28 @@ def test_the_alpha_sweep_is_the_papers_and_keeps_the_decay():
     assert got[0].name == "mmp-astar@0.1" and got[-1].name == "mmp-astar@1"
     # The sweep is for the bare name only; a named alpha is not swept.
     assert parse("mmp-astar@0.3", sweep=True) == [Method("mmp-astar@0.3", "mmp-astar", 0.3)]
+
+
+def test_the_alpha_sweep_also_sweeps_other_mmp_names_that_name_no_alpha():
+    # It was silently ignored for mmp-astar/wp2 (issue 19): one row at --alpha instead of ten.
+    got = parse("astar,mmp-astar/wp2", sweep=True, decay="progress")
+    assert got == [Method("astar", "astar")] + [
+        Method(f"mmp-astar@{a:g}/progress/wp2", "mmp-astar", a, 1.0, "progress", 2) for a in ALPHAS]
+    assert parse("mmp-astar/per-switch", sweep=True)[0] == Method("mmp-astar@0.1/per-switch", "mmp-astar", 0.1,
+                                                                  1.0, "per-switch", None)
+    # Still only where no alpha is named.
+    assert parse("mmp-astar@0.3/wp2", sweep=True) == [Method("mmp-astar@0.3/wp2", "mmp-astar", 0.3, 1.0,
+                                                             "normalised", 2)]
+
+
+def test_two_different_methods_under_one_name_are_refused():
+    # parse_methods names every value exactly, so this guards any later naming slip:
+    # the summary groups rows by name and would merge the two.
+    a, b = Method("wastar:1.5", "wastar", 1.0, 1.5), Method("wastar:1.5", "wastar", 1.0, 1.5000001)
+    with pytest.raises(InputError) as err:
+        bench.refuse_name_clashes([a, b])
+    assert str(err.value) == "two different methods are both named 'wastar:1.5'; drop one of them"
+    bench.refuse_name_clashes([a, a, Method("astar", "astar")])  # the same method twice is no clash
 
 
 def test_pareto_adds_its_set_in_front_of_the_named_methods():
@@ -104,7 +138,26 @@ REFUSED = [
                    "llm-astar/wpall) and no decay schedule (it is alpha 1)"),
     ("wastar", "method 'wastar': use wastar:W with a number W >= 1"),
     ("wastar:0.5", "method 'wastar:0.5': the weight must be >= 1"),
-    ("wastar:nan", "method 'wastar:nan': the weight must be >= 1"),
+    # Non-finite numbers pass float() but would fail every row (issue 19, item 9).
+    ("wastar:nan", "method 'wastar:nan': the weight nan is not a finite number"),
+    ("wastar:inf", "method 'wastar:inf': the weight inf is not a finite number"),
+    ("wastar:1e309", "method 'wastar:1e309': the weight inf is not a finite number"),
+    ("wastar:1.5:inf", "method 'wastar:1.5:inf': the weight inf is not a finite number"),
+    ("mmp-astar@inf", "method 'mmp-astar@inf': alpha inf is not a finite number"),
+    ("mmp-astar@0.5:nan/wp2", "method 'mmp-astar@0.5:nan/wp2': alpha nan is not a finite number"),
+    # The head must be exactly wastar (item 19): wastarXYZ:2 used to run as wastar:2.
+    ("wastarXYZ:2", "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+                    "llm-only, llm-vlm-only)"),
+    ("wastar2", "unknown method 'wastar2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+                "llm-only, llm-vlm-only)"),
+    # Two schedules or two counts used to mean the last one.
+    ("mmp-astar/normalised/progress", "method 'mmp-astar/normalised/progress': two decay schedules "
+                                      "('normalised', 'progress'); name one"),
+    ("mmp-astar@0.5/normalized/normalised", "method 'mmp-astar@0.5/normalized/normalised': two decay schedules "
+                                            "('normalized', 'normalised'); name one"),
+    ("mmp-astar/wp2/wp4", "method 'mmp-astar/wp2/wp4': two waypoint counts ('wp2', 'wp4'); name one"),
+    ("mmp-astar/wp2/progress/wpall", "method 'mmp-astar/wp2/progress/wpall': two waypoint counts "
+                                     "('wp2', 'wpall'); name one"),
     ("wastar:2:heavy", "method 'wastar:2:heavy': the weight must be numbers (a sweep: A:B:C)"),
 ]
 

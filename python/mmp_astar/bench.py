@@ -43,6 +43,7 @@ CSV_COLUMNS = ["qid", "group", "query", "map", "method", "alpha", "decay", "comp
                "operations", "storage", "expansions", "guide_operations", "guide_build_operations", "waypoints",
                "search_ms", "model_ms", "fallbacks", "error", "reason"]
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
+METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only"
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 DECAYS = ("per-switch", "normalised", "progress")
 ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
@@ -174,9 +175,23 @@ class Method:
 
 def _sweep_values(raw: str, text: str, what: str) -> List[float]:
     try:
-        return [float(v) for v in text.split(":")]
+        values = [float(v) for v in text.split(":")]
     except ValueError:
         raise InputError(f"method {raw!r}: {what} must be numbers (a sweep: A:B:C)") from None
+    # inf (or 1e309, which float() reads as inf) and nan would pass the parser
+    # and then fail every row; refuse them here, for a weight and an alpha alike.
+    for v in values:
+        if not math.isfinite(v):
+            raise InputError(f"method {raw!r}: {what} {v!r} is not a finite number")
+    return values
+
+
+def number_name(v: float) -> str:
+    """``v`` in a method name: the shortest text that reads back as the same
+    float (repr), so two different values never share a name (``{:g}`` gave
+    0.1 and 0.10000001 both "0.1"); a whole number without ".0", as before."""
+    text = repr(float(v))
+    return text[:-2] if text.endswith(".0") else text
 
 
 def _waypoint_count(mod: str) -> Optional[int]:
@@ -188,23 +203,36 @@ def _waypoint_count(mod: str) -> Optional[int]:
     return None
 
 
-def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
-    """``mmp-astar[@A[:A2..]][/DECAY][/wpN|/wpall]``; ``decay`` where no DECAY is named."""
+def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> List[Method]:
+    """``mmp-astar[@A[:A2..]][/DECAY][/wpN|/wpall]``; ``decay`` where no DECAY
+    is named; ``sweep``: ALPHA_SWEEP where no alpha is named."""
     head, *mods = raw.split("/")
     base, at, alpha_text = head.partition("@")
     if base != "mmp-astar":
         raise InputError(f"unknown method {raw!r}")
-    alphas = _sweep_values(raw, alpha_text, "alpha") if at else [alpha]
+    if at:
+        alphas = _sweep_values(raw, alpha_text, "alpha")
+    else:
+        alphas = list(ALPHA_SWEEP) if sweep else [alpha]
     if decay not in DECAYS:
         raise InputError(f"decay schedule {decay!r} is not one of {', '.join(DECAYS)}")
     wps = None
     if decay != DEFAULT_DECAY and not any(m in DECAYS or m == "normalized" for m in mods):
         mods.insert(0, decay)  # the name says which schedule ran
+    named_decay = named_count = None
     for mod in mods:
         count = _waypoint_count(mod)
         if mod in DECAYS or mod == "normalized":
+            # Two schedules (or two counts) used to mean "the last one": a typo
+            # ran a method other than the one its name also lists.
+            if named_decay is not None:
+                raise InputError(f"method {raw!r}: two decay schedules ({named_decay!r}, {mod!r}); name one")
+            named_decay = mod
             decay = "normalised" if mod == "normalized" else mod
         elif count is not None:
+            if named_count is not None:
+                raise InputError(f"method {raw!r}: two waypoint counts ({named_count!r}, {mod!r}); name one")
+            named_count = mod
             wps = count
         else:
             raise InputError(f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
@@ -212,8 +240,9 @@ def _mmp_methods(raw: str, alpha: float, decay: str) -> List[Method]:
     out = []
     for a in alphas:
         if not 0 < a <= 1:
-            raise InputError(f"method {raw!r}: alpha {a:g} is outside (0, 1]")
-        name = "mmp-astar" if not at and not mods else "/".join([f"mmp-astar@{a:g}", *mods])
+            raise InputError(f"method {raw!r}: alpha {number_name(a)} is outside (0, 1]")
+        plain = not at and not mods and not sweep
+        name = "mmp-astar" if plain else "/".join([f"mmp-astar@{number_name(a)}", *mods])
         out.append(Method(name, "mmp-astar", a, decay=decay, guide_waypoints=wps))
     return out
 
@@ -236,24 +265,40 @@ def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
                                  "llm-astar/wpall) and no decay schedule (it is alpha 1)")
             methods.append(Method(raw, "llm-astar", guide_waypoints=counts[0]))
         elif raw == "mmp-astar" and sweep:
-            methods.extend(Method(f"mmp-astar@{a:g}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
+            methods.extend(Method(f"mmp-astar@{number_name(a)}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):
-            methods.extend(_mmp_methods(raw, alpha, decay))
+            # --alpha-sweep sweeps every mmp-astar name that names no alpha
+            # (mmp-astar/wp2 too), as --alpha is the alpha of those names.
+            methods.extend(_mmp_methods(raw, alpha, decay, sweep=sweep))
         elif raw.startswith("wastar"):
-            if ":" not in raw:
+            head, colon, weights = raw.partition(":")
+            if head != "wastar":  # "wastarXYZ:2" is not wastar:2
+                raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
+            if not colon:
                 raise InputError(f"method {raw!r}: use wastar:W with a number W >= 1")
-            for w in _sweep_values(raw, raw.split(":", 1)[1], "the weight"):
+            for w in _sweep_values(raw, weights, "the weight"):
                 if not w >= 1:
                     raise InputError(f"method {raw!r}: the weight must be >= 1")
-                methods.append(Method(f"wastar:{w:g}", "wastar", 1.0, w))
+                methods.append(Method(f"wastar:{number_name(w)}", "wastar", 1.0, w))
         elif raw in POLYLINE_METHODS:
             methods.append(Method(raw, raw))
         else:
-            raise InputError(f"unknown method {raw!r} (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-                             "llm-only, llm-vlm-only)")
+            raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
     if not methods:
         raise InputError("--methods lists no method")
-    return list(dict.fromkeys(methods))
+    methods = list(dict.fromkeys(methods))
+    refuse_name_clashes(methods)
+    return methods
+
+
+def refuse_name_clashes(methods: Sequence[Method]) -> None:
+    """Rows are grouped by method name in the summary: two different methods
+    under one name would be merged into one line, so that is refused."""
+    seen: Dict[str, Method] = {}
+    for m in methods:
+        other = seen.setdefault(m.name, m)
+        if other != m:
+            raise InputError(f"two different methods are both named {m.name!r}; drop one of them")
 
 
 def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
@@ -547,7 +592,9 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         _save_figure(fig, out / fname)
         plt.close(fig)
         written.append(fname)
-    sweep = sorted((float(m.split("@")[1]), by["overall"]) for m, by in summary.items() if m.startswith("mmp-astar@"))
+    # The sweep is the plain mmp-astar@A rows; mmp-astar@A/wp2 and the like are other series.
+    sweep = sorted((float(m.split("@")[1]), by["overall"]) for m, by in summary.items()
+                   if m.startswith("mmp-astar@") and "/" not in m)
     if sweep:
         fig, ax = plt.subplots(figsize=(7, 4))
         xs = [a for a, _ in sweep]
