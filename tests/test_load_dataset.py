@@ -165,3 +165,28 @@ def test_compat_reaches_every_loader(dataset, tmp_path):
     f = tmp_path / "envs.json"
     write(f, [env_map(((1, 1), (2, 2)))])
     assert [it.scene.compat for it in bench.load_dataset(str(f), compat="llm-astar")] == ["llm-astar"]
+
+
+def test_two_files_that_would_share_a_query_id_are_refused_naming_both(tmp_path):
+    # g/a.json's queries are g/a#0 and g/a#1; a file g/a#0.json would also be
+    # g/a#0, and results.jsonl and --resume know a query by its id alone.
+    root = tmp_path / "ds"
+    write(root / "g" / "a.json", env_map(((1, 1), (6, 6)), ((2, 1), (6, 5))))
+    write(root / "g" / "a#0.json", query_map((1, 2), (5, 6)))
+    with pytest.raises(InputError) as err:
+        bench.load_dataset(str(root))
+    assert str(err.value) == f"{root}: g/a#0.json and g/a.json both give query id 'g/a#0'; rename one of the files"
+    # An unreadable file keeps its id too, so it clashes the same way.
+    (root / "g" / "a#0.json").unlink()
+    write(root / "g" / "a#1.json", "{broken")
+    with pytest.raises(InputError) as err:
+        bench.load_dataset(str(root))
+    assert "g/a#1.json and g/a.json both give query id 'g/a#1'" in str(err.value)
+
+
+def test_ids_that_only_look_alike_are_no_clash(tmp_path):
+    # One query in g/a.json is g/a (not g/a#0), so g/a#0.json is free to be g/a#0.
+    root = tmp_path / "ds"
+    write(root / "g" / "a.json", query_map((1, 1), (6, 6)))
+    write(root / "g" / "a#0.json", query_map((1, 2), (5, 6)))
+    assert [it.qid for it in bench.load_dataset(str(root))] == ["g/a#0", "g/a"]

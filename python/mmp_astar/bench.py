@@ -111,6 +111,31 @@ def endpoint_problem(scene: Scene, p: Point, what: str) -> Optional[Tuple[str, s
     return None
 
 
+def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> List[Item]:
+    """The Items of one query file of a folder: its queries, or one Item with
+    the problem when it cannot be read or holds none. Query ids: the file's
+    path without .json for one query, PATH#N for each query of a list."""
+    group = rel.parts[0] if len(rel.parts) > 1 else root_name
+    base = rel.with_suffix("").as_posix()
+    try:
+        scenes = load_maps(str(f), compat=compat)
+    except InputError as exc:
+        unreadable = "cannot read" in str(exc)
+        return [Item(group, f.stem, None, None, None, qid=base, problem=(
+            "unreadable file" if unreadable else "malformed file", str(exc)))]
+    queries = [(si, scene, q) for si, scene in enumerate(scenes) for q in scene.queries]
+    if not queries:
+        return [Item(group, f.stem, None, None, None, qid=base,
+                     problem=("malformed file", f"{rel.as_posix()}: holds no query"))]
+    items = []
+    for qi, (si, scene, q) in enumerate(queries):
+        one = len(queries) == 1
+        map_id = base if len(scenes) == 1 else f"{base}@{si}"
+        items.append(Item(group, f.stem if one else f"{f.stem}_q{qi}", scene, q.start, q.goal,
+                          qid=base if one else f"{base}#{qi}", map_id=map_id))
+    return items
+
+
 def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
     """Queries of a dataset: a folder of query files (groups = sub-folders),
     an LLM-A* environment list, or a MovingAI .scen (``compat``: as for
@@ -123,26 +148,19 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
         files = _query_files(root)
         if not files:
             raise InputError(f"{path}: no .json query files in this folder")
+        owner: Dict[str, str] = {}  # qid -> the file that gave it
         for f in files:
             rel = f.relative_to(root)
-            group = rel.parts[0] if len(rel.parts) > 1 else root.name
-            base = rel.with_suffix("").as_posix()
-            try:
-                scenes = load_maps(str(f), compat=compat)
-            except InputError as exc:
-                unreadable = "cannot read" in str(exc)
-                items.append(Item(group, f.stem, None, None, None, qid=base, problem=(
-                    "unreadable file" if unreadable else "malformed file", str(exc))))
-                continue
-            queries = [(si, scene, q) for si, scene in enumerate(scenes) for q in scene.queries]
-            if not queries:
-                items.append(Item(group, f.stem, None, None, None, qid=base,
-                                  problem=("malformed file", f"{rel.as_posix()}: holds no query")))
-            for qi, (si, scene, q) in enumerate(queries):
-                one = len(queries) == 1
-                map_id = base if len(scenes) == 1 else f"{base}@{si}"
-                items.append(Item(group, f.stem if one else f"{f.stem}_q{qi}", scene, q.start, q.goal,
-                                  qid=base if one else f"{base}#{qi}", map_id=map_id))
+            found = _file_items(f, rel, root.name, compat)
+            for it in found:
+                # results.jsonl and --resume know a query by its id alone: g/a.json's
+                # second query (g/a#1) and a file g/a#1.json would be counted as one
+                # query and a resumed run would skip the one that never ran.
+                other = owner.setdefault(it.qid, rel.as_posix())
+                if other != rel.as_posix():
+                    raise InputError(f"{path}: {other} and {rel.as_posix()} both give query id {it.qid!r}; "
+                                     "rename one of the files")
+            items.extend(found)
     else:
         if not root.exists():
             raise InputError(f"{path}: no such file or folder")
