@@ -32,6 +32,9 @@ KEY = "sk-canary-9e1f3a7c5b2d4860"
     ("max_retry_time_s", -1.0, "max_retry_time_s must be >= 0, got -1.0"),
     ("max_retries", -1, "max_retries must be >= 0, got -1"),
     ("max_concurrency", 0, "max_concurrency must be >= 1, got 0"),
+    # A distributed.Semaphore could not hold more (a 20-digit value: OverflowError on every query).
+    ("max_concurrency", 1025, "max_concurrency must be at most 1024, got 1025"),
+    ("max_concurrency", 10 ** 20, f"max_concurrency must be at most 1024, got {10 ** 20}"),
     ("max_response_bytes", 1023, "max_response_bytes must be >= 1024, got 1023"),
 ])
 def test_settings_out_of_range_are_refused(field, value, message):
@@ -45,6 +48,7 @@ def test_settings_on_their_edges_are_accepted():
                           max_retry_time_s=0.0, max_retries=0, max_concurrency=1, max_response_bytes=1024)
     assert (edge.temperature, edge.top_p, edge.max_tokens, edge.max_concurrency) == (2.0, 1.0, 1, 1)
     assert ClientSettings(temperature=0.0, top_p=None, max_tokens=None).max_tokens is None
+    assert ClientSettings(max_concurrency=1024).max_concurrency == 1024
 
 
 def client(server, monkeypatch, **settings):

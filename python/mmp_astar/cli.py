@@ -353,18 +353,25 @@ def _print_overall(summary: dict) -> None:
 
 def cmd_bench(args) -> int:
     from . import bench
+    from .client import MAX_CONCURRENCY
+    from .executors import check_scheduler_address, check_workers, connect_timeout
 
     _check_model_options(args)
-    if args.workers < 1:
-        raise InputError("--workers must be >= 1")
-    if args.max_concurrency is not None and args.max_concurrency < 1:
-        raise InputError("--max-concurrency must be >= 1")
+    check_workers(args.workers)
+    if args.max_concurrency is not None and not 1 <= args.max_concurrency <= MAX_CONCURRENCY:
+        raise InputError(f"--max-concurrency {args.max_concurrency} must be within 1..{MAX_CONCURRENCY}")
     if args.limit is not None and args.limit < 1:
         raise InputError("--limit must be >= 1")
     if args.scheduler and args.executor != "dask":
         raise InputError("--scheduler needs --executor dask")
     if args.executor == "dask" and not args.scheduler:
         args.scheduler = os.environ.get("MMP_DASK_SCHEDULER") or None
+        if args.scheduler:
+            check_scheduler_address(args.scheduler, "$MMP_DASK_SCHEDULER")
+    elif args.scheduler:
+        check_scheduler_address(args.scheduler)
+    if args.scheduler:
+        connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
     from .pipeline import DEFAULT_ALPHA
 
     methods = bench.parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
@@ -590,14 +597,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
     p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument("--workers", type=int, default=1,
-                   help="threads, or worker processes of a local Dask cluster (default 1)")
+                   help="threads, or worker processes of a local Dask cluster (default 1; at most 256, "
+                        "each Dask worker is a process of about 65 MB)")
     p.add_argument("--executor", choices=["threads", "dask"], default="threads",
                    help="where queries run: a thread pool here (default) or a Dask cluster (pip install .[dask])")
     p.add_argument("--scheduler", default=None,
-                   help="tcp://HOST:PORT of a running Dask scheduler (default $MMP_DASK_SCHEDULER; "
+                   help="tcp://HOST:PORT (or tls://) of a running Dask scheduler, which must answer within "
+                        "30 s ($MMP_DASK_CONNECT_TIMEOUT) (default $MMP_DASK_SCHEDULER; "
                         "none: a LocalCluster of --workers processes)")
     p.add_argument("--max-concurrency", type=int, default=None,
-                   help="model calls in flight per endpoint (across the whole cluster with dask)")
+                   help="model calls in flight per endpoint (across the whole cluster with dask; 1..1024)")
     p.add_argument("--limit", type=int, help="only the first N queries")
     p.add_argument("--out", required=True, help="output folder for results.jsonl, report.md, results.csv, plots")
     p.add_argument("--force", action="store_true",

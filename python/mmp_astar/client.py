@@ -145,6 +145,12 @@ def parse_model_spec(spec: str) -> ModelSpec:
     return ModelSpec(provider, model or None)
 
 
+# Requests in flight per endpoint (--max-concurrency): no provider serves more
+# from one key, and on Dask the bound is a distributed.Semaphore, whose lease
+# count must fit its C integers (a 20-digit value was an OverflowError a query).
+MAX_CONCURRENCY = 1024
+
+
 @dataclass(frozen=True)
 class ClientSettings:
     """Request and retry settings. Timeouts and delays are seconds.
@@ -188,6 +194,8 @@ class ClientSettings:
             raise InputError(f"max_retries must be >= 0, got {self.max_retries}")
         if self.max_concurrency < 1:
             raise InputError(f"max_concurrency must be >= 1, got {self.max_concurrency}")
+        if self.max_concurrency > MAX_CONCURRENCY:
+            raise InputError(f"max_concurrency must be at most {MAX_CONCURRENCY}, got {self.max_concurrency}")
         if self.max_response_bytes < 1024:
             raise InputError(f"max_response_bytes must be >= 1024, got {self.max_response_bytes}")
 
