@@ -17,7 +17,7 @@ from mmp_astar.errors import InputError
 from mmp_astar.pipeline import Endpoint, ModelLLM, ModelVLM, make_llm_stage, make_vlm_stage
 from mmp_astar.prompts import render_llm_prompt, render_vlm_prompt
 from mmp_astar.render import to_png_bytes, vlm_images
-from model_server import FakeModelServer, chat_reply
+from model_server import FakeModelServer, chat_reply, has_images
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 START, GOAL = (2, 2), (17, 9)
@@ -126,3 +126,39 @@ def test_a_refused_vlm_reply_still_counts_its_tokens(wall_scene):
                            "-> all LLM waypoints kept"]
     assert r.usage["vlm"] == {"prompt_tokens": 300, "completion_tokens": 9, "cached": False}
     assert r.replies["vlm"] == "I like the second picture" and r.search_waypoints == CANDIDATES
+
+
+def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_path):
+    # A 200,000-point reply had the VLM stage draw 195,671 stars (177 s, past
+    # --timeout); the first MAX_LLM_WAYPOINTS are kept and the rest noted.
+    from mmp_astar.maps import load_map
+    from mmp_astar.pipeline import MAX_LLM_WAYPOINTS, Planner
+
+    scene = load_map(str(EXAMPLES / "demo_scene.json"))
+    start, goal = scene.queries[0].start, scene.queries[0].goal
+    free = [(x, y) for y in range(scene.height) for x in range(scene.width)
+            if not scene.occupancy[y, x] and (x, y) not in (start, goal)]
+    points = [free[i % len(free)] for i in range(200_000)]
+    reply = "Generated Path: [" + ", ".join(f"[{x}, {y}]" for x, y in points) + "]"
+
+    def answer(req):
+        if has_images(req):
+            return chat_reply('{"selected_waypoints": [1, 2]}')
+        return chat_reply(reply)
+
+    with FakeModelServer(responder=answer) as server:
+        endpoint = Endpoint(base_url=server.base_url)
+        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:llm", endpoint),
+                          vlm=make_vlm_stage("custom:vlm", endpoint, size=256))
+        res = planner.guide(scene, start, goal)
+        vlm_requests = [r for r in server.chat_requests if has_images(r)]
+    assert MAX_LLM_WAYPOINTS == 64
+    assert res.llm_waypoints == points[:64]
+    [req] = vlm_requests
+    assert text_of(req) == render_vlm_prompt(64)  # the VLM was shown 64 numbered candidates
+    clean, marked = vlm_images(scene, start, goal, points[:64], size=256)
+    assert images_of(req) == [to_png_bytes(clean), to_png_bytes(marked)]
+    assert res.notes == ["llm: 2 irregular obstacle(s) given by their skeleton segments; "
+                         "LLM proposed 200000 points; the first 64 kept"]
+    assert res.search_waypoints == points[:2]
+    assert res.fallbacks == []

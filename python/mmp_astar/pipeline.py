@@ -160,6 +160,15 @@ class CoarseLLM:
 # 400) need a few thousand.
 MAX_PROMPT_TOKENS = 32000
 
+# The most candidate waypoints taken from one LLM reply: every later stage
+# (validation, the VLM's numbered stars and its prompt, the search's target
+# list) grows with them, and a 200,000-point reply kept the VLM stage drawing
+# for 177 s, past --timeout. The paper's replies hold a handful; the coarse
+# guide finds a few dozen turning points on the largest maps. The first ones
+# are kept (the path's start), with a note, rather than failing the reply:
+# they are what the model proposed first and still guide the search.
+MAX_LLM_WAYPOINTS = 64
+
 
 class ModelLLM:
     """An LLM behind an OpenAI-compatible endpoint."""
@@ -203,9 +212,15 @@ class ModelLLM:
             notes.append("the path list was cut off; its complete points were kept")
         if parsed.rounded:
             notes.append("non-integer coordinates rounded to cells")
-        rejected = [(tuple(p), f"reply list refused: {why}") for points, why in parsed.rejected for p in points]
-        return Proposal([tuple(p) for p in parsed.points], reply=res.text, usage=usage,
-                        note="; ".join(notes), rejected=rejected)
+        points = [tuple(p) for p in parsed.points[:MAX_LLM_WAYPOINTS]]
+        if len(parsed.points) > MAX_LLM_WAYPOINTS:
+            notes.append(f"LLM proposed {len(parsed.points)} points; the first {MAX_LLM_WAYPOINTS} kept")
+        # Refused lists are recorded point by point in the result: as bounded.
+        refused = [(tuple(p), f"reply list refused: {why}") for cells, why in parsed.rejected for p in cells]
+        if len(refused) > MAX_LLM_WAYPOINTS:
+            notes.append(f"{len(refused)} points of refused lists; the first {MAX_LLM_WAYPOINTS} recorded")
+        return Proposal(points, reply=res.text, usage=usage, note="; ".join(notes),
+                        rejected=refused[:MAX_LLM_WAYPOINTS])
 
 
 # ----------------------------------------------------------------- VLM slot
