@@ -177,8 +177,8 @@ def test_a_closed_port_says_connection_refused(dataset, tmp_path):
     with socket.create_server(("127.0.0.1", 0)) as s:
         address = "tcp://127.0.0.1:%d" % s.getsockname()[1]
     proc = bench(dataset, tmp_path / "out", "--executor", "dask", "--scheduler", address,
-                 env={"MMP_DASK_CONNECT_TIMEOUT": "1.5"})
-    assert_refused(proc, f"cannot reach the Dask scheduler {address}: no answer within 1.5 s (connection refused)",
+                 env={"MMP_DASK_CONNECT_TIMEOUT": "3"})
+    assert_refused(proc, f"cannot reach the Dask scheduler {address}: no answer within 3 s (connection refused)",
                    status=1)
 
 
@@ -227,3 +227,15 @@ def test_close_weights_are_two_rows_of_two_names(dataset, tmp_path):
     assert names == ["wastar:1.0000001", "wastar:1.0000002"]
     summary = json.loads((out / "summary.json").read_text())
     assert {"wastar:1.0000001", "wastar:1.0000002"} <= set(summary)
+
+
+@pytest.mark.cluster
+def test_tls_without_tls_settings_says_so_instead_of_blaming_the_peer(dataset, tmp_path):
+    pytest.importorskip("distributed")
+    with Peer() as peer:
+        address = peer.address.replace("tcp://", "tls://")
+        proc = bench(dataset, tmp_path / "out", "--executor", "dask", "--scheduler", address,
+                     env={"MMP_DASK_CONNECT_TIMEOUT": "2"})
+    assert_refused(proc, f"--scheduler {address}: tls:// needs Dask's client TLS settings "
+                         "(distributed.comm.tls.ca-file and .client.cert), and none are configured")
+    assert not (tmp_path / "out").exists()

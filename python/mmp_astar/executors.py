@@ -162,11 +162,15 @@ def probe_scheduler(distributed, address: str, timeout_s: float) -> None:
     where = f"cannot reach the Dask scheduler {address}"
     no_answer = f"{where}: no answer within {timeout_s:g} s"
     connection_args = distributed.Security().get_connection_args("client")  # tls:// as Client would
+    if address.startswith("tls://") and connection_args.get("ssl_context") is None:
+        # Else distributed's complaint would read as a peer that is no scheduler.
+        raise InputError(f"--scheduler {address}: tls:// needs Dask's client TLS settings "
+                         "(distributed.comm.tls.ca-file and .client.cert), and none are configured")
 
     async def ask():
-        # distributed retries a refused connect; it gives up a little before
-        # the overall deadline so that its reason reaches the message.
-        comm = await connect(address, timeout=0.9 * timeout_s, **connection_args)
+        # distributed retries a refused connect; it gives up (up to) a second
+        # before the overall deadline so that its reason reaches the message.
+        comm = await connect(address, timeout=timeout_s - min(1.0, timeout_s / 2), **connection_args)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
