@@ -576,7 +576,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma list: astar, llm-astar[/wpN|/wpall], mmp-astar[@A][/SCHEDULE][/wpN|/wpall], "
                         "wastar:W, llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
     p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay factor (default 0.9)")
-    p.add_argument("--alpha-sweep", action="store_true", help="mmp-astar at alpha 0.1 ... 0.9 and 1.0")
+    p.add_argument("--alpha-sweep", action="store_true",
+                   help="every mmp-astar method that names no alpha (mmp-astar, mmp-astar/wp2, ...) at alpha "
+                        "0.1 ... 0.9 and 1.0; one that names one (mmp-astar@0.5) is not swept")
     p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
                    help="decay schedule of mmp-astar rows that name none (default normalised; "
                         "mmp-astar@A/SCHEDULE names one)")
