@@ -33,7 +33,8 @@ def child(stage: str, side: int) -> dict:
     import numpy as np
 
     import mmp_astar
-    from mmp_astar.offline import ClearanceFilter, CoarseGuide
+    from mmp_astar.guidance.offline.clearance import ClearanceFilter
+    from mmp_astar.guidance.offline.coarse import CoarseGuide
 
     rng = np.random.default_rng(3)
     occ = np.zeros((side, side), dtype=bool)

@@ -27,12 +27,12 @@ import statistics
 import sys
 import time
 
-import numpy as np
 
 import mmp_astar
-from mmp_astar.bench import path_valid
-from mmp_astar.datasets import random_barrier_maps as barrier_maps
-from mmp_astar.offline import ClearanceFilter, CoarseGuide
+from mmp_astar.bench.query import path_valid
+from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
+from mmp_astar.guidance.offline.clearance import ClearanceFilter
+from mmp_astar.guidance.offline.coarse import CoarseGuide
 
 DATASET = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared",
                        "datasets", "llm_astar", "environment_50_30.json")

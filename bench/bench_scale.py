@@ -28,6 +28,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from mmp_astar.bench.datasets import load_dataset
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
@@ -95,16 +96,15 @@ def part_b(tmp: Path, queries: int, latency: float) -> None:
 
 def part_tokens(tmp: Path) -> None:
     """Prompt sizes from our real templates (prompts.estimate_tokens, which errs high)."""
-    from mmp_astar import bench as mbench
-    from mmp_astar.prompts import estimate_tokens, render_llm_prompt, render_vlm_prompt
+    from mmp_astar.guidance.prompts import estimate_tokens, render_llm_prompt, render_vlm_prompt
 
     sets = {}
     for kind in ("complexity", "scale"):
         mmp("gen", "--kind", kind, "--per-level", 4, "--seed", 1, "--out", tmp / f"t-{kind}")
-        sets[f"generated {kind}"] = mbench.load_dataset(str(tmp / f"t-{kind}"))
+        sets[f"generated {kind}"] = load_dataset(str(tmp / f"t-{kind}"))
     llm_astar = HERE.parent.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
     if llm_astar.exists():
-        sets["LLM-A* 51 x 31"] = mbench.load_dataset(str(llm_astar))[:200]
+        sets["LLM-A* 51 x 31"] = load_dataset(str(llm_astar))[:200]
     print("\n(tokens) LLM prompt tokens per query (estimate), mean / max")
     print("| set | queries | standard | cot | repe | VLM text prompt |")
     print("|---|---|---|---|---|---|")

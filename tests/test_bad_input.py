@@ -16,7 +16,8 @@ from PIL import Image
 
 import mmp_astar
 from mmp_astar.maps import load_map
-from mmp_astar.pipeline import Endpoint, Planner, make_llm_stage
+from mmp_astar.guidance.factories import Endpoint, make_llm_stage
+from mmp_astar.guidance.planner import Planner
 from model_server import FakeModelServer, chat_reply
 
 REPO = Path(__file__).resolve().parents[1]

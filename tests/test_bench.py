@@ -7,8 +7,11 @@ import subprocess
 import sys
 
 import pytest
+from mmp_astar.bench.methods import ALL_WAYPOINTS, ALPHA_SWEEP, DECAYS, guide_settings, parse_methods
+from mmp_astar.bench.metrics import summarize
+from mmp_astar.bench.query import polyline
+from mmp_astar.bench.reports import report_markdown
 
-from mmp_astar import bench
 
 
 def row(group, query, method, ops, storage, length, valid, guide=0):
@@ -25,7 +28,7 @@ ROWS = [
 
 
 def test_geometric_and_arithmetic_means_by_hand():
-    s = bench.summarize(ROWS)["m"]
+    s = summarize(ROWS)["m"]
     # Per-query operation ratios 50, 200, 400 (%).
     assert s["overall"]["ops_geo"] == pytest.approx((50 * 200 * 400) ** (1 / 3))
     assert s["A"]["ops_geo"] == pytest.approx(100.0)
@@ -42,27 +45,27 @@ def test_geometric_and_arithmetic_means_by_hand():
     assert s["overall"]["failures"] == 1 and s["overall"]["queries"] == 3
     assert s["overall"]["valid_ratio"] == pytest.approx(200 / 3)
     assert s["B"]["length_geo"] is None
-    a = bench.summarize(ROWS)["astar"]["overall"]
+    a = summarize(ROWS)["astar"]["overall"]
     assert a["ops_geo"] == pytest.approx(100.0) and a["length_geo"] == pytest.approx(100.0)
 
 
 def test_report_shows_failures_and_na():
-    summary = bench.summarize(ROWS)
-    md = bench.report_markdown(summary, title="t", command="c", machine="m")
+    summary = summarize(ROWS)
+    md = report_markdown(summary, title="t", command="c", machine="m")
     assert "| m | 158.7 |" in md
     assert "1/3" in md
     assert "n/a" in md  # group B has no length ratio
 
 
 def test_method_parsing():
-    ms = bench.parse_methods("astar,mmp-astar,wastar:2,llm-only", alpha=0.7, sweep=False)
+    ms = parse_methods("astar,mmp-astar,wastar:2,llm-only", alpha=0.7, sweep=False)
     assert [m.name for m in ms] == ["astar", "mmp-astar", "wastar:2", "llm-only"]
     assert ms[1].alpha == 0.7 and ms[2].weight == 2.0
-    sweep = bench.parse_methods("mmp-astar", alpha=0.7, sweep=True)
-    assert [m.alpha for m in sweep] == list(bench.ALPHA_SWEEP)
+    sweep = parse_methods("mmp-astar", alpha=0.7, sweep=True)
+    assert [m.alpha for m in sweep] == list(ALPHA_SWEEP)
     for bad in ("dijkstra", "wastar:0.5", "wastar", "mmp-astar@2", ""):
         with pytest.raises(ValueError):
-            bench.parse_methods(bad, alpha=0.7, sweep=False)
+            parse_methods(bad, alpha=0.7, sweep=False)
 
 
 def test_polyline_baseline(tmp_path):
@@ -72,8 +75,8 @@ def test_polyline_baseline(tmp_path):
     occ = np.zeros((10, 10), bool)
     occ[0:8, 5] = True
     scene = Scene.from_array(occ)
-    assert bench.polyline(scene, [(1, 1), (8, 1)])[0] is False
-    valid, length = bench.polyline(scene, [(1, 1), (5, 9), (8, 1)])
+    assert polyline(scene, [(1, 1), (8, 1)])[0] is False
+    valid, length = polyline(scene, [(1, 1), (5, 9), (8, 1)])
     assert valid and length == pytest.approx(math.hypot(4, 8) + math.hypot(3, 8))
 
 
@@ -179,31 +182,31 @@ def test_bench_values_against_an_independent_solver(tmp_path):
 
 
 def test_method_sweeps_schedules_and_guide_counts():
-    ms = bench.parse_methods("wastar:1.1:1.5,mmp-astar@0.5:0.7/progress/wp4,mmp-astar/normalised", alpha=0.7,
+    ms = parse_methods("wastar:1.1:1.5,mmp-astar@0.5:0.7/progress/wp4,mmp-astar/normalised", alpha=0.7,
                              sweep=False)
     assert [m.name for m in ms] == ["wastar:1.1", "wastar:1.5", "mmp-astar@0.5/progress/wp4",
                                     "mmp-astar@0.7/progress/wp4", "mmp-astar@0.7/normalised"]
     assert [m.weight for m in ms[:2]] == [1.1, 1.5]
     assert (ms[2].alpha, ms[2].decay, ms[2].guide_waypoints) == (0.5, "progress", 4)
     assert (ms[4].decay, ms[4].guide_waypoints) == ("normalised", None)
-    assert bench.parse_methods("mmp-astar/wpall", alpha=0.7, sweep=False)[0].guide_waypoints == bench.ALL_WAYPOINTS
+    assert parse_methods("mmp-astar/wpall", alpha=0.7, sweep=False)[0].guide_waypoints == ALL_WAYPOINTS
     # --decay names the schedule of rows that name none, and the name says so.
-    d = bench.parse_methods("mmp-astar,mmp-astar@0.9/per-switch", alpha=0.7, sweep=False, decay="progress")
+    d = parse_methods("mmp-astar,mmp-astar@0.9/per-switch", alpha=0.7, sweep=False, decay="progress")
     assert [(m.name, m.decay) for m in d] == [("mmp-astar@0.7/progress", "progress"),
                                               ("mmp-astar@0.9/per-switch", "per-switch")]
-    pareto = bench.parse_methods("", alpha=0.7, sweep=False, pareto=True)
+    pareto = parse_methods("", alpha=0.7, sweep=False, pareto=True)
     weights = {m.weight for m in pareto if m.kind == "wastar"}
     assert {1.1, 1.2, 1.5, 2.0, 3.0} <= weights
-    assert {m.decay for m in pareto if m.kind == "mmp-astar"} == set(bench.DECAYS)
+    assert {m.decay for m in pareto if m.kind == "mmp-astar"} == set(DECAYS)
     assert {"astar", "llm-astar"} <= {m.kind for m in pareto}
-    assert bench.guide_settings(ms) == [4, None]
+    assert guide_settings(ms) == [4, None]
     for bad in ("mmp-astar/linear", "mmp-astar/wp0", "wastar:1.1:0.5", "mmp-astar@0.5:x", "mmp-astarx"):
         with pytest.raises(ValueError):
-            bench.parse_methods(bad, alpha=0.7, sweep=False)
+            parse_methods(bad, alpha=0.7, sweep=False)
 
 
 def test_pareto_front_by_hand():
-    from mmp_astar import pareto
+    from mmp_astar.bench import pareto
 
     def s(ops, length, storage=50.0):
         return {"overall": {"ops_total_geo": ops, "length_geo": length, "storage_geo": storage}}
@@ -238,7 +241,7 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
-    from mmp_astar.offline import CoarseGuide
+    from mmp_astar.guidance.offline.coarse import CoarseGuide
 
     scenes = mmp_astar.load_maps(str(dataset_path))[:2]  # 10 queries each
     for r in rows:
@@ -293,11 +296,11 @@ def test_all_work_shares_the_map_build_among_the_runs_queries_on_it():
     rows = [r("q1", "astar", 100, 0, 0, "m1"), r("q1", "m", 50, 10, 100, "m1"),
             r("q2", "astar", 100, 0, 0, "m1"), r("q2", "m", 50, 10, 100, "m1"),
             r("q3", "astar", 100, 0, 0, "m2"), r("q3", "m", 20, 0, 40, "m2")]
-    s = bench.summarize(rows)["m"]["overall"]
+    s = summarize(rows)["m"]["overall"]
     # m1's build of 100 is shared by its two queries: 50 + 10 + 50; m2 has one query: 20 + 40.
     assert s["ops_all_geo"] == pytest.approx((110 * 110 * 60) ** (1 / 3))
     assert s["ops_total_geo"] == pytest.approx((60 * 60 * 20) ** (1 / 3))
-    assert bench.summarize(rows)["astar"]["overall"]["ops_all_geo"] == pytest.approx(100.0)
+    assert summarize(rows)["astar"]["overall"]["ops_all_geo"] == pytest.approx(100.0)
 
 
 def test_bench_out_that_cannot_be_a_folder_is_one_line(tmp_path):

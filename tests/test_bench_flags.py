@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 import mmp_astar
-from mmp_astar import executors
 from mmp_astar.errors import InputError
+from mmp_astar.bench.cluster import check_scheduler_address
 
 PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
@@ -86,13 +86,13 @@ REFUSED_ADDRESSES = ["foo", "http://127.0.0.1:8786", "tcp://[::1", "tcp://[::1]"
 
 @pytest.mark.parametrize("address", ACCEPTED_ADDRESSES)
 def test_scheduler_addresses_of_the_documented_form_pass(address):
-    assert executors.check_scheduler_address(address) == address
+    assert check_scheduler_address(address) == address
 
 
 @pytest.mark.parametrize("address", REFUSED_ADDRESSES)
 def test_other_scheduler_addresses_are_refused(address):
     with pytest.raises(InputError) as err:
-        executors.check_scheduler_address(address)
+        check_scheduler_address(address)
     assert str(err.value) == f"--scheduler {address!r} is not {FORM}"
 
 

@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from mmp_astar.cache import ResponseCache, endpoint_identity, request_key
+from mmp_astar.guidance.cache import ResponseCache, endpoint_identity, request_key
 from mmp_astar.errors import CacheError, CacheMiss, InputError
 
 MSGS = [{"role": "user", "content": "Start Point: [1, 1]"}]

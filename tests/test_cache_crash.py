@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from mmp_astar.cache import ResponseCache
+from mmp_astar.guidance.cache import ResponseCache
 from mmp_astar.errors import CacheError
 
 ctx = multiprocessing.get_context("fork")

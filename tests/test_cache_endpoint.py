@@ -11,10 +11,10 @@ import sqlite3
 
 import pytest
 
-from mmp_astar.cache import ResponseCache
-from mmp_astar.client import ChatClient, ClientSettings
+from mmp_astar.guidance.cache import ResponseCache
+from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import CacheMiss, EndpointError
-from mmp_astar.pipeline import Endpoint, make_llm_stage
+from mmp_astar.guidance.factories import Endpoint, make_llm_stage
 from model_server import FakeModelServer, chat_reply
 
 FAST = ClientSettings(connect_timeout_s=2.0, read_timeout_s=2.0, max_retries=0)
@@ -70,7 +70,7 @@ def test_replay_of_a_preset_provider_builds_the_live_key(tmp_path, wall_scene):
 def test_driver_and_worker_build_the_same_keys(tmp_path, wall_scene):
     """Dask: the driver's prefetch (runner.PrefetchCache over the file) finds
     exactly the keys a worker's live run (runner.TaskCache) recorded."""
-    from mmp_astar.runner import PrefetchCache, TaskCache
+    from mmp_astar.bench.tasks import PrefetchCache, TaskCache
 
     path = str(tmp_path / "c.sqlite")
     with FakeModelServer(responder=lambda r: chat_reply("[[5, 10], [12, 2]]")) as server:
@@ -95,7 +95,7 @@ def test_a_reply_the_cache_cannot_store_is_used_and_said_so(tmp_path, caplog):
         conn = cache._connection()
         # A real SQLITE_FULL: SQLite may not grow the file past its present size.
         conn.execute(f"PRAGMA max_page_count = {conn.execute('PRAGMA page_count').fetchone()[0]}")
-        with caplog.at_level(logging.WARNING, logger="mmp_astar.client"):
+        with caplog.at_level(logging.WARNING, logger="mmp_astar.guidance.client"):
             result = client(server.base_url, cache).complete("q")
         assert result.text.startswith("Generated Path: [[1, 1], [2, 2]]") and not result.cached
         assert len(server.chat_requests) == 1 and len(cache) == 0

@@ -160,7 +160,7 @@ def test_read_only_media_with_an_unmerged_log_is_refused_not_half_read(tmp_path)
     import shutil
     import sqlite3
 
-    from mmp_astar.cache import ResponseCache
+    from mmp_astar.guidance.cache import ResponseCache
     from mmp_astar.errors import CacheError
 
     live, folder = tmp_path / "live", tmp_path / "media"

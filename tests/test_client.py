@@ -12,14 +12,8 @@ import time
 import pytest
 from PIL import Image
 
-from mmp_astar.cache import ResponseCache
-from mmp_astar.client import (
-    PRESETS,
-    ChatClient,
-    ClientSettings,
-    _retry_after_s,
-    parse_model_spec,
-)
+from mmp_astar.guidance.cache import ResponseCache
+from mmp_astar.guidance.client import PRESETS, ChatClient, ClientSettings, _retry_after_s, parse_model_spec
 from mmp_astar.errors import (
     AuthError,
     CacheMiss,
@@ -29,7 +23,7 @@ from mmp_astar.errors import (
     InputError,
     ModelOutputError,
 )
-from mmp_astar.parsing import parse_llm_waypoints, parse_vlm_selection
+from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 
 CANARY = "sk-canary-7f3a9c1e-DO-NOT-LEAK"

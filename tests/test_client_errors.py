@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from mmp_astar.client import ChatClient, ClientSettings, _retry_after_s, image_part, parse_model_spec
+from mmp_astar.guidance.client import ChatClient, ClientSettings, _retry_after_s, image_part, parse_model_spec
 from mmp_astar.errors import EndpointError, InputError
 from model_server import FakeModelServer, Reply, chat_reply
 
@@ -89,7 +89,7 @@ def test_the_vlm_retries_without_a_schema_on_400_and_422(monkeypatch, caplog, st
     with FakeModelServer([Reply(status, {"error": "no json_schema here"}), chat_reply('{"selected_waypoints": [1]}'),
                           chat_reply('{"selected_waypoints": [2]}')]) as server:
         client = client_for(server, monkeypatch)
-        with caplog.at_level(logging.INFO, logger="mmp_astar.client"):
+        with caplog.at_level(logging.INFO, logger="mmp_astar.guidance.client"):
             client.vlm_select("Pick.", PNG, PNG)
             client.vlm_select("Pick.", PNG, PNG)
         sent = [("response_format" in r.json) for r in server.chat_requests]

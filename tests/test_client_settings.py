@@ -11,7 +11,7 @@ import threading
 
 import pytest
 
-from mmp_astar.client import ChatClient, ClientSettings
+from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import EndpointError, EndpointTimeout, InputError
 from model_server import FakeModelServer, Reply, chat_reply
 
@@ -118,7 +118,7 @@ def test_backoff_doubles_with_equal_jitter(monkeypatch, caplog, draw, waits):
     drawn uniformly from [cap / 2, cap]; here the draw is pinned to either end."""
     import logging
 
-    from mmp_astar import client as client_module
+    from mmp_astar.guidance import client as client_module
 
     monkeypatch.setattr(client_module.random, "uniform", lambda a, b: b if draw == "top" else a)
     monkeypatch.setenv("MMP_TEST_KEY", KEY)
@@ -127,7 +127,7 @@ def test_backoff_doubles_with_equal_jitter(monkeypatch, caplog, draw, waits):
         c = ChatClient(base_url=server.base_url, model="m", api_key_env="MMP_TEST_KEY", sleep=slept.append,
                        settings=ClientSettings(max_retries=3, backoff_base_s=1.0, backoff_max_s=30.0,
                                                max_retry_time_s=60.0))
-        with caplog.at_level(logging.WARNING, logger="mmp_astar.client"):
+        with caplog.at_level(logging.WARNING, logger="mmp_astar.guidance.client"):
             assert c.complete("hi").text == "ok"
         url = f"http://127.0.0.1:{server.port}/v1/chat/completions"
     assert slept == waits and c.stats["retries"] == 3 and c.stats["requests"] == 4
@@ -168,6 +168,6 @@ def test_a_large_reply_read_in_many_pieces_is_whole(monkeypatch):
     ("file:///tmp/x", "file:///tmp/x"),                            # no host
 ])
 def test_urls_in_messages_lose_user_query_and_fragment(url, shown):
-    from mmp_astar.client import _safe_url
+    from mmp_astar.guidance.client import _safe_url
 
     assert _safe_url(url) == shown

@@ -12,8 +12,8 @@ import json
 import pytest
 import requests
 
-from mmp_astar.cache import ResponseCache
-from mmp_astar.client import ChatClient, ClientSettings, ModelSpec, Usage, parse_model_spec
+from mmp_astar.guidance.cache import ResponseCache
+from mmp_astar.guidance.client import ChatClient, ClientSettings, ModelSpec, Usage, parse_model_spec
 from mmp_astar.errors import AuthError, InputError
 from model_server import FakeModelServer, Reply, chat_reply
 

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from mmp_astar.client import ChatClient, ClientSettings
+from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import AuthError, EndpointError, EndpointTimeout
 from model_server import FakeModelServer, Reply
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from mmp_astar import config
+from mmp_astar.cli import config
 from mmp_astar.errors import InputError
 
 from model_server import FakeModelServer, chat_reply

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import mmp_astar
-from mmp_astar import datasets as D
+from mmp_astar.bench import generate as D
 from mmp_astar.errors import InputError
 
 SEED = 0
@@ -546,7 +546,7 @@ def test_same_bytes_in_a_fresh_process(tmp_path):
 
     here = tmp_path / "here"
     D.generate("irregular", 2, 5, here)
-    code = ("import sys; from mmp_astar import datasets as D; "
+    code = ("import sys; from mmp_astar.bench import generate as D; "
             "D.generate('irregular', 2, 5, sys.argv[1])")
     there = tmp_path / "there"
     env = dict(os.environ, PYTHONHASHSEED="123")

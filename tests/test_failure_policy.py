@@ -10,11 +10,13 @@ from pathlib import Path
 import pytest
 
 import mmp_astar
-from mmp_astar.cache import ResponseCache
-from mmp_astar.client import ClientSettings
+from mmp_astar.guidance.cache import ResponseCache
+from mmp_astar.guidance.client import ClientSettings
 from mmp_astar.errors import CacheMiss
-from mmp_astar.pipeline import DEFAULT_DECAY, Endpoint, Planner, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.planner import DEFAULT_DECAY, Planner
+from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
 from model_server import FakeModelServer, Reply, chat_reply, has_images
+from mmp_astar.guidance.llm import GivenWaypoints
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 QUICK = ClientSettings(connect_timeout_s=1.0, read_timeout_s=1.0, total_timeout_s=1.0, max_retries=0,
@@ -106,7 +108,7 @@ def test_vlm_replay_miss_is_an_error_not_a_fallback(demo, tmp_path):
     ResponseCache(str(cache), mode="rw")  # an empty cache file
     start, goal, _ = demo.queries[0]
     ep = Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(cache), settings=QUICK)
-    planner = Planner(method="mmp-astar", llm=mmp_astar.pipeline.GivenWaypoints([(14, 12), (40, 10)]),
+    planner = Planner(method="mmp-astar", llm=GivenWaypoints([(14, 12), (40, 10)]),
                       vlm=make_vlm_stage("replay:custom:v", ep, size=64))
     with pytest.raises(CacheMiss):
         planner.plan(demo, start, goal)

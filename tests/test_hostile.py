@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from mmp_astar.client import ChatClient, ClientSettings
+from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import AuthError, EndpointError, EndpointTimeout, MMPError
 from model_server import FakeModelServer, Reply
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from mmp_astar.client import ChatClient, ClientSettings
+from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import EndpointTimeout
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 from test_secrets import CANARY, DEMO, KEY_ENV, assert_no_canary, run_cli_with_canary
@@ -89,7 +89,7 @@ def test_lone_surrogate_in_a_reply_is_cached_and_planned(tmp_path):
 
 def test_bench_survives_hostile_replies(tmp_path):
     """One such reply aborted the whole bench run."""
-    from mmp_astar import datasets
+    from mmp_astar.bench import generate as datasets
 
     datasets.generate("complexity", 1, 0, tmp_path / "ds")
     script = [Reply(200, DEEP), chat_reply(GOOD_LLM + " \ud800")]

@@ -12,8 +12,8 @@ import os
 
 import pytest
 
-from mmp_astar import bench
 from mmp_astar.errors import InputError
+from mmp_astar.bench.datasets import endpoint_problem, load_dataset
 
 
 def query_map(start, goal, barriers=()):
@@ -60,7 +60,7 @@ def dataset(tmp_path):
 
 
 def test_every_item_of_a_dataset_folder(dataset):
-    items = bench.load_dataset(str(dataset))
+    items = load_dataset(str(dataset))
     got = [(it.index, it.group, it.name, it.qid, it.map_id, it.start, it.goal, it.problem and it.problem[0])
            for it in items]
     assert got == [
@@ -99,7 +99,7 @@ def test_endpoint_problems_on_every_side_of_the_map(tmp_path):
     for name, start, goal in [("left", (-1, 3), (3, 3)), ("top", (3, -1), (3, 3)), ("right", (3, 3), (8, 3)),
                               ("bottom", (3, 3), (3, 8)), ("corner", (7, 7), (3, 3)), ("inside", (1, 1), (6, 6))]:
         write(root / f"{name}.json", query_map(start, goal))
-    got = {it.qid: it.problem for it in bench.load_dataset(str(root))}
+    got = {it.qid: it.problem for it in load_dataset(str(root))}
     assert got == {
         "left": ("start outside the map", "start (-1, 3) is outside the 8 x 8 map"),
         "top": ("start outside the map", "start (3, -1) is outside the 8 x 8 map"),
@@ -114,13 +114,13 @@ def test_a_single_file_dataset(tmp_path):
     f = tmp_path / "envs.json"
     write(f, [env_map(((1, 1), (2, 2)), ((3, 3), (4, 4))), env_map(((5, 5), (6, 6)))])
     got = [(it.index, it.group, it.name, it.qid, it.map_id, it.start, it.goal, it.problem)
-           for it in bench.load_dataset(str(f))]
+           for it in load_dataset(str(f))]
     assert got == [(0, "envs", "map0_q0", "map0_q0", "map0", (1, 1), (2, 2), None),
                    (1, "envs", "map0_q1", "map0_q1", "map0", (3, 3), (4, 4), None),
                    (2, "envs", "map1_q0", "map1_q0", "map1", (5, 5), (6, 6), None)]
     one = tmp_path / "one.json"
     write(one, env_map(((1, 1), (2, 2)), ((1, 1), (7, 7))))
-    got = [(it.name, it.qid, it.map_id, it.problem and it.problem[0]) for it in bench.load_dataset(str(one))]
+    got = [(it.name, it.qid, it.map_id, it.problem and it.problem[0]) for it in load_dataset(str(one))]
     assert got == [("q0", "q0", "map0", None), ("q1", "q1", "map0", "goal blocked")]
 
 
@@ -136,7 +136,7 @@ def test_datasets_that_hold_nothing_say_so_in_one_line(tmp_path):
     cases["all_bad"] = (tmp_path / "all_bad", "the dataset holds no query that can be read")
     for name, (path, why) in cases.items():
         with pytest.raises(InputError) as err:
-            bench.load_dataset(str(path))
+            load_dataset(str(path))
         assert str(err.value) == f"{path}: {why}", name
 
 
@@ -144,7 +144,7 @@ def test_the_root_folders_own_run_json_does_not_hide_its_queries(dataset):
     # Only a sub-folder holding a run.json is a benchmark output; the root may
     # hold one (a dataset that a bench --out was written next to).
     assert (dataset / "run.json").is_file()
-    assert len(bench.load_dataset(str(dataset))) == 14
+    assert len(load_dataset(str(dataset))) == 14
 
 
 def test_endpoints_on_a_map_without_a_border():
@@ -153,18 +153,18 @@ def test_endpoints_on_a_map_without_a_border():
     from mmp_astar.maps import Scene
 
     scene = Scene.from_array(np.zeros((3, 4), bool))  # an array map has no border: every cell can be an end
-    assert [bench.endpoint_problem(scene, p, "start") for p in [(0, 0), (3, 2), (0, 2), (3, 0)]] == [None] * 4
-    assert bench.endpoint_problem(scene, (4, 0), "goal") == ("goal outside the map",
+    assert [endpoint_problem(scene, p, "start") for p in [(0, 0), (3, 2), (0, 2), (3, 0)]] == [None] * 4
+    assert endpoint_problem(scene, (4, 0), "goal") == ("goal outside the map",
                                                              "goal (4, 0) is outside the 4 x 3 map")
 
 
 def test_compat_reaches_every_loader(dataset, tmp_path):
-    folder = bench.load_dataset(str(dataset), compat="llm-astar")
+    folder = load_dataset(str(dataset), compat="llm-astar")
     assert {it.scene.compat for it in folder if it.scene is not None} == {"llm-astar"}
-    assert {it.scene.compat for it in bench.load_dataset(str(dataset)) if it.scene is not None} == {"off"}
+    assert {it.scene.compat for it in load_dataset(str(dataset)) if it.scene is not None} == {"off"}
     f = tmp_path / "envs.json"
     write(f, [env_map(((1, 1), (2, 2)))])
-    assert [it.scene.compat for it in bench.load_dataset(str(f), compat="llm-astar")] == ["llm-astar"]
+    assert [it.scene.compat for it in load_dataset(str(f), compat="llm-astar")] == ["llm-astar"]
 
 
 def test_two_files_that_would_share_a_query_id_are_refused_naming_both(tmp_path):
@@ -174,13 +174,13 @@ def test_two_files_that_would_share_a_query_id_are_refused_naming_both(tmp_path)
     write(root / "g" / "a.json", env_map(((1, 1), (6, 6)), ((2, 1), (6, 5))))
     write(root / "g" / "a#0.json", query_map((1, 2), (5, 6)))
     with pytest.raises(InputError) as err:
-        bench.load_dataset(str(root))
+        load_dataset(str(root))
     assert str(err.value) == f"{root}: g/a#0.json and g/a.json both give query id 'g/a#0'; rename one of the files"
     # An unreadable file keeps its id too, so it clashes the same way.
     (root / "g" / "a#0.json").unlink()
     write(root / "g" / "a#1.json", "{broken")
     with pytest.raises(InputError) as err:
-        bench.load_dataset(str(root))
+        load_dataset(str(root))
     assert "g/a#1.json and g/a.json both give query id 'g/a#1'" in str(err.value)
 
 
@@ -189,4 +189,4 @@ def test_ids_that_only_look_alike_are_no_clash(tmp_path):
     root = tmp_path / "ds"
     write(root / "g" / "a.json", query_map((1, 1), (6, 6)))
     write(root / "g" / "a#0.json", query_map((1, 2), (5, 6)))
-    assert [it.qid for it in bench.load_dataset(str(root))] == ["g/a#0", "g/a"]
+    assert [it.qid for it in load_dataset(str(root))] == ["g/a#0", "g/a"]

@@ -10,9 +10,10 @@ each way a path can be wrong is built by hand on a 4 x 3 map.
 import numpy as np
 import pytest
 
-from mmp_astar import bench
-from mmp_astar.bench import ALL_WAYPOINTS, Method, parse_methods, path_valid
+from mmp_astar.bench.methods import ALL_WAYPOINTS, Method, parse_methods
+from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
+from mmp_astar.bench.methods import guide_settings, refuse_name_clashes
 
 ALPHAS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # SPEC section 10's sweep
 
@@ -95,9 +96,9 @@ def test_two_different_methods_under_one_name_are_refused():
     # the summary groups rows by name and would merge the two.
     a, b = Method("wastar:1.5", "wastar", 1.0, 1.5), Method("wastar:1.5", "wastar", 1.0, 1.5000001)
     with pytest.raises(InputError) as err:
-        bench.refuse_name_clashes([a, b])
+        refuse_name_clashes([a, b])
     assert str(err.value) == "two different methods are both named 'wastar:1.5'; drop one of them"
-    bench.refuse_name_clashes([a, a, Method("astar", "astar")])  # the same method twice is no clash
+    refuse_name_clashes([a, a, Method("astar", "astar")])  # the same method twice is no clash
 
 
 def test_pareto_adds_its_set_in_front_of_the_named_methods():
@@ -178,8 +179,8 @@ def test_an_unknown_decay_option_is_refused_before_any_method_is_built():
 def test_guide_settings_lists_each_waypoint_count_once_in_order():
     # A* and weighted A* need no guidance; the rest one per waypoint count.
     ms = parse("astar,wastar:2,mmp-astar/wp2,llm-astar,llm-astar/wp2,mmp-astar/wpall,llm-only")
-    assert bench.guide_settings(ms) == [2, None, ALL_WAYPOINTS]
-    assert bench.guide_settings(parse("astar,wastar:1.5")) == []
+    assert guide_settings(ms) == [2, None, ALL_WAYPOINTS]
+    assert guide_settings(parse("astar,wastar:1.5")) == []
 
 
 # ------------------------------------------------------------------ path_valid

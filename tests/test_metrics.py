@@ -5,8 +5,8 @@ and the means. Expected values are worked out by hand in the comments."""
 import math
 
 import pytest
+from mmp_astar.bench.metrics import _is_num, geometric_mean, per_query_ratios, summarize
 
-from mmp_astar import bench
 
 
 def row(qid, method, ops, storage, length, valid, *, guide=0, build=0, group="G", query=None, mp=None):
@@ -36,7 +36,7 @@ def test_every_entry_by_hand():
         # A polyline baseline: no search, no operation or storage ratio.
         row("a/q", "poly", "", "", 11.0, True),
     ]
-    r = bench.per_query_ratios(rows)
+    r = per_query_ratios(rows)
     m = r["m"]
     assert set(m) == {("G", "a/q"), ("G", "b/q"), ("G", "c"), ("G", "d")}
     assert entry(m[("G", "a/q")]) == {"ops": 25.0, "ops_total": 40.0, "ops_all": 90.0, "build": 50.0,
@@ -54,38 +54,38 @@ def test_lengths_need_both_paths_valid():
     rows = [row("q", "astar", 10, 10, 4.0, False), row("q", "m", 10, 10, 4.0, True),
             row("z", "astar", 10, 10, 0.0, True), row("z", "m", 10, 10, 0.0, False),
             row("y", "astar", 10, 10, 0.0, False), row("y", "m", 10, 10, 0.0, True)]
-    m = bench.per_query_ratios(rows)["m"]
+    m = per_query_ratios(rows)["m"]
     assert [m[("G", q)]["length"] for q in ("q", "z", "y")] == [None, None, None]
 
 
 def test_a_length_of_zero_against_a_positive_one_is_not_100():
     rows = [row("q", "astar", 10, 10, 2.0, True), row("q", "m", 10, 10, 0.0, True),
             row("p", "astar", 10, 10, 0.0, True), row("p", "m", 10, 10, 1.0, True)]
-    m = bench.per_query_ratios(rows)["m"]
+    m = per_query_ratios(rows)["m"]
     assert m[("G", "q")]["length"] == 0.0       # 0 / 2: a defined ratio
     assert m[("G", "p")]["length"] is None      # 1 / 0: undefined
 
 
 def test_non_numeric_counts_give_no_ratio_even_when_astar_has_them():
     rows = [row("q", "astar", 10, 10, 1.0, True), row("q", "m", "", "", 1.0, True)]
-    e = bench.per_query_ratios(rows)["m"][("G", "q")]
+    e = per_query_ratios(rows)["m"][("G", "q")]
     assert (e["ops"], e["storage"]) == (None, None)
-    assert not bench._is_num("") and not bench._is_num(True) and bench._is_num(3) and bench._is_num(2.5)
+    assert not _is_num("") and not _is_num(True) and _is_num(3) and _is_num(2.5)
 
 
 def test_geometric_mean():
-    assert bench.geometric_mean([1.0, 4.0]) == pytest.approx(2.0)
-    assert bench.geometric_mean([1.0]) == pytest.approx(1.0)     # 1 is a positive value
-    assert bench.geometric_mean([]) is None
+    assert geometric_mean([1.0, 4.0]) == pytest.approx(2.0)
+    assert geometric_mean([1.0]) == pytest.approx(1.0)     # 1 is a positive value
+    assert geometric_mean([]) is None
     for bad in ([0.0, 4.0], [-1.0]):
         with pytest.raises(ValueError, match="^geometric mean needs positive values$"):
-            bench.geometric_mean(bad)
+            geometric_mean(bad)
 
 
 def test_stats_with_ratios_below_one_percent():
     rows = [row("q", "astar", 1000, 1000, 1.0, True), row("q", "m", 5, 5, 1.0, True, build=3000),
             row("p", "astar", 10, 10, 1.0, True), row("p", "m", 20, 20, 1.0, True, build=0)]
-    s = bench.summarize(rows)["m"]["overall"]
+    s = summarize(rows)["m"]["overall"]
     # Ratios 0.5 % and 200 %: geometric mean 10 %.
     assert s["ops_geo"] == pytest.approx(10.0) and s["storage_geo"] == pytest.approx(10.0)
     # Build ratios 300 % and 0 %: the arithmetic mean is defined, the geometric one is not.

@@ -14,8 +14,10 @@ import pytest
 from PIL import Image
 
 from mmp_astar.errors import InputError
-from mmp_astar.pipeline import Endpoint, ModelLLM, ModelVLM, make_llm_stage, make_vlm_stage
-from mmp_astar.prompts import render_llm_prompt, render_vlm_prompt
+from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.llm import ModelLLM
+from mmp_astar.guidance.vlm import ModelVLM
+from mmp_astar.guidance.prompts import render_llm_prompt, render_vlm_prompt
 from mmp_astar.render import to_png_bytes, vlm_images
 from model_server import FakeModelServer, chat_reply, has_images
 
@@ -109,8 +111,8 @@ def test_stage_names_default_to_provider_and_model():
 
 
 def test_a_refused_vlm_reply_still_counts_its_tokens(wall_scene):
-    from mmp_astar.pipeline import Planner
-    from mmp_astar.stages import Proposal
+    from mmp_astar.guidance.planner import Planner
+    from mmp_astar.guidance.stages import Proposal
 
     class Given:
         name = "given"
@@ -132,7 +134,8 @@ def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_pa
     # A 200,000-point reply had the VLM stage draw 195,671 stars (177 s, past
     # --timeout); the first MAX_LLM_WAYPOINTS are kept and the rest noted.
     from mmp_astar.maps import load_map
-    from mmp_astar.pipeline import MAX_LLM_WAYPOINTS, Planner
+    from mmp_astar.guidance.llm import MAX_LLM_WAYPOINTS
+    from mmp_astar.guidance.planner import Planner
 
     scene = load_map(str(EXAMPLES / "demo_scene.json"))
     start, goal = scene.queries[0].start, scene.queries[0].goal

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 import mmp_astar
-from mmp_astar.bench import path_valid
-from mmp_astar.datasets import random_barrier_maps as barrier_maps
+from mmp_astar.bench.query import path_valid
+from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
 from mmp_astar.errors import InputError
-from mmp_astar.offline import (ClearanceFilter, CoarseGuide, GuideResult, SelectResult,
-                               clearance_at)
+from mmp_astar.guidance.offline.clearance import ClearanceFilter, SelectResult
+from mmp_astar.guidance.offline.coarse import CoarseGuide, GuideResult
+from mmp_astar.guidance.offline.grid import clearance_at
 
 
 def bordered(w, h):
@@ -294,7 +295,7 @@ def test_filter_odd_candidates():
 # ------------------------------------------------------------ end to end ---
 
 # Thresholds: the measured shares (bench/bench_offline_guides.py, see the
-# module docstring of mmp_astar.offline) less a margin of about 0.1.
+# module docstring of mmp_astar.guidance.offline.coarse) less a margin of about 0.1.
 def test_mmp_with_offline_guides_beats_astar_on_dataset(dataset_path):
     scenes = mmp_astar.load_maps(str(dataset_path))
     maps = [(sc.occupancy, [(q.start, q.goal) for q in sc.queries]) for sc in scenes[::10]]
@@ -317,7 +318,7 @@ def test_mmp_with_offline_guides_beats_astar_on_100x60_barrier_maps():
 def test_route_table_gives_shortest_coarse_routes(dataset_path):
     """The per-map route table against networkx's Dijkstra on the same abstract graph."""
     import networkx as nx
-    from mmp_astar.offline import _Abstraction
+    from mmp_astar.guidance.offline.coarse import _Abstraction
 
     sc = mmp_astar.load_maps(str(dataset_path))[3]
     ab = _Abstraction(sc.occupancy, 6, "always", 0, route_table=True)

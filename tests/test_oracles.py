@@ -3,7 +3,7 @@
 import pytest
 
 import mmp_astar
-from mmp_astar.oracles import OracleLLM, parse_oracle_spec, taut_waypoints
+from mmp_astar.guidance.oracles import OracleLLM, parse_oracle_spec, taut_waypoints
 
 
 def test_taut_waypoints_keep_line_of_sight_and_optimal_length(dataset_path):
@@ -50,9 +50,9 @@ def test_an_oracle_does_not_know_the_pipeline_that_calls_it():
     import sys
 
     code = ("import sys, numpy as np, mmp_astar\n"
-            "from mmp_astar.oracles import OracleLLM\n"
+            "from mmp_astar.guidance.oracles import OracleLLM\n"
             "scene = mmp_astar.Scene.from_array(np.zeros((12, 12), bool))\n"
             "p = OracleLLM('displaced', 0.5).propose(scene, (1, 1), (10, 9))\n"
-            "print(type(p).__module__, 'mmp_astar.pipeline' in sys.modules)\n")
+            "print(type(p).__module__, 'mmp_astar.guidance.planner' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
-    assert out.split() == ["mmp_astar.stages", "False"]
+    assert out.split() == ["mmp_astar.guidance.stages", "False"]

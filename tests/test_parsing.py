@@ -10,14 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mmp_astar.errors import InputError, ModelOutputError
-from mmp_astar.parsing import (
-    parse_llm_waypoints,
-    parse_vlm_selection,
-    round_half_away,
-    select_waypoints,
-    validate_waypoints,
-)
-from mmp_astar.prompts import LLM_VARIANTS, render_llm_prompt
+from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, round_half_away, select_waypoints, validate_waypoints
+from mmp_astar.guidance.prompts import LLM_VARIANTS, render_llm_prompt
 
 # ----------------------------------------------------------------- LLM corpus
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from mmp_astar.errors import InputError, ModelOutputError
-from mmp_astar.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
+from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
 
 
 # ------------------------------------------------------------------ LLM replies

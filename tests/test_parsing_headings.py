@@ -11,7 +11,7 @@ heading read a little wrongly (the next heading's goal borrowed, a two-pair
 import pytest
 
 from mmp_astar.errors import ModelOutputError
-from mmp_astar.parsing import parse_llm_waypoints
+from mmp_astar.guidance.parsing import parse_llm_waypoints
 
 START, GOAL = (2, 2), (17, 9)
 OTHERS = [("demonstration 1", (6, 6), (44, 24)), ("demonstration 2", (5, 15), (45, 16))]

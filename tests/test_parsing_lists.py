@@ -8,7 +8,7 @@ one, a nested list taken apart, a cut-off echo not named as such).
 import pytest
 
 from mmp_astar.errors import ModelOutputError
-from mmp_astar.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
+from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
 
 NOT_OURS = "starts not at this query's start and ends not at its goal"
 

@@ -15,9 +15,13 @@ import pytest
 from PIL import Image
 
 import mmp_astar
-from mmp_astar.pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.planner import Planner
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
+from mmp_astar.bench.datasets import load_dataset
+from mmp_astar.bench.query import path_valid
+from mmp_astar.guidance.llm import GivenWaypoints
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
@@ -144,7 +148,7 @@ def test_vlm_failure_keeps_all_llm_waypoints(demo):
 
 def test_methods_and_alpha_rules(demo):
     start, goal, _ = demo.queries[0]
-    given = mmp_astar.pipeline.GivenWaypoints([(14, 12), (40, 10)])
+    given = GivenWaypoints([(14, 12), (40, 10)])
     llm = Planner(method="llm-astar", llm=given).plan(demo, start, goal)
     assert llm.alpha == 1.0 and llm.vlm_selected is None
     direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=1.0)
@@ -319,18 +323,17 @@ def test_offline_mmp_beats_astar_on_most_generated_complexity_queries(tmp_path):
     (levels 1-5, up to ~12 barrier clusters): fewer operations than A* on the
     large majority of queries (measured 0.93 with 20 per level, seed 0), every
     path collision-free."""
-    from mmp_astar import bench
-    from mmp_astar.datasets import generate
+    from mmp_astar.bench.generate import generate
 
     generate("complexity", 6, 0, tmp_path / "c")
-    items = bench.load_dataset(str(tmp_path / "c"))
+    items = load_dataset(str(tmp_path / "c"))
     assert len(items) == 30 and {it.scene.width for it in items} == {101}
     planner = Planner(method="mmp-astar", alpha=0.7)  # offline defaults
     fewer = 0
     for it in items:
         r = planner.plan(it.scene, it.start, it.goal)
         a = mmp_astar.search(it.scene.grid, it.start, it.goal)
-        assert r.search.found and bench.path_valid(it.scene, r.search.path)
+        assert r.search.found and path_valid(it.scene, r.search.path)
         fewer += r.search.operations < a.operations
     share = fewer / len(items)
     print(f"share of queries with fewer operations than A*: {share:.2f}")

@@ -12,10 +12,11 @@ import json
 import pytest
 
 from mmp_astar.errors import InputError, ModelOutputError
-from mmp_astar.offline import CoarseGuide
-from mmp_astar.pipeline import (ClearanceVLM, CoarseLLM, GivenWaypoints, NoLLM, NoVLM, PlanResult, Planner,
-                                for_method)
-from mmp_astar.stages import Proposal, Selection
+from mmp_astar.guidance.offline.coarse import CoarseGuide
+from mmp_astar.guidance.vlm import ClearanceVLM, NoVLM
+from mmp_astar.guidance.llm import CoarseLLM, GivenWaypoints, NoLLM
+from mmp_astar.guidance.planner import PlanResult, Planner, for_method
+from mmp_astar.guidance.stages import Proposal, Selection
 from reference_search import blocked_cells, reference_search, schedule_weight
 
 START, GOAL = (2, 2), (17, 9)

@@ -11,9 +11,11 @@ import threading
 import pytest
 
 from mmp_astar.errors import CacheMiss, InputError, ModelOutputError, PromptTooLarge
-from mmp_astar.pipeline import (DEFAULT_ALPHA, ClearanceVLM, CoarseLLM, Endpoint, ModelLLM, ModelVLM, NoLLM,
-                                NoVLM, Planner, check_endpoint, make_llm_stage, make_vlm_stage)
-from mmp_astar.prompts import estimate_tokens, render_llm_prompt
+from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner, check_endpoint
+from mmp_astar.guidance.vlm import ClearanceVLM, ModelVLM, NoVLM
+from mmp_astar.guidance.llm import CoarseLLM, ModelLLM, NoLLM
+from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.prompts import estimate_tokens, render_llm_prompt
 from model_server import FakeModelServer, chat_reply
 
 START, GOAL = (2, 2), (17, 9)
@@ -95,7 +97,7 @@ def test_a_compat_planner_refuses_a_map_loaded_without_compat(wall_scene):
 
 
 def test_compat_fallbacks_and_filter_are_named(wall_scene_compat):
-    from mmp_astar.stages import Proposal
+    from mmp_astar.guidance.stages import Proposal
 
     scene = wall_scene_compat
 
@@ -137,7 +139,7 @@ def test_spec_names_pick_the_stage():
     assert type(make_llm_stage(None)) is CoarseLLM and type(make_llm_stage(" none ")) is NoLLM
     assert type(make_vlm_stage(None)) is ClearanceVLM and type(make_vlm_stage("none")) is NoVLM
     oracle = make_llm_stage("oracle:exact:1")
-    assert type(oracle).__module__ == "mmp_astar.oracles"
+    assert type(oracle).__module__ == "mmp_astar.guidance.oracles"
     with pytest.raises(InputError):
         make_llm_stage("oracle:nonsense")
 
@@ -187,7 +189,7 @@ def test_a_cache_answers_the_second_call_and_replay_reads_it_only(wall_scene, tm
 
 
 def test_replay_of_a_known_provider_keeps_its_name_and_needs_no_key(tmp_path, monkeypatch):
-    from mmp_astar.cache import ResponseCache
+    from mmp_astar.guidance.cache import ResponseCache
 
     monkeypatch.delenv("OPENAI_API_KEY", raising=False)
     ResponseCache(str(tmp_path / "c.sqlite")).close()
@@ -284,7 +286,7 @@ def test_a_reply_cut_at_the_token_limit_says_so_when_it_holds_no_list(wall_scene
 def test_a_tasks_cache_answers_in_its_mode(wall_scene):
     """A Dask task's clients use runner.TaskCache (Endpoint.cache): new replies
     are recorded to travel back; replay answers from the handed-over replies only."""
-    from mmp_astar.runner import TaskCache
+    from mmp_astar.bench.tasks import TaskCache
 
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
         task = TaskCache()
@@ -303,7 +305,7 @@ def test_a_tasks_cache_answers_in_its_mode(wall_scene):
 
 
 def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
-    from mmp_astar.client import ClientSettings
+    from mmp_astar.guidance.client import ClientSettings
 
     cache, warm = str(tmp_path / "c.sqlite"), ClientSettings(temperature=0.5)
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:

@@ -15,18 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mmp_astar.errors import InputError
-from mmp_astar.parsing import parse_llm_waypoints
-from mmp_astar.prompts import (
-    LLM_VARIANTS,
-    barrier_text,
-    demonstrations,
-    estimate_tokens,
-    extract_runs,
-    load_template,
-    prompts_dir,
-    render_llm_prompt,
-    render_vlm_prompt,
-)
+from mmp_astar.guidance.parsing import parse_llm_waypoints
+from mmp_astar.guidance.prompts import LLM_VARIANTS, barrier_text, demonstrations, estimate_tokens, extract_runs, load_template, prompts_dir, render_llm_prompt, render_vlm_prompt
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -17,8 +17,8 @@ from hypothesis import strategies as st
 from mmp_astar import render
 from mmp_astar.errors import InputError, MMPError, ModelOutputError
 from mmp_astar.maps import Scene
-from mmp_astar.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
-from mmp_astar.prompts import barrier_text, extract_runs
+from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
+from mmp_astar.guidance.prompts import barrier_text, extract_runs
 
 FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

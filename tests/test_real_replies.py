@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from mmp_astar.cli import select_query
+from mmp_astar.cli.main import select_query
 from mmp_astar.errors import ModelOutputError
-from mmp_astar.parsing import parse_llm_waypoints
-from mmp_astar.prompts import render_llm_prompt
+from mmp_astar.guidance.parsing import parse_llm_waypoints
+from mmp_astar.guidance.prompts import render_llm_prompt
 
 REPO = Path(__file__).resolve().parents[1]
 RECORDED = json.loads((REPO / "tests" / "data" / "gemma3_270m_replies.json").read_text(encoding="utf-8"))["replies"]

@@ -8,8 +8,9 @@ names, so it checks the cells, not the layout.
 import math
 
 import pytest
+from mmp_astar.bench.metrics import summarize
+from mmp_astar.bench.reports import _pct, report_markdown
 
-from mmp_astar import bench
 
 
 def row(group, query, method, ops, storage, length, valid):
@@ -41,7 +42,7 @@ def tables(md):
 
 
 def test_every_cell_of_the_report_by_hand():
-    md = bench.report_markdown(bench.summarize(ROWS), title="Run", command="mmp bench x", machine="2 cores")
+    md = report_markdown(summarize(ROWS), title="Run", command="mmp bench x", machine="2 cores")
     assert md.startswith("# Run\n\nCommand: `mmp bench x`\n\nMachine: 2 cores\n\nCompat mode: off (")
     t = tables(md)
     overall = {r["method"]: r for r in t["Overall"]}
@@ -69,10 +70,10 @@ def test_every_cell_of_the_report_by_hand():
 
 
 def test_the_compat_mode_is_named():
-    md = bench.report_markdown(bench.summarize(ROWS), title="t", command="c", machine="m", compat="llm-astar")
+    md = report_markdown(summarize(ROWS), title="t", command="c", machine="m", compat="llm-astar")
     assert "\nCompat mode: llm-astar (SPEC section 5; off = our one cell model)\n" in md
 
 
 @pytest.mark.parametrize("value,shown", [(None, "n/a"), (0.0, "0.0"), (99.95, "100.0"), (12.345, "12.3")])
 def test_percentages_have_one_decimal(value, shown):
-    assert bench._pct(value) == shown
+    assert _pct(value) == shown

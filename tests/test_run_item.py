@@ -1,6 +1,6 @@
 """One query, every method: what each row of results.jsonl says (SPEC section 10).
 
-``bench.run_item`` turns one guidance (the model stages' answer) into one row
+``run_item`` turns one guidance (the model stages' answer) into one row
 per method. The guidance is written out here by hand, so the test knows which
 waypoints each method must search with; every row is then checked field by
 field against the plain re-implementation in ``reference_search.py`` (counts,
@@ -12,9 +12,12 @@ import math
 
 import pytest
 
-from mmp_astar import _core, bench
-from mmp_astar.pipeline import PlanResult
+from mmp_astar import _core
+from mmp_astar.guidance.planner import PlanResult
 from reference_search import blocked_cells, reference_search, schedule_weight
+from mmp_astar.bench.datasets import Item
+from mmp_astar.bench.methods import parse_methods
+from mmp_astar.bench.query import run_item
 
 START, GOAL = (2, 2), (17, 9)
 LLM_WPS = [(5, 10), (10, 10), (12, 2)]    # all free; (5, 10) -> (10, 10) runs through the gap
@@ -46,7 +49,7 @@ class HandGuide:
 
 
 def item_of(scene):
-    return bench.Item("g", "q", scene, START, GOAL, qid="g/q", map_id="g/map")
+    return Item("g", "q", scene, START, GOAL, qid="g/q", map_id="g/map")
 
 
 def polyline_length(points):
@@ -54,10 +57,10 @@ def polyline_length(points):
 
 
 def test_every_row_of_one_query(scene):
-    methods = bench.parse_methods("astar,llm-astar,mmp-astar@0.5/per-switch,mmp-astar@0.5,wastar:1.5,"
+    methods = parse_methods("astar,llm-astar,mmp-astar@0.5/per-switch,mmp-astar@0.5,wastar:1.5,"
                                   "llm-only,llm-vlm-only", alpha=0.7, sweep=False)
     planner = HandGuide(guidance())
-    rows = {r["method"]: r for r in bench.run_item(item_of(scene), methods, planner, {"diagonal": "always"})}
+    rows = {r["method"]: r for r in run_item(item_of(scene), methods, planner, {"diagonal": "always"})}
     assert planner.calls == [("wall.json", START, GOAL)]  # one guidance serves every method
     assert list(rows) == ["astar", "llm-astar", "mmp-astar@0.5/per-switch", "mmp-astar@0.5", "wastar:1.5",
                           "llm-only", "llm-vlm-only"]
@@ -110,8 +113,8 @@ def test_every_row_of_one_query(scene):
 
 
 def test_without_a_vlm_the_vlm_polyline_is_the_llms(scene):
-    methods = bench.parse_methods("llm-only,llm-vlm-only,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
-    rows = bench.run_item(item_of(scene), methods, HandGuide(guidance(vlm_selected=None, fallbacks=())),
+    methods = parse_methods("llm-only,llm-vlm-only,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
+    rows = run_item(item_of(scene), methods, HandGuide(guidance(vlm_selected=None, fallbacks=())),
                           {"diagonal": "always"})
     assert rows[0]["length"] == rows[1]["length"] == pytest.approx(polyline_length([START, *LLM_WPS, GOAL]))
     ref = reference_search(blocked_cells(scene), START, GOAL, LLM_WPS, 0.5)
@@ -119,10 +122,10 @@ def test_without_a_vlm_the_vlm_polyline_is_the_llms(scene):
 
 
 def test_each_guide_setting_gets_its_own_guidance(scene):
-    methods = bench.parse_methods("astar,llm-astar,llm-astar/wp2,mmp-astar/per-switch/wp2", alpha=0.5, sweep=False)
+    methods = parse_methods("astar,llm-astar,llm-astar/wp2,mmp-astar/per-switch/wp2", alpha=0.5, sweep=False)
     default, two = HandGuide(guidance()), HandGuide(guidance(vlm_selected=[(12, 2)]))
     two.answer.search_waypoints = [(12, 2)]
-    rows = bench.run_item(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
+    rows = run_item(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
     assert len(default.calls) == len(two.calls) == 1
     blocked = blocked_cells(scene)
     assert rows[1]["operations"] == reference_search(blocked, START, GOAL, LLM_WPS, 1.0)["operations"]
@@ -135,8 +138,8 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
     # (9, 4) is on the wall: the target list drops it (SPEC section 5).
     answer = guidance()
     answer.search_waypoints = [(9, 4), (12, 2)]
-    methods = bench.parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
-    rows = bench.run_item(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
+    methods = parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
+    rows = run_item(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
     blocked = blocked_cells(scene)
     ref = reference_search(blocked, START, GOAL, [(12, 2)], 0.5, diagonal="no-corner-cut")
     assert (rows[1]["operations"], rows[1]["waypoints"], rows[1]["valid"]) == (ref["operations"], 1, True)
@@ -145,10 +148,10 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
 
 
 def test_compat_is_recorded_and_left_out_of_plain_a_star(scene):
-    methods = bench.parse_methods("astar,wastar:2", alpha=0.7, sweep=False)
-    with_compat = bench.run_item(item_of(scene), methods, HandGuide(guidance()),
+    methods = parse_methods("astar,wastar:2", alpha=0.7, sweep=False)
+    with_compat = run_item(item_of(scene), methods, HandGuide(guidance()),
                                  {"diagonal": "always", "compat": "llm-astar"})
-    without = bench.run_item(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
+    without = run_item(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
     assert [r["compat"] for r in with_compat] == ["llm-astar", "llm-astar"]
     assert [r["operations"] for r in with_compat] == [r["operations"] for r in without]
 
@@ -174,8 +177,8 @@ def test_a_wrong_answer_from_the_search_is_reported_invalid(scene, monkeypatch):
             fields = {k: getattr(r, k) for k in ("found", "length", "operations", "storage", "expansions",
                                                  "waypoints")}
             return type("Result", (), {**fields, "path": path, "wall_time_s": 0.5})()
-        monkeypatch.setattr(bench._core, "search_grid", fake)
-        [row] = bench.run_item(item_of(scene), bench.parse_methods("astar", alpha=0.7, sweep=False), None,
+        monkeypatch.setattr(_core, "search_grid", fake)
+        [row] = run_item(item_of(scene), parse_methods("astar", alpha=0.7, sweep=False), None,
                                {"diagonal": diagonal})
         assert (row["found"], row["valid"], row["search_ms"]) == (True, valid, 500.0), why
 
@@ -191,8 +194,8 @@ def test_an_unreachable_goal(tmp_path):
                                 "horizontal_barriers": [[5, 5, 7], [7, 5, 7]], "vertical_barriers": [[5, 5, 7],
                                                                                                      [7, 5, 7]]}))
     boxed = load_maps(str(path))[0]
-    item = bench.Item("g", "q", boxed, (1, 1), (6, 6), qid="g/q", map_id="m")
-    [row] = bench.run_item(item, bench.parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": "always"})
+    item = Item("g", "q", boxed, (1, 1), (6, 6), qid="g/q", map_id="m")
+    [row] = run_item(item, parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": "always"})
     assert (row["found"], row["valid"], row["length"], row["waypoints"]) == (False, False, "", 0)
     assert row["operations"] == reference_search(blocked_cells(boxed), (1, 1), (6, 6))["operations"]
 
@@ -202,12 +205,12 @@ def test_an_unreachable_goal(tmp_path):
 def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
     answer = guidance()
     answer.timings = dict(timings)
-    rows = bench.run_item(item_of(scene), bench.parse_methods("llm-astar,mmp-astar,llm-only", alpha=0.7,
+    rows = run_item(item_of(scene), parse_methods("llm-astar,mmp-astar,llm-only", alpha=0.7,
                                                               sweep=False), HandGuide(answer), {"diagonal": "always"})
     assert [r["model_ms"] for r in rows] == [llm_ms, mmp_ms, mmp_ms]
 
 
 def test_without_a_diagonal_option_the_search_and_the_check_both_allow_diagonals(scene):
-    [row] = bench.run_item(item_of(scene), bench.parse_methods("astar", alpha=0.7, sweep=False), None, {})
+    [row] = run_item(item_of(scene), parse_methods("astar", alpha=0.7, sweep=False), None, {})
     ref = reference_search(blocked_cells(scene), START, GOAL)
     assert (row["valid"], row["operations"], row["length"]) == (True, ref["operations"], pytest.approx(ref["length"]))

@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 
 from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
+from mmp_astar.bench.datasets import load_dataset
+from mmp_astar.bench.methods import parse_methods
 
 if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
     import distributed  # in CI the dask extra is part of the set-up: a skip would hide every test here
@@ -250,8 +252,7 @@ def test_the_key_never_travels(tmp_path, dataset):
         assert not any(p in data for p in pieces), f
     assert not any(p.decode() in proc.stdout + proc.stderr for p in pieces)
     # What Dask would send and bring back: the tasks and results, pickled.
-    from mmp_astar import bench
-    from mmp_astar.runner import PlannerSpec, QueryTask, run_task
+    from mmp_astar.bench.tasks import PlannerSpec, QueryTask, run_task
 
     os.environ["MMP_CANARY_KEY"] = CANARY
     try:
@@ -259,8 +260,8 @@ def test_the_key_never_travels(tmp_path, dataset):
             spec = PlannerSpec(llm="custom:fake", vlm="custom:fake", llm_base_url=model.server.base_url,
                                vlm_base_url=model.server.base_url, llm_key_env="MMP_CANARY_KEY",
                                vlm_key_env="MMP_CANARY_KEY")
-            methods = bench.parse_methods("astar,mmp-astar", alpha=0.7, sweep=False)
-            item = bench.load_dataset(str(dataset))[0]
+            methods = parse_methods("astar,mmp-astar", alpha=0.7, sweep=False)
+            item = load_dataset(str(dataset))[0]
             task = QueryTask.of(item, methods, {}, spec)
             result = run_task(task)
             assert result.new_replies and model.auth[0] == f"Bearer {CANARY}"

@@ -193,7 +193,8 @@ def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
     """With waypoints (without them alpha cannot matter): alpha 1 is LLM-A*
     (the independent reference at alpha 1, and the llm-astar planner), and a
     decaying alpha gives another search on some queries."""
-    from mmp_astar.pipeline import GivenWaypoints, Planner
+    from mmp_astar.guidance.llm import GivenWaypoints
+    from mmp_astar.guidance.planner import Planner
 
     scene = mmp_astar.load_map(str(dataset_path), 10)
     blocked = blocked_cells(scene)

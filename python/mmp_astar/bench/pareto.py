@@ -26,7 +26,7 @@ import io
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
-from .files import atomic_write_bytes
+from ..files import atomic_write_bytes
 
 EFFORTS = {"ops": ("ops_total_geo", "ops + guide"), "storage": ("storage_geo", "storage"),
            # ops + guide + the guide's one-off map build shared by this run's queries on the map:

@@ -22,8 +22,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence
 
-from .errors import InputError, MMPError
-from .files import _open_no_link, atomic_write_text, fsync_dir, open_append, open_regular, read_regular_file
+from ..errors import InputError, MMPError
+from ..files import (
+    _open_no_link,
+    atomic_write_text,
+    fsync_dir,
+    open_append,
+    open_regular,
+    read_regular_file,
+)
 
 RESULTS_FILE = "results.jsonl"
 RUN_FILE = "run.json"

@@ -82,8 +82,8 @@ from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from . import _core
-from .errors import InputError, MMPError
+from .. import _core
+from ..errors import InputError, MMPError
 
 GENERATOR_VERSION = 1
 KINDS = ("complexity", "scale", "irregular")
@@ -910,7 +910,7 @@ def _merge_into(tmp: Path, target: Path, groups) -> None:
 
 
 def _write(out: Path, kind: str, per_level: int, seed: int) -> dict:
-    from .files import atomic_write_text, fsync_dir
+    from ..files import atomic_write_text, fsync_dir
 
     target = out.resolve()
     parent = target.parent
@@ -969,7 +969,7 @@ def random_barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n
     experiments (bench/bench_offline_guides.py) and tests use it."""
     import numpy as np
 
-    from .search import search as _search
+    from ..search import search as _search
 
     rng = np.random.default_rng(seed)
     out = []

@@ -27,11 +27,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Tuple
 
-from . import _core
-from .errors import InputError, ModelError
+from .. import _core
+from ..errors import InputError, ModelError
+from .factories import make_llm_stage, make_vlm_stage
+from .llm import NoLLM
 from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
+from .vlm import NoVLM
 
 Point = Tuple[int, int]
 
@@ -107,255 +110,6 @@ class PlanResult:
         }
 
 
-# ----------------------------------------------------------------- LLM slot
-
-
-class NoLLM:
-    name = "none"
-
-    def propose(self, scene, start, goal) -> Proposal:
-        return Proposal([], note="no LLM")
-
-
-class GivenWaypoints:
-    """Waypoints given by the user (``--waypoints``) in the LLM slot."""
-
-    name = "given"
-
-    def __init__(self, waypoints: Sequence[Point]):
-        self.points = [tuple(p) for p in waypoints]
-
-    def propose(self, scene, start, goal) -> Proposal:
-        # A user's coordinates outside the map are a mistake to report, not
-        # model noise to drop (blocked ones are still dropped, as the search does).
-        for i, (x, y) in enumerate(self.points, 1):
-            if not (0 <= x < scene.width and 0 <= y < scene.height):
-                raise InputError(f"waypoint {i} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
-        return Proposal(list(self.points), note="waypoints given by the user")
-
-
-class CoarseLLM:
-    """Offline LLM stand-in: waypoints from a search on a coarse abstraction.
-
-    ``guide`` shares one CoarseGuide (and its per-map abstractions) between
-    stages; ``max_waypoints`` overrides the guide's waypoint count."""
-
-    name = "coarse"
-
-    def __init__(self, guide=None, *, max_waypoints: Optional[int] = None, **options):
-        from .offline import CoarseGuide
-
-        self.guide = guide if guide is not None else CoarseGuide(**options)
-        self.max_waypoints = max_waypoints
-
-    def propose(self, scene, start, goal) -> Proposal:
-        g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
-        return Proposal([tuple(p) for p in g.waypoints], guide_operations=int(g.operations),
-                        guide_build_operations=int(g.build_operations), note=g.note)
-
-
-# The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
-# LLM: the barrier text of a 1000 x 1000 random map is about a million, which a
-# paid endpoint would bill before refusing it. The paper's largest maps (240 x
-# 400) need a few thousand.
-MAX_PROMPT_TOKENS = 32000
-
-# The most candidate waypoints taken from one LLM reply: every later stage
-# (validation, the VLM's numbered stars and its prompt, the search's target
-# list) grows with them, and a 200,000-point reply kept the VLM stage drawing
-# for 177 s, past --timeout. The paper's replies hold a handful; the coarse
-# guide finds a few dozen turning points on the largest maps. The first ones
-# are kept (the path's start), with a note, rather than failing the reply:
-# they are what the model proposed first and still guide the search.
-MAX_LLM_WAYPOINTS = 64
-
-
-class ModelLLM:
-    """An LLM behind an OpenAI-compatible endpoint."""
-
-    def __init__(self, client, *, prompt: str = "standard", include_size: bool = False,
-                 token_budget: Optional[int] = None, name: Optional[str] = None,
-                 max_prompt_tokens: int = MAX_PROMPT_TOKENS):
-        self.client = client
-        self.prompt = prompt
-        self.include_size = include_size
-        self.token_budget = token_budget
-        self.max_prompt_tokens = max_prompt_tokens
-        self.name = name or f"{client.provider}:{client.model}"
-
-    def propose(self, scene, start, goal) -> Proposal:
-        from .errors import PromptTooLarge
-        from .parsing import parse_llm_waypoints
-        from .prompts import estimate_tokens, render_llm_prompt
-
-        prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size,
-                                   token_budget=self.token_budget)
-        tokens = estimate_tokens(prompt.text)
-        if tokens > self.max_prompt_tokens:
-            raise PromptTooLarge(f"the prompt is about {tokens} tokens, over the budget of "
-                                 f"{self.max_prompt_tokens}; the LLM was not called")
-        res = self.client.complete(prompt.text)
-        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
-                 "cached": res.cached, "finish_reason": res.finish_reason}
-        try:
-            # What the prompt showed (worked examples, barrier lists) is never the answer.
-            parsed = parse_llm_waypoints(res.text, start=start, goal=goal, prompt_lists=prompt.prompt_lists,
-                                         other_queries=prompt.other_queries, finish_reason=res.finish_reason)
-        except ModelError as exc:
-            exc.reply = res.text  # keep the reply for the record
-            exc.usage = usage
-            raise
-        notes = list(prompt.barriers.notes)
-        if res.finish_reason == "length":
-            notes.append("reply cut at the token limit")
-        if parsed.truncated:
-            notes.append("the path list was cut off; its complete points were kept")
-        if parsed.rounded:
-            notes.append("non-integer coordinates rounded to cells")
-        points = [tuple(p) for p in parsed.points[:MAX_LLM_WAYPOINTS]]
-        if len(parsed.points) > MAX_LLM_WAYPOINTS:
-            notes.append(f"LLM proposed {len(parsed.points)} points; the first {MAX_LLM_WAYPOINTS} kept")
-        # Refused lists are recorded point by point in the result: as bounded.
-        refused = [(tuple(p), f"reply list refused: {why}") for cells, why in parsed.rejected for p in cells]
-        if len(refused) > MAX_LLM_WAYPOINTS:
-            notes.append(f"{len(refused)} points of refused lists; the first {MAX_LLM_WAYPOINTS} recorded")
-        return Proposal(points, reply=res.text, usage=usage, note="; ".join(notes),
-                        rejected=refused[:MAX_LLM_WAYPOINTS])
-
-
-# ----------------------------------------------------------------- VLM slot
-
-
-class NoVLM:
-    name = "none"
-
-    def select(self, scene, start, goal, candidates) -> Selection:
-        return Selection(list(range(1, len(candidates) + 1)), note="no VLM: all kept")
-
-
-class ClearanceVLM:
-    """Offline VLM stand-in: the paper's VLM rules measured on the grid."""
-
-    name = "clearance"
-
-    def __init__(self, **options):
-        from .offline import ClearanceFilter
-
-        self.filter = ClearanceFilter(**options)
-
-    def select(self, scene, start, goal, candidates) -> Selection:
-        r = self.filter.select(scene, start, goal, list(candidates))
-        return Selection(list(r.selected_ids), note=r.note)
-
-
-class ModelVLM:
-    """A vision-language model behind an OpenAI-compatible endpoint."""
-
-    def __init__(self, client, *, size: int = 768, name: Optional[str] = None):
-        self.client = client
-        self.size = size
-        self.name = name or f"{client.provider}:{client.model}"
-
-    def select(self, scene, start, goal, candidates) -> Selection:
-        from .parsing import parse_vlm_selection
-        from .prompts import render_vlm_prompt
-        from .render import to_png_bytes, vlm_images
-
-        clean, marked = vlm_images(scene, start, goal, candidates, size=self.size)
-        res = self.client.vlm_select(render_vlm_prompt(len(candidates)), to_png_bytes(clean),
-                                     to_png_bytes(marked))
-        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
-                 "cached": res.cached}
-        try:
-            sel = parse_vlm_selection(res.text, len(candidates))
-        except ModelError as exc:
-            exc.reply = res.text
-            exc.usage = usage  # a refused reply was still paid for
-            raise
-        note = f"ignored ids {sel.ignored}" if sel.ignored else ""
-        return Selection(list(sel.ids), reply=res.text, usage=usage, note=note)
-
-
-# ----------------------------------------------------------------- factories
-
-
-@dataclass
-class Endpoint:
-    """How to reach model endpoints: base URL override, key variable, cache."""
-
-    base_url: Optional[str] = None
-    api_key_env: Optional[str] = None
-    cache_path: Optional[str] = None   # None or "off": no cache
-    cache_mode: str = "rw"
-    settings: Any = None               # client.ClientSettings
-    # Instead of opening cache_path: a cache object with get/put and
-    # in_mode(mode) (a Dask task's replies, runner.TaskCache).
-    cache: Any = None
-    limiter: Any = None                # bounds requests in flight (see ChatClient)
-
-
-def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm"):
-    from .cache import ResponseCache
-    from .client import PRESETS, ChatClient, ClientSettings, parse_model_spec
-
-    settings = endpoint.settings or ClientSettings()
-    cache = None
-    mode = "replay" if replay else endpoint.cache_mode
-    if endpoint.cache is not None:
-        cache = endpoint.cache.in_mode(mode)
-    elif endpoint.cache_path and endpoint.cache_path != "off":
-        cache = ResponseCache(endpoint.cache_path, mode=mode)
-    elif replay:
-        raise InputError("replay needs a response cache: give --cache PATH")
-    if replay:
-        # Answers come only from the cache: no key, no network.
-        # The base URL is still named: it is part of every cache key, so replay
-        # finds the replies recorded from that endpoint and no other.
-        ms = parse_model_spec(spec)
-        preset = PRESETS.get(ms.provider)
-        base = endpoint.base_url or (preset.base_url if preset else None)
-        if base is None:
-            raise InputError(
-                f"{flag} replay:{spec}: provider {ms.provider!r} has no preset base URL; give the one its "
-                f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint")
-        return ChatClient(base_url=base, model=ms.model, provider=ms.provider, settings=settings, cache=cache)
-    return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
-                                settings=settings, cache=cache, limiter=endpoint.limiter)
-
-
-def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):
-    """The client for ``PROVIDER:MODEL`` or ``replay:PROVIDER:MODEL``."""
-    replay = spec.startswith("replay:")
-    model_spec = spec[len("replay:"):] if replay else spec
-    if ":" not in model_spec:
-        raise InputError(f"{flag} {spec!r}: use {offline}, none, replay:PROVIDER:MODEL or PROVIDER:MODEL")
-    return _client(model_spec, endpoint, replay=replay, flag=flag)
-
-
-def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prompt: str = "standard",
-                   include_size: bool = False, token_budget: Optional[int] = None):
-    spec = (spec or "coarse").strip()
-    if spec == "coarse":
-        return CoarseLLM()
-    if spec == "none":
-        return NoLLM()
-    if spec.startswith("oracle:"):
-        from .oracles import parse_oracle_spec
-
-        return parse_oracle_spec(spec)
-    return ModelLLM(_model_client(spec, endpoint, "--llm", "coarse"), prompt=prompt,
-                    include_size=include_size, token_budget=token_budget, name=spec)
-
-
-def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768):
-    spec = (spec or "clearance").strip()
-    if spec == "clearance":
-        return ClearanceVLM()
-    if spec == "none":
-        return NoVLM()
-    return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)
-
-
 # ----------------------------------------------------------------- planner
 
 
@@ -425,8 +179,8 @@ class Planner:
         """The model stages only: a PlanResult whose ``search`` is still None and
         whose ``search_waypoints`` are what the search will get (the benchmark
         runs several searches on one guidance)."""
+        from ..search import check_compat, llm_astar_waypoints
         from .parsing import validate_waypoints
-        from .search import check_compat, llm_astar_waypoints
 
         check_compat(scene, self.compat)
         start = check_endpoint(scene, start, "start")

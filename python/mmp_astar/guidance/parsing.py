@@ -34,7 +34,7 @@ from typing import Any, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .errors import InputError, ModelOutputError
+from ..errors import InputError, ModelOutputError
 
 Point = Tuple[int, int]
 

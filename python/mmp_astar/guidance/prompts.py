@@ -35,7 +35,7 @@ from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
-from .errors import InputError, TemplateError
+from ..errors import InputError, TemplateError
 
 __all__ = [
     "LLM_VARIANTS",
@@ -64,12 +64,13 @@ _VLM_FIELDS = {"num_waypoints", "goal_id"}
 
 def prompts_dir() -> Path:
     """The folder holding the templates: beside the module when installed, else the repo's ``prompts/``."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "prompts", here.parent.parent / "prompts"):
+    package = Path(__file__).resolve().parents[1]   # mmp_astar/ (the wheel installs prompts/ there)
+    installed, repo = package / "prompts", package.parents[1] / "prompts"
+    for candidate in (installed, repo):
         if (candidate / LLM_VARIANTS["standard"]).is_file():
             return candidate
     raise TemplateError(
-        f"prompt templates not found (looked in {here / 'prompts'} and {here.parent.parent / 'prompts'}); "
+        f"prompt templates not found (looked in {installed} and {repo}); "
         "reinstall the package"
     )
 

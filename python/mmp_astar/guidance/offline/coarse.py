@@ -1,12 +1,7 @@
-"""Offline stand-ins for the two model stages: ``coarse`` (LLM) and ``clearance`` (VLM).
+"""The offline LLM stand-in ``coarse``: waypoints from a search on a coarse
+abstraction of the grid (deterministic, no network, no key; docs/design.md section 8).
 
-Both are deterministic, need no network and no key, and work on the grid
-alone (SPEC section 8). They accept a Scene-like object (anything with an
-``occupancy`` bool array [y, x], True = blocked, and optionally a ``grid``)
-or a bare bool array, and raise ``InputError`` for a start or goal outside
-the map or on a blocked cell.
-
-``CoarseGuide`` (LLM stand-in)
+``CoarseGuide``
     Abstracts the map into blocks of ``block`` x ``block`` cells. A block
     whose free cells fall apart into several pieces (a wall through it) gives
     one abstract node per piece: the nodes are (block, component) pairs, the
@@ -43,45 +38,8 @@ the map or on a blocked cell.
     int8 clearance, strip-sized temporaries), 10 held afterwards
     (``bench/bench_guide_memory.py``).
 
-``ClearanceFilter`` (VLM stand-in)
-    Keeps a candidate when, measured on the grid, (1) its wall clearance is at
-    least ``min_clearance`` cells (default 0: any free cell; exact Euclidean distance from the cell
-    centre to the nearest blocked cell centre or the map edge, minus one: the
-    number of free cells between the point and the wall; 0.0 next to a wall),
-    (2) it is not in a dead end, and (3) with ``check_segments`` (default off)
-    the straight segment from the previous kept point (the start for the
-    first one) is free (``segment_free``).
-
-    Dead end, precisely: take the square window of Chebyshev radius R
-    (``dead_end_radius``, default 6) around the candidate and the free cells
-    connected to it inside the window (the search's moves). Its exits are the
-    cells of that region with a legal move to a free cell outside the window.
-    The candidate is in a dead end when there is no exit, or when all exits
-    fit in a span of fewer than R cells (bounding box): the only way out is one
-    narrow mouth, so a route through the candidate must come back out the way
-    it went in (closed end of a corridor, a U pocket, a room with one door).
-    Open space by a wall or a corner, or a corridor open at both ends, has
-    exits on two or more sides of the window and passes. If the start or the
-    goal lies in the region, the pocket is where the query has to go and the
-    candidate passes. The test is local (what fits in the window), like a look
-    at the picture; cost: one flood of at most (2R + 1)^2 cells.
-
-Why every turning point, unfiltered (the measurement behind the defaults)
-    Under the paper's per-switch weight ``alpha^k`` every waypoint reached
-    weakens the pull by alpha, so many waypoints leave little for the run to
-    the goal: with that schedule the guide used to emit one waypoint only.
-    The pipeline's MMP-A* now uses the normalised schedule ``alpha^(k/n)``
-    (the whole list decays by alpha, however many waypoints), and then every
-    turning point pays: on the LLM-A* dataset and generated complexity and
-    scale sets, all turning points beat 1, 2 and 4 in operations at about the
-    same path length. The clearance filter's wall-clearance and straight-sight
-    rules rejected exactly the corners a taut route turns around (and, once
-    one was rejected, every later one, out of sight of the last kept point);
-    with them on, the guided search needed 20-77% more operations + guide
-    work. So both default off (min_clearance 0, check_segments False); its
-    dead-end test stays. docs/benchmarks.md ("Guidance
-    against weighted A*") has the runs; ``MEASURED`` below is the earlier,
-    one-waypoint measurement (per-switch schedule), kept for the record.
+Defaults: every turning point is emitted; docs/benchmarks.md ("Guidance against
+weighted A*") has the measurement behind that choice.
 """
 
 from __future__ import annotations
@@ -91,60 +49,20 @@ import heapq
 import math
 import threading
 from dataclasses import dataclass, field
-from typing import Dict, Iterable, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from . import _core
-from .errors import InputError
-from .search import DIAGONALS as _DIAGONALS
+from ... import _core
+from ...errors import InputError
+from .clearance import _turn_deg
+from .grid import Point, _chebyshev_gap, _check_diagonal, _check_free, _occupancy_of
 
-Point = Tuple[int, int]
-
-__all__ = [
-    "CoarseGuide",
-    "ClearanceFilter",
-    "GuideResult",
-    "SelectResult",
-    "clearance_at",
-    "MEASURED",
-]
+__all__ = ["CoarseGuide", "GuideResult"]
 
 # Filled from bench/bench_offline_guides.py before the decay schedules existed
 # (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
 # checked); the current defaults are measured in docs/benchmarks.md.
-MEASURED = """
-Command: .venv/bin/python bench/bench_offline_guides.py [--sweep] [--unfiltered]
-MMP-A* alpha 0.7 with coarse + clearance vs A* (reference mode, Euclidean, 8 moves).
-Maps: the LLM-A* dataset (100 maps 51x31, 1000 queries); 30 generated 100x60 maps
-with 16 random barriers (300 queries, seed 1); 6 generated 200x120 maps with 40
-barriers (60 queries, seed 2). share = queries with fewer operations than A*;
-ratio = median MMP-A* ops / A* ops; +guide = median (MMP-A* ops + guide ops) / A* ops.
-
-Defaults (block 6, max_waypoints 1, rep_clearance 1; filter min_clearance 1, R 6):
-  dataset   share 0.893  ratio 0.335  +guide 0.606   (0.94 waypoints kept per query)
-  100x60    share 0.700  ratio 0.771  +guide 0.915   (0.85 kept)
-  200x120   share 0.733  ratio 0.720  +guide 0.821   (0.88 kept)
-  alpha 0.9 (the authors' code): dataset 0.898 / 0.316 / 0.566, 100x60 0.710 /
-  0.718 / 0.864, 200x120 0.750 / 0.667 / 0.776.
-Every path collision-free, same reachability as A*; path length within 1% of A*'s.
-
-What the sweep showed (block 3/4/6/8 x max_waypoints 1/2/3/all x clearance 1/2; run
-with a nudge radius of 2 x block, which buys ~0.02 share for ~5% more guide work):
-  * More waypoints is worse on big maps, as the decay predicts: all turning
-    points (max 99) give share 0.52-0.57 and ratio ~0.96-0.98 on 200x120, against
-    0.73-0.77 / 0.72-0.74 with one. 1 and 2 tie on 100x60 (0.70-0.74); 1 wins on
-    200x120 and costs the least guide work.
-  * Every turning point with no filter and no thinning (--unfiltered): dataset
-    share 0.92 (the waypoint next to the start just inflates the heuristic),
-    100x60 0.65, 200x120 0.50 (ratio 1.00).
-  * Clearance 2 rejects most corners on maps with 1-4 cell passages (share 0.61-0.68
-    on 100x60 against 0.70-0.74 with clearance 1).
-  * Emitting the last or the most off-line turning point instead of the first
-    fails the segment rule (not in sight of the start): share 0.10-0.40 on 100x60.
-  * Where MMP-A* loses, the pull toward a waypoint behind a wall drags the search
-    into an open pocket in front of it, and the re-keyed OPEN list keeps it there.
-"""
 
 _ALL = 1 << 30  # max_waypoints None: every turning point
 # The all-pairs coarse route table (n x n int32) is built for maps with at most
@@ -187,121 +105,6 @@ class GuideResult:
     coarse_route: List[Point] = field(default_factory=list)
     stats: Dict[str, int] = field(default_factory=dict)
     build_operations: int = 0  # the map's abstraction, built once and reused (see CoarseGuide)
-
-
-@dataclass
-class SelectResult:
-    """What a VLM stage (or its stand-in) keeps: 1-based ids into the candidates, in order."""
-
-    selected_ids: List[int]
-    reasons: Dict[int, str]
-    note: str
-    clearances: Dict[int, float] = field(default_factory=dict)
-
-
-# ----------------------------------------------------------------- inputs ---
-
-def _occupancy_of(scene_or_occupancy) -> Tuple[np.ndarray, "_core.Grid"]:
-    """(bool array [y, x], native Grid) from a Scene-like object, a Grid or an array."""
-    obj = scene_or_occupancy
-    grid = None
-    if isinstance(obj, _core.Grid):
-        grid = obj
-        occ = obj.occupancy
-    elif hasattr(obj, "occupancy") and not isinstance(obj, np.ndarray):
-        occ = obj.occupancy
-        g = getattr(obj, "grid", None)
-        grid = g if isinstance(g, _core.Grid) else None
-    else:
-        occ = obj
-    try:
-        occ = np.asarray(occ)
-    except Exception as exc:  # pragma: no cover - exotic objects
-        raise InputError(f"the map is not an array: {exc}") from None
-    if occ.ndim != 2 or occ.shape[0] < 1 or occ.shape[1] < 1:
-        raise InputError(f"the map must be a non-empty 2-D array [y, x], got shape {occ.shape}")
-    if occ.dtype != bool:
-        if not (np.issubdtype(occ.dtype, np.number) or occ.dtype == np.bool_):
-            raise InputError(f"the map must be a bool or numeric array, got dtype {occ.dtype}")
-        occ = occ != 0
-    occ = np.ascontiguousarray(occ, dtype=bool)
-    if grid is None or grid.width != occ.shape[1] or grid.height != occ.shape[0]:
-        grid = _core.Grid(occ)
-    return occ, grid
-
-
-def _as_point(p, what: str) -> Point:
-    try:
-        x, y = p
-        xi, yi = int(x), int(y)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be an (x, y) pair, got {p!r}") from None
-    if xi != x or yi != y:
-        raise InputError(f"{what} must have integer coordinates, got {p!r}")
-    return xi, yi
-
-
-def _check_free(occ: np.ndarray, p, what: str) -> Point:
-    x, y = _as_point(p, what)
-    h, w = occ.shape
-    if not (0 <= x < w and 0 <= y < h):
-        raise InputError(f"{what} ({x}, {y}) is outside the {w} x {h} map")
-    if occ[y, x]:
-        raise InputError(f"{what} ({x}, {y}) is on a blocked cell")
-    return x, y
-
-
-def _check_diagonal(diagonal: str) -> str:
-    if diagonal not in _DIAGONALS:
-        raise InputError(f"diagonal policy {diagonal!r} is not one of {', '.join(_DIAGONALS)}")
-    return diagonal
-
-
-# -------------------------------------------------------------- clearance ---
-
-def clearance_at(occupancy: np.ndarray, cell: Point) -> float:
-    """Free cells between ``cell`` and the nearest wall: exact Euclidean distance
-    from its centre to the nearest blocked cell centre (the map edge counts as a
-    wall just outside the map) minus one. 0.0 next to a wall, -1.0 on a blocked cell.
-    """
-    occ = np.asarray(occupancy, dtype=bool)
-    h, w = occ.shape
-    x, y = cell
-    if occ[y, x]:
-        return -1.0
-    best2 = float(min(x + 1, y + 1, w - x, h - y)) ** 2
-    r = int(math.ceil(math.sqrt(best2)))
-    # Only blocked cells inside the square of half-size r can be nearer than the edge.
-    y0, y1 = max(0, y - r), min(h, y + r + 1)
-    x0, x1 = max(0, x - r), min(w, x + r + 1)
-    ys, xs = np.nonzero(occ[y0:y1, x0:x1])
-    if ys.size:
-        d2 = (xs + x0 - x) ** 2 + (ys + y0 - y) ** 2
-        best2 = min(best2, float(d2.min()))
-    return math.sqrt(best2) - 1.0
-
-
-def _chebyshev_gap(occ: np.ndarray, cap: int) -> np.ndarray:
-    """Per cell: free cells between it and the nearest wall in Chebyshev distance
-    (map edge = wall), capped at ``cap``; -1 on blocked cells. A lower bound of
-    ``clearance_at`` (a Chebyshev gap >= r implies a Euclidean gap >= r).
-    """
-    h, w = occ.shape
-    pad = np.ones((h + 2, w + 2), dtype=bool)
-    pad[1:-1, 1:-1] = occ
-    gap = np.full((h, w), cap, dtype=np.int8)  # cap <= 100 (CoarseGuide checks rep_clearance)
-    gap[occ] = -1
-    reached = pad
-    for step in range(cap):
-        grown = reached.copy()
-        grown[1:, :] |= reached[:-1, :]
-        grown[:-1, :] |= reached[1:, :]
-        grown[:, 1:] |= grown[:, :-1].copy()
-        grown[:, :-1] |= grown[:, 1:].copy()
-        newly = grown[1:-1, 1:-1] & ~reached[1:-1, 1:-1]
-        gap[newly] = step
-        reached = grown
-    return gap
 
 
 # ---------------------------------------------------------- coarse guide ---
@@ -909,140 +712,3 @@ class CoarseGuide:
             if p != res[-1]:
                 res.append(p)
         return res
-
-def _turn_deg(a: Point, b: Point, c: Point) -> float:
-    """How far the route a -> b -> c turns at b, in degrees (0 = straight on)."""
-    v1 = (b[0] - a[0], b[1] - a[1])
-    v2 = (c[0] - b[0], c[1] - b[1])
-    n1, n2 = math.hypot(*v1), math.hypot(*v2)
-    if n1 == 0 or n2 == 0:
-        return 0.0
-    cosang = max(-1.0, min(1.0, (v1[0] * v2[0] + v1[1] * v2[1]) / (n1 * n2)))
-    return math.degrees(math.acos(cosang))
-
-
-# ------------------------------------------------------- clearance filter ---
-
-class ClearanceFilter:
-    """VLM stand-in: keeps candidates with wall clearance, out of dead ends, in sight of the previous kept point.
-
-    ``min_clearance``: free cells required between a candidate and the
-    nearest wall (see ``clearance_at``). ``dead_end_radius``: ray length R
-    of the dead-end test (0 turns the test off). ``check_segments``: require
-    a free straight segment from the previous kept point (the start first).
-    """
-
-    name = "clearance"
-
-    def __init__(self, min_clearance: float = 0.0, *, dead_end_radius: int = 6,
-                 check_segments: bool = False, diagonal: str = "always"):
-        if not math.isfinite(min_clearance) or min_clearance < 0:
-            raise InputError(f"min_clearance must be >= 0, got {min_clearance!r}")
-        if int(dead_end_radius) != dead_end_radius or dead_end_radius < 0:
-            raise InputError(f"dead_end_radius must be a non-negative integer, got {dead_end_radius!r}")
-        self.min_clearance = float(min_clearance)
-        self.dead_end_radius = int(dead_end_radius)
-        self.check_segments = bool(check_segments)
-        self.diagonal = _check_diagonal(diagonal)
-
-    def __repr__(self) -> str:
-        return (f"ClearanceFilter(min_clearance={self.min_clearance:g}, "
-                f"dead_end_radius={self.dead_end_radius}, check_segments={self.check_segments})")
-
-    def select(self, scene_or_occupancy, start, goal, candidates: Iterable) -> SelectResult:
-        occ, grid = _occupancy_of(scene_or_occupancy)
-        start = _check_free(occ, start, "start")
-        goal = _check_free(occ, goal, "goal")
-        h, w = occ.shape
-        cands = list(candidates)
-        selected: List[int] = []
-        reasons: Dict[int, str] = {}
-        clearances: Dict[int, float] = {}
-        prev = start
-        for i, c in enumerate(cands, start=1):
-            try:
-                x, y = _as_point(c, "candidate")
-            except InputError:
-                reasons[i] = f"not an (x, y) cell: {c!r}"
-                continue
-            if not (0 <= x < w and 0 <= y < h):
-                reasons[i] = f"outside the {w} x {h} map"
-                continue
-            if occ[y, x]:
-                reasons[i] = "on a blocked cell"
-                clearances[i] = -1.0
-                continue
-            p = (x, y)
-            if p == start or p == goal:
-                reasons[i] = "is the start" if p == start else "is the goal"
-                continue
-            if p == prev:
-                reasons[i] = "repeats the previous kept point"
-                continue
-            cl = clearance_at(occ, p)
-            clearances[i] = cl
-            if cl < self.min_clearance:
-                reasons[i] = f"clearance {cl:.1f} < {self.min_clearance:g}"
-                continue
-            dead = self._dead_end(occ, p, start, goal)
-            if dead:
-                reasons[i] = dead
-                continue
-            if self.check_segments and not _core.segment_free(grid, prev, p):
-                reasons[i] = "segment to previous blocked"
-                continue
-            selected.append(i)
-            prev = p
-        note = (f"kept {len(selected)} of {len(cands)} candidates (clearance >= "
-                f"{self.min_clearance:g}, dead-end radius {self.dead_end_radius}, "
-                f"segments {'checked' if self.check_segments else 'not checked'})")
-        return SelectResult(selected, reasons, note, clearances)
-
-    def _dead_end(self, occ: np.ndarray, p: Point, start: Point, goal: Point) -> Optional[str]:
-        """A reason string when ``p`` is in a dead end (see the module docstring), else None."""
-        r = self.dead_end_radius
-        if r <= 0:
-            return None
-        h, w = occ.shape
-        x0, x1 = max(0, p[0] - r), min(w - 1, p[0] + r)
-        y0, y1 = max(0, p[1] - r), min(h - 1, p[1] + r)
-        diag = self.diagonal
-        moves = [(1, 0), (-1, 0), (0, 1), (0, -1)]
-        if diag != "never":
-            moves += [(1, 1), (-1, 1), (1, -1), (-1, -1)]
-
-        def legal(a: Point, dx: int, dy: int) -> bool:
-            bx, by = a[0] + dx, a[1] + dy
-            if not (0 <= bx < w and 0 <= by < h) or occ[by, bx]:
-                return False
-            if dx and dy and diag == "no-corner-cut":
-                return not occ[a[1], bx] and not occ[by, a[0]]
-            return True
-
-        seen = {p}
-        todo = [p]
-        exits = []
-        while todo:
-            c = todo.pop()
-            if c == start or c == goal:
-                return None  # the pocket holds an end of the query: it is where we must go
-            is_exit = False
-            for dx, dy in moves:
-                if not legal(c, dx, dy):
-                    continue
-                n = (c[0] + dx, c[1] + dy)
-                if not (x0 <= n[0] <= x1 and y0 <= n[1] <= y1):
-                    is_exit = True
-                elif n not in seen:
-                    seen.add(n)
-                    todo.append(n)
-            if is_exit:
-                exits.append(c)
-        if not exits:
-            return f"dead end (enclosed: no way out within {r} cells)"
-        xs = [c[0] for c in exits]
-        ys = [c[1] for c in exits]
-        spread = max(max(xs) - min(xs), max(ys) - min(ys))
-        if spread < r:
-            return f"dead end (one way out, {spread + 1} cells wide, within {r} cells)"
-        return None

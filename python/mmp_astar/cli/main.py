@@ -15,7 +15,7 @@ import traceback
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
-from .errors import InputError, MMPError
+from ..errors import InputError, MMPError
 
 Point = Tuple[int, int]
 
@@ -32,23 +32,23 @@ def one_line(text: str, limit: int = 400) -> str:
 
 def parse_point(text: str, what: str) -> Point:
     """``X,Y`` as on the command line (the same parser as ``mmp_plan``)."""
-    from ._core import parse_point as core_parse_point
+    from .._core import parse_point as core_parse_point
 
     return core_parse_point(text, what)
 
 
 def parse_points(text: str, what: str) -> List[Point]:
     """``X,Y;X,Y;...`` (the same parser as ``mmp_plan``)."""
-    from ._core import parse_points as core_parse_points
+    from .._core import parse_points as core_parse_points
 
     return core_parse_points(text, what)
 
 
 def demo_scene_path() -> Path:
     """The bundled demo scene: installed beside the package, or in the repo."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "examples" / "demo_scene.json",
-                      here.parent.parent / "examples" / "demo_scene.json"):
+    package = Path(__file__).resolve().parents[1]   # mmp_astar/
+    for candidate in (package / "examples" / "demo_scene.json",
+                      package.parents[1] / "examples" / "demo_scene.json"):
         if candidate.exists():
             return candidate
     raise MMPError("the bundled demo scene is missing from this installation")
@@ -74,8 +74,8 @@ def select_query(path: str, map_index: Optional[int], query_index: Optional[int]
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the core's locate_query, which mmp_plan uses too)."""
-    from ._core import locate_query
-    from .maps import load_maps
+    from .._core import locate_query
+    from ..maps import load_maps
 
     scenes = load_maps(path, threshold=threshold, compat=compat)
     scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, path)
@@ -89,12 +89,12 @@ def select_query(path: str, map_index: Optional[int], query_index: Optional[int]
 
 
 def _write_image(img, path: str) -> None:
-    from .render import to_png_bytes
+    from ..render import to_png_bytes
 
     target = Path(path)
     if target.suffix.lower() != ".png":
         raise InputError(f"--out-image/--out {path!r}: only .png is written")
-    from .files import atomic_write_bytes
+    from ..files import atomic_write_bytes
 
     atomic_write_bytes(target, to_png_bytes(img))  # private temp file + atomic replace
 
@@ -103,8 +103,8 @@ def _write_image(img, path: str) -> None:
 
 
 def _endpoint(args, which: str):
+    from ..guidance.factories import Endpoint
     from .config import provider_endpoint
-    from .pipeline import Endpoint
 
     cache = args.cache
     base_url, key_env = provider_endpoint(args.settings, getattr(args, which))
@@ -117,7 +117,7 @@ def _endpoint(args, which: str):
 def _client_settings(args):
     """Request settings from the flags: --timeout bounds the whole call (tries
     and waits); --max-concurrency the requests in flight per endpoint."""
-    from .client import ClientSettings
+    from ..guidance.client import ClientSettings
 
     fields = {}
     t = getattr(args, "timeout", None)
@@ -130,7 +130,9 @@ def _client_settings(args):
 
 
 def _planners(args, methods: Sequence[str]):
-    from .pipeline import GivenWaypoints, Planner, make_llm_stage, make_vlm_stage
+    from ..guidance.factories import make_llm_stage, make_vlm_stage
+    from ..guidance.llm import GivenWaypoints
+    from ..guidance.planner import Planner
 
     options = dict(heuristic=args.heuristic, diagonal=args.diagonal, decay=args.decay)
     if getattr(args, "out_image", None) or getattr(args, "demo", False):
@@ -217,7 +219,7 @@ def cmd_plan(args) -> int:
     scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold,
                                       args.compat)
     # Bad coordinates are reported before any model stage is built.
-    from .pipeline import check_endpoint
+    from ..guidance.planner import check_endpoint
 
     start, goal = check_endpoint(scene, start, "start"), check_endpoint(scene, goal, "goal")
     methods = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar"] if compare else [args.method]))
@@ -225,7 +227,7 @@ def cmd_plan(args) -> int:
         methods.append(args.method)
     planners = _planners(args, methods)
     # One guidance serves every method (one LLM and one VLM call, as in bench).
-    from .pipeline import for_method
+    from ..guidance.planner import for_method
 
     lead = next(planners[m] for m in ("mmp-astar", "llm-astar", "astar") if m in planners)
     guidance = lead.guide(scene, start, goal)
@@ -236,7 +238,7 @@ def cmd_plan(args) -> int:
     if out_image is None and args.demo:
         out_image = "mmp-demo.png"
     if out_image:
-        from .render import comparison_image, result_image
+        from ..render import comparison_image, result_image
 
         if len(results) > 1:
             panels = [(f"{m} ({r.search.operations} ops)", r.search,
@@ -269,14 +271,14 @@ def cmd_plan(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from .render import vlm_images
+    from ..render import vlm_images
 
     if args.size < 16 or args.size > 8192:
         raise InputError(f"--size {args.size} must be within 16..8192")
     scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal,
                                       args.threshold)
     waypoints = parse_points(args.waypoints, "--waypoints") if args.waypoints else []
-    from .render import vlm_layout
+    from ..render import vlm_layout
 
     canvas = vlm_layout(scene, size=args.size, ticks=args.ticks).canvas
     if max(canvas) > args.size:  # one pixel per cell at least: cells are never merged (render.py)
@@ -293,7 +295,7 @@ def cmd_render(args) -> int:
 
 
 def cmd_gen(args) -> int:
-    from .datasets import generate
+    from ..bench.generate import generate
 
     summary = generate(args.kind, args.per_level, args.seed, args.out, force=args.force)
     if args.json:
@@ -314,10 +316,10 @@ RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "incl
 
 def _planner_spec(args, methods):
     """The model stages of a bench run as data (runner.PlannerSpec); None if no method uses one."""
-    from . import bench
-    from .client import ClientSettings
+    from ..bench.methods import guide_settings
+    from ..bench.tasks import PlannerSpec
+    from ..guidance.client import ClientSettings
     from .config import provider_endpoint
-    from .runner import PlannerSpec
 
     kinds = {m.kind for m in methods}
     if not kinds - {"astar", "wastar"}:
@@ -332,7 +334,7 @@ def _planner_spec(args, methods):
                        llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
                        llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
                        cache_mode=args.cache_mode, client_settings=settings, compat=args.compat,
-                       guide_waypoints=tuple(bench.guide_settings(methods)),
+                       guide_waypoints=tuple(guide_settings(methods)),
                        cluster_concurrency=concurrency if args.executor == "dask" else None)
 
 
@@ -341,15 +343,15 @@ def _bench_command() -> str:
 
 
 def _print_overall(summary: dict) -> None:
-    from . import bench
+    from ..bench.reports import _pct
 
     print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'all work %':>10} {'storage %':>9} {'length %':>8} "
           f"{'valid %':>7} {'fail':>5}")
     for m, by in summary.items():
         s = by["overall"]
-        print(f"{m:<16} {bench._pct(s['ops_geo']):>7} {bench._pct(s['ops_total_geo']):>11} "
-              f"{bench._pct(s.get('ops_all_geo')):>10} "
-              f"{bench._pct(s['storage_geo']):>9} {bench._pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
+        print(f"{m:<16} {_pct(s['ops_geo']):>7} {_pct(s['ops_total_geo']):>11} "
+              f"{_pct(s.get('ops_all_geo')):>10} "
+              f"{_pct(s['storage_geo']):>9} {_pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
               f"{s['failures']:>5}")
 
 
@@ -359,9 +361,12 @@ def _dropped_note(notes: Sequence[str], where: str) -> str:
 
 
 def cmd_bench(args) -> int:
-    from . import bench
-    from .client import MAX_CONCURRENCY
-    from .executors import check_scheduler_address, check_workers, connect_timeout
+    from ..bench.cluster import check_scheduler_address, connect_timeout
+    from ..bench.datasets import load_dataset
+    from ..bench.executors import check_workers
+    from ..bench.methods import Method, parse_methods
+    from ..bench.run import check_apart, prepare_out_dir
+    from ..guidance.client import MAX_CONCURRENCY
 
     _check_model_options(args)
     check_workers(args.workers)
@@ -379,25 +384,25 @@ def cmd_bench(args) -> int:
         check_scheduler_address(args.scheduler)
     if args.scheduler:
         connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
-    from .pipeline import DEFAULT_ALPHA
+    from ..guidance.planner import DEFAULT_ALPHA
 
-    methods = bench.parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
+    methods = parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
                                   sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
     if not any(m.kind == "astar" for m in methods):
-        methods.insert(0, bench.Method("astar", "astar"))  # every ratio is against A*
+        methods.insert(0, Method("astar", "astar"))  # every ratio is against A*
     if args.executor == "dask":
-        from .executors import import_distributed
+        from ..bench.cluster import import_distributed
 
         import_distributed()  # a one-line error naming the extra, before anything is written
-    items = bench.load_dataset(args.dataset, compat=args.compat)
+    items = load_dataset(args.dataset, compat=args.compat)
     if args.limit is not None:
         items = items[: args.limit]
     spec = _planner_spec(args, methods)
     options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat)
     if args.robustness:
         return _bench_robustness(args, items, methods, options)
-    bench.check_apart(args.out, args.dataset)
-    folder = bench.prepare_out_dir(args.out, force=args.force, resume=args.resume)
+    check_apart(args.out, args.dataset)
+    folder = prepare_out_dir(args.out, force=args.force, resume=args.resume)
     try:
         return _bench_run(args, items, methods, spec, options, folder.path)
     except BaseException:
@@ -411,7 +416,7 @@ def cmd_bench(args) -> int:
 
 
 def _remove_empty_run(folder) -> None:
-    from .results import LOCK_FILE
+    from ..bench.results import LOCK_FILE
 
     for name in ("run.json", "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm", LOCK_FILE):
         try:
@@ -426,10 +431,12 @@ def _remove_empty_run(folder) -> None:
 
 
 def _bench_run(args, items, methods, spec, options, out: Path) -> int:
-    from . import bench
-    from .cache import ResponseCache
-    from .executors import DaskExecutor, ThreadExecutor
-    from .runner import build_planner, prefetcher, run_benchmark
+    from ..bench.datasets import dataset_fingerprint
+    from ..bench.executors import DaskExecutor, ThreadExecutor
+    from ..bench.reports import write_outputs
+    from ..bench.run import run_benchmark
+    from ..bench.tasks import build_planner, prefetcher
+    from ..guidance.cache import ResponseCache
 
     cache_path = args.cache
     if cache_path is None:
@@ -437,7 +444,7 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
     cache_path = None if cache_path == "off" else cache_path
     if cache_path is not None and Path(cache_path).parent.resolve() == out.resolve():
         # SQLite opens its files by name, following links: none may be planted in OUT.
-        from .files import refuse_link
+        from ..files import refuse_link
 
         for suffix in ("", "-wal", "-shm", "-journal"):
             refuse_link(cache_path + suffix, "the response cache")
@@ -453,7 +460,7 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
         planner = build_planner(spec, cache_path=cache_path) if spec is not None else None
         executor = ThreadExecutor(args.workers, planner)
     settings = {k: getattr(args, k) for k in RUN_SETTINGS}
-    settings.update(methods=[m.name for m in methods], dataset=bench.dataset_fingerprint(args.dataset),
+    settings.update(methods=[m.name for m in methods], dataset=dataset_fingerprint(args.dataset),
                     queries=len(items))
     info = {"command": _bench_command(), "dataset_path": str(Path(args.dataset).resolve()),
             "qids": [it.qid for it in items],
@@ -466,7 +473,7 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
         if cache is not None:
             cache.close()
     note = _dropped_note(outcome.dropped, "the earlier session's rows")
-    written = bench.write_outputs(outcome.rows, out, title=info["title"], command=info["command"], note=note)
+    written = write_outputs(outcome.rows, out, title=info["title"], command=info["command"], note=note)
     if note:
         print(f"mmp bench: {note}", file=sys.stderr)
     errors = sum(1 for r in outcome.rows if r.get("error"))
@@ -480,30 +487,31 @@ def _bench_run(args, items, methods, spec, options, out: Path) -> int:
 
 
 def _bench_robustness(args, items, methods, options) -> int:
-    from . import bench
-    from .files import atomic_write_text
+    from ..bench.reports import _finite, machine_note, robustness_markdown
+    from ..bench.run import check_apart, prepare_out_dir
+    from ..files import atomic_write_text
 
     items = [it for it in items if not it.problem]
-    bench.check_apart(args.out, args.dataset)
-    folder = bench.prepare_out_dir(args.out, force=args.force)
+    check_apart(args.out, args.dataset)
+    folder = prepare_out_dir(args.out, force=args.force)
     out = folder.path
     t0 = time.perf_counter()
-    from .runner import robustness
+    from ..bench.robustness import robustness
 
     with folder.lock:
         table = robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
                            workers=args.workers, search_options=options)
-        atomic_write_text(out / "robustness.json", json.dumps(bench._finite(table), indent=1, allow_nan=False))
-        atomic_write_text(out / "robustness.md", bench.robustness_markdown(table, command=_bench_command(),
-                                                                           machine=bench.machine_note()))
+        atomic_write_text(out / "robustness.json", json.dumps(_finite(table), indent=1, allow_nan=False))
+        atomic_write_text(out / "robustness.md", robustness_markdown(table, command=_bench_command(),
+                                                                           machine=machine_note()))
     print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
     return 0
 
 
 def cmd_report(args) -> int:
     """Rebuild report.md, results.csv, summary.json and the plots from OUT/results.jsonl."""
-    from . import bench
-    from .results import RESULTS_FILE, OutLock, read_run, read_stream
+    from ..bench.reports import write_outputs
+    from ..bench.results import RESULTS_FILE, OutLock, read_run, read_stream
 
     out = Path(args.out).expanduser()
     if not out.is_dir():
@@ -522,7 +530,7 @@ def cmd_report(args) -> int:
         if dropped:
             notes.append(dropped)
             print(f"mmp report: {dropped}", file=sys.stderr)
-        written = bench.write_outputs(rows, out, title=run.get("title", "Benchmark"),
+        written = write_outputs(rows, out, title=run.get("title", "Benchmark"),
                                       command=run.get("command", ""), note=" ".join(notes))
     print(f"{done} of {total} queries in {out / RESULTS_FILE} -> {out / 'report.md'}")
     if written["summary"]:
@@ -737,7 +745,3 @@ def _run(parser, args) -> int:
         if args.debug:
             traceback.print_exc()
         return 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

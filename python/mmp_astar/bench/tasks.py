@@ -14,13 +14,14 @@ driver stores in its SQLite cache: the driver is the cache's one writer.
 from __future__ import annotations
 
 import threading
-import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from .bench import Item, Method, run_item
-from .cache import CachedResponse
-from .errors import CacheMiss, InputError, MMPError
+from ..errors import CacheMiss, InputError, MMPError
+from ..guidance.cache import CachedResponse
+from .datasets import Item
+from .methods import Method
+from .query import run_item
 
 Point = Tuple[int, int]
 
@@ -58,21 +59,22 @@ class PlannerSpec:
 def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Any = None):
     """The Planner the spec describes, with its clients on ``cache_path`` (SQLite)
     or on the ``cache`` object (a task's replies)."""
-    from .pipeline import Endpoint, Planner, make_llm_stage, make_vlm_stage
+    from ..guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+    from ..guidance.planner import Planner
 
     def endpoint(which: str) -> Endpoint:
         spec_text = getattr(spec, which)
         base_url = getattr(spec, f"{which}_base_url")
         limiter = None
         if spec.cluster_concurrency and spec_text and ":" in spec_text and not spec_text.startswith("replay:"):
-            from .executors import cluster_limiter
+            from .cluster import cluster_limiter
 
             limiter = cluster_limiter(_endpoint_name(spec_text, base_url), spec.cluster_concurrency)
         return Endpoint(base_url=base_url, api_key_env=getattr(spec, f"{which}_key_env"),
                         cache_path=cache_path, cache_mode=spec.cache_mode, settings=spec.client_settings,
                         cache=cache, limiter=limiter)
 
-    from .pipeline import CoarseLLM
+    from ..guidance.llm import CoarseLLM
 
     llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size)
     vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size) if spec.vlm is not None else None
@@ -93,7 +95,7 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
 
 def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
     """The endpoint a stage talks to (its URL, no secret in it): one limit per endpoint."""
-    from .client import PRESETS, _safe_url, parse_model_spec
+    from ..guidance.client import PRESETS, _safe_url, parse_model_spec
 
     provider = parse_model_spec(spec_text).provider
     preset = PRESETS.get(provider)
@@ -279,127 +281,3 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         rows = [error_row(task.qid, task.index, task.group, task.name, "internal error",
                           f"{exc.__class__.__name__}: {exc}")]
     return QueryResult(task.qid, rows, list(cache.new) if cache is not None else [])
-
-
-# ------------------------------------------------------------------ the run loop
-
-
-@dataclass
-class RunOutcome:
-    rows: List[dict]          # every row of the run so far, in dataset order
-    total: int                # queries in the dataset (after --limit)
-    carried: int              # queries finished by an earlier session (--resume)
-    finished: int             # queries finished in this session
-    seconds: float
-    dropped: List[str] = field(default_factory=list)   # rows of the earlier session left out, and why
-
-
-def _progress(total: int, initial: int):
-    """A tqdm bar on stderr (done/total, rate, ETA), only on a terminal."""
-    import sys
-
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=initial, unit="query", file=sys.stderr, dynamic_ncols=True,
-                disable=not sys.stderr.isatty(), leave=False)
-
-
-def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_spec: Optional[PlannerSpec],
-                  search_options: dict, out, settings: dict, info: dict, executor, resume: bool = False,
-                  strict: bool = False, cache=None) -> RunOutcome:
-    """Run every query not yet in ``OUT/results.jsonl`` and stream its rows there.
-
-    ``settings``: what shapes the rows (compared on --resume, stored in
-    run.json with ``info``). ``cache``: the driver's ResponseCache, where the
-    replies that come back from workers are stored (Dask). Raises InputError
-    under ``strict`` at the first query that cannot be planned.
-    """
-    from pathlib import Path
-
-    from .results import (RESULTS_FILE, ResultsWriter, is_final, read_run, read_stream, settings_difference,
-                          write_run)
-
-    out = Path(out)
-    t0 = time.perf_counter()
-    if strict:
-        bad = next((it for it in items if it.problem), None)
-        if bad is not None:
-            raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
-    kept: List[dict] = []
-    dropped: List[str] = []
-    if resume:
-        before = read_run(out)["settings"]
-        diff = settings_difference(before, settings)
-        if diff is not None:
-            raise InputError(f"--resume: {out} holds a run with other settings ({diff}); "
-                             "use the same settings, or another --out")
-        state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
-        kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
-        dropped = state.notes()
-        position = {it.qid: it.index for it in items}
-        for r in kept:
-            r["index"] = position[r["qid"]]   # the dataset's order, whatever the stream says
-    write_run(out, settings, info)
-    done = {r["qid"] for r in kept}
-    writer = ResultsWriter(out / RESULTS_FILE, keep=kept)
-    rows = list(kept)
-    finished = 0
-    bar = _progress(len(items), len(done))
-    try:
-        for it in items:
-            if it.problem and it.qid not in done:
-                row = error_row(it.qid, it.index, it.group, it.name, *it.problem)
-                writer.write_query([row])
-                rows.append(row)
-                finished += 1
-                bar.update(1)
-        tasks = (QueryTask.of(it, methods, search_options, planner_spec)
-                 for it in items if not it.problem and it.qid not in done)
-        failures = sum(1 for r in rows if r.get("error"))
-        bar.set_postfix(failed=failures, refresh=False)
-        for result in executor.run(tasks):
-            if cache is not None:
-                for key, response, model in result.new_replies:
-                    cache.put(key, response, model=model)   # before the rows: never a paid reply lost
-            writer.write_query(result.rows)
-            rows.extend(result.rows)
-            finished += 1
-            bad_rows = [r for r in result.rows if r.get("error")]
-            if bad_rows:
-                failures += 1
-                bar.set_postfix(failed=failures, refresh=False)
-                if strict:
-                    raise MMPError(f"--strict: {result.qid}: {bad_rows[0]['error']}")
-            bar.update(1)
-    finally:
-        bar.close()
-        writer.close()
-    rows.sort(key=lambda r: r["index"])  # stable: a query's rows stay in method order
-    return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0, dropped)
-
-
-# ------------------------------------------------------------------ robustness (Proposition 3)
-
-ROBUSTNESS_KINDS = ("displaced", "deadend", "shuffled")
-ROBUSTNESS_RATES = (0.0, 0.25, 0.5, 0.75, 1.0)
-
-
-def robustness(items: Sequence[Item], methods: Sequence[Method], *, kinds=ROBUSTNESS_KINDS,
-               rates=ROBUSTNESS_RATES, workers: int = 1, search_options: Optional[dict] = None) -> List[dict]:
-    """Summary rows (kind, rate, method, overall stats) with synthetic oracles in the LLM slot."""
-    from .bench import summarize
-    from .executors import ThreadExecutor
-    from .oracles import OracleLLM
-    from .pipeline import NoVLM, Planner
-
-    options = dict(search_options or {})
-    table = []
-    for kind in kinds:
-        for rate in rates:
-            planner = Planner(method="llm-astar", llm=OracleLLM(kind, rate), vlm=NoVLM(), compat=options.get("compat"))
-            tasks = [QueryTask.of(it, methods, options, None) for it in items]
-            rows = [r for res in ThreadExecutor(workers, planner).run(tasks) for r in res.rows]
-            rows.sort(key=lambda r: r["index"])
-            for method, by in summarize([r for r in rows if not r.get("error")]).items():
-                table.append({"kind": kind, "rate": rate, "method": method, **by["overall"]})
-    return table

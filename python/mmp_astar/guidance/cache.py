@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping, Optional
 from urllib.parse import quote, urlsplit
 
-from .errors import CacheError, CacheMiss, InputError
+from ..errors import CacheError, CacheMiss, InputError
 
 __all__ = ["CACHE_MODES", "CachedResponse", "ResponseCache", "endpoint_identity", "request_key"]
 

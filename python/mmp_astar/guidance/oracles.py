@@ -25,8 +25,8 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from . import _core
-from .errors import InputError
+from .. import _core
+from ..errors import InputError
 from .stages import Proposal
 
 Point = Tuple[int, int]

@@ -24,7 +24,7 @@ import os
 from pathlib import Path
 from typing import Any, Dict, Optional, Tuple
 
-from .errors import InputError
+from ..errors import InputError
 
 # setting -> (environment variable, type, built-in default)
 SETTINGS: Dict[str, Tuple[str, type, Any]] = {

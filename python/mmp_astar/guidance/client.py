@@ -66,8 +66,15 @@ from urllib.parse import urlsplit
 import requests
 import urllib3
 
+from ..errors import (
+    AuthError,
+    CacheError,
+    EndpointBusy,
+    EndpointError,
+    EndpointTimeout,
+    InputError,
+)
 from .cache import ResponseCache, request_key
-from .errors import AuthError, CacheError, EndpointBusy, EndpointError, EndpointTimeout, InputError
 
 __all__ = [
     "PRESETS",
@@ -83,7 +90,7 @@ __all__ = [
     "VLM_RESPONSE_SCHEMA",
 ]
 
-log = logging.getLogger("mmp_astar.client")
+log = logging.getLogger(__name__)
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -1,0 +1,174 @@
+"""The method grammar of ``--methods``: ``astar``, ``llm-astar[/wpN|/wpall]``,
+``mmp-astar[@A][/DECAY][/wpN|/wpall]``, ``wastar:W``, ``llm-only``,
+``llm-vlm-only``; ``A:B:C`` sweeps a value. Names carry every value in full,
+so two methods never share a name.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence
+
+from ..errors import InputError
+from ..guidance.planner import DEFAULT_DECAY
+
+POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
+METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only"
+ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+DECAYS = ("per-switch", "normalised", "progress")
+ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
+# The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
+# schedule and the coarse guide's waypoint count, LLM-A*, A*.
+PARETO_METHODS = ("astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
+                  "mmp-astar,mmp-astar@0.5:0.7:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
+                  "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
+                  "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
+                  "mmp-astar@0.9/per-switch/wp4")
+
+
+# ------------------------------------------------------------------ methods
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str           # as reported
+    kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
+    alpha: float = 1.0
+    weight: float = 1.0
+    decay: str = DEFAULT_DECAY             # mmp-astar's decay schedule
+    guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
+
+
+def _sweep_values(raw: str, text: str, what: str) -> List[float]:
+    try:
+        values = [float(v) for v in text.split(":")]
+    except ValueError:
+        raise InputError(f"method {raw!r}: {what} must be numbers (a sweep: A:B:C)") from None
+    # inf (or 1e309, which float() reads as inf) and nan would pass the parser
+    # and then fail every row; refuse them here, for a weight and an alpha alike.
+    for v in values:
+        if not math.isfinite(v):
+            raise InputError(f"method {raw!r}: {what} {v!r} is not a finite number")
+    return values
+
+
+def number_name(v: float) -> str:
+    """``v`` in a method name: the shortest text that reads back as the same
+    float (repr), so two different values never share a name (``{:g}`` gave
+    0.1 and 0.10000001 both "0.1"); a whole number without ".0", as before."""
+    text = repr(float(v))
+    return text[:-2] if text.endswith(".0") else text
+
+
+def _waypoint_count(mod: str) -> Optional[int]:
+    """``wpN`` (N >= 1) or ``wpall`` as the coarse guide's waypoint count, else None."""
+    if mod == "wpall":
+        return ALL_WAYPOINTS
+    if mod.startswith("wp") and mod[2:].isdigit() and int(mod[2:]) >= 1:
+        return int(mod[2:])
+    return None
+
+
+def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> List[Method]:
+    """``mmp-astar[@A[:A2..]][/DECAY][/wpN|/wpall]``; ``decay`` where no DECAY
+    is named; ``sweep``: ALPHA_SWEEP where no alpha is named."""
+    head, *mods = raw.split("/")
+    base, at, alpha_text = head.partition("@")
+    if base != "mmp-astar":
+        raise InputError(f"unknown method {raw!r}")
+    if at:
+        alphas = _sweep_values(raw, alpha_text, "alpha")
+    else:
+        alphas = list(ALPHA_SWEEP) if sweep else [alpha]
+    if decay not in DECAYS:
+        raise InputError(f"decay schedule {decay!r} is not one of {', '.join(DECAYS)}")
+    wps = None
+    if decay != DEFAULT_DECAY and not any(m in DECAYS or m == "normalized" for m in mods):
+        mods.insert(0, decay)  # the name says which schedule ran
+    named_decay = named_count = None
+    for mod in mods:
+        count = _waypoint_count(mod)
+        if mod in DECAYS or mod == "normalized":
+            # Two schedules (or two counts) used to mean "the last one": a typo
+            # ran a method other than the one its name also lists.
+            if named_decay is not None:
+                raise InputError(f"method {raw!r}: two decay schedules ({named_decay!r}, {mod!r}); name one")
+            named_decay = mod
+            decay = "normalised" if mod == "normalized" else mod
+        elif count is not None:
+            if named_count is not None:
+                raise InputError(f"method {raw!r}: two waypoint counts ({named_count!r}, {mod!r}); name one")
+            named_count = mod
+            wps = count
+        else:
+            raise InputError(f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
+                             "nor a waypoint count (wpN, wpall)")
+    out = []
+    for a in alphas:
+        if not 0 < a <= 1:
+            raise InputError(f"method {raw!r}: alpha {number_name(a)} is outside (0, 1]")
+        plain = not at and not mods and not sweep
+        name = "mmp-astar" if plain else "/".join([f"mmp-astar@{number_name(a)}", *mods])
+        out.append(Method(name, "mmp-astar", a, decay=decay, guide_waypoints=wps))
+    return out
+
+
+def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
+                  decay: Optional[str] = None) -> List[Method]:
+    decay = DEFAULT_DECAY if decay is None else decay
+    if pareto:
+        text = ",".join(t for t in (PARETO_METHODS, text) if t)
+    methods: List[Method] = []
+    for raw in [m.strip() for m in text.split(",") if m.strip()]:
+        if raw == "astar":
+            methods.append(Method("astar", "astar"))
+        elif raw == "llm-astar":
+            methods.append(Method("llm-astar", "llm-astar"))
+        elif raw.startswith("llm-astar/"):
+            counts = [_waypoint_count(mod) for mod in raw.split("/")[1:]]
+            if len(counts) != 1 or counts[0] is None:
+                raise InputError(f"method {raw!r}: llm-astar takes one waypoint count (llm-astar/wpN, "
+                                 "llm-astar/wpall) and no decay schedule (it is alpha 1)")
+            methods.append(Method(raw, "llm-astar", guide_waypoints=counts[0]))
+        elif raw == "mmp-astar" and sweep:
+            methods.extend(Method(f"mmp-astar@{number_name(a)}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
+        elif raw.startswith("mmp-astar"):
+            # --alpha-sweep sweeps every mmp-astar name that names no alpha
+            # (mmp-astar/wp2 too), as --alpha is the alpha of those names.
+            methods.extend(_mmp_methods(raw, alpha, decay, sweep=sweep))
+        elif raw.startswith("wastar"):
+            head, colon, weights = raw.partition(":")
+            if head != "wastar":  # "wastarXYZ:2" is not wastar:2
+                raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
+            if not colon:
+                raise InputError(f"method {raw!r}: use wastar:W with a number W >= 1")
+            for w in _sweep_values(raw, weights, "the weight"):
+                if not w >= 1:
+                    raise InputError(f"method {raw!r}: the weight must be >= 1")
+                methods.append(Method(f"wastar:{number_name(w)}", "wastar", 1.0, w))
+        elif raw in POLYLINE_METHODS:
+            methods.append(Method(raw, raw))
+        else:
+            raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
+    if not methods:
+        raise InputError("--methods lists no method")
+    methods = list(dict.fromkeys(methods))
+    refuse_name_clashes(methods)
+    return methods
+
+
+def refuse_name_clashes(methods: Sequence[Method]) -> None:
+    """Rows are grouped by method name in the summary: two different methods
+    under one name would be merged into one line, so that is refused."""
+    seen: Dict[str, Method] = {}
+    for m in methods:
+        other = seen.setdefault(m.name, m)
+        if other != m:
+            raise InputError(f"two different methods are both named {m.name!r}; drop one of them")
+
+
+def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
+    """The distinct coarse-guide waypoint counts the methods need (None = the
+    guide's default): one guidance per count and query."""
+    return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in ("astar", "wastar")))

@@ -1,0 +1,123 @@
+"""The benchmark: run methods on a dataset and report the paper's metrics
+(Sec. 4.2; SPEC section 10).
+
+Per query, A* is the reference: ratio = method / A* x 100 for operations and
+storage; relative path length = method length / A* length x 100 over queries
+where both found a valid path; valid path ratio = share of queries with a
+collision-free path. Reported per group and overall as the geometric mean of
+per-query ratios (the paper's text) and as the arithmetic mean of group means
+(the authors' code). Failures are counted and shown, never dropped silently.
+This module is the one place where those numbers are computed.
+
+Methods: ``astar``, ``llm-astar`` (alpha 1), ``mmp-astar`` (decaying alpha;
+``mmp-astar@0.5`` fixes alpha, ``mmp-astar@0.7/progress`` the decay schedule,
+``mmp-astar@0.7/normalised/wp4`` also the coarse guide's waypoint count: wpN
+or wpall), ``wastar:W`` (weighted A*, no model); a value list sweeps
+(``wastar:1.1:1.5:2``, ``mmp-astar@0.5:0.7/progress``; ``--pareto`` is
+``PARETO_METHODS``),
+``llm-only`` / ``llm-vlm-only`` (the straight polyline start -> waypoints ->
+goal, no search: the paper's Table 2 baselines). One LLM call and one VLM
+call per query serve every method, so methods see the same waypoints.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Dict, Iterable, Optional, Sequence, Tuple
+
+Point = Tuple[int, int]
+
+
+# ------------------------------------------------------------------ metrics
+
+
+def geometric_mean(values: Iterable[float]) -> Optional[float]:
+    vals = [v for v in values]
+    if not vals:
+        return None
+    if any(v <= 0 for v in vals):
+        raise ValueError("geometric mean needs positive values")
+    return math.exp(sum(math.log(v) for v in vals) / len(vals))
+
+
+def arithmetic_mean(values: Iterable[float]) -> Optional[float]:
+    vals = list(values)
+    return sum(vals) / len(vals) if vals else None
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], dict]]:
+    """method -> (group, query) -> {ops, storage, length, valid, failed} with the
+    ratios against A* on the same query (None where undefined)."""
+    def key_of(r):
+        return (r["group"], r.get("qid") or r["query"])
+
+    astar = {key_of(r): r for r in rows if r["method"] == "astar"}
+    # Queries of this run on each map, per method: what a guide's one-off map
+    # build is shared by in this run (ops_all).
+    per_map: Dict[tuple, int] = {}
+    for r in rows:
+        m = (r["method"], r.get("map") or key_of(r))
+        per_map[m] = per_map.get(m, 0) + 1
+    out: Dict[str, Dict[Tuple[str, str], dict]] = {}
+    for r in rows:
+        key = key_of(r)
+        base = astar.get(key)
+        entry = {"valid": bool(r["valid"]), "failed": not r["valid"], "ops": None, "ops_total": None,
+                 "ops_all": None, "build": None, "storage": None, "length": None, "search_ms": r["search_ms"],
+                 "model_ms": r["model_ms"]}
+        if base is not None:
+            if _is_num(r["operations"]) and base["operations"]:
+                entry["ops"] = 100.0 * r["operations"] / base["operations"]
+                entry["ops_total"] = 100.0 * (r["operations"] + r["guide_operations"]) / base["operations"]
+                # The map's one-off guide build, against one A* search on it (paid once per map).
+                build = r.get("guide_build_operations") or 0
+                entry["build"] = 100.0 * build / base["operations"]
+                # Everything this run spent on the query: the build shared by its queries on the map.
+                shared = build / per_map[(r["method"], r.get("map") or key)]
+                entry["ops_all"] = 100.0 * (r["operations"] + r["guide_operations"] + shared) / base["operations"]
+            if _is_num(r["storage"]) and base["storage"]:
+                entry["storage"] = 100.0 * r["storage"] / base["storage"]
+            if r["valid"] and base["valid"] and _is_num(r["length"]) and base["length"]:
+                entry["length"] = 100.0 * r["length"] / base["length"]
+            elif r["valid"] and base["valid"] and base["length"] == 0 and r["length"] == 0:
+                entry["length"] = 100.0
+        out.setdefault(r["method"], {})[key] = entry
+    return out
+
+
+def summarize(rows: Sequence[dict]) -> dict:
+    """{method: {group: stats, "overall": stats}} with both kinds of means."""
+    ratios = per_query_ratios(rows)
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    summary: dict = {}
+    for method, per_query in ratios.items():
+        by_group: dict = {}
+        for g in groups:
+            entries = [e for (gg, _), e in per_query.items() if gg == g]
+            if entries:
+                by_group[g] = _stats(entries)
+        overall = _stats(list(per_query.values()))
+        # The authors' code: arithmetic mean over groups of arithmetic group means.
+        for metric in ("ops", "storage", "length"):
+            means = [s[f"{metric}_mean"] for s in by_group.values() if s[f"{metric}_mean"] is not None]
+            overall[f"{metric}_mean_of_groups"] = arithmetic_mean(means)
+        by_group["overall"] = overall
+        summary[method] = by_group
+    return summary
+
+
+def _stats(entries: Sequence[dict]) -> dict:
+    out = {"queries": len(entries), "failures": sum(e["failed"] for e in entries),
+           "valid_ratio": 100.0 * sum(e["valid"] for e in entries) / len(entries)}
+    for metric in ("ops", "ops_total", "ops_all", "storage", "length", "build"):
+        vals = [e[metric] for e in entries if e.get(metric) is not None]
+        out[f"{metric}_geo"] = geometric_mean(vals) if vals and all(v > 0 for v in vals) else None
+        out[f"{metric}_mean"] = arithmetic_mean(vals)
+        out[f"{metric}_n"] = len(vals)
+    out["search_ms"] = arithmetic_mean(e["search_ms"] for e in entries)
+    out["model_ms"] = arithmetic_mean(e["model_ms"] for e in entries)
+    return out

@@ -1,0 +1,110 @@
+"""One query, every method: one guidance per guide setting serves all methods
+(one LLM and one VLM call per query), each searched, its answer checked
+independently of the search (``path_valid``), as result rows.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import List, Optional, Sequence, Tuple
+
+from .. import _core
+from ..errors import InputError
+from ..maps import Scene
+from ..search import DIAGONALS, Point
+from .datasets import Item
+from .methods import POLYLINE_METHODS, Method, guide_settings
+
+
+def path_valid(scene, path: Sequence[Point], diagonal: str = "always",
+               start: Optional[Point] = None, goal: Optional[Point] = None) -> bool:
+    """A path is valid when it runs from ``start`` to ``goal`` (where given),
+    every cell is on the map and free, and every step is one legal move under
+    ``diagonal``. ``scene`` is a Scene or a bool occupancy array [y, x]. This
+    is the benchmark's own check of the search's answer, so it reads nothing
+    the search computed but the path."""
+    if diagonal not in DIAGONALS:
+        raise InputError(f"diagonal rule {diagonal!r} is not one of {', '.join(DIAGONALS)}")
+    if not path:
+        return False
+    path = [(int(x), int(y)) for x, y in path]
+    if (start is not None and path[0] != tuple(start)) or (goal is not None and path[-1] != tuple(goal)):
+        return False
+    occ = getattr(scene, "occupancy", scene)
+    height, width = occ.shape
+    # Bounds first: numpy reads occ[y, -1] as the last column, not as an error.
+    if not all(0 <= x < width and 0 <= y < height for x, y in path):
+        return False
+    for (x0, y0), (x1, y1) in zip(path, path[1:]):
+        dx, dy = x1 - x0, y1 - y0
+        if max(abs(dx), abs(dy)) != 1:
+            return False
+        if dx and dy:
+            if diagonal == "never":
+                return False
+            if diagonal == "no-corner-cut" and (occ[y0, x1] or occ[y1, x0]):
+                return False
+    return all(not occ[y, x] for x, y in path)
+
+
+def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
+    """(valid, length) of the straight polyline through the points."""
+    length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:]))
+    valid = all(_core.segment_free(scene.grid, a, b) for a, b in zip(points, points[1:]))
+    return valid, length
+
+
+# ------------------------------------------------------------------ running
+
+
+def run_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
+    """Every method on one query; one guidance (LLM + VLM) shared by all
+    methods of one guide setting. ``planner``: a Planner, or a dict
+    {guide_waypoints: Planner} (see ``guide_settings``)."""
+    rows: List[dict] = []
+    planners = planner if isinstance(planner, dict) else {None: planner}
+    guidances = {}
+    for key in guide_settings(methods):
+        guidances[key] = planners[key].guide(item.scene, item.start, item.goal)
+    for m in methods:
+        guidance = None if m.kind in ("astar", "wastar") else guidances[m.guide_waypoints]
+        row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
+               "compat": search_options.get("compat") or "off",
+               "decay": m.decay if m.kind == "mmp-astar" else ""}
+        if guidance is None:  # A*, weighted A*: no model stage, no guide work
+            row.update(guide_operations=0, guide_build_operations=0, model_ms=0.0, fallbacks="")
+        else:
+            # What the stages cost and said; LLM-A* never sees the VLM.
+            llm_only = m.kind == "llm-astar"
+            llm_s, vlm_s = guidance.timings.get("llm_s", 0.0), guidance.timings.get("vlm_s", 0.0)
+            row.update(guide_operations=guidance.guide_operations,
+                       guide_build_operations=guidance.guide_build_operations,
+                       model_ms=1000.0 * (llm_s if llm_only else llm_s + vlm_s),
+                       fallbacks="; ".join(f for f in guidance.fallbacks if not (llm_only and f.startswith("vlm"))))
+        if m.kind in POLYLINE_METHODS:
+            # Without a VLM, search_waypoints are the LLM's (the VLM slot kept all).
+            pts = guidance.llm_waypoints if m.kind == "llm-only" else guidance.search_waypoints
+            valid, length = polyline(item.scene, [item.start, *pts, item.goal])
+            row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
+                       waypoints=len(pts), search_ms=0.0)
+            rows.append(row)
+            continue
+        waypoints: List[Point] = []
+        options = dict(search_options)
+        if m.kind == "llm-astar":
+            waypoints = guidance.llm_waypoints
+        elif m.kind == "mmp-astar":
+            waypoints = guidance.search_waypoints
+            options["decay"] = m.decay
+        elif m.kind == "wastar":
+            options["weight"] = m.weight
+        if m.kind in ("astar", "wastar"):
+            options.pop("compat", None)  # compat changes LLM-A* / MMP-A* only; A* is A*
+        r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=m.alpha, **options)
+        # The benchmark's own check of the answer, independent of the search.
+        valid = r.found and path_valid(item.scene, r.path, options.get("diagonal", "always"), item.start, item.goal)
+        row.update(found=r.found, valid=valid, length=r.length if r.found else "", operations=r.operations,
+                   storage=r.storage, expansions=r.expansions, waypoints=len(r.waypoints) - 2,
+                   search_ms=1000.0 * r.wall_time_s)
+        rows.append(row)
+    return rows

@@ -1,0 +1,218 @@
+"""What a run's rows become: report.md, results.csv, summary.json (strict
+JSON) and the plots, all from the rows of the one results stream.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+from .metrics import summarize
+
+CSV_COLUMNS = ["qid", "group", "query", "map", "method", "alpha", "decay", "compat", "found", "valid", "length",
+               "operations", "storage", "expansions", "guide_operations", "guide_build_operations", "waypoints",
+               "search_ms", "model_ms", "fallbacks", "error", "reason"]
+
+
+# ------------------------------------------------------------------ report
+
+
+def _pct(v: Optional[float]) -> str:
+    return "n/a" if v is None else f"{v:.1f}"
+
+
+def report_markdown(summary: dict, *, title: str, command: str, machine: str, compat: str = "off") -> str:
+    methods = list(summary)
+    groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
+    lines = [f"# {title}", "", f"Command: `{command}`", "", f"Machine: {machine}", "",
+             f"Compat mode: {compat} (SPEC section 5; off = our one cell model)", "",
+             "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
+             "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
+             "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "
+             "of offline guide providers (`coarse`); `guide build per map` is the one-off work of building "
+             "the guide's map abstraction (reused by every query on that map), as % of one A* search on "
+             "the map (column `guide_build_operations` of results.csv); `all work` adds to ops + guide that build "
+             "shared by this run's queries on the map (what this run really spent per query). "
+             "Relative path length counts queries where both A* and "
+             "the method found a valid path. Polyline baselines do no search: their operation and "
+             "storage ratios are n/a.", "",
+             "## Overall", "",
+             "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | all work (geo) "
+             "| storage ratio (geo) | relative path length (geo) "
+             "| valid path ratio | failures | operation ratio (mean of groups) | storage ratio (mean of groups) "
+             "| search ms | model ms |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m in methods:
+        s = summary[m]["overall"]
+        build = s.get("build_mean")
+        lines.append(f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | "
+                     f"{'-' if not build else _pct(build)} | {_pct(s.get('ops_all_geo'))} | {_pct(s['storage_geo'])} | "
+                     f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
+                     f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
+                     f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |")
+    for metric, label in (("ops_geo", "Operation ratio (geo)"), ("storage_geo", "Storage ratio (geo)"),
+                          ("length_geo", "Relative path length (geo)"), ("valid_ratio", "Valid path ratio")):
+        lines += ["", f"## {label} by group", "", "| method | " + " | ".join(groups) + " |",
+                  "|---|" + "---|" * len(groups)]
+        for m in methods:
+            cells = [_pct(summary[m][g][metric]) if g in summary[m] else "n/a" for g in groups]
+            lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    from .pareto import markdown as pareto_markdown
+
+    lines += ["", pareto_markdown(summary).rstrip("\n")]
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(rows: Sequence[dict], path: Path) -> None:
+    import io
+
+    from ..files import atomic_write_text
+
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.6f}" if isinstance(v, float) else ("" if v is None else v))
+                    for k, v in r.items() if k in CSV_COLUMNS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def _save_figure(fig, path: Path) -> None:
+    import io
+
+    from ..files import atomic_write_bytes
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def write_plots(summary: dict, out: Path) -> List[str]:
+    """Operation/storage ratio by group and the alpha sweep, if matplotlib is installed."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    written = []
+    groups = [g for g in next(iter(summary.values())) if g != "overall"]
+    for metric, fname in (("ops_geo", "operation_ratio_by_group.png"), ("storage_geo", "storage_ratio_by_group.png")):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for m, by in summary.items():
+            ys = [by[g][metric] if g in by and by[g][metric] is not None else float("nan") for g in groups]
+            ax.plot(groups, ys, marker="o", label=m)
+        ax.axhline(100, color="gray", lw=0.8)
+        ax.set_ylabel(metric.replace("_geo", " ratio (%) vs A*"))
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        _save_figure(fig, out / fname)
+        plt.close(fig)
+        written.append(fname)
+    # The sweep is the plain mmp-astar@A rows; mmp-astar@A/wp2 and the like are other series.
+    sweep = sorted((float(m.split("@")[1]), by["overall"]) for m, by in summary.items()
+                   if m.startswith("mmp-astar@") and "/" not in m)
+    if sweep:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        xs = [a for a, _ in sweep]
+        ax.bar(xs, [s["ops_geo"] or 0 for _, s in sweep], width=0.06, label="operation ratio")
+        ax2 = ax.twinx()
+        ax2.plot(xs, [s["length_geo"] or float("nan") for _, s in sweep], color="C1", marker="o",
+                 label="relative path length")
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("operation ratio (%)")
+        ax2.set_ylabel("relative path length (%)")
+        fig.tight_layout()
+        _save_figure(fig, out / "alpha_sweep.png")
+        plt.close(fig)
+        written.append("alpha_sweep.png")
+    return written
+
+
+def machine_note() -> str:
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {cpu}"
+
+
+def skipped_markdown(error_rows: Sequence[dict], total: int, limit: int = 50) -> str:
+    """The report's section on queries that gave no result: a count per reason, then each one."""
+    if not error_rows:
+        return ""
+    counts: Dict[str, int] = {}
+    for r in error_rows:
+        counts[r["reason"]] = counts.get(r["reason"], 0) + 1
+    lines = ["", "## Skipped queries", "",
+             f"{len(error_rows)} of {total} queries gave no result and are left out of every table above.", "",
+             "| reason | queries |", "|---|---|"]
+    lines += [f"| {reason} | {n} |" for reason, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))]
+    lines += ["", "| query | reason | error |", "|---|---|---|"]
+    for r in error_rows[:limit]:
+        lines.append(f"| {r['qid']} | {r['reason']} | {str(r['error']).replace('|', '/')} |")
+    if len(error_rows) > limit:
+        lines.append(f"| ... | | {len(error_rows) - limit} more in results.jsonl |")
+    return "\n".join(lines) + "\n"
+
+
+def _finite(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note: str = "") -> dict:
+    """report.md, results.csv, summary.json and the plots, all from the rows of
+    the results stream (``error`` rows are the skipped queries)."""
+    from ..files import atomic_write_text
+
+    results = [r for r in rows if not r.get("error")]
+    errors = [r for r in rows if r.get("error")]
+    summary = summarize(results) if results else {}
+    write_csv(rows, out / "results.csv")
+    # Strict JSON: a value no row can make finite is null, never a bare NaN.
+    atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1, sort_keys=True, allow_nan=False))
+    queries = len({r["qid"] for r in rows}) if rows and "qid" in rows[0] else len(rows)
+    compat = ", ".join(sorted({r.get("compat") or "off" for r in results})) or "off"
+    md = report_markdown(summary, title=title, command=command, machine=machine_note(), compat=compat)
+    if note:
+        md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
+    atomic_write_text(out / "report.md", md + skipped_markdown(errors, queries))
+    plots = []
+    if summary:
+        from .pareto import write_plots as pareto_plots
+
+        plots = write_plots(summary, out) + pareto_plots(summary, out)
+    return {"summary": summary, "plots": plots}
+
+
+# ------------------------------------------------------------------ robustness (Proposition 3)
+
+def robustness_markdown(table: Sequence[dict], *, command: str, machine: str) -> str:
+    lines = ["# Robustness to waypoint errors (Proposition 3)", "", f"Command: `{command}`", "",
+             f"Machine: {machine}", "",
+             "Oracle waypoints are the corners of a taut optimal path, each corrupted with probability "
+             "`rate` (see `python/mmp_astar/oracles.py`). Ratios vs A* x 100, geometric means over queries.",
+             "", "| error | rate | method | operation ratio | storage ratio | relative path length | valid |",
+             "|---|---|---|---|---|---|---|"]
+    for t in table:
+        if t["method"] == "astar":
+            continue
+        lines.append(f"| {t['kind']} | {t['rate']:g} | {t['method']} | {_pct(t['ops_geo'])} | "
+                     f"{_pct(t['storage_geo'])} | {_pct(t['length_geo'])} | {t['valid_ratio']:.1f} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,95 @@
+"""Stages from spec strings (``--llm`` / ``--vlm``): ``coarse`` / ``clearance``
+(offline), ``none``, ``oracle:KIND:RATE`` (LLM slot only),
+``replay:PROVIDER:MODEL`` (answers only from the response cache) or
+``PROVIDER:MODEL`` (any OpenAI-compatible endpoint). ``Endpoint`` says how
+to reach it: base URL, the key's variable, the cache, request settings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from ..errors import InputError
+from .llm import CoarseLLM, ModelLLM, NoLLM
+from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
+from .vlm import ClearanceVLM, ModelVLM, NoVLM
+
+# ----------------------------------------------------------------- factories
+
+
+@dataclass
+class Endpoint:
+    """How to reach model endpoints: base URL override, key variable, cache."""
+
+    base_url: Optional[str] = None
+    api_key_env: Optional[str] = None
+    cache_path: Optional[str] = None   # None or "off": no cache
+    cache_mode: str = "rw"
+    settings: Any = None               # client.ClientSettings
+    # Instead of opening cache_path: a cache object with get/put and
+    # in_mode(mode) (a Dask task's replies, runner.TaskCache).
+    cache: Any = None
+    limiter: Any = None                # bounds requests in flight (see ChatClient)
+
+
+def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm"):
+    from .cache import ResponseCache
+    from .client import PRESETS, ChatClient, ClientSettings, parse_model_spec
+
+    settings = endpoint.settings or ClientSettings()
+    cache = None
+    mode = "replay" if replay else endpoint.cache_mode
+    if endpoint.cache is not None:
+        cache = endpoint.cache.in_mode(mode)
+    elif endpoint.cache_path and endpoint.cache_path != "off":
+        cache = ResponseCache(endpoint.cache_path, mode=mode)
+    elif replay:
+        raise InputError("replay needs a response cache: give --cache PATH")
+    if replay:
+        # Answers come only from the cache: no key, no network.
+        # The base URL is still named: it is part of every cache key, so replay
+        # finds the replies recorded from that endpoint and no other.
+        ms = parse_model_spec(spec)
+        preset = PRESETS.get(ms.provider)
+        base = endpoint.base_url or (preset.base_url if preset else None)
+        if base is None:
+            raise InputError(
+                f"{flag} replay:{spec}: provider {ms.provider!r} has no preset base URL; give the one its "
+                f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint")
+        return ChatClient(base_url=base, model=ms.model, provider=ms.provider, settings=settings, cache=cache)
+    return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
+                                settings=settings, cache=cache, limiter=endpoint.limiter)
+
+
+def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):
+    """The client for ``PROVIDER:MODEL`` or ``replay:PROVIDER:MODEL``."""
+    replay = spec.startswith("replay:")
+    model_spec = spec[len("replay:"):] if replay else spec
+    if ":" not in model_spec:
+        raise InputError(f"{flag} {spec!r}: use {offline}, none, replay:PROVIDER:MODEL or PROVIDER:MODEL")
+    return _client(model_spec, endpoint, replay=replay, flag=flag)
+
+
+def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prompt: str = "standard",
+                   include_size: bool = False, token_budget: Optional[int] = None):
+    spec = (spec or "coarse").strip()
+    if spec == "coarse":
+        return CoarseLLM()
+    if spec == "none":
+        return NoLLM()
+    if spec.startswith("oracle:"):
+        from .oracles import parse_oracle_spec
+
+        return parse_oracle_spec(spec)
+    return ModelLLM(_model_client(spec, endpoint, "--llm", "coarse"), prompt=prompt,
+                    include_size=include_size, token_budget=token_budget, name=spec)
+
+
+def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768):
+    spec = (spec or "clearance").strip()
+    if spec == "clearance":
+        return ClearanceVLM()
+    if spec == "none":
+        return NoVLM()
+    return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)

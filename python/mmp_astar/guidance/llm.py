@@ -1,0 +1,129 @@
+"""The LLM slot's stages: ``propose(scene, start, goal) -> Proposal``.
+
+``NoLLM`` (nothing), ``GivenWaypoints`` (the user's ``--waypoints``),
+``CoarseLLM`` (the offline guide) and ``ModelLLM`` (an OpenAI-compatible
+endpoint: prompt, call, parse).
+"""
+
+from __future__ import annotations
+
+from typing import Optional, Sequence
+
+from ..errors import InputError, ModelError
+from ..search import Point
+from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
+
+# ----------------------------------------------------------------- LLM slot
+
+
+class NoLLM:
+    name = "none"
+
+    def propose(self, scene, start, goal) -> Proposal:
+        return Proposal([], note="no LLM")
+
+
+class GivenWaypoints:
+    """Waypoints given by the user (``--waypoints``) in the LLM slot."""
+
+    name = "given"
+
+    def __init__(self, waypoints: Sequence[Point]):
+        self.points = [tuple(p) for p in waypoints]
+
+    def propose(self, scene, start, goal) -> Proposal:
+        # A user's coordinates outside the map are a mistake to report, not
+        # model noise to drop (blocked ones are still dropped, as the search does).
+        for i, (x, y) in enumerate(self.points, 1):
+            if not (0 <= x < scene.width and 0 <= y < scene.height):
+                raise InputError(f"waypoint {i} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
+        return Proposal(list(self.points), note="waypoints given by the user")
+
+
+class CoarseLLM:
+    """Offline LLM stand-in: waypoints from a search on a coarse abstraction.
+
+    ``guide`` shares one CoarseGuide (and its per-map abstractions) between
+    stages; ``max_waypoints`` overrides the guide's waypoint count."""
+
+    name = "coarse"
+
+    def __init__(self, guide=None, *, max_waypoints: Optional[int] = None, **options):
+        from .offline.coarse import CoarseGuide
+
+        self.guide = guide if guide is not None else CoarseGuide(**options)
+        self.max_waypoints = max_waypoints
+
+    def propose(self, scene, start, goal) -> Proposal:
+        g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
+        return Proposal([tuple(p) for p in g.waypoints], guide_operations=int(g.operations),
+                        guide_build_operations=int(g.build_operations), note=g.note)
+
+
+# The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
+# LLM: the barrier text of a 1000 x 1000 random map is about a million, which a
+# paid endpoint would bill before refusing it. The paper's largest maps (240 x
+# 400) need a few thousand.
+MAX_PROMPT_TOKENS = 32000
+
+# The most candidate waypoints taken from one LLM reply: every later stage
+# (validation, the VLM's numbered stars and its prompt, the search's target
+# list) grows with them, and a 200,000-point reply kept the VLM stage drawing
+# for 177 s, past --timeout. The paper's replies hold a handful; the coarse
+# guide finds a few dozen turning points on the largest maps. The first ones
+# are kept (the path's start), with a note, rather than failing the reply:
+# they are what the model proposed first and still guide the search.
+MAX_LLM_WAYPOINTS = 64
+
+
+class ModelLLM:
+    """An LLM behind an OpenAI-compatible endpoint."""
+
+    def __init__(self, client, *, prompt: str = "standard", include_size: bool = False,
+                 token_budget: Optional[int] = None, name: Optional[str] = None,
+                 max_prompt_tokens: int = MAX_PROMPT_TOKENS):
+        self.client = client
+        self.prompt = prompt
+        self.include_size = include_size
+        self.token_budget = token_budget
+        self.max_prompt_tokens = max_prompt_tokens
+        self.name = name or f"{client.provider}:{client.model}"
+
+    def propose(self, scene, start, goal) -> Proposal:
+        from ..errors import PromptTooLarge
+        from .parsing import parse_llm_waypoints
+        from .prompts import estimate_tokens, render_llm_prompt
+
+        prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size,
+                                   token_budget=self.token_budget)
+        tokens = estimate_tokens(prompt.text)
+        if tokens > self.max_prompt_tokens:
+            raise PromptTooLarge(f"the prompt is about {tokens} tokens, over the budget of "
+                                 f"{self.max_prompt_tokens}; the LLM was not called")
+        res = self.client.complete(prompt.text)
+        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
+                 "cached": res.cached, "finish_reason": res.finish_reason}
+        try:
+            # What the prompt showed (worked examples, barrier lists) is never the answer.
+            parsed = parse_llm_waypoints(res.text, start=start, goal=goal, prompt_lists=prompt.prompt_lists,
+                                         other_queries=prompt.other_queries, finish_reason=res.finish_reason)
+        except ModelError as exc:
+            exc.reply = res.text  # keep the reply for the record
+            exc.usage = usage
+            raise
+        notes = list(prompt.barriers.notes)
+        if res.finish_reason == "length":
+            notes.append("reply cut at the token limit")
+        if parsed.truncated:
+            notes.append("the path list was cut off; its complete points were kept")
+        if parsed.rounded:
+            notes.append("non-integer coordinates rounded to cells")
+        points = [tuple(p) for p in parsed.points[:MAX_LLM_WAYPOINTS]]
+        if len(parsed.points) > MAX_LLM_WAYPOINTS:
+            notes.append(f"LLM proposed {len(parsed.points)} points; the first {MAX_LLM_WAYPOINTS} kept")
+        # Refused lists are recorded point by point in the result: as bounded.
+        refused = [(tuple(p), f"reply list refused: {why}") for cells, why in parsed.rejected for p in cells]
+        if len(refused) > MAX_LLM_WAYPOINTS:
+            notes.append(f"{len(refused)} points of refused lists; the first {MAX_LLM_WAYPOINTS} recorded")
+        return Proposal(points, reply=res.text, usage=usage, note="; ".join(notes),
+                        rejected=refused[:MAX_LLM_WAYPOINTS])

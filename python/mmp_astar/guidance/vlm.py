@@ -1,0 +1,64 @@
+"""The VLM slot's stages: ``select(scene, start, goal, candidates) -> Selection``.
+
+``NoVLM`` (keeps all), ``ClearanceVLM`` (the offline filter) and
+``ModelVLM`` (an OpenAI-compatible endpoint shown the two pictures).
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from ..errors import ModelError
+from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
+
+# ----------------------------------------------------------------- VLM slot
+
+
+class NoVLM:
+    name = "none"
+
+    def select(self, scene, start, goal, candidates) -> Selection:
+        return Selection(list(range(1, len(candidates) + 1)), note="no VLM: all kept")
+
+
+class ClearanceVLM:
+    """Offline VLM stand-in: the paper's VLM rules measured on the grid."""
+
+    name = "clearance"
+
+    def __init__(self, **options):
+        from .offline.clearance import ClearanceFilter
+
+        self.filter = ClearanceFilter(**options)
+
+    def select(self, scene, start, goal, candidates) -> Selection:
+        r = self.filter.select(scene, start, goal, list(candidates))
+        return Selection(list(r.selected_ids), note=r.note)
+
+
+class ModelVLM:
+    """A vision-language model behind an OpenAI-compatible endpoint."""
+
+    def __init__(self, client, *, size: int = 768, name: Optional[str] = None):
+        self.client = client
+        self.size = size
+        self.name = name or f"{client.provider}:{client.model}"
+
+    def select(self, scene, start, goal, candidates) -> Selection:
+        from ..render import to_png_bytes, vlm_images
+        from .parsing import parse_vlm_selection
+        from .prompts import render_vlm_prompt
+
+        clean, marked = vlm_images(scene, start, goal, candidates, size=self.size)
+        res = self.client.vlm_select(render_vlm_prompt(len(candidates)), to_png_bytes(clean),
+                                     to_png_bytes(marked))
+        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
+                 "cached": res.cached}
+        try:
+            sel = parse_vlm_selection(res.text, len(candidates))
+        except ModelError as exc:
+            exc.reply = res.text
+            exc.usage = usage  # a refused reply was still paid for
+            raise
+        note = f"ignored ids {sel.ignored}" if sel.ignored else ""
+        return Selection(list(sel.ids), reply=res.text, usage=usage, note=note)
