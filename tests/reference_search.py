@@ -1,5 +1,5 @@
 """An independent, deliberately plain re-implementation of reference-mode
-search, written from SPEC section 5 (and the structure of the authors'
+search, written from docs/design.md section 5 (and the structure of the authors'
 published LLM-A* code: a dict of g values, a CLOSED list, heapq entries
 (f, (x, y))). It shares no code with the native core; tests compare the two
 query by query. Slow on purpose: clarity over speed.
@@ -26,7 +26,7 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None
     is the goal). ``weights``: a function (k, targets) -> weight of the
     waypoint term, for decay schedules other than the paper's alpha**k.
 
-    compat=True is the published LLM-A* (SPEC section 5, compat llm-astar):
+    compat=True is the published LLM-A* (docs/design.md section 5, compat llm-astar):
     ``waypoints`` is the full target list that ``llm_astar_targets`` builds,
     used as it is, and the goal term is doubled even when it holds no waypoint."""
     assert diagonal in ("always", "no-corner-cut")
@@ -110,7 +110,7 @@ def blocked_cells(scene):
 
 
 def schedule_weight(decay, alpha):
-    """The decay schedules of SPEC/search.hpp written out again, independently:
+    """The decay schedules of docs/design.md section 5 and search.hpp written out again, independently:
     (k, targets) -> weight of the waypoint term while targets[k + 1] is the target."""
     def weight(k, targets):
         n = len(targets) - 2

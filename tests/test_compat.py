@@ -1,4 +1,4 @@
-"""Compatibility mode llm-astar (SPEC section 5): one hand-built map per rule,
+"""Compatibility mode llm-astar (docs/design.md section 5): one hand-built map per rule,
 with counts traced by hand from the published code's rules (the traces are in
 the comments), next to what the default cell model gives on the same map."""
 

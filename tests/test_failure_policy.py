@@ -1,4 +1,4 @@
-"""The failure policy (SPEC section 6), one case each, against a real model
+"""The failure policy (docs/design.md section 6), one case each, against a real model
 server on 127.0.0.1: what the result holds when a stage fails, checked
 against an independent plain A* (the core with no waypoints) and the
 waypoints the stage should have left. A replay-cache miss is an error."""

@@ -1,4 +1,4 @@
-"""How a dataset folder becomes the benchmark's list of queries (SPEC section 4).
+"""How a dataset folder becomes the benchmark's list of queries (docs/design.md section 4).
 
 Every field of every Item is written out by hand for a folder built to hold
 each case at once: groups from sub-folders, natural order (query_2 before

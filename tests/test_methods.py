@@ -1,6 +1,6 @@
 """The benchmark's method grammar and its own path check, pinned case by case.
 
-``--methods`` is a small language (SPEC section 10): a misread name runs a
+``--methods`` is a small language (docs/design.md section 10): a misread name runs a
 different planner under the asked-for label, so every accepted spelling is
 checked here against the Method it must give, written out by hand, and every
 refused spelling against its exact one-line message. ``path_valid`` is the
@@ -15,7 +15,7 @@ from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
 from mmp_astar.bench.methods import guide_settings, refuse_name_clashes
 
-ALPHAS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # SPEC section 10's sweep
+ALPHAS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # docs/design.md section 10's sweep
 
 
 def parse(text, alpha=0.7, sweep=False, pareto=False, decay=None):

@@ -1,4 +1,4 @@
-"""The benchmark's metrics (SPEC section 10) on hand-built rows, entry by entry:
+"""The benchmark's metrics (docs/design.md section 10) on hand-built rows, entry by entry:
 every ratio per_query_ratios gives, the cases where a ratio is undefined,
 and the means. Expected values are worked out by hand in the comments."""
 

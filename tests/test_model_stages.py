@@ -1,7 +1,7 @@
 """What the model stages send and keep, seen from a real HTTP server on loopback.
 
 The LLM stage must send the prompt the options ask for (map size, token
-budget); the VLM stage the two pictures of SPEC section 7 (the clean map and
+budget); the VLM stage the two pictures of docs/design.md section 7 (the clean map and
 the map with the numbered candidates) and the prompt for that many
 candidates, at the size asked for. What they keep of the reply (the ids, the
 notes, the usage) is checked against what the server was made to answer.

@@ -2,7 +2,7 @@
 
 A small model often re-writes a worked example of the prompt with changed
 numbers under that example's own heading; such a list answers another query
-and must not be taken (parsing.parse_llm_waypoints, SPEC section 6). A heading
+and must not be taken (parsing.parse_llm_waypoints, docs/design.md section 6). A heading
 belongs to the text up to the next heading; it names a query by its start or
 its goal, each given as one (x, y) pair. Each case below is built so that a
 heading read a little wrongly (the next heading's goal borrowed, a two-pair

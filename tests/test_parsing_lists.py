@@ -1,4 +1,4 @@
-"""How the LLM reply parser finds lists in running text (SPEC section 6).
+"""How the LLM reply parser finds lists in running text (docs/design.md section 6).
 
 Written against the mutants mutmut left alive in parsing.py's scanners: each
 case is one way a scanner a character off, or one that stops too early, would

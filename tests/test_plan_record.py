@@ -1,6 +1,6 @@
 """The record of one planned query (``PlanResult`` and ``mmp plan --json``).
 
-SPEC section 9 names the fields; the record is what a user reads to learn what
+docs/design.md section 9 names the fields; the record is what a user reads to learn what
 each stage did, so each field is checked against what the stages were made to
 answer, written out by hand, and the search fields against the plain
 re-implementation in ``reference_search.py``. Also here: ``for_method`` (one

@@ -4,7 +4,7 @@ and how a model spec becomes a client (key variable, cache, replay, limiter).
 Every refusal is checked by its exact one-line message; every wiring by its
 effect on a real HTTP server on loopback (the requests it sees, or does not).
 Also here: what the LLM stage notes about a reply (cut, rounded, over budget)
-and which of several lists in a reply it takes (SPEC section 6).
+and which of several lists in a reply it takes (docs/design.md section 6).
 """
 import threading
 
@@ -116,7 +116,7 @@ def test_compat_fallbacks_and_filter_are_named(wall_scene_compat):
     assert failed.fallbacks == ["llm failed (ModelOutputError: no usable waypoint list in the LLM reply) "
                                 "-> goal as target (compat llm-astar)"]
     # The published code's filter drops points on a barrier or off the map.
-    # (5, 10) is free but outside its strict interior 1 < y < H - 2 (SPEC section 5).
+    # (5, 10) is free but outside its strict interior 1 < y < H - 2 (docs/design.md section 5).
     r = Planner(method="llm-astar", llm=Given([(5, 9), (9, 4), (40, 40), (5, 10)]), compat="llm-astar").plan(
         scene, START, GOAL)
     assert r.llm_waypoints == [(5, 9)]

@@ -1,5 +1,5 @@
 """report.md says what the metrics say: every table cell read back and
-compared with the value computed by hand from six rows (SPEC section 10).
+compared with the value computed by hand from six rows (docs/design.md section 10).
 
 A column shifted, a group dropped or a mean printed in the wrong table would
 make a report disagree with results.csv; this reads each table by its header
@@ -71,7 +71,7 @@ def test_every_cell_of_the_report_by_hand():
 
 def test_the_compat_mode_is_named():
     md = report_markdown(summarize(ROWS), title="t", command="c", machine="m", compat="llm-astar")
-    assert "\nCompat mode: llm-astar (SPEC section 5; off = our one cell model)\n" in md
+    assert "\nCompat mode: llm-astar (docs/design.md section 5; off = our one cell model)\n" in md
 
 
 @pytest.mark.parametrize("value,shown", [(None, "n/a"), (0.0, "0.0"), (99.95, "100.0"), (12.345, "12.3")])

@@ -1,4 +1,4 @@
-"""One query, every method: what each row of results.jsonl says (SPEC section 10).
+"""One query, every method: what each row of results.jsonl says (docs/design.md section 10).
 
 ``run_item`` turns one guidance (the model stages' answer) into one row
 per method. The guidance is written out here by hand, so the test knows which
@@ -135,7 +135,7 @@ def test_each_guide_setting_gets_its_own_guidance(scene):
 
 
 def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_search(scene):
-    # (9, 4) is on the wall: the target list drops it (SPEC section 5).
+    # (9, 4) is on the wall: the target list drops it (docs/design.md section 5).
     answer = guidance()
     answer.search_waypoints = [(9, 4), (12, 2)]
     methods = parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)

@@ -1,4 +1,4 @@
-"""`mmp bench` at scale (SPEC section 13), with real processes: the driver
+"""`mmp bench` at scale (docs/design.md section 13), with real processes: the driver
 killed with SIGKILL and resumed, SIGTERM, a Dask LocalCluster whose worker is
 killed, an external `dask scheduler` / `dask worker` cluster in another
 working directory, a canary API key, the cluster-wide concurrency bound,

@@ -1,4 +1,4 @@
-"""The native search against independent solvers and the SPEC rules."""
+"""The native search against independent solvers and the rules of docs/design.md section 5."""
 
 import math
 import random
@@ -92,7 +92,7 @@ def test_one_by_n_grids():
 
 def test_reference_counts_match_independent_implementation(dataset_path):
     """Operations, storage, path and switch points equal the independent
-    re-implementation of SPEC section 5, query by query, for A*, LLM-A*
+    re-implementation of docs/design.md section 5, query by query, for A*, LLM-A*
     (alpha 1) and MMP-A* (alpha 0.7 and 0.3) with random waypoints."""
     scenes = mmp_astar.load_maps(str(dataset_path))
     rng = random.Random(11)

@@ -1,5 +1,5 @@
 // mmp_plan: plan one query with the native core, no Python needed.
-// Map + waypoints in, one JSON object out (SPEC section 9). Exit status 2
+// Map + waypoints in, one JSON object out (docs/design.md section 9). Exit status 2
 // for bad input (one line on stderr naming it), 1 for other failures.
 #include <cerrno>
 #include <cmath>
@@ -29,7 +29,7 @@ const char* kUsage =
     "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
     "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
     "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
-    "published LLM-A* code (SPEC section 5): zero-length barriers absent, its waypoint filter, and\n"
+    "published LLM-A* code (docs/design.md section 5): zero-length barriers absent, its waypoint filter, and\n"
     "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n";
 
 double parse_number(const std::string& text, const std::string& flag) {

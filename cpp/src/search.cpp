@@ -113,7 +113,7 @@ constexpr int kCardinal[4] = {0, 2, 4, 6};
 // double's bit pattern orders like its value (f and g are never negative,
 // never -0.0, never NaN).
 //  - reference mode: tie = order = x * H + y, so f ties go to smaller x,
-//    then smaller y (SPEC section 5);
+//    then smaller y (docs/design.md section 5);
 //  - prefer_larger_g: tie = ~float(g) bits, so f ties go to the
 //    larger g, compared in single precision (rounding is monotone, so a
 //    larger g never loses; g values within float precision of each other

@@ -34,7 +34,7 @@ void check_same_search(const mmp::SearchResult& a, const mmp::SearchResult& b) {
 }  // namespace
 
 // The expected numbers in these cases were worked out by hand from the rules
-// in SPEC section 5 (traces in the comments), not taken from the code.
+// in docs/design.md section 5 (traces in the comments), not taken from the code.
 
 TEST_CASE("reference A*: a 5 x 3 corridor") {
   // Interior is the single row y = 1, x = 1..3. Expanding (1,1) generates its

@@ -71,7 +71,7 @@ class Scene:
         return cls(name=name, format=fmt, grid=_core.Grid(arr))
 
     def __reduce__(self):
-        # A Scene travels to other processes (Dask workers, SPEC section 13) as
+        # A Scene travels to other processes (Dask workers, docs/design.md section 13) as
         # plain data: the occupancy bit-packed, irregular obstacles as
         # ObstacleShape snapshots; the native Grid is rebuilt on arrival.
         occ = np.asarray(self.occupancy, dtype=bool)
@@ -298,7 +298,7 @@ def load_maps(path: str, *, compat: Optional[str] = None, **options) -> List[Sce
     """Every map in a file (an LLM-A* environment list holds many).
 
     ``compat="llm-astar"`` loads barrier maps as the published LLM-A* code
-    reads them: zero-length barriers block nothing (SPEC sections 3 and 5).
+    reads them: zero-length barriers block nothing (docs/design.md sections 3 and 5).
     The barrier lists stay as the file gives them; ``Scene.compat`` records
     the mode.
     """

@@ -3,14 +3,14 @@
 Everything here is drawn with Pillow (plus NumPy for the cell layer), so the
 output is exactly reproducible: same input, same pixels, same PNG bytes.
 
-Conventions (SPEC section 3): cell ``(x, y)`` is the unit square centred at
+Conventions (docs/design.md section 3): cell ``(x, y)`` is the unit square centred at
 ``(x, y)`` in continuous map coordinates, x to the right, y downward, row 0 at
 the top of the image, like the ``[y, x]`` occupancy array.
 
 One :class:`Layout` maps cells and continuous points to pixels; every drawing
 function, and the tests, go through it.
 
-VLM images (paper Sec. 3.4 and the appendix prompt; SPEC section 7):
+VLM images (paper Sec. 3.4 and the appendix prompt; docs/design.md section 7):
 
 * ``clean``: black walls, irregular obstacles as a red fill of their true
   shape with a dashed dark-red contour, white free space, start as a blue

@@ -1,13 +1,13 @@
 """The Python entry to the native search: arrays or grids in, SearchResult out.
 
-Options (keywords, reference mode by default; SPEC section 5):
+Options (keywords, reference mode by default; docs/design.md section 5):
 ``alpha`` decay in (0, 1] (1 = LLM-A*), ``decay`` per-switch (default, the
 paper's alpha^k) | normalised (alpha^(k/n)) | progress (alpha^(share of the
 guide's length passed)), ``heuristic`` euclidean|octile|manhattan,
 ``diagonal`` always|no-corner-cut|never, ``weight`` >= 1 on the goal term,
 ``prefer_larger_g``, ``skip_stale``, ``switch_on_free_only``,
 ``admissible_finish``, ``record_sets`` (fill closed_cells / open_cells),
-``compat`` "off" | "llm-astar" (the published code's quirks, SPEC section 5).
+``compat`` "off" | "llm-astar" (the published code's quirks, docs/design.md section 5).
 
 ``mode`` names a bundle of those: ``"reference"`` (default: the paper's
 rules, counts comparable with its tables) or ``"fast"`` (``prefer_larger_g``

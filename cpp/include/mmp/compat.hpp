@@ -1,5 +1,5 @@
 #pragma once
-// Compatibility mode `llm-astar` (SPEC section 5): three quirks of the authors'
+// Compatibility mode `llm-astar` (docs/design.md section 5): three quirks of the authors'
 // published LLM-A* code, reproduced on request so that its operation and
 // storage counts can be matched query by query on its own datasets. Off by
 // default; a run records which mode it used.

@@ -2,7 +2,7 @@
 // Map and query loaders. Every loader validates what it reads and throws
 // InputError with one line naming the input and what is wrong.
 //
-// Formats (SPEC section 4):
+// Formats (docs/design.md section 4):
 //  - LLM-A* environment list: [{id, range_x, range_y, horizontal_barriers,
 //    vertical_barriers, start_goal: [[start, goal, ...], ...]}, ...]
 //  - MMP-A* query file: {range_x, range_y, horizontal_barriers,

@@ -1,4 +1,4 @@
-"""Where a benchmark's query tasks run (SPEC section 13).
+"""Where a benchmark's query tasks run (docs/design.md section 13).
 
 - :class:`ThreadExecutor` (``--executor threads``, the default): a thread pool
   in this process sharing one Planner (the searches release the GIL; model

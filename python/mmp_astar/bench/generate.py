@@ -1,4 +1,4 @@
-"""Benchmark datasets (SPEC section 11): complexity levels, scale levels and
+"""Benchmark datasets (docs/design.md section 11): complexity levels, scale levels and
 irregular obstacles, written as MMP-A* query files.
 
     generate("complexity", per_level=20, seed=0, out_dir="data/complexity")

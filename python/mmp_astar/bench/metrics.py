@@ -1,5 +1,5 @@
 """The benchmark: run methods on a dataset and report the paper's metrics
-(Sec. 4.2; SPEC section 10).
+(Sec. 4.2; docs/design.md section 10).
 
 Per query, A* is the reference: ratio = method / A* x 100 for operations and
 storage; relative path length = method length / A* length x 100 over queries

@@ -29,7 +29,7 @@ def report_markdown(summary: dict, *, title: str, command: str, machine: str, co
     methods = list(summary)
     groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
     lines = [f"# {title}", "", f"Command: `{command}`", "", f"Machine: {machine}", "",
-             f"Compat mode: {compat} (SPEC section 5; off = our one cell model)", "",
+             f"Compat mode: {compat} (docs/design.md section 5; off = our one cell model)", "",
              "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
              "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
              "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "

@@ -1,5 +1,5 @@
 """The results stream of a benchmark run: ``OUT/results.jsonl`` and ``OUT/run.json``
-(SPEC section 13). Every report is built from this one stream.
+(docs/design.md section 13). Every report is built from this one stream.
 
 - ``results.jsonl``: one JSON object per row, one row per (query, method), or
   one row with an ``error`` for a query that could not be run. All rows of a

@@ -1,4 +1,4 @@
-"""Running a benchmark at scale (SPEC section 13): one task per query, results
+"""Running a benchmark at scale (docs/design.md section 13): one task per query, results
 streamed to ``OUT/results.jsonl`` as queries finish, on a thread pool or a
 Dask cluster (``executors.py``).
 
@@ -45,7 +45,7 @@ class PlannerSpec:
     cache_mode: str = "rw"
     client_settings: Any = None        # client.ClientSettings (numbers only)
     cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
-    compat: Optional[str] = None       # "llm-astar": the published code's waypoint filter (SPEC section 5)
+    compat: Optional[str] = None       # "llm-astar": the published code's waypoint filter (docs/design.md section 5)
     # The coarse guide's waypoint counts the methods ask for (None: its default);
     # one guidance per count and query (bench.guide_settings).
     guide_waypoints: Tuple[Optional[int], ...] = (None,)

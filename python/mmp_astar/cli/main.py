@@ -1,4 +1,4 @@
-"""The ``mmp`` command: plan, render (SPEC section 9).
+"""The ``mmp`` command: plan, render (docs/design.md section 9).
 
 Exit status: 0 ok (a search that finds no path is ok), 2 bad input, 1 any
 other failure. Errors are one line on stderr; ``--debug`` adds the traceback.
@@ -542,7 +542,7 @@ def cmd_report(args) -> int:
 
 
 COMPAT_HELP = ("llm-astar: reproduce the published LLM-A* code (zero-length barriers absent, its waypoint "
-               "filter, f = g + 2h when no waypoint is left; SPEC section 5). Default off")
+               "filter, f = g + 2h when no waypoint is left; docs/design.md section 5). Default off")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -433,7 +433,7 @@ class ChatClient:
             self._session.trust_env = False
         # What bounds the requests in flight: this client's own semaphore, or a
         # limiter shared wider (a context manager; a cluster-wide
-        # distributed.Semaphore per endpoint on Dask, SPEC section 13).
+        # distributed.Semaphore per endpoint on Dask, docs/design.md section 13).
         self._semaphore = limiter if limiter is not None else threading.BoundedSemaphore(settings.max_concurrency)
         self._stats_lock = threading.Lock()
         self._stats = {"calls": 0, "requests": 0, "retries": 0, "cache_hits": 0,

@@ -20,7 +20,7 @@ waypoint. A replay-cache miss is an error, not a fallback.
 
 ``Planner(compat="llm-astar")`` filters LLM waypoints as the published LLM-A*
 code does (``search.llm_astar_waypoints``) instead of ``validate_waypoints``;
-the scene must be loaded in the same mode (SPEC section 5).
+the scene must be loaded in the same mode (docs/design.md section 5).
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ class PlanResult:
     start: Optional[Point] = None
     goal: Optional[Point] = None
     search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
-    compat: str = "off"                                          # SPEC section 5
+    compat: str = "off"                                          # docs/design.md section 5
 
     @property
     def waypoints(self) -> List[Point]:
