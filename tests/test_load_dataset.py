@@ -13,7 +13,8 @@ import os
 import pytest
 
 from mmp_astar.errors import InputError
-from mmp_astar.bench.datasets import endpoint_problem, load_dataset
+from mmp_astar.bench.datasets import load_dataset
+from mmp_astar.search import cell_problem
 
 
 def query_map(start, goal, barriers=()):
@@ -153,8 +154,8 @@ def test_endpoints_on_a_map_without_a_border():
     from mmp_astar.maps import Scene
 
     scene = Scene.from_array(np.zeros((3, 4), bool))  # an array map has no border: every cell can be an end
-    assert [endpoint_problem(scene, p, "start") for p in [(0, 0), (3, 2), (0, 2), (3, 0)]] == [None] * 4
-    assert endpoint_problem(scene, (4, 0), "goal") == ("goal outside the map",
+    assert [cell_problem(scene, p, "start") for p in [(0, 0), (3, 2), (0, 2), (3, 0)]] == [None] * 4
+    assert cell_problem(scene, (4, 0), "goal") == ("goal outside the map",
                                                              "goal (4, 0) is outside the 4 x 3 map")
 
 

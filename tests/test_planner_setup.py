@@ -11,7 +11,8 @@ import threading
 import pytest
 
 from mmp_astar.errors import CacheMiss, InputError, ModelOutputError, PromptTooLarge
-from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner, check_endpoint
+from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner
+from mmp_astar.search import check_free
 from mmp_astar.guidance.vlm import ClearanceVLM, ModelVLM, NoVLM
 from mmp_astar.guidance.llm import CoarseLLM, ModelLLM, NoLLM
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
@@ -65,10 +66,14 @@ def test_alpha_one_is_accepted():
     ((9, 3), "start (9, 3) is on a blocked cell"),
     ((1,), "start must be an (x, y) pair of integers, got (1,)"),
     ("ab", "start must be an (x, y) pair of integers, got 'ab'"),
+    (("5", 3), "start must be an (x, y) pair of integers, got ('5', 3)"),
+    ((2.5, 3), "start must be an (x, y) pair of integers, got (2.5, 3)"),
+    ((True, 3), "start must be an (x, y) pair of integers, got (True, 3)"),
+    ((float("inf"), 3), "start must be an (x, y) pair of integers, got (inf, 3)"),
 ])
 def test_endpoints_are_checked_with_one_line(wall_scene, point, message):
     with pytest.raises(InputError) as err:
-        check_endpoint(wall_scene, point, "start")
+        check_free(wall_scene, point, "start")
     assert str(err.value) == message
 
 
@@ -78,9 +83,9 @@ def test_endpoints_on_the_last_row_and_column():
     from mmp_astar.maps import Scene
 
     scene = Scene.from_array(np.zeros((4, 6), bool))  # no border added: every cell free
-    assert check_endpoint(scene, (5, 3), "goal") == (5, 3)
-    assert check_endpoint(scene, (0, 0), "goal") == (0, 0)
-    assert check_endpoint(scene, ("5", 3.0), "goal") == (5, 3)
+    assert check_free(scene, (5, 3), "goal") == (5, 3)
+    assert check_free(scene, (0, 0), "goal") == (0, 0)
+    assert check_free(scene, (np.int64(5), 3.0), "goal") == (5, 3)   # whole floats, as JSON may give
 
 
 def test_astar_reports_no_stages_and_its_total_is_its_search(wall_scene):

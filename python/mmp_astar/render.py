@@ -38,6 +38,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from .errors import InputError
+from .search import as_point
 
 __all__ = [
     "Layout",
@@ -249,10 +250,7 @@ def _get(obj, name, default=None):
 
 
 def _check_cell(w: int, h: int, p, what: str) -> Cell:
-    try:
-        x, y = int(p[0]), int(p[1])
-    except (TypeError, ValueError, IndexError, KeyError, OverflowError):  # int(inf), {} ...
-        raise InputError(f"render: {what} must be an (x, y) pair, got {p!r}") from None
+    x, y = as_point(p, f"render: {what}")
     if not (0 <= x < w and 0 <= y < h):
         raise InputError(f"render: {what} {(x, y)} is outside the {w} x {h} map")
     return (x, y)

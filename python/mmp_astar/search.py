@@ -25,23 +25,63 @@ import numpy as np
 from . import _core
 from .errors import InputError
 
-# The core's diagonal-move rules (SearchOptions::diagonal).
-DIAGONALS = ("always", "no-corner-cut", "never")
-
 Point = Tuple[int, int]
 GridLike = Union[np.ndarray, _core.Grid]
 
+# The option vocabularies of the core (SearchOptions), spelled once: the CLI's
+# choices, the bench's method grammar and the offline guide read them here.
+DIAGONALS = ("always", "no-corner-cut", "never")
+HEURISTICS = ("euclidean", "octile", "manhattan")
+DECAYS = ("per-switch", "normalised", "progress")
+MODES = ("reference", "fast")
+COMPAT_MODES = ("off", "llm-astar")
+
 
 def as_point(p, what: str) -> Point:
-    """(x, y) as two integers (Python or NumPy), or InputError naming ``what``."""
+    """(x, y) as two integers, or InputError naming ``what``: the one point
+    coercion. Python or NumPy integers, or floats with a whole value (3.0, as
+    JSON may give); never a bool, a fraction or a non-finite number."""
     try:
         x, y = p
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be an (x, y) pair, got {p!r}") from None
-    ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in (x, y))
-    if not ok:
-        raise InputError(f"{what} must have integer coordinates, got {p!r}")
-    return int(x), int(y)
+        coords = []
+        for v in (x, y):
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ValueError
+            if int(v) != v:
+                raise ValueError
+            coords.append(int(v))
+    except (TypeError, ValueError, OverflowError):   # OverflowError: int(inf)
+        raise InputError(f"{what} must be an (x, y) pair of integers, got {p!r}") from None
+    return coords[0], coords[1]
+
+
+def cell_problem(occupancy, p, what: str) -> Optional[Tuple[str, str]]:
+    """(reason, message) when ``p`` is outside the map or on a blocked cell,
+    else None. ``occupancy``: a bool array [y, x], a Grid or a Scene. The
+    reasons ("start outside the map", "goal blocked", ...) are the ones a
+    benchmark row reports."""
+    x, y = as_point(p, what)
+    if isinstance(occupancy, _core.Grid):   # its occupancy property is a copy: ask the cell
+        w, h = occupancy.width, occupancy.height
+        blocked = lambda: occupancy.blocked(x, y)  # noqa: E731
+    else:
+        occ = occupancy if isinstance(occupancy, np.ndarray) else np.asarray(occupancy.occupancy)
+        h, w = occ.shape
+        blocked = lambda: bool(occ[y, x])  # noqa: E731
+    if not (0 <= x < w and 0 <= y < h):
+        return (f"{what} outside the map", f"{what} ({x}, {y}) is outside the {w} x {h} map")
+    if blocked():
+        return (f"{what} blocked", f"{what} ({x}, {y}) is on a blocked cell")
+    return None
+
+
+def check_free(occupancy, p, what: str) -> Point:
+    """``p`` as (x, y) when it is inside the map and free, else InputError:
+    the one start/goal check every stage and the benchmark use."""
+    problem = cell_problem(occupancy, p, what)
+    if problem is not None:
+        raise InputError(problem[1])
+    return as_point(p, what)
 
 
 def as_grid(occupancy: GridLike) -> _core.Grid:

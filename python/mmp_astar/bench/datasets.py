@@ -13,7 +13,7 @@ from typing import Dict, List, Optional, Tuple
 
 from ..errors import InputError
 from ..maps import Scene, load_maps
-from ..search import Point
+from ..search import Point, cell_problem
 
 # ------------------------------------------------------------------ dataset
 
@@ -60,14 +60,6 @@ def _query_files(root: Path) -> List[Path]:
     return sorted(files, key=lambda p: _natural_key(str(p.relative_to(root))))
 
 
-def endpoint_problem(scene: Scene, p: Point, what: str) -> Optional[Tuple[str, str]]:
-    """(reason, message) when a start or goal cannot be planned from, else None."""
-    x, y = p
-    if not (0 <= x < scene.width and 0 <= y < scene.height):
-        return (f"{what} outside the map", f"{what} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
-    if scene.occupancy[y, x]:
-        return (f"{what} blocked", f"{what} ({x}, {y}) is on a blocked cell")
-    return None
 
 
 def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> List[Item]:
@@ -133,7 +125,7 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
     for i, it in enumerate(items):
         it.index = i
         if it.problem is None:
-            it.problem = endpoint_problem(it.scene, it.start, "start") or endpoint_problem(it.scene, it.goal, "goal")
+            it.problem = cell_problem(it.scene, it.start, "start") or cell_problem(it.scene, it.goal, "goal")
     return items
 
 

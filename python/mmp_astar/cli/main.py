@@ -219,9 +219,9 @@ def cmd_plan(args) -> int:
     scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold,
                                       args.compat)
     # Bad coordinates are reported before any model stage is built.
-    from ..guidance.planner import check_endpoint
+    from ..search import check_free
 
-    start, goal = check_endpoint(scene, start, "start"), check_endpoint(scene, goal, "goal")
+    start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
     methods = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar"] if compare else [args.method]))
     if compare and args.method not in methods:
         methods.append(args.method)

@@ -35,6 +35,7 @@ from typing import Any, Iterable, Optional, Sequence, Tuple
 import numpy as np
 
 from ..errors import InputError, ModelOutputError
+from ..search import as_point
 
 Point = Tuple[int, int]
 
@@ -535,14 +536,6 @@ class ValidatedTargets:
         return bool(self.waypoints)
 
 
-def _as_point(p: Any, what: str) -> Point:
-    try:
-        x, y = p
-        if isinstance(x, bool) or isinstance(y, bool) or int(x) != x or int(y) != y:
-            raise ValueError
-        return int(x), int(y)
-    except (TypeError, ValueError, OverflowError):  # OverflowError: int(inf)
-        raise InputError(f"{what} must be an (x, y) pair of integers, got {p!r}") from None
 
 
 def _nearest_free(occ: np.ndarray, p: Point, radius: int) -> Optional[Point]:
@@ -582,15 +575,15 @@ def validate_waypoints(
     if snap_radius < 0:
         raise InputError(f"snap_radius must be >= 0, got {snap_radius}")
     h, w = occ.shape
-    s = _as_point(start, "start")
-    g = _as_point(goal, "goal")
+    s = as_point(start, "start")
+    g = as_point(goal, "goal")
     for name, (x, y) in (("start", s), ("goal", g)):
         if not (0 <= x < w and 0 <= y < h):
             raise InputError(f"{name} ({x}, {y}) is outside the {w} x {h} map")
         if occ[y, x]:
             raise InputError(f"{name} ({x}, {y}) is on a blocked cell")
 
-    pts = [_as_point(p, "waypoint") for p in points]
+    pts = [as_point(p, "waypoint") for p in points]
     added_start = not pts or pts[0] != s
     added_goal = not pts or pts[-1] != g
     inner = pts[(0 if added_start else 1) : (len(pts) if added_goal else len(pts) - 1)]

@@ -113,17 +113,6 @@ class PlanResult:
 # ----------------------------------------------------------------- planner
 
 
-def check_endpoint(scene, p, what: str) -> Point:
-    """(x, y) inside the map and free, or InputError naming what is wrong."""
-    try:
-        x, y = int(p[0]), int(p[1])
-    except (TypeError, ValueError, IndexError):
-        raise InputError(f"{what} must be an (x, y) pair of integers, got {p!r}") from None
-    if not (0 <= x < scene.width and 0 <= y < scene.height):
-        raise InputError(f"{what} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
-    if scene.occupancy[y, x]:
-        raise InputError(f"{what} ({x}, {y}) is on a blocked cell")
-    return x, y
 
 
 class Planner:
@@ -179,12 +168,12 @@ class Planner:
         """The model stages only: a PlanResult whose ``search`` is still None and
         whose ``search_waypoints`` are what the search will get (the benchmark
         runs several searches on one guidance)."""
-        from ..search import check_compat, llm_astar_waypoints
+        from ..search import check_compat, check_free, llm_astar_waypoints
         from .parsing import validate_waypoints
 
         check_compat(scene, self.compat)
-        start = check_endpoint(scene, start, "start")
-        goal = check_endpoint(scene, goal, "goal")
+        start = check_free(scene, start, "start")
+        goal = check_free(scene, goal, "goal")
         uses_llm = self.method != "astar"
         uses_vlm = self.method == "mmp-astar"
         # The stages a method does not use are NoLLM / NoVLM (named "none").

@@ -39,11 +39,10 @@ import numpy as np
 
 from ... import _core
 from ...errors import InputError
+from ...search import as_point, check_free
 from .grid import (
     Point,
-    _as_point,
     _check_diagonal,
-    _check_free,
     _occupancy_of,
     clearance_at,
 )
@@ -99,8 +98,8 @@ class ClearanceFilter:
 
     def select(self, scene_or_occupancy, start, goal, candidates: Iterable) -> SelectResult:
         occ, grid = _occupancy_of(scene_or_occupancy)
-        start = _check_free(occ, start, "start")
-        goal = _check_free(occ, goal, "goal")
+        start = check_free(occ, start, "start")
+        goal = check_free(occ, goal, "goal")
         h, w = occ.shape
         cands = list(candidates)
         selected: List[int] = []
@@ -109,7 +108,7 @@ class ClearanceFilter:
         prev = start
         for i, c in enumerate(cands, start=1):
             try:
-                x, y = _as_point(c, "candidate")
+                x, y = as_point(c, "candidate")
             except InputError:
                 reasons[i] = f"not an (x, y) cell: {c!r}"
                 continue

@@ -55,8 +55,9 @@ import numpy as np
 
 from ... import _core
 from ...errors import InputError
+from ...search import check_free
 from .clearance import _turn_deg
-from .grid import Point, _chebyshev_gap, _check_diagonal, _check_free, _occupancy_of
+from .grid import Point, _chebyshev_gap, _check_diagonal, _occupancy_of
 
 __all__ = ["CoarseGuide", "GuideResult"]
 
@@ -487,8 +488,8 @@ class CoarseGuide:
     def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> GuideResult:
         """Waypoints for one query (``max_waypoints`` overrides the guide's own)."""
         occ, grid = _occupancy_of(scene_or_occupancy)
-        start = _check_free(occ, start, "start")
-        goal = _check_free(occ, goal, "goal")
+        start = check_free(occ, start, "start")
+        goal = check_free(occ, goal, "goal")
         if start == goal:
             return GuideResult([], 0, 0, "start equals goal: no waypoints needed", [start], {})
         limit = self.max_waypoints if max_waypoints is None else int(max_waypoints)

@@ -47,25 +47,8 @@ def _occupancy_of(scene_or_occupancy) -> Tuple[np.ndarray, "_core.Grid"]:
     return occ, grid
 
 
-def _as_point(p, what: str) -> Point:
-    try:
-        x, y = p
-        xi, yi = int(x), int(y)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be an (x, y) pair, got {p!r}") from None
-    if xi != x or yi != y:
-        raise InputError(f"{what} must have integer coordinates, got {p!r}")
-    return xi, yi
 
 
-def _check_free(occ: np.ndarray, p, what: str) -> Point:
-    x, y = _as_point(p, what)
-    h, w = occ.shape
-    if not (0 <= x < w and 0 <= y < h):
-        raise InputError(f"{what} ({x}, {y}) is outside the {w} x {h} map")
-    if occ[y, x]:
-        raise InputError(f"{what} ({x}, {y}) is on a blocked cell")
-    return x, y
 
 
 def _check_diagonal(diagonal: str) -> str:
