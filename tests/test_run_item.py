@@ -100,14 +100,18 @@ def test_every_row_of_one_query(scene):
 
     # Polyline baselines: straight segments start -> waypoints -> goal, no search.
     llm_only, both = rows["llm-only"], rows["llm-vlm-only"]
+    # Each is charged what its own stages cost and said, as LLM-A* and MMP-A* are:
+    # the LLM-only line never saw the VLM.
+    charged = {"llm-only": (17, 1000, 250.0, "llm: dropped 1 of 4 candidates"),
+               "llm-vlm-only": (17, 1000, 750.0, "llm: dropped 1 of 4 candidates; vlm: kept 2 of 3")}
     for row, pts in ((llm_only, LLM_WPS), (both, KEPT)):
         line = [START, *pts, GOAL]
         valid = all(_core.segment_free(scene.grid, a, b) for a, b in zip(line, line[1:]))
         assert (row["found"], row["valid"], row["waypoints"], row["operations"], row["storage"],
                 row["expansions"], row["search_ms"]) == (valid, valid, len(pts), "", "", "", 0.0)
         assert row["length"] == pytest.approx(polyline_length(line))
-        assert (row["guide_operations"], row["guide_build_operations"], row["model_ms"], row["fallbacks"]) == (
-            17, 1000, 750.0, "llm: dropped 1 of 4 candidates; vlm: kept 2 of 3")
+        assert (row["guide_operations"], row["guide_build_operations"], row["model_ms"],
+                row["fallbacks"]) == charged[row["method"]]
     assert llm_only["valid"] is True   # through the gap at y = 10
     assert both["valid"] is False      # (5, 10) -> (12, 2) crosses the wall at x = 9
 
@@ -147,9 +151,9 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
     assert (rows[0]["operations"], rows[0]["length"]) == (plain["operations"], pytest.approx(plain["length"]))
 
 
-def test_compat_is_recorded_and_left_out_of_plain_a_star(scene):
+def test_compat_is_recorded_and_left_out_of_plain_a_star(scene, wall_scene_compat):
     methods = parse_methods("astar,wastar:2", alpha=0.7, sweep=False)
-    with_compat = run_item(item_of(scene), methods, HandGuide(guidance()),
+    with_compat = run_item(item_of(wall_scene_compat), methods, HandGuide(guidance()),
                                  {"diagonal": "always", "compat": "llm-astar"})
     without = run_item(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
     assert [r["compat"] for r in with_compat] == ["llm-astar", "llm-astar"]
@@ -205,9 +209,10 @@ def test_an_unreachable_goal(tmp_path):
 def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
     answer = guidance()
     answer.timings = dict(timings)
-    rows = run_item(item_of(scene), parse_methods("llm-astar,mmp-astar,llm-only", alpha=0.7,
-                                                              sweep=False), HandGuide(answer), {"diagonal": "always"})
-    assert [r["model_ms"] for r in rows] == [llm_ms, mmp_ms, mmp_ms]
+    rows = run_item(item_of(scene), parse_methods("llm-astar,mmp-astar,llm-only,llm-vlm-only", alpha=0.7,
+                                                  sweep=False), HandGuide(answer), {"diagonal": "always"})
+    # The LLM-only line is charged the LLM's time, as LLM-A* is; the LLM+VLM line both stages'.
+    assert [r["model_ms"] for r in rows] == [llm_ms, mmp_ms, llm_ms, mmp_ms]
 
 
 def test_without_a_diagonal_option_the_search_and_the_check_both_allow_diagonals(scene):

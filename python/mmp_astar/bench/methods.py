@@ -7,13 +7,11 @@ so two methods never share a name.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence
 
 from ..errors import InputError
-from ..guidance.planner import DEFAULT_DECAY
+from ..guidance.planner import DEFAULT_DECAY, POLYLINE_METHODS, Method, guide_settings  # noqa: F401 (the grammar's types)
 
-POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
 METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only"
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 DECAYS = ("per-switch", "normalised", "progress")
@@ -29,15 +27,6 @@ PARETO_METHODS = ("astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55
 
 # ------------------------------------------------------------------ methods
 
-
-@dataclass(frozen=True)
-class Method:
-    name: str           # as reported
-    kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
-    alpha: float = 1.0
-    weight: float = 1.0
-    decay: str = DEFAULT_DECAY             # mmp-astar's decay schedule
-    guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
 
 
 def _sweep_values(raw: str, text: str, what: str) -> List[float]:
@@ -168,7 +157,3 @@ def refuse_name_clashes(methods: Sequence[Method]) -> None:
             raise InputError(f"two different methods are both named {m.name!r}; drop one of them")
 
 
-def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
-    """The distinct coarse-guide waypoint counts the methods need (None = the
-    guide's default): one guidance per count and query."""
-    return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in ("astar", "wastar")))

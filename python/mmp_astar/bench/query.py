@@ -10,10 +10,10 @@ from typing import List, Optional, Sequence, Tuple
 
 from .. import _core
 from ..errors import InputError
+from ..guidance.planner import Method, plan_query
 from ..maps import Scene
 from ..search import DIAGONALS, Point
 from .datasets import Item
-from .methods import POLYLINE_METHODS, Method, guide_settings
 
 
 def path_valid(scene, path: Sequence[Point], diagonal: str = "always",
@@ -58,53 +58,32 @@ def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
 
 
 def run_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
-    """Every method on one query; one guidance (LLM + VLM) shared by all
-    methods of one guide setting. ``planner``: a Planner, or a dict
-    {guide_waypoints: Planner} (see ``guide_settings``)."""
-    rows: List[dict] = []
-    planners = planner if isinstance(planner, dict) else {None: planner}
-    guidances = {}
-    for key in guide_settings(methods):
-        guidances[key] = planners[key].guide(item.scene, item.start, item.goal)
-    for m in methods:
-        guidance = None if m.kind in ("astar", "wastar") else guidances[m.guide_waypoints]
-        row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
-               "compat": search_options.get("compat") or "off",
-               "decay": m.decay if m.kind == "mmp-astar" else ""}
-        if guidance is None:  # A*, weighted A*: no model stage, no guide work
-            row.update(guide_operations=0, guide_build_operations=0, model_ms=0.0, fallbacks="")
-        else:
-            # What the stages cost and said; LLM-A* never sees the VLM.
-            llm_only = m.kind == "llm-astar"
-            llm_s, vlm_s = guidance.timings.get("llm_s", 0.0), guidance.timings.get("vlm_s", 0.0)
-            row.update(guide_operations=guidance.guide_operations,
-                       guide_build_operations=guidance.guide_build_operations,
-                       model_ms=1000.0 * (llm_s if llm_only else llm_s + vlm_s),
-                       fallbacks="; ".join(f for f in guidance.fallbacks if not (llm_only and f.startswith("vlm"))))
-        if m.kind in POLYLINE_METHODS:
-            # Without a VLM, search_waypoints are the LLM's (the VLM slot kept all).
-            pts = guidance.llm_waypoints if m.kind == "llm-only" else guidance.search_waypoints
-            valid, length = polyline(item.scene, [item.start, *pts, item.goal])
-            row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
-                       waypoints=len(pts), search_ms=0.0)
-            rows.append(row)
-            continue
-        waypoints: List[Point] = []
-        options = dict(search_options)
-        if m.kind == "llm-astar":
-            waypoints = guidance.llm_waypoints
-        elif m.kind == "mmp-astar":
-            waypoints = guidance.search_waypoints
-            options["decay"] = m.decay
-        elif m.kind == "wastar":
-            options["weight"] = m.weight
-        if m.kind in ("astar", "wastar"):
-            options.pop("compat", None)  # compat changes LLM-A* / MMP-A* only; A* is A*
-        r = _core.search_grid(item.scene.grid, item.start, item.goal, list(waypoints), alpha=m.alpha, **options)
-        # The benchmark's own check of the answer, independent of the search.
-        valid = r.found and path_valid(item.scene, r.path, options.get("diagonal", "always"), item.start, item.goal)
-        row.update(found=r.found, valid=valid, length=r.length if r.found else "", operations=r.operations,
-                   storage=r.storage, expansions=r.expansions, waypoints=len(r.waypoints) - 2,
-                   search_ms=1000.0 * r.wall_time_s)
-        rows.append(row)
-    return rows
+    """Every method on one query (``guidance.planner.plan_query``: one
+    guidance per guide setting serves them all) as result rows, each search's
+    answer checked by ``path_valid``. ``planner``: a Planner, or a dict
+    {guide_waypoints: Planner}."""
+    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options)
+    return [result_row(item, m, r, search_options) for m, r in zip(methods, results)]
+
+
+def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
+    """The row of one method's PlanResult: what it found, what it cost (its
+    own view of the guidance: LLM-A* never sees the VLM), and the benchmark's
+    own check of its answer."""
+    llm_s, vlm_s = res.timings.get("llm_s", 0.0), res.timings.get("vlm_s", 0.0)
+    row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
+           "compat": search_options.get("compat") or "off", "decay": m.decay if m.kind == "mmp-astar" else "",
+           "guide_operations": res.guide_operations, "guide_build_operations": res.guide_build_operations,
+           "model_ms": 1000.0 * (llm_s + vlm_s), "fallbacks": "; ".join(res.fallbacks)}
+    if res.search is None:   # a polyline method
+        pts = res.search_waypoints
+        valid, length = polyline(item.scene, [item.start, *pts, item.goal])
+        row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
+                   waypoints=len(pts), search_ms=0.0)
+        return row
+    r = res.search
+    valid = r.found and path_valid(item.scene, r.path, search_options.get("diagonal", "always"), item.start, item.goal)
+    row.update(found=r.found, valid=valid, length=r.length if r.found else "", operations=r.operations,
+               storage=r.storage, expansions=r.expansions, waypoints=len(r.waypoints) - 2,
+               search_ms=1000.0 * r.wall_time_s)
+    return row

@@ -129,28 +129,28 @@ def _client_settings(args):
     return ClientSettings(**fields) if fields else None
 
 
-def _planners(args, methods: Sequence[str]):
+def _plan_methods(args, names: Sequence[str]):
+    """The methods ``mmp plan`` compares, and the Planner whose stages guide
+    them (None for A* alone): one guidance serves every method."""
     from ..guidance.factories import make_llm_stage, make_vlm_stage
     from ..guidance.llm import GivenWaypoints
-    from ..guidance.planner import Planner
+    from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY, Method, Planner
 
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, decay=args.decay)
-    if getattr(args, "out_image", None) or getattr(args, "demo", False):
-        options["record_sets"] = True  # the picture shades closed and open cells
+    methods = [Method(n, n, alpha=(DEFAULT_ALPHA if args.alpha is None else args.alpha) if n == "mmp-astar" else 1.0,
+                      decay=args.decay or DEFAULT_DECAY) for n in names]
+    if names == ["astar"]:
+        return methods, None
     if args.waypoints is not None:
         llm = GivenWaypoints(parse_points(args.waypoints, "--waypoints"))
-    elif any(m != "astar" for m in methods):
-        llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt,
-                             include_size=args.include_size)
     else:
-        llm = None
-    vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size) if "mmp-astar" in methods else None
-    planners = {}
-    for m in methods:
-        alpha = None if m != "mmp-astar" else args.alpha
-        planners[m] = Planner(method=m, llm=llm, vlm=vlm, alpha=alpha, snap_radius=args.snap_radius,
-                              compat=args.compat, **options)
-    return planners
+        llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size,
+                             diagonal=args.diagonal)
+    lead = "mmp-astar" if "mmp-astar" in names else "llm-astar"
+    vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size,
+                         diagonal=args.diagonal) if lead == "mmp-astar" else None
+    planner = Planner(method=lead, llm=llm, vlm=vlm, alpha=args.alpha if lead == "mmp-astar" else None,
+                      snap_radius=args.snap_radius, compat=args.compat, diagonal=args.diagonal)
+    return methods, planner
 
 
 def _fmt_points(points) -> str:
@@ -205,33 +205,25 @@ def _check_model_options(args) -> None:
 
 
 def cmd_plan(args) -> int:
+    from ..guidance.planner import plan_query
+    from ..search import check_free
+
     _check_model_options(args)
-    if args.demo:
-        if args.map is not None:
-            raise InputError("--demo and --map are exclusive")
-        path = str(demo_scene_path())
-        compare = True
-    else:
-        if args.map is None:
-            raise InputError("give --map PATH (or --demo)")
-        path = args.map
-        compare = args.compare
+    if args.demo and args.map is not None:
+        raise InputError("--demo and --map are exclusive")
+    if not args.demo and args.map is None:
+        raise InputError("give --map PATH (or --demo)")
+    path = str(demo_scene_path()) if args.demo else args.map
+    compare = args.demo or args.compare
     scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold,
                                       args.compat)
     # Bad coordinates are reported before any model stage is built.
-    from ..search import check_free
-
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
-    methods = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar"] if compare else [args.method]))
-    if compare and args.method not in methods:
-        methods.append(args.method)
-    planners = _planners(args, methods)
-    # One guidance serves every method (one LLM and one VLM call, as in bench).
-    from ..guidance.planner import for_method
-
-    lead = next(planners[m] for m in ("mmp-astar", "llm-astar", "astar") if m in planners)
-    guidance = lead.guide(scene, start, goal)
-    results = {m: p.finish(scene, for_method(guidance, m, p.alpha)) for m, p in planners.items()}
+    names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
+    methods, planner = _plan_methods(args, names)
+    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat,
+                   record_sets=bool(args.out_image or args.demo))   # the picture shades closed and open cells
+    results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
     primary = results[args.method]
 
     out_image = args.out_image

@@ -72,10 +72,13 @@ def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):
 
 
 def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prompt: str = "standard",
-                   include_size: bool = False, token_budget: Optional[int] = None):
+                   include_size: bool = False, token_budget: Optional[int] = None, diagonal: str = "always"):
+    """The LLM slot's stage for ``spec``. ``diagonal``: the search's move rule,
+    which the offline guide's routes follow (a route the search cannot walk
+    guides it nowhere)."""
     spec = (spec or "coarse").strip()
     if spec == "coarse":
-        return CoarseLLM()
+        return CoarseLLM(diagonal=diagonal)
     if spec == "none":
         return NoLLM()
     if spec.startswith("oracle:"):
@@ -86,10 +89,13 @@ def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prom
                     include_size=include_size, token_budget=token_budget, name=spec)
 
 
-def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768):
+def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768,
+                   diagonal: str = "always"):
+    """The VLM slot's stage for ``spec``; ``diagonal`` as for ``make_llm_stage``
+    (the offline filter's dead-end test floods with the search's moves)."""
     spec = (spec or "clearance").strip()
     if spec == "clearance":
-        return ClearanceVLM()
+        return ClearanceVLM(diagonal=diagonal)
     if spec == "none":
         return NoVLM()
     return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, List, Optional, Tuple
+from typing import Any, List, Optional, Sequence, Tuple
 
 from .. import _core
 from ..errors import InputError, ModelError
@@ -127,11 +127,13 @@ class Planner:
         if method not in METHODS:
             raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
         self.method = method
-        # Only the stages the method uses are built (a model stage may need a key).
+        # Only the stages the method uses are built (a model stage may need a key);
+        # offline stages made here follow the search's move rule.
+        diagonal = search_options.get("diagonal", "always")
         self.llm = NoLLM() if method == "astar" else (
-            llm if llm is not None and not isinstance(llm, str) else make_llm_stage(llm))
+            llm if llm is not None and not isinstance(llm, str) else make_llm_stage(llm, diagonal=diagonal))
         self.vlm = NoVLM() if method != "mmp-astar" else (
-            vlm if vlm is not None and not isinstance(vlm, str) else make_vlm_stage(vlm))
+            vlm if vlm is not None and not isinstance(vlm, str) else make_vlm_stage(vlm, diagonal=diagonal))
         if method == "llm-astar":
             alpha = 1.0 if alpha is None else alpha
             if alpha != 1.0:
@@ -155,14 +157,8 @@ class Planner:
 
     def finish(self, scene, res: PlanResult) -> PlanResult:
         """The search on a guidance from ``guide`` (or ``for_method``)."""
-        t0 = time.perf_counter()
-        # Compat mode searches LLM-A* / MMP-A* as the published LLM-A*; A* is A* in both.
-        compat = self.compat if self.method != "astar" else "off"
-        res.search = _core.search_grid(scene.grid, res.start, res.goal, res.search_waypoints, alpha=res.alpha,
-                                       compat=compat, **self.search_options)
-        res.timings["search_s"] = time.perf_counter() - t0
-        res.timings["total_s"] = sum(res.timings.get(k, 0.0) for k in ("llm_s", "vlm_s", "search_s"))
-        return res
+        return _search(scene, res, guided=self.method != "astar",
+                       options={**self.search_options, "compat": self.compat})
 
     def guide(self, scene, start, goal) -> PlanResult:
         """The model stages only: a PlanResult whose ``search`` is still None and
@@ -272,3 +268,88 @@ def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None)
                    usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
                    notes=[n for n in guidance.notes if not n.startswith("vlm:")],
                    search_waypoints=list(guidance.llm_waypoints))
+
+
+def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResult:
+    """The one search call of a plan: a guided search gets the guidance's
+    waypoints (and the compat mode), A* and weighted A* none (A* is A* in
+    either mode; search.search decides that from ``waypoints=None``)."""
+    from ..search import search
+
+    t0 = time.perf_counter()
+    res.search = search(scene, res.start, res.goal, waypoints=res.search_waypoints if guided else None,
+                        alpha=res.alpha, **options)
+    res.timings["search_s"] = time.perf_counter() - t0
+    res.timings["total_s"] = sum(res.timings.get(k, 0.0) for k in ("llm_s", "vlm_s", "search_s"))
+    return res
+
+
+# ----------------------------------------------------------------- several methods on one query
+
+# Methods that draw the straight polyline through the waypoints instead of searching
+# (the paper's Table 2 baselines LLM-only and LLM+VLM-only).
+POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
+UNGUIDED = ("astar", "wastar")
+
+
+@dataclass(frozen=True)
+class Method:
+    """One planner of a comparison (bench/methods.py parses ``--methods`` into these)."""
+
+    name: str           # as reported
+    kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
+    alpha: float = 1.0
+    weight: float = 1.0
+    decay: str = DEFAULT_DECAY             # mmp-astar's decay schedule
+    guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
+
+
+def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
+    """The distinct coarse-guide waypoint counts the methods need (None = the
+    guide's default): one guidance per count and query."""
+    return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in UNGUIDED))
+
+
+def plan_query(scene, start, goal, methods: Sequence[Method], planner=None,
+               search_options: Optional[dict] = None) -> List[PlanResult]:
+    """Every method on one query, one PlanResult each, in ``methods``' order.
+
+    One guidance per guide setting serves every guided method (one LLM and
+    one VLM call, whatever the number of methods), so all of them see the same
+    waypoints: LLM-A* the LLM's, MMP-A* what the VLM kept. ``planner``: the
+    Planner whose stages guide (an mmp-astar one when a method needs the VLM),
+    or a dict {guide_waypoints: Planner}; None when no method is guided.
+    ``search_options``: heuristic, diagonal, compat, record_sets, ... for every
+    search (a method adds its decay or weight). Polyline methods get no search
+    (``search`` None); their points are ``search_waypoints``.
+    """
+    options = dict(search_options or {})
+    planners = planner if isinstance(planner, dict) else {None: planner}
+    from ..search import check_free
+
+    start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
+    guidances = {key: planners[key].guide(scene, start, goal) for key in guide_settings(methods)}
+    compat = options.pop("compat", None) or "off"
+    results = []
+    for m in methods:
+        method_options = dict(options)
+        if m.kind in UNGUIDED:
+            res = PlanResult(method=m.name, search=None, alpha=1.0, llm="none", vlm="none", start=start, goal=goal,
+                             compat=compat)
+            if m.kind == "wastar":
+                method_options["weight"] = m.weight
+            results.append(_search(scene, res, guided=False, options={**method_options, "compat": compat}))
+            continue
+        guidance = guidances[m.guide_waypoints]
+        # Without a VLM stage (an llm-astar planner) the VLM slot kept every LLM waypoint.
+        sees_vlm = m.kind in ("mmp-astar", "llm-vlm-only") and guidance.method == "mmp-astar"
+        res = for_method(guidance, "mmp-astar" if sees_vlm else "llm-astar")
+        res.alpha = m.alpha if m.kind == "mmp-astar" else 1.0
+        res.method, res.start, res.goal = m.name, start, goal
+        if m.kind in POLYLINE_METHODS:
+            results.append(res)
+            continue
+        if m.kind == "mmp-astar":
+            method_options["decay"] = m.decay
+        results.append(_search(scene, res, guided=True, options={**method_options, "compat": compat}))
+    return results
