@@ -323,3 +323,33 @@ def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
         make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache)).propose(wall_scene, START, GOAL)
     replay_vlm = make_vlm_stage("replay:custom:v", Endpoint(base_url=url, cache_path=cache))
     assert (replay_vlm.name, replay_vlm.client.model) == ("replay:custom:v", "v")
+
+
+@pytest.mark.parametrize("diagonal", ["always", "no-corner-cut", "never"])
+def test_offline_stages_follow_the_searchs_move_rule(diagonal):
+    """Two regions that touch only at a corner (9, 5) / (10, 6): a route exists
+    only when diagonal steps may cut corners. The coarse guide and the
+    clearance filter a Planner builds must use the search's rule, or they
+    guide the search along moves it cannot make."""
+    import numpy as np
+
+    from mmp_astar.maps import Scene
+
+    occ = np.zeros((12, 20), bool)
+    occ[6:, 9] = True
+    occ[:6, 10] = True
+    planner = Planner(method="mmp-astar", diagonal=diagonal)
+    assert (planner.llm.guide.diagonal, planner.vlm.filter.diagonal) == (diagonal, diagonal)
+    result = planner.plan(Scene.from_array(occ), (2, 2), (17, 9))
+    reachable = diagonal == "always"
+    assert result.search.found is reachable
+    note = ("llm: goal in sight of the start: no waypoints needed" if reachable
+            else "llm: goal unreachable from start on the coarse map (block 6): no waypoints")
+    assert note in result.notes
+
+
+def test_bench_stages_follow_the_move_rule():
+    from mmp_astar.bench.tasks import PlannerSpec, build_planner
+
+    planner = build_planner(PlannerSpec(llm="coarse", vlm="clearance", diagonal="no-corner-cut"))
+    assert (planner.llm.guide.diagonal, planner.vlm.filter.diagonal) == ("no-corner-cut", "no-corner-cut")

@@ -113,6 +113,16 @@ def _progress(total: int, initial: int):
                 disable=not sys.stderr.isatty(), leave=False)
 
 
+class _NoStream:
+    """The results stream of a run with no folder: the rows stay in memory."""
+
+    def write_query(self, rows) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_spec: Optional[PlannerSpec],
                   search_options: dict, out, settings: dict, info: dict, executor, resume: bool = False,
                   strict: bool = False, cache=None) -> RunOutcome:
@@ -135,7 +145,7 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         write_run,
     )
 
-    out = Path(out)
+    out = Path(out) if out is not None else None
     t0 = time.perf_counter()
     if strict:
         bad = next((it for it in items if it.problem), None)
@@ -143,6 +153,8 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
             raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
     kept: List[dict] = []
     dropped: List[str] = []
+    if resume and out is None:
+        raise InputError("resume needs the folder of the run to continue (out)")
     if resume:
         before = read_run(out)["settings"]
         diff = settings_difference(before, settings)
@@ -155,9 +167,10 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         position = {it.qid: it.index for it in items}
         for r in kept:
             r["index"] = position[r["qid"]]   # the dataset's order, whatever the stream says
-    write_run(out, settings, info)
+    if out is not None:
+        write_run(out, settings, info)
     done = {r["qid"] for r in kept}
-    writer = ResultsWriter(out / RESULTS_FILE, keep=kept)
+    writer = ResultsWriter(out / RESULTS_FILE, keep=kept) if out is not None else _NoStream()
     rows = list(kept)
     finished = 0
     bar = _progress(len(items), len(done))
@@ -192,3 +205,212 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         writer.close()
     rows.sort(key=lambda r: r["index"])  # stable: a query's rows stay in method order
     return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0, dropped)
+
+
+# ------------------------------------------------------------------ the Python API of `mmp bench`
+
+# Settings that shape a benchmark's rows: a resumed run must have the same.
+# (Executor, workers, scheduler, concurrency and the cache path may change.)
+RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "include_size", "llm_base_url",
+                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "compat", "decay", "pareto", "limit")
+
+
+@dataclass
+class Evaluation:
+    """What ``evaluate`` returns: every row of the run (this session's and
+    the ones a resumed run kept, in dataset order) and the summary built from
+    them, as report.md and summary.json show it."""
+
+    rows: List[dict]
+    summary: dict
+    methods: List[Method]
+    total: int                # queries in the dataset (after limit)
+    carried: int              # queries finished by an earlier session (resume)
+    finished: int             # queries finished in this call
+    seconds: float
+    out: Optional[Path] = None
+    dropped: List[str] = field(default_factory=list)   # rows of the earlier session left out, and why
+
+    @property
+    def failed(self) -> int:
+        """Queries that gave no result (an error row)."""
+        return sum(1 for r in self.rows if r.get("error"))
+
+
+def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Optional[str] = None,
+             vlm: Optional[str] = None, out=None, executor: str = "threads", workers: int = 1,
+             scheduler: Optional[str] = None, resume: bool = False, force: bool = False, strict: bool = False,
+             limit: Optional[int] = None, alpha: Optional[float] = None, alpha_sweep: bool = False,
+             decay: Optional[str] = None, pareto: bool = False, prompt: Optional[str] = None,
+             include_size: bool = False, llm_base_url: Optional[str] = None, vlm_base_url: Optional[str] = None,
+             llm_key_env: Optional[str] = None, vlm_key_env: Optional[str] = None, cache: Optional[str] = None,
+             cache_mode: str = "rw", vlm_size: int = 768, timeout: Optional[float] = None,
+             max_concurrency: Optional[int] = None, heuristic: str = "euclidean", diagonal: str = "always",
+             compat: str = "off", command: str = "mmp_astar.bench.evaluate(...)") -> Evaluation:
+    """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
+
+    ``dataset``: a folder of query files, an LLM-A* environment list or a
+    MovingAI .scen. ``methods``: the ``--methods`` grammar (A* is added when
+    missing: every ratio is against it). ``llm`` / ``vlm``: stage specs
+    (``coarse`` / ``clearance`` by default, ``PROVIDER:MODEL``, ``replay:...``).
+    With ``out`` (a folder) the rows stream to ``out/results.jsonl`` as
+    queries finish, the folder is locked for the run, ``resume`` continues a
+    run there (the same settings), and report.md, results.csv, summary.json
+    and the plots are written; ``cache`` defaults to ``out/responses.sqlite``
+    when a stage calls a model. Without ``out`` nothing is written.
+    ``executor``: ``threads`` (``workers`` threads) or ``dask`` (a
+    LocalCluster of ``workers`` processes, or the cluster at ``scheduler``).
+    Bad input raises InputError before anything is written.
+    """
+    import os
+
+    from ..guidance.client import MAX_CONCURRENCY
+    from ..guidance.factories import check_stage_options, client_settings
+    from ..guidance.planner import DEFAULT_ALPHA
+    from .cluster import check_scheduler_address, connect_timeout, import_distributed
+    from .datasets import dataset_fingerprint, load_dataset
+    from .executors import check_workers
+    from .methods import parse_methods
+    from .reports import write_outputs
+    from .tasks import planner_spec
+
+    check_stage_options(vlm_size=vlm_size, timeout=timeout, alpha=alpha)
+    check_workers(workers)
+    if max_concurrency is not None and not 1 <= max_concurrency <= MAX_CONCURRENCY:
+        raise InputError(f"--max-concurrency {max_concurrency} must be within 1..{MAX_CONCURRENCY}")
+    if limit is not None and limit < 1:
+        raise InputError("--limit must be >= 1")
+    if executor not in ("threads", "dask"):
+        raise InputError(f"executor {executor!r} is not one of threads, dask")
+    if scheduler and executor != "dask":
+        raise InputError("--scheduler needs --executor dask")
+    if executor == "dask" and not scheduler:
+        scheduler = os.environ.get("MMP_DASK_SCHEDULER") or None
+        if scheduler:
+            check_scheduler_address(scheduler, "$MMP_DASK_SCHEDULER")
+    elif scheduler:
+        check_scheduler_address(scheduler)
+    if scheduler:
+        connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
+    method_list = parse_methods(methods, alpha=DEFAULT_ALPHA if alpha is None else alpha, sweep=alpha_sweep,
+                                pareto=pareto, decay=decay)
+    if not any(m.kind == "astar" for m in method_list):
+        method_list.insert(0, Method("astar", "astar"))  # every ratio is against A*
+    if executor == "dask":
+        import_distributed()  # a one-line error naming the extra, before anything is written
+    items = load_dataset(str(dataset), compat=compat)
+    if limit is not None:
+        items = items[:limit]
+    spec = planner_spec(method_list, llm=llm, vlm=vlm, prompt=prompt, include_size=include_size,
+                        vlm_size=vlm_size, llm_base_url=llm_base_url, vlm_base_url=vlm_base_url,
+                        llm_key_env=llm_key_env, vlm_key_env=vlm_key_env, cache_mode=cache_mode,
+                        client_settings=client_settings(timeout, max_concurrency), compat=compat, diagonal=diagonal,
+                        cluster_concurrency=max_concurrency if executor == "dask" else None)
+    options = dict(heuristic=heuristic, diagonal=diagonal, compat=compat)
+    given = dict(methods=methods, alpha=alpha, alpha_sweep=alpha_sweep, llm=llm, vlm=vlm, prompt=prompt,
+                 include_size=include_size, llm_base_url=llm_base_url, vlm_base_url=vlm_base_url,
+                 vlm_size=vlm_size, heuristic=heuristic, diagonal=diagonal, compat=compat, decay=decay,
+                 pareto=pareto, limit=limit)
+    settings = {k: given[k] for k in RUN_SETTINGS}
+    settings.update(methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)),
+                    queries=len(items))
+    info = {"command": command, "dataset_path": str(Path(dataset).resolve()), "qids": [it.qid for it in items],
+            "methods": len(method_list), "title": f"Benchmark: {dataset}", "executor": executor}
+
+    def run(folder: Optional[Path]) -> Evaluation:
+        cache_path = _cache_path(cache, folder, spec)
+        ex, driver_cache = _executor(executor, workers, scheduler, spec, cache_path, cache_mode)
+        try:
+            outcome = run_benchmark(items, method_list, planner_spec=spec, search_options=options, out=folder,
+                                    settings=settings, info=info, executor=ex, resume=resume, strict=strict,
+                                    cache=driver_cache)
+        finally:
+            if driver_cache is not None:
+                driver_cache.close()
+        if folder is not None:
+            note = f"Left out of the earlier session's rows: {', '.join(outcome.dropped)}." if outcome.dropped else ""
+            summary = write_outputs(outcome.rows, folder, title=info["title"], command=command, note=note)["summary"]
+        else:
+            from .metrics import summarize
+
+            results = [r for r in outcome.rows if not r.get("error")]
+            summary = summarize(results) if results else {}
+        return Evaluation(outcome.rows, summary, method_list, outcome.total, outcome.carried, outcome.finished,
+                          outcome.seconds, folder, outcome.dropped)
+
+    if out is None:
+        return run(None)
+    check_apart(str(out), str(dataset))
+    folder = prepare_out_dir(str(out), force=force, resume=resume)
+    try:
+        return run(folder.path)
+    except BaseException:
+        # A run that failed or was interrupted before its first row leaves
+        # nothing behind, so the same command can simply be run again.
+        if folder.fresh and not _has_rows(folder.path):
+            _remove_empty_run(folder)
+        raise
+    finally:
+        folder.lock.release()
+
+
+def _has_rows(out: Path) -> bool:
+    from .results import RESULTS_FILE
+
+    try:
+        return os.lstat(out / RESULTS_FILE).st_size > 0
+    except OSError:
+        return False
+
+
+def _remove_empty_run(folder: OutDir) -> None:
+    from .results import LOCK_FILE, RESULTS_FILE, RUN_FILE
+
+    for name in (RESULTS_FILE, RUN_FILE, "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm",
+                 LOCK_FILE):
+        try:
+            (folder.path / name).unlink()
+        except OSError:
+            pass
+    if folder.created:
+        try:
+            folder.path.rmdir()
+        except OSError:
+            pass
+
+
+def _cache_path(cache: Optional[str], out: Optional[Path], spec) -> Optional[str]:
+    """The response cache's file: the one given, else OUT/responses.sqlite when a stage calls a model."""
+    from ..files import refuse_link
+
+    if cache is None:
+        cache = str(out / "responses.sqlite") if out is not None and spec is not None and spec.uses_models else "off"
+    if cache == "off":
+        return None
+    if out is not None and Path(cache).parent.resolve() == out.resolve():
+        # SQLite opens its files by name, following links: none may be planted in OUT.
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            refuse_link(cache + suffix, "the response cache")
+    return cache
+
+
+def _executor(kind: str, workers: int, scheduler: Optional[str], spec, cache_path: Optional[str], cache_mode: str):
+    """(executor, the driver's cache or None). On Dask the driver's cache is the
+    one writer; workers get the replies they may use with their task."""
+    from ..guidance.cache import ResponseCache
+    from .executors import DaskExecutor, ThreadExecutor
+    from .tasks import build_planner, prefetcher
+
+    if kind != "dask":
+        planner = build_planner(spec, cache_path=cache_path) if spec is not None else None
+        return ThreadExecutor(workers, planner), None
+    cache = ResponseCache(cache_path, mode="rw" if cache_mode == "rw" else "replay") if cache_path else None
+    if spec is not None and spec.uses_models and spec.cache_mode == "replay" and cache is None:
+        raise InputError("replay needs a response cache: give --cache PATH")
+    replies_for = prefetcher(spec, cache) if cache is not None and spec is not None and spec.uses_models else None
+    try:
+        return DaskExecutor(workers, scheduler, replies_for=replies_for), cache
+    except BaseException:
+        if cache is not None:
+            cache.close()
+        raise

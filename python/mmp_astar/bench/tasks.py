@@ -49,11 +49,35 @@ class PlannerSpec:
     # The coarse guide's waypoint counts the methods ask for (None: its default);
     # one guidance per count and query (bench.guide_settings).
     guide_waypoints: Tuple[Optional[int], ...] = (None,)
+    diagonal: str = "always"           # the search's move rule, which the offline stages follow
 
     @property
     def uses_models(self) -> bool:
         """True when a stage calls an endpoint (or replays one from the cache)."""
         return any(s is not None and ":" in s and not s.startswith("oracle:") for s in (self.llm, self.vlm))
+
+
+def planner_spec(methods, *, llm: Optional[str] = None, vlm: Optional[str] = None, prompt: Optional[str] = None,
+                 include_size: bool = False, vlm_size: int = 768, llm_base_url: Optional[str] = None,
+                 vlm_base_url: Optional[str] = None, llm_key_env: Optional[str] = None,
+                 vlm_key_env: Optional[str] = None, cache_mode: str = "rw", client_settings: Any = None,
+                 compat: Optional[str] = None, diagonal: str = "always",
+                 cluster_concurrency: Optional[int] = None) -> Optional[PlannerSpec]:
+    """The model stages the methods need, as data; None when no method uses one."""
+    from ..guidance.client import ClientSettings
+    from ..guidance.planner import guide_settings
+
+    kinds = {m.kind for m in methods}
+    if not kinds - {"astar", "wastar"}:
+        return None
+    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
+    return PlannerSpec(llm=llm or "coarse", vlm=(vlm or "clearance") if needs_vlm else None,
+                       prompt=prompt or "standard", include_size=include_size, vlm_size=vlm_size,
+                       llm_base_url=llm_base_url, vlm_base_url=vlm_base_url, llm_key_env=llm_key_env,
+                       vlm_key_env=vlm_key_env, cache_mode=cache_mode,
+                       client_settings=client_settings or ClientSettings(), compat=compat,
+                       guide_waypoints=tuple(guide_settings(methods)), diagonal=diagonal,
+                       cluster_concurrency=cluster_concurrency)
 
 
 def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Any = None):
@@ -76,8 +100,10 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
 
     from ..guidance.llm import CoarseLLM
 
-    llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size)
-    vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size) if spec.vlm is not None else None
+    llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size,
+                         diagonal=spec.diagonal)
+    vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size,
+                         diagonal=spec.diagonal) if spec.vlm is not None else None
     method = "mmp-astar" if vlm is not None else "llm-astar"
     if tuple(spec.guide_waypoints) == (None,):
         return Planner(method=method, llm=llm, vlm=vlm, compat=spec.compat)

@@ -115,18 +115,9 @@ def _endpoint(args, which: str):
 
 
 def _client_settings(args):
-    """Request settings from the flags: --timeout bounds the whole call (tries
-    and waits); --max-concurrency the requests in flight per endpoint."""
-    from ..guidance.client import ClientSettings
+    from ..guidance.factories import client_settings
 
-    fields = {}
-    t = getattr(args, "timeout", None)
-    if t is not None:
-        fields.update(max_retry_time_s=t, total_timeout_s=min(300.0, t), read_timeout_s=min(120.0, t),
-                      connect_timeout_s=min(10.0, t))
-    if getattr(args, "max_concurrency", None):
-        fields.update(max_concurrency=args.max_concurrency)
-    return ClientSettings(**fields) if fields else None
+    return client_settings(getattr(args, "timeout", None), getattr(args, "max_concurrency", None))
 
 
 def _plan_methods(args, names: Sequence[str]):
@@ -192,16 +183,9 @@ def _summary(scene, start, goal, results, primary: str) -> str:
 
 
 def _check_model_options(args) -> None:
-    """Options of the model stages, checked before any model is called (a bad
-    one must not cost a paid call first)."""
-    import math
+    from ..guidance.factories import check_stage_options
 
-    if not 16 <= args.vlm_size <= 4096:
-        raise InputError(f"--vlm-size {args.vlm_size} must be within 16..4096")
-    if args.timeout is not None and not (math.isfinite(args.timeout) and 0 < args.timeout <= 86400):
-        raise InputError(f"--timeout {args.timeout:g} must be > 0 and at most 86400 seconds")
-    if args.alpha is not None and not 0 < args.alpha <= 1:   # NaN fails this too
-        raise InputError(f"--alpha {args.alpha:g} must be within (0, 1]")
+    check_stage_options(vlm_size=args.vlm_size, timeout=args.timeout, alpha=args.alpha)
 
 
 def cmd_plan(args) -> int:
@@ -300,36 +284,6 @@ def cmd_gen(args) -> int:
     return 0
 
 
-# Settings that shape a benchmark's rows: a resumed run must have the same.
-# (Executor, workers, scheduler, concurrency and the cache path may change.)
-RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "include_size", "llm_base_url",
-                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "compat", "decay", "pareto", "limit")
-
-
-def _planner_spec(args, methods):
-    """The model stages of a bench run as data (runner.PlannerSpec); None if no method uses one."""
-    from ..bench.methods import guide_settings
-    from ..bench.tasks import PlannerSpec
-    from ..guidance.client import ClientSettings
-    from .config import provider_endpoint
-
-    kinds = {m.kind for m in methods}
-    if not kinds - {"astar", "wastar"}:
-        return None
-    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
-    llm_url, llm_key = provider_endpoint(args.settings, args.llm)
-    vlm_url, vlm_key = provider_endpoint(args.settings, args.vlm)
-    concurrency = args.max_concurrency
-    settings = _client_settings(args) or ClientSettings()
-    return PlannerSpec(llm=args.llm or "coarse", vlm=(args.vlm or "clearance") if needs_vlm else None,
-                       prompt=args.prompt or "standard", include_size=args.include_size, vlm_size=args.vlm_size,
-                       llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
-                       llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
-                       cache_mode=args.cache_mode, client_settings=settings, compat=args.compat,
-                       guide_waypoints=tuple(guide_settings(methods)),
-                       cluster_concurrency=concurrency if args.executor == "dask" else None)
-
-
 def _bench_command() -> str:
     return "mmp bench " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "mmp bench ..."
 
@@ -353,149 +307,60 @@ def _dropped_note(notes: Sequence[str], where: str) -> str:
 
 
 def cmd_bench(args) -> int:
-    from ..bench.cluster import check_scheduler_address, connect_timeout
-    from ..bench.datasets import load_dataset
-    from ..bench.executors import check_workers
-    from ..bench.methods import Method, parse_methods
-    from ..bench.run import check_apart, prepare_out_dir
-    from ..guidance.client import MAX_CONCURRENCY
+    """Flags to ``bench.evaluate`` (``--robustness``: ``bench.robustness``), then the console lines."""
+    from ..bench.run import evaluate
+    from .config import provider_endpoint
 
-    _check_model_options(args)
-    check_workers(args.workers)
-    if args.max_concurrency is not None and not 1 <= args.max_concurrency <= MAX_CONCURRENCY:
-        raise InputError(f"--max-concurrency {args.max_concurrency} must be within 1..{MAX_CONCURRENCY}")
-    if args.limit is not None and args.limit < 1:
-        raise InputError("--limit must be >= 1")
-    if args.scheduler and args.executor != "dask":
-        raise InputError("--scheduler needs --executor dask")
-    if args.executor == "dask" and not args.scheduler:
-        args.scheduler = os.environ.get("MMP_DASK_SCHEDULER") or None
-        if args.scheduler:
-            check_scheduler_address(args.scheduler, "$MMP_DASK_SCHEDULER")
-    elif args.scheduler:
-        check_scheduler_address(args.scheduler)
-    if args.scheduler:
-        connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
-    from ..guidance.planner import DEFAULT_ALPHA
-
-    methods = parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
-                                  sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
-    if not any(m.kind == "astar" for m in methods):
-        methods.insert(0, Method("astar", "astar"))  # every ratio is against A*
-    if args.executor == "dask":
-        from ..bench.cluster import import_distributed
-
-        import_distributed()  # a one-line error naming the extra, before anything is written
-    items = load_dataset(args.dataset, compat=args.compat)
-    if args.limit is not None:
-        items = items[: args.limit]
-    spec = _planner_spec(args, methods)
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat)
     if args.robustness:
-        return _bench_robustness(args, items, methods, options)
-    check_apart(args.out, args.dataset)
-    folder = prepare_out_dir(args.out, force=args.force, resume=args.resume)
-    try:
-        return _bench_run(args, items, methods, spec, options, folder.path)
-    except BaseException:
-        # A run that failed or was interrupted before its first query leaves
-        # nothing behind, so the same command can simply be run again.
-        if folder.fresh and not os.path.lexists(folder.path / "results.jsonl"):
-            _remove_empty_run(folder)
-        raise
-    finally:
-        folder.lock.release()
-
-
-def _remove_empty_run(folder) -> None:
-    from ..bench.results import LOCK_FILE
-
-    for name in ("run.json", "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm", LOCK_FILE):
-        try:
-            (folder.path / name).unlink()
-        except OSError:
-            pass
-    if folder.created:
-        try:
-            folder.path.rmdir()
-        except OSError:
-            pass
-
-
-def _bench_run(args, items, methods, spec, options, out: Path) -> int:
-    from ..bench.datasets import dataset_fingerprint
-    from ..bench.executors import DaskExecutor, ThreadExecutor
-    from ..bench.reports import write_outputs
-    from ..bench.run import run_benchmark
-    from ..bench.tasks import build_planner, prefetcher
-    from ..guidance.cache import ResponseCache
-
-    cache_path = args.cache
-    if cache_path is None:
-        cache_path = str(out / "responses.sqlite") if spec is not None and spec.uses_models else "off"
-    cache_path = None if cache_path == "off" else cache_path
-    if cache_path is not None and Path(cache_path).parent.resolve() == out.resolve():
-        # SQLite opens its files by name, following links: none may be planted in OUT.
-        from ..files import refuse_link
-
-        for suffix in ("", "-wal", "-shm", "-journal"):
-            refuse_link(cache_path + suffix, "the response cache")
-    if args.executor == "dask":
-        # The driver's cache is the one writer; workers get the replies they may use with their task.
-        cache = ResponseCache(cache_path, mode="rw" if args.cache_mode == "rw" else "replay") if cache_path else None
-        if spec is not None and spec.uses_models and spec.cache_mode == "replay" and cache is None:
-            raise InputError("replay needs a response cache: give --cache PATH")
-        replies_for = prefetcher(spec, cache) if cache is not None and spec is not None and spec.uses_models else None
-        executor = DaskExecutor(args.workers, args.scheduler, replies_for=replies_for)
-    else:
-        cache = None
-        planner = build_planner(spec, cache_path=cache_path) if spec is not None else None
-        executor = ThreadExecutor(args.workers, planner)
-    settings = {k: getattr(args, k) for k in RUN_SETTINGS}
-    settings.update(methods=[m.name for m in methods], dataset=dataset_fingerprint(args.dataset),
-                    queries=len(items))
-    info = {"command": _bench_command(), "dataset_path": str(Path(args.dataset).resolve()),
-            "qids": [it.qid for it in items],
-            "methods": len(methods), "title": f"Benchmark: {args.dataset}", "executor": args.executor}
-    try:
-        outcome = run_benchmark(items, methods, planner_spec=spec, search_options=options, out=out,
-                                settings=settings, info=info, executor=executor, resume=args.resume,
-                                strict=args.strict, cache=cache)
-    finally:
-        if cache is not None:
-            cache.close()
-    note = _dropped_note(outcome.dropped, "the earlier session's rows")
-    written = write_outputs(outcome.rows, out, title=info["title"], command=info["command"], note=note)
-    if note:
-        print(f"mmp bench: {note}", file=sys.stderr)
-    errors = sum(1 for r in outcome.rows if r.get("error"))
-    print(f"{outcome.total} queries x {len(methods)} methods in {outcome.seconds:.1f} s -> {out}"
-          + (f" ({outcome.carried} from the earlier session)" if outcome.carried else ""))
-    if written["summary"]:
-        _print_overall(written["summary"])
-    print(f"mmp bench: {outcome.total - errors} of {outcome.total} queries ran, {errors} skipped"
-          + (" (reasons in report.md)" if errors else ""), file=sys.stderr)
+        return _bench_robustness(args)
+    llm_url, llm_key = provider_endpoint(args.settings, args.llm)
+    vlm_url, vlm_key = provider_endpoint(args.settings, args.vlm)
+    ev = evaluate(args.dataset, args.methods, llm=args.llm, vlm=args.vlm, out=args.out, executor=args.executor,
+                  workers=args.workers, scheduler=args.scheduler, resume=args.resume, force=args.force,
+                  strict=args.strict, limit=args.limit, alpha=args.alpha, alpha_sweep=args.alpha_sweep,
+                  decay=args.decay, pareto=args.pareto, prompt=args.prompt, include_size=args.include_size,
+                  llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
+                  llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
+                  cache=args.cache, cache_mode=args.cache_mode, vlm_size=args.vlm_size, timeout=args.timeout,
+                  max_concurrency=args.max_concurrency, heuristic=args.heuristic, diagonal=args.diagonal,
+                  compat=args.compat, command=_bench_command())
+    if ev.dropped:
+        print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
+    print(f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {ev.out}"
+          + (f" ({ev.carried} from the earlier session)" if ev.carried else ""))
+    if ev.summary:
+        _print_overall(ev.summary)
+    print(f"mmp bench: {ev.total - ev.failed} of {ev.total} queries ran, {ev.failed} skipped"
+          + (" (reasons in report.md)" if ev.failed else ""), file=sys.stderr)
     return 0
 
 
-def _bench_robustness(args, items, methods, options) -> int:
+def _bench_robustness(args) -> int:
+    from ..bench.datasets import load_dataset
+    from ..bench.executors import check_workers
+    from ..bench.methods import parse_methods
     from ..bench.reports import _finite, machine_note, robustness_markdown
+    from ..bench.robustness import robustness
     from ..bench.run import check_apart, prepare_out_dir
     from ..files import atomic_write_text
+    from ..guidance.planner import DEFAULT_ALPHA
 
-    items = [it for it in items if not it.problem]
+    _check_model_options(args)
+    check_workers(args.workers)
+    methods = parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
+                            sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
+    items = [it for it in load_dataset(args.dataset, compat=args.compat)[: args.limit] if not it.problem]
     check_apart(args.out, args.dataset)
     folder = prepare_out_dir(args.out, force=args.force)
     out = folder.path
     t0 = time.perf_counter()
-    from ..bench.robustness import robustness
-
     with folder.lock:
         table = robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
-                           workers=args.workers, search_options=options)
+                           workers=args.workers,
+                           search_options=dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat))
         atomic_write_text(out / "robustness.json", json.dumps(_finite(table), indent=1, allow_nan=False))
         atomic_write_text(out / "robustness.md", robustness_markdown(table, command=_bench_command(),
-                                                                           machine=machine_note()))
+                                                                     machine=machine_note()))
     print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
     return 0
 

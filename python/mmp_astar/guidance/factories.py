@@ -99,3 +99,31 @@ def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size
     if spec == "none":
         return NoVLM()
     return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)
+
+
+def check_stage_options(*, vlm_size: int = 768, timeout: Optional[float] = None,
+                        alpha: Optional[float] = None) -> None:
+    """Options of the model stages, checked before any model is called (a bad
+    one must not cost a paid call first); the messages name the CLI's flags."""
+    import math
+
+    if not 16 <= vlm_size <= 4096:
+        raise InputError(f"--vlm-size {vlm_size} must be within 16..4096")
+    if timeout is not None and not (math.isfinite(timeout) and 0 < timeout <= 86400):
+        raise InputError(f"--timeout {timeout:g} must be > 0 and at most 86400 seconds")
+    if alpha is not None and not 0 < alpha <= 1:   # NaN fails this too
+        raise InputError(f"--alpha {alpha:g} must be within (0, 1]")
+
+
+def client_settings(timeout: Optional[float] = None, max_concurrency: Optional[int] = None):
+    """Request settings: ``timeout`` bounds a whole call (tries and waits),
+    ``max_concurrency`` the requests in flight per endpoint; None: defaults."""
+    from .client import ClientSettings
+
+    fields: dict = {}
+    if timeout is not None:
+        fields.update(max_retry_time_s=timeout, total_timeout_s=min(300.0, timeout),
+                      read_timeout_s=min(120.0, timeout), connect_timeout_s=min(10.0, timeout))
+    if max_concurrency:
+        fields.update(max_concurrency=max_concurrency)
+    return ClientSettings(**fields) if fields else None
