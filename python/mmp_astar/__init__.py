@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ._core import Grid, Searcher, SearchResult, TargetSwitch, segment_free
 from .errors import InputError, MMPError
-from .maps import Scene, load_map, load_maps
+from .maps import Scene, demo_scene_path, load_map, load_maps
 from .search import pool_cache_bytes, search, search_batch, set_pool_cache_limit
 
 __all__ = [
@@ -25,6 +25,7 @@ __all__ = [
     "SearchResult",
     "Searcher",
     "TargetSwitch",
+    "demo_scene_path",
     "load_map",
     "load_maps",
     "pool_cache_bytes",

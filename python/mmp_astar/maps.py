@@ -11,12 +11,13 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as np
 
 from . import _core
-from .errors import InputError
+from .errors import InputError, MMPError
 
 Point = Tuple[int, int]
 
@@ -322,3 +323,13 @@ def load_map(path: str, index: int = 0, **options) -> Scene:
     if not 0 <= index < len(scenes):
         raise InputError(f"{path}: map index {index} is out of range ({len(scenes)} maps)")
     return scenes[index]
+
+
+def demo_scene_path() -> Path:
+    """The bundled demo scene (a 51 x 31 map with one query): installed beside
+    the package, or in the repository's examples/."""
+    package = Path(__file__).resolve().parent
+    for candidate in (package / "examples" / "demo_scene.json", package.parent.parent / "examples" / "demo_scene.json"):
+        if candidate.exists():
+            return candidate
+    raise MMPError("the bundled demo scene is missing from this installation")

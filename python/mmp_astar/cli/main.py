@@ -44,16 +44,6 @@ def parse_points(text: str, what: str) -> List[Point]:
     return core_parse_points(text, what)
 
 
-def demo_scene_path() -> Path:
-    """The bundled demo scene: installed beside the package, or in the repo."""
-    package = Path(__file__).resolve().parents[1]   # mmp_astar/
-    for candidate in (package / "examples" / "demo_scene.json",
-                      package.parents[1] / "examples" / "demo_scene.json"):
-        if candidate.exists():
-            return candidate
-    raise MMPError("the bundled demo scene is missing from this installation")
-
-
 def _index(text: str) -> int:
     """An argparse type for --map-index / --query-index: the same range as
     mmp_plan (a non-negative 64-bit integer), so a huge value is a one-line
@@ -190,6 +180,7 @@ def _check_model_options(args) -> None:
 
 def cmd_plan(args) -> int:
     from ..guidance.planner import plan_query
+    from ..maps import demo_scene_path
     from ..search import check_free
 
     _check_model_options(args)
