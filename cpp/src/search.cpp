@@ -404,6 +404,95 @@ void Searcher::begin_query() {
   }
 }
 
+namespace {
+
+// The status byte of a cell for one query: (epoch << 5) | (parent direction
+// << 2) | state. A byte of an earlier epoch is below `base`, so it reads as
+// state 0 (not generated yet) without any clearing.
+struct StatusCodes {
+  std::uint32_t base;  // epoch << 5
+  std::uint32_t state(std::uint8_t s) const { return s >= base ? (s & 3u) : 0u; }
+  std::uint8_t mark(std::uint32_t st, int parent_dir) const {
+    return static_cast<std::uint8_t>(base | (static_cast<std::uint32_t>(parent_dir) << 2) | st);
+  }
+};
+
+// Bounding box of the start and every scanned cell: each cell a query marks
+// is within one row and one column of it. Recorded on every exit,
+// exceptions included, so the next clear finds every mark.
+struct TouchedBox {
+  SearchPools& pools;
+  std::int64_t x0 = std::numeric_limits<std::int64_t>::max(), y0 = x0, x1 = -1, y1 = -1;
+  void add(std::int64_t x, std::int64_t y) {
+    x0 = std::min(x0, x);
+    y0 = std::min(y0, y);
+    x1 = std::max(x1, x);
+    y1 = std::max(y1, y);
+  }
+  ~TouchedBox() {
+    if (x1 < 0) return;
+    // Padded coordinates are x + 1, y + 1; one more each way for the
+    // neighbours. That stays inside the padded grid.
+    pools.dirty[pools.dirty_count++] = SearchPools::DirtyBox{
+        static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
+        static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
+  }
+};
+
+// The map cell of a padded index.
+Cell cell_at(std::uint32_t idx, std::int32_t stride) {
+  return Cell(static_cast<std::int32_t>(idx % stride) - 1, static_cast<std::int32_t>(idx / stride) - 1);
+}
+
+// The record of a switch: while expanding (px, py), its neighbour in
+// direction d was the target; k is the decay step after it.
+TargetSwitch switch_record(std::int64_t operations, std::int64_t px, std::int64_t py, int d, std::int32_t k) {
+  return TargetSwitch{operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
+                      Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k};
+}
+
+// After a target switch every OPEN entry gets the f of the new target and
+// weight (its tie key is kept, or recomputed from the same g), then the heap
+// order is restored in O(n). `fvalue` already sees the new target.
+template <bool kPreferDeep, class G, class FValue, class Coords>
+void rekey_open(OpenList<Entry>& open, const G* gs, const FValue& fvalue, const Coords& coords) {
+  for (Entry& e : open.entries()) {
+    const double g = static_cast<double>(gs[key_cell(e)]);
+    const auto [ex, ey] = coords(e);
+    e = pack(key_bits(fvalue(ex, ey, g)), kPreferDeep ? deeper_first(g) : key_tie(e), key_cell(e));
+  }
+  open.reheap();
+}
+
+// The path start .. goal, followed back from the goal along the parent
+// directions in the status bytes, and its Euclidean length.
+void reconstruct_path(const std::uint8_t* status, std::int32_t stride, std::uint32_t start_idx,
+                      std::uint32_t goal_idx, SearchResult& out) {
+  for (std::uint32_t idx = goal_idx;; ) {
+    out.path.push_back(cell_at(idx, stride));
+    if (idx == start_idx) break;
+    const std::uint32_t d = (status[idx] >> 2) & 7u;
+    idx -= static_cast<std::uint32_t>(kDy[d] * stride + kDx[d]);
+  }
+  std::reverse(out.path.begin(), out.path.end());
+  for (std::size_t i = 1; i < out.path.size(); ++i) {
+    out.length += Euclidean::dist(out.path[i].x() - out.path[i - 1].x(), out.path[i].y() - out.path[i - 1].y());
+  }
+}
+
+// record_sets: the cells this query closed and those it left open, in padded
+// index order (by y, then x).
+void collect_sets(const std::uint8_t* status, std::size_t cells, StatusCodes codes, std::int32_t stride,
+                  SearchResult& out) {
+  for (std::uint32_t idx = 0; idx < cells; ++idx) {
+    const std::uint32_t st = codes.state(status[idx]);
+    if (st == kClosed) out.closed_cells.push_back(cell_at(idx, stride));
+    if (st == kOpen) out.open_cells.push_back(cell_at(idx, stride));
+  }
+}
+
+}  // namespace
+
 template <class Metric>
 void Searcher::dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& opt,
                         SearchResult& out) {
@@ -424,33 +513,9 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   SearchPools& pools = *pools_;
   std::uint8_t* const status = pools.status.get();
   G* const gs = reinterpret_cast<G*>(pools.g.get());
-  // Local copies: stores through `status` could alias the members.
-  const std::uint32_t base = pools.epoch << 5;
-  const auto state = [base](std::uint8_t s) -> std::uint32_t { return s >= base ? (s & 3u) : 0u; };
-  const auto mark = [base](std::uint32_t st, int parent_dir) {
-    return static_cast<std::uint8_t>(base | (static_cast<std::uint32_t>(parent_dir) << 2) | st);
-  };
-  // Bounding box of the start and every scanned cell: each cell this query
-  // marks is within one row and one column of it. Recorded on every exit,
-  // exceptions included, so the next clear finds every mark.
-  struct Touched {
-    SearchPools& pools;
-    std::int64_t x0 = std::numeric_limits<std::int64_t>::max(), y0 = x0, x1 = -1, y1 = -1;
-    void add(std::int64_t x, std::int64_t y) {
-      x0 = std::min(x0, x);
-      y0 = std::min(y0, y);
-      x1 = std::max(x1, x);
-      y1 = std::max(y1, y);
-    }
-    ~Touched() {
-      if (x1 < 0) return;
-      // Padded coordinates are x + 1, y + 1; one more each way for the
-      // neighbours. That stays inside the padded grid.
-      pools.dirty[pools.dirty_count++] = SearchPools::DirtyBox{
-          static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
-          static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
-    }
-  } touched{pools};
+  // A local copy of the epoch: stores through `status` could alias the members.
+  const StatusCodes codes{pools.epoch << 5};
+  TouchedBox touched{pools};
 
   std::int32_t offsets[8];
   double steps[8];
@@ -526,7 +591,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   // counters in `out` would be reloaded and stored around every such store.
   std::int64_t open_count = 0, operations = 0, storage = 0, expansions = 0, peak_open = 0;
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
-  status[start_idx] = mark(kOpen, 0);  // the start has no parent; its direction is never read
+  status[start_idx] = codes.mark(kOpen, 0);  // the start has no parent; its direction is never read
   touched.add(start.x(), start.y());
   gs[start_idx] = G{0};
   storage = 1;
@@ -563,7 +628,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       __builtin_prefetch(gs + next);
     }
     std::uint8_t& cur = status[key_cell(top)];
-    if (state(cur) == kClosed) {
+    if (codes.state(cur) == kClosed) {
       // Stale entry. The reference pops it, counts it, and scans its
       // neighbours again (no g can improve, but the target check runs).
       if (opt.skip_stale) continue;
@@ -603,25 +668,19 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         target = targets[ti];
         target_idx = grid_.index(target.x(), target.y());
         wk = target_weight();
-        out.switches.push_back(TargetSwitch{operations, Cell(static_cast<std::int32_t>(px), static_cast<std::int32_t>(py)),
-                                            Cell(static_cast<std::int32_t>(px + kDx[d]), static_cast<std::int32_t>(py + kDy[d])), k});
+        out.switches.push_back(switch_record(operations, px, py, d, k));
         if (have_best) {  // every entry is re-keyed: it must be in OPEN
           open.push(best);
           have_best = false;
         }
-        for (Entry& e : open.entries()) {
-          const double g = static_cast<double>(gs[key_cell(e)]);
-          const auto [ex, ey] = coords(e);
-          e = pack(key_bits(fvalue(ex, ey, g)), kPreferDeep ? deeper_first(g) : key_tie(e), key_cell(e));
-        }
-        open.reheap();
+        rekey_open<kPreferDeep>(open, gs, fvalue, coords);
       }
       std::uint8_t& nb = status[nidx];
-      const std::uint32_t st = state(nb);
+      const std::uint32_t st = codes.state(nb);
       if (st == kClosed) continue;
       if (st == 0) ++storage;
       if (!move_ok) {
-        if (st == 0) nb = mark(kGenerated, 0);
+        if (st == 0) nb = codes.mark(kGenerated, 0);
         continue;
       }
       // A cell generated only as blocked (or as a corner-cut diagonal) has
@@ -629,7 +688,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       const G ng = gcur + static_cast<G>(steps[d]);
       if (st == kOpen ? ng < gs[nidx] : true) {
         gs[nidx] = ng;
-        nb = mark(kOpen, d);
+        nb = codes.mark(kOpen, d);
         if (st != kOpen) {
           if (++open_count > peak_open) peak_open = open_count;
         }
@@ -661,27 +720,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   out.peak_open = peak_open;
   out.target_switches = k;
 
-  const auto cell_of = [&](std::uint32_t idx) {
-    return Cell(static_cast<std::int32_t>(idx % stride) - 1, static_cast<std::int32_t>(idx / stride) - 1);
-  };
-  if (out.found) {
-    for (std::uint32_t idx = goal_idx;; idx -= offsets[(status[idx] >> 2) & 7u]) {
-      out.path.push_back(cell_of(idx));
-      if (idx == start_idx) break;
-    }
-    std::reverse(out.path.begin(), out.path.end());
-    for (std::size_t i = 1; i < out.path.size(); ++i) {
-      out.length += Euclidean::dist(out.path[i].x() - out.path[i - 1].x(),
-                                    out.path[i].y() - out.path[i - 1].y());
-    }
-  }
-  if (opt.record_sets) {
-    for (std::uint32_t idx = 0; idx < pools.cells; ++idx) {
-      const std::uint32_t st = state(status[idx]);
-      if (st == kClosed) out.closed_cells.push_back(cell_of(idx));
-      if (st == kOpen) out.open_cells.push_back(cell_of(idx));
-    }
-  }
+  if (out.found) reconstruct_path(status, stride, start_idx, goal_idx, out);
+  if (opt.record_sets) collect_sets(status, pools.cells, codes, stride, out);
 }
 
 SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
