@@ -9,6 +9,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -93,34 +94,64 @@ py::array_t<bool> occupancy_of(const mmp::Grid& g) {
   return out;
 }
 
-mmp::SearchOptions make_options(double alpha, const std::string& heuristic, const std::string& diagonal,
-                                double weight, bool prefer_larger_g, bool skip_stale,
-                                bool switch_on_free_only, bool admissible_finish, bool record_sets,
-                                const std::string& compat, const std::string& decay) {
-  mmp::SearchOptions o;
-  o.decay = mmp::parse_decay(decay);
-  o.alpha = alpha;
-  o.heuristic = mmp::parse_heuristic(heuristic);
-  o.diagonal = mmp::parse_diagonal(diagonal);
-  o.weight = weight;
-  o.prefer_larger_g = prefer_larger_g;
-  o.skip_stale = skip_stale;
-  o.switch_on_free_only = switch_on_free_only;
-  o.admissible_finish = admissible_finish;
-  o.record_sets = record_sets;
-  o.compat = mmp::parse_compat(compat);
-  return o;
+// The search options as Python passes them, one keyword each, after an
+// entry point's own arguments: named and defaulted (mmp::SearchOptions{}'s
+// values) in option_keywords, typed and converted in with_options. Every
+// entry point that searches (search_grid, Searcher.search, search_batch) is
+// bound through def_with_options, so they cannot drift apart.
+
+// The keywords, in with_options' parameter order.
+auto option_keywords() {
+  const mmp::SearchOptions d;
+  return std::make_tuple(py::arg("alpha") = d.alpha, py::arg("heuristic") = std::string(mmp::to_string(d.heuristic)),
+                         py::arg("diagonal") = std::string(mmp::to_string(d.diagonal)), py::arg("weight") = d.weight,
+                         py::arg("prefer_larger_g") = d.prefer_larger_g, py::arg("skip_stale") = d.skip_stale,
+                         py::arg("switch_on_free_only") = d.switch_on_free_only,
+                         py::arg("admissible_finish") = d.admissible_finish, py::arg("record_sets") = d.record_sets,
+                         py::arg("compat") = std::string(mmp::to_string(d.compat)),
+                         py::arg("decay") = std::string(mmp::to_string(d.decay)));
 }
 
-// One search with Python's arguments converted; the GIL is released while
-// the core runs.
-mmp::SearchResult search_with(mmp::Searcher& s, const Point& start, const Point& goal,
-                              const std::vector<Point>& waypoints, double alpha, const std::string& heuristic,
-                              const std::string& diagonal, double weight, bool prefer_larger_g, bool skip_stale,
-                              bool switch_on_free_only, bool admissible_finish, bool record_sets,
-                              const std::string& compat, const std::string& decay) {
-  const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                switch_on_free_only, admissible_finish, record_sets, compat, decay);
+// f(options, args...) as a callable of (args..., the keywords). The options
+// come first in f so that its other parameter types can be deduced; names
+// are parsed before f runs (decay, heuristic, diagonal, compat), so a bad one
+// is reported before any point is converted.
+template <class F, class R, class... Args>
+auto with_options(F f, R (F::*)(const mmp::SearchOptions&, Args...) const) {
+  return [f = std::move(f)](Args... args, double alpha, const std::string& heuristic, const std::string& diagonal,
+                            double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
+                            bool admissible_finish, bool record_sets, const std::string& compat,
+                            const std::string& decay) -> R {
+    mmp::SearchOptions o;
+    o.decay = mmp::parse_decay(decay);
+    o.alpha = alpha;
+    o.heuristic = mmp::parse_heuristic(heuristic);
+    o.diagonal = mmp::parse_diagonal(diagonal);
+    o.weight = weight;
+    o.prefer_larger_g = prefer_larger_g;
+    o.skip_stale = skip_stale;
+    o.switch_on_free_only = switch_on_free_only;
+    o.admissible_finish = admissible_finish;
+    o.record_sets = record_sets;
+    o.compat = mmp::parse_compat(compat);
+    return f(o, std::forward<Args>(args)...);
+  };
+}
+
+// Binds f (a lambda taking the options first) as `name` on a module or a
+// class: its own arguments (`own`, py::kw_only() included), then the option
+// keywords.
+template <class Scope, class F, class... Own>
+void def_with_options(Scope& scope, const char* name, F f, const Own&... own) {
+  std::apply(
+      [&](const auto&... keywords) { scope.def(name, with_options(std::move(f), &F::operator()), own..., keywords...); },
+      option_keywords());
+}
+
+// One search with Python's points converted; the GIL is released while the
+// core runs.
+mmp::SearchResult search_one(mmp::Searcher& s, const mmp::SearchOptions& opt, const Point& start, const Point& goal,
+                             const std::vector<Point>& waypoints) {
   const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
   const auto ws = to_cells(waypoints, "waypoint");
   py::gil_scoped_release release;
@@ -132,12 +163,6 @@ py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
   for (const auto& b : bs) out.append(py::make_tuple(b.line, b.from, b.to));
   return out;
 }
-
-#define MMP_OPTION_ARGS                                                                          \
-  py::arg("alpha") = 1.0, py::arg("heuristic") = "euclidean", py::arg("diagonal") = "always",   \
-      py::arg("weight") = 1.0, py::arg("prefer_larger_g") = false, py::arg("skip_stale") = false, \
-      py::arg("switch_on_free_only") = false, py::arg("admissible_finish") = false,              \
-      py::arg("record_sets") = false, py::arg("compat") = "off", py::arg("decay") = "per-switch"
 
 }  // namespace
 
@@ -216,35 +241,28 @@ PYBIND11_MODULE(_core, m) {
                " storage=" + std::to_string(r.storage) + ">";
       });
 
-  py::class_<mmp::Searcher>(m, "Searcher", "Reusable search on one grid (keeps the grid alive).")
-      .def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>())
-      .def(
-          "search",
-          &search_with,
-          py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only(),
-          MMP_OPTION_ARGS);
+  py::class_<mmp::Searcher> searcher(m, "Searcher", "Reusable search on one grid (keeps the grid alive).");
+  searcher.def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>());
+  def_with_options(
+      searcher, "search",
+      [](const mmp::SearchOptions& opt, mmp::Searcher& self, const Point& start, const Point& goal,
+         const std::vector<Point>& waypoints) { return search_one(self, opt, start, goal, waypoints); },
+      py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
 
-  m.def(
-      "search_grid",
-      [](const mmp::Grid& grid, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
-         double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
-         bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
-         bool record_sets, const std::string& compat, const std::string& decay) {
+  def_with_options(
+      m, "search_grid",
+      [](const mmp::SearchOptions& opt, const mmp::Grid& grid, const Point& start, const Point& goal,
+         const std::vector<Point>& waypoints) {
         mmp::Searcher searcher(grid);
-        return search_with(searcher, start, goal, waypoints, alpha, heuristic, diagonal, weight, prefer_larger_g,
-                           skip_stale, switch_on_free_only, admissible_finish, record_sets, compat, decay);
+        return search_one(searcher, opt, start, goal, waypoints);
       },
       py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
-      py::kw_only(), MMP_OPTION_ARGS);
+      py::kw_only());
 
-  m.def(
-      "search_batch",
-      [](const mmp::Grid& grid, const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries,
-         unsigned threads, double alpha, const std::string& heuristic, const std::string& diagonal,
-         double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
-         bool admissible_finish, bool record_sets, const std::string& compat, const std::string& decay) {
-        const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                      switch_on_free_only, admissible_finish, record_sets, compat, decay);
+  def_with_options(
+      m, "search_batch",
+      [](const mmp::SearchOptions& opt, const mmp::Grid& grid,
+         const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries, unsigned threads) {
         std::vector<mmp::QuerySpec> specs;
         specs.reserve(queries.size());
         for (const auto& q : queries) {
@@ -254,7 +272,7 @@ PYBIND11_MODULE(_core, m) {
         py::gil_scoped_release release;
         return mmp::search_batch(grid, specs, opt, threads);
       },
-      py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0, MMP_OPTION_ARGS);
+      py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0);
 
   m.def(
       "waypoint_weights",
