@@ -1,10 +1,16 @@
-"""Type stubs for the native core (cpp/bindings/core_module.cpp)."""
+"""Type stubs for the native core (cpp/bindings/core_module.cpp).
 
-from typing import List, Optional, Sequence, Tuple
+Checked against the built module by mypy's stubtest (see
+_core.stubtest-allowlist for what it cannot compare). The search option
+keywords are the same on search_grid, Searcher.search and search_batch.
+"""
+
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-Point = Tuple[int, int]
+_Point = Tuple[int, int]  # private: no such name at runtime
+_Barrier = Tuple[int, int, int]  # (line, from, to); private, as _Point
 
 class Grid:
     def __init__(self, occupancy: np.ndarray) -> None: ...
@@ -15,71 +21,168 @@ class Grid:
     @property
     def occupancy(self) -> np.ndarray: ...
     def occupancy_view(self) -> np.ndarray: ...
-    def blocked(self, x: int, y: int) -> bool: ...
+    def blocked(self, x: int, y: int, /) -> bool: ...  # bound without keyword names
 
 class TargetSwitch:
-    operation: int
-    expanded: Point
-    reached: Point
-    k: int
+    @property
+    def operation(self) -> int: ...
+    @property
+    def expanded(self) -> _Point: ...
+    @property
+    def reached(self) -> _Point: ...
+    @property
+    def k(self) -> int: ...
 
 class SearchResult:
-    found: bool
-    path: List[Point]
-    length: float
-    operations: int
-    storage: int
-    expansions: int
-    peak_open: int
-    target_switches: int
-    waypoints: List[Point]
-    dropped_waypoints: List[Point]
-    switches: List[TargetSwitch]
-    closed_cells: List[Point]
-    open_cells: List[Point]
-    wall_time_s: float
+    @property
+    def found(self) -> bool: ...
+    @property
+    def path(self) -> List[_Point]: ...
+    @property
+    def length(self) -> float: ...
+    @property
+    def operations(self) -> int: ...
+    @property
+    def storage(self) -> int: ...
+    @property
+    def expansions(self) -> int: ...
+    @property
+    def peak_open(self) -> int: ...
+    @property
+    def target_switches(self) -> int: ...
+    @property
+    def waypoints(self) -> List[_Point]: ...
+    @property
+    def dropped_waypoints(self) -> List[_Point]: ...
+    @dropped_waypoints.setter
+    def dropped_waypoints(self, cells: Sequence[_Point]) -> None: ...
+    @property
+    def switches(self) -> List[TargetSwitch]: ...
+    @property
+    def closed_cells(self) -> List[_Point]: ...
+    @property
+    def open_cells(self) -> List[_Point]: ...
+    @property
+    def wall_time_s(self) -> float: ...
     def to_json(self) -> str: ...
 
 class Searcher:
     def __init__(self, grid: Grid) -> None: ...
-    def search(self, start: Point, goal: Point, waypoints: Sequence[Point] = ..., *, alpha: float = ...,
-               heuristic: str = ..., diagonal: str = ..., weight: float = ..., prefer_larger_g: bool = ...,
-               skip_stale: bool = ..., switch_on_free_only: bool = ..., admissible_finish: bool = ...,
-               record_sets: bool = ...) -> SearchResult: ...
+    def search(
+        self,
+        start: _Point,
+        goal: _Point,
+        waypoints: Sequence[_Point] = ...,
+        *,
+        alpha: float = ...,
+        heuristic: str = ...,
+        diagonal: str = ...,
+        weight: float = ...,
+        prefer_larger_g: bool = ...,
+        skip_stale: bool = ...,
+        switch_on_free_only: bool = ...,
+        admissible_finish: bool = ...,
+        record_sets: bool = ...,
+        compat: str = ...,
+        decay: str = ...,
+    ) -> SearchResult: ...
 
-class IrregularObstacle:
-    kind: str
-    vertices: List[Tuple[float, float]]
-    center: Tuple[float, float]
-    radius: float
-    cells: List[Point]
-    skeleton_horizontal: Tuple[int, int, int]
-    skeleton_vertical: Tuple[int, int, int]
-
-class Scene:
-    grid: Grid
-    name: str
-    format: str
-    has_barriers: bool
-    horizontal_barriers: List[Tuple[int, int, int]]
-    vertical_barriers: List[Tuple[int, int, int]]
-    irregular_obstacles: List[IrregularObstacle]
-    queries: List[Tuple[Point, Point, Optional[float]]]
-
-def search_grid(grid: Grid, start: Point, goal: Point, waypoints: Sequence[Point] = ..., **options) -> SearchResult: ...
-def search_batch(grid: Grid, queries: Sequence[Tuple[Point, Point, Sequence[Point]]], *, threads: int = ...,
-                 **options) -> List[SearchResult]: ...
-def segment_free(grid: Grid, a: Point, b: Point) -> bool: ...
+def search_grid(
+    grid: Grid,
+    start: _Point,
+    goal: _Point,
+    waypoints: Sequence[_Point] = ...,
+    *,
+    alpha: float = ...,
+    heuristic: str = ...,
+    diagonal: str = ...,
+    weight: float = ...,
+    prefer_larger_g: bool = ...,
+    skip_stale: bool = ...,
+    switch_on_free_only: bool = ...,
+    admissible_finish: bool = ...,
+    record_sets: bool = ...,
+    compat: str = ...,
+    decay: str = ...,
+) -> SearchResult: ...
+def search_batch(
+    grid: Grid,
+    queries: Sequence[Tuple[_Point, _Point, Sequence[_Point]]],
+    *,
+    threads: int = ...,
+    alpha: float = ...,
+    heuristic: str = ...,
+    diagonal: str = ...,
+    weight: float = ...,
+    prefer_larger_g: bool = ...,
+    skip_stale: bool = ...,
+    switch_on_free_only: bool = ...,
+    admissible_finish: bool = ...,
+    record_sets: bool = ...,
+    compat: str = ...,
+    decay: str = ...,
+) -> List[SearchResult]: ...
+def waypoint_weights(decay: str, alpha: float, targets: Sequence[_Point]) -> List[float]: ...
+def mode_options(name: str) -> Dict[str, bool]: ...
 def set_pool_cache_limit(nbytes: int) -> int: ...
 def pool_cache_bytes() -> int: ...
 
 DEFAULT_POOL_CACHE_BYTES: int
-def parse_point(text: str, what: str) -> Point: ...
-def parse_points(text: str, what: str) -> List[Point]: ...
-def locate_query(query_counts: Sequence[int], map_index: Optional[int], query_index: Optional[int],
-                 source: str) -> Tuple[int, int]: ...
-def load_maps(path: str) -> List[Scene]: ...
-def parse_json_maps(text: str, source: str = ...) -> List[Scene]: ...
+
+def segment_free(grid: Grid, a: _Point, b: _Point) -> bool: ...
+
+class IrregularObstacle:
+    @property
+    def kind(self) -> str: ...
+    @property
+    def vertices(self) -> List[Tuple[float, float]]: ...
+    @property
+    def center(self) -> Tuple[float, float]: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def cells(self) -> List[_Point]: ...
+    @property
+    def skeleton_horizontal(self) -> _Barrier: ...
+    @property
+    def skeleton_vertical(self) -> _Barrier: ...
+
+class Scene:
+    @property
+    def grid(self) -> Grid: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def format(self) -> str: ...
+    @property
+    def has_barriers(self) -> bool: ...
+    @property
+    def compat(self) -> str: ...
+    @property
+    def horizontal_barriers(self) -> List[_Barrier]: ...
+    @property
+    def vertical_barriers(self) -> List[_Barrier]: ...
+    @property
+    def irregular_obstacles(self) -> List[IrregularObstacle]: ...
+    @property
+    def queries(self) -> List[Tuple[_Point, _Point, Optional[float]]]: ...
+
+def parse_point(text: str, what: str) -> _Point: ...
+def parse_points(text: str, what: str) -> List[_Point]: ...
+def locate_query(
+    query_counts: Sequence[int], map_index: Optional[int], query_index: Optional[int], source: str
+) -> Tuple[int, int]: ...
+def load_maps(path: str, compat: str = ...) -> List[Scene]: ...
+def parse_json_maps(text: str, source: str = ..., compat: str = ...) -> List[Scene]: ...
+def parse_compat(name: str) -> str: ...
+def llm_astar_waypoints(
+    grid: Grid,
+    horizontal_barriers: Sequence[_Barrier],
+    vertical_barriers: Sequence[_Barrier],
+    start: _Point,
+    goal: _Point,
+    waypoints: Sequence[_Point],
+) -> Tuple[List[_Point], List[_Point]]: ...
 def parse_movingai_map(text: str, source: str = ...) -> Scene: ...
 def make_polygon(vertices: Sequence[Tuple[float, float]], width: int, height: int) -> IrregularObstacle: ...
 def make_circle(center: Tuple[float, float], radius: float, width: int, height: int) -> IrregularObstacle: ...
