@@ -43,7 +43,8 @@ long long parse_index(const std::string& text, const std::string& flag) {
   char* end = nullptr;
   errno = 0;
   const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || v < 0) throw mmp::InputError(flag + " '" + text + "' is not a non-negative integer");
+  if (text.empty() || *end != '\0' || v < 0)
+    throw mmp::InputError(flag + " '" + text + "' is not a non-negative integer");
   if (errno == ERANGE) throw mmp::InputError(flag + " '" + text + "' is too large");
   return v;
 }
@@ -64,25 +65,41 @@ int run(int argc, char** argv) {
     if (arg == "--help" || arg == "-h") {
       std::cout << kUsage;
       return 0;
-    } else if (arg == "--map") map_path = value();
-    else if (arg == "--map-index") map_index = parse_index(value(), arg);
-    else if (arg == "--query-index") query_index = parse_index(value(), arg);
-    else if (arg == "--start") start_text = value();
-    else if (arg == "--goal") goal_text = value();
+    } else if (arg == "--map")
+      map_path = value();
+    else if (arg == "--map-index")
+      map_index = parse_index(value(), arg);
+    else if (arg == "--query-index")
+      query_index = parse_index(value(), arg);
+    else if (arg == "--start")
+      start_text = value();
+    else if (arg == "--goal")
+      goal_text = value();
     else if (arg == "--waypoints") {
       waypoints_text = value();
       waypoints_given = true;
-    } else if (arg == "--compat") compat = mmp::parse_compat(value());
-    else if (arg == "--alpha") options.alpha = parse_number(value(), arg);
-    else if (arg == "--decay") options.decay = mmp::parse_decay(value());
-    else if (arg == "--weight") options.weight = parse_number(value(), arg);
-    else if (arg == "--heuristic") options.heuristic = mmp::parse_heuristic(value());
-    else if (arg == "--diagonal") options.diagonal = mmp::parse_diagonal(value());
-    else if (arg == "--mode") mmp::apply_mode(value(), options);  // fast = --prefer-larger-g --skip-stale
-    else if (arg == "--prefer-larger-g") options.prefer_larger_g = true;
-    else if (arg == "--skip-stale") options.skip_stale = true;
-    else if (arg == "--switch-on-free-only") options.switch_on_free_only = true;
-    else if (arg == "--admissible-finish") options.admissible_finish = true;
+    } else if (arg == "--compat")
+      compat = mmp::parse_compat(value());
+    else if (arg == "--alpha")
+      options.alpha = parse_number(value(), arg);
+    else if (arg == "--decay")
+      options.decay = mmp::parse_decay(value());
+    else if (arg == "--weight")
+      options.weight = parse_number(value(), arg);
+    else if (arg == "--heuristic")
+      options.heuristic = mmp::parse_heuristic(value());
+    else if (arg == "--diagonal")
+      options.diagonal = mmp::parse_diagonal(value());
+    else if (arg == "--mode")
+      mmp::apply_mode(value(), options);  // fast = --prefer-larger-g --skip-stale
+    else if (arg == "--prefer-larger-g")
+      options.prefer_larger_g = true;
+    else if (arg == "--skip-stale")
+      options.skip_stale = true;
+    else if (arg == "--switch-on-free-only")
+      options.switch_on_free_only = true;
+    else if (arg == "--admissible-finish")
+      options.admissible_finish = true;
     else if (arg == "--indent") {
       const std::string text = value();
       const long long n = parse_index(text, arg);
@@ -91,8 +108,8 @@ int run(int argc, char** argv) {
         throw mmp::InputError(arg + " '" + text + "' is out of range 0.." + std::to_string(mmp::limits::kMaxIndent));
       }
       indent = static_cast<int>(n);
-    }
-    else throw mmp::InputError("unknown option '" + arg + "' (see --help)");
+    } else
+      throw mmp::InputError("unknown option '" + arg + "' (see --help)");
   }
   if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");
 
@@ -111,7 +128,8 @@ int run(int argc, char** argv) {
   std::vector<mmp::Cell> waypoints = mmp::parse_points(waypoints_text, "--waypoints");
   std::vector<mmp::Cell> compat_dropped;
   if (compat == mmp::Compat::LlmAstar && waypoints_given) {
-    mmp::CompatWaypoints f = mmp::llm_astar_waypoints(scene.grid, scene.horizontal, scene.vertical, start, goal, waypoints);
+    mmp::CompatWaypoints f =
+        mmp::llm_astar_waypoints(scene.grid, scene.horizontal, scene.vertical, start, goal, waypoints);
     waypoints = std::move(f.waypoints);
     compat_dropped = std::move(f.dropped);
     options.compat = compat;

@@ -65,18 +65,17 @@ mmp::Grid grid_from_typed(const py::array& arr) {
 // are read as they are; other numeric dtypes are compared with zero.
 mmp::Grid grid_from_array(const py::array& arr) {
   if (arr.ndim() != 2) {
-    throw mmp::InputError("occupancy must be a 2-D array indexed [y, x], got " +
-                          std::to_string(arr.ndim()) + " dimensions");
+    throw mmp::InputError("occupancy must be a 2-D array indexed [y, x], got " + std::to_string(arr.ndim()) +
+                          " dimensions");
   }
   const char kind = arr.dtype().kind();
   const auto size = arr.dtype().itemsize();
   // Fast path for one-byte masks with contiguous rows (the usual C-order bool
   // array): hand the buffer to Grid::from_mask, one pass with no per-cell
   // bounds checks (per-cell set_blocked took ~55 ms on a 4096^2 map).
-  if ((kind == 'b' || (kind == 'u' && size == 1)) && arr.strides(1) == 1 &&
-      arr.strides(0) >= arr.shape(1)) {
-    return mmp::Grid::from_mask(static_cast<const std::uint8_t*>(arr.data()), arr.shape(1),
-                                arr.shape(0), arr.strides(0));
+  if ((kind == 'b' || (kind == 'u' && size == 1)) && arr.strides(1) == 1 && arr.strides(0) >= arr.shape(1)) {
+    return mmp::Grid::from_mask(static_cast<const std::uint8_t*>(arr.data()), arr.shape(1), arr.shape(0),
+                                arr.strides(0));
   }
   if (kind == 'b') return grid_from_typed<bool>(arr);
   if (kind == 'u' && size == 1) return grid_from_typed<std::uint8_t>(arr);
@@ -144,7 +143,9 @@ auto with_options(F f, R (F::*)(const mmp::SearchOptions&, Args...) const) {
 template <class Scope, class F, class... Own>
 void def_with_options(Scope& scope, const char* name, F f, const Own&... own) {
   std::apply(
-      [&](const auto&... keywords) { scope.def(name, with_options(std::move(f), &F::operator()), own..., keywords...); },
+      [&](const auto&... keywords) {
+        scope.def(name, with_options(std::move(f), &F::operator()), own..., keywords...);
+      },
       option_keywords());
 }
 
@@ -184,8 +185,8 @@ PYBIND11_MODULE(_core, m) {
   });
 
   py::class_<mmp::Grid>(m, "Grid", "Occupancy grid; cell (x, y), x the column, y the row.")
-      .def(py::init([](const py::array& occupancy) { return grid_from_array(occupancy); }),
-           py::arg("occupancy"), "From a 2-D array [y, x], nonzero = blocked.")
+      .def(py::init([](const py::array& occupancy) { return grid_from_array(occupancy); }), py::arg("occupancy"),
+           "From a 2-D array [y, x], nonzero = blocked.")
       .def_property_readonly("width", &mmp::Grid::width)
       .def_property_readonly("height", &mmp::Grid::height)
       .def_property_readonly("occupancy", &occupancy_of, "A bool array [y, x] (a copy).")
@@ -203,7 +204,8 @@ PYBIND11_MODULE(_core, m) {
           "alive): writes change the map for the next search. Not while a search on it runs.")
       .def("blocked",
            [](const mmp::Grid& g, std::int64_t x, std::int64_t y) {
-             if (!g.in_bounds(x, y)) throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");
+             if (!g.in_bounds(x, y))
+               throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");
              return g.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y));
            })
       .def("__repr__", [](const mmp::Grid& g) {
@@ -229,7 +231,9 @@ PYBIND11_MODULE(_core, m) {
       .def_property(
           "dropped_waypoints", [](const mmp::SearchResult& r) { return to_list(r.dropped_waypoints); },
           // Compat mode: the search drops nothing, so the Python search() records the filter's drops.
-          [](mmp::SearchResult& r, const std::vector<Point>& cells) { r.dropped_waypoints = to_cells(cells, "waypoint"); })
+          [](mmp::SearchResult& r, const std::vector<Point>& cells) {
+            r.dropped_waypoints = to_cells(cells, "waypoint");
+          })
       .def_readonly("switches", &mmp::SearchResult::switches)
       .def_property_readonly("closed_cells", [](const mmp::SearchResult& r) { return to_list(r.closed_cells); })
       .def_property_readonly("open_cells", [](const mmp::SearchResult& r) { return to_list(r.open_cells); })
@@ -256,8 +260,7 @@ PYBIND11_MODULE(_core, m) {
         mmp::Searcher searcher(grid);
         return search_one(searcher, opt, start, goal, waypoints);
       },
-      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
-      py::kw_only());
+      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
 
   def_with_options(
       m, "search_batch",
@@ -307,18 +310,23 @@ PYBIND11_MODULE(_core, m) {
       "True when the straight segment between two cell centres meets no blocked cell.");
 
   py::class_<mmp::IrregularObstacle>(m, "IrregularObstacle")
-      .def_property_readonly("kind", [](const mmp::IrregularObstacle& o) { return std::string(mmp::kind_name(o.kind)); })
-      .def_property_readonly("vertices", [](const mmp::IrregularObstacle& o) {
-        py::list out;
-        for (const auto& v : o.vertices) out.append(py::make_tuple(v.x(), v.y()));
-        return out;
-      })
-      .def_property_readonly("center", [](const mmp::IrregularObstacle& o) { return py::make_tuple(o.center.x(), o.center.y()); })
+      .def_property_readonly("kind",
+                             [](const mmp::IrregularObstacle& o) { return std::string(mmp::kind_name(o.kind)); })
+      .def_property_readonly("vertices",
+                             [](const mmp::IrregularObstacle& o) {
+                               py::list out;
+                               for (const auto& v : o.vertices) out.append(py::make_tuple(v.x(), v.y()));
+                               return out;
+                             })
+      .def_property_readonly("center",
+                             [](const mmp::IrregularObstacle& o) { return py::make_tuple(o.center.x(), o.center.y()); })
       .def_readonly("radius", &mmp::IrregularObstacle::radius)
       .def_property_readonly("cells", [](const mmp::IrregularObstacle& o) { return to_list(o.cells); })
-      .def_property_readonly("skeleton_horizontal", [](const mmp::IrregularObstacle& o) {
-        return py::make_tuple(o.skeleton_horizontal.line, o.skeleton_horizontal.from, o.skeleton_horizontal.to);
-      })
+      .def_property_readonly("skeleton_horizontal",
+                             [](const mmp::IrregularObstacle& o) {
+                               return py::make_tuple(o.skeleton_horizontal.line, o.skeleton_horizontal.from,
+                                                     o.skeleton_horizontal.to);
+                             })
       .def_property_readonly("skeleton_vertical", [](const mmp::IrregularObstacle& o) {
         return py::make_tuple(o.skeleton_vertical.line, o.skeleton_vertical.from, o.skeleton_vertical.to);
       });
@@ -335,14 +343,16 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("queries", [](const mmp::Scene& s) {
         py::list out;
         for (const auto& q : s.queries) {
-          out.append(py::make_tuple(to_tuple(q.start), to_tuple(q.goal),
-                                    std::isnan(q.optimal_length) ? py::object(py::none()) : py::object(py::float_(q.optimal_length))));
+          out.append(py::make_tuple(
+              to_tuple(q.start), to_tuple(q.goal),
+              std::isnan(q.optimal_length) ? py::object(py::none()) : py::object(py::float_(q.optimal_length))));
         }
         return out;
       });
 
   m.def(
-      "parse_point", [](const std::string& text, const std::string& what) { return to_tuple(mmp::parse_point(text, what)); },
+      "parse_point",
+      [](const std::string& text, const std::string& what) { return to_tuple(mmp::parse_point(text, what)); },
       py::arg("text"), py::arg("what"), "\"X,Y\" -> (x, y); InputError naming `what` otherwise.");
   m.def(
       "parse_points",
@@ -395,8 +405,8 @@ PYBIND11_MODULE(_core, m) {
                                      to_cell(goal, "goal"), to_cells(waypoints, "waypoint"));
         return py::make_tuple(to_list(f.waypoints), to_list(f.dropped));
       },
-      py::arg("grid"), py::arg("horizontal_barriers"), py::arg("vertical_barriers"), py::arg("start"),
-      py::arg("goal"), py::arg("waypoints"),
+      py::arg("grid"), py::arg("horizontal_barriers"), py::arg("vertical_barriers"), py::arg("start"), py::arg("goal"),
+      py::arg("waypoints"),
       "Compat llm-astar rule 2: (waypoints kept between start and goal, dropped) as the published code filters them.");
   m.def("parse_movingai_map", &mmp::parse_movingai_map, py::arg("text"), py::arg("source") = "<string>");
   m.def(

@@ -11,12 +11,12 @@
 
 namespace mmp_fuzz {
 
-#define MMP_FUZZ_CHECK(cond)                                                         \
-  do {                                                                               \
-    if (!(cond)) {                                                                   \
+#define MMP_FUZZ_CHECK(cond)                                                        \
+  do {                                                                              \
+    if (!(cond)) {                                                                  \
       std::fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
-      std::abort();                                                                  \
-    }                                                                                \
+      std::abort();                                                                 \
+    }                                                                               \
   } while (0)
 
 inline void check_barrier_inside(const mmp::Grid& g, const mmp::Barrier& b, bool horizontal) {
@@ -31,8 +31,7 @@ inline void check_scene(const mmp::Scene& s) {
   MMP_FUZZ_CHECK(g.width() > 0 && g.height() > 0);
   MMP_FUZZ_CHECK(g.width() <= mmp::limits::kMaxSide && g.height() <= mmp::limits::kMaxSide);
   MMP_FUZZ_CHECK(g.cell_count() <= mmp::limits::kMaxCells);
-  MMP_FUZZ_CHECK(g.padded_size() ==
-                 static_cast<std::size_t>(g.width() + 2) * static_cast<std::size_t>(g.height() + 2));
+  MMP_FUZZ_CHECK(g.padded_size() == static_cast<std::size_t>(g.width() + 2) * static_cast<std::size_t>(g.height() + 2));
   MMP_FUZZ_CHECK(g.to_mask().size() == static_cast<std::size_t>(g.cell_count()));
   MMP_FUZZ_CHECK(static_cast<std::int64_t>(s.irregular.size()) <= mmp::limits::kMaxObstacles);
   for (const auto& ob : s.irregular) {

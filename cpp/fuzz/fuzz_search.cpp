@@ -60,14 +60,13 @@ bool adjacent(const mmp::Cell& a, const mmp::Cell& b) {
   return dx <= 1 && dy <= 1 && (dx + dy) > 0;
 }
 
-void check_result(const mmp::Grid& grid, const mmp::Cell& start, const mmp::Cell& goal,
-                  const mmp::SearchOptions& opt, const mmp::SearchResult& r) {
+void check_result(const mmp::Grid& grid, const mmp::Cell& start, const mmp::Cell& goal, const mmp::SearchOptions& opt,
+                  const mmp::SearchResult& r) {
   MMP_FUZZ_CHECK(r.waypoints.size() >= 2);
   MMP_FUZZ_CHECK(r.waypoints.front() == start && r.waypoints.back() == goal);
   MMP_FUZZ_CHECK(r.operations >= r.expansions && r.expansions >= 1);
   MMP_FUZZ_CHECK(r.storage >= 1 && r.storage <= grid.cell_count());
-  MMP_FUZZ_CHECK(r.target_switches >= 0 &&
-                 r.target_switches <= static_cast<std::int64_t>(r.waypoints.size()) - 2);
+  MMP_FUZZ_CHECK(r.target_switches >= 0 && r.target_switches <= static_cast<std::int64_t>(r.waypoints.size()) - 2);
   if (!r.found) {
     MMP_FUZZ_CHECK(r.path.empty());
     return;
@@ -146,8 +145,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const std::size_t limit = mmp::set_pool_cache_limit(0);  // `searcher` keeps its pools
       const mmp::SearchResult fresh = mmp::search(grid, start, goal, waypoints, opt);
       mmp::set_pool_cache_limit(limit);
-      MMP_FUZZ_CHECK(same_counts(a, fresh) && a.closed_cells == fresh.closed_cells &&
-                     a.open_cells == fresh.open_cells);
+      MMP_FUZZ_CHECK(same_counts(a, fresh) && a.closed_cells == fresh.closed_cells && a.open_cells == fresh.open_cells);
     }
     // The status and g pools are reused across queries: a second run must agree.
     const mmp::SearchResult b = searcher.search(start, goal, waypoints, opt);

@@ -42,8 +42,8 @@ bool in_published_obstacle_set(const Grid& grid, const std::vector<Barrier>& hor
 }  // namespace
 
 CompatWaypoints llm_astar_waypoints(const Grid& grid, const std::vector<Barrier>& horizontal,
-                                    const std::vector<Barrier>& vertical, const Cell& start,
-                                    const Cell& goal, const std::vector<Cell>& given) {
+                                    const std::vector<Barrier>& vertical, const Cell& start, const Cell& goal,
+                                    const std::vector<Cell>& given) {
   CompatWaypoints out;
   std::vector<Cell> kept;
   for (const Cell& w : given) {

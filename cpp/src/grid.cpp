@@ -11,14 +11,11 @@ namespace mmp {
 namespace {
 void check_size(std::int64_t width, std::int64_t height) {
   if (width <= 0 || height <= 0) {
-    throw InputError("map size " + std::to_string(width) + " x " + std::to_string(height) +
-                     " must be positive");
+    throw InputError("map size " + std::to_string(width) + " x " + std::to_string(height) + " must be positive");
   }
-  if (width > limits::kMaxSide || height > limits::kMaxSide ||
-      width * height > limits::kMaxCells) {
-    throw InputError("map size " + std::to_string(width) + " x " + std::to_string(height) +
-                     " exceeds the limit (" + std::to_string(limits::kMaxSide) + " per side, " +
-                     std::to_string(limits::kMaxCells) + " cells)");
+  if (width > limits::kMaxSide || height > limits::kMaxSide || width * height > limits::kMaxCells) {
+    throw InputError("map size " + std::to_string(width) + " x " + std::to_string(height) + " exceeds the limit (" +
+                     std::to_string(limits::kMaxSide) + " per side, " + std::to_string(limits::kMaxCells) + " cells)");
   }
 }
 }  // namespace
@@ -39,8 +36,7 @@ Grid::Grid(std::int64_t width, std::int64_t height) {
   }
 }
 
-Grid Grid::from_mask(const std::uint8_t* data, std::int64_t width, std::int64_t height,
-                     std::int64_t row_stride) {
+Grid Grid::from_mask(const std::uint8_t* data, std::int64_t width, std::int64_t height, std::int64_t row_stride) {
   Grid grid(width, height);
   if (row_stride < width) throw InputError("mask row stride is smaller than its width");
   // Local bounds: the byte stores could alias grid.width_, which would stop
@@ -56,8 +52,7 @@ Grid Grid::from_mask(const std::uint8_t* data, std::int64_t width, std::int64_t 
 
 void Grid::set_blocked(std::int64_t x, std::int64_t y, bool value) {
   if (!in_bounds(x, y)) return;
-  cells_[index(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y))] =
-      value ? kBlocked : kFree;
+  cells_[index(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y))] = value ? kBlocked : kFree;
 }
 
 void Grid::block_border() {
@@ -71,9 +66,7 @@ void Grid::block_border() {
   }
 }
 
-std::int64_t Grid::blocked_count() const {
-  return std::count(cells_.begin(), cells_.end(), kBlocked);
-}
+std::int64_t Grid::blocked_count() const { return std::count(cells_.begin(), cells_.end(), kBlocked); }
 
 std::vector<std::uint8_t> Grid::to_mask() const {
   std::vector<std::uint8_t> mask(static_cast<std::size_t>(cell_count()));

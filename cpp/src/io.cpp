@@ -16,9 +16,7 @@ using nlohmann::json;
 
 namespace {
 
-[[noreturn]] void fail(const std::string& source, const std::string& what) {
-  throw InputError(source + ": " + what);
-}
+[[noreturn]] void fail(const std::string& source, const std::string& what) { throw InputError(source + ": " + what); }
 
 json parse_json(const std::string& text, const std::string& source) {
   try {
@@ -114,12 +112,14 @@ std::int32_t range_end(const json& obj, const char* key, const std::string& sour
   const std::int64_t hi = as_int(r[1], source, where + key + "[1]");
   if (lo != 0) fail(source, where + key + " must start at 0");
   if (hi < 3) fail(source, where + key + " size " + std::to_string(hi) + " is too small (at least 3 with borders)");
-  if (hi > limits::kMaxSide) fail(source, where + key + " size " + std::to_string(hi) + " exceeds the limit " + std::to_string(limits::kMaxSide));
+  if (hi > limits::kMaxSide)
+    fail(source,
+         where + key + " size " + std::to_string(hi) + " exceeds the limit " + std::to_string(limits::kMaxSide));
   return static_cast<std::int32_t>(hi);
 }
 
-IrregularObstacle as_obstacle(const json& v, std::int32_t width, std::int32_t height,
-                              const std::string& source, const std::string& what) {
+IrregularObstacle as_obstacle(const json& v, std::int32_t width, std::int32_t height, const std::string& source,
+                              const std::string& what) {
   if (!v.is_object()) fail(source, what + " must be an object");
   const json& type = member(v, "type", source, what + ": ");
   if (!type.is_string()) fail(source, what + ".type must be a string");
@@ -128,7 +128,8 @@ IrregularObstacle as_obstacle(const json& v, std::int32_t width, std::int32_t he
     if (kind == "polygon") {
       const json& verts = member(v, "vertices", source, what + ": ");
       if (!verts.is_array()) fail(source, what + ".vertices must be a list of [x, y]");
-      if (static_cast<std::int64_t>(verts.size()) > limits::kMaxPolygonVertices) fail(source, what + " has too many vertices");
+      if (static_cast<std::int64_t>(verts.size()) > limits::kMaxPolygonVertices)
+        fail(source, what + " has too many vertices");
       std::vector<Eigen::Vector2d> pts;
       for (std::size_t i = 0; i < verts.size(); ++i) {
         const std::string name = what + ".vertices[" + std::to_string(i) + "]";
@@ -140,8 +141,10 @@ IrregularObstacle as_obstacle(const json& v, std::int32_t width, std::int32_t he
     if (kind == "circle") {
       const json& c = member(v, "center", source, what + ": ");
       if (!c.is_array() || c.size() != 2) fail(source, what + ".center must be [x, y]");
-      const Eigen::Vector2d center(as_double(c[0], source, what + ".center"), as_double(c[1], source, what + ".center"));
-      return make_circle(center, as_double(member(v, "radius", source, what + ": "), source, what + ".radius"), width, height);
+      const Eigen::Vector2d center(as_double(c[0], source, what + ".center"),
+                                   as_double(c[1], source, what + ".center"));
+      return make_circle(center, as_double(member(v, "radius", source, what + ": "), source, what + ".radius"), width,
+                         height);
     }
     if (kind == "mask") {
       const json& cells = member(v, "cells", source, what + ": ");
@@ -181,7 +184,9 @@ Scene barrier_scene(const json& obj, const std::string& source, const std::strin
   scene.compat = compat;
   // Compat rule 1: the published code never blocks anything for a barrier
   // whose ends coincide.
-  const auto present = [&](const Barrier& b) { return compat != Compat::LlmAstar || b.from != b.to; };
+  const auto present = [&](const Barrier& b) {
+    return compat != Compat::LlmAstar || b.from != b.to;
+  };
   for (const Barrier& b : scene.horizontal) {
     if (present(b)) block_horizontal(scene.grid, b);
   }
@@ -191,17 +196,18 @@ Scene barrier_scene(const json& obj, const std::string& source, const std::strin
   const auto io = obj.find("irregular_obstacles");
   if (io != obj.end()) {
     if (!io->is_array()) fail(source, where + "irregular_obstacles must be a list");
-    if (static_cast<std::int64_t>(io->size()) > limits::kMaxObstacles) fail(source, where + "too many irregular obstacles");
+    if (static_cast<std::int64_t>(io->size()) > limits::kMaxObstacles)
+      fail(source, where + "too many irregular obstacles");
     std::int64_t total_cells = 0;
     for (std::size_t i = 0; i < io->size(); ++i) {
-      scene.irregular.push_back(as_obstacle((*io)[i], width, height, source,
-                                            where + "irregular_obstacles[" + std::to_string(i) + "]"));
+      scene.irregular.push_back(
+          as_obstacle((*io)[i], width, height, source, where + "irregular_obstacles[" + std::to_string(i) + "]"));
       // Each obstacle keeps its rasterised cells: many map-sized shapes in a
       // small file would otherwise need gigabytes.
       total_cells += static_cast<std::int64_t>(scene.irregular.back().cells.size());
       if (total_cells > limits::kMaxObstacleCells) {
-        fail(source, where + "irregular obstacles cover more than " +
-                         std::to_string(limits::kMaxObstacleCells) + " cells in all");
+        fail(source, where + "irregular obstacles cover more than " + std::to_string(limits::kMaxObstacleCells) +
+                         " cells in all");
       }
       block_obstacle(scene.grid, scene.irregular.back());
     }
@@ -271,8 +277,7 @@ std::int64_t parse_int_token(const std::string& token, const std::string& source
 
 }  // namespace
 
-std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source,
-                                                Compat compat) {
+std::vector<Scene> parse_llm_astar_environments(const std::string& text, const std::string& source, Compat compat) {
   const json doc = parse_json(text, source);
   if (!doc.is_array()) fail(source, "an environment list must be a JSON list of maps");
   std::vector<Scene> scenes;
@@ -328,7 +333,8 @@ Scene parse_movingai_map(const std::string& text, const std::string& source) {
     if (key == "map") break;
     in >> value;
     if (key == "type") {
-      if (value != "octile") fail(source, "line " + std::to_string(i + 1) + ": map type '" + value + "' is not 'octile'");
+      if (value != "octile")
+        fail(source, "line " + std::to_string(i + 1) + ": map type '" + value + "' is not 'octile'");
     } else if (key == "height") {
       height = parse_int_token(value, source, "line " + std::to_string(i + 1) + ": height");
     } else if (key == "width") {
@@ -360,8 +366,13 @@ Scene parse_movingai_map(const std::string& text, const std::string& source) {
     for (std::int64_t x = 0; x < width; ++x) {
       const char c = row[static_cast<std::size_t>(x)];
       switch (c) {
-        case '.': case 'G': break;
-        case '@': case 'O': case 'T': case 'S': case 'W': scene.grid.set_blocked(x, y); break;
+        case '.':
+        case 'G': break;
+        case '@':
+        case 'O':
+        case 'T':
+        case 'S':
+        case 'W': scene.grid.set_blocked(x, y); break;
         default:
           fail(source, "row " + std::to_string(y) + " column " + std::to_string(x) + ": unknown terrain character");
       }
@@ -382,15 +393,19 @@ ScenarioFile parse_movingai_scen(const std::string& text, const std::string& sou
     std::vector<std::string> f;
     for (std::string tok; in >> tok;) f.push_back(tok);
     const std::string where = "line " + std::to_string(i + 1);
-    if (f.size() != 9) fail(source, where + ": expected 9 fields (bucket map w h sx sy gx gy length), found " + std::to_string(f.size()));
+    if (f.size() != 9)
+      fail(source,
+           where + ": expected 9 fields (bucket map w h sx sy gx gy length), found " + std::to_string(f.size()));
     if (out.map_name.empty()) out.map_name = f[1];
-    const auto num = [&](int k, const char* what) { return parse_int_token(f[k], source, where + ": " + what); };
+    const auto num = [&](int k, const char* what) {
+      return parse_int_token(f[k], source, where + ": " + what);
+    };
     const std::int64_t w = num(2, "map width"), h = num(3, "map height");
     // Tokens of up to 10 digits exceed int32: range-check before narrowing
     // (9999999999 or 4294967297 would otherwise wrap to another cell).
     if (w <= 0 || h <= 0 || w > limits::kMaxSide || h > limits::kMaxSide) {
-      fail(source, where + ": map size " + std::to_string(w) + " x " + std::to_string(h) +
-                       " is not within 1.." + std::to_string(limits::kMaxSide));
+      fail(source, where + ": map size " + std::to_string(w) + " x " + std::to_string(h) + " is not within 1.." +
+                       std::to_string(limits::kMaxSide));
     }
     const auto coord = [&](int k, const char* what) {
       const std::int64_t v = num(k, what);
@@ -498,8 +513,8 @@ QueryLocation locate_query(const std::vector<std::size_t>& query_counts, std::in
   QueryLocation at;
   if (map_index >= 0) {
     if (static_cast<std::uint64_t>(map_index) >= query_counts.size()) {
-      throw InputError("--map-index " + std::to_string(map_index) + " is out of range: " + source +
-                       " holds " + std::to_string(query_counts.size()) + " maps");
+      throw InputError("--map-index " + std::to_string(map_index) + " is out of range: " + source + " holds " +
+                       std::to_string(query_counts.size()) + " maps");
     }
     at.scene = static_cast<std::size_t>(map_index);
     if (query_index >= 0) {
@@ -523,8 +538,8 @@ QueryLocation locate_query(const std::vector<std::size_t>& query_counts, std::in
     remaining -= query_counts[s];
     total += query_counts[s];
   }
-  throw InputError("--query-index " + std::to_string(query_index) + " is out of range: " + source +
-                   " holds " + std::to_string(total) + " queries");
+  throw InputError("--query-index " + std::to_string(query_index) + " is out of range: " + source + " holds " +
+                   std::to_string(total) + " queries");
 }
 
 }  // namespace mmp

@@ -39,8 +39,7 @@ bool finite(const Eigen::Vector2d& p) { return std::isfinite(p.x()) && std::isfi
 // Does segment p0 -> p1 meet the open square of cell (cx, cy)? Clipping with
 // strict inequalities, so a segment that only runs along the square's edge or
 // touches its corner does not count.
-bool segment_meets_open_cell(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, double cx,
-                             double cy) {
+bool segment_meets_open_cell(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, double cx, double cy) {
   double lo = -INFINITY, hi = INFINITY;  // open interval of t inside the open square
   const double mins[2] = {cx - 0.5, cy - 0.5};
   const double maxs[2] = {cx + 0.5, cy + 0.5};
@@ -62,15 +61,14 @@ bool segment_meets_open_cell(const Eigen::Vector2d& p0, const Eigen::Vector2d& p
 
 // Sorted cells, centroid given: fills the skeleton (two unit-width segments
 // crossing at the centroid, spanning the blocked cells' extent).
-void finish(IrregularObstacle& ob, std::vector<std::uint8_t>& mark, std::int32_t x0,
-            std::int32_t y0, std::int32_t w, std::int32_t h, const char* what) {
+void finish(IrregularObstacle& ob, std::vector<std::uint8_t>& mark, std::int32_t x0, std::int32_t y0, std::int32_t w,
+            std::int32_t h, const char* what) {
   ob.cells.clear();
   for (std::int32_t y = 0; y < h; ++y)
     for (std::int32_t x = 0; x < w; ++x)
       if (mark[static_cast<std::size_t>(y) * w + x]) ob.cells.push_back(Cell(x0 + x, y0 + y));
   if (ob.cells.empty()) throw InputError(std::string(what) + " covers no cell of the map");
-  std::int32_t xmin = ob.cells.front().x(), xmax = xmin, ymin = ob.cells.front().y(),
-               ymax = ob.cells.back().y();
+  std::int32_t xmin = ob.cells.front().x(), xmax = xmin, ymin = ob.cells.front().y(), ymax = ob.cells.back().y();
   for (const Cell& c : ob.cells) {
     xmin = std::min(xmin, c.x());
     xmax = std::max(xmax, c.x());
@@ -93,8 +91,7 @@ struct Window {
 
 // Candidate cells for a shape with bounding box [minx, maxx] x [miny, maxy],
 // clipped to the map; w = 0 when none is inside.
-Window clip_window(double minx, double miny, double maxx, double maxy, std::int32_t width,
-                   std::int32_t height) {
+Window clip_window(double minx, double miny, double maxx, double maxy, std::int32_t width, std::int32_t height) {
   const double x0 = std::floor(minx + 0.5) - 1, x1 = std::ceil(maxx - 0.5) + 1;
   const double y0 = std::floor(miny + 0.5) - 1, y1 = std::ceil(maxy - 0.5) + 1;
   const double cx0 = std::max(x0, 0.0), cx1 = std::min(x1, width - 1.0);
@@ -104,8 +101,8 @@ Window clip_window(double minx, double miny, double maxx, double maxy, std::int3
                 static_cast<std::int32_t>(cx1 - cx0 + 1), static_cast<std::int32_t>(cy1 - cy0 + 1)};
 }
 
-Window window_for(double minx, double miny, double maxx, double maxy, std::int32_t width,
-                  std::int32_t height, const char* what) {
+Window window_for(double minx, double miny, double maxx, double maxy, std::int32_t width, std::int32_t height,
+                  const char* what) {
   const Window win = clip_window(minx, miny, maxx, maxy, width, height);
   if (win.w == 0) throw InputError(std::string(what) + " lies entirely outside the map");
   return win;
@@ -113,12 +110,10 @@ Window window_for(double minx, double miny, double maxx, double maxy, std::int32
 
 }  // namespace
 
-IrregularObstacle make_polygon(std::vector<Eigen::Vector2d> vertices, std::int32_t width,
-                               std::int32_t height) {
+IrregularObstacle make_polygon(std::vector<Eigen::Vector2d> vertices, std::int32_t width, std::int32_t height) {
   if (vertices.size() < 3) throw InputError("polygon needs at least 3 vertices");
   if (static_cast<std::int64_t>(vertices.size()) > limits::kMaxPolygonVertices) {
-    throw InputError("polygon has more than " + std::to_string(limits::kMaxPolygonVertices) +
-                     " vertices");
+    throw InputError("polygon has more than " + std::to_string(limits::kMaxPolygonVertices) + " vertices");
   }
   double minx = INFINITY, miny = INFINITY, maxx = -INFINITY, maxy = -INFINITY;
   for (const auto& v : vertices) {
@@ -213,8 +208,7 @@ IrregularObstacle make_polygon(std::vector<Eigen::Vector2d> vertices, std::int32
   return ob;
 }
 
-IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std::int32_t width,
-                              std::int32_t height) {
+IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std::int32_t width, std::int32_t height) {
   if (!finite(center) || std::abs(center.x()) > 1e9 || std::abs(center.y()) > 1e9) {
     throw InputError("circle centre must be finite numbers within +-1e9");
   }
@@ -225,8 +219,8 @@ IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std:
   ob.kind = IrregularObstacle::Kind::Circle;
   ob.center = center;
   ob.radius = radius;
-  const Window win = window_for(center.x() - radius, center.y() - radius, center.x() + radius,
-                                center.y() + radius, width, height, "circle");
+  const Window win = window_for(center.x() - radius, center.y() - radius, center.x() + radius, center.y() + radius,
+                                width, height, "circle");
   std::vector<std::uint8_t> mark(static_cast<std::size_t>(win.w) * win.h, 0);
   for (std::int32_t y = 0; y < win.h; ++y) {
     for (std::int32_t x = 0; x < win.w; ++x) {
@@ -242,8 +236,7 @@ IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std:
   return ob;
 }
 
-IrregularObstacle make_mask(const std::vector<Cell>& cells, std::int32_t width,
-                            std::int32_t height) {
+IrregularObstacle make_mask(const std::vector<Cell>& cells, std::int32_t width, std::int32_t height) {
   if (cells.empty()) throw InputError("mask obstacle needs at least one cell");
   if (static_cast<std::int64_t>(cells.size()) > limits::kMaxMaskCells) {
     throw InputError("mask obstacle has too many cells");

@@ -88,9 +88,7 @@ constexpr double kSqrt2 = 1.4142135623730951;  // == std::sqrt(2.0), == Python's
 // any map we accept, so sqrt gives the correctly rounded Euclidean distance
 // (the same value as Python's math.hypot on these inputs).
 struct Euclidean {
-  static double dist(std::int64_t dx, std::int64_t dy) {
-    return std::sqrt(static_cast<double>(dx * dx + dy * dy));
-  }
+  static double dist(std::int64_t dx, std::int64_t dy) { return std::sqrt(static_cast<double>(dx * dx + dy * dy)); }
 };
 struct Octile {
   static double dist(std::int64_t dx, std::int64_t dy) {
@@ -99,9 +97,7 @@ struct Octile {
   }
 };
 struct Manhattan {
-  static double dist(std::int64_t dx, std::int64_t dy) {
-    return static_cast<double>(std::llabs(dx) + std::llabs(dy));
-  }
+  static double dist(std::int64_t dx, std::int64_t dy) { return static_cast<double>(std::llabs(dx) + std::llabs(dy)); }
 };
 
 // Neighbour order of the reference implementation.
@@ -158,9 +154,7 @@ inline Key128 pack(std::uint64_t f, std::uint32_t tie, std::uint32_t cell) {
 }
 inline std::uint32_t key_tie(Key128 k) { return static_cast<std::uint32_t>(k.tie_cell >> 32); }
 inline std::uint32_t key_cell(Key128 k) { return static_cast<std::uint32_t>(k.tie_cell); }
-inline bool key_before(Key128 a, Key128 b) {
-  return (a.f < b.f) | ((a.f == b.f) & (a.tie_cell < b.tie_cell));
-}
+inline bool key_before(Key128 a, Key128 b) { return (a.f < b.f) | ((a.f == b.f) & (a.tie_cell < b.tie_cell)); }
 #endif
 // One entry type for both rules: tie = order (reference) or deeper_first(g).
 using Entry = Key128;
@@ -319,8 +313,8 @@ Searcher::Searcher(const Grid& grid) : grid_(grid) {}
 
 Searcher::~Searcher() { PoolCache::instance().give(std::move(pools_)); }
 
-SearchResult Searcher::search(const Cell& start, const Cell& goal,
-                              const std::vector<Cell>& waypoints, const SearchOptions& options) {
+SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
+                              const SearchOptions& options) {
   const auto where = [](const Cell& c) {
     return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ")";
   };
@@ -346,8 +340,7 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal,
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const Cell& w = waypoints[i];
     if (!grid_.in_bounds(w)) {
-      throw InputError("waypoint " + std::to_string(i + 1) + " " + where(w) + " is outside the " +
-                       size + " map");
+      throw InputError("waypoint " + std::to_string(i + 1) + " " + where(w) + " is outside the " + size + " map");
     }
     // The paper's feasibility check: waypoints on obstacles are dropped
     // (in compat mode the caller's filter has decided).
@@ -433,9 +426,9 @@ struct TouchedBox {
     if (x1 < 0) return;
     // Padded coordinates are x + 1, y + 1; one more each way for the
     // neighbours. That stays inside the padded grid.
-    pools.dirty[pools.dirty_count++] = SearchPools::DirtyBox{
-        static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
-        static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
+    pools.dirty[pools.dirty_count++] =
+        SearchPools::DirtyBox{static_cast<std::int32_t>(x0), static_cast<std::int32_t>(y0),
+                              static_cast<std::int32_t>(x1 + 2), static_cast<std::int32_t>(y1 + 2)};
   }
 };
 
@@ -466,9 +459,9 @@ void rekey_open(OpenList<Entry>& open, const G* gs, const FValue& fvalue, const 
 
 // The path start .. goal, followed back from the goal along the parent
 // directions in the status bytes, and its Euclidean length.
-void reconstruct_path(const std::uint8_t* status, std::int32_t stride, std::uint32_t start_idx,
-                      std::uint32_t goal_idx, SearchResult& out) {
-  for (std::uint32_t idx = goal_idx;; ) {
+void reconstruct_path(const std::uint8_t* status, std::int32_t stride, std::uint32_t start_idx, std::uint32_t goal_idx,
+                      SearchResult& out) {
+  for (std::uint32_t idx = goal_idx;;) {
     out.path.push_back(cell_at(idx, stride));
     if (idx == start_idx) break;
     const std::uint32_t d = (status[idx] >> 2) & 7u;
@@ -504,8 +497,7 @@ void Searcher::dispatch(bool deep, bool unit, const Cell& start, const Cell& goa
 }
 
 template <class Metric, bool kPreferDeep, class G>
-void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt,
-                   SearchResult& out) {
+void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt, SearchResult& out) {
   const std::uint8_t* cells = grid_.padded();
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
@@ -724,8 +716,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   if (opt.record_sets) collect_sets(status, pools.cells, codes, stride, out);
 }
 
-SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
-                    const std::vector<Cell>& waypoints, const SearchOptions& options) {
+SearchResult search(const Grid& grid, const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
+                    const SearchOptions& options) {
   Searcher searcher(grid);
   return searcher.search(start, goal, waypoints, options);
 }

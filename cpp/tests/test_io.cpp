@@ -65,10 +65,13 @@ TEST_CASE("JSON loaders reject malformed input with a message naming the problem
   CHECK(message(R"({"range_x": [0, 10]})").find("range_y") != std::string::npos);
   CHECK(message(R"({"range_x": [0, -10], "range_y": [0, 8]})").find("too small") != std::string::npos);
   CHECK(message(R"({"range_x": [0, "10"], "range_y": [0, 8]})").find("integer") != std::string::npos);
-  CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "horizontal_barriers": [[1, 2]]})").find("horizontal_barriers[0]") != std::string::npos);
+  CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "horizontal_barriers": [[1, 2]]})")
+            .find("horizontal_barriers[0]") != std::string::npos);
   CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "start": [1, 1]})").find("together") != std::string::npos);
-  CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "start": [1.5, 1], "goal": [2, 2]})").find("integer") != std::string::npos);
-  CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "irregular_obstacles": [{"type": "star"}]})").find("star") != std::string::npos);
+  CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "start": [1.5, 1], "goal": [2, 2]})").find("integer") !=
+        std::string::npos);
+  CHECK(message(R"({"range_x": [0, 10], "range_y": [0, 8], "irregular_obstacles": [{"type": "star"}]})").find("star") !=
+        std::string::npos);
   CHECK(message(R"({"range_x": [0, 99999999], "range_y": [0, 8]})").find("limit") != std::string::npos);
   CHECK(message(R"([1, 2])").find("map 0") != std::string::npos);
   CHECK(message("").find("invalid JSON") != std::string::npos);

@@ -3,6 +3,7 @@
 // size arithmetic cannot overflow.
 #include <doctest/doctest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -10,7 +11,6 @@
 #include <functional>
 #include <limits>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "mmp/errors.hpp"
@@ -144,7 +144,8 @@ TEST_CASE("limits: irregular obstacle count and their cells in all") {
   const std::int64_t per = side * side;
   const std::int64_t n = L::kMaxObstacleCells / per + 1;
   std::string many = R"({"range_x": [0, 2048], "range_y": [0, 2048], "irregular_obstacles": [)";
-  for (std::int64_t i = 0; i < n; ++i) many += (i ? "," : "") + std::string(R"({"type": "circle", "center": [1024, 1024], "radius": 5000})");
+  for (std::int64_t i = 0; i < n; ++i)
+    many += (i ? "," : "") + std::string(R"({"type": "circle", "center": [1024, 1024], "radius": 5000})");
   many += "]}";
   CHECK(contains(error_of([&] { mmp::parse_query_json(many, "s.json"); }), "cells in all"));
 }

@@ -37,7 +37,7 @@ struct CompatWaypoints {
 // goal last unless it is already last; the start or goal already at an end is
 // therefore left out here (the search adds both).
 CompatWaypoints llm_astar_waypoints(const Grid& grid, const std::vector<Barrier>& horizontal,
-                                    const std::vector<Barrier>& vertical, const Cell& start,
-                                    const Cell& goal, const std::vector<Cell>& given);
+                                    const std::vector<Barrier>& vertical, const Cell& start, const Cell& goal,
+                                    const std::vector<Cell>& given);
 
 }  // namespace mmp

@@ -24,16 +24,13 @@ class Grid {
   Grid(std::int64_t width, std::int64_t height);
 
   // From a row-major mask (nonzero = blocked) with `row_stride` bytes per row.
-  static Grid from_mask(const std::uint8_t* data, std::int64_t width, std::int64_t height,
-                        std::int64_t row_stride);
+  static Grid from_mask(const std::uint8_t* data, std::int64_t width, std::int64_t height, std::int64_t row_stride);
 
   std::int32_t width() const { return width_; }
   std::int32_t height() const { return height_; }
   std::int64_t cell_count() const { return std::int64_t{width_} * height_; }
 
-  bool in_bounds(std::int64_t x, std::int64_t y) const {
-    return x >= 0 && y >= 0 && x < width_ && y < height_;
-  }
+  bool in_bounds(std::int64_t x, std::int64_t y) const { return x >= 0 && y >= 0 && x < width_ && y < height_; }
   bool in_bounds(const Cell& c) const { return in_bounds(c.x(), c.y()); }
   // Precondition: in_bounds.
   bool blocked(const Cell& c) const { return cells_[index(c.x(), c.y())] != kFree; }

@@ -31,9 +31,9 @@ struct Query {
 
 struct Scene {
   Grid grid;
-  std::string name;    // map id, file name, or "map_N" inside an environment list
-  std::string format;  // "llm-astar", "query", "scene", "movingai"
-  bool has_barriers = false;  // barrier lists describe the map (else only occupancy)
+  std::string name;             // map id, file name, or "map_N" inside an environment list
+  std::string format;           // "llm-astar", "query", "scene", "movingai"
+  bool has_barriers = false;    // barrier lists describe the map (else only occupancy)
   Compat compat = Compat::Off;  // the mode the map was loaded in (compat.hpp, rule 1)
   // [y, x_start, x_end] and [x, y_start, y_end] as the file gives them (the
   // text the LLM reads), zero-length ones too even where compat leaves them
@@ -58,8 +58,7 @@ struct ScenarioFile {
 ScenarioFile parse_movingai_scen(const std::string& text, const std::string& source);
 
 // Any JSON map: a list -> environment list; an object -> query/scene file.
-std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source,
-                                   Compat compat = Compat::Off);
+std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source, Compat compat = Compat::Off);
 
 // Reads a whole file (size-limited), throwing InputError if it can't.
 std::string read_file(const std::string& path);

@@ -33,7 +33,7 @@ inline constexpr std::int64_t kMaxPolygonVertices = 256;
 inline constexpr std::int64_t kMaxBarriers = 4096;
 inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 20;
 #else
-inline constexpr std::int64_t kMaxSide = 65536;            // cells per side
+inline constexpr std::int64_t kMaxSide = 65536;                   // cells per side
 inline constexpr std::int64_t kMaxCells = std::int64_t{1} << 27;  // 134M cells, ~1.3 GB to search
 inline constexpr std::int64_t kMaxWaypoints = 100000;
 inline constexpr std::int64_t kMaxObstacles = 100000;

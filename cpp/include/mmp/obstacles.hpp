@@ -20,9 +20,9 @@
 namespace mmp {
 
 struct Barrier {
-  std::int32_t line = 0;   // y of a horizontal barrier, x of a vertical one
-  std::int32_t from = 0;   // first cell along the barrier (inclusive)
-  std::int32_t to = 0;     // last cell along the barrier (inclusive)
+  std::int32_t line = 0;  // y of a horizontal barrier, x of a vertical one
+  std::int32_t from = 0;  // first cell along the barrier (inclusive)
+  std::int32_t to = 0;    // last cell along the barrier (inclusive)
 };
 
 void block_horizontal(Grid& grid, const Barrier& b);
@@ -44,12 +44,9 @@ const char* kind_name(IrregularObstacle::Kind kind);
 // Builders validate the shape (finite coordinates, >= 3 vertices, radius > 0,
 // vertex and cell limits) and throw InputError naming what is wrong. The map
 // size clips the rasterised cells; a shape entirely outside the map is an error.
-IrregularObstacle make_polygon(std::vector<Eigen::Vector2d> vertices, std::int32_t width,
-                               std::int32_t height);
-IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std::int32_t width,
-                              std::int32_t height);
-IrregularObstacle make_mask(const std::vector<Cell>& cells, std::int32_t width,
-                            std::int32_t height);
+IrregularObstacle make_polygon(std::vector<Eigen::Vector2d> vertices, std::int32_t width, std::int32_t height);
+IrregularObstacle make_circle(const Eigen::Vector2d& center, double radius, std::int32_t width, std::int32_t height);
+IrregularObstacle make_mask(const std::vector<Cell>& cells, std::int32_t width, std::int32_t height);
 
 void block_obstacle(Grid& grid, const IrregularObstacle& obstacle);
 

@@ -54,18 +54,18 @@ const char* to_string(Diagonal d);
 const char* to_string(Decay d);
 
 struct SearchOptions {
-  double alpha = 1.0;                  // decay factor, in (0, 1]
-  Decay decay = Decay::PerSwitch;      // how alpha is applied as waypoints are reached
+  double alpha = 1.0;              // decay factor, in (0, 1]
+  Decay decay = Decay::PerSwitch;  // how alpha is applied as waypoints are reached
   Heuristic heuristic = Heuristic::Euclidean;
   Diagonal diagonal = Diagonal::Always;
-  double weight = 1.0;                 // w >= 1 on the goal term (weighted A*)
+  double weight = 1.0;  // w >= 1 on the goal term (weighted A*)
   // Beyond reference mode (off by default; reported separately):
-  bool prefer_larger_g = false;        // f ties go to the larger g (compared in single
-                                       // precision), then to the smaller y, then x
-  bool skip_stale = false;             // stale pops are neither counted nor re-scanned
-  bool switch_on_free_only = false;    // only a collision-free generation advances the target
-  bool admissible_finish = false;      // no waypoint term once the target is the goal
-  bool record_sets = false;            // fill closed_cells / open_cells
+  bool prefer_larger_g = false;      // f ties go to the larger g (compared in single
+                                     // precision), then to the smaller y, then x
+  bool skip_stale = false;           // stale pops are neither counted nor re-scanned
+  bool switch_on_free_only = false;  // only a collision-free generation advances the target
+  bool admissible_finish = false;    // no waypoint term once the target is the goal
+  bool record_sets = false;          // fill closed_cells / open_cells
   // Compat::LlmAstar (compat.hpp): the search of the published LLM-A* (also
   // for MMP-A*). The waypoints are taken as given, none dropped (filter them
   // first with llm_astar_waypoints), and with none the goal stays the target:
@@ -101,18 +101,18 @@ struct TargetSwitch {
 
 struct SearchResult {
   bool found = false;
-  std::vector<Cell> path;             // start .. goal, empty when not found
-  double length = 0.0;                // Euclidean length of the path
-  std::int64_t operations = 0;        // heap pops, stale ones included (paper's "operation")
-  std::int64_t storage = 0;           // start + distinct generated cells (paper's "storage")
-  std::int64_t expansions = 0;        // distinct closed cells (the goal included when found)
-  std::int64_t peak_open = 0;         // most distinct cells open at once
-  std::int64_t target_switches = 0;   // = final decay step k
-  std::vector<Cell> waypoints;        // the target list used: start, waypoints, goal
+  std::vector<Cell> path;               // start .. goal, empty when not found
+  double length = 0.0;                  // Euclidean length of the path
+  std::int64_t operations = 0;          // heap pops, stale ones included (paper's "operation")
+  std::int64_t storage = 0;             // start + distinct generated cells (paper's "storage")
+  std::int64_t expansions = 0;          // distinct closed cells (the goal included when found)
+  std::int64_t peak_open = 0;           // most distinct cells open at once
+  std::int64_t target_switches = 0;     // = final decay step k
+  std::vector<Cell> waypoints;          // the target list used: start, waypoints, goal
   std::vector<Cell> dropped_waypoints;  // given waypoints on blocked cells (compat: the filter's)
   std::vector<TargetSwitch> switches;
-  std::vector<Cell> closed_cells;     // record_sets only
-  std::vector<Cell> open_cells;       // record_sets only
+  std::vector<Cell> closed_cells;  // record_sets only
+  std::vector<Cell> open_cells;    // record_sets only
   double wall_time_s = 0.0;
 };
 
@@ -159,8 +159,8 @@ class Searcher {
   std::unique_ptr<SearchPools> pools_;  // none until the first query
 };
 
-SearchResult search(const Grid& grid, const Cell& start, const Cell& goal,
-                    const std::vector<Cell>& waypoints = {}, const SearchOptions& options = {});
+SearchResult search(const Grid& grid, const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints = {},
+                    const SearchOptions& options = {});
 
 struct QuerySpec {
   Cell start;
