@@ -10,7 +10,9 @@ compare the two builds on the same seeded random queries:
 
 Queries: random maps up to 40 x 40 with 0-3 random waypoints, every heuristic,
 diagonal policy, alpha, weight and beyond-reference switch, record_sets, and
-several queries per Searcher (so reused node pools are covered). One line per
+several queries per Searcher (so reused node pools are covered); with
+--all-options also every decay schedule and compat mode (a query set of its
+own: the default one stays as it was, comparable with older outputs). One line per
 query: a digest of every field except wall time. Any difference is a
 regression unless the change meant it; the tests compare against an
 independent implementation, this compares against the previous build.
@@ -40,7 +42,7 @@ def load_core(so_path: str):
     return module
 
 
-def emit(so_path: str, out_file: str, count: int, seed: int) -> None:
+def emit(so_path: str, out_file: str, count: int, seed: int, all_options: bool = False) -> None:
     import numpy as np
 
     _core = load_core(so_path)
@@ -73,6 +75,9 @@ def emit(so_path: str, out_file: str, count: int, seed: int) -> None:
                 }
                 for f in flags:
                     opts[f] = rng.random() < 0.3
+                if all_options:  # drawn last, so the default query set is unchanged
+                    opts["decay"] = rng.choice(["per-switch", "normalised", "progress"])
+                    opts["compat"] = rng.choice(["off", "llm-astar"])
                 r = searcher.search(start, goal, wps, **opts)
                 fields = (r.found, r.path, repr(r.length), r.operations, r.storage, r.expansions,
                           r.peak_open, r.target_switches, r.waypoints, r.dropped_waypoints,
@@ -104,9 +109,10 @@ def main() -> int:
     p.add_argument("--compare", nargs=2, metavar=("A", "B"))
     p.add_argument("--count", type=int, default=100_000)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--all-options", action="store_true", help="also draw decay and compat per query")
     a = p.parse_args()
     if a.emit:
-        emit(a.emit[0], a.emit[1], a.count, a.seed)
+        emit(a.emit[0], a.emit[1], a.count, a.seed, a.all_options)
         return 0
     if a.compare:
         return compare(*a.compare)
