@@ -9,6 +9,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -64,18 +65,17 @@ mmp::Grid grid_from_typed(const py::array& arr) {
 // are read as they are; other numeric dtypes are compared with zero.
 mmp::Grid grid_from_array(const py::array& arr) {
   if (arr.ndim() != 2) {
-    throw mmp::InputError("occupancy must be a 2-D array indexed [y, x], got " +
-                          std::to_string(arr.ndim()) + " dimensions");
+    throw mmp::InputError("occupancy must be a 2-D array indexed [y, x], got " + std::to_string(arr.ndim()) +
+                          " dimensions");
   }
   const char kind = arr.dtype().kind();
   const auto size = arr.dtype().itemsize();
   // Fast path for one-byte masks with contiguous rows (the usual C-order bool
   // array): hand the buffer to Grid::from_mask, one pass with no per-cell
   // bounds checks (per-cell set_blocked took ~55 ms on a 4096^2 map).
-  if ((kind == 'b' || (kind == 'u' && size == 1)) && arr.strides(1) == 1 &&
-      arr.strides(0) >= arr.shape(1)) {
-    return mmp::Grid::from_mask(static_cast<const std::uint8_t*>(arr.data()), arr.shape(1),
-                                arr.shape(0), arr.strides(0));
+  if ((kind == 'b' || (kind == 'u' && size == 1)) && arr.strides(1) == 1 && arr.strides(0) >= arr.shape(1)) {
+    return mmp::Grid::from_mask(static_cast<const std::uint8_t*>(arr.data()), arr.shape(1), arr.shape(0),
+                                arr.strides(0));
   }
   if (kind == 'b') return grid_from_typed<bool>(arr);
   if (kind == 'u' && size == 1) return grid_from_typed<std::uint8_t>(arr);
@@ -93,34 +93,66 @@ py::array_t<bool> occupancy_of(const mmp::Grid& g) {
   return out;
 }
 
-mmp::SearchOptions make_options(double alpha, const std::string& heuristic, const std::string& diagonal,
-                                double weight, bool prefer_larger_g, bool skip_stale,
-                                bool switch_on_free_only, bool admissible_finish, bool record_sets,
-                                const std::string& compat, const std::string& decay) {
-  mmp::SearchOptions o;
-  o.decay = mmp::parse_decay(decay);
-  o.alpha = alpha;
-  o.heuristic = mmp::parse_heuristic(heuristic);
-  o.diagonal = mmp::parse_diagonal(diagonal);
-  o.weight = weight;
-  o.prefer_larger_g = prefer_larger_g;
-  o.skip_stale = skip_stale;
-  o.switch_on_free_only = switch_on_free_only;
-  o.admissible_finish = admissible_finish;
-  o.record_sets = record_sets;
-  o.compat = mmp::parse_compat(compat);
-  return o;
+// The search options as Python passes them, one keyword each, after an
+// entry point's own arguments: named and defaulted (mmp::SearchOptions{}'s
+// values) in option_keywords, typed and converted in with_options. Every
+// entry point that searches (search_grid, Searcher.search, search_batch) is
+// bound through def_with_options, so they cannot drift apart.
+
+// The keywords, in with_options' parameter order.
+auto option_keywords() {
+  const mmp::SearchOptions d;
+  return std::make_tuple(py::arg("alpha") = d.alpha, py::arg("heuristic") = std::string(mmp::to_string(d.heuristic)),
+                         py::arg("diagonal") = std::string(mmp::to_string(d.diagonal)), py::arg("weight") = d.weight,
+                         py::arg("prefer_larger_g") = d.prefer_larger_g, py::arg("skip_stale") = d.skip_stale,
+                         py::arg("switch_on_free_only") = d.switch_on_free_only,
+                         py::arg("admissible_finish") = d.admissible_finish, py::arg("record_sets") = d.record_sets,
+                         py::arg("compat") = std::string(mmp::to_string(d.compat)),
+                         py::arg("decay") = std::string(mmp::to_string(d.decay)));
 }
 
-// One search with Python's arguments converted; the GIL is released while
-// the core runs.
-mmp::SearchResult search_with(mmp::Searcher& s, const Point& start, const Point& goal,
-                              const std::vector<Point>& waypoints, double alpha, const std::string& heuristic,
-                              const std::string& diagonal, double weight, bool prefer_larger_g, bool skip_stale,
-                              bool switch_on_free_only, bool admissible_finish, bool record_sets,
-                              const std::string& compat, const std::string& decay) {
-  const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                switch_on_free_only, admissible_finish, record_sets, compat, decay);
+// f(options, args...) as a callable of (args..., the keywords). The options
+// come first in f so that its other parameter types can be deduced; names
+// are parsed before f runs (decay, heuristic, diagonal, compat), so a bad one
+// is reported before any point is converted.
+template <class F, class R, class... Args>
+auto with_options(F f, R (F::*)(const mmp::SearchOptions&, Args...) const) {
+  return [f = std::move(f)](Args... args, double alpha, const std::string& heuristic, const std::string& diagonal,
+                            double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
+                            bool admissible_finish, bool record_sets, const std::string& compat,
+                            const std::string& decay) -> R {
+    mmp::SearchOptions o;
+    o.decay = mmp::parse_decay(decay);
+    o.alpha = alpha;
+    o.heuristic = mmp::parse_heuristic(heuristic);
+    o.diagonal = mmp::parse_diagonal(diagonal);
+    o.weight = weight;
+    o.prefer_larger_g = prefer_larger_g;
+    o.skip_stale = skip_stale;
+    o.switch_on_free_only = switch_on_free_only;
+    o.admissible_finish = admissible_finish;
+    o.record_sets = record_sets;
+    o.compat = mmp::parse_compat(compat);
+    return f(o, std::forward<Args>(args)...);
+  };
+}
+
+// Binds f (a lambda taking the options first) as `name` on a module or a
+// class: its own arguments (`own`, py::kw_only() included), then the option
+// keywords.
+template <class Scope, class F, class... Own>
+void def_with_options(Scope& scope, const char* name, F f, const Own&... own) {
+  std::apply(
+      [&](const auto&... keywords) {
+        scope.def(name, with_options(std::move(f), &F::operator()), own..., keywords...);
+      },
+      option_keywords());
+}
+
+// One search with Python's points converted; the GIL is released while the
+// core runs.
+mmp::SearchResult search_one(mmp::Searcher& s, const mmp::SearchOptions& opt, const Point& start, const Point& goal,
+                             const std::vector<Point>& waypoints) {
   const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
   const auto ws = to_cells(waypoints, "waypoint");
   py::gil_scoped_release release;
@@ -132,12 +164,6 @@ py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
   for (const auto& b : bs) out.append(py::make_tuple(b.line, b.from, b.to));
   return out;
 }
-
-#define MMP_OPTION_ARGS                                                                          \
-  py::arg("alpha") = 1.0, py::arg("heuristic") = "euclidean", py::arg("diagonal") = "always",   \
-      py::arg("weight") = 1.0, py::arg("prefer_larger_g") = false, py::arg("skip_stale") = false, \
-      py::arg("switch_on_free_only") = false, py::arg("admissible_finish") = false,              \
-      py::arg("record_sets") = false, py::arg("compat") = "off", py::arg("decay") = "per-switch"
 
 }  // namespace
 
@@ -159,8 +185,8 @@ PYBIND11_MODULE(_core, m) {
   });
 
   py::class_<mmp::Grid>(m, "Grid", "Occupancy grid; cell (x, y), x the column, y the row.")
-      .def(py::init([](const py::array& occupancy) { return grid_from_array(occupancy); }),
-           py::arg("occupancy"), "From a 2-D array [y, x], nonzero = blocked.")
+      .def(py::init([](const py::array& occupancy) { return grid_from_array(occupancy); }), py::arg("occupancy"),
+           "From a 2-D array [y, x], nonzero = blocked.")
       .def_property_readonly("width", &mmp::Grid::width)
       .def_property_readonly("height", &mmp::Grid::height)
       .def_property_readonly("occupancy", &occupancy_of, "A bool array [y, x] (a copy).")
@@ -178,7 +204,8 @@ PYBIND11_MODULE(_core, m) {
           "alive): writes change the map for the next search. Not while a search on it runs.")
       .def("blocked",
            [](const mmp::Grid& g, std::int64_t x, std::int64_t y) {
-             if (!g.in_bounds(x, y)) throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");
+             if (!g.in_bounds(x, y))
+               throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");
              return g.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y));
            })
       .def("__repr__", [](const mmp::Grid& g) {
@@ -204,7 +231,9 @@ PYBIND11_MODULE(_core, m) {
       .def_property(
           "dropped_waypoints", [](const mmp::SearchResult& r) { return to_list(r.dropped_waypoints); },
           // Compat mode: the search drops nothing, so the Python search() records the filter's drops.
-          [](mmp::SearchResult& r, const std::vector<Point>& cells) { r.dropped_waypoints = to_cells(cells, "waypoint"); })
+          [](mmp::SearchResult& r, const std::vector<Point>& cells) {
+            r.dropped_waypoints = to_cells(cells, "waypoint");
+          })
       .def_readonly("switches", &mmp::SearchResult::switches)
       .def_property_readonly("closed_cells", [](const mmp::SearchResult& r) { return to_list(r.closed_cells); })
       .def_property_readonly("open_cells", [](const mmp::SearchResult& r) { return to_list(r.open_cells); })
@@ -216,35 +245,27 @@ PYBIND11_MODULE(_core, m) {
                " storage=" + std::to_string(r.storage) + ">";
       });
 
-  py::class_<mmp::Searcher>(m, "Searcher", "Reusable search on one grid (keeps the grid alive).")
-      .def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>())
-      .def(
-          "search",
-          &search_with,
-          py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only(),
-          MMP_OPTION_ARGS);
+  py::class_<mmp::Searcher> searcher(m, "Searcher", "Reusable search on one grid (keeps the grid alive).");
+  searcher.def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>());
+  def_with_options(
+      searcher, "search",
+      [](const mmp::SearchOptions& opt, mmp::Searcher& self, const Point& start, const Point& goal,
+         const std::vector<Point>& waypoints) { return search_one(self, opt, start, goal, waypoints); },
+      py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
 
-  m.def(
-      "search_grid",
-      [](const mmp::Grid& grid, const Point& start, const Point& goal, const std::vector<Point>& waypoints,
-         double alpha, const std::string& heuristic, const std::string& diagonal, double weight,
-         bool prefer_larger_g, bool skip_stale, bool switch_on_free_only, bool admissible_finish,
-         bool record_sets, const std::string& compat, const std::string& decay) {
+  def_with_options(
+      m, "search_grid",
+      [](const mmp::SearchOptions& opt, const mmp::Grid& grid, const Point& start, const Point& goal,
+         const std::vector<Point>& waypoints) {
         mmp::Searcher searcher(grid);
-        return search_with(searcher, start, goal, waypoints, alpha, heuristic, diagonal, weight, prefer_larger_g,
-                           skip_stale, switch_on_free_only, admissible_finish, record_sets, compat, decay);
+        return search_one(searcher, opt, start, goal, waypoints);
       },
-      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{},
-      py::kw_only(), MMP_OPTION_ARGS);
+      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
 
-  m.def(
-      "search_batch",
-      [](const mmp::Grid& grid, const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries,
-         unsigned threads, double alpha, const std::string& heuristic, const std::string& diagonal,
-         double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
-         bool admissible_finish, bool record_sets, const std::string& compat, const std::string& decay) {
-        const auto opt = make_options(alpha, heuristic, diagonal, weight, prefer_larger_g, skip_stale,
-                                      switch_on_free_only, admissible_finish, record_sets, compat, decay);
+  def_with_options(
+      m, "search_batch",
+      [](const mmp::SearchOptions& opt, const mmp::Grid& grid,
+         const std::vector<std::tuple<Point, Point, std::vector<Point>>>& queries, unsigned threads) {
         std::vector<mmp::QuerySpec> specs;
         specs.reserve(queries.size());
         for (const auto& q : queries) {
@@ -254,7 +275,7 @@ PYBIND11_MODULE(_core, m) {
         py::gil_scoped_release release;
         return mmp::search_batch(grid, specs, opt, threads);
       },
-      py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0, MMP_OPTION_ARGS);
+      py::arg("grid"), py::arg("queries"), py::kw_only(), py::arg("threads") = 0);
 
   m.def(
       "waypoint_weights",
@@ -289,18 +310,23 @@ PYBIND11_MODULE(_core, m) {
       "True when the straight segment between two cell centres meets no blocked cell.");
 
   py::class_<mmp::IrregularObstacle>(m, "IrregularObstacle")
-      .def_property_readonly("kind", [](const mmp::IrregularObstacle& o) { return std::string(mmp::kind_name(o.kind)); })
-      .def_property_readonly("vertices", [](const mmp::IrregularObstacle& o) {
-        py::list out;
-        for (const auto& v : o.vertices) out.append(py::make_tuple(v.x(), v.y()));
-        return out;
-      })
-      .def_property_readonly("center", [](const mmp::IrregularObstacle& o) { return py::make_tuple(o.center.x(), o.center.y()); })
+      .def_property_readonly("kind",
+                             [](const mmp::IrregularObstacle& o) { return std::string(mmp::kind_name(o.kind)); })
+      .def_property_readonly("vertices",
+                             [](const mmp::IrregularObstacle& o) {
+                               py::list out;
+                               for (const auto& v : o.vertices) out.append(py::make_tuple(v.x(), v.y()));
+                               return out;
+                             })
+      .def_property_readonly("center",
+                             [](const mmp::IrregularObstacle& o) { return py::make_tuple(o.center.x(), o.center.y()); })
       .def_readonly("radius", &mmp::IrregularObstacle::radius)
       .def_property_readonly("cells", [](const mmp::IrregularObstacle& o) { return to_list(o.cells); })
-      .def_property_readonly("skeleton_horizontal", [](const mmp::IrregularObstacle& o) {
-        return py::make_tuple(o.skeleton_horizontal.line, o.skeleton_horizontal.from, o.skeleton_horizontal.to);
-      })
+      .def_property_readonly("skeleton_horizontal",
+                             [](const mmp::IrregularObstacle& o) {
+                               return py::make_tuple(o.skeleton_horizontal.line, o.skeleton_horizontal.from,
+                                                     o.skeleton_horizontal.to);
+                             })
       .def_property_readonly("skeleton_vertical", [](const mmp::IrregularObstacle& o) {
         return py::make_tuple(o.skeleton_vertical.line, o.skeleton_vertical.from, o.skeleton_vertical.to);
       });
@@ -317,14 +343,16 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("queries", [](const mmp::Scene& s) {
         py::list out;
         for (const auto& q : s.queries) {
-          out.append(py::make_tuple(to_tuple(q.start), to_tuple(q.goal),
-                                    std::isnan(q.optimal_length) ? py::object(py::none()) : py::object(py::float_(q.optimal_length))));
+          out.append(py::make_tuple(
+              to_tuple(q.start), to_tuple(q.goal),
+              std::isnan(q.optimal_length) ? py::object(py::none()) : py::object(py::float_(q.optimal_length))));
         }
         return out;
       });
 
   m.def(
-      "parse_point", [](const std::string& text, const std::string& what) { return to_tuple(mmp::parse_point(text, what)); },
+      "parse_point",
+      [](const std::string& text, const std::string& what) { return to_tuple(mmp::parse_point(text, what)); },
       py::arg("text"), py::arg("what"), "\"X,Y\" -> (x, y); InputError naming `what` otherwise.");
   m.def(
       "parse_points",
@@ -377,8 +405,8 @@ PYBIND11_MODULE(_core, m) {
                                      to_cell(goal, "goal"), to_cells(waypoints, "waypoint"));
         return py::make_tuple(to_list(f.waypoints), to_list(f.dropped));
       },
-      py::arg("grid"), py::arg("horizontal_barriers"), py::arg("vertical_barriers"), py::arg("start"),
-      py::arg("goal"), py::arg("waypoints"),
+      py::arg("grid"), py::arg("horizontal_barriers"), py::arg("vertical_barriers"), py::arg("start"), py::arg("goal"),
+      py::arg("waypoints"),
       "Compat llm-astar rule 2: (waypoints kept between start and goal, dropped) as the published code filters them.");
   m.def("parse_movingai_map", &mmp::parse_movingai_map, py::arg("text"), py::arg("source") = "<string>");
   m.def(
