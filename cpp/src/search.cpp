@@ -159,7 +159,7 @@ inline bool key_before(Key128 a, Key128 b) { return (a.f < b.f) | ((a.f == b.f) 
 // One entry type for both rules: tie = order (reference) or deeper_first(g).
 using Entry = Key128;
 
-// The design card's std::priority_queue, with access to its container for
+// The core's std::priority_queue (the design's choice, docs/design.md section 2), with access to its container for
 // re-keying every entry in O(n) when the target switches. `key_before` is a total
 // order on distinct cells, and equal keys can only be two entries of one
 // cell, which are interchangeable, so the pop sequence is that of any exact
