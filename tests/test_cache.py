@@ -241,3 +241,20 @@ def test_a_cache_path_that_is_not_a_regular_file_is_refused(tmp_path, mode):
             ResponseCache(path, mode)
         assert str(err.value).startswith(f"cache path {path} is not a regular file")
     assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+
+
+def test_a_cached_row_nested_too_deeply_is_a_cache_error(tmp_path):
+    import sqlite3
+
+    from mmp_astar.errors import CacheError
+    from mmp_astar.guidance.cache import ResponseCache
+
+    path = tmp_path / "c.sqlite"
+    ResponseCache(str(path)).close()
+    with sqlite3.connect(path) as conn:
+        conn.execute("INSERT INTO responses VALUES ('k', 'm', ?, 0)", ("[" * 100_000 + "]" * 100_000,))
+    cache = ResponseCache(str(path))
+    with pytest.raises(CacheError) as err:
+        cache.get("k")
+    cache.close()
+    assert str(err.value) == f"cache {path} row k... is JSON nested too deeply"

@@ -8,11 +8,19 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 
 import pytest
-
-from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
+from run_helpers import (
+    SlowModel,
+    mmp,
+    model_flags,
+    queries_done,
+    rows_of,
+    start_mmp,
+    wait_for,
+)
 
 OUT_FILES = ("results.jsonl", "run.json")
 
@@ -317,4 +325,80 @@ def test_ctrl_c_during_dask_start_up_leaves_no_folder(tmp_path, dataset):
     assert proc.returncode == 130
     assert not out.exists()
     again = mmp(*flags, "--limit", 2)
+    assert again.returncode == 0, again.stderr
+
+
+# ------------------------------------------------------------------ the second red-team pass
+
+
+def test_a_lock_file_replaced_between_open_and_flock_is_not_a_lock(tmp_path, monkeypatch):
+    """The race a failed run's clean-up opens: it removes the lock file while
+    another command has it open and is about to flock it. That command must
+    end up holding the file at the name, not the removed one (else a third
+    command locks a new file and two run at once). The window is a few
+    instructions wide, so the removal is made to happen inside it."""
+    import fcntl
+
+    from mmp_astar.bench import results
+
+    out = tmp_path / "out"
+    out.mkdir()
+    real_flock, raced = fcntl.flock, []
+
+    def flock_after_a_clean_up(fd, op):
+        if not raced:
+            raced.append(True)
+            (out / ".mmp.lock").unlink()            # the clean-up removes the file we opened...
+            (out / ".mmp.lock").write_text("")      # ...and the next command makes a new one
+        return real_flock(fd, op)
+
+    monkeypatch.setattr(results.fcntl, "flock", flock_after_a_clean_up)
+    lock = results.OutLock(out, "bench")
+    try:
+        assert raced and os.path.samestat(os.fstat(lock._fd), os.lstat(out / ".mmp.lock"))
+    finally:
+        lock.release()
+
+
+def test_the_holder_named_is_one_an_mmp_command_wrote(run_copy):
+    # Another program holds the lock over a file of its own bytes: no pid is made up from them.
+    (run_copy / ".mmp.lock").write_bytes(os.urandom(3000))
+    holder = subprocess.Popen([sys.executable, "-c", "import fcntl, sys, time; f = open(sys.argv[1], 'rb+'); "
+                               "fcntl.flock(f, fcntl.LOCK_EX); print('locked', flush=True); time.sleep(30)",
+                               str(run_copy / ".mmp.lock")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        text = one_line_error(mmp("report", run_copy))
+    finally:
+        holder.kill()
+        holder.wait()
+    assert "in use by another mmp command (another process)" in text
+
+
+def test_report_of_a_run_with_no_stream_keeps_its_files(run_copy):
+    (run_copy / "results.csv").write_text("kept\n")
+    (run_copy / "results.jsonl").unlink()
+    assert "no results.jsonl here" in one_line_error(mmp("report", run_copy))
+    assert (run_copy / "results.csv").read_text() == "kept\n"
+
+
+def test_report_of_an_empty_folder_leaves_no_lock_file(tmp_path):
+    (tmp_path / "empty").mkdir()
+    assert "no run.json here" in one_line_error(mmp("report", tmp_path / "empty"))
+    assert list((tmp_path / "empty").iterdir()) == []
+
+
+def test_ctrl_c_before_the_first_row_leaves_no_folder(tmp_path, dataset):
+    out = tmp_path / "out"
+    with SlowModel(delay_s=5) as model:
+        flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--limit", 2, "--out", out]
+        proc = start_mmp(*flags)
+        # The stream exists, empty, once the run has begun; the first query waits on the model.
+        assert wait_for(lambda: (out / "results.jsonl").exists() and model.server.chat_requests, timeout=60)
+        assert (out / "results.jsonl").stat().st_size == 0
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert not out.exists()
+    again = mmp("bench", "--dataset", dataset, "--methods", "astar", "--limit", 2, "--out", out)
     assert again.returncode == 0, again.stderr

@@ -69,22 +69,37 @@ class OutLock:
 
     def __init__(self, out: Path, command: str):
         self.path = Path(out) / LOCK_FILE
-        try:
-            fd = _open_no_link(self.path, os.O_RDWR | os.O_CREAT, "the run's lock file")
-        except OSError as exc:
-            raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError as exc:
-            holder = os.pread(fd, 200, 0).decode("ascii", "replace").strip() or "another process"
+        for _ in range(8):
+            fd = self._open(out)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                holder = _holder(fd)
+                os.close(fd)
+                if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                    raise InputError(f"{out}: in use by another mmp command ({holder}); wait for it to end "
+                                     "or use another --out") from None
+                raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
+            # The lock is the file at the name now: one removed or replaced
+            # between our open and our flock (a failed run cleaning up) locks nothing.
+            try:
+                same = os.path.samestat(os.fstat(fd), os.lstat(self.path))
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
             os.close(fd)
-            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
-                raise InputError(f"{out}: in use by another mmp command ({holder}); wait for it to end "
-                                 "or use another --out") from None
-            raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
+        else:
+            raise InputError(f"{out}: the lock file keeps changing; another program is using the folder")
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"pid {os.getpid()}, mmp {command}\n".encode("ascii", "replace"), 0)
         self._fd: Optional[int] = fd
+
+    def _open(self, out: Path) -> int:
+        try:
+            return _open_no_link(self.path, os.O_RDWR | os.O_CREAT, "the run's lock file")
+        except OSError as exc:
+            raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
 
     def release(self) -> None:
         if self._fd is not None:
@@ -96,6 +111,15 @@ class OutLock:
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+def _holder(fd: int) -> str:
+    """Who holds the lock, as its holder wrote it ("pid 12, mmp bench"); a file
+    some other program wrote or locked names no one."""
+    import re
+
+    text = os.pread(fd, 100, 0).decode("ascii", "replace").strip()
+    return text if re.fullmatch(r"pid \d+, mmp [a-z -]{1,30}", text) else "another process"
 
 
 # ------------------------------------------------------------------ rows

@@ -364,6 +364,11 @@ def cmd_report(args) -> int:
     out = Path(args.out).expanduser()
     if not out.is_dir():
         raise InputError(f"{args.out}: no such folder")
+    if not os.path.lexists(out / "run.json"):
+        read_run(out)   # says there is no run here, before a lock file is made
+    if not os.path.lexists(out / RESULTS_FILE):
+        # Nothing ran: rebuilding would overwrite results.csv and summary.json with nothing.
+        raise InputError(f"{out}: no {RESULTS_FILE} here: no query of this run has finished; nothing to report")
     with OutLock(out, "report"):
         run = read_run(out)
         qids = run.get("qids")

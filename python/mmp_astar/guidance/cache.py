@@ -302,6 +302,8 @@ class ResponseCache:
             return CachedResponse(json.loads(row[0]), float(row[1]))
         except ValueError:
             raise CacheError(f"cache {self.path} row {key[:16]}... is not valid JSON") from None
+        except RecursionError:
+            raise CacheError(f"cache {self.path} row {key[:16]}... is JSON nested too deeply") from None
 
     def put(self, key: str, response: Any, *, model: Optional[str] = None) -> None:
         """Store ``response`` (JSON-serialisable) under ``key``; a no-op unless mode is "rw"."""
