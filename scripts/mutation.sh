@@ -4,13 +4,13 @@
 # at a time and reruns the tests that reach the changed function; a mutant
 # that no test kills ("survived") marks code whose behaviour no test pins.
 #
-#   scripts/mutation.sh [FILE.py ...]     default: pipeline.py parsing.py bench.py client.py
+#   scripts/mutation.sh [FILE.py ...]     default: guidance/planner.py guidance/parsing.py bench/metrics.py guidance/client.py
 #
 # mutmut needs its own environment (it is no dependency of the package):
 #   python3 -m venv /work/venv-mutmut && /work/venv-mutmut/bin/pip install mutmut
 #   plus the test dependencies (numpy, pillow, requests, pytest, hypothesis, scipy, networkx),
 #   e.g. a .pth file pointing at the project's .venv site-packages; then
-#   MMP_MUTMUT=/work/venv-mutmut/bin/mutmut scripts/mutation.sh parsing.py
+#   MMP_MUTMUT=/work/venv-mutmut/bin/mutmut scripts/mutation.sh guidance/parsing.py
 # The native extension must be built and copied into python/mmp_astar/ first.
 # Work happens in build/mutation/ (a copy: the tree is never mutated in place).
 # MMP_MUTMUT_JOBS sets the parallel children (default 2); MMP_MUTATION_WORK
@@ -25,7 +25,7 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 MUTMUT=${MMP_MUTMUT:-mutmut}
 JOBS=${MMP_MUTMUT_JOBS:-2}
 WORK=${MMP_MUTATION_WORK:-$ROOT/build/mutation}
-if [ "$#" -gt 0 ]; then FILES=("$@"); else FILES=(pipeline.py parsing.py bench.py client.py); fi
+if [ "$#" -gt 0 ]; then FILES=("$@"); else FILES=(guidance/planner.py guidance/parsing.py bench/metrics.py guidance/client.py); fi
 
 command -v "$MUTMUT" >/dev/null || { echo "mutation.sh: $MUTMUT not found (set MMP_MUTMUT)" >&2; exit 2; }
 ls "$ROOT"/python/mmp_astar/_core*.so >/dev/null 2>&1 || { echo "mutation.sh: build the native extension first" >&2; exit 2; }
@@ -71,7 +71,7 @@ cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/benc
 } > "$WORK/setup.cfg"
 
 cd "$WORK"
-# MMP_MUTANTS: mutant names or globs (e.g. 'mmp_astar.pipeline.x*Planner*guide*')
+# MMP_MUTANTS: mutant names or globs (e.g. 'mmp_astar.guidance.planner.x*Planner*guide*')
 # to run only those, as after new tests aimed at one function's survivors.
 # shellcheck disable=SC2086
 "$MUTMUT" run --max-children "$JOBS" ${MMP_MUTANTS:-} || true
