@@ -25,6 +25,14 @@ if [ -z "${MMP_NO_CLANG:-}" ] && ! command -v clang++ >/dev/null 2>&1 && command
     || echo "bootstrap: could not install clang; the fuzz stage will be skipped" >&2
 fi
 
+# clang-format for the C++ format check (scripts/check_format.sh; skipped
+# without it, or with MMP_NO_CLANG=1).
+if [ -z "${MMP_NO_CLANG:-}" ] && ! command -v clang-format >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
+  { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq clang-format >/dev/null; } \
+    || echo "bootstrap: could not install clang-format; the C++ format check will be skipped" >&2
+fi
+
 PYTHON="${PYTHON:-python3}"
 if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv
@@ -35,3 +43,6 @@ fi
   "cmeel-eigen==3.4.1" "nlohmann-json==3.12.0" "pybind11==3.1.0" "scikit-build-core==1.2.0"
 # The real user path: an isolated `pip install .` through scikit-build-core.
 .venv/bin/python -m pip install -q --disable-pip-version-check ".[test,dask]"
+# The lint and type checkers scripts/test.sh runs, pinned: a new release must
+# not turn CI red on unchanged code.
+.venv/bin/python -m pip install -q --disable-pip-version-check "ruff==0.17.7" "mypy==2.4.1"

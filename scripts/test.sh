@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Sets up (scripts/bootstrap.sh) and runs every test: the C++ suite under
+# Sets up (scripts/bootstrap.sh) and runs every test: lint, format and type
+# checks (ruff, mypy, stubtest, clang-format), the C++ suite under
 # ctest (plain, under ASan + UBSan, under TSan), a short libFuzzer run of every
 # harness (when clang is installed) and the Python suite under pytest. Fails
 # if any of them fails.
@@ -8,6 +9,13 @@ cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh || exit 1
 
 status=0
+echo "== lint and types: ruff check, ruff format --check, mypy, stubtest of _core, clang-format =="
+.venv/bin/ruff check . || status=1
+.venv/bin/ruff format --check . || status=1
+.venv/bin/python -m mypy || status=1
+.venv/bin/python -m mypy.stubtest mmp_astar._core --allowlist python/mmp_astar/_core.stubtest-allowlist || status=1
+bash scripts/check_format.sh || status=1
+
 echo "== ctest (C++ core) =="
 cmake -S . -B build/ctest -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
   && cmake --build build/ctest -j "$(nproc)" >/dev/null \
