@@ -98,7 +98,10 @@ def test_bench_survives_hostile_replies(tmp_path):
             ["bench", "--dataset", tmp_path / "ds", "--methods", "astar,llm-astar", "--llm", "custom:l",
              "--llm-base-url", server.base_url, "--api-key-env", KEY_ENV, "--limit", "3",
              "--out", tmp_path / "out"], cwd=tmp_path, timeout=120)
-    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    # Every row is written; one failed call in three is over the default share, so the run says so.
+    err = proc.stderr.decode(errors="replace")
+    assert proc.returncode == 1, err
+    assert "mmp bench: error: the llm stage failed on 1 of 3 queries (33.3 %" in err.splitlines()[-1]
     with open(tmp_path / "out" / "results.csv", newline="") as fh:
         rows = [r for r in csv.DictReader(fh) if r["method"] == "llm-astar"]
     assert len(rows) == 3

@@ -81,6 +81,7 @@ def test_the_record_of_a_guided_plan_field_by_field(scene):
         "usage": {"llm": {"prompt_tokens": 10, "completion_tokens": 4}, "vlm": {"prompt_tokens": 99}},
         "replies": {"llm": "raw llm text", "vlm": "raw vlm text"},
         "notes": ["llm: hand-made", "vlm: ignored ids [7]"],
+        "calls": {},   # hand-made stages call no endpoint
     }
     assert s.expansions <= s.operations and s.peak_open >= 1
     t = doc["timings"]

@@ -160,7 +160,9 @@ def test_bench_refused_key_echoed_back_leaks_nothing(tmp_path):
                                     "--llm", "custom:fake-llm", "--llm-base-url", server.base_url,
                                     "--api-key-env", KEY_ENV, "--out", out], cwd=tmp_path, debug=True)
         assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
-    assert proc.returncode == 0, proc.stderr
+    # A refused key fails every call: the run writes its rows, then exits 1 saying so (without the key).
+    assert proc.returncode == 1, proc.stderr
+    assert "the llm stage failed on 1 of 1 queries" in proc.stderr.decode(errors="replace")
     results = (out / "results.csv").read_text()
     assert "AuthError" in results and "HTTP 401" in results
     assert_no_canary(proc, tmp_path)

@@ -121,3 +121,60 @@ def _stats(entries: Sequence[dict]) -> dict:
     out["search_ms"] = arithmetic_mean(e["search_ms"] for e in entries)
     out["model_ms"] = arithmetic_mean(e["model_ms"] for e in entries)
     return out
+
+
+# ------------------------------------------------------------------ model calls
+
+
+def model_calls(rows: Sequence[dict]) -> dict:
+    """The Model calls account of a run, from its rows (bench/query.call_fields).
+
+    ``stages``: per model stage (one call per query; offline stages make none)
+    the model, queries, answered, cached, failed and failed by kind, tokens in
+    and out, and the first error. ``fallbacks``: per method, queries that fell
+    back, by reason. ``replay_misses``: queries a replay run could not answer.
+    """
+    stages: Dict[str, dict] = {}
+    seen: Dict[str, set] = {"llm": set(), "vlm": set()}
+    fallbacks: Dict[str, Dict[str, int]] = {}
+    for r in rows:
+        for stage in ("llm", "vlm"):
+            call = r.get(f"{stage}_call") or ""
+            if not call or r["qid"] in seen[stage]:
+                continue
+            seen[stage].add(r["qid"])
+            acc = stages.setdefault(stage, {"queries": 0, "answered": 0, "cached": 0, "failed": 0, "failed_by": {},
+                                            "tokens_in": 0, "tokens_out": 0, "first_error": None})
+            acc["queries"] += 1
+            if call != "cached":   # tokens of calls made (and paid) in this run; a cache hit costs none
+                acc["tokens_in"] += r.get(f"{stage}_tokens_in") or 0
+                acc["tokens_out"] += r.get(f"{stage}_tokens_out") or 0
+            if call.startswith("failed"):
+                kind = call.partition(": ")[2] or "failed"
+                acc["failed"] += 1
+                acc["failed_by"][kind] = acc["failed_by"].get(kind, 0) + 1
+                if acc["first_error"] is None:
+                    acc["first_error"] = next((f for f in str(r.get("fallbacks", "")).split("; ")
+                                               if f.startswith(f"{stage} failed")), call)
+            else:
+                acc[call] = acc.get(call, 0) + 1
+        for f in [f for f in str(r.get("fallbacks") or "").split("; ") if f]:
+            reason = f.split(" (")[0].split(" ->")[0]
+            call = r.get("llm_call" if reason.startswith("llm") else "vlm_call") or ""
+            if reason.endswith("failed") and call.startswith("failed: "):
+                reason += f" ({call[len('failed: '):]})"
+            by = fallbacks.setdefault(r["method"], {})
+            by[reason] = by.get(reason, 0) + 1
+    misses = sum(1 for r in rows if r.get("error") and r.get("reason") == "replay cache miss")
+    return {"stages": stages, "fallbacks": fallbacks, "replay_misses": misses}
+
+
+def model_failure(calls: dict, threshold: float) -> Optional[str]:
+    """One line naming the first model stage that failed on more than
+    ``threshold`` of its queries (its share and first error), else None."""
+    for stage, acc in calls["stages"].items():
+        if acc["queries"] and acc["failed"] / acc["queries"] > threshold:
+            share = 100.0 * acc["failed"] / acc["queries"]
+            return (f"the {stage} stage failed on {acc['failed']} of {acc['queries']} queries ({share:.1f} %, over "
+                    f"--max-failed-calls {threshold:g}); first: {acc['first_error']}")
+    return None

@@ -66,6 +66,20 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
     return [result_row(item, m, r, search_options) for m, r in zip(methods, results)]
 
 
+def call_fields(calls: dict) -> dict:
+    """A row's record of its model stages' calls (the Model calls account is
+    built from these): per stage the outcome ("answered", "cached",
+    "failed: KIND"; "" when the stage made no call) and the tokens."""
+    out = {}
+    for stage in ("llm", "vlm"):
+        c = calls.get(stage)
+        out[f"{stage}_call"] = "" if c is None else (
+            c["outcome"] if c["outcome"] != "failed" else f"failed: {c['kind']}")
+        out[f"{stage}_tokens_in"] = 0 if c is None else c["prompt_tokens"]
+        out[f"{stage}_tokens_out"] = 0 if c is None else c["completion_tokens"]
+    return out
+
+
 def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
     """The row of one method's PlanResult: what it found, what it cost (its
     own view of the guidance: LLM-A* never sees the VLM), and the benchmark's
@@ -74,7 +88,8 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
     row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
            "compat": search_options.get("compat") or "off", "decay": m.decay if m.kind == "mmp-astar" else "",
            "guide_operations": res.guide_operations, "guide_build_operations": res.guide_build_operations,
-           "model_ms": 1000.0 * (llm_s + vlm_s), "fallbacks": "; ".join(res.fallbacks)}
+           "model_ms": 1000.0 * (llm_s + vlm_s), "fallbacks": "; ".join(res.fallbacks),
+           **call_fields(res.calls)}
     if res.search is None:   # a polyline method
         pts = res.search_waypoints
         valid, length = polyline(item.scene, [item.start, *pts, item.goal])

@@ -11,11 +11,12 @@ import os
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-from .metrics import summarize
+from .metrics import model_calls, summarize
 
 CSV_COLUMNS = ["qid", "group", "query", "map", "method", "alpha", "decay", "compat", "found", "valid", "length",
                "operations", "storage", "expansions", "guide_operations", "guide_build_operations", "waypoints",
-               "search_ms", "model_ms", "fallbacks", "error", "reason"]
+               "search_ms", "model_ms", "fallbacks", "llm_call", "vlm_call", "llm_tokens_in", "llm_tokens_out",
+               "vlm_tokens_in", "vlm_tokens_out", "error", "reason"]
 
 
 # ------------------------------------------------------------------ report
@@ -176,6 +177,28 @@ def _finite(value):
     return value
 
 
+def model_calls_markdown(calls: dict) -> str:
+    """report.md's Model calls section: one row per model stage, then the
+    fallbacks per method (empty when no stage called a model)."""
+    if not calls["stages"] and not calls["replay_misses"]:
+        return ""
+    lines = ["", "## Model calls", "", "One call per query and model stage (offline stages make none).", "",
+             "| stage | queries | answered | cached | failed | failed by kind | tokens in | tokens out |",
+             "|---|---|---|---|---|---|---|---|"]
+    for stage, a in calls["stages"].items():
+        kinds = ", ".join(f"{k} {n}" for k, n in sorted(a["failed_by"].items())) or "-"
+        lines.append(f"| {stage} | {a['queries']} | {a['answered']} | {a['cached']} | {a['failed']} | {kinds} | "
+                     f"{a['tokens_in']} | {a['tokens_out']} |")
+    if calls["replay_misses"]:
+        lines += ["", f"{calls['replay_misses']} queries stopped at a reply the replay cache does not hold."]
+    if calls["fallbacks"]:
+        lines += ["", "| method | fell back | why |", "|---|---|---|"]
+        for method, by in calls["fallbacks"].items():
+            why = "; ".join(f"{k} {n}" for k, n in sorted(by.items(), key=lambda kv: (-kv[1], kv[0])))
+            lines.append(f"| {method} | {sum(by.values())} | {why} |")
+    return "\n".join(lines) + "\n"
+
+
 def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note: str = "") -> dict:
     """report.md, results.csv, summary.json and the plots, all from the rows of
     the results stream (``error`` rows are the skipped queries)."""
@@ -185,20 +208,23 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note
     errors = [r for r in rows if r.get("error")]
     summary = summarize(results) if results else {}
     write_csv(rows, out / "results.csv")
-    # Strict JSON: a value no row can make finite is null, never a bare NaN.
-    atomic_write_text(out / "summary.json", json.dumps(_finite(summary), indent=1, sort_keys=True, allow_nan=False))
+    calls = model_calls(rows)
+    # Strict JSON: a value no row can make finite is null, never a bare NaN. The
+    # model calls account sits beside the methods under its own key.
+    doc = {**summary, "model_calls": calls} if calls["stages"] or calls["replay_misses"] else summary
+    atomic_write_text(out / "summary.json", json.dumps(_finite(doc), indent=1, sort_keys=True, allow_nan=False))
     queries = len({r["qid"] for r in rows}) if rows and "qid" in rows[0] else len(rows)
     compat = ", ".join(sorted({r.get("compat") or "off" for r in results})) or "off"
     md = report_markdown(summary, title=title, command=command, machine=machine_note(), compat=compat)
     if note:
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
-    atomic_write_text(out / "report.md", md + skipped_markdown(errors, queries))
+    atomic_write_text(out / "report.md", md + model_calls_markdown(calls) + skipped_markdown(errors, queries))
     plots = []
     if summary:
         from .pareto import write_plots as pareto_plots
 
         plots = write_plots(summary, out) + pareto_plots(summary, out)
-    return {"summary": summary, "plots": plots}
+    return {"summary": summary, "plots": plots, "model_calls": calls}
 
 
 # ------------------------------------------------------------------ robustness (Proposition 3)

@@ -230,6 +230,8 @@ class Evaluation:
     seconds: float
     out: Optional[Path] = None
     dropped: List[str] = field(default_factory=list)   # rows of the earlier session left out, and why
+    model_calls: dict = field(default_factory=dict)    # metrics.model_calls: the account per model stage
+    model_failure: Optional[str] = None  # a stage failed on more than max_failed_calls of its queries
 
     @property
     def failed(self) -> int:
@@ -246,7 +248,8 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
              llm_key_env: Optional[str] = None, vlm_key_env: Optional[str] = None, cache: Optional[str] = None,
              cache_mode: str = "rw", vlm_size: int = 768, timeout: Optional[float] = None,
              max_concurrency: Optional[int] = None, heuristic: str = "euclidean", diagonal: str = "always",
-             compat: str = "off", command: str = "mmp_astar.bench.evaluate(...)") -> Evaluation:
+             compat: str = "off", max_failed_calls: float = 0.1,
+             command: str = "mmp_astar.bench.evaluate(...)") -> Evaluation:
     """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
 
     ``dataset``: a folder of query files, an LLM-A* environment list or a
@@ -260,7 +263,10 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
     when a stage calls a model. Without ``out`` nothing is written.
     ``executor``: ``threads`` (``workers`` threads) or ``dask`` (a
     LocalCluster of ``workers`` processes, or the cluster at ``scheduler``).
-    Bad input raises InputError before anything is written.
+    ``max_failed_calls``: the share of its queries a model stage may fail on
+    before the run counts as failed (``model_failure`` says which stage, the
+    share and the first error; every row is still written). Bad input raises
+    InputError before anything is written.
     """
     import os
 
@@ -276,6 +282,8 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
 
     check_stage_options(vlm_size=vlm_size, timeout=timeout, alpha=alpha)
     check_workers(workers)
+    if not 0 <= max_failed_calls <= 1:   # NaN fails this too
+        raise InputError(f"--max-failed-calls {max_failed_calls:g} must be within 0..1")
     if max_concurrency is not None and not 1 <= max_concurrency <= MAX_CONCURRENCY:
         raise InputError(f"--max-concurrency {max_concurrency} must be within 1..{MAX_CONCURRENCY}")
     if limit is not None and limit < 1:
@@ -327,16 +335,17 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
         finally:
             if driver_cache is not None:
                 driver_cache.close()
+        from .metrics import model_calls, model_failure, summarize
+
         if folder is not None:
             note = f"Left out of the earlier session's rows: {', '.join(outcome.dropped)}." if outcome.dropped else ""
             summary = write_outputs(outcome.rows, folder, title=info["title"], command=command, note=note)["summary"]
         else:
-            from .metrics import summarize
-
             results = [r for r in outcome.rows if not r.get("error")]
             summary = summarize(results) if results else {}
+        calls = model_calls(outcome.rows)
         return Evaluation(outcome.rows, summary, method_list, outcome.total, outcome.carried, outcome.finished,
-                          outcome.seconds, folder, outcome.dropped)
+                          outcome.seconds, folder, outcome.dropped, calls, model_failure(calls, max_failed_calls))
 
     if out is None:
         return run(None)

@@ -163,6 +163,10 @@ def _summary(scene, start, goal, results, primary: str) -> str:
         lines.append(f"VLM ({r.vlm}): kept {len(r.vlm_selected)} {_fmt_points(r.vlm_selected)}")
     if r.method != "astar":
         lines.append(f"target list used ({r.method}, alpha {r.alpha:g}): {_fmt_points(r.waypoints)}")
+    # Every waypoint given or proposed and not searched for, with why (to_dict's dropped_waypoints).
+    dropped = [f"({p[0]}, {p[1]}) {one_line(why)}" for p, why in r.to_dict()["dropped_waypoints"]]
+    if dropped:
+        lines.append("dropped: " + "; ".join(dropped))
     fallbacks = sorted({one_line(f) for res in results.values() for f in res.fallbacks})
     lines.append("fallbacks: " + ("; ".join(fallbacks) if fallbacks else "none"))
     for note in r.notes:
@@ -314,15 +318,23 @@ def cmd_bench(args) -> int:
                   llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
                   cache=args.cache, cache_mode=args.cache_mode, vlm_size=args.vlm_size, timeout=args.timeout,
                   max_concurrency=args.max_concurrency, heuristic=args.heuristic, diagonal=args.diagonal,
-                  compat=args.compat, command=_bench_command())
+                  compat=args.compat, max_failed_calls=args.max_failed_calls, command=_bench_command())
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
     print(f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {ev.out}"
           + (f" ({ev.carried} from the earlier session)" if ev.carried else ""))
     if ev.summary:
         _print_overall(ev.summary)
+    for stage, a in ev.model_calls.get("stages", {}).items():
+        kinds = "".join(f", {k} {n}" for k, n in sorted(a["failed_by"].items()))
+        print(f"model calls, {stage}: {a['queries']} queries, {a['answered']} answered, {a['cached']} cached, "
+              f"{a['failed']} failed{kinds}")
     print(f"mmp bench: {ev.total - ev.failed} of {ev.total} queries ran, {ev.failed} skipped"
           + (" (reasons in report.md)" if ev.failed else ""), file=sys.stderr)
+    if ev.model_failure:
+        # Every row and report is written; the run as a whole did not measure the models.
+        print(f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {ev.out}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -513,6 +525,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue the run in --out: skip finished queries (the settings must be the same)")
     p.add_argument("--strict", action="store_true",
                    help="stop at the first query that cannot be planned (exit 2) instead of reporting it")
+    p.add_argument("--max-failed-calls", type=float, default=0.1, metavar="SHARE",
+                   help="exit 1 (after writing every row) when a model stage failed on more than this share of "
+                        "its queries (default 0.1; 1 never). --strict is about bad input, this about models")
     p.add_argument("--robustness", action="store_true",
                    help="synthetic waypoint oracles with growing error (displaced, deadend, shuffled) in the LLM slot")
     p.set_defaults(func=cmd_bench)

@@ -73,6 +73,9 @@ class PlanResult:
     goal: Optional[Point] = None
     search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
     compat: str = "off"                                          # docs/design.md section 5
+    # Model stages only (those with an endpoint): stage -> what the call gave
+    # (model, outcome answered|cached|failed, kind of failure, tokens).
+    calls: dict = field(default_factory=dict)
 
     @property
     def waypoints(self) -> List[Point]:
@@ -107,6 +110,7 @@ class PlanResult:
             "usage": dict(self.usage),
             "replies": dict(self.replies),
             "notes": list(self.notes),
+            "calls": {k: dict(v) for k, v in self.calls.items()},
         }
 
 
@@ -186,8 +190,10 @@ class Planner:
                 prop = None
                 res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
                 _keep_failed_reply(res, "llm", exc)
+                _record_call(res, "llm", self.llm, exc=exc)
             res.timings["llm_s"] = time.perf_counter() - t0
             if prop is not None:
+                _record_call(res, "llm", self.llm, usage=prop.usage)
                 if prop.reply is not None:
                     res.replies["llm"] = prop.reply
                 res.usage["llm"] = prop.usage
@@ -213,6 +219,7 @@ class Planner:
             t0 = time.perf_counter()
             try:
                 sel = self.vlm.select(scene, start, goal, waypoints)
+                _record_call(res, "vlm", self.vlm, usage=sel.usage)
                 kept = [waypoints[i - 1] for i in sel.ids if 1 <= i <= len(waypoints)]
                 if sel.reply is not None:
                     res.replies["vlm"] = sel.reply
@@ -226,10 +233,43 @@ class Planner:
             except ModelError as exc:
                 res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
                 _keep_failed_reply(res, "vlm", exc)
+                _record_call(res, "vlm", self.vlm, exc=exc)
                 res.vlm_selected = list(waypoints)
             res.timings["vlm_s"] = time.perf_counter() - t0
         res.search_waypoints = waypoints
         return res
+
+
+def failure_kind(exc: Exception) -> str:
+    """A model stage's failure as the Model calls account counts it."""
+    from ..errors import AuthError, EndpointError, EndpointTimeout, ModelOutputError, PromptTooLarge
+
+    if isinstance(exc, EndpointTimeout):
+        return "timeout"
+    if isinstance(exc, AuthError):
+        return "key refused"
+    if isinstance(exc, EndpointError):
+        return f"HTTP {exc.status}" if exc.status else "no usable response"
+    if isinstance(exc, ModelOutputError):
+        return "refused reply"
+    if isinstance(exc, PromptTooLarge):
+        return "prompt too large"
+    return exc.__class__.__name__
+
+
+def _record_call(res: PlanResult, stage: str, slot, *, usage: Optional[dict] = None,
+                 exc: Optional[Exception] = None) -> None:
+    """What a model stage's call gave, for the account; offline stages make no call."""
+    if getattr(slot, "client", None) is None:
+        return
+    usage = usage if usage is not None else (getattr(exc, "usage", None) or {})
+    call = {"model": slot.name, "prompt_tokens": int(usage.get("prompt_tokens") or 0),
+            "completion_tokens": int(usage.get("completion_tokens") or 0)}
+    if exc is None:
+        call["outcome"] = "cached" if usage.get("cached") else "answered"
+    else:
+        call.update(outcome="failed", kind=failure_kind(exc), error=" ".join(str(exc).split())[:300])
+    res.calls[stage] = call
 
 
 def _keep_failed_reply(res: PlanResult, stage: str, exc: Exception) -> None:
@@ -260,13 +300,14 @@ def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None)
         return replace(guidance, alpha=guidance.alpha if alpha is None else alpha,
                        fallbacks=list(guidance.fallbacks), timings=dict(guidance.timings),
                        replies=dict(guidance.replies), usage=dict(guidance.usage), notes=list(guidance.notes),
-                       search_waypoints=list(guidance.search_waypoints))
+                       search_waypoints=list(guidance.search_waypoints), calls=dict(guidance.calls))
     timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
     return replace(guidance, method="llm-astar", alpha=1.0, vlm="none", vlm_selected=None,
                    fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
                    timings=timings, replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
                    usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
                    notes=[n for n in guidance.notes if not n.startswith("vlm:")],
+                   calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
                    search_waypoints=list(guidance.llm_waypoints))
 
 
