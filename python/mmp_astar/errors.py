@@ -7,6 +7,8 @@ status 2 and every other ``MMPError`` to 1.
 
 from __future__ import annotations
 
+from typing import Any, Dict
+
 
 class MMPError(Exception):
     """Root of every error this package raises on purpose."""
@@ -17,7 +19,14 @@ class InputError(MMPError, ValueError):
 
 
 class ModelError(MMPError):
-    """A model stage (LLM or VLM) failed. The pipeline's failure policy catches these."""
+    """A model stage (LLM or VLM) failed. The pipeline's failure policy catches these.
+
+    ``reply`` and ``usage`` are the model's reply and token usage when it
+    answered (a stage sets them before re-raising), None otherwise.
+    """
+
+    reply: str | None = None
+    usage: Dict[str, Any] | None = None
 
 
 class EndpointError(ModelError):
@@ -43,7 +52,13 @@ class AuthError(EndpointError):
 
 
 class ModelOutputError(ModelError):
-    """The model answered, but nothing usable could be parsed from the answer."""
+    """The model answered, but nothing usable could be parsed from the answer.
+
+    ``rejected``: the (cells, reason) of every waypoint list the parser
+    refused, when it was the LLM parser that raised (None otherwise).
+    """
+
+    rejected: list | None = None
 
 
 class PromptTooLarge(ModelError):

@@ -232,12 +232,12 @@ class Planner:
         return res
 
 
-def _keep_failed_reply(res: PlanResult, stage: str, exc: Exception) -> None:
+def _keep_failed_reply(res: PlanResult, stage: str, exc: ModelError) -> None:
     """A refused or failed stage's reply and token usage stay in the record
     (the reply explains the fallback; the tokens were paid for)."""
-    if getattr(exc, "reply", None) is not None:
+    if exc.reply is not None:
         res.replies[stage] = exc.reply
-    if getattr(exc, "usage", None):
+    if exc.usage:
         res.usage[stage] = exc.usage
 
 
