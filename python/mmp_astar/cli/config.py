@@ -21,8 +21,9 @@ Environment variables: MMP_LLM, MMP_VLM, MMP_ALPHA, MMP_PROMPT, MMP_CACHE.
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple, Union
 
 from ..errors import InputError
 
@@ -47,9 +48,9 @@ def default_path() -> Optional[Path]:
 
 
 def _toml_loads(text: str, path: Path) -> dict:
-    try:
-        import tomllib  # Python 3.11+
-    except ImportError:  # pragma: no cover - older Pythons
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - older Pythons
         try:
             import tomli as tomllib
         except ImportError:
@@ -106,6 +107,7 @@ def load(path: Optional[os.PathLike]) -> dict:
 
 def _convert(value: Any, name: str, where: str) -> Any:
     _, typ, _ = SETTINGS[name]
+    out: Union[float, str]
     try:
         if typ is float:
             if isinstance(value, bool):

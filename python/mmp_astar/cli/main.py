@@ -13,7 +13,7 @@ import sys
 import time
 import traceback
 from pathlib import Path
-from typing import List, Optional, Sequence, Tuple
+from typing import List, NoReturn, Optional, Sequence, Tuple
 
 from ..errors import InputError, MMPError
 
@@ -528,7 +528,7 @@ def _on_sigterm(signum, frame):
     raise Interrupted()
 
 
-def _exit_now(status: int):
+def _exit_now(status: int) -> NoReturn:
     # Threads still waiting on a model call would hold a normal exit until
     # their timeout; every finished row is already on disk, so leave now.
     try:
@@ -565,12 +565,12 @@ def _run(parser, args) -> int:
         config.resolve(args, args.settings)
         return args.func(args)
     except InputError as exc:
-        print(f"mmp: error: {one_line(exc, 2000)}", file=sys.stderr)
+        print(f"mmp: error: {one_line(str(exc), 2000)}", file=sys.stderr)
         if args.debug:
             traceback.print_exc()
         return 2
     except MMPError as exc:
-        print(f"mmp: error: {one_line(exc, 2000)}", file=sys.stderr)
+        print(f"mmp: error: {one_line(str(exc), 2000)}", file=sys.stderr)
         if args.debug:
             traceback.print_exc()
         return 1
@@ -588,7 +588,7 @@ def _run(parser, args) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug: still one line unless --debug
-        print(f"mmp: internal error: {exc.__class__.__name__}: {one_line(exc, 2000)} (rerun with --debug)",
+        print(f"mmp: internal error: {exc.__class__.__name__}: {one_line(str(exc), 2000)} (rerun with --debug)",
               file=sys.stderr)
         if args.debug:
             traceback.print_exc()
