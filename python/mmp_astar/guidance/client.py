@@ -60,7 +60,7 @@ import re
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Optional, Sequence
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Tuple
 from urllib.parse import urlsplit
 
 import requests
@@ -467,8 +467,11 @@ class ChatClient:
             )
         key_env = api_key_env or (preset.key_env if preset else None)
         key_required = bool(api_key_env) or bool(preset and preset.key_required and not base_url)
+        if not base_url:
+            assert preset is not None  # an unknown provider without a base URL was refused above
+            base_url = preset.base_url
         return cls(
-            base_url=base_url or preset.base_url,
+            base_url=base_url,
             model=ms.model or "",
             provider=ms.provider,
             api_key_env=key_env,
@@ -541,8 +544,9 @@ class ChatClient:
         messages = [dict(m) for m in messages]
         # The endpoint is part of the key: one model name on two servers is two
         # models. A replay client names the base URL the replies came from.
-        key = request_key(self.model, messages, params, base_url=self.base_url) if self.cache is not None else None
+        key: Optional[str] = None
         if self.cache is not None:
+            key = request_key(self.model, messages, params, base_url=self.base_url)
             hit = self.cache.get(key)  # replay mode raises CacheMiss here, before any network
             if hit is not None:
                 response = self._clean(hit.response)  # a row stored before scrubbing existed
@@ -560,6 +564,7 @@ class ChatClient:
         text, finish = self._extract(response)
         usage = Usage.from_response(response)
         if self.cache is not None:
+            assert key is not None  # computed above whenever there is a cache
             try:
                 self.cache.put(key, response, model=self.model)
             except CacheError as exc:
@@ -605,7 +610,7 @@ class ChatClient:
         todo = [(response, root)]
         while todo:
             src, dst = todo.pop()
-            items = src.items() if isinstance(src, dict) else enumerate(src)
+            items: Iterable[Tuple[Any, Any]] = src.items() if isinstance(src, dict) else enumerate(src)
             for k, v in items:
                 if isinstance(v, (dict, list)):
                     new: Any = {} if isinstance(v, dict) else []
