@@ -57,7 +57,8 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm")
             raise InputError(
                 f"{flag} replay:{spec}: provider {ms.provider!r} has no preset base URL; give the one its "
                 f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint")
-        return ChatClient(base_url=base, model=ms.model, provider=ms.provider, settings=settings, cache=cache)
+        # No model named: ChatClient refuses the empty name, as from_spec does.
+        return ChatClient(base_url=base, model=ms.model or "", provider=ms.provider, settings=settings, cache=cache)
     return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
                                 settings=settings, cache=cache, limiter=endpoint.limiter)
 

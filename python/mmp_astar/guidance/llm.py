@@ -7,7 +7,7 @@ endpoint: prompt, call, parse).
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Optional, Sequence, cast
 
 from ..errors import InputError, ModelError
 from ..search import Point
@@ -29,7 +29,7 @@ class GivenWaypoints:
     name = "given"
 
     def __init__(self, waypoints: Sequence[Point]):
-        self.points = [tuple(p) for p in waypoints]
+        self.points = [cast(Point, tuple(p)) for p in waypoints]  # [x, y] lists (JSON) become tuples
 
     def propose(self, scene, start, goal) -> Proposal:
         # A user's coordinates outside the map are a mistake to report, not

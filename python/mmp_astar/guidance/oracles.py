@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import random
 import zlib
-from typing import List, Sequence, Tuple
+from typing import List, Sequence, Tuple, cast
 
 import numpy as np
 
@@ -46,7 +46,7 @@ def taut_waypoints(grid, path: Sequence[Point]) -> List[Point]:
             j -= 1
         if j == len(path) - 1:
             return out
-        out.append(tuple(path[j]))
+        out.append(cast(Point, tuple(path[j])))
         i = j
 
 

@@ -30,7 +30,7 @@ import json
 import math
 import re
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -176,7 +176,7 @@ def _pairs_at(text: str, pos: int) -> Optional[tuple[list, int, int, bool]]:
                 cut = True  # the reply ends inside the next pair
                 end = len(text)
                 break
-            if not _is_pair(nxt):
+            if nxt is None or not _is_pair(nxt):
                 break
             pairs.append(nxt)
             end = nend
@@ -338,7 +338,7 @@ def parse_llm_waypoints(
     # A prompt list that runs from this query's start to its goal (the query
     # is one of the demonstrations) may well be the right answer.
     lists = [(name, points) for name, points in lists if points and (points[0], points[-1]) != (s, g)]
-    ends = {}
+    ends: Dict[Tuple[Tuple[int, ...], Tuple[int, ...]], str] = {}  # (start, goal) -> name
     for name, qs, qg in other_queries:
         key = (tuple(int(v) for v in qs), tuple(int(v) for v in qg))
         if key != (s, g):  # a demonstration with this very query's ends is no other query

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple, cast
 
 from .. import _core
 from ..errors import InputError, ModelError
@@ -204,7 +204,7 @@ class Planner:
                 else:
                     kept, dropped = llm_astar_waypoints(scene, start, goal, prop.waypoints)
                     res.dropped = list(prop.rejected) + [(tuple(p), "llm-astar filter") for p in dropped]
-                    res.llm_waypoints = [tuple(p) for p in kept]
+                    res.llm_waypoints = [cast(Point, tuple(p)) for p in kept]
                 if not res.llm_waypoints:
                     res.fallbacks.append(f"no usable LLM waypoints -> {without}")
             waypoints = list(res.llm_waypoints)
@@ -276,6 +276,7 @@ def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResul
     either mode; search.search decides that from ``waypoints=None``)."""
     from ..search import search
 
+    assert res.start is not None and res.goal is not None  # every caller's result holds its query
     t0 = time.perf_counter()
     res.search = search(scene, res.start, res.goal, waypoints=res.search_waypoints if guided else None,
                         alpha=res.alpha, **options)

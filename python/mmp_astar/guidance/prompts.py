@@ -31,7 +31,7 @@ import re
 import string
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Optional, Sequence
+from typing import Any, Dict, Iterable, Optional, Sequence, Set
 
 import numpy as np
 
@@ -298,7 +298,7 @@ def barrier_text(scene: Any, *, token_budget: Optional[int] = None, include_bord
             pool = [(b[2] - b[1], 0, i) for i, b in enumerate(horizontal)]
             pool += [(b[2] - b[1], 1, i) for i, b in enumerate(vertical)]
             pool.sort(key=lambda t: (t[0], -t[1], -t[2]))
-            gone = {0: set(), 1: set()}
+            gone: Dict[int, Set[int]] = {0: set(), 1: set()}
             tokens = _text_tokens(horizontal, vertical)
             for _, orient, i in pool:
                 if tokens <= token_budget:
@@ -376,7 +376,7 @@ def demonstrations(variant: str) -> tuple:
 def _demonstrations_in(template: str, variant: str) -> tuple:
     out = []
     for block in re.split(r"\n\s*\n", template):
-        values = {}
+        values: Dict[str, Any] = {}  # decoded JSON, None where a field is missing or bad
         for name, rx in _DEMO_FIELDS.items():
             m = rx.search(block)
             try:
