@@ -271,7 +271,7 @@ class _Abstraction:
         # the most open crossing, then the one nearest the middle of the border.
         def edges_of_strip(y0: int, y1: int):
             """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
-            cols = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
+            cols: List[List[np.ndarray]] = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
             for i, (a, b, dx, dy) in enumerate(pairs):
                 r1 = min(y1, h - dy)
                 if r1 <= y0:
@@ -361,7 +361,7 @@ class _Abstraction:
         for y0 in range(0, h, strip):
             reps_of_strip(y0, min(h, y0 + strip))
         self.rep = _Points(rep_xy)
-        self.route_table = None
+        self.route_table: Optional[np.ndarray] = None
         self._lock = threading.Lock()
         if route_table:
             self.add_route_table()
@@ -472,7 +472,7 @@ class CoarseGuide:
     def _abstraction(self, occ: np.ndarray) -> Tuple[_Abstraction, bool]:
         # A digest of the cells read in place (the map's bytes as a key were two
         # copies of the map); 32 bytes of BLAKE2b make a collision negligible.
-        key = (occ.shape, hashlib.blake2b(memoryview(occ).cast("B"), digest_size=32).digest())
+        key = (occ.shape, hashlib.blake2b(occ.data.cast("B"), digest_size=32).digest())
         with self._cache_lock:  # threads sharing this guide build each map once
             ab = self._cache.get(key)
             if ab is not None:
@@ -558,6 +558,7 @@ class CoarseGuide:
     def _table_route(ab: _Abstraction, s: int, g: int):
         """The node route from the map's route table: one operation per table
         entry read (the search behind it was paid once, in the map's build)."""
+        assert ab.route_table is not None  # only called for a map that has one
         toward = ab.route_table[g]
         if toward[s] < 0:
             return None, 1, 0
