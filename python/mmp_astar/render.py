@@ -32,7 +32,7 @@ import base64
 import io
 import math
 from functools import lru_cache
-from typing import Iterable, Optional, Sequence, Tuple
+from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -489,7 +489,9 @@ def _metrics_text(result) -> str:
 
 def _legend_lines(items, metrics: str, font, sw: int, gap: int, max_w: int, draw) -> list:
     """Greedy wrap of legend entries into lines no wider than ``max_w``."""
-    lines, cur, cur_w = [], [], 0
+    lines: List[list] = []
+    cur: List[Tuple[Any, int]] = []  # (item, width) of the line being filled
+    cur_w = 0
     for it in items:
         x0, _, x1, _ = _text_box(draw, it[2], font)
         iw = sw + gap // 2 + (x1 - x0)
@@ -589,10 +591,10 @@ def result_image(scene, start, goal, result, *, title: Optional[str] = None,
         _draw_square(draw, layout, s, START)
         _draw_square(draw, layout, g, GOAL)
         small = layout.star_radius * 0.8
-        for c in dropped:
-            _draw_star(draw, layout, c, number=None, fill=DISCARDED, edge=DISCARDED_EDGE, radius=small)
-        for i, c in enumerate(kept, 1):
-            _draw_star(draw, layout, c, number=i)
+        for pt in dropped:
+            _draw_star(draw, layout, pt, number=None, fill=DISCARDED, edge=DISCARDED_EDGE, radius=small)
+        for i, pt in enumerate(kept, 1):
+            _draw_star(draw, layout, pt, number=i)
 
     if title:
         tfont = _font(_title_px(size))

@@ -89,8 +89,9 @@ def as_grid(occupancy: GridLike) -> _core.Grid:
     itself, or a Scene's grid."""
     if isinstance(occupancy, _core.Grid):
         return occupancy
-    if isinstance(getattr(occupancy, "grid", None), _core.Grid):
-        return occupancy.grid
+    grid = getattr(occupancy, "grid", None)
+    if isinstance(grid, _core.Grid):
+        return grid
     return _core.Grid(np.asarray(occupancy))
 
 
