@@ -120,7 +120,7 @@ def probe_scheduler(distributed, address: str, timeout_s: float) -> None:
     except CommClosedError:  # the peer hung up mid-handshake
         raise MMPError(f"{where}: it did not answer as a Dask scheduler") from None
     except OSError as exc:  # distributed retries a refused connect until the deadline
-        cause = exc
+        cause: BaseException = exc
         while cause.__cause__ is not None:  # distributed wraps the socket's error twice
             cause = cause.__cause__
         reason = "connection refused" if isinstance(cause, ConnectionRefusedError) else (

@@ -387,7 +387,7 @@ def _base_layout(seed: int) -> Tuple[Tuple[Cluster, ...], Tuple[int, ...]]:
         forbidden = np.zeros_like(occ)  # cells closer than CLEARANCE to a placed wall
         for kind in recipe:
             placed = None
-            options = []
+            options: List[Tuple[int, int, Tuple[Segment, ...], np.ndarray]] = []  # crowding, order, segs, cells
             for tries in range(400):
                 if len(options) == (1 if kind == "wall" else 6):
                     break
@@ -561,7 +561,7 @@ def irregular_obstacles(seed: int, layout: Layout) -> List[dict]:
                               round(2 * (cy + rad * math.sin(ang))) / 2])
             spec = {"type": "polygon", "vertices": verts}
             try:
-                ob = _core.make_polygon([tuple(v) for v in verts], cells_w, cells_h)
+                ob = _core.make_polygon([(x, y) for x, y in verts], cells_w, cells_h)
             except ValueError:
                 continue
         cells = np.zeros_like(occ)
@@ -872,7 +872,8 @@ def _previous_groups(target: Path) -> List[str]:
         return []
     if not isinstance(old, dict) or old.get("generator") != "mmp_astar.datasets":
         return []
-    names = old.get("files") if isinstance(old.get("files"), dict) else {}
+    files = old.get("files")
+    names = files if isinstance(files, dict) else {}
     # Only plain names of one path component: a crafted manifest must not reach outside.
     return [n for n in names if isinstance(n, str) and re.fullmatch(r"[a-z]+_[0-9]+", n)]
 
@@ -972,7 +973,7 @@ def random_barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n
     from ..search import search as _search
 
     rng = np.random.default_rng(seed)
-    out = []
+    out: List[Tuple[np.ndarray, List[Tuple[Point, Point]]]] = []
     while len(out) < n_maps:
         occ = np.zeros((height, width), dtype=bool)
         occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
@@ -988,7 +989,7 @@ def random_barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n
                 y0 = int(rng.integers(0, height - ln))
                 occ[y0:y0 + ln + 1, x] = True
         free = np.argwhere(~occ)
-        queries = []
+        queries: List[Tuple[Point, Point]] = []
         tries = 0
         min_d = max(width, height) / 3
         while len(queries) < n_queries and tries < 50 * n_queries:
