@@ -59,10 +59,10 @@ class ThreadExecutor:
         try:
             while True:
                 while len(pending) < window:
-                    task = next(it, None)
-                    if task is None:
+                    next_task = next(it, None)
+                    if next_task is None:
                         break
-                    pending.add(self._pool.submit(run_task, task, self.planner))
+                    pending.add(self._pool.submit(run_task, next_task, self.planner))
                 if not pending:
                     return
                 done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)

@@ -77,6 +77,8 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
            "model_ms": 1000.0 * (llm_s + vlm_s), "fallbacks": "; ".join(res.fallbacks)}
     if res.search is None:   # a polyline method
         pts = res.search_waypoints
+        # Rows are made only of items without a problem: those have their scene and ends.
+        assert item.scene is not None and item.start is not None and item.goal is not None
         valid, length = polyline(item.scene, [item.start, *pts, item.goal])
         row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
                    waypoints=len(pts), search_ms=0.0)

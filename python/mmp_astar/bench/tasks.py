@@ -267,6 +267,8 @@ class QueryTask:
     @classmethod
     def of(cls, item: Item, methods: Sequence[Method], search_options: dict,
            planner: Optional[PlannerSpec]) -> "QueryTask":
+        # Every caller leaves out the items with a problem; the others have both ends.
+        assert item.start is not None and item.goal is not None
         return cls(item.qid, item.index, item.group, item.name, item.scene, item.start, item.goal,
                    tuple(methods), dict(search_options), planner, map_id=item.map_id)
 
