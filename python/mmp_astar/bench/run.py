@@ -9,7 +9,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 from ..errors import InputError, MMPError
 from .datasets import Item
@@ -150,6 +150,7 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
     if strict:
         bad = next((it for it in items if it.problem), None)
         if bad is not None:
+            assert bad.problem is not None  # picked for its problem
             raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
     kept: List[dict] = []
     dropped: List[str] = []
@@ -311,11 +312,12 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
                  include_size=include_size, llm_base_url=llm_base_url, vlm_base_url=vlm_base_url,
                  vlm_size=vlm_size, heuristic=heuristic, diagonal=diagonal, compat=compat, decay=decay,
                  pareto=pareto, limit=limit)
-    settings = {k: given[k] for k in RUN_SETTINGS}
+    settings: Dict[str, Any] = {k: given[k] for k in RUN_SETTINGS}
     settings.update(methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)),
                     queries=len(items))
-    info = {"command": command, "dataset_path": str(Path(dataset).resolve()), "qids": [it.qid for it in items],
-            "methods": len(method_list), "title": f"Benchmark: {dataset}", "executor": executor}
+    info: Dict[str, Any] = {"command": command, "dataset_path": str(Path(dataset).resolve()),
+                            "qids": [it.qid for it in items], "methods": len(method_list),
+                            "title": f"Benchmark: {dataset}", "executor": executor}
 
     def run(folder: Optional[Path]) -> Evaluation:
         cache_path = _cache_path(cache, folder, spec)
