@@ -7,7 +7,7 @@ status 2 and every other ``MMPError`` to 1.
 
 from __future__ import annotations
 
-from typing import Any, Dict
+from typing import Any
 
 
 class MMPError(Exception):
@@ -26,7 +26,7 @@ class ModelError(MMPError):
     """
 
     reply: str | None = None
-    usage: Dict[str, Any] | None = None
+    usage: dict[str, Any] | None = None
 
 
 class EndpointError(ModelError):
