@@ -92,6 +92,8 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
            **call_fields(res.calls)}
     if res.search is None:   # a polyline method
         pts = res.search_waypoints
+        # Rows are made only of items without a problem: those have their scene and ends.
+        assert item.scene is not None and item.start is not None and item.goal is not None
         valid, length = polyline(item.scene, [item.start, *pts, item.goal])
         row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
                    waypoints=len(pts), search_ms=0.0)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple, cast
 
 from .. import _core
 from ..errors import InputError, ModelError
@@ -210,7 +210,7 @@ class Planner:
                 else:
                     kept, dropped = llm_astar_waypoints(scene, start, goal, prop.waypoints)
                     res.dropped = list(prop.rejected) + [(tuple(p), "llm-astar filter") for p in dropped]
-                    res.llm_waypoints = [tuple(p) for p in kept]
+                    res.llm_waypoints = [cast(Point, tuple(p)) for p in kept]
                 if not res.llm_waypoints:
                     res.fallbacks.append(f"no usable LLM waypoints -> {without}")
             waypoints = list(res.llm_waypoints)
@@ -258,7 +258,7 @@ def failure_kind(exc: Exception) -> str:
 
 
 def _record_call(res: PlanResult, stage: str, slot, *, usage: Optional[dict] = None,
-                 exc: Optional[Exception] = None) -> None:
+                 exc: Optional[ModelError] = None) -> None:
     """What a model stage's call gave, for the account; offline stages make no call."""
     if getattr(slot, "client", None) is None:
         return
@@ -272,12 +272,12 @@ def _record_call(res: PlanResult, stage: str, slot, *, usage: Optional[dict] = N
     res.calls[stage] = call
 
 
-def _keep_failed_reply(res: PlanResult, stage: str, exc: Exception) -> None:
+def _keep_failed_reply(res: PlanResult, stage: str, exc: ModelError) -> None:
     """A refused or failed stage's reply and token usage stay in the record
     (the reply explains the fallback; the tokens were paid for)."""
-    if getattr(exc, "reply", None) is not None:
+    if exc.reply is not None:
         res.replies[stage] = exc.reply
-    if getattr(exc, "usage", None):
+    if exc.usage:
         res.usage[stage] = exc.usage
 
 
@@ -317,6 +317,7 @@ def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResul
     either mode; search.search decides that from ``waypoints=None``)."""
     from ..search import search
 
+    assert res.start is not None and res.goal is not None  # every caller's result holds its query
     t0 = time.perf_counter()
     res.search = search(scene, res.start, res.goal, waypoints=res.search_waypoints if guided else None,
                         alpha=res.alpha, **options)
