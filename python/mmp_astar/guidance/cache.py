@@ -128,15 +128,17 @@ class ResponseCache:
         self._all_lock = threading.Lock()
         self._all: list[sqlite3.Connection] = []
         self._closed = False
+        if mode == "off":
+            return
+        assert self.path is not None   # refused above for every mode but "off"
         if mode == "replay" and not os.path.exists(self.path):
             raise CacheError(f"replay cache {self.path} does not exist")
-        if mode != "off" and os.path.exists(self.path) and not stat.S_ISREG(os.stat(self.path).st_mode):
+        if os.path.exists(self.path) and not stat.S_ISREG(os.stat(self.path).st_mode):
             # /dev/null, a folder, a FIFO: SQLite would fail later with a misleading
             # message (on /dev/null: "cannot rollback - no transaction is active").
             raise InputError(f"cache path {self.path} is not a regular file: give the path of a cache "
                              "file (it is created when it does not exist)")
-        if mode != "off":
-            self._connection()  # open now so a bad file is reported up front
+        self._connection()  # open now so a bad file is reported up front
 
     def __repr__(self) -> str:
         return f"ResponseCache(path={self.path!r}, mode={self.mode!r})"
@@ -149,8 +151,9 @@ class ResponseCache:
         conn = getattr(self._local, "conn", None)
         if conn is not None:
             return conn
+        assert self.path is not None   # an "off" cache opens no connection
         if self.mode == "replay":
-            conn = self._open_replay()
+            conn = self._open_replay(self.path)
         else:
             conn = self._open(self.path, uri=False)
         try:
@@ -183,11 +186,11 @@ class ResponseCache:
             raise CacheError(f"cannot open cache {self.path}: {exc}") from None
         return conn
 
-    def _open_replay(self) -> sqlite3.Connection:
+    def _open_replay(self, name: str) -> sqlite3.Connection:
         """A read-only connection. The path is percent-quoted into the URI: a
         raw ``?``, ``#`` or ``%`` would end or change the file name (``c#o.sqlite``
         opened ``c``)."""
-        path = os.path.abspath(self.path)
+        path = os.path.abspath(name)
         base = "file:" + quote(path)
         conn = self._open(base + "?mode=ro", uri=True)
         try:
