@@ -234,7 +234,13 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
                 p.wait(timeout=30)
     assert not any(r.get("error") for r in rows_of(tmp_path / "rd"))
     assert canonical(rows_of(tmp_path / "rd")) == canonical(rows_of(tmp_path / "rt"))
-    assert canonical(rows_of(tmp_path / "rt")) == canonical(rows_of(tmp_path / "rw"))
+    # The replayed rows are the recorded run's, except that their calls came from the cache.
+    replayed = rows_of(tmp_path / "rt")
+    assert {r["llm_call"] for r in replayed if r["method"] != "astar"} == {"cached"}
+    assert {r["llm_call"] for r in rows_of(tmp_path / "rw") if r["method"] != "astar"} == {"answered"}
+    calls = ("llm_call", "vlm_call")
+    assert canonical([{k: v for k, v in r.items() if k not in calls} for r in replayed]) == canonical(
+        [{k: v for k, v in r.items() if k not in calls} for r in rows_of(tmp_path / "rw")])
 
 
 def test_the_key_never_travels(tmp_path, dataset):
