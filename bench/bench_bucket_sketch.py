@@ -35,19 +35,25 @@ def main() -> int:
     a = ap.parse_args()
     sys.path.insert(0, HERE)
     import pyastar2d
+
     from bench_search import machine, maze_map, random_map
 
     print(f"# {machine()}")
-    print("| map | core ms | bucket ms | core/bucket | pyastar2d ms | pyastar2d/core | pyastar2d/bucket "
-          "| expansions core / bucket | path length |")
+    print(
+        "| map | core ms | bucket ms | core/bucket | pyastar2d ms | pyastar2d/core | pyastar2d/bucket "
+        "| expansions core / bucket | path length |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory(prefix="mmp_bucket_") as tmp:
         for n in a.sizes:
             for kind, occ in (("random 25%", random_map(n, 0.25, a.seed)[0]), ("maze", maze_map(n, a.seed))):
                 raw = os.path.join(tmp, "map.raw")
                 occ.astype(np.uint8).tofile(raw)
-                res = json.loads(subprocess.run([a.sketch, raw, str(n), str(a.repeats)], check=True,
-                                                capture_output=True, text=True).stdout)
+                res = json.loads(
+                    subprocess.run(
+                        [a.sketch, raw, str(n), str(a.repeats)], check=True, capture_output=True, text=True
+                    ).stdout
+                )
                 if res["core_length"] != res["bucket_length"] or res["core_storage"] <= 0:
                     raise SystemExit(f"{kind} {n}: the two searches disagree: {res}")
                 weights = np.where(occ, np.inf, 1.0).astype(np.float32)
@@ -58,9 +64,12 @@ def main() -> int:
                     times.append(time.perf_counter() - t0)
                 t_peer = statistics.median(times) * 1e3
                 c, b = res["core_ms"], res["bucket_ms"]
-                print(f"| {n}^2 {kind} | {c:.1f} | {b:.1f} | {c / b:.2f} | {t_peer:.1f} | {t_peer / c:.2f} "
-                      f"| {t_peer / b:.2f} | {res['core_expansions']:,} / {res['bucket_expansions']:,} "
-                      f"| {res['core_length']:.0f} |", flush=True)
+                print(
+                    f"| {n}^2 {kind} | {c:.1f} | {b:.1f} | {c / b:.2f} | {t_peer:.1f} | {t_peer / c:.2f} "
+                    f"| {t_peer / b:.2f} | {res['core_expansions']:,} / {res['bucket_expansions']:,} "
+                    f"| {res['core_length']:.0f} |",
+                    flush=True,
+                )
     return 0
 
 

@@ -36,8 +36,9 @@ import time
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-CONFIGS = [(diag, heur, deep) for diag, heur in (("never", "manhattan"), ("always", "octile"))
-           for deep in (False, True)]
+CONFIGS = [
+    (diag, heur, deep) for diag, heur in (("never", "manhattan"), ("always", "octile")) for deep in (False, True)
+]
 
 
 def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
@@ -55,14 +56,16 @@ def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
             best, exp = float("inf"), 0
             kept = core.Searcher(grid)
             if reuse:  # first touch of its pools outside the timing
-                kept.search((0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur,
-                            prefer_larger_g=deep, skip_stale=deep)
+                kept.search(
+                    (0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
+                )
             for _ in range(repeats):
                 if mode == "cold" and hasattr(core, "set_pool_cache_limit"):
                     core.set_pool_cache_limit(core.set_pool_cache_limit(0))
                 searcher = kept if reuse else core.Searcher(grid)
-                r = searcher.search((0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur,
-                                    prefer_larger_g=deep, skip_stale=deep)
+                r = searcher.search(
+                    (0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
+                )
                 best, exp = min(best, r.wall_time_s), r.expansions
             out[f"{f}|{diag}|{heur}|{deep}"] = (best, exp)
         # Many short queries on one Searcher: what reusing its pools costs
@@ -73,8 +76,9 @@ def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
             best, exp = float("inf"), 0
             for _ in range(repeats):
                 t0 = time.perf_counter()
-                exp = sum(searcher.search(s, g, [], diagonal="never", heuristic="manhattan").expansions
-                          for s, g in queries)
+                exp = sum(
+                    searcher.search(s, g, [], diagonal="never", heuristic="manhattan").expansions for s, g in queries
+                )
                 best = min(best, time.perf_counter() - t0)
             out[f"{f}|short|3000 x 4-conn|reused"] = (best, exp)
     print(json.dumps(out))
@@ -110,10 +114,12 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3, help="searches per configuration per round")
     ap.add_argument("--seed", type=int, default=2)
     how = ap.add_mutually_exclusive_group()
-    how.add_argument("--reuse", action="store_true",
-                     help="time a Searcher reused across queries (pools already touched), not a new one")
-    how.add_argument("--cold", action="store_true",
-                     help="empty the pool cache before each new Searcher (fresh pools)")
+    how.add_argument(
+        "--reuse",
+        action="store_true",
+        help="time a Searcher reused across queries (pools already touched), not a new one",
+    )
+    how.add_argument("--cold", action="store_true", help="empty the pool cache before each new Searcher (fresh pools)")
     a = ap.parse_args()
     sys.path.insert(0, HERE)
     from bench_search import machine, maze_map, random_map
@@ -130,9 +136,20 @@ def main() -> int:
         best = {"old": {}, "new": {}}
         for _ in range(a.rounds):
             for which, so in (("old", a.old), ("new", a.new)):
-                res = subprocess.run([sys.executable, __file__, "--child", so, str(a.repeats),
-                                      "reuse" if a.reuse else "cold" if a.cold else "new"] + files,
-                                     check=True, capture_output=True, text=True).stdout
+                res = subprocess.run(
+                    [
+                        sys.executable,
+                        __file__,
+                        "--child",
+                        so,
+                        str(a.repeats),
+                        "reuse" if a.reuse else "cold" if a.cold else "new",
+                    ]
+                    + files,
+                    check=True,
+                    capture_output=True,
+                    text=True,
+                ).stdout
                 for key, (t, exp) in json.loads(res.strip().splitlines()[-1]).items():
                     prev = best[which].get(key, (float("inf"), exp))
                     best[which][key] = (min(prev[0], t), exp)
@@ -143,8 +160,10 @@ def main() -> int:
             (to, eo), (tn, en) = best["old"][key], best["new"][key]
             same = "" if eo == en else f" (old {eo:,})"
             mode = {"True": "deep ties", "False": "reference"}.get(deep, deep)
-            print(f"| {names[f]} | {diag}/{heur} | {mode} | "
-                  f"{to * 1e3:.1f} | {tn * 1e3:.1f} | {to / tn:.2f} | {en:,}{same} | {en / tn / 1e6:.2f} |")
+            print(
+                f"| {names[f]} | {diag}/{heur} | {mode} | "
+                f"{to * 1e3:.1f} | {tn * 1e3:.1f} | {to / tn:.2f} | {en:,}{same} | {en / tn / 1e6:.2f} |"
+            )
     return 0
 
 

@@ -43,9 +43,9 @@ def child(stage: str, side: int) -> dict:
         ln = int(rng.integers(side // 5, side * 3 // 5))
         a, b = int(rng.integers(2, side - 2)), int(rng.integers(0, side - ln))
         if rng.random() < 0.5:
-            occ[a, b:b + ln] = True
+            occ[a, b : b + ln] = True
         else:
-            occ[b:b + ln, a] = True
+            occ[b : b + ln, a] = True
     start, goal = (2, 2), (side - 3, side - 3)
     occ[2, 2] = occ[side - 3, side - 3] = False
     grid = mmp_astar.Grid(occ)
@@ -76,8 +76,12 @@ def main(argv=None) -> int:
         print(json.dumps(child(args.child, args.side)))
         return 0
     for stage in args.stages.split(","):
-        out = subprocess.run([sys.executable, __file__, "--child", stage, "--side", str(args.side)],
-                             capture_output=True, text=True, env=os.environ)
+        out = subprocess.run(
+            [sys.executable, __file__, "--child", stage, "--side", str(args.side)],
+            capture_output=True,
+            text=True,
+            env=os.environ,
+        )
         if out.returncode != 0:
             print(f"{stage}: failed: {out.stderr.strip().splitlines()[-1] if out.stderr else out.returncode}")
             continue

@@ -27,15 +27,15 @@ import statistics
 import sys
 import time
 
-
 import mmp_astar
-from mmp_astar.bench.query import path_valid
 from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
+from mmp_astar.bench.query import path_valid
 from mmp_astar.guidance.offline.clearance import ClearanceFilter
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 
-DATASET = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared",
-                       "datasets", "llm_astar", "environment_50_30.json")
+DATASET = os.path.join(
+    os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared", "datasets", "llm_astar", "environment_50_30.json"
+)
 
 
 def dataset_maps(path: str = DATASET):
@@ -63,10 +63,18 @@ def evaluate(maps, guide, filt, alpha: float, decay: str = "per-switch"):
             kept.append(wps)
         mm = mmp_astar.search_batch(grid, [(s, g, w) for (s, g), w in zip(queries, kept)], alpha=alpha, decay=decay)
         for a, m, pr, w in zip(base, mm, props, kept):
-            rows.append(dict(astar=a.operations, mmp=m.operations, guide=pr.operations,
-                             emitted=len(pr.waypoints), kept=len(w), found=m.found == a.found,
-                             ok=(not m.found) or path_valid(occ, m.path),
-                             len_ratio=(m.length / a.length) if a.found and a.length > 0 else 1.0))
+            rows.append(
+                dict(
+                    astar=a.operations,
+                    mmp=m.operations,
+                    guide=pr.operations,
+                    emitted=len(pr.waypoints),
+                    kept=len(w),
+                    found=m.found == a.found,
+                    ok=(not m.found) or path_valid(occ, m.path),
+                    len_ratio=(m.length / a.length) if a.found and a.length > 0 else 1.0,
+                )
+            )
     return rows
 
 
@@ -75,18 +83,25 @@ def summarize(rows):
     share = sum(r["mmp"] < r["astar"] for r in rows) / n
     ratio = statistics.median(r["mmp"] / r["astar"] for r in rows)
     ratio_g = statistics.median((r["mmp"] + r["guide"]) / r["astar"] for r in rows)
-    return dict(n=n, share=share, ratio=ratio, ratio_g=ratio_g,
-                emitted=statistics.mean(r["emitted"] for r in rows),
-                kept=statistics.mean(r["kept"] for r in rows),
-                len_ratio=statistics.median(r["len_ratio"] for r in rows),
-                bad=sum(not (r["ok"] and r["found"]) for r in rows))
+    return dict(
+        n=n,
+        share=share,
+        ratio=ratio,
+        ratio_g=ratio_g,
+        emitted=statistics.mean(r["emitted"] for r in rows),
+        kept=statistics.mean(r["kept"] for r in rows),
+        len_ratio=statistics.median(r["len_ratio"] for r in rows),
+        bad=sum(not (r["ok"] and r["found"]) for r in rows),
+    )
 
 
 def fmt(name, s):
-    return (f"{name:<44} n={s['n']:4d}  fewer-ops share={s['share']:.3f}  "
-            f"median ops ratio={s['ratio']:.3f}  with guide={s['ratio_g']:.3f}  "
-            f"wp emitted={s['emitted']:.2f} kept={s['kept']:.2f}  len x{s['len_ratio']:.3f}"
-            f"  bad={s['bad']}")
+    return (
+        f"{name:<44} n={s['n']:4d}  fewer-ops share={s['share']:.3f}  "
+        f"median ops ratio={s['ratio']:.3f}  with guide={s['ratio_g']:.3f}  "
+        f"wp emitted={s['emitted']:.2f} kept={s['kept']:.2f}  len x{s['len_ratio']:.3f}"
+        f"  bad={s['bad']}"
+    )
 
 
 def main(argv=None) -> int:
@@ -94,31 +109,39 @@ def main(argv=None) -> int:
     ap.add_argument("--sets", default="dataset,100x60,200x120")
     ap.add_argument("--alpha", type=float, default=0.7)
     ap.add_argument("--decay", default="per-switch", help="per-switch | normalised | progress")
-    ap.add_argument("--sweep", action="store_true",
-                    help="sweep block x max_waypoints x min_clearance x min_separation")
+    ap.add_argument("--sweep", action="store_true", help="sweep block x max_waypoints x min_clearance x min_separation")
     ap.add_argument("--blocks", default="3,4,6,8")
     ap.add_argument("--max-wp", default="1,2,3,5,99")
     ap.add_argument("--clearances", default="1,2")
     ap.add_argument("--seps", default="4")
     ap.add_argument("--turns", default="20")
-    ap.add_argument("--unfiltered", action="store_true",
-                    help="also run every turning point with no filter (the decay control)")
+    ap.add_argument(
+        "--unfiltered", action="store_true", help="also run every turning point with no filter (the decay control)"
+    )
     args = ap.parse_args(argv)
     sets = {k: MAP_SETS[k]() for k in args.sets.split(",")}
     if args.sweep:
-        ints = lambda t: [int(v) for v in t.split(",")]
-        floats = lambda t: [float(v) for v in t.split(",")]
+
+        def ints(t):
+            return [int(v) for v in t.split(",")]
+
+        def floats(t):
+            return [float(v) for v in t.split(",")]
+
         configs = []
-        for block, m, r, sep, turn in itertools.product(ints(args.blocks), ints(args.max_wp),
-                                                        ints(args.clearances), floats(args.seps),
-                                                        floats(args.turns)):
-            configs.append((dict(block=block, max_waypoints=m, min_separation=sep,
-                                 min_turn_deg=turn, rep_clearance=r), dict(min_clearance=r)))
+        for block, m, r, sep, turn in itertools.product(
+            ints(args.blocks), ints(args.max_wp), ints(args.clearances), floats(args.seps), floats(args.turns)
+        ):
+            configs.append(
+                (
+                    dict(block=block, max_waypoints=m, min_separation=sep, min_turn_deg=turn, rep_clearance=r),
+                    dict(min_clearance=r),
+                )
+            )
     else:
         configs = [({}, {})]
     if args.unfiltered:
-        configs.append((dict(max_waypoints=999, min_turn_deg=0, min_separation=0, rep_clearance=0),
-                        None))
+        configs.append((dict(max_waypoints=999, min_turn_deg=0, min_separation=0, rep_clearance=0), None))
     for gkw, fkw in configs:
         guide = CoarseGuide(**gkw)
         filt = None if fkw is None else ClearanceFilter(**fkw)

@@ -55,8 +55,10 @@ def main(argv=None) -> int:
     core = sum(o.wall_time_s for o in ours)
     print(f"{len(jobs)} searches (A*, LLM-A*, MMP-A* 0.7 on {len(scenes) * 10} queries), counts identical")
     print(f"python reference {t_ref:8.3f} s   native core {t_ours:8.3f} s   speed-up x{t_ref / t_ours:,.0f}")
-    print(f"native: {ops / t_ours / 1e6:.2f} M operations/s with the Python call per search, "
-          f"{ops / core / 1e6:.2f} M/s in the core alone ({core:.3f} s)")
+    print(
+        f"native: {ops / t_ours / 1e6:.2f} M operations/s with the Python call per search, "
+        f"{ops / core / 1e6:.2f} M/s in the core alone ({core:.3f} s)"
+    )
     return 0
 
 

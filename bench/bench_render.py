@@ -30,9 +30,9 @@ def scene_400x240(seed: int = 3):
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     for _ in range(20):
         y, x0 = int(rng.integers(5, h - 5)), int(rng.integers(0, w - 100))
-        occ[y, x0:x0 + int(rng.integers(20, 100))] = True
+        occ[y, x0 : x0 + int(rng.integers(20, 100))] = True
         x, y0 = int(rng.integers(5, w - 5)), int(rng.integers(0, h - 60))
-        occ[y0:y0 + int(rng.integers(20, 60)), x] = True
+        occ[y0 : y0 + int(rng.integers(20, 60)), x] = True
     obstacles = []
     for cx, cy, r in ((120.0, 80.0, 18.0), (300.0, 170.0, 25.0)):
         ys, xs = np.mgrid[0:h, 0:w]
@@ -41,11 +41,18 @@ def scene_400x240(seed: int = 3):
         m = dx * dx + dy * dy <= r * r
         occ |= m
         yy, xx = np.nonzero(m)
-        obstacles.append(SimpleNamespace(kind="circle", center=(cx, cy), radius=r,
-                                         cells=list(zip(xx.tolist(), yy.tolist()))))
+        obstacles.append(
+            SimpleNamespace(kind="circle", center=(cx, cy), radius=r, cells=list(zip(xx.tolist(), yy.tolist())))
+        )
     verts = [(200.0, 30.0), (250.0, 40.0), (240.0, 90.0), (190.0, 80.0)]
-    obstacles.append(SimpleNamespace(kind="polygon", vertices=verts, center=(220.0, 60.0),
-                                     cells=[(x, y) for y in range(29, 92) for x in range(189, 252)]))
+    obstacles.append(
+        SimpleNamespace(
+            kind="polygon",
+            vertices=verts,
+            center=(220.0, 60.0),
+            cells=[(x, y) for y in range(29, 92) for x in range(189, 252)],
+        )
+    )
     return SimpleNamespace(width=w, height=h, occupancy=occ, irregular_obstacles=obstacles)
 
 
@@ -80,9 +87,11 @@ def main() -> None:
 
     a = median_ms(compose, args.repeats)
     b = median_ms(compose_encode, args.repeats)
-    print(f"vlm_images 400x240 -> {args.size}px, {len(cands)} candidates: "
-          f"median {a:.1f} ms compose, {b:.1f} ms compose + PNG + data URL "
-          f"({args.repeats} repeats; target < 50 ms compose)")
+    print(
+        f"vlm_images 400x240 -> {args.size}px, {len(cands)} candidates: "
+        f"median {a:.1f} ms compose, {b:.1f} ms compose + PNG + data URL "
+        f"({args.repeats} repeats; target < 50 ms compose)"
+    )
 
 
 if __name__ == "__main__":

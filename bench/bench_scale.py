@@ -28,6 +28,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
 from mmp_astar.bench.datasets import load_dataset
 
 HERE = Path(__file__).resolve().parent
@@ -52,9 +53,12 @@ def part_a(tmp: Path, per_level: int) -> None:
     print("| executor | processes/threads | wall s | run s | queries/s (run) |")
     print("|---|---|---|---|---|")
     results = {}
-    for label, flags in (("threads", ["--workers", 1]), ("threads", ["--workers", 2]),
-                         ("dask LocalCluster", ["--executor", "dask", "--workers", 1]),
-                         ("dask LocalCluster", ["--executor", "dask", "--workers", 2])):
+    for label, flags in (
+        ("threads", ["--workers", 1]),
+        ("threads", ["--workers", 2]),
+        ("dask LocalCluster", ["--executor", "dask", "--workers", 1]),
+        ("dask LocalCluster", ["--executor", "dask", "--workers", 2]),
+    ):
         out = tmp / f"a-{label.split()[0]}-{flags[-1]}"
         wall, run = mmp("bench", "--dataset", data, "--methods", "astar,mmp-astar", "--out", out, *flags)
         results[(label, flags[-1])] = (wall, run)
@@ -80,18 +84,42 @@ def part_b(tmp: Path, queries: int, latency: float) -> None:
     print("| executor | concurrency | wall s | run s | queries/s (run) | ideal queries/s | share of ideal |")
     print("|---|---|---|---|---|---|---|")
     with FakeModelServer(responder=respond) as server:
-        flags = ["bench", "--dataset", data, "--methods", "astar,llm-astar", "--llm", "custom:fake",
-                 "--llm-base-url", server.base_url, "--cache", "off"]
+        flags = [
+            "bench",
+            "--dataset",
+            data,
+            "--methods",
+            "astar,llm-astar",
+            "--llm",
+            "custom:fake",
+            "--llm-base-url",
+            server.base_url,
+            "--cache",
+            "off",
+        ]
         for c in (1, 8, 32):
             ideal = c / latency
             wall, run = mmp(*flags, "--out", tmp / f"b-threads-{c}", "--workers", c, "--max-concurrency", c)
             print(f"| threads | {c} | {wall:.2f} | {run:.2f} | {n / run:.1f} | {ideal:.0f} | {n / run / ideal:.0%} |")
-            with distributed.LocalCluster(n_workers=2, threads_per_worker=max(1, c // 2), processes=True,
-                                          dashboard_address=None, silence_logs=40) as cluster:
-                wall, run = mmp(*flags, "--out", tmp / f"b-dask-{c}", "--executor", "dask", "--scheduler",
-                                cluster.scheduler_address, "--max-concurrency", c)
-            print(f"| dask (2 processes x {max(1, c // 2)} thread{'s' if c > 2 else ''}) | {c} | {wall:.2f} | {run:.2f} | "
-                  f"{n / run:.1f} | {ideal:.0f} | {n / run / ideal:.0%} |")
+            with distributed.LocalCluster(
+                n_workers=2, threads_per_worker=max(1, c // 2), processes=True, dashboard_address=None, silence_logs=40
+            ) as cluster:
+                wall, run = mmp(
+                    *flags,
+                    "--out",
+                    tmp / f"b-dask-{c}",
+                    "--executor",
+                    "dask",
+                    "--scheduler",
+                    cluster.scheduler_address,
+                    "--max-concurrency",
+                    c,
+                )
+            print(
+                f"| dask (2 processes x {max(1, c // 2)} thread{'s' if c > 2 else ''}) | {c} | "
+                f"{wall:.2f} | {run:.2f} | "
+                f"{n / run:.1f} | {ideal:.0f} | {n / run / ideal:.0%} |"
+            )
 
 
 def part_tokens(tmp: Path) -> None:

@@ -72,6 +72,7 @@ MODELS = [
 
 # --------------------------------------------------------------------------- maps
 
+
 def random_map(n: int, density: float, seed: int) -> tuple[np.ndarray, int]:
     """Seeded random obstacles; 3x3 corner blocks cleared; the corners joined
     4-connectedly (so under both move models). Tries seed, seed+1, ... and
@@ -104,13 +105,13 @@ def maze_map(n: int, seed: int) -> np.ndarray:
     w = rng.random(u.size) + 1.0  # strictly positive: zero would mean "no edge"
     tree = minimum_spanning_tree(coo_matrix((w, (u, v)), shape=(m * m, m * m)).tocsr()).tocoo()
     occ = np.ones((n, n), dtype=bool)
-    occ[0:2 * m:2, 0:2 * m:2] = False
+    occ[0 : 2 * m : 2, 0 : 2 * m : 2] = False
     ry, rx = np.divmod(tree.row, m)
     cy, cx = np.divmod(tree.col, m)
     occ[ry + cy, rx + cx] = False  # the wall cell between two joined maze cells
     last = 2 * m - 2
     occ[last:, last:] = True
-    occ[last, last:] = False      # (last, last) -> (n-1, last) -> (n-1, n-1)
+    occ[last, last:] = False  # (last, last) -> (n-1, last) -> (n-1, n-1)
     occ[last:, n - 1] = False
     return occ
 
@@ -132,6 +133,7 @@ def build_maps(sizes: list[int], density: float, seed: int, workdir: str) -> lis
 # SearchResult or None). Peer inputs (their own array types) are prepared
 # once, outside the timed call; ours takes the bool array and converts it
 # inside the call, or (the "Grid call" column) a Grid prepared once.
+
 
 def prepare(solver: str, occ: np.ndarray):
     if solver == "pyastar2d":
@@ -201,6 +203,7 @@ def probe_tcod_corner_rule() -> str:
 
 # --------------------------------------------------------------------------- memory
 
+
 def read_status() -> dict:
     out = {}
     with open("/proc/self/status") as f:
@@ -233,12 +236,16 @@ def measure_memory(solver: str, file: str, diagonal: str, heuristic: str, option
     env = dict(os.environ, OMP_NUM_THREADS="1")
     out = subprocess.run(
         [sys.executable, __file__, "--child", solver, file, diagonal, heuristic, json.dumps(options or {})],
-        check=True, capture_output=True, text=True, env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+        env=env,
     ).stdout
     return json.loads(out.strip().splitlines()[-1])["peak_bytes"]
 
 
 # --------------------------------------------------------------------------- timing
+
 
 def timed(fn):
     """(seconds, fn())"""
@@ -264,8 +271,9 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
         if not abs(c_ours - r.length) <= REL_TOL * c_ours:
             raise AssertionError(f"our reported length {r.length} != path cost {c_ours}")
         if not abs(c_ours - c_peer) <= REL_TOL * max(c_ours, c_peer):
-            raise AssertionError(f"{m['kind']} {n} {name} {mode}: path costs differ: "
-                                 f"ours {c_ours!r}, {peer} {c_peer!r}")
+            raise AssertionError(
+                f"{m['kind']} {n} {name} {mode}: path costs differ: ours {c_ours!r}, {peer} {c_peer!r}"
+            )
         costs[mode] = c_ours
 
     # Interleaved rounds: each times the peer, the grid conversion, and per
@@ -290,22 +298,38 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
             t_ours[mode].append(t)
             t_core[mode].append(last[mode].wall_time_s)
             t_prepared[mode].append(
-                timed(lambda: run_solver("ours", grid, start, goal, diagonal, heuristic, options))[0])
+                timed(lambda: run_solver("ours", grid, start, goal, diagonal, heuristic, options))[0]
+            )
             empty_pool_cache()
             t_cold[mode].append(timed(lambda: run_solver("ours", occ, start, goal, diagonal, heuristic, options))[0])
     med = statistics.median
     rows = []
     for mode, options in MODES:
         r = last[mode]
-        rows.append({
-            "n": n, "map": m["kind"], "model": name, "mode": mode, "peer": peer, "diagonal": diagonal,
-            "heuristic": heuristic, "cost": costs[mode], "cost_peer": c_peer,
-            "t_ours": med(t_ours[mode]), "t_cold": med(t_cold[mode]), "t_core": med(t_core[mode]),
-            "t_prepared": med(t_prepared[mode]),
-            "t_grid": med(t_grid), "t_peer": med(t_peer),
-            "expansions": r.expansions, "operations": r.operations, "peak_open": r.peak_open,
-            "file": m["file"], "options": options,
-        })
+        rows.append(
+            {
+                "n": n,
+                "map": m["kind"],
+                "model": name,
+                "mode": mode,
+                "peer": peer,
+                "diagonal": diagonal,
+                "heuristic": heuristic,
+                "cost": costs[mode],
+                "cost_peer": c_peer,
+                "t_ours": med(t_ours[mode]),
+                "t_cold": med(t_cold[mode]),
+                "t_core": med(t_core[mode]),
+                "t_prepared": med(t_prepared[mode]),
+                "t_grid": med(t_grid),
+                "t_peer": med(t_peer),
+                "expansions": r.expansions,
+                "operations": r.operations,
+                "peak_open": r.peak_open,
+                "file": m["file"],
+                "options": options,
+            }
+        )
     return rows
 
 
@@ -324,10 +348,12 @@ def add_memory(rows: list[dict]) -> None:
 
 
 def fmt_table(rows: list[dict]) -> str:
-    head = ("| size | map | model (ours vs peer) | ours mode | path cost | ours call ms | ours cold call ms "
-            "| ours Grid call ms | ours core ms | grid conv ms | peer ms | peer/ours (call) "
-            "| peer/ours (cold call) | peer/ours (Grid call) | peer/ours (core) | expansions "
-            "| M exp/s core | M exp/s call | peak B/cell ours | peak B/cell peer |")
+    head = (
+        "| size | map | model (ours vs peer) | ours mode | path cost | ours call ms | ours cold call ms "
+        "| ours Grid call ms | ours core ms | grid conv ms | peer ms | peer/ours (call) "
+        "| peer/ours (cold call) | peer/ours (Grid call) | peer/ours (core) | expansions "
+        "| M exp/s core | M exp/s call | peak B/cell ours | peak B/cell peer |"
+    )
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for w in rows:
         mem_o = f"{w['mem_ours']:.1f}" if "mem_ours" in w else "-"
@@ -354,8 +380,10 @@ def machine() -> str:
     with open("/proc/meminfo") as f:
         mem_kb = int(f.readline().split()[1])
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    return (f"nproc {os.cpu_count()}, {cpu}, {mem_kb / 2**20:.1f} GiB RAM, {platform.platform()}, "
-            f"load average at start {load}")
+    return (
+        f"nproc {os.cpu_count()}, {cpu}, {mem_kb / 2**20:.1f} GiB RAM, {platform.platform()}, "
+        f"load average at start {load}"
+    )
 
 
 def versions() -> str:
@@ -404,16 +432,21 @@ def main(argv=None) -> int:
                 repeats = args.repeats
                 for w in bench_one(m, model, repeats):
                     rows.append(w)
-                    print(f"# done {w['n']}^2 {w['map']} {w['model']} {w['mode']}: ours {w['t_ours'] * 1e3:.1f} ms, "
-                          f"{w['peer']} {w['t_peer'] * 1e3:.1f} ms", flush=True)
+                    print(
+                        f"# done {w['n']}^2 {w['map']} {w['model']} {w['mode']}: ours {w['t_ours'] * 1e3:.1f} ms, "
+                        f"{w['peer']} {w['t_peer'] * 1e3:.1f} ms",
+                        flush=True,
+                    )
         if not args.no_memory:
             print("# timing done; peak memory in fresh child processes", flush=True)
             add_memory(rows)
     print()
     print(fmt_table(rows))
     print()
-    print(f"# medians of {args.repeats} interleaved rounds; path costs agree to "
-          f"{REL_TOL:g} relative in every row; total {time.perf_counter() - t_start:.0f} s")
+    print(
+        f"# medians of {args.repeats} interleaved rounds; path costs agree to "
+        f"{REL_TOL:g} relative in every row; total {time.perf_counter() - t_start:.0f} s"
+    )
     return 0
 
 

@@ -28,8 +28,13 @@ DATASET = os.path.join(HERE, "..", "..", "shared", "datasets", "llm_astar", "env
 
 def scene(w, h, horizontal, vertical, irregular=(), keep_free=()):
     """A scene from barrier lists and obstacle dicts, through the native loader."""
-    doc = {"range_x": [0, w], "range_y": [0, h], "horizontal_barriers": horizontal,
-           "vertical_barriers": vertical, "irregular_obstacles": list(irregular)}
+    doc = {
+        "range_x": [0, w],
+        "range_y": [0, h],
+        "horizontal_barriers": horizontal,
+        "vertical_barriers": vertical,
+        "irregular_obstacles": list(irregular),
+    }
     s = scene_from_json(json.dumps(doc), "doc-image")
     if keep_free and any(s.occupancy[y, x] for x, y in keep_free):
         raise SystemExit(f"a start or goal of the doc scene is blocked: {keep_free}")
@@ -53,8 +58,13 @@ def main(out_dir):
         with open(DATASET) as f:
             env = json.load(f)[0]
     else:
-        env = {"range_x": [0, 51], "range_y": [0, 31], "horizontal_barriers": [[10, 0, 25], [15, 30, 50]],
-               "vertical_barriers": [[25, 10, 22]], "start_goal": [[[5, 5], [20, 20]]]}
+        env = {
+            "range_x": [0, 51],
+            "range_y": [0, 31],
+            "horizontal_barriers": [[10, 0, 25], [15, 30, 50]],
+            "vertical_barriers": [[25, 10, 22]],
+            "start_goal": [[[5, 5], [20, 20]]],
+        }
     w, h = env["range_x"][1], env["range_y"][1]
     start, goal = tuple(env["start_goal"][0][0]), tuple(env["start_goal"][0][1])
     blob = {"type": "circle", "center": [38.0, 24.0], "radius": 3.2}
@@ -69,13 +79,17 @@ def main(out_dir):
     # 400 x 240 synthetic map with barriers, a polygon and a circle.
     rng = np.random.default_rng(7)
     W, H = 400, 240
-    hb = [[int(rng.integers(10, H - 10)), int(x0), int(x0 + rng.integers(30, 120))]
-          for x0 in rng.integers(0, W - 60, 14)]
-    vb = [[int(rng.integers(10, W - 10)), int(y0), int(y0 + rng.integers(20, 90))]
-          for y0 in rng.integers(0, H - 40, 14)]
-    obs = [{"type": "polygon", "vertices": [[150, 40], [200, 30], [215, 80], [170, 105], [140, 80]]},
-           {"type": "circle", "center": [300.0, 170.0], "radius": 22.0},
-           {"type": "circle", "center": [80.0, 190.0], "radius": 14.0}]
+    hb = [
+        [int(rng.integers(10, H - 10)), int(x0), int(x0 + rng.integers(30, 120))] for x0 in rng.integers(0, W - 60, 14)
+    ]
+    vb = [
+        [int(rng.integers(10, W - 10)), int(y0), int(y0 + rng.integers(20, 90))] for y0 in rng.integers(0, H - 40, 14)
+    ]
+    obs = [
+        {"type": "polygon", "vertices": [[150, 40], [200, 30], [215, 80], [170, 105], [140, 80]]},
+        {"type": "circle", "center": [300.0, 170.0], "radius": 22.0},
+        {"type": "circle", "center": [80.0, 190.0], "radius": 14.0},
+    ]
     bstart, bgoal = (20, 20), (380, 220)
     big = scene(W, H, hb, vb, obs, keep_free=(bstart, bgoal))
     bc = [(90, 60), (180, 140), (260, 120), (330, 210), (350, 60)]
@@ -85,11 +99,15 @@ def main(out_dir):
     # Result pictures on the small map: A*, LLM-A* (all candidates),
     # MMP-A* (candidate 4 discarded by the "VLM", alpha 0.7).
     kept = cands[:3]
-    panels = [("A*", search(small, start, goal)),
-              ("LLM-A*", search(small, start, goal, cands, 1.0)),
-              ("MMP-A*", search(small, start, goal, kept, 0.7), [cands[3]])]
-    save(render.result_image(small, start, goal, panels[2][1], title="MMP-A*", discarded=[cands[3]]),
-         "result_mmp_51x31.png")
+    panels = [
+        ("A*", search(small, start, goal)),
+        ("LLM-A*", search(small, start, goal, cands, 1.0)),
+        ("MMP-A*", search(small, start, goal, kept, 0.7), [cands[3]]),
+    ]
+    save(
+        render.result_image(small, start, goal, panels[2][1], title="MMP-A*", discarded=[cands[3]]),
+        "result_mmp_51x31.png",
+    )
     save(render.comparison_image(small, start, goal, panels, size=420), "comparison_51x31.png")
 
 

@@ -79,10 +79,21 @@ def emit(so_path: str, out_file: str, count: int, seed: int, all_options: bool =
                     opts["decay"] = rng.choice(["per-switch", "normalised", "progress"])
                     opts["compat"] = rng.choice(["off", "llm-astar"])
                 r = searcher.search(start, goal, wps, **opts)
-                fields = (r.found, r.path, repr(r.length), r.operations, r.storage, r.expansions,
-                          r.peak_open, r.target_switches, r.waypoints, r.dropped_waypoints,
-                          [(s.operation, s.expanded, s.reached, s.k) for s in r.switches],
-                          sorted(r.closed_cells), sorted(r.open_cells))
+                fields = (
+                    r.found,
+                    r.path,
+                    repr(r.length),
+                    r.operations,
+                    r.storage,
+                    r.expansions,
+                    r.peak_open,
+                    r.target_switches,
+                    r.waypoints,
+                    r.dropped_waypoints,
+                    [(s.operation, s.expanded, s.reached, s.k) for s in r.switches],
+                    sorted(r.closed_cells),
+                    sorted(r.open_cells),
+                )
                 digest = hashlib.sha1(repr(fields).encode()).hexdigest()[:16]
                 out.write(f"{written} {w}x{h} {start} {goal} {wps} {sorted(opts.items())} {digest}\n")
                 written += 1

@@ -41,8 +41,12 @@ DEMOS = [
     {"horizontal": [[14, 1, 32]], "vertical": [[38, 5, 29]], "start": (6, 6), "goal": (44, 24)},
     {"horizontal": [[8, 10, 40], [22, 10, 40]], "vertical": [[25, 9, 21]], "start": (5, 15), "goal": (45, 16)},
     {"horizontal": [[20, 12, 34]], "vertical": [[12, 1, 20], [34, 8, 20]], "start": (22, 12), "goal": (45, 14)},
-    {"horizontal": [[10, 1, 18], [10, 24, 49], [24, 8, 30]], "vertical": [[30, 11, 24]],
-     "start": (10, 4), "goal": (36, 27)},
+    {
+        "horizontal": [[10, 1, 18], [10, 24, 49], [24, 8, 30]],
+        "vertical": [[30, 11, 24]],
+        "start": (10, 4),
+        "goal": (36, 27),
+    },
     {"horizontal": [[16, 12, 38]], "vertical": [[20, 4, 15]], "start": (26, 6), "goal": (23, 27)},
 ]
 N_STANDARD, N_REASONING = 5, 3
@@ -57,8 +61,7 @@ HEADER = (
     'End your answer with the path in the form "Generated Path: [[x1, y1], [x2, y2], ...]".\n'
 )
 HEADER_COT = HEADER + (
-    "Before the path, write a Thought that names the barriers in the way and how the path gets "
-    "around them.\n"
+    "Before the path, write a Thought that names the barriers in the way and how the path gets around them.\n"
 )
 HEADER_REPE = HEADER + (
     "Build the path one point at a time: in each iteration give a Thought, the Selected Point and an "
@@ -117,8 +120,8 @@ def _dijkstra(occ: np.ndarray, start, goal) -> list:
 
 def shortest_path(occ: np.ndarray, start, goal) -> list:
     try:
-        import mmp_astar._core  # noqa: F401
         import mmp_astar
+        import mmp_astar._core  # noqa: F401
     except ImportError:
         return _dijkstra(occ, start, goal)
     result = mmp_astar.search(occ, start, goal)
@@ -240,8 +243,11 @@ def cot_thought(demo: dict, occ: np.ndarray, wps: list) -> str:
         hit = barrier_at(demo, cell) if occ[cell[1], cell[0]] else None
         if hit and hit not in blockers:
             blockers.append(hit)
-    parts = [f"The straight line from {pt(s)} to {pt(g)} runs into "
-             + " and then ".join(describe(k, b) for k, b in blockers) + "."]
+    parts = [
+        f"The straight line from {pt(s)} to {pt(g)} runs into "
+        + " and then ".join(describe(k, b) for k, b in blockers)
+        + "."
+    ]
     # Consecutive waypoints around the same barrier end are told as one turn.
     groups: list = []
     for w in wps[1:-1]:
@@ -272,11 +278,15 @@ def repe_block(demo: dict, occ: np.ndarray, wps: list) -> list:
         hit = first_blocker(demo, occ, cur, g)
         kind, bar, end = nearest_barrier(demo, nxt)
         blocked_by = describe(*hit) if hit else "a barrier"
-        lines.append(f"Thought: The straight line from {pt(cur)} to the goal {pt(g)} is blocked by "
-                     f"{blocked_by}. Go around {end_phrase(kind, bar, end)}.")
+        lines.append(
+            f"Thought: The straight line from {pt(cur)} to the goal {pt(g)} is blocked by "
+            f"{blocked_by}. Go around {end_phrase(kind, bar, end)}."
+        )
         lines.append(f"Selected Point: {pt(nxt)}")
-        lines.append(f"Evaluation: The segment from {pt(cur)} to {pt(nxt)} is free, and {pt(nxt)} "
-                     f"clears {end_phrase(kind, bar, end)}.")
+        lines.append(
+            f"Evaluation: The segment from {pt(cur)} to {pt(nxt)} is free, and {pt(nxt)} "
+            f"clears {end_phrase(kind, bar, end)}."
+        )
     return lines
 
 

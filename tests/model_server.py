@@ -44,19 +44,31 @@ class Reply:
     delay_s: float = 0.0
 
 
-def chat_reply(content: str, *, prompt_tokens: int = 11, completion_tokens: int = 7,
-               model: str = "fake-model", finish_reason: str = "stop") -> Reply:
+def chat_reply(
+    content: str,
+    *,
+    prompt_tokens: int = 11,
+    completion_tokens: int = 7,
+    model: str = "fake-model",
+    finish_reason: str = "stop",
+) -> Reply:
     """A 200 chat-completions reply whose assistant message is ``content``."""
-    return Reply(body={
-        "id": "chatcmpl-fake",
-        "object": "chat.completion",
-        "created": 0,
-        "model": model,
-        "choices": [{"index": 0, "message": {"role": "assistant", "content": content},
-                     "finish_reason": finish_reason}],
-        "usage": {"prompt_tokens": prompt_tokens, "completion_tokens": completion_tokens,
-                  "total_tokens": prompt_tokens + completion_tokens},
-    })
+    return Reply(
+        body={
+            "id": "chatcmpl-fake",
+            "object": "chat.completion",
+            "created": 0,
+            "model": model,
+            "choices": [
+                {"index": 0, "message": {"role": "assistant", "content": content}, "finish_reason": finish_reason}
+            ],
+            "usage": {
+                "prompt_tokens": prompt_tokens,
+                "completion_tokens": completion_tokens,
+                "total_tokens": prompt_tokens + completion_tokens,
+            },
+        }
+    )
 
 
 @dataclass
@@ -85,8 +97,9 @@ def has_images(request: RecordedRequest) -> bool:
 class FakeModelServer:
     """The server. Use as a context manager, or call :meth:`start` and :meth:`stop`."""
 
-    def __init__(self, script: Iterable[Reply] = (),
-                 responder: Optional[Callable[[RecordedRequest], Reply]] = None) -> None:
+    def __init__(
+        self, script: Iterable[Reply] = (), responder: Optional[Callable[[RecordedRequest], Reply]] = None
+    ) -> None:
         self._script = list(script)
         self._responder = responder
         self._lock = threading.Lock()
@@ -114,9 +127,9 @@ class FakeModelServer:
         self._httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
         self._httpd.daemon_threads = True
         self._httpd.block_on_close = False  # a handler still sleeping in a "hang" must not block stop()
-        self._thread = threading.Thread(target=self._httpd.serve_forever, kwargs={"poll_interval": 0.02},
-                                        name="fake-model-server",
-                                        daemon=True)
+        self._thread = threading.Thread(
+            target=self._httpd.serve_forever, kwargs={"poll_interval": 0.02}, name="fake-model-server", daemon=True
+        )
         self._thread.start()
         return self
 
@@ -174,8 +187,11 @@ class FakeModelServer:
             else:
                 reply = None
         if reply is None:
-            reply = (self._responder(req) if self._responder is not None
-                     else Reply(500, {"error": {"message": "fake server: script exhausted"}}))
+            reply = (
+                self._responder(req)
+                if self._responder is not None
+                else Reply(500, {"error": {"message": "fake server: script exhausted"}})
+            )
         if reply.delay_s:
             time.sleep(reply.delay_s)
         body = reply.body

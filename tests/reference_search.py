@@ -13,8 +13,19 @@ import math
 MOTIONS = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
 
 
-def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None, *, compat=False,
-                     diagonal="always", switch_on_free_only=False, admissible_finish=False):
+def reference_search(
+    blocked,
+    start,
+    goal,
+    waypoints=(),
+    alpha=1.0,
+    weights=None,
+    *,
+    compat=False,
+    diagonal="always",
+    switch_on_free_only=False,
+    admissible_finish=False,
+):
     """blocked: set of (x, y) cells (the map's border included); the map is
     assumed closed by its border so neighbours never leave it.
 
@@ -99,8 +110,16 @@ def reference_search(blocked, start, goal, waypoints=(), alpha=1.0, weights=None
             path.append(parent[path[-1]])
         path.reverse()
     length = sum(math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) for a, b in zip(path, path[1:]))
-    return {"found": found, "operations": pops, "storage": len(g), "path": path,
-            "length": length, "switches": switches, "k": state["k"], "targets": targets}
+    return {
+        "found": found,
+        "operations": pops,
+        "storage": len(g),
+        "path": path,
+        "length": length,
+        "switches": switches,
+        "k": state["k"],
+        "targets": targets,
+    }
 
 
 def blocked_cells(scene):
@@ -112,6 +131,7 @@ def blocked_cells(scene):
 def schedule_weight(decay, alpha):
     """The decay schedules of docs/design.md section 5 and search.hpp written out again, independently:
     (k, targets) -> weight of the waypoint term while targets[k + 1] is the target."""
+
     def weight(k, targets):
         n = len(targets) - 2
         legs = [math.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) for a, b in zip(targets, targets[1:])]
@@ -121,7 +141,8 @@ def schedule_weight(decay, alpha):
             e = k / n
         else:  # progress: share of the guide polyline passed
             e = sum(legs[:k]) / sum(legs)
-        return alpha ** e
+        return alpha**e
+
     return weight
 
 
@@ -158,8 +179,7 @@ def llm_astar_targets(env, start, goal, nodes):
         obstacles |= {(x, y) for x in range(a, b)}
     for x, a, b in env["vertical_barriers"]:
         obstacles |= {(x, y) for y in range(a, b)}
-    targets = [tuple(n) for n in nodes
-               if tuple(n) not in obstacles and 1 < n[0] < width - 2 and 1 < n[1] < height - 2]
+    targets = [tuple(n) for n in nodes if tuple(n) not in obstacles and 1 < n[0] < width - 2 and 1 < n[1] < height - 2]
     if not targets or targets[0] != tuple(start):
         targets.insert(0, tuple(start))
     if targets[-1] != tuple(goal):

@@ -13,8 +13,14 @@ from model_server import FakeModelServer, chat_reply, has_images
 
 
 def mmp(*args, timeout=180, env=None, **kw):
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, env=env, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+        **kw,
+    )
 
 
 def _interruptible():
@@ -25,8 +31,14 @@ def _interruptible():
 
 
 def start_mmp(*args, env=None):
-    return subprocess.Popen([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, preexec_fn=_interruptible)
+    return subprocess.Popen(
+        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=_interruptible,
+    )
 
 
 def rows_of(out):

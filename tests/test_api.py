@@ -15,6 +15,7 @@ import mmp_astar
 from mmp_astar.bench import evaluate
 from mmp_astar.guidance.planner import Method, Planner, plan_query
 from mmp_astar.maps import load_map
+
 from run_helpers import mmp
 
 REPO = Path(__file__).resolve().parents[1]
@@ -62,10 +63,12 @@ def test_evaluate_without_out_writes_nothing(tmp_path, dataset, monkeypatch):
 
 
 def test_evaluate_refuses_bad_input_before_writing(tmp_path, dataset):
-    for kwargs, message in [(dict(workers=0), "--workers 0 must be within 1..256"),
-                            (dict(alpha=2.0), "--alpha 2 must be within (0, 1]"),
-                            (dict(executor="ray"), "executor 'ray' is not one of threads, dask"),
-                            (dict(methods="wastar:inf"), "the weight inf is not a finite number")]:
+    for kwargs, message in [
+        (dict(workers=0), "--workers 0 must be within 1..256"),
+        (dict(alpha=2.0), "--alpha 2 must be within (0, 1]"),
+        (dict(executor="ray"), "executor 'ray' is not one of threads, dask"),
+        (dict(methods="wastar:inf"), "the weight inf is not a finite number"),
+    ]:
         with pytest.raises(mmp_astar.InputError, match=re.escape(message)):
             evaluate(dataset, out=tmp_path / "o", **kwargs)
     assert not (tmp_path / "o").exists()
@@ -90,18 +93,27 @@ def test_plan_query_is_each_method_on_one_guidance():
     scene = load_map(str(REPO / "examples" / "demo_scene.json"))
     start, goal = scene.queries[0].start, scene.queries[0].goal
     llm = CountingLLM([(20, 5), (40, 20)])
-    methods = [Method("astar", "astar"), Method("llm-astar", "llm-astar"),
-               Method("mmp-astar@0.7", "mmp-astar", alpha=0.7, decay="per-switch"), Method("wastar:2", "wastar", weight=2.0)]
+    methods = [
+        Method("astar", "astar"),
+        Method("llm-astar", "llm-astar"),
+        Method("mmp-astar@0.7", "mmp-astar", alpha=0.7, decay="per-switch"),
+        Method("wastar:2", "wastar", weight=2.0),
+    ]
     guide = Planner(method="mmp-astar", llm=llm, vlm="none")
     results = plan_query(scene, start, goal, methods, guide, {"diagonal": "always"})
-    assert llm.calls == 1   # one guidance for every method
+    assert llm.calls == 1  # one guidance for every method
     assert [r.method for r in results] == ["astar", "llm-astar", "mmp-astar@0.7", "wastar:2"]
     # Each equals what a planner of that one method, or the plain search, gives.
-    alone = {"astar": Planner(method="astar").plan(scene, start, goal).search,
-             "llm-astar": Planner(method="llm-astar", llm=CountingLLM(llm.waypoints)).plan(scene, start, goal).search,
-             "mmp-astar@0.7": Planner(method="mmp-astar", llm=CountingLLM(llm.waypoints), vlm="none", alpha=0.7,
-                                      decay="per-switch").plan(scene, start, goal).search,
-             "wastar:2": mmp_astar.search(scene, start, goal, weight=2.0)}
+    alone = {
+        "astar": Planner(method="astar").plan(scene, start, goal).search,
+        "llm-astar": Planner(method="llm-astar", llm=CountingLLM(llm.waypoints)).plan(scene, start, goal).search,
+        "mmp-astar@0.7": Planner(
+            method="mmp-astar", llm=CountingLLM(llm.waypoints), vlm="none", alpha=0.7, decay="per-switch"
+        )
+        .plan(scene, start, goal)
+        .search,
+        "wastar:2": mmp_astar.search(scene, start, goal, weight=2.0),
+    }
     for r in results:
         a = alone[r.method]
         assert (r.search.operations, r.search.storage, r.search.path) == (a.operations, a.storage, a.path), r.method
@@ -116,6 +128,12 @@ def test_the_readmes_python_examples_run(tmp_path):
     blocks = python_blocks((REPO / "README.md").read_text())
     assert len(blocks) >= 3
     for i, block in enumerate(blocks):
-        proc = subprocess.run([sys.executable, "-c", block], cwd=tmp_path, capture_output=True, text=True,
-                              timeout=300, env={**__import__("os").environ, "MMP_REPO": str(REPO)})
+        proc = subprocess.run(
+            [sys.executable, "-c", block],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env={**__import__("os").environ, "MMP_REPO": str(REPO)},
+        )
         assert proc.returncode == 0, f"README python block {i + 1}:\n{block}\n{proc.stderr}"

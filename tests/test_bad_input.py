@@ -15,9 +15,10 @@ import pytest
 from PIL import Image
 
 import mmp_astar
-from mmp_astar.maps import load_map
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage
 from mmp_astar.guidance.planner import Planner
+from mmp_astar.maps import load_map
+
 from model_server import FakeModelServer, chat_reply
 
 REPO = Path(__file__).resolve().parents[1]
@@ -29,8 +30,14 @@ def mmp(*args, cwd=None, env=None, timeout=60):
     full_env = {k: v for k, v in os.environ.items() if k != "MMP_CONFIG"}
     full_env.update(env or {})
     full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, env=full_env, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=full_env,
+        cwd=cwd,
+    )
 
 
 def assert_one_line_exit_2(proc, needle=None):
@@ -43,17 +50,22 @@ def assert_one_line_exit_2(proc, needle=None):
 
 def test_invalid_utf8_in_a_json_map(tmp_path):
     bad = tmp_path / "bad.json"
-    bad.write_bytes(b'{"name": "\xff\xfe", "range_x": [0, 10], "range_y": [0, 10], "horizontal_barriers": [],'
-                    b' "vertical_barriers": [], "start_goal": [[[1, 1], [5, 5]]]}')
+    bad.write_bytes(
+        b'{"name": "\xff\xfe", "range_x": [0, 10], "range_y": [0, 10], "horizontal_barriers": [],'
+        b' "vertical_barriers": [], "start_goal": [[[1, 1], [5, 5]]]}'
+    )
     assert_one_line_exit_2(mmp("plan", "--map", bad, "--method", "astar"), "UTF-8")
 
 
-@pytest.mark.parametrize("url, needle", [
-    ("http://127.0.0.1:99999/v1", "port"),
-    ("http://127.0.0.1:0/v1", "port"),
-    ("http://127.0.0.1:8/v1?api-version=1", "query"),
-    ("http://127.0.0.1:8/v1#frag", "fragment"),
-])
+@pytest.mark.parametrize(
+    "url, needle",
+    [
+        ("http://127.0.0.1:99999/v1", "port"),
+        ("http://127.0.0.1:0/v1", "port"),
+        ("http://127.0.0.1:8/v1?api-version=1", "query"),
+        ("http://127.0.0.1:8/v1#frag", "fragment"),
+    ],
+)
 def test_bad_base_urls(url, needle):
     proc = mmp("plan", "--map", DEMO, "--llm", "custom:m", "--llm-base-url", url, "--vlm", "none")
     assert_one_line_exit_2(proc, needle)
@@ -61,8 +73,9 @@ def test_bad_base_urls(url, needle):
 
 def test_base_url_with_a_query_never_reaches_the_server():
     with FakeModelServer(responder=lambda r: chat_reply("Generated Path: [[1, 1]]")) as server:
-        proc = mmp("plan", "--map", DEMO, "--llm", "custom:m", "--llm-base-url", server.base_url + "?x=1",
-                   "--vlm", "none")
+        proc = mmp(
+            "plan", "--map", DEMO, "--llm", "custom:m", "--llm-base-url", server.base_url + "?x=1", "--vlm", "none"
+        )
         assert server.requests == []
     assert_one_line_exit_2(proc, "query")
 
@@ -74,8 +87,20 @@ def test_config_path_with_an_unknown_user():
 
 def test_key_with_non_latin1_characters_is_refused_without_quoting_it():
     key = "sk-\u00e9\u4e2d-secret-value"
-    proc = mmp("plan", "--map", DEMO, "--llm", "custom:m", "--llm-base-url", "http://127.0.0.1:9/v1",
-               "--api-key-env", "MMP_ODD_KEY", "--vlm", "none", env={"MMP_ODD_KEY": key})
+    proc = mmp(
+        "plan",
+        "--map",
+        DEMO,
+        "--llm",
+        "custom:m",
+        "--llm-base-url",
+        "http://127.0.0.1:9/v1",
+        "--api-key-env",
+        "MMP_ODD_KEY",
+        "--vlm",
+        "none",
+        env={"MMP_ODD_KEY": key},
+    )
     assert_one_line_exit_2(proc, "MMP_ODD_KEY")
     assert "secret-value" not in proc.stderr + proc.stdout
 
@@ -106,11 +131,11 @@ def test_ansi_escapes_in_a_map_name_are_not_printed_raw(tmp_path):
 def test_broken_config_does_not_break_gen_or_render(tmp_path):
     cfg = tmp_path / "broken.toml"
     cfg.write_text("not toml [[[")
-    gen = mmp("--config", cfg, "gen", "--kind", "complexity", "--per-level", "1", "--seed", "1",
-              "--out", tmp_path / "g")
+    gen = mmp(
+        "--config", cfg, "gen", "--kind", "complexity", "--per-level", "1", "--seed", "1", "--out", tmp_path / "g"
+    )
     assert gen.returncode == 0, gen.stderr
-    render = mmp("render", "--map", DEMO, "--out", tmp_path / "r.png", "--size", "128",
-                 env={"MMP_CONFIG": str(cfg)})
+    render = mmp("render", "--map", DEMO, "--out", tmp_path / "r.png", "--size", "128", env={"MMP_CONFIG": str(cfg)})
     assert render.returncode == 0, render.stderr
     plan = mmp("--config", cfg, "plan", "--map", DEMO)  # plan reads settings: still an error
     assert_one_line_exit_2(plan, "invalid TOML")
@@ -133,10 +158,16 @@ def test_ros_yaml_hash_inside_a_value_is_not_a_comment(tmp_path):
     assert load_map(quoted).occupancy.tolist() == [[False, True, False]]
 
 
-@pytest.mark.parametrize("line, needle", [
-    ("resolution: -1", "resolution"), ("resolution: nan", "resolution"), ("resolution: 0", "resolution"),
-    ("resolution: inf", "resolution"), ("negate: maybe", "negate"),
-])
+@pytest.mark.parametrize(
+    "line, needle",
+    [
+        ("resolution: -1", "resolution"),
+        ("resolution: nan", "resolution"),
+        ("resolution: 0", "resolution"),
+        ("resolution: inf", "resolution"),
+        ("negate: maybe", "negate"),
+    ],
+)
 def test_ros_yaml_bad_values_are_refused(tmp_path, line, needle):
     path = _ros(tmp_path, f"image: room.pgm\n{line}\n")
     with pytest.raises(mmp_astar.InputError, match=needle):
@@ -149,12 +180,34 @@ def test_ros_yaml_bad_values_are_refused(tmp_path, line, needle):
 def test_render_size_is_an_upper_bound(tmp_path):
     occ = np.zeros((300, 1000), np.uint8) + 255
     Image.fromarray(occ).save(tmp_path / "wide.png")
-    small = mmp("render", "--map", tmp_path / "wide.png", "--start", "1,1", "--goal", "900,200",
-                "--size", "768", "--out", tmp_path / "a.png")
+    small = mmp(
+        "render",
+        "--map",
+        tmp_path / "wide.png",
+        "--start",
+        "1,1",
+        "--goal",
+        "900,200",
+        "--size",
+        "768",
+        "--out",
+        tmp_path / "a.png",
+    )
     assert_one_line_exit_2(small, "1000")
     assert not (tmp_path / "a.png").exists()
-    ok = mmp("render", "--map", tmp_path / "wide.png", "--start", "1,1", "--goal", "900,200",
-             "--size", "1000", "--out", tmp_path / "b.png")
+    ok = mmp(
+        "render",
+        "--map",
+        tmp_path / "wide.png",
+        "--start",
+        "1,1",
+        "--goal",
+        "900,200",
+        "--size",
+        "1000",
+        "--out",
+        tmp_path / "b.png",
+    )
     assert ok.returncode == 0, ok.stderr
     assert max(Image.open(tmp_path / "b.png").size) <= 1000
 

@@ -7,23 +7,40 @@ import subprocess
 import sys
 
 import pytest
+
 from mmp_astar.bench.methods import ALL_WAYPOINTS, ALPHA_SWEEP, DECAYS, guide_settings, parse_methods
 from mmp_astar.bench.metrics import summarize
 from mmp_astar.bench.query import polyline
 from mmp_astar.bench.reports import report_markdown
 
 
-
 def row(group, query, method, ops, storage, length, valid, guide=0):
-    return {"group": group, "query": query, "method": method, "alpha": 1.0, "found": valid, "valid": valid,
-            "length": length, "operations": ops, "storage": storage, "expansions": ops, "guide_operations": guide,
-            "waypoints": 0, "search_ms": 1.0, "model_ms": 0.0, "fallbacks": ""}
+    return {
+        "group": group,
+        "query": query,
+        "method": method,
+        "alpha": 1.0,
+        "found": valid,
+        "valid": valid,
+        "length": length,
+        "operations": ops,
+        "storage": storage,
+        "expansions": ops,
+        "guide_operations": guide,
+        "waypoints": 0,
+        "search_ms": 1.0,
+        "model_ms": 0.0,
+        "fallbacks": "",
+    }
 
 
 ROWS = [
-    row("A", "q1", "astar", 100, 200, 10.0, True), row("A", "q1", "m", 50, 100, 11.0, True, guide=50),
-    row("A", "q2", "astar", 100, 100, 20.0, True), row("A", "q2", "m", 200, 100, 20.0, True, guide=0),
-    row("B", "q3", "astar", 10, 10, 5.0, True), row("B", "q3", "m", 40, 20, "", False, guide=10),
+    row("A", "q1", "astar", 100, 200, 10.0, True),
+    row("A", "q1", "m", 50, 100, 11.0, True, guide=50),
+    row("A", "q2", "astar", 100, 100, 20.0, True),
+    row("A", "q2", "m", 200, 100, 20.0, True, guide=0),
+    row("B", "q3", "astar", 10, 10, 5.0, True),
+    row("B", "q3", "m", 40, 20, "", False, guide=10),
 ]
 
 
@@ -70,6 +87,7 @@ def test_method_parsing():
 
 def test_polyline_baseline(tmp_path):
     import numpy as np
+
     from mmp_astar.maps import Scene
 
     occ = np.zeros((10, 10), bool)
@@ -85,25 +103,59 @@ def _write_queries(root):
         d = root / level
         d.mkdir(parents=True)
         for i, (s, g) in enumerate((([3, 3], [36, 20]), ([4, 20], [35, 4]))):
-            (d / f"query_{i}.json").write_text(json.dumps({
-                "range_x": [0, 40], "range_y": [0, 25], "horizontal_barriers": [[12, 5, 30]],
-                "vertical_barriers": [[20, 0, wall_top]], "start": s, "goal": g}))
+            (d / f"query_{i}.json").write_text(
+                json.dumps(
+                    {
+                        "range_x": [0, 40],
+                        "range_y": [0, 25],
+                        "horizontal_barriers": [[12, 5, 30]],
+                        "vertical_barriers": [[20, 0, wall_top]],
+                        "start": s,
+                        "goal": g,
+                    }
+                )
+            )
 
 
 def test_mmp_bench_end_to_end(tmp_path):
     data = tmp_path / "data"
     _write_queries(data)
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--methods",
-           "astar,llm-astar,mmp-astar,wastar:2,llm-only,llm-vlm-only", "--llm", "none", "--vlm", "none",
-           "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "mmp_astar.cli",
+        "bench",
+        "--dataset",
+        str(data),
+        "--methods",
+        "astar,llm-astar,mmp-astar,wastar:2,llm-only,llm-vlm-only",
+        "--llm",
+        "none",
+        "--vlm",
+        "none",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 4 * 6
-    for col in ("group", "query", "method", "found", "valid", "length", "operations", "storage", "expansions",
-                "guide_operations", "search_ms", "model_ms"):
+    for col in (
+        "group",
+        "query",
+        "method",
+        "found",
+        "valid",
+        "length",
+        "operations",
+        "storage",
+        "expansions",
+        "guide_operations",
+        "search_ms",
+        "model_ms",
+    ):
         assert col in rows[0]
     assert {r["group"] for r in rows} == {"level_1", "level_2"}
     # With no LLM every guided method falls back to A*, and says so in its row.
@@ -121,17 +173,37 @@ def test_mmp_bench_end_to_end(tmp_path):
 
 
 def test_bench_on_a_movingai_scenario(tmp_path):
-    (tmp_path / "room.map").write_text("type octile\nheight 5\nwidth 8\nmap\n........\n.@@@@@@.\n........\n"
-                                       "..@@@@..\n........\n")
+    (tmp_path / "room.map").write_text(
+        "type octile\nheight 5\nwidth 8\nmap\n........\n.@@@@@@.\n........\n..@@@@..\n........\n"
+    )
     # Optimal no-corner-cut lengths by hand: (0,0)->(7,4) must go round both
     # walls through a corner-safe diagonal: 9 straight + 1 diagonal; (0,2)->(7,0)
     # has no usable diagonal past the walls' ends: 9 straight.
-    (tmp_path / "room.scen").write_text("version 1\n0\troom.map\t8\t5\t0\t0\t7\t4\t10.41421356\n"
-                                        "0\troom.map\t8\t5\t0\t2\t7\t0\t9\n")
+    (tmp_path / "room.scen").write_text(
+        "version 1\n0\troom.map\t8\t5\t0\t0\t7\t4\t10.41421356\n0\troom.map\t8\t5\t0\t2\t7\t0\t9\n"
+    )
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(tmp_path / "room.scen"),
-                           "--methods", "astar,wastar:2", "--diagonal", "no-corner-cut", "--heuristic", "octile",
-                           "--out", str(out)], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mmp_astar.cli",
+            "bench",
+            "--dataset",
+            str(tmp_path / "room.scen"),
+            "--methods",
+            "astar,wastar:2",
+            "--diagonal",
+            "no-corner-cut",
+            "--heuristic",
+            "octile",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 0, proc.stderr
     rows = list(csv.DictReader(open(out / "results.csv")))
     astar = [r for r in rows if r["method"] == "astar"]
@@ -146,14 +218,29 @@ def test_bench_values_against_an_independent_solver(tmp_path):
     guide's waypoints and still find valid paths no shorter than optimal."""
     import networkx as nx
     import numpy as np
+
     from mmp_astar.maps import load_maps
 
     data = tmp_path / "data"
     _write_queries(data)
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--methods",
-                           "astar,llm-astar,mmp-astar,wastar:2", "--out", str(out)],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mmp_astar.cli",
+            "bench",
+            "--dataset",
+            str(data),
+            "--methods",
+            "astar,llm-astar,mmp-astar,wastar:2",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     rows = list(csv.DictReader(open(out / "results.csv")))
     by = {(r["qid"], r["method"]): r for r in rows}
@@ -178,22 +265,28 @@ def test_bench_values_against_an_independent_solver(tmp_path):
         for m in ("llm-astar", "mmp-astar"):
             r = by[(qid, m)]
             assert r["valid"] == "True" and float(r["length"]) >= optimal - 1e-6
-            assert int(r["guide_operations"]) > 0      # the coarse guide's work is counted
+            assert int(r["guide_operations"]) > 0  # the coarse guide's work is counted
 
 
 def test_method_sweeps_schedules_and_guide_counts():
-    ms = parse_methods("wastar:1.1:1.5,mmp-astar@0.5:0.7/progress/wp4,mmp-astar/normalised", alpha=0.7,
-                             sweep=False)
-    assert [m.name for m in ms] == ["wastar:1.1", "wastar:1.5", "mmp-astar@0.5/progress/wp4",
-                                    "mmp-astar@0.7/progress/wp4", "mmp-astar@0.7/normalised"]
+    ms = parse_methods("wastar:1.1:1.5,mmp-astar@0.5:0.7/progress/wp4,mmp-astar/normalised", alpha=0.7, sweep=False)
+    assert [m.name for m in ms] == [
+        "wastar:1.1",
+        "wastar:1.5",
+        "mmp-astar@0.5/progress/wp4",
+        "mmp-astar@0.7/progress/wp4",
+        "mmp-astar@0.7/normalised",
+    ]
     assert [m.weight for m in ms[:2]] == [1.1, 1.5]
     assert (ms[2].alpha, ms[2].decay, ms[2].guide_waypoints) == (0.5, "progress", 4)
     assert (ms[4].decay, ms[4].guide_waypoints) == ("normalised", None)
     assert parse_methods("mmp-astar/wpall", alpha=0.7, sweep=False)[0].guide_waypoints == ALL_WAYPOINTS
     # --decay names the schedule of rows that name none, and the name says so.
     d = parse_methods("mmp-astar,mmp-astar@0.9/per-switch", alpha=0.7, sweep=False, decay="progress")
-    assert [(m.name, m.decay) for m in d] == [("mmp-astar@0.7/progress", "progress"),
-                                              ("mmp-astar@0.9/per-switch", "per-switch")]
+    assert [(m.name, m.decay) for m in d] == [
+        ("mmp-astar@0.7/progress", "progress"),
+        ("mmp-astar@0.9/per-switch", "per-switch"),
+    ]
     pareto = parse_methods("", alpha=0.7, sweep=False, pareto=True)
     weights = {m.weight for m in pareto if m.kind == "wastar"}
     assert {1.1, 1.2, 1.5, 2.0, 3.0} <= weights
@@ -211,14 +304,19 @@ def test_pareto_front_by_hand():
     def s(ops, length, storage=50.0):
         return {"overall": {"ops_total_geo": ops, "length_geo": length, "storage_geo": storage}}
 
-    summary = {"astar": s(100.0, 100.0, 100.0), "wastar:1.5": s(40.0, 101.0), "mmp-astar": s(50.0, 101.0, 30.0),
-               "wastar:2": s(30.0, 103.0), "mmp-astar@0.5": s(45.0, 100.5), "llm-only": {"overall": {
-                   "ops_total_geo": None, "length_geo": 99.0, "storage_geo": None}}}
+    summary = {
+        "astar": s(100.0, 100.0, 100.0),
+        "wastar:1.5": s(40.0, 101.0),
+        "mmp-astar": s(50.0, 101.0, 30.0),
+        "wastar:2": s(30.0, 103.0),
+        "mmp-astar@0.5": s(45.0, 100.5),
+        "llm-only": {"overall": {"ops_total_geo": None, "length_geo": 99.0, "storage_geo": None}},
+    }
     dom = pareto.front(summary)
     assert dom["mmp-astar"] == ["wastar:1.5", "mmp-astar@0.5"]  # 40 <= 50 at the same length; 45 and shorter
     assert dom["wastar:1.5"] == [] and dom["wastar:2"] == [] and dom["mmp-astar@0.5"] == []
-    assert dom["astar"] == []                            # the only 100 % path
-    assert "llm-only" not in dom                         # no search, no effort
+    assert dom["astar"] == []  # the only 100 % path
+    assert "llm-only" not in dom  # no search, no effort
     assert pareto.best_wastar_against(summary, "mmp-astar") == "wastar:1.5"
     assert pareto.best_wastar_against(summary, "mmp-astar@0.5") is None
     # By storage mmp-astar (30) is on the front.
@@ -232,11 +330,24 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
     """Every query on one map reuses the map's coarse abstraction; its build work
     is reported per map (column guide_build_operations), beside the per-query work."""
     import numpy as np
+
     import mmp_astar
 
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(dataset_path), "--limit", "20",
-           "--methods", "astar,mmp-astar,mmp-astar@0.7/per-switch/wp1", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "mmp_astar.cli",
+        "bench",
+        "--dataset",
+        str(dataset_path),
+        "--limit",
+        "20",
+        "--methods",
+        "astar,mmp-astar,mmp-astar@0.7/per-switch/wp1",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:
@@ -273,15 +384,35 @@ def test_robustness_table(tmp_path):
     data = tmp_path / "data"
     _write_queries(data)
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--robustness",
-                           "--workers", "2", "--out", str(out)], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mmp_astar.cli",
+            "bench",
+            "--dataset",
+            str(data),
+            "--robustness",
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     table = json.loads((out / "robustness.json").read_text())
     assert len(table) == 3 * 5 * 3
-    assert {(t["kind"], t["rate"]) for t in table} == {(k, r) for k in ("displaced", "deadend", "shuffled")
-                                                      for r in (0.0, 0.25, 0.5, 0.75, 1.0)}
-    at_zero = {t["kind"]: (t["ops_geo"], t["storage_geo"], t["length_geo"]) for t in table
-               if t["rate"] == 0.0 and t["method"] == "llm-astar"}
+    assert {(t["kind"], t["rate"]) for t in table} == {
+        (k, r) for k in ("displaced", "deadend", "shuffled") for r in (0.0, 0.25, 0.5, 0.75, 1.0)
+    }
+    at_zero = {
+        t["kind"]: (t["ops_geo"], t["storage_geo"], t["length_geo"])
+        for t in table
+        if t["rate"] == 0.0 and t["method"] == "llm-astar"
+    }
     assert len(set(at_zero.values())) == 1, at_zero
     assert all(t["valid_ratio"] == 100.0 for t in table)
     assert "| displaced | 0.25 | llm-astar |" in (out / "robustness.md").read_text()
@@ -293,9 +424,14 @@ def test_all_work_shares_the_map_build_among_the_runs_queries_on_it():
         d.update(qid=q, map=mp, guide_build_operations=build)
         return d
 
-    rows = [r("q1", "astar", 100, 0, 0, "m1"), r("q1", "m", 50, 10, 100, "m1"),
-            r("q2", "astar", 100, 0, 0, "m1"), r("q2", "m", 50, 10, 100, "m1"),
-            r("q3", "astar", 100, 0, 0, "m2"), r("q3", "m", 20, 0, 40, "m2")]
+    rows = [
+        r("q1", "astar", 100, 0, 0, "m1"),
+        r("q1", "m", 50, 10, 100, "m1"),
+        r("q2", "astar", 100, 0, 0, "m1"),
+        r("q2", "m", 50, 10, 100, "m1"),
+        r("q3", "astar", 100, 0, 0, "m2"),
+        r("q3", "m", 20, 0, 40, "m2"),
+    ]
     s = summarize(rows)["m"]["overall"]
     # m1's build of 100 is shared by its two queries: 50 + 10 + 50; m2 has one query: 20 + 40.
     assert s["ops_all_geo"] == pytest.approx((110 * 110 * 60) ** (1 / 3))
@@ -308,7 +444,11 @@ def test_bench_out_that_cannot_be_a_folder_is_one_line(tmp_path):
     _write_queries(data)
     (tmp_path / "afile").write_text("mine")
     for out in (tmp_path / "afile", tmp_path / "afile" / "x"):
-        proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--out",
-                               str(out)], capture_output=True, text=True, timeout=60)
+        proc = subprocess.run(
+            [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--out", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert (tmp_path / "afile").read_text() == "mine"

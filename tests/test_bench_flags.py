@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 import mmp_astar
-from mmp_astar.errors import InputError
 from mmp_astar.bench.cluster import check_scheduler_address
+from mmp_astar.errors import InputError
 
 PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
@@ -28,8 +28,13 @@ def mmp(*args, env=None, timeout=90):
     full_env = {k: v for k, v in os.environ.items() if k not in ("MMP_CONFIG", "MMP_DASK_SCHEDULER")}
     full_env.update(env or {})
     full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, env=full_env)
+    return subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=full_env,
+    )
 
 
 @pytest.fixture
@@ -52,13 +57,19 @@ def assert_refused(proc, message, status=2):
 # ------------------------------------------------------------------ item 10: bounded counts
 
 
-@pytest.mark.parametrize("flags, message", [
-    (("--max-concurrency", "99999999999999999999"), "--max-concurrency 99999999999999999999 must be within 1..1024"),
-    (("--max-concurrency", "1025"), "--max-concurrency 1025 must be within 1..1024"),
-    (("--max-concurrency", "0"), "--max-concurrency 0 must be within 1..1024"),
-    (("--workers", "257"), "--workers 257 must be within 1..256 (each Dask worker is a process of about 65 MB)"),
-    (("--workers", "0"), "--workers 0 must be within 1..256 (each Dask worker is a process of about 65 MB)"),
-])
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (
+            ("--max-concurrency", "99999999999999999999"),
+            "--max-concurrency 99999999999999999999 must be within 1..1024",
+        ),
+        (("--max-concurrency", "1025"), "--max-concurrency 1025 must be within 1..1024"),
+        (("--max-concurrency", "0"), "--max-concurrency 0 must be within 1..1024"),
+        (("--workers", "257"), "--workers 257 must be within 1..256 (each Dask worker is a process of about 65 MB)"),
+        (("--workers", "0"), "--workers 0 must be within 1..256 (each Dask worker is a process of about 65 MB)"),
+    ],
+)
 def test_counts_out_of_bounds_are_one_line_and_write_nothing(dataset, tmp_path, flags, message):
     out = tmp_path / "out"
     assert_refused(bench(dataset, out, *flags), message)
@@ -74,14 +85,41 @@ def test_counts_on_their_bounds_run(dataset, tmp_path):
 # ------------------------------------------------------------------ item 11: the address's form
 
 
-ACCEPTED_ADDRESSES = ["tcp://127.0.0.1:8786", "tls://10.0.0.1:1", "tcp://[::1]:65535", "tcp://[fe80::1]:8786",
-                      "tcp://localhost:8786", "tcp://scheduler.example.org.:8786", "tcp://node-1:8786"]
-REFUSED_ADDRESSES = ["foo", "http://127.0.0.1:8786", "tcp://[::1", "tcp://[::1]", "tcp://[::1]8786",
-                     "tcp://[nothost]:8786", "inproc://x", "tcp://127.0.0.1", "tcp://127.0.0.1:0",
-                     "tcp://127.0.0.1:65536", "tcp://127.0.0.1:+80", "tcp://127.0.0.1:８０", "tcp://:8786",
-                     "tcp://::1:8786", "tcp://256.1.1.1:8786", "tcp://1.2.3:8786", "tcp://-bad-.org:8786",
-                     "tcp://a..b:8786", "tcp://host name:8786", "tcp://h:8786/path", "tcp://" + "a" * 64 + ":1",
-                     "TCP://127.0.0.1:8786", "tcp//127.0.0.1:8786", ""]
+ACCEPTED_ADDRESSES = [
+    "tcp://127.0.0.1:8786",
+    "tls://10.0.0.1:1",
+    "tcp://[::1]:65535",
+    "tcp://[fe80::1]:8786",
+    "tcp://localhost:8786",
+    "tcp://scheduler.example.org.:8786",
+    "tcp://node-1:8786",
+]
+REFUSED_ADDRESSES = [
+    "foo",
+    "http://127.0.0.1:8786",
+    "tcp://[::1",
+    "tcp://[::1]",
+    "tcp://[::1]8786",
+    "tcp://[nothost]:8786",
+    "inproc://x",
+    "tcp://127.0.0.1",
+    "tcp://127.0.0.1:0",
+    "tcp://127.0.0.1:65536",
+    "tcp://127.0.0.1:+80",
+    "tcp://127.0.0.1:８０",
+    "tcp://:8786",
+    "tcp://::1:8786",
+    "tcp://256.1.1.1:8786",
+    "tcp://1.2.3:8786",
+    "tcp://-bad-.org:8786",
+    "tcp://a..b:8786",
+    "tcp://host name:8786",
+    "tcp://h:8786/path",
+    "tcp://" + "a" * 64 + ":1",
+    "TCP://127.0.0.1:8786",
+    "tcp//127.0.0.1:8786",
+    "",
+]
 
 
 @pytest.mark.parametrize("address", ACCEPTED_ADDRESSES)
@@ -113,8 +151,15 @@ def test_a_malformed_scheduler_from_the_environment_names_the_variable(dataset, 
 
 
 def test_a_bad_connect_timeout_is_bad_input(dataset, tmp_path):
-    proc = bench(dataset, tmp_path / "out", "--executor", "dask", "--scheduler", "tcp://127.0.0.1:9",
-                 env={"MMP_DASK_CONNECT_TIMEOUT": "inf"})
+    proc = bench(
+        dataset,
+        tmp_path / "out",
+        "--executor",
+        "dask",
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+        env={"MMP_DASK_CONNECT_TIMEOUT": "inf"},
+    )
     assert_refused(proc, "$MMP_DASK_CONNECT_TIMEOUT 'inf' must be seconds, > 0 and at most 3600")
     assert not (tmp_path / "out").exists()
 
@@ -156,16 +201,20 @@ class Peer:
 
 
 @pytest.mark.cluster
-@pytest.mark.parametrize("greeting, reason", [
-    (b"", "no answer within 2 s"),  # hung past 300 s
-    (b"SSH-2.0-OpenSSH_9.2\r\n", "it did not answer as a Dask scheduler"),  # MemoryError: 2.82 EiB, a traceback
-])
+@pytest.mark.parametrize(
+    "greeting, reason",
+    [
+        (b"", "no answer within 2 s"),  # hung past 300 s
+        (b"SSH-2.0-OpenSSH_9.2\r\n", "it did not answer as a Dask scheduler"),  # MemoryError: 2.82 EiB, a traceback
+    ],
+)
 def test_a_peer_that_is_no_scheduler_is_one_line_and_the_run_ends(dataset, tmp_path, greeting, reason):
     pytest.importorskip("distributed")
     out = tmp_path / "out"
     with Peer(greeting) as peer:
-        proc = bench(dataset, out, "--executor", "dask", "--scheduler", peer.address,
-                     env={"MMP_DASK_CONNECT_TIMEOUT": "2"})
+        proc = bench(
+            dataset, out, "--executor", "dask", "--scheduler", peer.address, env={"MMP_DASK_CONNECT_TIMEOUT": "2"}
+        )
     assert peer.accepted >= 1  # it did get as far as the peer
     assert_refused(proc, f"cannot reach the Dask scheduler {peer.address}: {reason}", status=1)
     assert not out.exists()
@@ -176,10 +225,12 @@ def test_a_closed_port_says_connection_refused(dataset, tmp_path):
     pytest.importorskip("distributed")
     with socket.create_server(("127.0.0.1", 0)) as s:
         address = "tcp://127.0.0.1:%d" % s.getsockname()[1]
-    proc = bench(dataset, tmp_path / "out", "--executor", "dask", "--scheduler", address,
-                 env={"MMP_DASK_CONNECT_TIMEOUT": "3"})
-    assert_refused(proc, f"cannot reach the Dask scheduler {address}: no answer within 3 s (connection refused)",
-                   status=1)
+    proc = bench(
+        dataset, tmp_path / "out", "--executor", "dask", "--scheduler", address, env={"MMP_DASK_CONNECT_TIMEOUT": "3"}
+    )
+    assert_refused(
+        proc, f"cannot reach the Dask scheduler {address}: no answer within 3 s (connection refused)", status=1
+    )
 
 
 # ------------------------------------------------------------------ item 8: a query id clash, from the command
@@ -196,21 +247,30 @@ def test_two_files_with_one_query_id_are_refused_before_anything_is_written(tmp_
     (root / "a#0.json").write_text(DEMO.read_text())
     out = tmp_path / "out"
     proc = bench(tmp_path / "ds", out)
-    assert_refused(proc, f"{tmp_path / 'ds'}: g/a#0.json and g/a.json both give query id 'g/a#0'; "
-                         "rename one of the files")
+    assert_refused(
+        proc, f"{tmp_path / 'ds'}: g/a#0.json and g/a.json both give query id 'g/a#0'; rename one of the files"
+    )
     assert not out.exists()
 
 
 # ------------------------------------------------------------------ items 6, 9, 19: method names, from the command
 
 
-@pytest.mark.parametrize("methods, message", [
-    ("wastar:inf", "method 'wastar:inf': the weight inf is not a finite number"),
-    ("wastarXYZ:2", "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-                    "llm-only, llm-vlm-only)"),
-    ("mmp-astar/normalised/progress", "method 'mmp-astar/normalised/progress': two decay schedules "
-                                      "('normalised', 'progress'); name one"),
-])
+@pytest.mark.parametrize(
+    "methods, message",
+    [
+        ("wastar:inf", "method 'wastar:inf': the weight inf is not a finite number"),
+        (
+            "wastarXYZ:2",
+            "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+            "llm-only, llm-vlm-only)",
+        ),
+        (
+            "mmp-astar/normalised/progress",
+            "method 'mmp-astar/normalised/progress': two decay schedules ('normalised', 'progress'); name one",
+        ),
+    ],
+)
 def test_refused_methods_write_nothing(dataset, tmp_path, methods, message):
     out = tmp_path / "out"
     proc = mmp("bench", "--dataset", dataset, "--methods", methods, "--out", out)
@@ -234,8 +294,18 @@ def test_tls_without_tls_settings_says_so_instead_of_blaming_the_peer(dataset, t
     pytest.importorskip("distributed")
     with Peer() as peer:
         address = peer.address.replace("tcp://", "tls://")
-        proc = bench(dataset, tmp_path / "out", "--executor", "dask", "--scheduler", address,
-                     env={"MMP_DASK_CONNECT_TIMEOUT": "2"})
-    assert_refused(proc, f"--scheduler {address}: tls:// needs Dask's client TLS settings "
-                         "(distributed.comm.tls.ca-file and .client.cert), and none are configured")
+        proc = bench(
+            dataset,
+            tmp_path / "out",
+            "--executor",
+            "dask",
+            "--scheduler",
+            address,
+            env={"MMP_DASK_CONNECT_TIMEOUT": "2"},
+        )
+    assert_refused(
+        proc,
+        f"--scheduler {address}: tls:// needs Dask's client TLS settings "
+        "(distributed.comm.tls.ca-file and .client.cert), and none are configured",
+    )
     assert not (tmp_path / "out").exists()

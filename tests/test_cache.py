@@ -9,8 +9,8 @@ import threading
 
 import pytest
 
-from mmp_astar.guidance.cache import ResponseCache, endpoint_identity, request_key
 from mmp_astar.errors import CacheError, CacheMiss, InputError
+from mmp_astar.guidance.cache import ResponseCache, endpoint_identity, request_key
 
 MSGS = [{"role": "user", "content": "Start Point: [1, 1]"}]
 
@@ -21,13 +21,15 @@ URL = "http://127.0.0.1:8000/v1"
 def test_key_is_canonical_and_content_sensitive():
     k = request_key("m", MSGS, {"temperature": 0.0, "max_tokens": 10}, base_url=URL)
     assert len(k) == 64
-    assert k == request_key("m", [dict(reversed(list(MSGS[0].items())))], {"max_tokens": 10, "temperature": 0.0},
-                            base_url=URL)
+    assert k == request_key(
+        "m", [dict(reversed(list(MSGS[0].items())))], {"max_tokens": 10, "temperature": 0.0}, base_url=URL
+    )
     assert k == request_key("m", MSGS, {"temperature": 0.0, "max_tokens": 10, "seed": None}, base_url=URL)
     assert k != request_key("m2", MSGS, {"temperature": 0.0, "max_tokens": 10}, base_url=URL)
     assert k != request_key("m", MSGS, {"temperature": 0.5, "max_tokens": 10}, base_url=URL)
-    assert k != request_key("m", [{"role": "user", "content": "Start Point: [1, 2]"}],
-                            {"temperature": 0.0, "max_tokens": 10}, base_url=URL)
+    assert k != request_key(
+        "m", [{"role": "user", "content": "Start Point: [1, 2]"}], {"temperature": 0.0, "max_tokens": 10}, base_url=URL
+    )
 
 
 def test_key_names_the_endpoint_by_its_normalised_base_url():
@@ -40,9 +42,15 @@ def test_key_names_the_endpoint_by_its_normalised_base_url():
     assert key("https://API.example.com/v1") == key("https://api.example.com:443/v1")
     assert key("http://Example.com/v1") == key("http://example.com:80/v1/")
     # Another endpoint is another key: host, port, scheme, path (path case kept).
-    others = ["http://127.0.0.1:8000/v1", "http://127.0.0.2:8000/v1", "http://127.0.0.1:8001/v1",
-              "https://127.0.0.1:8000/v1", "http://127.0.0.1:8000/v2", "http://127.0.0.1:8000/V1",
-              "http://[::1]:8000/v1"]
+    others = [
+        "http://127.0.0.1:8000/v1",
+        "http://127.0.0.2:8000/v1",
+        "http://127.0.0.1:8001/v1",
+        "https://127.0.0.1:8000/v1",
+        "http://127.0.0.1:8000/v2",
+        "http://127.0.0.1:8000/V1",
+        "http://[::1]:8000/v1",
+    ]
     assert len({key(u) for u in others}) == len(others)
     # Never part of the identity: credentials, query, fragment (a secret may hide there).
     assert endpoint_identity("http://user:sk-secret@Host:8000/v1/?key=sk-secret#frag") == "http://host:8000/v1"
@@ -176,8 +184,9 @@ def _schema_1_file(path):
     conn = sqlite3.connect(path)
     conn.execute("CREATE TABLE mmp_cache_meta (name TEXT PRIMARY KEY, value TEXT)")
     conn.execute("INSERT INTO mmp_cache_meta VALUES ('schema', '1')")
-    conn.execute("CREATE TABLE responses (key TEXT PRIMARY KEY, model TEXT, response TEXT NOT NULL, "
-                 "created REAL NOT NULL)")
+    conn.execute(
+        "CREATE TABLE responses (key TEXT PRIMARY KEY, model TEXT, response TEXT NOT NULL, created REAL NOT NULL)"
+    )
     conn.execute("INSERT INTO responses VALUES ('k', 'm', '{\"choices\": []}', 1.0)")
     conn.commit()
     conn.close()
@@ -204,8 +213,9 @@ def test_a_new_cache_has_the_new_schema(tmp_path):
 
 
 # (file name, the file an unquoted SQLite URI opened instead)
-@pytest.mark.parametrize("name, decoy", [("c#o.sqlite", "c"), ("c?o.sqlite", "c"),
-                                         ("c%41.sqlite", "cA.sqlite"), ("100%.sqlite", None)])
+@pytest.mark.parametrize(
+    "name, decoy", [("c#o.sqlite", "c"), ("c?o.sqlite", "c"), ("c%41.sqlite", "cA.sqlite"), ("100%.sqlite", None)]
+)
 def test_replay_opens_the_exact_file_whatever_its_name(tmp_path, name, decoy):
     with ResponseCache(tmp_path / name, "rw") as cache:
         cache.put("k", {"from": "the named file"})

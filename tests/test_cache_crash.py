@@ -14,8 +14,8 @@ import time
 
 import pytest
 
-from mmp_astar.guidance.cache import ResponseCache
 from mmp_astar.errors import CacheError
+from mmp_astar.guidance.cache import ResponseCache
 
 ctx = multiprocessing.get_context("fork")
 
@@ -138,9 +138,9 @@ def test_corrupt_cache_is_reported_not_overwritten(tmp_path, damage, mode):
     if damage == "truncate_half":
         data = data[: len(data) // 2 + 100]
     elif damage == "zero_page":
-        data[2 * page: 5 * page] = bytes(3 * page)
+        data[2 * page : 5 * page] = bytes(3 * page)
     elif damage == "garbage_page":
-        data[page: 3 * page] = (b"\xde\xad\xbe\xef" * page)[: 2 * page]
+        data[page : 3 * page] = (b"\xde\xad\xbe\xef" * page)[: 2 * page]
     else:
         data[:16] = b"SQLite format 2\x00"
     open(path, "wb").write(bytes(data))

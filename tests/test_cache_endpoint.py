@@ -11,10 +11,11 @@ import sqlite3
 
 import pytest
 
+from mmp_astar.errors import CacheMiss, EndpointError
 from mmp_astar.guidance.cache import ResponseCache
 from mmp_astar.guidance.client import ChatClient, ClientSettings
-from mmp_astar.errors import CacheMiss, EndpointError
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage
+
 from model_server import FakeModelServer, chat_reply
 
 FAST = ClientSettings(connect_timeout_s=2.0, read_timeout_s=2.0, max_retries=0)
@@ -30,9 +31,11 @@ def client(url, cache, model="m"):
 
 def test_one_model_name_on_two_servers_is_two_cache_entries(tmp_path):
     path = tmp_path / "c.sqlite"
-    with FakeModelServer(responder=lambda r: chat_reply("from the 4-bit server")) as q4, \
-            FakeModelServer(responder=lambda r: chat_reply("from the 16-bit server")) as f16, \
-            ResponseCache(path, "rw") as cache:
+    with (
+        FakeModelServer(responder=lambda r: chat_reply("from the 4-bit server")) as q4,
+        FakeModelServer(responder=lambda r: chat_reply("from the 16-bit server")) as f16,
+        ResponseCache(path, "rw") as cache,
+    ):
         assert client(q4.base_url, cache).complete("q").text == "from the 4-bit server"
         other = client(f16.base_url, cache).complete("q")
         # Before: the 4-bit server's reply, from the cache, and f16 was never asked.
@@ -48,8 +51,9 @@ def test_one_model_name_on_two_servers_is_two_cache_entries(tmp_path):
         stage = make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=str(path)))
         assert stage.client.complete("q").text == text
     with pytest.raises(CacheMiss):
-        make_llm_stage("replay:custom:m", Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(path))
-                       ).client.complete("q")
+        make_llm_stage(
+            "replay:custom:m", Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(path))
+        ).client.complete("q")
 
 
 def test_replay_of_a_preset_provider_builds_the_live_key(tmp_path, wall_scene):
@@ -60,8 +64,7 @@ def test_replay_of_a_preset_provider_builds_the_live_key(tmp_path, wall_scene):
         live = make_llm_stage("vllm:m", Endpoint(base_url=server.base_url, cache_path=path))
         first = live.propose(wall_scene, START, GOAL)
         url = server.base_url
-    replayed = make_llm_stage("replay:vllm:m", Endpoint(base_url=url, cache_path=path)).propose(
-        wall_scene, START, GOAL)
+    replayed = make_llm_stage("replay:vllm:m", Endpoint(base_url=url, cache_path=path)).propose(wall_scene, START, GOAL)
     assert replayed.waypoints == first.waypoints and replayed.usage["cached"] is True
     with pytest.raises(CacheMiss):  # the preset's URL, http://127.0.0.1:8000/v1: not where it was recorded
         make_llm_stage("replay:vllm:m", Endpoint(cache_path=path)).propose(wall_scene, START, GOAL)
@@ -90,8 +93,10 @@ def test_driver_and_worker_build_the_same_keys(tmp_path, wall_scene):
 
 
 def test_a_reply_the_cache_cannot_store_is_used_and_said_so(tmp_path, caplog):
-    with FakeModelServer(responder=lambda r: chat_reply("Generated Path: [[1, 1], [2, 2]]" + " " * 20000)) as server, \
-            ResponseCache(tmp_path / "full.sqlite", "rw") as cache:
+    with (
+        FakeModelServer(responder=lambda r: chat_reply("Generated Path: [[1, 1], [2, 2]]" + " " * 20000)) as server,
+        ResponseCache(tmp_path / "full.sqlite", "rw") as cache,
+    ):
         conn = cache._connection()
         # A real SQLITE_FULL: SQLite may not grow the file past its present size.
         conn.execute(f"PRAGMA max_page_count = {conn.execute('PRAGMA page_count').fetchone()[0]}")
@@ -108,11 +113,14 @@ def test_a_reply_the_cache_cannot_store_is_used_and_said_so(tmp_path, caplog):
 # ----------------------------------------------------------------- item 22: a damaged cached reply
 
 
-@pytest.mark.parametrize("damage, problem", [
-    ({"result": "ok"}, "has no choices[0].message"),
-    ({"choices": []}, "has no choices[0].message"),
-    ({"choices": [{"message": {"content": 42}}]}, "has non-text content"),
-])
+@pytest.mark.parametrize(
+    "damage, problem",
+    [
+        ({"result": "ok"}, "has no choices[0].message"),
+        ({"choices": []}, "has no choices[0].message"),
+        ({"choices": [{"message": {"content": 42}}]}, "has non-text content"),
+    ],
+)
 @pytest.mark.parametrize("mode", ["rw", "replay"])
 def test_a_damaged_cached_reply_names_the_cache_entry_not_the_server(tmp_path, damage, problem, mode):
     path = tmp_path / "c.sqlite"
@@ -129,6 +137,7 @@ def test_a_damaged_cached_reply_names_the_cache_entry_not_the_server(tmp_path, d
                 client(server.base_url, cache).complete("q")
         assert len(server.chat_requests) == 1  # the cache answered; the server was not asked again
         msg = str(err.value)
-    assert msg == (f"cached reply {key[:16]}... in {path} {problem} "
-                   "(the cache entry is damaged; delete it or use another cache)")
+    assert msg == (
+        f"cached reply {key[:16]}... in {path} {problem} (the cache entry is damaged; delete it or use another cache)"
+    )
     assert "127.0.0.1" not in msg

@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 
 import mmp_astar
+
 from model_server import FakeModelServer, chat_reply
 
 REPO = Path(__file__).resolve().parents[1]
@@ -29,13 +30,17 @@ REPLY = "Generated Path: [[14, 12], [40, 10]]"
 def mmp(*args, timeout=60):
     env = {k: v for k, v in os.environ.items() if k != "MMP_CONFIG"}
     env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
 
 
 def plan(url, cache, llm="custom:m"):
-    return mmp("plan", "--map", DEMO, "--llm", llm, "--llm-base-url", url, "--vlm", "none",
-               "--cache", cache, "--json")
+    return mmp("plan", "--map", DEMO, "--llm", llm, "--llm-base-url", url, "--vlm", "none", "--cache", cache, "--json")
 
 
 def _run(*cmd):
@@ -117,8 +122,23 @@ def test_replay_from_a_cache_on_read_only_media(tmp_path):
         assert json.loads(again.stdout)["waypoints"] == json.loads(first.stdout)["waypoints"]
         assert sorted(p.name for p in media.iterdir()) == ["cache.sqlite"]
         # A request it never recorded is still a miss, named as one.
-        miss = mmp("plan", "--map", DEMO, "--start", "5,5", "--goal", "90,50", "--llm", "replay:custom:m",
-                   "--llm-base-url", url, "--vlm", "none", "--cache", media / "cache.sqlite")
+        miss = mmp(
+            "plan",
+            "--map",
+            DEMO,
+            "--start",
+            "5,5",
+            "--goal",
+            "90,50",
+            "--llm",
+            "replay:custom:m",
+            "--llm-base-url",
+            url,
+            "--vlm",
+            "none",
+            "--cache",
+            media / "cache.sqlite",
+        )
         assert miss.returncode == 1 and "is not in replay cache" in miss.stderr, miss.stderr
 
 
@@ -127,6 +147,7 @@ def test_replay_from_a_cache_on_read_only_media(tmp_path):
 
 def test_a_full_disk_keeps_the_paid_reply_and_warns_in_one_line(tmp_path):
     with tiny_disk(tmp_path / "disk") as disk:
+
         def reply_once_the_disk_is_full(request):
             fill(disk)  # mmp has opened its cache by now; storing this reply must fail
             return chat_reply(REPLY)
@@ -160,8 +181,8 @@ def test_read_only_media_with_an_unmerged_log_is_refused_not_half_read(tmp_path)
     import shutil
     import sqlite3
 
-    from mmp_astar.guidance.cache import ResponseCache
     from mmp_astar.errors import CacheError
+    from mmp_astar.guidance.cache import ResponseCache
 
     live, folder = tmp_path / "live", tmp_path / "media"
     live.mkdir()
@@ -179,6 +200,8 @@ def test_read_only_media_with_an_unmerged_log_is_refused_not_half_read(tmp_path)
     with read_only_view(folder) as media:
         with pytest.raises(CacheError) as err:
             ResponseCache(media / "cache.sqlite", "replay")
-    assert str(err.value) == (f"replay cache {media / 'cache.sqlite'} is on read-only media with an unmerged "
-                              f"write-ahead log ({media / 'cache.sqlite-wal'}): copy both files to writable "
-                              "media and replay from there")
+    assert str(err.value) == (
+        f"replay cache {media / 'cache.sqlite'} is on read-only media with an unmerged "
+        f"write-ahead log ({media / 'cache.sqlite-wal'}): copy both files to writable "
+        "media and replay from there"
+    )

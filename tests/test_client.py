@@ -12,8 +12,6 @@ import time
 import pytest
 from PIL import Image
 
-from mmp_astar.guidance.cache import ResponseCache
-from mmp_astar.guidance.client import PRESETS, ChatClient, ClientSettings, _retry_after_s, parse_model_spec
 from mmp_astar.errors import (
     AuthError,
     CacheMiss,
@@ -23,12 +21,21 @@ from mmp_astar.errors import (
     InputError,
     ModelOutputError,
 )
+from mmp_astar.guidance.cache import ResponseCache
+from mmp_astar.guidance.client import PRESETS, ChatClient, ClientSettings, _retry_after_s, parse_model_spec
 from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection
+
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 
 CANARY = "sk-canary-7f3a9c1e-DO-NOT-LEAK"
-FAST = ClientSettings(connect_timeout_s=2.0, read_timeout_s=2.0, max_retries=3,
-                      backoff_base_s=0.01, backoff_max_s=0.05, max_retry_time_s=5.0)
+FAST = ClientSettings(
+    connect_timeout_s=2.0,
+    read_timeout_s=2.0,
+    max_retries=3,
+    backoff_base_s=0.01,
+    backoff_max_s=0.05,
+    max_retry_time_s=5.0,
+)
 
 
 def png(color=(255, 255, 255), size=(8, 6)) -> bytes:
@@ -46,8 +53,14 @@ def server():
 def make_client(server, monkeypatch, settings=FAST, **kw):
     monkeypatch.setenv("MMP_TEST_KEY", CANARY)
     waits = []
-    client = ChatClient(base_url=server.base_url, model="fake-model", api_key_env="MMP_TEST_KEY",
-                        settings=settings, sleep=waits.append, **kw)
+    client = ChatClient(
+        base_url=server.base_url,
+        model="fake-model",
+        api_key_env="MMP_TEST_KEY",
+        settings=settings,
+        sleep=waits.append,
+        **kw,
+    )
     return client, waits
 
 
@@ -66,8 +79,17 @@ def test_parse_model_spec():
 
 
 def test_presets(monkeypatch):
-    assert set(PRESETS) == {"openai", "deepseek", "together", "groq", "openrouter", "gemini",
-                            "ollama", "vllm", "llamacpp"}
+    assert set(PRESETS) == {
+        "openai",
+        "deepseek",
+        "together",
+        "groq",
+        "openrouter",
+        "gemini",
+        "ollama",
+        "vllm",
+        "llamacpp",
+    }
     for name in ("ollama", "vllm", "llamacpp"):
         assert PRESETS[name].base_url.startswith("http://127.0.0.1:")
         client = ChatClient.from_spec(f"{name}:m")  # no key needed
@@ -106,10 +128,16 @@ def test_success_request_shape(server, monkeypatch):
     # A proxy in the environment must not capture loopback traffic.
     monkeypatch.setenv("HTTP_PROXY", "http://127.0.0.1:9")
     monkeypatch.setenv("http_proxy", "http://127.0.0.1:9")
-    server.push(chat_reply("Thought: go around.\nGenerated Path: [[1, 1], [5, 2], [9, 9]]",
-                           prompt_tokens=120, completion_tokens=30))
-    client, waits = make_client(server, monkeypatch, settings=ClientSettings(
-        temperature=0.2, top_p=0.9, max_tokens=256, seed=7, read_timeout_s=2))
+    server.push(
+        chat_reply(
+            "Thought: go around.\nGenerated Path: [[1, 1], [5, 2], [9, 9]]", prompt_tokens=120, completion_tokens=30
+        )
+    )
+    client, waits = make_client(
+        server,
+        monkeypatch,
+        settings=ClientSettings(temperature=0.2, top_p=0.9, max_tokens=256, seed=7, read_timeout_s=2),
+    )
     result = client.complete("Start Point: [1, 1]", system="You plan paths.")
     req = server.chat_requests[0]
     assert req.path == "/v1/chat/completions"
@@ -117,9 +145,14 @@ def test_success_request_shape(server, monkeypatch):
     assert req.headers["Content-Type"] == "application/json"
     assert req.json == {
         "model": "fake-model",
-        "messages": [{"role": "system", "content": "You plan paths."},
-                     {"role": "user", "content": "Start Point: [1, 1]"}],
-        "temperature": 0.2, "top_p": 0.9, "max_tokens": 256, "seed": 7,
+        "messages": [
+            {"role": "system", "content": "You plan paths."},
+            {"role": "user", "content": "Start Point: [1, 1]"},
+        ],
+        "temperature": 0.2,
+        "top_p": 0.9,
+        "max_tokens": 256,
+        "seed": 7,
     }
     assert result.attempts == 1 and not result.cached and waits == []
     assert (result.usage.prompt_tokens, result.usage.completion_tokens, result.usage.total_tokens) == (120, 30, 150)
@@ -137,19 +170,24 @@ def test_no_key_no_authorization_header(server):
 
 
 def test_prose_around_answer_and_malformed_content(server, monkeypatch):
-    server.push(chat_reply("Let me think.\n```\nGenerated Path: [(2, 2), (7.6, 3.2)]\n```\nDone!"),
-                chat_reply("I am not able to help with that."))
+    server.push(
+        chat_reply("Let me think.\n```\nGenerated Path: [(2, 2), (7.6, 3.2)]\n```\nDone!"),
+        chat_reply("I am not able to help with that."),
+    )
     client, _ = make_client(server, monkeypatch)
     assert parse_llm_waypoints(client.complete("q").text).points == [(2, 2), (8, 3)]
     with pytest.raises(ModelOutputError):
         parse_llm_waypoints(client.complete("q").text)
 
 
-@pytest.mark.parametrize("reply", [
-    Reply(200, "<html>not json</html>"),
-    Reply(200, {"object": "chat.completion", "choices": []}),
-    Reply(200, {"choices": [{"message": {"content": 42}}]}),
-])
+@pytest.mark.parametrize(
+    "reply",
+    [
+        Reply(200, "<html>not json</html>"),
+        Reply(200, {"object": "chat.completion", "choices": []}),
+        Reply(200, {"choices": [{"message": {"content": 42}}]}),
+    ],
+)
 def test_malformed_body_is_endpoint_error(server, monkeypatch, reply):
     server.push(reply)
     client, waits = make_client(server, monkeypatch)
@@ -160,10 +198,16 @@ def test_malformed_body_is_endpoint_error(server, monkeypatch, reply):
 
 
 def test_429_honours_retry_after(server, monkeypatch):
-    server.push(Reply(429, {"error": {"message": "rate limited"}}, {"Retry-After": "3"}),
-                chat_reply("Generated Path: [[1, 1]]"))
-    client, waits = make_client(server, monkeypatch, settings=ClientSettings(
-        max_retries=2, backoff_base_s=0.01, backoff_max_s=0.05, max_retry_time_s=10, read_timeout_s=2))
+    server.push(
+        Reply(429, {"error": {"message": "rate limited"}}, {"Retry-After": "3"}), chat_reply("Generated Path: [[1, 1]]")
+    )
+    client, waits = make_client(
+        server,
+        monkeypatch,
+        settings=ClientSettings(
+            max_retries=2, backoff_base_s=0.01, backoff_max_s=0.05, max_retry_time_s=10, read_timeout_s=2
+        ),
+    )
     result = client.complete("q")
     assert waits == [3.0]  # the server's value, not the (much smaller) backoff
     assert result.attempts == 2 and len(server.chat_requests) == 2
@@ -179,8 +223,11 @@ def test_retry_after_beyond_budget_gives_up(server, monkeypatch):
 
 
 def test_500_then_success_with_backoff(server, monkeypatch):
-    server.push(Reply(500, {"error": {"message": "boom"}}), Reply(502, "bad gateway"),
-                chat_reply("Generated Path: [[3, 3], [4, 4]]"))
+    server.push(
+        Reply(500, {"error": {"message": "boom"}}),
+        Reply(502, "bad gateway"),
+        chat_reply("Generated Path: [[3, 3], [4, 4]]"),
+    )
     client, waits = make_client(server, monkeypatch)
     result = client.complete("q")
     assert result.attempts == 3
@@ -209,8 +256,11 @@ def test_read_timeout(server, monkeypatch):
     assert info.value.retryable
     # with one retry the hang is survived
     server.push(Reply(delay_s=1.5, body=chat_reply("late").body), chat_reply("Generated Path: [[1, 2]]"))
-    client2, waits = make_client(server, monkeypatch, settings=ClientSettings(
-        read_timeout_s=0.2, max_retries=1, backoff_base_s=0.01, backoff_max_s=0.01))
+    client2, waits = make_client(
+        server,
+        monkeypatch,
+        settings=ClientSettings(read_timeout_s=0.2, max_retries=1, backoff_base_s=0.01, backoff_max_s=0.01),
+    )
     assert client2.complete("q").text == "Generated Path: [[1, 2]]"
     assert len(waits) == 1 and len(server.chat_requests) == 3
 
@@ -218,8 +268,12 @@ def test_read_timeout(server, monkeypatch):
 def test_connection_refused_is_retryable_error(monkeypatch):
     with FakeModelServer() as s:
         url = s.base_url  # a port that is free once the server stops
-    client = ChatClient(base_url=url, model="m", settings=ClientSettings(
-        max_retries=1, backoff_base_s=0.01, backoff_max_s=0.01, connect_timeout_s=1), sleep=lambda s: None)
+    client = ChatClient(
+        base_url=url,
+        model="m",
+        settings=ClientSettings(max_retries=1, backoff_base_s=0.01, backoff_max_s=0.01, connect_timeout_s=1),
+        sleep=lambda s: None,
+    )
     with pytest.raises(EndpointError) as info:
         client.complete("q")
     assert info.value.retryable and info.value.status is None
@@ -312,9 +366,11 @@ def test_vlm_request_images_and_schema(server, monkeypatch):
 
 
 def test_vlm_falls_back_without_response_format(server, monkeypatch):
-    server.push(Reply(400, {"error": {"message": "response_format json_schema is not supported"}}),
-                chat_reply('Sure: {"selected-waypoints": [1, 3]}'),
-                chat_reply('{"selected_waypoints": []}'))
+    server.push(
+        Reply(400, {"error": {"message": "response_format json_schema is not supported"}}),
+        chat_reply('Sure: {"selected-waypoints": [1, 3]}'),
+        chat_reply('{"selected_waypoints": []}'),
+    )
     client, _ = make_client(server, monkeypatch)
     result = client.vlm_select("Pick.", png(), png())
     assert not result.response_format
@@ -363,8 +419,9 @@ def test_canary_key_never_leaks(monkeypatch, tmp_path, caplog):
         return Reply(401, {"error": {"message": f"invalid key {req.headers.get('Authorization')}"}})
 
     messages = []
-    with FakeModelServer([Reply(500, {"error": {"message": "oops"}}),
-                          chat_reply("Generated Path: [[1, 1]]")], responder=echo_auth) as server:
+    with FakeModelServer(
+        [Reply(500, {"error": {"message": "oops"}}), chat_reply("Generated Path: [[1, 1]]")], responder=echo_auth
+    ) as server:
         with ResponseCache(path, "rw") as cache:
             client, _ = make_client(server, monkeypatch, cache=cache)
             result = client.complete("q")  # 500 (logged retry) then success, cached

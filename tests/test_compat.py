@@ -24,8 +24,12 @@ SQRT2 = math.sqrt(2)
 
 
 def write_map(tmp_path, name, width, height, horizontal=(), vertical=(), start=None, goal=None):
-    doc = {"range_x": [0, width], "range_y": [0, height], "horizontal_barriers": [list(b) for b in horizontal],
-           "vertical_barriers": [list(b) for b in vertical]}
+    doc = {
+        "range_x": [0, width],
+        "range_y": [0, height],
+        "horizontal_barriers": [list(b) for b in horizontal],
+        "vertical_barriers": [list(b) for b in vertical],
+    }
     if start is not None:
         doc.update(start=list(start), goal=list(goal))
     path = tmp_path / f"{name}.json"
@@ -49,7 +53,9 @@ def test_rule1_point_barrier_is_absent(tmp_path, barrier):
     assert default.occupancy[1, 2] and not compat.occupancy[1, 2]
     # The file's barrier lists are kept as given (the text an LLM reads).
     assert (compat.horizontal_barriers, compat.vertical_barriers) == (
-        default.horizontal_barriers, default.vertical_barriers)
+        default.horizontal_barriers,
+        default.vertical_barriers,
+    )
     assert (default.compat, compat.compat) == ("off", "llm-astar")
 
     # Default: pop (1, 1), generate its 8 neighbours (storage 1 + 8), all blocked.
@@ -209,15 +215,18 @@ def test_batch_equals_single_in_compat_mode(tmp_path):
     for (s, g, ws), b in zip(queries, batch):
         one = mmp_astar.search(scene, s, g, waypoints=ws, compat="llm-astar")
         assert (b.operations, b.storage, b.waypoints, b.dropped_waypoints) == (
-            one.operations, one.storage, one.waypoints, one.dropped_waypoints)
+            one.operations,
+            one.storage,
+            one.waypoints,
+            one.dropped_waypoints,
+        )
 
 
 # ---------------------------------------------------------------- the flags, and the mode in every output
 
 
 def run_mmp(*args):
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True,
-                          timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True, timeout=120)
     return proc.returncode, proc.stdout, proc.stderr
 
 
@@ -249,12 +258,19 @@ def test_mmp_plan_compat_flag(tmp_path):
     assert on["waypoints"] == [[4, 2], [2, 3], [3, 1]]
     # An empty --waypoints is LLM-A* with nothing left: f = g + 2h; no flag is A*.
     corner = corner_map(tmp_path)
-    empty = subprocess.run([binary, "--map", corner, "--waypoints", "1,1", "--compat", "llm-astar"],
-                           capture_output=True, text=True, timeout=60)
+    empty = subprocess.run(
+        [binary, "--map", corner, "--waypoints", "1,1", "--compat", "llm-astar"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     doc = json.loads(empty.stdout)
     assert (doc["storage"], doc["dropped_waypoints"]) == (14, [[1, 1]])
-    astar = json.loads(subprocess.run([binary, "--map", corner, "--compat", "llm-astar"], capture_output=True,
-                                      text=True, timeout=60).stdout)
+    astar = json.loads(
+        subprocess.run(
+            [binary, "--map", corner, "--compat", "llm-astar"], capture_output=True, text=True, timeout=60
+        ).stdout
+    )
     assert astar["storage"] == 12
     bad = subprocess.run([binary, "--map", path, "--compat", "LLM-A*"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "compat mode 'LLM-A*'" in bad.stderr
@@ -270,8 +286,18 @@ def test_mmp_plan_cli_compat_json(tmp_path):
     doc = json.loads(out)
     assert doc["compat"] == "llm-astar" and (doc["found"], doc["operations"], doc["storage"]) == (True, 3, 12)
     # LLM-A* with a waypoint the filter drops: the goal stays the target.
-    rc, out, err = run_mmp("plan", "--map", end_cell_map(tmp_path), "--method", "llm-astar", "--waypoints", "2,3",
-                           "--compat", "llm-astar", "--json")
+    rc, out, err = run_mmp(
+        "plan",
+        "--map",
+        end_cell_map(tmp_path),
+        "--method",
+        "llm-astar",
+        "--waypoints",
+        "2,3",
+        "--compat",
+        "llm-astar",
+        "--json",
+    )
     doc = json.loads(out)
     assert rc == 0 and doc["waypoints"] == [[4, 2], [2, 3], [3, 1]] and doc["operations"] == 3
 
@@ -282,8 +308,9 @@ def test_mmp_bench_records_the_mode(tmp_path):
     write_map(folder, "query_0", 5, 3, horizontal=[[1, 2, 2]], start=(1, 1), goal=(3, 1))
     for mode in ("off", "llm-astar"):
         out = tmp_path / f"out-{mode}"
-        rc, _, err = run_mmp("bench", "--dataset", str(tmp_path / "data"), "--methods", "astar", "--compat", mode,
-                             "--out", str(out))
+        rc, _, err = run_mmp(
+            "bench", "--dataset", str(tmp_path / "data"), "--methods", "astar", "--compat", mode, "--out", str(out)
+        )
         assert rc == 0, err
         import csv
 
@@ -314,8 +341,12 @@ def fixed_waypoints(rng, env, start, goal):
             out.append(rng.choice(ends))
         elif kind < 0.85:
             edge = rng.choice([(1, None), (width - 2, None), (None, 1), (None, height - 2)])
-            out.append((edge[0] if edge[0] is not None else rng.randint(2, width - 3),
-                        edge[1] if edge[1] is not None else rng.randint(2, height - 3)))
+            out.append(
+                (
+                    edge[0] if edge[0] is not None else rng.randint(2, width - 3),
+                    edge[1] if edge[1] is not None else rng.randint(2, height - 3),
+                )
+            )
         elif kind < 0.9 and points:
             out.append(rng.choice(points))
         else:
@@ -341,7 +372,11 @@ def test_llm_astar_dataset_in_compat_mode_matches_the_reference(dataset_path, da
             ref = reference_search(blocked, q.start, q.goal)
             got = mmp_astar.search(scene, q.start, q.goal, compat="llm-astar")
             assert (got.operations, got.storage, got.length, got.path) == (
-                ref["operations"], ref["storage"], ref["length"], ref["path"]), (scene.name, q)
+                ref["operations"],
+                ref["storage"],
+                ref["length"],
+                ref["path"],
+            ), (scene.name, q)
             base = mmp_astar.search(plain, q.start, q.goal)
             seen["zero_length_matters"] += (base.operations, base.storage) != (got.operations, got.storage)
             compared += 1
@@ -350,7 +385,11 @@ def test_llm_astar_dataset_in_compat_mode_matches_the_reference(dataset_path, da
                 ref = reference_search(blocked, q.start, q.goal, targets, alpha, compat=True)
                 got = mmp_astar.search(scene, q.start, q.goal, waypoints=nodes, alpha=alpha, compat="llm-astar")
                 assert (got.operations, got.storage, got.length, got.path) == (
-                    ref["operations"], ref["storage"], ref["length"], ref["path"]), (scene.name, q, nodes, alpha)
+                    ref["operations"],
+                    ref["storage"],
+                    ref["length"],
+                    ref["path"],
+                ), (scene.name, q, nodes, alpha)
                 assert got.waypoints == targets
                 assert [(s.operation, s.expanded, s.reached) for s in got.switches] == ref["switches"]
                 compared += 1

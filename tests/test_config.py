@@ -34,25 +34,28 @@ def test_precedence(tmp_path, monkeypatch):
     monkeypatch.delenv("MMP_CACHE", raising=False)
     a = _args(alpha=0.9)
     config.resolve(a, conf)
-    assert a.alpha == 0.9          # flag
-    assert a.vlm == "clearance"    # environment over file
-    assert a.llm == "none"         # file
-    assert a.prompt == "cot"       # file
-    assert a.cache is None         # built-in default
+    assert a.alpha == 0.9  # flag
+    assert a.vlm == "clearance"  # environment over file
+    assert a.llm == "none"  # file
+    assert a.prompt == "cot"  # file
+    assert a.cache is None  # built-in default
     b = _args()
     config.resolve(b, config.load(None))
     assert (b.llm, b.vlm, b.prompt) == ("coarse", "clearance", "standard")
 
 
-@pytest.mark.parametrize("text, needle", [
-    ("[defaults]\nllm = ", "invalid TOML"),
-    ("[defaults]\nspeed = 3\n", "unknown setting"),
-    ("[defaults]\nalpha = \"fast\"\n", "float"),
-    ("[defaults]\nprompt = \"poem\"\n", "prompt"),
-    ("[providers.lab]\nbase_url = \"http://127.0.0.1:1/v1\"\napi_key = \"sk-123\"\n", "never go in files"),
-    ("[providers.lab]\napi_key_env = \"X\"\n", "base_url"),
-    ("[other]\nx = 1\n", "unknown section"),
-])
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        ("[defaults]\nllm = ", "invalid TOML"),
+        ("[defaults]\nspeed = 3\n", "unknown setting"),
+        ('[defaults]\nalpha = "fast"\n', "float"),
+        ('[defaults]\nprompt = "poem"\n', "prompt"),
+        ('[providers.lab]\nbase_url = "http://127.0.0.1:1/v1"\napi_key = "sk-123"\n', "never go in files"),
+        ('[providers.lab]\napi_key_env = "X"\n', "base_url"),
+        ("[other]\nx = 1\n", "unknown section"),
+    ],
+)
 def test_bad_config_is_a_clear_error(tmp_path, text, needle):
     cfg = tmp_path / "c.toml"
     cfg.write_text(text)
@@ -69,10 +72,17 @@ def test_bad_environment_value(monkeypatch):
 def test_provider_from_config_reaches_its_endpoint(tmp_path):
     with FakeModelServer(responder=lambda req: chat_reply("Generated Path: [[14, 12], [40, 10]]")) as server:
         cfg = tmp_path / "c.toml"
-        cfg.write_text(f'[defaults]\nllm = "lab:tiny"\nvlm = "none"\n\n[providers.lab]\nbase_url = "{server.base_url}"\n')
+        cfg.write_text(
+            f'[defaults]\nllm = "lab:tiny"\nvlm = "none"\n\n[providers.lab]\nbase_url = "{server.base_url}"\n'
+        )
         env = {k: v for k, v in os.environ.items() if not k.startswith("MMP_")}
-        proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "--config", str(cfg), "plan", "--map",
-                               str(DEMO), "--json"], capture_output=True, text=True, env=env, timeout=60)
+        proc = subprocess.run(
+            [sys.executable, "-m", "mmp_astar.cli", "--config", str(cfg), "plan", "--map", str(DEMO), "--json"],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=60,
+        )
         assert proc.returncode == 0, proc.stderr
         assert len(server.chat_requests) == 1
         assert server.chat_requests[0].json["model"] == "tiny"
@@ -81,6 +91,10 @@ def test_provider_from_config_reaches_its_endpoint(tmp_path):
 
 
 def test_missing_config_file_named_in_error(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", "--config", str(tmp_path / "nope.toml"), "plan",
-                           "--demo"], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", "--config", str(tmp_path / "nope.toml"), "plan", "--demo"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and "nope.toml" in proc.stderr and "not found" in proc.stderr

@@ -1,8 +1,8 @@
 """The dataset generator (mmp gen): complexity, scale and irregular sets."""
 
 import json
-import os
 import math
+import os
 import statistics
 from collections import deque
 from pathlib import Path
@@ -78,9 +78,9 @@ def _barrier_occupancy(scene) -> np.ndarray:
     occ = np.zeros((scene.height, scene.width), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     for y, x0, x1 in scene.horizontal_barriers:
-        occ[y, x0:x1 + 1] = True
+        occ[y, x0 : x1 + 1] = True
     for x, y0, y1 in scene.vertical_barriers:
-        occ[y0:y1 + 1, x] = True
+        occ[y0 : y1 + 1, x] = True
     return occ
 
 
@@ -149,8 +149,9 @@ def test_files_load_and_manifest(which, request):
     if which == "scale":
         assert [tuple(g["size"]) for g in manifest["groups"]] == list(D.SCALE_SIZES)
     else:
-        assert all(g["size"] == [60, 100] and g["range_x"] == [0, 101] and g["range_y"] == [0, 61]
-                   for g in manifest["groups"])
+        assert all(
+            g["size"] == [60, 100] and g["range_x"] == [0, 101] and g["range_y"] == [0, 61] for g in manifest["groups"]
+        )
 
 
 # ------------------------------------------------------------------ complexity levels
@@ -160,7 +161,7 @@ def test_files_load_and_manifest(which, request):
 def test_levels_are_nested_and_differ_by_2_or_3_clusters(seed):
     layouts = D.complexity_layouts(seed)
     assert len(layouts) == 5
-    counts = [len(l.clusters) for l in layouts]
+    counts = [len(layout.clusters) for layout in layouts]
     assert counts[-1] in (12, 13), counts
     assert counts[0] >= 3
     for lo, hi in zip(layouts, layouts[1:]):
@@ -193,7 +194,7 @@ def test_walls_one_cell_thick_and_free_space_connected(seed):
         # walls that do not share a cell keep at least CLEARANCE - 1 free cells between them
         segs = lay.border() + lay.segments
         for i, a in enumerate(segs):
-            for b in segs[i + 1:]:
+            for b in segs[i + 1 :]:
                 d = D.segment_distance(a, b)
                 assert d == 0 or d >= D.CLEARANCE
 
@@ -234,7 +235,7 @@ def test_pairs_satisfy_their_rules(which, request):
 def test_levels_share_their_queries(complexity, irregular):
     for root, _ in (complexity, irregular):
         lists = [[s.queries[0] for s in _scenes(root, f"level_{n}")] for n in range(1, 6)]
-        assert all(l == lists[0] for l in lists)
+        assert all(one == lists[0] for one in lists)
 
 
 def test_sample_pairs_refuses_a_map_without_pairs():
@@ -301,20 +302,23 @@ def test_scale_pairs_are_the_same_queries(scale):
     base_pairs = groups[1]  # 60 x 100 is the base map itself (factor 1)
     assert manifest["groups"][1]["factor"] == 1.0
     for (rows, cols), pairs in zip(D.SCALE_SIZES, groups):
-        want = [(D.scale_point(s, base, cols, rows), D.scale_point(g, base, cols, rows))
-                for s, g in base_pairs]
+        want = [(D.scale_point(s, base, cols, rows), D.scale_point(g, base, cols, rows)) for s, g in base_pairs]
         assert pairs == want
 
 
 def _hand_layout():
     """Odd coordinates, a T, an L corner, ends on the border, a closed room."""
     S = D.Segment
-    return D.Layout(101, 61, [
-        D.Cluster("wall", (S("v", 37, 0, 33), S("h", 33, 37, 55))),         # border wall with a hook
-        D.Cluster("T", (S("h", 47, 11, 29), S("v", 19, 47, 61))),           # T standing on the bottom border
-        D.Cluster("room", (S("v", 81, 0, 15), S("h", 15, 81, 101))),        # closes a room in a corner
-        D.Cluster("L", (S("h", 25, 63, 73), S("v", 63, 25, 44))),
-    ])
+    return D.Layout(
+        101,
+        61,
+        [
+            D.Cluster("wall", (S("v", 37, 0, 33), S("h", 33, 37, 55))),  # border wall with a hook
+            D.Cluster("T", (S("h", 47, 11, 29), S("v", 19, 47, 61))),  # T standing on the bottom border
+            D.Cluster("room", (S("v", 81, 0, 15), S("h", 15, 81, 101))),  # closes a room in a corner
+            D.Cluster("L", (S("h", 25, 63, 73), S("v", 63, 25, 44))),
+        ],
+    )
 
 
 @pytest.mark.parametrize("size", [(61, 101), (47, 83), (122, 202), (150, 250), (300, 500)])
@@ -357,7 +361,7 @@ def test_irregular_obstacles_in_open_space(irregular):
         h, w = walls.shape
         near = np.zeros_like(walls)  # cells within Chebyshev distance 3 of a wall or the border
         for y, x in np.argwhere(walls):
-            near[max(y - 3, 0):y + 4, max(x - 3, 0):x + 4] = True
+            near[max(y - 3, 0) : y + 4, max(x - 3, 0) : x + 4] = True
         for o in obs:
             assert o.cells
             assert not any(near[y, x] for x, y in o.cells)
@@ -399,15 +403,32 @@ def test_force_in_a_project_folder_replaces_only_what_gen_writes(tmp_path):
     (project / "level_1").mkdir()
     (project / "level_1" / "my_notes.txt").write_text("mine\n")
     env = dict(os.environ, PYTHONPATH=str(Path(D.__file__).resolve().parents[1]))
-    cmd = [sys.executable, "-m", "mmp_astar.cli", "gen", "--kind", "complexity", "--per-level", "3",
-           "--seed", "1", "--out", ".", "--force"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "mmp_astar.cli",
+        "gen",
+        "--kind",
+        "complexity",
+        "--per-level",
+        "3",
+        "--seed",
+        "1",
+        "--out",
+        ".",
+        "--force",
+    ]
     done = subprocess.run(cmd, cwd=project, env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert (project / "src" / "code.py").read_text() == "print('mine')\n"
     assert (project / "README.md").read_text() == "mine\n"
     assert (project / "level_1" / "my_notes.txt").read_text() == "mine\n"
     assert sorted(p.name for p in (project / "level_1").iterdir()) == [
-        "my_notes.txt", "query_1.json", "query_2.json", "query_3.json"]
+        "my_notes.txt",
+        "query_1.json",
+        "query_2.json",
+        "query_3.json",
+    ]
     # Fewer per level, then another kind: gen's old query files go, nothing else does.
     D.generate("complexity", 1, 1, project, force=True)
     assert sorted(p.name for p in (project / "level_2").iterdir()) == ["query_1.json"]
@@ -450,12 +471,22 @@ def test_empty_out_dir_and_file_out_dir(tmp_path):
     assert f.read_text() == "{}"
 
 
-@pytest.mark.parametrize("kind, per_level, seed", [
-    ("maze", 1, 0), ("", 1, 0), (None, 1, 0),
-    ("complexity", 0, 0), ("complexity", -3, 0), ("complexity", 10001, 0),
-    ("complexity", 1.5, 0), ("complexity", True, 0), ("complexity", "3", 0),
-    ("complexity", 1, "x"), ("complexity", 1, 1.0),
-])
+@pytest.mark.parametrize(
+    "kind, per_level, seed",
+    [
+        ("maze", 1, 0),
+        ("", 1, 0),
+        (None, 1, 0),
+        ("complexity", 0, 0),
+        ("complexity", -3, 0),
+        ("complexity", 10001, 0),
+        ("complexity", 1.5, 0),
+        ("complexity", True, 0),
+        ("complexity", "3", 0),
+        ("complexity", 1, "x"),
+        ("complexity", 1, 1.0),
+    ],
+)
 def test_bad_arguments(tmp_path, kind, per_level, seed):
     with pytest.raises(InputError):
         D.generate(kind, per_level, seed, tmp_path / "out")
@@ -525,15 +556,18 @@ def test_failed_merge_keeps_the_users_files_and_no_temp_folder(tmp_path, monkeyp
 
 
 def test_difficulty_grows_with_level(complexity, irregular, scale):
-    for name, (root, manifest) in (("complexity", complexity), ("irregular", irregular),
-                                   ("scale", scale)):
+    for name, (root, manifest) in (("complexity", complexity), ("irregular", irregular), ("scale", scale)):
         medians = []
         for g in manifest["groups"]:
-            ops = [mmp_astar.search(s.grid, s.queries[0].start, s.queries[0].goal).operations
-                   for s in _scenes(root, g["dir"])]
+            ops = [
+                mmp_astar.search(s.grid, s.queries[0].start, s.queries[0].goal).operations
+                for s in _scenes(root, g["dir"])
+            ]
             medians.append(statistics.median(ops))
-        print(f"\nA* operations median by group ({name}, seed {SEED}): "
-              + ", ".join(f"{g['dir']}={m:g}" for g, m in zip(manifest["groups"], medians)))
+        print(
+            f"\nA* operations median by group ({name}, seed {SEED}): "
+            + ", ".join(f"{g['dir']}={m:g}" for g, m in zip(manifest["groups"], medians))
+        )
         # weak trend only: the hardest group needs clearly more work than the easiest
         assert medians[-1] > 1.15 * medians[0], medians
 
@@ -546,8 +580,7 @@ def test_same_bytes_in_a_fresh_process(tmp_path):
 
     here = tmp_path / "here"
     D.generate("irregular", 2, 5, here)
-    code = ("import sys; from mmp_astar.bench import generate as D; "
-            "D.generate('irregular', 2, 5, sys.argv[1])")
+    code = "import sys; from mmp_astar.bench import generate as D; D.generate('irregular', 2, 5, sys.argv[1])"
     there = tmp_path / "there"
     env = dict(os.environ, PYTHONHASHSEED="123")
     subprocess.run([sys.executable, "-c", code, str(there)], check=True, env=env)

@@ -10,17 +10,19 @@ from pathlib import Path
 import pytest
 
 import mmp_astar
+from mmp_astar.errors import CacheMiss
 from mmp_astar.guidance.cache import ResponseCache
 from mmp_astar.guidance.client import ClientSettings
-from mmp_astar.errors import CacheMiss
-from mmp_astar.guidance.planner import DEFAULT_DECAY, Planner
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
-from model_server import FakeModelServer, Reply, chat_reply, has_images
 from mmp_astar.guidance.llm import GivenWaypoints
+from mmp_astar.guidance.planner import DEFAULT_DECAY, Planner
+
+from model_server import FakeModelServer, Reply, chat_reply, has_images
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
-QUICK = ClientSettings(connect_timeout_s=1.0, read_timeout_s=1.0, total_timeout_s=1.0, max_retries=0,
-                       max_retry_time_s=1.5)
+QUICK = ClientSettings(
+    connect_timeout_s=1.0, read_timeout_s=1.0, total_timeout_s=1.0, max_retries=0, max_retry_time_s=1.5
+)
 LLM_OK = "Generated Path: [[4, 55], [14, 12], [40, 10], [95, 4]]"
 
 
@@ -33,8 +35,12 @@ def plan(demo, responder, *, vlm=True, settings=QUICK, script=()):
     start, goal, _ = demo.queries[0]
     with FakeModelServer(list(script), responder=responder) as server:
         ep = Endpoint(base_url=server.base_url, settings=settings)
-        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:l", ep),
-                          vlm=make_vlm_stage("custom:v", ep, size=64) if vlm else "none", alpha=0.7)
+        planner = Planner(
+            method="mmp-astar",
+            llm=make_llm_stage("custom:l", ep),
+            vlm=make_vlm_stage("custom:v", ep, size=64) if vlm else "none",
+            alpha=0.7,
+        )
         result = planner.plan(demo, start, goal)
         requests = server.chat_requests
     return result, requests
@@ -68,12 +74,15 @@ def test_vlm_keeping_nothing_is_plain_astar(demo):
     assert_plain_astar(demo, r)
 
 
-@pytest.mark.parametrize("reply, error", [
-    (Reply(404, {"error": {"message": "no such model"}}), "EndpointError"),
-    (Reply(401, {"error": {"message": "bad key"}}), "AuthError"),
-    (Reply(200, b"{}", delay_s=10), "EndpointTimeout"),
-    (Reply(200, b"<html>not json</html>"), "EndpointError"),
-])
+@pytest.mark.parametrize(
+    "reply, error",
+    [
+        (Reply(404, {"error": {"message": "no such model"}}), "EndpointError"),
+        (Reply(401, {"error": {"message": "bad key"}}), "AuthError"),
+        (Reply(200, b"{}", delay_s=10), "EndpointTimeout"),
+        (Reply(200, b"<html>not json</html>"), "EndpointError"),
+    ],
+)
 def test_llm_endpoint_failures_are_plain_astar(demo, reply, error):
     r, reqs = plan(demo, lambda q: reply)
     [fallback] = r.fallbacks
@@ -83,10 +92,13 @@ def test_llm_endpoint_failures_are_plain_astar(demo, reply, error):
     assert_plain_astar(demo, r)
 
 
-@pytest.mark.parametrize("vlm_reply", [
-    "I like waypoint three best.",                       # no selection at all
-    '{"selected_waypoints": "all of them"}',              # wrong type
-])
+@pytest.mark.parametrize(
+    "vlm_reply",
+    [
+        "I like waypoint three best.",  # no selection at all
+        '{"selected_waypoints": "all of them"}',  # wrong type
+    ],
+)
 def test_garbage_vlm_reply_keeps_every_llm_waypoint(demo, vlm_reply):
     def answer(q):
         return chat_reply(vlm_reply if has_images(q) else LLM_OK)
@@ -96,8 +108,7 @@ def test_garbage_vlm_reply_keeps_every_llm_waypoint(demo, vlm_reply):
     assert fallback.startswith("vlm failed (ModelOutputError:") and fallback.endswith("all LLM waypoints kept")
     assert r.vlm_selected == [(14, 12), (40, 10)]
     start, goal, _ = demo.queries[0]
-    direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=0.7,
-                              decay=DEFAULT_DECAY)
+    direct = mmp_astar.search(demo.grid, start, goal, waypoints=[(14, 12), (40, 10)], alpha=0.7, decay=DEFAULT_DECAY)
     assert r.waypoints == [start, (14, 12), (40, 10), goal]
     assert (r.search.operations, r.search.path) == (direct.operations, direct.path)
     assert r.replies["vlm"] == vlm_reply
@@ -108,8 +119,9 @@ def test_vlm_replay_miss_is_an_error_not_a_fallback(demo, tmp_path):
     ResponseCache(str(cache), mode="rw")  # an empty cache file
     start, goal, _ = demo.queries[0]
     ep = Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(cache), settings=QUICK)
-    planner = Planner(method="mmp-astar", llm=GivenWaypoints([(14, 12), (40, 10)]),
-                      vlm=make_vlm_stage("replay:custom:v", ep, size=64))
+    planner = Planner(
+        method="mmp-astar", llm=GivenWaypoints([(14, 12), (40, 10)]), vlm=make_vlm_stage("replay:custom:v", ep, size=64)
+    )
     with pytest.raises(CacheMiss):
         planner.plan(demo, start, goal)
 
@@ -129,8 +141,12 @@ def test_the_record_of_a_guided_plan(demo):
     the snap radius reaching the validation (mutants in Planner.guide that
     the fallback tests do not see)."""
     start, goal, _ = demo.queries[0]
-    wall = next((x, y) for y in range(5, demo.height - 5) for x in range(5, demo.width - 5)
-                if demo.occupancy[y, x] and not demo.occupancy[y, x + 1])
+    wall = next(
+        (x, y)
+        for y in range(5, demo.height - 5)
+        for x in range(5, demo.width - 5)
+        if demo.occupancy[y, x] and not demo.occupancy[y, x + 1]
+    )
     snapped_to = _nearest_free(demo, wall, 2)
     text = f"Generated Path: [[14, 12], [{wall[0]}, {wall[1]}], [40, 10]]"
 
@@ -139,8 +155,13 @@ def test_the_record_of_a_guided_plan(demo):
 
     with FakeModelServer(responder=answer) as server:
         ep = Endpoint(base_url=server.base_url, settings=QUICK)
-        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:l", ep),
-                          vlm=make_vlm_stage("custom:v", ep, size=64), alpha=0.7, snap_radius=2)
+        planner = Planner(
+            method="mmp-astar",
+            llm=make_llm_stage("custom:l", ep),
+            vlm=make_vlm_stage("custom:v", ep, size=64),
+            alpha=0.7,
+            snap_radius=2,
+        )
         r = planner.plan(demo, start, goal)
     assert (r.method, r.llm, r.vlm, r.alpha) == ("mmp-astar", "custom:l", "custom:v", 0.7)
     assert r.llm_waypoints == [(14, 12), snapped_to, (40, 10)]

@@ -18,8 +18,9 @@ DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 
 def _cli(*args, cwd=None):
     env = dict(os.environ, PYTHONPATH=str(Path(mmp_astar.__file__).resolve().parents[1]))
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True,
-                          text=True, timeout=120, env=env, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True, timeout=120, env=env, cwd=cwd
+    )
 
 
 def test_render_does_not_follow_a_link_planted_at_the_old_tmp_name(tmp_path):
@@ -94,16 +95,22 @@ def test_mode_follows_the_umask_and_temp_names_are_private(tmp_path):
     assert len(seen) == 5 and all(Path(n).parent == tmp_path for n in seen)
 
 
-@pytest.mark.parametrize("where, needle", [
-    ("folder", "is a folder"),
-    ("under_file", "is not a folder"),
-    ("missing", "does not exist"),
-])
+@pytest.mark.parametrize(
+    "where, needle",
+    [
+        ("folder", "is a folder"),
+        ("under_file", "is not a folder"),
+        ("missing", "does not exist"),
+    ],
+)
 def test_bad_out_paths_are_one_line_exit_2(tmp_path, where, needle):
     (tmp_path / "a_file").write_text("x")
     (tmp_path / "a_dir.png").mkdir()
-    out = {"folder": tmp_path / "a_dir.png", "under_file": tmp_path / "a_file" / "p.png",
-           "missing": tmp_path / "nope" / "p.png"}[where]
+    out = {
+        "folder": tmp_path / "a_dir.png",
+        "under_file": tmp_path / "a_file" / "p.png",
+        "missing": tmp_path / "nope" / "p.png",
+    }[where]
     done = _cli("render", "--map", str(DEMO), "--out", str(out), "--size", "128")
     assert done.returncode == 2 and needle in done.stderr, done.stderr
     assert done.stderr.count("\n") == 1

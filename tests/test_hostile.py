@@ -13,14 +13,21 @@ import time
 
 import pytest
 
-from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import AuthError, EndpointError, EndpointTimeout, MMPError
+from mmp_astar.guidance.client import ChatClient, ClientSettings
+
 from model_server import FakeModelServer, Reply
 
 CANARY = "sk-canary-hostile-51d2e0-DO-NOT-LEAK"
 KEY_ENV = "MMP_HOSTILE_KEY"
-FAST = ClientSettings(connect_timeout_s=2.0, read_timeout_s=2.0, max_retries=0,
-                      backoff_base_s=0.01, backoff_max_s=0.01, max_retry_time_s=5.0)
+FAST = ClientSettings(
+    connect_timeout_s=2.0,
+    read_timeout_s=2.0,
+    max_retries=0,
+    backoff_base_s=0.01,
+    backoff_max_s=0.01,
+    max_retry_time_s=5.0,
+)
 
 
 class RawServer:
@@ -87,8 +94,9 @@ class RawServer:
 def client_for(url, monkeypatch, **settings):
     monkeypatch.setenv(KEY_ENV, CANARY)
     opts = {**FAST.__dict__, **settings}
-    return ChatClient(base_url=url, model="fake-model", api_key_env=KEY_ENV,
-                      settings=ClientSettings(**opts), sleep=lambda s: None)
+    return ChatClient(
+        base_url=url, model="fake-model", api_key_env=KEY_ENV, settings=ClientSettings(**opts), sleep=lambda s: None
+    )
 
 
 def no_canary(exc: BaseException) -> None:
@@ -100,8 +108,7 @@ def test_50mb_body_is_capped_not_read_whole(monkeypatch):
     block = b"x" * 65536
 
     def huge(conn, stats, stop):
-        conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\n"
-                     b"Content-Length: %d\r\n\r\n" % total)
+        conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: %d\r\n\r\n" % total)
         sent = 0
         while sent < total:
             conn.sendall(block)
@@ -125,17 +132,21 @@ def test_50mb_body_is_capped_not_read_whole(monkeypatch):
 def test_gzip_bomb_is_capped_after_decoding(monkeypatch):
     bomb = gzip.compress(b"\x00" * (50 * 1024 * 1024), compresslevel=9)  # ~50 KB on the wire
     assert len(bomb) < 200_000
-    with FakeModelServer([Reply(200, bomb, {"Content-Encoding": "gzip",
-                                            "Content-Type": "application/json"})]) as server:
+    with FakeModelServer(
+        [Reply(200, bomb, {"Content-Encoding": "gzip", "Content-Type": "application/json"})]
+    ) as server:
         client = client_for(server.base_url, monkeypatch, max_response_bytes=1024 * 1024)
         with pytest.raises(EndpointError, match="larger than"):
             client.complete("q")
 
 
-@pytest.mark.parametrize("status,body", [
-    (200, b'{"choices": [{"message": {"content": "\xff\xfe caf\xe9"}}]}'),
-    (200, b"\xc3\x28\xa0\xa1"),
-])
+@pytest.mark.parametrize(
+    "status,body",
+    [
+        (200, b'{"choices": [{"message": {"content": "\xff\xfe caf\xe9"}}]}'),
+        (200, b"\xc3\x28\xa0\xa1"),
+    ],
+)
 def test_invalid_utf8_body(monkeypatch, status, body):
     with FakeModelServer([Reply(status, body)]) as server:
         client = client_for(server.base_url, monkeypatch)
@@ -153,23 +164,27 @@ def test_invalid_utf8_error_body_is_reported_readably(monkeypatch):
         no_canary(info.value)  # an echoed key is scrubbed from the excerpt
 
 
-@pytest.mark.parametrize("body", [
-    [],
-    [{"choices": []}],
-    "just a string",
-    42,
-    None,
-    {"choices": "nope"},
-    {"choices": [None]},
-    {"choices": [[1, 2]]},
-    {"choices": [{"message": "text instead of an object"}]},
-    {"choices": [{"message": {"content": {"nested": "object"}}}]},
-    {"choices": [{"message": {"content": [{"text": 5}, {"text": None}, "raw", 7]}}]},
-    {"choices": [{"message": {"content": "ok"}, "finish_reason": ["x"]}], "usage": "lots"},
-    {"choices": [{"message": {"content": "ok"}}], "usage": {"prompt_tokens": "7", "completion_tokens": True}},
-])
+@pytest.mark.parametrize(
+    "body",
+    [
+        [],
+        [{"choices": []}],
+        "just a string",
+        42,
+        None,
+        {"choices": "nope"},
+        {"choices": [None]},
+        {"choices": [[1, 2]]},
+        {"choices": [{"message": "text instead of an object"}]},
+        {"choices": [{"message": {"content": {"nested": "object"}}}]},
+        {"choices": [{"message": {"content": [{"text": 5}, {"text": None}, "raw", 7]}}]},
+        {"choices": [{"message": {"content": "ok"}, "finish_reason": ["x"]}], "usage": "lots"},
+        {"choices": [{"message": {"content": "ok"}}], "usage": {"prompt_tokens": "7", "completion_tokens": True}},
+    ],
+)
 def test_wrong_shape_json_is_endpoint_error_or_text(monkeypatch, body):
     import json
+
     with FakeModelServer([Reply(200, json.dumps(body).encode(), {"Content-Type": "application/json"})]) as server:
         client = client_for(server.base_url, monkeypatch)
         try:
@@ -202,8 +217,7 @@ def test_trickling_server_hits_the_total_deadline(monkeypatch):
     # One byte every 50 ms: each socket read succeeds well inside the 2 s read
     # timeout, so only a whole-request deadline can end the call.
     def trickle(conn, stats, stop):
-        conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\n"
-                     b"Content-Length: 1000000000\r\n\r\n{")
+        conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: 1000000000\r\n\r\n{")
         while not stop.is_set():
             conn.sendall(b" ")
             stats["sent"] += 1

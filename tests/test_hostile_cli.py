@@ -14,10 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.errors import EndpointTimeout
-from model_server import FakeModelServer, Reply, chat_reply, has_images
+from mmp_astar.guidance.client import ChatClient, ClientSettings
 from test_secrets import CANARY, DEMO, KEY_ENV, assert_no_canary, run_cli_with_canary
+
+from model_server import FakeModelServer, Reply, chat_reply, has_images
 
 GOOD_LLM = "Generated Path: [[4, 55], [24, 50], [64, 10], [95, 4]]"
 GOOD_VLM = '{"selected_waypoints": [1, 2], "final_reasoning": "clear"}'
@@ -25,13 +26,27 @@ DEEP = b"[" * 100_000
 
 
 def llm_args(server, tmp: Path, *extra):
-    return ["plan", "--map", DEMO, "--method", "llm-astar", "--llm", "custom:fake-llm",
-            "--llm-base-url", server.base_url, "--api-key-env", KEY_ENV,
-            "--cache", tmp / "responses.sqlite", "--json", *extra]
+    return [
+        "plan",
+        "--map",
+        DEMO,
+        "--method",
+        "llm-astar",
+        "--llm",
+        "custom:fake-llm",
+        "--llm-base-url",
+        server.base_url,
+        "--api-key-env",
+        KEY_ENV,
+        "--cache",
+        tmp / "responses.sqlite",
+        "--json",
+        *extra,
+    ]
 
 
 def fragments(key: str, n: int = 8):
-    return {key[i:i + n] for i in range(len(key) - n + 1)}
+    return {key[i : i + n] for i in range(len(key) - n + 1)}
 
 
 def assert_no_fragment(proc, folder: Path) -> None:
@@ -63,9 +78,24 @@ def test_deeply_nested_vlm_reply_is_a_vlm_fallback(tmp_path):
 
     with FakeModelServer(responder=answer) as server:
         proc = run_cli_with_canary(
-            ["plan", "--map", DEMO, "--llm", "custom:l", "--llm-base-url", server.base_url,
-             "--vlm", "custom:v", "--vlm-base-url", server.base_url, "--vlm-size", "64", "--json"],
-            cwd=tmp_path)
+            [
+                "plan",
+                "--map",
+                DEMO,
+                "--llm",
+                "custom:l",
+                "--llm-base-url",
+                server.base_url,
+                "--vlm",
+                "custom:v",
+                "--vlm-base-url",
+                server.base_url,
+                "--vlm-size",
+                "64",
+                "--json",
+            ],
+            cwd=tmp_path,
+        )
     assert proc.returncode == 0, proc.stderr.decode(errors="replace")
     doc = json.loads(proc.stdout)
     assert any(f.startswith("vlm failed (ModelOutputError") for f in doc["fallbacks"]), doc["fallbacks"]
@@ -95,9 +125,26 @@ def test_bench_survives_hostile_replies(tmp_path):
     script = [Reply(200, DEEP), chat_reply(GOOD_LLM + " \ud800")]
     with FakeModelServer(script, responder=lambda r: chat_reply("Generated Path: [[10, 10], [20, 20]]")) as server:
         proc = run_cli_with_canary(
-            ["bench", "--dataset", tmp_path / "ds", "--methods", "astar,llm-astar", "--llm", "custom:l",
-             "--llm-base-url", server.base_url, "--api-key-env", KEY_ENV, "--limit", "3",
-             "--out", tmp_path / "out"], cwd=tmp_path, timeout=120)
+            [
+                "bench",
+                "--dataset",
+                tmp_path / "ds",
+                "--methods",
+                "astar,llm-astar",
+                "--llm",
+                "custom:l",
+                "--llm-base-url",
+                server.base_url,
+                "--api-key-env",
+                KEY_ENV,
+                "--limit",
+                "3",
+                "--out",
+                tmp_path / "out",
+            ],
+            cwd=tmp_path,
+            timeout=120,
+        )
     # Every row is written; one failed call in three is over the default share, so the run says so.
     err = proc.stderr.decode(errors="replace")
     assert proc.returncode == 1, err
@@ -156,8 +203,15 @@ def test_200_reply_echoing_the_key_is_scrubbed_before_shown_or_stored(tmp_path):
 def test_silent_server_cannot_overrun_the_whole_call_budget():
     """Tries were bounded one by one, the budget only before a wait: two tries
     of 2 s against a 3 s budget took 4 s."""
-    settings = ClientSettings(connect_timeout_s=2.0, read_timeout_s=2.0, total_timeout_s=2.0,
-                              max_retries=5, backoff_base_s=0.01, backoff_max_s=0.01, max_retry_time_s=3.0)
+    settings = ClientSettings(
+        connect_timeout_s=2.0,
+        read_timeout_s=2.0,
+        total_timeout_s=2.0,
+        max_retries=5,
+        backoff_base_s=0.01,
+        backoff_max_s=0.01,
+        max_retry_time_s=3.0,
+    )
     with FakeModelServer(responder=lambda r: Reply(200, b"{}", delay_s=30)) as server:
         client = ChatClient(base_url=server.base_url, model="m", settings=settings)
         t0 = time.monotonic()
@@ -183,9 +237,25 @@ def test_compare_makes_one_llm_call_for_all_methods(tmp_path):
 
     with FakeModelServer(responder=answer) as server:
         proc = run_cli_with_canary(
-            ["plan", "--map", DEMO, "--compare", "--llm", "custom:l", "--llm-base-url", server.base_url,
-             "--vlm", "custom:v", "--vlm-base-url", server.base_url, "--vlm-size", "64", "--json"],
-            cwd=tmp_path)
+            [
+                "plan",
+                "--map",
+                DEMO,
+                "--compare",
+                "--llm",
+                "custom:l",
+                "--llm-base-url",
+                server.base_url,
+                "--vlm",
+                "custom:v",
+                "--vlm-base-url",
+                server.base_url,
+                "--vlm-size",
+                "64",
+                "--json",
+            ],
+            cwd=tmp_path,
+        )
         kinds = [has_images(r) for r in server.chat_requests]
     assert proc.returncode == 0, proc.stderr.decode(errors="replace")
     assert sorted(kinds) == [False, True]  # one LLM call, one VLM call
@@ -199,13 +269,25 @@ def test_compare_makes_one_llm_call_for_all_methods(tmp_path):
 # ------------------------------------------------------------------ item 8: options before any call
 
 
-@pytest.mark.parametrize("flag, value", [("--vlm-size", "0"), ("--vlm-size", "100000"),
-                                         ("--timeout", "0"), ("--timeout", "nan"), ("--timeout", "-1")])
+@pytest.mark.parametrize(
+    "flag, value",
+    [("--vlm-size", "0"), ("--vlm-size", "100000"), ("--timeout", "0"), ("--timeout", "nan"), ("--timeout", "-1")],
+)
 @pytest.mark.parametrize("command", ["plan", "bench"])
 def test_bad_model_options_are_refused_before_any_call(tmp_path, command, flag, value):
     with FakeModelServer(responder=lambda r: chat_reply(GOOD_LLM)) as server:
-        common = ["--llm", "custom:l", "--llm-base-url", server.base_url,
-                  "--vlm", "custom:v", "--vlm-base-url", server.base_url, flag, value]
+        common = [
+            "--llm",
+            "custom:l",
+            "--llm-base-url",
+            server.base_url,
+            "--vlm",
+            "custom:v",
+            "--vlm-base-url",
+            server.base_url,
+            flag,
+            value,
+        ]
         if command == "plan":
             args = ["plan", "--map", DEMO, *common]
         else:

@@ -42,7 +42,7 @@ def imports_of(name: str, path: Path, known) -> set:
                 target = node.module or ""
             if target in known:
                 out.add(target)
-            for a in node.names:   # `from . import cache`: a module, not a name
+            for a in node.names:  # `from . import cache`: a module, not a name
                 if f"{target}.{a.name}" in known:
                     out.add(f"{target}.{a.name}")
     out.discard(name)
@@ -61,15 +61,23 @@ def layer(name: str) -> int:
 
 def test_the_folders_are_the_layers():
     names = set(modules())
-    for expected in ("mmp_astar.search", "mmp_astar.maps", "mmp_astar.guidance.planner", "mmp_astar.guidance.client",
-                     "mmp_astar.guidance.offline.coarse", "mmp_astar.bench.run", "mmp_astar.bench.results",
-                     "mmp_astar.cli.main"):
+    for expected in (
+        "mmp_astar.search",
+        "mmp_astar.maps",
+        "mmp_astar.guidance.planner",
+        "mmp_astar.guidance.client",
+        "mmp_astar.guidance.offline.coarse",
+        "mmp_astar.bench.run",
+        "mmp_astar.bench.results",
+        "mmp_astar.cli.main",
+    ):
         assert expected in names
 
 
 def test_no_module_imports_a_layer_above_its_own():
-    upward = sorted(f"{a} imports {b}" for a, deps in graph().items() for b in deps
-                    if layer(b) > layer(a) and a != "mmp_astar")
+    upward = sorted(
+        f"{a} imports {b}" for a, deps in graph().items() for b in deps if layer(b) > layer(a) and a != "mmp_astar"
+    )
     assert upward == []
 
 
@@ -91,7 +99,7 @@ def test_no_import_cycle():
             if node.startswith(dep + "."):
                 continue
             if state.get(dep) == "open":
-                cycles.append(stack[stack.index(dep):] + [dep])
+                cycles.append(stack[stack.index(dep) :] + [dep])
             elif dep not in state:
                 visit(dep, stack)
         stack.pop()

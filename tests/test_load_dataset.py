@@ -7,25 +7,37 @@ queries (hidden, gen's manifest, a benchmark's own output folder), broken and
 empty files, and queries whose start or goal cannot be planned. A wrong group,
 id or map id silently merges or splits rows in the report and in --resume.
 """
+
 import json
 import os
 
 import pytest
 
-from mmp_astar.errors import InputError
 from mmp_astar.bench.datasets import load_dataset
+from mmp_astar.errors import InputError
 from mmp_astar.search import cell_problem
 
 
 def query_map(start, goal, barriers=()):
     # 8 x 8 cells; the loader walls the border, so x and y 1..6 are free.
-    return {"range_x": [0, 8], "range_y": [0, 8], "horizontal_barriers": [list(b) for b in barriers],
-            "vertical_barriers": [], "start": list(start), "goal": list(goal)}
+    return {
+        "range_x": [0, 8],
+        "range_y": [0, 8],
+        "horizontal_barriers": [list(b) for b in barriers],
+        "vertical_barriers": [],
+        "start": list(start),
+        "goal": list(goal),
+    }
 
 
 def env_map(*pairs):
-    return {"range_x": [0, 8], "range_y": [0, 8], "horizontal_barriers": [], "vertical_barriers": [],
-            "start_goal": [[list(s), list(g)] for s, g in pairs]}
+    return {
+        "range_x": [0, 8],
+        "range_y": [0, 8],
+        "horizontal_barriers": [],
+        "vertical_barriers": [],
+        "start_goal": [[list(s), list(g)] for s, g in pairs],
+    }
 
 
 def write(path, data):
@@ -62,8 +74,10 @@ def dataset(tmp_path):
 
 def test_every_item_of_a_dataset_folder(dataset):
     items = load_dataset(str(dataset))
-    got = [(it.index, it.group, it.name, it.qid, it.map_id, it.start, it.goal, it.problem and it.problem[0])
-           for it in items]
+    got = [
+        (it.index, it.group, it.name, it.qid, it.map_id, it.start, it.goal, it.problem and it.problem[0])
+        for it in items
+    ]
     assert got == [
         (0, "level_1", "query_1", "level_1/deep/query_1", "level_1/deep/query_1", (1, 2), (5, 6), None),
         (1, "level_1", "query_2", "level_1/query_2", "level_1/query_2", (2, 1), (6, 5), None),
@@ -84,8 +98,9 @@ def test_every_item_of_a_dataset_folder(dataset):
     # The messages name the file or the cell, in one line.
     broken = by_qid["level_3/broken"].problem[1]
     assert broken.startswith(f"{dataset / 'level_3' / 'broken.json'}: invalid JSON") and "\n" not in broken
-    assert by_qid["level_3/dead"].problem[1] == (f"{dataset / 'level_3' / 'dead.json'}: cannot read file "
-                                                 "(No such file or directory)")
+    assert by_qid["level_3/dead"].problem[1] == (
+        f"{dataset / 'level_3' / 'dead.json'}: cannot read file (No such file or directory)"
+    )
     assert by_qid["level_3/empty"].problem[1] == "level_3/empty.json: holds no query"
     assert by_qid["level_3/far"].problem[1] == "goal (9, 2) is outside the 8 x 8 map"
     assert by_qid["level_3/wall"].problem[1] == "start (2, 3) is on a blocked cell"
@@ -97,8 +112,14 @@ def test_every_item_of_a_dataset_folder(dataset):
 
 def test_endpoint_problems_on_every_side_of_the_map(tmp_path):
     root = tmp_path / "edges"
-    for name, start, goal in [("left", (-1, 3), (3, 3)), ("top", (3, -1), (3, 3)), ("right", (3, 3), (8, 3)),
-                              ("bottom", (3, 3), (3, 8)), ("corner", (7, 7), (3, 3)), ("inside", (1, 1), (6, 6))]:
+    for name, start, goal in [
+        ("left", (-1, 3), (3, 3)),
+        ("top", (3, -1), (3, 3)),
+        ("right", (3, 3), (8, 3)),
+        ("bottom", (3, 3), (3, 8)),
+        ("corner", (7, 7), (3, 3)),
+        ("inside", (1, 1), (6, 6)),
+    ]:
         write(root / f"{name}.json", query_map(start, goal))
     got = {it.qid: it.problem for it in load_dataset(str(root))}
     assert got == {
@@ -114,11 +135,14 @@ def test_endpoint_problems_on_every_side_of_the_map(tmp_path):
 def test_a_single_file_dataset(tmp_path):
     f = tmp_path / "envs.json"
     write(f, [env_map(((1, 1), (2, 2)), ((3, 3), (4, 4))), env_map(((5, 5), (6, 6)))])
-    got = [(it.index, it.group, it.name, it.qid, it.map_id, it.start, it.goal, it.problem)
-           for it in load_dataset(str(f))]
-    assert got == [(0, "envs", "map0_q0", "map0_q0", "map0", (1, 1), (2, 2), None),
-                   (1, "envs", "map0_q1", "map0_q1", "map0", (3, 3), (4, 4), None),
-                   (2, "envs", "map1_q0", "map1_q0", "map1", (5, 5), (6, 6), None)]
+    got = [
+        (it.index, it.group, it.name, it.qid, it.map_id, it.start, it.goal, it.problem) for it in load_dataset(str(f))
+    ]
+    assert got == [
+        (0, "envs", "map0_q0", "map0_q0", "map0", (1, 1), (2, 2), None),
+        (1, "envs", "map0_q1", "map0_q1", "map0", (3, 3), (4, 4), None),
+        (2, "envs", "map1_q0", "map1_q0", "map1", (5, 5), (6, 6), None),
+    ]
     one = tmp_path / "one.json"
     write(one, env_map(((1, 1), (2, 2)), ((1, 1), (7, 7))))
     got = [(it.name, it.qid, it.map_id, it.problem and it.problem[0]) for it in load_dataset(str(one))]
@@ -155,8 +179,7 @@ def test_endpoints_on_a_map_without_a_border():
 
     scene = Scene.from_array(np.zeros((3, 4), bool))  # an array map has no border: every cell can be an end
     assert [cell_problem(scene, p, "start") for p in [(0, 0), (3, 2), (0, 2), (3, 0)]] == [None] * 4
-    assert cell_problem(scene, (4, 0), "goal") == ("goal outside the map",
-                                                             "goal (4, 0) is outside the 4 x 3 map")
+    assert cell_problem(scene, (4, 0), "goal") == ("goal outside the map", "goal (4, 0) is outside the 4 x 3 map")
 
 
 def test_compat_reaches_every_loader(dataset, tmp_path):

@@ -11,8 +11,8 @@ from mmp_astar.maps import Scene, load_map
 
 def test_png_and_pgm_dark_pixels_are_blocked(tmp_path):
     gray = np.full((6, 9), 255, np.uint8)
-    gray[2, 3] = 0        # black: blocked
-    gray[4, 5] = 100      # dark gray: blocked at 128, free at 90
+    gray[2, 3] = 0  # black: blocked
+    gray[4, 5] = 100  # dark gray: blocked at 128, free at 90
     for ext in (".png", ".pgm"):
         Image.fromarray(gray).save(tmp_path / f"m{ext}")
         s = load_map(str(tmp_path / f"m{ext}"))
@@ -30,8 +30,10 @@ def test_ros_map_yaml_thresholds_negate_and_unknown(tmp_path):
     # free if p < free_thresh; unknown in between is blocked for planning.
     img = np.array([[254, 0, 205, 180]], np.uint8)  # free, occupied, unknown (p=0.196..), unknown
     Image.fromarray(img).save(tmp_path / "room.pgm")
-    (tmp_path / "room.yaml").write_text("image: room.pgm\nresolution: 0.05\norigin: [-1.0, -2.0, 0.0]\n"
-                                        "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n")
+    (tmp_path / "room.yaml").write_text(
+        "image: room.pgm\nresolution: 0.05\norigin: [-1.0, -2.0, 0.0]\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n"
+    )
     s = load_map(str(tmp_path / "room.yaml"))
     assert s.occupancy.tolist() == [[False, True, True, True]]
     assert s.metadata["resolution"] == 0.05
@@ -46,12 +48,15 @@ def test_ros_map_yaml_thresholds_negate_and_unknown(tmp_path):
         load_map(str(tmp_path / "bad2.yaml"))
 
 
-@pytest.mark.parametrize("name, content, needle", [
-    ("x.png", b"not a png", "not a readable image"),
-    ("x.txt", b"hello", "unsupported map format"),
-    ("x.map", b"type octile\nheight 1\nwidth 2\nmap\n.\n", "1 characters"),
-    ("x.json", b'{"range_x": [0, 5]', "invalid JSON"),
-])
+@pytest.mark.parametrize(
+    "name, content, needle",
+    [
+        ("x.png", b"not a png", "not a readable image"),
+        ("x.txt", b"hello", "unsupported map format"),
+        ("x.map", b"type octile\nheight 1\nwidth 2\nmap\n.\n", "1 characters"),
+        ("x.json", b'{"range_x": [0, 5]', "invalid JSON"),
+    ],
+)
 def test_bad_files_are_clear_errors(tmp_path, name, content, needle):
     (tmp_path / name).write_bytes(content)
     with pytest.raises(InputError, match=needle):
@@ -85,8 +90,8 @@ def test_scene_occupancy_is_a_read_only_view_of_the_grid():
     first = scene.occupancy
     assert np.array_equal(first, occ) and not first.flags.writeable
     with pytest.raises(ValueError):
-        first[0, 0] = True                       # read-only: the scene's map is not edited by accident
-    scene.grid.occupancy_view()[0, 0] = True     # an edit in place, through the grid
+        first[0, 0] = True  # read-only: the scene's map is not edited by accident
+    scene.grid.occupancy_view()[0, 0] = True  # an edit in place, through the grid
     assert scene.occupancy[0, 0] and first[0, 0]  # every view shows it, no stale copy
     with pytest.raises(InputError, match="blocked"):
         mmp_astar.search(scene.grid, (8, 5), (0, 0))  # and so does the search
@@ -101,12 +106,10 @@ def _png_bytes(width: int, height: int, bit_depth: int, color_type: int, raw: by
     import zlib
 
     def chunk(kind: bytes, data: bytes) -> bytes:
-        return (struct.pack(">I", len(data)) + kind + data
-                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
 
     ihdr = struct.pack(">IIBBBBB", width, height, bit_depth, color_type, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
-            + chunk(b"IEND", b""))
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
 
 
 def _gray16_png(values: np.ndarray) -> bytes:
@@ -119,19 +122,19 @@ def test_16_bit_png_and_pgm_are_read_at_full_depth(tmp_path):
     """Issue 15 item 2: convert('L') clipped 16-bit pixels, so a wall of 1000 /
     65535 (1.5 % gray: black to the eye) read as white and paths went through it."""
     values = np.full((5, 7), 65535, np.uint16)
-    values[:, 3] = 1000                  # a dark wall across the map
-    values[0, 0] = 32896                 # exactly 128 / 255 of full scale: free at threshold 128
-    values[0, 1] = 32895                 # just below: blocked
+    values[:, 3] = 1000  # a dark wall across the map
+    values[0, 0] = 32896  # exactly 128 / 255 of full scale: free at threshold 128
+    values[0, 1] = 32895  # just below: blocked
     (tmp_path / "m16.png").write_bytes(_gray16_png(values))
-    expected = values.astype(np.int64) * 255 < 128 * 65535   # gray / maxval < threshold / 255
+    expected = values.astype(np.int64) * 255 < 128 * 65535  # gray / maxval < threshold / 255
     s = load_map(str(tmp_path / "m16.png"))
     assert s.occupancy.tolist() == expected.tolist()
     assert not mmp_astar.search(s.occupancy, (0, 2), (6, 2)).found  # the wall holds
 
     # PGM with a maxval of 1000 (2 bytes per sample, big-endian, netpbm spec).
     pgm_vals = np.full((3, 4), 1000, np.uint16)
-    pgm_vals[1, 2] = 100                 # 10 % gray: blocked
-    pgm_vals[2, 0] = 600                 # 60 %: free
+    pgm_vals[1, 2] = 100  # 10 % gray: blocked
+    pgm_vals[2, 0] = 600  # 60 %: free
     (tmp_path / "m16.pgm").write_bytes(b"P5\n4 3\n1000\n" + pgm_vals.astype(">u2").tobytes())
     p = load_map(str(tmp_path / "m16.pgm"))
     assert p.occupancy.tolist() == (pgm_vals.astype(np.int64) * 255 < 128 * 1000).tolist()
@@ -151,8 +154,9 @@ def _run_cli(*args, timeout=60):
     from pathlib import Path
 
     env = dict(os.environ, PYTHONPATH=str(Path(mmp_astar.__file__).resolve().parents[1]))
-    return subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True,
-                          text=True, timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True, timeout=timeout, env=env
+    )
 
 
 @pytest.mark.parametrize("width, height", [(100000, 100000), (12000, 12000), (70000, 1)])
@@ -160,8 +164,7 @@ def test_huge_image_header_is_one_line_exit_2(tmp_path, width, height):
     """A header of 10^5 x 10^5 raised DecompressionBombError (exit 1), and one
     of 12000 x 12000 added Pillow's DecompressionBombWarning to stderr."""
     (tmp_path / "big.png").write_bytes(_png_bytes(width, height, 8, 0, b"\x00"))
-    done = _run_cli("plan", "--map", str(tmp_path / "big.png"), "--start", "0,0", "--goal", "1,1",
-                    "--method", "astar")
+    done = _run_cli("plan", "--map", str(tmp_path / "big.png"), "--start", "0,0", "--goal", "1,1", "--method", "astar")
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1 and "over the map limits" in done.stderr, done.stderr
 
@@ -181,6 +184,5 @@ def test_fifo_as_ros_image_is_refused_not_a_hang(tmp_path):
 
     os.mkfifo(tmp_path / "room.pgm")
     (tmp_path / "room.yaml").write_text("image: room.pgm\n")
-    done = _run_cli("plan", "--map", str(tmp_path / "room.yaml"), "--start", "0,0", "--goal", "1,1",
-                    timeout=30)
+    done = _run_cli("plan", "--map", str(tmp_path / "room.yaml"), "--start", "0,0", "--goal", "1,1", timeout=30)
     assert done.returncode == 2 and "not a regular file" in done.stderr, done.stderr

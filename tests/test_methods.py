@@ -7,13 +7,13 @@ refused spelling against its exact one-line message. ``path_valid`` is the
 check that a reported path really is one (no wall, no jump, start to goal):
 each way a path can be wrong is built by hand on a 4 x 3 map.
 """
+
 import numpy as np
 import pytest
 
-from mmp_astar.bench.methods import ALL_WAYPOINTS, Method, parse_methods
+from mmp_astar.bench.methods import ALL_WAYPOINTS, Method, guide_settings, parse_methods, refuse_name_clashes
 from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
-from mmp_astar.bench.methods import guide_settings, refuse_name_clashes
 
 ALPHAS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # docs/design.md section 10's sweep
 
@@ -30,39 +30,71 @@ ACCEPTED = [
     ("mmp-astar", {}, [Method("mmp-astar", "mmp-astar", 0.7, 1.0, "normalised", None)]),
     ("mmp-astar", {"alpha": 0.5}, [Method("mmp-astar", "mmp-astar", 0.5, 1.0, "normalised", None)]),
     ("mmp-astar@1", {}, [Method("mmp-astar@1", "mmp-astar", 1.0, 1.0, "normalised", None)]),
-    ("mmp-astar@0.25:0.5", {}, [Method("mmp-astar@0.25", "mmp-astar", 0.25, 1.0, "normalised", None),
-                                Method("mmp-astar@0.5", "mmp-astar", 0.5, 1.0, "normalised", None)]),
+    (
+        "mmp-astar@0.25:0.5",
+        {},
+        [
+            Method("mmp-astar@0.25", "mmp-astar", 0.25, 1.0, "normalised", None),
+            Method("mmp-astar@0.5", "mmp-astar", 0.5, 1.0, "normalised", None),
+        ],
+    ),
     ("mmp-astar/normalized", {}, [Method("mmp-astar@0.7/normalized", "mmp-astar", 0.7, 1.0, "normalised", None)]),
-    ("mmp-astar/per-switch/wp2", {},
-     [Method("mmp-astar@0.7/per-switch/wp2", "mmp-astar", 0.7, 1.0, "per-switch", 2)]),
+    ("mmp-astar/per-switch/wp2", {}, [Method("mmp-astar@0.7/per-switch/wp2", "mmp-astar", 0.7, 1.0, "per-switch", 2)]),
     ("mmp-astar@0.9/wpall", {}, [Method("mmp-astar@0.9/wpall", "mmp-astar", 0.9, 1.0, "normalised", 1_000_000)]),
     # --decay names the schedule of an mmp-astar that names none, first in the name.
-    ("mmp-astar/wp2", {"decay": "progress"},
-     [Method("mmp-astar@0.7/progress/wp2", "mmp-astar", 0.7, 1.0, "progress", 2)]),
-    ("mmp-astar/normalized", {"decay": "progress"},
-     [Method("mmp-astar@0.7/normalized", "mmp-astar", 0.7, 1.0, "normalised", None)]),
-    ("mmp-astar/per-switch", {"decay": "progress"},
-     [Method("mmp-astar@0.7/per-switch", "mmp-astar", 0.7, 1.0, "per-switch", None)]),
+    (
+        "mmp-astar/wp2",
+        {"decay": "progress"},
+        [Method("mmp-astar@0.7/progress/wp2", "mmp-astar", 0.7, 1.0, "progress", 2)],
+    ),
+    (
+        "mmp-astar/normalized",
+        {"decay": "progress"},
+        [Method("mmp-astar@0.7/normalized", "mmp-astar", 0.7, 1.0, "normalised", None)],
+    ),
+    (
+        "mmp-astar/per-switch",
+        {"decay": "progress"},
+        [Method("mmp-astar@0.7/per-switch", "mmp-astar", 0.7, 1.0, "per-switch", None)],
+    ),
     ("wastar:1", {}, [Method("wastar:1", "wastar", 1.0, 1.0, "normalised", None)]),
-    ("wastar:1.5:2", {}, [Method("wastar:1.5", "wastar", 1.0, 1.5, "normalised", None),
-                          Method("wastar:2", "wastar", 1.0, 2.0, "normalised", None)]),
+    (
+        "wastar:1.5:2",
+        {},
+        [
+            Method("wastar:1.5", "wastar", 1.0, 1.5, "normalised", None),
+            Method("wastar:2", "wastar", 1.0, 2.0, "normalised", None),
+        ],
+    ),
     ("llm-only", {}, [Method("llm-only", "llm-only", 1.0, 1.0, "normalised", None)]),
     ("llm-vlm-only", {}, [Method("llm-vlm-only", "llm-vlm-only", 1.0, 1.0, "normalised", None)]),
     # Names carry the full value (shortest round trip): {:g} gave these pairs one name (issue 19, item 6).
-    ("mmp-astar@0.1:0.10000001", {}, [Method("mmp-astar@0.1", "mmp-astar", 0.1),
-                                      Method("mmp-astar@0.10000001", "mmp-astar", 0.10000001)]),
-    ("wastar:1.0000001:1.0000002", {}, [Method("wastar:1.0000001", "wastar", 1.0, 1.0000001),
-                                        Method("wastar:1.0000002", "wastar", 1.0, 1.0000002)]),
+    (
+        "mmp-astar@0.1:0.10000001",
+        {},
+        [Method("mmp-astar@0.1", "mmp-astar", 0.1), Method("mmp-astar@0.10000001", "mmp-astar", 0.10000001)],
+    ),
+    (
+        "wastar:1.0000001:1.0000002",
+        {},
+        [Method("wastar:1.0000001", "wastar", 1.0, 1.0000001), Method("wastar:1.0000002", "wastar", 1.0, 1.0000002)],
+    ),
     ("wastar:1234567.5", {}, [Method("wastar:1234567.5", "wastar", 1.0, 1234567.5)]),
     ("mmp-astar@1e-7", {}, [Method("mmp-astar@1e-07", "mmp-astar", 1e-7)]),
     # Ordinary values keep their short names; one value spelt two ways is one method.
-    ("mmp-astar@0.5:1.0,mmp-astar@.5,wastar:1.5:2.0:3", {},
-     [Method("mmp-astar@0.5", "mmp-astar", 0.5), Method("mmp-astar@1", "mmp-astar", 1.0),
-      Method("wastar:1.5", "wastar", 1.0, 1.5), Method("wastar:2", "wastar", 1.0, 2.0),
-      Method("wastar:3", "wastar", 1.0, 3.0)]),
+    (
+        "mmp-astar@0.5:1.0,mmp-astar@.5,wastar:1.5:2.0:3",
+        {},
+        [
+            Method("mmp-astar@0.5", "mmp-astar", 0.5),
+            Method("mmp-astar@1", "mmp-astar", 1.0),
+            Method("wastar:1.5", "wastar", 1.0, 1.5),
+            Method("wastar:2", "wastar", 1.0, 2.0),
+            Method("wastar:3", "wastar", 1.0, 3.0),
+        ],
+    ),
     # Spaces around names and empty items are ignored; a repeat is listed once.
-    (" astar , ,astar,wastar:2,wastar:2.0", {},
-     [Method("astar", "astar"), Method("wastar:2", "wastar", 1.0, 2.0)]),
+    (" astar , ,astar,wastar:2,wastar:2.0", {}, [Method("astar", "astar"), Method("wastar:2", "wastar", 1.0, 2.0)]),
 ]
 
 
@@ -83,12 +115,15 @@ def test_the_alpha_sweep_also_sweeps_other_mmp_names_that_name_no_alpha():
     # It was silently ignored for mmp-astar/wp2 (issue 19): one row at --alpha instead of ten.
     got = parse("astar,mmp-astar/wp2", sweep=True, decay="progress")
     assert got == [Method("astar", "astar")] + [
-        Method(f"mmp-astar@{a:g}/progress/wp2", "mmp-astar", a, 1.0, "progress", 2) for a in ALPHAS]
-    assert parse("mmp-astar/per-switch", sweep=True)[0] == Method("mmp-astar@0.1/per-switch", "mmp-astar", 0.1,
-                                                                  1.0, "per-switch", None)
+        Method(f"mmp-astar@{a:g}/progress/wp2", "mmp-astar", a, 1.0, "progress", 2) for a in ALPHAS
+    ]
+    assert parse("mmp-astar/per-switch", sweep=True)[0] == Method(
+        "mmp-astar@0.1/per-switch", "mmp-astar", 0.1, 1.0, "per-switch", None
+    )
     # Still only where no alpha is named.
-    assert parse("mmp-astar@0.3/wp2", sweep=True) == [Method("mmp-astar@0.3/wp2", "mmp-astar", 0.3, 1.0,
-                                                             "normalised", 2)]
+    assert parse("mmp-astar@0.3/wp2", sweep=True) == [
+        Method("mmp-astar@0.3/wp2", "mmp-astar", 0.3, 1.0, "normalised", 2)
+    ]
 
 
 def test_two_different_methods_under_one_name_are_refused():
@@ -114,29 +149,49 @@ def test_pareto_adds_its_set_in_front_of_the_named_methods():
 REFUSED = [
     ("", "--methods lists no method"),
     (" , ", "--methods lists no method"),
-    ("dijkstra", "unknown method 'dijkstra' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-                 "llm-only, llm-vlm-only)"),
+    (
+        "dijkstra",
+        "unknown method 'dijkstra' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only)",
+    ),
     ("mmp-astarx", "unknown method 'mmp-astarx'"),
     ("mmp-astar@0", "method 'mmp-astar@0': alpha 0 is outside (0, 1]"),
     ("mmp-astar@1.5", "method 'mmp-astar@1.5': alpha 1.5 is outside (0, 1]"),
     ("mmp-astar@0.5:0", "method 'mmp-astar@0.5:0': alpha 0 is outside (0, 1]"),
     ("mmp-astar@0.5@0.3", "method 'mmp-astar@0.5@0.3': alpha must be numbers (a sweep: A:B:C)"),
     ("mmp-astar@", "method 'mmp-astar@': alpha must be numbers (a sweep: A:B:C)"),
-    ("mmpastar@0.5", "unknown method 'mmpastar@0.5' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-                     "llm-only, llm-vlm-only)"),
+    (
+        "mmpastar@0.5",
+        "unknown method 'mmpastar@0.5' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+        "llm-only, llm-vlm-only)",
+    ),
     ("mmp-astarx@0.5", "unknown method 'mmp-astarx@0.5'"),
     ("mmp-astar@x", "method 'mmp-astar@x': alpha must be numbers (a sweep: A:B:C)"),
-    ("mmp-astar/wp0", "method 'mmp-astar/wp0': 'wp0' is neither a decay schedule "
-                      "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)"),
-    ("mmp-astar/fast", "method 'mmp-astar/fast': 'fast' is neither a decay schedule "
-                       "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)"),
-    ("llm-astar/wpx", "method 'llm-astar/wpx': llm-astar takes one waypoint count (llm-astar/wpN, "
-                      "llm-astar/wpall) and no decay schedule (it is alpha 1)"),
+    (
+        "mmp-astar/wp0",
+        "method 'mmp-astar/wp0': 'wp0' is neither a decay schedule "
+        "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)",
+    ),
+    (
+        "mmp-astar/fast",
+        "method 'mmp-astar/fast': 'fast' is neither a decay schedule "
+        "(per-switch, normalised, progress) nor a waypoint count (wpN, wpall)",
+    ),
+    (
+        "llm-astar/wpx",
+        "method 'llm-astar/wpx': llm-astar takes one waypoint count (llm-astar/wpN, "
+        "llm-astar/wpall) and no decay schedule (it is alpha 1)",
+    ),
     # LLM-A* is alpha 1: a decay schedule would change nothing, so naming one is a mistake.
-    ("llm-astar/wp2/per-switch", "method 'llm-astar/wp2/per-switch': llm-astar takes one waypoint count "
-                                 "(llm-astar/wpN, llm-astar/wpall) and no decay schedule (it is alpha 1)"),
-    ("llm-astar/", "method 'llm-astar/': llm-astar takes one waypoint count (llm-astar/wpN, "
-                   "llm-astar/wpall) and no decay schedule (it is alpha 1)"),
+    (
+        "llm-astar/wp2/per-switch",
+        "method 'llm-astar/wp2/per-switch': llm-astar takes one waypoint count "
+        "(llm-astar/wpN, llm-astar/wpall) and no decay schedule (it is alpha 1)",
+    ),
+    (
+        "llm-astar/",
+        "method 'llm-astar/': llm-astar takes one waypoint count (llm-astar/wpN, "
+        "llm-astar/wpall) and no decay schedule (it is alpha 1)",
+    ),
     ("wastar", "method 'wastar': use wastar:W with a number W >= 1"),
     ("wastar:0.5", "method 'wastar:0.5': the weight must be >= 1"),
     # Non-finite numbers pass float() but would fail every row (issue 19, item 9).
@@ -147,18 +202,29 @@ REFUSED = [
     ("mmp-astar@inf", "method 'mmp-astar@inf': alpha inf is not a finite number"),
     ("mmp-astar@0.5:nan/wp2", "method 'mmp-astar@0.5:nan/wp2': alpha nan is not a finite number"),
     # The head must be exactly wastar (item 19): wastarXYZ:2 used to run as wastar:2.
-    ("wastarXYZ:2", "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-                    "llm-only, llm-vlm-only)"),
-    ("wastar2", "unknown method 'wastar2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-                "llm-only, llm-vlm-only)"),
+    (
+        "wastarXYZ:2",
+        "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+        "llm-only, llm-vlm-only)",
+    ),
+    (
+        "wastar2",
+        "unknown method 'wastar2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only)",
+    ),
     # Two schedules or two counts used to mean the last one.
-    ("mmp-astar/normalised/progress", "method 'mmp-astar/normalised/progress': two decay schedules "
-                                      "('normalised', 'progress'); name one"),
-    ("mmp-astar@0.5/normalized/normalised", "method 'mmp-astar@0.5/normalized/normalised': two decay schedules "
-                                            "('normalized', 'normalised'); name one"),
+    (
+        "mmp-astar/normalised/progress",
+        "method 'mmp-astar/normalised/progress': two decay schedules ('normalised', 'progress'); name one",
+    ),
+    (
+        "mmp-astar@0.5/normalized/normalised",
+        "method 'mmp-astar@0.5/normalized/normalised': two decay schedules ('normalized', 'normalised'); name one",
+    ),
     ("mmp-astar/wp2/wp4", "method 'mmp-astar/wp2/wp4': two waypoint counts ('wp2', 'wp4'); name one"),
-    ("mmp-astar/wp2/progress/wpall", "method 'mmp-astar/wp2/progress/wpall': two waypoint counts "
-                                     "('wp2', 'wpall'); name one"),
+    (
+        "mmp-astar/wp2/progress/wpall",
+        "method 'mmp-astar/wp2/progress/wpall': two waypoint counts ('wp2', 'wpall'); name one",
+    ),
     ("wastar:2:heavy", "method 'wastar:2:heavy': the weight must be numbers (a sweep: A:B:C)"),
 ]
 
@@ -189,9 +255,7 @@ def test_guide_settings_lists_each_waypoint_count_once_in_order():
 #   . . # .
 #   . # . .
 #   . . . .
-OCC = np.array([[0, 0, 1, 0],
-                [0, 1, 0, 0],
-                [0, 0, 0, 0]], dtype=bool)
+OCC = np.array([[0, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 0]], dtype=bool)
 
 
 def test_a_free_path_of_single_steps_is_valid_under_every_rule():
@@ -201,17 +265,20 @@ def test_a_free_path_of_single_steps_is_valid_under_every_rule():
     assert path_valid(OCC, [(3, 0)], "always", start=(3, 0), goal=(3, 0))  # start == goal
 
 
-@pytest.mark.parametrize("path,why", [
-    ([], "empty"),
-    ([(0, 0), (1, 1), (2, 2)], "through the wall at (1, 1)"),
-    ([(0, 0), (1, 0), (2, 0)], "ends on the wall at (2, 0)"),
-    ([(0, 0), (0, 2)], "a jump of two cells"),
-    ([(0, 0), (0, 0), (0, 1)], "a step of zero cells"),
-    ([(0, 2), (-1, 2)], "off the map on the left (numpy would read the last column)"),
-    ([(3, 2), (4, 2)], "off the map on the right"),
-    ([(0, 0), (0, -1)], "off the map at the top (numpy would read the last row)"),
-    ([(0, 1), (0, 2), (0, 3)], "off the map at the bottom"),
-])
+@pytest.mark.parametrize(
+    "path,why",
+    [
+        ([], "empty"),
+        ([(0, 0), (1, 1), (2, 2)], "through the wall at (1, 1)"),
+        ([(0, 0), (1, 0), (2, 0)], "ends on the wall at (2, 0)"),
+        ([(0, 0), (0, 2)], "a jump of two cells"),
+        ([(0, 0), (0, 0), (0, 1)], "a step of zero cells"),
+        ([(0, 2), (-1, 2)], "off the map on the left (numpy would read the last column)"),
+        ([(3, 2), (4, 2)], "off the map on the right"),
+        ([(0, 0), (0, -1)], "off the map at the top (numpy would read the last row)"),
+        ([(0, 1), (0, 2), (0, 3)], "off the map at the bottom"),
+    ],
+)
 def test_paths_that_are_not_paths(path, why):
     for rule in ("always", "never", "no-corner-cut"):
         assert not path_valid(OCC, path, rule), (why, rule)

@@ -10,8 +10,9 @@ import threading
 
 import pytest
 
-from model_server import FakeModelServer, Reply, chat_reply, has_images
 from mmp_astar.bench.metrics import model_calls, model_failure
+
+from model_server import FakeModelServer, Reply, chat_reply, has_images
 from run_helpers import mmp, rows_of
 
 
@@ -27,19 +28,36 @@ def dataset(tmp_path_factory):
 def dead_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]   # closed when the block ends: connecting is refused
+        return s.getsockname()[1]  # closed when the block ends: connecting is refused
 
 
 def test_a_dead_endpoint_fails_the_run_after_writing_every_row(tmp_path, dataset):
     out = tmp_path / "out"
-    proc = mmp("bench", "--dataset", dataset, "--methods", "astar,llm-astar", "--llm", "custom:gone",
-               "--llm-base-url", f"http://127.0.0.1:{dead_port()}/v1", "--timeout", "5", "--limit", 5, "--out", out)
+    proc = mmp(
+        "bench",
+        "--dataset",
+        dataset,
+        "--methods",
+        "astar,llm-astar",
+        "--llm",
+        "custom:gone",
+        "--llm-base-url",
+        f"http://127.0.0.1:{dead_port()}/v1",
+        "--timeout",
+        "5",
+        "--limit",
+        5,
+        "--out",
+        out,
+    )
     assert proc.returncode == 1, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
-    assert last.startswith("mmp bench: error: the llm stage failed on 5 of 5 queries (100.0 %, over "
-                           "--max-failed-calls 0.1); first: llm failed (EndpointError: ")
+    assert last.startswith(
+        "mmp bench: error: the llm stage failed on 5 of 5 queries (100.0 %, over "
+        "--max-failed-calls 0.1); first: llm failed (EndpointError: "
+    )
     assert f"every row is in {out}" in last
-    assert len(rows_of(out)) == 10   # A* and LLM-A* on all five queries
+    assert len(rows_of(out)) == 10  # A* and LLM-A* on all five queries
     summary = json.loads((out / "summary.json").read_text())
     llm = summary["model_calls"]["stages"]["llm"]
     assert (llm["queries"], llm["answered"], llm["cached"], llm["failed"]) == (5, 0, 0, 5)
@@ -53,8 +71,21 @@ def test_a_dead_endpoint_fails_the_run_after_writing_every_row(tmp_path, dataset
 
 
 def test_the_share_is_a_flag(tmp_path, dataset):
-    flags = ["bench", "--dataset", dataset, "--methods", "astar,llm-astar", "--llm", "custom:gone",
-             "--llm-base-url", f"http://127.0.0.1:{dead_port()}/v1", "--timeout", "5", "--limit", 2]
+    flags = [
+        "bench",
+        "--dataset",
+        dataset,
+        "--methods",
+        "astar,llm-astar",
+        "--llm",
+        "custom:gone",
+        "--llm-base-url",
+        f"http://127.0.0.1:{dead_port()}/v1",
+        "--timeout",
+        "5",
+        "--limit",
+        2,
+    ]
     assert mmp(*flags, "--max-failed-calls", 1, "--out", tmp_path / "a").returncode == 0
     bad = mmp(*flags, "--max-failed-calls", "nan", "--out", tmp_path / "b")
     assert bad.returncode == 2 and "--max-failed-calls nan must be within 0..1" in bad.stderr
@@ -82,8 +113,21 @@ class OneBadCall:
 def test_one_failed_call_in_twenty_is_counted_not_fatal(tmp_path, dataset):
     out = tmp_path / "out"
     with FakeModelServer(responder=OneBadCall()) as server:
-        flags = ["bench", "--dataset", dataset, "--methods", "astar,llm-astar,mmp-astar", "--llm", "custom:m",
-                 "--llm-base-url", server.base_url, "--vlm", "custom:v", "--vlm-base-url", server.base_url]
+        flags = [
+            "bench",
+            "--dataset",
+            dataset,
+            "--methods",
+            "astar,llm-astar,mmp-astar",
+            "--llm",
+            "custom:m",
+            "--llm-base-url",
+            server.base_url,
+            "--vlm",
+            "custom:v",
+            "--vlm-base-url",
+            server.base_url,
+        ]
         proc = mmp(*flags, "--out", out)
         # A second run on the same endpoint answers from the first run's cache, and says so;
         # the refused call was not cached, so it is asked again (and answered).
@@ -100,7 +144,7 @@ def test_one_failed_call_in_twenty_is_counted_not_fatal(tmp_path, dataset):
     assert again.returncode == 0, again.stderr
     second = json.loads((tmp_path / "again" / "summary.json").read_text())["model_calls"]["stages"]
     assert (second["llm"]["cached"], second["llm"]["answered"], second["llm"]["failed"]) == (19, 1, 0)
-    assert (second["llm"]["tokens_in"], second["llm"]["tokens_out"]) == (100, 9)   # cache hits cost nothing
+    assert (second["llm"]["tokens_in"], second["llm"]["tokens_out"]) == (100, 9)  # cache hits cost nothing
     assert (second["vlm"]["cached"], second["vlm"]["answered"]) == (19, 1)
 
 
@@ -113,12 +157,20 @@ def test_offline_stages_make_no_account(tmp_path, dataset):
 
 def test_the_threshold_is_a_share_over_which_a_run_fails():
     rows = [{"qid": f"q{i}", "method": "llm-astar", "fallbacks": "", "llm_call": "answered"} for i in range(19)]
-    rows.append({"qid": "q19", "method": "llm-astar", "fallbacks": "llm failed (EndpointTimeout: slow) -> A*",
-                 "llm_call": "failed: timeout"})
+    rows.append(
+        {
+            "qid": "q19",
+            "method": "llm-astar",
+            "fallbacks": "llm failed (EndpointTimeout: slow) -> A*",
+            "llm_call": "failed: timeout",
+        }
+    )
     calls = model_calls(rows)
-    assert model_failure(calls, 0.1) is None and model_failure(calls, 0.05) is None   # 5 % is not over 5 %
-    assert model_failure(calls, 0.04) == ("the llm stage failed on 1 of 20 queries (5.0 %, over --max-failed-calls "
-                                          "0.04); first: llm failed (EndpointTimeout: slow) -> A*")
+    assert model_failure(calls, 0.1) is None and model_failure(calls, 0.05) is None  # 5 % is not over 5 %
+    assert model_failure(calls, 0.04) == (
+        "the llm stage failed on 1 of 20 queries (5.0 %, over --max-failed-calls "
+        "0.04); first: llm failed (EndpointTimeout: slow) -> A*"
+    )
 
 
 def test_plan_says_why_each_waypoint_was_dropped():

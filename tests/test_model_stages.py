@@ -6,6 +6,7 @@ the map with the numbered candidates) and the prompt for that many
 candidates, at the size asked for. What they keep of the reply (the ids, the
 notes, the usage) is checked against what the server was made to answer.
 """
+
 import base64
 import io
 from pathlib import Path
@@ -16,9 +17,10 @@ from PIL import Image
 from mmp_astar.errors import InputError
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
 from mmp_astar.guidance.llm import ModelLLM
-from mmp_astar.guidance.vlm import ModelVLM
 from mmp_astar.guidance.prompts import render_llm_prompt, render_vlm_prompt
+from mmp_astar.guidance.vlm import ModelVLM
 from mmp_astar.render import to_png_bytes, vlm_images
+
 from model_server import FakeModelServer, chat_reply, has_images
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -40,8 +42,9 @@ def text_of(request):
 
 
 def test_the_vlm_is_shown_both_pictures_and_told_how_many_candidates(wall_scene):
-    with FakeModelServer(responder=lambda req: chat_reply('{"selected_waypoints": [3, 9, 1]}', prompt_tokens=40,
-                                                          completion_tokens=3)) as server:
+    with FakeModelServer(
+        responder=lambda req: chat_reply('{"selected_waypoints": [3, 9, 1]}', prompt_tokens=40, completion_tokens=3)
+    ) as server:
         stage = make_vlm_stage("custom:vlm-model", Endpoint(base_url=server.base_url), size=256)
         sel = stage.select(wall_scene, START, GOAL, CANDIDATES)
         [req] = server.chat_requests
@@ -61,7 +64,8 @@ def test_the_vlm_is_shown_both_pictures_and_told_how_many_candidates(wall_scene)
 def test_a_clean_vlm_reply_leaves_no_note(wall_scene):
     with FakeModelServer(responder=lambda req: chat_reply('{"selected_waypoints": [2]}')) as server:
         sel = ModelVLM(make_vlm_stage("custom:m", Endpoint(base_url=server.base_url)).client).select(
-            wall_scene, START, GOAL, CANDIDATES)
+            wall_scene, START, GOAL, CANDIDATES
+        )
     assert (sel.ids, sel.note) == ([2], "")
 
 
@@ -95,8 +99,9 @@ def test_a_token_budget_reaches_the_prompt():
     assert p.note == "; ".join(expected.barriers.notes) and "token budget of 40" in p.note
 
 
-@pytest.mark.parametrize("maker,flag,offline", [(make_llm_stage, "--llm", "coarse"),
-                                                (make_vlm_stage, "--vlm", "clearance")])
+@pytest.mark.parametrize(
+    "maker,flag,offline", [(make_llm_stage, "--llm", "coarse"), (make_vlm_stage, "--vlm", "clearance")]
+)
 def test_a_model_name_without_provider_names_the_flag(maker, flag, offline):
     with pytest.raises(InputError) as err:
         maker("gpt-4o")
@@ -120,12 +125,14 @@ def test_a_refused_vlm_reply_still_counts_its_tokens(wall_scene):
         def propose(self, scene, start, goal):
             return Proposal(list(CANDIDATES))
 
-    with FakeModelServer(responder=lambda req: chat_reply("I like the second picture", prompt_tokens=300,
-                                                          completion_tokens=9)) as server:
+    with FakeModelServer(
+        responder=lambda req: chat_reply("I like the second picture", prompt_tokens=300, completion_tokens=9)
+    ) as server:
         vlm = make_vlm_stage("custom:v", Endpoint(base_url=server.base_url))
         r = Planner(method="mmp-astar", llm=Given(), vlm=vlm).plan(wall_scene, START, GOAL)
-    assert r.fallbacks == ["vlm failed (ModelOutputError: no selected_waypoints found in the VLM reply) "
-                           "-> all LLM waypoints kept"]
+    assert r.fallbacks == [
+        "vlm failed (ModelOutputError: no selected_waypoints found in the VLM reply) -> all LLM waypoints kept"
+    ]
     assert r.usage["vlm"] == {"prompt_tokens": 300, "completion_tokens": 9, "cached": False}
     assert r.replies["vlm"] == "I like the second picture" and r.search_waypoints == CANDIDATES
 
@@ -133,14 +140,18 @@ def test_a_refused_vlm_reply_still_counts_its_tokens(wall_scene):
 def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_path):
     # A 200,000-point reply had the VLM stage draw 195,671 stars (177 s, past
     # --timeout); the first MAX_LLM_WAYPOINTS are kept and the rest noted.
-    from mmp_astar.maps import load_map
     from mmp_astar.guidance.llm import MAX_LLM_WAYPOINTS
     from mmp_astar.guidance.planner import Planner
+    from mmp_astar.maps import load_map
 
     scene = load_map(str(EXAMPLES / "demo_scene.json"))
     start, goal = scene.queries[0].start, scene.queries[0].goal
-    free = [(x, y) for y in range(scene.height) for x in range(scene.width)
-            if not scene.occupancy[y, x] and (x, y) not in (start, goal)]
+    free = [
+        (x, y)
+        for y in range(scene.height)
+        for x in range(scene.width)
+        if not scene.occupancy[y, x] and (x, y) not in (start, goal)
+    ]
     points = [free[i % len(free)] for i in range(200_000)]
     reply = "Generated Path: [" + ", ".join(f"[{x}, {y}]" for x, y in points) + "]"
 
@@ -151,8 +162,11 @@ def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_pa
 
     with FakeModelServer(responder=answer) as server:
         endpoint = Endpoint(base_url=server.base_url)
-        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:llm", endpoint),
-                          vlm=make_vlm_stage("custom:vlm", endpoint, size=256))
+        planner = Planner(
+            method="mmp-astar",
+            llm=make_llm_stage("custom:llm", endpoint),
+            vlm=make_vlm_stage("custom:vlm", endpoint, size=256),
+        )
         res = planner.guide(scene, start, goal)
         vlm_requests = [r for r in server.chat_requests if has_images(r)]
     assert MAX_LLM_WAYPOINTS == 64
@@ -161,7 +175,8 @@ def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_pa
     assert text_of(req) == render_vlm_prompt(64)  # the VLM was shown 64 numbered candidates
     clean, marked = vlm_images(scene, start, goal, points[:64], size=256)
     assert images_of(req) == [to_png_bytes(clean), to_png_bytes(marked)]
-    assert res.notes == ["llm: 2 irregular obstacle(s) given by their skeleton segments; "
-                         "LLM proposed 200000 points; the first 64 kept"]
+    assert res.notes == [
+        "llm: 2 irregular obstacle(s) given by their skeleton segments; LLM proposed 200000 points; the first 64 kept"
+    ]
     assert res.search_waypoints == points[:2]
     assert res.fallbacks == []

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import mmp_astar
-from mmp_astar.bench.query import path_valid
 from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
+from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
 from mmp_astar.guidance.offline.clearance import ClearanceFilter, SelectResult
 from mmp_astar.guidance.offline.coarse import CoarseGuide, GuideResult
@@ -26,7 +26,7 @@ def run_pipeline(maps, guide, filt, alpha=0.7):
     for occ, queries in maps:
         for s, g in queries:
             pr = guide.propose(occ, s, g)
-            for (x, y) in pr.waypoints:
+            for x, y in pr.waypoints:
                 assert 0 <= x < occ.shape[1] and 0 <= y < occ.shape[0] and not occ[y, x]
             sel = filt.select(occ, s, g, pr.waypoints)
             assert sel.selected_ids == sorted(sel.selected_ids)
@@ -45,6 +45,7 @@ def run_pipeline(maps, guide, filt, alpha=0.7):
 
 
 # ------------------------------------------------------------ coarse guide ---
+
 
 def test_waypoints_are_free_cells_and_work_is_reported(dataset_path):
     scenes = mmp_astar.load_maps(str(dataset_path))
@@ -117,8 +118,7 @@ def test_block_split_by_a_wall_is_two_nodes_and_no_shortcut():
         la, lb = ab.label[a[1], a[0]], ab.label[b[1], b[0]]
         if la != lb:
             assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and lb in ab.adj[la]
-    crossings = [(a, b) for a, b in zip(r.coarse_route, r.coarse_route[1:])
-                 if (a[0] < 10) != (b[0] < 10)]
+    crossings = [(a, b) for a, b in zip(r.coarse_route, r.coarse_route[1:]) if (a[0] < 10) != (b[0] < 10)]
     assert crossings and all(max(a[1], b[1]) <= 3 for a, b in crossings)
 
 
@@ -131,14 +131,15 @@ def test_deterministic(dataset_path):
         for q in sc.queries:
             r = g.propose(sc, q.start, q.goal)
             s = f.select(sc, q.start, q.goal, r.waypoints)
-            res.append((r.waypoints, r.operations, r.storage, r.coarse_route,
-                        s.selected_ids, s.reasons))
+            res.append((r.waypoints, r.operations, r.storage, r.coarse_route, s.selected_ids, s.reasons))
         outs.append(res)
     assert outs[0] == outs[1]
     # The bare array gives the same answer as the Scene.
     q = sc.queries[0]
-    assert CoarseGuide().propose(sc.occupancy, q.start, q.goal).waypoints == \
-        CoarseGuide().propose(sc, q.start, q.goal).waypoints
+    assert (
+        CoarseGuide().propose(sc.occupancy, q.start, q.goal).waypoints
+        == CoarseGuide().propose(sc, q.start, q.goal).waypoints
+    )
 
 
 def test_diagonal_policies_are_respected():
@@ -177,16 +178,20 @@ def test_random_maps_never_crash_and_match_reachability():
         assert all(1 <= i <= len(r.waypoints) + 1 for i in sel.selected_ids)
 
 
-@pytest.mark.parametrize("occ,start,goal", [
-    (np.zeros((1, 12), dtype=bool), (0, 0), (11, 0)),
-    (np.zeros((12, 1), dtype=bool), (0, 11), (0, 0)),
-    (np.zeros((1, 1), dtype=bool), (0, 0), (0, 0)),
-])
+@pytest.mark.parametrize(
+    "occ,start,goal",
+    [
+        (np.zeros((1, 12), dtype=bool), (0, 0), (11, 0)),
+        (np.zeros((12, 1), dtype=bool), (0, 11), (0, 0)),
+        (np.zeros((1, 1), dtype=bool), (0, 0), (0, 0)),
+    ],
+)
 def test_tiny_maps(occ, start, goal):
     r = CoarseGuide().propose(occ, start, goal)
     assert r.waypoints == []
-    s = ClearanceFilter(min_clearance=1).select(occ, start, goal, [(5 if occ.shape[1] > 1 else 0,
-                                                      5 if occ.shape[0] > 1 else 0)])
+    s = ClearanceFilter(min_clearance=1).select(
+        occ, start, goal, [(5 if occ.shape[1] > 1 else 0, 5 if occ.shape[0] > 1 else 0)]
+    )
     assert s.selected_ids == [] and 1 in s.reasons
 
 
@@ -224,12 +229,13 @@ def test_input_validation():
 
 # -------------------------------------------------------- clearance filter ---
 
+
 def test_clearance_measure():
     occ = bordered(11, 11)
-    assert clearance_at(occ, (1, 5)) == 0.0            # next to the border wall
+    assert clearance_at(occ, (1, 5)) == 0.0  # next to the border wall
     assert clearance_at(occ, (5, 5)) == pytest.approx(4.0)
     assert clearance_at(occ, (0, 0)) == -1.0
-    bare = np.zeros((5, 5), dtype=bool)                 # map edge counts as a wall
+    bare = np.zeros((5, 5), dtype=bool)  # map edge counts as a wall
     assert clearance_at(bare, (2, 2)) == pytest.approx(2.0)
 
 
@@ -277,8 +283,7 @@ def test_filter_rejects_blocked_segment_to_previous_kept():
     assert r.selected_ids == [1, 3]
     assert r.reasons[2] == "segment to previous blocked"
     # Without the segment rule, 2 is kept.
-    r2 = ClearanceFilter(min_clearance=1, check_segments=False).select(
-        occ, (3, 3), (26, 3), [(7, 10), (22, 8)])
+    r2 = ClearanceFilter(min_clearance=1, check_segments=False).select(occ, (3, 3), (26, 3), [(7, 10), (22, 8)])
     assert r2.selected_ids == [1, 2]
 
 
@@ -294,14 +299,17 @@ def test_filter_odd_candidates():
 
 # ------------------------------------------------------------ end to end ---
 
+
 # Thresholds: the measured shares (bench/bench_offline_guides.py, see the
 # module docstring of mmp_astar.guidance.offline.coarse) less a margin of about 0.1.
 def test_mmp_with_offline_guides_beats_astar_on_dataset(dataset_path):
     scenes = mmp_astar.load_maps(str(dataset_path))
     maps = [(sc.occupancy, [(q.start, q.goal) for q in sc.queries]) for sc in scenes[::10]]
     share, ratio, ratio_g = run_pipeline(maps, CoarseGuide(), ClearanceFilter())
-    print(f"dataset (10 maps x 10 queries): fewer-ops share {share:.3f}, median ops ratio "
-          f"{ratio:.3f}, with guide work {ratio_g:.3f}")
+    print(
+        f"dataset (10 maps x 10 queries): fewer-ops share {share:.3f}, median ops ratio "
+        f"{ratio:.3f}, with guide work {ratio_g:.3f}"
+    )
     assert share >= 0.75
     assert ratio < 0.8
 
@@ -309,8 +317,10 @@ def test_mmp_with_offline_guides_beats_astar_on_dataset(dataset_path):
 def test_mmp_with_offline_guides_beats_astar_on_100x60_barrier_maps():
     maps = barrier_maps(100, 60, 10, 16, 10, seed=11)
     share, ratio, ratio_g = run_pipeline(maps, CoarseGuide(), ClearanceFilter())
-    print(f"100x60 barrier maps (10 maps x 10 queries): fewer-ops share {share:.3f}, median "
-          f"ops ratio {ratio:.3f}, with guide work {ratio_g:.3f}")
+    print(
+        f"100x60 barrier maps (10 maps x 10 queries): fewer-ops share {share:.3f}, median "
+        f"ops ratio {ratio:.3f}, with guide work {ratio_g:.3f}"
+    )
     assert share >= 0.6
     assert ratio < 1.0
 
@@ -318,6 +328,7 @@ def test_mmp_with_offline_guides_beats_astar_on_100x60_barrier_maps():
 def test_route_table_gives_shortest_coarse_routes(dataset_path):
     """The per-map route table against networkx's Dijkstra on the same abstract graph."""
     import networkx as nx
+
     from mmp_astar.guidance.offline.coarse import _Abstraction
 
     sc = mmp_astar.load_maps(str(dataset_path))[3]
@@ -336,7 +347,9 @@ def test_route_table_gives_shortest_coarse_routes(dataset_path):
                 continue
             assert route[0] == s and route[-1] == g and ops == len(route)
             assert all(b in ab.adj[a] for a, b in zip(route, route[1:]))
-            got = sum(math.hypot(ab.rep[a][0] - ab.rep[b][0], ab.rep[a][1] - ab.rep[b][1]) for a, b in zip(route, route[1:]))
+            got = sum(
+                math.hypot(ab.rep[a][0] - ab.rep[b][0], ab.rep[a][1] - ab.rep[b][1]) for a, b in zip(route, route[1:])
+            )
             assert got == pytest.approx(lengths[s][g])
             checked += 1
     assert checked > 500
@@ -346,8 +359,11 @@ def test_route_table_gives_shortest_coarse_routes(dataset_path):
 def test_a_map_too_big_for_the_memory_is_refused_up_front():
     occ = np.zeros((300, 400), dtype=bool)
     # 120,000 cells x 24 bytes = 2.7 MiB needed; 1 MiB allowed.
-    with pytest.raises(InputError, match=r"coarse guide needs about 2\.7 MiB for this 400 x 300 map "
-                                         r"\(24 bytes a cell\), more than the 1\.0 MiB available"):
+    with pytest.raises(
+        InputError,
+        match=r"coarse guide needs about 2\.7 MiB for this 400 x 300 map "
+        r"\(24 bytes a cell\), more than the 1\.0 MiB available",
+    ):
         CoarseGuide(memory_limit=1 << 20).propose(occ, (1, 1), (390, 290))
     assert CoarseGuide(memory_limit=8 << 20).propose(occ, (1, 1), (390, 290)).note
 

@@ -17,6 +17,7 @@ def test_taut_waypoints_keep_line_of_sight_and_optimal_length(dataset_path):
             assert all(p in r.path for p in wps)
             # Pulling taut never lengthens the route.
             import math
+
             poly = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(chain, chain[1:]))
             assert poly <= r.length + 1e-9
 
@@ -33,7 +34,10 @@ def test_oracle_error_kinds(dataset_path):
     r = mmp_astar.search(scene.grid, s, g)
     assert all(min(max(abs(x - px), abs(y - py)) for px, py in r.path) >= 4 for x, y in dead)
     # Deterministic.
-    assert OracleLLM("deadend", 0.5).propose(scene, s, g).waypoints == OracleLLM("deadend", 0.5).propose(scene, s, g).waypoints
+    assert (
+        OracleLLM("deadend", 0.5).propose(scene, s, g).waypoints
+        == OracleLLM("deadend", 0.5).propose(scene, s, g).waypoints
+    )
 
 
 def test_oracle_spec_errors():
@@ -49,10 +53,12 @@ def test_an_oracle_does_not_know_the_pipeline_that_calls_it():
     import subprocess
     import sys
 
-    code = ("import sys, numpy as np, mmp_astar\n"
-            "from mmp_astar.guidance.oracles import OracleLLM\n"
-            "scene = mmp_astar.Scene.from_array(np.zeros((12, 12), bool))\n"
-            "p = OracleLLM('displaced', 0.5).propose(scene, (1, 1), (10, 9))\n"
-            "print(type(p).__module__, 'mmp_astar.guidance.planner' in sys.modules)\n")
+    code = (
+        "import sys, numpy as np, mmp_astar\n"
+        "from mmp_astar.guidance.oracles import OracleLLM\n"
+        "scene = mmp_astar.Scene.from_array(np.zeros((12, 12), bool))\n"
+        "p = OracleLLM('displaced', 0.5).propose(scene, (1, 1), (10, 9))\n"
+        "print(type(p).__module__, 'mmp_astar.guidance.planner' in sys.modules)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True).stdout
     assert out.split() == ["mmp_astar.guidance.stages", "False"]

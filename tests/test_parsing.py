@@ -10,46 +10,68 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mmp_astar.errors import InputError, ModelOutputError
-from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, round_half_away, select_waypoints, validate_waypoints
+from mmp_astar.guidance.parsing import (
+    parse_llm_waypoints,
+    parse_vlm_selection,
+    round_half_away,
+    select_waypoints,
+    validate_waypoints,
+)
 from mmp_astar.guidance.prompts import LLM_VARIANTS, render_llm_prompt
 
 # ----------------------------------------------------------------- LLM corpus
 
 # (reply, expected points, expected source)
 LLM_CORPUS = [
-    ("Generated Path: [[5, 5], [26, 9], [25, 23], [20, 20]]",
-     [(5, 5), (26, 9), (25, 23), (20, 20)], "generated_path"),
+    ("Generated Path: [[5, 5], [26, 9], [25, 23], [20, 20]]", [(5, 5), (26, 9), (25, 23), (20, 20)], "generated_path"),
     # chatty model, markdown bold marker, code fence with language tag
-    ("Sure! Here is a path that avoids the walls.\n\n**Generated Path:**\n```json\n"
-     "[[2, 3], [10, 4], [12, 20]]\n```\nLet me know if you need anything else.",
-     [(2, 3), (10, 4), (12, 20)], "generated_path"),
+    (
+        "Sure! Here is a path that avoids the walls.\n\n**Generated Path:**\n```json\n"
+        "[[2, 3], [10, 4], [12, 20]]\n```\nLet me know if you need anything else.",
+        [(2, 3), (10, 4), (12, 20)],
+        "generated_path",
+    ),
     # tuples instead of lists, odd spacing, newlines inside the list
     ("Generated Path: [ (1,1) ,( 4 , 9 ),\n (7,7)]", [(1, 1), (4, 9), (7, 7)], "generated_path"),
     # bare sequence of pairs without outer brackets
     ("Generated Path: [3, 3], [8, 1], [9, 9]", [(3, 3), (8, 1), (9, 9)], "generated_path"),
     # the format line echoed first, the real answer last
-    ('Format: "Generated Path: [[x1, y1], [x2, y2], ...]".\nGenerated Path: [[0, 0], [4, 4]]',
-     [(0, 0), (4, 4)], "generated_path"),
+    (
+        'Format: "Generated Path: [[x1, y1], [x2, y2], ...]".\nGenerated Path: [[0, 0], [4, 4]]',
+        [(0, 0), (4, 4)],
+        "generated_path",
+    ),
     # a revised answer: the last list wins
-    ("Generated Path: [[1, 1], [5, 5]]\nWait, [5, 5] is blocked.\nGenerated Path: [[1, 1], [6, 4], [9, 9]]",
-     [(1, 1), (6, 4), (9, 9)], "generated_path"),
+    (
+        "Generated Path: [[1, 1], [5, 5]]\nWait, [5, 5] is blocked.\nGenerated Path: [[1, 1], [6, 4], [9, 9]]",
+        [(1, 1), (6, 4), (9, 9)],
+        "generated_path",
+    ),
     # the last marker is unusable (ellipsis) -> the earlier good one
-    ("Generated Path: [[1, 2], [3, 4]]\nIn general: Generated Path: [[x1, y1], ...]",
-     [(1, 2), (3, 4)], "generated_path"),
+    (
+        "Generated Path: [[1, 2], [3, 4]]\nIn general: Generated Path: [[x1, y1], ...]",
+        [(1, 2), (3, 4)],
+        "generated_path",
+    ),
     # floats, rounded half away from zero
-    ("Generated Path: [[5.0, 5.0], [26.5, 9.49], [2.5, 23.51]]",
-     [(5, 5), (27, 9), (3, 24)], "generated_path"),
+    ("Generated Path: [[5.0, 5.0], [26.5, 9.49], [2.5, 23.51]]", [(5, 5), (27, 9), (3, 24)], "generated_path"),
     # lower case marker with '='
     ("generated path = [[7, 8], [9, 10]]", [(7, 8), (9, 10)], "generated_path"),
     # RePE without a final list: the Selected Point lines
-    ("-- First Iteration on [5, 5]\nThought: go right.\nSelected Point: [26, 9]\nEvaluation: ok\n"
-     "-- Second Iteration on [26, 9]\nSelected Point: (25, 23)\nSelected Point: [20, 20]",
-     [(26, 9), (25, 23), (20, 20)], "selected_points"),
+    (
+        "-- First Iteration on [5, 5]\nThought: go right.\nSelected Point: [26, 9]\nEvaluation: ok\n"
+        "-- Second Iteration on [26, 9]\nSelected Point: (25, 23)\nSelected Point: [20, 20]",
+        [(26, 9), (25, 23), (20, 20)],
+        "selected_points",
+    ),
     # no marker at all, the path given as the last list of pairs
     ("I would go [[1, 1], [2, 8], [9, 9]] which is short.", [(1, 1), (2, 8), (9, 9)], "last_list"),
     # barrier lists echoed back before a real path
-    ("Horizontal Barriers: [[10, 0, 25], [15, 30, 50]]\nGenerated Path: [[5, 5], [26, 9], [20, 20]]",
-     [(5, 5), (26, 9), (20, 20)], "generated_path"),
+    (
+        "Horizontal Barriers: [[10, 0, 25], [15, 30, 50]]\nGenerated Path: [[5, 5], [26, 9], [20, 20]]",
+        [(5, 5), (26, 9), (20, 20)],
+        "generated_path",
+    ),
 ]
 
 
@@ -93,9 +115,11 @@ def test_round_half_away():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 400), st.integers(0, 400)), min_size=1, max_size=12),
-       st.sampled_from(["[{x}, {y}]", "({x},{y})", "[ {x} ,{y} ]"]),
-       st.text(alphabet="abc .\n:", max_size=20))
+@given(
+    st.lists(st.tuples(st.integers(0, 400), st.integers(0, 400)), min_size=1, max_size=12),
+    st.sampled_from(["[{x}, {y}]", "({x},{y})", "[ {x} ,{y} ]"]),
+    st.text(alphabet="abc .\n:", max_size=20),
+)
 def test_llm_roundtrip(points, style, prose):
     inner = ", ".join(style.format(x=x, y=y) for x, y in points)
     reply = f"{prose}\nGenerated Path: [{inner}]\n{prose}"
@@ -133,12 +157,15 @@ def test_closed_list_is_not_truncated():
     assert not parse_llm_waypoints("Generated Path: [[5, 5], [26, 9]]").truncated
 
 
-@pytest.mark.parametrize("reply", [
-    "Horizontal Barriers: [[14, 1, 32], [22, 10",   # cut barrier triples are still no path
-    "Generated Path: [[5, 5",                       # no complete point
-    "[[96, 50], [6",                                # a bare list needs two complete points
-    "Generated Path: [[5, 5], [26, 9], and then",   # words inside the list: not a cut, just no list
-])
+@pytest.mark.parametrize(
+    "reply",
+    [
+        "Horizontal Barriers: [[14, 1, 32], [22, 10",  # cut barrier triples are still no path
+        "Generated Path: [[5, 5",  # no complete point
+        "[[96, 50], [6",  # a bare list needs two complete points
+        "Generated Path: [[5, 5], [26, 9], and then",  # words inside the list: not a cut, just no list
+    ],
+)
 def test_cut_off_reply_without_complete_points_fails(reply):
     with pytest.raises(ModelOutputError):
         parse_llm_waypoints(reply, finish_reason="length")
@@ -159,21 +186,26 @@ START, GOAL = (96, 50), (5, 10)
 
 def test_prefers_this_querys_path_over_an_invented_next_example():
     # A few-shot completion model answers, then writes a new example of its own.
-    reply = ("[[96, 50], [60, 30], [5, 10]]\n\nStart Point: [3, 3]\nGoal Point: [40, 25]\n"
-             "Horizontal Barriers: [[10, 1, 20]]\nVertical Barriers: [[30, 2, 28]]\n"
-             "Generated Path: [[3, 3], [31, 1], [40, 25]]")
+    reply = (
+        "[[96, 50], [60, 30], [5, 10]]\n\nStart Point: [3, 3]\nGoal Point: [40, 25]\n"
+        "Horizontal Barriers: [[10, 1, 20]]\nVertical Barriers: [[30, 2, 28]]\n"
+        "Generated Path: [[3, 3], [31, 1], [40, 25]]"
+    )
     parsed = parse_llm_waypoints(reply, start=START, goal=GOAL)
     assert parsed.points == [(96, 50), (60, 30), (5, 10)]
-    assert parsed.rejected == [([(3, 3), (31, 1), (40, 25)],
-                                "starts not at this query's start and ends not at its goal")]
+    assert parsed.rejected == [
+        ([(3, 3), (31, 1), (40, 25)], "starts not at this query's start and ends not at its goal")
+    ]
     # Without the query's ends the old rule stands: a marked path wins.
     assert parse_llm_waypoints(reply).points == [(3, 3), (31, 1), (40, 25)]
 
 
 def test_last_of_the_paths_that_touch_the_query_wins():
-    reply = ("Generated Path: [[96, 50], [70, 20], [5, 10]]\nWait, [70, 20] is blocked.\n"
-             "Generated Path: [[96, 50], [60, 45], [5, 10]]\n"
-             "For comparison: Generated Path: [[1, 1], [2, 2], [3, 3]]")
+    reply = (
+        "Generated Path: [[96, 50], [70, 20], [5, 10]]\nWait, [70, 20] is blocked.\n"
+        "Generated Path: [[96, 50], [60, 45], [5, 10]]\n"
+        "For comparison: Generated Path: [[1, 1], [2, 2], [3, 3]]"
+    )
     parsed = parse_llm_waypoints(reply, start=START, goal=GOAL)
     assert parsed.points == [(96, 50), (60, 45), (5, 10)]
     # the earlier revision is superseded, not refused; the stray one is reported
@@ -208,8 +240,9 @@ def test_lists_given_as_prompt_lists_are_refused():
     with pytest.raises(ModelOutputError, match="cut off"):
         parse_llm_waypoints("Generated Path: [[5, 15], [10, 23], [4", prompt_lists=lists)
     # ... and an echo never hides a real answer after it
-    parsed = parse_llm_waypoints(reply + "\nGenerated Path: [[60, 45], [5, 10]]", start=START, goal=GOAL,
-                                 prompt_lists=lists)
+    parsed = parse_llm_waypoints(
+        reply + "\nGenerated Path: [[60, 45], [5, 10]]", start=START, goal=GOAL, prompt_lists=lists
+    )
     assert parsed.points == [(60, 45), (5, 10)]
     assert parsed.rejected == [(demo, "echo of the prompt (demonstration 2 path)")]
 
@@ -220,8 +253,13 @@ def test_a_path_between_another_querys_ends_is_refused():
     with pytest.raises(ModelOutputError, match="start and goal of demonstration 2"):
         parse_llm_waypoints(reply, start=START, goal=GOAL, other_queries=queries)
     # asked that very query, the same reply is the answer
-    parsed = parse_llm_waypoints(reply, start=(5, 15), goal=(45, 16), other_queries=queries,
-                                 prompt_lists=[("demonstration 2 path", [(5, 15), (12, 30), (45, 16)])])
+    parsed = parse_llm_waypoints(
+        reply,
+        start=(5, 15),
+        goal=(45, 16),
+        other_queries=queries,
+        prompt_lists=[("demonstration 2 path", [(5, 15), (12, 30), (45, 16)])],
+    )
     assert parsed.points == [(5, 15), (12, 30), (45, 16)]
 
 
@@ -238,25 +276,33 @@ def query_prompt(variant):
     occ[:, 0] = occ[:, -1] = True
     occ[30, 10:91] = True
     occ[5:30, 50] = True
-    scene = SimpleNamespace(width=101, height=61, occupancy=occ, horizontal_barriers=QUERY_HB,
-                            vertical_barriers=QUERY_VB, irregular_obstacles=[], barrier_source="barriers")
+    scene = SimpleNamespace(
+        width=101,
+        height=61,
+        occupancy=occ,
+        horizontal_barriers=QUERY_HB,
+        vertical_barriers=QUERY_VB,
+        irregular_obstacles=[],
+        barrier_source="barriers",
+    )
     return render_llm_prompt(variant, scene, START, GOAL)
 
 
 def parse_for(prompt, reply, **kw):
-    return parse_llm_waypoints(reply, start=START, goal=GOAL, prompt_lists=prompt.prompt_lists,
-                               other_queries=prompt.other_queries, **kw)
+    return parse_llm_waypoints(
+        reply, start=START, goal=GOAL, prompt_lists=prompt.prompt_lists, other_queries=prompt.other_queries, **kw
+    )
 
 
 # What a model that answers the query writes after the prompt's last line.
 ANSWER_TAIL = {
     "standard": " [[96, 50], [60, 31], [5, 10]]",
     "cot": " The straight line from [96, 50] to [5, 10] runs into the horizontal barrier at y=30.\n"
-           "Generated Path: [[96, 50], [60, 31], [5, 10]]",
+    "Generated Path: [[96, 50], [60, 31], [5, 10]]",
     "repe": "\nThought: The straight line is blocked by the horizontal barrier at y=30.\n"
-            "Selected Point: [60, 31]\nEvaluation: The segment is free.\n-- Second Iteration on [60, 31]\n"
-            "Thought: The straight line to the goal crosses no barrier.\nSelected Point: [5, 10]\n"
-            "Evaluation: The goal is reached.\nGenerated Path: [[96, 50], [60, 31], [5, 10]]",
+    "Selected Point: [60, 31]\nEvaluation: The segment is free.\n-- Second Iteration on [60, 31]\n"
+    "Thought: The straight line to the goal crosses no barrier.\nSelected Point: [5, 10]\n"
+    "Evaluation: The goal is reached.\nGenerated Path: [[96, 50], [60, 31], [5, 10]]",
 }
 
 
@@ -307,12 +353,16 @@ def test_repe_echo_then_cut_answer_takes_the_querys_selected_points():
 @pytest.mark.parametrize("variant", list(LLM_VARIANTS))
 def test_reworded_example_between_its_own_ends_is_refused(variant):
     prompt = query_prompt(variant)
-    reply = prompt.text.replace("Generated Path: [[5, 15], [10, 23], [40, 23], [45, 16]]",
-                                "Generated Path: [[5, 15], [10, 24], [40, 24], [45, 16]]")
+    reply = prompt.text.replace(
+        "Generated Path: [[5, 15], [10, 23], [40, 23], [45, 16]]",
+        "Generated Path: [[5, 15], [10, 24], [40, 24], [45, 16]]",
+    )
     with pytest.raises(ModelOutputError) as info:
         parse_for(prompt, reply)
-    assert ([(5, 15), (10, 24), (40, 24), (45, 16)],
-            "runs between the start and goal of demonstration 2, not this query's") in info.value.rejected
+    assert (
+        [(5, 15), (10, 24), (40, 24), (45, 16)],
+        "runs between the start and goal of demonstration 2, not this query's",
+    ) in info.value.rejected
 
 
 # ----------------------------------------------------------------- VLM corpus
@@ -345,9 +395,15 @@ def test_vlm_ignored_reported():
     assert sel.ignored == [2, 9, "a"]
 
 
-@pytest.mark.parametrize("reply", [
-    "", "I keep waypoints 1 and 3.", '{"keep": [1, 2]}', '{"selected_waypoints": "all of them"}',
-])
+@pytest.mark.parametrize(
+    "reply",
+    [
+        "",
+        "I keep waypoints 1 and 3.",
+        '{"keep": [1, 2]}',
+        '{"selected_waypoints": "all of them"}',
+    ],
+)
 def test_vlm_failures(reply):
     with pytest.raises(ModelOutputError):
         parse_vlm_selection(reply, 3)

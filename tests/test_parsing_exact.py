@@ -14,7 +14,6 @@ import pytest
 from mmp_astar.errors import InputError, ModelOutputError
 from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
 
-
 # ------------------------------------------------------------------ LLM replies
 
 
@@ -31,20 +30,26 @@ def test_llm_reply_without_a_list_has_the_exact_message():
     assert str(info.value) == "no waypoint list [[x, y], ...] found in the LLM reply"
 
 
-@pytest.mark.parametrize("text, cells, rounded", [
-    ("Selected Point: [1.4, 2]\nSelected Point: [5, 6]", [(1, 2), (5, 6)], True),
-    ("Selected Point: [1, 2]\nSelected Point: [5, 6]", [(1, 2), (5, 6)], False),
-])
+@pytest.mark.parametrize(
+    "text, cells, rounded",
+    [
+        ("Selected Point: [1.4, 2]\nSelected Point: [5, 6]", [(1, 2), (5, 6)], True),
+        ("Selected Point: [1, 2]\nSelected Point: [5, 6]", [(1, 2), (5, 6)], False),
+    ],
+)
 def test_selected_points_rule_and_its_rounded_flag(text, cells, rounded):
     p = parse_llm_waypoints(text)
     assert (p.points, p.source, p.rounded) == (cells, "selected_points", rounded)
 
 
-@pytest.mark.parametrize("text, cells, rounded", [
-    ("my route: [[1, 2], [3, 4]] done", [(1, 2), (3, 4)], False),          # exactly two pairs
-    ("my route: [[1.5, 2], [3, 4], [5, 6]]", [(2, 2), (3, 4), (5, 6)], True),
-    ("[[1, 2], [3, 4]] is the answer [", [(1, 2), (3, 4)], False),          # a list at position 0
-])
+@pytest.mark.parametrize(
+    "text, cells, rounded",
+    [
+        ("my route: [[1, 2], [3, 4]] done", [(1, 2), (3, 4)], False),  # exactly two pairs
+        ("my route: [[1.5, 2], [3, 4], [5, 6]]", [(2, 2), (3, 4), (5, 6)], True),
+        ("[[1, 2], [3, 4]] is the answer [", [(1, 2), (3, 4)], False),  # a list at position 0
+    ],
+)
 def test_last_list_rule_and_its_rounded_flag(text, cells, rounded):
     p = parse_llm_waypoints(text)
     assert (p.points, p.source, p.rounded) == (cells, "last_list", rounded)
@@ -107,16 +112,19 @@ def test_vlm_single_id_nested_object_and_reasoning_type():
     assert odd.reasoning is None
 
 
-@pytest.mark.parametrize("text", [
-    # the selection is in the first of two objects (the reasoning shows the JSON rule, not the loose one, read it)
-    '{"selected_waypoints": [1], "final_reasoning": "ok"} then {"note": "x"}',
-    # a '{' that does not start an object, just before one that does
-    '{{"selected_waypoints": [1], "final_reasoning": "ok"}',
-    # the same with a nested object inside
-    '{{"a": {"b": 1}, "selected_waypoints": [1], "final_reasoning": "ok"}',
-    # objects before and after the one holding the selection
-    '{"x": 1} {"selected_waypoints": [1], "final_reasoning": "ok"} {"y": 2}',
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        # the selection is in the first of two objects (the reasoning shows the JSON rule, not the loose one, read it)
+        '{"selected_waypoints": [1], "final_reasoning": "ok"} then {"note": "x"}',
+        # a '{' that does not start an object, just before one that does
+        '{{"selected_waypoints": [1], "final_reasoning": "ok"}',
+        # the same with a nested object inside
+        '{{"a": {"b": 1}, "selected_waypoints": [1], "final_reasoning": "ok"}',
+        # objects before and after the one holding the selection
+        '{"x": 1} {"selected_waypoints": [1], "final_reasoning": "ok"} {"y": 2}',
+    ],
+)
 def test_every_json_object_is_tried_in_order(text):
     sel = parse_vlm_selection(text, 3)
     assert (sel.ids, sel.reasoning) == ([1], "ok")
@@ -131,14 +139,17 @@ def _map():
     return occ
 
 
-@pytest.mark.parametrize("start, goal, message", [
-    ((9, 1), (0, 0), "start (9, 1) is outside the 5 x 4 map"),
-    ((0, 4), (0, 0), "start (0, 4) is outside the 5 x 4 map"),
-    ((0, 0), (-1, 0), "goal (-1, 0) is outside the 5 x 4 map"),
-    ((0, 0), (2, 1), "goal (2, 1) is on a blocked cell"),
-    ((0, 0), ("a", 1), "goal must be an (x, y) pair of integers, got ('a', 1)"),
-    ((True, 0), (1, 1), "start must be an (x, y) pair of integers, got (True, 0)"),
-])
+@pytest.mark.parametrize(
+    "start, goal, message",
+    [
+        ((9, 1), (0, 0), "start (9, 1) is outside the 5 x 4 map"),
+        ((0, 4), (0, 0), "start (0, 4) is outside the 5 x 4 map"),
+        ((0, 0), (-1, 0), "goal (-1, 0) is outside the 5 x 4 map"),
+        ((0, 0), (2, 1), "goal (2, 1) is on a blocked cell"),
+        ((0, 0), ("a", 1), "goal must be an (x, y) pair of integers, got ('a', 1)"),
+        ((True, 0), (1, 1), "start must be an (x, y) pair of integers, got (True, 0)"),
+    ],
+)
 def test_validation_messages_name_the_endpoint(start, goal, message):
     with pytest.raises(InputError) as info:
         validate_waypoints([], _map(), start, goal)

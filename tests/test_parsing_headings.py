@@ -8,6 +8,7 @@ its goal, each given as one (x, y) pair. Each case below is built so that a
 heading read a little wrongly (the next heading's goal borrowed, a two-pair
 "point" taken as a point, a start-only heading ignored) changes the verdict.
 """
+
 import pytest
 
 from mmp_astar.errors import ModelOutputError
@@ -44,12 +45,14 @@ def test_a_start_only_heading_does_not_borrow_the_next_headings_goal():
 
 
 def test_with_three_headings_each_ends_at_the_next():
-    text = ("Start Point: [5, 15]\nPath: [[5, 15], [9, 9]]\n" + OURS
-            + "Start Point: [6, 6]\nGoal Point: [44, 24]\nGenerated Path: [[6, 6], [7, 7]]\n")
+    text = (
+        "Start Point: [5, 15]\nPath: [[5, 15], [9, 9]]\n"
+        + OURS
+        + "Start Point: [6, 6]\nGoal Point: [44, 24]\nGenerated Path: [[6, 6], [7, 7]]\n"
+    )
     p = parse(text)
     assert p.points == [(2, 2), (5, 10), (17, 9)]
-    assert p.rejected == [([(5, 15), (9, 9)], under("demonstration 2")),
-                          ([(6, 6), (7, 7)], under("demonstration 1"))]
+    assert p.rejected == [([(5, 15), (9, 9)], under("demonstration 2")), ([(6, 6), (7, 7)], under("demonstration 1"))]
 
 
 def test_a_goal_only_heading_names_its_query():
@@ -77,8 +80,9 @@ def test_without_other_queries_headings_are_not_read():
     assert parse_llm_waypoints(text, start=START, goal=GOAL).points == [(6, 6), (20, 20), (30, 30)]
     with pytest.raises(ModelOutputError) as err:
         parse(text)
-    assert str(err.value) == ("no usable waypoint list in the LLM reply: refused [[6, 6], [20, 20], [30, 30]] "
-                              f"({under('demonstration 1')})")
+    assert str(err.value) == (
+        f"no usable waypoint list in the LLM reply: refused [[6, 6], [20, 20], [30, 30]] ({under('demonstration 1')})"
+    )
 
 
 def test_a_heading_naming_this_querys_goal_is_this_querys():

@@ -5,6 +5,7 @@ case is one way a scanner a character off, or one that stops too early, would
 read a reply differently (a later list missed, two adjacent lists read as
 one, a nested list taken apart, a cut-off echo not named as such).
 """
+
 import pytest
 
 from mmp_astar.errors import ModelOutputError
@@ -54,20 +55,27 @@ def test_a_cut_off_echo_of_the_prompt_is_named_so():
     with pytest.raises(ModelOutputError) as err:
         parse_llm_waypoints("[[6, 6], [38, 4], [39", prompt_lists=demo, finish_reason="length")
     assert err.value.rejected == [([(6, 6), (38, 4)], "echo of the prompt (demonstration 1 path, cut off)")]
-    assert str(err.value) == ("no usable waypoint list in the LLM reply: refused [[6, 6], [38, 4]] "
-                              "(echo of the prompt (demonstration 1 path, cut off)) "
-                              "(the reply was cut at the token limit)")
+    assert str(err.value) == (
+        "no usable waypoint list in the LLM reply: refused [[6, 6], [38, 4]] "
+        "(echo of the prompt (demonstration 1 path, cut off)) "
+        "(the reply was cut at the token limit)"
+    )
 
 
-@pytest.mark.parametrize("n,shown", [
-    (6, "[1, 1], [2, 2], [3, 3], [4, 4], [5, 5], [6, 6]"),
-    (7, "[1, 1], [2, 2], [3, 3], [4, 4], [5, 5], [6, 6], ..."),
-])
+@pytest.mark.parametrize(
+    "n,shown",
+    [
+        (6, "[1, 1], [2, 2], [3, 3], [4, 4], [5, 5], [6, 6]"),
+        (7, "[1, 1], [2, 2], [3, 3], [4, 4], [5, 5], [6, 6], ..."),
+    ],
+)
 def test_a_refused_list_shows_its_first_six_points(n, shown):
     points = [(i, i) for i in range(1, n + 1)]
     with pytest.raises(ModelOutputError) as err:
         parse_llm_waypoints(str([list(p) for p in points]), prompt_lists=[("the path", points)])
-    assert str(err.value) == f"no usable waypoint list in the LLM reply: refused [{shown}] (echo of the prompt (the path))"
+    assert (
+        str(err.value) == f"no usable waypoint list in the LLM reply: refused [{shown}] (echo of the prompt (the path))"
+    )
 
 
 def test_a_vlm_reply_without_ids_is_an_error():
@@ -81,7 +89,7 @@ def test_snapping_goes_to_the_nearest_free_cell_and_radius_zero_snaps_nothing():
     import numpy as np
 
     occ = np.zeros((5, 5), bool)
-    occ[2, 1:4] = True                      # a wall on row 2, x = 1..3
+    occ[2, 1:4] = True  # a wall on row 2, x = 1..3
     start, goal = (0, 0), (4, 4)
     snapped = validate_waypoints([(2, 2)], occ, start, goal, snap_radius=1)
     assert snapped.waypoints == [(2, 1)] and snapped.snapped == [((2, 2), (2, 1))]  # (2, 1), (2, 3) tie: smaller y
@@ -109,8 +117,15 @@ def test_the_error_names_the_first_three_refused_lists(n, tail):
     assert len(err.value.rejected) == n
 
 
-@pytest.mark.parametrize("text,rounded", [("[[5.4, 10], [12, 2]]", True), ("[[5, 10], [12, 2.5]]", True),
-                                          ("[[5, 10], [12.0, 2]]", False), ("[[5, 10], [12, 2]]", False)])
+@pytest.mark.parametrize(
+    "text,rounded",
+    [
+        ("[[5.4, 10], [12, 2]]", True),
+        ("[[5, 10], [12, 2.5]]", True),
+        ("[[5, 10], [12.0, 2]]", False),
+        ("[[5, 10], [12, 2]]", False),
+    ],
+)
 def test_rounding_is_noticed_in_either_coordinate(text, rounded):
     assert parse_llm_waypoints(text).rounded is rounded
 

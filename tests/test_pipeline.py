@@ -15,13 +15,13 @@ import pytest
 from PIL import Image
 
 import mmp_astar
+from mmp_astar.bench.datasets import load_dataset
+from mmp_astar.bench.query import path_valid
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.llm import GivenWaypoints
 from mmp_astar.guidance.planner import Planner
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
-from mmp_astar.bench.datasets import load_dataset
-from mmp_astar.bench.query import path_valid
-from mmp_astar.guidance.llm import GivenWaypoints
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
@@ -34,8 +34,13 @@ def demo():
 
 def run_cli(*args, env=None):
     """Run `python -m mmp_astar.cli` in a subprocess; returns (rc, stdout, stderr)."""
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True,
-                          env={**os.environ, **(env or {})}, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, **(env or {})},
+        timeout=120,
+    )
     return proc.returncode, proc.stdout, proc.stderr
 
 
@@ -46,8 +51,10 @@ def _png_from_data_url(url):
 
 def test_scripted_models_dictate_the_waypoints(demo):
     start, goal, _ = demo.queries[0]
-    llm_text = ("Thought: go up the left corridor.\nGenerated Path: [[4, 55], [14, 12], [24, 50], "
-                "[40, 10], [20, 30], [95, 4]]")  # (20, 30) is on a wall: validation drops it
+    llm_text = (
+        "Thought: go up the left corridor.\nGenerated Path: [[4, 55], [14, 12], [24, 50], "
+        "[40, 10], [20, 30], [95, 4]]"
+    )  # (20, 30) is on a wall: validation drops it
     vlm_text = 'Here you go: {"selected_waypoints": [1, 3, 9], "final_reasoning": "1 and 3 are clear"}'
 
     def responder(req):
@@ -55,8 +62,12 @@ def test_scripted_models_dictate_the_waypoints(demo):
 
     with FakeModelServer(responder=responder) as server:
         ep = Endpoint(base_url=server.base_url)
-        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:fake-llm", ep),
-                          vlm=make_vlm_stage("custom:fake-vlm", ep), alpha=0.7)
+        planner = Planner(
+            method="mmp-astar",
+            llm=make_llm_stage("custom:fake-llm", ep),
+            vlm=make_vlm_stage("custom:fake-vlm", ep),
+            alpha=0.7,
+        )
         r = planner.plan(demo, start, goal)
         requests = server.chat_requests
     assert r.llm_waypoints == [(14, 12), (24, 50), (40, 10)]
@@ -81,8 +92,9 @@ def test_scripted_models_dictate_the_waypoints(demo):
 def test_garbage_llm_reply_falls_back_to_astar(demo):
     start, goal, _ = demo.queries[0]
     with FakeModelServer(responder=lambda req: chat_reply("I cannot help with paths, sorry.")) as server:
-        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:x", Endpoint(base_url=server.base_url)),
-                          vlm="none")
+        planner = Planner(
+            method="mmp-astar", llm=make_llm_stage("custom:x", Endpoint(base_url=server.base_url)), vlm="none"
+        )
         r = planner.plan(demo, start, goal)
     astar = mmp_astar.search(demo.grid, start, goal)
     assert any("llm failed" in f and "A*" in f for f in r.fallbacks)
@@ -124,7 +136,9 @@ def test_model_echoing_only_the_prompt_falls_back_to_astar(demo):
         r = planner.plan(demo, start, goal)
     assert r.waypoints == [start, goal]
     [fallback] = r.fallbacks
-    assert fallback.startswith("llm failed (ModelOutputError: no usable waypoint list in the LLM reply: refused [[6, 6]")
+    assert fallback.startswith(
+        "llm failed (ModelOutputError: no usable waypoint list in the LLM reply: refused [[6, 6]"
+    )
     assert "echo of the prompt (demonstration 1 path)" in fallback and fallback.endswith("-> A*")
     assert r.usage["llm"]["finish_reason"] == "stop"  # the failed call's usage is kept too
 
@@ -165,53 +179,94 @@ def test_methods_and_alpha_rules(demo):
 
 def test_cli_plan_json_contract(tmp_path):
     out = tmp_path / "plan.png"
-    rc, stdout, stderr = run_cli("plan", "--map", str(DEMO), "--waypoints", "14,12;40,10", "--vlm", "none",
-                                 "--json", "--out-image", str(out))
+    rc, stdout, stderr = run_cli(
+        "plan", "--map", str(DEMO), "--waypoints", "14,12;40,10", "--vlm", "none", "--json", "--out-image", str(out)
+    )
     assert rc == 0, stderr
     doc = json.loads(stdout)
-    for key in ("found", "path", "length", "operations", "storage", "expansions", "waypoints",
-                "llm_waypoints", "vlm_selected", "fallbacks", "timings"):
+    for key in (
+        "found",
+        "path",
+        "length",
+        "operations",
+        "storage",
+        "expansions",
+        "waypoints",
+        "llm_waypoints",
+        "vlm_selected",
+        "fallbacks",
+        "timings",
+    ):
         assert key in doc
     assert doc["waypoints"] == [[4, 55], [14, 12], [40, 10], [95, 4]]
     assert Image.open(out).size[0] > 0
 
 
 def test_cli_plan_on_llm_astar_file_movingai_and_png(tmp_path, dataset_path):
-    rc, stdout, stderr = run_cli("plan", "--map", str(dataset_path), "--start", "5,5", "--goal", "45,25",
-                                 "--llm", "none", "--vlm", "none", "--out-image", str(tmp_path / "a.png"))
+    rc, stdout, stderr = run_cli(
+        "plan",
+        "--map",
+        str(dataset_path),
+        "--start",
+        "5,5",
+        "--goal",
+        "45,25",
+        "--llm",
+        "none",
+        "--vlm",
+        "none",
+        "--out-image",
+        str(tmp_path / "a.png"),
+    )
     assert rc == 0, stderr
     assert "found" not in stderr and (tmp_path / "a.png").exists()
     mapfile = tmp_path / "room.map"
     mapfile.write_text("type octile\nheight 4\nwidth 6\nmap\n......\n.@@@@.\n......\n......\n")
-    rc, stdout, _ = run_cli("plan", "--map", str(mapfile), "--start", "0,0", "--goal", "5,0", "--method", "astar",
-                            "--json", "--diagonal", "no-corner-cut")
+    rc, stdout, _ = run_cli(
+        "plan",
+        "--map",
+        str(mapfile),
+        "--start",
+        "0,0",
+        "--goal",
+        "5,0",
+        "--method",
+        "astar",
+        "--json",
+        "--diagonal",
+        "no-corner-cut",
+    )
     assert rc == 0 and json.loads(stdout)["length"] == pytest.approx(5.0)
     img = np.full((20, 30), 255, np.uint8)
     img[:15, 12] = 0
     Image.fromarray(img).save(tmp_path / "map.png")
-    rc, stdout, _ = run_cli("plan", "--map", str(tmp_path / "map.png"), "--start", "2,2", "--goal", "25,2",
-                            "--method", "astar", "--json")
+    rc, stdout, _ = run_cli(
+        "plan", "--map", str(tmp_path / "map.png"), "--start", "2,2", "--goal", "25,2", "--method", "astar", "--json"
+    )
     doc = json.loads(stdout)
     assert rc == 0 and doc["found"] and all(p[0] != 12 or p[1] >= 15 for p in doc["path"])
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["plan", "--map", "/nonexistent.json"], "cannot read"),
-    (["plan", "--map", str(DEMO), "--start", "0,0", "--goal", "5,5"], "blocked"),
-    (["plan", "--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
-    (["plan", "--map", str(DEMO), "--start", "5;5", "--goal", "5,5"], "X,Y"),
-    (["plan", "--map", str(DEMO), "--alpha", "1.5", "--waypoints", "14,12"], "alpha"),
-    (["plan", "--map", str(DEMO), "--query-index", "7"], "out of range"),
-    (["plan", "--map", str(DEMO), "--query-index", "99999999999999999999"], "too large"),
-    (["plan", "--map", str(DEMO), "--map-index", "-1"], "not a non-negative integer"),
-    (["plan", "--map", str(DEMO), "--map-index", "1"], "--map-index 1 is out of range"),
-    (["plan", "--map", str(DEMO), "--llm", "nonsense"], "--llm"),
-    (["plan", "--map", str(DEMO), "--llm", "replay:openai:gpt-4o-mini"], "cache"),
-    (["plan", "--map", str(REPO / "README.md")], "unsupported"),
-    (["plan", "--bogus"], "unrecognized"),
-    (["plan", "--map", str(DEMO), "--waypoints", "14,12;500,5", "--vlm", "none"], "waypoint 2 (500, 5) is outside"),
-    (["render", "--map", str(DEMO), "--out", "x.jpg"], "png"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["plan", "--map", "/nonexistent.json"], "cannot read"),
+        (["plan", "--map", str(DEMO), "--start", "0,0", "--goal", "5,5"], "blocked"),
+        (["plan", "--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
+        (["plan", "--map", str(DEMO), "--start", "5;5", "--goal", "5,5"], "X,Y"),
+        (["plan", "--map", str(DEMO), "--alpha", "1.5", "--waypoints", "14,12"], "alpha"),
+        (["plan", "--map", str(DEMO), "--query-index", "7"], "out of range"),
+        (["plan", "--map", str(DEMO), "--query-index", "99999999999999999999"], "too large"),
+        (["plan", "--map", str(DEMO), "--map-index", "-1"], "not a non-negative integer"),
+        (["plan", "--map", str(DEMO), "--map-index", "1"], "--map-index 1 is out of range"),
+        (["plan", "--map", str(DEMO), "--llm", "nonsense"], "--llm"),
+        (["plan", "--map", str(DEMO), "--llm", "replay:openai:gpt-4o-mini"], "cache"),
+        (["plan", "--map", str(REPO / "README.md")], "unsupported"),
+        (["plan", "--bogus"], "unrecognized"),
+        (["plan", "--map", str(DEMO), "--waypoints", "14,12;500,5", "--vlm", "none"], "waypoint 2 (500, 5) is outside"),
+        (["render", "--map", str(DEMO), "--out", "x.jpg"], "png"),
+    ],
+)
 def test_cli_bad_input_is_one_line_exit_2(args, needle):
     rc, stdout, stderr = run_cli(*args)
     assert rc == 2, (stdout, stderr)
@@ -221,25 +276,31 @@ def test_cli_bad_input_is_one_line_exit_2(args, needle):
 
 
 # $MMP_PLAN first: a development build (cmake --build build/...) is tested before installing.
-MMP_PLAN = (os.environ.get("MMP_PLAN") or shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
-            or shutil.which("mmp_plan"))
+MMP_PLAN = (
+    os.environ.get("MMP_PLAN")
+    or shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
+    or shutil.which("mmp_plan")
+)
 
 
 @pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
-@pytest.mark.parametrize("args, needle", [
-    (["--map", "/nonexistent.json"], "cannot read"),
-    (["--map", str(DEMO), "--query-index", "7"], "out of range"),
-    (["--map", str(DEMO), "--query-index", "99999999999999999999"], "too large"),
-    (["--map", str(DEMO), "--map-index", "-1"], "not a non-negative integer"),
-    (["--map", str(DEMO), "--map-index", "1"], "--map-index 1 is out of range"),
-    (["--map", str(DEMO), "--alpha", "0"], "alpha"),
-    (["--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
-    (["--bogus"], "unknown option"),
-    # nlohmann's indent buffer cannot take any width (23622 crashed), and 2^31 wrapped to negative.
-    (["--map", str(DEMO), "--indent", "23622"], "--indent '23622' is out of range 0..16"),
-    (["--map", str(DEMO), "--indent", "2147483648"], "--indent '2147483648' is out of range 0..16"),
-    (["--map", str(DEMO), "--indent", "-2"], "--indent '-2' is not a non-negative integer"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--map", "/nonexistent.json"], "cannot read"),
+        (["--map", str(DEMO), "--query-index", "7"], "out of range"),
+        (["--map", str(DEMO), "--query-index", "99999999999999999999"], "too large"),
+        (["--map", str(DEMO), "--map-index", "-1"], "not a non-negative integer"),
+        (["--map", str(DEMO), "--map-index", "1"], "--map-index 1 is out of range"),
+        (["--map", str(DEMO), "--alpha", "0"], "alpha"),
+        (["--map", str(DEMO), "--start", "500,5", "--goal", "5,5"], "outside"),
+        (["--bogus"], "unknown option"),
+        # nlohmann's indent buffer cannot take any width (23622 crashed), and 2^31 wrapped to negative.
+        (["--map", str(DEMO), "--indent", "23622"], "--indent '23622' is out of range 0..16"),
+        (["--map", str(DEMO), "--indent", "2147483648"], "--indent '2147483648' is out of range 0..16"),
+        (["--map", str(DEMO), "--indent", "-2"], "--indent '-2' is not a non-negative integer"),
+    ],
+)
 def test_mmp_plan_bad_input_is_one_line_exit_2(args, needle):
     proc = subprocess.run([MMP_PLAN, *args], capture_output=True, text=True, timeout=60)
     lines = proc.stderr.strip().splitlines()
@@ -249,8 +310,7 @@ def test_mmp_plan_bad_input_is_one_line_exit_2(args, needle):
 
 @pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
 def test_mmp_plan_indents_up_to_its_bound():
-    proc = subprocess.run([MMP_PLAN, "--map", str(DEMO), "--indent", "16"], capture_output=True, text=True,
-                          timeout=60)
+    proc = subprocess.run([MMP_PLAN, "--map", str(DEMO), "--indent", "16"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert '\n                "found": true' in proc.stdout and json.loads(proc.stdout)["found"] is True
 
@@ -260,8 +320,15 @@ def test_both_front_ends_pick_the_same_query_across_maps(dataset_path):
     dataset = dataset_path  # the fixture: a missing dataset fails under CI=true
     if MMP_PLAN is None:
         pytest.skip("needs mmp_plan")
-    plan = json.loads(subprocess.run([MMP_PLAN, "--map", str(dataset), "--query-index", "13"],
-                                     capture_output=True, text=True, timeout=60, check=True).stdout)
+    plan = json.loads(
+        subprocess.run(
+            [MMP_PLAN, "--map", str(dataset), "--query-index", "13"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=True,
+        ).stdout
+    )
     rc, stdout, _ = run_cli("plan", "--map", str(dataset), "--query-index", "13", "--method", "astar", "--json")
     mine = json.loads(stdout)
     assert rc == 0 and mine["start"] == plan["start"] and mine["goal"] == plan["goal"]
@@ -277,8 +344,18 @@ def test_cli_truncated_json_is_a_clear_error(tmp_path):
 
 def test_cli_unreachable_goal_is_not_an_error(tmp_path):
     q = tmp_path / "q.json"
-    q.write_text(json.dumps({"range_x": [0, 12], "range_y": [0, 8], "horizontal_barriers": [],
-                             "vertical_barriers": [[6, 0, 7]], "start": [2, 2], "goal": [9, 5]}))
+    q.write_text(
+        json.dumps(
+            {
+                "range_x": [0, 12],
+                "range_y": [0, 8],
+                "horizontal_barriers": [],
+                "vertical_barriers": [[6, 0, 7]],
+                "start": [2, 2],
+                "goal": [9, 5],
+            }
+        )
+    )
     rc, stdout, stderr = run_cli("plan", "--map", str(q), "--method", "astar", "--json")
     assert rc == 0, stderr
     assert json.loads(stdout)["found"] is False
@@ -286,8 +363,9 @@ def test_cli_unreachable_goal_is_not_an_error(tmp_path):
 
 def test_cli_render_writes_the_vlm_picture(tmp_path):
     out = tmp_path / "vlm.png"
-    rc, stdout, stderr = run_cli("render", "--map", str(DEMO), "--waypoints", "14,12;40,10", "--out", str(out),
-                                 "--size", "400")
+    rc, stdout, stderr = run_cli(
+        "render", "--map", str(DEMO), "--waypoints", "14,12;40,10", "--out", str(out), "--size", "400"
+    )
     assert rc == 0, stderr
     img = Image.open(out)
     assert max(img.size) == 400
@@ -297,24 +375,74 @@ def test_cli_replay_mode_answers_from_the_cache_only(tmp_path, demo):
     cache = tmp_path / "cache.sqlite"
     llm_text = "Generated Path: [[14, 12], [40, 10]]"
     with FakeModelServer(responder=lambda req: chat_reply(llm_text)) as server:
-        rc, first, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "custom:m", "--llm-base-url",
-                                    server.base_url, "--vlm", "none", "--cache", str(cache), "--json")
+        rc, first, stderr = run_cli(
+            "plan",
+            "--map",
+            str(DEMO),
+            "--llm",
+            "custom:m",
+            "--llm-base-url",
+            server.base_url,
+            "--vlm",
+            "none",
+            "--cache",
+            str(cache),
+            "--json",
+        )
         assert rc == 0, stderr
         served, url = len(server.chat_requests), server.base_url
     assert served == 1
     # The server is gone; replay answers from the cache. It names the endpoint
     # the replies came from: the key includes it, another URL is another model.
-    rc, again, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "replay:custom:m", "--llm-base-url",
-                                url, "--vlm", "none", "--cache", str(cache), "--json")
+    rc, again, stderr = run_cli(
+        "plan",
+        "--map",
+        str(DEMO),
+        "--llm",
+        "replay:custom:m",
+        "--llm-base-url",
+        url,
+        "--vlm",
+        "none",
+        "--cache",
+        str(cache),
+        "--json",
+    )
     assert rc == 0, stderr
     assert json.loads(again)["waypoints"] == json.loads(first)["waypoints"]
-    rc, _, stderr = run_cli("plan", "--map", str(DEMO), "--llm", "replay:custom:m", "--llm-base-url",
-                            "http://127.0.0.1:9/v1", "--vlm", "none", "--cache", str(cache), "--json")
+    rc, _, stderr = run_cli(
+        "plan",
+        "--map",
+        str(DEMO),
+        "--llm",
+        "replay:custom:m",
+        "--llm-base-url",
+        "http://127.0.0.1:9/v1",
+        "--vlm",
+        "none",
+        "--cache",
+        str(cache),
+        "--json",
+    )
     assert rc == 1 and "not in replay cache" in stderr, stderr
     # A query that was never asked is a miss: an error, not a silent fallback.
-    rc, _, stderr = run_cli("plan", "--map", str(DEMO), "--start", "5,5", "--goal", "90,50", "--llm",
-                            "replay:custom:m", "--llm-base-url", url, "--vlm", "none",
-                            "--cache", str(cache))
+    rc, _, stderr = run_cli(
+        "plan",
+        "--map",
+        str(DEMO),
+        "--start",
+        "5,5",
+        "--goal",
+        "90,50",
+        "--llm",
+        "replay:custom:m",
+        "--llm-base-url",
+        url,
+        "--vlm",
+        "none",
+        "--cache",
+        str(cache),
+    )
     assert rc == 1 and "cache" in stderr.lower()
 
 

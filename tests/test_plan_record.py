@@ -7,16 +7,18 @@ re-implementation in ``reference_search.py``. Also here: ``for_method`` (one
 guidance seen by another method, as ``mmp plan --compare`` and bench use it),
 the compat wiring of ``Planner.finish`` and the offline stages' bookkeeping.
 """
+
 import json
 
 import pytest
 
 from mmp_astar.errors import InputError, ModelOutputError
-from mmp_astar.guidance.offline.coarse import CoarseGuide
-from mmp_astar.guidance.vlm import ClearanceVLM, NoVLM
 from mmp_astar.guidance.llm import CoarseLLM, GivenWaypoints, NoLLM
-from mmp_astar.guidance.planner import PlanResult, Planner, for_method
+from mmp_astar.guidance.offline.coarse import CoarseGuide
+from mmp_astar.guidance.planner import Planner, PlanResult, for_method
 from mmp_astar.guidance.stages import Proposal, Selection
+from mmp_astar.guidance.vlm import ClearanceVLM, NoVLM
+
 from reference_search import blocked_cells, reference_search, schedule_weight
 
 START, GOAL = (2, 2), (17, 9)
@@ -52,9 +54,15 @@ class HandVLM:
         return self.selection
 
 
-PROPOSAL = Proposal([(5, 10), (9, 4), (10, 10), (30, 3), (12, 2)], reply="raw llm text",
-                    usage={"prompt_tokens": 10, "completion_tokens": 4}, guide_operations=5,
-                    guide_build_operations=50, note="hand-made", rejected=[((1, 1), "reply list refused: echo")])
+PROPOSAL = Proposal(
+    [(5, 10), (9, 4), (10, 10), (30, 3), (12, 2)],
+    reply="raw llm text",
+    usage={"prompt_tokens": 10, "completion_tokens": 4},
+    guide_operations=5,
+    guide_build_operations=50,
+    note="hand-made",
+    rejected=[((1, 1), "reply list refused: echo")],
+)
 
 
 def test_the_record_of_a_guided_plan_field_by_field(scene):
@@ -69,19 +77,31 @@ def test_the_record_of_a_guided_plan_field_by_field(scene):
     doc = r.to_dict()
     s = r.search
     assert doc == {
-        "method": "mmp-astar", "found": True, "path": [list(p) for p in ref["path"]],
-        "length": pytest.approx(ref["length"]), "operations": ref["operations"], "storage": ref["storage"],
-        "expansions": s.expansions, "peak_open": s.peak_open, "target_switches": 2,
+        "method": "mmp-astar",
+        "found": True,
+        "path": [list(p) for p in ref["path"]],
+        "length": pytest.approx(ref["length"]),
+        "operations": ref["operations"],
+        "storage": ref["storage"],
+        "expansions": s.expansions,
+        "peak_open": s.peak_open,
+        "target_switches": 2,
         "waypoints": [list(START), [12, 2], [5, 10], list(GOAL)],
         "llm_waypoints": [[5, 10], [10, 10], [12, 2]],
         "vlm_selected": [[12, 2], [5, 10]],
         "dropped_waypoints": [[[1, 1], "reply list refused: echo"], [[9, 4], "blocked"], [[30, 3], "outside"]],
-        "fallbacks": [], "guide_operations": 5, "guide_build_operations": 50, "alpha": 0.5, "compat": "off",
-        "llm": "hand-llm", "vlm": "hand-vlm", "timings": doc["timings"],
+        "fallbacks": [],
+        "guide_operations": 5,
+        "guide_build_operations": 50,
+        "alpha": 0.5,
+        "compat": "off",
+        "llm": "hand-llm",
+        "vlm": "hand-vlm",
+        "timings": doc["timings"],
         "usage": {"llm": {"prompt_tokens": 10, "completion_tokens": 4}, "vlm": {"prompt_tokens": 99}},
         "replies": {"llm": "raw llm text", "vlm": "raw vlm text"},
         "notes": ["llm: hand-made", "vlm: ignored ids [7]"],
-        "calls": {},   # hand-made stages call no endpoint
+        "calls": {},  # hand-made stages call no endpoint
     }
     assert s.expansions <= s.operations and s.peak_open >= 1
     t = doc["timings"]
@@ -116,25 +136,33 @@ def test_failed_stages_keep_their_reply_and_usage(scene):
     llm_error.reply, llm_error.usage = "garbage", {"prompt_tokens": 7}
     r = Planner(method="mmp-astar", llm=HandLLM(error=llm_error), vlm=HandVLM()).plan(scene, START, GOAL)
     assert (r.replies, r.usage, r.vlm_selected, r.search_waypoints) == (
-        {"llm": "garbage"}, {"llm": {"prompt_tokens": 7}}, None, [])
+        {"llm": "garbage"},
+        {"llm": {"prompt_tokens": 7}},
+        None,
+        [],
+    )
     # One fallback: "no usable LLM waypoints" is for a reply that parsed but held none.
     assert r.fallbacks == ["llm failed (ModelOutputError: no usable waypoint list in the LLM reply) -> A*"]
     assert "vlm_s" not in r.timings
     vlm_error = ModelOutputError("no id list in the VLM reply")
     vlm_error.reply, vlm_error.usage = "blurry", {"prompt_tokens": 3}
     r = Planner(method="mmp-astar", llm=HandLLM(Proposal([(5, 10)])), vlm=HandVLM(error=vlm_error)).plan(
-        scene, START, GOAL)
+        scene, START, GOAL
+    )
     assert r.replies == {"vlm": "blurry"} and r.usage == {"llm": {}, "vlm": {"prompt_tokens": 3}}
     assert r.vlm_selected == [(5, 10)] and r.search_waypoints == [(5, 10)]
     assert r.fallbacks == ["vlm failed (ModelOutputError: no id list in the VLM reply) -> all LLM waypoints kept"]
 
 
-@pytest.mark.parametrize("point,message", [
-    ((-1, 5), "waypoint 2 (-1, 5) is outside the 20 x 12 map"),
-    ((20, 5), "waypoint 2 (20, 5) is outside the 20 x 12 map"),
-    ((5, -1), "waypoint 2 (5, -1) is outside the 20 x 12 map"),
-    ((5, 12), "waypoint 2 (5, 12) is outside the 20 x 12 map"),
-])
+@pytest.mark.parametrize(
+    "point,message",
+    [
+        ((-1, 5), "waypoint 2 (-1, 5) is outside the 20 x 12 map"),
+        ((20, 5), "waypoint 2 (20, 5) is outside the 20 x 12 map"),
+        ((5, -1), "waypoint 2 (5, -1) is outside the 20 x 12 map"),
+        ((5, 12), "waypoint 2 (5, 12) is outside the 20 x 12 map"),
+    ],
+)
 def test_given_waypoints_off_the_map_are_a_user_error(scene, point, message):
     with pytest.raises(InputError) as err:
         GivenWaypoints([(5, 10), point]).propose(scene, START, GOAL)
@@ -153,7 +181,10 @@ def test_offline_stages_report_their_guides_work(scene):
     p = CoarseLLM(guide, max_waypoints=1).propose(scene, START, GOAL)
     assert p.waypoints == [tuple(w) for w in direct.waypoints] and len(p.waypoints) == 1
     assert (p.guide_operations, p.guide_build_operations, p.note) == (
-        direct.operations, direct.build_operations, direct.note)
+        direct.operations,
+        direct.build_operations,
+        direct.note,
+    )
     assert len(CoarseLLM(CoarseGuide(block=4)).propose(scene, START, GOAL).waypoints) > 1  # no cap given
     # Every query reports its map's one-off build (the metrics count it once per map), built or reused.
     again = CoarseLLM(guide, max_waypoints=1).propose(scene, START, GOAL)
@@ -179,7 +210,8 @@ def test_compat_reaches_the_search_of_guided_methods_only(scene, wall_scene_comp
     # Published LLM-A*: the target list as its code builds it, the goal term doubled.
     for llm_wps in (wps, []):
         r = Planner(method="llm-astar", llm=HandLLM(Proposal(llm_wps)), compat="llm-astar").plan(
-            compat_scene, START, GOAL)
+            compat_scene, START, GOAL
+        )
         ref = reference_search(blocked, START, GOAL, [START, *r.llm_waypoints, GOAL], 1.0, compat=True)
         assert (r.compat, r.search.operations, r.search.storage) == ("llm-astar", ref["operations"], ref["storage"])
     off = Planner(method="llm-astar", llm=HandLLM(Proposal([]))).plan(scene, START, GOAL)
@@ -192,9 +224,12 @@ def test_compat_reaches_the_search_of_guided_methods_only(scene, wall_scene_comp
 
 def mmp_guidance(scene):
     vlm = HandVLM(Selection([2], reply="vlm says 2", usage={"prompt_tokens": 5}, note="picked"))
-    planner = Planner(method="mmp-astar", llm=HandLLM(Proposal([(5, 10), (12, 2)], reply="llm says",
-                                                                  usage={"prompt_tokens": 9}, note="n")),
-                      vlm=vlm, alpha=0.5)
+    planner = Planner(
+        method="mmp-astar",
+        llm=HandLLM(Proposal([(5, 10), (12, 2)], reply="llm says", usage={"prompt_tokens": 9}, note="n")),
+        vlm=vlm,
+        alpha=0.5,
+    )
     g = planner.guide(scene, START, GOAL)
     g.fallbacks = ["llm: something", "vlm: something else"]
     return planner, g
@@ -203,8 +238,9 @@ def mmp_guidance(scene):
 def test_for_method_astar_keeps_nothing_of_the_guidance(scene):
     _, g = mmp_guidance(scene)
     a = for_method(g, "astar")
-    assert a == PlanResult(method="astar", search=None, alpha=1.0, llm="none", vlm="none", start=START, goal=GOAL,
-                           compat="off")
+    assert a == PlanResult(
+        method="astar", search=None, alpha=1.0, llm="none", vlm="none", start=START, goal=GOAL, compat="off"
+    )
     finished = Planner(method="astar").finish(scene, a)
     assert finished.search.operations == reference_search(blocked_cells(scene), START, GOAL)["operations"]
 
@@ -212,8 +248,7 @@ def test_for_method_astar_keeps_nothing_of_the_guidance(scene):
 def test_for_method_llm_astar_drops_what_the_vlm_did(scene):
     _, g = mmp_guidance(scene)
     llm = for_method(g, "llm-astar", alpha=0.3)  # llm-astar is alpha 1 whatever is asked
-    assert (llm.method, llm.alpha, llm.llm, llm.vlm, llm.vlm_selected) == ("llm-astar", 1.0, "hand-llm", "none",
-                                                                           None)
+    assert (llm.method, llm.alpha, llm.llm, llm.vlm, llm.vlm_selected) == ("llm-astar", 1.0, "hand-llm", "none", None)
     assert llm.search_waypoints == [(5, 10), (12, 2)] == llm.llm_waypoints
     assert llm.fallbacks == ["llm: something"]
     assert set(llm.timings) == {"llm_s"} and llm.timings["llm_s"] == g.timings["llm_s"]
@@ -229,16 +264,22 @@ def test_for_method_mmp_astar_is_a_copy_at_another_alpha(scene):
     planner, g = mmp_guidance(scene)
     m = for_method(g, "mmp-astar", alpha=0.25)
     assert (m.method, m.alpha, m.search_waypoints, m.vlm_selected) == ("mmp-astar", 0.25, [(12, 2)], [(12, 2)])
-    assert (m.fallbacks, m.replies, m.usage, m.notes, m.timings) == (g.fallbacks, g.replies, g.usage, g.notes,
-                                                                    g.timings)
+    assert (m.fallbacks, m.replies, m.usage, m.notes, m.timings) == (
+        g.fallbacks,
+        g.replies,
+        g.usage,
+        g.notes,
+        g.timings,
+    )
     m.fallbacks.append("x"), m.timings.update(llm_s=-1), m.replies.clear(), m.usage.clear(), m.notes.clear()
     m.search_waypoints.append((1, 1))
     assert len(g.fallbacks) == 2 and g.timings["llm_s"] >= 0 and g.replies and g.usage and g.notes
     assert g.search_waypoints == [(12, 2)]
     m = for_method(g, "mmp-astar", alpha=0.25)
     planner.finish(scene, m)
-    ref = reference_search(blocked_cells(scene), START, GOAL, [(12, 2)], 0.25,
-                           weights=schedule_weight("normalised", 0.25))
+    ref = reference_search(
+        blocked_cells(scene), START, GOAL, [(12, 2)], 0.25, weights=schedule_weight("normalised", 0.25)
+    )
     assert m.search.operations == ref["operations"]
 
 

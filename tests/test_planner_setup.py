@@ -6,17 +6,19 @@ effect on a real HTTP server on loopback (the requests it sees, or does not).
 Also here: what the LLM stage notes about a reply (cut, rounded, over budget)
 and which of several lists in a reply it takes (docs/design.md section 6).
 """
+
 import threading
 
 import pytest
 
 from mmp_astar.errors import CacheMiss, InputError, ModelOutputError, PromptTooLarge
-from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner
-from mmp_astar.search import check_free
-from mmp_astar.guidance.vlm import ClearanceVLM, ModelVLM, NoVLM
-from mmp_astar.guidance.llm import CoarseLLM, ModelLLM, NoLLM
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.llm import CoarseLLM, ModelLLM, NoLLM
+from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner
 from mmp_astar.guidance.prompts import estimate_tokens, render_llm_prompt
+from mmp_astar.guidance.vlm import ClearanceVLM, ModelVLM, NoVLM
+from mmp_astar.search import check_free
+
 from model_server import FakeModelServer, chat_reply
 
 START, GOAL = (2, 2), (17, 9)
@@ -36,18 +38,24 @@ def test_each_method_gets_the_stages_it_uses():
     assert (type(named.llm), type(named.vlm)) == (NoLLM, NoVLM)
     # Decay: the paper's per-switch for LLM-A* (alpha 1: it cannot matter), normalised for MMP-A*.
     assert [Planner(method=m).search_options["decay"] for m in ("astar", "llm-astar", "mmp-astar")] == [
-        "per-switch", "per-switch", "normalised"]
+        "per-switch",
+        "per-switch",
+        "normalised",
+    ]
     assert Planner(method="mmp-astar", decay="progress").search_options["decay"] == "progress"
 
 
-@pytest.mark.parametrize("kwargs,message", [
-    ({"method": "dijkstra"}, "method 'dijkstra' is not one of astar, llm-astar, mmp-astar"),
-    ({"method": "llm-astar", "alpha": 0.5}, "llm-astar is alpha = 1; use mmp-astar for a decaying alpha"),
-    ({"alpha": 0.0}, "alpha 0.0 is outside (0, 1]"),
-    ({"alpha": 1.5}, "alpha 1.5 is outside (0, 1]"),
-    ({"snap_radius": -1}, "snap radius must be >= 0"),
-    ({"compat": "llm-astar", "snap_radius": 2}, "snapping waypoints is not part of compat mode llm-astar"),
-])
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"method": "dijkstra"}, "method 'dijkstra' is not one of astar, llm-astar, mmp-astar"),
+        ({"method": "llm-astar", "alpha": 0.5}, "llm-astar is alpha = 1; use mmp-astar for a decaying alpha"),
+        ({"alpha": 0.0}, "alpha 0.0 is outside (0, 1]"),
+        ({"alpha": 1.5}, "alpha 1.5 is outside (0, 1]"),
+        ({"snap_radius": -1}, "snap radius must be >= 0"),
+        ({"compat": "llm-astar", "snap_radius": 2}, "snapping waypoints is not part of compat mode llm-astar"),
+    ],
+)
 def test_refused_planner_options(kwargs, message):
     with pytest.raises(InputError) as err:
         Planner(**kwargs)
@@ -58,19 +66,22 @@ def test_alpha_one_is_accepted():
     assert Planner(alpha=1.0).alpha == 1.0 and Planner(method="llm-astar", alpha=1.0).alpha == 1.0
 
 
-@pytest.mark.parametrize("point,message", [
-    ((20, 5), "start (20, 5) is outside the 20 x 12 map"),
-    ((5, 12), "start (5, 12) is outside the 20 x 12 map"),
-    ((-1, 5), "start (-1, 5) is outside the 20 x 12 map"),
-    ((5, -1), "start (5, -1) is outside the 20 x 12 map"),
-    ((9, 3), "start (9, 3) is on a blocked cell"),
-    ((1,), "start must be an (x, y) pair of integers, got (1,)"),
-    ("ab", "start must be an (x, y) pair of integers, got 'ab'"),
-    (("5", 3), "start must be an (x, y) pair of integers, got ('5', 3)"),
-    ((2.5, 3), "start must be an (x, y) pair of integers, got (2.5, 3)"),
-    ((True, 3), "start must be an (x, y) pair of integers, got (True, 3)"),
-    ((float("inf"), 3), "start must be an (x, y) pair of integers, got (inf, 3)"),
-])
+@pytest.mark.parametrize(
+    "point,message",
+    [
+        ((20, 5), "start (20, 5) is outside the 20 x 12 map"),
+        ((5, 12), "start (5, 12) is outside the 20 x 12 map"),
+        ((-1, 5), "start (-1, 5) is outside the 20 x 12 map"),
+        ((5, -1), "start (5, -1) is outside the 20 x 12 map"),
+        ((9, 3), "start (9, 3) is on a blocked cell"),
+        ((1,), "start must be an (x, y) pair of integers, got (1,)"),
+        ("ab", "start must be an (x, y) pair of integers, got 'ab'"),
+        (("5", 3), "start must be an (x, y) pair of integers, got ('5', 3)"),
+        ((2.5, 3), "start must be an (x, y) pair of integers, got (2.5, 3)"),
+        ((True, 3), "start must be an (x, y) pair of integers, got (True, 3)"),
+        ((float("inf"), 3), "start must be an (x, y) pair of integers, got (inf, 3)"),
+    ],
+)
 def test_endpoints_are_checked_with_one_line(wall_scene, point, message):
     with pytest.raises(InputError) as err:
         check_free(wall_scene, point, "start")
@@ -85,7 +96,7 @@ def test_endpoints_on_the_last_row_and_column():
     scene = Scene.from_array(np.zeros((4, 6), bool))  # no border added: every cell free
     assert check_free(scene, (5, 3), "goal") == (5, 3)
     assert check_free(scene, (0, 0), "goal") == (0, 0)
-    assert check_free(scene, (np.int64(5), 3.0), "goal") == (5, 3)   # whole floats, as JSON may give
+    assert check_free(scene, (np.int64(5), 3.0), "goal") == (5, 3)  # whole floats, as JSON may give
 
 
 def test_astar_reports_no_stages_and_its_total_is_its_search(wall_scene):
@@ -97,8 +108,9 @@ def test_astar_reports_no_stages_and_its_total_is_its_search(wall_scene):
 def test_a_compat_planner_refuses_a_map_loaded_without_compat(wall_scene):
     with pytest.raises(InputError) as err:
         Planner(method="llm-astar", compat="llm-astar").plan(wall_scene, START, GOAL)
-    assert str(err.value) == ("wall.json was loaded with compat 'off', searched with compat 'llm-astar': "
-                              "load it with compat='llm-astar'")
+    assert str(err.value) == (
+        "wall.json was loaded with compat 'off', searched with compat 'llm-astar': load it with compat='llm-astar'"
+    )
 
 
 def test_compat_fallbacks_and_filter_are_named(wall_scene_compat):
@@ -118,12 +130,14 @@ def test_compat_fallbacks_and_filter_are_named(wall_scene_compat):
             return Proposal(self.points)
 
     failed = Planner(method="llm-astar", llm=Given(None), compat="llm-astar").plan(scene, START, GOAL)
-    assert failed.fallbacks == ["llm failed (ModelOutputError: no usable waypoint list in the LLM reply) "
-                                "-> goal as target (compat llm-astar)"]
+    assert failed.fallbacks == [
+        "llm failed (ModelOutputError: no usable waypoint list in the LLM reply) -> goal as target (compat llm-astar)"
+    ]
     # The published code's filter drops points on a barrier or off the map.
     # (5, 10) is free but outside its strict interior 1 < y < H - 2 (docs/design.md section 5).
     r = Planner(method="llm-astar", llm=Given([(5, 9), (9, 4), (40, 40), (5, 10)]), compat="llm-astar").plan(
-        scene, START, GOAL)
+        scene, START, GOAL
+    )
     assert r.llm_waypoints == [(5, 9)]
     assert r.dropped == [((9, 4), "llm-astar filter"), ((40, 40), "llm-astar filter"), ((5, 10), "llm-astar filter")]
     empty = Planner(method="llm-astar", llm=Given([(9, 4)]), compat="llm-astar").plan(scene, START, GOAL)
@@ -162,7 +176,8 @@ def test_the_key_comes_from_the_named_variable(wall_scene, monkeypatch):
     monkeypatch.setenv("MMP_TEST_KEY", "sk-test-0123456789abcdef")
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
         make_llm_stage("custom:m", Endpoint(base_url=server.base_url, api_key_env="MMP_TEST_KEY")).propose(
-            wall_scene, START, GOAL)
+            wall_scene, START, GOAL
+        )
         [req] = server.chat_requests
     assert req.headers.get("Authorization") == "Bearer sk-test-0123456789abcdef"
 
@@ -175,7 +190,8 @@ def test_a_cache_answers_the_second_call_and_replay_reads_it_only(wall_scene, tm
         again = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1 and (first.usage["cached"], again.usage["cached"]) == (False, True)
         replayed = make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache_path=cache)).propose(
-            wall_scene, START, GOAL)
+            wall_scene, START, GOAL
+        )
         assert len(server.chat_requests) == 1
         assert replayed.waypoints == first.waypoints and replayed.usage["cached"] is True
         # cache "off" is no cache: every call reaches the server.
@@ -205,8 +221,10 @@ def test_replay_of_a_known_provider_keeps_its_name_and_needs_no_key(tmp_path, mo
     # An unknown provider has no base URL to name, and the endpoint is part of every key.
     with pytest.raises(InputError) as err:
         make_llm_stage("replay:my-server:m", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
-    assert str(err.value) == ("--llm replay:my-server:m: provider 'my-server' has no preset base URL; give the one "
-                              "its replies were recorded from (--llm-base-url URL): cache keys include the endpoint")
+    assert str(err.value) == (
+        "--llm replay:my-server:m: provider 'my-server' has no preset base URL; give the one "
+        "its replies were recorded from (--llm-base-url URL): cache keys include the endpoint"
+    )
     with pytest.raises(InputError, match="--vlm-base-url"):
         make_vlm_stage("replay:my-server:v", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
 
@@ -225,8 +243,7 @@ def test_a_shared_limiter_bounds_the_stage(wall_scene):
 
     limiter = CountingLimiter()
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, limiter=limiter)).propose(
-            wall_scene, START, GOAL)
+        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, limiter=limiter)).propose(wall_scene, START, GOAL)
     assert limiter.entered == 1
 
 
@@ -277,15 +294,17 @@ def test_the_prompt_budget_is_a_ceiling_not_a_floor(wall_scene):
         with pytest.raises(PromptTooLarge) as err:
             ModelLLM(client, max_prompt_tokens=tokens - 1).propose(wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1  # the refused prompt was never sent
-    assert str(err.value) == (f"the prompt is about {tokens} tokens, over the budget of {tokens - 1}; "
-                              "the LLM was not called")
+    assert str(err.value) == (
+        f"the prompt is about {tokens} tokens, over the budget of {tokens - 1}; the LLM was not called"
+    )
 
 
 def test_a_reply_cut_at_the_token_limit_says_so_when_it_holds_no_list(wall_scene):
     with pytest.raises(ModelOutputError) as err:
         llm_reply(wall_scene, "Let me think about the barriers first", finish_reason="length")
-    assert str(err.value) == ("no waypoint list [[x, y], ...] found in the LLM reply "
-                              "(the reply was cut at the token limit)")
+    assert str(err.value) == (
+        "no waypoint list [[x, y], ...] found in the LLM reply (the reply was cut at the token limit)"
+    )
 
 
 def test_a_tasks_cache_answers_in_its_mode(wall_scene):
@@ -297,16 +316,19 @@ def test_a_tasks_cache_answers_in_its_mode(wall_scene):
         task = TaskCache()
         task.bind({})
         first = make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache=task)).propose(
-            wall_scene, START, GOAL)
+            wall_scene, START, GOAL
+        )
         assert len(server.chat_requests) == 1 and len(task.new) == 1
         handed = TaskCache()
         handed.bind({key: response for key, response, _ in task.new})
         again = make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache=handed)).propose(
-            wall_scene, START, GOAL)
+            wall_scene, START, GOAL
+        )
         assert len(server.chat_requests) == 1 and again.waypoints == first.waypoints
         with pytest.raises(CacheMiss):
             make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache=handed)).propose(
-                wall_scene, (3, 3), GOAL)
+                wall_scene, (3, 3), GOAL
+            )
 
 
 def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
@@ -315,10 +337,12 @@ def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
     cache, warm = str(tmp_path / "c.sqlite"), ClientSettings(temperature=0.5)
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
         make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache_path=cache, settings=warm)).propose(
-            wall_scene, START, GOAL)
+            wall_scene, START, GOAL
+        )
         url = server.base_url
     assert make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache, settings=warm)).propose(
-        wall_scene, START, GOAL).waypoints == [(5, 10), (12, 2)]
+        wall_scene, START, GOAL
+    ).waypoints == [(5, 10), (12, 2)]
     with pytest.raises(CacheMiss):  # the reply was sampled at another temperature
         make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache)).propose(wall_scene, START, GOAL)
     replay_vlm = make_vlm_stage("replay:custom:v", Endpoint(base_url=url, cache_path=cache))
@@ -343,8 +367,11 @@ def test_offline_stages_follow_the_searchs_move_rule(diagonal):
     result = planner.plan(Scene.from_array(occ), (2, 2), (17, 9))
     reachable = diagonal == "always"
     assert result.search.found is reachable
-    note = ("llm: goal in sight of the start: no waypoints needed" if reachable
-            else "llm: goal unreachable from start on the coarse map (block 6): no waypoints")
+    note = (
+        "llm: goal in sight of the start: no waypoints needed"
+        if reachable
+        else "llm: goal unreachable from start on the coarse map (block 6): no waypoints"
+    )
     assert note in result.notes
 
 

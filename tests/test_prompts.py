@@ -16,7 +16,17 @@ from hypothesis import strategies as st
 
 from mmp_astar.errors import InputError
 from mmp_astar.guidance.parsing import parse_llm_waypoints
-from mmp_astar.guidance.prompts import LLM_VARIANTS, barrier_text, demonstrations, estimate_tokens, extract_runs, load_template, prompts_dir, render_llm_prompt, render_vlm_prompt
+from mmp_astar.guidance.prompts import (
+    LLM_VARIANTS,
+    barrier_text,
+    demonstrations,
+    estimate_tokens,
+    extract_runs,
+    load_template,
+    prompts_dir,
+    render_llm_prompt,
+    render_vlm_prompt,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -41,14 +51,28 @@ def scene_from_barriers(hb, vb, w=51, h=31, irregular=()):
         occ[y, a : b + 1] = True
     for x, a, b in vb:
         occ[a : b + 1, x] = True
-    return SimpleNamespace(width=w, height=h, occupancy=occ, horizontal_barriers=hb, vertical_barriers=vb,
-                           irregular_obstacles=list(irregular), barrier_source="barriers")
+    return SimpleNamespace(
+        width=w,
+        height=h,
+        occupancy=occ,
+        horizontal_barriers=hb,
+        vertical_barriers=vb,
+        irregular_obstacles=list(irregular),
+        barrier_source="barriers",
+    )
 
 
 def scene_from_occupancy(occ):
     h, w = occ.shape
-    return SimpleNamespace(width=w, height=h, occupancy=occ, horizontal_barriers=[], vertical_barriers=[],
-                           irregular_obstacles=[], barrier_source="occupancy")
+    return SimpleNamespace(
+        width=w,
+        height=h,
+        occupancy=occ,
+        horizontal_barriers=[],
+        vertical_barriers=[],
+        irregular_obstacles=[],
+        barrier_source="occupancy",
+    )
 
 
 # ----------------------------------------------------------------- templates
@@ -65,20 +89,24 @@ def test_templates_found_and_placeholders():
         load_template("zero-shot")
 
 
-@pytest.mark.parametrize("variant,shots,cue", [("standard", 5, "Generated Path:"), ("cot", 3, "Thought:"),
-                                                 ("repe", 3, "-- First Iteration on [5, 5]")])
+@pytest.mark.parametrize(
+    "variant,shots,cue",
+    [("standard", 5, "Generated Path:"), ("cot", 3, "Thought:"), ("repe", 3, "-- First Iteration on [5, 5]")],
+)
 def test_render_llm_variants(variant, shots, cue):
     scene = scene_from_barriers([[10, 1, 25], [15, 30, 49]], [[25, 10, 22]])
     prompt = render_llm_prompt(variant, scene, (5, 5), (20, 20))
     text = prompt.text
     assert text.count("Start Point:") == shots + 1
     assert len(re.findall(r"Generated Path: \[\[\d", text)) == shots  # demos; the query's answer is open
-    query = text[text.rindex("Start Point:"):]
-    assert query == ("Start Point: [5, 5]\nGoal Point: [20, 20]\n"
-                     "Horizontal Barriers: [[10, 1, 25], [15, 30, 49]]\nVertical Barriers: [[25, 10, 22]]\n"
-                     f"{cue}\n")
+    query = text[text.rindex("Start Point:") :]
+    assert query == (
+        "Start Point: [5, 5]\nGoal Point: [20, 20]\n"
+        "Horizontal Barriers: [[10, 1, 25], [15, 30, 49]]\nVertical Barriers: [[25, 10, 22]]\n"
+        f"{cue}\n"
+    )
     assert "Map Size" not in text and "{" not in text and "}" not in text
-    assert 'Generated Path: [[x1, y1], [x2, y2], ...]' in text
+    assert "Generated Path: [[x1, y1], [x2, y2], ...]" in text
     if variant == "cot":
         assert text.count("Thought:") == shots + 1
     if variant == "repe":
@@ -117,10 +145,10 @@ def test_barrier_text_from_lists_and_skeletons():
 
 def test_runs_from_occupancy_simple_shapes():
     occ = bordered(20, 12)
-    occ[3, 2:10] = True          # horizontal wall
-    occ[2:11, 15] = True         # vertical wall (touches the border at y=11? no: 2..10)
-    occ[7:10, 4:12] = True       # thick wall, 3 rows x 8 columns: listed along its long side
-    occ[5, 18] = True            # a single cell next to the border
+    occ[3, 2:10] = True  # horizontal wall
+    occ[2:11, 15] = True  # vertical wall (touches the border at y=11? no: 2..10)
+    occ[7:10, 4:12] = True  # thick wall, 3 rows x 8 columns: listed along its long side
+    occ[5, 18] = True  # a single cell next to the border
     h, v = extract_runs(occ)
     assert [3, 2, 9] in h and [15, 2, 10] in v
     assert [[7, 4, 11], [8, 4, 11], [9, 4, 11]] == [r for r in h if r[0] in (7, 8, 9)]
@@ -150,7 +178,7 @@ def test_runs_cover_exactly_the_blocked_cells(w, h, data):
 
 def test_token_budget_merges_then_drops_and_reports():
     occ = bordered(60, 40)
-    occ[5:8, 5:40] = True      # a thick wall: 3 parallel runs with the same span
+    occ[5:8, 5:40] = True  # a thick wall: 3 parallel runs with the same span
     occ[20, 10:50] = True
     occ[25:35, 30] = True
     for x in range(3, 57, 4):  # many tiny bits
@@ -192,19 +220,26 @@ def demos(variant):
     out = []
     for m in DEMO.finditer(load_template(variant)):
         s, g, hb, vb, between, path = m.groups()
-        out.append({
-            "start": tuple(json.loads(s)), "goal": tuple(json.loads(g)),
-            "horizontal": json.loads(hb), "vertical": json.loads(vb),
-            "waypoints": parse_llm_waypoints("Generated Path: " + path).points,
-            "between": between,
-        })
+        out.append(
+            {
+                "start": tuple(json.loads(s)),
+                "goal": tuple(json.loads(g)),
+                "horizontal": json.loads(hb),
+                "vertical": json.loads(vb),
+                "waypoints": parse_llm_waypoints("Generated Path: " + path).points,
+                "between": between,
+            }
+        )
     return out
 
 
 def test_demo_counts_and_shared_maps():
     std, cot, repe = demos("standard"), demos("cot"), demos("repe")
     assert (len(std), len(cot), len(repe)) == (5, 3, 3)
-    key = lambda d: (d["start"], d["goal"], d["waypoints"])
+
+    def key(d):
+        return (d["start"], d["goal"], d["waypoints"])
+
     assert [key(d) for d in cot] == [key(d) for d in std[:3]] == [key(d) for d in repe]
     for d in repe:  # the RePE iterations select exactly the path's points
         selected = [tuple(json.loads(p)) for p in re.findall(r"Selected Point: (\[.*?\])", d["between"])]
@@ -216,8 +251,9 @@ def test_demonstrations_handed_to_the_parser_match_the_template(variant):
     """prompts.demonstrations against this file's own reading of the template (DEMO above)."""
     expected = demos(variant)
     got = demonstrations(variant)
-    assert [(d.start, d.goal, d.horizontal, d.vertical, d.path) for d in got] == \
-        [(e["start"], e["goal"], e["horizontal"], e["vertical"], e["waypoints"]) for e in expected]
+    assert [(d.start, d.goal, d.horizontal, d.vertical, d.path) for d in got] == [
+        (e["start"], e["goal"], e["horizontal"], e["vertical"], e["waypoints"]) for e in expected
+    ]
     for d, e in zip(got, expected):
         selected = [tuple(json.loads(p)) for p in re.findall(r"Selected Point: (\[.*?\])", e["between"])]
         assert d.selected == selected

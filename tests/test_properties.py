@@ -16,28 +16,66 @@ from hypothesis import strategies as st
 
 from mmp_astar import render
 from mmp_astar.errors import InputError, MMPError, ModelOutputError
-from mmp_astar.maps import Scene
 from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
 from mmp_astar.guidance.prompts import barrier_text, extract_runs
+from mmp_astar.maps import Scene
 
 FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 # Text that looks like model output: brackets, numbers, markers, JSON keys.
-TOKENS = st.sampled_from([
-    "[", "]", "(", ")", "{", "}", ",", " ", "\n", ":", "\"", "-", ".", "e", "1", "23", "-4", "0.5",
-    "1e400", "nan", "inf", "99999999999999999999", "Generated Path:", "Selected Point:",
-    "\"selected_waypoints\"", "selected-waypoints", "\"final_reasoning\"", "```json", "```", "true",
-    "null", "...", "\u00e9", "\ud7ff", "\x00",
-])
+TOKENS = st.sampled_from(
+    [
+        "[",
+        "]",
+        "(",
+        ")",
+        "{",
+        "}",
+        ",",
+        " ",
+        "\n",
+        ":",
+        '"',
+        "-",
+        ".",
+        "e",
+        "1",
+        "23",
+        "-4",
+        "0.5",
+        "1e400",
+        "nan",
+        "inf",
+        "99999999999999999999",
+        "Generated Path:",
+        "Selected Point:",
+        '"selected_waypoints"',
+        "selected-waypoints",
+        '"final_reasoning"',
+        "```json",
+        "```",
+        "true",
+        "null",
+        "...",
+        "\u00e9",
+        "\ud7ff",
+        "\x00",
+    ]
+)
 MODEL_TEXT = st.one_of(
     st.text(max_size=300),
     st.lists(TOKENS, max_size=80).map("".join),
 )
 JSON_VALUES = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=10),
-    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(
-        st.sampled_from(["selected_waypoints", "Selected Waypoints", "final_reasoning", "result", "x"]),
-        inner, max_size=4),
+    lambda inner: (
+        st.lists(inner, max_size=5)
+        | st.dictionaries(
+            st.sampled_from(["selected_waypoints", "Selected Waypoints", "final_reasoning", "result", "x"]),
+            inner,
+            max_size=4,
+        )
+    ),
     max_leaves=20,
 )
 # Anything a caller might pass as a point.
@@ -46,7 +84,11 @@ JUNK_POINT = st.one_of(
     st.tuples(st.integers(), st.integers()),
     st.tuples(st.floats(), st.floats()),
     st.lists(st.integers(-3, 12), max_size=3),
-    st.none(), st.text(max_size=3), st.booleans(), st.just({}), st.just((True, 1)),
+    st.none(),
+    st.text(max_size=3),
+    st.booleans(),
+    st.just({}),
+    st.just((True, 1)),
 )
 
 
@@ -63,9 +105,14 @@ def test_llm_parser_only_typed_errors(text):
 
 
 @FAST
-@given(st.one_of(MODEL_TEXT, JSON_VALUES.map(json.dumps),
-                 st.tuples(st.text(max_size=40), JSON_VALUES.map(json.dumps)).map(" ".join)),
-       st.integers(0, 12))
+@given(
+    st.one_of(
+        MODEL_TEXT,
+        JSON_VALUES.map(json.dumps),
+        st.tuples(st.text(max_size=40), JSON_VALUES.map(json.dumps)).map(" ".join),
+    ),
+    st.integers(0, 12),
+)
 def test_vlm_parser_only_typed_errors(text, n):
     try:
         sel = parse_vlm_selection(text, n)
@@ -124,10 +171,10 @@ ARRAYS = st.one_of(
     grids(),
     st.integers(0, 4).flatmap(lambda n: st.just(np.zeros((n, 0), dtype=bool))),
     st.just(np.zeros((0, 3), dtype=bool)),
-    st.lists(st.booleans(), max_size=5).map(np.array),               # 1-D
-    st.just(np.zeros((2, 2, 2), dtype=bool)),                         # 3-D
-    st.just(np.array(True)),                                          # 0-D
-    grids().map(lambda a: a.astype(np.float64) * np.nan),             # NaN = truthy
+    st.lists(st.booleans(), max_size=5).map(np.array),  # 1-D
+    st.just(np.zeros((2, 2, 2), dtype=bool)),  # 3-D
+    st.just(np.array(True)),  # 0-D
+    grids().map(lambda a: a.astype(np.float64) * np.nan),  # NaN = truthy
     grids().map(lambda a: a.astype(np.int64) * -7),
 )
 
@@ -143,18 +190,19 @@ def test_extract_runs_and_barrier_text_cover_or_input_error(occ, border, budget)
     blocked = np.asarray(occ, dtype=bool)
     cover = np.zeros_like(blocked)
     for y, a, b in hr:
-        assert a <= b and blocked[y, a:b + 1].all()
-        cover[y, a:b + 1] = True
+        assert a <= b and blocked[y, a : b + 1].all()
+        cover[y, a : b + 1] = True
     for x, a, b in vr:
-        assert a <= b and blocked[a:b + 1, x].all()
-        cover[a:b + 1, x] = True
+        assert a <= b and blocked[a : b + 1, x].all()
+        cover[a : b + 1, x] = True
     expect = blocked.copy()
     if not border and expect.size:
         expect[0, :] = expect[-1, :] = False
         expect[:, 0] = expect[:, -1] = False
     assert (cover == expect).all()
-    scene = SimpleNamespace(occupancy=occ, barrier_source="occupancy", horizontal_barriers=[],
-                            vertical_barriers=[], irregular_obstacles=[])
+    scene = SimpleNamespace(
+        occupancy=occ, barrier_source="occupancy", horizontal_barriers=[], vertical_barriers=[], irregular_obstacles=[]
+    )
     try:
         bt = barrier_text(scene, token_budget=budget, include_border=border)
     except InputError:
@@ -164,8 +212,14 @@ def test_extract_runs_and_barrier_text_cover_or_input_error(occ, border, budget)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(grids(max_side=10), JUNK_POINT, JUNK_POINT, st.lists(JUNK_POINT, max_size=5), st.booleans(),
-       st.sampled_from([32, 64, 97]))
+@given(
+    grids(max_side=10),
+    JUNK_POINT,
+    JUNK_POINT,
+    st.lists(JUNK_POINT, max_size=5),
+    st.booleans(),
+    st.sampled_from([32, 64, 97]),
+)
 def test_vlm_images_only_input_errors(occ, start, goal, cands, ticks, size):
     scene = Scene.from_array(occ)
     try:

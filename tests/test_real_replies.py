@@ -29,8 +29,14 @@ def refused_by_the_parser(row, map_path):
     scene, start, goal = select_query(str(map_path), None, row["query_index"], None, None)
     prompt = render_llm_prompt(row["prompt"], scene, start, goal)
     with pytest.raises(ModelOutputError) as info:
-        parse_llm_waypoints(row["reply"], start=start, goal=goal, prompt_lists=prompt.prompt_lists,
-                            other_queries=prompt.other_queries, finish_reason=row["finish_reason"])
+        parse_llm_waypoints(
+            row["reply"],
+            start=start,
+            goal=goal,
+            prompt_lists=prompt.prompt_lists,
+            other_queries=prompt.other_queries,
+            finish_reason=row["finish_reason"],
+        )
     return str(info.value), info.value.rejected
 
 
@@ -44,8 +50,10 @@ def test_standard_reply_echoing_the_examples():
     assert rejected == [
         ([(6, 6), (38, 4), (39, 5), (44, 24)], "echo of the prompt (demonstration 1 path)"),
         ([(5, 15), (10, 23), (40, 23), (45, 16)], "echo of the prompt (demonstration 2 path)"),
-        ([(22, 12), (35, 7), (45, 16)], "written under the Start Point / Goal Point of demonstration 3, "
-                                        "not this query's"),
+        (
+            [(22, 12), (35, 7), (45, 16)],
+            "written under the Start Point / Goal Point of demonstration 3, not this query's",
+        ),
         ([(10, 4), (19, 10), (7, 24), (8, 25), (36, 27)], "echo of the prompt (demonstration 4 path)"),
         ([(26, 6), (39, 16), (23, 27)], "echo of the prompt (demonstration 5 path)"),
     ]
@@ -58,8 +66,12 @@ def test_cot_reply_with_reworded_examples(dataset_path):
     paths = [p for p, _ in rejected]
     # The query is (5, 5) -> (20, 20); the model wrote demonstration 2's path
     # [[5, 15], [10, 23], [45, 16]] even under our own Start Point / Goal Point.
-    assert paths == [[(6, 6), (38, 4), (39, 5), (44, 24)], [(5, 15), (10, 23), (45, 16)],
-                     [(22, 12), (34, 7), (45, 16)], [(5, 15), (10, 23), (45, 16)]]
+    assert paths == [
+        [(6, 6), (38, 4), (39, 5), (44, 24)],
+        [(5, 15), (10, 23), (45, 16)],
+        [(22, 12), (34, 7), (45, 16)],
+        [(5, 15), (10, 23), (45, 16)],
+    ]
     assert [why for _, why in rejected][1] == "runs between the start and goal of demonstration 2, not this query's"
     assert [why for _, why in rejected][3] == "runs between the start and goal of demonstration 2, not this query's"
 

@@ -15,7 +15,6 @@ from PIL import Image
 from mmp_astar import render
 from mmp_astar.errors import InputError
 
-
 # --------------------------------------------------------------------------
 # helpers
 
@@ -25,9 +24,9 @@ def bordered(w, h, horizontal=(), vertical=(), irregular=()):
     occ = np.zeros((h, w), dtype=bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     for y, x0, x1 in horizontal:
-        occ[y, x0:x1 + 1] = True
+        occ[y, x0 : x1 + 1] = True
     for x, y0, y1 in vertical:
-        occ[y0:y1 + 1, x] = True
+        occ[y0 : y1 + 1, x] = True
     for ob in irregular:
         for x, y in ob.cells:
             occ[y, x] = True
@@ -35,9 +34,12 @@ def bordered(w, h, horizontal=(), vertical=(), irregular=()):
 
 
 def circle(cx, cy, r):
-    cells = [(x, y) for y in range(int(cy - r) - 1, int(cy + r) + 2)
-             for x in range(int(cx - r) - 1, int(cx + r) + 2)
-             if max(abs(x - cx) - 0.5, 0) ** 2 + max(abs(y - cy) - 0.5, 0) ** 2 <= r * r]
+    cells = [
+        (x, y)
+        for y in range(int(cy - r) - 1, int(cy + r) + 2)
+        for x in range(int(cx - r) - 1, int(cx + r) + 2)
+        if max(abs(x - cx) - 0.5, 0) ** 2 + max(abs(y - cy) - 0.5, 0) ** 2 <= r * r
+    ]
     return SimpleNamespace(kind="circle", center=(cx, cy), radius=r, cells=cells)
 
 
@@ -75,9 +77,9 @@ def test_cell_colours_at_pixel_centres(small, small_images):
     clean, marked = small_images
     lay = render.vlm_layout(small)
     for img in (clean, marked):
-        assert px(img, lay.cell_center(20, 10)) == render.WALL      # horizontal barrier
-        assert px(img, lay.cell_center(25, 15)) == render.WALL      # vertical barrier
-        assert px(img, lay.cell_center(0, 0)) == render.WALL        # border
+        assert px(img, lay.cell_center(20, 10)) == render.WALL  # horizontal barrier
+        assert px(img, lay.cell_center(25, 15)) == render.WALL  # vertical barrier
+        assert px(img, lay.cell_center(0, 0)) == render.WALL  # border
         assert px(img, lay.cell_center(45, 28)) == render.FREE
         assert px(img, lay.cell_center(*START)) == render.START
         assert px(img, lay.cell_center(*GOAL)) == render.GOAL
@@ -187,11 +189,13 @@ def test_ticks_keep_canvas_and_cells(small):
 
 def test_irregular_obstacles_red():
     circ = circle(35.0, 22.0, 4.0)
-    poly = SimpleNamespace(kind="polygon", vertices=[(8.0, 18.0), (16.0, 17.0), (14.0, 26.0)],
-                           center=(12.7, 20.3),
-                           cells=[(x, y) for y in range(17, 27) for x in range(8, 17)])
-    mask = SimpleNamespace(kind="mask", center=(45.0, 6.0),
-                           cells=[(x, y) for y in range(4, 9) for x in range(43, 48)])
+    poly = SimpleNamespace(
+        kind="polygon",
+        vertices=[(8.0, 18.0), (16.0, 17.0), (14.0, 26.0)],
+        center=(12.7, 20.3),
+        cells=[(x, y) for y in range(17, 27) for x in range(8, 17)],
+    )
+    mask = SimpleNamespace(kind="mask", center=(45.0, 6.0), cells=[(x, y) for y in range(4, 9) for x in range(43, 48)])
     scene = bordered(51, 31, irregular=[circ, poly, mask])
     clean, marked = render.vlm_images(scene, (3, 3), (25, 28), [])
     lay = render.vlm_layout(scene)
@@ -204,8 +208,13 @@ def test_irregular_obstacles_red():
     cx, cy = lay.point(35, 22)
     rr = 4.0 * lay.scale
     angles = np.linspace(0, 2 * math.pi, 360, endpoint=False)
-    inked = [any(px(clean, (cx + (rr + d) * math.cos(t), cy + (rr + d) * math.sin(t)))
-                 == render.IRREGULAR_EDGE for d in (-2, -1, 0, 1, 2)) for t in angles]
+    inked = [
+        any(
+            px(clean, (cx + (rr + d) * math.cos(t), cy + (rr + d) * math.sin(t))) == render.IRREGULAR_EDGE
+            for d in (-2, -1, 0, 1, 2)
+        )
+        for t in angles
+    ]
     assert 0.3 < sum(inked) / len(inked) < 0.85
     # The mask's outline runs along its cells' boundary.
     x0, y0, x1, y1 = lay.cell_box(43, 4)
@@ -256,9 +265,17 @@ def test_data_url_round_trip(small_images):
 
 
 def fake_result(closed, opened, path=(), waypoints=(START, GOAL)):
-    return SimpleNamespace(found=bool(path), path=list(path), waypoints=list(waypoints),
-                           operations=123, storage=456, expansions=len(closed),
-                           length=float(len(path)), closed_cells=list(closed), open_cells=list(opened))
+    return SimpleNamespace(
+        found=bool(path),
+        path=list(path),
+        waypoints=list(waypoints),
+        operations=123,
+        storage=456,
+        expansions=len(closed),
+        length=float(len(path)),
+        closed_cells=list(closed),
+        open_cells=list(opened),
+    )
 
 
 def shaded_counts(img, lay, w, h):
@@ -307,8 +324,9 @@ def test_result_overlays_and_legend(small):
 
 
 def test_result_not_found_and_no_sets(small):
-    res = SimpleNamespace(found=False, path=[], waypoints=[START, GOAL], operations=10, storage=20,
-                          expansions=5, length=0.0)
+    res = SimpleNamespace(
+        found=False, path=[], waypoints=[START, GOAL], operations=10, storage=20, expansions=5, length=0.0
+    )
     img = render.result_image(small, START, GOAL, res, size=400)
     assert max(img.size) <= 400
     lay = render.result_layout(small, res, size=400)
@@ -318,8 +336,7 @@ def test_result_not_found_and_no_sets(small):
 
 def test_comparison_panels(small):
     a = fake_result([(x, 3) for x in range(2, 30)], [], path=[(5, 5), (6, 5)])
-    b = fake_result([(x, 3) for x in range(2, 10)], [], path=[(5, 5), (6, 5)],
-                    waypoints=[START, (12, 6), GOAL])
+    b = fake_result([(x, 3) for x in range(2, 10)], [], path=[(5, 5), (6, 5)], waypoints=[START, (12, 6), GOAL])
     panels = [("A*", a), ("LLM-A*", b), ("MMP-A*", b, [(30, 5)])]
     img = render.comparison_image(small, START, GOAL, panels, size=400, gap=10)
     single = render.result_image(small, START, GOAL, a, title="A*", size=400)
@@ -341,8 +358,7 @@ HAVE_CORE = importlib.util.find_spec("mmp_astar._core") is not None
 def test_shading_matches_search_expansions(small):
     import mmp_astar
 
-    res = mmp_astar.search(small.occupancy, START, GOAL, waypoints=[(12, 6), (28, 8)],
-                           alpha=0.7, record_sets=True)
+    res = mmp_astar.search(small.occupancy, START, GOAL, waypoints=[(12, 6), (28, 8)], alpha=0.7, record_sets=True)
     assert res.found
     img = render.result_image(small, START, GOAL, res, overlays=False)
     lay = render.result_layout(small, res)
@@ -371,10 +387,10 @@ def test_result_tall_map_layout():
     """Height-limited map with a wrapped legend: result_layout still finds the cells."""
     scene = bordered(30, 50, horizontal=[[20, 0, 18]])
     closed = [(x, y) for y in range(21, 40) for x in range(2, 20)]
-    res = fake_result(closed, [(20, 21), (20, 22)], path=[(3, 3), (4, 4)],
-                      waypoints=[(3, 3), (10, 10), (25, 45)])
-    img = render.result_image(scene, (3, 3), (25, 45), res, title="LLM-A*", discarded=[(5, 30)],
-                              size=300, overlays=False)
+    res = fake_result(closed, [(20, 21), (20, 22)], path=[(3, 3), (4, 4)], waypoints=[(3, 3), (10, 10), (25, 45)])
+    img = render.result_image(
+        scene, (3, 3), (25, 45), res, title="LLM-A*", discarded=[(5, 30)], size=300, overlays=False
+    )
     lay = render.result_layout(scene, res, title="LLM-A*", discarded=[(5, 30)], size=300)
     assert img.size == lay.canvas and img.height == 300
     counts = shaded_counts(img, lay, 30, 50)

@@ -5,24 +5,42 @@ A column shifted, a group dropped or a mean printed in the wrong table would
 make a report disagree with results.csv; this reads each table by its header
 names, so it checks the cells, not the layout.
 """
+
 import math
 
 import pytest
+
 from mmp_astar.bench.metrics import summarize
 from mmp_astar.bench.reports import _pct, report_markdown
 
 
-
 def row(group, query, method, ops, storage, length, valid):
-    return {"group": group, "query": query, "method": method, "alpha": 1.0, "found": valid, "valid": valid,
-            "length": length, "operations": ops, "storage": storage, "expansions": ops, "guide_operations": 0,
-            "waypoints": 0, "search_ms": 1.0, "model_ms": 2.0, "fallbacks": ""}
+    return {
+        "group": group,
+        "query": query,
+        "method": method,
+        "alpha": 1.0,
+        "found": valid,
+        "valid": valid,
+        "length": length,
+        "operations": ops,
+        "storage": storage,
+        "expansions": ops,
+        "guide_operations": 0,
+        "waypoints": 0,
+        "search_ms": 1.0,
+        "model_ms": 2.0,
+        "fallbacks": "",
+    }
 
 
 ROWS = [
-    row("A", "q1", "astar", 100, 200, 10.0, True), row("A", "q1", "m", 50, 100, 11.0, True),
-    row("A", "q2", "astar", 100, 100, 20.0, True), row("A", "q2", "m", 200, 100, 20.0, True),
-    row("B", "q3", "astar", 10, 10, 5.0, True), row("B", "q3", "m", 40, 20, "", False),
+    row("A", "q1", "astar", 100, 200, 10.0, True),
+    row("A", "q1", "m", 50, 100, 11.0, True),
+    row("A", "q2", "astar", 100, 100, 20.0, True),
+    row("A", "q2", "m", 200, 100, 20.0, True),
+    row("B", "q3", "astar", 10, 10, 5.0, True),
+    row("B", "q3", "m", 40, 20, "", False),
 ]
 
 

@@ -12,6 +12,7 @@ import sys
 import time
 
 import pytest
+
 from run_helpers import (
     SlowModel,
     mmp,
@@ -88,7 +89,7 @@ def test_the_lock_of_a_killed_run_is_recovered(tmp_path, dataset):
         assert wait_for(lambda: queries_done(tmp_path / "out") >= 2)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
-        assert (tmp_path / "out" / ".mmp.lock").exists()   # the file stays; the kernel dropped the lock
+        assert (tmp_path / "out" / ".mmp.lock").exists()  # the file stays; the kernel dropped the lock
         resumed = mmp(*flags, "--resume")
     assert resumed.returncode == 0, resumed.stderr
     assert len({r["qid"] for r in rows_of(tmp_path / "out")}) == 10
@@ -139,7 +140,7 @@ def test_a_linked_response_cache_in_out_is_refused(tmp_path, run_copy, dataset):
     with SlowModel(delay_s=0) as model:
         proc = mmp("bench", "--dataset", dataset, *model_flags(model.server), "--out", tmp_path / "m")
         assert proc.returncode == 0, proc.stderr
-        for name in OUT_FILES:   # the model run's own files, then a link planted at its cache
+        for name in OUT_FILES:  # the model run's own files, then a link planted at its cache
             (run_copy / name).write_bytes((tmp_path / "m" / name).read_bytes())
         proc = mmp("bench", "--dataset", dataset, *model_flags(model.server), "--out", run_copy, "--resume")
     assert "responses.sqlite: is a symbolic link" in one_line_error(proc)
@@ -151,7 +152,7 @@ def test_a_fifo_is_refused_at_once(run_copy, dataset, name):
     (run_copy / name).unlink()
     os.mkfifo(run_copy / name)
     for args in (("report", run_copy), ("bench", "--dataset", dataset, "--out", run_copy, "--resume")):
-        proc = mmp(*args, timeout=30)   # a read of a FIFO would block past this
+        proc = mmp(*args, timeout=30)  # a read of a FIFO would block past this
         assert f"{name}: is not a regular file" in one_line_error(proc)
 
 
@@ -163,7 +164,7 @@ def test_a_link_to_a_device_is_refused(run_copy):
 
 def test_a_stream_over_the_size_limit_is_refused_before_reading(run_copy):
     with open(run_copy / "results.jsonl", "r+b") as fh:
-        fh.truncate((1 << 30) + 1)   # sparse: no disk used
+        fh.truncate((1 << 30) + 1)  # sparse: no disk used
     text = one_line_error(mmp("report", run_copy, timeout=30))
     assert "over the 1073741824 bytes a results stream may hold" in text
 
@@ -181,8 +182,10 @@ def test_duplicate_and_ghost_rows_are_left_out_with_a_note(run_copy, dataset):
     proc = mmp("report", run_copy)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("10 of 10 queries")
-    note = ("Left out of results.jsonl: 2 duplicate rows, 1 rows of queries not in the dataset, "
-            "1 rows of methods not in the run.")
+    note = (
+        "Left out of results.jsonl: 2 duplicate rows, 1 rows of queries not in the dataset, "
+        "1 rows of methods not in the run."
+    )
     assert note in proc.stderr and note in (run_copy / "report.md").read_text()
     summary = json.loads((run_copy / "summary.json").read_text())
     assert set(summary) == {"astar", "llm-astar", "mmp-astar"}
@@ -257,8 +260,9 @@ def test_summary_json_is_strict_json(run_copy):
 
 @pytest.mark.parametrize("value", ["nan", "inf", "0", "1.5"])
 def test_alpha_outside_its_range_is_refused_up_front(tmp_path, dataset, value):
-    proc = mmp("bench", "--dataset", dataset, "--methods", "astar,wastar:2", "--alpha", value, "--out",
-               tmp_path / "out")
+    proc = mmp(
+        "bench", "--dataset", dataset, "--methods", "astar,wastar:2", "--alpha", value, "--out", tmp_path / "out"
+    )
     assert "--alpha" in one_line_error(proc) and not (tmp_path / "out").exists()
 
 
@@ -295,7 +299,7 @@ def test_out_and_dataset_must_be_apart(tmp_path, dataset, inside):
         out = dataset / "level_1"
         proc = mmp("bench", "--dataset", dataset, "--out", out, "--force")
         assert "is inside the dataset" in one_line_error(proc)
-        assert len(list(out.glob("*.json"))) == 2   # the group is untouched
+        assert len(list(out.glob("*.json"))) == 2  # the group is untouched
     else:
         proc = mmp("bench", "--dataset", dataset, "--out", dataset.parent)
         assert "is inside --out" in one_line_error(proc)
@@ -304,7 +308,7 @@ def test_out_and_dataset_must_be_apart(tmp_path, dataset, inside):
 def test_a_lone_lock_file_does_not_make_a_folder_busy(tmp_path, dataset):
     out = tmp_path / "out"
     out.mkdir()
-    (out / ".mmp.lock").write_text("pid 1, mmp bench\n")   # as a run killed at its start leaves it
+    (out / ".mmp.lock").write_text("pid 1, mmp bench\n")  # as a run killed at its start leaves it
     proc = mmp("bench", "--dataset", dataset, "--out", out, "--limit", 2)
     assert proc.returncode == 0, proc.stderr
 
@@ -348,8 +352,8 @@ def test_a_lock_file_replaced_between_open_and_flock_is_not_a_lock(tmp_path, mon
     def flock_after_a_clean_up(fd, op):
         if not raced:
             raced.append(True)
-            (out / ".mmp.lock").unlink()            # the clean-up removes the file we opened...
-            (out / ".mmp.lock").write_text("")      # ...and the next command makes a new one
+            (out / ".mmp.lock").unlink()  # the clean-up removes the file we opened...
+            (out / ".mmp.lock").write_text("")  # ...and the next command makes a new one
         return real_flock(fd, op)
 
     monkeypatch.setattr(results.fcntl, "flock", flock_after_a_clean_up)
@@ -363,9 +367,17 @@ def test_a_lock_file_replaced_between_open_and_flock_is_not_a_lock(tmp_path, mon
 def test_the_holder_named_is_one_an_mmp_command_wrote(run_copy):
     # Another program holds the lock over a file of its own bytes: no pid is made up from them.
     (run_copy / ".mmp.lock").write_bytes(os.urandom(3000))
-    holder = subprocess.Popen([sys.executable, "-c", "import fcntl, sys, time; f = open(sys.argv[1], 'rb+'); "
-                               "fcntl.flock(f, fcntl.LOCK_EX); print('locked', flush=True); time.sleep(30)",
-                               str(run_copy / ".mmp.lock")], stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import fcntl, sys, time; f = open(sys.argv[1], 'rb+'); "
+            "fcntl.flock(f, fcntl.LOCK_EX); print('locked', flush=True); time.sleep(30)",
+            str(run_copy / ".mmp.lock"),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "locked"
         text = one_line_error(mmp("report", run_copy))

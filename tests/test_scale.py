@@ -14,9 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
 from mmp_astar.bench.datasets import load_dataset
 from mmp_astar.bench.methods import parse_methods
+
+from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
 
 if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
     import distributed  # in CI the dask extra is part of the set-up: a skip would hide every test here
@@ -53,10 +54,10 @@ def mixed_folder(tmp_path, dataset):
     folder.mkdir(parents=True)
     good = json.loads((dataset / "level_1" / "query_1.json").read_text())
     (folder / "a_good.json").write_text(json.dumps(good))
-    blocked = dict(good, start=[0, 0])   # the border is blocked
+    blocked = dict(good, start=[0, 0])  # the border is blocked
     (folder / "b_blocked.json").write_text(json.dumps(blocked))
     (folder / "c_truncated.json").write_text(json.dumps(good)[:40])
-    (folder / ".hidden.json").write_text("not json")   # never read as a query
+    (folder / ".hidden.json").write_text("not json")  # never read as a query
     return folder.parent
 
 
@@ -84,13 +85,14 @@ def test_strict_stops_at_the_first_bad_query(tmp_path, mixed_folder):
     proc = mmp("bench", "--dataset", mixed_folder, "--out", out, "--strict")
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "g/b_blocked" in proc.stderr
-    assert not out.exists()   # nothing was written, no empty folder left
+    assert not out.exists()  # nothing was written, no empty folder left
 
 
 def test_a_folder_without_queries_is_one_line_error(tmp_path):
     (tmp_path / "d").mkdir()
-    (tmp_path / "d" / "x.json").write_text(json.dumps({"range_x": [0, 10], "range_y": [0, 10],
-                                                       "horizontal_barriers": [], "vertical_barriers": []}))
+    (tmp_path / "d" / "x.json").write_text(
+        json.dumps({"range_x": [0, 10], "range_y": [0, 10], "horizontal_barriers": [], "vertical_barriers": []})
+    )
     proc = mmp("bench", "--dataset", tmp_path / "d", "--out", tmp_path / "out")
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert not (tmp_path / "out").exists()
@@ -138,7 +140,7 @@ def test_resume_refuses_other_settings(tmp_path, dataset):
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "alpha was null, now 0.5" in proc.stderr
     again = mmp("bench", "--dataset", dataset, "--out", out, "--limit", 3, "--resume", "--workers", 2)
-    assert again.returncode == 0, again.stderr   # the executor's size is not a setting of the rows
+    assert again.returncode == 0, again.stderr  # the executor's size is not a setting of the rows
     assert len(rows_of(out)) == 9
 
 
@@ -179,12 +181,25 @@ def test_threads_and_dask_give_identical_rows(tmp_path, dataset):
 
 
 def test_killing_a_worker_loses_no_query(tmp_path, dataset):
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client, SlowModel(delay_s=0.25) as model:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+        SlowModel(delay_s=0.25) as model,
+    ):
         pids = list(client.run(os.getpid).values())
         out = tmp_path / "out"
-        proc = start_mmp("bench", "--dataset", dataset, *model_flags(model.server), "--out", out,
-                         "--executor", "dask", "--scheduler", cluster.scheduler_address)
+        proc = start_mmp(
+            "bench",
+            "--dataset",
+            dataset,
+            *model_flags(model.server),
+            "--out",
+            out,
+            "--executor",
+            "dask",
+            "--scheduler",
+            cluster.scheduler_address,
+        )
         assert wait_for(lambda: queries_done(out) >= 1)
         os.kill(pids[0], signal.SIGKILL)
         _, err = proc.communicate(timeout=120)
@@ -203,8 +218,16 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
         url = model.server.base_url
     # The server is gone: replay answers from the cache only. It names the
     # endpoint the replies came from (part of every key, in driver and workers).
-    replay = ["--llm", "replay:custom:fake", "--llm-base-url", url, "--vlm", "replay:custom:fake",
-              "--vlm-base-url", url]
+    replay = [
+        "--llm",
+        "replay:custom:fake",
+        "--llm-base-url",
+        url,
+        "--vlm",
+        "replay:custom:fake",
+        "--vlm-base-url",
+        url,
+    ]
     threads = mmp("bench", "--dataset", dataset, "--cache", cache, *replay, "--out", tmp_path / "rt")
     assert threads.returncode == 0, threads.stderr
     elsewhere = tmp_path / "elsewhere"
@@ -212,20 +235,63 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = os.pathsep.join(str(Path(p).resolve()) for p in sys.path if p and Path(p).is_dir())
     sched_file = elsewhere / "scheduler.json"
-    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                  "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)],
-                                 cwd=elsewhere, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(sched_file),
+        ],
+        cwd=elsewhere,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     worker = None
     try:
         assert wait_for(sched_file.exists, 60)
         address = json.loads(sched_file.read_text())["address"]
-        worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-                                   "--no-dashboard", "--local-directory", str(elsewhere)],
-                                  cwd=elsewhere, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        worker = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_worker",
+                address,
+                "--nthreads",
+                "1",
+                "--no-dashboard",
+                "--local-directory",
+                str(elsewhere),
+            ],
+            cwd=elsewhere,
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         with distributed.Client(address, timeout="30s") as c:
             c.wait_for_workers(1, timeout=60)
-        dask = mmp("bench", "--dataset", dataset, "--cache", cache, *replay, "--out", tmp_path / "rd",
-                   "--executor", "dask", "--scheduler", address, "--max-concurrency", 2)
+        dask = mmp(
+            "bench",
+            "--dataset",
+            dataset,
+            "--cache",
+            cache,
+            *replay,
+            "--out",
+            tmp_path / "rd",
+            "--executor",
+            "dask",
+            "--scheduler",
+            address,
+            "--max-concurrency",
+            2,
+        )
         assert dask.returncode == 0, dask.stderr
     finally:
         for p in (worker, scheduler):
@@ -240,19 +306,33 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
     assert {r["llm_call"] for r in rows_of(tmp_path / "rw") if r["method"] != "astar"} == {"answered"}
     calls = ("llm_call", "vlm_call")
     assert canonical([{k: v for k, v in r.items() if k not in calls} for r in replayed]) == canonical(
-        [{k: v for k, v in r.items() if k not in calls} for r in rows_of(tmp_path / "rw")])
+        [{k: v for k, v in r.items() if k not in calls} for r in rows_of(tmp_path / "rw")]
+    )
 
 
 def test_the_key_never_travels(tmp_path, dataset):
     env = dict(os.environ, MMP_CANARY_KEY=CANARY)
     with SlowModel() as model:
         out = tmp_path / "out"
-        proc = mmp("bench", "--dataset", dataset, *model_flags(model.server, vlm=True), "--api-key-env",
-                   "MMP_CANARY_KEY", "--out", out, "--executor", "dask", "--workers", 2, env=env)
+        proc = mmp(
+            "bench",
+            "--dataset",
+            dataset,
+            *model_flags(model.server, vlm=True),
+            "--api-key-env",
+            "MMP_CANARY_KEY",
+            "--out",
+            out,
+            "--executor",
+            "dask",
+            "--workers",
+            2,
+            env=env,
+        )
         assert proc.returncode == 0, proc.stderr
         # The workers read the key from their own environment and sent it.
         assert model.auth and all(a == f"Bearer {CANARY}" for a in model.auth)
-    pieces = [CANARY[i:i + 8].encode() for i in range(len(CANARY) - 7)]
+    pieces = [CANARY[i : i + 8].encode() for i in range(len(CANARY) - 7)]
     for f in out.rglob("*"):
         data = f.read_bytes()
         assert not any(p in data for p in pieces), f
@@ -263,9 +343,14 @@ def test_the_key_never_travels(tmp_path, dataset):
     os.environ["MMP_CANARY_KEY"] = CANARY
     try:
         with SlowModel() as model:
-            spec = PlannerSpec(llm="custom:fake", vlm="custom:fake", llm_base_url=model.server.base_url,
-                               vlm_base_url=model.server.base_url, llm_key_env="MMP_CANARY_KEY",
-                               vlm_key_env="MMP_CANARY_KEY")
+            spec = PlannerSpec(
+                llm="custom:fake",
+                vlm="custom:fake",
+                llm_base_url=model.server.base_url,
+                vlm_base_url=model.server.base_url,
+                llm_key_env="MMP_CANARY_KEY",
+                vlm_key_env="MMP_CANARY_KEY",
+            )
             methods = parse_methods("astar,mmp-astar", alpha=0.7, sweep=False)
             item = load_dataset(str(dataset))[0]
             task = QueryTask.of(item, methods, {}, spec)
@@ -279,12 +364,24 @@ def test_the_key_never_travels(tmp_path, dataset):
 
 def test_max_concurrency_is_cluster_wide(tmp_path, dataset):
     with SlowModel(delay_s=0.2) as model:
-        proc = mmp("bench", "--dataset", dataset, *model_flags(model.server), "--out", tmp_path / "out",
-                   "--executor", "dask", "--workers", 4, "--max-concurrency", 2)
+        proc = mmp(
+            "bench",
+            "--dataset",
+            dataset,
+            *model_flags(model.server),
+            "--out",
+            tmp_path / "out",
+            "--executor",
+            "dask",
+            "--workers",
+            4,
+            "--max-concurrency",
+            2,
+        )
         assert proc.returncode == 0, proc.stderr
         assert len(model.server.chat_requests) == 10
         assert model.max_in_flight <= 2
-    assert model.max_in_flight == 2   # the bound was reached, so it was what held the calls back
+    assert model.max_in_flight == 2  # the bound was reached, so it was what held the calls back
 
 
 def test_dask_missing_is_one_line(tmp_path, dataset):

@@ -17,7 +17,10 @@ from reference_search import blocked_cells, reference_search, schedule_weight
 def dijkstra_length(occ, start, goal, diagonal):
     """Shortest path length by scipy's Dijkstra over an explicit move graph."""
     h, w = occ.shape
-    idx = lambda x, y: y * w + x
+
+    def idx(x, y):
+        return y * w + x
+
     rows, cols, vals = [], [], []
     for y in range(h):
         for x in range(w):
@@ -125,7 +128,7 @@ def test_waypoint_weights_by_hand():
     targets = [(0, 0), (3, 4), (3, 10), (9, 10)]
     got = {d: mmp_astar._core.waypoint_weights(d, 0.5, targets) for d in ("per-switch", "normalised", "progress")}
     assert got["per-switch"] == [1.0, 0.5, 0.25]
-    assert got["normalised"] == pytest.approx([1.0, 0.5 ** 0.5, 0.5])
+    assert got["normalised"] == pytest.approx([1.0, 0.5**0.5, 0.5])
     assert got["progress"] == pytest.approx([1.0, 0.5 ** (5 / 17), 0.5 ** (11 / 17)])
     # One waypoint: normalised is per-switch; a zero-length guide falls back to k / n.
     assert mmp_astar._core.waypoint_weights("normalised", 0.7, [(0, 0), (2, 0), (5, 0)]) == [1.0, 0.7]
@@ -144,12 +147,17 @@ def test_decay_schedules_match_independent_implementation(dataset_path, decay):
     for scene in scenes[1::5]:  # 20 maps x 10 queries
         blocked = blocked_cells(scene)
         for q in scene.queries:
-            wps = [(rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2))
-                   for _ in range(rng.randint(2, 5))]
+            wps = [
+                (rng.randint(1, scene.width - 2), rng.randint(1, scene.height - 2)) for _ in range(rng.randint(2, 5))
+            ]
             ref = reference_search(blocked, q.start, q.goal, wps, 0.7, weights=schedule_weight(decay, 0.7))
             got = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7, decay=decay)
             assert (got.found, got.operations, got.storage, got.path) == (
-                ref["found"], ref["operations"], ref["storage"], ref["path"]), (scene.name, q, wps)
+                ref["found"],
+                ref["operations"],
+                ref["storage"],
+                ref["path"],
+            ), (scene.name, q, wps)
             assert [(s.operation, s.expanded, s.reached) for s in got.switches] == ref["switches"]
             per_switch = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7)
             differs += per_switch.operations != got.operations
@@ -201,15 +209,13 @@ def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
     rng = random.Random(3)
     differs = 0
     for q in scene.queries:
-        free = [(x, y) for x in range(1, scene.width - 1) for y in range(1, scene.height - 1)
-                if (x, y) not in blocked]
+        free = [(x, y) for x in range(1, scene.width - 1) for y in range(1, scene.height - 1) if (x, y) not in blocked]
         wps = rng.sample(free, 3)
         one = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=1.0)
         ref = reference_search(blocked, q.start, q.goal, wps, 1.0)
         assert (one.operations, one.storage, one.path) == (ref["operations"], ref["storage"], ref["path"])
         llm = Planner(method="llm-astar", llm=GivenWaypoints(wps)).plan(scene, q.start, q.goal)
-        mmp1 = Planner(method="mmp-astar", llm=GivenWaypoints(wps), vlm="none", alpha=1.0).plan(scene, q.start,
-                                                                                                q.goal)
+        mmp1 = Planner(method="mmp-astar", llm=GivenWaypoints(wps), vlm="none", alpha=1.0).plan(scene, q.start, q.goal)
         assert (llm.search.operations, llm.search.path) == (one.operations, one.path)
         assert (mmp1.search.operations, mmp1.search.path) == (one.operations, one.path)
         decayed = mmp_astar.search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7)
@@ -249,8 +255,7 @@ def test_search_options_with_waypoints_match_the_reference(diagonal, option):
             outcomes = []
             for on in (False, True):
                 ref = reference_search(blocked, start, goal, wps, alpha, diagonal=diagonal, **{option: on})
-                got = mmp_astar.search(occ, start, goal, waypoints=wps, alpha=alpha, diagonal=diagonal,
-                                       **{option: on})
+                got = mmp_astar.search(occ, start, goal, waypoints=wps, alpha=alpha, diagonal=diagonal, **{option: on})
                 assert got.found == ref["found"]
                 assert (got.operations, got.storage) == (ref["operations"], ref["storage"]), (start, goal, wps)
                 assert got.path == ref["path"]
@@ -292,8 +297,7 @@ def test_weighted_astar_bounds_and_options():
     assert fin.length == pytest.approx(base.length)
 
 
-@pytest.mark.parametrize("start,goal", [((0, 0), (29, 19)), ((25, 3), (2, 17)), ((3, 18), (27, 0)),
-                                        ((29, 19), (0, 0))])
+@pytest.mark.parametrize("start,goal", [((0, 0), (29, 19)), ((25, 3), (2, 17)), ((3, 18), (27, 0)), ((29, 19), (0, 0))])
 def test_prefer_larger_g_walks_straight_through_f_ties(start, goal):
     # 4-connected, Manhattan heuristic, empty map: g and h are integers, so
     # every cell of every monotone path has exactly f = C*, and each expanded
@@ -302,8 +306,9 @@ def test_prefer_larger_g_walks_straight_through_f_ties(start, goal):
     # equal depths. (With sqrt(2) steps, rounding in g + h decides most f
     # "ties" before g does, so no such count holds there.)
     occ = np.zeros((20, 30), dtype=bool)
-    deep = mmp_astar.search(occ, start, goal, diagonal="never", heuristic="manhattan",
-                            prefer_larger_g=True, skip_stale=True)
+    deep = mmp_astar.search(
+        occ, start, goal, diagonal="never", heuristic="manhattan", prefer_larger_g=True, skip_stale=True
+    )
     steps = abs(goal[0] - start[0]) + abs(goal[1] - start[1])
     assert deep.found and len(deep.path) == steps + 1
     assert deep.expansions == steps + 1
@@ -337,13 +342,31 @@ def test_pool_cache_gives_fresh_results_and_can_be_turned_off():
         occ = maps[i % 2]
         free = np.argwhere(~occ)
         (sy, sx), (gy, gx) = free[rng.integers(len(free), size=2)]
-        queries.append((occ, (int(sx), int(sy)), (int(gx), int(gy)), dict(
-            diagonal=["always", "never", "no-corner-cut"][i % 3], prefer_larger_g=bool(i % 4 == 1),
-            waypoints=[(15, 10)] if i % 5 == 0 else [], alpha=0.6)))
+        queries.append(
+            (
+                occ,
+                (int(sx), int(sy)),
+                (int(gx), int(gy)),
+                dict(
+                    diagonal=["always", "never", "no-corner-cut"][i % 3],
+                    prefer_larger_g=bool(i % 4 == 1),
+                    waypoints=[(15, 10)] if i % 5 == 0 else [],
+                    alpha=0.6,
+                ),
+            )
+        )
 
     def fields(r):
-        return (r.found, r.path, r.operations, r.storage, r.expansions, r.peak_open,
-                sorted(r.closed_cells), sorted(r.open_cells))
+        return (
+            r.found,
+            r.path,
+            r.operations,
+            r.storage,
+            r.expansions,
+            r.peak_open,
+            sorted(r.closed_cells),
+            sorted(r.open_cells),
+        )
 
     limit = mmp_astar.set_pool_cache_limit(0)  # empty it (earlier tests' shapes) ...
     mmp_astar.set_pool_cache_limit(limit)  # ... and turn it back on
@@ -367,17 +390,20 @@ def test_pool_cache_limit_rejects_non_byte_counts(bad):
     assert mmp_astar.set_pool_cache_limit(limit) == 12345  # unchanged by the refusal
 
 
-@pytest.mark.parametrize("kwargs, needle", [
-    (dict(start=(-1, 0), goal=(3, 3)), "start"),
-    (dict(start=(0, 0), goal=(30, 3)), "goal"),
-    (dict(start=(1, 1), goal=(3, 3), alpha=0.0), "alpha"),
-    (dict(start=(1, 1), goal=(3, 3), alpha=1.5), "alpha"),
-    (dict(start=(1, 1), goal=(3, 3), heuristic="chebyshev"), "heuristic"),
-    (dict(start=(1, 1), goal=(3, 3), diagonal="sometimes"), "diagonal"),
-    (dict(start=(1, 1), goal=(3, 3), waypoints=[(99, 1)]), "waypoint"),
-    (dict(start=(1, 1), goal=(3, 3), weight=0.5), "weight"),
-    (dict(start=(2, 0), goal=(3, 3)), "blocked"),
-])
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        (dict(start=(-1, 0), goal=(3, 3)), "start"),
+        (dict(start=(0, 0), goal=(30, 3)), "goal"),
+        (dict(start=(1, 1), goal=(3, 3), alpha=0.0), "alpha"),
+        (dict(start=(1, 1), goal=(3, 3), alpha=1.5), "alpha"),
+        (dict(start=(1, 1), goal=(3, 3), heuristic="chebyshev"), "heuristic"),
+        (dict(start=(1, 1), goal=(3, 3), diagonal="sometimes"), "diagonal"),
+        (dict(start=(1, 1), goal=(3, 3), waypoints=[(99, 1)]), "waypoint"),
+        (dict(start=(1, 1), goal=(3, 3), weight=0.5), "weight"),
+        (dict(start=(2, 0), goal=(3, 3)), "blocked"),
+    ],
+)
 def test_bad_input_is_a_clear_input_error(kwargs, needle):
     occ = np.zeros((10, 10), bool)
     occ[0, 2] = True
@@ -385,8 +411,9 @@ def test_bad_input_is_a_clear_input_error(kwargs, needle):
         mmp_astar.search(occ, **kwargs)
 
 
-@pytest.mark.parametrize("start, needle", [((1.5, 2), "integer"), ((1,), "pair"), ("ab", "integer"),
-                                           ((True, 1), "integer"), (None, "pair")])
+@pytest.mark.parametrize(
+    "start, needle", [((1.5, 2), "integer"), ((1,), "pair"), ("ab", "integer"), ((True, 1), "integer"), (None, "pair")]
+)
 def test_bad_points_are_input_errors(start, needle):
     occ = np.zeros((5, 5), bool)
     with pytest.raises(InputError, match=needle):
@@ -420,29 +447,31 @@ def test_occupancy_view_is_the_grid_in_place():
     view = grid.occupancy_view()
     assert view.shape == occ.shape and view.dtype == bool and view.flags.writeable
     assert np.array_equal(view, occ)
-    assert np.shares_memory(view, grid.occupancy_view())   # one buffer: the grid's
-    assert not np.shares_memory(view, grid.occupancy)       # the property is a copy
+    assert np.shares_memory(view, grid.occupancy_view())  # one buffer: the grid's
+    assert not np.shares_memory(view, grid.occupancy)  # the property is a copy
 
-    kept = mmp_astar.Searcher(grid)                          # made before the write
+    kept = mmp_astar.Searcher(grid)  # made before the write
     before = mmp_astar.search(grid, (2, 2), (37, 27), heuristic="octile")
     assert before.found
     x, y = before.path[len(before.path) // 2]
-    view[y, x] = True                                        # block a cell on the path
+    view[y, x] = True  # block a cell on the path
     occ2 = occ.copy()
     occ2[y, x] = True
     expected = mmp_astar.search(occ2, (2, 2), (37, 27), heuristic="octile")
-    for r in (mmp_astar.search(grid, (2, 2), (37, 27), heuristic="octile"),
-              kept.search((2, 2), (37, 27), heuristic="octile")):
+    for r in (
+        mmp_astar.search(grid, (2, 2), (37, 27), heuristic="octile"),
+        kept.search((2, 2), (37, 27), heuristic="octile"),
+    ):
         assert (x, y) not in r.path
         assert (r.path, r.operations, r.storage) == (expected.path, expected.operations, expected.storage)
     assert np.array_equal(grid.occupancy, occ2)
 
-    view[0, 0] = 7                                           # bool dtype: stored as 1 (blocked)
+    view[0, 0] = 7  # bool dtype: stored as 1 (blocked)
     assert grid.blocked(0, 0) and view.view(np.uint8)[0, 0] == 1
     with pytest.raises(IndexError):
-        view[30, 0]                                          # the frame is not part of the view
+        view[30, 0]  # the frame is not part of the view
     del grid, kept
-    assert view.sum() == occ2.sum() + 1                      # the view keeps the grid alive
+    assert view.sum() == occ2.sum() + 1  # the view keeps the grid alive
 
 
 def test_segment_free():

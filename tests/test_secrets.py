@@ -46,7 +46,9 @@ def run_cli_with_canary(args, *, cwd: Path, debug: bool = False, timeout: float 
     env[KEY_ENV] = CANARY
     # The package under test, wherever the subprocess runs (a relative PYTHONPATH
     # would pick up an installed copy once cwd is the test's folder).
-    env["PYTHONPATH"] = os.pathsep.join([str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    )
     env["PYTHONUNBUFFERED"] = "1"
     env.pop("HTTP_PROXY", None), env.pop("HTTPS_PROXY", None)
     cmd = [sys.executable, "-m", "mmp_astar.cli"] + (["--debug"] if debug else []) + [str(a) for a in args]
@@ -66,18 +68,36 @@ def assert_no_canary(proc, folder: Path) -> None:
 
 
 def plan_args(server, tmp: Path, *extra):
-    return ["plan", "--map", DEMO, "--method", "mmp-astar",
-            "--llm", "custom:fake-llm", "--llm-base-url", server.base_url,
-            "--vlm", "custom:fake-vlm", "--vlm-base-url", server.base_url,
-            "--api-key-env", KEY_ENV, "--cache", tmp / "responses.sqlite", "--vlm-size", "128",
-            *extra]
+    return [
+        "plan",
+        "--map",
+        DEMO,
+        "--method",
+        "mmp-astar",
+        "--llm",
+        "custom:fake-llm",
+        "--llm-base-url",
+        server.base_url,
+        "--vlm",
+        "custom:fake-vlm",
+        "--vlm-base-url",
+        server.base_url,
+        "--api-key-env",
+        KEY_ENV,
+        "--cache",
+        tmp / "responses.sqlite",
+        "--vlm-size",
+        "128",
+        *extra,
+    ]
 
 
 @pytest.mark.parametrize("debug", [False, True])
 def test_plan_success_leaks_no_key(tmp_path, debug):
     with FakeModelServer(responder=answer_llm_and_vlm) as server:
-        proc = run_cli_with_canary(plan_args(server, tmp_path, "--json", "--out-image", tmp_path / "plan.png"),
-                                   cwd=tmp_path, debug=debug)
+        proc = run_cli_with_canary(
+            plan_args(server, tmp_path, "--json", "--out-image", tmp_path / "plan.png"), cwd=tmp_path, debug=debug
+        )
         sent = [r.headers.get("Authorization") for r in server.chat_requests]
     assert proc.returncode == 0, proc.stderr.decode(errors="replace")
     assert sent and all(a == f"Bearer {CANARY}" for a in sent)  # the key was really used
@@ -116,7 +136,7 @@ def test_plan_error_body_echoing_key_leaks_nothing(tmp_path, debug):
     assert proc.returncode == 0, proc.stderr.decode(errors="replace")
     [fallback] = json.loads(proc.stdout)["fallbacks"]
     assert "HTTP 400" in fallback and "<redacted>" in fallback  # the failure is reported ...
-    assert_no_canary(proc, tmp_path)                            # ... without the key
+    assert_no_canary(proc, tmp_path)  # ... without the key
 
 
 @pytest.mark.parametrize("debug", [False, True])
@@ -135,11 +155,31 @@ def test_bench_leaks_no_key(tmp_path, debug):
     (data / "query_1.json").write_text(json.dumps(doc))
     out = tmp_path / "bench"
     with FakeModelServer(responder=answer_llm_and_vlm) as server:
-        proc = run_cli_with_canary(["bench", "--dataset", tmp_path / "data", "--methods",
-                                    "astar,llm-astar,mmp-astar,llm-vlm-only", "--llm", "custom:fake-llm",
-                                    "--llm-base-url", server.base_url, "--vlm", "custom:fake-vlm",
-                                    "--vlm-base-url", server.base_url, "--api-key-env", KEY_ENV,
-                                    "--vlm-size", "128", "--out", out], cwd=tmp_path, debug=debug)
+        proc = run_cli_with_canary(
+            [
+                "bench",
+                "--dataset",
+                tmp_path / "data",
+                "--methods",
+                "astar,llm-astar,mmp-astar,llm-vlm-only",
+                "--llm",
+                "custom:fake-llm",
+                "--llm-base-url",
+                server.base_url,
+                "--vlm",
+                "custom:fake-vlm",
+                "--vlm-base-url",
+                server.base_url,
+                "--api-key-env",
+                KEY_ENV,
+                "--vlm-size",
+                "128",
+                "--out",
+                out,
+            ],
+            cwd=tmp_path,
+            debug=debug,
+        )
         # The key did reach the server (so the test would notice a leak of a used key).
         assert any(r.headers.get("Authorization") == f"Bearer {CANARY}" for r in server.chat_requests)
     assert proc.returncode == 0, proc.stderr
@@ -156,9 +196,25 @@ def test_bench_refused_key_echoed_back_leaks_nothing(tmp_path):
     (data / "query_1.json").write_text(DEMO.read_text())
     out = tmp_path / "bench"
     with FakeModelServer(responder=echo_key_401) as server:
-        proc = run_cli_with_canary(["bench", "--dataset", tmp_path / "data", "--methods", "astar,llm-astar",
-                                    "--llm", "custom:fake-llm", "--llm-base-url", server.base_url,
-                                    "--api-key-env", KEY_ENV, "--out", out], cwd=tmp_path, debug=True)
+        proc = run_cli_with_canary(
+            [
+                "bench",
+                "--dataset",
+                tmp_path / "data",
+                "--methods",
+                "astar,llm-astar",
+                "--llm",
+                "custom:fake-llm",
+                "--llm-base-url",
+                server.base_url,
+                "--api-key-env",
+                KEY_ENV,
+                "--out",
+                out,
+            ],
+            cwd=tmp_path,
+            debug=True,
+        )
         assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
     # A refused key fails every call: the run writes its rows, then exits 1 saying so (without the key).
     assert proc.returncode == 1, proc.stderr

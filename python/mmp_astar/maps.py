@@ -36,7 +36,7 @@ class Scene:
     format: str
     grid: _core.Grid
     horizontal_barriers: List[List[int]] = field(default_factory=list)  # [y, x_start, x_end]
-    vertical_barriers: List[List[int]] = field(default_factory=list)    # [x, y_start, y_end]
+    vertical_barriers: List[List[int]] = field(default_factory=list)  # [x, y_start, y_end]
     irregular_obstacles: list = field(default_factory=list)
     queries: List[Query] = field(default_factory=list)
     barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
@@ -62,8 +62,7 @@ class Scene:
 
     def query(self, index: int) -> Query:
         if not 0 <= index < len(self.queries):
-            raise InputError(f"query index {index} is out of range: {self.name} has "
-                             f"{len(self.queries)} queries")
+            raise InputError(f"query index {index} is out of range: {self.name} has {len(self.queries)} queries")
         return self.queries[index]
 
     @classmethod
@@ -76,11 +75,19 @@ class Scene:
         # plain data: the occupancy bit-packed, irregular obstacles as
         # ObstacleShape snapshots; the native Grid is rebuilt on arrival.
         occ = np.asarray(self.occupancy, dtype=bool)
-        state = dict(name=self.name, format=self.format, shape=occ.shape, bits=np.packbits(occ).tobytes(),
-                     horizontal_barriers=self.horizontal_barriers, vertical_barriers=self.vertical_barriers,
-                     irregular_obstacles=[ObstacleShape.of(o) for o in self.irregular_obstacles],
-                     queries=self.queries, barrier_source=self.barrier_source, metadata=self.metadata,
-                     compat=self.compat)
+        state = dict(
+            name=self.name,
+            format=self.format,
+            shape=occ.shape,
+            bits=np.packbits(occ).tobytes(),
+            horizontal_barriers=self.horizontal_barriers,
+            vertical_barriers=self.vertical_barriers,
+            irregular_obstacles=[ObstacleShape.of(o) for o in self.irregular_obstacles],
+            queries=self.queries,
+            barrier_source=self.barrier_source,
+            metadata=self.metadata,
+            compat=self.compat,
+        )
         return (_scene_from_state, (state,))
 
 
@@ -101,9 +108,15 @@ class ObstacleShape:
     def of(cls, ob) -> "ObstacleShape":
         if isinstance(ob, cls):
             return ob
-        return cls(kind=ob.kind, vertices=[tuple(v) for v in ob.vertices], center=tuple(ob.center),
-                   radius=float(ob.radius), cells=[tuple(c) for c in ob.cells],
-                   skeleton_horizontal=list(ob.skeleton_horizontal), skeleton_vertical=list(ob.skeleton_vertical))
+        return cls(
+            kind=ob.kind,
+            vertices=[tuple(v) for v in ob.vertices],
+            center=tuple(ob.center),
+            radius=float(ob.radius),
+            cells=[tuple(c) for c in ob.cells],
+            skeleton_horizontal=list(ob.skeleton_horizontal),
+            skeleton_vertical=list(ob.skeleton_vertical),
+        )
 
 
 def _scene_from_state(state: dict) -> Scene:
@@ -180,13 +193,17 @@ def _image_occupancy(path: str, threshold: int) -> np.ndarray:
             with Image.open(path) as img:
                 w, h = img.size
                 if w > _MAX_SIDE or h > _MAX_SIDE or w * h > _MAX_CELLS:
-                    raise InputError(f"{path}: image of {w} x {h} pixels is over the map limits "
-                                     f"({_MAX_SIDE} per side, {_MAX_CELLS} cells)")
+                    raise InputError(
+                        f"{path}: image of {w} x {h} pixels is over the map limits "
+                        f"({_MAX_SIDE} per side, {_MAX_CELLS} cells)"
+                    )
                 if img.mode in _DEEP_GRAY_MODES:
                     raw = np.asarray(img).astype(np.int64)
                     if raw.size and (raw.min() < 0 or raw.max() > 65535):
-                        raise InputError(f"{path}: {img.mode} image with values outside 0..65535 "
-                                         f"is not a map this reader understands")
+                        raise InputError(
+                            f"{path}: {img.mode} image with values outside 0..65535 "
+                            f"is not a map this reader understands"
+                        )
                     return raw / 257.0  # 65535 / 255: the same scale as 8-bit gray
                 if img.mode == "F" or img.mode.startswith("I;") or img.mode == "I":
                     raise InputError(f"{path}: image mode {img.mode} is not supported for maps")
@@ -194,8 +211,7 @@ def _image_occupancy(path: str, threshold: int) -> np.ndarray:
     except InputError:
         raise
     except Image.DecompressionBombError:
-        raise InputError(f"{path}: image is over the map limits ({_MAX_SIDE} per side, "
-                         f"{_MAX_CELLS} cells)") from None
+        raise InputError(f"{path}: image is over the map limits ({_MAX_SIDE} per side, {_MAX_CELLS} cells)") from None
     except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise InputError(f"{path}: not a readable image ({exc.__class__.__name__})") from None
     return gray
@@ -276,8 +292,7 @@ def _load_ros_yaml(path: str, **_options) -> List[Scene]:
     p = gray / 255.0 if negate else (255.0 - gray) / 255.0
     blocked = ~(p < free)  # occupied and unknown
     scene = Scene.from_array(blocked, name=os.path.basename(path), fmt="ros")
-    scene.metadata.update(resolution=resolution, origin=meta.get("origin"),
-                          image=image_path)
+    scene.metadata.update(resolution=resolution, origin=meta.get("origin"), image=image_path)
     return [scene]
 
 

@@ -58,12 +58,12 @@ Cell = Tuple[int, int]
 # Palette. Public so that tests and callers can check pixels against it.
 FREE: RGB = (255, 255, 255)
 WALL: RGB = (0, 0, 0)
-IRREGULAR_FILL: RGB = (220, 30, 30)      # true shape of an irregular obstacle
+IRREGULAR_FILL: RGB = (220, 30, 30)  # true shape of an irregular obstacle
 IRREGULAR_MARGIN: RGB = (245, 160, 160)  # cells blocked by rasterisation only
-IRREGULAR_EDGE: RGB = (70, 0, 0)         # dashed contour
+IRREGULAR_EDGE: RGB = (70, 0, 0)  # dashed contour
 START: RGB = (0, 70, 230)
 GOAL: RGB = (0, 170, 50)
-ROUTE: RGB = (40, 110, 255)              # suggested route in the VLM image
+ROUTE: RGB = (40, 110, 255)  # suggested route in the VLM image
 STAR: RGB = (255, 215, 0)
 STAR_EDGE: RGB = (0, 0, 0)
 TEXT: RGB = (0, 0, 0)
@@ -79,7 +79,7 @@ MARGIN_BG: RGB = (255, 255, 255)
 _REF = 768.0
 _SQUARE = 16.0
 _STAR_R = 21.0
-_STAR_INNER = 0.52      # inner/outer radius: a plump star leaves room for "10"
+_STAR_INNER = 0.52  # inner/outer radius: a plump star leaves room for "10"
 _ROUTE_W = 3.0
 _PATH_W = 3.0
 _NUMBER_PX = 16.0
@@ -171,8 +171,7 @@ class Layout:
     # geometry ---------------------------------------------------------------
     def cell_box(self, x: int, y: int) -> Tuple[int, int, int, int]:
         """Inclusive pixel box (x0, y0, x1, y1) of cell (x, y)."""
-        return (int(self.x_edges[x]), int(self.y_edges[y]),
-                int(self.x_edges[x + 1]) - 1, int(self.y_edges[y + 1]) - 1)
+        return (int(self.x_edges[x]), int(self.y_edges[y]), int(self.x_edges[x + 1]) - 1, int(self.y_edges[y + 1]) - 1)
 
     def cell_center(self, x: int, y: int) -> Tuple[int, int]:
         """Integer pixel at the middle of cell (x, y) (always inside the cell)."""
@@ -202,8 +201,7 @@ def _scene_dims(scene) -> Tuple[int, int]:
     occ = np.asarray(scene.occupancy)
     h, w = occ.shape
     if int(scene.width) != w or int(scene.height) != h:
-        raise InputError(
-            f"render: occupancy shape {occ.shape} does not match {scene.width} x {scene.height}")
+        raise InputError(f"render: occupancy shape {occ.shape} does not match {scene.width} x {scene.height}")
     return w, h
 
 
@@ -295,12 +293,13 @@ def _canvas_from_cells(layout: Layout, cells_rgb: np.ndarray, grid_step: int = 0
         line = gy[:, None] | gx[None, :]
         free = np.all(block == FREE, axis=2)
         block[line & free] = GRID
-    out[layout.top:layout.top + layout.map_h, layout.left:layout.left + layout.map_w] = block
+    out[layout.top : layout.top + layout.map_h, layout.left : layout.left + layout.map_w] = block
     return Image.fromarray(out, "RGB")
 
 
-def _dashed(draw, pts: Sequence[Tuple[float, float]], *, closed: bool, dash: float,
-            gap: float, fill: RGB, width: int) -> None:
+def _dashed(
+    draw, pts: Sequence[Tuple[float, float]], *, closed: bool, dash: float, gap: float, fill: RGB, width: int
+) -> None:
     """Dashed polyline; the dash pattern runs on across vertices."""
     if len(pts) < 2:
         return
@@ -315,8 +314,11 @@ def _dashed(draw, pts: Sequence[Tuple[float, float]], *, closed: bool, dash: flo
             run = min((dash - phase) if phase < dash else (period - phase), seg - t)
             if phase < dash:
                 f0, f1 = t / seg, (t + run) / seg
-                draw.line([(ax + (bx - ax) * f0, ay + (by - ay) * f0),
-                           (ax + (bx - ax) * f1, ay + (by - ay) * f1)], fill=fill, width=width)
+                draw.line(
+                    [(ax + (bx - ax) * f0, ay + (by - ay) * f0), (ax + (bx - ax) * f1, ay + (by - ay) * f1)],
+                    fill=fill,
+                    width=width,
+                )
             t += run
             pos += run
 
@@ -328,7 +330,7 @@ def _mask_edges(w: int, h: int, cells) -> list:
     c = c[(c[:, 0] >= 0) & (c[:, 0] < w) & (c[:, 1] >= 0) & (c[:, 1] < h)]
     m[c[:, 1] + 1, c[:, 0] + 1] = True
     segs = []
-    horiz = m[1:, :] != m[:-1, :]   # edge above padded row r+1, i.e. at v = r - 0.5
+    horiz = m[1:, :] != m[:-1, :]  # edge above padded row r+1, i.e. at v = r - 0.5
     for r in range(horiz.shape[0]):
         xs = np.flatnonzero(horiz[r])
         for run in np.split(xs, np.flatnonzero(np.diff(xs) != 1) + 1) if xs.size else ():
@@ -360,13 +362,19 @@ def _draw_irregular(draw, layout: Layout, scene) -> None:
             draw.ellipse([cx - r, cy - r, cx + r, cy + r], fill=IRREGULAR_FILL)
             # Contour as a fine polygon so the dash pattern is even.
             n = max(24, int(2 * math.pi * r / 3))
-            ring = [(cx + r * math.cos(2 * math.pi * i / n), cy + r * math.sin(2 * math.pi * i / n))
-                    for i in range(n)]
+            ring = [(cx + r * math.cos(2 * math.pi * i / n), cy + r * math.sin(2 * math.pi * i / n)) for i in range(n)]
             _dashed(draw, ring, closed=True, dash=dash, gap=gap, fill=IRREGULAR_EDGE, width=lw)
         elif kind == "mask":
             for seg in _mask_edges(w, h, _get(ob, "cells") or ()):
-                _dashed(draw, [layout.point(*p) for p in seg], closed=False,
-                        dash=dash, gap=gap, fill=IRREGULAR_EDGE, width=lw)
+                _dashed(
+                    draw,
+                    [layout.point(*p) for p in seg],
+                    closed=False,
+                    dash=dash,
+                    gap=gap,
+                    fill=IRREGULAR_EDGE,
+                    width=lw,
+                )
 
 
 def _draw_ticks(draw, layout: Layout) -> None:
@@ -387,22 +395,34 @@ def _draw_ticks(draw, layout: Layout) -> None:
 def _draw_square(draw, layout: Layout, cell: Cell, color: RGB) -> None:
     cx, cy = layout.point(*cell)
     half = layout.square / 2
-    draw.rectangle([round(cx - half), round(cy - half), round(cx + half) - 1, round(cy + half) - 1],
-                   fill=color, outline=WALL, width=1)
+    draw.rectangle(
+        [round(cx - half), round(cy - half), round(cx + half) - 1, round(cy + half) - 1],
+        fill=color,
+        outline=WALL,
+        width=1,
+    )
 
 
 def _star_points(cx: float, cy: float, r: float) -> list:
     inner = r * _STAR_INNER
     pts = []
     for i in range(10):
-        a = -math.pi / 2 + i * math.pi / 5   # first point straight up
+        a = -math.pi / 2 + i * math.pi / 5  # first point straight up
         rad = r if i % 2 == 0 else inner
         pts.append((cx + rad * math.cos(a), cy + rad * math.sin(a)))
     return pts
 
 
-def _draw_star(draw, layout: Layout, cell: Cell, *, number: Optional[int], fill: RGB = STAR,
-               edge: RGB = STAR_EDGE, radius: Optional[float] = None) -> None:
+def _draw_star(
+    draw,
+    layout: Layout,
+    cell: Cell,
+    *,
+    number: Optional[int],
+    fill: RGB = STAR,
+    edge: RGB = STAR_EDGE,
+    radius: Optional[float] = None,
+) -> None:
     cx, cy = layout.point(*cell)
     r = layout.star_radius if radius is None else radius
     pts = _star_points(cx, cy, r)
@@ -412,16 +432,16 @@ def _draw_star(draw, layout: Layout, cell: Cell, *, number: Optional[int], fill:
         text = str(number)
         # Shrink long numbers so they stay inside the inner pentagon.
         px = r * (_NUMBER_PX / _STAR_R) * (1.0 if len(text) <= 2 else 0.75)
-        _text_centered(draw, cx, cy, text, _font(max(8, int(round(px)))), TEXT,
-                       bold=1 if px >= 13 else 0)
+        _text_centered(draw, cx, cy, text, _font(max(8, int(round(px)))), TEXT, bold=1 if px >= 13 else 0)
 
 
 # --------------------------------------------------------------------------
 # VLM images
 
 
-def vlm_images(scene, start, goal, candidates: Iterable = (), *, size: int = 768,
-               ticks: bool = False) -> Tuple[Image.Image, Image.Image]:
+def vlm_images(
+    scene, start, goal, candidates: Iterable = (), *, size: int = 768, ticks: bool = False
+) -> Tuple[Image.Image, Image.Image]:
     """The two images the VLM is shown: ``(clean, waypoints)``.
 
     ``candidates`` are the LLM's waypoints in order; candidate ``i`` (from 1)
@@ -483,8 +503,7 @@ def _metrics_text(result) -> str:
         head = "no path found"
     else:
         head = f"length {float(_get(result, 'length', 0.0)):.2f}"
-    return (f"{head}   operations {int(_get(result, 'operations', 0))}   "
-            f"storage {int(_get(result, 'storage', 0))}")
+    return f"{head}   operations {int(_get(result, 'operations', 0))}   storage {int(_get(result, 'storage', 0))}"
 
 
 def _legend_lines(items, metrics: str, font, sw: int, gap: int, max_w: int, draw) -> list:
@@ -535,8 +554,7 @@ def _result_frame(w: int, h: int, size: int, title: Optional[str], legend_lines:
     return Layout(w, h, size, margins=(0, top, 0, bottom), min_width=int(size * 0.6))
 
 
-def result_layout(scene, result, *, title: Optional[str] = None, discarded: Iterable = (),
-                  size: int = 768) -> Layout:
+def result_layout(scene, result, *, title: Optional[str] = None, discarded: Iterable = (), size: int = 768) -> Layout:
     """The layout :func:`result_image` uses for the same arguments.
 
     The legend wraps to as many lines as it needs, and its height decides the
@@ -548,8 +566,17 @@ def result_layout(scene, result, *, title: Optional[str] = None, discarded: Iter
     return _result_frame(w, h, size, title, len(lines))
 
 
-def result_image(scene, start, goal, result, *, title: Optional[str] = None,
-                 discarded: Iterable = (), size: int = 768, overlays: bool = True) -> Image.Image:
+def result_image(
+    scene,
+    start,
+    goal,
+    result,
+    *,
+    title: Optional[str] = None,
+    discarded: Iterable = (),
+    size: int = 768,
+    overlays: bool = True,
+) -> Image.Image:
     """Picture of one search.
 
     Closed cells are shaded (``result.closed_cells``), open cells lighter
@@ -630,8 +657,7 @@ def _draw_legend(draw, layout: Layout, lines, font, sw: int, gap: int, pad: int)
         y += line_h
 
 
-def comparison_image(scene, start, goal, panels: Sequence, *, size: int = 512,
-                     gap: int = 12, **kw) -> Image.Image:
+def comparison_image(scene, start, goal, panels: Sequence, *, size: int = 512, gap: int = 12, **kw) -> Image.Image:
     """Side-by-side result pictures, e.g. A*, LLM-A*, MMP-A* on one query.
 
     ``panels`` holds ``(name, result)`` or ``(name, result, discarded)``

@@ -50,7 +50,7 @@ def as_point(p, what: str) -> Point:
             if int(v) != v:
                 raise ValueError
             coords.append(int(v))
-    except (TypeError, ValueError, OverflowError):   # OverflowError: int(inf)
+    except (TypeError, ValueError, OverflowError):  # OverflowError: int(inf)
         raise InputError(f"{what} must be an (x, y) pair of integers, got {p!r}") from None
     return coords[0], coords[1]
 
@@ -61,7 +61,7 @@ def cell_problem(occupancy, p, what: str) -> Optional[Tuple[str, str]]:
     reasons ("start outside the map", "goal blocked", ...) are the ones a
     benchmark row reports."""
     x, y = as_point(p, what)
-    if isinstance(occupancy, _core.Grid):   # its occupancy property is a copy: ask the cell
+    if isinstance(occupancy, _core.Grid):  # its occupancy property is a copy: ask the cell
         w, h = occupancy.width, occupancy.height
         blocked = lambda: occupancy.blocked(x, y)  # noqa: E731
     else:
@@ -95,17 +95,22 @@ def as_grid(occupancy: GridLike) -> _core.Grid:
     return _core.Grid(np.asarray(occupancy))
 
 
-def llm_astar_waypoints(occupancy, start: Point, goal: Point,
-                        waypoints: Iterable[Point]) -> Tuple[List[Point], List[Point]]:
+def llm_astar_waypoints(
+    occupancy, start: Point, goal: Point, waypoints: Iterable[Point]
+) -> Tuple[List[Point], List[Point]]:
     """Compat llm-astar rule 2: (kept, dropped) as the published LLM-A* code
     filters model waypoints. Kept are the waypoints between start and goal of
     its target list (a waypoint on a barrier's end cell stays; duplicates stay).
     A Scene's barrier lists give its obstacle set; for an array or Grid it is
     the blocked cells."""
-    return _core.llm_astar_waypoints(as_grid(occupancy), getattr(occupancy, "horizontal_barriers", []),
-                                     getattr(occupancy, "vertical_barriers", []), as_point(start, "start"),
-                                     as_point(goal, "goal"),
-                                     [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints, 1)])
+    return _core.llm_astar_waypoints(
+        as_grid(occupancy),
+        getattr(occupancy, "horizontal_barriers", []),
+        getattr(occupancy, "vertical_barriers", []),
+        as_point(start, "start"),
+        as_point(goal, "goal"),
+        [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints, 1)],
+    )
 
 
 def check_compat(occupancy, compat: Optional[str]) -> str:
@@ -114,8 +119,10 @@ def check_compat(occupancy, compat: Optional[str]) -> str:
     compat = _core.parse_compat(compat or "off")
     loaded = getattr(occupancy, "compat", compat)
     if getattr(occupancy, "barrier_source", "") == "barriers" and loaded != compat:
-        raise InputError(f"{getattr(occupancy, 'name', 'the map')} was loaded with compat {loaded!r}, "
-                         f"searched with compat {compat!r}: load it with compat={compat!r}")
+        raise InputError(
+            f"{getattr(occupancy, 'name', 'the map')} was loaded with compat {loaded!r}, "
+            f"searched with compat {compat!r}: load it with compat={compat!r}"
+        )
     return compat
 
 
@@ -125,9 +132,19 @@ def _with_mode(mode: str, options: dict) -> dict:
     return {**_core.mode_options(mode), **options}
 
 
-def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Optional[Iterable[Point]] = None,
-           alpha: float = 1.0, heuristic: str = "euclidean", diagonal: str = "always",
-           compat: Optional[str] = None, mode: str = "reference", **options) -> _core.SearchResult:
+def search(
+    occupancy: GridLike,
+    start: Point,
+    goal: Point,
+    *,
+    waypoints: Optional[Iterable[Point]] = None,
+    alpha: float = 1.0,
+    heuristic: str = "euclidean",
+    diagonal: str = "always",
+    compat: Optional[str] = None,
+    mode: str = "reference",
+    **options,
+) -> _core.SearchResult:
     """Plan one query. No waypoints = A*; waypoints with alpha 1 = LLM-A*; alpha < 1 = MMP-A*.
 
     ``occupancy`` is a bool array [y, x] (the array is the map: no border is
@@ -147,18 +164,23 @@ def search(occupancy: GridLike, start: Point, goal: Point, *, waypoints: Optiona
     points = [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints or (), 1)]
     grid = as_grid(occupancy)
     if compat == "off" or waypoints is None:
-        return _core.search_grid(grid, s, g, points, alpha=alpha, heuristic=heuristic, diagonal=diagonal,
-                                 **options)
+        return _core.search_grid(grid, s, g, points, alpha=alpha, heuristic=heuristic, diagonal=diagonal, **options)
     kept, dropped = llm_astar_waypoints(occupancy, s, g, points)
-    result = _core.search_grid(grid, s, g, kept, alpha=alpha, heuristic=heuristic, diagonal=diagonal,
-                               compat=compat, **options)
+    result = _core.search_grid(
+        grid, s, g, kept, alpha=alpha, heuristic=heuristic, diagonal=diagonal, compat=compat, **options
+    )
     result.dropped_waypoints = dropped
     return result
 
 
-def search_batch(occupancy: GridLike,
-                 queries: Sequence[Tuple[Point, Point, Iterable[Point]]], *,
-                 threads: int = 0, mode: str = "reference", **options) -> list:
+def search_batch(
+    occupancy: GridLike,
+    queries: Sequence[Tuple[Point, Point, Iterable[Point]]],
+    *,
+    threads: int = 0,
+    mode: str = "reference",
+    **options,
+) -> list:
     """Plan many (start, goal, waypoints) queries on one map on a thread pool.
 
     ``threads=0`` uses every core. Results come back in query order and equal
@@ -166,14 +188,24 @@ def search_batch(occupancy: GridLike,
     is a guided one, as ``search`` with a waypoint list).
     """
     compat = check_compat(occupancy, options.pop("compat", None))
-    prepared = [(as_point(s, f"query {q} start"), as_point(g, f"query {q} goal"),
-                 [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)])
-                for q, (s, g, ws) in enumerate(queries)]
+    prepared = [
+        (
+            as_point(s, f"query {q} start"),
+            as_point(g, f"query {q} goal"),
+            [as_point(w, f"query {q} waypoint {i}") for i, w in enumerate(ws, 1)],
+        )
+        for q, (s, g, ws) in enumerate(queries)
+    ]
     if compat == "off":
         return _core.search_batch(as_grid(occupancy), prepared, threads=threads, **_with_mode(mode, options))
     filtered = [(s, g, llm_astar_waypoints(occupancy, s, g, ws)) for s, g, ws in prepared]
-    results = _core.search_batch(as_grid(occupancy), [(s, g, kept) for s, g, (kept, _) in filtered],
-                                 threads=threads, compat=compat, **_with_mode(mode, options))
+    results = _core.search_batch(
+        as_grid(occupancy),
+        [(s, g, kept) for s, g, (kept, _) in filtered],
+        threads=threads,
+        compat=compat,
+        **_with_mode(mode, options),
+    )
     for r, (_, _, (_, dropped)) in zip(results, filtered):
         r.dropped_waypoints = dropped
     return results

@@ -13,12 +13,19 @@ no module of it yet); ``bench.generate`` and ``bench.robustness`` are modules.
 from importlib import import_module
 
 _EXPORTS = {
-    "evaluate": "run", "Evaluation": "run", "prepare_out_dir": "run",
-    "load_dataset": "datasets", "Item": "datasets",
-    "parse_methods": "methods", "Method": "methods",
-    "run_item": "query", "path_valid": "query",
-    "summarize": "metrics", "write_outputs": "reports",
-    "read_stream": "results", "read_run": "results",
+    "evaluate": "run",
+    "Evaluation": "run",
+    "prepare_out_dir": "run",
+    "load_dataset": "datasets",
+    "Item": "datasets",
+    "parse_methods": "methods",
+    "Method": "methods",
+    "run_item": "query",
+    "path_valid": "query",
+    "summarize": "metrics",
+    "write_outputs": "reports",
+    "read_stream": "results",
+    "read_run": "results",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -100,8 +100,10 @@ def probe_scheduler(distributed, address: str, timeout_s: float) -> None:
     connection_args = distributed.Security().get_connection_args("client")  # tls:// as Client would
     if address.startswith("tls://") and connection_args.get("ssl_context") is None:
         # Else distributed's complaint would read as a peer that is no scheduler.
-        raise InputError(f"--scheduler {address}: tls:// needs Dask's client TLS settings "
-                         "(distributed.comm.tls.ca-file and .client.cert), and none are configured")
+        raise InputError(
+            f"--scheduler {address}: tls:// needs Dask's client TLS settings "
+            "(distributed.comm.tls.ca-file and .client.cert), and none are configured"
+        )
 
     async def ask():
         # distributed retries a refused connect; it gives up (up to) a second
@@ -123,8 +125,11 @@ def probe_scheduler(distributed, address: str, timeout_s: float) -> None:
         cause: BaseException = exc
         while cause.__cause__ is not None:  # distributed wraps the socket's error twice
             cause = cause.__cause__
-        reason = "connection refused" if isinstance(cause, ConnectionRefusedError) else (
-            f"{cause.__class__.__name__}: {cause}")
+        reason = (
+            "connection refused"
+            if isinstance(cause, ConnectionRefusedError)
+            else (f"{cause.__class__.__name__}: {cause}")
+        )
         raise MMPError(f"{no_answer} ({reason})") from None
     except Exception:  # noqa: BLE001 - any failure of a peer's reply is the same one line
         raise MMPError(f"{where}: it did not answer as a Dask scheduler") from None

@@ -29,9 +29,9 @@ class Item:
     scene: Optional[Scene]
     start: Optional[Point]
     goal: Optional[Point]
-    qid: str = ""                       # unique in the dataset; what --resume matches
-    index: int = 0                      # position in the dataset (report order)
-    map_id: str = ""                    # the queries of one map share its guide's one-off build
+    qid: str = ""  # unique in the dataset; what --resume matches
+    index: int = 0  # position in the dataset (report order)
+    map_id: str = ""  # the queries of one map share its guide's one-off build
     problem: Optional[Tuple[str, str]] = None
 
 
@@ -60,8 +60,6 @@ def _query_files(root: Path) -> List[Path]:
     return sorted(files, key=lambda p: _natural_key(str(p.relative_to(root))))
 
 
-
-
 def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> List[Item]:
     """The Items of one query file of a folder: its queries, or one Item with
     the problem when it cannot be read or holds none. Query ids: the file's
@@ -72,18 +70,45 @@ def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> Li
         scenes = load_maps(str(f), compat=compat)
     except InputError as exc:
         unreadable = "cannot read" in str(exc)
-        return [Item(group, f.stem, None, None, None, qid=base, problem=(
-            "unreadable file" if unreadable else "malformed file", str(exc)))]
+        return [
+            Item(
+                group,
+                f.stem,
+                None,
+                None,
+                None,
+                qid=base,
+                problem=("unreadable file" if unreadable else "malformed file", str(exc)),
+            )
+        ]
     queries = [(si, scene, q) for si, scene in enumerate(scenes) for q in scene.queries]
     if not queries:
-        return [Item(group, f.stem, None, None, None, qid=base,
-                     problem=("malformed file", f"{rel.as_posix()}: holds no query"))]
+        return [
+            Item(
+                group,
+                f.stem,
+                None,
+                None,
+                None,
+                qid=base,
+                problem=("malformed file", f"{rel.as_posix()}: holds no query"),
+            )
+        ]
     items = []
     for qi, (si, scene, q) in enumerate(queries):
         one = len(queries) == 1
         map_id = base if len(scenes) == 1 else f"{base}@{si}"
-        items.append(Item(group, f.stem if one else f"{f.stem}_q{qi}", scene, q.start, q.goal,
-                          qid=base if one else f"{base}#{qi}", map_id=map_id))
+        items.append(
+            Item(
+                group,
+                f.stem if one else f"{f.stem}_q{qi}",
+                scene,
+                q.start,
+                q.goal,
+                qid=base if one else f"{base}#{qi}",
+                map_id=map_id,
+            )
+        )
     return items
 
 
@@ -109,8 +134,9 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
                 # query and a resumed run would skip the one that never ran.
                 other = owner.setdefault(it.qid, rel.as_posix())
                 if other != rel.as_posix():
-                    raise InputError(f"{path}: {other} and {rel.as_posix()} both give query id {it.qid!r}; "
-                                     "rename one of the files")
+                    raise InputError(
+                        f"{path}: {other} and {rel.as_posix()} both give query id {it.qid!r}; rename one of the files"
+                    )
             items.extend(found)
     else:
         if not root.exists():

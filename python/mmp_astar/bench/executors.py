@@ -36,8 +36,9 @@ MAX_WORKERS = 256
 
 def check_workers(workers: int) -> None:
     if not 1 <= workers <= MAX_WORKERS:
-        raise InputError(f"--workers {workers} must be within 1..{MAX_WORKERS} "
-                         "(each Dask worker is a process of about 65 MB)")
+        raise InputError(
+            f"--workers {workers} must be within 1..{MAX_WORKERS} (each Dask worker is a process of about 65 MB)"
+        )
 
 
 class ThreadExecutor:
@@ -85,8 +86,9 @@ class DaskExecutor:
     ``replies_for``: gives a task the cached replies it may replay (the driver
     holds the cache; workers need no shared disk)."""
 
-    def __init__(self, workers: int, scheduler: Optional[str] = None,
-                 replies_for: Optional[Callable[[QueryTask], Dict]] = None):
+    def __init__(
+        self, workers: int, scheduler: Optional[str] = None, replies_for: Optional[Callable[[QueryTask], Dict]] = None
+    ):
         check_workers(workers)
         distributed = import_distributed()
         self._distributed = distributed
@@ -102,8 +104,9 @@ class DaskExecutor:
                 left = max(1.0, timeout_s - (time.monotonic() - start))
                 self.client = distributed.Client(scheduler, timeout=f"{left:.1f}s", set_as_default=False)
             else:
-                self.cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                        dashboard_address=None, silence_logs=40)
+                self.cluster = distributed.LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+                )
                 self.client = distributed.Client(self.cluster, set_as_default=False)
         except OSError as exc:
             raise MMPError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
@@ -122,8 +125,7 @@ class DaskExecutor:
             if self.replies_for is not None:
                 task.replies = self.replies_for(task)
             # pure=False: a query rerun (a resumed run) is a new task, never a stale result.
-            fut = self.client.submit(run_task, task, key=f"mmp-query-{task.index}-{uuid.uuid4().hex[:8]}",
-                                     pure=False)
+            fut = self.client.submit(run_task, task, key=f"mmp-query-{task.index}-{uuid.uuid4().hex[:8]}", pure=False)
             owner[fut.key] = task
             if queue is not None:
                 queue.add(fut)
@@ -139,11 +141,33 @@ class DaskExecutor:
                 try:
                     result = fut.result()
                 except distributed.KilledWorker as exc:
-                    result = QueryResult(task.qid, [error_row(task.qid, task.index, task.group, task.name,
-                                                              "worker died", f"workers kept dying on it ({exc})")])
+                    result = QueryResult(
+                        task.qid,
+                        [
+                            error_row(
+                                task.qid,
+                                task.index,
+                                task.group,
+                                task.name,
+                                "worker died",
+                                f"workers kept dying on it ({exc})",
+                            )
+                        ],
+                    )
                 except Exception as exc:  # noqa: BLE001 - reported on the query's row
-                    result = QueryResult(task.qid, [error_row(task.qid, task.index, task.group, task.name,
-                                                              "internal error", f"{exc.__class__.__name__}: {exc}")])
+                    result = QueryResult(
+                        task.qid,
+                        [
+                            error_row(
+                                task.qid,
+                                task.index,
+                                task.group,
+                                task.name,
+                                "internal error",
+                                f"{exc.__class__.__name__}: {exc}",
+                            )
+                        ],
+                    )
                 fut.release()
                 submit_next()
                 yield result

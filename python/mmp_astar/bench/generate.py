@@ -162,7 +162,7 @@ class Layout:
         occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
         for s in self.segments:
             x0, x1, y0, y1 = s.box()
-            occ[y0:y1 + 1, x0:x1 + 1] = True
+            occ[y0 : y1 + 1, x0 : x1 + 1] = True
         return occ
 
 
@@ -208,8 +208,16 @@ class _Rng:
 # Cluster shapes in a local (u, v) frame; coordinates even. Each shape is a list of
 # ((u0, v0), (u1, v1)) axis-aligned segments.
 
-_SYMMETRIES = [(1, 0, 0, 1), (0, -1, 1, 0), (-1, 0, 0, -1), (0, 1, -1, 0),
-               (1, 0, 0, -1), (-1, 0, 0, 1), (0, 1, 1, 0), (0, -1, -1, 0)]
+_SYMMETRIES = [
+    (1, 0, 0, 1),
+    (0, -1, 1, 0),
+    (-1, 0, 0, -1),
+    (0, 1, -1, 0),
+    (1, 0, 0, -1),
+    (-1, 0, 0, 1),
+    (0, 1, 1, 0),
+    (0, -1, -1, 0),
+]
 
 
 def _shape(kind: str, rng: _Rng, scale: float) -> List[Tuple[Point, Point]]:
@@ -241,8 +249,9 @@ def _shape(kind: str, rng: _Rng, scale: float) -> List[Tuple[Point, Point]]:
     raise AssertionError(kind)
 
 
-def _place_shape(local: List[Tuple[Point, Point]], sym: Tuple[int, int, int, int],
-                 ox: int, oy: int) -> Tuple[Segment, ...]:
+def _place_shape(
+    local: List[Tuple[Point, Point]], sym: Tuple[int, int, int, int], ox: int, oy: int
+) -> Tuple[Segment, ...]:
     a, b, c, d = sym
     out = []
     for (u0, v0), (u1, v1) in local:
@@ -299,7 +308,7 @@ def _cluster_ok(segs: Sequence[Segment], width: int, height: int) -> bool:
     if border_hits > 1:
         return False
     for i, a in enumerate(segs):
-        for b in segs[i + 1:]:
+        for b in segs[i + 1 :]:
             d = segment_distance(a, b)
             if 0 < d < CLEARANCE:
                 return False
@@ -365,7 +374,7 @@ def _crowding(occ: np.ndarray, segs: Sequence[Segment], margin: int = 8) -> int:
     y0 = min(s.box()[2] for s in segs) - margin
     y1 = max(s.box()[3] for s in segs) + margin
     h, w = occ.shape
-    return int(occ[max(y0, 0):min(y1, h - 1) + 1, max(x0, 0):min(x1, w - 1) + 1].sum())
+    return int(occ[max(y0, 0) : min(y1, h - 1) + 1, max(x0, 0) : min(x1, w - 1) + 1].sum())
 
 
 # Level-5 recipe: cluster kinds in placement order (big structure first).
@@ -403,7 +412,7 @@ def _base_layout(seed: int) -> Tuple[Tuple[Cluster, ...], Tuple[int, ...]]:
                 cand = np.zeros_like(occ)
                 for s in segs:
                     x0, x1, y0, y1 = s.box()
-                    cand[y0:y1 + 1, x0:x1 + 1] = True
+                    cand[y0 : y1 + 1, x0 : x1 + 1] = True
                 if (cand & forbidden).any():
                     continue
                 # No connectivity check needed per candidate: clusters are trees touching
@@ -482,20 +491,29 @@ def scale_layout(layout: Layout, width: int, height: int, *, check: bool = True)
         segs = []
         for s in cl.segments:
             if s.axis == "h":
-                segs.append(Segment("h", _scale_coord(s.line, height, layout.height),
-                                    _scale_coord(s.lo, width, layout.width),
-                                    _scale_coord(s.hi, width, layout.width)))
+                segs.append(
+                    Segment(
+                        "h",
+                        _scale_coord(s.line, height, layout.height),
+                        _scale_coord(s.lo, width, layout.width),
+                        _scale_coord(s.hi, width, layout.width),
+                    )
+                )
             else:
-                segs.append(Segment("v", _scale_coord(s.line, width, layout.width),
-                                    _scale_coord(s.lo, height, layout.height),
-                                    _scale_coord(s.hi, height, layout.height)))
+                segs.append(
+                    Segment(
+                        "v",
+                        _scale_coord(s.line, width, layout.width),
+                        _scale_coord(s.lo, height, layout.height),
+                        _scale_coord(s.hi, height, layout.height),
+                    )
+                )
         out.append(Cluster(cl.kind, tuple(segs)))
     scaled = Layout(width, height, out)
     if check:
         problems = topology_changes(layout, scaled)
         if problems:
-            raise InputError(f"scaling to {width} x {height} would change the layout's topology: "
-                             f"{problems[0]}")
+            raise InputError(f"scaling to {width} x {height} would change the layout's topology: {problems[0]}")
     return scaled
 
 
@@ -507,8 +525,7 @@ def topology_changes(base: Layout, scaled: Layout) -> List[str]:
     b = scaled.border() + scaled.segments
     if len(a) != len(b):
         return ["different number of walls"]
-    names = ["border top", "border bottom", "border left", "border right"] + \
-        [f"wall {i}" for i in range(len(a) - 4)]
+    names = ["border top", "border bottom", "border left", "border right"] + [f"wall {i}" for i in range(len(a) - 4)]
     out = []
     for i in range(len(a)):
         for j in range(i + 1, len(a)):
@@ -557,8 +574,7 @@ def irregular_obstacles(seed: int, layout: Layout) -> List[dict]:
             for k in range(n):
                 ang = 2 * math.pi * (k + 0.3 + 0.4 * rng.random()) / n
                 rad = big * (0.55 + 0.45 * rng.random())
-                verts.append([round(2 * (cx + rad * math.cos(ang))) / 2,
-                              round(2 * (cy + rad * math.sin(ang))) / 2])
+                verts.append([round(2 * (cx + rad * math.cos(ang))) / 2, round(2 * (cy + rad * math.sin(ang))) / 2])
             spec = {"type": "polygon", "vertices": verts}
             try:
                 ob = _core.make_polygon([(x, y) for x, y in verts], cells_w, cells_h)
@@ -596,9 +612,15 @@ def min_pair_distance(width_cells: int, height_cells: int) -> float:
     return math.hypot(width_cells, height_cells) / 3.0
 
 
-def common_pairs(occupancies: Sequence[np.ndarray], count: int, rng, *,
-                 min_dist: Optional[float] = None, lattice: int = 1,
-                 choose_from: int = 4) -> List[Tuple[Point, Point]]:
+def common_pairs(
+    occupancies: Sequence[np.ndarray],
+    count: int,
+    rng,
+    *,
+    min_dist: Optional[float] = None,
+    lattice: int = 1,
+    choose_from: int = 4,
+) -> List[Tuple[Point, Point]]:
     """``count`` distinct start/goal pairs that satisfy the pair rules on every one
     of several same-sized maps (bool [y, x], True = blocked): both cells free,
     4-connected to each other, the straight segment between them blocked, at least
@@ -684,8 +706,7 @@ def _snap_free(labels: np.ndarray, p: Point) -> Point:
     raise MMPError("no free cell")  # pragma: no cover
 
 
-def scale_pairs(seed: int, base: Layout, scaled: Sequence[Layout],
-                count: int) -> List[List[Tuple[Point, Point]]]:
+def scale_pairs(seed: int, base: Layout, scaled: Sequence[Layout], count: int) -> List[List[Tuple[Point, Point]]]:
     """``count`` base-map pairs carried to every scaled layout (same relative positions,
     snapped to the nearest free cell if a point lands on a wall), kept only when
     the pair rules hold at every scale. Returns one pair list per scaled layout."""
@@ -695,8 +716,7 @@ def scale_pairs(seed: int, base: Layout, scaled: Sequence[Layout],
     for lay in scaled:
         occ = lay.occupancy()
         labels, _ = _free_components(occ)
-        maps.append((lay, _core.Grid(occ), labels,
-                     min_pair_distance(lay.width + 1, lay.height + 1)))
+        maps.append((lay, _core.Grid(occ), labels, min_pair_distance(lay.width + 1, lay.height + 1)))
     out: List[List[Tuple[Point, Point]]] = [[] for _ in scaled]
     seen = set()
     for _ in range(200):
@@ -740,15 +760,15 @@ def _dump(obj: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def query_document(layout: Layout, start: Point, goal: Point, *, name: str = "",
-                   obstacles: Sequence[dict] = ()) -> dict:
+def query_document(
+    layout: Layout, start: Point, goal: Point, *, name: str = "", obstacles: Sequence[dict] = ()
+) -> dict:
     """One MMP-A* query file as a dict (what ``generate`` writes)."""
     hs, vs = layout.barriers()
     doc: dict = {}
     if name:
         doc["id"] = name
-    doc.update(range_x=layout.range_x, range_y=layout.range_y,
-               horizontal_barriers=hs, vertical_barriers=vs)
+    doc.update(range_x=layout.range_x, range_y=layout.range_y, horizontal_barriers=hs, vertical_barriers=vs)
     if obstacles:
         doc["irregular_obstacles"] = list(obstacles)
     doc["start"] = list(start)
@@ -795,10 +815,16 @@ def build(kind: str, per_level: int, seed: int) -> Dict[str, Tuple[dict, List[Tu
             doc = query_document(layout, s, g, name=f"{group}/query_{m}", obstacles=obstacles)
             files.append((f"query_{m}.json", _dump(doc)))
         hs, vs = layout.barriers()
-        entry = {"dir": group, "range_x": layout.range_x, "range_y": layout.range_y,
-                 "size": [layout.height, layout.width], "clusters": len(layout.clusters),
-                 "barriers": len(hs) + len(vs), "irregular_obstacles": len(obstacles),
-                 "queries": len(files)}
+        entry = {
+            "dir": group,
+            "range_x": layout.range_x,
+            "range_y": layout.range_y,
+            "size": [layout.height, layout.width],
+            "clusters": len(layout.clusters),
+            "barriers": len(hs) + len(vs),
+            "irregular_obstacles": len(obstacles),
+            "queries": len(files),
+        }
         if extra:
             entry.update(extra)
         groups[group] = (entry, files)
@@ -822,8 +848,7 @@ def build(kind: str, per_level: int, seed: int) -> Dict[str, Tuple[dict, List[Tu
     return groups
 
 
-def generate(kind: str, per_level: int, seed: int, out_dir: Union[str, Path], *,
-             force: bool = False) -> dict:
+def generate(kind: str, per_level: int, seed: int, out_dir: Union[str, Path], *, force: bool = False) -> dict:
     """Write a dataset: ``out_dir/<group>/query_<M>.json`` and ``out_dir/manifest.json``.
 
     ``kind``: "complexity" (groups level_1..level_5), "scale" (scale_1..scale_5 =
@@ -841,8 +866,9 @@ def generate(kind: str, per_level: int, seed: int, out_dir: Union[str, Path], *,
         if not out.is_dir():
             raise InputError(f"{out}: exists and is not a folder; refusing to overwrite it")
         if any(out.iterdir()) and not force:
-            raise InputError(f"{out}: folder is not empty; refusing to overwrite it "
-                             f"(use --force to replace the dataset files in it)")
+            raise InputError(
+                f"{out}: folder is not empty; refusing to overwrite it (use --force to replace the dataset files in it)"
+            )
     return _write(out, kind, per_level, seed)
 
 
@@ -853,8 +879,7 @@ def _manifest(kind: str, per_level: int, seed: int, groups) -> dict:
         "per_level": int(per_level),
         "generator": "mmp_astar.datasets",
         "generator_version": GENERATOR_VERSION,
-        "size_convention": "size = [rows, cols] coordinate extents; cells = (rows + 1) x (cols + 1) "
-                           "with the border",
+        "size_convention": "size = [rows, cols] coordinate extents; cells = (rows + 1) x (cols + 1) with the border",
         "groups": [entry for entry, _ in groups.values()],
         "sizes": {name: entry["size"] for name, (entry, _) in groups.items()},
         "files": {name: len(files) for name, (_, files) in groups.items()},
@@ -955,15 +980,32 @@ def _write(out: Path, kind: str, per_level: int, seed: int) -> dict:
 
 
 __all__ = [
-    "CLEARANCE", "Cluster", "GENERATOR_VERSION", "KINDS", "LEVELS", "Layout", "SCALE_SIZES",
-    "Segment", "build", "complexity_layouts", "generate", "irregular_obstacles",
-    "common_pairs", "min_pair_distance", "query_document", "sample_pairs", "scale_layout", "scale_layouts",
-    "scale_pairs", "scale_point", "segment_distance", "topology_changes",
+    "CLEARANCE",
+    "Cluster",
+    "GENERATOR_VERSION",
+    "KINDS",
+    "LEVELS",
+    "Layout",
+    "SCALE_SIZES",
+    "Segment",
+    "build",
+    "complexity_layouts",
+    "generate",
+    "irregular_obstacles",
+    "common_pairs",
+    "min_pair_distance",
+    "query_document",
+    "sample_pairs",
+    "scale_layout",
+    "scale_layouts",
+    "scale_pairs",
+    "scale_point",
+    "segment_distance",
+    "topology_changes",
 ]
 
 
-def random_barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n_queries: int,
-                 seed: int):
+def random_barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n_queries: int, seed: int):
     """[(occupancy, [(start, goal), ...])]: bordered maps with random one-cell
     barriers and random reachable queries whose ends are at least a third of
     the map's size apart. Unstructured, unlike the complexity levels: quick
@@ -982,12 +1024,12 @@ def random_barrier_maps(width: int, height: int, n_maps: int, n_barriers: int, n
                 y = int(rng.integers(2, height - 2))
                 ln = int(rng.integers(width // 5, width * 3 // 5))
                 x0 = int(rng.integers(0, width - ln))
-                occ[y, x0:x0 + ln + 1] = True
+                occ[y, x0 : x0 + ln + 1] = True
             else:
                 x = int(rng.integers(2, width - 2))
                 ln = int(rng.integers(height // 5, height * 3 // 5))
                 y0 = int(rng.integers(0, height - ln))
-                occ[y0:y0 + ln + 1, x] = True
+                occ[y0 : y0 + ln + 1, x] = True
         free = np.argwhere(~occ)
         queries: List[Tuple[Point, Point]] = []
         tries = 0

@@ -18,15 +18,16 @@ DECAYS = ("per-switch", "normalised", "progress")
 ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
 # The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
 # schedule and the coarse guide's waypoint count, LLM-A*, A*.
-PARETO_METHODS = ("astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
-                  "mmp-astar,mmp-astar@0.5:0.7:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
-                  "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
-                  "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
-                  "mmp-astar@0.9/per-switch/wp4")
+PARETO_METHODS = (
+    "astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
+    "mmp-astar,mmp-astar@0.5:0.7:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
+    "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
+    "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
+    "mmp-astar@0.9/per-switch/wp4"
+)
 
 
 # ------------------------------------------------------------------ methods
-
 
 
 def _sweep_values(raw: str, text: str, what: str) -> List[float]:
@@ -91,8 +92,10 @@ def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> Lis
             named_count = mod
             wps = count
         else:
-            raise InputError(f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
-                             "nor a waypoint count (wpN, wpall)")
+            raise InputError(
+                f"method {raw!r}: {mod!r} is neither a decay schedule ({', '.join(DECAYS)}) "
+                "nor a waypoint count (wpN, wpall)"
+            )
     out = []
     for a in alphas:
         if not 0 < a <= 1:
@@ -103,8 +106,9 @@ def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> Lis
     return out
 
 
-def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
-                  decay: Optional[str] = None) -> List[Method]:
+def parse_methods(
+    text: str, *, alpha: float, sweep: bool, pareto: bool = False, decay: Optional[str] = None
+) -> List[Method]:
     decay = DEFAULT_DECAY if decay is None else decay
     if pareto:
         text = ",".join(t for t in (PARETO_METHODS, text) if t)
@@ -117,8 +121,10 @@ def parse_methods(text: str, *, alpha: float, sweep: bool, pareto: bool = False,
         elif raw.startswith("llm-astar/"):
             counts = [_waypoint_count(mod) for mod in raw.split("/")[1:]]
             if len(counts) != 1 or counts[0] is None:
-                raise InputError(f"method {raw!r}: llm-astar takes one waypoint count (llm-astar/wpN, "
-                                 "llm-astar/wpall) and no decay schedule (it is alpha 1)")
+                raise InputError(
+                    f"method {raw!r}: llm-astar takes one waypoint count (llm-astar/wpN, "
+                    "llm-astar/wpall) and no decay schedule (it is alpha 1)"
+                )
             methods.append(Method(raw, "llm-astar", guide_waypoints=counts[0]))
         elif raw == "mmp-astar" and sweep:
             methods.extend(Method(f"mmp-astar@{number_name(a)}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
@@ -155,5 +161,3 @@ def refuse_name_clashes(methods: Sequence[Method]) -> None:
         other = seen.setdefault(m.name, m)
         if other != m:
             raise InputError(f"two different methods are both named {m.name!r}; drop one of them")
-
-

@@ -52,6 +52,7 @@ def _is_num(v) -> bool:
 def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], dict]]:
     """method -> (group, query) -> {ops, storage, length, valid, failed} with the
     ratios against A* on the same query (None where undefined)."""
+
     def key_of(r):
         return (r["group"], r.get("qid") or r["query"])
 
@@ -66,9 +67,18 @@ def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], di
     for r in rows:
         key = key_of(r)
         base = astar.get(key)
-        entry = {"valid": bool(r["valid"]), "failed": not r["valid"], "ops": None, "ops_total": None,
-                 "ops_all": None, "build": None, "storage": None, "length": None, "search_ms": r["search_ms"],
-                 "model_ms": r["model_ms"]}
+        entry = {
+            "valid": bool(r["valid"]),
+            "failed": not r["valid"],
+            "ops": None,
+            "ops_total": None,
+            "ops_all": None,
+            "build": None,
+            "storage": None,
+            "length": None,
+            "search_ms": r["search_ms"],
+            "model_ms": r["model_ms"],
+        }
         if base is not None:
             if _is_num(r["operations"]) and base["operations"]:
                 entry["ops"] = 100.0 * r["operations"] / base["operations"]
@@ -111,8 +121,11 @@ def summarize(rows: Sequence[dict]) -> dict:
 
 
 def _stats(entries: Sequence[dict]) -> dict:
-    out = {"queries": len(entries), "failures": sum(e["failed"] for e in entries),
-           "valid_ratio": 100.0 * sum(e["valid"] for e in entries) / len(entries)}
+    out = {
+        "queries": len(entries),
+        "failures": sum(e["failed"] for e in entries),
+        "valid_ratio": 100.0 * sum(e["valid"] for e in entries) / len(entries),
+    }
     for metric in ("ops", "ops_total", "ops_all", "storage", "length", "build"):
         vals = [e[metric] for e in entries if e.get(metric) is not None]
         out[f"{metric}_geo"] = geometric_mean(vals) if vals and all(v > 0 for v in vals) else None
@@ -143,10 +156,21 @@ def model_calls(rows: Sequence[dict]) -> dict:
             if not call or r["qid"] in seen[stage]:
                 continue
             seen[stage].add(r["qid"])
-            acc = stages.setdefault(stage, {"queries": 0, "answered": 0, "cached": 0, "failed": 0, "failed_by": {},
-                                            "tokens_in": 0, "tokens_out": 0, "first_error": None})
+            acc = stages.setdefault(
+                stage,
+                {
+                    "queries": 0,
+                    "answered": 0,
+                    "cached": 0,
+                    "failed": 0,
+                    "failed_by": {},
+                    "tokens_in": 0,
+                    "tokens_out": 0,
+                    "first_error": None,
+                },
+            )
             acc["queries"] += 1
-            if call != "cached":   # tokens of calls made (and paid) in this run; a cache hit costs none
+            if call != "cached":  # tokens of calls made (and paid) in this run; a cache hit costs none
                 acc["tokens_in"] += r.get(f"{stage}_tokens_in") or 0
                 acc["tokens_out"] += r.get(f"{stage}_tokens_out") or 0
             if call.startswith("failed"):
@@ -154,15 +178,16 @@ def model_calls(rows: Sequence[dict]) -> dict:
                 acc["failed"] += 1
                 acc["failed_by"][kind] = acc["failed_by"].get(kind, 0) + 1
                 if acc["first_error"] is None:
-                    acc["first_error"] = next((f for f in str(r.get("fallbacks", "")).split("; ")
-                                               if f.startswith(f"{stage} failed")), call)
+                    acc["first_error"] = next(
+                        (f for f in str(r.get("fallbacks", "")).split("; ") if f.startswith(f"{stage} failed")), call
+                    )
             else:
                 acc[call] = acc.get(call, 0) + 1
         for f in [f for f in str(r.get("fallbacks") or "").split("; ") if f]:
             reason = f.split(" (")[0].split(" ->")[0]
             call = r.get("llm_call" if reason.startswith("llm") else "vlm_call") or ""
             if reason.endswith("failed") and call.startswith("failed: "):
-                reason += f" ({call[len('failed: '):]})"
+                reason += f" ({call[len('failed: ') :]})"
             by = fallbacks.setdefault(r["method"], {})
             by[reason] = by.get(reason, 0) + 1
     misses = sum(1 for r in rows if r.get("error") and r.get("reason") == "replay cache miss")
@@ -175,6 +200,8 @@ def model_failure(calls: dict, threshold: float) -> Optional[str]:
     for stage, acc in calls["stages"].items():
         if acc["queries"] and acc["failed"] / acc["queries"] > threshold:
             share = 100.0 * acc["failed"] / acc["queries"]
-            return (f"the {stage} stage failed on {acc['failed']} of {acc['queries']} queries ({share:.1f} %, over "
-                    f"--max-failed-calls {threshold:g}); first: {acc['first_error']}")
+            return (
+                f"the {stage} stage failed on {acc['failed']} of {acc['queries']} queries ({share:.1f} %, over "
+                f"--max-failed-calls {threshold:g}); first: {acc['first_error']}"
+            )
     return None

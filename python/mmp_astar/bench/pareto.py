@@ -28,10 +28,13 @@ from typing import Dict, List, Optional, Tuple
 
 from ..files import atomic_write_bytes
 
-EFFORTS = {"ops": ("ops_total_geo", "ops + guide"), "storage": ("storage_geo", "storage"),
-           # ops + guide + the guide's one-off map build shared by this run's queries on the map:
-           # what this run really spent (a map planned on once pays its whole build).
-           "all": ("ops_all_geo", "all work")}
+EFFORTS = {
+    "ops": ("ops_total_geo", "ops + guide"),
+    "storage": ("storage_geo", "storage"),
+    # ops + guide + the guide's one-off map build shared by this run's queries on the map:
+    # what this run really spent (a map planned on once pays its whole build).
+    "all": ("ops_all_geo", "all work"),
+}
 
 
 def points(summary: dict, effort: str = "ops") -> Dict[str, Tuple[float, float]]:
@@ -68,19 +71,27 @@ def best_wastar_against(summary: dict, method: str, effort: str = "ops") -> Opti
 def markdown(summary: dict) -> str:
     """The report's Pareto section: per effort measure, every method's point,
     whether it is on the front, and what dominates it."""
-    lines = ["## Pareto front: effort against path length", "",
-             "Each method is a point (effort, relative path length), both geometric means of per-query "
-             "ratios vs A* (lower is better). A row is dominated when another row has an effort no higher "
-             "and a path no longer (one of them strictly). `ops + guide` counts the guide's per-query work "
-             "(a map reused for many queries); `all work` adds the guide's one-off map build shared by this "
-             "run's queries on the map (a map planned on as often as in this dataset)."]
+    lines = [
+        "## Pareto front: effort against path length",
+        "",
+        "Each method is a point (effort, relative path length), both geometric means of per-query "
+        "ratios vs A* (lower is better). A row is dominated when another row has an effort no higher "
+        "and a path no longer (one of them strictly). `ops + guide` counts the guide's per-query work "
+        "(a map reused for many queries); `all work` adds the guide's one-off map build shared by this "
+        "run's queries on the map (a map planned on as often as in this dataset).",
+    ]
     for effort, (_, label) in EFFORTS.items():
         pts = points(summary, effort)
         if not pts:
             continue
         dom = front(summary, effort)
-        lines += ["", f"### {label} vs relative path length", "",
-                  f"| method | {label} | relative path length | on the front | dominated by |", "|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"### {label} vs relative path length",
+            "",
+            f"| method | {label} | relative path length | on the front | dominated by |",
+            "|---|---|---|---|---|",
+        ]
         for m, (x, y) in sorted(pts.items(), key=lambda kv: (kv[1][0], kv[1][1])):
             by = dom[m]
             shown = ", ".join(sorted(by, key=lambda o: pts[o][0])[:4]) + (f" (+{len(by) - 4})" if len(by) > 4 else "")
@@ -89,9 +100,13 @@ def markdown(summary: dict) -> str:
     wastar = {m: p for m, p in pts.items() if m.startswith("wastar:")}
     guided = [m for m in pts if m.startswith("mmp-astar")]
     if wastar and guided:
-        lines += ["", "### Guided rows against weighted A* (ops + guide)", "",
-                  "| method | ops + guide | path | dominated by a weighted A* | cheapest weighted A* with a path no longer |",
-                  "|---|---|---|---|---|"]
+        lines += [
+            "",
+            "### Guided rows against weighted A* (ops + guide)",
+            "",
+            "| method | ops + guide | path | dominated by a weighted A* | cheapest weighted A* with a path no longer |",
+            "|---|---|---|---|---|",
+        ]
         for m in guided:
             x, y = pts[m]
             rival = best_wastar_against(summary, m)

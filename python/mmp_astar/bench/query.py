@@ -16,8 +16,9 @@ from ..search import DIAGONALS, Point
 from .datasets import Item
 
 
-def path_valid(scene, path: Sequence[Point], diagonal: str = "always",
-               start: Optional[Point] = None, goal: Optional[Point] = None) -> bool:
+def path_valid(
+    scene, path: Sequence[Point], diagonal: str = "always", start: Optional[Point] = None, goal: Optional[Point] = None
+) -> bool:
     """A path is valid when it runs from ``start`` to ``goal`` (where given),
     every cell is on the map and free, and every step is one legal move under
     ``diagonal``. ``scene`` is a Scene or a bool occupancy array [y, x]. This
@@ -73,8 +74,9 @@ def call_fields(calls: dict) -> dict:
     out = {}
     for stage in ("llm", "vlm"):
         c = calls.get(stage)
-        out[f"{stage}_call"] = "" if c is None else (
-            c["outcome"] if c["outcome"] != "failed" else f"failed: {c['kind']}")
+        out[f"{stage}_call"] = (
+            "" if c is None else (c["outcome"] if c["outcome"] != "failed" else f"failed: {c['kind']}")
+        )
         out[f"{stage}_tokens_in"] = 0 if c is None else c["prompt_tokens"]
         out[f"{stage}_tokens_out"] = 0 if c is None else c["completion_tokens"]
     return out
@@ -85,22 +87,46 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
     own view of the guidance: LLM-A* never sees the VLM), and the benchmark's
     own check of its answer."""
     llm_s, vlm_s = res.timings.get("llm_s", 0.0), res.timings.get("vlm_s", 0.0)
-    row = {"group": item.group, "query": item.name, "map": item.map_id, "method": m.name, "alpha": m.alpha,
-           "compat": search_options.get("compat") or "off", "decay": m.decay if m.kind == "mmp-astar" else "",
-           "guide_operations": res.guide_operations, "guide_build_operations": res.guide_build_operations,
-           "model_ms": 1000.0 * (llm_s + vlm_s), "fallbacks": "; ".join(res.fallbacks),
-           **call_fields(res.calls)}
-    if res.search is None:   # a polyline method
+    row = {
+        "group": item.group,
+        "query": item.name,
+        "map": item.map_id,
+        "method": m.name,
+        "alpha": m.alpha,
+        "compat": search_options.get("compat") or "off",
+        "decay": m.decay if m.kind == "mmp-astar" else "",
+        "guide_operations": res.guide_operations,
+        "guide_build_operations": res.guide_build_operations,
+        "model_ms": 1000.0 * (llm_s + vlm_s),
+        "fallbacks": "; ".join(res.fallbacks),
+        **call_fields(res.calls),
+    }
+    if res.search is None:  # a polyline method
         pts = res.search_waypoints
         # Rows are made only of items without a problem: those have their scene and ends.
         assert item.scene is not None and item.start is not None and item.goal is not None
         valid, length = polyline(item.scene, [item.start, *pts, item.goal])
-        row.update(found=valid, valid=valid, length=length, operations="", storage="", expansions="",
-                   waypoints=len(pts), search_ms=0.0)
+        row.update(
+            found=valid,
+            valid=valid,
+            length=length,
+            operations="",
+            storage="",
+            expansions="",
+            waypoints=len(pts),
+            search_ms=0.0,
+        )
         return row
     r = res.search
     valid = r.found and path_valid(item.scene, r.path, search_options.get("diagonal", "always"), item.start, item.goal)
-    row.update(found=r.found, valid=valid, length=r.length if r.found else "", operations=r.operations,
-               storage=r.storage, expansions=r.expansions, waypoints=len(r.waypoints) - 2,
-               search_ms=1000.0 * r.wall_time_s)
+    row.update(
+        found=r.found,
+        valid=valid,
+        length=r.length if r.found else "",
+        operations=r.operations,
+        storage=r.storage,
+        expansions=r.expansions,
+        waypoints=len(r.waypoints) - 2,
+        search_ms=1000.0 * r.wall_time_s,
+    )
     return row

@@ -13,10 +13,36 @@ from typing import Dict, List, Optional, Sequence
 
 from .metrics import model_calls, summarize
 
-CSV_COLUMNS = ["qid", "group", "query", "map", "method", "alpha", "decay", "compat", "found", "valid", "length",
-               "operations", "storage", "expansions", "guide_operations", "guide_build_operations", "waypoints",
-               "search_ms", "model_ms", "fallbacks", "llm_call", "vlm_call", "llm_tokens_in", "llm_tokens_out",
-               "vlm_tokens_in", "vlm_tokens_out", "error", "reason"]
+CSV_COLUMNS = [
+    "qid",
+    "group",
+    "query",
+    "map",
+    "method",
+    "alpha",
+    "decay",
+    "compat",
+    "found",
+    "valid",
+    "length",
+    "operations",
+    "storage",
+    "expansions",
+    "guide_operations",
+    "guide_build_operations",
+    "waypoints",
+    "search_ms",
+    "model_ms",
+    "fallbacks",
+    "llm_call",
+    "vlm_call",
+    "llm_tokens_in",
+    "llm_tokens_out",
+    "vlm_tokens_in",
+    "vlm_tokens_out",
+    "error",
+    "reason",
+]
 
 
 # ------------------------------------------------------------------ report
@@ -29,36 +55,57 @@ def _pct(v: Optional[float]) -> str:
 def report_markdown(summary: dict, *, title: str, command: str, machine: str, compat: str = "off") -> str:
     methods = list(summary)
     groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
-    lines = [f"# {title}", "", f"Command: `{command}`", "", f"Machine: {machine}", "",
-             f"Compat mode: {compat} (docs/design.md section 5; off = our one cell model)", "",
-             "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
-             "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
-             "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "
-             "of offline guide providers (`coarse`); `guide build per map` is the one-off work of building "
-             "the guide's map abstraction (reused by every query on that map), as % of one A* search on "
-             "the map (column `guide_build_operations` of results.csv); `all work` adds to ops + guide that build "
-             "shared by this run's queries on the map (what this run really spent per query). "
-             "Relative path length counts queries where both A* and "
-             "the method found a valid path. Polyline baselines do no search: their operation and "
-             "storage ratios are n/a.", "",
-             "## Overall", "",
-             "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | all work (geo) "
-             "| storage ratio (geo) | relative path length (geo) "
-             "| valid path ratio | failures | operation ratio (mean of groups) | storage ratio (mean of groups) "
-             "| search ms | model ms |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# {title}",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Machine: {machine}",
+        "",
+        f"Compat mode: {compat} (docs/design.md section 5; off = our one cell model)",
+        "",
+        "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
+        "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
+        "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "
+        "of offline guide providers (`coarse`); `guide build per map` is the one-off work of building "
+        "the guide's map abstraction (reused by every query on that map), as % of one A* search on "
+        "the map (column `guide_build_operations` of results.csv); `all work` adds to ops + guide that build "
+        "shared by this run's queries on the map (what this run really spent per query). "
+        "Relative path length counts queries where both A* and "
+        "the method found a valid path. Polyline baselines do no search: their operation and "
+        "storage ratios are n/a.",
+        "",
+        "## Overall",
+        "",
+        "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | all work (geo) "
+        "| storage ratio (geo) | relative path length (geo) "
+        "| valid path ratio | failures | operation ratio (mean of groups) | storage ratio (mean of groups) "
+        "| search ms | model ms |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for m in methods:
         s = summary[m]["overall"]
         build = s.get("build_mean")
-        lines.append(f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | "
-                     f"{'-' if not build else _pct(build)} | {_pct(s.get('ops_all_geo'))} | {_pct(s['storage_geo'])} | "
-                     f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
-                     f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
-                     f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |")
-    for metric, label in (("ops_geo", "Operation ratio (geo)"), ("storage_geo", "Storage ratio (geo)"),
-                          ("length_geo", "Relative path length (geo)"), ("valid_ratio", "Valid path ratio")):
-        lines += ["", f"## {label} by group", "", "| method | " + " | ".join(groups) + " |",
-                  "|---|" + "---|" * len(groups)]
+        lines.append(
+            f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | "
+            f"{'-' if not build else _pct(build)} | {_pct(s.get('ops_all_geo'))} | {_pct(s['storage_geo'])} | "
+            f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
+            f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
+            f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |"
+        )
+    for metric, label in (
+        ("ops_geo", "Operation ratio (geo)"),
+        ("storage_geo", "Storage ratio (geo)"),
+        ("length_geo", "Relative path length (geo)"),
+        ("valid_ratio", "Valid path ratio"),
+    ):
+        lines += [
+            "",
+            f"## {label} by group",
+            "",
+            "| method | " + " | ".join(groups) + " |",
+            "|---|" + "---|" * len(groups),
+        ]
         for m in methods:
             cells = [_pct(summary[m][g][metric]) if g in summary[m] else "n/a" for g in groups]
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
@@ -77,8 +124,13 @@ def write_csv(rows: Sequence[dict], path: Path) -> None:
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
     w.writeheader()
     for r in rows:
-        w.writerow({k: (f"{v:.6f}" if isinstance(v, float) else ("" if v is None else v))
-                    for k, v in r.items() if k in CSV_COLUMNS})
+        w.writerow(
+            {
+                k: (f"{v:.6f}" if isinstance(v, float) else ("" if v is None else v))
+                for k, v in r.items()
+                if k in CSV_COLUMNS
+            }
+        )
     atomic_write_text(path, buf.getvalue())
 
 
@@ -116,15 +168,23 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         plt.close(fig)
         written.append(fname)
     # The sweep is the plain mmp-astar@A rows; mmp-astar@A/wp2 and the like are other series.
-    sweep = sorted((float(m.split("@")[1]), by["overall"]) for m, by in summary.items()
-                   if m.startswith("mmp-astar@") and "/" not in m)
+    sweep = sorted(
+        (float(m.split("@")[1]), by["overall"])
+        for m, by in summary.items()
+        if m.startswith("mmp-astar@") and "/" not in m
+    )
     if sweep:
         fig, ax = plt.subplots(figsize=(7, 4))
         xs = [a for a, _ in sweep]
         ax.bar(xs, [s["ops_geo"] or 0 for _, s in sweep], width=0.06, label="operation ratio")
         ax2 = ax.twinx()
-        ax2.plot(xs, [s["length_geo"] or float("nan") for _, s in sweep], color="C1", marker="o",
-                 label="relative path length")
+        ax2.plot(
+            xs,
+            [s["length_geo"] or float("nan") for _, s in sweep],
+            color="C1",
+            marker="o",
+            label="relative path length",
+        )
         ax.set_xlabel("alpha")
         ax.set_ylabel("operation ratio (%)")
         ax2.set_ylabel("relative path length (%)")
@@ -155,9 +215,15 @@ def skipped_markdown(error_rows: Sequence[dict], total: int, limit: int = 50) ->
     counts: Dict[str, int] = {}
     for r in error_rows:
         counts[r["reason"]] = counts.get(r["reason"], 0) + 1
-    lines = ["", "## Skipped queries", "",
-             f"{len(error_rows)} of {total} queries gave no result and are left out of every table above.", "",
-             "| reason | queries |", "|---|---|"]
+    lines = [
+        "",
+        "## Skipped queries",
+        "",
+        f"{len(error_rows)} of {total} queries gave no result and are left out of every table above.",
+        "",
+        "| reason | queries |",
+        "|---|---|",
+    ]
     lines += [f"| {reason} | {n} |" for reason, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))]
     lines += ["", "| query | reason | error |", "|---|---|---|"]
     for r in error_rows[:limit]:
@@ -182,13 +248,21 @@ def model_calls_markdown(calls: dict) -> str:
     fallbacks per method (empty when no stage called a model)."""
     if not calls["stages"] and not calls["replay_misses"]:
         return ""
-    lines = ["", "## Model calls", "", "One call per query and model stage (offline stages make none).", "",
-             "| stage | queries | answered | cached | failed | failed by kind | tokens in | tokens out |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "",
+        "## Model calls",
+        "",
+        "One call per query and model stage (offline stages make none).",
+        "",
+        "| stage | queries | answered | cached | failed | failed by kind | tokens in | tokens out |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for stage, a in calls["stages"].items():
         kinds = ", ".join(f"{k} {n}" for k, n in sorted(a["failed_by"].items())) or "-"
-        lines.append(f"| {stage} | {a['queries']} | {a['answered']} | {a['cached']} | {a['failed']} | {kinds} | "
-                     f"{a['tokens_in']} | {a['tokens_out']} |")
+        lines.append(
+            f"| {stage} | {a['queries']} | {a['answered']} | {a['cached']} | {a['failed']} | {kinds} | "
+            f"{a['tokens_in']} | {a['tokens_out']} |"
+        )
     if calls["replay_misses"]:
         lines += ["", f"{calls['replay_misses']} queries stopped at a reply the replay cache does not hold."]
     if calls["fallbacks"]:
@@ -229,16 +303,26 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note
 
 # ------------------------------------------------------------------ robustness (Proposition 3)
 
+
 def robustness_markdown(table: Sequence[dict], *, command: str, machine: str) -> str:
-    lines = ["# Robustness to waypoint errors (Proposition 3)", "", f"Command: `{command}`", "",
-             f"Machine: {machine}", "",
-             "Oracle waypoints are the corners of a taut optimal path, each corrupted with probability "
-             "`rate` (see `python/mmp_astar/oracles.py`). Ratios vs A* x 100, geometric means over queries.",
-             "", "| error | rate | method | operation ratio | storage ratio | relative path length | valid |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Robustness to waypoint errors (Proposition 3)",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"Machine: {machine}",
+        "",
+        "Oracle waypoints are the corners of a taut optimal path, each corrupted with probability "
+        "`rate` (see `python/mmp_astar/oracles.py`). Ratios vs A* x 100, geometric means over queries.",
+        "",
+        "| error | rate | method | operation ratio | storage ratio | relative path length | valid |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for t in table:
         if t["method"] == "astar":
             continue
-        lines.append(f"| {t['kind']} | {t['rate']:g} | {t['method']} | {_pct(t['ops_geo'])} | "
-                     f"{_pct(t['storage_geo'])} | {_pct(t['length_geo'])} | {t['valid_ratio']:.1f} |")
+        lines.append(
+            f"| {t['kind']} | {t['rate']:g} | {t['method']} | {_pct(t['ops_geo'])} | "
+            f"{_pct(t['storage_geo'])} | {_pct(t['length_geo'])} | {t['valid_ratio']:.1f} |"
+        )
     return "\n".join(lines) + "\n"

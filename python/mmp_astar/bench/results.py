@@ -40,14 +40,20 @@ RUN_VERSION = 1
 # A row is a few hundred bytes: 1 GiB is millions of rows, far more than a
 # run on one machine makes, and well inside the memory the rows take once read.
 STREAM_LIMIT = 1 << 30
-LINE_LIMIT = 1 << 20          # one row; an error message is cut at 500 characters
-RUN_FILE_LIMIT = 64 << 20     # settings plus the dataset's query ids
+LINE_LIMIT = 1 << 20  # one row; an error message is cut at 500 characters
+RUN_FILE_LIMIT = 64 << 20  # settings plus the dataset's query ids
 
 # Reasons of rows that say a query cannot be planned at all: a property of
 # the dataset, so a resumed run does not try them again. Every other error
 # (a replay miss, a worker that kept dying) is tried again on --resume.
-INPUT_REASONS = ("start blocked", "goal blocked", "start outside the map", "goal outside the map",
-                 "malformed file", "unreadable file")
+INPUT_REASONS = (
+    "start blocked",
+    "goal blocked",
+    "start outside the map",
+    "goal outside the map",
+    "malformed file",
+    "unreadable file",
+)
 
 
 def is_final(row: dict) -> bool:
@@ -77,8 +83,9 @@ class OutLock:
                 holder = _holder(fd)
                 os.close(fd)
                 if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
-                    raise InputError(f"{out}: in use by another mmp command ({holder}); wait for it to end "
-                                     "or use another --out") from None
+                    raise InputError(
+                        f"{out}: in use by another mmp command ({holder}); wait for it to end or use another --out"
+                    ) from None
                 raise InputError(f"{out}: cannot lock the folder ({exc.strerror})") from None
             # The lock is the file at the name now: one removed or replaced
             # between our open and our flock (a failed run cleaning up) locks nothing.
@@ -103,7 +110,7 @@ class OutLock:
 
     def release(self) -> None:
         if self._fd is not None:
-            os.close(self._fd)   # closing the last descriptor releases the flock
+            os.close(self._fd)  # closing the last descriptor releases the flock
             self._fd = None
 
     def __enter__(self) -> "OutLock":
@@ -131,7 +138,7 @@ def _refuse_constant(name: str):
 
 def _finite_float(text: str) -> float:
     value = float(text)
-    if not math.isfinite(value):   # 1e999 reads as inf
+    if not math.isfinite(value):  # 1e999 reads as inf
         raise ValueError(f"{text} is not a finite number")
     return value
 
@@ -141,16 +148,27 @@ _COUNT_LIMIT = 1 << 63
 # Field -> (types, required in a result row). Every row needs qid, index,
 # group, query and method; an error row also error and reason.
 _RESULT_FIELDS = {
-    "map": (str, False), "alpha": (_NUM, False), "compat": (str, False), "decay": (str, False),
-    "guide_operations": (int, True), "guide_build_operations": (int, False), "model_ms": (_NUM, True),
-    "fallbacks": (str, False), "found": (bool, True), "valid": (bool, True), "length": ((*_NUM, str), True),
-    "operations": ((int, str), True), "storage": ((int, str), True), "expansions": ((int, str), False),
-    "waypoints": (int, False), "search_ms": (_NUM, True),
+    "map": (str, False),
+    "alpha": (_NUM, False),
+    "compat": (str, False),
+    "decay": (str, False),
+    "guide_operations": (int, True),
+    "guide_build_operations": (int, False),
+    "model_ms": (_NUM, True),
+    "fallbacks": (str, False),
+    "found": (bool, True),
+    "valid": (bool, True),
+    "length": ((*_NUM, str), True),
+    "operations": ((int, str), True),
+    "storage": ((int, str), True),
+    "expansions": ((int, str), False),
+    "waypoints": (int, False),
+    "search_ms": (_NUM, True),
 }
 
 
 def _type_ok(value, types) -> bool:
-    if isinstance(value, bool):           # JSON true is not a count
+    if isinstance(value, bool):  # JSON true is not a count
         return types is bool or (isinstance(types, tuple) and bool in types)
     if not isinstance(value, types):
         return False
@@ -194,9 +212,9 @@ class StreamState:
     """What results.jsonl holds: complete queries' rows, in file order."""
 
     rows: List[dict] = field(default_factory=list)
-    done: Dict[str, List[dict]] = field(default_factory=dict)   # qid -> its rows
-    torn: bool = False            # the last line was cut by a kill
-    dropped: Dict[str, int] = field(default_factory=dict)      # why -> rows left out
+    done: Dict[str, List[dict]] = field(default_factory=dict)  # qid -> its rows
+    torn: bool = False  # the last line was cut by a kill
+    dropped: Dict[str, int] = field(default_factory=dict)  # why -> rows left out
 
     def notes(self) -> List[str]:
         """One phrase per kind of row left out, for report.md and the console."""
@@ -221,14 +239,15 @@ def _lines(path: Path):
                 raise InputError(f"{path}: over the {STREAM_LIMIT} bytes a results stream may hold")
             if len(line) > LINE_LIMIT:
                 raise InputError(f"{path}: line {number} is over {LINE_LIMIT} bytes, not a result row")
-            if not line.endswith(b"\n"):      # no newline: a write cut by a kill
+            if not line.endswith(b"\n"):  # no newline: a write cut by a kill
                 yield number, None if line.strip() else b""
                 return
             yield number, line
 
 
-def read_stream(path: Path, methods: Optional[Sequence[str]] = None,
-                qids: Optional[Sequence[str]] = None) -> StreamState:
+def read_stream(
+    path: Path, methods: Optional[Sequence[str]] = None, qids: Optional[Sequence[str]] = None
+) -> StreamState:
     """Rows of every complete query in ``path`` (missing file: nothing).
 
     ``methods``: the run's method names; a query is complete when it has an
@@ -273,7 +292,7 @@ def read_stream(path: Path, methods: Optional[Sequence[str]] = None,
         errors = [r for r in rows.values() if r.get("error")]
         if known_m is None or {r["method"] for r in results} == known_m:
             chosen = results if results else errors[:1]
-            dropped["duplicate rows"] += len(rows) - len(chosen)   # an error row beside a whole result
+            dropped["duplicate rows"] += len(rows) - len(chosen)  # an error row beside a whole result
         elif errors:
             chosen = errors[:1]
             dropped["duplicate rows"] += len(rows) - 1
@@ -294,7 +313,7 @@ class ResultsWriter:
         incomplete query or rows left out on reading), atomically."""
         self.path = Path(path)
         keep = list(keep)
-        if keep or os.path.lexists(self.path):   # lexists: a dangling link is replaced, not followed
+        if keep or os.path.lexists(self.path):  # lexists: a dangling link is replaced, not followed
             atomic_write_text(self.path, "".join(_line(r) for r in keep))
         self._fh = open_append(self.path, what="the results stream")
         fsync_dir(self.path.parent)
@@ -307,14 +326,16 @@ class ResultsWriter:
             self._fh.flush()
             os.fsync(self._fh.fileno())
         except OSError as exc:
-            raise MMPError(f"{self.path}: cannot write ({exc.strerror or exc}); every query before this one "
-                           "is kept: make room, then run the same command with --resume") from None
+            raise MMPError(
+                f"{self.path}: cannot write ({exc.strerror or exc}); every query before this one "
+                "is kept: make room, then run the same command with --resume"
+            ) from None
 
     def close(self) -> None:
         try:
             self._fh.close()
         except OSError:
-            pass   # the failed write was reported; what is on disk is read back on --resume
+            pass  # the failed write was reported; what is on disk is read back on --resume
 
 
 def _line(row: dict) -> str:

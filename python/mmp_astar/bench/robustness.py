@@ -16,8 +16,15 @@ ROBUSTNESS_KINDS = ("displaced", "deadend", "shuffled")
 ROBUSTNESS_RATES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
-def robustness(items: Sequence[Item], methods: Sequence[Method], *, kinds=ROBUSTNESS_KINDS,
-               rates=ROBUSTNESS_RATES, workers: int = 1, search_options: Optional[dict] = None) -> List[dict]:
+def robustness(
+    items: Sequence[Item],
+    methods: Sequence[Method],
+    *,
+    kinds=ROBUSTNESS_KINDS,
+    rates=ROBUSTNESS_RATES,
+    workers: int = 1,
+    search_options: Optional[dict] = None,
+) -> List[dict]:
     """Summary rows (kind, rate, method, overall stats) with synthetic oracles in the LLM slot."""
     from ..guidance.oracles import OracleLLM
     from ..guidance.planner import Planner

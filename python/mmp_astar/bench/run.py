@@ -18,10 +18,21 @@ from .tasks import PlannerSpec, QueryTask, error_row
 
 # What `mmp bench` writes into --out (and so all that --force replaces); the
 # response cache is kept: its replies were paid for.
-BENCH_OUTPUTS = ("results.jsonl", "run.json", "report.md", "results.csv", "summary.json",
-                 "operation_ratio_by_group.png", "storage_ratio_by_group.png", "alpha_sweep.png",
-                 "pareto_ops.png", "pareto_storage.png", "pareto_all.png",
-                 "robustness.json", "robustness.md")
+BENCH_OUTPUTS = (
+    "results.jsonl",
+    "run.json",
+    "report.md",
+    "results.csv",
+    "summary.json",
+    "operation_ratio_by_group.png",
+    "storage_ratio_by_group.png",
+    "alpha_sweep.png",
+    "pareto_ops.png",
+    "pareto_storage.png",
+    "pareto_all.png",
+    "robustness.json",
+    "robustness.md",
+)
 
 
 @dataclass
@@ -29,9 +40,9 @@ class OutDir:
     """A benchmark's --out folder, locked for this command (results.OutLock)."""
 
     path: Path
-    created: bool      # this command made the folder
-    fresh: bool        # it held nothing before this command (made, or empty)
-    lock: Any          # results.OutLock; release() when the command ends
+    created: bool  # this command made the folder
+    fresh: bool  # it held nothing before this command (made, or empty)
+    lock: Any  # results.OutLock; release() when the command ends
 
 
 def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> OutDir:
@@ -42,8 +53,9 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
     from .results import LOCK_FILE, RUN_FILE, OutLock
 
     if resume and force:
-        raise InputError("--resume and --force are exclusive: --resume continues the run in --out, "
-                         "--force starts it over")
+        raise InputError(
+            "--resume and --force are exclusive: --resume continues the run in --out, --force starts it over"
+        )
     out = Path(path).expanduser()
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {path}: exists and is not a folder")
@@ -68,7 +80,7 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
             raise InputError(f"--out {path}: folder is not empty (use {hint}--force to replace the report files)")
         for name in BENCH_OUTPUTS if others else ():
             try:
-                (out / name).unlink()   # a link planted at the name is removed, never followed
+                (out / name).unlink()  # a link planted at the name is removed, never followed
             except FileNotFoundError:
                 pass
             except OSError as exc:
@@ -95,12 +107,12 @@ def check_apart(out: str, dataset: str) -> None:
 
 @dataclass
 class RunOutcome:
-    rows: List[dict]          # every row of the run so far, in dataset order
-    total: int                # queries in the dataset (after --limit)
-    carried: int              # queries finished by an earlier session (--resume)
-    finished: int             # queries finished in this session
+    rows: List[dict]  # every row of the run so far, in dataset order
+    total: int  # queries in the dataset (after --limit)
+    carried: int  # queries finished by an earlier session (--resume)
+    finished: int  # queries finished in this session
     seconds: float
-    dropped: List[str] = field(default_factory=list)   # rows of the earlier session left out, and why
+    dropped: List[str] = field(default_factory=list)  # rows of the earlier session left out, and why
 
 
 def _progress(total: int, initial: int):
@@ -109,8 +121,15 @@ def _progress(total: int, initial: int):
 
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="query", file=sys.stderr, dynamic_ncols=True,
-                disable=not sys.stderr.isatty(), leave=False)
+    return tqdm(
+        total=total,
+        initial=initial,
+        unit="query",
+        file=sys.stderr,
+        dynamic_ncols=True,
+        disable=not sys.stderr.isatty(),
+        leave=False,
+    )
 
 
 class _NoStream:
@@ -123,9 +142,20 @@ class _NoStream:
         pass
 
 
-def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_spec: Optional[PlannerSpec],
-                  search_options: dict, out, settings: dict, info: dict, executor, resume: bool = False,
-                  strict: bool = False, cache=None) -> RunOutcome:
+def run_benchmark(
+    items: Sequence[Item],
+    methods: Sequence[Method],
+    *,
+    planner_spec: Optional[PlannerSpec],
+    search_options: dict,
+    out,
+    settings: dict,
+    info: dict,
+    executor,
+    resume: bool = False,
+    strict: bool = False,
+    cache=None,
+) -> RunOutcome:
     """Run every query not yet in ``OUT/results.jsonl`` and stream its rows there.
 
     ``settings``: what shapes the rows (compared on --resume, stored in
@@ -160,14 +190,15 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
         before = read_run(out)["settings"]
         diff = settings_difference(before, settings)
         if diff is not None:
-            raise InputError(f"--resume: {out} holds a run with other settings ({diff}); "
-                             "use the same settings, or another --out")
+            raise InputError(
+                f"--resume: {out} holds a run with other settings ({diff}); use the same settings, or another --out"
+            )
         state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
         kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
         dropped = state.notes()
         position = {it.qid: it.index for it in items}
         for r in kept:
-            r["index"] = position[r["qid"]]   # the dataset's order, whatever the stream says
+            r["index"] = position[r["qid"]]  # the dataset's order, whatever the stream says
     if out is not None:
         write_run(out, settings, info)
     done = {r["qid"] for r in kept}
@@ -183,14 +214,17 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
                 rows.append(row)
                 finished += 1
                 bar.update(1)
-        tasks = (QueryTask.of(it, methods, search_options, planner_spec)
-                 for it in items if not it.problem and it.qid not in done)
+        tasks = (
+            QueryTask.of(it, methods, search_options, planner_spec)
+            for it in items
+            if not it.problem and it.qid not in done
+        )
         failures = sum(1 for r in rows if r.get("error"))
         bar.set_postfix(failed=failures, refresh=False)
         for result in executor.run(tasks):
             if cache is not None:
                 for key, response, model in result.new_replies:
-                    cache.put(key, response, model=model)   # before the rows: never a paid reply lost
+                    cache.put(key, response, model=model)  # before the rows: never a paid reply lost
             writer.write_query(result.rows)
             rows.extend(result.rows)
             finished += 1
@@ -212,8 +246,24 @@ def run_benchmark(items: Sequence[Item], methods: Sequence[Method], *, planner_s
 
 # Settings that shape a benchmark's rows: a resumed run must have the same.
 # (Executor, workers, scheduler, concurrency and the cache path may change.)
-RUN_SETTINGS = ("methods", "alpha", "alpha_sweep", "llm", "vlm", "prompt", "include_size", "llm_base_url",
-                "vlm_base_url", "vlm_size", "heuristic", "diagonal", "compat", "decay", "pareto", "limit")
+RUN_SETTINGS = (
+    "methods",
+    "alpha",
+    "alpha_sweep",
+    "llm",
+    "vlm",
+    "prompt",
+    "include_size",
+    "llm_base_url",
+    "vlm_base_url",
+    "vlm_size",
+    "heuristic",
+    "diagonal",
+    "compat",
+    "decay",
+    "pareto",
+    "limit",
+)
 
 
 @dataclass
@@ -225,13 +275,13 @@ class Evaluation:
     rows: List[dict]
     summary: dict
     methods: List[Method]
-    total: int                # queries in the dataset (after limit)
-    carried: int              # queries finished by an earlier session (resume)
-    finished: int             # queries finished in this call
+    total: int  # queries in the dataset (after limit)
+    carried: int  # queries finished by an earlier session (resume)
+    finished: int  # queries finished in this call
     seconds: float
     out: Optional[Path] = None
-    dropped: List[str] = field(default_factory=list)   # rows of the earlier session left out, and why
-    model_calls: dict = field(default_factory=dict)    # metrics.model_calls: the account per model stage
+    dropped: List[str] = field(default_factory=list)  # rows of the earlier session left out, and why
+    model_calls: dict = field(default_factory=dict)  # metrics.model_calls: the account per model stage
     model_failure: Optional[str] = None  # a stage failed on more than max_failed_calls of its queries
 
     @property
@@ -240,17 +290,41 @@ class Evaluation:
         return sum(1 for r in self.rows if r.get("error"))
 
 
-def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Optional[str] = None,
-             vlm: Optional[str] = None, out=None, executor: str = "threads", workers: int = 1,
-             scheduler: Optional[str] = None, resume: bool = False, force: bool = False, strict: bool = False,
-             limit: Optional[int] = None, alpha: Optional[float] = None, alpha_sweep: bool = False,
-             decay: Optional[str] = None, pareto: bool = False, prompt: Optional[str] = None,
-             include_size: bool = False, llm_base_url: Optional[str] = None, vlm_base_url: Optional[str] = None,
-             llm_key_env: Optional[str] = None, vlm_key_env: Optional[str] = None, cache: Optional[str] = None,
-             cache_mode: str = "rw", vlm_size: int = 768, timeout: Optional[float] = None,
-             max_concurrency: Optional[int] = None, heuristic: str = "euclidean", diagonal: str = "always",
-             compat: str = "off", max_failed_calls: float = 0.1,
-             command: str = "mmp_astar.bench.evaluate(...)") -> Evaluation:
+def evaluate(
+    dataset,
+    methods: str = "astar,llm-astar,mmp-astar",
+    *,
+    llm: Optional[str] = None,
+    vlm: Optional[str] = None,
+    out=None,
+    executor: str = "threads",
+    workers: int = 1,
+    scheduler: Optional[str] = None,
+    resume: bool = False,
+    force: bool = False,
+    strict: bool = False,
+    limit: Optional[int] = None,
+    alpha: Optional[float] = None,
+    alpha_sweep: bool = False,
+    decay: Optional[str] = None,
+    pareto: bool = False,
+    prompt: Optional[str] = None,
+    include_size: bool = False,
+    llm_base_url: Optional[str] = None,
+    vlm_base_url: Optional[str] = None,
+    llm_key_env: Optional[str] = None,
+    vlm_key_env: Optional[str] = None,
+    cache: Optional[str] = None,
+    cache_mode: str = "rw",
+    vlm_size: int = 768,
+    timeout: Optional[float] = None,
+    max_concurrency: Optional[int] = None,
+    heuristic: str = "euclidean",
+    diagonal: str = "always",
+    compat: str = "off",
+    max_failed_calls: float = 0.1,
+    command: str = "mmp_astar.bench.evaluate(...)",
+) -> Evaluation:
     """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
 
     ``dataset``: a folder of query files, an LLM-A* environment list or a
@@ -283,7 +357,7 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
 
     check_stage_options(vlm_size=vlm_size, timeout=timeout, alpha=alpha)
     check_workers(workers)
-    if not 0 <= max_failed_calls <= 1:   # NaN fails this too
+    if not 0 <= max_failed_calls <= 1:  # NaN fails this too
         raise InputError(f"--max-failed-calls {max_failed_calls:g} must be within 0..1")
     if max_concurrency is not None and not 1 <= max_concurrency <= MAX_CONCURRENCY:
         raise InputError(f"--max-concurrency {max_concurrency} must be within 1..{MAX_CONCURRENCY}")
@@ -301,8 +375,9 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
         check_scheduler_address(scheduler)
     if scheduler:
         connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
-    method_list = parse_methods(methods, alpha=DEFAULT_ALPHA if alpha is None else alpha, sweep=alpha_sweep,
-                                pareto=pareto, decay=decay)
+    method_list = parse_methods(
+        methods, alpha=DEFAULT_ALPHA if alpha is None else alpha, sweep=alpha_sweep, pareto=pareto, decay=decay
+    )
     if not any(m.kind == "astar" for m in method_list):
         method_list.insert(0, Method("astar", "astar"))  # every ratio is against A*
     if executor == "dask":
@@ -310,30 +385,72 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
     items = load_dataset(str(dataset), compat=compat)
     if limit is not None:
         items = items[:limit]
-    spec = planner_spec(method_list, llm=llm, vlm=vlm, prompt=prompt, include_size=include_size,
-                        vlm_size=vlm_size, llm_base_url=llm_base_url, vlm_base_url=vlm_base_url,
-                        llm_key_env=llm_key_env, vlm_key_env=vlm_key_env, cache_mode=cache_mode,
-                        client_settings=client_settings(timeout, max_concurrency), compat=compat, diagonal=diagonal,
-                        cluster_concurrency=max_concurrency if executor == "dask" else None)
+    spec = planner_spec(
+        method_list,
+        llm=llm,
+        vlm=vlm,
+        prompt=prompt,
+        include_size=include_size,
+        vlm_size=vlm_size,
+        llm_base_url=llm_base_url,
+        vlm_base_url=vlm_base_url,
+        llm_key_env=llm_key_env,
+        vlm_key_env=vlm_key_env,
+        cache_mode=cache_mode,
+        client_settings=client_settings(timeout, max_concurrency),
+        compat=compat,
+        diagonal=diagonal,
+        cluster_concurrency=max_concurrency if executor == "dask" else None,
+    )
     options = dict(heuristic=heuristic, diagonal=diagonal, compat=compat)
-    given = dict(methods=methods, alpha=alpha, alpha_sweep=alpha_sweep, llm=llm, vlm=vlm, prompt=prompt,
-                 include_size=include_size, llm_base_url=llm_base_url, vlm_base_url=vlm_base_url,
-                 vlm_size=vlm_size, heuristic=heuristic, diagonal=diagonal, compat=compat, decay=decay,
-                 pareto=pareto, limit=limit)
+    given = dict(
+        methods=methods,
+        alpha=alpha,
+        alpha_sweep=alpha_sweep,
+        llm=llm,
+        vlm=vlm,
+        prompt=prompt,
+        include_size=include_size,
+        llm_base_url=llm_base_url,
+        vlm_base_url=vlm_base_url,
+        vlm_size=vlm_size,
+        heuristic=heuristic,
+        diagonal=diagonal,
+        compat=compat,
+        decay=decay,
+        pareto=pareto,
+        limit=limit,
+    )
     settings: Dict[str, Any] = {k: given[k] for k in RUN_SETTINGS}
-    settings.update(methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)),
-                    queries=len(items))
-    info: Dict[str, Any] = {"command": command, "dataset_path": str(Path(dataset).resolve()),
-                            "qids": [it.qid for it in items], "methods": len(method_list),
-                            "title": f"Benchmark: {dataset}", "executor": executor}
+    settings.update(
+        methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)), queries=len(items)
+    )
+    info: Dict[str, Any] = {
+        "command": command,
+        "dataset_path": str(Path(dataset).resolve()),
+        "qids": [it.qid for it in items],
+        "methods": len(method_list),
+        "title": f"Benchmark: {dataset}",
+        "executor": executor,
+    }
 
     def run(folder: Optional[Path]) -> Evaluation:
         cache_path = _cache_path(cache, folder, spec)
         ex, driver_cache = _executor(executor, workers, scheduler, spec, cache_path, cache_mode)
         try:
-            outcome = run_benchmark(items, method_list, planner_spec=spec, search_options=options, out=folder,
-                                    settings=settings, info=info, executor=ex, resume=resume, strict=strict,
-                                    cache=driver_cache)
+            outcome = run_benchmark(
+                items,
+                method_list,
+                planner_spec=spec,
+                search_options=options,
+                out=folder,
+                settings=settings,
+                info=info,
+                executor=ex,
+                resume=resume,
+                strict=strict,
+                cache=driver_cache,
+            )
         finally:
             if driver_cache is not None:
                 driver_cache.close()
@@ -346,8 +463,19 @@ def evaluate(dataset, methods: str = "astar,llm-astar,mmp-astar", *, llm: Option
             results = [r for r in outcome.rows if not r.get("error")]
             summary = summarize(results) if results else {}
         calls = model_calls(outcome.rows)
-        return Evaluation(outcome.rows, summary, method_list, outcome.total, outcome.carried, outcome.finished,
-                          outcome.seconds, folder, outcome.dropped, calls, model_failure(calls, max_failed_calls))
+        return Evaluation(
+            outcome.rows,
+            summary,
+            method_list,
+            outcome.total,
+            outcome.carried,
+            outcome.finished,
+            outcome.seconds,
+            folder,
+            outcome.dropped,
+            calls,
+            model_failure(calls, max_failed_calls),
+        )
 
     if out is None:
         return run(None)
@@ -377,8 +505,7 @@ def _has_rows(out: Path) -> bool:
 def _remove_empty_run(folder: OutDir) -> None:
     from .results import LOCK_FILE, RESULTS_FILE, RUN_FILE
 
-    for name in (RESULTS_FILE, RUN_FILE, "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm",
-                 LOCK_FILE):
+    for name in (RESULTS_FILE, RUN_FILE, "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm", LOCK_FILE):
         try:
             (folder.path / name).unlink()
         except OSError:

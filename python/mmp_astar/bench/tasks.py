@@ -34,7 +34,7 @@ class PlannerSpec:
     """The model stages of a run, as strings and numbers a worker can rebuild them from."""
 
     llm: str
-    vlm: Optional[str]                 # None: the methods need no VLM
+    vlm: Optional[str]  # None: the methods need no VLM
     prompt: str = "standard"
     include_size: bool = False
     vlm_size: int = 768
@@ -43,13 +43,13 @@ class PlannerSpec:
     llm_key_env: Optional[str] = None  # the variable's name; each worker reads its own environment
     vlm_key_env: Optional[str] = None
     cache_mode: str = "rw"
-    client_settings: Any = None        # client.ClientSettings (numbers only)
+    client_settings: Any = None  # client.ClientSettings (numbers only)
     cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
-    compat: Optional[str] = None       # "llm-astar": the published code's waypoint filter (docs/design.md section 5)
+    compat: Optional[str] = None  # "llm-astar": the published code's waypoint filter (docs/design.md section 5)
     # The coarse guide's waypoint counts the methods ask for (None: its default);
     # one guidance per count and query (bench.guide_settings).
     guide_waypoints: Tuple[Optional[int], ...] = (None,)
-    diagonal: str = "always"           # the search's move rule, which the offline stages follow
+    diagonal: str = "always"  # the search's move rule, which the offline stages follow
 
     @property
     def uses_models(self) -> bool:
@@ -57,12 +57,24 @@ class PlannerSpec:
         return any(s is not None and ":" in s and not s.startswith("oracle:") for s in (self.llm, self.vlm))
 
 
-def planner_spec(methods, *, llm: Optional[str] = None, vlm: Optional[str] = None, prompt: Optional[str] = None,
-                 include_size: bool = False, vlm_size: int = 768, llm_base_url: Optional[str] = None,
-                 vlm_base_url: Optional[str] = None, llm_key_env: Optional[str] = None,
-                 vlm_key_env: Optional[str] = None, cache_mode: str = "rw", client_settings: Any = None,
-                 compat: Optional[str] = None, diagonal: str = "always",
-                 cluster_concurrency: Optional[int] = None) -> Optional[PlannerSpec]:
+def planner_spec(
+    methods,
+    *,
+    llm: Optional[str] = None,
+    vlm: Optional[str] = None,
+    prompt: Optional[str] = None,
+    include_size: bool = False,
+    vlm_size: int = 768,
+    llm_base_url: Optional[str] = None,
+    vlm_base_url: Optional[str] = None,
+    llm_key_env: Optional[str] = None,
+    vlm_key_env: Optional[str] = None,
+    cache_mode: str = "rw",
+    client_settings: Any = None,
+    compat: Optional[str] = None,
+    diagonal: str = "always",
+    cluster_concurrency: Optional[int] = None,
+) -> Optional[PlannerSpec]:
     """The model stages the methods need, as data; None when no method uses one."""
     from ..guidance.client import ClientSettings
     from ..guidance.planner import guide_settings
@@ -71,13 +83,23 @@ def planner_spec(methods, *, llm: Optional[str] = None, vlm: Optional[str] = Non
     if not kinds - {"astar", "wastar"}:
         return None
     needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
-    return PlannerSpec(llm=llm or "coarse", vlm=(vlm or "clearance") if needs_vlm else None,
-                       prompt=prompt or "standard", include_size=include_size, vlm_size=vlm_size,
-                       llm_base_url=llm_base_url, vlm_base_url=vlm_base_url, llm_key_env=llm_key_env,
-                       vlm_key_env=vlm_key_env, cache_mode=cache_mode,
-                       client_settings=client_settings or ClientSettings(), compat=compat,
-                       guide_waypoints=tuple(guide_settings(methods)), diagonal=diagonal,
-                       cluster_concurrency=cluster_concurrency)
+    return PlannerSpec(
+        llm=llm or "coarse",
+        vlm=(vlm or "clearance") if needs_vlm else None,
+        prompt=prompt or "standard",
+        include_size=include_size,
+        vlm_size=vlm_size,
+        llm_base_url=llm_base_url,
+        vlm_base_url=vlm_base_url,
+        llm_key_env=llm_key_env,
+        vlm_key_env=vlm_key_env,
+        cache_mode=cache_mode,
+        client_settings=client_settings or ClientSettings(),
+        compat=compat,
+        guide_waypoints=tuple(guide_settings(methods)),
+        diagonal=diagonal,
+        cluster_concurrency=cluster_concurrency,
+    )
 
 
 def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Any = None):
@@ -94,16 +116,26 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
             from .cluster import cluster_limiter
 
             limiter = cluster_limiter(_endpoint_name(spec_text, base_url), spec.cluster_concurrency)
-        return Endpoint(base_url=base_url, api_key_env=getattr(spec, f"{which}_key_env"),
-                        cache_path=cache_path, cache_mode=spec.cache_mode, settings=spec.client_settings,
-                        cache=cache, limiter=limiter)
+        return Endpoint(
+            base_url=base_url,
+            api_key_env=getattr(spec, f"{which}_key_env"),
+            cache_path=cache_path,
+            cache_mode=spec.cache_mode,
+            settings=spec.client_settings,
+            cache=cache,
+            limiter=limiter,
+        )
 
     from ..guidance.llm import CoarseLLM
 
-    llm = make_llm_stage(spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size,
-                         diagonal=spec.diagonal)
-    vlm = make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size,
-                         diagonal=spec.diagonal) if spec.vlm is not None else None
+    llm = make_llm_stage(
+        spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size, diagonal=spec.diagonal
+    )
+    vlm = (
+        make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size, diagonal=spec.diagonal)
+        if spec.vlm is not None
+        else None
+    )
     method = "mmp-astar" if vlm is not None else "llm-astar"
     if tuple(spec.guide_waypoints) == (None,):
         return Planner(method=method, llm=llm, vlm=vlm, compat=spec.compat)
@@ -112,8 +144,9 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
         stage = llm
         if count is not None:
             if not isinstance(llm, CoarseLLM):
-                raise InputError("methods with /wpN or /wpall set the coarse guide's waypoint count: "
-                                 "they need --llm coarse")
+                raise InputError(
+                    "methods with /wpN or /wpall set the coarse guide's waypoint count: they need --llm coarse"
+                )
             stage = CoarseLLM(llm.guide, max_waypoints=count)  # one guide: its per-map build is shared
         planners[count] = Planner(method=method, llm=stage, vlm=vlm, compat=spec.compat)
     return planners
@@ -255,22 +288,34 @@ class QueryTask:
     index: int
     group: str
     name: str
-    scene: Any                         # maps.Scene (pickles as plain data)
+    scene: Any  # maps.Scene (pickles as plain data)
     start: Point
     goal: Point
     methods: Tuple[Method, ...]
     search_options: dict
-    planner: Optional[PlannerSpec]     # None: the methods use no model stage
+    planner: Optional[PlannerSpec]  # None: the methods use no model stage
     replies: Dict[str, Any] = field(default_factory=dict)
     map_id: str = ""
 
     @classmethod
-    def of(cls, item: Item, methods: Sequence[Method], search_options: dict,
-           planner: Optional[PlannerSpec]) -> "QueryTask":
+    def of(
+        cls, item: Item, methods: Sequence[Method], search_options: dict, planner: Optional[PlannerSpec]
+    ) -> "QueryTask":
         # Every caller leaves out the items with a problem; the others have both ends.
         assert item.start is not None and item.goal is not None
-        return cls(item.qid, item.index, item.group, item.name, item.scene, item.start, item.goal,
-                   tuple(methods), dict(search_options), planner, map_id=item.map_id)
+        return cls(
+            item.qid,
+            item.index,
+            item.group,
+            item.name,
+            item.scene,
+            item.start,
+            item.goal,
+            tuple(methods),
+            dict(search_options),
+            planner,
+            map_id=item.map_id,
+        )
 
 
 @dataclass
@@ -283,8 +328,15 @@ class QueryResult:
 def error_row(qid: str, index: int, group: str, name: str, reason: str, message: str) -> dict:
     """The one row of a query that could not be run; the message is one line."""
     line = " ".join(str(message).split())
-    return {"qid": qid, "index": index, "group": group, "query": name, "method": None,
-            "error": line[:500], "reason": reason}
+    return {
+        "qid": qid,
+        "index": index,
+        "group": group,
+        "query": name,
+        "method": None,
+        "error": line[:500],
+        "reason": reason,
+    }
 
 
 def run_task(task: QueryTask, planner=None) -> QueryResult:
@@ -296,8 +348,9 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         if planner is None and task.planner is not None:
             planner, cache = _worker_planner(task.planner)
             cache.bind(task.replies)
-        item = Item(task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index,
-                    map_id=task.map_id)
+        item = Item(
+            task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index, map_id=task.map_id
+        )
         rows = run_item(item, task.methods, planner, task.search_options)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
@@ -306,6 +359,7 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
     except MMPError as exc:
         rows = [error_row(task.qid, task.index, task.group, task.name, "error", f"{exc}")]
     except Exception as exc:  # a bug: reported on its row, the run goes on
-        rows = [error_row(task.qid, task.index, task.group, task.name, "internal error",
-                          f"{exc.__class__.__name__}: {exc}")]
+        rows = [
+            error_row(task.qid, task.index, task.group, task.name, "internal error", f"{exc.__class__.__name__}: {exc}")
+        ]
     return QueryResult(task.qid, rows, list(cache.new) if cache is not None else [])

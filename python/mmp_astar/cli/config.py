@@ -93,12 +93,15 @@ def load(path: Optional[os.PathLike]) -> dict:
         if not isinstance(table, dict):
             raise InputError(f"{path}: providers.{name} must be a table")
         if "api_key" in table or "key" in table:
-            raise InputError(f"{path}: providers.{name}: API keys never go in files; name the environment "
-                             "variable with api_key_env")
+            raise InputError(
+                f"{path}: providers.{name}: API keys never go in files; name the environment variable with api_key_env"
+            )
         extra = set(table) - PROVIDER_KEYS
         if extra or "base_url" not in table:
-            raise InputError(f"{path}: providers.{name} needs base_url (and optionally api_key_env), "
-                             f"got {', '.join(sorted(table)) or 'nothing'}")
+            raise InputError(
+                f"{path}: providers.{name} needs base_url (and optionally api_key_env), "
+                f"got {', '.join(sorted(table)) or 'nothing'}"
+            )
         for k, v in table.items():
             if not isinstance(v, str) or not v:
                 raise InputError(f"{path}: providers.{name}.{k} must be a non-empty string")
@@ -138,8 +141,9 @@ def resolve(args, config: dict) -> None:
                 try:
                     value = str(Path(value).expanduser())
                 except RuntimeError:
-                    raise InputError(f"config defaults.cache {value!r}: cannot expand '~' "
-                                     "(no such user or no home folder)") from None
+                    raise InputError(
+                        f"config defaults.cache {value!r}: cannot expand '~' (no such user or no home folder)"
+                    ) from None
         else:
             value = default
         setattr(args, name, value)

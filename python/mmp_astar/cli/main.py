@@ -54,13 +54,20 @@ def _index(text: str) -> int:
         raise argparse.ArgumentTypeError(f"'{text}' is not a non-negative integer") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"'{text}' is not a non-negative integer")
-    if value >= 2 ** 63:
+    if value >= 2**63:
         raise argparse.ArgumentTypeError(f"'{text}' is too large")
     return value
 
 
-def select_query(path: str, map_index: Optional[int], query_index: Optional[int],
-                 start: Optional[str], goal: Optional[str], threshold: int = 128, compat: Optional[str] = None):
+def select_query(
+    path: str,
+    map_index: Optional[int],
+    query_index: Optional[int],
+    start: Optional[str],
+    goal: Optional[str],
+    threshold: int = 128,
+    compat: Optional[str] = None,
+):
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the core's locate_query, which mmp_plan uses too)."""
@@ -98,10 +105,13 @@ def _endpoint(args, which: str):
 
     cache = args.cache
     base_url, key_env = provider_endpoint(args.settings, getattr(args, which))
-    return Endpoint(base_url=getattr(args, f"{which}_base_url") or base_url,
-                    api_key_env=args.api_key_env or key_env,
-                    cache_path=None if cache in (None, "off") else cache, cache_mode=args.cache_mode,
-                    settings=_client_settings(args))
+    return Endpoint(
+        base_url=getattr(args, f"{which}_base_url") or base_url,
+        api_key_env=args.api_key_env or key_env,
+        cache_path=None if cache in (None, "off") else cache,
+        cache_mode=args.cache_mode,
+        settings=_client_settings(args),
+    )
 
 
 def _client_settings(args):
@@ -117,20 +127,38 @@ def _plan_methods(args, names: Sequence[str]):
     from ..guidance.llm import GivenWaypoints
     from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY, Method, Planner
 
-    methods = [Method(n, n, alpha=(DEFAULT_ALPHA if args.alpha is None else args.alpha) if n == "mmp-astar" else 1.0,
-                      decay=args.decay or DEFAULT_DECAY) for n in names]
+    methods = [
+        Method(
+            n,
+            n,
+            alpha=(DEFAULT_ALPHA if args.alpha is None else args.alpha) if n == "mmp-astar" else 1.0,
+            decay=args.decay or DEFAULT_DECAY,
+        )
+        for n in names
+    ]
     if names == ["astar"]:
         return methods, None
     if args.waypoints is not None:
         llm = GivenWaypoints(parse_points(args.waypoints, "--waypoints"))
     else:
-        llm = make_llm_stage(args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size,
-                             diagonal=args.diagonal)
+        llm = make_llm_stage(
+            args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size, diagonal=args.diagonal
+        )
     lead = "mmp-astar" if "mmp-astar" in names else "llm-astar"
-    vlm = make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size,
-                         diagonal=args.diagonal) if lead == "mmp-astar" else None
-    planner = Planner(method=lead, llm=llm, vlm=vlm, alpha=args.alpha if lead == "mmp-astar" else None,
-                      snap_radius=args.snap_radius, compat=args.compat, diagonal=args.diagonal)
+    vlm = (
+        make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size, diagonal=args.diagonal)
+        if lead == "mmp-astar"
+        else None
+    )
+    planner = Planner(
+        method=lead,
+        llm=llm,
+        vlm=vlm,
+        alpha=args.alpha if lead == "mmp-astar" else None,
+        snap_radius=args.snap_radius,
+        compat=args.compat,
+        diagonal=args.diagonal,
+    )
     return methods, planner
 
 
@@ -139,19 +167,24 @@ def _fmt_points(points) -> str:
 
 
 def _summary(scene, start, goal, results, primary: str) -> str:
-    lines = [f"map: {one_line(scene.name)} ({scene.width} x {scene.height}, {scene.format}), "
-             f"start {start} -> goal {goal}" + (f", compat {scene.compat}" if scene.compat != "off" else "")]
+    lines = [
+        f"map: {one_line(scene.name)} ({scene.width} x {scene.height}, {scene.format}), "
+        f"start {start} -> goal {goal}" + (f", compat {scene.compat}" if scene.compat != "off" else "")
+    ]
     astar = results.get("astar")
     # "map build": the offline guide's one-off work on this map, which this one query pays in full.
-    header = (f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9} "
-              f"{'map build':>9}")
+    header = (
+        f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9} {'map build':>9}"
+    )
     if astar is not None and len(results) > 1:
         header += f" {'ops vs A*':>9} {'storage vs A*':>13}"
     lines.append(header)
     for name, r in results.items():
         s = r.search
-        row = (f"{name:<10} {'yes' if s.found else 'no':<5} {s.length:>8.2f} {s.operations:>10} "
-               f"{s.storage:>8} {r.guide_operations:>9} {r.guide_build_operations:>9}")
+        row = (
+            f"{name:<10} {'yes' if s.found else 'no':<5} {s.length:>8.2f} {s.operations:>10} "
+            f"{s.storage:>8} {r.guide_operations:>9} {r.guide_build_operations:>9}"
+        )
         if astar is not None and len(results) > 1:
             a = astar.search
             row += f" {100.0 * s.operations / a.operations:>8.1f}% {100.0 * s.storage / a.storage:>12.1f}%"
@@ -194,14 +227,19 @@ def cmd_plan(args) -> int:
         raise InputError("give --map PATH (or --demo)")
     path = str(demo_scene_path()) if args.demo else args.map
     compare = args.demo or args.compare
-    scene, start, goal = select_query(path, args.map_index, args.query_index, args.start, args.goal, args.threshold,
-                                      args.compat)
+    scene, start, goal = select_query(
+        path, args.map_index, args.query_index, args.start, args.goal, args.threshold, args.compat
+    )
     # Bad coordinates are reported before any model stage is built.
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     methods, planner = _plan_methods(args, names)
-    options = dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat,
-                   record_sets=bool(args.out_image or args.demo))   # the picture shades closed and open cells
+    options = dict(
+        heuristic=args.heuristic,
+        diagonal=args.diagonal,
+        compat=args.compat,
+        record_sets=bool(args.out_image or args.demo),
+    )  # the picture shades closed and open cells
     results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
     primary = results[args.method]
 
@@ -212,13 +250,19 @@ def cmd_plan(args) -> int:
         from ..render import comparison_image, result_image
 
         if len(results) > 1:
-            panels = [(f"{m} ({r.search.operations} ops)", r.search,
-                       [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected])
-                      for m, r in results.items()]
+            panels = [
+                (
+                    f"{m} ({r.search.operations} ops)",
+                    r.search,
+                    [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected],
+                )
+                for m, r in results.items()
+            ]
             img = comparison_image(scene, start, goal, panels)
         else:
-            dropped = [p for p in primary.llm_waypoints
-                       if primary.vlm_selected is not None and p not in primary.vlm_selected]
+            dropped = [
+                p for p in primary.llm_waypoints if primary.vlm_selected is not None and p not in primary.vlm_selected
+            ]
             img = result_image(scene, start, goal, primary.search, title=args.method, discarded=dropped)
         _write_image(img, out_image)
 
@@ -226,8 +270,9 @@ def cmd_plan(args) -> int:
         doc = primary.to_dict()
         doc.update(map=scene.name, width=scene.width, height=scene.height, start=list(start), goal=list(goal))
         if len(results) > 1:
-            doc["baselines"] = {m: {k: v for k, v in r.to_dict().items() if k != "path"}
-                                for m, r in results.items() if m != args.method}
+            doc["baselines"] = {
+                m: {k: v for k, v in r.to_dict().items() if k != "path"} for m, r in results.items() if m != args.method
+            }
         if out_image:
             doc["image"] = out_image
         print(json.dumps(doc))
@@ -246,15 +291,16 @@ def cmd_render(args) -> int:
 
     if args.size < 16 or args.size > 8192:
         raise InputError(f"--size {args.size} must be within 16..8192")
-    scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal,
-                                      args.threshold)
+    scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal, args.threshold)
     waypoints = parse_points(args.waypoints, "--waypoints") if args.waypoints else []
     from ..render import vlm_layout
 
     canvas = vlm_layout(scene, size=args.size, ticks=args.ticks).canvas
     if max(canvas) > args.size:  # one pixel per cell at least: cells are never merged (render.py)
-        raise InputError(f"--size {args.size}: the {scene.width} x {scene.height} map needs {max(canvas)} px "
-                         f"at one pixel per cell; give a larger --size (at most 8192)")
+        raise InputError(
+            f"--size {args.size}: the {scene.width} x {scene.height} map needs {max(canvas)} px "
+            f"at one pixel per cell; give a larger --size (at most 8192)"
+        )
     clean, marked = vlm_images(scene, start, goal, waypoints, size=args.size, ticks=args.ticks)
     kind = args.kind or ("waypoints" if waypoints else "clean")
     _write_image(marked if kind == "waypoints" else clean, args.out)
@@ -274,8 +320,10 @@ def cmd_gen(args) -> int:
     else:
         files = summary["files"]
         per_group = ", ".join(f"{g} {n}" for g, n in files.items())
-        print(f"wrote {sum(files.values())} query files to {one_line(args.out)} ({args.kind}, seed {args.seed}): "
-              f"{per_group}")
+        print(
+            f"wrote {sum(files.values())} query files to {one_line(args.out)} ({args.kind}, seed {args.seed}): "
+            f"{per_group}"
+        )
     return 0
 
 
@@ -286,14 +334,18 @@ def _bench_command() -> str:
 def _print_overall(summary: dict) -> None:
     from ..bench.reports import _pct
 
-    print(f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'all work %':>10} {'storage %':>9} {'length %':>8} "
-          f"{'valid %':>7} {'fail':>5}")
+    print(
+        f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'all work %':>10} {'storage %':>9} {'length %':>8} "
+        f"{'valid %':>7} {'fail':>5}"
+    )
     for m, by in summary.items():
         s = by["overall"]
-        print(f"{m:<16} {_pct(s['ops_geo']):>7} {_pct(s['ops_total_geo']):>11} "
-              f"{_pct(s.get('ops_all_geo')):>10} "
-              f"{_pct(s['storage_geo']):>9} {_pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
-              f"{s['failures']:>5}")
+        print(
+            f"{m:<16} {_pct(s['ops_geo']):>7} {_pct(s['ops_total_geo']):>11} "
+            f"{_pct(s.get('ops_all_geo')):>10} "
+            f"{_pct(s['storage_geo']):>9} {_pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
+            f"{s['failures']:>5}"
+        )
 
 
 def _dropped_note(notes: Sequence[str], where: str) -> str:
@@ -310,27 +362,59 @@ def cmd_bench(args) -> int:
         return _bench_robustness(args)
     llm_url, llm_key = provider_endpoint(args.settings, args.llm)
     vlm_url, vlm_key = provider_endpoint(args.settings, args.vlm)
-    ev = evaluate(args.dataset, args.methods, llm=args.llm, vlm=args.vlm, out=args.out, executor=args.executor,
-                  workers=args.workers, scheduler=args.scheduler, resume=args.resume, force=args.force,
-                  strict=args.strict, limit=args.limit, alpha=args.alpha, alpha_sweep=args.alpha_sweep,
-                  decay=args.decay, pareto=args.pareto, prompt=args.prompt, include_size=args.include_size,
-                  llm_base_url=args.llm_base_url or llm_url, vlm_base_url=args.vlm_base_url or vlm_url,
-                  llm_key_env=args.api_key_env or llm_key, vlm_key_env=args.api_key_env or vlm_key,
-                  cache=args.cache, cache_mode=args.cache_mode, vlm_size=args.vlm_size, timeout=args.timeout,
-                  max_concurrency=args.max_concurrency, heuristic=args.heuristic, diagonal=args.diagonal,
-                  compat=args.compat, max_failed_calls=args.max_failed_calls, command=_bench_command())
+    ev = evaluate(
+        args.dataset,
+        args.methods,
+        llm=args.llm,
+        vlm=args.vlm,
+        out=args.out,
+        executor=args.executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        force=args.force,
+        strict=args.strict,
+        limit=args.limit,
+        alpha=args.alpha,
+        alpha_sweep=args.alpha_sweep,
+        decay=args.decay,
+        pareto=args.pareto,
+        prompt=args.prompt,
+        include_size=args.include_size,
+        llm_base_url=args.llm_base_url or llm_url,
+        vlm_base_url=args.vlm_base_url or vlm_url,
+        llm_key_env=args.api_key_env or llm_key,
+        vlm_key_env=args.api_key_env or vlm_key,
+        cache=args.cache,
+        cache_mode=args.cache_mode,
+        vlm_size=args.vlm_size,
+        timeout=args.timeout,
+        max_concurrency=args.max_concurrency,
+        heuristic=args.heuristic,
+        diagonal=args.diagonal,
+        compat=args.compat,
+        max_failed_calls=args.max_failed_calls,
+        command=_bench_command(),
+    )
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
-    print(f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {ev.out}"
-          + (f" ({ev.carried} from the earlier session)" if ev.carried else ""))
+    print(
+        f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {ev.out}"
+        + (f" ({ev.carried} from the earlier session)" if ev.carried else "")
+    )
     if ev.summary:
         _print_overall(ev.summary)
     for stage, a in ev.model_calls.get("stages", {}).items():
         kinds = "".join(f", {k} {n}" for k, n in sorted(a["failed_by"].items()))
-        print(f"model calls, {stage}: {a['queries']} queries, {a['answered']} answered, {a['cached']} cached, "
-              f"{a['failed']} failed{kinds}")
-    print(f"mmp bench: {ev.total - ev.failed} of {ev.total} queries ran, {ev.failed} skipped"
-          + (" (reasons in report.md)" if ev.failed else ""), file=sys.stderr)
+        print(
+            f"model calls, {stage}: {a['queries']} queries, {a['answered']} answered, {a['cached']} cached, "
+            f"{a['failed']} failed{kinds}"
+        )
+    print(
+        f"mmp bench: {ev.total - ev.failed} of {ev.total} queries ran, {ev.failed} skipped"
+        + (" (reasons in report.md)" if ev.failed else ""),
+        file=sys.stderr,
+    )
     if ev.model_failure:
         # Every row and report is written; the run as a whole did not measure the models.
         print(f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {ev.out}", file=sys.stderr)
@@ -350,20 +434,29 @@ def _bench_robustness(args) -> int:
 
     _check_model_options(args)
     check_workers(args.workers)
-    methods = parse_methods(args.methods, alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
-                            sweep=args.alpha_sweep, pareto=args.pareto, decay=args.decay)
+    methods = parse_methods(
+        args.methods,
+        alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
+        sweep=args.alpha_sweep,
+        pareto=args.pareto,
+        decay=args.decay,
+    )
     items = [it for it in load_dataset(args.dataset, compat=args.compat)[: args.limit] if not it.problem]
     check_apart(args.out, args.dataset)
     folder = prepare_out_dir(args.out, force=args.force)
     out = folder.path
     t0 = time.perf_counter()
     with folder.lock:
-        table = robustness(items, [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
-                           workers=args.workers,
-                           search_options=dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat))
+        table = robustness(
+            items,
+            [m for m in methods if m.kind in ("astar", "llm-astar", "mmp-astar")],
+            workers=args.workers,
+            search_options=dict(heuristic=args.heuristic, diagonal=args.diagonal, compat=args.compat),
+        )
         atomic_write_text(out / "robustness.json", json.dumps(_finite(table), indent=1, allow_nan=False))
-        atomic_write_text(out / "robustness.md", robustness_markdown(table, command=_bench_command(),
-                                                                     machine=machine_note()))
+        atomic_write_text(
+            out / "robustness.md", robustness_markdown(table, command=_bench_command(), machine=machine_note())
+        )
     print(f"{len(items)} queries, {len(table)} rows in {time.perf_counter() - t0:.1f} s -> {out / 'robustness.md'}")
     return 0
 
@@ -377,7 +470,7 @@ def cmd_report(args) -> int:
     if not out.is_dir():
         raise InputError(f"{args.out}: no such folder")
     if not os.path.lexists(out / "run.json"):
-        read_run(out)   # says there is no run here, before a lock file is made
+        read_run(out)  # says there is no run here, before a lock file is made
     if not os.path.lexists(out / RESULTS_FILE):
         # Nothing ran: rebuilding would overwrite results.csv and summary.json with nothing.
         raise InputError(f"{out}: no {RESULTS_FILE} here: no query of this run has finished; nothing to report")
@@ -389,14 +482,18 @@ def cmd_report(args) -> int:
         rows = sorted(state.rows, key=lambda r: order[r["qid"]] if order is not None else r["index"])
         total = run["settings"].get("queries")
         done = len(state.done)
-        notes = [] if total is None or done >= total else [
-            f"Partial run: {done} of {total} queries finished (continue it with --resume)."]
+        notes = (
+            []
+            if total is None or done >= total
+            else [f"Partial run: {done} of {total} queries finished (continue it with --resume)."]
+        )
         dropped = _dropped_note(state.notes(), RESULTS_FILE)
         if dropped:
             notes.append(dropped)
             print(f"mmp report: {dropped}", file=sys.stderr)
-        written = write_outputs(rows, out, title=run.get("title", "Benchmark"),
-                                      command=run.get("command", ""), note=" ".join(notes))
+        written = write_outputs(
+            rows, out, title=run.get("title", "Benchmark"), command=run.get("command", ""), note=" ".join(notes)
+        )
     print(f"{done} of {total} queries in {out / RESULTS_FILE} -> {out / 'report.md'}")
     if written["summary"]:
         _print_overall(written["summary"])
@@ -406,8 +503,10 @@ def cmd_report(args) -> int:
 # ------------------------------------------------------------------ parser
 
 
-COMPAT_HELP = ("llm-astar: reproduce the published LLM-A* code (zero-length barriers absent, its waypoint "
-               "filter, f = g + 2h when no waypoint is left; docs/design.md section 5). Default off")
+COMPAT_HELP = (
+    "llm-astar: reproduce the published LLM-A* code (zero-length barriers absent, its waypoint "
+    "filter, f = g + 2h when no waypoint is left; docs/design.md section 5). Default off"
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -421,8 +520,9 @@ def _add_query_flags(p) -> None:
     p.add_argument("--query-index", type=_index, help="query in the file (counts across maps unless --map-index)")
     p.add_argument("--start", help="X,Y (overrides the file's query)")
     p.add_argument("--goal", help="X,Y (overrides the file's query)")
-    p.add_argument("--threshold", type=int, default=128,
-                   help="images: pixels darker than this gray level (1..255) are blocked")
+    p.add_argument(
+        "--threshold", type=int, default=128, help="images: pixels darker than this gray level (1..255) are blocked"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -437,9 +537,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
     p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.9)")
-    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
-                   help="how alpha decays as waypoints are reached (default normalised, alpha^(k/n); "
-                        "per-switch is the paper's alpha^k)")
+    p.add_argument(
+        "--decay",
+        choices=["per-switch", "normalised", "progress"],
+        default=None,
+        help="how alpha decays as waypoints are reached (default normalised, alpha^(k/n); "
+        "per-switch is the paper's alpha^k)",
+    )
     p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
@@ -480,18 +584,30 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="run methods on a dataset and report the paper's metrics")
     p.add_argument("--dataset", required=True, help="folder of query files, LLM-A* .json list, or MovingAI .scen")
-    p.add_argument("--methods", default="astar,llm-astar,mmp-astar",
-                   help="comma list: astar, llm-astar[/wpN|/wpall], mmp-astar[@A][/SCHEDULE][/wpN|/wpall], "
-                        "wastar:W, llm-only, llm-vlm-only; A:B:C sweeps alpha or W")
+    p.add_argument(
+        "--methods",
+        default="astar,llm-astar,mmp-astar",
+        help="comma list: astar, llm-astar[/wpN|/wpall], mmp-astar[@A][/SCHEDULE][/wpN|/wpall], "
+        "wastar:W, llm-only, llm-vlm-only; A:B:C sweeps alpha or W",
+    )
     p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay factor (default 0.9)")
-    p.add_argument("--alpha-sweep", action="store_true",
-                   help="every mmp-astar method that names no alpha (mmp-astar, mmp-astar/wp2, ...) at alpha "
-                        "0.1 ... 0.9 and 1.0; one that names one (mmp-astar@0.5) is not swept")
-    p.add_argument("--decay", choices=["per-switch", "normalised", "progress"], default=None,
-                   help="decay schedule of mmp-astar rows that name none (default normalised; "
-                        "mmp-astar@A/SCHEDULE names one)")
-    p.add_argument("--pareto", action="store_true",
-                   help="add the Pareto preset: weighted A* over w, mmp-astar over alpha, schedule and waypoint count")
+    p.add_argument(
+        "--alpha-sweep",
+        action="store_true",
+        help="every mmp-astar method that names no alpha (mmp-astar, mmp-astar/wp2, ...) at alpha "
+        "0.1 ... 0.9 and 1.0; one that names one (mmp-astar@0.5) is not swept",
+    )
+    p.add_argument(
+        "--decay",
+        choices=["per-switch", "normalised", "progress"],
+        default=None,
+        help="decay schedule of mmp-astar rows that name none (default normalised; mmp-astar@A/SCHEDULE names one)",
+    )
+    p.add_argument(
+        "--pareto",
+        action="store_true",
+        help="add the Pareto preset: weighted A* over w, mmp-astar over alpha, schedule and waypoint count",
+    )
     p.add_argument("--llm", help="as for plan (default coarse)")
     p.add_argument("--vlm", help="as for plan (default clearance)")
     p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
@@ -506,30 +622,62 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
     p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
-    p.add_argument("--workers", type=int, default=1,
-                   help="threads, or worker processes of a local Dask cluster (default 1; at most 256, "
-                        "each Dask worker is a process of about 65 MB)")
-    p.add_argument("--executor", choices=["threads", "dask"], default="threads",
-                   help="where queries run: a thread pool here (default) or a Dask cluster (pip install .[dask])")
-    p.add_argument("--scheduler", default=None,
-                   help="tcp://HOST:PORT (or tls://) of a running Dask scheduler, which must answer within "
-                        "30 s ($MMP_DASK_CONNECT_TIMEOUT) (default $MMP_DASK_SCHEDULER; "
-                        "none: a LocalCluster of --workers processes)")
-    p.add_argument("--max-concurrency", type=int, default=None,
-                   help="model calls in flight per endpoint (across the whole cluster with dask; 1..1024)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="threads, or worker processes of a local Dask cluster (default 1; at most 256, "
+        "each Dask worker is a process of about 65 MB)",
+    )
+    p.add_argument(
+        "--executor",
+        choices=["threads", "dask"],
+        default="threads",
+        help="where queries run: a thread pool here (default) or a Dask cluster (pip install .[dask])",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="tcp://HOST:PORT (or tls://) of a running Dask scheduler, which must answer within "
+        "30 s ($MMP_DASK_CONNECT_TIMEOUT) (default $MMP_DASK_SCHEDULER; "
+        "none: a LocalCluster of --workers processes)",
+    )
+    p.add_argument(
+        "--max-concurrency",
+        type=int,
+        default=None,
+        help="model calls in flight per endpoint (across the whole cluster with dask; 1..1024)",
+    )
     p.add_argument("--limit", type=int, help="only the first N queries")
     p.add_argument("--out", required=True, help="output folder for results.jsonl, report.md, results.csv, plots")
-    p.add_argument("--force", action="store_true",
-                   help="start over in a non-empty --out (replaces only bench's own files; keeps the reply cache)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue the run in --out: skip finished queries (the settings must be the same)")
-    p.add_argument("--strict", action="store_true",
-                   help="stop at the first query that cannot be planned (exit 2) instead of reporting it")
-    p.add_argument("--max-failed-calls", type=float, default=0.1, metavar="SHARE",
-                   help="exit 1 (after writing every row) when a model stage failed on more than this share of "
-                        "its queries (default 0.1; 1 never). --strict is about bad input, this about models")
-    p.add_argument("--robustness", action="store_true",
-                   help="synthetic waypoint oracles with growing error (displaced, deadend, shuffled) in the LLM slot")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="start over in a non-empty --out (replaces only bench's own files; keeps the reply cache)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out: skip finished queries (the settings must be the same)",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="stop at the first query that cannot be planned (exit 2) instead of reporting it",
+    )
+    p.add_argument(
+        "--max-failed-calls",
+        type=float,
+        default=0.1,
+        metavar="SHARE",
+        help="exit 1 (after writing every row) when a model stage failed on more than this share of "
+        "its queries (default 0.1; 1 never). --strict is about bad input, this about models",
+    )
+    p.add_argument(
+        "--robustness",
+        action="store_true",
+        help="synthetic waypoint oracles with growing error (displaced, deadend, shuffled) in the LLM slot",
+    )
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("report", help="rebuild a benchmark's report from OUT/results.jsonl (also a partial run)")
@@ -598,8 +746,11 @@ def _run(parser, args) -> int:
         status = exc.exit_status if isinstance(exc, Interrupted) else 130
         out = getattr(args, "out", None)
         if args.command == "bench" and out and (Path(out) / "results.jsonl").exists():
-            print(f"mmp: interrupted; every finished query is in {Path(out) / 'results.jsonl'}; "
-                  f"continue with the same command and --resume", file=sys.stderr)
+            print(
+                f"mmp: interrupted; every finished query is in {Path(out) / 'results.jsonl'}; "
+                f"continue with the same command and --resume",
+                file=sys.stderr,
+            )
         else:
             print("mmp: interrupted", file=sys.stderr)
         _exit_now(status)
@@ -608,8 +759,10 @@ def _run(parser, args) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     except Exception as exc:  # a bug: still one line unless --debug
-        print(f"mmp: internal error: {exc.__class__.__name__}: {one_line(str(exc), 2000)} (rerun with --debug)",
-              file=sys.stderr)
+        print(
+            f"mmp: internal error: {exc.__class__.__name__}: {one_line(str(exc), 2000)} (rerun with --debug)",
+            file=sys.stderr,
+        )
         if args.debug:
             traceback.print_exc()
         return 1

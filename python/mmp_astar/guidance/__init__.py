@@ -11,10 +11,19 @@ the package (say ``guidance.stages``) does not import the others.
 from importlib import import_module
 
 _EXPORTS = {
-    "Endpoint": "factories", "make_llm_stage": "factories", "make_vlm_stage": "factories",
-    "DEFAULT_ALPHA": "planner", "DEFAULT_DECAY": "planner", "METHODS": "planner", "Planner": "planner",
-    "PlanResult": "planner", "for_method": "planner", "plan_query": "planner", "Method": "planner",
-    "Proposal": "stages", "Selection": "stages",
+    "Endpoint": "factories",
+    "make_llm_stage": "factories",
+    "make_vlm_stage": "factories",
+    "DEFAULT_ALPHA": "planner",
+    "DEFAULT_DECAY": "planner",
+    "METHODS": "planner",
+    "Planner": "planner",
+    "PlanResult": "planner",
+    "for_method": "planner",
+    "plan_query": "planner",
+    "Method": "planner",
+    "Proposal": "stages",
+    "Selection": "stages",
 }
 __all__ = sorted(_EXPORTS)
 

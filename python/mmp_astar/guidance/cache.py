@@ -130,14 +130,16 @@ class ResponseCache:
         self._closed = False
         if mode == "off":
             return
-        assert self.path is not None   # refused above for every mode but "off"
+        assert self.path is not None  # refused above for every mode but "off"
         if mode == "replay" and not os.path.exists(self.path):
             raise CacheError(f"replay cache {self.path} does not exist")
         if os.path.exists(self.path) and not stat.S_ISREG(os.stat(self.path).st_mode):
             # /dev/null, a folder, a FIFO: SQLite would fail later with a misleading
             # message (on /dev/null: "cannot rollback - no transaction is active").
-            raise InputError(f"cache path {self.path} is not a regular file: give the path of a cache "
-                             "file (it is created when it does not exist)")
+            raise InputError(
+                f"cache path {self.path} is not a regular file: give the path of a cache "
+                "file (it is created when it does not exist)"
+            )
         self._connection()  # open now so a bad file is reported up front
 
     def __repr__(self) -> str:
@@ -151,7 +153,7 @@ class ResponseCache:
         conn = getattr(self._local, "conn", None)
         if conn is not None:
             return conn
-        assert self.path is not None   # an "off" cache opens no connection
+        assert self.path is not None  # an "off" cache opens no connection
         if self.mode == "replay":
             conn = self._open_replay(self.path)
         else:
@@ -179,8 +181,9 @@ class ResponseCache:
 
     def _open(self, target: str, *, uri: bool) -> sqlite3.Connection:
         try:
-            conn = sqlite3.connect(target, uri=uri, timeout=self._busy_timeout_s,
-                                   isolation_level=None, check_same_thread=False)
+            conn = sqlite3.connect(
+                target, uri=uri, timeout=self._busy_timeout_s, isolation_level=None, check_same_thread=False
+            )
             conn.execute(f"PRAGMA busy_timeout = {int(self._busy_timeout_s * 1000)}")
         except sqlite3.Error as exc:
             raise CacheError(f"cannot open cache {self.path}: {exc}") from None
@@ -199,8 +202,11 @@ class ResponseCache:
             conn.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchall()
             return conn
         except sqlite3.Error as exc:
-            read_only_media = (isinstance(exc, sqlite3.OperationalError) and "unable to open" in str(exc)
-                               and not os.access(os.path.dirname(path), os.W_OK))
+            read_only_media = (
+                isinstance(exc, sqlite3.OperationalError)
+                and "unable to open" in str(exc)
+                and not os.access(os.path.dirname(path), os.W_OK)
+            )
             if not read_only_media:
                 return conn  # a corrupt or locked file: _check_or_create reports it
             wal = path + "-wal"
@@ -209,7 +215,8 @@ class ResponseCache:
                 # immutable=1 would skip the replies still in the write-ahead log.
                 raise CacheError(
                     f"replay cache {self.path} is on read-only media with an unmerged write-ahead "
-                    f"log ({wal}): copy both files to writable media and replay from there") from None
+                    f"log ({wal}): copy both files to writable media and replay from there"
+                ) from None
             conn.close()
         # Read-only folder: SQLite documents immutable=1 for media that cannot
         # change; no locks and no -shm are then needed.

@@ -113,9 +113,7 @@ PRESETS: Mapping[str, ProviderPreset] = {
         ProviderPreset("together", "https://api.together.xyz/v1", "TOGETHER_API_KEY", True),
         ProviderPreset("groq", "https://api.groq.com/openai/v1", "GROQ_API_KEY", True),
         ProviderPreset("openrouter", "https://openrouter.ai/api/v1", "OPENROUTER_API_KEY", True),
-        ProviderPreset(
-            "gemini", "https://generativelanguage.googleapis.com/v1beta/openai", "GEMINI_API_KEY", True
-        ),
+        ProviderPreset("gemini", "https://generativelanguage.googleapis.com/v1beta/openai", "GEMINI_API_KEY", True),
         ProviderPreset("ollama", "http://127.0.0.1:11434/v1", None, False),
         ProviderPreset("vllm", "http://127.0.0.1:8000/v1", "VLLM_API_KEY", False),
         ProviderPreset("llamacpp", "http://127.0.0.1:8080/v1", "LLAMA_API_KEY", False),
@@ -421,8 +419,7 @@ class ChatClient:
             raise InputError(f"the API key in {api_key_env} has characters other than printable ASCII")
         if key_required and not key:
             raise AuthError(
-                f"provider {provider!r} needs an API key: set the environment variable "
-                f"{api_key_env or '(none given)'}"
+                f"provider {provider!r} needs an API key: set the environment variable {api_key_env or '(none given)'}"
             )
         self._key: Optional[_Secret] = _Secret(key) if key else None
 
@@ -436,8 +433,15 @@ class ChatClient:
         # distributed.Semaphore per endpoint on Dask, docs/design.md section 13).
         self._semaphore = limiter if limiter is not None else threading.BoundedSemaphore(settings.max_concurrency)
         self._stats_lock = threading.Lock()
-        self._stats = {"calls": 0, "requests": 0, "retries": 0, "cache_hits": 0,
-                       "prompt_tokens": 0, "completion_tokens": 0, "latency_s": 0.0}
+        self._stats = {
+            "calls": 0,
+            "requests": 0,
+            "retries": 0,
+            "cache_hits": 0,
+            "prompt_tokens": 0,
+            "completion_tokens": 0,
+            "latency_s": 0.0,
+        }
         # True once the endpoint answered 400/422 to the JSON-schema response format.
         self._schema_refused = False
 
@@ -462,8 +466,7 @@ class ChatClient:
         preset = PRESETS.get(ms.provider)
         if preset is None and not base_url:
             raise InputError(
-                f"unknown provider {ms.provider!r}: known are {', '.join(PRESETS)}; "
-                "or give the endpoint's base URL"
+                f"unknown provider {ms.provider!r}: known are {', '.join(PRESETS)}; or give the endpoint's base URL"
             )
         key_env = api_key_env or (preset.key_env if preset else None)
         key_required = bool(api_key_env) or bool(preset and preset.key_required and not base_url)
@@ -525,12 +528,17 @@ class ChatClient:
             except EndpointError as exc:
                 if exc.status not in (400, 422):
                     raise
-                log.info("endpoint %s rejected response_format (HTTP %s); retrying without it",
-                         _safe_url(self.url), exc.status)
+                log.info(
+                    "endpoint %s rejected response_format (HTTP %s); retrying without it",
+                    _safe_url(self.url),
+                    exc.status,
+                )
                 self._schema_refused = True
         return self.chat(messages)
 
-    def chat(self, messages: Sequence[Mapping[str, Any]], *, response_format: Optional[Mapping[str, Any]] = None) -> ChatResult:
+    def chat(
+        self, messages: Sequence[Mapping[str, Any]], *, response_format: Optional[Mapping[str, Any]] = None
+    ) -> ChatResult:
         """Send one chat-completions request (through the cache when there is one)."""
         s = self.settings
         params = {
@@ -554,8 +562,17 @@ class ChatClient:
                 with self._stats_lock:
                     self._stats["calls"] += 1
                     self._stats["cache_hits"] += 1
-                return ChatResult(text, self.model, Usage.from_response(response), 0.0, 0, True,
-                                  finish, response_format is not None, response)
+                return ChatResult(
+                    text,
+                    self.model,
+                    Usage.from_response(response),
+                    0.0,
+                    0,
+                    True,
+                    finish,
+                    response_format is not None,
+                    response,
+                )
 
         body = {"model": self.model, "messages": messages, **params}
         t0 = time.monotonic()
@@ -570,18 +587,29 @@ class ChatClient:
             except CacheError as exc:
                 # The reply is paid for and good: use it. Failing the call here
                 # would lose it (and a retry would pay again).
-                log.warning("the cache could not store the reply to request %s... (it is used, not "
-                            "stored): %s", key[:16], " ".join(str(exc).split()))
+                log.warning(
+                    "the cache could not store the reply to request %s... (it is used, not stored): %s",
+                    key[:16],
+                    " ".join(str(exc).split()),
+                )
         with self._stats_lock:
             st = self._stats
             st["calls"] += 1
             st["prompt_tokens"] += usage.prompt_tokens or 0
             st["completion_tokens"] += usage.completion_tokens or 0
             st["latency_s"] += latency
-        log.debug("chat %s model=%s attempts=%d latency=%.3fs tokens=%s/%s", _safe_url(self.url),
-                  self.model, attempts, latency, usage.prompt_tokens, usage.completion_tokens)
-        return ChatResult(text, self.model, usage, latency, attempts, False, finish,
-                          response_format is not None, response)
+        log.debug(
+            "chat %s model=%s attempts=%d latency=%.3fs tokens=%s/%s",
+            _safe_url(self.url),
+            self.model,
+            attempts,
+            latency,
+            usage.prompt_tokens,
+            usage.completion_tokens,
+        )
+        return ChatResult(
+            text, self.model, usage, latency, attempts, False, finish, response_format is not None, response
+        )
 
     # -- internals -------------------------------------------------------
 
@@ -595,6 +623,7 @@ class ChatClient:
         the key (and fragments of it) scrubbed, lone surrogates (a JSON
         ``"\\ud800"``, which UTF-8 cannot encode) replaced. Iterative: the
         depth is whatever the server sent."""
+
         def fix(text: str) -> str:
             try:
                 text.encode()
@@ -643,8 +672,10 @@ class ChatClient:
                 if not exc.retryable or attempt > s.max_retries:
                     raise
                 if time.monotonic() >= deadline:
-                    raise EndpointTimeout(f"{exc} (giving up: the {s.max_retry_time_s:g} s budget of "
-                                          "the whole call is spent)", status=exc.status) from None
+                    raise EndpointTimeout(
+                        f"{exc} (giving up: the {s.max_retry_time_s:g} s budget of the whole call is spent)",
+                        status=exc.status,
+                    ) from None
                 wait = getattr(exc, "retry_after_s", None)
                 if wait is None:
                     cap = min(s.backoff_max_s, s.backoff_base_s * (2 ** (attempt - 1)))
@@ -653,10 +684,17 @@ class ChatClient:
                     raise EndpointError(
                         f"{exc} (giving up: waiting {wait:.1f} s more would pass the "
                         f"{s.max_retry_time_s:g} s retry budget)",
-                        status=exc.status, retryable=True,
+                        status=exc.status,
+                        retryable=True,
                     ) from None
-                log.warning("request to %s failed (%s); retry %d/%d in %.2f s", _safe_url(self.url),
-                            exc, attempt, s.max_retries, wait)
+                log.warning(
+                    "request to %s failed (%s); retry %d/%d in %.2f s",
+                    _safe_url(self.url),
+                    exc,
+                    attempt,
+                    s.max_retries,
+                    wait,
+                )
                 with self._stats_lock:
                     self._stats["retries"] += 1
                 self._sleep(wait)
@@ -673,19 +711,23 @@ class ChatClient:
                 deadline = min(deadline, call_deadline)
             left = max(0.001, deadline - time.monotonic())
             try:
-                resp = self._post_by(deadline, where, json=body, headers=self._headers(),
-                                     timeout=(min(s.connect_timeout_s, left), min(s.read_timeout_s, left)),
-                                     allow_redirects=False,  # never carry the key to another address
-                                     stream=True)
+                resp = self._post_by(
+                    deadline,
+                    where,
+                    json=body,
+                    headers=self._headers(),
+                    timeout=(min(s.connect_timeout_s, left), min(s.read_timeout_s, left)),
+                    allow_redirects=False,  # never carry the key to another address
+                    stream=True,
+                )
             except requests.exceptions.ConnectTimeout:
-                raise EndpointTimeout(f"connect timeout ({s.connect_timeout_s:g} s) to {where}",
-                                      retryable=True) from None
+                raise EndpointTimeout(
+                    f"connect timeout ({s.connect_timeout_s:g} s) to {where}", retryable=True
+                ) from None
             except requests.exceptions.ReadTimeout:
-                raise EndpointTimeout(f"read timeout ({s.read_timeout_s:g} s) from {where}",
-                                      retryable=True) from None
+                raise EndpointTimeout(f"read timeout ({s.read_timeout_s:g} s) from {where}", retryable=True) from None
             except requests.exceptions.ConnectionError as exc:
-                raise EndpointError(f"cannot connect to {where}: {type(exc).__name__}",
-                                    retryable=True) from None
+                raise EndpointError(f"cannot connect to {where}: {type(exc).__name__}", retryable=True) from None
             except requests.exceptions.RequestException as exc:
                 raise EndpointError(f"request to {where} failed: {type(exc).__name__}") from None
             try:
@@ -700,8 +742,7 @@ class ChatClient:
             except (UnicodeDecodeError, ValueError):
                 raise EndpointError(f"{where} answered 200 with a body that is not JSON", status=status) from None
             except RecursionError:  # e.g. "[[[[..." 100 000 deep
-                raise EndpointError(f"{where} answered 200 with JSON nested too deeply",
-                                    status=status) from None
+                raise EndpointError(f"{where} answered 200 with JSON nested too deeply", status=status) from None
         detail = self._error_detail(raw)
         if 300 <= status < 400:
             target = urlsplit(resp.headers.get("Location", "")).hostname or "?"
@@ -717,8 +758,11 @@ class ChatClient:
                 status=status,
             )
         if status == 429 or status >= 500:
-            raise EndpointBusy(f"{where} answered HTTP {status}{detail}", status=status,
-                               retry_after_s=_retry_after_s(resp.headers.get("Retry-After")))
+            raise EndpointBusy(
+                f"{where} answered HTTP {status}{detail}",
+                status=status,
+                retry_after_s=_retry_after_s(resp.headers.get("Retry-After")),
+            )
         raise EndpointError(f"{where} answered HTTP {status}{detail}", status=status)
 
     def _post_by(self, deadline: float, where: str, **kwargs) -> requests.Response:
@@ -743,9 +787,12 @@ class ChatClient:
 
         threading.Thread(target=send, name="mmp-http", daemon=True).start()
         if not done.wait(max(0.0, deadline - time.monotonic())):
-            raise EndpointTimeout(f"no response headers from {where} by the total deadline "
-                                  f"({self.settings.total_timeout_s:g} s a try, "
-                                  f"{self.settings.max_retry_time_s:g} s the whole call)", retryable=True)
+            raise EndpointTimeout(
+                f"no response headers from {where} by the total deadline "
+                f"({self.settings.total_timeout_s:g} s a try, "
+                f"{self.settings.max_retry_time_s:g} s the whole call)",
+                retryable=True,
+            )
         if "error" in box:
             raise box["error"]
         return box["response"]
@@ -761,7 +808,11 @@ class ChatClient:
         # iter_content, which a trickle can stretch; the deadline is then
         # checked per chunk only.)
         read1 = getattr(resp.raw, "read1", None)
-        pieces = iter(lambda: read1(65536, decode_content=True), b"") if read1 is not None else resp.iter_content(chunk_size=65536)
+        pieces = (
+            iter(lambda: read1(65536, decode_content=True), b"")
+            if read1 is not None
+            else resp.iter_content(chunk_size=65536)
+        )
         try:
             for chunk in pieces:
                 size += len(chunk)
@@ -770,13 +821,14 @@ class ChatClient:
                 chunks.append(chunk)
                 if time.monotonic() > deadline:
                     raise EndpointTimeout(
-                        f"response from {where} took longer than the {total:g} s total deadline",
-                        retryable=True)
+                        f"response from {where} took longer than the {total:g} s total deadline", retryable=True
+                    )
         except (requests.exceptions.RequestException, urllib3.exceptions.HTTPError, OSError) as exc:
             # A read timeout while streaming the body surfaces as ConnectionError
             # (requests) or ReadTimeoutError / ProtocolError (urllib3).
-            raise EndpointTimeout(f"reading the response from {where} failed: {type(exc).__name__}",
-                                  retryable=True) from None
+            raise EndpointTimeout(
+                f"reading the response from {where} failed: {type(exc).__name__}", retryable=True
+            ) from None
         return b"".join(chunks)
 
     def _error_detail(self, raw: bytes) -> str:
@@ -812,8 +864,7 @@ class ChatClient:
         if isinstance(content, list):  # some servers return content parts
             # Parts whose text is not a string (wrong-shape JSON) are skipped,
             # not joined (that raised TypeError).
-            content = "".join(p["text"] for p in content
-                              if isinstance(p, dict) and isinstance(p.get("text"), str))
+            content = "".join(p["text"] for p in content if isinstance(p, dict) and isinstance(p.get("text"), str))
         if content is None:
             content = ""
         if not isinstance(content, str):

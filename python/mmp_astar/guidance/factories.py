@@ -24,13 +24,13 @@ class Endpoint:
 
     base_url: Optional[str] = None
     api_key_env: Optional[str] = None
-    cache_path: Optional[str] = None   # None or "off": no cache
+    cache_path: Optional[str] = None  # None or "off": no cache
     cache_mode: str = "rw"
-    settings: Any = None               # client.ClientSettings
+    settings: Any = None  # client.ClientSettings
     # Instead of opening cache_path: a cache object with get/put and
     # in_mode(mode) (a Dask task's replies, runner.TaskCache).
     cache: Any = None
-    limiter: Any = None                # bounds requests in flight (see ChatClient)
+    limiter: Any = None  # bounds requests in flight (see ChatClient)
 
 
 def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm"):
@@ -56,24 +56,38 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm")
         if base is None:
             raise InputError(
                 f"{flag} replay:{spec}: provider {ms.provider!r} has no preset base URL; give the one its "
-                f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint")
+                f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint"
+            )
         # No model named: ChatClient refuses the empty name, as from_spec does.
         return ChatClient(base_url=base, model=ms.model or "", provider=ms.provider, settings=settings, cache=cache)
-    return ChatClient.from_spec(spec, base_url=endpoint.base_url, api_key_env=endpoint.api_key_env,
-                                settings=settings, cache=cache, limiter=endpoint.limiter)
+    return ChatClient.from_spec(
+        spec,
+        base_url=endpoint.base_url,
+        api_key_env=endpoint.api_key_env,
+        settings=settings,
+        cache=cache,
+        limiter=endpoint.limiter,
+    )
 
 
 def _model_client(spec: str, endpoint: Endpoint, flag: str, offline: str):
     """The client for ``PROVIDER:MODEL`` or ``replay:PROVIDER:MODEL``."""
     replay = spec.startswith("replay:")
-    model_spec = spec[len("replay:"):] if replay else spec
+    model_spec = spec[len("replay:") :] if replay else spec
     if ":" not in model_spec:
         raise InputError(f"{flag} {spec!r}: use {offline}, none, replay:PROVIDER:MODEL or PROVIDER:MODEL")
     return _client(model_spec, endpoint, replay=replay, flag=flag)
 
 
-def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prompt: str = "standard",
-                   include_size: bool = False, token_budget: Optional[int] = None, diagonal: str = "always"):
+def make_llm_stage(
+    spec: Optional[str],
+    endpoint: Endpoint = Endpoint(),
+    *,
+    prompt: str = "standard",
+    include_size: bool = False,
+    token_budget: Optional[int] = None,
+    diagonal: str = "always",
+):
     """The LLM slot's stage for ``spec``. ``diagonal``: the search's move rule,
     which the offline guide's routes follow (a route the search cannot walk
     guides it nowhere)."""
@@ -86,12 +100,16 @@ def make_llm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, prom
         from .oracles import parse_oracle_spec
 
         return parse_oracle_spec(spec)
-    return ModelLLM(_model_client(spec, endpoint, "--llm", "coarse"), prompt=prompt,
-                    include_size=include_size, token_budget=token_budget, name=spec)
+    return ModelLLM(
+        _model_client(spec, endpoint, "--llm", "coarse"),
+        prompt=prompt,
+        include_size=include_size,
+        token_budget=token_budget,
+        name=spec,
+    )
 
 
-def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768,
-                   diagonal: str = "always"):
+def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size: int = 768, diagonal: str = "always"):
     """The VLM slot's stage for ``spec``; ``diagonal`` as for ``make_llm_stage``
     (the offline filter's dead-end test floods with the search's moves)."""
     spec = (spec or "clearance").strip()
@@ -102,8 +120,7 @@ def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size
     return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)
 
 
-def check_stage_options(*, vlm_size: int = 768, timeout: Optional[float] = None,
-                        alpha: Optional[float] = None) -> None:
+def check_stage_options(*, vlm_size: int = 768, timeout: Optional[float] = None, alpha: Optional[float] = None) -> None:
     """Options of the model stages, checked before any model is called (a bad
     one must not cost a paid call first); the messages name the CLI's flags."""
     import math
@@ -112,7 +129,7 @@ def check_stage_options(*, vlm_size: int = 768, timeout: Optional[float] = None,
         raise InputError(f"--vlm-size {vlm_size} must be within 16..4096")
     if timeout is not None and not (math.isfinite(timeout) and 0 < timeout <= 86400):
         raise InputError(f"--timeout {timeout:g} must be > 0 and at most 86400 seconds")
-    if alpha is not None and not 0 < alpha <= 1:   # NaN fails this too
+    if alpha is not None and not 0 < alpha <= 1:  # NaN fails this too
         raise InputError(f"--alpha {alpha:g} must be within (0, 1]")
 
 
@@ -123,8 +140,12 @@ def client_settings(timeout: Optional[float] = None, max_concurrency: Optional[i
 
     fields: dict = {}
     if timeout is not None:
-        fields.update(max_retry_time_s=timeout, total_timeout_s=min(300.0, timeout),
-                      read_timeout_s=min(120.0, timeout), connect_timeout_s=min(10.0, timeout))
+        fields.update(
+            max_retry_time_s=timeout,
+            total_timeout_s=min(300.0, timeout),
+            read_timeout_s=min(120.0, timeout),
+            connect_timeout_s=min(10.0, timeout),
+        )
     if max_concurrency:
         fields.update(max_concurrency=max_concurrency)
     return ClientSettings(**fields) if fields else None

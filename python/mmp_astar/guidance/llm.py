@@ -56,8 +56,12 @@ class CoarseLLM:
 
     def propose(self, scene, start, goal) -> Proposal:
         g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
-        return Proposal([tuple(p) for p in g.waypoints], guide_operations=int(g.operations),
-                        guide_build_operations=int(g.build_operations), note=g.note)
+        return Proposal(
+            [tuple(p) for p in g.waypoints],
+            guide_operations=int(g.operations),
+            guide_build_operations=int(g.build_operations),
+            note=g.note,
+        )
 
 
 # The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
@@ -79,9 +83,16 @@ MAX_LLM_WAYPOINTS = 64
 class ModelLLM:
     """An LLM behind an OpenAI-compatible endpoint."""
 
-    def __init__(self, client, *, prompt: str = "standard", include_size: bool = False,
-                 token_budget: Optional[int] = None, name: Optional[str] = None,
-                 max_prompt_tokens: int = MAX_PROMPT_TOKENS):
+    def __init__(
+        self,
+        client,
+        *,
+        prompt: str = "standard",
+        include_size: bool = False,
+        token_budget: Optional[int] = None,
+        name: Optional[str] = None,
+        max_prompt_tokens: int = MAX_PROMPT_TOKENS,
+    ):
         self.client = client
         self.prompt = prompt
         self.include_size = include_size
@@ -94,19 +105,32 @@ class ModelLLM:
         from .parsing import parse_llm_waypoints
         from .prompts import estimate_tokens, render_llm_prompt
 
-        prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size,
-                                   token_budget=self.token_budget)
+        prompt = render_llm_prompt(
+            self.prompt, scene, start, goal, include_size=self.include_size, token_budget=self.token_budget
+        )
         tokens = estimate_tokens(prompt.text)
         if tokens > self.max_prompt_tokens:
-            raise PromptTooLarge(f"the prompt is about {tokens} tokens, over the budget of "
-                                 f"{self.max_prompt_tokens}; the LLM was not called")
+            raise PromptTooLarge(
+                f"the prompt is about {tokens} tokens, over the budget of "
+                f"{self.max_prompt_tokens}; the LLM was not called"
+            )
         res = self.client.complete(prompt.text)
-        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
-                 "cached": res.cached, "finish_reason": res.finish_reason}
+        usage = {
+            "prompt_tokens": res.usage.prompt_tokens,
+            "completion_tokens": res.usage.completion_tokens,
+            "cached": res.cached,
+            "finish_reason": res.finish_reason,
+        }
         try:
             # What the prompt showed (worked examples, barrier lists) is never the answer.
-            parsed = parse_llm_waypoints(res.text, start=start, goal=goal, prompt_lists=prompt.prompt_lists,
-                                         other_queries=prompt.other_queries, finish_reason=res.finish_reason)
+            parsed = parse_llm_waypoints(
+                res.text,
+                start=start,
+                goal=goal,
+                prompt_lists=prompt.prompt_lists,
+                other_queries=prompt.other_queries,
+                finish_reason=res.finish_reason,
+            )
         except ModelError as exc:
             exc.reply = res.text  # keep the reply for the record
             exc.usage = usage
@@ -125,5 +149,6 @@ class ModelLLM:
         refused = [(tuple(p), f"reply list refused: {why}") for cells, why in parsed.rejected for p in cells]
         if len(refused) > MAX_LLM_WAYPOINTS:
             notes.append(f"{len(refused)} points of refused lists; the first {MAX_LLM_WAYPOINTS} recorded")
-        return Proposal(points, reply=res.text, usage=usage, note="; ".join(notes),
-                        rejected=refused[:MAX_LLM_WAYPOINTS])
+        return Proposal(
+            points, reply=res.text, usage=usage, note="; ".join(notes), rejected=refused[:MAX_LLM_WAYPOINTS]
+        )

@@ -110,12 +110,12 @@ class OracleLLM:
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 if dx or dy:
-                    near_wall |= padded[1 + dy:1 + dy + h, 1 + dx:1 + dx + w]
+                    near_wall |= padded[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
         candidate = ~occ & near_wall
         near_path = np.zeros_like(occ)
         r = self.radius
         for x, y in path:
-            near_path[max(0, y - r):y + r + 1, max(0, x - r):x + r + 1] = True
+            near_path[max(0, y - r) : y + r + 1, max(0, x - r) : x + r + 1] = True
         ys, xs = np.nonzero(candidate & ~near_path)
         return list(zip(xs.tolist(), ys.tolist()))
 

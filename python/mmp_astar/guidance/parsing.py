@@ -377,8 +377,11 @@ def parse_llm_waypoints(
 
     best = max(kept, key=lambda c: (touches(c), _RULE_RANK[c.source], not c.cut, c.pos), default=None)
     if best is not None and touches(best):
-        refused += [(c.pos, c.points, "starts not at this query's start and ends not at its goal")
-                    for c in kept if not touches(c)]
+        refused += [
+            (c.pos, c.points, "starts not at this query's start and ends not at its goal")
+            for c in kept
+            if not touches(c)
+        ]
     rejected = [(points, reason) for _, points, reason in sorted(refused)]  # positions are distinct
 
     if best is None:
@@ -486,9 +489,7 @@ def parse_vlm_selection(text: str, num_waypoints: int) -> VLMSelection:
     if isinstance(raw_ids, int) and not isinstance(raw_ids, bool):
         raw_ids = [raw_ids]
     if not isinstance(raw_ids, list):
-        raise ModelOutputError(
-            f"selected_waypoints must be a list of integers, got {type(raw_ids).__name__}"
-        )
+        raise ModelOutputError(f"selected_waypoints must be a list of integers, got {type(raw_ids).__name__}")
 
     ids: list = []
     ignored: list = []
@@ -536,15 +537,16 @@ class ValidatedTargets:
         return bool(self.waypoints)
 
 
-
-
 def _nearest_free(occ: np.ndarray, p: Point, radius: int) -> Optional[Point]:
     """The free cell nearest to p (Euclidean) within Chebyshev radius, ties by smaller x then y."""
     h, w = occ.shape
     x, y = p
-    free = [((cx - x) ** 2 + (cy - y) ** 2, cx, cy)
-            for cx in range(max(0, x - radius), min(w - 1, x + radius) + 1)
-            for cy in range(max(0, y - radius), min(h - 1, y + radius) + 1) if not occ[cy, cx]]
+    free = [
+        ((cx - x) ** 2 + (cy - y) ** 2, cx, cy)
+        for cx in range(max(0, x - radius), min(w - 1, x + radius) + 1)
+        for cy in range(max(0, y - radius), min(h - 1, y + radius) + 1)
+        if not occ[cy, cx]
+    ]
     if not free:
         return None
     _, cx, cy = min(free)

@@ -55,24 +55,24 @@ class PlanResult:
     """One planned query: the search result plus what every stage did."""
 
     method: str
-    search: Any                        # mmp_astar.SearchResult
+    search: Any  # mmp_astar.SearchResult
     alpha: float
     llm: str
     vlm: str
-    llm_waypoints: List[Point] = field(default_factory=list)    # validated LLM candidates
-    vlm_selected: Optional[List[Point]] = None                  # None when no VLM ran
+    llm_waypoints: List[Point] = field(default_factory=list)  # validated LLM candidates
+    vlm_selected: Optional[List[Point]] = None  # None when no VLM ran
     fallbacks: List[str] = field(default_factory=list)
-    timings: dict = field(default_factory=dict)                 # seconds per stage
+    timings: dict = field(default_factory=dict)  # seconds per stage
     guide_operations: int = 0
-    guide_build_operations: int = 0                             # the guide's per-map build, paid once
+    guide_build_operations: int = 0  # the guide's per-map build, paid once
     replies: dict = field(default_factory=dict)
     usage: dict = field(default_factory=dict)
     notes: List[str] = field(default_factory=list)
-    dropped: list = field(default_factory=list)                 # (point, reason) from validation
+    dropped: list = field(default_factory=list)  # (point, reason) from validation
     start: Optional[Point] = None
     goal: Optional[Point] = None
     search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
-    compat: str = "off"                                          # docs/design.md section 5
+    compat: str = "off"  # docs/design.md section 5
     # Model stages only (those with an endpoint): stage -> what the call gave
     # (model, outcome answered|cached|failed, kind of failure, tokens).
     calls: dict = field(default_factory=dict)
@@ -117,8 +117,6 @@ class PlanResult:
 # ----------------------------------------------------------------- planner
 
 
-
-
 class Planner:
     """Plans queries with one method and one pair of stages.
 
@@ -126,18 +124,33 @@ class Planner:
     >>> result = planner.plan(scene, (5, 5), (90, 50))   # doctest: +SKIP
     """
 
-    def __init__(self, *, method: str = "mmp-astar", llm=None, vlm=None, alpha: Optional[float] = None,
-                 snap_radius: int = 0, compat: Optional[str] = None, **search_options):
+    def __init__(
+        self,
+        *,
+        method: str = "mmp-astar",
+        llm=None,
+        vlm=None,
+        alpha: Optional[float] = None,
+        snap_radius: int = 0,
+        compat: Optional[str] = None,
+        **search_options,
+    ):
         if method not in METHODS:
             raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
         self.method = method
         # Only the stages the method uses are built (a model stage may need a key);
         # offline stages made here follow the search's move rule.
         diagonal = search_options.get("diagonal", "always")
-        self.llm = NoLLM() if method == "astar" else (
-            llm if llm is not None and not isinstance(llm, str) else make_llm_stage(llm, diagonal=diagonal))
-        self.vlm = NoVLM() if method != "mmp-astar" else (
-            vlm if vlm is not None and not isinstance(vlm, str) else make_vlm_stage(vlm, diagonal=diagonal))
+        self.llm = (
+            NoLLM()
+            if method == "astar"
+            else (llm if llm is not None and not isinstance(llm, str) else make_llm_stage(llm, diagonal=diagonal))
+        )
+        self.vlm = (
+            NoVLM()
+            if method != "mmp-astar"
+            else (vlm if vlm is not None and not isinstance(vlm, str) else make_vlm_stage(vlm, diagonal=diagonal))
+        )
         if method == "llm-astar":
             alpha = 1.0 if alpha is None else alpha
             if alpha != 1.0:
@@ -161,8 +174,9 @@ class Planner:
 
     def finish(self, scene, res: PlanResult) -> PlanResult:
         """The search on a guidance from ``guide`` (or ``for_method``)."""
-        return _search(scene, res, guided=self.method != "astar",
-                       options={**self.search_options, "compat": self.compat})
+        return _search(
+            scene, res, guided=self.method != "astar", options={**self.search_options, "compat": self.compat}
+        )
 
     def guide(self, scene, start, goal) -> PlanResult:
         """The model stages only: a PlanResult whose ``search`` is still None and
@@ -177,8 +191,16 @@ class Planner:
         uses_llm = self.method != "astar"
         uses_vlm = self.method == "mmp-astar"
         # The stages a method does not use are NoLLM / NoVLM (named "none").
-        res = PlanResult(method=self.method, search=None, alpha=self.alpha if uses_llm else 1.0,
-                         llm=self.llm.name, vlm=self.vlm.name, start=start, goal=goal, compat=self.compat)
+        res = PlanResult(
+            method=self.method,
+            search=None,
+            alpha=self.alpha if uses_llm else 1.0,
+            llm=self.llm.name,
+            vlm=self.vlm.name,
+            start=start,
+            goal=goal,
+            compat=self.compat,
+        )
         waypoints: List[Point] = []
         without = "A*" if self.compat == "off" else "goal as target (compat llm-astar)"
 
@@ -257,14 +279,18 @@ def failure_kind(exc: Exception) -> str:
     return exc.__class__.__name__
 
 
-def _record_call(res: PlanResult, stage: str, slot, *, usage: Optional[dict] = None,
-                 exc: Optional[ModelError] = None) -> None:
+def _record_call(
+    res: PlanResult, stage: str, slot, *, usage: Optional[dict] = None, exc: Optional[ModelError] = None
+) -> None:
     """What a model stage's call gave, for the account; offline stages make no call."""
     if getattr(slot, "client", None) is None:
         return
     usage = usage if usage is not None else (getattr(exc, "usage", None) or {})
-    call = {"model": slot.name, "prompt_tokens": int(usage.get("prompt_tokens") or 0),
-            "completion_tokens": int(usage.get("completion_tokens") or 0)}
+    call = {
+        "model": slot.name,
+        "prompt_tokens": int(usage.get("prompt_tokens") or 0),
+        "completion_tokens": int(usage.get("completion_tokens") or 0),
+    }
     if exc is None:
         call["outcome"] = "cached" if usage.get("cached") else "answered"
     else:
@@ -292,23 +318,45 @@ def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None)
     if method not in METHODS:
         raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
     if method == "astar":
-        return PlanResult(method="astar", search=None, alpha=1.0, llm="none", vlm="none",
-                          start=guidance.start, goal=guidance.goal, compat=guidance.compat)
+        return PlanResult(
+            method="astar",
+            search=None,
+            alpha=1.0,
+            llm="none",
+            vlm="none",
+            start=guidance.start,
+            goal=guidance.goal,
+            compat=guidance.compat,
+        )
     if method == "mmp-astar":
         if guidance.method != "mmp-astar":
             raise InputError("an mmp-astar result needs the guidance of an mmp-astar planner")
-        return replace(guidance, alpha=guidance.alpha if alpha is None else alpha,
-                       fallbacks=list(guidance.fallbacks), timings=dict(guidance.timings),
-                       replies=dict(guidance.replies), usage=dict(guidance.usage), notes=list(guidance.notes),
-                       search_waypoints=list(guidance.search_waypoints), calls=dict(guidance.calls))
+        return replace(
+            guidance,
+            alpha=guidance.alpha if alpha is None else alpha,
+            fallbacks=list(guidance.fallbacks),
+            timings=dict(guidance.timings),
+            replies=dict(guidance.replies),
+            usage=dict(guidance.usage),
+            notes=list(guidance.notes),
+            search_waypoints=list(guidance.search_waypoints),
+            calls=dict(guidance.calls),
+        )
     timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
-    return replace(guidance, method="llm-astar", alpha=1.0, vlm="none", vlm_selected=None,
-                   fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
-                   timings=timings, replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
-                   usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
-                   notes=[n for n in guidance.notes if not n.startswith("vlm:")],
-                   calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
-                   search_waypoints=list(guidance.llm_waypoints))
+    return replace(
+        guidance,
+        method="llm-astar",
+        alpha=1.0,
+        vlm="none",
+        vlm_selected=None,
+        fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
+        timings=timings,
+        replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
+        usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
+        notes=[n for n in guidance.notes if not n.startswith("vlm:")],
+        calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
+        search_waypoints=list(guidance.llm_waypoints),
+    )
 
 
 def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResult:
@@ -319,8 +367,9 @@ def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResul
 
     assert res.start is not None and res.goal is not None  # every caller's result holds its query
     t0 = time.perf_counter()
-    res.search = search(scene, res.start, res.goal, waypoints=res.search_waypoints if guided else None,
-                        alpha=res.alpha, **options)
+    res.search = search(
+        scene, res.start, res.goal, waypoints=res.search_waypoints if guided else None, alpha=res.alpha, **options
+    )
     res.timings["search_s"] = time.perf_counter() - t0
     res.timings["total_s"] = sum(res.timings.get(k, 0.0) for k in ("llm_s", "vlm_s", "search_s"))
     return res
@@ -338,11 +387,11 @@ UNGUIDED = ("astar", "wastar")
 class Method:
     """One planner of a comparison (bench/methods.py parses ``--methods`` into these)."""
 
-    name: str           # as reported
-    kind: str           # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
+    name: str  # as reported
+    kind: str  # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
     alpha: float = 1.0
     weight: float = 1.0
-    decay: str = DEFAULT_DECAY             # mmp-astar's decay schedule
+    decay: str = DEFAULT_DECAY  # mmp-astar's decay schedule
     guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
 
 
@@ -352,8 +401,9 @@ def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
     return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in UNGUIDED))
 
 
-def plan_query(scene, start, goal, methods: Sequence[Method], planner=None,
-               search_options: Optional[dict] = None) -> List[PlanResult]:
+def plan_query(
+    scene, start, goal, methods: Sequence[Method], planner=None, search_options: Optional[dict] = None
+) -> List[PlanResult]:
     """Every method on one query, one PlanResult each, in ``methods``' order.
 
     One guidance per guide setting serves every guided method (one LLM and
@@ -376,8 +426,9 @@ def plan_query(scene, start, goal, methods: Sequence[Method], planner=None,
     for m in methods:
         method_options = dict(options)
         if m.kind in UNGUIDED:
-            res = PlanResult(method=m.name, search=None, alpha=1.0, llm="none", vlm="none", start=start, goal=goal,
-                             compat=compat)
+            res = PlanResult(
+                method=m.name, search=None, alpha=1.0, llm="none", vlm="none", start=start, goal=goal, compat=compat
+            )
             if m.kind == "wastar":
                 method_options["weight"] = m.weight
             results.append(_search(scene, res, guided=False, options={**method_options, "compat": compat}))

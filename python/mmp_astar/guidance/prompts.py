@@ -64,15 +64,12 @@ _VLM_FIELDS = {"num_waypoints", "goal_id"}
 
 def prompts_dir() -> Path:
     """The folder holding the templates: beside the module when installed, else the repo's ``prompts/``."""
-    package = Path(__file__).resolve().parents[1]   # mmp_astar/ (the wheel installs prompts/ there)
+    package = Path(__file__).resolve().parents[1]  # mmp_astar/ (the wheel installs prompts/ there)
     installed, repo = package / "prompts", package.parents[1] / "prompts"
     for candidate in (installed, repo):
         if (candidate / LLM_VARIANTS["standard"]).is_file():
             return candidate
-    raise TemplateError(
-        f"prompt templates not found (looked in {installed} and {repo}); "
-        "reinstall the package"
-    )
+    raise TemplateError(f"prompt templates not found (looked in {installed} and {repo}); reinstall the package")
 
 
 def _template_fields(text: str) -> set:
@@ -235,7 +232,7 @@ def _merge_parallel(runs: list) -> tuple:
             mid = band[(len(band) - 1) // 2]
             out.append([mid, a, b])
             if len(band) > 1:
-                merged.append(([mid, a, b], [[l, a, b] for l in band if l != mid]))
+                merged.append(([mid, a, b], [[line, a, b] for line in band if line != mid]))
             if ln is not None:
                 band = [ln]
     out.sort()
@@ -268,8 +265,10 @@ def barrier_text(scene: Any, *, token_budget: Optional[int] = None, include_bord
     notes: list = []
     if source == "occupancy":
         horizontal, vertical = extract_runs(occ, include_border=include_border)
-        notes.append(f"barriers extracted from the occupancy grid as {len(horizontal)} horizontal "
-                     f"and {len(vertical)} vertical runs")
+        notes.append(
+            f"barriers extracted from the occupancy grid as {len(horizontal)} horizontal "
+            f"and {len(vertical)} vertical runs"
+        )
     elif source == "barriers":
         horizontal = [[int(v) for v in b] for b in (scene.horizontal_barriers or [])]
         vertical = [[int(v) for v in b] for b in (scene.vertical_barriers or [])]
@@ -311,13 +310,16 @@ def barrier_text(scene: Any, *, token_budget: Optional[int] = None, include_bord
             vertical = [b for i, b in enumerate(vertical) if i not in gone[1]]
             # The running count is off by a comma at most; settle it exactly.
             while _text_tokens(horizontal, vertical) > token_budget and (horizontal or vertical):
-                pick = min([(b[2] - b[1], 0, b) for b in horizontal] + [(b[2] - b[1], 1, b) for b in vertical],
-                           key=lambda t: (t[0], -t[1]))
+                pick = min(
+                    [(b[2] - b[1], 0, b) for b in horizontal] + [(b[2] - b[1], 1, b) for b in vertical],
+                    key=lambda t: (t[0], -t[1]),
+                )
                 (horizontal if pick[1] == 0 else vertical).remove(pick[2])
                 dropped.append(("horizontal" if pick[1] == 0 else "vertical", pick[2]))
         if merged:
-            notes.append(f"{sum(len(a) for _, _, a in merged)} run(s) merged into parallel neighbours "
-                         "to meet the token budget")
+            notes.append(
+                f"{sum(len(a) for _, _, a in merged)} run(s) merged into parallel neighbours to meet the token budget"
+            )
         if dropped:
             notes.append(f"{len(dropped)} shortest run(s) dropped to meet the token budget of {token_budget}")
 
@@ -328,8 +330,9 @@ def barrier_text(scene: Any, *, token_budget: Optional[int] = None, include_bord
     uncovered = _covered_count(occ.shape, horizontal, vertical, blocked) if blocked.size else 0
     if uncovered and (source == "occupancy" or merged or dropped):
         notes.append(f"{uncovered} blocked cell(s) are not described by any listed run")
-    return BarrierText(horizontal, vertical, source, _text_tokens(horizontal, vertical),
-                       merged, dropped, uncovered, notes)
+    return BarrierText(
+        horizontal, vertical, source, _text_tokens(horizontal, vertical), merged, dropped, uncovered, notes
+    )
 
 
 # -------------------------------------------------------------- demonstrations
@@ -387,13 +390,20 @@ def _demonstrations_in(template: str, variant: str) -> tuple:
             continue
         try:
             selected = [tuple(int(v) for v in json.loads(m.group(1))) for m in _DEMO_SELECTED.finditer(block)]
-            out.append(Demonstration(tuple(int(v) for v in values["start"]), tuple(int(v) for v in values["goal"]),
-                                     [[int(v) for v in b] for b in values["horizontal"]],
-                                     [[int(v) for v in b] for b in values["vertical"]],
-                                     [tuple(int(v) for v in p) for p in values["path"]], selected))
+            out.append(
+                Demonstration(
+                    tuple(int(v) for v in values["start"]),
+                    tuple(int(v) for v in values["goal"]),
+                    [[int(v) for v in b] for b in values["horizontal"]],
+                    [[int(v) for v in b] for b in values["vertical"]],
+                    [tuple(int(v) for v in p) for p in values["path"]],
+                    selected,
+                )
+            )
         except (TypeError, ValueError):
-            raise TemplateError(f"template {variant!r} has a worked example that is not numbers: "
-                                f"{block.splitlines()[0]!r}") from None
+            raise TemplateError(
+                f"template {variant!r} has a worked example that is not numbers: {block.splitlines()[0]!r}"
+            ) from None
     return tuple(out)
 
 
@@ -451,8 +461,9 @@ def render_llm_prompt(
     template = load_template(variant)
     bt = barrier_text(scene, token_budget=token_budget)
     width, height = int(scene.width), int(scene.height)
-    size_line = (f"Map Size: {width} x {height} (x from 0 to {width - 1}, y from 0 to {height - 1})\n"
-                 if include_size else "")
+    size_line = (
+        f"Map Size: {width} x {height} (x from 0 to {width - 1}, y from 0 to {height - 1})\n" if include_size else ""
+    )
     text = template.format(
         start=format_point(start),
         goal=format_point(goal),

@@ -21,10 +21,10 @@ class Proposal:
     """What the LLM slot proposed (before validation)."""
 
     waypoints: List[Point]
-    reply: Optional[str] = None        # raw model text, if a model answered
+    reply: Optional[str] = None  # raw model text, if a model answered
     usage: dict = field(default_factory=dict)
-    guide_operations: int = 0          # search work of an offline guide, counted
-    guide_build_operations: int = 0    # its one-off work on this map (reused by every query on it)
+    guide_operations: int = 0  # search work of an offline guide, counted
+    guide_build_operations: int = 0  # its one-off work on this map (reused by every query on it)
     note: str = ""
     rejected: list = field(default_factory=list)  # (point, reason): reply lists the parser refused
 

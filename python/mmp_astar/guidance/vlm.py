@@ -50,10 +50,12 @@ class ModelVLM:
         from .prompts import render_vlm_prompt
 
         clean, marked = vlm_images(scene, start, goal, candidates, size=self.size)
-        res = self.client.vlm_select(render_vlm_prompt(len(candidates)), to_png_bytes(clean),
-                                     to_png_bytes(marked))
-        usage = {"prompt_tokens": res.usage.prompt_tokens, "completion_tokens": res.usage.completion_tokens,
-                 "cached": res.cached}
+        res = self.client.vlm_select(render_vlm_prompt(len(candidates)), to_png_bytes(clean), to_png_bytes(marked))
+        usage = {
+            "prompt_tokens": res.usage.prompt_tokens,
+            "completion_tokens": res.usage.completion_tokens,
+            "cached": res.cached,
+        }
         try:
             sel = parse_vlm_selection(res.text, len(candidates))
         except ModelError as exc:

@@ -57,6 +57,7 @@ class SelectResult:
     note: str
     clearances: Dict[int, float] = field(default_factory=dict)
 
+
 def _turn_deg(a: Point, b: Point, c: Point) -> float:
     """How far the route a -> b -> c turns at b, in degrees (0 = straight on)."""
     v1 = (b[0] - a[0], b[1] - a[1])
@@ -70,6 +71,7 @@ def _turn_deg(a: Point, b: Point, c: Point) -> float:
 
 # ------------------------------------------------------- clearance filter ---
 
+
 class ClearanceFilter:
     """VLM stand-in: keeps candidates with wall clearance, out of dead ends, in sight of the previous kept point.
 
@@ -81,8 +83,14 @@ class ClearanceFilter:
 
     name = "clearance"
 
-    def __init__(self, min_clearance: float = 0.0, *, dead_end_radius: int = 6,
-                 check_segments: bool = False, diagonal: str = "always"):
+    def __init__(
+        self,
+        min_clearance: float = 0.0,
+        *,
+        dead_end_radius: int = 6,
+        check_segments: bool = False,
+        diagonal: str = "always",
+    ):
         if not math.isfinite(min_clearance) or min_clearance < 0:
             raise InputError(f"min_clearance must be >= 0, got {min_clearance!r}")
         if int(dead_end_radius) != dead_end_radius or dead_end_radius < 0:
@@ -93,8 +101,10 @@ class ClearanceFilter:
         self.diagonal = _check_diagonal(diagonal)
 
     def __repr__(self) -> str:
-        return (f"ClearanceFilter(min_clearance={self.min_clearance:g}, "
-                f"dead_end_radius={self.dead_end_radius}, check_segments={self.check_segments})")
+        return (
+            f"ClearanceFilter(min_clearance={self.min_clearance:g}, "
+            f"dead_end_radius={self.dead_end_radius}, check_segments={self.check_segments})"
+        )
 
     def select(self, scene_or_occupancy, start, goal, candidates: Iterable) -> SelectResult:
         occ, grid = _occupancy_of(scene_or_occupancy)
@@ -140,9 +150,11 @@ class ClearanceFilter:
                 continue
             selected.append(i)
             prev = p
-        note = (f"kept {len(selected)} of {len(cands)} candidates (clearance >= "
-                f"{self.min_clearance:g}, dead-end radius {self.dead_end_radius}, "
-                f"segments {'checked' if self.check_segments else 'not checked'})")
+        note = (
+            f"kept {len(selected)} of {len(cands)} candidates (clearance >= "
+            f"{self.min_clearance:g}, dead-end radius {self.dead_end_radius}, "
+            f"segments {'checked' if self.check_segments else 'not checked'})"
+        )
         return SelectResult(selected, reasons, note, clearances)
 
     def _dead_end(self, occ: np.ndarray, p: Point, start: Point, goal: Point) -> Optional[str]:

@@ -85,6 +85,8 @@ def _available_memory() -> Optional[int]:
     except (OSError, ValueError, IndexError):
         pass
     return None
+
+
 # (dx, dy) of the 8 compass directions, counter-clockwise from east.
 _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
 
@@ -110,6 +112,7 @@ class GuideResult:
 
 # ---------------------------------------------------------- coarse guide ---
 
+
 class _Adjacency:
     """Neighbour lists of the abstract graph in CSR form (int32 arrays, not
     Python lists: a few bytes per edge instead of ~100). ``adj[u]`` is the
@@ -127,7 +130,7 @@ class _Adjacency:
         return self.indptr.size - 1
 
     def __getitem__(self, u: int) -> List[int]:
-        return self.indices[self.indptr[u]:self.indptr[u + 1]].tolist()
+        return self.indices[self.indptr[u] : self.indptr[u + 1]].tolist()
 
     def __iter__(self):
         return (self[u] for u in range(len(self)))
@@ -198,10 +201,10 @@ class _Abstraction:
 
         def legal(i: int, r0: int, r1: int) -> np.ndarray:
             (_, xa), (_, xb), dx, dy = pairs[i]
-            ok = free[r0:r1, xa] & free[r0 + dy:r1 + dy, xb]
+            ok = free[r0:r1, xa] & free[r0 + dy : r1 + dy, xb]
             if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
                 # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
-                ok &= free[r0:r1, xb] & free[r0 + dy:r1 + dy, xa]
+                ok &= free[r0:r1, xb] & free[r0 + dy : r1 + dy, xa]
             return ok
 
         # Label components inside blocks: min-label propagation over legal moves
@@ -222,7 +225,7 @@ class _Abstraction:
                 if hs - dy <= 0:
                     continue
                 ok = legal(i, y0, y1 - dy)
-                ok &= (row_block[y0:y1 - dy] == row_block[y0 + dy:y1])[:, None]
+                ok &= (row_block[y0 : y1 - dy] == row_block[y0 + dy : y1])[:, None]
                 ok &= (col_block[xa] == col_block[xb])[None, :]
                 inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
             rounds = 0
@@ -279,7 +282,7 @@ class _Abstraction:
                 xa = a[1]
                 okc = legal(i, y0, r1)
                 la = label[y0:r1, xa]
-                lb = label[y0 + dy:r1 + dy, b[1]]
+                lb = label[y0 + dy : r1 + dy, b[1]]
                 m = okc & (la != lb)
                 if not m.any():
                     continue
@@ -380,8 +383,9 @@ class _Abstraction:
         (-1: unreachable; edge cost = distance between representatives), by a
         Dijkstra from every node; returns the table and the pops it took."""
         n, rep = self.n, self.rep
-        weighted = [[(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in self.adj[u]]
-                    for u in range(n)]
+        weighted = [
+            [(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in self.adj[u]] for u in range(n)
+        ]
         toward = np.full((n, n), -1, dtype=np.int32)
         pops = 0
         for g in range(n):
@@ -422,10 +426,20 @@ class CoarseGuide:
 
     name = "coarse"
 
-    def __init__(self, block: int = 6, max_waypoints: Optional[int] = None, *, min_separation: float = 4.0,
-                 min_turn_deg: float = 20.0, rep_clearance: int = 0, diagonal: str = "always",
-                 cache_size: int = 8, nudge_tries: int = 1, route_table: bool = True,
-                 memory_limit: Optional[int] = None):
+    def __init__(
+        self,
+        block: int = 6,
+        max_waypoints: Optional[int] = None,
+        *,
+        min_separation: float = 4.0,
+        min_turn_deg: float = 20.0,
+        rep_clearance: int = 0,
+        diagonal: str = "always",
+        cache_size: int = 8,
+        nudge_tries: int = 1,
+        route_table: bool = True,
+        memory_limit: Optional[int] = None,
+    ):
         if int(block) != block or block < 1:
             raise InputError(f"block must be a positive integer, got {block!r}")
         if max_waypoints is not None and (int(max_waypoints) != max_waypoints or max_waypoints < 0):
@@ -452,9 +466,11 @@ class CoarseGuide:
         self._cache_size = int(cache_size)
 
     def __repr__(self) -> str:
-        return (f"CoarseGuide(block={self.block}, max_waypoints={self.max_waypoints}, "
-                f"min_separation={self.min_separation:g}, min_turn_deg={self.min_turn_deg:g}, "
-                f"rep_clearance={self.rep_clearance}, diagonal={self.diagonal!r})")
+        return (
+            f"CoarseGuide(block={self.block}, max_waypoints={self.max_waypoints}, "
+            f"min_separation={self.min_separation:g}, min_turn_deg={self.min_turn_deg:g}, "
+            f"rep_clearance={self.rep_clearance}, diagonal={self.diagonal!r})"
+        )
 
     # The abstraction depends on the map only: reuse it across queries of one map.
     def _check_memory(self, occ: np.ndarray) -> None:
@@ -462,12 +478,15 @@ class CoarseGuide:
         need = occ.size * GUIDE_BYTES_PER_CELL
         if limit is not None and need > limit:
             h, w = occ.shape
+
             def size(b: float) -> str:
                 return f"{b / 2**30:.1f} GiB" if b >= 2**30 else f"{b / 2**20:.1f} MiB"
 
-            raise InputError(f"the coarse guide needs about {size(need)} for this {w} x {h} map "
-                             f"({GUIDE_BYTES_PER_CELL} bytes a cell), more than the {size(limit)} "
-                             "available: use --llm none or a model provider")
+            raise InputError(
+                f"the coarse guide needs about {size(need)} for this {w} x {h} map "
+                f"({GUIDE_BYTES_PER_CELL} bytes a cell), more than the {size(limit)} "
+                "available: use --llm none or a model provider"
+            )
 
     def _abstraction(self, occ: np.ndarray) -> Tuple[_Abstraction, bool]:
         # A digest of the cells read in place (the map's bytes as a key were two
@@ -498,16 +517,22 @@ class CoarseGuide:
         if limit < 0:
             raise InputError(f"max_waypoints must be >= 0, got {max_waypoints!r}")
         ab, cached = self._abstraction(occ)
-        stats = {"nodes": ab.n, "edges": ab.n_edges, "cells_labelled": ab.cells_labelled,
-                 "labelling_rounds": ab.labelling_rounds, "abstraction_cached": int(cached)}
+        stats = {
+            "nodes": ab.n,
+            "edges": ab.n_edges,
+            "cells_labelled": ab.cells_labelled,
+            "labelling_rounds": ab.labelling_rounds,
+            "abstraction_cached": int(cached),
+        }
         # In sight of each other: the route is the straight segment, nothing to
         # turn around. One line check instead of a coarse search and a pull
         # (on open queries, where A* itself is cheap, that work was most of the cost).
         # segment_free lets a line pass a corner, as only the 'always' move rule does.
         if self.diagonal == "always" and _core.segment_free(grid, start, goal):
             stats["segment_checks"] = 1
-            return GuideResult([], 1, 0, "goal in sight of the start: no waypoints needed", [start, goal], stats,
-                               ab.build_operations)
+            return GuideResult(
+                [], 1, 0, "goal in sight of the start: no waypoints needed", [start, goal], stats, ab.build_operations
+            )
         s_node = int(ab.label[start[1], start[0]])
         g_node = int(ab.label[goal[1], goal[0]])
 
@@ -518,9 +543,15 @@ class CoarseGuide:
         stats["coarse_pops"] = pops
         stats["coarse_generated"] = generated
         if route_nodes is None:
-            return GuideResult([], pops, generated,
-                               f"goal unreachable from start on the coarse map (block {self.block}): "
-                               "no waypoints", [], stats, ab.build_operations)
+            return GuideResult(
+                [],
+                pops,
+                generated,
+                f"goal unreachable from start on the coarse map (block {self.block}): no waypoints",
+                [],
+                stats,
+                ab.build_operations,
+            )
         # The cell route: start, the portal crossing of every abstract edge, goal.
         route = [start]
         for u, v in zip(route_nodes, route_nodes[1:]):
@@ -548,10 +579,12 @@ class CoarseGuide:
         stats["turning_points"] = len(turns) - 2
         ops = pops + checks[0]
         route_work = "route-table reads" if ab.route_table is not None else "coarse pops"
-        note = (f"coarse route over {len(route_nodes)} of {ab.n} (block, component) nodes "
-                f"(block {self.block}); {len(turns) - 2} turning points, {len(waypoints)} kept "
-                f"(max {'all' if limit >= _ALL else limit}); work: {pops} {route_work} + {checks[0]} line checks"
-                f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}")
+        note = (
+            f"coarse route over {len(route_nodes)} of {ab.n} (block, component) nodes "
+            f"(block {self.block}); {len(turns) - 2} turning points, {len(waypoints)} kept "
+            f"(max {'all' if limit >= _ALL else limit}); work: {pops} {route_work} + {checks[0]} line checks"
+            f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}"
+        )
         return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
 
     @staticmethod
@@ -570,6 +603,7 @@ class CoarseGuide:
     @staticmethod
     def _coarse_astar(ab: _Abstraction, s: int, g: int, start: Point, goal: Point):
         """A* over abstract nodes; returns (node route or None, pops, nodes generated)."""
+
         def pos(n: int) -> Point:
             if n == s:
                 return start
@@ -629,8 +663,10 @@ class CoarseGuide:
         pts = list(turns)
 
         def far(p: Point) -> bool:
-            return (math.hypot(p[0] - start[0], p[1] - start[1]) >= self.min_separation
-                    and math.hypot(p[0] - goal[0], p[1] - goal[1]) >= self.min_separation)
+            return (
+                math.hypot(p[0] - start[0], p[1] - start[1]) >= self.min_separation
+                and math.hypot(p[0] - goal[0], p[1] - goal[1]) >= self.min_separation
+            )
 
         # A point is dropped only when its neighbours see each other, so the
         # kept points stay a chain of free straight segments.
@@ -638,8 +674,7 @@ class CoarseGuide:
         while changed and len(pts) > 2:
             changed = False
             for i in range(1, len(pts) - 1):
-                weak = (not far(pts[i])
-                        or _turn_deg(pts[i - 1], pts[i], pts[i + 1]) < self.min_turn_deg)
+                weak = not far(pts[i]) or _turn_deg(pts[i - 1], pts[i], pts[i + 1]) < self.min_turn_deg
                 if weak and free_seg(pts[i - 1], pts[i + 1]):
                     del pts[i]
                     changed = True
@@ -648,7 +683,6 @@ class CoarseGuide:
         # kept point in sight of the previous one, and the decay makes the
         # first pulls count most.
         return pts[1:-1]
-
 
     def _nudge(self, ab: _Abstraction, turns: List[Point], free_seg, limit: int = 1 << 30) -> List[Point]:
         """Move turning points off the walls, keeping the chain of free segments.

@@ -18,6 +18,7 @@ Point = Tuple[int, int]
 
 # ----------------------------------------------------------------- inputs ---
 
+
 def _occupancy_of(scene_or_occupancy) -> Tuple[np.ndarray, "_core.Grid"]:
     """(bool array [y, x], native Grid) from a Scene-like object, a Grid or an array."""
     obj = scene_or_occupancy
@@ -47,10 +48,6 @@ def _occupancy_of(scene_or_occupancy) -> Tuple[np.ndarray, "_core.Grid"]:
     return occ, grid
 
 
-
-
-
-
 def _check_diagonal(diagonal: str) -> str:
     if diagonal not in _DIAGONALS:
         raise InputError(f"diagonal policy {diagonal!r} is not one of {', '.join(_DIAGONALS)}")
@@ -58,6 +55,7 @@ def _check_diagonal(diagonal: str) -> str:
 
 
 # -------------------------------------------------------------- clearance ---
+
 
 def clearance_at(occupancy: np.ndarray, cell: Point) -> float:
     """Free cells between ``cell`` and the nearest wall: exact Euclidean distance
