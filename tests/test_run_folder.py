@@ -64,7 +64,7 @@ def run_copy(tmp_path, finished):
 
 
 def test_a_second_run_on_a_busy_folder_is_refused_and_the_first_loses_nothing(tmp_path, dataset):
-    with SlowModel(delay_s=0.2) as model:
+    with SlowModel(delay_s=0.6) as model:
         flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--out", tmp_path / "out"]
         first = start_mmp(*flags)
         assert wait_for(lambda: queries_done(tmp_path / "out") >= 1), first.stderr.read() if first.poll() else ""
