@@ -30,7 +30,10 @@ const char* kUsage =
     "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
     "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
     "published LLM-A* code (docs/design.md section 5): zero-length barriers absent, its waypoint filter, and\n"
-    "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n";
+    "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n"
+    "Defaults: --alpha 1, --decay per-switch, --weight 1, --heuristic euclidean, --mode reference,\n"
+    "--compat off, --indent none (one line); --diagonal: the map's convention, no-corner-cut for\n"
+    "MovingAI .map/.scen (the rule of their optimal lengths), always for the other formats.\n";
 
 double parse_number(const std::string& text, const std::string& flag) {
   char* end = nullptr;
@@ -55,6 +58,7 @@ int run(int argc, char** argv) {
   mmp::Compat compat = mmp::Compat::Off;
   long long map_index = -1, query_index = -1;
   int indent = -1;
+  bool diagonal_given = false;  // otherwise the map's convention (after loading)
   mmp::SearchOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -88,9 +92,10 @@ int run(int argc, char** argv) {
       options.weight = parse_number(value(), arg);
     else if (arg == "--heuristic")
       options.heuristic = mmp::parse_heuristic(value());
-    else if (arg == "--diagonal")
+    else if (arg == "--diagonal") {
       options.diagonal = mmp::parse_diagonal(value());
-    else if (arg == "--mode")
+      diagonal_given = true;
+    } else if (arg == "--mode")
       mmp::apply_mode(value(), options);  // fast = --prefer-larger-g --skip-stale
     else if (arg == "--prefer-larger-g")
       options.prefer_larger_g = true;
@@ -119,6 +124,8 @@ int run(int argc, char** argv) {
   const mmp::QueryLocation at = mmp::locate_query(query_counts, map_index, query_index, map_path);
   const std::size_t scene_i = at.scene, query_i = at.query;
   const mmp::Scene& scene = scenes[scene_i];
+  // MovingAI's optimal lengths assume no corner cutting; other formats take the core's default.
+  if (!diagonal_given && scene.format == "movingai") options.diagonal = mmp::Diagonal::NoCornerCut;
   const bool have_query = query_i < scene.queries.size();
   if ((start_text.empty() || goal_text.empty()) && !have_query) {
     throw mmp::InputError(map_path + " has no query: give --start X,Y and --goal X,Y");

@@ -28,6 +28,37 @@ class Query(NamedTuple):
     optimal_length: Optional[float] = None  # MovingAI .scen only
 
 
+# The diagonal rule a format's own optimal lengths assume (docs/design.md
+# section 4): the MovingAI benchmarks step diagonally only past two free
+# cells. Every other format is searched with the core's default.
+FORMAT_DIAGONALS = {"movingai": "no-corner-cut"}
+DEFAULT_DIAGONAL = "always"
+
+# MovingAI rounds its optimal lengths to 8 decimals; a search that ran with
+# the rule they assume matches within this.
+REFERENCE_TOLERANCE = 1e-4
+
+
+def format_diagonal(fmt: str) -> str:
+    """The diagonal rule of a map format's convention: ``no-corner-cut`` for
+    MovingAI .map/.scen, ``always`` for the others."""
+    return FORMAT_DIAGONALS.get(fmt, DEFAULT_DIAGONAL)
+
+
+def reference_checked(diagonal: str, heuristic: str) -> bool:
+    """True when an A* search with these settings finds the lengths a .scen
+    gives: the MovingAI rule (no-corner-cut; steps cost 1 and sqrt 2, the
+    core's only costs) and an admissible heuristic (manhattan over-estimates
+    a diagonal step, so its A* may return a longer path)."""
+    return diagonal == "no-corner-cut" and heuristic in ("euclidean", "octile")
+
+
+def reference_mismatch(length: float, reference: float) -> bool:
+    """True when a length differs from a .scen's optimal length by more than
+    the file's rounding (``REFERENCE_TOLERANCE``)."""
+    return not abs(length - reference) <= REFERENCE_TOLERANCE
+
+
 @dataclass
 class Scene:
     """One map. ``occupancy`` is a bool array [y, x], True = blocked."""
@@ -42,6 +73,13 @@ class Scene:
     barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
     compat: str = "off"  # the mode it was loaded in ("llm-astar": zero-length barriers left off the grid)
     metadata: dict = field(default_factory=dict)
+
+    @property
+    def diagonal_convention(self) -> str:
+        """The diagonal rule this map's format assumes (``format_diagonal``):
+        what ``mmp plan``, ``mmp bench`` and ``mmp_plan`` search with when no
+        ``--diagonal`` is given."""
+        return format_diagonal(self.format)
 
     @property
     def width(self) -> int:
