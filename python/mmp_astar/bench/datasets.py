@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Dict, List, Optional, Tuple
 
 from ..errors import InputError
-from ..maps import Scene, load_maps
+from ..maps import DEFAULT_DIAGONAL, Scene, load_maps
 from ..search import Point, cell_problem
 
 # ------------------------------------------------------------------ dataset
@@ -33,6 +33,7 @@ class Item:
     index: int = 0  # position in the dataset (report order)
     map_id: str = ""  # the queries of one map share its guide's one-off build
     problem: Optional[Tuple[str, str]] = None
+    reference_length: Optional[float] = None  # a MovingAI .scen's optimal length for this query
 
 
 def _natural_key(text: str):
@@ -145,7 +146,18 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
         for si, scene in enumerate(scenes):
             for qi, q in enumerate(scene.queries):
                 name = f"map{si}_q{qi}" if len(scenes) > 1 else f"q{qi}"
-                items.append(Item(root.stem, name, scene, q.start, q.goal, qid=name, map_id=f"map{si}"))
+                items.append(
+                    Item(
+                        root.stem,
+                        name,
+                        scene,
+                        q.start,
+                        q.goal,
+                        qid=name,
+                        map_id=f"map{si}",
+                        reference_length=q.optimal_length,
+                    )
+                )
     if not any(it.scene is not None for it in items):
         raise InputError(f"{path}: the dataset holds no query that can be read")
     for i, it in enumerate(items):
@@ -153,6 +165,15 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
         if it.problem is None:
             it.problem = cell_problem(it.scene, it.start, "start") or cell_problem(it.scene, it.goal, "goal")
     return items
+
+
+def dataset_diagonal(items: List[Item]) -> str:
+    """The diagonal rule of the dataset's map format (``Scene.diagonal_convention``):
+    no-corner-cut for a MovingAI .scen or .map, always for the others. A
+    folder holds only .json files, so one dataset has one format; should
+    conventions ever differ, the core's default is kept."""
+    rules = {it.scene.diagonal_convention for it in items if it.scene is not None}
+    return rules.pop() if len(rules) == 1 else DEFAULT_DIAGONAL
 
 
 def dataset_fingerprint(path: str) -> str:

@@ -11,7 +11,7 @@ from typing import List, Optional, Sequence, Tuple
 from .. import _core
 from ..errors import InputError
 from ..guidance.planner import Method, plan_query
-from ..maps import Scene
+from ..maps import Scene, reference_checked, reference_mismatch
 from ..search import DIAGONALS, Point
 from .datasets import Item
 
@@ -100,6 +100,8 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         "model_ms": 1000.0 * (llm_s + vlm_s),
         "fallbacks": "; ".join(res.fallbacks),
         **call_fields(res.calls),
+        "reference_length": "" if item.reference_length is None else item.reference_length,
+        "reference_check": "",
     }
     if res.search is None:  # a polyline method
         pts = res.search_waypoints
@@ -129,4 +131,17 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         waypoints=len(r.waypoints) - 2,
         search_ms=1000.0 * r.wall_time_s,
     )
+    row["reference_check"] = reference_check(item, m, r, search_options)
     return row
+
+
+def reference_check(item: Item, m: Method, r, search_options: dict) -> str:
+    """ "match" or "mismatch" when the A* row of a query with a reference
+    length (a MovingAI .scen) ran with the rule that length assumes
+    (``maps.reference_checked``), else "" (guided and weighted searches are
+    not optimal, and other rules give other lengths)."""
+    if item.reference_length is None or m.kind != "astar":
+        return ""
+    if not reference_checked(search_options.get("diagonal", "always"), search_options.get("heuristic", "euclidean")):
+        return ""
+    return "mismatch" if not r.found or reference_mismatch(r.length, item.reference_length) else "match"

@@ -40,6 +40,8 @@ CSV_COLUMNS = [
     "llm_tokens_out",
     "vlm_tokens_in",
     "vlm_tokens_out",
+    "reference_length",
+    "reference_check",
     "error",
     "reason",
 ]
@@ -233,6 +235,44 @@ def skipped_markdown(error_rows: Sequence[dict], total: int, limit: int = 50) ->
     return "\n".join(lines) + "\n"
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number(v) -> str:
+    return f"{v:.6f}" if _is_number(v) else "-"
+
+
+def reference_markdown(rows: Sequence[dict], limit: int = 50) -> str:
+    """report.md's section on a .scen's optimal lengths: how many A* rows were
+    compared with them, then every mismatch (empty when none was compared)."""
+    from ..maps import REFERENCE_TOLERANCE
+
+    checked = [r for r in rows if r.get("reference_check") in ("match", "mismatch")]
+    if not checked:
+        return ""
+    bad = [r for r in checked if r["reference_check"] == "mismatch"]
+    lines = [
+        "",
+        "## Reference lengths",
+        "",
+        f"{len(checked)} A* rows compared with the scenario's optimal length (tolerance {REFERENCE_TOLERANCE:g}; "
+        f"no-corner-cut, steps 1 and sqrt 2): {len(bad)} mismatch{'es' if len(bad) != 1 else ''}.",
+    ]
+    if bad:
+        lines += ["", "| query | reference length | A* length | difference |", "|---|---|---|---|"]
+        for r in bad[:limit]:
+            length, ref = r.get("length"), r.get("reference_length")
+            if isinstance(length, (int, float)) and isinstance(ref, (int, float)):  # check_row: never a bool
+                diff = f"{length - ref:+.6f}"
+            else:
+                diff = "no path" if not r.get("found") else "-"
+            lines.append(f"| {r['qid']} | {_number(ref)} | {_number(length)} | {diff} |")
+        if len(bad) > limit:
+            lines.append(f"| ... | | | {len(bad) - limit} more in results.jsonl |")
+    return "\n".join(lines) + "\n"
+
+
 def _finite(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -292,7 +332,10 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note
     md = report_markdown(summary, title=title, command=command, machine=machine_note(), compat=compat)
     if note:
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
-    atomic_write_text(out / "report.md", md + model_calls_markdown(calls) + skipped_markdown(errors, queries))
+    atomic_write_text(
+        out / "report.md",
+        md + reference_markdown(results) + model_calls_markdown(calls) + skipped_markdown(errors, queries),
+    )
     plots = []
     if summary:
         from .pareto import write_plots as pareto_plots

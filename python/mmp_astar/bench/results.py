@@ -164,6 +164,10 @@ _RESULT_FIELDS = {
     "expansions": ((int, str), False),
     "waypoints": (int, False),
     "search_ms": (_NUM, True),
+    # A MovingAI .scen's optimal length ("" for queries without one) and the A*
+    # row's comparison with it ("match", "mismatch"; "" when not compared).
+    "reference_length": ((*_NUM, str), False),
+    "reference_check": (str, False),
 }
 
 

@@ -289,6 +289,12 @@ class Evaluation:
         """Queries that gave no result (an error row)."""
         return sum(1 for r in self.rows if r.get("error"))
 
+    @property
+    def reference_mismatches(self) -> List[dict]:
+        """A* rows whose length differs from the .scen's optimal length
+        (searched with the rule it assumes; report.md lists them)."""
+        return [r for r in self.rows if r.get("reference_check") == "mismatch"]
+
 
 def evaluate(
     dataset,
@@ -320,7 +326,7 @@ def evaluate(
     timeout: Optional[float] = None,
     max_concurrency: Optional[int] = None,
     heuristic: str = "euclidean",
-    diagonal: str = "always",
+    diagonal: Optional[str] = None,
     compat: str = "off",
     max_failed_calls: float = 0.1,
     command: str = "mmp_astar.bench.evaluate(...)",
@@ -340,7 +346,10 @@ def evaluate(
     LocalCluster of ``workers`` processes, or the cluster at ``scheduler``).
     ``max_failed_calls``: the share of its queries a model stage may fail on
     before the run counts as failed (``model_failure`` says which stage, the
-    share and the first error; every row is still written). Bad input raises
+    share and the first error; every row is still written). ``diagonal``
+    None: the dataset's convention (no-corner-cut for a MovingAI .scen or
+    .map, always for the others; ``datasets.dataset_diagonal``), recorded in
+    run.json as the rule used. Bad input raises
     InputError before anything is written.
     """
     import os
@@ -349,7 +358,7 @@ def evaluate(
     from ..guidance.factories import check_stage_options, client_settings
     from ..guidance.planner import DEFAULT_ALPHA
     from .cluster import check_scheduler_address, connect_timeout, import_distributed
-    from .datasets import dataset_fingerprint, load_dataset
+    from .datasets import dataset_diagonal, dataset_fingerprint, load_dataset
     from .executors import check_workers
     from .methods import parse_methods
     from .reports import write_outputs
@@ -385,6 +394,8 @@ def evaluate(
     items = load_dataset(str(dataset), compat=compat)
     if limit is not None:
         items = items[:limit]
+    if diagonal is None:
+        diagonal = dataset_diagonal(items)
     spec = planner_spec(
         method_list,
         llm=llm,

@@ -296,6 +296,7 @@ class QueryTask:
     planner: Optional[PlannerSpec]  # None: the methods use no model stage
     replies: Dict[str, Any] = field(default_factory=dict)
     map_id: str = ""
+    reference_length: Optional[float] = None  # a MovingAI .scen's optimal length
 
     @classmethod
     def of(
@@ -315,6 +316,7 @@ class QueryTask:
             dict(search_options),
             planner,
             map_id=item.map_id,
+            reference_length=item.reference_length,
         )
 
 
@@ -349,7 +351,15 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
             planner, cache = _worker_planner(task.planner)
             cache.bind(task.replies)
         item = Item(
-            task.group, task.name, task.scene, task.start, task.goal, qid=task.qid, index=task.index, map_id=task.map_id
+            task.group,
+            task.name,
+            task.scene,
+            task.start,
+            task.goal,
+            qid=task.qid,
+            index=task.index,
+            map_id=task.map_id,
+            reference_length=task.reference_length,
         )
         rows = run_item(item, task.methods, planner, task.search_options)
         for r in rows:
