@@ -71,6 +71,21 @@ def select_query(
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the core's locate_query, which mmp_plan uses too)."""
+    scene, s, g, _ = select_query_reference(path, map_index, query_index, start, goal, threshold, compat)
+    return scene, s, g
+
+
+def select_query_reference(
+    path: str,
+    map_index: Optional[int],
+    query_index: Optional[int],
+    start: Optional[str],
+    goal: Optional[str],
+    threshold: int = 128,
+    compat: Optional[str] = None,
+):
+    """``select_query`` plus the query's reference length: a .scen's optimal
+    length when the query is the file's (neither --start nor --goal given), else None."""
     from .._core import locate_query
     from ..maps import load_maps
 
@@ -82,7 +97,31 @@ def select_query(
         raise InputError(f"{path} has no query: give --start X,Y and --goal X,Y")
     s = parse_point(start, "--start") if start is not None else scene.queries[query_i].start
     g = parse_point(goal, "--goal") if goal is not None else scene.queries[query_i].goal
-    return scene, s, g
+    reference = scene.queries[query_i].optimal_length if has_query and start is None and goal is None else None
+    return scene, s, g, reference
+
+
+def _reference_check(results, reference: Optional[float], args) -> Tuple[str, str]:
+    """(check, line) for a .scen query's optimal length: "match" or
+    "mismatch" when A* ran with the rule the length assumes, else ""; the
+    line says so ("" when the query has no reference length)."""
+    from ..maps import REFERENCE_TOLERANCE, reference_checked, reference_mismatch
+
+    if reference is None:
+        return "", ""
+    astar = results.get("astar")
+    if not reference_checked(args.diagonal, args.heuristic):
+        why = f"searched with --diagonal {args.diagonal} --heuristic {args.heuristic}; it assumes no-corner-cut"
+        return "", f"reference length: {reference:.8g} (not compared: {why})"
+    if astar is None:
+        return "", f"reference length: {reference:.8g} (not compared: only A* is optimal; add --compare)"
+    s = astar.search
+    if s.found and not reference_mismatch(s.length, reference):
+        return "match", f"reference length: {reference:.8g}, A* {s.length:.8g}: match"
+    found = f"A* {s.length:.8g}" if s.found else "A* found no path"
+    return "mismatch", (
+        f"reference length: MISMATCH: the scenario gives {reference:.8g}, {found} (tolerance {REFERENCE_TOLERANCE:g})"
+    )
 
 
 def _write_image(img, path: str) -> None:
@@ -227,9 +266,11 @@ def cmd_plan(args) -> int:
         raise InputError("give --map PATH (or --demo)")
     path = str(demo_scene_path()) if args.demo else args.map
     compare = args.demo or args.compare
-    scene, start, goal = select_query(
+    scene, start, goal, reference = select_query_reference(
         path, args.map_index, args.query_index, args.start, args.goal, args.threshold, args.compat
     )
+    if args.diagonal is None:  # the map's convention: no-corner-cut for MovingAI, else always
+        args.diagonal = scene.diagonal_convention
     # Bad coordinates are reported before any model stage is built.
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
@@ -242,6 +283,7 @@ def cmd_plan(args) -> int:
     )  # the picture shades closed and open cells
     results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
     primary = results[args.method]
+    check, reference_line = _reference_check(results, reference, args)
 
     out_image = args.out_image
     if out_image is None and args.demo:
@@ -275,9 +317,14 @@ def cmd_plan(args) -> int:
             }
         if out_image:
             doc["image"] = out_image
+        doc["diagonal"] = args.diagonal  # the rule used: by default the map's convention
+        if reference is not None:
+            doc.update(reference_length=reference, reference_check=check)
         print(json.dumps(doc))
     else:
         print(_summary(scene, start, goal, results, args.method))
+        if reference_line:
+            print(reference_line)
         if out_image:
             print(f"picture: {one_line(out_image)}")
     return 0
@@ -404,6 +451,12 @@ def cmd_bench(args) -> int:
     )
     if ev.summary:
         _print_overall(ev.summary)
+    if ev.reference_mismatches:
+        print(
+            f"mmp bench: {len(ev.reference_mismatches)} A* lengths differ from the scenario's optimal length "
+            f"(listed in report.md)",
+            file=sys.stderr,
+        )
     for stage, a in ev.model_calls.get("stages", {}).items():
         kinds = "".join(f", {k} {n}" for k, n in sorted(a["failed_by"].items()))
         print(
@@ -423,7 +476,7 @@ def cmd_bench(args) -> int:
 
 
 def _bench_robustness(args) -> int:
-    from ..bench.datasets import load_dataset
+    from ..bench.datasets import dataset_diagonal, load_dataset
     from ..bench.executors import check_workers
     from ..bench.methods import parse_methods
     from ..bench.reports import _finite, machine_note, robustness_markdown
@@ -442,6 +495,8 @@ def _bench_robustness(args) -> int:
         decay=args.decay,
     )
     items = [it for it in load_dataset(args.dataset, compat=args.compat)[: args.limit] if not it.problem]
+    if args.diagonal is None:
+        args.diagonal = dataset_diagonal(items)
     check_apart(args.out, args.dataset)
     folder = prepare_out_dir(args.out, force=args.force)
     out = folder.path
@@ -509,6 +564,14 @@ COMPAT_HELP = (
 )
 
 
+HEURISTIC_HELP = "h(s): euclidean (default), octile, or manhattan (not admissible with diagonal steps)"
+DIAGONAL_HELP = (
+    "when a diagonal step is allowed: always (the target cell is free), no-corner-cut (both cells "
+    "beside it too), never. Default: the map's convention, no-corner-cut for MovingAI .map/.scen "
+    "(the rule of their optimal lengths), always for the other formats"
+)
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -557,8 +620,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
     p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
     p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
-    p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
-    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument(
+        "--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean", help=HEURISTIC_HELP
+    )
+    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default=None, help=DIAGONAL_HELP)
     p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument("--out-image", help="write a picture (.png)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -619,8 +684,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
     p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
     p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
-    p.add_argument("--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean")
-    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default="always")
+    p.add_argument(
+        "--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean", help=HEURISTIC_HELP
+    )
+    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default=None, help=DIAGONAL_HELP)
     p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
     p.add_argument(
         "--workers",
