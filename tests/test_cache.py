@@ -268,3 +268,20 @@ def test_a_cached_row_nested_too_deeply_is_a_cache_error(tmp_path):
         cache.get("k")
     cache.close()
     assert str(err.value) == f"cache {path} row k... is JSON nested too deeply"
+
+
+def test_in_mode_is_the_same_file_in_another_mode(tmp_path):
+    path = str(tmp_path / "c.sqlite")
+    with ResponseCache(path, mode="rw") as cache:
+        assert cache.in_mode("rw") is cache
+        cache.put("k1", {"a": 1}, model="m")
+        replay = cache.in_mode("replay")
+        try:
+            assert (replay.path, replay.mode) == (path, "replay")
+            assert replay.get("k1").response == {"a": 1}
+            with pytest.raises(CacheMiss):
+                replay.get("k2")
+            replay.put("k2", {"b": 2})  # read-only: ignored
+        finally:
+            replay.close()
+        assert cache.get("k2") is None

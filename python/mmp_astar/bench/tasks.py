@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from ..errors import CacheMiss, InputError, MMPError
-from ..guidance.cache import CachedResponse
+from ..guidance.cache import CachedResponse, ReplyStore
 from .datasets import Item
 from .methods import Method
 from .query import run_item
@@ -102,7 +102,7 @@ def planner_spec(
     )
 
 
-def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Any = None):
+def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Optional[ReplyStore] = None):
     """The Planner the spec describes, with its clients on ``cache_path`` (SQLite)
     or on the ``cache`` object (a task's replies)."""
     from ..guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
@@ -169,7 +169,7 @@ class TaskCache:
     """The cache a worker's clients use: per task (per thread, since a worker
     may run several tasks at once on one planner) the replies the driver handed
     over, and a record of the replies the endpoints gave, which travel back with
-    the result. Same get/put contract as cache.ResponseCache."""
+    the result. A cache.ReplyStore, as cache.ResponseCache is."""
 
     def __init__(self, mode: str = "rw", local: Optional[threading.local] = None):
         self.mode = mode
@@ -226,9 +226,9 @@ class _PrefetchStop(Exception):
 class PrefetchCache:
     """Runs in the driver: records the cached replies a query's model stages ask
     for, and stops at the first one the cache does not hold (no request is
-    ever sent from here)."""
+    ever sent from here). A cache.ReplyStore over the driver's ``cache``."""
 
-    def __init__(self, cache):
+    def __init__(self, cache: ReplyStore):
         self.cache = cache
         self.hits: Dict[str, Any] = {}
 
@@ -254,7 +254,7 @@ class PrefetchCache:
         raise _PrefetchStop()
 
 
-def prefetcher(spec: PlannerSpec, cache) -> Callable[["QueryTask"], Dict[str, Any]]:
+def prefetcher(spec: PlannerSpec, cache: ReplyStore) -> Callable[["QueryTask"], Dict[str, Any]]:
     """A function giving, for a task, the cached replies its model stages will ask for:
     the stages run here against the cache alone, as far as it holds answers."""
     from dataclasses import replace

@@ -33,12 +33,12 @@ import stat
 import threading
 import time
 from dataclasses import dataclass
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping, Optional, Protocol
 from urllib.parse import quote, urlsplit
 
 from ..errors import CacheError, CacheMiss, InputError
 
-__all__ = ["CACHE_MODES", "CachedResponse", "ResponseCache", "endpoint_identity", "request_key"]
+__all__ = ["CACHE_MODES", "CachedResponse", "ReplyStore", "ResponseCache", "endpoint_identity", "request_key"]
 
 CACHE_MODES = ("off", "rw", "replay")
 # 2: the key includes the endpoint (endpoint_identity). Schema 1 keys did not.
@@ -90,6 +90,24 @@ class CachedResponse:
 
     response: Any
     created: float
+
+
+class ReplyStore(Protocol):
+    """What a model client reads replies from and stores them in: this module's
+    :class:`ResponseCache` (an SQLite file), or the bench's per-task stores
+    (``bench.tasks.TaskCache`` on a worker, ``PrefetchCache`` in the driver).
+
+    ``get`` gives None on a miss, or raises CacheMiss where only stored
+    replies may answer (replay); ``put`` may ignore the reply (read-only
+    modes); ``in_mode`` is the same store seen in another cache mode (a
+    ``replay:`` stage reads the store its run was given, read-only).
+    """
+
+    def get(self, key: str) -> Optional[CachedResponse]: ...
+
+    def put(self, key: str, response: Any, *, model: Optional[str] = None) -> None: ...
+
+    def in_mode(self, mode: str) -> "ReplyStore": ...
 
 
 def _is_locked(exc: sqlite3.OperationalError) -> bool:
@@ -328,6 +346,13 @@ class ResponseCache:
                 (key, model, blob, time.time()),
             ),
         )
+
+    def in_mode(self, mode: str) -> "ResponseCache":
+        """This cache in ``mode``: itself when it is in that mode already, else
+        the same file opened again in ``mode``."""
+        if mode == self.mode:
+            return self
+        return ResponseCache(self.path, mode, busy_timeout_s=self._busy_timeout_s, lock_retries=self._lock_retries)
 
     def __len__(self) -> int:
         if self.mode == "off":

@@ -74,7 +74,7 @@ from ..errors import (
     EndpointTimeout,
     InputError,
 )
-from .cache import ResponseCache, request_key
+from .cache import ReplyStore, request_key
 
 __all__ = [
     "PRESETS",
@@ -382,7 +382,7 @@ class ChatClient:
         api_key_env: Optional[str] = None,
         key_required: bool = False,
         settings: ClientSettings = ClientSettings(),
-        cache: Optional[ResponseCache] = None,
+        cache: Optional[ReplyStore] = None,
         session: Optional[requests.Session] = None,
         sleep: Callable[[float], None] = time.sleep,
         limiter: Any = None,
@@ -453,7 +453,7 @@ class ChatClient:
         base_url: Optional[str] = None,
         api_key_env: Optional[str] = None,
         settings: ClientSettings = ClientSettings(),
-        cache: Optional[ResponseCache] = None,
+        cache: Optional[ReplyStore] = None,
         session: Optional[requests.Session] = None,
         limiter: Any = None,
     ) -> "ChatClient":

@@ -8,12 +8,15 @@ to reach it: base URL, the key's variable, the cache, request settings.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 from ..errors import InputError
 from .llm import CoarseLLM, ModelLLM, NoLLM
 from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
 from .vlm import ClearanceVLM, ModelVLM, NoVLM
+
+if TYPE_CHECKING:
+    from .cache import ReplyStore
 
 # ----------------------------------------------------------------- factories
 
@@ -27,9 +30,9 @@ class Endpoint:
     cache_path: Optional[str] = None  # None or "off": no cache
     cache_mode: str = "rw"
     settings: Any = None  # client.ClientSettings
-    # Instead of opening cache_path: a cache object with get/put and
-    # in_mode(mode) (a Dask task's replies, runner.TaskCache).
-    cache: Any = None
+    # Instead of opening cache_path: a store seen in the stage's cache mode
+    # (a Dask task's replies, bench.tasks.TaskCache).
+    cache: Optional[ReplyStore] = None
     limiter: Any = None  # bounds requests in flight (see ChatClient)
 
 
@@ -38,7 +41,7 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm")
     from .client import PRESETS, ChatClient, ClientSettings, parse_model_spec
 
     settings = endpoint.settings or ClientSettings()
-    cache = None
+    cache: Optional[ReplyStore] = None
     mode = "replay" if replay else endpoint.cache_mode
     if endpoint.cache is not None:
         cache = endpoint.cache.in_mode(mode)
