@@ -22,8 +22,9 @@ from mmp_astar.errors import (
     ModelOutputError,
 )
 from mmp_astar.guidance.cache import ResponseCache
-from mmp_astar.guidance.client import PRESETS, ChatClient, ClientSettings, _retry_after_s, parse_model_spec
+from mmp_astar.guidance.client import PRESETS, ChatClient, ClientSettings, parse_model_spec
 from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection
+from mmp_astar.guidance.retry import retry_after_s
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 
@@ -113,12 +114,12 @@ def test_presets(monkeypatch):
 
 def test_retry_after_parsing():
     now = 1_700_000_000.0
-    assert _retry_after_s("3") == 3.0
-    assert _retry_after_s(" 0.5 ") == 0.5
-    assert _retry_after_s(email.utils.formatdate(now + 7, usegmt=True), now=now) == pytest.approx(7, abs=1)
-    assert _retry_after_s(email.utils.formatdate(now - 60, usegmt=True), now=now) == 0.0
-    assert _retry_after_s("soon") is None
-    assert _retry_after_s(None) is None
+    assert retry_after_s("3") == 3.0
+    assert retry_after_s(" 0.5 ") == 0.5
+    assert retry_after_s(email.utils.formatdate(now + 7, usegmt=True), now=now) == pytest.approx(7, abs=1)
+    assert retry_after_s(email.utils.formatdate(now - 60, usegmt=True), now=now) == 0.0
+    assert retry_after_s("soon") is None
+    assert retry_after_s(None) is None
 
 
 # ----------------------------------------------------------------- LLM requests

@@ -1,6 +1,6 @@
 """What an endpoint's error body becomes in our one-line message, exactly.
 
-The excerpt of an error body (``ChatClient._error_detail``) is what a user
+The excerpt of an error body (``transport.Transport._error_detail``) is what a user
 reads when a run's query fails ("HTTP 400: model not found"): the provider's
 ``error.message`` where there is one, the body as JSON otherwise, whitespace
 collapsed, the key scrubbed, cut to 300 characters. Each case is served by a
@@ -17,7 +17,8 @@ import time
 import pytest
 
 from mmp_astar.errors import EndpointError, InputError
-from mmp_astar.guidance.client import ChatClient, ClientSettings, _retry_after_s, image_part, parse_model_spec
+from mmp_astar.guidance.client import ChatClient, ClientSettings, image_part, parse_model_spec
+from mmp_astar.guidance.retry import retry_after_s
 
 from model_server import FakeModelServer, Reply, chat_reply
 
@@ -164,7 +165,7 @@ def test_image_parts_carry_png_only():
 
 def test_retry_after_as_a_date_counts_from_now():
     when = email.utils.formatdate(time.time() + 30, usegmt=True)
-    assert 25 <= _retry_after_s(when) <= 31
+    assert 25 <= retry_after_s(when) <= 31
 
 
 # ------------------------------------------------------------------ reply shapes

@@ -139,9 +139,9 @@ def test_backoff_doubles_with_equal_jitter(monkeypatch, caplog, draw, waits):
     drawn uniformly from [cap / 2, cap]; here the draw is pinned to either end."""
     import logging
 
-    from mmp_astar.guidance import client as client_module
+    from mmp_astar.guidance import retry as retry_module
 
-    monkeypatch.setattr(client_module.random, "uniform", lambda a, b: b if draw == "top" else a)
+    monkeypatch.setattr(retry_module.random, "uniform", lambda a, b: b if draw == "top" else a)
     monkeypatch.setenv("MMP_TEST_KEY", KEY)
     slept = []
     with FakeModelServer([Reply(503, {"error": "busy"})] * 3 + [chat_reply("ok")]) as server:
@@ -204,6 +204,6 @@ def test_a_large_reply_read_in_many_pieces_is_whole(monkeypatch):
     ],
 )
 def test_urls_in_messages_lose_user_query_and_fragment(url, shown):
-    from mmp_astar.guidance.client import _safe_url
+    from mmp_astar.guidance.secrets import safe_url
 
-    assert _safe_url(url) == shown
+    assert safe_url(url) == shown

@@ -1,4 +1,4 @@
-"""How one HTTP try fails, message by message (ChatClient._post_once).
+"""How one HTTP try fails, message by message (transport.Transport.post).
 
 Each failure a run reports in its rows is produced for real on loopback: a
 closed port, a server that answers too late, 200 bodies that are not JSON

@@ -154,12 +154,13 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
 
 def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
     """The endpoint a stage talks to (its URL, no secret in it): one limit per endpoint."""
-    from ..guidance.client import PRESETS, _safe_url, parse_model_spec
+    from ..guidance.client import PRESETS, parse_model_spec
+    from ..guidance.secrets import safe_url
 
     provider = parse_model_spec(spec_text).provider
     preset = PRESETS.get(provider)
     url = base_url or (preset.base_url if preset else provider)
-    return "mmp-endpoint:" + _safe_url(url.rstrip("/"))
+    return "mmp-endpoint:" + safe_url(url.rstrip("/"))
 
 
 # ------------------------------------------------------------------ caches a task carries

@@ -10,17 +10,25 @@ timeouts for every call. It sends ``POST {base_url}/chat/completions``:
   ``response_format`` and falling back to no ``response_format`` when the
   endpoint rejects it with 400 (:meth:`ChatClient.vlm_select`).
 
-Failures raise the package's exception tree: :class:`EndpointTimeout`,
-:class:`AuthError`, :class:`EndpointError` (with ``status`` and
-``retryable``). Connection errors, timeouts, 429 and 5xx are retried with
-exponential backoff and jitter, honouring ``Retry-After``, within a bounded
-total time. A semaphore shared by all threads using one client limits the
-requests in flight. Each call records its latency and token usage.
+The client builds the request, looks it up in and stores it into its
+:class:`~.cache.ReplyStore`, takes the text out of the reply and keeps the
+stats; the rest it composes from smaller units:
 
-The API key is read from the environment when the client is built, is sent
-only in the ``Authorization`` header of requests to the configured host
-(redirects are not followed), and never appears in logs, exception messages,
-reprs, cache rows or results.
+* :mod:`.transport`: one HTTP try, its deadline and the read cap. Failures
+  raise the package's exception tree: :class:`EndpointTimeout`,
+  :class:`AuthError`, :class:`EndpointError` (with ``status`` and
+  ``retryable``). A semaphore shared by all threads using one client limits
+  the requests in flight.
+* :mod:`.retry`: connection errors, timeouts, 429 and 5xx are retried with
+  exponential backoff and jitter, honouring ``Retry-After``, within a
+  bounded total time.
+* :mod:`.secrets`: the API key is read from the environment when the client
+  is built, is sent only in the ``Authorization`` header of requests to the
+  configured host (redirects are not followed), and never appears in logs,
+  exception messages, reprs, cache rows or results.
+
+Each call records its latency and token usage. Retries are logged under
+this module's logger, as all the client's records are.
 
 Provider presets (``PROVIDER:MODEL``, e.g. ``openai:gpt-4o-mini`` or
 ``ollama:qwen2.5:7b``; only the first colon separates):
@@ -50,31 +58,20 @@ URL (``--llm-base-url http://host:port/v1``) and, if it needs a key,
 from __future__ import annotations
 
 import base64
-import email.utils
-import ipaddress
-import json
 import logging
-import os
-import random
-import re
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Mapping, Optional, Sequence
 from urllib.parse import urlsplit
 
 import requests
-import urllib3
 
-from ..errors import (
-    AuthError,
-    CacheError,
-    EndpointBusy,
-    EndpointError,
-    EndpointTimeout,
-    InputError,
-)
+from ..errors import CacheError, EndpointError, InputError
 from .cache import ReplyStore, request_key
+from .retry import RetryPolicy
+from .secrets import Scrubber, read_key, safe_url
+from .transport import Transport
 
 __all__ = [
     "PRESETS",
@@ -247,89 +244,6 @@ class ChatResult:
     response: Any = field(default=None, repr=False)
 
 
-# A key fragment this long or longer is scrubbed wherever it appears: a body
-# cut short (by the server or by us) may hold only the key's start.
-_MIN_KEY_FRAGMENT = 8
-
-
-def _key_pattern(key: str) -> "re.Pattern[str]":
-    """Every prefix of ``key`` of at least _MIN_KEY_FRAGMENT characters (the whole
-    key when it is shorter), with any whitespace between its characters (a
-    server may wrap or split an echoed key)."""
-    chars = [re.escape(c) for c in key]
-    head = min(len(chars), _MIN_KEY_FRAGMENT)
-    pattern = r"\s*".join(chars[:head])
-    tail = ""
-    for c in reversed(chars[head:]):  # nested optional groups: longest prefix wins
-        tail = f"(?:\\s*{c}{tail})?"
-    return re.compile(pattern + tail)
-
-
-class _Secret:
-    """Holds the API key (and the pattern that scrubs it) so that printing the
-    holder never shows it."""
-
-    __slots__ = ("_value", "_pattern")
-
-    def __init__(self, value: str) -> None:
-        self._value = value
-        self._pattern = _key_pattern(value)
-
-    def reveal(self) -> str:
-        return self._value
-
-    def scrub(self, text: str) -> str:
-        return self._pattern.sub("<redacted>", text)
-
-    def __repr__(self) -> str:
-        return "<secret>"
-
-    __str__ = __repr__
-
-
-def _is_loopback(host: Optional[str]) -> bool:
-    if not host:
-        return False
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
-
-
-def _safe_url(url: str) -> str:
-    """The URL without user info, query or fragment, for messages (a key may hide there)."""
-    parts = urlsplit(url)
-    host = parts.hostname or ""
-    if ":" in host:  # an IPv6 address keeps its brackets
-        host = f"[{host}]"
-    try:
-        port = f":{parts.port}" if parts.port else ""
-    except ValueError:  # not a port number: shown as given
-        port = ":" + parts.netloc.rpartition(":")[2]
-    return f"{parts.scheme}://{host}{port}{parts.path}"
-
-
-def _retry_after_s(value: Optional[str], now: Optional[float] = None) -> Optional[float]:
-    """Seconds to wait from a Retry-After header: delta-seconds or an HTTP date."""
-    if not value:
-        return None
-    value = value.strip()
-    try:
-        return max(0.0, float(value))
-    except ValueError:
-        pass
-    try:
-        when = email.utils.parsedate_to_datetime(value)
-    except (TypeError, ValueError, IndexError):
-        return None
-    if when is None:
-        return None
-    now = time.time() if now is None else now
-    return max(0.0, when.timestamp() - now)
-
-
 def image_part(png: bytes) -> dict:
     """A chat ``image_url`` content part carrying ``png`` as a base64 data URL."""
     if not isinstance(png, (bytes, bytearray)) or not bytes(png).startswith(_PNG_SIGNATURE):
@@ -391,7 +305,7 @@ class ChatClient:
             raise InputError(f"a model name is needed for provider {provider!r} (use {provider}:MODEL)")
         parts = urlsplit(base_url or "")
         if parts.scheme not in ("http", "https") or not parts.hostname:
-            raise InputError(f"base URL must be http(s)://host[:port]/path, got {_safe_url(base_url or '')!r}")
+            raise InputError(f"base URL must be http(s)://host[:port]/path, got {safe_url(base_url or '')!r}")
         if parts.username or parts.password:
             raise InputError("base URL must not contain a user name or password; use api_key_env")
         try:
@@ -399,10 +313,10 @@ class ChatClient:
         except ValueError:
             port = -1
         if port is not None and not 1 <= port <= 65535:
-            raise InputError(f"base URL {_safe_url(base_url)!r}: the port is not a number in 1..65535") from None
+            raise InputError(f"base URL {safe_url(base_url)!r}: the port is not a number in 1..65535") from None
         if parts.query or parts.fragment:
             # "/chat/completions" would be appended to the query, not the path.
-            raise InputError(f"base URL {_safe_url(base_url)!r} must not have a query (?...) or fragment (#...)")
+            raise InputError(f"base URL {safe_url(base_url)!r} must not have a query (?...) or fragment (#...)")
         self.base_url = base_url.rstrip("/")
         self.url = self.base_url + "/chat/completions"
         self.model = model
@@ -412,30 +326,31 @@ class ChatClient:
         self.cache = cache
         self._sleep = sleep
 
-        key = os.environ.get(api_key_env, "").strip() if api_key_env else ""
-        if key and not all(" " < c <= "~" for c in key):
-            # The key travels in an HTTP header: printable ASCII only (requests
-            # would fail mid-call with UnicodeEncodeError). The key is not quoted.
-            raise InputError(f"the API key in {api_key_env} has characters other than printable ASCII")
-        if key_required and not key:
-            raise AuthError(
-                f"provider {provider!r} needs an API key: set the environment variable {api_key_env or '(none given)'}"
-            )
-        self._key: Optional[_Secret] = _Secret(key) if key else None
-
-        self._session = session or requests.Session()
-        if _is_loopback(parts.hostname):
-            # Local servers never need a proxy, and an HTTP(S)_PROXY from the
-            # environment would otherwise capture loopback traffic.
-            self._session.trust_env = False
-        # What bounds the requests in flight: this client's own semaphore, or a
-        # limiter shared wider (a context manager; a cluster-wide
-        # distributed.Semaphore per endpoint on Dask, docs/design.md section 13).
-        self._semaphore = limiter if limiter is not None else threading.BoundedSemaphore(settings.max_concurrency)
+        self._key = read_key(api_key_env, provider=provider, required=key_required)
+        self._scrubber = Scrubber(self._key)
+        self._transport = Transport(
+            self.url,
+            secret=self._key,
+            api_key_env=api_key_env,
+            connect_timeout_s=settings.connect_timeout_s,
+            read_timeout_s=settings.read_timeout_s,
+            total_timeout_s=settings.total_timeout_s,
+            call_budget_s=settings.max_retry_time_s,
+            max_response_bytes=settings.max_response_bytes,
+            max_concurrency=settings.max_concurrency,
+            session=session,
+            limiter=limiter,
+        )
+        self._retry = RetryPolicy(
+            max_retries=settings.max_retries,
+            backoff_base_s=settings.backoff_base_s,
+            backoff_max_s=settings.backoff_max_s,
+            max_retry_time_s=settings.max_retry_time_s,
+        )
         self._stats_lock = threading.Lock()
         self._stats = {
             "calls": 0,
-            "requests": 0,
+            "requests": 0,  # the transport counts them; filled in by stats
             "retries": 0,
             "cache_hits": 0,
             "prompt_tokens": 0,
@@ -488,17 +403,19 @@ class ChatClient:
     def __repr__(self) -> str:
         return (
             f"ChatClient(provider={self.provider!r}, model={self.model!r}, "
-            f"url={_safe_url(self.url)!r}, api_key_env={self.api_key_env!r})"
+            f"url={safe_url(self.url)!r}, api_key_env={self.api_key_env!r})"
         )
 
     @property
     def stats(self) -> dict:
         """Totals over this client's calls: calls, requests, retries, cache hits, tokens, latency."""
         with self._stats_lock:
-            return dict(self._stats)
+            st = dict(self._stats)
+        st["requests"] = self._transport.requests_sent
+        return st
 
     def close(self) -> None:
-        self._session.close()
+        self._transport.close()
 
     def __enter__(self) -> "ChatClient":
         return self
@@ -530,7 +447,7 @@ class ChatClient:
                     raise
                 log.info(
                     "endpoint %s rejected response_format (HTTP %s); retrying without it",
-                    _safe_url(self.url),
+                    safe_url(self.url),
                     exc.status,
                 )
                 self._schema_refused = True
@@ -557,7 +474,7 @@ class ChatClient:
             key = request_key(self.model, messages, params, base_url=self.base_url)
             hit = self.cache.get(key)  # replay mode raises CacheMiss here, before any network
             if hit is not None:
-                response = self._clean(hit.response)  # a row stored before scrubbing existed
+                response = self._scrubber.reply(hit.response)  # a row stored before scrubbing existed
                 text, finish = self._extract(response, cached_key=key)
                 with self._stats_lock:
                     self._stats["calls"] += 1
@@ -600,7 +517,7 @@ class ChatClient:
             st["latency_s"] += latency
         log.debug(
             "chat %s model=%s attempts=%d latency=%.3fs tokens=%s/%s",
-            _safe_url(self.url),
+            safe_url(self.url),
             self.model,
             attempts,
             latency,
@@ -613,245 +530,29 @@ class ChatClient:
 
     # -- internals -------------------------------------------------------
 
-    def _scrub(self, text: str) -> str:
-        if self._key is not None and self._key.reveal():
-            text = self._key.scrub(text)
-        return text
-
-    def _clean(self, response: Any) -> Any:
-        """The decoded response with every string made safe to show and store:
-        the key (and fragments of it) scrubbed, lone surrogates (a JSON
-        ``"\\ud800"``, which UTF-8 cannot encode) replaced. Iterative: the
-        depth is whatever the server sent."""
-
-        def fix(text: str) -> str:
-            try:
-                text.encode()
-            except UnicodeEncodeError:
-                text = text.encode(errors="surrogatepass").decode(errors="replace")
-            return self._scrub(text)
-
-        if isinstance(response, str):
-            return fix(response)
-        if not isinstance(response, (dict, list)):
-            return response
-        root: Any = {} if isinstance(response, dict) else []
-        todo = [(response, root)]
-        while todo:
-            src, dst = todo.pop()
-            items: Iterable[Tuple[Any, Any]] = src.items() if isinstance(src, dict) else enumerate(src)
-            for k, v in items:
-                if isinstance(v, (dict, list)):
-                    new: Any = {} if isinstance(v, dict) else []
-                    todo.append((v, new))
-                elif isinstance(v, str):
-                    new = fix(v)
-                else:
-                    new = v
-                if isinstance(dst, dict):
-                    dst[fix(k)] = new  # JSON object keys are strings
-                else:
-                    dst.append(new)
-        return root
-
-    def _headers(self) -> dict:
-        headers = {"Accept": "application/json"}  # requests sets Content-Type for json= bodies
-        if self._key is not None:
-            headers["Authorization"] = "Bearer " + self._key.reveal()
-        return headers
-
     def _post_with_retries(self, body: dict) -> tuple[Any, int]:
-        s = self.settings
-        deadline = time.monotonic() + s.max_retry_time_s
-        attempt = 0
-        while True:
-            attempt += 1
-            try:
-                return self._post_once(body, deadline), attempt
-            except EndpointError as exc:
-                if not exc.retryable or attempt > s.max_retries:
-                    raise
-                if time.monotonic() >= deadline:
-                    raise EndpointTimeout(
-                        f"{exc} (giving up: the {s.max_retry_time_s:g} s budget of the whole call is spent)",
-                        status=exc.status,
-                    ) from None
-                wait = getattr(exc, "retry_after_s", None)
-                if wait is None:
-                    cap = min(s.backoff_max_s, s.backoff_base_s * (2 ** (attempt - 1)))
-                    wait = cap / 2 + random.uniform(0, cap / 2)  # "equal jitter"
-                if time.monotonic() + wait > deadline:
-                    raise EndpointError(
-                        f"{exc} (giving up: waiting {wait:.1f} s more would pass the "
-                        f"{s.max_retry_time_s:g} s retry budget)",
-                        status=exc.status,
-                        retryable=True,
-                    ) from None
-                log.warning(
-                    "request to %s failed (%s); retry %d/%d in %.2f s",
-                    _safe_url(self.url),
-                    exc,
-                    attempt,
-                    s.max_retries,
-                    wait,
-                )
-                with self._stats_lock:
-                    self._stats["retries"] += 1
-                self._sleep(wait)
-
-    def _post_once(self, body: dict, call_deadline: Optional[float] = None) -> Any:
-        s = self.settings
-        where = _safe_url(self.url)
-        with self._semaphore:
-            with self._stats_lock:
-                self._stats["requests"] += 1
-            # One try ends by its own deadline and by the whole call's (tries and waits).
-            deadline = time.monotonic() + s.total_timeout_s
-            if call_deadline is not None:
-                deadline = min(deadline, call_deadline)
-            left = max(0.001, deadline - time.monotonic())
-            try:
-                resp = self._post_by(
-                    deadline,
-                    where,
-                    json=body,
-                    headers=self._headers(),
-                    timeout=(min(s.connect_timeout_s, left), min(s.read_timeout_s, left)),
-                    allow_redirects=False,  # never carry the key to another address
-                    stream=True,
-                )
-            except requests.exceptions.ConnectTimeout:
-                raise EndpointTimeout(
-                    f"connect timeout ({s.connect_timeout_s:g} s) to {where}", retryable=True
-                ) from None
-            except requests.exceptions.ReadTimeout:
-                raise EndpointTimeout(f"read timeout ({s.read_timeout_s:g} s) from {where}", retryable=True) from None
-            except requests.exceptions.ConnectionError as exc:
-                raise EndpointError(f"cannot connect to {where}: {type(exc).__name__}", retryable=True) from None
-            except requests.exceptions.RequestException as exc:
-                raise EndpointError(f"request to {where} failed: {type(exc).__name__}") from None
-            try:
-                raw = self._read_capped(resp, where, deadline)
-            finally:
-                resp.close()
-
-        status = resp.status_code
-        if status == 200:
-            try:
-                return self._clean(json.loads(raw.decode()))
-            except (UnicodeDecodeError, ValueError):
-                raise EndpointError(f"{where} answered 200 with a body that is not JSON", status=status) from None
-            except RecursionError:  # e.g. "[[[[..." 100 000 deep
-                raise EndpointError(f"{where} answered 200 with JSON nested too deeply", status=status) from None
-        detail = self._error_detail(raw)
-        if 300 <= status < 400:
-            target = urlsplit(resp.headers.get("Location", "")).hostname or "?"
-            raise EndpointError(
-                f"{where} answered HTTP {status} redirecting to host {target}; redirects are not "
-                "followed (the key would travel with them): set the base URL to the final address",
-                status=status,
-            )
-        if status in (401, 403):
-            raise AuthError(
-                f"{where} refused the credentials (HTTP {status}); check the key in "
-                f"{self.api_key_env or '(no key variable set)'}{detail}",
-                status=status,
-            )
-        if status == 429 or status >= 500:
-            raise EndpointBusy(
-                f"{where} answered HTTP {status}{detail}",
-                status=status,
-                retry_after_s=_retry_after_s(resp.headers.get("Retry-After")),
-            )
-        raise EndpointError(f"{where} answered HTTP {status}{detail}", status=status)
-
-    def _post_by(self, deadline: float, where: str, **kwargs) -> requests.Response:
-        """``session.post`` until the response headers arrive, by ``deadline``.
-
-        requests reads the status line and headers itself, one socket read at
-        a time, so a server trickling header bytes never trips the read
-        timeout. The request runs in a daemon thread; past the deadline it is
-        abandoned (its socket closes when the server gives up or the process
-        ends) and the call fails like any other timeout.
-        """
-        box: dict = {}
-        done = threading.Event()
-
-        def send() -> None:
-            try:
-                box["response"] = self._session.post(self.url, **kwargs)
-            except BaseException as exc:  # handed to the caller below
-                box["error"] = exc
-            finally:
-                done.set()
-
-        threading.Thread(target=send, name="mmp-http", daemon=True).start()
-        if not done.wait(max(0.0, deadline - time.monotonic())):
-            raise EndpointTimeout(
-                f"no response headers from {where} by the total deadline "
-                f"({self.settings.total_timeout_s:g} s a try, "
-                f"{self.settings.max_retry_time_s:g} s the whole call)",
-                retryable=True,
-            )
-        if "error" in box:
-            raise box["error"]
-        return box["response"]
-
-    def _read_capped(self, resp: requests.Response, where: str, deadline: float) -> bytes:
-        """The body, at most ``max_response_bytes`` (decoded), read by ``deadline``."""
-        cap = self.settings.max_response_bytes
-        total = self.settings.total_timeout_s
-        chunks = []
-        size = 0
-        # urllib3 >= 2: read1 returns after one socket read, so the deadline
-        # is checked however slowly the bytes come. (Older urllib3: chunks of
-        # iter_content, which a trickle can stretch; the deadline is then
-        # checked per chunk only.)
-        read1 = getattr(resp.raw, "read1", None)
-        pieces = (
-            iter(lambda: read1(65536, decode_content=True), b"")
-            if read1 is not None
-            else resp.iter_content(chunk_size=65536)
+        return self._retry.run(
+            lambda deadline: self._transport.post(body, deadline), sleep=self._sleep, on_retry=self._on_retry
         )
-        try:
-            for chunk in pieces:
-                size += len(chunk)
-                if size > cap:
-                    raise EndpointError(f"response from {where} is larger than {cap} bytes")
-                chunks.append(chunk)
-                if time.monotonic() > deadline:
-                    raise EndpointTimeout(
-                        f"response from {where} took longer than the {total:g} s total deadline", retryable=True
-                    )
-        except (requests.exceptions.RequestException, urllib3.exceptions.HTTPError, OSError) as exc:
-            # A read timeout while streaming the body surfaces as ConnectionError
-            # (requests) or ReadTimeoutError / ProtocolError (urllib3).
-            raise EndpointTimeout(
-                f"reading the response from {where} failed: {type(exc).__name__}", retryable=True
-            ) from None
-        return b"".join(chunks)
 
-    def _error_detail(self, raw: bytes) -> str:
-        """A short excerpt of an error body, with the key scrubbed in case the server echoes it."""
-        try:
-            body = json.loads(raw.decode())
-            msg = body.get("error", body) if isinstance(body, dict) else body
-            if isinstance(msg, dict):
-                msg = msg.get("message", msg)
-            text = msg if isinstance(msg, str) else json.dumps(msg, ensure_ascii=False)[:4096]
-        except (UnicodeDecodeError, ValueError, RecursionError):
-            text = raw[:4096].decode(errors="replace")
-        # Scrub first, then cut: a cut could leave a key fragment the scrubber misses.
-        text = self._scrub(" ".join(self._scrub(text).split()))
-        text = text.encode(errors="replace").decode()[:300]
-        return f": {text}" if text else ""
+    def _on_retry(self, exc: EndpointError, attempt: int, wait: float) -> None:
+        log.warning(
+            "request to %s failed (%s); retry %d/%d in %.2f s",
+            safe_url(self.url),
+            exc,
+            attempt,
+            self.settings.max_retries,
+            wait,
+        )
+        with self._stats_lock:
+            self._stats["retries"] += 1
 
     def _extract(self, response: Any, cached_key: Optional[str] = None) -> tuple[str, Optional[str]]:
         """Text and finish reason of a reply. ``cached_key``: the reply came from
         the cache under this key, so a bad shape is the cache entry's fault, and
         the message says which entry, not the server."""
         if cached_key is None:
-            source, damaged = f"response from {_safe_url(self.url)}", ""
+            source, damaged = f"response from {safe_url(self.url)}", ""
         else:
             where = getattr(self.cache, "path", None) or "the response cache"
             source = f"cached reply {cached_key[:16]}... in {where}"
