@@ -210,7 +210,7 @@ class ResponseCache:
     def _open_replay(self, name: str) -> sqlite3.Connection:
         """A read-only connection. The path is percent-quoted into the URI: a
         raw ``?``, ``#`` or ``%`` would end or change the file name (``c#o.sqlite``
-        opened ``c``)."""
+        would open ``c``)."""
         path = os.path.abspath(name)
         base = "file:" + quote(path)
         conn = self._open(base + "?mode=ro", uri=True)

@@ -149,7 +149,7 @@ def parse_model_spec(spec: str) -> ModelSpec:
 
 # Requests in flight per endpoint (--max-concurrency): no provider serves more
 # from one key, and on Dask the bound is a distributed.Semaphore, whose lease
-# count must fit its C integers (a 20-digit value was an OverflowError a query).
+# count must fit its C integers (a 20-digit value would raise OverflowError on every query).
 MAX_CONCURRENCY = 1024
 
 
@@ -474,7 +474,7 @@ class ChatClient:
             key = request_key(self.model, messages, params, base_url=self.base_url)
             hit = self.cache.get(key)  # replay mode raises CacheMiss here, before any network
             if hit is not None:
-                response = self._scrubber.reply(hit.response)  # a row stored before scrubbing existed
+                response = self._scrubber.reply(hit.response)  # the store may hold a row no scrubber saw
                 text, finish = self._extract(response, cached_key=key)
                 with self._stats_lock:
                     self._stats["calls"] += 1
@@ -563,8 +563,8 @@ class ChatClient:
         except (KeyError, IndexError, TypeError, AttributeError):
             raise EndpointError(f"{source} has no choices[0].message{damaged}") from None
         if isinstance(content, list):  # some servers return content parts
-            # Parts whose text is not a string (wrong-shape JSON) are skipped,
-            # not joined (that raised TypeError).
+            # Parts whose text is not a string (wrong-shape JSON) are skipped:
+            # joining them would raise TypeError.
             content = "".join(p["text"] for p in content if isinstance(p, dict) and isinstance(p.get("text"), str))
         if content is None:
             content = ""
