@@ -1,5 +1,6 @@
 """The two model stages and what they need (map -> text and pictures -> models
--> waypoints): stage types (``stages``), prompts, the HTTP client and its
+-> waypoints): stage types (``stages``), prompts, the HTTP client
+(``client``, composed of ``transport``, ``retry`` and ``secrets``) and its
 response cache, reply parsing, the offline stand-ins (``offline``), the
 oracles, the stage factories and the ``Planner`` that runs the stages and the
 search. Nothing here imports ``mmp_astar.bench`` or ``mmp_astar.cli``.
