@@ -169,201 +169,279 @@ class _Points:
         return int(self.xy[i, 0]), int(self.xy[i, 1])
 
 
+# Forward moves of a move rule: ((a rows, a cols), (b rows, b cols), dx, dy) per
+# move, slices pairing every cell a with the cell b one move (dx, dy) away.
+_Move = Tuple[Tuple[slice, slice], Tuple[slice, slice], int, int]
+
+
+def _forward_moves(shape: Tuple[int, int], diagonal: str) -> List[_Move]:
+    """The forward half of the moves of ``diagonal`` (east, south, and with
+    diagonals south-east and south-west) as slice pairs over a map of ``shape``
+    (h, w): each undirected move of the grid is one (a, b) pair of one entry."""
+    h, w = shape
+    moves = [(1, 0), (0, 1)]
+    if diagonal != "never":
+        moves += [(1, 1), (-1, 1)]
+    pairs = []
+    for dx, dy in moves:
+        ya = slice(0, h - dy)
+        yb = slice(dy, h)
+        if dx >= 0:
+            xa, xb = slice(0, w - dx), slice(dx, w)
+        else:
+            xa, xb = slice(-dx, w), slice(0, w + dx)
+        pairs.append(((ya, xa), (yb, xb), dx, dy))
+    return pairs
+
+
+def _legal(free: np.ndarray, move: _Move, diagonal: str, r0: int, r1: int) -> np.ndarray:
+    """Which a cells of rows r0..r1-1 have the legal move ``move`` (both cells
+    free and, under no-corner-cut, both orthogonal cells of a diagonal too)."""
+    (_, xa), (_, xb), dx, dy = move
+    ok = free[r0:r1, xa] & free[r0 + dy : r1 + dy, xb]
+    if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
+        # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
+        ok &= free[r0:r1, xb] & free[r0 + dy : r1 + dy, xa]
+    return ok
+
+
+def _strip_rows(width: int, block: int) -> int:
+    """Rows per strip of the build's per-cell work: whole block rows, ~64k cells.
+    A component never leaves its block, so a strip holds whole nodes, and every
+    crossing of one edge has its upper cell in one strip."""
+    return block * max(1, (1 << 16) // max(1, width * block))
+
+
+def label_components(occ: np.ndarray, block: int, diagonal: str) -> Tuple[np.ndarray, int, int]:
+    """The abstract nodes: the free cells of each ``block`` x ``block`` block
+    split into the components of the moves of ``diagonal`` that stay inside
+    the block. Returns (label, n, rounds): label[y, x] = the node id of cell
+    (x, y) (-1 on blocked cells), ids 0..n-1 numbered in the order of each
+    component's first cell (row-major, strip by strip); rounds = the most
+    rounds of min-label propagation a strip took."""
+    h, w = occ.shape
+    free = ~occ
+    bw = (w + block - 1) // block
+    row_block = (np.arange(h, dtype=np.int32) // block) * bw
+    col_block = np.arange(w, dtype=np.int32) // block
+    pairs = _forward_moves((h, w), diagonal)
+    big = np.iinfo(np.int32).max
+
+    # Min-label propagation over legal moves that stay inside one block;
+    # converges within block*block rounds. A strip of whole block rows holds
+    # whole components, so each strip is labelled on its own (strip-sized temporaries).
+    def label_strip(y0: int, y1: int, first_id: int) -> Tuple[np.ndarray, int, int]:
+        """(ids of rows y0..y1-1, -1 on blocked cells; components found; rounds)."""
+        hs = y1 - y0
+        lab = np.arange(y0 * w, y1 * w, dtype=np.int32).reshape(hs, w)
+        blocked = occ[y0:y1]
+        lab[blocked] = big
+        inner = []
+        for move in pairs:
+            (_, xa), (_, xb), dx, dy = move
+            if hs - dy <= 0:
+                continue
+            ok = _legal(free, move, diagonal, y0, y1 - dy)
+            ok &= (row_block[y0 : y1 - dy] == row_block[y0 + dy : y1])[:, None]
+            ok &= (col_block[xa] == col_block[xb])[None, :]
+            inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
+        rounds = 0
+        while True:
+            rounds += 1
+            changed = False
+            for ok, a, b in inner:
+                la, lb = lab[a], lab[b]
+                m = np.minimum(la, lb)
+                upd_a = ok & (m < la)
+                upd_b = ok & (m < lb)
+                if upd_a.any() or upd_b.any():
+                    changed = True
+                    la[upd_a] = m[upd_a]
+                    lb[upd_b] = m[upd_b]
+            if not changed:
+                break
+        # A component's label is its smallest cell index (its root); number
+        # the roots in index order (what np.unique's inverse gave, without its sort).
+        is_root = lab.ravel() == np.arange(y0 * w, y1 * w, dtype=np.int32)
+        rank = np.cumsum(is_root, dtype=np.int32)
+        rank += first_id - 1
+        lab[blocked] = y0 * w
+        lab -= y0 * w
+        ids = rank[lab]
+        ids[blocked] = -1
+        return ids, int(np.count_nonzero(is_root)), rounds
+
+    strip = _strip_rows(w, block)
+    label = np.empty((h, w), dtype=np.int32)
+    n = rounds = 0
+    for y0 in range(0, h, strip):
+        y1 = min(h, y0 + strip)
+        label[y0:y1], found, r = label_strip(y0, y1, n)
+        n += found
+        rounds = max(rounds, r)
+    return label, n, rounds
+
+
+def abstract_edges(
+    occ: np.ndarray, label: np.ndarray, n: int, block: int, diagonal: str, gap_map: np.ndarray
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The abstract edges and their portals: (lo, hi, portal), one row per edge
+    with lo < hi, joined exactly when a free cell of one node has a legal move
+    to a free cell of the other; portal[i] = (x_lo, y_lo, x_hi, y_hi), the
+    crossing (cell in lo, cell in hi) with the most room (``gap_map``, the
+    smaller of its two cells'), then the one nearest the middle of the
+    crossings, then by y_hi, x_hi, y_lo, x_lo. Edges come strip by strip, in
+    (lo, hi) order within a strip."""
+    h, w = occ.shape
+    free = ~occ
+    pairs = _forward_moves((h, w), diagonal)
+
+    def edges_of_strip(y0: int, y1: int):
+        """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
+        cols: List[List[np.ndarray]] = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
+        for move in pairs:
+            a, b, dx, dy = move
+            r1 = min(y1, h - dy)
+            if r1 <= y0:
+                continue
+            xa = a[1]
+            okc = _legal(free, move, diagonal, y0, r1)
+            la = label[y0:r1, xa]
+            lb = label[y0 + dy : r1 + dy, b[1]]
+            m = okc & (la != lb)
+            if not m.any():
+                continue
+            ry, rx = np.nonzero(m)
+            la, lb = la[m], lb[m]
+            ya_ = (ry + y0).astype(np.int32)
+            xa_ = (rx + xa.start).astype(np.int32)
+            yb_, xb_ = ya_ + dy, xa_ + dx
+            swap = la > lb
+            cols[0].append(np.where(swap, lb, la))
+            cols[1].append(np.where(swap, la, lb))
+            cols[2].append(np.where(swap, xb_, xa_))
+            cols[3].append(np.where(swap, yb_, ya_))
+            cols[4].append(np.where(swap, xa_, xb_))
+            cols[5].append(np.where(swap, ya_, yb_))
+            cols[6].append(np.minimum(gap_map[ya_, xa_], gap_map[yb_, xb_]))
+        if not cols[0]:
+            return None
+        lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
+        eid_keys, eid = np.unique(lo.astype(np.int64) * n + hi, return_inverse=True)
+        cnt_e = np.bincount(eid).astype(float)
+        mx = (x_lo + x_hi) / 2.0
+        my = (y_lo + y_hi) / 2.0
+        cmx = np.bincount(eid, weights=mx) / cnt_e
+        cmy = np.bincount(eid, weights=my) / cnt_e
+        off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
+        order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg.astype(np.int32), eid))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = eid[order][1:] != eid[order][:-1]
+        k = order[first]
+        return lo[k], hi[k], np.stack([x_lo[k], y_lo[k], x_hi[k], y_hi[k]], axis=1)
+
+    strip = _strip_rows(w, block)
+    edge_lo, edge_hi, portals = [], [], []
+    for y0 in range(0, h, strip):
+        found = edges_of_strip(y0, min(h, y0 + strip))
+        if found is not None:
+            edge_lo.append(found[0])
+            edge_hi.append(found[1])
+            portals.append(found[2])
+    if not edge_lo:
+        empty = np.zeros(0, dtype=np.int32)
+        return empty, empty, np.zeros((0, 4), dtype=np.int32)
+    return np.concatenate(edge_lo), np.concatenate(edge_hi), np.concatenate(portals)
+
+
+def representatives(
+    occ: np.ndarray, label: np.ndarray, n: int, block: int, gap_map: np.ndarray, rep_clearance: int
+) -> np.ndarray:
+    """rep[i] = the (x, y) int32 cell standing for node i: the most open cell of
+    the component (``gap_map`` capped at ``rep_clearance``), then the nearest
+    to the component's centroid, then smaller y, then smaller x."""
+    h, w = occ.shape
+    free = ~occ
+    rep_xy = np.zeros((n, 2), dtype=np.int32)
+
+    def reps_of_strip(y0: int, y1: int) -> None:
+        fy, fx = np.nonzero(free[y0:y1])
+        if fy.size == 0:
+            return
+        fy += y0
+        fl = label[fy, fx]
+        base = int(fl.min())
+        fl -= base
+        cnt = np.bincount(fl).astype(float)
+        cx = np.bincount(fl, weights=fx) / np.maximum(cnt, 1)
+        cy = np.bincount(fl, weights=fy) / np.maximum(cnt, 1)
+        gap = np.minimum(gap_map[fy, fx], rep_clearance).astype(np.int32)
+        d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
+        order = np.lexsort((fx, fy, d2, -gap, fl))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = fl[order][1:] != fl[order][:-1]
+        pick = order[first]
+        rep_xy[fl[pick] + base, 0] = fx[pick]
+        rep_xy[fl[pick] + base, 1] = fy[pick]
+
+    strip = _strip_rows(w, block)
+    for y0 in range(0, h, strip):
+        reps_of_strip(y0, min(h, y0 + strip))
+    return rep_xy
+
+
+def all_pairs_routes(n: int, rep, adj) -> Tuple[np.ndarray, int]:
+    """toward[g, u] = the next node from u on a shortest coarse route to g
+    (-1: unreachable; edge cost = distance between representatives ``rep[u]``;
+    neighbours ``adj[u]``), by a Dijkstra from every node; returns the table
+    and the pops it took."""
+    weighted = [[(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in adj[u]] for u in range(n)]
+    toward = np.full((n, n), -1, dtype=np.int32)
+    pops = 0
+    for g in range(n):
+        dist = {g: 0.0}
+        row = toward[g]
+        row[g] = g
+        heap = [(0.0, g)]
+        done = set()
+        while heap:
+            d, u = heapq.heappop(heap)
+            pops += 1
+            if u in done:
+                continue
+            done.add(u)
+            for v, w in weighted[u]:
+                nd = d + w
+                if nd < dist.get(v, math.inf):
+                    dist[v] = nd
+                    row[v] = u  # from v, step to u on the way to g
+                    heapq.heappush(heap, (nd, v))
+    return toward, pops
+
+
 class _Abstraction:
-    """(block, component) nodes of one map, their adjacency and representatives."""
+    """(block, component) nodes of one map, their adjacency and representatives.
+
+    Memory: every per-cell array here is 1 or 4 bytes, and the per-cell work
+    on crossings and representatives runs in strips of block rows
+    (``_strip_rows``)."""
 
     def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int, route_table: bool = True):
-        h, w = occ.shape
-        self.shape = (h, w)
+        self.shape = occ.shape
         self.block = block
-        free = ~occ
-        # Memory: every per-cell array here is 1 or 4 bytes, and the per-cell
-        # work on crossings and representatives runs in strips of block rows
-        # (a component never leaves its block, so a strip holds whole nodes,
-        # and every crossing of one edge has its upper cell in one strip).
-        bw = (w + block - 1) // block
-        row_block = (np.arange(h, dtype=np.int32) // block) * bw
-        col_block = np.arange(w, dtype=np.int32) // block
-        moves = [(1, 0), (0, 1)]
-        if diagonal != "never":
-            moves += [(1, 1), (-1, 1)]
-        # pairs[i] = (slices for the "a" and "b" cells, dx, dy) for each forward move;
-        # legal(i, r0, r1) = which a cells of rows r0..r1-1 have that move.
-        pairs = []
-        for dx, dy in moves:
-            ya = slice(0, h - dy)
-            yb = slice(dy, h)
-            if dx >= 0:
-                xa, xb = slice(0, w - dx), slice(dx, w)
-            else:
-                xa, xb = slice(-dx, w), slice(0, w + dx)
-            pairs.append(((ya, xa), (yb, xb), dx, dy))
-
-        def legal(i: int, r0: int, r1: int) -> np.ndarray:
-            (_, xa), (_, xb), dx, dy = pairs[i]
-            ok = free[r0:r1, xa] & free[r0 + dy : r1 + dy, xb]
-            if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
-                # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
-                ok &= free[r0:r1, xb] & free[r0 + dy : r1 + dy, xa]
-            return ok
-
-        # Label components inside blocks: min-label propagation over legal moves
-        # that stay inside one block. Converges within block*block rounds. A
-        # strip of whole block rows holds whole components, so each strip is
-        # labelled on its own (strip-sized temporaries).
-        strip = block * max(1, (1 << 16) // max(1, w * block))  # rows per strip: ~64k cells
-        big = np.iinfo(np.int32).max
-
-        def label_strip(y0: int, y1: int, first_id: int) -> Tuple[np.ndarray, int, int]:
-            """(ids of rows y0..y1-1, -1 on blocked cells; components found; rounds)."""
-            hs = y1 - y0
-            lab = np.arange(y0 * w, y1 * w, dtype=np.int32).reshape(hs, w)
-            blocked = occ[y0:y1]
-            lab[blocked] = big
-            inner = []
-            for i, ((_, xa), (_, xb), dx, dy) in enumerate(pairs):
-                if hs - dy <= 0:
-                    continue
-                ok = legal(i, y0, y1 - dy)
-                ok &= (row_block[y0 : y1 - dy] == row_block[y0 + dy : y1])[:, None]
-                ok &= (col_block[xa] == col_block[xb])[None, :]
-                inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
-            rounds = 0
-            while True:
-                rounds += 1
-                changed = False
-                for ok, a, b in inner:
-                    la, lb = lab[a], lab[b]
-                    m = np.minimum(la, lb)
-                    upd_a = ok & (m < la)
-                    upd_b = ok & (m < lb)
-                    if upd_a.any() or upd_b.any():
-                        changed = True
-                        la[upd_a] = m[upd_a]
-                        lb[upd_b] = m[upd_b]
-                if not changed:
-                    break
-            # A component's label is its smallest cell index (its root); number
-            # the roots in index order (what np.unique's inverse gave, without its sort).
-            is_root = lab.ravel() == np.arange(y0 * w, y1 * w, dtype=np.int32)
-            rank = np.cumsum(is_root, dtype=np.int32)
-            rank += first_id - 1
-            lab[blocked] = y0 * w
-            lab -= y0 * w
-            ids = rank[lab]
-            ids[blocked] = -1
-            return ids, int(np.count_nonzero(is_root)), rounds
-
-        label = np.empty((h, w), dtype=np.int32)
-        n = rounds = 0
-        for y0 in range(0, h, strip):
-            y1 = min(h, y0 + strip)
-            label[y0:y1], found, r = label_strip(y0, y1, n)
-            n += found
-            rounds = max(rounds, r)
-        self.labelling_rounds = rounds
-        self.label = label
-        self.n = n
-        self.cells_labelled = int(np.count_nonzero(free))
-
-        gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
-        self.gap_map = gap_map
-
-        # Edges between components of neighbouring blocks, each with a portal:
-        # one crossing (cell in the lower-numbered node, cell in the other),
-        # the most open crossing, then the one nearest the middle of the border.
-        def edges_of_strip(y0: int, y1: int):
-            """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
-            cols: List[List[np.ndarray]] = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
-            for i, (a, b, dx, dy) in enumerate(pairs):
-                r1 = min(y1, h - dy)
-                if r1 <= y0:
-                    continue
-                xa = a[1]
-                okc = legal(i, y0, r1)
-                la = label[y0:r1, xa]
-                lb = label[y0 + dy : r1 + dy, b[1]]
-                m = okc & (la != lb)
-                if not m.any():
-                    continue
-                ry, rx = np.nonzero(m)
-                la, lb = la[m], lb[m]
-                ya_ = (ry + y0).astype(np.int32)
-                xa_ = (rx + xa.start).astype(np.int32)
-                yb_, xb_ = ya_ + dy, xa_ + dx
-                swap = la > lb
-                cols[0].append(np.where(swap, lb, la))
-                cols[1].append(np.where(swap, la, lb))
-                cols[2].append(np.where(swap, xb_, xa_))
-                cols[3].append(np.where(swap, yb_, ya_))
-                cols[4].append(np.where(swap, xa_, xb_))
-                cols[5].append(np.where(swap, ya_, yb_))
-                cols[6].append(np.minimum(gap_map[ya_, xa_], gap_map[yb_, xb_]))
-            if not cols[0]:
-                return None
-            lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
-            eid_keys, eid = np.unique(lo.astype(np.int64) * n + hi, return_inverse=True)
-            cnt_e = np.bincount(eid).astype(float)
-            mx = (x_lo + x_hi) / 2.0
-            my = (y_lo + y_hi) / 2.0
-            cmx = np.bincount(eid, weights=mx) / cnt_e
-            cmy = np.bincount(eid, weights=my) / cnt_e
-            off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
-            order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg.astype(np.int32), eid))
-            first = np.ones(order.size, dtype=bool)
-            first[1:] = eid[order][1:] != eid[order][:-1]
-            k = order[first]
-            return lo[k], hi[k], np.stack([x_lo[k], y_lo[k], x_hi[k], y_hi[k]], axis=1)
-
-        edge_lo, edge_hi, portals = [], [], []
-        for y0 in range(0, h, strip):
-            found = edges_of_strip(y0, min(h, y0 + strip))
-            if found is not None:
-                edge_lo.append(found[0])
-                edge_hi.append(found[1])
-                portals.append(found[2])
-        if edge_lo:
-            e_lo, e_hi = np.concatenate(edge_lo), np.concatenate(edge_hi)
-            e_portal = np.concatenate(portals)
-        else:
-            e_lo = e_hi = np.zeros(0, dtype=np.int32)
-            e_portal = np.zeros((0, 4), dtype=np.int32)
+        self.label, self.n, self.labelling_rounds = label_components(occ, block, diagonal)
+        self.cells_labelled = int(np.count_nonzero(~occ))
+        self.gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
+        e_lo, e_hi, e_portal = abstract_edges(occ, self.label, self.n, block, diagonal, self.gap_map)
         self.n_edges = int(e_lo.size)
-        self.adj = _Adjacency(n, e_lo, e_hi)
-        self.portal = _Portals(n, e_lo, e_hi, e_portal)
-        del e_lo, e_hi, e_portal, edge_lo, edge_hi, portals
+        self.adj = _Adjacency(self.n, e_lo, e_hi)
+        self.portal = _Portals(self.n, e_lo, e_hi, e_portal)
+        del e_lo, e_hi, e_portal
         # Build work, counted as a search counts it: one operation per free
         # cell labelled (a flood fill pops each once) and one per abstract edge
         # given its portal. Paid once per map, reused by every query on it.
         self.build_operations = self.cells_labelled + self.n_edges
-
-        # Representatives: the most open cell of the component (Chebyshev gap,
-        # capped), then the nearest to the component's centroid, then smaller y, x.
-        rep_xy = np.zeros((n, 2), dtype=np.int32)
-
-        def reps_of_strip(y0: int, y1: int) -> None:
-            fy, fx = np.nonzero(free[y0:y1])
-            if fy.size == 0:
-                return
-            fy += y0
-            fl = label[fy, fx]
-            base = int(fl.min())
-            fl -= base
-            cnt = np.bincount(fl).astype(float)
-            cx = np.bincount(fl, weights=fx) / np.maximum(cnt, 1)
-            cy = np.bincount(fl, weights=fy) / np.maximum(cnt, 1)
-            gap = np.minimum(gap_map[fy, fx], rep_clearance).astype(np.int32)
-            d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
-            order = np.lexsort((fx, fy, d2, -gap, fl))
-            first = np.ones(order.size, dtype=bool)
-            first[1:] = fl[order][1:] != fl[order][:-1]
-            pick = order[first]
-            rep_xy[fl[pick] + base, 0] = fx[pick]
-            rep_xy[fl[pick] + base, 1] = fy[pick]
-
-        for y0 in range(0, h, strip):
-            reps_of_strip(y0, min(h, y0 + strip))
-        self.rep = _Points(rep_xy)
+        self.rep = _Points(representatives(occ, self.label, self.n, block, self.gap_map, rep_clearance))
         self.route_table: Optional[np.ndarray] = None
         self._lock = threading.Lock()
         if route_table:
@@ -374,39 +452,9 @@ class _Abstraction:
         nodes); its pops join the map's build work."""
         with self._lock:  # the bench's worker threads share one guide and its maps
             if self.route_table is None and self.n <= ROUTE_TABLE_MAX_NODES:
-                table, table_pops = self._all_pairs_routes()
+                table, table_pops = all_pairs_routes(self.n, self.rep, self.adj)
                 self.build_operations += table_pops
                 self.route_table = table
-
-    def _all_pairs_routes(self) -> Tuple[np.ndarray, int]:
-        """toward[g, u] = the next node from u on a shortest coarse route to g
-        (-1: unreachable; edge cost = distance between representatives), by a
-        Dijkstra from every node; returns the table and the pops it took."""
-        n, rep = self.n, self.rep
-        weighted = [
-            [(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in self.adj[u]] for u in range(n)
-        ]
-        toward = np.full((n, n), -1, dtype=np.int32)
-        pops = 0
-        for g in range(n):
-            dist = {g: 0.0}
-            row = toward[g]
-            row[g] = g
-            heap = [(0.0, g)]
-            done = set()
-            while heap:
-                d, u = heapq.heappop(heap)
-                pops += 1
-                if u in done:
-                    continue
-                done.add(u)
-                for v, w in weighted[u]:
-                    nd = d + w
-                    if nd < dist.get(v, math.inf):
-                        dist[v] = nd
-                        row[v] = u  # from v, step to u on the way to g
-                        heapq.heappush(heap, (nd, v))
-        return toward, pops
 
 
 class CoarseGuide:
