@@ -57,11 +57,11 @@ def child(stage: str, side: int) -> dict:
         note = f"found {r.found}, {r.operations} operations"
     elif stage == "guide":
         g = CoarseGuide().propose(occ, start, goal)
-        note = f"{len(g.waypoints)} waypoints, {g.operations} operations, build {g.build_operations}"
+        note = f"{len(g.waypoints)} waypoints, {g.guide_operations} operations, build {g.guide_build_operations}"
     else:
         cands = [(side // 3, side // 3), (side // 2, side // 2), (2 * side // 3, side // 3)]
         s = ClearanceFilter().select(occ, start, goal, cands)
-        note = f"kept {s.selected_ids}"
+        note = f"kept {s.ids}"
     peak = _status_kib("VmHWM")
     return {"stage": stage, "side": side, "bytes_per_cell": 1024.0 * (peak - base) / (side * side), "note": note}
 

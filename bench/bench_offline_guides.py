@@ -58,7 +58,7 @@ def evaluate(maps, guide, filt, alpha: float, decay: str = "per-switch"):
         for s, g in queries:
             pr = guide.propose(occ, s, g)
             sel = filt.select(occ, s, g, pr.waypoints) if filt is not None else None
-            wps = pr.waypoints if sel is None else [pr.waypoints[i - 1] for i in sel.selected_ids]
+            wps = pr.waypoints if sel is None else [pr.waypoints[i - 1] for i in sel.ids]
             props.append(pr)
             kept.append(wps)
         mm = mmp_astar.search_batch(grid, [(s, g, w) for (s, g), w in zip(queries, kept)], alpha=alpha, decay=decay)
@@ -67,7 +67,7 @@ def evaluate(maps, guide, filt, alpha: float, decay: str = "per-switch"):
                 dict(
                     astar=a.operations,
                     mmp=m.operations,
-                    guide=pr.operations,
+                    guide=pr.guide_operations,
                     emitted=len(pr.waypoints),
                     kept=len(w),
                     found=m.found == a.found,

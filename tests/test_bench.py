@@ -364,9 +364,9 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
             continue
         q = scene.queries[0]
         plain = CoarseGuide(route_table=False).propose(scene, q.start, q.goal)
-        assert free < plain.build_operations < free + 4 * free // 36 + 200  # a cell each, an edge each
+        assert free < plain.guide_build_operations < free + 4 * free // 36 + 200  # a cell each, an edge each
         # The route table adds a Dijkstra from every node: at least one pop per node.
-        assert build >= plain.build_operations + plain.stats["nodes"]
+        assert build >= plain.guide_build_operations + plain.stats["nodes"]
         assert int(r["guide_operations"]) > 0
     assert {r["decay"] for r in rows if r["method"] != "astar"} == {"per-switch", "normalised"}
     md = (out / "report.md").read_text()

@@ -10,9 +10,10 @@ import mmp_astar
 from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
 from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
-from mmp_astar.guidance.offline.clearance import ClearanceFilter, SelectResult
-from mmp_astar.guidance.offline.coarse import CoarseGuide, GuideResult
+from mmp_astar.guidance.offline.clearance import ClearanceFilter
+from mmp_astar.guidance.offline.coarse import CoarseGuide
 from mmp_astar.guidance.offline.grid import clearance_at
+from mmp_astar.guidance.stages import Proposal, Selection
 
 
 def bordered(w, h):
@@ -29,15 +30,15 @@ def run_pipeline(maps, guide, filt, alpha=0.7):
             for x, y in pr.waypoints:
                 assert 0 <= x < occ.shape[1] and 0 <= y < occ.shape[0] and not occ[y, x]
             sel = filt.select(occ, s, g, pr.waypoints)
-            assert sel.selected_ids == sorted(sel.selected_ids)
-            kept = [pr.waypoints[i - 1] for i in sel.selected_ids]
+            assert sel.ids == sorted(sel.ids)
+            kept = [pr.waypoints[i - 1] for i in sel.ids]
             a = mmp_astar.search(occ, s, g)
             m = mmp_astar.search(occ, s, g, waypoints=kept, alpha=alpha)
             assert m.found == a.found
             if m.found:
                 assert path_valid(occ, m.path)
                 assert tuple(m.path[0]) == s and tuple(m.path[-1]) == g
-            rows.append((a.operations, m.operations, pr.operations))
+            rows.append((a.operations, m.operations, pr.guide_operations))
     share = sum(mo < ao for ao, mo, _ in rows) / len(rows)
     ratio = statistics.median(mo / ao for ao, mo, _ in rows)
     ratio_g = statistics.median((mo + go) / ao for ao, mo, go in rows)
@@ -54,13 +55,15 @@ def test_waypoints_are_free_cells_and_work_is_reported(dataset_path):
     for sc in scenes[:20]:
         for q in sc.queries[:3]:
             r = guide.propose(sc, q.start, q.goal)
-            assert isinstance(r, GuideResult)
-            assert r.operations > 0
+            assert isinstance(r, Proposal)
+            assert r.guide_operations > 0
             if "in sight" in r.note:  # one line check, no coarse search
-                assert r.operations == 1 and r.waypoints == [] and mmp_astar.segment_free(sc.grid, q.start, q.goal)
+                assert (
+                    r.guide_operations == 1 and r.waypoints == [] and mmp_astar.segment_free(sc.grid, q.start, q.goal)
+                )
                 continue
-            assert r.storage > 0
-            assert r.stats["coarse_pops"] > 0 and r.operations >= r.stats["coarse_pops"]
+            assert r.guide_storage > 0
+            assert r.stats["coarse_pops"] > 0 and r.guide_operations >= r.stats["coarse_pops"]
             assert guide.max_waypoints is None  # the default: every turning point
             assert len(r.waypoints) <= r.stats["turning_points"]
             assert r.note
@@ -80,10 +83,10 @@ def test_single_gap_inside_a_block_is_kept():
     occ[13, 10] = False
     guide = CoarseGuide(block=4)
     r = guide.propose(occ, (3, 3), (20, 3))
-    assert r.coarse_route, r.note
+    assert r.route, r.note
     assert r.waypoints
     # The route has to go down to the gap and back up.
-    assert max(y for _, y in r.coarse_route) >= 12
+    assert max(y for _, y in r.route) >= 12
     chain = [(3, 3)] + r.waypoints + [(20, 3)]
     # Guided search reaches the goal through the gap.
     m = mmp_astar.search(occ, (3, 3), (20, 3), waypoints=r.waypoints, alpha=0.7)
@@ -93,7 +96,7 @@ def test_single_gap_inside_a_block_is_kept():
     occ[13, 10] = True
     r2 = guide.propose(occ, (3, 3), (20, 3))
     assert r2.waypoints == [] and "unreachable" in r2.note
-    assert r2.operations > 0
+    assert r2.guide_operations > 0
 
 
 def test_block_split_by_a_wall_is_two_nodes_and_no_shortcut():
@@ -107,18 +110,18 @@ def test_block_split_by_a_wall_is_two_nodes_and_no_shortcut():
     assert left >= 0 and right >= 0 and left != right
     assert right not in ab.adj[left]
     r = guide.propose(occ, (8, 13), (12, 13))
-    assert r.coarse_route
+    assert r.route
     # No fake shortcut through the block: the route climbs to the top row of
     # blocks (y 0..3), where the opening is.
-    assert min(y for _, y in r.coarse_route) <= 3
+    assert min(y for _, y in r.route) <= 3
     assert r.waypoints and min(y for _, y in r.waypoints) <= 6
     # The route is a chain of abstract nodes: consecutive points are in one
     # (block, component) node or are one legal move across a node boundary.
-    for a, b in zip(r.coarse_route, r.coarse_route[1:]):
+    for a, b in zip(r.route, r.route[1:]):
         la, lb = ab.label[a[1], a[0]], ab.label[b[1], b[0]]
         if la != lb:
             assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and lb in ab.adj[la]
-    crossings = [(a, b) for a, b in zip(r.coarse_route, r.coarse_route[1:]) if (a[0] < 10) != (b[0] < 10)]
+    crossings = [(a, b) for a, b in zip(r.route, r.route[1:]) if (a[0] < 10) != (b[0] < 10)]
     assert crossings and all(max(a[1], b[1]) <= 3 for a, b in crossings)
 
 
@@ -131,7 +134,7 @@ def test_deterministic(dataset_path):
         for q in sc.queries:
             r = g.propose(sc, q.start, q.goal)
             s = f.select(sc, q.start, q.goal, r.waypoints)
-            res.append((r.waypoints, r.operations, r.storage, r.coarse_route, s.selected_ids, s.reasons))
+            res.append((r.waypoints, r.guide_operations, r.guide_storage, r.route, s.ids, s.reasons))
         outs.append(res)
     assert outs[0] == outs[1]
     # The bare array gives the same answer as the Scene.
@@ -149,11 +152,11 @@ def test_diagonal_policies_are_respected():
     occ[0:3, 0:3] = False
     occ[3:6, 3:6] = False
     always = CoarseGuide(block=2, diagonal="always").propose(occ, (0, 0), (5, 5))
-    assert always.coarse_route
+    assert always.route
     assert mmp_astar.search(occ, (0, 0), (5, 5), diagonal="always").found
     for rule in ("never", "no-corner-cut"):
         r = CoarseGuide(block=2, diagonal=rule).propose(occ, (0, 0), (5, 5))
-        assert not r.coarse_route and "unreachable" in r.note
+        assert not r.route and "unreachable" in r.note
         assert not mmp_astar.search(occ, (0, 0), (5, 5), diagonal=rule).found
 
 
@@ -171,11 +174,11 @@ def test_random_maps_never_crash_and_match_reachability():
         r = guide.propose(occ, s, g)
         reachable = mmp_astar.search(occ, s, g).found
         # The abstraction is exact about connectivity.
-        assert bool(r.coarse_route) == reachable or s == g
+        assert bool(r.route) == reachable or s == g
         for x, y in r.waypoints:
             assert not occ[y, x]
         sel = filt.select(occ, s, g, r.waypoints + [(0, 0)])
-        assert all(1 <= i <= len(r.waypoints) + 1 for i in sel.selected_ids)
+        assert all(1 <= i <= len(r.waypoints) + 1 for i in sel.ids)
 
 
 @pytest.mark.parametrize(
@@ -192,7 +195,7 @@ def test_tiny_maps(occ, start, goal):
     s = ClearanceFilter(min_clearance=1).select(
         occ, start, goal, [(5 if occ.shape[1] > 1 else 0, 5 if occ.shape[0] > 1 else 0)]
     )
-    assert s.selected_ids == [] and 1 in s.reasons
+    assert s.ids == [] and 1 in s.reasons
 
 
 def test_start_equals_goal_and_fully_blocked():
@@ -204,7 +207,7 @@ def test_start_equals_goal_and_fully_blocked():
     un = g.propose(occ, (1, 1), (7, 7))
     assert un.waypoints == [] and "unreachable" in un.note
     sel = ClearanceFilter().select(occ, (1, 1), (7, 7), [(4, 4), (7, 7)])
-    assert sel.selected_ids == []
+    assert sel.ids == []
     assert sel.reasons[1] == "on a blocked cell" and sel.reasons[2] == "is the goal"
 
 
@@ -244,8 +247,8 @@ def test_filter_rejects_near_wall_keeps_open_space():
     occ[10:20, 15] = True
     f = ClearanceFilter(min_clearance=2)
     r = f.select(occ, (3, 3), (26, 26), [(14, 12), (8, 24)])
-    assert isinstance(r, SelectResult)
-    assert r.selected_ids == [2]
+    assert isinstance(r, Selection)
+    assert r.ids == [2]
     assert r.reasons[1] == "clearance 0.0 < 2"
     assert r.clearances[2] >= 2
 
@@ -261,17 +264,17 @@ def test_filter_rejects_dead_end_pocket():
     assert clearance_at(occ, pocket) >= 1
     r = f.select(occ, (3, 3), (26, 26), [pocket, open_pt])
     assert r.reasons[1].startswith("dead end"), r.reasons
-    assert r.selected_ids == [2]
+    assert r.ids == [2]
     # With the goal inside the pocket, the pocket is where the query must go.
     f2 = ClearanceFilter(min_clearance=1, dead_end_radius=6, check_segments=False)
-    assert f2.select(occ, (3, 3), (14, 15), [pocket]).selected_ids == [1]
-    assert f2.select(occ, (3, 3), (26, 26), [pocket]).selected_ids == []
+    assert f2.select(occ, (3, 3), (14, 15), [pocket]).ids == [1]
+    assert f2.select(occ, (3, 3), (26, 26), [pocket]).ids == []
     # A corridor open at both ends is not a dead end.
     occ2 = bordered(30, 30)
     occ2[12, 5:25] = True
     occ2[16, 5:25] = True
     r3 = f.select(occ2, (2, 14), (27, 14), [(14, 14)])
-    assert r3.selected_ids == [1], r3.reasons
+    assert r3.ids == [1], r3.reasons
 
 
 def test_filter_rejects_blocked_segment_to_previous_kept():
@@ -280,18 +283,18 @@ def test_filter_rejects_blocked_segment_to_previous_kept():
     f = ClearanceFilter(min_clearance=1, check_segments=True)
     # 1: fine; 2: behind the wall as seen from 1; 3: below the wall end, seen from 1.
     r = f.select(occ, (3, 3), (26, 3), [(7, 10), (22, 8), (15, 24)])
-    assert r.selected_ids == [1, 3]
+    assert r.ids == [1, 3]
     assert r.reasons[2] == "segment to previous blocked"
     # Without the segment rule, 2 is kept.
     r2 = ClearanceFilter(min_clearance=1, check_segments=False).select(occ, (3, 3), (26, 3), [(7, 10), (22, 8)])
-    assert r2.selected_ids == [1, 2]
+    assert r2.ids == [1, 2]
 
 
 def test_filter_odd_candidates():
     occ = bordered(20, 20)
     f = ClearanceFilter(min_clearance=1)
     r = f.select(occ, (3, 3), (16, 16), [(50, 3), "x", (3, 3), (8, 8), (8, 8), (0, 5)])
-    assert r.selected_ids == [4]
+    assert r.ids == [4]
     assert "outside" in r.reasons[1] and "not an (x, y)" in r.reasons[2]
     assert r.reasons[3] == "is the start" and r.reasons[5] == "repeats the previous kept point"
     assert r.reasons[6] == "on a blocked cell"
@@ -375,8 +378,8 @@ def test_route_table_is_built_once_per_map(dataset_path):
     first = guide.propose(sc, q0.start, q0.goal)
     second = guide.propose(sc, q1.start, q1.goal)
     plain = CoarseGuide(route_table=False).propose(sc, q1.start, q1.goal)
-    assert first.build_operations == second.build_operations  # built once, with the abstraction
-    assert second.build_operations > plain.build_operations + plain.stats["nodes"]
+    assert first.guide_build_operations == second.guide_build_operations  # built once, with the abstraction
+    assert second.guide_build_operations > plain.guide_build_operations + plain.stats["nodes"]
     assert (first.stats["abstraction_cached"], second.stats["abstraction_cached"]) == (0, 1)
     # Table routes are read, not searched: one operation per node of the route.
     assert second.stats["coarse_pops"] <= plain.stats["coarse_pops"]

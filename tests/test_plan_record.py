@@ -13,11 +13,12 @@ import json
 import pytest
 
 from mmp_astar.errors import InputError, ModelOutputError
-from mmp_astar.guidance.llm import CoarseLLM, GivenWaypoints, NoLLM
+from mmp_astar.guidance.llm import GivenWaypoints, NoLLM
+from mmp_astar.guidance.offline.clearance import ClearanceFilter
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 from mmp_astar.guidance.planner import Planner, PlanResult, for_method
 from mmp_astar.guidance.stages import Proposal, Selection
-from mmp_astar.guidance.vlm import ClearanceVLM, NoVLM
+from mmp_astar.guidance.vlm import NoVLM
 
 from reference_search import blocked_cells, reference_search, schedule_weight
 
@@ -178,21 +179,21 @@ def test_given_waypoints_on_every_edge_and_blocked_are_passed_on(scene):
 def test_offline_stages_report_their_guides_work(scene):
     direct = CoarseGuide(block=4).propose(scene, START, GOAL, max_waypoints=1)
     guide = CoarseGuide(block=4)
-    p = CoarseLLM(guide, max_waypoints=1).propose(scene, START, GOAL)
-    assert p.waypoints == [tuple(w) for w in direct.waypoints] and len(p.waypoints) == 1
-    assert (p.guide_operations, p.guide_build_operations, p.note) == (
-        direct.operations,
-        direct.build_operations,
+    p = guide.with_max_waypoints(1).propose(scene, START, GOAL)
+    assert (p.waypoints, p.guide_operations, p.guide_build_operations, p.note) == (
+        direct.waypoints,
+        direct.guide_operations,
+        direct.guide_build_operations,
         direct.note,
     )
-    assert len(CoarseLLM(CoarseGuide(block=4)).propose(scene, START, GOAL).waypoints) > 1  # no cap given
+    assert len(p.waypoints) == 1 and all(type(w) is tuple for w in p.waypoints)
+    assert len(guide.propose(scene, START, GOAL).waypoints) > 1  # the capped copy left the guide as it was
     # Every query reports its map's one-off build (the metrics count it once per map), built or reused.
-    again = CoarseLLM(guide, max_waypoints=1).propose(scene, START, GOAL)
+    again = guide.with_max_waypoints(1).propose(scene, START, GOAL)
     assert again.guide_build_operations == p.guide_build_operations > 0
-    assert isinstance(CoarseLLM(block=4).guide, CoarseGuide)
-    sel = ClearanceVLM().select(scene, START, GOAL, [(5, 10), (9, 4), (12, 2)])
-    direct = ClearanceVLM().filter.select(scene, START, GOAL, [(5, 10), (9, 4), (12, 2)])
-    assert (sel.ids, sel.note) == (list(direct.selected_ids), direct.note)
+    assert again.stats["abstraction_cached"] == 1  # the copies share the guide's per-map builds
+    sel = ClearanceFilter().select(scene, START, GOAL, [(5, 10), (9, 4), (12, 2)])
+    assert isinstance(sel, Selection) and sel.ids == sorted(sel.ids) and sel.note.startswith("kept ")
     assert NoVLM().select(scene, START, GOAL, [(1, 1), (2, 2)]) == Selection([1, 2], note="no VLM: all kept")
     assert NoLLM().propose(scene, START, GOAL) == Proposal([], note="no LLM")
 

@@ -13,10 +13,12 @@ import pytest
 
 from mmp_astar.errors import CacheMiss, InputError, ModelOutputError, PromptTooLarge
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
-from mmp_astar.guidance.llm import CoarseLLM, ModelLLM, NoLLM
+from mmp_astar.guidance.llm import ModelLLM, NoLLM
+from mmp_astar.guidance.offline.clearance import ClearanceFilter
+from mmp_astar.guidance.offline.coarse import CoarseGuide
 from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner
 from mmp_astar.guidance.prompts import estimate_tokens, render_llm_prompt
-from mmp_astar.guidance.vlm import ClearanceVLM, ModelVLM, NoVLM
+from mmp_astar.guidance.vlm import ModelVLM, NoVLM
 from mmp_astar.search import check_free
 
 from model_server import FakeModelServer, chat_reply
@@ -31,9 +33,9 @@ def test_each_method_gets_the_stages_it_uses():
     astar = Planner(method="astar", llm="custom:never-built", vlm="custom:never-built")
     assert (type(astar.llm), type(astar.vlm), astar.alpha) == (NoLLM, NoVLM, DEFAULT_ALPHA)
     llm = Planner(method="llm-astar", vlm="custom:never-built")
-    assert (type(llm.llm), type(llm.vlm), llm.alpha) == (CoarseLLM, NoVLM, 1.0)
+    assert (type(llm.llm), type(llm.vlm), llm.alpha) == (CoarseGuide, NoVLM, 1.0)
     mmp = Planner()  # the default method, offline stages
-    assert (mmp.method, type(mmp.llm), type(mmp.vlm), mmp.alpha) == ("mmp-astar", CoarseLLM, ClearanceVLM, 0.9)
+    assert (mmp.method, type(mmp.llm), type(mmp.vlm), mmp.alpha) == ("mmp-astar", CoarseGuide, ClearanceFilter, 0.9)
     named = Planner(method="mmp-astar", llm="none", vlm="none")
     assert (type(named.llm), type(named.vlm)) == (NoLLM, NoVLM)
     # Decay: the paper's per-switch for LLM-A* (alpha 1: it cannot matter), normalised for MMP-A*.
@@ -155,8 +157,8 @@ def test_documented_defaults():
 
 
 def test_spec_names_pick_the_stage():
-    assert type(make_llm_stage(None)) is CoarseLLM and type(make_llm_stage(" none ")) is NoLLM
-    assert type(make_vlm_stage(None)) is ClearanceVLM and type(make_vlm_stage("none")) is NoVLM
+    assert type(make_llm_stage(None)) is CoarseGuide and type(make_llm_stage(" none ")) is NoLLM
+    assert type(make_vlm_stage(None)) is ClearanceFilter and type(make_vlm_stage("none")) is NoVLM
     oracle = make_llm_stage("oracle:exact:1")
     assert type(oracle).__module__ == "mmp_astar.guidance.oracles"
     with pytest.raises(InputError):
@@ -363,7 +365,7 @@ def test_offline_stages_follow_the_searchs_move_rule(diagonal):
     occ[6:, 9] = True
     occ[:6, 10] = True
     planner = Planner(method="mmp-astar", diagonal=diagonal)
-    assert (planner.llm.guide.diagonal, planner.vlm.filter.diagonal) == (diagonal, diagonal)
+    assert (planner.llm.diagonal, planner.vlm.diagonal) == (diagonal, diagonal)
     result = planner.plan(Scene.from_array(occ), (2, 2), (17, 9))
     reachable = diagonal == "always"
     assert result.search.found is reachable
@@ -379,4 +381,4 @@ def test_bench_stages_follow_the_move_rule():
     from mmp_astar.bench.tasks import PlannerSpec, build_planner
 
     planner = build_planner(PlannerSpec(llm="coarse", vlm="clearance", diagonal="no-corner-cut"))
-    assert (planner.llm.guide.diagonal, planner.vlm.filter.diagonal) == ("no-corner-cut", "no-corner-cut")
+    assert (planner.llm.diagonal, planner.vlm.diagonal) == ("no-corner-cut", "no-corner-cut")

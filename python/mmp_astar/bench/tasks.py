@@ -126,7 +126,7 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
             limiter=limiter,
         )
 
-    from ..guidance.llm import CoarseLLM
+    from ..guidance.offline.coarse import CoarseGuide
 
     llm = make_llm_stage(
         spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size, diagonal=spec.diagonal
@@ -143,11 +143,11 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
     for count in spec.guide_waypoints:
         stage = llm
         if count is not None:
-            if not isinstance(llm, CoarseLLM):
+            if not isinstance(llm, CoarseGuide):
                 raise InputError(
                     "methods with /wpN or /wpall set the coarse guide's waypoint count: they need --llm coarse"
                 )
-            stage = CoarseLLM(llm.guide, max_waypoints=count)  # one guide: its per-map build is shared
+            stage = llm.with_max_waypoints(count)  # one guide: its per-map build is shared
         planners[count] = Planner(method=method, llm=stage, vlm=vlm, compat=spec.compat)
     return planners
 

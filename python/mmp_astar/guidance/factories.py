@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 from ..errors import InputError
-from .llm import CoarseLLM, ModelLLM, NoLLM
+from .llm import ModelLLM, NoLLM
 from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
-from .vlm import ClearanceVLM, ModelVLM, NoVLM
+from .vlm import ModelVLM, NoVLM
 
 # ----------------------------------------------------------------- factories
 
@@ -93,7 +93,9 @@ def make_llm_stage(
     guides it nowhere)."""
     spec = (spec or "coarse").strip()
     if spec == "coarse":
-        return CoarseLLM(diagonal=diagonal)
+        from .offline.coarse import CoarseGuide
+
+        return CoarseGuide(diagonal=diagonal)
     if spec == "none":
         return NoLLM()
     if spec.startswith("oracle:"):
@@ -114,7 +116,9 @@ def make_vlm_stage(spec: Optional[str], endpoint: Endpoint = Endpoint(), *, size
     (the offline filter's dead-end test floods with the search's moves)."""
     spec = (spec or "clearance").strip()
     if spec == "clearance":
-        return ClearanceVLM(diagonal=diagonal)
+        from .offline.clearance import ClearanceFilter
+
+        return ClearanceFilter(diagonal=diagonal)
     if spec == "none":
         return NoVLM()
     return ModelVLM(_model_client(spec, endpoint, "--vlm", "clearance"), size=size, name=spec)

@@ -1,8 +1,8 @@
 """The LLM slot's stages: ``propose(scene, start, goal) -> Proposal``.
 
-``NoLLM`` (nothing), ``GivenWaypoints`` (the user's ``--waypoints``),
-``CoarseLLM`` (the offline guide) and ``ModelLLM`` (an OpenAI-compatible
-endpoint: prompt, call, parse).
+``NoLLM`` (nothing), ``GivenWaypoints`` (the user's ``--waypoints``) and
+``ModelLLM`` (an OpenAI-compatible endpoint: prompt, call, parse). The
+offline guide ``coarse`` is ``offline.coarse.CoarseGuide`` itself.
 """
 
 from __future__ import annotations
@@ -38,30 +38,6 @@ class GivenWaypoints:
             if not (0 <= x < scene.width and 0 <= y < scene.height):
                 raise InputError(f"waypoint {i} ({x}, {y}) is outside the {scene.width} x {scene.height} map")
         return Proposal(list(self.points), note="waypoints given by the user")
-
-
-class CoarseLLM:
-    """Offline LLM stand-in: waypoints from a search on a coarse abstraction.
-
-    ``guide`` shares one CoarseGuide (and its per-map abstractions) between
-    stages; ``max_waypoints`` overrides the guide's waypoint count."""
-
-    name = "coarse"
-
-    def __init__(self, guide=None, *, max_waypoints: Optional[int] = None, **options):
-        from .offline.coarse import CoarseGuide
-
-        self.guide = guide if guide is not None else CoarseGuide(**options)
-        self.max_waypoints = max_waypoints
-
-    def propose(self, scene, start, goal) -> Proposal:
-        g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
-        return Proposal(
-            [tuple(p) for p in g.waypoints],
-            guide_operations=int(g.operations),
-            guide_build_operations=int(g.build_operations),
-            note=g.note,
-        )
 
 
 # The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an

@@ -11,7 +11,7 @@ know nothing of the pipeline.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 Point = Tuple[int, int]
 
@@ -27,6 +27,10 @@ class Proposal:
     guide_build_operations: int = 0  # its one-off work on this map (reused by every query on it)
     note: str = ""
     rejected: list = field(default_factory=list)  # (point, reason): reply lists the parser refused
+    # An offline guide's own account (the coarse guide's), not in the records:
+    guide_storage: int = 0  # nodes its search generated
+    route: List[Point] = field(default_factory=list)  # its full route (start ... goal) before thinning
+    stats: Dict[str, int] = field(default_factory=dict)  # its other counts
 
 
 @dataclass
@@ -37,3 +41,6 @@ class Selection:
     reply: Optional[str] = None
     usage: dict = field(default_factory=dict)
     note: str = ""
+    # The offline filter's account, not in the records:
+    reasons: Dict[int, str] = field(default_factory=dict)  # id -> why it was not kept
+    clearances: Dict[int, float] = field(default_factory=dict)  # id -> wall clearance measured

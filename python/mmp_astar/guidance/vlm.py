@@ -1,7 +1,8 @@
 """The VLM slot's stages: ``select(scene, start, goal, candidates) -> Selection``.
 
-``NoVLM`` (keeps all), ``ClearanceVLM`` (the offline filter) and
-``ModelVLM`` (an OpenAI-compatible endpoint shown the two pictures).
+``NoVLM`` (keeps all) and ``ModelVLM`` (an OpenAI-compatible endpoint shown
+the two pictures). The offline filter ``clearance`` is
+``offline.clearance.ClearanceFilter`` itself.
 """
 
 from __future__ import annotations
@@ -19,21 +20,6 @@ class NoVLM:
 
     def select(self, scene, start, goal, candidates) -> Selection:
         return Selection(list(range(1, len(candidates) + 1)), note="no VLM: all kept")
-
-
-class ClearanceVLM:
-    """Offline VLM stand-in: the paper's VLM rules measured on the grid."""
-
-    name = "clearance"
-
-    def __init__(self, **options):
-        from .offline.clearance import ClearanceFilter
-
-        self.filter = ClearanceFilter(**options)
-
-    def select(self, scene, start, goal, candidates) -> Selection:
-        r = self.filter.select(scene, start, goal, list(candidates))
-        return Selection(list(r.selected_ids), note=r.note)
 
 
 class ModelVLM:

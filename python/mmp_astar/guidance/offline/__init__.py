@@ -6,7 +6,7 @@ Both accept a Scene-like object (anything with an ``occupancy`` bool array
 raise ``InputError`` for a start or goal outside the map or on a blocked cell.
 """
 
-from .clearance import ClearanceFilter, SelectResult
-from .coarse import CoarseGuide, GuideResult
+from .clearance import ClearanceFilter
+from .coarse import CoarseGuide
 
-__all__ = ["ClearanceFilter", "CoarseGuide", "GuideResult", "SelectResult"]
+__all__ = ["ClearanceFilter", "CoarseGuide"]

@@ -32,7 +32,6 @@ straight-sight rules rejected exactly the corners a taut route turns around
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Dict, Iterable, List, Optional
 
 import numpy as np
@@ -40,22 +39,13 @@ import numpy as np
 from ... import _core
 from ...errors import InputError
 from ...search import as_point, check_free
+from ..stages import Selection
 from .grid import (
     Point,
     _check_diagonal,
     _occupancy_of,
     clearance_at,
 )
-
-
-@dataclass
-class SelectResult:
-    """What a VLM stage (or its stand-in) keeps: 1-based ids into the candidates, in order."""
-
-    selected_ids: List[int]
-    reasons: Dict[int, str]
-    note: str
-    clearances: Dict[int, float] = field(default_factory=dict)
 
 
 def _turn_deg(a: Point, b: Point, c: Point) -> float:
@@ -106,7 +96,7 @@ class ClearanceFilter:
             f"dead_end_radius={self.dead_end_radius}, check_segments={self.check_segments})"
         )
 
-    def select(self, scene_or_occupancy, start, goal, candidates: Iterable) -> SelectResult:
+    def select(self, scene_or_occupancy, start, goal, candidates: Iterable) -> Selection:
         occ, grid = _occupancy_of(scene_or_occupancy)
         start = check_free(occ, start, "start")
         goal = check_free(occ, goal, "goal")
@@ -155,7 +145,7 @@ class ClearanceFilter:
             f"{self.min_clearance:g}, dead-end radius {self.dead_end_radius}, "
             f"segments {'checked' if self.check_segments else 'not checked'})"
         )
-        return SelectResult(selected, reasons, note, clearances)
+        return Selection(selected, note=note, reasons=reasons, clearances=clearances)
 
     def _dead_end(self, occ: np.ndarray, p: Point, start: Point, goal: Point) -> Optional[str]:
         """A reason string when ``p`` is in a dead end (see the module docstring), else None."""

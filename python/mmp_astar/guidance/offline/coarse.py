@@ -19,7 +19,7 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     bigger map: an A* over the nodes per query). Built eagerly, not on a
     map's second query, so that the routes and counts do not depend on the
     order in which threads reach a map; its cell route is start -> the portal cells of its
-    edges -> goal (``coarse_route``). Line-of-sight string pulling keeps only
+    edges -> goal (the Proposal's ``route``). Line-of-sight string pulling keeps only
     its turning points; those closer than ``rep_clearance`` free cells to a
     wall (default 0: none) are nudged to the nearest open cell within
     ``block`` cells that keeps the chain of free segments; points near the
@@ -27,11 +27,12 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     neighbours see each other), and the first ``max_waypoints`` are emitted
     (default: all). A goal in straight sight of the start costs one line
     check and gives no waypoint.
-    ``operations`` (per query) = coarse A* pops (stale pops included) or
+    It returns the LLM slot's ``Proposal`` (guidance/stages.py).
+    ``guide_operations`` (per query) = coarse A* pops (stale pops included) or
     route-table entries read + straight-line checks made while pulling,
     nudging and thinning the route (each counted as one operation, though it
-    walks the cells of the segment); ``storage`` = abstract nodes generated.
-    ``build_operations`` (once per map, reused by every query on it while the
+    walks the cells of the segment); ``guide_storage`` = abstract nodes generated.
+    ``guide_build_operations`` (once per map, reused by every query on it while the
     map stays in the guide's cache) = one per free cell labelled + one per
     abstract edge + the route table's Dijkstra pops.
     Memory: about 20 bytes per cell at the peak of the build (int32 labels,
@@ -44,11 +45,11 @@ weighted A*") has the measurement behind that choice.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import heapq
 import math
 import threading
-from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -56,10 +57,11 @@ import numpy as np
 from ... import _core
 from ...errors import InputError
 from ...search import check_free
+from ..stages import Proposal
 from .clearance import _turn_deg
 from .grid import Point, _chebyshev_gap, _check_diagonal, _occupancy_of
 
-__all__ = ["CoarseGuide", "GuideResult"]
+__all__ = ["CoarseGuide"]
 
 # Filled from bench/bench_offline_guides.py before the decay schedules existed
 # (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
@@ -89,25 +91,6 @@ def _available_memory() -> Optional[int]:
 
 # (dx, dy) of the 8 compass directions, counter-clockwise from east.
 _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
-
-
-@dataclass
-class GuideResult:
-    """What an LLM stage (or its stand-in) proposes.
-
-    ``waypoints`` excludes start and goal. ``operations`` and ``storage`` are
-    the guide's own search work (reported beside the main search's, never
-    hidden). ``coarse_route`` is the full coarse route (start, node
-    representatives, goal) before thinning; ``stats`` holds the other counts.
-    """
-
-    waypoints: List[Point]
-    operations: int
-    storage: int
-    note: str
-    coarse_route: List[Point] = field(default_factory=list)
-    stats: Dict[str, int] = field(default_factory=dict)
-    build_operations: int = 0  # the map's abstraction, built once and reused (see CoarseGuide)
 
 
 # ---------------------------------------------------------- coarse guide ---
@@ -552,13 +535,23 @@ class CoarseGuide:
                 self._cache[key] = ab
             return ab, False
 
-    def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> GuideResult:
-        """Waypoints for one query (``max_waypoints`` overrides the guide's own)."""
+    def with_max_waypoints(self, max_waypoints: Optional[int]) -> "CoarseGuide":
+        """This guide emitting at most ``max_waypoints`` (None: all), sharing its
+        per-map abstractions (the methods /wpN of one run build each map once)."""
+        if max_waypoints is not None and (int(max_waypoints) != max_waypoints or max_waypoints < 0):
+            raise InputError(f"max_waypoints must be a non-negative integer or None (all), got {max_waypoints!r}")
+        other = copy.copy(self)  # shallow: one _cache and one _cache_lock
+        other.max_waypoints = None if max_waypoints is None else int(max_waypoints)
+        return other
+
+    def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> Proposal:
+        """Waypoints for one query (``max_waypoints`` overrides the guide's own);
+        the LLM slot's stage ``coarse``."""
         occ, grid = _occupancy_of(scene_or_occupancy)
         start = check_free(occ, start, "start")
         goal = check_free(occ, goal, "goal")
         if start == goal:
-            return GuideResult([], 0, 0, "start equals goal: no waypoints needed", [start], {})
+            return Proposal([], note="start equals goal: no waypoints needed", route=[start])
         limit = self.max_waypoints if max_waypoints is None else int(max_waypoints)
         if limit is None:
             limit = _ALL
@@ -578,8 +571,13 @@ class CoarseGuide:
         # segment_free lets a line pass a corner, as only the 'always' move rule does.
         if self.diagonal == "always" and _core.segment_free(grid, start, goal):
             stats["segment_checks"] = 1
-            return GuideResult(
-                [], 1, 0, "goal in sight of the start: no waypoints needed", [start, goal], stats, ab.build_operations
+            return Proposal(
+                [],
+                guide_operations=1,
+                guide_build_operations=ab.build_operations,
+                note="goal in sight of the start: no waypoints needed",
+                route=[start, goal],
+                stats=stats,
             )
         s_node = int(ab.label[start[1], start[0]])
         g_node = int(ab.label[goal[1], goal[0]])
@@ -591,14 +589,13 @@ class CoarseGuide:
         stats["coarse_pops"] = pops
         stats["coarse_generated"] = generated
         if route_nodes is None:
-            return GuideResult(
+            return Proposal(
                 [],
-                pops,
-                generated,
-                f"goal unreachable from start on the coarse map (block {self.block}): no waypoints",
-                [],
-                stats,
-                ab.build_operations,
+                guide_operations=pops,
+                guide_build_operations=ab.build_operations,
+                note=f"goal unreachable from start on the coarse map (block {self.block}): no waypoints",
+                guide_storage=generated,
+                stats=stats,
             )
         # The cell route: start, the portal crossing of every abstract edge, goal.
         route = [start]
@@ -633,7 +630,15 @@ class CoarseGuide:
             f"(max {'all' if limit >= _ALL else limit}); work: {pops} {route_work} + {checks[0]} line checks"
             f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}"
         )
-        return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
+        return Proposal(
+            waypoints,
+            guide_operations=ops,
+            guide_build_operations=ab.build_operations,
+            note=note,
+            guide_storage=generated,
+            route=route,
+            stats=stats,
+        )
 
     @staticmethod
     def _table_route(ab: _Abstraction, s: int, g: int):
