@@ -14,7 +14,6 @@ from mmp_astar.guidance.parsing import (
     parse_llm_waypoints,
     parse_vlm_selection,
     round_half_away,
-    select_waypoints,
     validate_waypoints,
 )
 from mmp_astar.guidance.prompts import LLM_VARIANTS, render_llm_prompt
@@ -409,12 +408,6 @@ def test_vlm_failures(reply):
         parse_vlm_selection(reply, 3)
 
 
-def test_select_waypoints_order():
-    cands = [(1, 1), (2, 2), (3, 3)]
-    sel = parse_vlm_selection('{"selected_waypoints": [3, 1]}', 3)
-    assert select_waypoints(cands, sel) == [(3, 3), (1, 1)]
-
-
 # ----------------------------------------------------------------- validation
 
 
@@ -433,7 +426,6 @@ def test_validation_adds_endpoints_and_drops_bad_points():
     assert v.waypoints == [(9, 6), (9, 7)]
     assert v.added_start and v.added_goal
     assert ((4, 5), "blocked") in v.dropped and ((20, 3), "outside") in v.dropped
-    assert v.usable
 
 
 def test_validation_keeps_given_endpoints_and_removes_inner_copies():
@@ -444,11 +436,10 @@ def test_validation_keeps_given_endpoints_and_removes_inner_copies():
     assert ((3, 8), "endpoint") in v.dropped
 
 
-def test_validation_no_waypoints_is_not_usable():
+def test_validation_no_waypoints_left():
     occ = grid()
     v = validate_waypoints([(4, 5), (-1, 3)], occ, (3, 2), (3, 8))
-    assert v.targets == [(3, 2), (3, 8)]
-    assert not v.usable
+    assert v.targets == [(3, 2), (3, 8)] and v.waypoints == []
 
 
 def test_snap_radius():

@@ -179,7 +179,7 @@ def _check_regular_file(path: str) -> None:
         raise InputError(f"{path}: not a regular file")
 
 
-def _image_occupancy(path: str, threshold: int) -> np.ndarray:
+def _image_gray(path: str) -> np.ndarray:
     """Gray levels [y, x] on the 0..255 scale (uint8, or float64 for 16-bit images)."""
     import warnings
 
@@ -222,7 +222,7 @@ def _load_image(path: str, *, threshold: int = 128, **_options) -> List[Scene]:
     bit depth) are blocked."""
     if not 0 < threshold <= 255:
         raise InputError(f"image threshold {threshold} must be in 1..255")
-    gray = _image_occupancy(path, threshold)
+    gray = _image_gray(path)
     return [Scene.from_array(gray < threshold, name=os.path.basename(path), fmt="image")]
 
 
@@ -288,7 +288,7 @@ def _load_ros_yaml(path: str, **_options) -> List[Scene]:
     if not (math.isfinite(resolution) and resolution > 0):
         raise InputError(f"{path}: resolution must be a finite number > 0, got {meta.get('resolution')!r}")
     image_path = os.path.join(os.path.dirname(path), meta["image"])
-    gray = _image_occupancy(image_path, 128).astype(np.float64)
+    gray = _image_gray(image_path).astype(np.float64)
     p = gray / 255.0 if negate else (255.0 - gray) / 255.0
     blocked = ~(p < free)  # occupied and unknown
     scene = Scene.from_array(blocked, name=os.path.basename(path), fmt="ros")

@@ -12,8 +12,8 @@ Three steps of the MMP-A* model stages (paper, Sec. 3.3-3.4):
   example's heading (a small model echoing our few-shot prompt) are never
   taken; the refused ones are reported.
 * :func:`parse_vlm_selection` reads the VLM's JSON verdict
-  ``{"selected_waypoints": [ids], "final_reasoning": "..."}`` and
-  :func:`select_waypoints` applies it to the candidates.
+  ``{"selected_waypoints": [ids], "final_reasoning": "..."}`` (the Planner
+  applies the ids to the candidates).
 * :func:`validate_waypoints` builds the *target list* ``[start, w_1, ..., goal]``
   the search uses: endpoint consistency and feasibility verification of
   Sec. 3.3, plus removal of consecutive duplicates.
@@ -47,7 +47,6 @@ __all__ = [
     "round_half_away",
     "parse_llm_waypoints",
     "parse_vlm_selection",
-    "select_waypoints",
     "validate_waypoints",
 ]
 
@@ -505,11 +504,6 @@ def parse_vlm_selection(text: str, num_waypoints: int) -> VLMSelection:
     return VLMSelection(ids, reasoning if isinstance(reasoning, str) else None, ignored)
 
 
-def select_waypoints(candidates: Sequence[Point], selection: VLMSelection) -> list:
-    """The candidate waypoints the VLM kept, in the order it gave their ids."""
-    return [tuple(candidates[i - 1]) for i in selection.ids if 1 <= i <= len(candidates)]
-
-
 # --------------------------------------------------------------------- validation
 
 
@@ -530,11 +524,6 @@ class ValidatedTargets:
     snapped: list = field(default_factory=list)
     added_start: bool = False
     added_goal: bool = False
-
-    @property
-    def usable(self) -> bool:
-        """True when at least one waypoint survived (otherwise the caller runs plain A*)."""
-        return bool(self.waypoints)
 
 
 def _nearest_free(occ: np.ndarray, p: Point, radius: int) -> Optional[Point]:
