@@ -28,10 +28,12 @@ import sys
 import time
 
 import mmp_astar
-from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
 from mmp_astar.bench.query import path_valid
 from mmp_astar.guidance.offline.clearance import ClearanceFilter
 from mmp_astar.guidance.offline.coarse import CoarseGuide
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+from barrier_maps import random_barrier_maps as barrier_maps  # noqa: E402
 
 DATASET = os.path.join(
     os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared", "datasets", "llm_astar", "environment_50_30.json"

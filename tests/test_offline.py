@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import mmp_astar
-from mmp_astar.bench.generate import random_barrier_maps as barrier_maps
+from barrier_maps import random_barrier_maps as barrier_maps
 from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
 from mmp_astar.guidance.offline.clearance import ClearanceFilter
