@@ -83,22 +83,6 @@ def test_the_llm_prompt_follows_the_stage_options(wall_scene):
     assert (plain.name, p.waypoints, p.reply) == ("custom:llm-model", [(5, 10), (12, 2)], "[[5, 10], [12, 2]]")
 
 
-def test_a_token_budget_reaches_the_prompt():
-    from mmp_astar import load_maps
-
-    demo = load_maps(str(EXAMPLES / "demo_scene.json"))[0]  # 15 barriers: a small budget cuts some
-    start, goal = demo.queries[0].start, demo.queries[0].goal
-    budget = 40
-    expected = render_llm_prompt("standard", demo, start, goal, token_budget=budget)
-    assert expected.text != render_llm_prompt("standard", demo, start, goal).text  # the budget bites here
-    with FakeModelServer(responder=lambda req: chat_reply("[[30, 30], [60, 20]]")) as server:
-        stage = make_llm_stage("custom:m", Endpoint(base_url=server.base_url), token_budget=budget)
-        p = stage.propose(demo, start, goal)
-        [req] = server.chat_requests
-    assert text_of(req) == expected.text
-    assert p.note == "; ".join(expected.barriers.notes) and "token budget of 40" in p.note
-
-
 @pytest.mark.parametrize(
     "maker,flag,offline", [(make_llm_stage, "--llm", "coarse"), (make_vlm_stage, "--vlm", "clearance")]
 )

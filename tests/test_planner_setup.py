@@ -150,7 +150,7 @@ def test_documented_defaults():
     with FakeModelServer() as server:
         client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
         llm, vlm = ModelLLM(client), ModelVLM(client)
-        assert (llm.prompt, llm.include_size, llm.token_budget, vlm.size) == ("standard", False, None, 768)
+        assert (llm.prompt, llm.include_size, vlm.size) == ("standard", False, 768)
 
 
 # ------------------------------------------------------------------ specs to clients

@@ -85,7 +85,6 @@ def make_llm_stage(
     *,
     prompt: str = "standard",
     include_size: bool = False,
-    token_budget: Optional[int] = None,
     diagonal: str = "always",
 ):
     """The LLM slot's stage for ``spec``. ``diagonal``: the search's move rule,
@@ -106,7 +105,6 @@ def make_llm_stage(
         _model_client(spec, endpoint, "--llm", "coarse"),
         prompt=prompt,
         include_size=include_size,
-        token_budget=token_budget,
         name=spec,
     )
 

@@ -65,14 +65,12 @@ class ModelLLM:
         *,
         prompt: str = "standard",
         include_size: bool = False,
-        token_budget: Optional[int] = None,
         name: Optional[str] = None,
         max_prompt_tokens: int = MAX_PROMPT_TOKENS,
     ):
         self.client = client
         self.prompt = prompt
         self.include_size = include_size
-        self.token_budget = token_budget
         self.max_prompt_tokens = max_prompt_tokens
         self.name = name or f"{client.provider}:{client.model}"
 
@@ -81,9 +79,7 @@ class ModelLLM:
         from .parsing import parse_llm_waypoints
         from .prompts import estimate_tokens, render_llm_prompt
 
-        prompt = render_llm_prompt(
-            self.prompt, scene, start, goal, include_size=self.include_size, token_budget=self.token_budget
-        )
+        prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size)
         tokens = estimate_tokens(prompt.text)
         if tokens > self.max_prompt_tokens:
             raise PromptTooLarge(

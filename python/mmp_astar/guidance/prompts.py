@@ -451,7 +451,6 @@ def render_llm_prompt(
     goal: Sequence[int],
     *,
     include_size: bool = False,
-    token_budget: Optional[int] = None,
 ) -> LLMPrompt:
     """Fill the ``variant`` template (``standard``, ``cot``, ``repe``) for one query.
 
@@ -459,7 +458,7 @@ def render_llm_prompt(
     like the reference prompts).
     """
     template = load_template(variant)
-    bt = barrier_text(scene, token_budget=token_budget)
+    bt = barrier_text(scene)
     width, height = int(scene.width), int(scene.height)
     size_line = (
         f"Map Size: {width} x {height} (x from 0 to {width - 1}, y from 0 to {height - 1})\n" if include_size else ""

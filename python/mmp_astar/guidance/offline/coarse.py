@@ -467,7 +467,6 @@ class CoarseGuide:
         rep_clearance: int = 0,
         diagonal: str = "always",
         cache_size: int = 8,
-        nudge_tries: int = 1,
         route_table: bool = True,
         memory_limit: Optional[int] = None,
     ):
@@ -486,9 +485,6 @@ class CoarseGuide:
         self.min_separation = float(min_separation)
         self.min_turn_deg = float(min_turn_deg)
         self.rep_clearance = int(rep_clearance)
-        if int(nudge_tries) != nudge_tries or nudge_tries < 1:
-            raise InputError(f"nudge_tries must be a positive integer, got {nudge_tries!r}")
-        self.nudge_tries = int(nudge_tries)
         self.route_table = bool(route_table)
         self.memory_limit = memory_limit  # bytes; None = what the machine has available now
         self.diagonal = _check_diagonal(diagonal)
@@ -742,12 +738,14 @@ class CoarseGuide:
 
         Each inner turning point with fewer than ``rep_clearance`` free cells to
         the wall moves to the nearest cell (within ``block`` cells) that has
-        them (Chebyshev gap, a lower bound of the filter's measure) and sees
-        both the previous (moved) point and the next one; only the first
-        ``limit`` inner points are moved, the rest kept. If none exists, one
-        such cell that sees the point after next replaces this point and the
-        next (a turn around a thin wall end often needs two cell-centre corners
-        hugging the wall, or one corner further out). Otherwise the point stays.
+        them (Chebyshev gap, a lower bound of the filter's measure), if that
+        cell sees both the previous (moved) point and the next one; only the
+        first ``limit`` inner points are moved, the rest kept. If not, the
+        nearest such cell to the middle of this point and the next replaces
+        both when it sees the point after next (a turn around a thin wall end
+        often needs two cell-centre corners hugging the wall, or one corner
+        further out). Otherwise the point stays. (One candidate cell each:
+        trying further ones was a ``nudge_tries`` option no caller set.)
         """
         if self.rep_clearance <= 0 or len(turns) <= 2:
             return list(turns)
@@ -764,7 +762,7 @@ class CoarseGuide:
             xs = xs + x0
             ys = ys + y0
             d2 = (xs - centre[0]) ** 2 + (ys - centre[1]) ** 2
-            order = np.lexsort((xs, ys, d2))[: self.nudge_tries]
+            order = np.lexsort((xs, ys, d2))[:1]  # the nearest one
             return [(int(xs[k]), int(ys[k])) for k in order]
 
         pts = list(turns)
