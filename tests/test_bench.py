@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from mmp_astar.bench.methods import ALL_WAYPOINTS, ALPHA_SWEEP, DECAYS, guide_settings, parse_methods
+from mmp_astar.bench.methods import ALL_WAYPOINTS, ALPHA_SWEEP, DECAYS, guide_waypoint_counts, parse_methods
 from mmp_astar.bench.metrics import summarize
 from mmp_astar.bench.query import polyline
 from mmp_astar.bench.reports import report_markdown
@@ -278,9 +278,9 @@ def test_method_sweeps_schedules_and_guide_counts():
         "mmp-astar@0.7/normalised",
     ]
     assert [m.weight for m in ms[:2]] == [1.1, 1.5]
-    assert (ms[2].alpha, ms[2].decay, ms[2].guide_waypoints) == (0.5, "progress", 4)
-    assert (ms[4].decay, ms[4].guide_waypoints) == ("normalised", None)
-    assert parse_methods("mmp-astar/wpall", alpha=0.7, sweep=False)[0].guide_waypoints == ALL_WAYPOINTS
+    assert (ms[2].alpha, ms[2].decay, ms[2].guide_waypoint_count) == (0.5, "progress", 4)
+    assert (ms[4].decay, ms[4].guide_waypoint_count) == ("normalised", None)
+    assert parse_methods("mmp-astar/wpall", alpha=0.7, sweep=False)[0].guide_waypoint_count == ALL_WAYPOINTS
     # --decay names the schedule of rows that name none, and the name says so.
     d = parse_methods("mmp-astar,mmp-astar@0.9/per-switch", alpha=0.7, sweep=False, decay="progress")
     assert [(m.name, m.decay) for m in d] == [
@@ -292,7 +292,7 @@ def test_method_sweeps_schedules_and_guide_counts():
     assert {1.1, 1.2, 1.5, 2.0, 3.0} <= weights
     assert {m.decay for m in pareto if m.kind == "mmp-astar"} == set(DECAYS)
     assert {"astar", "llm-astar"} <= {m.kind for m in pareto}
-    assert guide_settings(ms) == [4, None]
+    assert guide_waypoint_counts(ms) == [4, None]
     for bad in ("mmp-astar/linear", "mmp-astar/wp0", "wastar:1.1:0.5", "mmp-astar@0.5:x", "mmp-astarx"):
         with pytest.raises(ValueError):
             parse_methods(bad, alpha=0.7, sweep=False)

@@ -11,7 +11,7 @@ each way a path can be wrong is built by hand on a 4 x 3 map.
 import numpy as np
 import pytest
 
-from mmp_astar.bench.methods import ALL_WAYPOINTS, Method, guide_settings, parse_methods, refuse_name_clashes
+from mmp_astar.bench.methods import ALL_WAYPOINTS, Method, guide_waypoint_counts, parse_methods, refuse_name_clashes
 from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
 
@@ -245,8 +245,8 @@ def test_an_unknown_decay_option_is_refused_before_any_method_is_built():
 def test_guide_settings_lists_each_waypoint_count_once_in_order():
     # A* and weighted A* need no guidance; the rest one per waypoint count.
     ms = parse("astar,wastar:2,mmp-astar/wp2,llm-astar,llm-astar/wp2,mmp-astar/wpall,llm-only")
-    assert guide_settings(ms) == [2, None, ALL_WAYPOINTS]
-    assert guide_settings(parse("astar,wastar:1.5")) == []
+    assert guide_waypoint_counts(ms) == [2, None, ALL_WAYPOINTS]
+    assert guide_waypoint_counts(parse("astar,wastar:1.5")) == []
 
 
 # ------------------------------------------------------------------ path_valid

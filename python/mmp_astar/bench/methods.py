@@ -10,7 +10,7 @@ import math
 from typing import Dict, List, Optional, Sequence
 
 from ..errors import InputError
-from ..guidance.planner import DEFAULT_DECAY, POLYLINE_METHODS, Method, guide_settings  # noqa: F401 (the grammar's types)
+from ..guidance.planner import DEFAULT_DECAY, POLYLINE_METHODS, Method, guide_waypoint_counts  # noqa: F401 (the grammar's types)
 
 METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only"
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -102,7 +102,7 @@ def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> Lis
             raise InputError(f"method {raw!r}: alpha {number_name(a)} is outside (0, 1]")
         plain = not at and not mods and not sweep
         name = "mmp-astar" if plain else "/".join([f"mmp-astar@{number_name(a)}", *mods])
-        out.append(Method(name, "mmp-astar", a, decay=decay, guide_waypoints=wps))
+        out.append(Method(name, "mmp-astar", a, decay=decay, guide_waypoint_count=wps))
     return out
 
 
@@ -125,7 +125,7 @@ def parse_methods(
                     f"method {raw!r}: llm-astar takes one waypoint count (llm-astar/wpN, "
                     "llm-astar/wpall) and no decay schedule (it is alpha 1)"
                 )
-            methods.append(Method(raw, "llm-astar", guide_waypoints=counts[0]))
+            methods.append(Method(raw, "llm-astar", guide_waypoint_count=counts[0]))
         elif raw == "mmp-astar" and sweep:
             methods.extend(Method(f"mmp-astar@{number_name(a)}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):

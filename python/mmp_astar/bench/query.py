@@ -62,7 +62,7 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
     """Every method on one query (``guidance.planner.plan_query``: one
     guidance per guide setting serves them all) as result rows, each search's
     answer checked by ``path_valid``. ``planner``: a Planner, or a dict
-    {guide_waypoints: Planner}."""
+    {guide_waypoint_count: Planner}."""
     results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options)
     return [result_row(item, m, r, search_options) for m, r in zip(methods, results)]
 

@@ -47,8 +47,8 @@ class PlannerSpec:
     cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
     compat: Optional[str] = None  # "llm-astar": the published code's waypoint filter (docs/design.md section 5)
     # The coarse guide's waypoint counts the methods ask for (None: its default);
-    # one guidance per count and query (bench.guide_settings).
-    guide_waypoints: Tuple[Optional[int], ...] = (None,)
+    # one guidance per count and query (bench.guide_waypoint_counts).
+    guide_waypoint_counts: Tuple[Optional[int], ...] = (None,)
     diagonal: str = "always"  # the search's move rule, which the offline stages follow
 
     @property
@@ -77,7 +77,7 @@ def planner_spec(
 ) -> Optional[PlannerSpec]:
     """The model stages the methods need, as data; None when no method uses one."""
     from ..guidance.client import ClientSettings
-    from ..guidance.planner import guide_settings
+    from ..guidance.planner import guide_waypoint_counts
 
     kinds = {m.kind for m in methods}
     if not kinds - {"astar", "wastar"}:
@@ -96,7 +96,7 @@ def planner_spec(
         cache_mode=cache_mode,
         client_settings=client_settings or ClientSettings(),
         compat=compat,
-        guide_waypoints=tuple(guide_settings(methods)),
+        guide_waypoint_counts=tuple(guide_waypoint_counts(methods)),
         diagonal=diagonal,
         cluster_concurrency=cluster_concurrency,
     )
@@ -137,10 +137,10 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
         else None
     )
     method = "mmp-astar" if vlm is not None else "llm-astar"
-    if tuple(spec.guide_waypoints) == (None,):
+    if tuple(spec.guide_waypoint_counts) == (None,):
         return Planner(method=method, llm=llm, vlm=vlm, compat=spec.compat)
     planners = {}
-    for count in spec.guide_waypoints:
+    for count in spec.guide_waypoint_counts:
         stage = llm
         if count is not None:
             if not isinstance(llm, CoarseGuide):

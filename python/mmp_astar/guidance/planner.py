@@ -392,13 +392,13 @@ class Method:
     alpha: float = 1.0
     weight: float = 1.0
     decay: str = DEFAULT_DECAY  # mmp-astar's decay schedule
-    guide_waypoints: Optional[int] = None  # coarse guide's waypoint count; None = its default
+    guide_waypoint_count: Optional[int] = None  # coarse guide's waypoint count; None = its default
 
 
-def guide_settings(methods: Sequence[Method]) -> List[Optional[int]]:
+def guide_waypoint_counts(methods: Sequence[Method]) -> List[Optional[int]]:
     """The distinct coarse-guide waypoint counts the methods need (None = the
     guide's default): one guidance per count and query."""
-    return list(dict.fromkeys(m.guide_waypoints for m in methods if m.kind not in UNGUIDED))
+    return list(dict.fromkeys(m.guide_waypoint_count for m in methods if m.kind not in UNGUIDED))
 
 
 def plan_query(
@@ -410,7 +410,7 @@ def plan_query(
     one VLM call, whatever the number of methods), so all of them see the same
     waypoints: LLM-A* the LLM's, MMP-A* what the VLM kept. ``planner``: the
     Planner whose stages guide (an mmp-astar one when a method needs the VLM),
-    or a dict {guide_waypoints: Planner}; None when no method is guided.
+    or a dict {guide_waypoint_count: Planner}; None when no method is guided.
     ``search_options``: heuristic, diagonal, compat, record_sets, ... for every
     search (a method adds its decay or weight). Polyline methods get no search
     (``search`` None); their points are ``search_waypoints``.
@@ -420,7 +420,7 @@ def plan_query(
     from ..search import check_free
 
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
-    guidances = {key: planners[key].guide(scene, start, goal) for key in guide_settings(methods)}
+    guidances = {key: planners[key].guide(scene, start, goal) for key in guide_waypoint_counts(methods)}
     compat = options.pop("compat", None) or "off"
     results = []
     for m in methods:
@@ -433,7 +433,7 @@ def plan_query(
                 method_options["weight"] = m.weight
             results.append(_search(scene, res, guided=False, options={**method_options, "compat": compat}))
             continue
-        guidance = guidances[m.guide_waypoints]
+        guidance = guidances[m.guide_waypoint_count]
         # Without a VLM stage (an llm-astar planner) the VLM slot kept every LLM waypoint.
         sees_vlm = m.kind in ("mmp-astar", "llm-vlm-only") and guidance.method == "mmp-astar"
         res = for_method(guidance, "mmp-astar" if sees_vlm else "llm-astar")
