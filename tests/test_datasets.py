@@ -95,7 +95,7 @@ def _barrier_set(scene):
 # ------------------------------------------------------------------ determinism, files
 
 
-@pytest.mark.parametrize("kind", D.KINDS)
+@pytest.mark.parametrize("kind", D.DATASET_KINDS)
 def test_same_seed_gives_identical_bytes(tmp_path, kind):
     a, b = tmp_path / "a", tmp_path / "b"
     D.generate(kind, 3, 7, a)
@@ -309,7 +309,7 @@ def test_scale_pairs_are_the_same_queries(scale):
 def _hand_layout():
     """Odd coordinates, a T, an L corner, ends on the border, a closed room."""
     S = D.Segment
-    return D.Layout(
+    return D.WallLayout(
         101,
         61,
         [

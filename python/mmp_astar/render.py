@@ -7,7 +7,7 @@ Conventions (docs/design.md section 3): cell ``(x, y)`` is the unit square centr
 ``(x, y)`` in continuous map coordinates, x to the right, y downward, row 0 at
 the top of the image, like the ``[y, x]`` occupancy array.
 
-One :class:`Layout` maps cells and continuous points to pixels; every drawing
+One :class:`PixelLayout` maps cells and continuous points to pixels; every drawing
 function, and the tests, go through it.
 
 VLM images (paper Sec. 3.4 and the appendix prompt; docs/design.md section 7):
@@ -41,7 +41,7 @@ from .errors import InputError
 from .search import as_point
 
 __all__ = [
-    "Layout",
+    "PixelLayout",
     "vlm_layout",
     "result_layout",
     "cell_to_pixel",
@@ -125,7 +125,7 @@ def _text_centered(draw, cx: float, cy: float, text: str, font, fill: RGB, bold:
 # layout
 
 
-class Layout:
+class PixelLayout:
     """Cell -> pixel mapping for one picture.
 
     The map of ``width`` x ``height`` cells is drawn at ``scale`` pixels per
@@ -225,11 +225,11 @@ def _tick_margins(w: int, h: int, size: int) -> Tuple[int, int, int, int]:
     return (x1 - x0 + 2 * pad, y1 - y0 + 2 * pad, pad + (x1 - x0) // 2, pad)
 
 
-def vlm_layout(scene, *, size: int = 768, ticks: bool = False) -> Layout:
+def vlm_layout(scene, *, size: int = 768, ticks: bool = False) -> PixelLayout:
     """The layout :func:`vlm_images` uses for ``scene``."""
     w, h = _scene_dims(scene)
     margins = _tick_margins(w, h, size) if ticks else (0, 0, 0, 0)
-    return Layout(w, h, size, margins=margins)
+    return PixelLayout(w, h, size, margins=margins)
 
 
 def cell_to_pixel(scene, x: int, y: int, *, size: int = 768, ticks: bool = False) -> Tuple[int, int]:
@@ -274,7 +274,7 @@ def _cell_colors(scene) -> np.ndarray:
     return rgb
 
 
-def _canvas_from_cells(layout: Layout, cells_rgb: np.ndarray, grid_step: int = 0) -> Image.Image:
+def _canvas_from_cells(layout: PixelLayout, cells_rgb: np.ndarray, grid_step: int = 0) -> Image.Image:
     """Blow the per-cell colours up to the canvas by index lookup (fast, exact)."""
     cw, ch = layout.canvas
     out = np.empty((ch, cw, 3), dtype=np.uint8)
@@ -345,7 +345,7 @@ def _mask_edges(w: int, h: int, cells) -> list:
     return segs
 
 
-def _draw_irregular(draw, layout: Layout, scene) -> None:
+def _draw_irregular(draw, layout: PixelLayout, scene) -> None:
     """True shapes in red with a dashed dark-red contour."""
     dash, gap, lw = layout.px(7), layout.px(5), layout.px(2.5)
     w, h = layout.width, layout.height
@@ -377,7 +377,7 @@ def _draw_irregular(draw, layout: Layout, scene) -> None:
                 )
 
 
-def _draw_ticks(draw, layout: Layout) -> None:
+def _draw_ticks(draw, layout: PixelLayout) -> None:
     font = _font(max(8, layout.px(_TICK_PX)))
     step = _tick_step(layout.scale, 4.0 * layout.px(_TICK_PX))
     tick = layout.px(3)
@@ -392,7 +392,7 @@ def _draw_ticks(draw, layout: Layout) -> None:
         draw.text((layout.left - tick - 2 - x1, round(cy - (y0 + y1) / 2)), str(y), font=font, fill=TEXT)
 
 
-def _draw_square(draw, layout: Layout, cell: Cell, color: RGB) -> None:
+def _draw_square(draw, layout: PixelLayout, cell: Cell, color: RGB) -> None:
     cx, cy = layout.point(*cell)
     half = layout.square / 2
     draw.rectangle(
@@ -415,7 +415,7 @@ def _star_points(cx: float, cy: float, r: float) -> list:
 
 def _draw_star(
     draw,
-    layout: Layout,
+    layout: PixelLayout,
     cell: Cell,
     *,
     number: Optional[int],
@@ -547,14 +547,16 @@ def _legend_plan(result, n_kept: int, n_dropped: int, size: int):
     return lines, font, sw, gap, pad
 
 
-def _result_frame(w: int, h: int, size: int, title: Optional[str], legend_lines: int) -> Layout:
+def _result_frame(w: int, h: int, size: int, title: Optional[str], legend_lines: int) -> PixelLayout:
     line_h = int(round(_legend_px(size) * 1.6))
     top = int(round(_title_px(size) * 1.7)) if title else 0
     bottom = legend_lines * line_h + max(6, int(round(8 * size / _REF)))
-    return Layout(w, h, size, margins=(0, top, 0, bottom), min_width=int(size * 0.6))
+    return PixelLayout(w, h, size, margins=(0, top, 0, bottom), min_width=int(size * 0.6))
 
 
-def result_layout(scene, result, *, title: Optional[str] = None, discarded: Iterable = (), size: int = 768) -> Layout:
+def result_layout(
+    scene, result, *, title: Optional[str] = None, discarded: Iterable = (), size: int = 768
+) -> PixelLayout:
     """The layout :func:`result_image` uses for the same arguments.
 
     The legend wraps to as many lines as it needs, and its height decides the
@@ -630,7 +632,7 @@ def result_image(
     return img
 
 
-def _draw_legend(draw, layout: Layout, lines, font, sw: int, gap: int, pad: int) -> None:
+def _draw_legend(draw, layout: PixelLayout, lines, font, sw: int, gap: int, pad: int) -> None:
     line_h = int(round(_legend_px(layout.size) * 1.6))
     y = layout.top + layout.map_h + pad // 2
     for line in lines:

@@ -86,7 +86,7 @@ from .. import _core
 from ..errors import InputError, MMPError
 
 GENERATOR_VERSION = 1
-KINDS = ("complexity", "scale", "irregular")
+DATASET_KINDS = ("complexity", "scale", "irregular")
 MAX_PER_LEVEL = 10000
 
 BASE_WIDTH, BASE_HEIGHT = 100, 60  # coordinate extents; cells = extent + 1
@@ -127,7 +127,7 @@ class Cluster:
 
 
 @dataclass
-class Layout:
+class WallLayout:
     """Walls on a map whose border lines are x = 0, x = width, y = 0, y = height."""
 
     width: int
@@ -391,7 +391,7 @@ def _base_layout(seed: int) -> Tuple[Tuple[Cluster, ...], Tuple[int, ...]]:
         n5 = rng.choice((12, 13))
         recipe = list(_RECIPE[:n5])
         clusters: List[Cluster] = []
-        occ = Layout(width, height).occupancy()
+        occ = WallLayout(width, height).occupancy()
         walls_only = np.zeros_like(occ)
         forbidden = np.zeros_like(occ)  # cells closer than CLEARANCE to a placed wall
         for kind in recipe:
@@ -450,12 +450,12 @@ def _base_layout(seed: int) -> Tuple[Tuple[Cluster, ...], Tuple[int, ...]]:
     raise MMPError(f"could not build a layout for seed {seed}")  # pragma: no cover
 
 
-def complexity_layouts(seed: int) -> List[Layout]:
+def complexity_layouts(seed: int) -> List[WallLayout]:
     """The five complexity levels (index 0 = level 1) of one seeded 100 x 60 layout;
     level L's clusters are the first clusters of level L+1's."""
     _check_seed(seed)
     clusters, counts = _base_layout(int(seed))
-    return [Layout(BASE_WIDTH, BASE_HEIGHT, list(clusters[:n])) for n in counts]
+    return [WallLayout(BASE_WIDTH, BASE_HEIGHT, list(clusters[:n])) for n in counts]
 
 
 # ------------------------------------------------------------------ scaling
@@ -466,12 +466,12 @@ def _scale_coord(c: int, num: int, den: int) -> int:
     return (2 * c * num + den) // (2 * den)
 
 
-def scale_point(p: Point, base: Layout, width: int, height: int) -> Point:
+def scale_point(p: Point, base: WallLayout, width: int, height: int) -> Point:
     """A base-map point under the same coordinate map as ``scale_layout`` (not snapped)."""
     return (_scale_coord(p[0], width, base.width), _scale_coord(p[1], height, base.height))
 
 
-def scale_layout(layout: Layout, width: int, height: int, *, check: bool = True) -> Layout:
+def scale_layout(layout: WallLayout, width: int, height: int, *, check: bool = True) -> WallLayout:
     """The layout on a ``width`` x ``height`` map (coordinate extents, border lines at 0
     and width/height).
 
@@ -509,7 +509,7 @@ def scale_layout(layout: Layout, width: int, height: int, *, check: bool = True)
                     )
                 )
         out.append(Cluster(cl.kind, tuple(segs)))
-    scaled = Layout(width, height, out)
+    scaled = WallLayout(width, height, out)
     if check:
         problems = topology_changes(layout, scaled)
         if problems:
@@ -517,7 +517,7 @@ def scale_layout(layout: Layout, width: int, height: int, *, check: bool = True)
     return scaled
 
 
-def topology_changes(base: Layout, scaled: Layout) -> List[str]:
+def topology_changes(base: WallLayout, scaled: WallLayout) -> List[str]:
     """Pairs of walls (border sides included) whose contact changed between two
     layouts with the same clusters: touching in one and not the other, or not
     touching but closer than two cells (no free cell between) after scaling."""
@@ -539,7 +539,7 @@ def topology_changes(base: Layout, scaled: Layout) -> List[str]:
     return out
 
 
-def scale_layouts(seed: int, sizes: Sequence[Tuple[int, int]] = SCALE_SIZES) -> List[Layout]:
+def scale_layouts(seed: int, sizes: Sequence[Tuple[int, int]] = SCALE_SIZES) -> List[WallLayout]:
     """The level-5 complexity layout at each (rows, cols) size."""
     base = complexity_layouts(seed)[-1]
     return [scale_layout(base, cols, rows) for rows, cols in sizes]
@@ -548,7 +548,7 @@ def scale_layouts(seed: int, sizes: Sequence[Tuple[int, int]] = SCALE_SIZES) -> 
 # ------------------------------------------------------------------ irregular obstacles
 
 
-def irregular_obstacles(seed: int, layout: Layout) -> List[dict]:
+def irregular_obstacles(seed: int, layout: WallLayout) -> List[dict]:
     """5-7 circles and star-shaped polygons in the open space of ``layout``, in the
     query-file format; at least 3 free cells (Chebyshev distance 4) between an
     obstacle and walls, the border or other obstacles, so no corridor is cut."""
@@ -706,7 +706,9 @@ def _snap_free(labels: np.ndarray, p: Point) -> Point:
     raise MMPError("no free cell")  # pragma: no cover
 
 
-def scale_pairs(seed: int, base: Layout, scaled: Sequence[Layout], count: int) -> List[List[Tuple[Point, Point]]]:
+def scale_pairs(
+    seed: int, base: WallLayout, scaled: Sequence[WallLayout], count: int
+) -> List[List[Tuple[Point, Point]]]:
     """``count`` base-map pairs carried to every scaled layout (same relative positions,
     snapped to the nearest free cell if a point lands on a wall), kept only when
     the pair rules hold at every scale. Returns one pair list per scaled layout."""
@@ -761,7 +763,7 @@ def _dump(obj: dict) -> str:
 
 
 def query_document(
-    layout: Layout, start: Point, goal: Point, *, name: str = "", obstacles: Sequence[dict] = ()
+    layout: WallLayout, start: Point, goal: Point, *, name: str = "", obstacles: Sequence[dict] = ()
 ) -> dict:
     """One MMP-A* query file as a dict (what ``generate`` writes)."""
     hs, vs = layout.barriers()
@@ -776,7 +778,7 @@ def query_document(
     return doc
 
 
-def _scene_occupancy(layout: Layout, obstacles: Sequence[dict]) -> np.ndarray:
+def _scene_occupancy(layout: WallLayout, obstacles: Sequence[dict]) -> np.ndarray:
     """The occupancy the loader builds for this layout (irregular obstacles rasterised by the core)."""
     if not obstacles:
         return layout.occupancy()
@@ -793,8 +795,8 @@ def _check_seed(seed) -> None:
 
 
 def _check_args(kind, per_level, seed) -> None:
-    if kind not in KINDS:
-        raise InputError(f"unknown dataset kind {kind!r} (known: {', '.join(KINDS)})")
+    if kind not in DATASET_KINDS:
+        raise InputError(f"unknown dataset kind {kind!r} (known: {', '.join(DATASET_KINDS)})")
     if isinstance(per_level, bool) or not isinstance(per_level, (int, np.integer)):
         raise InputError(f"per_level must be an integer, got {per_level!r}")
     if not 1 <= per_level <= MAX_PER_LEVEL:
@@ -809,7 +811,7 @@ def build(kind: str, per_level: int, seed: int) -> Dict[str, Tuple[dict, List[Tu
     per_level = int(per_level)
     groups: Dict[str, Tuple[dict, List[Tuple[str, str]]]] = {}
 
-    def add(group: str, layout: Layout, pairs, obstacles=(), extra=None) -> None:
+    def add(group: str, layout: WallLayout, pairs, obstacles=(), extra=None) -> None:
         files = []
         for m, (s, g) in enumerate(pairs, 1):
             doc = query_document(layout, s, g, name=f"{group}/query_{m}", obstacles=obstacles)
@@ -983,9 +985,9 @@ __all__ = [
     "CLEARANCE",
     "Cluster",
     "GENERATOR_VERSION",
-    "KINDS",
+    "DATASET_KINDS",
     "LEVELS",
-    "Layout",
+    "WallLayout",
     "SCALE_SIZES",
     "Segment",
     "build",

@@ -30,7 +30,7 @@ from ..errors import InputError
 from .stages import Proposal
 
 Point = Tuple[int, int]
-KINDS = ("exact", "displaced", "deadend", "shuffled")
+ORACLE_KINDS = ("exact", "displaced", "deadend", "shuffled")
 
 
 def taut_waypoints(grid, path: Sequence[Point]) -> List[Point]:
@@ -54,8 +54,8 @@ class OracleLLM:
     """The LLM slot filled by an oracle of ``kind`` with error ``rate``."""
 
     def __init__(self, kind: str, rate: float, *, radius: int = 8, seed: int = 0):
-        if kind not in KINDS:
-            raise InputError(f"oracle kind {kind!r} is not one of {', '.join(KINDS)}")
+        if kind not in ORACLE_KINDS:
+            raise InputError(f"oracle kind {kind!r} is not one of {', '.join(ORACLE_KINDS)}")
         if not 0.0 <= rate <= 1.0:
             raise InputError(f"oracle error rate {rate} is outside [0, 1]")
         if radius < 1:
@@ -124,7 +124,7 @@ def parse_oracle_spec(spec: str) -> OracleLLM:
     """``oracle:KIND:RATE`` (e.g. ``oracle:deadend:0.5``)."""
     parts = spec.split(":")
     if len(parts) != 3 or parts[0] != "oracle":
-        raise InputError(f"--llm {spec!r}: use oracle:KIND:RATE with KIND in {', '.join(KINDS)}")
+        raise InputError(f"--llm {spec!r}: use oracle:KIND:RATE with KIND in {', '.join(ORACLE_KINDS)}")
     try:
         rate = float(parts[2])
     except ValueError:
