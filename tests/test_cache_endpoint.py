@@ -71,8 +71,8 @@ def test_replay_of_a_preset_provider_builds_the_live_key(tmp_path, wall_scene):
 
 
 def test_driver_and_worker_build_the_same_keys(tmp_path, wall_scene):
-    """Dask: the driver's prefetch (runner.PrefetchCache over the file) finds
-    exactly the keys a worker's live run (runner.TaskCache) recorded."""
+    """Dask: the driver's prefetch (bench.tasks.PrefetchCache over the file) finds
+    exactly the keys a worker's live run (bench.tasks.TaskCache) recorded."""
     from mmp_astar.bench.tasks import PrefetchCache, TaskCache
 
     path = str(tmp_path / "c.sqlite")

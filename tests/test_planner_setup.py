@@ -310,7 +310,7 @@ def test_a_reply_cut_at_the_token_limit_says_so_when_it_holds_no_list(wall_scene
 
 
 def test_a_tasks_cache_answers_in_its_mode(wall_scene):
-    """A Dask task's clients use runner.TaskCache (Endpoint.cache): new replies
+    """A Dask task's clients use bench.tasks.TaskCache (Endpoint.cache): new replies
     are recorded to travel back; replay answers from the handed-over replies only."""
     from mmp_astar.bench.tasks import TaskCache
 

@@ -7,7 +7,7 @@
   ``LocalCluster`` of worker processes when no scheduler address is given.
   Dask is an optional extra (``pip install .[dask]``), imported only here.
 
-Both run tasks through ``runner.run_task`` and yield ``QueryResult``s as they
+Both run tasks through ``tasks.run_task`` and yield ``QueryResult``s as they
 complete, in any order, with a bounded number of tasks in flight so that a
 run of any size holds only a window of scenes in memory.
 """

@@ -104,7 +104,7 @@ def _endpoint(args, which: str):
     from .config import provider_endpoint
 
     cache = args.cache
-    base_url, key_env = provider_endpoint(args.settings, getattr(args, which))
+    base_url, key_env = provider_endpoint(args.config_table, getattr(args, which))
     return Endpoint(
         base_url=getattr(args, f"{which}_base_url") or base_url,
         api_key_env=args.api_key_env or key_env,
@@ -360,8 +360,8 @@ def cmd_bench(args) -> int:
 
     if args.robustness:
         return _bench_robustness(args)
-    llm_url, llm_key = provider_endpoint(args.settings, args.llm)
-    vlm_url, vlm_key = provider_endpoint(args.settings, args.vlm)
+    llm_url, llm_key = provider_endpoint(args.config_table, args.llm)
+    vlm_url, vlm_key = provider_endpoint(args.config_table, args.vlm)
     ev = evaluate(
         args.dataset,
         args.methods,
@@ -726,11 +726,12 @@ def _run(parser, args) -> int:
     try:
         from . import config
 
-        # Only plan and bench read settings: a broken config file must not stop gen or render.
-        uses_settings = args.command in ("plan", "bench")
-        path = (args.config if args.config else config.default_path()) if uses_settings else None
-        args.settings = config.load(path)
-        config.resolve(args, args.settings)
+        # Only plan and bench read the config file: a broken one must not stop gen or render.
+        # args.config is the --config path; args.config_table what the file holds.
+        reads_config = args.command in ("plan", "bench")
+        path = (args.config if args.config else config.default_path()) if reads_config else None
+        args.config_table = config.load(path)
+        config.resolve(args, args.config_table)
         return args.func(args)
     except InputError as exc:
         print(f"mmp: error: {one_line(str(exc), 2000)}", file=sys.stderr)

@@ -28,7 +28,7 @@ class Endpoint:
     cache_mode: str = "rw"
     settings: Any = None  # client.ClientSettings
     # Instead of opening cache_path: a cache object with get/put and
-    # in_mode(mode) (a Dask task's replies, runner.TaskCache).
+    # in_mode(mode) (a Dask task's replies, bench.tasks.TaskCache).
     cache: Any = None
     limiter: Any = None  # bounds requests in flight (see ChatClient)
 

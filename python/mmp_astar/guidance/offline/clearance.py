@@ -66,8 +66,8 @@ class ClearanceFilter:
     """VLM stand-in: keeps candidates with wall clearance, out of dead ends, in sight of the previous kept point.
 
     ``min_clearance``: free cells required between a candidate and the
-    nearest wall (see ``clearance_at``). ``dead_end_radius``: ray length R
-    of the dead-end test (0 turns the test off). ``check_segments``: require
+    nearest wall (see ``clearance_at``). ``dead_end_radius``: the Chebyshev radius R of
+    the dead-end test's window (0 turns the test off). ``check_segments``: require
     a free straight segment from the previous kept point (the start first).
     """
 

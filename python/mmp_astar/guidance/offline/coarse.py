@@ -708,7 +708,8 @@ class CoarseGuide:
         return kept
 
     def _thin(self, turns: List[Point], start: Point, goal: Point, free_seg) -> List[Point]:
-        """Drop turning points near start/goal or nearly straight, then keep the first M."""
+        """The inner turning points left after dropping those near start/goal or
+        nearly straight (the caller keeps the first ``max_waypoints``)."""
         pts = list(turns)
 
         def far(p: Point) -> bool:
