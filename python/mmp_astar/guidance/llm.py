@@ -1,8 +1,8 @@
 """The LLM slot's stages: ``propose(scene, start, goal) -> Proposal``.
 
-``NoLLM`` (nothing), ``GivenWaypoints`` (the user's ``--waypoints``),
-``CoarseLLM`` (the offline guide) and ``ModelLLM`` (an OpenAI-compatible
-endpoint: prompt, call, parse).
+``NoLLM`` (nothing), ``GivenWaypoints`` (the user's ``--waypoints``) and
+``ModelLLM`` (an OpenAI-compatible endpoint: prompt, call, parse). The
+offline guide ``coarse`` is ``offline.coarse.CoarseGuide`` itself.
 """
 
 from __future__ import annotations
@@ -40,30 +40,6 @@ class GivenWaypoints:
         return Proposal(list(self.points), note="waypoints given by the user")
 
 
-class CoarseLLM:
-    """Offline LLM stand-in: waypoints from a search on a coarse abstraction.
-
-    ``guide`` shares one CoarseGuide (and its per-map abstractions) between
-    stages; ``max_waypoints`` overrides the guide's waypoint count."""
-
-    name = "coarse"
-
-    def __init__(self, guide=None, *, max_waypoints: Optional[int] = None, **options):
-        from .offline.coarse import CoarseGuide
-
-        self.guide = guide if guide is not None else CoarseGuide(**options)
-        self.max_waypoints = max_waypoints
-
-    def propose(self, scene, start, goal) -> Proposal:
-        g = self.guide.propose(scene, start, goal, max_waypoints=self.max_waypoints)
-        return Proposal(
-            [tuple(p) for p in g.waypoints],
-            guide_operations=int(g.operations),
-            guide_build_operations=int(g.build_operations),
-            note=g.note,
-        )
-
-
 # The most prompt tokens (prompts.estimate_tokens, which errs high) sent to an
 # LLM: the barrier text of a 1000 x 1000 random map is about a million, which a
 # paid endpoint would bill before refusing it. The paper's largest maps (240 x
@@ -89,14 +65,12 @@ class ModelLLM:
         *,
         prompt: str = "standard",
         include_size: bool = False,
-        token_budget: Optional[int] = None,
         name: Optional[str] = None,
         max_prompt_tokens: int = MAX_PROMPT_TOKENS,
     ):
         self.client = client
         self.prompt = prompt
         self.include_size = include_size
-        self.token_budget = token_budget
         self.max_prompt_tokens = max_prompt_tokens
         self.name = name or f"{client.provider}:{client.model}"
 
@@ -105,9 +79,7 @@ class ModelLLM:
         from .parsing import parse_llm_waypoints
         from .prompts import estimate_tokens, render_llm_prompt
 
-        prompt = render_llm_prompt(
-            self.prompt, scene, start, goal, include_size=self.include_size, token_budget=self.token_budget
-        )
+        prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size)
         tokens = estimate_tokens(prompt.text)
         if tokens > self.max_prompt_tokens:
             raise PromptTooLarge(

@@ -19,7 +19,7 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     bigger map: an A* over the nodes per query). Built eagerly, not on a
     map's second query, so that the routes and counts do not depend on the
     order in which threads reach a map; its cell route is start -> the portal cells of its
-    edges -> goal (``coarse_route``). Line-of-sight string pulling keeps only
+    edges -> goal (the Proposal's ``route``). Line-of-sight string pulling keeps only
     its turning points; those closer than ``rep_clearance`` free cells to a
     wall (default 0: none) are nudged to the nearest open cell within
     ``block`` cells that keeps the chain of free segments; points near the
@@ -27,11 +27,12 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     neighbours see each other), and the first ``max_waypoints`` are emitted
     (default: all). A goal in straight sight of the start costs one line
     check and gives no waypoint.
-    ``operations`` (per query) = coarse A* pops (stale pops included) or
+    It returns the LLM slot's ``Proposal`` (guidance/stages.py).
+    ``guide_operations`` (per query) = coarse A* pops (stale pops included) or
     route-table entries read + straight-line checks made while pulling,
     nudging and thinning the route (each counted as one operation, though it
-    walks the cells of the segment); ``storage`` = abstract nodes generated.
-    ``build_operations`` (once per map, reused by every query on it while the
+    walks the cells of the segment); ``guide_storage`` = abstract nodes generated.
+    ``guide_build_operations`` (once per map, reused by every query on it while the
     map stays in the guide's cache) = one per free cell labelled + one per
     abstract edge + the route table's Dijkstra pops.
     Memory: about 20 bytes per cell at the peak of the build (int32 labels,
@@ -44,11 +45,11 @@ weighted A*") has the measurement behind that choice.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import heapq
 import math
 import threading
-from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -56,10 +57,11 @@ import numpy as np
 from ... import _core
 from ...errors import InputError
 from ...search import check_free
+from ..stages import Proposal
 from .clearance import _turn_deg
 from .grid import Point, _chebyshev_gap, _check_diagonal, _occupancy_of
 
-__all__ = ["CoarseGuide", "GuideResult"]
+__all__ = ["CoarseGuide"]
 
 # Filled from bench/bench_offline_guides.py before the decay schedules existed
 # (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
@@ -89,25 +91,6 @@ def _available_memory() -> Optional[int]:
 
 # (dx, dy) of the 8 compass directions, counter-clockwise from east.
 _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1))
-
-
-@dataclass
-class GuideResult:
-    """What an LLM stage (or its stand-in) proposes.
-
-    ``waypoints`` excludes start and goal. ``operations`` and ``storage`` are
-    the guide's own search work (reported beside the main search's, never
-    hidden). ``coarse_route`` is the full coarse route (start, node
-    representatives, goal) before thinning; ``stats`` holds the other counts.
-    """
-
-    waypoints: List[Point]
-    operations: int
-    storage: int
-    note: str
-    coarse_route: List[Point] = field(default_factory=list)
-    stats: Dict[str, int] = field(default_factory=dict)
-    build_operations: int = 0  # the map's abstraction, built once and reused (see CoarseGuide)
 
 
 # ---------------------------------------------------------- coarse guide ---
@@ -169,201 +152,279 @@ class _Points:
         return int(self.xy[i, 0]), int(self.xy[i, 1])
 
 
+# Forward moves of a move rule: ((a rows, a cols), (b rows, b cols), dx, dy) per
+# move, slices pairing every cell a with the cell b one move (dx, dy) away.
+_Move = Tuple[Tuple[slice, slice], Tuple[slice, slice], int, int]
+
+
+def _forward_moves(shape: Tuple[int, int], diagonal: str) -> List[_Move]:
+    """The forward half of the moves of ``diagonal`` (east, south, and with
+    diagonals south-east and south-west) as slice pairs over a map of ``shape``
+    (h, w): each undirected move of the grid is one (a, b) pair of one entry."""
+    h, w = shape
+    moves = [(1, 0), (0, 1)]
+    if diagonal != "never":
+        moves += [(1, 1), (-1, 1)]
+    pairs = []
+    for dx, dy in moves:
+        ya = slice(0, h - dy)
+        yb = slice(dy, h)
+        if dx >= 0:
+            xa, xb = slice(0, w - dx), slice(dx, w)
+        else:
+            xa, xb = slice(-dx, w), slice(0, w + dx)
+        pairs.append(((ya, xa), (yb, xb), dx, dy))
+    return pairs
+
+
+def _legal(free: np.ndarray, move: _Move, diagonal: str, r0: int, r1: int) -> np.ndarray:
+    """Which a cells of rows r0..r1-1 have the legal move ``move`` (both cells
+    free and, under no-corner-cut, both orthogonal cells of a diagonal too)."""
+    (_, xa), (_, xb), dx, dy = move
+    ok = free[r0:r1, xa] & free[r0 + dy : r1 + dy, xb]
+    if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
+        # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
+        ok &= free[r0:r1, xb] & free[r0 + dy : r1 + dy, xa]
+    return ok
+
+
+def _strip_rows(width: int, block: int) -> int:
+    """Rows per strip of the build's per-cell work: whole block rows, ~64k cells.
+    A component never leaves its block, so a strip holds whole nodes, and every
+    crossing of one edge has its upper cell in one strip."""
+    return block * max(1, (1 << 16) // max(1, width * block))
+
+
+def label_components(occ: np.ndarray, block: int, diagonal: str) -> Tuple[np.ndarray, int, int]:
+    """The abstract nodes: the free cells of each ``block`` x ``block`` block
+    split into the components of the moves of ``diagonal`` that stay inside
+    the block. Returns (label, n, rounds): label[y, x] = the node id of cell
+    (x, y) (-1 on blocked cells), ids 0..n-1 numbered in the order of each
+    component's first cell (row-major, strip by strip); rounds = the most
+    rounds of min-label propagation a strip took."""
+    h, w = occ.shape
+    free = ~occ
+    bw = (w + block - 1) // block
+    row_block = (np.arange(h, dtype=np.int32) // block) * bw
+    col_block = np.arange(w, dtype=np.int32) // block
+    pairs = _forward_moves((h, w), diagonal)
+    big = np.iinfo(np.int32).max
+
+    # Min-label propagation over legal moves that stay inside one block;
+    # converges within block*block rounds. A strip of whole block rows holds
+    # whole components, so each strip is labelled on its own (strip-sized temporaries).
+    def label_strip(y0: int, y1: int, first_id: int) -> Tuple[np.ndarray, int, int]:
+        """(ids of rows y0..y1-1, -1 on blocked cells; components found; rounds)."""
+        hs = y1 - y0
+        lab = np.arange(y0 * w, y1 * w, dtype=np.int32).reshape(hs, w)
+        blocked = occ[y0:y1]
+        lab[blocked] = big
+        inner = []
+        for move in pairs:
+            (_, xa), (_, xb), dx, dy = move
+            if hs - dy <= 0:
+                continue
+            ok = _legal(free, move, diagonal, y0, y1 - dy)
+            ok &= (row_block[y0 : y1 - dy] == row_block[y0 + dy : y1])[:, None]
+            ok &= (col_block[xa] == col_block[xb])[None, :]
+            inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
+        rounds = 0
+        while True:
+            rounds += 1
+            changed = False
+            for ok, a, b in inner:
+                la, lb = lab[a], lab[b]
+                m = np.minimum(la, lb)
+                upd_a = ok & (m < la)
+                upd_b = ok & (m < lb)
+                if upd_a.any() or upd_b.any():
+                    changed = True
+                    la[upd_a] = m[upd_a]
+                    lb[upd_b] = m[upd_b]
+            if not changed:
+                break
+        # A component's label is its smallest cell index (its root); number
+        # the roots in index order (what np.unique's inverse gave, without its sort).
+        is_root = lab.ravel() == np.arange(y0 * w, y1 * w, dtype=np.int32)
+        rank = np.cumsum(is_root, dtype=np.int32)
+        rank += first_id - 1
+        lab[blocked] = y0 * w
+        lab -= y0 * w
+        ids = rank[lab]
+        ids[blocked] = -1
+        return ids, int(np.count_nonzero(is_root)), rounds
+
+    strip = _strip_rows(w, block)
+    label = np.empty((h, w), dtype=np.int32)
+    n = rounds = 0
+    for y0 in range(0, h, strip):
+        y1 = min(h, y0 + strip)
+        label[y0:y1], found, r = label_strip(y0, y1, n)
+        n += found
+        rounds = max(rounds, r)
+    return label, n, rounds
+
+
+def abstract_edges(
+    occ: np.ndarray, label: np.ndarray, n: int, block: int, diagonal: str, gap_map: np.ndarray
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The abstract edges and their portals: (lo, hi, portal), one row per edge
+    with lo < hi, joined exactly when a free cell of one node has a legal move
+    to a free cell of the other; portal[i] = (x_lo, y_lo, x_hi, y_hi), the
+    crossing (cell in lo, cell in hi) with the most room (``gap_map``, the
+    smaller of its two cells'), then the one nearest the middle of the
+    crossings, then by y_hi, x_hi, y_lo, x_lo. Edges come strip by strip, in
+    (lo, hi) order within a strip."""
+    h, w = occ.shape
+    free = ~occ
+    pairs = _forward_moves((h, w), diagonal)
+
+    def edges_of_strip(y0: int, y1: int):
+        """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
+        cols: List[List[np.ndarray]] = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
+        for move in pairs:
+            a, b, dx, dy = move
+            r1 = min(y1, h - dy)
+            if r1 <= y0:
+                continue
+            xa = a[1]
+            okc = _legal(free, move, diagonal, y0, r1)
+            la = label[y0:r1, xa]
+            lb = label[y0 + dy : r1 + dy, b[1]]
+            m = okc & (la != lb)
+            if not m.any():
+                continue
+            ry, rx = np.nonzero(m)
+            la, lb = la[m], lb[m]
+            ya_ = (ry + y0).astype(np.int32)
+            xa_ = (rx + xa.start).astype(np.int32)
+            yb_, xb_ = ya_ + dy, xa_ + dx
+            swap = la > lb
+            cols[0].append(np.where(swap, lb, la))
+            cols[1].append(np.where(swap, la, lb))
+            cols[2].append(np.where(swap, xb_, xa_))
+            cols[3].append(np.where(swap, yb_, ya_))
+            cols[4].append(np.where(swap, xa_, xb_))
+            cols[5].append(np.where(swap, ya_, yb_))
+            cols[6].append(np.minimum(gap_map[ya_, xa_], gap_map[yb_, xb_]))
+        if not cols[0]:
+            return None
+        lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
+        eid_keys, eid = np.unique(lo.astype(np.int64) * n + hi, return_inverse=True)
+        cnt_e = np.bincount(eid).astype(float)
+        mx = (x_lo + x_hi) / 2.0
+        my = (y_lo + y_hi) / 2.0
+        cmx = np.bincount(eid, weights=mx) / cnt_e
+        cmy = np.bincount(eid, weights=my) / cnt_e
+        off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
+        order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg.astype(np.int32), eid))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = eid[order][1:] != eid[order][:-1]
+        k = order[first]
+        return lo[k], hi[k], np.stack([x_lo[k], y_lo[k], x_hi[k], y_hi[k]], axis=1)
+
+    strip = _strip_rows(w, block)
+    edge_lo, edge_hi, portals = [], [], []
+    for y0 in range(0, h, strip):
+        found = edges_of_strip(y0, min(h, y0 + strip))
+        if found is not None:
+            edge_lo.append(found[0])
+            edge_hi.append(found[1])
+            portals.append(found[2])
+    if not edge_lo:
+        empty = np.zeros(0, dtype=np.int32)
+        return empty, empty, np.zeros((0, 4), dtype=np.int32)
+    return np.concatenate(edge_lo), np.concatenate(edge_hi), np.concatenate(portals)
+
+
+def representatives(
+    occ: np.ndarray, label: np.ndarray, n: int, block: int, gap_map: np.ndarray, rep_clearance: int
+) -> np.ndarray:
+    """rep[i] = the (x, y) int32 cell standing for node i: the most open cell of
+    the component (``gap_map`` capped at ``rep_clearance``), then the nearest
+    to the component's centroid, then smaller y, then smaller x."""
+    h, w = occ.shape
+    free = ~occ
+    rep_xy = np.zeros((n, 2), dtype=np.int32)
+
+    def reps_of_strip(y0: int, y1: int) -> None:
+        fy, fx = np.nonzero(free[y0:y1])
+        if fy.size == 0:
+            return
+        fy += y0
+        fl = label[fy, fx]
+        base = int(fl.min())
+        fl -= base
+        cnt = np.bincount(fl).astype(float)
+        cx = np.bincount(fl, weights=fx) / np.maximum(cnt, 1)
+        cy = np.bincount(fl, weights=fy) / np.maximum(cnt, 1)
+        gap = np.minimum(gap_map[fy, fx], rep_clearance).astype(np.int32)
+        d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
+        order = np.lexsort((fx, fy, d2, -gap, fl))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = fl[order][1:] != fl[order][:-1]
+        pick = order[first]
+        rep_xy[fl[pick] + base, 0] = fx[pick]
+        rep_xy[fl[pick] + base, 1] = fy[pick]
+
+    strip = _strip_rows(w, block)
+    for y0 in range(0, h, strip):
+        reps_of_strip(y0, min(h, y0 + strip))
+    return rep_xy
+
+
+def all_pairs_routes(n: int, rep, adj) -> Tuple[np.ndarray, int]:
+    """toward[g, u] = the next node from u on a shortest coarse route to g
+    (-1: unreachable; edge cost = distance between representatives ``rep[u]``;
+    neighbours ``adj[u]``), by a Dijkstra from every node; returns the table
+    and the pops it took."""
+    weighted = [[(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in adj[u]] for u in range(n)]
+    toward = np.full((n, n), -1, dtype=np.int32)
+    pops = 0
+    for g in range(n):
+        dist = {g: 0.0}
+        row = toward[g]
+        row[g] = g
+        heap = [(0.0, g)]
+        done = set()
+        while heap:
+            d, u = heapq.heappop(heap)
+            pops += 1
+            if u in done:
+                continue
+            done.add(u)
+            for v, w in weighted[u]:
+                nd = d + w
+                if nd < dist.get(v, math.inf):
+                    dist[v] = nd
+                    row[v] = u  # from v, step to u on the way to g
+                    heapq.heappush(heap, (nd, v))
+    return toward, pops
+
+
 class _Abstraction:
-    """(block, component) nodes of one map, their adjacency and representatives."""
+    """(block, component) nodes of one map, their adjacency and representatives.
+
+    Memory: every per-cell array here is 1 or 4 bytes, and the per-cell work
+    on crossings and representatives runs in strips of block rows
+    (``_strip_rows``)."""
 
     def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int, route_table: bool = True):
-        h, w = occ.shape
-        self.shape = (h, w)
+        self.shape = occ.shape
         self.block = block
-        free = ~occ
-        # Memory: every per-cell array here is 1 or 4 bytes, and the per-cell
-        # work on crossings and representatives runs in strips of block rows
-        # (a component never leaves its block, so a strip holds whole nodes,
-        # and every crossing of one edge has its upper cell in one strip).
-        bw = (w + block - 1) // block
-        row_block = (np.arange(h, dtype=np.int32) // block) * bw
-        col_block = np.arange(w, dtype=np.int32) // block
-        moves = [(1, 0), (0, 1)]
-        if diagonal != "never":
-            moves += [(1, 1), (-1, 1)]
-        # pairs[i] = (slices for the "a" and "b" cells, dx, dy) for each forward move;
-        # legal(i, r0, r1) = which a cells of rows r0..r1-1 have that move.
-        pairs = []
-        for dx, dy in moves:
-            ya = slice(0, h - dy)
-            yb = slice(dy, h)
-            if dx >= 0:
-                xa, xb = slice(0, w - dx), slice(dx, w)
-            else:
-                xa, xb = slice(-dx, w), slice(0, w + dx)
-            pairs.append(((ya, xa), (yb, xb), dx, dy))
-
-        def legal(i: int, r0: int, r1: int) -> np.ndarray:
-            (_, xa), (_, xb), dx, dy = pairs[i]
-            ok = free[r0:r1, xa] & free[r0 + dy : r1 + dy, xb]
-            if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
-                # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
-                ok &= free[r0:r1, xb] & free[r0 + dy : r1 + dy, xa]
-            return ok
-
-        # Label components inside blocks: min-label propagation over legal moves
-        # that stay inside one block. Converges within block*block rounds. A
-        # strip of whole block rows holds whole components, so each strip is
-        # labelled on its own (strip-sized temporaries).
-        strip = block * max(1, (1 << 16) // max(1, w * block))  # rows per strip: ~64k cells
-        big = np.iinfo(np.int32).max
-
-        def label_strip(y0: int, y1: int, first_id: int) -> Tuple[np.ndarray, int, int]:
-            """(ids of rows y0..y1-1, -1 on blocked cells; components found; rounds)."""
-            hs = y1 - y0
-            lab = np.arange(y0 * w, y1 * w, dtype=np.int32).reshape(hs, w)
-            blocked = occ[y0:y1]
-            lab[blocked] = big
-            inner = []
-            for i, ((_, xa), (_, xb), dx, dy) in enumerate(pairs):
-                if hs - dy <= 0:
-                    continue
-                ok = legal(i, y0, y1 - dy)
-                ok &= (row_block[y0 : y1 - dy] == row_block[y0 + dy : y1])[:, None]
-                ok &= (col_block[xa] == col_block[xb])[None, :]
-                inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
-            rounds = 0
-            while True:
-                rounds += 1
-                changed = False
-                for ok, a, b in inner:
-                    la, lb = lab[a], lab[b]
-                    m = np.minimum(la, lb)
-                    upd_a = ok & (m < la)
-                    upd_b = ok & (m < lb)
-                    if upd_a.any() or upd_b.any():
-                        changed = True
-                        la[upd_a] = m[upd_a]
-                        lb[upd_b] = m[upd_b]
-                if not changed:
-                    break
-            # A component's label is its smallest cell index (its root); number
-            # the roots in index order (what np.unique's inverse gave, without its sort).
-            is_root = lab.ravel() == np.arange(y0 * w, y1 * w, dtype=np.int32)
-            rank = np.cumsum(is_root, dtype=np.int32)
-            rank += first_id - 1
-            lab[blocked] = y0 * w
-            lab -= y0 * w
-            ids = rank[lab]
-            ids[blocked] = -1
-            return ids, int(np.count_nonzero(is_root)), rounds
-
-        label = np.empty((h, w), dtype=np.int32)
-        n = rounds = 0
-        for y0 in range(0, h, strip):
-            y1 = min(h, y0 + strip)
-            label[y0:y1], found, r = label_strip(y0, y1, n)
-            n += found
-            rounds = max(rounds, r)
-        self.labelling_rounds = rounds
-        self.label = label
-        self.n = n
-        self.cells_labelled = int(np.count_nonzero(free))
-
-        gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
-        self.gap_map = gap_map
-
-        # Edges between components of neighbouring blocks, each with a portal:
-        # one crossing (cell in the lower-numbered node, cell in the other),
-        # the most open crossing, then the one nearest the middle of the border.
-        def edges_of_strip(y0: int, y1: int):
-            """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
-            cols: List[List[np.ndarray]] = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
-            for i, (a, b, dx, dy) in enumerate(pairs):
-                r1 = min(y1, h - dy)
-                if r1 <= y0:
-                    continue
-                xa = a[1]
-                okc = legal(i, y0, r1)
-                la = label[y0:r1, xa]
-                lb = label[y0 + dy : r1 + dy, b[1]]
-                m = okc & (la != lb)
-                if not m.any():
-                    continue
-                ry, rx = np.nonzero(m)
-                la, lb = la[m], lb[m]
-                ya_ = (ry + y0).astype(np.int32)
-                xa_ = (rx + xa.start).astype(np.int32)
-                yb_, xb_ = ya_ + dy, xa_ + dx
-                swap = la > lb
-                cols[0].append(np.where(swap, lb, la))
-                cols[1].append(np.where(swap, la, lb))
-                cols[2].append(np.where(swap, xb_, xa_))
-                cols[3].append(np.where(swap, yb_, ya_))
-                cols[4].append(np.where(swap, xa_, xb_))
-                cols[5].append(np.where(swap, ya_, yb_))
-                cols[6].append(np.minimum(gap_map[ya_, xa_], gap_map[yb_, xb_]))
-            if not cols[0]:
-                return None
-            lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
-            eid_keys, eid = np.unique(lo.astype(np.int64) * n + hi, return_inverse=True)
-            cnt_e = np.bincount(eid).astype(float)
-            mx = (x_lo + x_hi) / 2.0
-            my = (y_lo + y_hi) / 2.0
-            cmx = np.bincount(eid, weights=mx) / cnt_e
-            cmy = np.bincount(eid, weights=my) / cnt_e
-            off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
-            order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg.astype(np.int32), eid))
-            first = np.ones(order.size, dtype=bool)
-            first[1:] = eid[order][1:] != eid[order][:-1]
-            k = order[first]
-            return lo[k], hi[k], np.stack([x_lo[k], y_lo[k], x_hi[k], y_hi[k]], axis=1)
-
-        edge_lo, edge_hi, portals = [], [], []
-        for y0 in range(0, h, strip):
-            found = edges_of_strip(y0, min(h, y0 + strip))
-            if found is not None:
-                edge_lo.append(found[0])
-                edge_hi.append(found[1])
-                portals.append(found[2])
-        if edge_lo:
-            e_lo, e_hi = np.concatenate(edge_lo), np.concatenate(edge_hi)
-            e_portal = np.concatenate(portals)
-        else:
-            e_lo = e_hi = np.zeros(0, dtype=np.int32)
-            e_portal = np.zeros((0, 4), dtype=np.int32)
+        self.label, self.n, self.labelling_rounds = label_components(occ, block, diagonal)
+        self.cells_labelled = int(np.count_nonzero(~occ))
+        self.gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
+        e_lo, e_hi, e_portal = abstract_edges(occ, self.label, self.n, block, diagonal, self.gap_map)
         self.n_edges = int(e_lo.size)
-        self.adj = _Adjacency(n, e_lo, e_hi)
-        self.portal = _Portals(n, e_lo, e_hi, e_portal)
-        del e_lo, e_hi, e_portal, edge_lo, edge_hi, portals
+        self.adj = _Adjacency(self.n, e_lo, e_hi)
+        self.portal = _Portals(self.n, e_lo, e_hi, e_portal)
+        del e_lo, e_hi, e_portal
         # Build work, counted as a search counts it: one operation per free
         # cell labelled (a flood fill pops each once) and one per abstract edge
         # given its portal. Paid once per map, reused by every query on it.
         self.build_operations = self.cells_labelled + self.n_edges
-
-        # Representatives: the most open cell of the component (Chebyshev gap,
-        # capped), then the nearest to the component's centroid, then smaller y, x.
-        rep_xy = np.zeros((n, 2), dtype=np.int32)
-
-        def reps_of_strip(y0: int, y1: int) -> None:
-            fy, fx = np.nonzero(free[y0:y1])
-            if fy.size == 0:
-                return
-            fy += y0
-            fl = label[fy, fx]
-            base = int(fl.min())
-            fl -= base
-            cnt = np.bincount(fl).astype(float)
-            cx = np.bincount(fl, weights=fx) / np.maximum(cnt, 1)
-            cy = np.bincount(fl, weights=fy) / np.maximum(cnt, 1)
-            gap = np.minimum(gap_map[fy, fx], rep_clearance).astype(np.int32)
-            d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
-            order = np.lexsort((fx, fy, d2, -gap, fl))
-            first = np.ones(order.size, dtype=bool)
-            first[1:] = fl[order][1:] != fl[order][:-1]
-            pick = order[first]
-            rep_xy[fl[pick] + base, 0] = fx[pick]
-            rep_xy[fl[pick] + base, 1] = fy[pick]
-
-        for y0 in range(0, h, strip):
-            reps_of_strip(y0, min(h, y0 + strip))
-        self.rep = _Points(rep_xy)
+        self.rep = _Points(representatives(occ, self.label, self.n, block, self.gap_map, rep_clearance))
         self.route_table: Optional[np.ndarray] = None
         self._lock = threading.Lock()
         if route_table:
@@ -374,39 +435,9 @@ class _Abstraction:
         nodes); its pops join the map's build work."""
         with self._lock:  # the bench's worker threads share one guide and its maps
             if self.route_table is None and self.n <= ROUTE_TABLE_MAX_NODES:
-                table, table_pops = self._all_pairs_routes()
+                table, table_pops = all_pairs_routes(self.n, self.rep, self.adj)
                 self.build_operations += table_pops
                 self.route_table = table
-
-    def _all_pairs_routes(self) -> Tuple[np.ndarray, int]:
-        """toward[g, u] = the next node from u on a shortest coarse route to g
-        (-1: unreachable; edge cost = distance between representatives), by a
-        Dijkstra from every node; returns the table and the pops it took."""
-        n, rep = self.n, self.rep
-        weighted = [
-            [(v, math.hypot(rep[u][0] - rep[v][0], rep[u][1] - rep[v][1])) for v in self.adj[u]] for u in range(n)
-        ]
-        toward = np.full((n, n), -1, dtype=np.int32)
-        pops = 0
-        for g in range(n):
-            dist = {g: 0.0}
-            row = toward[g]
-            row[g] = g
-            heap = [(0.0, g)]
-            done = set()
-            while heap:
-                d, u = heapq.heappop(heap)
-                pops += 1
-                if u in done:
-                    continue
-                done.add(u)
-                for v, w in weighted[u]:
-                    nd = d + w
-                    if nd < dist.get(v, math.inf):
-                        dist[v] = nd
-                        row[v] = u  # from v, step to u on the way to g
-                        heapq.heappush(heap, (nd, v))
-        return toward, pops
 
 
 class CoarseGuide:
@@ -436,7 +467,6 @@ class CoarseGuide:
         rep_clearance: int = 0,
         diagonal: str = "always",
         cache_size: int = 8,
-        nudge_tries: int = 1,
         route_table: bool = True,
         memory_limit: Optional[int] = None,
     ):
@@ -455,9 +485,6 @@ class CoarseGuide:
         self.min_separation = float(min_separation)
         self.min_turn_deg = float(min_turn_deg)
         self.rep_clearance = int(rep_clearance)
-        if int(nudge_tries) != nudge_tries or nudge_tries < 1:
-            raise InputError(f"nudge_tries must be a positive integer, got {nudge_tries!r}")
-        self.nudge_tries = int(nudge_tries)
         self.route_table = bool(route_table)
         self.memory_limit = memory_limit  # bytes; None = what the machine has available now
         self.diagonal = _check_diagonal(diagonal)
@@ -504,13 +531,23 @@ class CoarseGuide:
                 self._cache[key] = ab
             return ab, False
 
-    def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> GuideResult:
-        """Waypoints for one query (``max_waypoints`` overrides the guide's own)."""
+    def with_max_waypoints(self, max_waypoints: Optional[int]) -> "CoarseGuide":
+        """This guide emitting at most ``max_waypoints`` (None: all), sharing its
+        per-map abstractions (the methods /wpN of one run build each map once)."""
+        if max_waypoints is not None and (int(max_waypoints) != max_waypoints or max_waypoints < 0):
+            raise InputError(f"max_waypoints must be a non-negative integer or None (all), got {max_waypoints!r}")
+        other = copy.copy(self)  # shallow: one _cache and one _cache_lock
+        other.max_waypoints = None if max_waypoints is None else int(max_waypoints)
+        return other
+
+    def propose(self, scene_or_occupancy, start, goal, *, max_waypoints: Optional[int] = None) -> Proposal:
+        """Waypoints for one query (``max_waypoints`` overrides the guide's own);
+        the LLM slot's stage ``coarse``."""
         occ, grid = _occupancy_of(scene_or_occupancy)
         start = check_free(occ, start, "start")
         goal = check_free(occ, goal, "goal")
         if start == goal:
-            return GuideResult([], 0, 0, "start equals goal: no waypoints needed", [start], {})
+            return Proposal([], note="start equals goal: no waypoints needed", route=[start])
         limit = self.max_waypoints if max_waypoints is None else int(max_waypoints)
         if limit is None:
             limit = _ALL
@@ -530,8 +567,13 @@ class CoarseGuide:
         # segment_free lets a line pass a corner, as only the 'always' move rule does.
         if self.diagonal == "always" and _core.segment_free(grid, start, goal):
             stats["segment_checks"] = 1
-            return GuideResult(
-                [], 1, 0, "goal in sight of the start: no waypoints needed", [start, goal], stats, ab.build_operations
+            return Proposal(
+                [],
+                guide_operations=1,
+                guide_build_operations=ab.build_operations,
+                note="goal in sight of the start: no waypoints needed",
+                route=[start, goal],
+                stats=stats,
             )
         s_node = int(ab.label[start[1], start[0]])
         g_node = int(ab.label[goal[1], goal[0]])
@@ -543,14 +585,13 @@ class CoarseGuide:
         stats["coarse_pops"] = pops
         stats["coarse_generated"] = generated
         if route_nodes is None:
-            return GuideResult(
+            return Proposal(
                 [],
-                pops,
-                generated,
-                f"goal unreachable from start on the coarse map (block {self.block}): no waypoints",
-                [],
-                stats,
-                ab.build_operations,
+                guide_operations=pops,
+                guide_build_operations=ab.build_operations,
+                note=f"goal unreachable from start on the coarse map (block {self.block}): no waypoints",
+                guide_storage=generated,
+                stats=stats,
             )
         # The cell route: start, the portal crossing of every abstract edge, goal.
         route = [start]
@@ -585,7 +626,15 @@ class CoarseGuide:
             f"(max {'all' if limit >= _ALL else limit}); work: {pops} {route_work} + {checks[0]} line checks"
             f"{'' if cached else f'; map abstraction built ({ab.build_operations} operations)'}"
         )
-        return GuideResult(waypoints, ops, generated, note, route, stats, ab.build_operations)
+        return Proposal(
+            waypoints,
+            guide_operations=ops,
+            guide_build_operations=ab.build_operations,
+            note=note,
+            guide_storage=generated,
+            route=route,
+            stats=stats,
+        )
 
     @staticmethod
     def _table_route(ab: _Abstraction, s: int, g: int):
@@ -659,7 +708,8 @@ class CoarseGuide:
         return kept
 
     def _thin(self, turns: List[Point], start: Point, goal: Point, free_seg) -> List[Point]:
-        """Drop turning points near start/goal or nearly straight, then keep the first M."""
+        """The inner turning points left after dropping those near start/goal or
+        nearly straight (the caller keeps the first ``max_waypoints``)."""
         pts = list(turns)
 
         def far(p: Point) -> bool:
@@ -689,12 +739,14 @@ class CoarseGuide:
 
         Each inner turning point with fewer than ``rep_clearance`` free cells to
         the wall moves to the nearest cell (within ``block`` cells) that has
-        them (Chebyshev gap, a lower bound of the filter's measure) and sees
-        both the previous (moved) point and the next one; only the first
-        ``limit`` inner points are moved, the rest kept. If none exists, one
-        such cell that sees the point after next replaces this point and the
-        next (a turn around a thin wall end often needs two cell-centre corners
-        hugging the wall, or one corner further out). Otherwise the point stays.
+        them (Chebyshev gap, a lower bound of the filter's measure), if that
+        cell sees both the previous (moved) point and the next one; only the
+        first ``limit`` inner points are moved, the rest kept. If not, the
+        nearest such cell to the middle of this point and the next replaces
+        both when it sees the point after next (a turn around a thin wall end
+        often needs two cell-centre corners hugging the wall, or one corner
+        further out). Otherwise the point stays. (One candidate cell each:
+        trying further ones was a ``nudge_tries`` option no caller set.)
         """
         if self.rep_clearance <= 0 or len(turns) <= 2:
             return list(turns)
@@ -711,7 +763,7 @@ class CoarseGuide:
             xs = xs + x0
             ys = ys + y0
             d2 = (xs - centre[0]) ** 2 + (ys - centre[1]) ** 2
-            order = np.lexsort((xs, ys, d2))[: self.nudge_tries]
+            order = np.lexsort((xs, ys, d2))[:1]  # the nearest one
             return [(int(xs[k]), int(ys[k])) for k in order]
 
         pts = list(turns)
