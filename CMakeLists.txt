@@ -10,7 +10,15 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# Built on its own, or inside another project (add_subdirectory, FetchContent)?
+# As a subproject it leaves the build type alone and builds no tests and
+# installs nothing unless asked (PROJECT_IS_TOP_LEVEL needs CMake 3.21).
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  set(_mmp_top_level ON)
+else()
+  set(_mmp_top_level OFF)
+endif()
+if(_mmp_top_level AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
@@ -20,10 +28,19 @@ else()
   set(_mmp_python_default OFF)
 endif()
 option(MMP_BUILD_PYTHON "Build the pybind11 extension mmp_astar._core" ${_mmp_python_default})
-option(MMP_BUILD_TESTS "Build the C++ unit tests (ctest)" ON)
+option(MMP_BUILD_TESTS "Build the C++ unit tests (ctest)" ${_mmp_top_level})
 option(MMP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MMP_TSAN "Build with ThreadSanitizer (search_batch threads, the pool cache)" OFF)
 option(MMP_FUZZ "Build the libFuzzer harnesses in cpp/fuzz (clang only)" OFF)
+# The C++ package: headers, libmmp_core.a, mmp_plan and the CMake config that
+# find_package(mmp_astar) reads. Off in the wheel (scikit-build-core installs
+# the Python package only) and as a subproject.
+if(_mmp_top_level AND NOT MMP_BUILD_PYTHON)
+  set(_mmp_install_default ON)
+else()
+  set(_mmp_install_default OFF)
+endif()
+option(MMP_INSTALL "Install the C++ package (headers, static library, mmp_plan, CMake config)" ${_mmp_install_default})
 
 if(SKBUILD)
   set(MMP_BUILD_TESTS OFF)
@@ -54,9 +71,19 @@ add_library(mmp_core STATIC
   cpp/src/io.cpp
   cpp/src/result_json.cpp
   cpp/src/compat.cpp)
+add_library(mmp::core ALIAS mmp_core)
+include(GNUInstallDirs)
 target_include_directories(mmp_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>)
-target_link_libraries(mmp_core PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(mmp_core PUBLIC cxx_std_17)
+set_target_properties(mmp_core PROPERTIES EXPORT_NAME core)
+# Eigen is public (Cell is an Eigen vector in the headers). nlohmann-json is
+# used by the sources only, and it is header-only, so it is a build-time
+# dependency: BUILD_INTERFACE keeps it out of the exported link interface
+# (a static library would otherwise pass it on as $<LINK_ONLY:...> and every
+# consumer would have to find nlohmann_json too).
+target_link_libraries(mmp_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(mmp_core PRIVATE -Wall -Wextra -Wpedantic)
 endif()
@@ -74,8 +101,26 @@ if(MMP_BUILD_PYTHON)
   install(DIRECTORY prompts/ DESTINATION mmp_astar/prompts)
   install(DIRECTORY examples/ DESTINATION mmp_astar/examples)
   install(TARGETS mmp_plan DESTINATION "${SKBUILD_SCRIPTS_DIR}")
-else()
-  install(TARGETS mmp_plan DESTINATION bin)
+endif()
+
+if(MMP_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(MMP_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/mmp_astar" CACHE STRING
+      "Where the mmp_astar CMake package files are installed (relative to the prefix)")
+  install(TARGETS mmp_core EXPORT mmp_astarTargets
+    ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+  install(TARGETS mmp_plan RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+  install(DIRECTORY cpp/include/mmp DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+  install(EXPORT mmp_astarTargets NAMESPACE mmp:: DESTINATION "${MMP_INSTALL_CMAKEDIR}")
+  configure_package_config_file(cmake/mmp_astarConfig.cmake.in
+    "${CMAKE_CURRENT_BINARY_DIR}/mmp_astarConfig.cmake"
+    INSTALL_DESTINATION "${MMP_INSTALL_CMAKEDIR}")
+  # 0.x: a minor release may change the API, so only the same minor matches.
+  write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/mmp_astarConfigVersion.cmake"
+    COMPATIBILITY SameMinorVersion)
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/mmp_astarConfig.cmake"
+    "${CMAKE_CURRENT_BINARY_DIR}/mmp_astarConfigVersion.cmake"
+    DESTINATION "${MMP_INSTALL_CMAKEDIR}")
 endif()
 
 if(MMP_BUILD_TESTS)
