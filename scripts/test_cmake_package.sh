@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Checks the C++ core as a CMake package, outside pip: with the system's
+# Eigen and nlohmann-json (Debian: libeigen3-dev nlohmann-json3-dev;
+# scripts/bootstrap.sh installs them) and -DMMP_PIP_DEPS=OFF, it
+#  (a) builds and installs the repository into a temporary prefix, then builds
+#      tests/cmake_consumer against it (find_package(mmp_astar CONFIG));
+#  (b) builds tests/cmake_consumer with the repository as its add_subdirectory;
+# and runs the consumer (one planned query, path length checked) each time.
+# Exits non-zero on any failure; prints a 'skipped' line and exits 0 when the
+# system has no Eigen or nlohmann-json for CMake to find. Everything is built
+# in a temporary directory (removed at exit; MMP_KEEP_TMP=1 keeps it).
+#
+#   scripts/test_cmake_package.sh        (extra cmake -D options via $MMP_CMAKE_ARGS)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+REPO="$PWD"
+JOBS="${MMP_JOBS:-2}"
+# Word-split on purpose: a list of -D options.
+# shellcheck disable=SC2206
+EXTRA=(${MMP_CMAKE_ARGS:-})
+
+TMP="$(mktemp -d "${TMPDIR:-/tmp}/mmp-cmake-package.XXXXXX")"
+if [ "${MMP_KEEP_TMP:-}" = 1 ]; then
+  echo "test_cmake_package: keeping $TMP"
+else
+  trap 'rm -rf "$TMP"' EXIT
+fi
+log() { echo "test_cmake_package: $*"; }
+# Runs a step quietly; on failure shows its output and exits 1.
+step() {
+  local name="$1"; shift
+  if ! "$@" >"$TMP/$name.log" 2>&1; then
+    cat "$TMP/$name.log"
+    log "FAILED: $name ($*)"
+    exit 1
+  fi
+}
+
+# Can CMake find the system's Eigen and nlohmann-json (no pip packages)?
+mkdir -p "$TMP/probe"
+cat >"$TMP/probe/CMakeLists.txt" <<'PROBE'
+cmake_minimum_required(VERSION 3.18)
+project(probe NONE)
+find_package(Eigen3 3.3 NO_MODULE)
+find_package(nlohmann_json 3.10 CONFIG)
+if(NOT Eigen3_FOUND OR NOT nlohmann_json_FOUND)
+  message(FATAL_ERROR "missing: Eigen3=${Eigen3_FOUND} nlohmann_json=${nlohmann_json_FOUND}")
+endif()
+PROBE
+if ! cmake -S "$TMP/probe" -B "$TMP/probe/build" "${EXTRA[@]}" >"$TMP/probe.log" 2>&1; then
+  log "skipped (no system Eigen3 / nlohmann_json for CMake: apt-get install libeigen3-dev nlohmann-json3-dev)"
+  exit 0
+fi
+
+PREFIX="$TMP/prefix"
+COMMON=(-DCMAKE_BUILD_TYPE=Release -DMMP_PIP_DEPS=OFF -DMMP_BUILD_PYTHON=OFF "${EXTRA[@]}")
+
+log "(a) install into $PREFIX, consumer via find_package"
+step configure-core cmake -S "$REPO" -B "$TMP/core" "${COMMON[@]}" -DMMP_BUILD_TESTS=OFF
+step build-core cmake --build "$TMP/core" -j "$JOBS"
+step install-core cmake --install "$TMP/core" --prefix "$PREFIX"
+for f in include/mmp/search.hpp include/mmp/grid.hpp bin/mmp_plan; do
+  [ -e "$PREFIX/$f" ] || { log "FAILED: $f not installed"; exit 1; }
+done
+cfg="$(find "$PREFIX" -name mmp_astarConfig.cmake | head -n 1)"
+[ -n "$cfg" ] && [ -f "$(dirname "$cfg")/mmp_astarConfigVersion.cmake" ] \
+  || { log "FAILED: mmp_astarConfig.cmake / mmp_astarConfigVersion.cmake not installed"; exit 1; }
+if grep -q nlohmann_json "$(dirname "$cfg")"/mmp_astarTargets*.cmake; then
+  log "FAILED: the installed package names nlohmann-json (a private dependency)"; exit 1
+fi
+step configure-installed cmake -S "$REPO/tests/cmake_consumer" -B "$TMP/installed" "${COMMON[@]}" \
+  -DCMAKE_PREFIX_PATH="$PREFIX"
+step build-installed cmake --build "$TMP/installed" -j "$JOBS"
+"$TMP/installed/app" || { log "FAILED: consumer against the installed package"; exit 1; }
+"$PREFIX/bin/mmp_plan" --map "$REPO/examples/demo_scene.json" | grep -q '"found":true' \
+  || { log "FAILED: installed mmp_plan"; exit 1; }
+
+log "(b) consumer with the repository as add_subdirectory"
+step configure-subdir cmake -S "$REPO/tests/cmake_consumer" -B "$TMP/subdir" "${COMMON[@]}" \
+  -DMMP_SOURCE_DIR="$REPO"
+step build-subdir cmake --build "$TMP/subdir" -j "$JOBS" --target app
+"$TMP/subdir/app" || { log "FAILED: consumer through add_subdirectory"; exit 1; }
+
+log "ok"
