@@ -5,12 +5,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [ ! -f /usr/include/doctest/doctest.h ]; then
+if [ ! -f /usr/include/doctest/doctest.h ] || [ ! -f /usr/include/eigen3/Eigen/Core ] || [ ! -f /usr/include/nlohmann/json.hpp ]; then
   # doctest (C++ unit tests). Debian package; needs root (CI and dev machines are).
   if command -v apt-get >/dev/null 2>&1; then
     SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
     $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq doctest-dev >/dev/null
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq doctest-dev libeigen3-dev nlohmann-json3-dev >/dev/null
   else
     echo "bootstrap: doctest not found and no apt-get; C++ tests will be skipped" >&2
   fi
