@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up (scripts/bootstrap.sh) and runs every test: lint, format and type
 # checks (ruff, mypy, stubtest, clang-format), the C++ suite under
-# ctest (plain, under ASan + UBSan, under TSan), a short libFuzzer run of every
+# ctest (plain, under ASan + UBSan, under TSan), a consumer project built
+# against the installed CMake package and through add_subdirectory, a short libFuzzer run of every
 # harness (when clang is installed) and the Python suite under pytest. Fails
 # if any of them fails.
 set -uo pipefail
@@ -33,6 +34,9 @@ cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMMP_TSAN=ON \
     -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
   && cmake --build build/tsan -j "$(nproc)" >/dev/null \
   && TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build/tsan --output-on-failure || status=1
+
+echo "== the core as a CMake package: install + find_package, add_subdirectory (scripts/test_cmake_package.sh) =="
+bash scripts/test_cmake_package.sh || status=1
 
 echo "== fuzz (libFuzzer, ${MMP_FUZZ_SECONDS:-15} s per harness; scripts/fuzz.sh) =="
 if command -v clang++ >/dev/null 2>&1; then
