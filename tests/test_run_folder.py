@@ -414,3 +414,48 @@ def test_ctrl_c_before_the_first_row_leaves_no_folder(tmp_path, dataset):
     assert not out.exists()
     again = mmp("bench", "--dataset", dataset, "--methods", "astar", "--limit", 2, "--out", out)
     assert again.returncode == 0, again.stderr
+
+
+def test_file_names_that_are_not_utf8(tmp_path, dataset):
+    """Linux file names are bytes: a dataset file and an --out that are not
+    UTF-8 are planned, streamed, reported and printed (escaped), under a
+    UTF-8 locale whose stdout refuses undecodable names."""
+    env = {**os.environ, "LC_ALL": "C.UTF-8"}
+    data = os.path.join(os.fsencode(tmp_path), b"data", b"g")
+    os.makedirs(data)
+    with open(os.path.join(data, b"bad\xff.json"), "wb") as fh:
+        fh.write((dataset / "level_1" / "query_1.json").read_bytes())
+    out = os.path.join(os.fsencode(tmp_path), b"out\xfe")
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mmp_astar.cli",
+            "bench",
+            "--dataset",
+            os.path.dirname(data),
+            "--methods",
+            "astar,mmp-astar",
+            "--out",
+            out,
+        ],
+        capture_output=True,
+        env=env,
+        timeout=120,
+    )
+    assert run.returncode == 0, run.stderr
+    assert b"\\udcfe" in run.stdout  # the --out name, escaped on the console
+    rows = [json.loads(line) for line in open(os.path.join(out, b"results.jsonl"), "rb")]
+    assert {r["qid"] for r in rows} == {"g/bad\udcff"} and len(rows) == 2
+    report = subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", "report", out], capture_output=True, env=env, timeout=120
+    )
+    assert report.returncode == 0, report.stderr
+    assert b"bad\xff" in open(os.path.join(out, b"results.csv"), "rb").read()  # the name's own bytes
+    plan = subprocess.run(
+        [sys.executable, "-m", "mmp_astar.cli", "plan", "--map", os.path.join(data, b"bad\xff.json")],
+        capture_output=True,
+        env=env,
+        timeout=120,
+    )
+    assert plan.returncode == 0, plan.stderr

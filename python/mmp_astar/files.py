@@ -66,7 +66,9 @@ def atomic_write_bytes(path: PathLike, data: bytes) -> None:
 
 def atomic_write_text(path: PathLike, text: str) -> None:
     """``atomic_write_bytes`` of UTF-8 text with '\\n' line ends."""
-    atomic_write_bytes(path, text.encode("utf-8"))
+    # A file name that is not UTF-8 reaches text as surrogate escapes: it is
+    # written back as its own bytes, never an encoding error after the work is done.
+    atomic_write_bytes(path, text.encode("utf-8", "surrogateescape"))
 
 
 def fsync_dir(path: PathLike) -> None:

@@ -12,7 +12,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, List, NamedTuple, Optional, Tuple
+from typing import Callable, Dict, List, NamedTuple, Optional, Tuple, cast
 
 import numpy as np
 
@@ -187,7 +187,17 @@ def scene_from_json(text: str, source: str = "<string>", compat: Optional[str] =
 
 
 def _load_native(path: str, *, compat: str = "off", **_options) -> List[Scene]:
-    return [_from_core(s) for s in _core.load_maps(path, compat)]
+    # pybind11 passes a str as UTF-8; a file name that is not UTF-8 (os gives it
+    # with surrogate escapes) goes as its own bytes, which std::string takes too.
+    try:
+        path.encode("utf-8")
+        native = path
+    except UnicodeEncodeError:
+        native = cast(str, os.fsencode(path))
+    try:
+        return [_from_core(s) for s in _core.load_maps(native, compat)]
+    except UnicodeDecodeError:
+        raise InputError(f"{ascii(path)[1:-1]}: a name in the map is not UTF-8 text") from None
 
 
 # The core's limits (cpp/include/mmp/limits.hpp), checked on the image header

@@ -90,7 +90,7 @@ def select_query_reference(
     from ..maps import load_maps
 
     scenes = load_maps(path, threshold=threshold, compat=compat)
-    scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, path)
+    scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, one_line(path))
     scene = scenes[scene_i]
     has_query = query_i < len(scene.queries)
     if (start is None or goal is None) and not has_query:
@@ -446,7 +446,7 @@ def cmd_bench(args) -> int:
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
     print(
-        f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {ev.out}"
+        f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {one_line(ev.out)}"
         + (f" ({ev.carried} from the earlier session)" if ev.carried else "")
     )
     if ev.summary:
@@ -470,7 +470,9 @@ def cmd_bench(args) -> int:
     )
     if ev.model_failure:
         # Every row and report is written; the run as a whole did not measure the models.
-        print(f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {ev.out}", file=sys.stderr)
+        print(
+            f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {one_line(ev.out)}", file=sys.stderr
+        )
         return 1
     return 0
 
@@ -549,7 +551,7 @@ def cmd_report(args) -> int:
         written = write_outputs(
             rows, out, title=run.get("title", "Benchmark"), command=run.get("command", ""), note=" ".join(notes)
         )
-    print(f"{done} of {total} queries in {out / RESULTS_FILE} -> {out / 'report.md'}")
+    print(f"{done} of {total} queries in {one_line(out / RESULTS_FILE)} -> {one_line(out / 'report.md')}")
     if written["summary"]:
         _print_overall(written["summary"])
     return 0
