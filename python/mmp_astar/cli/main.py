@@ -446,7 +446,7 @@ def cmd_bench(args) -> int:
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
     print(
-        f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {one_line(ev.out)}"
+        f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {one_line(str(ev.out))}"
         + (f" ({ev.carried} from the earlier session)" if ev.carried else "")
     )
     if ev.summary:
@@ -471,7 +471,8 @@ def cmd_bench(args) -> int:
     if ev.model_failure:
         # Every row and report is written; the run as a whole did not measure the models.
         print(
-            f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {one_line(ev.out)}", file=sys.stderr
+            f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {one_line(str(ev.out))}",
+            file=sys.stderr,
         )
         return 1
     return 0
@@ -551,7 +552,7 @@ def cmd_report(args) -> int:
         written = write_outputs(
             rows, out, title=run.get("title", "Benchmark"), command=run.get("command", ""), note=" ".join(notes)
         )
-    print(f"{done} of {total} queries in {one_line(out / RESULTS_FILE)} -> {one_line(out / 'report.md')}")
+    print(f"{done} of {total} queries in {one_line(str(out / RESULTS_FILE))} -> {one_line(str(out / 'report.md'))}")
     if written["summary"]:
         _print_overall(written["summary"])
     return 0
