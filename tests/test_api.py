@@ -4,7 +4,9 @@ query do), checked against the command and against single-method planners,
 and the README's Python examples run as written."""
 
 import json
+import os
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -137,3 +139,30 @@ def test_the_readmes_python_examples_run(tmp_path):
             env={**__import__("os").environ, "MMP_REPO": str(REPO)},
         )
         assert proc.returncode == 0, f"README python block {i + 1}:\n{block}\n{proc.stderr}"
+
+
+def readme_use_commands():
+    """The shell lines of the README's Use section (its indented `mmp` / `mmp_plan` lines)."""
+    text = (REPO / "README.md").read_text()
+    section = text[text.index("## Use") : text.index("From Python:")]
+    lines = [line.strip() for line in section.splitlines() if line.startswith(("    mmp ", "    mmp_plan "))]
+    return [shlex.split(line.split("  #")[0]) for line in lines]
+
+
+def test_the_readmes_use_commands_run_on_the_shipped_examples(tmp_path):
+    import shutil
+
+    shutil.copytree(REPO / "examples", tmp_path / "examples")
+    mmp_plan = os.environ.get("MMP_PLAN") or shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
+    commands = readme_use_commands()
+    assert len(commands) >= 8
+    for argv in commands:
+        if argv[0] == "mmp_plan":
+            if mmp_plan is None:
+                pytest.skip("mmp_plan is not installed beside this Python")
+            argv = [mmp_plan, *argv[1:]]
+        else:
+            argv = [sys.executable, "-m", "mmp_astar.cli", *argv[1:]]
+        proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, f"{' '.join(argv)}:\n{proc.stderr}"
+    assert (tmp_path / "plan.png").read_bytes().startswith(b"\x89PNG") and (tmp_path / "vlm.png").exists()
