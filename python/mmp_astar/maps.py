@@ -59,6 +59,15 @@ def reference_mismatch(length: float, reference: float) -> bool:
     return not abs(length - reference) <= REFERENCE_TOLERANCE
 
 
+class Frame(NamedTuple):
+    """A map's world frame (ROS map_server): metres per cell and the world
+    position of the lower-left corner of the lower-left cell."""
+
+    resolution: float
+    origin_x: float
+    origin_y: float
+
+
 @dataclass
 class Scene:
     """One map. ``occupancy`` is a bool array [y, x], True = blocked."""
@@ -73,6 +82,40 @@ class Scene:
     barrier_source: str = "occupancy"  # "barriers" when barrier lists describe the map
     compat: str = "off"  # the mode it was loaded in ("llm-astar": zero-length barriers left off the grid)
     metadata: dict = field(default_factory=dict)
+    frame: Optional[Frame] = None  # metres per cell and origin; None for maps without a world frame
+
+    def _world_frame(self) -> Frame:
+        if self.frame is None:
+            raise InputError(
+                f"map {self.name} has no world frame (only a ROS map YAML with resolution and origin has one)"
+            )
+        return self.frame
+
+    def to_world(self, cell) -> Tuple[float, float]:
+        """The world position in metres of a cell's centre: x to the right,
+        y up (cells are [y, x] with row 0 at the top, as in the image)."""
+        f = self._world_frame()
+        x, y = (int(v) for v in cell)
+        if not (0 <= x < self.width and 0 <= y < self.height):
+            raise InputError(f"cell ({x}, {y}) is outside the {self.width} x {self.height} map {self.name}")
+        return (f.origin_x + (x + 0.5) * f.resolution, f.origin_y + (self.height - 1 - y + 0.5) * f.resolution)
+
+    def to_cell(self, point) -> Point:
+        """The cell holding a world point in metres (a point on a border
+        between cells belongs to the cell right of it / above it); a point
+        outside the map is an InputError."""
+        f = self._world_frame()
+        wx, wy = (float(v) for v in point)
+        col = math.floor((wx - f.origin_x) / f.resolution) if math.isfinite(wx) else -1
+        up = math.floor((wy - f.origin_y) / f.resolution) if math.isfinite(wy) else -1
+        if not (0 <= col < self.width and 0 <= up < self.height):
+            x0, y0 = f.origin_x, f.origin_y
+            x1, y1 = x0 + self.width * f.resolution, y0 + self.height * f.resolution
+            raise InputError(
+                f"world point ({wx:g}, {wy:g}) m is outside the map {self.name} "
+                f"(x in [{x0:g}, {x1:g}), y in [{y0:g}, {y1:g}))"
+            )
+        return (col, self.height - 1 - up)
 
     @property
     def diagonal_convention(self) -> str:
@@ -125,6 +168,7 @@ class Scene:
             barrier_source=self.barrier_source,
             metadata=self.metadata,
             compat=self.compat,
+            frame=self.frame,
         )
         return (_scene_from_state, (state,))
 
@@ -294,10 +338,53 @@ def _parse_flat_yaml(text: str, path: str) -> Dict[str, str]:
     return out
 
 
-def _load_ros_yaml(path: str, **_options) -> List[Scene]:
-    """ROS map_server YAML + image: cells with occupancy probability above
-    occupied_thresh are blocked; unknown cells (between the thresholds) too,
-    since a planner must not route through them."""
+ROS_MODES = ("trinary", "scale", "raw")
+UNKNOWN_RULES = ("blocked", "free")
+
+
+def _parse_origin(text: str, path: str) -> Tuple[float, float, float]:
+    """``[x, y, yaw]`` as map_server writes it (a flow list on one line)."""
+    body = text.strip()
+    if body.startswith("[") and body.endswith("]"):
+        body = body[1:-1]
+    parts = [v.strip() for v in body.split(",")]
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{path}: origin must be [x, y, yaw] (three finite numbers), got {text!r}")
+    x, y, yaw = values
+    if yaw != 0:
+        raise InputError(f"{path}: origin yaw {yaw:g} is not supported: rotate the map image")
+    return x, y, yaw
+
+
+def ros_cells(gray: np.ndarray, mode: str, negate: bool, occupied_thresh: float, free_thresh: float):
+    """(occupied, free) bool arrays [y, x] from gray levels 0..255, as ROS 1
+    map_server's image loader classifies pixels; the rest is unknown.
+
+    trinary and scale: p = (255 - v) / 255 (v / 255 with negate); occupied
+    when p > occupied_thresh, free when p < free_thresh. Scale mode gives the
+    cells between the thresholds a graded occupancy 1..99; a planner with
+    only free and blocked cells cannot use a grade, so they are unknown here,
+    as in trinary mode. raw: the value itself is the cell (after negate in
+    ROS 1; the loader refuses negate with raw): 0 free, 100 occupied, any other
+    value unknown (1..99 are graded occupancy, 255 reads as -1, unknown)."""
+    if mode == "raw":
+        return gray == 100, gray == 0
+    p = gray / 255.0 if negate else (255.0 - gray) / 255.0
+    return p > occupied_thresh, p < free_thresh
+
+
+def _load_ros_yaml(path: str, *, unknown: str = "blocked", **_options) -> List[Scene]:
+    """ROS map_server YAML + image (``ros_cells``). Occupied cells are
+    blocked; unknown cells are blocked too unless ``unknown="free"``, since by
+    default a planner must not route through them. ``resolution`` and
+    ``origin`` give the Scene its world frame (``Scene.to_cell``,
+    ``Scene.to_world``): the image's top row is the map's top (highest y)."""
+    if unknown not in UNKNOWN_RULES:
+        raise InputError(f"unknown={unknown!r} must be one of {', '.join(UNKNOWN_RULES)}")
     try:
         with open(path, encoding="utf-8") as fh:
             meta = _parse_flat_yaml(fh.read(), path)
@@ -322,15 +409,34 @@ def _load_ros_yaml(path: str, **_options) -> List[Scene]:
     negate = negate_text in ("1", "true", "yes")
     if not 0 <= free <= occupied <= 1:
         raise InputError(f"{path}: need 0 <= free_thresh <= occupied_thresh <= 1")
+    mode = meta.get("mode", "trinary").lower()
+    if mode not in ROS_MODES:
+        raise InputError(f"{path}: mode must be one of {', '.join(ROS_MODES)}, got {meta['mode']!r}")
+    if mode == "raw" and negate:
+        # ROS 1 map_server negates raw values, Nav2's map_io does not: no one reading is right.
+        raise InputError(f"{path}: negate with mode raw is not supported (ROS 1 and Nav2 read it differently)")
     resolution = number("resolution", 1.0)
     if not (math.isfinite(resolution) and resolution > 0):
         raise InputError(f"{path}: resolution must be a finite number > 0, got {meta.get('resolution')!r}")
+    origin = _parse_origin(meta["origin"], path) if "origin" in meta else None
     image_path = os.path.join(os.path.dirname(path), meta["image"])
     gray = _image_gray(image_path).astype(np.float64)
-    p = gray / 255.0 if negate else (255.0 - gray) / 255.0
-    blocked = ~(p < free)  # occupied and unknown
+    occupied_cells, free_cells = ros_cells(gray, mode, negate, occupied, free)
+    blocked = ~free_cells if unknown == "blocked" else occupied_cells
     scene = Scene.from_array(blocked, name=os.path.basename(path), fmt="ros")
-    scene.metadata.update(resolution=resolution, origin=meta.get("origin"), image=image_path)
+    if origin is not None and "resolution" in meta:  # map_server needs both to place the map
+        scene.frame = Frame(resolution, origin[0], origin[1])
+    scene.metadata.update(
+        resolution=resolution,
+        origin=list(origin) if origin is not None else None,
+        image=image_path,
+        mode=mode,
+        negate=negate,
+        occupied_thresh=occupied,
+        free_thresh=free,
+        unknown=unknown,
+        unknown_cells=int((~occupied_cells & ~free_cells).sum()),
+    )
     return [scene]
 
 

@@ -1,0 +1,218 @@
+"""ROS map_server maps: the modes, negate, thresholds and unknown cells as
+map_server classifies pixels, the world frame (resolution, origin), and
+``mmp plan --frame world`` (docs/design.md sections 3 and 4).
+
+The images are P5 PGM files written byte by byte; the expected cells are
+worked out by hand from the ROS 1 map_server rules:
+p = (255 - v) / 255 (v / 255 with negate), occupied when p > occupied_thresh,
+free when p < free_thresh, else unknown; raw: 0 free, 100 occupied, else unknown.
+"""
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from mmp_astar import InputError
+from mmp_astar.maps import Frame, load_map
+
+from run_helpers import mmp
+
+B, F, U = "B", ".", "?"  # blocked (occupied), free, unknown
+
+
+def write_pgm(path, rows):
+    """A binary P5 PGM, maxval 255, first row = the image's top row."""
+    height, width = len(rows), len(rows[0])
+    path.write_bytes(b"P5\n%d %d\n255\n" % (width, height) + bytes(v for row in rows for v in row))
+
+
+def ros_map(tmp_path, rows, yaml_lines, name="room"):
+    write_pgm(tmp_path / f"{name}.pgm", rows)
+    (tmp_path / f"{name}.yaml").write_text(f"image: {name}.pgm\n" + "".join(line + "\n" for line in yaml_lines))
+    return str(tmp_path / f"{name}.yaml")
+
+
+def cells(scene_unknown_blocked, scene_unknown_free):
+    """B / . / ? per cell from the same map loaded with unknown blocked and free."""
+    out = []
+    for row_b, row_f in zip(scene_unknown_blocked.occupancy.tolist(), scene_unknown_free.occupancy.tolist()):
+        out.append("".join(B if b and f else U if b else F for b, f in zip(row_b, row_f)))
+    return out
+
+
+def classify(path):
+    return cells(load_map(path), load_map(path, unknown="free"))
+
+
+# Gray levels around the default thresholds (occupied 0.65, free 0.196):
+#   v=255 p=0        free       v=205 p=0.19608 unknown (just above 0.196)
+#   v=206 p=0.19216  free       v=89  p=0.65098 occupied (just above 0.65)
+#   v=90  p=0.64706  unknown    v=0   p=1       occupied
+#   v=128 p=0.49804  unknown
+LEVELS = [[255, 206, 205, 128, 90, 89, 0]]
+
+
+def test_trinary_default_thresholds(tmp_path):
+    path = ros_map(tmp_path, LEVELS, ["resolution: 0.05", "origin: [0.0, 0.0, 0.0]"])
+    assert classify(path) == ["..???BB"]
+    s = load_map(path)
+    assert s.metadata["mode"] == "trinary" and s.metadata["unknown_cells"] == 3
+    assert s.format == "ros" and s.barrier_source == "occupancy"
+
+
+def test_trinary_explicit_mode_and_custom_thresholds(tmp_path):
+    # occupied 0.4, free 0.1: v=230 p=0.098 free; v=229 p=0.102 unknown;
+    # v=153 p=0.4 unknown (not > 0.4); v=152 p=0.404 occupied.
+    rows = [[230, 229, 154, 153, 152]]
+    path = ros_map(tmp_path, rows, ["mode: trinary", "occupied_thresh: 0.4", "free_thresh: 0.1"])
+    assert classify(path) == [".???B"]
+
+
+def test_thresholds_are_strict(tmp_path):
+    # p exactly at a threshold is neither above occupied nor below free: unknown.
+    # v=51: p = 204/255 = 0.8 exactly; v=204: p = 51/255 = 0.2 exactly.
+    rows = [[51, 204]]
+    assert classify(ros_map(tmp_path, rows, ["occupied_thresh: 0.8", "free_thresh: 0.2"])) == ["??"]
+    # equal thresholds leave only that one value unknown
+    assert classify(ros_map(tmp_path, [[50, 51, 52]], ["occupied_thresh: 0.8", "free_thresh: 0.8"])) == ["B?."]
+
+
+def test_negate_swaps_light_and_dark(tmp_path):
+    # negate: p = v / 255. v=0 p=0 free; v=255 occupied; v=49 p=0.192 free;
+    # v=50 p=0.196 (0.19608) unknown; v=166 p=0.651 occupied; v=165 p=0.647 unknown.
+    rows = [[0, 49, 50, 165, 166, 255]]
+    for spelling in ("1", "true", "yes"):
+        path = ros_map(tmp_path, rows, [f"negate: {spelling}"])
+        assert classify(path) == ["..??BB"]
+    assert classify(ros_map(tmp_path, rows, ["negate: 0"])) == ["BBB??."]
+
+
+def test_scale_mode_intermediate_values_count_as_unknown(tmp_path):
+    # map_server's scale mode gives cells between the thresholds a grade 1..99;
+    # with only free and blocked cells here they are unknown, as in trinary.
+    path = ros_map(tmp_path, LEVELS, ["mode: scale"])
+    assert classify(path) == ["..???BB"]
+    assert load_map(path).metadata["mode"] == "scale"
+    negated = ros_map(tmp_path, [[0, 128, 255]], ["mode: Scale", "negate: 1"])
+    assert classify(negated) == [".?B"]
+
+
+def test_raw_mode_reads_the_value_itself(tmp_path):
+    # raw: 0 free, 100 occupied; 1..99 graded, 101..254 out of range, 255 = -1: unknown.
+    rows = [[0, 100, 1, 99, 101, 254, 255]]
+    path = ros_map(tmp_path, rows, ["mode: raw", "occupied_thresh: 0.01", "free_thresh: 0.0"])
+    assert classify(path) == [".B?????"]  # thresholds do not apply in raw mode
+
+
+def test_raw_mode_with_negate_is_refused(tmp_path):
+    path = ros_map(tmp_path, [[0, 100]], ["mode: raw", "negate: 1"])
+    with pytest.raises(InputError, match="negate with mode raw"):
+        load_map(path)
+
+
+def test_unknown_rule_is_checked_and_recorded(tmp_path):
+    path = ros_map(tmp_path, LEVELS, [])
+    assert load_map(path).metadata["unknown"] == "blocked"
+    assert load_map(path, unknown="free").metadata["unknown"] == "free"
+    with pytest.raises(InputError, match="unknown"):
+        load_map(path, unknown="maybe")
+
+
+@pytest.mark.parametrize(
+    "line, needle",
+    [
+        ("mode: ternary", "mode must be one of trinary, scale, raw"),
+        ("origin: [0.0, 0.3]", r"origin must be \[x, y, yaw\]"),
+        ("origin: [a, 0, 0]", "origin must be"),
+        ("origin: [nan, 0, 0]", "origin must be"),
+        ("origin: 1.0", "origin must be"),
+    ],
+)
+def test_bad_ros_values_are_refused(tmp_path, line, needle):
+    path = ros_map(tmp_path, [[255, 0]], [line])
+    with pytest.raises(InputError, match=needle):
+        load_map(path)
+
+
+def test_yaw_is_refused_in_one_line(tmp_path):
+    path = ros_map(tmp_path, [[255, 0]], ["resolution: 0.1", "origin: [1.0, 2.0, 0.3]"])
+    with pytest.raises(InputError) as err:
+        load_map(path)
+    assert str(err.value).endswith("origin yaw 0.3 is not supported: rotate the map image")
+    done = mmp("plan", "--map", path, "--method", "astar", "--start", "0,0", "--goal", "0,0")
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"mmp: error: {path}: origin yaw 0.3 is not supported: rotate the map image"
+    ]
+    # yaw -0.0 and 0 are no rotation
+    for text in ("[1.0, 2.0, -0.0]", "[1, 2, 0]"):
+        ok = ros_map(tmp_path, [[255, 0]], ["resolution: 0.1", f"origin: {text}"])
+        assert load_map(ok).frame == Frame(0.1, 1.0, 2.0)
+
+
+# ------------------------------------------------------------------ the world frame
+
+# A 4 x 3 map, resolution 0.5, origin (-1, 2): the lower-left pixel's corner
+# is at (-1, 2); the map spans x in [-1, 1), y in [2, 3.5).
+FRAME_ROWS = [[255, 255, 255, 0], [255, 0, 255, 255], [255, 255, 255, 255]]
+
+
+def framed(tmp_path):
+    return load_map(ros_map(tmp_path, FRAME_ROWS, ["resolution: 0.5", "origin: [-1.0, 2.0, 0.0]"]))
+
+
+def test_frame_and_image_orientation(tmp_path):
+    s = framed(tmp_path)
+    assert s.frame == Frame(0.5, -1.0, 2.0)
+    assert s.metadata["origin"] == [-1.0, 2.0, 0.0]
+    # the PGM's first row is cell row 0 (the top of every picture) and the highest y
+    assert s.occupancy.tolist() == [[False, False, False, True], [False, True, False, False], [False] * 4]
+    assert s.to_world((3, 0)) == (0.75, 3.25)  # top right: the blocked pixel of the first row
+    assert s.to_world((0, 2)) == (-0.75, 2.25)  # bottom left: the origin's cell
+    assert s.to_cell((-1.0, 2.0)) == (0, 2)  # the origin itself: lower-left cell
+    assert s.to_cell((0.99, 3.49)) == (3, 0)
+
+
+def test_to_cell_and_to_world_round_trip(tmp_path):
+    s = framed(tmp_path)
+    for y in range(s.height):
+        for x in range(s.width):
+            wx, wy = s.to_world((x, y))
+            assert math.isclose(wy, 2.0 + (s.height - 1 - y + 0.5) * 0.5)
+            assert math.isclose(wx, -1.0 + (x + 0.5) * 0.5)
+            assert s.to_cell((wx, wy)) == (x, y)
+            # every point of the cell's square, corners included (lower-left closed)
+            for dx, dy in ((-0.25, -0.25), (0.2499, 0.2499), (-0.25, 0.2499), (0.2499, -0.25)):
+                assert s.to_cell((wx + dx, wy + dy)) == (x, y)
+
+
+@pytest.mark.parametrize("point", [(1.0, 2.5), (-1.0001, 2.5), (0.0, 3.5), (0.0, 1.999), (float("nan"), 2.5)])
+def test_world_point_outside_the_map_is_refused(tmp_path, point):
+    s = framed(tmp_path)
+    with pytest.raises(InputError, match=r"outside the map room.yaml \(x in \[-1, 1\), y in \[2, 3.5\)\)") as err:
+        s.to_cell(point)
+    assert "\n" not in str(err.value)
+
+
+def test_cell_outside_and_maps_without_a_frame(tmp_path):
+    s = framed(tmp_path)
+    with pytest.raises(InputError, match="outside"):
+        s.to_world((4, 0))
+    no_origin = load_map(ros_map(tmp_path, FRAME_ROWS, ["resolution: 0.5"], name="bare"))
+    assert no_origin.frame is None and no_origin.metadata["origin"] is None
+    with pytest.raises(InputError, match="no world frame"):
+        no_origin.to_cell((0.0, 0.0))
+    write_pgm(tmp_path / "plain.pgm", FRAME_ROWS)
+    plain = load_map(str(tmp_path / "plain.pgm"))
+    assert plain.frame is None
+    with pytest.raises(InputError, match="no world frame"):
+        plain.to_world((0, 0))
+
+
+def test_frame_survives_pickling(tmp_path):
+    s = framed(tmp_path)
+    back = pickle.loads(pickle.dumps(s))
+    assert back.frame == s.frame and back.to_world((1, 1)) == s.to_world((1, 1))
+    assert np.array_equal(back.occupancy, s.occupancy)
