@@ -8,6 +8,7 @@ p = (255 - v) / 255 (v / 255 with negate), occupied when p > occupied_thresh,
 free when p < free_thresh, else unknown; raw: 0 free, 100 occupied, else unknown.
 """
 
+import json
 import math
 import pickle
 
@@ -216,3 +217,115 @@ def test_frame_survives_pickling(tmp_path):
     back = pickle.loads(pickle.dumps(s))
     assert back.frame == s.frame and back.to_world((1, 1)) == s.to_world((1, 1))
     assert np.array_equal(back.occupancy, s.occupancy)
+
+
+# ------------------------------------------------------------------ mmp plan --frame world
+
+# 6 x 4 map, resolution 0.1, origin (-1, 0): x in [-1, -0.4), y in [0, 0.4);
+# a wall at column 2 on rows 1 and 2; the unknown pixel (128) at (4, 3).
+WORLD_ROWS = [[255] * 6, [255, 255, 0, 255, 255, 255], [255, 255, 0, 255, 255, 255], [255, 255, 255, 255, 128, 255]]
+
+
+def world_map(tmp_path):
+    return ros_map(tmp_path, WORLD_ROWS, ["resolution: 0.1", "origin: [-1.0, 0.0, 0.0]"], name="world")
+
+
+def plan_json(*args):
+    done = mmp("plan", "--method", "astar", "--json", *args)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def test_plan_frame_world_json_gives_path_world(tmp_path):
+    path = world_map(tmp_path)
+    scene = load_map(path)
+    doc = plan_json("--map", path, "--frame", "world", "--start", "-0.95,0.05", "--goal=-0.45,0.35")
+    assert doc["start"] == [0, 3] and doc["goal"] == [5, 0]  # bottom left, top right
+    assert doc["found"] and doc["path"][0] == [0, 3] and doc["path"][-1] == [5, 0]
+    assert doc["path_world"] == [list(scene.to_world(tuple(p))) for p in doc["path"]]
+    assert len(doc["path_world"]) == len(doc["path"])
+    # the cell frame gives the same path, and path_world too (the map has a frame)
+    cells_doc = plan_json("--map", path, "--start", "0,3", "--goal", "5,0")
+    assert cells_doc["path"] == doc["path"] and cells_doc["path_world"] == doc["path_world"]
+
+
+@pytest.mark.parametrize("style", ["equals", "separate"])
+def test_negative_coordinates_in_both_spellings(tmp_path, style):
+    path = world_map(tmp_path)
+
+    def flag(name, value):
+        return [f"{name}={value}"] if style == "equals" else [name, value]
+
+    args = ["--map", path, "--frame", "world", *flag("--start", "-0.95,0.05"), *flag("--goal", "-0.45,0.35")]
+    doc = plan_json(*args)
+    assert doc["start"] == [0, 3] and doc["goal"] == [5, 0]
+    with_wp = mmp("plan", *args, *flag("--waypoints", "-0.65,0.05;-0.45,0.15"), "--json")
+    assert with_wp.returncode == 0, with_wp.stderr
+    assert json.loads(with_wp.stdout)["llm_waypoints"] == [[3, 3], [5, 2]]
+    # a negative cell is a one-line range error, not argparse's "expected one argument"
+    neg = mmp("plan", "--map", path, "--method", "astar", *flag("--start", "-1,2"), "--goal", "1,1")
+    assert neg.returncode == 2 and neg.stderr.strip() == "mmp: error: start (-1, 2) is outside the 6 x 4 map"
+
+
+def test_join_negative_points_only_touches_point_values():
+    from mmp_astar.cli.main import join_negative_points
+
+    argv = ["plan", "--start", "-0.9,0.4", "--goal", "-.5,1", "--waypoints", "-1,2;3,4", "--alpha", "-1"]
+    assert join_negative_points(argv) == [
+        "plan",
+        "--start=-0.9,0.4",
+        "--goal=-.5,1",
+        "--waypoints=-1,2;3,4",
+        "--alpha",
+        "-1",
+    ]
+    # a missing value stays missing (argparse reports it), and "--" ends the flags
+    assert join_negative_points(["--start", "--goal", "1,2"]) == ["--start", "--goal", "1,2"]
+    assert join_negative_points(["--", "--start", "-1,2"]) == ["--", "--start", "-1,2"]
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--start", "-1.5,0.05", "--goal", "-0.45,0.35"], "--start -1.5,0.05: world point (-1.5, 0.05) m is outside"),
+        (["--start", "-0.95,0.05", "--goal", "-0.45,0.4"], "--goal -0.45,0.4: world point (-0.45, 0.4) m is outside"),
+        (["--start", "-0.95,0.05", "--goal", "a,b"], "--goal 'a,b' is not X,Y in metres"),
+        (["--start", "-0.95,0.05", "--goal", "1,2,3"], "--goal '1,2,3' is not X,Y in metres"),
+        (["--start", "-0.95,0.05", "--goal", "-0.45,0.35", "--waypoints", "-0.65,0.05;9,9"], "--waypoints 9,9"),
+        (["--start", "-0.75,0.25", "--goal", "-0.45,0.35"], "start (2, 1) is on a blocked cell"),
+    ],
+)
+def test_world_points_are_checked_in_one_line(tmp_path, args, needle):
+    done = mmp("plan", "--map", world_map(tmp_path), "--frame", "world", "--method", "astar", *args)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], done.stderr
+
+
+def test_frame_world_needs_a_map_with_a_frame(tmp_path):
+    write_pgm(tmp_path / "plain.pgm", WORLD_ROWS)
+    for path in (tmp_path / "plain.pgm", ros_map(tmp_path, WORLD_ROWS, ["resolution: 0.1"], name="bare")):
+        done = mmp("plan", "--map", path, "--frame", "world", "--start", "0,0", "--goal", "0.1,0.1")
+        assert done.returncode == 2
+        assert done.stderr.strip() == f"mmp: error: --frame world: {path} has no world frame " + (
+            "(only a ROS map YAML with resolution and origin has one)"
+        )
+    # a map without a frame gives no path_world
+    doc = plan_json("--map", tmp_path / "plain.pgm", "--start", "0,0", "--goal", "5,0")
+    assert "path_world" not in doc
+
+
+def test_unknown_flag_on_plan_and_render(tmp_path):
+    path = world_map(tmp_path)
+    # (4, 3) is unknown: blocked by default, free with --unknown free
+    blocked = mmp("plan", "--map", path, "--method", "astar", "--start", "4,3", "--goal", "0,0")
+    assert blocked.returncode == 2 and "start (4, 3) is on a blocked cell" in blocked.stderr
+    doc = plan_json("--map", path, "--unknown", "free", "--start", "4,3", "--goal", "0,0")
+    assert doc["found"] and doc["start"] == [4, 3]
+    out = tmp_path / "r.png"
+    done = mmp(
+        "render", "--map", path, "--unknown", "free", "--frame", "world", "--start", "-0.55,0.05", "--goal",
+        "-0.95,0.35", "--waypoints", "-0.85,0.15", "--out", out,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert out.exists()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -44,6 +45,69 @@ def parse_points(text: str, what: str) -> List[Point]:
     return core_parse_points(text, what)
 
 
+def parse_world_point(text: str, what: str) -> Tuple[float, float]:
+    """``X,Y`` in metres (``--frame world``): two finite numbers."""
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts] if len(parts) == 2 else []
+    except ValueError:
+        values = []
+    if len(values) != 2 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{what} {text!r} is not X,Y in metres (two finite numbers)")
+    return values[0], values[1]
+
+
+def _frame_check(scene, path: str) -> None:
+    if scene.frame is None:
+        raise InputError(
+            f"--frame world: {path} has no world frame (only a ROS map YAML with resolution and origin has one)"
+        )
+
+
+def _world_cell(scene, text: str, what: str) -> Point:
+    """The cell holding ``X,Y`` metres; outside the map: a one-line error naming the flag."""
+    point = parse_world_point(text, what)
+    try:
+        return scene.to_cell(point)
+    except InputError as exc:
+        raise InputError(f"{what} {text}: {exc}") from None
+
+
+def _points_in_frame(scene, path: str, text: str, what: str, frame: str) -> List[Point]:
+    """``--waypoints`` as cells: parsed as cells, or in metres and mapped to
+    cells (a point outside the map is an error) with ``--frame world``."""
+    if frame != "world":
+        return parse_points(text, what)
+    _frame_check(scene, path)
+    return [_world_cell(scene, t, what) for t in text.split(";")]
+
+
+# Flags whose value may start with "-" (a negative X in metres or cells):
+# argparse reads "-0.9,0.4" as a flag, so "--start -0.9,0.4" is joined into
+# "--start=-0.9,0.4" before parsing.
+_POINT_FLAGS = ("--start", "--goal", "--waypoints")
+
+
+def join_negative_points(argv: Sequence[str]) -> List[str]:
+    """argv with ``FLAG -X,Y`` written ``FLAG=-X,Y`` for the point flags, when
+    the value starts with "-" and a digit or "." (never the look of a flag)."""
+    out: List[str] = []
+    i = 0
+    while i < len(argv):
+        token = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if token == "--":
+            out.extend(argv[i:])
+            break
+        if token in _POINT_FLAGS and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append(f"{token}={nxt}")
+            i += 2
+            continue
+        out.append(token)
+        i += 1
+    return out
+
+
 def _index(text: str) -> int:
     """An argparse type for --map-index / --query-index: the same range as
     mmp_plan (a non-negative 64-bit integer), so a huge value is a one-line
@@ -67,11 +131,16 @@ def select_query(
     goal: Optional[str],
     threshold: int = 128,
     compat: Optional[str] = None,
+    *,
+    frame: str = "cell",
+    unknown: str = "blocked",
 ):
     """The scene and (start, goal) that the flags name. ``--query-index``
     counts across all maps of an environment list unless ``--map-index``
     picks one map (the core's locate_query, which mmp_plan uses too)."""
-    scene, s, g, _ = select_query_reference(path, map_index, query_index, start, goal, threshold, compat)
+    scene, s, g, _ = select_query_reference(
+        path, map_index, query_index, start, goal, threshold, compat, frame=frame, unknown=unknown
+    )
     return scene, s, g
 
 
@@ -83,20 +152,32 @@ def select_query_reference(
     goal: Optional[str],
     threshold: int = 128,
     compat: Optional[str] = None,
+    *,
+    frame: str = "cell",
+    unknown: str = "blocked",
 ):
     """``select_query`` plus the query's reference length: a .scen's optimal
-    length when the query is the file's (neither --start nor --goal given), else None."""
+    length when the query is the file's (neither --start nor --goal given), else None.
+    With ``frame="world"`` start and goal are metres in the map's frame."""
     from .._core import locate_query
     from ..maps import load_maps
 
-    scenes = load_maps(path, threshold=threshold, compat=compat)
+    scenes = load_maps(path, threshold=threshold, compat=compat, unknown=unknown)
     scene_i, query_i = locate_query([len(s.queries) for s in scenes], map_index, query_index, path)
     scene = scenes[scene_i]
     has_query = query_i < len(scene.queries)
     if (start is None or goal is None) and not has_query:
         raise InputError(f"{path} has no query: give --start X,Y and --goal X,Y")
-    s = parse_point(start, "--start") if start is not None else scene.queries[query_i].start
-    g = parse_point(goal, "--goal") if goal is not None else scene.queries[query_i].goal
+    if frame == "world":
+        _frame_check(scene, path)
+
+    def point(text: Optional[str], what: str, default: Point) -> Point:
+        if text is None:
+            return default
+        return _world_cell(scene, text, what) if frame == "world" else parse_point(text, what)
+
+    s = point(start, "--start", scene.queries[query_i].start if has_query else (0, 0))
+    g = point(goal, "--goal", scene.queries[query_i].goal if has_query else (0, 0))
     reference = scene.queries[query_i].optimal_length if has_query and start is None and goal is None else None
     return scene, s, g, reference
 
@@ -159,7 +240,7 @@ def _client_settings(args):
     return client_settings(getattr(args, "timeout", None), getattr(args, "max_concurrency", None))
 
 
-def _plan_methods(args, names: Sequence[str]):
+def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] = None):
     """The methods ``mmp plan`` compares, and the Planner whose stages guide
     them (None for A* alone): one guidance serves every method."""
     from ..guidance.factories import make_llm_stage, make_vlm_stage
@@ -177,8 +258,8 @@ def _plan_methods(args, names: Sequence[str]):
     ]
     if names == ["astar"]:
         return methods, None
-    if args.waypoints is not None:
-        llm = GivenWaypoints(parse_points(args.waypoints, "--waypoints"))
+    if waypoints is not None or args.waypoints is not None:
+        llm = GivenWaypoints(waypoints if waypoints is not None else parse_points(args.waypoints, "--waypoints"))
     else:
         llm = make_llm_stage(
             args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size, diagonal=args.diagonal
@@ -267,14 +348,23 @@ def cmd_plan(args) -> int:
     path = str(demo_scene_path()) if args.demo else args.map
     compare = args.demo or args.compare
     scene, start, goal, reference = select_query_reference(
-        path, args.map_index, args.query_index, args.start, args.goal, args.threshold, args.compat
+        path,
+        args.map_index,
+        args.query_index,
+        args.start,
+        args.goal,
+        args.threshold,
+        args.compat,
+        frame=args.frame,
+        unknown=args.unknown,
     )
     if args.diagonal is None:  # the map's convention: no-corner-cut for MovingAI, else always
         args.diagonal = scene.diagonal_convention
     # Bad coordinates are reported before any model stage is built.
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
-    methods, planner = _plan_methods(args, names)
+    given = _points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
+    methods, planner = _plan_methods(args, names, given)
     options = dict(
         heuristic=args.heuristic,
         diagonal=args.diagonal,
@@ -311,6 +401,8 @@ def cmd_plan(args) -> int:
     if args.json:
         doc = primary.to_dict()
         doc.update(map=scene.name, width=scene.width, height=scene.height, start=list(start), goal=list(goal))
+        if scene.frame is not None:  # the cell path in metres, cell centres (ROS maps)
+            doc["path_world"] = [list(scene.to_world(p)) for p in primary.search.path]
         if len(results) > 1:
             doc["baselines"] = {
                 m: {k: v for k, v in r.to_dict().items() if k != "path"} for m, r in results.items() if m != args.method
@@ -338,8 +430,17 @@ def cmd_render(args) -> int:
 
     if args.size < 16 or args.size > 8192:
         raise InputError(f"--size {args.size} must be within 16..8192")
-    scene, start, goal = select_query(args.map, args.map_index, args.query_index, args.start, args.goal, args.threshold)
-    waypoints = parse_points(args.waypoints, "--waypoints") if args.waypoints else []
+    scene, start, goal = select_query(
+        args.map,
+        args.map_index,
+        args.query_index,
+        args.start,
+        args.goal,
+        args.threshold,
+        frame=args.frame,
+        unknown=args.unknown,
+    )
+    waypoints = _points_in_frame(scene, args.map, args.waypoints, "--waypoints", args.frame) if args.waypoints else []
     from ..render import vlm_layout
 
     canvas = vlm_layout(scene, size=args.size, ticks=args.ticks).canvas
@@ -581,10 +682,19 @@ def _add_query_flags(p) -> None:
     p.add_argument("--map", help="map file: LLM-A*/MMP-A* .json, MovingAI .map/.scen, .png/.pgm, ROS .yaml")
     p.add_argument("--map-index", type=_index, help="map inside an environment list (default 0)")
     p.add_argument("--query-index", type=_index, help="query in the file (counts across maps unless --map-index)")
-    p.add_argument("--start", help="X,Y (overrides the file's query)")
-    p.add_argument("--goal", help="X,Y (overrides the file's query)")
+    p.add_argument("--start", help="X,Y (overrides the file's query; metres with --frame world)")
+    p.add_argument("--goal", help="X,Y (overrides the file's query; metres with --frame world)")
     p.add_argument(
         "--threshold", type=int, default=128, help="images: pixels darker than this gray level (1..255) are blocked"
+    )
+    p.add_argument(
+        "--frame",
+        choices=["cell", "world"],
+        default="cell",
+        help="--start, --goal, --waypoints as cells X,Y (default) or metres in a ROS map's frame",
+    )
+    p.add_argument(
+        "--unknown", choices=["blocked", "free"], default="blocked", help="ROS maps: unknown cells (default blocked)"
     )
 
 
@@ -775,7 +885,7 @@ def _exit_now(status: int) -> NoReturn:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(join_negative_points(sys.argv[1:] if argv is None else list(argv)))
     import signal
     import threading
 
