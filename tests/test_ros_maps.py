@@ -329,3 +329,20 @@ def test_unknown_flag_on_plan_and_render(tmp_path):
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert out.exists()
+
+
+def test_picture_is_the_right_way_up(tmp_path):
+    # The PGM's first row is the map's top (highest world y) and the top of
+    # the picture: nothing is flipped between the image, the cells and render.
+    rows = [[0] * 8] + [[255] * 8 for _ in range(5)]
+    scene = load_map(ros_map(tmp_path, rows, ["resolution: 0.25", "origin: [0.0, 0.0, 0.0]"], name="top"))
+    assert scene.occupancy[0].all() and not scene.occupancy[1:].any()
+    assert scene.to_world((0, 0))[1] == max(scene.to_world((0, y))[1] for y in range(scene.height))
+    from mmp_astar.render import vlm_images, vlm_layout
+
+    clean, _ = vlm_images(scene, (0, 5), (7, 5), [], size=256)
+    layout = vlm_layout(scene, size=256)
+    gray = np.asarray(clean.convert("L"))
+    top_x, top_y = layout.cell_center(4, 0)
+    low_x, low_y = layout.cell_center(4, 3)
+    assert gray[top_y, top_x] < 100 < gray[low_y, low_x]
