@@ -32,8 +32,11 @@ def maze(cells_x: int, cells_y: int, seed: int) -> np.ndarray:
     wall[1, 1] = False
     while stack:
         cx, cy = stack[-1]
-        nexts = [(cx + dx, cy + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                 if 0 <= cx + dx < cells_x and 0 <= cy + dy < cells_y and (cx + dx, cy + dy) not in seen]
+        nexts = [
+            (cx + dx, cy + dy)
+            for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= cx + dx < cells_x and 0 <= cy + dy < cells_y and (cx + dx, cy + dy) not in seen
+        ]
         if not nexts:
             stack.pop()
             continue
@@ -55,14 +58,14 @@ def room_plan(width: int, height: int) -> np.ndarray:
     occ = np.zeros((height, width), bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
     mid_y, mid_x = height // 2, width // 2
-    occ[mid_y - 3, :] = occ[mid_y + 3, :] = True         # the corridor's walls
+    occ[mid_y - 3, :] = occ[mid_y + 3, :] = True  # the corridor's walls
     occ[:, mid_x] = True
-    occ[mid_y - 2: mid_y + 3, mid_x] = False               # the corridor runs through
-    for x in (width // 4, 3 * width // 4):                 # a door into each room
-        occ[mid_y - 3, x - 1: x + 2] = False
-        occ[mid_y + 3, x - 1: x + 2] = False
-    occ[height // 5: height // 5 + 4, width // 8: width // 8 + 6] = True   # furniture
-    occ[4 * height // 5 - 3: 4 * height // 5 + 1, 5 * width // 8: 5 * width // 8 + 8] = True
+    occ[mid_y - 2 : mid_y + 3, mid_x] = False  # the corridor runs through
+    for x in (width // 4, 3 * width // 4):  # a door into each room
+        occ[mid_y - 3, x - 1 : x + 2] = False
+        occ[mid_y + 3, x - 1 : x + 2] = False
+    occ[height // 5 : height // 5 + 4, width // 8 : width // 8 + 6] = True  # furniture
+    occ[4 * height // 5 - 3 : 4 * height // 5 + 1, 5 * width // 8 : 5 * width // 8 + 8] = True
     return occ
 
 
@@ -89,7 +92,7 @@ def write_pgm(occ: np.ndarray, path: Path) -> None:
 
 def main() -> int:
     EXAMPLES.mkdir(exist_ok=True)
-    wall = maze(31, 31, seed=7)                               # 63 x 63
+    wall = maze(31, 31, seed=7)  # 63 x 63
     free = [(x, y) for y in range(wall.shape[0]) for x in range(wall.shape[1]) if not wall[y, x]]
     rng = random.Random(11)
     pairs = [((1, 1), (61, 61))] + [tuple(rng.sample(free, 2)) for _ in range(9)]
@@ -99,7 +102,8 @@ def main() -> int:
     write_pgm(room, EXAMPLES / "rooms.pgm")
     (EXAMPLES / "rooms.yaml").write_text(
         "image: rooms.pgm\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\nnegate: 0\n"
-        "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     from PIL import Image
 
     Image.fromarray(np.where(room, 0, 255).astype(np.uint8)).save(EXAMPLES / "rooms.png", optimize=True)
