@@ -125,16 +125,31 @@ def probe_scheduler(distributed, address: str, timeout_s: float) -> None:
         cause: BaseException = exc
         while cause.__cause__ is not None:  # distributed wraps the socket's error twice
             cause = cause.__cause__
-        reason = (
-            "connection refused"
-            if isinstance(cause, ConnectionRefusedError)
-            else (f"{cause.__class__.__name__}: {cause}")
-        )
+        # On a loaded machine distributed's last try may end cancelled, which hides
+        # why the earlier ones failed: one plain connect says whether the port refuses.
+        if isinstance(cause, ConnectionRefusedError) or _refuses(address):
+            reason = "connection refused"
+        else:
+            reason = f"{cause.__class__.__name__}: {cause}".rstrip(": ")
         raise MMPError(f"{no_answer} ({reason})") from None
     except Exception:  # noqa: BLE001 - any failure of a peer's reply is the same one line
         raise MMPError(f"{where}: it did not answer as a Dask scheduler") from None
     if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
         raise MMPError(f"{where}: it did not answer as a Dask scheduler")
+
+
+def _refuses(address: str) -> bool:
+    """True when a plain TCP connect to the scheduler address is refused."""
+    import socket
+
+    host, _, port = address.split("://", 1)[1].rpartition(":")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=1.0).close()
+    except ConnectionRefusedError:
+        return True
+    except (OSError, ValueError):
+        return False
+    return False
 
 
 def cluster_limiter(name: str, max_leases: int):
