@@ -22,11 +22,14 @@ class ModelError(MMPError):
     """A model stage (LLM or VLM) failed. The pipeline's failure policy catches these.
 
     ``reply`` and ``usage`` are the model's reply and token usage when it
-    answered (a stage sets them before re-raising), None otherwise.
+    answered (a stage sets them before re-raising), None otherwise; ``call``
+    what the stage knew of the call (endpoint, prompt hash, ...; see
+    ``stages.Proposal.call``) when it had built its prompt.
     """
 
     reply: str | None = None
     usage: dict[str, Any] | None = None
+    call: dict[str, Any] | None = None
 
 
 class EndpointError(ModelError):

@@ -407,6 +407,15 @@ class ChatClient:
         )
 
     @property
+    def endpoint(self) -> str:
+        """The base URL as records show it: no user info, query or fragment."""
+        return safe_url(self.base_url)
+
+    def scrub(self, value: Any) -> Any:
+        """``value`` (text or decoded JSON) with this client's key and fragments of it scrubbed."""
+        return self._scrubber.reply(value)
+
+    @property
     def stats(self) -> dict:
         """Totals over this client's calls: calls, requests, retries, cache hits, tokens, latency."""
         with self._stats_lock:

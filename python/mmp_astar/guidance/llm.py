@@ -7,11 +7,12 @@ offline guide ``coarse`` is ``offline.coarse.CoarseGuide`` itself.
 
 from __future__ import annotations
 
+import time
 from typing import Optional, Sequence, cast
 
 from ..errors import InputError, ModelError
 from ..search import Point
-from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
+from .stages import Proposal, Selection, call_record  # noqa: F401  (the slots' return types; re-exported)
 
 # ----------------------------------------------------------------- LLM slot
 
@@ -80,13 +81,22 @@ class ModelLLM:
         from .prompts import estimate_tokens, render_llm_prompt
 
         prompt = render_llm_prompt(self.prompt, scene, start, goal, include_size=self.include_size)
+        call = call_record(self.client, self.prompt, prompt.text)
         tokens = estimate_tokens(prompt.text)
         if tokens > self.max_prompt_tokens:
-            raise PromptTooLarge(
+            exc = PromptTooLarge(
                 f"the prompt is about {tokens} tokens, over the budget of "
                 f"{self.max_prompt_tokens}; the LLM was not called"
             )
-        res = self.client.complete(prompt.text)
+            exc.call = call
+            raise exc
+        t0 = time.monotonic()
+        try:
+            res = self.client.complete(prompt.text)
+        except ModelError as exc:
+            exc.call = {**call, "latency_s": time.monotonic() - t0}
+            raise
+        call.update(finish_reason=res.finish_reason, latency_s=res.latency_s)
         usage = {
             "prompt_tokens": res.usage.prompt_tokens,
             "completion_tokens": res.usage.completion_tokens,
@@ -106,6 +116,7 @@ class ModelLLM:
         except ModelError as exc:
             exc.reply = res.text  # keep the reply for the record
             exc.usage = usage
+            exc.call = call
             raise
         notes = list(prompt.barriers.notes)
         if res.finish_reason == "length":
@@ -122,5 +133,10 @@ class ModelLLM:
         if len(refused) > MAX_LLM_WAYPOINTS:
             notes.append(f"{len(refused)} points of refused lists; the first {MAX_LLM_WAYPOINTS} recorded")
         return Proposal(
-            points, reply=res.text, usage=usage, note="; ".join(notes), rejected=refused[:MAX_LLM_WAYPOINTS]
+            points,
+            reply=res.text,
+            usage=usage,
+            note="; ".join(notes),
+            rejected=refused[:MAX_LLM_WAYPOINTS],
+            call=call,
         )

@@ -74,8 +74,13 @@ class PlanResult:
     search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
     compat: str = "off"  # docs/design.md section 5
     # Model stages only (those with an endpoint): stage -> what the call gave
-    # (model, outcome answered|cached|failed, kind of failure, tokens).
+    # (model, outcome answered|cached|failed, kind of failure, tokens; endpoint
+    # without credentials, prompt variant and SHA-256, finish reason, latency;
+    # for the VLM the ids it kept).
     calls: dict = field(default_factory=dict)
+    # Model stages only, not in to_dict: stage -> {"prompt": text, "images":
+    # {"clean": PNG, "marked": PNG}} as sent (OUT/samples.jsonl's full mode).
+    exchanges: dict = field(default_factory=dict)
 
     @property
     def waypoints(self) -> List[Point]:
@@ -212,10 +217,10 @@ class Planner:
                 prop = None
                 res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
                 _keep_failed_reply(res, "llm", exc)
-                _record_call(res, "llm", self.llm, exc=exc)
+                _record_call(res, "llm", self.llm, exc=exc, call=exc.call)
             res.timings["llm_s"] = time.perf_counter() - t0
             if prop is not None:
-                _record_call(res, "llm", self.llm, usage=prop.usage)
+                _record_call(res, "llm", self.llm, usage=prop.usage, call=prop.call)
                 if prop.reply is not None:
                     res.replies["llm"] = prop.reply
                 res.usage["llm"] = prop.usage
@@ -241,7 +246,9 @@ class Planner:
             t0 = time.perf_counter()
             try:
                 sel = self.vlm.select(scene, start, goal, waypoints)
-                _record_call(res, "vlm", self.vlm, usage=sel.usage)
+                _record_call(res, "vlm", self.vlm, usage=sel.usage, call=sel.call)
+                if "vlm" in res.calls:
+                    res.calls["vlm"]["ids"] = [i for i in sel.ids if 1 <= i <= len(waypoints)]
                 kept = [waypoints[i - 1] for i in sel.ids if 1 <= i <= len(waypoints)]
                 if sel.reply is not None:
                     res.replies["vlm"] = sel.reply
@@ -255,7 +262,7 @@ class Planner:
             except ModelError as exc:
                 res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
                 _keep_failed_reply(res, "vlm", exc)
-                _record_call(res, "vlm", self.vlm, exc=exc)
+                _record_call(res, "vlm", self.vlm, exc=exc, call=exc.call)
                 res.vlm_selected = list(waypoints)
             res.timings["vlm_s"] = time.perf_counter() - t0
         res.search_waypoints = waypoints
@@ -279,23 +286,40 @@ def failure_kind(exc: Exception) -> str:
     return exc.__class__.__name__
 
 
+# What a stage's Proposal.call / Selection.call holds that records keep (the
+# prompt text and images go to PlanResult.exchanges instead).
+CALL_FIELDS = ("endpoint", "prompt_variant", "prompt_sha256", "finish_reason", "latency_s")
+
+
 def _record_call(
-    res: PlanResult, stage: str, slot, *, usage: Optional[dict] = None, exc: Optional[ModelError] = None
+    res: PlanResult,
+    stage: str,
+    slot,
+    *,
+    usage: Optional[dict] = None,
+    exc: Optional[ModelError] = None,
+    call: Optional[dict] = None,
 ) -> None:
     """What a model stage's call gave, for the account; offline stages make no call."""
     if getattr(slot, "client", None) is None:
         return
+    call = call or {}
     usage = usage if usage is not None else (getattr(exc, "usage", None) or {})
-    call = {
+    record = {
         "model": slot.name,
         "prompt_tokens": int(usage.get("prompt_tokens") or 0),
         "completion_tokens": int(usage.get("completion_tokens") or 0),
+        "cached": bool(usage.get("cached")),
+        **{k: call.get(k) for k in CALL_FIELDS},
     }
     if exc is None:
-        call["outcome"] = "cached" if usage.get("cached") else "answered"
+        record["outcome"] = "cached" if usage.get("cached") else "answered"
     else:
-        call.update(outcome="failed", kind=failure_kind(exc), error=" ".join(str(exc).split())[:300])
-    res.calls[stage] = call
+        record.update(outcome="failed", kind=failure_kind(exc), error=" ".join(str(exc).split())[:300])
+    res.calls[stage] = record
+    exchange = {k: call[k] for k in ("prompt", "images") if k in call}
+    if exchange:
+        res.exchanges[stage] = exchange
 
 
 def _keep_failed_reply(res: PlanResult, stage: str, exc: ModelError) -> None:
@@ -341,6 +365,7 @@ def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None)
             notes=list(guidance.notes),
             search_waypoints=list(guidance.search_waypoints),
             calls=dict(guidance.calls),
+            exchanges=dict(guidance.exchanges),
         )
     timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
     return replace(
@@ -355,6 +380,7 @@ def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None)
         usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
         notes=[n for n in guidance.notes if not n.startswith("vlm:")],
         calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
+        exchanges={k: v for k, v in guidance.exchanges.items() if k != "vlm"},
         search_waypoints=list(guidance.llm_waypoints),
     )
 

@@ -10,6 +10,7 @@ know nothing of the pipeline.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
@@ -27,6 +28,11 @@ class Proposal:
     guide_build_operations: int = 0  # its one-off work on this map (reused by every query on it)
     note: str = ""
     rejected: list = field(default_factory=list)  # (point, reason): reply lists the parser refused
+    # A model stage's call (empty for the others): endpoint (no credentials),
+    # prompt_variant, prompt_sha256, finish_reason, latency_s; and, for
+    # OUT/samples.jsonl's full mode only, never in records: prompt (the text)
+    # and images ({"clean": PNG bytes, "marked": PNG bytes}, VLM).
+    call: dict = field(default_factory=dict)
     # An offline guide's own account (the coarse guide's), not in the records:
     guide_storage: int = 0  # nodes its search generated
     route: List[Point] = field(default_factory=list)  # its full route (start ... goal) before thinning
@@ -41,6 +47,22 @@ class Selection:
     reply: Optional[str] = None
     usage: dict = field(default_factory=dict)
     note: str = ""
+    call: dict = field(default_factory=dict)  # as Proposal.call
     # The offline filter's account, not in the records:
     reasons: Dict[int, str] = field(default_factory=dict)  # id -> why it was not kept
     clearances: Dict[int, float] = field(default_factory=dict)  # id -> wall clearance measured
+
+
+def call_record(client, variant: str, prompt: str) -> dict:
+    """What a model stage knows of its call before making it (``Proposal.call``):
+    the endpoint without credentials, the prompt variant and the SHA-256 of the
+    prompt text as sent (UTF-8), and the text itself (for full samples only)."""
+    endpoint = getattr(client, "endpoint", None)
+    return {
+        "endpoint": endpoint if isinstance(endpoint, str) else "",
+        "prompt_variant": variant,
+        "prompt_sha256": hashlib.sha256(prompt.encode("utf-8")).hexdigest(),
+        "finish_reason": None,
+        "latency_s": None,
+        "prompt": prompt,
+    }

@@ -7,10 +7,11 @@ the two pictures). The offline filter ``clearance`` is
 
 from __future__ import annotations
 
+import time
 from typing import Optional
 
 from ..errors import ModelError
-from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
+from .stages import Proposal, Selection, call_record  # noqa: F401  (the slots' return types; re-exported)
 
 # ----------------------------------------------------------------- VLM slot
 
@@ -36,7 +37,16 @@ class ModelVLM:
         from .prompts import render_vlm_prompt
 
         clean, marked = vlm_images(scene, start, goal, candidates, size=self.size)
-        res = self.client.vlm_select(render_vlm_prompt(len(candidates)), to_png_bytes(clean), to_png_bytes(marked))
+        prompt = render_vlm_prompt(len(candidates))
+        clean_png, marked_png = to_png_bytes(clean), to_png_bytes(marked)
+        call = {**call_record(self.client, "vlm_filter", prompt), "images": {"clean": clean_png, "marked": marked_png}}
+        t0 = time.monotonic()
+        try:
+            res = self.client.vlm_select(prompt, clean_png, marked_png)
+        except ModelError as exc:
+            exc.call = {**call, "latency_s": time.monotonic() - t0}
+            raise
+        call.update(finish_reason=res.finish_reason, latency_s=res.latency_s)
         usage = {
             "prompt_tokens": res.usage.prompt_tokens,
             "completion_tokens": res.usage.completion_tokens,
@@ -47,6 +57,7 @@ class ModelVLM:
         except ModelError as exc:
             exc.reply = res.text
             exc.usage = usage  # a refused reply was still paid for
+            exc.call = call
             raise
         note = f"ignored ids {sel.ignored}" if sel.ignored else ""
-        return Selection(list(sel.ids), reply=res.text, usage=usage, note=note)
+        return Selection(list(sel.ids), reply=res.text, usage=usage, note=note, call=call)
