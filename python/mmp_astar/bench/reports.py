@@ -9,7 +9,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from .metrics import model_calls, summarize
 
@@ -283,9 +283,55 @@ def _finite(value):
     return value
 
 
-def model_calls_markdown(calls: dict) -> str:
-    """report.md's Model calls section: one row per model stage, then the
-    fallbacks per method (empty when no stage called a model)."""
+FAILED_CALLS_LISTED = 10
+
+
+def failed_calls_markdown(rows: Sequence[dict], samples: Sequence[dict], limit: int = FAILED_CALLS_LISTED) -> str:
+    """The first ``limit`` failed model calls (in the rows' order): query,
+    stage, failure and an excerpt of the raw reply, joined to the row by qid
+    from OUT/samples.jsonl (empty when no call failed)."""
+    from .samples import samples_by_qid
+
+    by_qid = samples_by_qid(samples)
+    failed: List[Tuple[str, str, str]] = []
+    seen = set()
+    for r in rows:
+        for stage in ("llm", "vlm"):
+            outcome = r.get(f"{stage}_call") or ""
+            if outcome.startswith("failed") and (r["qid"], stage) not in seen:
+                seen.add((r["qid"], stage))
+                failed.append((r["qid"], stage, outcome))
+    if not failed:
+        return ""
+    lines = [
+        "",
+        f"First {min(limit, len(failed))} of {len(failed)} failed calls (the whole reply is in samples.jsonl):",
+        "",
+        "| query | stage | outcome | reply |",
+        "|---|---|---|---|",
+    ]
+    for qid, stage, outcome in failed[:limit]:
+        line = next((s for s in by_qid.get(qid, []) if s.get("stage") == stage), None)
+        if line is None:
+            reply = "(no sample)"
+        elif not line.get("reply"):
+            reply = "(no reply)"
+        else:
+            reply = _cell(line["reply"], 120)
+        lines.append(f"| {_cell(qid, 80)} | {stage} | {_cell(outcome, 60)} | {reply} |")
+    return "\n".join(lines) + "\n"
+
+
+def _cell(text: str, limit: int) -> str:
+    """One table cell: one line, at most ``limit`` characters, no bar."""
+    one = " ".join(str(text).split()).replace("|", "\\|").replace("`", "'")
+    return one if len(one) <= limit else one[: limit - 3] + "..."
+
+
+def model_calls_markdown(calls: dict, failed: str = "") -> str:
+    """report.md's Model calls section: one row per model stage, the failed
+    calls (``failed_calls_markdown``), then the fallbacks per method (empty
+    when no stage called a model)."""
     if not calls["stages"] and not calls["replay_misses"]:
         return ""
     lines = [
@@ -303,6 +349,8 @@ def model_calls_markdown(calls: dict) -> str:
             f"| {stage} | {a['queries']} | {a['answered']} | {a['cached']} | {a['failed']} | {kinds} | "
             f"{a['tokens_in']} | {a['tokens_out']} |"
         )
+    if failed:
+        lines.append(failed.rstrip("\n"))
     if calls["replay_misses"]:
         lines += ["", f"{calls['replay_misses']} queries stopped at a reply the replay cache does not hold."]
     if calls["fallbacks"]:
@@ -313,9 +361,12 @@ def model_calls_markdown(calls: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note: str = "") -> dict:
+def write_outputs(
+    rows: List[dict], out: Path, *, title: str, command: str, note: str = "", samples: Sequence[dict] = ()
+) -> dict:
     """report.md, results.csv, summary.json and the plots, all from the rows of
-    the results stream (``error`` rows are the skipped queries)."""
+    the results stream (``error`` rows are the skipped queries); ``samples``:
+    the lines of OUT/samples.jsonl (the failed calls' replies)."""
     from ..files import atomic_write_text
 
     results = [r for r in rows if not r.get("error")]
@@ -334,7 +385,10 @@ def write_outputs(rows: List[dict], out: Path, *, title: str, command: str, note
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
     atomic_write_text(
         out / "report.md",
-        md + reference_markdown(results) + model_calls_markdown(calls) + skipped_markdown(errors, queries),
+        md
+        + reference_markdown(results)
+        + model_calls_markdown(calls, failed_calls_markdown(results, samples))
+        + skipped_markdown(errors, queries),
     )
     plots = []
     if summary:

@@ -225,10 +225,10 @@ class StreamState:
         return [f"{n} {why}" for why, n in self.dropped.items() if n]
 
 
-def _lines(path: Path):
+def _lines(path: Path, what: str = "a results stream", item: str = "a result row"):
     """(number, bytes) of each complete line, then (number, None) for a torn
     last line; reads a regular file only, at most STREAM_LIMIT bytes."""
-    fh = open_regular(path, limit=STREAM_LIMIT, what="a results stream")
+    fh = open_regular(path, limit=STREAM_LIMIT, what=what)
     if fh is None:
         return
     with fh:
@@ -240,9 +240,9 @@ def _lines(path: Path):
             number += 1
             total += len(line)
             if total > STREAM_LIMIT:
-                raise InputError(f"{path}: over the {STREAM_LIMIT} bytes a results stream may hold")
+                raise InputError(f"{path}: over the {STREAM_LIMIT} bytes {what} may hold")
             if len(line) > LINE_LIMIT:
-                raise InputError(f"{path}: line {number} is over {LINE_LIMIT} bytes, not a result row")
+                raise InputError(f"{path}: line {number} is over {LINE_LIMIT} bytes, not {item}")
             if not line.endswith(b"\n"):  # no newline: a write cut by a kill
                 yield number, None if line.strip() else b""
                 return
@@ -311,15 +311,16 @@ def read_stream(
 class ResultsWriter:
     """Appends the rows of finished queries to results.jsonl, durably."""
 
-    def __init__(self, path: Path, keep: Iterable[dict] = ()):
+    def __init__(self, path: Path, keep: Iterable[dict] = (), what: str = "the results stream"):
         """Open for appending. ``keep``: rows a resumed run carries over; the
         file is rewritten to hold exactly them first (dropping a torn line, an
-        incomplete query or rows left out on reading), atomically."""
+        incomplete query or rows left out on reading), atomically. ``what``:
+        the file in messages (samples.jsonl is written the same way)."""
         self.path = Path(path)
         keep = list(keep)
         if keep or os.path.lexists(self.path):  # lexists: a dangling link is replaced, not followed
             atomic_write_text(self.path, "".join(_line(r) for r in keep))
-        self._fh = open_append(self.path, what="the results stream")
+        self._fh = open_append(self.path, what=what)
         fsync_dir(self.path.parent)
 
     def write_query(self, rows: Iterable[dict]) -> None:

@@ -20,6 +20,7 @@ from .tasks import PlannerSpec, QueryTask, error_row
 # response cache is kept: its replies were paid for.
 BENCH_OUTPUTS = (
     "results.jsonl",
+    "samples.jsonl",
     "run.json",
     "report.md",
     "results.csv",
@@ -85,6 +86,10 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
                 pass
             except OSError as exc:
                 raise InputError(f"--out {path}: cannot replace {name} ({exc.strerror})") from None
+        if others:
+            from .samples import remove_files
+
+            remove_files(out)  # the sample images of the run replaced
     except BaseException:
         lock.release()
         raise
@@ -133,7 +138,8 @@ def _progress(total: int, initial: int):
 
 
 class _NoStream:
-    """The results stream of a run with no folder: the rows stay in memory."""
+    """The results stream (or samples file) of a run with no folder, or of a
+    run logging no samples: the rows stay in memory."""
 
     def write_query(self, rows) -> None:
         pass
@@ -155,6 +161,7 @@ def run_benchmark(
     resume: bool = False,
     strict: bool = False,
     cache=None,
+    log_samples: str = "on",
 ) -> RunOutcome:
     """Run every query not yet in ``OUT/results.jsonl`` and stream its rows there.
 
@@ -162,6 +169,9 @@ def run_benchmark(
     run.json with ``info``). ``cache``: the driver's ResponseCache, where the
     replies that come back from workers are stored (Dask). Raises InputError
     under ``strict`` at the first query that cannot be planned.
+    ``log_samples``: what the model stages said, per query, to
+    ``OUT/samples.jsonl`` right after the query's rows (``bench.samples``:
+    off, on, full); on resume the file keeps exactly the kept queries' lines.
     """
     from pathlib import Path
 
@@ -174,6 +184,7 @@ def run_benchmark(
         settings_difference,
         write_run,
     )
+    from .samples import SAMPLES_FILE, check_log_samples, read_samples, write_files
 
     out = Path(out) if out is not None else None
     t0 = time.perf_counter()
@@ -182,7 +193,9 @@ def run_benchmark(
         if bad is not None:
             assert bad.problem is not None  # picked for its problem
             raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
+    check_log_samples(log_samples)
     kept: List[dict] = []
+    kept_samples: List[dict] = []
     dropped: List[str] = []
     if resume and out is None:
         raise InputError("resume needs the folder of the run to continue (out)")
@@ -199,10 +212,21 @@ def run_benchmark(
         position = {it.qid: it.index for it in items}
         for r in kept:
             r["index"] = position[r["qid"]]  # the dataset's order, whatever the stream says
+        kept_samples = read_samples(out / SAMPLES_FILE, qids={r["qid"] for r in kept})
     if out is not None:
         write_run(out, settings, info)
     done = {r["qid"] for r in kept}
     writer = ResultsWriter(out / RESULTS_FILE, keep=kept) if out is not None else _NoStream()
+    # Only a run whose stages call a model logs samples (an offline run writes
+    # no samples.jsonl); one logging none still rewrites an earlier session's
+    # file to its kept lines: never a line of a query that is run again.
+    logging = log_samples != "off" and planner_spec is not None and planner_spec.uses_models
+    samples_path = out / SAMPLES_FILE if out is not None else None
+    samples = (
+        ResultsWriter(samples_path, keep=kept_samples, what="the samples file")
+        if samples_path is not None and (logging or os.path.lexists(samples_path))
+        else _NoStream()
+    )
     rows = list(kept)
     finished = 0
     bar = _progress(len(items), len(done))
@@ -215,7 +239,7 @@ def run_benchmark(
                 finished += 1
                 bar.update(1)
         tasks = (
-            QueryTask.of(it, methods, search_options, planner_spec)
+            QueryTask.of(it, methods, search_options, planner_spec, log_samples)
             for it in items
             if not it.problem and it.qid not in done
         )
@@ -226,6 +250,9 @@ def run_benchmark(
                 for key, response, model in result.new_replies:
                     cache.put(key, response, model=model)  # before the rows: never a paid reply lost
             writer.write_query(result.rows)
+            if logging and out is not None:
+                write_files(out, result.sample_files)  # before the line that names them
+                samples.write_query(result.samples)
             rows.extend(result.rows)
             finished += 1
             bad_rows = [r for r in result.rows if r.get("error")]
@@ -238,6 +265,7 @@ def run_benchmark(
     finally:
         bar.close()
         writer.close()
+        samples.close()
     rows.sort(key=lambda r: r["index"])  # stable: a query's rows stay in method order
     return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0, dropped)
 
@@ -329,6 +357,7 @@ def evaluate(
     diagonal: Optional[str] = None,
     compat: str = "off",
     max_failed_calls: float = 0.1,
+    log_samples: str = "on",
     command: str = "mmp_astar.bench.evaluate(...)",
 ) -> Evaluation:
     """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
@@ -349,7 +378,10 @@ def evaluate(
     share and the first error; every row is still written). ``diagonal``
     None: the dataset's convention (no-corner-cut for a MovingAI .scen or
     .map, always for the others; ``datasets.dataset_diagonal``), recorded in
-    run.json as the rule used. Bad input raises
+    run.json as the rule used. ``log_samples``: ``OUT/samples.jsonl``, one
+    line per query and model stage that called a model (``on``), also the
+    prompt text and the VLM images under ``OUT/samples/`` (``full``), or none
+    (``off``); it may change between sessions. Bad input raises
     InputError before anything is written.
     """
     import os
@@ -362,10 +394,12 @@ def evaluate(
     from .executors import check_workers
     from .methods import parse_methods
     from .reports import write_outputs
+    from .samples import check_log_samples
     from .tasks import planner_spec
 
     check_stage_options(vlm_size=vlm_size, timeout=timeout, alpha=alpha)
     check_workers(workers)
+    check_log_samples(log_samples)
     if not 0 <= max_failed_calls <= 1:  # NaN fails this too
         raise InputError(f"--max-failed-calls {max_failed_calls:g} must be within 0..1")
     if max_concurrency is not None and not 1 <= max_concurrency <= MAX_CONCURRENCY:
@@ -461,6 +495,7 @@ def evaluate(
                 resume=resume,
                 strict=strict,
                 cache=driver_cache,
+                log_samples=log_samples,
             )
         finally:
             if driver_cache is not None:
@@ -469,7 +504,14 @@ def evaluate(
 
         if folder is not None:
             note = f"Left out of the earlier session's rows: {', '.join(outcome.dropped)}." if outcome.dropped else ""
-            summary = write_outputs(outcome.rows, folder, title=info["title"], command=command, note=note)["summary"]
+            summary = write_outputs(
+                outcome.rows,
+                folder,
+                title=info["title"],
+                command=command,
+                note=note,
+                samples=_samples_of(folder, outcome.rows),
+            )["summary"]
         else:
             results = [r for r in outcome.rows if not r.get("error")]
             summary = summarize(results) if results else {}
@@ -504,6 +546,13 @@ def evaluate(
         folder.lock.release()
 
 
+def _samples_of(out: Path, rows: Sequence[dict]) -> List[dict]:
+    """The sample lines of the rows' queries in OUT/samples.jsonl (none when there is no file)."""
+    from .samples import SAMPLES_FILE, read_samples
+
+    return read_samples(out / SAMPLES_FILE, qids={r["qid"] for r in rows})
+
+
 def _has_rows(out: Path) -> bool:
     from .results import RESULTS_FILE
 
@@ -516,7 +565,15 @@ def _has_rows(out: Path) -> bool:
 def _remove_empty_run(folder: OutDir) -> None:
     from .results import LOCK_FILE, RESULTS_FILE, RUN_FILE
 
-    for name in (RESULTS_FILE, RUN_FILE, "responses.sqlite", "responses.sqlite-wal", "responses.sqlite-shm", LOCK_FILE):
+    for name in (
+        RESULTS_FILE,
+        RUN_FILE,
+        "samples.jsonl",
+        "responses.sqlite",
+        "responses.sqlite-wal",
+        "responses.sqlite-shm",
+        LOCK_FILE,
+    ):
         try:
             (folder.path / name).unlink()
         except OSError:

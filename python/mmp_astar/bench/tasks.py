@@ -21,7 +21,7 @@ from ..errors import CacheMiss, InputError, MMPError
 from ..guidance.cache import CachedResponse, ReplyStore
 from .datasets import Item
 from .methods import Method
-from .query import run_item
+from .query import run_query
 
 Point = Tuple[int, int]
 
@@ -298,10 +298,16 @@ class QueryTask:
     replies: Dict[str, Any] = field(default_factory=dict)
     map_id: str = ""
     reference_length: Optional[float] = None  # a MovingAI .scen's optimal length
+    log_samples: str = "on"  # OUT/samples.jsonl: off | on | full (bench.samples)
 
     @classmethod
     def of(
-        cls, item: Item, methods: Sequence[Method], search_options: dict, planner: Optional[PlannerSpec]
+        cls,
+        item: Item,
+        methods: Sequence[Method],
+        search_options: dict,
+        planner: Optional[PlannerSpec],
+        log_samples: str = "on",
     ) -> "QueryTask":
         # Every caller leaves out the items with a problem; the others have both ends.
         assert item.start is not None and item.goal is not None
@@ -318,6 +324,7 @@ class QueryTask:
             planner,
             map_id=item.map_id,
             reference_length=item.reference_length,
+            log_samples=log_samples,
         )
 
 
@@ -326,6 +333,10 @@ class QueryResult:
     qid: str
     rows: List[dict]
     new_replies: List[Tuple[str, Any, Optional[str]]] = field(default_factory=list)
+    # OUT/samples.jsonl's lines of this query (plain JSON dicts, scrubbed) and,
+    # with --log-samples full, its images {file name under OUT/samples: PNG}.
+    samples: List[dict] = field(default_factory=list)
+    sample_files: Dict[str, bytes] = field(default_factory=dict)
 
 
 def error_row(qid: str, index: int, group: str, name: str, reason: str, message: str) -> dict:
@@ -346,7 +357,11 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
     """Every method on one query. ``planner``: a shared in-process Planner
     (threads); without it the planner is built here from ``task.planner``
     on a TaskCache holding ``task.replies`` (a Dask worker)."""
+    from .samples import sample_lines, scrubber_of
+
     cache = None
+    samples: List[dict] = []
+    files: Dict[str, bytes] = {}
     try:
         if planner is None and task.planner is not None:
             planner, cache = _worker_planner(task.planner)
@@ -362,9 +377,11 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
             map_id=task.map_id,
             reference_length=task.reference_length,
         )
-        rows = run_item(item, task.methods, planner, task.search_options)
+        rows, results = run_query(item, task.methods, planner, task.search_options)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
+        if task.log_samples != "off" and planner is not None:
+            samples, files = sample_lines(task.qid, results, task.log_samples, scrubber_of(planner))
     except CacheMiss as exc:
         rows = [error_row(task.qid, task.index, task.group, task.name, "replay cache miss", str(exc))]
     except MMPError as exc:
@@ -373,4 +390,4 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         rows = [
             error_row(task.qid, task.index, task.group, task.name, "internal error", f"{exc.__class__.__name__}: {exc}")
         ]
-    return QueryResult(task.qid, rows, list(cache.new) if cache is not None else [])
+    return QueryResult(task.qid, rows, list(cache.new) if cache is not None else [], samples, files)

@@ -441,6 +441,7 @@ def cmd_bench(args) -> int:
         diagonal=args.diagonal,
         compat=args.compat,
         max_failed_calls=args.max_failed_calls,
+        log_samples=args.log_samples,
         command=_bench_command(),
     )
     if ev.dropped:
@@ -520,6 +521,7 @@ def cmd_report(args) -> int:
     """Rebuild report.md, results.csv, summary.json and the plots from OUT/results.jsonl."""
     from ..bench.reports import write_outputs
     from ..bench.results import RESULTS_FILE, OutLock, read_run, read_stream
+    from ..bench.samples import SAMPLES_FILE, read_samples
 
     out = Path(args.out).expanduser()
     if not out.is_dir():
@@ -546,8 +548,14 @@ def cmd_report(args) -> int:
         if dropped:
             notes.append(dropped)
             print(f"mmp report: {dropped}", file=sys.stderr)
+        samples = read_samples(out / SAMPLES_FILE, qids=state.done)  # none: no file, or an offline run
         written = write_outputs(
-            rows, out, title=run.get("title", "Benchmark"), command=run.get("command", ""), note=" ".join(notes)
+            rows,
+            out,
+            title=run.get("title", "Benchmark"),
+            command=run.get("command", ""),
+            note=" ".join(notes),
+            samples=samples,
         )
     print(f"{done} of {total} queries in {out / RESULTS_FILE} -> {out / 'report.md'}")
     if written["summary"]:
@@ -739,6 +747,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SHARE",
         help="exit 1 (after writing every row) when a model stage failed on more than this share of "
         "its queries (default 0.1; 1 never). --strict is about bad input, this about models",
+    )
+    p.add_argument(
+        "--log-samples",
+        choices=["off", "on", "full"],
+        default="on",
+        help="what the models said, per query and model stage, to OUT/samples.jsonl: on (default: "
+        "reply, tokens, prompt hash, outcome, waypoints), full (also the prompt text and the VLM "
+        "images under OUT/samples/), off (none)",
     )
     p.add_argument(
         "--robustness",
