@@ -170,7 +170,7 @@ def run_benchmark(
     replies that come back from workers are stored (Dask). Raises InputError
     under ``strict`` at the first query that cannot be planned.
     ``log_samples``: what the model stages said, per query, to
-    ``OUT/samples.jsonl`` right after the query's rows (``bench.samples``:
+    ``OUT/samples.jsonl`` just before the query's rows (``bench.samples``:
     off, on, full); on resume the file keeps exactly the kept queries' lines.
     """
     from pathlib import Path
@@ -249,10 +249,13 @@ def run_benchmark(
             if cache is not None:
                 for key, response, model in result.new_replies:
                     cache.put(key, response, model=model)  # before the rows: never a paid reply lost
-            writer.write_query(result.rows)
+            # The samples just before the rows: a query whose rows are on disk has
+            # its lines too, and a kill between the two writes leaves lines of a
+            # query without rows, which --resume drops before running it again.
             if logging and out is not None:
                 write_files(out, result.sample_files)  # before the line that names them
                 samples.write_query(result.samples)
+            writer.write_query(result.rows)
             rows.extend(result.rows)
             finished += 1
             bad_rows = [r for r in result.rows if r.get("error")]

@@ -7,7 +7,7 @@ raw reply, finish reason, tokens, latency, cached or not, the outcome and
 error, what the reply's lists lost and why, the waypoints kept, the VLM's ids
 and the query's fallbacks. The lines are built on the worker (``run_task``),
 travel back in the ``QueryResult`` as plain JSON dicts, and are appended by
-the driver right after the query's rows, flushed and fsync'd like
+the driver just before the query's rows, flushed and fsync'd like
 results.jsonl. A results row and its sample lines join by ``qid``
 (:func:`samples_by_qid`).
 
