@@ -365,61 +365,62 @@ def cmd_plan(args) -> int:
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     given = _points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
     methods, planner = _plan_methods(args, names, given)
+    # record_sets: the picture shades closed and open cells.
     options = dict(
         heuristic=args.heuristic,
         diagonal=args.diagonal,
         compat=args.compat,
         record_sets=bool(args.out_image or args.demo),
-    )  # the picture shades closed and open cells
+    )
     results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
-    primary = results[args.method]
     check, reference_line = _reference_check(results, reference, args)
 
-    out_image = args.out_image
-    if out_image is None and args.demo:
-        out_image = "mmp-demo.png"
+    out_image = args.out_image or ("mmp-demo.png" if args.demo else None)
     if out_image:
-        from ..render import comparison_image, result_image
-
-        if len(results) > 1:
-            panels = [
-                (
-                    f"{m} ({r.search.operations} ops)",
-                    r.search,
-                    [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected],
-                )
-                for m, r in results.items()
-            ]
-            img = comparison_image(scene, start, goal, panels)
-        else:
-            dropped = [
-                p for p in primary.llm_waypoints if primary.vlm_selected is not None and p not in primary.vlm_selected
-            ]
-            img = result_image(scene, start, goal, primary.search, title=args.method, discarded=dropped)
-        _write_image(img, out_image)
-
+        _write_image(_plan_picture(scene, start, goal, results, args.method), out_image)
     if args.json:
-        doc = primary.to_dict()
-        doc.update(map=scene.name, width=scene.width, height=scene.height, start=list(start), goal=list(goal))
-        if scene.frame is not None:  # the cell path in metres, cell centres (ROS maps)
-            doc["path_world"] = [list(scene.to_world(p)) for p in primary.search.path]
-        if len(results) > 1:
-            doc["baselines"] = {
-                m: {k: v for k, v in r.to_dict().items() if k != "path"} for m, r in results.items() if m != args.method
-            }
-        if out_image:
-            doc["image"] = out_image
-        doc["diagonal"] = args.diagonal  # the rule used: by default the map's convention
+        doc = _plan_json(scene, start, goal, results, args.method, diagonal=args.diagonal, image=out_image)
         if reference is not None:
             doc.update(reference_length=reference, reference_check=check)
         print(json.dumps(doc))
-    else:
-        print(_summary(scene, start, goal, results, args.method))
-        if reference_line:
-            print(reference_line)
-        if out_image:
-            print(f"picture: {one_line(out_image)}")
+        return 0
+    print(_summary(scene, start, goal, results, args.method))
+    if reference_line:
+        print(reference_line)
+    if out_image:
+        print(f"picture: {one_line(out_image)}")
     return 0
+
+
+def _plan_picture(scene, start, goal, results: dict, primary: str):
+    """One panel per method (the explored cells, path, waypoints kept and the VLM's dropped ones)."""
+    from ..render import comparison_image, result_image
+
+    def vlm_dropped(r):
+        return [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected]
+
+    if len(results) > 1:
+        panels = [(f"{m} ({r.search.operations} ops)", r.search, vlm_dropped(r)) for m, r in results.items()]
+        return comparison_image(scene, start, goal, panels)
+    r = results[primary]
+    return result_image(scene, start, goal, r.search, title=primary, discarded=vlm_dropped(r))
+
+
+def _plan_json(scene, start, goal, results: dict, primary: str, *, diagonal: str, image) -> dict:
+    """`mmp plan --json`: the primary method's record, the map, and the other methods without their paths."""
+    r = results[primary]
+    doc = r.to_dict()
+    doc.update(map=scene.name, width=scene.width, height=scene.height, start=list(start), goal=list(goal))
+    if scene.frame is not None:  # the cell path in metres, cell centres (ROS maps)
+        doc["path_world"] = [list(scene.to_world(p)) for p in r.search.path]
+    if len(results) > 1:
+        doc["baselines"] = {
+            m: {k: v for k, v in o.to_dict().items() if k != "path"} for m, o in results.items() if m != primary
+        }
+    if image:
+        doc["image"] = image
+    doc["diagonal"] = diagonal  # the rule used: by default the map's convention
+    return doc
 
 
 # ------------------------------------------------------------------ render
@@ -501,6 +502,37 @@ def _dropped_note(notes: Sequence[str], where: str) -> str:
     return f"Left out of {where}: {', '.join(notes)}." if notes else ""
 
 
+# `mmp bench` flags that are keyword arguments of bench.evaluate under the same name.
+EVALUATE_FLAGS = (
+    "llm",
+    "vlm",
+    "out",
+    "executor",
+    "workers",
+    "scheduler",
+    "resume",
+    "force",
+    "strict",
+    "limit",
+    "alpha",
+    "alpha_sweep",
+    "decay",
+    "pareto",
+    "prompt",
+    "include_size",
+    "cache",
+    "cache_mode",
+    "vlm_size",
+    "timeout",
+    "max_concurrency",
+    "heuristic",
+    "diagonal",
+    "compat",
+    "max_failed_calls",
+    "log_samples",
+)
+
+
 def cmd_bench(args) -> int:
     """Flags to ``bench.evaluate`` (``--robustness``: ``bench.robustness``), then the console lines."""
     from ..bench.run import evaluate
@@ -513,38 +545,26 @@ def cmd_bench(args) -> int:
     ev = evaluate(
         args.dataset,
         args.methods,
-        llm=args.llm,
-        vlm=args.vlm,
-        out=args.out,
-        executor=args.executor,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        resume=args.resume,
-        force=args.force,
-        strict=args.strict,
-        limit=args.limit,
-        alpha=args.alpha,
-        alpha_sweep=args.alpha_sweep,
-        decay=args.decay,
-        pareto=args.pareto,
-        prompt=args.prompt,
-        include_size=args.include_size,
+        **{k: getattr(args, k) for k in EVALUATE_FLAGS},
         llm_base_url=args.llm_base_url or llm_url,
         vlm_base_url=args.vlm_base_url or vlm_url,
         llm_key_env=args.api_key_env or llm_key,
         vlm_key_env=args.api_key_env or vlm_key,
-        cache=args.cache,
-        cache_mode=args.cache_mode,
-        vlm_size=args.vlm_size,
-        timeout=args.timeout,
-        max_concurrency=args.max_concurrency,
-        heuristic=args.heuristic,
-        diagonal=args.diagonal,
-        compat=args.compat,
-        max_failed_calls=args.max_failed_calls,
-        log_samples=args.log_samples,
         command=_bench_command(),
     )
+    _print_evaluation(ev)
+    if ev.model_failure:
+        # Every row and report is written; the run as a whole did not measure the models.
+        print(
+            f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {one_line(str(ev.out))}",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _print_evaluation(ev) -> None:
+    """The console lines of a finished run: the summary table on stdout, the counts on stderr."""
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
     print(
@@ -570,14 +590,6 @@ def cmd_bench(args) -> int:
         + (" (reasons in report.md)" if ev.failed else ""),
         file=sys.stderr,
     )
-    if ev.model_failure:
-        # Every row and report is written; the run as a whole did not measure the models.
-        print(
-            f"mmp bench: error: {one_line(ev.model_failure, 600)}; every row is in {one_line(str(ev.out))}",
-            file=sys.stderr,
-        )
-        return 1
-    return 0
 
 
 def _bench_robustness(args) -> int:
