@@ -16,6 +16,7 @@
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
+#include "mmp/limits.hpp"
 #include "mmp/obstacles.hpp"
 #include "mmp/result_json.hpp"
 #include "mmp/search.hpp"
@@ -300,6 +301,10 @@ PYBIND11_MODULE(_core, m) {
         "(0 frees them and keeps none); returns the previous limit.");
   m.def("pool_cache_bytes", &mmp::pool_cache_bytes, "Bytes of search pools the cache holds now.");
   m.attr("DEFAULT_POOL_CACHE_BYTES") = mmp::kDefaultPoolCacheBytes;
+  // The map limits (limits.hpp), for checks made before the core sees a map
+  // (an image's header, in maps.py): spelled once, here.
+  m.attr("MAX_SIDE") = mmp::limits::kMaxSide;
+  m.attr("MAX_CELLS") = mmp::limits::kMaxCells;
 
   m.def(
       "segment_free",

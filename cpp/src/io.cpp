@@ -438,7 +438,8 @@ std::string read_file(const std::string& path) {
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
   if (size < 0) fail(path, "cannot read file");
-  if (size > limits::kMaxFileBytes) fail(path, "file is larger than the 1 GiB limit");
+  if (size > limits::kMaxFileBytes)
+    fail(path, "file is larger than the limit of " + std::to_string(limits::kMaxFileBytes) + " bytes");
   in.seekg(0, std::ios::beg);
   std::string text(static_cast<std::size_t>(size), '\0');
   in.read(text.data(), size);

@@ -246,8 +246,8 @@ def _load_native(path: str, *, compat: str = "off", **_options) -> List[Scene]:
 
 # The core's limits (cpp/include/mmp/limits.hpp), checked on the image header
 # before any pixel is decoded: a small file can declare a huge image.
-_MAX_SIDE = 65536
-_MAX_CELLS = 1 << 27
+_MAX_SIDE = _core.MAX_SIDE
+_MAX_CELLS = _core.MAX_CELLS
 
 # Pillow's modes for one-channel images deeper than 8 bits (16-bit PNG and
 # PGM; Pillow scales a PGM maxval to 0..65535): read at full depth, since
