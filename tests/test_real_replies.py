@@ -26,7 +26,7 @@ def recorded(prompt):
 
 def refused_by_the_parser(row, map_path):
     """The ModelOutputError of parsing the recorded reply against the prompt it answered."""
-    scene, start, goal = select_query(str(map_path), None, row["query_index"], None, None)
+    scene, start, goal, _ = select_query(str(map_path), None, row["query_index"], None, None)
     prompt = render_llm_prompt(row["prompt"], scene, start, goal)
     with pytest.raises(ModelOutputError) as info:
         parse_llm_waypoints(

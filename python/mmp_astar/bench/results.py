@@ -249,6 +249,26 @@ def _lines(path: Path, what: str = "a results stream", item: str = "a result row
             yield number, line
 
 
+def json_lines(path: Path, what: str = "a results stream", item: str = "a result row"):
+    """(where, object) for each complete line of a JSON-lines file, then
+    (None, None) if its last line was torn by a kill; ``where`` names the
+    file and line. NaN, Infinity, 1e999 and too-deep nesting are InputErrors."""
+    for number, line in _lines(Path(path), what=what, item=item):
+        if line is None:
+            yield None, None
+            return
+        if not line.strip():
+            continue
+        where = f"{path}: line {number}"
+        try:
+            obj = json.loads(line, parse_constant=_refuse_constant, parse_float=_finite_float)
+        except RecursionError:
+            raise InputError(f"{where} is nested too deeply to be {item}") from None
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise InputError(f"{where} is not {item} ({str(exc).splitlines()[0][:80]})") from None
+        yield where, obj
+
+
 def read_stream(
     path: Path, methods: Optional[Sequence[str]] = None, qids: Optional[Sequence[str]] = None
 ) -> StreamState:
@@ -266,19 +286,10 @@ def read_stream(
     known_m = None if methods is None else set(methods)
     dropped = {"duplicate rows": 0, "rows of queries not in the dataset": 0, "rows of methods not in the run": 0}
     by_qid: Dict[str, Dict[Optional[str], dict]] = {}
-    for number, line in _lines(Path(path)):
-        if line is None:
+    for where, row in json_lines(Path(path)):
+        if where is None:
             state.torn = True
             break
-        if not line.strip():
-            continue
-        where = f"{path}: line {number}"
-        try:
-            row = json.loads(line, parse_constant=_refuse_constant, parse_float=_finite_float)
-        except RecursionError:
-            raise InputError(f"{where} is nested too deeply to be a result row") from None
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise InputError(f"{where} is not a result row ({str(exc).splitlines()[0][:80]})") from None
         check_row(row, where)
         if known_q is not None and row["qid"] not in known_q:
             dropped["rows of queries not in the dataset"] += 1

@@ -23,7 +23,6 @@ header, no key and no URL with credentials is ever part of a line.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import re
 import stat
@@ -214,23 +213,14 @@ def read_samples(path: Path, qids: Optional[Iterable[str]] = None) -> List[dict]
     stream's rules (a regular file, no link; size limits; a torn last line
     dropped). ``qids``: only these queries' lines. One line per (qid, stage):
     a later copy is left out."""
-    from .results import _finite_float, _lines, _refuse_constant
+    from .results import json_lines
 
     keep = None if qids is None else set(qids)
     seen = set()
     lines: List[dict] = []
-    for number, raw in _lines(Path(path), what="a samples file", item="a sample line"):
-        if raw is None:
+    for where, line in json_lines(Path(path), what="a samples file", item="a sample line"):
+        if where is None:
             break  # a write cut by a kill
-        if not raw.strip():
-            continue
-        where = f"{path}: line {number}"
-        try:
-            line = json.loads(raw, parse_constant=_refuse_constant, parse_float=_finite_float)
-        except RecursionError:
-            raise InputError(f"{where} is nested too deeply to be a sample line") from None
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise InputError(f"{where} is not a sample line ({str(exc).splitlines()[0][:80]})") from None
         check_sample(line, where)
         key = (line["qid"], line["stage"])
         if (keep is not None and line["qid"] not in keep) or key in seen:

@@ -135,28 +135,10 @@ def select_query(
     frame: str = "cell",
     unknown: str = "blocked",
 ):
-    """The scene and (start, goal) that the flags name. ``--query-index``
-    counts across all maps of an environment list unless ``--map-index``
-    picks one map (the core's locate_query, which mmp_plan uses too)."""
-    scene, s, g, _ = select_query_reference(
-        path, map_index, query_index, start, goal, threshold, compat, frame=frame, unknown=unknown
-    )
-    return scene, s, g
-
-
-def select_query_reference(
-    path: str,
-    map_index: Optional[int],
-    query_index: Optional[int],
-    start: Optional[str],
-    goal: Optional[str],
-    threshold: int = 128,
-    compat: Optional[str] = None,
-    *,
-    frame: str = "cell",
-    unknown: str = "blocked",
-):
-    """``select_query`` plus the query's reference length: a .scen's optimal
+    """The scene, (start, goal) that the flags name and the query's reference
+    length. ``--query-index`` counts across all maps of an environment list
+    unless ``--map-index`` picks one map (the core's locate_query, which
+    mmp_plan uses too). The reference length: a .scen's optimal
     length when the query is the file's (neither --start nor --goal given), else None.
     With ``frame="world"`` start and goal are metres in the map's frame."""
     from .._core import locate_query
@@ -347,7 +329,7 @@ def cmd_plan(args) -> int:
         raise InputError("give --map PATH (or --demo)")
     path = str(demo_scene_path()) if args.demo else args.map
     compare = args.demo or args.compare
-    scene, start, goal, reference = select_query_reference(
+    scene, start, goal, reference = select_query(
         path,
         args.map_index,
         args.query_index,
@@ -431,7 +413,7 @@ def cmd_render(args) -> int:
 
     if args.size < 16 or args.size > 8192:
         raise InputError(f"--size {args.size} must be within 16..8192")
-    scene, start, goal = select_query(
+    scene, start, goal, _ = select_query(
         args.map,
         args.map_index,
         args.query_index,
