@@ -30,7 +30,9 @@ def _interruptible():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def start_mmp(*args, env=None):
+def start_mmp(*args, env=None, terminal_group=False):
+    """``terminal_group``: the run leads a process group of its own, as a
+    terminal's foreground job does; a Ctrl-C at a terminal is os.killpg on it."""
     return subprocess.Popen(
         [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
         stdout=subprocess.PIPE,
@@ -38,6 +40,7 @@ def start_mmp(*args, env=None):
         text=True,
         env=env,
         preexec_fn=_interruptible,
+        start_new_session=terminal_group,
     )
 
 

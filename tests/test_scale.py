@@ -10,6 +10,7 @@ import pickle
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -207,6 +208,96 @@ def test_killing_a_worker_loses_no_query(tmp_path, dataset):
     rows = rows_of(out)
     assert sorted({r["qid"] for r in rows}) == sorted({r["qid"] for r in rows}) and len(rows) == 30
     assert len({r["qid"] for r in rows}) == 10 and not any(r.get("error") for r in rows)
+
+
+def _processes_of_session(sid):
+    alive = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if os.getsid(int(entry.name)) == sid:
+                    alive.append(int(entry.name))
+            except (ProcessLookupError, PermissionError):
+                pass
+    return alive
+
+
+def _children():
+    """{pid: (parent pid, command line)} of every process."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+                cmdline = (entry / "cmdline").read_bytes()
+            except OSError:
+                continue
+            table[int(entry.name)] = (int(stat.rsplit(")", 1)[1].split()[1]), cmdline)
+    return table
+
+
+def _a_worker_is_starting(driver_pid):
+    """A multiprocessing child (a Dask worker) below the driver, at any depth."""
+    table = _children()
+    for pid, (ppid, cmdline) in table.items():
+        if b"multiprocessing.spawn" in cmdline:
+            while ppid in table and ppid != driver_pid:
+                ppid = table[ppid][0]
+            if ppid == driver_pid:
+                return True
+    return False
+
+
+def _cluster_session(driver_pid):
+    """The session of the driver's LocalCluster host (its child running
+    mmp_astar.bench.local_cluster), once it exists."""
+    for pid, (ppid, cmdline) in _children().items():
+        if ppid == driver_pid and b"mmp_astar.bench.local_cluster" in cmdline:
+            return os.getsid(pid)
+    return None
+
+
+@pytest.mark.parametrize("moment", ["start-up", "mid-run"])
+def test_ctrl_c_at_a_terminal_prints_no_worker_traceback(tmp_path, dataset, moment):
+    """Ctrl-C goes to the terminal's whole foreground process group. Dask's
+    worker processes used to be in it, and each printed a KeyboardInterrupt
+    traceback while the driver closed them anyway."""
+    with SlowModel(delay_s=0.3) as model:
+        out = tmp_path / "out"
+        flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--out", out]
+        proc = start_mmp(*flags, "--executor", "dask", "--workers", 2, terminal_group=True)
+        if moment == "start-up":
+            # The workers are importing: where the tracebacks came from.
+            assert wait_for(lambda: _a_worker_is_starting(proc.pid), timeout=60)
+            time.sleep(0.3)
+        else:
+            assert wait_for(lambda: queries_done(out) >= 2, timeout=120)
+        sid = _cluster_session(proc.pid)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1].startswith("mmp: interrupted"), err
+    if moment == "mid-run":
+        done = queries_done(out)
+        assert 2 <= done < 10 and len(rows_of(out)) == 3 * done
+    # The driver closed its cluster: no process of the cluster's session is left.
+    assert sid is None or wait_for(lambda: not _processes_of_session(sid), timeout=30)
+
+
+def test_a_killed_driver_takes_its_local_cluster_with_it(tmp_path, dataset):
+    with SlowModel(delay_s=0.3) as model:
+        out = tmp_path / "out"
+        flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--out", out]
+        proc = start_mmp(*flags, "--executor", "dask", "--workers", 2, terminal_group=True)
+        assert wait_for(lambda: queries_done(out) >= 1, timeout=120)
+        sid = _cluster_session(proc.pid)
+        assert sid is not None and sid != os.getsid(proc.pid)  # a session of its own
+        workers = _processes_of_session(sid)
+        assert len(workers) >= 3  # the host and its two workers
+        proc.kill()
+        proc.communicate(timeout=30)
+        assert wait_for(lambda: not _processes_of_session(sid), timeout=60), _processes_of_session(sid)
 
 
 def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):

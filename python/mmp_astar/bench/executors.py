@@ -26,6 +26,7 @@ from .cluster import (
     import_distributed,
     probe_scheduler,
 )
+from .local_cluster import LocalClusterProcess
 from .tasks import QueryResult, QueryTask, error_row, run_task
 
 # --workers: threads, or worker processes of a LocalCluster, each about 65 MB
@@ -93,7 +94,7 @@ class DaskExecutor:
         distributed = import_distributed()
         self._distributed = distributed
         self.replies_for = replies_for
-        self.cluster = None
+        self.cluster: Optional[LocalClusterProcess] = None
         try:
             if scheduler:
                 check_scheduler_address(scheduler)
@@ -104,12 +105,16 @@ class DaskExecutor:
                 left = max(1.0, timeout_s - (time.monotonic() - start))
                 self.client = distributed.Client(scheduler, timeout=f"{left:.1f}s", set_as_default=False)
             else:
-                self.cluster = distributed.LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
-                )
-                self.client = distributed.Client(self.cluster, set_as_default=False)
-        except OSError as exc:
-            raise MMPError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
+                # In a process of its own session: a Ctrl-C reaches only this driver.
+                self.cluster = LocalClusterProcess(workers)
+                self.client = distributed.Client(self.cluster.address, set_as_default=False)
+        except BaseException as exc:
+            if self.cluster is not None:  # started, then the client failed or Ctrl-C came
+                self.cluster.close()
+            if isinstance(exc, OSError):
+                where = scheduler or "of the local cluster"
+                raise MMPError(f"cannot reach the Dask scheduler {where}: {exc}") from None
+            raise
         self.window = max(8, 4 * max(1, sum(self.client.nthreads().values()) or workers))
 
     def run(self, tasks: Iterable[QueryTask]) -> Iterator[QueryResult]:
@@ -180,8 +185,5 @@ class DaskExecutor:
         except Exception:  # noqa: BLE001 - closing is best effort
             pass
         if self.cluster is not None:
-            try:
-                self.cluster.close(timeout=10)
-            except Exception:  # noqa: BLE001
-                pass
+            self.cluster.close()
             self.cluster = None
