@@ -11,7 +11,7 @@ import pytest
 
 import mmp_astar
 from mmp_astar import files as F
-from mmp_astar.errors import InputError
+from mmp_astar.errors import InputError, MMPError
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 
@@ -56,8 +56,9 @@ def test_failed_replace_leaves_the_old_file_and_no_temp_file(tmp_path, monkeypat
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(F.os, "replace", broken_replace)
-    with pytest.raises(InputError, match="results.csv.*No space left"):
+    with pytest.raises(MMPError, match="results.csv.*No space left") as failed:
         F.atomic_write_text(target, "new\n")
+    assert not isinstance(failed.value, InputError)  # the disk's failure, not the user's (exit 1)
     monkeypatch.undo()
     assert target.read_text() == "old\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv"]
@@ -68,7 +69,7 @@ def test_failed_write_leaves_no_temp_file(tmp_path, monkeypatch):
         raise OSError(5, "Input/output error")
 
     monkeypatch.setattr(F.os, "fsync", broken_fsync)
-    with pytest.raises(InputError, match="Input/output error"):
+    with pytest.raises(MMPError, match="Input/output error"):
         F.atomic_write_bytes(tmp_path / "p.png", b"data")
     monkeypatch.undo()
     assert list(tmp_path.iterdir()) == []

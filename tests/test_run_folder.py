@@ -273,6 +273,34 @@ def _tmpfs(path, size):
         pytest.skip(f"cannot mount a small tmpfs here ({proc.stderr.decode().strip()})")
 
 
+def test_a_full_disk_while_writing_the_report_is_a_failure_not_bad_input(tmp_path, dataset):
+    """Exit 1 like the stream's full disk (2 is for the user's mistakes), the
+    report files as they were."""
+    out = tmp_path / "out"
+    assert mmp("bench", "--dataset", dataset, "--limit", 3, "--out", out).returncode == 0
+    disk = tmp_path / "disk"
+    _tmpfs(disk, "256k")
+    try:
+        run = disk / "out"
+        run.mkdir()
+        for name in OUT_FILES + ("report.md",):
+            (run / name).write_bytes((out / name).read_bytes())
+        fd = os.open(disk / "filler", os.O_WRONLY | os.O_CREAT)
+        try:  # what is left of the disk, to the last block
+            while os.write(fd, b"\0" * 4096):
+                pass
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+        proc = mmp("report", run)
+        kept = (run / "report.md").read_bytes()
+    finally:
+        subprocess.run(["umount", str(disk)], check=False)
+    assert "No space left on device" in one_line_error(proc, status=1)
+    assert kept == (out / "report.md").read_bytes()
+
+
 def test_a_full_disk_keeps_every_finished_query_and_says_how_to_resume(tmp_path, dataset):
     disk = tmp_path / "disk"
     _tmpfs(disk, "16k")

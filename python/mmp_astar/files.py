@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Union
 
-from .errors import InputError
+from .errors import InputError, MMPError
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -25,6 +25,9 @@ PathLike = Union[str, "os.PathLike[str]"]
 # open a window in which another thread's new files get mode 0666.
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
+
+
+_NOT_THE_USERS_FAULT = (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG)
 
 
 def _check_target(target: Path) -> None:
@@ -60,7 +63,10 @@ def atomic_write_bytes(path: PathLike, data: bytes) -> None:
         except OSError:
             pass
         if isinstance(exc, OSError):
-            raise InputError(f"{target}: cannot write ({exc.strerror or exc})") from None
+            # A full or failing disk is the machine's failure (exit 1, as the
+            # results stream's); a folder the user may not write is theirs (2).
+            kind = MMPError if exc.errno in _NOT_THE_USERS_FAULT else InputError
+            raise kind(f"{target}: cannot write ({exc.strerror or exc})") from None
         raise
 
 

@@ -98,8 +98,11 @@ class OutLock:
             os.close(fd)
         else:
             raise InputError(f"{out}: the lock file keeps changing; another program is using the folder")
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid {os.getpid()}, mmp {command}\n".encode("ascii", "replace"), 0)
+        try:  # who holds it, for the refusal message only: a full disk must not stop the command here
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()}, mmp {command}\n".encode("ascii", "replace"), 0)
+        except OSError:
+            pass
         self._fd: Optional[int] = fd
 
     def _open(self, out: Path) -> int:
