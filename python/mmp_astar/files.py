@@ -47,7 +47,8 @@ def atomic_write_bytes(path: PathLike, data: bytes) -> None:
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=str(target.parent))
     except OSError as exc:
-        raise InputError(f"{target}: cannot write here ({exc.strerror})") from None
+        kind = MMPError if exc.errno in _NOT_THE_USERS_FAULT else InputError
+        raise kind(f"{target}: cannot write here ({exc.strerror})") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
