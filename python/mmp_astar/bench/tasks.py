@@ -102,15 +102,28 @@ def planner_spec(
     )
 
 
-def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Optional[ReplyStore] = None):
+def build_planner(
+    spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Optional[ReplyStore] = None, dry_run: Any = None
+):
     """The Planner the spec describes, with its clients on ``cache_path`` (SQLite)
-    or on the ``cache`` object (a task's replies)."""
+    or on the ``cache`` object (a task's replies). ``dry_run``: a
+    ``bench.estimate.DryRun``, whose per-stage stores and sessions the
+    clients read and "send" through, with no key (nothing is sent)."""
     from ..guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
     from ..guidance.planner import Planner
 
     def endpoint(which: str) -> Endpoint:
         spec_text = getattr(spec, which)
         base_url = getattr(spec, f"{which}_base_url")
+        if dry_run is not None:
+            return Endpoint(
+                base_url=base_url,
+                cache_mode=spec.cache_mode,
+                settings=spec.client_settings,
+                cache=dry_run.store(which),
+                session=dry_run.session(which),
+                keyless=True,
+            )
         limiter = None
         if spec.cluster_concurrency and spec_text and ":" in spec_text and not spec_text.startswith("replay:"):
             from .cluster import cluster_limiter

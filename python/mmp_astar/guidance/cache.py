@@ -131,7 +131,13 @@ class ResponseCache:
         *,
         busy_timeout_s: float = 5.0,
         lock_retries: int = 3,
+        snapshot: bool = False,
     ) -> None:
+        """``snapshot`` (replay only): read the file as it stands and make
+        nothing beside it (a dry run's look, bench.estimate): with no
+        write-ahead log beside it, it is opened immutable, so SQLite creates
+        no ``-wal`` / ``-shm``; with one (a run writing it now), as replay
+        opens it, using the files that are there."""
         if mode not in CACHE_MODES:
             raise InputError(f"cache mode must be one of {', '.join(CACHE_MODES)}; got {mode!r}")
         if busy_timeout_s < 0 or lock_retries < 0:
@@ -142,6 +148,7 @@ class ResponseCache:
         self.path = None if path is None else os.fspath(path)
         self._busy_timeout_s = float(busy_timeout_s)
         self._lock_retries = int(lock_retries)
+        self._snapshot = snapshot and mode == "replay"
         self._local = threading.local()
         self._all_lock = threading.Lock()
         self._all: list[sqlite3.Connection] = []
@@ -213,6 +220,8 @@ class ResponseCache:
         would open ``c``)."""
         path = os.path.abspath(name)
         base = "file:" + quote(path)
+        if self._snapshot and not os.path.exists(path + "-wal"):
+            return self._open(base + "?mode=ro&immutable=1", uri=True)
         conn = self._open(base + "?mode=ro", uri=True)
         try:
             # A WAL file is opened lazily: the first read is what fails when

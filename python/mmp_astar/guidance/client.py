@@ -371,11 +371,13 @@ class ChatClient:
         cache: Optional[ReplyStore] = None,
         session: Optional[requests.Session] = None,
         limiter: Any = None,
+        keyless: bool = False,
     ) -> "ChatClient":
         """A client from ``PROVIDER:MODEL``; ``base_url``/``api_key_env`` override the preset.
 
         An unknown provider needs ``base_url``. With an explicit
-        ``api_key_env`` the key is required to be set.
+        ``api_key_env`` the key is required to be set. ``keyless``: no key is
+        read or required (a dry run's client, whose ``session`` sends nothing).
         """
         ms = parse_model_spec(spec) if isinstance(spec, str) else spec
         preset = PRESETS.get(ms.provider)
@@ -383,8 +385,8 @@ class ChatClient:
             raise InputError(
                 f"unknown provider {ms.provider!r}: known are {', '.join(PRESETS)}; or give the endpoint's base URL"
             )
-        key_env = api_key_env or (preset.key_env if preset else None)
-        key_required = bool(api_key_env) or bool(preset and preset.key_required and not base_url)
+        key_env = None if keyless else api_key_env or (preset.key_env if preset else None)
+        key_required = not keyless and (bool(api_key_env) or bool(preset and preset.key_required and not base_url))
         if not base_url:
             assert preset is not None  # an unknown provider without a base URL was refused above
             base_url = preset.base_url

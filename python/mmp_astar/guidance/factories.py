@@ -34,6 +34,10 @@ class Endpoint:
     # (a Dask task's replies, bench.tasks.TaskCache).
     cache: Optional[ReplyStore] = None
     limiter: Any = None  # bounds requests in flight (see ChatClient)
+    # A dry run (bench.estimate): the requests.Session the client "sends"
+    # through (it records each request and sends nothing), and no key is read.
+    session: Any = None
+    keyless: bool = False
 
 
 def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm"):
@@ -62,7 +66,14 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm")
                 f"replies were recorded from ({flag}-base-url URL): cache keys include the endpoint"
             )
         # No model named: ChatClient refuses the empty name, as from_spec does.
-        return ChatClient(base_url=base, model=ms.model or "", provider=ms.provider, settings=settings, cache=cache)
+        return ChatClient(
+            base_url=base,
+            model=ms.model or "",
+            provider=ms.provider,
+            settings=settings,
+            cache=cache,
+            session=endpoint.session,
+        )
     return ChatClient.from_spec(
         spec,
         base_url=endpoint.base_url,
@@ -70,6 +81,8 @@ def _client(spec: str, endpoint: Endpoint, *, replay: bool, flag: str = "--llm")
         settings=settings,
         cache=cache,
         limiter=endpoint.limiter,
+        session=endpoint.session,
+        keyless=endpoint.keyless,
     )
 
 
