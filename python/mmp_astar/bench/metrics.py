@@ -25,6 +25,8 @@ from __future__ import annotations
 import math
 from typing import Dict, Iterable, Optional, Sequence, Tuple
 
+from ..errors import InputError
+
 Point = Tuple[int, int]
 
 
@@ -139,13 +141,78 @@ def _stats(entries: Sequence[dict]) -> dict:
 # ------------------------------------------------------------------ model calls
 
 
-def model_calls(rows: Sequence[dict]) -> dict:
+# ------------------------------------------------------------------ prices
+
+
+MODEL_STAGES = ("llm", "vlm")
+
+
+def check_price(value, what: str) -> float:
+    """A price in USD per million tokens: a finite number >= 0 (``what`` names
+    it in the one-line error: a flag, or the config file's key)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise InputError(f"{what} {value!r}: a price is a number >= 0 (USD per million tokens)")
+    return float(value)
+
+
+def check_prices(prices: Optional[dict]) -> Dict[str, Tuple[float, float]]:
+    """``{stage: (price_in, price_out)}`` checked: stages llm / vlm, prices per
+    ``check_price``. None or {}: no price is known."""
+    out: Dict[str, Tuple[float, float]] = {}
+    for stage, pair in (prices or {}).items():
+        if stage not in MODEL_STAGES:
+            raise InputError(f"prices: unknown stage {stage!r} (known: {', '.join(MODEL_STAGES)})")
+        if isinstance(pair, dict):  # run.json's form
+            pair = (pair.get("price_in"), pair.get("price_out"))
+        if not isinstance(pair, (tuple, list)) or len(pair) != 2:
+            raise InputError(f"prices: {stage} needs (price_in, price_out), got {pair!r}")
+        out[stage] = (check_price(pair[0], f"{stage} price_in"), check_price(pair[1], f"{stage} price_out"))
+    return out
+
+
+def prices_json(prices: Dict[str, Tuple[float, float]]) -> dict:
+    """The prices as run.json keeps them (``check_prices`` reads them back)."""
+    return {stage: {"price_in": p_in, "price_out": p_out} for stage, (p_in, p_out) in prices.items()}
+
+
+def cost_usd(tokens_in: float, tokens_out: float, price: Optional[Tuple[float, float]]) -> Optional[float]:
+    """What the tokens cost at ``price`` (USD per million in, out); None without a price."""
+    if price is None:
+        return None
+    return (tokens_in * price[0] + tokens_out * price[1]) / 1e6
+
+
+def _add_costs(stages: Dict[str, dict], prices: Dict[str, Tuple[float, float]]) -> Optional[float]:
+    """Each stage's price, cost (of the calls made: a cache hit costs none)
+    and per-query means; the run's total, or None when a stage that used
+    tokens has no price."""
+    total: Optional[float] = 0.0
+    for stage, acc in stages.items():
+        price = prices.get(stage)
+        n = acc["queries"]
+        acc["price_in"], acc["price_out"] = price if price is not None else (None, None)
+        acc["cost_usd"] = cost_usd(acc["tokens_in"], acc["tokens_out"], price)
+        acc["tokens_in_per_query"] = acc["tokens_in"] / n if n else None
+        acc["tokens_out_per_query"] = acc["tokens_out"] / n if n else None
+        acc["cost_per_query_usd"] = acc["cost_usd"] / n if n and acc["cost_usd"] is not None else None
+        if acc["cost_usd"] is None:
+            if acc["tokens_in"] or acc["tokens_out"]:
+                total = None
+        elif total is not None:
+            total += acc["cost_usd"]
+    return total
+
+
+def model_calls(rows: Sequence[dict], prices: Optional[dict] = None) -> dict:
     """The Model calls account of a run, from its rows (bench/query.call_fields).
 
     ``stages``: per model stage (one call per query; offline stages make none)
     the model, queries, answered, cached, failed and failed by kind, tokens in
-    and out, and the first error. ``fallbacks``: per method, queries that fell
-    back, by reason. ``replay_misses``: queries a replay run could not answer.
+    and out, and the first error; with ``prices`` (``check_prices``) known or
+    not, each stage's price, cost and per-query means (``cost_usd`` None: no
+    price set). ``cost_usd``: the whole run's, None when a stage that used
+    tokens has no price. ``fallbacks``: per method, queries that fell back,
+    by reason. ``replay_misses``: queries a replay run could not answer.
     """
     stages: Dict[str, dict] = {}
     seen: Dict[str, set] = {"llm": set(), "vlm": set()}
@@ -191,7 +258,8 @@ def model_calls(rows: Sequence[dict]) -> dict:
             by = fallbacks.setdefault(r["method"], {})
             by[reason] = by.get(reason, 0) + 1
     misses = sum(1 for r in rows if r.get("error") and r.get("reason") == "replay cache miss")
-    return {"stages": stages, "fallbacks": fallbacks, "replay_misses": misses}
+    total = _add_costs(stages, check_prices(prices))
+    return {"stages": stages, "fallbacks": fallbacks, "replay_misses": misses, "cost_usd": total}
 
 
 def model_failure(calls: dict, threshold: float) -> Optional[str]:

@@ -361,19 +361,63 @@ def model_calls_markdown(calls: dict, failed: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
+def _usd(v: Optional[float]) -> str:
+    return "no price set" if v is None else f"{v:.6f}"
+
+
+def cost_markdown(calls: dict) -> str:
+    """report.md's Cost section: per model stage the tokens of the calls made
+    (a cache hit costs none), per query too, and their cost at the prices
+    given (``metrics.model_calls``; "no price set" where none is known)."""
+    if not calls["stages"]:
+        return ""
+    lines = [
+        "",
+        "## Cost",
+        "",
+        "Tokens as the endpoints reported them, of the calls made in this run (cache hits cost none); "
+        "prices in USD per million tokens (`--llm-price` / `--vlm-price`, or `price_in` / `price_out` of "
+        "`[providers.NAME]` in the config file).",
+        "",
+        "| stage | queries | tokens in | tokens out | tokens in per query | tokens out per query "
+        "| price in | price out | cost USD | cost per query USD |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for stage, a in calls["stages"].items():
+        per_in, per_out = a.get("tokens_in_per_query"), a.get("tokens_out_per_query")
+        price_in, price_out = a.get("price_in"), a.get("price_out")
+        lines.append(
+            f"| {stage} | {a['queries']} | {a['tokens_in']} | {a['tokens_out']} | "
+            f"{'-' if per_in is None else f'{per_in:.1f}'} | {'-' if per_out is None else f'{per_out:.1f}'} | "
+            f"{'-' if price_in is None else f'{price_in:g}'} | {'-' if price_out is None else f'{price_out:g}'} | "
+            f"{_usd(a.get('cost_usd'))} | {_usd(a.get('cost_per_query_usd'))} |"
+        )
+    total = calls.get("cost_usd")
+    lines += ["", f"Total cost: {_usd(total)}{'' if total is None else ' USD'}."]
+    return "\n".join(lines) + "\n"
+
+
 def write_outputs(
-    rows: List[dict], out: Path, *, title: str, command: str, note: str = "", samples: Sequence[dict] = ()
+    rows: List[dict],
+    out: Path,
+    *,
+    title: str,
+    command: str,
+    note: str = "",
+    samples: Sequence[dict] = (),
+    prices: Optional[dict] = None,
 ) -> dict:
     """report.md, results.csv, summary.json and the plots, all from the rows of
     the results stream (``error`` rows are the skipped queries); ``samples``:
-    the lines of OUT/samples.jsonl (the failed calls' replies)."""
+    the lines of OUT/samples.jsonl (the failed calls' replies); ``prices``:
+    per model stage (``metrics.check_prices``), for the Cost section."""
     from ..files import atomic_write_text
 
     results = [r for r in rows if not r.get("error")]
     errors = [r for r in rows if r.get("error")]
     summary = summarize(results) if results else {}
     write_csv(rows, out / "results.csv")
-    calls = model_calls(rows)
+    calls = model_calls(rows, prices)
     # Strict JSON: a value no row can make finite is null, never a bare NaN. The
     # model calls account sits beside the methods under its own key.
     doc = {**summary, "model_calls": calls} if calls["stages"] or calls["replay_misses"] else summary
@@ -388,6 +432,7 @@ def write_outputs(
         md
         + reference_markdown(results)
         + model_calls_markdown(calls, failed_calls_markdown(results, samples))
+        + cost_markdown(calls)
         + skipped_markdown(errors, queries),
     )
     plots = []

@@ -53,20 +53,12 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
     touched). A lock file left by a killed command counts as nothing."""
     from .results import LOCK_FILE, RUN_FILE, OutLock
 
-    if resume and force:
-        raise InputError(
-            "--resume and --force are exclusive: --resume continues the run in --out, --force starts it over"
-        )
-    out = Path(path).expanduser()
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {path}: exists and is not a folder")
+    out = check_out_dir(path, force=force, resume=resume)  # refused before anything is made
     if resume:
-        if not out.is_dir():
-            raise InputError(f"--resume: {path} holds no run to resume (no such folder)")
         lock = OutLock(out, "bench --resume")
-        if not os.path.lexists(out / RUN_FILE):
+        if not os.path.lexists(out / RUN_FILE):  # checked again under the lock
             lock.release()
-            raise InputError(f"--resume: {path} holds no run to resume (no run.json)")
+            raise InputError(_no_run(path))
         return OutDir(out, False, False, lock)
     created = not out.exists()
     try:
@@ -76,9 +68,8 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
     lock = OutLock(out, "bench")
     try:
         others = [p.name for p in out.iterdir() if p.name != LOCK_FILE]
-        if others and not force:
-            hint = "--resume to continue the run in it, or " if RUN_FILE in others else ""
-            raise InputError(f"--out {path}: folder is not empty (use {hint}--force to replace the report files)")
+        if others and not force:  # checked again under the lock
+            raise InputError(_not_empty(path, others))
         for name in BENCH_OUTPUTS if others else ():
             try:
                 (out / name).unlink()  # a link planted at the name is removed, never followed
@@ -94,6 +85,41 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
         lock.release()
         raise
     return OutDir(out, created, not others, lock)
+
+
+def check_out_dir(path: str, *, force: bool = False, resume: bool = False) -> Path:
+    """The refusals ``prepare_out_dir`` would make of ``path``, made without
+    creating, locking or changing anything (a dry run's): the folder's path."""
+    from .results import LOCK_FILE, RUN_FILE
+
+    if resume and force:
+        raise InputError(
+            "--resume and --force are exclusive: --resume continues the run in --out, --force starts it over"
+        )
+    out = Path(path).expanduser()
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {path}: exists and is not a folder")
+    if resume:
+        if not out.is_dir():
+            raise InputError(f"--resume: {path} holds no run to resume (no such folder)")
+        if not os.path.lexists(out / RUN_FILE):
+            raise InputError(_no_run(path))
+    elif out.is_dir() and not force:
+        others = [p.name for p in out.iterdir() if p.name != LOCK_FILE]
+        if others:
+            raise InputError(_not_empty(path, others))
+    return out
+
+
+def _no_run(path: str) -> str:
+    return f"--resume: {path} holds no run to resume (no run.json)"
+
+
+def _not_empty(path: str, others: Sequence[str]) -> str:
+    from .results import RUN_FILE
+
+    hint = "--resume to continue the run in it, or " if RUN_FILE in others else ""
+    return f"--out {path}: folder is not empty (use {hint}--force to replace the report files)"
 
 
 def check_apart(out: str, dataset: str) -> None:
@@ -148,6 +174,14 @@ class _NoStream:
         pass
 
 
+def check_strict(items: Sequence[Item]) -> None:
+    """--strict: a query that cannot be planned stops the run before any query."""
+    bad = next((it for it in items if it.problem), None)
+    if bad is not None:
+        assert bad.problem is not None  # picked for its problem
+        raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
+
+
 def run_benchmark(
     items: Sequence[Item],
     methods: Sequence[Method],
@@ -189,10 +223,7 @@ def run_benchmark(
     out = Path(out) if out is not None else None
     t0 = time.perf_counter()
     if strict:
-        bad = next((it for it in items if it.problem), None)
-        if bad is not None:
-            assert bad.problem is not None  # picked for its problem
-            raise InputError(f"--strict: {bad.qid}: {bad.problem[1]}")
+        check_strict(items)
     check_log_samples(log_samples)
     kept: List[dict] = []
     kept_samples: List[dict] = []
@@ -327,19 +358,31 @@ class Evaluation:
         return [r for r in self.rows if r.get("reference_check") == "mismatch"]
 
 
-def evaluate(
+@dataclass
+class RunPlan:
+    """What a run will do, worked out before anything is written or sent
+    (``prepare_run``): the same for ``evaluate`` and its dry run
+    (``bench.estimate.estimate``), so both refuse the same input and skip the
+    same queries."""
+
+    items: List[Item]  # the dataset's queries (after limit), those with a problem included
+    methods: List[Method]
+    spec: Optional[PlannerSpec]  # the model stages; None when no method uses one
+    search_options: dict
+    settings: dict  # what shapes the rows (run.json, compared on resume)
+    info: dict  # the rest of run.json
+    scheduler: Optional[str]
+
+
+def prepare_run(
     dataset,
     methods: str = "astar,llm-astar,mmp-astar",
     *,
     llm: Optional[str] = None,
     vlm: Optional[str] = None,
-    out=None,
     executor: str = "threads",
     workers: int = 1,
     scheduler: Optional[str] = None,
-    resume: bool = False,
-    force: bool = False,
-    strict: bool = False,
     limit: Optional[int] = None,
     alpha: Optional[float] = None,
     alpha_sweep: bool = False,
@@ -351,7 +394,6 @@ def evaluate(
     vlm_base_url: Optional[str] = None,
     llm_key_env: Optional[str] = None,
     vlm_key_env: Optional[str] = None,
-    cache: Optional[str] = None,
     cache_mode: str = "rw",
     vlm_size: int = 768,
     timeout: Optional[float] = None,
@@ -362,31 +404,9 @@ def evaluate(
     max_failed_calls: float = 0.1,
     log_samples: str = "on",
     command: str = "mmp_astar.bench.evaluate(...)",
-) -> Evaluation:
-    """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
-
-    ``dataset``: a folder of query files, an LLM-A* environment list or a
-    MovingAI .scen. ``methods``: the ``--methods`` grammar (A* is added when
-    missing: every ratio is against it). ``llm`` / ``vlm``: stage specs
-    (``coarse`` / ``clearance`` by default, ``PROVIDER:MODEL``, ``replay:...``).
-    With ``out`` (a folder) the rows stream to ``out/results.jsonl`` as
-    queries finish, the folder is locked for the run, ``resume`` continues a
-    run there (the same settings), and report.md, results.csv, summary.json
-    and the plots are written; ``cache`` defaults to ``out/responses.sqlite``
-    when a stage calls a model. Without ``out`` nothing is written.
-    ``executor``: ``threads`` (``workers`` threads) or ``dask`` (a
-    LocalCluster of ``workers`` processes, or the cluster at ``scheduler``).
-    ``max_failed_calls``: the share of its queries a model stage may fail on
-    before the run counts as failed (``model_failure`` says which stage, the
-    share and the first error; every row is still written). ``diagonal``
-    None: the dataset's convention (no-corner-cut for a MovingAI .scen or
-    .map, always for the others; ``datasets.dataset_diagonal``), recorded in
-    run.json as the rule used. ``log_samples``: ``OUT/samples.jsonl``, one
-    line per query and model stage that called a model (``on``), also the
-    prompt text and the VLM images under ``OUT/samples/`` (``full``), or none
-    (``off``); it may change between sessions. Bad input raises
-    InputError before anything is written.
-    """
+) -> RunPlan:
+    """Check ``evaluate``'s arguments and load the dataset (no file written,
+    no endpoint reached): the run's plan. Bad input raises InputError."""
     import os
 
     from ..guidance.client import MAX_CONCURRENCY
@@ -396,7 +416,6 @@ def evaluate(
     from .datasets import dataset_diagonal, dataset_fingerprint, load_dataset
     from .executors import check_workers
     from .methods import parse_methods
-    from .reports import write_outputs
     from .samples import check_log_samples
     from .tasks import planner_spec
 
@@ -481,6 +500,120 @@ def evaluate(
         "title": f"Benchmark: {dataset}",
         "executor": executor,
     }
+    return RunPlan(items, method_list, spec, options, settings, info, scheduler)
+
+
+def evaluate(
+    dataset,
+    methods: str = "astar,llm-astar,mmp-astar",
+    *,
+    llm: Optional[str] = None,
+    vlm: Optional[str] = None,
+    out=None,
+    executor: str = "threads",
+    workers: int = 1,
+    scheduler: Optional[str] = None,
+    resume: bool = False,
+    force: bool = False,
+    strict: bool = False,
+    limit: Optional[int] = None,
+    alpha: Optional[float] = None,
+    alpha_sweep: bool = False,
+    decay: Optional[str] = None,
+    pareto: bool = False,
+    prompt: Optional[str] = None,
+    include_size: bool = False,
+    llm_base_url: Optional[str] = None,
+    vlm_base_url: Optional[str] = None,
+    llm_key_env: Optional[str] = None,
+    vlm_key_env: Optional[str] = None,
+    cache: Optional[str] = None,
+    cache_mode: str = "rw",
+    vlm_size: int = 768,
+    timeout: Optional[float] = None,
+    max_concurrency: Optional[int] = None,
+    heuristic: str = "euclidean",
+    diagonal: Optional[str] = None,
+    compat: str = "off",
+    max_failed_calls: float = 0.1,
+    log_samples: str = "on",
+    prices: Optional[dict] = None,
+    command: str = "mmp_astar.bench.evaluate(...)",
+) -> Evaluation:
+    """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
+
+    ``dataset``: a folder of query files, an LLM-A* environment list or a
+    MovingAI .scen. ``methods``: the ``--methods`` grammar (A* is added when
+    missing: every ratio is against it). ``llm`` / ``vlm``: stage specs
+    (``coarse`` / ``clearance`` by default, ``PROVIDER:MODEL``, ``replay:...``).
+    With ``out`` (a folder) the rows stream to ``out/results.jsonl`` as
+    queries finish, the folder is locked for the run, ``resume`` continues a
+    run there (the same settings), and report.md, results.csv, summary.json
+    and the plots are written; ``cache`` defaults to ``out/responses.sqlite``
+    when a stage calls a model. Without ``out`` nothing is written.
+    ``executor``: ``threads`` (``workers`` threads) or ``dask`` (a
+    LocalCluster of ``workers`` processes, or the cluster at ``scheduler``).
+    ``max_failed_calls``: the share of its queries a model stage may fail on
+    before the run counts as failed (``model_failure`` says which stage, the
+    share and the first error; every row is still written). ``diagonal``
+    None: the dataset's convention (no-corner-cut for a MovingAI .scen or
+    .map, always for the others; ``datasets.dataset_diagonal``), recorded in
+    run.json as the rule used. ``log_samples``: ``OUT/samples.jsonl``, one
+    line per query and model stage that called a model (``on``), also the
+    prompt text and the VLM images under ``OUT/samples/`` (``full``), or none
+    (``off``); it may change between sessions. ``prices``: USD per million
+    tokens per model stage, ``{"llm": (price_in, price_out), "vlm": ...}``:
+    the Model calls account (report.md, summary.json) gives each stage's
+    cost, per stage and per query (run.json keeps them for ``mmp report``).
+    ``bench.estimate.estimate`` takes the same arguments and says what the
+    run would send, sending nothing. Bad input raises InputError before
+    anything is written.
+    """
+    from .metrics import check_prices, prices_json
+    from .reports import write_outputs
+
+    prices = check_prices(prices)
+    plan = prepare_run(
+        dataset,
+        methods,
+        llm=llm,
+        vlm=vlm,
+        executor=executor,
+        workers=workers,
+        scheduler=scheduler,
+        limit=limit,
+        alpha=alpha,
+        alpha_sweep=alpha_sweep,
+        decay=decay,
+        pareto=pareto,
+        prompt=prompt,
+        include_size=include_size,
+        llm_base_url=llm_base_url,
+        vlm_base_url=vlm_base_url,
+        llm_key_env=llm_key_env,
+        vlm_key_env=vlm_key_env,
+        cache_mode=cache_mode,
+        vlm_size=vlm_size,
+        timeout=timeout,
+        max_concurrency=max_concurrency,
+        heuristic=heuristic,
+        diagonal=diagonal,
+        compat=compat,
+        max_failed_calls=max_failed_calls,
+        log_samples=log_samples,
+        command=command,
+    )
+    items, method_list, spec, options, settings, info = (
+        plan.items,
+        plan.methods,
+        plan.spec,
+        plan.search_options,
+        plan.settings,
+        plan.info,
+    )
+    scheduler = plan.scheduler
+    if prices:
+        info["prices"] = prices_json(prices)  # run.json: mmp report prices the run's tokens again
 
     def run(folder: Optional[Path]) -> Evaluation:
         cache_path = _cache_path(cache, folder, spec)
@@ -514,11 +647,12 @@ def evaluate(
                 command=command,
                 note=note,
                 samples=_samples_of(folder, outcome.rows),
+                prices=prices,
             )["summary"]
         else:
             results = [r for r in outcome.rows if not r.get("error")]
             summary = summarize(results) if results else {}
-        calls = model_calls(outcome.rows)
+        calls = model_calls(outcome.rows, prices)
         return Evaluation(
             outcome.rows,
             summary,

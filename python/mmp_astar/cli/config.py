@@ -14,6 +14,12 @@ The file (``--config PATH``, else ``$MMP_CONFIG``, else
     [providers.lab]                 # --llm lab:MODEL
     base_url = "http://127.0.0.1:9000/v1"
     api_key_env = "LAB_API_KEY"     # the variable's name; keys never go in files
+    price_in = 0.15                 # USD per million prompt tokens (optional: the cost in
+    price_out = 0.60                # mmp bench's report and --dry-run; no built-in prices)
+
+    [providers.openai]              # a preset provider: prices only (or its api_key_env)
+    price_in = 2.5
+    price_out = 10
 
 Environment variables: MMP_LLM, MMP_VLM, MMP_ALPHA, MMP_PROMPT, MMP_CACHE.
 """
@@ -25,6 +31,7 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, Optional, Tuple, Union
 
+from ..bench.metrics import check_price
 from ..errors import InputError
 
 # setting -> (environment variable, type, built-in default)
@@ -36,7 +43,8 @@ SETTINGS: Dict[str, Tuple[str, type, Any]] = {
     "cache": ("MMP_CACHE", str, None),
 }
 PROMPTS = ("standard", "cot", "repe")
-PROVIDER_KEYS = {"base_url", "api_key_env"}
+PROVIDER_KEYS = {"base_url", "api_key_env", "price_in", "price_out"}
+PRICE_KEYS = ("price_in", "price_out")
 
 
 def default_path() -> Optional[Path]:
@@ -86,6 +94,8 @@ def load(path: Optional[os.PathLike]) -> dict:
         if key not in SETTINGS:
             raise InputError(f"{path}: unknown setting defaults.{key} (known: {', '.join(SETTINGS)})")
         _convert(value, key, f"{path}: defaults.{key}")
+    from ..guidance.client import PRESETS
+
     providers = doc.get("providers", {})
     if not isinstance(providers, dict):
         raise InputError(f"{path}: [providers] must hold tables like [providers.NAME]")
@@ -97,14 +107,20 @@ def load(path: Optional[os.PathLike]) -> dict:
                 f"{path}: providers.{name}: API keys never go in files; name the environment variable with api_key_env"
             )
         extra = set(table) - PROVIDER_KEYS
-        if extra or "base_url" not in table:
+        # A preset provider (its URL built in) or a table of prices alone needs no base_url.
+        endpoint_needed = name not in PRESETS and "api_key_env" in table
+        if extra or ("base_url" not in table and (endpoint_needed or not table)):
             raise InputError(
-                f"{path}: providers.{name} needs base_url (and optionally api_key_env), "
+                f"{path}: providers.{name} needs base_url (and optionally api_key_env, price_in, price_out), "
                 f"got {', '.join(sorted(table)) or 'nothing'}"
             )
         for k, v in table.items():
-            if not isinstance(v, str) or not v:
+            if k in PRICE_KEYS:
+                check_price(v, f"{path}: providers.{name}.{k}")
+            elif not isinstance(v, str) or not v:
                 raise InputError(f"{path}: providers.{name}.{k} must be a non-empty string")
+        if ("price_in" in table) != ("price_out" in table):
+            raise InputError(f"{path}: providers.{name}: price_in and price_out go together")
     return {"defaults": dict(defaults), "providers": {k: dict(v) for k, v in providers.items()}}
 
 
@@ -149,13 +165,28 @@ def resolve(args, config: dict) -> None:
         setattr(args, name, value)
 
 
+def _provider_table(config: dict, spec: Optional[str]) -> Optional[dict]:
+    """The config file's table of the provider of ``PROVIDER:MODEL`` / ``replay:PROVIDER:MODEL``."""
+    if not spec or ":" not in spec:
+        return None
+    provider = spec.split(":", 2)[1] if spec.startswith("replay:") else spec.split(":", 1)[0]
+    return config.get("providers", {}).get(provider)
+
+
 def provider_endpoint(config: dict, spec: Optional[str]) -> Tuple[Optional[str], Optional[str]]:
     """(base_url, api_key_env) of a provider defined in the config file, for
     a spec ``PROVIDER:MODEL`` or ``replay:PROVIDER:MODEL``; (None, None) otherwise."""
-    if not spec or ":" not in spec:
-        return None, None
-    provider = spec.split(":", 2)[1] if spec.startswith("replay:") else spec.split(":", 1)[0]
-    table = config.get("providers", {}).get(provider)
+    table = _provider_table(config, spec)
     if not table:
         return None, None
-    return table["base_url"], table.get("api_key_env")
+    return table.get("base_url"), table.get("api_key_env")
+
+
+def provider_price(config: dict, spec: Optional[str]) -> Optional[Tuple[float, float]]:
+    """(price_in, price_out), USD per million tokens, of the provider of
+    ``PROVIDER:MODEL`` / ``replay:PROVIDER:MODEL`` in the config file; None
+    when the file sets none."""
+    table = _provider_table(config, spec) or {}
+    if "price_in" not in table:
+        return None
+    return float(table["price_in"]), float(table["price_out"])

@@ -123,6 +123,25 @@ def _index(text: str) -> int:
     return value
 
 
+def _price(text: str) -> Tuple[float, float]:
+    """An argparse type for --llm-price / --vlm-price: IN,OUT in USD per million tokens."""
+    from ..bench.metrics import check_price
+
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        values = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give IN,OUT, the USD per million prompt and completion tokens (e.g. 0.15,0.60)"
+        ) from None
+    try:
+        return check_price(values[0], "price in"), check_price(values[1], "price out")
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def select_query(
     path: str,
     map_index: Optional[int],
@@ -515,25 +534,47 @@ EVALUATE_FLAGS = (
 )
 
 
+def _bench_prices(args) -> dict:
+    """Per model stage (USD per million tokens in, out): the flag, else the config file's provider."""
+    from .config import provider_price
+
+    prices = {}
+    for stage in ("llm", "vlm"):
+        price = getattr(args, f"{stage}_price") or provider_price(args.config_table, getattr(args, stage))
+        if price is not None:
+            prices[stage] = price
+    return prices
+
+
 def cmd_bench(args) -> int:
-    """Flags to ``bench.evaluate`` (``--robustness``: ``bench.robustness``), then the console lines."""
+    """Flags to ``bench.evaluate`` (``--robustness``: ``bench.robustness``;
+    ``--dry-run``: ``bench.estimate.estimate``), then the console lines."""
     from ..bench.run import evaluate
     from .config import provider_endpoint
 
     if args.robustness:
+        if args.dry_run:
+            raise InputError("--dry-run estimates model calls; --robustness makes none (its waypoints are oracles)")
         return _bench_robustness(args)
+    if args.out is None and not args.dry_run:
+        raise InputError("the following arguments are required: --out (or --dry-run, which writes nothing)")
     llm_url, llm_key = provider_endpoint(args.config_table, args.llm)
     vlm_url, vlm_key = provider_endpoint(args.config_table, args.vlm)
-    ev = evaluate(
-        args.dataset,
-        args.methods,
+    flags = dict(
         **{k: getattr(args, k) for k in EVALUATE_FLAGS},
         llm_base_url=args.llm_base_url or llm_url,
         vlm_base_url=args.vlm_base_url or vlm_url,
         llm_key_env=args.api_key_env or llm_key,
         vlm_key_env=args.api_key_env or vlm_key,
+        prices=_bench_prices(args),
         command=_bench_command(),
     )
+    if args.dry_run:
+        from ..bench.estimate import estimate
+
+        _print_estimate(estimate(args.dataset, args.methods, **flags))
+        return 0
+    ev = evaluate(args.dataset, args.methods, **flags)
     _print_evaluation(ev)
     if ev.model_failure:
         # Every row and report is written; the run as a whole did not measure the models.
@@ -543,6 +584,80 @@ def cmd_bench(args) -> int:
         )
         return 1
     return 0
+
+
+def _tokens(n: Optional[float]) -> str:
+    return "unknown" if n is None else f"{n:.0f}"
+
+
+def _usd_or_none(v: Optional[float]) -> str:
+    return "no price set" if v is None else f"{v:.4f} USD"
+
+
+def _print_estimate(est) -> None:
+    """``mmp bench --dry-run``'s lines: the queries, then per model stage what it would send."""
+    skipped = "".join(f", {r} {n}" for r, n in sorted(est.skipped.items()))
+    print(
+        f"dry run: nothing sent, nothing written; {est.queries} queries x {len(est.methods)} methods, "
+        f"{est.to_run} to run"
+        + (f", {est.done} done in the earlier session" if est.done else "")
+        + (f", {sum(est.skipped.values())} skipped (no call){skipped}" if est.skipped else "")
+    )
+    if not est.stages:
+        print("model calls: none (no method uses a model stage)")
+    costs = []
+    for s in est.stages:
+        if s.offline:
+            print(f"{s.stage} {s.spec}: offline, no call, no cost")
+            continue
+        where = f"{s.spec} at {s.endpoint}" + (" (replay: answers only from the cache)" if s.replay else "")
+        uncertain = (
+            f" ({s.uncertain} of them after an LLM reply not known yet: the run skips those whose reply "
+            "leaves no waypoint)"
+            if s.uncertain
+            else ""
+        )
+        print(
+            f"{s.stage} {where}: {s.calls} calls, {s.cached} of {s.calls} answered by the cache, "
+            f"{s.to_send} to send{uncertain}"
+            + (f"; {s.not_sent} prompts over the token budget, never sent" if s.not_sent else "")
+            + (f"; {s.replay_misses} queries the replay cache cannot answer" if s.replay_misses else "")
+        )
+        images = (
+            f"; {s.images} images ({', '.join(f'{w} x {h} px' for w, h in s.image_sizes)}), their tokens not "
+            "counted (each provider counts images its own way)"
+            if s.images
+            else ""
+        )
+        print(f"  prompt: {s.prompt_chars} characters, about {s.prompt_tokens} tokens ({s.token_source}){images}")
+        typical = (
+            f", typically {s.completion_tokens_typical:.0f} ({s.typical_completion:.0f} a call, {s.typical_source})"
+            if s.typical_completion is not None
+            else ", no earlier run's figure (none in OUT/samples.jsonl)"
+        )
+        print(
+            f"  completion: at most {_tokens(s.completion_tokens_max)} tokens "
+            f"(max_tokens {s.max_tokens if s.max_tokens is not None else 'unset'} a call){typical}"
+        )
+        if s.price_in is None:
+            print("  cost: no price set (--" + s.stage + "-price IN,OUT or price_in/price_out in the config file)")
+        else:
+            typical_cost = f", typically {s.cost_typical_usd:.4f} USD" if s.cost_typical_usd is not None else ""
+            print(
+                f"  cost: at most {_usd_or_none(s.cost_max_usd)}{typical_cost} "
+                f"(price {s.price_in:g} in, {s.price_out:g} out per million tokens"
+                + ("; images not included" if s.images else "")
+                + ")"
+            )
+            costs.append(s.cost_max_usd)
+    if est.stages and any(not s.offline for s in est.stages):
+        priced = all(s.price_in is not None for s in est.stages if not s.offline)
+        total = sum(c for c in costs if c is not None) if priced and all(c is not None for c in costs) else None
+        print(
+            f"total: {est.to_send} calls to send"
+            + (f" (cache: {one_line(est.cache)})" if est.cache else " (no cache file yet)")
+            + (f"; cost at most {total:.4f} USD" if total is not None else "; cost: no price set for every stage")
+        )
 
 
 def _print_evaluation(ev) -> None:
@@ -617,6 +732,7 @@ def _bench_robustness(args) -> int:
 
 def cmd_report(args) -> int:
     """Rebuild report.md, results.csv, summary.json and the plots from OUT/results.jsonl."""
+    from ..bench.metrics import check_prices
     from ..bench.reports import write_outputs
     from ..bench.results import RESULTS_FILE, OutLock, read_run, read_stream
     from ..bench.samples import SAMPLES_FILE, read_samples
@@ -647,6 +763,10 @@ def cmd_report(args) -> int:
             notes.append(dropped)
             print(f"mmp report: {dropped}", file=sys.stderr)
         samples = read_samples(out / SAMPLES_FILE, qids=state.done)  # none: no file, or an offline run
+        try:
+            prices = check_prices(run.get("prices"))  # the run's (bench --llm-price, the config file)
+        except InputError as exc:
+            raise InputError(f"{out / 'run.json'}: {exc}") from None
         written = write_outputs(
             rows,
             out,
@@ -654,6 +774,7 @@ def cmd_report(args) -> int:
             command=run.get("command", ""),
             note=" ".join(notes),
             samples=samples,
+            prices=prices,
         )
     print(f"{done} of {total} queries in {one_line(str(out / RESULTS_FILE))} -> {one_line(str(out / 'report.md'))}")
     if written["summary"]:
@@ -831,7 +952,25 @@ def build_parser() -> argparse.ArgumentParser:
         help="model calls in flight per endpoint (across the whole cluster with dask; 1..1024)",
     )
     p.add_argument("--limit", type=int, help="only the first N queries")
-    p.add_argument("--out", required=True, help="output folder for results.jsonl, report.md, results.csv, plots")
+    p.add_argument(
+        "--out",
+        help="output folder for results.jsonl, report.md, results.csv, plots (required unless --dry-run)",
+    )
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="say what the run would send (calls per stage, cache hits, prompt and completion tokens, cost "
+        "where a price is set) and send nothing, write nothing; needs no key. --out is optional: with "
+        "--resume, its finished queries are left out",
+    )
+    p.add_argument(
+        "--llm-price",
+        type=_price,
+        metavar="IN,OUT",
+        help="USD per million prompt and completion tokens of the LLM stage, for the cost in report.md, "
+        "summary.json and --dry-run (default: price_in, price_out of [providers.NAME] in the config file)",
+    )
+    p.add_argument("--vlm-price", type=_price, metavar="IN,OUT", help="the same for the VLM stage")
     p.add_argument(
         "--force",
         action="store_true",
