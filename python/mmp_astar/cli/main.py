@@ -605,7 +605,6 @@ def _print_estimate(est) -> None:
     )
     if not est.stages:
         print("model calls: none (no method uses a model stage)")
-    costs = []
     for s in est.stages:
         if s.offline:
             print(f"{s.stage} {s.spec}: offline, no call, no cost")
@@ -649,15 +648,13 @@ def _print_estimate(est) -> None:
                 + ("; images not included" if s.images else "")
                 + ")"
             )
-            costs.append(s.cost_max_usd)
-    if est.stages and any(not s.offline for s in est.stages):
-        priced = all(s.price_in is not None for s in est.stages if not s.offline)
-        total = sum(c for c in costs if c is not None) if priced and all(c is not None for c in costs) else None
-        print(
-            f"total: {est.to_send} calls to send"
-            + (f" (cache: {one_line(est.cache)})" if est.cache else " (no cache file yet)")
-            + (f"; cost at most {total:.4f} USD" if total is not None else "; cost: no price set for every stage")
-        )
+    models = [s for s in est.stages if not s.offline]
+    if models:
+        unpriced = [s.stage for s in models if s.to_send and s.cost_max_usd is None]
+        total = sum(s.cost_max_usd or 0.0 for s in models if s.to_send)
+        cost = f"cost unknown (no price for {', '.join(unpriced)})" if unpriced else f"cost at most {total:.4f} USD"
+        cache = f"cache: {one_line(est.cache)}" if est.cache else "no cache file yet"
+        print(f"total: {est.to_send} calls to send ({cache}); {cost}")
 
 
 def _print_evaluation(ev) -> None:
