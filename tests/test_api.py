@@ -3,6 +3,7 @@ does) and ``guidance.planner.plan_query`` (what `mmp plan` and every benchmark
 query do), checked against the command and against single-method planners,
 and the README's Python examples run as written."""
 
+import importlib.util
 import json
 import os
 import re
@@ -166,3 +167,43 @@ def test_the_readmes_use_commands_run_on_the_shipped_examples(tmp_path):
         proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, f"{' '.join(argv)}:\n{proc.stderr}"
     assert (tmp_path / "plan.png").read_bytes().startswith(b"\x89PNG") and (tmp_path / "vlm.png").exists()
+
+
+def readme_benchmark_commands():
+    """The `mmp` lines of the README's Benchmarks section, continuation lines joined."""
+    text = (REPO / "README.md").read_text()
+    section = text[text.index("### Benchmarks") : text.index("The same from Python:")]
+    joined = section.replace("\\\n", " ")
+    lines = [line.strip() for line in joined.splitlines() if line.startswith("    mmp ")]
+    return [shlex.split(line.split("  #")[0]) for line in lines]
+
+
+def test_the_readmes_benchmark_commands_run_in_order(tmp_path):
+    """Top to bottom as written. The hosted model is a loopback server that a
+    user's config file names as the openai endpoint (the key comes from the
+    environment, as for a real study); Dask is skipped only where it is not
+    installed outside CI."""
+    from run_helpers import SlowModel
+
+    commands = readme_benchmark_commands()
+    assert [argv[1] for argv in commands[:2]] == ["gen", "bench"] and commands[-1][1] == "report"
+    with SlowModel() as model:
+        config = tmp_path / "config.toml"
+        config.write_text(f'[providers.openai]\nbase_url = "{model.server.base_url}"\n')
+        env = {**os.environ, "MMP_CONFIG": str(config), "OPENAI_API_KEY": "sk-readme-test"}
+        for argv in commands:
+            if "dask" in argv and importlib.util.find_spec("distributed") is None and not os.environ.get("CI"):
+                continue
+            before = len(model.server.chat_requests)
+            proc = subprocess.run(
+                [sys.executable, "-m", "mmp_astar.cli", *argv[1:]],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                timeout=600,
+                env=env,
+            )
+            assert proc.returncode == 0, f"{' '.join(argv)}:\n{proc.stderr}"
+            if "--dry-run" in argv:
+                assert len(model.server.chat_requests) == before  # it sends nothing
+    assert (tmp_path / "runs" / "m" / "report.md").exists() and (tmp_path / "runs" / "c" / "summary.json").exists()

@@ -337,8 +337,10 @@ def test_a_dry_run_refuses_what_the_run_refuses(tmp_path, dataset):
     assert proc.returncode == 2 and "folder is not empty" in proc.stderr
     proc = mmp("bench", "--dataset", dataset, "--dry-run", "--strict")
     assert proc.returncode == 2 and "--strict: level_1/query_9" in proc.stderr
-    proc = mmp("bench", "--dataset", dataset, "--dry-run", "--resume", "--out", tmp_path / "none")
+    proc = mmp("bench", "--dataset", dataset, "--dry-run", "--resume", "--out", full)
     assert proc.returncode == 2 and "holds no run to resume" in proc.stderr
+    proc = mmp("bench", "--dataset", dataset, "--dry-run", "--resume", "--out", tmp_path / "none")
+    assert proc.returncode == 0, proc.stderr  # a run that does not exist yet would start there
     proc = mmp("bench", "--dataset", dataset)
     assert proc.returncode == 2 and "--out" in proc.stderr
     assert sorted(os.listdir(full)) == ["notes.txt"] and not (tmp_path / "none").exists()

@@ -487,3 +487,51 @@ def test_file_names_that_are_not_utf8(tmp_path, dataset):
         timeout=120,
     )
     assert plan.returncode == 0, plan.stderr
+
+
+# ------------------------------------------------------------------ --resume on a run not begun yet
+
+
+def test_resume_on_a_folder_not_made_yet_starts_the_run_then_continues_it(tmp_path, dataset):
+    """One command line for a job's first start and its restarts (a requeued
+    cluster job runs the same line)."""
+    out = tmp_path / "runs" / "new"
+    flags = ["bench", "--dataset", dataset, "--methods", "astar,mmp-astar", "--limit", 3, "--out", out, "--resume"]
+    first = mmp(*flags)
+    assert first.returncode == 0, first.stderr
+    assert "held no run yet; this was its first session" in first.stderr
+    assert queries_done(out) == 3 and len(rows_of(out)) == 6
+    again = mmp(*flags)
+    assert again.returncode == 0, again.stderr
+    assert "held no run yet" not in again.stderr and "(3 from the earlier session)" in again.stdout
+    assert len(rows_of(out)) == 6
+
+
+def test_resume_on_an_empty_folder_or_a_lone_lock_file_starts_the_run(tmp_path, dataset):
+    for name, lock in (("empty", False), ("locked", True)):
+        out = tmp_path / name
+        out.mkdir()
+        if lock:
+            (out / ".mmp.lock").write_text("pid 1, mmp bench\n")  # as a run killed at its start leaves it
+        proc = mmp("bench", "--dataset", dataset, "--methods", "astar", "--limit", 2, "--out", out, "--resume")
+        assert proc.returncode == 0, proc.stderr
+        assert queries_done(out) == 2
+
+
+def test_resume_on_a_folder_of_other_files_is_refused_and_leaves_them(tmp_path, dataset):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    proc = mmp("bench", "--dataset", dataset, "--methods", "astar", "--limit", 2, "--out", out, "--resume")
+    assert "holds no run to resume (no run.json, and the folder is not empty)" in one_line_error(proc)
+    assert sorted(os.listdir(out)) == ["notes.txt"]
+
+
+def test_report_of_a_robustness_run_says_what_it_needs(tmp_path, dataset):
+    out = tmp_path / "rb"
+    proc = mmp("bench", "--dataset", dataset, "--robustness", "--limit", 2, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    before = sorted(os.listdir(out))
+    text = one_line_error(mmp("report", out))
+    assert "a --robustness run: robustness.md is its report" in text and "run.json and results.jsonl" in text
+    assert sorted(os.listdir(out)) == before  # no lock file, nothing rewritten

@@ -485,7 +485,7 @@ def estimate(
     the response cache whose hits are counted (read only); ``off``: none.
     """
     from .results import RESULTS_FILE, is_final, read_run, read_stream, settings_difference
-    from .run import check_apart, check_out_dir, check_strict, prepare_run
+    from .run import check_apart, check_out_dir, check_strict, prepare_run, resuming
     from .samples import SAMPLES_FILE, read_samples
 
     prices = check_prices(prices)
@@ -500,6 +500,7 @@ def estimate(
     if out is not None:
         check_apart(str(out), str(dataset))
         folder = check_out_dir(str(out), force=force, resume=resume)
+        resume = resuming(folder, resume)  # an empty or missing folder: the run would start there
     if resume:
         assert folder is not None  # refused above without out
         diff = settings_difference(read_run(folder)["settings"], plan.settings)

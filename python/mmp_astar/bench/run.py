@@ -44,6 +44,7 @@ class OutDir:
     created: bool  # this command made the folder
     fresh: bool  # it held nothing before this command (made, or empty)
     lock: Any  # results.OutLock; release() when the command ends
+    resuming: bool = False  # it holds a run this command continues
 
 
 def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> OutDir:
@@ -54,12 +55,12 @@ def prepare_out_dir(path: str, *, force: bool = False, resume: bool = False) -> 
     from .results import LOCK_FILE, RUN_FILE, OutLock
 
     out = check_out_dir(path, force=force, resume=resume)  # refused before anything is made
-    if resume:
+    if resuming(out, resume):
         lock = OutLock(out, "bench --resume")
         if not os.path.lexists(out / RUN_FILE):  # checked again under the lock
             lock.release()
             raise InputError(_no_run(path))
-        return OutDir(out, False, False, lock)
+        return OutDir(out, False, False, lock, resuming=True)
     created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -99,9 +100,7 @@ def check_out_dir(path: str, *, force: bool = False, resume: bool = False) -> Pa
     out = Path(path).expanduser()
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {path}: exists and is not a folder")
-    if resume:
-        if not out.is_dir():
-            raise InputError(f"--resume: {path} holds no run to resume (no such folder)")
+    if resuming(out, resume):
         if not os.path.lexists(out / RUN_FILE):
             raise InputError(_no_run(path))
     elif out.is_dir() and not force:
@@ -111,8 +110,19 @@ def check_out_dir(path: str, *, force: bool = False, resume: bool = False) -> Pa
     return out
 
 
+def resuming(out: Path, resume: bool) -> bool:
+    """Whether ``resume`` continues a run in ``out``. A folder that does not
+    exist yet, or holds nothing (a lock file aside), is started instead: one
+    command line serves a job's first start and its restarts (a requeued
+    cluster job runs the same line). A folder that holds anything but no
+    run.json is refused by the callers: it is not ours to fill."""
+    from .results import LOCK_FILE
+
+    return resume and out.is_dir() and any(p.name != LOCK_FILE for p in out.iterdir())
+
+
 def _no_run(path: str) -> str:
-    return f"--resume: {path} holds no run to resume (no run.json)"
+    return f"--resume: {path} holds no run to resume (no run.json, and the folder is not empty)"
 
 
 def _not_empty(path: str, others: Sequence[str]) -> str:
@@ -345,6 +355,7 @@ class Evaluation:
     dropped: List[str] = field(default_factory=list)  # rows of the earlier session left out, and why
     model_calls: dict = field(default_factory=dict)  # metrics.model_calls: the account per model stage
     model_failure: Optional[str] = None  # a stage failed on more than max_failed_calls of its queries
+    started: bool = False  # resume was asked, and out held no run yet: this call began it
 
     @property
     def failed(self) -> int:
@@ -671,8 +682,12 @@ def evaluate(
         return run(None)
     check_apart(str(out), str(dataset))
     folder = prepare_out_dir(str(out), force=force, resume=resume)
+    started = resume and not folder.resuming
+    resume = folder.resuming
     try:
-        return run(folder.path)
+        ev = run(folder.path)
+        ev.started = started
+        return ev
     except BaseException:
         # A run that failed or was interrupted before its first row leaves
         # nothing behind, so the same command can simply be run again.

@@ -659,6 +659,9 @@ def _print_estimate(est) -> None:
 
 def _print_evaluation(ev) -> None:
     """The console lines of a finished run: the summary table on stdout, the counts on stderr."""
+    if ev.started:
+        where = one_line(str(ev.out))
+        print(f"mmp bench: --resume: {where} held no run yet; this was its first session", file=sys.stderr)
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
     print(
@@ -738,6 +741,11 @@ def cmd_report(args) -> int:
     if not out.is_dir():
         raise InputError(f"{args.out}: no such folder")
     if not os.path.lexists(out / "run.json"):
+        if os.path.lexists(out / "robustness.md"):
+            raise InputError(
+                f"{args.out}: a --robustness run: robustness.md is its report, whole since the run ended; "
+                "mmp report rebuilds a benchmark run's reports from its run.json and results.jsonl"
+            )
         read_run(out)  # says there is no run here, before a lock file is made
     if not os.path.lexists(out / RESULTS_FILE):
         # Nothing ran: rebuilding would overwrite results.csv and summary.json with nothing.
@@ -976,7 +984,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--resume",
         action="store_true",
-        help="continue the run in --out: skip finished queries (the settings must be the same)",
+        help="continue the run in --out: skip finished queries (the settings must be the same); "
+        "an --out that does not exist yet or is empty starts the run",
     )
     p.add_argument(
         "--strict",
