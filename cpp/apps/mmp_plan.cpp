@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -13,27 +14,34 @@
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
+#include "mmp/method_defaults.hpp"
 #include "mmp/result_json.hpp"
 #include "mmp/search.hpp"
 
 namespace {
 
-const char* kUsage =
-    "usage: mmp_plan --map PATH [--map-index M] [--query-index N] [--start X,Y] [--goal X,Y]\n"
-    "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--decay per-switch|normalised|progress]\n"
-    "                [--weight W]\n"
-    "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
-    "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
-    "                [--switch-on-free-only] [--admissible-finish]\n"
-    "                [--compat off|llm-astar] [--indent N (0..16)]\n"
-    "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
-    "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
-    "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
-    "published LLM-A* code (docs/design.md section 5): zero-length barriers absent, its waypoint filter, and\n"
-    "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n"
-    "Defaults: --alpha 1, --decay per-switch, --weight 1, --heuristic euclidean, --mode reference,\n"
-    "--compat off, --indent none (one line); --diagonal: the map's convention, no-corner-cut for\n"
-    "MovingAI .map/.scen (the rule of their optimal lengths), always for the other formats.\n";
+std::string usage() {
+  std::ostringstream alpha;  // the one default (method_defaults.hpp), as the JSON prints it
+  alpha << mmp::kMmpAstarAlpha;
+  return "usage: mmp_plan --map PATH [--map-index M] [--query-index N] [--start X,Y] [--goal X,Y]\n"
+         "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--decay per-switch|normalised|progress]\n"
+         "                [--weight W]\n"
+         "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
+         "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
+         "                [--switch-on-free-only] [--admissible-finish]\n"
+         "                [--compat off|llm-astar] [--indent N (0..16)]\n"
+         "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
+         "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
+         "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
+         "published LLM-A* code (docs/design.md section 5): zero-length barriers absent, its waypoint filter, and\n"
+         "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n"
+         "Defaults: --alpha " +
+         alpha.str() + " and --decay " + mmp::to_string(mmp::kMmpAstarDecay) +
+         " (the paper's MMP-A*; --alpha 1 is LLM-A*), --weight 1,\n"
+         "--heuristic euclidean, --mode reference,\n"
+         "--compat off, --indent none (one line); --diagonal: the map's convention, no-corner-cut for\n"
+         "MovingAI .map/.scen (the rule of their optimal lengths), always for the other formats.\n";
+}
 
 double parse_number(const std::string& text, const std::string& flag) {
   char* end = nullptr;
@@ -60,6 +68,9 @@ int run(int argc, char** argv) {
   int indent = -1;
   bool diagonal_given = false;  // otherwise the map's convention (after loading)
   mmp::SearchOptions options;
+  // With --waypoints this is MMP-A*: the paper's alpha and decay unless given (design.md section 5.7).
+  options.alpha = mmp::kMmpAstarAlpha;
+  options.decay = mmp::kMmpAstarDecay;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const auto value = [&]() -> std::string {
@@ -67,7 +78,7 @@ int run(int argc, char** argv) {
       return argv[++i];
     };
     if (arg == "--help" || arg == "-h") {
-      std::cout << kUsage;
+      std::cout << usage();
       return 0;
     } else if (arg == "--map")
       map_path = value();

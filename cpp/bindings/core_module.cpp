@@ -17,6 +17,7 @@
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
+#include "mmp/method_defaults.hpp"
 #include "mmp/obstacles.hpp"
 #include "mmp/result_json.hpp"
 #include "mmp/search.hpp"
@@ -305,6 +306,10 @@ PYBIND11_MODULE(_core, m) {
   // (an image's header, in maps.py): spelled once, here.
   m.attr("MAX_SIDE") = mmp::limits::kMaxSide;
   m.attr("MAX_CELLS") = mmp::limits::kMaxCells;
+  // The method mmp-astar's defaults (method_defaults.hpp, design.md section 5.7): the
+  // Planner, mmp plan and mmp bench read these, mmp_plan the same constants.
+  m.attr("MMP_ASTAR_ALPHA") = mmp::kMmpAstarAlpha;
+  m.attr("MMP_ASTAR_DECAY") = std::string(mmp::to_string(mmp::kMmpAstarDecay));
 
   m.def(
       "segment_free",

@@ -130,6 +130,8 @@ def pool_cache_bytes() -> int: ...
 DEFAULT_POOL_CACHE_BYTES: int
 MAX_SIDE: int
 MAX_CELLS: int
+MMP_ASTAR_ALPHA: float
+MMP_ASTAR_DECAY: str
 
 def segment_free(grid: Grid, a: _Point, b: _Point) -> bool: ...
 
