@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 OUT="${1:-runs/paper}"
 MMP="${MMP:-.venv/bin/mmp}"
 mkdir -p "$OUT"   # rerunnable: --force replaces only what gen and bench write there
-METHODS="astar,llm-astar,mmp-astar,wastar:1.5,wastar:2,llm-only,llm-vlm-only"
+METHODS="astar,llm-astar,mmp-astar,mmp-astar@0.9/normalised,wastar:1.5,wastar:2,llm-only,llm-vlm-only"
 for kind in complexity scale irregular; do
   "$MMP" gen --kind "$kind" --per-level 20 --seed 0 --out "$OUT/data/$kind" --force
   "$MMP" bench --dataset "$OUT/data/$kind" --methods "$METHODS" --workers 2 --out "$OUT/$kind" --force

@@ -344,7 +344,9 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
         "--limit",
         "20",
         "--methods",
-        "astar,mmp-astar,mmp-astar@0.7/per-switch/wp1",
+        # The default (the paper's per-switch) beside a named normalised setting.
+        "astar,mmp-astar,mmp-astar@0.9/normalised/wp1",
+        "--route-table",  # opt-in: the build below counts the table's Dijkstra pops
         "--out",
         str(out),
     ]

@@ -14,6 +14,7 @@ import pytest
 from mmp_astar.bench.methods import ALL_WAYPOINTS, Method, guide_waypoint_counts, parse_methods, refuse_name_clashes
 from mmp_astar.bench.query import path_valid
 from mmp_astar.errors import InputError
+from mmp_astar.guidance.planner import DEFAULT_DECAY  # the field of methods without a decaying alpha
 
 ALPHAS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)  # docs/design.md section 10's sweep
 
@@ -23,24 +24,24 @@ def parse(text, alpha=0.7, sweep=False, pareto=False, decay=None):
 
 
 ACCEPTED = [
-    ("astar", {}, [Method("astar", "astar", 1.0, 1.0, "normalised", None)]),
-    ("llm-astar", {}, [Method("llm-astar", "llm-astar", 1.0, 1.0, "normalised", None)]),
-    ("llm-astar/wp3", {}, [Method("llm-astar/wp3", "llm-astar", 1.0, 1.0, "normalised", 3)]),
-    ("llm-astar/wpall", {}, [Method("llm-astar/wpall", "llm-astar", 1.0, 1.0, "normalised", 1_000_000)]),
-    ("mmp-astar", {}, [Method("mmp-astar", "mmp-astar", 0.7, 1.0, "normalised", None)]),
-    ("mmp-astar", {"alpha": 0.5}, [Method("mmp-astar", "mmp-astar", 0.5, 1.0, "normalised", None)]),
-    ("mmp-astar@1", {}, [Method("mmp-astar@1", "mmp-astar", 1.0, 1.0, "normalised", None)]),
+    ("astar", {}, [Method("astar", "astar", 1.0, 1.0, DEFAULT_DECAY, None)]),
+    ("llm-astar", {}, [Method("llm-astar", "llm-astar", 1.0, 1.0, DEFAULT_DECAY, None)]),
+    ("llm-astar/wp3", {}, [Method("llm-astar/wp3", "llm-astar", 1.0, 1.0, DEFAULT_DECAY, 3)]),
+    ("llm-astar/wpall", {}, [Method("llm-astar/wpall", "llm-astar", 1.0, 1.0, DEFAULT_DECAY, 1_000_000)]),
+    ("mmp-astar", {}, [Method("mmp-astar", "mmp-astar", 0.7, 1.0, "per-switch", None)]),
+    ("mmp-astar", {"alpha": 0.5}, [Method("mmp-astar", "mmp-astar", 0.5, 1.0, "per-switch", None)]),
+    ("mmp-astar@1", {}, [Method("mmp-astar@1", "mmp-astar", 1.0, 1.0, "per-switch", None)]),
     (
         "mmp-astar@0.25:0.5",
         {},
         [
-            Method("mmp-astar@0.25", "mmp-astar", 0.25, 1.0, "normalised", None),
-            Method("mmp-astar@0.5", "mmp-astar", 0.5, 1.0, "normalised", None),
+            Method("mmp-astar@0.25", "mmp-astar", 0.25, 1.0, "per-switch", None),
+            Method("mmp-astar@0.5", "mmp-astar", 0.5, 1.0, "per-switch", None),
         ],
     ),
     ("mmp-astar/normalized", {}, [Method("mmp-astar@0.7/normalized", "mmp-astar", 0.7, 1.0, "normalised", None)]),
     ("mmp-astar/per-switch/wp2", {}, [Method("mmp-astar@0.7/per-switch/wp2", "mmp-astar", 0.7, 1.0, "per-switch", 2)]),
-    ("mmp-astar@0.9/wpall", {}, [Method("mmp-astar@0.9/wpall", "mmp-astar", 0.9, 1.0, "normalised", 1_000_000)]),
+    ("mmp-astar@0.9/wpall", {}, [Method("mmp-astar@0.9/wpall", "mmp-astar", 0.9, 1.0, "per-switch", 1_000_000)]),
     # --decay names the schedule of an mmp-astar that names none, first in the name.
     (
         "mmp-astar/wp2",
@@ -57,17 +58,17 @@ ACCEPTED = [
         {"decay": "progress"},
         [Method("mmp-astar@0.7/per-switch", "mmp-astar", 0.7, 1.0, "per-switch", None)],
     ),
-    ("wastar:1", {}, [Method("wastar:1", "wastar", 1.0, 1.0, "normalised", None)]),
+    ("wastar:1", {}, [Method("wastar:1", "wastar", 1.0, 1.0, DEFAULT_DECAY, None)]),
     (
         "wastar:1.5:2",
         {},
         [
-            Method("wastar:1.5", "wastar", 1.0, 1.5, "normalised", None),
-            Method("wastar:2", "wastar", 1.0, 2.0, "normalised", None),
+            Method("wastar:1.5", "wastar", 1.0, 1.5, DEFAULT_DECAY, None),
+            Method("wastar:2", "wastar", 1.0, 2.0, DEFAULT_DECAY, None),
         ],
     ),
-    ("llm-only", {}, [Method("llm-only", "llm-only", 1.0, 1.0, "normalised", None)]),
-    ("llm-vlm-only", {}, [Method("llm-vlm-only", "llm-vlm-only", 1.0, 1.0, "normalised", None)]),
+    ("llm-only", {}, [Method("llm-only", "llm-only", 1.0, 1.0, DEFAULT_DECAY, None)]),
+    ("llm-vlm-only", {}, [Method("llm-vlm-only", "llm-vlm-only", 1.0, 1.0, DEFAULT_DECAY, None)]),
     # Names carry the full value (shortest round trip): {:g} gave these pairs one name (issue 19, item 6).
     (
         "mmp-astar@0.1:0.10000001",
@@ -122,7 +123,7 @@ def test_the_alpha_sweep_also_sweeps_other_mmp_names_that_name_no_alpha():
     )
     # Still only where no alpha is named.
     assert parse("mmp-astar@0.3/wp2", sweep=True) == [
-        Method("mmp-astar@0.3/wp2", "mmp-astar", 0.3, 1.0, "normalised", 2)
+        Method("mmp-astar@0.3/wp2", "mmp-astar", 0.3, 1.0, "per-switch", 2)
     ]
 
 
@@ -141,7 +142,7 @@ def test_pareto_adds_its_set_in_front_of_the_named_methods():
     names = [m.name for m in got]
     assert names[:4] == ["astar", "llm-astar", "llm-astar/wp1", "wastar:1.1"]
     assert names[-1] == "wastar:7" and names.count("astar") == 1
-    assert Method("llm-astar/wp1", "llm-astar", 1.0, 1.0, "normalised", 1) in got
+    assert Method("llm-astar/wp1", "llm-astar", 1.0, 1.0, DEFAULT_DECAY, 1) in got
     assert [m.weight for m in got if m.kind == "wastar"][:3] == [1.1, 1.2, 1.3]
     assert parse("", pareto=True) == got[:-1]
 

@@ -374,10 +374,10 @@ def test_a_map_too_big_for_the_memory_is_refused_up_front():
 def test_route_table_is_built_once_per_map(dataset_path):
     sc = mmp_astar.load_maps(str(dataset_path))[5]
     q0, q1 = sc.queries[:2]
-    guide = CoarseGuide()
+    guide = CoarseGuide(route_table=True)  # opt-in (the default builds none)
     first = guide.propose(sc, q0.start, q0.goal)
     second = guide.propose(sc, q1.start, q1.goal)
-    plain = CoarseGuide(route_table=False).propose(sc, q1.start, q1.goal)
+    plain = CoarseGuide().propose(sc, q1.start, q1.goal)
     assert first.guide_build_operations == second.guide_build_operations  # built once, with the abstraction
     assert second.guide_build_operations > plain.guide_build_operations + plain.stats["nodes"]
     assert (first.stats["abstraction_cached"], second.stats["abstraction_cached"]) == (0, 1)

@@ -95,6 +95,7 @@ def test_the_record_of_a_guided_plan_field_by_field(scene):
         "guide_operations": 5,
         "guide_build_operations": 50,
         "alpha": 0.5,
+        "decay": "per-switch",  # the record names the schedule beside alpha
         "compat": "off",
         "llm": "hand-llm",
         "vlm": "hand-vlm",

@@ -35,14 +35,15 @@ def test_each_method_gets_the_stages_it_uses():
     llm = Planner(method="llm-astar", vlm="custom:never-built")
     assert (type(llm.llm), type(llm.vlm), llm.alpha) == (CoarseGuide, NoVLM, 1.0)
     mmp = Planner()  # the default method, offline stages
-    assert (mmp.method, type(mmp.llm), type(mmp.vlm), mmp.alpha) == ("mmp-astar", CoarseGuide, ClearanceFilter, 0.9)
+    # The paper's alpha (Sec. 4.1), written out: the default is that value, not whatever the constant says.
+    assert (mmp.method, type(mmp.llm), type(mmp.vlm), mmp.alpha) == ("mmp-astar", CoarseGuide, ClearanceFilter, 0.7)
     named = Planner(method="mmp-astar", llm="none", vlm="none")
     assert (type(named.llm), type(named.vlm)) == (NoLLM, NoVLM)
-    # Decay: the paper's per-switch for LLM-A* (alpha 1: it cannot matter), normalised for MMP-A*.
+    # Decay: the paper's per-switch alpha^k (Algorithm 1) for every method (for LLM-A*, alpha 1, it cannot matter).
     assert [Planner(method=m).search_options["decay"] for m in ("astar", "llm-astar", "mmp-astar")] == [
         "per-switch",
         "per-switch",
-        "normalised",
+        "per-switch",
     ]
     assert Planner(method="mmp-astar", decay="progress").search_options["decay"] == "progress"
 

@@ -69,7 +69,7 @@ def polyline_length(points):
 
 def test_every_row_of_one_query(scene):
     methods = parse_methods(
-        "astar,llm-astar,mmp-astar@0.5/per-switch,mmp-astar@0.5,wastar:1.5,llm-only,llm-vlm-only",
+        "astar,llm-astar,mmp-astar@0.5/per-switch,mmp-astar@0.5/normalised,wastar:1.5,llm-only,llm-vlm-only",
         alpha=0.7,
         sweep=False,
     )
@@ -80,7 +80,7 @@ def test_every_row_of_one_query(scene):
         "astar",
         "llm-astar",
         "mmp-astar@0.5/per-switch",
-        "mmp-astar@0.5",
+        "mmp-astar@0.5/normalised",
         "wastar:1.5",
         "llm-only",
         "llm-vlm-only",
@@ -110,7 +110,7 @@ def test_every_row_of_one_query(scene):
             750.0,
             "llm: dropped 1 of 4 candidates; vlm: kept 2 of 3",
         ),
-        "mmp-astar@0.5": (
+        "mmp-astar@0.5/normalised": (
             reference_search(blocked, START, GOAL, KEPT, 0.5, weights=schedule_weight("normalised", 0.5)),
             0.5,
             "normalised",

@@ -1,27 +1,32 @@
 """The method grammar of ``--methods``: ``astar``, ``llm-astar[/wpN|/wpall]``,
 ``mmp-astar[@A][/DECAY][/wpN|/wpall]``, ``wastar:W``, ``llm-only``,
 ``llm-vlm-only``; ``A:B:C`` sweeps a value. Names carry every value in full,
-so two methods never share a name.
+so two methods never share a name; two names of one setting (``mmp-astar`` and
+``mmp-astar@0.7/per-switch`` under the paper's defaults) run once, under the
+first (``canonical_methods``).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
 
 from ..errors import InputError
 from ..guidance.planner import DEFAULT_DECAY, POLYLINE_METHODS, Method, guide_waypoint_counts  # noqa: F401 (the grammar's types)
+from ..search import DECAYS
 
 METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only"
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
-DECAYS = ("per-switch", "normalised", "progress")
 ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
 # The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
-# schedule and the coarse guide's waypoint count, LLM-A*, A*.
+# schedule and the coarse guide's waypoint count, LLM-A*, A*. Each setting once:
+# ``mmp-astar`` is the paper's 0.7 / per-switch (so the per-switch sweep skips
+# 0.7) and 0.9 / normalised, the setting measured better, is in the normalised sweep.
 PARETO_METHODS = (
     "astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
-    "mmp-astar,mmp-astar@0.5:0.7:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
-    "mmp-astar@0.5:0.7:0.9/per-switch,mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
+    "mmp-astar,mmp-astar@0.5:0.9/per-switch,mmp-astar@0.5:0.7:0.9:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
+    "mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
     "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
     "mmp-astar@0.9/per-switch/wp4"
 )
@@ -107,8 +112,18 @@ def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> Lis
 
 
 def parse_methods(
-    text: str, *, alpha: float, sweep: bool, pareto: bool = False, decay: Optional[str] = None
+    text: str,
+    *,
+    alpha: float,
+    sweep: bool,
+    pareto: bool = False,
+    decay: Optional[str] = None,
+    notes: Optional[List[str]] = None,
 ) -> List[Method]:
+    """``--methods`` (with the ``--pareto`` preset first) as Methods, each
+    setting once (``canonical_methods``; ``notes`` gets what was merged).
+    ``alpha`` / ``decay``: those of mmp-astar names that name none (the
+    defaults: design.md section 5.7)."""
     decay = DEFAULT_DECAY if decay is None else decay
     if pareto:
         text = ",".join(t for t in (PARETO_METHODS, text) if t)
@@ -126,8 +141,6 @@ def parse_methods(
                     "llm-astar/wpall) and no decay schedule (it is alpha 1)"
                 )
             methods.append(Method(raw, "llm-astar", guide_waypoint_count=counts[0]))
-        elif raw == "mmp-astar" and sweep:
-            methods.extend(Method(f"mmp-astar@{number_name(a)}", "mmp-astar", a, decay=decay) for a in ALPHA_SWEEP)
         elif raw.startswith("mmp-astar"):
             # --alpha-sweep sweeps every mmp-astar name that names no alpha
             # (mmp-astar/wp2 too), as --alpha is the alpha of those names.
@@ -148,9 +161,55 @@ def parse_methods(
             raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
     if not methods:
         raise InputError("--methods lists no method")
-    methods = list(dict.fromkeys(methods))
+    methods = canonical_methods(methods, notes)
     refuse_name_clashes(methods)
     return methods
+
+
+def canonical_methods(methods: Sequence[Method], notes: Optional[List[str]] = None) -> List[Method]:
+    """Each setting once: a method whose setting (kind, alpha, weight, decay,
+    waypoint count) an earlier one already has is left out, the first
+    spelling kept (rows are per name: one setting under two names would run
+    twice and show as two methods); ``notes`` gets one line per name left out."""
+    kept: Dict[Method, Method] = {}
+    for m in methods:
+        first = kept.setdefault(replace(m, name=""), m)
+        if first is not m and first.name != m.name and notes is not None:
+            note = f"{m.name} is {first.name} ({describe(first)}): run once, as {first.name}"
+            if note not in notes:
+                notes.append(note)
+    return list(kept.values())
+
+
+def recorded_decay(m: Method) -> str:
+    """The decay schedule a row records beside alpha: mmp-astar's, "" for the
+    methods without a decaying alpha (design.md section 10.2)."""
+    return m.decay if m.kind == "mmp-astar" else ""
+
+
+def method_setting(m: Method) -> dict:
+    """A method's setting in full, as run.json records it (``method_settings``)."""
+    return {
+        "kind": m.kind,
+        "alpha": m.alpha,
+        "decay": recorded_decay(m),
+        "weight": m.weight,
+        "guide_waypoint_count": m.guide_waypoint_count,
+    }
+
+
+def describe(m: Method) -> str:
+    """A method's setting in words, for notes and reports (alpha beside its decay schedule)."""
+    if m.kind == "mmp-astar":
+        text = f"alpha {number_name(m.alpha)}, {m.decay}"
+        if m.guide_waypoint_count is not None:
+            text += ", all waypoints" if m.guide_waypoint_count == ALL_WAYPOINTS else f", {m.guide_waypoint_count} wp"
+        return text
+    if m.kind == "wastar":
+        return f"weight {number_name(m.weight)}"
+    if m.kind == "llm-astar":
+        return "alpha 1" + ("" if m.guide_waypoint_count is None else f", {m.guide_waypoint_count} wp")
+    return m.kind
 
 
 def refuse_name_clashes(methods: Sequence[Method]) -> None:

@@ -115,6 +115,11 @@ def summarize(rows: Sequence[dict]) -> dict:
         for metric in ("ops", "storage", "length"):
             means = [s[f"{metric}_mean"] for s in by_group.values() if s[f"{metric}_mean"] is not None]
             overall[f"{metric}_mean_of_groups"] = arithmetic_mean(means)
+        # The method's setting as its rows record it, alpha beside its decay schedule
+        # ("" for a method without a decaying alpha; None where its rows disagree).
+        for key in ("alpha", "decay"):
+            values = {r.get(key) for r in rows if r["method"] == method}
+            overall[key] = values.pop() if len(values) == 1 else None
         by_group["overall"] = overall
         summary[method] = by_group
     return summary

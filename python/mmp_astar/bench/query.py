@@ -14,6 +14,7 @@ from ..guidance.planner import Method, plan_query
 from ..maps import Scene, reference_checked, reference_mismatch
 from ..search import DIAGONALS, Point
 from .datasets import Item
+from .methods import recorded_decay
 
 
 def path_valid(
@@ -100,7 +101,7 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         "method": m.name,
         "alpha": m.alpha,
         "compat": search_options.get("compat") or "off",
-        "decay": m.decay if m.kind == "mmp-astar" else "",
+        "decay": recorded_decay(m),
         "guide_operations": res.guide_operations,
         "guide_build_operations": res.guide_build_operations,
         "model_ms": 1000.0 * (llm_s + vlm_s),

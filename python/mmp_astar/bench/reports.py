@@ -11,6 +11,7 @@ import os
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from ..search import DECAYS
 from .metrics import model_calls, summarize
 
 CSV_COLUMNS = [
@@ -95,6 +96,22 @@ def report_markdown(summary: dict, *, title: str, command: str, machine: str, co
             f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
             f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |"
         )
+    lines += [
+        "",
+        "## Method settings",
+        "",
+        "alpha and its decay schedule as the rows ran them (design.md section 5.7: `mmp-astar` "
+        "alone is the paper's setting unless `--alpha` / `--decay` say otherwise).",
+        "",
+        "| method | alpha | decay schedule |",
+        "|---|---|---|",
+    ]
+    for m in methods:
+        s = summary[m]["overall"]
+        alpha = s.get("alpha")
+        shown = "mixed" if alpha is None else f"{alpha:g}"
+        decay = s.get("decay")
+        lines.append(f"| {m} | {shown} | {'mixed' if decay is None else decay or '-'} |")
     for metric, label in (
         ("ops_geo", "Operation ratio (geo)"),
         ("storage_geo", "Storage ratio (geo)"),
@@ -169,12 +186,14 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         _save_figure(fig, out / fname)
         plt.close(fig)
         written.append(fname)
-    # The sweep is the plain mmp-astar@A rows; mmp-astar@A/wp2 and the like are other series.
-    sweep = sorted(
-        (float(m.split("@")[1]), by["overall"])
-        for m, by in summary.items()
-        if m.startswith("mmp-astar@") and "/" not in m
-    )
+    # The sweep is the mmp-astar@A rows of one schedule (mmp-astar@A/SCHEDULE under a
+    # --decay other than the default); mmp-astar@A/wp2 and the like are other series.
+    series: Dict[str, list] = {}
+    for m, by in summary.items():
+        head, _, schedule = m.partition("/")
+        if head.startswith("mmp-astar@") and ":" not in head and (not schedule or schedule in DECAYS):
+            series.setdefault(schedule, []).append((float(head.split("@")[1]), by["overall"]))
+    sweep = sorted(next(iter(series.values()), []))
     if sweep:
         fig, ax = plt.subplots(figsize=(7, 4))
         xs = [a for a, _ in sweep]

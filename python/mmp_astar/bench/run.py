@@ -12,8 +12,9 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from ..errors import InputError, MMPError
+from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY
 from .datasets import Item
-from .methods import Method
+from .methods import Method, describe, method_setting, number_name, recorded_decay
 from .tasks import PlannerSpec, QueryTask, error_row
 
 # What `mmp bench` writes into --out (and so all that --force replaces); the
@@ -200,13 +201,14 @@ def run_benchmark(
     if resume and out is None:
         raise InputError("resume needs the folder of the run to continue (out)")
     if resume:
-        before = read_run(out)["settings"]
+        before = earlier_settings(read_run(out)["settings"])
+        state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
+        check_rows_ran_as(state.rows, methods, out)
         diff = settings_difference(before, settings)
         if diff is not None:
             raise InputError(
                 f"--resume: {out} holds a run with other settings ({diff}); use the same settings, or another --out"
             )
-        state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
         kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
         dropped = state.notes()
         position = {it.qid: it.index for it in items}
@@ -273,6 +275,44 @@ def run_benchmark(
     return RunOutcome(rows, len(items), len(done), finished, time.perf_counter() - t0, dropped)
 
 
+# What an unnamed mmp-astar was before its default became the paper's (design.md section 5.7).
+EARLIER_MMP_DEFAULT = "alpha 0.9 / normalised"
+
+
+def earlier_settings(before: dict) -> dict:
+    """The settings of a run.json, with what a version that did not record a
+    setting did filled in: ``route_table`` (recorded since the table became
+    opt-in) was on wherever the coarse guide guided a method."""
+    if "route_table" in before:
+        return before
+    guided = any(not str(n).startswith(("astar", "wastar")) for n in before.get("methods") or ())
+    return {**before, "route_table": True if guided and before.get("llm") in (None, "coarse") else None}
+
+
+def check_rows_ran_as(rows: Sequence[dict], methods: Sequence[Method], out) -> None:
+    """Refuse (one line) to continue a run whose rows ran a method name under
+    another setting than this run's (alpha and its decay schedule: a run made
+    before mmp-astar's defaults became the paper's 0.7 / per-switch ran
+    ``mmp-astar`` at 0.9 / normalised): never two settings under one name."""
+    by_name = {m.name: m for m in methods}
+    for r in rows:
+        m = by_name.get(r.get("method") or "")
+        if m is None or r.get("error"):
+            continue
+        ran = (r.get("alpha"), r.get("decay"))
+        if ran != (m.alpha, recorded_decay(m)):
+            decay = ran[1] if "decay" in r else "decay not recorded"
+            was = f"alpha {number_name(ran[0]) if isinstance(ran[0], (int, float)) else ran[0]}" + (
+                f", {decay}" if decay else ""
+            )
+            raise InputError(
+                f"--resume: {out}: its {m.name} rows ran at {was}, this run's {m.name} is {describe(m)} "
+                f"(a run made before mmp-astar's default became the paper's, alpha {DEFAULT_ALPHA:g} / "
+                f"{DEFAULT_DECAY}, ran it at {EARLIER_MMP_DEFAULT}); resuming would mix the two: finish it "
+                "with the version that started it, or use another --out"
+            )
+
+
 # ------------------------------------------------------------------ the Python API of `mmp bench`
 
 # Settings that shape a benchmark's rows: a resumed run must have the same.
@@ -294,6 +334,7 @@ RUN_SETTINGS = (
     "decay",
     "pareto",
     "limit",
+    "route_table",
 )
 
 
@@ -314,6 +355,7 @@ class Evaluation:
     dropped: List[str] = field(default_factory=list)  # rows of the earlier session left out, and why
     model_calls: dict = field(default_factory=dict)  # metrics.model_calls: the account per model stage
     model_failure: Optional[str] = None  # a stage failed on more than max_failed_calls of its queries
+    notes: List[str] = field(default_factory=list)  # names of one setting merged (methods.canonical_methods)
 
     @property
     def failed(self) -> int:
@@ -361,6 +403,7 @@ def evaluate(
     compat: str = "off",
     max_failed_calls: float = 0.1,
     log_samples: str = "on",
+    route_table: bool = False,
     command: str = "mmp_astar.bench.evaluate(...)",
 ) -> Evaluation:
     """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
@@ -384,14 +427,18 @@ def evaluate(
     run.json as the rule used. ``log_samples``: ``OUT/samples.jsonl``, one
     line per query and model stage that called a model (``on``), also the
     prompt text and the VLM images under ``OUT/samples/`` (``full``), or none
-    (``off``); it may change between sessions. Bad input raises
-    InputError before anything is written.
+    (``off``); it may change between sessions. ``alpha`` / ``decay``: those
+    of the mmp-astar names that name none, by default the paper's 0.7 and
+    per-switch (design.md section 5.7); two names of one setting run once,
+    under the first (``Evaluation.notes`` says so). ``route_table``: the
+    offline guide ``coarse`` builds its all-pairs route table per map (off by
+    default; the rows' ``guide_build_operations`` count it). Bad input
+    raises InputError before anything is written.
     """
     import os
 
     from ..guidance.client import MAX_CONCURRENCY
     from ..guidance.factories import check_stage_options, client_settings
-    from ..guidance.planner import DEFAULT_ALPHA
     from .cluster import check_scheduler_address, connect_timeout, import_distributed
     from .datasets import dataset_diagonal, dataset_fingerprint, load_dataset
     from .executors import check_workers
@@ -421,8 +468,14 @@ def evaluate(
         check_scheduler_address(scheduler)
     if scheduler:
         connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
+    notes: List[str] = []
     method_list = parse_methods(
-        methods, alpha=DEFAULT_ALPHA if alpha is None else alpha, sweep=alpha_sweep, pareto=pareto, decay=decay
+        methods,
+        alpha=DEFAULT_ALPHA if alpha is None else alpha,
+        sweep=alpha_sweep,
+        pareto=pareto,
+        decay=decay,
+        notes=notes,
     )
     if not any(m.kind == "astar" for m in method_list):
         method_list.insert(0, Method("astar", "astar"))  # every ratio is against A*
@@ -449,7 +502,13 @@ def evaluate(
         compat=compat,
         diagonal=diagonal,
         cluster_concurrency=max_concurrency if executor == "dask" else None,
+        route_table=route_table,
     )
+    guide = spec is not None and spec.llm == "coarse"  # the route table is the coarse guide's
+    if route_table and not guide:
+        raise InputError(
+            "--route-table is a setting of the offline guide coarse: it needs --llm coarse and a guided method"
+        )
     options = dict(heuristic=heuristic, diagonal=diagonal, compat=compat)
     given = dict(
         methods=methods,
@@ -468,6 +527,7 @@ def evaluate(
         decay=decay,
         pareto=pareto,
         limit=limit,
+        route_table=bool(route_table) if guide else None,
     )
     settings: Dict[str, Any] = {k: given[k] for k in RUN_SETTINGS}
     settings.update(
@@ -480,6 +540,9 @@ def evaluate(
         "methods": len(method_list),
         "title": f"Benchmark: {dataset}",
         "executor": executor,
+        # Each method's setting in full (alpha beside its decay schedule), whatever
+        # defaults filled in: the record of what the rows ran (design.md section 5.7).
+        "method_settings": {m.name: method_setting(m) for m in method_list},
     }
 
     def run(folder: Optional[Path]) -> Evaluation:
@@ -531,6 +594,7 @@ def evaluate(
             outcome.dropped,
             calls,
             model_failure(calls, max_failed_calls),
+            notes,
         )
 
     if out is None:

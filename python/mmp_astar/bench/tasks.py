@@ -50,6 +50,7 @@ class PlannerSpec:
     # one guidance per count and query (bench.guide_waypoint_counts).
     guide_waypoint_counts: Tuple[Optional[int], ...] = (None,)
     diagonal: str = "always"  # the search's move rule, which the offline stages follow
+    route_table: bool = False  # the coarse guide's all-pairs route table per map (--route-table)
 
     @property
     def uses_models(self) -> bool:
@@ -74,6 +75,7 @@ def planner_spec(
     compat: Optional[str] = None,
     diagonal: str = "always",
     cluster_concurrency: Optional[int] = None,
+    route_table: bool = False,
 ) -> Optional[PlannerSpec]:
     """The model stages the methods need, as data; None when no method uses one."""
     from ..guidance.client import ClientSettings
@@ -99,6 +101,7 @@ def planner_spec(
         guide_waypoint_counts=tuple(guide_waypoint_counts(methods)),
         diagonal=diagonal,
         cluster_concurrency=cluster_concurrency,
+        route_table=route_table,
     )
 
 
@@ -129,7 +132,12 @@ def build_planner(spec: PlannerSpec, *, cache_path: Optional[str] = None, cache:
     from ..guidance.offline.coarse import CoarseGuide
 
     llm = make_llm_stage(
-        spec.llm, endpoint("llm"), prompt=spec.prompt, include_size=spec.include_size, diagonal=spec.diagonal
+        spec.llm,
+        endpoint("llm"),
+        prompt=spec.prompt,
+        include_size=spec.include_size,
+        diagonal=spec.diagonal,
+        route_table=spec.route_table,
     )
     vlm = (
         make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size, diagonal=spec.diagonal)

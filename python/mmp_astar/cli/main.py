@@ -242,9 +242,16 @@ def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] =
         return methods, None
     if waypoints is not None or args.waypoints is not None:
         llm = GivenWaypoints(waypoints if waypoints is not None else parse_points(args.waypoints, "--waypoints"))
+        if args.route_table:
+            raise InputError("--route-table is a setting of the offline guide coarse, not of --waypoints")
     else:
         llm = make_llm_stage(
-            args.llm, _endpoint(args, "llm"), prompt=args.prompt, include_size=args.include_size, diagonal=args.diagonal
+            args.llm,
+            _endpoint(args, "llm"),
+            prompt=args.prompt,
+            include_size=args.include_size,
+            diagonal=args.diagonal,
+            route_table=args.route_table,
         )
     lead = "mmp-astar" if "mmp-astar" in names else "llm-astar"
     vlm = (
@@ -297,7 +304,8 @@ def _summary(scene, start, goal, results, primary: str) -> str:
     if r.vlm_selected is not None:
         lines.append(f"VLM ({r.vlm}): kept {len(r.vlm_selected)} {_fmt_points(r.vlm_selected)}")
     if r.method != "astar":
-        lines.append(f"target list used ({r.method}, alpha {r.alpha:g}): {_fmt_points(r.waypoints)}")
+        setting = f"alpha {r.alpha:g}, {r.decay}" if r.method == "mmp-astar" else f"alpha {r.alpha:g}"
+        lines.append(f"target list used ({r.method}, {setting}): {_fmt_points(r.waypoints)}")
     # Every waypoint given or proposed and not searched for, with why (to_dict's dropped_waypoints).
     dropped = [f"({p[0]}, {p[1]}) {one_line(why)}" for p, why in r.to_dict()["dropped_waypoints"]]
     if dropped:
@@ -512,6 +520,7 @@ EVALUATE_FLAGS = (
     "compat",
     "max_failed_calls",
     "log_samples",
+    "route_table",
 )
 
 
@@ -549,6 +558,8 @@ def _print_evaluation(ev) -> None:
     """The console lines of a finished run: the summary table on stdout, the counts on stderr."""
     if ev.dropped:
         print(f"mmp bench: {_dropped_note(ev.dropped, 'the earlier session' + chr(39) + 's rows')}", file=sys.stderr)
+    for note in ev.notes:
+        print(f"mmp bench: note: {one_line(note)}", file=sys.stderr)
     print(
         f"{ev.total} queries x {len(ev.methods)} methods in {ev.seconds:.1f} s -> {one_line(str(ev.out))}"
         + (f" ({ev.carried} from the earlier session)" if ev.carried else "")
@@ -586,13 +597,17 @@ def _bench_robustness(args) -> int:
 
     _check_model_options(args)
     check_workers(args.workers)
+    notes: List[str] = []
     methods = parse_methods(
         args.methods,
         alpha=DEFAULT_ALPHA if args.alpha is None else args.alpha,
         sweep=args.alpha_sweep,
         pareto=args.pareto,
         decay=args.decay,
+        notes=notes,
     )
+    for note in notes:
+        print(f"mmp bench: note: {one_line(note)}", file=sys.stderr)
     items = [it for it in load_dataset(args.dataset, compat=args.compat)[: args.limit] if not it.problem]
     if args.diagonal is None:
         args.diagonal = dataset_diagonal(items)
@@ -703,7 +718,16 @@ def _add_query_flags(p) -> None:
     )
 
 
+ROUTE_TABLE_HELP = (
+    "the offline guide (--llm coarse) builds an all-pairs route table per map: cheaper per query, "
+    "but its build pays back only over hundreds of queries on one map (default off)"
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY
+
+    alpha_default, decay_default = f"{DEFAULT_ALPHA:g}", DEFAULT_DECAY
     parser = _Parser(prog="mmp", description="MMP-A*: LLM/VLM-guided A* path planning")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     parser.add_argument("--config", help="TOML settings file (default $MMP_CONFIG or ~/.config/mmp/config.toml)")
@@ -714,13 +738,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_query_flags(p)
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
-    p.add_argument("--alpha", type=float, default=None, help="decay factor in (0, 1] for mmp-astar (default 0.9)")
+    p.add_argument(
+        "--alpha",
+        type=float,
+        default=None,
+        help=f"decay factor in (0, 1] for mmp-astar (default {alpha_default}, the paper's)",
+    )
     p.add_argument(
         "--decay",
         choices=["per-switch", "normalised", "progress"],
         default=None,
-        help="how alpha decays as waypoints are reached (default normalised, alpha^(k/n); "
-        "per-switch is the paper's alpha^k)",
+        help=f"how alpha decays as waypoints are reached (default {decay_default}: the paper's alpha^k; "
+        "normalised is alpha^(k/n), progress by the share of the route covered)",
     )
     p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
     p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
@@ -740,6 +769,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default=None, help=DIAGONAL_HELP)
     p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
+    p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
     p.add_argument("--out-image", help="write a picture (.png)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
@@ -770,7 +800,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma list: astar, llm-astar[/wpN|/wpall], mmp-astar[@A][/SCHEDULE][/wpN|/wpall], "
         "wastar:W, llm-only, llm-vlm-only; A:B:C sweeps alpha or W",
     )
-    p.add_argument("--alpha", type=float, default=None, help="mmp-astar decay factor (default 0.9)")
+    p.add_argument(
+        "--alpha", type=float, default=None, help=f"mmp-astar decay factor (default {alpha_default}, the paper's)"
+    )
     p.add_argument(
         "--alpha-sweep",
         action="store_true",
@@ -781,7 +813,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--decay",
         choices=["per-switch", "normalised", "progress"],
         default=None,
-        help="decay schedule of mmp-astar rows that name none (default normalised; mmp-astar@A/SCHEDULE names one)",
+        help=f"decay schedule of mmp-astar rows that name none (default {decay_default}, the paper's alpha^k; "
+        "mmp-astar@A/SCHEDULE names one, e.g. mmp-astar@0.9/normalised)",
     )
     p.add_argument(
         "--pareto",
@@ -830,6 +863,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="model calls in flight per endpoint (across the whole cluster with dask; 1..1024)",
     )
+    p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
     p.add_argument("--limit", type=int, help="only the first N queries")
     p.add_argument("--out", required=True, help="output folder for results.jsonl, report.md, results.csv, plots")
     p.add_argument(

@@ -89,15 +89,20 @@ def make_llm_stage(
     prompt: str = "standard",
     include_size: bool = False,
     diagonal: str = "always",
+    route_table: bool = False,
 ):
     """The LLM slot's stage for ``spec``. ``diagonal``: the search's move rule,
     which the offline guide's routes follow (a route the search cannot walk
-    guides it nowhere)."""
+    guides it nowhere). ``route_table``: the offline guide builds its
+    all-pairs route table per map (off by default: it pays back only over
+    hundreds of queries on one map)."""
     spec = (spec or "coarse").strip()
     if spec == "coarse":
         from .offline.coarse import CoarseGuide
 
-        return CoarseGuide(diagonal=diagonal)
+        return CoarseGuide(diagonal=diagonal, route_table=route_table)
+    if route_table:
+        raise InputError(f"--route-table is a setting of the offline guide coarse, not of --llm {spec}")
     if spec == "none":
         return NoLLM()
     if spec.startswith("oracle:"):

@@ -25,6 +25,7 @@ the scene must be loaded in the same mode (docs/design.md section 5).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, List, Optional, Sequence, Tuple, cast
@@ -39,15 +40,14 @@ from .vlm import NoVLM
 Point = Tuple[int, int]
 
 METHODS = ("astar", "llm-astar", "mmp-astar")
-# The authors' code's alpha (the paper's text says 0.7): with the normalised
-# schedule and every turning point of the coarse guide, 0.9 is the setting on
-# the weighted-A* Pareto front on all three measured sets (docs/benchmarks.md).
-DEFAULT_ALPHA = 0.9
-# MMP-A*'s decay schedule in the pipeline: alpha^(k/n), so however many
-# waypoints the guide hands over, the whole list decays by alpha (the core's
-# default stays the paper's per-switch alpha^k; docs/benchmarks.md has the
-# measurement behind this choice).
-DEFAULT_DECAY = "normalised"
+# The method mmp-astar's defaults (design.md section 5.7): the paper's alpha 0.7
+# (Sec. 4.1) and its per-switch decay alpha^k (Algorithm 1), spelled once in
+# cpp/include/mmp/method_defaults.hpp (mmp_plan reads the same constants).
+# The setting measured better with the offline guides, alpha 0.9 with the
+# normalised schedule alpha^(k/n) (docs/benchmarks.md), is the named method
+# ``mmp-astar@0.9/normalised``.
+DEFAULT_ALPHA: float = _core.MMP_ASTAR_ALPHA
+DEFAULT_DECAY: str = _core.MMP_ASTAR_DECAY
 
 
 @dataclass
@@ -59,6 +59,9 @@ class PlanResult:
     alpha: float
     llm: str
     vlm: str
+    # The decay schedule the search used beside alpha (design.md section 5.7);
+    # methods without a decaying alpha search with the core's per-switch.
+    decay: str = "per-switch"
     llm_waypoints: List[Point] = field(default_factory=list)  # validated LLM candidates
     vlm_selected: Optional[List[Point]] = None  # None when no VLM ran
     fallbacks: List[str] = field(default_factory=list)
@@ -108,6 +111,7 @@ class PlanResult:
             "guide_operations": self.guide_operations,
             "guide_build_operations": self.guide_build_operations,
             "alpha": self.alpha,
+            "decay": self.decay,
             "compat": self.compat,
             "llm": self.llm,
             "vlm": self.vlm,
@@ -138,8 +142,13 @@ class Planner:
         alpha: Optional[float] = None,
         snap_radius: int = 0,
         compat: Optional[str] = None,
+        route_table: bool = False,
         **search_options,
     ):
+        """``alpha`` / ``decay`` (a search option) of mmp-astar default to the
+        paper's (DEFAULT_ALPHA, DEFAULT_DECAY: design.md section 5.7).
+        ``route_table``: an ``llm`` given by name ``coarse`` builds its all-pairs
+        route table per map (off by default)."""
         if method not in METHODS:
             raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
         self.method = method
@@ -149,7 +158,11 @@ class Planner:
         self.llm = (
             NoLLM()
             if method == "astar"
-            else (llm if llm is not None and not isinstance(llm, str) else make_llm_stage(llm, diagonal=diagonal))
+            else (
+                llm
+                if llm is not None and not isinstance(llm, str)
+                else make_llm_stage(llm, diagonal=diagonal, route_table=route_table)
+            )
         )
         self.vlm = (
             NoVLM()
@@ -200,6 +213,7 @@ class Planner:
             method=self.method,
             search=None,
             alpha=self.alpha if uses_llm else 1.0,
+            decay=self.search_options["decay"],
             llm=self.llm.name,
             vlm=self.vlm.name,
             start=start,
@@ -372,6 +386,7 @@ def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None)
         guidance,
         method="llm-astar",
         alpha=1.0,
+        decay="per-switch",
         vlm="none",
         vlm_selected=None,
         fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
@@ -415,10 +430,14 @@ class Method:
 
     name: str  # as reported
     kind: str  # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
-    alpha: float = 1.0
+    alpha: float = math.nan  # nan: the kind's default, DEFAULT_ALPHA for mmp-astar, 1 for the others
     weight: float = 1.0
     decay: str = DEFAULT_DECAY  # mmp-astar's decay schedule
     guide_waypoint_count: Optional[int] = None  # coarse guide's waypoint count; None = its default
+
+    def __post_init__(self):
+        if math.isnan(self.alpha):  # Method("mmp-astar", "mmp-astar") is the paper's (design.md section 5.7)
+            object.__setattr__(self, "alpha", DEFAULT_ALPHA if self.kind == "mmp-astar" else 1.0)
 
 
 def guide_waypoint_counts(methods: Sequence[Method]) -> List[Optional[int]]:
@@ -464,6 +483,7 @@ def plan_query(
         sees_vlm = m.kind in ("mmp-astar", "llm-vlm-only") and guidance.method == "mmp-astar"
         res = for_method(guidance, "mmp-astar" if sees_vlm else "llm-astar")
         res.alpha = m.alpha if m.kind == "mmp-astar" else 1.0
+        res.decay = m.decay if m.kind == "mmp-astar" else "per-switch"
         res.method, res.start, res.goal = m.name, start, goal
         if m.kind in POLYLINE_METHODS:
             results.append(res)

@@ -15,8 +15,9 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     the one nearest the middle of the shared border). The node route comes
     from a route table built with the abstraction, once per map (a Dijkstra
     from every node, edge cost = distance between representatives; maps of
-    at most ``ROUTE_TABLE_MAX_NODES`` nodes; ``route_table=False`` or a
-    bigger map: an A* over the nodes per query). Built eagerly, not on a
+    at most ``ROUTE_TABLE_MAX_NODES`` nodes) when ``route_table=True``; by
+    default (and on a bigger map) an A* over the nodes per query: the table
+    pays back only over hundreds of queries on one map, never on one. Built eagerly, not on a
     map's second query, so that the routes and counts do not depend on the
     order in which threads reach a map; its cell route is start -> the portal cells of its
     edges -> goal (the Proposal's ``route``). Line-of-sight string pulling keeps only
@@ -409,7 +410,7 @@ class _Abstraction:
     on crossings and representatives runs in strips of block rows
     (``_strip_rows``)."""
 
-    def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int, route_table: bool = True):
+    def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int, route_table: bool = False):
         self.shape = occ.shape
         self.block = block
         self.label, self.n, self.labelling_rounds = label_components(occ, block, diagonal)
@@ -467,7 +468,7 @@ class CoarseGuide:
         rep_clearance: int = 0,
         diagonal: str = "always",
         cache_size: int = 8,
-        route_table: bool = True,
+        route_table: bool = False,
         memory_limit: Optional[int] = None,
     ):
         if int(block) != block or block < 1:
