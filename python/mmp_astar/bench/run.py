@@ -201,14 +201,18 @@ def run_benchmark(
     if resume and out is None:
         raise InputError("resume needs the folder of the run to continue (out)")
     if resume:
-        before = earlier_settings(read_run(out)["settings"])
+        earlier = read_run(out)
+        before = earlier_settings(earlier["settings"])
         state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
-        check_rows_ran_as(state.rows, methods, out)
+        made_before = "method_settings" not in earlier  # by a version before the paper's defaults
+        if made_before:
+            check_rows_ran_as(state.rows, methods, out, earlier=True)
         diff = settings_difference(before, settings)
         if diff is not None:
             raise InputError(
                 f"--resume: {out} holds a run with other settings ({diff}); use the same settings, or another --out"
             )
+        check_rows_ran_as(state.rows, methods, out)
         kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
         dropped = state.notes()
         position = {it.qid: it.index for it in items}
@@ -289,28 +293,33 @@ def earlier_settings(before: dict) -> dict:
     return {**before, "route_table": True if guided and before.get("llm") in (None, "coarse") else None}
 
 
-def check_rows_ran_as(rows: Sequence[dict], methods: Sequence[Method], out) -> None:
+def check_rows_ran_as(rows: Sequence[dict], methods: Sequence[Method], out, *, earlier: bool = False) -> None:
     """Refuse (one line) to continue a run whose rows ran a method name under
-    another setting than this run's (alpha and its decay schedule: a run made
-    before mmp-astar's defaults became the paper's 0.7 / per-switch ran
-    ``mmp-astar`` at 0.9 / normalised): never two settings under one name."""
+    another setting than this run's (alpha and its decay schedule): never two
+    settings under one name. ``earlier``: the run was made before
+    mmp-astar's default became the paper's (its ``mmp-astar`` ran at 0.9 /
+    normalised), which the message says."""
     by_name = {m.name: m for m in methods}
     for r in rows:
         m = by_name.get(r.get("method") or "")
         if m is None or r.get("error"):
             continue
         ran = (r.get("alpha"), r.get("decay"))
-        if ran != (m.alpha, recorded_decay(m)):
-            decay = ran[1] if "decay" in r else "decay not recorded"
-            was = f"alpha {number_name(ran[0]) if isinstance(ran[0], (int, float)) else ran[0]}" + (
-                f", {decay}" if decay else ""
-            )
-            raise InputError(
-                f"--resume: {out}: its {m.name} rows ran at {was}, this run's {m.name} is {describe(m)} "
-                f"(a run made before mmp-astar's default became the paper's, alpha {DEFAULT_ALPHA:g} / "
-                f"{DEFAULT_DECAY}, ran it at {EARLIER_MMP_DEFAULT}); resuming would mix the two: finish it "
-                "with the version that started it, or use another --out"
-            )
+        if ran == (m.alpha, recorded_decay(m)):
+            continue
+        alpha = number_name(ran[0]) if isinstance(ran[0], (int, float)) else "not recorded"
+        decay = ran[1] if "decay" in r else "decay not recorded"
+        why = (
+            f" (a run made before mmp-astar's default became the paper's, alpha {DEFAULT_ALPHA:g} / "
+            f"{DEFAULT_DECAY}, ran it at {EARLIER_MMP_DEFAULT})"
+            if earlier
+            else ""
+        )
+        raise InputError(
+            f"--resume: {out}: its {m.name} rows ran at alpha {alpha}{f', {decay}' if decay else ''}, this run's "
+            f"{m.name} is {describe(m)}{why}; resuming would mix the two: finish it with the version that "
+            "started it, or use another --out"
+        )
 
 
 # ------------------------------------------------------------------ the Python API of `mmp bench`
