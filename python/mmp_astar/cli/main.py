@@ -720,7 +720,7 @@ def _add_query_flags(p) -> None:
 
 ROUTE_TABLE_HELP = (
     "the offline guide (--llm coarse) builds an all-pairs route table per map: cheaper per query, "
-    "but its build pays back only over hundreds of queries on one map (default off)"
+    "but its build pays back only after about 1,400 queries on one map (default off)"
 )
 
 

@@ -94,8 +94,8 @@ def make_llm_stage(
     """The LLM slot's stage for ``spec``. ``diagonal``: the search's move rule,
     which the offline guide's routes follow (a route the search cannot walk
     guides it nowhere). ``route_table``: the offline guide builds its
-    all-pairs route table per map (off by default: it pays back only over
-    hundreds of queries on one map)."""
+    all-pairs route table per map (off by default: it pays back only after
+    about 1,400 queries on one map, docs/benchmarks.md)."""
     spec = (spec or "coarse").strip()
     if spec == "coarse":
         from .offline.coarse import CoarseGuide

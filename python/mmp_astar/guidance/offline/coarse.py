@@ -17,8 +17,8 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     from every node, edge cost = distance between representatives; maps of
     at most ``ROUTE_TABLE_MAX_NODES`` nodes) when ``route_table=True``; by
     default (and on a bigger map) an A* over the nodes per query: the table
-    pays back only over hundreds of queries on one map, never on one. Built eagerly, not on a
-    map's second query, so that the routes and counts do not depend on the
+    pays back only after about 1,400 queries on one map, never on one (design.md
+    section 8.5). Built eagerly, not on a map's second query, so that the routes and counts do not depend on the
     order in which threads reach a map; its cell route is start -> the portal cells of its
     edges -> goal (the Proposal's ``route``). Line-of-sight string pulling keeps only
     its turning points; those closer than ``rep_clearance`` free cells to a
