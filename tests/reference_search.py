@@ -74,6 +74,7 @@ def reference_search(
     pops = 0
     open_heap = [(f_value(start, g), start)]
     switches = []
+    rekeys = 0  # heap entries rewritten at switches (the core's `rekeys`)
     found = False
     while open_heap:
         _, s = heapq.heappop(open_heap)
@@ -91,6 +92,7 @@ def reference_search(
                 state["i"] += 1
                 state["k"] += 1
                 switches.append((pops, s, n))
+                rekeys += len(open_heap)
                 open_heap = [(f_value(c, g), c) for _, c in open_heap]
                 heapq.heapify(open_heap)
             if n in closed:
@@ -118,6 +120,7 @@ def reference_search(
         "length": length,
         "switches": switches,
         "k": state["k"],
+        "rekeys": rekeys,
         "targets": targets,
     }
 

@@ -7,6 +7,9 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -150,6 +153,55 @@ void def_with_options(Scope& scope, const char* name, F f, const Own&... own) {
       option_keywords());
 }
 
+// Block labels from an integer array [y, x] (any integer dtype whose values
+// fit int32; the core copies them into its padded layout).
+std::shared_ptr<mmp::BlockLabels> block_labels_from_array(const py::array& arr) {
+  if (arr.ndim() != 2) {
+    throw mmp::InputError("block labels must be a 2-D integer array indexed [y, x], got " + std::to_string(arr.ndim()) +
+                          " dimensions");
+  }
+  const char kind = arr.dtype().kind();
+  if (kind != 'i' && kind != 'u') {
+    throw mmp::InputError(std::string("block labels must be an integer array, got dtype '") +
+                          std::string(py::str(arr.dtype())) + "'");
+  }
+  py::array_t<std::int64_t, py::array::c_style> wide = arr.attr("astype")("int64");
+  const auto v = wide.unchecked<2>();
+  const py::ssize_t h = v.shape(0), w = v.shape(1);
+  std::vector<std::int32_t> narrow(static_cast<std::size_t>(w * h));
+  for (py::ssize_t y = 0; y < h; ++y) {
+    for (py::ssize_t x = 0; x < w; ++x) {
+      const std::int64_t l = v(y, x);
+      if (l < std::numeric_limits<std::int32_t>::min() || l > std::numeric_limits<std::int32_t>::max()) {
+        throw mmp::InputError("block label " + std::to_string(l) + " at (" + std::to_string(x) + ", " +
+                              std::to_string(y) + ") does not fit int32");
+      }
+      narrow[static_cast<std::size_t>(y * w + x)] = static_cast<std::int32_t>(l);
+    }
+  }
+  return std::make_shared<mmp::BlockLabels>(w, h, narrow.data(), w);
+}
+
+// The corridor keywords (labels: a BlockLabels or an integer array [y, x];
+// allowed_labels: label ids) as core options; both None = no corridor.
+void set_corridor(mmp::SearchOptions& opt, const py::object& labels,
+                  const std::optional<std::vector<std::int64_t>>& allowed) {
+  if (labels.is_none() && !allowed) return;
+  if (labels.is_none() || !allowed) {
+    throw mmp::InputError("corridor: give both labels and allowed_labels, or neither");
+  }
+  std::shared_ptr<mmp::BlockLabels> bl;
+  if (py::isinstance<mmp::BlockLabels>(labels)) {
+    bl = labels.cast<std::shared_ptr<mmp::BlockLabels>>();
+  } else if (py::isinstance<py::array>(labels)) {
+    bl = block_labels_from_array(labels.cast<py::array>());
+  } else {
+    throw mmp::InputError("corridor labels must be a BlockLabels or a 2-D integer array, got " +
+                          std::string(py::str(py::type::of(labels).attr("__name__"))));
+  }
+  opt.corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(std::move(bl), *allowed));
+}
+
 // One search with Python's points converted; the GIL is released while the
 // core runs.
 mmp::SearchResult search_one(mmp::Searcher& s, const mmp::SearchOptions& opt, const Point& start, const Point& goal,
@@ -158,6 +210,14 @@ mmp::SearchResult search_one(mmp::Searcher& s, const mmp::SearchOptions& opt, co
   const auto ws = to_cells(waypoints, "waypoint");
   py::gil_scoped_release release;
   return s.search(a, b, ws, opt);
+}
+
+// search_one with the corridor keywords applied.
+mmp::SearchResult search_corridor(mmp::Searcher& s, mmp::SearchOptions opt, const Point& start, const Point& goal,
+                                  const std::vector<Point>& waypoints, const py::object& labels,
+                                  const std::optional<std::vector<std::int64_t>>& allowed) {
+  set_corridor(opt, labels, allowed);
+  return search_one(s, opt, start, goal, waypoints);
 }
 
 py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
@@ -228,6 +288,13 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("expansions", &mmp::SearchResult::expansions)
       .def_readonly("peak_open", &mmp::SearchResult::peak_open)
       .def_readonly("target_switches", &mmp::SearchResult::target_switches)
+      .def_readonly("rekeys", &mmp::SearchResult::rekeys,
+                    "OPEN entries rewritten at target switches (eager re-keying; not in operations).")
+      .def_readonly("corridor", &mmp::SearchResult::corridor)
+      .def_readonly("corridor_fallback", &mmp::SearchResult::corridor_fallback)
+      .def_readonly("corridor_operations", &mmp::SearchResult::corridor_operations)
+      .def_readonly("corridor_refused", &mmp::SearchResult::corridor_refused,
+                    "Generations the corridor refused (0: the corridor search was the full search).")
       .def_property_readonly("waypoints", [](const mmp::SearchResult& r) { return to_list(r.waypoints); })
       .def_property(
           "dropped_waypoints", [](const mmp::SearchResult& r) { return to_list(r.dropped_waypoints); },
@@ -246,22 +313,37 @@ PYBIND11_MODULE(_core, m) {
                " storage=" + std::to_string(r.storage) + ">";
       });
 
+  py::class_<mmp::BlockLabels, std::shared_ptr<mmp::BlockLabels>>(
+      m, "BlockLabels",
+      "Per-cell block labels of one map (negative = no block), built once for many corridor searches.")
+      .def(py::init([](const py::array& labels) { return block_labels_from_array(labels); }), py::arg("labels"),
+           "From a 2-D integer array [y, x].")
+      .def_property_readonly("width", &mmp::BlockLabels::width)
+      .def_property_readonly("height", &mmp::BlockLabels::height)
+      .def_property_readonly("label_count", &mmp::BlockLabels::label_count, "The largest label + 1.");
+
   py::class_<mmp::Searcher> searcher(m, "Searcher", "Reusable search on one grid (keeps the grid alive).");
   searcher.def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>());
   def_with_options(
       searcher, "search",
       [](const mmp::SearchOptions& opt, mmp::Searcher& self, const Point& start, const Point& goal,
-         const std::vector<Point>& waypoints) { return search_one(self, opt, start, goal, waypoints); },
-      py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
+         const std::vector<Point>& waypoints, const py::object& labels,
+         const std::optional<std::vector<std::int64_t>>& allowed_labels) {
+        return search_corridor(self, opt, start, goal, waypoints, labels, allowed_labels);
+      },
+      py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only(),
+      py::arg("labels") = py::none(), py::arg("allowed_labels") = py::none());
 
   def_with_options(
       m, "search_grid",
       [](const mmp::SearchOptions& opt, const mmp::Grid& grid, const Point& start, const Point& goal,
-         const std::vector<Point>& waypoints) {
+         const std::vector<Point>& waypoints, const py::object& labels,
+         const std::optional<std::vector<std::int64_t>>& allowed_labels) {
         mmp::Searcher searcher(grid);
-        return search_one(searcher, opt, start, goal, waypoints);
+        return search_corridor(searcher, opt, start, goal, waypoints, labels, allowed_labels);
       },
-      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
+      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only(),
+      py::arg("labels") = py::none(), py::arg("allowed_labels") = py::none());
 
   def_with_options(
       m, "search_batch",

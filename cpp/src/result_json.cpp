@@ -22,6 +22,12 @@ std::string to_json(const SearchResult& r, int indent) {
   j["expansions"] = r.expansions;
   j["peak_open"] = r.peak_open;
   j["target_switches"] = r.target_switches;
+  j["rekeys"] = r.rekeys;  // beside operations, not in them (search.hpp)
+  if (r.corridor) {
+    j["corridor_fallback"] = r.corridor_fallback;
+    j["corridor_operations"] = r.corridor_operations;
+    j["corridor_refused"] = r.corridor_refused;
+  }
   j["waypoints"] = points(r.waypoints);
   j["dropped_waypoints"] = points(r.dropped_waypoints);
   auto switches = nlohmann::ordered_json::array();

@@ -80,6 +80,50 @@ void apply_mode(const std::string& name, SearchOptions& options) {
   throw InputError("search mode '" + name + "' is not one of reference, fast");
 }
 
+BlockLabels::BlockLabels(std::int64_t width, std::int64_t height, const std::int32_t* labels, std::int64_t row_stride) {
+  const std::string size = std::to_string(width) + " x " + std::to_string(height);
+  if (width <= 0 || height <= 0 || width > limits::kMaxSide || height > limits::kMaxSide ||
+      width * height > limits::kMaxCells) {
+    throw InputError("block labels " + size + " are not a map size (1.." + std::to_string(limits::kMaxSide) +
+                     " per side, " + std::to_string(limits::kMaxCells) + " cells)");
+  }
+  if (labels == nullptr || row_stride < width) throw InputError("block labels " + size + ": no label data");
+  width_ = static_cast<std::int32_t>(width);
+  height_ = static_cast<std::int32_t>(height);
+  const std::size_t stride = static_cast<std::size_t>(width) + 2;
+  padded_.assign(stride * static_cast<std::size_t>(height + 2), -1);
+  std::int32_t top = -1;
+  for (std::int64_t y = 0; y < height; ++y) {
+    const std::int32_t* row = labels + y * row_stride;
+    std::int32_t* out = padded_.data() + static_cast<std::size_t>(y + 1) * stride + 1;
+    for (std::int64_t x = 0; x < width; ++x) {
+      const std::int32_t l = row[x];
+      if (l >= limits::kMaxCells) {
+        throw InputError("block label " + std::to_string(l) + " at (" + std::to_string(x) + ", " + std::to_string(y) +
+                         ") is above the limit " + std::to_string(limits::kMaxCells - 1));
+      }
+      out[x] = l < 0 ? -1 : l;
+      top = std::max(top, l);
+    }
+  }
+  label_count_ = top + 1;
+}
+
+Corridor make_corridor(std::shared_ptr<const BlockLabels> labels, const std::vector<std::int64_t>& allowed_labels) {
+  if (!labels) throw InputError("corridor: no block labels");
+  Corridor c;
+  c.allowed.assign(static_cast<std::size_t>(labels->label_count()), false);
+  for (const std::int64_t l : allowed_labels) {
+    if (l < 0 || l >= labels->label_count()) {
+      throw InputError("corridor: allowed label " + std::to_string(l) + " is not a block label (0.." +
+                       std::to_string(labels->label_count() - 1) + ")");
+    }
+    c.allowed[static_cast<std::size_t>(l)] = true;
+  }
+  c.labels = std::move(labels);
+  return c;
+}
+
 namespace {
 
 constexpr double kSqrt2 = 1.4142135623730951;  // == std::sqrt(2.0), == Python's math.hypot(1, 1)
@@ -333,6 +377,17 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::ve
   if (static_cast<std::int64_t>(waypoints.size()) > limits::kMaxWaypoints) {
     throw InputError("more than " + std::to_string(limits::kMaxWaypoints) + " waypoints");
   }
+  if (const Corridor* c = options.corridor.get()) {
+    if (!c->labels) throw InputError("corridor: no block labels");
+    if (c->labels->width() != grid_.width() || c->labels->height() != grid_.height()) {
+      throw InputError("corridor: the block labels are " + std::to_string(c->labels->width()) + " x " +
+                       std::to_string(c->labels->height()) + ", the map is " + size);
+    }
+    if (c->allowed.size() != static_cast<std::size_t>(c->labels->label_count())) {
+      throw InputError("corridor: the allowed set has " + std::to_string(c->allowed.size()) + " bits for " +
+                       std::to_string(c->labels->label_count()) + " block labels");
+    }
+  }
 
   SearchResult out;
   out.waypoints.reserve(waypoints.size() + 2);
@@ -357,10 +412,39 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::ve
   // 4-connected steps all cost 1, so g is an exact integer: kept as int32 it
   // halves the g pool's memory traffic, and converts to the same double.
   const bool unit = options.diagonal == Diagonal::Never;
-  switch (options.heuristic) {
-    case Heuristic::Euclidean: dispatch<Euclidean>(deep, unit, start, goal, options, out); break;
-    case Heuristic::Octile: dispatch<Octile>(deep, unit, start, goal, options, out); break;
-    case Heuristic::Manhattan: dispatch<Manhattan>(deep, unit, start, goal, options, out); break;
+  const auto one_search = [&](const SearchOptions& opt, SearchResult& res) {
+    switch (opt.heuristic) {
+      case Heuristic::Euclidean: dispatch<Euclidean>(deep, unit, start, goal, opt, res); break;
+      case Heuristic::Octile: dispatch<Octile>(deep, unit, start, goal, opt, res); break;
+      case Heuristic::Manhattan: dispatch<Manhattan>(deep, unit, start, goal, opt, res); break;
+    }
+  };
+  one_search(options, out);
+  if (options.corridor) {
+    out.corridor = true;
+    out.corridor_operations = out.operations;
+    if (!out.found && out.corridor_refused > 0) {
+      // The goal is not reachable inside the corridor: the full map, and the
+      // query pays for both searches (issue 23, "honest counting"). With no
+      // cell refused the corridor search was the full search already.
+      SearchOptions full_options = options;
+      full_options.corridor.reset();
+      SearchResult full;
+      full.waypoints = out.waypoints;
+      full.dropped_waypoints = out.dropped_waypoints;
+      one_search(full_options, full);
+      for (TargetSwitch& sw : full.switches) sw.operation += out.operations;
+      full.operations += out.operations;
+      full.storage += out.storage;
+      full.expansions += out.expansions;
+      full.rekeys += out.rekeys;
+      full.peak_open = std::max(full.peak_open, out.peak_open);
+      full.corridor = true;
+      full.corridor_fallback = true;
+      full.corridor_refused = out.corridor_refused;
+      full.corridor_operations = out.operations;
+      out = std::move(full);
+    }
   }
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
@@ -447,14 +531,17 @@ TargetSwitch switch_record(std::int64_t operations, std::int64_t px, std::int64_
 // After a target switch every OPEN entry gets the f of the new target and
 // weight (its tie key is kept, or recomputed from the same g), then the heap
 // order is restored in O(n). `fvalue` already sees the new target.
+// Returns the number of entries rewritten (stale ones included): the
+// result's `rekeys`, work that no heap pop counts.
 template <bool kPreferDeep, class G, class FValue, class Coords>
-void rekey_open(OpenList<Entry>& open, const G* gs, const FValue& fvalue, const Coords& coords) {
+std::int64_t rekey_open(OpenList<Entry>& open, const G* gs, const FValue& fvalue, const Coords& coords) {
   for (Entry& e : open.entries()) {
     const double g = static_cast<double>(gs[key_cell(e)]);
     const auto [ex, ey] = coords(e);
     e = pack(key_bits(fvalue(ex, ey, g)), kPreferDeep ? deeper_first(g) : key_tie(e), key_cell(e));
   }
   open.reheap();
+  return static_cast<std::int64_t>(open.entries().size());
 }
 
 // The path start .. goal, followed back from the goal along the parent
@@ -525,6 +612,13 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
     dirs = kAll;
   }
   const bool corner_rule = opt.diagonal == Diagonal::NoCornerCut;
+  // The corridor (search.hpp): labels in the grid's padded layout, so a
+  // generated cell's label is read at the index the loop already has; null
+  // for the whole map. `search` checked the bitset covers every label.
+  const std::int32_t* const corridor_labels = opt.corridor ? opt.corridor->labels->padded() : nullptr;
+  const std::vector<bool>* const corridor_allowed = opt.corridor ? &opt.corridor->allowed : nullptr;
+  const std::uint32_t label_count =
+      opt.corridor ? static_cast<std::uint32_t>(opt.corridor->allowed.size()) : std::uint32_t{0};
 
   const auto& targets = out.waypoints;
   const std::uint32_t goal_idx = grid_.index(goal.x(), goal.y());
@@ -581,7 +675,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   // The counters live in locals, written to `out` once at the end: status
   // bytes are stored through a uint8_t pointer, which may alias anything, so
   // counters in `out` would be reloaded and stored around every such store.
-  std::int64_t open_count = 0, operations = 0, storage = 0, expansions = 0, peak_open = 0;
+  std::int64_t open_count = 0, operations = 0, storage = 0, expansions = 0, peak_open = 0, rekeys = 0, refused = 0;
   const std::uint32_t start_idx = grid_.index(start.x(), start.y());
   status[start_idx] = codes.mark(kOpen, 0);  // the start has no parent; its direction is never read
   touched.add(start.x(), start.y());
@@ -665,7 +759,16 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
           open.push(best);
           have_best = false;
         }
-        rekey_open<kPreferDeep>(open, gs, fvalue, coords);
+        rekeys += rekey_open<kPreferDeep>(open, gs, fvalue, coords);
+      }
+      if (corridor_labels != nullptr && nidx != goal_idx) {
+        // One label read and one bit test; a negative label (no block) reads
+        // as a huge unsigned one and fails the range test.
+        const auto label = static_cast<std::uint32_t>(corridor_labels[nidx]);
+        if (label >= label_count || !(*corridor_allowed)[label]) {
+          ++refused;
+          continue;  // as outside the map
+        }
       }
       std::uint8_t& nb = status[nidx];
       const std::uint32_t st = codes.state(nb);
@@ -711,6 +814,8 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   out.expansions = expansions;
   out.peak_open = peak_open;
   out.target_switches = k;
+  out.rekeys = rekeys;
+  out.corridor_refused = refused;
 
   if (out.found) reconstruct_path(status, stride, start_idx, goal_idx, out);
   if (opt.record_sets) collect_sets(status, pools.cells, codes, stride, out);

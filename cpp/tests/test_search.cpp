@@ -1,10 +1,13 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "mmp/errors.hpp"
+#include "mmp/limits.hpp"
 #include "mmp/obstacles.hpp"
 #include "mmp/search.hpp"
 
@@ -303,4 +306,99 @@ TEST_CASE("segment_free: corner touches pass, edge crossings do not") {
   CHECK_FALSE(mmp::segment_free(g, Cell(0, 1), Cell(3, 1)));
   CHECK_FALSE(mmp::segment_free(g, Cell(0, 0), Cell(4, 2)));  // passes through (2,1)'s square
   CHECK(mmp::segment_free(g, Cell(3, 0), Cell(3, 5)));
+}
+
+// ------------------------------------------------------------------ issue 23: rekeys and the block corridor
+
+TEST_CASE("rekeys: the OPEN entries rewritten at a switch, beside operations") {
+  // The switch case above. Pop 1 (1,2) generates five free cells: (1,3) (2,3)
+  // (2,2) (2,1) (1,1); (2,2) is the next pop, four stay in OPEN. Pop 2 (2,2)
+  // adds (3,3) and (3,2), then meets the target (3,1): six entries are
+  // re-keyed, and the count of pops (5) is unchanged.
+  Grid g = bordered(7, 5);
+  mmp::SearchOptions opt;
+  opt.alpha = 0.5;
+  auto r = mmp::search(g, Cell(1, 2), Cell(5, 2), {Cell(3, 1)}, opt);
+  CHECK(r.rekeys == 6);
+  CHECK(r.operations == 5);
+  CHECK(mmp::search(g, Cell(1, 2), Cell(5, 2)).rekeys == 0);  // no waypoint, no switch
+}
+
+namespace {
+// Labels of the 7 x 5 map: column 3 is block 1, every other cell block 0.
+std::shared_ptr<const mmp::BlockLabels> column_labels() {
+  std::vector<std::int32_t> labels(7 * 5, 0);
+  for (int y = 0; y < 5; ++y) labels[static_cast<std::size_t>(y * 7 + 3)] = 1;
+  return std::make_shared<const mmp::BlockLabels>(7, 5, labels.data(), 7);
+}
+}  // namespace
+
+TEST_CASE("corridor cut: the full map is searched and the query pays for both") {
+  // Start (1,2), goal (5,2) on the 7 x 5 bordered map; only block 0 allowed,
+  // so column 3 is a wall for the corridor search. It expands the six free
+  // cells of columns 1-2 (every one one step from the start: no stale pops)
+  // and generates start + 8 + (2,0) (1,0) + (2,4) (1,4) + (0,0) + (0,4) = 15
+  // cells. The full search then goes along row 2: 5 pops, 18 cells.
+  Grid g = bordered(7, 5);
+  mmp::SearchOptions opt;
+  opt.corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(column_labels(), {0}));
+  auto r = mmp::search(g, Cell(1, 2), Cell(5, 2), {}, opt);
+  CHECK(r.found);
+  CHECK(r.corridor);
+  CHECK(r.corridor_fallback);
+  CHECK(r.corridor_operations == 6);
+  CHECK(r.operations == 6 + 5);
+  CHECK(r.storage == 15 + 18);
+  CHECK(r.expansions == 6 + 5);
+  CHECK(r.length == doctest::Approx(4.0));
+  // Both blocks allowed: the plain search exactly, no fallback.
+  opt.corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(column_labels(), {0, 1, 1}));
+  auto all = mmp::search(g, Cell(1, 2), Cell(5, 2), {}, opt);
+  check_same_search(all, mmp::search(g, Cell(1, 2), Cell(5, 2)));
+  CHECK(all.corridor);
+  CHECK_FALSE(all.corridor_fallback);
+  CHECK(all.corridor_operations == 5);
+}
+
+TEST_CASE("corridor: start and goal are always allowed, the path stays in the corridor") {
+  // Open 9 x 3 map: row 1 is block 0, rows 0 and 2 block 1. Only block 1 is
+  // allowed; start (0,1) and goal (8,1) lie in block 0 and are searched from
+  // and to all the same. The path leaves row 1 at once and comes back at the
+  // end: (0,1) (1,0) .. (7,0) (8,1) or its mirror, length 6 + 2 sqrt 2.
+  Grid g(9, 3);
+  std::vector<std::int32_t> labels(9 * 3, 1);
+  for (int x = 0; x < 9; ++x) labels[static_cast<std::size_t>(9 + x)] = 0;
+  auto bl = std::make_shared<const mmp::BlockLabels>(9, 3, labels.data(), 9);
+  mmp::SearchOptions opt;
+  opt.corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(bl, {1}));
+  auto r = mmp::search(g, Cell(0, 1), Cell(8, 1), {}, opt);
+  CHECK(r.found);
+  CHECK_FALSE(r.corridor_fallback);
+  CHECK(r.length == doctest::Approx(6.0 + 2.0 * std::sqrt(2.0)));
+  for (std::size_t i = 1; i + 1 < r.path.size(); ++i) CHECK(r.path[i].y() != 1);
+}
+
+TEST_CASE("corridor: bad labels and allowed sets are input errors") {
+  std::vector<std::int32_t> labels(7 * 5, 0);
+  CHECK_THROWS_AS(mmp::BlockLabels(0, 5, labels.data(), 7), mmp::InputError);
+  CHECK_THROWS_AS(mmp::BlockLabels(7, 5, nullptr, 7), mmp::InputError);
+  labels[4] = static_cast<std::int32_t>(mmp::limits::kMaxCells);
+  CHECK_THROWS_AS(mmp::BlockLabels(7, 5, labels.data(), 7), mmp::InputError);
+  labels[4] = -5;  // no block
+  auto bl = std::make_shared<const mmp::BlockLabels>(7, 5, labels.data(), 7);
+  CHECK(bl->label_count() == 1);
+  CHECK(bl->at(4, 0) == -1);
+  CHECK_THROWS_AS(mmp::make_corridor(bl, {1}), mmp::InputError);
+  CHECK_THROWS_AS(mmp::make_corridor(bl, {-1}), mmp::InputError);
+  CHECK_THROWS_AS(mmp::make_corridor(nullptr, {0}), mmp::InputError);
+  // Labels of another shape than the map.
+  Grid g = bordered(8, 5);
+  mmp::SearchOptions opt;
+  opt.corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(bl, {0}));
+  CHECK_THROWS_AS(mmp::search(g, Cell(1, 1), Cell(3, 3), {}, opt), mmp::InputError);
+  // A hand-made corridor whose bitset does not cover the labels.
+  mmp::Corridor short_bits{bl, {}};
+  opt.corridor = std::make_shared<const mmp::Corridor>(short_bits);
+  Grid g7 = bordered(7, 5);
+  CHECK_THROWS_AS(mmp::search(g7, Cell(1, 1), Cell(3, 3), {}, opt), mmp::InputError);
 }

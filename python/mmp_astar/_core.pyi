@@ -5,7 +5,7 @@ _core.stubtest-allowlist for what it cannot compare). The search option
 keywords are the same on search_grid, Searcher.search and search_batch.
 """
 
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -22,6 +22,15 @@ class Grid:
     def occupancy(self) -> np.ndarray: ...
     def occupancy_view(self) -> np.ndarray: ...
     def blocked(self, x: int, y: int, /) -> bool: ...  # bound without keyword names
+
+class BlockLabels:
+    def __init__(self, labels: np.ndarray) -> None: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def label_count(self) -> int: ...
 
 class TargetSwitch:
     @property
@@ -51,6 +60,16 @@ class SearchResult:
     @property
     def target_switches(self) -> int: ...
     @property
+    def rekeys(self) -> int: ...
+    @property
+    def corridor(self) -> bool: ...
+    @property
+    def corridor_fallback(self) -> bool: ...
+    @property
+    def corridor_operations(self) -> int: ...
+    @property
+    def corridor_refused(self) -> int: ...
+    @property
     def waypoints(self) -> List[_Point]: ...
     @property
     def dropped_waypoints(self) -> List[_Point]: ...
@@ -74,6 +93,8 @@ class Searcher:
         goal: _Point,
         waypoints: Sequence[_Point] = ...,
         *,
+        labels: Union[BlockLabels, np.ndarray, None] = ...,
+        allowed_labels: Optional[Sequence[int]] = ...,
         alpha: float = ...,
         heuristic: str = ...,
         diagonal: str = ...,
@@ -93,6 +114,8 @@ def search_grid(
     goal: _Point,
     waypoints: Sequence[_Point] = ...,
     *,
+    labels: Union[BlockLabels, np.ndarray, None] = ...,
+    allowed_labels: Optional[Sequence[int]] = ...,
     alpha: float = ...,
     heuristic: str = ...,
     diagonal: str = ...,

@@ -7,7 +7,10 @@ guide's length passed)), ``heuristic`` euclidean|octile|manhattan,
 ``diagonal`` always|no-corner-cut|never, ``weight`` >= 1 on the goal term,
 ``prefer_larger_g``, ``skip_stale``, ``switch_on_free_only``,
 ``admissible_finish``, ``record_sets`` (fill closed_cells / open_cells),
-``compat`` "off" | "llm-astar" (the published code's quirks, docs/design.md section 5).
+``compat`` "off" | "llm-astar" (the published code's quirks, docs/design.md section 5),
+``corridor`` (labels, allowed_labels): search only the cells whose block label
+is allowed first, the full map when the goal is not reached there (issue 23;
+the rules are in cpp/include/mmp/search.hpp).
 
 ``mode`` names a bundle of those: ``"reference"`` (default: the paper's
 rules, counts comparable with its tables) or ``"fast"`` (``prefer_larger_g``
@@ -126,6 +129,35 @@ def check_compat(occupancy, compat: Optional[str]) -> str:
     return compat
 
 
+Labels = Union[np.ndarray, _core.BlockLabels]
+
+
+def corridor_keywords(corridor: Optional[Tuple[Labels, Iterable[int]]]) -> dict:
+    """The core's ``labels`` / ``allowed_labels`` keywords for ``corridor``, a
+    (labels, allowed_labels) pair: labels an integer array [y, x] of the map's
+    shape (negative = in no block) or a ``BlockLabels`` built once from one
+    (for many queries on a map: the array is converted on every call),
+    allowed_labels the label ids whose cells the search may enter. None: no
+    corridor. InputError for anything else."""
+    if corridor is None:
+        return {}
+    if not isinstance(corridor, tuple) or len(corridor) != 2:
+        raise InputError(f"corridor must be a (labels, allowed_labels) pair, got {type(corridor).__name__}")
+    labels, allowed = corridor
+    if not isinstance(labels, (np.ndarray, _core.BlockLabels)):
+        raise InputError(
+            f"corridor labels must be an integer array [y, x] or a BlockLabels, got {type(labels).__name__}"
+        )
+    try:
+        ids = list(allowed)
+    except TypeError:
+        raise InputError(f"corridor allowed_labels must be label ids, got {type(allowed).__name__}") from None
+    for i in ids:
+        if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+            raise InputError(f"corridor allowed label {i!r} is not an integer")
+    return {"labels": labels, "allowed_labels": [int(i) for i in ids]}
+
+
 def _with_mode(mode: str, options: dict) -> dict:
     if not isinstance(mode, str):
         raise InputError(f"search mode must be a string (reference or fast), got {mode!r}")
@@ -143,6 +175,7 @@ def search(
     diagonal: str = "always",
     compat: Optional[str] = None,
     mode: str = "reference",
+    corridor: Optional[Tuple[Labels, Iterable[int]]] = None,
     **options,
 ) -> _core.SearchResult:
     """Plan one query. No waypoints = A*; waypoints with alpha 1 = LLM-A*; alpha < 1 = MMP-A*.
@@ -157,9 +190,14 @@ def search(
     (``llm_astar_waypoints``; its drops are ``result.dropped_waypoints``) and
     with none left the goal stays the target, f = g + 2h. ``waypoints=None``
     is A* in either mode.
+
+    ``corridor=(labels, allowed_labels)``: the search enters only cells whose
+    label is in ``allowed_labels`` (start and goal always); if the goal is not
+    reached so, the full map is searched and the result counts both
+    (``result.corridor_fallback``, ``result.corridor_operations``).
     """
     compat = check_compat(occupancy, compat)
-    options = _with_mode(mode, options)
+    options = {**_with_mode(mode, options), **corridor_keywords(corridor)}
     s, g = as_point(start, "start"), as_point(goal, "goal")
     points = [as_point(w, f"waypoint {i}") for i, w in enumerate(waypoints or (), 1)]
     grid = as_grid(occupancy)

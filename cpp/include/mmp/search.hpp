@@ -17,7 +17,35 @@
 //    are generated again, which can advance the target), closed nodes are
 //    never reopened;
 //  - operations = heap pops, storage = start + distinct generated cells
-//    (blocked ones included).
+//    (blocked ones included);
+//  - rekeys (beside operations, never in them): OPEN entries rewritten at
+//    target switches. Re-keying is eager (docs/design.md section 2): at a
+//    switch every heap entry, stale ones included, gets its new f in place
+//    and the heap is rebuilt with make_heap; nothing is popped or pushed
+//    again, so none of that work is a heap pop and `operations` (the paper's
+//    count) never saw it. rekeys is that work, one per entry rewritten.
+//
+// Corridor (SearchOptions::corridor, issue 23): the search is restricted to
+// the cells whose block label is in an allowed set. The labels are built once
+// per map (BlockLabels, in the grid's padded layout), so the test per
+// generated cell is one label read at the index the search already has and
+// one bit test; no mask is made per query. Rules:
+//  - a cell outside the corridor is treated as a cell outside the map: never
+//    generated (not in storage), never opened; moves between corridor cells
+//    follow the full map's diagonal rule (no-corner-cut looks at obstacles,
+//    not at the corridor);
+//  - the start and the goal are always allowed, whatever their labels;
+//  - the target switch is checked before the corridor test, so a waypoint
+//    outside the corridor is still reached (on generation), never entered;
+//  - if the goal is not reached inside the corridor and the corridor kept
+//    the search from some cell (corridor_refused > 0; with none refused the
+//    corridor search was the full search), the query is searched
+//    again on the full map (same options, no corridor): the result is the
+//    full search's (path, switches, waypoints, sets; switch operation
+//    numbers offset by the corridor search's operations), operations,
+//    storage, expansions and rekeys are the sums of both searches (the
+//    query's cost), peak_open the larger, corridor_fallback is true and
+//    corridor_operations says what the corridor search cost.
 //
 // Memory per padded cell, reused across queries: one byte of grid, one status
 // byte (query epoch, state, parent direction) and one g (a double; an exact
@@ -53,6 +81,39 @@ const char* to_string(Heuristic h);
 const char* to_string(Diagonal d);
 const char* to_string(Decay d);
 
+// Per-cell block labels of one map: label >= 0 is the block a cell belongs
+// to, a negative label is no block (such a cell is never in a corridor).
+// Built once per map and shared by every query on it (immutable; share it
+// across threads freely). Kept in the grid's padded layout, the frame -1.
+class BlockLabels {
+ public:
+  // `labels`: width * height values, row y at labels[y * row_stride] (x
+  // along the row). Throws InputError for a size outside the grid limits or
+  // a label >= limits::kMaxCells (the bitset over label ids would be huge).
+  BlockLabels(std::int64_t width, std::int64_t height, const std::int32_t* labels, std::int64_t row_stride);
+  std::int32_t width() const { return width_; }
+  std::int32_t height() const { return height_; }
+  std::int32_t label_count() const { return label_count_; }  // the largest label + 1 (0: no cell has one)
+  std::int32_t at(std::int32_t x, std::int32_t y) const {
+    return padded_[static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(width_ + 2) + (x + 1)];
+  }
+  const std::int32_t* padded() const { return padded_.data(); }  // index as Grid::index
+
+ private:
+  std::int32_t width_ = 0, height_ = 0, label_count_ = 0;
+  std::vector<std::int32_t> padded_;
+};
+
+// The allowed cells of one query: those whose label l has allowed[l].
+struct Corridor {
+  std::shared_ptr<const BlockLabels> labels;
+  std::vector<bool> allowed;  // one bit per label id, allowed.size() == labels->label_count()
+};
+
+// A corridor over `labels` allowing the given label ids (duplicates are
+// fine). Throws InputError for no labels or an id outside [0, label_count).
+Corridor make_corridor(std::shared_ptr<const BlockLabels> labels, const std::vector<std::int64_t>& allowed_labels);
+
 struct SearchOptions {
   double alpha = 1.0;              // decay factor, in (0, 1]
   Decay decay = Decay::PerSwitch;  // how alpha is applied as waypoints are reached
@@ -72,6 +133,10 @@ struct SearchOptions {
   // f = g + 2h. Plain A* is searched with Compat::Off in either mode, as the
   // published A* is a class of its own with f = g + h.
   Compat compat = Compat::Off;
+  // Restrict the search to these cells first, falling back to the full map
+  // when the goal is not reached in them (the header comment). None: the
+  // whole map, as always.
+  std::shared_ptr<const Corridor> corridor;
 };
 
 // The weight of the waypoint term, alpha^e_k, while targets[k + 1] is the
@@ -101,15 +166,20 @@ struct TargetSwitch {
 
 struct SearchResult {
   bool found = false;
-  std::vector<Cell> path;               // start .. goal, empty when not found
-  double length = 0.0;                  // Euclidean length of the path
-  std::int64_t operations = 0;          // heap pops, stale ones included (paper's "operation")
-  std::int64_t storage = 0;             // start + distinct generated cells (paper's "storage")
-  std::int64_t expansions = 0;          // distinct closed cells (the goal included when found)
-  std::int64_t peak_open = 0;           // most distinct cells open at once
-  std::int64_t target_switches = 0;     // = final decay step k
-  std::vector<Cell> waypoints;          // the target list used: start, waypoints, goal
-  std::vector<Cell> dropped_waypoints;  // given waypoints on blocked cells (compat: the filter's)
+  std::vector<Cell> path;                // start .. goal, empty when not found
+  double length = 0.0;                   // Euclidean length of the path
+  std::int64_t operations = 0;           // heap pops, stale ones included (paper's "operation")
+  std::int64_t storage = 0;              // start + distinct generated cells (paper's "storage")
+  std::int64_t expansions = 0;           // distinct closed cells (the goal included when found)
+  std::int64_t peak_open = 0;            // most distinct cells open at once
+  std::int64_t target_switches = 0;      // = final decay step k
+  std::int64_t rekeys = 0;               // OPEN entries rewritten at target switches (not in operations)
+  bool corridor = false;                 // a corridor restricted the (first) search
+  bool corridor_fallback = false;        // the goal was not reached in it: the full map was searched too
+  std::int64_t corridor_operations = 0;  // operations of the corridor search alone (in operations)
+  std::int64_t corridor_refused = 0;     // generations the corridor refused (a cell may count again)
+  std::vector<Cell> waypoints;           // the target list used: start, waypoints, goal
+  std::vector<Cell> dropped_waypoints;   // given waypoints on blocked cells (compat: the filter's)
   std::vector<TargetSwitch> switches;
   std::vector<Cell> closed_cells;  // record_sets only
   std::vector<Cell> open_cells;    // record_sets only
@@ -141,7 +211,8 @@ class Searcher {
   Searcher(const Searcher&) = delete;
   Searcher& operator=(const Searcher&) = delete;
   // Throws InputError for start/goal outside the map or blocked, waypoints
-  // outside the map, alpha outside (0, 1], weight < 1.
+  // outside the map, alpha outside (0, 1], weight < 1, a corridor whose
+  // labels are not the map's shape.
   SearchResult search(const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
                       const SearchOptions& options = {});
 
