@@ -3,11 +3,15 @@
 // too), any alpha and weight (NaN, infinities and out-of-range values
 // included) and any options. mmp::search may only throw mmp::InputError; a
 // found path must be a valid path. Also: segment_free on arbitrary cells and
-// make_polygon / make_circle on arbitrary doubles.
+// make_polygon / make_circle on arbitrary doubles. A corridor (block labels
+// of any values, sometimes of another shape than the map, and an allowed
+// set) on some inputs: a path found without fallback stays in it, a fallback
+// costs the corridor search plus the full one.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 #include "fuzz_common.hpp"
@@ -130,6 +134,32 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<mmp::Cell> waypoints(in.u8() % 17);
   for (auto& p : waypoints) p = mmp::Cell(in.coord(w), in.coord(h));
 
+  // The corridor: one label byte per cell (-1 = no block, mostly 0..7, now
+  // and then a large label), the labels' shape sometimes off by one, and an
+  // allowed bit per label 0..7 (others never allowed). make_corridor may
+  // refuse an allowed label the labels lack: an InputError, no search.
+  const std::uint8_t corridor_sel = in.u8();
+  std::shared_ptr<const mmp::Corridor> corridor;
+  try {
+    if (corridor_sel & 1) {
+      const std::int32_t lw = w + ((corridor_sel & 6) == 6 ? 1 : 0), lh = h;
+      std::vector<std::int32_t> labels(static_cast<std::size_t>(lw * lh));
+      for (auto& l : labels) {
+        const std::uint8_t b = in.u8();
+        l = b < 16 ? -1 : (b < 250 ? b % 8 : static_cast<std::int32_t>(b) * 4096);
+      }
+      auto bl = std::make_shared<const mmp::BlockLabels>(lw, lh, labels.data(), lw);
+      const std::uint8_t bits = in.u8();
+      std::vector<std::int64_t> allowed;
+      for (int l = 0; l < 8; ++l)
+        if (bits & (1 << l)) allowed.push_back(l);
+      if (corridor_sel & 8) allowed.push_back(bl->label_count());  // out of range: refused
+      corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(bl, allowed));
+    }
+  } catch (const mmp::InputError&) {
+    corridor.reset();
+  }
+
   // The compat filter on any cells: kept ones lie inside the strict interior.
   for (const mmp::Cell& k : mmp::llm_astar_waypoints(grid, {}, {}, start, goal, waypoints).waypoints) {
     MMP_FUZZ_CHECK(k.x() > 1 && k.x() < w - 2 && k.y() > 1 && k.y() < h - 2 && !grid.blocked(k));
@@ -158,6 +188,32 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const mmp::SearchResult c = searcher.search(start, goal, waypoints, opt);
     MMP_FUZZ_CHECK(same_counts(a, c) && a.closed_cells == c.closed_cells && a.open_cells == c.open_cells);
   } catch (const mmp::InputError&) {
+  }
+
+  if (corridor) {
+    try {
+      mmp::SearchOptions copt = opt;
+      copt.corridor = corridor;
+      const mmp::SearchResult r = mmp::search(grid, start, goal, waypoints, copt);
+      MMP_FUZZ_CHECK(r.corridor && r.corridor_operations >= 1 && r.corridor_operations <= r.operations);
+      const mmp::SearchResult plain = mmp::search(grid, start, goal, waypoints, opt);
+      if (r.corridor_fallback) {
+        MMP_FUZZ_CHECK(r.corridor_refused > 0);
+        MMP_FUZZ_CHECK(r.found == plain.found && r.path == plain.path);
+        MMP_FUZZ_CHECK(r.operations == r.corridor_operations + plain.operations);
+        MMP_FUZZ_CHECK(r.storage > plain.storage);
+      } else {
+        check_result(grid, start, goal, opt, r);
+        MMP_FUZZ_CHECK(r.operations == r.corridor_operations);
+        if (r.corridor_refused == 0) MMP_FUZZ_CHECK(same_counts(r, plain));
+        for (const mmp::Cell& c : r.path) {
+          if (c == start || c == goal) continue;
+          const std::int32_t l = corridor->labels->at(c.x(), c.y());
+          MMP_FUZZ_CHECK(l >= 0 && corridor->allowed[static_cast<std::size_t>(l)]);
+        }
+      }
+    } catch (const mmp::InputError&) {
+    }
   }
 
   // segment_free on cells anywhere (outside is simply "not free").
