@@ -271,6 +271,12 @@ def test_bad_corridors_are_refused_in_one_line(corridor, words):
     assert isinstance(err.value, ValueError)
 
 
+def test_batch_refuses_a_corridor():
+    occ = np.zeros((5, 7), bool)
+    with pytest.raises(InputError, match="search_batch takes no corridor"):
+        mmp_astar.search_batch(occ, [((1, 2), (5, 2), [])], corridor=(_labels(), [0]))
+
+
 def test_core_keywords_need_both_parts():
     grid = mmp_astar.Grid(np.zeros((5, 7), bool))
     with pytest.raises(InputError, match="give both labels and allowed_labels"):

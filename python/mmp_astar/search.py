@@ -226,6 +226,8 @@ def search_batch(
     is a guided one, as ``search`` with a waypoint list).
     """
     compat = check_compat(occupancy, options.pop("compat", None))
+    if options.keys() & {"corridor", "labels", "allowed_labels"}:
+        raise InputError("search_batch takes no corridor: call search() (or Searcher.search) per query")
     prepared = [
         (
             as_point(s, f"query {q} start"),

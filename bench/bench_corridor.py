@@ -1,0 +1,156 @@
+"""Prototype (issue 23): A* restricted to the coarse guide's block corridor against weighted A*.
+
+For every query of a dataset: A*, weighted A* at each weight of --weights, and
+the corridor search (the core's ``corridor`` option) at each ring of --rings
+and heuristic weight of --corridor-weights. The corridor is the offline
+coarse guide's route through its abstract (block, component) nodes, plus
+with ring 1 every node adjacent to a route node in the abstract graph; the
+allowed set is those node ids, the block labels the guide's per-cell node
+labels (blocked cells -1), built once per map.
+
+Counted as the bench counts (docs/design.md section 10.3), per query against A*:
+  ops + guide = 100 * (operations + guide work) / A* operations, where the
+    operations of a corridor query are those of every search run for it (the
+    fallback to the full map included) and the guide work is the route-table
+    entries read (one per route node) plus, for ring 1, the adjacency entries
+    read to find the ring; the label read per generated cell is part of
+    generating it, like its obstacle read, and not charged apart;
+  all work = ops + guide + the map's abstraction build / queries on the map;
+  length = 100 * length / A* length.
+Geometric means over the queries (as the Pareto view: bench/pareto.py). A row
+is dominated when a weighted-A* row has ops + guide no higher and a length no
+longer, one of the two strictly.
+
+    PYTHONPATH=python .venv/bin/python bench/bench_corridor.py /tmp/corr-ds
+    PYTHONPATH=python .venv/bin/python bench/bench_corridor.py ../shared/datasets/llm_astar/environment_50_30.json
+
+A prototype: the method is not in the bench's grammar yet (bench/methods.py),
+and the abstraction is the Python guide's (coarse.py), not built in C++.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from typing import Dict, List, Tuple
+
+import numpy as np
+
+import mmp_astar
+from mmp_astar.bench.datasets import dataset_diagonal, load_dataset
+from mmp_astar.bench.metrics import geometric_mean
+from mmp_astar.guidance.offline.coarse import CoarseGuide
+
+
+def corridor_nodes(ab, start, goal, ring: int) -> Tuple[List[int], int]:
+    """(allowed node ids, guide work): the coarse route's nodes (+ ring 1)."""
+    s_node = int(ab.label[start[1], start[0]])
+    g_node = int(ab.label[goal[1], goal[0]])
+    if ab.route_table is not None:
+        route, work, _ = CoarseGuide._table_route(ab, s_node, g_node)
+    else:
+        route, work, _ = CoarseGuide._coarse_astar(ab, s_node, g_node, start, goal)
+    nodes = set(route) if route is not None else {s_node, g_node}
+    if ring >= 1:
+        for n in list(nodes):
+            near = ab.adj[n]
+            work += len(near)
+            nodes.update(near)
+    return sorted(nodes), work
+
+
+def run(path: str, weights: List[float], rings: List[int], corridor_weights: List[float], block: int) -> None:
+    items = [it for it in load_dataset(path) if it.problem is None]
+    diagonal = dataset_diagonal(items)
+    guide = CoarseGuide(block=block, diagonal=diagonal)
+    per_map: Dict[str, int] = defaultdict(int)
+    for it in items:
+        per_map[it.map_id] += 1
+    rows: Dict[str, Dict[str, list]] = defaultdict(lambda: defaultdict(list))
+    absolute: Dict[str, float] = defaultdict(float)  # total operations + guide work, per method
+    build_total = 0
+    fallbacks: Dict[str, int] = defaultdict(int)
+    prepared: Dict[str, tuple] = {}
+    for it in items:
+        occ = np.ascontiguousarray(it.scene.occupancy)
+        if it.map_id not in prepared:  # one map at a time (the guide caches its abstraction too)
+            ab, _ = guide._abstraction(occ)
+            prepared = {it.map_id: (mmp_astar.Grid(occ), ab, mmp_astar.BlockLabels(ab.label))}
+            build_total += ab.build_operations
+        grid, ab, labels = prepared[it.map_id]
+        base = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal)
+        if not base.found:
+            continue
+
+        def add(name, r, guide_ops=0, build=0):
+            assert r.found
+            absolute[name] += r.operations + guide_ops
+            rows[name]["ops"].append(100.0 * (r.operations + guide_ops) / base.operations)
+            rows[name]["all"].append(100.0 * (r.operations + guide_ops + build / per_map[it.map_id]) / base.operations)
+            rows[name]["length"].append(100.0 if base.length == 0 else 100.0 * r.length / base.length)
+
+        add("astar", base)
+        for w in weights:
+            add(f"wastar:{w:g}", mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w))
+        for ring in rings:
+            allowed, work = corridor_nodes(ab, it.start, it.goal, ring)
+            for w in corridor_weights:
+                name = f"corridor:{w:g}/ring{ring}"
+                r = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w, corridor=(labels, allowed))
+                fallbacks[name] += r.corridor_fallback
+                add(name, r, work, ab.build_operations)
+    n = len(rows["astar"]["ops"])
+    means = {name: {k: geometric_mean(v) for k, v in cols.items()} for name, cols in rows.items()}
+    front = {k: v for k, v in means.items() if k.startswith("wastar")}
+    print(f"{path}: {n} queries, {len(per_map)} maps, diagonal {diagonal}, coarse block {block}\n")
+    # Map-build payback: queries per map after which the build is paid by the
+    # per-query saving against A* and against wastar:1.35 (totals over the set).
+    print("| method | ops + guide % | all work % | length % | fallbacks | payback vs A* / wastar:1.35 | dominated by |")
+    print("|---|---|---|---|---|---|---|")
+    for name, m in means.items():
+        by = [
+            k
+            for k, o in front.items()
+            if k != name
+            and o["ops"] <= m["ops"]
+            and o["length"] <= m["length"]
+            and (o["ops"] < m["ops"] or o["length"] < m["length"])
+        ]
+        fb = pay = ""
+        if name.startswith("corridor"):
+            fb = f"{fallbacks[name]}"
+            pay = " / ".join(
+                f"{build_total / len(per_map) / ((absolute[ref] - absolute[name]) / n):.0f}"
+                if absolute[ref] > absolute[name]
+                else "never"
+                for ref in ("astar", "wastar:1.35")
+                if ref in absolute
+            )
+        print(
+            f"| {name} | {m['ops']:.1f} | {m['all']:.1f} | {m['length']:.2f} | {fb} | {pay} | {', '.join(by) or '-'} |"
+        )
+    print()
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("datasets", nargs="+")
+    p.add_argument("--weights", default="1.1,1.2,1.25,1.35,1.5,2,3")
+    p.add_argument("--rings", default="0,1")
+    p.add_argument("--corridor-weights", default="1.0,1.35")
+    p.add_argument("--block", type=int, default=6, help="the coarse guide's block side (its default 6)")
+    a = p.parse_args()
+    for path in a.datasets:
+        run(
+            path,
+            [float(w) for w in a.weights.split(",")],
+            [int(r) for r in a.rings.split(",")],
+            [float(w) for w in a.corridor_weights.split(",")],
+            a.block,
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
