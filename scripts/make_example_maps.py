@@ -71,26 +71,31 @@ def room_plan(width: int, height: int) -> np.ndarray:
 
 def write_movingai(wall: np.ndarray, name: str, queries) -> None:
     import mmp_astar
+    from mmp_astar.files import atomic_write_text
 
     h, w = wall.shape
     rows = ["".join("@" if b else "." for b in row) for row in wall]
-    (EXAMPLES / f"{name}.map").write_text(f"type octile\nheight {h}\nwidth {w}\nmap\n" + "\n".join(rows) + "\n")
+    atomic_write_text(EXAMPLES / f"{name}.map", f"type octile\nheight {h}\nwidth {w}\nmap\n" + "\n".join(rows) + "\n")
     lines = ["version 1"]
     for bucket, (s, g) in enumerate(queries):
         r = mmp_astar.search(wall, s, g, heuristic="octile", diagonal="no-corner-cut")
         assert r.found, (s, g)
         lines.append(f"{bucket}\t{name}.map\t{w}\t{h}\t{s[0]}\t{s[1]}\t{g[0]}\t{g[1]}\t{r.length:.8f}")
-    (EXAMPLES / f"{name}.map.scen").write_text("\n".join(lines) + "\n")
+    atomic_write_text(EXAMPLES / f"{name}.map.scen", "\n".join(lines) + "\n")
 
 
 def write_pgm(occ: np.ndarray, path: Path) -> None:
     """Binary PGM (P5), ROS map_server's trinary convention: 0 occupied, 254 free, 205 unknown."""
+    from mmp_astar.files import atomic_write_bytes
+
     pixels = np.where(occ, 0, 254).astype(np.uint8)
     h, w = occ.shape
-    path.write_bytes(f"P5\n{w} {h}\n255\n".encode() + pixels.tobytes())
+    atomic_write_bytes(path, f"P5\n{w} {h}\n255\n".encode() + pixels.tobytes())
 
 
 def main() -> int:
+    from mmp_astar.files import atomic_write_bytes, atomic_write_text
+
     EXAMPLES.mkdir(exist_ok=True)
     wall = maze(31, 31, seed=7)  # 63 x 63
     free = [(x, y) for y in range(wall.shape[0]) for x in range(wall.shape[1]) if not wall[y, x]]
@@ -100,13 +105,18 @@ def main() -> int:
 
     room = room_plan(80, 60)
     write_pgm(room, EXAMPLES / "rooms.pgm")
-    (EXAMPLES / "rooms.yaml").write_text(
+    atomic_write_text(
+        EXAMPLES / "rooms.yaml",
         "image: rooms.pgm\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\nnegate: 0\n"
-        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
     )
+    import io
+
     from PIL import Image
 
-    Image.fromarray(np.where(room, 0, 255).astype(np.uint8)).save(EXAMPLES / "rooms.png", optimize=True)
+    png = io.BytesIO()
+    Image.fromarray(np.where(room, 0, 255).astype(np.uint8)).save(png, format="PNG", optimize=True)
+    atomic_write_bytes(EXAMPLES / "rooms.png", png.getvalue())
     print(f"wrote maze.map (+ .scen, {len(pairs)} queries), rooms.pgm + rooms.yaml, rooms.png to {EXAMPLES}")
     return 0
 
