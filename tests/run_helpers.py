@@ -105,3 +105,25 @@ def model_flags(server, *, vlm=False):
     else:
         flags += ["--vlm", "clearance"]
     return flags
+
+
+def bench_row(group, query, method, ops, storage, length, valid, *, guide=0, model_ms=0.0):
+    """A results row as the bench writes one, with the fields the metrics and
+    reports read, for tests of those that need no search."""
+    return {
+        "group": group,
+        "query": query,
+        "method": method,
+        "alpha": 1.0,
+        "found": valid,
+        "valid": valid,
+        "length": length,
+        "operations": ops,
+        "storage": storage,
+        "expansions": ops,
+        "guide_operations": guide,
+        "waypoints": 0,
+        "search_ms": 1.0,
+        "model_ms": model_ms,
+        "fallbacks": "",
+    }

@@ -13,25 +13,11 @@ from mmp_astar.bench.metrics import summarize
 from mmp_astar.bench.query import polyline
 from mmp_astar.bench.reports import report_markdown
 
+from run_helpers import bench_row
+
 
 def row(group, query, method, ops, storage, length, valid, guide=0):
-    return {
-        "group": group,
-        "query": query,
-        "method": method,
-        "alpha": 1.0,
-        "found": valid,
-        "valid": valid,
-        "length": length,
-        "operations": ops,
-        "storage": storage,
-        "expansions": ops,
-        "guide_operations": guide,
-        "waypoints": 0,
-        "search_ms": 1.0,
-        "model_ms": 0.0,
-        "fallbacks": "",
-    }
+    return bench_row(group, query, method, ops, storage, length, valid, guide=guide)
 
 
 ROWS = [

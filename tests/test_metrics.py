@@ -8,28 +8,12 @@ import pytest
 
 from mmp_astar.bench.metrics import _is_num, geometric_mean, per_query_ratios, summarize
 
+from run_helpers import bench_row
+
 
 def row(qid, method, ops, storage, length, valid, *, guide=0, build=0, group="G", query=None, mp=None):
-    return {
-        "qid": qid,
-        "group": group,
-        "query": query or qid,
-        "map": mp or qid,
-        "method": method,
-        "alpha": 1.0,
-        "found": valid,
-        "valid": valid,
-        "length": length,
-        "operations": ops,
-        "storage": storage,
-        "expansions": ops,
-        "guide_operations": guide,
-        "guide_build_operations": build,
-        "waypoints": 0,
-        "search_ms": 1.0,
-        "model_ms": 2.0,
-        "fallbacks": "",
-    }
+    base = bench_row(group, query or qid, method, ops, storage, length, valid, guide=guide, model_ms=2.0)
+    return {**base, "qid": qid, "map": mp or qid, "guide_build_operations": build}
 
 
 KEYS = ("ops", "ops_total", "ops_all", "build", "storage", "length", "valid", "failed")

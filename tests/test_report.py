@@ -13,25 +13,11 @@ import pytest
 from mmp_astar.bench.metrics import summarize
 from mmp_astar.bench.reports import _pct, report_markdown
 
+from run_helpers import bench_row
+
 
 def row(group, query, method, ops, storage, length, valid):
-    return {
-        "group": group,
-        "query": query,
-        "method": method,
-        "alpha": 1.0,
-        "found": valid,
-        "valid": valid,
-        "length": length,
-        "operations": ops,
-        "storage": storage,
-        "expansions": ops,
-        "guide_operations": 0,
-        "waypoints": 0,
-        "search_ms": 1.0,
-        "model_ms": 2.0,
-        "fallbacks": "",
-    }
+    return bench_row(group, query, method, ops, storage, length, valid, model_ms=2.0)
 
 
 ROWS = [
