@@ -285,6 +285,29 @@ def test_ctrl_c_at_a_terminal_prints_no_worker_traceback(tmp_path, dataset, mome
     assert sid is None or wait_for(lambda: not _processes_of_session(sid), timeout=30)
 
 
+def test_sigterm_to_every_process_of_the_run_says_one_line(tmp_path, dataset):
+    """A batch system ending a job (SLURM, a Kubernetes pod) sends SIGTERM to
+    every process of it, the cluster's included: exit 143, the rows kept, and
+    one line on stderr, not the cluster's logs or warnings."""
+    with SlowModel(delay_s=0.3) as model:
+        out = tmp_path / "out"
+        flags = ["bench", "--dataset", dataset, *model_flags(model.server), "--out", out]
+        proc = start_mmp(*flags, "--executor", "dask", "--workers", 2, terminal_group=True)
+        assert wait_for(lambda: queries_done(out) >= 2, timeout=120)
+        sid = _cluster_session(proc.pid)
+        table = _children()
+        everyone = [pid for pid in table if pid == proc.pid or (sid is not None and os.getsid(pid) == sid)]
+        assert len(everyone) >= 4  # the driver, the host and its two workers
+        for pid in everyone:
+            os.kill(pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("mmp: interrupted"), err
+    done = queries_done(out)
+    assert 2 <= done < 10 and len(rows_of(out)) == 3 * done
+
+
 def test_a_killed_driver_takes_its_local_cluster_with_it(tmp_path, dataset):
     with SlowModel(delay_s=0.3) as model:
         out = tmp_path / "out"

@@ -176,6 +176,15 @@ class DaskExecutor:
                 fut.release()
                 submit_next()
                 yield result
+        except BaseException as exc:
+            if not isinstance(exc, Exception):
+                # Ctrl-C, SIGTERM (which a batch system also sends the cluster) or an
+                # abandoned run: the client's warnings about tasks it can no longer
+                # gather are no news.
+                import logging
+
+                logging.getLogger("distributed").setLevel(logging.ERROR)
+            raise
         finally:
             self.close()  # futures still queued are released with the client
 

@@ -99,8 +99,20 @@ class LocalClusterProcess:
             self.proc_status = proc.returncode
 
 
+def _on_sigterm(signum, frame) -> None:
+    import logging
+
+    # The driver is ending too: its last requests failing is no news worth a log line.
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    sys.exit(128 + signum)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     args = sys.argv[1:] if argv is None else argv
+    # SIGTERM (a batch system ending the job sends it to every process) closes
+    # the cluster as end of file does, rather than leaving its semaphores to
+    # multiprocessing's resource tracker, which then warns about them.
+    signal.signal(signal.SIGTERM, _on_sigterm)
     import distributed
 
     try:
