@@ -1,5 +1,5 @@
 """What a benchmark run would send, worked out without sending it: ``mmp bench
---dry-run`` (docs/design.md section 10.5).
+--dry-run`` (docs/design.md section 10.7).
 
 The dataset is loaded and checked as the run loads it (``run.prepare_run``:
 the same refusals, the same skipped queries, on ``--resume`` the same
