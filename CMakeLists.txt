@@ -70,7 +70,12 @@ add_library(mmp_core STATIC
   cpp/src/search.cpp
   cpp/src/io.cpp
   cpp/src/result_json.cpp
-  cpp/src/compat.cpp)
+  cpp/src/compat.cpp
+  cpp/src/text_rules.cpp
+  cpp/src/flat_yaml.cpp
+  cpp/src/pgm.cpp
+  cpp/src/map_frame.cpp
+  cpp/src/ros_map.cpp)
 add_library(mmp::core ALIAS mmp_core)
 include(GNUInstallDirs)
 target_include_directories(mmp_core PUBLIC

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,7 +17,9 @@
 #include "mmp/limits.hpp"
 #include "mmp/method_defaults.hpp"
 #include "mmp/result_json.hpp"
+#include "mmp/ros_map.hpp"
 #include "mmp/search.hpp"
+#include "mmp/text_rules.hpp"
 
 namespace {
 
@@ -30,17 +33,25 @@ std::string usage() {
          "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
          "                [--switch-on-free-only] [--admissible-finish]\n"
          "                [--compat off|llm-astar] [--indent N (0..16)]\n"
+         "                [--frame cell|world] [--unknown blocked|free]\n"
          "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
          "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
-         "MMP-A* query/scene files (.json), MovingAI .map and .scen. --compat llm-astar reproduces the\n"
-         "published LLM-A* code (docs/design.md section 5): zero-length barriers absent, its waypoint filter, and\n"
-         "with --waypoints but none kept f = g + 2h; without --waypoints it is A*.\n"
+         "MMP-A* query/scene files (.json), MovingAI .map and .scen, ROS map_server .yaml/.yml with a\n"
+         "PGM image (P2/P5; PNG and other images: use `mmp plan`). ROS maps: unknown cells are blocked\n"
+         "unless --unknown free; with --frame world, --start, --goal and --waypoints are metres X,Y in\n"
+         "the map frame (y up), e.g. --start=-0.9,0.4 or --start -0.9,0.4; a map with a frame adds\n"
+         "path_world (cell centres in metres). dropped_reasons says why each of dropped_waypoints was\n"
+         "dropped (\"blocked\"; \"llm-astar filter\" under --compat llm-astar).\n"
+         "--compat llm-astar reproduces the published LLM-A* code (docs/design.md section 5): zero-length\n"
+         "barriers absent, its waypoint filter, and with --waypoints but none kept f = g + 2h; without\n"
+         "--waypoints it is A*.\n"
          "Defaults: --alpha " +
          alpha.str() + " and --decay " + mmp::to_string(mmp::kMmpAstarDecay) +
          " (the paper's MMP-A*; --alpha 1 is LLM-A*), --weight 1,\n"
          "--heuristic euclidean, --mode reference,\n"
-         "--compat off, --indent none (one line); --diagonal: the map's convention, no-corner-cut for\n"
-         "MovingAI .map/.scen (the rule of their optimal lengths), always for the other formats.\n";
+         "--compat off, --indent none (one line), --frame cell, --unknown blocked; --diagonal: the map's\n"
+         "convention, no-corner-cut for MovingAI .map/.scen (the rule of their optimal lengths), always\n"
+         "for the other formats.\n";
 }
 
 double parse_number(const std::string& text, const std::string& flag) {
@@ -60,6 +71,48 @@ long long parse_index(const std::string& text, const std::string& flag) {
   return v;
 }
 
+// --start/--goal/--waypoints with --frame world: "X,Y" in metres, as `mmp plan`
+// reads them (cli/main.py parse_world_point: two numbers as Python's float()
+// reads them, finite), mapped to the cell holding them (map_frame.hpp); a
+// point outside the map is a one-line error naming the flag.
+mmp::Cell world_cell(const mmp::Scene& scene, const std::string& text, const std::string& flag) {
+  std::vector<double> values;
+  std::size_t begin = 0;
+  bool ok = true;
+  while (ok) {
+    const std::size_t comma = text.find(',', begin);
+    const std::optional<double> v =
+        mmp::text::parse_python_float(text.substr(begin, comma == std::string::npos ? comma : comma - begin));
+    if (!v)
+      ok = false;
+    else
+      values.push_back(*v);
+    if (comma == std::string::npos) break;
+    begin = comma + 1;
+  }
+  if (!ok || values.size() != 2 || !std::isfinite(values[0]) || !std::isfinite(values[1])) {
+    throw mmp::InputError(flag + " " + mmp::text::quoted(text) + " is not X,Y in metres (two finite numbers)");
+  }
+  try {
+    return scene.frame->to_cell(Eigen::Vector2d(values[0], values[1]), scene.name);
+  } catch (const mmp::InputError& e) {
+    throw mmp::InputError(flag + " " + text + ": " + e.what());
+  }
+}
+
+// The object with `extra` entries put right after the named keys.
+nlohmann::ordered_json with_beside(const nlohmann::ordered_json& in,
+                                   const std::vector<std::pair<std::string, nlohmann::ordered_json>>& extra) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  for (auto it = in.begin(); it != in.end(); ++it) {
+    out[it.key()] = it.value();
+    for (const auto& [after, entry] : extra) {
+      if (after == it.key()) out[entry.begin().key()] = entry.begin().value();
+    }
+  }
+  return out;
+}
+
 int run(int argc, char** argv) {
   std::string map_path, start_text, goal_text, waypoints_text;
   bool waypoints_given = false;  // compat: --waypoints (even empty) makes it LLM-A* / MMP-A*
@@ -67,13 +120,27 @@ int run(int argc, char** argv) {
   long long map_index = -1, query_index = -1;
   int indent = -1;
   bool diagonal_given = false;  // otherwise the map's convention (after loading)
+  bool world = false;           // --frame world
+  mmp::UnknownRule unknown = mmp::UnknownRule::Blocked;
   mmp::SearchOptions options;
   // With --waypoints this is MMP-A*: the paper's alpha and decay unless given (design.md section 5.7).
   options.alpha = mmp::kMmpAstarAlpha;
   options.decay = mmp::kMmpAstarDecay;
   for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
+    std::string arg = argv[i];
+    // --flag=value as well as --flag value (so --start=-0.9,0.4 reads as `mmp plan` reads it).
+    std::optional<std::string> inline_value;
+    const std::size_t eq = arg.find('=');
+    if (arg.rfind("--", 0) == 0 && eq != std::string::npos) {
+      inline_value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+    }
     const auto value = [&]() -> std::string {
+      if (inline_value) {
+        const std::string v = *inline_value;
+        inline_value.reset();
+        return v;
+      }
       if (i + 1 >= argc) throw mmp::InputError(arg + " needs a value");
       return argv[++i];
     };
@@ -124,12 +191,19 @@ int run(int argc, char** argv) {
         throw mmp::InputError(arg + " '" + text + "' is out of range 0.." + std::to_string(mmp::limits::kMaxIndent));
       }
       indent = static_cast<int>(n);
-    } else
+    } else if (arg == "--frame") {
+      const std::string f = value();
+      if (f != "cell" && f != "world") throw mmp::InputError("--frame '" + f + "' is not one of cell, world");
+      world = f == "world";
+    } else if (arg == "--unknown")
+      unknown = mmp::parse_unknown_rule(value());
+    else
       throw mmp::InputError("unknown option '" + arg + "' (see --help)");
+    if (inline_value) throw mmp::InputError(arg + " takes no value");
   }
   if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");
 
-  std::vector<mmp::Scene> scenes = mmp::load_maps(map_path, compat);
+  std::vector<mmp::Scene> scenes = mmp::load_maps(map_path, compat, unknown);
   std::vector<std::size_t> query_counts;
   for (const mmp::Scene& s : scenes) query_counts.push_back(s.queries.size());
   const mmp::QueryLocation at = mmp::locate_query(query_counts, map_index, query_index, map_path);
@@ -141,9 +215,28 @@ int run(int argc, char** argv) {
   if ((start_text.empty() || goal_text.empty()) && !have_query) {
     throw mmp::InputError(map_path + " has no query: give --start X,Y and --goal X,Y");
   }
-  const mmp::Cell start = start_text.empty() ? scene.queries[query_i].start : mmp::parse_point(start_text, "--start");
-  const mmp::Cell goal = goal_text.empty() ? scene.queries[query_i].goal : mmp::parse_point(goal_text, "--goal");
-  std::vector<mmp::Cell> waypoints = mmp::parse_points(waypoints_text, "--waypoints");
+  if (world && !scene.frame) {
+    throw mmp::InputError("--frame world: " + map_path +
+                          " has no world frame (only a ROS map YAML with resolution and origin has one)");
+  }
+  const auto point = [&](const std::string& text, const char* flag) {
+    return world ? world_cell(scene, text, flag) : mmp::parse_point(text, flag);
+  };
+  const mmp::Cell start = start_text.empty() ? scene.queries[query_i].start : point(start_text, "--start");
+  const mmp::Cell goal = goal_text.empty() ? scene.queries[query_i].goal : point(goal_text, "--goal");
+  std::vector<mmp::Cell> waypoints;
+  if (!world) {
+    waypoints = mmp::parse_points(waypoints_text, "--waypoints");
+  } else if (!waypoints_text.empty()) {  // as `mmp plan`: every ';'-separated part is a point
+    std::size_t begin = 0;
+    while (true) {
+      const std::size_t semi = waypoints_text.find(';', begin);
+      waypoints.push_back(world_cell(
+          scene, waypoints_text.substr(begin, semi == std::string::npos ? semi : semi - begin), "--waypoints"));
+      if (semi == std::string::npos) break;
+      begin = semi + 1;
+    }
+  }
   std::vector<mmp::Cell> compat_dropped;
   if (compat == mmp::Compat::LlmAstar && waypoints_given) {
     mmp::CompatWaypoints f =
@@ -155,7 +248,23 @@ int run(int argc, char** argv) {
 
   mmp::SearchResult result = mmp::search(scene.grid, start, goal, waypoints, options);
   if (options.compat != mmp::Compat::Off) result.dropped_waypoints = compat_dropped;
-  nlohmann::ordered_json out = nlohmann::ordered_json::parse(mmp::to_json(result));
+  // Why each waypoint was dropped, in the words `mmp plan` uses for the same
+  // drop (guidance/planner.py PlanResult.to_dict): the search drops a waypoint
+  // on a blocked cell; compat's filter decides alone under --compat llm-astar.
+  const char* reason = options.compat != mmp::Compat::Off ? mmp::kCompatFilterReason : "blocked";
+  nlohmann::ordered_json reasons = nlohmann::ordered_json::array();
+  for (std::size_t k = 0; k < result.dropped_waypoints.size(); ++k) reasons.push_back(reason);
+  std::vector<std::pair<std::string, nlohmann::ordered_json>> beside;
+  beside.emplace_back("dropped_waypoints", nlohmann::ordered_json{{"dropped_reasons", reasons}});
+  if (scene.frame) {  // the cell path in metres, cell centres (as `mmp plan --json`)
+    nlohmann::ordered_json metres = nlohmann::ordered_json::array();
+    for (const mmp::Cell& c : result.path) {
+      const Eigen::Vector2d w = scene.frame->to_world(c, scene.name);
+      metres.push_back({w.x(), w.y()});
+    }
+    beside.emplace_back("path", nlohmann::ordered_json{{"path_world", metres}});
+  }
+  nlohmann::ordered_json out = with_beside(nlohmann::ordered_json::parse(mmp::to_json(result)), beside);
   out["map"] = scene.name;
   out["width"] = scene.grid.width();
   out["height"] = scene.grid.height();
@@ -167,6 +276,7 @@ int run(int argc, char** argv) {
   out["heuristic"] = mmp::to_string(options.heuristic);
   out["diagonal"] = mmp::to_string(options.diagonal);
   out["compat"] = mmp::to_string(compat);
+  if (scene.format == "ros") out["unknown"] = mmp::to_string(unknown);
   if (have_query && start_text.empty() && goal_text.empty() && !std::isnan(scene.queries[query_i].optimal_length)) {
     out["optimal_length"] = scene.queries[query_i].optimal_length;
   }

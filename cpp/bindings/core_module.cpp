@@ -432,6 +432,13 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("horizontal_barriers", [](const mmp::Scene& s) { return barrier_list(s.horizontal); })
       .def_property_readonly("vertical_barriers", [](const mmp::Scene& s) { return barrier_list(s.vertical); })
       .def_readonly("irregular_obstacles", &mmp::Scene::irregular)
+      .def_property_readonly(
+          "frame",
+          [](const mmp::Scene& s) {
+            // (resolution, origin x, origin y) of a ROS map's world frame, or None.
+            if (!s.frame) return py::object(py::none());
+            return py::object(py::make_tuple(s.frame->resolution, s.frame->origin.x(), s.frame->origin.y()));
+          })
       .def_property_readonly("queries", [](const mmp::Scene& s) {
         py::list out;
         for (const auto& q : s.queries) {
@@ -466,13 +473,16 @@ PYBIND11_MODULE(_core, m) {
       "(scene, query) named by --map-index / --query-index (None = absent), as mmp_plan reads them.");
   m.def(
       "load_maps",
-      [](const std::string& path, const std::string& compat) {
+      [](const std::string& path, const std::string& compat, const std::string& unknown) {
         const mmp::Compat c = mmp::parse_compat(compat);
+        const mmp::UnknownRule u = mmp::parse_unknown_rule(unknown);
         py::gil_scoped_release release;
-        return mmp::load_maps(path, c);
+        return mmp::load_maps(path, c, u);
       },
-      py::arg("path"), py::arg("compat") = "off",
-      "Scenes in a .json, .map or .scen file (compat llm-astar: zero-length barriers off the grid).");
+      py::arg("path"), py::arg("compat") = "off", py::arg("unknown") = "blocked",
+      "Scenes in a .json, .map, .scen or ROS .yaml/.yml file, as mmp_plan reads them (compat llm-astar: "
+      "zero-length barriers off the grid; unknown: a ROS map's unknown cells, blocked or free). Python's "
+      "load_maps reads ROS maps itself (PNG too); this is the native reader, for parity checks.");
   m.def(
       "parse_json_maps",
       [](const std::string& text, const std::string& source, const std::string& compat) {

@@ -10,13 +10,18 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp
-  ${PROJECT_SOURCE_DIR}/cpp/src/compat.cpp)
+  ${PROJECT_SOURCE_DIR}/cpp/src/compat.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/text_rules.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/flat_yaml.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/pgm.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/map_frame.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/ros_map.cpp)
 target_include_directories(mmp_core_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include)
 target_compile_definitions(mmp_core_fuzz PUBLIC MMP_FUZZ_LIMITS)
 target_compile_options(mmp_core_fuzz PUBLIC ${_mmp_fuzz_flags})
 target_link_libraries(mmp_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
 
-foreach(_h query_json llm_astar_env movingai_map movingai_scen search)
+foreach(_h query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm)
   add_executable(fuzz_${_h} fuzz_${_h}.cpp)
   target_link_libraries(fuzz_${_h} PRIVATE mmp_core_fuzz)
   target_link_options(fuzz_${_h} PRIVATE -fsanitize=fuzzer,address,undefined)

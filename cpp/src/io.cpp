@@ -1,5 +1,6 @@
 #include "mmp/io.hpp"
 
+#include <sys/stat.h>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -433,6 +434,10 @@ ScenarioFile parse_movingai_scen(const std::string& text, const std::string& sou
 }
 
 std::string read_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) fail(path, std::string("cannot read file (") + std::strerror(errno) + ")");
+  if (S_ISDIR(st.st_mode)) fail(path, "is a directory, not a map file");
+  if (!S_ISREG(st.st_mode)) fail(path, "not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, std::string("cannot read file (") + std::strerror(errno) + ")");
   in.seekg(0, std::ios::end);
@@ -447,8 +452,14 @@ std::string read_file(const std::string& path) {
   return text;
 }
 
-std::vector<Scene> load_maps(const std::string& path, Compat compat) {
+std::vector<Scene> load_maps(const std::string& path, Compat compat, UnknownRule unknown) {
   const std::string ext = lower_extension(path);
+  if (ext == ".yaml" || ext == ".yml") {
+    std::vector<Scene> one;
+    one.push_back(load_ros_map(path, unknown));
+    one.back().compat = compat;  // no barriers: the mode is only recorded
+    return one;
+  }
   if (ext == ".json") return parse_json_maps(read_file(path), path, compat);
   if (ext == ".map") {
     std::vector<Scene> one;
@@ -472,7 +483,8 @@ std::vector<Scene> load_maps(const std::string& path, Compat compat) {
     one.push_back(std::move(scene));
     return one;
   }
-  fail(path, "unsupported map format '" + ext + "' (the core reads .json, .map and .scen; images load from Python)");
+  fail(path, "unsupported map format '" + ext +
+                 "' (the core reads .json, .map, .scen and ROS .yaml/.yml; images load from Python)");
 }
 
 Cell parse_point(const std::string& text, const std::string& what) {

@@ -5,7 +5,8 @@ add_executable(mmp_core_tests
   test_search.cpp
   test_io.cpp
   test_limits.cpp
-  test_compat.cpp)
+  test_compat.cpp
+  test_ros_map.cpp)
 target_link_libraries(mmp_core_tests PRIVATE mmp_core doctest::doctest)
 target_compile_definitions(mmp_core_tests PRIVATE
   MMP_DATASET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets"

@@ -22,6 +22,10 @@ enum class Compat { Off, LlmAstar };
 Compat parse_compat(const std::string& name);  // "off" | "llm-astar"; throws InputError
 const char* to_string(Compat c);
 
+// The reason given beside each waypoint rule 2 drops (`mmp plan` and
+// mmp_plan's dropped_reasons; python/mmp_astar/guidance/planner.py says the same).
+inline constexpr const char* kCompatFilterReason = "llm-astar filter";
+
 struct CompatWaypoints {
   std::vector<Cell> waypoints;  // what goes between start and goal in the target list
   std::vector<Cell> dropped;    // given waypoints the filter removed, in order

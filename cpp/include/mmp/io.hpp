@@ -10,16 +10,20 @@
 //    irregular_obstacles: [{type: polygon, vertices: [[x, y], ...]},
 //    {type: circle, center: [x, y], radius: r}, {type: mask, cells: [[x, y], ...]}]
 //  - MovingAI .map and .scen (its lengths assume Diagonal::NoCornerCut).
+//  - ROS map_server YAML + PGM (ros_map.hpp), with a world frame.
 // Barrier formats: W = range_x[1], H = range_y[1], border cells blocked.
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "mmp/compat.hpp"
 #include "mmp/grid.hpp"
+#include "mmp/map_frame.hpp"
 #include "mmp/obstacles.hpp"
+#include "mmp/ros_map.hpp"
 
 namespace mmp {
 
@@ -32,7 +36,7 @@ struct Query {
 struct Scene {
   Grid grid;
   std::string name;             // map id, file name, or "map_N" inside an environment list
-  std::string format;           // "llm-astar", "query", "scene", "movingai"
+  std::string format;           // "llm-astar", "query", "scene", "movingai", "ros"
   bool has_barriers = false;    // barrier lists describe the map (else only occupancy)
   Compat compat = Compat::Off;  // the mode the map was loaded in (compat.hpp, rule 1)
   // [y, x_start, x_end] and [x, y_start, y_end] as the file gives them (the
@@ -42,6 +46,7 @@ struct Scene {
   std::vector<Barrier> vertical;
   std::vector<IrregularObstacle> irregular;
   std::vector<Query> queries;
+  std::optional<MapFrame> frame;  // ROS maps with resolution and origin (map_frame.hpp)
 };
 
 // From text; `source` names the input in error messages. Compat::LlmAstar
@@ -60,12 +65,15 @@ ScenarioFile parse_movingai_scen(const std::string& text, const std::string& sou
 // Any JSON map: a list -> environment list; an object -> query/scene file.
 std::vector<Scene> parse_json_maps(const std::string& text, const std::string& source, Compat compat = Compat::Off);
 
-// Reads a whole file (size-limited), throwing InputError if it can't.
+// Reads a whole file (size-limited), throwing InputError if it can't; only a
+// regular file is read (a FIFO would block, a folder is no map).
 std::string read_file(const std::string& path);
 
 // Loads by extension: .json, .map, .scen (the map named inside it, looked up
-// beside the .scen). Returns one scene per map in the file.
-std::vector<Scene> load_maps(const std::string& path, Compat compat = Compat::Off);
+// beside the .scen), .yaml/.yml (a ROS map: ros_map.hpp; `unknown` says what
+// its unknown cells are). Returns one scene per map in the file.
+std::vector<Scene> load_maps(const std::string& path, Compat compat = Compat::Off,
+                             UnknownRule unknown = UnknownRule::Blocked);
 
 // Which scene and which of its queries the flags --map-index M and
 // --query-index N name, given each scene's query count (-1 = flag absent):

@@ -1,0 +1,3 @@
+image: m.pgm
+negate: 1
+mode: raw

@@ -1,0 +1,35 @@
+// libFuzzer harness: the ROS map YAML reader (parse_flat_yaml and the
+// map_server keys, parse_ros_map_yaml). Whatever it accepts must be a map
+// the loader can use: thresholds ordered within [0, 1], a finite resolution
+// > 0, a finite origin with yaw 0.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "fuzz_common.hpp"
+#include "mmp/errors.hpp"
+#include "mmp/flat_yaml.hpp"
+#include "mmp/ros_map.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    const auto meta = mmp::parse_flat_yaml(text, "fuzz.yaml");
+    for (const auto& [key, value] : meta) MMP_FUZZ_CHECK(key.size() + value.size() <= text.size());
+  } catch (const mmp::InputError&) {
+  }
+  try {
+    const mmp::RosMapInfo info = mmp::parse_ros_map_yaml(text, "fuzz.yaml");
+    MMP_FUZZ_CHECK(0 <= info.free_thresh && info.free_thresh <= info.occupied_thresh && info.occupied_thresh <= 1);
+    MMP_FUZZ_CHECK(std::isfinite(info.resolution) && info.resolution > 0);
+    if (info.origin) {
+      MMP_FUZZ_CHECK(std::isfinite(info.origin->x()) && std::isfinite(info.origin->y()));
+      MMP_FUZZ_CHECK(info.origin->z() == 0);
+    }
+    MMP_FUZZ_CHECK(!(info.negate && info.mode == mmp::RosMode::Raw));
+    for (double g = 0; g <= 255; g += 0.5) (void)mmp::classify_ros_pixel(g, info);
+  } catch (const mmp::InputError&) {
+  }
+  return 0;
+}

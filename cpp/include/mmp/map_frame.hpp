@@ -1,0 +1,32 @@
+#pragma once
+// A map's world frame (ROS map_server; docs/design.md section 4, "World
+// frame"): metres per cell and the world position of the lower-left corner of
+// the lower-left cell; x to the right, y up. Cell row 0 is the image's top
+// row, the highest y, so nothing is flipped. The same rule as Python's
+// Scene.to_world / Scene.to_cell (python/mmp_astar/maps.py):
+//   to_world(x, y) = origin + ((x + 0.5) * res, (H - 1 - y + 0.5) * res), the centre;
+//   to_cell(wx, wy) = (floor((wx - ox) / res), H - 1 - floor((wy - oy) / res)),
+//   each cell covering [left, right) x [bottom, top).
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+#include "mmp/grid.hpp"
+
+namespace mmp {
+
+struct MapFrame {
+  double resolution = 1.0;  // metres per cell, finite and > 0
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  std::int32_t width = 0;  // the map's size in cells
+  std::int32_t height = 0;
+
+  // The centre of a cell in metres; InputError when the cell is outside the map.
+  Eigen::Vector2d to_world(const Cell& cell, const std::string& map_name) const;
+  // The cell holding a point in metres; InputError "world point (x, y) m is
+  // outside the map NAME (x in [..), y in [..))" for a point outside the map
+  // (non-finite coordinates included).
+  Cell to_cell(const Eigen::Vector2d& point, const std::string& map_name) const;
+};
+
+}  // namespace mmp

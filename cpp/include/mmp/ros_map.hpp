@@ -1,0 +1,59 @@
+#pragma once
+// ROS map_server maps: a flat YAML (flat_yaml.hpp) naming a PGM image
+// (pgm.hpp), read with the semantics of the Python loader
+// (python/mmp_astar/maps.py `_load_ros_yaml`, `ros_cells`; docs/design.md
+// section 4), refusal for refusal and in the same order:
+//  - `image` (required; relative to the YAML's folder), `resolution` (> 0,
+//    default 1), `origin` [x, y, yaw] (three finite numbers; yaw must be 0),
+//    `negate` (0/1/true/false/yes/no, any case), `occupied_thresh` (0.65),
+//    `free_thresh` (0.196), with 0 <= free <= occupied <= 1, `mode`
+//    (trinary, scale, raw; any case); negate with raw is refused (ROS 1 and
+//    Nav2 read it differently); other keys are ignored;
+//  - trinary and scale: p = (255 - gray) / 255 (gray / 255 with negate);
+//    occupied when p > occupied_thresh, free when p < free_thresh, else
+//    unknown (scale's graded cells are unknown: the grid has no costs);
+//    raw: gray 0 free, 100 occupied, anything else unknown;
+//  - occupied cells are blocked; unknown cells too unless UnknownRule::Free;
+//  - with both `resolution` and `origin` the scene has a world frame
+//    (map_frame.hpp).
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace mmp {
+
+struct Scene;  // io.hpp
+
+enum class UnknownRule { Blocked, Free };
+UnknownRule parse_unknown_rule(const std::string& name);  // "blocked" | "free"; throws InputError
+const char* to_string(UnknownRule rule);
+
+enum class RosMode { Trinary, Scale, Raw };
+
+struct RosMapInfo {
+  std::string image;  // as the YAML names it
+  double resolution = 1.0;
+  bool has_resolution = false;
+  std::optional<Eigen::Vector3d> origin;  // x, y, yaw (yaw 0)
+  bool negate = false;
+  double occupied_thresh = 0.65;
+  double free_thresh = 0.196;
+  RosMode mode = RosMode::Trinary;
+};
+
+// The YAML's keys checked as the Python loader checks them; `source` names
+// the file in errors.
+RosMapInfo parse_ros_map_yaml(const std::string& text, const std::string& source);
+
+enum class RosCell { Free, Occupied, Unknown };
+// One pixel of gray level `gray` (0..255 scale, pgm.hpp's GrayImage::gray).
+RosCell classify_ros_pixel(double gray, const RosMapInfo& info);
+
+// The image path as Python's os.path.join(os.path.dirname(yaml), image) gives it.
+std::string ros_image_path(const std::string& yaml_path, const std::string& image);
+
+// YAML + image from files: one scene, format "ros", named after the YAML file.
+Scene load_ros_map(const std::string& yaml_path, UnknownRule unknown = UnknownRule::Blocked);
+
+}  // namespace mmp

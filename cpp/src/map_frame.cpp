@@ -1,0 +1,43 @@
+#include "mmp/map_frame.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "mmp/errors.hpp"
+
+namespace mmp {
+
+namespace {
+// Python's format(v, "g") (printf %g, but "nan" whatever the sign bit).
+std::string g(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+}  // namespace
+
+Eigen::Vector2d MapFrame::to_world(const Cell& cell, const std::string& map_name) const {
+  if (!(cell.x() >= 0 && cell.x() < width && cell.y() >= 0 && cell.y() < height)) {
+    throw InputError("cell (" + std::to_string(cell.x()) + ", " + std::to_string(cell.y()) + ") is outside the " +
+                     std::to_string(width) + " x " + std::to_string(height) + " map " + map_name);
+  }
+  // Written term by term as maps.py computes it, so both give the same doubles.
+  const double x = origin.x() + (static_cast<double>(cell.x()) + 0.5) * resolution;
+  const double y = origin.y() + (static_cast<double>(height - 1 - cell.y()) + 0.5) * resolution;
+  return Eigen::Vector2d(x, y);
+}
+
+Cell MapFrame::to_cell(const Eigen::Vector2d& point, const std::string& map_name) const {
+  // Compared as doubles: a quotient past the int range (or inf, NaN) is outside, never converted.
+  const double col = std::floor((point.x() - origin.x()) / resolution);
+  const double up = std::floor((point.y() - origin.y()) / resolution);
+  if (!(col >= 0 && col < width && up >= 0 && up < height)) {
+    const double x1 = origin.x() + width * resolution, y1 = origin.y() + height * resolution;
+    throw InputError("world point (" + g(point.x()) + ", " + g(point.y()) + ") m is outside the map " + map_name +
+                     " (x in [" + g(origin.x()) + ", " + g(x1) + "), y in [" + g(origin.y()) + ", " + g(y1) + "))");
+  }
+  return Cell(static_cast<std::int32_t>(col), height - 1 - static_cast<std::int32_t>(up));
+}
+
+}  // namespace mmp

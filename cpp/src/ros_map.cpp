@@ -1,0 +1,173 @@
+#include "mmp/ros_map.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "mmp/errors.hpp"
+#include "mmp/flat_yaml.hpp"
+#include "mmp/io.hpp"
+#include "mmp/pgm.hpp"
+#include "mmp/text_rules.hpp"
+
+namespace mmp {
+
+UnknownRule parse_unknown_rule(const std::string& name) {
+  if (name == "blocked") return UnknownRule::Blocked;
+  if (name == "free") return UnknownRule::Free;
+  throw InputError("unknown cells rule '" + name + "' is not one of blocked, free");
+}
+
+const char* to_string(UnknownRule rule) { return rule == UnknownRule::Free ? "free" : "blocked"; }
+
+namespace {
+
+[[noreturn]] void fail(const std::string& source, const std::string& what) { throw InputError(source + ": " + what); }
+
+std::string ascii_lower(std::string s) {
+  for (char& c : s) {
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  }
+  return s;
+}
+
+// Python's format(v, "g").
+std::string g(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// maps.py `_parse_origin`: a flow list [x, y, yaw] on one line (brackets optional).
+Eigen::Vector3d parse_origin(const std::string& text, const std::string& source) {
+  const text::CodePoints all = text::strip_python_space(*text::decode_utf8(text));
+  text::CodePoints body = all;
+  if (!body.empty() && body.front() == U'[' && body.back() == U']') body = body.substr(1, body.size() - 2);
+  std::vector<double> values;
+  bool ok = true;
+  std::size_t begin = 0;
+  while (ok) {
+    const std::size_t comma = body.find(U',', begin);
+    const text::CodePoints part = body.substr(begin, comma == text::CodePoints::npos ? comma : comma - begin);
+    const std::optional<double> v = text::parse_python_float(text::encode_utf8(part));
+    if (!v)
+      ok = false;
+    else
+      values.push_back(*v);
+    if (comma == text::CodePoints::npos) break;
+    begin = comma + 1;
+  }
+  if (!ok || values.size() != 3 || !std::isfinite(values[0]) || !std::isfinite(values[1]) ||
+      !std::isfinite(values[2])) {
+    fail(source, "origin must be [x, y, yaw] (three finite numbers), got " + text::quoted(text));
+  }
+  if (values[2] != 0) fail(source, "origin yaw " + g(values[2]) + " is not supported: rotate the map image");
+  return Eigen::Vector3d(values[0], values[1], values[2]);
+}
+
+}  // namespace
+
+RosMapInfo parse_ros_map_yaml(const std::string& text, const std::string& source) {
+  const std::map<std::string, std::string> meta = parse_flat_yaml(text, source);
+  const auto get = [&](const std::string& key) -> const std::string* {
+    const auto it = meta.find(key);
+    return it == meta.end() ? nullptr : &it->second;
+  };
+  RosMapInfo info;
+  const std::string* image = get("image");
+  if (image == nullptr) fail(source, "missing key 'image'");
+  info.image = *image;
+  const auto number = [&](const std::string& key, double fallback) {
+    const std::string* v = get(key);
+    if (v == nullptr) return fallback;
+    const std::optional<double> d = text::parse_python_float(*v);
+    if (!d) fail(source, key + " must be a number");
+    return *d;
+  };
+  info.occupied_thresh = number("occupied_thresh", 0.65);
+  info.free_thresh = number("free_thresh", 0.196);
+  const std::string* negate = get("negate");
+  const std::string negate_text = negate == nullptr ? "0" : ascii_lower(*negate);
+  if (negate_text != "0" && negate_text != "1" && negate_text != "true" && negate_text != "false" &&
+      negate_text != "yes" && negate_text != "no") {
+    fail(source, "negate must be 0 or 1 (or true/false), got " + text::quoted(*negate));
+  }
+  info.negate = negate_text == "1" || negate_text == "true" || negate_text == "yes";
+  if (!(0 <= info.free_thresh && info.free_thresh <= info.occupied_thresh && info.occupied_thresh <= 1)) {
+    fail(source, "need 0 <= free_thresh <= occupied_thresh <= 1");
+  }
+  const std::string* mode = get("mode");
+  const std::string mode_text = mode == nullptr ? "trinary" : ascii_lower(*mode);
+  if (mode_text == "trinary") {
+    info.mode = RosMode::Trinary;
+  } else if (mode_text == "scale") {
+    info.mode = RosMode::Scale;
+  } else if (mode_text == "raw") {
+    info.mode = RosMode::Raw;
+  } else {
+    fail(source, "mode must be one of trinary, scale, raw, got " + text::quoted(*mode));
+  }
+  if (info.mode == RosMode::Raw && info.negate) {
+    // ROS 1 map_server negates raw values, Nav2's map_io does not: no one reading is right.
+    fail(source, "negate with mode raw is not supported (ROS 1 and Nav2 read it differently)");
+  }
+  info.resolution = number("resolution", 1.0);
+  info.has_resolution = get("resolution") != nullptr;
+  if (!(std::isfinite(info.resolution) && info.resolution > 0)) {
+    fail(source, "resolution must be a finite number > 0, got " + text::quoted(*get("resolution")));  // set: 1 is valid
+  }
+  if (const std::string* origin = get("origin")) info.origin = parse_origin(*origin, source);
+  return info;
+}
+
+RosCell classify_ros_pixel(double gray, const RosMapInfo& info) {
+  if (info.mode == RosMode::Raw) {
+    if (gray == 100) return RosCell::Occupied;
+    return gray == 0 ? RosCell::Free : RosCell::Unknown;
+  }
+  const double p = info.negate ? gray / 255.0 : (255.0 - gray) / 255.0;
+  if (p > info.occupied_thresh) return RosCell::Occupied;
+  return p < info.free_thresh ? RosCell::Free : RosCell::Unknown;
+}
+
+std::string ros_image_path(const std::string& yaml_path, const std::string& image) {
+  // os.path.dirname: everything up to the last '/', trailing '/'s removed unless all are '/'.
+  const std::size_t slash = yaml_path.rfind('/');
+  std::string head = slash == std::string::npos ? std::string() : yaml_path.substr(0, slash + 1);
+  if (head.find_first_not_of('/') != std::string::npos) {
+    while (!head.empty() && head.back() == '/') head.pop_back();
+  }
+  // os.path.join(head, image)
+  if (!image.empty() && image.front() == '/') return image;
+  if (head.empty() || head.back() == '/') return head + image;
+  return head + "/" + image;
+}
+
+Scene load_ros_map(const std::string& yaml_path, UnknownRule unknown) {
+  const RosMapInfo info = parse_ros_map_yaml(read_file(yaml_path), yaml_path);
+  const std::string image_path = ros_image_path(yaml_path, info.image);
+  const GrayImage img = parse_pgm(read_file(image_path), image_path);
+  Scene scene;
+  scene.grid = Grid(img.width, img.height);
+  for (std::int32_t y = 0; y < img.height; ++y) {
+    for (std::int32_t x = 0; x < img.width; ++x) {
+      const RosCell c = classify_ros_pixel(img.gray(static_cast<std::size_t>(y) * img.width + x), info);
+      const bool blocked = unknown == UnknownRule::Blocked ? c != RosCell::Free : c == RosCell::Occupied;
+      if (blocked) scene.grid.set_blocked(x, y);
+    }
+  }
+  const std::size_t slash = yaml_path.rfind('/');
+  scene.name = slash == std::string::npos ? yaml_path : yaml_path.substr(slash + 1);
+  scene.format = "ros";
+  if (info.origin && info.has_resolution) {  // map_server needs both to place the map
+    MapFrame frame;
+    frame.resolution = info.resolution;
+    frame.origin = info.origin->head<2>();
+    frame.width = img.width;
+    frame.height = img.height;
+    scene.frame = frame;
+  }
+  return scene;
+}
+
+}  // namespace mmp
