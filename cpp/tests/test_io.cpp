@@ -1,6 +1,10 @@
 #include <doctest/doctest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 
@@ -173,4 +177,26 @@ TEST_CASE("locate_query: --query-index counts across maps unless --map-index pic
   CHECK_THROWS_WITH_AS(at(3, -1), "--map-index 3 is out of range: f.json holds 3 maps", mmp::InputError);
   CHECK_THROWS_WITH_AS(at(1, 0), "--query-index 0 is out of range: map 1 of f.json has 0 queries", mmp::InputError);
   CHECK_THROWS_AS(mmp::locate_query({}, -1, -1, "f.json"), mmp::InputError);
+}
+
+TEST_CASE("read_file reads regular files only: a folder or a FIFO is refused before reading") {
+  char templ[] = "/tmp/mmp-read-file-XXXXXX";
+  const char* made = mkdtemp(templ);
+  REQUIRE(made != nullptr);
+  const std::string dir = made;
+  const auto message = [](const std::string& path) {
+    try {
+      mmp::read_file(path);
+    } catch (const mmp::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(read)");
+  };
+  CHECK(message(dir) == dir + ": is a directory, not a map file");
+  const std::string fifo = dir + "/pipe.yaml";
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK(message(fifo) == fifo + ": not a regular file");  // opening it would block forever
+  CHECK(message(dir + "/none") == dir + "/none: cannot read file (No such file or directory)");
+  std::remove(fifo.c_str());
+  rmdir(dir.c_str());
 }

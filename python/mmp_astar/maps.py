@@ -106,8 +106,11 @@ class Scene:
         outside the map is an InputError."""
         f = self._world_frame()
         wx, wy = (float(v) for v in point)
-        col = math.floor((wx - f.origin_x) / f.resolution) if math.isfinite(wx) else -1
-        up = math.floor((wy - f.origin_y) / f.resolution) if math.isfinite(wy) else -1
+        # A finite point can still give an infinite quotient (1e308 m, a tiny
+        # resolution): outside, like NaN, rather than floor's OverflowError.
+        qx, qy = (wx - f.origin_x) / f.resolution, (wy - f.origin_y) / f.resolution
+        col = math.floor(qx) if math.isfinite(qx) else -1
+        up = math.floor(qy) if math.isfinite(qy) else -1
         if not (0 <= col < self.width and 0 <= up < self.height):
             x0, y0 = f.origin_x, f.origin_y
             x1, y1 = x0 + self.width * f.resolution, y0 + self.height * f.resolution
