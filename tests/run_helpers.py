@@ -2,12 +2,16 @@
 what a benchmark run left in its folder (shared by the tests of runs)."""
 
 import json
+import os
+import shutil
 import signal
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
+
+import pytest
 
 from model_server import FakeModelServer, chat_reply, has_images
 
@@ -21,6 +25,20 @@ def mmp(*args, timeout=180, env=None, **kw):
         env=env,
         **kw,
     )
+
+
+def mmp_plan_binary() -> str:
+    """$MMP_PLAN, the one installed beside this Python (pip install . puts it
+    there; what CI tests), or a development build in build/dev; skipped when
+    none is there (a failure under CI)."""
+    installed = shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
+    dev = Path(__file__).resolve().parents[1] / "build" / "dev" / "mmp_plan"
+    for candidate in (os.environ.get("MMP_PLAN"), installed, dev):
+        if candidate and Path(candidate).is_file():
+            return str(candidate)
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail("mmp_plan is not installed beside this Python (CI: a skip is a failure)")
+    pytest.skip("mmp_plan is not installed beside this Python, built in build/dev or named by $MMP_PLAN")
 
 
 def _interruptible():

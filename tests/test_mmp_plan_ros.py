@@ -15,11 +15,9 @@ Three kinds of evidence, none of them produced by the C++ under test:
 
 import json
 import math
-import os
 import random
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import networkx as nx
@@ -29,21 +27,10 @@ import pytest
 from mmp_astar import InputError, _core
 from mmp_astar.maps import load_map
 
-from run_helpers import mmp
+from run_helpers import mmp, mmp_plan_binary
 
 REPO = Path(__file__).resolve().parents[1]
 ROOMS = REPO / "examples" / "rooms.yaml"
-
-
-def mmp_plan_binary() -> str:
-    """$MMP_PLAN, the one installed beside this Python, or build/dev's."""
-    installed = shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
-    for candidate in (os.environ.get("MMP_PLAN"), installed, REPO / "build" / "dev" / "mmp_plan"):
-        if candidate and Path(candidate).is_file():
-            return str(candidate)
-    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-        pytest.fail("mmp_plan is not installed beside this Python (CI: a skip is a failure)")
-    pytest.skip("mmp_plan is not installed beside this Python, built in build/dev or named by $MMP_PLAN")
 
 
 def run_plan(*args):

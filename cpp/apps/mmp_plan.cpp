@@ -76,21 +76,8 @@ long long parse_index(const std::string& text, const std::string& flag) {
 // reads them, finite), mapped to the cell holding them (map_frame.hpp); a
 // point outside the map is a one-line error naming the flag.
 mmp::Cell world_cell(const mmp::Scene& scene, const std::string& text, const std::string& flag) {
-  std::vector<double> values;
-  std::size_t begin = 0;
-  bool ok = true;
-  while (ok) {
-    const std::size_t comma = text.find(',', begin);
-    const std::optional<double> v =
-        mmp::text::parse_python_float(text.substr(begin, comma == std::string::npos ? comma : comma - begin));
-    if (!v)
-      ok = false;
-    else
-      values.push_back(*v);
-    if (comma == std::string::npos) break;
-    begin = comma + 1;
-  }
-  if (!ok || values.size() != 2 || !std::isfinite(values[0]) || !std::isfinite(values[1])) {
+  const std::vector<double> values = mmp::text::parse_python_floats(text, ',').value_or(std::vector<double>());
+  if (values.size() != 2 || !std::isfinite(values[0]) || !std::isfinite(values[1])) {
     throw mmp::InputError(flag + " " + mmp::text::quoted(text) + " is not X,Y in metres (two finite numbers)");
   }
   try {

@@ -1,21 +1,13 @@
 #include "mmp/map_frame.hpp"
 
 #include <cmath>
-#include <cstdio>
 
 #include "mmp/errors.hpp"
+#include "mmp/text_rules.hpp"
 
 namespace mmp {
 
-namespace {
-// Python's format(v, "g") (printf %g, but "nan" whatever the sign bit).
-std::string g(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-}  // namespace
+using text::format_g;
 
 Eigen::Vector2d MapFrame::to_world(const Cell& cell, const std::string& map_name) const {
   if (!(cell.x() >= 0 && cell.x() < width && cell.y() >= 0 && cell.y() < height)) {
@@ -34,8 +26,9 @@ Cell MapFrame::to_cell(const Eigen::Vector2d& point, const std::string& map_name
   const double up = std::floor((point.y() - origin.y()) / resolution);
   if (!(col >= 0 && col < width && up >= 0 && up < height)) {
     const double x1 = origin.x() + width * resolution, y1 = origin.y() + height * resolution;
-    throw InputError("world point (" + g(point.x()) + ", " + g(point.y()) + ") m is outside the map " + map_name +
-                     " (x in [" + g(origin.x()) + ", " + g(x1) + "), y in [" + g(origin.y()) + ", " + g(y1) + "))");
+    throw InputError("world point (" + format_g(point.x()) + ", " + format_g(point.y()) + ") m is outside the map " +
+                     map_name + " (x in [" + format_g(origin.x()) + ", " + format_g(x1) + "), y in [" +
+                     format_g(origin.y()) + ", " + format_g(y1) + "))");
   }
   return Cell(static_cast<std::int32_t>(col), height - 1 - static_cast<std::int32_t>(up));
 }

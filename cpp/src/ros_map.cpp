@@ -1,7 +1,6 @@
 #include "mmp/ros_map.hpp"
 
 #include <cmath>
-#include <cstdio>
 
 #include "mmp/errors.hpp"
 #include "mmp/flat_yaml.hpp"
@@ -30,38 +29,18 @@ std::string ascii_lower(std::string s) {
   return s;
 }
 
-// Python's format(v, "g").
-std::string g(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 // maps.py `_parse_origin`: a flow list [x, y, yaw] on one line (brackets optional).
 Eigen::Vector3d parse_origin(const std::string& text, const std::string& source) {
   const text::CodePoints all = text::strip_python_space(*text::decode_utf8(text));
   text::CodePoints body = all;
   if (!body.empty() && body.front() == U'[' && body.back() == U']') body = body.substr(1, body.size() - 2);
-  std::vector<double> values;
-  bool ok = true;
-  std::size_t begin = 0;
-  while (ok) {
-    const std::size_t comma = body.find(U',', begin);
-    const text::CodePoints part = body.substr(begin, comma == text::CodePoints::npos ? comma : comma - begin);
-    const std::optional<double> v = text::parse_python_float(text::encode_utf8(part));
-    if (!v)
-      ok = false;
-    else
-      values.push_back(*v);
-    if (comma == text::CodePoints::npos) break;
-    begin = comma + 1;
-  }
-  if (!ok || values.size() != 3 || !std::isfinite(values[0]) || !std::isfinite(values[1]) ||
-      !std::isfinite(values[2])) {
+  const std::optional<std::vector<double>> parsed = text::parse_python_floats(text::encode_utf8(body), ',');
+  const std::vector<double> values = parsed.value_or(std::vector<double>());
+  if (values.size() != 3 || !std::isfinite(values[0]) || !std::isfinite(values[1]) || !std::isfinite(values[2])) {
     fail(source, "origin must be [x, y, yaw] (three finite numbers), got " + text::quoted(text));
   }
-  if (values[2] != 0) fail(source, "origin yaw " + g(values[2]) + " is not supported: rotate the map image");
+  if (values[2] != 0)
+    fail(source, "origin yaw " + text::format_g(values[2]) + " is not supported: rotate the map image");
   return Eigen::Vector3d(values[0], values[1], values[2]);
 }
 

@@ -175,6 +175,27 @@ std::optional<double> parse_python_float(const std::string& text) {
   return v;
 }
 
+std::optional<std::vector<double>> parse_python_floats(const std::string& text, char sep) {
+  std::vector<double> values;
+  std::size_t begin = 0;
+  while (true) {  // an ASCII separator never splits a UTF-8 sequence
+    const std::size_t end = text.find(sep, begin);
+    const std::optional<double> v =
+        parse_python_float(text.substr(begin, end == std::string::npos ? end : end - begin));
+    if (!v) return std::nullopt;
+    values.push_back(*v);
+    if (end == std::string::npos) return values;
+    begin = end + 1;
+  }
+}
+
+std::string format_g(double v) {
+  if (std::isnan(v)) return "nan";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 std::string quoted(const std::string& value, std::size_t limit) {
   std::string out = "'";
   for (std::size_t i = 0; i < value.size(); ++i) {

@@ -33,6 +33,12 @@ CodePoints strip_python_space(const CodePoints& text);
 // float(text) on UTF-8 text; nullopt where Python raises ValueError.
 std::optional<double> parse_python_float(const std::string& text);
 
+// [float(v) for v in text.split(sep)]; nullopt where any part is refused.
+std::optional<std::vector<double>> parse_python_floats(const std::string& text, char sep);
+
+// format(v, "g") of Python: printf's %g, but "nan" whatever NaN's sign bit.
+std::string format_g(double v);
+
 // A value for an error message: single-quoted, control and non-ASCII bytes
 // as \xNN, at most `limit` bytes of it shown (then "...").
 std::string quoted(const std::string& value, std::size_t limit = 60);
