@@ -6,6 +6,8 @@
 // Where each is enforced (cpp/tests/test_limits.cpp checks every one):
 //  - kMaxSide, kMaxCells: Grid's constructor (every loader and the bindings
 //    build a Grid), so W * H and the padded (W + 2) * (H + 2) fit in 32 bits;
+//    also parse_pgm (pgm.cpp), before a PGM's pixels are allocated (tested
+//    in cpp/tests/test_ros_map.cpp);
 //  - kMaxGridBytes: the same place, for the bytes a search would need;
 //  - kMaxWaypoints: Searcher::search;
 //  - kMaxObstacles, kMaxObstacleCells: the scene loader (io.cpp);
