@@ -22,11 +22,8 @@ left out.
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 from typing import Dict, List, Optional, Tuple
-
-from ..files import atomic_write_bytes
 
 EFFORTS = {
     "ops": ("ops_total_geo", "ops + guide"),
@@ -118,14 +115,10 @@ def markdown(summary: dict) -> str:
 
 
 def write_plots(summary: dict, out) -> List[str]:
-    """pareto_ops.png and pareto_storage.png (front marked), if matplotlib is installed."""
-    try:
-        import matplotlib
+    """pareto_ops.png, pareto_storage.png and pareto_all.png (front marked)."""
+    from .plots import pyplot, save_figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return []
+    plt = pyplot()
     written = []
     for effort, (_, label) in EFFORTS.items():
         pts = points(summary, effort)
@@ -144,9 +137,7 @@ def write_plots(summary: dict, out) -> List[str]:
         ax.legend(fontsize=7)
         fig.tight_layout()
         fname = f"pareto_{effort}.png"
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-        atomic_write_bytes(Path(out) / fname, buf.getvalue())
+        save_figure(fig, Path(out) / fname)
         plt.close(fig)
         written.append(fname)
     return written

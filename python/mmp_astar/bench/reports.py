@@ -153,25 +153,11 @@ def write_csv(rows: Sequence[dict], path: Path) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
-def _save_figure(fig, path: Path) -> None:
-    import io
-
-    from ..files import atomic_write_bytes
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-    atomic_write_bytes(path, buf.getvalue())
-
-
 def write_plots(summary: dict, out: Path) -> List[str]:
-    """Operation/storage ratio by group and the alpha sweep, if matplotlib is installed."""
-    try:
-        import matplotlib
+    """Operation/storage ratio by group and the alpha sweep (bench/plots.py)."""
+    from .plots import pyplot, save_figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return []
+    plt = pyplot()
     written = []
     groups = [g for g in next(iter(summary.values())) if g != "overall"]
     for metric, fname in (("ops_geo", "operation_ratio_by_group.png"), ("storage_geo", "storage_ratio_by_group.png")):
@@ -183,7 +169,7 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         ax.set_ylabel(metric.replace("_geo", " ratio (%) vs A*"))
         ax.legend(fontsize=7)
         fig.tight_layout()
-        _save_figure(fig, out / fname)
+        save_figure(fig, out / fname)
         plt.close(fig)
         written.append(fname)
     # The sweep is the mmp-astar@A rows of one schedule (mmp-astar@A/SCHEDULE under a
@@ -210,7 +196,7 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         ax.set_ylabel("operation ratio (%)")
         ax2.set_ylabel("relative path length (%)")
         fig.tight_layout()
-        _save_figure(fig, out / "alpha_sweep.png")
+        save_figure(fig, out / "alpha_sweep.png")
         plt.close(fig)
         written.append("alpha_sweep.png")
     return written
@@ -446,14 +432,14 @@ def write_outputs(
     md = report_markdown(summary, title=title, command=command, machine=machine_note(), compat=compat)
     if note:
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
-    atomic_write_text(
-        out / "report.md",
+    report = (
         md
         + reference_markdown(results)
         + model_calls_markdown(calls, failed_calls_markdown(results, samples))
         + cost_markdown(calls)
-        + skipped_markdown(errors, queries),
+        + skipped_markdown(errors, queries)
     )
+    atomic_write_text(out / "report.md", report)
     plots = []
     if summary:
         from .pareto import write_plots as pareto_plots
