@@ -143,6 +143,11 @@ def _stats(entries: Sequence[dict]) -> dict:
     return out
 
 
+def pct(v: Optional[float]) -> str:
+    """A ratio as every report shows it (report.md, report.html): one decimal, or n/a."""
+    return "n/a" if v is None else f"{v:.1f}"
+
+
 # ------------------------------------------------------------------ model calls
 
 

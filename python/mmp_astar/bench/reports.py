@@ -1,5 +1,5 @@
 """What a run's rows become: report.md, results.csv, summary.json (strict
-JSON) and the plots, all from the rows of the one results stream.
+JSON), the plots and report.html, all from the rows of the one results stream.
 """
 
 from __future__ import annotations
@@ -9,10 +9,11 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Sequence, Tuple
 
 from ..search import DECAYS
 from .metrics import model_calls, summarize
+from .metrics import pct as _pct
 
 CSV_COLUMNS = [
     "qid",
@@ -49,10 +50,6 @@ CSV_COLUMNS = [
 
 
 # ------------------------------------------------------------------ report
-
-
-def _pct(v: Optional[float]) -> str:
-    return "n/a" if v is None else f"{v:.1f}"
 
 
 def report_markdown(summary: dict, *, title: str, command: str, machine: str, compat: str = "off") -> str:
@@ -412,7 +409,7 @@ def write_outputs(
     samples: Sequence[dict] = (),
     prices: Optional[dict] = None,
 ) -> dict:
-    """report.md, results.csv, summary.json and the plots, all from the rows of
+    """report.md, results.csv, summary.json, the plots and report.html, all from the rows of
     the results stream (``error`` rows are the skipped queries); ``samples``:
     the lines of OUT/samples.jsonl (the failed calls' replies); ``prices``:
     per model stage (``metrics.check_prices``), for the Cost section."""
@@ -445,6 +442,10 @@ def write_outputs(
         from .pareto import write_plots as pareto_plots
 
         plots = write_plots(summary, out) + pareto_plots(summary, out)
+    from .report_html import write_html
+
+    # The same report, the plots and a look inside the queries, in one page (report_html.py).
+    write_html(out, report, rows, samples=samples, plots=plots)
     return {"summary": summary, "plots": plots, "model_calls": calls}
 
 

@@ -24,6 +24,7 @@ BENCH_OUTPUTS = (
     "samples.jsonl",
     "run.json",
     "report.md",
+    "report.html",
     "results.csv",
     "summary.json",
     "operation_ratio_by_group.png",
