@@ -33,6 +33,19 @@ if [ -z "${MMP_NO_CLANG:-}" ] && ! command -v clang-format >/dev/null 2>&1 && co
     || echo "bootstrap: could not install clang-format; the C++ format check will be skipped" >&2
 fi
 
+# Debian's chromium for the headless-browser test of report.html
+# (tests/test_report_html.py: skipped without it, failed under CI=true);
+# optional: MMP_NO_CHROMIUM=1 skips the install.
+if [ -z "${MMP_NO_CHROMIUM:-}" ] && ! command -v chromium >/dev/null 2>&1; then
+  if command -v apt-get >/dev/null 2>&1; then
+    SUDO=""; [ "$(id -u)" = 0 ] || SUDO="sudo"
+    { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null; } \
+      || echo "bootstrap: could not install chromium; the report.html browser test will be skipped" >&2
+  else
+    echo "bootstrap: chromium not found and no apt-get; the report.html browser test will be skipped" >&2
+  fi
+fi
+
 PYTHON="${PYTHON:-python3}"
 if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv

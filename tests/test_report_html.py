@@ -1,0 +1,432 @@
+"""report.html (issue 22 part 4), checked in a real browser: a real `mmp bench`
+against a real loopback model server whose replies carry markup, then the page
+loaded in Debian's headless Chromium. The page shows report.md's tables with
+summary.json's numbers, makes no network request (a live loopback proxy sees
+none of the page's requests; the browser's own update and sign-in calls are
+told apart by host), logs nothing on the console, has no external src or href,
+shows the replies' markup as text, and pictures the queries it promises
+(searched again at report time from the dataset and samples.jsonl, with the
+model server gone). The detectors are shown to work on a control page with an
+external picture and a console error.
+
+Without chromium the browser tests are skipped with a message, except under
+CI=true, where a missing browser fails them (scripts/bootstrap.sh installs it).
+"""
+
+import base64
+import html
+import io
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import threading
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from mmp_astar.bench.report_html import MAX_LISTED, MAX_PICTURES
+from mmp_astar.bench.results import ResultsWriter
+from mmp_astar.bench.run import BENCH_OUTPUTS
+
+from model_server import FakeModelServer, chat_reply, has_images
+from run_helpers import mmp, model_flags, rows_of
+
+IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+LLM_MARKUP = '<script>alert("llm-7f3a")</script>'
+VLM_MARKUP = "<img src=http://198.51.100.7/v.png onerror=alert(1)>"  # no quote: the reply is JSON
+LLM_TEXT = f"{LLM_MARKUP} Generated Path: [[12, 9], [30, 20], [50, 30], [70, 40], [88, 50]]"
+REFUSED_TEXT = f"{LLM_MARKUP} I will not give a path."
+# Hosts Chromium itself calls at start-up whatever the page (component updates,
+# sign-in, network time); a request to any other host came from the page.
+BROWSER_OWN = ("google.com", "googleapis.com", "gvt1.com", "gstatic.com")
+
+
+class MarkupModel:
+    """LLM replies carry a <script> and a path, except the first one, which is
+    a refusal (that query falls back to A*); VLM replies keep candidate 1 and
+    reason with an <img> tag."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.llm_calls = 0
+        self.server = FakeModelServer(responder=self.respond)
+
+    def respond(self, req):
+        if has_images(req):
+            return chat_reply(json.dumps({"selected_waypoints": [1], "final_reasoning": VLM_MARKUP}))
+        with self.lock:
+            self.llm_calls += 1
+            first = self.llm_calls == 1
+        return chat_reply(REFUSED_TEXT if first else LLM_TEXT)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("html") / "complexity"
+    proc = mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 11, "--out", root)
+    assert proc.returncode == 0, proc.stderr
+    return root
+
+
+@pytest.fixture(scope="module")
+def model_run(dataset, tmp_path_factory):
+    """A 5-query run against the markup model; the server is gone before the
+    report is rebuilt, so the pictures cannot come from calling it again."""
+    out = tmp_path_factory.mktemp("html-run") / "out"
+    model = MarkupModel()
+    with model.server:
+        args = ("bench", "--dataset", dataset, *model_flags(model.server, vlm=True))
+        proc = mmp(
+            *args, "--methods", "astar,llm-astar,mmp-astar", "--out", out, "--workers", 1, "--max-failed-calls", 0.5
+        )
+    assert proc.returncode == 0, proc.stderr
+    (out / "report.html").unlink()
+    proc = mmp("report", out)
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+# ------------------------------------------------------------------ reading a page
+
+
+class Page(HTMLParser):
+    """What a page holds: its tables (under the heading before each), every
+    src and href, its script elements, pictures and text."""
+
+    def __init__(self, text):
+        super().__init__(convert_charrefs=True)
+        self.tables, self.links, self.scripts, self.images, self.text = [], [], 0, [], []
+        self._heading, self._in_heading, self._cell, self._row = "", False, None, None
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.links += [(tag, k, v) for k, v in attrs if k in ("src", "href", "action", "srcset", "poster")]
+        if tag == "script":
+            self.scripts += 1
+        if tag == "img":
+            self.images.append(a.get("src") or "")
+        if tag in ("h1", "h2", "h3"):
+            self._in_heading, self._heading = True, ""
+        if tag == "table":
+            self.tables.append((self._heading, []))
+        if tag == "tr":
+            self._row = []
+            self.tables[-1][1].append(self._row)
+        if tag in ("td", "th"):
+            self._cell = ""
+
+    def handle_endtag(self, tag):
+        if tag in ("h1", "h2", "h3"):
+            self._in_heading = False
+        if tag in ("td", "th") and self._cell is not None and self._row is not None:
+            self._row.append(self._cell.strip())
+            self._cell = None
+
+    def handle_data(self, data):
+        self.text.append(data)
+        if self._in_heading:
+            self._heading += data
+        if self._cell is not None:
+            self._cell += data
+
+    def table(self, heading):
+        """The first table under ``heading`` as {first cell: {column: cell}}."""
+        rows = next(rows for h, rows in self.tables if h == heading)
+        header = rows[0]
+        return {r[0]: dict(zip(header, r)) for r in rows[1:]}
+
+
+def decoded_png(src):
+    assert src.startswith("data:image/png;base64,")
+    return Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1])))
+
+
+# ------------------------------------------------------------------ the browser
+
+
+def chromium():
+    path = shutil.which("chromium")
+    if path is None:
+        if IN_CI:
+            pytest.fail("Debian's chromium is not installed (CI=true: a skip is a failure; scripts/bootstrap.sh)")
+        pytest.skip("Debian's chromium is not installed (scripts/bootstrap.sh installs it)")
+    return path
+
+
+class Recorder:
+    """A loopback proxy that answers nothing and records the first line of every request."""
+
+    def __init__(self):
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(64)
+        self.sock.settimeout(0.2)
+        self.port = self.sock.getsockname()[1]
+        self.requests, self._stop = [], threading.Event()
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    def _serve(self):
+        while not self._stop.is_set():
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                continue
+            conn.settimeout(2)
+            try:
+                first = conn.recv(4096).split(b"\r\n", 1)[0].decode("latin-1")
+            except OSError:
+                first = "(no request line)"
+            self.requests.append(first)
+            conn.close()
+
+    def close(self):
+        self._stop.set()
+        self.thread.join(5)
+        self.sock.close()
+
+    def from_page(self):
+        """Requests to hosts other than the browser's own services."""
+        out = []
+        for line in self.requests:
+            parts = line.split()
+            target = parts[1] if len(parts) > 1 else line
+            host = target.split("://", 1)[-1].split("/", 1)[0].rsplit(":", 1)[0]
+            if not any(host == h or host.endswith("." + h) for h in BROWSER_OWN):
+                out.append(line)
+        return out
+
+
+def browse(page: Path, profile: Path, mode: str, *extra):
+    """(stdout, console lines, requests from the page) of headless Chromium on
+    ``page``; ``mode``: --dump-dom or --screenshot=PATH (without one it never ends)."""
+    # The browser is not under test: the sanitizer runtime test.sh preloads into
+    # Python (and so into its children) keeps Chromium from ever finishing.
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "ASAN_OPTIONS", "UBSAN_OPTIONS")}
+    proxy = Recorder()
+    try:
+        proc = subprocess.run(
+            [
+                chromium(),
+                "--headless",
+                "--disable-gpu",
+                "--no-sandbox",
+                f"--user-data-dir={profile}",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-extensions",
+                "--disable-sync",
+                f"--proxy-server=http://127.0.0.1:{proxy.port}",
+                "--enable-logging=stderr",
+                "--v=0",
+                mode,
+                *extra,
+                page.resolve().as_uri(),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=180,
+            env=env,
+        )
+    finally:
+        proxy.close()
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    console = [line for line in proc.stderr.splitlines() if ":CONSOLE" in line]
+    return proc.stdout, console, proxy.from_page()
+
+
+def test_the_detectors_see_a_network_request_and_a_console_error(tmp_path):
+    """The checks below can fail: an external picture reaches the proxy and a
+    script's error reaches the console lines."""
+    page = tmp_path / "control.html"
+    page.write_text(
+        "<!DOCTYPE html><html><body><table><tr><td>1</td></tr></table>"
+        '<img src="http://198.51.100.7/control.png"><script>console.error("control-error")</script></body></html>'
+    )
+    dom, console, requests = browse(page, tmp_path / "profile", "--dump-dom")
+    assert "<td>1</td>" in dom
+    assert any("control-error" in line for line in console), console
+    assert any("198.51.100.7/control.png" in r for r in requests), requests
+
+
+def test_the_page_in_chromium(model_run, tmp_path):
+    out = model_run
+    raw = (out / "report.html").read_text()
+    dom, console, requests = browse(out / "report.html", tmp_path / "profile", "--dump-dom")
+    assert console == [] and requests == []
+    page = Page(dom)
+    # No script, and nothing the page would load from elsewhere: every src and href is inline.
+    assert page.scripts == 0 and "<script" not in dom
+    assert page.links and all(v.startswith("data:") or v.startswith("#") for _, _, v in page.links), page.links
+    assert all(v.startswith("data:") or v.startswith("#") for _, _, v in Page(raw).links)
+    # The replies' markup is text on the page.
+    text = "".join(page.text)
+    assert LLM_MARKUP in text and VLM_MARKUP in text
+    assert "&lt;script&gt;" in raw and LLM_MARKUP not in raw
+    # The summary tables hold summary.json's numbers, one decimal as report.md writes them.
+    summary = json.loads((out / "summary.json").read_text())
+    overall = page.table("Overall")
+    columns = {
+        "operation ratio (geo)": "ops_geo",
+        "storage ratio (geo)": "storage_geo",
+        "relative path length (geo)": "length_geo",
+        "valid path ratio": "valid_ratio",
+        "operation ratio (mean of groups)": "ops_mean_of_groups",
+    }
+    assert set(overall) == {"astar", "llm-astar", "mmp-astar"}
+    for method, cells in overall.items():
+        s = summary[method]["overall"]
+        for column, key in columns.items():
+            assert cells[column] == f"{s[key]:.1f}", (method, column)
+        assert cells["failures"] == f"{s['failures']}/{s['queries']}"
+    by_group = page.table("Operation ratio (geo) by group")
+    for method, cells in by_group.items():
+        for group in (g for g in summary[method] if g != "overall"):
+            assert cells[group] == f"{summary[method][group]['ops_geo']:.1f}", (method, group)
+    calls = page.table("Model calls")
+    assert calls["llm"]["queries"] == "5" and calls["llm"]["failed"] == "1"
+    assert calls["llm"]["failed by kind"] == "refused reply 1"
+    # Every query is pictured (5 < MAX_PICTURES): the refused one (a fallback) too,
+    # searched again with the server gone; each picture is a real PNG.
+    qids = [r["qid"] for r in rows_of(out) if r["method"] == "astar"]
+    pictures = [src for src in page.images if src.startswith("data:image/png")]
+    plots = [p for p in BENCH_OUTPUTS if p.endswith(".png") and (out / p).exists()]
+    assert len(pictures) == len(qids) + len(plots)
+    assert "No picture" not in text
+    refused = next(r["qid"] for r in rows_of(out) if r.get("llm_call") == "failed: refused reply")
+    assert refused in text
+    widths = {decoded_png(src).size[0] for src in pictures[len(plots) :]}
+    assert all(800 < w <= 1600 for w in widths), widths
+    # A screenshot of the page as a reader sees it, kept in the test's folder.
+    shot = tmp_path / "report.png"
+    browse(out / "report.html", tmp_path / "profile2", f"--screenshot={shot}", "--window-size=1280,2400")
+    img = Image.open(shot)
+    assert img.size == (1280, 2400)
+    assert len(img.convert("L").getcolors(1 << 16)) > 16  # tables and plots drawn, not a blank page
+
+
+# ------------------------------------------------------------------ without the browser
+
+
+def test_the_page_is_inert_without_a_browser(model_run):
+    """The same promises read from the file itself: no script element, every
+    src and href inline, the replies' markup escaped, a picture per query."""
+    raw = (model_run / "report.html").read_text()
+    page = Page(raw)
+    assert page.scripts == 0 and "<script" not in raw and "<link" not in raw
+    assert all(v.startswith("data:") for _, _, v in page.links)
+    assert html.escape(LLM_MARKUP) in raw and html.escape(VLM_MARKUP) in raw
+    assert LLM_MARKUP not in raw and VLM_MARKUP not in raw
+    assert raw.count('<section class="query"') == 5 and "No picture" not in raw
+
+
+def test_report_html_is_a_bench_output_that_force_replaces(dataset, tmp_path):
+    assert "report.html" in BENCH_OUTPUTS
+    out = tmp_path / "out"
+    out.mkdir()
+    outside = tmp_path / "outside.html"
+    outside.write_text("keep me")
+    (out / "report.html").symlink_to(outside)  # a planted link is replaced, never followed
+    proc = mmp("bench", "--dataset", dataset, "--methods", "astar,llm-astar", "--out", out, "--force")
+    assert proc.returncode == 0, proc.stderr
+    assert outside.read_text() == "keep me"
+    assert not (out / "report.html").is_symlink()
+    page = Page((out / "report.html").read_text())
+    assert set(page.table("Overall")) == {"astar", "llm-astar"}
+
+
+def test_a_changed_dataset_gives_a_reason_not_a_wrong_picture(dataset, tmp_path):
+    data = tmp_path / "data"
+    shutil.copytree(dataset, data)
+    out = tmp_path / "out"
+    proc = mmp("bench", "--dataset", data, "--methods", "astar,mmp-astar", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    first = sorted(data.rglob("query_*.json"))[0]
+    doc = json.loads(first.read_text())
+    doc["horizontal_barriers"], doc["vertical_barriers"] = [], []  # no wall: the straight line, other counts
+    first.write_text(json.dumps(doc))
+    proc = mmp("report", out)
+    assert proc.returncode == 0, proc.stderr
+    raw = (out / "report.html").read_text()
+    changed = first.relative_to(data).with_suffix("").as_posix()
+    sections = {s.split("<h3>", 1)[1].split("</h3>", 1)[0]: s for s in raw.split('<section class="query"')[1:]}
+    assert len(sections) == 5
+    assert "No picture:" in sections[changed] and "differs from the run" in sections[changed]
+    assert "has the dataset changed since?" in sections[changed] and "<img" not in sections[changed]
+    assert all("<img" in s and "No picture" not in s for q, s in sections.items() if q != changed)
+
+
+def test_a_ten_thousand_query_run_keeps_the_page_bounded(dataset, tmp_path):
+    """10^4 queries (copies of the 5 real ones, so each redrawn search matches
+    its row) with every third one marked with a fallback: MAX_PICTURES
+    pictures, MAX_LISTED listed rows, a note for the rest, and a page of a few
+    megabytes."""
+    small = tmp_path / "small"
+    proc = mmp("bench", "--dataset", dataset, "--methods", "astar,llm-astar,mmp-astar", "--out", small)
+    assert proc.returncode == 0, proc.stderr
+    rows, run = rows_of(small), json.loads((small / "run.json").read_text())
+    data = tmp_path / "big"
+    files = sorted(dataset.rglob("query_*.json"))
+    copies, qids, big_rows = 2000, [], []
+    for f in files:
+        rel = f.relative_to(dataset).with_suffix("")
+        (data / rel.parent).mkdir(parents=True, exist_ok=True)
+        for k in range(copies):
+            qid = f"{rel.parent.as_posix()}/{rel.name}_{k}"
+            shutil.copyfile(f, data / f"{qid}.json")
+            qids.append(qid)
+            for r in rows:
+                if r["qid"] == rel.as_posix():
+                    copy = dict(r, qid=qid, query=f"{rel.name}_{k}", index=len(qids) - 1)
+                    if k % 3 == 0 and r["method"] != "astar":
+                        copy["fallbacks"] = "vlm kept no waypoint -> A*"
+                    big_rows.append(copy)
+    assert len(qids) == 10_000
+    out = tmp_path / "out"
+    out.mkdir()
+    run.update(qids=qids, dataset_path=str(data.resolve()))
+    run["settings"]["queries"] = len(qids)
+    (out / "run.json").write_text(json.dumps(run))
+    writer = ResultsWriter(out / "results.jsonl")
+    for i in range(0, len(big_rows), 3):
+        writer.write_query(big_rows[i : i + 3])
+    writer.close()
+    proc = mmp("report", out, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    size = (out / "report.html").stat().st_size
+    raw = (out / "report.html").read_text()
+    page = Page(raw)
+    plots = [p for p in BENCH_OUTPUTS if p.endswith(".png") and (out / p).exists()]
+    text = "".join(page.text)
+    assert len(page.images) == MAX_PICTURES + len(plots) and "No picture" not in text
+    listed = next(rows for h, rows in page.tables if h == "Other queries with a fallback or an error")
+    assert len(listed) - 1 == MAX_LISTED
+    # Every flagged query is pictured, listed or counted in the note.
+    flagged = len(files) * len(range(0, copies, 3))
+    pictured = len(re.findall(r'<p class="why">[^<]*fallback', raw))
+    more = int(re.search(r"(\d+) more in results.csv", text).group(1))
+    assert pictured + MAX_LISTED + more == flagged
+    assert size < 8 << 20, size
+    print(f"report.html of a 10^4-query run: {size} bytes")
+
+
+def test_without_matplotlib_a_run_says_so_and_keeps_its_rows(dataset, tmp_path):
+    """matplotlib is a dependency: a Python that cannot import it gets one line
+    naming it (exit 1) and keeps every row, never a report whose plots vanished."""
+    stub = tmp_path / "stub" / "matplotlib"
+    stub.mkdir(parents=True)
+    (stub / "__init__.py").write_text("raise ImportError('no matplotlib here')\n")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path / "stub"), os.environ.get("PYTHONPATH", "")]))
+    out = tmp_path / "out"
+    proc = mmp("bench", "--dataset", dataset, "--methods", "astar,llm-astar", "--out", out, env=env)
+    assert proc.returncode == 1, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert "matplotlib is not installed" in last and "Traceback" not in proc.stderr
+    assert len({r["qid"] for r in rows_of(out)}) == 5
