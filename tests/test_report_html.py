@@ -430,3 +430,22 @@ def test_without_matplotlib_a_run_says_so_and_keeps_its_rows(dataset, tmp_path):
     last = proc.stderr.strip().splitlines()[-1]
     assert "matplotlib is not installed" in last and "Traceback" not in proc.stderr
     assert len({r["qid"] for r in rows_of(out)}) == 5
+
+
+def test_only_the_pictured_queries_files_are_read(dataset, tmp_path):
+    """report.html redraws a few queries of a large run: load_dataset(only=...)
+    reads just their files (a malformed file beside them is never opened)."""
+    from mmp_astar.bench.datasets import load_dataset
+
+    data = tmp_path / "data"
+    shutil.copytree(dataset, data)
+    (data / "level_1" / "query_9.json").write_text("{ not json")
+    (data / "level_2" / "multi.json").write_text(
+        json.dumps([{"range_x": [0, 20], "range_y": [0, 10], "start_goal": [[[2, 2], [15, 7]], [[3, 3], [16, 6]]]}])
+    )
+    every = load_dataset(str(data))
+    assert {it.qid for it in every if it.problem} == {"level_1/query_9"}
+    picked = load_dataset(str(data), only=["level_3/query_1", "level_2/multi#1", "no/such"])
+    assert [it.qid for it in picked] == ["level_2/multi#1", "level_3/query_1"]
+    assert all(it.problem is None for it in picked)
+    assert (picked[0].start, picked[0].goal) == ((3, 3), (16, 6))

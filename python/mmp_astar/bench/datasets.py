@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, Iterable, List, Optional, Tuple
 
 from ..errors import InputError
 from ..maps import DEFAULT_DIAGONAL, Scene, load_maps
@@ -113,21 +113,28 @@ def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> Li
     return items
 
 
-def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
+def load_dataset(path: str, compat: Optional[str] = None, only: Optional[Iterable[str]] = None) -> List[Item]:
     """Queries of a dataset: a folder of query files (groups = sub-folders),
     an LLM-A* environment list, or a MovingAI .scen (``compat``: as for
     ``maps.load_maps``). In a folder, a file that cannot be read is one Item
     with a problem; so is every query whose start or goal is blocked or
-    outside the map."""
+    outside the map. ``only``: just these query ids (in a folder, only the
+    files that give them are read: report.html redraws a few queries of a
+    large run)."""
     root = Path(path)
     items: List[Item] = []
+    wanted = None if only is None else set(only)
     if root.is_dir():
         files = _query_files(root)
         if not files:
             raise InputError(f"{path}: no .json query files in this folder")
+        # A file's queries are its path without .json (one query) or PATH#N.
+        bases = None if wanted is None else wanted | {q.rsplit("#", 1)[0] for q in wanted}
         owner: Dict[str, str] = {}  # qid -> the file that gave it
         for f in files:
             rel = f.relative_to(root)
+            if bases is not None and rel.with_suffix("").as_posix() not in bases:
+                continue
             found = _file_items(f, rel, root.name, compat)
             for it in found:
                 # results.jsonl and --resume know a query by its id alone: g/a.json's
@@ -160,6 +167,8 @@ def load_dataset(path: str, compat: Optional[str] = None) -> List[Item]:
                 )
     if not any(it.scene is not None for it in items):
         raise InputError(f"{path}: the dataset holds no query that can be read")
+    if wanted is not None:
+        items = [it for it in items if it.qid in wanted]
     for i, it in enumerate(items):
         it.index = i
         if it.problem is None:

@@ -167,7 +167,7 @@ def redraw(
     if not isinstance(dataset, str) or not isinstance(settings.get("methods"), list):
         return {q: "run.json names no dataset to search again" for q in qids}
     try:
-        items = {it.qid: it for it in load_dataset(dataset, compat=settings.get("compat"))}
+        items = {it.qid: it for it in load_dataset(dataset, compat=settings.get("compat"), only=qids)}
         methods = _methods(settings, [r for q in qids for r in rows_by_qid.get(q, [])])
         diagonal = settings.get("diagonal") or "always"
         spec = planner_spec(
