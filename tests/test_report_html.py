@@ -449,3 +449,19 @@ def test_only_the_pictured_queries_files_are_read(dataset, tmp_path):
     assert [it.qid for it in picked] == ["level_2/multi#1", "level_3/query_1"]
     assert all(it.problem is None for it in picked)
     assert (picked[0].start, picked[0].goal) == ((3, 3), (16, 6))
+
+
+def test_a_picture_shows_at_most_four_searched_methods(dataset, tmp_path):
+    """Six methods, one a polyline: each picture has astar, the focus method
+    (mmp-astar) and the next two searched ones, each searched again and
+    matching its row; the polyline and the last weighted A* are not drawn."""
+    out = tmp_path / "out"
+    methods = "wastar:1.5,llm-only,astar,llm-astar,wastar:2,mmp-astar"
+    proc = mmp("bench", "--dataset", dataset, "--methods", methods, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    raw = (out / "report.html").read_text()
+    sections = raw.split('<section class="query"')[1:]
+    assert len(sections) == 5 and "No picture" not in raw
+    one = decoded_png(Page(sections[0]).images[0])
+    # Panels of PANEL_PX (360) side by side, 12 px apart: four of them.
+    assert one.size[0] == 4 * 360 + 3 * 12, one.size

@@ -150,11 +150,17 @@ def _differs(old: dict, new: dict) -> Optional[str]:
 
 
 def redraw(
-    run: dict, rows_by_qid: Dict[str, List[dict]], samples_by_qid: Dict[str, List[dict]], qids: Sequence[str]
+    run: dict,
+    rows_by_qid: Dict[str, List[dict]],
+    samples_by_qid: Dict[str, List[dict]],
+    qids: Sequence[str],
+    names: Optional[Sequence[str]] = None,
 ) -> Dict[str, Union[Redrawn, str]]:
     """qid -> the query searched again (``Redrawn``), or one line saying why it
     could not be. ``run``: run.json; ``rows_by_qid``: the results rows of each
-    query; ``samples_by_qid``: its sample lines (``samples.samples_by_qid``)."""
+    query; ``samples_by_qid``: its sample lines (``samples.samples_by_qid``);
+    ``names``: only these methods are searched (those drawn; one guidance
+    serves them as it served all), in the run's order."""
     from .datasets import load_dataset
     from .query import run_query
     from .tasks import build_planner, planner_spec
@@ -169,6 +175,8 @@ def redraw(
     try:
         items = {it.qid: it for it in load_dataset(dataset, compat=settings.get("compat"), only=qids)}
         methods = _methods(settings, [r for q in qids for r in rows_by_qid.get(q, [])])
+        if names is not None:
+            methods = [m for m in methods if m.name in set(names)]
         diagonal = settings.get("diagonal") or "always"
         spec = planner_spec(
             methods,

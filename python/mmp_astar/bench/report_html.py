@@ -230,6 +230,14 @@ def _stage_html(stage: str, line: Optional[dict], res) -> str:
     return f'<div class="stage">{head}<h5>reply</h5>{reply}<h5>taken</h5><table>{table}</table></div>'
 
 
+def drawn_methods(results: Sequence[dict], focus: Optional[str]) -> List[str]:
+    """The methods a picture shows: astar, the focus method, then the run's order,
+    MAX_PANELS at most, searched ones only (a polyline row counts no operation)."""
+    searched = list(dict.fromkeys(r["method"] for r in results if r.get("operations") != ""))
+    order = sorted(searched, key=lambda m: (m != "astar", m != focus))  # stable: the run's order after those
+    return order[:MAX_PANELS]
+
+
 def _panels(redrawn, focus: Optional[str], llm_line: Optional[dict] = None):
     """(name, search result, discarded points) for at most MAX_PANELS searched
     methods. ``llm_line``: the LLM's sample line, whose ``dropped`` points a
@@ -336,7 +344,7 @@ def report_html(
     for r in rows:
         rows_by_qid.setdefault(r["qid"], []).append(r)
     lines = samples_by_qid(samples)
-    drawn = redraw(run or {}, rows_by_qid, lines, [q for q, _ in pictured]) if pictured else {}
+    drawn = redraw(run or {}, rows_by_qid, lines, [q for q, _ in pictured], drawn_methods(results, focus))
 
     parts = [
         "<!DOCTYPE html>",
