@@ -90,12 +90,31 @@ class NotCalled:
         raise RecordedFailure("the run made no call to this stage on this query")
 
 
-def _methods(settings: dict, rows: Sequence[dict]):
-    """The run's methods as run.json names them, with each one's alpha and decay
-    as its rows record them (a default changed since the run changes nothing)."""
-    from ..guidance.planner import DEFAULT_ALPHA
+def _methods(run: dict, rows: Sequence[dict]):
+    """The run's methods: as run.json's ``method_settings`` records each one in
+    full (kind, alpha, decay, weight, waypoint count), or, for a run.json made
+    before it did, as its names parse with each one's alpha and decay as its
+    rows record them (a default changed since the run changes nothing)."""
+    from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY, Method
     from .methods import parse_methods
 
+    settings = run["settings"]
+    recorded_settings = run.get("method_settings")
+    if isinstance(recorded_settings, dict) and all(n in recorded_settings for n in settings["methods"]):
+        out = []
+        for name in settings["methods"]:
+            s = recorded_settings[name]
+            out.append(
+                Method(
+                    name,
+                    s["kind"],
+                    float(s["alpha"]),
+                    float(s.get("weight", 1.0)),
+                    s.get("decay") or DEFAULT_DECAY,
+                    s.get("guide_waypoint_count"),
+                )
+            )
+        return out
     alpha = settings.get("alpha")
     methods = parse_methods(
         ",".join(settings["methods"]),
@@ -174,7 +193,7 @@ def redraw(
         return {q: "run.json names no dataset to search again" for q in qids}
     try:
         items = {it.qid: it for it in load_dataset(dataset, compat=settings.get("compat"), only=qids)}
-        methods = _methods(settings, [r for q in qids for r in rows_by_qid.get(q, [])])
+        methods = _methods(run, [r for q in qids for r in rows_by_qid.get(q, [])])
         if names is not None:
             methods = [m for m in methods if m.name in set(names)]
         diagonal = settings.get("diagonal") or "always"
@@ -185,6 +204,7 @@ def redraw(
             prompt=settings.get("prompt"),
             compat=settings.get("compat"),
             diagonal=diagonal,
+            route_table=bool(settings.get("route_table")),
         )
         offline = build_planner(spec) if spec is not None and not spec.uses_models else None
     except MMPError as exc:
