@@ -1,5 +1,5 @@
 """What a run's rows become: report.md, results.csv, summary.json (strict
-JSON) and the plots, all from the rows of the one results stream.
+JSON), the plots and report.html, all from the rows of the one results stream.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from ..search import DECAYS
 from .metrics import model_calls, summarize
+from .metrics import pct as _pct
 
 CSV_COLUMNS = [
     "qid",
@@ -49,10 +50,6 @@ CSV_COLUMNS = [
 
 
 # ------------------------------------------------------------------ report
-
-
-def _pct(v: Optional[float]) -> str:
-    return "n/a" if v is None else f"{v:.1f}"
 
 
 def report_markdown(summary: dict, *, title: str, command: str, machine: str, compat: str = "off") -> str:
@@ -153,25 +150,11 @@ def write_csv(rows: Sequence[dict], path: Path) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
-def _save_figure(fig, path: Path) -> None:
-    import io
-
-    from ..files import atomic_write_bytes
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-    atomic_write_bytes(path, buf.getvalue())
-
-
 def write_plots(summary: dict, out: Path) -> List[str]:
-    """Operation/storage ratio by group and the alpha sweep, if matplotlib is installed."""
-    try:
-        import matplotlib
+    """Operation/storage ratio by group and the alpha sweep (bench/plots.py)."""
+    from .plots import pyplot, save_figure
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return []
+    plt = pyplot()
     written = []
     groups = [g for g in next(iter(summary.values())) if g != "overall"]
     for metric, fname in (("ops_geo", "operation_ratio_by_group.png"), ("storage_geo", "storage_ratio_by_group.png")):
@@ -183,7 +166,7 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         ax.set_ylabel(metric.replace("_geo", " ratio (%) vs A*"))
         ax.legend(fontsize=7)
         fig.tight_layout()
-        _save_figure(fig, out / fname)
+        save_figure(fig, out / fname)
         plt.close(fig)
         written.append(fname)
     # The sweep is the mmp-astar@A rows of one schedule (mmp-astar@A/SCHEDULE under a
@@ -210,7 +193,7 @@ def write_plots(summary: dict, out: Path) -> List[str]:
         ax.set_ylabel("operation ratio (%)")
         ax2.set_ylabel("relative path length (%)")
         fig.tight_layout()
-        _save_figure(fig, out / "alpha_sweep.png")
+        save_figure(fig, out / "alpha_sweep.png")
         plt.close(fig)
         written.append("alpha_sweep.png")
     return written
@@ -426,7 +409,7 @@ def write_outputs(
     samples: Sequence[dict] = (),
     prices: Optional[dict] = None,
 ) -> dict:
-    """report.md, results.csv, summary.json and the plots, all from the rows of
+    """report.md, results.csv, summary.json, the plots and report.html, all from the rows of
     the results stream (``error`` rows are the skipped queries); ``samples``:
     the lines of OUT/samples.jsonl (the failed calls' replies); ``prices``:
     per model stage (``metrics.check_prices``), for the Cost section."""
@@ -446,19 +429,23 @@ def write_outputs(
     md = report_markdown(summary, title=title, command=command, machine=machine_note(), compat=compat)
     if note:
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
-    atomic_write_text(
-        out / "report.md",
+    report = (
         md
         + reference_markdown(results)
         + model_calls_markdown(calls, failed_calls_markdown(results, samples))
         + cost_markdown(calls)
-        + skipped_markdown(errors, queries),
+        + skipped_markdown(errors, queries)
     )
+    atomic_write_text(out / "report.md", report)
     plots = []
     if summary:
         from .pareto import write_plots as pareto_plots
 
         plots = write_plots(summary, out) + pareto_plots(summary, out)
+    from .report_html import write_html
+
+    # The same report, the plots and a look inside the queries, in one page (report_html.py).
+    write_html(out, report, rows, samples=samples, plots=plots)
     return {"summary": summary, "plots": plots, "model_calls": calls}
 
 
