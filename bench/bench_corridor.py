@@ -24,8 +24,9 @@ longer, one of the two strictly.
     PYTHONPATH=python .venv/bin/python bench/bench_corridor.py /tmp/corr-ds
     PYTHONPATH=python .venv/bin/python bench/bench_corridor.py ../shared/datasets/llm_astar/environment_50_30.json
 
-A prototype: the method is not in the bench's grammar yet (bench/methods.py),
-and the abstraction is the Python guide's (coarse.py), not built in C++.
+The corridor is the guide's public ``CoarseGuide.corridor``, the one the
+bench's method ``corridor:W/ringN`` uses (bench/methods.py); the abstraction is
+the Python guide's (coarse.py), not built in C++.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections import defaultdict
-from typing import Dict, List, Tuple
+from typing import Dict, List
 
 import numpy as np
 
@@ -41,23 +42,6 @@ import mmp_astar
 from mmp_astar.bench.datasets import dataset_diagonal, load_dataset
 from mmp_astar.bench.metrics import geometric_mean
 from mmp_astar.guidance.offline.coarse import CoarseGuide
-
-
-def corridor_nodes(ab, start, goal, ring: int) -> Tuple[List[int], int]:
-    """(allowed node ids, guide work): the coarse route's nodes (+ ring 1)."""
-    s_node = int(ab.label[start[1], start[0]])
-    g_node = int(ab.label[goal[1], goal[0]])
-    if ab.route_table is not None:
-        route, work, _ = CoarseGuide._table_route(ab, s_node, g_node)
-    else:
-        route, work, _ = CoarseGuide._coarse_astar(ab, s_node, g_node, start, goal)
-    nodes = set(route) if route is not None else {s_node, g_node}
-    if ring >= 1:
-        for n in list(nodes):
-            near = ab.adj[n]
-            work += len(near)
-            nodes.update(near)
-    return sorted(nodes), work
 
 
 def run(path: str, weights: List[float], rings: List[int], corridor_weights: List[float], block: int) -> None:
@@ -74,11 +58,10 @@ def run(path: str, weights: List[float], rings: List[int], corridor_weights: Lis
     prepared: Dict[str, tuple] = {}
     for it in items:
         occ = np.ascontiguousarray(it.scene.occupancy)
-        if it.map_id not in prepared:  # one map at a time (the guide caches its abstraction too)
-            ab, _ = guide._abstraction(occ)
-            prepared = {it.map_id: (mmp_astar.Grid(occ), ab, mmp_astar.BlockLabels(ab.label))}
-            build_total += ab.build_operations
-        grid, ab, labels = prepared[it.map_id]
+        if it.map_id not in prepared:  # one map at a time (the guide caches its abstraction and labels)
+            prepared = {it.map_id: mmp_astar.Grid(occ)}
+            build_total += guide.corridor(it.scene, it.start, it.goal, 0).guide_build_operations
+        grid = prepared[it.map_id]
         base = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal)
         if not base.found:
             continue
@@ -94,12 +77,12 @@ def run(path: str, weights: List[float], rings: List[int], corridor_weights: Lis
         for w in weights:
             add(f"wastar:{w:g}", mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w))
         for ring in rings:
-            allowed, work = corridor_nodes(ab, it.start, it.goal, ring)
+            c = guide.corridor(it.scene, it.start, it.goal, ring)
             for w in corridor_weights:
                 name = f"corridor:{w:g}/ring{ring}"
-                r = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w, corridor=(labels, allowed))
+                r = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w, corridor=c.search_option)
                 fallbacks[name] += r.corridor_fallback
-                add(name, r, work, ab.build_operations)
+                add(name, r, c.guide_operations, c.guide_build_operations)
     n = len(rows["astar"]["ops"])
     means = {name: {k: geometric_mean(v) for k, v in cols.items()} for name, cols in rows.items()}
     front = {k: v for k, v in means.items() if k.startswith("wastar")}

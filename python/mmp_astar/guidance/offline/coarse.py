@@ -51,6 +51,7 @@ import hashlib
 import heapq
 import math
 import threading
+from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -62,7 +63,7 @@ from ..stages import Proposal
 from .clearance import _turn_deg
 from .grid import Point, _chebyshev_gap, _check_diagonal, _occupancy_of
 
-__all__ = ["CoarseGuide"]
+__all__ = ["CoarseGuide", "Corridor", "MAX_CORRIDOR_RING"]
 
 # Filled from bench/bench_offline_guides.py before the decay schedules existed
 # (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
@@ -76,6 +77,8 @@ ROUTE_TABLE_MAX_NODES = 1024
 # measured ~20 (bench/bench_guide_memory.py): a map that needs more than the
 # memory available is refused before the build starts.
 GUIDE_BYTES_PER_CELL = 24
+# The most rings of neighbouring nodes a corridor takes (CoarseGuide.corridor).
+MAX_CORRIDOR_RING = 100
 
 
 def _available_memory() -> Optional[int]:
@@ -428,8 +431,18 @@ class _Abstraction:
         self.rep = _Points(representatives(occ, self.label, self.n, block, self.gap_map, rep_clearance))
         self.route_table: Optional[np.ndarray] = None
         self._lock = threading.Lock()
+        self._block_labels: Optional[_core.BlockLabels] = None
         if route_table:
             self.add_route_table()
+
+    def block_labels(self) -> _core.BlockLabels:
+        """``label`` in the core's layout (``BlockLabels``), made on the first
+        corridor query of the map and kept with the abstraction: one per map,
+        shared by every query on it (design.md section 5.8)."""
+        with self._lock:
+            if self._block_labels is None:
+                self._block_labels = _core.BlockLabels(self.label)
+            return self._block_labels
 
     def add_route_table(self) -> None:
         """Build the all-pairs route table (maps of at most ROUTE_TABLE_MAX_NODES
@@ -439,6 +452,36 @@ class _Abstraction:
                 table, table_pops = all_pairs_routes(self.n, self.rep, self.adj)
                 self.build_operations += table_pops
                 self.route_table = table
+
+
+@dataclass(frozen=True)
+class Corridor:
+    """A block corridor for one query (``CoarseGuide.corridor``), the core's
+    ``corridor=(labels, allowed)`` search option (design.md section 5.8).
+
+    ``labels``: the map's per-cell node labels (blocked cells -1), built once
+    per map and cached with its abstraction. ``allowed``: the node ids of the
+    corridor (sorted): the coarse route's nodes and ``ring`` rings of their
+    neighbours in the abstract graph. ``route_nodes``: the route's length in
+    nodes (0: no coarse route; the corridor is then the start's and the goal's
+    nodes, and the search falls back to the full map). ``guide_operations``:
+    the per-query work, counted as ``propose`` counts it (route-table entries
+    read, or coarse A* pops) plus one per adjacency entry read for the rings;
+    ``guide_build_operations``: the map's abstraction build (paid once per map).
+    """
+
+    labels: _core.BlockLabels
+    allowed: Tuple[int, ...]
+    ring: int
+    route_nodes: int
+    guide_operations: int
+    guide_build_operations: int
+    nodes: int  # the map's abstract nodes
+
+    @property
+    def search_option(self) -> Tuple[_core.BlockLabels, Tuple[int, ...]]:
+        """``mmp_astar.search(..., corridor=corridor.search_option)``."""
+        return self.labels, self.allowed
 
 
 class CoarseGuide:
@@ -635,6 +678,46 @@ class CoarseGuide:
             guide_storage=generated,
             route=route,
             stats=stats,
+        )
+
+    def corridor(self, scene_or_occupancy, start, goal, ring: int = 1) -> Corridor:
+        """The block corridor of one query: the nodes of the coarse route from
+        start to goal (the route ``propose`` follows, without its line checks:
+        no shortcut for a goal in sight) and ``ring`` rings (0..MAX_CORRIDOR_RING)
+        of neighbouring nodes, found breadth first over the abstract graph
+        (each ring reads the neighbour lists of the nodes the last one added).
+        The search it is for falls back to the full map when the goal is not
+        reached inside (design.md section 5.8)."""
+        if isinstance(ring, bool) or not isinstance(ring, (int, np.integer)) or not 0 <= ring <= MAX_CORRIDOR_RING:
+            raise InputError(f"corridor ring must be an integer in 0..{MAX_CORRIDOR_RING}, got {ring!r}")
+        occ, _ = _occupancy_of(scene_or_occupancy)
+        start = check_free(occ, start, "start")
+        goal = check_free(occ, goal, "goal")
+        ab, _ = self._abstraction(occ)
+        s_node = int(ab.label[start[1], start[0]])
+        g_node = int(ab.label[goal[1], goal[0]])
+        if ab.route_table is not None:
+            route, work, _ = self._table_route(ab, s_node, g_node)
+        else:
+            route, work, _ = self._coarse_astar(ab, s_node, g_node, start, goal)
+        nodes = set(route) if route is not None else {s_node, g_node}
+        frontier = sorted(nodes)
+        for _ in range(int(ring)):
+            added = []
+            for n in frontier:
+                near = ab.adj[n]
+                work += len(near)
+                added += [m for m in near if m not in nodes]
+                nodes.update(near)
+            frontier = sorted(set(added))
+        return Corridor(
+            labels=ab.block_labels(),
+            allowed=tuple(sorted(nodes)),
+            ring=int(ring),
+            route_nodes=0 if route is None else len(route),
+            guide_operations=work,
+            guide_build_operations=ab.build_operations,
+            nodes=ab.n,
         )
 
     @staticmethod
