@@ -152,7 +152,8 @@ REFUSED = [
     (" , ", "--methods lists no method"),
     (
         "dijkstra",
-        "unknown method 'dijkstra' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only)",
+        "unknown method 'dijkstra' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
     ),
     ("mmp-astarx", "unknown method 'mmp-astarx'"),
     ("mmp-astar@0", "method 'mmp-astar@0': alpha 0 is outside (0, 1]"),
@@ -163,7 +164,7 @@ REFUSED = [
     (
         "mmpastar@0.5",
         "unknown method 'mmpastar@0.5' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
     ),
     ("mmp-astarx@0.5", "unknown method 'mmp-astarx@0.5'"),
     ("mmp-astar@x", "method 'mmp-astar@x': alpha must be numbers (a sweep: A:B:C)"),
@@ -206,11 +207,12 @@ REFUSED = [
     (
         "wastarXYZ:2",
         "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
     ),
     (
         "wastar2",
-        "unknown method 'wastar2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only)",
+        "unknown method 'wastar2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
+        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
     ),
     # Two schedules or two counts used to mean the last one.
     (

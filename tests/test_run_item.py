@@ -257,7 +257,17 @@ def test_a_wrong_answer_from_the_search_is_reported_invalid(scene, monkeypatch):
 
         def fake(grid, start, goal, waypoints, **options):
             r = real(grid, start, goal, waypoints, **options)
-            fields = {k: getattr(r, k) for k in ("found", "length", "operations", "storage", "expansions", "waypoints")}
+            kept = (
+                "found",
+                "length",
+                "operations",
+                "storage",
+                "expansions",
+                "waypoints",
+                "rekeys",
+                "corridor_fallback",
+            )
+            fields = {k: getattr(r, k) for k in kept}
             return type("Result", (), {**fields, "path": path, "wall_time_s": 0.5})()
 
         monkeypatch.setattr(_core, "search_grid", fake)

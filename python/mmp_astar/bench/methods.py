@@ -1,6 +1,6 @@
 """The method grammar of ``--methods``: ``astar``, ``llm-astar[/wpN|/wpall]``,
-``mmp-astar[@A][/DECAY][/wpN|/wpall]``, ``wastar:W``, ``llm-only``,
-``llm-vlm-only``; ``A:B:C`` sweeps a value. Names carry every value in full,
+``mmp-astar[@A][/DECAY][/wpN|/wpall]``, ``wastar:W``, ``corridor[:W][/ringN]``,
+``llm-only``, ``llm-vlm-only``; ``A:B:C`` sweeps a value. Names carry every value in full,
 so two methods never share a name; two names of one setting (``mmp-astar`` and
 ``mmp-astar@0.7/per-switch`` under the paper's defaults) run once, under the
 first (``canonical_methods``).
@@ -13,10 +13,18 @@ from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
 
 from ..errors import InputError
-from ..guidance.planner import DEFAULT_DECAY, POLYLINE_METHODS, Method, guide_waypoint_counts  # noqa: F401 (the grammar's types)
+from ..guidance.offline.coarse import MAX_CORRIDOR_RING
+from ..guidance.planner import (  # noqa: F401 (the grammar's types)
+    CORRIDOR,
+    DEFAULT_DECAY,
+    POLYLINE_METHODS,
+    Method,
+    guide_waypoint_counts,
+)
 from ..search import DECAYS
 
-METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, llm-only, llm-vlm-only"
+METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, corridor[:W][/ringN], llm-only, llm-vlm-only"
+CORRIDOR_RING = 1  # corridor's default ring: the route's nodes and their neighbours
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
 # The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
@@ -28,7 +36,10 @@ PARETO_METHODS = (
     "mmp-astar,mmp-astar@0.5:0.9/per-switch,mmp-astar@0.5:0.7:0.9:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
     "mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
     "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
-    "mmp-astar@0.9/per-switch/wp4"
+    "mmp-astar@0.9/per-switch/wp4,"
+    # A* in the coarse guide's block corridor (design.md section 5.8), weight 1
+    # and 1.35, the route's nodes alone and with one ring of neighbours.
+    "corridor:1:1.35/ring0,corridor:1:1.35/ring1"
 )
 
 
@@ -111,6 +122,33 @@ def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> Lis
     return out
 
 
+def _corridor_methods(raw: str) -> List[Method]:
+    """``corridor[:W[:W2..]][/ringN]``: A* with heuristic weight W (default 1,
+    W >= 1) in the coarse guide's corridor of N rings (default 1,
+    0..MAX_CORRIDOR_RING); the name carries both, ``corridor:W/ringN``."""
+    head, *mods = raw.split("/")
+    base, colon, weights = head.partition(":")
+    if base != CORRIDOR:  # "corridorX" is not corridor
+        raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
+    values = _sweep_values(raw, weights, "the weight") if colon else [1.0]
+    if len(mods) > 1:
+        raise InputError(f"method {raw!r}: corridor takes one modifier, its ring (corridor[:W][/ringN])")
+    ring = CORRIDOR_RING
+    if mods:
+        mod = mods[0]
+        if not (mod.startswith("ring") and mod[4:].isdigit() and mod[4:].isascii()):
+            raise InputError(f"method {raw!r}: {mod!r} is not a ring (ringN, N in 0..{MAX_CORRIDOR_RING})")
+        ring = int(mod[4:])
+        if ring > MAX_CORRIDOR_RING:
+            raise InputError(f"method {raw!r}: ring {ring} is more than {MAX_CORRIDOR_RING}")
+    out = []
+    for w in values:
+        if not w >= 1:
+            raise InputError(f"method {raw!r}: the weight must be >= 1")
+        out.append(Method(f"corridor:{number_name(w)}/ring{ring}", CORRIDOR, 1.0, w, ring=ring))
+    return out
+
+
 def parse_methods(
     text: str,
     *,
@@ -155,6 +193,8 @@ def parse_methods(
                 if not w >= 1:
                     raise InputError(f"method {raw!r}: the weight must be >= 1")
                 methods.append(Method(f"wastar:{number_name(w)}", "wastar", 1.0, w))
+        elif raw.startswith(CORRIDOR):
+            methods.extend(_corridor_methods(raw))
         elif raw in POLYLINE_METHODS:
             methods.append(Method(raw, raw))
         else:
@@ -168,7 +208,7 @@ def parse_methods(
 
 def canonical_methods(methods: Sequence[Method], notes: Optional[List[str]] = None) -> List[Method]:
     """Each setting once: a method whose setting (kind, alpha, weight, decay,
-    waypoint count) an earlier one already has is left out, the first
+    waypoint count, ring) an earlier one already has is left out, the first
     spelling kept (rows are per name: one setting under two names would run
     twice and show as two methods); ``notes`` gets one line per name left out."""
     kept: Dict[Method, Method] = {}
@@ -189,13 +229,16 @@ def recorded_decay(m: Method) -> str:
 
 def method_setting(m: Method) -> dict:
     """A method's setting in full, as run.json records it (``method_settings``)."""
-    return {
+    setting = {
         "kind": m.kind,
         "alpha": m.alpha,
         "decay": recorded_decay(m),
         "weight": m.weight,
         "guide_waypoint_count": m.guide_waypoint_count,
     }
+    if m.kind == CORRIDOR:  # added for the corridor only: the other kinds' records stay as they were
+        setting["ring"] = m.ring
+    return setting
 
 
 def describe(m: Method) -> str:
@@ -207,6 +250,8 @@ def describe(m: Method) -> str:
         return text
     if m.kind == "wastar":
         return f"weight {number_name(m.weight)}"
+    if m.kind == CORRIDOR:
+        return f"weight {number_name(m.weight)}, ring {m.ring}"
     if m.kind == "llm-astar":
         return "alpha 1" + ("" if m.guide_waypoint_count is None else f", {m.guide_waypoint_count} wp")
     return m.kind

@@ -124,6 +124,8 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
             expansions="",
             waypoints=len(pts),
             search_ms=0.0,
+            rekeys="",
+            corridor_fallback=False,
         )
         return row
     r = res.search
@@ -137,6 +139,11 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         expansions=r.expansions,
         waypoints=len(r.waypoints) - 2,
         search_ms=1000.0 * r.wall_time_s,
+        # Open-list entries re-keyed at target switches, beside operations
+        # (design.md section 5.5), and whether a corridor search fell back to
+        # the full map (its operations hold both searches': section 5.8).
+        rekeys=r.rekeys,
+        corridor_fallback=r.corridor_fallback,
     )
     row["reference_check"] = reference_check(item, m, r, search_options)
     return row

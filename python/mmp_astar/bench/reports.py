@@ -350,9 +350,10 @@ def _cell(text: str, limit: int) -> str:
 def model_calls_markdown(calls: dict, failed: str = "") -> str:
     """report.md's Model calls section: one row per model stage, the failed
     calls (``failed_calls_markdown``), then the fallbacks per method (empty
-    when no stage called a model)."""
+    when no stage called a model: then the fallbacks alone, under their own
+    heading, as a corridor search cut short falls back without a model)."""
     if not calls["stages"] and not calls["replay_misses"]:
-        return ""
+        return _fallbacks_markdown(calls, ["", "## Fallbacks"]) if calls["fallbacks"] else ""
     lines = [
         "",
         "## Model calls",
@@ -372,6 +373,11 @@ def model_calls_markdown(calls: dict, failed: str = "") -> str:
         lines.append(failed.rstrip("\n"))
     if calls["replay_misses"]:
         lines += ["", f"{calls['replay_misses']} queries stopped at a reply the replay cache does not hold."]
+    return _fallbacks_markdown(calls, lines)
+
+
+def _fallbacks_markdown(calls: dict, lines: List[str]) -> str:
+    """``lines`` and the fallbacks per method (queries, and by reason), if any."""
     if calls["fallbacks"]:
         lines += ["", "| method | fell back | why |", "|---|---|---|"]
         for method, by in calls["fallbacks"].items():

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from ..errors import InputError, MMPError
-from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY
+from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, DEFAULT_ALPHA, DEFAULT_DECAY
 from .datasets import Item
 from .methods import Method, describe, method_setting, number_name, recorded_decay
 from .tasks import PlannerSpec, QueryTask, error_row
@@ -540,6 +540,8 @@ def prepare_run(
         route_table=route_table,
     )
     guide = spec is not None and spec.llm == "coarse"  # the route table is the coarse guide's
+    if not guide and any(m.kind == CORRIDOR for m in method_list):
+        raise InputError(CORRIDOR_GUIDE)  # before anything is written (design.md section 5.8)
     if route_table and not guide:
         raise InputError(
             "--route-table is a setting of the offline guide coarse: it needs --llm coarse and a guided method"

@@ -158,7 +158,8 @@ def build_planner(
         else None
     )
     method = "mmp-astar" if vlm is not None else "llm-astar"
-    if tuple(spec.guide_waypoint_counts) == (None,):
+    # () when the corridor is the only guided kind: it reads the planner's guide, asks it for no waypoints.
+    if tuple(spec.guide_waypoint_counts) in ((None,), ()):
         return Planner(method=method, llm=llm, vlm=vlm, compat=spec.compat)
     planners = {}
     for count in spec.guide_waypoint_counts:

@@ -422,6 +422,9 @@ def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResul
 # (the paper's Table 2 baselines LLM-only and LLM+VLM-only).
 POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
 UNGUIDED = ("astar", "wastar")
+# A* restricted to the coarse guide's block corridor (design.md section 5.8):
+# it reads the guide's map abstraction, not its waypoints.
+CORRIDOR = "corridor"
 
 
 @dataclass(frozen=True)
@@ -429,11 +432,12 @@ class Method:
     """One planner of a comparison (bench/methods.py parses ``--methods`` into these)."""
 
     name: str  # as reported
-    kind: str  # astar | llm-astar | mmp-astar | wastar | llm-only | llm-vlm-only
+    kind: str  # astar | llm-astar | mmp-astar | wastar | corridor | llm-only | llm-vlm-only
     alpha: float = math.nan  # nan: the kind's default, DEFAULT_ALPHA for mmp-astar, 1 for the others
     weight: float = 1.0
     decay: str = DEFAULT_DECAY  # mmp-astar's decay schedule
     guide_waypoint_count: Optional[int] = None  # coarse guide's waypoint count; None = its default
+    ring: Optional[int] = None  # corridor: rings of neighbouring nodes around the route
 
     def __post_init__(self):
         if math.isnan(self.alpha):  # Method("mmp-astar", "mmp-astar") is the paper's (design.md section 5.7)
@@ -442,8 +446,56 @@ class Method:
 
 def guide_waypoint_counts(methods: Sequence[Method]) -> List[Optional[int]]:
     """The distinct coarse-guide waypoint counts the methods need (None = the
-    guide's default): one guidance per count and query."""
-    return list(dict.fromkeys(m.guide_waypoint_count for m in methods if m.kind not in UNGUIDED))
+    guide's default): one guidance per count and query. The corridor asks the
+    guide for its corridor, not for waypoints: it needs no guidance."""
+    return list(dict.fromkeys(m.guide_waypoint_count for m in methods if m.kind not in (*UNGUIDED, CORRIDOR)))
+
+
+CORRIDOR_GUIDE = "the corridor methods need the offline coarse guide in the LLM slot (--llm coarse)"
+
+
+def corridor_guide(planners: dict):
+    """The coarse guide of the planners (they share one: ``with_max_waypoints``),
+    whose corridor the corridor methods search; InputError when the LLM slot
+    holds anything else (a model has no block abstraction)."""
+    from .offline.coarse import CoarseGuide
+
+    guide = next((p.llm for p in planners.values() if p is not None), None)
+    if not isinstance(guide, CoarseGuide):
+        raise InputError(CORRIDOR_GUIDE)
+    return guide
+
+
+def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> PlanResult:
+    """A* (heuristic weight ``m.weight``) inside the guide's block corridor
+    with ``m.ring`` rings, then the full map if the goal is not reached there
+    (design.md section 5.8). Counted as the bench counts guide work (section
+    10.3): guide_operations = the corridor's (route + adjacency entries read),
+    guide_build_operations = the map's abstraction build, operations = every
+    search's pops (the core sums the fallback's)."""
+    res = PlanResult(
+        method=m.name,
+        search=None,
+        alpha=1.0,
+        llm=guide.name,
+        vlm="none",
+        start=start,
+        goal=goal,
+        compat=options.get("compat") or "off",
+    )
+    t0 = time.perf_counter()
+    corridor = guide.corridor(scene, start, goal, ring=m.ring if m.ring is not None else 1)
+    res.timings["llm_s"] = time.perf_counter() - t0
+    res.guide_operations = corridor.guide_operations
+    res.guide_build_operations = corridor.guide_build_operations
+    res.notes.append(
+        f"corridor: {len(corridor.allowed)} of {corridor.nodes} (block, component) nodes, "
+        f"route {corridor.route_nodes} nodes + ring {corridor.ring}; work: {corridor.guide_operations}"
+    )
+    _search(scene, res, guided=False, options={**options, "weight": m.weight, "corridor": corridor.search_option})
+    if res.search.corridor_fallback:
+        res.fallbacks.append("corridor cut (goal not reached inside it) -> full map")
+    return res
 
 
 def plan_query(
@@ -466,10 +518,14 @@ def plan_query(
 
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
     guidances = {key: planners[key].guide(scene, start, goal) for key in guide_waypoint_counts(methods)}
+    guide = corridor_guide(planners) if any(m.kind == CORRIDOR for m in methods) else None
     compat = options.pop("compat", None) or "off"
     results = []
     for m in methods:
         method_options = dict(options)
+        if m.kind == CORRIDOR:
+            results.append(_corridor_search(scene, start, goal, m, guide, {**method_options, "compat": compat}))
+            continue
         if m.kind in UNGUIDED:
             res = PlanResult(
                 method=m.name, search=None, alpha=1.0, llm="none", vlm="none", start=start, goal=goal, compat=compat

@@ -459,8 +459,9 @@ class Corridor:
     """A block corridor for one query (``CoarseGuide.corridor``), the core's
     ``corridor=(labels, allowed)`` search option (design.md section 5.8).
 
-    ``labels``: the map's per-cell node labels (blocked cells -1), built once
-    per map and cached with its abstraction. ``allowed``: the node ids of the
+    ``labels``: the map's per-cell node labels (blocked cells -1) in the
+    core's layout, built once per map and cached with its abstraction;
+    ``label_array``: the same labels as a read-only int32 array [y, x]. ``allowed``: the node ids of the
     corridor (sorted): the coarse route's nodes and ``ring`` rings of their
     neighbours in the abstract graph. ``route_nodes``: the route's length in
     nodes (0: no coarse route; the corridor is then the start's and the goal's
@@ -471,6 +472,7 @@ class Corridor:
     """
 
     labels: _core.BlockLabels
+    label_array: np.ndarray
     allowed: Tuple[int, ...]
     ring: int
     route_nodes: int
@@ -710,8 +712,11 @@ class CoarseGuide:
                 added += [m for m in near if m not in nodes]
                 nodes.update(near)
             frontier = sorted(set(added))
+        label_array = ab.label.view()
+        label_array.flags.writeable = False
         return Corridor(
             labels=ab.block_labels(),
+            label_array=label_array,
             allowed=tuple(sorted(nodes)),
             ring=int(ring),
             route_nodes=0 if route is None else len(route),
