@@ -94,7 +94,7 @@ def test_the_pareto_preset_holds_the_corridor_rows():
     assert got == {
         "corridor:1/ring0": corridor("corridor:1/ring0", 1.0, 0),
         "corridor:1.35/ring0": corridor("corridor:1.35/ring0", 1.35, 0),
-        "corridor:1/ring1": corridor("corridor:1/ring1", 1.0, 1),
+        "corridor:1.2/ring1": corridor("corridor:1.2/ring1", 1.2, 1),
         "corridor:1.35/ring1": corridor("corridor:1.35/ring1", 1.35, 1),
     }
     assert "corridor:1:1.35/ring0" in PARETO_METHODS
@@ -209,7 +209,7 @@ def test_bench_pareto_preset_reports_the_corridor_rows(small_set, tmp_path):
     proc = mmp("bench", "--dataset", small_set, "--pareto", "--limit", 2, "--out", out)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
-    names = ("corridor:1/ring0", "corridor:1.35/ring0", "corridor:1/ring1", "corridor:1.35/ring1")
+    names = ("corridor:1/ring0", "corridor:1.35/ring0", "corridor:1.2/ring1", "corridor:1.35/ring1")
     assert all(summary[n]["overall"]["ops_total_geo"] > 0 for n in names)
     pareto = (out / "report.md").read_text().split("## Pareto front")[1]
     assert all(f"| {n} |" in pareto for n in names)
