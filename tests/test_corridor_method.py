@@ -7,6 +7,7 @@ labels, and a breadth-first reach written out below."""
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from collections import deque
@@ -94,6 +95,7 @@ def test_the_pareto_preset_holds_the_corridor_rows():
     assert got == {
         "corridor:1/ring0": corridor("corridor:1/ring0", 1.0, 0),
         "corridor:1.35/ring0": corridor("corridor:1.35/ring0", 1.35, 0),
+        "corridor:1.1/ring1": corridor("corridor:1.1/ring1", 1.1, 1),
         "corridor:1.2/ring1": corridor("corridor:1.2/ring1", 1.2, 1),
         "corridor:1.35/ring1": corridor("corridor:1.35/ring1", 1.35, 1),
     }
@@ -202,6 +204,12 @@ def test_bench_corridor_rows_against_the_corridor_dijkstra_and_the_optimum(small
         "ring": 1,
     }
     assert "ring" not in run["method_settings"]["llm-astar"]
+    # results.csv carries the two new fields as the stream has them (design.md section 10.2).
+    with open(out / "results.csv", newline="") as fh:
+        table = {(r["qid"], r["method"]): r for r in csv.DictReader(fh)}
+    for key, r in rows.items():
+        assert table[key]["rekeys"] == str(r["rekeys"])
+        assert table[key]["corridor_fallback"] == str(r["corridor_fallback"])
 
 
 def test_bench_pareto_preset_reports_the_corridor_rows(small_set, tmp_path):

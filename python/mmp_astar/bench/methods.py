@@ -39,9 +39,10 @@ PARETO_METHODS = (
     "mmp-astar@0.9/per-switch/wp4,"
     # A* in the coarse guide's block corridor (design.md section 5.8): the
     # route's nodes alone at weight 1 and 1.35, with one ring of neighbours at
-    # 1.2 and 1.35 (ring 1 at weight 1 was dominated by wastar:1.2 on the
-    # complexity and LLM-A* sets; 1.2 / ring 1 is on the complexity set's front).
-    "corridor:1:1.35/ring0,corridor:1.2:1.35/ring1"
+    # 1.1, 1.2 and 1.35 (ring 1 at weight 1 was dominated by wastar:1.2 on the
+    # complexity and LLM-A* sets; 1.2 / ring 1 is on the complexity set's front,
+    # 1.1 / ring 1 the row that strictly dominates wastar:1.35 on the scale set).
+    "corridor:1:1.35/ring0,corridor:1.1:1.2:1.35/ring1"
 )
 
 

@@ -32,6 +32,8 @@ CSV_COLUMNS = [
     "expansions",
     "guide_operations",
     "guide_build_operations",
+    "rekeys",
+    "corridor_fallback",
     "waypoints",
     "search_ms",
     "model_ms",
