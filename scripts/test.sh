@@ -46,7 +46,7 @@ else
 fi
 
 echo "== pytest (Python layer, against the installed package) =="
-.venv/bin/python -m pytest -q tests || status=1
+.venv/bin/python -m pytest -q --durations=15 tests || status=1
 
 echo "== pytest against an ASan + UBSan build of the extension (build/asan-site) =="
 # The same package built with -DMMP_SANITIZE=ON into its own folder, put first

@@ -178,6 +178,7 @@ def readme_benchmark_commands():
     return [shlex.split(line.split("  #")[0]) for line in lines]
 
 
+@pytest.mark.cluster  # one of its lines starts a Dask LocalCluster: orchestration, run once (not under ASan)
 def test_the_readmes_benchmark_commands_run_in_order(tmp_path):
     """Top to bottom as written. The hosted model is a loopback server that a
     user's config file names as the openai endpoint (the key comes from the
