@@ -61,6 +61,11 @@ def _query_files(root: Path) -> List[Path]:
     return sorted(files, key=lambda p: _natural_key(str(p.relative_to(root))))
 
 
+def _file_problem(group: str, f: Path, qid: str, reason: str, message: str) -> Item:
+    """The one Item of a query file that gives no query (its row is an error row)."""
+    return Item(group, f.stem, None, None, None, qid=qid, problem=(reason, message))
+
+
 def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> List[Item]:
     """The Items of one query file of a folder: its queries, or one Item with
     the problem when it cannot be read or holds none. Query ids: the file's
@@ -71,30 +76,10 @@ def _file_items(f: Path, rel: Path, root_name: str, compat: Optional[str]) -> Li
         scenes = load_maps(str(f), compat=compat)
     except InputError as exc:
         unreadable = "cannot read" in str(exc)
-        return [
-            Item(
-                group,
-                f.stem,
-                None,
-                None,
-                None,
-                qid=base,
-                problem=("unreadable file" if unreadable else "malformed file", str(exc)),
-            )
-        ]
+        return [_file_problem(group, f, base, "unreadable file" if unreadable else "malformed file", str(exc))]
     queries = [(si, scene, q) for si, scene in enumerate(scenes) for q in scene.queries]
     if not queries:
-        return [
-            Item(
-                group,
-                f.stem,
-                None,
-                None,
-                None,
-                qid=base,
-                problem=("malformed file", f"{rel.as_posix()}: holds no query"),
-            )
-        ]
+        return [_file_problem(group, f, base, "malformed file", f"{rel.as_posix()}: holds no query")]
     items = []
     for qi, (si, scene, q) in enumerate(queries):
         one = len(queries) == 1

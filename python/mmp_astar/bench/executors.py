@@ -81,6 +81,11 @@ class ThreadExecutor:
             self._pool = None
 
 
+def _failed(task: QueryTask, reason: str, message: str) -> QueryResult:
+    """The query's one error row, for a task the cluster could not run."""
+    return QueryResult(task.qid, [error_row(task.qid, task.index, task.group, task.name, reason, message)])
+
+
 class DaskExecutor:
     """Tasks on a Dask cluster. ``scheduler``: ``tcp://HOST:PORT`` of a running
     cluster; None starts a LocalCluster of ``workers`` processes (one thread each).
@@ -146,33 +151,9 @@ class DaskExecutor:
                 try:
                     result = fut.result()
                 except distributed.KilledWorker as exc:
-                    result = QueryResult(
-                        task.qid,
-                        [
-                            error_row(
-                                task.qid,
-                                task.index,
-                                task.group,
-                                task.name,
-                                "worker died",
-                                f"workers kept dying on it ({exc})",
-                            )
-                        ],
-                    )
+                    result = _failed(task, "worker died", f"workers kept dying on it ({exc})")
                 except Exception as exc:  # noqa: BLE001 - reported on the query's row
-                    result = QueryResult(
-                        task.qid,
-                        [
-                            error_row(
-                                task.qid,
-                                task.index,
-                                task.group,
-                                task.name,
-                                "internal error",
-                                f"{exc.__class__.__name__}: {exc}",
-                            )
-                        ],
-                    )
+                    result = _failed(task, "internal error", f"{exc.__class__.__name__}: {exc}")
                 fut.release()
                 submit_next()
                 yield result

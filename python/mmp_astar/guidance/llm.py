@@ -7,12 +7,11 @@ offline guide ``coarse`` is ``offline.coarse.CoarseGuide`` itself.
 
 from __future__ import annotations
 
-import time
 from typing import Optional, Sequence, cast
 
 from ..errors import InputError, ModelError
 from ..search import Point
-from .stages import Proposal, Selection, call_record  # noqa: F401  (the slots' return types; re-exported)
+from .stages import Proposal, Selection, call_record, timed_call, usage_of  # noqa: F401  (the slots' return types; re-exported)
 
 # ----------------------------------------------------------------- LLM slot
 
@@ -90,19 +89,8 @@ class ModelLLM:
             )
             exc.call = call
             raise exc
-        t0 = time.monotonic()
-        try:
-            res = self.client.complete(prompt.text)
-        except ModelError as exc:
-            exc.call = {**call, "latency_s": time.monotonic() - t0}
-            raise
-        call.update(finish_reason=res.finish_reason, latency_s=res.latency_s)
-        usage = {
-            "prompt_tokens": res.usage.prompt_tokens,
-            "completion_tokens": res.usage.completion_tokens,
-            "cached": res.cached,
-            "finish_reason": res.finish_reason,
-        }
+        res = timed_call(call, lambda: self.client.complete(prompt.text))
+        usage = {**usage_of(res), "finish_reason": res.finish_reason}
         try:
             # What the prompt showed (worked examples, barrier lists) is never the answer.
             parsed = parse_llm_waypoints(

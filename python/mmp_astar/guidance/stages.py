@@ -11,6 +11,7 @@ know nothing of the pipeline.
 from __future__ import annotations
 
 import hashlib
+import time
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
@@ -65,4 +66,29 @@ def call_record(client, variant: str, prompt: str) -> dict:
         "finish_reason": None,
         "latency_s": None,
         "prompt": prompt,
+    }
+
+
+def timed_call(call: dict, send):
+    """``send()``'s reply, with its finish reason and latency added to the
+    stage's ``call`` record; a ModelError carries the record (its latency
+    included) to the failure policy."""
+    from ..errors import ModelError
+
+    t0 = time.monotonic()
+    try:
+        res = send()
+    except ModelError as exc:
+        exc.call = {**call, "latency_s": time.monotonic() - t0}
+        raise
+    call.update(finish_reason=res.finish_reason, latency_s=res.latency_s)
+    return res
+
+
+def usage_of(res) -> dict:
+    """The token account a stage reports for one reply (paid for, or cached)."""
+    return {
+        "prompt_tokens": res.usage.prompt_tokens,
+        "completion_tokens": res.usage.completion_tokens,
+        "cached": res.cached,
     }

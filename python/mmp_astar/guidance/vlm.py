@@ -7,11 +7,10 @@ the two pictures). The offline filter ``clearance`` is
 
 from __future__ import annotations
 
-import time
 from typing import Optional
 
 from ..errors import ModelError
-from .stages import Proposal, Selection, call_record  # noqa: F401  (the slots' return types; re-exported)
+from .stages import Proposal, Selection, call_record, timed_call, usage_of  # noqa: F401  (the slots' return types; re-exported)
 
 # ----------------------------------------------------------------- VLM slot
 
@@ -40,18 +39,8 @@ class ModelVLM:
         prompt = render_vlm_prompt(len(candidates))
         clean_png, marked_png = to_png_bytes(clean), to_png_bytes(marked)
         call = {**call_record(self.client, "vlm_filter", prompt), "images": {"clean": clean_png, "marked": marked_png}}
-        t0 = time.monotonic()
-        try:
-            res = self.client.vlm_select(prompt, clean_png, marked_png)
-        except ModelError as exc:
-            exc.call = {**call, "latency_s": time.monotonic() - t0}
-            raise
-        call.update(finish_reason=res.finish_reason, latency_s=res.latency_s)
-        usage = {
-            "prompt_tokens": res.usage.prompt_tokens,
-            "completion_tokens": res.usage.completion_tokens,
-            "cached": res.cached,
-        }
+        res = timed_call(call, lambda: self.client.vlm_select(prompt, clean_png, marked_png))
+        usage = usage_of(res)
         try:
             sel = parse_vlm_selection(res.text, len(candidates))
         except ModelError as exc:
