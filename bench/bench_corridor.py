@@ -1,8 +1,10 @@
 """Prototype (issue 23): A* restricted to the coarse guide's block corridor against weighted A*.
 
 For every query of a dataset: A*, weighted A* at each weight of --weights, and
-the corridor search (the core's ``corridor`` option) at each ring of --rings
-and heuristic weight of --corridor-weights. The corridor is the offline
+the corridor search (the core's ``corridor`` option) at each block side of
+--blocks, ring of --rings and heuristic weight of --corridor-weights; with
+--grow L1,L2.. also the ring that grows with the query (ring 1 only where the
+coarse route has more than L nodes, named ``ring0-1>L``). The corridor is the offline
 coarse guide's route through its abstract (block, component) nodes, plus
 with ring 1 every node adjacent to a route node in the abstract graph; the
 allowed set is those node ids, the block labels the guide's per-cell node
@@ -23,6 +25,7 @@ longer, one of the two strictly.
 
     PYTHONPATH=python .venv/bin/python bench/bench_corridor.py /tmp/corr-ds
     PYTHONPATH=python .venv/bin/python bench/bench_corridor.py ../shared/datasets/llm_astar/environment_50_30.json
+    PYTHONPATH=python .venv/bin/python bench/bench_corridor.py --blocks 3,6 --corridor-weights 1.0,1.35 --grow 4,8,16 D
 
 The corridor is the guide's public ``CoarseGuide.corridor``, the one the
 bench's method ``corridor:W/ringN`` uses (bench/methods.py); the abstraction is
@@ -44,23 +47,31 @@ from mmp_astar.bench.metrics import geometric_mean
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 
 
-def run(path: str, weights: List[float], rings: List[int], corridor_weights: List[float], block: int) -> None:
+def run(
+    path: str,
+    weights: List[float],
+    rings: List[int],
+    corridor_weights: List[float],
+    blocks: List[int],
+    grow: List[int],
+) -> None:
     items = [it for it in load_dataset(path) if it.problem is None]
     diagonal = dataset_diagonal(items)
-    guide = CoarseGuide(block=block, diagonal=diagonal)
+    guide = CoarseGuide(block=blocks[0], diagonal=diagonal)
     per_map: Dict[str, int] = defaultdict(int)
     for it in items:
         per_map[it.map_id] += 1
     rows: Dict[str, Dict[str, list]] = defaultdict(lambda: defaultdict(list))
     absolute: Dict[str, float] = defaultdict(float)  # total operations + guide work, per method
-    build_total = 0
+    build: Dict[int, int] = defaultdict(int)  # per block side
     fallbacks: Dict[str, int] = defaultdict(int)
     prepared: Dict[str, tuple] = {}
     for it in items:
         occ = np.ascontiguousarray(it.scene.occupancy)
         if it.map_id not in prepared:  # one map at a time (the guide caches its abstraction and labels)
             prepared = {it.map_id: mmp_astar.Grid(occ)}
-            build_total += guide.corridor(it.scene, it.start, it.goal, 0).guide_build_operations
+            for b in blocks:
+                build[b] += guide.corridor(it.scene, it.start, it.goal, 0, block=b).guide_build_operations
         grid = prepared[it.map_id]
         base = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal)
         if not base.found:
@@ -76,17 +87,30 @@ def run(path: str, weights: List[float], rings: List[int], corridor_weights: Lis
         add("astar", base)
         for w in weights:
             add(f"wastar:{w:g}", mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w))
-        for ring in rings:
-            c = guide.corridor(it.scene, it.start, it.goal, ring)
+        for b in blocks:
+            by_ring = {ring: guide.corridor(it.scene, it.start, it.goal, ring, block=b) for ring in {*rings, 0, 1}}
             for w in corridor_weights:
-                name = f"corridor:{w:g}/ring{ring}"
-                r = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal, weight=w, corridor=c.search_option)
-                fallbacks[name] += r.corridor_fallback
-                add(name, r, c.guide_operations, c.guide_build_operations)
+                found = {}
+                for ring, c in by_ring.items():
+                    found[ring] = r = mmp_astar.search(
+                        grid, it.start, it.goal, diagonal=diagonal, weight=w, corridor=c.search_option
+                    )
+                    if ring in rings:
+                        name = f"corridor:{w:g}/ring{ring}/block{b}"
+                        fallbacks[name] += r.corridor_fallback
+                        add(name, r, c.guide_operations, c.guide_build_operations)
+                # A ring that grows with the query: ring 1 only where the coarse
+                # route has more than L nodes (known before the ring is read).
+                for limit in grow:
+                    ring = 0 if by_ring[0].route_nodes <= limit else 1
+                    name = f"corridor:{w:g}/ring0-1>{limit}/block{b}"
+                    fallbacks[name] += found[ring].corridor_fallback
+                    c = by_ring[ring]
+                    add(name, found[ring], c.guide_operations, c.guide_build_operations)
     n = len(rows["astar"]["ops"])
     means = {name: {k: geometric_mean(v) for k, v in cols.items()} for name, cols in rows.items()}
     front = {k: v for k, v in means.items() if k.startswith("wastar")}
-    print(f"{path}: {n} queries, {len(per_map)} maps, diagonal {diagonal}, coarse block {block}\n")
+    print(f"{path}: {n} queries, {len(per_map)} maps, diagonal {diagonal}, coarse blocks {blocks}\n")
     # Map-build payback: queries per map after which the build is paid by the
     # per-query saving against A* and against wastar:1.35 (totals over the set).
     print("| method | ops + guide % | all work % | length % | fallbacks | payback vs A* / wastar:1.35 | dominated by |")
@@ -104,7 +128,7 @@ def run(path: str, weights: List[float], rings: List[int], corridor_weights: Lis
         if name.startswith("corridor"):
             fb = f"{fallbacks[name]}"
             pay = " / ".join(
-                f"{build_total / len(per_map) / ((absolute[ref] - absolute[name]) / n):.0f}"
+                f"{build[int(name.rsplit('block', 1)[1])] / len(per_map) / ((absolute[ref] - absolute[name]) / n):.0f}"
                 if absolute[ref] > absolute[name]
                 else "never"
                 for ref in ("astar", "wastar:1.35")
@@ -122,7 +146,12 @@ def main() -> int:
     p.add_argument("--weights", default="1.1,1.2,1.25,1.35,1.5,2,3")
     p.add_argument("--rings", default="0,1")
     p.add_argument("--corridor-weights", default="1.0,1.35")
-    p.add_argument("--block", type=int, default=6, help="the coarse guide's block side (its default 6)")
+    p.add_argument("--blocks", default="6", help="the corridor's block sides (the coarse guide's default 6)")
+    p.add_argument(
+        "--grow",
+        default="",
+        help="route-node limits L: ring 1 only for queries whose coarse route has more than L nodes",
+    )
     a = p.parse_args()
     for path in a.datasets:
         run(
@@ -130,7 +159,8 @@ def main() -> int:
             [float(w) for w in a.weights.split(",")],
             [int(r) for r in a.rings.split(",")],
             [float(w) for w in a.corridor_weights.split(",")],
-            a.block,
+            [int(b) for b in a.blocks.split(",")],
+            [int(v) for v in a.grow.split(",") if v],
         )
     return 0
 

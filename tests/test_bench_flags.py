@@ -263,7 +263,7 @@ def test_two_files_with_one_query_id_are_refused_before_anything_is_written(tmp_
         (
             "wastarXYZ:2",
             "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-            "corridor[:W][/ringN], llm-only, llm-vlm-only)",
+            "corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only)",
         ),
         (
             "mmp-astar/normalised/progress",

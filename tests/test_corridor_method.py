@@ -1,5 +1,5 @@
 """Issue 23, the bench part: the block corridor as a method of ``--methods``
-(``corridor[:W][/ringN]``), the coarse guide's public ``corridor``, the rows'
+(``corridor[:W][/ringN][/blockB]``), the coarse guide's public ``corridor``, the rows'
 counts, and the ``--pareto`` preset. Expected values come from the test's own
 implementations: a Dijkstra on the corridor's cells and networkx on the full
 map (tests/test_corridor.py), the abstract graph rebuilt here from the cell
@@ -18,7 +18,7 @@ import pytest
 import mmp_astar
 from mmp_astar import InputError
 from mmp_astar.bench.datasets import Item, dataset_diagonal, load_dataset
-from mmp_astar.bench.methods import PARETO_METHODS, Method, parse_methods
+from mmp_astar.bench.methods import Method, parse_methods
 from mmp_astar.bench.metrics import model_calls
 from mmp_astar.bench.query import run_item
 from mmp_astar.bench.reports import model_calls_markdown
@@ -36,18 +36,25 @@ def parse(text, pareto=False, notes=None):
 # ------------------------------------------------------------------ the grammar
 
 
-def corridor(name, weight, ring):
-    return Method(name, "corridor", 1.0, weight, DEFAULT_DECAY, None, ring)
+def corridor(name, weight, ring, block=3):
+    return Method(name, "corridor", 1.0, weight, DEFAULT_DECAY, None, ring, block)
 
 
-ACCEPTED = [  # (spelling, [(canonical name, weight, ring)])
-    ("corridor", [("corridor:1/ring1", 1.0, 1)]),
-    ("corridor:1.35", [("corridor:1.35/ring1", 1.35, 1)]),
-    ("corridor/ring0", [("corridor:1/ring0", 1.0, 0)]),
-    ("corridor:1.35/ring1", [("corridor:1.35/ring1", 1.35, 1)]),
-    ("corridor:1:1.35/ring0", [("corridor:1/ring0", 1.0, 0), ("corridor:1.35/ring0", 1.35, 0)]),
-    ("corridor:2.0/ring03", [("corridor:2/ring3", 2.0, 3)]),
-    ("corridor/ring100", [("corridor:1/ring100", 1.0, 100)]),
+ACCEPTED = [  # (spelling, [(canonical name, weight, ring, block)]); defaults ring 0, block 3
+    ("corridor", [("corridor:1/ring0/block3", 1.0, 0, 3)]),
+    ("corridor:1.35", [("corridor:1.35/ring0/block3", 1.35, 0, 3)]),
+    ("corridor/ring1", [("corridor:1/ring1/block3", 1.0, 1, 3)]),
+    ("corridor:1.35/ring1", [("corridor:1.35/ring1/block3", 1.35, 1, 3)]),
+    (
+        "corridor:1:1.35/ring0",
+        [("corridor:1/ring0/block3", 1.0, 0, 3), ("corridor:1.35/ring0/block3", 1.35, 0, 3)],
+    ),
+    ("corridor:2.0/ring03", [("corridor:2/ring3/block3", 2.0, 3, 3)]),
+    ("corridor/ring100", [("corridor:1/ring100/block3", 1.0, 100, 3)]),
+    ("corridor/block6", [("corridor:1/ring0/block6", 1.0, 0, 6)]),
+    ("corridor:1.2/block04/ring1", [("corridor:1.2/ring1/block4", 1.2, 1, 4)]),
+    ("corridor/ring2/block1", [("corridor:1/ring2/block1", 1.0, 2, 1)]),
+    ("corridor/block256", [("corridor:1/ring0/block256", 1.0, 0, 256)]),
 ]
 
 
@@ -58,27 +65,36 @@ def test_accepted_corridor_spellings_and_their_canonical_names(text, expected):
 
 def test_two_spellings_of_one_corridor_run_once():
     notes: list = []
-    got = parse("corridor,corridor:1/ring1,corridor:1.0/ring01", notes=notes)
-    assert got == [corridor("corridor:1/ring1", 1.0, 1)] and notes == []
+    got = parse("corridor,corridor:1/ring0,corridor:1.0/block03/ring00", notes=notes)
+    assert got == [corridor("corridor:1/ring0/block3", 1.0, 0)] and notes == []
 
 
+NEITHER = "is neither a ring (ringN, N in 0..100) nor a block side (blockB, B in 1..256)"
 REFUSED = [
     ("corridor:0.5", "method 'corridor:0.5': the weight must be >= 1"),
     ("corridor:", "method 'corridor:': the weight must be numbers (a sweep: A:B:C)"),
     ("corridor:x/ring1", "method 'corridor:x/ring1': the weight must be numbers (a sweep: A:B:C)"),
     ("corridor:inf", "method 'corridor:inf': the weight inf is not a finite number"),
-    ("corridor/ring", "method 'corridor/ring': 'ring' is not a ring (ringN, N in 0..100)"),
-    ("corridor/ring-1", "method 'corridor/ring-1': 'ring-1' is not a ring (ringN, N in 0..100)"),
-    ("corridor/wp2", "method 'corridor/wp2': 'wp2' is not a ring (ringN, N in 0..100)"),
-    ("corridor/ring101", "method 'corridor/ring101': ring 101 is more than 100"),
+    ("corridor/ring", f"method 'corridor/ring': 'ring' {NEITHER}"),
+    ("corridor/ring-1", f"method 'corridor/ring-1': 'ring-1' {NEITHER}"),
+    ("corridor/wp2", f"method 'corridor/wp2': 'wp2' {NEITHER}"),
+    ("corridor/block", f"method 'corridor/block': 'block' {NEITHER}"),
+    ("corridor/block2.5", f"method 'corridor/block2.5': 'block2.5' {NEITHER}"),
+    ("corridor/ring101", "method 'corridor/ring101': ring 101 is outside 0..100"),
+    ("corridor/block0", "method 'corridor/block0': block 0 is outside 1..256"),
+    ("corridor/block257", "method 'corridor/block257': block 257 is outside 1..256"),
     (
         "corridor/ring1/ring2",
-        "method 'corridor/ring1/ring2': corridor takes one modifier, its ring (corridor[:W][/ringN])",
+        "method 'corridor/ring1/ring2': corridor takes one ring (corridor[:W][/ringN][/blockB])",
+    ),
+    (
+        "corridor/block3/ring1/block4",
+        "method 'corridor/block3/ring1/block4': corridor takes one block (corridor[:W][/ringN][/blockB])",
     ),
     (
         "corridors",
         "unknown method 'corridors' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only)",
     ),
 ]
 
@@ -93,13 +109,18 @@ def test_malformed_corridors_are_refused_in_one_line(text, message):
 def test_the_pareto_preset_holds_the_corridor_rows():
     got = {m.name: m for m in parse("", pareto=True) if m.kind == "corridor"}
     assert got == {
-        "corridor:1/ring0": corridor("corridor:1/ring0", 1.0, 0),
-        "corridor:1.35/ring0": corridor("corridor:1.35/ring0", 1.35, 0),
-        "corridor:1.1/ring1": corridor("corridor:1.1/ring1", 1.1, 1),
-        "corridor:1.2/ring1": corridor("corridor:1.2/ring1", 1.2, 1),
-        "corridor:1.35/ring1": corridor("corridor:1.35/ring1", 1.35, 1),
+        "corridor:1/ring0/block3": corridor("corridor:1/ring0/block3", 1.0, 0),
+        "corridor:1.2/ring0/block3": corridor("corridor:1.2/ring0/block3", 1.2, 0),
+        "corridor:1.35/ring0/block3": corridor("corridor:1.35/ring0/block3", 1.35, 0),
+        "corridor:1.1/ring1/block3": corridor("corridor:1.1/ring1/block3", 1.1, 1),
+        "corridor:1.2/ring1/block3": corridor("corridor:1.2/ring1/block3", 1.2, 1),
+        "corridor:1.35/ring0/block6": corridor("corridor:1.35/ring0/block6", 1.35, 0, 6),
+        "corridor:1.1/ring1/block6": corridor("corridor:1.1/ring1/block6", 1.1, 1, 6),
+        "corridor:1.35/ring1/block6": corridor("corridor:1.35/ring1/block6", 1.35, 1, 6),
     }
-    assert "corridor:1:1.35/ring0" in PARETO_METHODS
+    # The weights the issue names are all in the preset's weighted-A* sweep.
+    wastar = {m.weight for m in parse("", pareto=True) if m.kind == "wastar"}
+    assert {1.1, 1.2, 1.25, 1.35, 1.5, 2.0, 3.0} <= wastar
 
 
 # ------------------------------------------------------------------ the guide's corridor
@@ -157,6 +178,36 @@ def test_a_bad_ring_is_refused(ring):
         CoarseGuide().corridor(np.zeros((5, 5), bool), (0, 0), (4, 4), ring)
 
 
+@pytest.mark.parametrize("block", [0, 257, 2.5, True, "3"])
+def test_a_bad_block_is_refused(block):
+    with pytest.raises(InputError, match="corridor block must be an integer in 1..256"):
+        CoarseGuide().corridor(np.zeros((5, 5), bool), (0, 0), (4, 4), 0, block)
+
+
+def test_a_corridor_of_its_own_block_side_is_that_sides_abstraction(small_set):
+    """``corridor(..., block=B)`` of the default guide is the corridor of a
+    guide built with block B, and the guide's own abstraction stays its own:
+    its waypoints and its map build are unchanged by asking for another side."""
+    items = [it for it in load_dataset(str(small_set)) if it.problem is None][:4]
+    diagonal = dataset_diagonal(items)
+    guide, fine = CoarseGuide(diagonal=diagonal), CoarseGuide(block=3, diagonal=diagonal)
+    for it in items:
+        before = guide.propose(it.scene, it.start, it.goal)
+        for ring in (0, 1):
+            got = guide.corridor(it.scene, it.start, it.goal, ring, block=3)
+            want = fine.corridor(it.scene, it.start, it.goal, ring)
+            assert got.block == 3 and got.allowed == want.allowed
+            assert (got.label_array == want.label_array).all()
+            assert (got.guide_operations, got.guide_build_operations) == (
+                want.guide_operations,
+                want.guide_build_operations,
+            )
+        own = guide.corridor(it.scene, it.start, it.goal, 0)
+        assert own.block == 6 and own.nodes < got.nodes  # fewer, bigger blocks
+        after = guide.propose(it.scene, it.start, it.goal)
+        assert after.waypoints == before.waypoints and after.guide_build_operations == before.guide_build_operations
+
+
 # ------------------------------------------------------------------ mmp bench rows
 
 
@@ -170,40 +221,54 @@ def small_set(tmp_path_factory):
 
 def test_bench_corridor_rows_against_the_corridor_dijkstra_and_the_optimum(small_set, tmp_path):
     out = tmp_path / "run"
-    methods = "astar,corridor:1.35/ring1,corridor/ring1,llm-astar"
+    # Block 6 is the coarse guide's own (llm-astar's abstraction); the default
+    # corridor (ring 0 of 3 x 3 blocks) builds an abstraction of its own.
+    methods = "astar,corridor:1.35/ring1/block6,corridor/ring1/block6,corridor,llm-astar"
     proc = mmp("bench", "--dataset", small_set, "--methods", methods, "--out", out)
     assert proc.returncode == 0, proc.stderr
     rows = {(r["qid"], r["method"]): r for r in rows_of(out)}
     items = [it for it in load_dataset(str(small_set)) if it.problem is None]
     diagonal = dataset_diagonal(items)
     guide = CoarseGuide(diagonal=diagonal)
+    fine = CoarseGuide(block=3, diagonal=diagonal)
     assert len(items) == 10
     for it in items:
         occ = it.scene.occupancy
         best = full_map_length(occ, it.start, it.goal, diagonal)
-        astar, w1, w135 = (rows[(it.qid, m)] for m in ("astar", "corridor:1/ring1", "corridor:1.35/ring1"))
+        astar, w1, w135, plain = (
+            rows[(it.qid, m)]
+            for m in ("astar", "corridor:1/ring1/block6", "corridor:1.35/ring1/block6", "corridor:1/ring0/block3")
+        )
         c = guide.corridor(it.scene, it.start, it.goal, 1)
-        inside, _ = corridor_dijkstra(occ, c.label_array, set(c.allowed), it.start, it.goal, diagonal)
-        assert math.isfinite(inside)  # the coarse route's nodes are joined: the corridor is never cut here
+        c3 = fine.corridor(it.scene, it.start, it.goal, 0)
+        assert c3.block == 3 and c.block == 6
         assert astar["length"] == pytest.approx(best, abs=1e-9)
-        assert w1["length"] == pytest.approx(inside, abs=1e-9) and w1["length"] >= best - 1e-9
+        for r, cor in ((w1, c), (plain, c3)):
+            inside, _ = corridor_dijkstra(occ, cor.label_array, set(cor.allowed), it.start, it.goal, diagonal)
+            assert math.isfinite(inside)  # the coarse route's nodes are joined: the corridor is never cut here
+            assert r["length"] == pytest.approx(inside, abs=1e-9) and r["length"] >= best - 1e-9
+            assert r["guide_operations"] == cor.guide_operations > 0
+            assert r["guide_build_operations"] == cor.guide_build_operations > 0
         assert w135["length"] >= astar["length"] - 1e-9
-        for r in (w1, w135):
+        for r in (w1, w135, plain):
             assert r["valid"] and r["corridor_fallback"] is False and r["rekeys"] == 0 and r["fallbacks"] == ""
-            # The corridor's work is the guide's; its map build is the coarse guide's, as llm-astar's row has it.
-            assert r["guide_build_operations"] == rows[(it.qid, "llm-astar")]["guide_build_operations"] > 0
-            assert r["guide_operations"] == c.guide_operations > 0
+        # The block-6 corridor's map build is the coarse guide's, as llm-astar's row has it.
+        assert w1["guide_build_operations"] == w135["guide_build_operations"]
+        assert w1["guide_build_operations"] == rows[(it.qid, "llm-astar")]["guide_build_operations"]
+        assert w135["guide_operations"] == c.guide_operations
         assert astar["corridor_fallback"] is False and astar["rekeys"] == 0
     run = json.loads((out / "run.json").read_text())
-    assert run["method_settings"]["corridor:1.35/ring1"] == {
+    assert run["method_settings"]["corridor:1.35/ring1/block6"] == {
         "kind": "corridor",
         "alpha": 1.0,
         "decay": "",
         "weight": 1.35,
         "guide_waypoint_count": None,
         "ring": 1,
+        "block": 6,
     }
-    assert "ring" not in run["method_settings"]["llm-astar"]
+    assert run["method_settings"]["corridor:1/ring0/block3"]["block"] == 3
+    assert "ring" not in run["method_settings"]["llm-astar"] and "block" not in run["method_settings"]["llm-astar"]
     # results.csv carries the two new fields as the stream has them (design.md section 10.2).
     with open(out / "results.csv", newline="") as fh:
         table = {(r["qid"], r["method"]): r for r in csv.DictReader(fh)}
@@ -217,7 +282,12 @@ def test_bench_pareto_preset_reports_the_corridor_rows(small_set, tmp_path):
     proc = mmp("bench", "--dataset", small_set, "--pareto", "--limit", 2, "--out", out)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
-    names = ("corridor:1/ring0", "corridor:1.35/ring0", "corridor:1.2/ring1", "corridor:1.35/ring1")
+    names = (
+        "corridor:1/ring0/block3",
+        "corridor:1.35/ring0/block3",
+        "corridor:1.2/ring1/block3",
+        "corridor:1.35/ring1/block6",
+    )
     assert all(summary[n]["overall"]["ops_total_geo"] > 0 for n in names)
     pareto = (out / "report.md").read_text().split("## Pareto front")[1]
     assert all(f"| {n} |" in pareto for n in names)
@@ -232,7 +302,7 @@ def test_bench_pareto_preset_reports_the_corridor_rows(small_set, tmp_path):
             "the corridor methods need the offline coarse guide in the LLM slot (--llm coarse)",
         ),
         (
-            ("--methods", "corridor:1.35/ring1", "--llm", "openai:gpt-4o"),
+            ("--methods", "corridor:1.35/ring1/block4", "--llm", "openai:gpt-4o"),
             "the corridor methods need the offline coarse guide in the LLM slot (--llm coarse)",
         ),
     ],
@@ -275,7 +345,7 @@ def test_a_cut_corridor_falls_back_to_the_full_map_and_pays_both_searches():
     guide = CoarseGuide(diagonal="always")
     planner = Planner(method="llm-astar", llm=guide)
     item = Item("g", "cut", scene, start, goal, qid="g/cut", map_id="cut")
-    method = corridor("corridor:1/ring1", 1.0, 1)
+    method = corridor("corridor:1/ring1/block6", 1.0, 1, 6)
     (row,) = run_item(item, [method], planner, {"diagonal": "never"})
     c = guide.corridor(scene, start, goal, 1)
     inside = np.isin(c.label_array, c.allowed)
@@ -295,5 +365,5 @@ def test_a_cut_corridor_falls_back_to_the_full_map_and_pays_both_searches():
     assert row["fallbacks"] == "corridor cut (goal not reached inside it) -> full map"
     # report.md lists it where fallbacks are counted, with no model stage in the run.
     md = model_calls_markdown(model_calls([row]))
-    assert "## Fallbacks" in md and "| corridor:1/ring1 | 1 | corridor cut 1 |" in md
+    assert "## Fallbacks" in md and "| corridor:1/ring1/block6 | 1 | corridor cut 1 |" in md
     assert "## Model calls" not in md

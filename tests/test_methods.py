@@ -143,7 +143,7 @@ def test_pareto_adds_its_set_in_front_of_the_named_methods():
     assert names[:4] == ["astar", "llm-astar", "llm-astar/wp1", "wastar:1.1"]
     assert names[-1] == "wastar:7" and names.count("astar") == 1
     assert Method("llm-astar/wp1", "llm-astar", 1.0, 1.0, DEFAULT_DECAY, 1) in got
-    assert [m.weight for m in got if m.kind == "wastar"][:3] == [1.1, 1.2, 1.3]
+    assert [m.weight for m in got if m.kind == "wastar"][:5] == [1.1, 1.2, 1.25, 1.3, 1.35]
     assert parse("", pareto=True) == got[:-1]
 
 
@@ -153,7 +153,7 @@ REFUSED = [
     (
         "dijkstra",
         "unknown method 'dijkstra' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only)",
     ),
     ("mmp-astarx", "unknown method 'mmp-astarx'"),
     ("mmp-astar@0", "method 'mmp-astar@0': alpha 0 is outside (0, 1]"),
@@ -164,7 +164,7 @@ REFUSED = [
     (
         "mmpastar@0.5",
         "unknown method 'mmpastar@0.5' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only)",
     ),
     ("mmp-astarx@0.5", "unknown method 'mmp-astarx@0.5'"),
     ("mmp-astar@x", "method 'mmp-astar@x': alpha must be numbers (a sweep: A:B:C)"),
@@ -207,12 +207,12 @@ REFUSED = [
     (
         "wastarXYZ:2",
         "unknown method 'wastarXYZ:2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only)",
     ),
     (
         "wastar2",
         "unknown method 'wastar2' (astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, "
-        "corridor[:W][/ringN], llm-only, llm-vlm-only)",
+        "corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only)",
     ),
     # Two schedules or two counts used to mean the last one.
     (

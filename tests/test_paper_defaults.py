@@ -229,7 +229,7 @@ def test_two_spellings_of_one_setting_run_once_under_the_first():
 def test_the_pareto_preset_holds_each_setting_once():
     methods = parse_methods("", alpha=0.7, sweep=False, pareto=True)
     settings = [
-        (m.kind, m.alpha, m.weight, m.decay if m.kind == "mmp-astar" else "", m.guide_waypoint_count, m.ring)
+        (m.kind, m.alpha, m.weight, m.decay if m.kind == "mmp-astar" else "", m.guide_waypoint_count, m.ring, m.block)
         for m in methods
     ]
     assert len(set(settings)) == len(settings) and len({m.name for m in methods}) == len(methods)

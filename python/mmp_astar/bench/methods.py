@@ -1,5 +1,5 @@
 """The method grammar of ``--methods``: ``astar``, ``llm-astar[/wpN|/wpall]``,
-``mmp-astar[@A][/DECAY][/wpN|/wpall]``, ``wastar:W``, ``corridor[:W][/ringN]``,
+``mmp-astar[@A][/DECAY][/wpN|/wpall]``, ``wastar:W``, ``corridor[:W][/ringN][/blockB]``,
 ``llm-only``, ``llm-vlm-only``; ``A:B:C`` sweeps a value. Names carry every value in full,
 so two methods never share a name; two names of one setting (``mmp-astar`` and
 ``mmp-astar@0.7/per-switch`` under the paper's defaults) run once, under the
@@ -13,9 +13,11 @@ from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
 
 from ..errors import InputError
-from ..guidance.offline.coarse import MAX_CORRIDOR_RING
+from ..guidance.offline.coarse import MAX_CORRIDOR_BLOCK, MAX_CORRIDOR_RING
 from ..guidance.planner import (  # noqa: F401 (the grammar's types)
     CORRIDOR,
+    CORRIDOR_BLOCK,
+    CORRIDOR_RING,
     DEFAULT_DECAY,
     POLYLINE_METHODS,
     Method,
@@ -23,8 +25,9 @@ from ..guidance.planner import (  # noqa: F401 (the grammar's types)
 )
 from ..search import DECAYS
 
-METHOD_NAMES = "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, corridor[:W][/ringN], llm-only, llm-vlm-only"
-CORRIDOR_RING = 1  # corridor's default ring: the route's nodes and their neighbours
+METHOD_NAMES = (
+    "astar, llm-astar, mmp-astar[@A][/DECAY][/wpN], wastar:W, corridor[:W][/ringN][/blockB], llm-only, llm-vlm-only"
+)
 ALPHA_SWEEP = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds (its default)
 # The Pareto benchmark (--pareto): weighted A* over w, MMP-A* over alpha, decay
@@ -32,17 +35,18 @@ ALL_WAYPOINTS = 1_000_000  # "wpall": every turning point the coarse guide finds
 # ``mmp-astar`` is the paper's 0.7 / per-switch (so the per-switch sweep skips
 # 0.7) and 0.9 / normalised, the setting measured better, is in the normalised sweep.
 PARETO_METHODS = (
-    "astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.3:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
+    "astar,llm-astar,llm-astar/wp1,wastar:1.1:1.2:1.25:1.3:1.35:1.4:1.5:1.55:1.6:1.65:1.7:1.8:2:3,"
     "mmp-astar,mmp-astar@0.5:0.9/per-switch,mmp-astar@0.5:0.7:0.9:1/normalised,mmp-astar@0.5:0.7:0.9/progress,"
     "mmp-astar@0.9/normalised/wp1,mmp-astar@0.9/normalised/wp2,"
     "mmp-astar@0.9/normalised/wp4,mmp-astar@0.9/per-switch/wp1,mmp-astar@0.9/per-switch/wp2,"
     "mmp-astar@0.9/per-switch/wp4,"
-    # A* in the coarse guide's block corridor (design.md section 5.8): the
-    # route's nodes alone at weight 1 and 1.35, with one ring of neighbours at
-    # 1.1, 1.2 and 1.35 (ring 1 at weight 1 was dominated by wastar:1.2 on the
-    # complexity and LLM-A* sets; 1.2 / ring 1 is on the complexity set's front,
-    # 1.1 / ring 1 the row that strictly dominates wastar:1.35 on the scale set).
-    "corridor:1:1.35/ring0,corridor:1.1:1.2:1.35/ring1"
+    # A* in the coarse guide's block corridor (design.md section 5.8), measured
+    # in docs/benchmarks.md ("Corridor block side"): the default 3 x 3 blocks,
+    # the route's nodes alone at weights 1, 1.2 and 1.35 (on the front of all
+    # four sets) and with one ring at 1.1 and 1.2 (the nearly optimal end of
+    # the scale and complexity fronts); the 6 x 6 rows of the first
+    # measurement beside them.
+    "corridor:1:1.2:1.35/ring0,corridor:1.1:1.2/ring1,corridor:1.35/ring0/block6,corridor:1.1:1.35/ring1/block6"
 )
 
 
@@ -126,29 +130,41 @@ def _mmp_methods(raw: str, alpha: float, decay: str, sweep: bool = False) -> Lis
 
 
 def _corridor_methods(raw: str) -> List[Method]:
-    """``corridor[:W[:W2..]][/ringN]``: A* with heuristic weight W (default 1,
-    W >= 1) in the coarse guide's corridor of N rings (default 1,
-    0..MAX_CORRIDOR_RING); the name carries both, ``corridor:W/ringN``."""
+    """``corridor[:W[:W2..]][/ringN][/blockB]``: A* with heuristic weight W
+    (default 1, W >= 1) in the coarse guide's corridor of N rings (default
+    CORRIDOR_RING, 0..MAX_CORRIDOR_RING) of B x B blocks (default
+    CORRIDOR_BLOCK, 1..MAX_CORRIDOR_BLOCK), the two modifiers in either order;
+    the name carries all three, ``corridor:W/ringN/blockB``."""
     head, *mods = raw.split("/")
     base, colon, weights = head.partition(":")
     if base != CORRIDOR:  # "corridorX" is not corridor
         raise InputError(f"unknown method {raw!r} ({METHOD_NAMES})")
     values = _sweep_values(raw, weights, "the weight") if colon else [1.0]
-    if len(mods) > 1:
-        raise InputError(f"method {raw!r}: corridor takes one modifier, its ring (corridor[:W][/ringN])")
-    ring = CORRIDOR_RING
-    if mods:
-        mod = mods[0]
-        if not (mod.startswith("ring") and mod[4:].isdigit() and mod[4:].isascii()):
-            raise InputError(f"method {raw!r}: {mod!r} is not a ring (ringN, N in 0..{MAX_CORRIDOR_RING})")
-        ring = int(mod[4:])
-        if ring > MAX_CORRIDOR_RING:
-            raise InputError(f"method {raw!r}: ring {ring} is more than {MAX_CORRIDOR_RING}")
+    given: Dict[str, int] = {}
+    limits = {"ring": (0, MAX_CORRIDOR_RING), "block": (1, MAX_CORRIDOR_BLOCK)}
+    for mod in mods:
+        word = "ring" if mod.startswith("ring") else "block" if mod.startswith("block") else None
+        digits = mod[len(word) :] if word else ""
+        if word is None or not (digits.isdigit() and digits.isascii()):
+            raise InputError(
+                f"method {raw!r}: {mod!r} is neither a ring (ringN, N in 0..{MAX_CORRIDOR_RING}) "
+                f"nor a block side (blockB, B in 1..{MAX_CORRIDOR_BLOCK})"
+            )
+        if word in given:
+            raise InputError(f"method {raw!r}: corridor takes one {word} (corridor[:W][/ringN][/blockB])")
+        lo, hi = limits[word]
+        value = int(digits)
+        if not lo <= value <= hi:
+            raise InputError(f"method {raw!r}: {word} {value} is outside {lo}..{hi}")
+        given[word] = value
+    ring = given.get("ring", CORRIDOR_RING)
+    block = given.get("block", CORRIDOR_BLOCK)
     out = []
     for w in values:
         if not w >= 1:
             raise InputError(f"method {raw!r}: the weight must be >= 1")
-        out.append(Method(f"corridor:{number_name(w)}/ring{ring}", CORRIDOR, 1.0, w, ring=ring))
+        name = f"corridor:{number_name(w)}/ring{ring}/block{block}"
+        out.append(Method(name, CORRIDOR, 1.0, w, ring=ring, block=block))
     return out
 
 
@@ -211,7 +227,7 @@ def parse_methods(
 
 def canonical_methods(methods: Sequence[Method], notes: Optional[List[str]] = None) -> List[Method]:
     """Each setting once: a method whose setting (kind, alpha, weight, decay,
-    waypoint count, ring) an earlier one already has is left out, the first
+    waypoint count, ring, block) an earlier one already has is left out, the first
     spelling kept (rows are per name: one setting under two names would run
     twice and show as two methods); ``notes`` gets one line per name left out."""
     kept: Dict[Method, Method] = {}
@@ -241,6 +257,7 @@ def method_setting(m: Method) -> dict:
     }
     if m.kind == CORRIDOR:  # added for the corridor only: the other kinds' records stay as they were
         setting["ring"] = m.ring
+        setting["block"] = m.block
     return setting
 
 
@@ -254,7 +271,7 @@ def describe(m: Method) -> str:
     if m.kind == "wastar":
         return f"weight {number_name(m.weight)}"
     if m.kind == CORRIDOR:
-        return f"weight {number_name(m.weight)}, ring {m.ring}"
+        return f"weight {number_name(m.weight)}, ring {m.ring}, block {m.block}"
     if m.kind == "llm-astar":
         return "alpha 1" + ("" if m.guide_waypoint_count is None else f", {m.guide_waypoint_count} wp")
     return m.kind

@@ -425,6 +425,11 @@ UNGUIDED = ("astar", "wastar")
 # A* restricted to the coarse guide's block corridor (design.md section 5.8):
 # it reads the guide's map abstraction, not its waypoints.
 CORRIDOR = "corridor"
+# The corridor's defaults, measured (docs/benchmarks.md, "Corridor block
+# side"): the route's own nodes (ring 0) of an abstraction in 3 x 3 blocks,
+# on the front on all four generated and published sets.
+CORRIDOR_RING = 0
+CORRIDOR_BLOCK = 3
 
 
 @dataclass(frozen=True)
@@ -437,7 +442,8 @@ class Method:
     weight: float = 1.0
     decay: str = DEFAULT_DECAY  # mmp-astar's decay schedule
     guide_waypoint_count: Optional[int] = None  # coarse guide's waypoint count; None = its default
-    ring: Optional[int] = None  # corridor: rings of neighbouring nodes around the route
+    ring: Optional[int] = None  # corridor: rings of neighbouring nodes around the route (None: CORRIDOR_RING)
+    block: Optional[int] = None  # corridor: the abstraction's block side (None: CORRIDOR_BLOCK)
 
     def __post_init__(self):
         if math.isnan(self.alpha):  # Method("mmp-astar", "mmp-astar") is the paper's (design.md section 5.7)
@@ -468,7 +474,7 @@ def corridor_guide(planners: dict):
 
 def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> PlanResult:
     """A* (heuristic weight ``m.weight``) inside the guide's block corridor
-    with ``m.ring`` rings, then the full map if the goal is not reached there
+    with ``m.ring`` rings of ``m.block``-sided blocks, then the full map if the goal is not reached there
     (design.md section 5.8). Counted as the bench counts guide work (section
     10.3): guide_operations = the corridor's (route + adjacency entries read),
     guide_build_operations = the map's abstraction build, operations = every
@@ -484,13 +490,16 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> Pla
         compat=options.get("compat") or "off",
     )
     t0 = time.perf_counter()
-    corridor = guide.corridor(scene, start, goal, ring=m.ring if m.ring is not None else 1)
+    ring = CORRIDOR_RING if m.ring is None else m.ring
+    block = CORRIDOR_BLOCK if m.block is None else m.block
+    corridor = guide.corridor(scene, start, goal, ring=ring, block=block)
     res.timings["llm_s"] = time.perf_counter() - t0
     res.guide_operations = corridor.guide_operations
     res.guide_build_operations = corridor.guide_build_operations
     res.notes.append(
         f"corridor: {len(corridor.allowed)} of {corridor.nodes} (block, component) nodes, "
-        f"route {corridor.route_nodes} nodes + ring {corridor.ring}; work: {corridor.guide_operations}"
+        f"block {corridor.block}, route {corridor.route_nodes} nodes + ring {corridor.ring}; "
+        f"work: {corridor.guide_operations}"
     )
     _search(scene, res, guided=False, options={**options, "weight": m.weight, "corridor": corridor.search_option})
     if res.search.corridor_fallback:

@@ -63,7 +63,7 @@ from ..stages import Proposal
 from .clearance import _turn_deg
 from .grid import Point, _chebyshev_gap, _check_diagonal, _occupancy_of
 
-__all__ = ["CoarseGuide", "Corridor", "MAX_CORRIDOR_RING"]
+__all__ = ["CoarseGuide", "Corridor", "MAX_CORRIDOR_BLOCK", "MAX_CORRIDOR_RING"]
 
 # Filled from bench/bench_offline_guides.py before the decay schedules existed
 # (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
@@ -79,6 +79,9 @@ ROUTE_TABLE_MAX_NODES = 1024
 GUIDE_BYTES_PER_CELL = 24
 # The most rings of neighbouring nodes a corridor takes (CoarseGuide.corridor).
 MAX_CORRIDOR_RING = 100
+# The largest block side a corridor may ask for (a bigger block is one node
+# for a whole small map: no corridor at all).
+MAX_CORRIDOR_BLOCK = 256
 
 
 def _available_memory() -> Optional[int]:
@@ -475,6 +478,7 @@ class Corridor:
     label_array: np.ndarray
     allowed: Tuple[int, ...]
     ring: int
+    block: int  # the abstraction's block side
     route_nodes: int
     guide_operations: int
     guide_build_operations: int
@@ -561,16 +565,18 @@ class CoarseGuide:
                 "available: use --llm none or a model provider"
             )
 
-    def _abstraction(self, occ: np.ndarray) -> Tuple[_Abstraction, bool]:
+    def _abstraction(self, occ: np.ndarray, block: Optional[int] = None) -> Tuple[_Abstraction, bool]:
         # A digest of the cells read in place (the map's bytes as a key were two
         # copies of the map); 32 bytes of BLAKE2b make a collision negligible.
-        key = (occ.shape, hashlib.blake2b(occ.data.cast("B"), digest_size=32).digest())
+        # ``block``: another block side than the guide's (a corridor's own).
+        block = self.block if block is None else block
+        key = (occ.shape, block, hashlib.blake2b(occ.data.cast("B"), digest_size=32).digest())
         with self._cache_lock:  # threads sharing this guide build each map once
             ab = self._cache.get(key)
             if ab is not None:
                 return ab, True
             self._check_memory(occ)
-            ab = _Abstraction(occ, self.block, self.diagonal, self.rep_clearance, self.route_table)
+            ab = _Abstraction(occ, block, self.diagonal, self.rep_clearance, self.route_table)
             if self._cache_size > 0:
                 if len(self._cache) >= self._cache_size:
                     self._cache.pop(next(iter(self._cache)))
@@ -682,20 +688,26 @@ class CoarseGuide:
             stats=stats,
         )
 
-    def corridor(self, scene_or_occupancy, start, goal, ring: int = 1) -> Corridor:
+    def corridor(self, scene_or_occupancy, start, goal, ring: int = 1, block: Optional[int] = None) -> Corridor:
         """The block corridor of one query: the nodes of the coarse route from
         start to goal (the route ``propose`` follows, without its line checks:
         no shortcut for a goal in sight) and ``ring`` rings (0..MAX_CORRIDOR_RING)
         of neighbouring nodes, found breadth first over the abstract graph
         (each ring reads the neighbour lists of the nodes the last one added).
-        The search it is for falls back to the full map when the goal is not
-        reached inside (design.md section 5.8)."""
+        ``block``: the abstraction's block side (1..MAX_CORRIDOR_BLOCK; default
+        the guide's own), built once per map and side. The search it is for
+        falls back to the full map when the goal is not reached inside
+        (design.md section 5.8)."""
         if isinstance(ring, bool) or not isinstance(ring, (int, np.integer)) or not 0 <= ring <= MAX_CORRIDOR_RING:
             raise InputError(f"corridor ring must be an integer in 0..{MAX_CORRIDOR_RING}, got {ring!r}")
+        if block is not None and (
+            isinstance(block, bool) or not isinstance(block, (int, np.integer)) or not 1 <= block <= MAX_CORRIDOR_BLOCK
+        ):
+            raise InputError(f"corridor block must be an integer in 1..{MAX_CORRIDOR_BLOCK}, got {block!r}")
         occ, _ = _occupancy_of(scene_or_occupancy)
         start = check_free(occ, start, "start")
         goal = check_free(occ, goal, "goal")
-        ab, _ = self._abstraction(occ)
+        ab, _ = self._abstraction(occ, None if block is None else int(block))
         s_node = int(ab.label[start[1], start[0]])
         g_node = int(ab.label[goal[1], goal[0]])
         if ab.route_table is not None:
@@ -719,6 +731,7 @@ class CoarseGuide:
             label_array=label_array,
             allowed=tuple(sorted(nodes)),
             ring=int(ring),
+            block=ab.block,
             route_nodes=0 if route is None else len(route),
             guide_operations=work,
             guide_build_operations=ab.build_operations,
