@@ -24,7 +24,7 @@ is dominated when a weighted-A* row has ops + guide no higher and a length no
 longer, one of the two strictly.
 
     PYTHONPATH=python .venv/bin/python bench/bench_corridor.py /tmp/corr-ds
-    PYTHONPATH=python .venv/bin/python bench/bench_corridor.py ../shared/datasets/llm_astar/environment_50_30.json
+    PYTHONPATH=python .venv/bin/python bench/bench_corridor.py datasets/llm_astar/environment_50_30.json
     PYTHONPATH=python .venv/bin/python bench/bench_corridor.py --blocks 3,6 --corridor-weights 1.0,1.35 --grow 4,8,16 D
 
 The corridor is the guide's public ``CoarseGuide.corridor``, the one the

@@ -36,7 +36,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from barrier_maps import random_barrier_maps as barrier_maps  # noqa: E402
 
 DATASET = os.path.join(
-    os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared", "datasets", "llm_astar", "environment_50_30.json"
+    os.path.dirname(os.path.abspath(__file__)), "..", "datasets", "llm_astar", "environment_50_30.json"
 )
 
 

@@ -25,7 +25,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "tests"))
 from reference_search import reference_search  # noqa: E402
 
-DATASET = os.path.join(HERE, "..", "..", "shared", "datasets", "llm_astar", "environment_50_30.json")
+DATASET = os.path.join(HERE, "..", "datasets", "llm_astar", "environment_50_30.json")
 
 
 def main(argv=None) -> int:

@@ -130,9 +130,8 @@ def part_tokens(tmp: Path) -> None:
     for kind in ("complexity", "scale"):
         mmp("gen", "--kind", kind, "--per-level", 4, "--seed", 1, "--out", tmp / f"t-{kind}")
         sets[f"generated {kind}"] = load_dataset(str(tmp / f"t-{kind}"))
-    llm_astar = HERE.parent.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
-    if llm_astar.exists():
-        sets["LLM-A* 51 x 31"] = load_dataset(str(llm_astar))[:200]
+    llm_astar = HERE.parent / "datasets" / "llm_astar" / "environment_50_30.json"  # shipped with the repo
+    sets["LLM-A* 51 x 31"] = load_dataset(str(llm_astar))[:200]
     print("\n(tokens) LLM prompt tokens per query (estimate), mean / max")
     print("| set | queries | standard | cot | repe | VLM text prompt |")
     print("|---|---|---|---|---|---|")

@@ -23,7 +23,7 @@ from mmp_astar.files import atomic_write_bytes
 from mmp_astar.maps import scene_from_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DATASET = os.path.join(HERE, "..", "..", "shared", "datasets", "llm_astar", "environment_50_30.json")
+DATASET = os.path.join(HERE, "..", "datasets", "llm_astar", "environment_50_30.json")
 
 
 def scene(w, h, horizontal, vertical, irregular=(), keep_free=()):

@@ -13,18 +13,18 @@ for kind in complexity scale irregular; do
   "$MMP" gen --kind "$kind" --per-level 20 --seed 0 --out "$OUT/data/$kind" --force
   "$MMP" bench --dataset "$OUT/data/$kind" --methods "$METHODS" --workers 2 --out "$OUT/$kind" --force
 done
-"$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --methods "$METHODS" --workers 2 \
+"$MMP" bench --dataset datasets/llm_astar/environment_50_30.json --methods "$METHODS" --workers 2 \
   --out "$OUT/llm_astar" --force
 "$MMP" bench --dataset "$OUT/data/complexity" --methods astar,llm-astar,mmp-astar --alpha-sweep --workers 2 \
   --out "$OUT/alpha_sweep" --force
 "$MMP" bench --dataset "$OUT/data/complexity" --robustness --workers 2 --out "$OUT/robustness" --force
-"$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --robustness --workers 2 \
+"$MMP" bench --dataset datasets/llm_astar/environment_50_30.json --robustness --workers 2 \
   --out "$OUT/robustness_llm_astar" --force
 # Guidance against weighted A*: the Pareto preset (weighted A* over w, MMP-A*
 # over alpha, decay schedule and the coarse guide's waypoint count).
 for kind in complexity scale; do
   "$MMP" bench --dataset "$OUT/data/$kind" --pareto --workers 2 --out "$OUT/pareto_$kind" --force
 done
-"$MMP" bench --dataset ../shared/datasets/llm_astar/environment_50_30.json --pareto --workers 2 \
+"$MMP" bench --dataset datasets/llm_astar/environment_50_30.json --pareto --workers 2 \
   --out "$OUT/pareto_llm_astar" --force
 echo "reports: $OUT/*/report.md, $OUT/robustness*/robustness.md"

@@ -12,7 +12,7 @@
 # is stopped on exit.
 #
 # Queries: the demo scene (prompt standard) and two queries of the LLM-A*
-# 50 x 30 dataset ($MMP_SMOKE_DATASET, default ../shared/...; prompts cot and
+# 50 x 30 dataset ($MMP_SMOKE_DATASET, default datasets/llm_astar/...; prompts cot and
 # repe), or, without that file, two `mmp gen` queries.
 #
 # Environment: MMP (the mmp command, default .venv/bin/mmp, else
@@ -23,7 +23,7 @@ cd "$(dirname "$0")/.."
 ROOT=$PWD
 
 VENV=${MMP_SMOKE_VENV:-$ROOT/build/smoke-venv}
-DATASET=${MMP_SMOKE_DATASET:-$ROOT/../shared/datasets/llm_astar/environment_50_30.json}
+DATASET=${MMP_SMOKE_DATASET:-$ROOT/datasets/llm_astar/environment_50_30.json}
 CTX=${MMP_SMOKE_CTX:-4096}
 if [ -n "${MMP:-}" ]; then
   read -r -a MMP_CMD <<<"$MMP"

@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-DATASET = REPO.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
+# Shipped with the repo (datasets/llm_astar/README.md: source, licence, digest).
+DATASET = REPO / "datasets" / "llm_astar" / "environment_50_30.json"
 
 
 @pytest.fixture(scope="session")

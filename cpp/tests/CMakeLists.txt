@@ -9,16 +9,15 @@ add_executable(mmp_core_tests
   test_ros_map.cpp)
 target_link_libraries(mmp_core_tests PRIVATE mmp_core doctest::doctest)
 target_compile_definitions(mmp_core_tests PRIVATE
-  MMP_DATASET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets"
+  MMP_DATASET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../datasets"
   MMP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_test(NAME mmp_core_tests COMMAND mmp_core_tests)
 
 # mmp_plan's contract: JSON on stdout, exit 2 with one line for bad input.
-set(MMP_DATASET_FILE ${CMAKE_CURRENT_SOURCE_DIR}/../../../shared/datasets/llm_astar/environment_50_30.json)
-if(EXISTS ${MMP_DATASET_FILE})
-  add_test(NAME mmp_plan_dataset_query COMMAND mmp_plan --map ${MMP_DATASET_FILE} --query-index 13 --waypoints "20,10" --alpha 0.7)
-  set_tests_properties(mmp_plan_dataset_query PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
-endif()
+# The LLM-A* file ships with the repo (datasets/llm_astar/README.md).
+set(MMP_DATASET_FILE ${CMAKE_CURRENT_SOURCE_DIR}/../../datasets/llm_astar/environment_50_30.json)
+add_test(NAME mmp_plan_dataset_query COMMAND mmp_plan --map ${MMP_DATASET_FILE} --query-index 13 --waypoints "20,10" --alpha 0.7)
+set_tests_properties(mmp_plan_dataset_query PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
 add_test(NAME mmp_plan_demo_scene COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/demo_scene.json)
 set_tests_properties(mmp_plan_demo_scene PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
 add_test(NAME mmp_plan_rejects_missing_map COMMAND mmp_plan --map /nonexistent/map.json)

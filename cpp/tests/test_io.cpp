@@ -133,11 +133,9 @@ TEST_CASE("points on the command line") {
 }
 
 TEST_CASE("LLM-A* dataset: all 1000 queries solved with collision-free paths") {
+  // Shipped with the repo (datasets/llm_astar): a missing file is a failure, not a skip.
   const std::string path = std::string(MMP_DATASET_DIR) + "/llm_astar/environment_50_30.json";
-  if (!file_exists(path)) {
-    MESSAGE("dataset not found at " << path << "; skipped");
-    return;
-  }
+  REQUIRE(file_exists(path));
   const auto scenes = mmp::load_maps(path);
   REQUIRE(scenes.size() == 100);
   int solved = 0, queries = 0;
