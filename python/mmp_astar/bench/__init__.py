@@ -14,6 +14,7 @@ from importlib import import_module
 
 _EXPORTS = {
     "evaluate": "run",
+    "RunOptions": "options",
     "Evaluation": "run",
     "prepare_out_dir": "run",
     "load_dataset": "datasets",

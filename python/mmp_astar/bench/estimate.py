@@ -42,6 +42,7 @@ import requests
 from ..errors import CacheMiss, InputError, MMPError
 from ..guidance.cache import CachedResponse, ReplyStore
 from .metrics import MODEL_STAGES, check_prices, cost_usd
+from .options import DEFAULT_METHODS, RunOptions, takes_run_options
 
 # Tokens of a prompt without a tokenizer: 1.91 per group of up to three
 # digits, 0.65 per other non-space, non-word character, 1.05 per word of
@@ -461,45 +462,37 @@ def _guide_one(planner, item, dry: DryRun, stages: Dict[str, StageEstimate], cou
 # ------------------------------------------------------------------ the Python API of `mmp bench --dry-run`
 
 
-def estimate(
-    dataset,
-    methods: str = "astar,llm-astar,mmp-astar",
-    *,
-    out=None,
-    resume: bool = False,
-    force: bool = False,
-    cache: Optional[str] = None,
-    prices: Optional[dict] = None,
-    strict: bool = False,
-    **run_args,
-) -> Estimate:
-    """What ``bench.evaluate(dataset, methods, out=out, resume=resume,
-    force=force, cache=cache, prices=prices, **run_args)`` would send, sending
-    nothing and writing nothing (no key needed). The dataset and arguments
-    are checked as the run checks them (``run.prepare_run``), so the same
-    input is refused. ``out``: optional; the run's refusals of it are made
-    (not a folder, not empty without ``resume`` or ``force``, inside the
-    dataset), with ``resume`` its finished queries are left out and its
-    settings must match, its ``samples.jsonl`` gives the typical completion
-    tokens, and its ``responses.sqlite`` is the default cache. ``cache``:
-    the response cache whose hits are counted (read only); ``off``: none.
+@takes_run_options
+def estimate(dataset, methods: str = DEFAULT_METHODS, *, options: Optional[RunOptions] = None, **keywords) -> Estimate:
+    """What ``bench.evaluate(dataset, methods, options=options, **keywords)``
+    would send, sending nothing and writing nothing (no key needed): the same
+    options (``RunOptions``), checked as the run checks them
+    (``run.prepare_run``), so the same input is refused. ``out``: optional;
+    the run's refusals of it are made (not a folder, not empty without
+    ``resume`` or ``force``, inside the dataset), with ``resume`` its
+    finished queries are left out and its settings must match, its
+    ``samples.jsonl`` gives the typical completion tokens, and its
+    ``responses.sqlite`` is the default cache. ``cache``: the response cache
+    whose hits are counted (read only); ``off``: none.
     """
     from .results import RESULTS_FILE, is_final, read_run, read_stream, settings_difference
     from .run import check_apart, check_out_dir, check_strict, prepare_run, resuming
     from .samples import SAMPLES_FILE, read_samples
 
-    prices = check_prices(prices)
-    plan = prepare_run(dataset, methods, **run_args)
-    if strict:
+    o = RunOptions.of(options, keywords, "estimate")
+    out = o.out
+    plan = prepare_run(dataset, methods, o)
+    if o.strict:
         check_strict(plan.items)
     folder = None
     done: List[str] = []
     samples: List[dict] = []
+    resume = o.resume
     if resume and out is None:
         raise InputError("resume needs the folder of the run to continue (out)")
     if out is not None:
         check_apart(str(out), str(dataset))
-        folder = check_out_dir(str(out), force=force, resume=resume)
+        folder = check_out_dir(str(out), force=o.force, resume=resume)
         resume = resuming(folder, resume)  # an empty or missing folder: the run would start there
     if resume:
         assert folder is not None  # refused above without out
@@ -514,14 +507,14 @@ def estimate(
         done = [q for q, rows in state.done.items() if all(is_final(r) for r in rows)]
     if folder is not None and folder.is_dir():
         samples = read_samples(folder / SAMPLES_FILE)
-    cache_path = _cache_file(cache, folder, plan.spec)
+    cache_path = _cache_file(o.cache, folder, plan.spec)
     return estimate_items(
         plan.items,
         plan.methods,
         plan.spec,
         done=done,
         cache_path=cache_path,
-        prices=prices,
+        prices=o.stage_prices,
         samples=samples,
         samples_source=str(folder / SAMPLES_FILE) if folder is not None else "",
     )

@@ -15,6 +15,7 @@ from ..errors import InputError, MMPError
 from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, DEFAULT_ALPHA, DEFAULT_DECAY
 from .datasets import Item
 from .methods import Method, describe, method_setting, number_name, recorded_decay
+from .options import DEFAULT_METHODS, RunOptions, takes_run_options
 from .tasks import PlannerSpec, QueryTask, error_row
 
 # What `mmp bench` writes into --out (and so all that --force replaces); the
@@ -438,192 +439,99 @@ class RunPlan:
     notes: List[str] = field(default_factory=list)  # names of one setting merged (methods.canonical_methods)
 
 
-def prepare_run(
-    dataset,
-    methods: str = "astar,llm-astar,mmp-astar",
-    *,
-    llm: Optional[str] = None,
-    vlm: Optional[str] = None,
-    executor: str = "threads",
-    workers: int = 1,
-    scheduler: Optional[str] = None,
-    limit: Optional[int] = None,
-    alpha: Optional[float] = None,
-    alpha_sweep: bool = False,
-    decay: Optional[str] = None,
-    pareto: bool = False,
-    prompt: Optional[str] = None,
-    include_size: bool = False,
-    llm_base_url: Optional[str] = None,
-    vlm_base_url: Optional[str] = None,
-    llm_key_env: Optional[str] = None,
-    vlm_key_env: Optional[str] = None,
-    cache_mode: str = "rw",
-    vlm_size: int = 768,
-    timeout: Optional[float] = None,
-    max_concurrency: Optional[int] = None,
-    heuristic: str = "euclidean",
-    diagonal: Optional[str] = None,
-    compat: str = "off",
-    max_failed_calls: float = 0.1,
-    log_samples: str = "on",
-    route_table: bool = False,
-    command: str = "mmp_astar.bench.evaluate(...)",
-) -> RunPlan:
-    """Check ``evaluate``'s arguments and load the dataset (no file written,
-    no endpoint reached): the run's plan. Bad input raises InputError."""
-    import os
-
-    from ..guidance.client import MAX_CONCURRENCY
-    from ..guidance.factories import check_stage_options, client_settings
+def prepare_run(dataset, methods: str, options: RunOptions) -> RunPlan:
+    """Load the dataset for a run of ``methods`` with ``options`` (already
+    checked: ``RunOptions``) and check what only the dataset, the methods and
+    the environment tell (no file written, no endpoint reached): the run's
+    plan. Bad input raises InputError."""
+    from ..guidance.factories import client_settings
     from .cluster import check_scheduler_address, connect_timeout, import_distributed
     from .datasets import dataset_diagonal, dataset_fingerprint, load_dataset
-    from .executors import check_workers
     from .methods import parse_methods
-    from .samples import check_log_samples
     from .tasks import planner_spec
 
-    check_stage_options(vlm_size=vlm_size, timeout=timeout, alpha=alpha)
-    check_workers(workers)
-    check_log_samples(log_samples)
-    if not 0 <= max_failed_calls <= 1:  # NaN fails this too
-        raise InputError(f"--max-failed-calls {max_failed_calls:g} must be within 0..1")
-    if max_concurrency is not None and not 1 <= max_concurrency <= MAX_CONCURRENCY:
-        raise InputError(f"--max-concurrency {max_concurrency} must be within 1..{MAX_CONCURRENCY}")
-    if limit is not None and limit < 1:
-        raise InputError("--limit must be >= 1")
-    if executor not in ("threads", "dask"):
-        raise InputError(f"executor {executor!r} is not one of threads, dask")
-    if scheduler and executor != "dask":
-        raise InputError("--scheduler needs --executor dask")
-    if executor == "dask" and not scheduler:
+    o = options
+    scheduler = o.scheduler
+    if o.executor == "dask" and not scheduler:
         scheduler = os.environ.get("MMP_DASK_SCHEDULER") or None
         if scheduler:
             check_scheduler_address(scheduler, "$MMP_DASK_SCHEDULER")
-    elif scheduler:
-        check_scheduler_address(scheduler)
     if scheduler:
         connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
     notes: List[str] = []
     method_list = parse_methods(
         methods,
-        alpha=DEFAULT_ALPHA if alpha is None else alpha,
-        sweep=alpha_sweep,
-        pareto=pareto,
-        decay=decay,
+        alpha=DEFAULT_ALPHA if o.alpha is None else o.alpha,
+        sweep=o.alpha_sweep,
+        pareto=o.pareto,
+        decay=o.decay,
         notes=notes,
     )
     if not any(m.kind == "astar" for m in method_list):
         method_list.insert(0, Method("astar", "astar"))  # every ratio is against A*
-    if executor == "dask":
+    if o.executor == "dask":
         import_distributed()  # a one-line error naming the extra, before anything is written
-    items = load_dataset(str(dataset), compat=compat)
-    if limit is not None:
-        items = items[:limit]
-    if diagonal is None:
-        diagonal = dataset_diagonal(items)
+    items = load_dataset(str(dataset), compat=o.compat)
+    if o.limit is not None:
+        items = items[: o.limit]
+    diagonal = dataset_diagonal(items) if o.diagonal is None else o.diagonal
     spec = planner_spec(
         method_list,
-        llm=llm,
-        vlm=vlm,
-        prompt=prompt,
-        include_size=include_size,
-        vlm_size=vlm_size,
-        llm_base_url=llm_base_url,
-        vlm_base_url=vlm_base_url,
-        llm_key_env=llm_key_env,
-        vlm_key_env=vlm_key_env,
-        cache_mode=cache_mode,
-        client_settings=client_settings(timeout, max_concurrency),
-        compat=compat,
+        llm=o.llm,
+        vlm=o.vlm,
+        prompt=o.prompt,
+        include_size=o.include_size,
+        vlm_size=o.vlm_size,
+        llm_base_url=o.llm_base_url,
+        vlm_base_url=o.vlm_base_url,
+        llm_key_env=o.llm_key_env,
+        vlm_key_env=o.vlm_key_env,
+        cache_mode=o.cache_mode,
+        client_settings=client_settings(o.timeout, o.max_concurrency),
+        compat=o.compat,
         diagonal=diagonal,
-        cluster_concurrency=max_concurrency if executor == "dask" else None,
-        route_table=route_table,
+        cluster_concurrency=o.max_concurrency if o.executor == "dask" else None,
+        route_table=o.route_table,
     )
     guide = spec is not None and spec.llm == "coarse"  # the route table is the coarse guide's
     if not guide and any(m.kind == CORRIDOR for m in method_list):
         raise InputError(CORRIDOR_GUIDE)  # before anything is written (design.md section 5.8)
-    if route_table and not guide:
+    if o.route_table and not guide:
         raise InputError(
             "--route-table is a setting of the offline guide coarse: it needs --llm coarse and a guided method"
         )
-    options = dict(heuristic=heuristic, diagonal=diagonal, compat=compat)
-    given = dict(
-        methods=methods,
-        alpha=alpha,
-        alpha_sweep=alpha_sweep,
-        llm=llm,
-        vlm=vlm,
-        prompt=prompt,
-        include_size=include_size,
-        llm_base_url=llm_base_url,
-        vlm_base_url=vlm_base_url,
-        vlm_size=vlm_size,
-        heuristic=heuristic,
-        diagonal=diagonal,
-        compat=compat,
-        decay=decay,
-        pareto=pareto,
-        limit=limit,
-        route_table=bool(route_table) if guide else None,
-    )
-    settings: Dict[str, Any] = {k: given[k] for k in RUN_SETTINGS}
+    search_options = dict(heuristic=o.heuristic, diagonal=diagonal, compat=o.compat)
+    # The settings as given, but for the rule the dataset chose and the route table of the guide.
+    given = dict(methods=methods, diagonal=diagonal, route_table=bool(o.route_table) if guide else None)
+    settings: Dict[str, Any] = {k: given[k] if k in given else getattr(o, k) for k in RUN_SETTINGS}
     settings.update(
         methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)), queries=len(items)
     )
     info: Dict[str, Any] = {
-        "command": command,
+        "command": o.command,
         "dataset_path": str(Path(dataset).resolve()),
         "qids": [it.qid for it in items],
         "methods": len(method_list),
         "title": f"Benchmark: {dataset}",
-        "executor": executor,
+        "executor": o.executor,
         # Each method's setting in full (alpha beside its decay schedule), whatever
         # defaults filled in: the record of what the rows ran (design.md section 5.7).
         "method_settings": {m.name: method_setting(m) for m in method_list},
     }
-    return RunPlan(items, method_list, spec, options, settings, info, scheduler, notes)
+    return RunPlan(items, method_list, spec, search_options, settings, info, scheduler, notes)
 
 
+@takes_run_options
 def evaluate(
-    dataset,
-    methods: str = "astar,llm-astar,mmp-astar",
-    *,
-    llm: Optional[str] = None,
-    vlm: Optional[str] = None,
-    out=None,
-    executor: str = "threads",
-    workers: int = 1,
-    scheduler: Optional[str] = None,
-    resume: bool = False,
-    force: bool = False,
-    strict: bool = False,
-    limit: Optional[int] = None,
-    alpha: Optional[float] = None,
-    alpha_sweep: bool = False,
-    decay: Optional[str] = None,
-    pareto: bool = False,
-    prompt: Optional[str] = None,
-    include_size: bool = False,
-    llm_base_url: Optional[str] = None,
-    vlm_base_url: Optional[str] = None,
-    llm_key_env: Optional[str] = None,
-    vlm_key_env: Optional[str] = None,
-    cache: Optional[str] = None,
-    cache_mode: str = "rw",
-    vlm_size: int = 768,
-    timeout: Optional[float] = None,
-    max_concurrency: Optional[int] = None,
-    heuristic: str = "euclidean",
-    diagonal: Optional[str] = None,
-    compat: str = "off",
-    max_failed_calls: float = 0.1,
-    log_samples: str = "on",
-    route_table: bool = False,
-    prices: Optional[dict] = None,
-    command: str = "mmp_astar.bench.evaluate(...)",
+    dataset, methods: str = DEFAULT_METHODS, *, options: Optional[RunOptions] = None, **keywords
 ) -> Evaluation:
     """Run ``methods`` on every query of ``dataset``: what ``mmp bench`` does.
+
+    The options are ``options`` (a ``RunOptions``; default: its defaults)
+    with the fields given as keywords replaced: ``evaluate(dataset, methods,
+    llm=..., out=...)`` or ``evaluate(dataset, methods,
+    options=RunOptions(llm=..., out=...))``; a keyword that names no field
+    is a TypeError, a bad value an InputError (``RunOptions``' check).
 
     ``dataset``: a folder of query files, an LLM-A* environment list or a
     MovingAI .scen. ``methods``: the ``--methods`` grammar (A* is added when
@@ -657,42 +565,13 @@ def evaluate(
     run would send, sending nothing. Bad input raises InputError before
     anything is written.
     """
-    from .metrics import check_prices, prices_json
+    from .metrics import prices_json
     from .reports import write_outputs
 
-    prices = check_prices(prices)
-    plan = prepare_run(
-        dataset,
-        methods,
-        llm=llm,
-        vlm=vlm,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
-        limit=limit,
-        alpha=alpha,
-        alpha_sweep=alpha_sweep,
-        decay=decay,
-        pareto=pareto,
-        prompt=prompt,
-        include_size=include_size,
-        llm_base_url=llm_base_url,
-        vlm_base_url=vlm_base_url,
-        llm_key_env=llm_key_env,
-        vlm_key_env=vlm_key_env,
-        cache_mode=cache_mode,
-        vlm_size=vlm_size,
-        timeout=timeout,
-        max_concurrency=max_concurrency,
-        heuristic=heuristic,
-        diagonal=diagonal,
-        compat=compat,
-        max_failed_calls=max_failed_calls,
-        log_samples=log_samples,
-        route_table=route_table,
-        command=command,
-    )
-    items, method_list, spec, options, settings, info = (
+    o = RunOptions.of(options, keywords, "evaluate")
+    prices = o.stage_prices
+    plan = prepare_run(dataset, methods, o)
+    items, method_list, spec, search_options, settings, info = (
         plan.items,
         plan.methods,
         plan.spec,
@@ -700,27 +579,27 @@ def evaluate(
         plan.settings,
         plan.info,
     )
-    scheduler = plan.scheduler
     if prices:
         info["prices"] = prices_json(prices)  # run.json: mmp report prices the run's tokens again
+    resume = o.resume
 
     def run(folder: Optional[Path]) -> Evaluation:
-        cache_path = _cache_path(cache, folder, spec)
-        ex, driver_cache = _executor(executor, workers, scheduler, spec, cache_path, cache_mode)
+        cache_path = _cache_path(o.cache, folder, spec)
+        ex, driver_cache = _executor(o.executor, o.workers, plan.scheduler, spec, cache_path, o.cache_mode)
         try:
             outcome = run_benchmark(
                 items,
                 method_list,
                 planner_spec=spec,
-                search_options=options,
+                search_options=search_options,
                 out=folder,
                 settings=settings,
                 info=info,
                 executor=ex,
                 resume=resume,
-                strict=strict,
+                strict=o.strict,
                 cache=driver_cache,
-                log_samples=log_samples,
+                log_samples=o.log_samples,
             )
         finally:
             if driver_cache is not None:
@@ -733,7 +612,7 @@ def evaluate(
                 outcome.rows,
                 folder,
                 title=info["title"],
-                command=command,
+                command=o.command,
                 note=note,
                 samples=_samples_of(folder, outcome.rows),
                 prices=prices,
@@ -753,14 +632,14 @@ def evaluate(
             folder,
             outcome.dropped,
             calls,
-            model_failure(calls, max_failed_calls),
+            model_failure(calls, o.max_failed_calls),
             plan.notes,
         )
 
-    if out is None:
+    if o.out is None:
         return run(None)
-    check_apart(str(out), str(dataset))
-    folder = prepare_out_dir(str(out), force=force, resume=resume)
+    check_apart(str(o.out), str(dataset))
+    folder = prepare_out_dir(str(o.out), force=o.force, resume=resume)
     started = resume and not folder.resuming
     resume = folder.resuming
     try:

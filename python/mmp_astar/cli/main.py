@@ -14,7 +14,7 @@ import sys
 import time
 import traceback
 from pathlib import Path
-from typing import List, NoReturn, Optional, Sequence, Tuple
+from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple
 
 from ..errors import InputError, MMPError
 
@@ -511,38 +511,6 @@ def _dropped_note(notes: Sequence[str], where: str) -> str:
     return f"Left out of {where}: {', '.join(notes)}." if notes else ""
 
 
-# `mmp bench` flags that are keyword arguments of bench.evaluate under the same name.
-EVALUATE_FLAGS = (
-    "llm",
-    "vlm",
-    "out",
-    "executor",
-    "workers",
-    "scheduler",
-    "resume",
-    "force",
-    "strict",
-    "limit",
-    "alpha",
-    "alpha_sweep",
-    "decay",
-    "pareto",
-    "prompt",
-    "include_size",
-    "cache",
-    "cache_mode",
-    "vlm_size",
-    "timeout",
-    "max_concurrency",
-    "heuristic",
-    "diagonal",
-    "compat",
-    "max_failed_calls",
-    "log_samples",
-    "route_table",
-)
-
-
 def _bench_prices(args) -> dict:
     """Per model stage (USD per million tokens in, out): the flag, else the config file's provider."""
     from .config import provider_price
@@ -556,8 +524,9 @@ def _bench_prices(args) -> dict:
 
 
 def cmd_bench(args) -> int:
-    """Flags to ``bench.evaluate`` (``--robustness``: ``bench.robustness``;
-    ``--dry-run``: ``bench.estimate.estimate``), then the console lines."""
+    """Flags to one ``bench.RunOptions`` for ``bench.evaluate`` (``--robustness``:
+    ``bench.robustness``; ``--dry-run``: ``bench.estimate.estimate``), then the console lines."""
+    from ..bench.options import RunOptions
     from ..bench.run import evaluate
     from .config import provider_endpoint
 
@@ -569,8 +538,8 @@ def cmd_bench(args) -> int:
         raise InputError("the following arguments are required: --out (or --dry-run, which writes nothing)")
     llm_url, llm_key = provider_endpoint(args.config_table, args.llm)
     vlm_url, vlm_key = provider_endpoint(args.config_table, args.vlm)
-    flags = dict(
-        **{k: getattr(args, k) for k in EVALUATE_FLAGS},
+    # These fields fall back on the config file or are no flag; every other field is the flag of its name.
+    derived: Dict[str, Any] = dict(
         llm_base_url=args.llm_base_url or llm_url,
         vlm_base_url=args.vlm_base_url or vlm_url,
         llm_key_env=args.api_key_env or llm_key,
@@ -578,12 +547,14 @@ def cmd_bench(args) -> int:
         prices=_bench_prices(args),
         command=_bench_command(),
     )
+    flags = {name: getattr(args, name) for name in RunOptions.names() if name not in derived}
+    options = RunOptions(**flags, **derived)
     if args.dry_run:
         from ..bench.estimate import estimate
 
-        _print_estimate(estimate(args.dataset, args.methods, **flags))
+        _print_estimate(estimate(args.dataset, args.methods, options=options))
         return 0
-    ev = evaluate(args.dataset, args.methods, **flags)
+    ev = evaluate(args.dataset, args.methods, options=options)
     _print_evaluation(ev)
     if ev.model_failure:
         # Every row and report is written; the run as a whole did not measure the models.
