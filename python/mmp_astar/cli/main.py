@@ -821,6 +821,62 @@ ROUTE_TABLE_HELP = (
 )
 
 
+# The flags `mmp plan` and `mmp bench` share, each defined once; the help
+# texts the two commands word differently are given by the caller.
+
+
+def _add_decay_flags(p, *, alpha_help: str, decay_help: str, alpha_sweep_help: Optional[str] = None) -> None:
+    """--alpha, --alpha-sweep (with its help), --decay (design.md section 5.7)."""
+    from ..search import DECAYS
+
+    p.add_argument("--alpha", type=float, default=None, help=alpha_help)
+    if alpha_sweep_help is not None:
+        p.add_argument("--alpha-sweep", action="store_true", help=alpha_sweep_help)
+    p.add_argument("--decay", choices=list(DECAYS), default=None, help=decay_help)
+
+
+def _add_model_flags(
+    p,
+    *,
+    llm_help: str,
+    vlm_help: str,
+    cache_help: str,
+    waypoints_help: Optional[str] = None,
+    include_size_help: Optional[str] = None,
+    api_key_env_help: Optional[str] = None,
+) -> None:
+    """The model stages and their clients (design.md sections 6 to 8): --llm,
+    --vlm, --waypoints (with its help: waypoints in the LLM's stead), the
+    prompt, the endpoints, the key's variable, the response cache, the VLM
+    image size and the call timeout. A help given as None is left out."""
+    p.add_argument("--llm", help=llm_help)
+    p.add_argument("--vlm", help=vlm_help)
+    if waypoints_help is not None:
+        p.add_argument("--waypoints", help=waypoints_help)
+    p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
+    p.add_argument("--include-size", action="store_true", help=include_size_help)
+    p.add_argument("--llm-base-url")
+    p.add_argument("--vlm-base-url")
+    p.add_argument("--api-key-env", help=api_key_env_help)
+    p.add_argument("--cache", default=None, help=cache_help)
+    p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
+    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
+    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
+
+
+def _add_search_flags(p) -> None:
+    """--heuristic, --diagonal, --compat (design.md section 5)."""
+    from ..search import COMPAT_MODES, DIAGONALS, HEURISTICS
+
+    p.add_argument("--heuristic", choices=list(HEURISTICS), default="euclidean", help=HEURISTIC_HELP)
+    p.add_argument("--diagonal", choices=list(DIAGONALS), default=None, help=DIAGONAL_HELP)
+    p.add_argument("--compat", choices=list(COMPAT_MODES), default="off", help=COMPAT_HELP)
+
+
+def _add_route_table_flag(p) -> None:
+    p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY
 
@@ -835,38 +891,24 @@ def build_parser() -> argparse.ArgumentParser:
     _add_query_flags(p)
     p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
-    p.add_argument(
-        "--alpha",
-        type=float,
-        default=None,
-        help=f"decay factor in (0, 1] for mmp-astar (default {alpha_default}, the paper's)",
-    )
-    p.add_argument(
-        "--decay",
-        choices=["per-switch", "normalised", "progress"],
-        default=None,
-        help=f"how alpha decays as waypoints are reached (default {decay_default}: the paper's alpha^k; "
+    _add_decay_flags(
+        p,
+        alpha_help=f"decay factor in (0, 1] for mmp-astar (default {alpha_default}, the paper's)",
+        decay_help=f"how alpha decays as waypoints are reached (default {decay_default}: the paper's alpha^k; "
         "normalised is alpha^(k/n), progress by the share of the route covered)",
     )
-    p.add_argument("--llm", help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL")
-    p.add_argument("--vlm", help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL")
-    p.add_argument("--waypoints", help='"X,Y;X,Y": use these waypoints instead of an LLM')
-    p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
-    p.add_argument("--include-size", action="store_true", help="state the map size in the LLM prompt")
-    p.add_argument("--llm-base-url")
-    p.add_argument("--vlm-base-url")
-    p.add_argument("--api-key-env", help="environment variable holding the API key")
-    p.add_argument("--cache", help="response cache file, or off (default off)")
-    p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
-    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
-    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
-    p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
-    p.add_argument(
-        "--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean", help=HEURISTIC_HELP
+    _add_model_flags(
+        p,
+        llm_help="coarse (default) | none | oracle:KIND:RATE | PROVIDER:MODEL | replay:PROVIDER:MODEL",
+        vlm_help="clearance (default) | none | PROVIDER:MODEL | replay:PROVIDER:MODEL",
+        waypoints_help='"X,Y;X,Y": use these waypoints instead of an LLM',
+        include_size_help="state the map size in the LLM prompt",
+        api_key_env_help="environment variable holding the API key",
+        cache_help="response cache file, or off (default off)",
     )
-    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default=None, help=DIAGONAL_HELP)
-    p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
-    p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
+    p.add_argument("--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R")
+    _add_search_flags(p)
+    _add_route_table_flag(p)
     p.add_argument("--out-image", help="write a picture (.png)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_plan)
@@ -897,20 +939,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma list: astar, llm-astar[/wpN|/wpall], mmp-astar[@A][/SCHEDULE][/wpN|/wpall], "
         "wastar:W, llm-only, llm-vlm-only; A:B:C sweeps alpha or W",
     )
-    p.add_argument(
-        "--alpha", type=float, default=None, help=f"mmp-astar decay factor (default {alpha_default}, the paper's)"
-    )
-    p.add_argument(
-        "--alpha-sweep",
-        action="store_true",
-        help="every mmp-astar method that names no alpha (mmp-astar, mmp-astar/wp2, ...) at alpha "
+    _add_decay_flags(
+        p,
+        alpha_help=f"mmp-astar decay factor (default {alpha_default}, the paper's)",
+        alpha_sweep_help="every mmp-astar method that names no alpha (mmp-astar, mmp-astar/wp2, ...) at alpha "
         "0.1 ... 0.9 and 1.0; one that names one (mmp-astar@0.5) is not swept",
-    )
-    p.add_argument(
-        "--decay",
-        choices=["per-switch", "normalised", "progress"],
-        default=None,
-        help=f"decay schedule of mmp-astar rows that name none (default {decay_default}, the paper's alpha^k; "
+        decay_help=f"decay schedule of mmp-astar rows that name none (default {decay_default}, the paper's alpha^k; "
         "mmp-astar@A/SCHEDULE names one, e.g. mmp-astar@0.9/normalised)",
     )
     p.add_argument(
@@ -918,22 +952,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add the Pareto preset: weighted A* over w, mmp-astar over alpha, schedule and waypoint count",
     )
-    p.add_argument("--llm", help="as for plan (default coarse)")
-    p.add_argument("--vlm", help="as for plan (default clearance)")
-    p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
-    p.add_argument("--include-size", action="store_true")
-    p.add_argument("--llm-base-url")
-    p.add_argument("--vlm-base-url")
-    p.add_argument("--api-key-env")
-    p.add_argument("--cache", default=None, help="response cache (default OUT/responses.sqlite for model providers)")
-    p.add_argument("--cache-mode", choices=["rw", "replay"], default="rw")
-    p.add_argument("--vlm-size", type=int, default=768, help="VLM image long side in px (16..4096)")
-    p.add_argument("--timeout", type=float, help="seconds for one model call, retries included (default 300)")
-    p.add_argument(
-        "--heuristic", choices=["euclidean", "octile", "manhattan"], default="euclidean", help=HEURISTIC_HELP
+    _add_model_flags(
+        p,
+        llm_help="as for plan (default coarse)",
+        vlm_help="as for plan (default clearance)",
+        cache_help="response cache (default OUT/responses.sqlite for model providers)",
     )
-    p.add_argument("--diagonal", choices=["always", "no-corner-cut", "never"], default=None, help=DIAGONAL_HELP)
-    p.add_argument("--compat", choices=["off", "llm-astar"], default="off", help=COMPAT_HELP)
+    _add_search_flags(p)
     p.add_argument(
         "--workers",
         type=int,
@@ -960,7 +985,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="model calls in flight per endpoint (across the whole cluster with dask; 1..1024)",
     )
-    p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
+    _add_route_table_flag(p)
     p.add_argument("--limit", type=int, help="only the first N queries")
     p.add_argument(
         "--out",
