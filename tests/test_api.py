@@ -77,6 +77,80 @@ def test_evaluate_refuses_bad_input_before_writing(tmp_path, dataset):
     assert not (tmp_path / "o").exists()
 
 
+def bfs_length(occupancy, start, goal):
+    """Steps of a shortest 4-connected path over the free cells (True = blocked): A*'s length with --diagonal never."""
+    from collections import deque
+
+    h, w = occupancy.shape
+    seen = {start: 0}
+    todo = deque([start])
+    while todo:
+        x, y = todo.popleft()
+        if (x, y) == goal:
+            return seen[(x, y)]
+        for nx, ny in ((x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)):
+            if 0 <= nx < w and 0 <= ny < h and not occupancy[ny, nx] and (nx, ny) not in seen:
+                seen[(nx, ny)] = seen[(x, y)] + 1
+                todo.append((nx, ny))
+    return None
+
+
+def test_evaluate_takes_one_run_options_and_keywords_replace_its_fields(tmp_path, dataset):
+    from mmp_astar.bench import RunOptions, load_dataset
+
+    options = RunOptions(limit=2, heuristic="manhattan", diagonal="never")
+    ev = evaluate(dataset, "astar", options=options, out=tmp_path / "o")
+    items = {it.qid: it for it in load_dataset(str(dataset))}
+    assert ev.total == 2 and len(ev.rows) == 2
+    for row in ev.rows:
+        it = items[row["qid"]]
+        assert row["length"] == bfs_length(it.scene.occupancy, tuple(it.start), tuple(it.goal))
+    settings = json.loads((tmp_path / "o" / "run.json").read_text())["settings"]
+    assert (settings["limit"], settings["heuristic"], settings["diagonal"]) == (2, "manhattan", "never")
+    again = evaluate(dataset, "astar", options=options, limit=3, diagonal="always")  # keywords replace fields
+    assert (again.total, again.out, options.limit, options.diagonal) == (3, None, 2, "never")
+    assert any(r["length"] != int(r["length"]) for r in again.rows)  # diagonal steps: sqrt(2) each
+
+
+def test_run_options_refuse_a_bad_value_in_one_line_and_name_the_flag(tmp_path, dataset):
+    from mmp_astar.bench import RunOptions
+
+    for kwargs, message in [
+        (dict(workers=0), "--workers 0 must be within 1..256"),
+        (dict(max_failed_calls=float("nan")), "--max-failed-calls nan must be within 0..1"),
+        (dict(max_concurrency=0), "--max-concurrency 0 must be within 1..1024"),
+        (dict(limit=0), "--limit must be >= 1"),
+        (dict(vlm_size=8), "--vlm-size 8 must be within 16..4096"),
+        (dict(log_samples="all"), "--log-samples 'all' is not one of off, on, full"),
+        (dict(scheduler="tcp://127.0.0.1:8786"), "--scheduler needs --executor dask"),
+        (dict(prices={"gpu": (1, 2)}), "prices: unknown stage 'gpu'"),
+    ]:
+        with pytest.raises(mmp_astar.InputError, match=re.escape(message)):
+            RunOptions(**kwargs)
+        with pytest.raises(mmp_astar.InputError, match=re.escape(message)):
+            evaluate(dataset, options=RunOptions(), out=tmp_path / "o", **kwargs)
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(TypeError, match=re.escape("evaluate() got an unexpected keyword argument 'limits'")):
+        evaluate(dataset, limits=2)
+    with pytest.raises(TypeError, match="options must be a RunOptions"):
+        evaluate(dataset, options={"limit": 2})
+
+
+def test_evaluate_shows_its_documented_keywords():
+    import inspect
+
+    params = inspect.signature(evaluate).parameters
+    assert list(params)[:2] == ["dataset", "methods"] and params["methods"].default == "astar,llm-astar,mmp-astar"
+    for name, default in [("llm", None), ("vlm", None), ("out", None), ("executor", "threads"), ("workers", 1)]:
+        assert params[name].kind is inspect.Parameter.KEYWORD_ONLY and params[name].default == default
+    assert (params["resume"].default, params["cache_mode"].default, params["max_failed_calls"].default) == (
+        False,
+        "rw",
+        0.1,
+    )
+    assert "options" in params
+
+
 class CountingLLM:
     """An LLM slot that proposes fixed waypoints and counts its calls."""
 

@@ -363,3 +363,21 @@ def test_the_python_api_returns_a_typed_estimate(tmp_path, dataset):
     (llm,) = est.stages
     assert (est.queries, est.to_run, est.skipped, llm.calls, llm.to_send) == (11, 10, {"start blocked": 1}, 10, 10)
     assert llm.cost_max_usd == pytest.approx((llm.prompt_tokens * 1.0 + 10 * 1024 * 2.0) / 1e6)
+
+
+def test_the_python_api_takes_one_run_options(tmp_path, dataset):
+    """estimate(..., options=RunOptions(...)) with a keyword beside it: the same
+    count as test_the_python_api_returns_a_typed_estimate, for the limit given."""
+    from mmp_astar.bench import RunOptions
+    from mmp_astar.bench.estimate import estimate
+
+    with FakeModelServer(responder=Counting()) as server:
+        options = RunOptions(llm="custom:fake", llm_base_url=server.base_url, llm_key_env=KEY_VAR, limit=4)
+        est = estimate(str(dataset), "astar,llm-astar", options=options, prices={"llm": (1.0, 2.0)})
+        assert server.requests == []
+    # The first 4 queries: level_1's query_1, query_2, query_9 (start blocked: skipped), level_2's query_1.
+    (llm,) = est.stages
+    assert (est.queries, est.to_run, est.skipped) == (4, 3, {"start blocked": 1})
+    assert (llm.calls, llm.to_send, llm.price_in, llm.price_out) == (3, 3, 1.0, 2.0)
+    with pytest.raises(TypeError, match=re.escape("estimate() got an unexpected keyword argument 'dry'")):
+        estimate(str(dataset), options=options, dry=True)
