@@ -2,9 +2,11 @@
 generation, the method grammar, one query's rows, the metrics and reports,
 the results stream, the query tasks, executors (threads, Dask) and the run.
 
-    >>> from mmp_astar.bench import evaluate
+    >>> from mmp_astar.bench import RunOptions, evaluate
     >>> ev = evaluate("data/complexity", "astar,mmp-astar,wastar:1.5", out="runs/c")   # doctest: +SKIP
     >>> ev.summary["mmp-astar"]["overall"]["ops_geo"]                                   # doctest: +SKIP
+    >>> opts = RunOptions(limit=5, heuristic="octile")   # the same options as one checked value
+    >>> ev = evaluate("data/complexity", "astar,mmp-astar", options=opts, out="runs/c5")  # doctest: +SKIP
 
 The names below are loaded on first use (``import mmp_astar.bench`` imports
 no module of it yet); ``bench.generate`` and ``bench.robustness`` are modules.
