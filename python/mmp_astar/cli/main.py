@@ -849,11 +849,13 @@ def _add_model_flags(
     --vlm, --waypoints (with its help: waypoints in the LLM's stead), the
     prompt, the endpoints, the key's variable, the response cache, the VLM
     image size and the call timeout. A help given as None is left out."""
+    from .config import PROMPTS
+
     p.add_argument("--llm", help=llm_help)
     p.add_argument("--vlm", help=vlm_help)
     if waypoints_help is not None:
         p.add_argument("--waypoints", help=waypoints_help)
-    p.add_argument("--prompt", choices=["standard", "cot", "repe"], help="LLM prompt variant (default standard)")
+    p.add_argument("--prompt", choices=list(PROMPTS), help="LLM prompt variant (default standard)")
     p.add_argument("--include-size", action="store_true", help=include_size_help)
     p.add_argument("--llm-base-url")
     p.add_argument("--vlm-base-url")
