@@ -54,24 +54,24 @@ def run(
     corridor_weights: List[float],
     blocks: List[int],
     grow: List[int],
+    waypoint_settings: List[str],
 ) -> None:
     items = [it for it in load_dataset(path) if it.problem is None]
     diagonal = dataset_diagonal(items)
     guide = CoarseGuide(block=blocks[0], diagonal=diagonal)
+    waypoint_guide = CoarseGuide(diagonal=diagonal)  # the bench's coarse guide (6 x 6 blocks): its waypoints
     per_map: Dict[str, int] = defaultdict(int)
     for it in items:
         per_map[it.map_id] += 1
     rows: Dict[str, Dict[str, list]] = defaultdict(lambda: defaultdict(list))
     absolute: Dict[str, float] = defaultdict(float)  # total operations + guide work, per method
-    build: Dict[int, int] = defaultdict(int)  # per block side
+    build_total: Dict[str, float] = defaultdict(float)  # per method: the map builds, summed over the maps
     fallbacks: Dict[str, int] = defaultdict(int)
     prepared: Dict[str, tuple] = {}
     for it in items:
         occ = np.ascontiguousarray(it.scene.occupancy)
         if it.map_id not in prepared:  # one map at a time (the guide caches its abstraction and labels)
             prepared = {it.map_id: mmp_astar.Grid(occ)}
-            for b in blocks:
-                build[b] += guide.corridor(it.scene, it.start, it.goal, 0, block=b).guide_build_operations
         grid = prepared[it.map_id]
         base = mmp_astar.search(grid, it.start, it.goal, diagonal=diagonal)
         if not base.found:
@@ -80,6 +80,7 @@ def run(
         def add(name, r, guide_ops=0, build=0):
             assert r.found
             absolute[name] += r.operations + guide_ops
+            build_total[name] += build / per_map[it.map_id]  # a map's queries add up to its build
             rows[name]["ops"].append(100.0 * (r.operations + guide_ops) / base.operations)
             rows[name]["all"].append(100.0 * (r.operations + guide_ops + build / per_map[it.map_id]) / base.operations)
             rows[name]["length"].append(100.0 if base.length == 0 else 100.0 * r.length / base.length)
@@ -107,35 +108,68 @@ def run(
                     fallbacks[name] += found[ring].corridor_fallback
                     c = by_ring[ring]
                     add(name, found[ring], c.guide_operations, c.guide_build_operations)
+            # The waypoint heuristic inside the corridor: MMP-A* on the coarse
+            # guide's waypoints, searching only the corridor's cells; guide work
+            # and map build are both guides' (the corridor's and the waypoints').
+            if waypoint_settings:
+                p = waypoint_guide.propose(it.scene, it.start, it.goal)
+                for setting in waypoint_settings:
+                    alpha, decay = setting.split("/")
+                    for ring in rings:
+                        c = by_ring[ring]
+                        r = mmp_astar.search(
+                            grid,
+                            it.start,
+                            it.goal,
+                            diagonal=diagonal,
+                            waypoints=p.waypoints,
+                            alpha=float(alpha),
+                            decay=decay,
+                            corridor=c.search_option,
+                        )
+                        name = f"corridor:1/ring{ring}/block{b}+mmp-astar@{alpha}/{decay}"
+                        fallbacks[name] += r.corridor_fallback
+                        work = c.guide_operations + p.guide_operations
+                        add(name, r, work, c.guide_build_operations + p.guide_build_operations)
     n = len(rows["astar"]["ops"])
     means = {name: {k: geometric_mean(v) for k, v in cols.items()} for name, cols in rows.items()}
     front = {k: v for k, v in means.items() if k.startswith("wastar")}
     print(f"{path}: {n} queries, {len(per_map)} maps, diagonal {diagonal}, coarse blocks {blocks}\n")
     # Map-build payback: queries per map after which the build is paid by the
     # per-query saving against A* and against wastar:1.35 (totals over the set).
-    print("| method | ops + guide % | all work % | length % | fallbacks | payback vs A* / wastar:1.35 | dominated by |")
-    print("|---|---|---|---|---|---|---|")
-    for name, m in means.items():
-        by = [
+    print(
+        "| method | ops + guide % | all work % | length % | fallbacks | payback vs A* / wastar:1.35 "
+        "| dominated by (weighted A*) | dominated by (a corridor row) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+
+    def dominating(m, among):
+        return [
             k
-            for k, o in front.items()
-            if k != name
-            and o["ops"] <= m["ops"]
+            for k, o in among.items()
+            if o["ops"] <= m["ops"]
             and o["length"] <= m["length"]
             and (o["ops"] < m["ops"] or o["length"] < m["length"])
         ]
+
+    corridors = {k: v for k, v in means.items() if k.startswith("corridor")}
+    for name, m in means.items():
+        by = dominating(m, front)
+        by_corridor = dominating(m, corridors)
+        shown = ", ".join(by_corridor[:2]) + (f" (+{len(by_corridor) - 2})" if len(by_corridor) > 2 else "")
         fb = pay = ""
         if name.startswith("corridor"):
             fb = f"{fallbacks[name]}"
             pay = " / ".join(
-                f"{build[int(name.rsplit('block', 1)[1])] / len(per_map) / ((absolute[ref] - absolute[name]) / n):.0f}"
+                f"{build_total[name] / len(per_map) / ((absolute[ref] - absolute[name]) / n):.0f}"
                 if absolute[ref] > absolute[name]
                 else "never"
                 for ref in ("astar", "wastar:1.35")
                 if ref in absolute
             )
         print(
-            f"| {name} | {m['ops']:.1f} | {m['all']:.1f} | {m['length']:.2f} | {fb} | {pay} | {', '.join(by) or '-'} |"
+            f"| {name} | {m['ops']:.1f} | {m['all']:.1f} | {m['length']:.2f} | {fb} | {pay} "
+            f"| {', '.join(by) or '-'} | {shown or '-'} |"
         )
     print()
 
@@ -147,6 +181,11 @@ def main() -> int:
     p.add_argument("--rings", default="0,1")
     p.add_argument("--corridor-weights", default="1.0,1.35")
     p.add_argument("--blocks", default="6", help="the corridor's block sides (the coarse guide's default 6)")
+    p.add_argument(
+        "--waypoints",
+        default="",
+        help="A/DECAY,..: also MMP-A* on the coarse guide's waypoints inside each corridor (weight 1)",
+    )
     p.add_argument(
         "--grow",
         default="",
@@ -161,6 +200,7 @@ def main() -> int:
             [float(w) for w in a.corridor_weights.split(",")],
             [int(b) for b in a.blocks.split(",")],
             [int(v) for v in a.grow.split(",") if v],
+            [v for v in a.waypoints.split(",") if v],
         )
     return 0
 
