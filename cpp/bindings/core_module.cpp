@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "mmp/block_abstraction.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
@@ -227,6 +228,40 @@ py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
   return out;
 }
 
+// A read-only NumPy view of `data` (no copy) that keeps `owner` alive.
+template <class T>
+py::array readonly_view(const T* data, std::vector<py::ssize_t> shape, std::vector<py::ssize_t> strides,
+                        const py::object& owner) {
+  py::array out(py::dtype::of<T>(), std::move(shape), std::move(strides), data, owner);
+  out.attr("setflags")(py::arg("write") = false);
+  return out;
+}
+
+// A property giving one of a BlockAbstraction's arrays as a read-only view:
+// 1-D (columns 0) or rows of `columns` values.
+template <class T>
+auto abstraction_array(const std::vector<T>& (mmp::BlockAbstraction::*get)() const, py::ssize_t columns) {
+  return [get, columns](py::object self) {
+    const std::vector<T>& v = (self.cast<const mmp::BlockAbstraction&>().*get)();
+    const auto size = static_cast<py::ssize_t>(v.size()), item = static_cast<py::ssize_t>(sizeof(T));
+    if (columns == 0) return readonly_view(v.data(), {size}, {item}, self);
+    return readonly_view(v.data(), {size / columns, columns}, {columns * item, item}, self);
+  };
+}
+
+// The abstraction of a grid, from the grid's cache (built on the first call
+// for these parameters, without the GIL: the bench's threads share a grid).
+std::shared_ptr<mmp::BlockAbstraction> cached_abstraction(const mmp::Grid& grid, std::int64_t block,
+                                                          const std::string& diagonal, std::int64_t rep_clearance) {
+  mmp::BlockAbstractionParams p;
+  p.block = block;
+  p.diagonal = mmp::parse_diagonal(diagonal);
+  p.rep_clearance = rep_clearance;
+  py::gil_scoped_release release;
+  // The holder type pybind11 knows; the object is never changed through it.
+  return std::const_pointer_cast<mmp::BlockAbstraction>(mmp::block_abstraction_of(grid, p));
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -270,6 +305,13 @@ PYBIND11_MODULE(_core, m) {
                throw mmp::InputError("cell (" + std::to_string(x) + ", " + std::to_string(y) + ") is outside the map");
              return g.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y));
            })
+      .def("block_abstraction", &cached_abstraction, py::arg("block"), py::kw_only(), py::arg("diagonal") = "always",
+           py::arg("rep_clearance") = 0,
+           "The (block, component) abstraction of this map, built on the first call for these parameters and "
+           "kept with the grid for every later one (rebuilt if the cells changed since).")
+      .def_property_readonly(
+          "abstractions_cached", [](const mmp::Grid& g) { return g.abstractions().size(); },
+          "Block abstractions this grid holds.")
       .def("__repr__", [](const mmp::Grid& g) {
         return "<Grid " + std::to_string(g.width()) + " x " + std::to_string(g.height()) + ">";
       });
@@ -322,6 +364,85 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("width", &mmp::BlockLabels::width)
       .def_property_readonly("height", &mmp::BlockLabels::height)
       .def_property_readonly("label_count", &mmp::BlockLabels::label_count, "The largest label + 1.");
+
+  using Abstraction = mmp::BlockAbstraction;
+  py::class_<Abstraction, std::shared_ptr<Abstraction>>(
+      m, "BlockAbstraction",
+      "The (block, component) abstraction of one map: node labels, edges with portals, representatives "
+      "(docs/design.md section 8.5). Arrays are read-only views that keep it alive.")
+      .def(py::init(
+               [](const mmp::Grid& grid, std::int64_t block, const std::string& diagonal, std::int64_t rep_clearance) {
+                 mmp::BlockAbstractionParams p;
+                 p.block = block;
+                 p.diagonal = mmp::parse_diagonal(diagonal);
+                 p.rep_clearance = rep_clearance;
+                 py::gil_scoped_release release;
+                 return std::make_shared<Abstraction>(grid, p);
+               }),
+           py::arg("grid"), py::arg("block"), py::kw_only(), py::arg("diagonal") = "always",
+           py::arg("rep_clearance") = 0, "Built now, outside the grid's cache.")
+      .def_property_readonly("width", &Abstraction::width)
+      .def_property_readonly("height", &Abstraction::height)
+      .def_property_readonly("block", [](const Abstraction& a) { return a.params().block; })
+      .def_property_readonly("diagonal", [](const Abstraction& a) { return mmp::to_string(a.params().diagonal); })
+      .def_property_readonly("rep_clearance", [](const Abstraction& a) { return a.params().rep_clearance; })
+      .def_property_readonly("gap_cap", &Abstraction::gap_cap)
+      .def_property_readonly("node_count", &Abstraction::node_count)
+      .def_property_readonly("edge_count", &Abstraction::edge_count)
+      .def_property_readonly("cells_labelled", &Abstraction::cells_labelled)
+      .def_property_readonly("build_operations", &Abstraction::build_operations)
+      .def_property_readonly("held_bytes", &Abstraction::held_bytes)
+      .def_property_readonly("block_labels",
+                             [](const Abstraction& a) { return std::const_pointer_cast<mmp::BlockLabels>(a.labels()); })
+      .def_property_readonly("labels",
+                             [](py::object self) {
+                               const auto& a = self.cast<const Abstraction&>();
+                               const auto stride = static_cast<py::ssize_t>(a.width()) + 2;
+                               const auto item = static_cast<py::ssize_t>(sizeof(std::int32_t));
+                               return readonly_view(a.labels()->padded() + stride + 1, {a.height(), a.width()},
+                                                    {stride * item, item}, self);
+                             })
+      .def_property_readonly("gap",
+                             [](py::object self) {
+                               const auto& a = self.cast<const Abstraction&>();
+                               return readonly_view(a.gap().data(), {a.height(), a.width()},
+                                                    {static_cast<py::ssize_t>(a.width()), py::ssize_t{1}}, self);
+                             })
+      .def_property_readonly("edge_lo", abstraction_array(&Abstraction::edge_lo, 0))
+      .def_property_readonly("edge_hi", abstraction_array(&Abstraction::edge_hi, 0))
+      .def_property_readonly("portals", abstraction_array(&Abstraction::portals, 4),
+                             "(x_lo, y_lo, x_hi, y_hi) per edge.")
+      .def_property_readonly("adj_offsets", abstraction_array(&Abstraction::adj_offsets, 0))
+      .def_property_readonly("adj_targets", abstraction_array(&Abstraction::adj_targets, 0))
+      .def_property_readonly("reps", abstraction_array(&Abstraction::reps, 2), "(x, y) per node.")
+      .def(
+          "neighbours",
+          [](const Abstraction& a, std::int64_t u) {
+            if (u < 0 || u >= a.node_count())
+              throw mmp::InputError("node " + std::to_string(u) + " is not in 0.." +
+                                    std::to_string(a.node_count() - 1));
+            const auto& off = a.adj_offsets();
+            const auto& t = a.adj_targets();
+            return std::vector<std::int32_t>(t.begin() + off[static_cast<std::size_t>(u)],
+                                             t.begin() + off[static_cast<std::size_t>(u) + 1]);
+          },
+          py::arg("node"), "The node's neighbours, ascending.")
+      .def(
+          "portal",
+          [](const Abstraction& a, std::int64_t lo, std::int64_t hi) {
+            const std::int64_t e = a.find_edge(lo, hi);
+            if (e < 0) throw py::key_error("no edge (" + std::to_string(lo) + ", " + std::to_string(hi) + ")");
+            const std::int32_t* p = a.portals().data() + 4 * e;
+            return py::make_tuple(py::make_tuple(p[0], p[1]), py::make_tuple(p[2], p[3]));
+          },
+          py::arg("lo"), py::arg("hi"), "The crossing ((x, y) in lo, (x, y) in hi) of edge (lo, hi), lo < hi.")
+      .def("matches", &Abstraction::matches, py::arg("grid"),
+           "Whether it was built from cells blocked exactly where the grid's are.")
+      .def("__repr__", [](const Abstraction& a) {
+        return "<BlockAbstraction " + std::to_string(a.width()) + " x " + std::to_string(a.height()) + " block " +
+               std::to_string(a.params().block) + ": " + std::to_string(a.node_count()) + " nodes, " +
+               std::to_string(a.edge_count()) + " edges>";
+      });
 
   py::class_<mmp::Searcher> searcher(m, "Searcher", "Reusable search on one grid (keeps the grid alive).");
   searcher.def(py::init<const mmp::Grid&>(), py::arg("grid"), py::keep_alive<1, 2>());

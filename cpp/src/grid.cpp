@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 
+#include "mmp/block_abstraction.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
 
@@ -20,7 +22,44 @@ void check_size(std::int64_t width, std::int64_t height) {
 }
 }  // namespace
 
-Grid::Grid(std::int64_t width, std::int64_t height) {
+Grid::Grid() : abstractions_(std::make_unique<BlockAbstractionCache>()) {}
+
+Grid::Grid(const Grid& other)
+    : width_(other.width_),
+      height_(other.height_),
+      cells_(other.cells_),
+      abstractions_(std::make_unique<BlockAbstractionCache>()) {}
+
+// The moved-from grid gets a fresh cache, so abstractions() is never null.
+Grid::Grid(Grid&& other) noexcept
+    : width_(other.width_),
+      height_(other.height_),
+      cells_(std::move(other.cells_)),
+      abstractions_(std::exchange(other.abstractions_, std::make_unique<BlockAbstractionCache>())) {}
+
+Grid& Grid::operator=(const Grid& other) {
+  if (this != &other) {
+    width_ = other.width_;
+    height_ = other.height_;
+    cells_ = other.cells_;
+    abstractions_ = std::make_unique<BlockAbstractionCache>();
+  }
+  return *this;
+}
+
+Grid& Grid::operator=(Grid&& other) noexcept {
+  if (this != &other) {
+    width_ = other.width_;
+    height_ = other.height_;
+    cells_ = std::move(other.cells_);
+    abstractions_ = std::exchange(other.abstractions_, std::make_unique<BlockAbstractionCache>());
+  }
+  return *this;
+}
+
+Grid::~Grid() = default;
+
+Grid::Grid(std::int64_t width, std::int64_t height) : abstractions_(std::make_unique<BlockAbstractionCache>()) {
   check_size(width, height);
   width_ = static_cast<std::int32_t>(width);
   height_ = static_cast<std::int32_t>(height);

@@ -109,6 +109,23 @@ BlockLabels::BlockLabels(std::int64_t width, std::int64_t height, const std::int
   label_count_ = top + 1;
 }
 
+std::shared_ptr<const BlockLabels> BlockLabels::from_padded(std::int32_t width, std::int32_t height,
+                                                            std::vector<std::int32_t>&& padded,
+                                                            std::int32_t label_count) {
+  if (width <= 0 || height <= 0 ||
+      padded.size() != (static_cast<std::size_t>(width) + 2) * (static_cast<std::size_t>(height) + 2) ||
+      label_count < 0 || label_count > limits::kMaxCells) {
+    throw InputError("block labels: padded labels do not fit a " + std::to_string(width) + " x " +
+                     std::to_string(height) + " map");
+  }
+  std::shared_ptr<BlockLabels> out(new BlockLabels());
+  out->width_ = width;
+  out->height_ = height;
+  out->label_count_ = label_count;
+  out->padded_ = std::move(padded);
+  return out;
+}
+
 Corridor make_corridor(std::shared_ptr<const BlockLabels> labels, const std::vector<std::int64_t>& allowed_labels) {
   if (!labels) throw InputError("corridor: no block labels");
   Corridor c;

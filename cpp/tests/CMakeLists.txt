@@ -1,6 +1,7 @@
 add_executable(mmp_core_tests
   test_main.cpp
   test_grid.cpp
+  test_block_abstraction.cpp
   test_obstacles.cpp
   test_search.cpp
   test_io.cpp

@@ -7,9 +7,12 @@
 // map); blocked cells inside the map are.
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace mmp {
+
+class BlockAbstractionCache;  // mmp/block_abstraction.hpp
 
 using Cell = Eigen::Matrix<std::int32_t, 2, 1>;  // (x, y)
 
@@ -19,7 +22,13 @@ enum CellCode : std::uint8_t { kFree = 0, kBlocked = 1, kOutside = 2 };
 
 class Grid {
  public:
-  Grid() = default;
+  Grid();
+  // A copy has the same cells and an empty abstraction cache; a move takes both.
+  Grid(const Grid& other);
+  Grid(Grid&& other) noexcept;
+  Grid& operator=(const Grid& other);
+  Grid& operator=(Grid&& other) noexcept;
+  ~Grid();
   // All cells free. Throws InputError for a non-positive or oversized map.
   Grid(std::int64_t width, std::int64_t height);
 
@@ -57,10 +66,16 @@ class Grid {
   // Row-major W x H copy, 1 = blocked.
   std::vector<std::uint8_t> to_mask() const;
 
+  // The (block, component) abstractions built from this grid, one per
+  // parameter set, shared by every query on the map and released with the
+  // grid (mmp/block_abstraction.hpp; docs/design.md section 8.5).
+  BlockAbstractionCache& abstractions() const { return *abstractions_; }
+
  private:
   std::int32_t width_ = 0;
   std::int32_t height_ = 0;
   std::vector<std::uint8_t> cells_;
+  std::unique_ptr<BlockAbstractionCache> abstractions_;
 };
 
 }  // namespace mmp

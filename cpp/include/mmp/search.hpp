@@ -91,6 +91,12 @@ class BlockLabels {
   // along the row). Throws InputError for a size outside the grid limits or
   // a label >= limits::kMaxCells (the bitset over label ids would be huge).
   BlockLabels(std::int64_t width, std::int64_t height, const std::int32_t* labels, std::int64_t row_stride);
+  // Labels already in the padded layout (the frame and every cell in no block
+  // -1, every label < label_count <= limits::kMaxCells), taken without a copy:
+  // the block abstraction's own (mmp/block_abstraction.hpp). Throws
+  // InputError if `padded` is not (width + 2) * (height + 2) values.
+  static std::shared_ptr<const BlockLabels> from_padded(std::int32_t width, std::int32_t height,
+                                                        std::vector<std::int32_t>&& padded, std::int32_t label_count);
   std::int32_t width() const { return width_; }
   std::int32_t height() const { return height_; }
   std::int32_t label_count() const { return label_count_; }  // the largest label + 1 (0: no cell has one)
@@ -98,8 +104,10 @@ class BlockLabels {
     return padded_[static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(width_ + 2) + (x + 1)];
   }
   const std::int32_t* padded() const { return padded_.data(); }  // index as Grid::index
+  std::size_t padded_size() const { return padded_.size(); }
 
  private:
+  BlockLabels() = default;
   std::int32_t width_ = 0, height_ = 0, label_count_ = 0;
   std::vector<std::int32_t> padded_;
 };

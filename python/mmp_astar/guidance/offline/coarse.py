@@ -61,7 +61,7 @@ from ...errors import InputError
 from ...search import check_free
 from ..stages import Proposal
 from .clearance import _turn_deg
-from .grid import Point, _chebyshev_gap, _check_diagonal, _occupancy_of
+from .grid import Point, _check_diagonal, _occupancy_of
 
 __all__ = ["CoarseGuide", "Corridor", "MAX_CORRIDOR_BLOCK", "MAX_CORRIDOR_RING"]
 
@@ -104,17 +104,13 @@ _COMPASS = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)
 
 
 class _Adjacency:
-    """Neighbour lists of the abstract graph in CSR form (int32 arrays, not
-    Python lists: a few bytes per edge instead of ~100). ``adj[u]`` is the
+    """Neighbour lists of the abstract graph: the core's CSR arrays (int64
+    offsets, int32 targets; read-only views, no copy). ``adj[u]`` is the
     sorted list of u's neighbours."""
 
-    def __init__(self, n: int, lo: np.ndarray, hi: np.ndarray):
-        src = np.concatenate([lo, hi]).astype(np.int32)
-        dst = np.concatenate([hi, lo]).astype(np.int32)
-        order = np.lexsort((dst, src))
-        self.indices = dst[order]
-        self.indptr = np.zeros(n + 1, dtype=np.int64)
-        np.cumsum(np.bincount(src, minlength=n), out=self.indptr[1:])
+    def __init__(self, core: _core.BlockAbstraction):
+        self.indptr = core.adj_offsets
+        self.indices = core.adj_targets
 
     def __len__(self) -> int:
         return self.indptr.size - 1
@@ -127,23 +123,14 @@ class _Adjacency:
 
 
 class _Portals:
-    """portal[(u, v)] (u < v): the crossing ((x, y) in u, (x, y) in v), looked up
-    in a sorted int64 key array."""
+    """portal[(u, v)] (u < v): the crossing ((x, y) in u, (x, y) in v) of the
+    core's edge (u, v); KeyError if there is none."""
 
-    def __init__(self, n: int, lo: np.ndarray, hi: np.ndarray, xy: np.ndarray):
-        keys = lo.astype(np.int64) * max(n, 1) + hi
-        order = np.argsort(keys, kind="stable")
-        self.n = max(n, 1)
-        self.keys = keys[order]
-        self.xy = xy[order].astype(np.int32)
+    def __init__(self, core: _core.BlockAbstraction):
+        self._core = core
 
     def __getitem__(self, uv: Tuple[int, int]) -> Tuple[Point, Point]:
-        key = int(uv[0]) * self.n + int(uv[1])
-        i = int(np.searchsorted(self.keys, key))
-        if i >= self.keys.size or self.keys[i] != key:
-            raise KeyError(uv)
-        x0, y0, x1, y1 = (int(v) for v in self.xy[i])
-        return (x0, y0), (x1, y1)
+        return self._core.portal(int(uv[0]), int(uv[1]))
 
 
 class _Points:
@@ -157,227 +144,6 @@ class _Points:
 
     def __getitem__(self, i: int) -> Point:
         return int(self.xy[i, 0]), int(self.xy[i, 1])
-
-
-# Forward moves of a move rule: ((a rows, a cols), (b rows, b cols), dx, dy) per
-# move, slices pairing every cell a with the cell b one move (dx, dy) away.
-_Move = Tuple[Tuple[slice, slice], Tuple[slice, slice], int, int]
-
-
-def _forward_moves(shape: Tuple[int, int], diagonal: str) -> List[_Move]:
-    """The forward half of the moves of ``diagonal`` (east, south, and with
-    diagonals south-east and south-west) as slice pairs over a map of ``shape``
-    (h, w): each undirected move of the grid is one (a, b) pair of one entry."""
-    h, w = shape
-    moves = [(1, 0), (0, 1)]
-    if diagonal != "never":
-        moves += [(1, 1), (-1, 1)]
-    pairs = []
-    for dx, dy in moves:
-        ya = slice(0, h - dy)
-        yb = slice(dy, h)
-        if dx >= 0:
-            xa, xb = slice(0, w - dx), slice(dx, w)
-        else:
-            xa, xb = slice(-dx, w), slice(0, w + dx)
-        pairs.append(((ya, xa), (yb, xb), dx, dy))
-    return pairs
-
-
-def _legal(free: np.ndarray, move: _Move, diagonal: str, r0: int, r1: int) -> np.ndarray:
-    """Which a cells of rows r0..r1-1 have the legal move ``move`` (both cells
-    free and, under no-corner-cut, both orthogonal cells of a diagonal too)."""
-    (_, xa), (_, xb), dx, dy = move
-    ok = free[r0:r1, xa] & free[r0 + dy : r1 + dy, xb]
-    if dx != 0 and dy != 0 and diagonal == "no-corner-cut":
-        # orthogonal cells: (xa + dx, ya) and (xa, ya + dy)
-        ok &= free[r0:r1, xb] & free[r0 + dy : r1 + dy, xa]
-    return ok
-
-
-def _strip_rows(width: int, block: int) -> int:
-    """Rows per strip of the build's per-cell work: whole block rows, ~64k cells.
-    A component never leaves its block, so a strip holds whole nodes, and every
-    crossing of one edge has its upper cell in one strip."""
-    return block * max(1, (1 << 16) // max(1, width * block))
-
-
-def label_components(occ: np.ndarray, block: int, diagonal: str) -> Tuple[np.ndarray, int, int]:
-    """The abstract nodes: the free cells of each ``block`` x ``block`` block
-    split into the components of the moves of ``diagonal`` that stay inside
-    the block. Returns (label, n, rounds): label[y, x] = the node id of cell
-    (x, y) (-1 on blocked cells), ids 0..n-1 numbered in the order of each
-    component's first cell (row-major, strip by strip); rounds = the most
-    rounds of min-label propagation a strip took."""
-    h, w = occ.shape
-    free = ~occ
-    bw = (w + block - 1) // block
-    row_block = (np.arange(h, dtype=np.int32) // block) * bw
-    col_block = np.arange(w, dtype=np.int32) // block
-    pairs = _forward_moves((h, w), diagonal)
-    big = np.iinfo(np.int32).max
-
-    # Min-label propagation over legal moves that stay inside one block;
-    # converges within block*block rounds. A strip of whole block rows holds
-    # whole components, so each strip is labelled on its own (strip-sized temporaries).
-    def label_strip(y0: int, y1: int, first_id: int) -> Tuple[np.ndarray, int, int]:
-        """(ids of rows y0..y1-1, -1 on blocked cells; components found; rounds)."""
-        hs = y1 - y0
-        lab = np.arange(y0 * w, y1 * w, dtype=np.int32).reshape(hs, w)
-        blocked = occ[y0:y1]
-        lab[blocked] = big
-        inner = []
-        for move in pairs:
-            (_, xa), (_, xb), dx, dy = move
-            if hs - dy <= 0:
-                continue
-            ok = _legal(free, move, diagonal, y0, y1 - dy)
-            ok &= (row_block[y0 : y1 - dy] == row_block[y0 + dy : y1])[:, None]
-            ok &= (col_block[xa] == col_block[xb])[None, :]
-            inner.append((ok, (slice(0, hs - dy), xa), (slice(dy, hs), xb)))
-        rounds = 0
-        while True:
-            rounds += 1
-            changed = False
-            for ok, a, b in inner:
-                la, lb = lab[a], lab[b]
-                m = np.minimum(la, lb)
-                upd_a = ok & (m < la)
-                upd_b = ok & (m < lb)
-                if upd_a.any() or upd_b.any():
-                    changed = True
-                    la[upd_a] = m[upd_a]
-                    lb[upd_b] = m[upd_b]
-            if not changed:
-                break
-        # A component's label is its smallest cell index (its root); number
-        # the roots in index order (what np.unique's inverse gave, without its sort).
-        is_root = lab.ravel() == np.arange(y0 * w, y1 * w, dtype=np.int32)
-        rank = np.cumsum(is_root, dtype=np.int32)
-        rank += first_id - 1
-        lab[blocked] = y0 * w
-        lab -= y0 * w
-        ids = rank[lab]
-        ids[blocked] = -1
-        return ids, int(np.count_nonzero(is_root)), rounds
-
-    strip = _strip_rows(w, block)
-    label = np.empty((h, w), dtype=np.int32)
-    n = rounds = 0
-    for y0 in range(0, h, strip):
-        y1 = min(h, y0 + strip)
-        label[y0:y1], found, r = label_strip(y0, y1, n)
-        n += found
-        rounds = max(rounds, r)
-    return label, n, rounds
-
-
-def abstract_edges(
-    occ: np.ndarray, label: np.ndarray, n: int, block: int, diagonal: str, gap_map: np.ndarray
-) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The abstract edges and their portals: (lo, hi, portal), one row per edge
-    with lo < hi, joined exactly when a free cell of one node has a legal move
-    to a free cell of the other; portal[i] = (x_lo, y_lo, x_hi, y_hi), the
-    crossing (cell in lo, cell in hi) with the most room (``gap_map``, the
-    smaller of its two cells'), then the one nearest the middle of the
-    crossings, then by y_hi, x_hi, y_lo, x_lo. Edges come strip by strip, in
-    (lo, hi) order within a strip."""
-    h, w = occ.shape
-    free = ~occ
-    pairs = _forward_moves((h, w), diagonal)
-
-    def edges_of_strip(y0: int, y1: int):
-        """(lo, hi, portal xy) of the edges whose crossings start in rows y0..y1-1, or None."""
-        cols: List[List[np.ndarray]] = [[] for _ in range(7)]  # lo, hi, x_lo, y_lo, x_hi, y_hi, gap
-        for move in pairs:
-            a, b, dx, dy = move
-            r1 = min(y1, h - dy)
-            if r1 <= y0:
-                continue
-            xa = a[1]
-            okc = _legal(free, move, diagonal, y0, r1)
-            la = label[y0:r1, xa]
-            lb = label[y0 + dy : r1 + dy, b[1]]
-            m = okc & (la != lb)
-            if not m.any():
-                continue
-            ry, rx = np.nonzero(m)
-            la, lb = la[m], lb[m]
-            ya_ = (ry + y0).astype(np.int32)
-            xa_ = (rx + xa.start).astype(np.int32)
-            yb_, xb_ = ya_ + dy, xa_ + dx
-            swap = la > lb
-            cols[0].append(np.where(swap, lb, la))
-            cols[1].append(np.where(swap, la, lb))
-            cols[2].append(np.where(swap, xb_, xa_))
-            cols[3].append(np.where(swap, yb_, ya_))
-            cols[4].append(np.where(swap, xa_, xb_))
-            cols[5].append(np.where(swap, ya_, yb_))
-            cols[6].append(np.minimum(gap_map[ya_, xa_], gap_map[yb_, xb_]))
-        if not cols[0]:
-            return None
-        lo, hi, x_lo, y_lo, x_hi, y_hi, pg = (np.concatenate(c) for c in cols)
-        eid_keys, eid = np.unique(lo.astype(np.int64) * n + hi, return_inverse=True)
-        cnt_e = np.bincount(eid).astype(float)
-        mx = (x_lo + x_hi) / 2.0
-        my = (y_lo + y_hi) / 2.0
-        cmx = np.bincount(eid, weights=mx) / cnt_e
-        cmy = np.bincount(eid, weights=my) / cnt_e
-        off = (mx - cmx[eid]) ** 2 + (my - cmy[eid]) ** 2
-        order = np.lexsort((x_lo, y_lo, x_hi, y_hi, off, -pg.astype(np.int32), eid))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = eid[order][1:] != eid[order][:-1]
-        k = order[first]
-        return lo[k], hi[k], np.stack([x_lo[k], y_lo[k], x_hi[k], y_hi[k]], axis=1)
-
-    strip = _strip_rows(w, block)
-    edge_lo, edge_hi, portals = [], [], []
-    for y0 in range(0, h, strip):
-        found = edges_of_strip(y0, min(h, y0 + strip))
-        if found is not None:
-            edge_lo.append(found[0])
-            edge_hi.append(found[1])
-            portals.append(found[2])
-    if not edge_lo:
-        empty = np.zeros(0, dtype=np.int32)
-        return empty, empty, np.zeros((0, 4), dtype=np.int32)
-    return np.concatenate(edge_lo), np.concatenate(edge_hi), np.concatenate(portals)
-
-
-def representatives(
-    occ: np.ndarray, label: np.ndarray, n: int, block: int, gap_map: np.ndarray, rep_clearance: int
-) -> np.ndarray:
-    """rep[i] = the (x, y) int32 cell standing for node i: the most open cell of
-    the component (``gap_map`` capped at ``rep_clearance``), then the nearest
-    to the component's centroid, then smaller y, then smaller x."""
-    h, w = occ.shape
-    free = ~occ
-    rep_xy = np.zeros((n, 2), dtype=np.int32)
-
-    def reps_of_strip(y0: int, y1: int) -> None:
-        fy, fx = np.nonzero(free[y0:y1])
-        if fy.size == 0:
-            return
-        fy += y0
-        fl = label[fy, fx]
-        base = int(fl.min())
-        fl -= base
-        cnt = np.bincount(fl).astype(float)
-        cx = np.bincount(fl, weights=fx) / np.maximum(cnt, 1)
-        cy = np.bincount(fl, weights=fy) / np.maximum(cnt, 1)
-        gap = np.minimum(gap_map[fy, fx], rep_clearance).astype(np.int32)
-        d2 = (fx - cx[fl]) ** 2 + (fy - cy[fl]) ** 2
-        order = np.lexsort((fx, fy, d2, -gap, fl))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = fl[order][1:] != fl[order][:-1]
-        pick = order[first]
-        rep_xy[fl[pick] + base, 0] = fx[pick]
-        rep_xy[fl[pick] + base, 1] = fy[pick]
-
-    strip = _strip_rows(w, block)
-    for y0 in range(0, h, strip):
-        reps_of_strip(y0, min(h, y0 + strip))
-    return rep_xy
 
 
 def all_pairs_routes(n: int, rep, adj) -> Tuple[np.ndarray, int]:
@@ -410,42 +176,42 @@ def all_pairs_routes(n: int, rep, adj) -> Tuple[np.ndarray, int]:
 
 
 class _Abstraction:
-    """(block, component) nodes of one map, their adjacency and representatives.
+    """(block, component) nodes of one map, their adjacency and representatives:
+    a thin view of the core's ``BlockAbstraction`` (cpp/src/block_abstraction.cpp,
+    design.md section 8.5), which the map's Grid builds once per parameter set
+    and keeps for every later query on it, plus the optional route table.
 
-    Memory: every per-cell array here is 1 or 4 bytes, and the per-cell work
-    on crossings and representatives runs in strips of block rows
-    (``_strip_rows``)."""
+    Build work, counted as a search counts it: one operation per free cell
+    labelled (a flood fill pops each once) and one per abstract edge given its
+    portal (``build_operations``). Memory: the core keeps 4 bytes a padded cell
+    of labels and 1 of gap; the arrays here are read-only views of its own."""
 
-    def __init__(self, occ: np.ndarray, block: int, diagonal: str, rep_clearance: int, route_table: bool = False):
-        self.shape = occ.shape
+    def __init__(self, grid, block: int, diagonal: str, rep_clearance: int, route_table: bool = False):
+        if not isinstance(grid, _core.Grid):  # an occupancy array [y, x]
+            grid = _core.Grid(np.ascontiguousarray(grid, dtype=bool))
+        core = grid.block_abstraction(block, diagonal=diagonal, rep_clearance=rep_clearance)
+        self.core = core
+        self.shape = (core.height, core.width)
         self.block = block
-        self.label, self.n, self.labelling_rounds = label_components(occ, block, diagonal)
-        self.cells_labelled = int(np.count_nonzero(~occ))
-        self.gap_map = _chebyshev_gap(occ, max(rep_clearance, 1))
-        e_lo, e_hi, e_portal = abstract_edges(occ, self.label, self.n, block, diagonal, self.gap_map)
-        self.n_edges = int(e_lo.size)
-        self.adj = _Adjacency(self.n, e_lo, e_hi)
-        self.portal = _Portals(self.n, e_lo, e_hi, e_portal)
-        del e_lo, e_hi, e_portal
-        # Build work, counted as a search counts it: one operation per free
-        # cell labelled (a flood fill pops each once) and one per abstract edge
-        # given its portal. Paid once per map, reused by every query on it.
-        self.build_operations = self.cells_labelled + self.n_edges
-        self.rep = _Points(representatives(occ, self.label, self.n, block, self.gap_map, rep_clearance))
+        self.label = core.labels  # int32 [y, x], -1 on blocked cells
+        self.n = core.node_count
+        self.cells_labelled = core.cells_labelled
+        self.gap_map = core.gap  # int8 [y, x], Chebyshev gap capped at max(rep_clearance, 1)
+        self.n_edges = core.edge_count
+        self.adj = _Adjacency(core)
+        self.portal = _Portals(core)
+        self.build_operations = core.build_operations
+        self.rep = _Points(core.reps)
         self.route_table: Optional[np.ndarray] = None
         self._lock = threading.Lock()
-        self._block_labels: Optional[_core.BlockLabels] = None
         if route_table:
             self.add_route_table()
 
     def block_labels(self) -> _core.BlockLabels:
-        """``label`` in the core's layout (``BlockLabels``), made on the first
-        corridor query of the map and kept with the abstraction: one per map,
-        shared by every query on it (design.md section 5.8)."""
-        with self._lock:
-            if self._block_labels is None:
-                self._block_labels = _core.BlockLabels(self.label)
-            return self._block_labels
+        """``label`` in the core's layout (``BlockLabels``): the abstraction's own
+        labels, no copy; one per map, shared by every query on it (design.md
+        section 5.8)."""
+        return self.core.block_labels
 
     def add_route_table(self) -> None:
         """Build the all-pairs route table (maps of at most ROUTE_TABLE_MAX_NODES
@@ -565,7 +331,12 @@ class CoarseGuide:
                 "available: use --llm none or a model provider"
             )
 
-    def _abstraction(self, occ: np.ndarray, block: Optional[int] = None) -> Tuple[_Abstraction, bool]:
+    def _abstraction(
+        self, occ: np.ndarray, block: Optional[int] = None, grid: Optional[_core.Grid] = None
+    ) -> Tuple[_Abstraction, bool]:
+        """The map's abstraction and whether this guide had it already. Built by
+        ``grid`` (the map's own Grid, cells as ``occ``: its abstraction cache is
+        shared with every other guide on that Grid), or without one by a Grid made here."""
         # A digest of the cells read in place (the map's bytes as a key were two
         # copies of the map); 32 bytes of BLAKE2b make a collision negligible.
         # ``block``: another block side than the guide's (a corridor's own).
@@ -576,7 +347,9 @@ class CoarseGuide:
             if ab is not None:
                 return ab, True
             self._check_memory(occ)
-            ab = _Abstraction(occ, block, self.diagonal, self.rep_clearance, self.route_table)
+            if grid is None:
+                grid = _core.Grid(occ)
+            ab = _Abstraction(grid, block, self.diagonal, self.rep_clearance, self.route_table)
             if self._cache_size > 0:
                 if len(self._cache) >= self._cache_size:
                     self._cache.pop(next(iter(self._cache)))
@@ -605,12 +378,11 @@ class CoarseGuide:
             limit = _ALL
         if limit < 0:
             raise InputError(f"max_waypoints must be >= 0, got {max_waypoints!r}")
-        ab, cached = self._abstraction(occ)
+        ab, cached = self._abstraction(occ, grid=grid)
         stats = {
             "nodes": ab.n,
             "edges": ab.n_edges,
             "cells_labelled": ab.cells_labelled,
-            "labelling_rounds": ab.labelling_rounds,
             "abstraction_cached": int(cached),
         }
         # In sight of each other: the route is the straight segment, nothing to

@@ -77,26 +77,3 @@ def clearance_at(occupancy: np.ndarray, cell: Point) -> float:
         d2 = (xs + x0 - x) ** 2 + (ys + y0 - y) ** 2
         best2 = min(best2, float(d2.min()))
     return math.sqrt(best2) - 1.0
-
-
-def _chebyshev_gap(occ: np.ndarray, cap: int) -> np.ndarray:
-    """Per cell: free cells between it and the nearest wall in Chebyshev distance
-    (map edge = wall), capped at ``cap``; -1 on blocked cells. A lower bound of
-    ``clearance_at`` (a Chebyshev gap >= r implies a Euclidean gap >= r).
-    """
-    h, w = occ.shape
-    pad = np.ones((h + 2, w + 2), dtype=bool)
-    pad[1:-1, 1:-1] = occ
-    gap = np.full((h, w), cap, dtype=np.int8)  # cap <= 100 (CoarseGuide checks rep_clearance)
-    gap[occ] = -1
-    reached = pad
-    for step in range(cap):
-        grown = reached.copy()
-        grown[1:, :] |= reached[:-1, :]
-        grown[:-1, :] |= reached[1:, :]
-        grown[:, 1:] |= grown[:, :-1].copy()
-        grown[:, :-1] |= grown[:, 1:].copy()
-        newly = grown[1:-1, 1:-1] & ~reached[1:-1, 1:-1]
-        gap[newly] = step
-        reached = grown
-    return gap

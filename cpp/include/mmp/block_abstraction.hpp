@@ -1,0 +1,134 @@
+#pragma once
+// The (block, component) abstraction of one Grid: what the offline coarse
+// guide (python/mmp_astar/guidance/offline/coarse.py, docs/design.md section
+// 8.5) and the block corridor (section 5.8) read. Built once per map and
+// shared by every query on it: Grid keeps the built abstractions keyed by
+// their parameters (BlockAbstractionCache, released with the grid).
+//
+// The rules (the independent oracle is tests/reference_coarse.py; the two
+// agree exactly, tests/test_coarse_build.py):
+//  - nodes: the map is cut into block x block blocks (the last row and column
+//    of blocks may be smaller); the free cells of one block split into the
+//    components of the moves of the diagonal rule that stay inside the block.
+//    Node ids 0..n-1 are numbered in the row-major order of each component's
+//    first cell. labels: per cell its node id, -1 on blocked cells (a
+//    BlockLabels, so a corridor search reads them without a copy);
+//  - gap: per cell the free cells to the nearest wall in Chebyshev distance
+//    (the map edge is a wall), capped at gap_cap = max(rep_clearance, 1); -1
+//    on blocked cells;
+//  - edges (lo < hi): two nodes are joined exactly when a free cell of one has
+//    a legal move (the search's rule: no-corner-cut needs both orthogonal
+//    cells free) to a free cell of the other; sorted by (lo, hi). Each edge's
+//    portal is one of its crossings (cell in lo, cell in hi): the largest
+//    min(gap) of its two cells, then the smallest squared distance of the
+//    crossing's midpoint from the mean of all its crossings' midpoints
+//    (doubles, as the oracle computes them), then smaller y_hi, x_hi, y_lo, x_lo;
+//  - representatives: per node the cell with the largest min(gap,
+//    rep_clearance), then the smallest squared distance to the component's
+//    centroid, then smaller y, then smaller x;
+//  - adjacency: CSR, each node's neighbours sorted ascending;
+//  - build_operations = cells_labelled (free cells) + edges: the work as a
+//    search counts it (a flood fill pops each free cell once; one per edge).
+// Memory: 4 bytes a padded cell of labels and 1 of gap are kept; the build
+// adds 1 byte a cell (row distances) and per-block-row temporaries.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <tuple>
+#include <vector>
+
+#include "mmp/grid.hpp"
+#include "mmp/search.hpp"
+
+namespace mmp {
+
+struct BlockAbstractionParams {
+  std::int64_t block = 6;                // block side in cells, >= 1
+  Diagonal diagonal = Diagonal::Always;  // the search's move rule
+  std::int64_t rep_clearance = 0;        // 0..kMaxRepClearance
+};
+
+class BlockAbstraction {
+ public:
+  static constexpr std::int64_t kMaxRepClearance = 100;  // gap values fit int8
+
+  // Builds the abstraction of `grid`'s cells now. Throws InputError for a
+  // block < 1 or a rep_clearance outside 0..kMaxRepClearance.
+  BlockAbstraction(const Grid& grid, const BlockAbstractionParams& params);
+
+  const BlockAbstractionParams& params() const { return params_; }
+  std::int32_t width() const { return width_; }
+  std::int32_t height() const { return height_; }
+  std::int32_t gap_cap() const { return gap_cap_; }
+  std::int32_t node_count() const { return node_count_; }
+  std::int64_t edge_count() const { return static_cast<std::int64_t>(edge_lo_.size()); }
+  std::int64_t cells_labelled() const { return cells_labelled_; }
+  std::int64_t build_operations() const { return cells_labelled_ + edge_count(); }
+
+  // Node id of cell (x, y), -1 on a blocked cell; the corridor's labels.
+  const std::shared_ptr<const BlockLabels>& labels() const { return labels_; }
+  // Row-major width x height, -1 on blocked cells.
+  const std::vector<std::int8_t>& gap() const { return gap_; }
+  // Edge i joins edge_lo()[i] < edge_hi()[i]; portals()[4 i .. 4 i + 3] =
+  // (x_lo, y_lo, x_hi, y_hi).
+  const std::vector<std::int32_t>& edge_lo() const { return edge_lo_; }
+  const std::vector<std::int32_t>& edge_hi() const { return edge_hi_; }
+  const std::vector<std::int32_t>& portals() const { return portals_; }
+  // Neighbours of u: adj_targets()[adj_offsets()[u] .. adj_offsets()[u + 1]).
+  const std::vector<std::int64_t>& adj_offsets() const { return adj_offsets_; }
+  const std::vector<std::int32_t>& adj_targets() const { return adj_targets_; }
+  // reps()[2 i], reps()[2 i + 1] = (x, y) of node i's representative.
+  const std::vector<std::int32_t>& reps() const { return reps_; }
+
+  // The index of edge (lo, hi), lo < hi, or -1 if there is none.
+  std::int64_t find_edge(std::int64_t lo, std::int64_t hi) const;
+  // Whether this was built from cells blocked exactly where `grid`'s are
+  // (the labels say which cells were blocked): one pass over the cells.
+  bool matches(const Grid& grid) const;
+  // Bytes held (for the memory figures).
+  std::size_t held_bytes() const;
+
+ private:
+  void label_cells(const Grid& grid, std::int32_t block);
+  void gap_cells(const Grid& grid);
+  void find_edges(const Grid& grid, std::int32_t block);
+  void build_adjacency();
+  void find_reps(std::int32_t block);
+
+  BlockAbstractionParams params_;
+  std::int32_t width_ = 0, height_ = 0, gap_cap_ = 1, node_count_ = 0;
+  std::int64_t cells_labelled_ = 0;
+  std::vector<std::int32_t> label_;  // padded as Grid, moved into labels_ when built
+  std::shared_ptr<const BlockLabels> labels_;
+  std::vector<std::int32_t> row_first_node_;  // first node id of each block row, + node_count
+  std::vector<std::int8_t> gap_;
+  std::vector<std::int32_t> edge_lo_, edge_hi_, portals_;
+  std::vector<std::int64_t> adj_offsets_;
+  std::vector<std::int32_t> adj_targets_;
+  std::vector<std::int32_t> reps_;
+};
+
+// A Grid's built abstractions, keyed by their parameters (Grid::abstractions).
+// Thread-safe: each one is built once, by the first caller, while the others
+// asking for the same parameters wait; different parameters build in
+// parallel. An abstraction whose cells no longer match the grid (written in
+// place through the binding's occupancy view) is rebuilt on the next get.
+class BlockAbstractionCache {
+ public:
+  std::shared_ptr<const BlockAbstraction> get(const Grid& grid, const BlockAbstractionParams& params);
+  std::size_t size() const;  // abstractions held
+
+ private:
+  struct Slot {
+    std::mutex build;
+    std::shared_ptr<const BlockAbstraction> value;
+  };
+  mutable std::mutex mutex_;
+  std::map<std::tuple<std::int64_t, int, std::int64_t>, std::shared_ptr<Slot>> slots_;
+};
+
+// grid.abstractions().get(grid, params): the shared abstraction of `grid`.
+std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params);
+
+}  // namespace mmp

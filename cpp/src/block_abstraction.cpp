@@ -1,0 +1,360 @@
+#include "mmp/block_abstraction.hpp"
+
+#include <algorithm>
+#include <cstddef>
+#include <string>
+#include <utility>
+
+#include "mmp/errors.hpp"
+
+namespace mmp {
+
+namespace {
+
+// The forward half of the moves (east, south, south-east, south-west): each
+// undirected move of the grid is one (a, a + move) pair of one entry.
+struct Move {
+  std::int32_t dx, dy;
+};
+constexpr Move kForward[4] = {{1, 0}, {0, 1}, {1, 1}, {-1, 1}};
+
+std::size_t move_count(Diagonal d) { return d == Diagonal::Never ? 2 : 4; }
+
+// One crossing of a block border: the cells (x_lo, y_lo) of node lo and
+// (x_hi, y_hi) of node hi, lo < hi, and the smaller gap of the two.
+struct Crossing {
+  std::int32_t lo, hi, x_lo, y_lo, x_hi, y_hi;
+  std::int32_t gap;
+};
+
+}  // namespace
+
+BlockAbstraction::BlockAbstraction(const Grid& grid, const BlockAbstractionParams& params) : params_(params) {
+  if (params.block < 1) {
+    throw InputError("block abstraction: block must be a positive integer, got " + std::to_string(params.block));
+  }
+  if (params.rep_clearance < 0 || params.rep_clearance > kMaxRepClearance) {
+    throw InputError("block abstraction: rep_clearance must be in 0.." + std::to_string(kMaxRepClearance) + ", got " +
+                     std::to_string(params.rep_clearance));
+  }
+  width_ = grid.width();
+  height_ = grid.height();
+  if (width_ <= 0 || height_ <= 0) throw InputError("block abstraction: the grid is empty");
+  // A block larger than the map is one block: the same nodes as block = the longer side.
+  const std::int32_t block = static_cast<std::int32_t>(std::min<std::int64_t>(params.block, std::max(width_, height_)));
+  gap_cap_ = static_cast<std::int32_t>(std::max<std::int64_t>(params.rep_clearance, 1));
+  label_cells(grid, block);
+  gap_cells(grid);
+  find_edges(grid, block);
+  build_adjacency();
+  find_reps(block);
+  labels_ = BlockLabels::from_padded(width_, height_, std::move(label_), node_count_);
+  label_ = {};
+}
+
+// Flood fill of each component inside its block, started at its first cell
+// in row-major order (so node ids follow the components' first cells).
+void BlockAbstraction::label_cells(const Grid& grid, std::int32_t block) {
+  const std::size_t stride = static_cast<std::size_t>(width_) + 2;
+  const std::uint8_t* cells = grid.padded();
+  label_.assign(stride * (static_cast<std::size_t>(height_) + 2), -1);
+  const Diagonal diag = params_.diagonal;
+  const std::int32_t rows_of_blocks = (height_ + block - 1) / block;
+  row_first_node_.assign(static_cast<std::size_t>(rows_of_blocks) + 1, 0);
+  std::vector<std::int32_t> stack;  // (x, y) pairs
+  std::int32_t next = 0;
+  for (std::int32_t y = 0; y < height_; ++y) {
+    if (y % block == 0) row_first_node_[static_cast<std::size_t>(y / block)] = next;
+    const std::int32_t by0 = y / block * block, by1 = std::min(height_, by0 + block);
+    for (std::int32_t x = 0; x < width_; ++x) {
+      const std::size_t i = grid.index(x, y);
+      if (cells[i] != kFree || label_[i] >= 0) continue;
+      ++cells_labelled_;  // counted as each cell is labelled below
+      const std::int32_t id = next++;
+      const std::int32_t bx0 = x / block * block, bx1 = std::min(width_, bx0 + block);
+      label_[i] = id;
+      stack.assign({x, y});
+      while (!stack.empty()) {
+        const std::int32_t cy = stack.back();
+        stack.pop_back();
+        const std::int32_t cx = stack.back();
+        stack.pop_back();
+        for (std::int32_t dy = -1; dy <= 1; ++dy) {
+          for (std::int32_t dx = -1; dx <= 1; ++dx) {
+            if (dx == 0 && dy == 0) continue;
+            const std::int32_t nx = cx + dx, ny = cy + dy;
+            if (nx < bx0 || nx >= bx1 || ny < by0 || ny >= by1) continue;
+            const std::size_t j = grid.index(nx, ny);
+            if (cells[j] != kFree || label_[j] >= 0) continue;
+            if (dx != 0 && dy != 0) {
+              if (diag == Diagonal::Never) continue;
+              if (diag == Diagonal::NoCornerCut &&
+                  (cells[grid.index(cx + dx, cy)] != kFree || cells[grid.index(cx, cy + dy)] != kFree)) {
+                continue;
+              }
+            }
+            label_[j] = id;
+            ++cells_labelled_;
+            stack.push_back(nx);
+            stack.push_back(ny);
+          }
+        }
+      }
+    }
+  }
+  row_first_node_.back() = next;
+  node_count_ = next;
+}
+
+// Chebyshev distance to the nearest wall (map edge included), by rows then
+// columns, each capped at gap_cap + 1: gap = min(cap, distance - 1).
+void BlockAbstraction::gap_cells(const Grid& grid) {
+  const std::int32_t w = width_, h = height_, far = gap_cap_ + 1;
+  std::vector<std::uint8_t> row_dist(static_cast<std::size_t>(w) * h);
+  for (std::int32_t y = 0; y < h; ++y) {
+    std::uint8_t* out = row_dist.data() + static_cast<std::size_t>(y) * w;
+    std::int32_t d = 0;  // the map edge left of x = 0 is a wall
+    for (std::int32_t x = 0; x < w; ++x) {
+      d = grid.blocked(x, y) ? 0 : std::min(d + 1, far);
+      out[x] = static_cast<std::uint8_t>(d);
+    }
+    d = 0;  // and the edge right of x = w - 1
+    for (std::int32_t x = w - 1; x >= 0; --x) {
+      d = out[x] == 0 ? 0 : std::min(d + 1, far);
+      out[x] = static_cast<std::uint8_t>(std::min<std::int32_t>(out[x], d));
+    }
+  }
+  gap_.assign(static_cast<std::size_t>(w) * h, 0);
+  for (std::int32_t y = 0; y < h; ++y) {
+    for (std::int32_t x = 0; x < w; ++x) {
+      std::int32_t best = row_dist[static_cast<std::size_t>(y) * w + x];
+      for (std::int32_t k = 1; k < best; ++k) {
+        // Rows y - k and y + k: a row outside the map is a wall row.
+        for (const std::int32_t yy : {y - k, y + k}) {
+          const std::int32_t r = (yy < 0 || yy >= h) ? 0 : row_dist[static_cast<std::size_t>(yy) * w + x];
+          best = std::min(best, std::max(k, r));
+        }
+      }
+      gap_[static_cast<std::size_t>(y) * w + x] =
+          static_cast<std::int8_t>(best == 0 ? -1 : std::min<std::int32_t>(gap_cap_, best - 1));
+    }
+  }
+}
+
+// The crossings of each block row (those whose upper cell lies in it), one
+// edge per (lo, hi) with its portal. Every crossing of one edge starts in one
+// block row and the node ids of a block row are consecutive, so the edges
+// come out sorted by (lo, hi).
+void BlockAbstraction::find_edges(const Grid& grid, std::int32_t block) {
+  const std::uint8_t* cells = grid.padded();
+  const std::int32_t w = width_, h = height_;
+  const bool ncc = params_.diagonal == Diagonal::NoCornerCut;
+  const std::size_t moves = move_count(params_.diagonal);
+  std::vector<Crossing> cross;
+  for (std::int32_t y0 = 0; y0 < h; y0 += block) {
+    const std::int32_t y1 = std::min(h, y0 + block);
+    cross.clear();
+    for (std::size_t m = 0; m < moves; ++m) {
+      const std::int32_t dx = kForward[m].dx, dy = kForward[m].dy;
+      for (std::int32_t y = y0; y < std::min(y1, h - dy); ++y) {
+        for (std::int32_t x = std::max(0, -dx); x < std::min(w, w - dx); ++x) {
+          const std::size_t a = grid.index(x, y), b = grid.index(x + dx, y + dy);
+          if (cells[a] != kFree || cells[b] != kFree) continue;
+          const std::int32_t la = label_[a], lb = label_[b];
+          if (la == lb) continue;
+          if (dx != 0 && dy != 0 && ncc &&
+              (cells[grid.index(x + dx, y)] != kFree || cells[grid.index(x, y + dy)] != kFree)) {
+            continue;
+          }
+          const std::int32_t g =
+              std::min(gap_[static_cast<std::size_t>(y) * w + x], gap_[static_cast<std::size_t>(y + dy) * w + x + dx]);
+          if (la < lb) {
+            cross.push_back({la, lb, x, y, x + dx, y + dy, g});
+          } else {
+            cross.push_back({lb, la, x + dx, y + dy, x, y, g});
+          }
+        }
+      }
+    }
+    std::sort(cross.begin(), cross.end(),
+              [](const Crossing& p, const Crossing& q) { return p.lo != q.lo ? p.lo < q.lo : p.hi < q.hi; });
+    for (std::size_t i = 0; i < cross.size();) {
+      std::size_t j = i;
+      std::int64_t sx = 0, sy = 0;  // sums of x_lo + x_hi, y_lo + y_hi (twice the midpoints)
+      while (j < cross.size() && cross[j].lo == cross[i].lo && cross[j].hi == cross[i].hi) {
+        sx += cross[j].x_lo + cross[j].x_hi;
+        sy += cross[j].y_lo + cross[j].y_hi;
+        ++j;
+      }
+      // The oracle's mean: the sum of the exact half-integer midpoints, divided once.
+      const double cnt = static_cast<double>(j - i);
+      const double cmx = (static_cast<double>(sx) / 2.0) / cnt, cmy = (static_cast<double>(sy) / 2.0) / cnt;
+      auto off = [&](const Crossing& c) {
+        const double ex = (c.x_lo + c.x_hi) / 2.0 - cmx, ey = (c.y_lo + c.y_hi) / 2.0 - cmy;
+        const double ex2 = ex * ex, ey2 = ey * ey;  // two roundings, then a third: no fused multiply-add
+        return ex2 + ey2;
+      };
+      std::size_t best = i;
+      double best_off = off(cross[i]);
+      for (std::size_t k = i + 1; k < j; ++k) {
+        const Crossing& c = cross[k];
+        const Crossing& b = cross[best];
+        const double o = off(c);
+        const bool better =
+            c.gap != b.gap
+                ? c.gap > b.gap
+                : (o != best_off ? o < best_off
+                                 : std::tie(c.y_hi, c.x_hi, c.y_lo, c.x_lo) < std::tie(b.y_hi, b.x_hi, b.y_lo, b.x_lo));
+        if (better) {
+          best = k;
+          best_off = o;
+        }
+      }
+      const Crossing& c = cross[best];
+      edge_lo_.push_back(c.lo);
+      edge_hi_.push_back(c.hi);
+      portals_.insert(portals_.end(), {c.x_lo, c.y_lo, c.x_hi, c.y_hi});
+      i = j;
+    }
+  }
+  edge_lo_.shrink_to_fit();
+  edge_hi_.shrink_to_fit();
+  portals_.shrink_to_fit();
+}
+
+void BlockAbstraction::build_adjacency() {
+  const std::size_t n = static_cast<std::size_t>(node_count_);
+  adj_offsets_.assign(n + 1, 0);
+  for (std::size_t e = 0; e < edge_lo_.size(); ++e) {
+    ++adj_offsets_[static_cast<std::size_t>(edge_lo_[e]) + 1];
+    ++adj_offsets_[static_cast<std::size_t>(edge_hi_[e]) + 1];
+  }
+  for (std::size_t u = 0; u < n; ++u) adj_offsets_[u + 1] += adj_offsets_[u];
+  adj_targets_.assign(edge_lo_.size() * 2, 0);
+  std::vector<std::int64_t> fill(adj_offsets_.begin(), adj_offsets_.end() - 1);
+  for (std::size_t e = 0; e < edge_lo_.size(); ++e) {
+    adj_targets_[static_cast<std::size_t>(fill[static_cast<std::size_t>(edge_lo_[e])]++)] = edge_hi_[e];
+    adj_targets_[static_cast<std::size_t>(fill[static_cast<std::size_t>(edge_hi_[e])]++)] = edge_lo_[e];
+  }
+  for (std::size_t u = 0; u < n; ++u) {
+    std::sort(adj_targets_.begin() + adj_offsets_[u], adj_targets_.begin() + adj_offsets_[u + 1]);
+  }
+}
+
+// Per block row (whose node ids are consecutive): centroids, then the best
+// cell of each node in one row-major pass (ties go to the first cell met,
+// i.e. the smaller y, then the smaller x).
+void BlockAbstraction::find_reps(std::int32_t block) {
+  const std::int32_t w = width_, h = height_;
+  const std::int32_t clear = static_cast<std::int32_t>(params_.rep_clearance);
+  reps_.assign(static_cast<std::size_t>(node_count_) * 2, 0);
+  std::vector<std::int64_t> sx, sy, cnt;
+  std::vector<std::int32_t> best_gap;
+  std::vector<double> best_d2;
+  const std::size_t stride = static_cast<std::size_t>(w) + 2;
+  for (std::int32_t y0 = 0, r = 0; y0 < h; y0 += block, ++r) {
+    const std::int32_t y1 = std::min(h, y0 + block);
+    const std::int32_t first = row_first_node_[static_cast<std::size_t>(r)];
+    const std::size_t k = static_cast<std::size_t>(row_first_node_[static_cast<std::size_t>(r) + 1] - first);
+    sx.assign(k, 0);
+    sy.assign(k, 0);
+    cnt.assign(k, 0);
+    best_gap.assign(k, -1);
+    best_d2.assign(k, 0.0);
+    for (std::int32_t y = y0; y < y1; ++y) {
+      const std::int32_t* row = label_.data() + static_cast<std::size_t>(y + 1) * stride + 1;
+      for (std::int32_t x = 0; x < w; ++x) {
+        if (row[x] < 0) continue;
+        const std::size_t u = static_cast<std::size_t>(row[x] - first);
+        sx[u] += x;
+        sy[u] += y;
+        ++cnt[u];
+      }
+    }
+    for (std::int32_t y = y0; y < y1; ++y) {
+      const std::int32_t* row = label_.data() + static_cast<std::size_t>(y + 1) * stride + 1;
+      for (std::int32_t x = 0; x < w; ++x) {
+        if (row[x] < 0) continue;
+        const std::size_t u = static_cast<std::size_t>(row[x] - first);
+        const double c = static_cast<double>(cnt[u]);
+        const double ex = x - static_cast<double>(sx[u]) / c, ey = y - static_cast<double>(sy[u]) / c;
+        const double ex2 = ex * ex, ey2 = ey * ey;
+        const double d2 = ex2 + ey2;
+        const std::int32_t g = std::min<std::int32_t>(gap_[static_cast<std::size_t>(y) * w + x], clear);
+        if (g > best_gap[u] || (g == best_gap[u] && d2 < best_d2[u])) {
+          best_gap[u] = g;
+          best_d2[u] = d2;
+          reps_[(first + u) * 2] = x;
+          reps_[(first + u) * 2 + 1] = y;
+        }
+      }
+    }
+  }
+  row_first_node_ = {};
+}
+
+std::int64_t BlockAbstraction::find_edge(std::int64_t lo, std::int64_t hi) const {
+  const auto key = std::make_pair(lo, hi);
+  std::size_t a = 0, b = edge_lo_.size();
+  while (a < b) {
+    const std::size_t mid = a + (b - a) / 2;
+    if (std::make_pair(std::int64_t{edge_lo_[mid]}, std::int64_t{edge_hi_[mid]}) < key) {
+      a = mid + 1;
+    } else {
+      b = mid;
+    }
+  }
+  if (a < edge_lo_.size() && edge_lo_[a] == lo && edge_hi_[a] == hi) return static_cast<std::int64_t>(a);
+  return -1;
+}
+
+bool BlockAbstraction::matches(const Grid& grid) const {
+  if (grid.width() != width_ || grid.height() != height_) return false;
+  const std::uint8_t* cells = grid.padded();
+  const std::int32_t* labels = labels_->padded();
+  const std::size_t size = labels_->padded_size();
+  if (grid.padded_size() != size) return false;
+  bool same = true;
+  for (std::size_t i = 0; i < size; ++i) same &= (cells[i] != kFree) == (labels[i] < 0);
+  return same;
+}
+
+std::size_t BlockAbstraction::held_bytes() const {
+  return labels_->padded_size() * sizeof(std::int32_t) + gap_.size() +
+         (edge_lo_.size() + edge_hi_.size() + portals_.size() + adj_targets_.size() + reps_.size()) *
+             sizeof(std::int32_t) +
+         adj_offsets_.size() * sizeof(std::int64_t);
+}
+
+std::shared_ptr<const BlockAbstraction> BlockAbstractionCache::get(const Grid& grid,
+                                                                   const BlockAbstractionParams& params) {
+  std::shared_ptr<Slot> slot;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto& s = slots_[std::make_tuple(params.block, static_cast<int>(params.diagonal), params.rep_clearance)];
+    if (!s) s = std::make_shared<Slot>();
+    slot = s;
+  }
+  std::lock_guard<std::mutex> build(slot->build);
+  if (!slot->value || !slot->value->matches(grid)) {
+    slot->value.reset();  // the old one (if any) is freed before the new one is built
+    slot->value = std::make_shared<const BlockAbstraction>(grid, params);
+  }
+  return slot->value;
+}
+
+std::size_t BlockAbstractionCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::size_t n = 0;
+  for (const auto& kv : slots_) {
+    std::lock_guard<std::mutex> build(kv.second->build);
+    n += kv.second->value ? 1 : 0;
+  }
+  return n;
+}
+
+std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params) {
+  return grid.abstractions().get(grid, params);
+}
+
+}  // namespace mmp
