@@ -52,54 +52,67 @@ BlockAbstraction::BlockAbstraction(const Grid& grid, const BlockAbstractionParam
   label_ = {};
 }
 
-// Flood fill of each component inside its block, started at its first cell
-// in row-major order (so node ids follow the components' first cells).
+// Union-find over each free cell's backward moves (west, north-west, north,
+// north-east) that stay inside its block, every root the smallest cell index
+// of its set (a larger root is linked under a smaller one), in label_ itself
+// (padded cell indices). Then one row-major pass gives each root (its
+// component's first cell) the next id and every other cell its parent's id:
+// a parent's index is smaller, so its id is already final.
 void BlockAbstraction::label_cells(const Grid& grid, std::int32_t block) {
-  const std::size_t stride = static_cast<std::size_t>(width_) + 2;
+  const std::int64_t stride = std::int64_t{width_} + 2;
   const std::uint8_t* cells = grid.padded();
-  label_.assign(stride * (static_cast<std::size_t>(height_) + 2), -1);
+  label_.assign(static_cast<std::size_t>(stride) * (static_cast<std::size_t>(height_) + 2), -1);
+  std::int32_t* par = label_.data();
   const Diagonal diag = params_.diagonal;
+  auto find = [par](std::int32_t i) {
+    while (par[i] != i) {
+      par[i] = par[par[i]];  // path halving: parents only get smaller
+      i = par[i];
+    }
+    return i;
+  };
+  auto unite = [&](std::int32_t a, std::int32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a < b) {
+      par[b] = a;
+    } else if (b < a) {
+      par[a] = b;
+    }
+  };
+  const std::int32_t n_stride = static_cast<std::int32_t>(stride);
+  for (std::int32_t y = 0, in_y = 0; y < height_; ++y, in_y = in_y + 1 == block ? 0 : in_y + 1) {
+    const bool top = in_y == 0;  // no north move inside the block
+    const std::int32_t row = static_cast<std::int32_t>(grid.index(0, y));
+    for (std::int32_t x = 0, in_x = 0; x < width_; ++x, in_x = in_x + 1 == block ? 0 : in_x + 1) {
+      const std::int32_t i = row + x;
+      if (cells[i] != kFree) continue;
+      ++cells_labelled_;
+      par[i] = i;
+      const bool left = in_x == 0, right = in_x == block - 1;  // x + 1 off the map is the frame: not free
+      const bool w_free = !left && cells[i - 1] == kFree, n_free = !top && cells[i - n_stride] == kFree;
+      if (w_free) unite(i, i - 1);
+      if (n_free) unite(i, i - n_stride);
+      if (top || diag == Diagonal::Never) continue;
+      if (!left && cells[i - n_stride - 1] == kFree && (diag == Diagonal::Always || (w_free && n_free))) {
+        unite(i, i - n_stride - 1);
+      }
+      if (!right && cells[i - n_stride + 1] == kFree &&
+          (diag == Diagonal::Always || (n_free && cells[i + 1] == kFree))) {
+        unite(i, i - n_stride + 1);
+      }
+    }
+  }
   const std::int32_t rows_of_blocks = (height_ + block - 1) / block;
   row_first_node_.assign(static_cast<std::size_t>(rows_of_blocks) + 1, 0);
-  std::vector<std::int32_t> stack;  // (x, y) pairs
   std::int32_t next = 0;
   for (std::int32_t y = 0; y < height_; ++y) {
     if (y % block == 0) row_first_node_[static_cast<std::size_t>(y / block)] = next;
-    const std::int32_t by0 = y / block * block, by1 = std::min(height_, by0 + block);
+    std::int32_t* row = par + grid.index(0, y);
+    const std::int32_t first = static_cast<std::int32_t>(grid.index(0, y));
     for (std::int32_t x = 0; x < width_; ++x) {
-      const std::size_t i = grid.index(x, y);
-      if (cells[i] != kFree || label_[i] >= 0) continue;
-      ++cells_labelled_;  // counted as each cell is labelled below
-      const std::int32_t id = next++;
-      const std::int32_t bx0 = x / block * block, bx1 = std::min(width_, bx0 + block);
-      label_[i] = id;
-      stack.assign({x, y});
-      while (!stack.empty()) {
-        const std::int32_t cy = stack.back();
-        stack.pop_back();
-        const std::int32_t cx = stack.back();
-        stack.pop_back();
-        for (std::int32_t dy = -1; dy <= 1; ++dy) {
-          for (std::int32_t dx = -1; dx <= 1; ++dx) {
-            if (dx == 0 && dy == 0) continue;
-            const std::int32_t nx = cx + dx, ny = cy + dy;
-            if (nx < bx0 || nx >= bx1 || ny < by0 || ny >= by1) continue;
-            const std::size_t j = grid.index(nx, ny);
-            if (cells[j] != kFree || label_[j] >= 0) continue;
-            if (dx != 0 && dy != 0) {
-              if (diag == Diagonal::Never) continue;
-              if (diag == Diagonal::NoCornerCut &&
-                  (cells[grid.index(cx + dx, cy)] != kFree || cells[grid.index(cx, cy + dy)] != kFree)) {
-                continue;
-              }
-            }
-            label_[j] = id;
-            ++cells_labelled_;
-            stack.push_back(nx);
-            stack.push_back(ny);
-          }
-        }
-      }
+      if (row[x] < 0) continue;
+      row[x] = row[x] == first + x ? next++ : par[row[x]];
     }
   }
   row_first_node_.back() = next;
@@ -113,9 +126,10 @@ void BlockAbstraction::gap_cells(const Grid& grid) {
   std::vector<std::uint8_t> row_dist(static_cast<std::size_t>(w) * h);
   for (std::int32_t y = 0; y < h; ++y) {
     std::uint8_t* out = row_dist.data() + static_cast<std::size_t>(y) * w;
+    const std::uint8_t* in = grid.padded() + grid.index(0, y);
     std::int32_t d = 0;  // the map edge left of x = 0 is a wall
     for (std::int32_t x = 0; x < w; ++x) {
-      d = grid.blocked(x, y) ? 0 : std::min(d + 1, far);
+      d = in[x] != kFree ? 0 : std::min(d + 1, far);
       out[x] = static_cast<std::uint8_t>(d);
     }
     d = 0;  // and the edge right of x = w - 1
@@ -126,17 +140,17 @@ void BlockAbstraction::gap_cells(const Grid& grid) {
   }
   gap_.assign(static_cast<std::size_t>(w) * h, 0);
   for (std::int32_t y = 0; y < h; ++y) {
+    const std::uint8_t* mid = row_dist.data() + static_cast<std::size_t>(y) * w;
+    std::int8_t* out = gap_.data() + static_cast<std::size_t>(y) * w;
     for (std::int32_t x = 0; x < w; ++x) {
-      std::int32_t best = row_dist[static_cast<std::size_t>(y) * w + x];
+      std::int32_t best = mid[x];
       for (std::int32_t k = 1; k < best; ++k) {
         // Rows y - k and y + k: a row outside the map is a wall row.
-        for (const std::int32_t yy : {y - k, y + k}) {
-          const std::int32_t r = (yy < 0 || yy >= h) ? 0 : row_dist[static_cast<std::size_t>(yy) * w + x];
-          best = std::min(best, std::max(k, r));
-        }
+        const std::int32_t up = y - k < 0 ? 0 : mid[x - static_cast<std::ptrdiff_t>(k) * w];
+        const std::int32_t down = y + k >= h ? 0 : mid[x + static_cast<std::ptrdiff_t>(k) * w];
+        best = std::min(best, std::max(k, std::min(up, down)));
       }
-      gap_[static_cast<std::size_t>(y) * w + x] =
-          static_cast<std::int8_t>(best == 0 ? -1 : std::min<std::int32_t>(gap_cap_, best - 1));
+      out[x] = static_cast<std::int8_t>(best == 0 ? -1 : std::min<std::int32_t>(gap_cap_, best - 1));
     }
   }
 }
@@ -150,32 +164,42 @@ void BlockAbstraction::find_edges(const Grid& grid, std::int32_t block) {
   const std::int32_t w = width_, h = height_;
   const bool ncc = params_.diagonal == Diagonal::NoCornerCut;
   const std::size_t moves = move_count(params_.diagonal);
+  const std::int64_t stride = std::int64_t{w} + 2;
   std::vector<Crossing> cross;
+  // The moves from cell (x, y) of this block row: only those leaving the
+  // block can join two nodes (inside a block a legal move joins one
+  // component), and the frame of outside cells ends the moves off the map.
+  auto scan = [&](std::int32_t x, std::int32_t y) {
+    const std::int64_t a = grid.index(x, y);
+    if (cells[a] != kFree) return;
+    for (std::size_t m = 0; m < moves; ++m) {
+      const std::int32_t dx = kForward[m].dx, dy = kForward[m].dy;
+      const std::int64_t b = a + dx + dy * stride;
+      if (cells[b] != kFree) continue;
+      const std::int32_t la = label_[static_cast<std::size_t>(a)], lb = label_[static_cast<std::size_t>(b)];
+      if (la == lb) continue;
+      if (dx != 0 && dy != 0 && ncc && (cells[a + dx] != kFree || cells[a + dy * stride] != kFree)) continue;
+      const std::int32_t g =
+          std::min(gap_[static_cast<std::size_t>(y) * w + x], gap_[static_cast<std::size_t>(y + dy) * w + x + dx]);
+      if (la < lb) {
+        cross.push_back({la, lb, x, y, x + dx, y + dy, g});
+      } else {
+        cross.push_back({lb, la, x + dx, y + dy, x, y, g});
+      }
+    }
+  };
   for (std::int32_t y0 = 0; y0 < h; y0 += block) {
     const std::int32_t y1 = std::min(h, y0 + block);
     cross.clear();
-    for (std::size_t m = 0; m < moves; ++m) {
-      const std::int32_t dx = kForward[m].dx, dy = kForward[m].dy;
-      for (std::int32_t y = y0; y < std::min(y1, h - dy); ++y) {
-        for (std::int32_t x = std::max(0, -dx); x < std::min(w, w - dx); ++x) {
-          const std::size_t a = grid.index(x, y), b = grid.index(x + dx, y + dy);
-          if (cells[a] != kFree || cells[b] != kFree) continue;
-          const std::int32_t la = label_[a], lb = label_[b];
-          if (la == lb) continue;
-          if (dx != 0 && dy != 0 && ncc &&
-              (cells[grid.index(x + dx, y)] != kFree || cells[grid.index(x, y + dy)] != kFree)) {
-            continue;
-          }
-          const std::int32_t g =
-              std::min(gap_[static_cast<std::size_t>(y) * w + x], gap_[static_cast<std::size_t>(y + dy) * w + x + dx]);
-          if (la < lb) {
-            cross.push_back({la, lb, x, y, x + dx, y + dy, g});
-          } else {
-            cross.push_back({lb, la, x + dx, y + dy, x, y, g});
-          }
-        }
+    for (std::int32_t y = y0; y < y1 - 1; ++y) {
+      // Above the block row's last row only the block columns' borders
+      // (x = k block - 1 and k block; disjoint for block >= 2) have such moves.
+      for (std::int32_t x = block - 1; x < w; x += block) {
+        scan(x, y);
+        if (x + 1 < w) scan(x + 1, y);
       }
     }
+    for (std::int32_t x = 0; x < w; ++x) scan(x, y1 - 1);
     std::sort(cross.begin(), cross.end(),
               [](const Crossing& p, const Crossing& q) { return p.lo != q.lo ? p.lo < q.lo : p.hi < q.hi; });
     for (std::size_t i = 0; i < cross.size();) {
@@ -250,7 +274,7 @@ void BlockAbstraction::find_reps(std::int32_t block) {
   reps_.assign(static_cast<std::size_t>(node_count_) * 2, 0);
   std::vector<std::int64_t> sx, sy, cnt;
   std::vector<std::int32_t> best_gap;
-  std::vector<double> best_d2;
+  std::vector<double> best_d2, cx, cy;
   const std::size_t stride = static_cast<std::size_t>(w) + 2;
   for (std::int32_t y0 = 0, r = 0; y0 < h; y0 += block, ++r) {
     const std::int32_t y1 = std::min(h, y0 + block);
@@ -271,13 +295,19 @@ void BlockAbstraction::find_reps(std::int32_t block) {
         ++cnt[u];
       }
     }
+    // The centroids, each divided once (as the oracle's bincount means).
+    cx.resize(k);
+    cy.resize(k);
+    for (std::size_t u = 0; u < k; ++u) {
+      cx[u] = static_cast<double>(sx[u]) / static_cast<double>(cnt[u]);
+      cy[u] = static_cast<double>(sy[u]) / static_cast<double>(cnt[u]);
+    }
     for (std::int32_t y = y0; y < y1; ++y) {
       const std::int32_t* row = label_.data() + static_cast<std::size_t>(y + 1) * stride + 1;
       for (std::int32_t x = 0; x < w; ++x) {
         if (row[x] < 0) continue;
         const std::size_t u = static_cast<std::size_t>(row[x] - first);
-        const double c = static_cast<double>(cnt[u]);
-        const double ex = x - static_cast<double>(sx[u]) / c, ey = y - static_cast<double>(sy[u]) / c;
+        const double ex = x - cx[u], ey = y - cy[u];
         const double ex2 = ex * ex, ey2 = ey * ey;
         const double d2 = ex2 + ey2;
         const std::int32_t g = std::min<std::int32_t>(gap_[static_cast<std::size_t>(y) * w + x], clear);
