@@ -29,7 +29,7 @@ longer, one of the two strictly.
 
 The corridor is the guide's public ``CoarseGuide.corridor``, the one the
 bench's method ``corridor:W/ringN`` uses (bench/methods.py); the abstraction is
-the Python guide's (coarse.py), not built in C++.
+the core's (``_core.BlockAbstraction``), kept with the map's Grid.
 """
 
 from __future__ import annotations
