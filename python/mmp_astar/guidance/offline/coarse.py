@@ -36,8 +36,11 @@ abstraction of the grid (deterministic, no network, no key; docs/design.md secti
     ``guide_build_operations`` (once per map, reused by every query on it while the
     map stays in the guide's cache) = one per free cell labelled + one per
     abstract edge + the route table's Dijkstra pops.
-    Memory: about 20 bytes per cell at the peak of the build (int32 labels,
-    int8 clearance, strip-sized temporaries), 10 held afterwards
+    The abstraction is built by the core (``_core.BlockAbstraction``,
+    cpp/src/block_abstraction.cpp) and kept with the map's Grid, so every
+    guide and query on that Grid shares one build.
+    Memory: about 11 bytes per cell at the peak of the build at block 6 (int32
+    labels, int8 gap, a byte of row distances, the edges), ~9 held afterwards
     (``bench/bench_guide_memory.py``).
 
 Defaults: every turning point is emitted; docs/benchmarks.md ("Guidance against
@@ -73,10 +76,11 @@ _ALL = 1 << 30  # max_waypoints None: every turning point
 # The all-pairs coarse route table (n x n int32) is built for maps with at most
 # this many abstract nodes (4 MiB); bigger maps search the coarse graph per query.
 ROUTE_TABLE_MAX_NODES = 1024
-# Peak bytes per map cell of building the abstraction, rounded up from the
-# measured ~20 (bench/bench_guide_memory.py): a map that needs more than the
-# memory available is refused before the build starts.
-GUIDE_BYTES_PER_CELL = 24
+# Peak bytes per map cell of building the abstraction (the core's build, block
+# 6), rounded up from the measured ~11 (bench/bench_guide_memory.py; the numpy
+# build it replaced took ~19): a map that needs more than the memory available
+# is refused before the build starts.
+GUIDE_BYTES_PER_CELL = 16
 # The most rings of neighbouring nodes a corridor takes (CoarseGuide.corridor).
 MAX_CORRIDOR_RING = 100
 # The largest block side a corridor may ask for (a bigger block is one node
