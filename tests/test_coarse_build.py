@@ -270,3 +270,24 @@ def test_guides_on_one_grid_share_its_abstraction():
     c = one.corridor(g, (0, 0), (59, 59))
     assert c.labels is a1.core.block_labels
     assert np.array_equal(c.label_array, build(occ, 6, "always", 0)["label"])
+
+
+def test_a_guide_lets_the_grid_go_of_what_it_evicts():
+    # Two maps in a guide of cache_size 1: the first map's abstraction leaves
+    # its Grid when the second one evicts it (the bench keeps every map's Grid).
+    occ = np.zeros((30, 30), dtype=bool)
+    g1, g2 = _core.Grid(occ), _core.Grid(occ)
+    g2.occupancy_view()[5, 5] = True
+    guide = CoarseGuide(block=6, cache_size=1)
+    guide.propose(g1, (0, 0), (29, 29))
+    assert g1.abstractions_cached == 1
+    guide.propose(g2, (0, 0), (29, 29))
+    assert g1.abstractions_cached == 0 and g2.abstractions_cached == 1
+    # cache_size 0: nothing kept by the guide, nor by the grid.
+    g3 = _core.Grid(occ)
+    CoarseGuide(block=6, cache_size=0).propose(g3, (0, 0), (29, 29))
+    assert g3.abstractions_cached == 0
+    # Another holder keeps its own: releasing is not freeing.
+    a = g3.block_abstraction(6)
+    assert g3.release_block_abstraction(a) and not g3.release_block_abstraction(a)
+    assert a.node_count == 25 and g3.abstractions_cached == 0

@@ -309,6 +309,12 @@ PYBIND11_MODULE(_core, m) {
            py::arg("rep_clearance") = 0,
            "The (block, component) abstraction of this map, built on the first call for these parameters and "
            "kept with the grid for every later one (rebuilt if the cells changed since).")
+      .def(
+          "release_block_abstraction",
+          [](const mmp::Grid& g, const mmp::BlockAbstraction& a) { return g.abstractions().release(a); },
+          py::arg("abstraction"),
+          "Lets go of this grid's abstraction (True if it held this one); its holders keep it, the next "
+          "block_abstraction call builds again.")
       .def_property_readonly(
           "abstractions_cached", [](const mmp::Grid& g) { return g.abstractions().size(); },
           "Block abstractions this grid holds.")

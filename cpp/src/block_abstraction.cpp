@@ -383,6 +383,22 @@ std::size_t BlockAbstractionCache::size() const {
   return n;
 }
 
+bool BlockAbstractionCache::release(const BlockAbstraction& which) {
+  const BlockAbstractionParams& p = which.params();
+  std::shared_ptr<Slot> slot;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = slots_.find(std::make_tuple(p.block, static_cast<int>(p.diagonal), p.rep_clearance));
+    if (it == slots_.end()) return false;
+    slot = it->second;
+  }
+  std::shared_ptr<const BlockAbstraction> dropped;  // freed outside the locks
+  std::lock_guard<std::mutex> build(slot->build);
+  if (slot->value.get() != &which) return false;
+  dropped = std::move(slot->value);
+  return true;
+}
+
 std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params) {
   return grid.abstractions().get(grid, params);
 }

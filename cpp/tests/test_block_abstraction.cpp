@@ -132,6 +132,13 @@ TEST_CASE("block abstraction cache: one build per parameters, a copy starts empt
   const Grid moved = std::move(g);
   CHECK(moved.abstractions().size() == 2);
   CHECK(mmp::block_abstraction_of(moved, params(2)) == b);
+  // release: only the one held, once; its holders keep it whole.
+  CHECK_FALSE(moved.abstractions().release(*a));
+  CHECK(moved.abstractions().release(*b));
+  CHECK_FALSE(moved.abstractions().release(*b));
+  CHECK(moved.abstractions().size() == 1);
+  CHECK(b->labels()->at(0, 0) == -1);
+  CHECK(mmp::block_abstraction_of(moved, params(2)) != b);
 }
 
 TEST_CASE("block abstraction cache: threads sharing a grid get one build") {

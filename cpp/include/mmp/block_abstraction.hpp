@@ -112,12 +112,16 @@ class BlockAbstraction {
 // A Grid's built abstractions, keyed by their parameters (Grid::abstractions).
 // Thread-safe: each one is built once, by the first caller, while the others
 // asking for the same parameters wait; different parameters build in
-// parallel. An abstraction whose cells no longer match the grid (written in
+// parallel. Held until the grid goes or release(). An abstraction whose cells no longer match the grid (written in
 // place through the binding's occupancy view) is rebuilt on the next get.
 class BlockAbstractionCache {
  public:
   std::shared_ptr<const BlockAbstraction> get(const Grid& grid, const BlockAbstractionParams& params);
   std::size_t size() const;  // abstractions held
+  // Lets go of `which` if this cache holds it (true then): its holders keep
+  // it, the next get for its parameters builds again. For a caller that
+  // bounds what it keeps (the coarse guide's per-map cache, cache_size).
+  bool release(const BlockAbstraction& which);
 
  private:
   struct Slot {

@@ -195,6 +195,7 @@ class _Abstraction:
             grid = _core.Grid(np.ascontiguousarray(grid, dtype=bool))
         core = grid.block_abstraction(block, diagonal=diagonal, rep_clearance=rep_clearance)
         self.core = core
+        self._grid = grid
         self.shape = (core.height, core.width)
         self.block = block
         self.label = core.labels  # int32 [y, x], -1 on blocked cells
@@ -210,6 +211,12 @@ class _Abstraction:
         self._lock = threading.Lock()
         if route_table:
             self.add_route_table()
+
+    def release(self) -> None:
+        """Let the Grid go of this abstraction (a guide evicting the map from its
+        cache): the bench keeps every map of a dataset, and their grids would
+        otherwise keep every abstraction for the whole run."""
+        self._grid.release_block_abstraction(self.core)
 
     def block_labels(self) -> _core.BlockLabels:
         """``label`` in the core's layout (``BlockLabels``): the abstraction's own
@@ -354,10 +361,14 @@ class CoarseGuide:
             if grid is None:
                 grid = _core.Grid(occ)
             ab = _Abstraction(grid, block, self.diagonal, self.rep_clearance, self.route_table)
+            # What this guide lets go of, the Grid lets go of too (the guide's
+            # cache bounds the maps kept, as before the Grid kept them).
             if self._cache_size > 0:
                 if len(self._cache) >= self._cache_size:
-                    self._cache.pop(next(iter(self._cache)))
+                    self._cache.pop(next(iter(self._cache))).release()
                 self._cache[key] = ab
+            else:
+                ab.release()
             return ab, False
 
     def with_max_waypoints(self, max_waypoints: Optional[int]) -> "CoarseGuide":
