@@ -69,6 +69,7 @@ STAR_EDGE: RGB = (0, 0, 0)
 TEXT: RGB = (0, 0, 0)
 CLOSED: RGB = (150, 185, 235)
 OPEN: RGB = (215, 232, 250)
+CORRIDOR: RGB = (255, 238, 200)  # a corridor search's allowed cells (design.md section 5.8), under the sets
 PATH: RGB = (200, 0, 190)
 DISCARDED: RGB = (190, 190, 190)
 DISCARDED_EDGE: RGB = (90, 90, 90)
@@ -484,8 +485,10 @@ def vlm_images(
 # result pictures
 
 
-def _legend_items(n_closed: int, n_open: int, n_kept: int, discarded_n: int) -> list:
+def _legend_items(n_closed: int, n_open: int, n_kept: int, discarded_n: int, n_corridor: int = 0) -> list:
     items = [("square", START, "start"), ("square", GOAL, "goal")]
+    if n_corridor:
+        items.append(("cell", CORRIDOR, f"corridor ({n_corridor})"))
     if n_closed:
         items.append(("cell", CLOSED, f"closed ({n_closed})"))
     if n_open:
@@ -533,7 +536,7 @@ def _title_px(size: int) -> int:
     return max(12, int(round(_TITLE_PX * size / _REF)))
 
 
-def _legend_plan(result, n_kept: int, n_dropped: int, size: int):
+def _legend_plan(result, n_kept: int, n_dropped: int, size: int, n_corridor: int = 0):
     """Legend entries wrapped into lines, with the font and spacing to draw them."""
     unit = size / _REF
     font = _font(_legend_px(size))
@@ -542,7 +545,7 @@ def _legend_plan(result, n_kept: int, n_dropped: int, size: int):
     pad = max(6, int(round(8 * unit)))
     closed = set(map(tuple, _get(result, "closed_cells", None) or ()))
     opened = set(map(tuple, _get(result, "open_cells", None) or ())) - closed
-    items = _legend_items(len(closed), len(opened), n_kept, n_dropped)
+    items = _legend_items(len(closed), len(opened), n_kept, n_dropped, n_corridor)
     lines = _legend_lines(items, _metrics_text(result), font, sw, gap, size - 2 * pad, probe)
     return lines, font, sw, gap, pad
 
@@ -554,8 +557,19 @@ def _result_frame(w: int, h: int, size: int, title: Optional[str], legend_lines:
     return PixelLayout(w, h, size, margins=(0, top, 0, bottom), min_width=int(size * 0.6))
 
 
+def _corridor_cells(scene, corridor) -> Optional[np.ndarray]:
+    """The free cells of a corridor mask (a bool array [y, x] of the map's shape), or None."""
+    if corridor is None:
+        return None
+    w, h = _scene_dims(scene)
+    mask = np.asarray(corridor, dtype=bool)
+    if mask.shape != (h, w):
+        raise InputError(f"render: the corridor mask is {mask.shape[::-1]}, the map is {w} x {h}")
+    return mask & ~np.asarray(scene.occupancy, dtype=bool)
+
+
 def result_layout(
-    scene, result, *, title: Optional[str] = None, discarded: Iterable = (), size: int = 768
+    scene, result, *, title: Optional[str] = None, discarded: Iterable = (), size: int = 768, corridor=None
 ) -> PixelLayout:
     """The layout :func:`result_image` uses for the same arguments.
 
@@ -564,7 +578,8 @@ def result_layout(
     """
     w, h = _scene_dims(scene)
     n_kept = max(0, len(list(_get(result, "waypoints", None) or ())) - 2)
-    lines = _legend_plan(result, n_kept, len(list(discarded)), size)[0]
+    cells = _corridor_cells(scene, corridor)
+    lines = _legend_plan(result, n_kept, len(list(discarded)), size, 0 if cells is None else int(cells.sum()))[0]
     return _result_frame(w, h, size, title, len(lines))
 
 
@@ -578,6 +593,7 @@ def result_image(
     discarded: Iterable = (),
     size: int = 768,
     overlays: bool = True,
+    corridor=None,
 ) -> Image.Image:
     """Picture of one search.
 
@@ -587,7 +603,9 @@ def result_image(
     ``result.waypoints`` (start first, goal last; kept waypoints as numbered
     yellow stars) and ``discarded`` waypoints as grey stars. A legend gives
     operations, storage and length. ``overlays=False`` leaves out path and
-    markers (the shading alone, e.g. to count shaded cells).
+    markers (the shading alone, e.g. to count shaded cells). ``corridor``: a
+    bool array [y, x], the cells a corridor search may enter (design.md
+    section 5.8), shaded lightly on free cells under the open and closed ones.
     """
     w, h = _scene_dims(scene)
     s = _check_cell(w, h, start, "start")
@@ -598,10 +616,14 @@ def result_image(
     closed = list(_get(result, "closed_cells", None) or ())
     opened = list(_get(result, "open_cells", None) or ())
 
-    lines, font, sw, gap, pad = _legend_plan(result, len(kept), len(dropped), size)
+    allowed = _corridor_cells(scene, corridor)
+    n_corridor = 0 if allowed is None else int(allowed.sum())
+    lines, font, sw, gap, pad = _legend_plan(result, len(kept), len(dropped), size, n_corridor)
     layout = _result_frame(w, h, size, title, len(lines))
 
     cells = _cell_colors(scene)
+    if allowed is not None:
+        cells[allowed] = CORRIDOR
     # Open first, closed over it: a cell in both sets counts as closed.
     for pts, color in ((opened, OPEN), (closed, CLOSED)):
         if pts:
@@ -662,9 +684,10 @@ def _draw_legend(draw, layout: PixelLayout, lines, font, sw: int, gap: int, pad:
 def comparison_image(scene, start, goal, panels: Sequence, *, size: int = 512, gap: int = 12, **kw) -> Image.Image:
     """Side-by-side result pictures, e.g. A*, LLM-A*, MMP-A* on one query.
 
-    ``panels`` holds ``(name, result)`` or ``(name, result, discarded)``
-    tuples; ``size`` is each panel's long side and other keywords go to
-    :func:`result_image`.
+    ``panels`` holds ``(name, result)``, ``(name, result, discarded)`` or
+    ``(name, result, discarded, corridor)`` tuples (``corridor``: the
+    panel's corridor mask, or None); ``size`` is each panel's long side and
+    other keywords go to :func:`result_image`.
     """
     if not panels:
         raise InputError("render: comparison_image needs at least one panel")
@@ -674,6 +697,8 @@ def comparison_image(scene, start, goal, panels: Sequence, *, size: int = 512, g
         extra = dict(kw)
         if len(panel) > 2:
             extra["discarded"] = panel[2]
+        if len(panel) > 3:
+            extra["corridor"] = panel[3]
         pics.append(result_image(scene, start, goal, res, title=name, size=size, **extra))
     width = sum(p.width for p in pics) + gap * (len(pics) - 1)
     height = max(p.height for p in pics)

@@ -84,6 +84,9 @@ class PlanResult:
     # Model stages only, not in to_dict: stage -> {"prompt": text, "images":
     # {"clean": PNG, "marked": PNG}} as sent (OUT/samples.jsonl's full mode).
     exchanges: dict = field(default_factory=dict)
+    # Corridor methods only, not in to_dict: the offline.coarse.Corridor the
+    # search read (design.md section 5.8), for a picture of its cells.
+    corridor: Any = None
 
     @property
     def waypoints(self) -> List[Point]:
@@ -496,6 +499,7 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> Pla
     res.timings["llm_s"] = time.perf_counter() - t0
     res.guide_operations = corridor.guide_operations
     res.guide_build_operations = corridor.guide_build_operations
+    res.corridor = corridor
     res.notes.append(
         f"corridor: {len(corridor.allowed)} of {corridor.nodes} (block, component) nodes, "
         f"block {corridor.block}, route {corridor.route_nodes} nodes + ring {corridor.ring}; "
