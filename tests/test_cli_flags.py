@@ -53,7 +53,7 @@ PLAN = [
     (('--threshold',), 'threshold', 128, None, 'images: pixels darker than this gray level (1..255) are blocked', None, False, None, 'int', '_StoreAction'),
     (('--frame',), 'frame', 'cell', ('cell', 'world'), "--start, --goal, --waypoints as cells X,Y (default) or metres in a ROS map's frame", None, False, None, None, '_StoreAction'),
     (('--unknown',), 'unknown', 'blocked', ('blocked', 'free'), 'ROS maps: unknown cells (default blocked)', None, False, None, None, '_StoreAction'),
-    (('--method',), 'method', 'mmp-astar', ('astar', 'llm-astar', 'mmp-astar'), None, None, False, None, None, '_StoreAction'),
+    (('--method',), 'method', 'mmp-astar', None, "astar | llm-astar | mmp-astar (default) | corridor[:W][/ringN][/blockB]: A* of heuristic weight W (default 1) in the offline coarse guide's corridor of N rings (default 0) of B x B blocks (default 3), as in mmp bench --methods", 'METHOD', False, None, '_method_flag', '_StoreAction'),
     (('--compare',), 'compare', False, None, 'also run the other methods (implied by --demo)', None, False, 0, None, '_StoreTrueAction'),
     (('--alpha',), 'alpha', None, None, "decay factor in (0, 1] for mmp-astar (default 0.7, the paper's)", None, False, None, 'float', '_StoreAction'),
     (('--decay',), 'decay', None, ('per-switch', 'normalised', 'progress'), "how alpha decays as waypoints are reached (default per-switch: the paper's alpha^k; normalised is alpha^(k/n), progress by the share of the route covered)", None, False, None, None, '_StoreAction'),

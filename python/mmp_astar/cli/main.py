@@ -241,22 +241,56 @@ def _client_settings(args):
     return client_settings(getattr(args, "timeout", None), getattr(args, "max_concurrency", None))
 
 
+# What --method takes: guidance.planner's METHODS and the corridor's spelling (bench/methods.py).
+PLAN_METHOD_NAMES = "astar, llm-astar, mmp-astar, corridor[:W][/ringN][/blockB]"
+
+
+def plan_method(text: str, *, alpha: Optional[float] = None, decay: Optional[str] = None):
+    """``--method``'s one method: astar, llm-astar, mmp-astar (``alpha`` /
+    ``decay``: mmp-astar's, the paper's when None), or the block corridor
+    ``corridor[:W][/ringN][/blockB]`` read by the bench grammar's own parser
+    (bench/methods.py; design.md section 5.8), named as the bench names it. A
+    sweep or a list names more than one method: refused (that is mmp bench)."""
+    from ..bench.methods import parse_methods
+    from ..guidance.planner import CORRIDOR, DEFAULT_ALPHA, DEFAULT_DECAY, METHODS, Method
+
+    if text in METHODS:
+        return Method(
+            text,
+            text,
+            alpha=(DEFAULT_ALPHA if alpha is None else alpha) if text == "mmp-astar" else 1.0,
+            decay=decay or DEFAULT_DECAY,
+        )
+    head = text.split("/")[0]
+    if head.partition(":")[0] != CORRIDOR:  # "corridorX", "corridor,astar": no spelling of the corridor
+        raise InputError(f"method {text!r} is not one of {PLAN_METHOD_NAMES}")
+    methods = parse_methods(text, alpha=DEFAULT_ALPHA, sweep=False)
+    if len(methods) > 1 or "," in text or head.count(":") > 1:
+        named = ", ".join(m.name for m in methods)
+        raise InputError(
+            f"method {text!r} is a sweep or a list ({named}): mmp plan --method runs one method, "
+            "corridor[:W][/ringN][/blockB] with one weight W (mmp bench --methods runs sweeps)"
+        )
+    return methods[0]
+
+
+def _method_flag(text: str) -> str:
+    """An argparse type for --method: the method's name (``plan_method``);
+    a bad spelling is a one-line usage error."""
+    try:
+        return plan_method(text).name
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(one_line(str(exc), 2000)) from None
+
+
 def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] = None):
     """The methods ``mmp plan`` compares, and the Planner whose stages guide
     them (None for A* alone): one guidance serves every method."""
     from ..guidance.factories import make_llm_stage, make_vlm_stage
     from ..guidance.llm import GivenWaypoints
-    from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY, Method, Planner
+    from ..guidance.planner import Planner
 
-    methods = [
-        Method(
-            n,
-            n,
-            alpha=(DEFAULT_ALPHA if args.alpha is None else args.alpha) if n == "mmp-astar" else 1.0,
-            decay=args.decay or DEFAULT_DECAY,
-        )
-        for n in names
-    ]
+    methods = [plan_method(n, alpha=args.alpha, decay=args.decay) for n in names]
     if names == ["astar"]:
         return methods, None
     if waypoints is not None or args.waypoints is not None:
@@ -294,15 +328,30 @@ def _fmt_points(points) -> str:
     return "[" + ", ".join(f"({x}, {y})" for x, y in points) + "]"
 
 
-def _summary(scene, start, goal, results, primary: str) -> str:
+def _corridor_line(m, r) -> str:
+    """The corridor method's setting and counts, one line (design.md section 5.8)."""
+    from ..bench.methods import describe
+
+    return (
+        f"corridor ({describe(m)}): operations {r.search.operations}, guide operations {r.guide_operations}, "
+        f"map build {r.guide_build_operations}, corridor fallback {'yes' if r.search.corridor_fallback else 'no'}"
+    )
+
+
+def _summary(scene, start, goal, results, primary: str, settings: Optional[dict] = None) -> str:
+    """``settings``: name -> Method of every method in ``results`` (the corridor's line needs its setting)."""
+    from ..guidance.planner import CORRIDOR
+
     lines = [
         f"map: {one_line(scene.name)} ({scene.width} x {scene.height}, {scene.format}), "
         f"start {start} -> goal {goal}" + (f", compat {scene.compat}" if scene.compat != "off" else "")
     ]
     astar = results.get("astar")
+    wide = max(10, *(len(name) for name in results))  # a corridor's name is longer than the other methods'
     # "map build": the offline guide's one-off work on this map, which this one query pays in full.
     header = (
-        f"{'method':<10} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} {'guide ops':>9} {'map build':>9}"
+        f"{'method':<{wide}} {'found':<5} {'length':>8} {'operations':>10} {'storage':>8} "
+        f"{'guide ops':>9} {'map build':>9}"
     )
     if astar is not None and len(results) > 1:
         header += f" {'ops vs A*':>9} {'storage vs A*':>13}"
@@ -310,7 +359,7 @@ def _summary(scene, start, goal, results, primary: str) -> str:
     for name, r in results.items():
         s = r.search
         row = (
-            f"{name:<10} {'yes' if s.found else 'no':<5} {s.length:>8.2f} {s.operations:>10} "
+            f"{name:<{wide}} {'yes' if s.found else 'no':<5} {s.length:>8.2f} {s.operations:>10} "
             f"{s.storage:>8} {r.guide_operations:>9} {r.guide_build_operations:>9}"
         )
         if astar is not None and len(results) > 1:
@@ -318,11 +367,15 @@ def _summary(scene, start, goal, results, primary: str) -> str:
             row += f" {100.0 * s.operations / a.operations:>8.1f}% {100.0 * s.storage / a.storage:>12.1f}%"
         lines.append(row)
     r = results[primary]
-    if r.method != "astar":
+    m = (settings or {}).get(primary)
+    corridor = m is not None and m.kind == CORRIDOR
+    if corridor:
+        lines.append(_corridor_line(m, r))
+    elif r.method != "astar":
         lines.append(f"LLM ({r.llm}): {len(r.llm_waypoints)} waypoint(s) {_fmt_points(r.llm_waypoints)}")
     if r.vlm_selected is not None:
         lines.append(f"VLM ({r.vlm}): kept {len(r.vlm_selected)} {_fmt_points(r.vlm_selected)}")
-    if r.method != "astar":
+    if r.method != "astar" and not corridor:
         setting = f"alpha {r.alpha:g}, {r.decay}" if r.method == "mmp-astar" else f"alpha {r.alpha:g}"
         lines.append(f"target list used ({r.method}, {setting}): {_fmt_points(r.waypoints)}")
     # Every waypoint given or proposed and not searched for, with why (to_dict's dropped_waypoints).
@@ -345,11 +398,13 @@ def _check_model_options(args) -> None:
 
 
 def cmd_plan(args) -> int:
-    from ..guidance.planner import plan_query
+    from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, plan_query
     from ..maps import demo_scene_path
     from ..search import check_free
 
     _check_model_options(args)
+    if args.method.startswith(CORRIDOR) and (args.waypoints is not None or args.llm != "coarse"):
+        raise InputError(CORRIDOR_GUIDE)  # as mmp bench refuses it, before the map is read (design.md section 5.8)
     if args.demo and args.map is not None:
         raise InputError("--demo and --map are exclusive")
     if not args.demo and args.map is None:
@@ -374,6 +429,7 @@ def cmd_plan(args) -> int:
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     given = _points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
     methods, planner = _plan_methods(args, names, given)
+    settings = dict(zip(names, methods))
     # record_sets: the picture shades closed and open cells.
     options = dict(
         heuristic=args.heuristic,
@@ -388,12 +444,14 @@ def cmd_plan(args) -> int:
     if out_image:
         _write_image(_plan_picture(scene, start, goal, results, args.method), out_image)
     if args.json:
-        doc = _plan_json(scene, start, goal, results, args.method, diagonal=args.diagonal, image=out_image)
+        doc = _plan_json(
+            scene, start, goal, results, args.method, diagonal=args.diagonal, image=out_image, settings=settings
+        )
         if reference is not None:
             doc.update(reference_length=reference, reference_check=check)
         print(json.dumps(doc))
         return 0
-    print(_summary(scene, start, goal, results, args.method))
+    print(_summary(scene, start, goal, results, args.method, settings))
     if reference_line:
         print(reference_line)
     if out_image:
@@ -402,29 +460,57 @@ def cmd_plan(args) -> int:
 
 
 def _plan_picture(scene, start, goal, results: dict, primary: str):
-    """One panel per method (the explored cells, path, waypoints kept and the VLM's dropped ones)."""
+    """One panel per method (the explored cells, path, waypoints kept and the
+    VLM's dropped ones; a corridor method's corridor cells shaded under them)."""
+    import numpy as np
+
     from ..render import comparison_image, result_image
 
     def vlm_dropped(r):
         return [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected]
 
+    def corridor_mask(r):  # the cells whose block label the corridor allows (design.md section 5.8)
+        return None if r.corridor is None else np.isin(r.corridor.label_array, r.corridor.allowed)
+
     if len(results) > 1:
-        panels = [(f"{m} ({r.search.operations} ops)", r.search, vlm_dropped(r)) for m, r in results.items()]
+        panels = [
+            (f"{m} ({r.search.operations} ops)", r.search, vlm_dropped(r), corridor_mask(r)) for m, r in results.items()
+        ]
         return comparison_image(scene, start, goal, panels)
     r = results[primary]
-    return result_image(scene, start, goal, r.search, title=primary, discarded=vlm_dropped(r))
+    return result_image(
+        scene, start, goal, r.search, title=primary, discarded=vlm_dropped(r), corridor=corridor_mask(r)
+    )
 
 
-def _plan_json(scene, start, goal, results: dict, primary: str, *, diagonal: str, image) -> dict:
-    """`mmp plan --json`: the primary method's record, the map, and the other methods without their paths."""
-    r = results[primary]
+def _record(r, m) -> dict:
+    """A method's record in `mmp plan --json`: ``PlanResult.to_dict``, and
+    for the corridor its setting and fallback too (added for the corridor
+    only: the other methods' records stay as they were)."""
+    from ..guidance.planner import CORRIDOR
+
     doc = r.to_dict()
+    if m is not None and m.kind == CORRIDOR:
+        doc.update(weight=m.weight, ring=m.ring, block=m.block, corridor_fallback=bool(r.search.corridor_fallback))
+    return doc
+
+
+def _plan_json(
+    scene, start, goal, results: dict, primary: str, *, diagonal: str, image, settings: Optional[dict] = None
+) -> dict:
+    """`mmp plan --json`: the primary method's record, the map, and the other
+    methods without their paths. ``settings``: name -> Method (``_record``)."""
+    settings = settings or {}
+    r = results[primary]
+    doc = _record(r, settings.get(primary))
     doc.update(map=scene.name, width=scene.width, height=scene.height, start=list(start), goal=list(goal))
     if scene.frame is not None:  # the cell path in metres, cell centres (ROS maps)
         doc["path_world"] = [list(scene.to_world(p)) for p in r.search.path]
     if len(results) > 1:
         doc["baselines"] = {
-            m: {k: v for k, v in o.to_dict().items() if k != "path"} for m, o in results.items() if m != primary
+            m: {k: v for k, v in _record(o, settings.get(m)).items() if k != "path"}
+            for m, o in results.items()
+            if m != primary
         }
     if image:
         doc["image"] = image
@@ -880,7 +966,7 @@ def _add_route_table_flag(p) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY
+    from ..guidance.planner import CORRIDOR_BLOCK, CORRIDOR_RING, DEFAULT_ALPHA, DEFAULT_DECAY
 
     alpha_default, decay_default = f"{DEFAULT_ALPHA:g}", DEFAULT_DECAY
     parser = _Parser(prog="mmp", description="MMP-A*: LLM/VLM-guided A* path planning")
@@ -891,7 +977,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan one query")
     p.add_argument("--demo", action="store_true", help="plan the bundled demo scene (offline, no key)")
     _add_query_flags(p)
-    p.add_argument("--method", choices=["astar", "llm-astar", "mmp-astar"], default="mmp-astar")
+    p.add_argument(
+        "--method",
+        type=_method_flag,
+        default="mmp-astar",
+        metavar="METHOD",
+        help="astar | llm-astar | mmp-astar (default) | corridor[:W][/ringN][/blockB]: A* of heuristic weight W "
+        f"(default 1) in the offline coarse guide's corridor of N rings (default {CORRIDOR_RING}) of B x B blocks "
+        f"(default {CORRIDOR_BLOCK}), as in mmp bench --methods",
+    )
     p.add_argument("--compare", action="store_true", help="also run the other methods (implied by --demo)")
     _add_decay_flags(
         p,
