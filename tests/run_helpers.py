@@ -116,13 +116,36 @@ class SlowModel:
         self.server.stop()
 
 
-def model_flags(server, *, vlm=False):
-    flags = ["--llm", "custom:fake", "--llm-base-url", server.base_url]
-    if vlm:
-        flags += ["--vlm", "custom:fake", "--vlm-base-url", server.base_url]
-    else:
-        flags += ["--vlm", "clearance"]
+def endpoint_flags(url, llm, vlm=None, *, key_env=None):
+    """The model flags of a run whose stages all ask one endpoint at ``url``
+    (a loopback server, or a port nothing answers on): ``--llm LLM
+    --llm-base-url URL``, with ``vlm`` ``--vlm VLM --vlm-base-url URL``, with
+    ``key_env`` ``--api-key-env KEY_ENV``."""
+    flags = ["--llm", llm, "--llm-base-url", url]
+    if vlm is not None:
+        flags += ["--vlm", vlm, "--vlm-base-url", url]
+    if key_env is not None:
+        flags += ["--api-key-env", key_env]
     return flags
+
+
+def model_flags(server, *, vlm=False):
+    """custom:fake at ``server`` for the LLM and, with ``vlm``, the VLM;
+    without, the offline clearance VLM."""
+    if vlm:
+        return endpoint_flags(server.base_url, "custom:fake", "custom:fake")
+    return endpoint_flags(server.base_url, "custom:fake") + ["--vlm", "clearance"]
+
+
+def llm_plan_args(map_path, url, cache, *, llm="custom:m", query=None, json_out=True):
+    """``mmp plan`` of ``map_path`` with the LLM ``llm`` at ``url``, no VLM, and
+    the replies in the response cache ``cache`` (``replay:...`` answers from it
+    alone); ``query``: (start, goal) as the flags spell them, else the map's own."""
+    args = ["plan", "--map", map_path]
+    if query is not None:
+        args += ["--start", query[0], "--goal", query[1]]
+    args += [*endpoint_flags(url, llm), "--vlm", "none", "--cache", cache]
+    return [str(a) for a in args] + (["--json"] if json_out else [])
 
 
 def bench_row(group, query, method, ops, storage, length, valid, *, guide=0, model_ms=0.0):

@@ -12,14 +12,15 @@ import errno
 import json
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 import mmp_astar
 
+import run_helpers
 from model_server import FakeModelServer, chat_reply
+from run_helpers import llm_plan_args
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
@@ -30,17 +31,11 @@ REPLY = "Generated Path: [[14, 12], [40, 10]]"
 def mmp(*args, timeout=60):
     env = {k: v for k, v in os.environ.items() if k != "MMP_CONFIG"}
     env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=env,
-    )
+    return run_helpers.mmp(*args, timeout=timeout, env=env)
 
 
 def plan(url, cache, llm="custom:m"):
-    return mmp("plan", "--map", DEMO, "--llm", llm, "--llm-base-url", url, "--vlm", "none", "--cache", cache, "--json")
+    return mmp(*llm_plan_args(DEMO, url, cache, llm=llm))
 
 
 def _run(*cmd):
@@ -123,21 +118,9 @@ def test_replay_from_a_cache_on_read_only_media(tmp_path):
         assert sorted(p.name for p in media.iterdir()) == ["cache.sqlite"]
         # A request it never recorded is still a miss, named as one.
         miss = mmp(
-            "plan",
-            "--map",
-            DEMO,
-            "--start",
-            "5,5",
-            "--goal",
-            "90,50",
-            "--llm",
-            "replay:custom:m",
-            "--llm-base-url",
-            url,
-            "--vlm",
-            "none",
-            "--cache",
-            media / "cache.sqlite",
+            *llm_plan_args(
+                DEMO, url, media / "cache.sqlite", llm="replay:custom:m", query=("5,5", "90,50"), json_out=False
+            )
         )
         assert miss.returncode == 1 and "is not in replay cache" in miss.stderr, miss.stderr
 

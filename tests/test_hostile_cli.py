@@ -19,6 +19,7 @@ from mmp_astar.guidance.client import ChatClient, ClientSettings
 from test_secrets import CANARY, DEMO, KEY_ENV, assert_no_canary, run_cli_with_canary
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
+from run_helpers import endpoint_flags
 
 GOOD_LLM = "Generated Path: [[4, 55], [24, 50], [64, 10], [95, 4]]"
 GOOD_VLM = '{"selected_waypoints": [1, 2], "final_reasoning": "clear"}'
@@ -32,12 +33,7 @@ def llm_args(server, tmp: Path, *extra):
         DEMO,
         "--method",
         "llm-astar",
-        "--llm",
-        "custom:fake-llm",
-        "--llm-base-url",
-        server.base_url,
-        "--api-key-env",
-        KEY_ENV,
+        *endpoint_flags(server.base_url, "custom:fake-llm", key_env=KEY_ENV),
         "--cache",
         tmp / "responses.sqlite",
         "--json",
@@ -82,14 +78,7 @@ def test_deeply_nested_vlm_reply_is_a_vlm_fallback(tmp_path):
                 "plan",
                 "--map",
                 DEMO,
-                "--llm",
-                "custom:l",
-                "--llm-base-url",
-                server.base_url,
-                "--vlm",
-                "custom:v",
-                "--vlm-base-url",
-                server.base_url,
+                *endpoint_flags(server.base_url, "custom:l", "custom:v"),
                 "--vlm-size",
                 "64",
                 "--json",
@@ -131,12 +120,7 @@ def test_bench_survives_hostile_replies(tmp_path):
                 tmp_path / "ds",
                 "--methods",
                 "astar,llm-astar",
-                "--llm",
-                "custom:l",
-                "--llm-base-url",
-                server.base_url,
-                "--api-key-env",
-                KEY_ENV,
+                *endpoint_flags(server.base_url, "custom:l", key_env=KEY_ENV),
                 "--limit",
                 "3",
                 "--out",
@@ -242,14 +226,7 @@ def test_compare_makes_one_llm_call_for_all_methods(tmp_path):
                 "--map",
                 DEMO,
                 "--compare",
-                "--llm",
-                "custom:l",
-                "--llm-base-url",
-                server.base_url,
-                "--vlm",
-                "custom:v",
-                "--vlm-base-url",
-                server.base_url,
+                *endpoint_flags(server.base_url, "custom:l", "custom:v"),
                 "--vlm-size",
                 "64",
                 "--json",
@@ -276,18 +253,7 @@ def test_compare_makes_one_llm_call_for_all_methods(tmp_path):
 @pytest.mark.parametrize("command", ["plan", "bench"])
 def test_bad_model_options_are_refused_before_any_call(tmp_path, command, flag, value):
     with FakeModelServer(responder=lambda r: chat_reply(GOOD_LLM)) as server:
-        common = [
-            "--llm",
-            "custom:l",
-            "--llm-base-url",
-            server.base_url,
-            "--vlm",
-            "custom:v",
-            "--vlm-base-url",
-            server.base_url,
-            flag,
-            value,
-        ]
+        common = [*endpoint_flags(server.base_url, "custom:l", "custom:v"), flag, value]
         if command == "plan":
             args = ["plan", "--map", DEMO, *common]
         else:

@@ -22,6 +22,7 @@ from mmp_astar.guidance.llm import GivenWaypoints
 from mmp_astar.guidance.planner import Planner
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
+from run_helpers import llm_plan_args
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
@@ -375,73 +376,20 @@ def test_cli_replay_mode_answers_from_the_cache_only(tmp_path, demo):
     cache = tmp_path / "cache.sqlite"
     llm_text = "Generated Path: [[14, 12], [40, 10]]"
     with FakeModelServer(responder=lambda req: chat_reply(llm_text)) as server:
-        rc, first, stderr = run_cli(
-            "plan",
-            "--map",
-            str(DEMO),
-            "--llm",
-            "custom:m",
-            "--llm-base-url",
-            server.base_url,
-            "--vlm",
-            "none",
-            "--cache",
-            str(cache),
-            "--json",
-        )
+        rc, first, stderr = run_cli(*llm_plan_args(DEMO, server.base_url, cache))
         assert rc == 0, stderr
         served, url = len(server.chat_requests), server.base_url
     assert served == 1
     # The server is gone; replay answers from the cache. It names the endpoint
     # the replies came from: the key includes it, another URL is another model.
-    rc, again, stderr = run_cli(
-        "plan",
-        "--map",
-        str(DEMO),
-        "--llm",
-        "replay:custom:m",
-        "--llm-base-url",
-        url,
-        "--vlm",
-        "none",
-        "--cache",
-        str(cache),
-        "--json",
-    )
+    rc, again, stderr = run_cli(*llm_plan_args(DEMO, url, cache, llm="replay:custom:m"))
     assert rc == 0, stderr
     assert json.loads(again)["waypoints"] == json.loads(first)["waypoints"]
-    rc, _, stderr = run_cli(
-        "plan",
-        "--map",
-        str(DEMO),
-        "--llm",
-        "replay:custom:m",
-        "--llm-base-url",
-        "http://127.0.0.1:9/v1",
-        "--vlm",
-        "none",
-        "--cache",
-        str(cache),
-        "--json",
-    )
+    rc, _, stderr = run_cli(*llm_plan_args(DEMO, "http://127.0.0.1:9/v1", cache, llm="replay:custom:m"))
     assert rc == 1 and "not in replay cache" in stderr, stderr
     # A query that was never asked is a miss: an error, not a silent fallback.
     rc, _, stderr = run_cli(
-        "plan",
-        "--map",
-        str(DEMO),
-        "--start",
-        "5,5",
-        "--goal",
-        "90,50",
-        "--llm",
-        "replay:custom:m",
-        "--llm-base-url",
-        url,
-        "--vlm",
-        "none",
-        "--cache",
-        str(cache),
+        *llm_plan_args(DEMO, url, cache, llm="replay:custom:m", query=("5,5", "90,50"), json_out=False)
     )
     assert rc == 1 and "cache" in stderr.lower()
 

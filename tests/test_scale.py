@@ -18,7 +18,7 @@ import pytest
 from mmp_astar.bench.datasets import load_dataset
 from mmp_astar.bench.methods import parse_methods
 
-from run_helpers import SlowModel, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
+from run_helpers import SlowModel, endpoint_flags, mmp, model_flags, queries_done, rows_of, start_mmp, wait_for
 
 if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
     import distributed  # in CI the dask extra is part of the set-up: a skip would hide every test here
@@ -332,16 +332,7 @@ def test_replay_on_a_cluster_with_no_shared_files(tmp_path, dataset):
         url = model.server.base_url
     # The server is gone: replay answers from the cache only. It names the
     # endpoint the replies came from (part of every key, in driver and workers).
-    replay = [
-        "--llm",
-        "replay:custom:fake",
-        "--llm-base-url",
-        url,
-        "--vlm",
-        "replay:custom:fake",
-        "--vlm-base-url",
-        url,
-    ]
+    replay = endpoint_flags(url, "replay:custom:fake", "replay:custom:fake")
     threads = mmp("bench", "--dataset", dataset, "--cache", cache, *replay, "--out", tmp_path / "rt")
     assert threads.returncode == 0, threads.stderr
     elsewhere = tmp_path / "elsewhere"

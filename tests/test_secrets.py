@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
+from run_helpers import endpoint_flags
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "examples" / "demo_scene.json"
@@ -74,22 +75,23 @@ def plan_args(server, tmp: Path, *extra):
         DEMO,
         "--method",
         "mmp-astar",
-        "--llm",
-        "custom:fake-llm",
-        "--llm-base-url",
-        server.base_url,
-        "--vlm",
-        "custom:fake-vlm",
-        "--vlm-base-url",
-        server.base_url,
-        "--api-key-env",
-        KEY_ENV,
+        *endpoint_flags(server.base_url, "custom:fake-llm", "custom:fake-vlm", key_env=KEY_ENV),
         "--cache",
         tmp / "responses.sqlite",
         "--vlm-size",
         "128",
         *extra,
     ]
+
+
+def plan_once_against(responder, tmp: Path, debug: bool):
+    """``mmp plan`` (plan_args, --json) against a server answering with
+    ``responder``, which must have been asked once, with the key; the plan exits 0."""
+    with FakeModelServer(responder=responder) as server:
+        proc = run_cli_with_canary(plan_args(server, tmp, "--json"), cwd=tmp, debug=debug)
+        assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    return proc
 
 
 @pytest.mark.parametrize("debug", [False, True])
@@ -110,11 +112,8 @@ def test_plan_success_leaks_no_key(tmp_path, debug):
 
 @pytest.mark.parametrize("debug", [False, True])
 def test_plan_refused_key_echoed_back_leaks_nothing(tmp_path, debug):
-    with FakeModelServer(responder=echo_key_401) as server:
-        proc = run_cli_with_canary(plan_args(server, tmp_path, "--json"), cwd=tmp_path, debug=debug)
-        assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
     # The failure policy: a refused key is an LLM failure -> plain A*, named in fallbacks.
-    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    proc = plan_once_against(echo_key_401, tmp_path, debug)
     doc = json.loads(proc.stdout)
     assert doc["waypoints"] == [doc["start"], doc["goal"]]
     [fallback] = doc["fallbacks"]
@@ -130,10 +129,7 @@ def echo_key_400(request) -> Reply:
 
 @pytest.mark.parametrize("debug", [False, True])
 def test_plan_error_body_echoing_key_leaks_nothing(tmp_path, debug):
-    with FakeModelServer(responder=echo_key_400) as server:
-        proc = run_cli_with_canary(plan_args(server, tmp_path, "--json"), cwd=tmp_path, debug=debug)
-        assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
-    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    proc = plan_once_against(echo_key_400, tmp_path, debug)
     [fallback] = json.loads(proc.stdout)["fallbacks"]
     assert "HTTP 400" in fallback and "<redacted>" in fallback  # the failure is reported ...
     assert_no_canary(proc, tmp_path)  # ... without the key
@@ -147,38 +143,23 @@ def test_plan_bad_input_with_key_set_leaks_nothing(tmp_path, debug):
     assert_no_canary(proc, tmp_path)
 
 
+def bench_demo_with_canary(tmp: Path, methods: str, *flags, debug: bool):
+    """``mmp bench --methods METHODS FLAGS`` of a dataset of one query (the demo
+    scene, as TMP/data/level_1/query_1.json) into TMP/bench, the canary set."""
+    level = tmp / "data" / "level_1"
+    level.mkdir(parents=True)
+    (level / "query_1.json").write_text(DEMO.read_text())
+    args = ["bench", "--dataset", tmp / "data", "--methods", methods, *flags, "--out", tmp / "bench"]
+    return run_cli_with_canary(args, cwd=tmp, debug=debug)
+
+
 @pytest.mark.parametrize("debug", [False, True])
 def test_bench_leaks_no_key(tmp_path, debug):
-    data = tmp_path / "data" / "level_1"
-    data.mkdir(parents=True)
-    doc = json.loads(DEMO.read_text())
-    (data / "query_1.json").write_text(json.dumps(doc))
     out = tmp_path / "bench"
     with FakeModelServer(responder=answer_llm_and_vlm) as server:
-        proc = run_cli_with_canary(
-            [
-                "bench",
-                "--dataset",
-                tmp_path / "data",
-                "--methods",
-                "astar,llm-astar,mmp-astar,llm-vlm-only",
-                "--llm",
-                "custom:fake-llm",
-                "--llm-base-url",
-                server.base_url,
-                "--vlm",
-                "custom:fake-vlm",
-                "--vlm-base-url",
-                server.base_url,
-                "--api-key-env",
-                KEY_ENV,
-                "--vlm-size",
-                "128",
-                "--out",
-                out,
-            ],
-            cwd=tmp_path,
-            debug=debug,
+        model = endpoint_flags(server.base_url, "custom:fake-llm", "custom:fake-vlm", key_env=KEY_ENV)
+        proc = bench_demo_with_canary(
+            tmp_path, "astar,llm-astar,mmp-astar,llm-vlm-only", *model, "--vlm-size", "128", debug=debug
         )
         # The key did reach the server (so the test would notice a leak of a used key).
         assert any(r.headers.get("Authorization") == f"Bearer {CANARY}" for r in server.chat_requests)
@@ -191,30 +172,10 @@ def test_bench_refused_key_echoed_back_leaks_nothing(tmp_path):
     """bench writes fallbacks to results.csv and report.md: a refusal that
     echoes the key must reach neither. (render and gen never read a key, so
     a canary test of them could not fail.)"""
-    data = tmp_path / "data" / "level_1"
-    data.mkdir(parents=True)
-    (data / "query_1.json").write_text(DEMO.read_text())
     out = tmp_path / "bench"
     with FakeModelServer(responder=echo_key_401) as server:
-        proc = run_cli_with_canary(
-            [
-                "bench",
-                "--dataset",
-                tmp_path / "data",
-                "--methods",
-                "astar,llm-astar",
-                "--llm",
-                "custom:fake-llm",
-                "--llm-base-url",
-                server.base_url,
-                "--api-key-env",
-                KEY_ENV,
-                "--out",
-                out,
-            ],
-            cwd=tmp_path,
-            debug=True,
-        )
+        model = endpoint_flags(server.base_url, "custom:fake-llm", key_env=KEY_ENV)
+        proc = bench_demo_with_canary(tmp_path, "astar,llm-astar", *model, debug=True)
         assert [r.headers.get("Authorization") for r in server.chat_requests] == [f"Bearer {CANARY}"]
     # A refused key fails every call: the run writes its rows, then exits 1 saying so (without the key).
     assert proc.returncode == 1, proc.stderr
