@@ -24,14 +24,16 @@ responder alone (no script) lets a test answer by content, e.g. VLM requests
 
 from __future__ import annotations
 
+import contextlib
 import json
+import socket
 import threading
 import time
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any, Callable, Iterable, Optional
 
-__all__ = ["Reply", "RecordedRequest", "FakeModelServer", "chat_reply", "has_images"]
+__all__ = ["Reply", "RecordedRequest", "FakeModelServer", "chat_reply", "has_images", "refused_url"]
 
 
 @dataclass
@@ -214,3 +216,14 @@ class FakeModelServer:
             h.wfile.write(data)
         except (BrokenPipeError, ConnectionResetError):
             pass  # the client gave up (read timeout); nothing to answer
+
+
+@contextlib.contextmanager
+def refused_url():
+    """``http://127.0.0.1:PORT/v1`` where every connection is refused for as
+    long as the block runs: the port is bound, never listened on. A port merely
+    closed (a server stopped) can be taken meanwhile by a server of a test
+    running beside this one (pytest -n), which would then answer."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))  # no SO_REUSEADDR: no other socket can bind it while held
+        yield f"http://127.0.0.1:{s.getsockname()[1]}/v1"

@@ -26,7 +26,7 @@ from mmp_astar.guidance.client import PRESETS, ChatClient, ClientSettings, parse
 from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection
 from mmp_astar.guidance.retry import retry_after_s
 
-from model_server import FakeModelServer, Reply, chat_reply, has_images
+from model_server import FakeModelServer, Reply, chat_reply, has_images, refused_url
 
 CANARY = "sk-canary-7f3a9c1e-DO-NOT-LEAK"
 FAST = ClientSettings(
@@ -267,16 +267,15 @@ def test_read_timeout(server, monkeypatch):
 
 
 def test_connection_refused_is_retryable_error(monkeypatch):
-    with FakeModelServer() as s:
-        url = s.base_url  # a port that is free once the server stops
-    client = ChatClient(
-        base_url=url,
-        model="m",
-        settings=ClientSettings(max_retries=1, backoff_base_s=0.01, backoff_max_s=0.01, connect_timeout_s=1),
-        sleep=lambda s: None,
-    )
-    with pytest.raises(EndpointError) as info:
-        client.complete("q")
+    with refused_url() as url:
+        client = ChatClient(
+            base_url=url,
+            model="m",
+            settings=ClientSettings(max_retries=1, backoff_base_s=0.01, backoff_max_s=0.01, connect_timeout_s=1),
+            sleep=lambda s: None,
+        )
+        with pytest.raises(EndpointError) as info:
+            client.complete("q")
     assert info.value.retryable and info.value.status is None
 
 

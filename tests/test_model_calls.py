@@ -5,15 +5,14 @@ every row. Real `mmp` processes against loopback servers: a dead port, a
 server that answers with a marker, one that fails one call in twenty."""
 
 import json
-import socket
 import threading
 
 import pytest
 
 from mmp_astar.bench.metrics import model_calls, model_failure
 
-from model_server import FakeModelServer, Reply, chat_reply, has_images
-from run_helpers import mmp, rows_of
+from model_server import FakeModelServer, Reply, chat_reply, has_images, refused_url
+from run_helpers import endpoint_flags, mmp, rows_of
 
 
 @pytest.fixture(scope="module")
@@ -25,31 +24,16 @@ def dataset(tmp_path_factory):
     return root
 
 
-def dead_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]  # closed when the block ends: connecting is refused
+@pytest.fixture
+def dead_bench(dataset):
+    """`mmp bench` of A* and LLM-A* with the LLM at a port that refuses every connection."""
+    with refused_url() as url:
+        yield ["bench", "--dataset", dataset, "--methods", "astar,llm-astar", *endpoint_flags(url, "custom:gone")]
 
 
-def test_a_dead_endpoint_fails_the_run_after_writing_every_row(tmp_path, dataset):
+def test_a_dead_endpoint_fails_the_run_after_writing_every_row(tmp_path, dead_bench):
     out = tmp_path / "out"
-    proc = mmp(
-        "bench",
-        "--dataset",
-        dataset,
-        "--methods",
-        "astar,llm-astar",
-        "--llm",
-        "custom:gone",
-        "--llm-base-url",
-        f"http://127.0.0.1:{dead_port()}/v1",
-        "--timeout",
-        "5",
-        "--limit",
-        5,
-        "--out",
-        out,
-    )
+    proc = mmp(*dead_bench, "--timeout", "5", "--limit", 5, "--out", out)
     assert proc.returncode == 1, proc.stderr
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith(
@@ -70,22 +54,8 @@ def test_a_dead_endpoint_fails_the_run_after_writing_every_row(tmp_path, dataset
     assert "model calls, llm: 5 queries, 0 answered, 0 cached, 5 failed, no usable response 5" in proc.stdout
 
 
-def test_the_share_is_a_flag(tmp_path, dataset):
-    flags = [
-        "bench",
-        "--dataset",
-        dataset,
-        "--methods",
-        "astar,llm-astar",
-        "--llm",
-        "custom:gone",
-        "--llm-base-url",
-        f"http://127.0.0.1:{dead_port()}/v1",
-        "--timeout",
-        "5",
-        "--limit",
-        2,
-    ]
+def test_the_share_is_a_flag(tmp_path, dead_bench):
+    flags = [*dead_bench, "--timeout", "5", "--limit", 2]
     assert mmp(*flags, "--max-failed-calls", 1, "--out", tmp_path / "a").returncode == 0
     bad = mmp(*flags, "--max-failed-calls", "nan", "--out", tmp_path / "b")
     assert bad.returncode == 2 and "--max-failed-calls nan must be within 0..1" in bad.stderr
@@ -119,14 +89,7 @@ def test_one_failed_call_in_twenty_is_counted_not_fatal(tmp_path, dataset):
             dataset,
             "--methods",
             "astar,llm-astar,mmp-astar",
-            "--llm",
-            "custom:m",
-            "--llm-base-url",
-            server.base_url,
-            "--vlm",
-            "custom:v",
-            "--vlm-base-url",
-            server.base_url,
+            *endpoint_flags(server.base_url, "custom:m", "custom:v"),
         ]
         proc = mmp(*flags, "--out", out)
         # A second run on the same endpoint answers from the first run's cache, and says so;
