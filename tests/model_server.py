@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any, Callable, Iterable, Optional
 
-__all__ = ["Reply", "RecordedRequest", "FakeModelServer", "chat_reply", "has_images", "refused_url"]
+__all__ = ["Reply", "RecordedRequest", "FakeModelServer", "chat_reply", "has_images", "refused_port", "refused_url"]
 
 
 @dataclass
@@ -219,11 +219,18 @@ class FakeModelServer:
 
 
 @contextlib.contextmanager
-def refused_url():
-    """``http://127.0.0.1:PORT/v1`` where every connection is refused for as
-    long as the block runs: the port is bound, never listened on. A port merely
-    closed (a server stopped) can be taken meanwhile by a server of a test
-    running beside this one (pytest -n), which would then answer."""
+def refused_port():
+    """A loopback port where every connection is refused for as long as the
+    block runs: bound, never listened on. A port merely closed (a server
+    stopped, a probe socket closed) can be taken meanwhile by a server of a
+    test running beside this one (pytest -n), which would then answer."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))  # no SO_REUSEADDR: no other socket can bind it while held
-        yield f"http://127.0.0.1:{s.getsockname()[1]}/v1"
+        yield s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def refused_url():
+    """``http://127.0.0.1:PORT/v1`` on a :func:`refused_port`."""
+    with refused_port() as port:
+        yield f"http://127.0.0.1:{port}/v1"

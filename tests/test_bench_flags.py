@@ -18,6 +18,8 @@ import mmp_astar
 from mmp_astar.bench.cluster import check_scheduler_address
 from mmp_astar.errors import InputError
 
+from model_server import refused_port
+
 PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 FORM = "tcp://HOST:PORT or tls://HOST:PORT (HOST a name, an IPv4 address or [IPv6]; PORT 1..65535)"
@@ -223,11 +225,10 @@ def test_a_peer_that_is_no_scheduler_is_one_line_and_the_run_ends(dataset, tmp_p
 @pytest.mark.cluster
 def test_a_closed_port_says_connection_refused(dataset, tmp_path):
     pytest.importorskip("distributed")
-    with socket.create_server(("127.0.0.1", 0)) as s:
-        address = "tcp://127.0.0.1:%d" % s.getsockname()[1]
-    proc = bench(
-        dataset, tmp_path / "out", "--executor", "dask", "--scheduler", address, env={"MMP_DASK_CONNECT_TIMEOUT": "3"}
-    )
+    with refused_port() as port:
+        address = "tcp://127.0.0.1:%d" % port
+        flags = ["--executor", "dask", "--scheduler", address]
+        proc = bench(dataset, tmp_path / "out", *flags, env={"MMP_DASK_CONNECT_TIMEOUT": "3"})
     assert_refused(
         proc, f"cannot reach the Dask scheduler {address}: no answer within 3 s (connection refused)", status=1
     )

@@ -15,7 +15,7 @@ import pytest
 from mmp_astar.errors import AuthError, EndpointError, EndpointTimeout
 from mmp_astar.guidance.client import ChatClient, ClientSettings
 
-from model_server import FakeModelServer, Reply
+from model_server import FakeModelServer, Reply, refused_port
 
 KEY = "sk-canary-3c8a1e6f0d4b2957"
 
@@ -39,11 +39,8 @@ def fails(client):
 
 
 def test_a_closed_port(monkeypatch):
-    probe = socket.socket()
-    probe.bind(("127.0.0.1", 0))
-    port = probe.getsockname()[1]
-    probe.close()  # nothing listens there now
-    err = fails(make(f"http://127.0.0.1:{port}/v1", monkeypatch))
+    with refused_port() as port:  # nothing listens there
+        err = fails(make(f"http://127.0.0.1:{port}/v1", monkeypatch))
     assert str(err) == f"cannot connect to http://127.0.0.1:{port}/v1/chat/completions: ConnectionError"
     assert err.retryable is True and not isinstance(err, EndpointTimeout)
 
