@@ -45,8 +45,15 @@ else
   echo "fuzz: clang++ not installed; stage skipped"
 fi
 
+# Both pytest stages run on every core (pytest-xdist, from the package's test
+# extra): -n auto starts one worker a core; --dist loadgroup keeps the tests
+# marked cluster on one worker, one at a time (tests/conftest.py says why).
+# MMP_PYTEST_WORKERS=0 runs them in this process, one at a time, as before.
+XDIST=(-n "${MMP_PYTEST_WORKERS:-auto}" --dist loadgroup)
+[ "${MMP_PYTEST_WORKERS:-}" = 0 ] && XDIST=()
+
 echo "== pytest (Python layer, against the installed package) =="
-.venv/bin/python -m pytest -q --durations=15 tests || status=1
+.venv/bin/python -m pytest -q --durations=15 "${XDIST[@]}" tests || status=1
 
 echo "== pytest against an ASan + UBSan build of the extension (build/asan-site) =="
 # The same package built with -DMMP_SANITIZE=ON into its own folder, put first
@@ -67,7 +74,7 @@ else
       "$PWD"/build/asan-site/*)
         LD_PRELOAD="$PRELOAD" ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 \
           UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 PYTHONPATH="$PWD/build/asan-site" \
-          .venv/bin/python -m pytest -q -p no:cacheprovider -m "not cluster" tests || status=1 ;;
+          .venv/bin/python -m pytest -q -p no:cacheprovider -m "not cluster" "${XDIST[@]}" tests || status=1 ;;
       *) echo "the sanitized extension did not load (got: $core)"; status=1 ;;
     esac
   else

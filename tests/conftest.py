@@ -9,6 +9,19 @@ REPO = Path(__file__).resolve().parents[1]
 DATASET = REPO / "datasets" / "llm_astar" / "environment_50_30.json"
 
 
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (scripts/test.sh: -n auto --dist loadgroup) the
+    cluster tests run on one worker, one after another, while the other
+    workers run the rest. Each is safe beside any other test (every process it
+    counts or signals is of its own run's session), but each starts a Dask
+    LocalCluster of several processes and waits for them under timeouts sized
+    for one cluster at a time on a 2-core machine; two at once on such a
+    machine would double the start-up those timeouts absorb."""
+    for item in items:
+        if item.get_closest_marker("cluster") is not None:
+            item.add_marker(pytest.mark.xdist_group("cluster"))
+
+
 @pytest.fixture(scope="session")
 def dataset_path():
     if not DATASET.exists():
