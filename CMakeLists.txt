@@ -67,6 +67,7 @@ include(third_party/dependencies.cmake)
 add_library(mmp_core STATIC
   cpp/src/grid.cpp
   cpp/src/block_abstraction.cpp
+  cpp/src/coarse_route.cpp
   cpp/src/obstacles.cpp
   cpp/src/search.cpp
   cpp/src/io.cpp

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mmp/block_abstraction.hpp"
+#include "mmp/coarse_route.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
@@ -442,6 +443,58 @@ PYBIND11_MODULE(_core, m) {
             return py::make_tuple(py::make_tuple(p[0], p[1]), py::make_tuple(p[2], p[3]));
           },
           py::arg("lo"), py::arg("hi"), "The crossing ((x, y) in lo, (x, y) in hi) of edge (lo, hi), lo < hi.")
+      .def(
+          "coarse_route",
+          [](const Abstraction& a, std::int64_t s, std::int64_t g, const Point& start, const Point& goal) {
+            if (s < 0 || s >= a.node_count() || g < 0 || g >= a.node_count())
+              throw mmp::InputError("coarse route nodes (" + std::to_string(s) + ", " + std::to_string(g) +
+                                    ") are not in 0.." + std::to_string(a.node_count() - 1));
+            const Cell cs = to_cell(start, "coarse route start"), cg = to_cell(goal, "coarse route goal");
+            mmp::CoarseRoute r;
+            {
+              py::gil_scoped_release release;
+              r = mmp::coarse_route(a, static_cast<std::int32_t>(s), static_cast<std::int32_t>(g), cs, cg);
+            }
+            py::object nodes = r.found ? py::object(py::cast(r.nodes)) : py::object(py::none());
+            return py::make_tuple(nodes, r.pops, r.generated);
+          },
+          py::arg("s"), py::arg("g"), py::arg("start"), py::arg("goal"),
+          "The coarse A* from node s (at cell start) to node g (at cell goal), coarse_route.hpp: "
+          "(node route or None, pops, nodes generated).")
+      .def(
+          "corridor_rings",
+          [](const Abstraction& a, const std::vector<std::int64_t>& seed, std::int64_t ring) {
+            std::vector<std::int32_t> nodes;
+            for (const std::int64_t n : seed) {
+              if (n < 0 || n >= a.node_count())
+                throw mmp::InputError("corridor node " + std::to_string(n) + " is not in 0.." +
+                                      std::to_string(a.node_count() - 1));
+              nodes.push_back(static_cast<std::int32_t>(n));
+            }
+            mmp::CorridorNodes c;
+            {
+              py::gil_scoped_release release;
+              c = mmp::corridor_rings(a, nodes, ring);
+            }
+            return py::make_tuple(py::tuple(py::cast(c.allowed)), c.work);
+          },
+          py::arg("seed"), py::arg("ring"),
+          "The seed nodes and ring rings of their neighbours, coarse_route.hpp: (sorted node ids, "
+          "neighbour-list entries read).")
+      .def(
+          "corridor",
+          [](const Abstraction& a, const Point& start, const Point& goal, std::int64_t ring) {
+            const Cell cs = to_cell(start, "start"), cg = to_cell(goal, "goal");
+            mmp::BlockCorridor c;
+            {
+              py::gil_scoped_release release;
+              c = mmp::block_corridor(a, cs, cg, ring);
+            }
+            return py::make_tuple(py::tuple(py::cast(c.allowed)), c.route_nodes, c.guide_operations);
+          },
+          py::arg("start"), py::arg("goal"), py::arg("ring"),
+          "The block corridor of one query, coarse_route.hpp block_corridor: (sorted node ids, route nodes "
+          "(0: no route), guide operations).")
       .def("matches", &Abstraction::matches, py::arg("grid"),
            "Whether it was built from cells blocked exactly where the grid's are.")
       .def("__repr__", [](const Abstraction& a) {
@@ -519,6 +572,12 @@ PYBIND11_MODULE(_core, m) {
   // Planner, mmp plan and mmp bench read these, mmp_plan the same constants.
   m.attr("MMP_ASTAR_ALPHA") = mmp::kMmpAstarAlpha;
   m.attr("MMP_ASTAR_DECAY") = std::string(mmp::to_string(mmp::kMmpAstarDecay));
+  // The block corridor's defaults and limits (method_defaults.hpp, coarse_route.hpp,
+  // design.md section 5.8): guidance/planner.py and the coarse guide read these.
+  m.attr("CORRIDOR_RING") = mmp::kCorridorRing;
+  m.attr("CORRIDOR_BLOCK") = mmp::kCorridorBlock;
+  m.attr("MAX_CORRIDOR_RING") = mmp::kMaxCorridorRing;
+  m.attr("MAX_CORRIDOR_BLOCK") = mmp::kMaxCorridorBlock;
 
   m.def(
       "segment_free",

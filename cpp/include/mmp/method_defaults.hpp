@@ -4,11 +4,20 @@
 // so the one default is spelled once. The core's SearchOptions keep alpha 1 (LLM-A*).
 #pragma once
 
+#include <cstdint>
+
 #include "mmp/search.hpp"
 
 namespace mmp {
 
 inline constexpr double kMmpAstarAlpha = 0.7;
 inline constexpr Decay kMmpAstarDecay = Decay::PerSwitch;
+
+// The block corridor's defaults (design.md section 5.8), measured (docs/benchmarks.md,
+// "Corridor block side"): the coarse route's own nodes (ring 0) of an abstraction in
+// 3 x 3 blocks. mmp_plan --corridor and the Python layer (_core.CORRIDOR_RING,
+// CORRIDOR_BLOCK: guidance/planner.py) read them here.
+inline constexpr std::int64_t kCorridorRing = 0;
+inline constexpr std::int64_t kCorridorBlock = 3;
 
 }  // namespace mmp

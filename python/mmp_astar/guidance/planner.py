@@ -431,8 +431,9 @@ CORRIDOR = "corridor"
 # The corridor's defaults, measured (docs/benchmarks.md, "Corridor block
 # side"): the route's own nodes (ring 0) of an abstraction in 3 x 3 blocks,
 # on the front on all four generated and published sets.
-CORRIDOR_RING = 0
-CORRIDOR_BLOCK = 3
+# Spelled once, in the core (cpp/include/mmp/method_defaults.hpp), which mmp_plan --corridor reads.
+CORRIDOR_RING: int = _core.CORRIDOR_RING
+CORRIDOR_BLOCK: int = _core.CORRIDOR_BLOCK
 
 
 @dataclass(frozen=True)

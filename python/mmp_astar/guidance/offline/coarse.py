@@ -81,11 +81,11 @@ ROUTE_TABLE_MAX_NODES = 1024
 # build it replaced took ~19): a map that needs more than the memory available
 # is refused before the build starts.
 GUIDE_BYTES_PER_CELL = 16
-# The most rings of neighbouring nodes a corridor takes (CoarseGuide.corridor).
-MAX_CORRIDOR_RING = 100
-# The largest block side a corridor may ask for (a bigger block is one node
-# for a whole small map: no corridor at all).
-MAX_CORRIDOR_BLOCK = 256
+# The most rings of neighbouring nodes a corridor takes (CoarseGuide.corridor)
+# and the largest block side it may ask for (a bigger block is one node for a
+# whole small map: no corridor at all): the core's (cpp/include/mmp/coarse_route.hpp).
+MAX_CORRIDOR_RING: int = _core.MAX_CORRIDOR_RING
+MAX_CORRIDOR_BLOCK: int = _core.MAX_CORRIDOR_BLOCK
 
 
 def _available_memory() -> Optional[int]:
@@ -495,31 +495,26 @@ class CoarseGuide:
         start = check_free(occ, start, "start")
         goal = check_free(occ, goal, "goal")
         ab, _ = self._abstraction(occ, None if block is None else int(block))
-        s_node = int(ab.label[start[1], start[0]])
-        g_node = int(ab.label[goal[1], goal[0]])
-        if ab.route_table is not None:
-            route, work, _ = self._table_route(ab, s_node, g_node)
+        # The route and its rings are the core's (cpp/src/coarse_route.cpp, design.md
+        # section 5.8), as mmp_plan --corridor finds them; the route table stays here.
+        if ab.route_table is None:
+            allowed, route_nodes, work = ab.core.corridor(start, goal, int(ring))
         else:
-            route, work, _ = self._coarse_astar(ab, s_node, g_node, start, goal)
-        nodes = set(route) if route is not None else {s_node, g_node}
-        frontier = sorted(nodes)
-        for _ in range(int(ring)):
-            added = []
-            for n in frontier:
-                near = ab.adj[n]
-                work += len(near)
-                added += [m for m in near if m not in nodes]
-                nodes.update(near)
-            frontier = sorted(set(added))
+            s_node = int(ab.label[start[1], start[0]])
+            g_node = int(ab.label[goal[1], goal[0]])
+            route, work, _ = self._table_route(ab, s_node, g_node)
+            allowed, ring_work = ab.core.corridor_rings(route if route is not None else [s_node, g_node], int(ring))
+            work += ring_work
+            route_nodes = 0 if route is None else len(route)
         label_array = ab.label.view()
         label_array.flags.writeable = False
         return Corridor(
             labels=ab.block_labels(),
             label_array=label_array,
-            allowed=tuple(sorted(nodes)),
+            allowed=allowed,
             ring=int(ring),
             block=ab.block,
-            route_nodes=0 if route is None else len(route),
+            route_nodes=route_nodes,
             guide_operations=work,
             guide_build_operations=ab.build_operations,
             nodes=ab.n,
@@ -540,45 +535,10 @@ class CoarseGuide:
 
     @staticmethod
     def _coarse_astar(ab: _Abstraction, s: int, g: int, start: Point, goal: Point):
-        """A* over abstract nodes; returns (node route or None, pops, nodes generated)."""
-
-        def pos(n: int) -> Point:
-            if n == s:
-                return start
-            if n == g:
-                return goal
-            return ab.rep[n]
-
-        def dist(a: Point, b: Point) -> float:
-            return math.hypot(a[0] - b[0], a[1] - b[1])
-
-        gx = {s: 0.0}
-        parent = {s: -1}
-        closed = set()
-        heap = [(dist(start, goal), 0.0, s)]
-        pops = 0
-        while heap:
-            f, gc, n = heapq.heappop(heap)
-            pops += 1
-            if n in closed:
-                continue
-            closed.add(n)
-            if n == g:
-                out = [n]
-                while parent[out[-1]] != -1:
-                    out.append(parent[out[-1]])
-                return out[::-1], pops, len(gx)
-            pn = pos(n)
-            for m in ab.adj[n]:
-                if m in closed:
-                    continue
-                pm = pos(m)
-                ng = gc + dist(pn, pm)
-                if ng < gx.get(m, math.inf):
-                    gx[m] = ng
-                    parent[m] = n
-                    heapq.heappush(heap, (ng + dist(pm, goal), ng, m))
-        return None, pops, len(gx)
+        """A* over abstract nodes, the core's (cpp/src/coarse_route.cpp: positions the
+        representatives, the start and goal cells for their nodes; OPEN by (f, g, node);
+        stale pops counted); returns (node route or None, pops, nodes generated)."""
+        return ab.core.coarse_route(s, g, start, goal)
 
     @staticmethod
     def _string_pull(route: List[Point], free_seg) -> List[Point]:
