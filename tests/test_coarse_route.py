@@ -133,8 +133,8 @@ def test_a_route_through_a_one_cell_gap_by_hand():
 
 
 def test_the_defaults_and_limits_come_from_the_core():
-    assert (CORRIDOR_RING, CORRIDOR_BLOCK) == (0, 3)
-    assert (MAX_CORRIDOR_RING, MAX_CORRIDOR_BLOCK) == (100, 256)
+    assert (CORRIDOR_RING, CORRIDOR_BLOCK) == (_core.CORRIDOR_RING, _core.CORRIDOR_BLOCK) == (0, 3)
+    assert (MAX_CORRIDOR_RING, MAX_CORRIDOR_BLOCK) == (_core.MAX_CORRIDOR_RING, _core.MAX_CORRIDOR_BLOCK) == (100, 256)
 
 
 def test_bad_input_is_one_line():
@@ -167,4 +167,5 @@ def test_route_table_corridor_is_the_search_corridor():
         ab = _core.Grid(occ).block_abstraction(3)
         s, g = int(ab.labels[1, 1]), int(ab.labels[18, 28])
         route = plain_route(ab, s, g, (1, 1), (28, 18))[0]
-        assert a.allowed == plain_rings(ab, route, ring)[0]
+        assert a.allowed == plain_rings(ab, route, ring)[0] == ab.corridor_rings(route, ring)[0]
+        assert ab.corridor_rings(route, ring)[1] == plain_rings(ab, route, ring)[1]

@@ -3,14 +3,18 @@
 // for bad input (one line on stderr naming it), 1 for other failures.
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "mmp/block_abstraction.hpp"
+#include "mmp/coarse_route.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
@@ -28,7 +32,7 @@ std::string usage() {
   alpha << mmp::kMmpAstarAlpha;
   return "usage: mmp_plan --map PATH [--map-index M] [--query-index N] [--start X,Y] [--goal X,Y]\n"
          "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--decay per-switch|normalised|progress]\n"
-         "                [--weight W]\n"
+         "                [--weight W] [--corridor [--ring N] [--block B]]\n"
          "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
          "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
          "                [--switch-on-free-only] [--admissible-finish]\n"
@@ -45,9 +49,17 @@ std::string usage() {
          "--compat llm-astar reproduces the published LLM-A* code (docs/design.md section 5): zero-length\n"
          "barriers absent, its waypoint filter, and with --waypoints but none kept f = g + 2h; without\n"
          "--waypoints it is A*.\n"
+         "--corridor: A* of heuristic weight --weight inside the offline coarse guide's block corridor\n"
+         "(docs/design.md section 5.8: the coarse route over the (block, component) nodes of B x B blocks\n"
+         "and N rings of their neighbours; the full map if the goal is not reached inside), as\n"
+         "`mmp plan --method corridor:W/ringN/blockB`; not with --waypoints. The JSON adds corridor\n"
+         "{weight, ring, block, route_nodes, allowed_nodes, fallback}, guide_operations and\n"
+         "guide_build_operations (the map's abstraction build).\n"
          "Defaults: --alpha " +
          alpha.str() + " and --decay " + mmp::to_string(mmp::kMmpAstarDecay) +
-         " (the paper's MMP-A*; --alpha 1 is LLM-A*), --weight 1,\n"
+         " (the paper's MMP-A*; --alpha 1 is LLM-A*), --weight 1, --ring " + std::to_string(mmp::kCorridorRing) +
+         ", --block " + std::to_string(mmp::kCorridorBlock) +
+         ",\n"
          "--heuristic euclidean, --mode reference,\n"
          "--compat off, --indent none (one line), --frame cell, --unknown blocked; --diagonal: the map's\n"
          "convention, no-corner-cut for MovingAI .map/.scen (the rule of their optimal lengths), always\n"
@@ -68,6 +80,18 @@ long long parse_index(const std::string& text, const std::string& flag) {
   if (text.empty() || *end != '\0' || v < 0)
     throw mmp::InputError(flag + " '" + text + "' is not a non-negative integer");
   if (errno == ERANGE) throw mmp::InputError(flag + " '" + text + "' is too large");
+  return v;
+}
+
+// An integer flag in lo..hi.
+std::int64_t parse_bounded(const std::string& text, const std::string& flag, std::int64_t lo, std::int64_t hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
+    throw mmp::InputError(flag + " '" + text + "' is not an integer in " + std::to_string(lo) + ".." +
+                          std::to_string(hi));
+  }
   return v;
 }
 
@@ -110,6 +134,9 @@ int run(int argc, char** argv) {
   bool world = false;           // --frame world
   mmp::UnknownRule unknown = mmp::UnknownRule::Blocked;
   mmp::SearchOptions options;
+  bool corridor = false;  // --corridor (design.md section 5.8)
+  std::int64_t ring = mmp::kCorridorRing, block = mmp::kCorridorBlock;
+  bool ring_given = false, block_given = false;
   // With --waypoints this is MMP-A*: the paper's alpha and decay unless given (design.md section 5.7).
   options.alpha = mmp::kMmpAstarAlpha;
   options.decay = mmp::kMmpAstarDecay;
@@ -155,7 +182,15 @@ int run(int argc, char** argv) {
       options.decay = mmp::parse_decay(value());
     else if (arg == "--weight")
       options.weight = parse_number(value(), arg);
-    else if (arg == "--heuristic")
+    else if (arg == "--corridor")
+      corridor = true;
+    else if (arg == "--ring") {
+      ring = parse_bounded(value(), arg, 0, mmp::kMaxCorridorRing);
+      ring_given = true;
+    } else if (arg == "--block") {
+      block = parse_bounded(value(), arg, 1, mmp::kMaxCorridorBlock);
+      block_given = true;
+    } else if (arg == "--heuristic")
       options.heuristic = mmp::parse_heuristic(value());
     else if (arg == "--diagonal") {
       options.diagonal = mmp::parse_diagonal(value());
@@ -189,6 +224,12 @@ int run(int argc, char** argv) {
     if (inline_value) throw mmp::InputError(arg + " takes no value");
   }
   if (map_path.empty()) throw mmp::InputError("--map PATH is required (see --help)");
+  if (!corridor && (ring_given || block_given)) {
+    throw mmp::InputError(std::string(ring_given ? "--ring" : "--block") + " is a setting of --corridor");
+  }
+  if (corridor && waypoints_given) {
+    throw mmp::InputError("--corridor searches the coarse guide's corridor, not given waypoints: drop --waypoints");
+  }
 
   std::vector<mmp::Scene> scenes = mmp::load_maps(map_path, compat, unknown);
   std::vector<std::size_t> query_counts;
@@ -233,6 +274,23 @@ int run(int argc, char** argv) {
     options.compat = compat;
   }
 
+  // The block corridor (design.md section 5.8), as `mmp plan --method corridor:W/ringN/blockB`
+  // builds it: the coarse guide's abstraction of the map (rep_clearance 0, the search's
+  // diagonal rule) and the core's corridor of the query (coarse_route.hpp).
+  std::optional<mmp::BlockCorridor> corridor_nodes;
+  std::int64_t build_operations = 0;
+  if (corridor) {
+    mmp::BlockAbstractionParams params;
+    params.block = block;
+    params.diagonal = options.diagonal;
+    params.rep_clearance = 0;
+    const auto abstraction = mmp::block_abstraction_of(scene.grid, params);
+    corridor_nodes = mmp::block_corridor(*abstraction, start, goal, ring);
+    build_operations = abstraction->build_operations();
+    const std::vector<std::int64_t> allowed(corridor_nodes->allowed.begin(), corridor_nodes->allowed.end());
+    options.corridor = std::make_shared<const mmp::Corridor>(mmp::make_corridor(abstraction->labels(), allowed));
+  }
+
   mmp::SearchResult result = mmp::search(scene.grid, start, goal, waypoints, options);
   if (options.compat != mmp::Compat::Off) result.dropped_waypoints = compat_dropped;
   // Why each waypoint was dropped, in the words `mmp plan` uses for the same
@@ -264,6 +322,16 @@ int run(int argc, char** argv) {
   out["diagonal"] = mmp::to_string(options.diagonal);
   out["compat"] = mmp::to_string(compat);
   if (scene.format == "ros") out["unknown"] = mmp::to_string(unknown);
+  if (corridor_nodes) {
+    out["corridor"] = {{"weight", options.weight},
+                       {"ring", ring},
+                       {"block", block},
+                       {"route_nodes", corridor_nodes->route_nodes},
+                       {"allowed_nodes", corridor_nodes->allowed.size()},
+                       {"fallback", result.corridor_fallback}};
+    out["guide_operations"] = corridor_nodes->guide_operations;
+    out["guide_build_operations"] = build_operations;
+  }
   if (have_query && start_text.empty() && goal_text.empty() && !std::isnan(scene.queries[query_i].optimal_length)) {
     out["optimal_length"] = scene.queries[query_i].optimal_length;
   }
