@@ -61,7 +61,7 @@ CoarseRoute coarse_route(const BlockAbstraction& a, std::int32_t s, std::int32_t
     std::int32_t parent;
     bool closed;
   };
-  std::unordered_map<std::int32_t, Info> info;  // the nodes given a g
+  std::unordered_map<std::int32_t, Info> info;             // the nodes given a g
   using Entry = std::tuple<double, double, std::int32_t>;  // (f, g, node): the smallest first
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
   info[s] = Info{0.0, -1, false};
