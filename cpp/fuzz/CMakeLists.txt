@@ -7,6 +7,7 @@ set(_mmp_fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-re
 add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/grid.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/block_abstraction.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/coarse_route.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp

@@ -7,6 +7,11 @@
 // are one legal move apart and labelled lo and hi, a symmetric adjacency, a
 // representative in its node, gaps in -1..cap, the counts adding up; the
 // grid's cache gives the same object until a cell changes, then a new one.
+// Then one block corridor (mmp/coarse_route.hpp) of any start, goal and ring:
+// only InputError for a cell outside the map or blocked or a ring out of
+// range; else the route (found exactly when a breadth-first search of the
+// adjacency joins the two nodes) runs s .. g over edges, and the allowed
+// nodes are sorted, distinct, hold the route (ring 0: only the route).
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -16,6 +21,7 @@
 
 #include "fuzz_common.hpp"
 #include "mmp/block_abstraction.hpp"
+#include "mmp/coarse_route.hpp"
 #include "mmp/errors.hpp"
 
 namespace {
@@ -99,6 +105,67 @@ void check(const mmp::Grid& g, const mmp::BlockAbstraction& a) {
   MMP_FUZZ_CHECK(a.matches(g));
 }
 
+// Whether nodes s and g are joined in the adjacency (plain breadth first).
+bool joined(const mmp::BlockAbstraction& a, std::int32_t s, std::int32_t g) {
+  std::vector<char> seen(static_cast<std::size_t>(a.node_count()), 0);
+  std::vector<std::int32_t> todo{s};
+  seen[static_cast<std::size_t>(s)] = 1;
+  while (!todo.empty()) {
+    const std::int32_t u = todo.back();
+    todo.pop_back();
+    if (u == g) return true;
+    for (std::int64_t k = a.adj_offsets()[static_cast<std::size_t>(u)];
+         k < a.adj_offsets()[static_cast<std::size_t>(u) + 1]; ++k) {
+      const std::int32_t v = a.adj_targets()[static_cast<std::size_t>(k)];
+      if (!seen[static_cast<std::size_t>(v)]) {
+        seen[static_cast<std::size_t>(v)] = 1;
+        todo.push_back(v);
+      }
+    }
+  }
+  return false;
+}
+
+void check_corridor(const mmp::Grid& g, const mmp::BlockAbstraction& a, Reader& in) {
+  // Cells of the map, or one step past its edge.
+  const std::int32_t sx = in.u8() % (g.width() + 1) - 1, sy = in.u8() % (g.height() + 1);
+  const std::int32_t gx = in.u8() % (g.width() + 1), gy = in.u8() % (g.height() + 1) - 1;
+  const mmp::Cell start(sx, sy), goal(gx, gy);
+  const std::uint8_t rs = in.u8();
+  const std::int64_t ring = rs < 240 ? rs % 4 : in.i64();
+  const bool bad = !g.in_bounds(start) || !g.in_bounds(goal) || g.blocked(start) || g.blocked(goal) || ring < 0 ||
+                   ring > mmp::kMaxCorridorRing;
+  mmp::BlockCorridor c;
+  try {
+    c = mmp::block_corridor(a, start, goal, ring);
+  } catch (const mmp::InputError&) {
+    MMP_FUZZ_CHECK(bad);
+    return;
+  }
+  MMP_FUZZ_CHECK(!bad);
+  const std::int32_t s = a.labels()->at(start.x(), start.y()), t = a.labels()->at(goal.x(), goal.y());
+  const mmp::CoarseRoute r = mmp::coarse_route(a, s, t, start, goal);
+  MMP_FUZZ_CHECK(r.found == joined(a, s, t));
+  MMP_FUZZ_CHECK(c.route_nodes == static_cast<std::int64_t>(r.nodes.size()));
+  MMP_FUZZ_CHECK(r.pops >= c.route_nodes && r.generated >= 1 && r.generated <= a.node_count());
+  MMP_FUZZ_CHECK(c.guide_operations >= r.pops);
+  if (r.found) {
+    MMP_FUZZ_CHECK(r.nodes.front() == s && r.nodes.back() == t);
+    for (std::size_t i = 1; i < r.nodes.size(); ++i) {
+      MMP_FUZZ_CHECK(a.find_edge(std::min(r.nodes[i - 1], r.nodes[i]), std::max(r.nodes[i - 1], r.nodes[i])) >= 0);
+    }
+  }
+  for (std::size_t i = 0; i < c.allowed.size(); ++i) {
+    MMP_FUZZ_CHECK(c.allowed[i] >= 0 && c.allowed[i] < a.node_count());
+    if (i > 0) MMP_FUZZ_CHECK(c.allowed[i - 1] < c.allowed[i]);
+  }
+  std::vector<std::int32_t> seed = r.found ? r.nodes : std::vector<std::int32_t>{s, t};
+  std::sort(seed.begin(), seed.end());
+  seed.erase(std::unique(seed.begin(), seed.end()), seed.end());
+  MMP_FUZZ_CHECK(std::includes(c.allowed.begin(), c.allowed.end(), seed.begin(), seed.end()));
+  if (ring == 0) MMP_FUZZ_CHECK(c.allowed == seed && c.guide_operations == r.pops);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -124,6 +191,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   MMP_FUZZ_CHECK(p.block >= 1 && p.rep_clearance >= 0);
   check(grid, *a);
+  check_corridor(grid, *a, in);
   MMP_FUZZ_CHECK(mmp::block_abstraction_of(grid, p) == a);
   // Flip one cell in place (as the binding's occupancy view writes): the
   // cache builds again, and the old one stays whole.

@@ -2,6 +2,7 @@ add_executable(mmp_core_tests
   test_main.cpp
   test_grid.cpp
   test_block_abstraction.cpp
+  test_coarse_route.cpp
   test_obstacles.cpp
   test_search.cpp
   test_io.cpp
