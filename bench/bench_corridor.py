@@ -44,6 +44,7 @@ import numpy as np
 import mmp_astar
 from mmp_astar.bench.datasets import dataset_diagonal, load_dataset
 from mmp_astar.bench.metrics import geometric_mean
+from mmp_astar.bench.pareto import dominates
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 
 
@@ -143,14 +144,8 @@ def run(
     )
     print("|---|---|---|---|---|---|---|---|")
 
-    def dominating(m, among):
-        return [
-            k
-            for k, o in among.items()
-            if o["ops"] <= m["ops"]
-            and o["length"] <= m["length"]
-            and (o["ops"] < m["ops"] or o["length"] < m["length"])
-        ]
+    def dominating(m, among):  # bench.pareto's rule: no more effort, no longer path, one strictly
+        return [k for k, o in among.items() if dominates((o["ops"], o["length"]), (m["ops"], m["length"]))]
 
     corridors = {k: v for k, v in means.items() if k.startswith("corridor")}
     for name, m in means.items():

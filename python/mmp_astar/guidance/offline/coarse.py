@@ -491,10 +491,11 @@ class CoarseGuide:
             isinstance(block, bool) or not isinstance(block, (int, np.integer)) or not 1 <= block <= MAX_CORRIDOR_BLOCK
         ):
             raise InputError(f"corridor block must be an integer in 1..{MAX_CORRIDOR_BLOCK}, got {block!r}")
-        occ, _ = _occupancy_of(scene_or_occupancy)
+        occ, grid = _occupancy_of(scene_or_occupancy)
         start = check_free(occ, start, "start")
         goal = check_free(occ, goal, "goal")
-        ab, _ = self._abstraction(occ, None if block is None else int(block))
+        # The map's own Grid builds it (as for propose): no second Grid, one cache per map.
+        ab, _ = self._abstraction(occ, None if block is None else int(block), grid=grid)
         # The route and its rings are the core's (cpp/src/coarse_route.cpp, design.md
         # section 5.8), as mmp_plan --corridor finds them; the route table stays here.
         if ab.route_table is None:
