@@ -69,6 +69,7 @@ add_library(mmp_core STATIC
   cpp/src/inflation.cpp
   cpp/src/block_abstraction.cpp
   cpp/src/coarse_route.cpp
+  cpp/src/corridor_search.cpp
   cpp/src/obstacles.cpp
   cpp/src/search.cpp
   cpp/src/io.cpp

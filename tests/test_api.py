@@ -22,7 +22,7 @@ from mmp_astar.maps import load_map
 from run_helpers import mmp
 
 REPO = Path(__file__).resolve().parents[1]
-TIMING = ("search_ms", "model_ms")
+TIMING = ("search_ms", "model_ms", "guide_ms")
 
 
 @pytest.fixture(scope="module")

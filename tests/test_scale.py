@@ -28,7 +28,7 @@ else:
 # Orchestration in many processes: not rerun under the sanitized extension (scripts/test.sh).
 pytestmark = pytest.mark.cluster
 
-TIMING = ("search_ms", "model_ms")
+TIMING = ("search_ms", "model_ms", "guide_ms")
 CANARY = "sk-canary-7f3a9c1e5b2d4086aa17"
 
 

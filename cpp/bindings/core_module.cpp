@@ -19,6 +19,7 @@
 #include "mmp/block_abstraction.hpp"
 #include "mmp/coarse_route.hpp"
 #include "mmp/compat.hpp"
+#include "mmp/corridor_search.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/inflation.hpp"
 #include "mmp/io.hpp"
@@ -265,6 +266,43 @@ mmp::SearchResult search_one(mmp::Searcher& s, const mmp::SearchOptions& opt, co
   const auto ws = to_cells(waypoints, "waypoint");
   py::gil_scoped_release release;
   return s.search(a, b, ws, opt);
+}
+
+// The block corridor in one native call (corridor_search.hpp): a searcher
+// made once per map and options (the option keywords parsed then), whose
+// search(start, goal) takes only the two cells.
+void bind_corridor_search(py::module_& m) {
+  py::class_<mmp::CorridorSearchResult, mmp::SearchResult>(
+      m, "CorridorSearchResult", "A corridor query's SearchResult with the guide's part beside it.")
+      .def_readonly("guide_operations", &mmp::CorridorSearchResult::guide_operations)
+      .def_readonly("guide_build_operations", &mmp::CorridorSearchResult::guide_build_operations)
+      .def_readonly("route_nodes", &mmp::CorridorSearchResult::route_nodes)
+      .def_readonly("corridor_nodes", &mmp::CorridorSearchResult::corridor_nodes)
+      .def_readonly("node_count", &mmp::CorridorSearchResult::node_count)
+      .def_readonly("guide_seconds", &mmp::CorridorSearchResult::guide_seconds)
+      .def_readonly("search_seconds", &mmp::CorridorSearchResult::search_seconds);
+  py::class_<mmp::CorridorSearcher>(m, "CorridorSearcher",
+                                    "Route, corridor and corridor search in one call (keeps the grid alive).")
+      .def(
+          "search",
+          [](mmp::CorridorSearcher& self, const Point& start, const Point& goal) {
+            const Cell a = to_cell(start, "start"), b = to_cell(goal, "goal");
+            py::gil_scoped_release release;
+            return self.search(a, b);
+          },
+          py::arg("start"), py::arg("goal"))
+      .def("cancel", &mmp::CorridorSearcher::cancel)
+      .def_property_readonly("ring", [](const mmp::CorridorSearcher& c) { return c.spec().ring; })
+      .def_property_readonly("block", [](const mmp::CorridorSearcher& c) { return c.spec().block; })
+      .def_property_readonly("rep_clearance", [](const mmp::CorridorSearcher& c) { return c.spec().rep_clearance; });
+  def_with_options(
+      m, "corridor_searcher",
+      [](const mmp::SearchOptions& opt, const mmp::Grid& grid, std::int64_t ring, std::int64_t block,
+         std::int64_t rep_clearance) {
+        return std::make_unique<mmp::CorridorSearcher>(grid, mmp::CorridorSpec{ring, block, rep_clearance}, opt);
+      },
+      py::arg("grid"), py::kw_only(), py::arg("ring"), py::arg("block"), py::arg("rep_clearance") = 0,
+      py::keep_alive<0, 1>());
 }
 
 py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
@@ -593,6 +631,8 @@ PYBIND11_MODULE(_core, m) {
       [](const mmp::SearchOptions& opt, mmp::Searcher& self, const Point& start, const Point& goal,
          const std::vector<Point>& waypoints) { return search_one(self, opt, start, goal, waypoints); },
       py::arg("start"), py::arg("goal"), py::arg("waypoints") = std::vector<Point>{}, py::kw_only());
+
+  bind_corridor_search(m);
 
   def_with_options(
       m, "search_grid",

@@ -481,6 +481,18 @@ std::size_t BlockAbstractionCache::size() const {
   return n;
 }
 
+bool BlockAbstractionCache::holds(const BlockAbstractionParams& p) const {
+  std::shared_ptr<Slot> slot;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = slots_.find(std::make_tuple(p.block, static_cast<int>(p.diagonal), p.rep_clearance));
+    if (it == slots_.end()) return false;
+    slot = it->second;
+  }
+  std::lock_guard<std::mutex> build(slot->build);
+  return slot->value != nullptr;
+}
+
 bool BlockAbstractionCache::release(const BlockAbstraction& which) {
   const BlockAbstractionParams& p = which.params();
   std::shared_ptr<Slot> slot;

@@ -12,16 +12,18 @@ and the pipeline around it.
 
 from __future__ import annotations
 
-from ._core import BlockLabels, CancelToken, Grid, SearchResult, TargetSwitch, segment_free
+from ._core import BlockLabels, CancelToken, CorridorSearchResult, Grid, SearchResult, TargetSwitch, segment_free
 from .costs import distance_transform, inflate
 from .errors import InputError, MMPError
 from .maps import Scene, demo_scene_path, load_map, load_maps
-from .options import SearchOptions
+from .options import CorridorSpec, SearchOptions
 from .search import Searcher, pool_cache_bytes, search, search_batch, set_pool_cache_limit
 
 __all__ = [
     "BlockLabels",
     "CancelToken",
+    "CorridorSearchResult",
+    "CorridorSpec",
     "Grid",
     "InputError",
     "MMPError",

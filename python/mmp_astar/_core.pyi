@@ -150,6 +150,56 @@ class CancelToken:
     @property
     def cancelled(self) -> bool: ...
 
+class CorridorSearchResult(SearchResult):
+    @property
+    def guide_operations(self) -> int: ...
+    @property
+    def guide_build_operations(self) -> int: ...
+    @property
+    def route_nodes(self) -> int: ...
+    @property
+    def corridor_nodes(self) -> int: ...
+    @property
+    def node_count(self) -> int: ...
+    @property
+    def guide_seconds(self) -> float: ...
+    @property
+    def search_seconds(self) -> float: ...
+
+class CorridorSearcher:
+    def search(self, start: _Point, goal: _Point) -> CorridorSearchResult: ...
+    def cancel(self) -> None: ...
+    @property
+    def ring(self) -> int: ...
+    @property
+    def block(self) -> int: ...
+    @property
+    def rep_clearance(self) -> int: ...
+
+def corridor_searcher(
+    grid: Grid,
+    *,
+    ring: int,
+    block: int,
+    rep_clearance: int = ...,
+    alpha: float = ...,
+    heuristic: str = ...,
+    diagonal: str = ...,
+    weight: float = ...,
+    prefer_larger_g: bool = ...,
+    skip_stale: bool = ...,
+    switch_on_free_only: bool = ...,
+    admissible_finish: bool = ...,
+    record_sets: bool = ...,
+    compat: str = ...,
+    decay: str = ...,
+    labels: Union[BlockLabels, np.ndarray, None] = ...,
+    allowed_labels: Optional[Sequence[int]] = ...,
+    max_operations: int = ...,
+    time_limit: float = ...,
+    cancel: Optional[CancelToken] = ...,
+) -> CorridorSearcher: ...
+
 class Searcher:
     def __init__(self, grid: Grid) -> None: ...
     def cancel(self) -> None: ...

@@ -44,7 +44,39 @@ DEFAULT_MODE: str = _core.DEFAULT_MODE  # "fast" (search.hpp kDefaultMode)
 DEFAULT_DIAGONAL = "always"  # a bare array or Grid carries no move rule
 
 Labels = Union[np.ndarray, _core.BlockLabels]
-Corridor = Tuple[Labels, Iterable[int]]
+
+
+def _whole(name: str, value: Any, lo: int, hi: int) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+        raise InputError(f"corridor {name} must be an integer in {lo}..{hi}, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class CorridorSpec:
+    """A block corridor the search finds itself (docs/design.md section 5.8):
+    the coarse route over the map's (block, component) abstraction in
+    ``block`` x ``block`` blocks (built once per map and kept with its Grid),
+    its nodes and ``ring`` rings of their neighbours, then the search inside
+    them, all in one native call (``corridor_search.hpp``). The abstraction's
+    move rule is the search's ``diagonal``; ``rep_clearance`` its
+    representatives' (the coarse guide's). The result is a
+    ``CorridorSearchResult``: the counts of ``CoarseGuide.corridor`` and a
+    ``corridor=(labels, allowed)`` search, with ``guide_operations``,
+    ``route_nodes``, ``guide_seconds`` and ``search_seconds`` beside them.
+    No waypoints; not in ``search_batch``."""
+
+    ring: int = _core.CORRIDOR_RING
+    block: int = _core.CORRIDOR_BLOCK
+    rep_clearance: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ring", _whole("ring", self.ring, 0, _core.MAX_CORRIDOR_RING))
+        object.__setattr__(self, "block", _whole("block", self.block, 1, _core.MAX_CORRIDOR_BLOCK))
+        object.__setattr__(self, "rep_clearance", _whole("rep_clearance", self.rep_clearance, 0, 100))
+
+
+Corridor = Union[Tuple[Labels, Iterable[int]], CorridorSpec]
 
 
 def _real(v: Any) -> bool:
@@ -65,12 +97,14 @@ def _flag(name: str, value: Any, optional: bool = False) -> Optional[bool]:
     return bool(value)
 
 
-def _corridor(corridor: Any) -> Optional[Tuple[Labels, Tuple[int, ...]]]:
-    """(labels, allowed label ids as a tuple of ints), or None."""
-    if corridor is None:
-        return None
+def _corridor(corridor: Any) -> Union[None, CorridorSpec, Tuple[Labels, Tuple[int, ...]]]:
+    """(labels, allowed label ids as a tuple of ints), a CorridorSpec, or None."""
+    if corridor is None or isinstance(corridor, CorridorSpec):
+        return corridor
     if not isinstance(corridor, tuple) or len(corridor) != 2:
-        raise InputError(f"corridor must be a (labels, allowed_labels) pair, got {type(corridor).__name__}")
+        raise InputError(
+            f"corridor must be a (labels, allowed_labels) pair or a CorridorSpec, got {type(corridor).__name__}"
+        )
     labels, allowed = corridor
     if not isinstance(labels, (np.ndarray, _core.BlockLabels)):
         raise InputError(
@@ -94,7 +128,9 @@ class SearchOptions:
     block label is in ``allowed_labels`` (start and goal always), then the
     full map if the goal was not reached so (``result.corridor_fallback``);
     labels an integer array [y, x] of the map's shape (negative = in no block)
-    or a ``BlockLabels`` built once from one (for many queries on a map).
+    or a ``BlockLabels`` built once from one (for many queries on a map);
+    or ``corridor=CorridorSpec(ring, block)``: the search finds the coarse
+    guide's corridor itself, in the same native call.
     ``compat="llm-astar"``: a waypoint list (even an empty one) makes the query
     the published LLM-A* (or MMP-A*), its waypoints filtered as that code does.
     """
@@ -194,7 +230,7 @@ class SearchOptions:
             time_limit=self.time_limit or 0.0,
             cancel=self.cancel,
         )
-        if self.corridor is not None:
+        if self.corridor is not None and not isinstance(self.corridor, CorridorSpec):
             out["labels"], out["allowed_labels"] = self.corridor[0], list(self.corridor[1])
         return out
 

@@ -30,6 +30,7 @@ from .options import (  # noqa: F401  (the vocabularies, re-exported where calle
     DIAGONALS,
     HEURISTICS,
     MODES,
+    CorridorSpec,
     SearchOptions,
 )
 
@@ -123,11 +124,38 @@ def _points(points: Iterable[Point], what: str) -> List[Point]:
 _ENTRY_ARGS = ("waypoints", "options", "threads", "start", "goal", "queries")
 
 
+def _point(p, what: str) -> Point:
+    """``as_point``, a pair of Python ints passed through as it is (the
+    corridor searcher's per-query cost on small maps is mostly such checks)."""
+    if type(p) is tuple and len(p) == 2 and type(p[0]) is int and type(p[1]) is int:
+        return p
+    return as_point(p, what)
+
+
+def _corridor_searcher(grid: _core.Grid, opts: SearchOptions) -> _core.CorridorSearcher:
+    """The core's searcher of ``opts.corridor`` (a CorridorSpec) with these
+    options: route, corridor and search in one native call (design.md 5.8)."""
+    spec = opts.corridor
+    assert isinstance(spec, CorridorSpec)
+    return _core.corridor_searcher(
+        grid,
+        ring=spec.ring,
+        block=spec.block,
+        rep_clearance=spec.rep_clearance,
+        **opts.core_keywords(guided=False),
+    )
+
+
 def _one(run: Callable[..., _core.SearchResult], occupancy, opts: SearchOptions, start, goal, waypoints):
     """One query, as all three entry points run it (``run``: a core search of
     (start, goal, waypoints, **keywords)): compat's waypoint filter for a
-    guided query, the core's drop of blocked waypoints otherwise."""
+    guided query, the core's drop of blocked waypoints otherwise; a
+    CorridorSpec's query in one native call (no waypoints)."""
     s, g = as_point(start, "start"), as_point(goal, "goal")
+    if isinstance(opts.corridor, CorridorSpec):
+        if waypoints is not None:
+            raise InputError("a CorridorSpec corridor searches without waypoints (A* or weighted A* only)")
+        return _corridor_searcher(as_grid(occupancy), opts).search(s, g)
     guided = waypoints is not None
     points = _points(waypoints or (), "waypoint")
     if opts.compat == "off" or not guided:
@@ -188,6 +216,11 @@ class Searcher:
         self.options = SearchOptions.of(options, keywords, "Searcher", _ENTRY_ARGS).with_map(occupancy)
         check_compat(occupancy, self.options.compat)
         self._core = _core.Searcher(self.grid)
+        # A CorridorSpec in the Searcher's own options: its native searcher, made
+        # once (the option keywords parsed once), answers every plain query.
+        self._corridor = (
+            _corridor_searcher(self.grid, self.options) if isinstance(self.options.corridor, CorridorSpec) else None
+        )
 
     def search(
         self,
@@ -199,6 +232,8 @@ class Searcher:
         **keywords,
     ) -> _core.SearchResult:
         """One query, as ``search(map, start, goal, waypoints, ...)`` gives it."""
+        if self._corridor is not None and waypoints is None and options is None and not keywords:
+            return self._corridor.search(_point(start, "start"), _point(goal, "goal"))
         opts = SearchOptions.of(options or self.options, keywords, "Searcher.search", _ENTRY_ARGS)
         opts = opts.with_map(self.map)
         check_compat(self.map, opts.compat)
@@ -207,6 +242,8 @@ class Searcher:
     def cancel(self) -> None:
         """Stops the search running now (callable from another thread)."""
         self._core.cancel()
+        if self._corridor is not None:
+            self._corridor.cancel()
 
 
 def _query(q: int, query) -> Tuple[Point, Point, Optional[List[Point]]]:
@@ -238,6 +275,8 @@ def search_batch(
     """
     opts = SearchOptions.of(options, keywords, "search_batch", _ENTRY_ARGS).with_map(occupancy)
     check_compat(occupancy, opts.compat)
+    if isinstance(opts.corridor, CorridorSpec):
+        raise InputError("search_batch takes no CorridorSpec corridor: use a Searcher with corridor=CorridorSpec(...)")
     if isinstance(threads, (bool, np.bool_)) or not isinstance(threads, (int, np.integer)) or not 0 <= threads < 2**31:
         raise InputError(f"threads must be a whole number >= 0 (0: every core), got {threads!r}")
     prepared = [_query(q, query) for q, query in enumerate(queries)]

@@ -162,6 +162,10 @@ class BlockAbstractionCache {
  public:
   std::shared_ptr<const BlockAbstraction> get(const Grid& grid, const BlockAbstractionParams& params);
   std::size_t size() const;  // abstractions held
+  // Whether an abstraction of these parameters is held (perhaps stale: the
+  // next get rebuilds it at the same size), so a caller may skip the build's
+  // memory guard.
+  bool holds(const BlockAbstractionParams& params) const;
   // Lets go of `which` if this cache holds it (true then): its holders keep
   // it, the next get for its parameters builds again. For a caller that
   // bounds what it keeps (the coarse guide's per-map cache, cache_size).

@@ -81,6 +81,7 @@ def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], di
             "length": None,
             "search_ms": r["search_ms"],
             "model_ms": r["model_ms"],
+            "guide_ms": r.get("guide_ms"),
         }
         if base is not None:
             if _is_num(r["operations"]) and base["operations"]:
@@ -143,6 +144,8 @@ def _stats(entries: Sequence[dict]) -> dict:
         out[f"{metric}_n"] = len(vals)
     out["search_ms"] = arithmetic_mean(e["search_ms"] for e in entries)
     out["model_ms"] = arithmetic_mean(e["model_ms"] for e in entries)
+    # Rows of earlier runs lack guide_ms: the mean of the rows that hold it (None: none).
+    out["guide_ms"] = arithmetic_mean(e["guide_ms"] for e in entries if e.get("guide_ms") is not None)
     return out
 
 

@@ -70,7 +70,7 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
 def run_query(item: Item, methods: Sequence[Method], planner, search_options: dict) -> Tuple[List[dict], list]:
     """``run_item``'s rows and the PlanResults they were made of (one per
     method: what the model stages said, for OUT/samples.jsonl)."""
-    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options)
+    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
     return [result_row(item, m, r, search_options) for m, r in zip(methods, results)], results
 
 
@@ -109,6 +109,9 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         "guide_operations": res.guide_operations,
         "guide_build_operations": res.guide_build_operations,
         "model_ms": 1000.0 * (llm_s + vlm_s),
+        # The offline guide's own wall time (its work is guide_operations; a
+        # corridor row's is the core's clock of route and rings): 0 for a model.
+        "guide_ms": 1000.0 * llm_s if res.guide_operations else 0.0,
         "fallbacks": "; ".join(res.fallbacks),
         **call_fields(res.calls),
         "reference_length": "" if item.reference_length is None else item.reference_length,

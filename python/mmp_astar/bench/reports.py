@@ -38,6 +38,7 @@ CSV_COLUMNS = [
     "waypoints",
     "search_ms",
     "model_ms",
+    "guide_ms",
     "fallbacks",
     "llm_call",
     "vlm_call",

@@ -221,6 +221,7 @@ _RESULT_FIELDS = {
     "guide_operations": (int, True),
     "guide_build_operations": (int, False),
     "model_ms": (_NUM, True),
+    "guide_ms": (_NUM, False),  # the offline guide's wall time; rows of earlier runs lack it
     "fallbacks": (str, False),
     "found": (bool, True),
     "valid": (bool, True),

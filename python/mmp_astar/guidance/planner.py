@@ -482,7 +482,42 @@ def corridor_guide(planners: dict):
     return guide
 
 
-def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> PlanResult:
+def _corridor_note(res: PlanResult, allowed: int, nodes: int, block: int, route: int, ring: int, work: int) -> None:
+    res.notes.append(
+        f"corridor: {allowed} of {nodes} (block, component) nodes, "
+        f"block {block}, route {route} nodes + ring {ring}; work: {work}"
+    )
+
+
+def _native_corridor_search(scene, res: PlanResult, m: Method, guide, ring: int, block: int, options: dict):
+    """``_corridor_search`` in one native call (``search(..., corridor=CorridorSpec)``,
+    design.md 5.8): the same counts; the guide's and the search's wall time
+    are the core's own clocks (``guide_seconds``, ``search_seconds``). The
+    guide's cache holds the map's abstraction (its memory guard and bound on
+    the maps kept); the core reads it from the Grid."""
+    from ..options import CorridorSpec
+    from ..search import search
+
+    guide.corridor_abstraction(scene, block)
+    spec = CorridorSpec(ring=ring, block=block, rep_clearance=guide.rep_clearance)
+    assert res.start is not None and res.goal is not None  # set by _corridor_search
+    r = search(scene, res.start, res.goal, **{**options, "weight": m.weight, "corridor": spec})
+    assert isinstance(r, _core.CorridorSearchResult)  # a CorridorSpec's answer
+    res.search = r
+    res.guide_operations = r.guide_operations
+    res.guide_build_operations = r.guide_build_operations
+    res.timings["llm_s"] = r.guide_seconds
+    res.timings["search_s"] = r.search_seconds
+    res.timings["total_s"] = r.guide_seconds + r.search_seconds
+    _corridor_note(res, r.corridor_nodes, r.node_count, block, r.route_nodes, ring, r.guide_operations)
+    if r.route_nodes == 0:
+        res.notes.append("no coarse route: start and goal are in different components -> not found, not searched")
+    elif r.corridor_fallback:
+        res.fallbacks.append("corridor cut (goal not reached inside it) -> full map")
+    return res
+
+
+def _corridor_search(scene, start, goal, m: Method, guide, options: dict, native: bool = False) -> PlanResult:
     """A* (heuristic weight ``m.weight``) inside the guide's block corridor
     with ``m.ring`` rings of ``m.block``-sided blocks, then the full map if the goal is not reached there
     (design.md section 5.8). Counted as the bench counts guide work (section
@@ -499,18 +534,24 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> Pla
         goal=goal,
         compat=options.get("compat") or "off",
     )
-    t0 = time.perf_counter()
     ring = CORRIDOR_RING if m.ring is None else m.ring
     block = CORRIDOR_BLOCK if m.block is None else m.block
+    if native and guide.native_corridor(options.get("diagonal") or "always"):
+        return _native_corridor_search(scene, res, m, guide, ring, block, options)
+    t0 = time.perf_counter()
     corridor = guide.corridor(scene, start, goal, ring=ring, block=block)
     res.timings["llm_s"] = time.perf_counter() - t0
     res.guide_operations = corridor.guide_operations
     res.guide_build_operations = corridor.guide_build_operations
     res.corridor = corridor
-    res.notes.append(
-        f"corridor: {len(corridor.allowed)} of {corridor.nodes} (block, component) nodes, "
-        f"block {corridor.block}, route {corridor.route_nodes} nodes + ring {corridor.ring}; "
-        f"work: {corridor.guide_operations}"
+    _corridor_note(
+        res,
+        len(corridor.allowed),
+        corridor.nodes,
+        corridor.block,
+        corridor.route_nodes,
+        corridor.ring,
+        corridor.guide_operations,
     )
     if corridor.route_nodes == 0 and _covers(guide.diagonal, options.get("diagonal") or "always"):
         # No coarse route: no path (coarse_route.hpp unreachable_result), answered without a search.
@@ -538,7 +579,13 @@ def _covers(guide_rule: str, search_rule: str) -> bool:
 
 
 def plan_query(
-    scene, start, goal, methods: Sequence[Method], planner=None, search_options: Optional[dict] = None
+    scene,
+    start,
+    goal,
+    methods: Sequence[Method],
+    planner=None,
+    search_options: Optional[dict] = None,
+    native_corridor: bool = False,
 ) -> List[PlanResult]:
     """Every method on one query, one PlanResult each, in ``methods``' order.
 
@@ -550,6 +597,9 @@ def plan_query(
     ``search_options``: heuristic, diagonal, compat, record_sets, ... for every
     search (a method adds its decay or weight). Polyline methods get no search
     (``search`` None); their points are ``search_waypoints``.
+    ``native_corridor``: a corridor method runs as one native call where the
+    guide allows it (``CoarseGuide.native_corridor``; same counts, the core's
+    clocks, no ``PlanResult.corridor`` cells to draw).
     """
     options = {"mode": "reference", **(search_options or {})}  # the paper's counts unless asked (as Planner)
     planners = planner if isinstance(planner, dict) else {None: planner}
@@ -563,7 +613,9 @@ def plan_query(
     for m in methods:
         method_options = dict(options)
         if m.kind == CORRIDOR:
-            results.append(_corridor_search(scene, start, goal, m, guide, {**method_options, "compat": compat}))
+            results.append(
+                _corridor_search(scene, start, goal, m, guide, {**method_options, "compat": compat}, native_corridor)
+            )
             continue
         if m.kind in UNGUIDED:
             res = PlanResult(

@@ -273,6 +273,21 @@ class CoarseGuide(RouteShaping):
         ab, _ = self._abstraction_of(grid, occ, side)
         return block_corridor(ab, start, goal, int(ring))
 
+    def native_corridor(self, diagonal: str) -> bool:
+        """Whether a corridor search with this move rule may run as one native
+        call (``CorridorSpec``) with this guide's counts: no route table (the
+        core has none) and the guide's move rule (the core builds the
+        abstraction with the search's)."""
+        return not self.route_table and self.diagonal == diagonal
+
+    def corridor_abstraction(self, scene_or_occupancy, block: Optional[int] = None) -> None:
+        """The map's abstraction for a ``CorridorSpec`` search, in this guide's
+        cache (its memory guard, its bound on the maps kept): the core then
+        reads it from the map's Grid."""
+        side = check_corridor_args(0, block)
+        grid, occ = map_of(scene_or_occupancy)
+        self._abstraction_of(grid, occ, side)
+
     @staticmethod
     def _table_route(ab: _Abstraction, s: int, g: int):
         """The node route from the map's route table (``_Abstraction.table_route``)."""
