@@ -29,9 +29,9 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
+from mmp_astar.bench.out_dir import BENCH_OUTPUTS
 from mmp_astar.bench.report_html import MAX_LISTED, MAX_PICTURES
 from mmp_astar.bench.results import ResultsWriter
-from mmp_astar.bench.run import BENCH_OUTPUTS
 
 from model_server import FakeModelServer, chat_reply, has_images
 from run_helpers import mmp, model_flags, rows_of

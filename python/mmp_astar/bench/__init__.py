@@ -18,7 +18,7 @@ _EXPORTS = {
     "evaluate": "run",
     "RunOptions": "options",
     "Evaluation": "run",
-    "prepare_out_dir": "run",
+    "prepare_out_dir": "out_dir",
     "load_dataset": "datasets",
     "Item": "datasets",
     "parse_methods": "methods",

@@ -549,8 +549,10 @@ def estimate(
     ``responses.sqlite`` is the default cache. ``cache``: the response cache
     whose hits are counted (read only); ``off``: none.
     """
+    from .out_dir import check_apart, check_out_dir, resuming
     from .results import RESULTS_FILE, is_final, read_run, read_stream, settings_difference
-    from .run import check_apart, check_out_dir, check_strict, other_settings, prepare_run, resuming
+    from .resume import other_settings
+    from .run import check_strict, prepare_run
     from .samples import SAMPLES_FILE, read_samples
 
     o = RunOptions.of(options, keywords, "estimate")
@@ -591,10 +593,10 @@ def estimate(
 
 
 def _cache_file(cache: Optional[str], out: Optional[Path], spec) -> Optional[str]:
-    """The cache the run would use (``run.response_cache_path``: the one given, else
+    """The cache the run would use (``out_dir.response_cache_path``: the one given, else
     OUT/responses.sqlite), when it exists; refused as the run refuses it."""
     from ..guidance.cache import check_cache_file
-    from .run import response_cache_path
+    from .out_dir import response_cache_path
 
     if spec is None or not spec.uses_models:
         return None

@@ -719,9 +719,9 @@ def _bench_robustness(args) -> int:
     from ..bench.datasets import dataset_diagonal, load_dataset
     from ..bench.executors import check_workers
     from ..bench.methods import parse_methods
+    from ..bench.out_dir import check_apart, prepare_out_dir
     from ..bench.reports import _finite, machine_note, robustness_markdown
     from ..bench.robustness import robustness
-    from ..bench.run import check_apart, prepare_out_dir
     from ..files import atomic_write_text
     from ..guidance.planner import DEFAULT_ALPHA
 
