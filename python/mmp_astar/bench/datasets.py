@@ -173,16 +173,27 @@ def dataset_diagonal(items: List[Item]) -> str:
 def dataset_fingerprint(path: str) -> str:
     """SHA-256 over a dataset's query files (relative path and bytes): a resumed
     run must read the same queries."""
+    return dataset_digests(path)[0]
+
+
+def dataset_digests(path: str) -> Tuple[str, Dict[str, str]]:
+    """(``dataset_fingerprint``, each query file's SHA-256 by its relative
+    path): the fingerprint compares two runs' datasets, the files say which
+    query files differ when they do (run.json keeps them), in one read."""
     import hashlib
 
     root = Path(path)
     h = hashlib.sha256()
+    digests: Dict[str, str] = {}
     files = _query_files(root) if root.is_dir() else [root]
     for f in files:
-        h.update(str(f.relative_to(root) if root.is_dir() else f.name).encode("utf-8", "surrogateescape") + b"\0")
+        name = str(f.relative_to(root) if root.is_dir() else f.name)
+        h.update(name.encode("utf-8", "surrogateescape") + b"\0")
         try:
-            h.update(f.read_bytes())
+            data = f.read_bytes()
         except OSError:
-            h.update(b"<unreadable>")
+            data = b"<unreadable>"
+        h.update(data)
         h.update(b"\0")
-    return h.hexdigest()
+        digests[name] = hashlib.sha256(data).hexdigest()
+    return h.hexdigest(), digests

@@ -36,7 +36,6 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import requests
@@ -549,9 +548,8 @@ def estimate(
     ``responses.sqlite`` is the default cache. ``cache``: the response cache
     whose hits are counted (read only); ``off``: none.
     """
-    from .out_dir import check_apart, check_out_dir, resuming
-    from .results import RESULTS_FILE, is_final, read_run, read_stream, settings_difference
-    from .resume import other_settings
+    from .out_dir import check_apart, check_out_dir, existing_cache_path, resuming
+    from .resume import check_resume
     from .run import check_strict, prepare_run
     from .samples import SAMPLES_FILE, read_samples
 
@@ -570,16 +568,10 @@ def estimate(
         resume = resuming(folder, resume)  # an empty or missing folder: the run would start there
     if resume:
         assert folder is not None  # refused above without out
-        diff = settings_difference(read_run(folder)["settings"], plan.settings)
-        if diff is not None:
-            raise InputError(other_settings(out, diff))
-        state = read_stream(
-            folder / RESULTS_FILE, methods=[m.name for m in plan.methods], qids=[it.qid for it in plan.items]
-        )
-        done = [q for q, rows in state.done.items() if all(is_final(r) for r in rows)]
+        done = list(check_resume(folder, plan.methods, plan.items, plan.settings, plan.info).done)
     if folder is not None and folder.is_dir():
         samples = read_samples(folder / SAMPLES_FILE)
-    cache_path = _cache_file(o.cache, folder, plan.spec)
+    cache_path = existing_cache_path(o.cache, folder, plan.spec)
     return estimate_items(
         plan.items,
         plan.methods,
@@ -590,18 +582,3 @@ def estimate(
         samples=samples,
         samples_source=str(folder / SAMPLES_FILE) if folder is not None else "",
     )
-
-
-def _cache_file(cache: Optional[str], out: Optional[Path], spec) -> Optional[str]:
-    """The cache the run would use (``out_dir.response_cache_path``: the one given, else
-    OUT/responses.sqlite), when it exists; refused as the run refuses it."""
-    from ..guidance.cache import check_cache_file
-    from .out_dir import response_cache_path
-
-    if spec is None or not spec.uses_models:
-        return None
-    path = response_cache_path(cache, out, spec)
-    if path is None:
-        return None
-    check_cache_file(path)
-    return path if os.path.isfile(path) else None

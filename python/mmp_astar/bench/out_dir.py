@@ -199,3 +199,18 @@ def response_cache_path(cache: Optional[str], out: Optional[Path], spec) -> Opti
         for suffix in ("", "-wal", "-shm", "-journal"):
             refuse_link(cache + suffix, "the response cache")
     return cache
+
+
+def existing_cache_path(cache: Optional[str], out: Optional[Path], spec) -> Optional[str]:
+    """The cache the run would use (``response_cache_path``: the one given, else
+    OUT/responses.sqlite), when it exists; refused as the run refuses it
+    (a dry run reads it, never makes it)."""
+    from ..guidance.cache import check_cache_file
+
+    if spec is None or not spec.uses_models:
+        return None
+    path = response_cache_path(cache, out, spec)
+    if path is None:
+        return None
+    check_cache_file(path)
+    return path if os.path.isfile(path) else None

@@ -8,7 +8,9 @@ folders with the same line.
 
 from __future__ import annotations
 
-from typing import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Sequence
 
 from ..errors import InputError, option
 from ..guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY
@@ -66,3 +68,58 @@ def check_rows_ran_as(rows: Sequence[dict], methods: Sequence[Method], out, *, e
             f"{f', {decay}' if decay else ''}, this run's {m.name} is {describe(m)}{why}; resuming would mix "
             f"the two: finish it with the version that started it, or use another {option('out')}"
         )
+
+
+@dataclass
+class Resumed:
+    """What an earlier session left that the run continues from."""
+
+    done: Dict[str, List[dict]]  # qid -> its final rows: the queries not run again
+    notes: List[str] = field(default_factory=list)  # rows left out, and why (results.left_out_note)
+
+
+def check_resume(out: Path, methods: Sequence[Method], items: Sequence, settings: dict, info: dict) -> Resumed:
+    """The checks before ``resume`` continues the run in ``out`` (one-line
+    InputError naming the difference), then what it keeps. ``settings`` and
+    ``info``: this run's (``run.prepare_run``); ``items``: its queries."""
+    from .results import RESULTS_FILE, is_final, read_run, read_stream, settings_difference
+
+    earlier = read_run(out)
+    state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
+    if "method_settings" not in earlier:  # made by a version before the paper's defaults
+        check_rows_ran_as(state.rows, methods, out, earlier=True)
+    before = earlier_settings(earlier["settings"])
+    diff = settings_difference(before, settings)
+    if diff is not None:
+        if diff.startswith("dataset "):
+            diff = dataset_difference(earlier, info)
+        raise InputError(other_settings(out, diff))
+    check_rows_ran_as(state.rows, methods, out)
+    done = {q: rows for q, rows in state.done.items() if all(is_final(r) for r in rows)}
+    return Resumed(done, state.notes())
+
+
+# Query files named in a refusal, at most (then "and N more").
+LISTED_FILES = 5
+
+
+def dataset_difference(earlier: dict, info: dict) -> str:
+    """The phrase of a dataset that is not the earlier session's: the query
+    files changed, added or removed (by run.json's ``dataset_files``; a run
+    made before they were recorded says only that they differ) and the two
+    dataset paths when they are not one."""
+    before, now = earlier.get("dataset_files"), info.get("dataset_files") or {}
+    if isinstance(before, dict):
+        changed = [f"{n} changed" for n in now if n in before and before[n] != now[n]]
+        added = [f"{n} added" for n in now if n not in before]
+        removed = [f"{n} removed" for n in before if n not in now]
+        listed = changed + added + removed
+        files = ", ".join(listed[:LISTED_FILES]) + (
+            f" and {len(listed) - LISTED_FILES} more" if len(listed) > LISTED_FILES else ""
+        )
+    else:
+        files = ""
+    files = files or "its query files differ from those the earlier session read"
+    was, path = earlier.get("dataset_path"), info.get("dataset_path")
+    where = f"; the earlier session read {was}, this one {path}" if was and was != path else f" in {path}"
+    return f"dataset: {files}{where}"

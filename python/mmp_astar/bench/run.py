@@ -17,7 +17,7 @@ from .datasets import Item
 from .methods import Method, Methods, method_setting
 from .options import DEFAULT_METHODS, RunOptions, takes_run_options
 from .out_dir import check_apart, has_rows, prepare_out_dir, remove_empty_run, response_cache_path
-from .resume import check_rows_ran_as, earlier_settings, other_settings
+from .resume import check_resume
 from .tasks import PlannerSpec, QueryTask, error_row
 
 # ------------------------------------------------------------------ the run loop
@@ -96,15 +96,7 @@ def run_benchmark(
     """
     from pathlib import Path
 
-    from .results import (
-        RESULTS_FILE,
-        ResultsWriter,
-        is_final,
-        read_run,
-        read_stream,
-        settings_difference,
-        write_run,
-    )
+    from .results import RESULTS_FILE, ResultsWriter, write_run
     from .samples import SAMPLES_FILE, check_log_samples, read_samples, skipped_phrase, write_files
 
     out = Path(out) if out is not None else None
@@ -118,18 +110,9 @@ def run_benchmark(
     if resume and out is None:
         raise InputError("resume needs the folder of the run to continue (out)")
     if resume:
-        earlier = read_run(out)
-        before = earlier_settings(earlier["settings"])
-        state = read_stream(out / RESULTS_FILE, methods=[m.name for m in methods], qids=[it.qid for it in items])
-        made_before = "method_settings" not in earlier  # by a version before the paper's defaults
-        if made_before:
-            check_rows_ran_as(state.rows, methods, out, earlier=True)
-        diff = settings_difference(before, settings)
-        if diff is not None:
-            raise InputError(other_settings(out, diff))
-        check_rows_ran_as(state.rows, methods, out)
-        kept = [r for rows in state.done.values() if all(is_final(r) for r in rows) for r in rows]
-        dropped = state.notes()
+        resumed = check_resume(out, methods, items, settings, info)
+        kept = [r for rows in resumed.done.values() for r in rows]
+        dropped = list(resumed.notes)
         position = {it.qid: it.index for it in items}
         for r in kept:
             r["index"] = position[r["qid"]]  # the dataset's order, whatever the stream says
@@ -279,7 +262,7 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     plan. Bad input raises InputError."""
     from ..guidance.factories import client_settings
     from .cluster import check_scheduler_address, connect_timeout, import_distributed
-    from .datasets import dataset_diagonal, dataset_fingerprint, load_dataset
+    from .datasets import dataset_diagonal, dataset_digests, load_dataset
     from .methods import parse_methods
     from .tasks import planner_spec
 
@@ -338,12 +321,12 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     # The settings as given, but for the rule the dataset chose and the route table of the guide.
     given = dict(methods=methods, diagonal=diagonal, route_table=bool(o.route_table) if guide else None)
     settings: Dict[str, Any] = {k: given[k] if k in given else getattr(o, k) for k in RUN_SETTINGS}
-    settings.update(
-        methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)), queries=len(items)
-    )
+    fingerprint, files = dataset_digests(str(dataset))
+    settings.update(methods=[m.name for m in method_list], dataset=fingerprint, queries=len(items))
     info: Dict[str, Any] = {
         "command": o.command,
         "dataset_path": str(Path(dataset).resolve()),
+        "dataset_files": files,  # each query file's SHA-256: a --resume refusal names those that differ
         "qids": [it.qid for it in items],
         "methods": len(method_list),
         "title": f"Benchmark: {dataset}",
