@@ -121,3 +121,63 @@ def test_the_graph_reader_sees_imports_inside_functions(tmp_path):
     src.write_text("def f():\n    from .guidance.planner import Planner\n    from . import files\n")
     known = {"mmp_astar.guidance.planner": None, "mmp_astar.files": None}
     assert imports_of("mmp_astar.m", src, known) == {"mmp_astar.guidance.planner", "mmp_astar.files"}
+
+
+def private_imports(name: str, path: Path, known) -> set:
+    """What ``name`` imports from another layer that is private there: a name
+    with a leading underscore (``_pct``), or any name of a private module
+    (``mmp_astar._core``); dunders (``__version__``) are public."""
+
+    def private(word: str) -> bool:
+        return word.startswith("_") and not word.startswith("__")
+
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            pairs = [(a.name, "") for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            pairs = [(target, a.name) for a in node.names]
+        else:
+            continue
+        for target, word in pairs:
+            if not target.startswith("mmp_astar") or layer(target) == layer(name):
+                continue
+            if private(word) or any(private(part) for part in target.split(".")):
+                out.add(f"{target}.{word}" if word else target)
+    return out
+
+
+def test_the_cli_imports_no_private_name_of_another_layer():
+    # The CLI only translates flags: what it calls below is the layers' public API.
+    known = modules()
+    found = sorted(
+        f"{name} imports {what}"
+        for name, path in known.items()
+        if layer(name) == LAYERS["cli"]
+        for what in private_imports(name, path, known)
+    )
+    assert found == []
+
+
+def test_the_private_import_reader_sees_private_names_and_modules(tmp_path):
+    src = tmp_path / "m.py"
+    src.write_text(
+        "from .. import __version__\n"
+        "from .parser import _private_of_its_own_layer\n"
+        "def f():\n"
+        "    from ..bench.reports import _pct, fallback_flags\n"
+        "    from .._core import parse_point\n"
+        "    import mmp_astar._core\n"
+    )
+    assert private_imports("mmp_astar.cli.m", src, {}) == {
+        "mmp_astar.bench.reports._pct",
+        "mmp_astar._core.parse_point",
+        "mmp_astar._core",
+    }

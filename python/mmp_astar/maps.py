@@ -51,6 +51,12 @@ DEFAULT_DIAGONAL = "always"
 # the rule they assume matches within this.
 REFERENCE_TOLERANCE = 1e-4
 
+# The parsers of ``X,Y`` points and of the query that --map-index and
+# --query-index name: the core's, so that mmp and mmp_plan read them alike.
+parse_point = _core.parse_point
+parse_points = _core.parse_points
+locate_query = _core.locate_query
+
 
 def format_diagonal(fmt: str) -> str:
     """The diagonal rule of a map format's convention: ``no-corner-cut`` for

@@ -154,12 +154,19 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
 
 
 def reference_check(item: Item, m: Method, r, search_options: dict) -> str:
-    """ "match" or "mismatch" when the A* row of a query with a reference
-    length (a MovingAI .scen) ran with the rule that length assumes
-    (``maps.reference_checked``), else "" (guided and weighted searches are
-    not optimal, and other rules give other lengths)."""
-    if item.reference_length is None or m.kind != "astar":
+    """The reference check of a bench row (``reference_status``): only an A*
+    row has one (guided and weighted searches are not optimal)."""
+    if m.kind != "astar":
         return ""
-    if not reference_checked(search_options.get("diagonal", "always"), search_options.get("heuristic", "euclidean")):
+    diagonal, heuristic = search_options.get("diagonal", "always"), search_options.get("heuristic", "euclidean")
+    return reference_status(item.reference_length, r.found, r.length, diagonal, heuristic)
+
+
+def reference_status(reference: Optional[float], found: bool, length: float, diagonal: str, heuristic: str) -> str:
+    """ "match" or "mismatch" of an A* search's length against a query's
+    reference length (a MovingAI .scen's optimal length) when it ran with the
+    rule that length assumes (``maps.reference_checked``), else "" (other
+    rules give other lengths). One rule for the bench's rows and ``mmp plan``."""
+    if reference is None or not reference_checked(diagonal, heuristic):
         return ""
-    return "mismatch" if not r.found or reference_mismatch(r.length, item.reference_length) else "match"
+    return "mismatch" if not found or reference_mismatch(length, reference) else "match"

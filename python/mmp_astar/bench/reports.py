@@ -8,12 +8,15 @@ import csv
 import json
 import math
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence
 
+from ..errors import InputError
 from ..search import DECAYS
 from .metrics import model_calls, summarize
 from .metrics import pct as _pct
+from .report_calls import cost_markdown, failed_calls_markdown, model_calls_markdown
 
 CSV_COLUMNS = [
     "qid",
@@ -311,154 +314,15 @@ def reference_markdown(rows: Sequence[dict], limit: int = 50) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _finite(value):
+def finite_json(value):
+    """``value`` with every float that is not finite made None: strict JSON (never a bare NaN)."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: finite_json(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
+        return [finite_json(v) for v in value]
     return value
-
-
-FAILED_CALLS_LISTED = 10
-
-
-def failed_calls_markdown(rows: Sequence[dict], samples: Sequence[dict], limit: int = FAILED_CALLS_LISTED) -> str:
-    """The first ``limit`` failed model calls (in the rows' order): query,
-    stage, failure and an excerpt of the raw reply, joined to the row by qid
-    from OUT/samples.jsonl (empty when no call failed)."""
-    from .samples import samples_by_qid
-
-    by_qid = samples_by_qid(samples)
-    failed: List[Tuple[str, str, str]] = []
-    seen = set()
-    for r in rows:
-        for stage in ("llm", "vlm"):
-            outcome = r.get(f"{stage}_call") or ""
-            if outcome.startswith("failed") and (r["qid"], stage) not in seen:
-                seen.add((r["qid"], stage))
-                failed.append((r["qid"], stage, outcome))
-    if not failed:
-        return ""
-    lines = [
-        "",
-        f"First {min(limit, len(failed))} of {len(failed)} failed calls (the reply is in samples.jsonl):",
-        "",
-        "| query | stage | outcome | reply |",
-        "|---|---|---|---|",
-    ]
-    for qid, stage, outcome in failed[:limit]:
-        line = next((s for s in by_qid.get(qid, []) if s.get("stage") == stage), None)
-        if line is None:
-            reply = "(no sample)"
-        elif not line.get("reply"):
-            reply = "(no reply)"
-        else:
-            reply = _cell(line["reply"], 120)
-        lines.append(f"| {_cell(qid, 80)} | {stage} | {_cell(outcome, 60)} | {reply} |")
-    return "\n".join(lines) + "\n"
-
-
-def _cell(text: str, limit: int) -> str:
-    """One table cell: one line, at most ``limit`` characters, no bar."""
-    one = " ".join(str(text).split()).replace("|", "\\|").replace("`", "'")
-    return one if len(one) <= limit else one[: limit - 3] + "..."
-
-
-def model_calls_markdown(calls: dict, failed: str = "") -> str:
-    """report.md's Model calls section: one row per model stage, the failed
-    calls (``failed_calls_markdown``), then the fallbacks per method (empty
-    when no stage called a model: then the fallbacks alone, under their own
-    heading, as a corridor search cut short falls back without a model)."""
-    if not calls["stages"] and not calls["replay_misses"]:
-        return _fallbacks_markdown(calls, ["", "## Fallbacks"]) if calls["fallbacks"] else ""
-    lines = [
-        "",
-        "## Model calls",
-        "",
-        "One call per query and model stage (offline stages make none).",
-        "",
-        "| stage | queries | answered | cached | failed | failed by kind | tokens in | tokens out |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for stage, a in calls["stages"].items():
-        kinds = ", ".join(f"{k} {n}" for k, n in sorted(a["failed_by"].items())) or "-"
-        lines.append(
-            f"| {stage} | {a['queries']} | {a['answered']} | {a['cached']} | {a['failed']} | {kinds} | "
-            f"{a['tokens_in']} | {a['tokens_out']} |"
-        )
-    lines += [f"\n{hint}" for hint in template_hints(calls)]
-    if failed:
-        lines.append(failed.rstrip("\n"))
-    if calls["replay_misses"]:
-        lines += ["", f"{calls['replay_misses']} queries stopped at a reply the replay cache does not hold."]
-    return _fallbacks_markdown(calls, lines)
-
-
-def _fallbacks_markdown(calls: dict, lines: List[str]) -> str:
-    """``lines`` and the fallbacks per method (queries, and by reason), if any."""
-    if calls["fallbacks"]:
-        lines += ["", "| method | fell back | why |", "|---|---|---|"]
-        queries = calls.get("fallback_queries") or {}
-        for method, by in calls["fallbacks"].items():
-            why = "; ".join(f"{k} {n}" for k, n in sorted(by.items(), key=lambda kv: (-kv[1], kv[0])))
-            lines.append(f"| {method} | {queries.get(method, max(by.values(), default=0))} | {why} |")
-    return "\n".join(lines) + "\n"
-
-
-def template_hints(calls: dict) -> List[str]:
-    """A line per model stage whose replies began with a raw chat-template
-    marker: the likely cause is the server's chat template (the console and
-    report.md say the same)."""
-    from ..guidance.replies import TEMPLATE_ECHO
-
-    out = []
-    for stage, a in calls.get("stages", {}).items():
-        n = a["failed_by"].get(TEMPLATE_ECHO, 0)
-        if n:
-            out.append(
-                f"{n} {stage} replies began with a raw chat-template marker ([/INST], <start_of_turn>, "
-                "<|im_start|>, ...): the server likely applies no chat template, or the wrong one, to this "
-                "model; set it (e.g. llama-cpp-python's --chat_format, llama-server's --jinja or --chat-template)"
-            )
-    return out
-
-
-def _usd(v: Optional[float]) -> str:
-    return "no price set" if v is None else f"{v:.6f}"
-
-
-def cost_markdown(calls: dict) -> str:
-    """report.md's Cost section: per model stage the tokens of the calls made
-    (a cache hit costs none), per query too, and their cost at the prices
-    given (``metrics.model_calls``; "no price set" where none is known)."""
-    if not calls["stages"]:
-        return ""
-    lines = [
-        "",
-        "## Cost",
-        "",
-        "Tokens as the endpoints reported them, of the calls made in this run (cache hits cost none); "
-        "prices in USD per million tokens (`--llm-price` / `--vlm-price`, or `price_in` / `price_out` of "
-        "`[providers.NAME]` in the config file).",
-        "",
-        "| stage | queries | tokens in | tokens out | tokens in per query | tokens out per query "
-        "| price in | price out | cost USD | cost per query USD |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for stage, a in calls["stages"].items():
-        per_in, per_out = a.get("tokens_in_per_query"), a.get("tokens_out_per_query")
-        price_in, price_out = a.get("price_in"), a.get("price_out")
-        lines.append(
-            f"| {stage} | {a['queries']} | {a['tokens_in']} | {a['tokens_out']} | "
-            f"{'-' if per_in is None else f'{per_in:.1f}'} | {'-' if per_out is None else f'{per_out:.1f}'} | "
-            f"{'-' if price_in is None else f'{price_in:g}'} | {'-' if price_out is None else f'{price_out:g}'} | "
-            f"{_usd(a.get('cost_usd'))} | {_usd(a.get('cost_per_query_usd'))} |"
-        )
-    total = calls.get("cost_usd")
-    lines += ["", f"Total cost: {_usd(total)}{'' if total is None else ' USD'}."]
-    return "\n".join(lines) + "\n"
 
 
 def write_outputs(
@@ -489,7 +353,7 @@ def write_outputs(
     # Strict JSON: a value no row can make finite is null, never a bare NaN. The
     # model calls account sits beside the methods under its own key.
     doc = {**summary, "model_calls": calls} if calls["stages"] or calls["replay_misses"] else summary
-    atomic_write_text(out / "summary.json", json.dumps(_finite(doc), indent=1, sort_keys=True, allow_nan=False))
+    atomic_write_text(out / "summary.json", json.dumps(finite_json(doc), indent=1, sort_keys=True, allow_nan=False))
     queries = len({r["qid"] for r in rows}) if rows and "qid" in rows[0] else len(rows)
     compat = ", ".join(sorted({r.get("compat") or "off" for r in results})) or "off"
     md = report_markdown(
@@ -522,28 +386,92 @@ def write_outputs(
     return {"summary": summary, "plots": plots, "model_calls": calls}
 
 
-# ------------------------------------------------------------------ robustness (Proposition 3)
+# ------------------------------------------------------------------ mmp report OUT
 
 
-def robustness_markdown(table: Sequence[dict], *, command: str, machine: str) -> str:
-    lines = [
-        "# Robustness to waypoint errors (Proposition 3)",
-        "",
-        f"Command: `{command}`",
-        "",
-        f"Machine: {machine}",
-        "",
-        "Oracle waypoints are the corners of a taut optimal path, each corrupted with probability "
-        "`rate` (see `python/mmp_astar/oracles.py`). Ratios vs A* x 100, geometric means over queries.",
-        "",
-        "| error | rate | method | operation ratio | storage ratio | relative path length | valid |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for t in table:
-        if t["method"] == "astar":
-            continue
-        lines.append(
-            f"| {t['kind']} | {t['rate']:g} | {t['method']} | {_pct(t['ops_geo'])} | "
-            f"{_pct(t['storage_geo'])} | {_pct(t['length_geo'])} | {t['valid_ratio']:.1f} |"
-        )
-    return "\n".join(lines) + "\n"
+@dataclass
+class Rebuilt:
+    done: int  # queries in the reports
+    total: Optional[int]  # queries of the run (run.json), None when it does not say
+    summary: dict  # the methods' summary (reports.write_outputs)
+    notes: List[str] = field(default_factory=list)  # what was left out, for the console
+
+
+def rebuild(out) -> Rebuilt:
+    """report.md, report.html, results.csv, summary.json and the plots of the
+    run in ``out``, from its run.json, results.jsonl and samples.jsonl: what
+    ``mmp report OUT`` does, whole since the run ended or, while a bench still
+    writes the run, of the queries finished so far (docs/design.md section 13.2)."""
+    from .metrics import check_prices
+    from .results import (
+        RESULTS_FILE,
+        RUN_FILE,
+        OutLock,
+        left_out_note,
+        lock_holder,
+        read_run,
+        read_stream,
+        reports_lock,
+    )
+    from .samples import SAMPLES_FILE, read_samples, skipped_note
+
+    out = Path(out).expanduser()
+    if not out.is_dir():
+        raise InputError(f"{out}: no such folder")
+    if not os.path.lexists(out / RUN_FILE):
+        if os.path.lexists(out / "robustness.md"):
+            raise InputError(
+                f"{out}: a --robustness run: robustness.md is its report, whole since the run ended; "
+                "mmp report rebuilds a benchmark run's reports from its run.json and results.jsonl"
+            )
+        read_run(out)  # says there is no run here, before a lock file is made
+    if not os.path.lexists(out / RESULTS_FILE):
+        # Nothing ran: rebuilding would overwrite results.csv and summary.json with nothing.
+        raise InputError(f"{out}: no {RESULTS_FILE} here: no query of this run has finished; nothing to report")
+    # A report may be made while a bench writes the run (it reads the queries
+    # finished so far); otherwise it holds the run's lock, so that no bench
+    # starts over the folder meanwhile. Beside another report, or a program
+    # that is not mmp, it is refused as before: "in use".
+    lock = OutLock.unless_held(out, "report")
+    holder = lock_holder(out) if lock is None else None
+    running = holder is not None and "mmp bench" in holder
+    if lock is None and not running:
+        lock = OutLock(out, "report")  # "in use" naming the holder, or the lock freed meanwhile
+    try:
+        with reports_lock(out):
+            run = read_run(out)
+            qids = run.get("qids")
+            state = read_stream(out / RESULTS_FILE, methods=run["settings"].get("methods"), qids=qids)
+            order = {q: i for i, q in enumerate(qids)} if qids is not None else None
+            rows = sorted(state.rows, key=lambda r: order[r["qid"]] if order is not None else r["index"])
+            total = run["settings"].get("queries")
+            done = len(state.done)
+            if running and not done:
+                raise InputError(f"{out}: a run is in progress ({holder}); no query has finished yet to report")
+            if running:
+                notes = [f"Run in progress: {done} of {total} queries had finished when this report was made."]
+            elif total is None or done >= total:
+                notes = []
+            else:
+                notes = [f"Partial run: {done} of {total} queries finished (continue it with --resume)."]
+            skipped: List[str] = []
+            samples = read_samples(out / SAMPLES_FILE, qids=state.done, skipped=skipped)  # none: no file, or offline
+            console = [n for n in (left_out_note(state.notes(), RESULTS_FILE), skipped_note(skipped)) if n]
+            try:
+                prices = check_prices(run.get("prices"))  # the run's (bench --llm-price, the config file)
+            except InputError as exc:
+                raise InputError(f"{out / RUN_FILE}: {exc}") from None
+            written = write_outputs(
+                rows,
+                out,
+                title=run.get("title", "Benchmark"),
+                command=run.get("command", ""),
+                note=" ".join(notes + console),
+                samples=samples,
+                prices=prices,
+                models=run.get("models"),
+            )
+    finally:
+        if lock is not None:
+            lock.release()
+    return Rebuilt(done, total, written["summary"], console)
