@@ -2,7 +2,7 @@
 bench``'s flags as one frozen value (docs/design.md sections 9 and 13).
 
 ``run.evaluate``, ``run.prepare_run`` and ``estimate.estimate`` take one
-:class:`RunOptions`; ``cli.main.cmd_bench`` builds it from the flags, and
+:class:`RunOptions`; ``cli.bench.run_options`` builds it from the flags, and
 ``evaluate(dataset, methods, llm=..., out=...)`` builds it from the keywords.
 A field has the name of its flag (``--max-failed-calls``: ``max_failed_calls``),
 except ``llm_key_env`` / ``vlm_key_env`` (``--api-key-env`` or the config

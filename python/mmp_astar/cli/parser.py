@@ -1,7 +1,8 @@
 """The ``mmp`` command's parser (docs/design.md section 9): its flags, their
 help and their argparse types. Each command's flags are grouped as a reader
 looks for them: the map and query, the method, the model stages, the run's
-bounds and workers, the output. cli/main.py gives each command its handler.
+bounds and workers, the output. cli/main.py gives each command its handler
+(cli/plan.py, cli/render.py, cli/bench.py).
 """
 
 from __future__ import annotations
