@@ -26,13 +26,13 @@ def modules():
     return {module_name(p): p for p in PACKAGE.rglob("*.py")}
 
 
-def imports_of(name: str, path: Path, known) -> set:
-    """The package's modules that ``name`` imports (relative or absolute, anywhere in the file)."""
+def import_pairs(name: str, path: Path):
+    """(module, name) of every import in ``name``'s file, anywhere in it, the
+    module resolved from a relative import; ``import m`` gives (m, "")."""
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    out = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
-            out.update(a.name for a in node.names if a.name in known)
+            yield from ((a.name, "") for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
@@ -40,11 +40,17 @@ def imports_of(name: str, path: Path, known) -> set:
                 target = ".".join(base + ([node.module] if node.module else []))
             else:
                 target = node.module or ""
-            if target in known:
-                out.add(target)
-            for a in node.names:  # `from . import cache`: a module, not a name
-                if f"{target}.{a.name}" in known:
-                    out.add(f"{target}.{a.name}")
+            yield from ((target, a.name) for a in node.names)
+
+
+def imports_of(name: str, path: Path, known) -> set:
+    """The package's modules that ``name`` imports (relative or absolute, anywhere in the file)."""
+    out = set()
+    for target, word in import_pairs(name, path):
+        if target in known:
+            out.add(target)
+        if word and f"{target}.{word}" in known:  # `from . import cache`: a module, not a name
+            out.add(f"{target}.{word}")
     out.discard(name)
     return out
 
@@ -123,7 +129,7 @@ def test_the_graph_reader_sees_imports_inside_functions(tmp_path):
     assert imports_of("mmp_astar.m", src, known) == {"mmp_astar.guidance.planner", "mmp_astar.files"}
 
 
-def private_imports(name: str, path: Path, known) -> set:
+def private_imports(name: str, path: Path) -> set:
     """What ``name`` imports from another layer that is private there: a name
     with a leading underscore (``_pct``), or any name of a private module
     (``mmp_astar._core``); dunders (``__version__``) are public."""
@@ -131,27 +137,13 @@ def private_imports(name: str, path: Path, known) -> set:
     def private(word: str) -> bool:
         return word.startswith("_") and not word.startswith("__")
 
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            pairs = [(a.name, "") for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - (node.level - 1)]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
-            pairs = [(target, a.name) for a in node.names]
-        else:
-            continue
-        for target, word in pairs:
-            if not target.startswith("mmp_astar") or layer(target) == layer(name):
-                continue
-            if private(word) or any(private(part) for part in target.split(".")):
-                out.add(f"{target}.{word}" if word else target)
-    return out
+    return {
+        f"{target}.{word}" if word else target
+        for target, word in import_pairs(name, path)
+        if target.startswith("mmp_astar")
+        and layer(target) != layer(name)
+        and (private(word) or any(private(part) for part in target.split(".")))
+    }
 
 
 def test_the_cli_imports_no_private_name_of_another_layer():
@@ -161,7 +153,7 @@ def test_the_cli_imports_no_private_name_of_another_layer():
         f"{name} imports {what}"
         for name, path in known.items()
         if layer(name) == LAYERS["cli"]
-        for what in private_imports(name, path, known)
+        for what in private_imports(name, path)
     )
     assert found == []
 
@@ -176,7 +168,7 @@ def test_the_private_import_reader_sees_private_names_and_modules(tmp_path):
         "    from .._core import parse_point\n"
         "    import mmp_astar._core\n"
     )
-    assert private_imports("mmp_astar.cli.m", src, {}) == {
+    assert private_imports("mmp_astar.cli.m", src) == {
         "mmp_astar.bench.reports._pct",
         "mmp_astar._core.parse_point",
         "mmp_astar._core",
