@@ -66,6 +66,7 @@ include(third_party/dependencies.cmake)
 # The core: one static library that the extension, mmp_plan and the tests link.
 add_library(mmp_core STATIC
   cpp/src/grid.cpp
+  cpp/src/cell_costs.cpp
   cpp/src/inflation.cpp
   cpp/src/block_abstraction.cpp
   cpp/src/coarse_route.cpp

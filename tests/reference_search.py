@@ -25,6 +25,7 @@ def reference_search(
     diagonal="always",
     switch_on_free_only=False,
     admissible_finish=False,
+    costs=None,
 ):
     """blocked: set of (x, y) cells (the map's border included); the map is
     assumed closed by its border so neighbours never leave it.
@@ -36,6 +37,10 @@ def reference_search(
     advances it) and ``admissible_finish`` (no waypoint term once the target
     is the goal). ``weights``: a function (k, targets) -> weight of the
     waypoint term, for decay schedules other than the paper's alpha**k.
+
+    ``costs``: a dict (x, y) -> cost of every free cell (docs/design.md
+    section 5.9): a step costs its length times the cost of the cell it
+    enters, and both heuristic terms are multiplied by the least cost.
 
     compat=True is the published LLM-A* (docs/design.md section 5, compat llm-astar):
     ``waypoints`` is the full target list that ``llm_astar_targets`` builds,
@@ -56,17 +61,18 @@ def reference_search(
     # waypoints adds alpha^k * |s - t|, the goal being the last target (and
     # with none, the only one: f = g + 2h).
     guided = len(targets) > 2 or compat
+    least = 1.0 if not costs else min(costs.values())
 
     def f_value(s, g):
         if not guided:
-            return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
+            return g[s] + least * math.hypot(goal[0] - s[0], goal[1] - s[1])
         t = target()
         if admissible_finish and t == goal:
-            return g[s] + math.hypot(goal[0] - s[0], goal[1] - s[1])
-        h = math.hypot(goal[0] - s[0], goal[1] - s[1])
+            return g[s] + least * math.hypot(goal[0] - s[0], goal[1] - s[1])
+        h = least * math.hypot(goal[0] - s[0], goal[1] - s[1])
         ht = math.hypot(t[0] - s[0], t[1] - s[1])
         wk = alpha ** state["k"] if weights is None else weights(state["k"], targets)
-        return g[s] + (h + wk * ht)
+        return g[s] + (h + wk * least * ht)
 
     g = {start: 0.0}
     parent = {start: start}
@@ -100,6 +106,8 @@ def reference_search(
             if n not in g:
                 g[n] = math.inf
             step = math.hypot(dx, dy) if free_step else math.inf
+            if costs is not None and free_step:
+                step = step * costs[n]
             new_cost = g[s] + step
             if new_cost < g[n]:
                 g[n] = new_cost

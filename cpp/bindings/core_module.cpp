@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mmp/block_abstraction.hpp"
+#include "mmp/cell_costs.hpp"
 #include "mmp/coarse_route.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
@@ -93,6 +94,53 @@ mmp::Grid grid_from_array(const py::array& arr) {
                         std::string(py::str(arr.dtype())) + "'");
 }
 
+// Travel costs for `grid` from a 2-D numeric array [y, x] of its shape,
+// converted to float32 (the core's type): a finite value too large for
+// float32 is refused rather than read as +inf (blocked). Bool and
+// non-numeric dtypes are refused: a mask is not a cost.
+std::shared_ptr<const mmp::CellCosts> costs_from_array(const mmp::Grid& grid, const py::object& obj) {
+  if (!py::isinstance<py::array>(obj)) {
+    throw mmp::InputError("costs must be a 2-D number array [y, x], got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  const auto arr = obj.cast<py::array>();
+  const char kind = arr.dtype().kind();
+  if (arr.ndim() != 2 || !(kind == 'f' || kind == 'i' || kind == 'u')) {
+    throw mmp::InputError("costs must be a 2-D number array [y, x], got a " + std::to_string(arr.ndim()) + "-D " +
+                          std::string(py::str(arr.dtype())) + " array");
+  }
+  if (arr.shape(0) != grid.height() || arr.shape(1) != grid.width()) {
+    throw mmp::InputError("costs are " + std::to_string(arr.shape(1)) + " x " + std::to_string(arr.shape(0)) +
+                          " (width x height), the map is " + std::to_string(grid.width()) + " x " +
+                          std::to_string(grid.height()));
+  }
+  const auto wide = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(arr);
+  const auto v = wide.unchecked<2>();
+  std::vector<float> narrow(static_cast<std::size_t>(grid.cell_count()));
+  for (py::ssize_t y = 0; y < v.shape(0); ++y) {
+    for (py::ssize_t x = 0; x < v.shape(1); ++x) {
+      const double c = v(y, x);
+      const auto f = static_cast<float>(c);
+      if (std::isfinite(c) && !std::isfinite(f)) {
+        throw mmp::InputError("costs: cell (" + std::to_string(x) + ", " + std::to_string(y) + ") costs " +
+                              std::to_string(c) + ", beyond float32 (inf blocks a cell)");
+      }
+      narrow[static_cast<std::size_t>(y * v.shape(1) + x)] = f;
+    }
+  }
+  return mmp::CellCosts::for_grid(grid, narrow.data(), grid.width());
+}
+
+// The costs keyword of a search: None, or CellCosts made for the map.
+void set_costs(mmp::SearchOptions& opt, const py::object& costs) {
+  if (costs.is_none()) return;
+  if (!py::isinstance<mmp::CellCosts>(costs)) {
+    throw mmp::InputError("costs must be a CellCosts (mmp_astar.search takes arrays), got " +
+                          std::string(py::str(py::type::of(costs).attr("__name__"))));
+  }
+  opt.costs = std::shared_ptr<const mmp::CellCosts>(costs.cast<std::shared_ptr<mmp::CellCosts>>());
+}
+
 // A float32 array [y, x] filled by fill(mask, out) with the GIL released,
 // the mask read in place: a Grid's own cells, or a 2-D bool or uint8 array
 // with contiguous rows (nonzero = blocked; mmp_astar.costs makes it so).
@@ -142,15 +190,15 @@ py::array_t<bool> occupancy_of(const mmp::Grid& g) {
 // The keywords, in with_options' parameter order.
 auto option_keywords() {
   const mmp::SearchOptions d;
-  return std::make_tuple(py::arg("alpha") = d.alpha, py::arg("heuristic") = std::string(mmp::to_string(d.heuristic)),
-                         py::arg("diagonal") = std::string(mmp::to_string(d.diagonal)), py::arg("weight") = d.weight,
-                         py::arg("prefer_larger_g") = d.prefer_larger_g, py::arg("skip_stale") = d.skip_stale,
-                         py::arg("switch_on_free_only") = d.switch_on_free_only,
-                         py::arg("admissible_finish") = d.admissible_finish, py::arg("record_sets") = d.record_sets,
-                         py::arg("compat") = std::string(mmp::to_string(d.compat)),
-                         py::arg("decay") = std::string(mmp::to_string(d.decay)), py::arg("labels") = py::none(),
-                         py::arg("allowed_labels") = py::none(), py::arg("max_operations") = d.max_operations,
-                         py::arg("time_limit") = d.time_limit, py::arg("cancel") = py::none());
+  return std::make_tuple(
+      py::arg("alpha") = d.alpha, py::arg("heuristic") = std::string(mmp::to_string(d.heuristic)),
+      py::arg("diagonal") = std::string(mmp::to_string(d.diagonal)), py::arg("weight") = d.weight,
+      py::arg("prefer_larger_g") = d.prefer_larger_g, py::arg("skip_stale") = d.skip_stale,
+      py::arg("switch_on_free_only") = d.switch_on_free_only, py::arg("admissible_finish") = d.admissible_finish,
+      py::arg("record_sets") = d.record_sets, py::arg("compat") = std::string(mmp::to_string(d.compat)),
+      py::arg("decay") = std::string(mmp::to_string(d.decay)), py::arg("labels") = py::none(),
+      py::arg("allowed_labels") = py::none(), py::arg("max_operations") = d.max_operations,
+      py::arg("time_limit") = d.time_limit, py::arg("cancel") = py::none(), py::arg("costs") = py::none());
 }
 
 void set_corridor(mmp::SearchOptions& opt, const py::object& labels,
@@ -164,36 +212,37 @@ void set_corridor(mmp::SearchOptions& opt, const py::object& labels,
 // for direct callers of _core.
 template <class F, class R, class... Args>
 auto with_options(F f, R (F::*)(const mmp::SearchOptions&, Args...) const) {
-  return
-      [f = std::move(f)](Args... args, double alpha, const std::string& heuristic, const std::string& diagonal,
-                         double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
-                         bool admissible_finish, bool record_sets, const std::string& compat, const std::string& decay,
-                         const py::object& labels, const std::optional<std::vector<std::int64_t>>& allowed_labels,
-                         std::int64_t max_operations, double time_limit, const py::object& cancel) -> R {
-        mmp::SearchOptions o;
-        o.decay = mmp::parse_decay(decay);
-        o.alpha = alpha;
-        o.heuristic = mmp::parse_heuristic(heuristic);
-        o.diagonal = mmp::parse_diagonal(diagonal);
-        o.weight = weight;
-        o.prefer_larger_g = prefer_larger_g;
-        o.skip_stale = skip_stale;
-        o.switch_on_free_only = switch_on_free_only;
-        o.admissible_finish = admissible_finish;
-        o.record_sets = record_sets;
-        o.compat = mmp::parse_compat(compat);
-        o.max_operations = max_operations;
-        o.time_limit = time_limit;
-        if (!cancel.is_none()) {
-          if (!py::isinstance<mmp::CancelToken>(cancel)) {
-            throw mmp::InputError("cancel must be a CancelToken, got " +
-                                  std::string(py::str(py::type::of(cancel).attr("__name__"))));
-          }
-          o.cancel = cancel.cast<std::shared_ptr<mmp::CancelToken>>();
-        }
-        set_corridor(o, labels, allowed_labels);
-        return f(o, std::forward<Args>(args)...);
-      };
+  return [f = std::move(f)](Args... args, double alpha, const std::string& heuristic, const std::string& diagonal,
+                            double weight, bool prefer_larger_g, bool skip_stale, bool switch_on_free_only,
+                            bool admissible_finish, bool record_sets, const std::string& compat,
+                            const std::string& decay, const py::object& labels,
+                            const std::optional<std::vector<std::int64_t>>& allowed_labels, std::int64_t max_operations,
+                            double time_limit, const py::object& cancel, const py::object& costs) -> R {
+    mmp::SearchOptions o;
+    o.decay = mmp::parse_decay(decay);
+    o.alpha = alpha;
+    o.heuristic = mmp::parse_heuristic(heuristic);
+    o.diagonal = mmp::parse_diagonal(diagonal);
+    o.weight = weight;
+    o.prefer_larger_g = prefer_larger_g;
+    o.skip_stale = skip_stale;
+    o.switch_on_free_only = switch_on_free_only;
+    o.admissible_finish = admissible_finish;
+    o.record_sets = record_sets;
+    o.compat = mmp::parse_compat(compat);
+    o.max_operations = max_operations;
+    o.time_limit = time_limit;
+    if (!cancel.is_none()) {
+      if (!py::isinstance<mmp::CancelToken>(cancel)) {
+        throw mmp::InputError("cancel must be a CancelToken, got " +
+                              std::string(py::str(py::type::of(cancel).attr("__name__"))));
+      }
+      o.cancel = cancel.cast<std::shared_ptr<mmp::CancelToken>>();
+    }
+    set_corridor(o, labels, allowed_labels);
+    set_costs(o, costs);
+    return f(o, std::forward<Args>(args)...);
+  };
 }
 
 // Binds f (a lambda taking the options first) as `name` on a module or a
@@ -326,9 +375,44 @@ PYBIND11_MODULE(_core, m) {
     }
   });
 
+  py::class_<mmp::CellCosts, std::shared_ptr<mmp::CellCosts>>(
+      m, "CellCosts", "Travel costs of one map's cells (made for a Grid; float32, inf = blocked).")
+      .def(py::init([](const mmp::Grid& grid, const py::object& costs) {
+             return std::const_pointer_cast<mmp::CellCosts>(costs_from_array(grid, costs));
+           }),
+           py::arg("grid"), py::arg("costs"),
+           "From a 2-D number array [y, x] of the grid's shape: free cells cost >= 1 or inf (blocked).")
+      .def_property_readonly("width", &mmp::CellCosts::width)
+      .def_property_readonly("height", &mmp::CellCosts::height)
+      .def_property_readonly("least", &mmp::CellCosts::least,
+                             "The least finite cost (1 when none): the heuristics' scale.")
+      .def_property_readonly(
+          "values",
+          [](const mmp::CellCosts& c) {
+            py::array_t<float> out({static_cast<py::ssize_t>(c.height()), static_cast<py::ssize_t>(c.width())});
+            auto v = out.mutable_unchecked<2>();
+            for (std::int32_t y = 0; y < c.height(); ++y)
+              for (std::int32_t x = 0; x < c.width(); ++x) v(y, x) = c.at(x, y);
+            return out;
+          },
+          "A float32 array [y, x] (a copy): inf on blocked cells.");
+
   py::class_<mmp::Grid>(m, "Grid", "Occupancy grid; cell (x, y), x the column, y the row.")
-      .def(py::init([](const py::array& occupancy) { return grid_from_array(occupancy); }), py::arg("occupancy"),
-           "From a 2-D array [y, x], nonzero = blocked.")
+      .def(py::init([](const py::array& occupancy, const py::object& costs) {
+             mmp::Grid grid = grid_from_array(occupancy);
+             if (!costs.is_none()) {
+               grid.set_costs(py::isinstance<mmp::CellCosts>(costs)
+                                  ? std::shared_ptr<const mmp::CellCosts>(costs.cast<std::shared_ptr<mmp::CellCosts>>())
+                                  : costs_from_array(grid, costs));
+             }
+             return grid;
+           }),
+           py::arg("occupancy"), py::kw_only(), py::arg("costs") = py::none(),
+           "From a 2-D array [y, x], nonzero = blocked; costs: a number array of the same shape (free cells "
+           ">= 1, inf = blocked) or CellCosts.")
+      .def_property_readonly(
+          "costs", [](const mmp::Grid& g) { return std::const_pointer_cast<mmp::CellCosts>(g.costs()); },
+          "The map's CellCosts, or None: every move costs its length.")
       .def_property_readonly("width", &mmp::Grid::width)
       .def_property_readonly("height", &mmp::Grid::height)
       .def_property_readonly("occupancy", &occupancy_of, "A bool array [y, x] (a copy).")
@@ -401,6 +485,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("found", &mmp::SearchResult::found)
       .def_property_readonly("path", [](const mmp::SearchResult& r) { return to_list(r.path); })
       .def_readonly("length", &mmp::SearchResult::length)
+      .def_readonly("cost", &mmp::SearchResult::cost,
+                    "Sum over the moves of step length x the entered cell's cost (== length without costs).")
       .def_readonly("operations", &mmp::SearchResult::operations)
       .def_readonly("storage", &mmp::SearchResult::storage)
       .def_readonly("expansions", &mmp::SearchResult::expansions)

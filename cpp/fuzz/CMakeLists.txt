@@ -6,6 +6,7 @@ set(_mmp_fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-re
     -fno-omit-frame-pointer -g -O1)
 add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/grid.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/cell_costs.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/inflation.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/block_abstraction.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/coarse_route.cpp

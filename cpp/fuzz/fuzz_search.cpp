@@ -6,15 +6,20 @@
 // make_polygon / make_circle on arbitrary doubles. A corridor (block labels
 // of any values, sometimes of another shape than the map, and an allowed
 // set) on some inputs: a path found without fallback stays in it, a fallback
-// costs the corridor search plus the full one.
+// costs the corridor search plus the full one. Costs (a byte per cell:
+// +inf, NaN, 0 or 1 .. 31, sometimes all 1) on some inputs: a bad value on a
+// free cell is an InputError, a found path avoids every cell costing +inf
+// and its cost is its moves' step x entered cost, unit costs change no count.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <vector>
 
 #include "fuzz_common.hpp"
+#include "mmp/cell_costs.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/obstacles.hpp"
 #include "mmp/search.hpp"
@@ -94,12 +99,31 @@ void check_result(const mmp::Grid& grid, const mmp::Cell& start, const mmp::Cell
     length += diag ? std::sqrt(2.0) : 1.0;
   }
   MMP_FUZZ_CHECK(std::abs(length - r.length) < 1e-6 * (1 + length));
+  MMP_FUZZ_CHECK(opt.costs || r.cost == r.length);  // every move costs its length
 }
 
 // Two runs of one query found the same path at the same cost.
 bool same_counts(const mmp::SearchResult& a, const mmp::SearchResult& b) {
   return a.found == b.found && a.path == b.path && a.operations == b.operations && a.storage == b.storage &&
          a.expansions == b.expansions;
+}
+
+// A found path with costs: no cell costing +inf (nor a corner cell beside a
+// diagonal under no-corner-cut), cost = the sum of step x entered cost.
+void check_costs(const mmp::CellCosts& costs, const mmp::SearchOptions& opt, const mmp::SearchResult& r) {
+  if (!r.found) return;
+  double cost = 0;
+  for (std::size_t i = 1; i < r.path.size(); ++i) {
+    const mmp::Cell &p = r.path[i - 1], &c = r.path[i];
+    MMP_FUZZ_CHECK(!costs.blocks(c.x(), c.y()) && costs.at(c.x(), c.y()) >= 1.0f);
+    const bool diag = p.x() != c.x() && p.y() != c.y();
+    if (diag && opt.diagonal == mmp::Diagonal::NoCornerCut) {
+      MMP_FUZZ_CHECK(!costs.blocks(c.x(), p.y()) && !costs.blocks(p.x(), c.y()));
+    }
+    cost += (diag ? std::sqrt(2.0) : 1.0) * costs.at(c.x(), c.y());
+  }
+  MMP_FUZZ_CHECK(std::abs(cost - r.cost) < 1e-6 * (1 + cost));
+  MMP_FUZZ_CHECK(r.cost >= r.length * costs.least() * (1 - 1e-9));
 }
 
 }  // namespace
@@ -238,6 +262,34 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const mmp::IrregularObstacle ob = mmp::make_circle(c, in.any(w), w, h);
     for (const auto& cell : ob.cells) MMP_FUZZ_CHECK(grid.in_bounds(cell));
   } catch (const mmp::InputError&) {
+  }
+
+  // Costs, read last so that the corpus's earlier fields decode as before.
+  const std::uint8_t cost_sel = in.u8();
+  if (cost_sel & 1) {
+    const bool unit = (cost_sel & 2) != 0;
+    std::vector<float> values(static_cast<std::size_t>(w * h));
+    for (float& v : values) {
+      const std::uint8_t b = in.u8();
+      v = unit     ? 1.0f
+          : b < 8  ? std::numeric_limits<float>::infinity()
+          : b < 10 ? std::numeric_limits<float>::quiet_NaN()
+          : b < 12 ? 0.0f
+                   : 1.0f + static_cast<float>(b - 12) / 8.0f;
+    }
+    try {
+      mmp::SearchOptions kopt = opt;
+      kopt.costs = mmp::CellCosts::for_grid(grid, values.data(), w);
+      const mmp::SearchResult r = mmp::search(grid, start, goal, waypoints, kopt);
+      MMP_FUZZ_CHECK(kopt.compat == mmp::Compat::Off);  // compat refuses costs
+      check_result(grid, start, goal, kopt, r);
+      check_costs(*kopt.costs, kopt, r);
+      if (unit) {
+        const mmp::SearchResult plain = mmp::search(grid, start, goal, waypoints, opt);
+        MMP_FUZZ_CHECK(same_counts(r, plain) && r.cost == plain.cost && r.length == plain.length);
+      }
+    } catch (const mmp::InputError&) {
+    }
   }
   return 0;
 }

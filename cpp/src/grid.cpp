@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "mmp/block_abstraction.hpp"
+#include "mmp/cell_costs.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
 
@@ -35,6 +36,7 @@ Grid::Grid(const Grid& other)
       height_(other.height_),
       cells_(other.cells_),
       abstractions_(std::make_unique<BlockAbstractionCache>()),
+      costs_(other.costs_),
       serial_(next_serial()) {}
 
 // The moved-from grid is the empty 0 x 0 map (its cells are gone: keeping
@@ -46,6 +48,7 @@ Grid::Grid(Grid&& other) noexcept
       height_(std::exchange(other.height_, 0)),
       cells_(std::move(other.cells_)),
       abstractions_(std::exchange(other.abstractions_, std::make_unique<BlockAbstractionCache>())),
+      costs_(std::move(other.costs_)),
       serial_(std::exchange(other.serial_, next_serial())),
       writes_(std::exchange(other.writes_, 0)),
       view_writes_(other.view_writes_.exchange(0)) {}
@@ -56,6 +59,7 @@ Grid& Grid::operator=(const Grid& other) {
     height_ = other.height_;
     cells_ = other.cells_;
     abstractions_ = std::make_unique<BlockAbstractionCache>();
+    costs_ = other.costs_;
     serial_ = next_serial();
     ++writes_;
   }
@@ -69,6 +73,8 @@ Grid& Grid::operator=(Grid&& other) noexcept {
     cells_ = std::move(other.cells_);
     other.cells_.clear();
     abstractions_ = std::exchange(other.abstractions_, std::make_unique<BlockAbstractionCache>());
+    costs_ = std::move(other.costs_);
+    other.costs_.reset();
     serial_ = std::exchange(other.serial_, next_serial());
     writes_ = std::exchange(other.writes_, 0);
     view_writes_.store(other.view_writes_.exchange(0));
@@ -124,6 +130,14 @@ void Grid::block_border() {
     set_blocked(0, y);
     set_blocked(width_ - 1, y);
   }
+}
+
+void Grid::set_costs(std::shared_ptr<const CellCosts> costs) {
+  if (costs && (costs->width() != width_ || costs->height() != height_)) {
+    throw InputError("costs are " + std::to_string(costs->width()) + " x " + std::to_string(costs->height()) +
+                     ", the map is " + std::to_string(width_) + " x " + std::to_string(height_));
+  }
+  costs_ = std::move(costs);
 }
 
 std::int64_t Grid::blocked_count() const { return std::count(cells_.begin(), cells_.end(), kBlocked); }

@@ -23,6 +23,7 @@ std::string to_json(const SearchResult& r, int indent) {
   }
   j["path"] = points(r.path);
   j["length"] = r.length;
+  j["cost"] = r.cost;  // == length on a map without costs
   j["operations"] = r.operations;
   j["storage"] = r.storage;
   j["expansions"] = r.expansions;

@@ -16,6 +16,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <utility>
 
 #include "mmp/errors.hpp"
@@ -391,6 +392,13 @@ Searcher::Searcher(const Grid& grid)
 
 Searcher::~Searcher() { PoolCache::instance().give(std::move(pools_)); }
 
+namespace {
+// The costs a search reads: its options' own, else the grid's (null: none).
+const CellCosts* active_costs(const Grid& grid, const SearchOptions& options) {
+  return options.costs ? options.costs.get() : grid.costs().get();
+}
+}  // namespace
+
 void check_search_input(const Grid& grid, const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
                         const SearchOptions& options) {
   const auto where = [](const Cell& c) {
@@ -402,6 +410,17 @@ void check_search_input(const Grid& grid, const Cell& start, const Cell& goal, c
   if (!grid.in_bounds(goal)) throw InputError("goal " + where(goal) + " is outside the " + size + " map");
   if (grid.blocked(start)) throw InputError("start " + where(start) + " is on a blocked cell");
   if (grid.blocked(goal)) throw InputError("goal " + where(goal) + " is on a blocked cell");
+  if (const CellCosts* costs = active_costs(grid, options)) {
+    if (costs->width() != grid.width() || costs->height() != grid.height()) {
+      throw InputError("costs are " + std::to_string(costs->width()) + " x " + std::to_string(costs->height()) +
+                       ", the map is " + size);
+    }
+    // The published LLM-A* steps cost their length only: its counts have no meaning with costs.
+    if (options.compat != Compat::Off)
+      throw InputError("compat llm-astar takes no costs (its moves cost their length)");
+    if (costs->blocks(start.x(), start.y())) throw InputError("start " + where(start) + " costs inf (blocked)");
+    if (costs->blocks(goal.x(), goal.y())) throw InputError("goal " + where(goal) + " costs inf (blocked)");
+  }
   if (!(options.alpha > 0.0 && options.alpha <= 1.0)) {
     throw InputError("alpha " + text::format_value(options.alpha) + " is outside (0, 1]");
   }
@@ -439,6 +458,7 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::ve
         "reference: keep the Grid alive and in place, or make a new Searcher)");
   }
   check_search_input(grid_, start, goal, waypoints, options);
+  costs_ = active_costs(grid_, options);
   const auto where = [](const Cell& c) {
     return "(" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ")";
   };
@@ -453,7 +473,7 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::ve
     }
     // The paper's feasibility check: waypoints on obstacles are dropped
     // (in compat mode the caller's filter has decided).
-    if (options.compat == Compat::Off && grid_.blocked(w)) {
+    if (options.compat == Compat::Off && (grid_.blocked(w) || (costs_ != nullptr && costs_->blocks(w.x(), w.y())))) {
       out.dropped_waypoints.push_back(w);
     } else {
       out.waypoints.push_back(w);
@@ -480,7 +500,7 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::ve
   const bool deep = options.prefer_larger_g;
   // 4-connected steps all cost 1, so g is an exact integer: kept as int32 it
   // halves the g pool's memory traffic, and converts to the same double.
-  const bool unit = options.diagonal == Diagonal::Never;
+  const bool unit = options.diagonal == Diagonal::Never && costs_ == nullptr;
   const auto one_search = [&](const SearchOptions& opt, SearchResult& res) {
     switch (opt.heuristic) {
       case Heuristic::Euclidean: dispatch<Euclidean>(deep, unit, start, goal, opt, res); break;
@@ -628,9 +648,9 @@ std::int64_t rekey_open(OpenList<Entry>& open, const G* gs, const FValue& fvalue
 }
 
 // The path start .. goal, followed back from the goal along the parent
-// directions in the status bytes, and its Euclidean length.
+// directions in the status bytes, its Euclidean length and its cost.
 void reconstruct_path(const std::uint8_t* status, std::int32_t stride, std::uint32_t start_idx, std::uint32_t goal_idx,
-                      SearchResult& out) {
+                      const float* costs, SearchResult& out) {
   for (std::uint32_t idx = goal_idx;;) {
     out.path.push_back(cell_at(idx, stride));
     if (idx == start_idx) break;
@@ -639,7 +659,12 @@ void reconstruct_path(const std::uint8_t* status, std::int32_t stride, std::uint
   }
   std::reverse(out.path.begin(), out.path.end());
   for (std::size_t i = 1; i < out.path.size(); ++i) {
-    out.length += Euclidean::dist(out.path[i].x() - out.path[i - 1].x(), out.path[i].y() - out.path[i - 1].y());
+    const double step = Euclidean::dist(out.path[i].x() - out.path[i - 1].x(), out.path[i].y() - out.path[i - 1].y());
+    out.length += step;
+    // A move costs its length times the cost of the cell it enters (search.hpp).
+    out.cost += costs == nullptr
+                    ? step
+                    : step * static_cast<double>(costs[(out.path[i].y() + 1) * stride + out.path[i].x() + 1]);
   }
 }
 
@@ -659,16 +684,24 @@ void collect_sets(const std::uint8_t* status, std::size_t cells, StatusCodes cod
 template <class Metric>
 void Searcher::dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& opt,
                         SearchResult& out) {
-  if (deep) {
-    unit ? run<Metric, true, std::int32_t>(start, goal, opt, out) : run<Metric, true, double>(start, goal, opt, out);
+  if (costs_ != nullptr) {
+    deep ? run<Metric, true, double, true>(start, goal, opt, out)
+         : run<Metric, false, double, true>(start, goal, opt, out);
+  } else if (deep) {
+    unit ? run<Metric, true, std::int32_t, false>(start, goal, opt, out)
+         : run<Metric, true, double, false>(start, goal, opt, out);
   } else {
-    unit ? run<Metric, false, std::int32_t>(start, goal, opt, out) : run<Metric, false, double>(start, goal, opt, out);
+    unit ? run<Metric, false, std::int32_t, false>(start, goal, opt, out)
+         : run<Metric, false, double, false>(start, goal, opt, out);
   }
 }
 
-template <class Metric, bool kPreferDeep, class G>
+template <class Metric, bool kPreferDeep, class G, bool kCosts>
 void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt, SearchResult& out) {
+  static_assert(!kCosts || std::is_same<G, double>::value, "costed steps need a double g");
   const std::uint8_t* cells = grid_.padded();
+  // Costs (search.hpp): the cost of each padded cell, +inf blocking it.
+  const float* const costs = kCosts ? costs_->padded() : nullptr;
   const std::int32_t height = grid_.height();
   const std::int32_t stride = grid_.stride();
   begin_query();
@@ -714,12 +747,15 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   // published LLM-A* keeps the goal as its target then (compat rule 3).
   const bool guided = targets.size() > 2 || opt.compat == Compat::LlmAstar;
   const std::vector<double> weights = guided ? waypoint_weights(opt.decay, opt.alpha, targets) : std::vector<double>{};
+  // Both heuristic terms are scaled by the least cell cost, so h stays a
+  // lower bound on the cost to go (1.0 without costs: no bit changes).
+  const double scale = kCosts ? costs_->least() : 1.0;
   const auto target_weight = [&]() {
     if (!guided || (opt.admissible_finish && target_idx == goal_idx)) return 0.0;
-    return weights[static_cast<std::size_t>(k)];
+    return weights[static_cast<std::size_t>(k)] * scale;
   };
   double wk = target_weight();
-  const double w = opt.weight;
+  const double w = opt.weight * scale;
   const std::int64_t gx = goal.x(), gy = goal.y();
 
   // f = g + (w * h(goal) + alpha^k * h(target)), the bracket summed first as
@@ -806,6 +842,9 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
         __builtin_prefetch(status + row);
       }
       __builtin_prefetch(gs + next);
+      if constexpr (kCosts) {
+        for (const std::uint32_t row : {next - stride, next, next + stride}) __builtin_prefetch(costs + row);
+      }
     }
     std::uint8_t& cur = status[key_cell(top)];
     if (codes.state(cur) == kClosed) {
@@ -838,9 +877,17 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       const std::uint32_t nidx = key_cell(top) + offsets[d];
       const std::uint8_t code = cells[nidx];
       if (code == kOutside) continue;  // not part of the map: never generated
-      bool move_ok = code == kFree;
+      // A cell costing +inf is blocked, for the move and for the corner rule.
+      const auto passable = [&](std::uint32_t i) {
+        if constexpr (kCosts) {
+          return cells[i] == kFree && costs[i] < CellCosts::kInf;
+        } else {
+          return cells[i] == kFree;
+        }
+      };
+      bool move_ok = kCosts ? passable(nidx) : code == kFree;
       if (move_ok && corner_rule && kDx[d] != 0 && kDy[d] != 0) {
-        move_ok = cells[key_cell(top) + kDx[d]] == kFree && cells[key_cell(top) + kDy[d] * stride] == kFree;
+        move_ok = passable(key_cell(top) + kDx[d]) && passable(key_cell(top) + kDy[d] * stride);
       }
       if (nidx == target_idx && target_idx != goal_idx && (move_ok || !opt.switch_on_free_only)) {
         ++ti;
@@ -874,7 +921,12 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
       }
       // A cell generated only as blocked (or as a corner-cut diagonal) has
       // no g yet: it is infinite.
-      const G ng = gcur + static_cast<G>(steps[d]);
+      G ng;
+      if constexpr (kCosts) {
+        ng = gcur + steps[d] * static_cast<double>(costs[nidx]);  // the entered cell's cost
+      } else {
+        ng = gcur + static_cast<G>(steps[d]);
+      }
       if (st == kOpen ? ng < gs[nidx] : true) {
         gs[nidx] = ng;
         nb = codes.mark(kOpen, d);
@@ -911,7 +963,7 @@ void Searcher::run(const Cell& start, const Cell& goal, const SearchOptions& opt
   out.rekeys = rekeys;
   out.corridor_refused = refused;
 
-  if (out.found) reconstruct_path(status, stride, start_idx, goal_idx, out);
+  if (out.found) reconstruct_path(status, stride, start_idx, goal_idx, costs, out);
   if (opt.record_sets) collect_sets(status, pools.cells, codes, stride, out);
 }
 

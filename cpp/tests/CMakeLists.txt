@@ -6,6 +6,7 @@ add_executable(mmp_core_tests
   test_coarse_route.cpp
   test_obstacles.cpp
   test_search.cpp
+  test_costs.cpp
   test_io.cpp
   test_limits.cpp
   test_compat.cpp

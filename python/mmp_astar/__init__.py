@@ -12,7 +12,7 @@ and the pipeline around it.
 
 from __future__ import annotations
 
-from ._core import BlockLabels, CancelToken, Grid, SearchResult, TargetSwitch, segment_free
+from ._core import BlockLabels, CancelToken, CellCosts, Grid, SearchResult, TargetSwitch, segment_free
 from .costs import distance_transform, inflate
 from .errors import InputError, MMPError
 from .maps import Scene, demo_scene_path, load_map, load_maps
@@ -22,6 +22,7 @@ from .search import Searcher, pool_cache_bytes, search, search_batch, set_pool_c
 __all__ = [
     "BlockLabels",
     "CancelToken",
+    "CellCosts",
     "Grid",
     "InputError",
     "MMPError",

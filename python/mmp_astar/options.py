@@ -18,6 +18,12 @@ one-line InputError. Defaults (SPEC section 9):
 - ``max_operations`` / ``time_limit`` (seconds) / ``cancel`` (a CancelToken)
   bound a search: it stops with ``found`` False, ``stopped`` "operations",
   "time" or "cancelled", and its counts so far. None: no bound.
+- ``costs``: a travel cost per cell, a number array [y, x] of the map's
+  shape (free cells >= 1; ``inf`` blocks a cell, so ``inflate``'s output is
+  costs as it is) or a ``CellCosts`` made for the map's Grid; None: the
+  Grid's own costs, if any, else every move costs its length. A move costs
+  its step length times the cost of the cell it enters; ``result.cost`` is
+  the path's sum (docs/design.md section 5.9). Not with ``compat``.
 """
 
 from __future__ import annotations
@@ -45,6 +51,7 @@ DEFAULT_DIAGONAL = "always"  # a bare array or Grid carries no move rule
 
 Labels = Union[np.ndarray, _core.BlockLabels]
 Corridor = Tuple[Labels, Iterable[int]]
+Costs = Union[np.ndarray, _core.CellCosts]
 
 
 def _real(v: Any) -> bool:
@@ -86,6 +93,22 @@ def _corridor(corridor: Any) -> Optional[Tuple[Labels, Tuple[int, ...]]]:
     return labels, tuple(int(i) for i in ids)
 
 
+def _costs(costs: Any) -> Optional[Costs]:
+    """A CellCosts, a 2-D number array, or None; the values and the shape
+    are the core's to check against the map (one converter: CellCosts)."""
+    if costs is None or isinstance(costs, _core.CellCosts):
+        return costs
+    try:
+        arr = np.asarray(costs)
+    except Exception as e:  # a ragged list and the like
+        raise InputError(f"costs must be a 2-D number array [y, x] or a CellCosts: {e}") from None
+    if arr.ndim != 2 or arr.dtype.kind not in "fiu":
+        raise InputError(
+            f"costs must be a 2-D number array [y, x] or a CellCosts, got a {arr.ndim}-D {arr.dtype} array"
+        )
+    return arr
+
+
 @dataclass(frozen=True)
 class SearchOptions:
     """The options of one search (the core's SearchOptions; module docstring).
@@ -115,6 +138,7 @@ class SearchOptions:
     max_operations: Optional[int] = None
     time_limit: Optional[float] = None
     cancel: Optional[_core.CancelToken] = field(default=None, compare=False)
+    costs: Optional[Costs] = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -149,6 +173,9 @@ class SearchOptions:
             put("time_limit", float(t))
         if self.cancel is not None and not isinstance(self.cancel, _core.CancelToken):
             raise InputError(f"cancel must be a CancelToken, got {type(self.cancel).__name__}")
+        put("costs", _costs(self.costs))
+        if self.costs is not None and self.compat != "off":
+            raise InputError("compat llm-astar takes no costs (its moves cost their length)")
 
     @classmethod
     def of(cls, options: Optional["SearchOptions"], keywords: dict, entry: str, others: Tuple[str, ...] = ()):
@@ -172,6 +199,18 @@ class SearchOptions:
         """These options with ``diagonal`` decided: given, else the map's own rule."""
         return self if self.diagonal is not None else dataclasses.replace(self, diagonal=map_diagonal(occupancy))
 
+    def with_costs_for(self, grid: _core.Grid) -> "SearchOptions":
+        """These options with an array of costs made into the CellCosts of
+        ``grid`` (once, for every query that reads them); InputError for
+        costs that do not fit it. A Grid carrying costs refuses compat."""
+        if self.costs is None:
+            if grid.costs is not None and self.compat != "off":
+                raise InputError("compat llm-astar takes no costs (its moves cost their length): the Grid has costs")
+            return self
+        if isinstance(self.costs, _core.CellCosts):
+            return self
+        return dataclasses.replace(self, costs=_core.CellCosts(grid, self.costs))
+
     def core_keywords(self, *, guided: bool) -> dict:
         """The keywords of the core's search functions (the binding's names).
         ``guided``: a waypoint list was given (compat applies only then: A* is
@@ -193,6 +232,7 @@ class SearchOptions:
             max_operations=self.max_operations or 0,
             time_limit=self.time_limit or 0.0,
             cancel=self.cancel,
+            costs=self.costs,
         )
         if self.corridor is not None:
             out["labels"], out["allowed_labels"] = self.corridor[0], list(self.corridor[1])

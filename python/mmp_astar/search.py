@@ -165,10 +165,16 @@ def search(
     A bound (``max_operations``, ``time_limit``, ``cancel``) that stops the
     search gives ``found`` False, ``result.stopped`` the reason, and the
     counts so far.
+
+    ``costs=`` (an array [y, x] or a CellCosts; a Grid's own otherwise): a
+    move costs its step length times the entered cell's cost, ``inf``
+    blocks a cell; ``result.cost`` is the path's cost, ``result.length``
+    stays its Euclidean length.
     """
     opts = SearchOptions.of(options, keywords, "search", _ENTRY_ARGS).with_map(occupancy)
     check_compat(occupancy, opts.compat)
     grid = as_grid(occupancy)
+    opts = opts.with_costs_for(grid)
     return _one(lambda *a, **k: _core.search_grid(grid, *a, **k), occupancy, opts, start, goal, waypoints)
 
 
@@ -187,6 +193,7 @@ class Searcher:
         self.grid = as_grid(occupancy)
         self.options = SearchOptions.of(options, keywords, "Searcher", _ENTRY_ARGS).with_map(occupancy)
         check_compat(occupancy, self.options.compat)
+        self.options = self.options.with_costs_for(self.grid)  # an array converted once, for every query
         self._core = _core.Searcher(self.grid)
 
     def search(
@@ -202,6 +209,7 @@ class Searcher:
         opts = SearchOptions.of(options or self.options, keywords, "Searcher.search", _ENTRY_ARGS)
         opts = opts.with_map(self.map)
         check_compat(self.map, opts.compat)
+        opts = opts.with_costs_for(self.grid)
         return _one(self._core.search, self.map, opts, start, goal, waypoints)
 
     def cancel(self) -> None:
@@ -242,6 +250,7 @@ def search_batch(
         raise InputError(f"threads must be a whole number >= 0 (0: every core), got {threads!r}")
     prepared = [_query(q, query) for q, query in enumerate(queries)]
     grid = as_grid(occupancy)
+    opts = opts.with_costs_for(grid)
     results: list = [None] * len(prepared)
     # A* queries and guided ones differ only under compat (its filter, f = g + 2h):
     # there they go to the core as two batches.

@@ -14,6 +14,7 @@
 namespace mmp {
 
 class BlockAbstractionCache;  // mmp/block_abstraction.hpp
+class CellCosts;              // mmp/cell_costs.hpp
 
 using Cell = Eigen::Matrix<std::int32_t, 2, 1>;  // (x, y)
 
@@ -80,6 +81,13 @@ class Grid {
   // grid (mmp/block_abstraction.hpp; docs/design.md section 8.5).
   BlockAbstractionCache& abstractions() const { return *abstractions_; }
 
+  // The map's travel costs (mmp/cell_costs.hpp), or null: every move costs
+  // its step length. Searches read them unless their options carry their
+  // own. A copy shares them (they are immutable). set_costs throws
+  // InputError unless they were made for this grid's shape; null clears.
+  const std::shared_ptr<const CellCosts>& costs() const { return costs_; }
+  void set_costs(std::shared_ptr<const CellCosts> costs);
+
   // What a cache of things built from the cells keys them by, so that it
   // need not read the cells to know they are unchanged. serial: this grid
   // among all grids of the process (a copy or an assignment is another map:
@@ -104,6 +112,7 @@ class Grid {
   std::int32_t height_ = 0;
   std::vector<std::uint8_t> cells_;
   std::unique_ptr<BlockAbstractionCache> abstractions_;
+  std::shared_ptr<const CellCosts> costs_;
   std::uint64_t serial_;
   // Plain: the writes through this class come from one thread, never while
   // a search reads the cells (set_blocked in a loader's loop stays cheap).

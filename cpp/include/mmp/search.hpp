@@ -47,6 +47,14 @@
 //    query's cost), peak_open the larger, corridor_fallback is true and
 //    corridor_operations says what the corridor search cost.
 //
+// Costs (SearchOptions::costs, else Grid::costs(); mmp/cell_costs.hpp,
+// docs/design.md section 5.9): a move costs its step length times the cost
+// of the cell it enters, a cell costing +inf is blocked (for moves, the
+// corner rule, start, goal and waypoints), and both heuristic terms are
+// scaled by the least cost, so A* stays optimal. With none, every count is
+// what it was without them: the loop is a template on costs, and the scale
+// is 1.0 (a product by 1.0 changes no bit). `compat` refuses costs.
+//
 // Memory per padded cell, reused across queries: one byte of grid, one status
 // byte (query epoch, state, parent direction) and one g (a double; an exact
 // int32 in the first half of that slot when every step costs 1). The status
@@ -65,6 +73,7 @@
 #include <string>
 #include <vector>
 
+#include "mmp/cell_costs.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/grid.hpp"
 #include "mmp/method_defaults.hpp"
@@ -179,6 +188,9 @@ struct SearchOptions {
   double time_limit = 0.0;          // seconds, >= 0 (finite)
   // Set from another thread to stop the search (null: none).
   std::shared_ptr<const CancelToken> cancel;
+  // Travel costs for this search, made for the map's shape; null: the
+  // grid's own (Grid::costs()), if any (the header comment).
+  std::shared_ptr<const CellCosts> costs;
 };
 
 // The weight of the waypoint term, alpha^e_k, while targets[k + 1] is the
@@ -213,6 +225,8 @@ struct SearchResult {
   bool found = false;
   std::vector<Cell> path;                // start .. goal, empty when not found
   double length = 0.0;                   // Euclidean length of the path
+  double cost = 0.0;                     // sum over its moves of step length x entered cell's cost (== length
+                                         // without costs)
   std::int64_t operations = 0;           // heap pops, stale ones included (paper's "operation")
   std::int64_t storage = 0;              // start + distinct generated cells (paper's "storage")
   std::int64_t expansions = 0;           // distinct closed cells (the goal included when found)
@@ -267,7 +281,8 @@ class Searcher {
   Searcher& operator=(const Searcher&) = delete;
   // Throws InputError for start/goal outside the map or blocked, waypoints
   // outside the map, alpha outside (0, 1], weight < 1, a corridor whose
-  // labels are not the map's shape.
+  // labels are not the map's shape, costs not of the map's shape or with
+  // compat (start or goal on a cell costing +inf is blocked).
   SearchResult search(const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
                       const SearchOptions& options = {});
   // Stops the search running now on this Searcher (from another thread);
@@ -275,12 +290,13 @@ class Searcher {
   void cancel() { cancel_.store(true, std::memory_order_relaxed); }
 
  private:
-  // One loop per metric, tie rule and g type (int32 when every step costs 1,
-  // else double), so none of them is decided per node.
+  // One loop per metric, tie rule, g type (int32 when every step costs 1,
+  // else double) and cost rule (kCosts: cell costs read), so none of them is
+  // decided per node.
   template <class Metric>
   void dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& options,
                 SearchResult& out);
-  template <class Metric, bool kPreferDeep, class G>
+  template <class Metric, bool kPreferDeep, class G, bool kCosts>
   void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
   void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
 
@@ -300,6 +316,7 @@ class Searcher {
   std::int32_t grid_width_, grid_height_;
   std::unique_ptr<SearchPools> pools_;  // none until the first query
   Bounds bounds_;
+  const CellCosts* costs_ = nullptr;  // of the query running now (null: none)
   std::atomic<bool> cancel_{false};
 };
 

@@ -101,6 +101,7 @@ class PlanResult:
             "stopped": s.stopped,  # a bound stopped the search: "operations" | "time" | "cancelled"; None
             "path": [list(p) for p in s.path],
             "length": s.length,
+            "cost": s.cost,  # == length on a map without costs
             "operations": s.operations,
             "storage": s.storage,
             "expansions": s.expansions,
