@@ -12,7 +12,10 @@ Queries: random maps up to 40 x 40 with 0-3 random waypoints, every heuristic,
 diagonal policy, alpha, weight and beyond-reference switch, record_sets, and
 several queries per Searcher (so reused node pools are covered); with
 --all-options also every decay schedule and compat mode (a query set of its
-own: the default one stays as it was, comparable with older outputs). One line per
+own: the default one stays as it was, comparable with older outputs). With
+--unit-costs every query without compat also gets costs of 1 on every cell
+(the costed loop, which must give the unit loop's counts: compare its output
+with a build's plain one). One line per
 query: a digest of every field except wall time. Any difference is a
 regression unless the change meant it; the tests compare against an
 independent implementation, this compares against the previous build.
@@ -42,7 +45,9 @@ def load_core(so_path: str):
     return module
 
 
-def emit(so_path: str, out_file: str, count: int, seed: int, all_options: bool = False) -> None:
+def emit(
+    so_path: str, out_file: str, count: int, seed: int, all_options: bool = False, unit_costs: bool = False
+) -> None:
     import numpy as np
 
     _core = load_core(so_path)
@@ -60,6 +65,7 @@ def emit(so_path: str, out_file: str, count: int, seed: int, all_options: bool =
             nprng = np.random.default_rng(rng.randrange(1 << 30))
             occ = nprng.random((h, w)) < density
             grid = _core.Grid(occ)
+            ones = _core.CellCosts(grid, np.ones(occ.shape, np.float32)) if unit_costs else None
             searcher = _core.Searcher(grid)
             free = [(x, y) for y in range(h) for x in range(w) if not occ[y, x]]
             if not free:
@@ -78,7 +84,8 @@ def emit(so_path: str, out_file: str, count: int, seed: int, all_options: bool =
                 if all_options:  # drawn last, so the default query set is unchanged
                     opts["decay"] = rng.choice(["per-switch", "normalised", "progress"])
                     opts["compat"] = rng.choice(["off", "llm-astar"])
-                r = searcher.search(start, goal, wps, **opts)
+                extra = {"costs": ones} if ones is not None and opts.get("compat", "off") == "off" else {}
+                r = searcher.search(start, goal, wps, **opts, **extra)
                 fields = (
                     r.found,
                     r.path,
@@ -121,9 +128,10 @@ def main() -> int:
     p.add_argument("--count", type=int, default=100_000)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--all-options", action="store_true", help="also draw decay and compat per query")
+    p.add_argument("--unit-costs", action="store_true", help="costs of 1 on every cell (queries without compat)")
     a = p.parse_args()
     if a.emit:
-        emit(a.emit[0], a.emit[1], a.count, a.seed, a.all_options)
+        emit(a.emit[0], a.emit[1], a.count, a.seed, a.all_options, a.unit_costs)
         return 0
     if a.compare:
         return compare(*a.compare)

@@ -31,10 +31,10 @@ MAZE = REPO / "examples" / "maze.map"
 SCEN = REPO / "examples" / "maze.map.scen"
 DEMO = demo_scene_path()
 
-# The fields `mmp plan --json` gives every method on main (PlanResult.to_dict):
+# The fields `mmp plan --json` gives every method (PlanResult.to_dict; `cost` beside `length`):
 # the corridor carries them all, and the other methods nothing more.
 RECORD_FIELDS = {
-    "method", "found", "path", "length", "operations", "storage", "expansions", "peak_open", "target_switches",
+    "method", "found", "path", "length", "cost", "operations", "storage", "expansions", "peak_open", "target_switches",
     "waypoints", "llm_waypoints", "vlm_selected", "dropped_waypoints", "fallbacks", "guide_operations",
     "guide_build_operations", "alpha", "decay", "compat", "llm", "vlm", "timings", "usage", "replies", "notes",
     "calls", "stopped",

@@ -83,6 +83,7 @@ def test_the_record_of_a_guided_plan_field_by_field(scene):
         "stopped": None,
         "path": [list(p) for p in ref["path"]],
         "length": pytest.approx(ref["length"]),
+        "cost": pytest.approx(ref["length"]),  # no costs: every move costs its length
         "operations": ref["operations"],
         "storage": ref["storage"],
         "expansions": s.expansions,

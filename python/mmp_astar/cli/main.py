@@ -331,6 +331,7 @@ def cmd_plan(args) -> int:
     from ..maps import demo_scene_path
     from ..search import check_free
     from .outcome import check_known, exit_status
+    from .robot import cost_line, finite_or_none, path_clearance, robot_costs
 
     _check_model_options(args)
     if args.method.startswith(CORRIDOR) and (args.waypoints is not None or args.llm != "coarse"):
@@ -361,6 +362,7 @@ def cmd_plan(args) -> int:
     check_known(scene, start, "start", args.unknown)
     check_known(scene, goal, "goal", args.unknown)
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
+    costs = robot_costs(scene, args)  # --robot-radius: Nav2's inflation as travel costs; None without
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     given = _points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
     methods, planner = _plan_methods(args, names, given)
@@ -374,6 +376,7 @@ def cmd_plan(args) -> int:
         max_operations=args.max_operations,
         time_limit=args.time_limit,
         record_sets=bool(args.out_image or args.demo),
+        **({} if costs is None else {"costs": costs}),
     )
     results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
     check, reference_line = _reference_check(results, reference, args)
@@ -388,9 +391,13 @@ def cmd_plan(args) -> int:
         if reference is not None:
             doc.update(reference_length=reference, reference_check=check)
         doc["mode"] = args.mode  # every output names the mode it searched in
+        if costs is not None:  # the primary path's least distance to an obstacle (metres under a frame)
+            doc["clearance"] = finite_or_none(path_clearance(scene, results[args.method].search.path))
         print(json.dumps(doc))
         return exit_status(results[args.method].search)
     print(_summary(scene, start, goal, results, args.method, settings, args.diagonal))
+    if costs is not None:
+        print(cost_line(scene, results[args.method].search))
     if reference_line:
         print(reference_line)
     if out_image:

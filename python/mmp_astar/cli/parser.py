@@ -258,6 +258,51 @@ def _add_bound_flags(p) -> None:
     p.add_argument("--time-limit", type=_positive_seconds, default=None, metavar="SECONDS", help=TIME_LIMIT_HELP)
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _add_robot_flags(p) -> None:
+    """--robot-radius and Nav2's inflation parameters (design.md section 14):
+    the map inflated into the search's travel costs (cli/robot.py)."""
+    from .robot import NAV2_DEFAULTS
+
+    unit = "metres on a map with a world frame, cells otherwise"
+    p.add_argument(
+        "--robot-radius",
+        type=_number,
+        default=None,
+        metavar="R",
+        help=f"the robot's (inscribed) radius, {unit}: cells within it of an obstacle are blocked, the band "
+        "beyond costs more (Nav2's inflation); default none: every move costs its length",
+    )
+    p.add_argument(
+        "--inflation-radius",
+        type=_number,
+        default=None,
+        metavar="R",
+        help=f"where the inflated costs end, {unit} (default {NAV2_DEFAULTS['inflation_radius']:g}, Nav2's)",
+    )
+    p.add_argument(
+        "--cost-scaling-factor",
+        type=_number,
+        default=None,
+        metavar="K",
+        help=f"how fast the cost falls beyond the robot radius (default {NAV2_DEFAULTS['cost_scaling_factor']:g})",
+    )
+    p.add_argument(
+        "--cost-travel-multiplier",
+        type=_number,
+        default=None,
+        metavar="M",
+        help="a step costs its length x (1 + M c/252) in the band "
+        f"(default {NAV2_DEFAULTS['cost_travel_multiplier']:g}, Smac 2D's)",
+    )
+
+
 def _add_route_table_flag(p) -> None:
     p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
 
@@ -266,6 +311,7 @@ GROUPS = {
     "map": ("map and query", "the map file and the query in it"),
     "method": ("method", "the planner and its search settings (docs/design.md section 5)"),
     "models": ("models", "the LLM and VLM stages and their clients (docs/design.md sections 6 to 8)"),
+    "robot": ("robot", "the robot's size: the map inflated into travel costs (docs/design.md section 14)"),
     "run": ("run", "bounds, workers and what ends a run"),
     "output": ("output", "what is written and printed"),
 }
@@ -310,7 +356,7 @@ def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentPa
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="plan one query")
-    g = _groups(p, "map", "method", "models", "run", "output")
+    g = _groups(p, "map", "method", "models", "robot", "run", "output")
     g["map"].add_argument("--demo", action="store_true", help="plan the bundled demo scene (offline, no key)")
     _add_query_flags(g["map"])
     g["method"].add_argument(
@@ -340,6 +386,7 @@ def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentPa
         "--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R (default 0: none)"
     )
     _add_search_flags(g["method"])
+    _add_robot_flags(g["robot"])
     _add_bound_flags(g["run"])
     _add_route_table_flag(g["run"])
     g["output"].add_argument("--out-image", help="write a picture (.png)")
