@@ -77,7 +77,8 @@ TEST_CASE("costs: unit costs change no count; uniform 2 scales the heuristic") {
   // An open 20 x 20 map: costs all 2 give the unit search's counts, twice its cost.
   Grid open(20, 20);
   const auto a = mmp::search(open, Cell(0, 0), Cell(19, 13));
-  const auto b = mmp::search(open, Cell(0, 0), Cell(19, 13), {}, with_costs(costs_of(open, std::vector<float>(400, 2))));
+  const auto b =
+      mmp::search(open, Cell(0, 0), Cell(19, 13), {}, with_costs(costs_of(open, std::vector<float>(400, 2))));
   CHECK(b.operations == a.operations);
   CHECK(b.path == a.path);
   CHECK(b.cost == 2 * a.length);
