@@ -152,3 +152,18 @@ def test_bench_rows_keep_their_counts_and_gain_the_guides_time():
                 o.guide_build_operations,
             )
             assert row["guide_ms"] > 0.0 and row["guide_ms"] == row["model_ms"]
+
+
+def test_corridor_spec_refuses_travel_costs():
+    """The coarse route counts steps: with costs it could cut the cheap way
+    round out of the corridor, so a CorridorSpec with costs (given or the
+    Grid's own) is a one-line InputError, in search and in a Searcher."""
+    occ = np.zeros((30, 30), bool)
+    costs = np.ones((30, 30))
+    for call in (
+        lambda: mmp_astar.search(occ, (0, 0), (29, 29), corridor=mmp_astar.CorridorSpec(), costs=costs),
+        lambda: mmp_astar.Searcher(occ, corridor=mmp_astar.CorridorSpec(), costs=costs),
+        lambda: mmp_astar.search(mmp_astar.Grid(occ, costs=costs), (0, 0), (29, 29), corridor=mmp_astar.CorridorSpec()),
+    ):
+        with pytest.raises(mmp_astar.InputError, match="CorridorSpec corridor takes no travel costs"):
+            call()

@@ -198,8 +198,10 @@ def _plan_query(args):
 def cmd_plan(args) -> int:
     from ..guidance.planner import plan_query
     from .outcome import exit_status
+    from .robot import robot_costs
 
     path, scene, start, goal, reference = _plan_query(args)
+    costs = robot_costs(scene, args)  # --robot-radius: Nav2's inflation as travel costs; None without
     compare = args.demo or args.compare
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     given = points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
@@ -214,17 +216,21 @@ def cmd_plan(args) -> int:
         max_operations=args.max_operations,
         time_limit=args.time_limit,
         record_sets=bool(args.out_image or args.demo),
+        **({} if costs is None else {"costs": costs}),
     )
     results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
     out_image = args.out_image or ("mmp-demo.png" if args.demo else None)
     if out_image:
         write_image(_plan_picture(scene, start, goal, results, args.method), out_image)
-    _print_plan(args, scene, start, goal, results, settings, reference, out_image)
+    _print_plan(args, scene, start, goal, results, settings, reference, out_image, costs is not None)
     return exit_status(results[args.method].search)
 
 
-def _print_plan(args, scene, start, goal, results: dict, settings: dict, reference, out_image) -> None:
-    """The JSON document (``--json``) or the table and its lines."""
+def _print_plan(args, scene, start, goal, results: dict, settings: dict, reference, out_image, costed: bool) -> None:
+    """The JSON document (``--json``) or the table and its lines (``costed``:
+    searched on travel costs, so the primary path's cost and least clearance too)."""
+    from .robot import cost_line, finite_or_none, path_clearance
+
     check, reference_line = _reference_check(results, reference, args)
     if args.json:
         doc = _plan_json(
@@ -233,9 +239,13 @@ def _print_plan(args, scene, start, goal, results: dict, settings: dict, referen
         if reference is not None:
             doc.update(reference_length=reference, reference_check=check)
         doc["mode"] = args.mode  # every output names the mode it searched in
+        if costed:  # the primary path's least distance to an obstacle (metres under a frame)
+            doc["clearance"] = finite_or_none(path_clearance(scene, results[args.method].search.path))
         print(json.dumps(doc))
         return
     print(_summary(scene, start, goal, results, args.method, settings, args.diagonal))
+    if costed:
+        print(cost_line(scene, results[args.method].search))
     if reference_line:
         print(reference_line)
     if out_image:
