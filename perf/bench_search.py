@@ -74,7 +74,8 @@ MODES = [
 # The rows of ours in this script: the explicit modes, each with the move
 # model's own heuristic, then the call as a user writes it: only the move rule
 # given to match the peer, mode and heuristic left to the library's defaults
-# (SearchOptions: mode "fast", heuristic "euclidean"). (name, options, whether
+# (SearchOptions: mode "fast", heuristic "auto", which fast mode resolves to the
+# move rule's own: manhattan 4-connected, octile 8-connected). (name, options, whether
 # the model's heuristic is passed.)
 DEFAULT_CALL = "default call"
 OUR_ROWS = [
@@ -353,7 +354,7 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
                 "peer": peer,
                 "diagonal": diagonal,
                 "heuristic": h,
-                "heuristic_used": h or mmp_astar.SearchOptions().heuristic,
+                "heuristic_used": r.heuristic,  # the one searched with ("auto" resolved)
                 "cost": costs[row],
                 "cost_peer": c_peer,
                 "t_ours": med(t_ours[row]),

@@ -192,7 +192,10 @@ def test_mmp_plan_honours_diagonal_always(scenario):
 def test_help_shows_the_defaults():
     for command in ("plan", "bench"):
         text = "".join(mmp(command, "--help").stdout.split())  # argparse wraps at hyphens too
-        assert "euclidean(default)" in text and "Default:themap'sconvention,no-corner-cutforMovingAI" in text
+        assert (
+            "auto(default:euclideaninreferencemode" in text
+            and "Default:themap'sconvention,no-corner-cutforMovingAI" in text
+        )
 
 
 def test_manhattan_is_not_compared(scenario):
@@ -246,4 +249,4 @@ def test_mmp_plan_binary_follows_the_map_convention(scenario):
     assert doc["diagonal"] == "always" and doc["length"] < reference - 0.1
     assert run("--map", REPO / "examples" / "demo_scene.json")["diagonal"] == "always"
     usage = subprocess.run([binary, "--help"], capture_output=True, text=True, timeout=60).stdout
-    assert "--heuristic euclidean" in usage and "--mode reference" in usage and "no-corner-cut for" in usage
+    assert "--heuristic auto" in usage and "--mode reference" in usage and "no-corner-cut for" in usage

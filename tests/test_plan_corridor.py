@@ -37,7 +37,7 @@ RECORD_FIELDS = {
     "method", "found", "path", "length", "operations", "storage", "expansions", "peak_open", "target_switches",
     "waypoints", "llm_waypoints", "vlm_selected", "dropped_waypoints", "fallbacks", "guide_operations",
     "guide_build_operations", "alpha", "decay", "compat", "llm", "vlm", "timings", "usage", "replies", "notes",
-    "calls", "stopped",
+    "calls", "stopped", "heuristic",
 }  # fmt: skip
 CORRIDOR_FIELDS = {"weight", "ring", "block", "corridor_fallback"}
 WORLD_FIELDS = {"length_world", "resolution"}  # every record on a map with a world frame (ROOMS has one)

@@ -28,7 +28,16 @@ def open_grid():
 @pytest.mark.parametrize("limit", [1, 7, 1023, 1024, 1025, 5000, 77777])
 @pytest.mark.parametrize("mode", ["reference", "fast"])
 def test_max_operations_stops_at_the_bound(open_grid, limit, mode):
-    r = mmp_astar.search(open_grid, (0, 0), (SIDE - 1, SIDE - 1), mode=mode, diagonal="never", max_operations=limit)
+    # Euclidean written out: fast mode's own (Manhattan) heuristic reaches the goal in 4095 pops.
+    r = mmp_astar.search(
+        open_grid,
+        (0, 0),
+        (SIDE - 1, SIDE - 1),
+        mode=mode,
+        diagonal="never",
+        heuristic="euclidean",
+        max_operations=limit,
+    )
     assert (r.found, r.stopped, r.path) == (False, "operations", [])
     assert abs(r.operations - limit) <= 0.01 * limit  # exact in fact: the bound is checked every pop
     assert r.expansions <= r.operations and r.storage > 0

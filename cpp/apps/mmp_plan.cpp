@@ -43,7 +43,7 @@ std::string usage() {
   return "usage: mmp_plan --map PATH [--map-index M] [--query-index N] [--start X,Y] [--goal X,Y]\n"
          "                [--waypoints \"X,Y;X,Y\"] [--alpha A] [--decay per-switch|normalised|progress]\n"
          "                [--weight W] [--corridor [--ring N] [--block B]]\n"
-         "                [--heuristic euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
+         "                [--heuristic auto|euclidean|octile|manhattan] [--diagonal always|no-corner-cut|never]\n"
          "                [--mode reference|fast] [--prefer-larger-g] [--skip-stale]\n"
          "                [--max-operations N] [--time-limit SECONDS]\n"
          "                [--switch-on-free-only] [--admissible-finish]\n"
@@ -73,9 +73,11 @@ std::string usage() {
          " (the paper's MMP-A*; --alpha 1 is LLM-A*), --weight 1, --ring " + std::to_string(mmp::kCorridorRing) +
          ", --block " + std::to_string(mmp::kCorridorBlock) +
          ",\n"
-         "--heuristic euclidean, --mode " +
+         "--heuristic auto, --mode " +
          std::string(mmp::kDefaultMode) +
          " (--mode reference: the paper's tie rule and counts),\n"
+         "(auto: manhattan under --diagonal never, octile under always and no-corner-cut; euclidean, the\n"
+         "published code's, under --mode reference and --compat llm-astar; the JSON's heuristic says which),\n"
          "no --max-operations / --time-limit (a search stopped by one prints found false and stopped\n"
          "\"operations\" or \"time\" with its counts so far),\n"
          "--compat off, --indent none (one line), --frame cell, --unknown blocked; --diagonal: the map's\n"
@@ -301,6 +303,10 @@ int run(int argc, char** argv) {
   const mmp::Scene& scene = scenes[scene_i];
   // The map's own move rule (io.hpp format_diagonal): no-corner-cut for MovingAI and ROS maps.
   if (!diagonal_given) options.diagonal = mmp::format_diagonal(scene.format);
+  // --heuristic auto by the mode's name, as the Python library resolves it (not by
+  // the tie flags: --mode reference --skip-stale keeps the paper's Euclidean h).
+  options.heuristic =
+      mmp::resolve_heuristic(options.heuristic, options.diagonal, mode == "reference" || compat != mmp::Compat::Off);
   check_not_fully_blocked(scene, map_path, unknown);
   const bool have_query = query_i < scene.queries.size();
   if ((start_text.empty() || goal_text.empty()) && !have_query) {
@@ -396,7 +402,7 @@ int run(int argc, char** argv) {
   out["alpha"] = options.alpha;
   out["decay"] = mmp::to_string(options.decay);
   out["weight"] = options.weight;
-  out["heuristic"] = mmp::to_string(options.heuristic);
+  out["heuristic"] = mmp::to_string(result.heuristic);
   out["diagonal"] = mmp::to_string(options.diagonal);
   out["compat"] = mmp::to_string(compat);
   out["mode"] = mode;

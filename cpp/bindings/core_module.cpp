@@ -420,6 +420,9 @@ PYBIND11_MODULE(_core, m) {
           [](mmp::SearchResult& r, const std::vector<Point>& cells) {
             r.dropped_waypoints = to_cells(cells, "waypoint");
           })
+      .def_property_readonly(
+          "heuristic", [](const mmp::SearchResult& r) { return std::string(mmp::to_string(r.heuristic)); },
+          "The heuristic searched with (auto resolved by the move rule and the mode).")
       .def_readonly("switches", &mmp::SearchResult::switches)
       .def_property_readonly("closed_cells", [](const mmp::SearchResult& r) { return to_list(r.closed_cells); })
       .def_property_readonly("open_cells", [](const mmp::SearchResult& r) { return to_list(r.open_cells); })
@@ -636,6 +639,15 @@ PYBIND11_MODULE(_core, m) {
         return out;
       },
       py::arg("name"), "The option keywords a search mode stands for.");
+  m.def(
+      "resolve_heuristic",
+      [](const std::string& heuristic, const std::string& diagonal, bool paper_rules) {
+        return std::string(mmp::to_string(
+            mmp::resolve_heuristic(mmp::parse_heuristic(heuristic), mmp::parse_diagonal(diagonal), paper_rules)));
+      },
+      py::arg("heuristic"), py::arg("diagonal"), py::arg("paper_rules"),
+      "The heuristic `heuristic` stands for: itself, or for auto Euclidean under the paper's rules "
+      "(reference mode, compat), else the move rule's tightest admissible one.");
   m.attr("DEFAULT_MODE") = std::string(mmp::kDefaultMode);
   m.attr("POLL_OPERATIONS") = mmp::kPollOperations;
   m.def("set_pool_cache_limit", &mmp::set_pool_cache_limit, py::arg("nbytes"),
@@ -669,10 +681,12 @@ PYBIND11_MODULE(_core, m) {
         "InputError when the build would take more than limit bytes (a negative limit is none).");
   m.def(
       "unreachable_result",
-      [](const mmp::Grid& grid, const Point& start, const Point& goal) {
-        return mmp::unreachable_result(grid, to_cell(start, "start"), to_cell(goal, "goal"), mmp::SearchOptions{});
+      [](const mmp::Grid& grid, const Point& start, const Point& goal, const std::string& heuristic) {
+        mmp::SearchOptions o;
+        o.heuristic = mmp::parse_heuristic(heuristic);  // recorded only: nothing is searched
+        return mmp::unreachable_result(grid, to_cell(start, "start"), to_cell(goal, "goal"), o);
       },
-      py::arg("grid"), py::arg("start"), py::arg("goal"),
+      py::arg("grid"), py::arg("start"), py::arg("goal"), py::arg("heuristic") = "auto",
       "A corridor query's answer when its corridor found no route (coarse_route.hpp): not found, nothing searched.");
   m.def(
       "segment_free",

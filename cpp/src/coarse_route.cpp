@@ -173,6 +173,7 @@ SearchResult unreachable_result(const Grid& grid, const Cell& start, const Cell&
   SearchResult out;
   out.waypoints = {start, goal};
   out.corridor = true;
+  out.heuristic = resolve_heuristic(options);
   return out;
 }
 

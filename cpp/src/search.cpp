@@ -28,7 +28,19 @@ Heuristic parse_heuristic(const std::string& name) {
   if (name == "euclidean") return Heuristic::Euclidean;
   if (name == "octile") return Heuristic::Octile;
   if (name == "manhattan") return Heuristic::Manhattan;
-  throw InputError("heuristic '" + name + "' is not one of euclidean, octile, manhattan");
+  if (name == "auto") return Heuristic::Auto;
+  throw InputError("heuristic '" + name + "' is not one of euclidean, octile, manhattan, auto");
+}
+
+Heuristic resolve_heuristic(Heuristic h, Diagonal d, bool paper_rules) {
+  if (h != Heuristic::Auto) return h;
+  if (paper_rules) return Heuristic::Euclidean;
+  return d == Diagonal::Never ? Heuristic::Manhattan : Heuristic::Octile;
+}
+
+Heuristic resolve_heuristic(const SearchOptions& options) {
+  const bool fast = options.prefer_larger_g && options.skip_stale;
+  return resolve_heuristic(options.heuristic, options.diagonal, options.compat != Compat::Off || !fast);
 }
 
 Diagonal parse_diagonal(const std::string& name) {
@@ -59,6 +71,7 @@ const char* to_string(Heuristic h) {
     case Heuristic::Euclidean: return "euclidean";
     case Heuristic::Octile: return "octile";
     case Heuristic::Manhattan: return "manhattan";
+    case Heuristic::Auto: return "auto";
   }
   return "?";
 }
@@ -481,11 +494,14 @@ SearchResult Searcher::search(const Cell& start, const Cell& goal, const std::ve
   // 4-connected steps all cost 1, so g is an exact integer: kept as int32 it
   // halves the g pool's memory traffic, and converts to the same double.
   const bool unit = options.diagonal == Diagonal::Never;
+  const Heuristic heuristic = resolve_heuristic(options);
   const auto one_search = [&](const SearchOptions& opt, SearchResult& res) {
-    switch (opt.heuristic) {
+    res.heuristic = heuristic;
+    switch (heuristic) {
       case Heuristic::Euclidean: dispatch<Euclidean>(deep, unit, start, goal, opt, res); break;
       case Heuristic::Octile: dispatch<Octile>(deep, unit, start, goal, opt, res); break;
       case Heuristic::Manhattan: dispatch<Manhattan>(deep, unit, start, goal, opt, res); break;
+      case Heuristic::Auto: break;  // resolved above
     }
   };
   one_search(options, out);

@@ -120,6 +120,32 @@ TEST_CASE("search modes: fast is the deep-ties bundle, reference the defaults") 
   CHECK(std::string(mmp::kDefaultMode) == "fast");
 }
 
+TEST_CASE("heuristic auto: Euclidean under the paper's rules, the move rule's own in fast mode") {
+  // An open 40 x 40 interior: corner to corner, 4-connected, Manhattan expands only the
+  // cells of one optimal staircase under deep ties, Euclidean far more.
+  Grid g = bordered(42, 42);
+  const Cell a(1, 1), b(40, 40);
+  mmp::SearchOptions o;  // the struct's defaults: reference rules, heuristic Auto
+  CHECK(o.heuristic == mmp::Heuristic::Auto);
+  o.diagonal = mmp::Diagonal::Never;
+  const mmp::SearchResult ref = mmp::search(g, a, b, {}, o);
+  CHECK(ref.heuristic == mmp::Heuristic::Euclidean);
+  mmp::SearchOptions euclid = o;
+  euclid.heuristic = mmp::Heuristic::Euclidean;
+  CHECK(mmp::search(g, a, b, {}, euclid).operations == ref.operations);
+  mmp::apply_mode("fast", o);
+  const mmp::SearchResult fast = mmp::search(g, a, b, {}, o);
+  CHECK(fast.heuristic == mmp::Heuristic::Manhattan);
+  CHECK(fast.expansions == 79);
+  CHECK(fast.length == doctest::Approx(ref.length));
+  o.diagonal = mmp::Diagonal::NoCornerCut;
+  CHECK(mmp::search(g, a, b, {}, o).heuristic == mmp::Heuristic::Octile);
+  o.compat = mmp::Compat::LlmAstar;  // the published code's rule
+  CHECK(mmp::search(g, a, b, {}, o).heuristic == mmp::Heuristic::Euclidean);
+  CHECK(mmp::resolve_heuristic(mmp::Heuristic::Manhattan, mmp::Diagonal::Always, true) == mmp::Heuristic::Manhattan);
+  CHECK(mmp::parse_heuristic("auto") == mmp::Heuristic::Auto);
+}
+
 TEST_CASE("a waypoint list with the default options is the paper's MMP-A*") {
   const mmp::SearchOptions d;
   CHECK(d.alpha == mmp::kMmpAstarAlpha);

@@ -62,8 +62,9 @@ def reference_checked(diagonal: str, heuristic: str) -> bool:
     """True when an A* search with these settings finds the lengths a .scen
     gives: the MovingAI rule (no-corner-cut; steps cost 1 and sqrt 2, the
     core's only costs) and an admissible heuristic (manhattan over-estimates
-    a diagonal step, so its A* may return a longer path)."""
-    return diagonal == "no-corner-cut" and heuristic in ("euclidean", "octile")
+    a diagonal step, so its A* may return a longer path; "auto" is octile or
+    euclidean under no-corner-cut)."""
+    return diagonal == "no-corner-cut" and heuristic in ("euclidean", "octile", "auto")
 
 
 def reference_mismatch(length: float, reference: float) -> bool:

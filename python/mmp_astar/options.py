@@ -15,6 +15,11 @@ one-line InputError. Defaults (SPEC section 9):
   cost, far fewer expansions where f ties abound); "reference" is the paper's
   rules and counts (``mmp plan`` and ``mmp bench`` use it). An explicit
   ``prefer_larger_g`` / ``skip_stale`` wins over the mode's.
+- ``heuristic`` "auto": in fast mode the move rule's tightest admissible
+  heuristic (manhattan under ``never``, octile under ``always`` and
+  ``no-corner-cut``); in reference mode and under compat llm-astar Euclidean,
+  the published code's (``resolve_heuristic``). An explicit name wins; the
+  result's ``heuristic`` says which one ran.
 - ``max_operations`` / ``time_limit`` (seconds) / ``cancel`` (a CancelToken)
   bound a search: it stops with ``found`` False, ``stopped`` "operations",
   "time" or "cancelled", and its counts so far. None: no bound.
@@ -36,7 +41,8 @@ from .errors import InputError
 # The option vocabularies of the core (SearchOptions), spelled once: the CLI's
 # choices, the bench's method grammar and the offline guide read them here.
 DIAGONALS = ("always", "no-corner-cut", "never")
-HEURISTICS = ("euclidean", "octile", "manhattan")
+HEURISTICS = ("euclidean", "octile", "manhattan", "auto")
+DEFAULT_HEURISTIC = "auto"
 DECAYS = ("per-switch", "normalised", "progress")
 MODES = ("reference", "fast")
 COMPAT_MODES = ("off", "llm-astar")
@@ -101,7 +107,7 @@ class SearchOptions:
 
     alpha: float = _core.MMP_ASTAR_ALPHA
     decay: str = _core.MMP_ASTAR_DECAY
-    heuristic: str = "euclidean"
+    heuristic: str = DEFAULT_HEURISTIC
     diagonal: Optional[str] = None
     weight: float = 1.0
     mode: str = DEFAULT_MODE
@@ -175,13 +181,14 @@ class SearchOptions:
     def core_keywords(self, *, guided: bool) -> dict:
         """The keywords of the core's search functions (the binding's names).
         ``guided``: a waypoint list was given (compat applies only then: A* is
-        A* in either mode). ``diagonal`` must be decided (``with_map``)."""
+        A* in either mode). ``diagonal`` must be decided (``with_map``); "auto"
+        is resolved here, from the final mode, rule and compat (``resolve_heuristic``)."""
         assert self.diagonal is not None, "with_map() decides the diagonal first"
         mode = _core.mode_options(self.mode)
         out = dict(
             alpha=self.alpha,
             decay=self.decay,
-            heuristic=self.heuristic,
+            heuristic=resolve_heuristic(self.heuristic, self.diagonal, self.mode, self.compat),
             diagonal=self.diagonal,
             weight=self.weight,
             prefer_larger_g=mode["prefer_larger_g"] if self.prefer_larger_g is None else self.prefer_larger_g,
@@ -197,6 +204,19 @@ class SearchOptions:
         if self.corridor is not None:
             out["labels"], out["allowed_labels"] = self.corridor[0], list(self.corridor[1])
         return out
+
+
+def resolve_heuristic(heuristic: str, diagonal: str, mode: str = DEFAULT_MODE, compat: Optional[str] = "off") -> str:
+    """The heuristic a search with these settings uses: ``heuristic`` unless
+    it is "auto"; "auto" is Euclidean in reference mode and under compat
+    llm-astar (the paper's rules and counts, for A* too), else the move rule's
+    tightest admissible heuristic. By the mode's name, not its tie flags: an
+    explicit ``skip_stale`` in reference mode keeps Euclidean. The rule is the
+    core's (search.hpp resolve_heuristic)."""
+    _choice("heuristic", heuristic, HEURISTICS)
+    _choice("diagonal policy", diagonal, DIAGONALS)
+    paper_rules = mode == "reference" or (compat or "off") != "off"
+    return _core.resolve_heuristic(heuristic, diagonal, paper_rules)
 
 
 def map_diagonal(occupancy) -> str:

@@ -71,7 +71,9 @@
 
 namespace mmp {
 
-enum class Heuristic { Euclidean, Octile, Manhattan };
+// Auto stands for the tightest admissible heuristic of the move rule where
+// the counts need not be the paper's, else Euclidean (resolve_heuristic).
+enum class Heuristic { Euclidean, Octile, Manhattan, Auto };
 enum class Diagonal { Always, NoCornerCut, Never };
 // Decay (method_defaults.hpp): how the waypoint term's weight falls as targets
 // are reached (see waypoint_weights). PerSwitch is the paper's alpha^k and the default.
@@ -82,6 +84,13 @@ Decay parse_decay(const std::string& name);          // throws InputError
 const char* to_string(Heuristic h);
 const char* to_string(Diagonal d);
 const char* to_string(Decay d);
+
+// The heuristic a search uses for `h`: `h` itself unless it is Auto; Auto is
+// Euclidean under the paper's rules (`paper_rules`: reference mode or compat
+// llm-astar, whose counts the published code's Euclidean h gives), else the
+// move rule's tightest admissible heuristic: Manhattan under Never (4-connected),
+// octile under Always and NoCornerCut. Both terms of f use it (design.md 5.1).
+Heuristic resolve_heuristic(Heuristic h, Diagonal d, bool paper_rules);
 
 // Per-cell block labels of one map: label >= 0 is the block a cell belongs
 // to, a negative label is no block (such a cell is never in a corridor).
@@ -151,7 +160,9 @@ struct SearchOptions {
   // alpha = 1 is LLM-A*. No waypoints: A*, whatever alpha says.
   double alpha = kMmpAstarAlpha;  // decay factor, in (0, 1]
   Decay decay = kMmpAstarDecay;   // how alpha is applied as waypoints are reached
-  Heuristic heuristic = Heuristic::Euclidean;
+  // Auto (the default): the paper's rules, so Euclidean, unless apply_mode("fast")'s
+  // bundle (prefer_larger_g and skip_stale) is set with compat off (resolve_heuristic).
+  Heuristic heuristic = Heuristic::Auto;
   Diagonal diagonal = Diagonal::Always;
   double weight = 1.0;  // w >= 1 on the goal term (weighted A*)
   // Beyond reference mode (off by default; reported separately):
@@ -180,6 +191,10 @@ struct SearchOptions {
   // Set from another thread to stop the search (null: none).
   std::shared_ptr<const CancelToken> cancel;
 };
+
+// The heuristic these options search with: the paper's rules unless the fast
+// bundle (prefer_larger_g and skip_stale, apply_mode("fast")) is set with compat off.
+Heuristic resolve_heuristic(const SearchOptions& options);
 
 // The weight of the waypoint term, alpha^e_k, while targets[k + 1] is the
 // current target (k = 0 .. n, n = targets.size() - 2 waypoints; k = n is the
@@ -230,6 +245,8 @@ struct SearchResult {
   std::vector<Cell> closed_cells;  // record_sets only
   std::vector<Cell> open_cells;    // record_sets only
   double wall_time_s = 0.0;
+  // The heuristic searched with (SearchOptions' Auto resolved: resolve_heuristic).
+  Heuristic heuristic = Heuristic::Euclidean;
 };
 
 // The per-cell memory of searches on one map shape (search.cpp).

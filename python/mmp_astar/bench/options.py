@@ -67,7 +67,7 @@ class RunOptions:
     vlm_size: int = 768
     timeout: Optional[float] = None  # seconds for one model call, retries included
     max_concurrency: Optional[int] = None  # model calls in flight per endpoint
-    heuristic: str = "euclidean"
+    heuristic: str = "auto"  # resolved per the dataset's rule and the mode (options.resolve_heuristic)
     diagonal: Optional[str] = None  # None: the dataset's convention (datasets.dataset_diagonal)
     compat: str = "off"
     mode: str = "reference"  # the search mode (reference: the paper's counts; fast)

@@ -13,6 +13,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 from ..errors import InputError, MMPError, option
 from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, DEFAULT_ALPHA, DEFAULT_DECAY
+from ..options import resolve_heuristic
 from .datasets import Item
 from .methods import Method, Methods, describe, method_setting, number_name, recorded_decay
 from .options import DEFAULT_METHODS, RunOptions, takes_run_options
@@ -524,9 +525,14 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
             f"{option('route_table', True)} is a setting of the offline guide coarse: it needs "
             f"{option('llm', 'coarse')} and a guided method"
         )
-    search_options = dict(heuristic=o.heuristic, diagonal=diagonal, compat=o.compat, mode=o.mode)
-    # The settings as given, but for the rule the dataset chose and the route table of the guide.
-    given = dict(methods=methods, diagonal=diagonal, route_table=bool(o.route_table) if guide else None)
+    # "auto" resolved once for the run, so run.json names the heuristic its rows ran with
+    # (reference mode: euclidean, as before "auto" existed, so a resume still matches).
+    heuristic = resolve_heuristic(o.heuristic, diagonal, o.mode, o.compat)
+    search_options = dict(heuristic=heuristic, diagonal=diagonal, compat=o.compat, mode=o.mode)
+    # The settings as given, but for the rule the dataset chose, the heuristic it resolves and the guide's route table.
+    given = dict(
+        methods=methods, diagonal=diagonal, heuristic=heuristic, route_table=bool(o.route_table) if guide else None
+    )
     settings: Dict[str, Any] = {k: given[k] if k in given else getattr(o, k) for k in RUN_SETTINGS}
     settings.update(
         methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)), queries=len(items)

@@ -124,7 +124,11 @@ MAX_OPERATIONS_HELP = (
     'stop each search after N operations (heap pops): found false, stopped "operations" (default: no bound)'
 )
 TIME_LIMIT_HELP = 'stop each search after SECONDS: found false, stopped "time" (default: no bound)'
-HEURISTIC_HELP = "h(s): euclidean (default), octile, or manhattan (not admissible with diagonal steps)"
+HEURISTIC_HELP = (
+    "h(s): auto (default: euclidean in reference mode and under --compat llm-astar, the paper's; with "
+    "--mode fast manhattan under --diagonal never, octile otherwise), euclidean, octile, or manhattan "
+    "(not admissible with diagonal steps)"
+)
 DIAGONAL_HELP = (
     "when a diagonal step is allowed: always (the target cell is free), no-corner-cut (both cells "
     "beside it too), never. Default: the map's convention, no-corner-cut for MovingAI .map/.scen "
@@ -224,9 +228,10 @@ def _add_model_flags(
 
 def _add_search_flags(p) -> None:
     """--heuristic, --diagonal, --compat, --mode (design.md section 5)."""
+    from ..options import DEFAULT_HEURISTIC
     from ..search import COMPAT_MODES, DIAGONALS, HEURISTICS, MODES
 
-    p.add_argument("--heuristic", choices=list(HEURISTICS), default="euclidean", help=HEURISTIC_HELP)
+    p.add_argument("--heuristic", choices=list(HEURISTICS), default=DEFAULT_HEURISTIC, help=HEURISTIC_HELP)
     p.add_argument("--diagonal", choices=list(DIAGONALS), default=None, help=DIAGONAL_HELP)
     p.add_argument("--compat", choices=list(COMPAT_MODES), default="off", help=COMPAT_HELP)
     p.add_argument("--mode", choices=list(MODES), default="reference", help=MODE_HELP)

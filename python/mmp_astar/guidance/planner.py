@@ -117,6 +117,7 @@ class PlanResult:
             "alpha": self.alpha,
             "decay": self.decay,
             "compat": self.compat,
+            "heuristic": s.heuristic,  # the one searched with ("auto" resolved: design.md 5.7)
             "llm": self.llm,
             "vlm": self.vlm,
             "timings": dict(self.timings),
@@ -514,9 +515,17 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> Pla
     )
     if corridor.route_nodes == 0 and _covers(guide.diagonal, options.get("diagonal") or "always"):
         # No coarse route: no path (coarse_route.hpp unreachable_result), answered without a search.
+        from ..options import map_diagonal, resolve_heuristic
         from ..search import as_grid
 
-        res.search = _core.unreachable_result(as_grid(scene), start, goal)
+        # The heuristic the search would have used, recorded as for a searched query.
+        h = resolve_heuristic(
+            options.get("heuristic") or "auto",
+            options.get("diagonal") or map_diagonal(scene),
+            options.get("mode") or "reference",
+            options.get("compat"),
+        )
+        res.search = _core.unreachable_result(as_grid(scene), start, goal, heuristic=h)
         res.timings["search_s"] = 0.0
         res.timings["total_s"] = res.timings["llm_s"]
         res.notes.append("no coarse route: start and goal are in different components -> not found, not searched")
