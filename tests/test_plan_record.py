@@ -99,6 +99,7 @@ def test_the_record_of_a_guided_plan_field_by_field(scene):
         "alpha": 0.5,
         "decay": "per-switch",  # the record names the schedule beside alpha
         "compat": "off",
+        "heuristic": "euclidean",  # "auto" in reference mode: the paper's
         "llm": "hand-llm",
         "vlm": "hand-vlm",
         "timings": doc["timings"],

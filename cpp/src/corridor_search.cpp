@@ -32,6 +32,9 @@ CorridorSearcher::CorridorSearcher(const Grid& grid, const CorridorSpec& spec, c
   check_range("block", spec.block, 1, kMaxCorridorBlock);
   check_range("rep_clearance", spec.rep_clearance, 0, BlockAbstraction::kMaxRepClearance);
   if (options.corridor) throw InputError("a corridor search takes its corridor from its spec, not from labels");
+  // The coarse route counts steps: with travel costs it could leave the cheap way round out.
+  if (options.costs || grid.costs())
+    throw InputError("a corridor search takes no travel costs (its coarse route counts steps)");
   params_.block = spec.block;
   params_.diagonal = options.diagonal;
   params_.rep_clearance = spec.rep_clearance;

@@ -44,7 +44,8 @@ struct CorridorSearchResult : SearchResult {
 class CorridorSearcher {
  public:
   // Throws InputError for a spec out of range, options that carry a corridor
-  // already, or a map whose abstraction is not built yet and would need more
+  // already, travel costs (options' or the grid's: the coarse route counts
+  // steps), or a map whose abstraction is not built yet and would need more
   // memory than is available (check_abstraction_memory).
   CorridorSearcher(const Grid& grid, const CorridorSpec& spec, const SearchOptions& options);
   // Throws InputError as Searcher::search does for start and goal.
