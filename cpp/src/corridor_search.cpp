@@ -24,6 +24,15 @@ void check_range(const char* what, std::int64_t v, std::int64_t lo, std::int64_t
   }
 }
 
+// The coarse route counts steps: with travel costs it could leave the cheap
+// way round out of the corridor. Checked per query too: costs may be set on
+// the grid after the searcher was made.
+void check_no_costs(const Grid& grid, const SearchOptions& options) {
+  if (options.costs || grid.costs()) {
+    throw InputError("a corridor search takes no travel costs (its coarse route counts steps)");
+  }
+}
+
 }  // namespace
 
 CorridorSearcher::CorridorSearcher(const Grid& grid, const CorridorSpec& spec, const SearchOptions& options)
@@ -32,9 +41,7 @@ CorridorSearcher::CorridorSearcher(const Grid& grid, const CorridorSpec& spec, c
   check_range("block", spec.block, 1, kMaxCorridorBlock);
   check_range("rep_clearance", spec.rep_clearance, 0, BlockAbstraction::kMaxRepClearance);
   if (options.corridor) throw InputError("a corridor search takes its corridor from its spec, not from labels");
-  // The coarse route counts steps: with travel costs it could leave the cheap way round out.
-  if (options.costs || grid.costs())
-    throw InputError("a corridor search takes no travel costs (its coarse route counts steps)");
+  check_no_costs(grid, options);
   params_.block = spec.block;
   params_.diagonal = options.diagonal;
   params_.rep_clearance = spec.rep_clearance;
@@ -47,6 +54,7 @@ CorridorSearcher::CorridorSearcher(const Grid& grid, const CorridorSpec& spec, c
 
 CorridorSearchResult CorridorSearcher::search(const Cell& start, const Cell& goal) {
   check_search_input(grid_, start, goal, {}, options_);  // the search's refusals, before any work
+  check_no_costs(grid_, options_);
   const auto t0 = std::chrono::steady_clock::now();
   const std::shared_ptr<const BlockAbstraction> a = block_abstraction_of(grid_, params_);
   const BlockCorridor nodes = block_corridor(*a, start, goal, spec_.ring);

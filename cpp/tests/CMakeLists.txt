@@ -4,6 +4,7 @@ add_executable(mmp_core_tests
   test_inflation.cpp
   test_block_abstraction.cpp
   test_coarse_route.cpp
+  test_corridor_search.cpp
   test_obstacles.cpp
   test_search.cpp
   test_costs.cpp
