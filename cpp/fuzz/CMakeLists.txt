@@ -10,6 +10,7 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/inflation.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/block_abstraction.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/coarse_route.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/corridor_search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp

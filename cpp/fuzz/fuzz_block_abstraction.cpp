@@ -12,6 +12,9 @@
 // range; else the route (found exactly when a breadth-first search of the
 // adjacency joins the two nodes) runs s .. g over edges, and the allowed
 // nodes are sorted, distinct, hold the route (ring 0: only the route).
+// Last the same query through the one-call CorridorSearcher
+// (mmp/corridor_search.hpp): the same route, and a path exactly when the
+// route exists (the abstraction's rule is the search's), every step legal.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -22,6 +25,7 @@
 #include "fuzz_common.hpp"
 #include "mmp/block_abstraction.hpp"
 #include "mmp/coarse_route.hpp"
+#include "mmp/corridor_search.hpp"
 #include "mmp/errors.hpp"
 
 namespace {
@@ -126,6 +130,24 @@ bool joined(const mmp::BlockAbstraction& a, std::int32_t s, std::int32_t g) {
   return false;
 }
 
+// A path of legal steps under `rule` from start to goal over free cells.
+void check_path(const mmp::Grid& g, const std::vector<mmp::Cell>& path, const mmp::Cell& start, const mmp::Cell& goal,
+                mmp::Diagonal rule) {
+  MMP_FUZZ_CHECK(!path.empty() && path.front() == start && path.back() == goal);
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    MMP_FUZZ_CHECK(g.in_bounds(path[i]) && !g.blocked(path[i]));
+    if (i == 0) continue;
+    const std::int32_t dx = std::abs(path[i].x() - path[i - 1].x()), dy = std::abs(path[i].y() - path[i - 1].y());
+    MMP_FUZZ_CHECK(dx <= 1 && dy <= 1 && dx + dy > 0);
+    if (dx + dy == 2) {
+      MMP_FUZZ_CHECK(rule != mmp::Diagonal::Never);
+      if (rule == mmp::Diagonal::NoCornerCut) {
+        MMP_FUZZ_CHECK(!g.blocked(path[i].x(), path[i - 1].y()) && !g.blocked(path[i - 1].x(), path[i].y()));
+      }
+    }
+  }
+}
+
 void check_corridor(const mmp::Grid& g, const mmp::BlockAbstraction& a, Reader& in) {
   // Cells of the map, or one step past its edge.
   const std::int32_t sx = in.u8() % (g.width() + 1) - 1, sy = in.u8() % (g.height() + 1);
@@ -164,6 +186,13 @@ void check_corridor(const mmp::Grid& g, const mmp::BlockAbstraction& a, Reader& 
   seed.erase(std::unique(seed.begin(), seed.end()), seed.end());
   MMP_FUZZ_CHECK(std::includes(c.allowed.begin(), c.allowed.end(), seed.begin(), seed.end()));
   if (ring == 0) MMP_FUZZ_CHECK(c.allowed == seed && c.guide_operations == r.pops);
+  if (a.params().block > mmp::kMaxCorridorBlock) return;  // a CorridorSpec refuses it
+  mmp::SearchOptions options;
+  options.diagonal = a.params().diagonal;
+  mmp::CorridorSearcher searcher(g, mmp::CorridorSpec{ring, a.params().block, a.params().rep_clearance}, options);
+  const mmp::CorridorSearchResult one = searcher.search(start, goal);
+  MMP_FUZZ_CHECK(one.route_nodes == c.route_nodes && one.found == r.found);
+  if (one.found) check_path(g, one.path, start, goal, options.diagonal);
 }
 
 }  // namespace
