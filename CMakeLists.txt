@@ -73,6 +73,9 @@ add_library(mmp_core STATIC
   cpp/src/corridor_search.cpp
   cpp/src/obstacles.cpp
   cpp/src/search.cpp
+  cpp/src/search_options.cpp
+  cpp/src/block_labels.cpp
+  cpp/src/pool_cache.cpp
   cpp/src/io.cpp
   cpp/src/result_json.cpp
   cpp/src/compat.cpp

@@ -13,6 +13,9 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/corridor_search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/search_options.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/block_labels.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/pool_cache.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/compat.cpp

@@ -21,155 +21,10 @@
 
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
+#include "mmp/search_pools.hpp"
 #include "mmp/text_rules.hpp"
 
 namespace mmp {
-
-Heuristic parse_heuristic(const std::string& name) {
-  if (name == "euclidean") return Heuristic::Euclidean;
-  if (name == "octile") return Heuristic::Octile;
-  if (name == "manhattan") return Heuristic::Manhattan;
-  if (name == "auto") return Heuristic::Auto;
-  throw InputError("heuristic '" + name + "' is not one of euclidean, octile, manhattan, auto");
-}
-
-Heuristic resolve_heuristic(Heuristic h, Diagonal d, bool paper_rules) {
-  if (h != Heuristic::Auto) return h;
-  if (paper_rules) return Heuristic::Euclidean;
-  return d == Diagonal::Never ? Heuristic::Manhattan : Heuristic::Octile;
-}
-
-Heuristic resolve_heuristic(const SearchOptions& options) {
-  const bool fast = options.prefer_larger_g && options.skip_stale;
-  return resolve_heuristic(options.heuristic, options.diagonal, options.compat != Compat::Off || !fast);
-}
-
-Diagonal parse_diagonal(const std::string& name) {
-  if (name == "always") return Diagonal::Always;
-  if (name == "no-corner-cut") return Diagonal::NoCornerCut;
-  if (name == "never") return Diagonal::Never;
-  throw InputError("diagonal policy '" + name + "' is not one of always, no-corner-cut, never");
-}
-
-Decay parse_decay(const std::string& name) {
-  if (name == "per-switch") return Decay::PerSwitch;
-  if (name == "normalised" || name == "normalized") return Decay::Normalised;
-  if (name == "progress") return Decay::Progress;
-  throw InputError("decay schedule '" + name + "' is not one of per-switch, normalised, progress");
-}
-
-const char* to_string(Decay d) {
-  switch (d) {
-    case Decay::PerSwitch: return "per-switch";
-    case Decay::Normalised: return "normalised";
-    case Decay::Progress: return "progress";
-  }
-  return "?";
-}
-
-const char* to_string(Heuristic h) {
-  switch (h) {
-    case Heuristic::Euclidean: return "euclidean";
-    case Heuristic::Octile: return "octile";
-    case Heuristic::Manhattan: return "manhattan";
-    case Heuristic::Auto: return "auto";
-  }
-  return "?";
-}
-
-const char* to_string(Diagonal d) {
-  switch (d) {
-    case Diagonal::Always: return "always";
-    case Diagonal::NoCornerCut: return "no-corner-cut";
-    case Diagonal::Never: return "never";
-  }
-  return "?";
-}
-
-const char* to_string(Stop s) {
-  switch (s) {
-    case Stop::None: return "";
-    case Stop::Operations: return "operations";
-    case Stop::Time: return "time";
-    case Stop::Cancelled: return "cancelled";
-  }
-  return "?";
-}
-
-void apply_mode(const std::string& name, SearchOptions& options) {
-  if (name == "reference") {
-    options.prefer_larger_g = false;
-    options.skip_stale = false;
-    return;
-  }
-  if (name == "fast") {
-    options.prefer_larger_g = true;
-    options.skip_stale = true;
-    return;
-  }
-  throw InputError("search mode '" + name + "' is not one of reference, fast");
-}
-
-BlockLabels::BlockLabels(std::int64_t width, std::int64_t height, const std::int32_t* labels, std::int64_t row_stride) {
-  const std::string size = std::to_string(width) + " x " + std::to_string(height);
-  if (width <= 0 || height <= 0 || width > limits::kMaxSide || height > limits::kMaxSide ||
-      width * height > limits::kMaxCells) {
-    throw InputError("block labels " + size + " are not a map size (1.." + std::to_string(limits::kMaxSide) +
-                     " per side, " + std::to_string(limits::kMaxCells) + " cells)");
-  }
-  if (labels == nullptr || row_stride < width) throw InputError("block labels " + size + ": no label data");
-  width_ = static_cast<std::int32_t>(width);
-  height_ = static_cast<std::int32_t>(height);
-  const std::size_t stride = static_cast<std::size_t>(width) + 2;
-  padded_.assign(stride * static_cast<std::size_t>(height + 2), -1);
-  std::int32_t top = -1;
-  for (std::int64_t y = 0; y < height; ++y) {
-    const std::int32_t* row = labels + y * row_stride;
-    std::int32_t* out = padded_.data() + static_cast<std::size_t>(y + 1) * stride + 1;
-    for (std::int64_t x = 0; x < width; ++x) {
-      const std::int32_t l = row[x];
-      if (l >= limits::kMaxCells) {
-        throw InputError("block label " + std::to_string(l) + " at (" + std::to_string(x) + ", " + std::to_string(y) +
-                         ") is above the limit " + std::to_string(limits::kMaxCells - 1));
-      }
-      out[x] = l < 0 ? -1 : l;
-      top = std::max(top, l);
-    }
-  }
-  label_count_ = top + 1;
-}
-
-std::shared_ptr<const BlockLabels> BlockLabels::from_padded(std::int32_t width, std::int32_t height,
-                                                            std::vector<std::int32_t>&& padded,
-                                                            std::int32_t label_count) {
-  if (width <= 0 || height <= 0 ||
-      padded.size() != (static_cast<std::size_t>(width) + 2) * (static_cast<std::size_t>(height) + 2) ||
-      label_count < 0 || label_count > limits::kMaxCells) {
-    throw InputError("block labels: padded labels do not fit a " + std::to_string(width) + " x " +
-                     std::to_string(height) + " map");
-  }
-  std::shared_ptr<BlockLabels> out(new BlockLabels());
-  out->width_ = width;
-  out->height_ = height;
-  out->label_count_ = label_count;
-  out->padded_ = std::move(padded);
-  return out;
-}
-
-Corridor make_corridor(std::shared_ptr<const BlockLabels> labels, const std::vector<std::int64_t>& allowed_labels) {
-  if (!labels) throw InputError("corridor: no block labels");
-  Corridor c;
-  c.allowed.assign(static_cast<std::size_t>(labels->label_count()), false);
-  for (const std::int64_t l : allowed_labels) {
-    if (l < 0 || l >= labels->label_count()) {
-      throw InputError("corridor: allowed label " + std::to_string(l) + " is not a block label (0.." +
-                       std::to_string(labels->label_count() - 1) + ")");
-    }
-    c.allowed[static_cast<std::size_t>(l)] = true;
-  }
-  c.labels = std::move(labels);
-  return c;
-}
 
 namespace {
 
@@ -294,116 +149,10 @@ std::vector<double> waypoint_weights(Decay decay, double alpha, const std::vecto
   return out;
 }
 
-// The per-cell memory of searches on one map shape, and what reusing it
-// needs: the query epoch and the boxes marked since the last clear.
-struct SearchPools {
-  struct Free {
-    void operator()(void* pool) const noexcept { std::free(pool); }
-  };
-  // Padded bounding box (inclusive) of the status bytes one query may have marked.
-  struct DirtyBox {
-    std::int32_t x0, y0, x1, y1;
-  };
-  // status[i] = (epoch << 5) | (parent direction << 2) | state. A byte of an
-  // earlier epoch is below (epoch << 5), so "fresh" is one comparison.
-  std::unique_ptr<std::uint8_t[], Free> status;
-  // g per cell, as double or int32 (raw storage for 8 bytes a cell); valid
-  // only where status says generated this epoch.
-  std::unique_ptr<unsigned char[], Free> g;
-  std::size_t cells = 0;    // padded cells of the shape they were made for
-  std::int32_t stride = 0;  // its row stride: the boxes are in its coordinates
-  std::uint32_t epoch = 0;  // of the last query, 0..7
-  // One box per query since the last clear, cleared box by box when the
-  // epoch wraps, so many small queries on a big map clear little.
-  std::array<DirtyBox, 7> dirty{};
-  std::size_t dirty_count = 0;
-
-  std::size_t bytes() const { return cells * (1 + sizeof(double)); }
-};
-
-namespace {
-
-// The pool cache: most recent pools last. Never destroyed, so a Searcher that
-// outlives static destruction (one held by Python at exit) can still return
-// its pools; what it holds at exit stays reachable.
-class PoolCache {
- public:
-  static PoolCache& instance() {
-    static PoolCache* cache = new PoolCache;
-    return *cache;
-  }
-
-  using Pools = std::unique_ptr<SearchPools>;
-
-  // The most recent pools made for this shape, or none.
-  Pools take(std::size_t cells, std::int32_t stride) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (auto it = kept_.rbegin(); it != kept_.rend(); ++it) {
-      if ((*it)->cells == cells && (*it)->stride == stride) {
-        Pools pools = std::move(*it);
-        kept_.erase(std::next(it).base());
-        held_ -= pools->bytes();
-        return pools;
-      }
-    }
-    return nullptr;
-  }
-
-  void give(Pools pools) {
-    if (!pools) return;
-    std::vector<Pools> dropped;  // freed outside the lock
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (pools->bytes() > limit_) {
-        dropped.push_back(std::move(pools));
-      } else {
-        held_ += pools->bytes();
-        kept_.push_back(std::move(pools));
-        evict_to(dropped);
-      }
-    }
-  }
-
-  std::size_t set_limit(std::size_t bytes) {
-    std::vector<Pools> dropped;
-    std::lock_guard<std::mutex> lock(mutex_);
-    const std::size_t old = limit_;
-    limit_ = bytes;
-    evict_to(dropped);
-    return old;
-  }
-
-  std::size_t held() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return held_;
-  }
-
- private:
-  // Drops the oldest pools until the rest fit the limit.
-  void evict_to(std::vector<Pools>& dropped) {
-    std::size_t oldest = 0;
-    while (held_ > limit_) {
-      held_ -= kept_[oldest]->bytes();
-      dropped.push_back(std::move(kept_[oldest++]));
-    }
-    kept_.erase(kept_.begin(), kept_.begin() + static_cast<std::ptrdiff_t>(oldest));
-  }
-
-  std::mutex mutex_;
-  std::vector<Pools> kept_;
-  std::size_t held_ = 0;
-  std::size_t limit_ = kDefaultPoolCacheBytes;
-};
-
-}  // namespace
-
-std::size_t set_pool_cache_limit(std::size_t bytes) { return PoolCache::instance().set_limit(bytes); }
-std::size_t pool_cache_bytes() { return PoolCache::instance().held(); }
-
 Searcher::Searcher(const Grid& grid)
     : grid_(grid), grid_cells_(grid.padded()), grid_width_(grid.width()), grid_height_(grid.height()) {}
 
-Searcher::~Searcher() { PoolCache::instance().give(std::move(pools_)); }
+Searcher::~Searcher() { give_pools(std::move(pools_)); }
 
 namespace {
 // The costs a search reads: its options' own, else the grid's (null: none).
@@ -571,7 +320,7 @@ Stop Searcher::poll(std::int64_t operations) const {
 
 void Searcher::begin_query() {
   const std::size_t n = grid_.padded_size();
-  if (!pools_ || pools_->cells != n) pools_ = PoolCache::instance().take(n, grid_.stride());
+  if (!pools_ || pools_->cells != n) pools_ = take_pools(n, grid_.stride());
   if (!pools_) {
     // calloc, not std::vector::assign: a large calloc is fresh zero-filled
     // mmap memory, so there is no clearing pass before the first search and
