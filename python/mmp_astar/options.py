@@ -88,7 +88,7 @@ class CorridorSpec:
         object.__setattr__(self, "rep_clearance", _whole("rep_clearance", self.rep_clearance, 0, 100))
 
 
-Corridor = Union[Tuple[Labels, Iterable[int]], CorridorSpec]
+CorridorOption = Union[Tuple[Labels, Iterable[int]], CorridorSpec]  # what SearchOptions.corridor takes
 Costs = Union[np.ndarray, _core.CellCosts]
 
 
@@ -176,7 +176,7 @@ class SearchOptions:
     admissible_finish: bool = False
     record_sets: bool = False
     compat: str = "off"
-    corridor: Optional[Corridor] = field(default=None, compare=False)
+    corridor: Optional[CorridorOption] = field(default=None, compare=False)
     max_operations: Optional[int] = None
     time_limit: Optional[float] = None
     cancel: Optional[_core.CancelToken] = field(default=None, compare=False)

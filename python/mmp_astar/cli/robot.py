@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from .. import _core
+from .. import CellCosts
 from ..costs import distance_transform, inflate
 from ..errors import InputError
 
@@ -19,7 +19,7 @@ NAV2_DEFAULTS = {"inflation_radius": 0.55, "cost_scaling_factor": 10.0, "cost_tr
 FLAGS = ("robot_radius", *NAV2_DEFAULTS)
 
 
-def robot_costs(scene, args) -> Optional[_core.CellCosts]:
+def robot_costs(scene, args) -> Optional[CellCosts]:
     """The travel costs ``--robot-radius`` and the inflation flags ask for,
     made once for the scene's grid; None without ``--robot-radius``.
     InputError for an inflation flag without it, or with ``--compat``."""
@@ -32,7 +32,7 @@ def robot_costs(scene, args) -> Optional[_core.CellCosts]:
     if args.compat != "off":
         raise InputError("--compat llm-astar takes no costs (its moves cost their length): drop --robot-radius")
     values = {**NAV2_DEFAULTS, **given}
-    return _core.CellCosts(scene.grid, inflate(scene, **values))
+    return CellCosts(scene.grid, inflate(scene, **values))
 
 
 def path_clearance(scene, path) -> Optional[float]:

@@ -84,7 +84,7 @@ class PlanResult:
     # Model stages only, not in to_dict: stage -> {"prompt": text, "images":
     # {"clean": PNG, "marked": PNG}} as sent (OUT/samples.jsonl's full mode).
     exchanges: dict = field(default_factory=dict)
-    # Corridor methods only, not in to_dict: the offline.coarse.Corridor the
+    # Corridor methods only, not in to_dict: the offline.coarse.BlockCorridor the
     # search read (design.md section 5.8), for a picture of its cells.
     corridor: Any = None
 

@@ -65,11 +65,11 @@ from ..stages import Proposal
 from .coarse_abstraction import ROUTE_TABLE_MAX_NODES as ROUTE_TABLE_MAX_NODES  # importable from here, as before
 from .coarse_abstraction import AbstractionCache, _Abstraction, check_memory, free_point, map_of
 from .coarse_abstraction import all_pairs_routes as all_pairs_routes
-from .coarse_corridor import MAX_CORRIDOR_BLOCK, MAX_CORRIDOR_RING, Corridor, block_corridor, check_corridor_args
+from .coarse_corridor import MAX_CORRIDOR_BLOCK, MAX_CORRIDOR_RING, BlockCorridor, block_corridor, check_corridor_args
 from .coarse_shape import RouteShaping, cell_route
 from .grid import Point, _check_diagonal
 
-__all__ = ["CoarseGuide", "Corridor", "MAX_CORRIDOR_BLOCK", "MAX_CORRIDOR_RING"]
+__all__ = ["BlockCorridor", "CoarseGuide", "MAX_CORRIDOR_BLOCK", "MAX_CORRIDOR_RING"]
 
 # Filled from perf/bench_offline_guides.py before the decay schedules existed
 # (defaults then: max_waypoints 1, rep_clearance 1, min_clearance 1, segments
@@ -255,7 +255,7 @@ class CoarseGuide(RouteShaping):
             stats=stats,
         )
 
-    def corridor(self, scene_or_occupancy, start, goal, ring: int = 1, block: Optional[int] = None) -> Corridor:
+    def corridor(self, scene_or_occupancy, start, goal, ring: int = 1, block: Optional[int] = None) -> BlockCorridor:
         """The block corridor of one query: the nodes of the coarse route from
         start to goal (the route ``propose`` follows, without its line checks:
         no shortcut for a goal in sight) and ``ring`` rings (0..MAX_CORRIDOR_RING)

@@ -23,7 +23,7 @@ MAX_CORRIDOR_BLOCK: int = _core.MAX_CORRIDOR_BLOCK
 
 
 @dataclass(frozen=True)
-class Corridor:
+class BlockCorridor:
     """A block corridor for one query (``CoarseGuide.corridor``), the core's
     ``corridor=(labels, allowed)`` search option (design.md section 5.8).
 
@@ -67,7 +67,7 @@ def check_corridor_args(ring, block) -> Optional[int]:
     return int(block)
 
 
-def block_corridor(ab: _Abstraction, start: Point, goal: Point, ring: int) -> Corridor:
+def block_corridor(ab: _Abstraction, start: Point, goal: Point, ring: int) -> BlockCorridor:
     """The corridor of one query on ``ab`` (start and goal checked free). The
     route and its rings are the core's (cpp/src/coarse_route.cpp), as
     mmp_plan --corridor finds them; the route table stays here."""
@@ -83,7 +83,7 @@ def block_corridor(ab: _Abstraction, start: Point, goal: Point, ring: int) -> Co
     # The frozen dataclass's own __init__ sets each field through
     # object.__setattr__ (a tenth of the guide's per-query time on small
     # maps); the fields go into the new instance's dict at once instead.
-    out = object.__new__(Corridor)
+    out = object.__new__(BlockCorridor)
     out.__dict__.update(
         labels=ab.block_labels(),
         label_array=ab.label_array,
