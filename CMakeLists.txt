@@ -1,8 +1,14 @@
 cmake_minimum_required(VERSION 3.18)
 
-# scikit-build-core passes the name and version from pyproject.toml.
+# scikit-build-core passes the version (python/mmp_astar/_version.py's, through
+# pyproject.toml's regex provider); a plain CMake build reads the same file.
 if(NOT DEFINED SKBUILD_PROJECT_VERSION)
-  set(SKBUILD_PROJECT_VERSION 0.1.0)
+  file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/python/mmp_astar/_version.py" _mmp_version_line
+    REGEX "^__version__ = \"[0-9][^\"]*\"$")
+  string(REGEX REPLACE "^__version__ = \"([^\"]*)\"$" "\\1" SKBUILD_PROJECT_VERSION "${_mmp_version_line}")
+  if(NOT SKBUILD_PROJECT_VERSION MATCHES "^[0-9]+(\\.[0-9]+)*")
+    message(FATAL_ERROR "python/mmp_astar/_version.py: no line __version__ = \"X.Y.Z\"")
+  endif()
 endif()
 project(mmp_astar VERSION ${SKBUILD_PROJECT_VERSION} LANGUAGES CXX)
 

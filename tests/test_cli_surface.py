@@ -1,5 +1,4 @@
-"""The command line's surface: ``--version`` of ``mmp`` and ``mmp_plan``
-(pyproject.toml's version, read here from the file itself), a help line
+"""The command line's surface (``--version``: tests/test_version.py): a help line
 for every flag (with its default where it has one), the flags grouped, the
 method families and the dataset kinds named in the help."""
 
@@ -7,49 +6,15 @@ from __future__ import annotations
 
 import argparse
 import re
-import subprocess
 from pathlib import Path
 
 import pytest
 
 from mmp_astar.cli.main import build_parser
 
-from run_helpers import mmp, mmp_plan_binary
+from run_helpers import mmp
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def pyproject_version() -> str:
-    """[project] version of pyproject.toml, by a TOML reader (or a regex on
-    Python < 3.11 without tomli): not by the package under test."""
-    text = (REPO / "pyproject.toml").read_text()
-    try:
-        import tomllib
-    except ImportError:
-        match = re.search(r'^\[project\]$.*?^version\s*=\s*"([^"]+)"', text, re.M | re.S)
-        assert match, "pyproject.toml has no [project] version"
-        return match.group(1)
-    return tomllib.loads(text)["project"]["version"]
-
-
-def test_mmp_version_is_pyprojects():
-    proc = mmp("--version", timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == f"mmp {pyproject_version()}"
-
-
-def test_the_package_version_is_pyprojects():
-    import mmp_astar
-
-    assert mmp_astar.__version__ == pyproject_version()
-
-
-def test_mmp_plan_version_is_pyprojects():
-    proc = subprocess.run([mmp_plan_binary(), "--version"], capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == f"mmp_plan {pyproject_version()}"
-    usage = subprocess.run([mmp_plan_binary(), "--help"], capture_output=True, text=True, timeout=60).stdout
-    assert "[--version]" in usage
 
 
 def commands():

@@ -22,6 +22,7 @@ from ._core import (
     TargetSwitch,
     segment_free,
 )
+from ._version import __version__ as __version__  # written there alone
 from .costs import distance_transform, inflate
 from .errors import InputError, MMPError
 from .maps import Scene, demo_scene_path, load_map, load_maps
@@ -53,4 +54,3 @@ __all__ = [
     "segment_free",
     "set_pool_cache_limit",
 ]
-__version__ = "0.1.0"

@@ -81,10 +81,19 @@ def fallback_flags(summary: dict) -> List[str]:
 
 
 def report_markdown(
-    summary: dict, *, title: str, command: str, machine: str, compat: str = "off", models: Sequence[str] = ()
+    summary: dict,
+    *,
+    title: str,
+    command: str,
+    machine: str,
+    compat: str = "off",
+    models: Sequence[str] = (),
+    version: Optional[str] = None,
 ) -> str:
     """report.md's header, Overall table and per-group tables. ``models``:
-    the header's lines on each stage (``served.header_lines``)."""
+    the header's lines on each stage (``served.header_lines``); ``version``:
+    the package version that ran (run.json's ``package_version``; None, no
+    line: a run file from before it was recorded)."""
     methods = list(summary)
     groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
     stages = [line for m in models for line in (m, "")]
@@ -94,6 +103,7 @@ def report_markdown(
         f"Command: `{command}`",
         "",
         *stages,
+        *([f"Package: mmp-astar {version}", ""] if version else []),
         f"Machine: {machine}",
         "",
         f"Compat mode: {compat} (docs/design.md section 5; off = our one cell model)",
@@ -336,13 +346,14 @@ def write_outputs(
     samples: Sequence[dict] = (),
     prices: Optional[dict] = None,
     models: Optional[dict] = None,
+    version: Optional[str] = None,
 ) -> dict:
     """report.md, results.csv, summary.json, the plots and report.html, all from the rows of
     the results stream (``error`` rows are the skipped queries); ``samples``:
     the lines of OUT/samples.jsonl (the failed calls' replies); ``prices``:
     per model stage (``metrics.check_prices``), for the Cost section;
     ``models``: run.json's record of the stages (``bench.served``), for the
-    header and the Model calls account."""
+    header and the Model calls account; ``version``: run.json's package version."""
     from ..files import atomic_write_text
     from .served import header_lines
 
@@ -364,6 +375,7 @@ def write_outputs(
         machine=machine_note(),
         compat=compat,
         models=header_lines(calls["models"]),
+        version=version,
     )
     if note:
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
@@ -471,6 +483,7 @@ def rebuild(out) -> Rebuilt:
                 samples=samples,
                 prices=prices,
                 models=run.get("models"),
+                version=run.get("package_version") if isinstance(run.get("package_version"), str) else None,
             )
     finally:
         if lock is not None:

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
+from .. import __version__
 from ..errors import InputError, MMPError, option
 from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, DEFAULT_ALPHA
 from ..options import resolve_heuristic
@@ -330,6 +331,7 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     fingerprint, files = dataset_digests(str(dataset))
     settings.update(methods=[m.name for m in method_list], dataset=fingerprint, queries=len(items))
     info: Dict[str, Any] = {
+        "package_version": __version__,  # the one that ran (the reports' header)
         "command": o.command,
         "dataset_path": str(Path(dataset).resolve()),
         "dataset_files": files,  # each query file's SHA-256: a --resume refusal names those that differ
@@ -457,6 +459,7 @@ def evaluate(
                     samples=samples,
                     prices=prices,
                     models=info["models"],
+                    version=info["package_version"],
                 )["summary"]
         else:
             results = [r for r in outcome.rows if not r.get("error")]

@@ -336,27 +336,15 @@ GEN_KINDS = {
 }
 
 
-def _package_version() -> str:
-    """The installed distribution's version (pyproject.toml's), or the
-    package's own when it runs from a source tree without one."""
-    from importlib import metadata
-
-    try:
-        return metadata.version("mmp-astar")
-    except metadata.PackageNotFoundError:
-        from .. import __version__
-
-        return __version__
-
-
 def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentParser:
     """The parser of every command; ``handlers[command]`` becomes its ``func``."""
+    from .. import __version__
     from ..bench.methods import METHOD_NAMES
     from ..guidance.planner import CORRIDOR_BLOCK, CORRIDOR_RING, DEFAULT_ALPHA, DEFAULT_DECAY
 
     alpha_default, decay_default = f"{DEFAULT_ALPHA:g}", DEFAULT_DECAY
     parser = _Parser(prog="mmp", description="MMP-A*: LLM/VLM-guided A* path planning")
-    parser.add_argument("--version", action="version", version=f"mmp {_package_version()}")
+    parser.add_argument("--version", action="version", version=f"mmp {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     parser.add_argument("--config", help="TOML settings file (default $MMP_CONFIG or ~/.config/mmp/config.toml)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
