@@ -279,14 +279,16 @@ def _reference_check(results, reference: Optional[float], args) -> Tuple[str, st
 
 
 def _plan_picture(scene, start, goal, results: dict, primary: str):
-    """One panel per method (the explored cells, path, waypoints kept and the
-    VLM's dropped ones; a corridor method's corridor cells shaded under them)."""
+    """One panel per method (the explored cells, path, waypoints kept, the
+    VLM's dropped ones and those on blocked cells; a corridor method's corridor cells shaded under them)."""
     import numpy as np
 
     from ..render import comparison_image, result_image
 
-    def vlm_dropped(r):
-        return [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected]
+    def vlm_dropped(r):  # and the waypoints dropped on blocked cells (crossed out in the picture)
+        unpicked = [p for p in r.llm_waypoints if r.vlm_selected is not None and p not in r.vlm_selected]
+        blocked = [tuple(p) for p, why in r.to_dict()["dropped_waypoints"] if why == "blocked"]
+        return list(dict.fromkeys(unpicked + blocked))
 
     def corridor_mask(r):  # the cells whose block label the corridor allows (design.md section 5.8)
         return None if r.corridor is None else np.isin(r.corridor.label_array, r.corridor.allowed)

@@ -11,12 +11,13 @@ instead: the canvas then grows to the map's size rather than merging cells
 (merging would hide one-cell gaps the VLM must see).
 
 The modules, one job each: ``layout`` (cells to pixels, palette, text),
-``draw`` (the cell layer and the shapes), ``vlm`` (the VLM's two pictures),
+``draw`` (the cell layer and the shapes), ``legend`` (legends under a picture), ``vlm`` (the VLM's two pictures),
 ``results`` (result and comparison pictures) and ``png`` (encoding).
 """
 
 # The palette is public so that tests and callers can check pixels against it.
 from .layout import (  # noqa: F401 (the palette and types, public; __all__ lists the functions)
+    BLOCKED,
     CLOSED,
     CORRIDOR,
     DISCARDED,
@@ -42,13 +43,14 @@ from .layout import (  # noqa: F401 (the palette and types, public; __all__ list
 )
 from .png import data_url, to_png_bytes
 from .results import comparison_image, result_image, result_layout
-from .vlm import cell_to_pixel, vlm_images, vlm_layout
+from .vlm import blocked_candidates, cell_to_pixel, vlm_images, vlm_layout
 
 __all__ = [
     "PixelLayout",
     "vlm_layout",
     "result_layout",
     "cell_to_pixel",
+    "blocked_candidates",
     "vlm_images",
     "result_image",
     "comparison_image",

@@ -14,6 +14,7 @@ from .layout import (
     _STAR_INNER,
     _STAR_R,
     _TICK_PX,
+    BLOCKED,
     FREE,
     GRID,
     IRREGULAR_EDGE,
@@ -194,6 +195,17 @@ def _star_points(cx: float, cy: float, r: float) -> list:
     return pts
 
 
+def _draw_cross(draw, cx: float, cy: float, r: float, width: int) -> None:
+    """The "blocked" mark: a red X over a star of radius ``r``, edged in white
+    so that it shows on a black wall, a red obstacle and a yellow star alike."""
+    a = r * 0.72
+    arms = ([(cx - a, cy - a), (cx + a, cy + a)], [(cx - a, cy + a), (cx + a, cy - a)])
+    for arm in arms:
+        draw.line(arm, fill=FREE, width=width + 2 * max(1, width // 3))
+    for arm in arms:
+        draw.line(arm, fill=BLOCKED, width=width)
+
+
 def _draw_star(
     draw,
     layout: PixelLayout,
@@ -203,12 +215,17 @@ def _draw_star(
     fill: RGB = STAR,
     edge: RGB = STAR_EDGE,
     radius: Optional[float] = None,
+    blocked: bool = False,
 ) -> None:
+    """A waypoint's star (numbered when ``number`` is given); ``blocked``
+    crosses it out (the cell is blocked: the search drops the waypoint)."""
     cx, cy = layout.point(*cell)
     r = layout.star_radius if radius is None else radius
     pts = _star_points(cx, cy, r)
     draw.polygon(pts, fill=fill)
-    draw.line(pts + [pts[0]], fill=edge, width=layout.px(2), joint="curve")
+    draw.line(pts + [pts[0]], fill=edge, width=max(1, min(layout.px(2), int(r // 4))), joint="curve")
+    if blocked:
+        _draw_cross(draw, cx, cy, r, max(2, int(round(r / 5))))
     if number is not None:
         text = str(number)
         # Shrink long numbers so they stay inside the inner pentagon.

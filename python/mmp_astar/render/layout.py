@@ -40,6 +40,7 @@ CORRIDOR: RGB = (255, 238, 200)  # a corridor search's allowed cells (design.md 
 PATH: RGB = (200, 0, 190)
 DISCARDED: RGB = (190, 190, 190)
 DISCARDED_EDGE: RGB = (90, 90, 90)
+BLOCKED: RGB = (255, 0, 0)  # the cross over a waypoint on a blocked cell (no other mark uses it)
 GRID: RGB = (215, 215, 215)
 MARGIN_BG: RGB = (255, 255, 255)
 

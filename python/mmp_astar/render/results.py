@@ -2,43 +2,56 @@
 
 from __future__ import annotations
 
-from typing import Any, Iterable, List, Optional, Sequence, Tuple
+from typing import Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 from PIL import Image, ImageDraw
 
 from ..errors import InputError
 from . import layout as _layout  # the font via the module: one seam (a test swaps in old Pillow's)
-from .draw import _canvas_from_cells, _cell_colors, _draw_irregular, _draw_square, _draw_star, _star_points
+from .draw import _canvas_from_cells, _cell_colors, _draw_irregular, _draw_square, _draw_star
 from .layout import (
-    _LEGEND_PX,
     _PATH_W,
-    _REF,
-    _TITLE_PX,
     CLOSED,
     CORRIDOR,
     DISCARDED,
     DISCARDED_EDGE,
     GOAL,
+    IRREGULAR_FILL,
+    IRREGULAR_MARGIN,
     MARGIN_BG,
     OPEN,
     PATH,
     STAR,
-    STAR_EDGE,
     START,
     TEXT,
-    WALL,
+    Cell,
     PixelLayout,
     _check_cell,
     _get,
     _scene_dims,
-    _text_box,
     _text_centered,
 )
+from .legend import _draw_legend, _legend_lines, _line_h, _spacing, _title_px, legend_font
 
 
-def _legend_items(n_closed: int, n_open: int, n_kept: int, discarded_n: int, n_corridor: int = 0) -> list:
+def _legend_items(
+    n_closed: int,
+    n_open: int,
+    n_kept: int,
+    discarded_n: int,
+    n_corridor: int = 0,
+    *,
+    n_blocked: int = 0,
+    irregular: Tuple[bool, bool] = (False, False),
+) -> list:
+    """The legend's entries; ``irregular``: (the map has irregular obstacles,
+    some of them have a halo, cells blocked around the true shape)."""
     items = [("square", START, "start"), ("square", GOAL, "goal")]
+    if irregular[0]:
+        items.append(("cell", IRREGULAR_FILL, "irregular obstacle"))
+    if irregular[1]:
+        items.append(("cell", IRREGULAR_MARGIN, "its halo (cells its edge blocks)"))
     if n_corridor:
         items.append(("cell", CORRIDOR, f"corridor ({n_corridor})"))
     if n_closed:
@@ -50,6 +63,8 @@ def _legend_items(n_closed: int, n_open: int, n_kept: int, discarded_n: int, n_c
         items.append(("star", STAR, "kept waypoint"))
     if discarded_n:
         items.append(("star", DISCARDED, "discarded"))
+    if n_blocked:
+        items.append(("blocked", DISCARDED, f"on a blocked cell ({n_blocked})"))
     return items
 
 
@@ -61,51 +76,66 @@ def _metrics_text(result) -> str:
     return f"{head}   operations {int(_get(result, 'operations', 0))}   storage {int(_get(result, 'storage', 0))}"
 
 
-def _legend_lines(items, metrics: str, font, sw: int, gap: int, max_w: int, draw) -> list:
-    """Greedy wrap of legend entries into lines no wider than ``max_w``."""
-    lines: List[list] = []
-    cur: List[Tuple[Any, int]] = []  # (item, width) of the line being filled
-    cur_w = 0
-    for it in items:
-        x0, _, x1, _ = _text_box(draw, it[2], font)
-        iw = sw + gap // 2 + (x1 - x0)
-        if cur and cur_w + gap + iw > max_w:
-            lines.append(cur)
-            cur, cur_w = [], 0
-        cur_w += (gap if cur else 0) + iw
-        cur.append((it, iw))
-    if cur:
-        lines.append(cur)
-    lines.append([(("text", TEXT, metrics), 0)])
-    return lines
+def _irregular_kinds(scene) -> Tuple[bool, bool]:
+    """(the map has irregular obstacles, one of them has a halo): a polygon's
+    or circle's cells are drawn in the halo colour under its true shape."""
+    obstacles = [ob for ob in _get(scene, "irregular_obstacles", None) or () if len(_get(ob, "cells", None) or ())]
+    return bool(obstacles), any(_get(ob, "kind") != "mask" for ob in obstacles)
 
 
-def _legend_px(size: int) -> int:
-    return max(10, int(round(_LEGEND_PX * size / _REF)))
-
-
-def _title_px(size: int) -> int:
-    return max(12, int(round(_TITLE_PX * size / _REF)))
-
-
-def _legend_plan(result, n_kept: int, n_dropped: int, size: int, n_corridor: int = 0):
-    """Legend entries wrapped into lines, with the font and spacing to draw them."""
-    unit = size / _REF
-    font = _layout._font(_legend_px(size))
+def _legend_plan(result, scene, kept: Sequence[Cell], dropped: Sequence[Cell], size: int, n_corridor: int = 0):
+    """Legend entries wrapped into lines, with the font and spacing to draw them.
+    A waypoint on a blocked cell counts as blocked, not as discarded."""
+    n_blocked = len(_on_blocked(scene, [*kept, *dropped]))
+    n_discarded = len(dropped) - len(_on_blocked(scene, dropped))
+    font = legend_font(size)
     probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
-    sw, gap = max(9, int(round(14 * unit))), max(10, int(round(18 * unit)))
-    pad = max(6, int(round(8 * unit)))
+    sw, gap, pad = _spacing(size)
     closed = set(map(tuple, _get(result, "closed_cells", None) or ()))
     opened = set(map(tuple, _get(result, "open_cells", None) or ())) - closed
-    items = _legend_items(len(closed), len(opened), n_kept, n_dropped, n_corridor)
+    items = _legend_items(
+        len(closed),
+        len(opened),
+        len(kept),
+        n_discarded,
+        n_corridor,
+        n_blocked=n_blocked,
+        irregular=_irregular_kinds(scene),
+    )
     lines = _legend_lines(items, _metrics_text(result), font, sw, gap, size - 2 * pad, probe)
     return lines, font, sw, gap, pad
 
 
+def _on_blocked(scene, points) -> List[Cell]:
+    """The points on blocked cells (points inside the map)."""
+    occ = np.asarray(scene.occupancy, dtype=bool)
+    return [p for p in points if occ[p[1], p[0]]]
+
+
+_MIN_STAR_R = 5.0  # pixels: below this a star is no longer seen as one
+
+
+def _star_radii(layout: PixelLayout, points: Sequence[Cell]) -> List[float]:
+    """Each star's radius: the layout's, or less where another star is near,
+    so that two stars on adjacent cells stay apart (each within half the
+    distance to its nearest neighbour less 1.5 px, and no less than
+    _MIN_STAR_R)."""
+    r = layout.star_radius
+    centres = [layout.point(*p) for p in points]
+    radii = []
+    for i, (x, y) in enumerate(centres):
+        near = min(
+            (((x - u) ** 2 + (y - v) ** 2) ** 0.5 for j, (u, v) in enumerate(centres) if j != i and (u, v) != (x, y)),
+            default=float("inf"),
+        )
+        radii.append(min(r, max(_MIN_STAR_R, near / 2 - 1.5)))  # a pixel apart, edges included
+    return radii
+
+
 def _result_frame(w: int, h: int, size: int, title: Optional[str], legend_lines: int) -> PixelLayout:
-    line_h = int(round(_legend_px(size) * 1.6))
+    line_h = _line_h(size)
     top = int(round(_title_px(size) * 1.7)) if title else 0
-    bottom = legend_lines * line_h + max(6, int(round(8 * size / _REF)))
+    bottom = legend_lines * line_h + _spacing(size)[2]
     return PixelLayout(w, h, size, margins=(0, top, 0, bottom), min_width=int(size * 0.6))
 
 
@@ -129,9 +159,11 @@ def result_layout(
     map's room, hence the result argument.
     """
     w, h = _scene_dims(scene)
-    n_kept = max(0, len(list(_get(result, "waypoints", None) or ())) - 2)
     cells = _corridor_cells(scene, corridor)
-    lines = _legend_plan(result, n_kept, len(list(discarded)), size, 0 if cells is None else int(cells.sum()))[0]
+    dropped = [_check_cell(w, h, p, "discarded waypoint") for p in discarded]
+    kept = [_check_cell(w, h, p, "waypoint") for p in list(_get(result, "waypoints", None) or ())[1:-1]]
+    n_corridor = 0 if cells is None else int(cells.sum())
+    lines = _legend_plan(result, scene, kept, dropped, size, n_corridor)[0]
     return _result_frame(w, h, size, title, len(lines))
 
 
@@ -153,8 +185,11 @@ def result_image(
     (``result.open_cells``), both present when the search ran with
     ``record_sets=True``. On top: the path, the target list
     ``result.waypoints`` (start first, goal last; kept waypoints as numbered
-    yellow stars) and ``discarded`` waypoints as grey stars. A legend gives
-    operations, storage and length. ``overlays=False`` leaves out path and
+    yellow stars) and ``discarded`` waypoints as grey stars; a waypoint on a
+    blocked cell is crossed out in red (the search drops it). Stars near each
+    other shrink to stay apart. A legend names the marks and shades (the
+    irregular obstacles and their halo too) and gives operations, storage and
+    length. ``overlays=False`` leaves out path and
     markers (the shading alone, e.g. to count shaded cells). ``corridor``: a
     bool array [y, x], the cells a corridor search may enter (design.md
     section 5.8), shaded lightly on free cells under the open and closed ones.
@@ -170,7 +205,8 @@ def result_image(
 
     allowed = _corridor_cells(scene, corridor)
     n_corridor = 0 if allowed is None else int(allowed.sum())
-    lines, font, sw, gap, pad = _legend_plan(result, len(kept), len(dropped), size, n_corridor)
+    blocked = set(_on_blocked(scene, kept + dropped))  # crossed out, whether kept or discarded
+    lines, font, sw, gap, pad = _legend_plan(result, scene, kept, dropped, size, n_corridor)
     layout = _result_frame(w, h, size, title, len(lines))
 
     cells = _cell_colors(scene)
@@ -193,44 +229,20 @@ def result_image(
             draw.line(path, fill=PATH, width=layout.px(_PATH_W), joint="curve")
         _draw_square(draw, layout, s, START)
         _draw_square(draw, layout, g, GOAL)
-        small = layout.star_radius * 0.8
-        for pt in dropped:
-            _draw_star(draw, layout, pt, number=None, fill=DISCARDED, edge=DISCARDED_EDGE, radius=small)
-        for i, pt in enumerate(kept, 1):
-            _draw_star(draw, layout, pt, number=i)
+        radii = _star_radii(layout, dropped + kept)
+        for pt, r in zip(dropped, radii):
+            cross = pt in blocked
+            _draw_star(
+                draw, layout, pt, number=None, fill=DISCARDED, edge=DISCARDED_EDGE, radius=r * 0.8, blocked=cross
+            )
+        for i, (pt, r) in enumerate(zip(kept, radii[len(dropped) :]), 1):
+            _draw_star(draw, layout, pt, number=i, radius=r, blocked=pt in blocked)
 
     if title:
         tfont = _layout._font(_title_px(size))
         _text_centered(draw, img.width / 2, layout.top / 2, title, tfont, TEXT)
     _draw_legend(draw, layout, lines, font, sw, gap, pad)
     return img
-
-
-def _draw_legend(draw, layout: PixelLayout, lines, font, sw: int, gap: int, pad: int) -> None:
-    line_h = int(round(_legend_px(layout.size) * 1.6))
-    y = layout.top + layout.map_h + pad // 2
-    for line in lines:
-        x = pad
-        cy = y + line_h / 2
-        for (kind, color, label), iw in line:
-            if kind == "text":
-                x0, y0, x1, y1 = _text_box(draw, label, font)
-                draw.text((x, round(cy - (y0 + y1) / 2)), label, font=font, fill=TEXT)
-                continue
-            box = [x, round(cy - sw / 2), x + sw - 1, round(cy + sw / 2) - 1]
-            if kind in ("square", "cell"):
-                draw.rectangle(box, fill=color, outline=WALL if kind == "square" else DISCARDED_EDGE)
-            elif kind == "line":
-                draw.line([(x, cy), (x + sw - 1, cy)], fill=color, width=layout.px(_PATH_W))
-            elif kind == "star":
-                pts = _star_points(x + sw / 2, cy, sw / 2 + 1)
-                draw.polygon(pts, fill=color)
-                edge = STAR_EDGE if color == STAR else DISCARDED_EDGE
-                draw.line(pts + [pts[0]], fill=edge, width=1)
-            x0, y0, x1, y1 = _text_box(draw, label, font)
-            draw.text((x + sw + gap // 2, round(cy - (y0 + y1) / 2)), label, font=font, fill=TEXT)
-            x += iw + gap
-        y += line_h
 
 
 def comparison_image(scene, start, goal, panels: Sequence, *, size: int = 512, gap: int = 12, **kw) -> Image.Image:

@@ -5,12 +5,17 @@
   square, goal as a green square.
 * ``waypoints``: the same plus a blue polyline start -> candidates -> goal and
   a yellow, black-outlined star with its number 1..N at each candidate.
+
+``mark_blocked`` (for people, `mmp render`): a candidate on a blocked cell is
+crossed out in red, and a legend line under the map says what the cross
+means. The pipeline never asks for it: what the VLM sees stays the paper's.
 """
 
 from __future__ import annotations
 
 from typing import Iterable, Tuple
 
+import numpy as np
 from PIL import Image, ImageDraw
 
 from . import layout as _layout  # the font via the module: one seam (a test swaps in old Pillow's)
@@ -19,6 +24,7 @@ from .layout import (
     _REF,
     _ROUTE_W,
     _TICK_PX,
+    DISCARDED,
     GOAL,
     ROUTE,
     START,
@@ -28,6 +34,9 @@ from .layout import (
     _text_box,
     _tick_step,
 )
+from .legend import _draw_legend, _legend_lines, _line_h, _spacing, legend_font
+
+BLOCKED_LABEL = "candidate on a blocked cell (the planner drops it)"
 
 
 def _tick_margins(w: int, h: int, size: int) -> Tuple[int, int, int, int]:
@@ -40,11 +49,22 @@ def _tick_margins(w: int, h: int, size: int) -> Tuple[int, int, int, int]:
     return (x1 - x0 + 2 * pad, y1 - y0 + 2 * pad, pad + (x1 - x0) // 2, pad)
 
 
-def vlm_layout(scene, *, size: int = 768, ticks: bool = False) -> PixelLayout:
-    """The layout :func:`vlm_images` uses for ``scene``."""
+def vlm_layout(scene, *, size: int = 768, ticks: bool = False, legend: bool = False) -> PixelLayout:
+    """The layout :func:`vlm_images` uses for ``scene``; ``legend``: room for
+    the blocked mark's legend line under the map."""
     w, h = _scene_dims(scene)
-    margins = _tick_margins(w, h, size) if ticks else (0, 0, 0, 0)
-    return PixelLayout(w, h, size, margins=margins)
+    left, top, right, bottom = _tick_margins(w, h, size) if ticks else (0, 0, 0, 0)
+    if legend:
+        bottom += _line_h(size) + _spacing(size)[2]
+    return PixelLayout(w, h, size, margins=(left, top, right, bottom))
+
+
+def blocked_candidates(scene, candidates: Iterable) -> list:
+    """The numbers (from 1) of the candidates on blocked cells of ``scene``."""
+    w, h = _scene_dims(scene)
+    occ = np.asarray(scene.occupancy, dtype=bool)
+    cells = [_check_cell(w, h, p, f"candidate {i}") for i, p in enumerate(candidates, 1)]
+    return [i for i, (x, y) in enumerate(cells, 1) if occ[y, x]]
 
 
 def cell_to_pixel(scene, x: int, y: int, *, size: int = 768, ticks: bool = False) -> Tuple[int, int]:
@@ -53,7 +73,14 @@ def cell_to_pixel(scene, x: int, y: int, *, size: int = 768, ticks: bool = False
 
 
 def vlm_images(
-    scene, start, goal, candidates: Iterable = (), *, size: int = 768, ticks: bool = False
+    scene,
+    start,
+    goal,
+    candidates: Iterable = (),
+    *,
+    size: int = 768,
+    ticks: bool = False,
+    mark_blocked: bool = False,
 ) -> Tuple[Image.Image, Image.Image]:
     """The two images the VLM is shown: ``(clean, waypoints)``.
 
@@ -61,12 +88,16 @@ def vlm_images(
     is drawn as a yellow star numbered ``i`` on the blue route
     start -> candidates -> goal. ``ticks`` adds coordinate labels on the top
     and left margins and a light grid (the canvas keeps its long side).
+    ``mark_blocked``: see the module docstring (both images get the legend
+    line, so that their cells stay at the same pixels).
     """
-    layout = vlm_layout(scene, size=size, ticks=ticks)
+    cands_in = list(candidates)
+    blocked = set(blocked_candidates(scene, cands_in)) if mark_blocked else set()
+    layout = vlm_layout(scene, size=size, ticks=ticks, legend=bool(blocked))
     w, h = layout.width, layout.height
     s = _check_cell(w, h, start, "start")
     g = _check_cell(w, h, goal, "goal")
-    cands = [_check_cell(w, h, p, f"candidate {i}") for i, p in enumerate(candidates, 1)]
+    cands = [_check_cell(w, h, p, f"candidate {i}") for i, p in enumerate(cands_in, 1)]
 
     grid = 0
     if ticks:
@@ -76,6 +107,10 @@ def vlm_images(
     _draw_irregular(draw, layout, scene)
     if ticks:
         _draw_ticks(draw, layout)
+    if blocked:
+        font, (sw, gap, pad) = legend_font(size), _spacing(size)
+        lines = _legend_lines([("blocked", DISCARDED, BLOCKED_LABEL)], "", font, sw, gap, size - 2 * pad, draw)
+        _draw_legend(draw, layout, lines[:1], font, sw, gap, pad)
 
     clean = base.copy()
     d = ImageDraw.Draw(clean)
@@ -89,5 +124,5 @@ def vlm_images(
     _draw_square(d, layout, s, START)
     _draw_square(d, layout, g, GOAL)
     for i, c in enumerate(cands, 1):
-        _draw_star(d, layout, c, number=i)
+        _draw_star(d, layout, c, number=i, blocked=i in blocked)
     return clean, marked
