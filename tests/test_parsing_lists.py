@@ -35,6 +35,17 @@ def test_every_bare_list_after_a_marked_one_is_seen():
     p = parse_llm_waypoints(text, start=(1, 2), goal=(30, 30))
     assert (p.points, p.source) == ([(1, 2), (3, 4)], "generated_path")
     assert p.rejected == [([(5, 6), (7, 8)], NOT_OURS), ([(9, 9), (8, 8)], NOT_OURS), ([(7, 7), (6, 6)], NOT_OURS)]
+    # Each list's number in the reply: the three refused ones share a reason, not a number.
+    assert (p.taken_list, p.rejected_lists) == (1, [2, 3, 4])
+
+
+def test_refused_lists_are_numbered_in_reply_order_when_none_is_taken():
+    demo = [("demonstration 1 path", [(6, 6), (38, 4), (39, 5)])]
+    text = "[[6, 6], [38, 4], [39, 5]] and again [[6, 6], [38, 4], [39, 5]]"
+    with pytest.raises(ModelOutputError) as err:
+        parse_llm_waypoints(text, start=(1, 1), goal=(30, 30), prompt_lists=demo)
+    assert err.value.rejected_lists == [1, 2]
+    assert [why for _, why in err.value.rejected] == ["echo of the prompt (demonstration 1 path)"] * 2
 
 
 def test_a_list_of_lists_of_pairs_is_skipped_whole():

@@ -101,7 +101,7 @@ def test_copied_examples_count_one_fallback_a_query(tmp_path, dataset):
     for line in lines:
         assert line["outcome"] == "failed: echo refused"
         reasons = {why for _, why in line["dropped"]}
-        assert "reply list refused: echo of the prompt (demonstration 1 path)" in reasons
+        assert "reply list 1 refused: echo of the prompt (demonstration 1 path)" in reasons  # numbered in reply order
 
 
 class Crafted:
@@ -145,7 +145,7 @@ def test_each_kind_of_reply_and_the_served_model_are_recorded(tmp_path, dataset)
     assert {(s["model"], s["served_model"]) for s in lines} == {("custom:requested-name", SERVED)}
     made_up = next(s for s in lines if s["reply"] == MADE_UP)
     assert made_up["outcome"] == "failed: echo refused"
-    reason = "reply list refused: written under Start Point [997, 3] / Goal Point [996, 4], not this query's"
+    reason = "reply list 1 refused: written under Start Point [997, 3] / Goal Point [996, 4], not this query's"
     assert [p for p, why in made_up["dropped"] if why.startswith(reason)] == [[997, 3], [10, 10], [996, 4]]
     calls = json.loads((out / "summary.json").read_text())["model_calls"]
     llm = calls["stages"]["llm"]
@@ -189,7 +189,7 @@ def test_a_plan_keeps_the_refused_lists_of_a_failed_reply():
         with ChatClient(base_url=server.base_url, model="requested-name") as client:
             res = Planner(method="llm-astar", llm=ModelLLM(client)).plan(scene, start, goal)
     doc = res.to_dict()
-    why = "reply list refused: written under Start Point [997, 3] / Goal Point [996, 4], not this query's"
+    why = "reply list 1 refused: written under Start Point [997, 3] / Goal Point [996, 4], not this query's"
     assert [p for p, w in doc["dropped_waypoints"] if w.startswith(why)] == [[997, 3], [10, 10], [996, 4]]
     assert doc["fallbacks"][0].startswith("llm failed (ModelOutputError: ")
     assert doc["calls"]["llm"]["kind"] == "echo refused"

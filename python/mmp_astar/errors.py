@@ -94,10 +94,12 @@ class ModelOutputError(ModelError):
     """The model answered, but nothing usable could be parsed from the answer.
 
     ``rejected``: the (cells, reason) of every waypoint list the parser
-    refused, when it was the LLM parser that raised (None otherwise).
+    refused, when it was the LLM parser that raised (None otherwise);
+    ``rejected_lists``: beside each, its number among the reply's lists.
     """
 
     rejected: list | None = None
+    rejected_lists: list | None = None
     # What the reply was (parsing.REPLY_KINDS: "no list", "echo refused",
     # "template echo", "refused", ...); None when no parser classified it.
     kind: str | None = None

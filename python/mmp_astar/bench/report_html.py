@@ -55,6 +55,8 @@ figure img { width: 100%; }
 .stages { display: flex; flex-wrap: wrap; gap: 1em; }
 .stage { flex: 1 1 45%; min-width: 320px; }
 .why, .note { color: #555; }
+ul.drops { margin: 0; padding-left: 1.1em; }
+ul.drops .list { font-weight: bold; }
 """
 
 
@@ -174,9 +176,55 @@ def _points(points) -> str:
     return ", ".join(pts) if pts else "none"
 
 
-def _dropped(pairs) -> str:
-    items = [f"({int(p[0])}, {int(p[1])}) {why}" for p, why in pairs or ()]
-    return "; ".join(items) if items else "none"
+class _Html(str):
+    """A table cell's value that is markup already (its parts escaped)."""
+
+
+_REFUSED_LIST = re.compile(r"^reply list (\d+) refused: (.*)$", re.S)
+_REFUSED_UNNUMBERED = "reply list refused: "  # samples.jsonl of runs before the lists were numbered
+TAKEN = "taken list"  # the heading of the taken list's drops
+
+
+def drop_groups(pairs) -> List[Tuple[str, List[str]]]:
+    """The dropped entries grouped by the reply list they came from, in
+    order: ``(heading, entries)``. A refused list's points share one heading
+    (its number and the reason); the taken list's points dropped by the
+    checks (blocked, outside, ...) share "taken list", each with its reason.
+    Entries of older records without a list number group by their reason
+    where they stand one after another."""
+    groups: List[Tuple[str, List[str]]] = []
+    index: Dict[str, int] = {}
+    last = None  # the previous entry's group key
+    for p, why in pairs or ():
+        point = f"({int(p[0])}, {int(p[1])})"
+        why = str(why)
+        numbered = _REFUSED_LIST.match(why)
+        if numbered:
+            n, reason = numbered.groups()
+            key, heading, entry = f"list {n}", f"reply list {n}, refused: {reason}", point
+        elif why.startswith(_REFUSED_UNNUMBERED):
+            heading, entry = f"a reply list, refused: {why[len(_REFUSED_UNNUMBERED) :]}", point
+            follows = last is not None and last.startswith("unnumbered ") and groups[index[last]][0] == heading
+            key = last if follows and last is not None else f"unnumbered {len(groups)}"
+        else:
+            key, heading, entry = "taken", TAKEN, f"{point} {why}"
+        if key not in index:
+            index[key] = len(groups)
+            groups.append((heading, []))
+        groups[index[key]][1].append(entry)
+        last = key
+    return groups
+
+
+def _dropped(pairs) -> _Html:
+    groups = drop_groups(pairs)
+    if not groups:
+        return _Html("none")
+    items = "".join(
+        f'<li><span class="list">{_e(heading)}</span>: {_e(("; " if heading == TAKEN else ", ").join(entries))}</li>'
+        for heading, entries in groups
+    )
+    return _Html(f'<ul class="drops">{items}</ul>')
 
 
 def _reply(line: dict) -> str:
@@ -232,7 +280,7 @@ def _stage_html(stage: str, line: Optional[dict], res) -> str:
             ]
     else:
         return ""
-    table = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in taken)
+    table = "".join(f"<tr><th>{_e(k)}</th><td>{v if isinstance(v, _Html) else _e(v)}</td></tr>" for k, v in taken)
     return f'<div class="stage">{head}<h5>reply</h5>{reply}<h5>taken</h5><table>{table}</table></div>'
 
 

@@ -112,7 +112,7 @@ class ModelLLM:
             exc.call = call
             # The refused lists go to the record (dropped_waypoints) even when
             # none was left: they say why the query fell back.
-            exc.dropped = _refused_points(getattr(exc, "rejected", None) or [])
+            exc.dropped = _refused_points(getattr(exc, "rejected", None) or [], getattr(exc, "rejected_lists", None))
             raise
         notes = list(prompt.barriers.notes)
         if res.finish_reason == "length":
@@ -124,7 +124,7 @@ class ModelLLM:
         points = [tuple(p) for p in parsed.points[:MAX_LLM_WAYPOINTS]]
         if len(parsed.points) > MAX_LLM_WAYPOINTS:
             notes.append(f"LLM proposed {len(parsed.points)} points; the first {MAX_LLM_WAYPOINTS} kept")
-        refused = _refused_points(parsed.rejected)
+        refused = _refused_points(parsed.rejected, parsed.rejected_lists)
         total = sum(len(cells) for cells, _ in parsed.rejected)
         if total > MAX_LLM_WAYPOINTS:
             notes.append(f"{total} points of refused lists; the first {MAX_LLM_WAYPOINTS} recorded")
@@ -141,8 +141,12 @@ class ModelLLM:
         )
 
 
-def _refused_points(rejected) -> list:
-    """The refused lists of a reply point by point, ``(point, "reply list refused: WHY")``,
-    as the record keeps them (``dropped_waypoints``): the first MAX_LLM_WAYPOINTS."""
-    out = [(tuple(p), f"reply list refused: {why}") for cells, why in rejected for p in cells]
+def _refused_points(rejected, numbers=None) -> list:
+    """The refused lists of a reply point by point, ``(point, "reply list N
+    refused: WHY")`` with N the list's number among the reply's lists (the
+    parser's ``rejected_lists``), as the record keeps them
+    (``dropped_waypoints``; report.html groups them by list): the first
+    MAX_LLM_WAYPOINTS."""
+    numbers = list(numbers or []) or list(range(1, len(rejected) + 1))
+    out = [(tuple(p), f"reply list {n} refused: {why}") for (cells, why), n in zip(rejected, numbers) for p in cells]
     return out[:MAX_LLM_WAYPOINTS]

@@ -70,6 +70,9 @@ class ParsedWaypoints:
     ``(points, reason)`` for each candidate list in the reply that was not
     taken for a reason worth reporting (an echo of the prompt, another
     query's path, a path that does not touch this query's start or goal).
+    ``rejected_lists``: beside each refused list, its number among the
+    reply's lists (1 = the first in the reply); ``taken_list``: the number
+    of the list taken.
     """
 
     points: list
@@ -77,6 +80,8 @@ class ParsedWaypoints:
     rounded: bool = False
     truncated: bool = False
     rejected: list = field(default_factory=list)
+    rejected_lists: list = field(default_factory=list)
+    taken_list: Optional[int] = None
 
 
 def round_half_away(value: float) -> int:
@@ -384,7 +389,9 @@ def parse_llm_waypoints(
     heading_at = [where for where, _, _ in headings]
     refused: list = []  # (position in the reply, points, reason)
     kept: list = []
-    for cand in _candidates(norm):
+    candidates = _candidates(norm)
+    number = {pos: i for i, pos in enumerate(sorted({c.pos for c in candidates}), 1)}  # list number by position
+    for cand in candidates:
         reason = _prompt_echo(cand, lists)
         if reason is None and (cand.points[0], cand.points[-1]) in ends:
             reason = f"runs between the start and goal of {ends[(cand.points[0], cand.points[-1])]}, not this query's"
@@ -406,7 +413,9 @@ def parse_llm_waypoints(
             for c in kept
             if not touches(c)
         ]
-    rejected = [(points, reason) for _, points, reason in sorted(refused)]  # positions are distinct
+    refused.sort(key=lambda r: r[0])  # positions are distinct
+    rejected = [(points, reason) for _, points, reason in refused]
+    rejected_lists = [number[pos] for pos, _, _ in refused]
 
     if best is None:
         msg = "no waypoint list [[x, y], ...] found in the LLM reply"
@@ -418,9 +427,10 @@ def parse_llm_waypoints(
             msg += " (the reply was cut at the token limit)"
         err = ModelOutputError(msg)
         err.rejected = rejected  # the whole list; the message shows the first few
+        err.rejected_lists = rejected_lists
         err.kind = failure_kind_of_reply(text, finish_reason, refused_lists=bool(rejected))
         raise err
-    return ParsedWaypoints(best.points, best.source, best.rounded, best.cut, rejected)
+    return ParsedWaypoints(best.points, best.source, best.rounded, best.cut, rejected, rejected_lists, number[best.pos])
 
 
 # --------------------------------------------------------------------- validation
