@@ -11,11 +11,13 @@ from ..errors import InputError
 from . import layout as _layout  # the font via the module: one seam (a test swaps in old Pillow's)
 from .draw import _canvas_from_cells, _cell_colors, _draw_irregular, _draw_square, _draw_star
 from .layout import (
+    _NUMBER_PX,
     _PATH_W,
     CLOSED,
     CORRIDOR,
     DISCARDED,
     DISCARDED_EDGE,
+    FREE,
     GOAL,
     IRREGULAR_FILL,
     IRREGULAR_MARGIN,
@@ -30,6 +32,7 @@ from .layout import (
     _check_cell,
     _get,
     _scene_dims,
+    _text_box,
     _text_centered,
 )
 from .legend import _draw_legend, _legend_lines, _line_h, _spacing, _title_px, legend_font
@@ -119,7 +122,7 @@ def _star_radii(layout: PixelLayout, points: Sequence[Cell]) -> List[float]:
     """Each star's radius: the layout's, or less where another star is near,
     so that two stars on adjacent cells stay apart (each within half the
     distance to its nearest neighbour less 1.5 px, and no less than
-    _MIN_STAR_R)."""
+    _MIN_STAR_R); a star under _NUMBER_INSIDE_R has its number beside it."""
     r = layout.star_radius
     centres = [layout.point(*p) for p in points]
     radii = []
@@ -130,6 +133,24 @@ def _star_radii(layout: PixelLayout, points: Sequence[Cell]) -> List[float]:
         )
         radii.append(min(r, max(_MIN_STAR_R, near / 2 - 1.5)))  # a pixel apart, edges included
     return radii
+
+
+_NUMBER_INSIDE_R = 11.0  # pixels: a smaller star's number goes beside it
+
+
+def _draw_side_number(draw, layout: PixelLayout, centre, r: float, text: str, centres) -> None:
+    """A shrunk star's number beside it, on the side away from its nearest
+    other star, black on a white edge (readable on any colour)."""
+    x, y = centre
+    others = [(u, v) for u, v in centres if (u, v) != (x, y)]
+    u, v = min(others, key=lambda o: (o[0] - x) ** 2 + (o[1] - y) ** 2) if others else (x - 1, y + 1)
+    d = max(((x - u) ** 2 + (y - v) ** 2) ** 0.5, 1e-9)
+    font = _layout._font(max(10, int(round(layout.px(_NUMBER_PX) * 0.8))))
+    x0, y0, x1, y1 = _text_box(draw, text, font)
+    reach = r + 2 + 0.5 * max(x1 - x0, y1 - y0)
+    cx, cy = x + (x - u) / d * reach, y + (y - v) / d * reach
+    xy = (round(cx - (x0 + x1) / 2), round(cy - (y0 + y1) / 2))
+    draw.text(xy, text, font=font, fill=TEXT, stroke_width=2, stroke_fill=FREE)
 
 
 def _result_frame(w: int, h: int, size: int, title: Optional[str], legend_lines: int) -> PixelLayout:
@@ -235,8 +256,15 @@ def result_image(
             _draw_star(
                 draw, layout, pt, number=None, fill=DISCARDED, edge=DISCARDED_EDGE, radius=r * 0.8, blocked=cross
             )
+        small = []  # stars too small for their number inside
         for i, (pt, r) in enumerate(zip(kept, radii[len(dropped) :]), 1):
-            _draw_star(draw, layout, pt, number=i, radius=r, blocked=pt in blocked)
+            inside = r >= _NUMBER_INSIDE_R
+            _draw_star(draw, layout, pt, number=i if inside else None, radius=r, blocked=pt in blocked)
+            if not inside:
+                small.append((i, pt, r))
+        centres = [layout.point(*p) for p in dropped + kept]
+        for i, pt, r in small:  # after every star, so that no star covers a number
+            _draw_side_number(draw, layout, layout.point(*pt), r, str(i), centres)
 
     if title:
         tfont = _layout._font(_title_px(size))
