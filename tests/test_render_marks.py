@@ -151,3 +151,38 @@ def test_stars_on_adjacent_cells_stay_apart(demo, size):
     assert len(set(owners)) == len(cells), owners
     for blob in set(owners):  # and no blob reaches a wall: the stars stand clear
         assert (labels == blob).sum() < (2 * lay.star_radius) ** 2
+
+
+def test_a_shrunk_star_has_its_number_beside_it(demo):
+    # At 1100 px a demo cell is 11 px: two stars side by side (apart) are
+    # too small for a number inside, so each number stands beside its star,
+    # on a white edge: a blob of ink of its own, near the star, touching none.
+    cells = [(8, 8), (9, 8)]
+    occ = np.asarray(demo.occupancy, bool)
+    assert not occ[3:14, 3:15].any()  # open space: no wall ink nearby
+    res = search(demo, S, G, waypoints=cells, alpha=0.7)
+    assert list(res.waypoints[1:-1]) == cells
+    img = render.result_image(demo, S, G, res, size=1100)
+    lay = render.result_layout(demo, res, size=1100)
+    assert 10.5 < lay.scale < 12
+    a = np.asarray(img.convert("RGB"))
+    ink = colour_mask(img, render.STAR) | (a.sum(axis=2) < 60)
+    ink[lay.top + lay.map_h :] = False
+    labels, _ = ndimage.label(ink, structure=np.ones((3, 3), bool))
+    stars = set()
+    for c in cells:
+        cx, cy = lay.cell_center(*c)
+        stars.add(int(labels[cy, cx]))
+    assert 0 not in stars and len(stars) == 2
+    reach = 4 * lay.scale + 20  # pixels from a star's centre where its number may stand
+    numbers = set()
+    for c in cells:
+        cx, cy = lay.cell_center(*c)
+        window = labels[int(cy - reach) : int(cy + reach), int(cx - reach) : int(cx + reach)]
+        near_ids = set(window[window > 0].ravel().tolist()) - stars
+        assert near_ids, c  # some ink beside the star that is not a star
+        numbers |= near_ids
+    for n in numbers:
+        ys, xs = np.nonzero(labels == n)
+        assert np.ptp(ys) <= 24 and np.ptp(xs) <= 24  # digit-sized, standing alone
+    assert len(numbers) >= 2

@@ -115,7 +115,7 @@ def _on_blocked(scene, points) -> List[Cell]:
     return [p for p in points if occ[p[1], p[0]]]
 
 
-_MIN_STAR_R = 5.0  # pixels: below this a star is no longer seen as one
+_MIN_STAR_R = 4.5  # pixels: below this a star is no longer seen as one
 
 
 def _star_radii(layout: PixelLayout, points: Sequence[Cell]) -> List[float]:
