@@ -186,3 +186,13 @@ def test_a_shrunk_star_has_its_number_beside_it(demo):
         ys, xs = np.nonzero(labels == n)
         assert np.ptp(ys) <= 24 and np.ptp(xs) <= 24  # digit-sized, standing alone
     assert len(numbers) >= 2
+
+
+def test_the_clean_image_of_blocked_candidates_is_the_vlms_clean_picture(demo, tmp_path):
+    out = tmp_path / "c.png"
+    given = ";".join(f"{x},{y}" for x, y in BLOCKED_CELLS)
+    proc = mmp("render", "--map", DEMO, "--waypoints", given, "--kind", "clean", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert "crossed out" not in proc.stdout
+    clean, _ = render.vlm_images(demo, S, G, BLOCKED_CELLS)
+    assert np.array_equal(np.asarray(Image.open(out).convert("RGB")), np.asarray(clean))

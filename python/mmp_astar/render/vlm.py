@@ -88,8 +88,8 @@ def vlm_images(
     is drawn as a yellow star numbered ``i`` on the blue route
     start -> candidates -> goal. ``ticks`` adds coordinate labels on the top
     and left margins and a light grid (the canvas keeps its long side).
-    ``mark_blocked``: see the module docstring (both images get the legend
-    line, so that their cells stay at the same pixels).
+    ``mark_blocked``: see the module docstring (both images get the legend's
+    band, so that their cells stay at the same pixels; the clean one blank).
     """
     cands_in = list(candidates)
     blocked = set(blocked_candidates(scene, cands_in)) if mark_blocked else set()
@@ -107,10 +107,6 @@ def vlm_images(
     _draw_irregular(draw, layout, scene)
     if ticks:
         _draw_ticks(draw, layout)
-    if blocked:
-        font, (sw, gap, pad) = legend_font(size), _spacing(size)
-        lines = _legend_lines([("blocked", DISCARDED, BLOCKED_LABEL)], "", font, sw, gap, size - 2 * pad, draw)
-        _draw_legend(draw, layout, lines[:1], font, sw, gap, pad)
 
     clean = base.copy()
     d = ImageDraw.Draw(clean)
@@ -125,4 +121,8 @@ def vlm_images(
     _draw_square(d, layout, g, GOAL)
     for i, c in enumerate(cands, 1):
         _draw_star(d, layout, c, number=i, blocked=i in blocked)
+    if blocked:  # the legend line under the map (the clean image keeps the band blank)
+        font, (sw, gap, pad) = legend_font(size), _spacing(size)
+        lines = _legend_lines([("blocked", DISCARDED, BLOCKED_LABEL)], "", font, sw, gap, size - 2 * pad, d)
+        _draw_legend(d, layout, lines[:1], font, sw, gap, pad)
     return clean, marked
