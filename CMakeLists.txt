@@ -68,6 +68,7 @@ add_library(mmp_core STATIC
   cpp/src/grid.cpp
   cpp/src/cell_costs.cpp
   cpp/src/inflation.cpp
+  cpp/src/costmap_file.cpp
   cpp/src/block_abstraction.cpp
   cpp/src/coarse_route.cpp
   cpp/src/corridor_search.cpp

@@ -1,6 +1,7 @@
 """Writes the small example maps under examples/ that the README's commands use,
 one per input format a user brings: a MovingAI maze (.map + .scen), a ROS map
-(YAML + PGM) and a PNG of one room plan. Deterministic; rerun it after changing
+(YAML + PGM), a saved costmap of that ROS map (8-bit PGM of Nav2's values) and
+a PNG of one room plan. Deterministic; rerun it after changing
 it and commit what it writes:
 
     PYTHONPATH=python .venv/bin/python scripts/make_example_maps.py
@@ -93,6 +94,27 @@ def write_pgm(occ: np.ndarray, path: Path) -> None:
     atomic_write_bytes(path, f"P5\n{w} {h}\n255\n".encode() + pixels.tobytes())
 
 
+# The saved costmap's robot: an inscribed radius of 0.08 m (the doors, 0.15 m
+# wide, let it through), Nav2's default inflation radius and scaling factor.
+COSTMAP_ROBOT = {"robot_radius": 0.08, "inflation_radius": 0.55, "cost_scaling_factor": 10.0}
+
+
+def nav2_costmap(occ: np.ndarray, resolution: float) -> np.ndarray:
+    """Nav2's inflation layer's values as a costmap saves them, uint8 [y, x]:
+    254 on an obstacle, 253 within the inscribed radius, 252 exp(-k (d - r))
+    truncated out to the inflation radius, 0 beyond (d from cell centres)."""
+    import mmp_astar
+
+    r, reach, k = (COSTMAP_ROBOT[n] for n in ("robot_radius", "inflation_radius", "cost_scaling_factor"))
+    # Cells first: the float32 distance's square rounds to the exact squared integer.
+    cells = mmp_astar.distance_transform(occ).astype(np.float64)
+    d = np.sqrt(np.round(cells * cells)) * resolution
+    band = np.floor(252.0 * np.exp(-k * (d - r)))
+    values = np.where(d <= reach, band, 0.0)
+    values = np.where(d <= r, 253.0, values)
+    return np.where(occ, 254.0, values).astype(np.uint8)
+
+
 def main() -> int:
     from mmp_astar.files import atomic_write_bytes, atomic_write_text
 
@@ -110,6 +132,9 @@ def main() -> int:
         "image: rooms.pgm\nresolution: 0.05\norigin: [-2.0, -1.5, 0.0]\nnegate: 0\n"
         "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
     )
+    costmap = nav2_costmap(room, 0.05)
+    h, w = costmap.shape
+    atomic_write_bytes(EXAMPLES / "rooms_costmap.pgm", f"P5\n{w} {h}\n255\n".encode() + costmap.tobytes())
     import io
 
     from PIL import Image
@@ -117,7 +142,8 @@ def main() -> int:
     png = io.BytesIO()
     Image.fromarray(np.where(room, 0, 255).astype(np.uint8)).save(png, format="PNG", optimize=True)
     atomic_write_bytes(EXAMPLES / "rooms.png", png.getvalue())
-    print(f"wrote maze.map (+ .scen, {len(pairs)} queries), rooms.pgm + rooms.yaml, rooms.png to {EXAMPLES}")
+    written = "maze.map (+ .scen, {} queries), rooms.pgm + rooms.yaml, rooms_costmap.pgm, rooms.png".format(len(pairs))
+    print(f"wrote {written} to {EXAMPLES}")
     return 0
 
 

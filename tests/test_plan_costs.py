@@ -106,7 +106,7 @@ def test_bad_robot_flags_are_one_line_exit_2(extra, message):
 
 
 def test_start_inside_the_robot_radius_is_refused():
-    """A start closer to an obstacle than the robot radius is blocked: one line, exit 2."""
+    """A start closer to an obstacle than the robot radius is blocked: one line, exit 2, naming its clearance."""
     scene = mmp_astar.load_map(str(ROOMS))
     occ = np.asarray(scene.occupancy, bool)
     y, x = np.argwhere(~occ[1:-1, 1:-1] & (occ[:-2, 1:-1] | occ[2:, 1:-1]))[0] + 1
@@ -114,4 +114,5 @@ def test_start_inside_the_robot_radius_is_refused():
         "--map", str(ROOMS), "--start", f"{x},{y}", "--goal", "70,15", "--method", "astar", "--robot-radius", "0.1",
         status=2,
     )  # fmt: skip
-    assert "costs inf (blocked)" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert f"start ({x}, {y}) is inside the robot's inflated zone: its clearance 0.05 m" in proc.stderr
+    assert "is within the robot radius 0.1 m" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

@@ -18,7 +18,9 @@
 #include "mmp/block_abstraction.hpp"
 #include "mmp/coarse_route.hpp"
 #include "mmp/compat.hpp"
+#include "mmp/costmap_file.hpp"
 #include "mmp/errors.hpp"
+#include "mmp/inflation.hpp"
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
 #include "mmp/method_defaults.hpp"
@@ -48,7 +50,9 @@ std::string usage() {
          "                [--max-operations N] [--time-limit SECONDS]\n"
          "                [--switch-on-free-only] [--admissible-finish]\n"
          "                [--compat off|llm-astar] [--indent N (0..16)]\n"
-         "                [--frame cell|world] [--unknown blocked|free] [--version]\n"
+         "                [--frame cell|world] [--unknown blocked|free]\n"
+         "                [--robot-radius R [--inflation-radius D] [--cost-scaling-factor K]]\n"
+         "                [--costs FILE.pgm] [--cost-travel-multiplier M] [--version]\n"
          "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
          "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
          "MMP-A* query/scene files (.json), MovingAI .map and .scen, ROS map_server .yaml/.yml with a\n"
@@ -68,6 +72,15 @@ std::string usage() {
          "`mmp plan --method corridor:W/ringN/blockB`; not with --waypoints. The JSON adds corridor\n"
          "{weight, ring, block, route_nodes, allowed_nodes, fallback}, guide_operations and\n"
          "guide_build_operations (the map's abstraction build).\n"
+         "--robot-radius R: the map inflated as Nav2 does (docs/design.md section 14): a cell within R of an\n"
+         "obstacle is blocked, one at distance d up to --inflation-radius costs 1 + M exp(-K (d - R)) a step\n"
+         "(Nav2's defaults: --inflation-radius 0.55, --cost-scaling-factor 10, --cost-travel-multiplier 2);\n"
+         "metres on a map with a world frame (ROS YAML), cells otherwise. --costs FILE: a saved costmap, an\n"
+         "8-bit PGM of Nav2's values, one per map cell (254 lethal and 253 inscribed block, 255 unknown as\n"
+         "--unknown, 0 free costs 1, 1..252 cost 1 + M c / 252 as Smac 2D); .npy and PNG: use `mmp plan`.\n"
+         "With either, a move costs its length times the cost of the cell it enters; the JSON's cost is the\n"
+         "path's, clearance its least distance to an obstacle (metres under a frame), and reason says why\n"
+         "a robot found no path where the occupancy map has one.\n"
          "Defaults: --alpha " +
          alpha.str() + " and --decay " + mmp::to_string(mmp::kMmpAstarDecay) +
          " (the paper's MMP-A*; --alpha 1 is LLM-A*), --weight 1, --ring " + std::to_string(mmp::kCorridorRing) +
@@ -166,6 +179,121 @@ nlohmann::ordered_json with_beside(const nlohmann::ordered_json& in,
   return out;
 }
 
+// --robot-radius, Nav2's inflation flags and --costs, as `mmp plan` reads them
+// (python/mmp_astar/cli/robot.py; the same checks and words).
+struct RobotFlags {
+  std::optional<double> robot_radius, inflation_radius, cost_scaling_factor, cost_travel_multiplier;
+  std::string costs_path;
+  bool costed() const { return robot_radius.has_value() || !costs_path.empty(); }
+};
+
+void check_robot_flags(const RobotFlags& r, mmp::Compat compat) {
+  if (!r.costs_path.empty() && r.robot_radius) {
+    throw mmp::InputError("--costs and --robot-radius are exclusive (a saved costmap is inflated already)");
+  }
+  std::string needs;  // inflation flags without the radius they inflate around
+  for (const auto& [flag, given] :
+       {std::pair{"--inflation-radius", r.inflation_radius.has_value()},
+        std::pair{"--cost-scaling-factor", r.cost_scaling_factor.has_value()},
+        std::pair{"--cost-travel-multiplier", r.cost_travel_multiplier.has_value() && r.costs_path.empty()}}) {
+    if (given) needs += (needs.empty() ? "" : ", ") + std::string(flag);
+  }
+  if (!needs.empty() && !r.robot_radius) {
+    throw mmp::InputError(needs + " need --robot-radius (the inflation is around the robot's radius)");
+  }
+  if (r.costed() && compat != mmp::Compat::Off) {
+    throw mmp::InputError(std::string("--compat llm-astar takes no costs (its moves cost their length): drop ") +
+                          (r.robot_radius ? "--robot-radius" : "--costs"));
+  }
+  const std::string& c = r.costs_path;
+  const auto ends = [&c](const std::string& ext) {
+    if (c.size() < ext.size()) return false;
+    std::string tail = c.substr(c.size() - ext.size());
+    for (char& ch : tail) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    return tail == ext;
+  };
+  if (!c.empty() && ends(".npy")) {
+    throw mmp::InputError("--costs " + c +
+                          ": a .npy of travel costs needs Python (`mmp plan --costs`); mmp_plan "
+                          "reads a costmap PGM");
+  }
+}
+
+// The travel costs the flags ask for, made for the scene's grid; `values`
+// gets a costmap file's values (for the messages).
+std::shared_ptr<const mmp::CellCosts> robot_costs(const RobotFlags& r, const mmp::Scene& scene, double resolution,
+                                                  mmp::UnknownRule unknown, mmp::CostmapValues& values) {
+  const mmp::InflationOptions defaults;
+  const double multiplier = r.cost_travel_multiplier.value_or(defaults.cost_travel_multiplier);
+  std::vector<float> costs;
+  if (r.robot_radius) {
+    mmp::InflationOptions o;
+    o.robot_radius = *r.robot_radius;
+    o.inflation_radius = r.inflation_radius.value_or(defaults.inflation_radius);
+    o.cost_scaling_factor = r.cost_scaling_factor.value_or(defaults.cost_scaling_factor);
+    o.cost_travel_multiplier = multiplier;
+    o.resolution = resolution;
+    costs = mmp::inflate(scene.grid, o);
+  } else {
+    values = mmp::read_costmap_pgm(r.costs_path);
+    mmp::check_costmap_size(values, scene.grid.width(), scene.grid.height(), r.costs_path);
+    costs = mmp::costmap_travel_costs(values, multiplier, unknown);
+  }
+  return mmp::CellCosts::for_grid(scene.grid, costs.data(), scene.grid.width());
+}
+
+std::string distance_text(double d, bool world) {
+  std::ostringstream s;
+  s << d << (world ? " m" : " cells");
+  return s.str();
+}
+
+// A start or goal free on the map but blocked by the robot's size or the costmap: say which and by how much.
+void check_endpoint_cost(const RobotFlags& r, const mmp::Scene& scene, const mmp::CellCosts& costs,
+                         const mmp::CostmapValues& values, const mmp::Cell& c, const char* what, double resolution) {
+  if (scene.grid.blocked(c) || !costs.blocks(c.x(), c.y())) return;  // the search's own check says the rest
+  const std::string at = std::string(what) + " (" + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ")";
+  if (r.robot_radius) {
+    const std::vector<float> d = mmp::distance_transform(scene.grid, resolution);
+    const double clearance = d[static_cast<std::size_t>(c.y()) * scene.grid.width() + c.x()];
+    const bool world = scene.frame.has_value();
+    throw mmp::InputError(at + " is inside the robot's inflated zone: its clearance " +
+                          distance_text(clearance, world) + " is within the robot radius " +
+                          distance_text(*r.robot_radius, world));
+  }
+  const int v = values.values[static_cast<std::size_t>(c.y()) * values.width + c.x()];
+  throw mmp::InputError(at + " is on a cell the costmap " + r.costs_path + " blocks (value " + std::to_string(v) +
+                        ", " + mmp::costmap_value_meaning(v) + ")");
+}
+
+// The least distance from a path cell's centre to the nearest blocked cell's
+// centre (resolution's unit), null for no path or a map without obstacles.
+nlohmann::ordered_json path_clearance(const mmp::Grid& grid, const std::vector<mmp::Cell>& path, double resolution) {
+  if (path.empty()) return nullptr;
+  const std::vector<float> d = mmp::distance_transform(grid, resolution);
+  float least = std::numeric_limits<float>::infinity();
+  for (const mmp::Cell& c : path) least = std::min(least, d[static_cast<std::size_t>(c.y()) * grid.width() + c.x()]);
+  return std::isfinite(least) ? nlohmann::ordered_json(static_cast<double>(least)) : nullptr;
+}
+
+// Why a costed search found no path, when the occupancy map alone has one ("" otherwise).
+std::string no_path_reason(const RobotFlags& r, const mmp::Grid& grid, const mmp::Cell& start, const mmp::Cell& goal,
+                           mmp::Diagonal diagonal, bool world) {
+  mmp::SearchOptions plain;
+  plain.diagonal = diagonal;
+  plain.heuristic = mmp::resolve_heuristic(mmp::Heuristic::Auto, diagonal, false);
+  mmp::Grid bare = grid;
+  bare.set_costs(nullptr);
+  if (!mmp::search(bare, start, goal, {}, plain).found) return "";
+  if (r.robot_radius) {
+    const std::string radius = distance_text(*r.robot_radius, world);
+    return "no path for a robot of radius " + radius + ": every way from start to goal passes within " + radius +
+           " of an obstacle (the occupancy map alone has a path)";
+  }
+  return "no path on the costmap " + r.costs_path +
+         ": its blocking cells cut every way from start to goal (the occupancy map alone has a path)";
+}
+
 int run(int argc, char** argv) {
   std::string map_path, start_text, goal_text, waypoints_text;
   bool waypoints_given = false;  // compat: --waypoints (even empty) makes it LLM-A* / MMP-A*
@@ -184,6 +312,7 @@ int run(int argc, char** argv) {
   // are read, so --prefer-larger-g / --skip-stale win over it in any order.
   std::string mode = mmp::kDefaultMode;
   bool prefer_larger_g = false, skip_stale = false;
+  RobotFlags robot;  // --robot-radius, Nav2's inflation flags, --costs (docs/design.md section 14)
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
     // --flag=value as well as --flag value (so --start=-0.9,0.4 reads as `mmp plan` reads it).
@@ -280,7 +409,18 @@ int run(int argc, char** argv) {
       world = f == "world";
     } else if (arg == "--unknown")
       unknown = mmp::parse_unknown_rule(value());
-    else
+    else if (arg == "--robot-radius")
+      robot.robot_radius = parse_number(value(), arg);
+    else if (arg == "--inflation-radius")
+      robot.inflation_radius = parse_number(value(), arg);
+    else if (arg == "--cost-scaling-factor")
+      robot.cost_scaling_factor = parse_number(value(), arg);
+    else if (arg == "--cost-travel-multiplier")
+      robot.cost_travel_multiplier = parse_number(value(), arg);
+    else if (arg == "--costs") {
+      robot.costs_path = value();
+      if (robot.costs_path.empty()) throw mmp::InputError("--costs needs a file name");
+    } else
       throw mmp::InputError("unknown option '" + arg + "' (see --help)");
     if (inline_value) throw mmp::InputError(arg + " takes no value");
   }
@@ -294,6 +434,7 @@ int run(int argc, char** argv) {
   if (corridor && waypoints_given) {
     throw mmp::InputError("--corridor searches the coarse guide's corridor, not given waypoints: drop --waypoints");
   }
+  check_robot_flags(robot, compat);
 
   std::vector<mmp::Scene> scenes = mmp::load_maps(map_path, compat, unknown);
   std::vector<std::size_t> query_counts;
@@ -341,6 +482,13 @@ int run(int argc, char** argv) {
                             ") is on an unknown cell of " + scene.name +
                             " (unknown cells are blocked unless --unknown free)");
     }
+  }
+  const double resolution = scene.frame ? scene.frame->resolution : 1.0;  // the radii's unit per cell
+  if (robot.costed()) {
+    mmp::CostmapValues values;
+    options.costs = robot_costs(robot, scene, resolution, unknown, values);
+    check_endpoint_cost(robot, scene, *options.costs, values, start, "start", resolution);
+    check_endpoint_cost(robot, scene, *options.costs, values, goal, "goal", resolution);
   }
   std::vector<mmp::Cell> compat_dropped;
   if (compat == mmp::Compat::LlmAstar && waypoints_given) {
@@ -422,8 +570,17 @@ int run(int argc, char** argv) {
   if (have_query && start_text.empty() && goal_text.empty() && !std::isnan(scene.queries[query_i].optimal_length)) {
     out["optimal_length"] = scene.queries[query_i].optimal_length;
   }
+  std::string no_path;  // why a robot has no path where the occupancy map has one
+  if (robot.costed()) {
+    out["clearance"] = path_clearance(scene.grid, result.path, resolution);
+    if (!result.found && result.stopped == mmp::Stop::None) {
+      no_path = no_path_reason(robot, scene.grid, start, goal, options.diagonal, scene.frame.has_value());
+      if (!no_path.empty()) out["reason"] = no_path;
+    }
+  }
   // Names come from files and paths: replace invalid UTF-8 rather than fail.
   std::cout << out.dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << std::endl;
+  if (!no_path.empty()) std::cerr << "mmp_plan: " << no_path << std::endl;
   return result.found ? 0 : kExitNotFound;
 }
 

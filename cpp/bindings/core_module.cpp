@@ -21,6 +21,7 @@
 #include "mmp/coarse_route.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/corridor_search.hpp"
+#include "mmp/costmap_file.hpp"
 #include "mmp/errors.hpp"
 #include "mmp/inflation.hpp"
 #include "mmp/io.hpp"
@@ -786,6 +787,7 @@ PYBIND11_MODULE(_core, m) {
   m.attr("MAX_SIDE") = mmp::limits::kMaxSide;
   m.attr("MAX_CELLS") = mmp::limits::kMaxCells;
   m.attr("MAX_YAML_BYTES") = mmp::limits::kMaxYamlBytes;  // a ROS map YAML, checked before reading
+  m.attr("MAX_FILE_BYTES") = mmp::limits::kMaxFileBytes;  // any other map or costs file (read_file)
   // The method mmp-astar's defaults (method_defaults.hpp, design.md section 5.7): the
   // Planner, mmp plan and mmp bench read these, mmp_plan the same constants.
   m.attr("MMP_ASTAR_ALPHA") = mmp::kMmpAstarAlpha;
@@ -960,6 +962,39 @@ PYBIND11_MODULE(_core, m) {
       py::arg("occupancy"), py::arg("robot_radius"), py::arg("inflation_radius"), py::arg("cost_scaling_factor"),
       py::arg("cost_travel_multiplier"), py::arg("resolution"),
       "Nav2's inflation: travel cost per cell (float32 [y, x]), inf where blocked (mmp/inflation.hpp).");
+  m.def(
+      "read_costmap_pgm",
+      [](const std::string& path) {
+        mmp::CostmapValues c;
+        {
+          py::gil_scoped_release release;
+          c = mmp::read_costmap_pgm(path);
+        }
+        py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(c.height), static_cast<py::ssize_t>(c.width)});
+        std::copy(c.values.begin(), c.values.end(), out.mutable_data());
+        return out;
+      },
+      py::arg("path"), "A saved costmap's 0..255 values (uint8 [y, x]) from an 8-bit PGM (mmp/costmap_file.hpp).");
+  m.def(
+      "costmap_travel_costs",
+      [](const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& values,
+         double cost_travel_multiplier, const std::string& unknown) {
+        if (values.ndim() != 2) throw mmp::InputError("costmap values must be a 2-D uint8 array [y, x]");
+        const mmp::UnknownRule u = mmp::parse_unknown_rule(unknown);
+        mmp::check_map_size(values.shape(1), values.shape(0));
+        mmp::CostmapValues c;
+        c.width = static_cast<std::int32_t>(values.shape(1));
+        c.height = static_cast<std::int32_t>(values.shape(0));
+        c.values.assign(values.data(), values.data() + values.size());
+        const std::vector<float> costs = mmp::costmap_travel_costs(c, cost_travel_multiplier, u);
+        py::array_t<float> out({values.shape(0), values.shape(1)});
+        std::copy(costs.begin(), costs.end(), out.mutable_data());
+        return out;
+      },
+      py::arg("values"), py::arg("cost_travel_multiplier"), py::arg("unknown") = "blocked",
+      "Nav2 costmap values 0..255 as travel costs (float32 [y, x], inf = blocked; mmp/costmap_file.hpp).");
+  m.def("costmap_value_meaning", &mmp::costmap_value_meaning, py::arg("value"),
+        "What a costmap value means to Nav2: free, inflated, inscribed, lethal or unknown.");
   m.def(
       "make_circle",
       [](const std::pair<double, double>& c, double r, std::int32_t width, std::int32_t height) {

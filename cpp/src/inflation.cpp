@@ -123,6 +123,15 @@ inline double distance_of(std::int64_t sq, double resolution) {
 
 }  // namespace
 
+void check_cost_travel_multiplier(double m) {
+  if (!(std::isfinite(m) && m >= 0.0)) {
+    throw InputError("cost_travel_multiplier must be a finite number >= 0, got " + number(m));
+  }
+  if (m > kMaxCostTravelMultiplier) {
+    throw InputError("cost_travel_multiplier must be <= " + number(kMaxCostTravelMultiplier) + ", got " + number(m));
+  }
+}
+
 void check_inflation_options(const InflationOptions& o) {
   const std::pair<const char*, double> values[] = {{"robot_radius", o.robot_radius},
                                                    {"inflation_radius", o.inflation_radius},
@@ -133,10 +142,7 @@ void check_inflation_options(const InflationOptions& o) {
       throw InputError(std::string(name) + " must be a finite number >= 0, got " + number(v));
     }
   }
-  if (o.cost_travel_multiplier > kMaxCostTravelMultiplier) {
-    throw InputError("cost_travel_multiplier must be <= " + number(kMaxCostTravelMultiplier) + ", got " +
-                     number(o.cost_travel_multiplier));
-  }
+  check_cost_travel_multiplier(o.cost_travel_multiplier);
   if (o.inflation_radius < o.robot_radius) {
     throw InputError("inflation_radius (" + number(o.inflation_radius) + ") must be >= robot_radius (" +
                      number(o.robot_radius) + ")");

@@ -203,6 +203,7 @@ GrayImage parse_pgm(const std::string& b, const std::string& source) {
   GrayImage img;
   img.width = static_cast<std::int32_t>(width);
   img.height = static_cast<std::int32_t>(height);
+  img.maxval = maxval;
   img.deep = maxval > 255;
   const double out_max = img.deep ? 65535.0 : 255.0;
   const std::size_t total = static_cast<std::size_t>(width * height);

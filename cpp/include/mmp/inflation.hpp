@@ -38,6 +38,8 @@ struct InflationOptions {
 // kMaxCostTravelMultiplier, or a resolution outside [kMinResolution,
 // kMaxResolution].
 void check_inflation_options(const InflationOptions& options);
+// The multiplier's part of it, shared with a saved costmap's values (costmap_file.hpp).
+void check_cost_travel_multiplier(double cost_travel_multiplier);
 // Where every distance of the largest map stays a normal, finite float32.
 inline constexpr double kMinResolution = 1e-9;
 inline constexpr double kMaxResolution = 1e9;

@@ -273,7 +273,8 @@ def _number(text: str) -> float:
 
 def _add_robot_flags(p) -> None:
     """--robot-radius and Nav2's inflation parameters (design.md section 14):
-    the map inflated into the search's travel costs (cli/robot.py)."""
+    the map inflated into the search's travel costs, or --costs, a saved
+    costmap (cli/robot.py)."""
     from .robot import NAV2_DEFAULTS
 
     unit = "metres on a map with a world frame, cells otherwise"
@@ -304,8 +305,16 @@ def _add_robot_flags(p) -> None:
         type=_number,
         default=None,
         metavar="M",
-        help="a step costs its length x (1 + M c/252) in the band "
+        help="a step costs its length x (1 + M c/252) in the band, or on a --costs image's value c "
         f"(default {NAV2_DEFAULTS['cost_travel_multiplier']:g}, Smac 2D's)",
+    )
+    p.add_argument(
+        "--costs",
+        default=None,
+        metavar="FILE",
+        help="a saved costmap as the travel costs, one value per map cell: an 8-bit .pgm or .png of Nav2's "
+        "0..255 (254 lethal and 253 inscribed block, 255 unknown as --unknown, 0 free costs 1, 1..252 cost "
+        "1 + M c/252), or a .npy of travel costs (>= 1, inf blocks); not with --robot-radius",
     )
 
 
@@ -317,7 +326,10 @@ GROUPS = {
     "map": ("map and query", "the map file and the query in it"),
     "method": ("method", "the planner and its search settings (docs/design.md section 5)"),
     "models": ("models", "the LLM and VLM stages and their clients (docs/design.md sections 6 to 8)"),
-    "robot": ("robot", "the robot's size: the map inflated into travel costs (docs/design.md section 14)"),
+    "robot": (
+        "robot",
+        "the robot's size: the map inflated into travel costs, or a saved costmap (docs/design.md section 14)",
+    ),
     "run": ("run", "bounds, workers and what ends a run"),
     "output": ("output", "what is written and printed"),
 }

@@ -5,6 +5,7 @@ and the search's options; the work is guidance.planner's."""
 from __future__ import annotations
 
 import json
+import sys
 from typing import List, Optional, Sequence, Tuple
 
 from ..errors import InputError
@@ -198,10 +199,12 @@ def _plan_query(args):
 def cmd_plan(args) -> int:
     from ..guidance.planner import plan_query
     from .outcome import exit_status
-    from .robot import robot_costs
+    from .robot import check_endpoints, no_path_reason, robot_costs
 
     path, scene, start, goal, reference = _plan_query(args)
-    costs = robot_costs(scene, args)  # --robot-radius: Nav2's inflation as travel costs; None without
+    costs = robot_costs(scene, args)  # --robot-radius (Nav2's inflation) or --costs FILE; None without
+    if costs is not None:
+        check_endpoints(scene, args, costs, start, goal)
     compare = args.demo or args.compare
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     given = points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
@@ -222,13 +225,20 @@ def cmd_plan(args) -> int:
     out_image = args.out_image or ("mmp-demo.png" if args.demo else None)
     if out_image:
         write_image(_plan_picture(scene, start, goal, results, args.method), out_image)
-    _print_plan(args, scene, start, goal, results, settings, reference, out_image, costs is not None)
-    return exit_status(results[args.method].search)
+    primary = results[args.method].search
+    reason = no_path_reason(scene, args, start, goal, primary) if costs is not None else None
+    _print_plan(args, scene, start, goal, results, settings, reference, out_image, costs is not None, reason)
+    if reason and args.json:
+        print(f"mmp: {reason}", file=sys.stderr)
+    return exit_status(primary)
 
 
-def _print_plan(args, scene, start, goal, results: dict, settings: dict, reference, out_image, costed: bool) -> None:
+def _print_plan(
+    args, scene, start, goal, results: dict, settings: dict, reference, out_image, costed: bool, reason=None
+) -> None:
     """The JSON document (``--json``) or the table and its lines (``costed``:
-    searched on travel costs, so the primary path's cost and least clearance too)."""
+    searched on travel costs, so the primary path's cost and least clearance
+    too; ``reason``: why a robot found no path the occupancy map has)."""
     from .robot import cost_line, finite_or_none, path_clearance
 
     check, reference_line = _reference_check(results, reference, args)
@@ -241,11 +251,13 @@ def _print_plan(args, scene, start, goal, results: dict, settings: dict, referen
         doc["mode"] = args.mode  # every output names the mode it searched in
         if costed:  # the primary path's least distance to an obstacle (metres under a frame)
             doc["clearance"] = finite_or_none(path_clearance(scene, results[args.method].search.path))
+            if reason:
+                doc["reason"] = reason
         print(json.dumps(doc))
         return
     print(_summary(scene, start, goal, results, args.method, settings, args.diagonal))
     if costed:
-        print(cost_line(scene, results[args.method].search))
+        print(cost_line(scene, results[args.method].search, reason))
     if reference_line:
         print(reference_line)
     if out_image:

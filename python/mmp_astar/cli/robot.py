@@ -1,5 +1,7 @@
-"""`mmp plan`'s robot flags: Nav2's inflation of the map as the search's
-travel costs (docs/design.md section 14), and the path's least clearance.
+"""`mmp plan`'s robot flags: Nav2's inflation of the map, or a saved
+costmap (``--costs``), as the search's travel costs (docs/design.md section
+14), and the path's least clearance. mmp_plan (cpp/apps/mmp_plan.cpp) reads
+the same flags with the same checks and words.
 
 Radii are metres on a map with a world frame (a ROS map YAML), cells
 otherwise, as ``mmp_astar.inflate`` reads them.
@@ -10,7 +12,10 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from .. import _core
+import numpy as np
+
+from .. import CellCosts
+from ..costmaps import read_costs, value_meaning
 from ..costs import distance_transform, inflate
 from ..errors import InputError
 
@@ -19,20 +24,94 @@ NAV2_DEFAULTS = {"inflation_radius": 0.55, "cost_scaling_factor": 10.0, "cost_tr
 FLAGS = ("robot_radius", *NAV2_DEFAULTS)
 
 
-def robot_costs(scene, args) -> Optional[_core.CellCosts]:
-    """The travel costs ``--robot-radius`` and the inflation flags ask for,
-    made once for the scene's grid; None without ``--robot-radius``.
-    InputError for an inflation flag without it, or with ``--compat``."""
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def check_robot_flags(args) -> None:
+    """One line for flags that do not go together: --costs with
+    --robot-radius, an inflation flag without --robot-radius (the multiplier
+    also scales a --costs image), costs under --compat llm-astar."""
     given = {name: getattr(args, name) for name in FLAGS if getattr(args, name) is not None}
-    if not given:
-        return None
-    if "robot_radius" not in given:
-        flags = ", ".join("--" + n.replace("_", "-") for n in given)
+    costs = getattr(args, "costs", None)
+    if costs is not None and "robot_radius" in given:
+        raise InputError("--costs and --robot-radius are exclusive (a saved costmap is inflated already)")
+    needs = [n for n in given if n != "robot_radius" and not (n == "cost_travel_multiplier" and costs is not None)]
+    if needs and "robot_radius" not in given:
+        flags = ", ".join(_flag(n) for n in needs)
         raise InputError(f"{flags} need --robot-radius (the inflation is around the robot's radius)")
-    if args.compat != "off":
-        raise InputError("--compat llm-astar takes no costs (its moves cost their length): drop --robot-radius")
-    values = {**NAV2_DEFAULTS, **given}
-    return _core.CellCosts(scene.grid, inflate(scene, **values))
+    if (given or costs is not None) and args.compat != "off":
+        drop = "--robot-radius" if "robot_radius" in given else "--costs"
+        raise InputError(f"--compat llm-astar takes no costs (its moves cost their length): drop {drop}")
+
+
+def robot_costs(scene, args) -> Optional[CellCosts]:
+    """The travel costs ``--robot-radius`` and the inflation flags, or
+    ``--costs FILE``, ask for, made once for the scene's grid; None without
+    them. InputError for flags that do not go together (check_robot_flags)
+    and, in one line, for a start or goal they block (check_endpoints)."""
+    check_robot_flags(args)
+    if args.robot_radius is not None:
+        given = {name: getattr(args, name) for name in FLAGS if getattr(args, name) is not None}
+        return CellCosts(scene.grid, inflate(scene, **{**NAV2_DEFAULTS, **given}))
+    if getattr(args, "costs", None) is None:
+        return None
+    costs = read_costs(
+        args.costs,
+        (scene.height, scene.width),
+        cost_travel_multiplier=args.cost_travel_multiplier,
+        unknown=args.unknown,
+    )
+    return CellCosts(scene.grid, costs)
+
+
+def _distance(d: float, scene) -> str:
+    return f"{d:g} {'m' if scene.frame is not None else 'cells'}"
+
+
+def check_endpoints(scene, args, costs: CellCosts, start, goal) -> None:
+    """A start or goal free on the map but blocked by the robot's size or the
+    costmap: one line saying which and by how much (mmp_plan's words)."""
+    values = costs.values
+    for p, what in ((start, "start"), (goal, "goal")):
+        x, y = p
+        if scene.grid.blocked(x, y) or math.isfinite(values[y, x]):
+            continue
+        if args.robot_radius is not None:
+            clearance = float(distance_transform(scene)[y, x])
+            raise InputError(
+                f"{what} ({x}, {y}) is inside the robot's inflated zone: its clearance {_distance(clearance, scene)} "
+                f"is within the robot radius {_distance(args.robot_radius, scene)}"
+            )
+        from ..costmaps import costmap_values
+
+        if args.costs.lower().endswith(".npy"):
+            raise InputError(f"{what} ({x}, {y}) costs inf in {args.costs} (blocked)")
+        v = int(costmap_values(args.costs)[y, x])
+        raise InputError(
+            f"{what} ({x}, {y}) is on a cell the costmap {args.costs} blocks (value {v}, {value_meaning(v)})"
+        )
+
+
+def no_path_reason(scene, args, start, goal, search) -> Optional[str]:
+    """Why a search on costs found no path where the occupancy map alone
+    has one (None otherwise, or when a bound stopped it)."""
+    if search.found or getattr(search, "stopped", None):
+        return None
+    from ..search import search as plain_search
+
+    if not plain_search(scene.grid, start, goal, diagonal=args.diagonal).found:
+        return None
+    if args.robot_radius is not None:
+        radius = _distance(args.robot_radius, scene)
+        return (
+            f"no path for a robot of radius {radius}: every way from start to goal passes within {radius} "
+            "of an obstacle (the occupancy map alone has a path)"
+        )
+    return (
+        f"no path on the costmap {args.costs}: its blocking cells cut every way from start to goal "
+        "(the occupancy map alone has a path)"
+    )
 
 
 def path_clearance(scene, path) -> Optional[float]:
@@ -42,7 +121,8 @@ def path_clearance(scene, path) -> Optional[float]:
     if not path:
         return None
     dist = distance_transform(scene)
-    return min(float(dist[y, x]) for x, y in path)
+    xy = np.asarray(path)
+    return float(dist[xy[:, 1], xy[:, 0]].min())
 
 
 def finite_or_none(v: Optional[float]):
@@ -50,10 +130,10 @@ def finite_or_none(v: Optional[float]):
     return v if v is None or math.isfinite(v) else None
 
 
-def cost_line(scene, search) -> str:
-    """The text summary's line for a search on inflated costs."""
+def cost_line(scene, search, reason: Optional[str] = None) -> str:
+    """The text summary's line for a search on travel costs."""
     if not search.found:
-        return "cost: no path"
+        return f"cost: {reason}" if reason else "cost: no path"
     unit = "m" if scene.frame is not None else "cells"
     clearance = path_clearance(scene, search.path)
     return f"cost {search.cost:.6g} (length {search.length:.6g}), least clearance {clearance:.6g} {unit}"

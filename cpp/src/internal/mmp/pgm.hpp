@@ -28,6 +28,7 @@ namespace mmp {
 struct GrayImage {
   std::int32_t width = 0;
   std::int32_t height = 0;
+  std::int64_t maxval = 255;          // as the header declares it (the values are scaled, see above)
   bool deep = false;                  // maxval > 255: values on 0..65535 (Pillow's mode "I")
   std::vector<std::uint16_t> values;  // row-major, row 0 = the image's top row
   // The gray level on the 0..255 scale, as maps.py computes it (value / 257 for deep images).

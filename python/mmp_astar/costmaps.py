@@ -1,0 +1,124 @@
+"""Saved costmaps as travel costs: ``--costs FILE`` of `mmp plan`
+(docs/design.md section 14.3).
+
+A costmap image holds Nav2's 0..255 cell costs, one pixel per map cell, row 0
+the image's top row as in the map's own image: 254 (lethal) and 253
+(inscribed) block, 255 (unknown) blocks unless ``unknown="free"`` (then it
+costs 1), 0 (free) costs 1 and 1..252 cost ``1 + cost_travel_multiplier * c /
+252`` (Smac 2D). An 8-bit PGM is read by the native core (mmp_plan reads it
+the same way), a PNG by Pillow (8-bit gray only) and converted by the core's
+rule. A ``.npy`` holds float travel costs as they are: finite values >= 1,
+``inf`` to block.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Optional, Tuple
+
+import numpy as np
+
+from . import _core
+from .errors import InputError
+from .images import check_regular_file
+
+# The map readers' file cap (cpp/include/mmp/limits.hpp kMaxFileBytes), checked on the size before reading.
+MAX_COSTS_BYTES = _core.MAX_FILE_BYTES
+COSTMAP_EXTENSIONS = (".pgm", ".png", ".npy")
+
+
+def _native_path(path: str):
+    try:
+        path.encode("utf-8")
+        return path
+    except UnicodeEncodeError:
+        return os.fsencode(path)
+
+
+def _check_file(path: str) -> None:
+    check_regular_file(path)
+    size = os.stat(path).st_size
+    if size > MAX_COSTS_BYTES:
+        raise InputError(f"{path}: file is larger than the limit of {MAX_COSTS_BYTES} bytes")
+
+
+def costmap_values(path: str) -> np.ndarray:
+    """A saved costmap image's 0..255 values, uint8 [y, x]: an 8-bit PGM
+    (P2/P5, maxval 255) through the core, a PNG of mode L through Pillow.
+    InputError, one line, for any other file or depth."""
+    ext = os.path.splitext(path)[1].lower()
+    _check_file(path)
+    if ext == ".pgm":
+        return _core.read_costmap_pgm(_native_path(path))
+    if ext != ".png":
+        raise InputError(f"{path}: a costmap image is an 8-bit .pgm or .png")
+    from .images import _open_image
+
+    with _open_image(path) as img:
+        if img.mode != "L":
+            raise InputError(f"{path}: a costmap is an 8-bit gray image (values 0..255), this PNG has mode {img.mode}")
+        return np.asarray(img, dtype=np.uint8).copy()
+
+
+def value_meaning(value: int) -> str:
+    """What a costmap value means to Nav2: free, inflated, inscribed, lethal or unknown."""
+    return _core.costmap_value_meaning(value)
+
+
+def _npy_costs(path: str, shape: Tuple[int, int]) -> np.ndarray:
+    """A .npy of float travel costs, its header checked before the data is read."""
+    _check_file(path)
+    try:
+        with open(path, "rb") as f:
+            version = np.lib.format.read_magic(f)
+            if version == (1, 0):
+                dims, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+            else:
+                dims, fortran, dtype = np.lib.format.read_array_header_2_0(f)
+            if dtype.kind != "f" or dtype.hasobject:
+                raise InputError(f"{path}: a .npy of travel costs holds floats, this one {dtype}")
+            if len(dims) != 2 or tuple(dims) != shape:
+                got = " x ".join(str(d) for d in reversed(dims))
+                raise InputError(f"{path}: the costs are {got} cells, the map is {shape[1]} x {shape[0]}")
+            if fortran:
+                raise InputError(f"{path}: a Fortran-ordered .npy is not read; save it C-ordered")
+            f.seek(0)  # read_array reads the header again
+            costs = np.lib.format.read_array(f, allow_pickle=False)
+    except InputError:
+        raise
+    except (OSError, ValueError, EOFError) as exc:
+        raise InputError(f"{path}: not a readable .npy file ({exc.__class__.__name__})") from None
+    costs = costs.astype(np.float64, copy=False)
+    bad = np.isnan(costs) | (costs < 1)
+    if bad.any():
+        y, x = (int(v) for v in np.argwhere(bad)[0])
+        raise InputError(
+            f"{path}: cell ({x}, {y}) costs {float(costs[y, x])!r}: a cost is a number >= 1 (inf blocks a cell)"
+        )
+    return costs
+
+
+def read_costs(
+    path: str, shape: Tuple[int, int], *, cost_travel_multiplier: Optional[float] = None, unknown: str = "blocked"
+) -> np.ndarray:
+    """The travel costs [y, x] a costmap file gives a map of ``shape`` (H, W):
+    float32 from an image (the rule above; ``cost_travel_multiplier``, Smac
+    2D's 2 by default), float64 from a .npy (which takes no multiplier).
+    InputError, one line, for a file of another size, depth or kind."""
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in COSTMAP_EXTENSIONS:
+        raise InputError(f"{path}: --costs reads a costmap image (.pgm, .png) or a .npy of travel costs")
+    if ext == ".npy":
+        if cost_travel_multiplier is not None:
+            raise InputError(
+                "--cost-travel-multiplier scales a costmap image's values; a .npy holds travel costs already"
+            )
+        return _npy_costs(path, shape)
+    values = costmap_values(path)
+    if values.shape != shape:
+        raise InputError(
+            f"{path}: the costmap is {values.shape[1]} x {values.shape[0]} cells, the map is {shape[1]} x {shape[0]}"
+        )
+    m = 2.0 if cost_travel_multiplier is None else cost_travel_multiplier
+    return _core.costmap_travel_costs(values, m, unknown)
