@@ -69,6 +69,7 @@ add_library(mmp_core STATIC
   cpp/src/cell_costs.cpp
   cpp/src/inflation.cpp
   cpp/src/costmap_file.cpp
+  cpp/src/npy_costs.cpp
   cpp/src/block_abstraction.cpp
   cpp/src/coarse_route.cpp
   cpp/src/corridor_search.cpp

@@ -202,21 +202,23 @@ def test_a_png_and_a_plain_pgm_of_the_same_values_plan_alike(tmp_path):
     assert via_png["cost"] == py["cost"] == native["cost"] == ref["cost"]
 
 
-def test_a_npy_of_travel_costs_plans_with_them_in_python(tmp_path):
-    """A .npy holds float travel costs as they are; mmp_plan names Python for it."""
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_a_npy_of_travel_costs_plans_with_them_in_both(tmp_path, dtype):
+    """A .npy holds float travel costs as they are (np.save's file, read by the
+    core's bounded reader in both programs)."""
     occ = occupancy()
     rng = np.random.default_rng(5)
-    costs = 1 + rng.random(occ.shape) * 3
+    costs = (1 + rng.random(occ.shape) * 3).astype(dtype)
     costs[20:25, 30:34] = np.inf
     path = tmp_path / "c.npy"
     np.save(path, costs)
-    doc = json.loads(mmp("plan", "--method", "astar", "--json", "--map", ROOMS, *QUERY, "--costs", path).stdout)
-    assert doc["cost"] == pytest.approx(dijkstra(occ, costs, (5, 50), (70, 15), doc["diagonal"]), rel=1e-5)
-    refused_by_both("--map", ROOMS, *QUERY, "--costs", path, message=".npy of travel costs needs Python", python=False)
+    py, native = both("--map", ROOMS, *QUERY, "--costs", path)
+    assert py["cost"] == native["cost"] and py["path"] == native["path"]
+    expected = dijkstra(occ, costs.astype(np.float64), (5, 50), (70, 15), native["diagonal"])
+    assert native["cost"] == pytest.approx(expected, rel=1e-5)
     refused_by_both(
-        "--map", ROOMS, *QUERY, "--costs", path, "--cost-travel-multiplier", "1", message="a .npy holds travel costs",
-        binary=False,
-    )  # fmt: skip
+        "--map", ROOMS, *QUERY, "--costs", path, "--cost-travel-multiplier", "1", message="a .npy holds travel costs"
+    )
 
 
 def write_map(folder: Path, w: int, h: int) -> Path:
@@ -283,20 +285,55 @@ def test_a_huge_sparse_costmap_is_refused_before_reading(tmp_path):
     )
 
 
+def npy_bytes(header: str, body: bytes = b"", version=(1, 0)) -> bytes:
+    """A .npy written by hand: magic, version, header length, header, data."""
+    head = header.encode("latin1")
+    size = len(head).to_bytes(2 if version[0] == 1 else 4, "little")
+    return b"\x93NUMPY" + bytes(version) + size + head + body
+
+
+ONES = np.ones((60, 80)).tobytes()
+HEAD = "'descr': '<f8', 'fortran_order': False, 'shape': (60, 80)"
+
+
 @pytest.mark.parametrize(
     ("make", "message"),
     [
-        (lambda shape: np.full(shape, np.nan), "costs nan: a cost is a number >= 1"),
-        (lambda shape: np.full(shape, 0.5), "costs 0.5: a cost is a number >= 1"),
-        (lambda shape: np.ones((shape[0], shape[1] + 1)), "the costs are 81 x 60 cells, the map is 80 x 60"),
-        (lambda shape: np.ones(shape, np.int32), "holds floats, this one int32"),
-        (lambda shape: np.ones(shape, object), "holds floats"),
+        (lambda p: np.save(p, np.full((60, 80), np.nan)), "cell (0, 0) costs nan: a cost is a number >= 1"),
+        (lambda p: np.save(p, np.full((60, 80), 0.5)), "cell (0, 0) costs 0.5: a cost is a number >= 1"),
+        (lambda p: np.save(p, np.full((60, 80), -np.inf)), "costs -inf: a cost is a number >= 1"),
+        (lambda p: np.save(p, np.full((60, 80), 1e300)), "costs 1e+300, beyond float32"),
+        (lambda p: np.save(p, np.ones((60, 81))), "the costs are 81 x 60 cells, the map is 80 x 60"),
+        (lambda p: np.save(p, np.ones(4800)), "the costs are 4800 cells, the map is 80 x 60"),
+        (lambda p: np.save(p, np.ones((60, 80), np.int32)), "holds little-endian float32 or float64"),
+        (lambda p: np.save(p, np.ones((60, 80), ">f8")), "this one '>f8'"),
+        (lambda p: np.save(p, np.ones((60, 80), object), allow_pickle=True), "this one '|O'"),
+        (lambda p: np.save(p, np.asfortranarray(np.ones((60, 80)))), "a Fortran-ordered .npy is not read"),
+        (lambda p: p.write_bytes(b"not numpy"), "is not a .npy file"),
+        (lambda p: p.write_bytes(npy_bytes("{" + HEAD + ", }", ONES[:-8])), "data ends early"),
+        (lambda p: p.write_bytes(npy_bytes("{'descr': '<f8', 'shape': (60, 80)}", ONES)), "has no 'fortran_order'"),
+        (lambda p: p.write_bytes(npy_bytes("{" + HEAD + ", 'x': 1}", ONES)), "a value that is not"),
+        (lambda p: p.write_bytes(npy_bytes("{'descr': '<f8', " + HEAD + "}", ONES)), "names 'descr' twice"),
+        (lambda p: p.write_bytes(npy_bytes("{" + HEAD, ONES)), "is not a dict literal"),
+        (lambda p: p.write_bytes(npy_bytes("{" + HEAD + "}x", ONES)), "text after its dict"),
+        (lambda p: p.write_bytes(npy_bytes("{" + HEAD + "}", ONES, (9, 0))), "format version 9"),
+        (lambda p: p.write_bytes(b"\x93NUMPY\x01\x00\xff\xff{}"), "header ends early"),
     ],
-)
-def test_bad_npy_costs_are_one_line_exit_2(tmp_path, make, message):
+)  # fmt: skip
+def test_bad_npy_costs_are_one_line_exit_2_in_both(tmp_path, make, message):
     path = tmp_path / "c.npy"
-    np.save(path, make((60, 80)), allow_pickle=True)
-    refused_by_both("--map", ROOMS, *QUERY, "--costs", path, message=message, binary=False)
+    make(path)
+    refused_by_both("--map", ROOMS, *QUERY, "--costs", path, message=message)
+
+
+def test_npy_format_2_and_3_headers_are_read(tmp_path):
+    header = "{'descr': '<f4', 'fortran_order': False, 'shape': (60, 80), }"
+    body = np.full((60, 80), 2, np.float32).tobytes()
+    for version in ((2, 0), (3, 0)):
+        path = tmp_path / f"v{version[0]}.npy"
+        path.write_bytes(npy_bytes(header, body, version))
+        py, native = both("--map", ROOMS, *QUERY, "--costs", path)
+        assert native["cost"] == py["cost"] == pytest.approx(2 * native["length"])
 
 
 def test_png_costmaps_of_another_depth_are_refused(tmp_path):

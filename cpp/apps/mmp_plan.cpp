@@ -24,6 +24,7 @@
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
 #include "mmp/method_defaults.hpp"
+#include "mmp/npy_costs.hpp"
 #include "mmp/result_json.hpp"
 #include "mmp/ros_map.hpp"
 #include "mmp/search.hpp"
@@ -52,7 +53,7 @@ std::string usage() {
          "                [--compat off|llm-astar] [--indent N (0..16)]\n"
          "                [--frame cell|world] [--unknown blocked|free]\n"
          "                [--robot-radius R [--inflation-radius D] [--cost-scaling-factor K]]\n"
-         "                [--costs FILE.pgm] [--cost-travel-multiplier M] [--version]\n"
+         "                [--costs FILE.pgm|FILE.npy] [--cost-travel-multiplier M] [--version]\n"
          "Plans one query and prints one JSON object. --query-index counts across all maps of an\n"
          "environment list unless --map-index picks one map. Maps: LLM-A* environment lists and\n"
          "MMP-A* query/scene files (.json), MovingAI .map and .scen, ROS map_server .yaml/.yml with a\n"
@@ -77,7 +78,8 @@ std::string usage() {
          "(Nav2's defaults: --inflation-radius 0.55, --cost-scaling-factor 10, --cost-travel-multiplier 2);\n"
          "metres on a map with a world frame (ROS YAML), cells otherwise. --costs FILE: a saved costmap, an\n"
          "8-bit PGM of Nav2's values, one per map cell (254 lethal and 253 inscribed block, 255 unknown as\n"
-         "--unknown, 0 free costs 1, 1..252 cost 1 + M c / 252 as Smac 2D); .npy and PNG: use `mmp plan`.\n"
+         "--unknown, 0 free costs 1, 1..252 cost 1 + M c / 252 as Smac 2D), or a .npy of float travel costs\n"
+         "(np.save: float32/float64 [y, x], each >= 1, inf blocks); PNG: use `mmp plan`.\n"
          "With either, a move costs its length times the cost of the cell it enters; the JSON's cost is the\n"
          "path's, clearance its least distance to an obstacle (metres under a frame), and reason says why\n"
          "a robot found no path where the occupancy map has one.\n"
@@ -185,6 +187,12 @@ struct RobotFlags {
   std::optional<double> robot_radius, inflation_radius, cost_scaling_factor, cost_travel_multiplier;
   std::string costs_path;
   bool costed() const { return robot_radius.has_value() || !costs_path.empty(); }
+  bool npy() const {  // --costs names a .npy of travel costs (by its extension, any case)
+    if (costs_path.size() < 4) return false;
+    std::string tail = costs_path.substr(costs_path.size() - 4);
+    for (char& ch : tail) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    return tail == ".npy";
+  }
 };
 
 void check_robot_flags(const RobotFlags& r, mmp::Compat compat) {
@@ -205,17 +213,9 @@ void check_robot_flags(const RobotFlags& r, mmp::Compat compat) {
     throw mmp::InputError(std::string("--compat llm-astar takes no costs (its moves cost their length): drop ") +
                           (r.robot_radius ? "--robot-radius" : "--costs"));
   }
-  const std::string& c = r.costs_path;
-  const auto ends = [&c](const std::string& ext) {
-    if (c.size() < ext.size()) return false;
-    std::string tail = c.substr(c.size() - ext.size());
-    for (char& ch : tail) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    return tail == ext;
-  };
-  if (!c.empty() && ends(".npy")) {
-    throw mmp::InputError("--costs " + c +
-                          ": a .npy of travel costs needs Python (`mmp plan --costs`); mmp_plan "
-                          "reads a costmap PGM");
+  if (r.npy() && r.cost_travel_multiplier) {
+    throw mmp::InputError(
+        "--cost-travel-multiplier scales a costmap image's values; a .npy holds travel costs already");
   }
 }
 
@@ -234,6 +234,8 @@ std::shared_ptr<const mmp::CellCosts> robot_costs(const RobotFlags& r, const mmp
     o.cost_travel_multiplier = multiplier;
     o.resolution = resolution;
     costs = mmp::inflate(scene.grid, o);
+  } else if (r.npy()) {
+    costs = mmp::read_npy_costs(r.costs_path, scene.grid.width(), scene.grid.height());
   } else {
     values = mmp::read_costmap_pgm(r.costs_path);
     mmp::check_costmap_size(values, scene.grid.width(), scene.grid.height(), r.costs_path);
@@ -261,6 +263,7 @@ void check_endpoint_cost(const RobotFlags& r, const mmp::Scene& scene, const mmp
                           distance_text(clearance, world) + " is within the robot radius " +
                           distance_text(*r.robot_radius, world));
   }
+  if (values.values.empty()) throw mmp::InputError(at + " costs inf in " + r.costs_path + " (blocked)");  // a .npy
   const int v = values.values[static_cast<std::size_t>(c.y()) * values.width + c.x()];
   throw mmp::InputError(at + " is on a cell the costmap " + r.costs_path + " blocks (value " + std::to_string(v) +
                         ", " + mmp::costmap_value_meaning(v) + ")");

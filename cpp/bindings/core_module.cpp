@@ -27,6 +27,7 @@
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
 #include "mmp/method_defaults.hpp"
+#include "mmp/npy_costs.hpp"
 #include "mmp/obstacles.hpp"
 #include "mmp/result_json.hpp"
 #include "mmp/search.hpp"
@@ -993,6 +994,20 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("values"), py::arg("cost_travel_multiplier"), py::arg("unknown") = "blocked",
       "Nav2 costmap values 0..255 as travel costs (float32 [y, x], inf = blocked; mmp/costmap_file.hpp).");
+  m.def(
+      "read_npy_costs",
+      [](const std::string& path, std::int32_t width, std::int32_t height) {
+        std::vector<float> costs;
+        {
+          py::gil_scoped_release release;
+          costs = mmp::read_npy_costs(path, width, height);
+        }
+        py::array_t<float> out({static_cast<py::ssize_t>(height), static_cast<py::ssize_t>(width)});
+        std::copy(costs.begin(), costs.end(), out.mutable_data());
+        return out;
+      },
+      py::arg("path"), py::arg("width"), py::arg("height"),
+      "A .npy of float travel costs for a W x H map (float32 [y, x]; mmp/npy_costs.hpp), as mmp_plan reads it.");
   m.def("costmap_value_meaning", &mmp::costmap_value_meaning, py::arg("value"),
         "What a costmap value means to Nav2: free, inflated, inscribed, lethal or unknown.");
   m.def(

@@ -7,6 +7,7 @@ add_executable(mmp_core_tests
   test_obstacles.cpp
   test_search.cpp
   test_costs.cpp
+  test_costmap_file.cpp
   test_io.cpp
   test_limits.cpp
   test_compat.cpp
@@ -23,6 +24,10 @@ add_test(NAME mmp_core_tests COMMAND mmp_core_tests)
 set(MMP_DATASET_FILE ${CMAKE_CURRENT_SOURCE_DIR}/../../datasets/llm_astar/environment_50_30.json)
 add_test(NAME mmp_plan_dataset_query COMMAND mmp_plan --map ${MMP_DATASET_FILE} --query-index 13 --waypoints "20,10" --alpha 0.7)
 set_tests_properties(mmp_plan_dataset_query PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
+# A saved costmap plans without Python (docs/design.md section 14.3).
+add_test(NAME mmp_plan_saved_costmap COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/rooms.yaml
+         --start 5,50 --goal 70,15 --costs ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/rooms_costmap.pgm)
+set_tests_properties(mmp_plan_saved_costmap PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true.*\"clearance\":0.1")
 add_test(NAME mmp_plan_demo_scene COMMAND mmp_plan --map ${CMAKE_CURRENT_SOURCE_DIR}/../../examples/demo_scene.json)
 set_tests_properties(mmp_plan_demo_scene PROPERTIES PASS_REGULAR_EXPRESSION "\"found\":true")
 # Exit 2 and the one line naming the file (expect_exit.cmake): a crash or any

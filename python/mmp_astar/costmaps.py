@@ -7,8 +7,9 @@ the image's top row as in the map's own image: 254 (lethal) and 253
 costs 1), 0 (free) costs 1 and 1..252 cost ``1 + cost_travel_multiplier * c /
 252`` (Smac 2D). An 8-bit PGM is read by the native core (mmp_plan reads it
 the same way), a PNG by Pillow (8-bit gray only) and converted by the core's
-rule. A ``.npy`` holds float travel costs as they are: finite values >= 1,
-``inf`` to block.
+rule. A ``.npy`` holds float travel costs as they are (float32 or float64,
+finite values >= 1, ``inf`` to block), read by the core's bounded reader
+(mmp/npy_costs.hpp), mmp_plan's too.
 """
 
 from __future__ import annotations
@@ -65,45 +66,12 @@ def value_meaning(value: int) -> str:
     return _core.costmap_value_meaning(value)
 
 
-def _npy_costs(path: str, shape: Tuple[int, int]) -> np.ndarray:
-    """A .npy of float travel costs, its header checked before the data is read."""
-    _check_file(path)
-    try:
-        with open(path, "rb") as f:
-            version = np.lib.format.read_magic(f)
-            if version == (1, 0):
-                dims, fortran, dtype = np.lib.format.read_array_header_1_0(f)
-            else:
-                dims, fortran, dtype = np.lib.format.read_array_header_2_0(f)
-            if dtype.kind != "f" or dtype.hasobject:
-                raise InputError(f"{path}: a .npy of travel costs holds floats, this one {dtype}")
-            if len(dims) != 2 or tuple(dims) != shape:
-                got = " x ".join(str(d) for d in reversed(dims))
-                raise InputError(f"{path}: the costs are {got} cells, the map is {shape[1]} x {shape[0]}")
-            if fortran:
-                raise InputError(f"{path}: a Fortran-ordered .npy is not read; save it C-ordered")
-            f.seek(0)  # read_array reads the header again
-            costs = np.lib.format.read_array(f, allow_pickle=False)
-    except InputError:
-        raise
-    except (OSError, ValueError, EOFError) as exc:
-        raise InputError(f"{path}: not a readable .npy file ({exc.__class__.__name__})") from None
-    costs = costs.astype(np.float64, copy=False)
-    bad = np.isnan(costs) | (costs < 1)
-    if bad.any():
-        y, x = (int(v) for v in np.argwhere(bad)[0])
-        raise InputError(
-            f"{path}: cell ({x}, {y}) costs {float(costs[y, x])!r}: a cost is a number >= 1 (inf blocks a cell)"
-        )
-    return costs
-
-
 def read_costs(
     path: str, shape: Tuple[int, int], *, cost_travel_multiplier: Optional[float] = None, unknown: str = "blocked"
 ) -> np.ndarray:
     """The travel costs [y, x] a costmap file gives a map of ``shape`` (H, W):
     float32 from an image (the rule above; ``cost_travel_multiplier``, Smac
-    2D's 2 by default), float64 from a .npy (which takes no multiplier).
+    2D's 2 by default), or a .npy's values (which take no multiplier).
     InputError, one line, for a file of another size, depth or kind."""
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
@@ -114,7 +82,8 @@ def read_costs(
             raise InputError(
                 "--cost-travel-multiplier scales a costmap image's values; a .npy holds travel costs already"
             )
-        return _npy_costs(path, shape)
+        _check_file(path)
+        return _core.read_npy_costs(_native_path(path), shape[1], shape[0])
     values = costmap_values(path)
     if values.shape != shape:
         raise InputError(
