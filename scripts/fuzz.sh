@@ -17,7 +17,7 @@ cd "$(dirname "$0")/.."
 SECONDS_EACH="${1:-20}"
 shift || true
 HARNESSES=("$@")
-[ ${#HARNESSES[@]} -gt 0 ] || HARNESSES=(query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm block_abstraction inflation)
+[ ${#HARNESSES[@]} -gt 0 ] || HARNESSES=(query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm block_abstraction inflation npy_costs)
 CXX_CLANG="${CXX_CLANG:-$(command -v clang++ || true)}"
 if [ -z "$CXX_CLANG" ]; then
   echo "fuzz: clang++ not found (apt-get install clang libclang-rt-dev)" >&2

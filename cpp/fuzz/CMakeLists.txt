@@ -8,6 +8,8 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/grid.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/cell_costs.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/inflation.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/costmap_file.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/npy_costs.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/block_abstraction.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/coarse_route.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
@@ -25,7 +27,8 @@ target_compile_definitions(mmp_core_fuzz PUBLIC MMP_FUZZ_LIMITS)
 target_compile_options(mmp_core_fuzz PUBLIC ${_mmp_fuzz_flags})
 target_link_libraries(mmp_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
 
-foreach(_h query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm block_abstraction inflation)
+foreach(_h query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm block_abstraction inflation
+           npy_costs)
   add_executable(fuzz_${_h} fuzz_${_h}.cpp)
   target_link_libraries(fuzz_${_h} PRIVATE mmp_core_fuzz)
   target_link_options(fuzz_${_h} PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -142,7 +142,12 @@ bool host_is_little_endian() {
 }  // namespace
 
 std::vector<float> read_npy_costs(const std::string& path, std::int32_t width, std::int32_t height) {
-  const std::string bytes = read_file(path, limits::kMaxFileBytes);
+  return parse_npy_costs(read_file(path, limits::kMaxFileBytes), path, width, height);
+}
+
+std::vector<float> parse_npy_costs(const std::string& bytes, const std::string& path, std::int32_t width,
+                                   std::int32_t height) {
+  if (width <= 0 || height <= 0) fail(path, "the map is empty");
   const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
   if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0) fail(path, "is not a .npy file (no NUMPY magic)");
   const int major = b[6];
@@ -151,7 +156,8 @@ std::vector<float> read_npy_costs(const std::string& path, std::int32_t width, s
   if (bytes.size() < static_cast<std::size_t>(8 + len_bytes)) fail(path, "the .npy header ends early");
   const std::size_t header_len = little(b + 8, len_bytes);
   const std::size_t data_at = 8 + static_cast<std::size_t>(len_bytes) + header_len;
-  if (header_len > kMaxNpyHeader) fail(path, "the .npy header is longer than " + std::to_string(kMaxNpyHeader) + " bytes");
+  if (header_len > kMaxNpyHeader)
+    fail(path, "the .npy header is longer than " + std::to_string(kMaxNpyHeader) + " bytes");
   if (data_at > bytes.size()) fail(path, "the .npy header ends early");
   const std::string header = bytes.substr(8 + len_bytes, header_len);
   std::map<std::string, Value> d = HeaderParser(header, path).dict();
@@ -168,8 +174,9 @@ std::vector<float> read_npy_costs(const std::string& path, std::int32_t width, s
   if (t.size() == 3 && (t[0] == '<' || t[0] == '=' || t[0] == '|') && t[1] == 'f' && (t[2] == '4' || t[2] == '8')) {
     item = t[2] == '4' ? 4 : 8;
   }
-  if (item == 0) fail(path, "a .npy of travel costs holds little-endian float32 or float64 ('<f4', '<f8'), this one " +
-                                text::quoted(t));
+  if (item == 0)
+    fail(path,
+         "a .npy of travel costs holds little-endian float32 or float64 ('<f4', '<f8'), this one " + text::quoted(t));
   if (!host_is_little_endian()) fail(path, "a .npy is read on little-endian hosts only");
   if (fortran.kind != Value::Bool || fortran.flag) {
     fail(path, "a Fortran-ordered .npy is not read; save it C-ordered");
@@ -194,8 +201,9 @@ std::vector<float> read_npy_costs(const std::string& path, std::int32_t width, s
       const std::string x = std::to_string(i % static_cast<std::size_t>(width));
       const std::string y = std::to_string(i / static_cast<std::size_t>(width));
       const std::string v = std::isnan(c) ? std::string("nan") : text::format_value(c);
-      fail(path, "cell (" + x + ", " + y + ") costs " + v +
-                     (c >= 1.0 ? ", beyond float32 (inf blocks a cell)" : ": a cost is a number >= 1 (inf blocks a cell)"));
+      fail(path,
+           "cell (" + x + ", " + y + ") costs " + v +
+               (c >= 1.0 ? ", beyond float32 (inf blocks a cell)" : ": a cost is a number >= 1 (inf blocks a cell)"));
     }
     out[i] = f;
   }

@@ -41,7 +41,8 @@ TEST_CASE("costmap values: Nav2's meanings, Smac 2D's scaling") {
 }
 
 TEST_CASE("costmap PGM: P5 and P2 give the same values, row 0 the top row") {
-  const std::string p5 = write_temp("p5.pgm", std::string("P5\n3 2\n255\n") + std::string("\x00\x7e\xfc\xfd\xfe\xff", 6));
+  const std::string p5 =
+      write_temp("p5.pgm", std::string("P5\n3 2\n255\n") + std::string("\x00\x7e\xfc\xfd\xfe\xff", 6));
   const std::string p2 = write_temp("p2.pgm", "P2\n# c\n3 2\n255\n0 126 252\n253 254 255\n");
   for (const std::string& path : {p5, p2}) {
     const mmp::CostmapValues c = mmp::read_costmap_pgm(path);
@@ -59,9 +60,9 @@ TEST_CASE("costmap PGM: P5 and P2 give the same values, row 0 the top row") {
 
 TEST_CASE("costmap PGM: another depth or no PGM is one line naming the file") {
   const std::string deep = write_temp("deep.pgm", "P2\n1 1\n65535\n7\n");
-  CHECK_THROWS_WITH(mmp::read_costmap_pgm(deep),
-                    (deep + ": a costmap is an 8-bit image (PGM maxval 255, values 0..255), this one has maxval 65535")
-                        .c_str());
+  CHECK_THROWS_WITH(
+      mmp::read_costmap_pgm(deep),
+      (deep + ": a costmap is an 8-bit image (PGM maxval 255, values 0..255), this one has maxval 65535").c_str());
   const std::string low = write_temp("low.pgm", "P2\n1 1\n100\n7\n");
   CHECK_THROWS_AS(mmp::read_costmap_pgm(low), mmp::InputError);
   const std::string ppm = write_temp("c.ppm", "P6\n1 1\n255\nabc");

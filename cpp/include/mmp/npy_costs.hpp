@@ -23,8 +23,11 @@ namespace mmp {
 
 inline constexpr std::size_t kMaxNpyHeader = 65535;  // numpy writes 64..4096-byte headers
 
-// The W x H costs [y][x] as float32 (CellCosts' type). InputError, one line
-// naming the file, for anything above it refuses.
+// The W x H costs [y][x] as float32 (CellCosts' type) from the file's bytes.
+// InputError, one line naming `source`, for anything above it refuses.
+std::vector<float> parse_npy_costs(const std::string& bytes, const std::string& source, std::int32_t width,
+                                   std::int32_t height);
+// The same from a file (read_file: a regular file of at most kMaxFileBytes).
 std::vector<float> read_npy_costs(const std::string& path, std::int32_t width, std::int32_t height);
 
 }  // namespace mmp
