@@ -67,8 +67,10 @@ float costmap_travel_cost(int value, double m, UnknownRule unknown) {
 
 std::vector<float> costmap_travel_costs(const CostmapValues& c, double m, UnknownRule unknown) {
   check_cost_travel_multiplier(m);
+  float table[256];  // one cost per value, looked up per cell
+  for (int v = 0; v < 256; ++v) table[v] = cost_of(v, m, unknown);
   std::vector<float> out(c.values.size());
-  for (std::size_t i = 0; i < c.values.size(); ++i) out[i] = cost_of(c.values[i], m, unknown);
+  for (std::size_t i = 0; i < c.values.size(); ++i) out[i] = table[c.values[i]];
   return out;
 }
 
