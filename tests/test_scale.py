@@ -444,17 +444,14 @@ def test_the_key_never_travels(tmp_path, dataset):
     assert not any(p.decode() in proc.stdout + proc.stderr for p in pieces)
     # What Dask would send and bring back: the tasks and results, pickled.
     from mmp_astar.bench.tasks import PlannerSpec, QueryTask, run_task
+    from mmp_astar.guidance.stage_config import StageConfig
 
     os.environ["MMP_CANARY_KEY"] = CANARY
     try:
         with SlowModel() as model:
             spec = PlannerSpec(
-                llm="custom:fake",
-                vlm="custom:fake",
-                llm_base_url=model.server.base_url,
-                vlm_base_url=model.server.base_url,
-                llm_key_env="MMP_CANARY_KEY",
-                vlm_key_env="MMP_CANARY_KEY",
+                llm=StageConfig("custom:fake", "llm", base_url=model.server.base_url, key_env="MMP_CANARY_KEY"),
+                vlm=StageConfig("custom:fake", "vlm", base_url=model.server.base_url, key_env="MMP_CANARY_KEY"),
             )
             methods = parse_methods("astar,mmp-astar", alpha=0.7, sweep=False)
             item = load_dataset(str(dataset))[0]

@@ -377,7 +377,7 @@ def estimate_items(
 
     stages: Dict[str, StageEstimate] = {}
     for s in MODEL_STAGES:
-        e = _stage(s, getattr(spec, s), spec, prices, samples, samples_source)
+        e = _stage(s, getattr(spec, s), prices, samples, samples_source)
         if e is not None:
             stages[s] = e
     cache = None
@@ -391,7 +391,7 @@ def estimate_items(
             for s, e in stages.items():
                 e.token_source, counters[s] = _counter(e.model)
             dry = DryRun(cache)
-            planner = build_planner(replace(spec, cluster_concurrency=None), dry_run=dry)
+            planner = build_planner(replace(spec, cluster=False), dry_run=dry)
             planners = list(planner.values()) if isinstance(planner, dict) else [planner]
             for it in todo:
                 for p in planners:
@@ -407,7 +407,7 @@ def estimate_items(
                         vlm.uncertain += 1
                         vlm.prompt_chars += len(text)
                         vlm.prompt_tokens += counters["vlm"](text)
-                        canvas = vlm_layout(it.scene, size=spec.vlm_size).canvas
+                        canvas = vlm_layout(it.scene, size=spec.vlm.size).canvas
                         _add_images(vlm, [canvas, canvas])
         for e in stages.values():
             if e.offline:
@@ -427,22 +427,22 @@ def estimate_items(
     )
 
 
-def _stage(stage: str, text: Optional[str], spec, prices, samples, samples_source) -> Optional[StageEstimate]:
-    if text is None:
+def _stage(stage: str, config, prices, samples, samples_source) -> Optional[StageEstimate]:
+    """What one stage (a ``StageConfig``; None: the run has no such stage) is, before counting its calls."""
+    if config is None:
         return None
-    offline = ":" not in text or text.startswith("oracle:")
-    e = StageEstimate(stage, text, offline)
-    if offline:
+    e = StageEstimate(stage, config.text, not config.calls_model)
+    if e.offline:
         return e
-    from ..guidance.client import PRESETS, parse_model_spec
     from ..guidance.secrets import safe_url
 
-    e.replay = text.startswith("replay:")
-    ms = parse_model_spec(text[len("replay:") :] if e.replay else text)
-    preset = PRESETS.get(ms.provider)
-    base = getattr(spec, f"{stage}_base_url") or (preset.base_url if preset else "")
-    e.endpoint, e.model, e.provider = safe_url(base), ms.model or "", ms.provider
-    settings = spec.client_settings
+    e.replay = config.parsed.kind == "replay"
+    e.endpoint, e.model, e.provider = (
+        safe_url(config.endpoint_url or ""),
+        config.parsed.model or "",
+        config.parsed.provider,
+    )
+    settings = config.client_settings()
     e.max_tokens = getattr(settings, "max_tokens", None)
     e.typical_completion, n = typical_completion(samples, stage)
     if n:

@@ -25,25 +25,47 @@ from dataclasses import dataclass
 from typing import Any, Callable, Dict, Mapping, Optional, Tuple, TypeVar
 
 from ..errors import InputError, option
+from ..guidance.stage_config import StageConfig, checked
+from .metrics import check_prices
 
 DEFAULT_METHODS = "astar,llm-astar,mmp-astar"
 EXECUTORS = ("threads", "dask")
-# The fields of each kind (the rest: llm, vlm, scheduler, the URLs, the key
-# variables and command are text; out and cache paths; prices a dict). A field
-# whose default is None may be None.
-SWITCHES = ("resume", "force", "strict", "alpha_sweep", "pareto", "include_size", "route_table")
-WHOLE_NUMBERS = ("workers", "limit", "vlm_size", "max_concurrency")
-NUMBERS = ("alpha", "timeout", "max_failed_calls")
-PATHS = ("out", "cache")
+# The fields of each kind (the rest: scheduler and command are text; out a
+# path; prices a dict; llm and vlm StageConfigs). A field whose default is
+# None may be None.
+SWITCHES = ("resume", "force", "strict", "alpha_sweep", "pareto")
+WHOLE_NUMBERS = ("workers", "limit")
+NUMBERS = ("alpha", "max_failed_calls")
+PATHS = ("out",)
+# The model stages' settings by their keywords before StageConfig (and the
+# flags' names): each is the field of one stage's config, or of both.
+STAGE_KEYWORDS: Dict[str, Tuple[Tuple[str, str], ...]] = {
+    "prompt": (("llm", "prompt"),),
+    "include_size": (("llm", "include_size"),),
+    "route_table": (("llm", "route_table"),),
+    "llm_base_url": (("llm", "base_url"),),
+    "llm_key_env": (("llm", "key_env"),),
+    "vlm_base_url": (("vlm", "base_url"),),
+    "vlm_key_env": (("vlm", "key_env"),),
+    "vlm_size": (("vlm", "size"),),
+    "cache": (("llm", "cache"), ("vlm", "cache")),
+    "cache_mode": (("llm", "cache_mode"), ("vlm", "cache_mode")),
+    "timeout": (("llm", "timeout"), ("vlm", "timeout")),
+    "max_concurrency": (("llm", "max_concurrency"), ("vlm", "max_concurrency")),
+}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class RunOptions:
     """A benchmark run's options, checked (module docstring). Give the
-    fields by name: their order is not part of the API."""
+    fields by name: their order is not part of the API. ``llm`` / ``vlm``
+    are the stages' ``StageConfig``s (a spec text or None is made one); the
+    keywords of ``STAGE_KEYWORDS`` (``llm_base_url=``, ``timeout=``, ...)
+    set their fields, and one that a config given beside it sets otherwise
+    is refused; they read back as properties."""
 
-    llm: Optional[str] = None  # the LLM stage spec (None: coarse)
-    vlm: Optional[str] = None  # the VLM stage spec (None: clearance)
+    llm: StageConfig = None  # type: ignore[assignment]  # the LLM stage (None, a spec text: made one)
+    vlm: StageConfig = None  # type: ignore[assignment]  # the VLM stage (spec None: clearance)
     out: Any = None  # the run folder (str or Path); None: nothing written
     executor: str = "threads"  # threads | dask
     workers: int = 1
@@ -56,47 +78,56 @@ class RunOptions:
     alpha_sweep: bool = False
     decay: Optional[str] = None  # of the mmp-astar names that name none (None: DEFAULT_DECAY)
     pareto: bool = False
-    prompt: Optional[str] = None  # LLM prompt variant (None: standard)
-    include_size: bool = False
-    llm_base_url: Optional[str] = None
-    vlm_base_url: Optional[str] = None
-    llm_key_env: Optional[str] = None  # the environment variable that holds the key (never the key)
-    vlm_key_env: Optional[str] = None
-    cache: Optional[str] = None  # response cache file, "off"; None: OUT/responses.sqlite when a stage calls a model
-    cache_mode: str = "rw"  # rw | replay
-    vlm_size: int = 768
-    timeout: Optional[float] = None  # seconds for one model call, retries included
-    max_concurrency: Optional[int] = None  # model calls in flight per endpoint
     heuristic: str = "euclidean"
     diagonal: Optional[str] = None  # None: the dataset's convention (datasets.dataset_diagonal)
     compat: str = "off"
     mode: str = "reference"  # the search mode (reference: the paper's counts; fast)
     max_failed_calls: float = 0.1
     log_samples: str = "on"  # off | on | full
-    route_table: bool = False
     prices: Optional[dict] = None  # {stage: (price_in, price_out)} USD per million tokens
     command: str = "mmp_astar.bench.evaluate(...)"
 
+    def __init__(self, **keywords: Any) -> None:
+        fields = {f.name: f for f in dataclasses.fields(self)}
+        unknown = [k for k in keywords if k not in fields and k not in STAGE_KEYWORDS]
+        if unknown:
+            raise TypeError(f"RunOptions() got an unexpected keyword argument {unknown[0]!r}")
+        for name, f in fields.items():
+            object.__setattr__(self, name, keywords.get(name, f.default))
+        # The prices first, then the stages' settings, then the run's (the order of the messages).
+        object.__setattr__(self, "prices", check_prices(self.prices) if isinstance(self.prices, dict) else self.prices)
+        stages = {slot: StageConfig.of(getattr(self, slot), slot) for slot in ("llm", "vlm")}
+        for keyword, targets in STAGE_KEYWORDS.items():
+            if keyword in keywords:
+                for slot, name in targets:
+                    value = keywords[keyword]
+                    if value is None:  # None sets nothing, but where the field has no None: its check refuses it
+                        if getattr(StageConfig, name) is not None:
+                            stages[slot].replace(**{name: None})
+                        continue
+                    stages[slot] = stages[slot].merged(f"{keyword}=", **{name: value})
+        for slot, config in stages.items():
+            object.__setattr__(self, slot, config)
+        self.__post_init__()
+
     def __post_init__(self) -> None:
-        """The one check of the options: every field's type (``check_types``),
-        then its value (the order of today's messages: the prices, the model
-        stages', the run's)."""
-        from ..guidance.client import MAX_CONCURRENCY
-        from ..guidance.factories import check_stage_options
+        """The one check of the run's own options: every field's type
+        (``check_types``), then its value; the stages' are their StageConfigs'."""
         from .cluster import check_scheduler_address
         from .executors import check_workers
-        from .metrics import check_prices
 
         check_types(self)
-        object.__setattr__(self, "prices", check_prices(self.prices))  # {stage: (float, float)}
-        check_stage_options(vlm_size=self.vlm_size, timeout=self.timeout, alpha=self.alpha)
+        for name in ("cache", "cache_mode"):  # one response cache serves both stages
+            mine, other = getattr(self.llm, name), getattr(self.vlm, name)
+            if mine != other:
+                raise InputError(f"{name}: the llm and vlm StageConfigs share the run's cache: {mine!r} and {other!r}")
+        if self.alpha is not None and not 0 < self.alpha <= 1:  # NaN fails this too
+            raise InputError(f"{option('alpha', self.alpha, f'{self.alpha:g}')} must be within (0, 1]")
         check_workers(self.workers)
         if not 0 <= self.max_failed_calls <= 1:  # NaN fails this too
             raise InputError(
                 f"{option('max_failed_calls', self.max_failed_calls, f'{self.max_failed_calls:g}')} must be within 0..1"
             )
-        if self.max_concurrency is not None and not 1 <= self.max_concurrency <= MAX_CONCURRENCY:
-            raise InputError(f"{option('max_concurrency', self.max_concurrency)} must be within 1..{MAX_CONCURRENCY}")
         if self.limit is not None and self.limit < 1:
             raise InputError(f"{option('limit', self.limit)} must be >= 1")
         if self.resume and self.out is None:
@@ -106,6 +137,18 @@ class RunOptions:
         if self.scheduler:
             check_scheduler_address(self.scheduler, option("scheduler"))
 
+    # The stages' settings under their keywords before StageConfig (run.json's settings keep these names).
+    prompt = property(lambda self: self.llm.prompt)
+    include_size = property(lambda self: self.llm.include_size)
+    route_table = property(lambda self: self.llm.route_table)
+    llm_base_url = property(lambda self: self.llm.base_url)
+    llm_key_env = property(lambda self: self.llm.key_env)
+    vlm_base_url = property(lambda self: self.vlm.base_url)
+    vlm_key_env = property(lambda self: self.vlm.key_env)
+    vlm_size = property(lambda self: self.vlm.size)
+    cache = property(lambda self: self.llm.cache)  # the run's one cache (both stages')
+    cache_mode = property(lambda self: self.llm.cache_mode)
+
     @property
     def stage_prices(self) -> Dict[str, Tuple[float, float]]:
         """The prices as ``metrics.check_prices`` gives them ({} when none is known)."""
@@ -113,13 +156,15 @@ class RunOptions:
 
     @classmethod
     def names(cls) -> Tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(cls))
+        """Every keyword ``RunOptions``, ``evaluate`` and ``estimate`` take."""
+        return tuple(f.name for f in dataclasses.fields(cls)) + tuple(STAGE_KEYWORDS)
 
     @classmethod
     def of(cls, options: Optional["RunOptions"], keywords: Mapping[str, Any], caller: str) -> "RunOptions":
         """``options`` (default: the defaults) with the fields ``keywords``
         names replaced: what ``caller(dataset, methods, options=..., **keywords)``
-        runs with. A keyword that names no field is a TypeError, as Python's own."""
+        runs with (a stage keyword replaces that field of ``options``' config).
+        A keyword that names no field is a TypeError, as Python's own."""
         unknown = [k for k in keywords if k not in cls.names()]
         if unknown:
             raise TypeError(f"{caller}() got an unexpected keyword argument {unknown[0]!r}")
@@ -127,7 +172,18 @@ class RunOptions:
             return cls(**keywords)
         if not isinstance(options, cls):
             raise TypeError(f"{caller}() options must be a RunOptions, not {type(options).__name__}")
-        return dataclasses.replace(options, **keywords) if keywords else options
+        if not keywords:
+            return options
+        given = {f.name: getattr(options, f.name) for f in dataclasses.fields(cls)}
+        given.update({k: v for k, v in keywords.items() if k not in STAGE_KEYWORDS})
+        stage_keywords = {k: v for k, v in keywords.items() if k in STAGE_KEYWORDS}
+        for slot in ("llm", "vlm"):
+            config = StageConfig.of(given[slot], slot)
+            for keyword, value in stage_keywords.items():  # they replace the fields of options' configs
+                changes = {name: value for s, name in STAGE_KEYWORDS[keyword] if s == slot}
+                config = config.replace(**changes) if changes else config
+            given[slot] = config
+        return cls(**given)
 
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -142,6 +198,9 @@ def takes_run_options(fn: F) -> F:
     fields = [
         inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=f.default, annotation=f.type)
         for f in dataclasses.fields(RunOptions)
+    ] + [
+        inspect.Parameter(k, inspect.Parameter.KEYWORD_ONLY, default=getattr(StageConfig, targets[0][1]))
+        for k, targets in STAGE_KEYWORDS.items()
     ]
     fn.__signature__ = sig.replace(parameters=head + fields)  # type: ignore[attr-defined]
     return fn
@@ -149,8 +208,6 @@ def takes_run_options(fn: F) -> F:
 
 def choices() -> Dict[str, Tuple[str, ...]]:
     """The fields that take one of a few words, and those words."""
-    from ..guidance.cache import CACHE_MODES
-    from ..guidance.prompts import LLM_VARIANTS
     from ..options import MODES
     from ..search import COMPAT_MODES, DECAYS, DIAGONALS, HEURISTICS
     from .samples import LOG_SAMPLES
@@ -158,55 +215,40 @@ def choices() -> Dict[str, Tuple[str, ...]]:
     return {
         "executor": EXECUTORS,
         "mode": MODES,
-        "cache_mode": tuple(m for m in CACHE_MODES if m != "off"),  # no cache is cache="off"
         "heuristic": HEURISTICS,
         "diagonal": DIAGONALS,
         "compat": COMPAT_MODES,
         "decay": DECAYS,
-        "prompt": tuple(LLM_VARIANTS),
         "log_samples": LOG_SAMPLES,
     }
 
 
 def check_types(o: RunOptions) -> None:
-    """Each field of ``o`` of its kind, refused in one line naming it (a
-    string where a number goes failed deep inside the run, a truthy "no" read
-    as a set switch, a bytes path named a folder ``b'x'``); whole numbers and
-    numbers of any numeric type are stored as int and float, paths as str."""
-    import numbers
-    import os
-
+    """Each field of ``o`` of its kind (``stage_config.checked``), refused in
+    one line naming it; whole numbers and numbers of any numeric type are
+    stored as int and float. The stages' configs check their own."""
     words = choices()
     for f in dataclasses.fields(o):
         name, value = f.name, getattr(o, f.name)
-        if value is None and f.default is None:
+        if (value is None and f.default is None) or name in ("llm", "vlm"):
             continue
-
-        def bad(what: str) -> InputError:
-            return InputError(f"{option(name, value)}: {what}, not {type(value).__name__}")
-
-        if name in SWITCHES:
-            if not isinstance(value, bool):
-                raise bad("a switch is True or False")
-        elif name in WHOLE_NUMBERS:
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise bad("must be a whole number (int)")
-            object.__setattr__(o, name, int(value))
-        elif name in NUMBERS:
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise bad("must be a number")
-            object.__setattr__(o, name, float(value))
-        elif name in PATHS:
-            if not isinstance(value, (str, os.PathLike)) or isinstance(os.fspath(value), bytes):
-                raise bad("a path is a str or an os.PathLike of str")
-            text = os.fspath(value)
-            if not text or "\0" in text:
-                raise InputError(f"{option(name, value, repr(text))}: a path is not empty and holds no NUL character")
-            object.__setattr__(o, name, text if name == "cache" else value)
-        elif name == "prices":
+        if name == "prices":
             if not isinstance(value, dict):
-                raise bad('a dict {"llm": (price_in, price_out), ...}')
-        elif not isinstance(value, str):
-            raise bad("must be a str")
-        elif name in words and value not in words[name]:
+                raise InputError(
+                    f'{option(name, value)}: a dict {{"llm": (price_in, price_out), ...}}, not {type(value).__name__}'
+                )
+            continue
+        kind = (
+            "switch"
+            if name in SWITCHES
+            else "whole"
+            if name in WHOLE_NUMBERS
+            else "number"
+            if name in NUMBERS
+            else "path"
+            if name in PATHS
+            else "text"
+        )
+        object.__setattr__(o, name, checked(name, value, kind))
+        if name in words and value not in words[name]:
             raise InputError(f"{option(name, value)} is not one of {', '.join(words[name])}")

@@ -141,9 +141,6 @@ def _stage_planner(spec, lines: Dict[str, dict], rows: Sequence[dict]):
     def called(stage: str) -> bool:  # by a method that sees the stage (A*'s row never does)
         return any(r.get(f"{stage}_call") for r in rows)
 
-    def model(text: str) -> bool:  # the stage calls an endpoint (PlannerSpec's own test)
-        return replace(spec, llm=text, vlm=None).uses_models
-
     for stage in ("llm", "vlm"):
         if called(stage) and stage not in lines:
             raise InputError(f"its {stage} sample line is missing (run with --log-samples on to keep them)")
@@ -152,12 +149,12 @@ def _stage_planner(spec, lines: Dict[str, dict], rows: Sequence[dict]):
     if called("llm"):
         llm = RecordedLLM(lines["llm"])
     else:
-        llm = NotCalled() if model(spec.llm) else make_llm_stage(spec.llm, diagonal=spec.diagonal)
+        llm = NotCalled() if spec.llm.calls_model else make_llm_stage(spec.llm, diagonal=spec.diagonal)
     if spec.vlm is not None:
         if called("vlm"):
             vlm = RecordedVLM(lines["vlm"])
         else:  # a model VLM the run did not call (no LLM waypoint was left): not called now either
-            vlm = NotCalled() if model(spec.vlm) else make_vlm_stage(spec.vlm, diagonal=spec.diagonal)
+            vlm = NotCalled() if spec.vlm.calls_model else make_vlm_stage(spec.vlm, diagonal=spec.diagonal)
     return Planner(method="mmp-astar" if vlm is not None else "llm-astar", llm=llm, vlm=vlm, compat=spec.compat)
 
 
@@ -180,6 +177,7 @@ def redraw(
     query; ``samples_by_qid``: its sample lines (``samples.samples_by_qid``);
     ``names``: only these methods are searched (those drawn; one guidance
     serves them as it served all), in the run's order."""
+    from ..guidance.stage_config import StageConfig
     from .datasets import load_dataset
     from .query import run_query
     from .tasks import build_planner, planner_spec
@@ -197,15 +195,10 @@ def redraw(
         if names is not None:
             methods = [m for m in methods if m.name in set(names)]
         diagonal = settings.get("diagonal") or "always"
-        spec = planner_spec(
-            methods,
-            llm=settings.get("llm"),
-            vlm=settings.get("vlm"),
-            prompt=settings.get("prompt"),
-            compat=settings.get("compat"),
-            diagonal=diagonal,
-            route_table=bool(settings.get("route_table")),
+        llm = StageConfig(
+            settings.get("llm"), "llm", prompt=settings.get("prompt"), route_table=bool(settings.get("route_table"))
         )
+        spec = planner_spec(methods, llm=llm, vlm=settings.get("vlm"), compat=settings.get("compat"), diagonal=diagonal)
         offline = build_planner(spec) if spec is not None and not spec.uses_models else None
     except MMPError as exc:
         return {q: f"the dataset cannot be searched again ({' '.join(str(exc).split())[:200]})" for q in qids}

@@ -354,8 +354,11 @@ def earlier_settings(before: dict) -> dict:
     before = {"mode": "reference", **before}
     if "route_table" in before:
         return before
+    from ..guidance.stage_config import stage_kind
+
     guided = any(not str(n).startswith(("astar", "wastar")) for n in before.get("methods") or ())
-    return {**before, "route_table": True if guided and before.get("llm") in (None, "coarse") else None}
+    coarse = stage_kind(before.get("llm"), "llm") == "coarse"
+    return {**before, "route_table": True if guided and coarse else None}
 
 
 def check_rows_ran_as(rows: Sequence[dict], methods: Sequence[Method], out, *, earlier: bool = False) -> None:
@@ -467,7 +470,6 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     checked: ``RunOptions``) and check what only the dataset, the methods and
     the environment tell (no file written, no endpoint reached): the run's
     plan. Bad input raises InputError."""
-    from ..guidance.factories import client_settings
     from .cluster import check_scheduler_address, connect_timeout, import_distributed
     from .datasets import dataset_diagonal, dataset_fingerprint, load_dataset
     from .methods import parse_methods
@@ -499,24 +501,9 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
         items = items[: o.limit]
     diagonal = dataset_diagonal(items) if o.diagonal is None else o.diagonal
     spec = planner_spec(
-        method_list,
-        llm=o.llm,
-        vlm=o.vlm,
-        prompt=o.prompt,
-        include_size=o.include_size,
-        vlm_size=o.vlm_size,
-        llm_base_url=o.llm_base_url,
-        vlm_base_url=o.vlm_base_url,
-        llm_key_env=o.llm_key_env,
-        vlm_key_env=o.vlm_key_env,
-        cache_mode=o.cache_mode,
-        client_settings=client_settings(o.timeout, o.max_concurrency),
-        compat=o.compat,
-        diagonal=diagonal,
-        cluster_concurrency=o.max_concurrency if o.executor == "dask" else None,
-        route_table=o.route_table,
+        method_list, llm=o.llm, vlm=o.vlm, compat=o.compat, diagonal=diagonal, cluster=o.executor == "dask"
     )
-    guide = spec is not None and spec.llm == "coarse"  # the route table is the coarse guide's
+    guide = spec is not None and spec.llm.parsed.kind == "coarse"  # the route table is the coarse guide's
     if not guide and any(m.kind == CORRIDOR for m in method_list):
         raise InputError(CORRIDOR_GUIDE)  # before anything is written (design.md section 5.8)
     if o.route_table and not guide:
@@ -526,7 +513,13 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
         )
     search_options = dict(heuristic=o.heuristic, diagonal=diagonal, compat=o.compat, mode=o.mode)
     # The settings as given, but for the rule the dataset chose and the route table of the guide.
-    given = dict(methods=methods, diagonal=diagonal, route_table=bool(o.route_table) if guide else None)
+    given = dict(
+        methods=methods,
+        diagonal=diagonal,
+        route_table=bool(o.route_table) if guide else None,
+        llm=o.llm.spec,  # the specs as given (None: the slot's default), as run.json has always kept them
+        vlm=o.vlm.spec,
+    )
     settings: Dict[str, Any] = {k: given[k] if k in given else getattr(o, k) for k in RUN_SETTINGS}
     settings.update(
         methods=[m.name for m in method_list], dataset=dataset_fingerprint(str(dataset)), queries=len(items)

@@ -24,27 +24,23 @@ STAGES = ("llm", "vlm")
 LISTED_KEPT = 20  # the ids of a GET /models listing the record keeps (the first ones)
 
 
-def stage_record(spec_text: Optional[str], base_url: Optional[str] = None) -> Optional[dict]:
-    """What a stage spec says before anything is sent: ``{"spec", "kind"}``
-    and, for a model, the model name requested and the endpoint (no
-    credentials). None: the run has no such stage."""
-    if spec_text is None:
+def stage_record(config) -> Optional[dict]:
+    """What a stage (a ``StageConfig``) says before anything is sent:
+    ``{"spec", "kind"}`` and, for a model, the model name requested and the
+    endpoint (no credentials). None: the run has no such stage."""
+    if config is None:
         return None
-    if ":" not in spec_text:
-        return {"spec": spec_text, "kind": NO_STAGE if spec_text == "none" else OFFLINE}
-    if spec_text.startswith("oracle:"):
-        return {"spec": spec_text, "kind": ORACLE}
-    from ..guidance.client import PRESETS, parse_model_spec
+    kind, text = config.parsed.kind, config.text
+    if not config.calls_model:
+        return {"spec": text, "kind": {"none": NO_STAGE, "oracle": ORACLE}.get(kind, OFFLINE)}
     from ..guidance.secrets import safe_url
 
-    replay = spec_text.startswith("replay:")
-    ms = parse_model_spec(spec_text[len("replay:") :] if replay else spec_text)
-    preset = PRESETS.get(ms.provider)
-    url = base_url or (preset.base_url if preset else "")
+    replay = kind == "replay"
+    url = config.endpoint_url
     return {
-        "spec": spec_text,
+        "spec": text,
         "kind": "replay (answers from the response cache)" if replay else "model",
-        "requested": ms.model or "",
+        "requested": config.parsed.model or "",
         "endpoint": safe_url(url.rstrip("/")) if url else "",
         "listed": None,
         "listing": "not asked (replay)" if replay else "not asked",
@@ -56,12 +52,8 @@ def run_models(spec) -> Dict[str, dict]:
     """The record of a run's stages (``bench.tasks.PlannerSpec``; None: no stage)."""
     if spec is None:
         return {}
-    out = {}
-    for stage in STAGES:
-        rec = stage_record(getattr(spec, stage), getattr(spec, f"{stage}_base_url"))
-        if rec is not None:
-            out[stage] = rec
-    return out
+    records = {stage: stage_record(config) for stage, config in spec.stages.items()}
+    return {stage: rec for stage, rec in records.items() if rec is not None}
 
 
 def ask_listings(models: Dict[str, dict], spec) -> None:
@@ -77,11 +69,12 @@ def ask_listings(models: Dict[str, dict], spec) -> None:
         if rec is None or rec.get("kind") != "model":
             continue
         try:
+            config = spec.stages[stage]
             client = ChatClient.from_spec(
-                getattr(spec, stage),
-                base_url=getattr(spec, f"{stage}_base_url"),
-                api_key_env=getattr(spec, f"{stage}_key_env"),
-                settings=spec.client_settings,
+                config.parsed.model_spec,
+                base_url=config.base_url,
+                api_key_env=config.key_env,
+                settings=config.client_settings(),
             )
         except InputError as exc:
             rec["listing"] = f"not asked ({exc})"

@@ -17,8 +17,9 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from ..errors import CacheMiss, InputError, MMPError
+from ..errors import CacheMiss, MMPError
 from ..guidance.cache import CachedResponse, ReplyStore
+from ..guidance.stage_config import StageConfig
 from .datasets import Item
 from .methods import Method
 from .query import run_query
@@ -31,54 +32,53 @@ Point = Tuple[int, int]
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """The model stages of a run, as strings and numbers a worker can rebuild them from."""
+    """The model stages of a run, as data a worker rebuilds them from: each
+    stage's ``StageConfig`` (a spec text is made one), which names the key's
+    variable, never the key."""
 
-    llm: str
-    vlm: Optional[str]  # None: the methods need no VLM
-    prompt: str = "standard"
-    include_size: bool = False
-    vlm_size: int = 768
-    llm_base_url: Optional[str] = None
-    vlm_base_url: Optional[str] = None
-    llm_key_env: Optional[str] = None  # the variable's name; each worker reads its own environment
-    vlm_key_env: Optional[str] = None
-    cache_mode: str = "rw"
-    client_settings: Any = None  # client.ClientSettings (numbers only)
-    cluster_concurrency: Optional[int] = None  # calls in flight per endpoint, cluster-wide (Dask)
+    llm: Any  # guidance.StageConfig of the LLM slot
+    vlm: Any = None  # that of the VLM slot; None: the methods need no VLM
     compat: Optional[str] = None  # "llm-astar": the published code's waypoint filter (docs/design.md section 5)
     # The coarse guide's waypoint counts the methods ask for (None: its default);
     # one guidance per count and query (bench.guide_waypoint_counts).
     guide_waypoint_counts: Tuple[Optional[int], ...] = (None,)
     diagonal: str = "always"  # the search's move rule, which the offline stages follow
-    route_table: bool = False  # the coarse guide's all-pairs route table per map (--route-table)
+    # Dask: a stage's max_concurrency bounds the calls in flight to its
+    # endpoint across the cluster (a named distributed.Semaphore), not per worker.
+    cluster: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "llm", StageConfig.of(self.llm, "llm"))
+        if self.vlm is not None:
+            object.__setattr__(self, "vlm", StageConfig.of(self.vlm, "vlm"))
+
+    @property
+    def stages(self) -> Dict[str, StageConfig]:
+        """The stages the run has, by slot."""
+        return {k: c for k, c in (("llm", self.llm), ("vlm", self.vlm)) if c is not None}
 
     @property
     def uses_models(self) -> bool:
         """True when a stage calls an endpoint (or replays one from the cache)."""
-        return any(s is not None and ":" in s and not s.startswith("oracle:") for s in (self.llm, self.vlm))
+        return any(c.calls_model for c in self.stages.values())
+
+    @property
+    def cache_mode(self) -> str:
+        """The run's one response cache's mode (the stages share the cache)."""
+        return self.llm.cache_mode
 
 
 def planner_spec(
     methods,
     *,
-    llm: Optional[str] = None,
-    vlm: Optional[str] = None,
-    prompt: Optional[str] = None,
-    include_size: bool = False,
-    vlm_size: int = 768,
-    llm_base_url: Optional[str] = None,
-    vlm_base_url: Optional[str] = None,
-    llm_key_env: Optional[str] = None,
-    vlm_key_env: Optional[str] = None,
-    cache_mode: str = "rw",
-    client_settings: Any = None,
+    llm: Any = None,
+    vlm: Any = None,
     compat: Optional[str] = None,
     diagonal: str = "always",
-    cluster_concurrency: Optional[int] = None,
-    route_table: bool = False,
+    cluster: bool = False,
 ) -> Optional[PlannerSpec]:
-    """The model stages the methods need, as data; None when no method uses one."""
-    from ..guidance.client import ClientSettings
+    """The model stages the methods need (``llm`` / ``vlm``: a StageConfig, a
+    spec text or None, the slot's default), as data; None when no method uses one."""
     from ..guidance.planner import guide_waypoint_counts
 
     kinds = {m.kind for m in methods}
@@ -86,22 +86,12 @@ def planner_spec(
         return None
     needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
     return PlannerSpec(
-        llm=llm or "coarse",
-        vlm=(vlm or "clearance") if needs_vlm else None,
-        prompt=prompt or "standard",
-        include_size=include_size,
-        vlm_size=vlm_size,
-        llm_base_url=llm_base_url,
-        vlm_base_url=vlm_base_url,
-        llm_key_env=llm_key_env,
-        vlm_key_env=vlm_key_env,
-        cache_mode=cache_mode,
-        client_settings=client_settings or ClientSettings(),
+        llm=StageConfig.of(llm, "llm"),
+        vlm=StageConfig.of(vlm, "vlm") if needs_vlm else None,
         compat=compat,
         guide_waypoint_counts=tuple(guide_waypoint_counts(methods)),
         diagonal=diagonal,
-        cluster_concurrency=cluster_concurrency,
-        route_table=route_table,
+        cluster=cluster,
     )
 
 
@@ -113,75 +103,29 @@ def build_planner(
     ``bench.estimate.DryRun``, whose per-stage stores and sessions the
     clients read and "send" through, with no key (nothing is sent)."""
     from ..guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
-    from ..guidance.planner import Planner
+    from ..guidance.planner import stage_planners
 
-    def endpoint(which: str) -> Endpoint:
-        spec_text = getattr(spec, which)
-        base_url = getattr(spec, f"{which}_base_url")
+    def wired(which: str) -> Tuple[StageConfig, Endpoint]:
+        config = spec.stages[which].replace(cache=cache_path)  # the run's cache file, resolved by the driver
         if dry_run is not None:
-            return Endpoint(
-                base_url=base_url,
-                cache_mode=spec.cache_mode,
-                settings=spec.client_settings,
-                cache=dry_run.store(which),
-                session=dry_run.session(which),
-                keyless=True,
-            )
+            return config, Endpoint(cache=dry_run.store(which), session=dry_run.session(which), keyless=True)
         limiter = None
-        if spec.cluster_concurrency and spec_text and ":" in spec_text and not spec_text.startswith("replay:"):
+        if spec.cluster and config.max_concurrency and config.parsed.kind == "model":
             from .cluster import cluster_limiter
 
-            limiter = cluster_limiter(_endpoint_name(spec_text, base_url), spec.cluster_concurrency)
-        return Endpoint(
-            base_url=base_url,
-            api_key_env=getattr(spec, f"{which}_key_env"),
-            cache_path=cache_path,
-            cache_mode=spec.cache_mode,
-            settings=spec.client_settings,
-            cache=cache,
-            limiter=limiter,
-        )
+            limiter = cluster_limiter(endpoint_name(config), config.max_concurrency)
+        return config, Endpoint(cache=cache, limiter=limiter)
 
-    from ..guidance.offline.coarse import CoarseGuide
-
-    llm = make_llm_stage(
-        spec.llm,
-        endpoint("llm"),
-        prompt=spec.prompt,
-        include_size=spec.include_size,
-        diagonal=spec.diagonal,
-        route_table=spec.route_table,
-    )
-    vlm = (
-        make_vlm_stage(spec.vlm, endpoint("vlm"), size=spec.vlm_size, diagonal=spec.diagonal)
-        if spec.vlm is not None
-        else None
-    )
-    method = "mmp-astar" if vlm is not None else "llm-astar"
-    # () when the corridor is the only guided kind: it reads the planner's guide, asks it for no waypoints.
-    if tuple(spec.guide_waypoint_counts) in ((None,), ()):
-        return Planner(method=method, llm=llm, vlm=vlm, compat=spec.compat)
-    planners = {}
-    for count in spec.guide_waypoint_counts:
-        stage = llm
-        if count is not None:
-            if not isinstance(llm, CoarseGuide):
-                raise InputError(
-                    "methods with /wpN or /wpall set the coarse guide's waypoint count: they need --llm coarse"
-                )
-            stage = llm.with_max_waypoints(count)  # one guide: its per-map build is shared
-        planners[count] = Planner(method=method, llm=stage, vlm=vlm, compat=spec.compat)
-    return planners
+    llm = make_llm_stage(*wired("llm"), diagonal=spec.diagonal)
+    vlm = make_vlm_stage(*wired("vlm"), diagonal=spec.diagonal) if spec.vlm is not None else None
+    return stage_planners(llm, vlm, spec.guide_waypoint_counts, compat=spec.compat)
 
 
-def _endpoint_name(spec_text: str, base_url: Optional[str]) -> str:
+def endpoint_name(config: StageConfig) -> str:
     """The endpoint a stage talks to (its URL, no secret in it): one limit per endpoint."""
-    from ..guidance.client import PRESETS, parse_model_spec
     from ..guidance.secrets import safe_url
 
-    provider = parse_model_spec(spec_text).provider
-    preset = PRESETS.get(provider)
-    url = base_url or (preset.base_url if preset else provider)
+    url = config.endpoint_url or config.parsed.provider or ""
     return "mmp-endpoint:" + safe_url(url.rstrip("/"))
 
 
@@ -284,7 +228,7 @@ def prefetcher(spec: PlannerSpec, cache: ReplyStore) -> Callable[["QueryTask"], 
 
     recorder = PrefetchCache(cache)
     # No request leaves the driver, so its stages need no cluster-wide limiter.
-    planner = build_planner(replace(spec, cluster_concurrency=None), cache=recorder)
+    planner = build_planner(replace(spec, cluster=False), cache=recorder)
 
     planners = list(planner.values()) if isinstance(planner, dict) else [planner]
 

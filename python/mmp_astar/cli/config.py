@@ -33,6 +33,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 
 from ..bench.metrics import check_price
 from ..errors import InputError
+from ..guidance.stage_config import StageConfig
 
 # setting -> (environment variable, type, built-in default)
 SETTINGS: Dict[str, Tuple[str, type, Any]] = {
@@ -165,12 +166,15 @@ def resolve(args, config: dict) -> None:
         setattr(args, name, value)
 
 
-def _provider_table(config: dict, spec: Optional[str]) -> Optional[dict]:
+def _provider_table(config: dict, spec: Optional[str], slot: str = "llm") -> Optional[dict]:
     """The config file's table of the provider of ``PROVIDER:MODEL`` / ``replay:PROVIDER:MODEL``."""
-    if not spec or ":" not in spec:
+    from ..guidance.stage_config import spec_provider
+
+    provider = spec_provider(spec, slot)  # lower-cased, as the client names it
+    tables = config.get("providers", {})
+    if not provider:
         return None
-    provider = spec.split(":", 2)[1] if spec.startswith("replay:") else spec.split(":", 1)[0]
-    return config.get("providers", {}).get(provider)
+    return tables.get(provider) or next((t for name, t in tables.items() if name.lower() == provider), None)
 
 
 def provider_endpoint(config: dict, spec: Optional[str]) -> Tuple[Optional[str], Optional[str]]:
@@ -190,3 +194,28 @@ def provider_price(config: dict, spec: Optional[str]) -> Optional[Tuple[float, f
     if "price_in" not in table:
         return None
     return float(table["price_in"]), float(table["price_out"])
+
+
+def stage_configs(args) -> Tuple[StageConfig, StageConfig]:
+    """The flags of the two model stages (``--llm``, ``--llm-base-url``,
+    ``--api-key-env``, ``--cache``, ``--timeout``, ...) as their
+    ``StageConfig``s, the config file's provider filling in the base URL and
+    the key's variable; what ``mmp plan`` and ``mmp bench`` build their stages from."""
+    configs = []
+    for slot in ("llm", "vlm"):
+        spec = getattr(args, slot)
+        base_url, key_env = provider_endpoint(args.config_table, spec)
+        fields: Dict[str, Any] = dict(
+            base_url=getattr(args, f"{slot}_base_url") or base_url,
+            key_env=args.api_key_env or key_env,
+            cache=getattr(args, "cache", None),
+            cache_mode=getattr(args, "cache_mode", None) or "rw",
+            timeout=getattr(args, "timeout", None),
+            max_concurrency=getattr(args, "max_concurrency", None),
+        )
+        if slot == "llm":
+            fields.update(prompt=args.prompt, include_size=args.include_size, route_table=args.route_table)
+        else:
+            fields.update(size=args.vlm_size)
+        configs.append(StageConfig(spec, slot, **fields))
+    return configs[0], configs[1]

@@ -181,27 +181,6 @@ def _write_image(img, path: str) -> None:
 # ------------------------------------------------------------------ plan
 
 
-def _endpoint(args, which: str):
-    from ..guidance.factories import Endpoint
-    from .config import provider_endpoint
-
-    cache = args.cache
-    base_url, key_env = provider_endpoint(args.config_table, getattr(args, which))
-    return Endpoint(
-        base_url=getattr(args, f"{which}_base_url") or base_url,
-        api_key_env=args.api_key_env or key_env,
-        cache_path=None if cache in (None, "off") else cache,
-        cache_mode=args.cache_mode,
-        settings=_client_settings(args),
-    )
-
-
-def _client_settings(args):
-    from ..guidance.factories import client_settings
-
-    return client_settings(getattr(args, "timeout", None), getattr(args, "max_concurrency", None))
-
-
 # What --method takes: guidance.planner's METHODS and the corridor's spelling (bench/methods.py).
 def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] = None):
     """The methods ``mmp plan`` compares, and the Planner whose stages guide
@@ -209,29 +188,21 @@ def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] =
     from ..guidance.factories import make_llm_stage, make_vlm_stage
     from ..guidance.llm import GivenWaypoints
     from ..guidance.planner import Planner
+    from .config import stage_configs
 
     methods = [plan_method(n, alpha=args.alpha, decay=args.decay) for n in names]
     if names == ["astar"]:
         return methods, None
+    llm = None
     if waypoints is not None or args.waypoints is not None:
         llm = GivenWaypoints(waypoints if waypoints is not None else parse_points(args.waypoints, "--waypoints"))
         if args.route_table:
             raise InputError("--route-table is a setting of the offline guide coarse, not of --waypoints")
-    else:
-        llm = make_llm_stage(
-            args.llm,
-            _endpoint(args, "llm"),
-            prompt=args.prompt,
-            include_size=args.include_size,
-            diagonal=args.diagonal,
-            route_table=args.route_table,
-        )
+    llm_config, vlm_config = stage_configs(args)
+    if llm is None:
+        llm = make_llm_stage(llm_config, diagonal=args.diagonal)
     lead = "mmp-astar" if "mmp-astar" in names else "llm-astar"
-    vlm = (
-        make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size, diagonal=args.diagonal)
-        if lead == "mmp-astar"
-        else None
-    )
+    vlm = make_vlm_stage(vlm_config, diagonal=args.diagonal) if lead == "mmp-astar" else None
     planner = Planner(
         method=lead,
         llm=llm,
@@ -328,12 +299,13 @@ def _check_model_options(args) -> None:
 
 def cmd_plan(args) -> int:
     from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, plan_query
+    from ..guidance.stage_config import stage_kind
     from ..maps import demo_scene_path
     from ..search import check_free
     from .outcome import check_known, exit_status
 
     _check_model_options(args)
-    if args.method.startswith(CORRIDOR) and (args.waypoints is not None or args.llm != "coarse"):
+    if args.method.startswith(CORRIDOR) and (args.waypoints is not None or stage_kind(args.llm) != "coarse"):
         raise InputError(CORRIDOR_GUIDE)  # as mmp bench refuses it, before the map is read (design.md section 5.8)
     if args.demo and args.map is not None:
         raise InputError("--demo and --map are exclusive")
@@ -550,9 +522,11 @@ def _bench_prices(args) -> dict:
 def cmd_bench(args) -> int:
     """Flags to one ``bench.RunOptions`` for ``bench.evaluate`` (``--robustness``:
     ``bench.robustness``; ``--dry-run``: ``bench.estimate.estimate``), then the console lines."""
+    import dataclasses
+
     from ..bench.options import RunOptions
     from ..bench.run import evaluate
-    from .config import provider_endpoint
+    from .config import stage_configs
 
     if args.robustness:
         if args.dry_run:
@@ -560,18 +534,15 @@ def cmd_bench(args) -> int:
         return _bench_robustness(args)
     if args.out is None and not args.dry_run:
         raise InputError("the following arguments are required: --out (or --dry-run, which writes nothing)")
-    llm_url, llm_key = provider_endpoint(args.config_table, args.llm)
-    vlm_url, vlm_key = provider_endpoint(args.config_table, args.vlm)
-    # These fields fall back on the config file or are no flag; every other field is the flag of its name.
+    llm, vlm = stage_configs(args)
+    # These fields are the stages' flags, or no flag; every other field is the flag of its name.
     derived: Dict[str, Any] = dict(
-        llm_base_url=args.llm_base_url or llm_url,
-        vlm_base_url=args.vlm_base_url or vlm_url,
-        llm_key_env=args.api_key_env or llm_key,
-        vlm_key_env=args.api_key_env or vlm_key,
+        llm=llm,
+        vlm=vlm,
         prices=_bench_prices(args),
         command=_bench_command(),
     )
-    flags = {name: getattr(args, name) for name in RunOptions.names() if name not in derived}
+    flags = {f.name: getattr(args, f.name) for f in dataclasses.fields(RunOptions) if f.name not in derived}
     options = RunOptions(**flags, **derived)
     if args.dry_run:
         from ..bench.estimate import estimate

@@ -2,7 +2,8 @@
 -> waypoints): stage types (``stages``), prompts, the HTTP client
 (``client``, composed of ``transport``, ``retry`` and ``secrets``) and its
 response cache, reply parsing, the offline stand-ins (``offline``), the
-oracles, the stage factories and the ``Planner`` that runs the stages and the
+oracles, the stage configuration (``stage_config``: the one reader of stage
+specs), the stage factories and the ``Planner`` that runs the stages and the
 search. Nothing here imports ``mmp_astar.bench`` or ``mmp_astar.cli``.
 
 The names below are loaded on first use, so that importing one module of
@@ -25,6 +26,8 @@ _EXPORTS = {
     "Method": "planner",
     "Proposal": "stages",
     "Selection": "stages",
+    "StageConfig": "stage_config",
+    "parse_stage_spec": "stage_config",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -27,10 +27,10 @@ import numpy as np
 
 from .. import _core
 from ..errors import InputError
+from .stage_config import ORACLE_KINDS, parse_stage_spec
 from .stages import Proposal
 
 Point = Tuple[int, int]
-ORACLE_KINDS = ("exact", "displaced", "deadend", "shuffled")
 
 
 def taut_waypoints(grid, path: Sequence[Point]) -> List[Point]:
@@ -121,12 +121,8 @@ class OracleLLM:
 
 
 def parse_oracle_spec(spec: str) -> OracleLLM:
-    """``oracle:KIND:RATE`` (e.g. ``oracle:deadend:0.5``)."""
-    parts = spec.split(":")
-    if len(parts) != 3 or parts[0] != "oracle":
+    """``oracle:KIND:RATE`` (e.g. ``oracle:deadend:0.5``), as ``stage_config.parse_stage_spec`` reads it."""
+    parsed = parse_stage_spec(spec, "llm")
+    if parsed.oracle is None:
         raise InputError(f"--llm {spec!r}: use oracle:KIND:RATE with KIND in {', '.join(ORACLE_KINDS)}")
-    try:
-        rate = float(parts[2])
-    except ValueError:
-        raise InputError(f"--llm {spec!r}: RATE must be a number in [0, 1]") from None
-    return OracleLLM(parts[1], rate)
+    return OracleLLM(*parsed.oracle)

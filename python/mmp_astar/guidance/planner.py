@@ -25,109 +25,49 @@ the scene must be loaded in the same mode (docs/design.md section 5).
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass, field
-from typing import Any, List, Optional, Sequence, Tuple, cast
+from typing import List, Optional, Sequence, Tuple, cast
 
 from .. import _core
 from ..errors import InputError, ModelError
 from .factories import make_llm_stage, make_vlm_stage
 from .llm import NoLLM
+from .plan_result import (  # noqa: F401  (re-exported: the planner's API)
+    CALL_FIELDS,
+    CORRIDOR,
+    CORRIDOR_BLOCK,
+    CORRIDOR_RING,
+    DEFAULT_ALPHA,
+    DEFAULT_DECAY,
+    METHODS,
+    POLYLINE_METHODS,
+    UNGUIDED,
+    Method,
+    PlanResult,
+    failure_kind,
+    for_method,
+    guide_waypoint_counts,
+    keep_failed_reply,
+    record_call,
+    run_search,
+)
+from .stage_config import StageConfig
 from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
 from .vlm import NoVLM
 
 Point = Tuple[int, int]
 
-METHODS = ("astar", "llm-astar", "mmp-astar")
-# The method mmp-astar's defaults (design.md section 5.7): the paper's alpha 0.7
-# (Sec. 4.1) and its per-switch decay alpha^k (Algorithm 1), spelled once in
-# cpp/include/mmp/method_defaults.hpp (mmp_plan reads the same constants).
-# The setting measured better with the offline guides, alpha 0.9 with the
-# normalised schedule alpha^(k/n) (docs/benchmarks.md), is the named method
-# ``mmp-astar@0.9/normalised``.
-DEFAULT_ALPHA: float = _core.MMP_ASTAR_ALPHA
-DEFAULT_DECAY: str = _core.MMP_ASTAR_DECAY
-
-
-@dataclass
-class PlanResult:
-    """One planned query: the search result plus what every stage did."""
-
-    method: str
-    search: Any  # mmp_astar.SearchResult
-    alpha: float
-    llm: str
-    vlm: str
-    # The decay schedule the search used beside alpha (design.md section 5.7);
-    # methods without a decaying alpha search with the core's per-switch.
-    decay: str = "per-switch"
-    llm_waypoints: List[Point] = field(default_factory=list)  # validated LLM candidates
-    vlm_selected: Optional[List[Point]] = None  # None when no VLM ran
-    fallbacks: List[str] = field(default_factory=list)
-    timings: dict = field(default_factory=dict)  # seconds per stage
-    guide_operations: int = 0
-    guide_build_operations: int = 0  # the guide's per-map build, paid once
-    replies: dict = field(default_factory=dict)
-    usage: dict = field(default_factory=dict)
-    notes: List[str] = field(default_factory=list)
-    dropped: list = field(default_factory=list)  # (point, reason) from validation
-    start: Optional[Point] = None
-    goal: Optional[Point] = None
-    search_waypoints: List[Point] = field(default_factory=list)  # what the stages handed the search
-    compat: str = "off"  # docs/design.md section 5
-    # Model stages only (those with an endpoint): stage -> what the call gave
-    # (model, outcome answered|cached|failed, kind of failure, tokens; endpoint
-    # without credentials, prompt variant and SHA-256, finish reason, latency;
-    # for the VLM the ids it kept).
-    calls: dict = field(default_factory=dict)
-    # Model stages only, not in to_dict: stage -> {"prompt": text, "images":
-    # {"clean": PNG, "marked": PNG}} as sent (OUT/samples.jsonl's full mode).
-    exchanges: dict = field(default_factory=dict)
-    # Corridor methods only, not in to_dict: the offline.coarse.Corridor the
-    # search read (design.md section 5.8), for a picture of its cells.
-    corridor: Any = None
-
-    @property
-    def waypoints(self) -> List[Point]:
-        """The target list the search used: start, waypoints, goal."""
-        return self.search.waypoints
-
-    def to_dict(self) -> dict:
-        s = self.search
-        return {
-            "method": self.method,
-            "found": s.found,
-            "stopped": s.stopped,  # a bound stopped the search: "operations" | "time" | "cancelled"; None
-            "path": [list(p) for p in s.path],
-            "length": s.length,
-            "operations": s.operations,
-            "storage": s.storage,
-            "expansions": s.expansions,
-            "peak_open": s.peak_open,
-            "target_switches": s.target_switches,
-            "waypoints": [list(p) for p in s.waypoints],
-            "llm_waypoints": [list(p) for p in self.llm_waypoints],
-            "vlm_selected": None if self.vlm_selected is None else [list(p) for p in self.vlm_selected],
-            "dropped_waypoints": [[list(p), why] for p, why in self.dropped]
-            + [[list(p), "blocked"] for p in s.dropped_waypoints],
-            "fallbacks": list(self.fallbacks),
-            "guide_operations": self.guide_operations,
-            "guide_build_operations": self.guide_build_operations,
-            "alpha": self.alpha,
-            "decay": self.decay,
-            "compat": self.compat,
-            "llm": self.llm,
-            "vlm": self.vlm,
-            "timings": dict(self.timings),
-            "usage": dict(self.usage),
-            "replies": dict(self.replies),
-            "notes": list(self.notes),
-            "calls": {k: dict(v) for k, v in self.calls.items()},
-        }
-
-
 # ----------------------------------------------------------------- planner
+
+
+def stage_of(value, slot: str, diagonal: str = "always", **given):
+    """A slot's stage: ``value`` itself when it is one (an object with
+    ``propose`` / ``select``), else the stage its spec text, ``StageConfig``
+    or None (the slot's default) describes, following the search's move rule."""
+    if value is not None and not isinstance(value, (str, StageConfig)):
+        return value
+    make = make_llm_stage if slot == "llm" else make_vlm_stage
+    return make(value, diagonal=diagonal, **given)
 
 
 class Planner:
@@ -159,20 +99,8 @@ class Planner:
         # Only the stages the method uses are built (a model stage may need a key);
         # offline stages made here follow the search's move rule.
         diagonal = search_options.get("diagonal", "always")
-        self.llm = (
-            NoLLM()
-            if method == "astar"
-            else (
-                llm
-                if llm is not None and not isinstance(llm, str)
-                else make_llm_stage(llm, diagonal=diagonal, route_table=route_table)
-            )
-        )
-        self.vlm = (
-            NoVLM()
-            if method != "mmp-astar"
-            else (vlm if vlm is not None and not isinstance(vlm, str) else make_vlm_stage(vlm, diagonal=diagonal))
-        )
+        self.llm = NoLLM() if method == "astar" else stage_of(llm, "llm", diagonal, route_table=route_table or None)
+        self.vlm = NoVLM() if method != "mmp-astar" else stage_of(vlm, "vlm", diagonal)
         if method == "llm-astar":
             alpha = 1.0 if alpha is None else alpha
             if alpha != 1.0:
@@ -193,13 +121,19 @@ class Planner:
         search_options.setdefault("mode", "reference")
         self.search_options = search_options
 
+    @property
+    def as_method(self) -> "Method":
+        """The planner's method with its alpha and decay (``Method``: where they live)."""
+        return Method(self.method, self.method, alpha=self.alpha, decay=self.search_options["decay"])
+
     def plan(self, scene, start, goal) -> PlanResult:
-        """Model stages, then the search with the waypoints they left."""
-        return self.finish(scene, self.guide(scene, start, goal))
+        """Model stages, then the search with the waypoints they left: ``plan_query``
+        with this planner's method, stages and search options."""
+        return plan_query(scene, start, goal, [self.as_method], self)[0]
 
     def finish(self, scene, res: PlanResult) -> PlanResult:
         """The search on a guidance from ``guide`` (or ``for_method``)."""
-        return _search(
+        return run_search(
             scene, res, guided=self.method != "astar", options={**self.search_options, "compat": self.compat}
         )
 
@@ -238,11 +172,11 @@ class Planner:
                 prop = None
                 res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
                 res.dropped = list(getattr(exc, "dropped", None) or [])  # the reply's refused lists
-                _keep_failed_reply(res, "llm", exc)
-                _record_call(res, "llm", self.llm, exc=exc, call=exc.call)
+                keep_failed_reply(res, "llm", exc)
+                record_call(res, "llm", self.llm, exc=exc, call=exc.call)
             res.timings["llm_s"] = time.perf_counter() - t0
             if prop is not None:
-                _record_call(res, "llm", self.llm, usage=prop.usage, call=prop.call)
+                record_call(res, "llm", self.llm, usage=prop.usage, call=prop.call)
                 if prop.reply is not None:
                     res.replies["llm"] = prop.reply
                 res.usage["llm"] = prop.usage
@@ -268,7 +202,7 @@ class Planner:
             t0 = time.perf_counter()
             try:
                 sel = self.vlm.select(scene, start, goal, waypoints)
-                _record_call(res, "vlm", self.vlm, usage=sel.usage, call=sel.call)
+                record_call(res, "vlm", self.vlm, usage=sel.usage, call=sel.call)
                 if "vlm" in res.calls:
                     res.calls["vlm"]["ids"] = [i for i in sel.ids if 1 <= i <= len(waypoints)]
                 kept = [waypoints[i - 1] for i in sel.ids if 1 <= i <= len(waypoints)]
@@ -283,188 +217,12 @@ class Planner:
                 waypoints = kept
             except ModelError as exc:
                 res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
-                _keep_failed_reply(res, "vlm", exc)
-                _record_call(res, "vlm", self.vlm, exc=exc, call=exc.call)
+                keep_failed_reply(res, "vlm", exc)
+                record_call(res, "vlm", self.vlm, exc=exc, call=exc.call)
                 res.vlm_selected = list(waypoints)
             res.timings["vlm_s"] = time.perf_counter() - t0
         res.search_waypoints = waypoints
         return res
-
-
-def failure_kind(exc: Exception) -> str:
-    """A model stage's failure as the Model calls account counts it."""
-    from ..errors import AuthError, EndpointError, EndpointTimeout, ModelOutputError, PromptTooLarge
-
-    if isinstance(exc, EndpointTimeout):
-        return "timeout"
-    if isinstance(exc, AuthError):
-        return "key refused"
-    if isinstance(exc, EndpointError):
-        return f"HTTP {exc.status}" if exc.status else "no usable response"
-    if isinstance(exc, ModelOutputError):
-        # What the reply was (parsing.REPLY_KINDS), when the stage's parser said.
-        return exc.kind or "refused reply"
-    if isinstance(exc, PromptTooLarge):
-        return "prompt too large"
-    return exc.__class__.__name__
-
-
-# What a stage's Proposal.call / Selection.call holds that records keep (the
-# prompt text and images go to PlanResult.exchanges instead).
-CALL_FIELDS = ("endpoint", "prompt_variant", "prompt_sha256", "finish_reason", "latency_s", "served_model")
-
-
-def _record_call(
-    res: PlanResult,
-    stage: str,
-    slot,
-    *,
-    usage: Optional[dict] = None,
-    exc: Optional[ModelError] = None,
-    call: Optional[dict] = None,
-) -> None:
-    """What a model stage's call gave, for the account; offline stages make no call."""
-    if getattr(slot, "client", None) is None:
-        return
-    call = call or {}
-    usage = usage if usage is not None else (getattr(exc, "usage", None) or {})
-    record = {
-        "model": slot.name,
-        "prompt_tokens": int(usage.get("prompt_tokens") or 0),
-        "completion_tokens": int(usage.get("completion_tokens") or 0),
-        "cached": bool(usage.get("cached")),
-        **{k: call.get(k) for k in CALL_FIELDS},
-    }
-    if exc is None:
-        record["outcome"] = "cached" if usage.get("cached") else "answered"
-    else:
-        record.update(outcome="failed", kind=failure_kind(exc), error=" ".join(str(exc).split())[:300])
-    res.calls[stage] = record
-    exchange = {k: call[k] for k in ("prompt", "images") if k in call}
-    if exchange:
-        res.exchanges[stage] = exchange
-
-
-def _keep_failed_reply(res: PlanResult, stage: str, exc: ModelError) -> None:
-    """A refused or failed stage's reply and token usage stay in the record
-    (the reply explains the fallback; the tokens were paid for)."""
-    if exc.reply is not None:
-        res.replies[stage] = exc.reply
-    if exc.usage:
-        res.usage[stage] = exc.usage
-
-
-def for_method(guidance: PlanResult, method: str, alpha: Optional[float] = None) -> PlanResult:
-    """One guidance (from an mmp-astar or llm-astar planner's ``guide``) as
-    another method sees it, so that comparing methods on one query costs one
-    LLM call and one VLM call, as in the benchmark: llm-astar keeps the LLM
-    waypoints and drops what the VLM did; astar keeps nothing. ``alpha``:
-    mmp-astar's (the guidance's own when None); the others are alpha 1."""
-    from dataclasses import replace
-
-    if method not in METHODS:
-        raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
-    if method == "astar":
-        return PlanResult(
-            method="astar",
-            search=None,
-            alpha=1.0,
-            llm="none",
-            vlm="none",
-            start=guidance.start,
-            goal=guidance.goal,
-            compat=guidance.compat,
-        )
-    if method == "mmp-astar":
-        if guidance.method != "mmp-astar":
-            raise InputError("an mmp-astar result needs the guidance of an mmp-astar planner")
-        return replace(
-            guidance,
-            alpha=guidance.alpha if alpha is None else alpha,
-            fallbacks=list(guidance.fallbacks),
-            timings=dict(guidance.timings),
-            replies=dict(guidance.replies),
-            usage=dict(guidance.usage),
-            notes=list(guidance.notes),
-            search_waypoints=list(guidance.search_waypoints),
-            calls=dict(guidance.calls),
-            exchanges=dict(guidance.exchanges),
-        )
-    timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
-    return replace(
-        guidance,
-        method="llm-astar",
-        alpha=1.0,
-        decay="per-switch",
-        vlm="none",
-        vlm_selected=None,
-        fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
-        timings=timings,
-        replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
-        usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
-        notes=[n for n in guidance.notes if not n.startswith("vlm:")],
-        calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
-        exchanges={k: v for k, v in guidance.exchanges.items() if k != "vlm"},
-        search_waypoints=list(guidance.llm_waypoints),
-    )
-
-
-def _search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResult:
-    """The one search call of a plan: a guided search gets the guidance's
-    waypoints (and the compat mode), A* and weighted A* none (A* is A* in
-    either mode; search.search decides that from ``waypoints=None``)."""
-    from ..search import search
-
-    assert res.start is not None and res.goal is not None  # every caller's result holds its query
-    t0 = time.perf_counter()
-    res.search = search(
-        scene, res.start, res.goal, waypoints=res.search_waypoints if guided else None, alpha=res.alpha, **options
-    )
-    res.timings["search_s"] = time.perf_counter() - t0
-    res.timings["total_s"] = sum(res.timings.get(k, 0.0) for k in ("llm_s", "vlm_s", "search_s"))
-    return res
-
-
-# ----------------------------------------------------------------- several methods on one query
-
-# Methods that draw the straight polyline through the waypoints instead of searching
-# (the paper's Table 2 baselines LLM-only and LLM+VLM-only).
-POLYLINE_METHODS = ("llm-only", "llm-vlm-only")
-UNGUIDED = ("astar", "wastar")
-# A* restricted to the coarse guide's block corridor (design.md section 5.8):
-# it reads the guide's map abstraction, not its waypoints.
-CORRIDOR = "corridor"
-# The corridor's defaults, measured (docs/benchmarks.md, "Corridor block
-# side"): the route's own nodes (ring 0) of an abstraction in 3 x 3 blocks,
-# on the front on all four generated and published sets.
-# Spelled once, in the core (cpp/include/mmp/method_defaults.hpp), which mmp_plan --corridor reads.
-CORRIDOR_RING: int = _core.CORRIDOR_RING
-CORRIDOR_BLOCK: int = _core.CORRIDOR_BLOCK
-
-
-@dataclass(frozen=True)
-class Method:
-    """One planner of a comparison (bench/methods.py parses ``--methods`` into these)."""
-
-    name: str  # as reported
-    kind: str  # astar | llm-astar | mmp-astar | wastar | corridor | llm-only | llm-vlm-only
-    alpha: float = math.nan  # nan: the kind's default, DEFAULT_ALPHA for mmp-astar, 1 for the others
-    weight: float = 1.0
-    decay: str = DEFAULT_DECAY  # mmp-astar's decay schedule
-    guide_waypoint_count: Optional[int] = None  # coarse guide's waypoint count; None = its default
-    ring: Optional[int] = None  # corridor: rings of neighbouring nodes around the route (None: CORRIDOR_RING)
-    block: Optional[int] = None  # corridor: the abstraction's block side (None: CORRIDOR_BLOCK)
-
-    def __post_init__(self):
-        if math.isnan(self.alpha):  # Method("mmp-astar", "mmp-astar") is the paper's (design.md section 5.7)
-            object.__setattr__(self, "alpha", DEFAULT_ALPHA if self.kind == "mmp-astar" else 1.0)
-
-
-def guide_waypoint_counts(methods: Sequence[Method]) -> List[Optional[int]]:
-    """The distinct coarse-guide waypoint counts the methods need (None = the
-    guide's default): one guidance per count and query. The corridor asks the
-    guide for its corridor, not for waypoints: it needs no guidance."""
-    return list(dict.fromkeys(m.guide_waypoint_count for m in methods if m.kind not in (*UNGUIDED, CORRIDOR)))
 
 
 CORRIDOR_GUIDE = "the corridor methods need the offline coarse guide in the LLM slot (--llm coarse)"
@@ -521,7 +279,7 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict) -> Pla
         res.timings["total_s"] = res.timings["llm_s"]
         res.notes.append("no coarse route: start and goal are in different components -> not found, not searched")
         return res
-    _search(scene, res, guided=False, options={**options, "weight": m.weight, "corridor": corridor.search_option})
+    run_search(scene, res, guided=False, options={**options, "weight": m.weight, "corridor": corridor.search_option})
     if res.search.corridor_fallback:
         res.fallbacks.append("corridor cut (goal not reached inside it) -> full map")
     return res
@@ -537,24 +295,77 @@ def _covers(guide_rule: str, search_rule: str) -> bool:
     return _MOVE_RULES.index(guide_rule) <= _MOVE_RULES.index(search_rule)
 
 
+def stage_planners(llm, vlm, counts: Sequence[Optional[int]] = (None,), *, compat: Optional[str] = None, **planner):
+    """The Planner(s) whose stages guide the methods: one for the guide's
+    default waypoint count, or {count: Planner} when the methods ask the
+    coarse guide for counts (``guide_waypoint_counts``; one guide, whose
+    per-map build they share). ``vlm`` None: an llm-astar planner."""
+    from .offline.coarse import CoarseGuide
+
+    method = "mmp-astar" if vlm is not None else "llm-astar"
+    # () when the corridor is the only guided kind: it reads the planner's guide, asks it for no waypoints.
+    if tuple(counts) in ((None,), ()):
+        return Planner(method=method, llm=llm, vlm=vlm, compat=compat, **planner)
+    planners = {}
+    for count in counts:
+        stage = llm
+        if count is not None:
+            if not isinstance(llm, CoarseGuide):
+                raise InputError(
+                    "methods with /wpN or /wpall set the coarse guide's waypoint count: they need --llm coarse"
+                )
+            stage = llm.with_max_waypoints(count)  # one guide: its per-map build is shared
+        planners[count] = Planner(method=method, llm=stage, vlm=vlm, compat=compat, **planner)
+    return planners
+
+
+def _planners(stages, methods: Sequence[Method], options: dict) -> dict:
+    """{guide_waypoint_count: Planner} from what ``plan_query`` was given."""
+    if hasattr(stages, "guide"):  # a Planner, or any object that guides as one
+        return {None: stages}
+    if isinstance(stages, dict):
+        return stages
+    kinds = {m.kind for m in methods}
+    if not kinds - set(UNGUIDED):
+        return {None: None}
+    llm, vlm = (None, None) if stages is None else stages
+    diagonal = options.get("diagonal") or "always"
+    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
+    llm_stage = stage_of(llm, "llm", diagonal)
+    vlm_stage = stage_of(vlm, "vlm", diagonal) if needs_vlm else None
+    built = stage_planners(llm_stage, vlm_stage, guide_waypoint_counts(methods), compat=options.get("compat"))
+    return built if isinstance(built, dict) else {None: built}
+
+
 def plan_query(
-    scene, start, goal, methods: Sequence[Method], planner=None, search_options: Optional[dict] = None
+    scene, start, goal, methods: Sequence[Method], stages=None, search_options: Optional[dict] = None
 ) -> List[PlanResult]:
     """Every method on one query, one PlanResult each, in ``methods``' order.
 
     One guidance per guide setting serves every guided method (one LLM and
     one VLM call, whatever the number of methods), so all of them see the same
-    waypoints: LLM-A* the LLM's, MMP-A* what the VLM kept. ``planner``: the
-    Planner whose stages guide (an mmp-astar one when a method needs the VLM),
-    or a dict {guide_waypoint_count: Planner}; None when no method is guided.
+    waypoints: LLM-A* the LLM's, MMP-A* what the VLM kept. Each method's
+    alpha and decay are its ``Method``'s. ``stages``: what guides, derived
+    from the methods (a VLM only when one needs it, a guide per waypoint
+    count): None (the offline stand-ins, coarse and clearance), a pair
+    ``(llm, vlm)`` of spec texts, ``StageConfig``s or stage objects, or a
+    Planner (its stages, compat and search options; a guide built once
+    serves many queries) or a dict {guide_waypoint_count: Planner}.
     ``search_options``: heuristic, diagonal, compat, record_sets, ... for every
-    search (a method adds its decay or weight). Polyline methods get no search
-    (``search`` None); their points are ``search_waypoints``.
+    search, over the Planner's own (a method adds its decay or weight).
+    Polyline methods get no search (``search`` None); their points are
+    ``search_waypoints``.
     """
-    options = {"mode": "reference", **(search_options or {})}  # the paper's counts unless asked (as Planner)
-    planners = planner if isinstance(planner, dict) else {None: planner}
     from ..search import check_free
 
+    first = next((p for p in stages.values() if p is not None), None) if isinstance(stages, dict) else stages
+    # The planner's own options under those given; alpha and decay are each method's.
+    own = {k: v for k, v in (getattr(first, "search_options", None) or {}).items() if k not in ("alpha", "decay")}
+    own_compat = getattr(first, "compat", None)
+    if own_compat:
+        own["compat"] = own_compat
+    options = {"mode": "reference", **own, **(search_options or {})}  # the paper's counts unless asked (as Planner)
+    planners = _planners(stages, methods, options)
     start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
     guidances = {key: planners[key].guide(scene, start, goal) for key in guide_waypoint_counts(methods)}
     guide = corridor_guide(planners) if any(m.kind == CORRIDOR for m in methods) else None
@@ -571,7 +382,7 @@ def plan_query(
             )
             if m.kind == "wastar":
                 method_options["weight"] = m.weight
-            results.append(_search(scene, res, guided=False, options={**method_options, "compat": compat}))
+            results.append(run_search(scene, res, guided=False, options={**method_options, "compat": compat}))
             continue
         guidance = guidances[m.guide_waypoint_count]
         # Without a VLM stage (an llm-astar planner) the VLM slot kept every LLM waypoint.
@@ -585,5 +396,5 @@ def plan_query(
             continue
         if m.kind == "mmp-astar":
             method_options["decay"] = m.decay
-        results.append(_search(scene, res, guided=True, options={**method_options, "compat": compat}))
+        results.append(run_search(scene, res, guided=True, options={**method_options, "compat": compat}))
     return results
