@@ -51,6 +51,12 @@ DEFAULT_DIAGONAL = "always"
 # the rule they assume matches within this.
 REFERENCE_TOLERANCE = 1e-4
 
+# The parsers of ``X,Y`` points and of the query that --map-index and
+# --query-index name: the core's, so that mmp and mmp_plan read them alike.
+parse_point = _core.parse_point
+parse_points = _core.parse_points
+locate_query = _core.locate_query
+
 
 def format_diagonal(fmt: str) -> str:
     """The diagonal rule of a map format's convention: ``no-corner-cut`` for
@@ -62,8 +68,9 @@ def reference_checked(diagonal: str, heuristic: str) -> bool:
     """True when an A* search with these settings finds the lengths a .scen
     gives: the MovingAI rule (no-corner-cut; steps cost 1 and sqrt 2, the
     core's only costs) and an admissible heuristic (manhattan over-estimates
-    a diagonal step, so its A* may return a longer path)."""
-    return diagonal == "no-corner-cut" and heuristic in ("euclidean", "octile")
+    a diagonal step, so its A* may return a longer path; "auto" is octile or
+    euclidean under no-corner-cut)."""
+    return diagonal == "no-corner-cut" and heuristic in ("euclidean", "octile", "auto")
 
 
 def reference_mismatch(length: float, reference: float) -> bool:

@@ -47,6 +47,14 @@
 //    query's cost), peak_open the larger, corridor_fallback is true and
 //    corridor_operations says what the corridor search cost.
 //
+// Costs (SearchOptions::costs, else Grid::costs(); mmp/cell_costs.hpp,
+// docs/design.md section 5.9): a move costs its step length times the cost
+// of the cell it enters, a cell costing +inf is blocked (for moves, the
+// corner rule, start, goal and waypoints), and both heuristic terms are
+// scaled by the least cost, so A* stays optimal. With none, every count is
+// what it was without them: the loop is a template on costs, and the scale
+// is 1.0 (a product by 1.0 changes no bit). `compat` refuses costs.
+//
 // Memory per padded cell, reused across queries: one byte of grid, one status
 // byte (query epoch, state, parent direction) and one g (a double; an exact
 // int32 in the first half of that slot when every step costs 1). The status
@@ -65,13 +73,16 @@
 #include <string>
 #include <vector>
 
+#include "mmp/cell_costs.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/grid.hpp"
 #include "mmp/method_defaults.hpp"
 
 namespace mmp {
 
-enum class Heuristic { Euclidean, Octile, Manhattan };
+// Auto stands for the tightest admissible heuristic of the move rule where
+// the counts need not be the paper's, else Euclidean (resolve_heuristic).
+enum class Heuristic { Euclidean, Octile, Manhattan, Auto };
 enum class Diagonal { Always, NoCornerCut, Never };
 // Decay (method_defaults.hpp): how the waypoint term's weight falls as targets
 // are reached (see waypoint_weights). PerSwitch is the paper's alpha^k and the default.
@@ -82,6 +93,13 @@ Decay parse_decay(const std::string& name);          // throws InputError
 const char* to_string(Heuristic h);
 const char* to_string(Diagonal d);
 const char* to_string(Decay d);
+
+// The heuristic a search uses for `h`: `h` itself unless it is Auto; Auto is
+// Euclidean under the paper's rules (`paper_rules`: reference mode or compat
+// llm-astar, whose counts the published code's Euclidean h gives), else the
+// move rule's tightest admissible heuristic: Manhattan under Never (4-connected),
+// octile under Always and NoCornerCut. Both terms of f use it (design.md 5.1).
+Heuristic resolve_heuristic(Heuristic h, Diagonal d, bool paper_rules);
 
 // Per-cell block labels of one map: label >= 0 is the block a cell belongs
 // to, a negative label is no block (such a cell is never in a corridor).
@@ -151,7 +169,9 @@ struct SearchOptions {
   // alpha = 1 is LLM-A*. No waypoints: A*, whatever alpha says.
   double alpha = kMmpAstarAlpha;  // decay factor, in (0, 1]
   Decay decay = kMmpAstarDecay;   // how alpha is applied as waypoints are reached
-  Heuristic heuristic = Heuristic::Euclidean;
+  // Auto (the default): the paper's rules, so Euclidean, unless apply_mode("fast")'s
+  // bundle (prefer_larger_g and skip_stale) is set with compat off (resolve_heuristic).
+  Heuristic heuristic = Heuristic::Auto;
   Diagonal diagonal = Diagonal::Always;
   double weight = 1.0;  // w >= 1 on the goal term (weighted A*)
   // Beyond reference mode (off by default; reported separately):
@@ -179,7 +199,14 @@ struct SearchOptions {
   double time_limit = 0.0;          // seconds, >= 0 (finite)
   // Set from another thread to stop the search (null: none).
   std::shared_ptr<const CancelToken> cancel;
+  // Travel costs for this search, made for the map's shape; null: the
+  // grid's own (Grid::costs()), if any (the header comment).
+  std::shared_ptr<const CellCosts> costs;
 };
+
+// The heuristic these options search with: the paper's rules unless the fast
+// bundle (prefer_larger_g and skip_stale, apply_mode("fast")) is set with compat off.
+Heuristic resolve_heuristic(const SearchOptions& options);
 
 // The weight of the waypoint term, alpha^e_k, while targets[k + 1] is the
 // current target (k = 0 .. n, n = targets.size() - 2 waypoints; k = n is the
@@ -213,6 +240,8 @@ struct SearchResult {
   bool found = false;
   std::vector<Cell> path;                // start .. goal, empty when not found
   double length = 0.0;                   // Euclidean length of the path
+  double cost = 0.0;                     // sum over its moves of step length x entered cell's cost (== length
+                                         // without costs)
   std::int64_t operations = 0;           // heap pops, stale ones included (paper's "operation")
   std::int64_t storage = 0;              // start + distinct generated cells (paper's "storage")
   std::int64_t expansions = 0;           // distinct closed cells (the goal included when found)
@@ -230,6 +259,8 @@ struct SearchResult {
   std::vector<Cell> closed_cells;  // record_sets only
   std::vector<Cell> open_cells;    // record_sets only
   double wall_time_s = 0.0;
+  // The heuristic searched with (SearchOptions' Auto resolved: resolve_heuristic).
+  Heuristic heuristic = Heuristic::Euclidean;
 };
 
 // The per-cell memory of searches on one map shape (search.cpp).
@@ -267,7 +298,8 @@ class Searcher {
   Searcher& operator=(const Searcher&) = delete;
   // Throws InputError for start/goal outside the map or blocked, waypoints
   // outside the map, alpha outside (0, 1], weight < 1, a corridor whose
-  // labels are not the map's shape.
+  // labels are not the map's shape, costs not of the map's shape or with
+  // compat (start or goal on a cell costing +inf is blocked).
   SearchResult search(const Cell& start, const Cell& goal, const std::vector<Cell>& waypoints,
                       const SearchOptions& options = {});
   // Stops the search running now on this Searcher (from another thread);
@@ -275,12 +307,13 @@ class Searcher {
   void cancel() { cancel_.store(true, std::memory_order_relaxed); }
 
  private:
-  // One loop per metric, tie rule and g type (int32 when every step costs 1,
-  // else double), so none of them is decided per node.
+  // One loop per metric, tie rule, g type (int32 when every step costs 1,
+  // else double) and cost rule (kCosts: cell costs read), so none of them is
+  // decided per node.
   template <class Metric>
   void dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& options,
                 SearchResult& out);
-  template <class Metric, bool kPreferDeep, class G>
+  template <class Metric, bool kPreferDeep, class G, bool kCosts>
   void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
   void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
 
@@ -300,6 +333,7 @@ class Searcher {
   std::int32_t grid_width_, grid_height_;
   std::unique_ptr<SearchPools> pools_;  // none until the first query
   Bounds bounds_;
+  const CellCosts* costs_ = nullptr;  // of the query running now (null: none)
   std::atomic<bool> cancel_{false};
 };
 

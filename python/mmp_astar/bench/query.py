@@ -70,7 +70,7 @@ def run_item(item: Item, methods: Sequence[Method], planner, search_options: dic
 def run_query(item: Item, methods: Sequence[Method], planner, search_options: dict) -> Tuple[List[dict], list]:
     """``run_item``'s rows and the PlanResults they were made of (one per
     method: what the model stages said, for OUT/samples.jsonl)."""
-    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options)
+    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
     return [result_row(item, m, r, search_options) for m, r in zip(methods, results)], results
 
 
@@ -109,6 +109,9 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         "guide_operations": res.guide_operations,
         "guide_build_operations": res.guide_build_operations,
         "model_ms": 1000.0 * (llm_s + vlm_s),
+        # The offline guide's own wall time (its work is guide_operations; a
+        # corridor row's is the core's clock of route and rings): 0 for a model.
+        "guide_ms": 1000.0 * llm_s if res.guide_operations else 0.0,
         "fallbacks": "; ".join(res.fallbacks),
         **call_fields(res.calls),
         "reference_length": "" if item.reference_length is None else item.reference_length,
@@ -154,12 +157,19 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
 
 
 def reference_check(item: Item, m: Method, r, search_options: dict) -> str:
-    """ "match" or "mismatch" when the A* row of a query with a reference
-    length (a MovingAI .scen) ran with the rule that length assumes
-    (``maps.reference_checked``), else "" (guided and weighted searches are
-    not optimal, and other rules give other lengths)."""
-    if item.reference_length is None or m.kind != "astar":
+    """The reference check of a bench row (``reference_status``): only an A*
+    row has one (guided and weighted searches are not optimal)."""
+    if m.kind != "astar":
         return ""
-    if not reference_checked(search_options.get("diagonal", "always"), search_options.get("heuristic", "euclidean")):
+    diagonal, heuristic = search_options.get("diagonal", "always"), search_options.get("heuristic", "euclidean")
+    return reference_status(item.reference_length, r.found, r.length, diagonal, heuristic)
+
+
+def reference_status(reference: Optional[float], found: bool, length: float, diagonal: str, heuristic: str) -> str:
+    """ "match" or "mismatch" of an A* search's length against a query's
+    reference length (a MovingAI .scen's optimal length) when it ran with the
+    rule that length assumes (``maps.reference_checked``), else "" (other
+    rules give other lengths). One rule for the bench's rows and ``mmp plan``."""
+    if reference is None or not reference_checked(diagonal, heuristic):
         return ""
-    return "mismatch" if not r.found or reference_mismatch(r.length, item.reference_length) else "match"
+    return "mismatch" if not found or reference_mismatch(length, reference) else "match"

@@ -80,6 +80,7 @@ class PlanResult:
             "stopped": s.stopped,  # a bound stopped the search: "operations" | "time" | "cancelled"; None
             "path": [list(p) for p in s.path],
             "length": s.length,
+            "cost": s.cost,  # == length on a map without costs
             "operations": s.operations,
             "storage": s.storage,
             "expansions": s.expansions,
@@ -96,6 +97,7 @@ class PlanResult:
             "alpha": self.alpha,
             "decay": self.decay,
             "compat": self.compat,
+            "heuristic": s.heuristic,  # the one searched with ("auto" resolved: design.md 5.7)
             "llm": self.llm,
             "vlm": self.vlm,
             "timings": dict(self.timings),
