@@ -274,3 +274,45 @@ def test_the_dry_run_reads_the_stages_as_the_run_does(dataset):
     )
     assert [dataclasses.asdict(s) for s in by_keywords.stages] == [dataclasses.asdict(s) for s in by_config.stages]
     assert vlm.offline and vlm.spec == "none"
+
+
+def test_plan_query_takes_the_stages_in_each_form():
+    """None, spec texts, StageConfigs, stage objects and a Planner give the same
+    results, each what the guidance and its search give taken one step at a time."""
+    import mmp_astar
+    from mmp_astar.guidance.offline.clearance import ClearanceFilter
+    from mmp_astar.guidance.planner import Method, Planner, for_method, plan_query
+
+    scene = mmp_astar.load_map(mmp_astar.demo_scene_path())
+    q = scene.queries[0]
+    methods = [
+        Method("astar", "astar"),
+        Method("llm-astar", "llm-astar"),
+        Method("mmp-astar@0.8", "mmp-astar", alpha=0.8, decay="normalised"),
+    ]
+
+    def records(results):
+        return [{k: v for k, v in r.to_dict().items() if k != "timings"} for r in results]
+
+    planner = Planner(method="mmp-astar", alpha=0.8, decay="normalised")
+    guidance = planner.guide(scene, q.start, q.goal)
+    by_steps = [
+        Planner(method="astar").plan(scene, q.start, q.goal),
+        planner.finish(scene, for_method(guidance, "llm-astar")),
+        planner.finish(scene, for_method(guidance, methods[2])),
+    ]
+    expected = records(by_steps)
+    assert expected[2]["method"] == "mmp-astar@0.8" and (expected[2]["alpha"], expected[2]["decay"]) == (
+        0.8,
+        "normalised",
+    )
+    for stages in (
+        None,
+        ("coarse", "clearance"),
+        (StageConfig("coarse"), StageConfig("clearance", "vlm")),
+        (CoarseGuide(), ClearanceFilter()),
+        Planner(method="mmp-astar"),  # its alpha and decay are not the methods': each Method's are
+    ):
+        assert records(plan_query(scene, q.start, q.goal, methods, stages)) == expected, stages
+    other = plan_query(scene, q.start, q.goal, methods, ("oracle:displaced:0.5", "none"))
+    assert records(other) != expected and other[1].llm == "oracle:displaced:0.5"

@@ -249,21 +249,14 @@ def prefetcher(spec: PlannerSpec, cache: ReplyStore) -> Callable[["QueryTask"], 
 
 @dataclass
 class QueryTask:
-    """One query and everything needed to run every method on it."""
+    """One query (the dataset's ``Item`` itself, from the dataset to the
+    worker) and everything needed to run every method on it."""
 
-    qid: str
-    index: int
-    group: str
-    name: str
-    scene: Any  # maps.Scene (pickles as plain data)
-    start: Point
-    goal: Point
+    item: Item  # its scene pickles as plain data
     methods: Tuple[Method, ...]
     search_options: dict
     planner: Optional[PlannerSpec]  # None: the methods use no model stage
     replies: Dict[str, Any] = field(default_factory=dict)
-    map_id: str = ""
-    reference_length: Optional[float] = None  # a MovingAI .scen's optimal length
     log_samples: str = "on"  # OUT/samples.jsonl: off | on | full (bench.samples)
 
     @classmethod
@@ -277,21 +270,16 @@ class QueryTask:
     ) -> "QueryTask":
         # Every caller leaves out the items with a problem; the others have both ends.
         assert item.start is not None and item.goal is not None
-        return cls(
-            item.qid,
-            item.index,
-            item.group,
-            item.name,
-            item.scene,
-            item.start,
-            item.goal,
-            tuple(methods),
-            dict(search_options),
-            planner,
-            map_id=item.map_id,
-            reference_length=item.reference_length,
-            log_samples=log_samples,
-        )
+        return cls(item, tuple(methods), dict(search_options), planner, log_samples=log_samples)
+
+    # The item's fields that the executors and the prefetch read.
+    qid = property(lambda self: self.item.qid)
+    index = property(lambda self: self.item.index)
+    group = property(lambda self: self.item.group)
+    name = property(lambda self: self.item.name)
+    scene = property(lambda self: self.item.scene)
+    start = property(lambda self: self.item.start)
+    goal = property(lambda self: self.item.goal)
 
 
 @dataclass
@@ -332,18 +320,7 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         if planner is None and task.planner is not None:
             planner, cache = _worker_planner(task.planner)
             cache.bind(task.replies)
-        item = Item(
-            task.group,
-            task.name,
-            task.scene,
-            task.start,
-            task.goal,
-            qid=task.qid,
-            index=task.index,
-            map_id=task.map_id,
-            reference_length=task.reference_length,
-        )
-        rows, results = run_query(item, task.methods, planner, task.search_options)
+        rows, results = run_query(task.item, task.methods, planner, task.search_options)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
         if task.log_samples != "off" and planner is not None:
