@@ -37,8 +37,11 @@ def earlier_settings(before: dict) -> dict:
     before = {"mode": "reference", **before}
     if "route_table" in before:
         return before
+    from ..guidance.stage_config import stage_kind
+
     guided = any(not str(n).startswith(("astar", "wastar")) for n in before.get("methods") or ())
-    return {**before, "route_table": True if guided and before.get("llm") in (None, "coarse") else None}
+    coarse = stage_kind(before.get("llm"), "llm") == "coarse"
+    return {**before, "route_table": True if guided and coarse else None}
 
 
 def check_rows_ran_as(rows: Sequence[dict], methods: Sequence[Method], out, *, earlier: bool = False) -> None:

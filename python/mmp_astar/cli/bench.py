@@ -6,6 +6,7 @@ sections 10, 13)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -71,21 +72,15 @@ def _bench_prices(args) -> dict:
 
 def run_options(args):
     """The flags as one ``bench.RunOptions``: every field is the flag of its
-    name, but for those that fall back on the config file or are no flag."""
+    name, but for the stages (``config.stage_configs``: their flags, the
+    config file's provider table) and those that are no flag."""
     from ..bench.options import RunOptions
-    from .config import provider_endpoint
+    from .config import stage_configs
 
-    llm_url, llm_key = provider_endpoint(args.config_table, args.llm)
-    vlm_url, vlm_key = provider_endpoint(args.config_table, args.vlm)
-    derived: Dict[str, Any] = dict(
-        llm_base_url=args.llm_base_url or llm_url,
-        vlm_base_url=args.vlm_base_url or vlm_url,
-        llm_key_env=args.api_key_env or llm_key,
-        vlm_key_env=args.api_key_env or vlm_key,
-        prices=_bench_prices(args),
-        command=bench_command(args),
-    )
-    flags = {name: getattr(args, name) for name in RunOptions.names() if name not in derived}
+    llm, vlm = stage_configs(args)
+    # These fields are the stages' flags, or no flag; every other field is the flag of its name.
+    derived: Dict[str, Any] = dict(llm=llm, vlm=vlm, prices=_bench_prices(args), command=bench_command(args))
+    flags = {f.name: getattr(args, f.name) for f in dataclasses.fields(RunOptions) if f.name not in derived}
     return RunOptions(**flags, **derived)
 
 

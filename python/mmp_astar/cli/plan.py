@@ -13,27 +13,6 @@ from .parser import one_line, plan_method
 from .query import Point, parse_points, points_in_frame, select_query, write_image
 
 
-def _endpoint(args, which: str):
-    from ..guidance.factories import Endpoint
-    from .config import provider_endpoint
-
-    cache = args.cache
-    base_url, key_env = provider_endpoint(args.config_table, getattr(args, which))
-    return Endpoint(
-        base_url=getattr(args, f"{which}_base_url") or base_url,
-        api_key_env=args.api_key_env or key_env,
-        cache_path=None if cache in (None, "off") else cache,
-        cache_mode=args.cache_mode,
-        settings=_client_settings(args),
-    )
-
-
-def _client_settings(args):
-    from ..guidance.factories import client_settings
-
-    return client_settings(getattr(args, "timeout", None), getattr(args, "max_concurrency", None))
-
-
 # What --method takes: guidance.planner's METHODS and the corridor's spelling (bench/methods.py).
 def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] = None):
     """The methods ``mmp plan`` compares, and the Planner whose stages guide
@@ -41,29 +20,21 @@ def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] =
     from ..guidance.factories import make_llm_stage, make_vlm_stage
     from ..guidance.llm import GivenWaypoints
     from ..guidance.planner import Planner
+    from .config import stage_configs
 
     methods = [plan_method(n, alpha=args.alpha, decay=args.decay) for n in names]
     if names == ["astar"]:
         return methods, None
+    llm = None
     if waypoints is not None or args.waypoints is not None:
         llm = GivenWaypoints(waypoints if waypoints is not None else parse_points(args.waypoints, "--waypoints"))
         if args.route_table:
             raise InputError("--route-table is a setting of the offline guide coarse, not of --waypoints")
-    else:
-        llm = make_llm_stage(
-            args.llm,
-            _endpoint(args, "llm"),
-            prompt=args.prompt,
-            include_size=args.include_size,
-            diagonal=args.diagonal,
-            route_table=args.route_table,
-        )
+    llm_config, vlm_config = stage_configs(args)
+    if llm is None:
+        llm = make_llm_stage(llm_config, diagonal=args.diagonal)
     lead = "mmp-astar" if "mmp-astar" in names else "llm-astar"
-    vlm = (
-        make_vlm_stage(args.vlm, _endpoint(args, "vlm"), size=args.vlm_size, diagonal=args.diagonal)
-        if lead == "mmp-astar"
-        else None
-    )
+    vlm = make_vlm_stage(vlm_config, diagonal=args.diagonal) if lead == "mmp-astar" else None
     planner = Planner(
         method=lead,
         llm=llm,
@@ -163,12 +134,13 @@ def _plan_query(args):
     before any model stage is built; ``args.diagonal`` set to the map's
     convention when not given (no-corner-cut for MovingAI and robot maps, else always)."""
     from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE
+    from ..guidance.stage_config import stage_kind
     from ..maps import demo_scene_path
     from ..search import check_free
     from .outcome import check_known
 
     check_model_options(args)
-    if args.method.startswith(CORRIDOR) and (args.waypoints is not None or args.llm != "coarse"):
+    if args.method.startswith(CORRIDOR) and (args.waypoints is not None or stage_kind(args.llm) != "coarse"):
         raise InputError(CORRIDOR_GUIDE)  # as mmp bench refuses it, before the map is read (design.md section 5.8)
     if args.demo and args.map is not None:
         raise InputError("--demo and --map are exclusive")
