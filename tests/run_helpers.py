@@ -16,15 +16,44 @@ import pytest
 from model_server import FakeModelServer, chat_reply, has_images
 
 
-def mmp(*args, timeout=180, env=None, **kw):
+def mmp(*args, timeout=180, env=None, cwd=None):
+    """``mmp ARGS`` in this process (``mmp_in_process``), or in a real one
+    (``mmp_process``) when ``env`` is given (an environment of its own is what
+    such a test is about: a key set or unset, a config path, a module
+    hidden) or the run is a Dask one (``--executor dask``: a cluster of
+    processes, its client's threads and logging are the point)."""
+    if env is not None or "dask" in map(str, args):
+        return mmp_process(*args, timeout=timeout, env=env, cwd=cwd)
+    return mmp_in_process(*args, timeout=timeout, cwd=cwd)
+
+
+def mmp_process(*args, timeout=180, env=None, cwd=None):
+    """``python -m mmp_astar.cli ARGS`` in a new process: for what only a
+    process shows (the real entry point's exit status, its environment,
+    signals, an interpreter's own output)."""
     return subprocess.run(
         [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=timeout,
         env=env,
-        **kw,
+        cwd=cwd,
     )
+
+
+def mmp_in_process(*args, timeout=180, cwd=None, environ=None):
+    """``mmp ARGS`` as ``mmp_astar.cli.main.main(argv)`` in this process, as
+    ``python -m mmp_astar.cli`` would run it: stdout and stderr captured, a
+    SystemExit turned into its exit status, an exception that escapes main()
+    printed as the interpreter prints it (exit 1), ``timeout`` raising
+    subprocess.TimeoutExpired. Interpreter state main() could change
+    (signal handlers, os.environ, the working directory, logging, warnings
+    filters, sys.argv) is put back afterwards; main() leaving any of it
+    changed fails the test (main must be re-entrant). ``environ``: the whole
+    environment of the run, as ``env`` of a process (put back after)."""
+    from in_process import run_main
+
+    return run_main([str(a) for a in args], timeout=timeout, cwd=cwd, environ=environ)
 
 
 def mmp_plan_binary() -> str:

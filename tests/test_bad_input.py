@@ -1,6 +1,8 @@
 """Bad input that must be a one-line error (exit 2) or handled, never an
 internal error, a hang, a leak onto the terminal or a wrong map (SPEC
-section 12). Each case runs the real `mmp` command in a subprocess."""
+section 12). Each case runs the `mmp` command's main() as its process would
+(tests/in_process.py), or the real process where the environment it is
+given is the point."""
 
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from mmp_astar.guidance.planner import Planner
 from mmp_astar.maps import load_map
 
 from model_server import FakeModelServer, chat_reply
+from run_helpers import mmp_in_process
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
@@ -27,8 +30,12 @@ PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 
 
 def mmp(*args, cwd=None, env=None, timeout=60):
+    """Without the developer's MMP_CONFIG; in this process unless ``env`` adds
+    variables (a real process then: the test is about its environment)."""
     full_env = {k: v for k, v in os.environ.items() if k != "MMP_CONFIG"}
-    full_env.update(env or {})
+    if env is None:
+        return mmp_in_process(*args, cwd=cwd, timeout=timeout, environ=full_env)
+    full_env.update(env)
     full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
     return subprocess.run(
         [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],

@@ -3,8 +3,6 @@
 import csv
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 
@@ -13,7 +11,7 @@ from mmp_astar.bench.metrics import summarize
 from mmp_astar.bench.query import polyline
 from mmp_astar.bench.reports import report_markdown
 
-from run_helpers import bench_row
+from run_helpers import bench_row, mmp
 
 
 def row(group, query, method, ops, storage, length, valid, guide=0):
@@ -108,9 +106,6 @@ def test_mmp_bench_end_to_end(tmp_path):
     _write_queries(data)
     out = tmp_path / "out"
     cmd = [
-        sys.executable,
-        "-m",
-        "mmp_astar.cli",
         "bench",
         "--dataset",
         str(data),
@@ -123,7 +118,7 @@ def test_mmp_bench_end_to_end(tmp_path):
         "--out",
         str(out),
     ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    proc = mmp(*cmd, timeout=120)
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -153,7 +148,7 @@ def test_mmp_bench_end_to_end(tmp_path):
     md = (out / "report.md").read_text()
     assert "level_1" in md and "Operation ratio" in md
     # A non-empty output folder is refused without --force, and kept intact.
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    proc = mmp(*cmd, timeout=120)
     assert proc.returncode == 2 and "not empty" in proc.stderr
     assert len(list(csv.DictReader(open(out / "results.csv")))) == 24
 
@@ -169,25 +164,18 @@ def test_bench_on_a_movingai_scenario(tmp_path):
         "version 1\n0\troom.map\t8\t5\t0\t0\t7\t4\t10.41421356\n0\troom.map\t8\t5\t0\t2\t7\t0\t9\n"
     )
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mmp_astar.cli",
-            "bench",
-            "--dataset",
-            str(tmp_path / "room.scen"),
-            "--methods",
-            "astar,wastar:2",
-            "--diagonal",
-            "no-corner-cut",
-            "--heuristic",
-            "octile",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
+    proc = mmp(
+        "bench",
+        "--dataset",
+        str(tmp_path / "room.scen"),
+        "--methods",
+        "astar,wastar:2",
+        "--diagonal",
+        "no-corner-cut",
+        "--heuristic",
+        "octile",
+        "--out",
+        str(out),
         timeout=60,
     )
     assert proc.returncode == 0, proc.stderr
@@ -210,21 +198,14 @@ def test_bench_values_against_an_independent_solver(tmp_path):
     data = tmp_path / "data"
     _write_queries(data)
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mmp_astar.cli",
-            "bench",
-            "--dataset",
-            str(data),
-            "--methods",
-            "astar,llm-astar,mmp-astar,wastar:2",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
+    proc = mmp(
+        "bench",
+        "--dataset",
+        str(data),
+        "--methods",
+        "astar,llm-astar,mmp-astar,wastar:2",
+        "--out",
+        str(out),
         timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
@@ -321,9 +302,6 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
 
     out = tmp_path / "out"
     cmd = [
-        sys.executable,
-        "-m",
-        "mmp_astar.cli",
         "bench",
         "--dataset",
         str(dataset_path),
@@ -336,7 +314,7 @@ def test_guide_build_is_counted_once_per_map(dataset_path, tmp_path):
         "--out",
         str(out),
     ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    proc = mmp(*cmd, timeout=120)
     assert proc.returncode == 0, proc.stderr
     with open(out / "results.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -372,22 +350,15 @@ def test_robustness_table(tmp_path):
     data = tmp_path / "data"
     _write_queries(data)
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mmp_astar.cli",
-            "bench",
-            "--dataset",
-            str(data),
-            "--robustness",
-            "--workers",
-            "2",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
+    proc = mmp(
+        "bench",
+        "--dataset",
+        str(data),
+        "--robustness",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
         timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
@@ -432,11 +403,6 @@ def test_bench_out_that_cannot_be_a_folder_is_one_line(tmp_path):
     _write_queries(data)
     (tmp_path / "afile").write_text("mine")
     for out in (tmp_path / "afile", tmp_path / "afile" / "x"):
-        proc = subprocess.run(
-            [sys.executable, "-m", "mmp_astar.cli", "bench", "--dataset", str(data), "--out", str(out)],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
+        proc = mmp("bench", "--dataset", str(data), "--out", str(out), timeout=60)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert (tmp_path / "afile").read_text() == "mine"

@@ -1,5 +1,6 @@
 """`mmp bench` flags that must be refused in one line before anything is
-written (the bad-input rule): the real command in a subprocess, and
+written (the bad-input rule): the command's main() as its process runs it
+(tests/in_process.py), a real process for the Dask runs, and
 for the scheduler real sockets on 127.0.0.1 that are no Dask scheduler."""
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from mmp_astar.bench.cluster import check_scheduler_address
 from mmp_astar.errors import InputError
 
 from model_server import refused_port
+from run_helpers import mmp_in_process
 
 PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
@@ -26,8 +28,13 @@ FORM = "tcp://HOST:PORT or tls://HOST:PORT (HOST a name, an IPv4 address or [IPv
 
 
 def mmp(*args, env=None, timeout=90):
+    """Without the developer's MMP_CONFIG and MMP_DASK_SCHEDULER. In this
+    process unless ``env`` adds variables or the run is a Dask one (a real
+    process then: its environment, its cluster's processes are the point)."""
     # The timeout is a hang guard only: each case must end long before it.
     full_env = {k: v for k, v in os.environ.items() if k not in ("MMP_CONFIG", "MMP_DASK_SCHEDULER")}
+    if env is None and "dask" not in map(str, args):
+        return mmp_in_process(*args, timeout=timeout, environ=full_env)
     full_env.update(env or {})
     full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
     return subprocess.run(

@@ -17,7 +17,7 @@ import pytest
 
 from mmp_astar.maps import load_map
 
-from run_helpers import mmp, mmp_plan_binary
+from run_helpers import mmp, mmp_plan_binary, mmp_process
 
 
 def run_native(*args):
@@ -63,7 +63,8 @@ def test_walled_off_goal_exits_3_with_the_json(tmp_path, cli):
 
 
 def test_walled_off_goal_exits_3_in_text_output(tmp_path):
-    done = mmp("plan", "--method", "astar", "--map", walled_map(tmp_path), "--start", "0,0", "--goal", "4,0")
+    # The real entry point: exit 3 is the process's status, as a shell script reads it.
+    done = mmp_process("plan", "--method", "astar", "--map", walled_map(tmp_path), "--start", "0,0", "--goal", "4,0")
     assert done.returncode == 3, done.stderr
     row = next(line for line in done.stdout.splitlines() if line.startswith("astar "))
     assert row.split()[1] == "no"

@@ -14,7 +14,7 @@ import pytest
 
 from mmp_astar.cli.main import build_parser
 
-from run_helpers import mmp, mmp_plan_binary
+from run_helpers import mmp, mmp_plan_binary, mmp_process
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -33,7 +33,8 @@ def pyproject_version() -> str:
 
 
 def test_mmp_version_is_pyprojects():
-    proc = mmp("--version", timeout=60)
+    # The real entry point (python -m mmp_astar.cli): its exit status and stdout as a shell sees them.
+    proc = mmp_process("--version", timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == f"mmp {pyproject_version()}"
 

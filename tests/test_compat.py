@@ -234,7 +234,9 @@ def test_batch_equals_single_in_compat_mode(tmp_path):
 
 
 def run_mmp(*args):
-    proc = subprocess.run([sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True, timeout=120)
+    from run_helpers import mmp
+
+    proc = mmp(*args, timeout=120)
     return proc.returncode, proc.stdout, proc.stderr
 
 

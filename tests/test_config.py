@@ -91,10 +91,7 @@ def test_provider_from_config_reaches_its_endpoint(tmp_path):
 
 
 def test_missing_config_file_named_in_error(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", "--config", str(tmp_path / "nope.toml"), "plan", "--demo"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    from run_helpers import mmp
+
+    proc = mmp("--config", str(tmp_path / "nope.toml"), "plan", "--demo", timeout=60)
     assert proc.returncode == 2 and "nope.toml" in proc.stderr and "not found" in proc.stderr

@@ -395,8 +395,6 @@ def test_refuses_non_empty_out_dir_without_force(tmp_path):
 def test_force_in_a_project_folder_replaces_only_what_gen_writes(tmp_path):
     """`mmp gen --out . --force` in a project folder replaces only gen's own
     files: it once deleted the whole folder, the project included."""
-    import subprocess
-    import sys
 
     project = tmp_path / "project"
     (project / "src").mkdir(parents=True)
@@ -404,11 +402,7 @@ def test_force_in_a_project_folder_replaces_only_what_gen_writes(tmp_path):
     (project / "README.md").write_text("mine\n")
     (project / "level_1").mkdir()
     (project / "level_1" / "my_notes.txt").write_text("mine\n")
-    env = dict(os.environ, PYTHONPATH=str(Path(D.__file__).resolve().parents[1]))
     cmd = [
-        sys.executable,
-        "-m",
-        "mmp_astar.cli",
         "gen",
         "--kind",
         "complexity",
@@ -420,7 +414,9 @@ def test_force_in_a_project_folder_replaces_only_what_gen_writes(tmp_path):
         ".",
         "--force",
     ]
-    done = subprocess.run(cmd, cwd=project, env=env, capture_output=True, text=True)
+    from run_helpers import mmp
+
+    done = mmp(*cmd, cwd=project)
     assert done.returncode == 0, done.stderr
     assert (project / "src" / "code.py").read_text() == "print('mine')\n"
     assert (project / "README.md").read_text() == "mine\n"
@@ -576,7 +572,6 @@ def test_difficulty_grows_with_level(complexity, irregular, scale):
 
 def test_same_bytes_in_a_fresh_process(tmp_path):
     """No in-process cache or hash seed behind the determinism."""
-    import os
     import subprocess
     import sys
 

@@ -22,7 +22,7 @@ from mmp_astar.guidance.llm import GivenWaypoints
 from mmp_astar.guidance.planner import Planner
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
-from run_helpers import llm_plan_args
+from run_helpers import llm_plan_args, mmp
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
@@ -34,14 +34,9 @@ def demo():
 
 
 def run_cli(*args, env=None):
-    """Run `python -m mmp_astar.cli` in a subprocess; returns (rc, stdout, stderr)."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *args],
-        capture_output=True,
-        text=True,
-        env={**os.environ, **(env or {})},
-        timeout=120,
-    )
+    """`mmp ARGS` (run_helpers.mmp: in this process, a real one with ``env``
+    added to this one's); returns (rc, stdout, stderr)."""
+    proc = mmp(*args, env=None if env is None else {**os.environ, **env}, timeout=120)
     return proc.returncode, proc.stdout, proc.stderr
 
 

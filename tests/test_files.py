@@ -3,13 +3,10 @@ link followed, nothing left behind on failure."""
 
 import os
 import stat
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-import mmp_astar
 from mmp_astar import files as F
 from mmp_astar.errors import InputError, MMPError
 
@@ -17,10 +14,9 @@ DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 
 
 def _cli(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(Path(mmp_astar.__file__).resolve().parents[1]))
-    return subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True, timeout=120, env=env, cwd=cwd
-    )
+    from run_helpers import mmp
+
+    return mmp(*args, cwd=cwd, timeout=120)
 
 
 def test_render_does_not_follow_a_link_planted_at_the_old_tmp_name(tmp_path):

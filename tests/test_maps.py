@@ -148,15 +148,9 @@ def test_ros_yaml_with_a_16_bit_image(tmp_path):
 
 
 def _run_cli(*args, timeout=60):
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
+    from run_helpers import mmp
 
-    env = dict(os.environ, PYTHONPATH=str(Path(mmp_astar.__file__).resolve().parents[1]))
-    return subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *args], capture_output=True, text=True, timeout=timeout, env=env
-    )
+    return mmp(*args, timeout=timeout)
 
 
 @pytest.mark.parametrize("width, height", [(100000, 100000), (12000, 12000), (70000, 1)])

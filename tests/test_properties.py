@@ -11,11 +11,12 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mmp_astar import render
-from mmp_astar.errors import InputError, MMPError, ModelOutputError
+from mmp_astar.errors import InputError, ModelOutputError
 from mmp_astar.guidance.parsing import parse_llm_waypoints, parse_vlm_selection, validate_waypoints
 from mmp_astar.guidance.prompts import barrier_text, extract_runs
 from mmp_astar.maps import Scene
@@ -222,9 +223,15 @@ def test_extract_runs_and_barrier_text_cover_or_input_error(occ, border, budget)
 )
 def test_vlm_images_only_input_errors(occ, start, goal, cands, ticks, size):
     scene = Scene.from_array(occ)
+
+    def on_map(p):  # an (x, y) pair of integers inside the map: nothing to refuse
+        ok = isinstance(p, (tuple, list)) and len(p) == 2 and all(type(v) is int for v in p)
+        return ok and 0 <= p[0] < occ.shape[1] and 0 <= p[1] < occ.shape[0]
+
     try:
         clean, marked = render.vlm_images(scene, start, goal, cands, size=size, ticks=ticks)
-    except InputError:
+    except InputError as exc:
+        assert not all(map(on_map, [start, goal, *cands])), f"refused points on the map: {exc}"
         return
     assert clean.size == marked.size and max(clean.size) == size
     assert clean.mode == marked.mode == "RGB"
@@ -234,9 +241,7 @@ def test_vlm_images_rejects_junk_points_with_input_error():
     # Regression: {} (KeyError) and (inf, 0) (OverflowError) escaped untyped.
     scene = Scene.from_array(np.zeros((4, 4), dtype=bool))
     for bad in ({}, (math.inf, 0), (0, math.nan), None, "x"):
-        try:
+        # The one line names the point that is wrong and shows it as given.
+        with pytest.raises(InputError, match=r"^render: start must be an \(x, y\) pair of integers, got ") as caught:
             render.vlm_images(scene, bad, (3, 3), size=32)
-        except InputError as exc:
-            assert isinstance(exc, MMPError)
-        else:
-            raise AssertionError(f"expected InputError for {bad!r}")
+        assert str(caught.value).endswith(repr(bad))
