@@ -32,23 +32,22 @@ targets=()
 for h in "${HARNESSES[@]}"; do targets+=("fuzz_$h"); done
 cmake --build "$B" -j "$(nproc)" --target "${targets[@]}" >/dev/null || exit 1
 
-status=0
 mkdir -p "$B/logs"
-for h in "${HARNESSES[@]}"; do
-  work="$B/corpus/$h"; art="$B/artifacts/$h/"
+# one HARNESS: its seed replay, then SECONDS_EACH of fuzzing; prints its
+# summary line (and the first error lines), returns non-zero on a finding.
+one() {
+  local h="$1" work="$B/corpus/$1" art="$B/artifacts/$1/" log="$B/logs/$1.log" rc execs last cov ft crashes
   mkdir -p "$work" "$art"
   cp -n cpp/fuzz/corpus/"$h"/* "$work"/ 2>/dev/null || true
-  log="$B/logs/$h.log"
   # Every seed, once, from the repository's own folder (nothing is written
   # there with -runs=0): a seed that once found a bug keeps checking its fix.
   if ! "$B/cpp/fuzz/fuzz_$h" cpp/fuzz/corpus/"$h" -runs=0 -rss_limit_mb=2048 -timeout=10 \
       -artifact_prefix="$art" >"$B/logs/$h.replay.log" 2>&1; then
     printf 'fuzz %-14s seed replay FAILED (%s seeds)\n' "$h" "$(ls cpp/fuzz/corpus/"$h" | wc -l)"
-    grep -E 'ERROR|SUMMARY|check failed|runtime error' "$B/logs/$h.replay.log" | head -5 >&2
-    status=1
-    continue
+    grep -E 'ERROR|SUMMARY|check failed|runtime error' "$B/logs/$h.replay.log" | head -5
+    return 1
   fi
-  [ "$SECONDS_EACH" = 0 ] && { printf 'fuzz %-14s seed replay ok (%s seeds)\n' "$h" "$(ls "$work" | wc -l)"; continue; }
+  [ "$SECONDS_EACH" = 0 ] && { printf 'fuzz %-14s seed replay ok (%s seeds)\n' "$h" "$(ls "$work" | wc -l)"; return 0; }
   # rss 2 GB, 10 s per input; detect_leaks is on by default under ASan.
   "$B/cpp/fuzz/fuzz_$h" "$work" -max_total_time="$SECONDS_EACH" -rss_limit_mb=2048 -timeout=10 \
     -max_len=4096 -seed="${MMP_FUZZ_SEED:-1}" -print_final_stats=1 -artifact_prefix="$art" >"$log" 2>&1
@@ -60,9 +59,24 @@ for h in "${HARNESSES[@]}"; do
   crashes=$(ls "$art" 2>/dev/null | wc -l)
   printf 'fuzz %-14s %4ss  execs=%s cov=%s ft=%s corpus=%s artifacts=%s rc=%s\n' \
     "$h" "$SECONDS_EACH" "${execs:-?}" "${cov:-?}" "${ft:-?}" "$(ls "$work" | wc -l)" "$crashes" "$rc"
-  if [ "$rc" -ne 0 ]; then
-    status=1
-    grep -E 'ERROR|SUMMARY|check failed|runtime error' "$log" | head -5 >&2
-  fi
+  [ "$rc" -eq 0 ] || grep -E 'ERROR|SUMMARY|check failed|runtime error' "$log" | head -5
+  return "$rc"
+}
+
+# The harnesses run side by side, one a core (MMP_FUZZ_JOBS to choose): a
+# libFuzzer run is one thread, and each still fuzzes SECONDS_EACH of wall
+# time from its own corpus with the same seed, so on an idle machine each
+# gets the executions it got alone; the lines are printed in harness order.
+JOBS="${MMP_FUZZ_JOBS:-$(nproc)}"
+for h in "${HARNESSES[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n; done
+  rm -f "$B/logs/$h.rc"
+  { one "$h"; echo $? >"$B/logs/$h.rc"; } >"$B/logs/$h.summary" 2>&1 &
+done
+wait
+status=0
+for h in "${HARNESSES[@]}"; do
+  cat "$B/logs/$h.summary"
+  [ "$(cat "$B/logs/$h.rc" 2>/dev/null)" = 0 ] || status=1
 done
 exit $status

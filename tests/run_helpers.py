@@ -1,8 +1,11 @@
-"""Running the `mmp` command as a user does, in a real process, and reading
-what a benchmark run left in its folder (shared by the tests of runs)."""
+"""Running the `mmp` command as a user does (its main() in this process as
+its process would run it, or a real process where only one shows what a test
+is about), and reading what a benchmark run left in its folder (shared by
+the tests of runs)."""
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -15,16 +18,34 @@ import pytest
 
 from model_server import FakeModelServer, chat_reply, has_images
 
+# Variables an interpreter reads only when it starts or first imports a
+# module (its own, the C runtime's, the sanitizers', a library's config read
+# at import): a run given a different value of one needs a new process.
+STARTUP_VARIABLES = re.compile(r"PYTHON|LD_|LC_|LANG$|LANGUAGE$|[A-Z]+SAN_OPTIONS$|DASK_|OMP_|OPENBLAS_|MKL_|TMPDIR$")
+
+
+def needs_process(args, env=None) -> bool:
+    """Whether ``mmp ARGS`` under ``env`` must run in a new process: a Dask
+    run (``--executor dask``: a cluster of processes, its client's threads and
+    logging are the point), or an environment that differs from this one in
+    a variable of STARTUP_VARIABLES (``PYTHONPATH`` hiding a module, a
+    locale)."""
+    if "dask" in map(str, args):
+        return True
+    if env is None:
+        return False
+    changed = {k for k in set(env) | set(os.environ) if env.get(k) != os.environ.get(k)}
+    return any(STARTUP_VARIABLES.match(k) for k in changed)
+
 
 def mmp(*args, timeout=180, env=None, cwd=None):
-    """``mmp ARGS`` in this process (``mmp_in_process``), or in a real one
-    (``mmp_process``) when ``env`` is given (an environment of its own is what
-    such a test is about: a key set or unset, a config path, a module
-    hidden) or the run is a Dask one (``--executor dask``: a cluster of
-    processes, its client's threads and logging are the point)."""
-    if env is not None or "dask" in map(str, args):
+    """``mmp ARGS`` with ``env`` as its whole environment (None: this one's)
+    and ``cwd``: in this process (``mmp_in_process``) unless ``needs_process``
+    says only a new one shows it (``mmp_process``). Either way the result is a
+    subprocess.CompletedProcess with text stdout and stderr."""
+    if needs_process(args, env):
         return mmp_process(*args, timeout=timeout, env=env, cwd=cwd)
-    return mmp_in_process(*args, timeout=timeout, cwd=cwd)
+    return mmp_in_process(*args, timeout=timeout, cwd=cwd, environ=env)
 
 
 def mmp_process(*args, timeout=180, env=None, cwd=None):

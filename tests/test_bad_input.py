@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,29 +20,17 @@ from mmp_astar.guidance.planner import Planner
 from mmp_astar.maps import load_map
 
 from model_server import FakeModelServer, chat_reply
-from run_helpers import mmp_in_process
+from run_helpers import mmp as run_mmp
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
-PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 
 
 def mmp(*args, cwd=None, env=None, timeout=60):
-    """Without the developer's MMP_CONFIG; in this process unless ``env`` adds
-    variables (a real process then: the test is about its environment)."""
+    """Without the developer's MMP_CONFIG, ``env`` added (run_helpers.mmp: in
+    this process unless the variables need a new one)."""
     full_env = {k: v for k, v in os.environ.items() if k != "MMP_CONFIG"}
-    if env is None:
-        return mmp_in_process(*args, cwd=cwd, timeout=timeout, environ=full_env)
-    full_env.update(env)
-    full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=full_env,
-        cwd=cwd,
-    )
+    return run_mmp(*args, cwd=cwd, timeout=timeout, env={**full_env, **(env or {})})
 
 
 def assert_one_line_exit_2(proc, needle=None):

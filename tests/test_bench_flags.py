@@ -8,42 +8,27 @@ from __future__ import annotations
 import json
 import os
 import socket
-import subprocess
-import sys
 import threading
 from pathlib import Path
 
 import pytest
 
-import mmp_astar
 from mmp_astar.bench.cluster import check_scheduler_address
 from mmp_astar.errors import InputError
 
 from model_server import refused_port
-from run_helpers import mmp_in_process
+from run_helpers import mmp as run_mmp
 
-PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 FORM = "tcp://HOST:PORT or tls://HOST:PORT (HOST a name, an IPv4 address or [IPv6]; PORT 1..65535)"
 
 
 def mmp(*args, env=None, timeout=90):
-    """Without the developer's MMP_CONFIG and MMP_DASK_SCHEDULER. In this
-    process unless ``env`` adds variables or the run is a Dask one (a real
-    process then: its environment, its cluster's processes are the point)."""
+    """Without the developer's MMP_CONFIG and MMP_DASK_SCHEDULER, ``env``
+    added (run_helpers.mmp: in this process unless the run is a Dask one)."""
     # The timeout is a hang guard only: each case must end long before it.
     full_env = {k: v for k, v in os.environ.items() if k not in ("MMP_CONFIG", "MMP_DASK_SCHEDULER")}
-    if env is None and "dask" not in map(str, args):
-        return mmp_in_process(*args, timeout=timeout, environ=full_env)
-    full_env.update(env or {})
-    full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=full_env,
-    )
+    return run_mmp(*args, timeout=timeout, env={**full_env, **(env or {})})
 
 
 @pytest.fixture
