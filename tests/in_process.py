@@ -3,12 +3,16 @@ process, as ``python -m mmp_astar.cli ARGS`` runs it, at a fraction of a
 new interpreter's start-up (tests/run_helpers.py's ``mmp``).
 
 What a process would give a test for free is done here by hand: stdout and
-stderr captured; the exit status a process would have (SystemExit's code,
-main()'s return value, 1 and the traceback on stderr for an exception that
-escapes); the warnings filters an interpreter starts with, shown on stderr;
-sys.argv as ``-m`` sets it. The interpreter state main() could change is
-compared before and after, put back, and a difference fails the test: a
-second call in the same process must start where the first did.
+stderr captured (a warning logged reaching stderr, as in a new interpreter);
+the exit status a process would have (SystemExit's code, main()'s return
+value, 1 and the traceback on stderr for an exception that escapes); the
+warnings filters an interpreter starts with, shown on stderr; sys.argv as
+``-m`` sets it.
+
+The interpreter state main() could change is compared before and after, put
+back, and a difference fails the test: a second call in the same process
+must start where the first did, and a thread left running that is not a
+daemon (it would hold a process at exit) fails it too.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import traceback
 import warnings
 from pathlib import Path
@@ -33,6 +38,10 @@ _DEFAULT_FILTERS = (
     ("ignore", ImportWarning, ""),
     ("ignore", ResourceWarning, ""),
 )
+
+
+# How long a thread the run started may take to end after main() returns.
+THREAD_GRACE_S = 5.0
 
 
 class _Timeout(BaseException):
@@ -55,10 +64,21 @@ def _signals() -> dict:
 
 
 def _loggers() -> dict:
+    """Each logger's (level, propagate, disabled), and its handlers where they
+    are the interpreter's or this package's (the root and ``mmp_astar.*``): a
+    library's own handlers come and go with its objects (a Dask cluster of an
+    earlier test drops its DequeHandlers when it is collected)."""
     manager = logging.Logger.manager
     found = {"": logging.getLogger()}
     found.update((name, lg) for name, lg in manager.loggerDict.items() if isinstance(lg, logging.Logger))
-    return {name: (lg.level, tuple(lg.handlers), lg.propagate, lg.disabled) for name, lg in found.items()}
+    return {
+        name: (lg.level, lg.propagate, lg.disabled, tuple(lg.handlers) if _own(name) else None)
+        for name, lg in found.items()
+    }
+
+
+def _own(logger_name: str) -> bool:
+    return logger_name in ("", "mmp_astar") or logger_name.startswith("mmp_astar.")
 
 
 def _umask() -> int:
@@ -77,6 +97,7 @@ class _State:
         self.loggers = _loggers()
         self.path = list(sys.path)
         self.umask = _umask()
+        self.threads = set(threading.enumerate())
 
     def changed_since(self, before: "_State", cwd: str) -> list:
         """What differs from ``before``, the working directory from ``cwd``. A
@@ -97,6 +118,13 @@ class _State:
             diffs.append("sys.path")
         if self.umask != before.umask:
             diffs.append("umask")
+        # A thread the run started and left running that is not a daemon
+        # would hold a real process at exit (after a grace period to end).
+        for t in self.threads - before.threads:
+            if not t.daemon:
+                t.join(THREAD_GRACE_S)
+                if t.is_alive():
+                    diffs.append(f"thread {t.name!r} still running")
         return diffs
 
     def restore(self) -> None:
@@ -106,11 +134,12 @@ class _State:
         os.environ.clear()
         os.environ.update(self.environ)
         os.chdir(self.cwd)
-        for name, (level, handlers, propagate, disabled) in self.loggers.items():
+        for name, (level, propagate, disabled, handlers) in self.loggers.items():
             lg = logging.getLogger(name) if name else logging.getLogger()
             lg.setLevel(level)
-            lg.handlers[:] = list(handlers)
             lg.propagate, lg.disabled = propagate, disabled
+            if handlers is not None:
+                lg.handlers[:] = list(handlers)
         sys.path[:] = self.path
         os.umask(self.umask)
 
@@ -118,6 +147,25 @@ class _State:
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     # The interpreter's own rendering, on the stderr of the run (the one captured).
     (file or sys.stderr).write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+@contextlib.contextmanager
+def _fresh_root_logger(problems: list):
+    """The root logger as a new interpreter has it (no handlers, WARNING):
+    a warning logged by the run then reaches logging's last-resort handler,
+    which writes it to the run's stderr, as in a process (pytest's handlers
+    would otherwise take it). What the run leaves on it is a problem."""
+    root = logging.getLogger()
+    level, handlers = root.level, root.handlers[:]
+    root.handlers[:] = []
+    root.setLevel(logging.WARNING)
+    try:
+        yield
+    finally:
+        if root.handlers or root.level != logging.WARNING:
+            problems.append("logger 'root'")
+        root.handlers[:] = handlers
+        root.setLevel(level)
 
 
 def exit_status(code) -> tuple:
@@ -141,8 +189,14 @@ def run_main(argv: list, *, timeout=None, cwd=None, environ=None) -> subprocess.
     previous_alarm = signal.signal(signal.SIGALRM, _on_alarm)
     timed_out = False
     during = dict(os.environ)
+    leftover: list = []
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings():
+        with (
+            contextlib.redirect_stdout(out),
+            contextlib.redirect_stderr(err),
+            warnings.catch_warnings(),
+            _fresh_root_logger(leftover),
+        ):
             warnings.resetwarnings()
             for action, category, module in reversed(_DEFAULT_FILTERS):
                 warnings.filterwarnings(action, category=category, module=module)
@@ -171,7 +225,7 @@ def run_main(argv: list, *, timeout=None, cwd=None, environ=None) -> subprocess.
                 signal.setitimer(signal.ITIMER_REAL, 0)
             err.write(text)
     finally:
-        leftover = ["sys.argv"] if sys.argv != argv_then else []
+        leftover += ["sys.argv"] if sys.argv != argv_then else []
         signal.signal(signal.SIGALRM, previous_alarm)
         sys.argv = saved_argv
         now = _State()

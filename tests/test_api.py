@@ -227,6 +227,8 @@ def readme_use_commands():
 def test_the_readmes_use_commands_run_on_the_shipped_examples(tmp_path):
     import shutil
 
+    from run_helpers import mmp
+
     shutil.copytree(REPO / "examples", tmp_path / "examples")
     mmp_plan = os.environ.get("MMP_PLAN") or shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
     commands = readme_use_commands()
@@ -235,10 +237,9 @@ def test_the_readmes_use_commands_run_on_the_shipped_examples(tmp_path):
         if argv[0] == "mmp_plan":
             if mmp_plan is None:
                 pytest.skip("mmp_plan is not installed beside this Python")
-            argv = [mmp_plan, *argv[1:]]
+            proc = subprocess.run([mmp_plan, *argv[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=300)
         else:
-            argv = [sys.executable, "-m", "mmp_astar.cli", *argv[1:]]
-        proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+            proc = mmp(*argv[1:], cwd=tmp_path, timeout=300)
         assert proc.returncode == 0, f"{' '.join(argv)}:\n{proc.stderr}"
     assert (tmp_path / "plan.png").read_bytes().startswith(b"\x89PNG") and (tmp_path / "vlm.png").exists()
 
@@ -258,7 +259,7 @@ def test_the_readmes_benchmark_commands_run_in_order(tmp_path):
     user's config file names as the openai endpoint (the key comes from the
     environment, as for a real study); Dask is skipped only where it is not
     installed outside CI."""
-    from run_helpers import SlowModel
+    from run_helpers import SlowModel, mmp
 
     commands = readme_benchmark_commands()
     assert [argv[1] for argv in commands[:2]] == ["gen", "bench"] and commands[-1][1] == "report"
@@ -270,14 +271,7 @@ def test_the_readmes_benchmark_commands_run_in_order(tmp_path):
             if "dask" in argv and importlib.util.find_spec("distributed") is None and not os.environ.get("CI"):
                 continue
             before = len(model.server.chat_requests)
-            proc = subprocess.run(
-                [sys.executable, "-m", "mmp_astar.cli", *argv[1:]],
-                cwd=tmp_path,
-                capture_output=True,
-                text=True,
-                timeout=600,
-                env=env,
-            )
+            proc = mmp(*argv[1:], cwd=tmp_path, timeout=600, env=env)
             assert proc.returncode == 0, f"{' '.join(argv)}:\n{proc.stderr}"
             if "--dry-run" in argv:
                 assert len(model.server.chat_requests) == before  # it sends nothing

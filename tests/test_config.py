@@ -3,8 +3,6 @@
 import argparse
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,6 +11,7 @@ from mmp_astar.cli import config
 from mmp_astar.errors import InputError
 
 from model_server import FakeModelServer, chat_reply
+from run_helpers import mmp
 
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 
@@ -76,13 +75,7 @@ def test_provider_from_config_reaches_its_endpoint(tmp_path):
             f'[defaults]\nllm = "lab:tiny"\nvlm = "none"\n\n[providers.lab]\nbase_url = "{server.base_url}"\n'
         )
         env = {k: v for k, v in os.environ.items() if not k.startswith("MMP_")}
-        proc = subprocess.run(
-            [sys.executable, "-m", "mmp_astar.cli", "--config", str(cfg), "plan", "--map", str(DEMO), "--json"],
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=60,
-        )
+        proc = mmp("--config", cfg, "plan", "--map", DEMO, "--json", env=env, timeout=60)
         assert proc.returncode == 0, proc.stderr
         assert len(server.chat_requests) == 1
         assert server.chat_requests[0].json["model"] == "tiny"
@@ -91,7 +84,5 @@ def test_provider_from_config_reaches_its_endpoint(tmp_path):
 
 
 def test_missing_config_file_named_in_error(tmp_path):
-    from run_helpers import mmp
-
     proc = mmp("--config", str(tmp_path / "nope.toml"), "plan", "--demo", timeout=60)
     assert proc.returncode == 2 and "nope.toml" in proc.stderr and "not found" in proc.stderr

@@ -142,3 +142,39 @@ def test_argv_and_environment_are_as_a_process_sees_them(monkeypatch, tmp_path):
     assert seen["sys_argv"][1:] == ["plan", "7"] and seen["sys_argv"][0].endswith("__main__.py")
     assert seen["env"] == {"ONLY": "this"} and seen["cwd"] == str(tmp_path.resolve())
     assert os.environ.get("ONLY") is None
+
+
+def test_a_thread_left_running_fails(monkeypatch):
+    import threading
+
+    import in_process
+
+    monkeypatch.setattr(in_process, "THREAD_GRACE_S", 0.1)
+    stop = threading.Event()
+
+    def starts_a_thread(argv):
+        threading.Thread(target=stop.wait, name="left-behind").start()
+        return 0
+
+    monkeypatch.setattr(cli_main, "main", starts_a_thread)
+    try:
+        with pytest.raises(AssertionError, match="thread 'left-behind' still running"):
+            mmp_in_process("x")
+    finally:
+        stop.set()
+
+
+def test_a_logged_warning_reaches_stderr_as_in_a_new_interpreter(monkeypatch, caplog):
+    import logging
+
+    def logs(argv):
+        logging.getLogger("mmp_astar.somewhere").warning("retry %d/4", 1)
+        logging.getLogger("mmp_astar.somewhere").info("not shown")
+        return 0
+
+    monkeypatch.setattr(cli_main, "main", logs)
+    done = mmp_in_process("x")
+    code = "import logging; g = logging.getLogger('mmp_astar.somewhere'); g.warning('retry %d/4', 1); g.info('no')"
+    real = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stderr == real.stderr == "retry 1/4\n"
+    assert not caplog.records  # pytest's handler did not take it instead

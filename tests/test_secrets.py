@@ -13,20 +13,17 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
-from run_helpers import endpoint_flags
+from run_helpers import endpoint_flags, mmp, mmp_process
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMO = ROOT / "examples" / "demo_scene.json"
 CANARY = "sk-canary-secrets-9b7e4d21-DO-NOT-LEAK"
 KEY_ENV = "MMP_CANARY_API_KEY"
-PACKAGE_ROOT = Path(__import__("mmp_astar").__file__).resolve().parents[1]
 
 
 def answer_llm_and_vlm(request) -> Reply:
@@ -40,20 +37,18 @@ def echo_key_401(request) -> Reply:
     return Reply(401, {"error": {"message": f"bad key {request.headers.get('Authorization')}"}})
 
 
-def run_cli_with_canary(args, *, cwd: Path, debug: bool = False, timeout: float = 60):
-    """Run ``python -m mmp_astar.cli [--debug] ARGS`` with the canary in the
-    environment (and in the environment only). Returns the CompletedProcess."""
+def run_cli_with_canary(args, *, cwd: Path, debug: bool = False, timeout: float = 60, process: bool = False):
+    """``mmp [--debug] ARGS`` with the canary in the environment (and in the
+    environment only): in this process (run_helpers.mmp), or with ``process``
+    in a real one (``python -m mmp_astar.cli``). Returns the CompletedProcess,
+    stdout and stderr as bytes."""
     env = {k: v for k, v in os.environ.items() if not k.endswith("_API_KEY")}
     env[KEY_ENV] = CANARY
-    # The package under test, wherever the subprocess runs (a relative PYTHONPATH
-    # would pick up an installed copy once cwd is the test's folder).
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(PACKAGE_ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
-    )
-    env["PYTHONUNBUFFERED"] = "1"
     env.pop("HTTP_PROXY", None), env.pop("HTTPS_PROXY", None)
-    cmd = [sys.executable, "-m", "mmp_astar.cli"] + (["--debug"] if debug else []) + [str(a) for a in args]
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, timeout=timeout)
+    argv = (["--debug"] if debug else []) + [str(a) for a in args]
+    proc = (mmp_process if process else mmp)(*argv, cwd=cwd, env=env, timeout=timeout)
+    proc.stdout, proc.stderr = proc.stdout.encode(), proc.stderr.encode()
+    return proc
 
 
 def assert_no_canary(proc, folder: Path) -> None:
@@ -94,12 +89,13 @@ def plan_once_against(responder, tmp: Path, debug: bool):
     return proc
 
 
-@pytest.mark.parametrize("debug", [False, True])
-def test_plan_success_leaks_no_key(tmp_path, debug):
+# Once in a real process too: what the interpreter itself prints, and a
+# handler set up at import, reach the streams checked.
+@pytest.mark.parametrize(("debug", "process"), [(False, False), (True, False), (True, True)])
+def test_plan_success_leaks_no_key(tmp_path, debug, process):
     with FakeModelServer(responder=answer_llm_and_vlm) as server:
-        proc = run_cli_with_canary(
-            plan_args(server, tmp_path, "--json", "--out-image", tmp_path / "plan.png"), cwd=tmp_path, debug=debug
-        )
+        args = plan_args(server, tmp_path, "--json", "--out-image", tmp_path / "plan.png")
+        proc = run_cli_with_canary(args, cwd=tmp_path, debug=debug, process=process)
         sent = [r.headers.get("Authorization") for r in server.chat_requests]
     assert proc.returncode == 0, proc.stderr.decode(errors="replace")
     assert sent and all(a == f"Bearer {CANARY}" for a in sent)  # the key was really used
