@@ -7,8 +7,9 @@
 #
 #   scripts/fuzz.sh [SECONDS] [HARNESS...]      e.g. scripts/fuzz.sh 300 search
 #
-# scripts/test.sh (every change) runs it with a few seconds; the long runs
-# (minutes per harness) are by hand, and before a release (docs/reliability.md).
+# scripts/test.sh (every change) runs it with 0: the seed replay only; the
+# timed runs (minutes per harness) are by hand after a change to a parser or
+# the search, and before a release (docs/reliability.md section 6).
 #
 # Per-harness libFuzzer statistics (executions, coverage, features) go to
 # build/fuzz/logs/<harness>.log; a summary line per harness is printed.

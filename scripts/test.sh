@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Sets up (scripts/bootstrap.sh) and runs every test: lint, format and type
-# checks (ruff, mypy, stubtest, clang-format), the C++ suite under
-# ctest (plain, under ASan + UBSan, under TSan), a consumer project built
-# against the installed CMake package and through add_subdirectory, every
-# fuzz harness's seed corpus replayed and a few seconds of fuzzing each (when
-# clang is installed), the Python suite under pytest, and its tests that reach
-# the native core again against the ASan + UBSan build. Fails
-# if any of them fails. Each stage prints its wall time (`== NAME: N s`) and
-# a summary of them all is printed at the end.
+# checks (ruff, mypy, stubtest, clang-format), the C++ suite under ctest
+# (plain, under ASan + UBSan, under TSan), a consumer project built against
+# the installed CMake package and through add_subdirectory, every fuzz
+# harness's seed corpus replayed (when clang is installed; the timed fuzzing
+# is scripts/fuzz.sh, by hand), the Python suite under pytest, and its tests
+# that reach the native core again against the ASan + UBSan build. Fails if
+# any of them fails. Each stage prints its wall time (`== NAME: N s`) and a
+# summary of them all is printed at the end.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 
@@ -56,10 +56,16 @@ ctest_plain() {
 }
 stage ctest ctest_plain
 
+# The sanitizer trees at -O1 with line tables only (-g1): the sanitizers'
+# own advice (ASan and TSan find the same errors, their reports name file and
+# line), and about half the compile time of -O2 -g on the heaviest files
+# (io.cpp, search.cpp, the binding; docs/reliability.md section 6).
+SAN_FLAGS=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG")
+
 # One ASan + UBSan tree for both: the ctest binaries and the extension
 # (MMP_BUILD_PYTHON=ON) that the pytest stage under ASan imports.
 ctest_asan() {
-  cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMMP_SANITIZE=ON -DMMP_BUILD_PYTHON=ON \
+  cmake -S . -B build/asan "${SAN_FLAGS[@]}" -DMMP_SANITIZE=ON -DMMP_BUILD_PYTHON=ON \
       -DPython_EXECUTABLE="$PWD/.venv/bin/python" -Dpybind11_DIR="$(.venv/bin/python -m pybind11 --cmakedir)" \
       >/dev/null \
     && cmake --build build/asan -j "$(nproc)" >/dev/null \
@@ -69,7 +75,7 @@ ctest_asan() {
 stage ctest-asan ctest_asan
 
 ctest_tsan() {
-  cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMMP_TSAN=ON \
+  cmake -S . -B build/tsan "${SAN_FLAGS[@]}" -DMMP_TSAN=ON \
       -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
     && cmake --build build/tsan -j "$(nproc)" >/dev/null \
     && TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build/tsan --output-on-failure
@@ -78,11 +84,13 @@ stage ctest-tsan ctest_tsan
 
 stage cmake-package env MMP_CORE_TREE=build/ctest bash scripts/test_cmake_package.sh
 
-# Every seed of every harness replayed, then a few seconds of fuzzing each;
-# the long runs are scripts/fuzz.sh SECONDS by hand (docs/reliability.md).
+# Every seed of every harness replayed (the inputs that once found a bug
+# keep checking their fix); the timed fuzzing is scripts/fuzz.sh SECONDS, by
+# hand after a change to a parser or the search and before a release
+# (docs/reliability.md section 6). MMP_FUZZ_SECONDS=N fuzzes N s each here too.
 fuzz() {
   if command -v clang++ >/dev/null 2>&1; then
-    bash scripts/fuzz.sh "${MMP_FUZZ_SECONDS:-3}"
+    bash scripts/fuzz.sh "${MMP_FUZZ_SECONDS:-0}"
   else
     echo "fuzz: clang++ not installed; stage skipped"
   fi
