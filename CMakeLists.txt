@@ -66,9 +66,11 @@ include(third_party/dependencies.cmake)
 # The core: one static library that the extension, mmp_plan and the tests link.
 add_library(mmp_core STATIC
   cpp/src/grid.cpp
+  cpp/src/cell_costs.cpp
   cpp/src/inflation.cpp
   cpp/src/block_abstraction.cpp
   cpp/src/coarse_route.cpp
+  cpp/src/corridor_search.cpp
   cpp/src/obstacles.cpp
   cpp/src/search.cpp
   cpp/src/io.cpp

@@ -85,13 +85,13 @@ def test_every_flag_has_a_help_line_with_its_default(command):
 @pytest.mark.parametrize("command", ["plan", "bench", "render", "gen"])
 def test_the_flags_are_grouped(command):
     """Only -h stays in argparse's catch-all group; every other flag is in a
-    named group (map and query, method, models, run, output)."""
+    named group (map and query, method, models, robot, run, output)."""
     _, subs = commands()
     parser = subs[command]
     loose = [a.option_strings for a in parser._optionals._group_actions if not isinstance(a, argparse._HelpAction)]
     assert loose == []
     titles = {g.title for g in parser._action_groups} - {parser._optionals.title, parser._positionals.title}
-    assert titles <= {"map and query", "method", "models", "run", "output"} and len(titles) >= 2
+    assert titles <= {"map and query", "method", "models", "robot", "run", "output"} and len(titles) >= 2
 
 
 # Every family of the bench method grammar (SPEC section 9, docs/design.md's

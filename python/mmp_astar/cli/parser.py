@@ -1,7 +1,8 @@
 """The ``mmp`` command's parser (docs/design.md section 9): its flags, their
 help and their argparse types. Each command's flags are grouped as a reader
 looks for them: the map and query, the method, the model stages, the run's
-bounds and workers, the output. cli/main.py gives each command its handler.
+bounds and workers, the output. cli/main.py gives each command its handler
+(cli/plan.py, cli/render.py, cli/bench.py).
 """
 
 from __future__ import annotations
@@ -124,7 +125,11 @@ MAX_OPERATIONS_HELP = (
     'stop each search after N operations (heap pops): found false, stopped "operations" (default: no bound)'
 )
 TIME_LIMIT_HELP = 'stop each search after SECONDS: found false, stopped "time" (default: no bound)'
-HEURISTIC_HELP = "h(s): euclidean (default), octile, or manhattan (not admissible with diagonal steps)"
+HEURISTIC_HELP = (
+    "h(s): auto (default: euclidean in reference mode and under --compat llm-astar, the paper's; with "
+    "--mode fast manhattan under --diagonal never, octile otherwise), euclidean, octile, or manhattan "
+    "(not admissible with diagonal steps)"
+)
 DIAGONAL_HELP = (
     "when a diagonal step is allowed: always (the target cell is free), no-corner-cut (both cells "
     "beside it too), never. Default: the map's convention, no-corner-cut for MovingAI .map/.scen "
@@ -224,9 +229,10 @@ def _add_model_flags(
 
 def _add_search_flags(p) -> None:
     """--heuristic, --diagonal, --compat, --mode (design.md section 5)."""
+    from ..options import DEFAULT_HEURISTIC
     from ..search import COMPAT_MODES, DIAGONALS, HEURISTICS, MODES
 
-    p.add_argument("--heuristic", choices=list(HEURISTICS), default="euclidean", help=HEURISTIC_HELP)
+    p.add_argument("--heuristic", choices=list(HEURISTICS), default=DEFAULT_HEURISTIC, help=HEURISTIC_HELP)
     p.add_argument("--diagonal", choices=list(DIAGONALS), default=None, help=DIAGONAL_HELP)
     p.add_argument("--compat", choices=list(COMPAT_MODES), default="off", help=COMPAT_HELP)
     p.add_argument("--mode", choices=list(MODES), default="reference", help=MODE_HELP)
@@ -258,6 +264,51 @@ def _add_bound_flags(p) -> None:
     p.add_argument("--time-limit", type=_positive_seconds, default=None, metavar="SECONDS", help=TIME_LIMIT_HELP)
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _add_robot_flags(p) -> None:
+    """--robot-radius and Nav2's inflation parameters (design.md section 14):
+    the map inflated into the search's travel costs (cli/robot.py)."""
+    from .robot import NAV2_DEFAULTS
+
+    unit = "metres on a map with a world frame, cells otherwise"
+    p.add_argument(
+        "--robot-radius",
+        type=_number,
+        default=None,
+        metavar="R",
+        help=f"the robot's (inscribed) radius, {unit}: cells within it of an obstacle are blocked, the band "
+        "beyond costs more (Nav2's inflation); default none: every move costs its length",
+    )
+    p.add_argument(
+        "--inflation-radius",
+        type=_number,
+        default=None,
+        metavar="R",
+        help=f"where the inflated costs end, {unit} (default {NAV2_DEFAULTS['inflation_radius']:g}, Nav2's)",
+    )
+    p.add_argument(
+        "--cost-scaling-factor",
+        type=_number,
+        default=None,
+        metavar="K",
+        help=f"how fast the cost falls beyond the robot radius (default {NAV2_DEFAULTS['cost_scaling_factor']:g})",
+    )
+    p.add_argument(
+        "--cost-travel-multiplier",
+        type=_number,
+        default=None,
+        metavar="M",
+        help="a step costs its length x (1 + M c/252) in the band "
+        f"(default {NAV2_DEFAULTS['cost_travel_multiplier']:g}, Smac 2D's)",
+    )
+
+
 def _add_route_table_flag(p) -> None:
     p.add_argument("--route-table", action="store_true", help=ROUTE_TABLE_HELP)
 
@@ -266,6 +317,7 @@ GROUPS = {
     "map": ("map and query", "the map file and the query in it"),
     "method": ("method", "the planner and its search settings (docs/design.md section 5)"),
     "models": ("models", "the LLM and VLM stages and their clients (docs/design.md sections 6 to 8)"),
+    "robot": ("robot", "the robot's size: the map inflated into travel costs (docs/design.md section 14)"),
     "run": ("run", "bounds, workers and what ends a run"),
     "output": ("output", "what is written and printed"),
 }
@@ -310,7 +362,7 @@ def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentPa
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="plan one query")
-    g = _groups(p, "map", "method", "models", "run", "output")
+    g = _groups(p, "map", "method", "models", "robot", "run", "output")
     g["map"].add_argument("--demo", action="store_true", help="plan the bundled demo scene (offline, no key)")
     _add_query_flags(g["map"])
     g["method"].add_argument(
@@ -340,6 +392,7 @@ def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentPa
         "--snap-radius", type=int, default=0, help="snap blocked waypoints to free cells within R (default 0: none)"
     )
     _add_search_flags(g["method"])
+    _add_robot_flags(g["robot"])
     _add_bound_flags(g["run"])
     _add_route_table_flag(g["run"])
     g["output"].add_argument("--out-image", help="write a picture (.png)")
