@@ -18,6 +18,7 @@ daemon (it would hold a process at exit) fails it too.
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import logging
 import os
@@ -223,6 +224,9 @@ def run_main(argv: list, *, timeout=None, cwd=None, environ=None) -> subprocess.
                 status, text = 1, traceback.format_exc()
             finally:
                 signal.setitimer(signal.ITIMER_REAL, 0)
+            # What the run no longer holds is finalized, as at a process's exit
+            # (an sqlite connection closes and removes its -wal and -shm files).
+            gc.collect()
             err.write(text)
     finally:
         leftover += ["sys.argv"] if sys.argv != argv_then else []

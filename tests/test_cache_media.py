@@ -16,21 +16,18 @@ from pathlib import Path
 
 import pytest
 
-import mmp_astar
-
 import run_helpers
 from model_server import FakeModelServer, chat_reply
 from run_helpers import llm_plan_args
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "examples" / "demo_scene.json"
-PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 REPLY = "Generated Path: [[14, 12], [40, 10]]"
 
 
 def mmp(*args, timeout=60):
+    """Without the developer's MMP_CONFIG (run_helpers.mmp: in this process)."""
     env = {k: v for k, v in os.environ.items() if k != "MMP_CONFIG"}
-    env["PYTHONPATH"] = str(PACKAGE_ROOT)
     return run_helpers.mmp(*args, timeout=timeout, env=env)
 
 
