@@ -37,7 +37,7 @@ WAYPOINTS_TEXT = "30,40;70,10"
 
 
 def bench(dataset, out, methods, *flags):
-    """``mmp bench`` in a real process."""
+    """``mmp bench`` (run_helpers.mmp: its main() as its process runs it)."""
     return mmp("bench", "--dataset", dataset, "--methods", methods, "--out", out, *flags)
 
 
