@@ -1,8 +1,11 @@
-"""Running the `mmp` command as a user does, in a real process, and reading
-what a benchmark run left in its folder (shared by the tests of runs)."""
+"""Running the `mmp` command as a user does (its main() in this process as
+its process would run it, or a real process where only one shows what a test
+is about), and reading what a benchmark run left in its folder (shared by
+the tests of runs)."""
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -15,16 +18,63 @@ import pytest
 
 from model_server import FakeModelServer, chat_reply, has_images
 
+# Variables an interpreter reads only when it starts or first imports a
+# module (its own, the C runtime's, the sanitizers', a library's config read
+# at import): a run given a different value of one needs a new process.
+STARTUP_VARIABLES = re.compile(r"PYTHON|LD_|LC_|LANG$|LANGUAGE$|[A-Z]+SAN_OPTIONS$|DASK_|OMP_|OPENBLAS_|MKL_|TMPDIR$")
 
-def mmp(*args, timeout=180, env=None, **kw):
+
+def needs_process(args, env=None) -> bool:
+    """Whether ``mmp ARGS`` under ``env`` must run in a new process: a Dask
+    run (``--executor dask``: a cluster of processes, its client's threads and
+    logging are the point), or an environment that differs from this one in
+    a variable of STARTUP_VARIABLES (``PYTHONPATH`` hiding a module, a
+    locale)."""
+    if "dask" in map(str, args):
+        return True
+    if env is None:
+        return False
+    changed = {k for k in set(env) | set(os.environ) if env.get(k) != os.environ.get(k)}
+    return any(STARTUP_VARIABLES.match(k) for k in changed)
+
+
+def mmp(*args, timeout=180, env=None, cwd=None):
+    """``mmp ARGS`` with ``env`` as its whole environment (None: this one's)
+    and ``cwd``: in this process (``mmp_in_process``) unless ``needs_process``
+    says only a new one shows it (``mmp_process``). Either way the result is a
+    subprocess.CompletedProcess with text stdout and stderr."""
+    if needs_process(args, env):
+        return mmp_process(*args, timeout=timeout, env=env, cwd=cwd)
+    return mmp_in_process(*args, timeout=timeout, cwd=cwd, environ=env)
+
+
+def mmp_process(*args, timeout=180, env=None, cwd=None):
+    """``python -m mmp_astar.cli ARGS`` in a new process: for what only a
+    process shows (the real entry point's exit status, its environment,
+    signals, an interpreter's own output)."""
     return subprocess.run(
         [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=timeout,
         env=env,
-        **kw,
+        cwd=cwd,
     )
+
+
+def mmp_in_process(*args, timeout=180, cwd=None, environ=None):
+    """``mmp ARGS`` as ``mmp_astar.cli.main.main(argv)`` in this process, as
+    ``python -m mmp_astar.cli`` would run it: stdout and stderr captured, a
+    SystemExit turned into its exit status, an exception that escapes main()
+    printed as the interpreter prints it (exit 1), ``timeout`` raising
+    subprocess.TimeoutExpired. Interpreter state main() could change
+    (signal handlers, os.environ, the working directory, logging, warnings
+    filters, sys.argv) is put back afterwards; main() leaving any of it
+    changed fails the test (main must be re-entrant). ``environ``: the whole
+    environment of the run, as ``env`` of a process (put back after)."""
+    from in_process import run_main
+
+    return run_main([str(a) for a in args], timeout=timeout, cwd=cwd, environ=environ)
 
 
 def mmp_plan_binary() -> str:

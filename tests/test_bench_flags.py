@@ -1,5 +1,6 @@
 """`mmp bench` flags that must be refused in one line before anything is
-written (the bad-input rule): the real command in a subprocess, and
+written (the bad-input rule): the command's main() as its process runs it
+(tests/in_process.py), a real process for the Dask runs, and
 for the scheduler real sockets on 127.0.0.1 that are no Dask scheduler."""
 
 from __future__ import annotations
@@ -7,36 +8,27 @@ from __future__ import annotations
 import json
 import os
 import socket
-import subprocess
-import sys
 import threading
 from pathlib import Path
 
 import pytest
 
-import mmp_astar
 from mmp_astar.bench.cluster import check_scheduler_address
 from mmp_astar.errors import InputError
 
 from model_server import refused_port
+from run_helpers import mmp as run_mmp
 
-PACKAGE_ROOT = Path(mmp_astar.__file__).resolve().parents[1]
 DEMO = Path(__file__).resolve().parents[1] / "examples" / "demo_scene.json"
 FORM = "tcp://HOST:PORT or tls://HOST:PORT (HOST a name, an IPv4 address or [IPv6]; PORT 1..65535)"
 
 
 def mmp(*args, env=None, timeout=90):
+    """Without the developer's MMP_CONFIG and MMP_DASK_SCHEDULER, ``env``
+    added (run_helpers.mmp: in this process unless the run is a Dask one)."""
     # The timeout is a hang guard only: each case must end long before it.
     full_env = {k: v for k, v in os.environ.items() if k not in ("MMP_CONFIG", "MMP_DASK_SCHEDULER")}
-    full_env.update(env or {})
-    full_env["PYTHONPATH"] = str(PACKAGE_ROOT)
-    return subprocess.run(
-        [sys.executable, "-m", "mmp_astar.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=full_env,
-    )
+    return run_mmp(*args, timeout=timeout, env={**full_env, **(env or {})})
 
 
 @pytest.fixture

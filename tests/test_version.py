@@ -16,7 +16,7 @@ import pytest
 
 import mmp_astar
 
-from run_helpers import mmp, mmp_plan_binary
+from run_helpers import mmp, mmp_plan_binary, mmp_process
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,7 +47,8 @@ def test_the_package_version_is_the_distributions(installed):
 
 
 def test_mmp_version_is_the_distributions(installed):
-    proc = mmp("--version", timeout=60)
+    # The real entry point (python -m mmp_astar.cli): its exit status and stdout as a shell sees them.
+    proc = mmp_process("--version", timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == f"mmp {installed}"
 
