@@ -20,7 +20,7 @@ from mmp_astar import InputError
 from mmp_astar.bench.datasets import Item, dataset_diagonal, load_dataset
 from mmp_astar.bench.methods import Method, parse_methods
 from mmp_astar.bench.metrics import model_calls
-from mmp_astar.bench.query import run_item
+from mmp_astar.bench.query import item_rows
 from mmp_astar.bench.reports import model_calls_markdown
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 from mmp_astar.guidance.planner import DEFAULT_DECAY, Planner
@@ -346,7 +346,7 @@ def test_a_cut_corridor_falls_back_to_the_full_map_and_pays_both_searches():
     planner = Planner(method="llm-astar", llm=guide)
     item = Item("g", "cut", scene, start, goal, qid="g/cut", map_id="cut")
     method = corridor("corridor:1/ring1/block6", 1.0, 1, 6)
-    (row,) = run_item(item, [method], planner, {"diagonal": "never"})
+    (row,) = item_rows(item, [method], planner, {"diagonal": "never"})
     c = guide.corridor(scene, start, goal, 1)
     inside = np.isin(c.label_array, c.allowed)
     assert max(x for y, x in np.argwhere(inside)) < 55  # the far gap is outside the corridor
@@ -355,7 +355,7 @@ def test_a_cut_corridor_falls_back_to_the_full_map_and_pays_both_searches():
     # The corridor search closes every cell it reaches; the same pops as a plain
     # search on the map with the cells outside the corridor blocked.
     masked = occ | ~inside
-    alone = mmp_astar.search(masked, start, goal, diagonal="never", mode="reference")  # run_item's mode
+    alone = mmp_astar.search(masked, start, goal, diagonal="never", mode="reference")  # item_rows's mode
     assert not alone.found and alone.expansions == len(reach)
     full = mmp_astar.search(occ, start, goal, diagonal="never", mode="reference")
     assert row["corridor_fallback"] is True and row["found"] and row["valid"]

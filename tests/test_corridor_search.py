@@ -13,7 +13,7 @@ import mmp_astar
 from mmp_astar import CorridorSearchResult, CorridorSpec, InputError, Searcher, search, search_batch
 from mmp_astar.bench.datasets import dataset_diagonal, load_dataset
 from mmp_astar.bench.methods import parse_methods
-from mmp_astar.bench.query import run_item
+from mmp_astar.bench.query import item_rows
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 from mmp_astar.guidance.planner import Planner, plan_query
 
@@ -136,7 +136,7 @@ def test_bench_rows_keep_their_counts_and_gain_the_guides_time():
     keys = ("found", "operations", "storage", "expansions", "length", "guide_operations", "guide_build_operations")
     for it in items:
         old = plan_query(it.scene, it.start, it.goal, methods, planner, options)
-        rows = run_item(it, methods, planner, options)
+        rows = item_rows(it, methods, planner, options)
         for m, o, row in zip(methods, old, rows):
             assert row["guide_ms"] >= 0.0
             if m.kind != "corridor":

@@ -1,6 +1,6 @@
 """One query, every method: what each row of results.jsonl says (docs/design.md section 10).
 
-``run_item`` turns one guidance (the model stages' answer) into one row
+``item_rows`` turns one guidance (the model stages' answer) into one row
 per method. The guidance is written out here by hand, so the test knows which
 waypoints each method must search with; every row is then checked field by
 field against the plain re-implementation in ``reference_search.py`` (counts,
@@ -16,7 +16,7 @@ import pytest
 from mmp_astar import _core
 from mmp_astar.bench.datasets import Item
 from mmp_astar.bench.methods import parse_methods
-from mmp_astar.bench.query import run_item
+from mmp_astar.bench.query import item_rows
 from mmp_astar.guidance.planner import PlanResult
 
 from reference_search import blocked_cells, reference_search, schedule_weight
@@ -49,7 +49,7 @@ def guidance(vlm_selected=KEPT, fallbacks=("llm: dropped 1 of 4 candidates", "vl
 
 
 class HandGuide:
-    """The model stages' answer, given; records what run_item asked."""
+    """The model stages' answer, given; records what item_rows asked."""
 
     def __init__(self, answer):
         self.answer, self.calls = answer, []
@@ -74,7 +74,7 @@ def test_every_row_of_one_query(scene):
         sweep=False,
     )
     planner = HandGuide(guidance())
-    rows = {r["method"]: r for r in run_item(item_of(scene), methods, planner, {"diagonal": "always"})}
+    rows = {r["method"]: r for r in item_rows(item_of(scene), methods, planner, {"diagonal": "always"})}
     assert planner.calls == [("wall.json", START, GOAL)]  # one guidance serves every method
     assert list(rows) == [
         "astar",
@@ -192,7 +192,7 @@ def test_every_row_of_one_query(scene):
 
 def test_without_a_vlm_the_vlm_polyline_is_the_llms(scene):
     methods = parse_methods("llm-only,llm-vlm-only,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
-    rows = run_item(
+    rows = item_rows(
         item_of(scene), methods, HandGuide(guidance(vlm_selected=None, fallbacks=())), {"diagonal": "always"}
     )
     assert rows[0]["length"] == rows[1]["length"] == pytest.approx(polyline_length([START, *LLM_WPS, GOAL]))
@@ -204,7 +204,7 @@ def test_each_guide_setting_gets_its_own_guidance(scene):
     methods = parse_methods("astar,llm-astar,llm-astar/wp2,mmp-astar/per-switch/wp2", alpha=0.5, sweep=False)
     default, two = HandGuide(guidance()), HandGuide(guidance(vlm_selected=[(12, 2)]))
     two.answer.search_waypoints = [(12, 2)]
-    rows = run_item(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
+    rows = item_rows(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
     assert len(default.calls) == len(two.calls) == 1
     blocked = blocked_cells(scene)
     assert rows[1]["operations"] == reference_search(blocked, START, GOAL, LLM_WPS, 1.0)["operations"]
@@ -218,7 +218,7 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
     answer = guidance()
     answer.search_waypoints = [(9, 4), (12, 2)]
     methods = parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
-    rows = run_item(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
+    rows = item_rows(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
     blocked = blocked_cells(scene)
     ref = reference_search(blocked, START, GOAL, [(12, 2)], 0.5, diagonal="no-corner-cut")
     assert (rows[1]["operations"], rows[1]["waypoints"], rows[1]["valid"]) == (ref["operations"], 1, True)
@@ -228,10 +228,10 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
 
 def test_compat_is_recorded_and_left_out_of_plain_a_star(scene, wall_scene_compat):
     methods = parse_methods("astar,wastar:2", alpha=0.7, sweep=False)
-    with_compat = run_item(
+    with_compat = item_rows(
         item_of(wall_scene_compat), methods, HandGuide(guidance()), {"diagonal": "always", "compat": "llm-astar"}
     )
-    without = run_item(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
+    without = item_rows(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
     assert [r["compat"] for r in with_compat] == ["llm-astar", "llm-astar"]
     assert [r["operations"] for r in with_compat] == [r["operations"] for r in without]
 
@@ -271,7 +271,7 @@ def test_a_wrong_answer_from_the_search_is_reported_invalid(scene, monkeypatch):
             return type("Result", (), {**fields, "path": path, "wall_time_s": 0.5})()
 
         monkeypatch.setattr(_core, "search_grid", fake)
-        [row] = run_item(item_of(scene), parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": diagonal})
+        [row] = item_rows(item_of(scene), parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": diagonal})
         assert (row["found"], row["valid"], row["search_ms"]) == (True, valid, 500.0), why
 
 
@@ -296,7 +296,7 @@ def test_an_unreachable_goal(tmp_path):
     )
     boxed = load_maps(str(path))[0]
     item = Item("g", "q", boxed, (1, 1), (6, 6), qid="g/q", map_id="m")
-    [row] = run_item(item, parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": "always"})
+    [row] = item_rows(item, parse_methods("astar", alpha=0.7, sweep=False), None, {"diagonal": "always"})
     assert (row["found"], row["valid"], row["length"], row["waypoints"]) == (False, False, "", 0)
     assert row["operations"] == reference_search(blocked_cells(boxed), (1, 1), (6, 6))["operations"]
 
@@ -307,7 +307,7 @@ def test_an_unreachable_goal(tmp_path):
 def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
     answer = guidance()
     answer.timings = dict(timings)
-    rows = run_item(
+    rows = item_rows(
         item_of(scene),
         parse_methods("llm-astar,mmp-astar,llm-only,llm-vlm-only", alpha=0.7, sweep=False),
         HandGuide(answer),
@@ -318,6 +318,6 @@ def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
 
 
 def test_without_a_diagonal_option_the_search_and_the_check_both_allow_diagonals(scene):
-    [row] = run_item(item_of(scene), parse_methods("astar", alpha=0.7, sweep=False), None, {})
+    [row] = item_rows(item_of(scene), parse_methods("astar", alpha=0.7, sweep=False), None, {})
     ref = reference_search(blocked_cells(scene), START, GOAL)
     assert (row["valid"], row["operations"], row["length"]) == (True, ref["operations"], pytest.approx(ref["length"]))

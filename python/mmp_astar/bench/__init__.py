@@ -23,7 +23,7 @@ _EXPORTS = {
     "Item": "datasets",
     "parse_methods": "methods",
     "Method": "methods",
-    "run_item": "query",
+    "item_rows": "query",
     "path_valid": "query",
     "summarize": "metrics",
     "write_outputs": "reports",

@@ -59,16 +59,16 @@ def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
 # ------------------------------------------------------------------ running
 
 
-def run_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
+def item_rows(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
     """Every method on one query (``guidance.planner.plan_query``: one
     guidance per guide setting serves them all) as result rows, each search's
     answer checked by ``path_valid``. ``planner``: a Planner, or a dict
     {guide_waypoint_count: Planner}."""
-    return run_query(item, methods, planner, search_options)[0]
+    return plan_item(item, methods, planner, search_options)[0]
 
 
-def run_query(item: Item, methods: Sequence[Method], planner, search_options: dict) -> Tuple[List[dict], list]:
-    """``run_item``'s rows and the PlanResults they were made of (one per
+def plan_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> Tuple[List[dict], list]:
+    """``item_rows``'s rows and the PlanResults they were made of (one per
     method: what the model stages said, for OUT/samples.jsonl)."""
     results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
     return [result_row(item, m, r, search_options) for m, r in zip(methods, results)], results

@@ -179,7 +179,7 @@ def redraw(
     serves them as it served all), in the run's order."""
     from ..guidance.stage_config import StageConfig
     from .datasets import load_dataset
-    from .query import run_query
+    from .query import plan_item
     from .tasks import build_planner, planner_spec
 
     out: Dict[str, Union[Redrawn, str]] = {}
@@ -220,7 +220,7 @@ def redraw(
             if spec is not None and spec.uses_models:
                 lines = {s["stage"]: s for s in samples_by_qid.get(qid, [])}
                 planner = _stage_planner(spec, lines, list(rows.values()))
-            new_rows, results = run_query(item, methods, planner, options)
+            new_rows, results = plan_item(item, methods, planner, options)
         except MMPError as exc:
             out[qid] = f"not searched again: {' '.join(str(exc).split())[:200]}"
             continue

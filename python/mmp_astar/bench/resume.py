@@ -1,7 +1,7 @@
 """The checks that ``--resume`` makes before a run continues in its --out
 folder (docs/design.md section 13): the same settings (dataset, methods,
 stages, search rule), and rows that ran each method name under this run's
-setting. The run (``run.run_benchmark``) and its dry run
+setting. The run (``run.run_items``) and its dry run
 (``estimate.estimate``) both call ``check_resume``, so both refuse the same
 folders with the same line.
 """

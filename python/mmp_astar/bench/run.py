@@ -71,7 +71,7 @@ def check_strict(items: Sequence[Item]) -> None:
         raise InputError(f"{option('strict', True)}: {bad.qid}: {bad.problem[1]}")
 
 
-def run_benchmark(
+def run_items(
     items: Sequence[Item],
     methods: Sequence[Method],
     *,
@@ -409,7 +409,7 @@ def evaluate(
             ask_listings(models, spec)
         info["models"] = models
         try:
-            outcome = run_benchmark(
+            outcome = run_items(
                 items,
                 method_list,
                 planner_spec=spec,

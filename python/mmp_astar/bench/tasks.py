@@ -22,7 +22,7 @@ from ..guidance.cache import CachedResponse, ReplyStore
 from ..guidance.stage_config import StageConfig
 from .datasets import Item
 from .methods import Method
-from .query import run_query
+from .query import plan_item
 
 Point = Tuple[int, int]
 
@@ -320,7 +320,7 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         if planner is None and task.planner is not None:
             planner, cache = _worker_planner(task.planner)
             cache.bind(task.replies)
-        rows, results = run_query(task.item, task.methods, planner, task.search_options)
+        rows, results = plan_item(task.item, task.methods, planner, task.search_options)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
         if task.log_samples != "off" and planner is not None:
