@@ -125,7 +125,9 @@ target_compile_definitions(mmp_plan PRIVATE MMP_VERSION="${PROJECT_VERSION}")
 
 if(MMP_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core MODULE cpp/bindings/core_module.cpp)
+  pybind11_add_module(_core MODULE
+    cpp/bindings/core_module.cpp cpp/bindings/convert.cpp cpp/bindings/bind_grid.cpp
+    cpp/bindings/bind_search.cpp cpp/bindings/bind_corridor.cpp cpp/bindings/bind_io.cpp)
   target_link_libraries(_core PRIVATE mmp_core)
   target_include_directories(_core PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}")
   install(TARGETS _core DESTINATION mmp_astar)

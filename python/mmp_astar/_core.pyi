@@ -1,4 +1,4 @@
-"""Type stubs for the native core (cpp/bindings/core_module.cpp).
+"""Type stubs for the native core (cpp/bindings/).
 
 Checked against the built module by mypy's stubtest (see
 _core.stubtest-allowlist for what it cannot compare). The search option
