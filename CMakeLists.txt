@@ -117,9 +117,16 @@ endif()
 find_package(Threads REQUIRED)
 target_link_libraries(mmp_core PUBLIC Threads::Threads)
 
-add_executable(mmp_plan cpp/apps/mmp_plan.cpp)
+# main() and the exit statuses in mmp_plan.cpp; the flags, the query's run,
+# the robot costs and the JSON object beside it in cpp/apps/mmp_plan/.
+add_executable(mmp_plan
+  cpp/apps/mmp_plan.cpp
+  cpp/apps/mmp_plan/plan_args.cpp
+  cpp/apps/mmp_plan/plan_run.cpp
+  cpp/apps/mmp_plan/plan_costs.cpp
+  cpp/apps/mmp_plan/plan_json.cpp)
 target_link_libraries(mmp_plan PRIVATE mmp_core nlohmann_json::nlohmann_json)
-target_include_directories(mmp_plan PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}")
+target_include_directories(mmp_plan PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/cpp/apps")
 # --version prints the project version (pyproject.toml's, through scikit-build-core).
 target_compile_definitions(mmp_plan PRIVATE MMP_VERSION="${PROJECT_VERSION}")
 

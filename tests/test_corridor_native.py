@@ -1,4 +1,4 @@
-"""mmp_plan --corridor (cpp/apps/mmp_plan.cpp, design.md section 5.8) against
+"""mmp_plan --corridor (cpp/apps/mmp_plan/plan_run.cpp, design.md section 5.8) against
 `mmp plan --method corridor:W/ringN/blockB --json` and `mmp bench`: real
 processes on the same map and query give the same path, operations and guide
 counts, since both call the one corridor of the core (coarse_route.hpp)."""

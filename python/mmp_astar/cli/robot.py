@@ -1,6 +1,6 @@
 """`mmp plan`'s robot flags: Nav2's inflation of the map, or a saved
 costmap (``--costs``), as the search's travel costs (docs/design.md section
-14), and the path's least clearance. mmp_plan (cpp/apps/mmp_plan.cpp) reads
+14), and the path's least clearance. mmp_plan (cpp/apps/mmp_plan/plan_costs.cpp) reads
 the same flags with the same checks and words.
 
 Radii are metres on a map with a world frame (a ROS map YAML), cells
