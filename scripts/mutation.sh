@@ -75,7 +75,7 @@ cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/perf
 } > "$WORK/setup.cfg"
 
 cd "$WORK"
-# MMP_MUTANTS: mutant names or globs (e.g. 'mmp_astar.guidance.planner.x*Planner*guide*')
+# MMP_MUTANTS: mutant names or globs (e.g. 'mmp_astar.guidance.guiding.x*guide_query*')
 # to run only those, as after new tests aimed at one function's survivors.
 # shellcheck disable=SC2086
 "$MUTMUT" run --max-children "$JOBS" ${MMP_MUTANTS:-} || true

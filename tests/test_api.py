@@ -68,7 +68,7 @@ def test_evaluate_without_out_writes_nothing(tmp_path, dataset, monkeypatch):
 def test_evaluate_refuses_bad_input_before_writing(tmp_path, dataset):
     for kwargs, message in [
         (dict(workers=0), "workers=0 must be within 1..256"),
-        (dict(alpha=2.0), "alpha=2.0 must be within (0, 1]"),
+        (dict(methods="mmp-astar@2"), "method 'mmp-astar@2': alpha 2 is outside (0, 1]"),
         (dict(executor="ray"), "executor='ray' is not one of threads, dask"),
         (dict(methods="wastar:inf"), "the weight inf is not a finite number"),
     ]:
@@ -176,17 +176,14 @@ def test_plan_query_is_each_method_on_one_guidance():
         Method("mmp-astar@0.7", "mmp-astar", alpha=0.7, decay="per-switch"),
         Method("wastar:2", "wastar", weight=2.0),
     ]
-    guide = Planner(method="mmp-astar", llm=llm, vlm="none")
-    results = plan_query(scene, start, goal, methods, guide, {"diagonal": "always"})
+    results = plan_query(scene, start, goal, methods, (llm, "none"), {"diagonal": "always"})
     assert llm.calls == 1  # one guidance for every method
     assert [r.method for r in results] == ["astar", "llm-astar", "mmp-astar@0.7", "wastar:2"]
     # Each equals what a planner of that one method, or the plain search, gives.
     alone = {
         "astar": Planner(method="astar").plan(scene, start, goal).search,
         "llm-astar": Planner(method="llm-astar", llm=CountingLLM(llm.waypoints)).plan(scene, start, goal).search,
-        "mmp-astar@0.7": Planner(
-            method="mmp-astar", llm=CountingLLM(llm.waypoints), vlm="none", alpha=0.7, decay="per-switch"
-        )
+        "mmp-astar@0.7": Planner(method=methods[2], llm=CountingLLM(llm.waypoints), vlm="none")
         .plan(scene, start, goal)
         .search,
         "wastar:2": mmp_astar.search(scene, start, goal, weight=2.0, mode="reference"),  # plan_query's mode

@@ -15,8 +15,9 @@ import pytest
 from PIL import Image
 
 import mmp_astar
-from mmp_astar.guidance.factories import Endpoint, make_llm_stage
+from mmp_astar.guidance.factories import make_llm_stage
 from mmp_astar.guidance.planner import Planner
+from mmp_astar.guidance.stage_config import StageConfig
 from mmp_astar.maps import load_map
 
 from model_server import FakeModelServer, chat_reply
@@ -211,7 +212,9 @@ def test_oversized_prompt_is_refused_before_the_paid_call():
     occ[1, 1] = occ[398, 398] = False
     scene = mmp_astar.Scene.from_array(occ)
     with FakeModelServer(responder=lambda r: chat_reply("Generated Path: [[2, 2]]")) as server:
-        planner = Planner(method="llm-astar", llm=make_llm_stage("custom:m", Endpoint(base_url=server.base_url)))
+        planner = Planner(
+            method="llm-astar", llm=make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url))
+        )
         r = planner.plan(scene, (1, 1), (398, 398))
         assert server.requests == []
     [fallback] = r.fallbacks

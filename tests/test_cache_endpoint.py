@@ -15,6 +15,7 @@ from mmp_astar.errors import CacheMiss, EndpointError
 from mmp_astar.guidance.cache import ResponseCache
 from mmp_astar.guidance.client import ChatClient, ClientSettings
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage
+from mmp_astar.guidance.stage_config import StageConfig
 
 from model_server import FakeModelServer, chat_reply
 
@@ -48,11 +49,11 @@ def test_one_model_name_on_two_servers_is_two_cache_entries(tmp_path):
         q4_url, f16_url = q4.base_url, f16.base_url
     # Replay by the spec it names: the recorded base URL picks the server's replies.
     for url, text in ((q4_url, "from the 4-bit server"), (f16_url, "from the 16-bit server")):
-        stage = make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=str(path)))
+        stage = make_llm_stage(StageConfig("replay:custom:m", "llm", base_url=url, cache=str(path)))
         assert stage.client.complete("q").text == text
     with pytest.raises(CacheMiss):
         make_llm_stage(
-            "replay:custom:m", Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(path))
+            StageConfig("replay:custom:m", "llm", base_url="http://127.0.0.1:9/v1", cache=str(path))
         ).client.complete("q")
 
 
@@ -61,13 +62,15 @@ def test_replay_of_a_preset_provider_builds_the_live_key(tmp_path, wall_scene):
     preset's own URL (another server) it misses rather than answer wrongly."""
     path = str(tmp_path / "c.sqlite")
     with FakeModelServer(responder=lambda r: chat_reply("[[5, 10], [12, 2]]")) as server:
-        live = make_llm_stage("vllm:m", Endpoint(base_url=server.base_url, cache_path=path))
+        live = make_llm_stage(StageConfig("vllm:m", "llm", base_url=server.base_url, cache=path))
         first = live.propose(wall_scene, START, GOAL)
         url = server.base_url
-    replayed = make_llm_stage("replay:vllm:m", Endpoint(base_url=url, cache_path=path)).propose(wall_scene, START, GOAL)
+    replayed = make_llm_stage(StageConfig("replay:vllm:m", "llm", base_url=url, cache=path)).propose(
+        wall_scene, START, GOAL
+    )
     assert replayed.waypoints == first.waypoints and replayed.usage["cached"] is True
     with pytest.raises(CacheMiss):  # the preset's URL, http://127.0.0.1:8000/v1: not where it was recorded
-        make_llm_stage("replay:vllm:m", Endpoint(cache_path=path)).propose(wall_scene, START, GOAL)
+        make_llm_stage(StageConfig("replay:vllm:m", "llm", cache=path)).propose(wall_scene, START, GOAL)
 
 
 def test_driver_and_worker_build_the_same_keys(tmp_path, wall_scene):
@@ -79,13 +82,17 @@ def test_driver_and_worker_build_the_same_keys(tmp_path, wall_scene):
     with FakeModelServer(responder=lambda r: chat_reply("[[5, 10], [12, 2]]")) as server:
         task = TaskCache()
         task.bind({})
-        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache=task)).propose(wall_scene, START, GOAL)
+        make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url), Endpoint(cache=task)).propose(
+            wall_scene, START, GOAL
+        )
         url = server.base_url
     with ResponseCache(path, "rw") as cache:
         for key, response, model in task.new:
             cache.put(key, response, model=model)
         recorder = PrefetchCache(cache)
-        make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache=recorder)).propose(wall_scene, START, GOAL)
+        make_llm_stage(StageConfig("replay:custom:m", "llm", base_url=url), Endpoint(cache=recorder)).propose(
+            wall_scene, START, GOAL
+        )
         assert set(recorder.hits) == {key for key, _, _ in task.new} and len(recorder.hits) == 1
 
 

@@ -23,7 +23,7 @@ from mmp_astar.bench.metrics import model_calls
 from mmp_astar.bench.query import item_rows
 from mmp_astar.bench.reports import model_calls_markdown
 from mmp_astar.guidance.offline.coarse import CoarseGuide
-from mmp_astar.guidance.planner import DEFAULT_DECAY, Planner
+from mmp_astar.guidance.planner import DEFAULT_DECAY
 from test_corridor import corridor_dijkstra, full_map_length, moves
 
 from run_helpers import mmp, rows_of
@@ -343,10 +343,10 @@ def test_a_cut_corridor_falls_back_to_the_full_map_and_pays_both_searches():
     start, goal = (5, 5), (5, 25)
     scene = mmp_astar.Scene.from_array(occ, name="cut")
     guide = CoarseGuide(diagonal="always")
-    planner = Planner(method="llm-astar", llm=guide)
+    stages = (guide, None)
     item = Item("g", "cut", scene, start, goal, qid="g/cut", map_id="cut")
     method = corridor("corridor:1/ring1/block6", 1.0, 1, 6)
-    (row,) = item_rows(item, [method], planner, {"diagonal": "never"})
+    (row,) = item_rows(item, [method], stages, {"diagonal": "never"})
     c = guide.corridor(scene, start, goal, 1)
     inside = np.isin(c.label_array, c.allowed)
     assert max(x for y, x in np.argwhere(inside)) < 55  # the far gap is outside the corridor

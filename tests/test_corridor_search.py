@@ -15,7 +15,7 @@ from mmp_astar.bench.datasets import dataset_diagonal, load_dataset
 from mmp_astar.bench.methods import parse_methods
 from mmp_astar.bench.query import item_rows
 from mmp_astar.guidance.offline.coarse import CoarseGuide
-from mmp_astar.guidance.planner import Planner, plan_query
+from mmp_astar.guidance.planner import plan_query
 
 REPO = Path(__file__).resolve().parents[1]
 LLM_ASTAR = REPO / "datasets" / "llm_astar" / "environment_50_30.json"
@@ -131,12 +131,12 @@ def test_bench_rows_keep_their_counts_and_gain_the_guides_time():
     items = [it for it in load_dataset(str(LLM_ASTAR)) if it.problem is None][:40]
     diagonal = dataset_diagonal(items)
     methods = parse_methods("astar,corridor:1.2/ring0/block3,corridor:1.35/ring1/block6", alpha=0.7, sweep=False)
-    planner = Planner(llm=CoarseGuide(diagonal=diagonal), vlm=None, method="llm-astar")
+    stages = (CoarseGuide(diagonal=diagonal), None)
     options = {"diagonal": diagonal, "mode": "reference"}
     keys = ("found", "operations", "storage", "expansions", "length", "guide_operations", "guide_build_operations")
     for it in items:
-        old = plan_query(it.scene, it.start, it.goal, methods, planner, options)
-        rows = item_rows(it, methods, planner, options)
+        old = plan_query(it.scene, it.start, it.goal, methods, stages, options)
+        rows = item_rows(it, methods, stages, options)
         for m, o, row in zip(methods, old, rows):
             assert row["guide_ms"] >= 0.0
             if m.kind != "corridor":

@@ -17,9 +17,10 @@ from PIL import Image
 import mmp_astar
 from mmp_astar.bench.datasets import load_dataset
 from mmp_astar.bench.query import path_valid
-from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.factories import make_llm_stage, make_vlm_stage
 from mmp_astar.guidance.llm import GivenWaypoints
-from mmp_astar.guidance.planner import Planner
+from mmp_astar.guidance.planner import Method, Planner
+from mmp_astar.guidance.stage_config import StageConfig
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 from run_helpers import llm_plan_args, mmp
@@ -57,12 +58,11 @@ def test_scripted_models_dictate_the_waypoints(demo):
         return chat_reply(vlm_text if has_images(req) else llm_text)
 
     with FakeModelServer(responder=responder) as server:
-        ep = Endpoint(base_url=server.base_url)
+        url = server.base_url
         planner = Planner(
-            method="mmp-astar",
-            llm=make_llm_stage("custom:fake-llm", ep),
-            vlm=make_vlm_stage("custom:fake-vlm", ep),
-            alpha=0.7,
+            method=Method("mmp-astar", "mmp-astar", alpha=0.7),
+            llm=make_llm_stage(StageConfig("custom:fake-llm", "llm", base_url=url)),
+            vlm=make_vlm_stage(StageConfig("custom:fake-vlm", "vlm", base_url=url)),
         )
         r = planner.plan(demo, start, goal)
         requests = server.chat_requests
@@ -89,7 +89,7 @@ def test_garbage_llm_reply_falls_back_to_astar(demo):
     start, goal, _ = demo.queries[0]
     with FakeModelServer(responder=lambda req: chat_reply("I cannot help with paths, sorry.")) as server:
         planner = Planner(
-            method="mmp-astar", llm=make_llm_stage("custom:x", Endpoint(base_url=server.base_url)), vlm="none"
+            method="mmp-astar", llm=make_llm_stage(StageConfig("custom:x", "llm", base_url=server.base_url)), vlm="none"
         )
         r = planner.plan(demo, start, goal)
     astar = mmp_astar.search(demo.grid, start, goal, mode="reference")  # the Planner's mode
@@ -111,7 +111,9 @@ def test_model_echoing_the_prompt_and_cut_off(demo):
         return chat_reply(prompt + answer, finish_reason="length")
 
     with FakeModelServer(responder=responder) as server:
-        planner = Planner(method="llm-astar", llm=make_llm_stage("custom:echo", Endpoint(base_url=server.base_url)))
+        planner = Planner(
+            method="llm-astar", llm=make_llm_stage(StageConfig("custom:echo", "llm", base_url=server.base_url))
+        )
         r = planner.plan(demo, start, goal)
     assert r.llm_waypoints == [(14, 12), (40, 10)]
     assert r.waypoints == [start, (14, 12), (40, 10), goal]
@@ -128,7 +130,9 @@ def test_model_echoing_the_prompt_and_cut_off(demo):
 def test_model_echoing_only_the_prompt_falls_back_to_astar(demo):
     start, goal, _ = demo.queries[0]
     with FakeModelServer(responder=lambda req: chat_reply(req.json["messages"][-1]["content"])) as server:
-        planner = Planner(method="llm-astar", llm=make_llm_stage("custom:echo", Endpoint(base_url=server.base_url)))
+        planner = Planner(
+            method="llm-astar", llm=make_llm_stage(StageConfig("custom:echo", "llm", base_url=server.base_url))
+        )
         r = planner.plan(demo, start, goal)
     assert r.waypoints == [start, goal]
     [fallback] = r.fallbacks
@@ -148,8 +152,12 @@ def test_vlm_failure_keeps_all_llm_waypoints(demo):
         return chat_reply("Generated Path: [[14, 12], [40, 10]]")
 
     with FakeModelServer(responder=responder) as server:
-        ep = Endpoint(base_url=server.base_url)
-        planner = Planner(method="mmp-astar", llm=make_llm_stage("custom:l", ep), vlm=make_vlm_stage("custom:v", ep))
+        url = server.base_url
+        planner = Planner(
+            method="mmp-astar",
+            llm=make_llm_stage(StageConfig("custom:l", "llm", base_url=url)),
+            vlm=make_vlm_stage(StageConfig("custom:v", "vlm", base_url=url)),
+        )
         r = planner.plan(demo, start, goal)
     assert any("vlm failed" in f for f in r.fallbacks)
     assert r.vlm_selected == [(14, 12), (40, 10)]
@@ -166,9 +174,11 @@ def test_methods_and_alpha_rules(demo):
     a = Planner(method="astar").plan(demo, start, goal)
     assert a.waypoints == [start, goal] and a.llm == "none"
     with pytest.raises(mmp_astar.InputError, match="alpha"):
-        Planner(method="mmp-astar", llm=given, vlm="none", alpha=0.0)
+        Planner(method=Method("mmp-astar@0", "mmp-astar", alpha=0.0), llm=given, vlm="none")
     with pytest.raises(mmp_astar.InputError, match="llm-astar"):
-        Planner(method="llm-astar", llm=given, alpha=0.5)
+        Planner(method=Method("llm-astar", "llm-astar", alpha=0.5), llm=given)
+    with pytest.raises(TypeError, match="alpha is set on the Method"):
+        Planner(method="mmp-astar", llm=given, vlm="none", alpha=0.5)
     with pytest.raises(mmp_astar.InputError, match="blocked"):
         Planner(method="astar").plan(demo, (0, 0), goal)
 
@@ -399,7 +409,7 @@ def test_offline_mmp_beats_astar_on_most_generated_complexity_queries(tmp_path):
     generate("complexity", 6, 0, tmp_path / "c")
     items = load_dataset(str(tmp_path / "c"))
     assert len(items) == 30 and {it.scene.width for it in items} == {101}
-    planner = Planner(method="mmp-astar", alpha=0.7)  # offline defaults
+    planner = Planner(method="mmp-astar")  # offline defaults, the paper's alpha 0.7
     fewer = 0
     for it in items:
         r = planner.plan(it.scene, it.start, it.goal)

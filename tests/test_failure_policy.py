@@ -15,7 +15,8 @@ from mmp_astar.guidance.cache import ResponseCache
 from mmp_astar.guidance.client import ClientSettings
 from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
 from mmp_astar.guidance.llm import GivenWaypoints
-from mmp_astar.guidance.planner import DEFAULT_DECAY, Planner
+from mmp_astar.guidance.planner import DEFAULT_DECAY, Method, Planner
+from mmp_astar.guidance.stage_config import StageConfig
 
 from model_server import FakeModelServer, Reply, chat_reply, has_images
 
@@ -34,12 +35,12 @@ def demo():
 def plan(demo, responder, *, vlm=True, settings=QUICK, script=()):
     start, goal, _ = demo.queries[0]
     with FakeModelServer(list(script), responder=responder) as server:
-        ep = Endpoint(base_url=server.base_url, settings=settings)
+        ep = Endpoint(settings=settings)
+        url = server.base_url
         planner = Planner(
-            method="mmp-astar",
-            llm=make_llm_stage("custom:l", ep),
-            vlm=make_vlm_stage("custom:v", ep, size=64) if vlm else "none",
-            alpha=0.7,
+            method="mmp-astar",  # the paper's alpha 0.7
+            llm=make_llm_stage(StageConfig("custom:l", "llm", base_url=url), ep),
+            vlm=make_vlm_stage(StageConfig("custom:v", "vlm", base_url=url, size=64), ep) if vlm else "none",
         )
         result = planner.plan(demo, start, goal)
         requests = server.chat_requests
@@ -120,9 +121,11 @@ def test_vlm_replay_miss_is_an_error_not_a_fallback(demo, tmp_path):
     cache = tmp_path / "c.sqlite"
     ResponseCache(str(cache), mode="rw")  # an empty cache file
     start, goal, _ = demo.queries[0]
-    ep = Endpoint(base_url="http://127.0.0.1:9/v1", cache_path=str(cache), settings=QUICK)
+    config = StageConfig("replay:custom:v", "vlm", base_url="http://127.0.0.1:9/v1", cache=str(cache), size=64)
     planner = Planner(
-        method="mmp-astar", llm=GivenWaypoints([(14, 12), (40, 10)]), vlm=make_vlm_stage("replay:custom:v", ep, size=64)
+        method="mmp-astar",
+        llm=GivenWaypoints([(14, 12), (40, 10)]),
+        vlm=make_vlm_stage(config, Endpoint(settings=QUICK)),
     )
     with pytest.raises(CacheMiss):
         planner.plan(demo, start, goal)
@@ -140,8 +143,8 @@ def _nearest_free(demo, p, r):
 
 def test_the_record_of_a_guided_plan(demo):
     """What a result says about its stages: names, timings, usage, notes, and
-    the snap radius reaching the validation (mutants in Planner.guide that
-    the fallback tests do not see)."""
+    the snap radius reaching the validation (mutants in guiding.guide_query
+    that the fallback tests do not see)."""
     start, goal, _ = demo.queries[0]
     wall = next(
         (x, y)
@@ -156,12 +159,12 @@ def test_the_record_of_a_guided_plan(demo):
         return chat_reply('{"selected_waypoints": [1, 2, 3], "final_reasoning": "ok"}' if has_images(q) else text)
 
     with FakeModelServer(responder=answer) as server:
-        ep = Endpoint(base_url=server.base_url, settings=QUICK)
+        ep = Endpoint(settings=QUICK)
+        url = server.base_url
         planner = Planner(
-            method="mmp-astar",
-            llm=make_llm_stage("custom:l", ep),
-            vlm=make_vlm_stage("custom:v", ep, size=64),
-            alpha=0.7,
+            method=Method("mmp-astar", "mmp-astar", alpha=0.7),
+            llm=make_llm_stage(StageConfig("custom:l", "llm", base_url=url), ep),
+            vlm=make_vlm_stage(StageConfig("custom:v", "vlm", base_url=url, size=64), ep),
             snap_radius=2,
         )
         r = planner.plan(demo, start, goal)

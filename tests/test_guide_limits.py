@@ -21,7 +21,7 @@ from mmp_astar import InputError, _core
 from mmp_astar.bench.datasets import Item
 from mmp_astar.bench.query import item_rows
 from mmp_astar.guidance.offline.coarse import CoarseGuide
-from mmp_astar.guidance.planner import DEFAULT_DECAY, Method, Planner
+from mmp_astar.guidance.planner import DEFAULT_DECAY, Method
 from test_corridor import moves
 
 from run_helpers import mmp_plan_binary
@@ -160,12 +160,12 @@ def test_a_corridor_query_without_a_route_is_not_found_at_once(diagonal):
         occ = walled_map(rng)
         scene = mmp_astar.Scene.from_array(occ, name=f"w{m}")
         guide = CoarseGuide(diagonal=diagonal)
-        planner = Planner(method="llm-astar", llm=guide)
+        stages = (guide, None)
         free = [(int(x), int(y)) for y, x in np.argwhere(~occ)]
         for q in range(6):
             start, goal = (free[int(i)] for i in rng.choice(len(free), 2, replace=False))
             item = Item("g", f"w{m}q{q}", scene, start, goal, qid=f"g/w{m}q{q}", map_id=f"w{m}")
-            (row,) = item_rows(item, [method], planner, {"diagonal": diagonal})
+            (row,) = item_rows(item, [method], stages, {"diagonal": diagonal})
             corridor = guide.corridor(scene, start, goal, 0, 3)
             if goal in reach(occ, start, diagonal):
                 together += 1
@@ -192,7 +192,7 @@ def test_a_guide_with_fewer_moves_than_the_search_does_not_answer_for_it():
     guide = CoarseGuide(diagonal="never")
     item = Item("g", "x", scene, (2, 2), (9, 9), qid="g/x", map_id="x")
     method = Method("corridor:1/ring0/block3", "corridor", 1.0, 1.0, DEFAULT_DECAY, None, 0, 3)
-    (row,) = item_rows(item, [method], Planner(method="llm-astar", llm=guide), {"diagonal": "always"})
+    (row,) = item_rows(item, [method], (guide, None), {"diagonal": "always"})
     assert guide.corridor(scene, (2, 2), (9, 9), 0, 3).route_nodes == 0
     assert row["found"] and row["corridor_fallback"]
 

@@ -17,7 +17,10 @@ from mmp_astar import _core
 from mmp_astar.bench.datasets import Item
 from mmp_astar.bench.methods import parse_methods
 from mmp_astar.bench.query import item_rows
+from mmp_astar.guidance import planner
+from mmp_astar.guidance.offline.coarse import CoarseGuide
 from mmp_astar.guidance.planner import PlanResult
+from mmp_astar.guidance.vlm import NoVLM
 
 from reference_search import blocked_cells, reference_search, schedule_weight
 
@@ -48,15 +51,37 @@ def guidance(vlm_selected=KEPT, fallbacks=("llm: dropped 1 of 4 candidates", "vl
     )
 
 
-class HandGuide:
-    """The model stages' answer, given; records what item_rows asked."""
+class HandGuide(CoarseGuide):
+    """The model stages' answer, given: in the LLM slot, the guidance
+    ``guiding.guide_query`` hands plan_query is ``answer`` (the fixture
+    below); records what item_rows asked. A coarse guide in name only, so
+    that methods with /wpN get ``others[N]``."""
 
-    def __init__(self, answer):
-        self.answer, self.calls = answer, []
+    def __init__(self, answer, others=None):
+        super().__init__()
+        self.answer, self.calls, self.others = answer, [], dict(others or {})
 
-    def guide(self, scene, start, goal):
-        self.calls.append((scene.name, start, goal))
-        return self.answer
+    def with_max_waypoints(self, max_waypoints):
+        return self.others[max_waypoints]
+
+
+@pytest.fixture(autouse=True)
+def hand_guidance(monkeypatch):
+    """plan_query's guidance of a HandGuide is its answer; any other stage runs for real."""
+    real = planner.guide_query
+
+    def guide_query(scene, start, goal, llm, vlm=None, **options):
+        if not isinstance(llm, HandGuide):
+            return real(scene, start, goal, llm, vlm, **options)
+        llm.calls.append((scene.name, start, goal))
+        return llm.answer
+
+    monkeypatch.setattr(planner, "guide_query", guide_query)
+
+
+def hand(answer, others=None):
+    """The stages (llm, vlm) that guide with ``answer``."""
+    return HandGuide(answer, others), NoVLM()
 
 
 def item_of(scene):
@@ -73,9 +98,9 @@ def test_every_row_of_one_query(scene):
         alpha=0.7,
         sweep=False,
     )
-    planner = HandGuide(guidance())
-    rows = {r["method"]: r for r in item_rows(item_of(scene), methods, planner, {"diagonal": "always"})}
-    assert planner.calls == [("wall.json", START, GOAL)]  # one guidance serves every method
+    stages = hand(guidance())
+    rows = {r["method"]: r for r in item_rows(item_of(scene), methods, stages, {"diagonal": "always"})}
+    assert stages[0].calls == [("wall.json", START, GOAL)]  # one guidance serves every method
     assert list(rows) == [
         "astar",
         "llm-astar",
@@ -192,9 +217,7 @@ def test_every_row_of_one_query(scene):
 
 def test_without_a_vlm_the_vlm_polyline_is_the_llms(scene):
     methods = parse_methods("llm-only,llm-vlm-only,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
-    rows = item_rows(
-        item_of(scene), methods, HandGuide(guidance(vlm_selected=None, fallbacks=())), {"diagonal": "always"}
-    )
+    rows = item_rows(item_of(scene), methods, hand(guidance(vlm_selected=None, fallbacks=())), {"diagonal": "always"})
     assert rows[0]["length"] == rows[1]["length"] == pytest.approx(polyline_length([START, *LLM_WPS, GOAL]))
     ref = reference_search(blocked_cells(scene), START, GOAL, LLM_WPS, 0.5)
     assert (rows[2]["operations"], rows[2]["waypoints"], rows[2]["fallbacks"]) == (ref["operations"], 3, "")
@@ -204,7 +227,8 @@ def test_each_guide_setting_gets_its_own_guidance(scene):
     methods = parse_methods("astar,llm-astar,llm-astar/wp2,mmp-astar/per-switch/wp2", alpha=0.5, sweep=False)
     default, two = HandGuide(guidance()), HandGuide(guidance(vlm_selected=[(12, 2)]))
     two.answer.search_waypoints = [(12, 2)]
-    rows = item_rows(item_of(scene), methods, {None: default, 2: two}, {"diagonal": "always"})
+    default.others[2] = two
+    rows = item_rows(item_of(scene), methods, (default, NoVLM()), {"diagonal": "always"})
     assert len(default.calls) == len(two.calls) == 1
     blocked = blocked_cells(scene)
     assert rows[1]["operations"] == reference_search(blocked, START, GOAL, LLM_WPS, 1.0)["operations"]
@@ -218,7 +242,7 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
     answer = guidance()
     answer.search_waypoints = [(9, 4), (12, 2)]
     methods = parse_methods("astar,mmp-astar@0.5/per-switch", alpha=0.7, sweep=False)
-    rows = item_rows(item_of(scene), methods, HandGuide(answer), {"diagonal": "no-corner-cut"})
+    rows = item_rows(item_of(scene), methods, hand(answer), {"diagonal": "no-corner-cut"})
     blocked = blocked_cells(scene)
     ref = reference_search(blocked, START, GOAL, [(12, 2)], 0.5, diagonal="no-corner-cut")
     assert (rows[1]["operations"], rows[1]["waypoints"], rows[1]["valid"]) == (ref["operations"], 1, True)
@@ -229,9 +253,9 @@ def test_a_blocked_waypoint_is_not_searched_for_and_diagonal_rules_reach_the_sea
 def test_compat_is_recorded_and_left_out_of_plain_a_star(scene, wall_scene_compat):
     methods = parse_methods("astar,wastar:2", alpha=0.7, sweep=False)
     with_compat = item_rows(
-        item_of(wall_scene_compat), methods, HandGuide(guidance()), {"diagonal": "always", "compat": "llm-astar"}
+        item_of(wall_scene_compat), methods, hand(guidance()), {"diagonal": "always", "compat": "llm-astar"}
     )
-    without = item_rows(item_of(scene), methods, HandGuide(guidance()), {"diagonal": "always"})
+    without = item_rows(item_of(scene), methods, hand(guidance()), {"diagonal": "always"})
     assert [r["compat"] for r in with_compat] == ["llm-astar", "llm-astar"]
     assert [r["operations"] for r in with_compat] == [r["operations"] for r in without]
 
@@ -310,7 +334,7 @@ def test_model_time_counts_the_stages_that_ran(scene, timings, llm_ms, mmp_ms):
     rows = item_rows(
         item_of(scene),
         parse_methods("llm-astar,mmp-astar,llm-only,llm-vlm-only", alpha=0.7, sweep=False),
-        HandGuide(answer),
+        hand(answer),
         {"diagonal": "always"},
     )
     # The LLM-only line is charged the LLM's time, as LLM-A* is; the LLM+VLM line both stages'.

@@ -15,9 +15,10 @@ import pytest
 from PIL import Image
 
 from mmp_astar.errors import InputError
-from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
+from mmp_astar.guidance.factories import make_llm_stage, make_vlm_stage
 from mmp_astar.guidance.llm import ModelLLM
 from mmp_astar.guidance.prompts import render_llm_prompt, render_vlm_prompt
+from mmp_astar.guidance.stage_config import StageConfig
 from mmp_astar.guidance.vlm import ModelVLM
 from mmp_astar.render import to_png_bytes, vlm_images
 
@@ -45,7 +46,7 @@ def test_the_vlm_is_shown_both_pictures_and_told_how_many_candidates(wall_scene)
     with FakeModelServer(
         responder=lambda req: chat_reply('{"selected_waypoints": [3, 9, 1]}', prompt_tokens=40, completion_tokens=3)
     ) as server:
-        stage = make_vlm_stage("custom:vlm-model", Endpoint(base_url=server.base_url), size=256)
+        stage = make_vlm_stage(StageConfig("custom:vlm-model", "vlm", base_url=server.base_url, size=256))
         sel = stage.select(wall_scene, START, GOAL, CANDIDATES)
         [req] = server.chat_requests
     clean, marked = vlm_images(wall_scene, START, GOAL, CANDIDATES, size=256)
@@ -63,7 +64,7 @@ def test_the_vlm_is_shown_both_pictures_and_told_how_many_candidates(wall_scene)
 
 def test_a_clean_vlm_reply_leaves_no_note(wall_scene):
     with FakeModelServer(responder=lambda req: chat_reply('{"selected_waypoints": [2]}')) as server:
-        sel = ModelVLM(make_vlm_stage("custom:m", Endpoint(base_url=server.base_url)).client).select(
+        sel = ModelVLM(make_vlm_stage(StageConfig("custom:m", "vlm", base_url=server.base_url)).client).select(
             wall_scene, START, GOAL, CANDIDATES
         )
     assert (sel.ids, sel.note) == ([2], "")
@@ -71,9 +72,9 @@ def test_a_clean_vlm_reply_leaves_no_note(wall_scene):
 
 def test_the_llm_prompt_follows_the_stage_options(wall_scene):
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        endpoint = Endpoint(base_url=server.base_url)
-        plain = make_llm_stage("custom:llm-model", endpoint)
-        sized = make_llm_stage("custom:llm-model", endpoint, include_size=True)
+        config = StageConfig("custom:llm-model", "llm", base_url=server.base_url)
+        plain = make_llm_stage(config)
+        sized = make_llm_stage(config.replace(include_size=True))
         plain.propose(wall_scene, START, GOAL)
         p = sized.propose(wall_scene, START, GOAL)
         sent_plain, sent_sized = (text_of(r) for r in server.chat_requests)
@@ -94,7 +95,7 @@ def test_a_model_name_without_provider_names_the_flag(maker, flag, offline):
 
 def test_stage_names_default_to_provider_and_model():
     with FakeModelServer() as server:
-        client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
+        client = make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url)).client
         assert ModelLLM(client).name == ModelVLM(client).name == f"{client.provider}:{client.model}"
         assert ModelLLM(client, name="mine").name == "mine"
 
@@ -112,7 +113,7 @@ def test_a_refused_vlm_reply_still_counts_its_tokens(wall_scene):
     with FakeModelServer(
         responder=lambda req: chat_reply("I like the second picture", prompt_tokens=300, completion_tokens=9)
     ) as server:
-        vlm = make_vlm_stage("custom:v", Endpoint(base_url=server.base_url))
+        vlm = make_vlm_stage(StageConfig("custom:v", "vlm", base_url=server.base_url))
         r = Planner(method="mmp-astar", llm=Given(), vlm=vlm).plan(wall_scene, START, GOAL)
     assert r.fallbacks == [
         "vlm failed (ModelOutputError: no selected_waypoints found in the VLM reply) -> all LLM waypoints kept"
@@ -125,7 +126,7 @@ def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_pa
     # A 200,000-point reply had the VLM stage draw 195,671 stars (177 s, past
     # --timeout); the first MAX_LLM_WAYPOINTS are kept and the rest noted.
     from mmp_astar.guidance.llm import MAX_LLM_WAYPOINTS
-    from mmp_astar.guidance.planner import Planner
+    from mmp_astar.guidance.planner import Method, plan_query
     from mmp_astar.maps import load_map
 
     scene = load_map(str(EXAMPLES / "demo_scene.json"))
@@ -145,13 +146,10 @@ def test_a_huge_llm_reply_gives_the_vlm_the_capped_candidates_with_a_note(tmp_pa
         return chat_reply(reply)
 
     with FakeModelServer(responder=answer) as server:
-        endpoint = Endpoint(base_url=server.base_url)
-        planner = Planner(
-            method="mmp-astar",
-            llm=make_llm_stage("custom:llm", endpoint),
-            vlm=make_vlm_stage("custom:vlm", endpoint, size=256),
-        )
-        res = planner.guide(scene, start, goal)
+        url = server.base_url
+        llm = make_llm_stage(StageConfig("custom:llm", "llm", base_url=url))
+        vlm = make_vlm_stage(StageConfig("custom:vlm", "vlm", base_url=url, size=256))
+        (res,) = plan_query(scene, start, goal, [Method("mmp-astar", "mmp-astar")], (llm, vlm))
         vlm_requests = [r for r in server.chat_requests if has_images(r)]
     assert MAX_LLM_WAYPOINTS == 64
     assert res.llm_waypoints == points[:64]

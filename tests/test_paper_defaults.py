@@ -65,14 +65,13 @@ def test_planner_without_alpha_searches_at_the_papers_setting(demo):
     doc = res.to_dict()
     assert (doc["alpha"], doc["decay"]) == (0.7, "per-switch")
     # A Method named without an alpha is the paper's too (plan_query, as mmp plan --compare runs it).
-    guide = Planner(method="mmp-astar", llm=GivenWaypoints(WAYPOINTS), vlm="none")
-    (via,) = plan_query(scene, start, goal, [Method("mmp-astar", "mmp-astar")], guide)
+    (via,) = plan_query(scene, start, goal, [Method("mmp-astar", "mmp-astar")], (GivenWaypoints(WAYPOINTS), "none"))
     assert counts(via.search) == counts(paper) and (via.alpha, via.decay) == (0.7, "per-switch")
 
 
 def test_the_record_names_the_decay_beside_alpha(demo):
     scene, start, goal, _ = demo
-    guide = Planner(method="mmp-astar", llm=GivenWaypoints(WAYPOINTS), vlm="none")
+    guide = (GivenWaypoints(WAYPOINTS), "none")
     methods = [
         Method("astar", "astar"),
         Method("llm-astar", "llm-astar"),

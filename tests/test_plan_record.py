@@ -3,9 +3,10 @@
 docs/design.md section 9 names the fields; the record is what a user reads to learn what
 each stage did, so each field is checked against what the stages were made to
 answer, written out by hand, and the search fields against the plain
-re-implementation in ``reference_search.py``. Also here: ``for_method`` (one
-guidance seen by another method, as ``mmp plan --compare`` and bench use it),
-the compat wiring of ``Planner.finish`` and the offline stages' bookkeeping.
+re-implementation in ``reference_search.py``. Also here: ``seen_by`` (one
+guidance, ``guiding.guide_query``'s, seen by another method, as
+``plan_query`` gives it to each method of ``mmp plan --compare`` and bench),
+the compat wiring and the offline stages' bookkeeping.
 """
 
 import json
@@ -13,10 +14,11 @@ import json
 import pytest
 
 from mmp_astar.errors import InputError, ModelOutputError
+from mmp_astar.guidance.guiding import guide_query
 from mmp_astar.guidance.llm import GivenWaypoints, NoLLM
 from mmp_astar.guidance.offline.clearance import ClearanceFilter
 from mmp_astar.guidance.offline.coarse import CoarseGuide
-from mmp_astar.guidance.planner import Planner, PlanResult, for_method
+from mmp_astar.guidance.planner import DEFAULT_ALPHA, Method, Planner, PlanResult, plan_query, run_search, seen_by
 from mmp_astar.guidance.stages import Proposal, Selection
 from mmp_astar.guidance.vlm import NoVLM
 
@@ -68,7 +70,8 @@ PROPOSAL = Proposal(
 
 def test_the_record_of_a_guided_plan_field_by_field(scene):
     vlm = HandVLM(Selection([3, 1, 7], reply="raw vlm text", usage={"prompt_tokens": 99}, note="ignored ids [7]"))
-    planner = Planner(method="mmp-astar", llm=HandLLM(PROPOSAL), vlm=vlm, alpha=0.5, decay="per-switch")
+    at_half = Method("mmp-astar", "mmp-astar", alpha=0.5, decay="per-switch")  # as mmp plan --alpha 0.5 names it
+    planner = Planner(method=at_half, llm=HandLLM(PROPOSAL), vlm=vlm)
     r = planner.plan(scene, START, GOAL)
     # Validation dropped the blocked (9, 4) and the outside (30, 3); the VLM saw
     # the three left and kept its ids 3 and 1 in its order (7 is no candidate).
@@ -125,7 +128,7 @@ def test_a_search_dropped_waypoint_is_in_the_record_with_its_reason(scene):
     # waypoint the search drops (blocked) lists it as "blocked".
     r = Planner(method="llm-astar", llm=HandLLM(Proposal([(5, 10)])), snap_radius=0).plan(scene, START, GOAL)
     r.search_waypoints = [(9, 4), (5, 10)]
-    Planner(method="llm-astar", llm=NoLLM()).finish(scene, r)
+    run_search(scene, r, guided=True, options={"mode": "reference"})
     assert r.to_dict()["dropped_waypoints"] == [[[9, 4], "blocked"]]
     assert r.to_dict()["vlm_selected"] is None and r.to_dict()["vlm"] == "none"
 
@@ -224,51 +227,54 @@ def test_compat_reaches_the_search_of_guided_methods_only(scene, wall_scene_comp
     assert off.search.operations != r.search.operations  # compat's doubled goal term changes the search
 
 
-# ------------------------------------------------------------------ for_method
+# ------------------------------------------------------------------ seen_by
 
 
 def mmp_guidance(scene):
     vlm = HandVLM(Selection([2], reply="vlm says 2", usage={"prompt_tokens": 5}, note="picked"))
-    planner = Planner(
-        method="mmp-astar",
-        llm=HandLLM(Proposal([(5, 10), (12, 2)], reply="llm says", usage={"prompt_tokens": 9}, note="n")),
-        vlm=vlm,
-        alpha=0.5,
-    )
-    g = planner.guide(scene, START, GOAL)
+    llm = HandLLM(Proposal([(5, 10), (12, 2)], reply="llm says", usage={"prompt_tokens": 9}, note="n"))
+    g = guide_query(scene, START, GOAL, llm, vlm)
     g.fallbacks = ["llm: something", "vlm: something else"]
-    return planner, g
+    return g
 
 
-def test_for_method_astar_keeps_nothing_of_the_guidance(scene):
-    _, g = mmp_guidance(scene)
-    a = for_method(g, "astar")
+def test_astar_never_asks_the_stages(scene):
+    never = HandLLM(error=AssertionError("A* called the LLM stage")), HandVLM(error=AssertionError("nor the VLM"))
+    (a,) = plan_query(scene, START, GOAL, [Method("astar", "astar")], never)
+    assert a.search.operations == reference_search(blocked_cells(scene), START, GOAL)["operations"]
+    a.search = None
+    a.timings = {}
     assert a == PlanResult(
         method="astar", search=None, alpha=1.0, llm="none", vlm="none", start=START, goal=GOAL, compat="off"
     )
-    finished = Planner(method="astar").finish(scene, a)
-    assert finished.search.operations == reference_search(blocked_cells(scene), START, GOAL)["operations"]
 
 
-def test_for_method_llm_astar_drops_what_the_vlm_did(scene):
-    _, g = mmp_guidance(scene)
-    llm = for_method(g, "llm-astar", alpha=0.3)  # llm-astar is alpha 1 whatever is asked
+def test_llm_astar_sees_none_of_what_the_vlm_did(scene):
+    g = mmp_guidance(scene)
+    llm = seen_by(g, Method("llm-astar", "llm-astar"))
     assert (llm.method, llm.alpha, llm.llm, llm.vlm, llm.vlm_selected) == ("llm-astar", 1.0, "hand-llm", "none", None)
     assert llm.search_waypoints == [(5, 10), (12, 2)] == llm.llm_waypoints
     assert llm.fallbacks == ["llm: something"]
     assert set(llm.timings) == {"llm_s"} and llm.timings["llm_s"] == g.timings["llm_s"]
     assert (llm.replies, llm.usage, llm.notes) == ({"llm": "llm says"}, {"llm": {"prompt_tokens": 9}}, ["llm: n"])
-    Planner(method="llm-astar", llm=NoLLM()).finish(scene, llm)
+    run_search(scene, llm, guided=True, options={"mode": "reference"})
     ref = reference_search(blocked_cells(scene), START, GOAL, [(5, 10), (12, 2)], 1.0)
     assert llm.search.operations == ref["operations"]
     # The guidance itself is untouched.
     assert g.vlm_selected == [(12, 2)] and len(g.fallbacks) == 2 and "vlm" in g.replies
 
 
-def test_for_method_mmp_astar_is_a_copy_at_another_alpha(scene):
-    planner, g = mmp_guidance(scene)
-    m = for_method(g, "mmp-astar", alpha=0.25)
-    assert (m.method, m.alpha, m.search_waypoints, m.vlm_selected) == ("mmp-astar", 0.25, [(12, 2)], [(12, 2)])
+def test_mmp_astar_sees_a_copy_at_its_methods_alpha(scene):
+    g = mmp_guidance(scene)
+    quarter = Method("mmp-astar@0.25/normalised", "mmp-astar", alpha=0.25, decay="normalised")
+    m = seen_by(g, quarter)
+    assert (m.method, m.alpha, m.decay, m.search_waypoints, m.vlm_selected) == (
+        "mmp-astar@0.25/normalised",
+        0.25,
+        "normalised",
+        [(12, 2)],
+        [(12, 2)],
+    )
     assert (m.fallbacks, m.replies, m.usage, m.notes, m.timings) == (
         g.fallbacks,
         g.replies,
@@ -280,27 +286,26 @@ def test_for_method_mmp_astar_is_a_copy_at_another_alpha(scene):
     m.search_waypoints.append((1, 1))
     assert len(g.fallbacks) == 2 and g.timings["llm_s"] >= 0 and g.replies and g.usage and g.notes
     assert g.search_waypoints == [(12, 2)]
-    m = for_method(g, "mmp-astar", alpha=0.25)
-    planner.finish(scene, m)
+    m = seen_by(g, quarter)
+    run_search(scene, m, guided=True, options={"mode": "reference", "decay": m.decay})
     ref = reference_search(
         blocked_cells(scene), START, GOAL, [(12, 2)], 0.25, weights=schedule_weight("normalised", 0.25)
     )
     assert m.search.operations == ref["operations"]
 
 
-def test_for_method_keeps_the_guidances_alpha_and_compat(scene):
-    _, g = mmp_guidance(scene)
-    assert for_method(g, "mmp-astar").alpha == g.alpha == 0.5
+def test_each_view_takes_its_methods_alpha_and_keeps_the_compat(scene):
+    g = mmp_guidance(scene)
+    assert seen_by(g, Method("mmp-astar", "mmp-astar")).alpha == DEFAULT_ALPHA
+    assert seen_by(g, Method("mmp-astar@0.5", "mmp-astar", alpha=0.5)).alpha == 0.5
     g.compat = "llm-astar"
-    assert for_method(g, "astar").compat == for_method(g, "llm-astar").compat == "llm-astar"
+    assert seen_by(g, Method("llm-astar", "llm-astar")).compat == seen_by(g, Method("m", "mmp-astar")).compat
+    assert seen_by(g, Method("llm-astar", "llm-astar")).compat == "llm-astar"
 
 
-def test_for_method_refuses_what_the_guidance_cannot_give(scene):
-    _, g = mmp_guidance(scene)
-    with pytest.raises(InputError) as err:
-        for_method(g, "dijkstra")
-    assert str(err.value) == "method 'dijkstra' is not one of astar, llm-astar, mmp-astar"
-    llm_only = for_method(g, "llm-astar")
-    with pytest.raises(InputError) as err:
-        for_method(llm_only, "mmp-astar")
-    assert str(err.value) == "an mmp-astar result needs the guidance of an mmp-astar planner"
+def test_without_a_vlm_stage_mmp_astar_sees_every_llm_waypoint(scene):
+    llm = HandLLM(Proposal([(5, 10), (12, 2)]))
+    g = guide_query(scene, START, GOAL, llm)  # no VLM stage: llm-astar's guidance
+    m = seen_by(g, Method("mmp-astar", "mmp-astar"))
+    assert (g.method, m.vlm, m.vlm_selected, m.search_waypoints) == ("llm-astar", "none", None, [(5, 10), (12, 2)])
+    assert (m.alpha, m.decay) == (DEFAULT_ALPHA, "per-switch")

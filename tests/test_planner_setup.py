@@ -16,8 +16,9 @@ from mmp_astar.guidance.factories import Endpoint, make_llm_stage, make_vlm_stag
 from mmp_astar.guidance.llm import ModelLLM, NoLLM
 from mmp_astar.guidance.offline.clearance import ClearanceFilter
 from mmp_astar.guidance.offline.coarse import CoarseGuide
-from mmp_astar.guidance.planner import DEFAULT_ALPHA, Planner
+from mmp_astar.guidance.planner import DEFAULT_ALPHA, DEFAULT_DECAY, Method, Planner
 from mmp_astar.guidance.prompts import estimate_tokens, render_llm_prompt
+from mmp_astar.guidance.stage_config import StageConfig
 from mmp_astar.guidance.vlm import ModelVLM, NoVLM
 from mmp_astar.search import check_free
 
@@ -31,30 +32,34 @@ START, GOAL = (2, 2), (17, 9)
 
 def test_each_method_gets_the_stages_it_uses():
     astar = Planner(method="astar", llm="custom:never-built", vlm="custom:never-built")
-    assert (type(astar.llm), type(astar.vlm), astar.alpha) == (NoLLM, NoVLM, DEFAULT_ALPHA)
+    assert (type(astar.llm), type(astar.vlm), astar.method.alpha) == (NoLLM, NoVLM, 1.0)
     llm = Planner(method="llm-astar", vlm="custom:never-built")
-    assert (type(llm.llm), type(llm.vlm), llm.alpha) == (CoarseGuide, NoVLM, 1.0)
+    assert (type(llm.llm), type(llm.vlm), llm.method.alpha) == (CoarseGuide, NoVLM, 1.0)
     mmp = Planner()  # the default method, offline stages
     # The paper's alpha (Sec. 4.1), written out: the default is that value, not whatever the constant says.
-    assert (mmp.method, type(mmp.llm), type(mmp.vlm), mmp.alpha) == ("mmp-astar", CoarseGuide, ClearanceFilter, 0.7)
+    assert (mmp.method.name, type(mmp.llm), type(mmp.vlm), mmp.method.alpha) == (
+        "mmp-astar",
+        CoarseGuide,
+        ClearanceFilter,
+        0.7,
+    )
     named = Planner(method="mmp-astar", llm="none", vlm="none")
     assert (type(named.llm), type(named.vlm)) == (NoLLM, NoVLM)
     # Decay: the paper's per-switch alpha^k (Algorithm 1) for every method (for LLM-A*, alpha 1, it cannot matter).
-    assert [Planner(method=m).search_options["decay"] for m in ("astar", "llm-astar", "mmp-astar")] == [
+    assert [Planner(method=m).method.decay for m in ("astar", "llm-astar", "mmp-astar")] == [
         "per-switch",
         "per-switch",
         "per-switch",
     ]
-    assert Planner(method="mmp-astar", decay="progress").search_options["decay"] == "progress"
+    progress = Method("mmp-astar@0.7/progress", "mmp-astar", decay="progress")
+    assert Planner(method=progress).method.decay == "progress"
+    assert (DEFAULT_ALPHA, DEFAULT_DECAY) == (0.7, "per-switch")
 
 
 @pytest.mark.parametrize(
     "kwargs,message",
     [
         ({"method": "dijkstra"}, "method 'dijkstra' is not one of astar, llm-astar, mmp-astar"),
-        ({"method": "llm-astar", "alpha": 0.5}, "llm-astar is alpha = 1; use mmp-astar for a decaying alpha"),
-        ({"alpha": 0.0}, "alpha 0.0 is outside (0, 1]"),
-        ({"alpha": 1.5}, "alpha 1.5 is outside (0, 1]"),
         ({"snap_radius": -1}, "snap radius must be >= 0"),
         ({"compat": "llm-astar", "snap_radius": 2}, "snapping waypoints is not part of compat mode llm-astar"),
     ],
@@ -65,8 +70,36 @@ def test_refused_planner_options(kwargs, message):
     assert str(err.value) == message
 
 
+@pytest.mark.parametrize(
+    "kwargs,message",
+    [
+        ({"kind": "llm-astar", "alpha": 0.5}, "llm-astar is alpha = 1; use mmp-astar for a decaying alpha"),
+        ({"kind": "wastar", "alpha": 0.5}, "wastar is alpha = 1; use mmp-astar for a decaying alpha"),
+        ({"kind": "mmp-astar", "alpha": 0.0}, "alpha=0.0 must be within (0, 1]"),
+        ({"kind": "mmp-astar", "alpha": 1.5}, "alpha=1.5 must be within (0, 1]"),
+    ],
+)
+def test_a_method_refuses_an_alpha_it_cannot_search_with(kwargs, message):
+    with pytest.raises(InputError) as err:
+        Method("m", **kwargs)
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize("name", ["alpha", "decay"])
+def test_alpha_and_decay_are_the_methods_not_the_planners(name):
+    value = 0.5 if name == "alpha" else "progress"
+    with pytest.raises(TypeError) as err:
+        Planner(method="mmp-astar", **{name: value})
+    assert str(err.value) == (
+        f"{name} is set on the Method (Method(name, 'mmp-astar', {name}={'A' if name == 'alpha' else 'D'}), "
+        f"or the name mmp-astar{'@A' if name == 'alpha' else '/D'}), not on the Planner"
+    )
+
+
 def test_alpha_one_is_accepted():
-    assert Planner(alpha=1.0).alpha == 1.0 and Planner(method="llm-astar", alpha=1.0).alpha == 1.0
+    assert Method("mmp-astar@1", "mmp-astar", alpha=1.0).alpha == 1.0
+    assert Planner(method=Method("mmp-astar@1", "mmp-astar", alpha=1.0)).method.alpha == 1.0
+    assert Method("llm-astar", "llm-astar", alpha=1.0).alpha == 1.0
 
 
 @pytest.mark.parametrize(
@@ -149,7 +182,7 @@ def test_compat_fallbacks_and_filter_are_named(wall_scene_compat):
 
 def test_documented_defaults():
     with FakeModelServer() as server:
-        client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
+        client = make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url)).client
         llm, vlm = ModelLLM(client), ModelVLM(client)
         assert (llm.prompt, llm.include_size, vlm.size) == ("standard", False, 768)
 
@@ -168,7 +201,7 @@ def test_spec_names_pick_the_stage():
 
 def test_a_prompt_variant_reaches_the_model(wall_scene):
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        stage = make_llm_stage("custom:m", Endpoint(base_url=server.base_url), prompt="cot")
+        stage = make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url, prompt="cot"))
         stage.propose(wall_scene, START, GOAL)
         [req] = server.chat_requests
     assert req.json["messages"][-1]["content"] == render_llm_prompt("cot", wall_scene, START, GOAL).text
@@ -178,7 +211,7 @@ def test_a_prompt_variant_reaches_the_model(wall_scene):
 def test_the_key_comes_from_the_named_variable(wall_scene, monkeypatch):
     monkeypatch.setenv("MMP_TEST_KEY", "sk-test-0123456789abcdef")
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, api_key_env="MMP_TEST_KEY")).propose(
+        make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url, key_env="MMP_TEST_KEY")).propose(
             wall_scene, START, GOAL
         )
         [req] = server.chat_requests
@@ -188,27 +221,28 @@ def test_the_key_comes_from_the_named_variable(wall_scene, monkeypatch):
 def test_a_cache_answers_the_second_call_and_replay_reads_it_only(wall_scene, tmp_path):
     cache = str(tmp_path / "replies.sqlite")
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        endpoint = recorded = Endpoint(base_url=server.base_url, cache_path=cache)
-        first = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
-        again = make_llm_stage("custom:m", endpoint).propose(wall_scene, START, GOAL)
+        live = StageConfig("custom:m", "llm", base_url=server.base_url, cache=cache)
+        recorded = live.replace(spec="replay:custom:m")
+        first = make_llm_stage(live).propose(wall_scene, START, GOAL)
+        again = make_llm_stage(live).propose(wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1 and (first.usage["cached"], again.usage["cached"]) == (False, True)
-        replayed = make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache_path=cache)).propose(
+        replayed = make_llm_stage(StageConfig("replay:custom:m", "llm", base_url=server.base_url, cache=cache)).propose(
             wall_scene, START, GOAL
         )
         assert len(server.chat_requests) == 1
         assert replayed.waypoints == first.waypoints and replayed.usage["cached"] is True
         # cache "off" is no cache: every call reaches the server.
-        off = Endpoint(base_url=server.base_url, cache_path="off")
-        make_llm_stage("custom:m", off).propose(wall_scene, START, GOAL)
-        make_llm_stage("custom:m", off).propose(wall_scene, START, GOAL)
+        off = live.replace(cache="off")
+        make_llm_stage(off).propose(wall_scene, START, GOAL)
+        make_llm_stage(off).propose(wall_scene, START, GOAL)
         assert len(server.chat_requests) == 3
     # Replay of a query the cache never saw: a miss, never a request.
     with pytest.raises(CacheMiss):
-        make_llm_stage("replay:custom:m", recorded).propose(wall_scene, (3, 3), GOAL)
-    replay = make_llm_stage("replay:custom:m", recorded)
+        make_llm_stage(recorded).propose(wall_scene, (3, 3), GOAL)
+    replay = make_llm_stage(recorded)
     assert (replay.client.provider, replay.client.model, replay.name) == ("custom", "m", "replay:custom:m")
     with pytest.raises(InputError) as err:
-        make_llm_stage("replay:custom:m", Endpoint())
+        make_llm_stage("replay:custom:m")
     assert str(err.value) == "replay needs a response cache: give --cache PATH"
 
 
@@ -217,19 +251,19 @@ def test_replay_of_a_known_provider_keeps_its_name_and_needs_no_key(tmp_path, mo
 
     monkeypatch.delenv("OPENAI_API_KEY", raising=False)
     ResponseCache(str(tmp_path / "c.sqlite")).close()
-    stage = make_llm_stage("replay:openai:gpt-4o", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
+    stage = make_llm_stage(StageConfig("replay:openai:gpt-4o", "llm", cache=str(tmp_path / "c.sqlite")))
     assert (stage.client.provider, stage.client.model) == ("openai", "gpt-4o")
     # Replay names the endpoint the replies came from (no request goes there).
     assert stage.client.base_url == "https://api.openai.com/v1"
     # An unknown provider has no base URL to name, and the endpoint is part of every key.
     with pytest.raises(InputError) as err:
-        make_llm_stage("replay:my-server:m", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
+        make_llm_stage(StageConfig("replay:my-server:m", "llm", cache=str(tmp_path / "c.sqlite")))
     assert str(err.value) == (
         "--llm replay:my-server:m: provider 'my-server' has no preset base URL; give the one "
         "its replies were recorded from (--llm-base-url URL): cache keys include the endpoint"
     )
     with pytest.raises(InputError, match="--vlm-base-url"):
-        make_vlm_stage("replay:my-server:v", Endpoint(cache_path=str(tmp_path / "c.sqlite")))
+        make_vlm_stage(StageConfig("replay:my-server:v", "vlm", cache=str(tmp_path / "c.sqlite")))
 
 
 def test_a_shared_limiter_bounds_the_stage(wall_scene):
@@ -246,7 +280,9 @@ def test_a_shared_limiter_bounds_the_stage(wall_scene):
 
     limiter = CountingLimiter()
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, limiter=limiter)).propose(wall_scene, START, GOAL)
+        make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url), Endpoint(limiter=limiter)).propose(
+            wall_scene, START, GOAL
+        )
     assert limiter.entered == 1
 
 
@@ -255,7 +291,7 @@ def test_a_shared_limiter_bounds_the_stage(wall_scene):
 
 def llm_reply(wall_scene, text, finish_reason="stop", **stage_options):
     with FakeModelServer(responder=lambda req: chat_reply(text, finish_reason=finish_reason)) as server:
-        stage = make_llm_stage("custom:m", Endpoint(base_url=server.base_url), **stage_options)
+        stage = make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url, **stage_options))
         return stage.propose(wall_scene, START, GOAL), server.chat_requests
 
 
@@ -292,7 +328,7 @@ def test_the_prompt_budget_is_a_ceiling_not_a_floor(wall_scene):
     tokens = estimate_tokens(render_llm_prompt("standard", wall_scene, START, GOAL).text)
     p, sent = llm_reply(wall_scene, "[[5, 10], [12, 2]]")
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        client = make_llm_stage("custom:m", Endpoint(base_url=server.base_url)).client
+        client = make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url)).client
         assert ModelLLM(client, max_prompt_tokens=tokens).propose(wall_scene, START, GOAL).waypoints
         with pytest.raises(PromptTooLarge) as err:
             ModelLLM(client, max_prompt_tokens=tokens - 1).propose(wall_scene, START, GOAL)
@@ -318,20 +354,20 @@ def test_a_tasks_cache_answers_in_its_mode(wall_scene):
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
         task = TaskCache()
         task.bind({})
-        first = make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache=task)).propose(
+        first = make_llm_stage(StageConfig("custom:m", "llm", base_url=server.base_url), Endpoint(cache=task)).propose(
             wall_scene, START, GOAL
         )
         assert len(server.chat_requests) == 1 and len(task.new) == 1
         handed = TaskCache()
         handed.bind({key: response for key, response, _ in task.new})
-        again = make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache=handed)).propose(
-            wall_scene, START, GOAL
-        )
+        again = make_llm_stage(
+            StageConfig("replay:custom:m", "llm", base_url=server.base_url), Endpoint(cache=handed)
+        ).propose(wall_scene, START, GOAL)
         assert len(server.chat_requests) == 1 and again.waypoints == first.waypoints
         with pytest.raises(CacheMiss):
-            make_llm_stage("replay:custom:m", Endpoint(base_url=server.base_url, cache=handed)).propose(
-                wall_scene, (3, 3), GOAL
-            )
+            make_llm_stage(
+                StageConfig("replay:custom:m", "llm", base_url=server.base_url), Endpoint(cache=handed)
+            ).propose(wall_scene, (3, 3), GOAL)
 
 
 def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
@@ -339,16 +375,18 @@ def test_replay_keys_include_the_sampling_settings(wall_scene, tmp_path):
 
     cache, warm = str(tmp_path / "c.sqlite"), ClientSettings(temperature=0.5)
     with FakeModelServer(responder=lambda req: chat_reply("[[5, 10], [12, 2]]")) as server:
-        make_llm_stage("custom:m", Endpoint(base_url=server.base_url, cache_path=cache, settings=warm)).propose(
+        make_llm_stage(
+            StageConfig("custom:m", "llm", base_url=server.base_url, cache=cache), Endpoint(settings=warm)
+        ).propose(wall_scene, START, GOAL)
+        url = server.base_url
+    assert make_llm_stage(
+        StageConfig("replay:custom:m", "llm", base_url=url, cache=cache), Endpoint(settings=warm)
+    ).propose(wall_scene, START, GOAL).waypoints == [(5, 10), (12, 2)]
+    with pytest.raises(CacheMiss):  # the reply was sampled at another temperature
+        make_llm_stage(StageConfig("replay:custom:m", "llm", base_url=url, cache=cache)).propose(
             wall_scene, START, GOAL
         )
-        url = server.base_url
-    assert make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache, settings=warm)).propose(
-        wall_scene, START, GOAL
-    ).waypoints == [(5, 10), (12, 2)]
-    with pytest.raises(CacheMiss):  # the reply was sampled at another temperature
-        make_llm_stage("replay:custom:m", Endpoint(base_url=url, cache_path=cache)).propose(wall_scene, START, GOAL)
-    replay_vlm = make_vlm_stage("replay:custom:v", Endpoint(base_url=url, cache_path=cache))
+    replay_vlm = make_vlm_stage(StageConfig("replay:custom:v", "vlm", base_url=url, cache=cache))
     assert (replay_vlm.name, replay_vlm.client.model) == ("replay:custom:v", "v")
 
 
@@ -379,7 +417,7 @@ def test_offline_stages_follow_the_searchs_move_rule(diagonal):
 
 
 def test_bench_stages_follow_the_move_rule():
-    from mmp_astar.bench.tasks import PlannerSpec, build_planner
+    from mmp_astar.bench.tasks import PlannerSpec, build_stages
 
-    planner = build_planner(PlannerSpec(llm="coarse", vlm="clearance", diagonal="no-corner-cut"))
-    assert (planner.llm.diagonal, planner.vlm.diagonal) == ("no-corner-cut", "no-corner-cut")
+    llm, vlm = build_stages(PlannerSpec(llm="coarse", vlm="clearance", diagonal="no-corner-cut"))
+    assert (llm.diagonal, vlm.diagonal) == ("no-corner-cut", "no-corner-cut")

@@ -1,7 +1,8 @@
 """``evaluate`` / ``estimate`` / ``RunOptions``: every field checked, type
 and value, before anything is written; the Python messages name the keyword
 (``force=True``), the CLI's the flag (``--force``); methods as a list of
-names and Method objects."""
+names and Method objects, or as the grammar's text with its defaults
+(``MethodNames``: where alpha and decay went from the run's options)."""
 
 import dataclasses
 import json
@@ -14,6 +15,7 @@ import pytest
 import mmp_astar
 from mmp_astar.bench import RunOptions, evaluate
 from mmp_astar.bench.estimate import estimate
+from mmp_astar.bench.methods import MethodNames
 from mmp_astar.guidance.planner import Method
 
 from run_helpers import mmp
@@ -32,9 +34,7 @@ BAD = {
     "force": (["yes", 1], []),
     "strict": (["no", 0], []),
     "limit": (["2", 2.5, True], [0, -3]),
-    "alpha": (["0.5", True], [0.0, 1.5, float("nan")]),
     "alpha_sweep": (["no", 1], []),
-    "decay": ([1, True], ["bogus"]),
     "pareto": (["false"], []),
     "prompt": ([1], ["bogus"]),
     "include_size": (["no"], []),
@@ -96,11 +96,86 @@ def test_a_bad_field_is_refused_naming_the_keyword_before_anything_is_written(
 
 
 def test_numbers_of_any_numeric_type_are_stored_as_int_and_float(tmp_path, dataset):
-    o = RunOptions(limit=np.int64(2), workers=np.int32(1), alpha=np.float32(0.5), out=tmp_path / "o")
-    assert (type(o.limit), type(o.workers), type(o.alpha)) == (int, int, float)
+    o = RunOptions(limit=np.int64(2), workers=np.int32(1), out=tmp_path / "o")
+    assert (type(o.limit), type(o.workers)) == (int, int)
+    assert type(MethodNames("mmp-astar", alpha=np.float32(0.5)).alpha) is float
     ev = evaluate(dataset, "astar", options=o)
     settings = json.loads((tmp_path / "o" / "run.json").read_text())["settings"]
     assert settings["limit"] == 2 and ev.total == 2
+
+
+# The names' defaults: values of a wrong type, then of the right type out of range.
+BAD_NAMES = {"alpha": (["0.5", True], [0.0, 1.5, float("nan")]), "decay": ([1, True], ["bogus"])}
+
+
+@pytest.mark.parametrize(
+    "name,value", [(n, v) for n, (typed, ranged) in BAD_NAMES.items() for v in typed + ranged], ids=repr
+)
+def test_a_bad_default_of_the_names_is_refused_naming_the_keyword(name, value):
+    with pytest.raises(mmp_astar.InputError) as caught:
+        MethodNames("mmp-astar", **{name: value})
+    message = str(caught.value)
+    assert "\n" not in message and re.match(rf"{name}[=:]", message) and "--" not in message, message
+
+
+@pytest.mark.parametrize("name,value,named", [("alpha", 0.5, "mmp-astar@A"), ("decay", "progress", "mmp-astar/D")])
+def test_alpha_and_decay_are_the_methods_not_the_runs(tmp_path, dataset, name, value, named):
+    """The keywords alpha= / decay= went to the methods: one line says where,
+    before anything is written, from every entry point that took them."""
+    out = tmp_path / "o"
+    said = f"give a Method({name}=...) or MethodNames(text, {name}=...)"
+    for call, where in [
+        (lambda: evaluate(dataset, "astar", out=out, **{name: value}), "evaluate()"),
+        (lambda: estimate(dataset, "astar", **{name: value}), "estimate()"),
+        (lambda: RunOptions(**{name: value}), "RunOptions"),
+        (lambda: evaluate(dataset, "astar", options=RunOptions(), **{name: value}), "evaluate()"),
+    ]:
+        with pytest.raises(TypeError) as caught:
+            call()
+        assert str(caught.value) == f"{name} is set on the methods, not on {where}: name it ({named}), {said}"
+    assert not out.exists()
+
+
+def test_the_names_defaults_reach_each_method_and_run_json_as_the_flags_do(tmp_path, dataset):
+    """MethodNames is what mmp bench --alpha / --decay hand on: the same
+    methods, rows and run.json settings as the flags."""
+    ev = evaluate(dataset, MethodNames("astar,mmp-astar,mmp-astar/wp2", alpha=0.5), limit=2, out=tmp_path / "py")
+    assert [(m.name, m.alpha, m.decay) for m in ev.methods] == [
+        ("astar", 1.0, "per-switch"),
+        ("mmp-astar", 0.5, "per-switch"),  # the bare name keeps its name at another alpha, as the flag does
+        ("mmp-astar@0.5/wp2", 0.5, "per-switch"),
+    ]
+    proc = mmp(
+        "bench",
+        "--dataset",
+        dataset,
+        "--methods",
+        "astar,mmp-astar,mmp-astar/wp2",
+        "--alpha",
+        0.5,
+        "--limit",
+        2,
+        "--out",
+        tmp_path / "cli",
+    )
+    assert proc.returncode == 0, proc.stderr
+    runs = [json.loads((tmp_path / d / "run.json").read_text()) for d in ("py", "cli")]
+    named = ("methods", "alpha", "decay", "alpha_sweep", "pareto")
+    assert [{k: r["settings"][k] for k in named} for r in runs] == 2 * [
+        {
+            "methods": ["astar", "mmp-astar", "mmp-astar@0.5/wp2"],
+            "alpha": 0.5,
+            "decay": None,
+            "alpha_sweep": False,
+            "pareto": False,
+        }
+    ]
+    assert runs[0]["method_settings"] == runs[1]["method_settings"]
+    keys = ("qid", "method", "alpha", "decay", "operations", "storage", "length")
+    cli_rows = [json.loads(line) for line in (tmp_path / "cli" / "results.jsonl").read_text().splitlines()]
+    assert [{k: r[k] for k in keys} for r in ev.rows] == [{k: r[k] for k in keys} for r in cli_rows if r.get("method")]
+    progress = evaluate(dataset, MethodNames("astar,mmp-astar", decay="progress"), limit=1)
+    assert [(m.name, m.alpha, m.decay) for m in progress.methods][1] == ("mmp-astar@0.7/progress", 0.7, "progress")
 
 
 def test_the_python_messages_name_keywords_and_the_cli_flags(tmp_path, dataset):

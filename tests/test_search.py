@@ -210,7 +210,7 @@ def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
     (the independent reference at alpha 1, and the llm-astar planner), and a
     decaying alpha gives another search on some queries."""
     from mmp_astar.guidance.llm import GivenWaypoints
-    from mmp_astar.guidance.planner import Planner
+    from mmp_astar.guidance.planner import Method, Planner
 
     scene = mmp_astar.load_map(str(dataset_path), 10)
     blocked = blocked_cells(scene)
@@ -223,7 +223,8 @@ def test_alpha_one_is_llm_astar_and_no_waypoints_is_astar(dataset_path):
         ref = reference_search(blocked, q.start, q.goal, wps, 1.0)
         assert (one.operations, one.storage, one.path) == (ref["operations"], ref["storage"], ref["path"])
         llm = Planner(method="llm-astar", llm=GivenWaypoints(wps)).plan(scene, q.start, q.goal)
-        mmp1 = Planner(method="mmp-astar", llm=GivenWaypoints(wps), vlm="none", alpha=1.0).plan(scene, q.start, q.goal)
+        at_one = Method("mmp-astar@1", "mmp-astar", alpha=1.0)
+        mmp1 = Planner(method=at_one, llm=GivenWaypoints(wps), vlm="none").plan(scene, q.start, q.goal)
         assert (llm.search.operations, llm.search.path) == (one.operations, one.path)
         assert (mmp1.search.operations, mmp1.search.path) == (one.operations, one.path)
         decayed = search(scene.occupancy, q.start, q.goal, waypoints=wps, alpha=0.7)

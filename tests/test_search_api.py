@@ -172,7 +172,7 @@ def test_the_core_defaults_are_spelled_once():
     assert (_core.MMP_ASTAR_ALPHA, _core.MMP_ASTAR_DECAY) == (0.7, "per-switch")
     assert (SearchOptions().alpha, SearchOptions().decay) == (_core.MMP_ASTAR_ALPHA, _core.MMP_ASTAR_DECAY)
     assert (DEFAULT_ALPHA, DEFAULT_DECAY) == (_core.MMP_ASTAR_ALPHA, _core.MMP_ASTAR_DECAY)
-    assert Planner(method="mmp-astar").alpha == _core.MMP_ASTAR_ALPHA
+    assert Planner(method="mmp-astar").method.alpha == _core.MMP_ASTAR_ALPHA
     m = Method("mmp-astar", "mmp-astar")
     assert (m.alpha, m.decay) == (_core.MMP_ASTAR_ALPHA, _core.MMP_ASTAR_DECAY)
     # The search itself: a waypoint list without alpha searches as alpha 0.7 per-switch.

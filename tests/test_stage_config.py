@@ -277,11 +277,13 @@ def test_the_dry_run_reads_the_stages_as_the_run_does(dataset):
 
 
 def test_plan_query_takes_the_stages_in_each_form():
-    """None, spec texts, StageConfigs, stage objects and a Planner give the same
-    results, each what the guidance and its search give taken one step at a time."""
+    """None, spec texts, StageConfigs and stage objects give the same
+    results, each what the guidance and its search give taken one step at a
+    time, and what a Planner of that one method gives."""
     import mmp_astar
+    from mmp_astar.guidance.guiding import guide_query
     from mmp_astar.guidance.offline.clearance import ClearanceFilter
-    from mmp_astar.guidance.planner import Method, Planner, for_method, plan_query
+    from mmp_astar.guidance.planner import Method, Planner, plan_query, run_search, seen_by
 
     scene = mmp_astar.load_map(mmp_astar.demo_scene_path())
     q = scene.queries[0]
@@ -294,14 +296,16 @@ def test_plan_query_takes_the_stages_in_each_form():
     def records(results):
         return [{k: v for k, v in r.to_dict().items() if k != "timings"} for r in results]
 
-    planner = Planner(method="mmp-astar", alpha=0.8, decay="normalised")
-    guidance = planner.guide(scene, q.start, q.goal)
+    guidance = guide_query(scene, q.start, q.goal, CoarseGuide(), ClearanceFilter())
     by_steps = [
         Planner(method="astar").plan(scene, q.start, q.goal),
-        planner.finish(scene, for_method(guidance, "llm-astar")),
-        planner.finish(scene, for_method(guidance, methods[2])),
+        run_search(scene, seen_by(guidance, methods[1]), guided=True, options={"mode": "reference"}),
+        run_search(
+            scene, seen_by(guidance, methods[2]), guided=True, options={"mode": "reference", "decay": "normalised"}
+        ),
     ]
     expected = records(by_steps)
+    assert records(Planner(method=m).plan(scene, q.start, q.goal) for m in methods) == expected
     assert expected[2]["method"] == "mmp-astar@0.8" and (expected[2]["alpha"], expected[2]["decay"]) == (
         0.8,
         "normalised",
@@ -311,7 +315,6 @@ def test_plan_query_takes_the_stages_in_each_form():
         ("coarse", "clearance"),
         (StageConfig("coarse"), StageConfig("clearance", "vlm")),
         (CoarseGuide(), ClearanceFilter()),
-        Planner(method="mmp-astar"),  # its alpha and decay are not the methods': each Method's are
     ):
         assert records(plan_query(scene, q.start, q.goal, methods, stages)) == expected, stages
     other = plan_query(scene, q.start, q.goal, methods, ("oracle:displaced:0.5", "none"))

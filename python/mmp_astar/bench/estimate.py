@@ -4,7 +4,7 @@
 The dataset is loaded and checked as the run loads it (``run.prepare_run``:
 the same refusals, the same skipped queries, on ``--resume`` the same
 finished queries left out). Then every query's guidance runs on the run's
-own Planner, whose model clients read the response cache read-only and
+own stages (``guiding.guide_query``), whose model clients read the response cache read-only and
 "send" through a :class:`DryRunSession`, which records the request and
 sends nothing: so each prompt counted is the one the run would send, byte
 for byte (the LLM prompt of the run's variant; the VLM's text and two
@@ -36,7 +36,7 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import requests
 
@@ -196,7 +196,7 @@ class DryRunStore:
 
 class DryRun:
     """Per model stage a DryRunStore over the cache and a DryRunSession
-    (``tasks.build_planner(spec, dry_run=...)``)."""
+    (``tasks.build_stages(spec, dry_run=...)``)."""
 
     def __init__(self, cache: Optional[ReplyStore]):
         self.stores = {s: DryRunStore(cache) for s in MODEL_STAGES}
@@ -354,12 +354,14 @@ def estimate_items(
     only. ``samples``: an earlier run's sample lines (typical completion)."""
     import time
     from dataclasses import replace
+    from functools import partial
 
     from ..guidance.cache import ResponseCache
+    from ..guidance.guiding import count_guides, guide_query
     from ..guidance.llm import MAX_LLM_WAYPOINTS
     from ..guidance.prompts import render_vlm_prompt
     from ..render import vlm_layout
-    from .tasks import build_planner
+    from .tasks import build_stages
 
     t0 = time.perf_counter()
     prices = check_prices(prices)
@@ -390,12 +392,14 @@ def estimate_items(
             for s, e in stages.items():
                 e.token_source, counters[s] = _counter(e.model)
             dry = DryRun(cache)
-            planner = build_planner(replace(spec, cluster=False), dry_run=dry)
-            planners = list(planner.values()) if isinstance(planner, dict) else [planner]
+            llm_stage, vlm_stage = build_stages(replace(spec, cluster=False), dry_run=dry)
+            guides = count_guides(llm_stage, spec.guide_waypoint_counts).values()
+            compat = spec.compat or "off"
             for it in todo:
-                for p in planners:
+                for guide in guides:  # one guidance per waypoint count, as the run's query
                     dry.reset()
-                    _guide_one(p, it, dry, stages, counters)
+                    guided = partial(guide_query, it.scene, it.start, it.goal, guide, vlm_stage, compat=compat)
+                    _guide_one(guided, dry, stages, counters)
                     llm, vlm = stages.get("llm"), stages.get("vlm")
                     llm_sent = llm is not None and not llm.offline and bool(dry.sessions["llm"].bodies)
                     if llm_sent and vlm is not None and not vlm.offline:
@@ -497,11 +501,11 @@ def _png_size(data_url: str) -> Tuple[int, int]:
     return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
 
 
-def _guide_one(planner, item, dry: DryRun, stages: Dict[str, StageEstimate], counters: dict) -> None:
-    """One query's guidance on the dry run's clients, added to the stages."""
+def _guide_one(guided: Callable[[], Any], dry: DryRun, stages: Dict[str, StageEstimate], counters: dict) -> None:
+    """One query's guidance (``guided()``, on the dry run's clients), added to the stages."""
     res = None
     try:
-        res = planner.guide(item.scene, item.start, item.goal)
+        res = guided()
     except DryRunStop:
         pass  # the first call to send: what follows waits on its reply
     except CacheMiss:

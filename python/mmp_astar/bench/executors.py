@@ -1,7 +1,7 @@
 """Where a benchmark's query tasks run (docs/design.md section 13).
 
 - :class:`ThreadExecutor` (``--executor threads``, the default): a thread pool
-  in this process sharing one Planner (the searches release the GIL; model
+  in this process sharing one pair of stages (the searches release the GIL; model
   calls wait on the network).
 - :class:`DaskExecutor` (``--executor dask``): a Dask distributed cluster, a
   ``LocalCluster`` of worker processes when no scheduler address is given.
@@ -44,16 +44,16 @@ def check_workers(workers: int) -> None:
 
 
 class ThreadExecutor:
-    def __init__(self, workers: int, planner=None):
+    def __init__(self, workers: int, stages=None):
         check_workers(workers)
         self.workers = workers
-        self.planner = planner
+        self.stages = stages  # (llm, vlm), built once for the run (tasks.build_stages); None: no stage
         self._pool: Optional[cf.ThreadPoolExecutor] = None
 
     def run(self, tasks: Iterable[QueryTask]) -> Iterator[QueryResult]:
         if self.workers == 1:
             for task in tasks:
-                yield run_task(task, self.planner)
+                yield run_task(task, self.stages)
             return
         self._pool = cf.ThreadPoolExecutor(max_workers=self.workers, thread_name_prefix="mmp-query")
         window = 2 * self.workers
@@ -65,7 +65,7 @@ class ThreadExecutor:
                     next_task = next(it, None)
                     if next_task is None:
                         break
-                    pending.add(self._pool.submit(run_task, next_task, self.planner))
+                    pending.add(self._pool.submit(run_task, next_task, self.stages))
                 if not pending:
                     return
                 done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)

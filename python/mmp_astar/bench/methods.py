@@ -9,7 +9,7 @@ first (``canonical_methods``).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Dict, List, Optional, Sequence, Union
 
 from ..errors import InputError, option
@@ -18,6 +18,7 @@ from ..guidance.planner import (  # noqa: F401 (the grammar's types)
     CORRIDOR,
     CORRIDOR_BLOCK,
     CORRIDOR_RING,
+    DEFAULT_ALPHA,
     DEFAULT_DECAY,
     POLYLINE_METHODS,
     Method,
@@ -168,26 +169,58 @@ def _corridor_methods(raw: str) -> List[Method]:
     return out
 
 
-# What the Python API takes as methods: the grammar's text, or names and Methods.
-Methods = Union[str, Sequence[Union[str, Method]]]
+@dataclass(frozen=True)
+class MethodNames:
+    """The grammar's text with what fills in the mmp-astar names that name
+    none: ``alpha`` and ``decay`` (``--alpha`` / ``--decay``; None: the
+    paper's, design.md section 5.7). Each Method parsed from it carries its
+    alpha and decay (``mmp-astar`` alone keeps its name at another alpha, as
+    on the command line); a run records the two in run.json's settings as
+    given. ``MethodNames("mmp-astar,mmp-astar/wp2", alpha=0.9)``."""
+
+    text: str
+    alpha: Optional[float] = None
+    decay: Optional[str] = None
+
+    def __post_init__(self) -> None:
+        from ..guidance.plan_result import check_alpha
+        from ..guidance.stage_config import checked
+
+        checked("methods", self.text, "text")
+        if self.alpha is not None:
+            object.__setattr__(self, "alpha", checked("alpha", self.alpha, "number"))
+        if self.decay is not None and checked("decay", self.decay, "text") not in DECAYS:
+            raise InputError(f"{option('decay', self.decay)} is not one of {', '.join(DECAYS)}")
+        check_alpha(self.alpha)
+
+
+# What the Python API takes as methods: the grammar's text (alone or with
+# its defaults, MethodNames), or names and Methods.
+Methods = Union[str, MethodNames, Sequence[Union[str, Method]]]
 
 
 def parse_methods(
     methods: Methods,
     *,
-    alpha: float,
-    sweep: bool,
+    alpha: Optional[float] = None,
+    sweep: bool = False,
     pareto: bool = False,
     decay: Optional[str] = None,
     notes: Optional[List[str]] = None,
 ) -> List[Method]:
     """``--methods`` (with the ``--pareto`` preset first) as Methods, each
     setting once (``canonical_methods``; ``notes`` gets what was merged).
-    ``alpha`` / ``decay``: those of mmp-astar names that name none (the
-    defaults: design.md section 5.7). From the Python API ``methods`` may
-    also be a list of method names and ``Method`` objects; a Method must be
-    what its name says (a name carries its setting in full: the rows,
-    run.json and --resume know a method by its name alone)."""
+    ``alpha`` / ``decay``: those of mmp-astar names that name none (None:
+    the defaults, design.md section 5.7; a ``MethodNames``' own replace
+    them). From the Python API ``methods`` may also be a list of method
+    names and ``Method`` objects; a Method must be what its name says (a
+    name carries its setting in full: the rows, run.json and --resume know a
+    method by its name alone)."""
+    if isinstance(methods, MethodNames):
+        alpha = methods.alpha if methods.alpha is not None else alpha
+        decay = methods.decay if methods.decay is not None else decay
+        methods = methods.text
+    alpha = DEFAULT_ALPHA if alpha is None else alpha
     decay = DEFAULT_DECAY if decay is None else decay
     if isinstance(methods, str):
         text = ",".join(t for t in (PARETO_METHODS, methods) if t) if pareto else methods

@@ -2,12 +2,14 @@
 bench``'s flags as one frozen value (docs/design.md sections 9 and 13).
 
 ``run.evaluate``, ``run.prepare_run`` and ``estimate.estimate`` take one
-:class:`RunOptions`; ``cli.bench.run_options`` builds it from the flags, and
+:class:`RunOptions`; ``cli.bench.run_inputs`` builds it from the flags, and
 ``evaluate(dataset, methods, llm=..., out=...)`` builds it from the keywords.
 A field has the name of its flag (``--max-failed-calls``: ``max_failed_calls``),
 except ``llm_key_env`` / ``vlm_key_env`` (``--api-key-env`` or the config
 file's provider, per stage), ``prices`` (``--llm-price`` / ``--vlm-price``)
-and ``command`` (the command line report.md shows).
+and ``command`` (the command line report.md shows). ``--alpha`` and
+``--decay`` are no field: they fill in the method names that name none
+(``methods.MethodNames``), so each ``Method`` carries its own.
 
 Its values are checked when it is made (each field's type, then its value):
 one place refuses a bad option, before a dataset is read or a file written.
@@ -35,7 +37,7 @@ EXECUTORS = ("threads", "dask")
 # None may be None.
 SWITCHES = ("resume", "force", "strict", "alpha_sweep", "pareto")
 WHOLE_NUMBERS = ("workers", "limit")
-NUMBERS = ("alpha", "max_failed_calls")
+NUMBERS = ("max_failed_calls",)
 PATHS = ("out",)
 # The model stages' settings by their keywords before StageConfig (and the
 # flags' names): each is the field of one stage's config, or of both.
@@ -74,9 +76,7 @@ class RunOptions:
     force: bool = False
     strict: bool = False
     limit: Optional[int] = None  # only the first N queries
-    alpha: Optional[float] = None  # of the mmp-astar names that name none (None: DEFAULT_ALPHA)
-    alpha_sweep: bool = False
-    decay: Optional[str] = None  # of the mmp-astar names that name none (None: DEFAULT_DECAY)
+    alpha_sweep: bool = False  # every mmp-astar name that names no alpha, at each of methods.ALPHA_SWEEP
     pareto: bool = False
     heuristic: str = "auto"  # resolved per the dataset's rule and the mode (options.resolve_heuristic)
     diagonal: Optional[str] = None  # None: the dataset's convention (datasets.dataset_diagonal)
@@ -88,6 +88,7 @@ class RunOptions:
     command: str = "mmp_astar.bench.evaluate(...)"
 
     def __init__(self, **keywords: Any) -> None:
+        refuse_method_settings(keywords)
         fields = {f.name: f for f in dataclasses.fields(self)}
         unknown = [k for k in keywords if k not in fields and k not in STAGE_KEYWORDS]
         if unknown:
@@ -121,8 +122,6 @@ class RunOptions:
             mine, other = getattr(self.llm, name), getattr(self.vlm, name)
             if mine != other:
                 raise InputError(f"{name}: the llm and vlm StageConfigs share the run's cache: {mine!r} and {other!r}")
-        if self.alpha is not None and not 0 < self.alpha <= 1:  # NaN fails this too
-            raise InputError(f"{option('alpha', self.alpha, f'{self.alpha:g}')} must be within (0, 1]")
         check_workers(self.workers)
         if not 0 <= self.max_failed_calls <= 1:  # NaN fails this too
             raise InputError(
@@ -165,6 +164,7 @@ class RunOptions:
         names replaced: what ``caller(dataset, methods, options=..., **keywords)``
         runs with (a stage keyword replaces that field of ``options``' config).
         A keyword that names no field is a TypeError, as Python's own."""
+        refuse_method_settings(keywords, caller)
         unknown = [k for k in keywords if k not in cls.names()]
         if unknown:
             raise TypeError(f"{caller}() got an unexpected keyword argument {unknown[0]!r}")
@@ -184,6 +184,18 @@ class RunOptions:
                 config = config.replace(**changes) if changes else config
             given[slot] = config
         return cls(**given)
+
+
+def refuse_method_settings(keywords: Mapping[str, Any], caller: str = "RunOptions") -> None:
+    """alpha and decay are each method's (``Method``; the names' defaults:
+    ``methods.MethodNames``), not the run's: one line saying where they went."""
+    for name, named in (("alpha", "mmp-astar@A"), ("decay", "mmp-astar/D")):
+        if name in keywords:
+            where = "RunOptions" if caller == "RunOptions" else f"{caller}()"
+            raise TypeError(
+                f"{name} is set on the methods, not on {where}: name it ({named}), give a Method({name}=...) "
+                f"or MethodNames(text, {name}=...)"
+            )
 
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -209,7 +221,7 @@ def takes_run_options(fn: F) -> F:
 def choices() -> Dict[str, Tuple[str, ...]]:
     """The fields that take one of a few words, and those words."""
     from ..options import MODES
-    from ..search import COMPAT_MODES, DECAYS, DIAGONALS, HEURISTICS
+    from ..search import COMPAT_MODES, DIAGONALS, HEURISTICS
     from .samples import LOG_SAMPLES
 
     return {
@@ -218,7 +230,6 @@ def choices() -> Dict[str, Tuple[str, ...]]:
         "heuristic": HEURISTICS,
         "diagonal": DIAGONALS,
         "compat": COMPAT_MODES,
-        "decay": DECAYS,
         "log_samples": LOG_SAMPLES,
     }
 

@@ -59,18 +59,18 @@ def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
 # ------------------------------------------------------------------ running
 
 
-def item_rows(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
+def item_rows(item: Item, methods: Sequence[Method], stages, search_options: dict) -> List[dict]:
     """Every method on one query (``guidance.planner.plan_query``: one
     guidance per guide setting serves them all) as result rows, each search's
-    answer checked by ``path_valid``. ``planner``: a Planner, or a dict
-    {guide_waypoint_count: Planner}."""
-    return plan_item(item, methods, planner, search_options)[0]
+    answer checked by ``path_valid``. ``stages``: plan_query's, a pair
+    (llm, vlm) (stage objects built once for the run: ``tasks.build_stages``) or None."""
+    return plan_item(item, methods, stages, search_options)[0]
 
 
-def plan_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> Tuple[List[dict], list]:
+def plan_item(item: Item, methods: Sequence[Method], stages, search_options: dict) -> Tuple[List[dict], list]:
     """``item_rows``'s rows and the PlanResults they were made of (one per
     method: what the model stages said, for OUT/samples.jsonl)."""
-    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
+    results = plan_query(item.scene, item.start, item.goal, methods, stages, search_options, native_corridor=True)
     return [result_row(item, m, r, search_options) for m, r in zip(methods, results)], results
 
 

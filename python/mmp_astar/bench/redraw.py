@@ -44,7 +44,7 @@ class Redrawn:
 
 class RecordedFailure(ModelError):
     """A model stage whose call failed in the run (its sample line says so):
-    the planner's failure policy takes over as it did then."""
+    the failure policy of ``guiding`` takes over as it did then."""
 
 
 class RecordedLLM(GivenWaypoints):
@@ -132,11 +132,10 @@ def _methods(run: dict, rows: Sequence[dict]):
     return out
 
 
-def _stage_planner(spec, lines: Dict[str, dict], rows: Sequence[dict]):
-    """A Planner for one query of a run whose stages called models: each model
-    stage replayed from its sample line, each offline stage made again."""
+def _recorded_stages(spec, lines: Dict[str, dict], rows: Sequence[dict]):
+    """The stages (llm, vlm) of one query of a run whose stages called models:
+    each model stage replayed from its sample line, each offline stage made again."""
     from ..guidance.factories import make_llm_stage, make_vlm_stage
-    from ..guidance.planner import Planner
 
     def called(stage: str) -> bool:  # by a method that sees the stage (A*'s row never does)
         return any(r.get(f"{stage}_call") for r in rows)
@@ -155,7 +154,7 @@ def _stage_planner(spec, lines: Dict[str, dict], rows: Sequence[dict]):
             vlm = RecordedVLM(lines["vlm"])
         else:  # a model VLM the run did not call (no LLM waypoint was left): not called now either
             vlm = NotCalled() if spec.vlm.calls_model else make_vlm_stage(spec.vlm, diagonal=spec.diagonal)
-    return Planner(method="mmp-astar" if vlm is not None else "llm-astar", llm=llm, vlm=vlm, compat=spec.compat)
+    return llm, vlm
 
 
 def _differs(old: dict, new: dict) -> Optional[str]:
@@ -180,7 +179,7 @@ def redraw(
     from ..guidance.stage_config import StageConfig
     from .datasets import load_dataset
     from .query import plan_item
-    from .tasks import build_planner, planner_spec
+    from .tasks import build_stages, planner_spec
 
     out: Dict[str, Union[Redrawn, str]] = {}
     if not qids:
@@ -199,7 +198,7 @@ def redraw(
             settings.get("llm"), "llm", prompt=settings.get("prompt"), route_table=bool(settings.get("route_table"))
         )
         spec = planner_spec(methods, llm=llm, vlm=settings.get("vlm"), compat=settings.get("compat"), diagonal=diagonal)
-        offline = build_planner(spec) if spec is not None and not spec.uses_models else None
+        offline = build_stages(spec) if spec is not None and not spec.uses_models else None
     except MMPError as exc:
         return {q: f"the dataset cannot be searched again ({' '.join(str(exc).split())[:200]})" for q in qids}
     options = dict(
@@ -216,11 +215,11 @@ def redraw(
             out[qid] = f"{Path(dataset).name} has no query {qid} to search again"
             continue
         try:
-            planner = offline
+            stages = offline
             if spec is not None and spec.uses_models:
                 lines = {s["stage"]: s for s in samples_by_qid.get(qid, [])}
-                planner = _stage_planner(spec, lines, list(rows.values()))
-            new_rows, results = plan_item(item, methods, planner, options)
+                stages = _recorded_stages(spec, lines, list(rows.values()))
+            new_rows, results = plan_item(item, methods, stages, options)
         except MMPError as exc:
             out[qid] = f"not searched again: {' '.join(str(exc).split())[:200]}"
             continue

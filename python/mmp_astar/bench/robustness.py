@@ -13,7 +13,7 @@ from typing import List, Optional, Sequence
 
 from ..errors import InputError, option
 from .datasets import Item
-from .methods import Method
+from .methods import Method, Methods
 from .metrics import pct
 from .tasks import QueryTask
 
@@ -34,7 +34,6 @@ def robustness(
 ) -> List[dict]:
     """Summary rows (kind, rate, method, overall stats) with synthetic oracles in the LLM slot."""
     from ..guidance.oracles import OracleLLM
-    from ..guidance.planner import Planner
     from ..guidance.vlm import NoVLM
     from .executors import ThreadExecutor
     from .metrics import summarize
@@ -43,9 +42,9 @@ def robustness(
     table = []
     for kind in kinds:
         for rate in rates:
-            planner = Planner(method="llm-astar", llm=OracleLLM(kind, rate), vlm=NoVLM(), compat=options.get("compat"))
+            stages = (OracleLLM(kind, rate), NoVLM())  # the VLM slot keeps every oracle waypoint
             tasks = [QueryTask.of(it, methods, options, None) for it in items]
-            rows = [r for res in ThreadExecutor(workers, planner).run(tasks) for r in res.rows]
+            rows = [r for res in ThreadExecutor(workers, stages).run(tasks) for r in res.rows]
             rows.sort(key=lambda r: r["index"])
             for method, by in summarize([r for r in rows if not r.get("error")]).items():
                 table.append({"kind": kind, "rate": rate, "method": method, **by["overall"]})
@@ -97,14 +96,12 @@ class Robustness:
 
 def run(
     dataset,
-    methods: str = "astar,llm-astar,mmp-astar",
+    methods: Methods = "astar,llm-astar,mmp-astar",
     *,
     out,
     force: bool = False,
-    alpha: Optional[float] = None,
     alpha_sweep: bool = False,
     pareto: bool = False,
-    decay: Optional[str] = None,
     workers: int = 1,
     limit: Optional[int] = None,
     compat: Optional[str] = None,
@@ -113,15 +110,16 @@ def run(
     mode: str = "reference",
     command: str = "",
 ) -> Robustness:
-    """The robustness table of ``methods`` (those of ``ROBUSTNESS_METHODS``)
-    on ``dataset`` with oracle waypoints, written to ``out``/robustness.json
-    and robustness.md (the folder prepared as a bench's: ``out_dir``;
-    ``force`` replaces an earlier run's files). ``diagonal`` None: the
-    dataset's convention. Bad input raises InputError before anything is written."""
+    """The robustness table of ``methods`` (those of ``ROBUSTNESS_METHODS``;
+    as ``evaluate`` takes them: each carries its alpha and decay, a
+    ``MethodNames`` those of the names that name none) on ``dataset`` with
+    oracle waypoints, written to ``out``/robustness.json and robustness.md
+    (the folder prepared as a bench's: ``out_dir``; ``force`` replaces an
+    earlier run's files). ``diagonal`` None: the dataset's convention. Bad
+    input raises InputError before anything is written."""
     import json
 
     from ..files import atomic_write_text
-    from ..guidance.planner import DEFAULT_ALPHA
     from .datasets import dataset_diagonal, load_dataset
     from .executors import check_workers
     from .methods import parse_methods
@@ -132,14 +130,7 @@ def run(
         raise InputError(f"a robustness run writes its report to a folder: give {option('out')}")
     check_workers(workers)
     notes: List[str] = []
-    method_list = parse_methods(
-        methods,
-        alpha=DEFAULT_ALPHA if alpha is None else alpha,
-        sweep=alpha_sweep,
-        pareto=pareto,
-        decay=decay,
-        notes=notes,
-    )
+    method_list = parse_methods(methods, sweep=alpha_sweep, pareto=pareto, notes=notes)
     items = [it for it in load_dataset(str(dataset), compat=compat)[:limit] if not it.problem]
     if diagonal is None:
         diagonal = dataset_diagonal(items)

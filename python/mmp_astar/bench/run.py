@@ -13,10 +13,10 @@ from typing import Any, Dict, List, Optional, Sequence
 
 from .. import __version__
 from ..errors import InputError, MMPError, option
-from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, DEFAULT_ALPHA
+from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE
 from ..options import resolve_heuristic
 from .datasets import Item
-from .methods import Method, Methods, method_setting
+from .methods import Method, MethodNames, Methods, method_setting
 from .options import DEFAULT_METHODS, RunOptions, takes_run_options
 from .out_dir import check_apart, has_rows, prepare_out_dir, remove_empty_run, response_cache_path
 from .resume import check_resume
@@ -276,14 +276,7 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     if scheduler:
         connect_timeout()  # a bad $MMP_DASK_CONNECT_TIMEOUT is bad input too, before anything is written
     notes: List[str] = []
-    method_list = parse_methods(
-        methods,
-        alpha=DEFAULT_ALPHA if o.alpha is None else o.alpha,
-        sweep=o.alpha_sweep,
-        pareto=o.pareto,
-        decay=o.decay,
-        notes=notes,
-    )
+    method_list = parse_methods(methods, sweep=o.alpha_sweep, pareto=o.pareto, notes=notes)
     if not any(m.kind == "astar" for m in method_list):
         method_list.insert(0, Method("astar", "astar"))  # every ratio is against A*
     if o.executor == "dask":
@@ -308,8 +301,12 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     heuristic = resolve_heuristic(o.heuristic, diagonal, o.mode, o.compat)
     search_options = dict(heuristic=heuristic, diagonal=diagonal, compat=o.compat, mode=o.mode)
     # The settings as given, but for the rule the dataset chose, the heuristic it resolves and the guide's route table.
+    # The names' defaults as given (run.json has always kept them; None: the paper's).
+    alpha, decay = (methods.alpha, methods.decay) if isinstance(methods, MethodNames) else (None, None)
     given = dict(
         methods=methods,
+        alpha=alpha,
+        decay=decay,
         diagonal=diagonal,
         heuristic=heuristic,
         route_table=bool(o.route_table) if guide else None,
@@ -348,7 +345,8 @@ def evaluate(
     is a TypeError, a bad value an InputError (``RunOptions``' check).
 
     ``dataset``: a folder of query files, an LLM-A* environment list or a
-    MovingAI .scen. ``methods``: the ``--methods`` grammar (A* is added when
+    MovingAI .scen. ``methods``: the ``--methods`` grammar's text (or a
+    ``MethodNames``), or a list of names and ``Method``s (A* is added when
     missing: every ratio is against it). ``llm`` / ``vlm``: stage specs
     (``coarse`` / ``clearance`` by default, ``PROVIDER:MODEL``, ``replay:...``).
     With ``out`` (a folder) the rows stream to ``out/results.jsonl`` as
@@ -366,9 +364,11 @@ def evaluate(
     run.json as the rule used. ``log_samples``: ``OUT/samples.jsonl``, one
     line per query and model stage that called a model (``on``), also the
     prompt text and the VLM images under ``OUT/samples/`` (``full``), or none
-    (``off``); it may change between sessions. ``alpha`` / ``decay``: those
-    of the mmp-astar names that name none, by default the paper's 0.7 and
-    per-switch (design.md section 5.7); two names of one setting run once,
+    (``off``); it may change between sessions. Each method's alpha and
+    decay are its own: ``mmp-astar`` is the paper's 0.7 and per-switch
+    (design.md section 5.7), ``mmp-astar@0.9/normalised`` names others, and
+    ``MethodNames(text, alpha=..., decay=...)`` sets those of the names that
+    name none (``--alpha`` / ``--decay``); two names of one setting run once,
     under the first (``Evaluation.notes`` says so). ``route_table``: the
     offline guide ``coarse`` builds its all-pairs route table per map (off by
     default; the rows' ``guide_build_operations`` count it). ``prices``: USD per million
@@ -501,11 +501,11 @@ def _executor(kind: str, workers: int, scheduler: Optional[str], spec, cache_pat
     one writer; workers get the replies they may use with their task."""
     from ..guidance.cache import ResponseCache
     from .executors import DaskExecutor, ThreadExecutor
-    from .tasks import build_planner, prefetcher
+    from .tasks import build_stages, prefetcher
 
     if kind != "dask":
-        planner = build_planner(spec, cache_path=cache_path) if spec is not None else None
-        return ThreadExecutor(workers, planner), None
+        stages = build_stages(spec, cache_path=cache_path) if spec is not None else None
+        return ThreadExecutor(workers, stages), None
     cache = ResponseCache(cache_path, mode="rw" if cache_mode == "rw" else "replay") if cache_path else None
     if spec is not None and spec.uses_models and spec.cache_mode == "replay" and cache is None:
         raise InputError("replay needs a response cache: give --cache PATH")

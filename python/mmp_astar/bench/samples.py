@@ -181,15 +181,13 @@ def fit_line(line: dict) -> dict:
     return line
 
 
-def scrubber_of(planner) -> Optional[Any]:
-    """A function scrubbing every key the planner's (or planners') model clients hold."""
-    planners = list(planner.values()) if isinstance(planner, dict) else [planner]
+def scrubber_of(stages) -> Optional[Any]:
+    """A function scrubbing every key the model clients of the stages (llm, vlm) hold."""
     clients: List[Any] = []
-    for p in planners:
-        for stage in (getattr(p, "llm", None), getattr(p, "vlm", None)):
-            client = getattr(stage, "client", None)
-            if callable(getattr(client, "scrub", None)) and client not in clients:
-                clients.append(client)
+    for stage in stages:
+        client = getattr(stage, "client", None)
+        if callable(getattr(client, "scrub", None)) and client not in clients:
+            clients.append(client)
     if not clients:
         return None
 

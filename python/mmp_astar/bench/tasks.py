@@ -4,7 +4,7 @@ Dask cluster (``executors.py``).
 
 A :class:`QueryTask` carries everything a worker needs and nothing secret: the
 scene (pickled as plain data), the query, the methods, the search options,
-the model stages as spec strings (:class:`PlannerSpec`: provider, model, base
+the model stages as their ``StageConfig``s (:class:`PlannerSpec`: spec, base
 URL and the *name* of the key's variable, never the key) and, on a cluster,
 the cached replies the query may use. A :class:`QueryResult` carries the
 query's rows and the replies the worker got from an endpoint, which the
@@ -95,15 +95,18 @@ def planner_spec(
     )
 
 
-def build_planner(
+def build_stages(
     spec: PlannerSpec, *, cache_path: Optional[str] = None, cache: Optional[ReplyStore] = None, dry_run: Any = None
-):
-    """The Planner the spec describes, with its clients on ``cache_path`` (SQLite)
-    or on the ``cache`` object (a task's replies). ``dry_run``: a
+) -> Tuple[Any, Any]:
+    """The stages (llm, vlm) the spec describes, for ``guidance.plan_query``
+    (vlm None: no method sees one), with their clients on ``cache_path``
+    (SQLite) or on the ``cache`` object (a task's replies). ``dry_run``: a
     ``bench.estimate.DryRun``, whose per-stage stores and sessions the
-    clients read and "send" through, with no key (nothing is sent)."""
+    clients read and "send" through, with no key (nothing is sent). The
+    methods' waypoint counts are checked against the LLM stage here, before
+    any query (``guiding.count_guides``)."""
     from ..guidance.factories import Endpoint, make_llm_stage, make_vlm_stage
-    from ..guidance.planner import stage_planners
+    from ..guidance.guiding import count_guides
 
     def wired(which: str) -> Tuple[StageConfig, Endpoint]:
         config = spec.stages[which].replace(cache=cache_path)  # the run's cache file, resolved by the driver
@@ -118,7 +121,8 @@ def build_planner(
 
     llm = make_llm_stage(*wired("llm"), diagonal=spec.diagonal)
     vlm = make_vlm_stage(*wired("vlm"), diagonal=spec.diagonal) if spec.vlm is not None else None
-    return stage_planners(llm, vlm, spec.guide_waypoint_counts, compat=spec.compat)
+    count_guides(llm, spec.guide_waypoint_counts)
+    return llm, vlm
 
 
 def endpoint_name(config: StageConfig) -> str:
@@ -134,7 +138,7 @@ def endpoint_name(config: StageConfig) -> str:
 
 class TaskCache:
     """The cache a worker's clients use: per task (per thread, since a worker
-    may run several tasks at once on one planner) the replies the driver handed
+    may run several tasks at once on one pair of stages) the replies the driver handed
     over, and a record of the replies the endpoints gave, which travel back with
     the result. A cache.ReplyStore, as cache.ResponseCache is."""
 
@@ -168,20 +172,20 @@ class TaskCache:
             self._local.new.append((key, response, model))
 
 
-# A worker process keeps one planner per spec: building the stages costs
+# A worker process keeps one pair of stages per spec: building them costs
 # more than many searches (the offline guide's per-map abstraction lives
-# in its planner), and a Dask worker runs many tasks of one run.
-_worker_planners: Dict[str, Tuple[Any, TaskCache]] = {}
+# in its stage), and a Dask worker runs many tasks of one run.
+_worker_stages: Dict[str, Tuple[Any, TaskCache]] = {}
 _worker_lock = threading.Lock()
 
 
-def _worker_planner(spec: PlannerSpec):
+def _stages_of(spec: PlannerSpec):
     key = repr(spec)
     with _worker_lock:
-        entry = _worker_planners.get(key)
+        entry = _worker_stages.get(key)
         if entry is None:
             cache = TaskCache(spec.cache_mode)
-            entry = _worker_planners[key] = (build_planner(spec, cache=cache), cache)
+            entry = _worker_stages[key] = (build_stages(spec, cache=cache), cache)
         return entry
 
 
@@ -226,17 +230,18 @@ def prefetcher(spec: PlannerSpec, cache: ReplyStore) -> Callable[["QueryTask"], 
     the stages run here against the cache alone, as far as it holds answers."""
     from dataclasses import replace
 
+    from ..guidance.guiding import count_guides, guide_query
+
     recorder = PrefetchCache(cache)
     # No request leaves the driver, so its stages need no cluster-wide limiter.
-    planner = build_planner(replace(spec, cluster=False), cache=recorder)
-
-    planners = list(planner.values()) if isinstance(planner, dict) else [planner]
+    llm, vlm = build_stages(replace(spec, cluster=False), cache=recorder)
+    guides = count_guides(llm, spec.guide_waypoint_counts).values()
 
     def replies_for(task: "QueryTask") -> Dict[str, Any]:
         recorder.hits = {}
-        for p in planners:
+        for stage in guides:  # the model stages alone, as the task's query will run them
             try:
-                p.guide(task.scene, task.start, task.goal)
+                guide_query(task.scene, task.start, task.goal, stage, vlm, compat=spec.compat or "off")
             except (_PrefetchStop, MMPError):
                 pass
         return dict(recorder.hits)
@@ -307,24 +312,24 @@ def error_row(qid: str, index: int, group: str, name: str, reason: str, message:
     }
 
 
-def run_task(task: QueryTask, planner=None) -> QueryResult:
-    """Every method on one query. ``planner``: a shared in-process Planner
-    (threads); without it the planner is built here from ``task.planner``
-    on a TaskCache holding ``task.replies`` (a Dask worker)."""
+def run_task(task: QueryTask, stages=None) -> QueryResult:
+    """Every method on one query. ``stages``: the (llm, vlm) stages shared
+    in-process (threads; ``build_stages``); without them they are built here
+    from ``task.planner`` on a TaskCache holding ``task.replies`` (a Dask worker)."""
     from .samples import sample_lines, scrubber_of
 
     cache = None
     samples: List[dict] = []
     files: Dict[str, bytes] = {}
     try:
-        if planner is None and task.planner is not None:
-            planner, cache = _worker_planner(task.planner)
+        if stages is None and task.planner is not None:
+            stages, cache = _stages_of(task.planner)
             cache.bind(task.replies)
-        rows, results = plan_item(task.item, task.methods, planner, task.search_options)
+        rows, results = plan_item(task.item, task.methods, stages, task.search_options)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
-        if task.log_samples != "off" and planner is not None:
-            samples, files = sample_lines(task.qid, results, task.log_samples, scrubber_of(planner))
+        if task.log_samples != "off" and stages is not None:
+            samples, files = sample_lines(task.qid, results, task.log_samples, scrubber_of(stages))
     except CacheMiss as exc:
         rows = [error_row(task.qid, task.index, task.group, task.name, "replay cache miss", str(exc))]
     except MMPError as exc:

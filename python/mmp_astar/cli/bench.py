@@ -70,22 +70,26 @@ def _bench_prices(args) -> dict:
     return prices
 
 
-def run_options(args):
-    """The flags as one ``bench.RunOptions``: every field is the flag of its
-    name, but for the stages (``config.stage_configs``: their flags, the
-    config file's provider table) and those that are no flag."""
+def run_inputs(args):
+    """The flags as the methods (``bench.methods.MethodNames``: ``--methods``
+    with ``--alpha`` / ``--decay``, which each Method carries) and one
+    ``bench.RunOptions``: every field is the flag of its name, but for the
+    stages (``config.stage_configs``: their flags, the config file's
+    provider table) and those that are no flag."""
+    from ..bench.methods import MethodNames
     from ..bench.options import RunOptions
     from .config import stage_configs
 
     llm, vlm = stage_configs(args)
     # These fields are the stages' flags, or no flag; every other field is the flag of its name.
     derived: Dict[str, Any] = dict(llm=llm, vlm=vlm, prices=_bench_prices(args), command=bench_command(args))
+    methods = MethodNames(args.methods, alpha=args.alpha, decay=args.decay)
     flags = {f.name: getattr(args, f.name) for f in dataclasses.fields(RunOptions) if f.name not in derived}
-    return RunOptions(**flags, **derived)
+    return methods, RunOptions(**flags, **derived)
 
 
 def cmd_bench(args) -> int:
-    """Flags to one ``bench.RunOptions`` for ``bench.evaluate`` (``--robustness``:
+    """Flags to the methods and one ``bench.RunOptions`` for ``bench.evaluate`` (``--robustness``:
     ``bench.robustness.run``; ``--dry-run``: ``bench.estimate.estimate``), then the console lines."""
     from ..bench.run import evaluate
 
@@ -95,13 +99,13 @@ def cmd_bench(args) -> int:
         return _bench_robustness(args)
     if args.out is None and not args.dry_run:
         raise InputError("the following arguments are required: --out (or --dry-run, which writes nothing)")
-    options = run_options(args)
+    methods, options = run_inputs(args)
     if args.dry_run:
         from ..bench.estimate import estimate
 
-        _print_estimate(estimate(args.dataset, args.methods, options=options))
+        _print_estimate(estimate(args.dataset, methods, options=options))
         return 0
-    ev = evaluate(args.dataset, args.methods, options=options)
+    ev = evaluate(args.dataset, methods, options=options)
     _print_evaluation(ev)
     if ev.model_failure:
         # Every row and report is written; the run as a whole did not measure the models.
@@ -240,18 +244,17 @@ def _print_evaluation(ev) -> None:
 
 def _bench_robustness(args) -> int:
     from ..bench import robustness
+    from ..bench.methods import MethodNames
     from .plan import check_model_options
 
     check_model_options(args)
     rob = robustness.run(
         args.dataset,
-        args.methods,
+        MethodNames(args.methods, alpha=args.alpha, decay=args.decay),
         out=args.out,
         force=args.force,
-        alpha=args.alpha,
         alpha_sweep=args.alpha_sweep,
         pareto=args.pareto,
-        decay=args.decay,
         workers=args.workers,
         limit=args.limit,
         compat=args.compat,

@@ -1,6 +1,6 @@
 """`mmp plan`: one query, one or more methods, their table or JSON and
-picture (docs/design.md section 9). The flags become the Planner's stages
-and the search's options; the work is guidance.planner's."""
+picture (docs/design.md section 9). The flags become the methods, the
+stages and the search's options of one ``guidance.plan_query``; the work is its."""
 
 from __future__ import annotations
 
@@ -13,13 +13,12 @@ from .parser import one_line, plan_method
 from .query import Point, parse_points, points_in_frame, select_query, write_image
 
 
-# What --method takes: guidance.planner's METHODS and the corridor's spelling (bench/methods.py).
 def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] = None):
-    """The methods ``mmp plan`` compares, and the Planner whose stages guide
-    them (None for A* alone): one guidance serves every method."""
+    """The methods ``mmp plan`` compares (``--alpha`` / ``--decay`` are
+    mmp-astar's ``Method``'s) and the stages that guide them, built (None
+    for A* alone): one guidance serves every method."""
     from ..guidance.factories import make_llm_stage, make_vlm_stage
     from ..guidance.llm import GivenWaypoints
-    from ..guidance.planner import Planner
     from .config import stage_configs
 
     methods = [plan_method(n, alpha=args.alpha, decay=args.decay) for n in names]
@@ -33,18 +32,8 @@ def _plan_methods(args, names: Sequence[str], waypoints: Optional[List[Point]] =
     llm_config, vlm_config = stage_configs(args)
     if llm is None:
         llm = make_llm_stage(llm_config, diagonal=args.diagonal)
-    lead = "mmp-astar" if "mmp-astar" in names else "llm-astar"
-    vlm = make_vlm_stage(vlm_config, diagonal=args.diagonal) if lead == "mmp-astar" else None
-    planner = Planner(
-        method=lead,
-        llm=llm,
-        vlm=vlm,
-        alpha=args.alpha if lead == "mmp-astar" else None,
-        snap_radius=args.snap_radius,
-        compat=args.compat,
-        diagonal=args.diagonal,
-    )
-    return methods, planner
+    vlm = make_vlm_stage(vlm_config, diagonal=args.diagonal) if "mmp-astar" in names else None
+    return methods, (llm, vlm)
 
 
 def _fmt_points(points) -> str:
@@ -124,9 +113,12 @@ def _summary(
 
 
 def check_model_options(args) -> None:
+    """The model stages' flags and ``--alpha``, checked before any model is called."""
     from ..guidance.factories import check_stage_options
+    from ..guidance.plan_result import check_alpha
 
-    check_stage_options(vlm_size=args.vlm_size, timeout=args.timeout, alpha=args.alpha)
+    check_stage_options(vlm_size=args.vlm_size, timeout=args.timeout)
+    check_alpha(args.alpha)
 
 
 def _plan_query(args):
@@ -180,7 +172,7 @@ def cmd_plan(args) -> int:
     compare = args.demo or args.compare
     names = list(dict.fromkeys(["astar", "llm-astar", "mmp-astar", args.method] if compare else [args.method]))
     given = points_in_frame(scene, path, args.waypoints, "--waypoints", args.frame) if args.waypoints else None
-    methods, planner = _plan_methods(args, names, given)
+    methods, stages = _plan_methods(args, names, given)
     settings = dict(zip(names, methods))
     # record_sets: the picture shades closed and open cells.
     options = dict(
@@ -193,7 +185,8 @@ def cmd_plan(args) -> int:
         record_sets=bool(args.out_image or args.demo),
         **({} if costs is None else {"costs": costs}),
     )
-    results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
+    planned = plan_query(scene, start, goal, methods, stages, options, snap_radius=args.snap_radius)
+    results = dict(zip(names, planned))
     out_image = args.out_image or ("mmp-demo.png" if args.demo else None)
     if out_image:
         write_image(_plan_picture(scene, start, goal, results, args.method), out_image)

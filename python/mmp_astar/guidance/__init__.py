@@ -3,8 +3,10 @@
 (``client``, composed of ``transport``, ``retry`` and ``secrets``) and its
 response cache, reply parsing, the offline stand-ins (``offline``), the
 oracles, the stage configuration (``stage_config``: the one reader of stage
-specs), the stage factories and the ``Planner`` that runs the stages and the
-search. Nothing here imports ``mmp_astar.bench`` or ``mmp_astar.cli``.
+specs), the stage factories, one query's guidance (``guiding``: the one
+place the stages run) and ``plan_query``, which plans methods on it (its
+convenience: ``Planner``). Nothing here imports ``mmp_astar.bench`` or
+``mmp_astar.cli``.
 
 The names below are loaded on first use, so that importing one module of
 the package (say ``guidance.stages``) does not import the others.
@@ -21,7 +23,6 @@ _EXPORTS = {
     "METHODS": "planner",
     "Planner": "planner",
     "PlanResult": "planner",
-    "for_method": "planner",
     "plan_query": "planner",
     "Method": "planner",
     "Proposal": "stages",

@@ -1,16 +1,17 @@
 """Stages from spec strings (``--llm`` / ``--vlm``): ``coarse`` / ``clearance``
 (offline), ``none``, ``oracle:KIND:RATE`` (LLM slot only),
 ``replay:PROVIDER:MODEL`` (answers only from the response cache) or
-``PROVIDER:MODEL`` (any OpenAI-compatible endpoint). ``Endpoint`` says how
-to reach it: base URL, the key's variable, the cache, request settings.
+``PROVIDER:MODEL`` (any OpenAI-compatible endpoint), each described by
+its ``StageConfig`` (spec, base URL, the key's variable, cache, request
+bounds); ``Endpoint`` holds what a config cannot: the run-time objects a
+client is wired to (a reply store, a limiter, a dry run's session).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Optional
 
-from ..errors import InputError, option
+from ..errors import InputError
 from .llm import ModelLLM, NoLLM
 from .stage_config import StageConfig
 from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
@@ -22,43 +23,56 @@ if TYPE_CHECKING:
 # ----------------------------------------------------------------- factories
 
 
-@dataclass
 class Endpoint:
-    """How a stage reaches its endpoint at run time, beside its ``StageConfig``:
-    a reply store instead of the config's cache file (a Dask task's replies,
-    ``bench.tasks.TaskCache``), a limiter, a dry run's session. ``base_url``,
-    ``api_key_env``, ``cache_path``, ``cache_mode`` are the config's fields
-    in their form before StageConfig (a value the config sets otherwise is
-    refused); ``settings`` (a ``client.ClientSettings``) replaces the
-    config's request settings whole."""
+    """How a stage's client is wired at run time, beside its ``StageConfig``
+    (which says what the stage is and where its endpoint is, as data that
+    travels to workers and into run records): the objects no config holds.
+    ``cache``: a reply store instead of the config's cache file (a Dask
+    task's replies, ``bench.tasks.TaskCache``); ``limiter``: bounds the
+    requests in flight; ``session`` and ``keyless``: a dry run's
+    ``requests.Session`` (it records each request and sends nothing) and no
+    key read; ``settings`` (a ``client.ClientSettings``) replaces the
+    config's request settings whole (its backoff and per-try bounds, which
+    a config does not name)."""
 
-    base_url: Optional[str] = None
-    api_key_env: Optional[str] = None
-    cache_path: Optional[str] = None  # None or "off": no cache
-    cache_mode: Optional[str] = None  # None: the config's (rw)
-    settings: Any = None  # client.ClientSettings
-    # Instead of opening the cache file: a store seen in the stage's cache mode.
-    cache: Optional[ReplyStore] = None
-    limiter: Any = None  # bounds requests in flight (see ChatClient)
-    # A dry run (bench.estimate): the requests.Session the client "sends"
-    # through (it records each request and sends nothing), and no key is read.
-    session: Any = None
-    keyless: bool = False
+    def __init__(
+        self,
+        *,
+        settings: Any = None,
+        cache: Optional[ReplyStore] = None,
+        limiter: Any = None,
+        session: Any = None,
+        keyless: bool = False,
+        **moved: Any,
+    ) -> None:
+        refuse_stage_settings(moved, "Endpoint")
+        self.settings = settings
+        self.cache = cache  # read in the stage's cache mode (ReplyStore.in_mode)
+        self.limiter = limiter
+        self.session = session
+        self.keyless = keyless
 
 
-def stage_config(spec: Any, slot: str, endpoint: Optional[Endpoint] = None, **given: Any) -> StageConfig:
-    """The config of a stage given as a spec text, a StageConfig or None,
-    with the settings given the older ways (an Endpoint's fields, keywords) folded in."""
-    config = StageConfig.of(spec, slot)
-    if endpoint is not None:
-        config = config.merged(
-            "the Endpoint",
-            base_url=endpoint.base_url,
-            key_env=endpoint.api_key_env,
-            cache=endpoint.cache_path,
-            cache_mode=endpoint.cache_mode,
-        )
-    return config.merged("the keywords", **given)
+# A stage's settings given the ways from before StageConfig, and the config field each is now.
+STAGE_SETTINGS = {
+    "base_url": "base_url",
+    "api_key_env": "key_env",
+    "cache_path": "cache",
+    "cache_mode": "cache_mode",
+    "prompt": "prompt",
+    "include_size": "include_size",
+    "route_table": "route_table",
+    "size": "size",
+}
+
+
+def refuse_stage_settings(given: dict, where: str) -> None:
+    """A keyword ``where`` no longer takes: one line naming the StageConfig field it went to."""
+    for name in given:
+        field = STAGE_SETTINGS.get(name)
+        if field is None:
+            raise TypeError(f"{where}() got an unexpected keyword argument {name!r}")
+        raise TypeError(f"{name} is set on the StageConfig (StageConfig(spec, slot, {field}=...)), not on {where}")
 
 
 def _client(config: StageConfig, endpoint: Endpoint, *, replay: Optional[bool] = None):
@@ -108,24 +122,16 @@ def _client(config: StageConfig, endpoint: Endpoint, *, replay: Optional[bool] =
     )
 
 
-def make_llm_stage(
-    spec: Any = None,
-    endpoint: Optional[Endpoint] = None,
-    *,
-    prompt: Optional[str] = None,
-    include_size: Optional[bool] = None,
-    diagonal: str = "always",
-    route_table: Optional[bool] = None,
-):
+def make_llm_stage(spec: Any = None, endpoint: Optional[Endpoint] = None, *, diagonal: str = "always", **moved: Any):
     """The LLM slot's stage for ``spec`` (a spec text, a ``StageConfig`` or
     None: coarse). ``diagonal``: the search's move rule, which the offline
     guide's routes follow (a route the search cannot walk guides it nowhere).
-    ``prompt``, ``include_size``, ``route_table``: the config's fields, given
-    the older way. ``route_table``: the offline guide builds its all-pairs
+    The config's ``route_table``: the offline guide builds its all-pairs
     route table per map (off by default: it pays back only after about 1,400
     queries on one map, docs/benchmarks.md)."""
+    refuse_stage_settings(moved, "make_llm_stage")
     endpoint = endpoint or Endpoint()
-    config = stage_config(spec, "llm", endpoint, prompt=prompt, include_size=include_size, route_table=route_table)
+    config = StageConfig.of(spec, "llm")
     kind = config.parsed.kind
     if kind == "coarse":
         from .offline.coarse import CoarseGuide
@@ -148,15 +154,13 @@ def make_llm_stage(
     )
 
 
-def make_vlm_stage(
-    spec: Any = None, endpoint: Optional[Endpoint] = None, *, size: Optional[int] = None, diagonal: str = "always"
-):
+def make_vlm_stage(spec: Any = None, endpoint: Optional[Endpoint] = None, *, diagonal: str = "always", **moved: Any):
     """The VLM slot's stage for ``spec`` (a spec text, a ``StageConfig`` or
     None: clearance); ``diagonal`` as for ``make_llm_stage`` (the offline
-    filter's dead-end test floods with the search's moves); ``size``: the
-    config's, given the older way."""
+    filter's dead-end test floods with the search's moves)."""
+    refuse_stage_settings(moved, "make_vlm_stage")
     endpoint = endpoint or Endpoint()
-    config = stage_config(spec, "vlm", endpoint, size=size)
+    config = StageConfig.of(spec, "vlm")
     kind = config.parsed.kind
     if kind == "clearance":
         from .offline.clearance import ClearanceFilter
@@ -167,9 +171,7 @@ def make_vlm_stage(
     return ModelVLM(_client(config, endpoint), size=config.size, name=config.text)
 
 
-def check_stage_options(*, vlm_size: int = 768, timeout: Optional[float] = None, alpha: Optional[float] = None) -> None:
+def check_stage_options(*, vlm_size: int = 768, timeout: Optional[float] = None) -> None:
     """Options of the model stages, checked before any model is called (a bad
     one must not cost a paid call first); the messages name the options (``errors.option``)."""
     StageConfig(slot="vlm", size=vlm_size, timeout=timeout)  # the one check of a stage's settings
-    if alpha is not None and not 0 < alpha <= 1:  # NaN fails this too
-        raise InputError(f"{option('alpha', alpha, f'{alpha:g}')} must be within (0, 1]")

@@ -13,7 +13,7 @@ Three steps of the MMP-A* model stages (paper, Sec. 3.3-3.4):
   taken; the refused ones are reported.
 * :func:`parse_vlm_selection` (``selection.py``, re-exported here) reads the
   VLM's JSON verdict ``{"selected_waypoints": [ids], "final_reasoning": "..."}``
-  (the Planner applies the ids to the candidates).
+  (``guiding.guide_query`` applies the ids to the candidates).
 * :func:`validate_waypoints` builds the *target list* ``[start, w_1, ..., goal]``
   the search uses: endpoint consistency and feasibility verification of
   Sec. 3.3, plus removal of consecutive duplicates.

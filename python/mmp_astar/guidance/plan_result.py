@@ -1,8 +1,9 @@
 """What a plan is: the methods (``Method``: a kind with its alpha, decay,
-weight and the guide's settings), the record of one planned query
-(``PlanResult``: the search beside what every stage did), one guidance as
-another method sees it (``for_method``) and the one search call of a plan.
-``planner`` builds these; they sit below it so that the record needs
+weight and the guide's settings: the one place a method's alpha and decay
+are set), the record of one planned query (``PlanResult``: the search
+beside what every stage did), one guidance as another method sees it
+(``seen_by``) and the one search call of a plan. ``guiding`` and
+``planner`` build these; they sit below both so that the record needs
 nothing of the pipeline.
 """
 
@@ -14,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, List, Optional, Sequence, Tuple
 
 from .. import _core
-from ..errors import InputError, ModelError
+from ..errors import InputError, ModelError, option
 
 Point = Tuple[int, int]
 
@@ -171,43 +172,17 @@ def keep_failed_reply(res: PlanResult, stage: str, exc: ModelError) -> None:
         res.usage[stage] = exc.usage
 
 
-def for_method(guidance: PlanResult, method: Any, alpha: Optional[float] = None) -> PlanResult:
-    """One guidance (from an mmp-astar or llm-astar planner's ``guide``) as
-    another method sees it, so that comparing methods on one query costs one
-    LLM call and one VLM call, as in the benchmark: llm-astar keeps the LLM
-    waypoints and drops what the VLM did; astar keeps nothing. ``method``: a
-    name of METHODS or a ``Method`` of one of those kinds, whose alpha and
-    decay mmp-astar's result takes. ``alpha`` (with a name): mmp-astar's
-    (the guidance's own when None); the others are alpha 1."""
+def seen_by(guidance: PlanResult, m: "Method") -> PlanResult:
+    """One guidance as method ``m`` sees it, so that comparing methods on one
+    query costs one LLM call and one VLM call: mmp-astar and llm-vlm-only
+    keep what the VLM kept (where the guidance ran a VLM), the others the LLM
+    waypoints and nothing the VLM did. Alpha and decay are ``m``'s
+    (mmp-astar's; the others are alpha 1, per-switch); the record is named ``m.name``."""
     from dataclasses import replace
 
-    if isinstance(method, Method):
-        if alpha is not None:
-            raise InputError("for_method: a Method carries its alpha; give alpha= only with a method name")
-        res = for_method(guidance, method.kind, method.alpha if method.kind == "mmp-astar" else None)
-        if method.kind == "mmp-astar":
-            res.decay = method.decay
-        res.method = method.name
-        return res
-    if method not in METHODS:
-        raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
-    if method == "astar":
-        return PlanResult(
-            method="astar",
-            search=None,
-            alpha=1.0,
-            llm="none",
-            vlm="none",
-            start=guidance.start,
-            goal=guidance.goal,
-            compat=guidance.compat,
-        )
-    if method == "mmp-astar":
-        if guidance.method != "mmp-astar":
-            raise InputError("an mmp-astar result needs the guidance of an mmp-astar planner")
-        return replace(
+    if m.kind in ("mmp-astar", "llm-vlm-only") and guidance.method == "mmp-astar":
+        res = replace(
             guidance,
-            alpha=guidance.alpha if alpha is None else alpha,
             fallbacks=list(guidance.fallbacks),
             timings=dict(guidance.timings),
             replies=dict(guidance.replies),
@@ -217,23 +192,25 @@ def for_method(guidance: PlanResult, method: Any, alpha: Optional[float] = None)
             calls=dict(guidance.calls),
             exchanges=dict(guidance.exchanges),
         )
-    timings = {k: v for k, v in guidance.timings.items() if k == "llm_s"}
-    return replace(
-        guidance,
-        method="llm-astar",
-        alpha=1.0,
-        decay="per-switch",
-        vlm="none",
-        vlm_selected=None,
-        fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
-        timings=timings,
-        replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
-        usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
-        notes=[n for n in guidance.notes if not n.startswith("vlm:")],
-        calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
-        exchanges={k: v for k, v in guidance.exchanges.items() if k != "vlm"},
-        search_waypoints=list(guidance.llm_waypoints),
-    )
+    else:  # without a VLM stage (llm-astar's guidance) the search gets every LLM waypoint
+        res = replace(
+            guidance,
+            method="llm-astar",
+            vlm="none",
+            vlm_selected=None,
+            fallbacks=[f for f in guidance.fallbacks if not f.startswith("vlm")],
+            timings={k: v for k, v in guidance.timings.items() if k == "llm_s"},
+            replies={k: v for k, v in guidance.replies.items() if k != "vlm"},
+            usage={k: v for k, v in guidance.usage.items() if k != "vlm"},
+            notes=[n for n in guidance.notes if not n.startswith("vlm:")],
+            calls={k: v for k, v in guidance.calls.items() if k != "vlm"},
+            exchanges={k: v for k, v in guidance.exchanges.items() if k != "vlm"},
+            search_waypoints=list(guidance.llm_waypoints),
+        )
+    res.method = m.name
+    res.alpha = m.alpha if m.kind == "mmp-astar" else 1.0
+    res.decay = m.decay if m.kind == "mmp-astar" else "per-switch"
+    return res
 
 
 def run_search(scene, res: PlanResult, *, guided: bool, options: dict) -> PlanResult:
@@ -285,6 +262,16 @@ class Method:
     def __post_init__(self):
         if math.isnan(self.alpha):  # Method("mmp-astar", "mmp-astar") is the paper's (design.md section 5.7)
             object.__setattr__(self, "alpha", DEFAULT_ALPHA if self.kind == "mmp-astar" else 1.0)
+        if self.kind != "mmp-astar" and self.alpha != 1.0:
+            raise InputError(f"{self.kind} is alpha = 1; use mmp-astar for a decaying alpha")
+        check_alpha(self.alpha)
+
+
+def check_alpha(alpha: Optional[float]) -> None:
+    """An alpha (None: the default) within (0, 1], or one line naming the
+    option (``errors.option``: ``--alpha`` while the CLI runs)."""
+    if alpha is not None and not 0 < alpha <= 1:  # NaN fails this too
+        raise InputError(f"{option('alpha', alpha, f'{alpha:g}')} must be within (0, 1]")
 
 
 def guide_waypoint_counts(methods: Sequence[Method]) -> List[Optional[int]]:

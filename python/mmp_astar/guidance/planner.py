@@ -1,36 +1,21 @@
-"""The MMP-A* pipeline (paper Fig. 1, Algorithm 1): map -> barrier text ->
-LLM waypoints -> validation -> the two VLM images -> VLM selection -> search.
-
-Stages are small objects with one method each, so that a model endpoint, an
-offline stand-in or nothing at all can fill either slot:
-
-- LLM slot: ``propose(scene, start, goal) -> Proposal``
-- VLM slot: ``select(scene, start, goal, candidates) -> Selection``
-
-``make_llm_stage`` / ``make_vlm_stage`` build them from a spec string:
-``coarse`` / ``clearance`` (offline, deterministic), ``none``,
-``oracle:KIND:RATE`` (synthetic waypoints with controlled error, LLM slot only),
-``replay:PROVIDER:MODEL`` (answers only from the response cache) or
-``PROVIDER:MODEL`` (any OpenAI-compatible endpoint).
-
-Failure policy (recorded in ``PlanResult.fallbacks``, never silent): an LLM
-failure or no usable waypoint -> plain A* (compat llm-astar: the goal stays the
-target, f = g + 2h, as in the published code); a VLM failure -> keep every LLM
-waypoint. A replay-cache miss is an error, not a fallback.
-
-``Planner(compat="llm-astar")`` filters LLM waypoints as the published LLM-A*
-code does (``search.llm_astar_waypoints``) instead of ``validate_waypoints``;
-the scene must be loaded in the same mode (docs/design.md section 5).
+"""Planning queries (paper Fig. 1, Algorithm 1): ``plan_query`` runs
+methods on one query from one guidance (``guiding``: the model stages,
+run there once per query and guide setting), each method searched with its
+own alpha and decay (``Method``: where they are set); ``Planner`` is one
+method with its stages built once, ``plan`` being ``plan_query`` with them.
+The corridor methods search the coarse guide's block corridor instead
+(design.md section 5.8).
 """
 
 from __future__ import annotations
 
 import time
-from typing import List, Optional, Sequence, Tuple, cast
+from typing import List, Optional, Sequence, Tuple
 
 from .. import _core
-from ..errors import InputError, ModelError
-from .factories import make_llm_stage, make_vlm_stage
+from ..errors import InputError
+from .factories import STAGE_SETTINGS, refuse_stage_settings
+from .guiding import VLM_KINDS, built_stages, count_guides, guide_query, stage_of
 from .llm import NoLLM
 from .plan_result import (  # noqa: F401  (re-exported: the planner's API)
     CALL_FIELDS,
@@ -45,199 +30,100 @@ from .plan_result import (  # noqa: F401  (re-exported: the planner's API)
     Method,
     PlanResult,
     failure_kind,
-    for_method,
     guide_waypoint_counts,
     keep_failed_reply,
     record_call,
     run_search,
+    seen_by,
 )
-from .stage_config import StageConfig
 from .stages import Proposal, Selection  # noqa: F401  (the slots' return types; re-exported)
 from .vlm import NoVLM
 
 Point = Tuple[int, int]
 
-# ----------------------------------------------------------------- planner
+# Where alpha and decay moved, for the keyword that still names them elsewhere.
+METHOD_SETTINGS = {
+    "alpha": "alpha is set on the Method (Method(name, 'mmp-astar', alpha=A), or the name mmp-astar@A)",
+    "decay": "decay is set on the Method (Method(name, 'mmp-astar', decay=D), or the name mmp-astar/D)",
+}
 
 
-def stage_of(value, slot: str, diagonal: str = "always", **given):
-    """A slot's stage: ``value`` itself when it is one (an object with
-    ``propose`` / ``select``), else the stage its spec text, ``StageConfig``
-    or None (the slot's default) describes, following the search's move rule."""
-    if value is not None and not isinstance(value, (str, StageConfig)):
-        return value
-    make = make_llm_stage if slot == "llm" else make_vlm_stage
-    return make(value, diagonal=diagonal, **given)
+def refuse_method_settings(keywords, where: str, error=TypeError) -> None:
+    """One line for alpha / decay given to ``where``: they are each Method's."""
+    for name in METHOD_SETTINGS:
+        if name in keywords:
+            raise error(f"{METHOD_SETTINGS[name]}, not on {where}")
 
 
 class Planner:
-    """Plans queries with one method and one pair of stages.
+    """One method and its stages, built once (a guide's per-map abstraction
+    and a model client serve every query): ``plan`` is ``plan_query`` with
+    them, this planner's search options and snap radius.
 
     >>> planner = Planner(method="mmp-astar")            # offline: coarse + clearance
     >>> result = planner.plan(scene, (5, 5), (90, 50))   # doctest: +SKIP
+    >>> Planner(method=Method("mmp-astar@0.9", "mmp-astar", alpha=0.9, decay="normalised"))  # doctest: +SKIP
     """
 
     def __init__(
         self,
         *,
-        method: str = "mmp-astar",
+        method="mmp-astar",
         llm=None,
         vlm=None,
-        alpha: Optional[float] = None,
         snap_radius: int = 0,
         compat: Optional[str] = None,
-        route_table: bool = False,
         **search_options,
     ):
-        """``alpha`` / ``decay`` (a search option) of mmp-astar default to the
-        paper's (DEFAULT_ALPHA, DEFAULT_DECAY: design.md section 5.7).
-        ``route_table``: an ``llm`` given by name ``coarse`` builds its all-pairs
-        route table per map (off by default)."""
-        if method not in METHODS:
-            raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
+        """``method``: a name of METHODS (its paper's defaults: DEFAULT_ALPHA,
+        DEFAULT_DECAY for mmp-astar, design.md section 5.7) or a ``Method``,
+        which carries its alpha and decay. ``llm`` / ``vlm``: a spec text, a
+        ``StageConfig``, a stage object or None (the slot's default); only
+        the stages the method uses are built (a model stage may need a key),
+        offline ones following the search's move rule."""
+        refuse_method_settings(search_options, "the Planner")
+        refuse_stage_settings({k: v for k, v in search_options.items() if k in STAGE_SETTINGS}, "the Planner")
+        if not isinstance(method, Method):
+            if method not in METHODS:
+                raise InputError(f"method {method!r} is not one of {', '.join(METHODS)}")
+            method = Method(method, method)
         self.method = method
-        # Only the stages the method uses are built (a model stage may need a key);
-        # offline stages made here follow the search's move rule.
         diagonal = search_options.get("diagonal", "always")
-        self.llm = NoLLM() if method == "astar" else stage_of(llm, "llm", diagonal, route_table=route_table or None)
-        self.vlm = NoVLM() if method != "mmp-astar" else stage_of(vlm, "vlm", diagonal)
-        if method == "llm-astar":
-            alpha = 1.0 if alpha is None else alpha
-            if alpha != 1.0:
-                raise InputError("llm-astar is alpha = 1; use mmp-astar for a decaying alpha")
-        self.alpha = DEFAULT_ALPHA if alpha is None else float(alpha)
-        if not 0.0 < self.alpha <= 1.0:
-            raise InputError(f"alpha {self.alpha} is outside (0, 1]")
-        if snap_radius < 0:
-            raise InputError("snap radius must be >= 0")
+        guided = method.kind not in UNGUIDED
+        self.llm = stage_of(llm, "llm", diagonal) if guided else NoLLM()
+        self.vlm = stage_of(vlm, "vlm", diagonal) if method.kind in VLM_KINDS else NoVLM()
+        check_snap_radius(snap_radius, compat)
         self.snap_radius = snap_radius
         self.compat = _core.parse_compat(compat or "off")
-        if self.compat != "off" and snap_radius:
-            raise InputError("snapping waypoints is not part of compat mode llm-astar")
-        if search_options.get("decay") is None:
-            search_options["decay"] = DEFAULT_DECAY if method == "mmp-astar" else "per-switch"
-        # The paper's rules and counts unless asked: a Planner's figures compare
-        # methods as the paper does (the library's search defaults to fast).
-        search_options.setdefault("mode", "reference")
-        self.search_options = search_options
-
-    @property
-    def as_method(self) -> "Method":
-        """The planner's method with its alpha and decay (``Method``: where they live)."""
-        return Method(self.method, self.method, alpha=self.alpha, decay=self.search_options["decay"])
+        self.search_options = {**search_options, "compat": self.compat}
 
     def plan(self, scene, start, goal) -> PlanResult:
-        """Model stages, then the search with the waypoints they left: ``plan_query``
-        with this planner's method, stages and search options."""
-        return plan_query(scene, start, goal, [self.as_method], self)[0]
-
-    def finish(self, scene, res: PlanResult) -> PlanResult:
-        """The search on a guidance from ``guide`` (or ``for_method``)."""
-        return run_search(
-            scene, res, guided=self.method != "astar", options={**self.search_options, "compat": self.compat}
+        """The model stages, then the search with the waypoints they left."""
+        (res,) = plan_query(
+            scene, start, goal, [self.method], (self.llm, self.vlm), self.search_options, snap_radius=self.snap_radius
         )
-
-    def guide(self, scene, start, goal) -> PlanResult:
-        """The model stages only: a PlanResult whose ``search`` is still None and
-        whose ``search_waypoints`` are what the search will get (the benchmark
-        runs several searches on one guidance)."""
-        from ..search import check_compat, check_free, llm_astar_waypoints
-        from .parsing import validate_waypoints
-
-        check_compat(scene, self.compat)
-        start = check_free(scene, start, "start")
-        goal = check_free(scene, goal, "goal")
-        uses_llm = self.method != "astar"
-        uses_vlm = self.method == "mmp-astar"
-        # The stages a method does not use are NoLLM / NoVLM (named "none").
-        res = PlanResult(
-            method=self.method,
-            search=None,
-            alpha=self.alpha if uses_llm else 1.0,
-            decay=self.search_options["decay"],
-            llm=self.llm.name,
-            vlm=self.vlm.name,
-            start=start,
-            goal=goal,
-            compat=self.compat,
-        )
-        waypoints: List[Point] = []
-        without = "A*" if self.compat == "off" else "goal as target (compat llm-astar)"
-
-        if uses_llm:
-            t0 = time.perf_counter()
-            try:
-                prop = self.llm.propose(scene, start, goal)
-            except ModelError as exc:
-                prop = None
-                res.fallbacks.append(f"llm failed ({exc.__class__.__name__}: {exc}) -> {without}")
-                res.dropped = list(getattr(exc, "dropped", None) or [])  # the reply's refused lists
-                keep_failed_reply(res, "llm", exc)
-                record_call(res, "llm", self.llm, exc=exc, call=exc.call)
-            res.timings["llm_s"] = time.perf_counter() - t0
-            if prop is not None:
-                record_call(res, "llm", self.llm, usage=prop.usage, call=prop.call)
-                if prop.reply is not None:
-                    res.replies["llm"] = prop.reply
-                res.usage["llm"] = prop.usage
-                res.guide_operations = prop.guide_operations
-                res.guide_build_operations = prop.guide_build_operations
-                if prop.note:
-                    res.notes.append(f"llm: {prop.note}")
-                if self.compat == "off":
-                    v = validate_waypoints(prop.waypoints, scene.occupancy, start, goal, snap_radius=self.snap_radius)
-                    res.dropped = list(prop.rejected) + [(tuple(p), why) for p, why in v.dropped]
-                    res.llm_waypoints = [tuple(p) for p in v.waypoints]
-                    if v.snapped:
-                        res.notes.append(f"snapped {len(v.snapped)} waypoint(s) to free cells")
-                else:
-                    kept, dropped = llm_astar_waypoints(scene, start, goal, prop.waypoints)
-                    res.dropped = list(prop.rejected) + [(tuple(p), "llm-astar filter") for p in dropped]
-                    res.llm_waypoints = [cast(Point, tuple(p)) for p in kept]
-                if not res.llm_waypoints:
-                    res.fallbacks.append(f"no usable LLM waypoints -> {without}")
-            waypoints = list(res.llm_waypoints)
-
-        if uses_vlm and waypoints:
-            t0 = time.perf_counter()
-            try:
-                sel = self.vlm.select(scene, start, goal, waypoints)
-                record_call(res, "vlm", self.vlm, usage=sel.usage, call=sel.call)
-                if "vlm" in res.calls:
-                    res.calls["vlm"]["ids"] = [i for i in sel.ids if 1 <= i <= len(waypoints)]
-                kept = [waypoints[i - 1] for i in sel.ids if 1 <= i <= len(waypoints)]
-                if sel.reply is not None:
-                    res.replies["vlm"] = sel.reply
-                res.usage["vlm"] = sel.usage
-                if sel.note:
-                    res.notes.append(f"vlm: {sel.note}")
-                res.vlm_selected = kept
-                if not kept:
-                    res.fallbacks.append(f"vlm kept no waypoint -> {without}")
-                waypoints = kept
-            except ModelError as exc:
-                res.fallbacks.append(f"vlm failed ({exc.__class__.__name__}: {exc}) -> all LLM waypoints kept")
-                keep_failed_reply(res, "vlm", exc)
-                record_call(res, "vlm", self.vlm, exc=exc, call=exc.call)
-                res.vlm_selected = list(waypoints)
-            res.timings["vlm_s"] = time.perf_counter() - t0
-        res.search_waypoints = waypoints
         return res
+
+
+def check_snap_radius(snap_radius: int, compat: Optional[str]) -> None:
+    """A snap radius (cells a blocked LLM waypoint may move to a free one) the compat mode allows."""
+    if snap_radius < 0:
+        raise InputError("snap radius must be >= 0")
+    if snap_radius and _core.parse_compat(compat or "off") != "off":
+        raise InputError("snapping waypoints is not part of compat mode llm-astar")
 
 
 CORRIDOR_GUIDE = "the corridor methods need the offline coarse guide in the LLM slot (--llm coarse)"
 
 
-def corridor_guide(planners: dict):
-    """The coarse guide of the planners (they share one: ``with_max_waypoints``),
-    whose corridor the corridor methods search; InputError when the LLM slot
-    holds anything else (a model has no block abstraction)."""
+def corridor_guide(llm):
+    """The coarse guide whose corridor the corridor methods search; InputError
+    when the LLM slot holds anything else (a model has no block abstraction)."""
     from .offline.coarse import CoarseGuide
 
-    guide = next((p.llm for p in planners.values() if p is not None), None)
-    if not isinstance(guide, CoarseGuide):
+    if not isinstance(llm, CoarseGuide):
         raise InputError(CORRIDOR_GUIDE)
-    return guide
+    return llm
 
 
 def _corridor_note(res: PlanResult, allowed: int, nodes: int, block: int, route: int, ring: int, work: int) -> None:
@@ -344,48 +230,6 @@ def _covers(guide_rule: str, search_rule: str) -> bool:
     return _MOVE_RULES.index(guide_rule) <= _MOVE_RULES.index(search_rule)
 
 
-def stage_planners(llm, vlm, counts: Sequence[Optional[int]] = (None,), *, compat: Optional[str] = None, **planner):
-    """The Planner(s) whose stages guide the methods: one for the guide's
-    default waypoint count, or {count: Planner} when the methods ask the
-    coarse guide for counts (``guide_waypoint_counts``; one guide, whose
-    per-map build they share). ``vlm`` None: an llm-astar planner."""
-    from .offline.coarse import CoarseGuide
-
-    method = "mmp-astar" if vlm is not None else "llm-astar"
-    # () when the corridor is the only guided kind: it reads the planner's guide, asks it for no waypoints.
-    if tuple(counts) in ((None,), ()):
-        return Planner(method=method, llm=llm, vlm=vlm, compat=compat, **planner)
-    planners = {}
-    for count in counts:
-        stage = llm
-        if count is not None:
-            if not isinstance(llm, CoarseGuide):
-                raise InputError(
-                    "methods with /wpN or /wpall set the coarse guide's waypoint count: they need --llm coarse"
-                )
-            stage = llm.with_max_waypoints(count)  # one guide: its per-map build is shared
-        planners[count] = Planner(method=method, llm=stage, vlm=vlm, compat=compat, **planner)
-    return planners
-
-
-def _planners(stages, methods: Sequence[Method], options: dict) -> dict:
-    """{guide_waypoint_count: Planner} from what ``plan_query`` was given."""
-    if hasattr(stages, "guide"):  # a Planner, or any object that guides as one
-        return {None: stages}
-    if isinstance(stages, dict):
-        return stages
-    kinds = {m.kind for m in methods}
-    if not kinds - set(UNGUIDED):
-        return {None: None}
-    llm, vlm = (None, None) if stages is None else stages
-    diagonal = options.get("diagonal") or "always"
-    needs_vlm = bool(kinds & {"mmp-astar", "llm-vlm-only"})
-    llm_stage = stage_of(llm, "llm", diagonal)
-    vlm_stage = stage_of(vlm, "vlm", diagonal) if needs_vlm else None
-    built = stage_planners(llm_stage, vlm_stage, guide_waypoint_counts(methods), compat=options.get("compat"))
-    return built if isinstance(built, dict) else {None: built}
-
-
 def plan_query(
     scene,
     start,
@@ -393,6 +237,8 @@ def plan_query(
     methods: Sequence[Method],
     stages=None,
     search_options: Optional[dict] = None,
+    *,
+    snap_radius: int = 0,
     native_corridor: bool = False,
 ) -> List[PlanResult]:
     """Every method on one query, one PlanResult each, in ``methods``' order.
@@ -400,40 +246,41 @@ def plan_query(
     One guidance per guide setting serves every guided method (one LLM and
     one VLM call, whatever the number of methods), so all of them see the same
     waypoints: LLM-A* the LLM's, MMP-A* what the VLM kept. Each method's
-    alpha and decay are its ``Method``'s. ``stages``: what guides, derived
-    from the methods (a VLM only when one needs it, a guide per waypoint
-    count): None (the offline stand-ins, coarse and clearance), a pair
-    ``(llm, vlm)`` of spec texts, ``StageConfig``s or stage objects, or a
-    Planner (its stages, compat and search options; a guide built once
-    serves many queries) or a dict {guide_waypoint_count: Planner}.
-    ``search_options``: heuristic, diagonal, compat, record_sets, ... for every
-    search, over the Planner's own (a method adds its decay or weight).
-    Polyline methods get no search (``search`` None); their points are
-    ``search_waypoints``. ``native_corridor``: a corridor method runs as one
-    native call where the guide allows it (``CoarseGuide.native_corridor``;
-    same counts, the core's clocks, no ``PlanResult.corridor`` cells to draw).
+    alpha and decay are its ``Method``'s (nowhere else). ``stages``: None
+    (the offline stand-ins, coarse and clearance) or a pair ``(llm, vlm)``
+    of spec texts, ``StageConfig``s or stage objects (None: the slot's
+    default); what the methods need is derived from it (a VLM only when one
+    sees it, the coarse guide once per waypoint count). Stage objects, built
+    once, serve many queries (the guide's per-map abstraction, a client).
+    ``search_options``: heuristic, diagonal, compat, mode (default
+    reference: the paper's counts), record_sets, ... for every search (a
+    method adds its decay or weight). ``snap_radius``: a blocked LLM
+    waypoint moves to a free cell within it (0: dropped). Polyline methods
+    get no search (``search`` None); their points are ``search_waypoints``.
+    ``native_corridor``: a corridor method runs as one native call where the
+    guide allows it (``CoarseGuide.native_corridor``; same counts, the
+    core's clocks, no ``PlanResult.corridor`` cells to draw).
     """
     from ..search import check_free
 
-    first = next((p for p in stages.values() if p is not None), None) if isinstance(stages, dict) else stages
-    # The planner's own options under those given; alpha and decay are each method's.
-    own = {k: v for k, v in (getattr(first, "search_options", None) or {}).items() if k not in ("alpha", "decay")}
-    own_compat = getattr(first, "compat", None)
-    if own_compat:
-        own["compat"] = own_compat
-    options = {"mode": "reference", **own, **(search_options or {})}  # the paper's counts unless asked (as Planner)
-    planners = _planners(stages, methods, options)
-    start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
-    guidances = {key: planners[key].guide(scene, start, goal) for key in guide_waypoint_counts(methods)}
-    guide = corridor_guide(planners) if any(m.kind == CORRIDOR for m in methods) else None
+    options = {"mode": "reference", **(search_options or {})}  # the paper's counts unless asked
+    refuse_method_settings(options, "plan_query's search_options", InputError)
     compat = options.pop("compat", None) or "off"
+    llm, vlm = built_stages(stages, methods, options.get("diagonal") or "always")
+    if llm is not None:  # a method is guided: its waypoints may be snapped
+        check_snap_radius(snap_radius, compat)
+    guides = count_guides(llm, guide_waypoint_counts(methods))
+    start, goal = check_free(scene, start, "start"), check_free(scene, goal, "goal")
+    guidances = {
+        count: guide_query(scene, start, goal, stage, vlm, compat=compat, snap_radius=snap_radius)
+        for count, stage in guides.items()
+    }
+    corridor = corridor_guide(llm) if any(m.kind == CORRIDOR for m in methods) else None
     results = []
     for m in methods:
-        method_options = dict(options)
+        method_options = {**options, "compat": compat}
         if m.kind == CORRIDOR:
-            results.append(
-                _corridor_search(scene, start, goal, m, guide, {**method_options, "compat": compat}, native_corridor)
-            )
+            results.append(_corridor_search(scene, start, goal, m, corridor, method_options, native_corridor))
             continue
         if m.kind in UNGUIDED:
             res = PlanResult(
@@ -441,19 +288,14 @@ def plan_query(
             )
             if m.kind == "wastar":
                 method_options["weight"] = m.weight
-            results.append(run_search(scene, res, guided=False, options={**method_options, "compat": compat}))
+            results.append(run_search(scene, res, guided=False, options=method_options))
             continue
-        guidance = guidances[m.guide_waypoint_count]
-        # Without a VLM stage (an llm-astar planner) the VLM slot kept every LLM waypoint.
-        sees_vlm = m.kind in ("mmp-astar", "llm-vlm-only") and guidance.method == "mmp-astar"
-        res = for_method(guidance, "mmp-astar" if sees_vlm else "llm-astar")
-        res.alpha = m.alpha if m.kind == "mmp-astar" else 1.0
-        res.decay = m.decay if m.kind == "mmp-astar" else "per-switch"
-        res.method, res.start, res.goal = m.name, start, goal
+        res = seen_by(guidances[m.guide_waypoint_count], m)
+        res.start, res.goal = start, goal
         if m.kind in POLYLINE_METHODS:
             results.append(res)
             continue
         if m.kind == "mmp-astar":
             method_options["decay"] = m.decay
-        results.append(run_search(scene, res, guided=True, options={**method_options, "compat": compat}))
+        results.append(run_search(scene, res, guided=True, options=method_options))
     return results

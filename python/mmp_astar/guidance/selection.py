@@ -1,6 +1,6 @@
 """Reading the VLM's verdict from its reply (paper, Sec. 3.4):
 ``{"selected_waypoints": [ids], "final_reasoning": "..."}``, the ids then
-applied to the candidates by the Planner. Re-exported by ``parsing``.
+applied to the candidates by ``guiding.guide_query``. Re-exported by ``parsing``.
 """
 
 from __future__ import annotations

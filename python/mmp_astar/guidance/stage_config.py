@@ -307,9 +307,10 @@ class StageConfig:
 
     def merged(self, where: str = "", **given: Any) -> "StageConfig":
         """This config with the fields ``given`` (those not None) set: the
-        spellings before StageConfig (``llm_base_url=``, ``Endpoint(base_url=)``,
-        ``prompt=``). A field this config already sets to another value is a
-        conflict, refused in one line (``where`` names the other spelling)."""
+        keywords of ``RunOptions`` / ``evaluate`` that name one stage's field
+        (``llm_base_url=``, ``prompt=``). A field this config already sets to
+        another value is a conflict, refused in one line (``where`` names the
+        other spelling)."""
         changes = {}
         for name, value in given.items():
             if value is None:
