@@ -23,6 +23,7 @@ _EXPORTS = {
     "Item": "datasets",
     "parse_methods": "methods",
     "Method": "methods",
+    "MethodNames": "methods",
     "item_rows": "query",
     "path_valid": "query",
     "summarize": "metrics",
