@@ -1,5 +1,5 @@
 """The coarse guide's map abstraction: build time of the numpy oracle
-(tests/reference_coarse.py, the build the product used before) against the
+(tests/support/reference_coarse.py, the build the product used before) against the
 core's (``_core.BlockAbstraction``, cpp/src/block_abstraction.cpp), side by
 side, with one A* on the same map for scale (design.md section 8.5).
 
@@ -24,7 +24,7 @@ import numpy as np
 import mmp_astar
 from mmp_astar import _core
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "support"))
 from reference_coarse import build as oracle_build  # noqa: E402
 
 

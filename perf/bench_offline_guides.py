@@ -32,7 +32,7 @@ from mmp_astar.bench.query import path_valid
 from mmp_astar.guidance.offline.clearance import ClearanceFilter
 from mmp_astar.guidance.offline.coarse import CoarseGuide
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "support"))
 from barrier_maps import random_barrier_maps as barrier_maps  # noqa: E402
 
 DATASET = os.path.join(

@@ -1,5 +1,5 @@
 """Native speed at identical counts: our core against a plain-Python
-implementation of the same reference rules (tests/reference_search.py, written
+implementation of the same reference rules (tests/support/reference_search.py, written
 like the authors' published LLM-A* code: dict of g, heapq of (f, (x, y))).
 
 Every query of the LLM-A* dataset runs in both, with seeded random waypoints
@@ -22,7 +22,7 @@ import numpy as np
 import mmp_astar
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "tests"))
+sys.path.insert(0, os.path.join(HERE, "..", "tests", "support"))
 from reference_search import reference_search  # noqa: E402
 
 DATASET = os.path.join(HERE, "..", "datasets", "llm_astar", "environment_50_30.json")

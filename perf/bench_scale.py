@@ -5,7 +5,7 @@
     providers. Queries/s with threads (1 and 2) and with a LocalCluster of 1
     and 2 worker processes; Dask's overhead per task = (Dask 1 process - threads
     1) wall time / queries.
-(b) model-bound: the loopback fake model server (tests/model_server.py)
+(b) model-bound: the loopback fake model server (tests/support/model_server.py)
     answering every LLM call after --latency seconds, --model-queries queries,
     method llm-astar. Queries/s at concurrency 1, 8 and 32, with threads
     (--workers N) and on a Dask cluster of 2 worker processes x N/2 threads
@@ -32,7 +32,7 @@ from pathlib import Path
 from mmp_astar.bench.datasets import load_dataset
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "tests"))
+sys.path.insert(0, str(HERE.parent / "tests" / "support"))
 
 
 def mmp(*args) -> tuple:

@@ -7,7 +7,7 @@ it and commit what it writes:
     PYTHONPATH=python .venv/bin/python scripts/make_example_maps.py
 
 The .scen lengths come from the core's A* with the MovingAI rule
-(no-corner-cut, octile costs); tests/test_movingai.py checks the rule against
+(no-corner-cut, octile costs); tests/core/test_movingai.py checks the rule against
 an independent Dijkstra.
 """
 

@@ -16,7 +16,7 @@ built; otherwise from a small Dijkstra below with the same move model
 (8-connected, diagonal cost sqrt(2), diagonal steps allowed between blocked
 cells that touch at a corner, target cell must be free). Both give optimal
 paths; they may pick different ones among equals, so the demo waypoints can
-differ slightly, but each set is valid (tests/test_prompts.py checks that with
+differ slightly, but each set is valid (tests/guidance/test_prompts.py checks that with
 ``mmp_astar.search``).
 
 Usage: ``python scripts/make_prompt_demos.py`` (writes) or ``--check`` (exit 1

@@ -72,6 +72,11 @@ cp -r "$ROOT/tests" "$ROOT/examples" "$ROOT/prompts" "$ROOT/scripts" "$ROOT/perf
   echo "    prompts"
   echo "    scripts"
   echo "    perf"
+  # pytest's own settings (the work folder has no pyproject.toml): the tests'
+  # shared helpers importable from every test folder, as pyproject says.
+  echo "[tool:pytest]"
+  echo "testpaths = tests"
+  echo "pythonpath = tests/support"
 } > "$WORK/setup.cfg"
 
 cd "$WORK"

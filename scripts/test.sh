@@ -105,7 +105,7 @@ XDIST=(-n "${MMP_PYTEST_WORKERS:-auto}" --dist loadgroup)
 [ "${MMP_PYTEST_WORKERS:-}" = 0 ] && XDIST=()
 
 # MMP_CHECK_NATIVE_RULE=1: a test the ASan stage leaves out (not marked native,
-# tests/native_reach.py) fails here if it reaches the core all the same.
+# tests/support/native_reach.py) fails here if it reaches the core all the same.
 stage pytest env MMP_CHECK_NATIVE_RULE=1 .venv/bin/python -m pytest -q --durations=15 "${XDIST[@]}" tests
 
 # The package's Python sources laid out as the wheel lays them (prompts/ and
@@ -114,7 +114,7 @@ stage pytest env MMP_CHECK_NATIVE_RULE=1 .venv/bin/python -m pytest -q --duratio
 # preloaded into Python, and MMP_PLAN names build/asan's mmp_plan, so the
 # tests that start it start the sanitized one. Leak checking is off: the
 # interpreter itself does not free everything at exit. Only the tests marked
-# native run (tests/native_reach.py: those that may reach the core); the
+# native run (tests/support/native_reach.py: those that may reach the core); the
 # cluster tests (Dask processes, orchestration only) and the pure-Python ones
 # run once, in the plain stage above.
 pytest_asan() {

@@ -1,3 +1,6 @@
+"""Hooks and fixtures for every folder of tests/ (tests/README.md says what
+goes where); the helpers they use are in tests/support/."""
+
 import json
 import os
 from pathlib import Path
@@ -5,10 +8,8 @@ from pathlib import Path
 import pytest
 
 from native_reach import native_files
-
-REPO = Path(__file__).resolve().parents[1]
-# Shipped with the repo (datasets/llm_astar/README.md: source, licence, digest).
-DATASET = REPO / "datasets" / "llm_astar" / "environment_50_30.json"
+from repo_paths import DATASET, REPO
+from wall_map import WALL_ENV
 
 
 def pytest_collection_modifyitems(config, items):
@@ -22,7 +23,7 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("cluster") is not None:
             item.add_marker(pytest.mark.xdist_group("cluster"))
-    # native: the test module may reach mmp_astar._core (tests/native_reach.py
+    # native: the test module may reach mmp_astar._core (tests/support/native_reach.py
     # says by what rule); the ASan + UBSan stage of scripts/test.sh runs only
     # these, the others run once, in the plain stage.
     native = native_files({str(item.path) for item in items}, cache=REPO / "build" / "native_reach.json")
@@ -52,7 +53,7 @@ def pytest_runtest_call(item):
         hits = _WATCH[0].disarm()
     if hits:
         pytest.fail(
-            f"{item.path.name} reached mmp_astar._core ({', '.join(hits[:5])}) but tests/native_reach.py "
+            f"{item.path.name} reached mmp_astar._core ({', '.join(hits[:5])}) but tests/support/native_reach.py "
             "does not mark it native, so the ASan stage would leave it out: fix the rule",
             pytrace=False,
         )
@@ -74,21 +75,6 @@ def dataset_path():
 def dataset_raw(dataset_path):
     with open(dataset_path) as fh:
         return json.load(fh)
-
-
-WALL_START, WALL_GOAL = (2, 2), (17, 9)
-
-
-# 20 x 12 (the border walled), a wall at x = 9 from y = 0 to 8, so the only
-# way through is the gap at y = 9, 10; one query (2, 2) -> (17, 9).
-WALL_ENV = {
-    "range_x": [0, 20],
-    "range_y": [0, 12],
-    "horizontal_barriers": [],
-    "vertical_barriers": [[9, 0, 8]],
-    "start": list(WALL_START),
-    "goal": list(WALL_GOAL),
-}
 
 
 def _load_wall(tmp_path_factory, compat):

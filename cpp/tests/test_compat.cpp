@@ -1,5 +1,5 @@
 // Compatibility mode llm-astar (compat.hpp): the three rules on hand-built
-// maps (the traces are in tests/test_compat.py, which checks the same counts
+// maps (the traces are in tests/core/test_compat.py, which checks the same counts
 // through Python).
 #include <doctest/doctest.h>
 

@@ -8,7 +8,7 @@ SearchResult out. Three entry points, one set of options with one meaning
 - ``search_batch(map, [(start, goal, waypoints), ...], threads=0, **options)``:
   many queries on a thread pool.
 
-The three give identical results for identical inputs (tests/test_search_api.py).
+The three give identical results for identical inputs (tests/core/test_search_api.py).
 Options may come as keywords or as ``options=SearchOptions(...)`` (keywords
 win). Defaults: a waypoint list without alpha is the paper's MMP-A* (alpha
 0.7, per-switch); the map's own move rule (``Scene.diagonal_convention``);

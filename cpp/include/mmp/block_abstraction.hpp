@@ -5,8 +5,8 @@
 // shared by every query on it: Grid keeps the built abstractions keyed by
 // their parameters (BlockAbstractionCache, released with the grid).
 //
-// The rules (the independent oracle is tests/reference_coarse.py; the two
-// agree exactly, tests/test_coarse_build.py):
+// The rules (the independent oracle is tests/support/reference_coarse.py; the two
+// agree exactly, tests/native/test_coarse_build.py):
 //  - nodes: the map is cut into block x block blocks (the last row and column
 //    of blocks may be smaller); the free cells of one block split into the
 //    components of the moves of the diagonal rule that stay inside the block.

@@ -5,7 +5,7 @@
 // the corridor-restricted search with its full-map fallback, or no search
 // when the route is missing (unreachable_result). The counts are those of
 // the two calls the coarse guide and the search made before (identical,
-// tests/test_corridor_search.py); what the single call saves is the
+// tests/core/test_corridor_search.py); what the single call saves is the
 // caller's overhead between them (docs/benchmarks.md, "Corridor in wall
 // time").
 //

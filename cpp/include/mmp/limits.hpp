@@ -18,7 +18,7 @@
 //    map_server YAML is under a kilobyte; Python's twin is ros_yaml.py's
 //    MAX_YAML_BYTES, read from the binding);
 //  - kMaxIndent: mmp_plan's --indent (cpp/apps/mmp_plan/plan_args.cpp; tested by ctest
-//    mmp_plan_rejects_large_indent and tests/test_end_to_end.py).
+//    mmp_plan_rejects_large_indent and tests/cli/test_end_to_end.py).
 // Coordinates read from files are integers within +-kMaxCoordinate (or finite
 // doubles within +-kMaxCoordinate for shapes), so differences and squares of
 // them fit in int64 and double exactly.

@@ -94,7 +94,7 @@ def parse_vlm_selection(text: str, num_waypoints: int) -> VLMSelection:
             raise ModelOutputError("no selected_waypoints found in the VLM reply")
         raw_ids = [tok.strip() for tok in m.group(1).split(",") if tok.strip()]
         # At most 18 digits: int() refuses strings over 4300 digits with a
-        # plain ValueError (found by tests/test_properties.py); longer ones
+        # plain ValueError (found by tests/guidance/test_properties.py); longer ones
         # are kept as text and reported as ignored like any other non-id.
         raw_ids = [int(t) if re.fullmatch(r"[-+]?\d{1,18}", t) else t for t in raw_ids]
 
