@@ -3,10 +3,12 @@ goes where); the helpers they use are in tests/support/."""
 
 import json
 import os
+import shutil
 from pathlib import Path
 
 import pytest
 
+import run_helpers
 from native_reach import native_files
 from repo_paths import DATASET, REPO
 from wall_map import WALL_ENV
@@ -95,3 +97,52 @@ def wall_scene(tmp_path_factory):
 def wall_scene_compat(tmp_path_factory):
     """WALL_ENV loaded as the published LLM-A* code reads it (compat llm-astar)."""
     return _load_wall(tmp_path_factory, "llm-astar")
+
+
+# -- the command lines and what several folders' tests build alike ------------------
+
+
+@pytest.fixture(scope="session")
+def mmp():
+    """``mmp(*args, timeout=, env=, cwd=)``: the `mmp` command as a user runs
+    it (support/run_helpers.py: its main() in this process as its process
+    would run it, a real process where only one shows what a test is about);
+    a subprocess.CompletedProcess with text stdout and stderr."""
+    return run_helpers.mmp
+
+
+@pytest.fixture(scope="session")
+def mmp_process():
+    """``mmp_process(*args, ...)``: `python -m mmp_astar.cli ARGS` in a new
+    process, for what only a process shows (signals, the real entry point)."""
+    return run_helpers.mmp_process
+
+
+@pytest.fixture
+def mmp_plan():
+    """The path of the `mmp_plan` binary ($MMP_PLAN, the one installed beside
+    this Python, or build/dev's); the test is skipped when there is none, and
+    fails under CI."""
+    return run_helpers.mmp_plan_binary()
+
+
+@pytest.fixture(scope="session")
+def complexity_set(tmp_path_factory, mmp):
+    """``complexity_set(per_level, seed)``: a folder named ``complexity``
+    holding what `mmp gen --kind complexity --per-level PER_LEVEL --seed SEED`
+    writes (five levels, PER_LEVEL queries each, on 101 x 61 maps). Each set
+    is generated once a session and every call gets a copy of its own, which
+    its test may change."""
+    made = {}
+
+    def make(per_level: int, seed: int) -> Path:
+        if (per_level, seed) not in made:
+            root = tmp_path_factory.mktemp(f"gen-{per_level}-{seed}") / "complexity"
+            proc = mmp("gen", "--kind", "complexity", "--per-level", per_level, "--seed", seed, "--out", root)
+            assert proc.returncode == 0, proc.stderr
+            made[per_level, seed] = root
+        copy = tmp_path_factory.mktemp("set") / "complexity"
+        shutil.copytree(made[per_level, seed], copy)
+        return copy
+
+    return make

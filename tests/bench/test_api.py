@@ -20,11 +20,8 @@ TIMING = ("search_ms", "model_ms", "guide_ms")
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("api") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 7, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=1, seed=7)
 
 
 def untimed(value):

@@ -7,17 +7,14 @@ import json
 import pytest
 
 from mmp_astar.bench import evaluate, reports, robustness
-from mmp_astar.bench import generate as D
 from mmp_astar.errors import InputError
 
 from run_helpers import mmp
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("api") / "complexity"
-    D.generate("complexity", 1, 5, str(root))
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=1, seed=5)
 
 
 def test_robustness_run_writes_its_table_and_refuses_a_full_folder_by_keyword(tmp_path, dataset):

@@ -19,11 +19,9 @@ KEY_VAR = "MMP_DRY_RUN_TEST_KEY"
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(complexity_set):
     """10 queries (2 per complexity level) and one whose start is blocked (a skipped query)."""
-    root = tmp_path_factory.mktemp("dry") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 2, "--seed", 7, "--out", root)
-    assert proc.returncode == 0, proc.stderr
+    root = complexity_set(per_level=2, seed=7)
     bad = json.loads((root / "level_1" / "query_1.json").read_text())
     bad["start"] = [0, 0]  # the border: blocked
     (root / "level_1" / "query_9.json").write_text(json.dumps(bad))

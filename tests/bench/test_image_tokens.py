@@ -59,10 +59,8 @@ def test_the_rule_is_only_for_the_models_it_documents():
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("images") / "complexity"
-    assert mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 11, "--out", root).returncode == 0
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=1, seed=11)
 
 
 def dry_run(dataset, vlm, *extra):

@@ -16,12 +16,9 @@ from run_helpers import endpoint_flags, mmp, rows_of
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(complexity_set):
     """20 queries (4 per complexity level)."""
-    root = tmp_path_factory.mktemp("calls") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 4, "--seed", 11, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+    return complexity_set(per_level=4, seed=11)
 
 
 @pytest.fixture

@@ -47,11 +47,8 @@ def gated(cue, ready, args):
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("races") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 2, "--seed", 3, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=2, seed=3)
 
 
 def test_racing_resume_starts_on_a_new_folder_read_in_use(tmp_path, dataset):

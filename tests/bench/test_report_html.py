@@ -60,11 +60,8 @@ class MarkupModel:
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("html") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 11, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=1, seed=11)
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,6 @@ import shutil
 import pytest
 
 from mmp_astar.bench import evaluate
-from mmp_astar.bench import generate as D
 from mmp_astar.bench.estimate import estimate
 from mmp_astar.errors import InputError
 
@@ -22,10 +21,8 @@ METHODS = "astar,mmp-astar"
 
 
 @pytest.fixture(scope="module")
-def source(tmp_path_factory):
-    root = tmp_path_factory.mktemp("resume") / "complexity"
-    D.generate("complexity", 1, 5, str(root))  # 5 queries, one per level
-    return root
+def source(complexity_set):
+    return complexity_set(per_level=1, seed=5)  # 5 queries, one per level
 
 
 def tree(path):

@@ -30,11 +30,9 @@ MADE_UP = (
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(complexity_set):
     """Five queries, one per complexity level."""
-    root = tmp_path_factory.mktemp("account") / "complexity"
-    assert mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 11, "--out", root).returncode == 0
-    return root
+    return complexity_set(per_level=1, seed=11)
 
 
 def prompt_of(req) -> str:

@@ -28,12 +28,9 @@ OUT_FILES = ("results.jsonl", "run.json")
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(complexity_set):
     """A generated complexity set: 10 queries on 101 x 61 maps."""
-    root = tmp_path_factory.mktemp("data") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 2, "--seed", 3, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+    return complexity_set(per_level=2, seed=3)
 
 
 @pytest.fixture(scope="module")

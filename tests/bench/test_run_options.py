@@ -64,11 +64,8 @@ def test_every_field_is_covered():
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("opts") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 7, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=1, seed=7)
 
 
 @pytest.mark.parametrize(

@@ -26,11 +26,8 @@ PATH = "Generated Path: [[50, 30]]"
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("lines") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 5, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+def dataset(complexity_set):
+    return complexity_set(per_level=1, seed=5)
 
 
 def bench(dataset, out, server, *extra):

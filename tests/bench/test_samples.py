@@ -28,12 +28,9 @@ LLM_TEXT = f"{MARKER} Generated Path: [[12, 9], [30, 20], [50, 30], [70, 40], [8
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def dataset(complexity_set):
     """5 queries (one per complexity level) on 101 x 61 maps."""
-    root = tmp_path_factory.mktemp("samples") / "complexity"
-    proc = mmp("gen", "--kind", "complexity", "--per-level", 1, "--seed", 5, "--out", root)
-    assert proc.returncode == 0, proc.stderr
-    return root
+    return complexity_set(per_level=1, seed=5)
 
 
 def prompt_of(request) -> str:

@@ -5,9 +5,7 @@ import base64
 import io
 import json
 import os
-import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -270,15 +268,7 @@ def test_cli_bad_input_is_one_line_exit_2(args, needle):
     assert "Traceback" not in stderr
 
 
-# $MMP_PLAN first: a development build (cmake --build build/...) is tested before installing.
-MMP_PLAN = (
-    os.environ.get("MMP_PLAN")
-    or shutil.which("mmp_plan", path=os.path.dirname(sys.executable))
-    or shutil.which("mmp_plan")
-)
-
-
-@pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
+# mmp_plan: the fixture ($MMP_PLAN first, so a development build is tested before installing).
 @pytest.mark.parametrize(
     "args, needle",
     [
@@ -296,28 +286,25 @@ MMP_PLAN = (
         (["--map", str(DEMO), "--indent", "-2"], "--indent '-2' is not a non-negative integer"),
     ],
 )
-def test_mmp_plan_bad_input_is_one_line_exit_2(args, needle):
-    proc = subprocess.run([MMP_PLAN, *args], capture_output=True, text=True, timeout=60)
+def test_mmp_plan_bad_input_is_one_line_exit_2(mmp_plan, args, needle):
+    proc = subprocess.run([mmp_plan, *args], capture_output=True, text=True, timeout=60)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and proc.stdout == "", proc.stderr
     assert len(lines) == 1 and needle in lines[0], proc.stderr
 
 
-@pytest.mark.skipif(MMP_PLAN is None, reason="mmp_plan is not installed beside this Python")
-def test_mmp_plan_indents_up_to_its_bound():
-    proc = subprocess.run([MMP_PLAN, "--map", str(DEMO), "--indent", "16"], capture_output=True, text=True, timeout=60)
+def test_mmp_plan_indents_up_to_its_bound(mmp_plan):
+    proc = subprocess.run([mmp_plan, "--map", str(DEMO), "--indent", "16"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert '\n                "found": true' in proc.stdout and json.loads(proc.stdout)["found"] is True
 
 
-def test_both_front_ends_pick_the_same_query_across_maps(dataset_path):
+def test_both_front_ends_pick_the_same_query_across_maps(dataset_path, mmp_plan):
     # --query-index counts across the maps of an environment list in both.
     dataset = dataset_path  # the fixture: a missing dataset fails under CI=true
-    if MMP_PLAN is None:
-        pytest.skip("needs mmp_plan")
     plan = json.loads(
         subprocess.run(
-            [MMP_PLAN, "--map", str(dataset), "--query-index", "13", "--mode", "reference"],  # mmp plan's
+            [mmp_plan, "--map", str(dataset), "--query-index", "13", "--mode", "reference"],  # mmp plan's
             capture_output=True,
             text=True,
             timeout=60,
