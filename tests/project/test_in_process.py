@@ -4,6 +4,7 @@ stderr (a test that passes in process must pass as a process), and the
 runner refuses a run that leaves the interpreter changed behind it."""
 
 import importlib
+import io
 import json
 import os
 import re
@@ -14,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from repo_paths import DEMO
-from run_helpers import mmp_in_process, mmp_process
+from run_helpers import mmp_in_process, mmp_process, needs_process
 
 cli_main = importlib.import_module("mmp_astar.cli.main")  # the package's `main` attribute is the function
 
@@ -178,3 +179,55 @@ def test_a_logged_warning_reaches_stderr_as_in_a_new_interpreter(monkeypatch, ca
     real = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.stderr == real.stderr == "retry 1/4\n"
     assert not caplog.records  # pytest's handler did not take it instead
+
+
+@pytest.mark.parametrize(
+    "name, startup",
+    [
+        ("PYTHONPATH", True),
+        ("LC_ALL", True),
+        ("LD_PRELOAD", True),
+        ("MALLOC_ARENA_MAX", True),
+        ("ASAN_OPTIONS", True),
+        ("DASK_DISTRIBUTED__WORKER__DAEMON", True),
+        ("OMP_NUM_THREADS", True),
+        ("TMPDIR", True),
+        ("TEMP", True),
+        ("TMP", True),
+        ("TQDM_DISABLE", True),
+        ("MPLCONFIGDIR", True),
+        # Read by the package when a command runs: in process they take effect.
+        ("MMP_CONFIG", False),
+        ("MMP_DASK_CONNECT_TIMEOUT", False),
+        ("XDG_CONFIG_HOME", False),
+        ("HOME", False),
+        ("HTTPS_PROXY", False),
+    ],
+)
+def test_only_a_variable_read_at_start_up_sends_a_run_to_a_process(name, startup):
+    env = {**os.environ, name: "/nonexistent/changed"}
+    assert needs_process(["plan", "--demo"], env) is startup
+    unset = {k: v for k, v in os.environ.items() if k != name}
+    assert needs_process(["plan", "--demo"], unset) is (startup and name in os.environ)  # an unset one counts too
+
+
+def test_tempfile_and_tqdm_keep_what_they_read_first(monkeypatch, tmp_path):
+    """Why TMP and TQDM_* are start-up variables: a value set after the first
+    read changes nothing in this process."""
+    import tempfile
+
+    import tqdm
+
+    first = tempfile.gettempdir()
+    monkeypatch.setenv("TMP", str(tmp_path))
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    assert tempfile.gettempdir() == first != str(tmp_path)
+    monkeypatch.setenv("TQDM_DISABLE", "1")
+    with tqdm.tqdm(total=1, file=io.StringIO()) as bar:
+        assert bar.disable is False
+
+
+@pytest.mark.parametrize("args", [["bench", "--executor", "dask"], ["bench", "--executor=dask"]])
+def test_a_dask_run_goes_to_a_process_however_the_flag_is_spelt(args):
+    assert needs_process(args) is True
+    assert needs_process(["bench", "--executor", "serial"]) is False

@@ -19,10 +19,19 @@ import pytest
 from model_server import FakeModelServer, chat_reply, has_images
 from repo_paths import REPO
 
-# Variables an interpreter reads only when it starts or first imports a
-# module (its own, the C runtime's, the sanitizers', a library's config read
-# at import): a run given a different value of one needs a new process.
-STARTUP_VARIABLES = re.compile(r"PYTHON|LD_|LC_|LANG$|LANGUAGE$|[A-Z]+SAN_OPTIONS$|DASK_|OMP_|OPENBLAS_|MKL_|TMPDIR$")
+# Variables read only when a process starts or a module is first imported, so
+# that a run in this process would not see a new value: the interpreter's
+# (PYTHON*, the locale), the C runtime's and the dynamic loader's (LD_*,
+# MALLOC_*, GLIBC_TUNABLES), the sanitizers', and those of libraries the
+# command imports: Dask's config, the BLAS thread settings numpy loads, the
+# temporary folder tempfile picks once (TMPDIR, TEMP, TMP), tqdm's defaults
+# (TQDM_*, read when tqdm is imported) and matplotlib's (MPLBACKEND,
+# MPLCONFIGDIR). The package itself reads its variables (MMP_*, the key's,
+# XDG_CONFIG_HOME, proxies) when a command runs, so those stay in process.
+STARTUP_VARIABLES = re.compile(
+    r"PYTHON|LC_|LANG$|LANGUAGE$|LD_|MALLOC_|GLIBC_TUNABLES$|[A-Z]+SAN_OPTIONS$"
+    r"|DASK_|OMP_|OPENBLAS_|MKL_|TMPDIR$|TEMP$|TMP$|TQDM_|MPL"
+)
 
 
 def needs_process(args, env=None) -> bool:
@@ -31,7 +40,7 @@ def needs_process(args, env=None) -> bool:
     logging are the point), or an environment that differs from this one in
     a variable of STARTUP_VARIABLES (``PYTHONPATH`` hiding a module, a
     locale)."""
-    if "dask" in map(str, args):
+    if any(str(a).rpartition("=")[2] == "dask" for a in args):  # --executor dask, --executor=dask
         return True
     if env is None:
         return False
