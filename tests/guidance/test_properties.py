@@ -1,8 +1,9 @@
 """Property tests (hypothesis): the reply parsers, waypoint validation, the
 barrier-text extraction and the VLM renderer never raise anything but our
-typed errors on arbitrary input, and validated waypoints keep their
-invariants. (Round-trip and small-grid properties live in test_parsing.py and
-test_prompts.py; these are the hostile-input ones.)"""
+typed errors on arbitrary input, refuse in one line and only what their
+rules refuse, and validated waypoints keep their invariants. (Round-trip
+and small-grid properties live in test_parsing.py and test_prompts.py;
+these are the hostile-input ones.)"""
 
 from __future__ import annotations
 
@@ -98,7 +99,9 @@ JUNK_POINT = st.one_of(
 def test_llm_parser_only_typed_errors(text):
     try:
         parsed = parse_llm_waypoints(text)
-    except ModelOutputError:
+    except ModelOutputError as exc:
+        # The refusal a run reports (rows, console): one line saying what is missing.
+        assert str(exc).strip() and "\n" not in str(exc), repr(str(exc))
         return
     assert parsed.points and parsed.source in ("generated_path", "selected_points", "last_list")
     for p in parsed.points:
@@ -117,7 +120,8 @@ def test_llm_parser_only_typed_errors(text):
 def test_vlm_parser_only_typed_errors(text, n):
     try:
         sel = parse_vlm_selection(text, n)
-    except ModelOutputError:
+    except ModelOutputError as exc:
+        assert str(exc).strip() and "\n" not in str(exc), repr(str(exc))
         return
     assert len(set(sel.ids)) == len(sel.ids)
     assert all(isinstance(i, int) and not isinstance(i, bool) and 1 <= i <= n for i in sel.ids)
@@ -138,13 +142,51 @@ def grids(draw, max_side=12):
     return np.array(bits, dtype=bool).reshape(h, w)
 
 
+def as_cell(p):
+    """(x, y) of a point as the docs define one (search.as_point: two integers,
+    or floats with a whole value, never a bool), else None; written again here."""
+    if not isinstance(p, (tuple, list)) or len(p) != 2:
+        return None
+    out = []
+    for v in p:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return None
+        if isinstance(v, float) and not (math.isfinite(v) and v.is_integer()):
+            return None
+        out.append(int(v))
+    return tuple(out)
+
+
+def refusal_reasons(occ, points, start, goal):
+    """What validate_waypoints must refuse the call for (its docstring: start
+    or goal not a point, outside the map or blocked; a waypoint that is not a
+    point); empty when nothing."""
+    h, w = occ.shape
+    reasons = []
+    for name, p in (("start", start), ("goal", goal)):
+        cell = as_cell(p)
+        if cell is None:
+            reasons.append(f"{name} must be an (x, y) pair of integers")
+        elif not (0 <= cell[0] < w and 0 <= cell[1] < h):
+            reasons.append(f"{name} ({cell[0]}, {cell[1]}) is outside")
+        elif occ[cell[1], cell[0]]:
+            reasons.append(f"{name} ({cell[0]}, {cell[1]}) is on a blocked cell")
+    if any(as_cell(p) is None for p in points):
+        reasons.append("waypoint must be an (x, y) pair of integers")
+    return reasons
+
+
 @FAST
 @given(grids(), st.lists(JUNK_POINT, max_size=12), JUNK_POINT, JUNK_POINT, st.integers(0, 3))
 def test_validate_waypoints_invariants_or_input_error(occ, points, start, goal, radius):
+    reasons = refusal_reasons(occ, points, start, goal)
     try:
         v = validate_waypoints(points, occ, start, goal, snap_radius=radius)
-    except InputError:
+    except InputError as exc:
+        # A refusal only where the rules call for one, naming one thing wrong.
+        assert any(r in str(exc) for r in reasons), f"refused {start!r}, {goal!r}, {points!r}: {exc}"
         return
+    assert reasons == [], f"accepted what must be refused: {reasons}"
     h, w = occ.shape
     s, g = v.targets[0], v.targets[-1]
     assert s == (int(start[0]), int(start[1])) and g == (int(goal[0]), int(goal[1]))

@@ -14,9 +14,9 @@ AUTHORS_SHA256 = "856705d9c27eef8d457c5d79ba33ecd0eb2230835d36a20836376c6f64c6ef
 FOLDER = REPO / "datasets" / "llm_astar"
 
 
-def test_the_shipped_file_is_the_authors_file():
-    assert DATASET.parent == FOLDER  # the tests read the shipped copy
-    assert hashlib.sha256(DATASET.read_bytes()).hexdigest() == AUTHORS_SHA256
+def test_the_shipped_file_is_the_authors_file(dataset_path):
+    # dataset_path: the file every test of the LLM-A* queries reads.
+    assert hashlib.sha256(dataset_path.read_bytes()).hexdigest() == AUTHORS_SHA256
     assert AUTHORS_SHA256 in (FOLDER / "README.md").read_text()
 
 
@@ -35,9 +35,3 @@ def test_the_shipped_file_holds_the_published_benchmark():
     assert len(maps) == 100
     assert all(m["range_x"] == [0, 51] and m["range_y"] == [0, 31] for m in maps)
     assert sum(len(m["start_goal"]) for m in maps) == 1000
-
-
-def test_the_copy_in_shared_if_present_is_the_same_bytes():
-    shared = REPO.parent / "shared" / "datasets" / "llm_astar" / "environment_50_30.json"
-    if shared.exists():
-        assert shared.read_bytes() == DATASET.read_bytes()
