@@ -1,14 +1,17 @@
+"""Hooks and fixtures for every folder of tests/ (tests/README.md says what
+goes where); the helpers they use are in tests/support/."""
+
 import json
 import os
+import shutil
 from pathlib import Path
 
 import pytest
 
+import run_helpers
 from native_reach import native_files
-
-REPO = Path(__file__).resolve().parents[1]
-# Shipped with the repo (datasets/llm_astar/README.md: source, licence, digest).
-DATASET = REPO / "datasets" / "llm_astar" / "environment_50_30.json"
+from repo_paths import DATASET, REPO
+from wall_map import WALL_ENV
 
 
 def pytest_collection_modifyitems(config, items):
@@ -22,7 +25,7 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("cluster") is not None:
             item.add_marker(pytest.mark.xdist_group("cluster"))
-    # native: the test module may reach mmp_astar._core (tests/native_reach.py
+    # native: the test module may reach mmp_astar._core (tests/support/native_reach.py
     # says by what rule); the ASan + UBSan stage of scripts/test.sh runs only
     # these, the others run once, in the plain stage.
     native = native_files({str(item.path) for item in items}, cache=REPO / "build" / "native_reach.json")
@@ -52,7 +55,7 @@ def pytest_runtest_call(item):
         hits = _WATCH[0].disarm()
     if hits:
         pytest.fail(
-            f"{item.path.name} reached mmp_astar._core ({', '.join(hits[:5])}) but tests/native_reach.py "
+            f"{item.path.name} reached mmp_astar._core ({', '.join(hits[:5])}) but tests/support/native_reach.py "
             "does not mark it native, so the ASan stage would leave it out: fix the rule",
             pytrace=False,
         )
@@ -76,21 +79,6 @@ def dataset_raw(dataset_path):
         return json.load(fh)
 
 
-WALL_START, WALL_GOAL = (2, 2), (17, 9)
-
-
-# 20 x 12 (the border walled), a wall at x = 9 from y = 0 to 8, so the only
-# way through is the gap at y = 9, 10; one query (2, 2) -> (17, 9).
-WALL_ENV = {
-    "range_x": [0, 20],
-    "range_y": [0, 12],
-    "horizontal_barriers": [],
-    "vertical_barriers": [[9, 0, 8]],
-    "start": list(WALL_START),
-    "goal": list(WALL_GOAL),
-}
-
-
 def _load_wall(tmp_path_factory, compat):
     from mmp_astar import load_maps
 
@@ -109,3 +97,52 @@ def wall_scene(tmp_path_factory):
 def wall_scene_compat(tmp_path_factory):
     """WALL_ENV loaded as the published LLM-A* code reads it (compat llm-astar)."""
     return _load_wall(tmp_path_factory, "llm-astar")
+
+
+# -- the command lines and what several folders' tests build alike ------------------
+
+
+@pytest.fixture(scope="session")
+def mmp():
+    """``mmp(*args, timeout=, env=, cwd=)``: the `mmp` command as a user runs
+    it (support/run_helpers.py: its main() in this process as its process
+    would run it, a real process where only one shows what a test is about);
+    a subprocess.CompletedProcess with text stdout and stderr."""
+    return run_helpers.mmp
+
+
+@pytest.fixture(scope="session")
+def mmp_process():
+    """``mmp_process(*args, ...)``: `python -m mmp_astar.cli ARGS` in a new
+    process, for what only a process shows (signals, the real entry point)."""
+    return run_helpers.mmp_process
+
+
+@pytest.fixture
+def mmp_plan():
+    """The path of the `mmp_plan` binary ($MMP_PLAN, the one installed beside
+    this Python, or build/dev's); the test is skipped when there is none, and
+    fails under CI."""
+    return run_helpers.mmp_plan_binary()
+
+
+@pytest.fixture(scope="session")
+def complexity_set(tmp_path_factory, mmp):
+    """``complexity_set(per_level, seed)``: a folder named ``complexity``
+    holding what `mmp gen --kind complexity --per-level PER_LEVEL --seed SEED`
+    writes (five levels, PER_LEVEL queries each, on 101 x 61 maps). Each set
+    is generated once a session and every call gets a copy of its own, which
+    its test may change."""
+    made = {}
+
+    def make(per_level: int, seed: int) -> Path:
+        if (per_level, seed) not in made:
+            root = tmp_path_factory.mktemp(f"gen-{per_level}-{seed}") / "complexity"
+            proc = mmp("gen", "--kind", "complexity", "--per-level", per_level, "--seed", seed, "--out", root)
+            assert proc.returncode == 0, proc.stderr
+            made[per_level, seed] = root
+        copy = tmp_path_factory.mktemp("set") / "complexity"
+        shutil.copytree(made[per_level, seed], copy)
+        return copy
+
+    return make
