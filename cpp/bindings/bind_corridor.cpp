@@ -57,17 +57,18 @@ void bind_block_abstraction(py::module_& m) {
       m, "BlockAbstraction",
       "The (block, component) abstraction of one map: node labels, edges with portals, representatives "
       "(docs/design.md section 8.5). Arrays are read-only views that keep it alive.")
-      .def(py::init(
-               [](const mmp::Grid& grid, std::int64_t block, const std::string& diagonal, std::int64_t rep_clearance) {
-                 mmp::BlockAbstractionParams p;
-                 p.block = block;
-                 p.diagonal = mmp::parse_diagonal(diagonal);
-                 p.rep_clearance = rep_clearance;
-                 py::gil_scoped_release release;
-                 return std::make_shared<Abstraction>(grid, p);
-               }),
+      .def(py::init([](const mmp::Grid& grid, std::int64_t block, const std::string& diagonal,
+                       std::int64_t rep_clearance, const std::shared_ptr<mmp::CellCosts>& costs) {
+             mmp::BlockAbstractionParams p;
+             p.block = block;
+             p.diagonal = mmp::parse_diagonal(diagonal);
+             p.rep_clearance = rep_clearance;
+             py::gil_scoped_release release;
+             return std::make_shared<Abstraction>(grid, p, costs.get());
+           }),
            py::arg("grid"), py::arg("block"), py::kw_only(), py::arg("diagonal") = "always",
-           py::arg("rep_clearance") = 0, "Built now, outside the grid's cache.")
+           py::arg("rep_clearance") = 0, py::arg("costs") = nullptr,
+           "Built now, outside the grid's cache; costs: a CellCosts whose blocked cells are walls too.")
       .def_property_readonly("width", &Abstraction::width)
       .def_property_readonly("height", &Abstraction::height)
       .def_property_readonly("block", [](const Abstraction& a) { return a.params().block; })
@@ -175,8 +176,13 @@ void bind_block_abstraction(py::module_& m) {
           py::arg("start"), py::arg("goal"), py::arg("ring"),
           "The block corridor of one query, coarse_route.hpp block_corridor: (sorted node ids, route nodes "
           "(0: no route), guide operations).")
-      .def("matches", &Abstraction::matches, py::arg("grid"),
-           "Whether it was built from cells blocked exactly where the grid's are.")
+      .def(
+          "matches",
+          [](const Abstraction& a, const mmp::Grid& grid, const std::shared_ptr<mmp::CellCosts>& costs) {
+            return a.matches(grid, costs.get());
+          },
+          py::arg("grid"), py::arg("costs") = nullptr,
+          "Whether it was built from cells blocked exactly where the grid's are (or the costs block them).")
       .def("__repr__", [](const Abstraction& a) {
         return "<BlockAbstraction " + std::to_string(a.width()) + " x " + std::to_string(a.height()) + " block " +
                std::to_string(a.params().block) + ": " + std::to_string(a.node_count()) + " nodes, " +

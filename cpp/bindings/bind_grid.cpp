@@ -25,15 +25,19 @@ py::array_t<bool> occupancy_of(const mmp::Grid& g) {
 
 // The abstraction of a grid, from the grid's cache (built on the first call
 // for these parameters, without the GIL: the bench's threads share a grid).
+// With costs (a CellCosts made for this grid's shape), the abstraction of the
+// cells they leave free, kept apart from the one without (its own key).
 std::shared_ptr<mmp::BlockAbstraction> cached_abstraction(const mmp::Grid& grid, std::int64_t block,
-                                                          const std::string& diagonal, std::int64_t rep_clearance) {
+                                                          const std::string& diagonal, std::int64_t rep_clearance,
+                                                          const std::shared_ptr<mmp::CellCosts>& costs) {
   mmp::BlockAbstractionParams p;
   p.block = block;
   p.diagonal = mmp::parse_diagonal(diagonal);
   p.rep_clearance = rep_clearance;
+  const std::shared_ptr<const mmp::CellCosts> held = costs;
   py::gil_scoped_release release;
   // The holder type pybind11 knows; the object is never changed through it.
-  return std::const_pointer_cast<mmp::BlockAbstraction>(mmp::block_abstraction_of(grid, p));
+  return std::const_pointer_cast<mmp::BlockAbstraction>(mmp::block_abstraction_of(grid, p, held));
 }
 
 }  // namespace
@@ -123,9 +127,10 @@ void bind_grid(py::module_& m) {
              return g.blocked(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y));
            })
       .def("block_abstraction", &cached_abstraction, py::arg("block"), py::kw_only(), py::arg("diagonal") = "always",
-           py::arg("rep_clearance") = 0,
+           py::arg("rep_clearance") = 0, py::arg("costs") = nullptr,
            "The (block, component) abstraction of this map, built on the first call for these parameters and "
-           "kept with the grid for every later one (rebuilt if the cells changed since).")
+           "kept with the grid for every later one (rebuilt if the cells changed since). costs: a CellCosts "
+           "of this map, whose blocked (inf) cells are walls too: the cells a robot can enter.")
       .def(
           "release_block_abstraction",
           [](const mmp::Grid& g, const mmp::BlockAbstraction& a) { return g.abstractions().release(a); },

@@ -205,6 +205,16 @@ void bind_io(py::module_& m) {
       py::arg("cost_travel_multiplier"), py::arg("resolution"),
       "Nav2's inflation: travel cost per cell (float32 [y, x]), inf where blocked (mmp/inflation.hpp).");
   m.def(
+      "check_inflation",
+      [](double robot_radius, double inflation_radius, double cost_scaling_factor, double cost_travel_multiplier,
+         double resolution) {
+        mmp::check_inflation_options(
+            {robot_radius, inflation_radius, cost_scaling_factor, cost_travel_multiplier, resolution});
+      },
+      py::arg("robot_radius"), py::arg("inflation_radius"), py::arg("cost_scaling_factor"),
+      py::arg("cost_travel_multiplier"), py::arg("resolution") = 1.0,
+      "inflate's checks of its parameters, with no map: InputError, one line, as inflate says it.");
+  m.def(
       "read_costmap_pgm",
       [](const std::string& path) {
         mmp::CostmapValues c;

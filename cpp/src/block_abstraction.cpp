@@ -35,7 +35,8 @@ struct Crossing {
 
 }  // namespace
 
-BlockAbstraction::BlockAbstraction(const Grid& grid, const BlockAbstractionParams& params) : params_(params) {
+BlockAbstraction::BlockAbstraction(const Grid& grid, const BlockAbstractionParams& params, const CellCosts* costs)
+    : params_(params), costs_key_(costs) {
   if (params.block < 1) {
     throw InputError("block abstraction: block must be a positive integer, got " + std::to_string(params.block));
   }
@@ -46,12 +47,30 @@ BlockAbstraction::BlockAbstraction(const Grid& grid, const BlockAbstractionParam
   width_ = grid.width();
   height_ = grid.height();
   if (width_ <= 0 || height_ <= 0) throw InputError("block abstraction: the grid is empty");
+  if (costs != nullptr && (costs->width() != width_ || costs->height() != height_)) {
+    throw InputError("block abstraction: costs are " + std::to_string(costs->width()) + " x " +
+                     std::to_string(costs->height()) + ", the map " + std::to_string(width_) + " x " +
+                     std::to_string(height_));
+  }
+  // With costs, the cells' codes with every cell they block made a wall:
+  // the same layout (both padded as Grid::index), so the passes below read either.
+  std::vector<std::uint8_t> codes;
+  const std::uint8_t* cells = grid.padded();
+  if (costs != nullptr) {
+    codes.assign(grid.padded(), grid.padded() + grid.padded_size());
+    const float* c = costs->padded();
+    for (std::size_t i = 0; i < codes.size(); ++i) {
+      if (codes[i] == kFree && !(c[i] < CellCosts::kInf)) codes[i] = kBlocked;
+    }
+    cells = codes.data();
+  }
   // A block larger than the map is one block: the same nodes as block = the longer side.
   const std::int32_t block = static_cast<std::int32_t>(std::min<std::int64_t>(params.block, std::max(width_, height_)));
   gap_cap_ = static_cast<std::int32_t>(std::max<std::int64_t>(params.rep_clearance, 1));
-  label_cells(grid, block);
-  gap_cells(grid);
-  find_edges(grid, block);
+  label_cells(cells, block);
+  gap_cells(cells);
+  find_edges(cells, block);
+  codes = {};
   build_adjacency();
   find_reps(block);
   labels_ = BlockLabels::from_padded(width_, height_, std::move(label_), node_count_);
@@ -64,9 +83,8 @@ BlockAbstraction::BlockAbstraction(const Grid& grid, const BlockAbstractionParam
 // (padded cell indices). Then one row-major pass gives each root (its
 // component's first cell) the next id and every other cell its parent's id:
 // a parent's index is smaller, so its id is already final.
-void BlockAbstraction::label_cells(const Grid& grid, std::int32_t block) {
+void BlockAbstraction::label_cells(const std::uint8_t* cells, std::int32_t block) {
   const std::int64_t stride = std::int64_t{width_} + 2;
-  const std::uint8_t* cells = grid.padded();
   label_.assign(static_cast<std::size_t>(stride) * (static_cast<std::size_t>(height_) + 2), -1);
   std::int32_t* par = label_.data();
   const Diagonal diag = params_.diagonal;
@@ -89,7 +107,7 @@ void BlockAbstraction::label_cells(const Grid& grid, std::int32_t block) {
   const std::int32_t n_stride = static_cast<std::int32_t>(stride);
   for (std::int32_t y = 0, in_y = 0; y < height_; ++y, in_y = in_y + 1 == block ? 0 : in_y + 1) {
     const bool top = in_y == 0;  // no north move inside the block
-    const std::int32_t row = static_cast<std::int32_t>(grid.index(0, y));
+    const std::int32_t row = static_cast<std::int32_t>(index(0, y));
     for (std::int32_t x = 0, in_x = 0; x < width_; ++x, in_x = in_x + 1 == block ? 0 : in_x + 1) {
       const std::int32_t i = row + x;
       if (cells[i] != kFree) continue;
@@ -114,8 +132,8 @@ void BlockAbstraction::label_cells(const Grid& grid, std::int32_t block) {
   std::int32_t next = 0;
   for (std::int32_t y = 0; y < height_; ++y) {
     if (y % block == 0) row_first_node_[static_cast<std::size_t>(y / block)] = next;
-    std::int32_t* row = par + grid.index(0, y);
-    const std::int32_t first = static_cast<std::int32_t>(grid.index(0, y));
+    std::int32_t* row = par + index(0, y);
+    const std::int32_t first = static_cast<std::int32_t>(index(0, y));
     for (std::int32_t x = 0; x < width_; ++x) {
       if (row[x] < 0) continue;
       row[x] = row[x] == first + x ? next++ : par[row[x]];
@@ -127,12 +145,12 @@ void BlockAbstraction::label_cells(const Grid& grid, std::int32_t block) {
 
 // Chebyshev distance to the nearest wall (map edge included), by rows then
 // columns, each capped at gap_cap + 1: gap = min(cap, distance - 1).
-void BlockAbstraction::gap_cells(const Grid& grid) {
+void BlockAbstraction::gap_cells(const std::uint8_t* cells) {
   const std::int32_t w = width_, h = height_, far = gap_cap_ + 1;
   std::vector<std::uint8_t> row_dist(static_cast<std::size_t>(w) * h);
   for (std::int32_t y = 0; y < h; ++y) {
     std::uint8_t* out = row_dist.data() + static_cast<std::size_t>(y) * w;
-    const std::uint8_t* in = grid.padded() + grid.index(0, y);
+    const std::uint8_t* in = cells + index(0, y);
     std::int32_t d = 0;  // the map edge left of x = 0 is a wall
     for (std::int32_t x = 0; x < w; ++x) {
       d = in[x] != kFree ? 0 : std::min(d + 1, far);
@@ -165,8 +183,7 @@ void BlockAbstraction::gap_cells(const Grid& grid) {
 // edge per (lo, hi) with its portal. Every crossing of one edge starts in one
 // block row and the node ids of a block row are consecutive, so the edges
 // come out sorted by (lo, hi).
-void BlockAbstraction::find_edges(const Grid& grid, std::int32_t block) {
-  const std::uint8_t* cells = grid.padded();
+void BlockAbstraction::find_edges(const std::uint8_t* cells, std::int32_t block) {
   const std::int32_t w = width_, h = height_;
   const bool ncc = params_.diagonal == Diagonal::NoCornerCut;
   const std::size_t moves = move_count(params_.diagonal);
@@ -176,7 +193,7 @@ void BlockAbstraction::find_edges(const Grid& grid, std::int32_t block) {
   // block can join two nodes (inside a block a legal move joins one
   // component), and the frame of outside cells ends the moves off the map.
   auto scan = [&](std::int32_t x, std::int32_t y) {
-    const std::int64_t a = grid.index(x, y);
+    const std::int64_t a = index(x, y);
     if (cells[a] != kFree) return;
     for (std::size_t m = 0; m < moves; ++m) {
       const std::int32_t dx = kForward[m].dx, dy = kForward[m].dy;
@@ -344,14 +361,20 @@ std::int64_t BlockAbstraction::find_edge(std::int64_t lo, std::int64_t hi) const
   return -1;
 }
 
-bool BlockAbstraction::matches(const Grid& grid) const {
+bool BlockAbstraction::matches(const Grid& grid, const CellCosts* costs) const {
   if (grid.width() != width_ || grid.height() != height_) return false;
   const std::uint8_t* cells = grid.padded();
   const std::int32_t* labels = labels_->padded();
   const std::size_t size = labels_->padded_size();
   if (grid.padded_size() != size) return false;
   bool same = true;
-  for (std::size_t i = 0; i < size; ++i) same &= (cells[i] != kFree) == (labels[i] < 0);
+  if (costs == nullptr) {
+    for (std::size_t i = 0; i < size; ++i) same &= (cells[i] != kFree) == (labels[i] < 0);
+    return same;
+  }
+  if (costs->padded_size() != size) return false;
+  const float* c = costs->padded();
+  for (std::size_t i = 0; i < size; ++i) same &= (cells[i] != kFree || !(c[i] < CellCosts::kInf)) == (labels[i] < 0);
   return same;
 }
 
@@ -448,12 +471,17 @@ void check_abstraction_memory(std::int64_t width, std::int64_t height, std::int6
                    " bytes a cell), more than the " + size(limit) + " available");
 }
 
+BlockAbstractionCache::Key BlockAbstractionCache::key_of(const BlockAbstractionParams& p, const CellCosts* costs) {
+  return std::make_tuple(p.block, static_cast<int>(p.diagonal), p.rep_clearance, costs);
+}
+
 std::shared_ptr<const BlockAbstraction> BlockAbstractionCache::get(const Grid& grid,
-                                                                   const BlockAbstractionParams& params) {
+                                                                   const BlockAbstractionParams& params,
+                                                                   const std::shared_ptr<const CellCosts>& costs) {
   std::shared_ptr<Slot> slot;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    auto& s = slots_[std::make_tuple(params.block, static_cast<int>(params.diagonal), params.rep_clearance)];
+    auto& s = slots_[key_of(params, costs.get())];
     if (!s) s = std::make_shared<Slot>();
     slot = s;
   }
@@ -463,9 +491,10 @@ std::shared_ptr<const BlockAbstraction> BlockAbstractionCache::get(const Grid& g
   const bool counted = grid.open_views() == 0;
   const std::uint64_t writes = grid.write_count();
   if (slot->value && counted && slot->checked_at == writes) return slot->value;  // unwritten since
-  if (!slot->value || !slot->value->matches(grid)) {
+  if (!slot->value || !slot->value->matches(grid, costs.get())) {
     slot->value.reset();  // the old one (if any) is freed before the new one is built
-    slot->value = std::make_shared<const BlockAbstraction>(grid, params);
+    slot->value = std::make_shared<const BlockAbstraction>(grid, params, costs.get());
+    slot->costs = costs;
   }
   slot->checked_at = writes;
   return slot->value;
@@ -481,11 +510,11 @@ std::size_t BlockAbstractionCache::size() const {
   return n;
 }
 
-bool BlockAbstractionCache::holds(const BlockAbstractionParams& p) const {
+bool BlockAbstractionCache::holds(const BlockAbstractionParams& p, const CellCosts* costs) const {
   std::shared_ptr<Slot> slot;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = slots_.find(std::make_tuple(p.block, static_cast<int>(p.diagonal), p.rep_clearance));
+    const auto it = slots_.find(key_of(p, costs));
     if (it == slots_.end()) return false;
     slot = it->second;
   }
@@ -498,19 +527,22 @@ bool BlockAbstractionCache::release(const BlockAbstraction& which) {
   std::shared_ptr<Slot> slot;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = slots_.find(std::make_tuple(p.block, static_cast<int>(p.diagonal), p.rep_clearance));
+    const auto it = slots_.find(key_of(p, which.costs_key()));
     if (it == slots_.end()) return false;
     slot = it->second;
   }
   std::shared_ptr<const BlockAbstraction> dropped;  // freed outside the locks
+  std::shared_ptr<const CellCosts> costs;
   std::lock_guard<std::mutex> build(slot->build);
   if (slot->value.get() != &which) return false;
   dropped = std::move(slot->value);
+  costs = std::move(slot->costs);
   return true;
 }
 
-std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params) {
-  return grid.abstractions().get(grid, params);
+std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params,
+                                                             const std::shared_ptr<const CellCosts>& costs) {
+  return grid.abstractions().get(grid, params, costs);
 }
 
 }  // namespace mmp

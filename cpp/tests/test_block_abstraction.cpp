@@ -173,3 +173,70 @@ TEST_CASE("block abstraction cache: a counted write rebuilds, an open view makes
   g.close_view();
   CHECK(mmp::block_abstraction_of(g, params(2)) == c);
 }
+
+namespace {
+
+// Travel costs of `g`'s shape: +inf where `walls` has '#', 1 elsewhere.
+std::shared_ptr<const mmp::CellCosts> costs_of(const Grid& g, const std::vector<std::string>& walls) {
+  std::vector<float> values;
+  for (const std::string& row : walls)
+    for (const char c : row) values.push_back(c == '#' ? mmp::CellCosts::kInf : 1.0f);
+  return mmp::CellCosts::for_grid(g, values.data(), g.width());
+}
+
+}  // namespace
+
+TEST_CASE("block abstraction with costs: the cells they block are walls, as in a grid that blocks them") {
+  const std::vector<std::string> map = {"........", "..#.....", "........", "....#...", "........", "........"};
+  const std::vector<std::string> zone = {"........", ".###....", ".#.#....", ".####...", "....#...", "........"};
+  const Grid g = grid_of(map);
+  const auto costs = costs_of(g, zone);
+  std::vector<std::string> both = map;
+  for (std::size_t y = 0; y < map.size(); ++y)
+    for (std::size_t x = 0; x < map[y].size(); ++x)
+      if (zone[y][x] == '#') both[y][x] = '#';
+  const Grid walls = grid_of(both);
+  for (const Diagonal d : {Diagonal::Always, Diagonal::NoCornerCut, Diagonal::Never}) {
+    for (const std::int64_t block : {1, 2, 3, 8}) {
+      const BlockAbstraction a(g, params(block, d, 2), costs.get());
+      const BlockAbstraction b(walls, params(block, d, 2));
+      CHECK(a.node_count() == b.node_count());
+      CHECK(a.cells_labelled() == b.cells_labelled());
+      CHECK(a.edge_lo() == b.edge_lo());
+      CHECK(a.edge_hi() == b.edge_hi());
+      CHECK(a.portals() == b.portals());
+      CHECK(a.reps() == b.reps());
+      CHECK(a.gap() == b.gap());
+      for (std::int32_t y = 0; y < a.height(); ++y) CHECK(row_labels(a, y) == row_labels(b, y));
+      CHECK(a.matches(g, costs.get()));
+      CHECK_FALSE(a.matches(g));  // the zone's cells are free in the grid
+    }
+  }
+  // The cell at (2, 2) is free but walled in by the zone: a node of its own.
+  CHECK(BlockAbstraction(g, params(8), costs.get()).labels()->at(2, 2) >= 0);
+  const Grid small(3, 3);
+  CHECK_THROWS_AS(BlockAbstraction(g, params(2), costs_of(small, {"...", "...", "..."}).get()), mmp::InputError);
+}
+
+TEST_CASE("block abstraction cache: costs are part of the key, and the slot keeps them alive") {
+  Grid g = grid_of({"....", "....", "....", "...."});
+  const auto plain = mmp::block_abstraction_of(g, params(2));
+  std::weak_ptr<const mmp::CellCosts> gone;
+  std::shared_ptr<const BlockAbstraction> costed;
+  {
+    const auto costs = costs_of(g, {".#..", ".#..", ".#..", ".#.."});
+    gone = costs;
+    costed = mmp::block_abstraction_of(g, params(2), costs);
+    CHECK(costed != plain);
+    CHECK(mmp::block_abstraction_of(g, params(2), costs) == costed);
+    CHECK(g.abstractions().holds(params(2), costs.get()));
+    CHECK(costed->labels()->at(1, 0) == -1);
+    CHECK(plain->labels()->at(1, 0) >= 0);
+  }
+  CHECK_FALSE(gone.expired());  // held by its slot: its address names no other costs
+  CHECK(g.abstractions().size() == 2);
+  CHECK(mmp::block_abstraction_of(g, params(2)) == plain);
+  CHECK(g.abstractions().release(*costed));
+  CHECK(gone.expired());  // let go with the abstraction
+  CHECK(g.abstractions().size() == 1);
+}

@@ -109,7 +109,8 @@ void check_known_endpoints(const PlanArgs& a, const PlanOutcome& o) {
 
 // The block corridor (design.md section 5.8), as `mmp plan --method corridor:W/ringN/blockB`
 // builds it: the coarse guide's abstraction of the map (rep_clearance 0, the search's
-// diagonal rule) and the core's corridor of the query (coarse_route.hpp).
+// diagonal rule; under robot costs, of the cells the robot can enter) and the core's
+// corridor of the query (coarse_route.hpp).
 void build_corridor(const PlanArgs& a, PlanOutcome& o) {
   mmp::BlockAbstractionParams params;
   params.block = a.block;
@@ -117,7 +118,7 @@ void build_corridor(const PlanArgs& a, PlanOutcome& o) {
   params.rep_clearance = 0;
   // The coarse guide's memory guard (block_abstraction.hpp), before the build.
   mmp::check_abstraction_memory(o.scene.grid.width(), o.scene.grid.height(), a.block, mmp::available_memory());
-  const auto abstraction = mmp::block_abstraction_of(o.scene.grid, params);
+  const auto abstraction = mmp::block_abstraction_of(o.scene.grid, params, o.options.costs);
   o.corridor_nodes = mmp::block_corridor(*abstraction, o.start, o.goal, a.ring);
   o.build_operations = abstraction->build_operations();
   const std::vector<std::int64_t> allowed(o.corridor_nodes->allowed.begin(), o.corridor_nodes->allowed.end());

@@ -7,6 +7,10 @@
 //
 // The rules (the independent oracle is tests/reference_coarse.py; the two
 // agree exactly, tests/test_coarse_build.py):
+//  - blocked cells: the grid's, and with travel costs (CellCosts) also the
+//    cells they block (+inf: inside a robot's radius, a costmap's lethal and
+//    inscribed cells), so the abstraction joins what the robot can reach;
+//    its finite costs play no part;
 //  - nodes: the map is cut into block x block blocks (the last row and column
 //    of blocks may be smaller); the free cells of one block split into the
 //    components of the moves of the diagonal rule that stay inside the block.
@@ -30,7 +34,8 @@
 //  - build_operations = cells_labelled (free cells) + edges: the work as a
 //    search counts it (a flood fill pops each free cell once; one per edge).
 // Memory: 4 bytes a padded cell of labels and 1 of gap are kept; the build
-// adds 1 byte a cell (row distances) and per-block-row temporaries.
+// adds 1 byte a cell (row distances), 1 more with costs (the cells' codes
+// with the costs' blocked cells) and per-block-row temporaries.
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -38,6 +43,7 @@
 #include <tuple>
 #include <vector>
 
+#include "mmp/cell_costs.hpp"
 #include "mmp/grid.hpp"
 #include "mmp/search.hpp"
 
@@ -69,11 +75,14 @@ class BlockAbstraction {
  public:
   static constexpr std::int64_t kMaxRepClearance = 100;  // gap values fit int8
 
-  // Builds the abstraction of `grid`'s cells now. Throws InputError for a
-  // block < 1 or a rep_clearance outside 0..kMaxRepClearance.
-  BlockAbstraction(const Grid& grid, const BlockAbstractionParams& params);
+  // Builds the abstraction of `grid`'s cells now, those `costs` blocks
+  // (if given) blocked too. Throws InputError for a block < 1, a
+  // rep_clearance outside 0..kMaxRepClearance or costs of another shape.
+  BlockAbstraction(const Grid& grid, const BlockAbstractionParams& params, const CellCosts* costs = nullptr);
 
   const BlockAbstractionParams& params() const { return params_; }
+  // The costs it was built with (identity only, for its cache's key), or null.
+  const CellCosts* costs_key() const { return costs_key_; }
   std::int32_t width() const { return width_; }
   std::int32_t height() const { return height_; }
   std::int32_t gap_cap() const { return gap_cap_; }
@@ -100,8 +109,9 @@ class BlockAbstraction {
   // The index of edge (lo, hi), lo < hi, or -1 if there is none.
   std::int64_t find_edge(std::int64_t lo, std::int64_t hi) const;
   // Whether this was built from cells blocked exactly where `grid`'s are
-  // (the labels say which cells were blocked): one pass over the cells.
-  bool matches(const Grid& grid) const;
+  // (with `costs`: or costs block them; the labels say which cells were
+  // blocked): one pass over the cells.
+  bool matches(const Grid& grid, const CellCosts* costs = nullptr) const;
   // Bytes held (for the memory figures; the node scratches not included:
   // 20 bytes a node each, one per caller that ran at the same time).
   std::size_t held_bytes() const;
@@ -127,13 +137,18 @@ class BlockAbstraction {
   ScratchLease scratch() const;
 
  private:
-  void label_cells(const Grid& grid, std::int32_t block);
-  void gap_cells(const Grid& grid);
-  void find_edges(const Grid& grid, std::int32_t block);
+  // `cells`: the padded cell codes (Grid::padded's layout) the abstraction is of.
+  void label_cells(const std::uint8_t* cells, std::int32_t block);
+  void gap_cells(const std::uint8_t* cells);
+  void find_edges(const std::uint8_t* cells, std::int32_t block);
+  std::int64_t index(std::int32_t x, std::int32_t y) const {
+    return (std::int64_t{y} + 1) * (std::int64_t{width_} + 2) + x + 1;
+  }
   void build_adjacency();
   void find_reps(std::int32_t block);
 
   BlockAbstractionParams params_;
+  const CellCosts* costs_key_ = nullptr;
   std::int32_t width_ = 0, height_ = 0, gap_cap_ = 1, node_count_ = 0;
   std::int64_t cells_labelled_ = 0;
   std::vector<std::int32_t> label_;  // padded as Grid, moved into labels_ when built
@@ -148,7 +163,8 @@ class BlockAbstraction {
   mutable std::vector<std::unique_ptr<NodeScratch>> scratch_pool_;  // the scratches not leased now
 };
 
-// A Grid's built abstractions, keyed by their parameters (Grid::abstractions).
+// A Grid's built abstractions, keyed by their parameters and the travel
+// costs they were built with (none, or one CellCosts: Grid::abstractions).
 // Thread-safe: each one is built once, by the first caller, while the others
 // asking for the same parameters wait; different parameters build in
 // parallel. Held until the grid goes or release(). An abstraction whose
@@ -157,32 +173,40 @@ class BlockAbstraction {
 // count (Grid::write_count) with the one it checked at, so an unwritten grid
 // costs no pass over its cells; while a writable view of the cells is open
 // (Grid::open_views: writes through it are not counted until it closes)
-// every get checks the cells (BlockAbstraction::matches).
+// every get checks the cells (BlockAbstraction::matches). An abstraction
+// built with costs keeps them alive (its slot holds them), so their address
+// names them for as long as the key does; costs are immutable.
 class BlockAbstractionCache {
  public:
-  std::shared_ptr<const BlockAbstraction> get(const Grid& grid, const BlockAbstractionParams& params);
+  std::shared_ptr<const BlockAbstraction> get(const Grid& grid, const BlockAbstractionParams& params,
+                                              const std::shared_ptr<const CellCosts>& costs = nullptr);
   std::size_t size() const;  // abstractions held
-  // Whether an abstraction of these parameters is held (perhaps stale: the
-  // next get rebuilds it at the same size), so a caller may skip the build's
-  // memory guard.
-  bool holds(const BlockAbstractionParams& params) const;
+  // Whether an abstraction of these parameters (and costs) is held (perhaps
+  // stale: the next get rebuilds it at the same size), so a caller may skip
+  // the build's memory guard.
+  bool holds(const BlockAbstractionParams& params, const CellCosts* costs = nullptr) const;
   // Lets go of `which` if this cache holds it (true then): its holders keep
   // it, the next get for its parameters builds again. For a caller that
   // bounds what it keeps (the coarse guide's per-map cache, cache_size).
   bool release(const BlockAbstraction& which);
 
  private:
+  using Key = std::tuple<std::int64_t, int, std::int64_t, const CellCosts*>;
+  static Key key_of(const BlockAbstractionParams& p, const CellCosts* costs);
   struct Slot {
     std::mutex build;
     std::shared_ptr<const BlockAbstraction> value;
-    std::uint64_t checked_at = 0;  // the grid's write_count when value was last known to match it
+    std::shared_ptr<const CellCosts> costs;  // what the key's pointer names, kept alive
+    std::uint64_t checked_at = 0;            // the grid's write_count when value was last known to match it
   };
   mutable std::mutex mutex_;
-  std::map<std::tuple<std::int64_t, int, std::int64_t>, std::shared_ptr<Slot>> slots_;
+  std::map<Key, std::shared_ptr<Slot>> slots_;
 };
 
-// grid.abstractions().get(grid, params): the shared abstraction of `grid`.
-std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params);
+// grid.abstractions().get(grid, params, costs): the shared abstraction of
+// `grid` (with `costs`: of the cells they leave free).
+std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, const BlockAbstractionParams& params,
+                                                             const std::shared_ptr<const CellCosts>& costs = nullptr);
 
 // The memory guard of a build (the coarse guide and mmp_plan --corridor
 // refuse a map by it before any work): the peak bytes a build of a width x
@@ -193,7 +217,9 @@ std::shared_ptr<const BlockAbstraction> block_abstraction_of(const Grid& grid, c
 // peak perf/bench_guide_memory.py measured at 1024^2 and 2048^2, blocks
 // 1..16: 187 B/cell at block 1 on an open map (every cell a node, four edges
 // each), 15 B/cell at any block on a 4-connected checkerboard (every free
-// cell a node, no edge) (docs/benchmarks.md, "Memory per cell").
+// cell a node, no edge) (docs/benchmarks.md, "Memory per cell"). A build
+// with costs takes 1 byte a cell more (its cell codes), still inside them:
+// 188 and 16 B/cell.
 inline constexpr std::int64_t kAbstractionCellBytes = 18;
 inline constexpr std::int64_t kAbstractionBlockBytes = 200;
 std::int64_t abstraction_bytes(std::int64_t width, std::int64_t height, std::int64_t block);

@@ -294,10 +294,14 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict, native
     )
     ring = CORRIDOR_RING if m.ring is None else m.ring
     block = CORRIDOR_BLOCK if m.block is None else m.block
-    if native and guide.native_corridor(options.get("diagonal") or "always"):
+    costs = _search_costs(scene, options)
+    if costs is not None:  # one CellCosts for the guide's abstraction and the search
+        options = {**options, "costs": costs}
+    # A CorridorSpec takes no travel costs (corridor_search.hpp): on costs the two calls.
+    if native and costs is None and guide.native_corridor(options.get("diagonal") or "always"):
         return _native_corridor_search(scene, res, m, guide, ring, block, options)
     t0 = time.perf_counter()
-    corridor = guide.corridor(scene, start, goal, ring=ring, block=block)
+    corridor = guide.corridor(scene, start, goal, ring=ring, block=block, costs=costs)
     res.timings["llm_s"] = time.perf_counter() - t0
     res.guide_operations = corridor.guide_operations
     res.guide_build_operations = corridor.guide_build_operations
@@ -332,6 +336,20 @@ def _corridor_search(scene, start, goal, m: Method, guide, options: dict, native
     if res.search.corridor_fallback:
         res.fallbacks.append("corridor cut (goal not reached inside it) -> full map")
     return res
+
+
+def _search_costs(scene, options: dict):
+    """The travel costs a search of ``options`` on ``scene`` reads, as one
+    CellCosts (the options' own, an array made one for the map's Grid, else
+    the Grid's), or None: the corridor's abstraction leaves out the cells
+    they block (design.md section 5.8)."""
+    from ..search import as_grid
+
+    costs = options.get("costs")
+    grid = as_grid(scene)
+    if costs is None:
+        return grid.costs
+    return costs if isinstance(costs, _core.CellCosts) else _core.CellCosts(grid, costs)
 
 
 # The move rules from the most to the fewest moves: an abstraction built for one

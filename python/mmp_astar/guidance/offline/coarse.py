@@ -144,18 +144,23 @@ class CoarseGuide(RouteShaping):
         return self._abstraction_of(grid, occ, block)
 
     def _abstraction_of(
-        self, grid: _core.Grid, occ: Optional[np.ndarray], block: Optional[int] = None
+        self,
+        grid: _core.Grid,
+        occ: Optional[np.ndarray],
+        block: Optional[int] = None,
+        costs: Optional[_core.CellCosts] = None,
     ) -> Tuple[_Abstraction, bool]:
         """``_abstraction`` of a map read by ``map_of``: built by ``grid`` (the
         map's own Grid: its abstraction cache is shared with every other guide
-        on that Grid, or one made from ``occ``) after the memory check."""
+        on that Grid, or one made from ``occ``) after the memory check;
+        ``costs``: of the cells they leave free (a corridor's on travel costs)."""
         side = self.block if block is None else block
 
         def make() -> _Abstraction:
             check_memory(self.memory_limit, (grid.height, grid.width), side)
-            return _Abstraction(grid, side, self.diagonal, self.rep_clearance, self.route_table)
+            return _Abstraction(grid, side, self.diagonal, self.rep_clearance, self.route_table, costs=costs)
 
-        return self._cache.get(grid, occ, side, make)
+        return self._cache.get(grid, occ, side, make, costs=costs)
 
     def with_max_waypoints(self, max_waypoints: Optional[int]) -> "CoarseGuide":
         """This guide emitting at most ``max_waypoints`` (None: all), sharing its
@@ -255,22 +260,39 @@ class CoarseGuide(RouteShaping):
             stats=stats,
         )
 
-    def corridor(self, scene_or_occupancy, start, goal, ring: int = 1, block: Optional[int] = None) -> BlockCorridor:
+    def corridor(
+        self,
+        scene_or_occupancy,
+        start,
+        goal,
+        ring: int = 1,
+        block: Optional[int] = None,
+        costs: Optional[_core.CellCosts] = None,
+    ) -> BlockCorridor:
         """The block corridor of one query: the nodes of the coarse route from
         start to goal (the route ``propose`` follows, without its line checks:
         no shortcut for a goal in sight) and ``ring`` rings (0..MAX_CORRIDOR_RING)
         of neighbouring nodes, found breadth first over the abstract graph
         (each ring reads the neighbour lists of the nodes the last one added).
         ``block``: the abstraction's block side (1..MAX_CORRIDOR_BLOCK; default
-        the guide's own), built once per map and side. The search it is for
+        the guide's own), built once per map and side. ``costs``: the travel
+        costs the search reads (a CellCosts of the map): the abstraction is
+        then of the cells they leave free (a robot's inflated zone is a wall
+        to it), built once per map, side and costs. The search it is for
         falls back to the full map when the goal is not reached inside
         (design.md section 5.8)."""
         side = check_corridor_args(ring, block)
+        if costs is not None and not isinstance(costs, _core.CellCosts):
+            raise InputError(f"corridor costs must be a CellCosts of the map, got {type(costs).__name__}")
         grid, occ = map_of(scene_or_occupancy)
         start = free_point(grid, occ, start, "start")
         goal = free_point(grid, occ, goal, "goal")
         # The map's own Grid builds it (as for propose): no second Grid, one cache per map.
-        ab, _ = self._abstraction_of(grid, occ, side)
+        ab, _ = self._abstraction_of(grid, occ, side, costs)
+        if costs is not None:  # a cell the costs block is in no node: the search's own words
+            for (x, y), what in ((start, "start"), (goal, "goal")):
+                if ab.label[y, x] < 0:
+                    raise InputError(f"{what} ({x}, {y}) costs inf (blocked)")
         return block_corridor(ab, start, goal, int(ring))
 
     def native_corridor(self, diagonal: str) -> bool:

@@ -115,11 +115,21 @@ class _Abstraction:
     portal (``build_operations``). Memory: the core keeps 4 bytes a padded cell
     of labels and 1 of gap; the arrays here are read-only views of its own."""
 
-    def __init__(self, grid, block: int, diagonal: str, rep_clearance: int, route_table: bool = False):
+    def __init__(
+        self,
+        grid,
+        block: int,
+        diagonal: str,
+        rep_clearance: int,
+        route_table: bool = False,
+        costs: Optional[_core.CellCosts] = None,
+    ):
         if not isinstance(grid, _core.Grid):  # an occupancy array [y, x]
             grid = _core.Grid(np.ascontiguousarray(grid, dtype=bool))
-        core = grid.block_abstraction(block, diagonal=diagonal, rep_clearance=rep_clearance)
+        # With costs: the cells they leave free (a robot's inflated zone is a wall).
+        core = grid.block_abstraction(block, diagonal=diagonal, rep_clearance=rep_clearance, costs=costs)
         self.core = core
+        self.costs = costs  # kept: the cache knows them by their identity
         self._grid = grid
         self.shape = (core.height, core.width)
         self.block = block
@@ -235,10 +245,13 @@ class AbstractionCache:
         occ: Optional[np.ndarray],
         block: int,
         make,
+        costs: Optional[_core.CellCosts] = None,
     ) -> Tuple[_Abstraction, bool]:
         """(the map's abstraction, whether it was cached); ``make()`` builds it
-        on a miss (checks first, then the build)."""
-        key = self.key(grid, occ, block)
+        on a miss (checks first, then the build). ``costs``: one built with
+        them, known by their identity (the entry holds them, so no other
+        costs take it while it is kept)."""
+        key = self.key(grid, occ, block) + (("costs", id(costs)) if costs is not None else ())
         with self.lock:
             ab = self.entries.get(key)
             if ab is not None:
