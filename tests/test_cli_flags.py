@@ -1,6 +1,6 @@
 """`mmp plan` and `mmp bench` define the flags they share once (cli.main's
 _add_model_flags, _add_decay_flags, _add_search_flags,
-_add_route_table_flag): this proves the parsers did not change by it.
+_add_route_table_flag, _add_robot_flags): this proves the parsers did not change by it.
 
 PLAN and BENCH below are data, not computed here: the listing of main's
 parsers at commit 47da158, before those blocks were written, taken with the
@@ -10,7 +10,9 @@ action's class). Both parsers must give it unchanged: a flag renamed,
 reordered, re-defaulted or re-worded breaks the SPEC section 9 contract or
 the help text. Since then only help texts and metavars changed, when every
 flag got a help line giving its default (the option strings, dests,
-defaults, choices, types and order checked equal to the old listing).
+defaults, choices, types and order checked equal to the old listing), and
+`mmp bench` gained `mmp plan`'s four robot flags (the same definitions,
+without --costs).
 """
 
 # ruff: noqa: E501  (the listing is one action a line)
@@ -110,6 +112,10 @@ BENCH = [
     (('--diagonal',), 'diagonal', None, ('always', 'no-corner-cut', 'never'), "when a diagonal step is allowed: always (the target cell is free), no-corner-cut (both cells beside it too), never. Default: the map's convention, no-corner-cut for MovingAI .map/.scen (the rule of their optimal lengths), always for the other formats", None, False, None, None, '_StoreAction'),
     (('--compat',), 'compat', 'off', ('off', 'llm-astar'), 'llm-astar: reproduce the published LLM-A* code (zero-length barriers absent, its waypoint filter, f = g + 2h when no waypoint is left; docs/design.md section 5). Default off', None, False, None, None, '_StoreAction'),
     (('--mode',), 'mode', 'reference', ('reference', 'fast'), "reference (default: the paper's tie rule, counts comparable with its tables) or fast (deeper node first on f ties, stale pops skipped: the same A* path cost, far fewer expansions where f ties abound)", None, False, None, None, '_StoreAction'),
+    (('--robot-radius',), 'robot_radius', None, None, "the robot's (inscribed) radius, metres on a map with a world frame, cells otherwise: cells within it of an obstacle are blocked, the band beyond costs more (Nav2's inflation); default none: every move costs its length", 'R', False, None, '_number', '_StoreAction'),
+    (('--inflation-radius',), 'inflation_radius', None, None, "where the inflated costs end, metres on a map with a world frame, cells otherwise (default 0.55, Nav2's)", 'R', False, None, '_number', '_StoreAction'),
+    (('--cost-scaling-factor',), 'cost_scaling_factor', None, None, 'how fast the cost falls beyond the robot radius (default 10)', 'K', False, None, '_number', '_StoreAction'),
+    (('--cost-travel-multiplier',), 'cost_travel_multiplier', None, None, "a step costs its length x (1 + M c/252) in the band (default 2, Smac 2D's)", 'M', False, None, '_number', '_StoreAction'),
     (('--workers',), 'workers', 1, None, 'threads, or worker processes of a local Dask cluster (default 1; at most 256, each Dask worker is a process of about 65 MB)', None, False, None, 'int', '_StoreAction'),
     (('--executor',), 'executor', 'threads', ('threads', 'dask'), 'where queries run: a thread pool here (default) or a Dask cluster (pip install .[dask])', None, False, None, None, '_StoreAction'),
     (('--scheduler',), 'scheduler', None, None, 'tcp://HOST:PORT (or tls://) of a running Dask scheduler, which must answer within 30 s ($MMP_DASK_CONNECT_TIMEOUT) (default $MMP_DASK_SCHEDULER; none: a LocalCluster of --workers processes)', None, False, None, None, '_StoreAction'),
@@ -147,13 +153,15 @@ def test_the_shared_flags_parse_alike():
         "--vlm-base-url", "http://127.0.0.1:8", "--api-key-env", "K", "--cache", "c.sqlite", "--cache-mode", "replay",
         "--vlm-size", "512", "--timeout", "30", "--heuristic", "octile", "--diagonal", "never", "--compat", "llm-astar",
         "--route-table", "--alpha", "0.5", "--decay", "progress", "--mode", "fast",
+        "--robot-radius", "1.5", "--inflation-radius", "4", "--cost-scaling-factor", "0.5", "--cost-travel-multiplier", "3",
     ]  # fmt: skip
     plan = vars(parser.parse_args(["plan", "--demo", *line]))
     bench = vars(parser.parse_args(["bench", "--dataset", "d", *line]))
     shared = sorted(set(plan) & set(bench) - {"command", "func"})
     assert shared == sorted(
         "llm vlm prompt include_size llm_base_url vlm_base_url api_key_env cache cache_mode vlm_size timeout "
-        "heuristic diagonal compat mode route_table alpha decay debug config".split()
+        "heuristic diagonal compat mode route_table alpha decay debug config "
+        "robot_radius inflation_radius cost_scaling_factor cost_travel_multiplier".split()
     )
     assert {k: plan[k] for k in shared} == {k: bench[k] for k in shared}
     assert (plan["vlm_size"], plan["timeout"], plan["alpha"], plan["diagonal"]) == (512, 30.0, 0.5, "never")

@@ -56,6 +56,11 @@ BAD = {
     "route_table": (["no", 1], []),
     "prices": (["1,2", [1, 2]], [{"gpu": (1, 2)}, {"llm": (-1, 1)}, {"llm": (1, float("inf"))}, {"llm": (1, 1e300)}]),
     "command": ([5, None], []),
+    # Their values are the core's to refuse, in inflate's words (tests/test_bench_robot.py).
+    "robot_radius": (["1", True], []),
+    "inflation_radius": (["1", True], []),
+    "cost_scaling_factor": (["1", True], []),
+    "cost_travel_multiplier": (["1", True], []),
 }
 
 

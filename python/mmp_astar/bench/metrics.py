@@ -4,9 +4,11 @@
 Per query, A* is the reference: ratio = method / A* x 100 for operations and
 storage; relative path length = method length / A* length x 100 over queries
 where both found a valid path; valid path ratio = share of queries with a
-collision-free path. Reported per group and overall as the geometric mean of
-per-query ratios (the paper's text) and as the arithmetic mean of group means
-(the authors' code). Failures are counted and shown, never dropped silently.
+collision-free path. A run with a robot adds relative path cost (travel
+costs, the same way) and each valid path's least clearance (mean and
+least). Reported per group and overall as the geometric mean of per-query
+ratios (the paper's text) and as the arithmetic mean of group means (the
+authors' code). Failures are counted and shown, never dropped silently.
 This module is the one place where those numbers are computed.
 
 Methods: ``astar``, ``llm-astar`` (alpha 1), ``mmp-astar`` (decaying alpha;
@@ -99,6 +101,15 @@ def per_query_ratios(rows: Sequence[dict]) -> Dict[str, Dict[Tuple[str, str], di
                 entry["length"] = 100.0 * r["length"] / base["length"]
             elif r["valid"] and base["valid"] and base["length"] == 0 and r["length"] == 0:
                 entry["length"] = 100.0
+        if "cost" in r:  # a run with a robot: the path's travel cost against A*'s, its least clearance
+            entry["cost"] = None
+            b = base or {}
+            both = bool(b) and r["valid"] and b["valid"] and _is_num(r["cost"]) and _is_num(b.get("cost"))
+            if both and b["cost"]:
+                entry["cost"] = 100.0 * r["cost"] / b["cost"]
+            elif both and b["cost"] == 0 and r["cost"] == 0:
+                entry["cost"] = 100.0
+            entry["clearance"] = r.get("clearance") if r["valid"] and _is_num(r.get("clearance")) else None
         out.setdefault(r["method"], {})[key] = entry
     return out
 
@@ -142,6 +153,16 @@ def _stats(entries: Sequence[dict]) -> dict:
         out[f"{metric}_geo"] = geometric_mean(vals) if vals and all(v > 0 for v in vals) else None
         out[f"{metric}_mean"] = arithmetic_mean(vals)
         out[f"{metric}_n"] = len(vals)
+    if any("cost" in e for e in entries):  # a run with a robot (bench.robot)
+        costs = [e["cost"] for e in entries if e.get("cost") is not None]
+        out["cost_geo"] = geometric_mean(costs) if costs and all(v > 0 for v in costs) else None
+        out["cost_mean"] = arithmetic_mean(costs)
+        out["cost_n"] = len(costs)
+        # Least clearance of the valid paths: their mean, the least of them, how many.
+        clear = [e["clearance"] for e in entries if e.get("clearance") is not None]
+        out["clearance_mean"] = arithmetic_mean(clear)
+        out["clearance_min"] = min(clear) if clear else None
+        out["clearance_n"] = len(clear)
     out["search_ms"] = arithmetic_mean(e["search_ms"] for e in entries)
     out["model_ms"] = arithmetic_mean(e["model_ms"] for e in entries)
     # Rows of earlier runs lack guide_ms: the mean of the rows that hold it (None: none).

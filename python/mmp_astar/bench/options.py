@@ -26,6 +26,8 @@ from typing import Any, Callable, Dict, Mapping, Optional, Tuple, TypeVar
 
 from ..errors import InputError, option
 from ..guidance.stage_config import StageConfig, checked
+from ..robot import FIELDS as ROBOT_FIELDS
+from ..robot import Robot, check_robot
 from .metrics import check_prices
 
 DEFAULT_METHODS = "astar,llm-astar,mmp-astar"
@@ -35,7 +37,7 @@ EXECUTORS = ("threads", "dask")
 # None may be None.
 SWITCHES = ("resume", "force", "strict", "alpha_sweep", "pareto")
 WHOLE_NUMBERS = ("workers", "limit")
-NUMBERS = ("alpha", "max_failed_calls")
+NUMBERS = ("alpha", "max_failed_calls", *ROBOT_FIELDS)
 PATHS = ("out",)
 # The model stages' settings by their keywords before StageConfig (and the
 # flags' names): each is the field of one stage's config, or of both.
@@ -86,6 +88,12 @@ class RunOptions:
     log_samples: str = "on"  # off | on | full
     prices: Optional[dict] = None  # {stage: (price_in, price_out)} USD per million tokens
     command: str = "mmp_astar.bench.evaluate(...)"
+    # The robot's size (robot.check_robot; None: every move costs its length):
+    # every map inflated as Nav2 does, the others Nav2's defaults when None.
+    robot_radius: Optional[float] = None
+    inflation_radius: Optional[float] = None
+    cost_scaling_factor: Optional[float] = None
+    cost_travel_multiplier: Optional[float] = None
 
     def __init__(self, **keywords: Any) -> None:
         fields = {f.name: f for f in dataclasses.fields(self)}
@@ -136,6 +144,12 @@ class RunOptions:
             raise InputError(f"{option('scheduler')} needs {option('executor', 'dask')}")
         if self.scheduler:
             check_scheduler_address(self.scheduler, option("scheduler"))
+        robot_of(self)  # the robot's options, checked as mmp plan checks its flags
+
+    @property
+    def robot(self) -> Optional[Robot]:
+        """The robot the four options describe (None without ``robot_radius``)."""
+        return robot_of(self)
 
     # The stages' settings under their keywords before StageConfig (run.json's settings keep these names).
     prompt = property(lambda self: self.llm.prompt)
@@ -184,6 +198,11 @@ class RunOptions:
                 config = config.replace(**changes) if changes else config
             given[slot] = config
         return cls(**given)
+
+
+def robot_of(o: RunOptions) -> Optional[Robot]:
+    """The robot of ``o``'s four robot options, checked (``robot.check_robot``)."""
+    return check_robot({name: getattr(o, name) for name in ROBOT_FIELDS}, compat=o.compat)
 
 
 F = TypeVar("F", bound=Callable[..., Any])

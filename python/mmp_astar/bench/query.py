@@ -11,10 +11,12 @@ from typing import List, Optional, Sequence, Tuple
 from .. import _core
 from ..errors import InputError
 from ..guidance.planner import Method, plan_query
-from ..maps import Scene, reference_checked, reference_mismatch
+from ..maps import reference_checked, reference_mismatch
+from ..robot import Robot
 from ..search import DIAGONALS, Point
 from .datasets import Item
 from .methods import recorded_decay
+from .robot import RobotMap, robot_map
 
 
 def path_valid(
@@ -49,29 +51,41 @@ def path_valid(
     return all(not occ[y, x] for x, y in path)
 
 
-def polyline(scene: Scene, points: Sequence[Point]) -> Tuple[bool, float]:
-    """(valid, length) of the straight polyline through the points."""
+def polyline(scene, points: Sequence[Point]) -> Tuple[bool, float]:
+    """(valid, length) of the straight polyline through the points on a
+    Scene or a Grid (a robot's walls: ``bench.robot.RobotMap``)."""
     length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:]))
-    valid = all(_core.segment_free(scene.grid, a, b) for a, b in zip(points, points[1:]))
+    grid = scene if isinstance(scene, _core.Grid) else scene.grid
+    valid = all(_core.segment_free(grid, a, b) for a, b in zip(points, points[1:]))
     return valid, length
 
 
 # ------------------------------------------------------------------ running
 
 
-def item_rows(item: Item, methods: Sequence[Method], planner, search_options: dict) -> List[dict]:
+def item_rows(
+    item: Item, methods: Sequence[Method], planner, search_options: dict, robot: Optional[Robot] = None
+) -> List[dict]:
     """Every method on one query (``guidance.planner.plan_query``: one
     guidance per guide setting serves them all) as result rows, each search's
     answer checked by ``path_valid``. ``planner``: a Planner, or a dict
-    {guide_waypoint_count: Planner}."""
-    return plan_item(item, methods, planner, search_options)[0]
+    {guide_waypoint_count: Planner}. ``robot``: every method plans on the
+    map as that robot does (``bench.robot``: its grid carries the travel
+    costs, the VLM's pictures show the zone it cannot enter), and the rows
+    give each path's ``cost`` and least ``clearance``."""
+    return plan_item(item, methods, planner, search_options, robot)[0]
 
 
-def plan_item(item: Item, methods: Sequence[Method], planner, search_options: dict) -> Tuple[List[dict], list]:
+def plan_item(
+    item: Item, methods: Sequence[Method], planner, search_options: dict, robot: Optional[Robot] = None
+) -> Tuple[List[dict], list]:
     """``item_rows``'s rows and the PlanResults they were made of (one per
     method: what the model stages said, for OUT/samples.jsonl)."""
-    results = plan_query(item.scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
-    return [result_row(item, m, r, search_options) for m, r in zip(methods, results)], results
+    assert item.scene is not None  # rows are made only of items without a problem
+    rm = None if robot is None else robot_map(item.scene, robot)
+    scene = item.scene if rm is None else rm.scene
+    results = plan_query(scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
+    return [result_row(item, m, r, search_options, rm) for m, r in zip(methods, results)], results
 
 
 def call_fields(calls: dict) -> dict:
@@ -92,10 +106,12 @@ def call_fields(calls: dict) -> dict:
     return out
 
 
-def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
+def result_row(item: Item, m: Method, res, search_options: dict, rm: Optional[RobotMap] = None) -> dict:
     """The row of one method's PlanResult: what it found, what it cost (its
     own view of the guidance: LLM-A* never sees the VLM), and the benchmark's
-    own check of its answer."""
+    own check of its answer. ``rm``: the map as the run's robot plans
+    on it; the check then counts the cells it cannot enter as blocked, and
+    the row gives ``cost`` and ``clearance`` (``robot_fields``)."""
     llm_s, vlm_s = res.timings.get("llm_s", 0.0), res.timings.get("vlm_s", 0.0)
     row = {
         "group": item.group,
@@ -121,7 +137,7 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         pts = res.search_waypoints
         # Rows are made only of items without a problem: those have their scene and ends.
         assert item.scene is not None and item.start is not None and item.goal is not None
-        valid, length = polyline(item.scene, [item.start, *pts, item.goal])
+        valid, length = polyline(item.scene if rm is None else rm.walls, [item.start, *pts, item.goal])
         row.update(
             found=valid,
             valid=valid,
@@ -134,9 +150,12 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
             rekeys="",
             corridor_fallback=False,
         )
+        if rm is not None:  # no cells to read a clearance or a cost from
+            row.update(cost="", clearance="")
         return row
     r = res.search
-    valid = r.found and path_valid(item.scene, r.path, search_options.get("diagonal", "always"), item.start, item.goal)
+    walls = item.scene if rm is None else rm.blocked
+    valid = r.found and path_valid(walls, r.path, search_options.get("diagonal", "always"), item.start, item.goal)
     row.update(
         found=r.found,
         valid=valid,
@@ -153,7 +172,20 @@ def result_row(item: Item, m: Method, res, search_options: dict) -> dict:
         corridor_fallback=r.corridor_fallback,
     )
     row["reference_check"] = reference_check(item, m, r, search_options)
+    if rm is not None:
+        row.update(robot_fields(r, rm))
     return row
+
+
+def robot_fields(r, rm: RobotMap) -> dict:
+    """A robot's row beside ``length``: the path's ``cost`` (its travel
+    costs) and ``clearance``, its cells' least distance to an obstacle
+    (metres under a frame, else cells); "" for no path, None (null) on a map
+    without obstacles (infinite), as ``mmp plan --json`` gives it."""
+    if not r.found:
+        return {"cost": "", "clearance": ""}
+    clearance = rm.clearance(r.path)
+    return {"cost": r.cost, "clearance": clearance if clearance is not None and math.isfinite(clearance) else None}
 
 
 def reference_check(item: Item, m: Method, r, search_options: dict) -> str:

@@ -4,8 +4,8 @@ A results row keeps what a search cost (operations, storage, length), not the
 cells it explored, its path or its target list: that would be kilobytes to
 megabytes per row on a 10^4-query run. The few queries report.html draws
 (``report_html.MAX_PICTURES``) are searched again instead, from the dataset
-named in run.json (``dataset_path``) with the run's settings, methods and
-search options (docs/design.md section 13.2), plus ``record_sets`` for the
+named in run.json (``dataset_path``) with the run's settings, methods,
+search options and robot (docs/design.md section 13.2), plus ``record_sets`` for the
 explored cells. The search is deterministic; the model stages are not called
 again: a stage that called a model is replayed from the query's lines in
 OUT/samples.jsonl (the waypoints it handed on, the ids the VLM kept, or its
@@ -30,7 +30,7 @@ from ..guidance.stages import Selection
 Point = Tuple[int, int]
 
 # The row fields a redrawn search must reproduce before it is drawn.
-CHECKED_FIELDS = ("found", "operations", "storage", "length")
+CHECKED_FIELDS = ("found", "operations", "storage", "length", "cost")  # cost: a run with a robot
 
 
 @dataclass
@@ -178,8 +178,10 @@ def redraw(
     ``names``: only these methods are searched (those drawn; one guidance
     serves them as it served all), in the run's order."""
     from ..guidance.stage_config import StageConfig
+    from ..robot import FIELDS, Robot
     from .datasets import load_dataset
     from .query import plan_item
+    from .robot import recorded_robot
     from .tasks import build_planner, planner_spec
 
     out: Dict[str, Union[Redrawn, str]] = {}
@@ -200,6 +202,8 @@ def redraw(
         )
         spec = planner_spec(methods, llm=llm, vlm=settings.get("vlm"), compat=settings.get("compat"), diagonal=diagonal)
         offline = build_planner(spec) if spec is not None and not spec.uses_models else None
+        recorded = recorded_robot(settings.get("robot"))
+        robot = None if recorded is None else Robot(**{n: float(recorded[n]) for n in FIELDS})
     except MMPError as exc:
         return {q: f"the dataset cannot be searched again ({' '.join(str(exc).split())[:200]})" for q in qids}
     options = dict(
@@ -220,7 +224,7 @@ def redraw(
             if spec is not None and spec.uses_models:
                 lines = {s["stage"]: s for s in samples_by_qid.get(qid, [])}
                 planner = _stage_planner(spec, lines, list(rows.values()))
-            new_rows, results = plan_item(item, methods, planner, options)
+            new_rows, results = plan_item(item, methods, planner, options, robot)
         except MMPError as exc:
             out[qid] = f"not searched again: {' '.join(str(exc).split())[:200]}"
             continue

@@ -334,16 +334,24 @@ def _query_html(n: int, qid: str, why: str, rows: Sequence[dict], ratios, lines,
     from .metrics import pct as _pct
 
     head = f'<section class="query" id="query-{n}"><h3>{_e(qid)}</h3><p class="why">{_e(why)}</p>'
+    costed = any("cost" in r for r in rows)  # a run with a robot: the path's cost and least clearance
     table = [
         "<table><tr><th>method</th><th>found</th><th>valid</th><th>operations</th><th>storage</th>"
-        "<th>length</th><th>operation ratio</th><th>waypoints</th><th>fallbacks</th></tr>"
+        "<th>length</th>"
+        + ("<th>cost</th><th>least clearance</th>" if costed else "")
+        + "<th>operation ratio</th><th>waypoints</th><th>fallbacks</th></tr>"
     ]
     for r in rows:
         ratio = ratios.get(r.get("method"), {}).get(qid)
+        robot = (
+            f"<td>{_e(_number(r.get('cost'), '.2f'))}</td><td>{_e(_number(r.get('clearance'), '.2f'))}</td>"
+            if costed
+            else ""
+        )
         table.append(
             f"<tr><td>{_e(r.get('method'))}</td><td>{_number(r.get('found'))}</td><td>{_number(r.get('valid'))}</td>"
             f"<td>{_e(_number(r.get('operations')))}</td><td>{_e(_number(r.get('storage')))}</td>"
-            f"<td>{_e(_number(r.get('length'), '.2f'))}</td><td>{_pct(ratio)}</td>"
+            f"<td>{_e(_number(r.get('length'), '.2f'))}</td>{robot}<td>{_pct(ratio)}</td>"
             f"<td>{_e(_number(r.get('waypoints')))}</td><td>{_e(r.get('fallbacks') or '-')}</td></tr>"
         )
     table.append("</table>")

@@ -80,6 +80,27 @@ def fallback_flags(summary: dict) -> List[str]:
     return out
 
 
+def robot_line(robot: Optional[dict]) -> str:
+    """report.md's line on the run's robot (run.json's settings ``robot``); "" without one."""
+    if not isinstance(robot, dict):
+        return ""
+    return (
+        f"Robot: radius {robot.get('robot_radius'):g}, inflation radius {robot.get('inflation_radius'):g}, "
+        f"cost scaling factor {robot.get('cost_scaling_factor'):g}, cost travel multiplier "
+        f"{robot.get('cost_travel_multiplier'):g} (cells, metres on maps with a world frame; every map inflated "
+        "as Nav2 does, docs/design.md section 14). `path cost` is the path's travel cost against A*'s (x 100, "
+        "geo); `least clearance` the least distance of a path cell to an obstacle, the mean over the valid "
+        "paths and the least of them."
+    )
+
+
+def _robot_cells(s: dict) -> str:
+    """The Overall table's robot columns of one method's stats."""
+    mean, least = s.get("clearance_mean"), s.get("clearance_min")
+    clearance = "n/a" if mean is None else f"{mean:.2f} / {least:.2f}"
+    return f" {_pct(s.get('cost_geo'))} | {clearance} |"
+
+
 def report_markdown(
     summary: dict,
     *,
@@ -89,14 +110,19 @@ def report_markdown(
     compat: str = "off",
     models: Sequence[str] = (),
     version: Optional[str] = None,
+    robot: Optional[dict] = None,
 ) -> str:
     """report.md's header, Overall table and per-group tables. ``models``:
     the header's lines on each stage (``served.header_lines``); ``version``:
     the package version that ran (run.json's ``package_version``; None, no
-    line: a run file from before it was recorded)."""
+    line: a run file from before it was recorded); ``robot``: the run's
+    robot (run.json's settings), which adds its header line and the Overall
+    table's path cost and least clearance columns."""
     methods = list(summary)
     groups = [g for g in next(iter(summary.values())) if g != "overall"] if summary else []
     stages = [line for m in models for line in (m, "")]
+    costed = isinstance(robot, dict) or any("cost_geo" in by["overall"] for by in summary.values())
+    robot_text = robot_line(robot)
     lines = [
         f"# {title}",
         "",
@@ -108,6 +134,7 @@ def report_markdown(
         "",
         f"Compat mode: {compat} (docs/design.md section 5; off = our one cell model)",
         "",
+        *([robot_text, ""] if robot_text else []),
         "Ratios are method / A* x 100 per query (lower is better for operations and storage); "
         "`geo` is the geometric mean of per-query ratios (the paper's text), `mean of groups` the "
         "arithmetic mean of group means (the authors' code). `ops + guide` adds the per-query search work "
@@ -123,9 +150,10 @@ def report_markdown(
         "",
         "| method | operation ratio (geo) | ops + guide (geo) | guide build per map (mean) | all work (geo) "
         "| storage ratio (geo) | relative path length (geo) "
-        "| valid path ratio | failures | fallbacks | operation ratio (mean of groups) "
+        + ("| path cost (geo) | least clearance (mean / least) " if costed else "")
+        + "| valid path ratio | failures | fallbacks | operation ratio (mean of groups) "
         "| storage ratio (mean of groups) | search ms | model ms |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if costed else ""),
     ]
     for m in methods:
         s = summary[m]["overall"]
@@ -133,7 +161,8 @@ def report_markdown(
         lines.append(
             f"| {m} | {_pct(s['ops_geo'])} | {_pct(s['ops_total_geo'])} | "
             f"{'-' if not build else _pct(build)} | {_pct(s.get('ops_all_geo'))} | {_pct(s['storage_geo'])} | "
-            f"{_pct(s['length_geo'])} | {s['valid_ratio']:.1f} | {s['failures']}/{s['queries']} | "
+            f"{_pct(s['length_geo'])} |{_robot_cells(s) if costed else ''} {s['valid_ratio']:.1f} | "
+            f"{s['failures']}/{s['queries']} | "
             f"{s.get('fallbacks', 0)}/{s['queries']} | "
             f"{_pct(s['ops_mean_of_groups'])} | {_pct(s['storage_mean_of_groups'])} | "
             f"{s['search_ms']:.2f} | {s['model_ms']:.1f} |"
@@ -181,20 +210,33 @@ def report_markdown(
     return "\n".join(lines) + "\n"
 
 
+# A run with a robot: beside length (bench.query.robot_fields).
+ROBOT_COLUMNS = ["cost", "clearance"]
+
+
+def csv_columns(rows: Sequence[dict]) -> List[str]:
+    """CSV_COLUMNS, and ROBOT_COLUMNS after length when a row has them."""
+    if not any("cost" in r for r in rows):
+        return CSV_COLUMNS
+    at = CSV_COLUMNS.index("length") + 1
+    return CSV_COLUMNS[:at] + ROBOT_COLUMNS + CSV_COLUMNS[at:]
+
+
 def write_csv(rows: Sequence[dict], path: Path) -> None:
     import io
 
     from ..files import atomic_write_text
 
+    columns = csv_columns(rows)
     buf = io.StringIO(newline="")
-    w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
+    w = csv.DictWriter(buf, fieldnames=columns)
     w.writeheader()
     for r in rows:
         w.writerow(
             {
                 k: (f"{v:.6f}" if isinstance(v, float) else ("" if v is None else v))
                 for k, v in r.items()
-                if k in CSV_COLUMNS
+                if k in columns
             }
         )
     atomic_write_text(path, buf.getvalue())
@@ -347,13 +389,15 @@ def write_outputs(
     prices: Optional[dict] = None,
     models: Optional[dict] = None,
     version: Optional[str] = None,
+    robot: Optional[dict] = None,
 ) -> dict:
     """report.md, results.csv, summary.json, the plots and report.html, all from the rows of
     the results stream (``error`` rows are the skipped queries); ``samples``:
     the lines of OUT/samples.jsonl (the failed calls' replies); ``prices``:
     per model stage (``metrics.check_prices``), for the Cost section;
     ``models``: run.json's record of the stages (``bench.served``), for the
-    header and the Model calls account; ``version``: run.json's package version."""
+    header and the Model calls account; ``version``: run.json's package version;
+    ``robot``: run.json's settings ``robot`` (the report's robot line and columns)."""
     from ..files import atomic_write_text
     from .served import header_lines
 
@@ -376,6 +420,7 @@ def write_outputs(
         compat=compat,
         models=header_lines(calls["models"]),
         version=version,
+        robot=robot,
     )
     if note:
         md = md.replace("\n\nMachine:", f"\n\n{note}\n\nMachine:", 1)
@@ -426,6 +471,7 @@ def rebuild(out) -> Rebuilt:
         read_stream,
         reports_lock,
     )
+    from .robot import recorded_robot
     from .samples import SAMPLES_FILE, read_samples, skipped_note
 
     out = Path(out).expanduser()
@@ -484,6 +530,7 @@ def rebuild(out) -> Rebuilt:
                 prices=prices,
                 models=run.get("models"),
                 version=run.get("package_version") if isinstance(run.get("package_version"), str) else None,
+                robot=recorded_robot(run["settings"].get("robot")),
             )
     finally:
         if lock is not None:

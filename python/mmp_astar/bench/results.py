@@ -55,6 +55,9 @@ INPUT_REASONS = (
     "goal outside the map",
     "malformed file",
     "unreadable file",
+    # The robot's size is a setting of the run: the same robot, the same zone.
+    "start in the inflated zone",
+    "goal in the inflated zone",
 )
 
 
@@ -238,6 +241,10 @@ _RESULT_FIELDS = {
     # row's comparison with it ("match", "mismatch"; "" when not compared).
     "reference_length": ((*_NUM, str), False),
     "reference_check": (str, False),
+    # A run with a robot (bench.robot): the path's travel cost and least
+    # clearance ("" for no path; a clearance null on a map without obstacles).
+    "cost": ((*_NUM, str), False),
+    "clearance": ((*_NUM, str, type(None)), False),
 }
 
 
@@ -515,8 +522,12 @@ def read_run(out: Path) -> dict:
 def settings_difference(before: dict, now: dict) -> Optional[str]:
     """None when equal, else a short phrase naming the first setting that differs."""
     for key in sorted(set(before) | set(now)):
-        if before.get(key) != now.get(key):
-            return f"{key} was {_show(before.get(key))}, now {_show(now.get(key))}"
+        was, is_ = before.get(key), now.get(key)
+        if was != is_:
+            if isinstance(was, dict) and isinstance(is_, dict):  # the robot's settings: name the one that differs
+                sub = next(k for k in sorted(set(was) | set(is_)) if was.get(k) != is_.get(k))
+                return f"{key} {sub} was {_show(was.get(sub))}, now {_show(is_.get(sub))}"
+            return f"{key} was {_show(was)}, now {_show(is_)}"
     return None
 
 

@@ -15,6 +15,7 @@ from .. import __version__
 from ..errors import InputError, MMPError, option
 from ..guidance.planner import CORRIDOR, CORRIDOR_GUIDE, DEFAULT_ALPHA
 from ..options import resolve_heuristic
+from ..robot import Robot
 from .datasets import Item
 from .methods import Method, Methods, method_setting
 from .options import DEFAULT_METHODS, RunOptions, takes_run_options
@@ -85,6 +86,7 @@ def run_items(
     strict: bool = False,
     cache=None,
     log_samples: str = "on",
+    robot: Optional[Robot] = None,
 ) -> RunOutcome:
     """Run every query not yet in ``OUT/results.jsonl`` and stream its rows there.
 
@@ -95,6 +97,7 @@ def run_items(
     ``log_samples``: what the model stages said, per query, to
     ``OUT/samples.jsonl`` just before the query's rows (``bench.samples``:
     off, on, full); on resume the file keeps exactly the kept queries' lines.
+    ``robot``: every query plans on its map as that robot does (``bench.robot``).
     """
     from pathlib import Path
 
@@ -148,7 +151,7 @@ def run_items(
                 finished += 1
                 bar.update(1)
         tasks = (
-            QueryTask.of(it, methods, search_options, planner_spec, log_samples)
+            QueryTask.of(it, methods, search_options, planner_spec, log_samples, robot)
             for it in items
             if not it.problem and it.qid not in done
         )
@@ -205,6 +208,7 @@ RUN_SETTINGS = (
     "pareto",
     "limit",
     "route_table",
+    "robot",  # the robot's settings (robot.Robot.settings), None without one
 )
 
 
@@ -255,6 +259,7 @@ class RunPlan:
     info: dict  # the rest of run.json
     scheduler: Optional[str]
     notes: List[str] = field(default_factory=list)  # names of one setting merged (methods.canonical_methods)
+    robot: Optional[Robot] = None  # every map inflated for this robot (bench.robot)
 
 
 def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
@@ -291,6 +296,11 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
     items = load_dataset(str(dataset), compat=o.compat)
     if o.limit is not None:
         items = items[: o.limit]
+    robot = o.robot
+    if robot is not None:  # a start or goal in the inflated zone: its query is skipped, with the reason
+        from .robot import mark_zone_problems
+
+        mark_zone_problems(items, robot)
     diagonal = dataset_diagonal(items) if o.diagonal is None else o.diagonal
     spec = planner_spec(
         method_list, llm=o.llm, vlm=o.vlm, compat=o.compat, diagonal=diagonal, cluster=o.executor == "dask"
@@ -315,6 +325,7 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
         route_table=bool(o.route_table) if guide else None,
         llm=o.llm.spec,  # the specs as given (None: the slot's default), as run.json has always kept them
         vlm=o.vlm.spec,
+        robot=None if robot is None else robot.settings(),
     )
     settings: Dict[str, Any] = {k: given[k] if k in given else getattr(o, k) for k in RUN_SETTINGS}
     fingerprint, files = dataset_digests(str(dataset))
@@ -332,7 +343,7 @@ def prepare_run(dataset, methods: Methods, options: RunOptions) -> RunPlan:
         # defaults filled in: the record of what the rows ran (design.md section 5.7).
         "method_settings": {m.name: method_setting(m) for m in method_list},
     }
-    return RunPlan(items, method_list, spec, search_options, settings, info, scheduler, notes)
+    return RunPlan(items, method_list, spec, search_options, settings, info, scheduler, notes, robot)
 
 
 @takes_run_options
@@ -375,6 +386,12 @@ def evaluate(
     tokens per model stage, ``{"llm": (price_in, price_out), "vlm": ...}``:
     the Model calls account (report.md, summary.json) gives each stage's
     cost, per stage and per query (run.json keeps them for ``mmp report``).
+    ``robot_radius`` (and ``inflation_radius``, ``cost_scaling_factor``,
+    ``cost_travel_multiplier``: Nav2's, its defaults): every map inflated for
+    a robot of that size, every method planning on its travel costs; the rows
+    add ``cost`` and ``clearance``, run.json's settings ``robot``, and a query
+    whose start or goal lies in the inflated zone is an error row with the
+    reason (design.md section 14.4).
     ``bench.estimate.estimate`` takes the same arguments and says what the
     run would send, sending nothing. Bad input raises InputError before
     anything is written.
@@ -422,6 +439,7 @@ def evaluate(
                 strict=o.strict,
                 cache=driver_cache,
                 log_samples=o.log_samples,
+                robot=plan.robot,
             )
         finally:
             if driver_cache is not None:
@@ -449,6 +467,7 @@ def evaluate(
                     prices=prices,
                     models=info["models"],
                     version=info["package_version"],
+                    robot=settings["robot"],
                 )["summary"]
         else:
             results = [r for r in outcome.rows if not r.get("error")]

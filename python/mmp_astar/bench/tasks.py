@@ -20,6 +20,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 from ..errors import CacheMiss, MMPError
 from ..guidance.cache import CachedResponse, ReplyStore
 from ..guidance.stage_config import StageConfig
+from ..robot import Robot
 from .datasets import Item
 from .methods import Method
 from .query import plan_item
@@ -258,6 +259,8 @@ class QueryTask:
     planner: Optional[PlannerSpec]  # None: the methods use no model stage
     replies: Dict[str, Any] = field(default_factory=dict)
     log_samples: str = "on"  # OUT/samples.jsonl: off | on | full (bench.samples)
+    # The run's robot (plain data): the worker inflates the map itself (bench.robot).
+    robot: Optional[Robot] = None
 
     @classmethod
     def of(
@@ -267,10 +270,11 @@ class QueryTask:
         search_options: dict,
         planner: Optional[PlannerSpec],
         log_samples: str = "on",
+        robot: Optional[Robot] = None,
     ) -> "QueryTask":
         # Every caller leaves out the items with a problem; the others have both ends.
         assert item.start is not None and item.goal is not None
-        return cls(item, tuple(methods), dict(search_options), planner, log_samples=log_samples)
+        return cls(item, tuple(methods), dict(search_options), planner, log_samples=log_samples, robot=robot)
 
     # The item's fields that the executors and the prefetch read.
     qid = property(lambda self: self.item.qid)
@@ -320,7 +324,7 @@ def run_task(task: QueryTask, planner=None) -> QueryResult:
         if planner is None and task.planner is not None:
             planner, cache = _worker_planner(task.planner)
             cache.bind(task.replies)
-        rows, results = plan_item(task.item, task.methods, planner, task.search_options)
+        rows, results = plan_item(task.item, task.methods, planner, task.search_options, task.robot)
         for r in rows:
             r.update(qid=task.qid, index=task.index)
         if task.log_samples != "off" and planner is not None:

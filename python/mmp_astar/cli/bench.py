@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, Optional
 
-from ..errors import InputError
+from ..errors import InputError, option
+from ..robot import FIELDS as ROBOT_FIELDS
 from .parser import one_line
 
 
@@ -42,16 +43,21 @@ def _print_overall(summary: dict) -> None:
     from ..bench.metrics import pct as _pct
     from ..bench.reports import fallback_flags
 
+    # A run with a robot: the path cost against A*'s and the least clearance (mean) beside length.
+    costed = any("cost_geo" in by["overall"] for by in summary.values())
     print(
         f"{'method':<16} {'ops %':>7} {'ops+guide %':>11} {'all work %':>10} {'storage %':>9} {'length %':>8} "
-        f"{'valid %':>7} {'fail':>5} {'fell back':>9}"
+        + (f"{'cost %':>7} {'clearance':>9} " if costed else "")
+        + f"{'valid %':>7} {'fail':>5} {'fell back':>9}"
     )
     for m, by in summary.items():
         s = by["overall"]
+        clearance = s.get("clearance_mean")
+        robot = f"{_pct(s.get('cost_geo')):>7} {'n/a' if clearance is None else f'{clearance:.2f}':>9} "
         print(
             f"{m:<16} {_pct(s['ops_geo']):>7} {_pct(s['ops_total_geo']):>11} "
             f"{_pct(s.get('ops_all_geo')):>10} "
-            f"{_pct(s['storage_geo']):>9} {_pct(s['length_geo']):>8} {s['valid_ratio']:>7.1f} "
+            f"{_pct(s['storage_geo']):>9} {_pct(s['length_geo']):>8} {robot if costed else ''}{s['valid_ratio']:>7.1f} "
             f"{s['failures']:>5} {s.get('fallbacks', 0):>9}"
         )
     for flag in fallback_flags(summary):
@@ -92,6 +98,9 @@ def cmd_bench(args) -> int:
     if args.robustness:
         if args.dry_run:
             raise InputError("--dry-run estimates model calls; --robustness makes none (its waypoints are oracles)")
+        robot = [n for n in ROBOT_FIELDS if getattr(args, n) is not None]
+        if robot:
+            raise InputError(f"--robustness plans on the maps' occupancy: drop {option(robot[0])}")
         return _bench_robustness(args)
     if args.out is None and not args.dry_run:
         raise InputError("the following arguments are required: --out (or --dry-run, which writes nothing)")

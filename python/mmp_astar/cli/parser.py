@@ -271,11 +271,12 @@ def _number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
-def _add_robot_flags(p) -> None:
+def _add_robot_flags(p, costs_file: bool = True) -> None:
     """--robot-radius and Nav2's inflation parameters (design.md section 14):
-    the map inflated into the search's travel costs, or --costs, a saved
-    costmap (cli/robot.py)."""
-    from .robot import NAV2_DEFAULTS
+    the map inflated into the search's travel costs, or (``costs_file``:
+    mmp plan's) --costs, a saved costmap (cli/robot.py); mmp bench takes the
+    four of them and checks them as mmp plan does (robot.check_robot)."""
+    from ..robot import NAV2_DEFAULTS
 
     unit = "metres on a map with a world frame, cells otherwise"
     p.add_argument(
@@ -305,9 +306,12 @@ def _add_robot_flags(p) -> None:
         type=_number,
         default=None,
         metavar="M",
-        help="a step costs its length x (1 + M c/252) in the band, or on a --costs image's value c "
-        f"(default {NAV2_DEFAULTS['cost_travel_multiplier']:g}, Smac 2D's)",
+        help="a step costs its length x (1 + M c/252) in the band"
+        + (", or on a --costs image's value c" if costs_file else "")
+        + f" (default {NAV2_DEFAULTS['cost_travel_multiplier']:g}, Smac 2D's)",
     )
+    if not costs_file:
+        return
     p.add_argument(
         "--costs",
         default=None,
@@ -329,6 +333,10 @@ GROUPS = {
     "robot": (
         "robot",
         "the robot's size: the map inflated into travel costs, or a saved costmap (docs/design.md section 14)",
+    ),
+    "bench robot": (
+        "robot",
+        "the robot's size: every map of the dataset inflated into travel costs (docs/design.md section 14)",
     ),
     "run": ("run", "bounds, workers and what ends a run"),
     "output": ("output", "what is written and printed"),
@@ -432,7 +440,7 @@ def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentPa
     p.set_defaults(func=handlers["gen"])
 
     p = sub.add_parser("bench", help="run methods on a dataset and report the paper's metrics")
-    g = _groups(p, "map", "method", "models", "run", "output")
+    g = _groups(p, "map", "method", "models", "bench robot", "run", "output")
     g["map"].add_argument(
         "--dataset", required=True, help="folder of query files, LLM-A* .json list, or MovingAI .scen"
     )
@@ -462,6 +470,7 @@ def build_parser(handlers: Dict[str, Callable[..., int]]) -> argparse.ArgumentPa
         cache_help="response cache (default OUT/responses.sqlite for model providers)",
     )
     _add_search_flags(g["method"])
+    _add_robot_flags(g["bench robot"], costs_file=False)
     g["run"].add_argument(
         "--workers",
         type=int,

@@ -1,7 +1,8 @@
 """`mmp plan`'s robot flags: Nav2's inflation of the map, or a saved
 costmap (``--costs``), as the search's travel costs (docs/design.md section
-14), and the path's least clearance. mmp_plan (cpp/apps/mmp_plan/plan_costs.cpp) reads
-the same flags with the same checks and words.
+14), and the path's least clearance. The flags are checked by
+``robot.check_robot`` (as `mmp bench` checks its own); mmp_plan
+(cpp/apps/mmp_plan/plan_costs.cpp) reads the same flags with the same checks and words.
 
 Radii are metres on a map with a world frame (a ROS map YAML), cells
 otherwise, as ``mmp_astar.inflate`` reads them.
@@ -18,31 +19,17 @@ from .. import CellCosts
 from ..costmaps import read_costs, value_meaning
 from ..costs import distance_transform, inflate
 from ..errors import InputError
-
-# Nav2's defaults (inflation layer, Smac 2D); the robot radius has none.
-NAV2_DEFAULTS = {"inflation_radius": 0.55, "cost_scaling_factor": 10.0, "cost_travel_multiplier": 2.0}
-FLAGS = ("robot_radius", *NAV2_DEFAULTS)
+from ..robot import FIELDS, check_robot, distance_text, inflated_zone_message
 
 
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
-
-
-def check_robot_flags(args) -> None:
-    """One line for flags that do not go together: --costs with
-    --robot-radius, an inflation flag without --robot-radius (the multiplier
-    also scales a --costs image), costs under --compat llm-astar."""
-    given = {name: getattr(args, name) for name in FLAGS if getattr(args, name) is not None}
-    costs = getattr(args, "costs", None)
-    if costs is not None and "robot_radius" in given:
-        raise InputError("--costs and --robot-radius are exclusive (a saved costmap is inflated already)")
-    needs = [n for n in given if n != "robot_radius" and not (n == "cost_travel_multiplier" and costs is not None)]
-    if needs and "robot_radius" not in given:
-        flags = ", ".join(_flag(n) for n in needs)
-        raise InputError(f"{flags} need --robot-radius (the inflation is around the robot's radius)")
-    if (given or costs is not None) and args.compat != "off":
-        drop = "--robot-radius" if "robot_radius" in given else "--costs"
-        raise InputError(f"--compat llm-astar takes no costs (its moves cost their length): drop {drop}")
+def check_robot_flags(args):
+    """The Robot the flags describe (None without --robot-radius), or one
+    line for flags that do not go together: --costs with --robot-radius, an
+    inflation flag without --robot-radius (the multiplier also scales a
+    --costs image), costs under --compat llm-astar; then for a bad value
+    (``robot.check_robot``: the checks mmp bench makes of the same flags)."""
+    given = {name: getattr(args, name) for name in FIELDS}
+    return check_robot(given, costs=getattr(args, "costs", None), compat=args.compat)
 
 
 def robot_costs(scene, args) -> Optional[CellCosts]:
@@ -50,10 +37,9 @@ def robot_costs(scene, args) -> Optional[CellCosts]:
     ``--costs FILE``, ask for, made once for the scene's grid; None without
     them. InputError for flags that do not go together (check_robot_flags)
     and, in one line, for a start or goal they block (check_endpoints)."""
-    check_robot_flags(args)
-    if args.robot_radius is not None:
-        given = {name: getattr(args, name) for name in FLAGS if getattr(args, name) is not None}
-        return CellCosts(scene.grid, inflate(scene, **{**NAV2_DEFAULTS, **given}))
+    robot = check_robot_flags(args)
+    if robot is not None:
+        return CellCosts(scene.grid, inflate(scene, **robot.settings()))
     if getattr(args, "costs", None) is None:
         return None
     costs = read_costs(
@@ -63,10 +49,6 @@ def robot_costs(scene, args) -> Optional[CellCosts]:
         unknown=args.unknown,
     )
     return CellCosts(scene.grid, costs)
-
-
-def _distance(d: float, scene) -> str:
-    return f"{d:g} {'m' if scene.frame is not None else 'cells'}"
 
 
 def check_endpoints(scene, args, costs: CellCosts, start, goal) -> None:
@@ -79,10 +61,7 @@ def check_endpoints(scene, args, costs: CellCosts, start, goal) -> None:
             continue
         if args.robot_radius is not None:
             clearance = float(distance_transform(scene)[y, x])
-            raise InputError(
-                f"{what} ({x}, {y}) is inside the robot's inflated zone: its clearance {_distance(clearance, scene)} "
-                f"is within the robot radius {_distance(args.robot_radius, scene)}"
-            )
+            raise InputError(inflated_zone_message(scene, p, what, clearance, args.robot_radius))
         from ..costmaps import costmap_values
 
         if args.costs.lower().endswith(".npy"):
@@ -103,7 +82,7 @@ def no_path_reason(scene, args, start, goal, search) -> Optional[str]:
     if not plain_search(scene.grid, start, goal, diagonal=args.diagonal).found:
         return None
     if args.robot_radius is not None:
-        radius = _distance(args.robot_radius, scene)
+        radius = distance_text(args.robot_radius, scene)
         return (
             f"no path for a robot of radius {radius}: every way from start to goal passes within {radius} "
             "of an obstacle (the occupancy map alone has a path)"
