@@ -347,18 +347,22 @@ def estimate_items(
     prices: Optional[dict] = None,
     samples: Sequence[dict] = (),
     samples_source: str = "",
+    robot=None,
 ) -> Estimate:
     """The estimate of a run of ``methods`` on ``items`` with the model stages
     of ``spec`` (``tasks.PlannerSpec``; None: no model stage), the queries in
     ``done`` left out. ``cache_path``: an existing response cache, read
-    only. ``samples``: an earlier run's sample lines (typical completion)."""
+    only. ``samples``: an earlier run's sample lines (typical completion).
+    ``robot``: the run's (``robot.Robot``): the stages see each map as the
+    run's do (``bench.robot``: the VLM's pictures and prompt show its zone)."""
     import time
     from dataclasses import replace
 
     from ..guidance.cache import ResponseCache
     from ..guidance.llm import MAX_LLM_WAYPOINTS
     from ..guidance.prompts import render_vlm_prompt
-    from ..render import vlm_layout
+    from ..render import robot_zone, vlm_canvas
+    from .robot import robot_map
     from .tasks import build_planner
 
     t0 = time.perf_counter()
@@ -393,20 +397,21 @@ def estimate_items(
             planner = build_planner(replace(spec, cluster=False), dry_run=dry)
             planners = list(planner.values()) if isinstance(planner, dict) else [planner]
             for it in todo:
+                scene = it.scene if robot is None else robot_map(it.scene, robot).scene
                 for p in planners:
                     dry.reset()
-                    _guide_one(p, it, dry, stages, counters)
+                    _guide_one(p, it, scene, dry, stages, counters)
                     llm, vlm = stages.get("llm"), stages.get("vlm")
                     llm_sent = llm is not None and not llm.offline and bool(dry.sessions["llm"].bodies)
                     if llm_sent and vlm is not None and not vlm.offline:
                         # The VLM's call waits on that LLM reply: counted as one the run may make.
-                        text = render_vlm_prompt(MAX_LLM_WAYPOINTS)
+                        text = render_vlm_prompt(MAX_LLM_WAYPOINTS, robot_zone=robot_zone(scene) is not None)
                         vlm.calls += 1
                         vlm.to_send += 1
                         vlm.uncertain += 1
                         vlm.prompt_chars += len(text)
                         vlm.prompt_tokens += counters["vlm"](text)
-                        canvas = vlm_layout(it.scene, size=spec.vlm.size).canvas
+                        canvas = vlm_canvas(scene, size=spec.vlm.size)
                         _add_images(vlm, [canvas, canvas])
         for e in stages.values():
             if e.offline:
@@ -497,11 +502,12 @@ def _png_size(data_url: str) -> Tuple[int, int]:
     return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
 
 
-def _guide_one(planner, item, dry: DryRun, stages: Dict[str, StageEstimate], counters: dict) -> None:
-    """One query's guidance on the dry run's clients, added to the stages."""
+def _guide_one(planner, item, scene, dry: DryRun, stages: Dict[str, StageEstimate], counters: dict) -> None:
+    """One query's guidance on the dry run's clients (``scene``: its map as
+    the run's stages see it), added to the stages."""
     res = None
     try:
-        res = planner.guide(item.scene, item.start, item.goal)
+        res = planner.guide(scene, item.start, item.goal)
     except DryRunStop:
         pass  # the first call to send: what follows waits on its reply
     except CacheMiss:
@@ -581,4 +587,5 @@ def estimate(
         prices=o.stage_prices,
         samples=samples,
         samples_source=str(folder / SAMPLES_FILE) if folder is not None else "",
+        robot=plan.robot,
     )

@@ -170,6 +170,7 @@ def _plan_query(args):
 
 def cmd_plan(args) -> int:
     from ..guidance.planner import plan_query
+    from ..robot import costed_scene
     from .outcome import exit_status
     from .robot import check_endpoints, no_path_reason, robot_costs
 
@@ -193,7 +194,10 @@ def cmd_plan(args) -> int:
         record_sets=bool(args.out_image or args.demo),
         **({} if costs is None else {"costs": costs}),
     )
-    results = dict(zip(names, plan_query(scene, start, goal, methods, planner, options)))
+    # The map as the robot sees it: its grid carries the costs, so the VLM's
+    # pictures show the zone it cannot enter (robot.costed_scene); the LLM's text is the map's.
+    planned = scene if costs is None else costed_scene(scene, costs)
+    results = dict(zip(names, plan_query(planned, start, goal, methods, planner, options)))
     out_image = args.out_image or ("mmp-demo.png" if args.demo else None)
     if out_image:
         write_image(_plan_picture(scene, start, goal, results, args.method), out_image)

@@ -475,8 +475,23 @@ def render_llm_prompt(
     return LLMPrompt(text, variant, bt, _demonstrations_in(template, variant))
 
 
-def render_vlm_prompt(num_waypoints: int) -> str:
-    """The VLM waypoint-filtering prompt for ``num_waypoints`` numbered candidates (goal is id N+1)."""
+# Said after the template's first line when the pictures show a robot's
+# inflated zone (render.vlm_images); without one the prompt is the template's
+# alone, as before (the response cache knows a prompt by its text).
+ROBOT_ZONE_SENTENCE = (
+    "Hatched grey cells are free on the map but too close to an obstacle for this robot's size: it cannot "
+    "enter them, so treat them as obstacles too."
+)
+
+
+def render_vlm_prompt(num_waypoints: int, *, robot_zone: bool = False) -> str:
+    """The VLM waypoint-filtering prompt for ``num_waypoints`` numbered
+    candidates (goal is id N+1); ``robot_zone``: the pictures show the
+    robot's inflated zone hatched, which the prompt then says."""
     if isinstance(num_waypoints, bool) or not isinstance(num_waypoints, int) or num_waypoints < 0:
         raise InputError(f"num_waypoints must be an integer >= 0, got {num_waypoints!r}")
-    return load_template("vlm").format(num_waypoints=num_waypoints, goal_id=num_waypoints + 1)
+    text = load_template("vlm").format(num_waypoints=num_waypoints, goal_id=num_waypoints + 1)
+    if robot_zone:
+        first, rest = text.split("\n", 1)
+        text = f"{first} {ROBOT_ZONE_SENTENCE}\n{rest}"
+    return text

@@ -31,14 +31,15 @@ class ModelVLM:
         self.name = name or f"{client.provider}:{client.model}"
 
     def select(self, scene, start, goal, candidates) -> Selection:
-        from ..render import to_png_bytes, vlm_images
+        from ..render import robot_zone, to_png_bytes, vlm_images
         from .prompts import render_vlm_prompt
         from .replies import failure_kind_of_reply
         from .selection import parse_vlm_selection
         from .stages import declined
 
         clean, marked = vlm_images(scene, start, goal, candidates, size=self.size)
-        prompt = render_vlm_prompt(len(candidates))
+        # A robot's inflated zone (the scene's travel costs) is in the pictures: the prompt says so.
+        prompt = render_vlm_prompt(len(candidates), robot_zone=robot_zone(scene) is not None)
         clean_png, marked_png = to_png_bytes(clean), to_png_bytes(marked)
         call = {**call_record(self.client, "vlm_filter", prompt), "images": {"clean": clean_png, "marked": marked_png}}
         res = timed_call(call, lambda: self.client.vlm_select(prompt, clean_png, marked_png))

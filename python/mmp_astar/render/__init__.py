@@ -16,6 +16,7 @@ The modules, one job each: ``layout`` (cells to pixels, palette, text),
 """
 
 # The palette is public so that tests and callers can check pixels against it.
+from .draw import robot_zone
 from .layout import (  # noqa: F401 (the palette and types, public; __all__ lists the functions)
     BLOCKED,
     CLOSED,
@@ -32,6 +33,8 @@ from .layout import (  # noqa: F401 (the palette and types, public; __all__ list
     OPEN,
     PATH,
     RGB,
+    ROBOT_ZONE,
+    ROBOT_ZONE_HATCH,
     ROUTE,
     STAR,
     STAR_EDGE,
@@ -43,11 +46,14 @@ from .layout import (  # noqa: F401 (the palette and types, public; __all__ list
 )
 from .png import data_url, to_png_bytes
 from .results import comparison_image, result_image, result_layout
-from .vlm import blocked_candidates, cell_to_pixel, vlm_images, vlm_layout
+from .vlm import ROBOT_ZONE_LABEL as ROBOT_ZONE_LABEL  # the legend's words (tests read them)
+from .vlm import blocked_candidates, cell_to_pixel, vlm_canvas, vlm_images, vlm_layout
 
 __all__ = [
     "PixelLayout",
     "vlm_layout",
+    "vlm_canvas",
+    "robot_zone",
     "result_layout",
     "cell_to_pixel",
     "blocked_candidates",

@@ -10,6 +10,8 @@ from PIL import Image
 
 from . import layout as _layout  # the font via the module: one seam (a test swaps in old Pillow's)
 from .layout import (
+    _HATCH_PERIOD,
+    _HATCH_W,
     _NUMBER_PX,
     _STAR_INNER,
     _STAR_R,
@@ -22,6 +24,8 @@ from .layout import (
     IRREGULAR_MARGIN,
     MARGIN_BG,
     RGB,
+    ROBOT_ZONE,
+    ROBOT_ZONE_HATCH,
     STAR,
     STAR_EDGE,
     TEXT,
@@ -56,8 +60,34 @@ def _cell_colors(scene) -> np.ndarray:
     return rgb
 
 
-def _canvas_from_cells(layout: PixelLayout, cells_rgb: np.ndarray, grid_step: int = 0) -> Image.Image:
-    """Blow the per-cell colours up to the canvas by index lookup (fast, exact)."""
+def robot_zone(scene) -> Optional[np.ndarray]:
+    """The cells free on the map that the scene's travel costs block (bool
+    [y, x]): where a robot cannot enter, its inflated zone (a Scene whose grid
+    carries a robot's costs: ``robot.costed_scene``); None when there is none."""
+    grid = _get(scene, "grid", None)
+    costs = getattr(grid, "costs", None)
+    if costs is None:
+        return None
+    zone = ~np.isfinite(costs.values) & ~np.asarray(scene.occupancy, dtype=bool)
+    return zone if zone.any() else None
+
+
+def hatch_pixels(shape: Tuple[int, int], unit: float, left: int = 0, top: int = 0) -> np.ndarray:
+    """bool (h, w): the pixels of the diagonal stripes (down to the right)
+    over a canvas region at (left, top), stripes ``_HATCH_W`` wide every
+    ``_HATCH_PERIOD`` px at the reference canvas (scaled by ``unit``)."""
+    period = max(4, int(round(_HATCH_PERIOD * unit)))
+    width = max(1, int(round(_HATCH_W * unit)))
+    ys = np.arange(shape[0])[:, None] + top
+    xs = np.arange(shape[1])[None, :] + left
+    return (xs + ys) % period < width
+
+
+def _canvas_from_cells(
+    layout: PixelLayout, cells_rgb: np.ndarray, grid_step: int = 0, zone: Optional[np.ndarray] = None
+) -> Image.Image:
+    """Blow the per-cell colours up to the canvas by index lookup (fast, exact);
+    ``zone``: cells drawn hatched (``robot_zone``), over their colour."""
     cw, ch = layout.canvas
     out = np.empty((ch, cw, 3), dtype=np.uint8)
     out[:] = MARGIN_BG
@@ -75,6 +105,10 @@ def _canvas_from_cells(layout: PixelLayout, cells_rgb: np.ndarray, grid_step: in
         line = gy[:, None] | gx[None, :]
         free = np.all(block == FREE, axis=2)
         block[line & free] = GRID
+    if zone is not None:
+        inside = zone[row_of[:, None], col_of[None, :]]
+        block[inside] = ROBOT_ZONE
+        block[inside & hatch_pixels(inside.shape, layout.unit, layout.left, layout.top)] = ROBOT_ZONE_HATCH
     out[layout.top : layout.top + layout.map_h, layout.left : layout.left + layout.map_w] = block
     return Image.fromarray(out, "RGB")
 

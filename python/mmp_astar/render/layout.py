@@ -42,6 +42,13 @@ DISCARDED: RGB = (190, 190, 190)
 DISCARDED_EDGE: RGB = (90, 90, 90)
 BLOCKED: RGB = (255, 0, 0)  # the cross over a waypoint on a blocked cell (no other mark uses it)
 GRID: RGB = (215, 215, 215)
+# The cells a robot cannot enter though the map leaves them free (its inflated
+# zone, from the scene's travel costs): a light grey hatched with a dark one,
+# unlike any wall, region or mark.
+ROBOT_ZONE: RGB = (205, 205, 205)
+ROBOT_ZONE_HATCH: RGB = (110, 110, 110)
+_HATCH_PERIOD = 8.0  # px between stripes at the reference canvas
+_HATCH_W = 2.0  # stripe width
 MARGIN_BG: RGB = (255, 255, 255)
 
 # Marker sizes at the reference canvas of 768 px; scaled with the canvas.

@@ -2,22 +2,26 @@
 
 An entry is ``(kind, colour, label)``; kinds: ``square`` (start, goal),
 ``cell`` (a shaded cell), ``line`` (the path), ``star`` (a waypoint),
-``blocked`` (a waypoint star crossed out: its cell is blocked) and ``text``
-(the metrics line, no icon).
+``blocked`` (a waypoint star crossed out: its cell is blocked), ``hatch``
+(a hatched cell: the robot's inflated zone) and ``text`` (the metrics line,
+no icon).
 """
 
 from __future__ import annotations
 
 from typing import Any, List, Tuple
 
+import numpy as np
+
 from . import layout as _layout  # the font via the module: one seam (a test swaps in old Pillow's)
-from .draw import _draw_cross, _star_points
+from .draw import _draw_cross, _star_points, hatch_pixels
 from .layout import (
     _LEGEND_PX,
     _PATH_W,
     _REF,
     _TITLE_PX,
     DISCARDED_EDGE,
+    ROBOT_ZONE_HATCH,
     STAR,
     STAR_EDGE,
     TEXT,
@@ -82,6 +86,11 @@ def _draw_legend(draw, layout: PixelLayout, lines, font, sw: int, gap: int, pad:
             box = [x, round(cy - sw / 2), x + sw - 1, round(cy + sw / 2) - 1]
             if kind in ("square", "cell"):
                 draw.rectangle(box, fill=color, outline=WALL if kind == "square" else DISCARDED_EDGE)
+            elif kind == "hatch":
+                draw.rectangle(box, fill=color, outline=DISCARDED_EDGE)
+                stripes = hatch_pixels((box[3] - box[1] - 1, box[2] - box[0] - 1), layout.unit, box[0] + 1, box[1] + 1)
+                for yy, xx in zip(*np.nonzero(stripes)):
+                    draw.point((box[0] + 1 + int(xx), box[1] + 1 + int(yy)), fill=ROBOT_ZONE_HATCH)
             elif kind == "line":
                 draw.line([(x, cy), (x + sw - 1, cy)], fill=color, width=layout.px(_PATH_W))
             elif kind in ("star", "blocked"):

@@ -6,6 +6,13 @@
 * ``waypoints``: the same plus a blue polyline start -> candidates -> goal and
   a yellow, black-outlined star with its number 1..N at each candidate.
 
+A scene whose grid carries a robot's travel costs (``robot.costed_scene``)
+shows the cells they block though the map leaves them free, the robot's
+inflated zone, hatched grey in both images, with a legend line under the map
+saying what the hatching means (``ROBOT_ZONE_LABEL``); the VLM's prompt says
+it too (``guidance.prompts.render_vlm_prompt``). The LLM's text stays on the
+map's own cells.
+
 ``mark_blocked`` (for people, `mmp render`): a candidate on a blocked cell is
 crossed out in red, and a legend line under the map says what the cross
 means. The pipeline never asks for it: what the VLM sees stays the paper's.
@@ -19,13 +26,22 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from . import layout as _layout  # the font via the module: one seam (a test swaps in old Pillow's)
-from .draw import _canvas_from_cells, _cell_colors, _draw_irregular, _draw_square, _draw_star, _draw_ticks
+from .draw import (
+    _canvas_from_cells,
+    _cell_colors,
+    _draw_irregular,
+    _draw_square,
+    _draw_star,
+    _draw_ticks,
+    robot_zone,
+)
 from .layout import (
     _REF,
     _ROUTE_W,
     _TICK_PX,
     DISCARDED,
     GOAL,
+    ROBOT_ZONE,
     ROUTE,
     START,
     PixelLayout,
@@ -37,6 +53,7 @@ from .layout import (
 from .legend import _draw_legend, _legend_lines, _line_h, _spacing, legend_font
 
 BLOCKED_LABEL = "candidate on a blocked cell (the planner drops it)"
+ROBOT_ZONE_LABEL = "hatched: too close to an obstacle for the robot, which cannot enter it"
 
 
 def _tick_margins(w: int, h: int, size: int) -> Tuple[int, int, int, int]:
@@ -49,14 +66,33 @@ def _tick_margins(w: int, h: int, size: int) -> Tuple[int, int, int, int]:
     return (x1 - x0 + 2 * pad, y1 - y0 + 2 * pad, pad + (x1 - x0) // 2, pad)
 
 
-def vlm_layout(scene, *, size: int = 768, ticks: bool = False, legend: bool = False) -> PixelLayout:
+def vlm_layout(scene, *, size: int = 768, ticks: bool = False, legend: int = 0) -> PixelLayout:
     """The layout :func:`vlm_images` uses for ``scene``; ``legend``: room for
-    the blocked mark's legend line under the map."""
+    that many legend lines under the map (True: one, the blocked mark's)."""
     w, h = _scene_dims(scene)
     left, top, right, bottom = _tick_margins(w, h, size) if ticks else (0, 0, 0, 0)
     if legend:
-        bottom += _line_h(size) + _spacing(size)[2]
+        bottom += int(legend) * _line_h(size) + _spacing(size)[2]
     return PixelLayout(w, h, size, margins=(left, top, right, bottom))
+
+
+def _legend(size: int, zone: bool, blocked: bool) -> list:
+    """The legend lines under the VLM's images (``_legend_lines``): the
+    robot's zone, and the blocked mark's (``mark_blocked``)."""
+    items = ([("hatch", ROBOT_ZONE, ROBOT_ZONE_LABEL)] if zone else []) + (
+        [("blocked", DISCARDED, BLOCKED_LABEL)] if blocked else []
+    )
+    if not items:
+        return []
+    font, (sw, gap, pad) = legend_font(size), _spacing(size)
+    return _legend_lines(items, "", font, sw, gap, size - 2 * pad, ImageDraw.Draw(Image.new("RGB", (1, 1))))
+
+
+def vlm_canvas(scene, *, size: int = 768, ticks: bool = False) -> Tuple[int, int]:
+    """(width, height) in pixels of the two images ``vlm_images`` makes for
+    ``scene`` (the pipeline's: no blocked marks; a robot zone's legend line included)."""
+    lines = _legend(size, robot_zone(scene) is not None, False)
+    return vlm_layout(scene, size=size, ticks=ticks, legend=len(lines)).canvas
 
 
 def blocked_candidates(scene, candidates: Iterable) -> list:
@@ -89,11 +125,15 @@ def vlm_images(
     start -> candidates -> goal. ``ticks`` adds coordinate labels on the top
     and left margins and a light grid (the canvas keeps its long side).
     ``mark_blocked``: see the module docstring (both images get the legend's
-    band, so that their cells stay at the same pixels; the clean one blank).
+    band, so that their cells stay at the same pixels; the clean one shows
+    only the robot zone's line, if any). A robot's inflated zone (the
+    scene's travel costs) is drawn hatched in both, with its legend line.
     """
     cands_in = list(candidates)
     blocked = set(blocked_candidates(scene, cands_in)) if mark_blocked else set()
-    layout = vlm_layout(scene, size=size, ticks=ticks, legend=bool(blocked))
+    zone = robot_zone(scene)
+    legend = _legend(size, zone is not None, bool(blocked))
+    layout = vlm_layout(scene, size=size, ticks=ticks, legend=len(legend))
     w, h = layout.width, layout.height
     s = _check_cell(w, h, start, "start")
     g = _check_cell(w, h, goal, "goal")
@@ -102,16 +142,19 @@ def vlm_images(
     grid = 0
     if ticks:
         grid = 1 if layout.scale >= 6 else _tick_step(layout.scale, 4.0 * layout.px(_TICK_PX))
-    base = _canvas_from_cells(layout, _cell_colors(scene), grid)
+    base = _canvas_from_cells(layout, _cell_colors(scene), grid, zone)
     draw = ImageDraw.Draw(base)
     _draw_irregular(draw, layout, scene)
     if ticks:
         _draw_ticks(draw, layout)
 
+    font, (sw, gap, pad) = legend_font(size), _spacing(size)
     clean = base.copy()
     d = ImageDraw.Draw(clean)
     _draw_square(d, layout, s, START)
     _draw_square(d, layout, g, GOAL)
+    if zone is not None:  # the zone's line (the first); the blocked mark is the marked image's
+        _draw_legend(d, layout, _legend(size, True, False), font, sw, gap, pad)
 
     marked = base  # reuse the unmarked base; the route goes under the squares
     d = ImageDraw.Draw(marked)
@@ -121,8 +164,6 @@ def vlm_images(
     _draw_square(d, layout, g, GOAL)
     for i, c in enumerate(cands, 1):
         _draw_star(d, layout, c, number=i, blocked=i in blocked)
-    if blocked:  # the legend line under the map (the clean image keeps the band blank)
-        font, (sw, gap, pad) = legend_font(size), _spacing(size)
-        lines = _legend_lines([("blocked", DISCARDED, BLOCKED_LABEL)], "", font, sw, gap, size - 2 * pad, d)
-        _draw_legend(d, layout, lines[:1], font, sw, gap, pad)
+    if legend:  # the legend lines under the map
+        _draw_legend(d, layout, legend, font, sw, gap, pad)
     return clean, marked
