@@ -23,7 +23,7 @@ from mmp_astar.bench import evaluate
 from mmp_astar.bench.datasets import load_dataset
 from mmp_astar.bench.methods import parse_methods
 from mmp_astar.bench.query import plan_item
-from mmp_astar.bench.tasks import QueryTask, build_planner, planner_spec, run_task
+from mmp_astar.bench.tasks import QueryTask, build_stages, planner_spec, run_task
 from mmp_astar.robot import Robot
 from test_costs_search import dijkstra, path_cost
 from test_plan_costs import nav2_costs
@@ -249,14 +249,14 @@ def test_every_method_plans_on_the_robots_costs(dataset):
     Dask worker inflates the map itself)."""
     items = [it for it in load_dataset(str(dataset)) if it.name != "at_the_wall"]
     robot = Robot(RADIUS, BAND, SCALING)
-    methods = parse_methods(METHODS, alpha=0.7, sweep=False)
+    methods = parse_methods(METHODS)
     spec = planner_spec(methods, diagonal="always")
-    planner = build_planner(spec)
+    stages = build_stages(spec)
     options = dict(heuristic="euclidean", diagonal="always", compat="off", mode="reference")
     for it in items:
         occ = np.asarray(it.scene.occupancy)
         costs, _, _ = nav2_costs(occ, 1.0, RADIUS, BAND, k=SCALING)
-        rows, results = plan_item(it, methods, planner, options, robot)
+        rows, results = plan_item(it, methods, stages, options, robot)
         for row, res in zip(rows, results):
             if res.search is None:
                 continue
@@ -265,6 +265,6 @@ def test_every_method_plans_on_the_robots_costs(dataset):
             assert row["clearance"] == pytest.approx(clearance_of(occ, path), rel=1e-6)
             assert all(math.isfinite(costs[y, x]) for x, y in path)
         task = QueryTask.of(it, methods, options, spec, "off", robot)
-        here, there = run_task(task, planner), run_task(pickle.loads(pickle.dumps(task)))
+        here, there = run_task(task, stages), run_task(pickle.loads(pickle.dumps(task)))
         keys = ("method", "found", "valid", "length", "cost", "clearance", "operations", "storage")
         assert [{k: r[k] for k in keys} for r in there.rows] == [{k: r[k] for k in keys} for r in here.rows]

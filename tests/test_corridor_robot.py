@@ -100,7 +100,7 @@ def test_the_corridor_through_a_door_stays_whole_for_the_robot(rule):
     guide = CoarseGuide(diagonal=rule)
     corridor = Method("corridor:1/ring1/block3", "corridor", weight=1.0, ring=1, block=3)
     astar = Method("astar", "astar")
-    a, c = plan_query(scene, start, goal, [astar, corridor], {None: _planner(guide)}, {"diagonal": rule}, True)
+    a, c = plan_query(scene, start, goal, [astar, corridor], (guide, None), {"diagonal": rule}, native_corridor=True)
     assert a.search.cost == pytest.approx(want, rel=1e-9)
     assert c.search.found and not c.search.corridor_fallback and c.fallbacks == []
     assert c.search.cost == pytest.approx(want, rel=1e-9)  # weight 1 in a corridor that holds the best path
@@ -110,12 +110,6 @@ def test_the_corridor_through_a_door_stays_whole_for_the_robot(rule):
     cut = guide.corridor(scene, start, goal, ring=1, block=3)
     r = mmp_astar.search(scene, start, goal, corridor=cut.search_option, diagonal=rule, mode="reference")
     assert r.found and r.corridor_fallback and r.operations > a.search.operations
-
-
-def _planner(guide):
-    from mmp_astar.guidance.planner import Planner
-
-    return Planner(method="llm-astar", llm=guide, vlm="none")
 
 
 def test_a_corridor_start_the_costs_block_is_refused_in_the_searchs_words():

@@ -64,27 +64,28 @@ def polyline(scene, points: Sequence[Point]) -> Tuple[bool, float]:
 
 
 def item_rows(
-    item: Item, methods: Sequence[Method], planner, search_options: dict, robot: Optional[Robot] = None
+    item: Item, methods: Sequence[Method], stages, search_options: dict, robot: Optional[Robot] = None
 ) -> List[dict]:
     """Every method on one query (``guidance.planner.plan_query``: one
     guidance per guide setting serves them all) as result rows, each search's
-    answer checked by ``path_valid``. ``planner``: a Planner, or a dict
-    {guide_waypoint_count: Planner}. ``robot``: every method plans on the
-    map as that robot does (``bench.robot``: its grid carries the travel
-    costs, the VLM's pictures show the zone it cannot enter), and the rows
-    give each path's ``cost`` and least ``clearance``."""
-    return plan_item(item, methods, planner, search_options, robot)[0]
+    answer checked by ``path_valid``. ``stages``: plan_query's, a pair
+    (llm, vlm) (stage objects built once for the run: ``tasks.build_stages``) or None.
+    ``robot``: every method plans on the map as that robot does
+    (``bench.robot``: its grid carries the travel costs, the VLM's pictures
+    show the zone it cannot enter), and the rows give each path's ``cost``
+    and least ``clearance``."""
+    return plan_item(item, methods, stages, search_options, robot)[0]
 
 
 def plan_item(
-    item: Item, methods: Sequence[Method], planner, search_options: dict, robot: Optional[Robot] = None
+    item: Item, methods: Sequence[Method], stages, search_options: dict, robot: Optional[Robot] = None
 ) -> Tuple[List[dict], list]:
     """``item_rows``'s rows and the PlanResults they were made of (one per
     method: what the model stages said, for OUT/samples.jsonl)."""
     assert item.scene is not None  # rows are made only of items without a problem
     rm = None if robot is None else robot_map(item.scene, robot)
     scene = item.scene if rm is None else rm.scene
-    results = plan_query(scene, item.start, item.goal, methods, planner, search_options, native_corridor=True)
+    results = plan_query(scene, item.start, item.goal, methods, stages, search_options, native_corridor=True)
     return [result_row(item, m, r, search_options, rm) for m, r in zip(methods, results)], results
 
 
