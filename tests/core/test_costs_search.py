@@ -18,20 +18,10 @@ import pytest
 import mmp_astar
 from mmp_astar import InputError, Searcher, search, search_batch
 
-from reference_costs import dijkstra, legal
+from reference_costs import dijkstra, path_cost
 from reference_search import reference_search
 
 RULES = ("always", "no-corner-cut", "never")
-
-
-def path_cost(occ, costs, rule, path):
-    """The path's cost, each move checked legal."""
-    total = 0.0
-    for (ax, ay), (bx, by) in zip(path, path[1:]):
-        dx, dy = bx - ax, by - ay
-        assert max(abs(dx), abs(dy)) == 1 and legal(occ, costs, rule, ax, ay, dx, dy), (path, (ax, ay))
-        total += math.hypot(dx, dy) * float(costs[by, bx])
-    return total
 
 
 def random_case(rng: random.Random):

@@ -68,3 +68,13 @@ def nav2_costs(occ, res, robot_radius, inflation_radius=0.55, k=10.0, m=2.0):
             elif d <= inflation_radius:
                 out[y, x] = 1 + m * math.exp(-k * (d - robot_radius))
     return out.astype(np.float32), ys, xs
+
+
+def path_cost(occ, costs, rule, path):
+    """The path's cost, each move checked legal."""
+    total = 0.0
+    for (ax, ay), (bx, by) in zip(path, path[1:]):
+        dx, dy = bx - ax, by - ay
+        assert max(abs(dx), abs(dy)) == 1 and legal(occ, costs, rule, ax, ay, dx, dy), (path, (ax, ay))
+        total += math.hypot(dx, dy) * float(costs[by, bx])
+    return total

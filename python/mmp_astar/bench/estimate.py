@@ -347,11 +347,14 @@ def estimate_items(
     prices: Optional[dict] = None,
     samples: Sequence[dict] = (),
     samples_source: str = "",
+    robot=None,
 ) -> Estimate:
     """The estimate of a run of ``methods`` on ``items`` with the model stages
     of ``spec`` (``tasks.PlannerSpec``; None: no model stage), the queries in
     ``done`` left out. ``cache_path``: an existing response cache, read
-    only. ``samples``: an earlier run's sample lines (typical completion)."""
+    only. ``samples``: an earlier run's sample lines (typical completion).
+    ``robot``: the run's (``robot.Robot``): the stages see each map as the
+    run's do (``bench.robot``: the VLM's pictures and prompt show its zone)."""
     import time
     from dataclasses import replace
     from functools import partial
@@ -360,7 +363,8 @@ def estimate_items(
     from ..guidance.guiding import count_guides, guide_query
     from ..guidance.llm import MAX_LLM_WAYPOINTS
     from ..guidance.prompts import render_vlm_prompt
-    from ..render import vlm_layout
+    from ..render import robot_zone, vlm_canvas
+    from .robot import robot_map
     from .tasks import build_stages
 
     t0 = time.perf_counter()
@@ -396,21 +400,23 @@ def estimate_items(
             guides = count_guides(llm_stage, spec.guide_waypoint_counts).values()
             compat = spec.compat or "off"
             for it in todo:
+                # The map as the run's stages see it (a robot's: its zone in the VLM's pictures).
+                scene = it.scene if robot is None else robot_map(it.scene, robot).scene
                 for guide in guides:  # one guidance per waypoint count, as the run's query
                     dry.reset()
-                    guided = partial(guide_query, it.scene, it.start, it.goal, guide, vlm_stage, compat=compat)
+                    guided = partial(guide_query, scene, it.start, it.goal, guide, vlm_stage, compat=compat)
                     _guide_one(guided, dry, stages, counters)
                     llm, vlm = stages.get("llm"), stages.get("vlm")
                     llm_sent = llm is not None and not llm.offline and bool(dry.sessions["llm"].bodies)
                     if llm_sent and vlm is not None and not vlm.offline:
                         # The VLM's call waits on that LLM reply: counted as one the run may make.
-                        text = render_vlm_prompt(MAX_LLM_WAYPOINTS)
+                        text = render_vlm_prompt(MAX_LLM_WAYPOINTS, robot_zone=robot_zone(scene) is not None)
                         vlm.calls += 1
                         vlm.to_send += 1
                         vlm.uncertain += 1
                         vlm.prompt_chars += len(text)
                         vlm.prompt_tokens += counters["vlm"](text)
-                        canvas = vlm_layout(it.scene, size=spec.vlm.size).canvas
+                        canvas = vlm_canvas(scene, size=spec.vlm.size)
                         _add_images(vlm, [canvas, canvas])
         for e in stages.values():
             if e.offline:
@@ -585,4 +591,5 @@ def estimate(
         prices=o.stage_prices,
         samples=samples,
         samples_source=str(folder / SAMPLES_FILE) if folder is not None else "",
+        robot=plan.robot,
     )
