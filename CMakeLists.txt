@@ -81,6 +81,7 @@ add_library(mmp_core STATIC
   cpp/src/corridor_search.cpp
   cpp/src/obstacles.cpp
   cpp/src/search.cpp
+  cpp/src/search_run.cpp
   cpp/src/search_options.cpp
   cpp/src/block_labels.cpp
   cpp/src/pool_cache.cpp

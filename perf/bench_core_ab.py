@@ -1,8 +1,10 @@
 """Search time of two builds of the core, side by side on the same maps.
 
-For a change to cpp/src/search.cpp: keep the old extension, rebuild, and
-time both on bench_search.py's maps (corner to corner, both move models,
-both tie modes). Each build runs in its own child process (two builds of one
+For a change to the search (cpp/src/search.cpp, search_run.cpp): keep the
+old extension, rebuild, and time both on bench_search.py's maps (corner to corner, both move models,
+both tie modes; --kinds adds bench_search.py's rooms and open maps, and
+--waypoints N gives every search N waypoints on the diagonal, so the target
+switch and its re-keying are timed too). Each build runs in its own child process (two builds of one
 pybind11 module cannot share a process), alternating old/new `--rounds`
 times; a row reports the fastest core time (`result.wall_time_s`) over all
 rounds, so machine noise counts against neither. By default each search has
@@ -19,6 +21,7 @@ clearing the pools between queries would dominate. The same build run with
     # ... change and rebuild (pip install --no-build-isolation -e .) ...
     .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so            # new = installed
     .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so --sizes 1024
+    .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so --sizes 1024 --kinds random maze rooms open
 
 scripts/ab_search.py checks that the two builds give identical results.
 """
@@ -41,7 +44,19 @@ CONFIGS = [
 ]
 
 
-def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
+def diagonal_waypoints(occ: np.ndarray, count: int) -> list:
+    """count waypoints evenly spaced on the diagonal (0, 0) .. (n-1, n-1), each
+    moved along it to the nearest free cell (a blocked one would be dropped)."""
+    n = occ.shape[0]
+    free = [i for i in range(n) if not occ[i, i]]
+    out = []
+    for k in range(1, count + 1):
+        i = min(free, key=lambda j: abs(j - k * (n - 1) // (count + 1)))
+        out.append((i, i))
+    return out
+
+
+def child(so_path: str, files: list[str], repeats: int, mode: str, waypoints: int = 0) -> None:
     sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
     from ab_search import load_core
 
@@ -52,19 +67,20 @@ def child(so_path: str, files: list[str], repeats: int, mode: str) -> None:
         occ = np.load(f)
         n = occ.shape[0]
         grid = core.Grid(occ)
+        wps = diagonal_waypoints(occ, waypoints)
         for diag, heur, deep in CONFIGS:
             best, exp = float("inf"), 0
             kept = core.Searcher(grid)
             if reuse:  # first touch of its pools outside the timing
                 kept.search(
-                    (0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
+                    (0, 0), (n - 1, n - 1), wps, diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
                 )
             for _ in range(repeats):
                 if mode == "cold" and hasattr(core, "set_pool_cache_limit"):
                     core.set_pool_cache_limit(core.set_pool_cache_limit(0))
                 searcher = kept if reuse else core.Searcher(grid)
                 r = searcher.search(
-                    (0, 0), (n - 1, n - 1), [], diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
+                    (0, 0), (n - 1, n - 1), wps, diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
                 )
                 best, exp = min(best, r.wall_time_s), r.expansions
             out[f"{f}|{diag}|{heur}|{deep}"] = (best, exp)
@@ -104,7 +120,7 @@ def short_queries(occ: np.ndarray, count: int, seed: int = 0) -> list:
 
 def main() -> int:
     if len(sys.argv) > 1 and sys.argv[1] == "--child":
-        child(sys.argv[2], sys.argv[5:], int(sys.argv[3]), sys.argv[4])
+        child(sys.argv[2], sys.argv[6:], int(sys.argv[3]), sys.argv[4], int(sys.argv[5]))
         return 0
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old", required=True, help="the old _core extension file")
@@ -113,6 +129,10 @@ def main() -> int:
     ap.add_argument("--rounds", type=int, default=2, help="old/new alternations (default 2)")
     ap.add_argument("--repeats", type=int, default=3, help="searches per configuration per round")
     ap.add_argument("--seed", type=int, default=2)
+    ap.add_argument(
+        "--kinds", nargs="+", default=["random", "maze"], choices=["random", "maze", "rooms", "open"], help="map kinds"
+    )
+    ap.add_argument("--waypoints", type=int, default=0, help="waypoints per search, on the diagonal (default 0)")
     how = ap.add_mutually_exclusive_group()
     how.add_argument(
         "--reuse",
@@ -122,17 +142,13 @@ def main() -> int:
     how.add_argument("--cold", action="store_true", help="empty the pool cache before each new Searcher (fresh pools)")
     a = ap.parse_args()
     sys.path.insert(0, HERE)
-    from bench_search import machine, maze_map, random_map
+    from bench_search import build_maps, machine
 
     print(f"# {machine()}")
     with tempfile.TemporaryDirectory(prefix="mmp_ab_") as tmp:
-        files, names = [], {}
-        for n in a.sizes:
-            for kind, occ in (("random 25%", random_map(n, 0.25, a.seed)[0]), ("maze", maze_map(n, a.seed))):
-                f = os.path.join(tmp, f"{kind.split()[0]}_{n}.npy")
-                np.save(f, occ)
-                files.append(f)
-                names[f] = f"{n}^2 {kind}"
+        maps = build_maps(a.sizes, a.kinds, 0.25, a.seed, tmp)
+        files = [m["file"] for m in maps]
+        names = {m["file"]: f"{m['n']}^2 {m['kind']}" for m in maps}
         best = {"old": {}, "new": {}}
         for _ in range(a.rounds):
             for which, so in (("old", a.old), ("new", a.new)):
@@ -144,6 +160,7 @@ def main() -> int:
                         so,
                         str(a.repeats),
                         "reuse" if a.reuse else "cold" if a.cold else "new",
+                        str(a.waypoints),
                     ]
                     + files,
                     check=True,

@@ -1,6 +1,7 @@
 """A/B check of two builds of the search core: every result field, query by query.
 
-Before changing cpp/src/search.cpp, snapshot the installed package, then
+Before changing the search (cpp/src/search.cpp, search_run.cpp and the
+internal headers they use), snapshot the installed package, then
 compare the two builds on the same seeded random queries:
 
     cp .venv/lib/python3.11/site-packages/mmp_astar/_core*.so /tmp/old_core.so

@@ -15,6 +15,7 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/corridor_search.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/obstacles.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/search.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/search_run.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/search_options.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/block_labels.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/pool_cache.cpp

@@ -269,10 +269,12 @@ class Searcher {
  private:
   // One loop per metric, tie rule, g type (int32 when every step costs 1,
   // else double) and cost rule (kCosts: cell costs read), so none of them is
-  // decided per node.
+  // decided per node (search_run.cpp).
+  void dispatch(Heuristic heuristic, bool deep, bool unit, const Cell& start, const Cell& goal,
+                const SearchOptions& options, SearchResult& out);
   template <class Metric>
-  void dispatch(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& options,
-                SearchResult& out);
+  void dispatch_loop(bool deep, bool unit, const Cell& start, const Cell& goal, const SearchOptions& options,
+                     SearchResult& out);
   template <class Metric, bool kPreferDeep, class G, bool kCosts>
   void run(const Cell& start, const Cell& goal, const SearchOptions& options, SearchResult& out);
   void begin_query();  // advances the epoch, clearing stale status bytes when it wraps
