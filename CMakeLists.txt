@@ -85,7 +85,10 @@ add_library(mmp_core STATIC
   cpp/src/search_options.cpp
   cpp/src/block_labels.cpp
   cpp/src/pool_cache.cpp
-  cpp/src/io.cpp
+  cpp/src/dataset_json.cpp
+  cpp/src/movingai.cpp
+  cpp/src/map_files.cpp
+  cpp/src/query_points.cpp
   cpp/src/result_json.cpp
   cpp/src/compat.cpp
   cpp/src/text_rules.cpp

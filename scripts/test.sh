@@ -59,7 +59,7 @@ stage ctest ctest_plain
 # The sanitizer trees at -O1 with line tables only (-g1): the sanitizers'
 # own advice (ASan and TSan find the same errors, their reports name file and
 # line), and about half the compile time of -O2 -g on the heaviest files
-# (io.cpp, search.cpp, the binding; docs/reliability.md section 6).
+# (the JSON loaders, the search, the binding; docs/reliability.md section 6).
 SAN_FLAGS=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG")
 
 # One ASan + UBSan tree for both: the ctest binaries and the extension

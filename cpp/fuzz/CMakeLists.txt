@@ -19,7 +19,10 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/search_options.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/block_labels.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/pool_cache.cpp
-  ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/dataset_json.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/movingai.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/map_files.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/query_points.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/compat.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/text_rules.cpp

@@ -10,9 +10,9 @@
 //    in cpp/tests/test_ros_map.cpp);
 //  - kMaxGridBytes: the same place, for the bytes a search would need;
 //  - kMaxWaypoints: Searcher::search;
-//  - kMaxObstacles, kMaxObstacleCells: the scene loader (io.cpp);
+//  - kMaxObstacles, kMaxObstacleCells: the scene loader (dataset_json.cpp);
 //  - kMaxPolygonVertices, kMaxMaskCells: make_polygon, make_mask;
-//  - kMaxBarriers: the barrier lists (io.cpp);
+//  - kMaxBarriers: the barrier lists (dataset_json.cpp);
 //  - kMaxFileBytes: read_file;
 //  - kMaxYamlBytes: load_ros_map, on the file's size before it is read (a
 //    map_server YAML is under a kilobyte; Python's twin is ros_yaml.py's
