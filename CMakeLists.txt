@@ -38,6 +38,7 @@ option(MMP_BUILD_TESTS "Build the C++ unit tests (ctest)" ${_mmp_top_level})
 option(MMP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MMP_TSAN "Build with ThreadSanitizer (search_batch threads, the pool cache)" OFF)
 option(MMP_FUZZ "Build the libFuzzer harnesses in cpp/fuzz (clang only)" OFF)
+option(MMP_WERROR "Fail the build on a compiler warning (scripts/test.sh turns it on)" OFF)
 # The C++ package: headers, libmmp_core.a, mmp_plan and the CMake config that
 # find_package(mmp_astar) reads. Off in the wheel (scikit-build-core installs
 # the Python package only) and as a subproject.
@@ -68,6 +69,21 @@ if(MMP_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 endif()
 include(third_party/dependencies.cmake)
+
+# Every target of ours is built with GCC's and clang's -Wall -Wextra
+# -Wpedantic; MMP_WERROR makes a warning fail the build (CI keeps the build
+# free of them, a user's newer compiler with new warnings still builds).
+# Third-party headers come in as SYSTEM includes, so only our code is judged.
+set(MMP_WARNING_FLAGS "")
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(MMP_WARNING_FLAGS -Wall -Wextra -Wpedantic)
+  if(MMP_WERROR)
+    list(APPEND MMP_WARNING_FLAGS -Werror)
+  endif()
+endif()
+function(mmp_warnings target)
+  target_compile_options(${target} PRIVATE ${MMP_WARNING_FLAGS})
+endfunction()
 
 # The core: one static library that the extension, mmp_plan and the tests link.
 add_library(mmp_core STATIC
@@ -115,9 +131,7 @@ set_target_properties(mmp_core PROPERTIES EXPORT_NAME core)
 # (a static library would otherwise pass it on as $<LINK_ONLY:...> and every
 # consumer would have to find nlohmann_json too).
 target_link_libraries(mmp_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(mmp_core PRIVATE -Wall -Wextra -Wpedantic)
-endif()
+mmp_warnings(mmp_core)
 find_package(Threads REQUIRED)
 target_link_libraries(mmp_core PUBLIC Threads::Threads)
 
@@ -133,6 +147,7 @@ target_link_libraries(mmp_plan PRIVATE mmp_core nlohmann_json::nlohmann_json)
 target_include_directories(mmp_plan PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/cpp/apps")
 # --version prints the project version (pyproject.toml's, through scikit-build-core).
 target_compile_definitions(mmp_plan PRIVATE MMP_VERSION="${PROJECT_VERSION}")
+mmp_warnings(mmp_plan)
 
 if(MMP_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
@@ -141,6 +156,7 @@ if(MMP_BUILD_PYTHON)
     cpp/bindings/bind_search.cpp cpp/bindings/bind_corridor.cpp cpp/bindings/bind_io.cpp)
   target_link_libraries(_core PRIVATE mmp_core)
   target_include_directories(_core PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}")
+  mmp_warnings(_core)
   install(TARGETS _core DESTINATION mmp_astar)
   install(DIRECTORY prompts/ DESTINATION mmp_astar/prompts)
   install(DIRECTORY examples/ DESTINATION mmp_astar/examples PATTERN cpp EXCLUDE)  # the C++ example is not data
@@ -190,7 +206,5 @@ option(MMP_BUILD_BENCH "Build perf/bucket_queue_sketch" OFF)
 if(MMP_BUILD_BENCH)
   add_executable(bucket_queue_sketch perf/bucket_queue_sketch.cpp)
   target_link_libraries(bucket_queue_sketch PRIVATE mmp_core)
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(bucket_queue_sketch PRIVATE -Wall -Wextra -Wpedantic)
-  endif()
+  mmp_warnings(bucket_queue_sketch)
 endif()

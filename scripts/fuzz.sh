@@ -11,6 +11,8 @@
 # timed runs (minutes per harness) are by hand after a change to a parser or
 # the search, and before a release (docs/reliability.md section 6).
 #
+# MMP_WERROR=ON (scripts/test.sh sets it) fails the build on a compiler warning.
+#
 # Per-harness libFuzzer statistics (executions, coverage, features) go to
 # build/fuzz/logs/<harness>.log; a summary line per harness is printed.
 set -uo pipefail
@@ -28,7 +30,7 @@ PY="$PWD/.venv/bin/python"
 [ -x "$PY" ] || PY="$(command -v python3)"
 B=build/fuzz
 cmake -S . -B "$B" -DCMAKE_CXX_COMPILER="$CXX_CLANG" -DMMP_FUZZ=ON -DMMP_BUILD_TESTS=OFF \
-  -DMMP_BUILD_PYTHON=OFF -DPython_EXECUTABLE="$PY" >/dev/null || exit 1
+  -DMMP_BUILD_PYTHON=OFF -DMMP_WERROR="${MMP_WERROR:-OFF}" -DPython_EXECUTABLE="$PY" >/dev/null || exit 1
 targets=()
 for h in "${HARNESSES[@]}"; do targets+=("fuzz_$h"); done
 cmake --build "$B" -j "$(nproc)" --target "${targets[@]}" >/dev/null || exit 1

@@ -48,9 +48,10 @@ stage lint lint
 # The plain C++ suite, on Debian's Eigen and nlohmann-json (-DMMP_PIP_DEPS=OFF,
 # what a user of the CMake package builds with; the sanitizer trees below use
 # the pip packages, as the wheel does). scripts/test_cmake_package.sh installs
-# this same tree rather than building the core again.
+# this same tree rather than building the core again. Every C++ build here
+# fails on a compiler warning (MMP_WERROR; a user's build only shows them).
 ctest_plain() {
-  cmake -S . -B build/ctest -DCMAKE_BUILD_TYPE=Release -DMMP_PIP_DEPS=OFF >/dev/null \
+  cmake -S . -B build/ctest -DCMAKE_BUILD_TYPE=Release -DMMP_PIP_DEPS=OFF -DMMP_WERROR=ON >/dev/null \
     && cmake --build build/ctest -j "$(nproc)" >/dev/null \
     && ctest --test-dir build/ctest --output-on-failure
 }
@@ -65,7 +66,7 @@ SAN_FLAGS=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-
 # One ASan + UBSan tree for both: the ctest binaries and the extension
 # (MMP_BUILD_PYTHON=ON) that the pytest stage under ASan imports.
 ctest_asan() {
-  cmake -S . -B build/asan "${SAN_FLAGS[@]}" -DMMP_SANITIZE=ON -DMMP_BUILD_PYTHON=ON \
+  cmake -S . -B build/asan "${SAN_FLAGS[@]}" -DMMP_SANITIZE=ON -DMMP_BUILD_PYTHON=ON -DMMP_WERROR=ON \
       -DPython_EXECUTABLE="$PWD/.venv/bin/python" -Dpybind11_DIR="$(.venv/bin/python -m pybind11 --cmakedir)" \
       >/dev/null \
     && cmake --build build/asan -j "$(nproc)" >/dev/null \
@@ -75,7 +76,7 @@ ctest_asan() {
 stage ctest-asan ctest_asan
 
 ctest_tsan() {
-  cmake -S . -B build/tsan "${SAN_FLAGS[@]}" -DMMP_TSAN=ON \
+  cmake -S . -B build/tsan "${SAN_FLAGS[@]}" -DMMP_TSAN=ON -DMMP_WERROR=ON \
       -DPython_EXECUTABLE="$PWD/.venv/bin/python" >/dev/null \
     && cmake --build build/tsan -j "$(nproc)" >/dev/null \
     && TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build/tsan --output-on-failure
@@ -90,7 +91,7 @@ stage cmake-package env MMP_CORE_TREE=build/ctest bash scripts/test_cmake_packag
 # (docs/reliability.md section 6). MMP_FUZZ_SECONDS=N fuzzes N s each here too.
 fuzz() {
   if command -v clang++ >/dev/null 2>&1; then
-    bash scripts/fuzz.sh "${MMP_FUZZ_SECONDS:-0}"
+    MMP_WERROR=ON bash scripts/fuzz.sh "${MMP_FUZZ_SECONDS:-0}"
   else
     echo "fuzz: clang++ not installed; stage skipped"
   fi

@@ -34,10 +34,12 @@ target_include_directories(mmp_core_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/cpp/includ
 target_compile_definitions(mmp_core_fuzz PUBLIC MMP_FUZZ_LIMITS)
 target_compile_options(mmp_core_fuzz PUBLIC ${_mmp_fuzz_flags})
 target_link_libraries(mmp_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
+mmp_warnings(mmp_core_fuzz)
 
 foreach(_h query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm block_abstraction inflation
            npy_costs)
   add_executable(fuzz_${_h} fuzz_${_h}.cpp)
   target_link_libraries(fuzz_${_h} PRIVATE mmp_core_fuzz)
   target_link_options(fuzz_${_h} PRIVATE -fsanitize=fuzzer,address,undefined)
+  mmp_warnings(fuzz_${_h})
 endforeach()

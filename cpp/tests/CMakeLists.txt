@@ -14,6 +14,7 @@ add_executable(mmp_core_tests
   test_compat.cpp
   test_ros_map.cpp)
 target_link_libraries(mmp_core_tests PRIVATE mmp_core doctest::doctest)
+mmp_warnings(mmp_core_tests)
 target_include_directories(mmp_core_tests PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}")  # the readers' own tests
 target_compile_definitions(mmp_core_tests PRIVATE
   MMP_DATASET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../datasets"
