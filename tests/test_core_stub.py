@@ -12,6 +12,7 @@ from __future__ import annotations
 import ast
 import inspect
 import os
+import re
 
 import pytest
 
@@ -90,3 +91,29 @@ def test_stub_parameters_match_the_binding(name, cls, fn):
     owner = getattr(_core, cls) if cls else _core
     obj = inspect.getattr_static(owner, name)
     assert runtime_params(obj) == stub_params(fn)
+
+
+def docstrings(module):
+    """(name, docstring) of every function, method and property of ``module``."""
+    for name, value in sorted(vars(module).items()):
+        if name.startswith("__"):
+            continue
+        if not inspect.isclass(value):
+            yield name, getattr(value, "__doc__", None) or ""
+            continue
+        for attr, member in sorted(vars(value).items()):
+            if isinstance(member, property):
+                member = member.fget
+            yield f"{name}.{attr}", getattr(member, "__doc__", None) or ""
+
+
+def test_signatures_name_python_types_only():
+    # pybind11 writes a parameter or result whose class was not registered yet
+    # under its C++ name (mmp::Grid): the binding registers a class before any
+    # signature that names it.
+    cpp_names = {
+        name: re.findall(r"\b(?:mmp|std|Eigen|pybind11)::[\w:<>, ]+", doc)
+        for name, doc in docstrings(_core)
+        if re.search(r"\b(?:mmp|std|Eigen|pybind11)::", doc)
+    }
+    assert cpp_names == {}

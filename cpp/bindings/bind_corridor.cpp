@@ -42,10 +42,19 @@ auto abstraction_array(const std::vector<T>& (mmp::BlockAbstraction::*get)() con
 
 }  // namespace
 
+using BlockLabelsClass = py::class_<mmp::BlockLabels, std::shared_ptr<mmp::BlockLabels>>;
+using BlockAbstractionClass = py::class_<mmp::BlockAbstraction, std::shared_ptr<mmp::BlockAbstraction>>;
+
+void declare_block_abstraction(py::module_& m) {
+  BlockLabelsClass(m, "BlockLabels",
+                   "Per-cell block labels of one map (negative = no block), built once for many corridor searches.");
+  BlockAbstractionClass(m, "BlockAbstraction",
+                        "The (block, component) abstraction of one map: node labels, edges with portals, "
+                        "representatives (docs/design.md section 8.5). Arrays are read-only views that keep it alive.");
+}
+
 void bind_block_abstraction(py::module_& m) {
-  py::class_<mmp::BlockLabels, std::shared_ptr<mmp::BlockLabels>>(
-      m, "BlockLabels",
-      "Per-cell block labels of one map (negative = no block), built once for many corridor searches.")
+  declared<BlockLabelsClass>(m, "BlockLabels")
       .def(py::init([](const py::array& labels) { return block_labels_from_array(labels); }), py::arg("labels"),
            "From a 2-D integer array [y, x].")
       .def_property_readonly("width", &mmp::BlockLabels::width)
@@ -53,10 +62,7 @@ void bind_block_abstraction(py::module_& m) {
       .def_property_readonly("label_count", &mmp::BlockLabels::label_count, "The largest label + 1.");
 
   using Abstraction = mmp::BlockAbstraction;
-  py::class_<Abstraction, std::shared_ptr<Abstraction>>(
-      m, "BlockAbstraction",
-      "The (block, component) abstraction of one map: node labels, edges with portals, representatives "
-      "(docs/design.md section 8.5). Arrays are read-only views that keep it alive.")
+  declared<BlockAbstractionClass>(m, "BlockAbstraction")
       .def(py::init(
                [](const mmp::Grid& grid, std::int64_t block, const std::string& diagonal, std::int64_t rep_clearance) {
                  mmp::BlockAbstractionParams p;

@@ -38,9 +38,16 @@ std::shared_ptr<mmp::BlockAbstraction> cached_abstraction(const mmp::Grid& grid,
 
 }  // namespace
 
+using CellCostsClass = py::class_<mmp::CellCosts, std::shared_ptr<mmp::CellCosts>>;
+using GridClass = py::class_<mmp::Grid>;
+
+void declare_grid(py::module_& m) {
+  CellCostsClass(m, "CellCosts", "Travel costs of one map's cells (made for a Grid; float32, inf = blocked).");
+  GridClass(m, "Grid", "Occupancy grid; cell (x, y), x the column, y the row.");
+}
+
 void bind_grid(py::module_& m) {
-  py::class_<mmp::CellCosts, std::shared_ptr<mmp::CellCosts>>(
-      m, "CellCosts", "Travel costs of one map's cells (made for a Grid; float32, inf = blocked).")
+  declared<CellCostsClass>(m, "CellCosts")
       .def(py::init([](const mmp::Grid& grid, const py::object& costs) {
              return std::const_pointer_cast<mmp::CellCosts>(costs_from_array(grid, costs));
            }),
@@ -61,7 +68,7 @@ void bind_grid(py::module_& m) {
           },
           "A float32 array [y, x] (a copy): inf on blocked cells.");
 
-  py::class_<mmp::Grid>(m, "Grid", "Occupancy grid; cell (x, y), x the column, y the row.")
+  declared<GridClass>(m, "Grid")
       .def(py::init([](const py::array& occupancy, const py::object& costs) {
              mmp::Grid grid = grid_from_array(occupancy);
              if (!costs.is_none()) {

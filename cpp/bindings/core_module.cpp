@@ -33,6 +33,8 @@ PYBIND11_MODULE(_core, m) {
 
   // In this order: a type is registered before the functions whose signatures
   // name it (bind.hpp).
+  mmp_bindings::declare_grid(m);
+  mmp_bindings::declare_block_abstraction(m);
   mmp_bindings::bind_grid(m);
   mmp_bindings::bind_search_results(m);
   mmp_bindings::bind_block_abstraction(m);
