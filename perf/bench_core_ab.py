@@ -1,27 +1,32 @@
 """Search time of two builds of the core, side by side on the same maps.
 
 For a change to the search (cpp/src/search.cpp, search_run.cpp): keep the
-old extension, rebuild, and time both on bench_search.py's maps (corner to corner, both move models,
-both tie modes; --kinds adds bench_search.py's rooms and open maps, and
---waypoints N gives every search N waypoints on the diagonal, so the target
-switch and its re-keying are timed too). Each build runs in its own child process (two builds of one
-pybind11 module cannot share a process), alternating old/new `--rounds`
-times; a row reports the fastest core time (`result.wall_time_s`) over all
-rounds, so machine noise counts against neither. By default each search has
-a new Searcher, as `mmp_astar.search` does (with builds that have the pool
-cache, its pools come from the previous Searcher); with --cold the pool
-cache is emptied before each one (fresh pools: what a first call pays); with
---reuse one Searcher per configuration, whose pools a first search has
-touched. A last row per random map times 3000 short seeded queries (at most
-15 cells apart) on one reused Searcher, wall time in Python, the case where
-clearing the pools between queries would dominate. The same build run with
---cold and with --reuse shows what the first touch of fresh pools costs.
+old extension, rebuild, and time both on bench_search.py's maps (corner to
+corner, both move models, both tie modes; --kinds adds bench_search.py's
+rooms and open maps, and --waypoints N gives every search N waypoints on
+the diagonal, so the target switch and its re-keying are timed too). Each
+build runs in its own child process (two builds of one pybind11 module
+cannot share a process), alternating old/new `--rounds` times; a row
+reports the fastest core time (`result.wall_time_s`) over all rounds, so
+machine noise counts against neither; with --clock cpu, the fastest CPU
+time of the searching thread (the Python call included), which waiting for
+a core does not count, so a loaded machine disturbs it far less. By default
+each search has a new Searcher, as `mmp_astar.search` does (with builds
+that have the pool cache, its pools come from the previous Searcher); with
+--cold the pool cache is emptied before each one (fresh pools: what a first
+call pays); with --reuse one Searcher per configuration, whose pools a
+first search has touched. A last row per random map times 3000 short
+seeded queries (at most 15 cells apart) on one reused Searcher, wall time
+(or CPU time) in Python, the case where clearing the pools between queries
+would dominate. The same build run with --cold and with --reuse shows what
+the first touch of fresh pools costs.
 
     cp .venv/lib/python3.11/site-packages/mmp_astar/_core*.so /tmp/old_core.so
     # ... change and rebuild (pip install --no-build-isolation -e .) ...
     .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so            # new = installed
     .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so --sizes 1024
     .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so --sizes 1024 --kinds random maze rooms open
+    .venv/bin/python perf/bench_core_ab.py --old /tmp/old_core.so --sizes 512 --clock cpu --waypoints 3
 
 scripts/ab_search.py checks that the two builds give identical results.
 """
@@ -56,12 +61,15 @@ def diagonal_waypoints(occ: np.ndarray, count: int) -> list:
     return out
 
 
-def child(so_path: str, files: list[str], repeats: int, mode: str, waypoints: int = 0) -> None:
+def child(so_path: str, files: list[str], repeats: int, mode: str, waypoints: int = 0, clock: str = "wall") -> None:
     sys.path.insert(0, os.path.join(HERE, "..", "scripts"))
     from ab_search import load_core
 
     core = load_core(so_path)
     reuse = mode == "reuse"
+    # cpu: the thread's CPU time (the Python call included), which waiting
+    # for a core does not count: on a loaded machine it varies far less.
+    now = time.thread_time if clock == "cpu" else time.perf_counter
     out = {}
     for f in files:
         occ = np.load(f)
@@ -79,10 +87,12 @@ def child(so_path: str, files: list[str], repeats: int, mode: str, waypoints: in
                 if mode == "cold" and hasattr(core, "set_pool_cache_limit"):
                     core.set_pool_cache_limit(core.set_pool_cache_limit(0))
                 searcher = kept if reuse else core.Searcher(grid)
+                t0 = now()
                 r = searcher.search(
                     (0, 0), (n - 1, n - 1), wps, diagonal=diag, heuristic=heur, prefer_larger_g=deep, skip_stale=deep
                 )
-                best, exp = min(best, r.wall_time_s), r.expansions
+                t = now() - t0 if clock == "cpu" else r.wall_time_s
+                best, exp = min(best, t), r.expansions
             out[f"{f}|{diag}|{heur}|{deep}"] = (best, exp)
         # Many short queries on one Searcher: what reusing its pools costs
         # (the status epochs wrap every 7 queries and clear what was marked).
@@ -91,11 +101,11 @@ def child(so_path: str, files: list[str], repeats: int, mode: str, waypoints: in
             searcher = core.Searcher(grid)
             best, exp = float("inf"), 0
             for _ in range(repeats):
-                t0 = time.perf_counter()
+                t0 = now()
                 exp = sum(
                     searcher.search(s, g, [], diagonal="never", heuristic="manhattan").expansions for s, g in queries
                 )
-                best = min(best, time.perf_counter() - t0)
+                best = min(best, now() - t0)
             out[f"{f}|short|3000 x 4-conn|reused"] = (best, exp)
     print(json.dumps(out))
 
@@ -120,7 +130,7 @@ def short_queries(occ: np.ndarray, count: int, seed: int = 0) -> list:
 
 def main() -> int:
     if len(sys.argv) > 1 and sys.argv[1] == "--child":
-        child(sys.argv[2], sys.argv[6:], int(sys.argv[3]), sys.argv[4], int(sys.argv[5]))
+        child(sys.argv[2], sys.argv[7:], int(sys.argv[3]), sys.argv[4], int(sys.argv[5]), sys.argv[6])
         return 0
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old", required=True, help="the old _core extension file")
@@ -133,6 +143,12 @@ def main() -> int:
         "--kinds", nargs="+", default=["random", "maze"], choices=["random", "maze", "rooms", "open"], help="map kinds"
     )
     ap.add_argument("--waypoints", type=int, default=0, help="waypoints per search, on the diagonal (default 0)")
+    ap.add_argument(
+        "--clock",
+        choices=["wall", "cpu"],
+        default="wall",
+        help="wall: the core's wall time (default); cpu: the search thread's CPU time, for a loaded machine",
+    )
     how = ap.add_mutually_exclusive_group()
     how.add_argument(
         "--reuse",
@@ -144,7 +160,7 @@ def main() -> int:
     sys.path.insert(0, HERE)
     from bench_search import build_maps, machine
 
-    print(f"# {machine()}")
+    print(f"# {machine()}; clock {a.clock}, waypoints {a.waypoints}")
     with tempfile.TemporaryDirectory(prefix="mmp_ab_") as tmp:
         maps = build_maps(a.sizes, a.kinds, 0.25, a.seed, tmp)
         files = [m["file"] for m in maps]
@@ -161,6 +177,7 @@ def main() -> int:
                         str(a.repeats),
                         "reuse" if a.reuse else "cold" if a.cold else "new",
                         str(a.waypoints),
+                        a.clock,
                     ]
                     + files,
                     check=True,
