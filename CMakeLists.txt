@@ -87,10 +87,10 @@ add_library(mmp_core STATIC
   cpp/src/io.cpp
   cpp/src/result_json.cpp
   cpp/src/compat.cpp
-  cpp/src/text_rules.cpp
-  cpp/src/flat_yaml.cpp
+  cpp/src/message_text.cpp
   cpp/src/pgm.cpp
   cpp/src/map_frame.cpp
+  cpp/src/ros_map_yaml.cpp
   cpp/src/ros_map.cpp)
 add_library(mmp::core ALIAS mmp_core)
 include(GNUInstallDirs)
@@ -98,19 +98,23 @@ target_include_directories(mmp_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Headers shared by the core's sources, mmp_plan, the binding, the tests and
-# the fuzz harnesses that a program using the core does not need (the Python
-# loader's text rules, the flat YAML and PGM readers, the result JSON): kept
+# the fuzz harnesses that a program using the core does not need (the
+# messages' value text, the PGM reader, the result JSON): kept
 # in cpp/src/internal, spelt "mmp/....hpp" as the public ones, never installed.
 set(MMP_INTERNAL_INCLUDE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/internal")
 target_include_directories(mmp_core PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}")
 target_compile_features(mmp_core PUBLIC cxx_std_17)
 set_target_properties(mmp_core PROPERTIES EXPORT_NAME core)
-# Eigen is public (Cell is an Eigen vector in the headers). nlohmann-json is
-# used by the sources only, and it is header-only, so it is a build-time
-# dependency: BUILD_INTERFACE keeps it out of the exported link interface
-# (a static library would otherwise pass it on as $<LINK_ONLY:...> and every
-# consumer would have to find nlohmann_json too).
-target_link_libraries(mmp_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+# Eigen is public (Cell is an Eigen vector in the headers). yaml-cpp is used
+# by the sources only (no header names it), but it is a compiled library: the
+# static core passes it on as $<LINK_ONLY:yaml-cpp::yaml-cpp>, so the package
+# config finds it for its consumers. nlohmann-json is used by the sources
+# only, and it is header-only, so it is a build-time dependency:
+# BUILD_INTERFACE keeps it out of the exported link interface (a static
+# library would otherwise pass it on as $<LINK_ONLY:...> and every consumer
+# would have to find nlohmann_json too).
+target_link_libraries(mmp_core PUBLIC Eigen3::Eigen
+  PRIVATE yaml-cpp::yaml-cpp $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(mmp_core PRIVATE -Wall -Wextra -Wpedantic)
 endif()
@@ -130,6 +134,30 @@ target_include_directories(mmp_plan PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}" "${CMA
 # --version prints the project version (pyproject.toml's, through scikit-build-core).
 target_compile_definitions(mmp_plan PRIVATE MMP_VERSION="${PROJECT_VERSION}")
 
+# The wheel links cmeel-yaml-cpp's shared library (the package ships no
+# static one), a runtime dependency (pyproject.toml) that pip installs into
+# the same site-packages: _core (site-packages/mmp_astar) finds it in
+# ../cmeel.prefix/lib, and mmp_plan (the scripts folder) through the relative
+# path from the scripts folder to site-packages of the build's Python
+# (bin -> lib/pythonX.Y/site-packages in a venv and a --user install).
+function(mmp_wheel_yaml_cpp_rpath)
+  if(NOT SKBUILD OR NOT _mmp_cmeel_prefix OR NOT yaml-cpp_DIR)
+    return()
+  endif()
+  file(REAL_PATH "${_mmp_cmeel_prefix}" _prefix)
+  file(REAL_PATH "${yaml-cpp_DIR}" _found)
+  string(FIND "${_found}" "${_prefix}" _at)
+  if(NOT _at EQUAL 0)
+    return()  # a system yaml-cpp: the wheel is for this machine only
+  endif()
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+      "import os, sysconfig; print(os.path.relpath(sysconfig.get_path('platlib'), sysconfig.get_path('scripts')))"
+    OUTPUT_VARIABLE _scripts_to_site OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
+  set_target_properties(mmp_plan PROPERTIES INSTALL_RPATH "$ORIGIN/${_scripts_to_site}/cmeel.prefix/lib")
+endfunction()
+
 if(MMP_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core MODULE
@@ -137,6 +165,7 @@ if(MMP_BUILD_PYTHON)
     cpp/bindings/bind_search.cpp cpp/bindings/bind_corridor.cpp cpp/bindings/bind_io.cpp)
   target_link_libraries(_core PRIVATE mmp_core)
   target_include_directories(_core PRIVATE "${MMP_INTERNAL_INCLUDE_DIR}")
+  mmp_wheel_yaml_cpp_rpath()
   install(TARGETS _core DESTINATION mmp_astar)
   install(DIRECTORY prompts/ DESTINATION mmp_astar/prompts)
   install(DIRECTORY examples/ DESTINATION mmp_astar/examples PATTERN cpp EXCLUDE)  # the C++ example is not data

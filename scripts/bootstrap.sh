@@ -12,8 +12,8 @@ PYTHON="${PYTHON:-python3}"
 # compiler major): whatever is missing is installed by one `apt-get update`
 # and one `apt-get install` (needs root or sudo; CI and dev machines have it).
 #   required: cmake, g++, python3 with its headers (CMake's Development.Module
-#     needs Python.h) and venv, Eigen and nlohmann-json (the CMake package
-#     test builds against Debian's), doctest (the C++ unit tests);
+#     needs Python.h) and venv, Eigen, yaml-cpp and nlohmann-json (the CMake
+#     package test builds against Debian's), doctest (the C++ unit tests);
 #   optional: clang with its runtime (libFuzzer and the sanitizers: the fuzz
 #     stage) and clang-format (the C++ format check), MMP_NO_CLANG=1 skips
 #     them; chromium (the headless-browser test of report.html, failed under
@@ -32,6 +32,7 @@ else
 fi
 [ -f /usr/include/doctest/doctest.h ] || required+=(doctest-dev)
 [ -f /usr/include/eigen3/Eigen/Core ] || required+=(libeigen3-dev)
+[ -f /usr/include/yaml-cpp/yaml.h ] || required+=(libyaml-cpp-dev)
 [ -f /usr/include/nlohmann/json.hpp ] || required+=(nlohmann-json3-dev)
 if [ -z "${MMP_NO_CLANG:-}" ]; then
   # libclang-rt-dev: the runtime of the default clang (Debian's llvm-defaults),
@@ -69,9 +70,10 @@ if [ ! -x .venv/bin/python ]; then
   "$PYTHON" -m venv .venv
 fi
 # Build requirements also go into the venv so that the sanitizer CMake trees
-# (build/asan, build/tsan) find the same Eigen and nlohmann-json as the wheel.
+# (build/asan, build/tsan) and the fuzz tree find the same Eigen, yaml-cpp and
+# nlohmann-json as the wheel.
 .venv/bin/python -m pip install -q --disable-pip-version-check \
-  "cmeel-eigen==3.4.1" "nlohmann-json==3.12.0" "pybind11==3.1.0" "scikit-build-core==1.2.0"
+  "cmeel-eigen==3.4.1" "cmeel-yaml-cpp==0.8.0" "nlohmann-json==3.12.0" "pybind11==3.1.0" "scikit-build-core==1.2.0"
 # The real user path: an isolated `pip install .` through scikit-build-core.
 .venv/bin/python -m pip install -q --disable-pip-version-check ".[test,dask]"
 # The lint and type checkers scripts/test.sh runs, pinned: a new release must

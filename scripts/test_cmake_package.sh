@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Checks the C++ core as a CMake package, outside pip: with the system's
-# Eigen and nlohmann-json (Debian: libeigen3-dev nlohmann-json3-dev;
-# scripts/bootstrap.sh installs them) and -DMMP_PIP_DEPS=OFF, it
+# Eigen, yaml-cpp and nlohmann-json (Debian: libeigen3-dev libyaml-cpp-dev
+# nlohmann-json3-dev; scripts/bootstrap.sh installs them) and
+# -DMMP_PIP_DEPS=OFF, it
 #  (a) builds and installs the repository into a temporary prefix (the public
 #      headers only, each of which must compile on its own), then builds
 #      tests/cmake_consumer and the example examples/cpp against it
@@ -11,8 +12,8 @@
 #  (b) builds tests/cmake_consumer with the repository as its add_subdirectory;
 # and runs the consumer (one planned query, path length checked) each time.
 # Exits non-zero on any failure; prints a 'skipped' line and exits 0 when the
-# system has no Eigen or nlohmann-json for CMake to find. Everything is built
-# in a temporary directory (removed at exit; MMP_KEEP_TMP=1 keeps it).
+# system has no Eigen, yaml-cpp or nlohmann-json for CMake to find. Everything
+# is built in a temporary directory (removed at exit; MMP_KEEP_TMP=1 keeps it).
 #
 #   scripts/test_cmake_package.sh        (extra cmake -D options via $MMP_CMAKE_ARGS)
 #
@@ -46,19 +47,20 @@ step() {
   fi
 }
 
-# Can CMake find the system's Eigen and nlohmann-json (no pip packages)?
+# Can CMake find the system's Eigen, yaml-cpp and nlohmann-json (no pip packages)?
 mkdir -p "$TMP/probe"
 cat >"$TMP/probe/CMakeLists.txt" <<'PROBE'
 cmake_minimum_required(VERSION 3.18)
-project(probe NONE)
+project(probe LANGUAGES CXX)  # CXX: the library architecture folder (Debian's yaml-cpp config) is searched
 find_package(Eigen3 3.3 NO_MODULE)
 find_package(nlohmann_json 3.10 CONFIG)
-if(NOT Eigen3_FOUND OR NOT nlohmann_json_FOUND)
-  message(FATAL_ERROR "missing: Eigen3=${Eigen3_FOUND} nlohmann_json=${nlohmann_json_FOUND}")
+find_package(yaml-cpp 0.7 CONFIG)
+if(NOT Eigen3_FOUND OR NOT nlohmann_json_FOUND OR NOT yaml-cpp_FOUND)
+  message(FATAL_ERROR "missing: Eigen3=${Eigen3_FOUND} nlohmann_json=${nlohmann_json_FOUND} yaml-cpp=${yaml-cpp_FOUND}")
 endif()
 PROBE
 if ! cmake -S "$TMP/probe" -B "$TMP/probe/build" "${EXTRA[@]}" >"$TMP/probe.log" 2>&1; then
-  log "skipped (no system Eigen3 / nlohmann_json for CMake: apt-get install libeigen3-dev nlohmann-json3-dev)"
+  log "skipped (no system Eigen3 / nlohmann_json / yaml-cpp for CMake: apt-get install libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev)"
   exit 0
 fi
 
@@ -92,7 +94,7 @@ for f in include/mmp/search.hpp include/mmp/grid.hpp include/mmp/io.hpp include/
   [ -e "$PREFIX/$f" ] || { log "FAILED: $f not installed"; exit 1; }
 done
 # The readers' internals (cpp/src/internal) are not part of the package.
-for f in text_rules flat_yaml pgm result_json; do
+for f in message_text pgm result_json; do
   [ ! -e "$PREFIX/include/mmp/$f.hpp" ] || { log "FAILED: internal header mmp/$f.hpp installed"; exit 1; }
 done
 cfg="$(find "$PREFIX" -name mmp_astarConfig.cmake | head -n 1)"

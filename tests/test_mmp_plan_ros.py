@@ -246,19 +246,20 @@ def test_unknown_cells_blocked_by_default_free_on_request(tmp_path):
 
 # Generated files: each setting, spelling and defect the loader has a rule for.
 MAXVALS = [1, 2, 15, 100, 254, 255, 256, 1000, 65534, 65535]
-# (accepted spellings, refused ones) per key
+# (accepted spellings, refused ones) per key; numbers as yaml-cpp converts
+# them (no '_' between digits, no bare inf / nan), origin a YAML list
 YAML_VALUES = {
     "mode": (["trinary", "scale", "raw", "Raw", "TRINARY", "'scale'"], ["ternary", ""]),
-    "negate": (["0", "1", "true", "False", "yes", "NO", "'1'"], ["2", ""]),
+    "negate": (["0", "1", "true", "False", "yes", "NO", "'1'", "on"], ["2", "", "tRuE"]),
     "occupied_thresh": (
-        ["0.65", "0.8", "1", "0.5", "6_5e-2", ".9", "0.8039215686274509"],
-        ["1.5", "nan", "x", "1e400"],
+        ["0.65", "0.8", "1", "0.5", "6.5e-1", ".9", "0.8039215686274509"],
+        ["1.5", "nan", "x", "1e400", "6_5e-2"],
     ),
-    "free_thresh": (["0.196", "0.2", "0", "0.1_9", "1.", "0.19607843137254902"], ["-0.1", "inf", " "]),
-    "resolution": (["0.05", "1", "0.25", "5e-1", "1_0"], ["0", "-1", "inf", "x"]),
+    "free_thresh": (["0.196", "0.2", "0", "0.19", "1.", "0.19607843137254902"], ["-0.1", "inf", " ", "0.1_9"]),
+    "resolution": (["0.05", "1", "0.25", "5e-1", "10"], ["0", "-1", ".inf", "x", "1_0"]),
     "origin": (
-        ["[0, 0, 0]", "[-1.5, 2.0, 0.0]", "1, 2, 0", "[1, 2, -0.0]", "[ -3e-1 , 4_0, 0 ]"],
-        ["[1, 2, 0.3]", "[1, 2]", "[nan, 0, 0]"],
+        ["[0, 0, 0]", "[-1.5, 2.0, 0.0]", "[1, 2, -0.0]", "[ -3e-1 , 4.0e1, 0 ]", "[1,2,0]"],
+        ["[1, 2, 0.3]", "[1, 2]", "[.nan, 0, 0]", "1, 2, 0"],
     ),
 }
 
@@ -291,12 +292,13 @@ def random_yaml(rng: random.Random) -> str:
     for key in keys[: rng.randint(0, len(keys))]:
         good, bad = YAML_VALUES[key]
         value = rng.choice(good if rng.random() < 0.9 else bad)
-        lines.append(
-            rng.choice(["{k}: {v}", "{k} : {v}", "  {k}:{v}  ", "{k}: {v} # why", '{k}: "{v}"']).format(k=key, v=value)
+        spellings = ["{k}: {v}", "{k} : {v}", "{k}:    {v}   ", "{k}: {v} # why"] + (
+            [] if "'" in value else ['{k}: "{v}"']
         )
+        lines.append(rng.choice(spellings).format(k=key, v=value))
     if rng.random() < 0.2:
         lines.insert(rng.randint(0, len(lines)), rng.choice(["# comment", "", "odd line", "key: v:w", "- list"]))
-    end = rng.choice(["\n", "\r\n", "\r"])
+    end = rng.choice(["\n", "\r\n"])  # a lone CR: test_ros_yaml_pyyaml.py
     return end.join(lines) + end
 
 

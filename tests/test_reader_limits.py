@@ -35,17 +35,28 @@ def one_line_error(done, *words):
 # ------------------------------------------------------------------ a NUL in image:
 
 
-def test_a_nul_in_the_image_name_is_refused_everywhere(tmp_path):
+# A NUL written as YAML's escape reaches the image name; a raw NUL byte is no
+# YAML text at all (YAML allows printable characters only).
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        (b'image: "m.pgm\\0.png"\n', "image name holds a NUL byte"),
+        (b"image: m.pgm\x00.png\n", "line 1 holds the control character U+0000 (YAML text is printable)"),
+    ],
+)
+def test_a_nul_in_the_image_name_is_refused_everywhere(tmp_path, text, message):
     write_map(tmp_path, [[255, 255], [255, 255]], [], name="m")
     yaml = tmp_path / "cut.yaml"
     # The name up to the NUL is a real image: a reader that cuts there plans on it.
-    yaml.write_bytes(b"image: m.pgm\x00.png\n")
+    yaml.write_bytes(text)
     ends = ["--start", "0,0", "--goal", "1,1"]
-    one_line_error(mmp("plan", "--map", yaml, *ends), "image name holds a NUL byte")
-    one_line_error(mmp("render", "--map", yaml, *ends, "--out", tmp_path / "x.png"), "image name holds a NUL byte")
+    one_line_error(mmp("plan", "--map", yaml, *ends), message)
+    one_line_error(mmp("render", "--map", yaml, *ends, "--out", tmp_path / "x.png"), message)
     assert not (tmp_path / "x.png").exists()
-    one_line_error(mmp("bench", "--dataset", yaml, "--methods", "astar", "--out", tmp_path / "out", "--strict"), "NUL")
-    one_line_error(run_plan("--map", yaml, *ends), "image name holds a NUL byte")
+    one_line_error(
+        mmp("bench", "--dataset", yaml, "--methods", "astar", "--out", tmp_path / "out", "--strict"), message
+    )
+    one_line_error(run_plan("--map", yaml, *ends), message)
     for name in ("m.pgm\0x", "m.yaml\0x"):
         expected = f"'{tmp_path}/{name.replace(chr(0), chr(92) + 'x00')}': the file name holds a NUL byte"
         with pytest.raises(InputError) as py:

@@ -17,8 +17,10 @@
 #include "mmp/inflation.hpp"
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
+#include "mmp/map_frame.hpp"
 #include "mmp/npy_costs.hpp"
 #include "mmp/obstacles.hpp"
+#include "mmp/pgm.hpp"
 #include "mmp/ros_map.hpp"
 
 namespace mmp_bindings {
@@ -55,6 +57,10 @@ py::array_t<float> over_mask(const py::object& occupancy, Fill fill) {
     fill(m, o);
   }
   return out;
+}
+
+const char* mode_name(mmp::RosMode m) {
+  return m == mmp::RosMode::Raw ? "raw" : m == mmp::RosMode::Scale ? "scale" : "trinary";
 }
 
 py::list barrier_list(const std::vector<mmp::Barrier>& bs) {
@@ -114,6 +120,64 @@ void bind_io(py::module_& m) {
         return out;
       });
 
+  py::class_<mmp::RosMapInfo>(m, "RosMapInfo")
+      .def_readonly("image", &mmp::RosMapInfo::image)
+      .def_readonly("resolution", &mmp::RosMapInfo::resolution)
+      .def_readonly("has_resolution", &mmp::RosMapInfo::has_resolution)
+      .def_property_readonly("origin",
+                             [](const mmp::RosMapInfo& i) {
+                               if (!i.origin) return py::object(py::none());
+                               return py::object(py::make_tuple(i.origin->x(), i.origin->y(), i.origin->z()));
+                             })
+      .def_readonly("negate", &mmp::RosMapInfo::negate)
+      .def_readonly("occupied_thresh", &mmp::RosMapInfo::occupied_thresh)
+      .def_readonly("free_thresh", &mmp::RosMapInfo::free_thresh)
+      .def_property_readonly("mode", [](const mmp::RosMapInfo& i) { return std::string(mode_name(i.mode)); });
+  m.def(
+      "read_ros_map_yaml",
+      [](const std::string& path) {
+        py::gil_scoped_release release;
+        return mmp::read_ros_map_yaml(path);
+      },
+      py::arg("path"),
+      "A ROS map_server YAML's keys, read with yaml-cpp and checked (mmp/ros_map.hpp); InputError naming the file.");
+  m.def(
+      "read_pgm_gray",
+      [](const std::string& path) {
+        mmp::GrayImage img;
+        {
+          py::gil_scoped_release release;
+          img = mmp::read_pgm(path);
+        }
+        py::array_t<double> out({static_cast<py::ssize_t>(img.height), static_cast<py::ssize_t>(img.width)});
+        double* o = out.mutable_data();
+        for (std::size_t i = 0; i < img.values.size(); ++i) o[i] = img.gray(i);
+        return out;
+      },
+      py::arg("path"), "A PGM image's gray levels on the 0..255 scale (float64 [y, x]; value / 257 above 8 bits).");
+  m.def(
+      "ros_cells",
+      [](const py::array_t<double, py::array::c_style | py::array::forcecast>& gray, const mmp::RosMapInfo& info) {
+        py::array_t<std::uint8_t> out(std::vector<py::ssize_t>(gray.shape(), gray.shape() + gray.ndim()));
+        const double* g = gray.data();
+        std::uint8_t* o = out.mutable_data();
+        for (py::ssize_t i = 0; i < gray.size(); ++i)
+          o[i] = static_cast<std::uint8_t>(mmp::classify_ros_pixel(g[i], info));
+        return out;
+      },
+      py::arg("gray"), py::arg("info"),
+      "Each gray level (0..255 scale) as map_server classifies it under the YAML's rule: 0 free, 1 occupied, 2 "
+      "unknown.");
+  m.def("check_world_extent", &mmp::check_world_extent, py::arg("info"), py::arg("width"), py::arg("height"),
+        py::arg("source"), "InputError unless the map's far corner, origin + size x resolution, is finite metres.");
+  m.def(
+      "parse_world_point",
+      [](const std::string& text, const std::string& what) {
+        const Eigen::Vector2d p = mmp::parse_world_point(text, what);
+        return py::make_tuple(p.x(), p.y());
+      },
+      py::arg("text"), py::arg("what"),
+      "\"X,Y\" in metres -> (x, y): two finite decimal numbers; InputError naming `what` otherwise.");
   m.def(
       "parse_point",
       [](const std::string& text, const std::string& what) { return to_tuple(mmp::parse_point(text, what)); },
@@ -147,7 +211,7 @@ void bind_io(py::module_& m) {
       py::arg("path"), py::arg("compat") = "off", py::arg("unknown") = "blocked",
       "Scenes in a .json, .map, .scen or ROS .yaml/.yml file, as mmp_plan reads them (compat llm-astar: "
       "zero-length barriers off the grid; unknown: a ROS map's unknown cells, blocked or free). Python's "
-      "load_maps reads ROS maps itself (PNG too); this is the native reader, for parity checks.");
+      "load_maps composes ROS maps from read_ros_map_yaml and the image (PNG too); this is mmp_plan's loader.");
   m.def(
       "parse_json_maps",
       [](const std::string& text, const std::string& source, const std::string& compat) {

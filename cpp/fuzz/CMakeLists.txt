@@ -21,15 +21,19 @@ add_library(mmp_core_fuzz STATIC
   ${PROJECT_SOURCE_DIR}/cpp/src/io.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/result_json.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/compat.cpp
-  ${PROJECT_SOURCE_DIR}/cpp/src/text_rules.cpp
-  ${PROJECT_SOURCE_DIR}/cpp/src/flat_yaml.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/message_text.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/pgm.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/map_frame.cpp
+  ${PROJECT_SOURCE_DIR}/cpp/src/ros_map_yaml.cpp
   ${PROJECT_SOURCE_DIR}/cpp/src/ros_map.cpp)
 target_include_directories(mmp_core_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/cpp/include ${MMP_INTERNAL_INCLUDE_DIR})
 target_compile_definitions(mmp_core_fuzz PUBLIC MMP_FUZZ_LIMITS)
 target_compile_options(mmp_core_fuzz PUBLIC ${_mmp_fuzz_flags})
-target_link_libraries(mmp_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
+# yaml-cpp is linked as found (not instrumented: libFuzzer steers by the
+# coverage of the core's own code around it, ASan still checks every access
+# the core makes to what it returns).
+target_link_libraries(mmp_core_fuzz PUBLIC Eigen3::Eigen Threads::Threads yaml-cpp::yaml-cpp
+  PRIVATE nlohmann_json::nlohmann_json)
 
 foreach(_h query_json llm_astar_env movingai_map movingai_scen search ros_yaml pgm block_abstraction inflation
            npy_costs)

@@ -1,7 +1,9 @@
-// libFuzzer harness: the ROS map YAML reader (parse_flat_yaml and the
-// map_server keys, parse_ros_map_yaml). Whatever it accepts must be a map
-// the loader can use: thresholds ordered within [0, 1], a finite resolution
-// > 0, a finite origin with yaw 0, an image name without NUL.
+// libFuzzer harness: the ROS map YAML reader (yaml-cpp under the depth and
+// node caps, then the map_server keys: parse_ros_map_yaml). Whatever it
+// accepts must be a map the loader can use: thresholds ordered within
+// [0, 1], a finite resolution > 0, a finite origin with yaw 0, a non-empty
+// image name without NUL no longer than the text; whatever it refuses, it
+// refuses with an InputError (a yaml-cpp exception escaping is a crash).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -9,17 +11,11 @@
 
 #include "fuzz_common.hpp"
 #include "mmp/errors.hpp"
-#include "mmp/flat_yaml.hpp"
 #include "mmp/map_frame.hpp"
 #include "mmp/ros_map.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  try {
-    const auto meta = mmp::parse_flat_yaml(text, "fuzz.yaml");
-    for (const auto& [key, value] : meta) MMP_FUZZ_CHECK(key.size() + value.size() <= text.size());
-  } catch (const mmp::InputError&) {
-  }
   try {
     const mmp::RosMapInfo info = mmp::parse_ros_map_yaml(text, "fuzz.yaml");
     MMP_FUZZ_CHECK(0 <= info.free_thresh && info.free_thresh <= info.occupied_thresh && info.occupied_thresh <= 1);
@@ -30,6 +26,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     MMP_FUZZ_CHECK(!(info.negate && info.mode == mmp::RosMode::Raw));
     MMP_FUZZ_CHECK(info.image.find('\0') == std::string::npos);  // the system would open the name cut there
+    MMP_FUZZ_CHECK(!info.image.empty());
+    // yaml-cpp's escapes (\U0010FFFF in 10 bytes gives 4) never make a name longer than the text
+    MMP_FUZZ_CHECK(info.image.size() <= text.size());
     try {  // a world extent past the doubles is refused, else every corner is finite
       mmp::check_world_extent(info, 65536, 65536, "fuzz.yaml");
       MMP_FUZZ_CHECK(std::isfinite(65536 * info.resolution));

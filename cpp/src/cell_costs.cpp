@@ -5,7 +5,7 @@
 
 #include "mmp/errors.hpp"
 #include "mmp/grid.hpp"
-#include "mmp/text_rules.hpp"
+#include "mmp/message_text.hpp"
 
 namespace mmp {
 

@@ -10,7 +10,7 @@
 
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
-#include "mmp/text_rules.hpp"
+#include "mmp/message_text.hpp"
 
 namespace mmp {
 

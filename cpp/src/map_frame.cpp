@@ -4,10 +4,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <optional>
+#include <string>
 
 #include "mmp/errors.hpp"
-#include "mmp/text_rules.hpp"
+#include "mmp/message_text.hpp"
 
 namespace mmp {
 
@@ -111,7 +113,64 @@ double axis_floor(double w, double o, double r) {
   return std::floor((w - o) / r);
 }
 
+// A decimal number of the command line: ASCII whitespace around it, a sign,
+// digits with single '_' between them, a fraction, an exponent (the numbers
+// Python's float() reads, less inf and nan, which are refused as not finite
+// anyway); nullopt for anything else.
+std::optional<double> decimal_number(const std::string& text) {
+  const auto space = [](char c) {
+    return c == ' ' || (c >= '\t' && c <= '\r') || (c >= '\x1c' && c <= '\x1f');
+  };
+  const auto digit = [](char c) {
+    return c >= '0' && c <= '9';
+  };
+  std::size_t i = 0, end = text.size();
+  while (i < end && space(text[i])) ++i;
+  while (end > i && space(text[end - 1])) --end;
+  std::string clean;
+  // digits, with single underscores between them, appended without them
+  const auto digits = [&]() {
+    if (i >= end || !digit(text[i])) return false;
+    clean.push_back(text[i++]);
+    while (i < end && (digit(text[i]) || (text[i] == '_' && i + 1 < end && digit(text[i + 1])))) {
+      if (text[i] != '_') clean.push_back(text[i]);
+      ++i;
+    }
+    return true;
+  };
+  if (i < end && (text[i] == '+' || text[i] == '-')) clean.push_back(text[i++]);
+  const bool whole = digits();
+  bool fraction = false;
+  if (i < end && text[i] == '.') {
+    clean.push_back(text[i++]);
+    fraction = digits();
+  }
+  if (!whole && !fraction) return std::nullopt;
+  if (i < end && (text[i] == 'e' || text[i] == 'E')) {
+    clean.push_back(text[i++]);
+    if (i < end && (text[i] == '+' || text[i] == '-')) clean.push_back(text[i++]);
+    if (!digits()) return std::nullopt;
+  }
+  if (i != end) return std::nullopt;
+  // Only [sign]digits[.digits][e[sign]digits] reaches strtod: no hex, no
+  // locale letters; out of range it gives +-HUGE_VAL (refused) or 0.
+  return std::strtod(clean.c_str(), nullptr);
+}
+
 }  // namespace
+
+Eigen::Vector2d parse_world_point(const std::string& text, const std::string& flag) {
+  const std::size_t comma = text.find(',');
+  std::optional<double> x, y;
+  if (comma != std::string::npos && text.find(',', comma + 1) == std::string::npos) {
+    x = decimal_number(text.substr(0, comma));
+    y = decimal_number(text.substr(comma + 1));
+  }
+  if (!(x && y && std::isfinite(*x) && std::isfinite(*y))) {
+    throw InputError(flag + " " + text::quoted(text) + " is not X,Y in metres (two finite numbers)");
+  }
+  return Eigen::Vector2d(*x, *y);
+}
 
 Cell MapFrame::to_cell(const Eigen::Vector2d& point, const std::string& map_name) const {
   const double col = axis_floor(point.x(), origin.x(), resolution);

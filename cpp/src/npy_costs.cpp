@@ -9,7 +9,7 @@
 #include "mmp/errors.hpp"
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
-#include "mmp/text_rules.hpp"
+#include "mmp/message_text.hpp"
 
 namespace mmp {
 

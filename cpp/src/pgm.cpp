@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "mmp/errors.hpp"
+#include "mmp/io.hpp"
 #include "mmp/limits.hpp"
 
 namespace mmp {
@@ -226,5 +227,7 @@ GrayImage parse_pgm(const std::string& b, const std::string& source) {
   }
   return img;
 }
+
+GrayImage read_pgm(const std::string& path) { return parse_pgm(read_file(path), path); }
 
 }  // namespace mmp

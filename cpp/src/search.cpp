@@ -21,8 +21,8 @@
 
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
+#include "mmp/message_text.hpp"
 #include "mmp/search_pools.hpp"
-#include "mmp/text_rules.hpp"
 
 namespace mmp {
 

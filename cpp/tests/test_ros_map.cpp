@@ -1,6 +1,7 @@
-// The ROS map readers (flat YAML, PGM, the map_server rules, the world
-// frame). Expected values are worked out by hand from the rules in
-// ros_map.hpp / pgm.hpp (the Python loader's, docs/design.md section 4).
+// The ROS map readers (the map_server YAML through yaml-cpp, PGM, the
+// map_server rules, the world frame). Expected values are worked out by hand
+// from the rules in ros_map.hpp / pgm.hpp (docs/design.md section 4);
+// tests/test_ros_yaml_pyyaml.py checks the YAML values against PyYAML.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -12,13 +13,12 @@
 #include <vector>
 
 #include "mmp/errors.hpp"
-#include "mmp/flat_yaml.hpp"
 #include "mmp/io.hpp"
 #include "mmp/limits.hpp"
 #include "mmp/map_frame.hpp"
+#include "mmp/message_text.hpp"
 #include "mmp/pgm.hpp"
 #include "mmp/ros_map.hpp"
-#include "mmp/text_rules.hpp"
 
 using mmp::Cell;
 
@@ -84,54 +84,143 @@ std::string p5(int w, int h, std::initializer_list<int> values, int maxval = 255
 
 }  // namespace
 
-TEST_CASE("flat YAML: Python's subset, comments, quotes, last key wins") {
-  const auto m = mmp::parse_flat_yaml(
-      "# map\nimage: 'my#map.pgm'  # a comment\r\n\n  resolution :0.05\rorigin: [1, 2, 0]\x0c"
-      "mode: \"raw\"\nmode: scale\nk:v:w\n",
-      "m.yaml");
-  CHECK(m.at("image") == "my#map.pgm");
-  CHECK(m.at("resolution") == "0.05");
-  CHECK(m.at("origin") == "[1, 2, 0]");
-  CHECK(m.at("mode") == "scale");
-  CHECK(m.at("k") == "v:w");
-  CHECK(m.size() == 5);
-  // '#' inside a word is no comment; quotes strip from both ends, any number
-  CHECK(mmp::parse_flat_yaml("image: a#b.pgm\n", "m").at("image") == "a#b.pgm");
-  CHECK(mmp::parse_flat_yaml("image: \"'x'\"\n", "m").at("image") == "x");
-  // U+2028 ends a line and U+3000 is whitespace, as in Python's str
-  const auto u = mmp::parse_flat_yaml(
-      "a: 1\xe2\x80\xa8\xe3\x80\x80"
-      "b: 2\xe3\x80\x80",
-      "m");
-  CHECK(u.at("a") == "1");
-  CHECK(u.at("b") == "2");
+TEST_CASE("ROS map YAML: real YAML as map_server reads it (yaml-cpp)") {
+  const auto read = [](const std::string& yaml) {
+    return mmp::parse_ros_map_yaml(yaml, "m.yaml");
+  };
+  // comments, quotes, a flow list, keys in any order, CRLF, a document start and end
+  const mmp::RosMapInfo a = read(
+      "%YAML 1.2\n---\n# map\r\nresolution: 0.05  # metres\r\nimage: 'my #map.pgm'\r\n"
+      "origin: [ -1, 2.5, -0.0 ]\r\nnegate: \"1\"\r\nfree_thresh: .1\r\nmode: Scale\r\n...\n");
+  CHECK(a.image == "my #map.pgm");
+  CHECK(a.resolution == 0.05);
+  CHECK(a.has_resolution);
+  REQUIRE(a.origin);
+  CHECK(*a.origin == Eigen::Vector3d(-1, 2.5, 0));
+  CHECK(a.negate);
+  CHECK(a.free_thresh == 0.1);
+  CHECK(a.occupied_thresh == 0.65);  // the default
+  CHECK(a.mode == mmp::RosMode::Scale);
+  // a block list for origin, an alias to it, a BOM, escapes in double quotes
+  const mmp::RosMapInfo b =
+      read("\xef\xbb\xbfimage: \"caf\\u00e9.pgm\"\nbase: &o\n  - 1e1\n  - +2.\n  - 0\norigin: *o\nnegate: on\n");
+  CHECK(b.image == "caf\xc3\xa9.pgm");
+  CHECK(*b.origin == Eigen::Vector3d(10, 2, 0));
+  CHECK(b.negate);
+  CHECK_FALSE(b.has_resolution);
+  CHECK(b.resolution == 1.0);
+  // '#' inside a word is no comment; other keys, nested or not, are ignored
+  CHECK(read("image: a#b.pgm\nextra: {k: [1, {x: y}]}\n? [complex]\n: key\n").image == "a#b.pgm");
+  // Nav2's negate: an integer, else a YAML boolean (true/True/TRUE, yes, on, y)
+  for (const char* t : {"1", "true", "True", "YES", "on", "y"})
+    CHECK_MESSAGE(read(std::string("image: m\nnegate: ") + t).negate, t);
+  for (const char* f : {"0", "false", "No", "OFF", "n"})
+    CHECK_MESSAGE(!read(std::string("image: m\nnegate: ") + f).negate, f);
+  // numbers as yaml-cpp converts them: C-locale decimals, .inf / .nan (then refused), no '_' or hex
+  CHECK(read("image: m\nresolution: 5e-2\n").resolution == 0.05);
+  CHECK(read("image: m\nresolution: '0.25'\n").resolution == 0.25);
+  CHECK(read("image: m\nresolution: !!str 0.5\n").resolution == 0.5);  // tags do not change map_server's reading
 }
 
-TEST_CASE("flat YAML: refusals in one line") {
-  CHECK(error_of([] { mmp::parse_flat_yaml("image: a.pgm\nno colon here\n", "m.yaml"); }) ==
-        "m.yaml: line 2 is not 'key: value'");
-  // the third line counts \r\n as one break
-  CHECK(error_of([] { mmp::parse_flat_yaml("a: 1\r\nb: 2\r\n- item\n", "m.yaml"); }) ==
-        "m.yaml: line 3 is not 'key: value'");
-  CHECK(error_of([] { mmp::parse_flat_yaml("image: \xff.pgm\n", "m.yaml"); }) == "m.yaml: not a text file");
-  CHECK(error_of([] { mmp::parse_flat_yaml("a: \xed\xa0\x80\n", "m.yaml"); }) ==
-        "m.yaml: not a text file");                                                                       // surrogate
-  CHECK(error_of([] { mmp::parse_flat_yaml("a: \xc0\xaf\n", "m.yaml"); }) == "m.yaml: not a text file");  // overlong
+TEST_CASE("ROS map YAML: refusals in one line naming the file and the key") {
+  const auto err = [](const std::string& yaml) {
+    return error_of([&] { mmp::parse_ros_map_yaml(yaml, "m.yaml"); });
+  };
+  CHECK(err("image: \xff.pgm\n") == "m.yaml: not a text file");
+  CHECK(err("a: \xed\xa0\x80\n") == "m.yaml: not a text file");  // a surrogate
+  CHECK(err("a: \xc0\xaf\n") == "m.yaml: not a text file");      // overlong
+  CHECK(err(std::string("image: m.pgm\nx: a\0b\n", 20)) ==
+        "m.yaml: line 2 holds the control character U+0000 (YAML text is printable)");
+  CHECK(err("image: m\x7f.pgm\n") == "m.yaml: line 1 holds the control character U+007F (YAML text is printable)");
+  CHECK(err("image: m.pgm\r\nresolution: 1\rnegate: 0\r\n") ==
+        "m.yaml: line 2 ends with a lone CR: map_server's YAML parser (yaml-cpp) reads LF or CR LF line ends");
+  CHECK(err("image: m.pgm\r") ==
+        "m.yaml: line 1 ends with a lone CR: map_server's YAML parser (yaml-cpp) reads LF or CR LF line ends");
+  CHECK(err("image: m.pgm\norigin: [1, 2, 0\n") ==
+        "m.yaml: not valid YAML: end of sequence flow not found (line 3, column 1)");
+  CHECK(err("image: m.pgm\n\tresolution: 1\n") ==
+        "m.yaml: not valid YAML: illegal tab when looking for indentation (line 2, column 1)");
+  CHECK(err("image: m.pgm\norigin: *o\n") ==
+        "m.yaml: not valid YAML: the referenced anchor is not defined (line 2, column 9)");
+  CHECK(err("- image\n- m.pgm\n") == "m.yaml: not a map_server YAML: the document is a list, not keys with values");
+  CHECK(err("m.pgm\n") == "m.yaml: not a map_server YAML: the document is a single value, not keys with values");
+  CHECK(err("image: a.pgm\nimage: b.pgm\n") == "m.yaml: key 'image' is given twice");
+  CHECK(err("image: m.pgm\nresolution :0.05\n") ==
+        "m.yaml: line 2: 'resolution :0.05' has no ': ' after it (not 'key: value')");
+  CHECK(err("image: m.pgm\n---\nimage: n.pgm\n") ==
+        "m.yaml: holds more than one YAML document (a map_server YAML is one)");
+  // outdented text after the first line's keys is a second document to yaml-cpp
+  CHECK(err("  resolution: 1\nimage: m.pgm\n") ==
+        "m.yaml: holds more than one YAML document (a map_server YAML is one)");
+  CHECK(err("") == "m.yaml: missing key 'image'");
+  CHECK(err("# nothing\n") == "m.yaml: missing key 'image'");
+  CHECK(err("image:\n") == "m.yaml: image must name a file, got ''");
+  CHECK(err("image: ''\n") == "m.yaml: image must name a file, got ''");
+  CHECK(err("image: [a, b]\n") == "m.yaml: image must name a file, got '[a, b]'");
+  CHECK(err("image: \"a\\0b\"\n") == "m.yaml: image name holds a NUL byte");
+  CHECK(err("image: m\nresolution: 1_0\n") == "m.yaml: resolution must be a number");  // Python's float() took it
+  CHECK(err("image: m\nresolution: 0x10\n") == "m.yaml: resolution must be a number");
+  CHECK(err("image: m\nresolution: inf\n") == "m.yaml: resolution must be a number");  // YAML's is .inf
+  CHECK(err("image: m\nresolution: 1e999\n") == "m.yaml: resolution must be a number");
+  CHECK(err("image: m\nresolution: .inf\n") == "m.yaml: resolution must be a finite number > 0, got '.inf'");
+  CHECK(err("image: m\nresolution: [1]\n") == "m.yaml: resolution must be a number");
+  CHECK(err("image: m\nnegate: tRuE\n") == "m.yaml: negate must be 0 or 1 (or true/false), got 'tRuE'");
+  CHECK(err("image: m\nnegate: [1]\n") == "m.yaml: negate must be 0 or 1 (or true/false), got '[1]'");
+  CHECK(err("image: m\nmode: {a: b}\n") == "m.yaml: mode must be one of trinary, scale, raw, got '{a: b}'");
+  CHECK(err("image: m\norigin: 1, 2, 0\n") ==
+        "m.yaml: origin must be [x, y, yaw] (three finite numbers), got '1, 2, 0'");
+  CHECK(err("image: m\norigin: [1, 2, [0]]\n") ==
+        "m.yaml: origin must be [x, y, yaw] (three finite numbers), got '[1, 2, [0]]'");
+  CHECK(err("image: m\norigin: [.nan, 2, 0]\n") ==
+        "m.yaml: origin must be [x, y, yaw] (three finite numbers), got '[.nan, 2, 0]'");
 }
 
-TEST_CASE("float text as Python's float() reads it") {
-  using mmp::text::parse_python_float;
-  CHECK(*parse_python_float(" 0.05 ") == 0.05);
-  CHECK(*parse_python_float("1_000.5") == 1000.5);
-  CHECK(*parse_python_float("1.") == 1.0);
-  CHECK(*parse_python_float(".5e1") == 5.0);
-  CHECK(*parse_python_float("-1.e2") == -100.0);
-  CHECK(std::isinf(*parse_python_float("-Infinity")));
-  CHECK(std::isnan(*parse_python_float("NaN")));
-  CHECK(std::isinf(*parse_python_float("1e400")));
-  CHECK(*parse_python_float("1e-400") == 0.0);
-  for (const char* bad : {"", ".", "1__0", "_1", "1_", "0x10", "1e", "1,5", "infinite", "1.5f", "e5", "--1"}) {
-    CHECK_MESSAGE(!parse_python_float(bad), bad);
+TEST_CASE("ROS map YAML: depth and node caps before yaml-cpp builds the document") {
+  const auto err = [](const std::string& yaml) {
+    return error_of([&] { mmp::parse_ros_map_yaml(yaml, "m.yaml"); });
+  };
+  const std::int64_t depth = mmp::limits::kMaxYamlDepth;
+  // the top-level mapping is one level: a value nested depth - 1 deep is the most
+  const std::string deepest(static_cast<std::size_t>(depth - 1), '[');
+  CHECK(mmp::parse_ros_map_yaml("image: m\nx: " + deepest + std::string(deepest.size(), ']') + "\n", "m").image == "m");
+  CHECK(err("image: m\nx: " + deepest + "[" + std::string(deepest.size() + 1, ']') + "\n") ==
+        "m.yaml: YAML nested deeper than " + std::to_string(depth) + " levels (line 2)");
+  // far past yaml-cpp's own guard (2000 levels): refused at the cap, the stack never deep
+  CHECK(contains(err("x: " + std::string(100000, '[')), "YAML nested deeper than"));
+  std::string dashes;
+  for (int i = 0; i < 50000; ++i) dashes += "- ";
+  CHECK(contains(err(dashes + "x"), "YAML nested deeper than"));
+  std::string block = "image: m\n";
+  for (int i = 0; i < 40; ++i) block += std::string(static_cast<std::size_t>(i), ' ') + "k:\n";
+  CHECK(contains(err(block), "YAML nested deeper than"));
+  // nodes: a list of kMaxYamlNodes scalars is over the cap with the keys around it
+  std::string many = "image: m\nx: [";
+  for (std::int64_t i = 0; i < mmp::limits::kMaxYamlNodes; ++i) many += "1,";
+  CHECK(err(many + "]\n") == "m.yaml: YAML document holds more than " + std::to_string(mmp::limits::kMaxYamlNodes) +
+                                 " nodes (a map_server YAML holds about twenty)");
+  // an alias bomb is a few nodes: nothing is expanded, and the message shows a bounded text
+  std::string bomb = "a: &a [x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 12; ++i) {
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 8; ++k) bomb += std::string(k ? ", " : "") + (i == 1 ? "*a" : "*a" + std::to_string(i - 1));
+    bomb += "]\n";
+  }
+  CHECK(err(bomb + "image: m\nmode: *a11\n").size() < 160);
+  CHECK(contains(err(bomb + "image: m\nmode: *a11\n"),
+                 "mode must be one of trinary, scale, raw, got '[[[[[[[[[[[[x, x, x"));
+}
+
+TEST_CASE("world points: two finite decimal numbers") {
+  using mmp::parse_world_point;
+  CHECK(parse_world_point(" 0.05 ,-1.5", "--start") == Eigen::Vector2d(0.05, -1.5));
+  CHECK(parse_world_point("1_000.5,1.", "--start") == Eigen::Vector2d(1000.5, 1.0));
+  CHECK(parse_world_point(".5e1,-1.e2", "--start") == Eigen::Vector2d(5.0, -100.0));
+  CHECK(parse_world_point("1e-400,+2", "--start") == Eigen::Vector2d(0.0, 2.0));
+  for (const char* bad : {"", ",", "1", "1,2,3", ".,1", "1__0,1", "_1,1", "1_,1", "0x10,1", "1e,1", "1;5", "inf,1",
+                          "nan,1", "1e400,1", "1.5f,1", "e5,1", "--1,1", "\xd9\xa1,1"}) {
+    CHECK_MESSAGE(error_of([&] { parse_world_point(bad, "--goal"); }) ==
+                      "--goal " + mmp::text::quoted(bad) + " is not X,Y in metres (two finite numbers)",
+                  bad);
   }
 }
 
@@ -227,7 +316,7 @@ TEST_CASE("ROS map: negate, scale, raw, 16-bit images") {
   CHECK(classify(dir, p5(2, 1, {0xff, 0xff, 0, 0}, 65535), "") == ".B");
 }
 
-TEST_CASE("ROS map: refusals as the Python loader words them") {
+TEST_CASE("ROS map: refusals in the loader's order") {
   TempDir dir;
   dir.write("m.pgm", p5(2, 1, {255, 0}));
   const auto err = [&](const std::string& yaml) {
@@ -241,24 +330,23 @@ TEST_CASE("ROS map: refusals as the Python loader words them") {
   CHECK(err("image: m.pgm\nnegate: 2\n") == y + "negate must be 0 or 1 (or true/false), got '2'");
   CHECK(err("image: m.pgm\nfree_thresh: 0.7\n") == y + "need 0 <= free_thresh <= occupied_thresh <= 1");
   CHECK(err("image: m.pgm\noccupied_thresh: 1.5\n") == y + "need 0 <= free_thresh <= occupied_thresh <= 1");
-  CHECK(err("image: m.pgm\nfree_thresh: nan\n") == y + "need 0 <= free_thresh <= occupied_thresh <= 1");
+  CHECK(err("image: m.pgm\nfree_thresh: .nan\n") == y + "need 0 <= free_thresh <= occupied_thresh <= 1");
   CHECK(err("image: m.pgm\nmode: ternary\n") == y + "mode must be one of trinary, scale, raw, got 'ternary'");
   CHECK(err("image: m.pgm\nmode: raw\nnegate: 1\n") ==
         y + "negate with mode raw is not supported (ROS 1 and Nav2 read it differently)");
   CHECK(err("image: m.pgm\nresolution: 0\n") == y + "resolution must be a finite number > 0, got '0'");
-  CHECK(err("image: m.pgm\nresolution: inf\n") == y + "resolution must be a finite number > 0, got 'inf'");
+  CHECK(err("image: m.pgm\nresolution: -.Inf\n") == y + "resolution must be a finite number > 0, got '-.Inf'");
   CHECK(err("image: m.pgm\nresolution: x\n") == y + "resolution must be a number");
   CHECK(err("image: m.pgm\norigin: [0.0, 0.3]\n") ==
         y + "origin must be [x, y, yaw] (three finite numbers), got '[0.0, 0.3]'");
-  CHECK(contains(err("image: m.pgm\norigin: [nan, 0, 0]\n"), "origin must be [x, y, yaw]"));
-  CHECK(contains(err("image: m.pgm\norigin: [1, 2, 0\n"), "origin must be [x, y, yaw]"));
+  CHECK(contains(err("image: m.pgm\norigin: [.nan, 0, 0]\n"), "origin must be [x, y, yaw]"));
   CHECK(err("image: m.pgm\nresolution: 0.1\norigin: [1.0, 2.0, 0.3]\n") ==
         y + "origin yaw 0.3 is not supported: rotate the map image");
-  // the order of the checks is Python's: thresholds before mode before resolution
+  // the order of the checks: thresholds before mode before resolution
   CHECK(err("image: m.pgm\nmode: x\nresolution: 0\nfree_thresh: 2\n") ==
         y + "need 0 <= free_thresh <= occupied_thresh <= 1");
   CHECK(err("image: none.pgm\n") == dir.path + "/none.pgm: cannot read file (No such file or directory)");
-  CHECK(err("image: \n") == dir.path + "/: is a directory, not a map file");  // os.path.join(dir, "")
+  CHECK(err("image: \n") == y + "image must name a file, got ''");  // map_server refuses an empty name too
   dir.write("m.png", "\x89PNG\r\n\x1a\nrest");
   CHECK(contains(err("image: m.png\n"), "m.png: is a PNG image; mmp_plan reads PGM images only"));
   // yaw -0.0 and 0 are no rotation
@@ -338,7 +426,7 @@ TEST_CASE("ROS map: a border point typed as a decimal lands in the cell right of
 TEST_CASE("ROS map: NUL in the image name, the YAML cap, a world extent past the doubles") {
   TempDir dir;
   dir.write("f.pgm", p5(2, 1, {255, 255}));
-  CHECK(error_of([&] { mmp::load_ros_map(dir.write("n.yaml", std::string("image: f.pgm\0.png\n", 18))); }) ==
+  CHECK(error_of([&] { mmp::load_ros_map(dir.write("n.yaml", "image: \"f.pgm\\0.png\"\n")); }) ==
         dir.path + "/n.yaml: image name holds a NUL byte");
   CHECK(contains(error_of([&] { mmp::read_file(dir.path + "/f.pgm" + std::string(1, '\0') + "x"); }),
                  "/f.pgm\\x00x': the file name holds a NUL byte"));

@@ -21,19 +21,11 @@ import numpy as np
 
 from . import _core
 from .errors import InputError
-from .images import check_regular_file
+from .images import check_regular_file, native_path
 
 # The map readers' file cap (cpp/include/mmp/limits.hpp kMaxFileBytes), checked on the size before reading.
 MAX_COSTS_BYTES = _core.MAX_FILE_BYTES
 COSTMAP_EXTENSIONS = (".pgm", ".png", ".npy")
-
-
-def _native_path(path: str):
-    try:
-        path.encode("utf-8")
-        return path
-    except UnicodeEncodeError:
-        return os.fsencode(path)
 
 
 def _check_file(path: str) -> None:
@@ -50,7 +42,7 @@ def costmap_values(path: str) -> np.ndarray:
     ext = os.path.splitext(path)[1].lower()
     _check_file(path)
     if ext == ".pgm":
-        return _core.read_costmap_pgm(_native_path(path))
+        return _core.read_costmap_pgm(native_path(path))
     if ext != ".png":
         raise InputError(f"{path}: a costmap image is an 8-bit .pgm or .png")
     from .images import _open_image
@@ -83,7 +75,7 @@ def read_costs(
                 "--cost-travel-multiplier scales a costmap image's values; a .npy holds travel costs already"
             )
         _check_file(path)
-        return _core.read_npy_costs(_native_path(path), shape[1], shape[0])
+        return _core.read_npy_costs(native_path(path), shape[1], shape[0])
     values = costmap_values(path)
     if values.shape != shape:
         raise InputError(

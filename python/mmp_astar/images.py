@@ -1,19 +1,18 @@
-"""Occupancy images read with Pillow: a plain image map as an image viewer
-shows it, and the image a ROS map YAML names as map_server reads it
-(docs/design.md section 4)."""
+"""Occupancy images: a plain image map as an image viewer shows it (Pillow),
+and the image a ROS map YAML names as map_server reads it (a PGM by the
+core's reader, any other by Pillow; docs/design.md section 4)."""
 
 from __future__ import annotations
 
 import os
 import stat
 from contextlib import contextmanager
-from typing import Iterator, Optional, Tuple
+from typing import Iterator, Optional, Tuple, Union
 
 import numpy as np
 
 from . import _core
 from .errors import InputError
-from .ros_yaml import quoted
 
 # The core's limits (cpp/include/mmp/limits.hpp), checked on the image header
 # before any pixel is decoded: a small file can declare a huge image.
@@ -26,6 +25,39 @@ _MAX_CELLS = _core.MAX_CELLS
 _DEEP_GRAY_MODES = ("I", "I;16", "I;16B", "I;16L", "I;16N")
 _ALPHA_MODES = ("LA", "La", "PA", "RGBA", "RGBa")
 _GRAY_MODES = ("1", "L")
+
+
+def quoted(value: str, limit: int = 60) -> str:
+    """A value for an error message as the native readers show it
+    (message_text.hpp ``quoted``): single-quoted, its UTF-8 bytes other than
+    printable ASCII, backslash and quote as \\xNN, at most ``limit`` bytes."""
+    out = []
+    for i, c in enumerate(value.encode("utf-8", "surrogateescape")):
+        if i == limit:
+            out.append("...")
+            break
+        out.append(chr(c) if 0x20 <= c < 0x7F and c not in (0x27, 0x5C) else f"\\x{c:02x}")
+    return "'" + "".join(out) + "'"
+
+
+def native_path(path: str) -> Union[str, bytes]:
+    """The path as the core takes it: pybind11 passes a str as UTF-8; a file
+    name that is not UTF-8 (os gives it with surrogate escapes) goes as its
+    own bytes, which std::string takes too."""
+    try:
+        path.encode("utf-8")
+        return path
+    except UnicodeEncodeError:
+        return os.fsencode(path)
+
+
+def _is_pgm(path: str) -> bool:
+    """A PGM (P2 or P5) by its first bytes, whatever the file's name."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(2) in (b"P2", b"P5")
+    except OSError:
+        return False  # Pillow's path gives the one-line error
 
 
 def check_regular_file(path: str) -> None:
@@ -115,7 +147,12 @@ def ros_image_levels(path: str, mode: str) -> Tuple[np.ndarray, Optional[np.ndar
     mean rounded half up. opaque (bool [y, x], None when the image has no
     alpha) marks the pixels scale mode may classify: map_server reads the
     others as unknown. Gray images are their gray level; gray with alpha is
-    R = G = B = gray; a palette is its colours (docs/design.md section 4)."""
+    R = G = B = gray; a palette is its colours (docs/design.md section 4).
+    A PGM image is read by the core (pgm.hpp, as mmp_plan reads it), any
+    other by Pillow."""
+    check_regular_file(path)
+    if _is_pgm(path):
+        return _core.read_pgm_gray(native_path(path)), None
     with _open_image(path) as img:
         if img.mode in _DEEP_GRAY_MODES:
             colour_sum, alpha = _deep_gray(img, path)

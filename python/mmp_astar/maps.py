@@ -3,12 +3,12 @@
 A Scene is a map plus what is known about how it was described: barrier
 lists (LLM-A* and MMP-A* formats), irregular obstacles with their skeletons,
 or only an occupancy grid (MovingAI, images, NumPy). The native core parses
-JSON and MovingAI files; images and ROS map YAML are read here with Pillow.
+JSON and MovingAI files and a ROS map's YAML and PGM image; Pillow reads the
+other images (images.py).
 """
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,17 +18,8 @@ import numpy as np
 
 from . import _core
 from .errors import InputError, MMPError
-from .images import check_regular_file, image_gray, ros_image_levels
-from .ros_yaml import (
-    ascii_float,
-    check_world_extent,
-    parse_flat_yaml,
-    parse_origin,
-    quoted,
-    read_yaml_text,
-    ros_cells,
-    world_floor,
-)
+from .images import check_regular_file, image_gray, native_path, quoted, ros_image_levels
+from .world_frame import world_floor
 
 Point = Tuple[int, int]
 
@@ -55,6 +46,7 @@ REFERENCE_TOLERANCE = 1e-4
 # --query-index name: the core's, so that mmp and mmp_plan read them alike.
 parse_point = _core.parse_point
 parse_points = _core.parse_points
+parse_world_point = _core.parse_world_point
 locate_query = _core.locate_query
 
 
@@ -126,7 +118,7 @@ class Scene:
     def to_cell(self, point) -> Point:
         """The cell holding a world point in metres (a point on a border
         between cells belongs to the cell right of it / above it, decided
-        exactly on the numbers' decimals: ``ros_yaml.world_floor``); a point
+        exactly on the numbers' decimals: ``world_frame.world_floor``); a point
         outside the map is an InputError."""
         f = self._world_frame()
         wx, wy = (float(v) for v in point)
@@ -275,15 +267,8 @@ def scene_from_json(text: str, source: str = "<string>", compat: Optional[str] =
 
 
 def _load_native(path: str, *, compat: str = "off", **_options) -> List[Scene]:
-    # pybind11 passes a str as UTF-8; a file name that is not UTF-8 (os gives it
-    # with surrogate escapes) goes as its own bytes, which std::string takes too.
     try:
-        path.encode("utf-8")
-        native = path
-    except UnicodeEncodeError:
-        native = cast(str, os.fsencode(path))
-    try:
-        return [_from_core(s) for s in _core.load_maps(native, compat)]
+        return [_from_core(s) for s in _core.load_maps(cast(str, native_path(path)), compat)]
     except UnicodeDecodeError:
         raise InputError(f"{ascii(path)[1:-1]}: a name in the map is not UTF-8 text") from None
 
@@ -297,71 +282,45 @@ def _load_image(path: str, *, threshold: int = 128, **_options) -> List[Scene]:
     return [Scene.from_array(gray < threshold, name=os.path.basename(path), fmt="image")]
 
 
-ROS_MODES = ("trinary", "scale", "raw")
 UNKNOWN_RULES = ("blocked", "free")
 
 
 def _load_ros_yaml(path: str, *, unknown: str = "blocked", **_options) -> List[Scene]:
-    """ROS map_server YAML + image (``ros_cells``). Occupied cells are
-    blocked; unknown cells are blocked too unless ``unknown="free"``, since by
-    default a planner must not route through them. ``resolution`` and
-    ``origin`` give the Scene its world frame (``Scene.to_cell``,
-    ``Scene.to_world``): the image's top row is the map's top (highest y)."""
+    """ROS map_server YAML + image: the YAML read and checked by the core
+    (yaml-cpp, as map_server reads it; mmp/ros_map.hpp), the image's gray
+    levels as map_server takes them (``images.ros_image_levels``), each
+    pixel classified by the core's rule (``_core.ros_cells``). Occupied
+    cells are blocked; unknown cells are blocked too unless
+    ``unknown="free"``, since by default a planner must not route through
+    them. ``resolution`` and ``origin`` give the Scene its world frame
+    (``Scene.to_cell``, ``Scene.to_world``): the image's top row is the map's
+    top (highest y)."""
     if unknown not in UNKNOWN_RULES:
         raise InputError(f"unknown={unknown!r} must be one of {', '.join(UNKNOWN_RULES)}")
-    meta = parse_flat_yaml(read_yaml_text(path), path)
-    if "image" not in meta:
-        raise InputError(f"{path}: missing key 'image'")
-    if "\0" in meta["image"]:  # the system would open the name cut at the NUL
-        raise InputError(f"{path}: image name holds a NUL byte")
-
-    def number(key: str, default: float) -> float:
-        if key not in meta:
-            return default
-        value = ascii_float(meta[key])
-        if value is None:
-            raise InputError(f"{path}: {key} must be a number")
-        return value
-
-    occupied = number("occupied_thresh", 0.65)
-    free = number("free_thresh", 0.196)
-    negate_text = meta.get("negate", "0").lower()
-    if negate_text not in ("0", "1", "true", "false", "yes", "no"):
-        raise InputError(f"{path}: negate must be 0 or 1 (or true/false), got {quoted(meta['negate'])}")
-    negate = negate_text in ("1", "true", "yes")
-    if not 0 <= free <= occupied <= 1:
-        raise InputError(f"{path}: need 0 <= free_thresh <= occupied_thresh <= 1")
-    mode = meta.get("mode", "trinary").lower()
-    if mode not in ROS_MODES:
-        raise InputError(f"{path}: mode must be one of {', '.join(ROS_MODES)}, got {quoted(meta['mode'])}")
-    if mode == "raw" and negate:
-        # ROS 1 map_server negates raw values, Nav2's map_io does not: no one reading is right.
-        raise InputError(f"{path}: negate with mode raw is not supported (ROS 1 and Nav2 read it differently)")
-    resolution = number("resolution", 1.0)
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise InputError(f"{path}: resolution must be a finite number > 0, got {quoted(meta['resolution'])}")
-    origin = parse_origin(meta["origin"], path) if "origin" in meta else None
-    image_path = os.path.join(os.path.dirname(path), meta["image"])
-    gray, opaque = ros_image_levels(image_path, mode)
-    check_world_extent(origin, resolution, gray.shape[1], gray.shape[0], path)
-    occupied_cells, free_cells = ros_cells(gray, mode, negate, occupied, free)
-    if mode == "scale" and opaque is not None:  # Nav2: a pixel not fully opaque is unknown
+    info = _core.read_ros_map_yaml(native_path(path))
+    image_path = os.path.join(os.path.dirname(path), info.image)
+    gray, opaque = ros_image_levels(image_path, info.mode)
+    _core.check_world_extent(info, gray.shape[1], gray.shape[0], cast(str, native_path(path)))
+    cells = _core.ros_cells(gray, info)
+    occupied_cells, free_cells = cells == 1, cells == 0
+    if info.mode == "scale" and opaque is not None:  # Nav2: a pixel not fully opaque is unknown
         occupied_cells &= opaque
         free_cells &= opaque
     blocked = ~free_cells if unknown == "blocked" else occupied_cells
     scene = Scene.from_array(blocked, name=os.path.basename(path), fmt="ros")
     unknown_cells = ~occupied_cells & ~free_cells
     scene.unknown_mask = unknown_cells
-    if origin is not None and "resolution" in meta:  # map_server needs both to place the map
-        scene.frame = Frame(resolution, origin[0], origin[1])
+    origin = info.origin
+    if origin is not None and info.has_resolution:  # map_server needs both to place the map
+        scene.frame = Frame(info.resolution, origin[0], origin[1])
     scene.metadata.update(
-        resolution=resolution,
+        resolution=info.resolution,
         origin=list(origin) if origin is not None else None,
         image=image_path,
-        mode=mode,
-        negate=negate,
-        occupied_thresh=occupied,
-        free_thresh=free,
+        mode=info.mode,
+        negate=info.negate,
+        occupied_thresh=info.occupied_thresh,
+        free_thresh=info.free_thresh,
         unknown=unknown,
         unknown_cells=int(unknown_cells.sum()),
     )

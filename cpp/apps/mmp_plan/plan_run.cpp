@@ -9,8 +9,8 @@
 #include "mmp/block_abstraction.hpp"
 #include "mmp/compat.hpp"
 #include "mmp/errors.hpp"
+#include "mmp/map_frame.hpp"
 #include "mmp/ros_map.hpp"
-#include "mmp/text_rules.hpp"
 #include "plan_costs.hpp"
 
 namespace mmp_plan {
@@ -58,17 +58,14 @@ void check_not_fully_blocked(const mmp::Scene& scene, const std::string& path, m
                         std::to_string(g.height()) + " cells)" + hint);
 }
 
-// --start/--goal/--waypoints with --frame world: "X,Y" in metres, as `mmp plan`
-// reads them (cli/main.py parse_world_point: two numbers as Python's float()
-// reads them, finite), mapped to the cell holding them (map_frame.hpp); a
-// point outside the map is a one-line error naming the flag.
+// --start/--goal/--waypoints with --frame world: "X,Y" in metres (the core's
+// parse_world_point, which `mmp plan` calls too), mapped to the cell holding
+// them (map_frame.hpp); a point outside the map is a one-line error naming
+// the flag.
 mmp::Cell world_cell(const mmp::Scene& scene, const std::string& text, const std::string& flag) {
-  const std::vector<double> values = mmp::text::parse_python_floats(text, ',').value_or(std::vector<double>());
-  if (values.size() != 2 || !std::isfinite(values[0]) || !std::isfinite(values[1])) {
-    throw mmp::InputError(flag + " " + mmp::text::quoted(text) + " is not X,Y in metres (two finite numbers)");
-  }
+  const Eigen::Vector2d point = mmp::parse_world_point(text, flag);
   try {
-    return scene.frame->to_cell(Eigen::Vector2d(values[0], values[1]), scene.name);
+    return scene.frame->to_cell(point, scene.name);
   } catch (const mmp::InputError& e) {
     throw mmp::InputError(flag + " " + text + ": " + e.what());
   }

@@ -14,9 +14,10 @@
 //  - kMaxPolygonVertices, kMaxMaskCells: make_polygon, make_mask;
 //  - kMaxBarriers: the barrier lists (io.cpp);
 //  - kMaxFileBytes: read_file;
-//  - kMaxYamlBytes: load_ros_map, on the file's size before it is read (a
-//    map_server YAML is under a kilobyte; Python's twin is ros_yaml.py's
-//    MAX_YAML_BYTES, read from the binding);
+//  - kMaxYamlBytes: read_ros_map_yaml, on the file's size before it is read
+//    (a map_server YAML is under a kilobyte);
+//  - kMaxYamlDepth, kMaxYamlNodes: parse_ros_map_yaml (ros_map_yaml.cpp),
+//    counted on the parser's events before yaml-cpp builds the document;
 //  - kMaxIndent: mmp_plan's --indent (cpp/apps/mmp_plan/plan_args.cpp; tested by ctest
 //    mmp_plan_rejects_large_indent and tests/test_end_to_end.py).
 // Coordinates read from files are integers within +-kMaxCoordinate (or finite
@@ -46,10 +47,15 @@ inline constexpr std::int64_t kMaxPolygonVertices = 100000;
 inline constexpr std::int64_t kMaxBarriers = 10000000;
 inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 30;  // 1 GiB
 #endif
-// A ROS map YAML: flat "key: value" lines, under a kilobyte as map_server
-// writes them. Parsing it takes ~17 bytes of memory per byte of text, so
-// the cap bounds the reader's memory too.
+// A ROS map YAML: seven keys and a three-number origin, under a kilobyte as
+// map_server writes them. yaml-cpp recurses once per nesting level (its own
+// guard stops at 2000 levels, megabytes of stack) and keeps ~100 bytes per
+// node, so the reader refuses a document nested deeper or holding more nodes
+// than these before yaml-cpp builds it: the stack it needs and its memory
+// stay small whatever the text (an alias is one node: nothing is expanded).
 inline constexpr std::int64_t kMaxYamlBytes = std::int64_t{1} << 20;  // 1 MiB
+inline constexpr std::int64_t kMaxYamlDepth = 32;                     // collections inside collections
+inline constexpr std::int64_t kMaxYamlNodes = 10000;                  // scalars, collections and aliases
 // Bytes a search needs per cell at most: grid byte, status byte, 8-byte g.
 inline constexpr std::int64_t kBytesPerCell = 10;
 inline constexpr std::int64_t kMaxGridBytes = kMaxCells * kBytesPerCell;

@@ -34,4 +34,9 @@ struct MapFrame {
   Cell to_cell(const Eigen::Vector2d& point, const std::string& map_name) const;
 };
 
+// "X,Y" in metres as --start, --goal and --waypoints give them with --frame
+// world: two finite decimal numbers (map_frame.cpp); InputError
+// "FLAG 'TEXT' is not X,Y in metres (two finite numbers)" otherwise.
+Eigen::Vector2d parse_world_point(const std::string& text, const std::string& flag);
+
 }  // namespace mmp

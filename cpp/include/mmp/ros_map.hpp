@@ -1,27 +1,33 @@
 #pragma once
-// ROS map_server maps: a flat YAML (flat_yaml.hpp) naming a PGM image
-// (pgm.hpp), read with the semantics of the Python loader
-// (python/mmp_astar/maps.py `_load_ros_yaml`, `ros_cells`; docs/design.md
-// section 4), refusal for refusal and in the same order:
-//  - `image` (required; relative to the YAML's folder), `resolution` (> 0,
-//    default 1), `origin` [x, y, yaw] (three finite numbers; yaw must be 0),
-//    `negate` (0/1/true/false/yes/no, any case), `occupied_thresh` (0.65),
-//    `free_thresh` (0.196), with 0 <= free <= occupied <= 1, `mode`
-//    (trinary, scale, raw; any case); negate with raw is refused (ROS 1 and
-//    Nav2 read it differently); other keys are ignored;
+// ROS map_server maps: a YAML file naming an image, read as map_server
+// reads them and checked as the loader checks them (docs/design.md section
+// 4); `mmp plan` (python/mmp_astar/maps.py) and mmp_plan both read the YAML
+// here, and PGM images through pgm.hpp:
+//  - the YAML is parsed by yaml-cpp, as map_server parses it (comments,
+//    quoting, flow or block lists are YAML's), after the file-size cap
+//    (limits::kMaxYamlBytes) and under the depth and node caps
+//    (kMaxYamlDepth, kMaxYamlNodes); a file that is not UTF-8, not valid
+//    YAML, not a mapping at the top, or names a key twice is refused;
+//  - `image` (required, a non-empty name relative to the YAML's folder, no
+//    NUL), `resolution` (> 0, default 1), `origin` [x, y, yaw] (a list of
+//    three finite numbers; yaw must be 0), `negate` (0 or 1, or a YAML
+//    boolean), `occupied_thresh` (0.65), `free_thresh` (0.196), with
+//    0 <= free <= occupied <= 1, `mode` (trinary, scale, raw; any case);
+//    numbers as yaml-cpp converts them (C-locale decimals, .inf, .nan);
+//    negate with raw is refused (ROS 1 and Nav2 read it differently); other
+//    keys are ignored; the checks run in this order: image, thresholds,
+//    negate, their range, mode, resolution, origin;
 //  - trinary and scale: p = (255 - gray) / 255 (gray / 255 with negate);
 //    occupied when p > occupied_thresh, free when p < free_thresh, else
 //    unknown (scale's graded cells are unknown: the grid has no costs);
 //    raw: gray 0 free, 100 occupied, anything else unknown;
 //  - occupied cells are blocked; unknown cells too unless UnknownRule::Free;
-//  - `image` holding a NUL byte is refused; so is a map whose world extent,
-//    origin + size x resolution, is not finite; the YAML file is at most
-//    limits::kMaxYamlBytes, checked before it is read;
+//  - a map whose world extent, origin + size x resolution, is not finite is
+//    refused;
 //  - with both `resolution` and `origin` the scene has a world frame
 //    (map_frame.hpp).
 #include <Eigen/Core>
 #include <cstdint>
-#include <map>
 #include <optional>
 #include <string>
 
@@ -46,11 +52,13 @@ struct RosMapInfo {
   RosMode mode = RosMode::Trinary;
 };
 
-// The YAML's keys checked as the Python loader checks them; `source` names
-// the file in errors.
+// The YAML's keys, checked; `source` names the file in errors (InputError,
+// one line naming the file and the key). ros_map_yaml.cpp.
 RosMapInfo parse_ros_map_yaml(const std::string& text, const std::string& source);
+// The same from the file at `path`, its size checked before it is read.
+RosMapInfo read_ros_map_yaml(const std::string& path);
 
-enum class RosCell { Free, Occupied, Unknown };
+enum class RosCell : std::uint8_t { Free = 0, Occupied = 1, Unknown = 2 };
 // One pixel of gray level `gray` (0..255 scale, pgm.hpp's GrayImage::gray).
 RosCell classify_ros_pixel(double gray, const RosMapInfo& info);
 

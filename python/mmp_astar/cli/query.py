@@ -4,7 +4,6 @@ the picture written (docs/design.md section 9)."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
@@ -29,14 +28,11 @@ def parse_points(text: str, what: str) -> List[Point]:
 
 
 def parse_world_point(text: str, what: str) -> Tuple[float, float]:
-    """``X,Y`` in metres (``--frame world``): two finite numbers."""
-    from ..maps import ascii_float
+    """``X,Y`` in metres (``--frame world``): two finite numbers (the same
+    parser as ``mmp_plan``)."""
+    from ..maps import parse_world_point as core_parse_world_point
 
-    parts = [ascii_float(v) for v in text.split(",")]  # ASCII digits only, as mmp_plan reads them
-    values = [v for v in parts if v is not None] if None not in parts and len(parts) == 2 else []
-    if len(values) != 2 or not all(math.isfinite(v) for v in values):
-        raise InputError(f"{what} {text!r} is not X,Y in metres (two finite numbers)")
-    return values[0], values[1]
+    return core_parse_world_point(text, what)
 
 
 def frame_check(scene, path: str) -> None:

@@ -1,8 +1,9 @@
 #pragma once
-// PGM images (P2 plain, P5 binary; maxval 1..65535), read as the Python
-// loader reads them through Pillow (python/mmp_astar/maps.py `_image_gray`,
-// Pillow's PpmImagePlugin), so that a ROS map gives the same gray levels in
-// mmp_plan as in `mmp plan` (docs/design.md section 4):
+// PGM images (P2 plain, P5 binary; maxval 1..65535), the images of ROS maps
+// for mmp_plan and `mmp plan` alike (python/mmp_astar/images.py hands PGM to
+// this reader), decoded as Pillow's PpmImagePlugin decodes them, so that a
+// PGM given as a plain image map (Pillow) has the same gray levels
+// (docs/design.md section 4):
 //  - header: the magic "P2" or "P5" ended by whitespace, then width, height
 //    and maxval as tokens of at most 10 bytes (Python integers: a sign and
 //    single '_' between digits allowed), separated by whitespace; a '#'
@@ -37,5 +38,7 @@ struct GrayImage {
 
 // Throws InputError "SOURCE: ..." in one line.
 GrayImage parse_pgm(const std::string& bytes, const std::string& source);
+// The file at `path` (io.hpp read_file: a regular file within limits::kMaxFileBytes).
+GrayImage read_pgm(const std::string& path);
 
 }  // namespace mmp

@@ -1,0 +1,3 @@
+image: m.pgm
+---
+image: n.pgm
