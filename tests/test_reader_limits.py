@@ -1,5 +1,5 @@
 """The map readers at their edges, both of them (Python: maps.py with
-images.py and ros_yaml.py; native: io.cpp, ros_map.cpp, map_frame.cpp, as
+images.py over the core's YAML and PGM readers; native: io.cpp, ros_map.cpp, map_frame.cpp, as
 mmp_plan reads): a NUL in a file name, the YAML size cap, a world frame
 that overflows, ASCII-only numbers, the exact cell of a world point at a
 cell border, one map per .scen, and .map rows (docs/design.md sections 4

@@ -76,7 +76,7 @@ Decimal shortest_decimal(double v) {
 
 // floor((w - o) / r) for r > 0, computed exactly on the shortest decimals of
 // the three doubles when each fits 18 digits at their common scale (an
-// int64); nullopt otherwise. maps.py `world_floor` is the same rule.
+// int64); nullopt otherwise. world_frame.py `world_floor` is the same rule.
 std::optional<std::int64_t> exact_floor(double w, double o, double r) {
   const Decimal d[3] = {shortest_decimal(w), shortest_decimal(o), shortest_decimal(r)};
   int scale = 0;

@@ -60,8 +60,8 @@ void check_text(const std::string& bytes, const std::string& source) {
     if (!printable) {
       char code[16];
       std::snprintf(code, sizeof code, "U+%04X", static_cast<unsigned>(cp));
-      fail(source, "line " + std::to_string(line) + " holds the control character " + code +
-                       " (YAML text is printable)");
+      fail(source,
+           "line " + std::to_string(line) + " holds the control character " + code + " (YAML text is printable)");
     }
     if (cp == 0x0D && (i + 1 == n || bytes[i + 1] != '\n')) {
       // YAML counts a lone CR as a line break, yaml-cpp (and so map_server) does not

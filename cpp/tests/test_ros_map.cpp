@@ -206,6 +206,9 @@ TEST_CASE("ROS map YAML: depth and node caps before yaml-cpp builds the document
     bomb += "]\n";
   }
   CHECK(err(bomb + "image: m\nmode: *a11\n").size() < 160);
+  // an alias inside its own anchor is a cycle: the message stops at its budget
+  CHECK(contains(err("a: &a [*a]\nimage: m\nmode: *a\n"), "got '[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[["));
+  CHECK(contains(err("a: &a {k: *a}\nimage: m\norigin: *a\n"), "origin must be [x, y, yaw]"));
   CHECK(contains(err(bomb + "image: m\nmode: *a11\n"),
                  "mode must be one of trinary, scale, raw, got '[[[[[[[[[[[[x, x, x"));
 }

@@ -17,7 +17,8 @@
 //  - kMaxYamlBytes: read_ros_map_yaml, on the file's size before it is read
 //    (a map_server YAML is under a kilobyte);
 //  - kMaxYamlDepth, kMaxYamlNodes: parse_ros_map_yaml (ros_map_yaml.cpp),
-//    counted on the parser's events before yaml-cpp builds the document;
+//    counted on the parser's events before yaml-cpp builds the document
+//    (these three tested in cpp/tests/test_ros_map.cpp);
 //  - kMaxIndent: mmp_plan's --indent (cpp/apps/mmp_plan/plan_args.cpp; tested by ctest
 //    mmp_plan_rejects_large_indent and tests/test_end_to_end.py).
 // Coordinates read from files are integers within +-kMaxCoordinate (or finite
@@ -48,11 +49,12 @@ inline constexpr std::int64_t kMaxBarriers = 10000000;
 inline constexpr std::int64_t kMaxFileBytes = std::int64_t{1} << 30;  // 1 GiB
 #endif
 // A ROS map YAML: seven keys and a three-number origin, under a kilobyte as
-// map_server writes them. yaml-cpp recurses once per nesting level (its own
-// guard stops at 2000 levels, megabytes of stack) and keeps ~100 bytes per
-// node, so the reader refuses a document nested deeper or holding more nodes
-// than these before yaml-cpp builds it: the stack it needs and its memory
-// stay small whatever the text (an alias is one node: nothing is expanded).
+// map_server writes them. yaml-cpp recurses a few frames per nesting level
+// (its own guard stops only at 2000 levels) and allocates a node object per
+// scalar, collection and alias, so the reader refuses a document nested
+// deeper or holding more nodes than these before yaml-cpp builds it: the
+// stack and memory it needs stay small whatever the text (an alias is one
+// node: nothing is expanded).
 inline constexpr std::int64_t kMaxYamlBytes = std::int64_t{1} << 20;  // 1 MiB
 inline constexpr std::int64_t kMaxYamlDepth = 32;                     // collections inside collections
 inline constexpr std::int64_t kMaxYamlNodes = 10000;                  // scalars, collections and aliases
