@@ -140,8 +140,9 @@ TEST_CASE("ROS map YAML: refusals in one line naming the file and the key") {
         "m.yaml: not valid YAML: end of sequence flow not found (line 3, column 1)");
   CHECK(err("image: m.pgm\n\tresolution: 1\n") ==
         "m.yaml: not valid YAML: illegal tab when looking for indentation (line 2, column 1)");
-  CHECK(err("image: m.pgm\norigin: *o\n") ==
-        "m.yaml: not valid YAML: the referenced anchor is not defined (line 2, column 9)");
+  // yaml-cpp 0.8 names the anchor after its message, 0.7 does not
+  CHECK(contains(err("image: m.pgm\norigin: *o\n"), "m.yaml: not valid YAML: the referenced anchor is not defined"));
+  CHECK(contains(err("image: m.pgm\norigin: *o\n"), " (line 2, column 9)"));
   CHECK(err("- image\n- m.pgm\n") == "m.yaml: not a map_server YAML: the document is a list, not keys with values");
   CHECK(err("m.pgm\n") == "m.yaml: not a map_server YAML: the document is a single value, not keys with values");
   CHECK(err("image: a.pgm\nimage: b.pgm\n") == "m.yaml: key 'image' is given twice");
