@@ -10,7 +10,7 @@
 #include "mmp/dataset_json.hpp"
 #include "mmp/loader_text.hpp"
 #include "mmp/movingai.hpp"
-#include "mmp/text_rules.hpp"
+#include "mmp/message_text.hpp"
 
 namespace mmp {
 

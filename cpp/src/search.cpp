@@ -16,9 +16,9 @@
 
 #include "mmp/errors.hpp"
 #include "mmp/limits.hpp"
+#include "mmp/message_text.hpp"
 #include "mmp/search_moves.hpp"
 #include "mmp/search_pools.hpp"
-#include "mmp/text_rules.hpp"
 
 namespace mmp {
 
