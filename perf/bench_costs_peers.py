@@ -27,10 +27,12 @@ library's defaults (fast mode, heuristic "auto"), and in reference mode;
 "Grid call" is a call on a ``Grid(occ, costs=costs)`` built once, as the
 peers' own input arrays are built once outside the timing. Every path is
 checked (legal steps, no blocked cell, the right ends) and its cost
-recomputed in double precision; the three costs must agree to 1e-6 relative
-before any time is reported. Times are medians of N interleaved rounds in
-this one process; peak memory per cell comes after all timing, from fresh
-child processes (bench_search.measure_memory's method: VmHWM over VmRSS).
+recomputed in double precision; our rows must agree to 1e-6 relative, and
+a time ratio is reported only where the peer's cost agrees too (a peer
+whose path costs more is shown with its cost, not compared in time).
+Times are medians of N interleaved rounds in this one process; peak memory
+per cell comes after all timing, from fresh child processes
+(bench_search.measure_memory's method: VmHWM over VmRSS).
 
     .venv/bin/python perf/bench_costs_peers.py                 # 1024^2 and 4096^2
     .venv/bin/python perf/bench_costs_peers.py --sizes 256 --repeats 3 --no-memory
@@ -214,18 +216,22 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
     diagonal_ok = diagonal != "never"
     peer_data, ours_data, grid = prepare(peer, costs), prepare("ours", costs), prepare("grid", costs)
 
-    # Correctness first: equal path costs, or no times.
+    # Correctness first: our rows agree with each other and with the cost we
+    # report; a peer whose path costs more is not optimal on this map, and its
+    # row gives no time ratio (only equal costs are compared in time).
     c_peer = path_cost(run_solver(peer, peer_data, start, goal, diagonal)[0], costs, start, goal, diagonal_ok)
-    result = {}
+    result, ours_costs = {}, []
     for row, options in OUR_ROWS:
         for solver, data in (("ours", ours_data), ("grid", grid)):
             path, r = run_solver(solver, data, start, goal, diagonal, options)
             c = path_cost(path, costs, start, goal, diagonal_ok)
             if not abs(c - r.cost) <= REL_TOL * c:
                 raise AssertionError(f"our reported cost {r.cost!r} != the path's cost {c!r}")
-            if not abs(c - c_peer) <= REL_TOL * max(c, c_peer):
-                raise AssertionError(f"{m['kind']} {m['n']} {name} {row}: costs differ: ours {c!r}, {peer} {c_peer!r}")
+            ours_costs.append(c)
         result[row] = r
+    if max(ours_costs) - min(ours_costs) > REL_TOL * max(ours_costs):
+        raise AssertionError(f"{m['kind']} {m['n']} {name}: our rows' costs differ: {ours_costs}")
+    peer_equal = abs(ours_costs[0] - c_peer) <= REL_TOL * max(ours_costs[0], c_peer)
 
     # Interleaved rounds, so a drift in the machine's speed hits every column alike.
     t_peer, t_ours, t_grid = [], {row: [] for row, _ in OUR_ROWS}, {row: [] for row, _ in OUR_ROWS}
@@ -247,6 +253,7 @@ def bench_one(m: dict, model, repeats: int) -> list[dict]:
             "heuristic_used": result[row].heuristic,
             "cost": result[row].cost,
             "cost_peer": c_peer,
+            "peer_equal": peer_equal,
             "expansions": result[row].expansions,
             "t_peer": med(t_peer),
             "t_ours": med(t_ours[row]),
@@ -266,19 +273,27 @@ def fmt_table(rows: list[dict]) -> str:
     for w in rows:
         mem_o = f"{w['mem_ours']:.1f}" if "mem_ours" in w else "-"
         mem_p = f"{w['mem_peer']:.1f}" if "mem_peer" in w else "-"
+        if w["peer_equal"]:
+            cost = f"{w['cost']:.3f}"
+            call, grid = f"**{w['t_peer'] / w['t_ours']:.2f}**", f"{w['t_peer'] / w['t_grid']:.2f}"
+        else:  # no time ratio against a path of another cost
+            cost = f"{w['cost']:.3f} (peer {w['cost_peer']:.3f}, +{w['cost_peer'] / w['cost'] - 1:.3%})"
+            call = grid = "- (peer not optimal)"
         lines.append(
             f"| {w['n']}^2 | {w['map']} | {w['model']} vs {w['peer']} | {w['mode']} ({w['heuristic_used']}) "
-            f"| {w['cost']:.3f} | {w['t_peer'] * 1e3:.1f} | {w['t_ours'] * 1e3:.1f} "
-            f"| **{w['t_peer'] / w['t_ours']:.2f}** | {w['t_grid'] * 1e3:.1f} | {w['t_peer'] / w['t_grid']:.2f} "
-            f"| {w['expansions']:,} | {mem_o} | {mem_p} |"
+            f"| {cost} | {w['t_peer'] * 1e3:.1f} | {w['t_ours'] * 1e3:.1f} | {call} | {w['t_grid'] * 1e3:.1f} "
+            f"| {grid} | {w['expansions']:,} | {mem_o} | {mem_p} |"
         )
-    default = [w for w in rows if w["mode"] == "default call"]
+    default = [w for w in rows if w["mode"] == "default call" and w["peer_equal"]]
     ratios = [w["t_peer"] / w["t_ours"] for w in default]
+    unequal = sum(not w["peer_equal"] for w in rows if w["mode"] == "default call")
     lines.append("")
-    lines.append(
-        f"# default call (from arrays) against the peer: {min(ratios):.2f}-{max(ratios):.2f}x, "
-        f"at least 2x on {sum(r >= 2 for r in ratios)} of {len(ratios)} configurations"
-    )
+    if ratios:
+        lines.append(
+            f"# default call (from arrays) against the peer at equal cost: {min(ratios):.2f}-{max(ratios):.2f}x, "
+            f"at least 2x on {sum(r >= 2 for r in ratios)} of {len(ratios)} configurations"
+        )
+    lines.append(f"# configurations where the peer's path costs more than the optimum: {unequal}")
     return "\n".join(lines)
 
 
@@ -330,7 +345,7 @@ def main(argv=None) -> int:
     print()
     print(fmt_table(rows))
     print(
-        f"# medians of {args.repeats} interleaved rounds; path costs agree to {REL_TOL:g} relative in every row; "
+        f"# medians of {args.repeats} interleaved rounds; costs compared to {REL_TOL:g} relative; "
         f"total {time.perf_counter() - t_start:.0f} s"
     )
     return 0
