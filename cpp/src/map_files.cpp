@@ -9,8 +9,8 @@
 
 #include "mmp/dataset_json.hpp"
 #include "mmp/loader_text.hpp"
-#include "mmp/movingai.hpp"
 #include "mmp/message_text.hpp"
+#include "mmp/movingai.hpp"
 
 namespace mmp {
 
