@@ -55,6 +55,7 @@ import numpy as np
 
 import mmp_astar
 from bench_search import machine, probe_tcod_corner_rule, random_map, read_status, timed, versions
+from bench_search import run_solver as peer_path
 
 SQRT2 = math.sqrt(2.0)
 REL_TOL = 1e-6
@@ -142,18 +143,7 @@ def run_solver(solver: str, data, start, goal, diagonal: str, options=None):
             occ, costs = data
             r = mmp_astar.search(occ, start, goal, costs=costs, diagonal=diagonal, **(options or {}))
         return np.asarray(r.path, dtype=np.int64).reshape(-1, 2), r
-    if solver == "pyastar2d":
-        import pyastar2d
-
-        p = pyastar2d.astar_path(data, (start[1], start[0]), (goal[1], goal[0]), allow_diagonal=False)
-        return (np.empty((0, 2), np.int64) if p is None else p[:, ::-1].astype(np.int64)), None
-    if solver == "tcod":
-        import tcod.path
-
-        steps = tcod.path.AStar(data, diagonal=SQRT2).get_path(start[1], start[0], goal[1], goal[0])
-        p = np.asarray([(start[1], start[0])] + steps, dtype=np.int64)
-        return (p[:, ::-1] if steps else np.empty((0, 2), np.int64)), None
-    raise ValueError(solver)
+    return peer_path(solver, data, start, goal, diagonal, None)  # the peers called as bench_search calls them
 
 
 def path_cost(path: np.ndarray, costs: np.ndarray, start, goal, diagonal_ok: bool) -> float:
